@@ -1,0 +1,44 @@
+cmake_minimum_required(VERSION 3.25)
+project(dynid VERSION 0.1.0 DESCRIPTION "Learning and identification of robot dynamics" LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+
+option(DYNID_NATIVE "Generate code for this machine's CPU (-march=native); OFF for portable binaries" ON)
+option(DYNID_WERROR "Treat compiler warnings as errors" OFF)
+option(DYNID_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(DYNID_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+set(DYNID_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
+set(DYNID_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH
+    "Folder with the shared datasets, robots and reference data (tests read it; never copied)")
+
+include(DynidDependencies)
+include(DynidCompileOptions)
+
+# ---- library: every source under src/ -------------------------------------------------------
+file(GLOB_RECURSE DYNID_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
+configure_file(cmake/version.h.in "${CMAKE_CURRENT_BINARY_DIR}/include/dynid/core/version.h" @ONLY)
+add_library(dynid STATIC ${DYNID_SOURCES})
+target_include_directories(dynid
+  PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include" "${CMAKE_CURRENT_BINARY_DIR}/include"
+  PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
+target_link_libraries(dynid PUBLIC ${DYNID_DEPENDENCIES})
+dynid_set_compile_options(dynid)
+
+# ---- the dynid program: one file per subcommand, self-registering ----------------------------
+file(GLOB DYNID_APP_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/apps/dynid/*.cpp")
+add_executable(dynid_cli ${DYNID_APP_SOURCES})
+set_target_properties(dynid_cli PROPERTIES OUTPUT_NAME dynid RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
+target_link_libraries(dynid_cli PRIVATE dynid CLI11::CLI11)
+dynid_set_compile_options(dynid_cli)
+
+if(DYNID_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(DYNID_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()

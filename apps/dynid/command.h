@@ -1,0 +1,39 @@
+// Subcommands of the dynid program register themselves here: each apps/dynid/<name>.cpp
+// defines a setup function that adds its CLI11 subcommand and a callback, and registers it
+// with DYNID_REGISTER_COMMAND. main.cpp knows none of them by name.
+#ifndef DYNID_APPS_COMMAND_H_
+#define DYNID_APPS_COMMAND_H_
+
+#include <CLI/CLI.hpp>
+
+#include <vector>
+
+namespace dynid::cli {
+
+using CommandSetup = void (*)(CLI::App& app);
+
+struct CommandEntry {
+  int order;  // position in --help
+  CommandSetup setup;
+};
+
+inline std::vector<CommandEntry>& CommandRegistry() {
+  static std::vector<CommandEntry> registry;
+  return registry;
+}
+
+struct CommandRegistrar {
+  CommandRegistrar(int order, CommandSetup setup) { CommandRegistry().push_back({order, setup}); }
+};
+
+}  // namespace dynid::cli
+
+#define DYNID_CLI_CONCAT_INNER(a, b) a##b
+#define DYNID_CLI_CONCAT(a, b) DYNID_CLI_CONCAT_INNER(a, b)
+// Registers `setup` (a function void(CLI::App&)) at help position `order`.
+#define DYNID_REGISTER_COMMAND(order, setup)                                     \
+  static const ::dynid::cli::CommandRegistrar DYNID_CLI_CONCAT(kRegistrar_, __LINE__) { \
+    order, setup                                                                 \
+  }
+
+#endif  // DYNID_APPS_COMMAND_H_

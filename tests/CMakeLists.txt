@@ -1,0 +1,27 @@
+# One GoogleTest executable per module: tests/<module>/*_test.cpp -> dynid_<module>_tests.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+file(GLOB DYNID_TEST_MODULES LIST_DIRECTORIES true RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}"
+     CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*")
+foreach(module IN LISTS DYNID_TEST_MODULES)
+  if(NOT IS_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/${module}")
+    continue()
+  endif()
+  file(GLOB module_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp")
+  if(NOT module_sources)
+    continue()
+  endif()
+  set(target dynid_${module}_tests)
+  add_executable(${target} ${module_sources})
+  target_link_libraries(${target} PRIVATE dynid GTest::gtest GTest::gmock GTest::gtest_main)
+  target_include_directories(${target} PRIVATE "${CMAKE_SOURCE_DIR}/src" "${CMAKE_CURRENT_SOURCE_DIR}")
+  target_compile_definitions(${target} PRIVATE
+    DYNID_SHARED_DIR="${DYNID_SHARED_DIR}"
+    DYNID_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    DYNID_CLI_PATH="$<TARGET_FILE:dynid_cli>")
+  add_dependencies(${target} dynid_cli)
+  dynid_set_compile_options(${target})
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60
+                       PROPERTIES LABELS ${module} ENVIRONMENT "DYNID_SHARED_DIR=${DYNID_SHARED_DIR}")
+endforeach()
