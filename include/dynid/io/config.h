@@ -1,0 +1,80 @@
+// Strict TOML configuration files for dynid's commands (train, identify, excite).
+// Keys are addressed with dots ("model.units"). Every key a command reads is marked as used;
+// CheckAllUsed() then rejects keys nobody read, so a misspelt key is an error, not a silent
+// default. `--set key=value` overrides are applied on top of the file: the value is parsed as
+// a TOML value (1e-3, true, [64, 64], "text") and taken as a plain string when it is not one,
+// so `--set data.dir=../shared/x` works without quotes.
+#ifndef DYNID_IO_CONFIG_H_
+#define DYNID_IO_CONFIG_H_
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace dynid::io {
+
+class Config {
+ public:
+  // Parses `path` and applies `overrides` ("key=value"). Errors name the file, line and column.
+  static Config FromFile(const std::filesystem::path& path,
+                         const std::vector<std::string>& overrides = {});
+  // As FromFile, for text held in memory; `source` names it in messages, relative paths
+  // resolve against `directory`.
+  static Config FromString(std::string_view text, const std::string& source,
+                           const std::filesystem::path& directory,
+                           const std::vector<std::string>& overrides = {});
+
+  Config(Config&&) noexcept;
+  Config& operator=(Config&&) noexcept;
+  ~Config();
+
+  const std::string& source() const { return source_; }
+  // Folder relative paths in the file are resolved against.
+  const std::filesystem::path& directory() const { return directory_; }
+
+  bool Has(std::string_view key) const;
+  std::string GetString(std::string_view key, const std::string& fallback);
+  std::string RequireString(std::string_view key);
+  double GetDouble(std::string_view key, double fallback);  // integers are accepted
+  std::int64_t GetInt(std::string_view key, std::int64_t fallback);
+  bool GetBool(std::string_view key, bool fallback);
+  // A string or an array of strings.
+  std::vector<std::string> GetStrings(std::string_view key,
+                                      const std::vector<std::string>& fallback);
+  // An integer or an array of integers.
+  std::vector<std::int64_t> GetInts(std::string_view key,
+                                    const std::vector<std::int64_t>& fallback);
+  // A path value resolved against directory(), or against the working directory when it came
+  // from an override (absolute paths are kept).
+  std::filesystem::path GetPath(std::string_view key, const std::filesystem::path& fallback);
+  // One of `choices`; the error lists them.
+  std::string GetChoice(std::string_view key, const std::string& fallback,
+                        const std::vector<std::string>& choices);
+
+  // Throws dynid::Error "<source>: unknown key 'a.b' (known in [a]: x, y)" for the first key
+  // that no getter asked for.
+  void CheckAllUsed() const;
+  // The whole configuration as TOML text after overrides (for provenance in outputs).
+  std::string ToToml() const;
+
+ private:
+  Config() = default;
+  const void* Find(std::string_view key) const;  // toml::node*
+  [[noreturn]] void TypeError(std::string_view key, const char* expected) const;
+
+  std::string source_;
+  std::filesystem::path directory_;
+  struct Table;  // holds the toml::table
+  std::unique_ptr<Table> table_;
+  std::set<std::string> used_;
+  std::set<std::string> overridden_;  // keys set by --set
+};
+
+}  // namespace dynid::io
+
+#endif  // DYNID_IO_CONFIG_H_

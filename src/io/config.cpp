@@ -1,0 +1,277 @@
+#include "dynid/io/config.h"
+
+#include <fmt/format.h>
+
+#include <toml++/toml.h>
+#include <fstream>
+#include <sstream>
+
+#include "dynid/core/error.h"
+
+namespace dynid::io {
+namespace {
+
+std::vector<std::string> SplitKey(std::string_view key) {
+  std::vector<std::string> parts;
+  size_t start = 0;
+  while (true) {
+    size_t dot = key.find('.', start);
+    parts.emplace_back(key.substr(start, dot == std::string_view::npos ? key.npos : dot - start));
+    if (dot == std::string_view::npos) break;
+    start = dot + 1;
+  }
+  return parts;
+}
+
+std::string TypeName(const toml::node& n) {
+  switch (n.type()) {
+    case toml::node_type::string:
+      return "a string";
+    case toml::node_type::integer:
+      return "an integer";
+    case toml::node_type::floating_point:
+      return "a number";
+    case toml::node_type::boolean:
+      return "a boolean";
+    case toml::node_type::array:
+      return "an array";
+    case toml::node_type::table:
+      return "a table";
+    default:
+      return "a date or time";
+  }
+}
+
+// Parses the value of an override: a TOML value if it is one, else the raw text as a string.
+toml::table ParseOverrideValue(const std::string& value) {
+  try {
+    toml::table t = toml::parse("v = " + value);
+    return t;
+  } catch (const toml::parse_error&) {
+    toml::table t;
+    t.insert("v", value);
+    return t;
+  }
+}
+
+// Returns the dotted key the override sets.
+std::string ApplyOverride(toml::table& root, const std::string& assignment) {
+  const size_t eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw Error(fmt::format("--set '{}': expected key=value", assignment));
+  }
+  const std::string key = assignment.substr(0, eq);
+  const std::vector<std::string> parts = SplitKey(key);
+  toml::table* t = &root;
+  for (size_t i = 0; i + 1 < parts.size(); ++i) {
+    if (parts[i].empty()) throw Error(fmt::format("--set '{}': empty key part", assignment));
+    toml::node* child = t->get(parts[i]);
+    if (child == nullptr) {
+      t->insert(parts[i], toml::table{});
+      child = t->get(parts[i]);
+    }
+    if (!child->is_table()) {
+      throw Error(fmt::format("--set '{}': '{}' is not a table", assignment, parts[i]));
+    }
+    t = child->as_table();
+  }
+  toml::table value = ParseOverrideValue(assignment.substr(eq + 1));
+  t->insert_or_assign(parts.back(), std::move(*value.get("v")));
+  return key;
+}
+
+void CollectKeys(const toml::table& t, const std::string& prefix, std::vector<std::string>* out) {
+  for (const auto& [k, v] : t) {
+    std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    if (v.is_table()) {
+      CollectKeys(*v.as_table(), key, out);
+    } else {
+      out->push_back(key);
+    }
+  }
+}
+
+}  // namespace
+
+struct Config::Table {
+  toml::table t;
+};
+
+Config::Config(Config&&) noexcept = default;
+Config& Config::operator=(Config&&) noexcept = default;
+Config::~Config() = default;
+
+Config Config::FromString(std::string_view text, const std::string& source,
+                          const std::filesystem::path& directory,
+                          const std::vector<std::string>& overrides) {
+  Config c;
+  c.source_ = source;
+  c.directory_ = directory;
+  try {
+    c.table_ = std::make_unique<Table>(Table{toml::parse(text, source)});
+  } catch (const toml::parse_error& e) {
+    throw Error(fmt::format("{}:{}:{}: {}", source, e.source().begin.line, e.source().begin.column,
+                            e.description()));
+  }
+  for (const std::string& o : overrides) c.overridden_.insert(ApplyOverride(c.table_->t, o));
+  return c;
+}
+
+Config Config::FromFile(const std::filesystem::path& path,
+                        const std::vector<std::string>& overrides) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw Error(fmt::format("{}: no such file", path.string()));
+  }
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  if (!in && !in.eof()) throw Error(fmt::format("{}: cannot read", path.string()));
+  std::filesystem::path dir = std::filesystem::absolute(path).parent_path();
+  return FromString(ss.str(), path.string(), dir, overrides);
+}
+
+const void* Config::Find(std::string_view key) const {
+  const toml::node* n = &table_->t;
+  for (const std::string& part : SplitKey(key)) {
+    const toml::table* t = n->as_table();
+    if (t == nullptr) return nullptr;
+    n = t->get(part);
+    if (n == nullptr) return nullptr;
+  }
+  return n;
+}
+
+void Config::TypeError(std::string_view key, const char* expected) const {
+  const auto* n = static_cast<const toml::node*>(Find(key));
+  throw Error(fmt::format("{}: key '{}' must be {}, found {}", source_, key, expected,
+                          n ? TypeName(*n) : "nothing"));
+}
+
+bool Config::Has(std::string_view key) const { return Find(key) != nullptr; }
+
+std::string Config::GetString(std::string_view key, const std::string& fallback) {
+  used_.emplace(key);
+  const auto* n = static_cast<const toml::node*>(Find(key));
+  if (n == nullptr) return fallback;
+  if (auto v = n->value<std::string>(); v && n->is_string()) return *v;
+  TypeError(key, "a string");
+}
+
+std::string Config::RequireString(std::string_view key) {
+  if (!Has(key)) throw Error(fmt::format("{}: missing key '{}'", source_, key));
+  return GetString(key, "");
+}
+
+double Config::GetDouble(std::string_view key, double fallback) {
+  used_.emplace(key);
+  const auto* n = static_cast<const toml::node*>(Find(key));
+  if (n == nullptr) return fallback;
+  if (n->is_floating_point()) return *n->value<double>();
+  if (n->is_integer()) return static_cast<double>(*n->value<std::int64_t>());
+  TypeError(key, "a number");
+}
+
+std::int64_t Config::GetInt(std::string_view key, std::int64_t fallback) {
+  used_.emplace(key);
+  const auto* n = static_cast<const toml::node*>(Find(key));
+  if (n == nullptr) return fallback;
+  if (n->is_integer()) return *n->value<std::int64_t>();
+  TypeError(key, "an integer");
+}
+
+bool Config::GetBool(std::string_view key, bool fallback) {
+  used_.emplace(key);
+  const auto* n = static_cast<const toml::node*>(Find(key));
+  if (n == nullptr) return fallback;
+  if (n->is_boolean()) return *n->value<bool>();
+  TypeError(key, "true or false");
+}
+
+std::vector<std::string> Config::GetStrings(std::string_view key,
+                                            const std::vector<std::string>& fallback) {
+  used_.emplace(key);
+  const auto* n = static_cast<const toml::node*>(Find(key));
+  if (n == nullptr) return fallback;
+  if (n->is_string()) return {*n->value<std::string>()};
+  if (const toml::array* a = n->as_array()) {
+    std::vector<std::string> out;
+    for (const toml::node& e : *a) {
+      if (!e.is_string()) TypeError(key, "a string or an array of strings");
+      out.push_back(*e.value<std::string>());
+    }
+    return out;
+  }
+  TypeError(key, "a string or an array of strings");
+}
+
+std::vector<std::int64_t> Config::GetInts(std::string_view key,
+                                          const std::vector<std::int64_t>& fallback) {
+  used_.emplace(key);
+  const auto* n = static_cast<const toml::node*>(Find(key));
+  if (n == nullptr) return fallback;
+  if (n->is_integer()) return {*n->value<std::int64_t>()};
+  if (const toml::array* a = n->as_array()) {
+    std::vector<std::int64_t> out;
+    for (const toml::node& e : *a) {
+      if (!e.is_integer()) TypeError(key, "an integer or an array of integers");
+      out.push_back(*e.value<std::int64_t>());
+    }
+    return out;
+  }
+  TypeError(key, "an integer or an array of integers");
+}
+
+std::filesystem::path Config::GetPath(std::string_view key, const std::filesystem::path& fallback) {
+  if (!Has(key)) {
+    used_.emplace(key);
+    return fallback;
+  }
+  std::filesystem::path p = GetString(key, "");
+  if (p.is_absolute()) return p;
+  // A path given on the command line is relative to where the command runs; one in the file
+  // is relative to the file.
+  const bool from_command_line = overridden_.count(std::string(key)) != 0;
+  return ((from_command_line ? std::filesystem::current_path() : directory_) / p)
+      .lexically_normal();
+}
+
+std::string Config::GetChoice(std::string_view key, const std::string& fallback,
+                              const std::vector<std::string>& choices) {
+  std::string v = GetString(key, fallback);
+  for (const std::string& c : choices) {
+    if (c == v) return v;
+  }
+  std::string list;
+  for (const std::string& c : choices) list += (list.empty() ? "" : ", ") + c;
+  throw Error(fmt::format("{}: key '{}' is '{}', expected one of: {}", source_, key, v, list));
+}
+
+void Config::CheckAllUsed() const {
+  std::vector<std::string> keys;
+  CollectKeys(table_->t, "", &keys);
+  for (const std::string& k : keys) {
+    if (used_.count(k) != 0) continue;
+    // Name the known keys of the same table, to point at the likely typo.
+    const size_t dot = k.rfind('.');
+    const std::string table = dot == std::string::npos ? "" : k.substr(0, dot);
+    std::string known;
+    for (const std::string& u : used_) {
+      const size_t udot = u.rfind('.');
+      if ((udot == std::string::npos ? "" : u.substr(0, udot)) == table) {
+        known += (known.empty() ? "" : ", ") + u.substr(udot == std::string::npos ? 0 : udot + 1);
+      }
+    }
+    throw Error(fmt::format(
+        "{}: unknown key '{}'{}", source_, k,
+        known.empty() ? std::string() : fmt::format(" (known in [{}]: {})", table, known)));
+  }
+}
+
+std::string Config::ToToml() const {
+  std::stringstream ss;
+  ss << table_->t;
+  return ss.str();
+}
+
+}  // namespace dynid::io

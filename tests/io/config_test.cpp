@@ -1,0 +1,90 @@
+#include "dynid/io/config.h"
+
+#include <gtest/gtest.h>
+
+#include <functional>
+
+#include "dynid/core/error.h"
+
+namespace dynid::io {
+namespace {
+
+std::string Message(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+constexpr const char* kText = R"(
+[model]
+kind = "brnn"
+units = 64
+layers = [64, 32]
+dropout = 0.2
+[data]
+dir = "../data"
+inputs = ["ang_left_*", "vel_left_*"]
+outputs = "torq_left_*"
+)";
+
+TEST(ConfigTest, TypedGettersAndDefaults) {
+  Config c = Config::FromString(kText, "nid.toml", "/cfg");
+  EXPECT_EQ(c.GetString("model.kind", "mlp"), "brnn");
+  EXPECT_EQ(c.GetInt("model.units", 1), 64);
+  EXPECT_EQ(c.GetInts("model.layers", {}), (std::vector<std::int64_t>{64, 32}));
+  EXPECT_DOUBLE_EQ(c.GetDouble("model.dropout", 0.0), 0.2);
+  EXPECT_DOUBLE_EQ(c.GetDouble("model.units", 0.0), 64.0);  // integers are numbers
+  EXPECT_EQ(c.GetStrings("data.inputs", {}),
+            (std::vector<std::string>{"ang_left_*", "vel_left_*"}));
+  EXPECT_EQ(c.GetStrings("data.outputs", {}), (std::vector<std::string>{"torq_left_*"}));
+  EXPECT_EQ(c.GetPath("data.dir", ""), std::filesystem::path("/data"));
+  EXPECT_EQ(c.GetInt("training.epochs", 200), 200);
+  EXPECT_TRUE(c.GetBool("training.shuffle", true));
+  EXPECT_NO_THROW(c.CheckAllUsed());
+}
+
+TEST(ConfigTest, OverridesParseTomlValuesOrTakeText) {
+  Config c = Config::FromString(kText, "nid.toml", "/cfg",
+                                {"data.dir=../shared/datasets/baxter/train", "model.units=128",
+                                 "optimizer.lr=1e-4", "model.layers=[8]", "training.quiet=true"});
+  // Paths from the command line are relative to the working directory.
+  EXPECT_EQ(
+      c.GetPath("data.dir", ""),
+      (std::filesystem::current_path() / "../shared/datasets/baxter/train").lexically_normal());
+  EXPECT_EQ(c.GetInt("model.units", 1), 128);
+  EXPECT_DOUBLE_EQ(c.GetDouble("optimizer.lr", 0), 1e-4);
+  EXPECT_EQ(c.GetInts("model.layers", {}), (std::vector<std::int64_t>{8}));
+  EXPECT_TRUE(c.GetBool("training.quiet", false));
+}
+
+TEST(ConfigTest, ErrorsNameFileKeyAndPlace) {
+  EXPECT_EQ(Message([] { Config::FromString("[model]\nunits = = 3\n", "bad.toml", "/"); }),
+            "bad.toml:2:9: Error while parsing value: could not determine value type");
+  Config c = Config::FromString(kText, "nid.toml", "/cfg");
+  EXPECT_EQ(Message([&] { c.GetInt("model.kind", 0); }),
+            "nid.toml: key 'model.kind' must be an integer, found a string");
+  EXPECT_EQ(Message([&] {
+              c.GetChoice("model.kind", "", {"mlp", "gru"});
+            }),
+            "nid.toml: key 'model.kind' is 'brnn', expected one of: mlp, gru");
+  EXPECT_EQ(Message([&] { c.RequireString("data.format"); }),
+            "nid.toml: missing key 'data.format'");
+  EXPECT_EQ(Message([] { Config::FromString("", "x.toml", "/", {"novalue"}); }),
+            "--set 'novalue': expected key=value");
+  EXPECT_EQ(Message([] { Config::FromFile("/nonexistent/nid.toml"); }),
+            "/nonexistent/nid.toml: no such file");
+}
+
+TEST(ConfigTest, UnknownKeysAreRejectedWithTheKnownOnes) {
+  Config c = Config::FromString("[model]\nkind = \"gru\"\nunitz = 3\n", "nid.toml", "/");
+  c.GetString("model.kind", "");
+  c.GetInt("model.units", 64);
+  EXPECT_EQ(Message([&] { c.CheckAllUsed(); }),
+            "nid.toml: unknown key 'model.unitz' (known in [model]: kind, units)");
+}
+
+}  // namespace
+}  // namespace dynid::io
