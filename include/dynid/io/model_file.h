@@ -1,0 +1,58 @@
+// dynid's model file: one HDF5 file holding everything needed to run a trained model
+// (architecture, named weights, normalisation, column names) and how it was made
+// (provenance). The layout is documented in docs/model-format.md; h5py reads it directly.
+#ifndef DYNID_IO_MODEL_FILE_H_
+#define DYNID_IO_MODEL_FILE_H_
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "dynid/io/h5_file.h"
+
+namespace dynid::io {
+
+inline constexpr const char* kModelFormat = "dynid-model";
+inline constexpr int kModelFormatVersion = 1;
+
+// Affine normalisation of columns: normalised = (x − offset) / scale, per column. z-score has
+// offset = mean, scale = std; min–max to [0, 1] offset = min, scale = max − min; to [−1, 1]
+// offset = (max + min)/2, scale = (max − min)/2; "none" offset 0, scale 1.
+struct ColumnScaling {
+  std::string kind = "none";  // "none", "zscore", "minmax01", "minmax11"
+  Eigen::VectorXd offset;
+  Eigen::VectorXd scale;
+};
+
+struct ModelFile {
+  std::string kind;                         // model kind: "brnn", "mlp", "ols", ...
+  nlohmann::json architecture;              // hyper-parameters the kind needs to rebuild
+  std::vector<std::string> input_columns;   // dataset column names, in model input order
+  std::vector<std::string> output_columns;  // dataset column names of the targets
+  ColumnScaling input_scaling;
+  ColumnScaling output_scaling;
+  std::map<std::string, Eigen::MatrixXd> weights;  // name ("gru_fwd/W") → matrix
+  H5Precision precision = H5Precision::kFloat32;   // storage type of the weights
+  nlohmann::json provenance;   // dynid version, config, seed, data files, metrics, time
+  std::filesystem::path path;  // where it was read from (empty for a new one)
+
+  // The weight called `name`, which must have the given shape; throws dynid::Error
+  // "<path>: /weights/<name>: has shape RxC, expected RxC" or ": missing".
+  const Eigen::MatrixXd& Weight(const std::string& name, Eigen::Index rows,
+                                Eigen::Index cols) const;
+};
+
+// Writes `model` to `path` atomically (temporary file, then rename).
+void WriteModelFile(const std::filesystem::path& path, const ModelFile& model);
+
+// Reads and validates a model file: a foreign, truncated or newer-format file, a missing
+// object or inconsistent column/normalisation sizes throw dynid::Error naming the file.
+ModelFile ReadModelFile(const std::filesystem::path& path);
+
+}  // namespace dynid::io
+
+#endif  // DYNID_IO_MODEL_FILE_H_

@@ -1,0 +1,129 @@
+#include "dynid/io/model_file.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "dynid/core/build_info.h"
+#include "dynid/core/error.h"
+#include "dynid/io/atomic_file.h"
+
+namespace dynid::io {
+namespace {
+
+void WriteScaling(H5Writer& w, const std::string& group, const ColumnScaling& s, size_t columns) {
+  if (s.offset.size() != s.scale.size() ||
+      (s.kind != "none" && static_cast<size_t>(s.offset.size()) != columns)) {
+    throw Error(fmt::format("{} normalisation has {} offsets and {} scales for {} columns", group,
+                            s.offset.size(), s.scale.size(), columns));
+  }
+  w.CreateGroup(group);
+  w.SetAttribute(group, "kind", s.kind);
+  w.WriteVector(group + "/offset", s.offset);
+  w.WriteVector(group + "/scale", s.scale);
+}
+
+ColumnScaling ReadScaling(const H5Reader& r, const std::string& group, size_t columns) {
+  ColumnScaling s;
+  s.kind = r.StringAttribute(group, "kind");
+  const Eigen::Index n = s.kind == "none" ? -1 : static_cast<Eigen::Index>(columns);
+  s.offset = r.ReadVector(group + "/offset", n);
+  s.scale = r.ReadVector(group + "/scale", s.offset.size());
+  for (Eigen::Index i = 0; i < s.scale.size(); ++i) {
+    if (!(s.scale(i) > 0.0) || !std::isfinite(s.offset(i))) {
+      throw Error(fmt::format("{}: {}/scale: entry {} is {} (must be positive and finite)",
+                              r.path().string(), group, i, s.scale(i)));
+    }
+  }
+  return s;
+}
+
+void CollectWeights(const H5Reader& r, const std::string& group, const std::string& prefix,
+                    std::map<std::string, Eigen::MatrixXd>* out) {
+  for (const std::string& child : r.Children(group)) {
+    const std::string object = group + "/" + child;
+    const std::string name = prefix.empty() ? child : prefix + "/" + child;
+    if (r.HasAttribute(object, "dynid_group")) {
+      CollectWeights(r, object, name, out);
+    } else {
+      (*out)[name] = r.ReadMatrix(object);
+    }
+  }
+}
+
+}  // namespace
+
+const Eigen::MatrixXd& ModelFile::Weight(const std::string& name, Eigen::Index rows,
+                                         Eigen::Index cols) const {
+  auto it = weights.find(name);
+  const std::string where = path.empty() ? std::string("model") : path.string();
+  if (it == weights.end()) throw Error(fmt::format("{}: /weights/{}: missing", where, name));
+  if (it->second.rows() != rows || it->second.cols() != cols) {
+    throw Error(fmt::format("{}: /weights/{}: has shape {}x{}, expected {}x{}", where, name,
+                            it->second.rows(), it->second.cols(), rows, cols));
+  }
+  return it->second;
+}
+
+void WriteModelFile(const std::filesystem::path& path, const ModelFile& model) {
+  WriteAtomically(path, [&](const std::filesystem::path& tmp) {
+    H5Writer w(tmp);
+    w.SetAttribute("/", "format", std::string(kModelFormat));
+    w.SetAttribute("/", "format_version", std::int64_t{kModelFormatVersion});
+    w.SetAttribute("/", "kind", model.kind);
+    w.SetAttribute("/", "architecture", model.architecture.dump());
+    w.SetAttribute("/", "provenance", model.provenance.dump());
+    w.SetAttribute("/", "dynid_version", VersionString());
+    w.WriteStrings("/columns/inputs", model.input_columns);
+    w.WriteStrings("/columns/outputs", model.output_columns);
+    WriteScaling(w, "/normalization/inputs", model.input_scaling, model.input_columns.size());
+    WriteScaling(w, "/normalization/outputs", model.output_scaling, model.output_columns.size());
+    w.CreateGroup("/weights");
+    for (const auto& [name, m] : model.weights) {
+      // Intermediate groups of names like "gru_fwd/W" are marked so the reader can tell them
+      // from datasets without guessing.
+      size_t slash = 0;
+      while ((slash = name.find('/', slash)) != std::string::npos) {
+        const std::string group = "/weights/" + name.substr(0, slash);
+        w.CreateGroup(group);
+        w.SetAttribute(group, "dynid_group", std::int64_t{1});
+        ++slash;
+      }
+      w.WriteMatrix("/weights/" + name, m, model.precision);
+    }
+    w.Close();
+  });
+}
+
+ModelFile ReadModelFile(const std::filesystem::path& path) {
+  H5Reader r(path);
+  const std::string where = path.string();
+  if (!r.HasAttribute("/", "format") || r.StringAttribute("/", "format") != kModelFormat) {
+    throw Error(fmt::format("{}: not a dynid model file (no format = '{}' attribute)", where,
+                            kModelFormat));
+  }
+  const std::int64_t version = r.IntAttribute("/", "format_version");
+  if (version < 1 || version > kModelFormatVersion) {
+    throw Error(
+        fmt::format("{}: model format version {} is not supported (this dynid reads 1 to {})",
+                    where, version, kModelFormatVersion));
+  }
+  ModelFile m;
+  m.path = path;
+  m.kind = r.StringAttribute("/", "kind");
+  try {
+    m.architecture = nlohmann::json::parse(r.StringAttribute("/", "architecture"));
+    m.provenance = nlohmann::json::parse(r.StringAttribute("/", "provenance"));
+  } catch (const nlohmann::json::parse_error& e) {
+    throw Error(
+        fmt::format("{}: damaged architecture or provenance attribute: {}", where, e.what()));
+  }
+  m.input_columns = r.ReadStrings("/columns/inputs");
+  m.output_columns = r.ReadStrings("/columns/outputs");
+  m.input_scaling = ReadScaling(r, "/normalization/inputs", m.input_columns.size());
+  m.output_scaling = ReadScaling(r, "/normalization/outputs", m.output_columns.size());
+  CollectWeights(r, "/weights", "", &m.weights);
+  return m;
+}
+
+}  // namespace dynid::io
