@@ -1,0 +1,127 @@
+// The configuration of a training run (`dynid train --config FILE.toml`), as typed structs
+// with defaults and checks. docs/training.md lists every key; FromConfig rejects unknown ones.
+#ifndef DYNID_TRAIN_TRAIN_CONFIG_H_
+#define DYNID_TRAIN_TRAIN_CONFIG_H_
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "dynid/io/config.h"
+
+namespace dynid::train {
+
+// [model]
+struct ModelSpec {
+  // brnn: forward GRU over the past half + t, backward GRU over the future half + t (the Baxter
+  // study); gru: unidirectional, past half + t only; brnn_lstm: brnn with LSTM cells;
+  // lstm: stacked LSTM over the whole window (the hydraulic-arm study); mlp / relu: dense
+  // networks on the flattened window; ols / poly: linear least squares on the flattened window
+  // (poly adds squares and cross products).
+  std::string kind = "brnn";
+  // nid: inputs → τ; sid: inputs + τ_RBD → τ; esid: inputs + τ_RBD → τ − τ_RBD, predicting
+  // τ_RBD + output.
+  std::string configuration = "nid";
+  std::vector<std::int64_t> units{64};  // recurrent layer sizes (per direction for brnn)
+  std::vector<std::int64_t> hidden;     // dense hidden widths (mlp 64-128-64, relu 100, lstm head)
+  std::string activation = "tanh";  // hidden dense activation: tanh|sigmoid|relu|leaky_relu|linear
+  double leaky_slope = 0.01;
+  double dropout = 0.0;            // on the hidden dense layers / recurrent outputs (training only)
+  double stability_weight = 0.0;   // λ of the GRU stability penalty λ·Σ max(ν + ε, 0)
+  double stability_margin = 0.05;  // ε
+  std::string stability = "iss";   // which residual the penalty uses: iss | diss
+  double ridge = 0.0;              // ols / poly: ridge λ (0 = plain least squares)
+
+  bool IsValid(std::string* error) const;
+};
+
+// [data]
+struct DataSpec {
+  std::filesystem::path dir;            // folder with the recordings (data.dir)
+  std::vector<std::string> files{"*"};  // file globs inside dir
+  std::vector<std::string> inputs{"ang_left_*", "vel_left_*"};  // column names or globs
+  std::vector<std::string> outputs{"torq_left_*"};
+  std::vector<std::string> rbd{"tau_rbd_left_*"};  // τ_RBD columns (sid / esid)
+  std::int64_t past = 5;                           // samples before the target instant
+  std::int64_t future = 5;                         // samples after it
+  std::int64_t stride = 1;
+  std::int64_t offset = 0;  // predict the output `offset` samples after the window's last input
+  std::string on_bad_row = "error";  // error | skip
+  double dt = 0.0;                   // sampling period [s]; 0 = estimate
+
+  bool IsValid(std::string* error) const;
+};
+
+// [split]
+struct SplitSpec {
+  // shuffle: seeded shuffle-split of windows (the studies'); trajectory: whole files held out
+  // for validation (validation_files, or the last `validation_trajectories` files).
+  std::string kind = "shuffle";
+  double train_fraction = 0.8;
+  std::uint64_t seed = 1;
+  std::vector<std::string> validation_files;
+  std::int64_t validation_trajectories = 1;
+
+  bool IsValid(std::string* error) const;
+};
+
+// [normalization]
+struct NormalizationSpec {
+  std::string inputs = "zscore";  // none | zscore | minmax01 | minmax11
+  std::string outputs = "zscore";
+
+  bool IsValid(std::string* error) const;
+};
+
+// [optimizer]
+struct OptimizerSpec {
+  std::string kind = "adam";  // adam | lm
+  double lr = 1e-3;
+  double beta1 = 0.9;
+  double beta2 = 0.999;
+  double epsilon = 1e-7;  // Keras's default (the Baxter study's code)
+  double l2 = 0.0;
+  std::string l2_mode = "loss";  // loss (MATLAB L2Regularization: λ/2‖w‖² in the loss) | decoupled
+  // Levenberg–Marquardt (MATLAB trainlm defaults).
+  double mu = 1e-3;
+  double mu_dec = 0.1;
+  double mu_inc = 10.0;
+  double mu_max = 1e10;
+  double min_grad = 1e-7;
+  std::int64_t max_fail = 6;
+
+  bool IsValid(std::string* error) const;
+};
+
+// [training]
+struct TrainingSpec {
+  std::int64_t epochs = 200;
+  std::int64_t batch = 32;
+  std::uint64_t seed = 1;  // weights, shuffling and dropout
+  std::int64_t threads = 2;
+  std::int64_t patience = 0;  // early stopping: epochs without validation improvement; 0 = off
+  std::int64_t checkpoint_every = 10;  // epochs between checkpoints (0 = only at the end/signal)
+  bool restore_best = true;            // end with the best-validation weights
+
+  bool IsValid(std::string* error) const;
+};
+
+struct TrainConfig {
+  ModelSpec model;
+  DataSpec data;
+  SplitSpec split;
+  NormalizationSpec normalization;
+  OptimizerSpec optimizer;
+  TrainingSpec training;
+  std::string toml;  // the configuration after overrides, for provenance
+
+  // Reads every section and rejects unknown keys and invalid values (dynid::Error naming the
+  // file and key).
+  static TrainConfig FromConfig(io::Config& config);
+  bool IsValid(std::string* error) const;
+};
+
+}  // namespace dynid::train
+
+#endif  // DYNID_TRAIN_TRAIN_CONFIG_H_

@@ -1,0 +1,169 @@
+#include "dynid/train/train_config.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+
+#include "dynid/core/error.h"
+
+namespace dynid::train {
+namespace {
+
+bool Fail(std::string* error, const std::string& message) {
+  if (error != nullptr) *error = message;
+  return false;
+}
+
+bool AllPositive(const std::vector<std::int64_t>& v) {
+  return std::all_of(v.begin(), v.end(), [](std::int64_t x) { return x > 0; });
+}
+
+}  // namespace
+
+bool ModelSpec::IsValid(std::string* error) const {
+  const bool recurrent = kind == "brnn" || kind == "gru" || kind == "brnn_lstm" || kind == "lstm";
+  if (recurrent && (units.empty() || !AllPositive(units))) {
+    return Fail(error, "model.units must list positive layer sizes");
+  }
+  if (kind == "brnn" && units.size() != 1) {
+    return Fail(error, "model.units: a brnn has one GRU per direction (give one size)");
+  }
+  if (!AllPositive(hidden)) return Fail(error, "model.hidden must list positive widths");
+  if ((kind == "mlp" || kind == "relu") && hidden.empty()) {
+    return Fail(error, "model.hidden: an " + kind + " needs at least one hidden width");
+  }
+  if (!(dropout >= 0.0 && dropout < 1.0)) return Fail(error, "model.dropout must be in [0, 1)");
+  if (!(stability_weight >= 0.0)) return Fail(error, "model.stability_weight must be >= 0");
+  if (!(ridge >= 0.0)) return Fail(error, "model.ridge must be >= 0");
+  if (!(leaky_slope >= 0.0 && leaky_slope < 1.0)) {
+    return Fail(error, "model.leaky_slope must be in [0, 1)");
+  }
+  return true;
+}
+
+bool DataSpec::IsValid(std::string* error) const {
+  if (dir.empty()) return Fail(error, "data.dir is not set (use --set data.dir=PATH)");
+  if (inputs.empty()) return Fail(error, "data.inputs is empty");
+  if (outputs.empty()) return Fail(error, "data.outputs is empty");
+  if (past < 0 || future < 0) return Fail(error, "data.past and data.future must be >= 0");
+  if (stride < 1) return Fail(error, "data.stride must be >= 1");
+  if (offset < 0) return Fail(error, "data.offset must be >= 0");
+  if (!(dt >= 0.0)) return Fail(error, "data.dt must be >= 0");
+  return true;
+}
+
+bool SplitSpec::IsValid(std::string* error) const {
+  if (kind == "shuffle" && !(train_fraction > 0.0 && train_fraction < 1.0)) {
+    return Fail(error, "split.train_fraction must be in (0, 1)");
+  }
+  if (kind == "trajectory" && validation_files.empty() && validation_trajectories < 1) {
+    return Fail(error, "split.validation_trajectories must be >= 1");
+  }
+  return true;
+}
+
+bool NormalizationSpec::IsValid(std::string* /*error*/) const { return true; }
+
+bool OptimizerSpec::IsValid(std::string* error) const {
+  if (!(lr > 0.0)) return Fail(error, "optimizer.lr must be > 0");
+  if (!(beta1 >= 0.0 && beta1 < 1.0) || !(beta2 >= 0.0 && beta2 < 1.0)) {
+    return Fail(error, "optimizer.beta1 and optimizer.beta2 must be in [0, 1)");
+  }
+  if (!(epsilon > 0.0)) return Fail(error, "optimizer.epsilon must be > 0");
+  if (!(l2 >= 0.0)) return Fail(error, "optimizer.l2 must be >= 0");
+  if (!(mu > 0.0 && mu_dec > 0.0 && mu_dec < 1.0 && mu_inc > 1.0 && mu_max > mu)) {
+    return Fail(error, "optimizer: need mu > 0, 0 < mu_dec < 1 < mu_inc, mu_max > mu");
+  }
+  if (max_fail < 1) return Fail(error, "optimizer.max_fail must be >= 1");
+  return true;
+}
+
+bool TrainingSpec::IsValid(std::string* error) const {
+  if (epochs < 1) return Fail(error, "training.epochs must be >= 1");
+  if (batch < 1) return Fail(error, "training.batch must be >= 1");
+  if (threads < 1) return Fail(error, "training.threads must be >= 1");
+  if (patience < 0) return Fail(error, "training.patience must be >= 0");
+  if (checkpoint_every < 0) return Fail(error, "training.checkpoint_every must be >= 0");
+  return true;
+}
+
+bool TrainConfig::IsValid(std::string* error) const {
+  return model.IsValid(error) && data.IsValid(error) && split.IsValid(error) &&
+         normalization.IsValid(error) && optimizer.IsValid(error) && training.IsValid(error);
+}
+
+TrainConfig TrainConfig::FromConfig(io::Config& c) {
+  TrainConfig t;
+  ModelSpec& m = t.model;
+  m.kind = c.GetChoice("model.kind", m.kind,
+                       {"brnn", "gru", "brnn_lstm", "lstm", "mlp", "relu", "ols", "poly"});
+  m.configuration = c.GetChoice("model.configuration", m.configuration, {"nid", "sid", "esid"});
+  m.units = c.GetInts("model.units", m.units);
+  m.hidden = c.GetInts("model.hidden", m.kind == "mlp"    ? std::vector<std::int64_t>{64, 128, 64}
+                                       : m.kind == "relu" ? std::vector<std::int64_t>{100}
+                                                          : m.hidden);
+  m.activation = c.GetChoice("model.activation", m.kind == "relu" ? "leaky_relu" : m.activation,
+                             {"tanh", "sigmoid", "relu", "leaky_relu", "linear"});
+  m.leaky_slope = c.GetDouble("model.leaky_slope", m.leaky_slope);
+  m.dropout = c.GetDouble("model.dropout", m.dropout);
+  m.stability_weight = c.GetDouble("model.stability_weight", m.stability_weight);
+  m.stability_margin = c.GetDouble("model.stability_margin", m.stability_margin);
+  m.stability = c.GetChoice("model.stability", m.stability, {"iss", "diss"});
+  m.ridge = c.GetDouble("model.ridge", m.ridge);
+
+  DataSpec& d = t.data;
+  d.dir = c.GetPath("data.dir", d.dir);
+  d.files = c.GetStrings("data.files", d.files);
+  d.inputs = c.GetStrings("data.inputs", d.inputs);
+  d.outputs = c.GetStrings("data.outputs", d.outputs);
+  d.rbd = c.GetStrings("data.rbd", d.rbd);
+  d.past = c.GetInt("data.past", d.past);
+  d.future = c.GetInt("data.future", d.future);
+  d.stride = c.GetInt("data.stride", d.stride);
+  d.offset = c.GetInt("data.offset", d.offset);
+  d.on_bad_row = c.GetChoice("data.on_bad_row", d.on_bad_row, {"error", "skip"});
+  d.dt = c.GetDouble("data.dt", d.dt);
+
+  SplitSpec& s = t.split;
+  s.kind = c.GetChoice("split.kind", s.kind, {"shuffle", "trajectory"});
+  s.train_fraction = c.GetDouble("split.train_fraction", s.train_fraction);
+  s.seed = static_cast<std::uint64_t>(c.GetInt("split.seed", static_cast<std::int64_t>(s.seed)));
+  s.validation_files = c.GetStrings("split.validation_files", s.validation_files);
+  s.validation_trajectories = c.GetInt("split.validation_trajectories", s.validation_trajectories);
+
+  const std::vector<std::string> scalings{"none", "zscore", "minmax01", "minmax11"};
+  t.normalization.inputs = c.GetChoice("normalization.inputs", t.normalization.inputs, scalings);
+  t.normalization.outputs = c.GetChoice("normalization.outputs", t.normalization.outputs, scalings);
+
+  OptimizerSpec& o = t.optimizer;
+  o.kind = c.GetChoice("optimizer.kind", o.kind, {"adam", "lm"});
+  o.lr = c.GetDouble("optimizer.lr", o.lr);
+  o.beta1 = c.GetDouble("optimizer.beta1", o.beta1);
+  o.beta2 = c.GetDouble("optimizer.beta2", o.beta2);
+  o.epsilon = c.GetDouble("optimizer.epsilon", o.epsilon);
+  o.l2 = c.GetDouble("optimizer.l2", o.l2);
+  o.l2_mode = c.GetChoice("optimizer.l2_mode", o.l2_mode, {"loss", "decoupled"});
+  o.mu = c.GetDouble("optimizer.mu", o.mu);
+  o.mu_dec = c.GetDouble("optimizer.mu_dec", o.mu_dec);
+  o.mu_inc = c.GetDouble("optimizer.mu_inc", o.mu_inc);
+  o.mu_max = c.GetDouble("optimizer.mu_max", o.mu_max);
+  o.min_grad = c.GetDouble("optimizer.min_grad", o.min_grad);
+  o.max_fail = c.GetInt("optimizer.max_fail", o.max_fail);
+
+  TrainingSpec& r = t.training;
+  r.epochs = c.GetInt("training.epochs", r.epochs);
+  r.batch = c.GetInt("training.batch", r.batch);
+  r.seed = static_cast<std::uint64_t>(c.GetInt("training.seed", static_cast<std::int64_t>(r.seed)));
+  r.threads = c.GetInt("training.threads", r.threads);
+  r.patience = c.GetInt("training.patience", r.patience);
+  r.checkpoint_every = c.GetInt("training.checkpoint_every", r.checkpoint_every);
+  r.restore_best = c.GetBool("training.restore_best", r.restore_best);
+
+  c.CheckAllUsed();
+  std::string error;
+  if (!t.IsValid(&error)) throw Error(fmt::format("{}: {}", c.source(), error));
+  t.toml = c.ToToml();
+  return t;
+}
+
+}  // namespace dynid::train

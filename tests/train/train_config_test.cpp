@@ -1,0 +1,67 @@
+#include "dynid/train/train_config.h"
+
+#include <gtest/gtest.h>
+
+#include <functional>
+
+#include "dynid/core/error.h"
+
+namespace dynid::train {
+namespace {
+
+std::string Message(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TrainConfig Parse(const std::string& text, const std::vector<std::string>& overrides = {}) {
+  io::Config c = io::Config::FromString(text, "t.toml", "/cfg", overrides);
+  return TrainConfig::FromConfig(c);
+}
+
+TEST(TrainConfigTest, ShippedNidExperimentHasTheStudySetUp) {
+  io::Config c = io::Config::FromFile(
+      std::string(DYNID_SOURCE_DIR) + "/experiments/baxter/nid.toml", {"data.dir=/data"});
+  TrainConfig t = TrainConfig::FromConfig(c);
+  EXPECT_EQ(t.model.kind, "brnn");
+  EXPECT_EQ(t.model.units, (std::vector<std::int64_t>{64}));
+  EXPECT_EQ(t.data.past, 5);
+  EXPECT_EQ(t.data.future, 5);
+  EXPECT_EQ(t.data.dir, std::filesystem::path("/data"));
+  EXPECT_EQ(t.optimizer.kind, "adam");
+  EXPECT_DOUBLE_EQ(t.optimizer.lr, 1e-3);
+  EXPECT_EQ(t.training.batch, 32);
+  EXPECT_EQ(t.training.epochs, 200);
+  EXPECT_DOUBLE_EQ(t.split.train_fraction, 0.8);
+  EXPECT_EQ(t.normalization.inputs, "zscore");
+}
+
+TEST(TrainConfigTest, KindDependentDefaults) {
+  TrainConfig mlp = Parse("[model]\nkind = \"mlp\"\n[data]\ndir = \"d\"\n");
+  EXPECT_EQ(mlp.model.hidden, (std::vector<std::int64_t>{64, 128, 64}));
+  TrainConfig relu = Parse("[model]\nkind = \"relu\"\n[data]\ndir = \"d\"\n");
+  EXPECT_EQ(relu.model.hidden, (std::vector<std::int64_t>{100}));
+  EXPECT_EQ(relu.model.activation, "leaky_relu");
+  EXPECT_EQ(relu.data.dir, std::filesystem::path("/cfg/d"));
+}
+
+TEST(TrainConfigTest, BadConfigsNameTheKey) {
+  EXPECT_EQ(Message([] { Parse("[model]\nkind = \"cnn\"\n"); }),
+            "t.toml: key 'model.kind' is 'cnn', expected one of: brnn, gru, brnn_lstm, lstm, mlp, "
+            "relu, ols, poly");
+  EXPECT_EQ(Message([] { Parse("[data]\ndir = \"d\"\n[training]\nepoch = 3\n"); }),
+            "t.toml: unknown key 'training.epoch' (known in [training]: batch, checkpoint_every, "
+            "epochs, patience, restore_best, seed, threads)");
+  EXPECT_EQ(Message([] { Parse("[model]\nunits = [0]\n[data]\ndir = \"d\"\n"); }),
+            "t.toml: model.units must list positive layer sizes");
+  EXPECT_EQ(Message([] { Parse(""); }), "t.toml: data.dir is not set (use --set data.dir=PATH)");
+  EXPECT_EQ(Message([] { Parse("[data]\ndir = \"d\"\n", {"split.train_fraction=1.5"}); }),
+            "t.toml: split.train_fraction must be in (0, 1)");
+}
+
+}  // namespace
+}  // namespace dynid::train
