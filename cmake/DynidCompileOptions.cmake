@@ -9,6 +9,11 @@ function(dynid_set_compile_options target)
   # than with AVX2 on our machines. DYNID_NATIVE=OFF gives a portable x86-64 build.
   if(DYNID_NATIVE)
     target_compile_options(${target} PUBLIC -march=native)
+    # GCC 12 reports false -Wmaybe-uninitialized inside its own AVX-512 intrinsics
+    # (avx512fintrin.h, GCC bug 105593) whenever Eigen vectorises with AVX-512.
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+      target_compile_options(${target} PRIVATE -Wno-maybe-uninitialized)
+    endif()
   endif()
   if(DYNID_SANITIZE)
     target_compile_options(${target} PUBLIC -fsanitize=${DYNID_SANITIZE} -fno-omit-frame-pointer
