@@ -1,0 +1,93 @@
+// Models that map a window of input samples to the outputs at one instant (many-to-one), the
+// form of every network in the studies. The trainer gathers a batch of B windows of
+// `steps = past + 1 + future` samples of `num_inputs` columns in the layout the model asks
+// for, and the model returns num_outputs × B. Models own their parameters (a ParameterStore)
+// and keep no per-call state: activations live on the caller's tape.
+#ifndef DYNID_NN_MODEL_H_
+#define DYNID_NN_MODEL_H_
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "dynid/nn/activation.h"
+#include "dynid/nn/parameters.h"
+
+namespace dynid::nn {
+
+enum class InputLayout {
+  // num_inputs × (steps · B): step k of window b in column k·B + b (recurrent models).
+  kSequence,
+  // (steps · num_inputs) × B: window b flattened step by step into column b (dense models).
+  kFlat,
+};
+
+struct ModelConfig {
+  std::string kind = "brnn";  // brnn | gru | brnn_lstm | lstm | mlp | relu
+  int num_inputs = 0;
+  int num_outputs = 0;
+  int past = 5;
+  int future = 5;
+  std::vector<int> units{64};  // recurrent sizes (per direction for brnn)
+  std::vector<int> hidden;     // dense hidden widths
+  Activation activation = Activation::kTanh;
+  double leaky_slope = 0.01;
+  double dropout = 0.0;
+  std::uint64_t seed = 1;  // initial weights
+
+  int steps() const { return past + 1 + future; }
+  bool IsValid(std::string* error) const;
+};
+
+// Per-forward settings.
+struct ForwardContext {
+  bool training = false;  // dropout on
+  std::uint64_t dropout_seed = 0;
+};
+
+// ν_ISS and ν_δISS of one GRU (algorithms.md section 1): stable when negative.
+struct GruStability {
+  std::string layer;
+  double nu_iss = 0.0;
+  double nu_diss = 0.0;
+};
+
+template <typename Scalar>
+class Model {
+ public:
+  explicit Model(ModelConfig config) : config_(std::move(config)) {}
+  virtual ~Model() = default;
+  Model(const Model&) = delete;
+  Model& operator=(const Model&) = delete;
+
+  const ModelConfig& config() const { return config_; }
+  virtual InputLayout layout() const = 0;
+  // x in layout(); returns num_outputs × batch.
+  virtual ad::Var<Scalar> Forward(ad::Tape<Scalar>& tape, const ad::Var<Scalar>& x, int batch,
+                                  const ForwardContext& context) const = 0;
+  // GRU layers' stability residuals (empty for models without GRUs).
+  virtual std::vector<GruStability> Stability() const { return {}; }
+  // Differentiable penalty Σ_layers max(ν + margin, 0) with ν = ν_ISS or ν_δISS, as a 1 × 1
+  // Var, or an invalid Var when the model has no GRU.
+  virtual ad::Var<Scalar> StabilityPenalty(ad::Tape<Scalar>& tape, bool diss, Scalar margin) const {
+    (void)tape, (void)diss, (void)margin;
+    return {};
+  }
+
+  ParameterStore<Scalar>& parameters() { return parameters_; }
+  const ParameterStore<Scalar>& parameters() const { return parameters_; }
+
+ protected:
+  ModelConfig config_;
+  ParameterStore<Scalar> parameters_;
+};
+
+// Builds the model `config.kind` with freshly initialised weights (seeded by config.seed).
+// Throws dynid::Error for an unknown kind or invalid configuration.
+template <typename Scalar>
+std::unique_ptr<Model<Scalar>> CreateModel(const ModelConfig& config);
+
+}  // namespace dynid::nn
+
+#endif  // DYNID_NN_MODEL_H_
