@@ -232,6 +232,8 @@ class Tape {
   // Uninitialised arena storage for a value of the given shape (not a node).
   Var<Scalar> NewValue(int rows, int cols);
   Scalar* AllocateSaved(std::size_t n) { return values_.Allocate(n); }
+  // Scratch for backward functions (recycled by the next Backward() or Reset()).
+  Scalar* AllocateGradScratch(std::size_t n) { return grads_.Allocate(n); }
   // True when an op with these inputs must record a node (grad mode on and some input
   // tracked).
   bool ShouldRecord(std::initializer_list<Var<Scalar>> inputs) const;

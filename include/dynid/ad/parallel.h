@@ -1,0 +1,44 @@
+// A persistent helper thread for running two independent pieces of work at once (the two
+// directions of a bidirectional RNN), without creating a thread or allocating per call.
+#ifndef DYNID_AD_PARALLEL_H_
+#define DYNID_AD_PARALLEL_H_
+
+#include <atomic>
+#include <thread>
+#include <type_traits>
+
+namespace dynid::ad {
+
+class ParallelWorker {
+ public:
+  ParallelWorker();
+  ~ParallelWorker();
+  ParallelWorker(const ParallelWorker&) = delete;
+  ParallelWorker& operator=(const ParallelWorker&) = delete;
+
+  // Runs on_worker() on the helper thread and on_caller() on the calling thread; returns
+  // when both have finished. Both must not throw. Not re-entrant: one Run() at a time.
+  template <typename A, typename B>
+  void Run(A&& on_worker, B&& on_caller) {
+    using Fn = std::remove_reference_t<A>;
+    Start([](void* f) { (*static_cast<Fn*>(f))(); }, static_cast<void*>(&on_worker));
+    on_caller();
+    Wait();
+  }
+
+ private:
+  void Start(void (*fn)(void*), void* context);
+  void Wait();
+  void Loop();
+
+  void (*fn_)(void*) = nullptr;
+  void* context_ = nullptr;
+  std::atomic<unsigned> posted_{0};    // incremented by Start()
+  std::atomic<unsigned> finished_{0};  // set to posted_ by the worker when done
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+}  // namespace dynid::ad
+
+#endif  // DYNID_AD_PARALLEL_H_

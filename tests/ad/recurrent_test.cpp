@@ -1,0 +1,262 @@
+// Fused GRU/LSTM steps and sequences against the same cells composed from primitive ops
+// (values and gradients to 1e-10 in double), against central differences, float against
+// double, the bidirectional pair (with and without a worker thread), and shape errors.
+#include "dynid/ad/recurrent.h"
+
+#include <random>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "dynid/ad/gradient_check.h"
+#include "dynid/ad/ops.h"
+#include "dynid/core/error.h"
+#include "test_seed.h"
+
+namespace dynid::ad {
+namespace {
+
+using testing_util::RandomInt;
+using testing_util::RandomMatrix;
+using V = Var<double>;
+using Inputs = std::vector<V>;
+
+constexpr double kEquivalence = 1e-10;
+
+// ---- reference cells from primitive ops -------------------------------------------------
+
+V GruStepComposed(const V& u, const V& x, const V& W, const V& U, const V& b) {
+  const int n = x.rows();
+  auto gate = [&](int k) { return Add(MatMul(SliceRows(W, k * n, n), u), SliceRows(b, k * n, n)); };
+  const V z = Sigmoid(Add(gate(0), MatMul(SliceRows(U, 0, n), x)));
+  const V r = Sigmoid(Add(gate(1), MatMul(SliceRows(U, n, n), x)));
+  const V hc = Tanh(Add(gate(2), MatMul(SliceRows(U, 2 * n, n), Mul(r, x))));
+  // z .* x + (1 - z) .* h~
+  return Add(Mul(z, x), Sub(hc, Mul(z, hc)));
+}
+
+V LstmStepComposed(const V& u, const V& state, const V& W, const V& U, const V& b) {
+  const int n = state.rows() / 2;
+  const V h = SliceRows(state, 0, n);
+  const V c = SliceRows(state, n, n);
+  auto pre = [&](int k) {
+    return Add(Add(MatMul(SliceRows(W, k * n, n), u), MatMul(SliceRows(U, k * n, n), h)),
+               SliceRows(b, k * n, n));
+  };
+  const V i = Sigmoid(pre(0)), f = Sigmoid(pre(1)), g = Tanh(pre(2)), o = Sigmoid(pre(3));
+  const V c_next = Add(Mul(f, c), Mul(i, g));
+  return ConcatRows(Mul(o, Tanh(c_next)), c_next);
+}
+
+template <typename Step>
+V SequenceComposed(Step step, const V& X, const V& s0, const V& W, const V& U, const V& b,
+                   int steps, const SequenceOptions& o) {
+  const int B = s0.cols();
+  std::vector<V> by_time(static_cast<std::size_t>(steps));
+  V s = s0;
+  for (int k = 0; k < steps; ++k) {
+    const int t = o.reverse ? steps - 1 - k : k;
+    s = step(SliceCols(X, t * B, B), s, W, U, b);
+    by_time[static_cast<std::size_t>(t)] = s;
+  }
+  if (o.output == SequenceOutput::kFinal) return s;
+  V all = by_time[0];
+  for (int t = 1; t < steps; ++t) all = ConcatCols(all, by_time[static_cast<std::size_t>(t)]);
+  return all;
+}
+
+// ---- fixture ------------------------------------------------------------------------------
+
+struct Problem {
+  int n_in, n_h, B, T, gates, state_rows;
+  std::vector<Eigen::MatrixXd> inputs;  // X, s0, W, U, b
+};
+
+class RecurrentTest : public ::testing::Test {
+ protected:
+  void SetUp() override { rng_.seed(testing_util::TestSeed()); }
+
+  Problem Make(int gates, int state_per_unit, int T) {
+    Problem p;
+    p.n_in = RandomInt(rng_, 1, 5);
+    p.n_h = RandomInt(rng_, 1, 5);
+    p.B = RandomInt(rng_, 1, 4);
+    p.T = T;
+    p.gates = gates;
+    p.state_rows = state_per_unit * p.n_h;
+    p.inputs = {RandomMatrix(rng_, p.n_in, T * p.B), RandomMatrix(rng_, p.state_rows, p.B),
+                RandomMatrix(rng_, gates * p.n_h, p.n_in), RandomMatrix(rng_, gates * p.n_h, p.n_h),
+                RandomMatrix(rng_, gates * p.n_h, 1)};
+    return p;
+  }
+
+  // Values and gradients (of a random weighting of the output) of `fused` and `composed`
+  // agree to 1e-10.
+  template <typename F, typename C>
+  void ExpectEquivalent(const Problem& p, F fused, C composed) {
+    Tape<double> t1, t2;
+    Inputs v1, v2;
+    for (const auto& x : p.inputs) {
+      v1.push_back(t1.Variable(x));
+      v2.push_back(t2.Variable(x));
+    }
+    const V y1 = fused(v1);
+    const V y2 = composed(v2);
+    ASSERT_EQ(y1.rows(), y2.rows());
+    ASSERT_EQ(y1.cols(), y2.cols());
+    EXPECT_LT((y1.value() - y2.value()).cwiseAbs().maxCoeff(), kEquivalence);
+    const Eigen::MatrixXd w = RandomMatrix(rng_, y1.rows(), y1.cols());
+    t1.Backward(Sum(Mul(y1, t1.Constant(w))));
+    t2.Backward(Sum(Mul(y2, t2.Constant(w))));
+    EXPECT_LT(t1.num_nodes(), 10u);  // the fused graph is a handful of nodes
+    for (std::size_t i = 0; i < v1.size(); ++i) {
+      const Eigen::MatrixXd g1 = t1.grad(v1[i]), g2 = t2.grad(v2[i]);
+      EXPECT_LT((g1 - g2).cwiseAbs().maxCoeff(), kEquivalence) << "input " << i;
+      EXPECT_GT(g1.cwiseAbs().maxCoeff(), 1e-6) << "input " << i << " got no gradient";
+    }
+  }
+
+  std::mt19937_64 rng_;
+};
+
+TEST_F(RecurrentTest, GruStepEqualsComposition) {
+  const Problem p = Make(3, 1, 1);
+  ExpectEquivalent(
+      p, [](const Inputs& x) { return GruStep(x[0], x[1], x[2], x[3], x[4]); },
+      [](const Inputs& x) { return GruStepComposed(x[0], x[1], x[2], x[3], x[4]); });
+}
+
+TEST_F(RecurrentTest, GruSequenceEqualsComposition) {
+  for (bool reverse : {false, true}) {
+    for (SequenceOutput out : {SequenceOutput::kFinal, SequenceOutput::kAll}) {
+      const Problem p = Make(3, 1, RandomInt(rng_, 2, 7));
+      SequenceOptions o;
+      o.reverse = reverse;
+      o.output = out;
+      ExpectEquivalent(
+          p, [&](const Inputs& x) { return GruSequence(x[0], x[1], x[2], x[3], x[4], p.T, o); },
+          [&](const Inputs& x) {
+            return SequenceComposed(GruStepComposed, x[0], x[1], x[2], x[3], x[4], p.T, o);
+          });
+    }
+  }
+}
+
+TEST_F(RecurrentTest, LstmStepEqualsComposition) {
+  const Problem p = Make(4, 2, 1);
+  ExpectEquivalent(
+      p, [](const Inputs& x) { return LstmStep(x[0], x[1], x[2], x[3], x[4]); },
+      [](const Inputs& x) { return LstmStepComposed(x[0], x[1], x[2], x[3], x[4]); });
+}
+
+TEST_F(RecurrentTest, LstmSequenceEqualsComposition) {
+  for (bool reverse : {false, true}) {
+    for (SequenceOutput out : {SequenceOutput::kFinal, SequenceOutput::kAll}) {
+      const Problem p = Make(4, 2, RandomInt(rng_, 2, 7));
+      SequenceOptions o;
+      o.reverse = reverse;
+      o.output = out;
+      ExpectEquivalent(
+          p, [&](const Inputs& x) { return LstmSequence(x[0], x[1], x[2], x[3], x[4], p.T, o); },
+          [&](const Inputs& x) {
+            return SequenceComposed(LstmStepComposed, x[0], x[1], x[2], x[3], x[4], p.T, o);
+          });
+    }
+  }
+}
+
+TEST_F(RecurrentTest, FusedSequencesPassGradientCheck) {
+  for (int gates : {3, 4}) {
+    const Problem p = Make(gates, gates == 3 ? 1 : 2, 4);
+    SequenceOptions o;
+    o.output = SequenceOutput::kAll;
+    const Eigen::MatrixXd w = RandomMatrix(rng_, p.state_rows, p.T * p.B);
+    const GradientCheckSummary s = CheckGradients(
+        [&](Tape<double>& t, const Inputs& x) {
+          const V y = gates == 3 ? GruSequence(x[0], x[1], x[2], x[3], x[4], p.T, o)
+                                 : LstmSequence(x[0], x[1], x[2], x[3], x[4], p.T, o);
+          return Sum(Mul(y, t.Constant(w)));
+        },
+        p.inputs);
+    EXPECT_TRUE(s.passed) << s.BriefReport();
+  }
+}
+
+TEST_F(RecurrentTest, GruPairEqualsTwoSequences) {
+  const Problem a = Make(3, 1, 6);
+  Problem b = Make(3, 1, 6);
+  const Problem* problems[2] = {&a, &b};
+  // Same batch for both directions.
+  b.inputs[0] = RandomMatrix(rng_, b.n_in, 6 * a.B);
+  b.inputs[1] = RandomMatrix(rng_, b.n_h, a.B);
+  ParallelWorker worker;
+  for (ParallelWorker* w : {static_cast<ParallelWorker*>(nullptr), &worker}) {
+    Tape<double> t1, t2;
+    Inputs v1, v2;
+    for (const Problem* p : problems) {
+      for (const auto& x : p->inputs) {
+        v1.push_back(t1.Variable(x));
+        v2.push_back(t2.Variable(x));
+      }
+    }
+    GruSequenceArgs<double> f{v1[0], v1[1], v1[2], v1[3], v1[4], 6, false};
+    GruSequenceArgs<double> r{v1[5], v1[6], v1[7], v1[8], v1[9], 6, true};
+    const V y1 = GruSequencePair(f, r, w);
+    SequenceOptions rev;
+    rev.reverse = true;
+    const V y2 = ConcatRows(GruSequence(v2[0], v2[1], v2[2], v2[3], v2[4], 6),
+                            GruSequence(v2[5], v2[6], v2[7], v2[8], v2[9], 6, rev));
+    EXPECT_LT((y1.value() - y2.value()).cwiseAbs().maxCoeff(), 1e-14);
+    const Eigen::MatrixXd wt = RandomMatrix(rng_, y1.rows(), y1.cols());
+    t1.Backward(Sum(Mul(y1, t1.Constant(wt))));
+    t2.Backward(Sum(Mul(y2, t2.Constant(wt))));
+    for (std::size_t i = 0; i < v1.size(); ++i) {
+      EXPECT_LT((Eigen::MatrixXd(t1.grad(v1[i])) - t2.grad(v2[i])).cwiseAbs().maxCoeff(), 1e-14)
+          << "input " << i;
+    }
+  }
+}
+
+TEST_F(RecurrentTest, FloatMatchesDouble) {
+  const Problem p = Make(3, 1, 5);
+  Tape<float> tf;
+  Tape<double> td;
+  std::vector<Var<float>> vf;
+  Inputs vd;
+  for (const auto& x : p.inputs) {
+    vf.push_back(tf.Variable(x.cast<float>()));
+    vd.push_back(td.Variable(x));
+  }
+  const Var<float> yf = GruSequence(vf[0], vf[1], vf[2], vf[3], vf[4], p.T);
+  const V yd = GruSequence(vd[0], vd[1], vd[2], vd[3], vd[4], p.T);
+  EXPECT_LT((yf.value().cast<double>() - yd.value()).cwiseAbs().maxCoeff(), 1e-5);
+  tf.Backward(Sum(yf));
+  td.Backward(Sum(yd));
+  EXPECT_LT((Eigen::MatrixXd(tf.grad(vf[3]).cast<double>()) - td.grad(vd[3])).cwiseAbs().maxCoeff(),
+            1e-4);
+}
+
+TEST_F(RecurrentTest, ShapeErrors) {
+  Tape<double> t;
+  const V X = t.Constant(Eigen::MatrixXd::Zero(2, 6));
+  const V x0 = t.Constant(Eigen::MatrixXd::Zero(4, 3));
+  const V W = t.Constant(Eigen::MatrixXd::Zero(12, 2));
+  const V U = t.Constant(Eigen::MatrixXd::Zero(12, 4));
+  const V b = t.Constant(Eigen::MatrixXd::Zero(12, 1));
+  EXPECT_THAT([&] { GruSequence(X, x0, W, U, b, 3); },
+              ::testing::ThrowsMessage<Error>(
+                  "ad: GruSequence: inputs must have steps*batch = 3*3 columns, got 6"));
+  const V W3 = t.Constant(Eigen::MatrixXd::Zero(12, 3));
+  EXPECT_THAT([&] { GruSequence(X, x0, W3, U, b, 2); },
+              ::testing::ThrowsMessage<Error>("ad: GruSequence: W must be 12x2, got 12x3"));
+  const V s5 = t.Constant(Eigen::MatrixXd::Zero(5, 3));
+  EXPECT_THAT([&] { LstmSequence(X, s5, W, U, b, 2); },
+              ::testing::ThrowsMessage<Error>(
+                  "ad: LstmSequence: initial state has 5 rows, not a multiple of 2"));
+  EXPECT_THAT([&] { GruSequence(X, x0, W, U, b, 0); },
+              ::testing::ThrowsMessage<Error>("ad: GruSequence: steps must be >= 1, got 0"));
+}
+
+}  // namespace
+}  // namespace dynid::ad
