@@ -3,14 +3,52 @@
 // subexpressions in linear time, inference mode recording nothing, arena reuse.
 #include "dynid/ad/tape.h"
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
+#include <new>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "dynid/ad/ops.h"
+#include "dynid/ad/recurrent.h"
 #include "dynid/core/error.h"
+
+// ---- counting global allocator (for the whole dynid_ad_tests program) -------------------
+namespace {
+std::atomic<long> g_allocations{0};
+
+void* CountedAlloc(std::size_t size, std::size_t align) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  void* p = nullptr;
+  if (align <= alignof(std::max_align_t)) {
+    p = std::malloc(size == 0 ? 1 : size);
+  } else if (posix_memalign(&p, align, size == 0 ? align : size) != 0) {
+    p = nullptr;
+  }
+  if (p == nullptr) throw std::bad_alloc();
+  return p;
+}
+}  // namespace
+
+void* operator new(std::size_t size) { return CountedAlloc(size, 0); }
+void* operator new[](std::size_t size) { return CountedAlloc(size, 0); }
+void* operator new(std::size_t size, std::align_val_t a) {
+  return CountedAlloc(size, static_cast<std::size_t>(a));
+}
+void* operator new[](std::size_t size, std::align_val_t a) {
+  return CountedAlloc(size, static_cast<std::size_t>(a));
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 namespace dynid::ad {
 namespace {
@@ -137,6 +175,79 @@ TEST(TapeTest, ResetReusesArena) {
   for (int i = 0; i < 5; ++i) step();
   EXPECT_EQ(t.stats().value_arena_bytes, warm.value_arena_bytes);
   EXPECT_EQ(t.stats().grad_arena_bytes, warm.grad_arena_bytes);
+}
+
+// The Baxter BRNN training step in float (batch 32, 14 inputs, 64 GRU units per direction,
+// 6 steps each way, dense 128 -> 7, MSE): after warm-up, forward + backward + reading the
+// parameter gradients + zeroing them allocates nothing, with and without the worker thread.
+class SteadyStateTest : public ::testing::TestWithParam<bool> {};
+
+TEST_P(SteadyStateTest, TrainingStepAllocatesNothing) {
+  const int B = 32, n_in = 14, n_h = 64, T = 6, n_out = 7;
+  auto random = [](int r, int c) { return Eigen::MatrixXf(Eigen::MatrixXf::Random(r, c) * 0.3f); };
+  Parameter<float> Wf(random(3 * n_h, n_in)), Uf(random(3 * n_h, n_h)), bf(random(3 * n_h, 1));
+  Parameter<float> Wb(random(3 * n_h, n_in)), Ub(random(3 * n_h, n_h)), bb(random(3 * n_h, 1));
+  Parameter<float> Wd(random(n_out, 2 * n_h)), bd(random(n_out, 1));
+  const Eigen::MatrixXf Xf = random(n_in, T * B), Xb = random(n_in, T * B);
+  const Eigen::MatrixXf h0 = Eigen::MatrixXf::Zero(n_h, B), y = random(n_out, B);
+  ParallelWorker worker;
+  ParallelWorker* w = GetParam() ? &worker : nullptr;
+  Tape<float> tape;
+  float checksum = 0;
+  auto step = [&] {
+    tape.Reset();
+    const Var<float> zero = tape.ConstantView(h0.data(), n_h, B);
+    GruSequenceArgs<float> fwd{tape.ConstantView(Xf.data(), n_in, T * B),
+                               zero,
+                               tape.Param(Wf),
+                               tape.Param(Uf),
+                               tape.Param(bf),
+                               T,
+                               false};
+    GruSequenceArgs<float> bwd{
+        tape.Constant(Xb), zero, tape.Param(Wb), tape.Param(Ub), tape.Param(bb), T, true};
+    const Var<float> h = GruSequencePair(fwd, bwd, w);
+    const Var<float> pred = Add(MatMul(tape.Param(Wd), Tanh(h)), tape.Param(bd));
+    const Var<float> loss = MseLoss(pred, tape.Constant(y));
+    tape.Backward(loss);
+    checksum += Wf.grad()(0, 0) + Ub.grad()(1, 2) + bd.grad()(0, 0);
+    for (Parameter<float>* p : {&Wf, &Uf, &bf, &Wb, &Ub, &bb, &Wd, &bd}) p->ZeroGrad();
+  };
+  step();
+  step();
+  const long before = g_allocations.load();
+  for (int i = 0; i < 20; ++i) step();
+  const long after = g_allocations.load();
+  EXPECT_EQ(after - before, 0);
+  EXPECT_TRUE(std::isfinite(checksum));
+  EXPECT_NE(checksum, 0.0f);
+  // The allocator is live: a tape recording a bigger graph must allocate.
+  const long probe = g_allocations.load();
+  tape.Reset();
+  tape.Constant(Eigen::MatrixXf::Zero(1000, 1000));
+  EXPECT_GT(g_allocations.load(), probe);
+}
+
+INSTANTIATE_TEST_SUITE_P(WithAndWithoutWorker, SteadyStateTest, ::testing::Bool());
+
+TEST(InferenceTest, AllocatesNothingAndRecordsNothing) {
+  Parameter<double> w(Eigen::MatrixXd::Constant(8, 8, 0.1));
+  const Eigen::MatrixXd x = Eigen::MatrixXd::Ones(8, 4);
+  Tape<double> tape;
+  NoGradGuard no_grad;
+  auto step = [&] {
+    tape.Reset();
+    Var<double> h = tape.ConstantView(x.data(), 8, 4);
+    for (int i = 0; i < 5; ++i) h = Sigmoid(MatMul(tape.Param(w), h));
+    return Mean(h).value()(0, 0);
+  };
+  step();
+  const long before = g_allocations.load();
+  double total = 0;
+  for (int i = 0; i < 10; ++i) total += step();
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(tape.num_nodes(), 0u);
+  EXPECT_GT(total, 0.0);
 }
 
 TEST(ArenaTest, AlignedStableAndReplayable) {
