@@ -12,7 +12,7 @@ function(dynid_set_compile_options target)
     # GCC 12 reports false -Wmaybe-uninitialized inside its own AVX-512 intrinsics
     # (avx512fintrin.h, GCC bug 105593) whenever Eigen vectorises with AVX-512.
     if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-      target_compile_options(${target} PRIVATE -Wno-maybe-uninitialized)
+      target_compile_options(${target} PRIVATE -Wno-maybe-uninitialized -Wno-uninitialized)
     endif()
   endif()
   if(DYNID_SANITIZE)

@@ -6,6 +6,7 @@
 
 #include "dynid/core/error.h"
 #include "dynid/nn/mlp.h"
+#include "dynid/nn/recurrent_models.h"
 
 namespace dynid::nn {
 
@@ -27,6 +28,11 @@ bool ModelConfig::IsValid(std::string* error) const {
 template <typename Scalar>
 std::unique_ptr<Model<Scalar>> CreateModel(const ModelConfig& config) {
   if (config.kind == "mlp" || config.kind == "relu") return std::make_unique<Mlp<Scalar>>(config);
+  if (config.kind == "brnn" || config.kind == "brnn_lstm") {
+    return std::make_unique<Brnn<Scalar>>(config);
+  }
+  if (config.kind == "gru") return std::make_unique<UniGru<Scalar>>(config);
+  if (config.kind == "lstm") return std::make_unique<LstmStack<Scalar>>(config);
   throw Error(fmt::format("model kind '{}' is not available", config.kind));
 }
 

@@ -1,0 +1,144 @@
+// dynid train / eval / predict: the learning commands. Thin: parse, call dynid::train, print.
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+#include "command.h"
+#include "dynid/core/error.h"
+#include "dynid/io/atomic_file.h"
+#include "dynid/io/config.h"
+#include "dynid/train/evaluate.h"
+#include "dynid/train/trainer.h"
+
+namespace dynid::cli {
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void OnStopSignal(int) { g_stop.store(true); }
+
+struct TrainArgs {
+  std::string config;
+  std::vector<std::string> sets;
+  std::string out;
+  bool resume = false;
+  bool quiet = false;
+};
+
+void RunTrain(const TrainArgs& a) {
+  io::Config c = io::Config::FromFile(a.config, a.sets);
+  train::TrainConfig tc = train::TrainConfig::FromConfig(c);
+  train::TrainOptions o;
+  o.out_dir = a.out;
+  o.resume = a.resume;
+  o.progress = !a.quiet;
+  o.stop = &g_stop;
+  std::signal(SIGINT, OnStopSignal);
+  std::signal(SIGTERM, OnStopSignal);
+  train::TrainSummary s = train::Train(tc, o);
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  std::printf("%s\n", s.BriefReport().c_str());
+  if (s.termination == train::TrainTermination::kInterrupted) {
+    throw Error(s.message);
+  }
+  std::printf("wrote %s/model.h5, metrics.json, history.csv\n", a.out.c_str());
+}
+
+struct EvalArgs {
+  std::string model;
+  std::vector<std::string> data;
+  bool json = false;
+  std::string on_bad_row = "error";
+};
+
+void RunEval(const EvalArgs& a) {
+  train::TrainedModel m = train::LoadTrainedModel(a.model);
+  train::EvaluationOptions o;
+  o.on_bad_row = data::StringToOnBadRow(a.on_bad_row);
+  train::Evaluation e = train::Evaluate(m, a.data, o);
+  if (a.json) {
+    std::printf("%s\n", train::EvaluationJson(e).c_str());
+  } else {
+    std::fputs(train::EvaluationTable(e).c_str(), stdout);
+  }
+}
+
+struct PredictArgs {
+  std::string model;
+  std::string data;
+  std::string out;
+  std::string on_bad_row = "error";
+};
+
+void RunPredict(const PredictArgs& a) {
+  train::TrainedModel m = train::LoadTrainedModel(a.model);
+  data::ReadOptions ro;
+  ro.on_bad_row = data::StringToOnBadRow(a.on_bad_row);
+  data::Dataset d = data::ReadDataset({a.data}, ro, nullptr);
+  if (d.trajectories.size() != 1) {
+    throw Error(a.data + ": predict takes one file (" + std::to_string(d.trajectories.size()) +
+                " trajectories found); use eval for folders");
+  }
+  train::EvaluationOptions o;
+  std::vector<train::FilePrediction> p = train::PredictDataset(m, d, o);
+  io::WriteFileAtomic(a.out, train::PredictionCsv(p.front(), m.columns.outputs));
+  std::printf("wrote %zu predictions to %s\n", static_cast<size_t>(p.front().predicted.rows()),
+              a.out.c_str());
+}
+
+void SetupTrainCommands(CLI::App& app) {
+  auto targs = std::make_shared<TrainArgs>();
+  CLI::App* t = app.add_subcommand(
+      "train",
+      "Train a model from a TOML configuration (docs/training.md lists every key).\n"
+      "Writes DIR/model.h5 (the model, docs/model-format.md), DIR/metrics.json (final losses,\n"
+      "validation MAE/RMSE per output in the outputs' units, GRU stability residuals, window\n"
+      "counts, wall time), DIR/history.csv (epoch,train_loss,val_loss,seconds) and\n"
+      "DIR/checkpoint.h5 (every training.checkpoint_every epochs and on Ctrl-C/SIGTERM).\n"
+      "Example: dynid train --config experiments/baxter/nid.toml --out runs/nid");
+  t->add_option("--config", targs->config, "TOML configuration file")->required();
+  t->add_option("--set", targs->sets,
+                "Override a key: --set training.epochs=50 --set data.dir=PATH (repeatable)");
+  t->add_option("--out", targs->out, "Output folder (created if missing)")->required();
+  t->add_flag("--resume", targs->resume,
+              "Continue from DIR/checkpoint.h5; ends with the same weights as an uninterrupted run");
+  t->add_flag("--quiet", targs->quiet, "No progress output");
+  t->callback([targs] { RunTrain(*targs); });
+
+  auto eargs = std::make_shared<EvalArgs>();
+  CLI::App* e = app.add_subcommand(
+      "eval",
+      "Evaluate a trained model on recordings: MAE, RMSE and r² per output in the outputs'\n"
+      "units, their means, the global r² of the Baxter study's code, per file and overall.\n"
+      "With --json one object: {\"outputs\", \"mae\", \"mae_mean\", \"rmse\", \"r2\", \"r2_mean\",\n"
+      "\"r2_global\", \"per_file\": {file: {same fields}}}.");
+  e->add_option("--model", eargs->model, "model.h5 written by dynid train")->required();
+  e->add_option("--data", eargs->data, "Recording files or folders")->required();
+  e->add_flag("--json", eargs->json, "Print one JSON object");
+  e->add_option("--on-bad-row", eargs->on_bad_row, "error (default) or skip malformed rows")
+      ->check(CLI::IsMember({"error", "skip"}));
+  e->callback([eargs] { RunEval(*eargs); });
+
+  auto pargs = std::make_shared<PredictArgs>();
+  CLI::App* p = app.add_subcommand(
+      "predict",
+      "Predict the outputs of one recording and write them beside the measured ones as CSV:\n"
+      "row,<out>_pred,<out>,... (row = 0-based data row of the window's target).");
+  p->add_option("--model", pargs->model, "model.h5 written by dynid train")->required();
+  p->add_option("--data", pargs->data, "One recording file")->required();
+  p->add_option("--out", pargs->out, "Output CSV file")->required();
+  p->add_option("--on-bad-row", pargs->on_bad_row, "error (default) or skip malformed rows")
+      ->check(CLI::IsMember({"error", "skip"}));
+  p->callback([pargs] { RunPredict(*pargs); });
+}
+
+}  // namespace
+
+DYNID_REGISTER_COMMAND(10, SetupTrainCommands);
+
+}  // namespace dynid::cli

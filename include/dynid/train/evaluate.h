@@ -1,0 +1,57 @@
+// Evaluation and prediction with a trained model on any recordings with the model's columns
+// (`dynid eval`, `dynid predict`): every window of every file is predicted, outputs are mapped
+// back to their units (and τ_RBD added back for ESID models), and the metrics are computed per
+// file and over all files.
+#ifndef DYNID_TRAIN_EVALUATE_H_
+#define DYNID_TRAIN_EVALUATE_H_
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "dynid/data/reader.h"
+#include "dynid/stats/metrics.h"
+#include "dynid/train/model_store.h"
+
+namespace dynid::train {
+
+struct EvaluationOptions {
+  data::OnBadRow on_bad_row = data::OnBadRow::kError;
+  int batch = 1024;
+};
+
+struct FilePrediction {
+  std::string name;
+  std::vector<Eigen::Index> rows;  // target row of each window (0-based data row)
+  Eigen::MatrixXd predicted;       // windows × outputs, in the outputs' units
+  Eigen::MatrixXd measured;        // windows × outputs
+};
+
+struct Evaluation {
+  std::vector<std::string> outputs;
+  stats::RegressionMetrics overall;
+  std::vector<std::pair<std::string, stats::RegressionMetrics>> per_file;  // in file order
+  std::int64_t windows = 0;
+};
+
+// Predicts every window of every trajectory of `dataset`.
+std::vector<FilePrediction> PredictDataset(const TrainedModel& model, const data::Dataset& dataset,
+                                           const EvaluationOptions& options);
+
+// Reads `paths` (files or folders) and evaluates the model on them.
+Evaluation Evaluate(const TrainedModel& model, const std::vector<std::string>& paths,
+                    const EvaluationOptions& options);
+
+// The JSON object of `dynid eval --json`: {"outputs", "mae", "mae_mean", "rmse", "r2",
+// "r2_mean", "r2_global", "per_file": {name: {same fields}}, "windows"}.
+std::string EvaluationJson(const Evaluation& e);
+// A readable table of the same numbers.
+std::string EvaluationTable(const Evaluation& e);
+
+// CSV of predictions beside measurements: row, then <out>_pred and <out> for each output.
+std::string PredictionCsv(const FilePrediction& p, const std::vector<std::string>& outputs);
+
+}  // namespace dynid::train
+
+#endif  // DYNID_TRAIN_EVALUATE_H_

@@ -1,0 +1,45 @@
+// Trained models to and from model files (io/model_file.h): networks (nn::Model<float>) and
+// linear models (nn::LinearModel), with their columns, window and normalisation, so that
+// evaluation and prediction rebuild exactly what training produced.
+#ifndef DYNID_TRAIN_MODEL_STORE_H_
+#define DYNID_TRAIN_MODEL_STORE_H_
+
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "dynid/io/model_file.h"
+#include "dynid/nn/linear_model.h"
+#include "dynid/nn/model.h"
+#include "dynid/train/prepared_data.h"
+
+namespace dynid::train {
+
+struct TrainedModel {
+  std::string kind;  // ModelSpec::kind
+  ColumnPlan columns;
+  data::WindowOptions window;
+  io::ColumnScaling input_scaling;
+  io::ColumnScaling output_scaling;
+  nn::ModelConfig network_config;               // networks
+  std::unique_ptr<nn::Model<float>> network;    // networks
+  std::optional<nn::LinearModel> linear;        // ols / poly
+  nlohmann::json provenance;
+
+  bool is_linear() const { return linear.has_value(); }
+  nn::InputLayout layout() const {
+    return network ? network->layout() : nn::InputLayout::kFlat;
+  }
+  // Normalised predictions (n_out × B) for inputs in layout().
+  Eigen::MatrixXf PredictNormalized(const Eigen::MatrixXf& x, int batch) const;
+};
+
+io::ModelFile ToModelFile(const TrainedModel& model);
+// Rebuilds a model from a file; weight shapes are checked against the architecture.
+TrainedModel FromModelFile(const io::ModelFile& file);
+TrainedModel LoadTrainedModel(const std::filesystem::path& path);
+
+}  // namespace dynid::train
+
+#endif  // DYNID_TRAIN_MODEL_STORE_H_

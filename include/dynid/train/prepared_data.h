@@ -1,0 +1,88 @@
+// A training or evaluation dataset in the form the trainer consumes: recordings read and
+// checked (data module), columns resolved for the configuration (NID / SID / ESID), windows
+// cut, and every trajectory normalised once into contiguous float (or double) matrices so a
+// batch is gathered with memcpy-sized copies.
+#ifndef DYNID_TRAIN_PREPARED_DATA_H_
+#define DYNID_TRAIN_PREPARED_DATA_H_
+
+#include <string>
+#include <vector>
+
+#include "dynid/data/normalizer.h"
+#include "dynid/data/reader.h"
+#include "dynid/data/trajectory.h"
+#include "dynid/data/windows.h"
+#include "dynid/io/model_file.h"
+#include "dynid/nn/model.h"
+#include "dynid/train/train_config.h"
+
+namespace dynid::train {
+
+// Which columns feed a model and what it learns.
+struct ColumnPlan {
+  std::vector<std::string> inputs;   // model inputs (q, q̇, and τ_RBD for sid/esid)
+  std::vector<std::string> outputs;  // measured targets τ
+  std::vector<std::string> rbd;      // τ_RBD, one per output (esid: added back to predictions)
+  std::string configuration = "nid";
+};
+
+// Data files of `spec`: the files of spec.dir matching spec.files (sorted). Throws
+// dynid::Error naming the folder when it is missing or nothing matches.
+std::vector<std::string> ResolveDataFiles(const DataSpec& spec);
+
+// Reads files with the reader options of `spec` (bad-row policy, dt).
+data::Dataset ReadRecordings(const std::vector<std::string>& files, const DataSpec& spec,
+                             data::ReadSummary* summary);
+
+// Resolves the column selectors of `spec` against the dataset's columns for `configuration`.
+ColumnPlan PlanColumns(const data::Dataset& dataset, const DataSpec& spec,
+                       const std::string& configuration);
+
+// One trajectory, normalised: X is n_in × rows, Y is n_out × rows (targets: τ, or τ − τ_RBD
+// for esid), R is n_out × rows of τ_RBD (esid only, unnormalised, double).
+template <typename Scalar>
+struct PreparedTrajectory {
+  std::string name;
+  Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> X;
+  Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> Y;
+  Eigen::MatrixXd R;
+  Eigen::MatrixXd Y_raw;  // measured τ, unnormalised (evaluation)
+};
+
+template <typename Scalar>
+struct PreparedData {
+  ColumnPlan columns;
+  data::WindowOptions window;
+  io::ColumnScaling input_scaling;
+  io::ColumnScaling output_scaling;
+  std::vector<PreparedTrajectory<Scalar>> trajectories;
+
+  int num_inputs() const { return static_cast<int>(columns.inputs.size()); }
+  int num_outputs() const { return static_cast<int>(columns.outputs.size()); }
+};
+
+// Normalisation statistics of the given columns over the rows that `windows` use (inputs) or
+// target (outputs): fitted on the training part only.
+io::ColumnScaling FitScaling(const std::string& kind, const data::Dataset& dataset,
+                             const std::vector<std::string>& columns,
+                             const std::vector<data::RowRef>& rows);
+
+// Applies the plan and the scalings to every trajectory. Throws dynid::Error naming the
+// trajectory and column when one is missing.
+template <typename Scalar>
+PreparedData<Scalar> Prepare(const data::Dataset& dataset, const ColumnPlan& plan,
+                             const data::WindowOptions& window,
+                             const io::ColumnScaling& input_scaling,
+                             const io::ColumnScaling& output_scaling);
+
+// Gathers windows into the model's input layout (nn/model.h) and their targets
+// (n_out × B). x and y are resized only when the batch size changes.
+template <typename Scalar>
+void GatherWindows(const PreparedData<Scalar>& data, const std::vector<data::WindowIndex>& windows,
+                   size_t first, size_t count, nn::InputLayout layout,
+                   Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* x,
+                   Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* y);
+
+}  // namespace dynid::train
+
+#endif  // DYNID_TRAIN_PREPARED_DATA_H_

@@ -1,0 +1,145 @@
+#include "dynid/train/model_store.h"
+
+#include <fmt/format.h>
+
+#include "dynid/ad/tape.h"
+#include "dynid/core/error.h"
+
+namespace dynid::train {
+namespace {
+
+nlohmann::json ArchitectureJson(const TrainedModel& m) {
+  nlohmann::json a;
+  a["kind"] = m.kind;
+  a["configuration"] = m.columns.configuration;
+  a["rbd_columns"] = m.columns.rbd;
+  a["past"] = m.window.past;
+  a["future"] = m.window.future;
+  a["stride"] = m.window.stride;
+  a["target_offset"] = m.window.target_offset;
+  if (m.network) {
+    const nn::ModelConfig& c = m.network_config;
+    a["units"] = c.units;
+    a["hidden"] = c.hidden;
+    a["activation"] = nn::ActivationToString(c.activation);
+    a["leaky_slope"] = c.leaky_slope;
+    a["dropout"] = c.dropout;
+  } else {
+    a["polynomial"] = m.linear->polynomial();
+  }
+  return a;
+}
+
+template <typename T>
+T Get(const nlohmann::json& j, const char* key, const std::string& where) {
+  if (!j.contains(key)) throw Error(fmt::format("{}: architecture has no '{}'", where, key));
+  try {
+    return j.at(key).get<T>();
+  } catch (const nlohmann::json::exception&) {
+    throw Error(fmt::format("{}: architecture '{}' has the wrong type", where, key));
+  }
+}
+
+}  // namespace
+
+Eigen::MatrixXf TrainedModel::PredictNormalized(const Eigen::MatrixXf& x, int batch) const {
+  if (network) {
+    thread_local ad::Tape<float> tape;
+    tape.Reset();
+    ad::NoGradGuard no_grad;
+    return network->Forward(tape, tape.ConstantView(x.data(), static_cast<int>(x.rows()),
+                                                    static_cast<int>(x.cols())),
+                            batch, {})
+        .value();
+  }
+  return linear->Predict(x.transpose().cast<double>()).transpose().cast<float>();
+}
+
+io::ModelFile ToModelFile(const TrainedModel& m) {
+  io::ModelFile f;
+  f.kind = m.kind;
+  f.architecture = ArchitectureJson(m);
+  f.input_columns = m.columns.inputs;
+  f.output_columns = m.columns.outputs;
+  f.input_scaling = m.input_scaling;
+  f.output_scaling = m.output_scaling;
+  f.provenance = m.provenance;
+  if (m.network) {
+    f.precision = io::H5Precision::kFloat32;
+    const auto& p = m.network->parameters();
+    for (int i = 0; i < p.size(); ++i) f.weights[p.name(i)] = p.at(i).value().cast<double>();
+  } else {
+    f.precision = io::H5Precision::kFloat64;
+    f.weights["linear/W"] = m.linear->W();
+    f.weights["linear/b"] = m.linear->b();
+  }
+  return f;
+}
+
+TrainedModel FromModelFile(const io::ModelFile& f) {
+  const std::string where = f.path.empty() ? std::string("model") : f.path.string();
+  const nlohmann::json& a = f.architecture;
+  TrainedModel m;
+  m.kind = f.kind;
+  m.columns.inputs = f.input_columns;
+  m.columns.outputs = f.output_columns;
+  m.columns.configuration = Get<std::string>(a, "configuration", where);
+  m.columns.rbd = Get<std::vector<std::string>>(a, "rbd_columns", where);
+  m.window.past = Get<int>(a, "past", where);
+  m.window.future = Get<int>(a, "future", where);
+  m.window.stride = Get<int>(a, "stride", where);
+  m.window.target_offset = Get<int>(a, "target_offset", where);
+  std::string error;
+  if (!m.window.IsValid(&error)) throw Error(fmt::format("{}: {}", where, error));
+  m.input_scaling = f.input_scaling;
+  m.output_scaling = f.output_scaling;
+  m.provenance = f.provenance;
+  const int n_in = static_cast<int>(f.input_columns.size());
+  const int n_out = static_cast<int>(f.output_columns.size());
+  const int steps = m.window.length();
+  if (f.kind == "ols" || f.kind == "poly") {
+    const bool poly = Get<bool>(a, "polynomial", where);
+    const int features = poly ? nn::NumPolynomialFeatures(n_in * steps) : n_in * steps;
+    nn::LinearModel lm;
+    lm.Set(n_in * steps, poly, f.Weight("linear/W", n_out, features),
+           f.Weight("linear/b", n_out, 1).col(0));
+    m.linear = std::move(lm);
+    return m;
+  }
+  nn::ModelConfig& c = m.network_config;
+  c.kind = f.kind;
+  c.num_inputs = n_in;
+  c.num_outputs = n_out;
+  c.past = m.window.past;
+  c.future = m.window.future;
+  c.units = Get<std::vector<int>>(a, "units", where);
+  c.hidden = Get<std::vector<int>>(a, "hidden", where);
+  c.activation = nn::ActivationFromString(Get<std::string>(a, "activation", where));
+  c.leaky_slope = Get<double>(a, "leaky_slope", where);
+  c.dropout = Get<double>(a, "dropout", where);
+  if (m.window.target_offset != 0 && c.future != 0) {
+    throw Error(fmt::format("{}: a window with a target offset has no future samples", where));
+  }
+  try {
+    m.network = nn::CreateModel<float>(c);
+  } catch (const Error& e) {
+    throw Error(fmt::format("{}: {}", where, e.what()));
+  }
+  auto& p = m.network->parameters();
+  for (int i = 0; i < p.size(); ++i) {
+    const Eigen::MatrixXd& w = f.Weight(p.name(i), p.at(i).rows(), p.at(i).cols());
+    if (!w.allFinite()) throw Error(fmt::format("{}: /weights/{}: not finite", where, p.name(i)));
+    p.at(i).mutable_value() = w.cast<float>();
+  }
+  if (f.weights.size() != static_cast<size_t>(p.size())) {
+    throw Error(fmt::format("{}: {} weight datasets for a {} model with {} parameters", where,
+                            f.weights.size(), f.kind, p.size()));
+  }
+  return m;
+}
+
+TrainedModel LoadTrainedModel(const std::filesystem::path& path) {
+  return FromModelFile(io::ReadModelFile(path));
+}
+
+}  // namespace dynid::train

@@ -1,0 +1,183 @@
+#include "dynid/train/prepared_data.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cstring>
+#include <filesystem>
+
+#include "dynid/core/error.h"
+#include "dynid/data/columns.h"
+
+namespace dynid::train {
+
+std::vector<std::string> ResolveDataFiles(const DataSpec& spec) {
+  std::error_code ec;
+  if (!std::filesystem::is_directory(spec.dir, ec)) {
+    if (std::filesystem::is_regular_file(spec.dir, ec)) return {spec.dir.string()};
+    throw Error(fmt::format("data.dir '{}': no such folder", spec.dir.string()));
+  }
+  std::vector<std::string> files;
+  for (const std::string& f : data::ListDataFiles(spec.dir.string())) {
+    const std::string name = std::filesystem::path(f).filename().string();
+    for (const std::string& glob : spec.files) {
+      if (data::GlobMatch(glob, name)) {
+        files.push_back(f);
+        break;
+      }
+    }
+  }
+  if (files.empty()) {
+    throw Error(fmt::format("data.dir '{}': no file matches data.files", spec.dir.string()));
+  }
+  return files;
+}
+
+data::Dataset ReadRecordings(const std::vector<std::string>& files, const DataSpec& spec,
+                             data::ReadSummary* summary) {
+  data::ReadOptions o;
+  o.on_bad_row = spec.on_bad_row == "skip" ? data::OnBadRow::kSkip : data::OnBadRow::kError;
+  o.dt = spec.dt;
+  return data::ReadDataset(files, o, summary);
+}
+
+namespace {
+
+std::vector<std::string> Names(const data::Trajectory& t, const std::vector<std::string>& sel) {
+  std::vector<std::string> out;
+  for (Eigen::Index i : data::SelectColumns(t.columns, sel, t.source)) {
+    out.push_back(t.columns[static_cast<size_t>(i)]);
+  }
+  return out;
+}
+
+}  // namespace
+
+ColumnPlan PlanColumns(const data::Dataset& dataset, const DataSpec& spec,
+                       const std::string& configuration) {
+  if (dataset.trajectories.empty()) throw Error("no trajectories to train on");
+  const data::Trajectory& first = dataset.trajectories.front();
+  ColumnPlan plan;
+  plan.configuration = configuration;
+  plan.inputs = Names(first, spec.inputs);
+  plan.outputs = Names(first, spec.outputs);
+  if (configuration != "nid") {
+    plan.rbd = Names(first, spec.rbd);
+    if (plan.rbd.size() != plan.outputs.size()) {
+      throw Error(fmt::format("{}: data.rbd selects {} columns for {} outputs", first.source,
+                              plan.rbd.size(), plan.outputs.size()));
+    }
+    plan.inputs.insert(plan.inputs.end(), plan.rbd.begin(), plan.rbd.end());
+  }
+  for (const std::string& o : plan.outputs) {
+    if (std::find(plan.inputs.begin(), plan.inputs.end(), o) != plan.inputs.end()) {
+      throw Error(fmt::format("column '{}' is both an input and an output", o));
+    }
+  }
+  return plan;
+}
+
+io::ColumnScaling FitScaling(const std::string& kind, const data::Dataset& dataset,
+                             const std::vector<std::string>& columns,
+                             const std::vector<data::RowRef>& rows) {
+  io::ColumnScaling s;
+  s.kind = kind;
+  if (kind == "none") return s;
+  std::vector<Eigen::Index> idx;
+  for (const std::string& c : columns) idx.push_back(dataset.trajectories.front().ColumnIndex(c));
+  data::Normalizer n =
+      data::Normalizer::Fit(data::StringToNormalizerKind(kind), dataset, idx, rows);
+  s.offset = Eigen::Map<const Eigen::VectorXd>(n.offset().data(), n.size());
+  s.scale = Eigen::Map<const Eigen::VectorXd>(n.scale().data(), n.size());
+  return s;
+}
+
+template <typename Scalar>
+PreparedData<Scalar> Prepare(const data::Dataset& dataset, const ColumnPlan& plan,
+                             const data::WindowOptions& window,
+                             const io::ColumnScaling& input_scaling,
+                             const io::ColumnScaling& output_scaling) {
+  PreparedData<Scalar> p;
+  p.columns = plan;
+  p.window = window;
+  p.input_scaling = input_scaling;
+  p.output_scaling = output_scaling;
+  const bool esid = plan.configuration == "esid";
+  auto scale = [](const io::ColumnScaling& s, Eigen::Index j, double v) {
+    return s.kind == "none" ? v : (v - s.offset(j)) / s.scale(j);
+  };
+  for (const data::Trajectory& t : dataset.trajectories) {
+    PreparedTrajectory<Scalar> pt;
+    pt.name = t.name;
+    const Eigen::Index rows = t.rows();
+    pt.X.resize(p.num_inputs(), rows);
+    for (int j = 0; j < p.num_inputs(); ++j) {
+      const Eigen::Index c = t.ColumnIndex(plan.inputs[static_cast<size_t>(j)]);
+      for (Eigen::Index r = 0; r < rows; ++r) {
+        pt.X(j, r) = static_cast<Scalar>(scale(input_scaling, j, t.values(r, c)));
+      }
+    }
+    pt.Y.resize(p.num_outputs(), rows);
+    pt.Y_raw.resize(p.num_outputs(), rows);
+    if (esid) pt.R.resize(p.num_outputs(), rows);
+    for (int j = 0; j < p.num_outputs(); ++j) {
+      const Eigen::Index c = t.ColumnIndex(plan.outputs[static_cast<size_t>(j)]);
+      const Eigen::Index cr = esid ? t.ColumnIndex(plan.rbd[static_cast<size_t>(j)]) : -1;
+      for (Eigen::Index r = 0; r < rows; ++r) {
+        const double tau = t.values(r, c);
+        const double target = esid ? tau - t.values(r, cr) : tau;
+        pt.Y_raw(j, r) = tau;
+        if (esid) pt.R(j, r) = t.values(r, cr);
+        pt.Y(j, r) = static_cast<Scalar>(scale(output_scaling, j, target));
+      }
+    }
+    p.trajectories.push_back(std::move(pt));
+  }
+  return p;
+}
+
+template <typename Scalar>
+void GatherWindows(const PreparedData<Scalar>& data, const std::vector<data::WindowIndex>& windows,
+                   size_t first, size_t count, nn::InputLayout layout,
+                   Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* x,
+                   Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* y) {
+  const int n_in = data.num_inputs();
+  const int steps = data.window.length();
+  const auto B = static_cast<Eigen::Index>(count);
+  if (layout == nn::InputLayout::kSequence) {
+    if (x->rows() != n_in || x->cols() != steps * B) x->resize(n_in, steps * B);
+  } else if (x->rows() != n_in * steps || x->cols() != B) {
+    x->resize(n_in * steps, B);
+  }
+  if (y != nullptr && (y->rows() != data.num_outputs() || y->cols() != B)) {
+    y->resize(data.num_outputs(), B);
+  }
+  for (Eigen::Index b = 0; b < B; ++b) {
+    const data::WindowIndex& w = windows[first + static_cast<size_t>(b)];
+    const PreparedTrajectory<Scalar>& t = data.trajectories[static_cast<size_t>(w.trajectory)];
+    const Scalar* src = t.X.data() + w.start * n_in;  // steps consecutive columns
+    if (layout == nn::InputLayout::kSequence) {
+      for (int s = 0; s < steps; ++s) {
+        std::memcpy(x->data() + (s * B + b) * n_in, src + s * n_in, sizeof(Scalar) * n_in);
+      }
+    } else {
+      std::memcpy(x->data() + b * n_in * steps, src, sizeof(Scalar) * n_in * steps);
+    }
+    if (y != nullptr) y->col(b) = t.Y.col(w.target);
+  }
+}
+
+template PreparedData<float> Prepare<float>(const data::Dataset&, const ColumnPlan&,
+                                            const data::WindowOptions&, const io::ColumnScaling&,
+                                            const io::ColumnScaling&);
+template PreparedData<double> Prepare<double>(const data::Dataset&, const ColumnPlan&,
+                                              const data::WindowOptions&,
+                                              const io::ColumnScaling&, const io::ColumnScaling&);
+template void GatherWindows<float>(const PreparedData<float>&,
+                                   const std::vector<data::WindowIndex>&, size_t, size_t,
+                                   nn::InputLayout, Eigen::MatrixXf*, Eigen::MatrixXf*);
+template void GatherWindows<double>(const PreparedData<double>&,
+                                    const std::vector<data::WindowIndex>&, size_t, size_t,
+                                    nn::InputLayout, Eigen::MatrixXd*, Eigen::MatrixXd*);
+
+}  // namespace dynid::train

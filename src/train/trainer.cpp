@@ -1,0 +1,605 @@
+#include "dynid/train/trainer.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "dynid/ad/ops.h"
+#include "dynid/core/build_info.h"
+#include "dynid/core/error.h"
+#include "dynid/data/splits.h"
+#include "dynid/io/atomic_file.h"
+#include "dynid/io/h5_file.h"
+#include "dynid/optim/adam.h"
+#include "dynid/stats/metrics.h"
+#include "dynid/train/model_store.h"
+#include "dynid/train/prepared_data.h"
+
+namespace dynid::train {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using MatrixXf = Eigen::MatrixXf;
+
+double Seconds(Clock::time_point since) {
+  return std::chrono::duration<double>(Clock::now() - since).count();
+}
+
+// SplitMix64 finaliser: decorrelated seeds for (seed, epoch, batch) without shared state.
+std::uint64_t Mix(std::uint64_t a, std::uint64_t b, std::uint64_t c = 0) {
+  std::uint64_t z = a + 0x9E3779B97F4A7C15ull * (b + 1) + 0xBF58476D1CE4E5B9ull * (c + 1);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+std::string FormatDuration(double s) {
+  if (!std::isfinite(s) || s < 0) return "?";
+  const auto t = static_cast<long>(s + 0.5);
+  if (t >= 3600) return fmt::format("{}h{:02}m", t / 3600, (t / 60) % 60);
+  if (t >= 60) return fmt::format("{}m{:02}s", t / 60, t % 60);
+  return fmt::format("{}s", t);
+}
+
+// ---- checkpoint -----------------------------------------------------------------------------
+
+struct Checkpoint {
+  int epoch = 0;             // epoch in progress (0-based)
+  std::int64_t batch = 0;    // next batch of that epoch
+  double epoch_loss_sum = 0.0;
+  std::int64_t epoch_windows = 0;
+  int best_epoch = 0;
+  double best_val = std::numeric_limits<double>::infinity();
+  int bad_epochs = 0;
+  Eigen::VectorXf weights, best_weights;
+  optim::AdamState<float> adam;
+  std::vector<EpochRecord> history;
+  std::string config_toml;
+};
+
+std::filesystem::path CheckpointPath(const TrainOptions& o) { return o.out_dir / "checkpoint.h5"; }
+
+void WriteCheckpoint(const std::filesystem::path& path, const Checkpoint& c) {
+  io::WriteAtomically(path, [&](const std::filesystem::path& tmp) {
+    io::H5Writer w(tmp);
+    w.SetAttribute("/", "format", std::string("dynid-checkpoint"));
+    w.SetAttribute("/", "epoch", std::int64_t{c.epoch});
+    w.SetAttribute("/", "batch", c.batch);
+    w.SetAttribute("/", "epoch_loss_sum", c.epoch_loss_sum);
+    w.SetAttribute("/", "epoch_windows", c.epoch_windows);
+    w.SetAttribute("/", "best_epoch", std::int64_t{c.best_epoch});
+    w.SetAttribute("/", "best_val", c.best_val);
+    w.SetAttribute("/", "bad_epochs", std::int64_t{c.bad_epochs});
+    w.SetAttribute("/", "adam_step", c.adam.step);
+    w.SetAttribute("/", "config", c.config_toml);
+    // float32 storage of float values is exact, so a resumed run continues bit for bit.
+    w.WriteVector("/weights", c.weights.cast<double>(), io::H5Precision::kFloat32);
+    w.WriteVector("/best_weights", c.best_weights.cast<double>(), io::H5Precision::kFloat32);
+    w.WriteVector("/adam_m",
+                  Eigen::Map<const Eigen::VectorXf>(c.adam.first_moment.data(),
+                                                    static_cast<Eigen::Index>(c.adam.first_moment.size()))
+                      .cast<double>(),
+                  io::H5Precision::kFloat32);
+    w.WriteVector("/adam_v",
+                  Eigen::Map<const Eigen::VectorXf>(c.adam.second_moment.data(),
+                                                    static_cast<Eigen::Index>(c.adam.second_moment.size()))
+                      .cast<double>(),
+                  io::H5Precision::kFloat32);
+    Eigen::MatrixXd h(static_cast<Eigen::Index>(c.history.size()), 4);
+    for (size_t i = 0; i < c.history.size(); ++i) {
+      h.row(static_cast<Eigen::Index>(i)) << c.history[i].epoch, c.history[i].train_loss,
+          c.history[i].val_loss, c.history[i].seconds;
+    }
+    w.WriteMatrix("/history", h);
+    w.Close();
+  });
+}
+
+Checkpoint ReadCheckpoint(const std::filesystem::path& path, Eigen::Index num_weights) {
+  io::H5Reader r(path);
+  if (!r.HasAttribute("/", "format") || r.StringAttribute("/", "format") != "dynid-checkpoint") {
+    throw Error(fmt::format("{}: not a dynid checkpoint", path.string()));
+  }
+  Checkpoint c;
+  c.epoch = static_cast<int>(r.IntAttribute("/", "epoch"));
+  c.batch = r.IntAttribute("/", "batch");
+  c.epoch_loss_sum = r.DoubleAttribute("/", "epoch_loss_sum");
+  c.epoch_windows = r.IntAttribute("/", "epoch_windows");
+  c.best_epoch = static_cast<int>(r.IntAttribute("/", "best_epoch"));
+  c.best_val = r.DoubleAttribute("/", "best_val");
+  c.bad_epochs = static_cast<int>(r.IntAttribute("/", "bad_epochs"));
+  c.adam.step = r.IntAttribute("/", "adam_step");
+  c.config_toml = r.StringAttribute("/", "config");
+  c.weights = r.ReadVector("/weights", num_weights).cast<float>();
+  c.best_weights = r.ReadVector("/best_weights", num_weights).cast<float>();
+  Eigen::VectorXf m = r.ReadVector("/adam_m", num_weights).cast<float>();
+  Eigen::VectorXf v = r.ReadVector("/adam_v", num_weights).cast<float>();
+  c.adam.first_moment.assign(m.data(), m.data() + m.size());
+  c.adam.second_moment.assign(v.data(), v.data() + v.size());
+  Eigen::MatrixXd h = r.ReadMatrix("/history", -1, 4);
+  for (Eigen::Index i = 0; i < h.rows(); ++i) {
+    c.history.push_back({static_cast<int>(h(i, 0)), h(i, 1), h(i, 2), h(i, 3)});
+  }
+  return c;
+}
+
+// ---- outputs --------------------------------------------------------------------------------
+
+std::string HistoryCsv(const std::vector<EpochRecord>& history) {
+  std::string out = "epoch,train_loss,val_loss,seconds\n";
+  for (const EpochRecord& e : history) {
+    out += fmt::format("{},{:.9g},{:.9g},{:.6f}\n", e.epoch, e.train_loss, e.val_loss, e.seconds);
+  }
+  return out;
+}
+
+nlohmann::json Finite(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+
+nlohmann::json MetricsJson(const TrainSummary& s) {
+  nlohmann::json j;
+  j["termination"] = TrainTerminationToString(s.termination);
+  j["epochs"] = s.epochs_run;
+  j["best_epoch"] = s.best_epoch;
+  j["train_loss"] = Finite(s.final_train_loss);
+  j["val_loss"] = Finite(s.final_val_loss);
+  j["best_val_loss"] = Finite(s.best_val_loss);
+  j["train_windows"] = s.train_windows;
+  j["val_windows"] = s.val_windows;
+  j["outputs"] = s.outputs;
+  nlohmann::json mae = nlohmann::json::array(), rmse = nlohmann::json::array();
+  for (double v : s.val_mae) mae.push_back(Finite(v));
+  for (double v : s.val_rmse) rmse.push_back(Finite(v));
+  j["val_mae"] = mae;
+  j["val_rmse"] = rmse;
+  j["val_mae_mean"] = Finite(s.val_mae_mean);
+  j["val_r2_global"] = Finite(s.val_r2_global);
+  nlohmann::json nu = nlohmann::json::array();
+  for (const auto& g : s.stability) {
+    nu.push_back({{"layer", g.layer}, {"nu_iss", g.nu_iss}, {"nu_diss", g.nu_diss}});
+  }
+  j["stability"] = nu;
+  j["wall_seconds"] = s.seconds;
+  return j;
+}
+
+// ---- progress -------------------------------------------------------------------------------
+
+class Progress {
+ public:
+  Progress(bool enabled, int epochs) : tty_(enabled && ::isatty(2) == 1), enabled_(enabled),
+                                       epochs_(epochs) {}
+  void Batch(int epoch, std::int64_t batch, std::int64_t batches, double loss, double elapsed,
+             double epoch_seconds_estimate) {
+    if (!tty_ || (batch % 16 != 0 && batch + 1 != batches)) return;
+    const double frac = static_cast<double>(batch + 1) / static_cast<double>(batches);
+    const int width = 30;
+    const int filled = static_cast<int>(frac * width);
+    const double eta = epoch_seconds_estimate * ((epochs_ - epoch - 1) + (1.0 - frac));
+    std::fprintf(stderr, "\repoch %d/%d [%s%s] loss %.5f elapsed %s ETA %s   ", epoch + 1,
+                 epochs_, std::string(static_cast<size_t>(filled), '#').c_str(),
+                 std::string(static_cast<size_t>(width - filled), '.').c_str(), loss,
+                 FormatDuration(elapsed).c_str(), FormatDuration(eta).c_str());
+    std::fflush(stderr);
+  }
+  void Epoch(const EpochRecord& e, bool best) {
+    if (!enabled_) return;
+    if (tty_) std::fputs("\r\033[K", stderr);
+    spdlog::info("epoch {}/{}: train {:.6f} val {:.6f}{} ({:.2f} s)", e.epoch, epochs_,
+                 e.train_loss, e.val_loss, best ? " *" : "", e.seconds);
+  }
+
+ private:
+  bool tty_;
+  bool enabled_;
+  int epochs_;
+};
+
+// Mean validation MSE (normalised units) in batches of 1024 windows, no gradients.
+double ValidationLoss(const TrainedModel& model, const PreparedData<float>& data,
+                      const std::vector<data::WindowIndex>& windows, MatrixXf* x, MatrixXf* y) {
+  if (windows.empty()) return std::numeric_limits<double>::quiet_NaN();
+  double sum = 0.0;
+  const size_t chunk = 1024;
+  for (size_t first = 0; first < windows.size(); first += chunk) {
+    const size_t n = std::min(chunk, windows.size() - first);
+    GatherWindows(data, windows, first, n, model.layout(), x, y);
+    const MatrixXf p = model.PredictNormalized(*x, static_cast<int>(n));
+    sum += (p - *y).cast<double>().squaredNorm();
+  }
+  return sum / static_cast<double>(windows.size() * static_cast<size_t>(data.num_outputs()));
+}
+
+// Validation metrics in the outputs' own units (denormalised; τ_RBD added back for esid).
+void PhysicalMetrics(const TrainedModel& model, const PreparedData<float>& data,
+                     const std::vector<data::WindowIndex>& windows, TrainSummary* s) {
+  s->val_mae.assign(static_cast<size_t>(data.num_outputs()),
+                    std::numeric_limits<double>::quiet_NaN());
+  s->val_rmse = s->val_mae;
+  s->val_mae_mean = s->val_r2_global = std::numeric_limits<double>::quiet_NaN();
+  if (windows.empty()) return;
+  stats::MetricsAccumulator acc;
+  MatrixXf x, y;
+  const size_t chunk = 1024;
+  const io::ColumnScaling& os = model.output_scaling;
+  for (size_t first = 0; first < windows.size(); first += chunk) {
+    const size_t n = std::min(chunk, windows.size() - first);
+    GatherWindows(data, windows, first, n, model.layout(), &x, &y);
+    Eigen::MatrixXd p = model.PredictNormalized(x, static_cast<int>(n)).cast<double>();
+    Eigen::MatrixXd truth(p.rows(), p.cols());
+    for (Eigen::Index b = 0; b < p.cols(); ++b) {
+      const data::WindowIndex& w = windows[first + static_cast<size_t>(b)];
+      const auto& t = data.trajectories[static_cast<size_t>(w.trajectory)];
+      for (Eigen::Index j = 0; j < p.rows(); ++j) {
+        if (os.kind != "none") p(j, b) = os.offset(j) + os.scale(j) * p(j, b);
+        if (t.R.size() > 0) p(j, b) += t.R(j, w.target);
+        truth(j, b) = t.Y_raw(j, w.target);
+      }
+    }
+    acc.Add(truth.transpose(), p.transpose());
+  }
+  stats::RegressionMetrics m = acc.Result();
+  s->val_mae = m.mae;
+  s->val_rmse = m.rmse;
+  s->val_mae_mean = m.mae_mean;
+  s->val_r2_global = m.r2_global;
+}
+
+}  // namespace
+
+const char* TrainTerminationToString(TrainTermination t) {
+  switch (t) {
+    case TrainTermination::kCompleted:
+      return "completed";
+    case TrainTermination::kEarlyStopped:
+      return "early_stopped";
+    case TrainTermination::kInterrupted:
+      return "interrupted";
+    case TrainTermination::kNonFinite:
+      return "non_finite_loss";
+    case TrainTermination::kConverged:
+      return "converged";
+  }
+  return "unknown";
+}
+
+bool TrainOptions::IsValid(std::string* error) const {
+  if (out_dir.empty()) {
+    if (error != nullptr) *error = "no output folder given (--out DIR)";
+    return false;
+  }
+  return true;
+}
+
+std::string TrainSummary::BriefReport() const {
+  return fmt::format(
+      "{}: {} epochs (best {}), train loss {:.6g}, val loss {:.6g}, val MAE mean {:.4g}, "
+      "{} train / {} val windows, {:.1f} s{}{}",
+      TrainTerminationToString(termination), epochs_run, best_epoch, final_train_loss,
+      final_val_loss, val_mae_mean, train_windows, val_windows, seconds,
+      message.empty() ? "" : ": ", message);
+}
+
+TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
+  const auto start = Clock::now();
+  std::string error;
+  if (!config.IsValid(&error)) throw Error(error);
+  if (!options.IsValid(&error)) throw Error(error);
+  const ModelSpec& ms = config.model;
+  const bool linear = ms.kind == "ols" || ms.kind == "poly";
+  if (config.optimizer.kind == "lm" && !linear) {
+    throw Error("optimizer.kind = \"lm\" is not available for training yet; use adam");
+  }
+
+  // ---- data ---------------------------------------------------------------------------------
+  const std::vector<std::string> files = ResolveDataFiles(config.data);
+  data::ReadSummary read_summary;
+  data::Dataset dataset = ReadRecordings(files, config.data, &read_summary);
+  if (read_summary.dropped_rows > 0) {
+    spdlog::warn("skipped {} malformed rows (data.on_bad_row = \"skip\"):\n{}",
+                 read_summary.dropped_rows, read_summary.Report());
+  }
+  ColumnPlan plan = PlanColumns(dataset, config.data, ms.configuration);
+  data::WindowOptions window;
+  window.past = static_cast<int>(config.data.past);
+  window.future = static_cast<int>(config.data.future);
+  window.stride = static_cast<int>(config.data.stride);
+  window.target_offset = static_cast<int>(config.data.offset);
+  if (!window.IsValid(&error)) throw Error("data: " + error);
+  const Eigen::Index needed = window.length() + std::max(0, window.target_offset - window.future);
+  for (const data::Trajectory& t : dataset.trajectories) {
+    if (t.rows() < needed) {
+      throw Error(fmt::format("{}: {} rows, shorter than one window ({} samples)", t.source,
+                              t.rows(), needed));
+    }
+  }
+  const std::vector<data::WindowIndex> windows = data::MakeWindows(dataset, window);
+
+  // ---- split --------------------------------------------------------------------------------
+  std::vector<data::WindowIndex> train_w, val_w;
+  if (config.split.kind == "shuffle") {
+    data::Split s = data::ShuffleSplit(windows.size(), 1.0 - config.split.train_fraction,
+                                       config.split.seed);
+    train_w = data::Subset(windows, s.train);
+    val_w = data::Subset(windows, s.test);
+  } else {
+    std::vector<int> held;
+    const auto n_traj = static_cast<int>(dataset.trajectories.size());
+    if (!config.split.validation_files.empty()) {
+      for (const std::string& name : config.split.validation_files) {
+        int found = -1;
+        for (int i = 0; i < n_traj; ++i) {
+          if (dataset.trajectories[static_cast<size_t>(i)].name == name) found = i;
+        }
+        if (found < 0) throw Error(fmt::format("split.validation_files: no file '{}'", name));
+        held.push_back(found);
+      }
+    } else {
+      if (config.split.validation_trajectories >= n_traj) {
+        throw Error(fmt::format("split.validation_trajectories = {} leaves no training file "
+                                "(there are {})",
+                                config.split.validation_trajectories, n_traj));
+      }
+      for (int i = n_traj - static_cast<int>(config.split.validation_trajectories); i < n_traj; ++i) {
+        held.push_back(i);
+      }
+    }
+    data::Split s = data::SplitByTrajectory(windows, held);
+    train_w = data::Subset(windows, s.train);
+    val_w = data::Subset(windows, s.test);
+  }
+  if (train_w.empty()) throw Error("no training windows");
+
+  // ---- normalisation (training part only) ----------------------------------------------------
+  std::vector<std::string> target_columns = plan.outputs;
+  if (plan.configuration == "esid") {
+    target_columns.clear();
+    for (data::Trajectory& t : dataset.trajectories) {
+      for (size_t j = 0; j < plan.outputs.size(); ++j) {
+        const std::string name = "esid_target_" + plan.outputs[j];
+        if (t.FindColumn(name) < 0) t.AddColumn(name, t.Column(plan.outputs[j]) - t.Column(plan.rbd[j]));
+      }
+    }
+    for (const std::string& o : plan.outputs) target_columns.push_back("esid_target_" + o);
+  }
+  TrainedModel model;
+  model.kind = ms.kind;
+  model.columns = plan;
+  model.window = window;
+  model.input_scaling = FitScaling(config.normalization.inputs, dataset, plan.inputs,
+                                   data::InputRows(train_w, window));
+  model.output_scaling = FitScaling(config.normalization.outputs, dataset, target_columns,
+                                    data::TargetRows(train_w));
+  const PreparedData<float> prepared =
+      Prepare<float>(dataset, plan, window, model.input_scaling, model.output_scaling);
+
+  TrainSummary summary;
+  summary.outputs = plan.outputs;
+  summary.train_windows = static_cast<std::int64_t>(train_w.size());
+  summary.val_windows = static_cast<std::int64_t>(val_w.size());
+  model.provenance = {{"dynid", BuildInfo()},
+                      {"config", config.toml},
+                      {"files", files},
+                      {"train_windows", summary.train_windows},
+                      {"val_windows", summary.val_windows},
+                      {"seed", config.training.seed},
+                      {"threads", config.training.threads}};
+  std::error_code ec;
+  std::filesystem::create_directories(options.out_dir, ec);
+  if (ec) throw Error(fmt::format("{}: cannot create folder: {}", options.out_dir.string(), ec.message()));
+
+  MatrixXf x, y;
+  if (linear) {
+    // Closed-form least squares on the flattened windows (double).
+    const PreparedData<double> pd =
+        Prepare<double>(dataset, plan, window, model.input_scaling, model.output_scaling);
+    Eigen::MatrixXd X, Y;
+    GatherWindows(pd, train_w, 0, train_w.size(), nn::InputLayout::kFlat, &X, &Y);
+    nn::LinearModel lm;
+    nn::LinearModelOptions lo;
+    lo.polynomial = ms.kind == "poly";
+    lo.ridge = ms.ridge;
+    nn::LinearModelSummary ls = lm.Fit(X.transpose(), Y.transpose(), lo);
+    model.linear = std::move(lm);
+    summary.termination = TrainTermination::kConverged;
+    summary.epochs_run = 1;
+    summary.best_epoch = 1;
+    summary.final_train_loss = ls.train_mse;
+    summary.final_val_loss = ValidationLoss(model, prepared, val_w, &x, &y);
+    summary.best_val_loss = summary.final_val_loss;
+    summary.history.push_back({1, ls.train_mse, summary.final_val_loss, Seconds(start)});
+  } else {
+    // ---- network and Adam ---------------------------------------------------------------------
+    nn::ModelConfig& mc = model.network_config;
+    mc.kind = ms.kind;
+    mc.num_inputs = prepared.num_inputs();
+    mc.num_outputs = prepared.num_outputs();
+    mc.past = window.past;
+    mc.future = window.future;
+    mc.units.assign(ms.units.begin(), ms.units.end());
+    mc.hidden.assign(ms.hidden.begin(), ms.hidden.end());
+    mc.activation = nn::ActivationFromString(ms.activation);
+    mc.leaky_slope = ms.leaky_slope;
+    mc.dropout = ms.dropout;
+    mc.seed = config.training.seed;
+    if (window.target_offset != 0 && (ms.kind == "brnn" || ms.kind == "brnn_lstm")) {
+      throw Error("data.offset needs a past-only window: not available for brnn models");
+    }
+    model.network = nn::CreateModel<float>(mc);
+    nn::Model<float>& net = *model.network;
+    nn::ParameterStore<float>& params = net.parameters();
+
+    optim::AdamOptions ao;
+    ao.learning_rate = config.optimizer.lr;
+    ao.beta1 = config.optimizer.beta1;
+    ao.beta2 = config.optimizer.beta2;
+    ao.epsilon = config.optimizer.epsilon;
+    ao.weight_decay = config.optimizer.l2;
+    ao.weight_decay_type = config.optimizer.l2_mode == "decoupled"
+                               ? optim::WeightDecayType::kDecoupled
+                               : optim::WeightDecayType::kL2;
+    optim::Adam<float> adam(ao);
+    for (int i = 0; i < params.size(); ++i) {
+      adam.AddParameterBlock(params.at(i).mutable_value().data(), params.at(i).grad().data(),
+                             params.at(i).value().size());
+    }
+
+    Checkpoint ck;
+    ck.config_toml = config.toml;
+    params.GetValues(&ck.best_weights);
+    const std::filesystem::path ck_path = CheckpointPath(options);
+    if (options.resume) {
+      if (!std::filesystem::exists(ck_path)) {
+        throw Error(fmt::format("--resume: no checkpoint at {}", ck_path.string()));
+      }
+      Checkpoint saved = ReadCheckpoint(ck_path, params.NumScalars());
+      if (saved.config_toml != config.toml) {
+        throw Error(fmt::format("{}: checkpoint was written with a different configuration",
+                                ck_path.string()));
+      }
+      ck = std::move(saved);
+      params.SetValues(ck.weights);
+      adam.SetState(ck.adam);
+      spdlog::info("resuming at epoch {}, batch {}", ck.epoch + 1, ck.batch);
+    }
+
+    const bool penalty = ms.stability_weight > 0;
+    const auto lambda = static_cast<float>(ms.stability_weight);
+    const int epochs = static_cast<int>(config.training.epochs);
+    const auto batch = static_cast<size_t>(config.training.batch);
+    const auto n_batches = static_cast<std::int64_t>((train_w.size() + batch - 1) / batch);
+    ad::Tape<float> tape;
+    std::vector<data::WindowIndex> order(train_w.size());
+    Progress progress(options.progress, epochs);
+    std::int64_t batches_this_process = 0;
+    double epoch_estimate = 0.0;
+    bool stopped = false, nonfinite = false;
+    summary.termination = TrainTermination::kCompleted;
+
+    for (int epoch = ck.epoch; epoch < epochs && !stopped && !nonfinite; ++epoch) {
+      const auto epoch_start = Clock::now();
+      const std::vector<size_t> perm = data::Permutation(train_w.size(), Mix(config.training.seed, epoch));
+      for (size_t i = 0; i < perm.size(); ++i) order[i] = train_w[perm[i]];
+      for (std::int64_t k = ck.batch; k < n_batches; ++k) {
+        const size_t first = static_cast<size_t>(k) * batch;
+        const size_t n = std::min(batch, order.size() - first);
+        GatherWindows(prepared, order, first, n, net.layout(), &x, &y);
+        tape.Reset();
+        params.ZeroGrad();
+        const ad::Var<float> xv =
+            tape.ConstantView(x.data(), static_cast<int>(x.rows()), static_cast<int>(x.cols()));
+        const ad::Var<float> yv =
+            tape.ConstantView(y.data(), static_cast<int>(y.rows()), static_cast<int>(y.cols()));
+        nn::ForwardContext ctx{true, Mix(config.training.seed, epoch, static_cast<std::uint64_t>(k))};
+        const ad::Var<float> mse = ad::MseLoss(net.Forward(tape, xv, static_cast<int>(n), ctx), yv);
+        ad::Var<float> loss = mse;
+        if (penalty) {
+          ad::Var<float> p = net.StabilityPenalty(tape, ms.stability == "diss",
+                                                  static_cast<float>(ms.stability_margin));
+          if (p.valid()) loss = ad::Add(loss, ad::Scale(p, lambda));
+        }
+        const double value = mse.value()(0, 0);
+        if (!std::isfinite(value) || !std::isfinite(loss.value()(0, 0))) {
+          nonfinite = true;
+          summary.termination = TrainTermination::kNonFinite;
+          summary.message = fmt::format(
+              "loss is {} at epoch {}, batch {}; stopped (last good checkpoint kept; try a "
+              "smaller optimizer.lr)",
+              value, epoch + 1, k + 1);
+          break;
+        }
+        tape.Backward(loss);
+        adam.Step();
+        ck.epoch_loss_sum += value * static_cast<double>(n);
+        ck.epoch_windows += static_cast<std::int64_t>(n);
+        ++batches_this_process;
+        progress.Batch(epoch, k, n_batches, ck.epoch_loss_sum / ck.epoch_windows, Seconds(start),
+                       epoch_estimate > 0 ? epoch_estimate : Seconds(epoch_start) * n_batches / (k + 1));
+        const bool stop_now =
+            (options.stop != nullptr && options.stop->load()) ||
+            (options.stop_after_batches > 0 && batches_this_process >= options.stop_after_batches);
+        if (stop_now && !(epoch + 1 == epochs && k + 1 == n_batches)) {
+          ck.epoch = epoch;
+          ck.batch = k + 1;
+          params.GetValues(&ck.weights);
+          ck.adam = adam.GetState();
+          if (ck.batch == n_batches) {
+            // The epoch's batches are done: finish its bookkeeping next time.
+          }
+          WriteCheckpoint(ck_path, ck);
+          stopped = true;
+          summary.termination = TrainTermination::kInterrupted;
+          summary.message = fmt::format("stopped at epoch {}, batch {}; checkpoint {} (resume with --resume)",
+                                        epoch + 1, k + 1, ck_path.string());
+          break;
+        }
+      }
+      if (stopped || nonfinite) break;
+      // ---- end of epoch ------------------------------------------------------------------------
+      EpochRecord rec;
+      rec.epoch = epoch + 1;
+      rec.train_loss = ck.epoch_loss_sum / static_cast<double>(ck.epoch_windows);
+      rec.val_loss = ValidationLoss(model, prepared, val_w, &x, &y);
+      rec.seconds = Seconds(epoch_start);
+      epoch_estimate = rec.seconds;
+      ck.history.push_back(rec);
+      const double score = std::isfinite(rec.val_loss) ? rec.val_loss : rec.train_loss;
+      const bool best = score < ck.best_val;
+      if (best) {
+        ck.best_val = score;
+        ck.best_epoch = rec.epoch;
+        params.GetValues(&ck.best_weights);
+        ck.bad_epochs = 0;
+      } else {
+        ++ck.bad_epochs;
+      }
+      progress.Epoch(rec, best);
+      ck.epoch = epoch + 1;
+      ck.batch = 0;
+      ck.epoch_loss_sum = 0.0;
+      ck.epoch_windows = 0;
+      const bool early = config.training.patience > 0 && ck.bad_epochs >= config.training.patience;
+      if (config.training.checkpoint_every > 0 &&
+          (rec.epoch % config.training.checkpoint_every == 0 || early) && epoch + 1 < epochs) {
+        params.GetValues(&ck.weights);
+        ck.adam = adam.GetState();
+        WriteCheckpoint(ck_path, ck);
+      }
+      if (early) {
+        summary.termination = TrainTermination::kEarlyStopped;
+        summary.message = fmt::format("no validation improvement for {} epochs", ck.bad_epochs);
+        break;
+      }
+    }
+    summary.history = ck.history;
+    summary.epochs_run = static_cast<int>(ck.history.size());
+    if (stopped || nonfinite) {
+      summary.seconds = Seconds(start);
+      if (nonfinite) throw Error(summary.message);
+      return summary;
+    }
+    if (config.training.restore_best && ck.best_epoch > 0) params.SetValues(ck.best_weights);
+    summary.best_epoch = ck.best_epoch;
+    summary.best_val_loss = ck.best_val;
+    summary.final_train_loss = ck.history.empty() ? 0.0 : ck.history.back().train_loss;
+    summary.final_val_loss = ValidationLoss(model, prepared, val_w, &x, &y);
+    summary.stability = net.Stability();
+  }
+
+  PhysicalMetrics(model, prepared, val_w, &summary);
+  summary.seconds = Seconds(start);
+  model.provenance["wall_seconds"] = summary.seconds;
+  model.provenance["termination"] = TrainTerminationToString(summary.termination);
+  io::WriteModelFile(options.out_dir / "model.h5", ToModelFile(model));
+  io::WriteFileAtomic(options.out_dir / "history.csv", HistoryCsv(summary.history));
+  io::WriteFileAtomic(options.out_dir / "metrics.json", MetricsJson(summary).dump(2) + "\n");
+  return summary;
+}
+
+}  // namespace dynid::train

@@ -1,0 +1,211 @@
+#include "dynid/train/trainer.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <random>
+
+#include "dynid/core/error.h"
+#include "dynid/io/config.h"
+#include "dynid/io/model_file.h"
+#include "dynid/train/evaluate.h"
+#include "dynid/train/model_store.h"
+
+namespace dynid::train {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Message(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+class TrainerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           (std::string("dynid_train_") +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_ / "data");
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  // Files with columns u0 u1 y: u random in [-1, 1] (seeded), y[k] = u0[k - delay] (a delayed
+  // copy: only a model that carries the past can predict it) plus 0.5 u1[k].
+  void WriteDelayData(int files, int rows, int delay) {
+    std::mt19937_64 rng(123);
+    for (int f = 0; f < files; ++f) {
+      std::ofstream out(dir_ / "data" / ("run" + std::to_string(f) + ".csv"));
+      out << "u0 u1 y\n";
+      std::vector<double> u0(static_cast<size_t>(rows)), u1(u0.size());
+      for (int k = 0; k < rows; ++k) {
+        u0[static_cast<size_t>(k)] = static_cast<double>(rng() >> 11) * 0x1.0p-53 * 2 - 1;
+        u1[static_cast<size_t>(k)] = static_cast<double>(rng() >> 11) * 0x1.0p-53 * 2 - 1;
+      }
+      for (int k = 0; k < rows; ++k) {
+        const double y = (k >= delay ? u0[static_cast<size_t>(k - delay)] : 0.0) +
+                         0.5 * u1[static_cast<size_t>(k)];
+        out << u0[static_cast<size_t>(k)] << " " << u1[static_cast<size_t>(k)] << " " << y << "\n";
+      }
+    }
+  }
+
+  TrainConfig Config(const std::string& text, std::vector<std::string> sets = {}) {
+    sets.push_back("data.dir=" + (dir_ / "data").string());
+    io::Config c = io::Config::FromString(text, "test.toml", dir_, sets);
+    return TrainConfig::FromConfig(c);
+  }
+
+  TrainOptions Options(const std::string& out) {
+    TrainOptions o;
+    o.out_dir = dir_ / out;
+    o.progress = false;
+    return o;
+  }
+
+  static Eigen::VectorXd Weights(const fs::path& model) {
+    io::ModelFile f = io::ReadModelFile(model);
+    std::vector<double> all;
+    for (const auto& [name, m] : f.weights) all.insert(all.end(), m.data(), m.data() + m.size());
+    return Eigen::Map<Eigen::VectorXd>(all.data(), static_cast<Eigen::Index>(all.size()));
+  }
+
+  fs::path dir_;
+};
+
+constexpr const char* kGru = R"(
+[model]
+kind = "gru"
+units = [12]
+[data]
+inputs = ["u*"]
+outputs = ["y"]
+past = 4
+future = 0
+[split]
+kind = "trajectory"
+validation_trajectories = 1
+[optimizer]
+lr = 0.01
+[training]
+epochs = 25
+batch = 32
+seed = 3
+)";
+
+// The delayed copy y[k] = u0[k-3] + 0.5 u1[k] needs the recurrence: the GRU that reads the 5
+// last samples learns it; the same GRU reading only the current sample cannot (its best is
+// the variance of u0, 1/3, in normalised units ≈ 0.8 of the target variance).
+TEST_F(TrainerTest, RecurrenceIsNeededAndLearned) {
+  WriteDelayData(3, 500, 3);
+  TrainSummary with = Train(Config(kGru), Options("with"));
+  TrainSummary without = Train(Config(kGru, {"data.past=0"}), Options("without"));
+  EXPECT_EQ(with.termination, TrainTermination::kCompleted);
+  EXPECT_LT(with.final_val_loss, 0.1) << with.BriefReport();
+  EXPECT_GT(without.final_val_loss, 0.6) << without.BriefReport();
+  EXPECT_EQ(with.train_windows, 2 * (500 - 4));
+  EXPECT_EQ(with.val_windows, 500 - 4);
+  ASSERT_EQ(with.history.size(), 25u);
+  EXPECT_LT(with.history.back().train_loss, with.history.front().train_loss);
+  // Outputs exist and are consistent.
+  for (const char* f : {"model.h5", "metrics.json", "history.csv"}) {
+    EXPECT_TRUE(fs::exists(dir_ / "with" / f)) << f;
+  }
+  std::ifstream h(dir_ / "with" / "history.csv");
+  std::string header;
+  std::getline(h, header);
+  EXPECT_EQ(header, "epoch,train_loss,val_loss,seconds");
+  ASSERT_EQ(with.stability.size(), 1u);
+  EXPECT_EQ(with.stability[0].layer, "gru0");
+}
+
+// Interrupting after 7 batches and resuming ends with bitwise the same weights as one run;
+// two uninterrupted runs are identical too (seeded shuffling, initialisation and dropout).
+TEST_F(TrainerTest, ResumeGivesTheSameWeights) {
+  WriteDelayData(2, 300, 2);
+  const std::vector<std::string> small = {"training.epochs=3", "model.units=[6]",
+                                          "training.checkpoint_every=1"};
+  Train(Config(kGru, small), Options("full"));
+  Train(Config(kGru, small), Options("again"));
+  EXPECT_EQ(Weights(dir_ / "full" / "model.h5"), Weights(dir_ / "again" / "model.h5"));
+
+  TrainOptions first = Options("resumed");
+  first.stop_after_batches = 7;  // epoch 1 has 10 batches of 32 (296 windows)
+  TrainSummary s1 = Train(Config(kGru, small), first);
+  EXPECT_EQ(s1.termination, TrainTermination::kInterrupted);
+  EXPECT_TRUE(fs::exists(dir_ / "resumed" / "checkpoint.h5"));
+  EXPECT_FALSE(fs::exists(dir_ / "resumed" / "model.h5"));
+  TrainOptions second = Options("resumed");
+  second.resume = true;
+  second.stop_after_batches = 12;  // stop again inside epoch 2
+  EXPECT_EQ(Train(Config(kGru, small), second).termination, TrainTermination::kInterrupted);
+  TrainOptions third = Options("resumed");
+  third.resume = true;
+  TrainSummary s3 = Train(Config(kGru, small), third);
+  EXPECT_EQ(s3.termination, TrainTermination::kCompleted);
+  EXPECT_EQ(s3.history.size(), 3u);
+  EXPECT_EQ(Weights(dir_ / "full" / "model.h5"), Weights(dir_ / "resumed" / "model.h5"));
+
+  // A checkpoint from another configuration is refused.
+  TrainOptions other = Options("resumed");
+  other.resume = true;
+  EXPECT_EQ(Message([&] {
+              Train(Config(kGru, {"training.epochs=4", "model.units=[6]",
+                                  "training.checkpoint_every=1"}),
+                    other);
+            }),
+            (dir_ / "resumed" / "checkpoint.h5").string() +
+                ": checkpoint was written with a different configuration");
+}
+
+TEST_F(TrainerTest, BadInputNamesTheProblemAndWritesNothing) {
+  WriteDelayData(1, 50, 1);
+  EXPECT_EQ(Message([&] { Train(Config(kGru, {"data.outputs=[\"torque\"]"}), Options("o1")); }),
+            (dir_ / "data" / "run0.csv").string() + ": no column named 'torque'");
+  EXPECT_EQ(Message([&] { Train(Config(kGru, {"data.past=60"}), Options("o2")); }),
+            (dir_ / "data" / "run0.csv").string() +
+                ": 50 rows, shorter than one window (61 samples)");
+  EXPECT_EQ(Message([&] { Train(Config(kGru, {"data.files=[\"*.txt\"]"}), Options("o3")); }),
+            "data.dir '" + (dir_ / "data").string() + "': no file matches data.files");
+  EXPECT_FALSE(fs::exists(dir_ / "o1"));
+  EXPECT_FALSE(fs::exists(dir_ / "o2"));
+  EXPECT_FALSE(fs::exists(dir_ / "o3"));
+}
+
+// ols recovers an exactly linear relation on the window and eval reproduces the metrics.
+TEST_F(TrainerTest, LeastSquaresModelAndEvaluation) {
+  WriteDelayData(3, 200, 2);
+  TrainSummary s = Train(Config(R"(
+[model]
+kind = "ols"
+[data]
+inputs = ["u*"]
+outputs = ["y"]
+past = 3
+future = 0
+[split]
+kind = "trajectory"
+)"),
+                         Options("ols"));
+  EXPECT_EQ(s.termination, TrainTermination::kConverged);
+  EXPECT_LT(s.final_val_loss, 1e-20);
+  EXPECT_LT(s.val_mae_mean, 1e-9);
+  TrainedModel m = LoadTrainedModel(dir_ / "ols" / "model.h5");
+  Evaluation e = Evaluate(m, {(dir_ / "data").string()}, {});
+  EXPECT_EQ(e.per_file.size(), 3u);
+  EXPECT_EQ(e.windows, 3 * (200 - 3));
+  EXPECT_LT(e.overall.mae_mean, 1e-9);
+  EXPECT_NEAR(e.overall.r2_global, 1.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace dynid::train
