@@ -27,13 +27,12 @@ Eigen::VectorXd Trajectory::Column(std::string_view column) const {
 
 void Trajectory::AddColumn(const std::string& column, const Eigen::VectorXd& samples) {
   if (FindColumn(column) >= 0) {
-    throw Error(fmt::format("{}: column '{}' already exists", source.empty() ? name : source,
-                            column));
+    throw Error(
+        fmt::format("{}: column '{}' already exists", source.empty() ? name : source, column));
   }
   if (values.cols() > 0 && samples.size() != values.rows()) {
     throw Error(fmt::format("{}: column '{}' has {} samples, the trajectory has {}",
-                            source.empty() ? name : source, column, samples.size(),
-                            values.rows()));
+                            source.empty() ? name : source, column, samples.size(), values.rows()));
   }
   values.conservativeResize(samples.size(), values.cols() + 1);
   values.col(values.cols() - 1) = samples;

@@ -1,0 +1,134 @@
+#include "dynid/data/columns.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <charconv>
+
+#include "dynid/core/error.h"
+
+namespace dynid::data {
+namespace {
+
+bool IsIndexSelector(std::string_view s) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+}
+
+bool IsPattern(std::string_view s) { return s.find_first_of("*?") != std::string_view::npos; }
+
+}  // namespace
+
+bool GlobMatch(std::string_view pattern, std::string_view name) {
+  // Iterative matcher with single backtracking point (the last '*'): linear in practice.
+  std::size_t p = 0, n = 0;
+  std::size_t star = std::string_view::npos, star_n = 0;
+  while (n < name.size()) {
+    if (p < pattern.size() && (pattern[p] == '?' || pattern[p] == name[n])) {
+      ++p;
+      ++n;
+    } else if (p < pattern.size() && pattern[p] == '*') {
+      star = p++;
+      star_n = n;
+    } else if (star != std::string_view::npos) {
+      p = star + 1;
+      n = ++star_n;
+    } else {
+      return false;
+    }
+  }
+  while (p < pattern.size() && pattern[p] == '*') ++p;
+  return p == pattern.size();
+}
+
+std::vector<Eigen::Index> SelectColumns(const std::vector<std::string>& columns,
+                                        const std::vector<std::string>& selectors,
+                                        std::string_view source) {
+  const auto n = static_cast<Eigen::Index>(columns.size());
+  std::vector<Eigen::Index> selected;
+  if (selectors.empty()) {
+    for (Eigen::Index i = 0; i < n; ++i) selected.push_back(i);
+    return selected;
+  }
+  std::vector<int> chosen_by(columns.size(), -1);  // selector that took each column
+  auto take = [&](Eigen::Index i, std::size_t s) {
+    if (chosen_by[i] >= 0) {
+      throw Error(fmt::format("{}: column '{}' selected twice (by '{}' and '{}')", source,
+                              columns[i], selectors[chosen_by[i]], selectors[s]));
+    }
+    chosen_by[i] = static_cast<int>(s);
+    selected.push_back(i);
+  };
+  for (std::size_t s = 0; s < selectors.size(); ++s) {
+    const std::string& sel = selectors[s];
+    if (IsIndexSelector(sel)) {
+      Eigen::Index index = -1;
+      auto [ptr, ec] = std::from_chars(sel.data(), sel.data() + sel.size(), index);
+      if (ec != std::errc() || index >= n) {
+        throw Error(fmt::format("{}: column index {} out of range (the file has {} columns)",
+                                source, sel, n));
+      }
+      take(index, s);
+    } else if (IsPattern(sel)) {
+      bool any = false;
+      for (Eigen::Index i = 0; i < n; ++i) {
+        if (GlobMatch(sel, columns[i])) {
+          take(i, s);
+          any = true;
+        }
+      }
+      if (!any) throw Error(fmt::format("{}: no column matches '{}'", source, sel));
+    } else {
+      auto it = std::find(columns.begin(), columns.end(), sel);
+      if (it == columns.end()) throw Error(fmt::format("{}: no column named '{}'", source, sel));
+      take(it - columns.begin(), s);
+    }
+  }
+  return selected;
+}
+
+Trajectory SelectColumns(const Trajectory& trajectory, const std::vector<std::string>& selectors) {
+  const std::vector<Eigen::Index> index =
+      SelectColumns(trajectory.columns, selectors,
+                    trajectory.source.empty() ? trajectory.name : trajectory.source);
+  Trajectory out;
+  out.name = trajectory.name;
+  out.source = trajectory.source;
+  out.dt = trajectory.dt;
+  out.values.resize(trajectory.rows(), static_cast<Eigen::Index>(index.size()));
+  for (std::size_t j = 0; j < index.size(); ++j) {
+    out.columns.push_back(trajectory.columns[index[j]]);
+    out.values.col(static_cast<Eigen::Index>(j)) = trajectory.values.col(index[j]);
+  }
+  return out;
+}
+
+std::string CompactColumnNames(const std::vector<std::string>& columns) {
+  auto prefix_of = [](const std::string& c) {
+    const std::size_t u = c.rfind('_');
+    return u == std::string::npos ? std::string() : c.substr(0, u + 1);
+  };
+  std::string out;
+  std::size_t i = 0;
+  while (i < columns.size()) {
+    const std::string prefix = prefix_of(columns[i]);
+    std::size_t j = i + 1;
+    if (!prefix.empty()) {
+      while (j < columns.size() && prefix_of(columns[j]) == prefix) ++j;
+    }
+    if (!out.empty()) out += ' ';
+    if (j - i == 1) {
+      out += columns[i];
+    } else {
+      out += prefix + '{';
+      for (std::size_t k = i; k < j; ++k) {
+        if (k > i) out += ',';
+        out += columns[k].substr(prefix.size());
+      }
+      out += '}';
+    }
+    i = j;
+  }
+  return out;
+}
+
+}  // namespace dynid::data

@@ -1,0 +1,281 @@
+#include "dynid/data/text_io.h"
+
+#include <fmt/format.h>
+
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <unordered_map>
+
+#include "dynid/core/error.h"
+
+namespace dynid::data {
+namespace {
+
+inline bool IsBlank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
+
+std::string_view Trim(std::string_view s) {
+  while (!s.empty() && IsBlank(s.front())) s.remove_prefix(1);
+  while (!s.empty() && IsBlank(s.back())) s.remove_suffix(1);
+  return s;
+}
+
+// Splits a line into fields (views into the line). Whitespace: runs of blanks separate, no
+// empty fields. Comma: every ',' separates, fields are trimmed (and may be empty).
+template <typename F>
+void ForEachField(std::string_view line, bool comma, F&& f) {
+  const char* p = line.data();
+  const char* end = p + line.size();
+  if (comma) {
+    const char* start = p;
+    for (; p <= end; ++p) {
+      if (p == end || *p == ',') {
+        f(Trim(std::string_view(start, static_cast<std::size_t>(p - start))));
+        start = p + 1;
+      }
+    }
+    return;
+  }
+  while (true) {
+    while (p < end && IsBlank(*p)) ++p;
+    if (p == end) return;
+    const char* start = p;
+    while (p < end && !IsBlank(*p)) ++p;
+    f(std::string_view(start, static_cast<std::size_t>(p - start)));
+  }
+}
+
+enum class TokenStatus { kOk, kEmpty, kNotNumber, kNotFinite, kOutOfRange };
+
+TokenStatus ParseDouble(std::string_view token, double* value) {
+  if (token.empty()) return TokenStatus::kEmpty;
+  const char* first = token.data();
+  const char* last = first + token.size();
+  // from_chars rejects a leading '+', which other writers emit.
+  if (*first == '+' && last - first > 1 && first[1] != '-' && first[1] != '+') ++first;
+  auto [ptr, ec] = std::from_chars(first, last, *value);
+  if (ec == std::errc::result_out_of_range && ptr == last) return TokenStatus::kOutOfRange;
+  if (ec != std::errc() || ptr != last) return TokenStatus::kNotNumber;
+  if (!std::isfinite(*value)) return TokenStatus::kNotFinite;
+  return TokenStatus::kOk;
+}
+
+std::string Shorten(std::string_view token) {
+  if (token.size() <= 40) return std::string(token);
+  return std::string(token.substr(0, 37)) + "...";
+}
+
+}  // namespace
+
+Trajectory ParseText(std::string_view text, const std::string& source, const ReadOptions& options,
+                     TrajectorySummary* summary) {
+  Trajectory t;
+  t.source = source;
+  {
+    const std::size_t slash = source.find_last_of('/');
+    t.name = slash == std::string::npos ? source : source.substr(slash + 1);
+  }
+  TrajectorySummary local;
+  TrajectorySummary& s = summary != nullptr ? *summary : local;
+  s.source = source;
+  s.name = t.name;
+  s.format = "text";
+
+  const char* p = text.data();
+  const char* end = p + text.size();
+  std::int64_t line_no = 0;
+  auto next_line = [&](std::string_view* line) {
+    if (p >= end) return false;
+    const char* nl =
+        static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(end - p)));
+    const char* stop = nl == nullptr ? end : nl;
+    *line = std::string_view(p, static_cast<std::size_t>(stop - p));
+    p = nl == nullptr ? end : nl + 1;
+    ++line_no;
+    return true;
+  };
+  auto is_blank_line = [](std::string_view line) {
+    for (char c : line) {
+      if (!IsBlank(c)) return false;
+    }
+    return true;
+  };
+
+  std::string_view line;
+  bool found = false;
+  while (next_line(&line)) {
+    if (!is_blank_line(line)) {
+      found = true;
+      break;
+    }
+  }
+  if (!found) throw Error(fmt::format("{}: empty file", source));
+
+  bool comma = options.delimiter == Delimiter::kComma;
+  if (options.delimiter == Delimiter::kAuto) comma = line.find(',') != std::string_view::npos;
+  s.delimiter = comma ? "comma" : "whitespace";
+
+  std::vector<std::string_view> first_fields;
+  ForEachField(line, comma, [&](std::string_view f) { first_fields.push_back(f); });
+  bool header = options.header == HeaderMode::kYes;
+  if (options.header == HeaderMode::kAuto) {
+    for (std::string_view f : first_fields) {
+      double v;
+      TokenStatus st = ParseDouble(f, &v);
+      if (st == TokenStatus::kNotNumber || st == TokenStatus::kEmpty) {
+        header = true;
+        break;
+      }
+    }
+  }
+  s.header = header;
+  const std::size_t n_fields = first_fields.size();
+  if (header) {
+    std::unordered_map<std::string_view, std::size_t> seen;
+    for (std::size_t j = 0; j < n_fields; ++j) {
+      if (first_fields[j].empty()) {
+        throw Error(fmt::format("{}:{}:{}: empty column name", source, line_no, j + 1));
+      }
+      auto [it, inserted] = seen.emplace(first_fields[j], j);
+      if (!inserted) {
+        throw Error(fmt::format("{}:{}:{}: duplicate column name '{}' (also column {})", source,
+                                line_no, j + 1, first_fields[j], it->second + 1));
+      }
+      t.columns.emplace_back(first_fields[j]);
+    }
+  } else {
+    for (std::size_t j = 0; j < n_fields; ++j) t.columns.push_back(fmt::format("col{}", j));
+  }
+  s.file_columns = static_cast<Eigen::Index>(n_fields);
+
+  // Row-major buffer, transposed once at the end into the column-major matrix.
+  std::vector<double> buffer;
+  buffer.reserve(n_fields * (static_cast<std::size_t>(end - p) / (n_fields * 16 + 1) + 16));
+  std::vector<double> row(n_fields);
+  Eigen::Index rows = 0;
+
+  auto parse_row = [&](std::string_view data_line) {
+    std::size_t count = 0;
+    std::size_t bad_field = 0;  // 1-based; 0 = none
+    TokenStatus bad_status = TokenStatus::kOk;
+    std::string_view bad_token;
+    ForEachField(data_line, comma, [&](std::string_view f) {
+      if (count < n_fields && bad_field == 0) {
+        TokenStatus st = ParseDouble(f, &row[count]);
+        if (st != TokenStatus::kOk) {
+          bad_field = count + 1;
+          bad_status = st;
+          bad_token = f;
+        }
+      }
+      ++count;
+    });
+    // A wrong count comes first: the fields cannot be trusted to be in their columns.
+    if (count != n_fields) {
+      return fmt::format("{}:{}: expected {} fields, found {}", source, line_no, n_fields, count);
+    }
+    if (bad_field != 0) {
+      const std::string& name = t.columns[bad_field - 1];
+      switch (bad_status) {
+        case TokenStatus::kEmpty:
+          return fmt::format("{}:{}:{}: empty field (column '{}')", source, line_no, bad_field,
+                             name);
+        case TokenStatus::kNotFinite:
+          return fmt::format("{}:{}:{}: non-finite value '{}' (column '{}')", source, line_no,
+                             bad_field, Shorten(bad_token), name);
+        case TokenStatus::kOutOfRange:
+          return fmt::format("{}:{}:{}: value '{}' out of the double range (column '{}')", source,
+                             line_no, bad_field, Shorten(bad_token), name);
+        default:
+          return fmt::format("{}:{}:{}: non-numeric value '{}' (column '{}')", source, line_no,
+                             bad_field, Shorten(bad_token), name);
+      }
+    }
+    buffer.insert(buffer.end(), row.begin(), row.end());
+    ++rows;
+    return std::string();
+  };
+  auto handle = [&](std::string_view data_line) {
+    std::string message = parse_row(data_line);
+    if (message.empty()) return;
+    if (options.on_bad_row == OnBadRow::kError) throw Error(message);
+    s.dropped.push_back({line_no, std::move(message)});
+  };
+
+  if (!header) handle(line);
+  while (next_line(&line)) {
+    if (is_blank_line(line)) continue;
+    handle(line);
+  }
+  if (rows == 0) {
+    if (s.dropped.empty()) throw Error(fmt::format("{}: no data rows", source));
+    throw Error(fmt::format("{}: no valid data rows ({} dropped, first: {})", source,
+                            s.dropped.size(), s.dropped.front().message));
+  }
+  t.values =
+      Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+          buffer.data(), rows, static_cast<Eigen::Index>(n_fields));
+  s.rows = rows;
+  return t;
+}
+
+Trajectory ReadTextFile(const std::string& path, const ReadOptions& options,
+                        TrajectorySummary* summary) {
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "rb"),
+                                                       &std::fclose);
+  if (!file) throw Error(fmt::format("{}: cannot open: {}", path, std::strerror(errno)));
+  std::string text;
+  char chunk[1 << 16];
+  std::size_t n;
+  if (std::fseek(file.get(), 0, SEEK_END) == 0) {
+    const long size = std::ftell(file.get());
+    if (size > 0) text.reserve(static_cast<std::size_t>(size));
+    std::fseek(file.get(), 0, SEEK_SET);
+  }
+  while ((n = std::fread(chunk, 1, sizeof chunk, file.get())) > 0) text.append(chunk, n);
+  if (std::ferror(file.get())) throw Error(fmt::format("{}: read error", path));
+  return ParseText(text, path, options, summary);
+}
+
+void WriteTextFile(const std::string& path, const Trajectory& trajectory, char delimiter) {
+  if (delimiter != ',' && delimiter != ' ') {
+    throw Error(fmt::format("{}: delimiter must be ',' or ' '", path));
+  }
+  for (const std::string& c : trajectory.columns) {
+    if (c.find_first_of(delimiter == ',' ? ",\n\r" : " \t\n\r") != std::string::npos || c.empty()) {
+      throw Error(
+          fmt::format("{}: column name '{}' cannot be written with this delimiter", path, c));
+    }
+  }
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "wb"),
+                                                       &std::fclose);
+  if (!file) throw Error(fmt::format("{}: cannot create: {}", path, std::strerror(errno)));
+  fmt::memory_buffer out;
+  for (std::size_t j = 0; j < trajectory.columns.size(); ++j) {
+    if (j > 0) out.push_back(delimiter);
+    fmt::format_to(std::back_inserter(out), "{}", trajectory.columns[j]);
+  }
+  out.push_back('\n');
+  const Eigen::MatrixXd& v = trajectory.values;
+  for (Eigen::Index i = 0; i < v.rows(); ++i) {
+    for (Eigen::Index j = 0; j < v.cols(); ++j) {
+      if (j > 0) out.push_back(delimiter);
+      fmt::format_to(std::back_inserter(out), "{:.17g}", v(i, j));
+    }
+    out.push_back('\n');
+    if (out.size() > (1 << 20)) {
+      if (std::fwrite(out.data(), 1, out.size(), file.get()) != out.size()) {
+        throw Error(fmt::format("{}: write error", path));
+      }
+      out.clear();
+    }
+  }
+  if (std::fwrite(out.data(), 1, out.size(), file.get()) != out.size() ||
+      std::fflush(file.get()) != 0) {
+    throw Error(fmt::format("{}: write error", path));
+  }
+}
+
+}  // namespace dynid::data

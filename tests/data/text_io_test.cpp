@@ -1,0 +1,147 @@
+#include "dynid/data/text_io.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "dynid/core/error.h"
+#include "temp_files.h"
+
+namespace dynid::data {
+namespace {
+
+using testing::TempDir;
+
+// Parses `text` as file "f.txt" and returns the error message ("" if none).
+std::string ParseError(const std::string& text, const ReadOptions& options = {}) {
+  try {
+    ParseText(text, "f.txt", options, nullptr);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(TextIoTest, WhitespaceWithHeaderAndCrlf) {
+  TrajectorySummary s;
+  Trajectory t = ParseText("a b\tc\r\n1 2 3\r\n  4\t5   6 \r\n\r\n7 8 9", "dir/f.txt", {}, &s);
+  EXPECT_EQ(t.name, "f.txt");
+  EXPECT_EQ(t.source, "dir/f.txt");
+  ASSERT_EQ(t.columns, (std::vector<std::string>{"a", "b", "c"}));
+  ASSERT_EQ(t.rows(), 3);
+  EXPECT_EQ(t.values(1, 0), 4.0);
+  EXPECT_EQ(t.values(2, 2), 9.0);
+  EXPECT_EQ(s.delimiter, "whitespace");
+  EXPECT_TRUE(s.header);
+  EXPECT_EQ(s.rows, 3);
+  EXPECT_EQ(s.file_columns, 3);
+}
+
+TEST(TextIoTest, CommaAutoDetectedNoHeader) {
+  TrajectorySummary s;
+  Trajectory t = ParseText("1.5, -2e-3 ,+3\n4,5,6\n", "f.csv", {}, &s);
+  EXPECT_EQ(s.delimiter, "comma");
+  EXPECT_FALSE(s.header);
+  ASSERT_EQ(t.columns, (std::vector<std::string>{"col0", "col1", "col2"}));
+  EXPECT_EQ(t.values(0, 0), 1.5);
+  EXPECT_EQ(t.values(0, 1), -2e-3);
+  EXPECT_EQ(t.values(0, 2), 3.0);
+  EXPECT_EQ(t.rows(), 2);
+}
+
+TEST(TextIoTest, GivenDelimiterAndHeader) {
+  ReadOptions o;
+  o.delimiter = Delimiter::kWhitespace;
+  o.header = HeaderMode::kYes;
+  // A numeric header is taken as names when the header is forced.
+  Trajectory t = ParseText("10 20\n1 2\n", "f.txt", o, nullptr);
+  EXPECT_EQ(t.columns, (std::vector<std::string>{"10", "20"}));
+  o.header = HeaderMode::kNo;
+  EXPECT_EQ(ParseError("x y\n1 2\n", o), "f.txt:1:1: non-numeric value 'x' (column 'col0')");
+}
+
+TEST(TextIoTest, WrongFieldCount) {
+  EXPECT_EQ(ParseError("a b c\n1 2 3\n1 2\n"), "f.txt:3: expected 3 fields, found 2");
+  EXPECT_EQ(ParseError("a b c\n1 2 3 4\n"), "f.txt:2: expected 3 fields, found 4");
+  // The count is checked before the tokens: a short row with a bad token reports the count.
+  EXPECT_EQ(ParseError("a,b,c\n1,x\n"), "f.txt:2: expected 3 fields, found 2");
+}
+
+TEST(TextIoTest, NonNumericAndNonFinite) {
+  EXPECT_EQ(ParseError("a b c\n1 2 3\n1 abc 3\n"),
+            "f.txt:3:2: non-numeric value 'abc' (column 'b')");
+  EXPECT_EQ(ParseError("a b c\n1 2 3x\n"), "f.txt:2:3: non-numeric value '3x' (column 'c')");
+  EXPECT_EQ(ParseError("a b c\n1 nan 3\n"), "f.txt:2:2: non-finite value 'nan' (column 'b')");
+  EXPECT_EQ(ParseError("a b c\n1 2 -inf\n"), "f.txt:2:3: non-finite value '-inf' (column 'c')");
+  EXPECT_EQ(ParseError("a b c\n1 2 1e999\n"),
+            "f.txt:2:3: value '1e999' out of the double range (column 'c')");
+  EXPECT_EQ(ParseError("a,b,c\n1,,3\n"), "f.txt:2:2: empty field (column 'b')");
+}
+
+TEST(TextIoTest, EmptyFileAndNoRows) {
+  EXPECT_EQ(ParseError(""), "f.txt: empty file");
+  EXPECT_EQ(ParseError("\n  \r\n"), "f.txt: empty file");
+  EXPECT_EQ(ParseError("a b\n"), "f.txt: no data rows");
+}
+
+TEST(TextIoTest, BadHeader) {
+  EXPECT_EQ(ParseError("a b a\n1 2 3\n"), "f.txt:1:3: duplicate column name 'a' (also column 1)");
+  EXPECT_EQ(ParseError("a,,c\n1,2,3\n"), "f.txt:1:2: empty column name");
+}
+
+TEST(TextIoTest, SkipPolicyListsDroppedLines) {
+  ReadOptions o;
+  o.on_bad_row = OnBadRow::kSkip;
+  TrajectorySummary s;
+  Trajectory t = ParseText("a b\n1 2\nx 3\n4 5\n6\n\n7 8\n9 inf", "f.txt", o, &s);
+  ASSERT_EQ(t.rows(), 3);
+  EXPECT_EQ(t.values(2, 1), 8.0);
+  ASSERT_EQ(s.dropped.size(), 3u);
+  EXPECT_EQ(s.dropped[0].line, 3);
+  EXPECT_EQ(s.dropped[0].message, "f.txt:3:1: non-numeric value 'x' (column 'a')");
+  EXPECT_EQ(s.dropped[1].line, 5);
+  EXPECT_EQ(s.dropped[1].message, "f.txt:5: expected 2 fields, found 1");
+  EXPECT_EQ(s.dropped[2].line, 8);
+  EXPECT_EQ(ParseError("a b\n1\n2\n", o),
+            "f.txt: no valid data rows (2 dropped, first: f.txt:2: expected 2 fields, found 1)");
+}
+
+TEST(TextIoTest, MissingFile) {
+  TempDir dir;
+  const std::string p = dir.path() + "/none.csv";
+  try {
+    ReadTextFile(p, {}, nullptr);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), p + ": cannot open: No such file or directory");
+  }
+}
+
+TEST(TextIoTest, WriteReadIsLossless) {
+  TempDir dir;
+  Trajectory t;
+  t.name = "x";
+  t.columns = {"a", "b"};
+  t.values.resize(4, 2);
+  t.values << 0.1, 1.0 / 3.0, -1e-310, std::numeric_limits<double>::max(), 123456789.123456789,
+      -0.0, std::nextafter(1.0, 2.0), 5e-324;
+  for (char d : {',', ' '}) {
+    const std::string p = dir.path() + "/t.csv";
+    WriteTextFile(p, t, d);
+    Trajectory r = ReadTextFile(p, {}, nullptr);
+    EXPECT_EQ(r.columns, t.columns);
+    ASSERT_EQ(r.rows(), 4);
+    for (Eigen::Index i = 0; i < 4; ++i) {
+      for (Eigen::Index j = 0; j < 2; ++j) {
+        EXPECT_EQ(r.values(i, j), t.values(i, j)) << i << "," << j;
+        EXPECT_EQ(std::signbit(r.values(i, j)), std::signbit(t.values(i, j)));
+      }
+    }
+  }
+  t.columns[1] = "b,c";
+  EXPECT_THROW(WriteTextFile(dir.path() + "/bad.csv", t, ','), Error);
+}
+
+}  // namespace
+}  // namespace dynid::data
