@@ -1,0 +1,133 @@
+#include "dynid/stats/results_csv.h"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <map>
+
+#include "dynid/core/error.h"
+
+namespace dynid::stats {
+namespace {
+
+std::string Trim(const std::string& s) {
+  const std::size_t first = s.find_first_not_of(" \t");
+  if (first == std::string::npos) return "";
+  const std::size_t last = s.find_last_not_of(" \t");
+  return s.substr(first, last - first + 1);
+}
+
+bool IsBlank(const std::string& line) { return line.find_first_not_of(" \t") == std::string::npos; }
+
+std::size_t FindColumn(const std::vector<std::string>& header, const std::string& name,
+                       const std::string& path) {
+  for (std::size_t i = 0; i < header.size(); ++i) {
+    if (header[i] == name) return i;
+  }
+  throw Error(
+      fmt::format("{}: no column named '{}' (available: {})", path, name, fmt::join(header, ", ")));
+}
+
+}  // namespace
+
+std::vector<std::string> SplitCsvLine(const std::string& line, const std::string& where) {
+  std::vector<std::string> fields;
+  std::string field;
+  bool quoted = false;      // inside a quoted section
+  bool was_quoted = false;  // this field had quotes: keep its inner spaces
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"') {
+        if (i + 1 < line.size() && line[i + 1] == '"') {
+          field += '"';
+          ++i;
+        } else {
+          quoted = false;
+        }
+      } else {
+        field += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+      was_quoted = true;
+      field = Trim(field);  // spaces before the opening quote are not content
+    } else if (c == ',') {
+      fields.push_back(was_quoted ? field : Trim(field));
+      field.clear();
+      was_quoted = false;
+    } else if (!(was_quoted && (c == ' ' || c == '\t'))) {
+      field += c;
+    }
+  }
+  if (quoted) throw Error(fmt::format("{}: unterminated quoted field", where));
+  fields.push_back(was_quoted ? field : Trim(field));
+  return fields;
+}
+
+std::vector<Group> ReadGroupedColumn(const std::string& path, const std::string& group_column,
+                                     const std::string& metric_column,
+                                     const GroupedColumnOptions& options) {
+  std::ifstream in(path);
+  if (!in) throw Error(fmt::format("{}: cannot open file", path));
+  std::string line;
+  int line_number = 0;
+  std::vector<std::string> header;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (IsBlank(line)) continue;
+    header = SplitCsvLine(line, fmt::format("{}:{}", path, line_number));
+    break;
+  }
+  if (header.empty()) throw Error(fmt::format("{}: empty file (expected a header line)", path));
+  const std::size_t group_index = FindColumn(header, group_column, path);
+  const std::size_t metric_index = FindColumn(header, metric_column, path);
+
+  std::vector<Group> groups;
+  std::map<std::string, std::size_t> index_of;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (IsBlank(line)) continue;
+    const std::string where = fmt::format("{}:{}", path, line_number);
+    const std::vector<std::string> fields = SplitCsvLine(line, where);
+    if (fields.size() != header.size()) {
+      throw Error(
+          fmt::format("{}: expected {} fields, found {}", where, header.size(), fields.size()));
+    }
+    const std::string& text = fields[metric_index];
+    double value = 0.0;
+    const char* end = text.data() + text.size();
+    const auto [ptr, ec] = std::from_chars(text.data(), end, value);
+    if (ec != std::errc() || ptr != end || !std::isfinite(value)) {
+      throw Error(
+          fmt::format("{}: column '{}' is not a finite number: '{}'", where, metric_column, text));
+    }
+    const std::string& name = fields[group_index];
+    auto it = index_of.find(name);
+    if (it == index_of.end()) {
+      it = index_of.emplace(name, groups.size()).first;
+      groups.push_back({name, {}});
+    }
+    groups[it->second].values.push_back(value);
+  }
+  if (groups.size() < options.min_groups) {
+    throw Error(fmt::format("{}: column '{}' has {} group{} (at least {} needed)", path,
+                            group_column, groups.size(), groups.size() == 1 ? "" : "s",
+                            options.min_groups));
+  }
+  for (const Group& g : groups) {
+    if (g.values.size() < options.min_values_per_group) {
+      throw Error(fmt::format("{}: group '{}' has {} value{} of '{}' (at least {} needed)", path,
+                              g.name, g.values.size(), g.values.size() == 1 ? "" : "s",
+                              metric_column, options.min_values_per_group));
+    }
+  }
+  return groups;
+}
+
+}  // namespace dynid::stats
