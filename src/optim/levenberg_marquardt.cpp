@@ -134,6 +134,9 @@ bool LevenbergMarquardtOptions::IsValid(std::string* error) const {
     return fail(fmt::format("mu_min must be in [0, mu_max), got {}", mu_min));
   if (!(min_diagonal > 0 && min_diagonal <= max_diagonal))
     return fail(fmt::format("min_diagonal must be in (0, max_diagonal], got {}", min_diagonal));
+  if (!(min_relative_decrease >= 0 && min_relative_decrease < 1))
+    return fail(
+        fmt::format("min_relative_decrease must be in [0, 1), got {}", min_relative_decrease));
   if (!(function_tolerance >= 0 && function_tolerance < 1))
     return fail(fmt::format("function_tolerance must be in [0, 1), got {}", function_tolerance));
   if (!(parameter_tolerance >= 0) || !finite(parameter_tolerance))
@@ -146,6 +149,9 @@ LevenbergMarquardtOptions ScaledLevenbergMarquardtOptions() {
   options.damping = DampingType::kJacobianDiagonal;
   options.mu_update = MuUpdateType::kGainRatio;
   options.mu = 1e-4;
+  options.mu_min = 1e-16;
+  options.mu_max = 1e32;
+  options.min_relative_decrease = 1e-3;
   options.min_grad = 0.0;
   options.function_tolerance = 1e-6;
   options.parameter_tolerance = 1e-8;
@@ -231,7 +237,7 @@ void Solve(const LevenbergMarquardtOptions& options, const LeastSquaresProblem& 
   };
 
   // Workspace, allocated once.
-  Eigen::VectorXd r(m), r_trial(m), je(n), dw(n), w_trial(n), diag(n);
+  Eigen::VectorXd r(m), r_trial(m), je(n), dw(n), w_trial(n), diag(n), scale(n);
   Eigen::MatrixXd J(m, n), jj(n, n), A(n, n);
   Eigen::LLT<Eigen::MatrixXd> llt(n);
   Eigen::VectorXd r_val(validation != nullptr ? validation->NumResiduals() : 0);
@@ -333,13 +339,17 @@ void Solve(const LevenbergMarquardtOptions& options, const LeastSquaresProblem& 
     double perf_trial = 0.0;
     while (mu <= options.mu_max) {
       ++trials;
+      // Cholesky of the symmetrically equilibrated S(JᵀJ + μD)S, S = diag(A)^(-1/2): the same
+      // step in exact arithmetic, but far less rounding when the columns of J differ by orders
+      // of magnitude in scale (MGH10: ~1e10), which plain normal equations square.
       A = jj;
       A.diagonal() += mu * diag;
+      scale = A.diagonal().cwiseSqrt().cwiseInverse();
+      A = scale.asDiagonal() * A * scale.asDiagonal();
       llt.compute(A);
-      bool ok = llt.info() == Eigen::Success;
+      bool ok = llt.info() == Eigen::Success && scale.allFinite();
       if (ok) {
-        dw = llt.solve(je);
-        dw = -dw;
+        dw = -scale.cwiseProduct(llt.solve(scale.cwiseProduct(je)));
         ok = dw.allFinite();
       }
       if (ok && options.parameter_tolerance > 0 &&
@@ -353,16 +363,21 @@ void Solve(const LevenbergMarquardtOptions& options, const LeastSquaresProblem& 
         ok = EvaluateChecked(f, w_trial, &r_trial, nullptr);
         if (ok) perf_trial = Mse(r_trial);
       }
-      if (ok && perf_trial < perf) {
+      // Gain ratio ρ = actual / predicted decrease of ½‖e‖², with the predicted decrease of the
+      // damped model L(0) − L(dw) = ½ dwᵀ(μ D dw − Jᵀe) (MNT 2004, eq. 3.14 with D).
+      double rho = 0.0;
+      if (ok) {
+        const double actual = 0.5 * (r.squaredNorm() - r_trial.squaredNorm());
+        const double predicted = 0.5 * dw.dot(mu * diag.cwiseProduct(dw) - je);
+        rho = predicted > 0 ? actual / predicted : 0.0;
+      }
+      // trainlm's rule is the plain decrease test; ρ only matters when asked for.
+      if (ok && perf_trial < perf &&
+          (options.min_relative_decrease == 0 || rho > options.min_relative_decrease)) {
         accepted = true;
         if (options.mu_update == MuUpdateType::kFactors) {
           mu = std::max(mu * options.mu_dec, options.mu_min);
         } else {
-          // Gain ratio ρ = actual / predicted decrease of ½‖e‖², with the predicted decrease of
-          // the damped model L(0) − L(dw) = ½ dwᵀ(μ D dw − Jᵀe) (MNT 2004, eq. 3.14 with D).
-          const double actual = 0.5 * (r.squaredNorm() - r_trial.squaredNorm());
-          const double predicted = 0.5 * dw.dot(mu * diag.cwiseProduct(dw) - je);
-          const double rho = predicted > 0 ? actual / predicted : 0.0;
           const double t = 2.0 * rho - 1.0;
           mu = std::max(mu * std::max(1.0 / 3.0, 1.0 - t * t * t), options.mu_min);
           nu = 2.0;

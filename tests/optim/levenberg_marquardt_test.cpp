@@ -298,6 +298,8 @@ TEST(LevenbergMarquardtTest, InvalidOptionsMessages) {
        "mu_min must be in [0, mu_max), got 100000000000"},
       {[](LevenbergMarquardtOptions* o) { o->min_diagonal = 0; },
        "min_diagonal must be in (0, max_diagonal], got 0"},
+      {[](LevenbergMarquardtOptions* o) { o->min_relative_decrease = -0.5; },
+       "min_relative_decrease must be in [0, 1), got -0.5"},
       {[](LevenbergMarquardtOptions* o) { o->function_tolerance = 1; },
        "function_tolerance must be in [0, 1), got 1"},
       {[](LevenbergMarquardtOptions* o) { o->parameter_tolerance = -1; },

@@ -71,6 +71,9 @@ struct LevenbergMarquardtOptions {
   // zero column would otherwise get no damping at all.
   double min_diagonal = 1e-6;
   double max_diagonal = 1e32;
+  // Accept a trial only if the gain ratio ρ (actual / predicted decrease) exceeds this; trainlm
+  // accepts any decrease (0), Ceres requires 1e-3 (min_relative_decrease).
+  double min_relative_decrease = 0.0;
   // Stop when an accepted step lowers the MSE by at most function_tolerance·MSE (relative
   // decrease, as Ceres's function_tolerance). 0 disables.
   double function_tolerance = 0.0;
@@ -88,9 +91,11 @@ struct LevenbergMarquardtOptions {
   bool IsValid(std::string* error) const;
 };
 
-// Recommended settings for general nonlinear least squares: Marquardt diagonal scaling, gain-ratio
-// μ update, μ₀ = 1e-4 (Ceres's initial trust region radius 1e4), no absolute gradient stop,
-// Ceres Solver's default relative tolerances (function 1e-6, parameter 1e-8).
+// Recommended settings for general nonlinear least squares, Ceres Solver 2.1's LM defaults mapped
+// onto μ = 1/trust-region radius: Marquardt diagonal scaling, gain-ratio μ update,
+// μ₀ = 1e-4 (initial radius 1e4), mu_min = 1e-16 (max radius 1e16), mu_max = 1e32 (min radius
+// 1e-32), min_relative_decrease 1e-3, function_tolerance 1e-6, parameter_tolerance 1e-8, and no
+// absolute gradient stop (min_grad = 0).
 LevenbergMarquardtOptions ScaledLevenbergMarquardtOptions();
 
 enum class TerminationType {
