@@ -27,13 +27,13 @@ double FDistributionSf(double f, double d1, double d2);
 // P(q; k, ν) = ∫ f_ν(s) W(q s) ds, with f_ν the density of s = sqrt(χ²_ν/ν) and W(w) the
 // probability that the range of k standard normals is below w (Hartley's form). The outer
 // integral uses 16-node Gauss–Legendre rules on up to 50 consecutive intervals of width
-// 1, 0.5, 0.25 or 0.125 (in the variable u = s², scaled by ν); the inner W uses 12-node rules on
-// 2 or 3 intervals over (w/2, 8).
+// 2·(1, 0.5, 0.25 or 0.125 for ν <= 100, 800, 5000, larger) in R's variable u = 2 s²; the inner
+// W uses 12-node rules on 2 or 3 intervals over (w/2, 8).
 //
 // R's rule sizes leave errors up to 4.4e-6 against mpmath for small ν (the integrand
 // u^{ν/2−1}·… is not smooth at u = 0, so the first interval converges slowly) and ~1e-8 for
 // k = 20 (the inner integrand [Φ(z) − Φ(z − w)]^{k−1} is sharply peaked). Two refinements of the
-// same rules remove both (worst error 1.2e-13 on scipy's mpmath reference set):
+// same rules remove both (worst error 2.6e-13 on scipy's mpmath reference set):
 //   - the first outer interval is split geometrically at 2^{-1}, …, 2^{-first_interval_splits}
 //     of its width, each piece integrated with the same 16-node rule;
 //   - each inner interval is split into inner_interval_factor equal pieces.
@@ -52,7 +52,8 @@ struct StudentizedRangeOptions {
 double StudentizedRangeCdf(double q, double k, double df,
                            const StudentizedRangeOptions& options = {});
 
-// Upper tail 1 − P(q; k, ν), the p-value of Tukey's test.
+// Upper tail 1 − P(q; k, ν), the p-value of Tukey's test (computed as 1 − CDF, as R does:
+// absolute accuracy ~1e-13, so p below ~1e-9 has few correct digits).
 double StudentizedRangeSf(double q, double k, double df,
                           const StudentizedRangeOptions& options = {});
 
