@@ -1,8 +1,9 @@
-// GCC 12 with -march=native (AVX-512) reports a false -Wmaybe-uninitialized inside Eigen's
-// vectorised reductions (avx512fintrin.h, inlined from HouseholderQR); it must be silenced
-// before Eigen is first included. See the module report for the build-wide fix.
+// GCC 12 with -march=native (AVX-512) reports false -W(maybe-)uninitialized warnings inside
+// Eigen's vectorised reductions (avx512fintrin.h, inlined from HouseholderQR; -Wuninitialized
+// at -O2 in the sanitizer build); they must be silenced before Eigen is first included.
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
 #endif
 
 #include "dynid/stats/linear_regression.h"
