@@ -1,7 +1,9 @@
-// GCC 12 reports -Wmaybe-uninitialized false positives inside Eigen 3.4's AVX-512 GEMM kernels
-// (-march=native); the pragma has to precede the first include of <immintrin.h> to cover them.
+// GCC 12 reports -W(maybe-)uninitialized false positives inside Eigen 3.4's AVX-512 kernels
+// (-march=native; _mm512_undefined_pd operands); the pragmas have to precede the first include
+// of <immintrin.h> to cover them.
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
 #endif
 
 #include "dynid/optim/levenberg_marquardt.h"
@@ -286,7 +288,8 @@ void Solve(const LevenbergMarquardtOptions& options, const LeastSquaresProblem& 
   TerminationType stop;
   std::string stop_message;
   for (;; ++epoch) {
-    // Stopping rules in trainlm's order, checked before each epoch's step.
+    // Stopping rules in trainlm's order and with its comparisons (perf <= goal, gradient <=
+    // min_grad, mu >= mu_max, val_fail >= max_fail), checked before each epoch's step.
     if (perf <= options.goal) {
       stop = TerminationType::kGoalMet;
       stop_message = fmt::format("performance {:.6e} <= goal {:.6e}", perf, options.goal);
@@ -297,15 +300,15 @@ void Solve(const LevenbergMarquardtOptions& options, const LeastSquaresProblem& 
       stop_message = fmt::format("maximum of {} epochs reached", options.epochs);
       break;
     }
-    if (gradient < options.min_grad) {
+    if (gradient <= options.min_grad) {
       stop = TerminationType::kMinGradient;
       stop_message =
-          fmt::format("gradient norm {:.6e} < min_grad {:.6e}", gradient, options.min_grad);
+          fmt::format("gradient norm {:.6e} <= min_grad {:.6e}", gradient, options.min_grad);
       break;
     }
-    if (mu > options.mu_max) {
+    if (mu >= options.mu_max) {
       stop = TerminationType::kMaxMu;
-      stop_message = fmt::format("mu {:.6e} > mu_max {:.6e}", mu, options.mu_max);
+      stop_message = fmt::format("mu {:.6e} >= mu_max {:.6e}", mu, options.mu_max);
       break;
     }
     if (validation != nullptr && val_fail >= options.max_fail) {
@@ -341,7 +344,7 @@ void Solve(const LevenbergMarquardtOptions& options, const LeastSquaresProblem& 
       ++trials;
       // Cholesky of the symmetrically equilibrated S(JᵀJ + μD)S, S = diag(A)^(-1/2): the same
       // step in exact arithmetic, but far less rounding when the columns of J differ by orders
-      // of magnitude in scale (MGH10: ~1e10), which plain normal equations square.
+      // of magnitude in scale, which plain normal equations square.
       A = jj;
       A.diagonal() += mu * diag;
       scale = A.diagonal().cwiseSqrt().cwiseInverse();

@@ -53,13 +53,14 @@ struct LevenbergMarquardtOptions {
   double goal = 0.0;
   // Stop after this many epochs in a row in which the validation MSE rose above its best.
   int max_fail = 6;
-  // Stop when ‖Jᵀe‖₂ < min_grad (absolute; set 0 to disable).
+  // Stop when ‖Jᵀe‖₂ ≤ min_grad (absolute, e = t − y unnormalised, as Hagan & Hu's jacobian.m
+  // computes normgX = sqrt(je'*je); 0 stops only at an exactly zero gradient).
   double min_grad = 1e-7;
   // Initial μ and its factors.
   double mu = 1e-3;
   double mu_dec = 0.1;
   double mu_inc = 10.0;
-  // Stop when μ exceeds this (no step can decrease the error any more).
+  // Stop when μ ≥ mu_max; within an epoch trials go on while μ ≤ mu_max (trainlm).
   double mu_max = 1e10;
   // Floor on μ after a decrease; MATLAB's trainlm clamps at 1e-20 (mu = max(mu*mu_dec, 1e-20)).
   double mu_min = 1e-20;
@@ -101,8 +102,8 @@ LevenbergMarquardtOptions ScaledLevenbergMarquardtOptions();
 enum class TerminationType {
   kGoalMet,             // MSE ≤ goal
   kMaxEpochs,           // epochs reached
-  kMinGradient,         // ‖Jᵀe‖₂ < min_grad
-  kMaxMu,               // μ > mu_max
+  kMinGradient,         // ‖Jᵀe‖₂ ≤ min_grad
+  kMaxMu,               // μ ≥ mu_max
   kValidationStop,      // max_fail validation failures in a row
   kFunctionTolerance,   // relative MSE decrease ≤ function_tolerance
   kParameterTolerance,  // relative step ≤ parameter_tolerance
