@@ -183,11 +183,11 @@ std::string LevenbergMarquardtSummary::FullReport() const {
   }
   out += fmt::format("  wall time              {:.6f} s\n", wall_time_seconds);
   if (!history.empty()) {
-    out += "  epoch           mse      val_mse        mu   gradient trials fails\n";
+    out += "  epoch           mse      val_mse        mu   gradient trials fails     time\n";
     for (const LevenbergMarquardtEpoch& e : history) {
-      out += fmt::format("  {:5d} {:13.6e} {:12.5e} {:9.2e} {:10.3e} {:6d} {:5d}\n", e.epoch,
-                         e.performance, e.validation_performance, e.mu, e.gradient_norm,
-                         e.num_trials, e.validation_failures);
+      out += fmt::format("  {:5d} {:13.6e} {:12.5e} {:9.2e} {:10.3e} {:6d} {:5d} {:8.4f}\n",
+                         e.epoch, e.performance, e.validation_performance, e.mu, e.gradient_norm,
+                         e.num_trials, e.validation_failures, e.time_seconds);
     }
   }
   return out;
@@ -278,7 +278,9 @@ void Solve(const LevenbergMarquardtOptions& options, const LeastSquaresProblem& 
 
   auto record = [&](int epoch, int trials) {
     if (!options.record_history) return;
-    s.history.push_back({epoch, perf, vperf, mu, gradient, trials, val_fail});
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
+    s.history.push_back({epoch, perf, vperf, mu, gradient, trials, val_fail, elapsed});
   };
   record(0, 0);
 

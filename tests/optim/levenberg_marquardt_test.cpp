@@ -103,6 +103,10 @@ TEST(LevenbergMarquardtTest, TrainlmOneTwoOneTestVector) {
   for (int k = 0; k < 4; ++k) {
     EXPECT_NEAR(summary.history[k].performance, mse[k], 1e-10 * mse[k]) << "epoch " << k;
     EXPECT_EQ(summary.history[k].epoch, k);
+    EXPECT_LE(summary.history[k].time_seconds, summary.wall_time_seconds);
+    if (k > 0) {
+      EXPECT_GE(summary.history[k].time_seconds, summary.history[k - 1].time_seconds);
+    }
   }
   // μ after epochs 0..3: the start value, then 1e-3, 1e-3, 1e-4.
   const double mu[] = {1e-3, 1e-3, 1e-3, 1e-4};

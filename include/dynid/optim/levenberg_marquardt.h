@@ -122,6 +122,7 @@ struct LevenbergMarquardtEpoch {
   double gradient_norm = 0.0;           // ‖Jᵀe‖₂ at the weights after the epoch
   int num_trials = 0;                   // linear solves tried in the epoch (0 for epoch 0)
   int validation_failures = 0;          // consecutive validation failures after the epoch
+  double time_seconds = 0.0;            // wall time since Solve started (MATLAB tr.time)
 };
 
 struct LevenbergMarquardtSummary {
