@@ -1,6 +1,6 @@
 // dynid train / eval / predict: the learning commands. Thin: parse, call dynid::train, print.
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include <atomic>
 #include <csignal>
@@ -105,8 +105,9 @@ void SetupTrainCommands(CLI::App& app) {
   t->add_option("--set", targs->sets,
                 "Override a key: --set training.epochs=50 --set data.dir=PATH (repeatable)");
   t->add_option("--out", targs->out, "Output folder (created if missing)")->required();
-  t->add_flag("--resume", targs->resume,
-              "Continue from DIR/checkpoint.h5; ends with the same weights as an uninterrupted run");
+  t->add_flag(
+      "--resume", targs->resume,
+      "Continue from DIR/checkpoint.h5; ends with the same weights as an uninterrupted run");
   t->add_flag("--quiet", targs->quiet, "No progress output");
   t->callback([targs] { RunTrain(*targs); });
 
@@ -115,7 +116,8 @@ void SetupTrainCommands(CLI::App& app) {
       "eval",
       "Evaluate a trained model on recordings: MAE, RMSE and r² per output in the outputs'\n"
       "units, their means, the global r² of the Baxter study's code, per file and overall.\n"
-      "With --json one object: {\"outputs\", \"mae\", \"mae_mean\", \"rmse\", \"r2\", \"r2_mean\",\n"
+      "With --json one object: {\"outputs\", \"mae\", \"mae_mean\", \"rmse\", \"r2\", "
+      "\"r2_mean\",\n"
       "\"r2_global\", \"per_file\": {file: {same fields}}}.");
   e->add_option("--model", eargs->model, "model.h5 written by dynid train")->required();
   e->add_option("--data", eargs->data, "Recording files or folders")->required();

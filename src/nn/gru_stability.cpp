@@ -13,12 +13,13 @@ namespace {
 double InfNorm(const Eigen::MatrixXd& m) { return m.cwiseAbs().rowwise().sum().maxCoeff(); }
 double Sigmoid(double a) { return 1.0 / (1.0 + std::exp(-a)); }
 
-void CheckShapes(Eigen::Index w_rows, Eigen::Index u_rows, Eigen::Index u_cols,
-                 Eigen::Index b_rows, Eigen::Index b_cols) {
+void CheckShapes(Eigen::Index w_rows, Eigen::Index u_rows, Eigen::Index u_cols, Eigen::Index b_rows,
+                 Eigen::Index b_cols) {
   if (u_rows != 3 * u_cols || w_rows != u_rows || b_rows != u_rows || b_cols != 1) {
-    throw Error(fmt::format("GRU stability: expected W 3n x n_in, U 3n x n, b 3n x 1; got W with "
-                            "{} rows, U {}x{}, b {}x{}",
-                            w_rows, u_rows, u_cols, b_rows, b_cols));
+    throw Error(
+        fmt::format("GRU stability: expected W 3n x n_in, U 3n x n, b 3n x 1; got W with "
+                    "{} rows, U {}x{}, b {}x{}",
+                    w_rows, u_rows, u_cols, b_rows, b_cols));
   }
 }
 
@@ -52,9 +53,9 @@ ad::Var<Scalar> GruStabilityResidual(const ad::Var<Scalar>& W, const ad::Var<Sca
   ad::Tape<Scalar>& tape = *U.tape();
   const int n = U.cols();
   auto gate_norm = [&](int g) {
-    ad::Var<Scalar> m = ad::ConcatCols(ad::ConcatCols(ad::SliceRows(W, g * n, n),
-                                                      ad::SliceRows(U, g * n, n)),
-                                       ad::SliceRows(b, g * n, n));
+    ad::Var<Scalar> m =
+        ad::ConcatCols(ad::ConcatCols(ad::SliceRows(W, g * n, n), ad::SliceRows(U, g * n, n)),
+                       ad::SliceRows(b, g * n, n));
     return ad::InfNorm(m);
   };
   const ad::Var<Scalar> one = tape.Constant(ad::MatrixX<Scalar>::Ones(1, 1));
@@ -67,8 +68,8 @@ ad::Var<Scalar> GruStabilityResidual(const ad::Var<Scalar>& W, const ad::Var<Sca
   // 1 / (1 − σ(a)) = 1 + e^a.
   const ad::Var<Scalar> inv_one_minus_sigma_z = ad::Add(ad::Exp(gate_norm(0)), one);
   const ad::Var<Scalar> first = ad::Mul(uh, ad::Add(ad::Scale(ur, Scalar(0.25)), sigma_r));
-  const ad::Var<Scalar> second = ad::Scale(
-      ad::Mul(ad::Mul(ad::Add(phi_h, one), inv_one_minus_sigma_z), uz), Scalar(0.25));
+  const ad::Var<Scalar> second =
+      ad::Scale(ad::Mul(ad::Mul(ad::Add(phi_h, one), inv_one_minus_sigma_z), uz), Scalar(0.25));
   return ad::Sub(ad::Add(first, second), one);
 }
 

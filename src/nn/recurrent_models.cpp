@@ -13,15 +13,15 @@ namespace {
 void CheckConfig(const ModelConfig& config, const char* kind) {
   std::string error;
   if (!config.IsValid(&error)) throw Error(fmt::format("{}: {}", kind, error));
-  if (config.units.empty()) throw Error(fmt::format("{}: needs at least one recurrent layer", kind));
+  if (config.units.empty())
+    throw Error(fmt::format("{}: needs at least one recurrent layer", kind));
 }
 
 template <typename Scalar>
 void CheckInput(const char* kind, const ad::Var<Scalar>& x, int batch, const ModelConfig& c) {
   if (x.rows() != c.num_inputs || x.cols() != c.steps() * batch) {
     throw Error(fmt::format("{}: input is {}x{}, expected {}x{} ({} steps of {} windows)", kind,
-                            x.rows(), x.cols(), c.num_inputs, c.steps() * batch, c.steps(),
-                            batch));
+                            x.rows(), x.cols(), c.num_inputs, c.steps() * batch, c.steps(), batch));
   }
 }
 
@@ -38,8 +38,7 @@ ad::Var<Scalar> PenaltyOf(ad::Tape<Scalar>& tape, const RecurrentCell<Scalar>& c
                           Scalar margin) {
   ad::Var<Scalar> nu =
       GruStabilityResidual(tape.Param(*cell.W), tape.Param(*cell.U), tape.Param(*cell.b), diss);
-  ad::Var<Scalar> shifted =
-      ad::Add(nu, tape.Constant(ad::MatrixX<Scalar>::Constant(1, 1, margin)));
+  ad::Var<Scalar> shifted = ad::Add(nu, tape.Constant(ad::MatrixX<Scalar>::Constant(1, 1, margin)));
   return ad::Relu(shifted);
 }
 
@@ -73,43 +72,43 @@ Brnn<Scalar>::Brnn(const ModelConfig& config) : Model<Scalar>(config) {
   const std::string cell = lstm ? "lstm" : "gru";
   Rng rng(config.seed);
   const int n = config.units.front();
-  fwd_ = RecurrentCell<Scalar>::Create(this->parameters_, cell + "_fwd", config.num_inputs, n,
-                                       lstm, rng);
-  bwd_ = RecurrentCell<Scalar>::Create(this->parameters_, cell + "_bwd", config.num_inputs, n,
-                                       lstm, rng);
+  fwd_ = RecurrentCell<Scalar>::Create(this->parameters_, cell + "_fwd", config.num_inputs, n, lstm,
+                                       rng);
+  bwd_ = RecurrentCell<Scalar>::Create(this->parameters_, cell + "_bwd", config.num_inputs, n, lstm,
+                                       rng);
   output_ = Dense<Scalar>(this->parameters_, "output", 2 * n, config.num_outputs,
                           Activation::kLinear, Scalar(0), rng);
   if (!lstm) worker_ = std::make_unique<ad::ParallelWorker>();
 }
 
 template <typename Scalar>
-ad::Var<Scalar> Brnn<Scalar>::Forward(ad::Tape<Scalar>& tape, const ad::Var<Scalar>& x,
-                                      int batch, const ForwardContext& /*context*/) const {
+ad::Var<Scalar> Brnn<Scalar>::Forward(ad::Tape<Scalar>& tape, const ad::Var<Scalar>& x, int batch,
+                                      const ForwardContext& /*context*/) const {
   const ModelConfig& c = this->config_;
   CheckInput("brnn", x, batch, c);
   const int n = fwd_.units;
-  const int past_steps = c.past + 1;    // window start .. t
+  const int past_steps = c.past + 1;      // window start .. t
   const int future_steps = c.future + 1;  // t .. window end, read backwards
   const ad::Var<Scalar> past = ad::SliceCols(x, 0, past_steps * batch);
   const ad::Var<Scalar> future = ad::SliceCols(x, c.past * batch, future_steps * batch);
   ad::Var<Scalar> h;
   if (!fwd_.lstm) {
     const ad::Var<Scalar> x0 = tape.Constant(ad::MatrixX<Scalar>::Zero(n, batch));
-    ad::GruSequenceArgs<Scalar> a{past, x0, tape.Param(*fwd_.W), tape.Param(*fwd_.U),
-                                  tape.Param(*fwd_.b), past_steps, false};
-    ad::GruSequenceArgs<Scalar> b{future, x0, tape.Param(*bwd_.W), tape.Param(*bwd_.U),
-                                  tape.Param(*bwd_.b), future_steps, true};
+    ad::GruSequenceArgs<Scalar> a{
+        past, x0, tape.Param(*fwd_.W), tape.Param(*fwd_.U), tape.Param(*fwd_.b), past_steps, false};
+    ad::GruSequenceArgs<Scalar> b{
+        future,       x0,  tape.Param(*bwd_.W), tape.Param(*bwd_.U), tape.Param(*bwd_.b),
+        future_steps, true};
     h = ad::GruSequencePair(a, b, worker_.get());
   } else {
     const ad::Var<Scalar> s0 = tape.Constant(ad::MatrixX<Scalar>::Zero(2 * n, batch));
     ad::SequenceOptions reverse;
     reverse.reverse = true;
-    const ad::Var<Scalar> sf = ad::LstmSequence(past, s0, tape.Param(*fwd_.W),
-                                                tape.Param(*fwd_.U), tape.Param(*fwd_.b),
-                                                past_steps);
+    const ad::Var<Scalar> sf = ad::LstmSequence(past, s0, tape.Param(*fwd_.W), tape.Param(*fwd_.U),
+                                                tape.Param(*fwd_.b), past_steps);
     const ad::Var<Scalar> sb =
-        ad::LstmSequence(future, s0, tape.Param(*bwd_.W), tape.Param(*bwd_.U),
-                         tape.Param(*bwd_.b), future_steps, reverse);
+        ad::LstmSequence(future, s0, tape.Param(*bwd_.W), tape.Param(*bwd_.U), tape.Param(*bwd_.b),
+                         future_steps, reverse);
     h = ad::ConcatRows(ad::SliceRows(sf, 0, n), ad::SliceRows(sb, 0, n));
   }
   return output_.Forward(tape, h);
@@ -136,17 +135,17 @@ UniGru<Scalar>::UniGru(const ModelConfig& config) : Model<Scalar>(config) {
   Rng rng(config.seed);
   int in = config.num_inputs;
   for (size_t i = 0; i < config.units.size(); ++i) {
-    layers_.push_back(RecurrentCell<Scalar>::Create(this->parameters_, fmt::format("gru{}", i),
-                                                    in, config.units[i], false, rng));
+    layers_.push_back(RecurrentCell<Scalar>::Create(this->parameters_, fmt::format("gru{}", i), in,
+                                                    config.units[i], false, rng));
     in = config.units[i];
   }
-  output_ = Dense<Scalar>(this->parameters_, "output", in, config.num_outputs,
-                          Activation::kLinear, Scalar(0), rng);
+  output_ = Dense<Scalar>(this->parameters_, "output", in, config.num_outputs, Activation::kLinear,
+                          Scalar(0), rng);
 }
 
 template <typename Scalar>
-ad::Var<Scalar> UniGru<Scalar>::Forward(ad::Tape<Scalar>& tape, const ad::Var<Scalar>& x,
-                                        int batch, const ForwardContext& /*context*/) const {
+ad::Var<Scalar> UniGru<Scalar>::Forward(ad::Tape<Scalar>& tape, const ad::Var<Scalar>& x, int batch,
+                                        const ForwardContext& /*context*/) const {
   const ModelConfig& c = this->config_;
   CheckInput("gru", x, batch, c);
   const int steps = c.past + 1;
@@ -187,8 +186,8 @@ LstmStack<Scalar>::LstmStack(const ModelConfig& config) : Model<Scalar>(config) 
   Rng rng(config.seed);
   int in = config.num_inputs;
   for (size_t i = 0; i < config.units.size(); ++i) {
-    layers_.push_back(RecurrentCell<Scalar>::Create(this->parameters_, fmt::format("lstm{}", i),
-                                                    in, config.units[i], true, rng));
+    layers_.push_back(RecurrentCell<Scalar>::Create(this->parameters_, fmt::format("lstm{}", i), in,
+                                                    config.units[i], true, rng));
     in = config.units[i];
   }
   const auto slope = static_cast<Scalar>(config.leaky_slope);

@@ -44,9 +44,8 @@ std::vector<FilePrediction> PredictDataset(const TrainedModel& model, const data
   for (const data::Trajectory& t : dataset.trajectories) {
     for (const std::string& c : needed) t.ColumnIndex(c);
   }
-  PreparedData<float> prepared =
-      Prepare<float>(dataset, model.columns, model.window, model.input_scaling,
-                     model.output_scaling);
+  PreparedData<float> prepared = Prepare<float>(dataset, model.columns, model.window,
+                                                model.input_scaling, model.output_scaling);
   std::vector<FilePrediction> out;
   Eigen::MatrixXf x, y;
   const io::ColumnScaling& os = model.output_scaling;
@@ -125,9 +124,9 @@ std::string EvaluationTable(const Evaluation& e) {
     s += fmt::format("{:<24} {:>10.4f} {:>10.4f} {:>8.4f}\n", e.outputs[j], e.overall.mae[j],
                      e.overall.rmse[j], e.overall.r2[j]);
   }
-  s += fmt::format("{:<24} {:>10.4f} {:>10.4f} {:>8.4f}   (r2 global {:.4f}, {} windows)\n",
-                   "mean", e.overall.mae_mean, e.overall.rmse_mean, e.overall.r2_mean,
-                   e.overall.r2_global, e.windows);
+  s += fmt::format("{:<24} {:>10.4f} {:>10.4f} {:>8.4f}   (r2 global {:.4f}, {} windows)\n", "mean",
+                   e.overall.mae_mean, e.overall.rmse_mean, e.overall.r2_mean, e.overall.r2_global,
+                   e.windows);
   if (e.per_file.size() > 1) {
     s += "\nper file: mean MAE, r2 global\n";
     for (const auto& [name, m] : e.per_file) {

@@ -47,9 +47,11 @@ Eigen::MatrixXf TrainedModel::PredictNormalized(const Eigen::MatrixXf& x, int ba
     thread_local ad::Tape<float> tape;
     tape.Reset();
     ad::NoGradGuard no_grad;
-    return network->Forward(tape, tape.ConstantView(x.data(), static_cast<int>(x.rows()),
-                                                    static_cast<int>(x.cols())),
-                            batch, {})
+    return network
+        ->Forward(
+            tape,
+            tape.ConstantView(x.data(), static_cast<int>(x.rows()), static_cast<int>(x.cols())),
+            batch, {})
         .value();
   }
   return linear->Predict(x.transpose().cast<double>()).transpose().cast<float>();

@@ -171,8 +171,8 @@ template PreparedData<float> Prepare<float>(const data::Dataset&, const ColumnPl
                                             const data::WindowOptions&, const io::ColumnScaling&,
                                             const io::ColumnScaling&);
 template PreparedData<double> Prepare<double>(const data::Dataset&, const ColumnPlan&,
-                                              const data::WindowOptions&,
-                                              const io::ColumnScaling&, const io::ColumnScaling&);
+                                              const data::WindowOptions&, const io::ColumnScaling&,
+                                              const io::ColumnScaling&);
 template void GatherWindows<float>(const PreparedData<float>&,
                                    const std::vector<data::WindowIndex>&, size_t, size_t,
                                    nn::InputLayout, Eigen::MatrixXf*, Eigen::MatrixXf*);

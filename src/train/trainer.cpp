@@ -51,8 +51,8 @@ std::string FormatDuration(double s) {
 // ---- checkpoint -----------------------------------------------------------------------------
 
 struct Checkpoint {
-  int epoch = 0;             // epoch in progress (0-based)
-  std::int64_t batch = 0;    // next batch of that epoch
+  int epoch = 0;           // epoch in progress (0-based)
+  std::int64_t batch = 0;  // next batch of that epoch
   double epoch_loss_sum = 0.0;
   std::int64_t epoch_windows = 0;
   int best_epoch = 0;
@@ -82,16 +82,18 @@ void WriteCheckpoint(const std::filesystem::path& path, const Checkpoint& c) {
     // float32 storage of float values is exact, so a resumed run continues bit for bit.
     w.WriteVector("/weights", c.weights.cast<double>(), io::H5Precision::kFloat32);
     w.WriteVector("/best_weights", c.best_weights.cast<double>(), io::H5Precision::kFloat32);
-    w.WriteVector("/adam_m",
-                  Eigen::Map<const Eigen::VectorXf>(c.adam.first_moment.data(),
-                                                    static_cast<Eigen::Index>(c.adam.first_moment.size()))
-                      .cast<double>(),
-                  io::H5Precision::kFloat32);
-    w.WriteVector("/adam_v",
-                  Eigen::Map<const Eigen::VectorXf>(c.adam.second_moment.data(),
-                                                    static_cast<Eigen::Index>(c.adam.second_moment.size()))
-                      .cast<double>(),
-                  io::H5Precision::kFloat32);
+    w.WriteVector(
+        "/adam_m",
+        Eigen::Map<const Eigen::VectorXf>(c.adam.first_moment.data(),
+                                          static_cast<Eigen::Index>(c.adam.first_moment.size()))
+            .cast<double>(),
+        io::H5Precision::kFloat32);
+    w.WriteVector(
+        "/adam_v",
+        Eigen::Map<const Eigen::VectorXf>(c.adam.second_moment.data(),
+                                          static_cast<Eigen::Index>(c.adam.second_moment.size()))
+            .cast<double>(),
+        io::H5Precision::kFloat32);
     Eigen::MatrixXd h(static_cast<Eigen::Index>(c.history.size()), 4);
     for (size_t i = 0; i < c.history.size(); ++i) {
       h.row(static_cast<Eigen::Index>(i)) << c.history[i].epoch, c.history[i].train_loss,
@@ -173,8 +175,8 @@ nlohmann::json MetricsJson(const TrainSummary& s) {
 
 class Progress {
  public:
-  Progress(bool enabled, int epochs) : tty_(enabled && ::isatty(2) == 1), enabled_(enabled),
-                                       epochs_(epochs) {}
+  Progress(bool enabled, int epochs)
+      : tty_(enabled && ::isatty(2) == 1), enabled_(enabled), epochs_(epochs) {}
   void Batch(int epoch, std::int64_t batch, std::int64_t batches, double loss, double elapsed,
              double epoch_seconds_estimate) {
     if (!tty_ || (batch % 16 != 0 && batch + 1 != batches)) return;
@@ -182,8 +184,8 @@ class Progress {
     const int width = 30;
     const int filled = static_cast<int>(frac * width);
     const double eta = epoch_seconds_estimate * ((epochs_ - epoch - 1) + (1.0 - frac));
-    std::fprintf(stderr, "\repoch %d/%d [%s%s] loss %.5f elapsed %s ETA %s   ", epoch + 1,
-                 epochs_, std::string(static_cast<size_t>(filled), '#').c_str(),
+    std::fprintf(stderr, "\repoch %d/%d [%s%s] loss %.5f elapsed %s ETA %s   ", epoch + 1, epochs_,
+                 std::string(static_cast<size_t>(filled), '#').c_str(),
                  std::string(static_cast<size_t>(width - filled), '.').c_str(), loss,
                  FormatDuration(elapsed).c_str(), FormatDuration(eta).c_str());
     std::fflush(stderr);
@@ -324,8 +326,8 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
   // ---- split --------------------------------------------------------------------------------
   std::vector<data::WindowIndex> train_w, val_w;
   if (config.split.kind == "shuffle") {
-    data::Split s = data::ShuffleSplit(windows.size(), 1.0 - config.split.train_fraction,
-                                       config.split.seed);
+    data::Split s =
+        data::ShuffleSplit(windows.size(), 1.0 - config.split.train_fraction, config.split.seed);
     train_w = data::Subset(windows, s.train);
     val_w = data::Subset(windows, s.test);
   } else {
@@ -342,11 +344,13 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
       }
     } else {
       if (config.split.validation_trajectories >= n_traj) {
-        throw Error(fmt::format("split.validation_trajectories = {} leaves no training file "
-                                "(there are {})",
-                                config.split.validation_trajectories, n_traj));
+        throw Error(
+            fmt::format("split.validation_trajectories = {} leaves no training file "
+                        "(there are {})",
+                        config.split.validation_trajectories, n_traj));
       }
-      for (int i = n_traj - static_cast<int>(config.split.validation_trajectories); i < n_traj; ++i) {
+      for (int i = n_traj - static_cast<int>(config.split.validation_trajectories); i < n_traj;
+           ++i) {
         held.push_back(i);
       }
     }
@@ -363,7 +367,8 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
     for (data::Trajectory& t : dataset.trajectories) {
       for (size_t j = 0; j < plan.outputs.size(); ++j) {
         const std::string name = "esid_target_" + plan.outputs[j];
-        if (t.FindColumn(name) < 0) t.AddColumn(name, t.Column(plan.outputs[j]) - t.Column(plan.rbd[j]));
+        if (t.FindColumn(name) < 0)
+          t.AddColumn(name, t.Column(plan.outputs[j]) - t.Column(plan.rbd[j]));
       }
     }
     for (const std::string& o : plan.outputs) target_columns.push_back("esid_target_" + o);
@@ -374,8 +379,8 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
   model.window = window;
   model.input_scaling = FitScaling(config.normalization.inputs, dataset, plan.inputs,
                                    data::InputRows(train_w, window));
-  model.output_scaling = FitScaling(config.normalization.outputs, dataset, target_columns,
-                                    data::TargetRows(train_w));
+  model.output_scaling =
+      FitScaling(config.normalization.outputs, dataset, target_columns, data::TargetRows(train_w));
   const PreparedData<float> prepared =
       Prepare<float>(dataset, plan, window, model.input_scaling, model.output_scaling);
 
@@ -392,7 +397,9 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
                       {"threads", config.training.threads}};
   std::error_code ec;
   std::filesystem::create_directories(options.out_dir, ec);
-  if (ec) throw Error(fmt::format("{}: cannot create folder: {}", options.out_dir.string(), ec.message()));
+  if (ec)
+    throw Error(
+        fmt::format("{}: cannot create folder: {}", options.out_dir.string(), ec.message()));
 
   MatrixXf x, y;
   if (linear) {
@@ -484,7 +491,8 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
 
     for (int epoch = ck.epoch; epoch < epochs && !stopped && !nonfinite; ++epoch) {
       const auto epoch_start = Clock::now();
-      const std::vector<size_t> perm = data::Permutation(train_w.size(), Mix(config.training.seed, epoch));
+      const std::vector<size_t> perm =
+          data::Permutation(train_w.size(), Mix(config.training.seed, epoch));
       for (size_t i = 0; i < perm.size(); ++i) order[i] = train_w[perm[i]];
       for (std::int64_t k = ck.batch; k < n_batches; ++k) {
         const size_t first = static_cast<size_t>(k) * batch;
@@ -496,7 +504,8 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
             tape.ConstantView(x.data(), static_cast<int>(x.rows()), static_cast<int>(x.cols()));
         const ad::Var<float> yv =
             tape.ConstantView(y.data(), static_cast<int>(y.rows()), static_cast<int>(y.cols()));
-        nn::ForwardContext ctx{true, Mix(config.training.seed, epoch, static_cast<std::uint64_t>(k))};
+        nn::ForwardContext ctx{true,
+                               Mix(config.training.seed, epoch, static_cast<std::uint64_t>(k))};
         const ad::Var<float> mse = ad::MseLoss(net.Forward(tape, xv, static_cast<int>(n), ctx), yv);
         ad::Var<float> loss = mse;
         if (penalty) {
@@ -519,8 +528,9 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
         ck.epoch_loss_sum += value * static_cast<double>(n);
         ck.epoch_windows += static_cast<std::int64_t>(n);
         ++batches_this_process;
-        progress.Batch(epoch, k, n_batches, ck.epoch_loss_sum / ck.epoch_windows, Seconds(start),
-                       epoch_estimate > 0 ? epoch_estimate : Seconds(epoch_start) * n_batches / (k + 1));
+        progress.Batch(
+            epoch, k, n_batches, ck.epoch_loss_sum / ck.epoch_windows, Seconds(start),
+            epoch_estimate > 0 ? epoch_estimate : Seconds(epoch_start) * n_batches / (k + 1));
         const bool stop_now =
             (options.stop != nullptr && options.stop->load()) ||
             (options.stop_after_batches > 0 && batches_this_process >= options.stop_after_batches);
@@ -535,8 +545,9 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
           WriteCheckpoint(ck_path, ck);
           stopped = true;
           summary.termination = TrainTermination::kInterrupted;
-          summary.message = fmt::format("stopped at epoch {}, batch {}; checkpoint {} (resume with --resume)",
-                                        epoch + 1, k + 1, ck_path.string());
+          summary.message =
+              fmt::format("stopped at epoch {}, batch {}; checkpoint {} (resume with --resume)",
+                          epoch + 1, k + 1, ck_path.string());
           break;
         }
       }

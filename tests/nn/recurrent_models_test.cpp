@@ -33,10 +33,10 @@ Eigen::VectorXd GruReference(const Eigen::MatrixXd& W, const Eigen::MatrixXd& U,
   for (const Eigen::VectorXd& ut : u) {
     Eigen::ArrayXd z = Sig(W.topRows(n) * ut + U.topRows(n) * x + b.head(n));
     Eigen::ArrayXd r = Sig(W.middleRows(n, n) * ut + U.middleRows(n, n) * x + b.segment(n, n));
-    Eigen::ArrayXd hc = (W.bottomRows(n) * ut +
-                         U.bottomRows(n) * (r * x.array()).matrix() + b.tail(n))
-                            .array()
-                            .tanh();
+    Eigen::ArrayXd hc =
+        (W.bottomRows(n) * ut + U.bottomRows(n) * (r * x.array()).matrix() + b.tail(n))
+            .array()
+            .tanh();
     x = (z * x.array() + (1 - z) * hc).matrix();
   }
   return x;
@@ -83,7 +83,8 @@ TEST(RecurrentModelsTest, StabilityPenaltyGradient) {
   ModelConfig c = Config("brnn");
   Brnn<double> model(c);
   // Scale recurrent weights up so that the δISS residual is positive and the penalty active.
-  for (const char* name : {"gru_fwd/U", "gru_bwd/U"}) model.parameters().Get(name).mutable_value() *= 3;
+  for (const char* name : {"gru_fwd/U", "gru_bwd/U"})
+    model.parameters().Get(name).mutable_value() *= 3;
   std::vector<GruStability> s = model.Stability();
   ASSERT_EQ(s.size(), 2u);
   EXPECT_EQ(s[0].layer, "gru_fwd");
@@ -98,8 +99,8 @@ TEST(RecurrentModelsTest, LstmForgetBiasAndShapes) {
   LstmStack<float> model(Config("lstm"));
   const auto& b = model.parameters().Get("lstm0/b").value();
   ASSERT_EQ(b.rows(), 16);
-  EXPECT_EQ(b.segment(4, 4), Eigen::VectorXf::Ones(4));
-  EXPECT_EQ(b.head(4), Eigen::VectorXf::Zero(4));
+  EXPECT_EQ(b.col(0).segment(4, 4), Eigen::VectorXf::Ones(4));
+  EXPECT_EQ(b.col(0).head(4), Eigen::VectorXf::Zero(4));
   ad::Tape<float> tape;
   try {
     model.Forward(tape, tape.Constant(Eigen::MatrixXf::Zero(3, 9)), 2, {});

@@ -45,6 +45,7 @@ class TrainerTest : public ::testing::Test {
     std::mt19937_64 rng(123);
     for (int f = 0; f < files; ++f) {
       std::ofstream out(dir_ / "data" / ("run" + std::to_string(f) + ".csv"));
+      out.precision(17);
       out << "u0 u1 y\n";
       std::vector<double> u0(static_cast<size_t>(rows)), u1(u0.size());
       for (int k = 0; k < rows; ++k) {
@@ -158,22 +159,22 @@ TEST_F(TrainerTest, ResumeGivesTheSameWeights) {
   // A checkpoint from another configuration is refused.
   TrainOptions other = Options("resumed");
   other.resume = true;
-  EXPECT_EQ(Message([&] {
-              Train(Config(kGru, {"training.epochs=4", "model.units=[6]",
-                                  "training.checkpoint_every=1"}),
-                    other);
-            }),
-            (dir_ / "resumed" / "checkpoint.h5").string() +
-                ": checkpoint was written with a different configuration");
+  EXPECT_EQ(
+      Message([&] {
+        Train(Config(kGru, {"training.epochs=4", "model.units=[6]", "training.checkpoint_every=1"}),
+              other);
+      }),
+      (dir_ / "resumed" / "checkpoint.h5").string() +
+          ": checkpoint was written with a different configuration");
 }
 
 TEST_F(TrainerTest, BadInputNamesTheProblemAndWritesNothing) {
   WriteDelayData(1, 50, 1);
   EXPECT_EQ(Message([&] { Train(Config(kGru, {"data.outputs=[\"torque\"]"}), Options("o1")); }),
             (dir_ / "data" / "run0.csv").string() + ": no column named 'torque'");
-  EXPECT_EQ(Message([&] { Train(Config(kGru, {"data.past=60"}), Options("o2")); }),
-            (dir_ / "data" / "run0.csv").string() +
-                ": 50 rows, shorter than one window (61 samples)");
+  EXPECT_EQ(
+      Message([&] { Train(Config(kGru, {"data.past=60"}), Options("o2")); }),
+      (dir_ / "data" / "run0.csv").string() + ": 50 rows, shorter than one window (61 samples)");
   EXPECT_EQ(Message([&] { Train(Config(kGru, {"data.files=[\"*.txt\"]"}), Options("o3")); }),
             "data.dir '" + (dir_ / "data").string() + "': no file matches data.files");
   EXPECT_FALSE(fs::exists(dir_ / "o1"));
@@ -197,14 +198,15 @@ kind = "trajectory"
 )"),
                          Options("ols"));
   EXPECT_EQ(s.termination, TrainTermination::kConverged);
-  EXPECT_LT(s.final_val_loss, 1e-20);
-  EXPECT_LT(s.val_mae_mean, 1e-9);
+  // Fitted in double; predictions run in float (the inference path of every model).
+  EXPECT_LT(s.final_val_loss, 1e-10);
+  EXPECT_LT(s.val_mae_mean, 1e-5);
   TrainedModel m = LoadTrainedModel(dir_ / "ols" / "model.h5");
   Evaluation e = Evaluate(m, {(dir_ / "data").string()}, {});
   EXPECT_EQ(e.per_file.size(), 3u);
   EXPECT_EQ(e.windows, 3 * (200 - 3));
-  EXPECT_LT(e.overall.mae_mean, 1e-9);
-  EXPECT_NEAR(e.overall.r2_global, 1.0, 1e-12);
+  EXPECT_LT(e.overall.mae_mean, 1e-5);
+  EXPECT_NEAR(e.overall.r2_global, 1.0, 1e-9);
 }
 
 }  // namespace

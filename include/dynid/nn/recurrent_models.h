@@ -47,8 +47,7 @@ class Brnn : public Model<Scalar> {
   ad::Var<Scalar> Forward(ad::Tape<Scalar>& tape, const ad::Var<Scalar>& x, int batch,
                           const ForwardContext& context) const override;
   std::vector<GruStability> Stability() const override;
-  ad::Var<Scalar> StabilityPenalty(ad::Tape<Scalar>& tape, bool diss,
-                                   Scalar margin) const override;
+  ad::Var<Scalar> StabilityPenalty(ad::Tape<Scalar>& tape, bool diss, Scalar margin) const override;
 
  private:
   RecurrentCell<Scalar> fwd_, bwd_;
@@ -66,8 +65,7 @@ class UniGru : public Model<Scalar> {
   ad::Var<Scalar> Forward(ad::Tape<Scalar>& tape, const ad::Var<Scalar>& x, int batch,
                           const ForwardContext& context) const override;
   std::vector<GruStability> Stability() const override;
-  ad::Var<Scalar> StabilityPenalty(ad::Tape<Scalar>& tape, bool diss,
-                                   Scalar margin) const override;
+  ad::Var<Scalar> StabilityPenalty(ad::Tape<Scalar>& tape, bool diss, Scalar margin) const override;
 
  private:
   std::vector<RecurrentCell<Scalar>> layers_;

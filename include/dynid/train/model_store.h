@@ -22,15 +22,13 @@ struct TrainedModel {
   data::WindowOptions window;
   io::ColumnScaling input_scaling;
   io::ColumnScaling output_scaling;
-  nn::ModelConfig network_config;               // networks
-  std::unique_ptr<nn::Model<float>> network;    // networks
-  std::optional<nn::LinearModel> linear;        // ols / poly
+  nn::ModelConfig network_config;             // networks
+  std::unique_ptr<nn::Model<float>> network;  // networks
+  std::optional<nn::LinearModel> linear;      // ols / poly
   nlohmann::json provenance;
 
   bool is_linear() const { return linear.has_value(); }
-  nn::InputLayout layout() const {
-    return network ? network->layout() : nn::InputLayout::kFlat;
-  }
+  nn::InputLayout layout() const { return network ? network->layout() : nn::InputLayout::kFlat; }
   // Normalised predictions (n_out × B) for inputs in layout().
   Eigen::MatrixXf PredictNormalized(const Eigen::MatrixXf& x, int batch) const;
 };

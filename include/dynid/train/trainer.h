@@ -33,16 +33,16 @@ struct TrainOptions {
 };
 
 enum class TrainTermination {
-  kCompleted,       // all epochs
-  kEarlyStopped,    // patience exhausted
-  kInterrupted,     // stop requested; checkpoint written, resume with --resume
-  kNonFinite,       // loss became NaN/Inf; last good checkpoint kept
-  kConverged,       // Levenberg–Marquardt / closed-form fit finished
+  kCompleted,     // all epochs
+  kEarlyStopped,  // patience exhausted
+  kInterrupted,   // stop requested; checkpoint written, resume with --resume
+  kNonFinite,     // loss became NaN/Inf; last good checkpoint kept
+  kConverged,     // Levenberg–Marquardt / closed-form fit finished
 };
 const char* TrainTerminationToString(TrainTermination t);
 
 struct EpochRecord {
-  int epoch = 0;  // 1-based
+  int epoch = 0;            // 1-based
   double train_loss = 0.0;  // mean training MSE (normalised units) over the epoch's batches
   double val_loss = 0.0;    // validation MSE (normalised), NaN without validation windows
   double seconds = 0.0;     // wall time of the epoch
