@@ -1,0 +1,122 @@
+// End-to-end tests of `dynid data` (apps/dynid/data.cpp) through the built program.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "dynid/data/reader.h"
+#include "temp_files.h"
+
+namespace dynid::data {
+namespace {
+
+using testing::TempDir;
+
+const std::string kBaxter = std::string(DYNID_SHARED_DIR) + "/datasets/baxter/train";
+const std::string kTruncated = kBaxter + "/sin_XYZ_8s_T2_Tz_4T_r5_ang_vel_torq.csv";
+
+struct CliRun {
+  int exit_code = -1;
+  std::string out;  // stdout and stderr
+};
+
+CliRun Dynid(const std::string& args) {
+  CliRun r;
+  const std::string cmd = std::string(DYNID_CLI_PATH) + " " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (pipe == nullptr) return r;
+  char buf[4096];
+  std::size_t n;
+  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, n);
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+TEST(DataCliTest, InfoOnBaxterFile) {
+  const CliRun r = Dynid("data info " + kBaxter + "/Random_ang_vel_torq.csv");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(
+      r.out.find("columns: 21  ang_left_{s0,s1,e0,e1,w0,w1,w2} vel_left_{s0,s1,e0,e1,w0,w1,w2} "
+                 "torq_left_{s0,s1,e0,e1,w0,w1,w2}"),
+      std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("rows: 5661"), std::string::npos);
+  // One file alone: its own Δq/q̇ estimate (0.00989152 s, see reader_test for the pooled one).
+  EXPECT_NE(r.out.find("dt: 0.00989152 s  (median of central dq/qd over"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("torq_left_s1         -30.7 .. 1.936"), std::string::npos) << r.out;
+}
+
+TEST(DataCliTest, InfoOnBaxterFolderFailsOnTruncatedRow) {
+  const CliRun r = Dynid("data info " + kBaxter);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.out, "dynid: error: " + kTruncated + ":5625: expected 21 fields, found 10\n");
+}
+
+TEST(DataCliTest, InfoSkipListsLine5625AndJson) {
+  CliRun r = Dynid("data info --on-bad-row=skip " + kBaxter);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("  bad rows: 1 dropped\n    line 5625: " + kTruncated +
+                       ":5625: expected 21 fields, found 10\n"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("dt: 0.0100301 s  (median of central dq/qd pooled over 12 files"),
+            std::string::npos);
+  EXPECT_NE(r.out.find("12 trajectories, 67858 rows, 1 bad rows dropped"), std::string::npos);
+
+  r = Dynid("data info --json --on-bad-row=skip --columns 'ang_left_*,torq_left_s0' " + kBaxter);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["trajectories"].size(), 12u);
+  const nlohmann::json& last = j["trajectories"][11];
+  EXPECT_EQ(last["columns"].size(), 8u);
+  EXPECT_EQ(last["file_columns"], 21);
+  EXPECT_EQ(last["rows"], 5623);
+  EXPECT_EQ(last["dropped"][0]["line"], 5625);
+  EXPECT_EQ(last["dt_source"], "position-velocity");
+  EXPECT_GE(last["dt"].get<double>(), 0.0100);
+  EXPECT_LE(last["dt"].get<double>(), 0.0101);
+  EXPECT_EQ(j["dropped_rows"], 1);
+}
+
+TEST(DataCliTest, ConvertRoundTrip) {
+  TempDir dir;
+  const std::string h5 = dir.path() + "/b.h5";
+  CliRun r = Dynid("data convert --on-bad-row=skip " + kTruncated + " " + kBaxter +
+                   "/Random_ang_vel_torq.csv --out " + h5);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("wrote 2 trajectories (11284 rows) to 1 file: " + h5), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("dropped: " + kTruncated + ":5625"), std::string::npos);
+  r = Dynid("data convert " + h5 + " --out " + dir.path() + "/csv");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  ReadOptions skip;
+  skip.on_bad_row = OnBadRow::kSkip;
+  const Dataset a = ReadDataset({kTruncated, kBaxter + "/Random_ang_vel_torq.csv"}, skip, nullptr);
+  const Dataset b = ReadDataset({dir.path() + "/csv/sin_XYZ_8s_T2_Tz_4T_r5_ang_vel_torq.csv",
+                                 dir.path() + "/csv/Random_ang_vel_torq.csv"},
+                                {}, nullptr);
+  ASSERT_EQ(b.trajectories.size(), 2u);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_EQ(a.trajectories[k].columns, b.trajectories[k].columns);
+    EXPECT_TRUE((a.trajectories[k].values.array() == b.trajectories[k].values.array()).all());
+  }
+  r = Dynid("data info " + dir.path() + "/nope.csv");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.out, "dynid: error: " + dir.path() + "/nope.csv: no such file or directory\n");
+  r = Dynid("data info --on-bad-row=maybe " + h5);
+  EXPECT_EQ(r.exit_code, 2);
+}
+
+TEST(DataCliTest, HelpDescribesCommands) {
+  const CliRun r = Dynid("data info --help");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("--on-bad-row"), std::string::npos);
+  EXPECT_NE(r.out.find("sampling period"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace dynid::data
