@@ -14,7 +14,7 @@ set -euo pipefail
 
 REPO="EduardoRosLab/Baxter_Dynamic_Model"
 if [[ $# -lt 1 || "$1" == "-h" || "$1" == "--help" ]]; then
-  sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'
   exit $(( $# < 1 ? 2 : 0 ))
 fi
 DEST="$1"
