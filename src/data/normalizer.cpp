@@ -107,6 +107,15 @@ Normalizer FromStats(NormalizerKind kind, const ColumnStats& s) {
   return Normalizer(kind, std::move(offset), std::move(scale));
 }
 
+void CheckColumns(const Trajectory& t, const std::vector<Eigen::Index>& columns) {
+  for (Eigen::Index c : columns) {
+    if (c < 0 || c >= t.values.cols()) {
+      throw Error(fmt::format("normaliser: column {} out of range in {} ({} columns)", c,
+                              t.source.empty() ? t.name : t.source, t.values.cols()));
+    }
+  }
+}
+
 void CheckFinite(double x, std::size_t j) {
   if (!std::isfinite(x))
     throw Error(fmt::format("normaliser fit: non-finite value in column {}", j));
@@ -177,6 +186,7 @@ void Normalizer::Transform(Dataset* dataset, const std::vector<Eigen::Index>& co
     throw Error(fmt::format("normaliser has {} columns, {} given", size(), columns.size()));
   }
   for (Trajectory& t : dataset->trajectories) {
+    CheckColumns(t, columns);
     for (std::size_t j = 0; j < columns.size(); ++j) {
       t.values.col(columns[j]).array() =
           (t.values.col(columns[j]).array() - offset_[j]) / scale_[j];
@@ -190,6 +200,7 @@ void Normalizer::InverseTransform(Dataset* dataset,
     throw Error(fmt::format("normaliser has {} columns, {} given", size(), columns.size()));
   }
   for (Trajectory& t : dataset->trajectories) {
+    CheckColumns(t, columns);
     for (std::size_t j = 0; j < columns.size(); ++j) {
       t.values.col(columns[j]).array() = t.values.col(columns[j]).array() * scale_[j] + offset_[j];
     }

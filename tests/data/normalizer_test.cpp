@@ -79,6 +79,13 @@ TEST(NormalizerTest, FitOnTrainingRowsOnly) {
   EXPECT_EQ(d.trajectories[0].values(4, 0), 1.0);
   nq.InverseTransform(&d, {0});
   EXPECT_EQ(d.trajectories[0].values(4, 0), 4.0);
+  d.trajectories[0].name = "a.csv";
+  try {
+    nq.Transform(&d, {2});
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "normaliser: column 2 out of range in a.csv (2 columns)");
+  }
 }
 
 TEST(NormalizerTest, SerialisedVectors) {
