@@ -2,6 +2,7 @@
 // Eigen's QR/LU kernels (avx512fintrin.h); they are not in this code.
 // The pragma must precede the first Eigen include (the warnings point into that header).
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"  // the same, as the sanitizer build reports it
 
 #include "dynid/data/filters.h"
 

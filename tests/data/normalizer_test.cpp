@@ -1,6 +1,7 @@
 // GCC 12 with -march=native (AVX-512) reports false -Wmaybe-uninitialized warnings inside
 // Eigen's reductions (avx512fintrin.h); the pragma must precede the first Eigen include.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"  // the same, as the sanitizer build reports it
 
 #include "dynid/data/normalizer.h"
 
