@@ -1,6 +1,7 @@
 // GCC 12 with -march=native (AVX-512) reports false -Wmaybe-uninitialized warnings inside
 // Eigen's reductions (avx512fintrin.h); the pragma must precede the first Eigen include.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"  // the same, as the sanitizer build reports it
 
 #include "dynid/data/normalizer.h"
 
@@ -79,6 +80,13 @@ TEST(NormalizerTest, FitOnTrainingRowsOnly) {
   EXPECT_EQ(d.trajectories[0].values(4, 0), 1.0);
   nq.InverseTransform(&d, {0});
   EXPECT_EQ(d.trajectories[0].values(4, 0), 4.0);
+  d.trajectories[0].name = "a.csv";
+  try {
+    nq.Transform(&d, {2});
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "normaliser: column 2 out of range in a.csv (2 columns)");
+  }
 }
 
 TEST(NormalizerTest, SerialisedVectors) {
