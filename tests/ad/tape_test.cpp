@@ -80,6 +80,16 @@ TEST(TapeTest, ParametersAccumulateAcrossResets) {
   EXPECT_EQ(w.grad(), Eigen::MatrixXd::Zero(2, 3));
 }
 
+TEST(TapeTest, ParametersLiveInAVector) {
+  std::vector<Parameter<double>> params;
+  params.emplace_back(Eigen::MatrixXd::Constant(2, 2, 1.0));
+  params.emplace_back(Eigen::MatrixXd::Constant(2, 1, 2.0));
+  Tape<double> t;
+  t.Backward(Sum(MatMul(t.Param(params[0]), t.Param(params[1]))));
+  EXPECT_EQ(params[0].grad(), Eigen::MatrixXd::Constant(2, 2, 2.0));  // 1 * x^T
+  EXPECT_EQ(params[1].grad(), Eigen::MatrixXd::Constant(2, 1, 2.0));  // W^T 1
+}
+
 TEST(TapeTest, SeedAndConstantsWithoutGradient) {
   Tape<double> t;
   const V c = t.Constant(Eigen::MatrixXd::Ones(2, 1));

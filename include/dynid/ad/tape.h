@@ -25,10 +25,11 @@
 #include <memory>
 #include <vector>
 
-// GCC 12 reports false -Wmaybe-uninitialized inside its own AVX-512 intrinsics when Eigen
+// GCC 12 reports false -W(maybe-)uninitialized inside its own AVX-512 intrinsics when Eigen
 // is compiled with -march=native (GCC bug 105593); silence it for Eigen's headers only.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
 #include <Eigen/Core>
 #pragma GCC diagnostic pop
 
@@ -102,6 +103,10 @@ class Parameter {
       : value_(std::move(value)), grad_(MatrixX<Scalar>::Zero(value_.rows(), value_.cols())) {}
   Parameter(const Parameter&) = delete;
   Parameter& operator=(const Parameter&) = delete;
+  // Movable (e.g. into a std::vector); Eigen moves keep the heap buffers, but Vars recorded
+  // before a move still point at them: move only between training steps.
+  Parameter(Parameter&&) = default;
+  Parameter& operator=(Parameter&&) = default;
 
   const MatrixX<Scalar>& value() const { return value_; }
   // Change the entries, not the shape (an optimizer step).
