@@ -1,0 +1,106 @@
+// Optimal excitation design (Swevers et al. 1997; Park 2006; algorithms.md section 4): choose
+// the Fourier coefficients of a periodic trajectory that make the stacked regressor
+// W = [Y(q(t_k), q̇(t_k), q̈(t_k))]_k well conditioned, subject to joint position, velocity
+// and acceleration limits checked on a dense time grid (NLopt inequality constraints).
+// Two stages: a global one (GN_ISRES inside coefficient bounds, or a multistart of the local
+// solver from random feasible points) and a local constrained one (LN_COBYLA, or gradient-based
+// LD_SLSQP / LD_MMA with forward-difference gradients). The regressor is a callback, so the
+// same code designs trajectories for a single joint's friction model and for an rbd chain's
+// base regressor.
+#ifndef DYNID_IDENT_EXCITATION_H_
+#define DYNID_IDENT_EXCITATION_H_
+
+#include <Eigen/Core>
+
+#include <functional>
+#include <random>
+#include <string>
+
+#include "dynid/ident/fourier_trajectory.h"
+
+namespace dynid::ident {
+
+// Writes the regressor rows (any number r of rows × p parameters, fixed across calls) of one
+// state. \param[in] q, qd, qdd joint position, velocity, acceleration (dim = joints).
+using RegressorFunction = std::function<void(const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+                                             const Eigen::VectorXd& qdd, Eigen::MatrixXd* rows)>;
+
+enum class ExcitationCriterion {
+  kConditionNumber,  // cond of W with unit-norm columns (scale-free across parameters)
+  kLogDet,           // −log det(WᵀW / rows), D-optimality of the information matrix
+};
+// "cond" / "logdet".
+const char* ExcitationCriterionToString(ExcitationCriterion criterion);
+bool StringToExcitationCriterion(const std::string& name, ExcitationCriterion* criterion);
+
+struct JointLimits {
+  Eigen::VectorXd q_min, q_max;  // [rad]
+  Eigen::VectorXd qd_max;        // |q̇| bound [rad/s]
+  Eigen::VectorXd qdd_max;       // |q̈| bound [rad/s²]
+
+  bool IsValid(int dof, std::string* error) const;
+};
+
+struct ExcitationOptions {
+  int harmonics = 5;            // N
+  double period = 10.0;         // T_f [s]
+  int criterion_samples = 100;  // regressor evaluations over one period
+  int constraint_samples = 0;   // limit checks over one period; 0 → 40 N
+  ExcitationCriterion criterion = ExcitationCriterion::kConditionNumber;
+  std::string global_algorithm = "GN_ISRES";  // "GN_ISRES", "multistart" or "none"
+  std::string local_algorithm = "LN_COBYLA";  // "LN_COBYLA", "LD_SLSQP", "LD_MMA" or "none"
+  int global_evaluations = 3000;
+  int local_evaluations = 3000;        // per local run
+  int multistart_points = 5;           // local runs of the "multistart" global stage
+  int random_starts = 20;              // random feasible trajectories drawn; the best one starts
+  double constraint_tolerance = 1e-8;  // on the normalised constraints
+  unsigned seed = 1;
+
+  bool IsValid(std::string* error) const;
+};
+
+struct ExcitationSummary {
+  FourierTrajectory trajectory;
+  double start_criterion = 0.0;   // best of the random feasible starts (the baseline)
+  double global_criterion = 0.0;  // after the global stage
+  double final_criterion = 0.0;
+  // Largest normalised constraint of the result on a 4× denser grid (≤ 0: within limits).
+  double max_violation = 0.0;
+  int evaluations = 0;
+  double seconds = 0.0;
+  std::string global_result, local_result;  // NLopt result names
+
+  std::string Report(ExcitationCriterion criterion) const;
+};
+
+// Criterion of `trajectory` from `samples` regressor evaluations over one period; 1e20 when W
+// is rank deficient.
+double EvaluateExcitationCriterion(ExcitationCriterion criterion,
+                                   const FourierTrajectory& trajectory,
+                                   const RegressorFunction& regressor, int samples);
+
+// 4·dof normalised constraints on `samples` points over one period, ≤ 0 when feasible:
+// per joint (max q − q_max)/range, (q_min − min q)/range, max|q̇|/q̇_max − 1, max|q̈|/q̈_max − 1.
+Eigen::VectorXd ExcitationConstraints(const FourierTrajectory& trajectory,
+                                      const JointLimits& limits, int samples);
+
+// Scales the motion about q_start (q − q_s, q̇ and q̈ are linear in the coefficients) by the
+// largest s that keeps it within (1 − margin) of every limit on `samples` points; with
+// grow = false s is capped at 1 (shrink only). q_start must lie strictly within the limits.
+FourierTrajectory ScaleIntoLimits(const FourierTrajectory& trajectory,
+                                  const Eigen::VectorXd& q_start, const JointLimits& limits,
+                                  int samples, double margin = 1e-3, bool grow = false);
+
+// Random coefficients, uniform in ±q̇_max,i, then scaled onto 99.9% of the limits.
+FourierTrajectory RandomFeasibleTrajectory(const ExcitationOptions& options,
+                                           const JointLimits& limits,
+                                           const Eigen::VectorXd& q_start, std::mt19937* rng);
+
+// Throws dynid::Error for invalid options/limits or a q_start outside the limits.
+ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const JointLimits& limits,
+                                     const Eigen::VectorXd& q_start,
+                                     const RegressorFunction& regressor);
+
+}  // namespace dynid::ident
+
+#endif  // DYNID_IDENT_EXCITATION_H_
