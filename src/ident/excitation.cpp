@@ -1,5 +1,5 @@
-// GCC 12 false positive inside its AVX-512 intrinsics when inlining Eigen (-march=native).
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+// GCC 12 reports a false -Wuninitialized inside its AVX-512 intrinsics (GCC bug 105593) here,
+// which the build's -Wno-maybe-uninitialized does not cover.
 #pragma GCC diagnostic ignored "-Wuninitialized"
 
 #include "dynid/ident/excitation.h"

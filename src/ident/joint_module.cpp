@@ -1,7 +1,3 @@
-// GCC 12 reports a false -Wmaybe-uninitialized inside its AVX-512 intrinsics when inlining
-// Eigen code (-march=native); the warning is about the compiler's own header.
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-
 #include "dynid/ident/joint_module.h"
 
 #include <ceres/ceres.h>

@@ -1,6 +1,3 @@
-// GCC 12 false positive inside its AVX-512 intrinsics when inlining Eigen (-march=native).
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-
 #include "dynid/ident/fourier_trajectory.h"
 
 #include <gtest/gtest.h>
