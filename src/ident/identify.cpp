@@ -6,8 +6,8 @@
 #include <filesystem>
 
 #include "dynid/core/error.h"
+#include "dynid/data/reader.h"
 #include "dynid/io/config.h"
-#include "ident/csv_table.h"
 
 namespace dynid::ident {
 namespace {
@@ -55,7 +55,11 @@ JointModuleSamples ReadSamples(const IdentifyConfig& config,
   std::vector<Eigen::VectorXd> qd, qdd, tau;
   Eigen::Index total = 0;
   for (const std::string& file : files) {
-    const data::Trajectory trajectory = internal::ReadCsvTable(file);
+    std::vector<data::Trajectory> read = data::ReadFile(file, data::ReadOptions(), nullptr);
+    if (read.size() != 1) {
+      throw Error(fmt::format("{}: holds {} trajectories, expected one", file, read.size()));
+    }
+    const data::Trajectory& trajectory = read.front();
     Eigen::VectorXd v = trajectory.Column(config.qd);
     Eigen::VectorXd a;
     if (config.qdd_required || trajectory.FindColumn(config.qdd) >= 0) {
