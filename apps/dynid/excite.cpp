@@ -1,0 +1,41 @@
+// dynid excite: optimal Fourier excitation trajectories for identification.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <string>
+
+#include "command.h"
+#include "dynid/data/text_io.h"
+#include "dynid/ident/excite.h"
+
+namespace {
+
+void SetupExciteCommand(CLI::App& app) {
+  CLI::App* cmd = app.add_subcommand(
+      "excite",
+      "Design a periodic excitation trajectory (finite Fourier series, rest at both ends) that "
+      "minimises the condition number (or -log det) of the identification regressor within "
+      "joint position/velocity/acceleration limits, with NLopt (global GN_ISRES or multistart, "
+      "then local LN_COBYLA/LD_SLSQP).\n"
+      "Input: a TOML configuration ([trajectory] harmonics, period, rate, start; [joints] "
+      "names, q_min, q_max, qd_max, qdd_max; [model]; [optimizer] criterion, seed, global, "
+      "local, evaluations; see docs/identification.md).\n"
+      "Output: a CSV with t, q_<joint>, qd_<joint>, qdd_<joint> over one period at the rate; "
+      "prints the criterion of the best random feasible start and of the optimum.");
+  auto config = std::make_shared<std::string>();
+  auto out = std::make_shared<std::string>();
+  cmd->add_option("--config", *config, "TOML configuration file")->required();
+  cmd->add_option("--out", *out, "CSV file to write the trajectory to")->required();
+  cmd->callback([config, out]() {
+    const dynid::ident::ExciteResult result =
+        dynid::ident::RunExcite(dynid::ident::LoadExciteConfig(*config));
+    dynid::data::WriteTextFile(*out, result.samples);
+    std::fputs(result.report.c_str(), stdout);
+    std::printf("wrote %ld samples to %s\n", static_cast<long>(result.samples.rows()),
+                out->c_str());
+  });
+}
+
+}  // namespace
+
+DYNID_REGISTER_COMMAND(80, SetupExciteCommand);

@@ -1,0 +1,51 @@
+// The `dynid excite` workflow as a library call: a TOML configuration (docs/identification.md)
+// gives the Fourier series (harmonics, period), the joints and their limits, the model whose
+// regressor is to be well conditioned, and the optimiser; RunExcite designs the trajectory and
+// samples it at the output rate (columns t, q_<joint>, qd_<joint>, qdd_<joint>).
+#ifndef DYNID_IDENT_EXCITE_H_
+#define DYNID_IDENT_EXCITE_H_
+
+#include <string>
+#include <vector>
+
+#include "dynid/data/trajectory.h"
+#include "dynid/ident/excitation.h"
+#include "dynid/ident/joint_module.h"
+
+namespace dynid::ident {
+
+struct ExciteConfig {
+  std::string source;
+  ExcitationOptions optimizer;  // [trajectory] harmonics, period; [optimizer] …
+  double rate = 100.0;          // [trajectory] rate: output samples per second
+  std::vector<std::string> joint_names;
+  JointLimits limits;
+  Eigen::VectorXd q_start;  // [trajectory] start; default the middle of each range
+  // [model] kind = "single_joint": each joint an independent joint module (friction, offset);
+  // the regressor is block diagonal.
+  std::string kind = "single_joint";
+  JointModuleOptions joint;
+};
+
+// Reads and checks the configuration. Throws dynid::Error naming the file, line and key for
+// unknown keys, wrong types and bad values.
+ExciteConfig LoadExciteConfig(const std::string& path);
+
+struct ExciteResult {
+  ExcitationSummary summary;
+  data::Trajectory samples;  // t, q_<joint>…, qd_<joint>…, qdd_<joint>…
+  std::string report;
+};
+
+// The regressor the optimiser conditions for the configured model.
+RegressorFunction MakeExciteRegressor(const ExciteConfig& config);
+
+ExciteResult RunExcite(const ExciteConfig& config);
+
+// The trajectory sampled at `rate` over one period, as named columns.
+data::Trajectory TrajectoryTable(const FourierTrajectory& trajectory,
+                                 const std::vector<std::string>& joint_names, double rate);
+
+}  // namespace dynid::ident
+
+#endif  // DYNID_IDENT_EXCITE_H_

@@ -1,0 +1,222 @@
+#include "dynid/ident/excite.h"
+
+#include <fmt/format.h>
+
+#include <toml++/toml.h>
+#include <filesystem>
+#include <set>
+
+#include "dynid/core/error.h"
+
+namespace dynid::ident {
+namespace {
+
+// Strict reading of the excite configuration: every key read is recorded and keys nobody read
+// are errors, as io::Config does (which has no numeric-array getter).
+class StrictToml {
+ public:
+  explicit StrictToml(const std::string& path) : source_(path) {
+    try {
+      table_ = toml::parse_file(path);
+    } catch (const toml::parse_error& e) {
+      const auto& begin = e.source().begin;
+      throw Error(fmt::format("{}:{}:{}: {}", path, begin.line, begin.column, e.description()));
+    }
+  }
+  const std::string& source() const { return source_; }
+  std::filesystem::path directory() const {
+    return std::filesystem::absolute(source_).parent_path();
+  }
+  bool Has(const std::string& key) const { return Node(key) != nullptr; }
+
+  double Double(const std::string& key, double fallback) {
+    const toml::node* n = Use(key);
+    if (n == nullptr) return fallback;
+    if (n->is_floating_point()) return *n->value<double>();
+    if (n->is_integer()) return static_cast<double>(*n->value<std::int64_t>());
+    TypeError(key, "a number");
+  }
+  std::int64_t Int(const std::string& key, std::int64_t fallback) {
+    const toml::node* n = Use(key);
+    if (n == nullptr) return fallback;
+    if (n->is_integer()) return *n->value<std::int64_t>();
+    TypeError(key, "an integer");
+  }
+  bool Bool(const std::string& key, bool fallback) {
+    const toml::node* n = Use(key);
+    if (n == nullptr) return fallback;
+    if (n->is_boolean()) return *n->value<bool>();
+    TypeError(key, "true or false");
+  }
+  std::string String(const std::string& key, const std::string& fallback) {
+    const toml::node* n = Use(key);
+    if (n == nullptr) return fallback;
+    if (n->is_string()) return *n->value<std::string>();
+    TypeError(key, "a string");
+  }
+  std::string Choice(const std::string& key, const std::string& fallback,
+                     const std::vector<std::string>& choices) {
+    const std::string v = String(key, fallback);
+    std::string list;
+    for (const std::string& c : choices) {
+      if (c == v) return v;
+      list += (list.empty() ? "" : ", ") + c;
+    }
+    throw Error(fmt::format("{}: key '{}' is '{}', expected one of: {}", source_, key, v, list));
+  }
+  std::vector<std::string> Strings(const std::string& key) {
+    const toml::node* n = Use(key);
+    std::vector<std::string> out;
+    if (n == nullptr) return out;
+    const toml::array* a = n->as_array();
+    if (a == nullptr) TypeError(key, "an array of strings");
+    for (const toml::node& e : *a) {
+      if (!e.is_string()) TypeError(key, "an array of strings");
+      out.push_back(*e.value<std::string>());
+    }
+    return out;
+  }
+  // A number (the same for every joint) or an array of `size` numbers.
+  Eigen::VectorXd Vector(const std::string& key, Eigen::Index size) {
+    const toml::node* n = Use(key);
+    if (n == nullptr) throw Error(fmt::format("{}: missing key '{}'", source_, key));
+    if (n->is_number()) return Eigen::VectorXd::Constant(size, *n->value<double>());
+    const toml::array* a = n->as_array();
+    if (a == nullptr) TypeError(key, "a number or an array of numbers");
+    if (static_cast<Eigen::Index>(a->size()) != size) {
+      throw Error(
+          fmt::format("{}: key '{}' has {} entries for {} joints", source_, key, a->size(), size));
+    }
+    Eigen::VectorXd v(size);
+    for (Eigen::Index i = 0; i < size; ++i) {
+      const toml::node& e = *a->get(static_cast<size_t>(i));
+      if (!e.is_number()) TypeError(key, "a number or an array of numbers");
+      v(i) = *e.value<double>();
+    }
+    return v;
+  }
+  void CheckAllUsed() const { Check(table_, ""); }
+
+ private:
+  const toml::node* Node(const std::string& key) const { return table_.at_path(key).node(); }
+  const toml::node* Use(const std::string& key) {
+    used_.insert(key);
+    return Node(key);
+  }
+  [[noreturn]] void TypeError(const std::string& key, const char* expected) const {
+    const toml::node* n = Node(key);
+    throw Error(fmt::format("{}:{}:{}: key '{}' must be {}", source_, n->source().begin.line,
+                            n->source().begin.column, key, expected));
+  }
+  void Check(const toml::table& table, const std::string& prefix) const {
+    for (const auto& [k, v] : table) {
+      const std::string key = prefix + std::string(k.str());
+      if (const toml::table* sub = v.as_table()) {
+        Check(*sub, key + ".");
+      } else if (used_.count(key) == 0) {
+        throw Error(fmt::format("{}:{}:{}: unknown key '{}'", source_, v.source().begin.line,
+                                v.source().begin.column, key));
+      }
+    }
+  }
+
+  std::string source_;
+  toml::table table_;
+  std::set<std::string> used_;
+};
+
+}  // namespace
+
+ExciteConfig LoadExciteConfig(const std::string& path) {
+  StrictToml toml(path);
+  ExciteConfig c;
+  c.source = path;
+  ExcitationOptions& o = c.optimizer;
+  o.harmonics = static_cast<int>(toml.Int("trajectory.harmonics", o.harmonics));
+  o.period = toml.Double("trajectory.period", o.period);
+  c.rate = toml.Double("trajectory.rate", c.rate);
+  if (!(c.rate > 0.0)) {
+    throw Error(fmt::format("{}: key 'trajectory.rate' must be positive, got {}", path, c.rate));
+  }
+  c.kind = toml.Choice("model.kind", "single_joint", {"single_joint"});
+  StringToFrictionKind(toml.Choice("model.friction", "coulomb_viscous", {"coulomb_viscous"}),
+                       &c.joint.friction);
+  c.joint.offset = toml.Bool("model.offset", false);
+
+  c.joint_names = toml.Strings("joints.names");
+  if (c.joint_names.empty()) {
+    throw Error(fmt::format("{}: key 'joints.names' must list at least one joint", path));
+  }
+  const auto n = static_cast<Eigen::Index>(c.joint_names.size());
+  c.limits.q_min = toml.Vector("joints.q_min", n);
+  c.limits.q_max = toml.Vector("joints.q_max", n);
+  c.limits.qd_max = toml.Vector("joints.qd_max", n);
+  c.limits.qdd_max = toml.Vector("joints.qdd_max", n);
+  std::string error;
+  if (!c.limits.IsValid(static_cast<int>(n), &error)) throw Error(path + ": " + error);
+  c.q_start = toml.Has("trajectory.start")
+                  ? toml.Vector("trajectory.start", n)
+                  : Eigen::VectorXd(0.5 * (c.limits.q_min + c.limits.q_max));
+
+  o.criterion_samples =
+      static_cast<int>(toml.Int("optimizer.criterion_samples", o.criterion_samples));
+  o.constraint_samples =
+      static_cast<int>(toml.Int("optimizer.constraint_samples", o.constraint_samples));
+  StringToExcitationCriterion(toml.Choice("optimizer.criterion", "cond", {"cond", "logdet"}),
+                              &o.criterion);
+  o.global_algorithm = toml.String("optimizer.global", o.global_algorithm);
+  o.local_algorithm = toml.String("optimizer.local", o.local_algorithm);
+  o.global_evaluations =
+      static_cast<int>(toml.Int("optimizer.global_evaluations", o.global_evaluations));
+  o.local_evaluations =
+      static_cast<int>(toml.Int("optimizer.local_evaluations", o.local_evaluations));
+  o.multistart_points =
+      static_cast<int>(toml.Int("optimizer.multistart_points", o.multistart_points));
+  o.random_starts = static_cast<int>(toml.Int("optimizer.random_starts", o.random_starts));
+  o.seed = static_cast<unsigned>(toml.Int("optimizer.seed", o.seed));
+  toml.CheckAllUsed();
+  if (!o.IsValid(&error)) throw Error(path + ": " + error);
+  return c;
+}
+
+RegressorFunction MakeExciteRegressor(const ExciteConfig& config) {
+  const JointModuleOptions joint = config.joint;
+  // Independent joints: joint j's columns [q̈_j, sgn q̇_j, q̇_j, (1)] in row j only.
+  return [joint](const Eigen::VectorXd& /*q*/, const Eigen::VectorXd& qd,
+                 const Eigen::VectorXd& qdd, Eigen::MatrixXd* rows) {
+    const Eigen::Index n = qd.size(), p = joint.offset ? 4 : 3;
+    rows->setZero(n, n * p);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      rows->block(j, j * p, 1, p) =
+          JointModuleRegressor(joint, qd.segment(j, 1), qdd.segment(j, 1));
+    }
+  };
+}
+
+data::Trajectory TrajectoryTable(const FourierTrajectory& trajectory,
+                                 const std::vector<std::string>& joint_names, double rate) {
+  const TrajectorySamples s = trajectory.SampleAtRate(rate);
+  data::Trajectory table;
+  table.name = "excitation";
+  table.dt = 1.0 / rate;
+  table.AddColumn("t", s.t);
+  const std::pair<const char*, const Eigen::MatrixXd*> signals[3] = {
+      {"q_", &s.q}, {"qd_", &s.qd}, {"qdd_", &s.qdd}};
+  for (const auto& [prefix, m] : signals) {
+    for (size_t j = 0; j < joint_names.size(); ++j) {
+      table.AddColumn(prefix + joint_names[j], m->col(static_cast<Eigen::Index>(j)));
+    }
+  }
+  return table;
+}
+
+ExciteResult RunExcite(const ExciteConfig& config) {
+  ExciteResult result;
+  result.summary = OptimizeExcitation(config.optimizer, config.limits, config.q_start,
+                                      MakeExciteRegressor(config));
+  result.samples = TrajectoryTable(result.summary.trajectory, config.joint_names, config.rate);
+  result.report = result.summary.Report(config.optimizer.criterion);
+  return result;
+}
+
+}  // namespace dynid::ident

@@ -1,0 +1,141 @@
+#include "dynid/ident/excite.h"
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "dynid/core/error.h"
+#include "dynid/data/reader.h"
+
+namespace dynid::ident {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr const char* kConfig = R"([trajectory]
+harmonics = 4
+period = 5.0
+rate = 50.0
+[joints]
+names = ["a", "b"]
+q_min = [-1.0, -0.5]
+q_max = 1.0
+qd_max = 2.0
+qdd_max = [4.0, 3.0]
+[model]
+kind = "single_joint"
+friction = "coulomb_viscous"
+offset = true
+[optimizer]
+criterion = "cond"
+seed = 3
+global = "multistart"
+local = "LN_COBYLA"
+multistart_points = 2
+local_evaluations = 300
+random_starts = 10
+)";
+
+class ExciteTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           fmt::format("dynid_excite_test_{}_{}", getpid(),
+                       ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string WriteConfig(const std::string& text) {
+    const fs::path path = dir_ / "excite.toml";
+    std::ofstream(path) << text;
+    return path.string();
+  }
+  fs::path dir_;
+};
+
+TEST_F(ExciteTest, LoadsConfigAndDesignsWithinLimits) {
+  const ExciteConfig config = LoadExciteConfig(WriteConfig(kConfig));
+  EXPECT_EQ(config.joint_names, (std::vector<std::string>{"a", "b"}));
+  EXPECT_EQ(config.limits.q_max(1), 1.0);
+  EXPECT_EQ(config.limits.qdd_max(1), 3.0);
+  EXPECT_EQ(config.q_start(1), 0.25);  // middle of [-0.5, 1]
+  const ExciteResult result = RunExcite(config);
+  EXPECT_LT(result.summary.final_criterion, result.summary.start_criterion) << result.report;
+  const data::Trajectory& s = result.samples;
+  EXPECT_EQ(s.columns,
+            (std::vector<std::string>{"t", "q_a", "q_b", "qd_a", "qd_b", "qdd_a", "qdd_b"}));
+  ASSERT_EQ(s.rows(), 251);  // 5 s at 50 Hz, both ends
+  for (const char* c : {"qd_a", "qd_b", "qdd_a", "qdd_b"}) {
+    EXPECT_NEAR(s.Column(c)(0), 0.0, 1e-12) << c;
+    EXPECT_NEAR(s.Column(c)(250), 0.0, 1e-12) << c;
+    EXPECT_LE(s.Column(c).cwiseAbs().maxCoeff(), c[2] == 'd' ? 4.0 : 2.0) << c;
+  }
+  EXPECT_NEAR(s.Column("q_b")(0), 0.25, 1e-12);
+  EXPECT_GE(s.Column("q_b").minCoeff(), -0.5);
+  EXPECT_LE(s.Column("q_b").maxCoeff(), 1.0);
+  EXPECT_LE(s.Column("qdd_b").cwiseAbs().maxCoeff(), 3.0);
+}
+
+TEST_F(ExciteTest, ErrorsNameTheKey) {
+  std::string text = kConfig;
+  text.replace(text.find("seed = 3"), 8, "sed = 3");
+  std::string path = WriteConfig(text);
+  try {
+    LoadExciteConfig(path);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), path + ":17:7: unknown key 'optimizer.sed'");
+  }
+  text = kConfig;
+  text.replace(text.find("q_min = [-1.0, -0.5]"), 20, "q_min = [-1.0]");
+  path = WriteConfig(text);
+  try {
+    LoadExciteConfig(path);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), path + ": key 'joints.q_min' has 1 entries for 2 joints");
+  }
+  text = kConfig;
+  text.replace(text.find("local = \"LN_COBYLA\""), 19, "local = \"LN_SBPLX\"");
+  path = WriteConfig(text);
+  try {
+    LoadExciteConfig(path);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              path +
+                  ": local algorithm 'LN_SBPLX' is not one of LN_COBYLA, LD_SLSQP, LD_MMA, "
+                  "none");
+  }
+}
+
+// `dynid excite --config … --out …` end to end: the CSV reads back with the data module.
+TEST_F(ExciteTest, CommandLineWritesTheTrajectory) {
+  const std::string config = WriteConfig(kConfig);
+  const fs::path out = dir_ / "traj.csv";
+  FILE* pipe = popen(
+      fmt::format("'{}' excite --config '{}' --out '{}' 2>&1", DYNID_CLI_PATH, config, out.string())
+          .c_str(),
+      "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string text;
+  std::array<char, 4096> buffer;
+  while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe)) text.append(buffer.data(), n);
+  ASSERT_EQ(pclose(pipe), 0) << text;
+  EXPECT_NE(text.find("best random feasible start"), std::string::npos) << text;
+  EXPECT_NE(text.find("wrote 251 samples"), std::string::npos) << text;
+  const std::vector<data::Trajectory> read =
+      data::ReadFile(out.string(), data::ReadOptions(), nullptr);
+  ASSERT_EQ(read.size(), 1u);
+  EXPECT_EQ(read[0].rows(), 251);
+  EXPECT_EQ(read[0].columns.size(), 7u);
+  EXPECT_DOUBLE_EQ(read[0].Column("t")(250), 5.0);
+}
+
+}  // namespace
+}  // namespace dynid::ident
