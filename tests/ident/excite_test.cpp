@@ -139,3 +139,17 @@ TEST_F(ExciteTest, CommandLineWritesTheTrajectory) {
 
 }  // namespace
 }  // namespace dynid::ident
+
+namespace dynid::ident {
+namespace {
+
+TEST(ExciteExperimentConfig, JointModuleConfigLoads) {
+  const ExciteConfig config =
+      LoadExciteConfig(std::string(DYNID_SOURCE_DIR) + "/experiments/joint_module/excite.toml");
+  EXPECT_EQ(config.optimizer.harmonics, 5);
+  EXPECT_EQ(config.optimizer.random_starts, 100);
+  EXPECT_EQ(config.limits.qdd_max(0), 15.0);
+}
+
+}  // namespace
+}  // namespace dynid::ident

@@ -206,3 +206,20 @@ TEST(DifferentiateCentral, FollowsTheFormula) {
 
 }  // namespace
 }  // namespace dynid::ident
+
+namespace dynid::ident {
+namespace {
+
+// The shipped experiment configuration parses (its data files are recordings not in the repo).
+TEST(IdentifyExperimentConfig, JointModuleConfigLoads) {
+  const IdentifyConfig config = LoadIdentifyConfig(std::string(DYNID_SOURCE_DIR) +
+                                                   "/experiments/joint_module/identify.toml");
+  EXPECT_EQ(config.joint.friction, FrictionKind::kStribeck);
+  EXPECT_EQ(config.joint.loss, LossKind::kHuber);
+  EXPECT_EQ(config.tau, "current");
+  EXPECT_FALSE(config.qdd_required);
+  ASSERT_EQ(config.validation_files.size(), 1u);
+}
+
+}  // namespace
+}  // namespace dynid::ident
