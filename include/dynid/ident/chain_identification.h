@@ -1,0 +1,104 @@
+// Identification of a serial chain's base inertial parameters, with per-joint friction
+// (Coulomb, viscous, offset) and optional per-joint spring terms k q (Baxter's s1 carries a
+// passive spring the URDF omits), from joint torques: τ = W_b(q, q̇, q̈) π_b with W_b the base
+// columns of the rbd regressor (Gautier 1990; Khalil & Dombre 2002, ch. 12; rbd/regressor.h,
+// rbd/base_parameters.h). Solvers: ordinary least squares (Householder QR), weighted least
+// squares with per-joint weights 1/σ_j² from a first OLS pass (Gautier & Poignet 2001), and
+// Ceres (optional robust loss; SPARSE_NORMAL_CHOLESKY through SuiteSparse when large).
+#ifndef DYNID_IDENT_CHAIN_IDENTIFICATION_H_
+#define DYNID_IDENT_CHAIN_IDENTIFICATION_H_
+
+// Needs the rbd module (see src/ident/chain_identification.cpp).
+#if __has_include("dynid/rbd/base_parameters.h")
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+#include "dynid/ident/excitation.h"
+#include "dynid/ident/joint_module.h"
+#include "dynid/rbd/base_parameters.h"
+#include "dynid/rbd/model.h"
+#include "dynid/rbd/regressor.h"
+
+namespace dynid::ident {
+
+// The model being identified: the chain, its regressor columns and its base parameters.
+struct ChainModel {
+  rbd::Model model;
+  rbd::RegressorLayout layout;
+  rbd::BaseParameters base;
+
+  // Computes the base parameters of `model` with `layout` (rbd::ComputeBaseParameters).
+  ChainModel(rbd::Model model, rbd::RegressorLayout layout,
+             const rbd::BaseParameterOptions& base_options = rbd::BaseParameterOptions());
+  int nq() const { return model.nq(); }
+  int num_base() const { return base.rank; }
+  // "base_0", "base_1", …
+  std::vector<std::string> BaseNames() const;
+};
+
+// Samples × nq each.
+struct ChainSamples {
+  Eigen::MatrixXd q, qd, qdd, tau;
+};
+
+// W_b stacked sample by sample (rows k·nq … k·nq + nq − 1 are sample k): (N nq) × r.
+Eigen::MatrixXd StackBaseRegressor(const ChainModel& model, const Eigen::MatrixXd& q,
+                                   const Eigen::MatrixXd& qd, const Eigen::MatrixXd& qdd);
+
+// The base regressor as an excitation callback (rows: nq × r).
+RegressorFunction BaseRegressorFunction(const ChainModel& model);
+
+enum class ChainSolver { kOrdinary, kWeighted, kCeres };
+// "ols" / "wls" / "ceres".
+const char* ChainSolverToString(ChainSolver solver);
+bool StringToChainSolver(const std::string& name, ChainSolver* solver);
+
+struct ChainIdentificationOptions {
+  ChainSolver solver = ChainSolver::kWeighted;
+  // Ceres only.
+  LossKind loss = LossKind::kNone;
+  double loss_scale = 1.0;
+  int max_iterations = 100;
+  // Ceres uses SPARSE_NORMAL_CHOLESKY (SuiteSparse) from this many stacked rows, DENSE_QR below.
+  int sparse_from_rows = 20000;
+
+  bool IsValid(std::string* error) const;
+};
+
+struct ChainIdentificationSummary {
+  std::vector<std::string> names;         // base_0 …
+  std::vector<std::string> descriptions;  // e.g. "left_s1.I_zz + 0.0729*left_e0.m"
+  Eigen::VectorXd values, std_errors;     // π_b and its standard errors
+  Eigen::MatrixXd covariance;
+  Eigen::VectorXd joint_sigma;  // per joint residual standard deviation of the OLS pass
+  FitQuality fit;               // over all joints and samples (one mean)
+  Eigen::VectorXd joint_rmse;   // per joint
+  bool has_validation = false;
+  FitQuality validation;
+  std::string solver_report;        // Ceres BriefReport, or "ols"/"wls" with the rank
+  Eigen::VectorXd full_parameters;  // one full π with the same torques (π_2 = 0)
+
+  std::string Report() const;
+  // {"parameters": {base_i: {"value", "std_error", "description"}}, "rmse", "r2", …}
+  nlohmann::json ToJson() const;
+};
+
+// Throws dynid::Error for invalid options, shapes that do not fit the model, or too few samples.
+ChainIdentificationSummary IdentifyChain(const ChainModel& model,
+                                         const ChainIdentificationOptions& options,
+                                         const ChainSamples& samples,
+                                         const ChainSamples* validation = nullptr);
+
+// Physical consistency of one body's 10 parameters (rbd order): m > 0 and the rotational
+// inertia about the COM, I_O − m S(c)ᵀS(c), positive definite. `why` (may be null) says which
+// fails.
+bool IsPhysicallyConsistent(const Eigen::Matrix<double, 10, 1>& pi, std::string* why);
+
+}  // namespace dynid::ident
+
+#endif  // __has_include("dynid/rbd/base_parameters.h")
+#endif  // DYNID_IDENT_CHAIN_IDENTIFICATION_H_

@@ -1,0 +1,211 @@
+// Compiled once the rbd module is in the tree (it is developed in parallel; this file was
+// tested against its branch): without rbd's headers the translation unit is empty.
+#if __has_include("dynid/rbd/base_parameters.h")
+#include "dynid/ident/chain_identification.h"
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "dynid/core/error.h"
+#include "dynid/rbd/algorithms.h"
+#include "dynid/rbd/data.h"
+#include "dynid/rbd/urdf.h"
+
+namespace dynid::ident {
+namespace {
+
+const std::string kUrdf = std::string(DYNID_SHARED_DIR) + "/robots/baxter/baxter.urdf";
+
+// Baxter's left arm (7 joints) with Coulomb, viscous and offset columns per joint and a spring
+// on left_s1: the model of the Baxter study's identification.
+const ChainModel& BaxterLeftArm() {
+  static const ChainModel model = [] {
+    rbd::Model m = rbd::LoadUrdfChain(kUrdf, "left_arm_mount", "left_hand");
+    rbd::RegressorOptions options;
+    options.coulomb = options.viscous = options.offset = true;
+    options.spring_joints = {"left_s1"};
+    rbd::RegressorLayout layout(m, options);
+    return ChainModel(std::move(m), std::move(layout));
+  }();
+  return model;
+}
+
+// Known friction/spring values on top of the URDF inertias.
+Eigen::VectorXd TrueParameters(const ChainModel& c) {
+  std::vector<std::pair<std::string, double>> values;
+  const std::vector<std::string> joints = c.model.JointNames();
+  for (size_t j = 0; j < joints.size(); ++j) {
+    values.push_back({joints[j] + ".fc", 0.3 + 0.1 * j});
+    values.push_back({joints[j] + ".fv", 0.5 - 0.05 * j});
+    values.push_back({joints[j] + ".offset", j % 2 == 0 ? 0.2 : -0.1});
+  }
+  values.push_back({"left_s1.k", 12.0});
+  return rbd::ParametersFromNames(c.layout, rbd::DefaultParameters(c.model, c.layout), values,
+                                  "test");
+}
+
+// Random 5-harmonic, 10 s Fourier trajectories within the URDF position/velocity limits and
+// |q̈| ≤ 3 rad/s², sampled at 50 Hz; torques from RNEA (an independent path from the regressor)
+// plus friction, offset and spring, plus Gaussian noise of `noise` N·m.
+ChainSamples Simulate(const ChainModel& c, unsigned seed, double noise) {
+  const int n = c.nq();
+  JointLimits limits;
+  limits.q_min = c.model.LowerLimits();
+  limits.q_max = c.model.UpperLimits();
+  limits.qd_max.resize(n);
+  for (int j = 0; j < n; ++j) limits.qd_max(j) = c.model.body(j).limits.velocity;
+  limits.qdd_max = Eigen::VectorXd::Constant(n, 3.0);
+  ExcitationOptions options;
+  std::mt19937 rng(seed);
+  const Eigen::VectorXd q_s = 0.5 * (limits.q_min + limits.q_max);
+  const FourierTrajectory f = RandomFeasibleTrajectory(options, limits, q_s, &rng);
+  const TrajectorySamples s = f.SampleAtRate(50.0);
+  const Eigen::VectorXd pi = TrueParameters(c);
+  rbd::Data data(c.model);
+  ChainSamples out{s.q, s.qd, s.qdd, Eigen::MatrixXd(s.q.rows(), n)};
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const int s1 = c.model.JointIndex("left_s1");
+  for (Eigen::Index k = 0; k < s.q.rows(); ++k) {
+    const Eigen::VectorXd q = s.q.row(k).transpose(), qd = s.qd.row(k).transpose(),
+                          qdd = s.qdd.row(k).transpose();
+    Eigen::VectorXd tau = rbd::Rnea(c.model, data, q, qd, qdd);
+    for (int j = 0; j < n; ++j) {
+      const std::string joint = c.model.JointNames()[static_cast<size_t>(j)];
+      const double v = qd(j), sgn = v > 0 ? 1.0 : (v < 0 ? -1.0 : 0.0);
+      tau(j) += pi(c.layout.Find(joint + ".fc")) * sgn + pi(c.layout.Find(joint + ".fv")) * v +
+                pi(c.layout.Find(joint + ".offset"));
+      if (noise > 0.0) tau(j) += noise * normal(rng);
+    }
+    tau(s1) += pi(c.layout.Find("left_s1.k")) * q(s1);
+    out.tau.row(k) = tau.transpose();
+  }
+  return out;
+}
+
+// Two trajectories stacked (10 s each, 1002 samples).
+ChainSamples SimulateTwo(const ChainModel& c, unsigned seed, double noise) {
+  const ChainSamples a = Simulate(c, seed, noise), b = Simulate(c, seed + 1000, noise);
+  auto stack = [](const Eigen::MatrixXd& x, const Eigen::MatrixXd& y) {
+    Eigen::MatrixXd z(x.rows() + y.rows(), x.cols());
+    z << x, y;
+    return z;
+  };
+  return {stack(a.q, b.q), stack(a.qd, b.qd), stack(a.qdd, b.qdd), stack(a.tau, b.tau)};
+}
+
+TEST(ChainIdentification, NoiseFreeDataRecoverBaseParametersWithEverySolver) {
+  const ChainModel& c = BaxterLeftArm();
+  const Eigen::VectorXd truth = c.base.BaseFromFull(TrueParameters(c));
+  const ChainSamples samples = SimulateTwo(c, 1, 0.0);
+  for (ChainSolver solver : {ChainSolver::kOrdinary, ChainSolver::kWeighted, ChainSolver::kCeres}) {
+    ChainIdentificationOptions options;
+    options.solver = solver;
+    const ChainIdentificationSummary s = IdentifyChain(c, options, samples);
+    double worst = 0.0;
+    for (Eigen::Index i = 0; i < truth.size(); ++i) {
+      // 0.1% of the value, with a floor of 1e-9 of the largest for parameters near zero.
+      const double tolerance = 1e-3 * std::abs(truth(i)) + 1e-9 * truth.cwiseAbs().maxCoeff();
+      EXPECT_NEAR(s.values(i), truth(i), tolerance)
+          << ChainSolverToString(solver) << " " << s.names[i] << " = " << s.descriptions[i];
+      worst =
+          std::max(worst, std::abs(s.values(i) - truth(i)) / std::max(std::abs(truth(i)), 1e-6));
+    }
+    RecordProperty(std::string("worst_relative_error_") + ChainSolverToString(solver),
+                   std::to_string(worst));
+    EXPECT_GT(s.fit.r2, 1.0 - 1e-12);
+  }
+}
+
+// With noise (σ = 0.05 N·m) the truth lies within the reported 3σ intervals: over 8 seeds and
+// r base parameters a correct covariance leaves ~0.27% outside, and the normalised errors have
+// a spread near 1.
+TEST(ChainIdentification, NoisyTruthLiesWithinReportedIntervals) {
+  const ChainModel& c = BaxterLeftArm();
+  const Eigen::VectorXd truth = c.base.BaseFromFull(TrueParameters(c));
+  for (ChainSolver solver : {ChainSolver::kOrdinary, ChainSolver::kWeighted}) {
+    int outside = 0, total = 0;
+    double sum_z2 = 0.0;
+    for (unsigned seed = 1; seed <= 8; ++seed) {
+      ChainIdentificationOptions options;
+      options.solver = solver;
+      const ChainIdentificationSummary s = IdentifyChain(c, options, SimulateTwo(c, seed, 0.05));
+      for (Eigen::Index i = 0; i < truth.size(); ++i) {
+        const double z = (s.values(i) - truth(i)) / s.std_errors(i);
+        sum_z2 += z * z;
+        outside += std::abs(z) > 3.0 ? 1 : 0;
+        ++total;
+      }
+    }
+    const double rms_z = std::sqrt(sum_z2 / total);
+    RecordProperty(std::string("outside_3sigma_") + ChainSolverToString(solver),
+                   fmt::format("{} of {}", outside, total));
+    RecordProperty(std::string("rms_z_") + ChainSolverToString(solver), std::to_string(rms_z));
+    EXPECT_LE(outside, std::max(3, total / 100)) << ChainSolverToString(solver);
+    EXPECT_GT(rms_z, 0.8) << ChainSolverToString(solver);
+    EXPECT_LT(rms_z, 1.2) << ChainSolverToString(solver);
+  }
+}
+
+// Ceres through SuiteSparse (SPARSE_NORMAL_CHOLESKY forced) matches the QR solution.
+TEST(ChainIdentification, CeresSparseAgreesWithOrdinaryLeastSquares) {
+  const ChainModel& c = BaxterLeftArm();
+  const ChainSamples samples = Simulate(c, 5, 0.05);
+  ChainIdentificationOptions options;
+  options.solver = ChainSolver::kOrdinary;
+  const ChainIdentificationSummary ols = IdentifyChain(c, options, samples);
+  options.solver = ChainSolver::kCeres;
+  options.sparse_from_rows = 1;
+  const ChainIdentificationSummary ceres = IdentifyChain(c, options, samples);
+  EXPECT_NE(ceres.solver_report.find("CONVERGENCE"), std::string::npos) << ceres.solver_report;
+  for (Eigen::Index i = 0; i < ols.values.size(); ++i) {
+    EXPECT_NEAR(ceres.values(i), ols.values(i), 1e-6 * ols.std_errors(i)) << ols.names[i];
+    EXPECT_NEAR(ceres.std_errors(i), ols.std_errors(i), 1e-6 * ols.std_errors(i)) << ols.names[i];
+  }
+  const nlohmann::json j = ceres.ToJson();
+  EXPECT_EQ(j["parameters"].size(), static_cast<size_t>(c.num_base()));
+  EXPECT_DOUBLE_EQ(j["parameters"]["base_0"]["value"].get<double>(), ceres.values(0));
+}
+
+TEST(ChainIdentification, ValidationAndShapeErrors) {
+  const ChainModel& c = BaxterLeftArm();
+  const ChainSamples train = Simulate(c, 7, 0.0), valid = Simulate(c, 8, 0.0);
+  const ChainIdentificationSummary s = IdentifyChain(c, {}, train, &valid);
+  ASSERT_TRUE(s.has_validation);
+  EXPECT_GT(s.validation.r2, 1.0 - 1e-10);
+  ChainSamples bad = train;
+  bad.tau.conservativeResize(bad.tau.rows(), 6);
+  try {
+    IdentifyChain(c, {}, bad);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(),
+                 "identification samples: q, qd, qdd, tau must be samples × 7 (got "
+                 "501×7, 501×7, 501×7, 501×6)");
+  }
+}
+
+TEST(IsPhysicallyConsistent, ChecksMassAndInertiaAboutTheCom) {
+  const ChainModel& c = BaxterLeftArm();
+  const Eigen::VectorXd pi = c.model.InertialParameters();
+  for (int b = 0; b < c.nq(); ++b) {
+    std::string why;
+    EXPECT_TRUE(IsPhysicallyConsistent(pi.segment<10>(10 * b), &why)) << b << ": " << why;
+  }
+  Eigen::Matrix<double, 10, 1> body = pi.segment<10>(0);
+  body(0) = -1.0;
+  std::string why;
+  EXPECT_FALSE(IsPhysicallyConsistent(body, &why));
+  EXPECT_EQ(why, "mass -1 is not positive");
+  // A point mass of 1 kg at 1 m with I_O = 0.5·1: about the COM it is −0.5 along y and z.
+  body << 1, 1, 0, 0, 0, 0, 0.5, 0, 0, 0.5;
+  EXPECT_FALSE(IsPhysicallyConsistent(body, &why));
+  EXPECT_EQ(why.substr(0, 46), "inertia about the COM is not positive definite");
+}
+
+}  // namespace
+}  // namespace dynid::ident
+
+#endif  // __has_include("dynid/rbd/base_parameters.h")
