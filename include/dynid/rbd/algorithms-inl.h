@@ -14,11 +14,17 @@ void UpdateJointTransforms(const ModelTpl<Scalar>& model, DataTpl<Scalar>& data,
     const auto& body = model.body(i);
     auto& X = data.X[static_cast<size_t>(i)];
     // Body pose in its parent: placement · (joint motion about/along the axis).
+    const size_t k = static_cast<size_t>(i);
     if (body.type == JointType::kPrismatic) {
-      X.E = body.placement.R.transpose();
+      X.E = data.E0[k];
       X.r = body.placement.p + body.placement.R * (body.axis * q[i]);
     } else {
-      X.E = (body.placement.R * AxisAngleRotation<Scalar>(body.axis, q[i])).transpose();
+      // Eᵀ = R_p Rot(a, q), Rot(a, q)ᵀ = 1 − sin q S(a) + (1 − cos q) S(a)² (Rodrigues).
+      using std::cos;
+      using std::sin;
+      const Scalar s = sin(q[i]);
+      const Scalar c = Scalar(1) - cos(q[i]);
+      X.E = data.E0[k] - s * data.E1[k] + c * data.E2[k];
       X.r = body.placement.p;
     }
   }

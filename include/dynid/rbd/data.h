@@ -24,7 +24,10 @@ struct DataTpl {
 
   int nq = 0;
   // Per body i (all in body-i coordinates):
-  std::vector<TransformTpl<Scalar>> X;        // ^iX_{λ(i)} at the last q
+  std::vector<TransformTpl<Scalar>> X;  // ^iX_{λ(i)} at the last q
+  // Constants of revolute joint i, so that E_i(q) = E0 − sin q E1 + (1 − cos q) E2 costs no
+  // matrix product: E0 = R_pᵀ, E1 = S(a) R_pᵀ, E2 = S(a)² R_pᵀ (R_p the placement, a the axis).
+  std::vector<Matrix3T<Scalar>> E0, E1, E2;
   std::vector<Vector6> S;                     // motion subspace of joint i
   std::vector<Vector6> v, a, f;               // velocity, acceleration (incl. −gravity), force
   std::vector<Vector6> vr, ar;                // reference velocity/acceleration (Coriolis matrix)
@@ -50,6 +53,9 @@ template <typename Scalar>
 DataTpl<Scalar>::DataTpl(const ModelTpl<Scalar>& model)
     : nq(model.nq()),
       X(static_cast<size_t>(nq)),
+      E0(static_cast<size_t>(nq)),
+      E1(static_cast<size_t>(nq)),
+      E2(static_cast<size_t>(nq)),
       S(static_cast<size_t>(nq), Vector6::Zero()),
       v(static_cast<size_t>(nq), Vector6::Zero()),
       a(static_cast<size_t>(nq), Vector6::Zero()),
@@ -77,6 +83,10 @@ DataTpl<Scalar>::DataTpl(const ModelTpl<Scalar>& model)
       s.template head<3>() = body.axis;
     }
     S[static_cast<size_t>(i)] = s;
+    const Matrix3T<Scalar> skew = Skew<Scalar>(body.axis);
+    E0[static_cast<size_t>(i)] = body.placement.R.transpose();
+    E1[static_cast<size_t>(i)] = skew * E0[static_cast<size_t>(i)];
+    E2[static_cast<size_t>(i)] = skew * E1[static_cast<size_t>(i)];
   }
 }
 
