@@ -60,6 +60,10 @@ TEST(BaseParametersTest, BaseRegressorReproducesTorquesOnNewStates) {
               base.independent.end())
         << layout.names()[k];
   }
+  // The 21 friction columns and the spring add 22 independent columns to the inertial ones.
+  const BaseParameters inertial = ComputeBaseParameters(model, RegressorLayout(model));
+  std::printf("[ rbd ] Baxter left arm: %d inertial base parameters of 70\n", inertial.rank);
+  EXPECT_EQ(base.rank, inertial.rank + 22);
   // s0 turns about the vertical: only the z-inertia about its axis of body 0 survives alone.
   for (int k = 0; k < 9; ++k) {
     EXPECT_EQ(std::find(base.independent.begin(), base.independent.end(), k),
