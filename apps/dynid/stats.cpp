@@ -21,7 +21,7 @@ struct StatsArguments {
   std::string group;
   std::string metric;
   double alpha = 0.05;
-  std::string letters = "mean";
+  std::string letters = "given";
   bool json = false;
 };
 
@@ -124,9 +124,10 @@ void SetupStatsCommand(CLI::App& app) {
       ->check(CLI::Range(1e-12, 1.0 - 1e-12));
   anova
       ->add_option("--letters", anova_args->letters,
-                   "letter order: 'mean' (groups by decreasing mean, 'a' = highest) or 'given' "
-                   "(the file's group order)")
-      ->default_val("mean")
+                   "letter order: 'given' (default: groups in the file's order, which reproduces "
+                   "the reference example of algorithms.md section 2) or 'mean' (groups by "
+                   "decreasing mean, 'a' = highest)")
+      ->default_val("given")
       ->check(CLI::IsMember({"mean", "given"}));
   anova->callback([anova_args] { RunAnova(*anova_args); });
 

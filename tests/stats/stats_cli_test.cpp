@@ -45,7 +45,7 @@ std::string Quote(const std::string& path) { return "'" + path + "'"; }
 TEST(StatsCliTest, AnovaJsonMatchesReference) {
   const TempFile csv("anova.csv", testing::UnequalExampleCsv());
   const CliRun run = RunCli("stats anova --results " + Quote(csv.path()) +
-                                " --group model --metric rmse --json --letters given",
+                                " --group model --metric rmse --json",
                             false);
   ASSERT_EQ(run.exit_code, 0) << run.output;
   const nlohmann::json j = nlohmann::json::parse(run.output);  // exactly one JSON value
@@ -98,11 +98,12 @@ TEST(StatsCliTest, AnovaJsonMatchesReference) {
   EXPECT_NEAR(groups.at("A").at("std").get<double>(), 0.2588435821108958, 1e-15);
 }
 
-// Default letter order: by decreasing mean, 'a' on the highest (C); same partition.
-TEST(StatsCliTest, AnovaDefaultLettersMarkHighestMean) {
+// --letters mean: by decreasing mean, 'a' on the highest (C); same partition as the default.
+TEST(StatsCliTest, AnovaMeanOrderLettersMarkHighestMean) {
   const TempFile csv("letters.csv", testing::UnequalExampleCsv());
-  const CliRun run = RunCli(
-      "stats anova --results " + Quote(csv.path()) + " --group model --metric rmse --json", false);
+  const CliRun run = RunCli("stats anova --results " + Quote(csv.path()) +
+                                " --group model --metric rmse --json --letters mean",
+                            false);
   ASSERT_EQ(run.exit_code, 0) << run.output;
   const auto letters = nlohmann::json::parse(run.output).at("letters");
   EXPECT_EQ(letters.at("C").get<std::string>(), "a");
