@@ -42,10 +42,8 @@ void RunTrain(const TrainArgs& a) {
   train::TrainSummary s = train::Train(tc, o);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
+  if (s.termination == train::TrainTermination::kInterrupted) throw Error(s.message);
   std::printf("%s\n", s.BriefReport().c_str());
-  if (s.termination == train::TrainTermination::kInterrupted) {
-    throw Error(s.message);
-  }
   std::printf("wrote %s/model.h5, metrics.json, history.csv\n", a.out.c_str());
 }
 

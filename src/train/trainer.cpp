@@ -591,6 +591,12 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
     summary.history = ck.history;
     summary.epochs_run = static_cast<int>(ck.history.size());
     if (stopped || nonfinite) {
+      summary.best_epoch = ck.best_epoch;
+      summary.best_val_loss = ck.best_val;
+      if (!ck.history.empty()) {
+        summary.final_train_loss = ck.history.back().train_loss;
+        summary.final_val_loss = ck.history.back().val_loss;
+      }
       summary.seconds = Seconds(start);
       if (nonfinite) throw Error(summary.message);
       return summary;
