@@ -9,6 +9,11 @@ function(dynid_set_compile_options target)
   # than with AVX2 on our machines. DYNID_NATIVE=OFF gives a portable x86-64 build.
   if(DYNID_NATIVE)
     target_compile_options(${target} PUBLIC -march=native)
+    # Keep Eigen's heap alignment at 16 bytes, as in the prebuilt Debian libraries that also
+    # instantiate Eigen (Ceres): with AVX-512 Eigen would align to 64 bytes, and an Eigen
+    # object allocated on one side and freed on the other corrupts the heap (seen in
+    # ceres::Covariance's BDCSVD). AVX-512 code is still generated, with unaligned loads.
+    target_compile_definitions(${target} PUBLIC EIGEN_MAX_ALIGN_BYTES=16)
     # GCC 12 reports false -Wmaybe-uninitialized inside its own AVX-512 intrinsics
     # (avx512fintrin.h, GCC bug 105593) whenever Eigen vectorises with AVX-512.
     if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
