@@ -15,9 +15,10 @@ function(dynid_set_compile_options target)
     # ceres::Covariance's BDCSVD). AVX-512 code is still generated, with unaligned loads.
     target_compile_definitions(${target} PUBLIC EIGEN_MAX_ALIGN_BYTES=16)
     # GCC 12 reports false -Wmaybe-uninitialized inside its own AVX-512 intrinsics
-    # (avx512fintrin.h, GCC bug 105593) whenever Eigen vectorises with AVX-512.
+    # (avx512fintrin.h, GCC bug 105593) whenever Eigen vectorises with AVX-512, and false
+    # -Warray-bounds on the AVX-512 paths of small fixed-size Eigen vectors.
     if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-      target_compile_options(${target} PRIVATE -Wno-maybe-uninitialized -Wno-uninitialized)
+      target_compile_options(${target} PRIVATE -Wno-maybe-uninitialized -Wno-uninitialized -Wno-array-bounds)
     endif()
   endif()
   if(DYNID_SANITIZE)
