@@ -224,7 +224,10 @@ ChainIdentificationSummary IdentifyChain(const ChainModel& model,
     const Eigen::VectorXd r = y - W * theta;
     const double sigma2 = r.squaredNorm() / static_cast<double>(W.rows() - W.cols());
     ceres::Covariance::Options cov_options;
-    cov_options.algorithm_type = ceres::DENSE_SVD;
+    // SPARSE_QR (SuiteSparse), not DENSE_SVD: Debian links Ceres statically and its Eigen SVD
+    // instantiations, built for SSE2, clash with ours built with -march=native (the same
+    // template symbols with different blocking/stack rules corrupted the heap in BDCSVD).
+    cov_options.algorithm_type = ceres::SPARSE_QR;
     ceres::Covariance covariance(cov_options);
     std::vector<std::pair<const double*, const double*>> blocks = {{theta.data(), theta.data()}};
     if (!covariance.Compute(blocks, &problem)) {
