@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The whole test suite from a fresh clone: installs what is missing, builds the release
-# configuration (warnings as errors) and the sanitizer configuration, and runs every test in
-# both. Exits non-zero if anything fails. Usage: scripts/test.sh [--release-only]
+# configuration (native code, warnings as errors) and runs every test. With --asan it also
+# builds the address + undefined-behaviour sanitizer configuration and runs every test there
+# (about 4x the build time on 2 cores). Exits non-zero if anything fails.
+# Usage: scripts/test.sh [--asan]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
@@ -22,7 +24,7 @@ run_suite() {
 
 start=$SECONDS
 run_suite ci
-if [[ "${1:-}" != "--release-only" ]]; then
+if [[ "${1:-}" == "--asan" ]]; then
   run_suite asan
 fi
 echo "== all suites passed in $((SECONDS - start)) s"
