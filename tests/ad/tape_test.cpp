@@ -3,52 +3,16 @@
 // subexpressions in linear time, inference mode recording nothing, arena reuse.
 #include "dynid/ad/tape.h"
 
-#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
-#include <new>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "ad/counting_allocator.h"
 #include "dynid/ad/ops.h"
 #include "dynid/ad/recurrent.h"
 #include "dynid/core/error.h"
-
-// ---- counting global allocator (for the whole dynid_ad_tests program) -------------------
-namespace {
-std::atomic<long> g_allocations{0};
-
-void* CountedAlloc(std::size_t size, std::size_t align) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  void* p = nullptr;
-  if (align <= alignof(std::max_align_t)) {
-    p = std::malloc(size == 0 ? 1 : size);
-  } else if (posix_memalign(&p, align, size == 0 ? align : size) != 0) {
-    p = nullptr;
-  }
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
-}
-}  // namespace
-
-void* operator new(std::size_t size) { return CountedAlloc(size, 0); }
-void* operator new[](std::size_t size) { return CountedAlloc(size, 0); }
-void* operator new(std::size_t size, std::align_val_t a) {
-  return CountedAlloc(size, static_cast<std::size_t>(a));
-}
-void* operator new[](std::size_t size, std::align_val_t a) {
-  return CountedAlloc(size, static_cast<std::size_t>(a));
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 namespace dynid::ad {
 namespace {
@@ -225,17 +189,17 @@ TEST_P(SteadyStateTest, TrainingStepAllocatesNothing) {
   };
   step();
   step();
-  const long before = g_allocations.load();
+  const long before = test_support::AllocationCount();
   for (int i = 0; i < 20; ++i) step();
-  const long after = g_allocations.load();
+  const long after = test_support::AllocationCount();
   EXPECT_EQ(after - before, 0);
   EXPECT_TRUE(std::isfinite(checksum));
   EXPECT_NE(checksum, 0.0f);
   // The allocator is live: a tape recording a bigger graph must allocate.
-  const long probe = g_allocations.load();
+  const long probe = test_support::AllocationCount();
   tape.Reset();
   tape.Constant(Eigen::MatrixXf::Zero(1000, 1000));
-  EXPECT_GT(g_allocations.load(), probe);
+  EXPECT_GT(test_support::AllocationCount(), probe);
 }
 
 INSTANTIATE_TEST_SUITE_P(WithAndWithoutWorker, SteadyStateTest, ::testing::Bool());
@@ -252,10 +216,10 @@ TEST(InferenceTest, AllocatesNothingAndRecordsNothing) {
     return Mean(h).value()(0, 0);
   };
   step();
-  const long before = g_allocations.load();
+  const long before = test_support::AllocationCount();
   double total = 0;
   for (int i = 0; i < 10; ++i) total += step();
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(test_support::AllocationCount() - before, 0);
   EXPECT_EQ(tape.num_nodes(), 0u);
   EXPECT_GT(total, 0.0);
 }
