@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The whole test suite from a fresh clone: installs what is missing, builds the release
-# configuration (native code, warnings as errors) and runs every test. With --asan it also
-# builds the address + undefined-behaviour sanitizer configuration and runs every test there
-# (about 4x the build time on 2 cores). Exits non-zero if anything fails.
-# Usage: scripts/test.sh [--asan]
+# configuration (native code, warnings as errors) and runs every test, then builds the
+# address + undefined-behaviour sanitizer configuration (asan preset) and runs every test
+# there too. --release-only skips the sanitizer suite (a quick local check; CI runs both).
+# Exits non-zero if anything fails.
+# Usage: scripts/test.sh [--release-only]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
@@ -23,8 +24,13 @@ run_suite() {
 }
 
 start=$SECONDS
+case "${1:-}" in
+  "") sanitizers=1 ;;
+  --release-only) sanitizers=0 ;;
+  *) echo "usage: scripts/test.sh [--release-only]" >&2; exit 2 ;;
+esac
 run_suite ci
-if [[ "${1:-}" == "--asan" ]]; then
+if (( sanitizers )); then
   run_suite asan
 fi
 echo "== all suites passed in $((SECONDS - start)) s"
