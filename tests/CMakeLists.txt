@@ -2,10 +2,14 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# tests/common: helpers shared by test programs, not a module. The counting operator new goes
+# only into the programs that assert "no allocation" (it replaces ASan's own operator new).
+set(DYNID_COUNTED_ALLOCATION_MODULES ad nn)
+
 file(GLOB DYNID_TEST_MODULES LIST_DIRECTORIES true RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}"
      CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*")
 foreach(module IN LISTS DYNID_TEST_MODULES)
-  if(NOT IS_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/${module}")
+  if(NOT IS_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/${module}" OR module STREQUAL "common")
     continue()
   endif()
   file(GLOB module_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp")
@@ -14,6 +18,9 @@ foreach(module IN LISTS DYNID_TEST_MODULES)
   endif()
   set(target dynid_${module}_tests)
   add_executable(${target} ${module_sources})
+  if(module IN_LIST DYNID_COUNTED_ALLOCATION_MODULES)
+    target_sources(${target} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/common/counting_allocator.cpp")
+  endif()
   target_link_libraries(${target} PRIVATE dynid GTest::gtest GTest::gmock GTest::gtest_main)
   target_include_directories(${target} PRIVATE "${CMAKE_SOURCE_DIR}/src" "${CMAKE_CURRENT_SOURCE_DIR}")
   target_compile_definitions(${target} PRIVATE

@@ -4,31 +4,6 @@
 
 namespace dynid::ad {
 
-const char* ActivationToString(Activation activation) {
-  switch (activation) {
-    case Activation::kLinear:
-      return "linear";
-    case Activation::kTanh:
-      return "tanh";
-    case Activation::kSigmoid:
-      return "sigmoid";
-    case Activation::kRelu:
-      return "relu";
-  }
-  return "unknown";
-}
-
-bool StringToActivation(const std::string& name, Activation* activation) {
-  for (Activation a :
-       {Activation::kLinear, Activation::kTanh, Activation::kSigmoid, Activation::kRelu}) {
-    if (name == ActivationToString(a)) {
-      *activation = a;
-      return true;
-    }
-  }
-  return false;
-}
-
 template <typename Scalar>
 Eigen::Index FeedForwardSpec<Scalar>::num_parameters() const {
   Eigen::Index p = 0;
@@ -72,7 +47,8 @@ void CheckSpec(const FeedForwardSpec<Scalar>& spec, Eigen::Index input_rows) {
 }
 
 template <typename Scalar>
-void Activate(Activation f, const MatrixX<Scalar>& n, MatrixX<Scalar>* a, MatrixX<Scalar>* da) {
+void Activate(Activation f, Scalar slope, const MatrixX<Scalar>& n, MatrixX<Scalar>* a,
+              MatrixX<Scalar>* da) {
   const Scalar one(1), half(0.5), zero(0);
   switch (f) {
     case Activation::kLinear:
@@ -90,6 +66,13 @@ void Activate(Activation f, const MatrixX<Scalar>& n, MatrixX<Scalar>* a, Matrix
     case Activation::kRelu:
       *a = n.array().max(zero).matrix();
       if (da) *da = (n.array() > zero).template cast<Scalar>().matrix();
+      break;
+    case Activation::kLeakyRelu:
+      *a = (n.array() > zero).select(n.array(), slope * n.array()).matrix();
+      if (da)
+        *da = (n.array() > zero)
+                  .select(MatrixX<Scalar>::Ones(n.rows(), n.cols()).array(), slope)
+                  .matrix();
       break;
   }
 }
@@ -132,7 +115,7 @@ MatrixX<Scalar> FeedForward(const FeedForwardSpec<Scalar>& spec, const MatrixX<S
   for (const auto& l : spec.layers) {
     n = l.W * a;
     n.colwise() += l.b.col(0);
-    Activate<Scalar>(l.activation, n, &a, nullptr);
+    Activate<Scalar>(l.activation, l.leaky_slope, n, &a, nullptr);
   }
   return a;
 }
@@ -152,7 +135,7 @@ void PerSampleJacobian(const FeedForwardSpec<Scalar>& spec, const MatrixX<Scalar
     const auto& l = spec.layers[m - 1];
     n.noalias() = l.W * a[m - 1];
     n.colwise() += l.b.col(0);
-    Activate<Scalar>(l.activation, n, &a[m], &fdot[m]);
+    Activate<Scalar>(l.activation, l.leaky_slope, n, &a[m], &fdot[m]);
   }
   *outputs = a[M];
 

@@ -99,6 +99,13 @@ Var<Scalar> Tape<Scalar>::Constant(const Eigen::Ref<const MatrixX<Scalar>>& valu
 }
 
 template <typename Scalar>
+Var<Scalar> Tape<Scalar>::Filled(int rows, int cols, Scalar fill) {
+  Var<Scalar> v = NewValue(rows, cols);
+  v.mutable_value().setConstant(fill);
+  return v;
+}
+
+template <typename Scalar>
 Var<Scalar> Tape<Scalar>::ConstantView(const Scalar* data, int rows, int cols) {
   return Var<Scalar>(this, const_cast<Scalar*>(data), rows, cols, -1);
 }

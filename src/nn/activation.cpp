@@ -6,29 +6,10 @@
 namespace dynid::nn {
 
 Activation ActivationFromString(const std::string& name) {
-  if (name == "linear") return Activation::kLinear;
-  if (name == "tanh") return Activation::kTanh;
-  if (name == "sigmoid") return Activation::kSigmoid;
-  if (name == "relu") return Activation::kRelu;
-  if (name == "leaky_relu") return Activation::kLeakyRelu;
+  Activation a;
+  if (ad::StringToActivation(name, &a)) return a;
   throw Error("unknown activation '" + name +
               "' (expected linear, tanh, sigmoid, relu or leaky_relu)");
-}
-
-std::string ActivationToString(Activation a) {
-  switch (a) {
-    case Activation::kLinear:
-      return "linear";
-    case Activation::kTanh:
-      return "tanh";
-    case Activation::kSigmoid:
-      return "sigmoid";
-    case Activation::kRelu:
-      return "relu";
-    case Activation::kLeakyRelu:
-      return "leaky_relu";
-  }
-  return "linear";
 }
 
 template <typename Scalar>

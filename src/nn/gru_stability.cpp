@@ -58,7 +58,7 @@ ad::Var<Scalar> GruStabilityResidual(const ad::Var<Scalar>& W, const ad::Var<Sca
                        ad::SliceRows(b, g * n, n));
     return ad::InfNorm(m);
   };
-  const ad::Var<Scalar> one = tape.Constant(ad::MatrixX<Scalar>::Ones(1, 1));
+  const ad::Var<Scalar> one = tape.Filled(1, 1, Scalar(1));
   const ad::Var<Scalar> uh = ad::InfNorm(ad::SliceRows(U, 2 * n, n));
   const ad::Var<Scalar> sigma_r = ad::Sigmoid(gate_norm(1));
   if (!diss) return ad::Sub(ad::Mul(uh, sigma_r), one);

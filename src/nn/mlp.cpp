@@ -42,6 +42,36 @@ ad::Var<Scalar> Mlp<Scalar>::Forward(ad::Tape<Scalar>& tape, const ad::Var<Scala
   return h;
 }
 
+ad::FeedForwardSpec<double> ToFeedForwardSpec(const Mlp<float>& mlp) {
+  ad::FeedForwardSpec<double> spec;
+  for (const Dense<float>& l : mlp.layers()) {
+    ad::DenseLayerSpec<double> d;
+    d.W = l.W().value().cast<double>();
+    d.b = l.b().value().cast<double>();
+    d.activation = l.activation();
+    d.leaky_slope = static_cast<double>(l.leaky_slope());
+    spec.layers.push_back(std::move(d));
+  }
+  return spec;
+}
+
+void SetWeights(const ad::FeedForwardSpec<double>& spec, Mlp<float>* mlp) {
+  const std::vector<Dense<float>>& layers = mlp->layers();
+  if (spec.layers.size() != layers.size()) {
+    throw Error(
+        fmt::format("mlp: {} layers given for a network of {}", spec.layers.size(), layers.size()));
+  }
+  for (size_t i = 0; i < layers.size(); ++i) {
+    const ad::DenseLayerSpec<double>& d = spec.layers[i];
+    if (d.W.rows() != layers[i].out() || d.W.cols() != layers[i].in() || d.b.size() != d.W.rows()) {
+      throw Error(fmt::format("mlp: layer {} is {}x{}, given {}x{}", i, layers[i].out(),
+                              layers[i].in(), d.W.rows(), d.W.cols()));
+    }
+    layers[i].W().mutable_value() = d.W.cast<float>();
+    layers[i].b().mutable_value() = d.b.cast<float>();
+  }
+}
+
 template class Mlp<float>;
 template class Mlp<double>;
 

@@ -22,6 +22,7 @@ bool ModelConfig::IsValid(std::string* error) const {
     return fail("layer sizes must be positive");
   }
   if (!(dropout >= 0.0 && dropout < 1.0)) return fail("dropout must be in [0, 1)");
+  if (threads < 1) return fail("threads must be >= 1");
   return true;
 }
 

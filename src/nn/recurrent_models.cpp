@@ -38,7 +38,7 @@ ad::Var<Scalar> PenaltyOf(ad::Tape<Scalar>& tape, const RecurrentCell<Scalar>& c
                           Scalar margin) {
   ad::Var<Scalar> nu =
       GruStabilityResidual(tape.Param(*cell.W), tape.Param(*cell.U), tape.Param(*cell.b), diss);
-  ad::Var<Scalar> shifted = ad::Add(nu, tape.Constant(ad::MatrixX<Scalar>::Constant(1, 1, margin)));
+  ad::Var<Scalar> shifted = ad::Add(nu, tape.Filled(1, 1, margin));
   return ad::Relu(shifted);
 }
 
@@ -78,7 +78,7 @@ Brnn<Scalar>::Brnn(const ModelConfig& config) : Model<Scalar>(config) {
                                        rng);
   output_ = Dense<Scalar>(this->parameters_, "output", 2 * n, config.num_outputs,
                           Activation::kLinear, Scalar(0), rng);
-  if (!lstm) worker_ = std::make_unique<ad::ParallelWorker>();
+  if (!lstm && config.threads >= 2) worker_ = std::make_unique<ad::ParallelWorker>();
 }
 
 template <typename Scalar>
@@ -93,15 +93,15 @@ ad::Var<Scalar> Brnn<Scalar>::Forward(ad::Tape<Scalar>& tape, const ad::Var<Scal
   const ad::Var<Scalar> future = ad::SliceCols(x, c.past * batch, future_steps * batch);
   ad::Var<Scalar> h;
   if (!fwd_.lstm) {
-    const ad::Var<Scalar> x0 = tape.Constant(ad::MatrixX<Scalar>::Zero(n, batch));
+    const ad::Var<Scalar> x0 = tape.Filled(n, batch, Scalar(0));
     ad::GruSequenceArgs<Scalar> a{
         past, x0, tape.Param(*fwd_.W), tape.Param(*fwd_.U), tape.Param(*fwd_.b), past_steps, false};
     ad::GruSequenceArgs<Scalar> b{
         future,       x0,  tape.Param(*bwd_.W), tape.Param(*bwd_.U), tape.Param(*bwd_.b),
         future_steps, true};
-    h = ad::GruSequencePair(a, b, worker_.get());
+    h = ad::GruSequencePair(a, b, batch >= kMinParallelBatch ? worker_.get() : nullptr);
   } else {
-    const ad::Var<Scalar> s0 = tape.Constant(ad::MatrixX<Scalar>::Zero(2 * n, batch));
+    const ad::Var<Scalar> s0 = tape.Filled(2 * n, batch, Scalar(0));
     ad::SequenceOptions reverse;
     reverse.reverse = true;
     const ad::Var<Scalar> sf = ad::LstmSequence(past, s0, tape.Param(*fwd_.W), tape.Param(*fwd_.U),
@@ -154,7 +154,7 @@ ad::Var<Scalar> UniGru<Scalar>::Forward(ad::Tape<Scalar>& tape, const ad::Var<Sc
     const RecurrentCell<Scalar>& cell = layers_[i];
     ad::SequenceOptions o;
     o.output = i + 1 < layers_.size() ? ad::SequenceOutput::kAll : ad::SequenceOutput::kFinal;
-    h = ad::GruSequence(h, tape.Constant(ad::MatrixX<Scalar>::Zero(cell.units, batch)),
+    h = ad::GruSequence(h, tape.Filled(cell.units, batch, Scalar(0)),
                         tape.Param(*cell.W), tape.Param(*cell.U), tape.Param(*cell.b), steps, o);
   }
   return output_.Forward(tape, h);
@@ -212,7 +212,7 @@ ad::Var<Scalar> LstmStack<Scalar>::Forward(ad::Tape<Scalar>& tape, const ad::Var
     ad::SequenceOptions o;
     o.output = i + 1 < layers_.size() ? ad::SequenceOutput::kAll : ad::SequenceOutput::kFinal;
     ad::Var<Scalar> s =
-        ad::LstmSequence(h, tape.Constant(ad::MatrixX<Scalar>::Zero(2 * cell.units, batch)),
+        ad::LstmSequence(h, tape.Filled(2 * cell.units, batch, Scalar(0)),
                          tape.Param(*cell.W), tape.Param(*cell.U), tape.Param(*cell.b), steps, o);
     h = ad::SliceRows(s, 0, cell.units);  // h of [h; c]
   }

@@ -17,7 +17,10 @@
 #include "dynid/data/splits.h"
 #include "dynid/io/atomic_file.h"
 #include "dynid/io/h5_file.h"
+#include "dynid/nn/mlp.h"
 #include "dynid/optim/adam.h"
+#include "dynid/optim/feed_forward_residuals.h"
+#include "dynid/optim/levenberg_marquardt.h"
 #include "dynid/stats/metrics.h"
 #include "dynid/train/model_store.h"
 #include "dynid/train/prepared_data.h"
@@ -253,6 +256,80 @@ void PhysicalMetrics(const TrainedModel& model, const PreparedData<float>& data,
   s->val_r2_global = m.r2_global;
 }
 
+// Above this the Levenberg–Marquardt Jacobian is refused: JᵀJ and its solve grow as P², P³,
+// so trainlm is for small networks (the joint-module study's 3-10-1) on tens of thousands of
+// samples, not for the Baxter MLP on every window.
+constexpr std::int64_t kMaxWorkspaceBytes = std::int64_t{4} << 30;
+
+// Levenberg–Marquardt training of an MLP (MATLAB trainlm semantics, optim/levenberg_marquardt.h)
+// in double on all training windows at once, with validation early stopping (max_fail) on the
+// validation windows. Fills the history (one row per LM epoch) and the summary's losses; the
+// model's weights end as the returned LM weights rounded to float.
+void TrainWithLevenbergMarquardt(const TrainConfig& config, const PreparedData<double>& pd,
+                                 const std::vector<data::WindowIndex>& train_w,
+                                 const std::vector<data::WindowIndex>& val_w, nn::Mlp<float>* net,
+                                 TrainSummary* summary) {
+  Eigen::MatrixXd X, T, Xv, Tv;
+  GatherWindows(pd, train_w, 0, train_w.size(), nn::InputLayout::kFlat, &X, &T);
+  if (!val_w.empty()) GatherWindows(pd, val_w, 0, val_w.size(), nn::InputLayout::kFlat, &Xv, &Tv);
+  ad::FeedForwardSpec<double> spec = nn::ToFeedForwardSpec(*net);
+  const std::int64_t bytes = optim::FeedForwardResiduals::WorkspaceBytes(
+      X.cols(), T.rows(), static_cast<std::int64_t>(spec.num_parameters()));
+  if (bytes > kMaxWorkspaceBytes) {
+    throw Error(fmt::format(
+        "optimizer.kind = \"lm\": {} windows x {} outputs x {} weights need {:.1f} GiB for "
+        "the Jacobian and normal equations (limit {} GiB); use fewer windows (data.stride), a "
+        "smaller network, or adam",
+        X.cols(), T.rows(), spec.num_parameters(), static_cast<double>(bytes) / (1 << 30),
+        kMaxWorkspaceBytes >> 30));
+  }
+  const optim::FeedForwardResiduals residuals(spec, X, T);
+  std::unique_ptr<optim::FeedForwardResiduals> validation;
+  if (!val_w.empty()) validation = std::make_unique<optim::FeedForwardResiduals>(spec, Xv, Tv);
+
+  const OptimizerSpec& os = config.optimizer;
+  optim::LevenbergMarquardtOptions lo;
+  lo.epochs = static_cast<int>(config.training.epochs);
+  lo.mu = os.mu;
+  lo.mu_dec = os.mu_dec;
+  lo.mu_inc = os.mu_inc;
+  lo.mu_max = os.mu_max;
+  lo.min_grad = os.min_grad;
+  lo.max_fail = static_cast<int>(os.max_fail);
+  lo.return_best_validation_weights = config.training.restore_best;
+  std::string error;
+  if (!lo.IsValid(&error)) throw Error("optimizer: " + error);
+
+  Eigen::VectorXd w = ad::PackParameters(spec);
+  optim::LevenbergMarquardtSummary ls;
+  optim::Solve(lo, {&residuals, validation.get()}, &w, &ls);
+  if (!ls.IsSolutionUsable()) throw Error("Levenberg-Marquardt: " + ls.message);
+  ad::UnpackParameters(w, &spec);
+  nn::SetWeights(spec, net);
+
+  for (size_t i = 1; i < ls.history.size(); ++i) {
+    const optim::LevenbergMarquardtEpoch& e = ls.history[i];
+    summary->history.push_back({e.epoch, e.performance, e.validation_performance,
+                                e.time_seconds - ls.history[i - 1].time_seconds});
+  }
+  summary->epochs_run = ls.num_epochs;
+  summary->best_epoch = ls.has_validation ? ls.best_validation_epoch : ls.num_epochs;
+  summary->best_val_loss = ls.best_validation_performance;
+  summary->final_train_loss = ls.final_performance;
+  summary->message = fmt::format("Levenberg-Marquardt: {} ({})",
+                                 optim::TerminationTypeToString(ls.termination_type), ls.message);
+  switch (ls.termination_type) {
+    case optim::TerminationType::kMaxEpochs:
+      summary->termination = TrainTermination::kCompleted;
+      break;
+    case optim::TerminationType::kValidationStop:
+      summary->termination = TrainTermination::kEarlyStopped;
+      break;
+    default:
+      summary->termination = TrainTermination::kConverged;
+  }
+}
+
 }  // namespace
 
 const char* TrainTerminationToString(TrainTermination t) {
@@ -295,8 +372,23 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
   if (!options.IsValid(&error)) throw Error(error);
   const ModelSpec& ms = config.model;
   const bool linear = ms.kind == "ols" || ms.kind == "poly";
-  if (config.optimizer.kind == "lm" && !linear) {
-    throw Error("optimizer.kind = \"lm\" is not available for training yet; use adam");
+  const bool lm = config.optimizer.kind == "lm";
+  if (lm) {
+    if (ms.kind != "mlp" && ms.kind != "relu") {
+      throw Error(fmt::format(
+          "optimizer.kind = \"lm\" trains feed-forward networks (model.kind = \"mlp\" or "
+          "\"relu\"); model.kind = \"{}\" needs optimizer.kind = \"adam\"",
+          ms.kind));
+    }
+    if (ms.dropout > 0)
+      throw Error("optimizer.kind = \"lm\" does not use model.dropout; set it to 0");
+    if (config.optimizer.l2 > 0)
+      throw Error("optimizer.kind = \"lm\" does not use optimizer.l2; set it to 0");
+    if (ms.stability_weight > 0)
+      throw Error("optimizer.kind = \"lm\": model.stability_weight applies to GRU models only");
+    if (options.resume)
+      throw Error(
+          "--resume: Levenberg-Marquardt runs keep no checkpoint; run again without --resume");
   }
 
   // ---- data ---------------------------------------------------------------------------------
@@ -395,25 +487,41 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
                       {"val_windows", summary.val_windows},
                       {"seed", config.training.seed},
                       {"threads", config.training.threads}};
-  std::error_code ec;
-  std::filesystem::create_directories(options.out_dir, ec);
-  if (ec)
-    throw Error(
-        fmt::format("{}: cannot create folder: {}", options.out_dir.string(), ec.message()));
+  // Created only when there is something to write, so bad input leaves no trace.
+  auto make_out_dir = [&options]() {
+    std::error_code ec;
+    std::filesystem::create_directories(options.out_dir, ec);
+    if (ec) {
+      throw Error(
+          fmt::format("{}: cannot create folder: {}", options.out_dir.string(), ec.message()));
+    }
+  };
 
   MatrixXf x, y;
+  // Validation metrics in physical units, then model file, learning curve and metrics.
+  auto finish = [&]() {
+    make_out_dir();
+    PhysicalMetrics(model, prepared, val_w, &summary);
+    summary.seconds = Seconds(start);
+    model.provenance["wall_seconds"] = summary.seconds;
+    model.provenance["termination"] = TrainTerminationToString(summary.termination);
+    io::WriteModelFile(options.out_dir / "model.h5", ToModelFile(model));
+    io::WriteFileAtomic(options.out_dir / "history.csv", HistoryCsv(summary.history));
+    io::WriteFileAtomic(options.out_dir / "metrics.json", MetricsJson(summary).dump(2) + "\n");
+    return summary;
+  };
   if (linear) {
     // Closed-form least squares on the flattened windows (double).
     const PreparedData<double> pd =
         Prepare<double>(dataset, plan, window, model.input_scaling, model.output_scaling);
     Eigen::MatrixXd X, Y;
     GatherWindows(pd, train_w, 0, train_w.size(), nn::InputLayout::kFlat, &X, &Y);
-    nn::LinearModel lm;
+    nn::LinearModel linear_model;
     nn::LinearModelOptions lo;
     lo.polynomial = ms.kind == "poly";
     lo.ridge = ms.ridge;
-    nn::LinearModelSummary ls = lm.Fit(X.transpose(), Y.transpose(), lo);
-    model.linear = std::move(lm);
+    nn::LinearModelSummary ls = linear_model.Fit(X.transpose(), Y.transpose(), lo);
+    model.linear = std::move(linear_model);
     summary.termination = TrainTermination::kConverged;
     summary.epochs_run = 1;
     summary.best_epoch = 1;
@@ -435,11 +543,21 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
     mc.leaky_slope = ms.leaky_slope;
     mc.dropout = ms.dropout;
     mc.seed = config.training.seed;
+    mc.threads = static_cast<int>(config.training.threads);
     if (window.target_offset != 0 && (ms.kind == "brnn" || ms.kind == "brnn_lstm")) {
       throw Error("data.offset needs a past-only window: not available for brnn models");
     }
     model.network = nn::CreateModel<float>(mc);
     nn::Model<float>& net = *model.network;
+    if (lm) {
+      const PreparedData<double> pd =
+          Prepare<double>(dataset, plan, window, model.input_scaling, model.output_scaling);
+      TrainWithLevenbergMarquardt(config, pd, train_w, val_w,
+                                  dynamic_cast<nn::Mlp<float>*>(model.network.get()), &summary);
+      summary.final_val_loss = ValidationLoss(model, prepared, val_w, &x, &y);
+      return finish();
+    }
+    make_out_dir();
     nn::ParameterStore<float>& params = net.parameters();
 
     optim::AdamOptions ao;
@@ -609,14 +727,7 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
     summary.stability = net.Stability();
   }
 
-  PhysicalMetrics(model, prepared, val_w, &summary);
-  summary.seconds = Seconds(start);
-  model.provenance["wall_seconds"] = summary.seconds;
-  model.provenance["termination"] = TrainTerminationToString(summary.termination);
-  io::WriteModelFile(options.out_dir / "model.h5", ToModelFile(model));
-  io::WriteFileAtomic(options.out_dir / "history.csv", HistoryCsv(summary.history));
-  io::WriteFileAtomic(options.out_dir / "metrics.json", MetricsJson(summary).dump(2) + "\n");
-  return summary;
+  return finish();
 }
 
 }  // namespace dynid::train

@@ -31,9 +31,10 @@ FeedForwardSpec<double> RandomSpec(std::mt19937_64& rng) {
 
 TEST(JacobianTest, EqualsCentralDifferences) {
   std::mt19937_64 rng(testing_util::TestSeed());
-  for (Activation hidden : {Activation::kTanh, Activation::kRelu}) {
+  for (Activation hidden : {Activation::kTanh, Activation::kRelu, Activation::kLeakyRelu}) {
     FeedForwardSpec<double> spec = RandomSpec(rng);
     spec.layers[0].activation = hidden;
+    spec.layers[0].leaky_slope = 0.07;
     const Eigen::MatrixXd X = RandomMatrix(rng, 3, 7);
     Eigen::MatrixXd Y, J;
     PerSampleJacobian(spec, X, &Y, &J);
@@ -62,7 +63,9 @@ TEST(JacobianTest, EqualsCentralDifferences) {
 
 TEST(JacobianTest, RowsEqualTapeBackward) {
   std::mt19937_64 rng(testing_util::TestSeed() + 1);
-  const FeedForwardSpec<double> spec = RandomSpec(rng);
+  FeedForwardSpec<double> spec = RandomSpec(rng);
+  spec.layers[1].activation = Activation::kLeakyRelu;
+  spec.layers[1].leaky_slope = 0.2;
   const Eigen::MatrixXd X = RandomMatrix(rng, 3, 4);
   Eigen::MatrixXd Y, J;
   PerSampleJacobian(spec, X, &Y, &J);
@@ -75,10 +78,11 @@ TEST(JacobianTest, RowsEqualTapeBackward) {
         params.push_back(t.Variable(l.W));
         params.push_back(t.Variable(l.b));
         const Var<double> n = Add(MatMul(params[params.size() - 2], a), params.back());
-        a = l.activation == Activation::kTanh      ? Tanh(n)
-            : l.activation == Activation::kSigmoid ? Sigmoid(n)
-            : l.activation == Activation::kRelu    ? Relu(n)
-                                                   : n;
+        a = l.activation == Activation::kTanh        ? Tanh(n)
+            : l.activation == Activation::kSigmoid   ? Sigmoid(n)
+            : l.activation == Activation::kRelu      ? Relu(n)
+            : l.activation == Activation::kLeakyRelu ? LeakyRelu(n, l.leaky_slope)
+                                                     : n;
       }
       t.Backward(SliceRows(a, h, 1));
       Eigen::VectorXd row(spec.num_parameters());
@@ -168,6 +172,8 @@ TEST(JacobianTest, BadSpecsAreRejected) {
   Activation a;
   EXPECT_TRUE(StringToActivation("relu", &a));
   EXPECT_EQ(a, Activation::kRelu);
+  EXPECT_TRUE(StringToActivation("leaky_relu", &a));
+  EXPECT_EQ(a, Activation::kLeakyRelu);
   EXPECT_FALSE(StringToActivation("softmax", &a));
 }
 

@@ -9,7 +9,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "ad/counting_allocator.h"
+#include "common/counting_allocator.h"
 #include "dynid/ad/ops.h"
 #include "dynid/ad/recurrent.h"
 #include "dynid/core/error.h"
@@ -189,17 +189,17 @@ TEST_P(SteadyStateTest, TrainingStepAllocatesNothing) {
   };
   step();
   step();
-  const long before = test_support::AllocationCount();
+  const long before = dynid::test_support::AllocationCount();
   for (int i = 0; i < 20; ++i) step();
-  const long after = test_support::AllocationCount();
+  const long after = dynid::test_support::AllocationCount();
   EXPECT_EQ(after - before, 0);
   EXPECT_TRUE(std::isfinite(checksum));
   EXPECT_NE(checksum, 0.0f);
   // The allocator is live: a tape recording a bigger graph must allocate.
-  const long probe = test_support::AllocationCount();
+  const long probe = dynid::test_support::AllocationCount();
   tape.Reset();
   tape.Constant(Eigen::MatrixXf::Zero(1000, 1000));
-  EXPECT_GT(test_support::AllocationCount(), probe);
+  EXPECT_GT(dynid::test_support::AllocationCount(), probe);
 }
 
 INSTANTIATE_TEST_SUITE_P(WithAndWithoutWorker, SteadyStateTest, ::testing::Bool());
@@ -216,10 +216,10 @@ TEST(InferenceTest, AllocatesNothingAndRecordsNothing) {
     return Mean(h).value()(0, 0);
   };
   step();
-  const long before = test_support::AllocationCount();
+  const long before = dynid::test_support::AllocationCount();
   double total = 0;
   for (int i = 0; i < 10; ++i) total += step();
-  EXPECT_EQ(test_support::AllocationCount() - before, 0);
+  EXPECT_EQ(dynid::test_support::AllocationCount() - before, 0);
   EXPECT_EQ(tape.num_nodes(), 0u);
   EXPECT_GT(total, 0.0);
 }

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "common/counting_allocator.h"
 #include "dynid/core/error.h"
 #include "model_gradient.h"
 
@@ -64,6 +65,73 @@ TEST(BrnnTest, ForwardMatchesIndependentGru) {
     h << hf, hb;
     Eigen::VectorXd expected = p.Get("output/W").value() * h + p.Get("output/b").value();
     EXPECT_LT((y.col(s) - expected).cwiseAbs().maxCoeff(), 1e-13) << "sample " << s;
+  }
+}
+
+// Two threads (the directions in parallel) give bitwise the same outputs and gradients as one,
+// above and below the batch size where the hand-off starts.
+TEST(BrnnTest, TwoThreadsEqualOneBitwise) {
+  for (int B : {kMinParallelBatch - 1, 2 * kMinParallelBatch}) {
+    ModelConfig c = Config("brnn");
+    Brnn<float> one(c);
+    c.threads = 2;
+    Brnn<float> two(c);
+    const Eigen::MatrixXf x = Eigen::MatrixXf::Random(c.num_inputs, c.steps() * B);
+    Eigen::VectorXf y[2], g[2];
+    int i = 0;
+    for (Brnn<float>* m : {&one, &two}) {
+      ad::Tape<float> tape;
+      m->parameters().ZeroGrad();
+      const ad::Var<float> out = m->Forward(tape, tape.Constant(x), B, {});
+      tape.Backward(ad::Sum(ad::Square(out)));
+      y[i] = Eigen::MatrixXf(out.value()).reshaped();
+      m->parameters().GetGradients(&g[i]);
+      ++i;
+    }
+    EXPECT_EQ(y[0], y[1]) << "batch " << B;
+    EXPECT_EQ(g[0], g[1]) << "batch " << B;
+  }
+}
+
+// After warm-up, a training step (forward, loss, backward; batch 16, two threads) and a
+// single-window inference allocate no heap memory, for every model kind.
+TEST(RecurrentModelsTest, SteadyStateAllocatesNothing) {
+  for (const char* kind : {"brnn", "gru", "brnn_lstm", "lstm", "mlp"}) {
+    ModelConfig c = Config(kind);
+    c.threads = 2;
+    c.hidden = {5};
+    std::unique_ptr<Model<float>> model = CreateModel<float>(c);
+    const int B = 16;
+    const Eigen::MatrixXf x = Eigen::MatrixXf::Random(c.num_inputs * c.steps(), B);
+    const Eigen::MatrixXf y = Eigen::MatrixXf::Random(c.num_outputs, B);
+    const int rows =
+        model->layout() == InputLayout::kFlat ? c.num_inputs * c.steps() : c.num_inputs;
+    const int cols = model->layout() == InputLayout::kFlat ? B : c.steps() * B;
+    ad::Tape<float> tape;
+    auto train_step = [&] {
+      tape.Reset();
+      model->parameters().ZeroGrad();
+      const ad::Var<float> out =
+          model->Forward(tape, tape.ConstantView(x.data(), rows, cols), B, {true, 3});
+      tape.Backward(ad::MseLoss(out, tape.ConstantView(y.data(), c.num_outputs, B)));
+    };
+    auto infer = [&] {
+      ad::NoGradGuard no_grad;
+      tape.Reset();
+      const int r1 = model->layout() == InputLayout::kFlat ? rows : c.num_inputs;
+      const int c1 = model->layout() == InputLayout::kFlat ? 1 : c.steps();
+      return model->Forward(tape, tape.ConstantView(x.data(), r1, c1), 1, {}).value()(0, 0);
+    };
+    for (int i = 0; i < 3; ++i) train_step();
+    for (int i = 0; i < 3; ++i) infer();
+    const long before = test_support::AllocationCount();
+    for (int i = 0; i < 5; ++i) train_step();
+    const long after_training = test_support::AllocationCount();
+    float sum = 0;
+    for (int i = 0; i < 5; ++i) sum += infer();
+    EXPECT_EQ(after_training - before, 0) << kind << " training step";
+    EXPECT_EQ(test_support::AllocationCount() - after_training, 0) << kind << " inference";
+    EXPECT_TRUE(std::isfinite(sum));
   }
 }
 

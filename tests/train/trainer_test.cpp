@@ -60,6 +60,21 @@ class TrainerTest : public ::testing::Test {
     }
   }
 
+  // Files with columns u0 u1 y, y = tanh(2 u0)·u1 + 0.3 u0² (a static nonlinear map).
+  void WriteStaticData(int files, int rows) {
+    std::mt19937_64 rng(321);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int f = 0; f < files; ++f) {
+      std::ofstream out(dir_ / "data" / ("map" + std::to_string(f) + ".csv"));
+      out.precision(17);
+      out << "u0 u1 y\n";
+      for (int k = 0; k < rows; ++k) {
+        const double u0 = u(rng), u1 = u(rng);
+        out << u0 << " " << u1 << " " << std::tanh(2 * u0) * u1 + 0.3 * u0 * u0 << "\n";
+      }
+    }
+  }
+
   TrainConfig Config(const std::string& text, std::vector<std::string> sets = {}) {
     sets.push_back("data.dir=" + (dir_ / "data").string());
     io::Config c = io::Config::FromString(text, "test.toml", dir_, sets);
@@ -207,6 +222,66 @@ kind = "trajectory"
   EXPECT_EQ(e.windows, 3 * (200 - 3));
   EXPECT_LT(e.overall.mae_mean, 1e-5);
   EXPECT_NEAR(e.overall.r2_global, 1.0, 1e-9);
+}
+
+constexpr const char* kLm = R"(
+[model]
+kind = "mlp"
+hidden = [8]
+[data]
+inputs = ["u*"]
+outputs = ["y"]
+past = 0
+future = 0
+[split]
+kind = "trajectory"
+[optimizer]
+kind = "lm"
+[training]
+epochs = 200
+seed = 5
+)";
+
+// trainlm on a 2-8-1 tanh network fits a static nonlinear map to far below what Adam reaches
+// in the same number of epochs; every LM epoch lowers the training MSE (a step is accepted
+// only when it does), and the model file and metrics are written as for Adam.
+TEST_F(TrainerTest, LevenbergMarquardtTrainsAnMlp) {
+  WriteStaticData(3, 400);
+  TrainSummary s = Train(Config(kLm), Options("lm"));
+  EXPECT_NE(s.termination, TrainTermination::kNonFinite) << s.BriefReport();
+  EXPECT_LT(s.final_val_loss, 1e-4) << s.BriefReport();
+  EXPECT_LT(s.val_mae_mean, 1e-2) << s.BriefReport();
+  ASSERT_GE(s.history.size(), 5u);
+  EXPECT_EQ(static_cast<int>(s.history.size()), s.epochs_run);
+  for (size_t i = 1; i < s.history.size(); ++i) {
+    EXPECT_LE(s.history[i].train_loss, s.history[i - 1].train_loss) << "epoch " << i + 1;
+  }
+  EXPECT_EQ(s.train_windows, 800);
+  EXPECT_EQ(s.val_windows, 400);
+  TrainedModel m = LoadTrainedModel(dir_ / "lm" / "model.h5");
+  Evaluation e = Evaluate(m, {(dir_ / "data" / "map2.csv").string()}, {});
+  EXPECT_NEAR(e.overall.mae_mean, s.val_mae_mean, 1e-6);
+
+  // The same epochs of Adam (batch 32, lr 1e-3) stay far above.
+  TrainSummary adam =
+      Train(Config(kLm, {"optimizer.kind=\"adam\"", "training.epochs=20"}), Options("adam"));
+  EXPECT_GT(adam.final_val_loss, 10 * s.final_val_loss) << adam.BriefReport();
+}
+
+TEST_F(TrainerTest, LevenbergMarquardtRefusesWhatItCannotTrain) {
+  WriteStaticData(2, 50);
+  EXPECT_EQ(Message([&] { Train(Config(kLm, {"model.kind=\"gru\""}), Options("o1")); }),
+            "optimizer.kind = \"lm\" trains feed-forward networks (model.kind = \"mlp\" or "
+            "\"relu\"); model.kind = \"gru\" needs optimizer.kind = \"adam\"");
+  EXPECT_EQ(Message([&] { Train(Config(kLm, {"model.dropout=0.2"}), Options("o2")); }),
+            "optimizer.kind = \"lm\" does not use model.dropout; set it to 0");
+  EXPECT_EQ(Message([&] { Train(Config(kLm, {"model.hidden=[2048, 2048]"}), Options("o3")); }),
+            "optimizer.kind = \"lm\": 50 windows x 1 outputs x 4204545 weights need 263427.3 GiB "
+            "for the Jacobian and normal equations (limit 4 GiB); use fewer windows "
+            "(data.stride), a smaller network, or adam");
+  EXPECT_FALSE(fs::exists(dir_ / "o1"));
+  EXPECT_FALSE(fs::exists(dir_ / "o2"));
+  EXPECT_FALSE(fs::exists(dir_ / "o3"));
 }
 
 }  // namespace

@@ -15,15 +15,10 @@
 #include <string>
 #include <vector>
 
+#include "dynid/ad/activation.h"
 #include "dynid/ad/tape.h"  // first: it includes Eigen with the GCC 12 workaround
 
 namespace dynid::ad {
-
-enum class Activation { kLinear, kTanh, kSigmoid, kRelu };
-
-const char* ActivationToString(Activation activation);
-// Accepts "linear", "tanh", "sigmoid", "relu"; false for anything else.
-bool StringToActivation(const std::string& name, Activation* activation);
 
 // One dense layer y = f(W x + b): W (n_out x n_in), b (n_out x 1).
 template <typename Scalar>
@@ -31,6 +26,7 @@ struct DenseLayerSpec {
   MatrixX<Scalar> W;
   MatrixX<Scalar> b;
   Activation activation = Activation::kLinear;
+  Scalar leaky_slope = Scalar(0.01);  // kLeakyRelu only
 };
 
 template <typename Scalar>

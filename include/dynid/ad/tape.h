@@ -213,6 +213,10 @@ class Tape {
 
   // A constant copied into the tape (no gradient).
   Var<Scalar> Constant(const Eigen::Ref<const MatrixX<Scalar>>& value);
+  // A rows x cols constant filled with `fill`, in the tape's arena: unlike
+  // Constant(MatrixX::Zero(...)) it allocates nothing once the arena has grown (initial
+  // recurrent states in inference).
+  Var<Scalar> Filled(int rows, int cols, Scalar fill);
   // A constant viewing caller memory (no copy); `data` (column-major rows x cols) must
   // outlive the use of the Var.
   Var<Scalar> ConstantView(const Scalar* data, int rows, int cols);

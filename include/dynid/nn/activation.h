@@ -4,15 +4,16 @@
 
 #include <string>
 
+#include "dynid/ad/activation.h"
 #include "dynid/ad/tape.h"
 
 namespace dynid::nn {
 
-enum class Activation { kLinear, kTanh, kSigmoid, kRelu, kLeakyRelu };
+using ad::Activation;
+using ad::ActivationToString;
 
 // "linear", "tanh", "sigmoid", "relu", "leaky_relu"; throws dynid::Error otherwise.
 Activation ActivationFromString(const std::string& name);
-std::string ActivationToString(Activation a);
 
 // f(x) recorded on x's tape; `slope` is the negative-side slope of kLeakyRelu.
 template <typename Scalar>

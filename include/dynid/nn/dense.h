@@ -24,6 +24,7 @@ class Dense {
   int in() const { return in_; }
   int out() const { return out_; }
   Activation activation() const { return activation_; }
+  Scalar leaky_slope() const { return leaky_slope_; }
   ad::Parameter<Scalar>& W() const { return *W_; }
   ad::Parameter<Scalar>& b() const { return *b_; }
 

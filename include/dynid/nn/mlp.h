@@ -6,6 +6,7 @@
 
 #include <vector>
 
+#include "dynid/ad/jacobian.h"
 #include "dynid/nn/dense.h"
 #include "dynid/nn/model.h"
 
@@ -25,6 +26,13 @@ class Mlp : public Model<Scalar> {
  private:
   std::vector<Dense<Scalar>> layers_;  // hidden layers, then the output layer
 };
+
+// The network as a plain feed-forward description in double (for Levenberg–Marquardt through
+// ad::PerSampleJacobian; parameters in the same order as the model's ParameterStore).
+ad::FeedForwardSpec<double> ToFeedForwardSpec(const Mlp<float>& mlp);
+// Writes the weights of `spec` (same shapes, rounded to float) into `mlp`'s parameters. Throws
+// dynid::Error when the shapes differ.
+void SetWeights(const ad::FeedForwardSpec<double>& spec, Mlp<float>* mlp);
 
 }  // namespace dynid::nn
 

@@ -35,6 +35,10 @@ struct ModelConfig {
   double leaky_slope = 0.01;
   double dropout = 0.0;
   std::uint64_t seed = 1;  // initial weights
+  // Threads a forward/backward pass may use: with 2 or more, the BRNN's two directions run in
+  // parallel (for batches of kMinParallelBatch windows or more). A run-time setting, not part
+  // of the model file.
+  int threads = 1;
 
   int steps() const { return past + 1 + future; }
   bool IsValid(std::string* error) const;

@@ -39,6 +39,10 @@ struct RecurrentCell {
                               int units, bool lstm, Rng& rng);
 };
 
+// Below this batch size the BRNN runs both directions on the calling thread: handing a GRU
+// sequence of one window to another core costs more than computing it.
+inline constexpr int kMinParallelBatch = 8;
+
 template <typename Scalar>
 class Brnn : public Model<Scalar> {
  public:

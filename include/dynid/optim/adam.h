@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
 #include <fmt/format.h>
 
 #include "dynid/core/error.h"
@@ -155,19 +156,25 @@ void Adam<Scalar>::Step() {
       options_.weight_decay != 0 && options_.weight_decay_type == WeightDecayType::kDecoupled;
   const Scalar shrink = static_cast<Scalar>(1.0 - options_.learning_rate * options_.weight_decay);
 
+  // Whole-block array expressions (Eigen packets: vectorised sqrt and division) with the
+  // options branched on once per block, not per element: the scalar loop cost a training
+  // step of the Baxter BRNN (31k weights) a third of its time.
+  using Array = Eigen::Array<Scalar, Eigen::Dynamic, 1>;
   for (const Block& block : blocks_) {
-    Scalar* m = m_.data() + block.offset;
-    Scalar* v = v_.data() + block.offset;
-    for (size_t i = 0; i < block.size; ++i) {
-      Scalar& w = block.value[i];
-      Scalar g = block.gradient[i];
-      if (l2) g = g + lambda * w;
-      if (decoupled) w = w * shrink;
-      m[i] = m[i] * beta1 + one_minus_beta1 * g;
-      v[i] = v[i] * beta2 + one_minus_beta2 * g * g;
-      const Scalar denom = std::sqrt(v[i]) / bias_correction2_sqrt + eps;
-      w = w + (-step_size) * m[i] / denom;
+    const auto n = static_cast<Eigen::Index>(block.size);
+    Eigen::Map<Array> w(block.value, n);
+    const Eigen::Map<const Array> grad(block.gradient, n);
+    Eigen::Map<Array> m(m_.data() + block.offset, n);
+    Eigen::Map<Array> v(v_.data() + block.offset, n);
+    if (l2) {
+      m = m * beta1 + one_minus_beta1 * (grad + lambda * w);
+      v = v * beta2 + one_minus_beta2 * (grad + lambda * w).square();
+    } else {
+      m = m * beta1 + one_minus_beta1 * grad;
+      v = v * beta2 + one_minus_beta2 * grad.square();
     }
+    if (decoupled) w *= shrink;
+    w += (-step_size) * m / (v.sqrt() / bias_correction2_sqrt + eps);
   }
 }
 

@@ -1,7 +1,7 @@
 // The replacement operators live in their own translation unit: when GCC 12 sees the inlined
 // malloc/free pair beside new/delete expressions it reports a false -Wmismatched-new-delete
 // (sanitizer builds at -O1). Kept on malloc/free so AddressSanitizer still checks every block.
-#include "ad/counting_allocator.h"
+#include "common/counting_allocator.h"
 
 #include <atomic>
 #include <cstddef>
@@ -24,9 +24,9 @@ void* CountedAlloc(std::size_t size, std::size_t align) {
 }
 }  // namespace
 
-namespace dynid::ad::test_support {
+namespace dynid::test_support {
 long AllocationCount() { return g_allocations.load(std::memory_order_relaxed); }
-}  // namespace dynid::ad::test_support
+}  // namespace dynid::test_support
 
 void* operator new(std::size_t size) { return CountedAlloc(size, 0); }
 void* operator new[](std::size_t size) { return CountedAlloc(size, 0); }

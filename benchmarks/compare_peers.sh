@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Runs dynid's BRNN training-step benchmark and its PyTorch peer one after the other on this
+# machine and prints the throughput ratio (best thread count of each side).
+# Usage: benchmarks/compare_peers.sh [build dir, default build/release]
+# Needs DYNID_WITH_PEER=1 scripts/install-deps.sh (python3-torch, libopenblas0-pthread).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build=${1:-build/release}
+bench="$build/benchmarks/dynid_train_benchmark"
+[[ -x "$bench" ]] || { echo "no $bench: build the benchmarks first" >&2; exit 1; }
+json=$(mktemp)
+trap 'rm -f "$json"' EXIT
+"$bench" --benchmark_filter='BM_BrnnTrainingStep|BM_BrnnInference' \
+  --benchmark_out="$json" --benchmark_out_format=json
+peer=$(/usr/bin/python3 benchmarks/brnn_train_peer_torch.py 1 2 | tee /dev/stderr |
+  sed -n 's/^best windows\/s //p')
+/usr/bin/python3 - "$json" "$peer" <<'PY'
+import json, sys
+runs = json.load(open(sys.argv[1]))["benchmarks"]
+ours = max(r["items_per_second"] for r in runs if r["name"].startswith("BM_BrnnTrainingStep"))
+peer = float(sys.argv[2])
+print(f"dynid {ours:.0f} windows/s, PyTorch {peer:.0f} windows/s: {ours / peer:.1f}x")
+PY
