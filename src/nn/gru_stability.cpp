@@ -42,7 +42,10 @@ GruStabilityBounds ComputeGruStability(const Eigen::MatrixXd& W, const Eigen::Ma
   const double ur = InfNorm(U.middleRows(n, n));
   const double uh = InfNorm(U.middleRows(2 * n, n));
   s.nu_iss = uh * s.sigma_r - 1.0;
-  s.nu_diss = uh * (0.25 * ur + s.sigma_r) + 0.25 * (1.0 + s.phi_h) / (1.0 - s.sigma_z) * uz - 1.0;
+  // 1 / (1 − σ(a)) = 1 + e^a: finite up to a ≈ 709, where 1 − σ(a) has long rounded to 0
+  // (trained gates reach a ≈ 40, and the quotient would be reported as infinite).
+  s.nu_diss =
+      uh * (0.25 * ur + s.sigma_r) + 0.25 * (1.0 + s.phi_h) * (1.0 + std::exp(gate(0))) * uz - 1.0;
   return s;
 }
 

@@ -32,6 +32,19 @@ TEST(GruStabilityTest, ReferenceVector) {
   EXPECT_NEAR(s.nu_diss, 0.169196491819500, 1e-14);
 }
 
+// A saturated update gate (b_z raised by 40, as trained gates get): σ̄_z rounds to 1 in double,
+// yet ν_δISS stays finite through 1/(1 − σ(a)) = 1 + e^a. Reference: the algorithms.md formula
+// in 40-digit arithmetic (mpmath 1.2.1, inputs the same doubles).
+TEST(GruStabilityTest, SaturatedUpdateGateGivesFiniteDeltaIss) {
+  Eigen::MatrixXd W, U, b;
+  TestVector(&W, &U, &b);
+  b(0) += 40;
+  b(1) += 40;
+  GruStabilityBounds s = ComputeGruStability(W, U, b);
+  EXPECT_EQ(s.sigma_z, 1.0);
+  EXPECT_NEAR(s.nu_diss, 2.7862103500987227e16, 1e-12 * 2.7862103500987227e16);
+}
+
 TEST(GruStabilityTest, DifferentiableResidualMatchesAndHasCorrectGradient) {
   Eigen::MatrixXd W, U, b;
   TestVector(&W, &U, &b);
