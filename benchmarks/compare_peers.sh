@@ -12,8 +12,13 @@ json=$(mktemp)
 trap 'rm -f "$json"' EXIT
 "$bench" --benchmark_filter='BM_BrnnTrainingStep|BM_BrnnInference' \
   --benchmark_out="$json" --benchmark_out_format=json
-peer=$(/usr/bin/python3 benchmarks/brnn_train_peer_torch.py 1 2 | tee /dev/stderr |
+# PyTorch at its best on this machine: 1 and 2 intra-op threads, with OpenBLAS's own threads
+# (its default) and with OPENBLAS_NUM_THREADS=1 (faster here: no oversubscription).
+peer_default=$(/usr/bin/python3 benchmarks/brnn_train_peer_torch.py 1 2 | tee /dev/stderr |
   sed -n 's/^best windows\/s //p')
+peer_single=$(OPENBLAS_NUM_THREADS=1 /usr/bin/python3 benchmarks/brnn_train_peer_torch.py 1 2 |
+  tee /dev/stderr | sed -n 's/^best windows\/s //p')
+peer=$(/usr/bin/python3 -c "print(max($peer_default, $peer_single))")
 /usr/bin/python3 - "$json" "$peer" <<'PY'
 import json, sys
 runs = json.load(open(sys.argv[1]))["benchmarks"]
