@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "common/cli.h"
 #include "dynid/data/reader.h"
 #include "temp_files.h"
 
@@ -17,23 +18,9 @@ using testing::TempDir;
 const std::string kBaxter = std::string(DYNID_SHARED_DIR) + "/datasets/baxter/train";
 const std::string kTruncated = kBaxter + "/sin_XYZ_8s_T2_Tz_4T_r5_ang_vel_torq.csv";
 
-struct CliRun {
-  int exit_code = -1;
-  std::string out;  // stdout and stderr
-};
+using test_support::CliRun;
 
-CliRun Dynid(const std::string& args) {
-  CliRun r;
-  const std::string cmd = std::string(DYNID_CLI_PATH) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return r;
-  char buf[4096];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+CliRun Dynid(const std::string& args) { return test_support::RunDynid(args); }
 
 TEST(DataCliTest, InfoOnBaxterFile) {
   const CliRun r = Dynid("data info " + kBaxter + "/Random_ang_vel_torq.csv");
