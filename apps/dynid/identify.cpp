@@ -16,24 +16,45 @@ void SetupIdentifyCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "identify",
       "Identify physical parameters (inertia, friction, offsets) by least squares.\n"
-      "Input: a TOML configuration ([model] kind = \"single_joint\", friction = "
-      "\"coulomb_viscous\" | \"stribeck\", offset; [data] files/dir and the columns q, qd, qdd, "
-      "tau; optional [validation] files; [solver] loss, loss_scale, max_iterations; see "
-      "docs/identification.md).\n"
-      "Output: a Ceres summary, the parameters with standard errors, RMSE and R2 on the "
-      "identification and validation data; --json prints the same as JSON, --out writes it "
-      "to a file.");
+      "Input: a TOML configuration (docs/identification.md). [model] kind = \"single_joint\" "
+      "(friction = \"coulomb_viscous\" | \"stribeck\", offset) or kind = \"chain\" (urdf, base, "
+      "tip, coulomb, viscous, offset, spring_joints: the base inertial parameters of a URDF "
+      "chain with per-joint friction and springs); [data] files (globs)/dir/exclude and the "
+      "columns q, qd, qdd, tau (chain: patterns with {joint}, defaults ang_{joint}, "
+      "vel_{joint}, torq_{joint}; qdd differentiated from qd, filter_hz low-passes first); "
+      "optional [validation] files; [solver] method (chain: ols | wls | ceres), loss, "
+      "loss_scale, max_iterations; [output] params, urdf (chain).\n"
+      "Output: the solver summary, the parameters with standard errors, RMSE and R2 (chain: "
+      "per joint too) on the identification and validation data; --json prints the same as "
+      "JSON, --out writes it to a file; chain: [output] params writes a parameter file for "
+      "`dynid rbd --params`, [output] urdf the URDF with identified inertials (warnings on "
+      "stderr name the links left unchanged). --loto (chain): leave-one-trajectory-out over "
+      "the data files, MAE per joint on each held-out file against the URDF model's.");
   auto config = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
   auto overrides = std::make_shared<std::vector<std::string>>();
+  auto loto = std::make_shared<bool>(false);
   cmd->add_option("--config", *config, "TOML configuration file")->required();
   cmd->add_option("--out", *out, "write {\"parameters\": {name: {value, std_error}}, ...} here");
   cmd->add_flag("--json", *json, "print the result as JSON instead of the text report");
   cmd->add_option("--set", *overrides, "override a configuration key: --set solver.loss=huber");
-  cmd->callback([config, out, json, overrides]() {
+  cmd->add_flag("--loto", *loto,
+                "chain: leave-one-trajectory-out evaluation over the [data] files instead of one "
+                "identification");
+  cmd->callback([config, out, json, overrides, loto]() {
     const dynid::ident::IdentifyConfig cfg = dynid::ident::LoadIdentifyConfig(*config, *overrides);
+    if (*loto) {
+      const dynid::ident::LotoResult result = dynid::ident::RunIdentifyLoto(cfg);
+      const std::string document = result.json.dump(2) + "\n";
+      if (!out->empty()) dynid::io::WriteFileAtomic(*out, document);
+      std::fputs(*json ? document.c_str() : result.report.c_str(), stdout);
+      return;
+    }
     const dynid::ident::IdentifyResult result = dynid::ident::RunIdentify(cfg);
+    for (const std::string& w : result.warnings) {
+      std::fprintf(stderr, "dynid identify: warning: %s\n", w.c_str());
+    }
     const std::string document = result.json.dump(2) + "\n";
     if (!out->empty()) dynid::io::WriteFileAtomic(*out, document);
     std::fputs(*json ? document.c_str() : result.report.c_str(), stdout);

@@ -6,8 +6,13 @@
 #include <ceres/ceres.h>
 #include <fmt/format.h>
 
+#include <urdf_parser/urdf_parser.h>
+
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <cmath>
+#include <regex>
 
 #include "dynid/core/error.h"
 #include "dynid/ident/least_squares.h"
@@ -64,6 +69,49 @@ void CheckSamples(const ChainModel& model, const ChainSamples& s, const char* wh
 
 FitQuality Quality(const Eigen::VectorXd& y, const Eigen::VectorXd& y_hat) {
   return EvaluateFit(y, y_hat);
+}
+
+// Stacked (sample-major) torques back to samples × nq.
+Eigen::MatrixXd Unstack(const Eigen::VectorXd& y, int n) {
+  return Eigen::Map<const Eigen::MatrixXd>(y.data(), n, y.size() / n).transpose();
+}
+
+// The 10 parameters (rbd order) of a URDF link's own <inertial>, about the link origin in the
+// link frame: I_O = R I_c Rᵀ + m S(c)ᵀ S(c) (algorithms.md section 8).
+Eigen::Matrix<double, 10, 1> LinkParameters(const urdf::Link& link) {
+  Eigen::Matrix<double, 10, 1> pi = Eigen::Matrix<double, 10, 1>::Zero();
+  if (!link.inertial) return pi;
+  const urdf::Inertial& in = *link.inertial;
+  const Eigen::Matrix3d R = Eigen::Quaterniond(in.origin.rotation.w, in.origin.rotation.x,
+                                               in.origin.rotation.y, in.origin.rotation.z)
+                                .normalized()
+                                .toRotationMatrix();
+  const Eigen::Vector3d c(in.origin.position.x, in.origin.position.y, in.origin.position.z);
+  Eigen::Matrix3d I_c;
+  I_c << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
+  Eigen::Matrix3d S;
+  S << 0, -c.z(), c.y(), c.z(), 0, -c.x(), -c.y(), c.x(), 0;
+  const Eigen::Matrix3d I_O = R * I_c * R.transpose() + in.mass * S.transpose() * S;
+  pi << in.mass, in.mass * c.x(), in.mass * c.y(), in.mass * c.z(), I_O(0, 0), I_O(0, 1), I_O(1, 1),
+      I_O(0, 2), I_O(1, 2), I_O(2, 2);
+  return pi;
+}
+
+std::string InertialXml(const Eigen::Matrix<double, 10, 1>& pi, const std::string& indent) {
+  const double m = pi(0);
+  const Eigen::Vector3d c = pi.segment<3>(1) / m;
+  Eigen::Matrix3d I_O;
+  I_O << pi(4), pi(5), pi(7), pi(5), pi(6), pi(8), pi(7), pi(8), pi(9);
+  Eigen::Matrix3d S;
+  S << 0, -c.z(), c.y(), c.z(), 0, -c.x(), -c.y(), c.x(), 0;
+  const Eigen::Matrix3d I_c = I_O - m * S.transpose() * S;
+  return fmt::format(
+      "<inertial>\n{0}  <origin xyz=\"{1:.17g} {2:.17g} {3:.17g}\" rpy=\"0 0 0\"/>\n"
+      "{0}  <mass value=\"{4:.17g}\"/>\n"
+      "{0}  <inertia ixx=\"{5:.17g}\" ixy=\"{6:.17g}\" ixz=\"{7:.17g}\" iyy=\"{8:.17g}\" "
+      "iyz=\"{9:.17g}\" izz=\"{10:.17g}\"/>\n{0}</inertial>",
+      indent, c.x(), c.y(), c.z(), m, I_c(0, 0), I_c(0, 1), I_c(0, 2), I_c(1, 1), I_c(1, 2),
+      I_c(2, 2));
 }
 
 }  // namespace
@@ -168,6 +216,7 @@ ChainIdentificationSummary IdentifyChain(const ChainModel& model,
   ChainIdentificationSummary s;
   s.names = model.BaseNames();
   s.descriptions = model.base.names;
+  s.joints = model.model.JointNames();
 
   // First pass: OLS, and the per-joint residual variances that weight the second.
   const LinearFit ols = FitLinear(W, y);
@@ -240,6 +289,7 @@ ChainIdentificationSummary IdentifyChain(const ChainModel& model,
   s.std_errors = s.covariance.diagonal().cwiseSqrt();
   const Eigen::VectorXd y_hat = W * s.values;
   s.fit = Quality(y, y_hat);
+  s.metrics = stats::ComputeRegressionMetrics(samples.tau, Unstack(y_hat, n));
   s.joint_rmse.resize(n);
   for (int j = 0; j < n; ++j) {
     double sse = 0.0;
@@ -253,7 +303,9 @@ ChainIdentificationSummary IdentifyChain(const ChainModel& model,
     s.has_validation = true;
     const Eigen::MatrixXd Wv =
         StackBaseRegressor(model, validation->q, validation->qd, validation->qdd);
-    s.validation = Quality(StackTorques(validation->tau), Wv * s.values);
+    const Eigen::VectorXd yv_hat = Wv * s.values;
+    s.validation = Quality(StackTorques(validation->tau), yv_hat);
+    s.validation_metrics = stats::ComputeRegressionMetrics(validation->tau, Unstack(yv_hat, n));
   }
   s.full_parameters = model.base.FullFromBase(s.values);
   return s;
@@ -267,12 +319,19 @@ std::string ChainIdentificationSummary::Report() const {
     out += fmt::format("{:<9} {:>16.9g} {:>14.6g}  {}\n", names[k], values(i), std_errors(i),
                        descriptions[k]);
   }
-  out += fmt::format("identification: N = {}, RMSE = {:.6g}, R2 = {:.6f}\n", fit.num_samples,
-                     fit.rmse, fit.r2);
-  if (has_validation) {
-    out += fmt::format("validation:     N = {}, RMSE = {:.6g}, R2 = {:.6f}\n",
-                       validation.num_samples, validation.rmse, validation.r2);
-  }
+  auto table = [&](const stats::RegressionMetrics& m, const char* title, const FitQuality& q) {
+    out += fmt::format("{}: {} values, RMSE = {:.6g}, R2 = {:.6f} (over all joints)\n", title,
+                       q.num_samples, q.rmse, q.r2);
+    out += fmt::format("  {:<14} {:>10} {:>10} {:>10}\n", "joint", "MAE", "RMSE", "R2");
+    for (size_t j = 0; j < joints.size() && j < m.mae.size(); ++j) {
+      out += fmt::format("  {:<14} {:>10.5g} {:>10.5g} {:>10.5f}\n", joints[j], m.mae[j], m.rmse[j],
+                         m.r2[j]);
+    }
+    out += fmt::format("  {:<14} {:>10.5g} {:>10.5g} {:>10.5f}\n", "mean", m.mae_mean, m.rmse_mean,
+                       m.r2_mean);
+  };
+  table(metrics, "identification", fit);
+  if (has_validation) table(validation_metrics, "validation", validation);
   return out;
 }
 
@@ -283,15 +342,18 @@ nlohmann::json ChainIdentificationSummary::ToJson() const {
     parameters[names[k]] = {
         {"value", values(i)}, {"std_error", std_errors(i)}, {"description", descriptions[k]}};
   }
-  nlohmann::json out = {{"parameters", parameters},
-                        {"rmse", fit.rmse},
-                        {"r2", fit.r2},
-                        {"num_samples", fit.num_samples},
-                        {"joint_rmse", std::vector<double>(joint_rmse.data(),
-                                                           joint_rmse.data() + joint_rmse.size())}};
+  nlohmann::json out = {
+      {"parameters", parameters},       {"rmse", fit.rmse},       {"r2", fit.r2},
+      {"num_samples", fit.num_samples}, {"joints", joints},       {"joint_mae", metrics.mae},
+      {"joint_rmse", metrics.rmse},     {"joint_r2", metrics.r2}, {"solver", solver_report}};
   if (has_validation) {
-    out["validation"] = {
-        {"rmse", validation.rmse}, {"r2", validation.r2}, {"num_samples", validation.num_samples}};
+    out["validation"] = {{"rmse", validation.rmse},
+                         {"r2", validation.r2},
+                         {"num_samples", validation.num_samples},
+                         {"joint_mae", validation_metrics.mae},
+                         {"joint_rmse", validation_metrics.rmse},
+                         {"joint_r2", validation_metrics.r2},
+                         {"mae_mean", validation_metrics.mae_mean}};
   }
   return out;
 }
@@ -317,6 +379,121 @@ bool IsPhysicallyConsistent(const Eigen::Matrix<double, 10, 1>& pi, std::string*
     return false;
   }
   return true;
+}
+
+Eigen::VectorXd ClosestFullParameters(const rbd::BaseParameters& base, const Eigen::VectorXd& pi_b,
+                                      const Eigen::VectorXd& prior, const Eigen::VectorXd& scale) {
+  if (pi_b.size() != base.rank || prior.size() != base.num_parameters ||
+      scale.size() != base.num_parameters || !(scale.array() > 0.0).all() ||
+      base.K.rows() != base.rank || base.K.cols() != base.num_parameters) {
+    throw Error(fmt::format(
+        "closest full parameters: {} base, {} prior and {} positive scale values for {} base of "
+        "{} parameters",
+        pi_b.size(), prior.size(), scale.size(), base.rank, base.num_parameters));
+  }
+  // K has full row rank r (its P_1 columns are the identity), so K S² Kᵀ is positive definite.
+  const Eigen::MatrixXd KS = base.K * scale.asDiagonal();
+  const Eigen::MatrixXd KS2Kt = KS * KS.transpose();
+  return prior + scale.asDiagonal() * (KS.transpose() * KS2Kt.llt().solve(pi_b - base.K * prior));
+}
+
+Eigen::VectorXd PriorScales(const rbd::Model& model, const rbd::RegressorLayout& layout) {
+  Eigen::VectorXd scale = Eigen::VectorXd::Ones(layout.num_parameters());
+  const Eigen::VectorXd pi = model.InertialParameters();
+  for (int b = 0; b < model.nq(); ++b) {
+    const double m = pi(10 * b);
+    if (!(m > 0.0)) continue;
+    const double inertia = (pi(10 * b + 4) + pi(10 * b + 6) + pi(10 * b + 9)) / 3.0;
+    scale(10 * b) = m;
+    scale.segment<3>(10 * b + 1).setConstant(0.1 * m);
+    if (inertia > 0.0) scale.segment<6>(10 * b + 4).setConstant(inertia);
+  }
+  return scale;
+}
+
+nlohmann::json ParameterFileJson(const rbd::RegressorLayout& layout, const Eigen::VectorXd& pi) {
+  if (pi.size() != layout.num_parameters()) {
+    throw Error(fmt::format("parameter file: {} values for {} parameters", pi.size(),
+                            layout.num_parameters()));
+  }
+  nlohmann::json parameters = nlohmann::json::object();
+  for (int k = 0; k < layout.num_parameters(); ++k) {
+    parameters[layout.names()[static_cast<size_t>(k)]] = {{"value", pi(k)}};
+  }
+  nlohmann::json out = {{"parameters", parameters}};
+  if (layout.options().stribeck) {
+    out["stribeck_velocity"] = layout.options().stribeck_velocity;
+    out["stribeck_exponent"] = layout.options().stribeck_exponent;
+  }
+  return out;
+}
+
+UrdfWriteBack WriteBackInertials(const std::string& xml, const rbd::Model& model,
+                                 const Eigen::VectorXd& pi_inertial, const std::string& source) {
+  if (pi_inertial.size() != 10 * model.nq()) {
+    throw Error(fmt::format("{}: {} inertial parameters for {} bodies", source, pi_inertial.size(),
+                            model.nq()));
+  }
+  const urdf::ModelInterfaceSharedPtr urdf = urdf::parseURDF(xml);
+  if (!urdf) throw Error(source + ": cannot parse the URDF");
+  const Eigen::VectorXd pi_urdf = model.InertialParameters();
+  UrdfWriteBack out;
+  out.xml = xml;
+  for (int b = 0; b < model.nq(); ++b) {
+    const std::string& name = model.body(b).link_name;
+    const urdf::LinkConstSharedPtr link = urdf->getLink(name);
+    if (!link) throw Error(source + ": no link '" + name + "'");
+    // The welded links keep their URDF share of the body.
+    const Eigen::Matrix<double, 10, 1> own_urdf = LinkParameters(*link);
+    const Eigen::Matrix<double, 10, 1> own =
+        pi_inertial.segment<10>(10 * b) - (pi_urdf.segment<10>(10 * b) - own_urdf);
+    std::string why;
+    if (!IsPhysicallyConsistent(own, &why)) {
+      out.warnings.push_back(fmt::format(
+          "link '{}' left unchanged: its identified parameters are not physically consistent "
+          "({})",
+          name, why));
+      continue;
+    }
+    std::string quoted;
+    for (char ch : name) {
+      if (std::string("\\^$.|?*+()[]{}").find(ch) != std::string::npos) quoted += '\\';
+      quoted += ch;
+    }
+    const std::regex open("<link\\s[^>]*name\\s*=\\s*[\"']" + quoted + "[\"'][^>]*>");
+    std::smatch match;
+    if (!std::regex_search(out.xml, match, open)) {
+      throw Error(source + ": cannot find <link name=\"" + name + "\"> in the text");
+    }
+    const size_t begin = static_cast<size_t>(match.position(0));
+    const size_t head_end = begin + static_cast<size_t>(match.length(0));
+    const size_t line_start = out.xml.rfind('\n', begin);
+    const std::string indent =
+        out.xml.substr(line_start + 1, begin - line_start - 1).find_first_not_of(" \t") ==
+                std::string::npos
+            ? out.xml.substr(line_start + 1, begin - line_start - 1)
+            : std::string();
+    const std::string inertial = InertialXml(own, indent + "  ");
+    if (out.xml[head_end - 2] == '/') {  // <link name="x"/>: no body yet
+      out.xml.replace(head_end - 2, 2,
+                      ">\n" + indent + "  " + inertial + "\n" + indent + "</link>");
+    } else {
+      const size_t close = out.xml.find("</link>", head_end);
+      if (close == std::string::npos) throw Error(source + ": link '" + name + "' is not closed");
+      const size_t in_begin = out.xml.find("<inertial", head_end);
+      if (in_begin != std::string::npos && in_begin < close) {
+        const size_t in_end = out.xml.find("</inertial>", in_begin);
+        if (in_end == std::string::npos || in_end > close) {
+          throw Error(source + ": the <inertial> of link '" + name + "' is not closed");
+        }
+        out.xml.replace(in_begin, in_end + 11 - in_begin, inertial);
+      } else {
+        out.xml.insert(close, "  " + inertial + "\n" + indent);
+      }
+    }
+    out.updated.push_back(name);
+  }
+  return out;
 }
 
 }  // namespace dynid::ident

@@ -36,6 +36,7 @@ struct DesignProblem {
   const RegressorFunction* regressor;
   int constraint_samples;
   int evaluations = 0;
+  bool scaled = false;
 
   FourierTrajectory Trajectory(const double* x, unsigned n) const {
     return FourierTrajectory::FromFreeCoefficients(
@@ -44,8 +45,13 @@ struct DesignProblem {
   }
   double Objective(const double* x, unsigned n) {
     ++evaluations;
-    return EvaluateExcitationCriterion(options->criterion, Trajectory(x, n), *regressor,
-                                       options->criterion_samples);
+    FourierTrajectory f = Trajectory(x, n);
+    if (scaled) {
+      f = ScaleIntoLimits(f, *q_start, *limits, constraint_samples, 1e-3, /*grow=*/true);
+    }
+    const double value =
+        EvaluateExcitationCriterion(options->criterion, f, *regressor, options->criterion_samples);
+    return options->log_criterion ? std::log(value) : value;
   }
   void Constraints(double* c, const double* x, unsigned n) const {
     const Eigen::VectorXd v = ExcitationConstraints(Trajectory(x, n), *limits, constraint_samples);
@@ -95,8 +101,16 @@ std::string RunStage(const std::string& algorithm, int max_evaluations, DesignPr
   opt.set_lower_bounds(lower);
   opt.set_upper_bounds(upper);
   opt.set_min_objective(ObjectiveCallback, problem);
-  opt.add_inequality_mconstraint(ConstraintCallback, problem,
-                                 std::vector<double>(m, problem->options->constraint_tolerance));
+  if (!problem->scaled) {
+    opt.add_inequality_mconstraint(ConstraintCallback, problem,
+                                   std::vector<double>(m, problem->options->constraint_tolerance));
+  }
+  if (problem->options->initial_step > 0.0 && algorithm.rfind("LN_", 0) == 0) {
+    std::vector<double> step(n);
+    for (unsigned j = 0; j < n; ++j)
+      step[j] = problem->options->initial_step * (upper[j] - lower[j]);
+    opt.set_initial_step(step);
+  }
   opt.set_maxeval(max_evaluations);
   opt.set_xtol_rel(1e-10);
   for (size_t j = 0; j < x->size(); ++j) (*x)[j] = std::clamp((*x)[j], lower[j], upper[j]);
@@ -172,10 +186,39 @@ bool ExcitationOptions::IsValid(std::string* error) const {
                          global_algorithm);
     return false;
   }
+  if (formulation != "constrained" && formulation != "scaled") {
+    *error = fmt::format("formulation '{}' is not one of constrained, scaled", formulation);
+    return false;
+  }
+  const bool unconstrained = local_algorithm == "LN_BOBYQA" || local_algorithm == "LN_SBPLX" ||
+                             local_algorithm == "LN_NELDERMEAD";
   if (local_algorithm != "none" && local_algorithm != "LN_COBYLA" &&
-      local_algorithm != "LD_SLSQP" && local_algorithm != "LD_MMA") {
-    *error = fmt::format("local algorithm '{}' is not one of LN_COBYLA, LD_SLSQP, LD_MMA, none",
+      local_algorithm != "LD_SLSQP" && local_algorithm != "LD_MMA" && !unconstrained) {
+    *error = fmt::format(
+        "local algorithm '{}' is not one of LN_COBYLA, LD_SLSQP, LD_MMA, LN_BOBYQA, LN_SBPLX, "
+        "LN_NELDERMEAD, none",
+        local_algorithm);
+    return false;
+  }
+  if (unconstrained && formulation != "scaled") {
+    *error = fmt::format("local algorithm '{}' takes no constraints: it needs formulation 'scaled'",
                          local_algorithm);
+    return false;
+  }
+  if (global_algorithm == "GN_ISRES" && formulation == "scaled") {
+    *error = "global algorithm GN_ISRES needs formulation 'constrained'";
+    return false;
+  }
+  if (log_criterion && criterion != ExcitationCriterion::kConditionNumber) {
+    *error = "log_criterion applies to criterion 'cond' only";
+    return false;
+  }
+  if (local_starts < 1) {
+    *error = fmt::format("local_starts must be at least 1, got {}", local_starts);
+    return false;
+  }
+  if (!(initial_step >= 0.0 && initial_step <= 1.0)) {
+    *error = fmt::format("initial_step must be in [0, 1], got {}", initial_step);
     return false;
   }
   if (global_algorithm == "multistart" && local_algorithm == "none") {
@@ -308,6 +351,7 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
     }
   }
   DesignProblem problem{&options, &limits, &q_start, &regressor, ConstraintSamples(options)};
+  problem.scaled = options.formulation == "scaled";
   const int dim = FourierTrajectory::NumFreeCoefficients(n, options.harmonics);
   std::vector<double> lower(dim), upper(dim);
   const int m = options.harmonics - 1;
@@ -328,21 +372,28 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
   // and 0.1% below them, which covers the peaks between the points of a grid with 160 points
   // per period of the highest harmonic (a sampled maximum is low by at most ~(π/160)²/2).
   auto feasible = [&](const std::vector<double>& x) {
-    return ScaleIntoLimits(problem.Trajectory(x.data(), static_cast<unsigned>(dim)), q_start,
-                           limits, problem.constraint_samples * 4, 1e-3);
+    FourierTrajectory f = problem.Trajectory(x.data(), static_cast<unsigned>(dim));
+    if (problem.scaled) {  // what the objective evaluated
+      f = ScaleIntoLimits(f, q_start, limits, problem.constraint_samples, 1e-3, /*grow=*/true);
+    }
+    return ScaleIntoLimits(f, q_start, limits, problem.constraint_samples * 4, 1e-3);
   };
 
   ExcitationSummary summary;
   FourierTrajectory best;
   double best_value = std::numeric_limits<double>::infinity();
+  std::vector<std::pair<double, FourierTrajectory>> starts;
   for (int k = 0; k < options.random_starts; ++k) {
     FourierTrajectory candidate = RandomFeasibleTrajectory(options, limits, q_start, &rng);
     const double value = evaluate(candidate);
+    starts.emplace_back(value, candidate);
     if (value < best_value) {
       best_value = value;
       best = candidate;
     }
   }
+  std::stable_sort(starts.begin(), starts.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
   summary.start_criterion = best_value;
 
   auto consider = [&](const std::vector<double>& x) {
@@ -378,11 +429,21 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
   summary.global_criterion = best_value;
 
   if (options.local_algorithm != "none") {
-    const Eigen::VectorXd start = best.FreeCoefficients();
-    std::vector<double> x(start.data(), start.data() + dim);
-    summary.local_result =
-        RunStage(options.local_algorithm, options.local_evaluations, &problem, lower, upper, &x);
-    consider(x);
+    // The global result (or the best random start) first, then the next best random starts.
+    std::vector<FourierTrajectory> from = {best};
+    for (size_t k = 1; k < starts.size() && static_cast<int>(from.size()) < options.local_starts;
+         ++k) {
+      from.push_back(starts[k].second);
+    }
+    summary.local_result.clear();
+    for (size_t k = 0; k < from.size(); ++k) {
+      const Eigen::VectorXd start = from[k].FreeCoefficients();
+      std::vector<double> x(start.data(), start.data() + dim);
+      const std::string result =
+          RunStage(options.local_algorithm, options.local_evaluations, &problem, lower, upper, &x);
+      summary.local_result += (k == 0 ? "" : ",") + result;
+      consider(x);
+    }
   } else {
     summary.local_result = "skipped";
   }

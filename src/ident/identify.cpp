@@ -3,23 +3,45 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 
 #include "dynid/core/error.h"
+#include "dynid/data/columns.h"
+#include "dynid/data/filters.h"
 #include "dynid/data/reader.h"
+#include "dynid/io/atomic_file.h"
 #include "dynid/io/config.h"
+#include "dynid/rbd/torques.h"
+#include "dynid/rbd/urdf.h"
 
 namespace dynid::ident {
 namespace {
 
 namespace fs = std::filesystem;
 
-// [section] files = [...] (relative to `dir`, itself relative to the configuration's folder),
-// or every *.csv in `dir` when `files` is absent.
+bool IsGlob(const std::string& name) { return name.find_first_of("*?[") != std::string::npos; }
+
+// A path key with ${NAME} expanded; relative paths resolve against the configuration's folder
+// (or, for --set overrides, the working directory: io::Config::GetPath).
+fs::path PathKey(io::Config* config, const std::string& key, const fs::path& fallback) {
+  if (!config->Has(key)) return fallback;
+  const std::string raw = config->GetString(key, "");
+  if (raw.find("${") == std::string::npos) return config->GetPath(key, fallback);
+  const fs::path p = ExpandEnvironment(raw, config->source(), key);
+  return p.is_absolute() ? p : config->directory() / p;
+}
+
+// [section] files = [...] (relative to `dir`, itself relative to the configuration's folder;
+// entries may be globs such as "sin_*.csv"), or every *.csv in `dir` when `files` is absent;
+// [section] exclude = [...] (globs on file names) drops files.
 std::vector<std::string> DataFiles(io::Config* config, const std::string& section, bool required) {
   const std::string dir_key = section + ".dir", files_key = section + ".files";
-  const fs::path dir = config->GetPath(dir_key, config->directory());
+  const fs::path dir = PathKey(config, dir_key, config->directory());
   std::vector<std::string> files = config->GetStrings(files_key, {});
+  const std::vector<std::string> exclude = config->GetStrings(section + ".exclude", {});
   std::vector<std::string> out;
   if (files.empty() && config->Has(dir_key)) {
     if (!fs::is_directory(dir)) {
@@ -31,10 +53,35 @@ std::vector<std::string> DataFiles(io::Config* config, const std::string& sectio
     }
     std::sort(out.begin(), out.end());
   }
-  for (const std::string& f : files) {
+  for (const std::string& raw : files) {
+    const std::string f = ExpandEnvironment(raw, config->source(), files_key);
     const fs::path p = fs::path(f).is_absolute() ? fs::path(f) : dir / f;
-    out.push_back(p.lexically_normal().string());
+    if (!IsGlob(p.filename().string())) {
+      out.push_back(p.lexically_normal().string());
+      continue;
+    }
+    std::vector<std::string> matched;
+    const fs::path folder = p.parent_path();
+    if (fs::is_directory(folder)) {
+      for (const auto& entry : fs::directory_iterator(folder)) {
+        if (entry.is_regular_file() &&
+            data::GlobMatch(p.filename().string(), entry.path().filename().string())) {
+          matched.push_back(entry.path().lexically_normal().string());
+        }
+      }
+    }
+    if (matched.empty()) {
+      throw Error(fmt::format("{}: key '{}': '{}' matches no file", config->source(), files_key,
+                              p.string()));
+    }
+    std::sort(matched.begin(), matched.end());
+    out.insert(out.end(), matched.begin(), matched.end());
   }
+  std::erase_if(out, [&](const std::string& f) {
+    const std::string name = fs::path(f).filename().string();
+    return std::any_of(exclude.begin(), exclude.end(),
+                       [&](const std::string& g) { return data::GlobMatch(g, name); });
+  });
   if (out.empty() && required) {
     throw Error(fmt::format("{}: [{}] needs 'files' or a 'dir' holding *.csv files",
                             config->source(), section));
@@ -101,7 +148,353 @@ JointModuleSamples ReadSamples(const IdentifyConfig& config,
   return samples;
 }
 
+std::string JointColumn(const std::string& pattern, const std::string& joint) {
+  std::string out = pattern;
+  for (size_t at = out.find("{joint}"); at != std::string::npos; at = out.find("{joint}", at)) {
+    out.replace(at, 7, joint);
+    at += joint.size();
+  }
+  return out;
+}
+
+struct ChainFiles {
+  std::vector<std::string> names;     // file names
+  std::vector<ChainSamples> samples;  // one per file
+  Eigen::Index dropped_rows = 0;
+};
+
+// Reads a chain recording per file: q, q̇, τ columns by pattern; q̈ from its column, or the
+// central difference of q̇ (data::CentralDifference) after an optional zero-phase
+// second-order Butterworth low-pass (data::FiltFilt), as `dynid rbd` computes it.
+ChainFiles ReadChainFiles(const IdentifyConfig& config, const std::vector<std::string>& files) {
+  const std::vector<std::string> joints = config.chain->model.JointNames();
+  const auto n = static_cast<Eigen::Index>(joints.size());
+  data::ReadOptions options;
+  options.on_bad_row = config.skip_bad_rows ? data::OnBadRow::kSkip : data::OnBadRow::kError;
+  options.dt = config.dt;
+  options.threads = 1;
+  data::ReadSummary summary;
+  const data::Dataset dataset = data::ReadDataset(files, options, &summary);
+  ChainFiles out;
+  out.dropped_rows = summary.dropped_rows;
+  for (const data::Trajectory& t : dataset.trajectories) {
+    ChainSamples part{Eigen::MatrixXd(t.rows(), n), Eigen::MatrixXd(t.rows(), n),
+                      Eigen::MatrixXd(t.rows(), n), Eigen::MatrixXd(t.rows(), n)};
+    std::vector<Eigen::Index> differentiate;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const std::string& joint = joints[static_cast<size_t>(j)];
+      part.q.col(j) = t.Column(JointColumn(config.q, joint));
+      part.qd.col(j) = t.Column(JointColumn(config.qd, joint));
+      part.tau.col(j) = t.Column(JointColumn(config.tau, joint));
+      const std::string qdd = JointColumn(config.qdd, joint);
+      if (config.qdd_required || t.FindColumn(qdd) >= 0) {
+        part.qdd.col(j) = t.Column(qdd);
+      } else {
+        differentiate.push_back(j);
+      }
+    }
+    if (!differentiate.empty()) {
+      if (!(t.dt > 0.0)) {
+        throw Error(fmt::format(
+            "{}: the sampling period is unknown (no time column, no position/velocity pairs); "
+            "set [data] dt",
+            t.source));
+      }
+      try {
+        const Eigen::MatrixXd qd =
+            config.filter_hz > 0.0
+                ? data::FiltFilt(data::ButterworthLowPass2(config.filter_hz, 1.0 / t.dt), part.qd)
+                : part.qd;
+        const Eigen::MatrixXd qdd = data::CentralDifference(qd, t.dt);
+        for (Eigen::Index j : differentiate) part.qdd.col(j) = qdd.col(j);
+      } catch (const Error& e) {
+        throw Error(t.source + ": " + e.what());
+      }
+    }
+    out.names.push_back(t.name);
+    out.samples.push_back(std::move(part));
+  }
+  return out;
+}
+
+ChainSamples Concatenate(const std::vector<const ChainSamples*>& parts) {
+  Eigen::Index rows = 0;
+  for (const ChainSamples* p : parts) rows += p->q.rows();
+  const Eigen::Index n = parts.front()->q.cols();
+  ChainSamples out{Eigen::MatrixXd(rows, n), Eigen::MatrixXd(rows, n), Eigen::MatrixXd(rows, n),
+                   Eigen::MatrixXd(rows, n)};
+  Eigen::Index at = 0;
+  for (const ChainSamples* p : parts) {
+    const Eigen::Index r = p->q.rows();
+    out.q.middleRows(at, r) = p->q;
+    out.qd.middleRows(at, r) = p->qd;
+    out.qdd.middleRows(at, r) = p->qdd;
+    out.tau.middleRows(at, r) = p->tau;
+    at += r;
+  }
+  return out;
+}
+
+ChainSamples ConcatenateAll(const ChainFiles& files) {
+  std::vector<const ChainSamples*> parts;
+  for (const ChainSamples& s : files.samples) parts.push_back(&s);
+  return Concatenate(parts);
+}
+
+std::string ChainHeader(const IdentifyConfig& config, size_t files, Eigen::Index samples) {
+  const rbd::RegressorOptions& o = config.chain->layout.options();
+  std::string springs;
+  for (const std::string& j : o.spring_joints) springs += (springs.empty() ? "" : ", ") + j;
+  return fmt::format(
+      "chain {} -> {} ({} joints) from {}; friction: coulomb {}, viscous {}, offset {}; "
+      "springs: {}; {} of {} parameters identifiable (base); solver {}; {} file(s), {} samples; "
+      "qdd: {}\n",
+      config.chain->model.base_link(), config.chain->model.tip_link(), config.chain->nq(),
+      config.urdf, o.coulomb ? "yes" : "no", o.viscous ? "yes" : "no", o.offset ? "yes" : "no",
+      springs.empty() ? "none" : springs, config.chain->num_base(),
+      config.chain->layout.num_parameters(), ChainSolverToString(config.chain_options.solver),
+      files, samples,
+      config.filter_hz > 0.0
+          ? fmt::format("central differences of {} after a zero-phase 2nd-order Butterworth "
+                        "low-pass at {:g} Hz (unless a {} column exists)",
+                        config.qd, config.filter_hz, config.qdd)
+          : fmt::format("central differences of {} (unless a {} column exists)", config.qd,
+                        config.qdd));
+}
+
+void LoadChainConfig(io::Config* config, IdentifyConfig* out) {
+  const std::string& source = out->source;
+  if (!config->Has("model.urdf")) {
+    throw Error(source + ": [model] kind = \"chain\" needs the key 'model.urdf'");
+  }
+  out->urdf = PathKey(config, "model.urdf", {}).lexically_normal().string();
+  const std::string base = config->RequireString("model.base");
+  const std::string tip = config->RequireString("model.tip");
+  rbd::RegressorOptions regressor;
+  regressor.coulomb = config->GetBool("model.coulomb", true);
+  regressor.viscous = config->GetBool("model.viscous", true);
+  regressor.offset = config->GetBool("model.offset", true);
+  regressor.spring_joints = config->GetStrings("model.spring_joints", {});
+  rbd::Model model = rbd::LoadUrdfChain(out->urdf, base, tip);
+  const std::vector<std::string> joints = model.JointNames();
+  for (const std::string& spring : regressor.spring_joints) {
+    if (std::find(joints.begin(), joints.end(), spring) == joints.end()) {
+      std::string list;
+      for (const std::string& j : joints) list += (list.empty() ? "" : ", ") + j;
+      throw Error(fmt::format("{}: key 'model.spring_joints': no joint '{}' in the chain ({})",
+                              source, spring, list));
+    }
+  }
+  rbd::RegressorLayout layout(model, regressor);
+  out->chain = std::make_shared<const ChainModel>(std::move(model), std::move(layout));
+
+  out->files = DataFiles(config, "data", /*required=*/true);
+  const std::pair<const char*, std::string*> patterns[4] = {
+      {"data.q", &out->q}, {"data.qd", &out->qd}, {"data.qdd", &out->qdd}, {"data.tau", &out->tau}};
+  out->q = "ang_{joint}";
+  out->qd = "vel_{joint}";
+  out->qdd = "qdd_{joint}";
+  out->tau = "torq_{joint}";
+  out->qdd_required = config->Has("data.qdd");
+  for (const auto& [key, value] : patterns) {
+    *value = config->GetString(key, *value);
+    if (value->find("{joint}") == std::string::npos) {
+      throw Error(
+          fmt::format("{}: key '{}': column pattern '{}' has no {{joint}}", source, key, *value));
+    }
+  }
+  out->filter_hz = config->GetDouble("data.filter_hz", 0.0);
+  if (!(out->filter_hz >= 0.0)) {
+    throw Error(fmt::format("{}: key 'data.filter_hz' must be non-negative, got {}", source,
+                            out->filter_hz));
+  }
+  if (config->Has("data.dt")) out->dt = Positive(config, "data.dt", 1.0);
+  out->skip_bad_rows = config->GetChoice("data.on_bad_row", "error", {"error", "skip"}) == "skip";
+  out->validation_files = DataFiles(config, "validation", /*required=*/false);
+
+  ChainIdentificationOptions& o = out->chain_options;
+  StringToChainSolver(config->GetChoice("solver.method", "wls", {"ols", "wls", "ceres"}),
+                      &o.solver);
+  StringToLossKind(config->GetChoice("solver.loss", "none", {"none", "huber", "cauchy"}), &o.loss);
+  if (o.loss != LossKind::kNone && o.solver != ChainSolver::kCeres) {
+    throw Error(source + ": key 'solver.loss' needs solver.method = \"ceres\"");
+  }
+  o.loss_scale = Positive(config, "solver.loss_scale", o.loss_scale);
+  const std::int64_t iterations = config->GetInt("solver.max_iterations", o.max_iterations);
+  if (iterations < 1 || iterations > 1000000) {
+    throw Error(fmt::format("{}: key 'solver.max_iterations' must be in [1, 1000000], got {}",
+                            source, iterations));
+  }
+  o.max_iterations = static_cast<int>(iterations);
+  const std::int64_t sparse = config->GetInt("solver.sparse_from_rows", o.sparse_from_rows);
+  if (sparse < 1 || sparse > 2000000000) {
+    throw Error(fmt::format("{}: key 'solver.sparse_from_rows' must be at least 1, got {}", source,
+                            sparse));
+  }
+  o.sparse_from_rows = static_cast<int>(sparse);
+  if (config->Has("output.params")) {
+    out->params_out = PathKey(config, "output.params", {}).lexically_normal().string();
+  }
+  if (config->Has("output.urdf")) {
+    out->urdf_out = PathKey(config, "output.urdf", {}).lexically_normal().string();
+    std::error_code ec;
+    if (fs::equivalent(out->urdf_out, out->urdf, ec)) {
+      throw Error(source + ": key 'output.urdf' would overwrite the input URDF " + out->urdf);
+    }
+  }
+}
+
+IdentifyResult RunChainIdentify(const IdentifyConfig& config) {
+  const ChainModel& chain = *config.chain;
+  const ChainFiles train = ReadChainFiles(config, config.files);
+  const ChainSamples samples = ConcatenateAll(train);
+  ChainSamples validation;
+  const bool has_validation = !config.validation_files.empty();
+  if (has_validation) validation = ConcatenateAll(ReadChainFiles(config, config.validation_files));
+  IdentifyResult result;
+  result.chain =
+      IdentifyChain(chain, config.chain_options, samples, has_validation ? &validation : nullptr);
+  const ChainIdentificationSummary& s = result.chain;
+  result.report = ChainHeader(config, config.files.size(), samples.q.rows());
+  if (train.dropped_rows > 0) {
+    result.report += fmt::format("skipped {} malformed row(s) ([data] on_bad_row = \"skip\")\n",
+                                 train.dropped_rows);
+  }
+  result.report += s.Report();
+  result.json = s.ToJson();
+  result.full_parameters =
+      ClosestFullParameters(chain.base, s.values, rbd::DefaultParameters(chain.model, chain.layout),
+                            PriorScales(chain.model, chain.layout));
+  if (!config.params_out.empty()) {
+    nlohmann::json file = ParameterFileJson(chain.layout, result.full_parameters);
+    file["note"] =
+        "full parameters closest to the URDF's with the identified base parameters "
+        "(dynid identify, docs/identification.md)";
+    io::WriteFileAtomic(config.params_out, file.dump(2) + "\n");
+    result.report += "wrote the full parameters to " + config.params_out + "\n";
+    result.json["params_file"] = config.params_out;
+  }
+  if (!config.urdf_out.empty()) {
+    std::ifstream in(config.urdf, std::ios::binary);
+    std::stringstream text;
+    text << in.rdbuf();
+    const UrdfWriteBack back =
+        WriteBackInertials(text.str(), chain.model,
+                           result.full_parameters.head(chain.layout.num_inertial()), config.urdf);
+    io::WriteFileAtomic(config.urdf_out, back.xml);
+    result.warnings = back.warnings;
+    result.report += fmt::format("wrote {} with {} of {} links identified\n", config.urdf_out,
+                                 back.updated.size(), chain.nq());
+    result.json["urdf_file"] = config.urdf_out;
+    result.json["urdf_updated"] = back.updated;
+    result.json["warnings"] = back.warnings;
+  }
+  return result;
+}
+
+nlohmann::json MetricsJson(const stats::RegressionMetrics& m) {
+  return {{"mae", m.mae},
+          {"mae_mean", m.mae_mean},
+          {"rmse", m.rmse},
+          {"r2", m.r2},
+          {"r2_global", m.r2_global}};
+}
+
 }  // namespace
+
+std::string ExpandEnvironment(const std::string& value, const std::string& source,
+                              const std::string& key) {
+  std::string out;
+  size_t at = 0;
+  while (true) {
+    const size_t open = value.find("${", at);
+    if (open == std::string::npos) break;
+    const size_t close = value.find('}', open);
+    if (close == std::string::npos) {
+      throw Error(fmt::format("{}: key '{}': unclosed '${{' in '{}'", source, key, value));
+    }
+    const std::string name = value.substr(open + 2, close - open - 2);
+    const char* v = std::getenv(name.c_str());
+    if (v == nullptr) {
+      throw Error(
+          fmt::format("{}: key '{}': environment variable {} is not set", source, key, name));
+    }
+    out += value.substr(at, open - at) + v;
+    at = close + 1;
+  }
+  return out + value.substr(at);
+}
+
+LotoResult RunIdentifyLoto(const IdentifyConfig& config) {
+  if (config.chain == nullptr) {
+    throw Error(config.source + ": --loto needs [model] kind = \"chain\"");
+  }
+  if (config.files.size() < 3) {
+    throw Error(fmt::format("{}: --loto needs at least 3 data files, got {}", config.source,
+                            config.files.size()));
+  }
+  const ChainModel& chain = *config.chain;
+  const ChainFiles files = ReadChainFiles(config, config.files);
+  LotoResult result;
+  result.joints = chain.model.JointNames();
+  for (size_t k = 0; k < files.samples.size(); ++k) {
+    std::vector<const ChainSamples*> parts;
+    for (size_t i = 0; i < files.samples.size(); ++i) {
+      if (i != k) parts.push_back(&files.samples[i]);
+    }
+    const ChainSamples& held = files.samples[k];
+    const ChainIdentificationSummary s =
+        IdentifyChain(chain, config.chain_options, Concatenate(parts), &held);
+    LotoFold fold;
+    fold.file = files.names[k];
+    fold.identified = s.validation_metrics;
+    fold.urdf = stats::ComputeRegressionMetrics(
+        held.tau, rbd::TrajectoryTorques(chain.model, held.q, held.qd, held.qdd));
+    result.folds.push_back(std::move(fold));
+  }
+  const size_t n = result.joints.size(), F = result.folds.size();
+  std::string& r = result.report;
+  r = ChainHeader(config, config.files.size(), 0) +
+      fmt::format("leave-one-trajectory-out: identify on {} files, MAE [Nm] on the held-out one\n",
+                  F - 1);
+  auto table = [&](const char* title, auto get) {
+    r += fmt::format("{}\n  {:<48}", title, "held-out file");
+    for (const std::string& j : result.joints) r += fmt::format(" {:>8}", j);
+    r += fmt::format(" {:>8}\n", "mean");
+    std::vector<double> sum(n + 1, 0.0);
+    for (const LotoFold& f : result.folds) {
+      const stats::RegressionMetrics& m = get(f);
+      r += fmt::format("  {:<48}", f.file);
+      for (size_t j = 0; j < n; ++j) {
+        r += fmt::format(" {:>8.4f}", m.mae[j]);
+        sum[j] += m.mae[j];
+      }
+      r += fmt::format(" {:>8.4f}\n", m.mae_mean);
+      sum[n] += m.mae_mean;
+    }
+    r += fmt::format("  {:<48}", "mean over folds");
+    for (size_t j = 0; j <= n; ++j) r += fmt::format(" {:>8.4f}", sum[j] / static_cast<double>(F));
+    r += "\n";
+    return sum[n] / static_cast<double>(F);
+  };
+  const double identified =
+      table("identified model (base parameters, friction, springs):",
+            [](const LotoFold& f) -> const stats::RegressionMetrics& { return f.identified; });
+  const double urdf =
+      table("URDF model (RNEA, no friction, no spring):",
+            [](const LotoFold& f) -> const stats::RegressionMetrics& { return f.urdf; });
+  nlohmann::json folds = nlohmann::json::array();
+  for (const LotoFold& f : result.folds) {
+    folds.push_back({{"file", f.file},
+                     {"identified", MetricsJson(f.identified)},
+                     {"urdf", MetricsJson(f.urdf)}});
+  }
+  result.json = {{"joints", result.joints},
+                 {"folds", folds},
+                 {"identified_mae_mean", identified},
+                 {"urdf_mae_mean", urdf}};
+  return result;
+}
 
 Eigen::VectorXd DifferentiateCentral(const Eigen::VectorXd& x, const Eigen::VectorXd& t) {
   const Eigen::Index n = x.size();
@@ -129,7 +522,12 @@ IdentifyConfig LoadIdentifyConfig(const std::string& path,
   io::Config config = io::Config::FromFile(path, overrides);
   IdentifyConfig out;
   out.source = config.source();
-  out.kind = config.GetChoice("model.kind", "single_joint", {"single_joint"});
+  out.kind = config.GetChoice("model.kind", "single_joint", {"single_joint", "chain"});
+  if (out.kind == "chain") {
+    LoadChainConfig(&config, &out);
+    config.CheckAllUsed();
+    return out;
+  }
   const std::string friction =
       config.GetChoice("model.friction", "coulomb_viscous", {"coulomb_viscous", "stribeck"});
   StringToFrictionKind(friction, &out.joint.friction);
@@ -166,6 +564,7 @@ IdentifyConfig LoadIdentifyConfig(const std::string& path,
 }
 
 IdentifyResult RunIdentify(const IdentifyConfig& config) {
+  if (config.chain != nullptr) return RunChainIdentify(config);
   const JointModuleSamples samples = ReadSamples(config, config.files);
   JointModuleSamples validation;
   const bool has_validation = !config.validation_files.empty();

@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <random>
 
 #include "dynid/core/error.h"
@@ -203,6 +205,80 @@ TEST(IsPhysicallyConsistent, ChecksMassAndInertiaAboutTheCom) {
   body << 1, 1, 0, 0, 0, 0, 0.5, 0, 0, 0.5;
   EXPECT_FALSE(IsPhysicallyConsistent(body, &why));
   EXPECT_EQ(why.substr(0, 46), "inertia about the COM is not positive definite");
+}
+
+// The closest full vector has the requested base parameters, stays at the prior when the
+// prior already has them, and moves only along directions K sees (so a scaled-up prior
+// direction the data cannot see is kept).
+TEST(ClosestFullParameters, MeetsTheBaseParametersAndKeepsThePrior) {
+  const ChainModel& c = BaxterLeftArm();
+  const Eigen::VectorXd prior = rbd::DefaultParameters(c.model, c.layout);
+  const Eigen::VectorXd scale = PriorScales(c.model, c.layout);
+  EXPECT_DOUBLE_EQ(scale(0), prior(0));  // left_s0's mass
+  EXPECT_DOUBLE_EQ(scale(c.layout.Find("left_s0.fc")), 1.0);
+  const Eigen::VectorXd same =
+      ClosestFullParameters(c.base, c.base.BaseFromFull(prior), prior, scale);
+  EXPECT_LT((same - prior).norm(), 1e-12 * prior.norm());
+  const Eigen::VectorXd target = c.base.BaseFromFull(TrueParameters(c));
+  const Eigen::VectorXd pi = ClosestFullParameters(c.base, target, prior, scale);
+  EXPECT_LT((c.base.BaseFromFull(pi) - target).norm(), 1e-10 * target.norm());
+  // The torques of the full vector equal those of the base parameters.
+  const ChainSamples s = Simulate(c, 3, 0.0);
+  const Eigen::MatrixXd W = StackBaseRegressor(c, s.q, s.qd, s.qdd);
+  rbd::Data data(c.model);
+  Eigen::MatrixXd Y(c.nq(), c.layout.num_parameters());
+  double worst = 0.0;
+  for (Eigen::Index k = 0; k < s.q.rows(); k += 50) {
+    rbd::Regressor(c.model, data, c.layout, s.q.row(k).transpose(), s.qd.row(k).transpose(),
+                   s.qdd.row(k).transpose(), Y);
+    worst =
+        std::max(worst, (Y * pi - W.middleRows(k * c.nq(), c.nq()) * target).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(worst, 1e-8);
+  try {
+    ClosestFullParameters(c.base, target, prior, -scale);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(),
+                 "closest full parameters: 65 base, 92 prior and 92 positive scale values for 65 "
+                 "base of 92 parameters");
+  }
+}
+
+TEST(ParameterFileJson, NamesEveryColumn) {
+  const ChainModel& c = BaxterLeftArm();
+  const Eigen::VectorXd pi = TrueParameters(c);
+  const nlohmann::json j = ParameterFileJson(c.layout, pi);
+  EXPECT_EQ(j["parameters"].size(), 92u);
+  EXPECT_DOUBLE_EQ(j["parameters"]["left_s1.k"]["value"].get<double>(), 12.0);
+  EXPECT_DOUBLE_EQ(j["parameters"]["left_e0.mc_y"]["value"].get<double>(),
+                   pi(c.layout.Find("left_e0.mc_y")));
+}
+
+// Writing the URDF's own parameters back gives the same model; an inconsistent body is left
+// unchanged and named.
+TEST(WriteBackInertials, RoundTripsAndRefusesInconsistentLinks) {
+  std::ifstream in(kUrdf);
+  const std::string xml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const ChainModel& c = BaxterLeftArm();
+  Eigen::VectorXd pi = c.model.InertialParameters();
+  pi(0) *= 1.1;   // heavier left_s0 body: its link absorbs the change
+  pi(20) = -1.0;  // left_e0's body with a negative mass
+  const UrdfWriteBack back = WriteBackInertials(xml, c.model, pi, kUrdf);
+  ASSERT_EQ(back.warnings.size(), 1u);
+  // The link's own mass: −1 minus the mass of the links welded to it (URDF values).
+  const std::string prefix =
+      "link 'left_upper_elbow' left unchanged: its identified parameters are not physically "
+      "consistent (mass -";
+  EXPECT_EQ(back.warnings[0].substr(0, prefix.size()), prefix);
+  EXPECT_TRUE(back.warnings[0].ends_with(" is not positive)")) << back.warnings[0];
+  EXPECT_EQ(back.updated.size(), 6u);
+  const rbd::Model written = rbd::ParseUrdfChain(back.xml, "left_arm_mount", "left_hand");
+  const Eigen::VectorXd out = written.InertialParameters(), urdf = c.model.InertialParameters();
+  for (Eigen::Index i = 0; i < out.size(); ++i) {
+    const double expected = (i >= 20 && i < 30) ? urdf(i) : pi(i);
+    EXPECT_NEAR(out(i), expected, 1e-12 * (1.0 + std::abs(expected))) << i;
+  }
 }
 
 }  // namespace

@@ -155,10 +155,30 @@ TEST(OptimizeExcitation, RejectsBadInput) {
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error, "global algorithm 'GN_DIRECT' is not one of GN_ISRES, multistart, none");
   options = ExcitationOptions();
-  options.local_algorithm = "LN_NELDERMEAD";
+  options.local_algorithm = "LN_PRAXIS";
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error,
-            "local algorithm 'LN_NELDERMEAD' is not one of LN_COBYLA, LD_SLSQP, LD_MMA, none");
+            "local algorithm 'LN_PRAXIS' is not one of LN_COBYLA, LD_SLSQP, LD_MMA, LN_BOBYQA, "
+            "LN_SBPLX, LN_NELDERMEAD, none");
+  options.local_algorithm = "LN_BOBYQA";
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error,
+            "local algorithm 'LN_BOBYQA' takes no constraints: it needs formulation 'scaled'");
+  options.formulation = "penalty";
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "formulation 'penalty' is not one of constrained, scaled");
+  options.formulation = "scaled";
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "global algorithm GN_ISRES needs formulation 'constrained'");
+  options.global_algorithm = "none";
+  options.local_starts = 0;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "local_starts must be at least 1, got 0");
+  options.local_starts = 1;
+  options.criterion = ExcitationCriterion::kLogDet;
+  options.log_criterion = true;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "log_criterion applies to criterion 'cond' only");
   options = ExcitationOptions();
   options.harmonics = 1;
   EXPECT_FALSE(options.IsValid(&error));

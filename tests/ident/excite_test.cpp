@@ -101,16 +101,18 @@ TEST_F(ExciteTest, ErrorsNameTheKey) {
     EXPECT_EQ(std::string(e.what()), path + ": key 'joints.q_min' has 1 entries for 2 joints");
   }
   text = kConfig;
-  text.replace(text.find("local = \"LN_COBYLA\""), 19, "local = \"LN_SBPLX\"");
+  text.replace(text.find("local = \"LN_COBYLA\""), 19, "local = \"LN_PRAXIS\"");
   path = WriteConfig(text);
   try {
     LoadExciteConfig(path);
     FAIL();
   } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()),
-              path +
-                  ": local algorithm 'LN_SBPLX' is not one of LN_COBYLA, LD_SLSQP, LD_MMA, "
-                  "none");
+    EXPECT_EQ(
+        std::string(e.what()),
+        path +
+            ": local algorithm 'LN_PRAXIS' is not one of LN_COBYLA, LD_SLSQP, LD_MMA, LN_BOBYQA, "
+            "LN_SBPLX, LN_NELDERMEAD, "
+            "none");
   }
 }
 

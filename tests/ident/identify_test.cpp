@@ -212,13 +212,316 @@ namespace {
 
 // The shipped experiment configuration parses (its data files are recordings not in the repo).
 TEST(IdentifyExperimentConfig, JointModuleConfigLoads) {
-  const IdentifyConfig config = LoadIdentifyConfig(std::string(DYNID_SOURCE_DIR) +
-                                                   "/experiments/joint_module/identify.toml");
+  const IdentifyConfig config =
+      LoadIdentifyConfig(std::string(DYNID_SOURCE_DIR) + "/experiments/joint_module/identify.toml");
   EXPECT_EQ(config.joint.friction, FrictionKind::kStribeck);
   EXPECT_EQ(config.joint.loss, LossKind::kHuber);
   EXPECT_EQ(config.tau, "current");
   EXPECT_FALSE(config.qdd_required);
   ASSERT_EQ(config.validation_files.size(), 1u);
+}
+
+}  // namespace
+}  // namespace dynid::ident
+
+// kind = "chain": a 3-joint arm with a welded tool, recordings simulated by RNEA from known
+// parameters (URDF inertias perturbed, friction, offsets, a spring on j2), 1 kHz, 8 s each.
+#include "dynid/ident/excitation.h"
+#include "dynid/rbd/algorithms.h"
+#include "dynid/rbd/data.h"
+#include "dynid/rbd/urdf.h"
+
+namespace dynid::ident {
+namespace {
+
+constexpr const char* kArmUrdf = R"(<?xml version="1.0"?>
+<robot name="arm3">
+  <link name="base"/>
+  <joint name="j1" type="revolute">
+    <parent link="base"/><child link="l1"/>
+    <origin xyz="0 0 0.1" rpy="0 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-2" upper="2" velocity="1.5" effort="50"/>
+  </joint>
+  <link name="l1">
+    <inertial>
+      <origin xyz="0.02 0.01 0.1" rpy="0 0 0"/><mass value="3.0"/>
+      <inertia ixx="0.03" ixy="0.001" ixz="0.0" iyy="0.03" iyz="0.0" izz="0.01"/>
+    </inertial>
+  </link>
+  <joint name="j2" type="revolute">
+    <parent link="l1"/><child link="l2"/>
+    <origin xyz="0 0 0.2" rpy="0.3 0 0"/><axis xyz="0 1 0"/>
+    <limit lower="-1.5" upper="1.5" velocity="1.5" effort="50"/>
+  </joint>
+  <link name="l2">
+    <inertial>
+      <origin xyz="0.15 0.0 0.01" rpy="0 0.2 0"/><mass value="2.0"/>
+      <inertia ixx="0.004" ixy="0.0" ixz="0.0" iyy="0.02" iyz="0.0" izz="0.02"/>
+    </inertial>
+  </link>
+  <joint name="j3" type="revolute">
+    <parent link="l2"/><child link="l3"/>
+    <origin xyz="0.3 0 0" rpy="0 0 0"/><axis xyz="0 1 0"/>
+    <limit lower="-2" upper="2" velocity="2.0" effort="20"/>
+  </joint>
+  <link name="l3">
+    <inertial>
+      <origin xyz="0.1 0.0 0.0" rpy="0 0 0"/><mass value="1.0"/>
+      <inertia ixx="0.001" ixy="0.0" ixz="0.0" iyy="0.005" iyz="0.0" izz="0.005"/>
+    </inertial>
+  </link>
+  <joint name="tool_joint" type="fixed">
+    <parent link="l3"/><child link="tool"/><origin xyz="0.2 0 0" rpy="0 0 0"/>
+  </joint>
+  <link name="tool">
+    <inertial>
+      <origin xyz="0.02 0 0" rpy="0 0 0"/><mass value="0.5"/>
+      <inertia ixx="0.0005" ixy="0.0" ixz="0.0" iyy="0.0005" iyz="0.0" izz="0.0005"/>
+    </inertial>
+  </link>
+</robot>
+)";
+
+class ChainIdentifyTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           fmt::format("dynid_chain_identify_test_{}_{}", getpid(),
+                       ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_ / "data");
+    std::ofstream(dir_ / "arm3.urdf") << kArmUrdf;
+    model_ = rbd::LoadUrdfChain((dir_ / "arm3.urdf").string(), "base", "tool");
+    // The true robot: heavier l2 with its COM moved, lighter l3.
+    Eigen::VectorXd pi = model_.InertialParameters();
+    pi.segment<10>(10) *= 1.2;
+    pi(11) += 0.05;
+    pi.segment<10>(20) *= 0.9;
+    truth_ = model_.WithInertialParameters(pi);
+    WriteRecording(dir_ / "data" / "run_a.csv", 1);
+    WriteRecording(dir_ / "data" / "run_b.csv", 2);
+    WriteRecording(dir_ / "data" / "valid.csv", 3);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  // fc, fv, offset per joint and the spring k of j2 (q_j2 in rad).
+  static constexpr double kFc[3] = {0.4, 0.3, 0.2}, kFv[3] = {0.5, 0.4, 0.1},
+                          kOffset[3] = {0.1, -0.2, 0.05}, kSpring = 15.0;
+
+  void WriteRecording(const fs::path& path, unsigned seed) {
+    JointLimits limits;
+    limits.q_min = model_.LowerLimits();
+    limits.q_max = model_.UpperLimits();
+    limits.qd_max = Eigen::Vector3d(1.5, 1.5, 2.0);
+    limits.qdd_max = Eigen::Vector3d::Constant(4.0);
+    ExcitationOptions options;
+    options.period = 8.0;
+    std::mt19937 rng(seed);
+    const FourierTrajectory f =
+        RandomFeasibleTrajectory(options, limits, Eigen::Vector3d(0.1, 0.2, -0.1), &rng);
+    const TrajectorySamples s = f.SampleAtRate(1000.0);
+    rbd::Data data(truth_);
+    std::ofstream out(path);
+    out << "t,ang_j1,ang_j2,ang_j3,vel_j1,vel_j2,vel_j3,torq_j1,torq_j2,torq_j3\n";
+    for (Eigen::Index k = 0; k < s.t.size(); ++k) {
+      const Eigen::VectorXd q = s.q.row(k).transpose(), qd = s.qd.row(k).transpose(),
+                            qdd = s.qdd.row(k).transpose();
+      Eigen::VectorXd tau = rbd::Rnea(truth_, data, q, qd, qdd);
+      for (int j = 0; j < 3; ++j) {
+        tau(j) +=
+            kFc[j] * (qd(j) > 0 ? 1.0 : (qd(j) < 0 ? -1.0 : 0.0)) + kFv[j] * qd(j) + kOffset[j];
+      }
+      tau(1) += kSpring * q(1);
+      out << fmt::format("{:.17g}", s.t(k));
+      for (const Eigen::VectorXd* v : {&q, &qd, static_cast<const Eigen::VectorXd*>(&tau)}) {
+        for (int j = 0; j < 3; ++j) out << fmt::format(",{:.17g}", (*v)(j));
+      }
+      out << "\n";
+    }
+  }
+  std::string WriteConfig(const std::string& text) {
+    const fs::path path = dir_ / "identify.toml";
+    std::ofstream(path) << text;
+    return path.string();
+  }
+  static std::string Run(const std::string& command, int* status) {
+    FILE* pipe = popen(command.c_str(), "r");
+    std::string text;
+    std::array<char, 4096> buffer;
+    while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe)) text.append(buffer.data(), n);
+    *status = pclose(pipe);
+    return text;
+  }
+
+  fs::path dir_;
+  rbd::Model model_, truth_;
+};
+
+constexpr const char* kChainConfig = R"([model]
+kind = "chain"
+urdf = "arm3.urdf"
+base = "base"
+tip = "tool"
+spring_joints = ["j2"]
+[data]
+dir = "data"
+files = ["run_*.csv"]
+[validation]
+dir = "data"
+files = ["valid.csv"]
+[solver]
+method = "ols"
+)";
+
+// Exact data: the base parameters are K π_true; the friction, offsets and the spring are
+// base parameters of their own and come out as simulated.
+TEST_F(ChainIdentifyTest, RecoversBaseParametersFrictionAndSpring) {
+  std::string text = kChainConfig;
+  const IdentifyConfig config = LoadIdentifyConfig(WriteConfig(text));
+  ASSERT_EQ(config.files.size(), 2u);
+  EXPECT_EQ(config.q, "ang_{joint}");
+  EXPECT_EQ(config.tau, "torq_{joint}");
+  const IdentifyResult result = RunIdentify(config);
+  const ChainModel& chain = *config.chain;
+  Eigen::VectorXd pi_true = rbd::DefaultParameters(truth_, chain.layout);
+  for (int j = 0; j < 3; ++j) {
+    const std::string name = model_.JointNames()[static_cast<size_t>(j)];
+    pi_true(chain.layout.Find(name + ".fc")) = kFc[j];
+    pi_true(chain.layout.Find(name + ".fv")) = kFv[j];
+    pi_true(chain.layout.Find(name + ".offset")) = kOffset[j];
+  }
+  pi_true(chain.layout.Find("j2.k")) = kSpring;
+  const Eigen::VectorXd base_true = chain.base.BaseFromFull(pi_true);
+  // q̈ by central differences at 1 kHz: O(h²) errors, about 1e-5 relative on these signals.
+  const ChainIdentificationSummary& s = result.chain;
+  for (Eigen::Index i = 0; i < base_true.size(); ++i) {
+    EXPECT_NEAR(s.values(i), base_true(i), 2e-3 * std::abs(base_true(i)) + 2e-3)
+        << s.descriptions[static_cast<size_t>(i)];
+  }
+  EXPECT_GT(result.json["r2"].get<double>(), 0.99999);
+  EXPECT_GT(result.json["validation"]["r2"].get<double>(), 0.99999);
+  ASSERT_EQ(result.json["validation"]["joint_mae"].size(), 3u);
+  EXPECT_NE(result.report.find("ols: "), std::string::npos);
+  EXPECT_NE(result.report.find("validation: "), std::string::npos);
+  // The closest full solution has the identified base parameters.
+  EXPECT_LT((chain.base.BaseFromFull(result.full_parameters) - s.values).norm(),
+            1e-9 * s.values.norm());
+}
+
+// The program end to end: identify, write the parameter file and the URDF, and check that
+// `dynid rbd --params` (and RNEA on the written URDF) reproduce the identified model's torques.
+TEST_F(ChainIdentifyTest, CommandLineWritesParametersTheRbdCommandReads) {
+  std::string text = kChainConfig;
+  text += "[output]\nparams = \"params.json\"\nurdf = \"arm3_identified.urdf\"\n";
+  const std::string config = WriteConfig(text);
+  int status = 0;
+  const std::string printed =
+      Run(fmt::format("'{}' identify --config '{}' --json 2>'{}'", DYNID_CLI_PATH, config,
+                      (dir_ / "stderr.txt").string()),
+          &status);
+  ASSERT_EQ(status, 0) << printed;
+  ASSERT_EQ(printed.substr(0, 1), "{") << printed;
+  const nlohmann::json j = nlohmann::json::parse(printed);
+  ASSERT_TRUE(j.contains("parameters"));
+  EXPECT_TRUE(j["parameters"]["base_0"].contains("std_error"));
+  // The closest full solution moves l2's inertia out of the consistent set (the data see only
+  // combinations of it with l3's), so l2 keeps its URDF inertial and is named on stderr.
+  EXPECT_EQ(j["urdf_updated"], nlohmann::json({"l1", "l3"}));
+  const std::string prefix =
+      "link 'l2' left unchanged: its identified parameters are not physically consistent "
+      "(inertia about the COM is not positive definite (smallest eigenvalue -";
+  ASSERT_EQ(j["warnings"].size(), 1u);
+  EXPECT_EQ(j["warnings"][0].get<std::string>().substr(0, prefix.size()), prefix);
+  std::ifstream err_file(dir_ / "stderr.txt");
+  std::string err_line;
+  std::getline(err_file, err_line);
+  EXPECT_EQ(err_line.substr(0, 25 + prefix.size()), "dynid identify: warning: " + prefix);
+  // rbd with the parameter file on the training files: the same per-joint MAE as identify.
+  const std::string rbd =
+      Run(fmt::format("'{}' rbd --urdf '{}' --base base --tip tool --data '{}' '{}' --params '{}' "
+                      "--json 2>/dev/null",
+                      DYNID_CLI_PATH, (dir_ / "arm3.urdf").string(),
+                      (dir_ / "data" / "run_a.csv").string(),
+                      (dir_ / "data" / "run_b.csv").string(), (dir_ / "params.json").string()),
+          &status);
+  ASSERT_EQ(status, 0) << rbd;
+  ASSERT_EQ(rbd.substr(0, 1), "{") << rbd;
+  const nlohmann::json r = nlohmann::json::parse(rbd);
+  for (int k = 0; k < 3; ++k) {
+    const double identified = j["joint_mae"][k], replayed = r["mae"][k];
+    EXPECT_NEAR(replayed, identified, 1e-9 + 1e-6 * identified) << k;
+  }
+  // The written URDF carries the full parameters' inertias (tool welded to l3 as before).
+  const rbd::Model written =
+      rbd::LoadUrdfChain((dir_ / "arm3_identified.urdf").string(), "base", "tool");
+  std::ifstream params(dir_ / "params.json");
+  const nlohmann::json p = nlohmann::json::parse(params);
+  const Eigen::VectorXd pi = written.InertialParameters(), pi_urdf = model_.InertialParameters();
+  for (int b = 0; b < 3; ++b) {
+    for (int k = 0; k < 10; ++k) {
+      const std::string name =
+          model_.JointNames()[static_cast<size_t>(b)] + "." + rbd::kInertialParameterSuffixes[k];
+      const double expected =
+          b == 1 ? pi_urdf(10 * b + k) : p["parameters"][name]["value"].get<double>();
+      EXPECT_NEAR(pi(10 * b + k), expected, 1e-12 * (1.0 + std::abs(expected))) << name;
+    }
+  }
+}
+
+TEST_F(ChainIdentifyTest, LeaveOneTrajectoryOutBeatsTheUrdfModel) {
+  std::string text = kChainConfig;
+  text.replace(text.find("files = [\"run_*.csv\"]"), 21, "files = [\"*.csv\"]");
+  const IdentifyConfig config = LoadIdentifyConfig(WriteConfig(text));
+  const LotoResult loto = RunIdentifyLoto(config);
+  ASSERT_EQ(loto.folds.size(), 3u);
+  EXPECT_EQ(loto.folds[0].file, "run_a.csv");
+  for (const LotoFold& f : loto.folds) {
+    // The URDF model misses friction, offsets, the spring and the inertia changes.
+    EXPECT_LT(f.identified.mae_mean, 0.01 * f.urdf.mae_mean) << f.file;
+  }
+  EXPECT_NE(loto.report.find("mean over folds"), std::string::npos);
+}
+
+TEST_F(ChainIdentifyTest, BadInputMessages) {
+  auto expect_error = [&](const std::string& from, const std::string& to,
+                          const std::string& message) {
+    std::string text = kChainConfig;
+    if (!from.empty()) text.replace(text.find(from), from.size(), to);
+    const std::string path = WriteConfig(text);
+    try {
+      RunIdentify(LoadIdentifyConfig(path));
+      ADD_FAILURE() << "no error for " << to;
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()), path + message);
+    }
+  };
+  expect_error("spring_joints = [\"j2\"]", "spring_joints = [\"s1\"]",
+               ": key 'model.spring_joints': no joint 's1' in the chain (j1, j2, j3)");
+  expect_error(
+      "files = [\"run_*.csv\"]", "files = [\"walk_*.csv\"]",
+      ": key 'data.files': '" + (dir_ / "data" / "walk_*.csv").string() + "' matches no file");
+  expect_error("[data]\n", "[data]\nq = \"ang\"\n",
+               ": key 'data.q': column pattern 'ang' has no {joint}");
+  expect_error("method = \"ols\"", "method = \"svd\"",
+               ": key 'solver.method' is 'svd', expected one of: ols, wls, ceres");
+  expect_error("method = \"ols\"", "method = \"ols\"\nloss = \"huber\"",
+               ": key 'solver.loss' needs solver.method = \"ceres\"");
+  expect_error("urdf = \"arm3.urdf\"", "urdf = \"${DYNID_TEST_UNSET_VARIABLE}/arm3.urdf\"",
+               ": key 'model.urdf': environment variable DYNID_TEST_UNSET_VARIABLE is not set");
+  expect_error("urdf = \"arm3.urdf\"\n", "",
+               ": [model] kind = \"chain\" needs the key 'model.urdf'");
+  expect_error(
+      "[solver]", "[output]\nurdf = \"arm3.urdf\"\n[solver]",
+      ": key 'output.urdf' would overwrite the input URDF " + (dir_ / "arm3.urdf").string());
+  // A missing column names the file and the column.
+  std::string text = kChainConfig;
+  text.replace(text.find("[data]\n"), 7, "[data]\ntau = \"tau_{joint}\"\n");
+  try {
+    RunIdentify(LoadIdentifyConfig(WriteConfig(text)));
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              (dir_ / "data" / "run_a.csv").string() + ": no column named 'tau_j1'");
+  }
 }
 
 }  // namespace

@@ -22,6 +22,7 @@
 #include "dynid/rbd/base_parameters.h"
 #include "dynid/rbd/model.h"
 #include "dynid/rbd/regressor.h"
+#include "dynid/stats/metrics.h"
 
 namespace dynid::ident {
 
@@ -70,15 +71,18 @@ struct ChainIdentificationOptions {
 };
 
 struct ChainIdentificationSummary {
+  std::vector<std::string> joints;        // the chain's joint names
   std::vector<std::string> names;         // base_0 …
   std::vector<std::string> descriptions;  // e.g. "left_s1.I_zz + 0.0729*left_e0.m"
   Eigen::VectorXd values, std_errors;     // π_b and its standard errors
   Eigen::MatrixXd covariance;
-  Eigen::VectorXd joint_sigma;  // per joint residual standard deviation of the OLS pass
-  FitQuality fit;               // over all joints and samples (one mean)
-  Eigen::VectorXd joint_rmse;   // per joint
+  Eigen::VectorXd joint_sigma;       // per joint residual standard deviation of the OLS pass
+  FitQuality fit;                    // over all joints and samples (one mean)
+  Eigen::VectorXd joint_rmse;        // per joint
+  stats::RegressionMetrics metrics;  // per joint MAE, RMSE, R² on the identification data
   bool has_validation = false;
   FitQuality validation;
+  stats::RegressionMetrics validation_metrics;
   std::string solver_report;        // Ceres BriefReport, or "ols"/"wls" with the rank
   Eigen::VectorXd full_parameters;  // one full π with the same torques (π_2 = 0)
 
@@ -97,6 +101,40 @@ ChainIdentificationSummary IdentifyChain(const ChainModel& model,
 // inertia about the COM, I_O − m S(c)ᵀS(c), positive definite. `why` (may be null) says which
 // fails.
 bool IsPhysicallyConsistent(const Eigen::Matrix<double, 10, 1>& pi, std::string* why);
+
+// The full parameter vector (dim p) closest to `prior` among those with the base parameters
+// π_b, in the norm scaled by `scale` (> 0, dim p): the minimiser of Σ ((π_i − π_0,i)/s_i)²
+// subject to K π = π_b, π = π_0 + S² Kᵀ (K S² Kᵀ)⁻¹ (π_b − K π_0). It is the λ → 0 limit of
+// min ‖W π − τ‖² + λ ‖S⁻¹(π − π_0)‖²: the same torques as the base fit, the directions the data
+// cannot see left at the prior. Throws dynid::Error on sizes that do not fit `base`.
+Eigen::VectorXd ClosestFullParameters(const rbd::BaseParameters& base, const Eigen::VectorXd& pi_b,
+                                      const Eigen::VectorXd& prior, const Eigen::VectorXd& scale);
+
+// Scales for ClosestFullParameters from a model's URDF inertias, per body: its mass for m, its
+// mass times 0.1 m for mc_x, mc_y, mc_z, the mean diagonal of its rotational inertia about the
+// origin for the six inertia entries (so that a change of each is measured against the size
+// of what it changes); 1 for friction and spring parameters and for massless bodies.
+Eigen::VectorXd PriorScales(const rbd::Model& model, const rbd::RegressorLayout& layout);
+
+// {"parameters": {name: {"value"}}} for every column of the layout: the file `dynid rbd
+// --params` reads (docs/rbd.md).
+nlohmann::json ParameterFileJson(const rbd::RegressorLayout& layout, const Eigen::VectorXd& pi);
+
+struct UrdfWriteBack {
+  std::string xml;                    // the URDF with the new <inertial> elements
+  std::vector<std::string> updated;   // links written
+  std::vector<std::string> warnings;  // one per link left unchanged, naming it and why
+};
+
+// Writes identified body parameters (π_inertial: 10 per body of `model`, body frames) back
+// into the URDF text `xml` that `model` was loaded from. A body is its joint's child link plus
+// the links welded to it; their URDF inertias are kept and only the child link's <inertial>
+// changes: π_link = π_body,identified − (π_body,URDF − π_link,URDF), written as mass, COM
+// origin (rpy 0) and the inertia about the COM. A link whose π_link is not physically
+// consistent (IsPhysicallyConsistent) is left unchanged with a warning. Throws dynid::Error
+// when the XML does not hold a <link name="…"> of the chain or cannot be parsed.
+UrdfWriteBack WriteBackInertials(const std::string& xml, const rbd::Model& model,
+                                 const Eigen::VectorXd& pi_inertial, const std::string& source);
 
 }  // namespace dynid::ident
 

@@ -48,7 +48,23 @@ struct ExcitationOptions {
   int constraint_samples = 0;   // limit checks over one period; 0 → 40 N
   ExcitationCriterion criterion = ExcitationCriterion::kConditionNumber;
   std::string global_algorithm = "GN_ISRES";  // "GN_ISRES", "multistart" or "none"
-  std::string local_algorithm = "LN_COBYLA";  // "LN_COBYLA", "LD_SLSQP", "LD_MMA" or "none"
+  // "LN_COBYLA", "LD_SLSQP", "LD_MMA", "none"; with formulation = "scaled" also the
+  // unconstrained derivative-free "LN_BOBYQA", "LN_SBPLX", "LN_NELDERMEAD".
+  std::string local_algorithm = "LN_COBYLA";
+  // "constrained": the limits are NLopt inequality constraints. "scaled": no constraints; the
+  // optimiser moves freely and every candidate is scaled about q_start onto 99.9% of the
+  // limits (ScaleIntoLimits with grow) before the criterion is evaluated, so every evaluated
+  // trajectory is feasible and touches a limit (the random starts are scaled the same way).
+  std::string formulation = "constrained";
+  // The optimisers minimise log(criterion) (cond only; a monotone change that makes the
+  // landscape of a condition number closer to quadratic for BOBYQA's models).
+  bool log_criterion = false;
+  // Local runs from the best `local_starts` random starts (the global stage's result first);
+  // the best result is kept.
+  int local_starts = 1;
+  // Initial step of the local algorithm as a fraction of each coefficient's bound width
+  // (±q̇_max); 0 leaves NLopt's default.
+  double initial_step = 0.0;
   int global_evaluations = 3000;
   int local_evaluations = 3000;        // per local run
   int multistart_points = 5;           // local runs of the "multistart" global stage

@@ -7,9 +7,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "dynid/ident/chain_identification.h"
 #include "dynid/ident/joint_module.h"
 
 namespace dynid::ident {
@@ -23,6 +25,18 @@ struct IdentifyConfig {
   std::string t = "t", q = "q", qd = "qd", qdd = "qdd", tau = "tau";  // column names
   bool qdd_required = false;  // `qdd` given explicitly: no differentiation fallback
   double rate = 0.0;          // [data] rate [Hz] when there is no time column (0: use `t`)
+
+  // kind = "chain" (docs/identification.md): the model, the solver, and column patterns in
+  // which "{joint}" stands for each URDF joint name (defaults "ang_{joint}", "vel_{joint}",
+  // "qdd_{joint}", "torq_{joint}": the Baxter files).
+  std::shared_ptr<const ChainModel> chain;
+  std::string urdf;  // [model] urdf (resolved path)
+  ChainIdentificationOptions chain_options;
+  double filter_hz = 0.0;      // [data] filter_hz: zero-phase low-pass of q̇ before q̈
+  double dt = 0.0;             // [data] dt [s]; 0: the reader's estimate
+  bool skip_bad_rows = false;  // [data] on_bad_row = "skip"
+  std::string params_out;      // [output] params: parameter file for `dynid rbd --params`
+  std::string urdf_out;        // [output] urdf: the URDF with identified inertials
 };
 
 // Reads and checks the configuration; `overrides` are "key=value" (as `--set`). Throws
@@ -31,14 +45,38 @@ IdentifyConfig LoadIdentifyConfig(const std::string& path,
                                   const std::vector<std::string>& overrides = {});
 
 struct IdentifyResult {
-  std::string report;   // Ceres summary, parameter table, RMSE/R²
-  nlohmann::json json;  // the document described above
-  JointModuleSummary joint;
+  std::string report;                 // Ceres summary, parameter table, RMSE/R²
+  nlohmann::json json;                // the document described above
+  JointModuleSummary joint;           // kind = "single_joint"
+  ChainIdentificationSummary chain;   // kind = "chain"
+  Eigen::VectorXd full_parameters;    // kind = "chain": ClosestFullParameters to the URDF's
+  std::vector<std::string> warnings;  // kind = "chain": links the URDF write-back left alone
 };
 
 // Reads the data files, identifies, evaluates on the validation files. Throws dynid::Error
 // naming the file and column for missing columns.
 IdentifyResult RunIdentify(const IdentifyConfig& config);
+
+// kind = "chain": leave-one-trajectory-out. For each data file, identify on the others and
+// evaluate on it, also the URDF model's torques (no friction, no spring) on it.
+struct LotoFold {
+  std::string file;                     // the held-out file's name
+  stats::RegressionMetrics identified;  // on the held-out file
+  stats::RegressionMetrics urdf;        // the URDF-parameter RBD model on it
+};
+struct LotoResult {
+  std::vector<std::string> joints;
+  std::vector<LotoFold> folds;
+  std::string report;  // per fold mean MAE, per-joint MAE tables, means over folds
+  nlohmann::json json;
+};
+// Throws dynid::Error unless kind = "chain" with at least 3 data files.
+LotoResult RunIdentifyLoto(const IdentifyConfig& config);
+
+// Replaces each ${NAME} in `value` by the environment variable NAME. Throws dynid::Error
+// "<source>: key '<key>': environment variable NAME is not set".
+std::string ExpandEnvironment(const std::string& value, const std::string& source,
+                              const std::string& key);
 
 // Central differences of x over the times t (one-sided at both ends); t strictly increasing.
 Eigen::VectorXd DifferentiateCentral(const Eigen::VectorXd& x, const Eigen::VectorXd& t);
