@@ -4,6 +4,7 @@
 #include "dynid/ident/chain_identification.h"
 
 #include <ceres/ceres.h>
+#include <ceres/jet.h>
 #include <fmt/format.h>
 
 #include <urdf_parser/urdf_parser.h>
@@ -157,6 +158,52 @@ RegressorFunction BaseRegressorFunction(const ChainModel& model) {
     rows->resize(model.nq(), model.base.rank);
     model.base.SelectColumns(*Y, *rows);
   };
+}
+
+RegressorJacobianFunction BaseRegressorJacobianFunction(const ChainModel& model) {
+  using Jet = ceres::Jet<double, 3>;
+  struct Workspace {
+    rbd::ModelTpl<Jet> jet_model;
+    rbd::DataTpl<Jet> data;
+    Eigen::Matrix<Jet, Eigen::Dynamic, Eigen::Dynamic> Y;
+    Eigen::MatrixXd value, d;
+    explicit Workspace(const ChainModel& m)
+        : jet_model(m.model.cast<Jet>()),
+          data(jet_model),
+          Y(m.nq(), m.layout.num_parameters()),
+          value(m.nq(), m.layout.num_parameters()),
+          d(m.nq(), m.layout.num_parameters()) {}
+  };
+  auto ws = std::make_shared<Workspace>(model);
+  return
+      [&model, ws](const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const Eigen::VectorXd& qdd,
+                   Eigen::MatrixXd* rows, std::vector<Eigen::MatrixXd>* d_rows) {
+        const int n = model.nq(), r = model.base.rank;
+        rows->resize(n, r);
+        d_rows->resize(static_cast<size_t>(3 * n));
+        rbd::VectorXT<Jet> qj(n), qdj(n), qddj(n);
+        for (int j = 0; j < n; ++j) {
+          for (int i = 0; i < n; ++i) {
+            qj[i] = Jet(q(i));
+            qdj[i] = Jet(qd(i));
+            qddj[i] = Jet(qdd(i));
+          }
+          qj[j].v[0] = 1.0;
+          qdj[j].v[1] = 1.0;
+          qddj[j].v[2] = 1.0;
+          rbd::Regressor(ws->jet_model, ws->data, model.layout, qj, qdj, qddj, ws->Y);
+          if (j == 0) {
+            for (Eigen::Index c = 0; c < ws->Y.size(); ++c) ws->value(c) = ws->Y(c).a;
+            model.base.SelectColumns(ws->value, *rows);
+          }
+          for (int k = 0; k < 3; ++k) {
+            for (Eigen::Index c = 0; c < ws->Y.size(); ++c) ws->d(c) = ws->Y(c).v[k];
+            Eigen::MatrixXd& out = (*d_rows)[static_cast<size_t>(k * n + j)];
+            out.resize(n, r);
+            model.base.SelectColumns(ws->d, out);
+          }
+        }
+      };
 }
 
 const char* ChainSolverToString(ChainSolver solver) {

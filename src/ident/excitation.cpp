@@ -7,11 +7,14 @@
 #include <fmt/format.h>
 #include <nlopt.hpp>
 
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "dynid/core/error.h"
 
@@ -19,6 +22,15 @@ namespace dynid::ident {
 namespace {
 
 constexpr double kSingular = 1e20;
+
+// The series rests at t = 0 only up to rounding (a_i1 = −Σ a_il): |q̇| ~ 1e-17 would give
+// sgn q̇ = ±1 at random in the Coulomb columns, a jump of the criterion under tiny changes of
+// the coefficients. Velocities below 1e-12 rad/s are rest.
+void SnapRest(Eigen::VectorXd* qd) {
+  for (Eigen::Index i = 0; i < qd->size(); ++i) {
+    if (std::abs((*qd)(i)) < 1e-12) (*qd)(i) = 0.0;
+  }
+}
 
 int ConstraintSamples(const ExcitationOptions& options) {
   return options.constraint_samples > 0 ? options.constraint_samples : 40 * options.harmonics;
@@ -28,15 +40,166 @@ bool IsKnownAlgorithm(const std::string& name) {
   return nlopt_algorithm_from_string(name.c_str()) >= 0;
 }
 
+// ∂(q, q̇, q̈)(t)/∂x for the free coefficients x: the series is affine in x, so column m is the
+// trajectory of the unit vector e_m minus that of 0.
+struct TrajectoryBasis {
+  std::vector<Eigen::MatrixXd> q, qd, qdd;  // per time: dof × dim
+};
+TrajectoryBasis MakeBasis(const ExcitationOptions& options, const Eigen::VectorXd& q_start,
+                          const Eigen::VectorXd& t) {
+  const int n = static_cast<int>(q_start.size());
+  const int dim = FourierTrajectory::NumFreeCoefficients(n, options.harmonics);
+  TrajectoryBasis basis;
+  const TrajectorySamples zero =
+      FourierTrajectory::FromFreeCoefficients(options.period, options.harmonics, q_start,
+                                              Eigen::VectorXd::Zero(dim))
+          .SampleTimes(t);
+  basis.q.assign(t.size(), Eigen::MatrixXd(n, dim));
+  basis.qd = basis.q;
+  basis.qdd = basis.q;
+  for (int m = 0; m < dim; ++m) {
+    const TrajectorySamples s =
+        FourierTrajectory::FromFreeCoefficients(options.period, options.harmonics, q_start,
+                                                Eigen::VectorXd::Unit(dim, m))
+            .SampleTimes(t);
+    for (Eigen::Index k = 0; k < t.size(); ++k) {
+      basis.q[k].col(m) = (s.q.row(k) - zero.q.row(k)).transpose();
+      basis.qd[k].col(m) = (s.qd.row(k) - zero.qd.row(k)).transpose();
+      basis.qdd[k].col(m) = (s.qdd.row(k) - zero.qdd.row(k)).transpose();
+    }
+  }
+  return basis;
+}
+
+Eigen::VectorXd CriterionTimes(const ExcitationOptions& options) {
+  Eigen::VectorXd t(options.criterion_samples);
+  for (int k = 0; k < options.criterion_samples; ++k) {
+    t(k) = options.period * k / options.criterion_samples;
+  }
+  return t;
+}
+
+double CriterionAndGradient(const ExcitationOptions& options, const Eigen::VectorXd& q_start,
+                            const TrajectoryBasis& basis, const Eigen::VectorXd& x,
+                            const RegressorJacobianFunction& jacobian, Eigen::VectorXd* grad) {
+  const FourierTrajectory f =
+      FourierTrajectory::FromFreeCoefficients(options.period, options.harmonics, q_start, x);
+  const int n = f.dof(), samples = options.criterion_samples;
+  Eigen::VectorXd q, qd, qdd;
+  Eigen::MatrixXd rows, W;
+  std::vector<std::vector<Eigen::MatrixXd>> d(static_cast<size_t>(samples));
+  Eigen::Index r = 0;
+  for (int k = 0; k < samples; ++k) {
+    f.Evaluate(options.period * k / samples, &q, &qd, &qdd);
+    SnapRest(&qd);
+    jacobian(q, qd, qdd, &rows, &d[static_cast<size_t>(k)]);
+    if (k == 0) {
+      r = rows.rows();
+      W.resize(r * samples, rows.cols());
+    }
+    W.middleRows(k * r, r) = rows;
+  }
+  const Eigen::Index p = W.cols();
+  if (W.rows() < p) return kSingular;
+  Eigen::MatrixXd G;  // ∂criterion/∂W
+  double value = 0.0;
+  if (options.criterion == ExcitationCriterion::kConditionNumber) {
+    Eigen::VectorXd norms(p);
+    for (Eigen::Index j = 0; j < p; ++j) {
+      norms(j) = W.col(j).norm();
+      if (!(norms(j) > 0.0)) return kSingular;
+    }
+    const Eigen::MatrixXd Ws = W * norms.cwiseInverse().asDiagonal();
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Ws.transpose() * Ws);
+    const double lmin = eig.eigenvalues()(0), lmax = eig.eigenvalues()(p - 1);
+    if (!(lmin > 1e-10 * lmax)) return kSingular;
+    value = 0.5 * std::log(lmax / lmin);
+    if (grad != nullptr) {
+      const Eigen::VectorXd v1 = eig.eigenvectors().col(p - 1), vr = eig.eigenvectors().col(0);
+      // ∂ log σ_i/∂W̃ = u_i v_iᵀ/σ_i = W̃ v_i v_iᵀ/λ_i.
+      const Eigen::MatrixXd H =
+          (Ws * v1) * v1.transpose() / lmax - (Ws * vr) * vr.transpose() / lmin;
+      const Eigen::VectorXd along = (Ws.cwiseProduct(H)).colwise().sum().transpose();
+      G = (H - Ws * along.asDiagonal()) * norms.cwiseInverse().asDiagonal();
+    }
+    if (!options.log_criterion) {
+      value = std::exp(value);
+      if (grad != nullptr) G *= value;
+    }
+  } else {
+    const Eigen::MatrixXd info = W.transpose() * W;
+    const Eigen::LLT<Eigen::MatrixXd> llt(info);
+    if (llt.info() != Eigen::Success) return kSingular;
+    const double logdet = 2.0 * llt.matrixLLT().diagonal().array().log().sum();
+    value = -(logdet - static_cast<double>(p) * std::log(static_cast<double>(W.rows())));
+    if (grad != nullptr) {
+      G = -2.0 * W * llt.solve(Eigen::MatrixXd::Identity(p, p));
+    }
+  }
+  if (grad != nullptr) {
+    grad->setZero(x.size());
+    for (int k = 0; k < samples; ++k) {
+      const auto Gk = G.middleRows(k * r, r);
+      const std::vector<Eigen::MatrixXd>& dk = d[static_cast<size_t>(k)];
+      Eigen::VectorXd c(3 * n);
+      for (int i = 0; i < 3 * n; ++i) c(i) = Gk.cwiseProduct(dk[static_cast<size_t>(i)]).sum();
+      *grad += basis.q[k].transpose() * c.head(n) + basis.qd[k].transpose() * c.segment(n, n) +
+               basis.qdd[k].transpose() * c.tail(n);
+    }
+  }
+  return value;
+}
+
+// Every limit at every constraint-grid point, normalised as in ExcitationConstraints:
+// c = A x + b ≤ 0, per time and joint (q − q_max)/range, (q_min − q)/range, ±q̇/q̇_max − 1,
+// ±q̈/q̈_max − 1.
+struct LinearConstraints {
+  Eigen::MatrixXd A;
+  Eigen::VectorXd b;
+};
+LinearConstraints MakeLinearConstraints(const ExcitationOptions& options, const JointLimits& limits,
+                                        const Eigen::VectorXd& q_start, int samples) {
+  const int n = static_cast<int>(q_start.size());
+  const int dim = FourierTrajectory::NumFreeCoefficients(n, options.harmonics);
+  Eigen::VectorXd t(samples);
+  for (int k = 0; k < samples; ++k) t(k) = options.period * k / samples;
+  const TrajectoryBasis basis = MakeBasis(options, q_start, t);
+  const TrajectorySamples zero =
+      FourierTrajectory::FromFreeCoefficients(options.period, options.harmonics, q_start,
+                                              Eigen::VectorXd::Zero(dim))
+          .SampleTimes(t);
+  LinearConstraints c{Eigen::MatrixXd(6 * n * samples, dim), Eigen::VectorXd(6 * n * samples)};
+  Eigen::Index row = 0;
+  for (int k = 0; k < samples; ++k) {
+    for (int i = 0; i < n; ++i) {
+      const double range = limits.q_max(i) - limits.q_min(i);
+      c.A.row(row) = basis.q[k].row(i) / range;
+      c.b(row++) = (zero.q(k, i) - limits.q_max(i)) / range;
+      c.A.row(row) = -basis.q[k].row(i) / range;
+      c.b(row++) = (limits.q_min(i) - zero.q(k, i)) / range;
+      for (const double sign : {1.0, -1.0}) {
+        c.A.row(row) = sign * basis.qd[k].row(i) / limits.qd_max(i);
+        c.b(row++) = sign * zero.qd(k, i) / limits.qd_max(i) - 1.0;
+        c.A.row(row) = sign * basis.qdd[k].row(i) / limits.qdd_max(i);
+        c.b(row++) = sign * zero.qdd(k, i) / limits.qdd_max(i) - 1.0;
+      }
+    }
+  }
+  return c;
+}
+
 // Everything the NLopt callbacks need; counts evaluations.
 struct DesignProblem {
-  const ExcitationOptions* options;
-  const JointLimits* limits;
-  const Eigen::VectorXd* q_start;
-  const RegressorFunction* regressor;
-  int constraint_samples;
+  const ExcitationOptions* options = nullptr;
+  const JointLimits* limits = nullptr;
+  const Eigen::VectorXd* q_start = nullptr;
+  const RegressorFunction* regressor = nullptr;
+  int constraint_samples = 0;
   int evaluations = 0;
   bool scaled = false;
+  const RegressorJacobianFunction* jacobian = nullptr;  // analytic gradients when set
+  TrajectoryBasis basis;                                // at the criterion times
+  const LinearConstraints* linear = nullptr;            // formulation "linear"
 
   FourierTrajectory Trajectory(const double* x, unsigned n) const {
     return FourierTrajectory::FromFreeCoefficients(
@@ -62,6 +225,21 @@ struct DesignProblem {
 // Forward differences for the gradient-based local algorithms.
 double ObjectiveCallback(unsigned n, const double* x, double* grad, void* data) {
   auto* problem = static_cast<DesignProblem*>(data);
+  if (problem->jacobian != nullptr && !problem->scaled) {
+    ++problem->evaluations;
+    const Eigen::Map<const Eigen::VectorXd> xv(x, static_cast<Eigen::Index>(n));
+    Eigen::VectorXd g;
+    const double f = CriterionAndGradient(*problem->options, *problem->q_start, problem->basis, xv,
+                                          *problem->jacobian, grad != nullptr ? &g : nullptr);
+    if (grad != nullptr) {
+      if (g.size() == static_cast<Eigen::Index>(n)) {
+        std::copy(g.data(), g.data() + n, grad);
+      } else {
+        std::fill(grad, grad + n, 0.0);  // singular W: no useful direction
+      }
+    }
+    return f;
+  }
   const double f = problem->Objective(x, n);
   if (grad != nullptr) {
     std::vector<double> xp(x, x + n);
@@ -73,6 +251,18 @@ double ObjectiveCallback(unsigned n, const double* x, double* grad, void* data) 
     }
   }
   return f;
+}
+
+void LinearConstraintCallback(unsigned m, double* c, unsigned n, const double* x, double* grad,
+                              void* data) {
+  const LinearConstraints& lc = *static_cast<const DesignProblem*>(data)->linear;
+  const Eigen::Map<const Eigen::VectorXd> xv(x, static_cast<Eigen::Index>(n));
+  Eigen::Map<Eigen::VectorXd>(c, static_cast<Eigen::Index>(m)) = lc.A * xv + lc.b;
+  if (grad != nullptr) {
+    // NLopt wants grad[i * n + j] = ∂c_i/∂x_j: row-major A.
+    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+        grad, static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(n)) = lc.A;
+  }
 }
 
 void ConstraintCallback(unsigned m, double* c, unsigned n, const double* x, double* grad,
@@ -101,7 +291,12 @@ std::string RunStage(const std::string& algorithm, int max_evaluations, DesignPr
   opt.set_lower_bounds(lower);
   opt.set_upper_bounds(upper);
   opt.set_min_objective(ObjectiveCallback, problem);
-  if (!problem->scaled) {
+  if (problem->linear != nullptr) {
+    opt.add_inequality_mconstraint(
+        LinearConstraintCallback, problem,
+        std::vector<double>(static_cast<size_t>(problem->linear->b.size()),
+                            problem->options->constraint_tolerance));
+  } else if (!problem->scaled) {
     opt.add_inequality_mconstraint(ConstraintCallback, problem,
                                    std::vector<double>(m, problem->options->constraint_tolerance));
   }
@@ -186,8 +381,8 @@ bool ExcitationOptions::IsValid(std::string* error) const {
                          global_algorithm);
     return false;
   }
-  if (formulation != "constrained" && formulation != "scaled") {
-    *error = fmt::format("formulation '{}' is not one of constrained, scaled", formulation);
+  if (formulation != "constrained" && formulation != "scaled" && formulation != "linear") {
+    *error = fmt::format("formulation '{}' is not one of constrained, linear, scaled", formulation);
     return false;
   }
   const bool unconstrained = local_algorithm == "LN_BOBYQA" || local_algorithm == "LN_SBPLX" ||
@@ -205,7 +400,7 @@ bool ExcitationOptions::IsValid(std::string* error) const {
                          local_algorithm);
     return false;
   }
-  if (global_algorithm == "GN_ISRES" && formulation == "scaled") {
+  if (global_algorithm == "GN_ISRES" && formulation != "constrained") {
     *error = "global algorithm GN_ISRES needs formulation 'constrained'";
     return false;
   }
@@ -248,6 +443,7 @@ double EvaluateExcitationCriterion(ExcitationCriterion criterion,
   Eigen::MatrixXd rows, W;
   for (int k = 0; k < samples; ++k) {
     trajectory.Evaluate(trajectory.period() * k / samples, &q, &qd, &qdd);
+    SnapRest(&qd);
     regressor(q, qd, qdd, &rows);
     if (k == 0) W.resize(rows.rows() * samples, rows.cols());
     W.middleRows(k * rows.rows(), rows.rows()) = rows;
@@ -259,6 +455,14 @@ double EvaluateExcitationCriterion(ExcitationCriterion criterion,
       if (!(norm > 0.0)) return kSingular;
       W.col(j) /= norm;
     }
+    // cond(W) = sqrt(λ_max/λ_min) of WᵀW, an r × r eigenproblem instead of an SVD of the
+    // (samples·rows) × r matrix (about 8× faster for Baxter's 700 × 58). Squaring loses the
+    // small singular values of a nearly singular W, so below 1e-10 the SVD decides.
+    const Eigen::MatrixXd G = W.transpose() * W;
+    const Eigen::VectorXd lambda =
+        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(G, Eigen::EigenvaluesOnly).eigenvalues();
+    const double lmin = lambda(0), lmax = lambda(lambda.size() - 1);
+    if (lmax > 0.0 && lmin > 1e-10 * lmax) return std::sqrt(lmax / lmin);
     const Eigen::VectorXd sigma = Eigen::BDCSVD<Eigen::MatrixXd>(W).singularValues();
     const double cond = sigma(0) / sigma(sigma.size() - 1);
     return std::isfinite(cond) ? std::min(cond, kSingular) : kSingular;
@@ -324,19 +528,35 @@ FourierTrajectory RandomFeasibleTrajectory(const ExcitationOptions& options,
 std::string ExcitationSummary::Report(ExcitationCriterion criterion) const {
   return fmt::format(
       "excitation: {} harmonics, T_f = {} s, {} joints, criterion {}\n"
-      "  best random feasible start: {:.6g}\n"
+      "  best of {} random feasible starts: {:.6g}\n"
       "  after global stage:         {:.6g} ({})\n"
       "  after local stage:          {:.6g} ({})\n"
       "  max normalised constraint:  {:.3g} (<= 0: within limits)\n"
+      "  improvement over the best random start: {:.3g}x\n"
       "  {} criterion evaluations, {:.2f} s\n",
       trajectory.harmonics(), trajectory.period(), trajectory.dof(),
-      ExcitationCriterionToString(criterion), start_criterion, global_criterion, global_result,
-      final_criterion, local_result, max_violation, evaluations, seconds);
+      ExcitationCriterionToString(criterion), random_starts, start_criterion, global_criterion,
+      global_result, final_criterion, local_result, max_violation,
+      criterion == ExcitationCriterion::kConditionNumber
+          ? start_criterion / final_criterion
+          : std::exp(start_criterion - final_criterion),
+      evaluations, seconds);
+}
+
+double ExcitationCriterionGradient(const ExcitationOptions& options, const Eigen::VectorXd& q_start,
+                                   const Eigen::VectorXd& x,
+                                   const RegressorJacobianFunction& jacobian,
+                                   Eigen::VectorXd* gradient) {
+  std::string error;
+  if (!options.IsValid(&error)) throw Error("excitation options: " + error);
+  const TrajectoryBasis basis = MakeBasis(options, q_start, CriterionTimes(options));
+  return CriterionAndGradient(options, q_start, basis, x, jacobian, gradient);
 }
 
 ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const JointLimits& limits,
                                      const Eigen::VectorXd& q_start,
-                                     const RegressorFunction& regressor) {
+                                     const RegressorFunction& regressor,
+                                     const RegressorJacobianFunction* jacobian) {
   const auto t0 = std::chrono::steady_clock::now();
   std::string error;
   if (!options.IsValid(&error)) throw Error("excitation options: " + error);
@@ -350,8 +570,22 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
                       q_start(i), i, limits.q_min(i), limits.q_max(i)));
     }
   }
-  DesignProblem problem{&options, &limits, &q_start, &regressor, ConstraintSamples(options)};
+  DesignProblem problem;
+  problem.options = &options;
+  problem.limits = &limits;
+  problem.q_start = &q_start;
+  problem.regressor = &regressor;
+  problem.constraint_samples = ConstraintSamples(options);
   problem.scaled = options.formulation == "scaled";
+  LinearConstraints linear;
+  if (options.formulation == "linear") {
+    linear = MakeLinearConstraints(options, limits, q_start, problem.constraint_samples);
+    problem.linear = &linear;
+    if (jacobian != nullptr) {
+      problem.jacobian = jacobian;
+      problem.basis = MakeBasis(options, q_start, CriterionTimes(options));
+    }
+  }
   const int dim = FourierTrajectory::NumFreeCoefficients(n, options.harmonics);
   std::vector<double> lower(dim), upper(dim);
   const int m = options.harmonics - 1;
@@ -395,6 +629,7 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
   std::stable_sort(starts.begin(), starts.end(),
                    [](const auto& a, const auto& b) { return a.first < b.first; });
   summary.start_criterion = best_value;
+  summary.random_starts = options.random_starts;
 
   auto consider = [&](const std::vector<double>& x) {
     const FourierTrajectory f = feasible(x);

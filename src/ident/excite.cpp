@@ -3,10 +3,13 @@
 #include <fmt/format.h>
 
 #include <toml++/toml.h>
+#include <algorithm>
 #include <filesystem>
 #include <set>
 
 #include "dynid/core/error.h"
+#include "dynid/ident/identify.h"
+#include "dynid/rbd/urdf.h"
 
 namespace dynid::ident {
 namespace {
@@ -138,21 +141,60 @@ ExciteConfig LoadExciteConfig(const std::string& path) {
   if (!(c.rate > 0.0)) {
     throw Error(fmt::format("{}: key 'trajectory.rate' must be positive, got {}", path, c.rate));
   }
-  c.kind = toml.Choice("model.kind", "single_joint", {"single_joint"});
-  StringToFrictionKind(toml.Choice("model.friction", "coulomb_viscous", {"coulomb_viscous"}),
-                       &c.joint.friction);
-  c.joint.offset = toml.Bool("model.offset", false);
-
-  c.joint_names = toml.Strings("joints.names");
-  if (c.joint_names.empty()) {
-    throw Error(fmt::format("{}: key 'joints.names' must list at least one joint", path));
+  c.kind = toml.Choice("model.kind", "single_joint", {"single_joint", "chain"});
+  std::string error;
+  if (c.kind == "single_joint") {
+    StringToFrictionKind(toml.Choice("model.friction", "coulomb_viscous", {"coulomb_viscous"}),
+                         &c.joint.friction);
+    c.joint.offset = toml.Bool("model.offset", false);
+    c.joint_names = toml.Strings("joints.names");
+    if (c.joint_names.empty()) {
+      throw Error(fmt::format("{}: key 'joints.names' must list at least one joint", path));
+    }
+  } else {
+    if (!toml.Has("model.urdf") || !toml.Has("model.base") || !toml.Has("model.tip")) {
+      throw Error(
+          fmt::format("{}: [model] kind = \"chain\" needs the keys urdf, base and tip", path));
+    }
+    std::filesystem::path urdf =
+        ExpandEnvironment(toml.String("model.urdf", ""), path, "model.urdf");
+    if (urdf.is_relative()) urdf = toml.directory() / urdf;
+    rbd::RegressorOptions regressor;
+    regressor.coulomb = toml.Bool("model.coulomb", true);
+    regressor.viscous = toml.Bool("model.viscous", true);
+    regressor.offset = toml.Bool("model.offset", false);
+    regressor.spring_joints = toml.Strings("model.spring_joints");
+    rbd::Model model =
+        rbd::LoadUrdfChain(urdf.lexically_normal().string(), toml.String("model.base", ""),
+                           toml.String("model.tip", ""));
+    const std::vector<std::string> joints = model.JointNames();
+    for (const std::string& spring : regressor.spring_joints) {
+      if (std::find(joints.begin(), joints.end(), spring) == joints.end()) {
+        throw Error(
+            fmt::format("{}: key 'model.spring_joints': no joint '{}' in the chain", path, spring));
+      }
+    }
+    rbd::RegressorLayout layout(model, regressor);
+    c.chain = std::make_shared<const ChainModel>(std::move(model), std::move(layout));
+    c.joint_names = joints;
+    if (toml.Has("joints.names") && toml.Strings("joints.names") != c.joint_names) {
+      throw Error(fmt::format("{}: key 'joints.names' differs from the URDF chain's joints", path));
+    }
   }
   const auto n = static_cast<Eigen::Index>(c.joint_names.size());
-  c.limits.q_min = toml.Vector("joints.q_min", n);
-  c.limits.q_max = toml.Vector("joints.q_max", n);
-  c.limits.qd_max = toml.Vector("joints.qd_max", n);
+  if (c.chain != nullptr) {
+    const rbd::Model& m = c.chain->model;
+    Eigen::VectorXd velocity(n);
+    for (Eigen::Index j = 0; j < n; ++j) velocity(j) = m.body(static_cast<int>(j)).limits.velocity;
+    c.limits.q_min = toml.Has("joints.q_min") ? toml.Vector("joints.q_min", n) : m.LowerLimits();
+    c.limits.q_max = toml.Has("joints.q_max") ? toml.Vector("joints.q_max", n) : m.UpperLimits();
+    c.limits.qd_max = toml.Has("joints.qd_max") ? toml.Vector("joints.qd_max", n) : velocity;
+  } else {
+    c.limits.q_min = toml.Vector("joints.q_min", n);
+    c.limits.q_max = toml.Vector("joints.q_max", n);
+    c.limits.qd_max = toml.Vector("joints.qd_max", n);
+  }
   c.limits.qdd_max = toml.Vector("joints.qdd_max", n);
-  std::string error;
   if (!c.limits.IsValid(static_cast<int>(n), &error)) throw Error(path + ": " + error);
   c.q_start = toml.Has("trajectory.start")
                   ? toml.Vector("trajectory.start", n)
@@ -174,12 +216,18 @@ ExciteConfig LoadExciteConfig(const std::string& path) {
       static_cast<int>(toml.Int("optimizer.multistart_points", o.multistart_points));
   o.random_starts = static_cast<int>(toml.Int("optimizer.random_starts", o.random_starts));
   o.seed = static_cast<unsigned>(toml.Int("optimizer.seed", o.seed));
+  o.formulation =
+      toml.Choice("optimizer.formulation", o.formulation, {"constrained", "linear", "scaled"});
+  o.log_criterion = toml.Bool("optimizer.log_criterion", o.log_criterion);
+  o.local_starts = static_cast<int>(toml.Int("optimizer.local_starts", o.local_starts));
+  o.initial_step = toml.Double("optimizer.initial_step", o.initial_step);
   toml.CheckAllUsed();
   if (!o.IsValid(&error)) throw Error(path + ": " + error);
   return c;
 }
 
 RegressorFunction MakeExciteRegressor(const ExciteConfig& config) {
+  if (config.chain != nullptr) return BaseRegressorFunction(*config.chain);
   const JointModuleOptions joint = config.joint;
   // Independent joints: joint j's columns [q̈_j, sgn q̇_j, q̇_j, (1)] in row j only.
   return [joint](const Eigen::VectorXd& /*q*/, const Eigen::VectorXd& qd,
@@ -212,10 +260,19 @@ data::Trajectory TrajectoryTable(const FourierTrajectory& trajectory,
 
 ExciteResult RunExcite(const ExciteConfig& config) {
   ExciteResult result;
+  RegressorJacobianFunction jacobian;
+  if (config.chain != nullptr) jacobian = BaseRegressorJacobianFunction(*config.chain);
   result.summary = OptimizeExcitation(config.optimizer, config.limits, config.q_start,
-                                      MakeExciteRegressor(config));
+                                      MakeExciteRegressor(config),
+                                      config.chain != nullptr ? &jacobian : nullptr);
   result.samples = TrajectoryTable(result.summary.trajectory, config.joint_names, config.rate);
   result.report = result.summary.Report(config.optimizer.criterion);
+  if (config.chain != nullptr) {
+    result.report = fmt::format("chain {} -> {}: {} base parameters of {} conditioned\n",
+                                config.chain->model.base_link(), config.chain->model.tip_link(),
+                                config.chain->num_base(), config.chain->layout.num_parameters()) +
+                    result.report;
+  }
   return result;
 }
 

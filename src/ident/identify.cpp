@@ -454,7 +454,9 @@ LotoResult RunIdentifyLoto(const IdentifyConfig& config) {
   }
   const size_t n = result.joints.size(), F = result.folds.size();
   std::string& r = result.report;
-  r = ChainHeader(config, config.files.size(), 0) +
+  Eigen::Index total = 0;
+  for (const ChainSamples& s : files.samples) total += s.q.rows();
+  r = ChainHeader(config, config.files.size(), total) +
       fmt::format("leave-one-trajectory-out: identify on {} files, MAE [Nm] on the held-out one\n",
                   F - 1);
   auto table = [&](const char* title, auto get) {

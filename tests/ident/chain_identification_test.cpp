@@ -207,6 +207,102 @@ TEST(IsPhysicallyConsistent, ChecksMassAndInertiaAboutTheCom) {
   EXPECT_EQ(why.substr(0, 46), "inertia about the COM is not positive definite");
 }
 
+// Forward-mode derivatives of the base regressor against central differences (states with
+// |q̇| well away from 0, where sgn q̇ is locally constant).
+TEST(BaseRegressorJacobianFunction, MatchesCentralDifferences) {
+  const ChainModel& c = BaxterLeftArm();
+  const int n = c.nq();
+  const RegressorJacobianFunction jacobian = BaseRegressorJacobianFunction(c);
+  const RegressorFunction regressor = BaseRegressorFunction(c);
+  Eigen::VectorXd q(n), qd(n), qdd(n);
+  q << 0.3, -0.4, 0.5, 1.0, -0.2, 0.6, 0.1;
+  qd << 0.5, -0.7, 0.4, 0.9, -0.3, 0.8, -0.6;
+  qdd << 1.0, -0.5, 0.7, -1.2, 0.4, 0.3, -0.8;
+  Eigen::MatrixXd rows, plus, minus;
+  std::vector<Eigen::MatrixXd> d;
+  jacobian(q, qd, qdd, &rows, &d);
+  regressor(q, qd, qdd, &plus);
+  EXPECT_LT((rows - plus).cwiseAbs().maxCoeff(), 1e-12);
+  ASSERT_EQ(d.size(), static_cast<size_t>(3 * n));
+  const double h = 1e-6;
+  double worst = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    for (int j = 0; j < n; ++j) {
+      Eigen::VectorXd* v = k == 0 ? &q : (k == 1 ? &qd : &qdd);
+      (*v)(j) += h;
+      regressor(q, qd, qdd, &plus);
+      (*v)(j) -= 2 * h;
+      regressor(q, qd, qdd, &minus);
+      (*v)(j) += h;
+      const Eigen::MatrixXd fd = (plus - minus) / (2 * h);
+      worst = std::max(worst, (d[static_cast<size_t>(k * n + j)] - fd).cwiseAbs().maxCoeff() /
+                                  (1.0 + fd.cwiseAbs().maxCoeff()));
+    }
+  }
+  EXPECT_LT(worst, 1e-7);
+}
+
+// The analytic criterion gradient against central differences of the criterion, for cond,
+// log cond and −log det, on the Baxter design's size (5 harmonics, 100 states) at a random
+// feasible start (cond ≈ 1e2: at cond 1e4 the squared Gram matrix leaves the differences
+// themselves with ~1e-3 noise).
+TEST(ExcitationCriterionGradient, MatchesCentralDifferences) {
+  const ChainModel& c = BaxterLeftArm();
+  const int n = c.nq();
+  const RegressorJacobianFunction jacobian = BaseRegressorJacobianFunction(c);
+  const RegressorFunction regressor = BaseRegressorFunction(c);
+  JointLimits limits;
+  limits.q_min = c.model.LowerLimits();
+  limits.q_max = c.model.UpperLimits();
+  limits.qd_max.resize(n);
+  for (int j = 0; j < n; ++j) limits.qd_max(j) = c.model.body(j).limits.velocity;
+  limits.qdd_max = Eigen::VectorXd::Constant(n, 3.0);
+  ExcitationOptions options;
+  const Eigen::VectorXd q_s = 0.5 * (limits.q_min + limits.q_max);
+  auto criterion = [&](const ExcitationOptions& o, const Eigen::VectorXd& coefficients) {
+    const double v = EvaluateExcitationCriterion(
+        o.criterion,
+        FourierTrajectory::FromFreeCoefficients(o.period, o.harmonics, q_s, coefficients),
+        regressor, o.criterion_samples);
+    return o.log_criterion ? std::log(v) : v;
+  };
+  // The best of 10 random feasible starts (cond 485 for this model and seed).
+  std::mt19937 rng(1);
+  Eigen::VectorXd x;
+  double best = 1e300;
+  for (int k = 0; k < 10; ++k) {
+    const Eigen::VectorXd candidate =
+        RandomFeasibleTrajectory(options, limits, q_s, &rng).FreeCoefficients();
+    const double v = criterion(options, candidate);
+    if (v < best) {
+      best = v;
+      x = candidate;
+    }
+  }
+  EXPECT_LT(best, 1000.0);
+  for (int variant = 0; variant < 3; ++variant) {
+    options.criterion =
+        variant == 2 ? ExcitationCriterion::kLogDet : ExcitationCriterion::kConditionNumber;
+    options.log_criterion = variant == 1;
+    Eigen::VectorXd g;
+    const double f = ExcitationCriterionGradient(options, q_s, x, jacobian, &g);
+    EXPECT_NEAR(f, criterion(options, x), 1e-10 * std::abs(f)) << "variant " << variant;
+    double worst = 0.0;
+    for (Eigen::Index m = 0; m < x.size(); ++m) {
+      const double h = 1e-6;
+      Eigen::VectorXd xp = x, xm = x;
+      xp(m) += h;
+      xm(m) -= h;
+      const double fd = (criterion(options, xp) - criterion(options, xm)) / (2 * h);
+      worst =
+          std::max(worst, std::abs(g(m) - fd) / (1e-3 * g.cwiseAbs().maxCoeff() + std::abs(fd)));
+    }
+    RecordProperty("worst_relative_gradient_error_" + std::to_string(variant),
+                   std::to_string(worst));
+    EXPECT_LT(worst, 1e-4) << "variant " << variant;
+  }
+}
+
 // The closest full vector has the requested base parameters, stays at the prior when the
 // prior already has them, and moves only along directions K sees (so a scaled-up prior
 // direction the data cannot see is kept).

@@ -166,7 +166,7 @@ TEST(OptimizeExcitation, RejectsBadInput) {
             "local algorithm 'LN_BOBYQA' takes no constraints: it needs formulation 'scaled'");
   options.formulation = "penalty";
   EXPECT_FALSE(options.IsValid(&error));
-  EXPECT_EQ(error, "formulation 'penalty' is not one of constrained, scaled");
+  EXPECT_EQ(error, "formulation 'penalty' is not one of constrained, linear, scaled");
   options.formulation = "scaled";
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error, "global algorithm GN_ISRES needs formulation 'constrained'");

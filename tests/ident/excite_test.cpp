@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
@@ -129,7 +130,7 @@ TEST_F(ExciteTest, CommandLineWritesTheTrajectory) {
   std::array<char, 4096> buffer;
   while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe)) text.append(buffer.data(), n);
   ASSERT_EQ(pclose(pipe), 0) << text;
-  EXPECT_NE(text.find("best random feasible start"), std::string::npos) << text;
+  EXPECT_NE(text.find("random feasible starts: "), std::string::npos) << text;
   EXPECT_NE(text.find("wrote 251 samples"), std::string::npos) << text;
   const std::vector<data::Trajectory> read =
       data::ReadFile(out.string(), data::ReadOptions(), nullptr);
@@ -151,6 +152,73 @@ TEST(ExciteExperimentConfig, JointModuleConfigLoads) {
   EXPECT_EQ(config.optimizer.harmonics, 5);
   EXPECT_EQ(config.optimizer.random_starts, 100);
   EXPECT_EQ(config.limits.qdd_max(0), 15.0);
+}
+
+// Baxter's left arm from the shared URDF, small and fast: 3 harmonics, 40 criterion samples,
+// 10 random starts, SLSQP with analytic gradients and linear constraints. The full design is
+// experiments/baxter/excite.toml.
+TEST(ExciteChain, BaxterLeftArmSmallDesignImprovesWithinUrdfLimits) {
+  setenv("DYNID_SHARED_DIR", DYNID_SHARED_DIR, 0);
+  const fs::path dir = fs::temp_directory_path() / fmt::format("dynid_excite_chain_{}", getpid());
+  fs::create_directories(dir);
+  const fs::path path = dir / "excite.toml";
+  std::ofstream(path) << R"([trajectory]
+harmonics = 3
+period = 10.0
+rate = 20.0
+[model]
+kind = "chain"
+urdf = "${DYNID_SHARED_DIR}/robots/baxter/baxter.urdf"
+base = "left_arm_mount"
+tip = "left_hand"
+spring_joints = ["left_s1"]
+[joints]
+qdd_max = 3.0
+[optimizer]
+criterion_samples = 40
+global = "none"
+formulation = "linear"
+local = "LD_SLSQP"
+local_evaluations = 60
+log_criterion = true
+random_starts = 10
+)";
+  const ExciteConfig config = LoadExciteConfig(path.string());
+  ASSERT_NE(config.chain, nullptr);
+  EXPECT_EQ(config.joint_names.front(), "left_s0");
+  EXPECT_EQ(config.joint_names.size(), 7u);
+  EXPECT_DOUBLE_EQ(config.limits.qd_max(0), 1.5);   // URDF velocity limit of left_s0
+  EXPECT_DOUBLE_EQ(config.limits.q_max(1), 1.047);  // URDF upper limit of left_s1
+  const ExciteResult result = RunExcite(config);
+  EXPECT_LT(result.summary.final_criterion, 0.8 * result.summary.start_criterion) << result.report;
+  EXPECT_LE(ExcitationConstraints(result.summary.trajectory, config.limits, 4000).maxCoeff(), 0.0);
+  EXPECT_NE(result.report.find("base parameters of"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+TEST(ExciteChain, ChainNeedsUrdfBaseAndTip) {
+  const fs::path path =
+      fs::temp_directory_path() / fmt::format("dynid_excite_chain_bad_{}.toml", getpid());
+  std::ofstream(path) << "[model]\nkind = \"chain\"\nurdf = \"x.urdf\"\n[joints]\nqdd_max = 1.0\n";
+  try {
+    LoadExciteConfig(path.string());
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              path.string() + ": [model] kind = \"chain\" needs the keys urdf, base and tip");
+  }
+  fs::remove(path);
+}
+
+// The shipped Baxter configuration loads (with the shared folder from the environment).
+TEST(ExciteExperimentConfig, BaxterConfigLoads) {
+  setenv("DYNID_SHARED_DIR", DYNID_SHARED_DIR, 0);
+  const ExciteConfig config =
+      LoadExciteConfig(std::string(DYNID_SOURCE_DIR) + "/experiments/baxter/excite.toml");
+  ASSERT_NE(config.chain, nullptr);
+  EXPECT_EQ(config.optimizer.random_starts, 100);
+  EXPECT_EQ(config.optimizer.harmonics, 5);
+  EXPECT_DOUBLE_EQ(config.optimizer.period, 10.0);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
@@ -522,6 +523,25 @@ TEST_F(ChainIdentifyTest, BadInputMessages) {
     EXPECT_EQ(std::string(e.what()),
               (dir_ / "data" / "run_a.csv").string() + ": no column named 'tau_j1'");
   }
+}
+
+}  // namespace
+}  // namespace dynid::ident
+
+namespace dynid::ident {
+namespace {
+
+// The shipped Baxter configuration loads (shared folder from the environment).
+TEST(IdentifyExperimentConfig, BaxterConfigLoads) {
+  setenv("DYNID_SHARED_DIR", DYNID_SHARED_DIR, 0);
+  const IdentifyConfig config =
+      LoadIdentifyConfig(std::string(DYNID_SOURCE_DIR) + "/experiments/baxter/identify.toml");
+  ASSERT_NE(config.chain, nullptr);
+  EXPECT_EQ(config.files.size(), 12u);
+  EXPECT_EQ(config.chain->num_base(), 65);
+  EXPECT_EQ(config.chain_options.solver, ChainSolver::kWeighted);
+  EXPECT_DOUBLE_EQ(config.filter_hz, 10.0);
+  EXPECT_TRUE(config.skip_bad_rows);
 }
 
 }  // namespace

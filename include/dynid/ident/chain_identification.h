@@ -53,6 +53,11 @@ Eigen::MatrixXd StackBaseRegressor(const ChainModel& model, const Eigen::MatrixX
 // The base regressor as an excitation callback (rows: nq × r).
 RegressorFunction BaseRegressorFunction(const ChainModel& model);
 
+// The base regressor and its derivatives with respect to each q_j, q̇_j, q̈_j (forward-mode
+// automatic differentiation: the rbd regressor on ceres::Jet<double, 3>, one pass per joint;
+// sgn q̇ has derivative 0), for ExcitationCriterionGradient.
+RegressorJacobianFunction BaseRegressorJacobianFunction(const ChainModel& model);
+
 enum class ChainSolver { kOrdinary, kWeighted, kCeres };
 // "ols" / "wls" / "ceres".
 const char* ChainSolverToString(ChainSolver solver);

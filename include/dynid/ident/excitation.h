@@ -15,6 +15,7 @@
 #include <functional>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "dynid/ident/fourier_trajectory.h"
 
@@ -24,6 +25,12 @@ namespace dynid::ident {
 // state. \param[in] q, qd, qdd joint position, velocity, acceleration (dim = joints).
 using RegressorFunction = std::function<void(const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
                                              const Eigen::VectorXd& qdd, Eigen::MatrixXd* rows)>;
+
+// The regressor rows and their derivatives: d_rows (3·dim entries, each rows-sized) holds
+// ∂rows/∂q_j at j, ∂rows/∂q̇_j at dim + j and ∂rows/∂q̈_j at 2 dim + j (dim = joints).
+using RegressorJacobianFunction = std::function<void(
+    const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const Eigen::VectorXd& qdd,
+    Eigen::MatrixXd* rows, std::vector<Eigen::MatrixXd>* d_rows)>;
 
 enum class ExcitationCriterion {
   kConditionNumber,  // cond of W with unit-norm columns (scale-free across parameters)
@@ -51,7 +58,11 @@ struct ExcitationOptions {
   // "LN_COBYLA", "LD_SLSQP", "LD_MMA", "none"; with formulation = "scaled" also the
   // unconstrained derivative-free "LN_BOBYQA", "LN_SBPLX", "LN_NELDERMEAD".
   std::string local_algorithm = "LN_COBYLA";
-  // "constrained": the limits are NLopt inequality constraints. "scaled": no constraints; the
+  // "constrained": the limits are NLopt inequality constraints (per joint the largest excess
+  // over the constraint grid). "linear": every limit at every constraint-grid point is its own
+  // inequality, linear in the coefficients (q, q̇, q̈ are), with its exact gradient; with a
+  // regressor Jacobian (OptimizeExcitation's last argument) the LD_ algorithms get the
+  // criterion's analytic gradient (ExcitationCriterionGradient). "scaled": no constraints; the
   // optimiser moves freely and every candidate is scaled about q_start onto 99.9% of the
   // limits (ScaleIntoLimits with grow) before the criterion is evaluated, so every evaluated
   // trajectory is feasible and touches a limit (the random starts are scaled the same way).
@@ -78,6 +89,7 @@ struct ExcitationOptions {
 struct ExcitationSummary {
   FourierTrajectory trajectory;
   double start_criterion = 0.0;   // best of the random feasible starts (the baseline)
+  int random_starts = 0;          // how many were drawn
   double global_criterion = 0.0;  // after the global stage
   double final_criterion = 0.0;
   // Largest normalised constraint of the result on a 4× denser grid (≤ 0: within limits).
@@ -112,10 +124,23 @@ FourierTrajectory RandomFeasibleTrajectory(const ExcitationOptions& options,
                                            const JointLimits& limits,
                                            const Eigen::VectorXd& q_start, std::mt19937* rng);
 
-// Throws dynid::Error for invalid options/limits or a q_start outside the limits.
+// The criterion (log cond when log_criterion, else as EvaluateExcitationCriterion) of the
+// trajectory with free coefficients x, and its gradient with respect to x (may be null):
+// with W̃ = W D⁻¹ (unit columns), ∂ log cond/∂W̃ = ũ₁ṽ₁ᵀ/σ₁ − ũ_r ṽ_rᵀ/σ_r, mapped through
+// the column scaling and the chain rule ∂W/∂x = Σ_j ∂Y/∂(q_j, q̇_j, q̈_j) ∂(q_j, q̇_j, q̈_j)/∂x
+// (the Fourier series is linear in x); −log det: ∂/∂W = −2 W (WᵀW)⁻¹.
+double ExcitationCriterionGradient(const ExcitationOptions& options, const Eigen::VectorXd& q_start,
+                                   const Eigen::VectorXd& x,
+                                   const RegressorJacobianFunction& jacobian,
+                                   Eigen::VectorXd* gradient);
+
+// Throws dynid::Error for invalid options/limits or a q_start outside the limits. `jacobian`
+// (may be null) gives the LD_ local algorithms analytic gradients with formulation "linear";
+// without it they use forward differences of the criterion.
 ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const JointLimits& limits,
                                      const Eigen::VectorXd& q_start,
-                                     const RegressorFunction& regressor);
+                                     const RegressorFunction& regressor,
+                                     const RegressorJacobianFunction* jacobian = nullptr);
 
 }  // namespace dynid::ident
 

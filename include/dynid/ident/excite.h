@@ -5,10 +5,12 @@
 #ifndef DYNID_IDENT_EXCITE_H_
 #define DYNID_IDENT_EXCITE_H_
 
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "dynid/data/trajectory.h"
+#include "dynid/ident/chain_identification.h"
 #include "dynid/ident/excitation.h"
 #include "dynid/ident/joint_module.h"
 
@@ -25,6 +27,10 @@ struct ExciteConfig {
   // the regressor is block diagonal.
   std::string kind = "single_joint";
   JointModuleOptions joint;
+  // [model] kind = "chain": urdf, base, tip, coulomb, viscous, offset, spring_joints; the
+  // regressor is the chain's base regressor (rbd). The joints and, unless [joints] gives them,
+  // the position and velocity limits come from the URDF; [joints] qdd_max is required.
+  std::shared_ptr<const ChainModel> chain;
 };
 
 // Reads and checks the configuration. Throws dynid::Error naming the file, line and key for
