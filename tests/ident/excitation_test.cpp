@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "dynid/core/error.h"
@@ -138,6 +139,47 @@ TEST(OptimizeExcitation, LdSlsqpWithFiniteDifferenceGradientsImproves) {
   ExcitationOptions options;
   options.harmonics = 3;
   options.global_algorithm = "none";
+  options.local_algorithm = "LD_SLSQP";
+  options.local_evaluations = 300;
+  options.random_starts = 5;
+  const JointLimits limits = Limits(2);
+  const ExcitationSummary summary =
+      OptimizeExcitation(options, limits, Eigen::VectorXd::Constant(2, 0.2), TwoLinkRegressor);
+  EXPECT_LT(summary.final_criterion, summary.start_criterion) << summary.Report(options.criterion);
+  EXPECT_LE(ExcitationConstraints(summary.trajectory, limits, 4000).maxCoeff(), 0.0);
+}
+
+// The unconstrained formulation: every candidate is scaled onto the limits, so the result is
+// feasible and touches a limit; with three local starts the local stage reports three runs.
+TEST(OptimizeExcitation, ScaledSubplexWithLocalStartsImprovesWithinLimits) {
+  ExcitationOptions options;
+  options.harmonics = 3;
+  options.global_algorithm = "none";
+  options.formulation = "scaled";
+  options.local_algorithm = "LN_SBPLX";
+  options.log_criterion = true;
+  options.local_starts = 3;
+  options.local_evaluations = 300;
+  options.random_starts = 10;
+  const JointLimits limits = Limits(2);
+  const ExcitationSummary summary =
+      OptimizeExcitation(options, limits, Eigen::VectorXd::Constant(2, 0.2), TwoLinkRegressor);
+  const std::string report = summary.Report(options.criterion);
+  EXPECT_LT(summary.final_criterion, 0.9 * summary.start_criterion) << report;
+  EXPECT_EQ(std::count(summary.local_result.begin(), summary.local_result.end(), ','), 2)
+      << summary.local_result;
+  const double worst = ExcitationConstraints(summary.trajectory, limits, 4000).maxCoeff();
+  EXPECT_LE(worst, 0.0) << report;
+  EXPECT_GT(worst, -0.01) << report;  // on (99.9% of) a limit
+}
+
+// Linear per-point constraints without a regressor Jacobian: SLSQP with forward-difference
+// criterion gradients and exact constraint gradients.
+TEST(OptimizeExcitation, LinearConstraintsKeepTheDesignFeasible) {
+  ExcitationOptions options;
+  options.harmonics = 3;
+  options.global_algorithm = "none";
+  options.formulation = "linear";
   options.local_algorithm = "LD_SLSQP";
   options.local_evaluations = 300;
   options.random_starts = 5;
