@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <random>
 
 #include "dynid/core/error.h"
@@ -203,6 +205,176 @@ TEST(IsPhysicallyConsistent, ChecksMassAndInertiaAboutTheCom) {
   body << 1, 1, 0, 0, 0, 0, 0.5, 0, 0, 0.5;
   EXPECT_FALSE(IsPhysicallyConsistent(body, &why));
   EXPECT_EQ(why.substr(0, 46), "inertia about the COM is not positive definite");
+}
+
+// Forward-mode derivatives of the base regressor against central differences (states with
+// |q̇| well away from 0, where sgn q̇ is locally constant).
+TEST(BaseRegressorJacobianFunction, MatchesCentralDifferences) {
+  const ChainModel& c = BaxterLeftArm();
+  const int n = c.nq();
+  const RegressorJacobianFunction jacobian = BaseRegressorJacobianFunction(c);
+  const RegressorFunction regressor = BaseRegressorFunction(c);
+  Eigen::VectorXd q(n), qd(n), qdd(n);
+  q << 0.3, -0.4, 0.5, 1.0, -0.2, 0.6, 0.1;
+  qd << 0.5, -0.7, 0.4, 0.9, -0.3, 0.8, -0.6;
+  qdd << 1.0, -0.5, 0.7, -1.2, 0.4, 0.3, -0.8;
+  Eigen::MatrixXd rows, plus, minus;
+  std::vector<Eigen::MatrixXd> d;
+  jacobian(q, qd, qdd, &rows, &d);
+  regressor(q, qd, qdd, &plus);
+  EXPECT_LT((rows - plus).cwiseAbs().maxCoeff(), 1e-12);
+  ASSERT_EQ(d.size(), static_cast<size_t>(3 * n));
+  const double h = 1e-6;
+  double worst = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    for (int j = 0; j < n; ++j) {
+      Eigen::VectorXd* v = k == 0 ? &q : (k == 1 ? &qd : &qdd);
+      (*v)(j) += h;
+      regressor(q, qd, qdd, &plus);
+      (*v)(j) -= 2 * h;
+      regressor(q, qd, qdd, &minus);
+      (*v)(j) += h;
+      const Eigen::MatrixXd fd = (plus - minus) / (2 * h);
+      worst = std::max(worst, (d[static_cast<size_t>(k * n + j)] - fd).cwiseAbs().maxCoeff() /
+                                  (1.0 + fd.cwiseAbs().maxCoeff()));
+    }
+  }
+  EXPECT_LT(worst, 1e-7);
+}
+
+// The analytic criterion gradient against central differences of the criterion, for cond,
+// log cond and −log det, on the Baxter design's size (5 harmonics, 100 states) at a random
+// feasible start (cond ≈ 1e2: at cond 1e4 the squared Gram matrix leaves the differences
+// themselves with ~1e-3 noise).
+TEST(ExcitationCriterionGradient, MatchesCentralDifferences) {
+  const ChainModel& c = BaxterLeftArm();
+  const int n = c.nq();
+  const RegressorJacobianFunction jacobian = BaseRegressorJacobianFunction(c);
+  const RegressorFunction regressor = BaseRegressorFunction(c);
+  JointLimits limits;
+  limits.q_min = c.model.LowerLimits();
+  limits.q_max = c.model.UpperLimits();
+  limits.qd_max.resize(n);
+  for (int j = 0; j < n; ++j) limits.qd_max(j) = c.model.body(j).limits.velocity;
+  limits.qdd_max = Eigen::VectorXd::Constant(n, 3.0);
+  ExcitationOptions options;
+  const Eigen::VectorXd q_s = 0.5 * (limits.q_min + limits.q_max);
+  auto criterion = [&](const ExcitationOptions& o, const Eigen::VectorXd& coefficients) {
+    const double v = EvaluateExcitationCriterion(
+        o.criterion,
+        FourierTrajectory::FromFreeCoefficients(o.period, o.harmonics, q_s, coefficients),
+        regressor, o.criterion_samples);
+    return o.log_criterion ? std::log(v) : v;
+  };
+  // The best of 10 random feasible starts (cond 485 for this model and seed).
+  std::mt19937 rng(1);
+  Eigen::VectorXd x;
+  double best = 1e300;
+  for (int k = 0; k < 10; ++k) {
+    const Eigen::VectorXd candidate =
+        RandomFeasibleTrajectory(options, limits, q_s, &rng).FreeCoefficients();
+    const double v = criterion(options, candidate);
+    if (v < best) {
+      best = v;
+      x = candidate;
+    }
+  }
+  EXPECT_LT(best, 1000.0);
+  for (int variant = 0; variant < 3; ++variant) {
+    options.criterion =
+        variant == 2 ? ExcitationCriterion::kLogDet : ExcitationCriterion::kConditionNumber;
+    options.log_criterion = variant == 1;
+    Eigen::VectorXd g;
+    const double f = ExcitationCriterionGradient(options, q_s, x, jacobian, &g);
+    EXPECT_NEAR(f, criterion(options, x), 1e-10 * std::abs(f)) << "variant " << variant;
+    double worst = 0.0;
+    for (Eigen::Index m = 0; m < x.size(); ++m) {
+      const double h = 1e-6;
+      Eigen::VectorXd xp = x, xm = x;
+      xp(m) += h;
+      xm(m) -= h;
+      const double fd = (criterion(options, xp) - criterion(options, xm)) / (2 * h);
+      worst =
+          std::max(worst, std::abs(g(m) - fd) / (1e-3 * g.cwiseAbs().maxCoeff() + std::abs(fd)));
+    }
+    RecordProperty("worst_relative_gradient_error_" + std::to_string(variant),
+                   std::to_string(worst));
+    EXPECT_LT(worst, 1e-4) << "variant " << variant;
+  }
+}
+
+// The closest full vector has the requested base parameters, stays at the prior when the
+// prior already has them, and moves only along directions K sees (so a scaled-up prior
+// direction the data cannot see is kept).
+TEST(ClosestFullParameters, MeetsTheBaseParametersAndKeepsThePrior) {
+  const ChainModel& c = BaxterLeftArm();
+  const Eigen::VectorXd prior = rbd::DefaultParameters(c.model, c.layout);
+  const Eigen::VectorXd scale = PriorScales(c.model, c.layout);
+  EXPECT_DOUBLE_EQ(scale(0), prior(0));  // left_s0's mass
+  EXPECT_DOUBLE_EQ(scale(c.layout.Find("left_s0.fc")), 1.0);
+  const Eigen::VectorXd same =
+      ClosestFullParameters(c.base, c.base.BaseFromFull(prior), prior, scale);
+  EXPECT_LT((same - prior).norm(), 1e-12 * prior.norm());
+  const Eigen::VectorXd target = c.base.BaseFromFull(TrueParameters(c));
+  const Eigen::VectorXd pi = ClosestFullParameters(c.base, target, prior, scale);
+  EXPECT_LT((c.base.BaseFromFull(pi) - target).norm(), 1e-10 * target.norm());
+  // The torques of the full vector equal those of the base parameters.
+  const ChainSamples s = Simulate(c, 3, 0.0);
+  const Eigen::MatrixXd W = StackBaseRegressor(c, s.q, s.qd, s.qdd);
+  rbd::Data data(c.model);
+  Eigen::MatrixXd Y(c.nq(), c.layout.num_parameters());
+  double worst = 0.0;
+  for (Eigen::Index k = 0; k < s.q.rows(); k += 50) {
+    rbd::Regressor(c.model, data, c.layout, s.q.row(k).transpose(), s.qd.row(k).transpose(),
+                   s.qdd.row(k).transpose(), Y);
+    worst =
+        std::max(worst, (Y * pi - W.middleRows(k * c.nq(), c.nq()) * target).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(worst, 1e-8);
+  try {
+    ClosestFullParameters(c.base, target, prior, -scale);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(),
+                 "closest full parameters: 65 base, 92 prior and 92 positive scale values for 65 "
+                 "base of 92 parameters");
+  }
+}
+
+TEST(ParameterFileJson, NamesEveryColumn) {
+  const ChainModel& c = BaxterLeftArm();
+  const Eigen::VectorXd pi = TrueParameters(c);
+  const nlohmann::json j = ParameterFileJson(c.layout, pi);
+  EXPECT_EQ(j["parameters"].size(), 92u);
+  EXPECT_DOUBLE_EQ(j["parameters"]["left_s1.k"]["value"].get<double>(), 12.0);
+  EXPECT_DOUBLE_EQ(j["parameters"]["left_e0.mc_y"]["value"].get<double>(),
+                   pi(c.layout.Find("left_e0.mc_y")));
+}
+
+// Writing the URDF's own parameters back gives the same model; an inconsistent body is left
+// unchanged and named.
+TEST(WriteBackInertials, RoundTripsAndRefusesInconsistentLinks) {
+  std::ifstream in(kUrdf);
+  const std::string xml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const ChainModel& c = BaxterLeftArm();
+  Eigen::VectorXd pi = c.model.InertialParameters();
+  pi(0) *= 1.1;   // heavier left_s0 body: its link absorbs the change
+  pi(20) = -1.0;  // left_e0's body with a negative mass
+  const UrdfWriteBack back = WriteBackInertials(xml, c.model, pi, kUrdf);
+  ASSERT_EQ(back.warnings.size(), 1u);
+  // The link's own mass: −1 minus the mass of the links welded to it (URDF values).
+  const std::string prefix =
+      "link 'left_upper_elbow' left unchanged: its identified parameters are not physically "
+      "consistent (mass -";
+  EXPECT_EQ(back.warnings[0].substr(0, prefix.size()), prefix);
+  EXPECT_TRUE(back.warnings[0].ends_with(" is not positive)")) << back.warnings[0];
+  EXPECT_EQ(back.updated.size(), 6u);
+  const rbd::Model written = rbd::ParseUrdfChain(back.xml, "left_arm_mount", "left_hand");
+  const Eigen::VectorXd out = written.InertialParameters(), urdf = c.model.InertialParameters();
+  for (Eigen::Index i = 0; i < out.size(); ++i) {
+    const double expected = (i >= 20 && i < 30) ? urdf(i) : pi(i);
+    EXPECT_NEAR(out(i), expected, 1e-12 * (1.0 + std::abs(expected))) << i;
+  }
 }
 
 }  // namespace

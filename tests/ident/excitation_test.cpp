@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "dynid/core/error.h"
@@ -148,6 +149,47 @@ TEST(OptimizeExcitation, LdSlsqpWithFiniteDifferenceGradientsImproves) {
   EXPECT_LE(ExcitationConstraints(summary.trajectory, limits, 4000).maxCoeff(), 0.0);
 }
 
+// The unconstrained formulation: every candidate is scaled onto the limits, so the result is
+// feasible and touches a limit; with three local starts the local stage reports three runs.
+TEST(OptimizeExcitation, ScaledSubplexWithLocalStartsImprovesWithinLimits) {
+  ExcitationOptions options;
+  options.harmonics = 3;
+  options.global_algorithm = "none";
+  options.formulation = "scaled";
+  options.local_algorithm = "LN_SBPLX";
+  options.log_criterion = true;
+  options.local_starts = 3;
+  options.local_evaluations = 300;
+  options.random_starts = 10;
+  const JointLimits limits = Limits(2);
+  const ExcitationSummary summary =
+      OptimizeExcitation(options, limits, Eigen::VectorXd::Constant(2, 0.2), TwoLinkRegressor);
+  const std::string report = summary.Report(options.criterion);
+  EXPECT_LT(summary.final_criterion, 0.9 * summary.start_criterion) << report;
+  EXPECT_EQ(std::count(summary.local_result.begin(), summary.local_result.end(), ','), 2)
+      << summary.local_result;
+  const double worst = ExcitationConstraints(summary.trajectory, limits, 4000).maxCoeff();
+  EXPECT_LE(worst, 0.0) << report;
+  EXPECT_GT(worst, -0.01) << report;  // on (99.9% of) a limit
+}
+
+// Linear per-point constraints without a regressor Jacobian: SLSQP with forward-difference
+// criterion gradients and exact constraint gradients.
+TEST(OptimizeExcitation, LinearConstraintsKeepTheDesignFeasible) {
+  ExcitationOptions options;
+  options.harmonics = 3;
+  options.global_algorithm = "none";
+  options.formulation = "linear";
+  options.local_algorithm = "LD_SLSQP";
+  options.local_evaluations = 300;
+  options.random_starts = 5;
+  const JointLimits limits = Limits(2);
+  const ExcitationSummary summary =
+      OptimizeExcitation(options, limits, Eigen::VectorXd::Constant(2, 0.2), TwoLinkRegressor);
+  EXPECT_LT(summary.final_criterion, summary.start_criterion) << summary.Report(options.criterion);
+  EXPECT_LE(ExcitationConstraints(summary.trajectory, limits, 4000).maxCoeff(), 0.0);
+}
+
 TEST(OptimizeExcitation, RejectsBadInput) {
   ExcitationOptions options;
   options.global_algorithm = "GN_DIRECT";
@@ -155,10 +197,30 @@ TEST(OptimizeExcitation, RejectsBadInput) {
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error, "global algorithm 'GN_DIRECT' is not one of GN_ISRES, multistart, none");
   options = ExcitationOptions();
-  options.local_algorithm = "LN_NELDERMEAD";
+  options.local_algorithm = "LN_PRAXIS";
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error,
-            "local algorithm 'LN_NELDERMEAD' is not one of LN_COBYLA, LD_SLSQP, LD_MMA, none");
+            "local algorithm 'LN_PRAXIS' is not one of LN_COBYLA, LD_SLSQP, LD_MMA, LN_BOBYQA, "
+            "LN_SBPLX, LN_NELDERMEAD, none");
+  options.local_algorithm = "LN_BOBYQA";
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error,
+            "local algorithm 'LN_BOBYQA' takes no constraints: it needs formulation 'scaled'");
+  options.formulation = "penalty";
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "formulation 'penalty' is not one of constrained, linear, scaled");
+  options.formulation = "scaled";
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "global algorithm GN_ISRES needs formulation 'constrained'");
+  options.global_algorithm = "none";
+  options.local_starts = 0;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "local_starts must be at least 1, got 0");
+  options.local_starts = 1;
+  options.criterion = ExcitationCriterion::kLogDet;
+  options.log_criterion = true;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "log_criterion applies to criterion 'cond' only");
   options = ExcitationOptions();
   options.harmonics = 1;
   EXPECT_FALSE(options.IsValid(&error));
