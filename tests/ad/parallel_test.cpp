@@ -1,6 +1,10 @@
 // The persistent worker runs both halves, many times, with results visible to the caller.
 #include "dynid/ad/parallel.h"
 
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <future>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -35,6 +39,28 @@ TEST(ParallelWorkerTest, DestroysWhileIdle) {
     int x = 0;
     worker.Run([&] { x = 1; }, [] {});
     EXPECT_EQ(x, 1);
+  }
+}
+
+// Every hand-off through the sleeping path (no spinning), and mixtures of spin counts, many
+// thousands of times: a lost wake-up would leave both threads asleep (it happened with
+// std::atomic::wait in a 60-epoch training run). Watched from a third thread, so a hang fails
+// the test instead of stalling the suite.
+TEST(ParallelWorkerTest, NoLostWakeUpsWhenSleeping) {
+  for (int spins : {0, 1, 50}) {
+    auto run = std::async(std::launch::async, [spins] {
+      ParallelWorker worker(spins);
+      long a = 0, b = 0;
+      for (int i = 0; i < 20000; ++i) worker.Run([&] { a += 1; }, [&] { b += 1; });
+      return a + b;
+    });
+    if (run.wait_for(std::chrono::seconds(60)) != std::future_status::ready) {
+      // The hung threads cannot be joined: report and end the program (a failed test).
+      std::fprintf(stderr, "ParallelWorker hand-offs hung with spins = %d\n", spins);
+      std::fflush(stderr);
+      std::_Exit(1);
+    }
+    EXPECT_EQ(run.get(), 40000) << "spins = " << spins;
   }
 }
 

@@ -4,6 +4,8 @@
 #define DYNID_AD_PARALLEL_H_
 
 #include <atomic>
+#include <condition_variable>
+#include <mutex>
 #include <thread>
 #include <type_traits>
 
@@ -11,7 +13,9 @@ namespace dynid::ad {
 
 class ParallelWorker {
  public:
-  ParallelWorker();
+  // `spins`: how long each side busy-waits for the other before sleeping (a bidirectional step
+  // hands work over every few microseconds, far less than a wake-up costs); 0 always sleeps.
+  explicit ParallelWorker(int spins = kDefaultSpins);
   ~ParallelWorker();
   ParallelWorker(const ParallelWorker&) = delete;
   ParallelWorker& operator=(const ParallelWorker&) = delete;
@@ -31,6 +35,15 @@ class ParallelWorker {
   void Wait();
   void Loop();
 
+  static constexpr int kDefaultSpins = 20000;
+
+  // Sleeping goes through a mutex and two condition variables, with every store the sleeper
+  // waits for made under the mutex, so no wake-up is lost. (std::atomic::wait/notify_one of
+  // GCC 12's libstdc++ lost one here: a training run hung with both threads asleep.)
+  const int spins_;
+  std::mutex mutex_;
+  std::condition_variable work_cv_;  // the worker waits for posted_ to change
+  std::condition_variable done_cv_;  // the caller waits for finished_ to reach posted_
   void (*fn_)(void*) = nullptr;
   void* context_ = nullptr;
   std::atomic<unsigned> posted_{0};    // incremented by Start()
