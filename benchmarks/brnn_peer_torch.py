@@ -15,9 +15,6 @@ import time
 
 import torch
 
-# Threads: 2 by default (the comparison setting); an argument overrides it.
-torch.set_num_threads(int(sys.argv[1]) if len(sys.argv) > 1 else 2)
-torch.manual_seed(0)
 B, N_IN, N_H, STEPS, WINDOW, N_OUT = 32, 14, 64, 6, 11, 7
 
 
@@ -47,6 +44,9 @@ def time_loop(fn, min_seconds=3.0):
 
 
 def main():
+    # Threads: 2 by default (the comparison setting); an argument overrides it.
+    torch.set_num_threads(int(sys.argv[1]) if len(sys.argv) > 1 else 2)
+    torch.manual_seed(0)
     model = Brnn()
     loss_fn = torch.nn.MSELoss()
     window = torch.randn(B, WINDOW, N_IN)

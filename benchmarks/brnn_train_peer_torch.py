@@ -14,21 +14,12 @@ import time
 
 import torch
 
+from brnn_peer_torch import Brnn  # the same model as the forward/backward peer
+
 ROWS, N_IN, N_OUT, N_H, PAST, FUTURE, B = 20000, 14, 7, 64, 5, 5, 32
 WINDOW = PAST + 1 + FUTURE
-
-
-class Brnn(torch.nn.Module):
-    def __init__(self):
-        super().__init__()
-        self.fwd = torch.nn.GRU(N_IN, N_H, batch_first=True)
-        self.bwd = torch.nn.GRU(N_IN, N_H, batch_first=True)
-        self.dense = torch.nn.Linear(2 * N_H, N_OUT)
-
-    def forward(self, window):
-        _, hf = self.fwd(window[:, :PAST + 1])
-        _, hb = self.bwd(torch.flip(window[:, PAST:], dims=[1]))
-        return self.dense(torch.cat([hf[0], hb[0]], dim=1))
+import brnn_peer_torch as _fb  # noqa: E402
+assert (_fb.WINDOW, _fb.STEPS, _fb.N_IN, _fb.N_H, _fb.N_OUT) == (WINDOW, PAST + 1, N_IN, N_H, N_OUT)
 
 
 def measure(threads, min_seconds=5.0):

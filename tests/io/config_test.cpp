@@ -1,4 +1,5 @@
 #include "dynid/io/config.h"
+#include "common/error_message.h"
 
 #include <gtest/gtest.h>
 
@@ -9,14 +10,7 @@
 namespace dynid::io {
 namespace {
 
-std::string Message(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+std::string Message(const std::function<void()>& f) { return test_support::ErrorMessage(f); }
 
 constexpr const char* kText = R"(
 [model]

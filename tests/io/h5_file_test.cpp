@@ -1,4 +1,5 @@
 #include "dynid/io/h5_file.h"
+#include "common/error_message.h"
 
 #include <gtest/gtest.h>
 
@@ -65,14 +66,7 @@ TEST_F(H5FileTest, RoundTripKeepsValuesShapesAndStrings) {
   EXPECT_FALSE(r.HasAttribute("/", "nothing"));
 }
 
-std::string Message(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+std::string Message(const std::function<void()>& f) { return test_support::ErrorMessage(f); }
 
 TEST_F(H5FileTest, ShapeKindAndMissingObjectsAreNamed) {
   const fs::path p = WriteSample();

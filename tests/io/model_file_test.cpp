@@ -1,4 +1,5 @@
 #include "dynid/io/model_file.h"
+#include "common/error_message.h"
 
 #include <gtest/gtest.h>
 
@@ -12,14 +13,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string Message(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+std::string Message(const std::function<void()>& f) { return test_support::ErrorMessage(f); }
 
 class ModelFileTest : public ::testing::Test {
  protected:

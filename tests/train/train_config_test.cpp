@@ -1,4 +1,5 @@
 #include "dynid/train/train_config.h"
+#include "common/error_message.h"
 
 #include <gtest/gtest.h>
 
@@ -9,14 +10,7 @@
 namespace dynid::train {
 namespace {
 
-std::string Message(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+std::string Message(const std::function<void()>& f) { return test_support::ErrorMessage(f); }
 
 TrainConfig Parse(const std::string& text, const std::vector<std::string>& overrides = {}) {
   io::Config c = io::Config::FromString(text, "t.toml", "/cfg", overrides);

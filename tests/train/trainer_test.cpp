@@ -1,4 +1,5 @@
 #include "dynid/train/trainer.h"
+#include "common/error_message.h"
 
 #include <gtest/gtest.h>
 
@@ -19,14 +20,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string Message(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+std::string Message(const std::function<void()>& f) { return test_support::ErrorMessage(f); }
 
 class TrainerTest : public ::testing::Test {
  protected:
