@@ -1,9 +1,35 @@
 #include "dynid/ad/parallel.h"
 
-namespace dynid::ad {
+#include <chrono>
 
-ParallelWorker::ParallelWorker(int spins)
-    : spins_(spins < 0 ? 0 : spins), thread_([this] { Loop(); }) {}
+namespace dynid::ad {
+namespace {
+
+inline void CpuRelax() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#endif
+}
+
+// Busy-waits up to `microseconds` for done() to hold; returns whether it does.
+template <typename Done>
+bool SpinFor(int microseconds, Done done) {
+  if (microseconds <= 0) return done();
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::microseconds(microseconds);
+  for (;;) {
+    for (int i = 0; i < 64; ++i) {
+      if (done()) return true;
+      CpuRelax();
+    }
+    if (std::chrono::steady_clock::now() > deadline) return done();
+  }
+}
+
+}  // namespace
+
+ParallelWorker::ParallelWorker(int spin_microseconds)
+    : spin_microseconds_(spin_microseconds < 0 ? 0 : spin_microseconds),
+      thread_([this] { Loop(); }) {}
 
 ParallelWorker::~ParallelWorker() {
   {
@@ -18,44 +44,49 @@ ParallelWorker::~ParallelWorker() {
 void ParallelWorker::Start(void (*fn)(void*), void* context) {
   fn_ = fn;
   context_ = context;
+  bool wake;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     posted_.fetch_add(1, std::memory_order_release);
+    wake = worker_sleeping_;
   }
-  work_cv_.notify_one();
+  if (wake) work_cv_.notify_one();
 }
 
 void ParallelWorker::Wait() {
   const unsigned target = posted_.load(std::memory_order_relaxed);
-  for (int i = 0; i < spins_; ++i) {
-    if (finished_.load(std::memory_order_acquire) == target) return;
-  }
+  auto done = [&] { return finished_.load(std::memory_order_acquire) == target; };
+  if (SpinFor(spin_microseconds_, done)) return;
   std::unique_lock<std::mutex> lock(mutex_);
-  done_cv_.wait(lock, [&] { return finished_.load(std::memory_order_acquire) == target; });
+  caller_sleeping_ = true;
+  done_cv_.wait(lock, done);
+  caller_sleeping_ = false;
 }
 
 void ParallelWorker::Loop() {
   unsigned done = 0;
   for (;;) {
-    unsigned posted = posted_.load(std::memory_order_acquire);
-    for (int i = 0; i < spins_ && posted == done; ++i) {
+    unsigned posted = 0;
+    auto has_work = [&] {
       posted = posted_.load(std::memory_order_acquire);
-    }
-    if (posted == done) {
+      return posted != done;
+    };
+    if (!SpinFor(spin_microseconds_, has_work)) {
       std::unique_lock<std::mutex> lock(mutex_);
-      work_cv_.wait(lock, [&] {
-        posted = posted_.load(std::memory_order_acquire);
-        return posted != done;
-      });
+      worker_sleeping_ = true;
+      work_cv_.wait(lock, has_work);
+      worker_sleeping_ = false;
     }
     if (stop_.load(std::memory_order_acquire)) return;
     fn_(context_);
     done = posted;
+    bool wake;
     {
       std::lock_guard<std::mutex> lock(mutex_);
       finished_.store(done, std::memory_order_release);
+      wake = caller_sleeping_;
     }
-    done_cv_.notify_one();
+    if (wake) done_cv_.notify_one();
   }
 }
 

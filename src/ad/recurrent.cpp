@@ -96,10 +96,30 @@ struct GruSaved {
         RX(base + static_cast<std::size_t>(4) * d.n_h * d.tb()) {}
 };
 
-// out: n_h x B (final) or n_h x TB (all).
+// A zero initial state (the models' default) makes the first step's recurrent products zero:
+// the kernels skip them, about 1/6 of a 6-step sequence's recurrent work.
+template <typename Scalar>
+bool IsZero(const Scalar* x, std::size_t size) {
+  for (std::size_t i = 0; i < size; ++i) {
+    if (x[i] != Scalar(0)) return false;
+  }
+  return true;
+}
+
+// The columns of every step but the first (time-aligned: the first step's block is at one end).
+struct LaterSteps {
+  Eigen::Index first = 0, count = 0;
+};
+inline LaterSteps LaterStepColumns(const SeqDims& d, bool skip_first) {
+  if (!skip_first) return {0, d.tb()};
+  return {d.reverse ? 0 : d.batch, static_cast<Eigen::Index>(d.tb() - d.batch)};
+}
+
+// out: n_h x B (final) or n_h x TB (all). zero_x0: x0 is all zeros.
 template <typename Scalar>
 void GruForwardKernel(const SeqDims& d, const Scalar* X, const Scalar* x0, const Scalar* W,
-                      const Scalar* U, const Scalar* b, const GruSaved<Scalar>& s, Scalar* out) {
+                      const Scalar* U, const Scalar* b, const GruSaved<Scalar>& s, Scalar* out,
+                      bool zero_x0) {
   const int n = d.n_h, B = d.batch;
   Map<Scalar> G(s.G, 3 * n, d.tb());
   Map<Scalar> Hp(s.Hp, n, d.tb());
@@ -114,13 +134,14 @@ void GruForwardKernel(const SeqDims& d, const Scalar* X, const Scalar* x0, const
   for (int step = 0; step < d.steps; ++step) {
     const Eigen::Index c = static_cast<Eigen::Index>(d.Time(step)) * B;
     const auto x = Hp.middleCols(c, B);
+    const bool zero_state = zero_x0 && step == 0;
     auto zr = G.block(0, c, 2 * n, B);
-    zr.noalias() += Uzr * x;
+    if (!zero_state) zr.noalias() += Uzr * x;
     SigmoidInPlace(zr.array());
     auto rx = RX.middleCols(c, B);
     rx.array() = G.block(n, c, n, B).array() * x.array();
     auto hc = G.block(2 * n, c, n, B);
-    hc.noalias() += Uh * rx;
+    if (!zero_state) hc.noalias() += Uh * rx;
     hc.array() = hc.array().tanh();
     // x+ = z .* x + (1 - z) .* h~ = h~ + z .* (x - h~)
     Scalar* next;
@@ -137,10 +158,11 @@ void GruForwardKernel(const SeqDims& d, const Scalar* X, const Scalar* x0, const
 
 // Gradients are ADDED into the non-null outputs. gout: n_h x B (final) or n_h x TB (all).
 // scratch: 3 n_h x TB + 2 n_h x B Scalars.
+// zero_x0: the forward pass had x0 = 0 (then the first step's recurrent terms vanish).
 template <typename Scalar>
 void GruBackwardKernel(const SeqDims& d, const Scalar* X, const Scalar* W, const Scalar* U,
                        const GruSaved<Scalar>& s, const Scalar* gout, Scalar* scratch, Scalar* dX,
-                       Scalar* dx0, Scalar* dW, Scalar* dU, Scalar* db) {
+                       Scalar* dx0, Scalar* dW, Scalar* dU, Scalar* db, bool zero_x0) {
   const int n = d.n_h, B = d.batch;
   const CMap<Scalar> G(s.G, 3 * n, d.tb()), Hp(s.Hp, n, d.tb()), RX(s.RX, n, d.tb());
   const CMap<Scalar> Um(U, 3 * n, n);
@@ -168,6 +190,10 @@ void GruBackwardKernel(const SeqDims& d, const Scalar* X, const Scalar* W, const
     const auto g = dh.array();
     dAz = g * (x - hc) * z * (Scalar(1) - z);
     dAh = g * (Scalar(1) - z) * (Scalar(1) - hc.square());
+    if (step == 0 && zero_x0 && dx0 == nullptr) {
+      dAr.setZero();  // ∝ x = 0, and no gradient of x0 is wanted
+      break;
+    }
     drx.noalias() = Uh.transpose() * dA.block(2 * n, c, n, B);
     dAr = drx.array() * x * r * (Scalar(1) - r);
     // dx = dh .* z + drx .* r + U_zr^T [dA_z; dA_r]
@@ -181,9 +207,13 @@ void GruBackwardKernel(const SeqDims& d, const Scalar* X, const Scalar* W, const
     Map<Scalar>(dX, d.n_in, d.tb()).noalias() += CMap<Scalar>(W, 3 * n, d.n_in).transpose() * dA;
   if (db) Map<Scalar>(db, 3 * n, 1) += dA.rowwise().sum();
   if (dU) {
+    // Hp and RX are zero in the first step's columns when x0 = 0.
+    const LaterSteps k = LaterStepColumns(d, zero_x0);
     Map<Scalar> dUm(dU, 3 * n, n);
-    dUm.topRows(2 * n).noalias() += dA.topRows(2 * n) * Hp.transpose();
-    dUm.bottomRows(n).noalias() += dA.bottomRows(n) * RX.transpose();
+    dUm.topRows(2 * n).noalias() +=
+        dA.block(0, k.first, 2 * n, k.count) * Hp.middleCols(k.first, k.count).transpose();
+    dUm.bottomRows(n).noalias() +=
+        dA.block(2 * n, k.first, n, k.count) * RX.middleCols(k.first, k.count).transpose();
   }
 }
 
@@ -193,7 +223,7 @@ std::size_t GruScratchSize(const SeqDims& d) {
          static_cast<std::size_t>(2) * d.n_h * d.batch;
 }
 
-// Node layout for GRU sequences: inputs X, x0, W, U, b; iarg = {steps, reverse, all}.
+// Node layout for GRU sequences: inputs X, x0, W, U, b; iarg = {steps, reverse, all, x0 is zero}.
 template <typename Scalar>
 SeqDims GruDimsOf(const Tape<Scalar>& t, const Node<Scalar>& node, int first) {
   SeqDims d;
@@ -213,10 +243,11 @@ void GruSequenceBackward(Tape<Scalar>& t, const Node<Scalar>& node) {
   GruBackwardKernel(d, t.operand(node, 0).value, t.operand(node, 2).value, t.operand(node, 3).value,
                     GruSaved<Scalar>(node.saved, d), node.grad, scratch, t.input_grad(node, 0),
                     t.input_grad(node, 1), t.input_grad(node, 2), t.input_grad(node, 3),
-                    t.input_grad(node, 4));
+                    t.input_grad(node, 4), node.iarg[3] != 0);
 }
 
-// Pair node: inputs X1, x01, W1, U1, b1, X2, x02, W2, U2, b2; iarg = {reverse1, reverse2};
+// Pair node: inputs X1, x01, W1, U1, b1, X2, x02, W2, U2, b2;
+// iarg = {reverse1, reverse2, x01 is zero, x02 is zero};
 // saved = [saved1 | saved2]; context = worker.
 template <typename Scalar>
 void GruPairBackward(Tape<Scalar>& t, const Node<Scalar>& node) {
@@ -236,13 +267,13 @@ void GruPairBackward(Tape<Scalar>& t, const Node<Scalar>& node) {
     GruBackwardKernel(d1, t.operand(node, 0).value, t.operand(node, 2).value,
                       t.operand(node, 3).value, s1, g1, scratch1, t.input_grad(node, 0),
                       t.input_grad(node, 1), t.input_grad(node, 2), t.input_grad(node, 3),
-                      t.input_grad(node, 4));
+                      t.input_grad(node, 4), node.iarg[2] != 0);
   };
   auto second = [&] {
     GruBackwardKernel(d2, t.operand(node, 5).value, t.operand(node, 7).value,
                       t.operand(node, 8).value, s2, g2, scratch2, t.input_grad(node, 5),
                       t.input_grad(node, 6), t.input_grad(node, 7), t.input_grad(node, 8),
-                      t.input_grad(node, 9));
+                      t.input_grad(node, 9), node.iarg[3] != 0);
   };
   if (node.context != nullptr) {
     static_cast<ParallelWorker*>(const_cast<void*>(node.context))->Run(first, second);
@@ -263,8 +294,9 @@ Var<Scalar> GruSequence(const Var<Scalar>& inputs, const Var<Scalar>& x0, const 
   const bool record = t.ShouldRecord({inputs, x0, W, U, b});
   Scalar* saved = t.AllocateSaved(GruSaved<Scalar>::Size(d));
   Var<Scalar> out = t.NewValue(d.n_h, d.all ? d.tb() : d.batch);
+  const bool zero_x0 = IsZero(x0.data(), static_cast<std::size_t>(x0.value().size()));
   GruForwardKernel(d, inputs.data(), x0.data(), W.data(), U.data(), b.data(),
-                   GruSaved<Scalar>(saved, d), out.mutable_value().data());
+                   GruSaved<Scalar>(saved, d), out.mutable_value().data(), zero_x0);
   if (record) {
     Node<Scalar>* node =
         t.Record("GruSequence", &GruSequenceBackward<Scalar>, &out, {inputs, x0, W, U, b});
@@ -272,6 +304,7 @@ Var<Scalar> GruSequence(const Var<Scalar>& inputs, const Var<Scalar>& x0, const 
     node->iarg[0] = steps;
     node->iarg[1] = d.reverse;
     node->iarg[2] = d.all;
+    node->iarg[3] = zero_x0;
   }
   return out;
 }
@@ -309,13 +342,15 @@ Var<Scalar> GruSequencePair(const GruSequenceArgs<Scalar>& first,
   // Each kernel writes its final state to a contiguous buffer; then both are stacked.
   Scalar* final1 = t.AllocateSaved(static_cast<std::size_t>(d1.n_h) * d1.batch);
   Scalar* final2 = t.AllocateSaved(static_cast<std::size_t>(d2.n_h) * d2.batch);
+  const bool zero1 = IsZero(first.x0.data(), static_cast<std::size_t>(first.x0.value().size()));
+  const bool zero2 = IsZero(second.x0.data(), static_cast<std::size_t>(second.x0.value().size()));
   auto run1 = [&] {
     GruForwardKernel(d1, first.inputs.data(), first.x0.data(), first.W.data(), first.U.data(),
-                     first.b.data(), s1, final1);
+                     first.b.data(), s1, final1, zero1);
   };
   auto run2 = [&] {
     GruForwardKernel(d2, second.inputs.data(), second.x0.data(), second.W.data(), second.U.data(),
-                     second.b.data(), s2, final2);
+                     second.b.data(), s2, final2, zero2);
   };
   if (worker != nullptr) {
     worker->Run(run1, run2);
@@ -331,6 +366,8 @@ Var<Scalar> GruSequencePair(const GruSequenceArgs<Scalar>& first,
     node->saved = saved;
     node->iarg[0] = d1.reverse;
     node->iarg[1] = d2.reverse;
+    node->iarg[2] = zero1;
+    node->iarg[3] = zero2;
     node->context = worker;
   }
   return out;
@@ -360,7 +397,8 @@ struct LstmSaved {
 // out: [h; c] 2n_h x B (final) or 2n_h x TB (all).
 template <typename Scalar>
 void LstmForwardKernel(const SeqDims& d, const Scalar* X, const Scalar* state0, const Scalar* W,
-                       const Scalar* U, const Scalar* b, const LstmSaved<Scalar>& s, Scalar* out) {
+                       const Scalar* U, const Scalar* b, const LstmSaved<Scalar>& s, Scalar* out,
+                       bool zero_state0) {
   const int n = d.n_h, B = d.batch;
   Map<Scalar> G(s.G, 4 * n, d.tb()), Hp(s.Hp, n, d.tb()), Cp(s.Cp, n, d.tb()), TC(s.TC, n, d.tb());
   const CMap<Scalar> Um(U, 4 * n, n), bm(b, 4 * n, 1);
@@ -374,7 +412,7 @@ void LstmForwardKernel(const SeqDims& d, const Scalar* X, const Scalar* state0, 
   for (int step = 0; step < d.steps; ++step) {
     const Eigen::Index c = static_cast<Eigen::Index>(d.Time(step)) * B;
     auto a = G.middleCols(c, B);
-    a.noalias() += Um * Hp.middleCols(c, B);
+    if (!(zero_state0 && step == 0)) a.noalias() += Um * Hp.middleCols(c, B);
     SigmoidInPlace(a.topRows(2 * n).array());
     auto g = a.middleRows(2 * n, n).array();
     g = g.tanh();
@@ -401,7 +439,7 @@ void LstmForwardKernel(const SeqDims& d, const Scalar* X, const Scalar* state0, 
 template <typename Scalar>
 void LstmBackwardKernel(const SeqDims& d, const Scalar* X, const Scalar* W, const Scalar* U,
                         const LstmSaved<Scalar>& s, const Scalar* gout, Scalar* scratch, Scalar* dX,
-                        Scalar* dstate0, Scalar* dW, Scalar* dU, Scalar* db) {
+                        Scalar* dstate0, Scalar* dW, Scalar* dU, Scalar* db, bool zero_state0) {
   const int n = d.n_h, B = d.batch;
   const CMap<Scalar> G(s.G, 4 * n, d.tb()), Hp(s.Hp, n, d.tb()), Cp(s.Cp, n, d.tb()),
       TC(s.TC, n, d.tb());
@@ -436,6 +474,7 @@ void LstmBackwardKernel(const SeqDims& d, const Scalar* X, const Scalar* W, cons
     dA.block(0, c, n, B).array() = dc.array() * g * i * (one - i);
     dA.block(2 * n, c, n, B).array() = dc.array() * i * (one - g.square());
     dA.block(n, c, n, B).array() = dc.array() * cp * f * (one - f);
+    if (step == 0 && zero_state0 && dstate0 == nullptr) break;  // h0, c0 need no gradient
     dc.array() *= f;
     dh.noalias() = Um.transpose() * dA.middleCols(c, B);
   }
@@ -449,7 +488,11 @@ void LstmBackwardKernel(const SeqDims& d, const Scalar* X, const Scalar* W, cons
   if (dX)
     Map<Scalar>(dX, d.n_in, d.tb()).noalias() += CMap<Scalar>(W, 4 * n, d.n_in).transpose() * dA;
   if (db) Map<Scalar>(db, 4 * n, 1) += dA.rowwise().sum();
-  if (dU) Map<Scalar>(dU, 4 * n, n).noalias() += dA * Hp.transpose();
+  if (dU) {
+    const LaterSteps k = LaterStepColumns(d, zero_state0);  // Hp = 0 in the first step
+    Map<Scalar>(dU, 4 * n, n).noalias() +=
+        dA.middleCols(k.first, k.count) * Hp.middleCols(k.first, k.count).transpose();
+  }
 }
 
 template <typename Scalar>
@@ -466,7 +509,7 @@ void LstmSequenceBackward(Tape<Scalar>& t, const Node<Scalar>& node) {
   LstmBackwardKernel(d, t.operand(node, 0).value, t.operand(node, 2).value,
                      t.operand(node, 3).value, LstmSaved<Scalar>(node.saved, d), node.grad, scratch,
                      t.input_grad(node, 0), t.input_grad(node, 1), t.input_grad(node, 2),
-                     t.input_grad(node, 3), t.input_grad(node, 4));
+                     t.input_grad(node, 3), t.input_grad(node, 4), node.iarg[3] != 0);
 }
 
 }  // namespace
@@ -480,8 +523,9 @@ Var<Scalar> LstmSequence(const Var<Scalar>& inputs, const Var<Scalar>& state0, c
   const bool record = t.ShouldRecord({inputs, state0, W, U, b});
   Scalar* saved = t.AllocateSaved(LstmSaved<Scalar>::Size(d));
   Var<Scalar> out = t.NewValue(2 * d.n_h, d.all ? d.tb() : d.batch);
+  const bool zero_state0 = IsZero(state0.data(), static_cast<std::size_t>(state0.value().size()));
   LstmForwardKernel(d, inputs.data(), state0.data(), W.data(), U.data(), b.data(),
-                    LstmSaved<Scalar>(saved, d), out.mutable_value().data());
+                    LstmSaved<Scalar>(saved, d), out.mutable_value().data(), zero_state0);
   if (record) {
     Node<Scalar>* node =
         t.Record("LstmSequence", &LstmSequenceBackward<Scalar>, &out, {inputs, state0, W, U, b});
@@ -489,6 +533,7 @@ Var<Scalar> LstmSequence(const Var<Scalar>& inputs, const Var<Scalar>& state0, c
     node->iarg[0] = steps;
     node->iarg[1] = d.reverse;
     node->iarg[2] = d.all;
+    node->iarg[3] = zero_state0;
   }
   return out;
 }

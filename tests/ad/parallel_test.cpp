@@ -47,7 +47,7 @@ TEST(ParallelWorkerTest, DestroysWhileIdle) {
 // std::atomic::wait in a 60-epoch training run). Watched from a third thread, so a hang fails
 // the test instead of stalling the suite.
 TEST(ParallelWorkerTest, NoLostWakeUpsWhenSleeping) {
-  for (int spins : {0, 1, 50}) {
+  for (int spins : {0, 1, 50}) {  // microseconds of spinning before sleeping
     auto run = std::async(std::launch::async, [spins] {
       ParallelWorker worker(spins);
       long a = 0, b = 0;

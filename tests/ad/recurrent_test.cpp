@@ -218,6 +218,77 @@ TEST_F(RecurrentTest, GruPairEqualsTwoSequences) {
   }
 }
 
+// A zero initial state takes the kernels' shortcut (no first-step recurrent products, and no
+// first-step state gradient when x0 is a constant): values and the gradients of every other
+// input still equal the composition, for constant and variable x0, GRU, LSTM and the pair.
+TEST_F(RecurrentTest, ZeroInitialStateEqualsComposition) {
+  for (int gates : {3, 4}) {
+    for (bool reverse : {false, true}) {
+      for (SequenceOutput out : {SequenceOutput::kFinal, SequenceOutput::kAll}) {
+        for (bool x0_variable : {false, true}) {
+          Problem p = Make(gates, gates == 3 ? 1 : 2, RandomInt(rng_, 2, 6));
+          p.inputs[1].setZero();
+          SequenceOptions o;
+          o.reverse = reverse;
+          o.output = out;
+          Tape<double> t1, t2;
+          Inputs v1, v2;
+          for (std::size_t i = 0; i < p.inputs.size(); ++i) {
+            const bool variable = i != 1 || x0_variable;
+            v1.push_back(variable ? t1.Variable(p.inputs[i]) : t1.Constant(p.inputs[i]));
+            v2.push_back(variable ? t2.Variable(p.inputs[i]) : t2.Constant(p.inputs[i]));
+          }
+          const V y1 = gates == 3 ? GruSequence(v1[0], v1[1], v1[2], v1[3], v1[4], p.T, o)
+                                  : LstmSequence(v1[0], v1[1], v1[2], v1[3], v1[4], p.T, o);
+          const V y2 = SequenceComposed(gates == 3 ? GruStepComposed : LstmStepComposed, v2[0],
+                                        v2[1], v2[2], v2[3], v2[4], p.T, o);
+          EXPECT_LT((y1.value() - y2.value()).cwiseAbs().maxCoeff(), kEquivalence);
+          const Eigen::MatrixXd w = RandomMatrix(rng_, y1.rows(), y1.cols());
+          t1.Backward(Sum(Mul(y1, t1.Constant(w))));
+          t2.Backward(Sum(Mul(y2, t2.Constant(w))));
+          for (std::size_t i = 0; i < v1.size(); ++i) {
+            if (i == 1 && !x0_variable) continue;
+            const Eigen::MatrixXd g1 = t1.grad(v1[i]), g2 = t2.grad(v2[i]);
+            EXPECT_LT((g1 - g2).cwiseAbs().maxCoeff(), kEquivalence)
+                << "gates " << gates << " reverse " << reverse << " input " << i;
+            EXPECT_GT(g1.cwiseAbs().maxCoeff(), 1e-6) << "input " << i << " got no gradient";
+          }
+        }
+      }
+    }
+  }
+  // The bidirectional pair with zero constant initial states, on a worker thread.
+  const Problem a = Make(3, 1, 6);
+  ParallelWorker worker;
+  Tape<double> t1, t2;
+  Inputs v1, v2;
+  for (Tape<double>* t : {&t1, &t2}) {
+    Inputs& v = t == &t1 ? v1 : v2;
+    for (int k = 0; k < 2; ++k) {
+      v.push_back(t->Variable(a.inputs[0] * (k + 1.0)));
+      v.push_back(t->Constant(Eigen::MatrixXd::Zero(a.n_h, a.B)));
+      for (int i = 2; i < 5; ++i) v.push_back(t->Variable(a.inputs[static_cast<std::size_t>(i)]));
+    }
+  }
+  const V y1 =
+      GruSequencePair(GruSequenceArgs<double>{v1[0], v1[1], v1[2], v1[3], v1[4], 6, false},
+                      GruSequenceArgs<double>{v1[5], v1[6], v1[7], v1[8], v1[9], 6, true}, &worker);
+  SequenceOptions rev;
+  rev.reverse = true;
+  const V y2 =
+      ConcatRows(SequenceComposed(GruStepComposed, v2[0], v2[1], v2[2], v2[3], v2[4], 6, {}),
+                 SequenceComposed(GruStepComposed, v2[5], v2[6], v2[7], v2[8], v2[9], 6, rev));
+  EXPECT_LT((y1.value() - y2.value()).cwiseAbs().maxCoeff(), kEquivalence);
+  const Eigen::MatrixXd wt = RandomMatrix(rng_, y1.rows(), y1.cols());
+  t1.Backward(Sum(Mul(y1, t1.Constant(wt))));
+  t2.Backward(Sum(Mul(y2, t2.Constant(wt))));
+  for (std::size_t i : {0u, 2u, 3u, 4u, 5u, 7u, 8u, 9u}) {
+    EXPECT_LT((Eigen::MatrixXd(t1.grad(v1[i])) - t2.grad(v2[i])).cwiseAbs().maxCoeff(),
+              kEquivalence)
+        << "pair input " << i;
+  }
+}
+
 TEST_F(RecurrentTest, FloatMatchesDouble) {
   const Problem p = Make(3, 1, 5);
   Tape<float> tf;

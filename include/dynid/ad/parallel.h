@@ -13,9 +13,11 @@ namespace dynid::ad {
 
 class ParallelWorker {
  public:
-  // `spins`: how long each side busy-waits for the other before sleeping (a bidirectional step
-  // hands work over every few microseconds, far less than a wake-up costs); 0 always sleeps.
-  explicit ParallelWorker(int spins = kDefaultSpins);
+  // `spin_microseconds`: how long each side busy-waits for the other before sleeping; 0 always
+  // sleeps. A training step hands work over twice every few hundred microseconds, and waking a
+  // sleeping thread costs tens of microseconds on a virtual machine (futex + IPI): the default
+  // keeps the helper spinning through a whole step.
+  explicit ParallelWorker(int spin_microseconds = kDefaultSpinMicroseconds);
   ~ParallelWorker();
   ParallelWorker(const ParallelWorker&) = delete;
   ParallelWorker& operator=(const ParallelWorker&) = delete;
@@ -35,12 +37,12 @@ class ParallelWorker {
   void Wait();
   void Loop();
 
-  static constexpr int kDefaultSpins = 20000;
+  static constexpr int kDefaultSpinMicroseconds = 2000;
 
   // Sleeping goes through a mutex and two condition variables, with every store the sleeper
   // waits for made under the mutex, so no wake-up is lost. (std::atomic::wait/notify_one of
   // GCC 12's libstdc++ lost one here: a training run hung with both threads asleep.)
-  const int spins_;
+  const int spin_microseconds_;
   std::mutex mutex_;
   std::condition_variable work_cv_;  // the worker waits for posted_ to change
   std::condition_variable done_cv_;  // the caller waits for finished_ to reach posted_
@@ -49,6 +51,10 @@ class ParallelWorker {
   std::atomic<unsigned> posted_{0};    // incremented by Start()
   std::atomic<unsigned> finished_{0};  // set to posted_ by the worker when done
   std::atomic<bool> stop_{false};
+  // Who is asleep (under mutex_): a hand-off notifies only then, so the spinning path makes no
+  // system call.
+  bool worker_sleeping_ = false;
+  bool caller_sleeping_ = false;
   std::thread thread_;
 };
 
