@@ -1,5 +1,6 @@
 #include "dynid/ad/parallel.h"
 
+#include <algorithm>
 #include <chrono>
 
 namespace dynid::ad {
@@ -11,17 +12,26 @@ inline void CpuRelax() {
 #endif
 }
 
-// Busy-waits up to `microseconds` for done() to hold; returns whether it does.
+// Waits up to `microseconds` for done() to hold without sleeping; returns whether it does.
+// The first kPureSpinMicroseconds busy-wait; after that every round yields the core, so that
+// on a loaded machine a waiting side does not eat the time slice of the side it waits for
+// (pure spinning made a two-thread training step 25x slower beside a compiler).
+constexpr int kPureSpinMicroseconds = 50;
 template <typename Done>
 bool SpinFor(int microseconds, Done done) {
   if (microseconds <= 0) return done();
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::microseconds(microseconds);
+  const auto start = std::chrono::steady_clock::now();
+  const auto pure =
+      start + std::chrono::microseconds(std::min(microseconds, kPureSpinMicroseconds));
+  const auto deadline = start + std::chrono::microseconds(microseconds);
   for (;;) {
     for (int i = 0; i < 64; ++i) {
       if (done()) return true;
       CpuRelax();
     }
-    if (std::chrono::steady_clock::now() > deadline) return done();
+    const auto now = std::chrono::steady_clock::now();
+    if (now > deadline) return done();
+    if (now > pure) std::this_thread::yield();
   }
 }
 
