@@ -7,6 +7,7 @@
 #include <cstring>
 #include <string>
 
+#include "ad/small_gemm.h"
 #include "dynid/core/error.h"
 
 namespace dynid::ad {
@@ -17,6 +18,15 @@ template <typename Scalar>
 using Map = MatrixMap<Scalar>;
 template <typename Scalar>
 using CMap = ConstMatrixMap<Scalar>;
+
+using internal::SmallGemm;
+
+// Uᵀ of a rows×cols column-major U into `out` (cols×rows), so that the backward products read
+// Uᵀ's columns contiguously.
+template <typename Scalar>
+void Transpose(const Scalar* U, int rows, int cols, Scalar* out) {
+  Map<Scalar>(out, cols, rows) = CMap<Scalar>(U, rows, cols).transpose();
+}
 
 // Vectorised logistic through Eigen's tanh: s(x) = (1 + tanh(x / 2)) / 2.
 template <typename Derived>
@@ -124,24 +134,23 @@ void GruForwardKernel(const SeqDims& d, const Scalar* X, const Scalar* x0, const
   Map<Scalar> G(s.G, 3 * n, d.tb());
   Map<Scalar> Hp(s.Hp, n, d.tb());
   Map<Scalar> RX(s.RX, n, d.tb());
-  const CMap<Scalar> Wm(W, 3 * n, d.n_in), Um(U, 3 * n, n), bm(b, 3 * n, 1);
+  const CMap<Scalar> bm(b, 3 * n, 1);
   // Input projection of every step at once (not recurrent).
-  G.noalias() = Wm * CMap<Scalar>(X, d.n_in, d.tb());
+  SmallGemm(3 * n, d.tb(), d.n_in, W, 3 * n, X, 1, d.n_in, s.G, 3 * n, false);
   G.colwise() += bm.col(0);
-  const auto Uzr = Um.topRows(2 * n);
-  const auto Uh = Um.bottomRows(n);
   Hp.middleCols(static_cast<Eigen::Index>(d.Time(0)) * B, B) = CMap<Scalar>(x0, n, B);
   for (int step = 0; step < d.steps; ++step) {
     const Eigen::Index c = static_cast<Eigen::Index>(d.Time(step)) * B;
     const auto x = Hp.middleCols(c, B);
     const bool zero_state = zero_x0 && step == 0;
+    Scalar* g = s.G + c * 3 * n;  // [z; r; h~] pre-activations of this step
     auto zr = G.block(0, c, 2 * n, B);
-    if (!zero_state) zr.noalias() += Uzr * x;
+    if (!zero_state) SmallGemm(2 * n, B, n, U, 3 * n, x.data(), 1, n, g, 3 * n, true);
     SigmoidInPlace(zr.array());
     auto rx = RX.middleCols(c, B);
     rx.array() = G.block(n, c, n, B).array() * x.array();
     auto hc = G.block(2 * n, c, n, B);
-    if (!zero_state) hc.noalias() += Uh * rx;
+    if (!zero_state) SmallGemm(n, B, n, U + 2 * n, 3 * n, rx.data(), 1, n, g + 2 * n, 3 * n, true);
     hc.array() = hc.array().tanh();
     // x+ = z .* x + (1 - z) .* h~ = h~ + z .* (x - h~)
     Scalar* next;
@@ -157,7 +166,7 @@ void GruForwardKernel(const SeqDims& d, const Scalar* X, const Scalar* x0, const
 }
 
 // Gradients are ADDED into the non-null outputs. gout: n_h x B (final) or n_h x TB (all).
-// scratch: 3 n_h x TB + 2 n_h x B Scalars.
+// scratch: GruScratchSize(d) Scalars.
 // zero_x0: the forward pass had x0 = 0 (then the first step's recurrent terms vanish).
 template <typename Scalar>
 void GruBackwardKernel(const SeqDims& d, const Scalar* X, const Scalar* W, const Scalar* U,
@@ -165,13 +174,14 @@ void GruBackwardKernel(const SeqDims& d, const Scalar* X, const Scalar* W, const
                        Scalar* dx0, Scalar* dW, Scalar* dU, Scalar* db, bool zero_x0) {
   const int n = d.n_h, B = d.batch;
   const CMap<Scalar> G(s.G, 3 * n, d.tb()), Hp(s.Hp, n, d.tb()), RX(s.RX, n, d.tb());
-  const CMap<Scalar> Um(U, 3 * n, n);
-  const auto Uzr = Um.topRows(2 * n);
-  const auto Uh = Um.bottomRows(n);
   Map<Scalar> dA(scratch, 3 * n, d.tb());
   Map<Scalar> dh(scratch + static_cast<std::size_t>(3) * n * d.tb(), n, B);
   Map<Scalar> drx(
       scratch + static_cast<std::size_t>(3) * n * d.tb() + static_cast<std::size_t>(n) * B, n, B);
+  // Uᵀ (n × 3n): columns [0, 2n) are U_zrᵀ, columns [2n, 3n) are U_hᵀ.
+  Scalar* Ut =
+      scratch + static_cast<std::size_t>(3) * n * d.tb() + static_cast<std::size_t>(2) * n * B;
+  Transpose(U, 3 * n, n, Ut);
   if (d.all) {
     dh.setZero();
   } else {
@@ -194,33 +204,34 @@ void GruBackwardKernel(const SeqDims& d, const Scalar* X, const Scalar* W, const
       dAr.setZero();  // ∝ x = 0, and no gradient of x0 is wanted
       break;
     }
-    drx.noalias() = Uh.transpose() * dA.block(2 * n, c, n, B);
+    Scalar* da = dA.data() + c * 3 * n;
+    SmallGemm(n, B, n, Ut + 2 * n * n, n, da + 2 * n, 1, 3 * n, drx.data(), n, false);
     dAr = drx.array() * x * r * (Scalar(1) - r);
     // dx = dh .* z + drx .* r + U_zr^T [dA_z; dA_r]
     dh.array() = g * z + drx.array() * r;
-    dh.noalias() += Uzr.transpose() * dA.block(0, c, 2 * n, B);
+    SmallGemm(n, B, 2 * n, Ut, n, da, 1, 3 * n, dh.data(), n, true);
   }
   if (dx0) Map<Scalar>(dx0, n, B) += dh;
-  const CMap<Scalar> Xm(X, d.n_in, d.tb());
-  if (dW) Map<Scalar>(dW, 3 * n, d.n_in).noalias() += dA * Xm.transpose();
+  if (dW) SmallGemm(3 * n, d.n_in, d.tb(), dA.data(), 3 * n, X, d.n_in, 1, dW, 3 * n, true);
   if (dX)
     Map<Scalar>(dX, d.n_in, d.tb()).noalias() += CMap<Scalar>(W, 3 * n, d.n_in).transpose() * dA;
   if (db) Map<Scalar>(db, 3 * n, 1) += dA.rowwise().sum();
   if (dU) {
     // Hp and RX are zero in the first step's columns when x0 = 0.
     const LaterSteps k = LaterStepColumns(d, zero_x0);
-    Map<Scalar> dUm(dU, 3 * n, n);
-    dUm.topRows(2 * n).noalias() +=
-        dA.block(0, k.first, 2 * n, k.count) * Hp.middleCols(k.first, k.count).transpose();
-    dUm.bottomRows(n).noalias() +=
-        dA.block(2 * n, k.first, n, k.count) * RX.middleCols(k.first, k.count).transpose();
+    const Scalar* da = dA.data() + k.first * 3 * n;
+    SmallGemm(2 * n, n, static_cast<int>(k.count), da, 3 * n, s.Hp + k.first * n, n, 1, dU, 3 * n,
+              true);
+    SmallGemm(n, n, static_cast<int>(k.count), da + 2 * n, 3 * n, s.RX + k.first * n, n, 1,
+              dU + 2 * n, 3 * n, true);
   }
 }
 
 template <typename Scalar>
 std::size_t GruScratchSize(const SeqDims& d) {
   return static_cast<std::size_t>(3) * d.n_h * d.tb() +
-         static_cast<std::size_t>(2) * d.n_h * d.batch;
+         static_cast<std::size_t>(2) * d.n_h * d.batch +
+         static_cast<std::size_t>(3) * d.n_h * d.n_h;
 }
 
 // Node layout for GRU sequences: inputs X, x0, W, U, b; iarg = {steps, reverse, all, x0 is zero}.
@@ -401,8 +412,8 @@ void LstmForwardKernel(const SeqDims& d, const Scalar* X, const Scalar* state0, 
                        bool zero_state0) {
   const int n = d.n_h, B = d.batch;
   Map<Scalar> G(s.G, 4 * n, d.tb()), Hp(s.Hp, n, d.tb()), Cp(s.Cp, n, d.tb()), TC(s.TC, n, d.tb());
-  const CMap<Scalar> Um(U, 4 * n, n), bm(b, 4 * n, 1);
-  G.noalias() = CMap<Scalar>(W, 4 * n, d.n_in) * CMap<Scalar>(X, d.n_in, d.tb());
+  const CMap<Scalar> bm(b, 4 * n, 1);
+  SmallGemm(4 * n, d.tb(), d.n_in, W, 4 * n, X, 1, d.n_in, s.G, 4 * n, false);
   G.colwise() += bm.col(0);
   const CMap<Scalar> s0(state0, 2 * n, B);
   const Eigen::Index c0 = static_cast<Eigen::Index>(d.Time(0)) * B;
@@ -412,7 +423,9 @@ void LstmForwardKernel(const SeqDims& d, const Scalar* X, const Scalar* state0, 
   for (int step = 0; step < d.steps; ++step) {
     const Eigen::Index c = static_cast<Eigen::Index>(d.Time(step)) * B;
     auto a = G.middleCols(c, B);
-    if (!(zero_state0 && step == 0)) a.noalias() += Um * Hp.middleCols(c, B);
+    if (!(zero_state0 && step == 0)) {
+      SmallGemm(4 * n, B, n, U, 4 * n, s.Hp + c * n, 1, n, s.G + c * 4 * n, 4 * n, true);
+    }
     SigmoidInPlace(a.topRows(2 * n).array());
     auto g = a.middleRows(2 * n, n).array();
     g = g.tanh();
@@ -435,7 +448,7 @@ void LstmForwardKernel(const SeqDims& d, const Scalar* X, const Scalar* state0, 
   }
 }
 
-// scratch: 4 n_h x TB + 3 n_h x B.
+// scratch: 4 n_h x TB + 3 n_h x B + 4 n_h x n_h.
 template <typename Scalar>
 void LstmBackwardKernel(const SeqDims& d, const Scalar* X, const Scalar* W, const Scalar* U,
                         const LstmSaved<Scalar>& s, const Scalar* gout, Scalar* scratch, Scalar* dX,
@@ -443,10 +456,11 @@ void LstmBackwardKernel(const SeqDims& d, const Scalar* X, const Scalar* W, cons
   const int n = d.n_h, B = d.batch;
   const CMap<Scalar> G(s.G, 4 * n, d.tb()), Hp(s.Hp, n, d.tb()), Cp(s.Cp, n, d.tb()),
       TC(s.TC, n, d.tb());
-  const CMap<Scalar> Um(U, 4 * n, n);
   Map<Scalar> dA(scratch, 4 * n, d.tb());
   Scalar* tail = scratch + static_cast<std::size_t>(4) * n * d.tb();
   Map<Scalar> dh(tail, n, B), dc(tail + static_cast<std::size_t>(n) * B, n, B);
+  Scalar* Ut = tail + static_cast<std::size_t>(3) * n * B;  // Uᵀ, n × 4n
+  Transpose(U, 4 * n, n, Ut);
   const CMap<Scalar> go(gout, 2 * n, d.all ? d.tb() : B);
   if (d.all) {
     dh.setZero();
@@ -476,22 +490,21 @@ void LstmBackwardKernel(const SeqDims& d, const Scalar* X, const Scalar* W, cons
     dA.block(n, c, n, B).array() = dc.array() * cp * f * (one - f);
     if (step == 0 && zero_state0 && dstate0 == nullptr) break;  // h0, c0 need no gradient
     dc.array() *= f;
-    dh.noalias() = Um.transpose() * dA.middleCols(c, B);
+    SmallGemm(n, B, 4 * n, Ut, n, dA.data() + c * 4 * n, 1, 4 * n, dh.data(), n, false);
   }
   if (dstate0) {
     Map<Scalar> ds(dstate0, 2 * n, B);
     ds.topRows(n) += dh;
     ds.bottomRows(n) += dc;
   }
-  const CMap<Scalar> Xm(X, d.n_in, d.tb());
-  if (dW) Map<Scalar>(dW, 4 * n, d.n_in).noalias() += dA * Xm.transpose();
+  if (dW) SmallGemm(4 * n, d.n_in, d.tb(), dA.data(), 4 * n, X, d.n_in, 1, dW, 4 * n, true);
   if (dX)
     Map<Scalar>(dX, d.n_in, d.tb()).noalias() += CMap<Scalar>(W, 4 * n, d.n_in).transpose() * dA;
   if (db) Map<Scalar>(db, 4 * n, 1) += dA.rowwise().sum();
   if (dU) {
     const LaterSteps k = LaterStepColumns(d, zero_state0);  // Hp = 0 in the first step
-    Map<Scalar>(dU, 4 * n, n).noalias() +=
-        dA.middleCols(k.first, k.count) * Hp.middleCols(k.first, k.count).transpose();
+    SmallGemm(4 * n, n, static_cast<int>(k.count), dA.data() + k.first * 4 * n, 4 * n,
+              s.Hp + k.first * n, n, 1, dU, 4 * n, true);
   }
 }
 
@@ -505,7 +518,8 @@ void LstmSequenceBackward(Tape<Scalar>& t, const Node<Scalar>& node) {
   d.reverse = node.iarg[1] != 0;
   d.all = node.iarg[2] != 0;
   Scalar* scratch = t.AllocateGradScratch(static_cast<std::size_t>(4) * d.n_h * d.tb() +
-                                          static_cast<std::size_t>(3) * d.n_h * d.batch);
+                                          static_cast<std::size_t>(3) * d.n_h * d.batch +
+                                          static_cast<std::size_t>(4) * d.n_h * d.n_h);
   LstmBackwardKernel(d, t.operand(node, 0).value, t.operand(node, 2).value,
                      t.operand(node, 3).value, LstmSaved<Scalar>(node.saved, d), node.grad, scratch,
                      t.input_grad(node, 0), t.input_grad(node, 1), t.input_grad(node, 2),

@@ -308,6 +308,46 @@ TEST_F(RecurrentTest, FloatMatchesDouble) {
             1e-4);
 }
 
+// float kernels (AVX-512 products in release builds) against double, at the BRNN's sizes and
+// at sizes that leave masked tails, for GRU and LSTM, forward values and every gradient.
+TEST_F(RecurrentTest, FloatKernelsMatchDoubleAtModelSizes) {
+  struct Size {
+    int n_in, n_h, B, T;
+  };
+  for (const Size& z : {Size{14, 64, 32, 6}, Size{9, 21, 5, 4}}) {
+    for (int gates : {3, 4}) {
+      const int rows = gates == 3 ? z.n_h : 2 * z.n_h;
+      std::vector<Eigen::MatrixXd> in = {RandomMatrix(rng_, z.n_in, z.T * z.B),
+                                         RandomMatrix(rng_, rows, z.B),
+                                         RandomMatrix(rng_, gates * z.n_h, z.n_in, -0.3, 0.3),
+                                         RandomMatrix(rng_, gates * z.n_h, z.n_h, -0.3, 0.3),
+                                         RandomMatrix(rng_, gates * z.n_h, 1)};
+      Tape<float> tf;
+      Tape<double> td;
+      std::vector<Var<float>> vf;
+      Inputs vd;
+      for (const auto& x : in) {
+        vf.push_back(tf.Variable(x.cast<float>()));
+        vd.push_back(td.Variable(x));
+      }
+      const Var<float> yf = gates == 3 ? GruSequence(vf[0], vf[1], vf[2], vf[3], vf[4], z.T)
+                                       : LstmSequence(vf[0], vf[1], vf[2], vf[3], vf[4], z.T);
+      const V yd = gates == 3 ? GruSequence(vd[0], vd[1], vd[2], vd[3], vd[4], z.T)
+                              : LstmSequence(vd[0], vd[1], vd[2], vd[3], vd[4], z.T);
+      EXPECT_LT((yf.value().cast<double>() - yd.value()).cwiseAbs().maxCoeff(), 1e-5);
+      tf.Backward(Sum(yf));
+      td.Backward(Sum(yd));
+      for (std::size_t i = 0; i < vf.size(); ++i) {
+        const Eigen::MatrixXd gd = td.grad(vd[i]);
+        const double err =
+            (Eigen::MatrixXd(tf.grad(vf[i]).cast<double>()) - gd).cwiseAbs().maxCoeff();
+        EXPECT_LT(err, 1e-4 * (1.0 + gd.cwiseAbs().maxCoeff()))
+            << "gates " << gates << " n_h " << z.n_h << " input " << i;
+      }
+    }
+  }
+}
+
 TEST_F(RecurrentTest, ShapeErrors) {
   Tape<double> t;
   const V X = t.Constant(Eigen::MatrixXd::Zero(2, 6));
