@@ -65,6 +65,11 @@ void ParallelWorker::Start(void (*fn)(void*), void* context) {
 
 void ParallelWorker::Wait() {
   const unsigned target = posted_.load(std::memory_order_relaxed);
+  unsigned unclaimed = target - 1;
+  if (taken_.compare_exchange_strong(unclaimed, target, std::memory_order_acq_rel)) {
+    fn_(context_);  // the worker had not started it: run it here
+    return;
+  }
   auto done = [&] { return finished_.load(std::memory_order_acquire) == target; };
   if (SpinFor(spin_microseconds_, done)) return;
   std::unique_lock<std::mutex> lock(mutex_);
@@ -88,8 +93,12 @@ void ParallelWorker::Loop() {
       worker_sleeping_ = false;
     }
     if (stop_.load(std::memory_order_acquire)) return;
-    fn_(context_);
     done = posted;
+    unsigned unclaimed = posted - 1;
+    if (!taken_.compare_exchange_strong(unclaimed, posted, std::memory_order_acq_rel)) {
+      continue;  // the caller took it back
+    }
+    fn_(context_);
     bool wake;
     {
       std::lock_guard<std::mutex> lock(mutex_);

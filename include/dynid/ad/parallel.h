@@ -23,7 +23,11 @@ class ParallelWorker {
   ParallelWorker& operator=(const ParallelWorker&) = delete;
 
   // Runs on_worker() on the helper thread and on_caller() on the calling thread; returns
-  // when both have finished. Both must not throw. Not re-entrant: one Run() at a time.
+  // when both have finished. If the helper has not picked on_worker() up by the time
+  // on_caller() is done (it is descheduled on a loaded machine, or asleep), the caller runs it
+  // itself: a loaded machine then costs the parallelism, never more. The two halves must write
+  // disjoint data; which thread runs a half never changes its result. Both must not throw.
+  // Not re-entrant: one Run() at a time.
   template <typename A, typename B>
   void Run(A&& on_worker, B&& on_caller) {
     using Fn = std::remove_reference_t<A>;
@@ -49,6 +53,7 @@ class ParallelWorker {
   void (*fn_)(void*) = nullptr;
   void* context_ = nullptr;
   std::atomic<unsigned> posted_{0};    // incremented by Start()
+  std::atomic<unsigned> taken_{0};     // the last job claimed (by the worker, or taken back)
   std::atomic<unsigned> finished_{0};  // set to posted_ by the worker when done
   std::atomic<bool> stop_{false};
   // Who is asleep (under mutex_): a hand-off notifies only then, so the spinning path makes no
