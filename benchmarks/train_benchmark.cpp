@@ -2,10 +2,11 @@
 //
 // BM_BrnnTrainingStep: the Baxter NID BRNN (14 inputs, 64 GRU units per direction, window 11 =
 // 5 past + t + 5 future, 7 outputs, batch 32, float) through the library's own path: gather a
-// shuffled batch from a prepared trajectory (train::GatherWindows), Tape::Reset, forward, MSE,
-// backward, Adam step. Arg = threads (2: the two directions in parallel). Items = windows. Its
-// PyTorch peer is benchmarks/brnn_train_peer_torch.py (same model, same work, torch.optim.Adam);
-// benchmarks/compare_peers.sh runs both in one go and prints the ratio.
+// shuffled batch from a prepared trajectory, Tape::Reset, forward, MSE, backward, Adam step,
+// through train::TrainingStep, the step `dynid train` runs. Arg = threads (2: the two directions in
+// parallel). Items = windows. Its PyTorch peer is benchmarks/brnn_train_peer_torch.py (same model,
+// same work, torch.optim.Adam); benchmarks/compare_peers.sh runs both in one go and prints the
+// ratio.
 //
 // BM_LevenbergMarquardtEpoch: MATLAB trainlm on the joint-module network (3 inputs, 10 tanh,
 // 1 linear output) over 50,000 samples in double; one iteration = 10 LM epochs from the same
@@ -28,6 +29,7 @@
 #include "dynid/optim/feed_forward_residuals.h"
 #include "dynid/optim/levenberg_marquardt.h"
 #include "dynid/train/prepared_data.h"
+#include "dynid/train/training_step.h"
 
 namespace {
 
@@ -73,23 +75,12 @@ void BM_BrnnTrainingStep(benchmark::State& state) {
     adam.AddParameterBlock(params.at(i).mutable_value().data(), params.at(i).grad().data(),
                            params.at(i).value().size());
   }
-  ad::Tape<float> tape;
-  Eigen::MatrixXf x, y;
+  train::TrainingStep step(net.get(), &adam);
   size_t first = 0;
   for (auto _ : state) {
     if (first + kBatch > order.size()) first = 0;
-    train::GatherWindows(data, order, first, kBatch, net->layout(), &x, &y);
+    benchmark::DoNotOptimize(step.Run(data, order, first, kBatch, 0).mse);
     first += kBatch;
-    tape.Reset();
-    params.ZeroGrad();
-    const ad::Var<float> xv =
-        tape.ConstantView(x.data(), static_cast<int>(x.rows()), static_cast<int>(x.cols()));
-    const ad::Var<float> yv =
-        tape.ConstantView(y.data(), static_cast<int>(y.rows()), static_cast<int>(y.cols()));
-    const ad::Var<float> loss = ad::MseLoss(net->Forward(tape, xv, kBatch, {true, 0}), yv);
-    tape.Backward(loss);
-    adam.Step();
-    benchmark::DoNotOptimize(loss.value()(0, 0));
   }
   state.SetItemsProcessed(state.iterations() * kBatch);
   state.SetLabel(mc.threads >= 2 ? "2 threads" : "1 thread");

@@ -24,6 +24,7 @@
 #include "dynid/stats/metrics.h"
 #include "dynid/train/model_store.h"
 #include "dynid/train/prepared_data.h"
+#include "dynid/train/training_step.h"
 
 namespace dynid::train {
 namespace {
@@ -594,12 +595,14 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
       spdlog::info("resuming at epoch {}, batch {}", ck.epoch + 1, ck.batch);
     }
 
-    const bool penalty = ms.stability_weight > 0;
-    const auto lambda = static_cast<float>(ms.stability_weight);
+    TrainingStepOptions step_options;
+    step_options.stability_weight = ms.stability_weight;
+    step_options.stability_diss = ms.stability == "diss";
+    step_options.stability_margin = ms.stability_margin;
+    TrainingStep step(&net, &adam, step_options);
     const int epochs = static_cast<int>(config.training.epochs);
     const auto batch = static_cast<size_t>(config.training.batch);
     const auto n_batches = static_cast<std::int64_t>((train_w.size() + batch - 1) / batch);
-    ad::Tape<float> tape;
     std::vector<data::WindowIndex> order(train_w.size());
     Progress progress(options.progress, epochs);
     std::int64_t batches_this_process = 0;
@@ -615,34 +618,19 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
       for (std::int64_t k = ck.batch; k < n_batches; ++k) {
         const size_t first = static_cast<size_t>(k) * batch;
         const size_t n = std::min(batch, order.size() - first);
-        GatherWindows(prepared, order, first, n, net.layout(), &x, &y);
-        tape.Reset();
-        params.ZeroGrad();
-        const ad::Var<float> xv =
-            tape.ConstantView(x.data(), static_cast<int>(x.rows()), static_cast<int>(x.cols()));
-        const ad::Var<float> yv =
-            tape.ConstantView(y.data(), static_cast<int>(y.rows()), static_cast<int>(y.cols()));
-        nn::ForwardContext ctx{true,
-                               Mix(config.training.seed, epoch, static_cast<std::uint64_t>(k))};
-        const ad::Var<float> mse = ad::MseLoss(net.Forward(tape, xv, static_cast<int>(n), ctx), yv);
-        ad::Var<float> loss = mse;
-        if (penalty) {
-          ad::Var<float> p = net.StabilityPenalty(tape, ms.stability == "diss",
-                                                  static_cast<float>(ms.stability_margin));
-          if (p.valid()) loss = ad::Add(loss, ad::Scale(p, lambda));
-        }
-        const double value = mse.value()(0, 0);
-        if (!std::isfinite(value) || !std::isfinite(loss.value()(0, 0))) {
+        const TrainingStepResult r =
+            step.Run(prepared, order, first, n,
+                     Mix(config.training.seed, epoch, static_cast<std::uint64_t>(k)));
+        const double value = r.mse;
+        if (!r.finite) {
           nonfinite = true;
           summary.termination = TrainTermination::kNonFinite;
           summary.message = fmt::format(
               "loss is {} at epoch {}, batch {}; stopped (last good checkpoint kept; try a "
               "smaller optimizer.lr)",
-              value, epoch + 1, k + 1);
+              std::isfinite(value) ? r.loss : value, epoch + 1, k + 1);
           break;
         }
-        tape.Backward(loss);
-        adam.Step();
         ck.epoch_loss_sum += value * static_cast<double>(n);
         ck.epoch_windows += static_cast<std::int64_t>(n);
         ++batches_this_process;

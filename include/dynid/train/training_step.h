@@ -1,0 +1,55 @@
+// One mini-batch step of gradient training, as `dynid train` runs it and the training-step
+// benchmark times it: gather the batch's windows, forward, MSE (plus the optional GRU
+// stability penalty), and, if the loss is finite, backward and an Adam update. The tape and the
+// batch buffers live here and are reused, so a step allocates nothing after the first.
+#ifndef DYNID_TRAIN_TRAINING_STEP_H_
+#define DYNID_TRAIN_TRAINING_STEP_H_
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <vector>
+
+#include "dynid/ad/tape.h"
+#include "dynid/data/windows.h"
+#include "dynid/nn/model.h"
+#include "dynid/optim/adam.h"
+#include "dynid/train/prepared_data.h"
+
+namespace dynid::train {
+
+struct TrainingStepOptions {
+  // λ of the penalty λ·max(ν + ε, 0) per GRU (0: no penalty), "iss" or "diss", and ε.
+  double stability_weight = 0.0;
+  bool stability_diss = false;
+  double stability_margin = 0.0;
+};
+
+struct TrainingStepResult {
+  double mse = 0.0;    // the batch's mean squared error
+  double loss = 0.0;   // mse + penalty
+  bool finite = true;  // false: nothing was updated
+};
+
+class TrainingStep {
+ public:
+  // `model` and `adam` (with every parameter block of the model registered) must outlive this.
+  TrainingStep(nn::Model<float>* model, optim::Adam<float>* adam,
+               const TrainingStepOptions& options = {});
+
+  // The step on windows order[first, first + n). dropout_seed feeds the model's dropout.
+  TrainingStepResult Run(const PreparedData<float>& data,
+                         const std::vector<data::WindowIndex>& order, size_t first, size_t n,
+                         std::uint64_t dropout_seed);
+
+ private:
+  nn::Model<float>* model_;
+  optim::Adam<float>* adam_;
+  TrainingStepOptions options_;
+  ad::Tape<float> tape_;
+  Eigen::MatrixXf x_, y_;
+};
+
+}  // namespace dynid::train
+
+#endif  // DYNID_TRAIN_TRAINING_STEP_H_

@@ -1,0 +1,46 @@
+#include "dynid/train/training_step.h"
+
+#include <cmath>
+
+#include "dynid/ad/ops.h"
+#include "dynid/core/error.h"
+
+namespace dynid::train {
+
+TrainingStep::TrainingStep(nn::Model<float>* model, optim::Adam<float>* adam,
+                           const TrainingStepOptions& options)
+    : model_(model), adam_(adam), options_(options) {
+  if (model_ == nullptr || adam_ == nullptr) throw Error("TrainingStep: null model or optimizer");
+}
+
+TrainingStepResult TrainingStep::Run(const PreparedData<float>& data,
+                                     const std::vector<data::WindowIndex>& order, size_t first,
+                                     size_t n, std::uint64_t dropout_seed) {
+  GatherWindows(data, order, first, n, model_->layout(), &x_, &y_);
+  tape_.Reset();
+  model_->parameters().ZeroGrad();
+  const ad::Var<float> xv =
+      tape_.ConstantView(x_.data(), static_cast<int>(x_.rows()), static_cast<int>(x_.cols()));
+  const ad::Var<float> yv =
+      tape_.ConstantView(y_.data(), static_cast<int>(y_.rows()), static_cast<int>(y_.cols()));
+  const nn::ForwardContext context{true, dropout_seed};
+  const ad::Var<float> mse =
+      ad::MseLoss(model_->Forward(tape_, xv, static_cast<int>(n), context), yv);
+  ad::Var<float> loss = mse;
+  if (options_.stability_weight > 0) {
+    const ad::Var<float> p = model_->StabilityPenalty(
+        tape_, options_.stability_diss, static_cast<float>(options_.stability_margin));
+    if (p.valid())
+      loss = ad::Add(loss, ad::Scale(p, static_cast<float>(options_.stability_weight)));
+  }
+  TrainingStepResult result;
+  result.mse = mse.value()(0, 0);
+  result.loss = loss.value()(0, 0);
+  result.finite = std::isfinite(result.mse) && std::isfinite(result.loss);
+  if (!result.finite) return result;  // keep the weights of the last good step
+  tape_.Backward(loss);
+  adam_->Step();
+  return result;
+}
+
+}  // namespace dynid::train

@@ -1,0 +1,138 @@
+// TrainingStep: one Adam step of `dynid train` (and of the training-step benchmark).
+#include "dynid/train/training_step.h"
+
+#include <cmath>
+#include <limits>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include "dynid/ad/ops.h"
+
+namespace dynid::train {
+namespace {
+
+PreparedData<float> Trajectory(int inputs, int outputs, int past, int future, Eigen::Index rows) {
+  PreparedData<float> d;
+  for (int i = 0; i < inputs; ++i) d.columns.inputs.push_back(fmt::format("u{}", i));
+  for (int i = 0; i < outputs; ++i) d.columns.outputs.push_back(fmt::format("y{}", i));
+  d.window.past = past;
+  d.window.future = future;
+  PreparedTrajectory<float> t;
+  t.name = "t";
+  t.X = Eigen::MatrixXf::Random(inputs, rows);
+  t.Y = Eigen::MatrixXf::Random(outputs, rows);
+  d.trajectories.push_back(std::move(t));
+  return d;
+}
+
+nn::ModelConfig Config(const std::string& kind) {
+  nn::ModelConfig mc;
+  mc.kind = kind;
+  mc.num_inputs = 3;
+  mc.num_outputs = 2;
+  mc.past = 2;
+  mc.future = kind == "brnn" ? 2 : 0;
+  mc.units = {4};
+  mc.hidden = {5};
+  return mc;
+}
+
+void Register(nn::Model<float>& net, optim::Adam<float>* adam) {
+  for (int i = 0; i < net.parameters().size(); ++i) {
+    auto& p = net.parameters().at(i);
+    adam->AddParameterBlock(p.mutable_value().data(), p.grad().data(), p.value().size());
+  }
+}
+
+std::vector<data::WindowIndex> Windows(const PreparedData<float>& d, Eigen::Index rows) {
+  std::vector<data::WindowIndex> w;
+  for (Eigen::Index r = d.window.past; r + d.window.future < rows; ++r) {
+    w.push_back({0, r - d.window.past, r});
+  }
+  return w;
+}
+
+// The loss is the MSE of the model's forward pass on the gathered batch, and the update is
+// Adam's first step: every weight with a gradient moves by lr·g/(|g| + ε) ≈ lr against g.
+TEST(TrainingStepTest, LossIsTheBatchMseAndTheUpdateIsAdams) {
+  const PreparedData<float> data = Trajectory(3, 2, 2, 0, 40);
+  const std::vector<data::WindowIndex> windows = Windows(data, 40);
+  auto net = nn::CreateModel<float>(Config("mlp"));
+  optim::AdamOptions ao;
+  ao.learning_rate = 1e-2;
+  optim::Adam<float> adam(ao);
+  Register(*net, &adam);
+  Eigen::VectorXf before;
+  net->parameters().GetValues(&before);
+
+  // The expected loss and gradient, computed separately on another tape.
+  Eigen::MatrixXf x, y;
+  GatherWindows(data, windows, 5, 8, net->layout(), &x, &y);
+  ad::Tape<float> tape;
+  net->parameters().ZeroGrad();
+  const ad::Var<float> loss =
+      ad::MseLoss(net->Forward(tape, tape.Constant(x), 8, {true, 0}), tape.Constant(y));
+  const double expected = loss.value()(0, 0);
+  tape.Backward(loss);
+  std::vector<Eigen::MatrixXf> grads;
+  for (int i = 0; i < net->parameters().size(); ++i)
+    grads.push_back(net->parameters().at(i).grad());
+
+  TrainingStep step(net.get(), &adam);
+  const TrainingStepResult r = step.Run(data, windows, 5, 8, 0);
+  EXPECT_TRUE(r.finite);
+  EXPECT_NEAR(r.mse, expected, 1e-6 * expected);
+  EXPECT_EQ(r.loss, r.mse);
+  Eigen::VectorXf after;
+  net->parameters().GetValues(&after);
+  Eigen::Index offset = 0;
+  for (const Eigen::MatrixXf& g : grads) {
+    for (Eigen::Index j = 0; j < g.size(); ++j, ++offset) {
+      const double step_expected = -1e-2 * g(j) / (std::abs(g(j)) + 1e-8);
+      EXPECT_NEAR(after(offset) - before(offset), step_expected, 1e-6) << "weight " << offset;
+    }
+  }
+  EXPECT_EQ(offset, after.size());
+}
+
+// A non-finite target gives a non-finite loss: nothing is updated.
+TEST(TrainingStepTest, NonFiniteLossLeavesTheWeights) {
+  PreparedData<float> data = Trajectory(3, 2, 2, 0, 40);
+  data.trajectories[0].Y(1, 10) = std::numeric_limits<float>::quiet_NaN();
+  const std::vector<data::WindowIndex> windows = Windows(data, 40);
+  auto net = nn::CreateModel<float>(Config("mlp"));
+  optim::Adam<float> adam(optim::AdamOptions{});
+  Register(*net, &adam);
+  Eigen::VectorXf before, after;
+  net->parameters().GetValues(&before);
+  TrainingStep step(net.get(), &adam);
+  const TrainingStepResult r = step.Run(data, windows, 4, 8, 0);  // targets 6..13
+  EXPECT_FALSE(r.finite);
+  EXPECT_TRUE(std::isnan(r.mse));
+  net->parameters().GetValues(&after);
+  EXPECT_EQ(before, after);
+  EXPECT_EQ(adam.step_count(), 0);
+}
+
+// With a stability weight the loss adds λ·Σ max(ν + ε, 0) over the BRNN's two GRUs.
+TEST(TrainingStepTest, StabilityPenaltyIsAddedToTheLoss) {
+  const PreparedData<float> data = Trajectory(3, 2, 2, 2, 40);
+  const std::vector<data::WindowIndex> windows = Windows(data, 40);
+  auto net = nn::CreateModel<float>(Config("brnn"));
+  optim::Adam<float> adam(optim::AdamOptions{});
+  Register(*net, &adam);
+  double penalty = 0.0;
+  for (const auto& s : net->Stability()) penalty += std::max(s.nu_iss + 1.5, 0.0);
+  ASSERT_GT(penalty, 0.0);
+  TrainingStepOptions options;
+  options.stability_weight = 0.25;
+  options.stability_margin = 1.5;
+  TrainingStep step(net.get(), &adam, options);
+  const TrainingStepResult r = step.Run(data, windows, 0, 8, 0);
+  EXPECT_TRUE(r.finite);
+  EXPECT_NEAR(r.loss - r.mse, 0.25 * penalty, 1e-4 * (1.0 + penalty));
+}
+
+}  // namespace
+}  // namespace dynid::train
