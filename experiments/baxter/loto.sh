@@ -9,7 +9,9 @@
 #   experiments/baxter/loto.sh [CONFIG] [OUT_DIR] [--set key=value ...]
 # Environment: DYNID (the dynid program, default build/release/bin/dynid), DYNID_BAXTER_DIR
 # (the recordings, default ../shared/datasets/baxter/train), LOTO_FILES (how many test files,
-# default all).
+# default all), LOTO_FOLD_DATA (optional: a folder with one subfolder per test file holding
+# that fold's copies of all the recordings, e.g. with τ_RBD from parameters identified without
+# the test file; see esid_identified.sh).
 # Writes OUT_DIR/<file>/ (model, metrics, history, eval.json) and OUT_DIR/loto.csv
 # (file,mae_mean,r2_global,epochs,best_epoch,mae_<joint>...), and prints the table and the
 # mean over files.
@@ -35,13 +37,18 @@ for (( i = 0; i < count; i++ )); do
     list+="${list:+, }\"$f\""
   done
   dir="$out/$test_file"
+  fold_data=$data
+  if [[ -n "${LOTO_FOLD_DATA:-}" ]]; then
+    fold_data="$LOTO_FOLD_DATA/$test_file"
+    [[ -d "$fold_data" ]] || { echo "loto.sh: no fold data folder $fold_data" >&2; exit 1; }
+  fi
   if [[ ! -f "$dir/eval.json" ]]; then  # finished folds are kept: rerunning resumes the sweep
     "$dynid" train --config "$config" --quiet --out "$dir" \
-      --set data.dir="$data" --set "data.files=[$list]" --set split.kind=trajectory \
+      --set data.dir="$fold_data" --set "data.files=[$list]" --set split.kind=trajectory \
       --set "split.validation_files=[\"$val_file\"]" "$@" > "$dir.log" 2>&1 ||
       { echo "loto.sh: training without $test_file failed; see $dir.log" >&2; exit 1; }
-    "$dynid" eval --model "$dir/model.h5" --data "$data/$test_file" --on-bad-row skip --json \
-      > "$dir/eval.json.tmp"
+    "$dynid" eval --model "$dir/model.h5" --data "$fold_data/$test_file" --on-bad-row skip \
+      --json > "$dir/eval.json.tmp"
     mv "$dir/eval.json.tmp" "$dir/eval.json"
   fi
 done
