@@ -331,6 +331,335 @@ void TrainWithLevenbergMarquardt(const TrainConfig& config, const PreparedData<d
   }
 }
 
+// Creates the run's output folder; called only when there is something to write, so bad
+// input leaves no trace.
+void MakeOutDir(const TrainOptions& options) {
+  std::error_code ec;
+  std::filesystem::create_directories(options.out_dir, ec);
+  if (ec) {
+    throw Error(
+        fmt::format("{}: cannot create folder: {}", options.out_dir.string(), ec.message()));
+  }
+}
+
+// What Levenberg–Marquardt training cannot do, refused before any data is read.
+void CheckLevenbergMarquardtChoice(const TrainConfig& config, const TrainOptions& options) {
+  const ModelSpec& ms = config.model;
+  if (ms.kind != "mlp" && ms.kind != "relu") {
+    throw Error(
+        fmt::format("optimizer.kind = \"lm\" trains feed-forward networks (model.kind = \"mlp\" or "
+                    "\"relu\"); model.kind = \"{}\" needs optimizer.kind = \"adam\"",
+                    ms.kind));
+  }
+  if (ms.dropout > 0)
+    throw Error("optimizer.kind = \"lm\" does not use model.dropout; set it to 0");
+  if (config.optimizer.l2 > 0)
+    throw Error("optimizer.kind = \"lm\" does not use optimizer.l2; set it to 0");
+  if (ms.stability_weight > 0)
+    throw Error("optimizer.kind = \"lm\": model.stability_weight applies to GRU models only");
+  if (options.resume)
+    throw Error(
+        "--resume: Levenberg-Marquardt runs keep no checkpoint; run again without --resume");
+}
+
+// The recordings, their columns, windows and the train/validation split of the windows.
+struct RunData {
+  std::vector<std::string> files;
+  data::Dataset dataset;
+  ColumnPlan plan;
+  data::WindowOptions window;
+  std::vector<data::WindowIndex> train_w, val_w;
+};
+
+RunData LoadAndSplit(const TrainConfig& config) {
+  const ModelSpec& ms = config.model;
+  std::string error;
+  std::vector<std::string> files = ResolveDataFiles(config.data);
+  data::ReadSummary read_summary;
+  data::Dataset dataset = ReadRecordings(files, config.data, &read_summary);
+  if (read_summary.dropped_rows > 0) {
+    spdlog::warn("skipped {} malformed rows (data.on_bad_row = \"skip\"):\n{}",
+                 read_summary.dropped_rows, read_summary.Report());
+  }
+  ColumnPlan plan = PlanColumns(dataset, config.data, ms.configuration);
+  data::WindowOptions window;
+  window.past = static_cast<int>(config.data.past);
+  window.future = static_cast<int>(config.data.future);
+  window.stride = static_cast<int>(config.data.stride);
+  window.target_offset = static_cast<int>(config.data.offset);
+  if (!window.IsValid(&error)) throw Error("data: " + error);
+  const Eigen::Index needed = window.length() + std::max(0, window.target_offset - window.future);
+  for (const data::Trajectory& t : dataset.trajectories) {
+    if (t.rows() < needed) {
+      throw Error(fmt::format("{}: {} rows, shorter than one window ({} samples)", t.source,
+                              t.rows(), needed));
+    }
+  }
+  const std::vector<data::WindowIndex> windows = data::MakeWindows(dataset, window);
+
+  // Split.
+  std::vector<data::WindowIndex> train_w, val_w;
+  if (config.split.kind == "shuffle") {
+    data::Split s =
+        data::ShuffleSplit(windows.size(), 1.0 - config.split.train_fraction, config.split.seed);
+    train_w = data::Subset(windows, s.train);
+    val_w = data::Subset(windows, s.test);
+  } else {
+    std::vector<int> held;
+    const auto n_traj = static_cast<int>(dataset.trajectories.size());
+    if (!config.split.validation_files.empty()) {
+      for (const std::string& name : config.split.validation_files) {
+        int found = -1;
+        for (int i = 0; i < n_traj; ++i) {
+          if (dataset.trajectories[static_cast<size_t>(i)].name == name) found = i;
+        }
+        if (found < 0) throw Error(fmt::format("split.validation_files: no file '{}'", name));
+        held.push_back(found);
+      }
+    } else {
+      if (config.split.validation_trajectories >= n_traj) {
+        throw Error(
+            fmt::format("split.validation_trajectories = {} leaves no training file "
+                        "(there are {})",
+                        config.split.validation_trajectories, n_traj));
+      }
+      for (int i = n_traj - static_cast<int>(config.split.validation_trajectories); i < n_traj;
+           ++i) {
+        held.push_back(i);
+      }
+    }
+    data::Split s = data::SplitByTrajectory(windows, held);
+    train_w = data::Subset(windows, s.train);
+    val_w = data::Subset(windows, s.test);
+  }
+  if (train_w.empty()) throw Error("no training windows");
+
+  return {std::move(files), std::move(dataset), std::move(plan),
+          window,           std::move(train_w), std::move(val_w)};
+}
+
+// Closed-form least squares (ols, poly) on the flattened windows, in double.
+void TrainLinear(const TrainConfig& config, const RunData& run, const PreparedData<float>& prepared,
+                 Clock::time_point start, TrainedModel* model, TrainSummary* summary) {
+  const ModelSpec& ms = config.model;
+  const data::Dataset& dataset = run.dataset;
+  const ColumnPlan& plan = run.plan;
+  const data::WindowOptions& window = run.window;
+  const std::vector<data::WindowIndex>& train_w = run.train_w;
+  const std::vector<data::WindowIndex>& val_w = run.val_w;
+  MatrixXf x, y;
+  const PreparedData<double> pd =
+      Prepare<double>(dataset, plan, window, model->input_scaling, model->output_scaling);
+  Eigen::MatrixXd X, Y;
+  GatherWindows(pd, train_w, 0, train_w.size(), nn::InputLayout::kFlat, &X, &Y);
+  nn::LinearModel linear_model;
+  nn::LinearModelOptions lo;
+  lo.polynomial = ms.kind == "poly";
+  lo.ridge = ms.ridge;
+  nn::LinearModelSummary ls = linear_model.Fit(X.transpose(), Y.transpose(), lo);
+  model->linear = std::move(linear_model);
+  summary->termination = TrainTermination::kConverged;
+  summary->epochs_run = 1;
+  summary->best_epoch = 1;
+  summary->final_train_loss = ls.train_mse;
+  summary->final_val_loss = ValidationLoss(*model, prepared, val_w, &x, &y);
+  summary->best_val_loss = summary->final_val_loss;
+  summary->history.push_back({1, ls.train_mse, summary->final_val_loss, Seconds(start)});
+}
+
+// The network of model.kind with the data's input and output counts.
+nn::ModelConfig NetworkConfig(const TrainConfig& config, const PreparedData<float>& prepared,
+                              const data::WindowOptions& window) {
+  const ModelSpec& ms = config.model;
+  nn::ModelConfig mc;
+  mc.kind = ms.kind;
+  mc.num_inputs = prepared.num_inputs();
+  mc.num_outputs = prepared.num_outputs();
+  mc.past = window.past;
+  mc.future = window.future;
+  mc.units.assign(ms.units.begin(), ms.units.end());
+  mc.hidden.assign(ms.hidden.begin(), ms.hidden.end());
+  mc.activation = nn::ActivationFromString(ms.activation);
+  mc.leaky_slope = ms.leaky_slope;
+  mc.dropout = ms.dropout;
+  mc.seed = config.training.seed;
+  mc.threads = static_cast<int>(config.training.threads);
+  if (window.target_offset != 0 && (ms.kind == "brnn" || ms.kind == "brnn_lstm")) {
+    throw Error("data.offset needs a past-only window: not available for brnn models");
+  }
+  return mc;
+}
+
+// Mini-batch Adam training of the model's network with checkpoints (every N epochs, on a stop
+// request), --resume, early stopping on the validation loss and best-weight restore. Returns
+// false if the run was interrupted (the summary says where; the checkpoint holds the state);
+// a non-finite loss throws after filling the summary.
+bool TrainWithAdam(const TrainConfig& config, const TrainOptions& options,
+                   const PreparedData<float>& prepared,
+                   const std::vector<data::WindowIndex>& train_w,
+                   const std::vector<data::WindowIndex>& val_w, Clock::time_point start,
+                   TrainedModel* model, TrainSummary* summary) {
+  const ModelSpec& ms = config.model;
+  nn::Model<float>& net = *model->network;
+  MatrixXf x, y;
+  MakeOutDir(options);
+  nn::ParameterStore<float>& params = net.parameters();
+
+  optim::AdamOptions ao;
+  ao.learning_rate = config.optimizer.lr;
+  ao.beta1 = config.optimizer.beta1;
+  ao.beta2 = config.optimizer.beta2;
+  ao.epsilon = config.optimizer.epsilon;
+  ao.weight_decay = config.optimizer.l2;
+  ao.weight_decay_type = config.optimizer.l2_mode == "decoupled"
+                             ? optim::WeightDecayType::kDecoupled
+                             : optim::WeightDecayType::kL2;
+  optim::Adam<float> adam(ao);
+  for (int i = 0; i < params.size(); ++i) {
+    adam.AddParameterBlock(params.at(i).mutable_value().data(), params.at(i).grad().data(),
+                           params.at(i).value().size());
+  }
+
+  Checkpoint ck;
+  ck.config_toml = config.toml;
+  params.GetValues(&ck.best_weights);
+  const std::filesystem::path ck_path = CheckpointPath(options);
+  if (options.resume) {
+    if (!std::filesystem::exists(ck_path)) {
+      throw Error(fmt::format("--resume: no checkpoint at {}", ck_path.string()));
+    }
+    Checkpoint saved = ReadCheckpoint(ck_path, params.NumScalars());
+    if (saved.config_toml != config.toml) {
+      throw Error(fmt::format("{}: checkpoint was written with a different configuration",
+                              ck_path.string()));
+    }
+    ck = std::move(saved);
+    params.SetValues(ck.weights);
+    adam.SetState(ck.adam);
+    spdlog::info("resuming at epoch {}, batch {}", ck.epoch + 1, ck.batch);
+  }
+
+  TrainingStepOptions step_options;
+  step_options.stability_weight = ms.stability_weight;
+  step_options.stability_diss = ms.stability == "diss";
+  step_options.stability_margin = ms.stability_margin;
+  TrainingStep step(&net, &adam, step_options);
+  const int epochs = static_cast<int>(config.training.epochs);
+  const auto batch = static_cast<size_t>(config.training.batch);
+  const auto n_batches = static_cast<std::int64_t>((train_w.size() + batch - 1) / batch);
+  std::vector<data::WindowIndex> order(train_w.size());
+  Progress progress(options.progress, epochs);
+  std::int64_t batches_this_process = 0;
+  double epoch_estimate = 0.0;
+  bool stopped = false, nonfinite = false;
+  summary->termination = TrainTermination::kCompleted;
+
+  for (int epoch = ck.epoch; epoch < epochs && !stopped && !nonfinite; ++epoch) {
+    const auto epoch_start = Clock::now();
+    const std::vector<size_t> perm =
+        data::Permutation(train_w.size(), Mix(config.training.seed, epoch));
+    for (size_t i = 0; i < perm.size(); ++i) order[i] = train_w[perm[i]];
+    for (std::int64_t k = ck.batch; k < n_batches; ++k) {
+      const size_t first = static_cast<size_t>(k) * batch;
+      const size_t n = std::min(batch, order.size() - first);
+      const TrainingStepResult r =
+          step.Run(prepared, order, first, n,
+                   Mix(config.training.seed, epoch, static_cast<std::uint64_t>(k)));
+      const double value = r.mse;
+      if (!r.finite) {
+        nonfinite = true;
+        summary->termination = TrainTermination::kNonFinite;
+        summary->message = fmt::format(
+            "loss is {} at epoch {}, batch {}; stopped (last good checkpoint kept; try a "
+            "smaller optimizer.lr)",
+            std::isfinite(value) ? r.loss : value, epoch + 1, k + 1);
+        break;
+      }
+      ck.epoch_loss_sum += value * static_cast<double>(n);
+      ck.epoch_windows += static_cast<std::int64_t>(n);
+      ++batches_this_process;
+      progress.Batch(
+          epoch, k, n_batches, ck.epoch_loss_sum / ck.epoch_windows, Seconds(start),
+          epoch_estimate > 0 ? epoch_estimate : Seconds(epoch_start) * n_batches / (k + 1));
+      const bool stop_now =
+          (options.stop != nullptr && options.stop->load()) ||
+          (options.stop_after_batches > 0 && batches_this_process >= options.stop_after_batches);
+      if (stop_now && !(epoch + 1 == epochs && k + 1 == n_batches)) {
+        ck.epoch = epoch;
+        ck.batch = k + 1;
+        params.GetValues(&ck.weights);
+        ck.adam = adam.GetState();
+        if (ck.batch == n_batches) {
+          // The epoch's batches are done: finish its bookkeeping next time.
+        }
+        WriteCheckpoint(ck_path, ck);
+        stopped = true;
+        summary->termination = TrainTermination::kInterrupted;
+        summary->message =
+            fmt::format("stopped at epoch {}, batch {}; checkpoint {} (resume with --resume)",
+                        epoch + 1, k + 1, ck_path.string());
+        break;
+      }
+    }
+    if (stopped || nonfinite) break;
+    // ---- end of epoch ------------------------------------------------------------------------
+    EpochRecord rec;
+    rec.epoch = epoch + 1;
+    rec.train_loss = ck.epoch_loss_sum / static_cast<double>(ck.epoch_windows);
+    rec.val_loss = ValidationLoss(*model, prepared, val_w, &x, &y);
+    rec.seconds = Seconds(epoch_start);
+    epoch_estimate = rec.seconds;
+    ck.history.push_back(rec);
+    const double score = std::isfinite(rec.val_loss) ? rec.val_loss : rec.train_loss;
+    const bool best = score < ck.best_val;
+    if (best) {
+      ck.best_val = score;
+      ck.best_epoch = rec.epoch;
+      params.GetValues(&ck.best_weights);
+      ck.bad_epochs = 0;
+    } else {
+      ++ck.bad_epochs;
+    }
+    progress.Epoch(rec, best);
+    ck.epoch = epoch + 1;
+    ck.batch = 0;
+    ck.epoch_loss_sum = 0.0;
+    ck.epoch_windows = 0;
+    const bool early = config.training.patience > 0 && ck.bad_epochs >= config.training.patience;
+    if (config.training.checkpoint_every > 0 &&
+        (rec.epoch % config.training.checkpoint_every == 0 || early) && epoch + 1 < epochs) {
+      params.GetValues(&ck.weights);
+      ck.adam = adam.GetState();
+      WriteCheckpoint(ck_path, ck);
+    }
+    if (early) {
+      summary->termination = TrainTermination::kEarlyStopped;
+      summary->message = fmt::format("no validation improvement for {} epochs", ck.bad_epochs);
+      break;
+    }
+  }
+  summary->history = ck.history;
+  summary->epochs_run = static_cast<int>(ck.history.size());
+  if (stopped || nonfinite) {
+    summary->best_epoch = ck.best_epoch;
+    summary->best_val_loss = ck.best_val;
+    if (!ck.history.empty()) {
+      summary->final_train_loss = ck.history.back().train_loss;
+      summary->final_val_loss = ck.history.back().val_loss;
+    }
+    summary->seconds = Seconds(start);
+    if (nonfinite) throw Error(summary->message);
+    return false;
+  }
+  if (config.training.restore_best && ck.best_epoch > 0) params.SetValues(ck.best_weights);
+  summary->best_epoch = ck.best_epoch;
+  summary->best_val_loss = ck.best_val;
+  summary->final_train_loss = ck.history.empty() ? 0.0 : ck.history.back().train_loss;
+  summary->final_val_loss = ValidationLoss(*model, prepared, val_w, &x, &y);
+  summary->stability = net.Stability();
+  return true;
+}
+
 }  // namespace
 
 const char* TrainTerminationToString(TrainTermination t) {
@@ -372,86 +701,14 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
   if (!config.IsValid(&error)) throw Error(error);
   if (!options.IsValid(&error)) throw Error(error);
   const ModelSpec& ms = config.model;
-  const bool linear = ms.kind == "ols" || ms.kind == "poly";
   const bool lm = config.optimizer.kind == "lm";
-  if (lm) {
-    if (ms.kind != "mlp" && ms.kind != "relu") {
-      throw Error(fmt::format(
-          "optimizer.kind = \"lm\" trains feed-forward networks (model.kind = \"mlp\" or "
-          "\"relu\"); model.kind = \"{}\" needs optimizer.kind = \"adam\"",
-          ms.kind));
-    }
-    if (ms.dropout > 0)
-      throw Error("optimizer.kind = \"lm\" does not use model.dropout; set it to 0");
-    if (config.optimizer.l2 > 0)
-      throw Error("optimizer.kind = \"lm\" does not use optimizer.l2; set it to 0");
-    if (ms.stability_weight > 0)
-      throw Error("optimizer.kind = \"lm\": model.stability_weight applies to GRU models only");
-    if (options.resume)
-      throw Error(
-          "--resume: Levenberg-Marquardt runs keep no checkpoint; run again without --resume");
-  }
-
-  // ---- data ---------------------------------------------------------------------------------
-  const std::vector<std::string> files = ResolveDataFiles(config.data);
-  data::ReadSummary read_summary;
-  data::Dataset dataset = ReadRecordings(files, config.data, &read_summary);
-  if (read_summary.dropped_rows > 0) {
-    spdlog::warn("skipped {} malformed rows (data.on_bad_row = \"skip\"):\n{}",
-                 read_summary.dropped_rows, read_summary.Report());
-  }
-  ColumnPlan plan = PlanColumns(dataset, config.data, ms.configuration);
-  data::WindowOptions window;
-  window.past = static_cast<int>(config.data.past);
-  window.future = static_cast<int>(config.data.future);
-  window.stride = static_cast<int>(config.data.stride);
-  window.target_offset = static_cast<int>(config.data.offset);
-  if (!window.IsValid(&error)) throw Error("data: " + error);
-  const Eigen::Index needed = window.length() + std::max(0, window.target_offset - window.future);
-  for (const data::Trajectory& t : dataset.trajectories) {
-    if (t.rows() < needed) {
-      throw Error(fmt::format("{}: {} rows, shorter than one window ({} samples)", t.source,
-                              t.rows(), needed));
-    }
-  }
-  const std::vector<data::WindowIndex> windows = data::MakeWindows(dataset, window);
-
-  // ---- split --------------------------------------------------------------------------------
-  std::vector<data::WindowIndex> train_w, val_w;
-  if (config.split.kind == "shuffle") {
-    data::Split s =
-        data::ShuffleSplit(windows.size(), 1.0 - config.split.train_fraction, config.split.seed);
-    train_w = data::Subset(windows, s.train);
-    val_w = data::Subset(windows, s.test);
-  } else {
-    std::vector<int> held;
-    const auto n_traj = static_cast<int>(dataset.trajectories.size());
-    if (!config.split.validation_files.empty()) {
-      for (const std::string& name : config.split.validation_files) {
-        int found = -1;
-        for (int i = 0; i < n_traj; ++i) {
-          if (dataset.trajectories[static_cast<size_t>(i)].name == name) found = i;
-        }
-        if (found < 0) throw Error(fmt::format("split.validation_files: no file '{}'", name));
-        held.push_back(found);
-      }
-    } else {
-      if (config.split.validation_trajectories >= n_traj) {
-        throw Error(
-            fmt::format("split.validation_trajectories = {} leaves no training file "
-                        "(there are {})",
-                        config.split.validation_trajectories, n_traj));
-      }
-      for (int i = n_traj - static_cast<int>(config.split.validation_trajectories); i < n_traj;
-           ++i) {
-        held.push_back(i);
-      }
-    }
-    data::Split s = data::SplitByTrajectory(windows, held);
-    train_w = data::Subset(windows, s.train);
-    val_w = data::Subset(windows, s.test);
-  }
-  if (train_w.empty()) throw Error("no training windows");
+  if (lm) CheckLevenbergMarquardtChoice(config, options);
+  RunData run = LoadAndSplit(config);
+  data::Dataset& dataset = run.dataset;
+  const ColumnPlan& plan = run.plan;
+  const data::WindowOptions& window = run.window;
+  const std::vector<data::WindowIndex>& train_w = run.train_w;
+  const std::vector<data::WindowIndex>& val_w = run.val_w;
 
   // ---- normalisation (training part only) ----------------------------------------------------
   std::vector<std::string> target_columns = plan.outputs;
@@ -483,25 +740,15 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
   summary.val_windows = static_cast<std::int64_t>(val_w.size());
   model.provenance = {{"dynid", BuildInfo()},
                       {"config", config.toml},
-                      {"files", files},
+                      {"files", run.files},
                       {"train_windows", summary.train_windows},
                       {"val_windows", summary.val_windows},
                       {"seed", config.training.seed},
                       {"threads", config.training.threads}};
-  // Created only when there is something to write, so bad input leaves no trace.
-  auto make_out_dir = [&options]() {
-    std::error_code ec;
-    std::filesystem::create_directories(options.out_dir, ec);
-    if (ec) {
-      throw Error(
-          fmt::format("{}: cannot create folder: {}", options.out_dir.string(), ec.message()));
-    }
-  };
-
   MatrixXf x, y;
   // Validation metrics in physical units, then model file, learning curve and metrics.
   auto finish = [&]() {
-    make_out_dir();
+    MakeOutDir(options);
     PhysicalMetrics(model, prepared, val_w, &summary);
     summary.seconds = Seconds(start);
     model.provenance["wall_seconds"] = summary.seconds;
@@ -511,210 +758,26 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
     io::WriteFileAtomic(options.out_dir / "metrics.json", MetricsJson(summary).dump(2) + "\n");
     return summary;
   };
-  if (linear) {
-    // Closed-form least squares on the flattened windows (double).
+  if (ms.kind == "ols" || ms.kind == "poly") {
+    TrainLinear(config, run, prepared, start, &model, &summary);
+    return finish();
+  }
+  if (window.target_offset != 0 && (ms.kind == "brnn" || ms.kind == "brnn_lstm")) {
+    throw Error("data.offset needs a past-only window: not available for brnn models");
+  }
+  model.network_config = NetworkConfig(config, prepared, window);
+  model.network = nn::CreateModel<float>(model.network_config);
+  if (lm) {
     const PreparedData<double> pd =
         Prepare<double>(dataset, plan, window, model.input_scaling, model.output_scaling);
-    Eigen::MatrixXd X, Y;
-    GatherWindows(pd, train_w, 0, train_w.size(), nn::InputLayout::kFlat, &X, &Y);
-    nn::LinearModel linear_model;
-    nn::LinearModelOptions lo;
-    lo.polynomial = ms.kind == "poly";
-    lo.ridge = ms.ridge;
-    nn::LinearModelSummary ls = linear_model.Fit(X.transpose(), Y.transpose(), lo);
-    model.linear = std::move(linear_model);
-    summary.termination = TrainTermination::kConverged;
-    summary.epochs_run = 1;
-    summary.best_epoch = 1;
-    summary.final_train_loss = ls.train_mse;
+    TrainWithLevenbergMarquardt(config, pd, train_w, val_w,
+                                dynamic_cast<nn::Mlp<float>*>(model.network.get()), &summary);
     summary.final_val_loss = ValidationLoss(model, prepared, val_w, &x, &y);
-    summary.best_val_loss = summary.final_val_loss;
-    summary.history.push_back({1, ls.train_mse, summary.final_val_loss, Seconds(start)});
-  } else {
-    // ---- network and Adam ---------------------------------------------------------------------
-    nn::ModelConfig& mc = model.network_config;
-    mc.kind = ms.kind;
-    mc.num_inputs = prepared.num_inputs();
-    mc.num_outputs = prepared.num_outputs();
-    mc.past = window.past;
-    mc.future = window.future;
-    mc.units.assign(ms.units.begin(), ms.units.end());
-    mc.hidden.assign(ms.hidden.begin(), ms.hidden.end());
-    mc.activation = nn::ActivationFromString(ms.activation);
-    mc.leaky_slope = ms.leaky_slope;
-    mc.dropout = ms.dropout;
-    mc.seed = config.training.seed;
-    mc.threads = static_cast<int>(config.training.threads);
-    if (window.target_offset != 0 && (ms.kind == "brnn" || ms.kind == "brnn_lstm")) {
-      throw Error("data.offset needs a past-only window: not available for brnn models");
-    }
-    model.network = nn::CreateModel<float>(mc);
-    nn::Model<float>& net = *model.network;
-    if (lm) {
-      const PreparedData<double> pd =
-          Prepare<double>(dataset, plan, window, model.input_scaling, model.output_scaling);
-      TrainWithLevenbergMarquardt(config, pd, train_w, val_w,
-                                  dynamic_cast<nn::Mlp<float>*>(model.network.get()), &summary);
-      summary.final_val_loss = ValidationLoss(model, prepared, val_w, &x, &y);
-      return finish();
-    }
-    make_out_dir();
-    nn::ParameterStore<float>& params = net.parameters();
-
-    optim::AdamOptions ao;
-    ao.learning_rate = config.optimizer.lr;
-    ao.beta1 = config.optimizer.beta1;
-    ao.beta2 = config.optimizer.beta2;
-    ao.epsilon = config.optimizer.epsilon;
-    ao.weight_decay = config.optimizer.l2;
-    ao.weight_decay_type = config.optimizer.l2_mode == "decoupled"
-                               ? optim::WeightDecayType::kDecoupled
-                               : optim::WeightDecayType::kL2;
-    optim::Adam<float> adam(ao);
-    for (int i = 0; i < params.size(); ++i) {
-      adam.AddParameterBlock(params.at(i).mutable_value().data(), params.at(i).grad().data(),
-                             params.at(i).value().size());
-    }
-
-    Checkpoint ck;
-    ck.config_toml = config.toml;
-    params.GetValues(&ck.best_weights);
-    const std::filesystem::path ck_path = CheckpointPath(options);
-    if (options.resume) {
-      if (!std::filesystem::exists(ck_path)) {
-        throw Error(fmt::format("--resume: no checkpoint at {}", ck_path.string()));
-      }
-      Checkpoint saved = ReadCheckpoint(ck_path, params.NumScalars());
-      if (saved.config_toml != config.toml) {
-        throw Error(fmt::format("{}: checkpoint was written with a different configuration",
-                                ck_path.string()));
-      }
-      ck = std::move(saved);
-      params.SetValues(ck.weights);
-      adam.SetState(ck.adam);
-      spdlog::info("resuming at epoch {}, batch {}", ck.epoch + 1, ck.batch);
-    }
-
-    TrainingStepOptions step_options;
-    step_options.stability_weight = ms.stability_weight;
-    step_options.stability_diss = ms.stability == "diss";
-    step_options.stability_margin = ms.stability_margin;
-    TrainingStep step(&net, &adam, step_options);
-    const int epochs = static_cast<int>(config.training.epochs);
-    const auto batch = static_cast<size_t>(config.training.batch);
-    const auto n_batches = static_cast<std::int64_t>((train_w.size() + batch - 1) / batch);
-    std::vector<data::WindowIndex> order(train_w.size());
-    Progress progress(options.progress, epochs);
-    std::int64_t batches_this_process = 0;
-    double epoch_estimate = 0.0;
-    bool stopped = false, nonfinite = false;
-    summary.termination = TrainTermination::kCompleted;
-
-    for (int epoch = ck.epoch; epoch < epochs && !stopped && !nonfinite; ++epoch) {
-      const auto epoch_start = Clock::now();
-      const std::vector<size_t> perm =
-          data::Permutation(train_w.size(), Mix(config.training.seed, epoch));
-      for (size_t i = 0; i < perm.size(); ++i) order[i] = train_w[perm[i]];
-      for (std::int64_t k = ck.batch; k < n_batches; ++k) {
-        const size_t first = static_cast<size_t>(k) * batch;
-        const size_t n = std::min(batch, order.size() - first);
-        const TrainingStepResult r =
-            step.Run(prepared, order, first, n,
-                     Mix(config.training.seed, epoch, static_cast<std::uint64_t>(k)));
-        const double value = r.mse;
-        if (!r.finite) {
-          nonfinite = true;
-          summary.termination = TrainTermination::kNonFinite;
-          summary.message = fmt::format(
-              "loss is {} at epoch {}, batch {}; stopped (last good checkpoint kept; try a "
-              "smaller optimizer.lr)",
-              std::isfinite(value) ? r.loss : value, epoch + 1, k + 1);
-          break;
-        }
-        ck.epoch_loss_sum += value * static_cast<double>(n);
-        ck.epoch_windows += static_cast<std::int64_t>(n);
-        ++batches_this_process;
-        progress.Batch(
-            epoch, k, n_batches, ck.epoch_loss_sum / ck.epoch_windows, Seconds(start),
-            epoch_estimate > 0 ? epoch_estimate : Seconds(epoch_start) * n_batches / (k + 1));
-        const bool stop_now =
-            (options.stop != nullptr && options.stop->load()) ||
-            (options.stop_after_batches > 0 && batches_this_process >= options.stop_after_batches);
-        if (stop_now && !(epoch + 1 == epochs && k + 1 == n_batches)) {
-          ck.epoch = epoch;
-          ck.batch = k + 1;
-          params.GetValues(&ck.weights);
-          ck.adam = adam.GetState();
-          if (ck.batch == n_batches) {
-            // The epoch's batches are done: finish its bookkeeping next time.
-          }
-          WriteCheckpoint(ck_path, ck);
-          stopped = true;
-          summary.termination = TrainTermination::kInterrupted;
-          summary.message =
-              fmt::format("stopped at epoch {}, batch {}; checkpoint {} (resume with --resume)",
-                          epoch + 1, k + 1, ck_path.string());
-          break;
-        }
-      }
-      if (stopped || nonfinite) break;
-      // ---- end of epoch ------------------------------------------------------------------------
-      EpochRecord rec;
-      rec.epoch = epoch + 1;
-      rec.train_loss = ck.epoch_loss_sum / static_cast<double>(ck.epoch_windows);
-      rec.val_loss = ValidationLoss(model, prepared, val_w, &x, &y);
-      rec.seconds = Seconds(epoch_start);
-      epoch_estimate = rec.seconds;
-      ck.history.push_back(rec);
-      const double score = std::isfinite(rec.val_loss) ? rec.val_loss : rec.train_loss;
-      const bool best = score < ck.best_val;
-      if (best) {
-        ck.best_val = score;
-        ck.best_epoch = rec.epoch;
-        params.GetValues(&ck.best_weights);
-        ck.bad_epochs = 0;
-      } else {
-        ++ck.bad_epochs;
-      }
-      progress.Epoch(rec, best);
-      ck.epoch = epoch + 1;
-      ck.batch = 0;
-      ck.epoch_loss_sum = 0.0;
-      ck.epoch_windows = 0;
-      const bool early = config.training.patience > 0 && ck.bad_epochs >= config.training.patience;
-      if (config.training.checkpoint_every > 0 &&
-          (rec.epoch % config.training.checkpoint_every == 0 || early) && epoch + 1 < epochs) {
-        params.GetValues(&ck.weights);
-        ck.adam = adam.GetState();
-        WriteCheckpoint(ck_path, ck);
-      }
-      if (early) {
-        summary.termination = TrainTermination::kEarlyStopped;
-        summary.message = fmt::format("no validation improvement for {} epochs", ck.bad_epochs);
-        break;
-      }
-    }
-    summary.history = ck.history;
-    summary.epochs_run = static_cast<int>(ck.history.size());
-    if (stopped || nonfinite) {
-      summary.best_epoch = ck.best_epoch;
-      summary.best_val_loss = ck.best_val;
-      if (!ck.history.empty()) {
-        summary.final_train_loss = ck.history.back().train_loss;
-        summary.final_val_loss = ck.history.back().val_loss;
-      }
-      summary.seconds = Seconds(start);
-      if (nonfinite) throw Error(summary.message);
-      return summary;
-    }
-    if (config.training.restore_best && ck.best_epoch > 0) params.SetValues(ck.best_weights);
-    summary.best_epoch = ck.best_epoch;
-    summary.best_val_loss = ck.best_val;
-    summary.final_train_loss = ck.history.empty() ? 0.0 : ck.history.back().train_loss;
-    summary.final_val_loss = ValidationLoss(model, prepared, val_w, &x, &y);
-    summary.stability = net.Stability();
+    return finish();
   }
-
+  if (!TrainWithAdam(config, options, prepared, train_w, val_w, start, &model, &summary)) {
+    return summary;  // interrupted: the checkpoint is the output
+  }
   return finish();
 }
 
