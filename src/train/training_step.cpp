@@ -39,7 +39,7 @@ TrainingStepResult TrainingStep::Run(const PreparedData<float>& data,
   result.finite = std::isfinite(result.mse) && std::isfinite(result.loss);
   if (!result.finite) return result;  // keep the weights of the last good step
   tape_.Backward(loss);
-  adam_->Step();
+  adam_->Step(model_->worker());
   return result;
 }
 

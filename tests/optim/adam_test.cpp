@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <new>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -172,6 +173,45 @@ TEST(AdamTest, StepDoesNotAllocate) {
   EXPECT_EQ(adam.step_count(), 11);
   EXPECT_EQ(adam.NumParameters(), 1007);
   EXPECT_EQ(adam.NumParameterBlocks(), 2);
+}
+
+// With a worker thread the blocks are updated in two halves on two threads: the weights and
+// moments are bitwise those of one thread (the BRNN's block sizes, every weight-decay mode).
+TEST(AdamTest, WorkerSplitIsBitwiseOneThread) {
+  const std::vector<size_t> sizes = {2688, 12288, 192, 2688, 12288, 192, 896, 7};
+  ad::ParallelWorker worker;
+  for (WeightDecayType type : {WeightDecayType::kL2, WeightDecayType::kDecoupled}) {
+    for (double decay : {0.0, 1e-2}) {
+      AdamOptions options;
+      options.weight_decay = decay;
+      options.weight_decay_type = type;
+      std::mt19937 rng(3);
+      std::normal_distribution<float> normal;
+      std::vector<std::vector<float>> w1, g, w2;
+      for (size_t n : sizes) {
+        std::vector<float> w(n);
+        for (float& x : w) x = normal(rng);
+        w1.push_back(w);
+        w2.push_back(w);
+        g.emplace_back(n);
+      }
+      Adam<float> one(options), two(options);
+      for (size_t b = 0; b < sizes.size(); ++b) {
+        one.AddParameterBlock(w1[b], g[b]);
+        two.AddParameterBlock(w2[b], g[b]);
+      }
+      for (int step = 0; step < 5; ++step) {
+        for (auto& block : g) {
+          for (float& x : block) x = normal(rng);
+        }
+        one.Step();
+        two.Step(&worker);
+      }
+      EXPECT_EQ(w1, w2) << "decay " << decay;
+      EXPECT_EQ(one.GetState().first_moment, two.GetState().first_moment);
+      EXPECT_EQ(one.GetState().second_moment, two.GetState().second_moment);
+    }
+  }
 }
 
 // A checkpoint taken after 3 steps and restored into a fresh optimiser continues exactly as the

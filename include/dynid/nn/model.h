@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "dynid/ad/parallel.h"
 #include "dynid/nn/activation.h"
 #include "dynid/nn/parameters.h"
 
@@ -81,6 +82,10 @@ class Model {
 
   ParameterStore<Scalar>& parameters() { return parameters_; }
   const ParameterStore<Scalar>& parameters() const { return parameters_; }
+
+  // The model's second thread (config.threads >= 2 and a model that has one), which the
+  // optimiser step may borrow between passes; null otherwise.
+  virtual ad::ParallelWorker* worker() const { return nullptr; }
 
  protected:
   ModelConfig config_;

@@ -52,6 +52,7 @@ class Brnn : public Model<Scalar> {
                           const ForwardContext& context) const override;
   std::vector<GruStability> Stability() const override;
   ad::Var<Scalar> StabilityPenalty(ad::Tape<Scalar>& tape, bool diss, Scalar margin) const override;
+  ad::ParallelWorker* worker() const override { return worker_.get(); }
 
  private:
   RecurrentCell<Scalar> fwd_, bwd_;

@@ -21,9 +21,10 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
 #include <fmt/format.h>
+#include <Eigen/Core>
 
+#include "dynid/ad/parallel.h"
 #include "dynid/core/error.h"
 
 namespace dynid::optim {
@@ -79,8 +80,10 @@ class Adam {
                       std::span<const Scalar>(gradient, static_cast<size_t>(size)));
   }
 
-  // One Adam update of every block from its current gradient.
-  void Step();
+  // One Adam update of every block from its current gradient. With a worker the blocks are
+  // split in two runs of consecutive blocks of about equal size, one per thread (each block is
+  // updated by the same code either way, so the result is bitwise that of one thread).
+  void Step(ad::ParallelWorker* worker = nullptr);
 
   int NumParameterBlocks() const { return static_cast<int>(blocks_.size()); }
   std::int64_t NumParameters() const { return static_cast<std::int64_t>(m_.size()); }
@@ -137,7 +140,7 @@ void Adam<Scalar>::AddParameterBlock(std::span<Scalar> value, std::span<const Sc
 }
 
 template <typename Scalar>
-void Adam<Scalar>::Step() {
+void Adam<Scalar>::Step(ad::ParallelWorker* worker) {
   ++step_;
   const double t = static_cast<double>(step_);
   // Scalars in double, then rounded to Scalar once, as PyTorch does with Python floats.
@@ -160,22 +163,35 @@ void Adam<Scalar>::Step() {
   // options branched on once per block, not per element: the scalar loop cost a training
   // step of the Baxter BRNN (31k weights) a third of its time.
   using Array = Eigen::Array<Scalar, Eigen::Dynamic, 1>;
-  for (const Block& block : blocks_) {
-    const auto n = static_cast<Eigen::Index>(block.size);
-    Eigen::Map<Array> w(block.value, n);
-    const Eigen::Map<const Array> grad(block.gradient, n);
-    Eigen::Map<Array> m(m_.data() + block.offset, n);
-    Eigen::Map<Array> v(v_.data() + block.offset, n);
-    if (l2) {
-      m = m * beta1 + one_minus_beta1 * (grad + lambda * w);
-      v = v * beta2 + one_minus_beta2 * (grad + lambda * w).square();
-    } else {
-      m = m * beta1 + one_minus_beta1 * grad;
-      v = v * beta2 + one_minus_beta2 * grad.square();
+  auto update = [&](size_t first, size_t last) {
+    for (size_t b = first; b < last; ++b) {
+      const Block& block = blocks_[b];
+      const auto n = static_cast<Eigen::Index>(block.size);
+      Eigen::Map<Array> w(block.value, n);
+      const Eigen::Map<const Array> grad(block.gradient, n);
+      Eigen::Map<Array> m(m_.data() + block.offset, n);
+      Eigen::Map<Array> v(v_.data() + block.offset, n);
+      if (l2) {
+        m = m * beta1 + one_minus_beta1 * (grad + lambda * w);
+        v = v * beta2 + one_minus_beta2 * (grad + lambda * w).square();
+      } else {
+        m = m * beta1 + one_minus_beta1 * grad;
+        v = v * beta2 + one_minus_beta2 * grad.square();
+      }
+      if (decoupled) w *= shrink;
+      w += (-step_size) * m / (v.sqrt() / bias_correction2_sqrt + eps);
     }
-    if (decoupled) w *= shrink;
-    w += (-step_size) * m / (v.sqrt() / bias_correction2_sqrt + eps);
+  };
+  if (worker == nullptr || blocks_.size() < 2) {
+    update(0, blocks_.size());
+    return;
   }
+  size_t split = 1;  // blocks [0, split) on the worker: the first prefix of at least half
+  while (split + 1 < blocks_.size() &&
+         2 * (blocks_[split].offset + blocks_[split].size) <= m_.size()) {
+    ++split;
+  }
+  worker->Run([&] { update(0, split); }, [&] { update(split, blocks_.size()); });
 }
 
 template <typename Scalar>
