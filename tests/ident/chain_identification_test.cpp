@@ -116,7 +116,7 @@ TEST(ChainIdentification, NoiseFreeDataRecoverBaseParametersWithEverySolver) {
           std::max(worst, std::abs(s.values(i) - truth(i)) / std::max(std::abs(truth(i)), 1e-6));
     }
     RecordProperty(std::string("worst_relative_error_") + ChainSolverToString(solver),
-                   std::to_string(worst));
+                   fmt::format("{:.3g}", worst));
     EXPECT_GT(s.fit.r2, 1.0 - 1e-12);
   }
 }
