@@ -18,12 +18,14 @@ void SetupExciteCommand(CLI::App& app) {
       "joint position/velocity/acceleration limits, with NLopt (global GN_ISRES or multistart, "
       "then local LN_COBYLA, LD_SLSQP/LD_MMA with analytic gradients for chains, or "
       "LN_BOBYQA/LN_SBPLX on limit-scaled candidates).\n"
-      "Input: a TOML configuration ([trajectory] harmonics, period, rate, start; [joints] "
+      "Input: a TOML configuration ([trajectory] harmonics, period, rate, start, free_offsets "
+      "(the start position as a design variable); [joints] "
       "names, q_min, q_max, qd_max, qdd_max; [model] kind = \"single_joint\" or \"chain\" "
       "(urdf, base, tip, coulomb, viscous, offset, spring_joints: the base regressor of a URDF "
       "chain, joints and position/velocity limits from the URDF); [optimizer] criterion, seed, "
       "global, local, formulation (constrained | linear | scaled), log_criterion, "
-      "local_starts, evaluations; see docs/identification.md).\n"
+      "local_starts, continuation (powers of the soft condition number minimised before "
+      "cond), evaluations; see docs/identification.md).\n"
       "Output: a CSV with t, q_<joint>, qd_<joint>, qdd_<joint> over one period at the rate; "
       "prints the criterion of the best random feasible start and of the optimum.");
   auto config = std::make_shared<std::string>();

@@ -45,23 +45,24 @@ bool IsKnownAlgorithm(const std::string& name) {
 struct TrajectoryBasis {
   std::vector<Eigen::MatrixXd> q, qd, qdd;  // per time: dof × dim
 };
+int DesignSize(const ExcitationOptions& options, int n) {
+  return FourierTrajectory::NumFreeCoefficients(n, options.harmonics) +
+         (options.free_offsets ? n : 0);
+}
+
 TrajectoryBasis MakeBasis(const ExcitationOptions& options, const Eigen::VectorXd& q_start,
                           const Eigen::VectorXd& t) {
   const int n = static_cast<int>(q_start.size());
-  const int dim = FourierTrajectory::NumFreeCoefficients(n, options.harmonics);
+  const int dim = DesignSize(options, n);
   TrajectoryBasis basis;
   const TrajectorySamples zero =
-      FourierTrajectory::FromFreeCoefficients(options.period, options.harmonics, q_start,
-                                              Eigen::VectorXd::Zero(dim))
-          .SampleTimes(t);
+      TrajectoryFromDesign(options, q_start, Eigen::VectorXd::Zero(dim)).SampleTimes(t);
   basis.q.assign(t.size(), Eigen::MatrixXd(n, dim));
   basis.qd = basis.q;
   basis.qdd = basis.q;
   for (int m = 0; m < dim; ++m) {
     const TrajectorySamples s =
-        FourierTrajectory::FromFreeCoefficients(options.period, options.harmonics, q_start,
-                                                Eigen::VectorXd::Unit(dim, m))
-            .SampleTimes(t);
+        TrajectoryFromDesign(options, q_start, Eigen::VectorXd::Unit(dim, m)).SampleTimes(t);
     for (Eigen::Index k = 0; k < t.size(); ++k) {
       basis.q[k].col(m) = (s.q.row(k) - zero.q.row(k)).transpose();
       basis.qd[k].col(m) = (s.qd.row(k) - zero.qd.row(k)).transpose();
@@ -81,9 +82,9 @@ Eigen::VectorXd CriterionTimes(const ExcitationOptions& options) {
 
 double CriterionAndGradient(const ExcitationOptions& options, const Eigen::VectorXd& q_start,
                             const TrajectoryBasis& basis, const Eigen::VectorXd& x,
-                            const RegressorJacobianFunction& jacobian, Eigen::VectorXd* grad) {
-  const FourierTrajectory f =
-      FourierTrajectory::FromFreeCoefficients(options.period, options.harmonics, q_start, x);
+                            const RegressorJacobianFunction& jacobian, double power,
+                            Eigen::VectorXd* grad) {
+  const FourierTrajectory f = TrajectoryFromDesign(options, q_start, x);
   const int n = f.dof(), samples = options.criterion_samples;
   Eigen::VectorXd q, qd, qdd;
   Eigen::MatrixXd rows, W;
@@ -113,8 +114,20 @@ double CriterionAndGradient(const ExcitationOptions& options, const Eigen::Vecto
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Ws.transpose() * Ws);
     const double lmin = eig.eigenvalues()(0), lmax = eig.eigenvalues()(p - 1);
     if (!(lmin > 1e-10 * lmax)) return kSingular;
-    value = 0.5 * std::log(lmax / lmin);
-    if (grad != nullptr) {
+    if (power > 0.0) {
+      Eigen::VectorXd w;
+      value = LogSoftConditionNumber(eig.eigenvalues(), power, grad != nullptr ? &w : nullptr);
+      if (grad != nullptr) {
+        // ∂λ_i/∂W̃ = 2 W̃ v_i v_iᵀ, so ∂/∂W̃ = W̃ V diag(2w) Vᵀ.
+        const Eigen::MatrixXd& V = eig.eigenvectors();
+        const Eigen::MatrixXd H = (Ws * V) * (2.0 * w).asDiagonal() * V.transpose();
+        const Eigen::VectorXd along = (Ws.cwiseProduct(H)).colwise().sum().transpose();
+        G = (H - Ws * along.asDiagonal()) * norms.cwiseInverse().asDiagonal();
+      }
+    } else {
+      value = 0.5 * std::log(lmax / lmin);
+    }
+    if (grad != nullptr && !(power > 0.0)) {
       const Eigen::VectorXd v1 = eig.eigenvectors().col(p - 1), vr = eig.eigenvectors().col(0);
       // ∂ log σ_i/∂W̃ = u_i v_iᵀ/σ_i = W̃ v_i v_iᵀ/λ_i.
       const Eigen::MatrixXd H =
@@ -160,14 +173,12 @@ struct LinearConstraints {
 LinearConstraints MakeLinearConstraints(const ExcitationOptions& options, const JointLimits& limits,
                                         const Eigen::VectorXd& q_start, int samples) {
   const int n = static_cast<int>(q_start.size());
-  const int dim = FourierTrajectory::NumFreeCoefficients(n, options.harmonics);
+  const int dim = DesignSize(options, n);
   Eigen::VectorXd t(samples);
   for (int k = 0; k < samples; ++k) t(k) = options.period * k / samples;
   const TrajectoryBasis basis = MakeBasis(options, q_start, t);
   const TrajectorySamples zero =
-      FourierTrajectory::FromFreeCoefficients(options.period, options.harmonics, q_start,
-                                              Eigen::VectorXd::Zero(dim))
-          .SampleTimes(t);
+      TrajectoryFromDesign(options, q_start, Eigen::VectorXd::Zero(dim)).SampleTimes(t);
   LinearConstraints c{Eigen::MatrixXd(6 * n * samples, dim), Eigen::VectorXd(6 * n * samples)};
   Eigen::Index row = 0;
   for (int k = 0; k < samples; ++k) {
@@ -188,6 +199,31 @@ LinearConstraints MakeLinearConstraints(const ExcitationOptions& options, const 
   return c;
 }
 
+// The log soft condition number of power p of the column-scaled W of `samples` states.
+double EvaluateLogSoftCondition(const FourierTrajectory& trajectory,
+                                const RegressorFunction& regressor, int samples, double p) {
+  Eigen::VectorXd q, qd, qdd;
+  Eigen::MatrixXd rows, W;
+  for (int k = 0; k < samples; ++k) {
+    trajectory.Evaluate(trajectory.period() * k / samples, &q, &qd, &qdd);
+    SnapRest(&qd);
+    regressor(q, qd, qdd, &rows);
+    if (k == 0) W.resize(rows.rows() * samples, rows.cols());
+    W.middleRows(k * rows.rows(), rows.rows()) = rows;
+  }
+  if (W.rows() < W.cols()) return std::log(kSingular);
+  for (Eigen::Index j = 0; j < W.cols(); ++j) {
+    const double norm = W.col(j).norm();
+    if (!(norm > 0.0)) return std::log(kSingular);
+    W.col(j) /= norm;
+  }
+  const Eigen::VectorXd lambda =
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(W.transpose() * W, Eigen::EigenvaluesOnly)
+          .eigenvalues();
+  if (!(lambda(0) > 1e-10 * lambda(lambda.size() - 1))) return std::log(kSingular);
+  return LogSoftConditionNumber(lambda, p, nullptr);
+}
+
 // Everything the NLopt callbacks need; counts evaluations.
 struct DesignProblem {
   const ExcitationOptions* options = nullptr;
@@ -200,17 +236,23 @@ struct DesignProblem {
   const RegressorJacobianFunction* jacobian = nullptr;  // analytic gradients when set
   TrajectoryBasis basis;                                // at the criterion times
   const LinearConstraints* linear = nullptr;            // formulation "linear"
+  double power = 0.0;  // > 0: the soft condition number of this power (continuation stage)
 
   FourierTrajectory Trajectory(const double* x, unsigned n) const {
-    return FourierTrajectory::FromFreeCoefficients(
-        options->period, options->harmonics, *q_start,
-        Eigen::Map<const Eigen::VectorXd>(x, static_cast<Eigen::Index>(n)));
+    return TrajectoryFromDesign(*options, *q_start,
+                                Eigen::Map<const Eigen::VectorXd>(x, static_cast<Eigen::Index>(n)));
   }
   double Objective(const double* x, unsigned n) {
     ++evaluations;
     FourierTrajectory f = Trajectory(x, n);
     if (scaled) {
-      f = ScaleIntoLimits(f, *q_start, *limits, constraint_samples, 1e-3, /*grow=*/true);
+      f = ScaleIntoLimits(f, f.StartPosition(), *limits, constraint_samples, 1e-3,
+                          /*grow=*/true);
+    }
+    if (power > 0.0) {
+      const double log_soft =
+          EvaluateLogSoftCondition(f, *regressor, options->criterion_samples, power);
+      return options->log_criterion ? log_soft : std::exp(log_soft);
     }
     const double value =
         EvaluateExcitationCriterion(options->criterion, f, *regressor, options->criterion_samples);
@@ -229,8 +271,9 @@ double ObjectiveCallback(unsigned n, const double* x, double* grad, void* data) 
     ++problem->evaluations;
     const Eigen::Map<const Eigen::VectorXd> xv(x, static_cast<Eigen::Index>(n));
     Eigen::VectorXd g;
-    const double f = CriterionAndGradient(*problem->options, *problem->q_start, problem->basis, xv,
-                                          *problem->jacobian, grad != nullptr ? &g : nullptr);
+    const double f =
+        CriterionAndGradient(*problem->options, *problem->q_start, problem->basis, xv,
+                             *problem->jacobian, problem->power, grad != nullptr ? &g : nullptr);
     if (grad != nullptr) {
       if (g.size() == static_cast<Eigen::Index>(n)) {
         std::copy(g.data(), g.data() + n, grad);
@@ -433,7 +476,65 @@ bool ExcitationOptions::IsValid(std::string* error) const {
     *error = "NLopt does not know " + local_algorithm;
     return false;
   }
+  if (!continuation.empty()) {
+    if (criterion != ExcitationCriterion::kConditionNumber) {
+      *error = "continuation applies to criterion 'cond' only";
+      return false;
+    }
+    if (local_algorithm == "none") {
+      *error = "continuation needs a local algorithm";
+      return false;
+    }
+    for (const double p : continuation) {
+      if (!(p >= 1.0) || !std::isfinite(p)) {
+        *error = fmt::format("continuation powers must be finite and at least 1, got {}", p);
+        return false;
+      }
+    }
+  }
   return true;
+}
+
+double LogSoftConditionNumber(const Eigen::VectorXd& lambda, double p, Eigen::VectorXd* d_log) {
+  if (lambda.size() == 0 || !(lambda.minCoeff() > 0.0)) {
+    return std::numeric_limits<double>::infinity();
+  }
+  // log Σ exp(±p log λ_i) with the largest term factored out, and the softmax weights.
+  const Eigen::ArrayXd l = lambda.array().log();
+  const double top = l.maxCoeff(), bottom = l.minCoeff();
+  const Eigen::ArrayXd e_plus = (p * (l - top)).exp(), e_minus = (-p * (l - bottom)).exp();
+  const double s_plus = e_plus.sum(), s_minus = e_minus.sum();
+  const double lse_plus = p * top + std::log(s_plus), lse_minus = -p * bottom + std::log(s_minus);
+  if (d_log != nullptr) {
+    *d_log = (0.5 * (e_plus / s_plus - e_minus / s_minus) / lambda.array()).matrix();
+  }
+  return 0.5 * (lse_plus + lse_minus) / p;
+}
+
+FourierTrajectory TrajectoryFromDesign(const ExcitationOptions& options,
+                                       const Eigen::VectorXd& q_start, const Eigen::VectorXd& x) {
+  if (!options.free_offsets) {
+    return FourierTrajectory::FromFreeCoefficients(options.period, options.harmonics, q_start, x);
+  }
+  const Eigen::Index n = q_start.size();
+  const Eigen::Index dim =
+      FourierTrajectory::NumFreeCoefficients(static_cast<int>(n), options.harmonics);
+  if (x.size() != dim + n) {
+    throw Error(
+        fmt::format("excitation: a free-offset design of {} joints and {} harmonics has "
+                    "{} entries, got {}",
+                    n, options.harmonics, dim + n, x.size()));
+  }
+  return FourierTrajectory::FromFreeCoefficients(options.period, options.harmonics, x.tail(n),
+                                                 x.head(dim));
+}
+
+Eigen::VectorXd DesignVector(const ExcitationOptions& options, const FourierTrajectory& f) {
+  if (!options.free_offsets) return f.FreeCoefficients();
+  const Eigen::VectorXd c = f.FreeCoefficients();
+  Eigen::VectorXd x(c.size() + f.dof());
+  x << c, f.StartPosition();
+  return x;
 }
 
 double EvaluateExcitationCriterion(ExcitationCriterion criterion,
@@ -516,13 +617,19 @@ FourierTrajectory RandomFeasibleTrajectory(const ExcitationOptions& options,
   const int n = static_cast<int>(q_start.size());
   const int m = options.harmonics - 1;
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  Eigen::VectorXd start = q_start;
+  if (options.free_offsets) {
+    for (int i = 0; i < n; ++i) {
+      start(i) = limits.q_min(i) + 0.5 * (unit(*rng) + 1.0) * (limits.q_max(i) - limits.q_min(i));
+    }
+  }
   Eigen::VectorXd x(FourierTrajectory::NumFreeCoefficients(n, options.harmonics));
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < 2 * m; ++j) x(2 * m * i + j) = limits.qd_max(i) * unit(*rng);
   }
   return ScaleIntoLimits(
-      FourierTrajectory::FromFreeCoefficients(options.period, options.harmonics, q_start, x),
-      q_start, limits, ConstraintSamples(options), 1e-3, /*grow=*/true);
+      FourierTrajectory::FromFreeCoefficients(options.period, options.harmonics, start, x), start,
+      limits, ConstraintSamples(options), 1e-3, /*grow=*/true);
 }
 
 std::string ExcitationSummary::Report(ExcitationCriterion criterion) const {
@@ -546,11 +653,14 @@ std::string ExcitationSummary::Report(ExcitationCriterion criterion) const {
 double ExcitationCriterionGradient(const ExcitationOptions& options, const Eigen::VectorXd& q_start,
                                    const Eigen::VectorXd& x,
                                    const RegressorJacobianFunction& jacobian,
-                                   Eigen::VectorXd* gradient) {
+                                   Eigen::VectorXd* gradient, double power) {
   std::string error;
   if (!options.IsValid(&error)) throw Error("excitation options: " + error);
+  if (power > 0.0 && options.criterion != ExcitationCriterion::kConditionNumber) {
+    throw Error("excitation: a soft condition number power needs criterion 'cond'");
+  }
   const TrajectoryBasis basis = MakeBasis(options, q_start, CriterionTimes(options));
-  return CriterionAndGradient(options, q_start, basis, x, jacobian, gradient);
+  return CriterionAndGradient(options, q_start, basis, x, jacobian, power, gradient);
 }
 
 ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const JointLimits& limits,
@@ -586,13 +696,19 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
       problem.basis = MakeBasis(options, q_start, CriterionTimes(options));
     }
   }
-  const int dim = FourierTrajectory::NumFreeCoefficients(n, options.harmonics);
+  const int dim = DesignSize(options, n);
   std::vector<double> lower(dim), upper(dim);
   const int m = options.harmonics - 1;
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < 2 * m; ++j) {
       lower[2 * m * i + j] = -limits.qd_max(i);
       upper[2 * m * i + j] = limits.qd_max(i);
+    }
+    if (options.free_offsets) {
+      // Strictly inside (0.1% of the range), so that scaling about q_s is defined.
+      const double margin = 1e-3 * (limits.q_max(i) - limits.q_min(i));
+      lower[2 * m * n + i] = limits.q_min(i) + margin;
+      upper[2 * m * n + i] = limits.q_max(i) - margin;
     }
   }
   std::mt19937 rng(options.seed);
@@ -607,10 +723,11 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
   // per period of the highest harmonic (a sampled maximum is low by at most ~(π/160)²/2).
   auto feasible = [&](const std::vector<double>& x) {
     FourierTrajectory f = problem.Trajectory(x.data(), static_cast<unsigned>(dim));
+    const Eigen::VectorXd start = f.StartPosition();
     if (problem.scaled) {  // what the objective evaluated
-      f = ScaleIntoLimits(f, q_start, limits, problem.constraint_samples, 1e-3, /*grow=*/true);
+      f = ScaleIntoLimits(f, start, limits, problem.constraint_samples, 1e-3, /*grow=*/true);
     }
-    return ScaleIntoLimits(f, q_start, limits, problem.constraint_samples * 4, 1e-3);
+    return ScaleIntoLimits(f, start, limits, problem.constraint_samples * 4, 1e-3);
   };
 
   ExcitationSummary summary;
@@ -640,8 +757,22 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
     }
   };
 
+  // One local run: the continuation stages on the soft condition number, then the criterion.
+  auto local_run = [&](std::vector<double>* x) {
+    std::string result;
+    for (const double p : options.continuation) {
+      problem.power = p;
+      result +=
+          RunStage(options.local_algorithm, options.local_evaluations, &problem, lower, upper, x) +
+          "+";
+    }
+    problem.power = 0.0;
+    return result +
+           RunStage(options.local_algorithm, options.local_evaluations, &problem, lower, upper, x);
+  };
+
   if (options.global_algorithm == "GN_ISRES") {
-    const Eigen::VectorXd start = best.FreeCoefficients();
+    const Eigen::VectorXd start = DesignVector(options, best);
     std::vector<double> x(start.data(), start.data() + dim);
     summary.global_result =
         RunStage("GN_ISRES", options.global_evaluations, &problem, lower, upper, &x);
@@ -649,12 +780,10 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
   } else if (options.global_algorithm == "multistart") {
     summary.global_result = "";
     for (int k = 0; k < options.multistart_points; ++k) {
-      const Eigen::VectorXd start =
-          (k == 0 ? best : RandomFeasibleTrajectory(options, limits, q_start, &rng))
-              .FreeCoefficients();
+      const Eigen::VectorXd start = DesignVector(
+          options, k == 0 ? best : RandomFeasibleTrajectory(options, limits, q_start, &rng));
       std::vector<double> x(start.data(), start.data() + dim);
-      const std::string result =
-          RunStage(options.local_algorithm, options.local_evaluations, &problem, lower, upper, &x);
+      const std::string result = local_run(&x);
       summary.global_result += (k == 0 ? "" : ",") + result;
       consider(x);
     }
@@ -672,10 +801,9 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
     }
     summary.local_result.clear();
     for (size_t k = 0; k < from.size(); ++k) {
-      const Eigen::VectorXd start = from[k].FreeCoefficients();
+      const Eigen::VectorXd start = DesignVector(options, from[k]);
       std::vector<double> x(start.data(), start.data() + dim);
-      const std::string result =
-          RunStage(options.local_algorithm, options.local_evaluations, &problem, lower, upper, &x);
+      const std::string result = local_run(&x);
       summary.local_result += (k == 0 ? "" : ",") + result;
       consider(x);
     }

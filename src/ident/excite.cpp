@@ -79,6 +79,19 @@ class StrictToml {
     }
     return out;
   }
+  // An array of numbers of any length (empty when the key is absent).
+  std::vector<double> Numbers(const std::string& key) {
+    const toml::node* n = Use(key);
+    std::vector<double> out;
+    if (n == nullptr) return out;
+    const toml::array* a = n->as_array();
+    if (a == nullptr) TypeError(key, "an array of numbers");
+    for (const toml::node& e : *a) {
+      if (!e.is_number()) TypeError(key, "an array of numbers");
+      out.push_back(*e.value<double>());
+    }
+    return out;
+  }
   // A number (the same for every joint) or an array of `size` numbers.
   Eigen::VectorXd Vector(const std::string& key, Eigen::Index size) {
     const toml::node* n = Use(key);
@@ -196,6 +209,11 @@ ExciteConfig LoadExciteConfig(const std::string& path) {
   }
   c.limits.qdd_max = toml.Vector("joints.qdd_max", n);
   if (!c.limits.IsValid(static_cast<int>(n), &error)) throw Error(path + ": " + error);
+  o.free_offsets = toml.Bool("trajectory.free_offsets", o.free_offsets);
+  if (o.free_offsets && toml.Has("trajectory.start")) {
+    throw Error(fmt::format(
+        "{}: key 'trajectory.start' cannot be given with trajectory.free_offsets = true", path));
+  }
   c.q_start = toml.Has("trajectory.start")
                   ? toml.Vector("trajectory.start", n)
                   : Eigen::VectorXd(0.5 * (c.limits.q_min + c.limits.q_max));
@@ -221,6 +239,7 @@ ExciteConfig LoadExciteConfig(const std::string& path) {
   o.log_criterion = toml.Bool("optimizer.log_criterion", o.log_criterion);
   o.local_starts = static_cast<int>(toml.Int("optimizer.local_starts", o.local_starts));
   o.initial_step = toml.Double("optimizer.initial_step", o.initial_step);
+  o.continuation = toml.Numbers("optimizer.continuation");
   toml.CheckAllUsed();
   if (!o.IsValid(&error)) throw Error(path + ": " + error);
   return c;

@@ -29,6 +29,15 @@ FourierTrajectory::FourierTrajectory(double period, const Eigen::MatrixXd& a,
 
 double FourierTrajectory::omega() const { return 2.0 * M_PI / period_; }
 
+Eigen::VectorXd FourierTrajectory::StartPosition() const {
+  const double w = omega();
+  Eigen::VectorXd q_start = q0_;
+  for (Eigen::Index i = 0; i < a_.rows(); ++i) {
+    for (Eigen::Index l = 1; l <= a_.cols(); ++l) q_start(i) -= b_(i, l - 1) / (w * l);
+  }
+  return q_start;
+}
+
 FourierTrajectory FourierTrajectory::FromFreeCoefficients(double period, int harmonics,
                                                           const Eigen::VectorXd& q_start,
                                                           const Eigen::VectorXd& x) {

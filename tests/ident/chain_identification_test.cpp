@@ -280,20 +280,31 @@ TEST(ExcitationCriterionGradient, MatchesCentralDifferences) {
     }
   }
   EXPECT_LT(best, 1000.0);
-  for (int variant = 0; variant < 3; ++variant) {
+  // Variant 3: the soft condition number of power 16 (log), the continuation's criterion.
+  for (int variant = 0; variant < 4; ++variant) {
     options.criterion =
         variant == 2 ? ExcitationCriterion::kLogDet : ExcitationCriterion::kConditionNumber;
-    options.log_criterion = variant == 1;
+    options.log_criterion = variant == 1 || variant == 3;
+    const double power = variant == 3 ? 16.0 : 0.0;
+    auto value = [&](const Eigen::VectorXd& at) {
+      return power > 0.0 ? ExcitationCriterionGradient(options, q_s, at, jacobian, nullptr, power)
+                         : criterion(options, at);
+    };
     Eigen::VectorXd g;
-    const double f = ExcitationCriterionGradient(options, q_s, x, jacobian, &g);
-    EXPECT_NEAR(f, criterion(options, x), 1e-10 * std::abs(f)) << "variant " << variant;
+    const double f = ExcitationCriterionGradient(options, q_s, x, jacobian, &g, power);
+    if (power == 0.0) {
+      EXPECT_NEAR(f, criterion(options, x), 1e-10 * std::abs(f)) << "variant " << variant;
+    } else {  // between log cond and log cond + log(parameters)/16
+      EXPECT_GT(f, std::log(best));
+      EXPECT_LT(f, std::log(best) + std::log(static_cast<double>(c.num_base())) / 16.0);
+    }
     double worst = 0.0;
     for (Eigen::Index m = 0; m < x.size(); ++m) {
       const double h = 1e-6;
       Eigen::VectorXd xp = x, xm = x;
       xp(m) += h;
       xm(m) -= h;
-      const double fd = (criterion(options, xp) - criterion(options, xm)) / (2 * h);
+      const double fd = (value(xp) - value(xm)) / (2 * h);
       worst =
           std::max(worst, std::abs(g(m) - fd) / (1e-3 * g.cwiseAbs().maxCoeff() + std::abs(fd)));
     }

@@ -1,9 +1,12 @@
 #include "dynid/ident/excitation.h"
 
+#include <ceres/jet.h>
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "dynid/core/error.h"
 
@@ -19,9 +22,65 @@ void JointRegressor(const Eigen::VectorXd& /*q*/, const Eigen::VectorXd& qd,
 
 // Planar two-link arm in a vertical plane (Siciliano et al., Robotics, section 7.3.2): 5 base
 // inertial parameters [a, b, d, m1 lc1 + m2 l1, m2 lc2] plus Coulomb and viscous friction per
-// joint: the shape of an rbd base regressor with friction columns.
+// joint: the shape of an rbd base regressor with friction columns. Templated on the scalar so
+// that ceres::Jet gives the exact regressor Jacobian.
+template <typename T>
+void TwoLinkRows(const Eigen::Matrix<T, 2, 1>& q, const Eigen::Matrix<T, 2, 1>& qd,
+                 const Eigen::Matrix<T, 2, 1>& qdd, Eigen::Matrix<T, 2, 9>* out) {
+  using std::cos;
+  using std::sin;
+  const double g = 9.81;
+  const T c1 = cos(q(0)), c2 = cos(q(1)), s2 = sin(q(1)), c12 = cos(q(0) + q(1));
+  auto sgn = [](const T& v) { return T(v > T(0) ? 1.0 : (v < T(0) ? -1.0 : 0.0)); };
+  Eigen::Matrix<T, 2, 9>& rows = *out;
+  rows.setConstant(T(0.0));
+  rows(0, 0) = qdd(0);
+  rows(0, 1) = c2 * (2.0 * qdd(0) + qdd(1)) - s2 * (qd(1) * qd(1) + 2.0 * qd(0) * qd(1));
+  rows(0, 2) = qdd(1);
+  rows(0, 3) = g * c1;
+  rows(0, 4) = g * c12;
+  rows(1, 1) = c2 * qdd(0) + s2 * qd(0) * qd(0);
+  rows(1, 2) = qdd(0) + qdd(1);
+  rows(1, 4) = g * c12;
+  rows(0, 5) = sgn(qd(0));
+  rows(0, 6) = qd(0);
+  rows(1, 7) = sgn(qd(1));
+  rows(1, 8) = qd(1);
+}
+
+// ∂rows/∂(q, q̇, q̈) of TwoLinkRows by forward-mode AD (one Jet of 6 derivatives).
+void TwoLinkJacobian(const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+                     const Eigen::VectorXd& qdd, Eigen::MatrixXd* rows,
+                     std::vector<Eigen::MatrixXd>* d_rows) {
+  using Jet = ceres::Jet<double, 6>;
+  Eigen::Matrix<Jet, 2, 1> qj, qdj, qddj;
+  for (int i = 0; i < 2; ++i) {
+    qj(i) = Jet(q(i), i);
+    qdj(i) = Jet(qd(i), 2 + i);
+    qddj(i) = Jet(qdd(i), 4 + i);
+  }
+  Eigen::Matrix<Jet, 2, 9> r;
+  TwoLinkRows(qj, qdj, qddj, &r);
+  rows->resize(2, 9);
+  d_rows->assign(6, Eigen::MatrixXd(2, 9));
+  for (int a = 0; a < 2; ++a) {
+    for (int b = 0; b < 9; ++b) {
+      (*rows)(a, b) = r(a, b).a;
+      for (int i = 0; i < 6; ++i) (*d_rows)[static_cast<size_t>(i)](a, b) = r(a, b).v(i);
+    }
+  }
+}
+
 void TwoLinkRegressor(const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
                       const Eigen::VectorXd& qdd, Eigen::MatrixXd* rows) {
+  Eigen::Matrix<double, 2, 9> r;
+  TwoLinkRows<double>(q.head<2>(), qd.head<2>(), qdd.head<2>(), &r);
+  *rows = r;
+}
+
+// The hand-written double version the templated one replaced, kept as a cross-check.
+void TwoLinkRegressorDirect(const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+                            const Eigen::VectorXd& qdd, Eigen::MatrixXd* rows) {
   const double g = 9.81, c1 = std::cos(q(0)), c2 = std::cos(q(1)), s2 = std::sin(q(1));
   const double c12 = std::cos(q(0) + q(1));
   auto sgn = [](double v) { return v > 0 ? 1.0 : (v < 0 ? -1.0 : 0.0); };
@@ -243,6 +302,232 @@ TEST(OptimizeExcitation, RejectsBadInput) {
     EXPECT_STREQ(e.what(),
                  "joint limits of joint 0: need q_min < q_max and positive finite "
                  "qd_max, qdd_max (got -1, 1.5, 0, 3)");
+  }
+}
+
+// The templated two-link regressor equals the hand-written one, and its Jet derivatives equal
+// central differences of it (away from q̇ = 0, where the Coulomb columns jump).
+TEST(TwoLinkTestRegressor, JacobianMatchesCentralDifferences) {
+  Eigen::VectorXd q(2), qd(2), qdd(2);
+  q << 0.3, -0.7;
+  qd << 0.4, -1.1;
+  qdd << -0.9, 2.0;
+  Eigen::MatrixXd rows, direct;
+  std::vector<Eigen::MatrixXd> d;
+  TwoLinkJacobian(q, qd, qdd, &rows, &d);
+  TwoLinkRegressorDirect(q, qd, qdd, &direct);
+  EXPECT_LT((rows - direct).cwiseAbs().maxCoeff(), 1e-15);
+  for (int i = 0; i < 6; ++i) {
+    Eigen::VectorXd s(6), sp, sm;
+    s << q, qd, qdd;
+    const double h = 1e-6;
+    sp = s;
+    sm = s;
+    sp(i) += h;
+    sm(i) -= h;
+    Eigen::MatrixXd rp, rm;
+    TwoLinkRegressorDirect(sp.head(2), sp.segment(2, 2), sp.tail(2), &rp);
+    TwoLinkRegressorDirect(sm.head(2), sm.segment(2, 2), sm.tail(2), &rm);
+    EXPECT_LT((d[static_cast<size_t>(i)] - (rp - rm) / (2 * h)).cwiseAbs().maxCoeff(), 1e-8) << i;
+  }
+}
+
+// Reference: numpy 1.24.2, sqrt((Σλ^p)^(1/p) / (Σλ^-p)^(-1/p)) for λ = [0.2, 0.25, 1, 2, 2.2]
+// (/usr/bin/python3); cond = sqrt(2.2 / 0.2) = 3.3166247903554. The surrogate decreases towards
+// cond as p grows and stays within [cond, 5^(1/p) cond].
+TEST(LogSoftConditionNumber, ApproachesTheConditionNumberAsThePowerGrows) {
+  Eigen::VectorXd lambda(5);
+  lambda << 0.2, 0.25, 1.0, 2.0, 2.2;
+  const double cond = 3.3166247903554;
+  const double powers[3] = {4.0, 16.0, 64.0};
+  const double reference[3] = {3.7070590168783384, 3.3399922284600785, 3.3166828659041125};
+  double previous = 1e300;
+  for (int k = 0; k < 3; ++k) {
+    const double p = powers[k];
+    Eigen::VectorXd d;
+    const double soft = std::exp(LogSoftConditionNumber(lambda, p, &d));
+    EXPECT_NEAR(soft, reference[k], 1e-13 * reference[k]) << p;
+    EXPECT_GE(soft, cond);
+    EXPECT_LE(soft, std::pow(5.0, 1.0 / p) * cond);
+    EXPECT_LT(soft, previous);
+    previous = soft;
+    // ∂ log/∂λ_i against central differences.
+    for (int i = 0; i < 5; ++i) {
+      const double h = 1e-7;
+      Eigen::VectorXd lp = lambda, lm = lambda;
+      lp(i) += h;
+      lm(i) -= h;
+      const double fd =
+          (LogSoftConditionNumber(lp, p, nullptr) - LogSoftConditionNumber(lm, p, nullptr)) /
+          (2 * h);
+      EXPECT_NEAR(d(i), fd, 1e-6 * d.cwiseAbs().maxCoeff()) << "p " << p << " i " << i;
+    }
+  }
+  EXPECT_LT(previous / cond - 1.0, 2e-5);
+  // p = 1000 would overflow λ^-p (0.2^-1000) without the log-space sums.
+  EXPECT_NEAR(std::exp(LogSoftConditionNumber(lambda, 1000.0, nullptr)), cond, 1e-3 * cond);
+  Eigen::VectorXd singular = lambda;
+  singular(0) = 0.0;
+  EXPECT_TRUE(std::isinf(LogSoftConditionNumber(singular, 4.0, nullptr)));
+}
+
+// The analytic gradient of the soft (p = 4, 16, 64) and the true log cond with respect to a
+// free-offset design vector (coefficients and start position) against central differences of
+// the same criterion, relative to the gradient's largest entry, on the two-link regressor.
+TEST(ExcitationCriterionGradient, SoftAndTrueLogCondMatchCentralDifferences) {
+  ExcitationOptions options;
+  options.harmonics = 3;
+  options.criterion_samples = 60;
+  options.free_offsets = true;
+  options.log_criterion = true;
+  const JointLimits limits = Limits(2);
+  const Eigen::VectorXd q_s = Eigen::VectorXd::Constant(2, 0.2);
+  std::mt19937 rng(5);
+  const Eigen::VectorXd x =
+      DesignVector(options, RandomFeasibleTrajectory(options, limits, q_s, &rng));
+  ASSERT_EQ(x.size(), 2 * 2 * 2 + 2);
+  const RegressorJacobianFunction jacobian = TwoLinkJacobian;
+  for (const double power : {0.0, 4.0, 16.0, 64.0}) {
+    Eigen::VectorXd g;
+    const double f = ExcitationCriterionGradient(options, q_s, x, jacobian, &g, power);
+    if (power == 0.0) {
+      const double cond =
+          EvaluateExcitationCriterion(options.criterion, TrajectoryFromDesign(options, q_s, x),
+                                      TwoLinkRegressor, options.criterion_samples);
+      EXPECT_NEAR(f, std::log(cond), 1e-12);
+    }
+    ASSERT_EQ(g.size(), x.size());
+    for (Eigen::Index m = 0; m < x.size(); ++m) {
+      const double h = 1e-6;
+      Eigen::VectorXd xp = x, xm = x;
+      xp(m) += h;
+      xm(m) -= h;
+      const double fd = (ExcitationCriterionGradient(options, q_s, xp, jacobian, nullptr, power) -
+                         ExcitationCriterionGradient(options, q_s, xm, jacobian, nullptr, power)) /
+                        (2 * h);
+      EXPECT_NEAR(g(m), fd, 1e-6 * g.cwiseAbs().maxCoeff()) << "p " << power << " m " << m;
+    }
+  }
+}
+
+// Free offsets: every random start rests at its own start position, drawn inside the ranges
+// (different per draw), at t = 0 and T_f, and lies on (99.9% of) the limits.
+TEST(RandomFeasibleTrajectory, FreeOffsetsDrawTheStartInsideTheRanges) {
+  ExcitationOptions options;
+  options.harmonics = 4;
+  options.free_offsets = true;
+  const JointLimits limits = Limits(2);
+  std::mt19937 rng(7);
+  Eigen::VectorXd previous = Eigen::VectorXd::Constant(2, 0.2);
+  for (int k = 0; k < 20; ++k) {
+    const FourierTrajectory f =
+        RandomFeasibleTrajectory(options, limits, Eigen::VectorXd::Constant(2, 0.2), &rng);
+    const Eigen::VectorXd q_s = f.StartPosition();
+    EXPECT_GT((q_s - previous).cwiseAbs().minCoeff(), 0.0);
+    previous = q_s;
+    EXPECT_TRUE((q_s.array() > limits.q_min.array()).all() &&
+                (q_s.array() < limits.q_max.array()).all());
+    for (const double t : {0.0, options.period}) {
+      Eigen::VectorXd q, qd, qdd;
+      f.Evaluate(t, &q, &qd, &qdd);
+      EXPECT_LT((q - q_s).norm(), 1e-12);
+      EXPECT_LT(qd.norm() + qdd.norm(), 1e-12);
+    }
+    // Scaled onto 99.9% of the limits on the constraint grid (40 N points per period); between
+    // its points a peak of q̈ may stand out by up to ~(π/40)²/2 of its amplitude.
+    const double worst = ExcitationConstraints(f, limits, 40 * options.harmonics).maxCoeff();
+    EXPECT_LE(worst, 0.0);
+    EXPECT_GT(worst, -2e-3);
+    EXPECT_LT(ExcitationConstraints(f, limits, 4000).maxCoeff(), 3e-3);
+    EXPECT_LT((DesignVector(options, f).tail(2) - q_s).norm(), 1e-15);
+  }
+}
+
+// The small design problem: the two-link regressor with friction (9 parameters), 4 harmonics,
+// linear constraints, SLSQP with the analytic gradient of log cond from the best 3 of 20
+// random feasible starts; with free offsets the random starts draw the start position too.
+// Each variant's improvement over its best random start is asserted with a margin below the
+// value measured with this build (seed 1; GCC 12, NLopt 2.7.1): fixed start 1.589x (plain
+// SLSQP, 4.524 → 2.847) and 1.712x (continuation p = 4, 16, 64, → 2.643); free offsets
+// (best random start 4.458) 1.623x and 1.871x (→ 2.382). Continuation beats the plain runs.
+TEST(OptimizeExcitation, TwoLinkContinuationAndFreeOffsetsImprove) {
+  struct Variant {
+    bool free_offsets;
+    std::vector<double> continuation;
+    double min_ratio;
+  };
+  const Variant variants[4] = {{false, {}, 1.55},
+                               {false, {4.0, 16.0, 64.0}, 1.67},
+                               {true, {}, 1.58},
+                               {true, {4.0, 16.0, 64.0}, 1.82}};
+  std::vector<double> ratios;
+  const JointLimits limits = Limits(2);
+  const RegressorJacobianFunction jacobian = TwoLinkJacobian;
+  for (const Variant& v : variants) {
+    ExcitationOptions options;
+    options.harmonics = 4;
+    options.global_algorithm = "none";
+    options.formulation = "linear";
+    options.local_algorithm = "LD_SLSQP";
+    options.log_criterion = true;
+    options.random_starts = 20;
+    options.local_starts = 3;
+    options.local_evaluations = 150;
+    options.free_offsets = v.free_offsets;
+    options.continuation = v.continuation;
+    const ExcitationSummary summary = OptimizeExcitation(
+        options, limits, Eigen::VectorXd::Constant(2, 0.2), TwoLinkRegressor, &jacobian);
+    const std::string report = summary.Report(options.criterion);
+    RecordProperty(fmt::format("ratio_{}_{}", v.free_offsets, v.continuation.size()),
+                   fmt::format("{:.4f}", summary.start_criterion / summary.final_criterion));
+    const double ratio = summary.start_criterion / summary.final_criterion;
+    EXPECT_GT(ratio, v.min_ratio) << report;
+    ratios.push_back(ratio);
+    EXPECT_NEAR(summary.final_criterion,
+                EvaluateExcitationCriterion(options.criterion, summary.trajectory, TwoLinkRegressor,
+                                            options.criterion_samples),
+                1e-12 * summary.final_criterion);
+    EXPECT_LE(ExcitationConstraints(summary.trajectory, limits, 4000).maxCoeff(), 0.0) << report;
+    const Eigen::VectorXd q_s = summary.trajectory.StartPosition();
+    Eigen::VectorXd q, qd, qdd;
+    summary.trajectory.Evaluate(options.period, &q, &qd, &qdd);
+    EXPECT_LT((q - q_s).norm() + qd.norm() + qdd.norm(), 1e-12) << report;
+    if (!v.free_offsets) {
+      EXPECT_LT((q_s.array() - 0.2).abs().maxCoeff(), 1e-12);
+    }
+    // Three local runs, each of 1 + (continuation) stages.
+    EXPECT_EQ(std::count(summary.local_result.begin(), summary.local_result.end(), ','), 2);
+    EXPECT_EQ(std::count(summary.local_result.begin(), summary.local_result.end(), '+'),
+              3 * static_cast<long>(v.continuation.size()));
+  }
+  ASSERT_EQ(ratios.size(), 4u);
+  EXPECT_GT(ratios[1], 1.05 * ratios[0]);
+  EXPECT_GT(ratios[3], 1.05 * ratios[2]);
+}
+
+TEST(OptimizeExcitation, RejectsBadContinuation) {
+  ExcitationOptions options;
+  std::string error;
+  options.continuation = {4.0, 0.5};
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "continuation powers must be finite and at least 1, got 0.5");
+  options.continuation = {4.0};
+  options.local_algorithm = "none";
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "continuation needs a local algorithm");
+  options.local_algorithm = "LN_COBYLA";
+  options.criterion = ExcitationCriterion::kLogDet;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "continuation applies to criterion 'cond' only");
+  options = ExcitationOptions();
+  options.free_offsets = true;
+  try {
+    TrajectoryFromDesign(options, Eigen::VectorXd::Zero(2), Eigen::VectorXd::Zero(16));
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(),
+                 "excitation: a free-offset design of 2 joints and 5 harmonics has 18 entries, "
+                 "got 16");
   }
 }
 

@@ -117,6 +117,45 @@ TEST_F(ExciteTest, ErrorsNameTheKey) {
   }
 }
 
+// The free-offset and continuation keys: read, and their errors name the key.
+TEST_F(ExciteTest, FreeOffsetsAndContinuationKeys) {
+  std::string text = kConfig;
+  text.replace(text.find("rate = 50.0"), 11, "rate = 50.0\nfree_offsets = true");
+  text += "continuation = [4, 16.0]\n";
+  std::string path = WriteConfig(text);
+  const ExciteConfig config = LoadExciteConfig(path);
+  EXPECT_TRUE(config.optimizer.free_offsets);
+  EXPECT_EQ(config.optimizer.continuation, (std::vector<double>{4.0, 16.0}));
+  text.replace(text.find("free_offsets = true"), 19, "free_offsets = true\nstart = 0.1");
+  path = WriteConfig(text);
+  try {
+    LoadExciteConfig(path);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(
+        std::string(e.what()),
+        path + ": key 'trajectory.start' cannot be given with trajectory.free_offsets = true");
+  }
+  text = kConfig + std::string("continuation = 4.0\n");
+  path = WriteConfig(text);
+  try {
+    LoadExciteConfig(path);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              path + ":23:16: key 'optimizer.continuation' must be an array of numbers");
+  }
+  text = kConfig + std::string("continuation = [0.5]\n");
+  path = WriteConfig(text);
+  try {
+    LoadExciteConfig(path);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              path + ": continuation powers must be finite and at least 1, got 0.5");
+  }
+}
+
 // `dynid excite --config … --out …` end to end: the CSV reads back with the data module.
 TEST_F(ExciteTest, CommandLineWritesTheTrajectory) {
   const std::string config = WriteConfig(kConfig);

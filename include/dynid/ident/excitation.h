@@ -82,6 +82,16 @@ struct ExcitationOptions {
   int random_starts = 20;              // random feasible trajectories drawn; the best one starts
   double constraint_tolerance = 1e-8;  // on the normalised constraints
   unsigned seed = 1;
+  // The start (rest) position q_s — equivalently the offsets q0 — is a design variable within
+  // each joint's range instead of the fixed q_start; the design vector is then
+  // [free coefficients, q_s] (DesignVector). The random starts draw q_s uniformly inside the
+  // ranges before their coefficients are scaled onto the limits about it.
+  bool free_offsets = false;
+  // Continuation on a smooth surrogate of cond before the true criterion (criterion "cond"):
+  // each local run first minimises, for each p in turn, the log of the p-norm condition number
+  // SoftConditionNumber (→ cond as p → ∞; cond itself is non-smooth where the extreme
+  // eigenvalues coalesce), then polishes on the true criterion; local_evaluations per stage.
+  std::vector<double> continuation;
 
   bool IsValid(std::string* error) const;
 };
@@ -101,6 +111,20 @@ struct ExcitationSummary {
   std::string Report(ExcitationCriterion criterion) const;
 };
 
+// The smooth p-norm surrogate of cond(W̃) = sqrt(λ_max/λ_min) from the eigenvalues λ of the
+// scaled information matrix W̃ᵀW̃: sqrt((Σλ_i^p)^{1/p} / (Σλ_i^{−p})^{−1/p}), which lies in
+// [cond, r^{1/p} cond] for r eigenvalues. Returns its log; `d_log` (may be null) gets
+// ∂ log/∂λ_i = (λ_i^{p−1}/Σλ^p − λ_i^{−p−1}/Σλ^{−p}) / 2 (computed in log space: λ^{±p}
+// overflows for p = 64).
+double LogSoftConditionNumber(const Eigen::VectorXd& lambda, double p, Eigen::VectorXd* d_log);
+
+// Free-offset designs: q_s is the tail of the design vector. Returns the trajectory of design
+// vector x (q_start is used unless options.free_offsets), and the design vector of a
+// trajectory.
+FourierTrajectory TrajectoryFromDesign(const ExcitationOptions& options,
+                                       const Eigen::VectorXd& q_start, const Eigen::VectorXd& x);
+Eigen::VectorXd DesignVector(const ExcitationOptions& options, const FourierTrajectory& f);
+
 // Criterion of `trajectory` from `samples` regressor evaluations over one period; 1e20 when W
 // is rank deficient.
 double EvaluateExcitationCriterion(ExcitationCriterion criterion,
@@ -119,7 +143,9 @@ FourierTrajectory ScaleIntoLimits(const FourierTrajectory& trajectory,
                                   const Eigen::VectorXd& q_start, const JointLimits& limits,
                                   int samples, double margin = 1e-3, bool grow = false);
 
-// Random coefficients, uniform in ±q̇_max,i, then scaled onto 99.9% of the limits.
+// Random coefficients, uniform in ±q̇_max,i, then scaled onto 99.9% of the limits about the
+// start; with options.free_offsets the start is drawn first, uniform in (q_min, q_max), and
+// q_start is not used.
 FourierTrajectory RandomFeasibleTrajectory(const ExcitationOptions& options,
                                            const JointLimits& limits,
                                            const Eigen::VectorXd& q_start, std::mt19937* rng);
@@ -128,11 +154,14 @@ FourierTrajectory RandomFeasibleTrajectory(const ExcitationOptions& options,
 // trajectory with free coefficients x, and its gradient with respect to x (may be null):
 // with W̃ = W D⁻¹ (unit columns), ∂ log cond/∂W̃ = ũ₁ṽ₁ᵀ/σ₁ − ũ_r ṽ_rᵀ/σ_r, mapped through
 // the column scaling and the chain rule ∂W/∂x = Σ_j ∂Y/∂(q_j, q̇_j, q̈_j) ∂(q_j, q̇_j, q̈_j)/∂x
-// (the Fourier series is linear in x); −log det: ∂/∂W = −2 W (WᵀW)⁻¹.
+// (the Fourier series is linear in x); −log det: ∂/∂W = −2 W (WᵀW)⁻¹. With power p > 0
+// (criterion cond only) the criterion is the log soft condition number of that p
+// (LogSoftConditionNumber; exp of it without log_criterion), with ∂/∂W̃ = Σ_i w_i 2 W̃ v_i v_iᵀ,
+// w_i = ∂ log/∂λ_i. x is a design vector (TrajectoryFromDesign).
 double ExcitationCriterionGradient(const ExcitationOptions& options, const Eigen::VectorXd& q_start,
                                    const Eigen::VectorXd& x,
                                    const RegressorJacobianFunction& jacobian,
-                                   Eigen::VectorXd* gradient);
+                                   Eigen::VectorXd* gradient, double power = 0.0);
 
 // Throws dynid::Error for invalid options/limits or a q_start outside the limits. `jacobian`
 // (may be null) gives the LD_ local algorithms analytic gradients with formulation "linear";

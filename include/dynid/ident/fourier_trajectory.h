@@ -43,6 +43,8 @@ class FourierTrajectory {
   const Eigen::MatrixXd& a() const { return a_; }
   const Eigen::MatrixXd& b() const { return b_; }
   const Eigen::VectorXd& q0() const { return q0_; }
+  // The rest position at t = 0 and T_f: q_s = q0 − Σ_l b_il/(ω_f l).
+  Eigen::VectorXd StartPosition() const;
 
   // Position, velocity and acceleration at time t (each sized dof()).
   void Evaluate(double t, Eigen::VectorXd* q, Eigen::VectorXd* qd, Eigen::VectorXd* qdd) const;
