@@ -476,6 +476,10 @@ bool ExcitationOptions::IsValid(std::string* error) const {
     *error = "NLopt does not know " + local_algorithm;
     return false;
   }
+  if (polish_evaluations < 0) {
+    *error = fmt::format("polish_evaluations must be non-negative, got {}", polish_evaluations);
+    return false;
+  }
   if (!continuation.empty()) {
     if (criterion != ExcitationCriterion::kConditionNumber) {
       *error = "continuation applies to criterion 'cond' only";
@@ -633,17 +637,28 @@ FourierTrajectory RandomFeasibleTrajectory(const ExcitationOptions& options,
 }
 
 std::string ExcitationSummary::Report(ExcitationCriterion criterion) const {
+  std::string runs;
+  if (!local_criteria.empty()) {
+    runs = "  local runs:";
+    for (const double v : local_criteria) runs += fmt::format(" {:.4g}", v);
+    runs += "\n";
+  }
+  if (!polish_result.empty()) {
+    runs +=
+        fmt::format("  polish of the best:         {:.6g} ({})\n", polish_criterion, polish_result);
+  }
   return fmt::format(
       "excitation: {} harmonics, T_f = {} s, {} joints, criterion {}\n"
       "  best of {} random feasible starts: {:.6g}\n"
       "  after global stage:         {:.6g} ({})\n"
       "  after local stage:          {:.6g} ({})\n"
+      "{}"
       "  max normalised constraint:  {:.3g} (<= 0: within limits)\n"
       "  improvement over the best random start: {:.3g}x\n"
       "  {} criterion evaluations, {:.2f} s\n",
       trajectory.harmonics(), trajectory.period(), trajectory.dof(),
       ExcitationCriterionToString(criterion), random_starts, start_criterion, global_criterion,
-      global_result, final_criterion, local_result, max_violation,
+      global_result, final_criterion, local_result, runs, max_violation,
       criterion == ExcitationCriterion::kConditionNumber
           ? start_criterion / final_criterion
           : std::exp(start_criterion - final_criterion),
@@ -755,6 +770,7 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
       best_value = value;
       best = f;
     }
+    return value;
   };
 
   // One local run: the continuation stages on the soft condition number, then the criterion.
@@ -805,10 +821,20 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
       std::vector<double> x(start.data(), start.data() + dim);
       const std::string result = local_run(&x);
       summary.local_result += (k == 0 ? "" : ",") + result;
-      consider(x);
+      summary.local_criteria.push_back(consider(x));
     }
   } else {
     summary.local_result = "skipped";
+  }
+  if (options.polish_evaluations > 0 && options.local_algorithm != "none") {
+    // The best design so far, once more on the true criterion with its own budget (the local
+    // runs' last stages mostly stop at their evaluation limit).
+    const Eigen::VectorXd start = DesignVector(options, best);
+    std::vector<double> x(start.data(), start.data() + dim);
+    problem.power = 0.0;
+    summary.polish_result =
+        RunStage(options.local_algorithm, options.polish_evaluations, &problem, lower, upper, &x);
+    summary.polish_criterion = consider(x);
   }
   summary.trajectory = best;
   summary.final_criterion = best_value;

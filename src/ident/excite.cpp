@@ -240,6 +240,8 @@ ExciteConfig LoadExciteConfig(const std::string& path) {
   o.local_starts = static_cast<int>(toml.Int("optimizer.local_starts", o.local_starts));
   o.initial_step = toml.Double("optimizer.initial_step", o.initial_step);
   o.continuation = toml.Numbers("optimizer.continuation");
+  o.polish_evaluations =
+      static_cast<int>(toml.Int("optimizer.polish_evaluations", o.polish_evaluations));
   toml.CheckAllUsed();
   if (!o.IsValid(&error)) throw Error(path + ": " + error);
   return c;

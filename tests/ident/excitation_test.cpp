@@ -505,9 +505,42 @@ TEST(OptimizeExcitation, TwoLinkContinuationAndFreeOffsetsImprove) {
   EXPECT_GT(ratios[3], 1.05 * ratios[2]);
 }
 
+// The polish run starts from the best local result on the true criterion: it is reported,
+// the result is the better of the two, and with the local runs stopped early (30 evaluations)
+// it improves on them.
+TEST(OptimizeExcitation, PolishRefinesTheBestLocalResult) {
+  ExcitationOptions options;
+  options.harmonics = 4;
+  options.global_algorithm = "none";
+  options.formulation = "linear";
+  options.local_algorithm = "LD_SLSQP";
+  options.log_criterion = true;
+  options.random_starts = 20;
+  options.local_starts = 2;
+  options.local_evaluations = 30;
+  options.polish_evaluations = 300;
+  const JointLimits limits = Limits(2);
+  const RegressorJacobianFunction jacobian = TwoLinkJacobian;
+  const ExcitationSummary summary = OptimizeExcitation(
+      options, limits, Eigen::VectorXd::Constant(2, 0.2), TwoLinkRegressor, &jacobian);
+  const std::string report = summary.Report(options.criterion);
+  ASSERT_EQ(summary.local_criteria.size(), 2u);
+  const double best_local =
+      *std::min_element(summary.local_criteria.begin(), summary.local_criteria.end());
+  EXPECT_FALSE(summary.polish_result.empty());
+  EXPECT_NE(report.find("polish of the best:"), std::string::npos) << report;
+  EXPECT_EQ(summary.final_criterion, std::min(best_local, summary.polish_criterion)) << report;
+  EXPECT_LT(summary.polish_criterion, 0.99 * best_local) << report;
+  EXPECT_LE(ExcitationConstraints(summary.trajectory, limits, 4000).maxCoeff(), 0.0) << report;
+}
+
 TEST(OptimizeExcitation, RejectsBadContinuation) {
   ExcitationOptions options;
   std::string error;
+  options.polish_evaluations = -1;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "polish_evaluations must be non-negative, got -1");
+  options.polish_evaluations = 0;
   options.continuation = {4.0, 0.5};
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error, "continuation powers must be finite and at least 1, got 0.5");

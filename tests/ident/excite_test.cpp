@@ -121,9 +121,10 @@ TEST_F(ExciteTest, ErrorsNameTheKey) {
 TEST_F(ExciteTest, FreeOffsetsAndContinuationKeys) {
   std::string text = kConfig;
   text.replace(text.find("rate = 50.0"), 11, "rate = 50.0\nfree_offsets = true");
-  text += "continuation = [4, 16.0]\n";
+  text += "continuation = [4, 16.0]\npolish_evaluations = 200\n";
   std::string path = WriteConfig(text);
   const ExciteConfig config = LoadExciteConfig(path);
+  EXPECT_EQ(config.optimizer.polish_evaluations, 200);
   EXPECT_TRUE(config.optimizer.free_offsets);
   EXPECT_EQ(config.optimizer.continuation, (std::vector<double>{4.0, 16.0}));
   text.replace(text.find("free_offsets = true"), 19, "free_offsets = true\nstart = 0.1");

@@ -92,6 +92,9 @@ struct ExcitationOptions {
   // SoftConditionNumber (→ cond as p → ∞; cond itself is non-smooth where the extreme
   // eigenvalues coalesce), then polishes on the true criterion; local_evaluations per stage.
   std::vector<double> continuation;
+  // > 0: after the local stage the best design gets one more local run of the true criterion
+  // with this many evaluations (the result is kept only if it is better).
+  int polish_evaluations = 0;
 
   bool IsValid(std::string* error) const;
 };
@@ -107,6 +110,9 @@ struct ExcitationSummary {
   int evaluations = 0;
   double seconds = 0.0;
   std::string global_result, local_result;  // NLopt result names
+  std::vector<double> local_criteria;       // criterion after each local run, in order
+  std::string polish_result;                // empty without polish_evaluations
+  double polish_criterion = 0.0;            // criterion after the polish run
 
   std::string Report(ExcitationCriterion criterion) const;
 };
