@@ -259,6 +259,8 @@ TEST(ExciteExperimentConfig, BaxterConfigLoads) {
   EXPECT_EQ(config.optimizer.random_starts, 100);
   EXPECT_EQ(config.optimizer.harmonics, 5);
   EXPECT_DOUBLE_EQ(config.optimizer.period, 10.0);
+  EXPECT_TRUE(config.optimizer.free_offsets);
+  EXPECT_EQ(config.optimizer.continuation, (std::vector<double>{4.0, 16.0, 64.0}));
 }
 
 }  // namespace
