@@ -199,9 +199,9 @@ LinearConstraints MakeLinearConstraints(const ExcitationOptions& options, const 
   return c;
 }
 
-// The log soft condition number of power p of the column-scaled W of `samples` states.
-double EvaluateLogSoftCondition(const FourierTrajectory& trajectory,
-                                const RegressorFunction& regressor, int samples, double p) {
+// W = [Y(q(t_k), q̇(t_k), q̈(t_k))]_k over `samples` states evenly spaced in one period.
+Eigen::MatrixXd StackedRegressor(const FourierTrajectory& trajectory,
+                                 const RegressorFunction& regressor, int samples) {
   Eigen::VectorXd q, qd, qdd;
   Eigen::MatrixXd rows, W;
   for (int k = 0; k < samples; ++k) {
@@ -211,6 +211,13 @@ double EvaluateLogSoftCondition(const FourierTrajectory& trajectory,
     if (k == 0) W.resize(rows.rows() * samples, rows.cols());
     W.middleRows(k * rows.rows(), rows.rows()) = rows;
   }
+  return W;
+}
+
+// The log soft condition number of power p of the column-scaled W of `samples` states.
+double EvaluateLogSoftCondition(const FourierTrajectory& trajectory,
+                                const RegressorFunction& regressor, int samples, double p) {
+  Eigen::MatrixXd W = StackedRegressor(trajectory, regressor, samples);  // scaled in place
   if (W.rows() < W.cols()) return std::log(kSingular);
   for (Eigen::Index j = 0; j < W.cols(); ++j) {
     const double norm = W.col(j).norm();
@@ -544,15 +551,7 @@ Eigen::VectorXd DesignVector(const ExcitationOptions& options, const FourierTraj
 double EvaluateExcitationCriterion(ExcitationCriterion criterion,
                                    const FourierTrajectory& trajectory,
                                    const RegressorFunction& regressor, int samples) {
-  Eigen::VectorXd q, qd, qdd;
-  Eigen::MatrixXd rows, W;
-  for (int k = 0; k < samples; ++k) {
-    trajectory.Evaluate(trajectory.period() * k / samples, &q, &qd, &qdd);
-    SnapRest(&qd);
-    regressor(q, qd, qdd, &rows);
-    if (k == 0) W.resize(rows.rows() * samples, rows.cols());
-    W.middleRows(k * rows.rows(), rows.rows()) = rows;
-  }
+  Eigen::MatrixXd W = StackedRegressor(trajectory, regressor, samples);  // scaled in place
   if (W.rows() < W.cols()) return kSingular;
   if (criterion == ExcitationCriterion::kConditionNumber) {
     for (Eigen::Index j = 0; j < W.cols(); ++j) {

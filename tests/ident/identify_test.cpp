@@ -2,7 +2,9 @@
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+
 #include <unistd.h>
+#include "common/temp_dir.h"
 
 #include <array>
 #include <cstdio>
@@ -23,9 +25,7 @@ namespace fs = std::filesystem;
 class IdentifyTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           fmt::format("dynid_identify_test_{}_{}", getpid(),
-                       ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = test_support::FreshTestDir("dynid_identify_test");
     fs::create_directories(dir_ / "data");
     WriteRecording(dir_ / "data" / "train.csv", 0.0, 1);
     WriteRecording(dir_ / "data" / "valid.csv", 0.9, 2);
@@ -286,9 +286,7 @@ constexpr const char* kArmUrdf = R"(<?xml version="1.0"?>
 class ChainIdentifyTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           fmt::format("dynid_chain_identify_test_{}_{}", getpid(),
-                       ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = test_support::FreshTestDir("dynid_chain_identify_test");
     fs::create_directories(dir_ / "data");
     std::ofstream(dir_ / "arm3.urdf") << kArmUrdf;
     model_ = rbd::LoadUrdfChain((dir_ / "arm3.urdf").string(), "base", "tool");

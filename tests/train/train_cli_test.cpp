@@ -3,6 +3,8 @@
 // line and no output folder, Levenberg–Marquardt from the command line.
 #include <gtest/gtest.h>
 
+#include "common/temp_dir.h"
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -29,10 +31,7 @@ std::string ReadText(const fs::path& p) {
 class TrainCliTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           (std::string("dynid_train_cli_") +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
+    dir_ = test_support::FreshTestDir("dynid_train_cli");
     fs::create_directories(dir_ / "data");
     // y[k] = u0[k-2] + 0.5 u1[k] + 0.2 tanh(3 u0[k]), u uniform in [-1, 1] (seeded).
     std::mt19937_64 rng(99);

@@ -1,7 +1,4 @@
 #include "dynid/train/trainer.h"
-#include "common/error_message.h"
-
-#include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
@@ -9,6 +6,10 @@
 #include <functional>
 #include <random>
 
+#include <gtest/gtest.h>
+
+#include "common/error_message.h"
+#include "common/temp_dir.h"
 #include "dynid/core/error.h"
 #include "dynid/io/config.h"
 #include "dynid/io/model_file.h"
@@ -25,10 +26,7 @@ std::string Message(const std::function<void()>& f) { return test_support::Error
 class TrainerTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           (std::string("dynid_train_") +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
+    dir_ = test_support::FreshTestDir("dynid_train");
     fs::create_directories(dir_ / "data");
   }
   void TearDown() override { fs::remove_all(dir_); }
