@@ -11,9 +11,13 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <exception>
+#include <functional>
 #include <limits>
+#include <thread>
 #include <vector>
 
 #include "dynid/core/error.h"
@@ -371,6 +375,78 @@ std::string RunStage(const std::string& algorithm, int max_evaluations, DesignPr
   }
 }
 
+// Runs task(i, t) once for every i in [0, count) on `threads` threads (t: the thread's index,
+// 0 = the caller), taking the next i as a thread becomes free; rethrows the first exception.
+void ParallelFor(int count, int threads, const std::function<void(int, int)>& task) {
+  std::atomic<int> next{0};
+  std::vector<std::exception_ptr> errors(static_cast<size_t>(threads));
+  auto work = [&](int t) {
+    try {
+      for (int i = next++; i < count; i = next++) task(i, t);
+    } catch (...) {
+      errors[static_cast<size_t>(t)] = std::current_exception();
+      next = count;
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < std::min(threads, count); ++t) pool.emplace_back(work, t);
+  work(0);
+  for (std::thread& thread : pool) thread.join();
+  for (const std::exception_ptr& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
+}
+
+// Each joint's motion scaled about its start position (not one scale for all joints, as
+// ScaleIntoLimits) onto 1 − margin of its own limits where it exceeds them; other joints keep
+// their motion.
+FourierTrajectory ScaleJointsIntoLimits(const FourierTrajectory& trajectory,
+                                        const JointLimits& limits, int samples, double margin) {
+  const TrajectorySamples s = trajectory.Sample(samples);
+  const Eigen::VectorXd q_s = trajectory.StartPosition();
+  const double keep = 1.0 - margin;
+  Eigen::MatrixXd a = trajectory.a(), b = trajectory.b();
+  for (int i = 0; i < trajectory.dof(); ++i) {
+    double scale = 1.0;
+    const double up = (s.q.col(i).array() - q_s(i)).maxCoeff();
+    const double down = (q_s(i) - s.q.col(i).array()).maxCoeff();
+    if (up > 0.0) scale = std::min(scale, keep * (limits.q_max(i) - q_s(i)) / up);
+    if (down > 0.0) scale = std::min(scale, keep * (q_s(i) - limits.q_min(i)) / down);
+    const double v = s.qd.col(i).cwiseAbs().maxCoeff(), acc = s.qdd.col(i).cwiseAbs().maxCoeff();
+    if (v > 0.0) scale = std::min(scale, keep * limits.qd_max(i) / v);
+    if (acc > 0.0) scale = std::min(scale, keep * limits.qdd_max(i) / acc);
+    a.row(i) *= scale;
+    b.row(i) *= scale;
+  }
+  return FourierTrajectory(trajectory.period(), a, b, q_s);
+}
+
+// A basin-hopping step from `best`: every free coefficient of joint i moves by up to
+// ±hop_size·max_j |x_ij| and (free offsets) its start by up to ±hop_size·(half its swing) and
+// at most to 0.1% of the range from a limit, uniformly; relative steps keep the hop's size
+// independent of the robot's units and of how far the design is from its bounds. Each joint
+// is then scaled back inside its limits (ScaleJointsIntoLimits).
+FourierTrajectory PerturbDesign(const ExcitationOptions& options, const JointLimits& limits,
+                                const Eigen::VectorXd& q_start, const FourierTrajectory& best,
+                                int samples, std::mt19937* rng) {
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const int n = best.dof(), m = 2 * (options.harmonics - 1);
+  Eigen::VectorXd x = DesignVector(options, best);
+  const TrajectorySamples s = best.Sample(samples);
+  for (int i = 0; i < n; ++i) {
+    const double size = options.hop_size * x.segment(m * i, m).cwiseAbs().maxCoeff();
+    for (int j = 0; j < m; ++j) x(m * i + j) += size * unit(*rng);
+    if (options.free_offsets) {
+      const double swing = 0.5 * (s.q.col(i).maxCoeff() - s.q.col(i).minCoeff());
+      const double margin = 1e-3 * (limits.q_max(i) - limits.q_min(i));
+      double& q_s = x(m * n + i);
+      q_s = std::clamp(q_s + options.hop_size * swing * unit(*rng), limits.q_min(i) + margin,
+                       limits.q_max(i) - margin);
+    }
+  }
+  return ScaleJointsIntoLimits(TrajectoryFromDesign(options, q_start, x), limits, samples, 1e-3);
+}
+
 }  // namespace
 
 const char* ExcitationCriterionToString(ExcitationCriterion criterion) {
@@ -487,21 +563,44 @@ bool ExcitationOptions::IsValid(std::string* error) const {
     *error = fmt::format("polish_evaluations must be non-negative, got {}", polish_evaluations);
     return false;
   }
-  if (!continuation.empty()) {
+  for (const auto& [name, powers] :
+       {std::pair<const char*, const std::vector<double>*>{"continuation", &continuation},
+        {"hop_continuation", &hop_continuation}}) {
+    if (powers->empty()) continue;
     if (criterion != ExcitationCriterion::kConditionNumber) {
-      *error = "continuation applies to criterion 'cond' only";
+      *error = fmt::format("{} applies to criterion 'cond' only", name);
       return false;
     }
     if (local_algorithm == "none") {
-      *error = "continuation needs a local algorithm";
+      *error = fmt::format("{} needs a local algorithm", name);
       return false;
     }
-    for (const double p : continuation) {
+    for (const double p : *powers) {
       if (!(p >= 1.0) || !std::isfinite(p)) {
-        *error = fmt::format("continuation powers must be finite and at least 1, got {}", p);
+        *error = fmt::format("{} powers must be finite and at least 1, got {}", name, p);
         return false;
       }
     }
+  }
+  if (hops < 0) {
+    *error = fmt::format("hops must be non-negative, got {}", hops);
+    return false;
+  }
+  if (!(hop_size > 0.0 && hop_size <= 1.0)) {
+    *error = fmt::format("hop_size must be in (0, 1], got {}", hop_size);
+    return false;
+  }
+  if (hop_round < 1) {
+    *error = fmt::format("hop_round must be at least 1, got {}", hop_round);
+    return false;
+  }
+  if (threads < 1 || threads > 64) {
+    *error = fmt::format("threads must be in [1, 64], got {}", threads);
+    return false;
+  }
+  if (hops > 0 && local_algorithm == "none") {
+    *error = "hops need a local algorithm";
+    return false;
   }
   return true;
 }
@@ -642,6 +741,11 @@ std::string ExcitationSummary::Report(ExcitationCriterion criterion) const {
     for (const double v : local_criteria) runs += fmt::format(" {:.4g}", v);
     runs += "\n";
   }
+  if (!hop_criteria.empty()) {
+    runs += fmt::format("  basin hopping ({} hops):", hop_criteria.size());
+    for (const double v : hop_criteria) runs += fmt::format(" {:.4g}", v);
+    runs += fmt::format(" ({})\n", hop_result);
+  }
   if (!polish_result.empty()) {
     runs +=
         fmt::format("  polish of the best:         {:.6g} ({})\n", polish_criterion, polish_result);
@@ -681,6 +785,22 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
                                      const Eigen::VectorXd& q_start,
                                      const RegressorFunction& regressor,
                                      const RegressorJacobianFunction* jacobian) {
+  if (options.threads != 1) {
+    throw Error(
+        fmt::format("excitation: {} threads need one regressor per thread (OptimizeExcitation with "
+                    "regressor factories)",
+                    options.threads));
+  }
+  const RegressorFactory regressors = [&regressor] { return regressor; };
+  const RegressorJacobianFactory jacobians = [jacobian] { return *jacobian; };
+  return OptimizeExcitation(options, limits, q_start, regressors,
+                            jacobian != nullptr ? &jacobians : nullptr);
+}
+
+ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const JointLimits& limits,
+                                     const Eigen::VectorXd& q_start,
+                                     const RegressorFactory& regressor_factory,
+                                     const RegressorJacobianFactory* jacobian_factory) {
   const auto t0 = std::chrono::steady_clock::now();
   std::string error;
   if (!options.IsValid(&error)) throw Error("excitation options: " + error);
@@ -694,22 +814,41 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
                       q_start(i), i, limits.q_min(i), limits.q_max(i)));
     }
   }
-  DesignProblem problem;
-  problem.options = &options;
-  problem.limits = &limits;
-  problem.q_start = &q_start;
-  problem.regressor = &regressor;
-  problem.constraint_samples = ConstraintSamples(options);
-  problem.scaled = options.formulation == "scaled";
+  // One problem (callbacks with their own workspace, evaluation count, continuation power) per
+  // thread; problems[0] also serves the main thread between the parallel sections.
+  const int threads = options.threads;
+  std::vector<RegressorFunction> regressors;
+  std::vector<RegressorJacobianFunction> jacobians;
+  for (int t = 0; t < threads; ++t) {
+    regressors.push_back(regressor_factory());
+    if (jacobian_factory != nullptr) jacobians.push_back((*jacobian_factory)());
+  }
+  const RegressorFunction& regressor = regressors[0];
+  const int constraint_samples = ConstraintSamples(options);
   LinearConstraints linear;
+  TrajectoryBasis basis;
   if (options.formulation == "linear") {
-    linear = MakeLinearConstraints(options, limits, q_start, problem.constraint_samples);
-    problem.linear = &linear;
-    if (jacobian != nullptr) {
-      problem.jacobian = jacobian;
-      problem.basis = MakeBasis(options, q_start, CriterionTimes(options));
+    linear = MakeLinearConstraints(options, limits, q_start, constraint_samples);
+    if (jacobian_factory != nullptr) basis = MakeBasis(options, q_start, CriterionTimes(options));
+  }
+  std::vector<DesignProblem> problems(static_cast<size_t>(threads));
+  for (int t = 0; t < threads; ++t) {
+    DesignProblem& problem = problems[static_cast<size_t>(t)];
+    problem.options = &options;
+    problem.limits = &limits;
+    problem.q_start = &q_start;
+    problem.regressor = &regressors[static_cast<size_t>(t)];
+    problem.constraint_samples = constraint_samples;
+    problem.scaled = options.formulation == "scaled";
+    if (options.formulation == "linear") {
+      problem.linear = &linear;
+      if (jacobian_factory != nullptr) {
+        problem.jacobian = &jacobians[static_cast<size_t>(t)];
+        problem.basis = basis;
+      }
     }
   }
+  DesignProblem& problem = problems[0];
   const int dim = DesignSize(options, n);
   std::vector<double> lower(dim), upper(dim);
   const int m = options.harmonics - 1;
@@ -772,18 +911,37 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
     return value;
   };
 
-  // One local run: the continuation stages on the soft condition number, then the criterion.
-  auto local_run = [&](std::vector<double>* x) {
+  // One local run on thread t: the continuation stages on the soft condition number, then the
+  // criterion.
+  auto local_run = [&](int t, std::vector<double>* x, const std::vector<double>& powers) {
+    DesignProblem* p = &problems[static_cast<size_t>(t)];
     std::string result;
-    for (const double p : options.continuation) {
-      problem.power = p;
+    for (const double power : powers) {
+      p->power = power;
       result +=
-          RunStage(options.local_algorithm, options.local_evaluations, &problem, lower, upper, x) +
-          "+";
+          RunStage(options.local_algorithm, options.local_evaluations, p, lower, upper, x) + "+";
     }
-    problem.power = 0.0;
+    p->power = 0.0;
     return result +
-           RunStage(options.local_algorithm, options.local_evaluations, &problem, lower, upper, x);
+           RunStage(options.local_algorithm, options.local_evaluations, p, lower, upper, x);
+  };
+  // Local runs from `from` on the threads; then, in order, each result is considered and its
+  // NLopt results appended to *results (comma-separated) and its criterion to *criteria.
+  auto local_runs = [&](const std::vector<FourierTrajectory>& from,
+                        const std::vector<double>& powers, std::string* results,
+                        std::vector<double>* criteria) {
+    std::vector<std::vector<double>> x(from.size());
+    std::vector<std::string> result(from.size());
+    ParallelFor(static_cast<int>(from.size()), threads, [&](int k, int t) {
+      const Eigen::VectorXd start = DesignVector(options, from[static_cast<size_t>(k)]);
+      x[static_cast<size_t>(k)].assign(start.data(), start.data() + dim);
+      result[static_cast<size_t>(k)] = local_run(t, &x[static_cast<size_t>(k)], powers);
+    });
+    for (size_t k = 0; k < from.size(); ++k) {
+      *results += (results->empty() ? "" : ",") + result[k];
+      const double value = consider(x[k]);
+      if (criteria != nullptr) criteria->push_back(value);
+    }
   };
 
   if (options.global_algorithm == "GN_ISRES") {
@@ -793,15 +951,12 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
         RunStage("GN_ISRES", options.global_evaluations, &problem, lower, upper, &x);
     consider(x);
   } else if (options.global_algorithm == "multistart") {
-    summary.global_result = "";
-    for (int k = 0; k < options.multistart_points; ++k) {
-      const Eigen::VectorXd start = DesignVector(
-          options, k == 0 ? best : RandomFeasibleTrajectory(options, limits, q_start, &rng));
-      std::vector<double> x(start.data(), start.data() + dim);
-      const std::string result = local_run(&x);
-      summary.global_result += (k == 0 ? "" : ",") + result;
-      consider(x);
+    std::vector<FourierTrajectory> from = {best};
+    for (int k = 1; k < options.multistart_points; ++k) {
+      from.push_back(RandomFeasibleTrajectory(options, limits, q_start, &rng));
     }
+    summary.global_result = "";
+    local_runs(from, options.continuation, &summary.global_result, nullptr);
   } else {
     summary.global_result = "skipped";
   }
@@ -815,15 +970,17 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
       from.push_back(starts[k].second);
     }
     summary.local_result.clear();
-    for (size_t k = 0; k < from.size(); ++k) {
-      const Eigen::VectorXd start = DesignVector(options, from[k]);
-      std::vector<double> x(start.data(), start.data() + dim);
-      const std::string result = local_run(&x);
-      summary.local_result += (k == 0 ? "" : ",") + result;
-      summary.local_criteria.push_back(consider(x));
-    }
+    local_runs(from, options.continuation, &summary.local_result, &summary.local_criteria);
   } else {
     summary.local_result = "skipped";
+  }
+  for (int k = 0; k < options.hops; k += options.hop_round) {
+    // A round's perturbations are all drawn from the same best design, one after the other.
+    std::vector<FourierTrajectory> from;
+    for (int j = k; j < std::min(options.hops, k + options.hop_round); ++j) {
+      from.push_back(PerturbDesign(options, limits, q_start, best, constraint_samples, &rng));
+    }
+    local_runs(from, options.hop_continuation, &summary.hop_result, &summary.hop_criteria);
   }
   if (options.polish_evaluations > 0 && options.local_algorithm != "none") {
     // The best design so far, once more on the true criterion with its own budget (the local
@@ -839,7 +996,7 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
   summary.final_criterion = best_value;
   summary.max_violation =
       ExcitationConstraints(best, limits, problem.constraint_samples * 4).maxCoeff();
-  summary.evaluations = problem.evaluations;
+  for (const DesignProblem& p : problems) summary.evaluations += p.evaluations;
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return summary;
 }

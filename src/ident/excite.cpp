@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <set>
+#include <thread>
 
 #include "dynid/core/error.h"
 #include "dynid/ident/identify.h"
@@ -242,6 +243,14 @@ ExciteConfig LoadExciteConfig(const std::string& path) {
   o.continuation = toml.Numbers("optimizer.continuation");
   o.polish_evaluations =
       static_cast<int>(toml.Int("optimizer.polish_evaluations", o.polish_evaluations));
+  o.hops = static_cast<int>(toml.Int("optimizer.hops", o.hops));
+  o.hop_size = toml.Double("optimizer.hop_size", o.hop_size);
+  o.hop_continuation = toml.Numbers("optimizer.hop_continuation");
+  o.hop_round = static_cast<int>(toml.Int("optimizer.hop_round", o.hop_round));
+  // Default: every core (the result does not depend on it), at most 8.
+  o.threads = static_cast<int>(
+      toml.Int("optimizer.threads",
+               std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1, 8)));
   toml.CheckAllUsed();
   if (!o.IsValid(&error)) throw Error(path + ": " + error);
   return c;
@@ -281,10 +290,12 @@ data::Trajectory TrajectoryTable(const FourierTrajectory& trajectory,
 
 ExciteResult RunExcite(const ExciteConfig& config) {
   ExciteResult result;
-  RegressorJacobianFunction jacobian;
-  if (config.chain != nullptr) jacobian = BaseRegressorJacobianFunction(*config.chain);
-  result.summary = OptimizeExcitation(config.optimizer, config.limits, config.q_start,
-                                      MakeExciteRegressor(config),
+  // Each call gives a callback with its own workspace (one per optimiser thread).
+  const RegressorFactory regressor = [&config] { return MakeExciteRegressor(config); };
+  const RegressorJacobianFactory jacobian = [&config] {
+    return BaseRegressorJacobianFunction(*config.chain);
+  };
+  result.summary = OptimizeExcitation(config.optimizer, config.limits, config.q_start, regressor,
                                       config.chain != nullptr ? &jacobian : nullptr);
   result.samples = TrajectoryTable(result.summary.trajectory, config.joint_names, config.rate);
   result.report = result.summary.Report(config.optimizer.criterion);

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <vector>
 
@@ -532,6 +533,137 @@ TEST(OptimizeExcitation, PolishRefinesTheBestLocalResult) {
   EXPECT_EQ(summary.final_criterion, std::min(best_local, summary.polish_criterion)) << report;
   EXPECT_LT(summary.polish_criterion, 0.99 * best_local) << report;
   EXPECT_LE(ExcitationConstraints(summary.trajectory, limits, 4000).maxCoeff(), 0.0) << report;
+}
+
+// Basin hopping perturbs the best design and keeps a hop's result only if it is better: the
+// hops are reported in order, the result is the best of the local runs and the hops, it stays
+// within the limits, and on the two-link design (one local run, fixed start) the hops improve
+// on the local run (measured with this build: 3.323 after the local run, 2.544 after 6 hops
+// of size 0.2 in rounds of 2; asserted with a margin).
+TEST(OptimizeExcitation, BasinHoppingImprovesOnTheLocalRun) {
+  ExcitationOptions options;
+  options.harmonics = 4;
+  options.global_algorithm = "none";
+  options.formulation = "linear";
+  options.local_algorithm = "LD_SLSQP";
+  options.log_criterion = true;
+  options.random_starts = 20;
+  options.local_starts = 1;
+  options.local_evaluations = 150;
+  options.hops = 6;
+  options.hop_size = 0.2;
+  const JointLimits limits = Limits(2);
+  const RegressorJacobianFunction jacobian = TwoLinkJacobian;
+  const ExcitationSummary summary = OptimizeExcitation(
+      options, limits, Eigen::VectorXd::Constant(2, 0.2), TwoLinkRegressor, &jacobian);
+  const std::string report = summary.Report(options.criterion);
+  ASSERT_EQ(summary.local_criteria.size(), 1u);
+  ASSERT_EQ(summary.hop_criteria.size(), 6u);
+  EXPECT_EQ(std::count(summary.hop_result.begin(), summary.hop_result.end(), ','), 5);
+  EXPECT_NE(report.find("basin hopping (6 hops):"), std::string::npos) << report;
+  const double best_hop =
+      *std::min_element(summary.hop_criteria.begin(), summary.hop_criteria.end());
+  EXPECT_EQ(summary.final_criterion, std::min(summary.local_criteria[0], best_hop)) << report;
+  EXPECT_LT(summary.final_criterion, 0.85 * summary.local_criteria[0]) << report;
+  EXPECT_NEAR(summary.final_criterion,
+              EvaluateExcitationCriterion(options.criterion, summary.trajectory, TwoLinkRegressor,
+                                          options.criterion_samples),
+              1e-12 * summary.final_criterion);
+  EXPECT_LE(ExcitationConstraints(summary.trajectory, limits, 4000).maxCoeff(), 0.0) << report;
+  EXPECT_LT((summary.trajectory.StartPosition().array() - 0.2).abs().maxCoeff(), 1e-12);
+  RecordProperty("local", fmt::format("{:.4f}", summary.local_criteria[0]));
+  RecordProperty("final", fmt::format("{:.4f}", summary.final_criterion));
+}
+
+// Two threads run the local runs and each round's hops concurrently, each with its own
+// callbacks from the factories; the result is the same as on one thread to the last bit, and
+// the one-regressor overload refuses more than one thread.
+TEST(OptimizeExcitation, TwoThreadsGiveTheOneThreadResult) {
+  ExcitationOptions options;
+  options.harmonics = 4;
+  options.global_algorithm = "multistart";
+  options.multistart_points = 3;
+  options.formulation = "linear";
+  options.local_algorithm = "LD_SLSQP";
+  options.log_criterion = true;
+  options.free_offsets = true;
+  options.continuation = {4.0, 16.0};
+  options.random_starts = 20;
+  options.local_starts = 3;
+  options.local_evaluations = 60;
+  options.hops = 5;
+  options.hop_size = 0.25;
+  options.hop_continuation = {16.0};
+  const JointLimits limits = Limits(2);
+  std::atomic<int> regressors{0}, jacobians{0};
+  const RegressorFactory regressor = [&regressors] {
+    ++regressors;
+    return RegressorFunction(TwoLinkRegressor);
+  };
+  const RegressorJacobianFactory jacobian = [&jacobians] {
+    ++jacobians;
+    return RegressorJacobianFunction(TwoLinkJacobian);
+  };
+  const Eigen::VectorXd q_s = Eigen::VectorXd::Constant(2, 0.2);
+  const ExcitationSummary one = OptimizeExcitation(options, limits, q_s, regressor, &jacobian);
+  EXPECT_EQ(regressors.load(), 1);
+  EXPECT_EQ(jacobians.load(), 1);
+  options.threads = 2;
+  const ExcitationSummary two = OptimizeExcitation(options, limits, q_s, regressor, &jacobian);
+  EXPECT_EQ(regressors.load(), 3);
+  EXPECT_EQ(jacobians.load(), 3);
+  EXPECT_EQ(one.final_criterion, two.final_criterion);
+  EXPECT_EQ(one.local_criteria, two.local_criteria);
+  ASSERT_EQ(two.hop_criteria.size(), 5u);
+  EXPECT_EQ(one.hop_criteria, two.hop_criteria);
+  EXPECT_EQ(one.global_result, two.global_result);
+  EXPECT_EQ(one.local_result, two.local_result);
+  EXPECT_EQ(one.hop_result, two.hop_result);
+  EXPECT_EQ(one.evaluations, two.evaluations);
+  EXPECT_EQ(DesignVector(options, one.trajectory), DesignVector(options, two.trajectory));
+  EXPECT_LT(two.final_criterion, two.start_criterion);
+  const RegressorJacobianFunction plain = TwoLinkJacobian;
+  try {
+    OptimizeExcitation(options, limits, q_s, TwoLinkRegressor, &plain);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "excitation: 2 threads need one regressor per thread (OptimizeExcitation with "
+              "regressor factories)");
+  }
+}
+
+TEST(OptimizeExcitation, RejectsBadHops) {
+  ExcitationOptions options;
+  std::string error;
+  options.hops = -1;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "hops must be non-negative, got -1");
+  options.hops = 3;
+  options.hop_size = 0.0;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "hop_size must be in (0, 1], got 0");
+  options.hop_size = 1.5;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "hop_size must be in (0, 1], got 1.5");
+  options.hop_size = 0.1;
+  options.local_algorithm = "none";
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "hops need a local algorithm");
+  options.local_algorithm = "LN_COBYLA";
+  options.hop_continuation = {0.5};
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "hop_continuation powers must be finite and at least 1, got 0.5");
+  options.hop_continuation = {16.0};
+  options.hop_round = 0;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "hop_round must be at least 1, got 0");
+  options.hop_round = 2;
+  options.threads = 0;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "threads must be in [1, 64], got 0");
+  options.threads = 2;
+  EXPECT_TRUE(options.IsValid(&error)) << error;
 }
 
 TEST(OptimizeExcitation, RejectsBadContinuation) {

@@ -95,6 +95,22 @@ struct ExcitationOptions {
   // > 0: after the local stage the best design gets one more local run of the true criterion
   // with this many evaluations (the result is kept only if it is better).
   int polish_evaluations = 0;
+  // Monotonic basin hopping (Wales & Doye 1997; Leary 2000) after the local stage: `hops`
+  // times, the best design so far is perturbed (each joint's free coefficients by up to
+  // ±hop_size of that joint's largest one, its start by up to ±hop_size of half its swing;
+  // uniformly), each joint is scaled back inside its limits, and the design gets one local run
+  // (the stages of hop_continuation, then the true criterion; local_evaluations each); the
+  // result replaces the best only if it is better. The multistart local runs end in distinct
+  // basins; hopping searches the neighbourhood of the best one.
+  int hops = 0;
+  double hop_size = 0.1;
+  // Hops per round: each round perturbs the best design so far hop_round times (one draw after
+  // the other) and runs them concurrently (threads); the best design is updated after the round.
+  int hop_round = 2;
+  std::vector<double> hop_continuation;  // soft-cond powers of each hop's run; may be empty
+
+  // Threads of the local runs and hops (OptimizeExcitation with regressor factories).
+  int threads = 1;
 
   bool IsValid(std::string* error) const;
 };
@@ -113,6 +129,8 @@ struct ExcitationSummary {
   std::vector<double> local_criteria;       // criterion after each local run, in order
   std::string polish_result;                // empty without polish_evaluations
   double polish_criterion = 0.0;            // criterion after the polish run
+  std::vector<double> hop_criteria;         // criterion after each hop's local run, in order
+  std::string hop_result;                   // NLopt result names of the hops' runs
 
   std::string Report(ExcitationCriterion criterion) const;
 };
@@ -171,11 +189,24 @@ double ExcitationCriterionGradient(const ExcitationOptions& options, const Eigen
 
 // Throws dynid::Error for invalid options/limits or a q_start outside the limits. `jacobian`
 // (may be null) gives the LD_ local algorithms analytic gradients with formulation "linear";
-// without it they use forward differences of the criterion.
+// without it they use forward differences of the criterion. Runs on one thread (the callbacks
+// may keep a workspace): options.threads > 1 needs the overload below.
 ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const JointLimits& limits,
                                      const Eigen::VectorXd& q_start,
                                      const RegressorFunction& regressor,
                                      const RegressorJacobianFunction* jacobian = nullptr);
+
+// Each call makes a callback with its own workspace, one per thread.
+using RegressorFactory = std::function<RegressorFunction()>;
+using RegressorJacobianFactory = std::function<RegressorJacobianFunction()>;
+
+// As above on options.threads threads: the local runs from the random starts (and of the
+// multistart stage), and the hops of a round, run concurrently, each with the callbacks of
+// its thread. The result does not depend on the number of threads.
+ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const JointLimits& limits,
+                                     const Eigen::VectorXd& q_start,
+                                     const RegressorFactory& regressor,
+                                     const RegressorJacobianFactory* jacobian);
 
 }  // namespace dynid::ident
 
