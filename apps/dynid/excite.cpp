@@ -26,7 +26,8 @@ void SetupExciteCommand(CLI::App& app) {
       "global, local, formulation (constrained | linear | scaled), log_criterion, "
       "local_starts, continuation (powers of the soft condition number minimised before "
       "cond), polish_evaluations, hops, hop_size, hop_continuation (basin hopping from the best "
-      "design), hop_round, threads (the result does not depend on threads), evaluations; see "
+      "design), hop_round, hop_joints, threads (the result does not depend on threads), "
+      "evaluations; see "
       "docs/identification.md).\n"
       "Output: a CSV with t, q_<joint>, qd_<joint>, qdd_<joint> over one period at the rate; "
       "prints the criterion of the best random feasible start and of the optimum.");

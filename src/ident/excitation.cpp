@@ -17,6 +17,7 @@
 #include <exception>
 #include <functional>
 #include <limits>
+#include <numeric>
 #include <thread>
 #include <vector>
 
@@ -421,32 +422,6 @@ FourierTrajectory ScaleJointsIntoLimits(const FourierTrajectory& trajectory,
   return FourierTrajectory(trajectory.period(), a, b, q_s);
 }
 
-// A basin-hopping step from `best`: every free coefficient of joint i moves by up to
-// ±hop_size·max_j |x_ij| and (free offsets) its start by up to ±hop_size·(half its swing) and
-// at most to 0.1% of the range from a limit, uniformly; relative steps keep the hop's size
-// independent of the robot's units and of how far the design is from its bounds. Each joint
-// is then scaled back inside its limits (ScaleJointsIntoLimits).
-FourierTrajectory PerturbDesign(const ExcitationOptions& options, const JointLimits& limits,
-                                const Eigen::VectorXd& q_start, const FourierTrajectory& best,
-                                int samples, std::mt19937* rng) {
-  std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  const int n = best.dof(), m = 2 * (options.harmonics - 1);
-  Eigen::VectorXd x = DesignVector(options, best);
-  const TrajectorySamples s = best.Sample(samples);
-  for (int i = 0; i < n; ++i) {
-    const double size = options.hop_size * x.segment(m * i, m).cwiseAbs().maxCoeff();
-    for (int j = 0; j < m; ++j) x(m * i + j) += size * unit(*rng);
-    if (options.free_offsets) {
-      const double swing = 0.5 * (s.q.col(i).maxCoeff() - s.q.col(i).minCoeff());
-      const double margin = 1e-3 * (limits.q_max(i) - limits.q_min(i));
-      double& q_s = x(m * n + i);
-      q_s = std::clamp(q_s + options.hop_size * swing * unit(*rng), limits.q_min(i) + margin,
-                       limits.q_max(i) - margin);
-    }
-  }
-  return ScaleJointsIntoLimits(TrajectoryFromDesign(options, q_start, x), limits, samples, 1e-3);
-}
-
 }  // namespace
 
 const char* ExcitationCriterionToString(ExcitationCriterion criterion) {
@@ -588,6 +563,10 @@ bool ExcitationOptions::IsValid(std::string* error) const {
   }
   if (!(hop_size > 0.0 && hop_size <= 1.0)) {
     *error = fmt::format("hop_size must be in (0, 1], got {}", hop_size);
+    return false;
+  }
+  if (hop_joints < 0) {
+    *error = fmt::format("hop_joints must be non-negative, got {}", hop_joints);
     return false;
   }
   if (hop_round < 1) {
@@ -732,6 +711,35 @@ FourierTrajectory RandomFeasibleTrajectory(const ExcitationOptions& options,
   return ScaleIntoLimits(
       FourierTrajectory::FromFreeCoefficients(options.period, options.harmonics, start, x), start,
       limits, ConstraintSamples(options), 1e-3, /*grow=*/true);
+}
+
+FourierTrajectory PerturbDesign(const ExcitationOptions& options, const JointLimits& limits,
+                                const Eigen::VectorXd& q_start, const FourierTrajectory& best,
+                                std::mt19937* rng) {
+  const int samples = ConstraintSamples(options);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const int n = best.dof(), m = 2 * (options.harmonics - 1);
+  Eigen::VectorXd x = DesignVector(options, best);
+  const TrajectorySamples s = best.Sample(samples);
+  std::vector<int> joints(static_cast<size_t>(n));
+  std::iota(joints.begin(), joints.end(), 0);
+  if (options.hop_joints > 0 && options.hop_joints < n) {
+    std::shuffle(joints.begin(), joints.end(), *rng);
+    joints.resize(static_cast<size_t>(options.hop_joints));
+    std::sort(joints.begin(), joints.end());
+  }
+  for (const int i : joints) {
+    const double size = options.hop_size * x.segment(m * i, m).cwiseAbs().maxCoeff();
+    for (int j = 0; j < m; ++j) x(m * i + j) += size * unit(*rng);
+    if (options.free_offsets) {
+      const double swing = 0.5 * (s.q.col(i).maxCoeff() - s.q.col(i).minCoeff());
+      const double margin = 1e-3 * (limits.q_max(i) - limits.q_min(i));
+      double& q_s = x(m * n + i);
+      q_s = std::clamp(q_s + options.hop_size * swing * unit(*rng), limits.q_min(i) + margin,
+                       limits.q_max(i) - margin);
+    }
+  }
+  return ScaleJointsIntoLimits(TrajectoryFromDesign(options, q_start, x), limits, samples, 1e-3);
 }
 
 std::string ExcitationSummary::Report(ExcitationCriterion criterion) const {
@@ -978,7 +986,7 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
     // A round's perturbations are all drawn from the same best design, one after the other.
     std::vector<FourierTrajectory> from;
     for (int j = k; j < std::min(options.hops, k + options.hop_round); ++j) {
-      from.push_back(PerturbDesign(options, limits, q_start, best, constraint_samples, &rng));
+      from.push_back(PerturbDesign(options, limits, q_start, best, &rng));
     }
     local_runs(from, options.hop_continuation, &summary.hop_result, &summary.hop_criteria);
   }

@@ -247,6 +247,7 @@ ExciteConfig LoadExciteConfig(const std::string& path) {
   o.hop_size = toml.Double("optimizer.hop_size", o.hop_size);
   o.hop_continuation = toml.Numbers("optimizer.hop_continuation");
   o.hop_round = static_cast<int>(toml.Int("optimizer.hop_round", o.hop_round));
+  o.hop_joints = static_cast<int>(toml.Int("optimizer.hop_joints", o.hop_joints));
   // Default: every core (the result does not depend on it), at most 8.
   o.threads = static_cast<int>(
       toml.Int("optimizer.threads",

@@ -535,6 +535,55 @@ TEST(OptimizeExcitation, PolishRefinesTheBestLocalResult) {
   EXPECT_LE(ExcitationConstraints(summary.trajectory, limits, 4000).maxCoeff(), 0.0) << report;
 }
 
+// A hop moves every joint (hop_joints = 0) or exactly hop_joints of them, by at most hop_size
+// relative to the joint's own coefficients and swing, keeps the others bitwise, rests at both
+// ends, and is scaled joint by joint into the limits.
+TEST(PerturbDesign, MovesTheChosenJointsWithinTheirLimits) {
+  ExcitationOptions options;
+  options.harmonics = 4;
+  options.free_offsets = true;
+  options.hop_size = 0.3;
+  const JointLimits limits = Limits(3);
+  const Eigen::VectorXd q_s = Eigen::VectorXd::Constant(3, 0.2);
+  std::mt19937 rng(11);
+  const FourierTrajectory best = RandomFeasibleTrajectory(options, limits, q_s, &rng);
+  const Eigen::VectorXd x0 = DesignVector(options, best);
+  const int m = 2 * (options.harmonics - 1);
+  const TrajectorySamples s0 = best.Sample(4000);
+  for (const int hop_joints : {0, 1, 2}) {
+    options.hop_joints = hop_joints;
+    std::vector<int> moved_count(3, 0);
+    for (int k = 0; k < 30; ++k) {
+      const FourierTrajectory hop = PerturbDesign(options, limits, q_s, best, &rng);
+      const Eigen::VectorXd x = DesignVector(options, hop);
+      int moved = 0;
+      for (int i = 0; i < 3; ++i) {
+        const bool same =
+            x.segment(m * i, m) == x0.segment(m * i, m) && x(3 * m + i) == x0(3 * m + i);
+        if (same) continue;
+        ++moved;
+        ++moved_count[static_cast<size_t>(i)];
+        const double swing = 0.5 * (s0.q.col(i).maxCoeff() - s0.q.col(i).minCoeff());
+        EXPECT_LE(std::abs(x(3 * m + i) - x0(3 * m + i)), options.hop_size * swing + 1e-12);
+        // Scaled down by some s ≤ 1 after the move: |x| ≤ |x0| + hop_size·max|x0|.
+        const double largest = x0.segment(m * i, m).cwiseAbs().maxCoeff();
+        EXPECT_LE(x.segment(m * i, m).cwiseAbs().maxCoeff(),
+                  (1.0 + options.hop_size) * largest + 1e-12);
+      }
+      EXPECT_EQ(moved, hop_joints == 0 ? 3 : hop_joints);
+      const Eigen::VectorXd c = ExcitationConstraints(hop, limits, 40 * options.harmonics);
+      EXPECT_LE(c.maxCoeff(), 0.0);
+      for (const double t : {0.0, options.period}) {
+        Eigen::VectorXd q, qd, qdd;
+        hop.Evaluate(t, &q, &qd, &qdd);
+        EXPECT_LT((q - hop.StartPosition()).norm() + qd.norm() + qdd.norm(), 1e-12);
+      }
+    }
+    // The joints are drawn at random: each one moves in some of the 30 hops.
+    for (const int count : moved_count) EXPECT_GT(count, 0) << "hop_joints " << hop_joints;
+  }
+}
+
 // Basin hopping perturbs the best design and keeps a hop's result only if it is better: the
 // hops are reported in order, the result is the best of the local runs and the hops, it stays
 // within the limits, and on the two-link design (one local run, fixed start) the hops improve
@@ -655,6 +704,10 @@ TEST(OptimizeExcitation, RejectsBadHops) {
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error, "hop_continuation powers must be finite and at least 1, got 0.5");
   options.hop_continuation = {16.0};
+  options.hop_joints = -1;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "hop_joints must be non-negative, got -1");
+  options.hop_joints = 0;
   options.hop_round = 0;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error, "hop_round must be at least 1, got 0");

@@ -122,7 +122,9 @@ TEST_F(ExciteTest, FreeOffsetsAndContinuationKeys) {
   std::string text = kConfig;
   text.replace(text.find("rate = 50.0"), 11, "rate = 50.0\nfree_offsets = true");
   text += "continuation = [4, 16.0]\npolish_evaluations = 200\n";
-  text += "hops = 7\nhop_size = 0.25\nhop_continuation = [64]\nhop_round = 3\nthreads = 2\n";
+  text +=
+      "hops = 7\nhop_size = 0.25\nhop_continuation = [64]\nhop_round = 3\nthreads = 2\nhop_joints "
+      "= 2\n";
   std::string path = WriteConfig(text);
   const ExciteConfig config = LoadExciteConfig(path);
   EXPECT_EQ(config.optimizer.polish_evaluations, 200);
@@ -131,6 +133,7 @@ TEST_F(ExciteTest, FreeOffsetsAndContinuationKeys) {
   EXPECT_EQ(config.optimizer.hop_continuation, (std::vector<double>{64.0}));
   EXPECT_EQ(config.optimizer.hop_round, 3);
   EXPECT_EQ(config.optimizer.threads, 2);
+  EXPECT_EQ(config.optimizer.hop_joints, 2);
   EXPECT_TRUE(config.optimizer.free_offsets);
   EXPECT_EQ(config.optimizer.continuation, (std::vector<double>{4.0, 16.0}));
   text.replace(text.find("free_offsets = true"), 19, "free_offsets = true\nstart = 0.1");

@@ -107,6 +107,8 @@ struct ExcitationOptions {
   // Hops per round: each round perturbs the best design so far hop_round times (one draw after
   // the other) and runs them concurrently (threads); the best design is updated after the round.
   int hop_round = 2;
+  // > 0: a hop perturbs this many joints (drawn at random) and leaves the others; 0: all.
+  int hop_joints = 0;
   std::vector<double> hop_continuation;  // soft-cond powers of each hop's run; may be empty
 
   // Threads of the local runs and hops (OptimizeExcitation with regressor factories).
@@ -173,6 +175,17 @@ FourierTrajectory ScaleIntoLimits(const FourierTrajectory& trajectory,
 FourierTrajectory RandomFeasibleTrajectory(const ExcitationOptions& options,
                                            const JointLimits& limits,
                                            const Eigen::VectorXd& q_start, std::mt19937* rng);
+
+// A basin-hopping step from `best` (ExcitationOptions::hops): the free coefficients of every
+// joint (of options.hop_joints joints drawn at random, if > 0) move by up to
+// ±hop_size·max_j |x_ij| of that joint and, with free offsets, its start by up to
+// ±hop_size·(half its swing), clamped 0.1% inside its range, uniformly; each joint is then
+// scaled about its start onto 99.9% of its own limits where it exceeds them (on the
+// constraint grid). Relative steps make hop_size independent of the robot's units and of how
+// far the design is from its bounds.
+FourierTrajectory PerturbDesign(const ExcitationOptions& options, const JointLimits& limits,
+                                const Eigen::VectorXd& q_start, const FourierTrajectory& best,
+                                std::mt19937* rng);
 
 // The criterion (log cond when log_criterion, else as EvaluateExcitationCriterion) of the
 // trajectory with free coefficients x, and its gradient with respect to x (may be null):
