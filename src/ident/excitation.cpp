@@ -656,6 +656,20 @@ double EvaluateExcitationCriterion(ExcitationCriterion criterion,
            static_cast<double>(W.cols()) * std::log(static_cast<double>(W.rows())));
 }
 
+InformationSpectrum ScaledInformationSpectrum(const FourierTrajectory& trajectory,
+                                              const RegressorFunction& regressor, int samples) {
+  Eigen::MatrixXd W = StackedRegressor(trajectory, regressor, samples);
+  for (Eigen::Index j = 0; j < W.cols(); ++j) {
+    const double norm = W.col(j).norm();
+    if (!(norm > 0.0)) {
+      throw Error(fmt::format("excitation: regressor column {} is zero along the trajectory", j));
+    }
+    W.col(j) /= norm;
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(W.transpose() * W);
+  return {eig.eigenvalues(), eig.eigenvectors()};
+}
+
 Eigen::VectorXd ExcitationConstraints(const FourierTrajectory& trajectory,
                                       const JointLimits& limits, int samples) {
   const TrajectorySamples s = trajectory.Sample(samples);

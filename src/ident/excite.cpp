@@ -5,6 +5,7 @@
 #include <toml++/toml.h>
 #include <algorithm>
 #include <filesystem>
+#include <numeric>
 #include <set>
 #include <thread>
 
@@ -289,6 +290,30 @@ data::Trajectory TrajectoryTable(const FourierTrajectory& trajectory,
   return table;
 }
 
+std::string SpectrumReport(const InformationSpectrum& spectrum,
+                           const std::vector<std::string>& names) {
+  const Eigen::Index r = spectrum.lambda.size();
+  auto direction = [&](Eigen::Index i, const char* what) {
+    const Eigen::VectorXd v = spectrum.V.col(i);
+    std::vector<Eigen::Index> order(static_cast<size_t>(r));
+    std::iota(order.begin(), order.end(), Eigen::Index{0});
+    std::stable_sort(order.begin(), order.end(), [&v](Eigen::Index a, Eigen::Index b) {
+      return std::abs(v(a)) > std::abs(v(b));
+    });
+    std::string text = fmt::format("  {} (eigenvalue {:.4g} of mean 1):", what, spectrum.lambda(i));
+    for (size_t k = 0; k < std::min<size_t>(3, order.size()); ++k) {
+      const Eigen::Index j = order[k];
+      text += fmt::format(" {:+.2f} [{}]", v(j),
+                          static_cast<size_t>(j) < names.size() ? names[static_cast<size_t>(j)]
+                                                                : fmt::format("base_{}", j));
+    }
+    return text + "\n";
+  };
+  if (r == 0) return "";
+  return "scaled information matrix of the result, largest entries of its extreme eigenvectors:\n" +
+         direction(0, "least excited") + direction(r - 1, "most excited");
+}
+
 ExciteResult RunExcite(const ExciteConfig& config) {
   ExciteResult result;
   // Each call gives a callback with its own workspace (one per optimiser thread).
@@ -305,6 +330,12 @@ ExciteResult RunExcite(const ExciteConfig& config) {
                                 config.chain->model.base_link(), config.chain->model.tip_link(),
                                 config.chain->num_base(), config.chain->layout.num_parameters()) +
                     result.report;
+    if (config.optimizer.criterion == ExcitationCriterion::kConditionNumber) {
+      result.report += SpectrumReport(
+          ScaledInformationSpectrum(result.summary.trajectory, MakeExciteRegressor(config),
+                                    config.optimizer.criterion_samples),
+          config.chain->base.names);
+    }
   }
   return result;
 }

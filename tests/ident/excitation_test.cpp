@@ -535,6 +535,39 @@ TEST(OptimizeExcitation, PolishRefinesTheBestLocalResult) {
   EXPECT_LE(ExcitationConstraints(summary.trajectory, limits, 4000).maxCoeff(), 0.0) << report;
 }
 
+// The spectrum of the scaled information matrix gives the criterion (sqrt(λ_max/λ_min)), its
+// eigenvalues sum to the number of columns (unit diagonal), its eigenvectors are orthonormal
+// and are eigenvectors; a zero column is an error that names it.
+TEST(ScaledInformationSpectrum, GivesTheConditionNumber) {
+  ExcitationOptions options;
+  options.harmonics = 4;
+  const JointLimits limits = Limits(2);
+  std::mt19937 rng(3);
+  const FourierTrajectory f =
+      RandomFeasibleTrajectory(options, limits, Eigen::VectorXd::Constant(2, 0.2), &rng);
+  const InformationSpectrum spectrum = ScaledInformationSpectrum(f, TwoLinkRegressor, 60);
+  const Eigen::Index r = spectrum.lambda.size();
+  ASSERT_EQ(r, 9);
+  EXPECT_NEAR(
+      std::sqrt(spectrum.lambda(r - 1) / spectrum.lambda(0)),
+      EvaluateExcitationCriterion(ExcitationCriterion::kConditionNumber, f, TwoLinkRegressor, 60),
+      1e-9);
+  EXPECT_NEAR(spectrum.lambda.sum(), 9.0, 1e-12);
+  EXPECT_LT((spectrum.V.transpose() * spectrum.V - Eigen::MatrixXd::Identity(r, r)).norm(), 1e-12);
+  for (Eigen::Index i = 1; i < r; ++i) EXPECT_LE(spectrum.lambda(i - 1), spectrum.lambda(i));
+  const RegressorFunction zero_column = [](const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+                                           const Eigen::VectorXd& qdd, Eigen::MatrixXd* rows) {
+    TwoLinkRegressor(q, qd, qdd, rows);
+    rows->col(4).setZero();
+  };
+  try {
+    ScaledInformationSpectrum(f, zero_column, 60);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "excitation: regressor column 4 is zero along the trajectory");
+  }
+}
+
 // A hop moves every joint (hop_joints = 0) or exactly hop_joints of them, by at most hop_size
 // relative to the joint's own coefficients and swing, keeps the others bitwise, rests at both
 // ends, and is scaled joint by joint into the limits.

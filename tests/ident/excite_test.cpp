@@ -242,7 +242,24 @@ random_starts = 10
   EXPECT_LT(result.summary.final_criterion, 0.8 * result.summary.start_criterion) << result.report;
   EXPECT_LE(ExcitationConstraints(result.summary.trajectory, config.limits, 4000).maxCoeff(), 0.0);
   EXPECT_NE(result.report.find("base parameters of"), std::string::npos);
+  EXPECT_NE(result.report.find("least excited (eigenvalue "), std::string::npos) << result.report;
+  EXPECT_NE(result.report.find("most excited (eigenvalue "), std::string::npos) << result.report;
   fs::remove_all(dir);
+}
+
+// The extreme eigenvalues and the three largest entries of their eigenvectors, by magnitude,
+// with names (base_<j> past the names given).
+TEST(SpectrumReport, NamesTheLargestEntries) {
+  InformationSpectrum spectrum;
+  spectrum.lambda = Eigen::Vector4d(0.25, 0.75, 1.0, 2.0);
+  spectrum.V = Eigen::MatrixXd::Identity(4, 4);
+  spectrum.V.col(0) << 0.1, -0.7, 0.0, 0.7071;
+  spectrum.V.col(3) << 0.9, 0.3, -0.3, 0.1;
+  EXPECT_EQ(SpectrumReport(spectrum, {"a", "b", "c"}),
+            "scaled information matrix of the result, largest entries of its extreme "
+            "eigenvectors:\n"
+            "  least excited (eigenvalue 0.25 of mean 1): +0.71 [base_3] -0.70 [b] +0.10 [a]\n"
+            "  most excited (eigenvalue 2 of mean 1): +0.90 [a] +0.30 [b] -0.30 [c]\n");
 }
 
 TEST(ExciteChain, ChainNeedsUrdfBaseAndTip) {

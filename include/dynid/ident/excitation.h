@@ -151,6 +151,17 @@ FourierTrajectory TrajectoryFromDesign(const ExcitationOptions& options,
                                        const Eigen::VectorXd& q_start, const Eigen::VectorXd& x);
 Eigen::VectorXd DesignVector(const ExcitationOptions& options, const FourierTrajectory& f);
 
+// The eigenvalues (ascending) and eigenvectors of the column-scaled information matrix W̃ᵀW̃ of
+// `samples` states over one period (cond = sqrt(λ_max/λ_min); the eigenvalues sum to the
+// number of columns): the eigenvector of λ_min is the parameter combination the trajectory
+// excites least. Throws dynid::Error if a column of W is zero.
+struct InformationSpectrum {
+  Eigen::VectorXd lambda;
+  Eigen::MatrixXd V;  // columns: eigenvectors, in the order of lambda
+};
+InformationSpectrum ScaledInformationSpectrum(const FourierTrajectory& trajectory,
+                                              const RegressorFunction& regressor, int samples);
+
 // Criterion of `trajectory` from `samples` regressor evaluations over one period; 1e20 when W
 // is rank deficient.
 double EvaluateExcitationCriterion(ExcitationCriterion criterion,

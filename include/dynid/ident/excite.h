@@ -46,6 +46,11 @@ struct ExciteResult {
 // The regressor the optimiser conditions for the configured model.
 RegressorFunction MakeExciteRegressor(const ExciteConfig& config);
 
+// Two report lines: the smallest and the largest eigenvalue of the scaled information matrix
+// and the three largest entries of their eigenvectors, named by `names` (base_<j> beyond).
+std::string SpectrumReport(const InformationSpectrum& spectrum,
+                           const std::vector<std::string>& names);
+
 ExciteResult RunExcite(const ExciteConfig& config);
 
 // The trajectory sampled at `rate` over one period, as named columns.
