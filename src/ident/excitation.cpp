@@ -398,6 +398,21 @@ void ParallelFor(int count, int threads, const std::function<void(int, int)>& ta
   }
 }
 
+// The largest factor by which joint i's motion about q_s_i (samples s) can be scaled and stay
+// within `keep` of its position, velocity and acceleration limits; infinity if it does not move.
+double JointScale(const TrajectorySamples& s, int i, double q_s_i, const JointLimits& limits,
+                  double keep) {
+  double scale = std::numeric_limits<double>::infinity();
+  const double up = (s.q.col(i).array() - q_s_i).maxCoeff();
+  const double down = (q_s_i - s.q.col(i).array()).maxCoeff();
+  if (up > 0.0) scale = std::min(scale, keep * (limits.q_max(i) - q_s_i) / up);
+  if (down > 0.0) scale = std::min(scale, keep * (q_s_i - limits.q_min(i)) / down);
+  const double v = s.qd.col(i).cwiseAbs().maxCoeff(), a = s.qdd.col(i).cwiseAbs().maxCoeff();
+  if (v > 0.0) scale = std::min(scale, keep * limits.qd_max(i) / v);
+  if (a > 0.0) scale = std::min(scale, keep * limits.qdd_max(i) / a);
+  return scale;
+}
+
 // Each joint's motion scaled about its start position (not one scale for all joints, as
 // ScaleIntoLimits) onto 1 − margin of its own limits where it exceeds them; other joints keep
 // their motion.
@@ -405,17 +420,9 @@ FourierTrajectory ScaleJointsIntoLimits(const FourierTrajectory& trajectory,
                                         const JointLimits& limits, int samples, double margin) {
   const TrajectorySamples s = trajectory.Sample(samples);
   const Eigen::VectorXd q_s = trajectory.StartPosition();
-  const double keep = 1.0 - margin;
   Eigen::MatrixXd a = trajectory.a(), b = trajectory.b();
   for (int i = 0; i < trajectory.dof(); ++i) {
-    double scale = 1.0;
-    const double up = (s.q.col(i).array() - q_s(i)).maxCoeff();
-    const double down = (q_s(i) - s.q.col(i).array()).maxCoeff();
-    if (up > 0.0) scale = std::min(scale, keep * (limits.q_max(i) - q_s(i)) / up);
-    if (down > 0.0) scale = std::min(scale, keep * (q_s(i) - limits.q_min(i)) / down);
-    const double v = s.qd.col(i).cwiseAbs().maxCoeff(), acc = s.qdd.col(i).cwiseAbs().maxCoeff();
-    if (v > 0.0) scale = std::min(scale, keep * limits.qd_max(i) / v);
-    if (acc > 0.0) scale = std::min(scale, keep * limits.qdd_max(i) / acc);
+    const double scale = std::min(1.0, JointScale(s, i, q_s(i), limits, 1.0 - margin));
     a.row(i) *= scale;
     b.row(i) *= scale;
   }
@@ -689,16 +696,9 @@ FourierTrajectory ScaleIntoLimits(const FourierTrajectory& trajectory,
                                   const Eigen::VectorXd& q_start, const JointLimits& limits,
                                   int samples, double margin, bool grow) {
   const TrajectorySamples s = trajectory.Sample(samples);
-  const double keep = 1.0 - margin;
   double scale = std::numeric_limits<double>::infinity();
   for (int i = 0; i < trajectory.dof(); ++i) {
-    const double up = (s.q.col(i).array() - q_start(i)).maxCoeff();
-    const double down = (q_start(i) - s.q.col(i).array()).maxCoeff();
-    if (up > 0.0) scale = std::min(scale, keep * (limits.q_max(i) - q_start(i)) / up);
-    if (down > 0.0) scale = std::min(scale, keep * (q_start(i) - limits.q_min(i)) / down);
-    const double v = s.qd.col(i).cwiseAbs().maxCoeff(), a = s.qdd.col(i).cwiseAbs().maxCoeff();
-    if (v > 0.0) scale = std::min(scale, keep * limits.qd_max(i) / v);
-    if (a > 0.0) scale = std::min(scale, keep * limits.qdd_max(i) / a);
+    scale = std::min(scale, JointScale(s, i, q_start(i), limits, 1.0 - margin));
   }
   if (!grow) scale = std::min(scale, 1.0);
   if (!std::isfinite(scale) || scale == 1.0) return trajectory;

@@ -109,6 +109,19 @@ JointLimits Limits(int dof) {
   return limits;
 }
 
+// The small design problem of the optimiser tests: 4 harmonics, no global stage, linear
+// constraints, SLSQP on log cond from the best of 20 random starts.
+ExcitationOptions TwoLinkSlsqpOptions() {
+  ExcitationOptions options;
+  options.harmonics = 4;
+  options.global_algorithm = "none";
+  options.formulation = "linear";
+  options.local_algorithm = "LD_SLSQP";
+  options.log_criterion = true;
+  options.random_starts = 20;
+  return options;
+}
+
 // Constant rows [[1, 0], [0, 2]]: the scaled columns are orthonormal (cond = 1) and
 // WᵀW / rows = diag(1/2, 2), whose determinant is 1 (−log det = 0).
 TEST(ExcitationCriterion, MatchesHandComputedValues) {
@@ -465,13 +478,7 @@ TEST(OptimizeExcitation, TwoLinkContinuationAndFreeOffsetsImprove) {
   const JointLimits limits = Limits(2);
   const RegressorJacobianFunction jacobian = TwoLinkJacobian;
   for (const Variant& v : variants) {
-    ExcitationOptions options;
-    options.harmonics = 4;
-    options.global_algorithm = "none";
-    options.formulation = "linear";
-    options.local_algorithm = "LD_SLSQP";
-    options.log_criterion = true;
-    options.random_starts = 20;
+    ExcitationOptions options = TwoLinkSlsqpOptions();
     options.local_starts = 3;
     options.local_evaluations = 150;
     options.free_offsets = v.free_offsets;
@@ -510,13 +517,7 @@ TEST(OptimizeExcitation, TwoLinkContinuationAndFreeOffsetsImprove) {
 // the result is the better of the two, and with the local runs stopped early (30 evaluations)
 // it improves on them.
 TEST(OptimizeExcitation, PolishRefinesTheBestLocalResult) {
-  ExcitationOptions options;
-  options.harmonics = 4;
-  options.global_algorithm = "none";
-  options.formulation = "linear";
-  options.local_algorithm = "LD_SLSQP";
-  options.log_criterion = true;
-  options.random_starts = 20;
+  ExcitationOptions options = TwoLinkSlsqpOptions();
   options.local_starts = 2;
   options.local_evaluations = 30;
   options.polish_evaluations = 300;
@@ -623,13 +624,7 @@ TEST(PerturbDesign, MovesTheChosenJointsWithinTheirLimits) {
 // on the local run (measured with this build: 3.323 after the local run, 2.544 after 6 hops
 // of size 0.2 in rounds of 2; asserted with a margin).
 TEST(OptimizeExcitation, BasinHoppingImprovesOnTheLocalRun) {
-  ExcitationOptions options;
-  options.harmonics = 4;
-  options.global_algorithm = "none";
-  options.formulation = "linear";
-  options.local_algorithm = "LD_SLSQP";
-  options.log_criterion = true;
-  options.random_starts = 20;
+  ExcitationOptions options = TwoLinkSlsqpOptions();
   options.local_starts = 1;
   options.local_evaluations = 150;
   options.hops = 6;
@@ -661,16 +656,11 @@ TEST(OptimizeExcitation, BasinHoppingImprovesOnTheLocalRun) {
 // callbacks from the factories; the result is the same as on one thread to the last bit, and
 // the one-regressor overload refuses more than one thread.
 TEST(OptimizeExcitation, TwoThreadsGiveTheOneThreadResult) {
-  ExcitationOptions options;
-  options.harmonics = 4;
+  ExcitationOptions options = TwoLinkSlsqpOptions();
   options.global_algorithm = "multistart";
   options.multistart_points = 3;
-  options.formulation = "linear";
-  options.local_algorithm = "LD_SLSQP";
-  options.log_criterion = true;
   options.free_offsets = true;
   options.continuation = {4.0, 16.0};
-  options.random_starts = 20;
   options.local_starts = 3;
   options.local_evaluations = 60;
   options.hops = 5;
