@@ -12,6 +12,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <regex>
 
@@ -160,7 +161,27 @@ RegressorFunction BaseRegressorFunction(const ChainModel& model) {
   };
 }
 
-RegressorJacobianFunction BaseRegressorJacobianFunction(const ChainModel& model) {
+RegressorJacobianFunction BaseRegressorJacobianFunction(const ChainModel& model,
+                                                        double coulomb_smoothing) {
+  if (!(coulomb_smoothing >= 0.0 && std::isfinite(coulomb_smoothing))) {
+    throw Error(fmt::format("coulomb_smoothing must be finite and non-negative, got {}",
+                            coulomb_smoothing));
+  }
+  // (base column, joint) of every Coulomb column: friction columns are never combined into
+  // base parameters, so each is one of the kept columns.
+  std::vector<std::pair<Eigen::Index, int>> coulomb;
+  if (coulomb_smoothing > 0.0) {
+    const std::vector<std::string> joints = model.model.JointNames();
+    for (int j = 0; j < model.nq(); ++j) {
+      const int column = model.layout.Find(joints[static_cast<size_t>(j)] + ".fc");
+      if (column < 0) continue;
+      const auto it =
+          std::find(model.base.independent.begin(), model.base.independent.end(), column);
+      if (it != model.base.independent.end()) {
+        coulomb.emplace_back(it - model.base.independent.begin(), j);
+      }
+    }
+  }
   using Jet = ceres::Jet<double, 3>;
   struct Workspace {
     rbd::ModelTpl<Jet> jet_model;
@@ -175,35 +196,40 @@ RegressorJacobianFunction BaseRegressorJacobianFunction(const ChainModel& model)
           d(m.nq(), m.layout.num_parameters()) {}
   };
   auto ws = std::make_shared<Workspace>(model);
-  return
-      [&model, ws](const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const Eigen::VectorXd& qdd,
-                   Eigen::MatrixXd* rows, std::vector<Eigen::MatrixXd>* d_rows) {
-        const int n = model.nq(), r = model.base.rank;
-        rows->resize(n, r);
-        d_rows->resize(static_cast<size_t>(3 * n));
-        rbd::VectorXT<Jet> qj(n), qdj(n), qddj(n);
-        for (int j = 0; j < n; ++j) {
-          for (int i = 0; i < n; ++i) {
-            qj[i] = Jet(q(i));
-            qdj[i] = Jet(qd(i));
-            qddj[i] = Jet(qdd(i));
-          }
-          qj[j].v[0] = 1.0;
-          qdj[j].v[1] = 1.0;
-          qddj[j].v[2] = 1.0;
-          rbd::Regressor(ws->jet_model, ws->data, model.layout, qj, qdj, qddj, ws->Y);
-          if (j == 0) {
-            for (Eigen::Index c = 0; c < ws->Y.size(); ++c) ws->value(c) = ws->Y(c).a;
-            model.base.SelectColumns(ws->value, *rows);
-          }
-          for (int k = 0; k < 3; ++k) {
-            for (Eigen::Index c = 0; c < ws->Y.size(); ++c) ws->d(c) = ws->Y(c).v[k];
-            Eigen::MatrixXd& out = (*d_rows)[static_cast<size_t>(k * n + j)];
-            out.resize(n, r);
-            model.base.SelectColumns(ws->d, out);
-          }
-        }
-      };
+  return [&model, ws, coulomb, eps = coulomb_smoothing](
+             const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const Eigen::VectorXd& qdd,
+             Eigen::MatrixXd* rows, std::vector<Eigen::MatrixXd>* d_rows) {
+    const int n = model.nq(), r = model.base.rank;
+    rows->resize(n, r);
+    d_rows->resize(static_cast<size_t>(3 * n));
+    rbd::VectorXT<Jet> qj(n), qdj(n), qddj(n);
+    for (int j = 0; j < n; ++j) {
+      for (int i = 0; i < n; ++i) {
+        qj[i] = Jet(q(i));
+        qdj[i] = Jet(qd(i));
+        qddj[i] = Jet(qdd(i));
+      }
+      qj[j].v[0] = 1.0;
+      qdj[j].v[1] = 1.0;
+      qddj[j].v[2] = 1.0;
+      rbd::Regressor(ws->jet_model, ws->data, model.layout, qj, qdj, qddj, ws->Y);
+      if (j == 0) {
+        for (Eigen::Index c = 0; c < ws->Y.size(); ++c) ws->value(c) = ws->Y(c).a;
+        model.base.SelectColumns(ws->value, *rows);
+      }
+      for (int k = 0; k < 3; ++k) {
+        for (Eigen::Index c = 0; c < ws->Y.size(); ++c) ws->d(c) = ws->Y(c).v[k];
+        Eigen::MatrixXd& out = (*d_rows)[static_cast<size_t>(k * n + j)];
+        out.resize(n, r);
+        model.base.SelectColumns(ws->d, out);
+      }
+    }
+    for (const auto& [c, j] : coulomb) {
+      const double t = std::tanh(qd(j) / eps);
+      (*rows)(j, c) = t;
+      (*d_rows)[static_cast<size_t>(n + j)](j, c) = (1.0 - t * t) / eps;
+    }
+  };
 }
 
 const char* ChainSolverToString(ChainSolver solver) {

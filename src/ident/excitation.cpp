@@ -778,12 +778,13 @@ std::string ExcitationSummary::Report(ExcitationCriterion criterion) const {
       "  after global stage:         {:.6g} ({})\n"
       "  after local stage:          {:.6g} ({})\n"
       "{}"
+      "  final:                      {:.6g}\n"
       "  max normalised constraint:  {:.3g} (<= 0: within limits)\n"
-      "  improvement over the best random start: {:.3g}x\n"
+      "  improvement over the best random start: {:.4g}x\n"
       "  {} criterion evaluations, {:.2f} s\n",
       trajectory.harmonics(), trajectory.period(), trajectory.dof(),
       ExcitationCriterionToString(criterion), random_starts, start_criterion, global_criterion,
-      global_result, final_criterion, local_result, runs, max_violation,
+      global_result, local_criterion, local_result, runs, final_criterion, max_violation,
       criterion == ExcitationCriterion::kConditionNumber
           ? start_criterion / final_criterion
           : std::exp(start_criterion - final_criterion),
@@ -996,6 +997,7 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
   } else {
     summary.local_result = "skipped";
   }
+  summary.local_criterion = best_value;
   for (int k = 0; k < options.hops; k += options.hop_round) {
     // A round's perturbations are all drawn from the same best design, one after the other.
     std::vector<FourierTrajectory> from;

@@ -4,6 +4,7 @@
 
 #include <toml++/toml.h>
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <numeric>
 #include <set>
@@ -242,6 +243,19 @@ ExciteConfig LoadExciteConfig(const std::string& path) {
   o.local_starts = static_cast<int>(toml.Int("optimizer.local_starts", o.local_starts));
   o.initial_step = toml.Double("optimizer.initial_step", o.initial_step);
   o.continuation = toml.Numbers("optimizer.continuation");
+  c.coulomb_smoothing = toml.Double("optimizer.coulomb_smoothing", c.coulomb_smoothing);
+  if (!(c.coulomb_smoothing >= 0.0 && std::isfinite(c.coulomb_smoothing))) {
+    throw Error(
+        fmt::format("{}: key 'optimizer.coulomb_smoothing' must be finite and non-negative, got {}",
+                    path, c.coulomb_smoothing));
+  }
+  if (c.coulomb_smoothing > 0.0 && (c.chain == nullptr || o.formulation != "linear")) {
+    throw Error(fmt::format(
+        "{}: key 'optimizer.coulomb_smoothing' needs [model] kind = \"chain\" and "
+        "optimizer.formulation = \"linear\" (it smooths the regressor Jacobian's Coulomb "
+        "columns)",
+        path));
+  }
   o.polish_evaluations =
       static_cast<int>(toml.Int("optimizer.polish_evaluations", o.polish_evaluations));
   o.hops = static_cast<int>(toml.Int("optimizer.hops", o.hops));
@@ -318,9 +332,12 @@ ExciteResult RunExcite(const ExciteConfig& config) {
   ExciteResult result;
   // Each call gives a callback with its own workspace (one per optimiser thread).
   const RegressorFactory regressor = [&config] { return MakeExciteRegressor(config); };
+  // The optimiser's stages see the Coulomb columns smoothed (coulomb_smoothing); every
+  // criterion reported, and every comparison of designs, uses the exact sgn q̇ regressor.
   const RegressorJacobianFactory jacobian = [&config] {
-    return BaseRegressorJacobianFunction(*config.chain);
+    return BaseRegressorJacobianFunction(*config.chain, config.coulomb_smoothing);
   };
+
   result.summary = OptimizeExcitation(config.optimizer, config.limits, config.q_start, regressor,
                                       config.chain != nullptr ? &jacobian : nullptr);
   result.samples = TrajectoryTable(result.summary.trajectory, config.joint_names, config.rate);

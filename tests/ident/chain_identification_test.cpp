@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iterator>
@@ -240,6 +241,56 @@ TEST(BaseRegressorJacobianFunction, MatchesCentralDifferences) {
     }
   }
   EXPECT_LT(worst, 1e-7);
+}
+
+// coulomb_smoothing ε: the Coulomb columns become tanh(q̇_j/ε) in row j with derivative
+// (1 − tanh²)/ε (against central differences of tanh), every other entry stays that of the
+// exact Jacobian; at rest the column is 0, as sgn 0.
+TEST(BaseRegressorJacobianFunction, SmoothsTheCoulombColumns) {
+  const ChainModel& c = BaxterLeftArm();
+  const int n = c.nq();
+  const double eps = 0.02;
+  const RegressorJacobianFunction exact = BaseRegressorJacobianFunction(c);
+  const RegressorJacobianFunction smooth = BaseRegressorJacobianFunction(c, eps);
+  Eigen::VectorXd q(n), qd(n), qdd(n);
+  q << 0.3, -0.4, 0.5, 1.0, -0.2, 0.6, 0.1;
+  qd << 0.01, -0.7, 0.0, 0.9, -0.005, 0.8, -0.03;
+  qdd << 1.0, -0.5, 0.7, -1.2, 0.4, 0.3, -0.8;
+  Eigen::MatrixXd rows_exact, rows_smooth;
+  std::vector<Eigen::MatrixXd> d_exact, d_smooth;
+  exact(q, qd, qdd, &rows_exact, &d_exact);
+  smooth(q, qd, qdd, &rows_smooth, &d_smooth);
+  const std::vector<std::string> joints = c.model.JointNames();
+  int changed = 0;
+  Eigen::MatrixXd mask = Eigen::MatrixXd::Zero(n, c.num_base());  // 1 at the Coulomb entries
+  for (int j = 0; j < n; ++j) {
+    const auto it = std::find(c.base.names.begin(), c.base.names.end(), joints[j] + ".fc");
+    ASSERT_NE(it, c.base.names.end()) << joints[j];
+    const Eigen::Index col = it - c.base.names.begin();
+    mask(j, col) = 1.0;
+    EXPECT_NEAR(rows_smooth(j, col), std::tanh(qd(j) / eps), 1e-15) << joints[j];
+    EXPECT_EQ(rows_exact(j, col), qd(j) > 0.0 ? 1.0 : (qd(j) < 0.0 ? -1.0 : 0.0));
+    const double h = 1e-7;
+    const double fd = (std::tanh((qd(j) + h) / eps) - std::tanh((qd(j) - h) / eps)) / (2 * h);
+    EXPECT_NEAR(d_smooth[static_cast<size_t>(n + j)](j, col), fd, 1e-6 * (1.0 + std::abs(fd)));
+    changed += rows_smooth(j, col) != rows_exact(j, col) ? 1 : 0;
+  }
+  // The three slow joints (|q̇| ≤ 0.03 = 1.5ε); at |q̇| ≥ 0.3, tanh(q̇/ε) rounds to ±1 exactly
+  // and at rest both are 0.
+  EXPECT_EQ(changed, 3);
+  const Eigen::MatrixXd keep = Eigen::MatrixXd::Ones(n, c.num_base()) - mask;
+  EXPECT_EQ((rows_smooth - rows_exact).cwiseProduct(keep).cwiseAbs().maxCoeff(), 0.0);
+  for (int i = 0; i < 3 * n; ++i) {
+    const Eigen::MatrixXd diff = d_smooth[static_cast<size_t>(i)] - d_exact[static_cast<size_t>(i)];
+    const Eigen::MatrixXd off = i >= n && i < 2 * n ? diff.cwiseProduct(keep) : diff;
+    EXPECT_EQ(off.cwiseAbs().maxCoeff(), 0.0) << i;
+  }
+  try {
+    BaseRegressorJacobianFunction(c, -1.0);
+    FAIL() << "no error for a negative smoothing";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "coulomb_smoothing must be finite and non-negative, got -1");
+  }
 }
 
 // The analytic criterion gradient against central differences of the criterion, for cond,

@@ -641,6 +641,20 @@ TEST(OptimizeExcitation, BasinHoppingImprovesOnTheLocalRun) {
   const double best_hop =
       *std::min_element(summary.hop_criteria.begin(), summary.hop_criteria.end());
   EXPECT_EQ(summary.final_criterion, std::min(summary.local_criteria[0], best_hop)) << report;
+  // The report keeps the local stage's figure apart from the final one.
+  EXPECT_EQ(summary.local_criterion, summary.local_criteria[0]);
+  EXPECT_NE(
+      report.find(fmt::format("  after local stage:          {:.6g} (", summary.local_criteria[0])),
+      std::string::npos)
+      << report;
+  EXPECT_NE(
+      report.find(fmt::format("  final:                      {:.6g}\n", summary.final_criterion)),
+      std::string::npos)
+      << report;
+  EXPECT_NE(report.find(fmt::format("improvement over the best random start: {:.4g}x",
+                                    summary.start_criterion / summary.final_criterion)),
+            std::string::npos)
+      << report;
   EXPECT_LT(summary.final_criterion, 0.85 * summary.local_criteria[0]) << report;
   EXPECT_NEAR(summary.final_criterion,
               EvaluateExcitationCriterion(options.criterion, summary.trajectory, TwoLinkRegressor,

@@ -155,6 +155,30 @@ TEST_F(ExciteTest, FreeOffsetsAndContinuationKeys) {
     EXPECT_EQ(std::string(e.what()),
               path + ":23:16: key 'optimizer.continuation' must be an array of numbers");
   }
+  // coulomb_smoothing smooths the chain regressor's Jacobian: not for independent joints.
+  text = kConfig + std::string("coulomb_smoothing = 0.02\n");
+  path = WriteConfig(text);
+  try {
+    LoadExciteConfig(path);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              path +
+                  ": key 'optimizer.coulomb_smoothing' needs [model] kind = \"chain\" and "
+                  "optimizer.formulation = \"linear\" (it smooths the regressor Jacobian's "
+                  "Coulomb columns)");
+  }
+  text = kConfig + std::string("coulomb_smoothing = -0.1\n");
+  path = WriteConfig(text);
+  try {
+    LoadExciteConfig(path);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              path +
+                  ": key 'optimizer.coulomb_smoothing' must be finite and non-negative, got "
+                  "-0.1");
+  }
   text = kConfig + std::string("continuation = [0.5]\n");
   path = WriteConfig(text);
   try {
@@ -231,9 +255,11 @@ local = "LD_SLSQP"
 local_evaluations = 60
 log_criterion = true
 random_starts = 10
+coulomb_smoothing = 0.02
 )";
   const ExciteConfig config = LoadExciteConfig(path.string());
   ASSERT_NE(config.chain, nullptr);
+  EXPECT_EQ(config.coulomb_smoothing, 0.02);
   EXPECT_EQ(config.joint_names.front(), "left_s0");
   EXPECT_EQ(config.joint_names.size(), 7u);
   EXPECT_DOUBLE_EQ(config.limits.qd_max(0), 1.5);   // URDF velocity limit of left_s0

@@ -56,7 +56,14 @@ RegressorFunction BaseRegressorFunction(const ChainModel& model);
 // The base regressor and its derivatives with respect to each q_j, q̇_j, q̈_j (forward-mode
 // automatic differentiation: the rbd regressor on ceres::Jet<double, 3>, one pass per joint;
 // sgn q̇ has derivative 0), for ExcitationCriterionGradient.
-RegressorJacobianFunction BaseRegressorJacobianFunction(const ChainModel& model);
+//
+// coulomb_smoothing = ε > 0 replaces each Coulomb column sgn q̇_j by tanh(q̇_j/ε), with its
+// derivative (1 − tanh²)/ε: for an optimiser of the sampled design criterion, where sgn makes
+// a jump wherever a joint's velocity changes sign at a sample time (the tanh smoothing of
+// Makkar et al., "A new continuously differentiable friction model", 2005). Throws
+// dynid::Error for ε < 0 or non-finite ε.
+RegressorJacobianFunction BaseRegressorJacobianFunction(const ChainModel& model,
+                                                        double coulomb_smoothing = 0.0);
 
 enum class ChainSolver { kOrdinary, kWeighted, kCeres };
 // "ols" / "wls" / "ceres".

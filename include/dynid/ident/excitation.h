@@ -122,6 +122,7 @@ struct ExcitationSummary {
   double start_criterion = 0.0;   // best of the random feasible starts (the baseline)
   int random_starts = 0;          // how many were drawn
   double global_criterion = 0.0;  // after the global stage
+  double local_criterion = 0.0;   // after the local stage (before hops and polish)
   double final_criterion = 0.0;
   // Largest normalised constraint of the result on a 4× denser grid (≤ 0: within limits).
   double max_violation = 0.0;

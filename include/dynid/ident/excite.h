@@ -31,6 +31,10 @@ struct ExciteConfig {
   // regressor is the chain's base regressor (rbd). The joints and, unless [joints] gives them,
   // the position and velocity limits come from the URDF; [joints] qdd_max is required.
   std::shared_ptr<const ChainModel> chain;
+  // [optimizer] coulomb_smoothing = ε [rad/s] (chain, formulation "linear"): the optimiser's
+  // stages see tanh(q̇/ε) for sgn q̇ in the Coulomb columns (BaseRegressorJacobianFunction);
+  // the criteria reported and compared are always those of the exact model. 0: exact.
+  double coulomb_smoothing = 0.0;
 };
 
 // Reads and checks the configuration. Throws dynid::Error naming the file, line and key for
