@@ -28,7 +28,7 @@ void SetupExciteCommand(CLI::App& app) {
       "cond), polish_evaluations, hops, hop_size, hop_continuation (basin hopping from the best "
       "design), hop_round, hop_joints, threads (the result does not depend on threads), "
       "coulomb_smoothing (chains, formulation linear: the optimiser sees tanh(qd/eps) for "
-      "sgn(qd) in the Coulomb columns; reported criteria stay exact), "
+      "sgn(qd) in the Coulomb columns; reported criteria stay exact), polish_smoothing, "
       "evaluations; see "
       "docs/identification.md).\n"
       "Output: a CSV with t, q_<joint>, qd_<joint>, qdd_<joint> over one period at the rate; "

@@ -823,7 +823,8 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
 ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const JointLimits& limits,
                                      const Eigen::VectorXd& q_start,
                                      const RegressorFactory& regressor_factory,
-                                     const RegressorJacobianFactory* jacobian_factory) {
+                                     const RegressorJacobianFactory* jacobian_factory,
+                                     const RegressorJacobianFactory* polish_jacobian_factory) {
   const auto t0 = std::chrono::steady_clock::now();
   std::string error;
   if (!options.IsValid(&error)) throw Error("excitation options: " + error);
@@ -1012,6 +1013,11 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
     const Eigen::VectorXd start = DesignVector(options, best);
     std::vector<double> x(start.data(), start.data() + dim);
     problem.power = 0.0;
+    RegressorJacobianFunction polish_jacobian;
+    if (polish_jacobian_factory != nullptr && problem.jacobian != nullptr) {
+      polish_jacobian = (*polish_jacobian_factory)();
+      problem.jacobian = &polish_jacobian;
+    }
     summary.polish_result =
         RunStage(options.local_algorithm, options.polish_evaluations, &problem, lower, upper, &x);
     summary.polish_criterion = consider(x);

@@ -244,17 +244,21 @@ ExciteConfig LoadExciteConfig(const std::string& path) {
   o.initial_step = toml.Double("optimizer.initial_step", o.initial_step);
   o.continuation = toml.Numbers("optimizer.continuation");
   c.coulomb_smoothing = toml.Double("optimizer.coulomb_smoothing", c.coulomb_smoothing);
-  if (!(c.coulomb_smoothing >= 0.0 && std::isfinite(c.coulomb_smoothing))) {
-    throw Error(
-        fmt::format("{}: key 'optimizer.coulomb_smoothing' must be finite and non-negative, got {}",
-                    path, c.coulomb_smoothing));
-  }
-  if (c.coulomb_smoothing > 0.0 && (c.chain == nullptr || o.formulation != "linear")) {
-    throw Error(fmt::format(
-        "{}: key 'optimizer.coulomb_smoothing' needs [model] kind = \"chain\" and "
-        "optimizer.formulation = \"linear\" (it smooths the regressor Jacobian's Coulomb "
-        "columns)",
-        path));
+  c.polish_smoothing = toml.Double("optimizer.polish_smoothing", c.coulomb_smoothing);
+  for (const auto& [key, value] :
+       {std::pair<const char*, double>{"coulomb_smoothing", c.coulomb_smoothing},
+        {"polish_smoothing", c.polish_smoothing}}) {
+    if (!(value >= 0.0 && std::isfinite(value))) {
+      throw Error(fmt::format("{}: key 'optimizer.{}' must be finite and non-negative, got {}",
+                              path, key, value));
+    }
+    if (value > 0.0 && (c.chain == nullptr || o.formulation != "linear")) {
+      throw Error(fmt::format(
+          "{}: key 'optimizer.{}' needs [model] kind = \"chain\" and "
+          "optimizer.formulation = \"linear\" (it smooths the regressor Jacobian's Coulomb "
+          "columns)",
+          path, key));
+    }
   }
   o.polish_evaluations =
       static_cast<int>(toml.Int("optimizer.polish_evaluations", o.polish_evaluations));
@@ -337,9 +341,13 @@ ExciteResult RunExcite(const ExciteConfig& config) {
   const RegressorJacobianFactory jacobian = [&config] {
     return BaseRegressorJacobianFunction(*config.chain, config.coulomb_smoothing);
   };
+  const RegressorJacobianFactory polish_jacobian = [&config] {
+    return BaseRegressorJacobianFunction(*config.chain, config.polish_smoothing);
+  };
 
   result.summary = OptimizeExcitation(config.optimizer, config.limits, config.q_start, regressor,
-                                      config.chain != nullptr ? &jacobian : nullptr);
+                                      config.chain != nullptr ? &jacobian : nullptr,
+                                      config.chain != nullptr ? &polish_jacobian : nullptr);
   result.samples = TrajectoryTable(result.summary.trajectory, config.joint_names, config.rate);
   result.report = result.summary.Report(config.optimizer.criterion);
   if (config.chain != nullptr) {

@@ -534,6 +534,34 @@ TEST(OptimizeExcitation, PolishRefinesTheBestLocalResult) {
   EXPECT_EQ(summary.final_criterion, std::min(best_local, summary.polish_criterion)) << report;
   EXPECT_LT(summary.polish_criterion, 0.99 * best_local) << report;
   EXPECT_LE(ExcitationConstraints(summary.trajectory, limits, 4000).maxCoeff(), 0.0) << report;
+
+  // A polish Jacobian serves the polish run alone: made once, called only there (not at all
+  // without a polish), and the local runs' own function there gives the result above.
+  int made = 0, calls = 0;
+  const RegressorFactory regressor = [] { return RegressorFunction(TwoLinkRegressor); };
+  const RegressorJacobianFactory local = [] { return RegressorJacobianFunction(TwoLinkJacobian); };
+  const RegressorJacobianFactory polish = [&made, &calls] {
+    ++made;
+    return RegressorJacobianFunction([&calls](const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+                                              const Eigen::VectorXd& qdd, Eigen::MatrixXd* rows,
+                                              std::vector<Eigen::MatrixXd>* d) {
+      ++calls;
+      TwoLinkJacobian(q, qd, qdd, rows, d);
+    });
+  };
+  const Eigen::VectorXd q_s = Eigen::VectorXd::Constant(2, 0.2);
+  const ExcitationSummary with_factory =
+      OptimizeExcitation(options, limits, q_s, regressor, &local, &polish);
+  EXPECT_EQ(made, 1);
+  EXPECT_GT(calls, 0);
+  EXPECT_EQ(calls % options.criterion_samples, 0);  // one call per sample and evaluation
+  EXPECT_EQ(with_factory.polish_criterion, summary.polish_criterion);
+  EXPECT_EQ(with_factory.final_criterion, summary.final_criterion);
+  options.polish_evaluations = 0;
+  made = calls = 0;
+  OptimizeExcitation(options, limits, q_s, regressor, &local, &polish);
+  EXPECT_EQ(made, 0);
+  EXPECT_EQ(calls, 0);
 }
 
 // The spectrum of the scaled information matrix gives the criterion (sqrt(λ_max/λ_min)), its

@@ -168,6 +168,18 @@ TEST_F(ExciteTest, FreeOffsetsAndContinuationKeys) {
                   "optimizer.formulation = \"linear\" (it smooths the regressor Jacobian's "
                   "Coulomb columns)");
   }
+  text = kConfig + std::string("polish_smoothing = 0.01\n");
+  path = WriteConfig(text);
+  try {
+    LoadExciteConfig(path);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              path +
+                  ": key 'optimizer.polish_smoothing' needs [model] kind = \"chain\" and "
+                  "optimizer.formulation = \"linear\" (it smooths the regressor Jacobian's "
+                  "Coulomb columns)");
+  }
   text = kConfig + std::string("coulomb_smoothing = -0.1\n");
   path = WriteConfig(text);
   try {
@@ -260,6 +272,7 @@ coulomb_smoothing = 0.02
   const ExciteConfig config = LoadExciteConfig(path.string());
   ASSERT_NE(config.chain, nullptr);
   EXPECT_EQ(config.coulomb_smoothing, 0.02);
+  EXPECT_EQ(config.polish_smoothing, 0.02);  // default: coulomb_smoothing
   EXPECT_EQ(config.joint_names.front(), "left_s0");
   EXPECT_EQ(config.joint_names.size(), 7u);
   EXPECT_DOUBLE_EQ(config.limits.qd_max(0), 1.5);   // URDF velocity limit of left_s0

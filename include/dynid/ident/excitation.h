@@ -227,11 +227,14 @@ using RegressorJacobianFactory = std::function<RegressorJacobianFunction()>;
 
 // As above on options.threads threads: the local runs from the random starts (and of the
 // multistart stage), and the hops of a round, run concurrently, each with the callbacks of
-// its thread. The result does not depend on the number of threads.
+// its thread. The result does not depend on the number of threads. `polish_jacobian` (may
+// be null: the local runs' Jacobian) is the one of the polish run (polish_evaluations), e.g.
+// with less smoothing than the local runs (coulomb_smoothing of dynid excite).
 ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const JointLimits& limits,
                                      const Eigen::VectorXd& q_start,
                                      const RegressorFactory& regressor,
-                                     const RegressorJacobianFactory* jacobian);
+                                     const RegressorJacobianFactory* jacobian,
+                                     const RegressorJacobianFactory* polish_jacobian = nullptr);
 
 }  // namespace dynid::ident
 

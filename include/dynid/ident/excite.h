@@ -35,6 +35,9 @@ struct ExciteConfig {
   // stages see tanh(q̇/ε) for sgn q̇ in the Coulomb columns (BaseRegressorJacobianFunction);
   // the criteria reported and compared are always those of the exact model. 0: exact.
   double coulomb_smoothing = 0.0;
+  // [optimizer] polish_smoothing: the same for the polish run (polish_evaluations); default
+  // coulomb_smoothing. Less smoothing there moves the smoothed optimum toward the exact one.
+  double polish_smoothing = 0.0;
 };
 
 // Reads and checks the configuration. Throws dynid::Error naming the file, line and key for
