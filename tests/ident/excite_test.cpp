@@ -326,8 +326,10 @@ TEST(ExciteExperimentConfig, BaxterConfigLoads) {
   EXPECT_DOUBLE_EQ(config.optimizer.period, 10.0);
   EXPECT_TRUE(config.optimizer.free_offsets);
   EXPECT_EQ(config.optimizer.continuation, (std::vector<double>{4.0, 16.0, 64.0}));
-  EXPECT_EQ(config.optimizer.hops, 20);
+  EXPECT_EQ(config.optimizer.hops, 40);
   EXPECT_EQ(config.optimizer.hop_joints, 2);
+  EXPECT_EQ(config.coulomb_smoothing, 0.02);
+  EXPECT_EQ(config.polish_smoothing, 0.02);
 }
 
 }  // namespace
