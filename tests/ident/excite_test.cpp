@@ -56,6 +56,16 @@ class ExciteTest : public ::testing::Test {
     std::ofstream(path) << text;
     return path.string();
   }
+  // The message of the error LoadExciteConfig throws for `text` (written to *path); "" if none.
+  std::string LoadError(const std::string& text, std::string* path) {
+    *path = WriteConfig(text);
+    try {
+      LoadExciteConfig(*path);
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "";
+  }
   fs::path dir_;
 };
 
@@ -156,41 +166,15 @@ TEST_F(ExciteTest, FreeOffsetsAndContinuationKeys) {
               path + ":23:16: key 'optimizer.continuation' must be an array of numbers");
   }
   // coulomb_smoothing smooths the chain regressor's Jacobian: not for independent joints.
-  text = kConfig + std::string("coulomb_smoothing = 0.02\n");
-  path = WriteConfig(text);
-  try {
-    LoadExciteConfig(path);
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()),
-              path +
-                  ": key 'optimizer.coulomb_smoothing' needs [model] kind = \"chain\" and "
-                  "optimizer.formulation = \"linear\" (it smooths the regressor Jacobian's "
-                  "Coulomb columns)");
+  for (const char* key : {"coulomb_smoothing", "polish_smoothing"}) {
+    EXPECT_EQ(LoadError(kConfig + fmt::format("{} = 0.02\n", key), &path),
+              path + fmt::format(": key 'optimizer.{}' needs [model] kind = \"chain\" and "
+                                 "optimizer.formulation = \"linear\" (it smooths the regressor "
+                                 "Jacobian's Coulomb columns)",
+                                 key));
   }
-  text = kConfig + std::string("polish_smoothing = 0.01\n");
-  path = WriteConfig(text);
-  try {
-    LoadExciteConfig(path);
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()),
-              path +
-                  ": key 'optimizer.polish_smoothing' needs [model] kind = \"chain\" and "
-                  "optimizer.formulation = \"linear\" (it smooths the regressor Jacobian's "
-                  "Coulomb columns)");
-  }
-  text = kConfig + std::string("coulomb_smoothing = -0.1\n");
-  path = WriteConfig(text);
-  try {
-    LoadExciteConfig(path);
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()),
-              path +
-                  ": key 'optimizer.coulomb_smoothing' must be finite and non-negative, got "
-                  "-0.1");
-  }
+  EXPECT_EQ(LoadError(kConfig + std::string("coulomb_smoothing = -0.1\n"), &path),
+            path + ": key 'optimizer.coulomb_smoothing' must be finite and non-negative, got -0.1");
   text = kConfig + std::string("continuation = [0.5]\n");
   path = WriteConfig(text);
   try {
