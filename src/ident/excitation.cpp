@@ -1014,12 +1014,14 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
     std::vector<double> x(start.data(), start.data() + dim);
     problem.power = 0.0;
     RegressorJacobianFunction polish_jacobian;
+    const RegressorJacobianFunction* local_jacobian = problem.jacobian;
     if (polish_jacobian_factory != nullptr && problem.jacobian != nullptr) {
       polish_jacobian = (*polish_jacobian_factory)();
       problem.jacobian = &polish_jacobian;
     }
     summary.polish_result =
         RunStage(options.local_algorithm, options.polish_evaluations, &problem, lower, upper, &x);
+    problem.jacobian = local_jacobian;  // polish_jacobian ends with this block
     summary.polish_criterion = consider(x);
   }
   summary.trajectory = best;
