@@ -45,6 +45,15 @@ bool IsKnownAlgorithm(const std::string& name) {
   return nlopt_algorithm_from_string(name.c_str()) >= 0;
 }
 
+// The derivative-free algorithms without constraints (formulation "scaled" only).
+bool IsUnconstrainedAlgorithm(const std::string& name) {
+  return name == "LN_BOBYQA" || name == "LN_SBPLX" || name == "LN_NELDERMEAD";
+}
+bool IsLocalAlgorithm(const std::string& name) {
+  return name == "LN_COBYLA" || name == "LD_SLSQP" || name == "LD_MMA" ||
+         IsUnconstrainedAlgorithm(name);
+}
+
 // ∂(q, q̇, q̈)(t)/∂x for the free coefficients x: the series is affine in x, so column m is the
 // trajectory of the unit vector e_m minus that of 0.
 struct TrajectoryBasis {
@@ -254,13 +263,18 @@ struct DesignProblem {
     return TrajectoryFromDesign(*options, *q_start,
                                 Eigen::Map<const Eigen::VectorXd>(x, static_cast<Eigen::Index>(n)));
   }
+  // Formulation "scaled": the candidate scaled about its start onto 99.9% of the limits on
+  // the 4× denser grid every result is checked on, so that the objective evaluates exactly
+  // the trajectory a stage returns (scaling on the constraint grid alone lets a direct search
+  // favour peaks between its points, which the final check then shrinks away).
+  FourierTrajectory ScaledOntoLimits(const FourierTrajectory& f) const {
+    return ScaleIntoLimits(f, f.StartPosition(), *limits, 4 * constraint_samples, 1e-3,
+                           /*grow=*/true);
+  }
   double Objective(const double* x, unsigned n) {
     ++evaluations;
     FourierTrajectory f = Trajectory(x, n);
-    if (scaled) {
-      f = ScaleIntoLimits(f, f.StartPosition(), *limits, constraint_samples, 1e-3,
-                          /*grow=*/true);
-    }
+    if (scaled) f = ScaledOntoLimits(f);
     if (power > 0.0) {
       const double log_soft =
           EvaluateLogSoftCondition(f, *regressor, options->criterion_samples, power);
@@ -493,14 +507,27 @@ bool ExcitationOptions::IsValid(std::string* error) const {
     *error = fmt::format("formulation '{}' is not one of constrained, linear, scaled", formulation);
     return false;
   }
-  const bool unconstrained = local_algorithm == "LN_BOBYQA" || local_algorithm == "LN_SBPLX" ||
-                             local_algorithm == "LN_NELDERMEAD";
-  if (local_algorithm != "none" && local_algorithm != "LN_COBYLA" &&
-      local_algorithm != "LD_SLSQP" && local_algorithm != "LD_MMA" && !unconstrained) {
+  const bool unconstrained = IsUnconstrainedAlgorithm(local_algorithm);
+  if (local_algorithm != "none" && !IsLocalAlgorithm(local_algorithm)) {
     *error = fmt::format(
         "local algorithm '{}' is not one of LN_COBYLA, LD_SLSQP, LD_MMA, LN_BOBYQA, LN_SBPLX, "
         "LN_NELDERMEAD, none",
         local_algorithm);
+    return false;
+  }
+  if (!polish_algorithm.empty() && !IsLocalAlgorithm(polish_algorithm)) {
+    *error = fmt::format(
+        "polish algorithm '{}' is not one of LN_COBYLA, LD_SLSQP, LD_MMA, LN_BOBYQA, LN_SBPLX, "
+        "LN_NELDERMEAD",
+        polish_algorithm);
+    return false;
+  }
+  if (!polish_algorithm.empty() && formulation == "scaled" &&
+      !IsUnconstrainedAlgorithm(polish_algorithm)) {
+    *error = fmt::format(
+        "polish algorithm '{}' takes constraints: with formulation 'scaled' use one of "
+        "LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD",
+        polish_algorithm);
     return false;
   }
   if (unconstrained && formulation != "scaled") {
@@ -769,8 +796,8 @@ std::string ExcitationSummary::Report(ExcitationCriterion criterion) const {
     runs += fmt::format(" ({})\n", hop_result);
   }
   if (!polish_result.empty()) {
-    runs +=
-        fmt::format("  polish of the best:         {:.6g} ({})\n", polish_criterion, polish_result);
+    runs += fmt::format("  polish of the best:         {:.6g} ({} {})\n", polish_criterion,
+                        polish_algorithm, polish_result);
   }
   return fmt::format(
       "excitation: {} harmonics, T_f = {} s, {} joints, criterion {}\n"
@@ -899,12 +926,9 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
   // and 0.1% below them, which covers the peaks between the points of a grid with 160 points
   // per period of the highest harmonic (a sampled maximum is low by at most ~(π/160)²/2).
   auto feasible = [&](const std::vector<double>& x) {
-    FourierTrajectory f = problem.Trajectory(x.data(), static_cast<unsigned>(dim));
-    const Eigen::VectorXd start = f.StartPosition();
-    if (problem.scaled) {  // what the objective evaluated
-      f = ScaleIntoLimits(f, start, limits, problem.constraint_samples, 1e-3, /*grow=*/true);
-    }
-    return ScaleIntoLimits(f, start, limits, problem.constraint_samples * 4, 1e-3);
+    const FourierTrajectory f = problem.Trajectory(x.data(), static_cast<unsigned>(dim));
+    if (problem.scaled) return problem.ScaledOntoLimits(f);  // what the objective evaluated
+    return ScaleIntoLimits(f, f.StartPosition(), limits, problem.constraint_samples * 4, 1e-3);
   };
 
   ExcitationSummary summary;
@@ -1007,22 +1031,34 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
     }
     local_runs(from, options.hop_continuation, &summary.hop_result, &summary.hop_criteria);
   }
-  if (options.polish_evaluations > 0 && options.local_algorithm != "none") {
+  const std::string& polish_algorithm =
+      options.polish_algorithm.empty() ? options.local_algorithm : options.polish_algorithm;
+  if (options.polish_evaluations > 0 && polish_algorithm != "none") {
     // The best design so far, once more on the true criterion with its own budget (the local
     // runs' last stages mostly stop at their evaluation limit).
     const Eigen::VectorXd start = DesignVector(options, best);
     std::vector<double> x(start.data(), start.data() + dim);
     problem.power = 0.0;
     RegressorJacobianFunction polish_jacobian;
-    const RegressorJacobianFunction* local_jacobian = problem.jacobian;
-    if (polish_jacobian_factory != nullptr && problem.jacobian != nullptr) {
+    const DesignProblem local_problem = problem;  // restored after the polish
+    if (IsUnconstrainedAlgorithm(polish_algorithm)) {
+      // A direct search of the exact criterion, every candidate scaled onto the limits (and
+      // `feasible` then scales the result as the objective did).
+      problem.scaled = true;
+      problem.linear = nullptr;
+      problem.jacobian = nullptr;
+    } else if (polish_jacobian_factory != nullptr && problem.jacobian != nullptr) {
       polish_jacobian = (*polish_jacobian_factory)();
       problem.jacobian = &polish_jacobian;
     }
+    summary.polish_algorithm = polish_algorithm;
     summary.polish_result =
-        RunStage(options.local_algorithm, options.polish_evaluations, &problem, lower, upper, &x);
-    problem.jacobian = local_jacobian;  // polish_jacobian ends with this block
+        RunStage(polish_algorithm, options.polish_evaluations, &problem, lower, upper, &x);
     summary.polish_criterion = consider(x);
+    // polish_jacobian ends with this block; the evaluations made stay counted.
+    const int evaluations = problem.evaluations;
+    problem = local_problem;
+    problem.evaluations = evaluations;
   }
   summary.trajectory = best;
   summary.final_criterion = best_value;

@@ -262,6 +262,15 @@ ExciteConfig LoadExciteConfig(const std::string& path) {
   }
   o.polish_evaluations =
       static_cast<int>(toml.Int("optimizer.polish_evaluations", o.polish_evaluations));
+  o.polish_algorithm = toml.String("optimizer.polish", o.polish_algorithm);
+  if (toml.Has("optimizer.polish_smoothing") &&
+      (o.polish_algorithm == "LN_BOBYQA" || o.polish_algorithm == "LN_SBPLX" ||
+       o.polish_algorithm == "LN_NELDERMEAD")) {
+    throw Error(fmt::format(
+        "{}: key 'optimizer.polish_smoothing' has no effect with optimizer.polish = \"{}\" (a "
+        "direct search of the exact criterion, without the smoothed Jacobian)",
+        path, o.polish_algorithm));
+  }
   o.hops = static_cast<int>(toml.Int("optimizer.hops", o.hops));
   o.hop_size = toml.Double("optimizer.hop_size", o.hop_size);
   o.hop_continuation = toml.Numbers("optimizer.hop_continuation");

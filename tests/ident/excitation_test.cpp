@@ -564,6 +564,92 @@ TEST(OptimizeExcitation, PolishRefinesTheBestLocalResult) {
   EXPECT_EQ(calls, 0);
 }
 
+// A direct-search polish (LN_SBPLX) of the exact criterion after converged SLSQP runs: the
+// two-link regressor's Coulomb columns sgn q̇ make the sampled criterion jump where a velocity
+// changes sign at a sample; the direct search, scaling every candidate onto the limits, steps
+// across those edges and ends lower than an SLSQP polish of the same design (2.515 vs 2.589
+// from 2.846 when written). It runs with the formulation "linear" of the local runs (no
+// constraints reach SBPLX), calls no Jacobian, keeps the result within the limits and is
+// reported with its algorithm.
+TEST(OptimizeExcitation, DirectSearchPolishStepsAcrossCoulombEdges) {
+  ExcitationOptions options = TwoLinkSlsqpOptions();
+  options.local_starts = 2;
+  options.local_evaluations = 1000;
+  options.polish_evaluations = 1000;
+  const JointLimits limits = Limits(2);
+  const Eigen::VectorXd q_s = Eigen::VectorXd::Constant(2, 0.2);
+  const RegressorFactory regressor = [] { return RegressorFunction(TwoLinkRegressor); };
+  int calls = 0;
+  const RegressorJacobianFactory jacobian = [&calls] {
+    return RegressorJacobianFunction([&calls](const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+                                              const Eigen::VectorXd& qdd, Eigen::MatrixXd* rows,
+                                              std::vector<Eigen::MatrixXd>* d) {
+      ++calls;
+      TwoLinkJacobian(q, qd, qdd, rows, d);
+    });
+  };
+  options.polish_evaluations = 0;
+  OptimizeExcitation(options, limits, q_s, regressor, &jacobian, &jacobian);
+  const int local_calls = calls;
+  options.polish_evaluations = 1000;
+  calls = 0;
+  const ExcitationSummary slsqp =
+      OptimizeExcitation(options, limits, q_s, regressor, &jacobian, &jacobian);
+  const int slsqp_calls = calls;
+  options.polish_algorithm = "LN_SBPLX";
+  calls = 0;
+  const ExcitationSummary sbplx =
+      OptimizeExcitation(options, limits, q_s, regressor, &jacobian, &jacobian);
+  const std::string report = sbplx.Report(options.criterion);
+  RecordProperty("local", fmt::format("{:.6g}", sbplx.local_criterion));
+  RecordProperty("slsqp_polish", fmt::format("{:.6g}", slsqp.polish_criterion));
+  RecordProperty("sbplx_polish", fmt::format("{:.6g}", sbplx.polish_criterion));
+  // The same local stage, then the polish runs apart.
+  EXPECT_EQ(sbplx.local_criterion, slsqp.local_criterion);
+  EXPECT_EQ(sbplx.local_criteria, slsqp.local_criteria);
+  EXPECT_EQ(slsqp.polish_algorithm, "LD_SLSQP");
+  EXPECT_EQ(sbplx.polish_algorithm, "LN_SBPLX");
+  EXPECT_EQ(sbplx.polish_result, "MAXEVAL_REACHED") << report;
+  EXPECT_NE(report.find("polish of the best:"), std::string::npos) << report;
+  EXPECT_NE(report.find("(LN_SBPLX MAXEVAL_REACHED)"), std::string::npos) << report;
+  EXPECT_LT(slsqp.polish_criterion, slsqp.local_criterion);
+  EXPECT_LT(sbplx.polish_criterion, 0.99 * slsqp.polish_criterion)
+      << slsqp.Report(options.criterion) << report;
+  EXPECT_EQ(sbplx.final_criterion, sbplx.polish_criterion);
+  EXPECT_NEAR(sbplx.final_criterion,
+              EvaluateExcitationCriterion(options.criterion, sbplx.trajectory, TwoLinkRegressor,
+                                          options.criterion_samples),
+              1e-12 * sbplx.final_criterion);
+  EXPECT_LE(ExcitationConstraints(sbplx.trajectory, limits, 4000).maxCoeff(), 0.0) << report;
+  // The local runs call the Jacobian; the SLSQP polish does too, the direct search does not.
+  EXPECT_GT(local_calls, 0);
+  EXPECT_GT(slsqp_calls, local_calls);
+  EXPECT_EQ(calls, local_calls);
+}
+
+// The polish algorithm is checked like the local one; a constrained one cannot polish the
+// unconstrained formulation "scaled".
+TEST(OptimizeExcitation, RejectsBadPolishAlgorithm) {
+  ExcitationOptions options = TwoLinkSlsqpOptions();
+  std::string error;
+  options.polish_algorithm = "GN_ISRES";
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error,
+            "polish algorithm 'GN_ISRES' is not one of LN_COBYLA, LD_SLSQP, LD_MMA, LN_BOBYQA, "
+            "LN_SBPLX, LN_NELDERMEAD");
+  options.polish_algorithm = "LN_BOBYQA";
+  EXPECT_TRUE(options.IsValid(&error)) << error;
+  options.formulation = "scaled";
+  options.local_algorithm = "LN_SBPLX";
+  options.polish_algorithm = "LN_COBYLA";
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error,
+            "polish algorithm 'LN_COBYLA' takes constraints: with formulation 'scaled' use one of "
+            "LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD");
+  options.polish_algorithm = "LN_NELDERMEAD";
+  EXPECT_TRUE(options.IsValid(&error)) << error;
+}
+
 // The spectrum of the scaled information matrix gives the criterion (sqrt(λ_max/λ_min)), its
 // eigenvalues sum to the number of columns (unit diagonal), its eigenvectors are orthonormal
 // and are eigenvectors; a zero column is an error that names it.

@@ -131,13 +131,14 @@ TEST_F(ExciteTest, ErrorsNameTheKey) {
 TEST_F(ExciteTest, FreeOffsetsAndContinuationKeys) {
   std::string text = kConfig;
   text.replace(text.find("rate = 50.0"), 11, "rate = 50.0\nfree_offsets = true");
-  text += "continuation = [4, 16.0]\npolish_evaluations = 200\n";
+  text += "continuation = [4, 16.0]\npolish_evaluations = 200\npolish = \"LN_SBPLX\"\n";
   text +=
       "hops = 7\nhop_size = 0.25\nhop_continuation = [64]\nhop_round = 3\nthreads = 2\nhop_joints "
       "= 2\n";
   std::string path = WriteConfig(text);
   const ExciteConfig config = LoadExciteConfig(path);
   EXPECT_EQ(config.optimizer.polish_evaluations, 200);
+  EXPECT_EQ(config.optimizer.polish_algorithm, "LN_SBPLX");
   EXPECT_EQ(config.optimizer.hops, 7);
   EXPECT_EQ(config.optimizer.hop_size, 0.25);
   EXPECT_EQ(config.optimizer.hop_continuation, (std::vector<double>{64.0}));
@@ -173,6 +174,17 @@ TEST_F(ExciteTest, FreeOffsetsAndContinuationKeys) {
                                  "Jacobian's Coulomb columns)",
                                  key));
   }
+  // A direct-search polish uses no Jacobian: a polish ε for it is a mistake, said so.
+  EXPECT_EQ(
+      LoadError(kConfig + std::string("polish = \"LN_SBPLX\"\npolish_smoothing = 0.0\n"), &path),
+      path +
+          ": key 'optimizer.polish_smoothing' has no effect with optimizer.polish = "
+          "\"LN_SBPLX\" (a direct search of the exact criterion, without the smoothed "
+          "Jacobian)");
+  EXPECT_EQ(LoadError(kConfig + std::string("polish = \"GN_ISRES\"\n"), &path),
+            path +
+                ": polish algorithm 'GN_ISRES' is not one of LN_COBYLA, LD_SLSQP, LD_MMA, "
+                "LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD");
   EXPECT_EQ(LoadError(kConfig + std::string("coulomb_smoothing = -0.1\n"), &path),
             path + ": key 'optimizer.coulomb_smoothing' must be finite and non-negative, got -0.1");
   text = kConfig + std::string("continuation = [0.5]\n");
@@ -313,7 +325,8 @@ TEST(ExciteExperimentConfig, BaxterConfigLoads) {
   EXPECT_EQ(config.optimizer.hops, 40);
   EXPECT_EQ(config.optimizer.hop_joints, 2);
   EXPECT_EQ(config.coulomb_smoothing, 0.02);
-  EXPECT_EQ(config.polish_smoothing, 0.02);
+  EXPECT_EQ(config.optimizer.polish_algorithm, "LN_SBPLX");
+  EXPECT_EQ(config.optimizer.polish_evaluations, 3000);
 }
 
 }  // namespace

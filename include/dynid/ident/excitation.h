@@ -63,9 +63,10 @@ struct ExcitationOptions {
   // inequality, linear in the coefficients (q, q̇, q̈ are), with its exact gradient; with a
   // regressor Jacobian (OptimizeExcitation's last argument) the LD_ algorithms get the
   // criterion's analytic gradient (ExcitationCriterionGradient). "scaled": no constraints; the
-  // optimiser moves freely and every candidate is scaled about q_start onto 99.9% of the
-  // limits (ScaleIntoLimits with grow) before the criterion is evaluated, so every evaluated
-  // trajectory is feasible and touches a limit (the random starts are scaled the same way).
+  // optimiser moves freely and every candidate is scaled about its start onto 99.9% of the
+  // limits on the 4× denser grid that results are checked on (ScaleIntoLimits with grow)
+  // before the criterion is evaluated, so every evaluated trajectory is feasible, touches a
+  // limit and is the one returned (the random starts are scaled onto the limits too).
   std::string formulation = "constrained";
   // The optimisers minimise log(criterion) (cond only; a monotone change that makes the
   // landscape of a condition number closer to quadratic for BOBYQA's models).
@@ -92,9 +93,17 @@ struct ExcitationOptions {
   // SoftConditionNumber (→ cond as p → ∞; cond itself is non-smooth where the extreme
   // eigenvalues coalesce), then polishes on the true criterion; local_evaluations per stage.
   std::vector<double> continuation;
-  // > 0: after the local stage the best design gets one more local run of the true criterion
-  // with this many evaluations (the result is kept only if it is better).
+  // > 0: after the local stage (and the hops) the best design gets one more local run of the
+  // true criterion with this many evaluations (the result is kept only if it is better).
   int polish_evaluations = 0;
+  // The polish run's algorithm; empty: local_algorithm (in the configured formulation). The
+  // derivative-free unconstrained LN_BOBYQA, LN_SBPLX and LN_NELDERMEAD polish in the
+  // formulation "scaled" whatever `formulation` is: every candidate is scaled onto the limits
+  // and the criterion is the exact one, without smoothed gradients. With Coulomb friction the
+  // sampled criterion jumps wherever a joint's velocity changes sign at a criterion sample
+  // (sgn q̇); a gradient-based run stops at such an edge, a direct search steps across it.
+  // initial_step applies to it as to the local runs.
+  std::string polish_algorithm;
   // Monotonic basin hopping (Wales & Doye 1997; Leary 2000) after the local stage: `hops`
   // times, the best design so far is perturbed (each joint's free coefficients by up to
   // ±hop_size of that joint's largest one, its start by up to ±hop_size of half its swing;
@@ -131,6 +140,7 @@ struct ExcitationSummary {
   std::string global_result, local_result;  // NLopt result names
   std::vector<double> local_criteria;       // criterion after each local run, in order
   std::string polish_result;                // empty without polish_evaluations
+  std::string polish_algorithm;             // the polish run's algorithm
   double polish_criterion = 0.0;            // criterion after the polish run
   std::vector<double> hop_criteria;         // criterion after each hop's local run, in order
   std::string hop_result;                   // NLopt result names of the hops' runs
