@@ -45,10 +45,6 @@ bool IsKnownAlgorithm(const std::string& name) {
   return nlopt_algorithm_from_string(name.c_str()) >= 0;
 }
 
-// The derivative-free algorithms without constraints (formulation "scaled" only).
-bool IsUnconstrainedAlgorithm(const std::string& name) {
-  return name == "LN_BOBYQA" || name == "LN_SBPLX" || name == "LN_NELDERMEAD";
-}
 bool IsLocalAlgorithm(const std::string& name) {
   return name == "LN_COBYLA" || name == "LD_SLSQP" || name == "LD_MMA" ||
          IsUnconstrainedAlgorithm(name);
@@ -479,6 +475,10 @@ bool JointLimits::IsValid(int dof, std::string* error) const {
     }
   }
   return true;
+}
+
+bool IsUnconstrainedAlgorithm(const std::string& name) {
+  return name == "LN_BOBYQA" || name == "LN_SBPLX" || name == "LN_NELDERMEAD";
 }
 
 bool ExcitationOptions::IsValid(std::string* error) const {
@@ -1040,7 +1040,10 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
     std::vector<double> x(start.data(), start.data() + dim);
     problem.power = 0.0;
     RegressorJacobianFunction polish_jacobian;
-    const DesignProblem local_problem = problem;  // restored after the polish
+    // The local runs' set-up, restored after the polish.
+    const bool local_scaled = problem.scaled;
+    const LinearConstraints* local_linear = problem.linear;
+    const RegressorJacobianFunction* local_jacobian = problem.jacobian;
     if (IsUnconstrainedAlgorithm(polish_algorithm)) {
       // A direct search of the exact criterion, every candidate scaled onto the limits (and
       // `feasible` then scales the result as the objective did).
@@ -1055,10 +1058,9 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
     summary.polish_result =
         RunStage(polish_algorithm, options.polish_evaluations, &problem, lower, upper, &x);
     summary.polish_criterion = consider(x);
-    // polish_jacobian ends with this block; the evaluations made stay counted.
-    const int evaluations = problem.evaluations;
-    problem = local_problem;
-    problem.evaluations = evaluations;
+    problem.scaled = local_scaled;
+    problem.linear = local_linear;
+    problem.jacobian = local_jacobian;  // polish_jacobian ends with this block
   }
   summary.trajectory = best;
   summary.final_criterion = best_value;

@@ -263,9 +263,7 @@ ExciteConfig LoadExciteConfig(const std::string& path) {
   o.polish_evaluations =
       static_cast<int>(toml.Int("optimizer.polish_evaluations", o.polish_evaluations));
   o.polish_algorithm = toml.String("optimizer.polish", o.polish_algorithm);
-  if (toml.Has("optimizer.polish_smoothing") &&
-      (o.polish_algorithm == "LN_BOBYQA" || o.polish_algorithm == "LN_SBPLX" ||
-       o.polish_algorithm == "LN_NELDERMEAD")) {
+  if (toml.Has("optimizer.polish_smoothing") && IsUnconstrainedAlgorithm(o.polish_algorithm)) {
     throw Error(fmt::format(
         "{}: key 'optimizer.polish_smoothing' has no effect with optimizer.polish = \"{}\" (a "
         "direct search of the exact criterion, without the smoothed Jacobian)",

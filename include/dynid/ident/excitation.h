@@ -40,6 +40,10 @@ enum class ExcitationCriterion {
 const char* ExcitationCriterionToString(ExcitationCriterion criterion);
 bool StringToExcitationCriterion(const std::string& name, ExcitationCriterion* criterion);
 
+// The local algorithms that take no constraints (LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD): they
+// run in the formulation "scaled" (ExcitationOptions::formulation, polish_algorithm).
+bool IsUnconstrainedAlgorithm(const std::string& name);
+
 struct JointLimits {
   Eigen::VectorXd q_min, q_max;  // [rad]
   Eigen::VectorXd qd_max;        // |q̇| bound [rad/s]
