@@ -34,6 +34,9 @@ add_executable(dynid_cli ${DYNID_APP_SOURCES})
 set_target_properties(dynid_cli PROPERTIES OUTPUT_NAME dynid RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
 target_link_libraries(dynid_cli PRIVATE dynid CLI11::CLI11)
 dynid_set_compile_options(dynid_cli)
+# The figure-drawing script sits beside the program as it will when installed
+# (<prefix>/bin/dynid, <prefix>/share/dynid/dynid_plot.py).
+configure_file(share/dynid_plot.py "${CMAKE_BINARY_DIR}/share/dynid/dynid_plot.py" COPYONLY)
 
 if(DYNID_BUILD_TESTS)
   enable_testing()

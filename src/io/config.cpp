@@ -55,23 +55,25 @@ toml::table ParseOverrideValue(const std::string& value) {
 }
 
 // Returns the dotted key the override sets.
-std::string ApplyOverride(toml::table& root, const std::string& assignment) {
+std::string ApplyOverride(toml::table& root, const ConfigOverride& o) {
+  const std::string& assignment = o.assignment;
   const size_t eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0) {
-    throw Error(fmt::format("--set '{}': expected key=value", assignment));
+    throw Error(fmt::format("{}: expected key=value", o.origin));
   }
   const std::string key = assignment.substr(0, eq);
   const std::vector<std::string> parts = SplitKey(key);
   toml::table* t = &root;
-  for (size_t i = 0; i + 1 < parts.size(); ++i) {
-    if (parts[i].empty()) throw Error(fmt::format("--set '{}': empty key part", assignment));
+  for (size_t i = 0; i < parts.size(); ++i) {
+    if (parts[i].empty()) throw Error(fmt::format("{}: empty key part in '{}'", o.origin, key));
+    if (i + 1 == parts.size()) break;
     toml::node* child = t->get(parts[i]);
     if (child == nullptr) {
       t->insert(parts[i], toml::table{});
       child = t->get(parts[i]);
     }
     if (!child->is_table()) {
-      throw Error(fmt::format("--set '{}': '{}' is not a table", assignment, parts[i]));
+      throw Error(fmt::format("{}: '{}' is not a table", o.origin, parts[i]));
     }
     t = child->as_table();
   }
@@ -97,6 +99,13 @@ struct Config::Table {
   toml::table t;
 };
 
+std::vector<ConfigOverride> CommandLineOverrides(const std::vector<std::string>& assignments) {
+  std::vector<ConfigOverride> out;
+  out.reserve(assignments.size());
+  for (const std::string& a : assignments) out.push_back({a, fmt::format("--set '{}'", a), {}});
+  return out;
+}
+
 Config::Config(Config&&) noexcept = default;
 Config& Config::operator=(Config&&) noexcept = default;
 Config::~Config() = default;
@@ -104,6 +113,12 @@ Config::~Config() = default;
 Config Config::FromString(std::string_view text, const std::string& source,
                           const std::filesystem::path& directory,
                           const std::vector<std::string>& overrides) {
+  return FromString(text, source, directory, CommandLineOverrides(overrides));
+}
+
+Config Config::FromString(std::string_view text, const std::string& source,
+                          const std::filesystem::path& directory,
+                          const std::vector<ConfigOverride>& overrides) {
   Config c;
   c.source_ = source;
   c.directory_ = directory;
@@ -113,12 +128,19 @@ Config Config::FromString(std::string_view text, const std::string& source,
     throw Error(fmt::format("{}:{}:{}: {}", source, e.source().begin.line, e.source().begin.column,
                             e.description()));
   }
-  for (const std::string& o : overrides) c.overridden_.insert(ApplyOverride(c.table_->t, o));
+  for (const ConfigOverride& o : overrides) {
+    c.overridden_.insert_or_assign(ApplyOverride(c.table_->t, o), o);
+  }
   return c;
 }
 
 Config Config::FromFile(const std::filesystem::path& path,
                         const std::vector<std::string>& overrides) {
+  return FromFile(path, CommandLineOverrides(overrides));
+}
+
+Config Config::FromFile(const std::filesystem::path& path,
+                        const std::vector<ConfigOverride>& overrides) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) {
     throw Error(fmt::format("{}: no such file", path.string()));
@@ -142,9 +164,14 @@ const void* Config::Find(std::string_view key) const {
   return n;
 }
 
+const std::string& Config::OriginOf(std::string_view key) const {
+  const auto it = overridden_.find(key);
+  return it == overridden_.end() ? source_ : it->second.origin;
+}
+
 void Config::TypeError(std::string_view key, const char* expected) const {
   const auto* n = static_cast<const toml::node*>(Find(key));
-  throw Error(fmt::format("{}: key '{}' must be {}, found {}", source_, key, expected,
+  throw Error(fmt::format("{}: key '{}' must be {}, found {}", OriginOf(key), key, expected,
                           n ? TypeName(*n) : "nothing"));
 }
 
@@ -228,12 +255,19 @@ std::filesystem::path Config::GetPath(std::string_view key, const std::filesyste
     return fallback;
   }
   std::filesystem::path p = GetString(key, "");
-  if (p.is_absolute()) return p;
-  // A path given on the command line is relative to where the command runs; one in the file
-  // is relative to the file.
-  const bool from_command_line = overridden_.count(std::string(key)) != 0;
-  return ((from_command_line ? std::filesystem::current_path() : directory_) / p)
-      .lexically_normal();
+  if (!p.is_absolute()) {
+    // A path given on the command line is relative to where the command runs, one from
+    // another file (a sweep spec) to that file, and one in this file to this file.
+    const auto it = overridden_.find(key);
+    std::filesystem::path base = directory_;
+    if (it != overridden_.end()) {
+      base = it->second.directory.empty() ? std::filesystem::current_path()
+                                          : it->second.directory;
+    }
+    p = (base / p).lexically_normal();
+  }
+  resolved_paths_.insert_or_assign(std::string(key), std::filesystem::absolute(p));
+  return p;
 }
 
 std::string Config::GetChoice(std::string_view key, const std::string& fallback,
@@ -244,7 +278,8 @@ std::string Config::GetChoice(std::string_view key, const std::string& fallback,
   }
   std::string list;
   for (const std::string& c : choices) list += (list.empty() ? "" : ", ") + c;
-  throw Error(fmt::format("{}: key '{}' is '{}', expected one of: {}", source_, key, v, list));
+  throw Error(
+      fmt::format("{}: key '{}' is '{}', expected one of: {}", OriginOf(key), key, v, list));
 }
 
 void Config::CheckAllUsed() const {
@@ -263,7 +298,7 @@ void Config::CheckAllUsed() const {
       }
     }
     throw Error(fmt::format(
-        "{}: unknown key '{}'{}", source_, k,
+        "{}: unknown key '{}'{}", OriginOf(k), k,
         known.empty() ? std::string() : fmt::format(" (known in [{}]: {})", table, known)));
   }
 }
@@ -271,6 +306,22 @@ void Config::CheckAllUsed() const {
 std::string Config::ToToml() const {
   std::stringstream ss;
   ss << table_->t;
+  return ss.str();
+}
+
+std::string Config::ToResolvedToml() const {
+  toml::table copy = table_->t;
+  for (const auto& [key, path] : resolved_paths_) {
+    const std::vector<std::string> parts = SplitKey(key);
+    toml::table* t = &copy;
+    for (size_t i = 0; i + 1 < parts.size() && t != nullptr; ++i) {
+      toml::node* child = t->get(parts[i]);
+      t = child != nullptr ? child->as_table() : nullptr;
+    }
+    if (t != nullptr) t->insert_or_assign(parts.back(), path.string());
+  }
+  std::stringstream ss;
+  ss << copy;
   return ss.str();
 }
 

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "dynid/core/error.h"
 
@@ -49,12 +50,26 @@ bool DataSpec::IsValid(std::string* error) const {
   if (stride < 1) return Fail(error, "data.stride must be >= 1");
   if (offset < 0) return Fail(error, "data.offset must be >= 0");
   if (!(dt >= 0.0)) return Fail(error, "data.dt must be >= 0");
+  if (!(segment_seconds >= 0.0) || !std::isfinite(segment_seconds)) {
+    return Fail(error, "data.segment_seconds must be >= 0 (0: off)");
+  }
+  if (segment_samples < 0) return Fail(error, "data.segment_samples must be >= 0 (0: off)");
+  if (segment_seconds > 0.0 && segment_samples > 0) {
+    return Fail(error, "data.segment_seconds and data.segment_samples: set one of them, not both");
+  }
+  if (segment_seed < -1) return Fail(error, "data.segment_seed must be >= 0 (-1: split.seed)");
+  if (!(fraction > 0.0 && fraction <= 1.0)) return Fail(error, "data.fraction must be in (0, 1]");
   return true;
 }
 
 bool SplitSpec::IsValid(std::string* error) const {
-  if (kind == "shuffle" && !(train_fraction > 0.0 && train_fraction < 1.0)) {
+  if ((kind == "shuffle" || kind == "chronological") &&
+      !(train_fraction > 0.0 && train_fraction < 1.0)) {
     return Fail(error, "split.train_fraction must be in (0, 1)");
+  }
+  if (gap < 0) return Fail(error, "split.gap must be >= 0");
+  if (gap > 0 && kind != "chronological") {
+    return Fail(error, "split.gap applies to split.kind = \"chronological\" only");
   }
   if (kind == "trajectory" && validation_files.empty() && validation_trajectories < 1) {
     return Fail(error, "split.validation_trajectories must be >= 1");
@@ -123,10 +138,15 @@ TrainConfig TrainConfig::FromConfig(io::Config& c) {
   d.offset = c.GetInt("data.offset", d.offset);
   d.on_bad_row = c.GetChoice("data.on_bad_row", d.on_bad_row, {"error", "skip"});
   d.dt = c.GetDouble("data.dt", d.dt);
+  d.segment_seconds = c.GetDouble("data.segment_seconds", d.segment_seconds);
+  d.segment_samples = c.GetInt("data.segment_samples", d.segment_samples);
+  d.segment_seed = c.GetInt("data.segment_seed", d.segment_seed);
+  d.fraction = c.GetDouble("data.fraction", d.fraction);
 
   SplitSpec& s = t.split;
-  s.kind = c.GetChoice("split.kind", s.kind, {"shuffle", "trajectory"});
+  s.kind = c.GetChoice("split.kind", s.kind, {"shuffle", "trajectory", "chronological"});
   s.train_fraction = c.GetDouble("split.train_fraction", s.train_fraction);
+  s.gap = c.GetInt("split.gap", s.gap);
   s.seed = static_cast<std::uint64_t>(c.GetInt("split.seed", static_cast<std::int64_t>(s.seed)));
   s.validation_files = c.GetStrings("split.validation_files", s.validation_files);
   s.validation_trajectories = c.GetInt("split.validation_trajectories", s.validation_trajectories);
@@ -161,7 +181,11 @@ TrainConfig TrainConfig::FromConfig(io::Config& c) {
 
   c.CheckAllUsed();
   std::string error;
-  if (!t.IsValid(&error)) throw Error(fmt::format("{}: {}", c.source(), error));
+  if (!t.IsValid(&error)) {
+    // Messages start with the key they are about: name where its value came from.
+    throw Error(fmt::format("{}: {}", c.OriginOf(error.substr(0, error.find_first_of(" :"))),
+                            error));
+  }
   t.toml = c.ToToml();
   return t;
 }

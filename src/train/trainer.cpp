@@ -4,10 +4,12 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <random>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -158,6 +160,7 @@ nlohmann::json MetricsJson(const TrainSummary& s) {
   j["best_val_loss"] = Finite(s.best_val_loss);
   j["train_windows"] = s.train_windows;
   j["val_windows"] = s.val_windows;
+  if (!s.selection.empty()) j["selection"] = s.selection;
   j["outputs"] = s.outputs;
   nlohmann::json mae = nlohmann::json::array(), rmse = nlohmann::json::array();
   for (double v : s.val_mae) mae.push_back(Finite(v));
@@ -251,6 +254,7 @@ void PhysicalMetrics(const TrainedModel& model, const PreparedData<float>& data,
     acc.Add(truth.transpose(), p.transpose());
   }
   stats::RegressionMetrics m = acc.Result();
+  s->validation = m;
   s->val_mae = m.mae;
   s->val_rmse = m.rmse;
   s->val_mae_mean = m.mae_mean;
@@ -369,7 +373,153 @@ struct RunData {
   ColumnPlan plan;
   data::WindowOptions window;
   std::vector<data::WindowIndex> train_w, val_w;
+  std::string selection;  // what SelectTrainingWindows kept, for metrics.json ("" = all)
 };
+
+// The windows of each trajectory, in order (windows come sorted by trajectory, then target).
+std::vector<std::vector<data::WindowIndex>> ByTrajectory(
+    const std::vector<data::WindowIndex>& windows, std::size_t trajectories) {
+  std::vector<std::vector<data::WindowIndex>> out(trajectories);
+  for (const data::WindowIndex& w : windows) out[static_cast<size_t>(w.trajectory)].push_back(w);
+  return out;
+}
+
+void SplitWindows(const SplitSpec& split, const data::Dataset& dataset,
+                  const std::vector<data::WindowIndex>& windows,
+                  std::vector<data::WindowIndex>* train_w, std::vector<data::WindowIndex>* val_w) {
+  if (split.kind == "shuffle") {
+    data::Split s = data::ShuffleSplit(windows.size(), 1.0 - split.train_fraction, split.seed);
+    *train_w = data::Subset(windows, s.train);
+    *val_w = data::Subset(windows, s.test);
+    return;
+  }
+  if (split.kind == "chronological") {
+    // Blocked split of each recording: the first part trains, the last validates, `gap`
+    // windows between them are dropped so that no validation window shares samples with a
+    // training one when gap >= past + future.
+    for (const auto& traj : ByTrajectory(windows, dataset.trajectories.size())) {
+      const auto n = static_cast<std::int64_t>(traj.size());
+      const auto n_train = static_cast<std::int64_t>(
+          std::floor(split.train_fraction * static_cast<double>(n)));
+      for (std::int64_t i = 0; i < n; ++i) {
+        if (i < n_train) {
+          train_w->push_back(traj[static_cast<size_t>(i)]);
+        } else if (i >= n_train + split.gap) {
+          val_w->push_back(traj[static_cast<size_t>(i)]);
+        }
+      }
+    }
+    if (val_w->empty()) {
+      throw Error(fmt::format("split.kind = \"chronological\": train_fraction {} and gap {} "
+                              "leave no validation windows",
+                              split.train_fraction, split.gap));
+    }
+    return;
+  }
+  std::vector<int> held;
+  const auto n_traj = static_cast<int>(dataset.trajectories.size());
+  if (!split.validation_files.empty()) {
+    for (const std::string& name : split.validation_files) {
+      int found = -1;
+      for (int i = 0; i < n_traj; ++i) {
+        if (dataset.trajectories[static_cast<size_t>(i)].name == name) found = i;
+      }
+      if (found < 0) {
+        std::string names;
+        for (const data::Trajectory& t : dataset.trajectories) {
+          names += (names.empty() ? "" : ", ") + t.name;
+        }
+        throw Error(fmt::format("split.validation_files: no file '{}' among the data files ({})",
+                                name, names));
+      }
+      held.push_back(found);
+    }
+  } else {
+    if (split.validation_trajectories >= n_traj) {
+      throw Error(
+          fmt::format("split.validation_trajectories = {} leaves no training file "
+                      "(there are {})",
+                      split.validation_trajectories, n_traj));
+    }
+    for (int i = n_traj - static_cast<int>(split.validation_trajectories); i < n_traj; ++i) {
+      held.push_back(i);
+    }
+  }
+  data::Split s = data::SplitByTrajectory(windows, held);
+  *train_w = data::Subset(windows, s.train);
+  *val_w = data::Subset(windows, s.test);
+}
+
+// data.fraction and data.segment_*: which training windows a run keeps. Returns a one-line
+// description of the choice ("" when every window is kept).
+std::string SelectTrainingWindows(const TrainConfig& config, const data::Dataset& dataset,
+                                  std::vector<data::WindowIndex>* train_w) {
+  const DataSpec& d = config.data;
+  std::string described;
+  if (d.fraction < 1.0) {
+    // The first part of each recording, as if it had been recorded for a shorter time.
+    std::vector<data::WindowIndex> kept;
+    for (const auto& traj : ByTrajectory(*train_w, dataset.trajectories.size())) {
+      if (traj.empty()) continue;
+      const auto n = static_cast<size_t>(
+          std::max(1.0, std::ceil(d.fraction * static_cast<double>(traj.size()))));
+      kept.insert(kept.end(), traj.begin(), traj.begin() + static_cast<std::ptrdiff_t>(n));
+    }
+    described = fmt::format("data.fraction {}: {} of {} training windows", d.fraction,
+                            kept.size(), train_w->size());
+    *train_w = std::move(kept);
+  }
+  if (d.segment_seconds <= 0.0 && d.segment_samples <= 0) return described;
+
+  // One random contiguous segment of m target samples, its start drawn uniformly over every
+  // position where it fits in one training trajectory (hexapod study, Section 4: "a random
+  // starting point within [0, n - m]").
+  const auto per_traj = ByTrajectory(*train_w, dataset.trajectories.size());
+  std::vector<Eigen::Index> m_of(per_traj.size(), 0), starts(per_traj.size(), 0);
+  std::uint64_t total = 0;
+  Eigen::Index longest = 0;
+  for (size_t j = 0; j < per_traj.size(); ++j) {
+    if (per_traj[j].empty()) continue;
+    Eigen::Index m = d.segment_samples;
+    if (d.segment_seconds > 0.0) {
+      const double dt = dataset.trajectories[j].dt;
+      if (!(dt > 0.0)) {
+        throw Error(fmt::format(
+            "data.segment_seconds: the sampling period of {} is unknown; set data.dt or use "
+            "data.segment_samples",
+            dataset.trajectories[j].name));
+      }
+      m = std::max<Eigen::Index>(1, std::llround(d.segment_seconds / dt));
+    }
+    m_of[j] = m;
+    const Eigen::Index span = per_traj[j].back().target - per_traj[j].front().target + 1;
+    longest = std::max(longest, span);
+    starts[j] = std::max<Eigen::Index>(0, span - m + 1);
+    total += static_cast<std::uint64_t>(starts[j]);
+  }
+  const Eigen::Index m_first = *std::max_element(m_of.begin(), m_of.end());
+  if (total == 0) {
+    throw Error(fmt::format("data.segment: no training trajectory spans {} samples (longest: {})",
+                            m_first, longest));
+  }
+  const std::uint64_t seed = d.segment_seed >= 0 ? static_cast<std::uint64_t>(d.segment_seed)
+                                                 : config.split.seed;
+  std::mt19937_64 rng(seed);
+  std::uint64_t pick = data::UniformIndex(rng, total);
+  size_t j = 0;
+  while (pick >= static_cast<std::uint64_t>(starts[j])) pick -= static_cast<std::uint64_t>(starts[j++]);
+  const Eigen::Index first = per_traj[j].front().target + static_cast<Eigen::Index>(pick);
+  const Eigen::Index last = first + m_of[j] - 1;
+  std::vector<data::WindowIndex> kept;
+  for (const data::WindowIndex& w : per_traj[j]) {
+    if (w.target >= first && w.target <= last) kept.push_back(w);
+  }
+  described += fmt::format("{}data.segment: rows {}..{} of {} ({} samples, {} training windows)",
+                           described.empty() ? "" : "; ", first, last,
+                           dataset.trajectories[j].name, m_of[j], kept.size());
+  *train_w = std::move(kept);
+  return described;
+}
 
 RunData LoadAndSplit(const TrainConfig& config) {
   const ModelSpec& ms = config.model;
@@ -397,45 +547,13 @@ RunData LoadAndSplit(const TrainConfig& config) {
   }
   const std::vector<data::WindowIndex> windows = data::MakeWindows(dataset, window);
 
-  // Split.
   std::vector<data::WindowIndex> train_w, val_w;
-  if (config.split.kind == "shuffle") {
-    data::Split s =
-        data::ShuffleSplit(windows.size(), 1.0 - config.split.train_fraction, config.split.seed);
-    train_w = data::Subset(windows, s.train);
-    val_w = data::Subset(windows, s.test);
-  } else {
-    std::vector<int> held;
-    const auto n_traj = static_cast<int>(dataset.trajectories.size());
-    if (!config.split.validation_files.empty()) {
-      for (const std::string& name : config.split.validation_files) {
-        int found = -1;
-        for (int i = 0; i < n_traj; ++i) {
-          if (dataset.trajectories[static_cast<size_t>(i)].name == name) found = i;
-        }
-        if (found < 0) throw Error(fmt::format("split.validation_files: no file '{}'", name));
-        held.push_back(found);
-      }
-    } else {
-      if (config.split.validation_trajectories >= n_traj) {
-        throw Error(
-            fmt::format("split.validation_trajectories = {} leaves no training file "
-                        "(there are {})",
-                        config.split.validation_trajectories, n_traj));
-      }
-      for (int i = n_traj - static_cast<int>(config.split.validation_trajectories); i < n_traj;
-           ++i) {
-        held.push_back(i);
-      }
-    }
-    data::Split s = data::SplitByTrajectory(windows, held);
-    train_w = data::Subset(windows, s.train);
-    val_w = data::Subset(windows, s.test);
-  }
+  SplitWindows(config.split, dataset, windows, &train_w, &val_w);
+  std::string selection = SelectTrainingWindows(config, dataset, &train_w);
   if (train_w.empty()) throw Error("no training windows");
 
-  return {std::move(files), std::move(dataset), std::move(plan),
-          window,           std::move(train_w), std::move(val_w)};
+  return {std::move(files), std::move(dataset),  std::move(plan),    window,
+          std::move(train_w), std::move(val_w), std::move(selection)};
 }
 
 // Closed-form least squares (ols, poly) on the flattened windows, in double.
@@ -738,6 +856,8 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
   summary.outputs = plan.outputs;
   summary.train_windows = static_cast<std::int64_t>(train_w.size());
   summary.val_windows = static_cast<std::int64_t>(val_w.size());
+  summary.selection = run.selection;
+  if (!run.selection.empty()) spdlog::info("{}", run.selection);
   model.provenance = {{"dynid", BuildInfo()},
                       {"config", config.toml},
                       {"files", run.files},

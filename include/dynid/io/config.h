@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <optional>
 #include <set>
@@ -18,16 +19,34 @@
 
 namespace dynid::io {
 
+// One "key=value" override with where it came from: errors about the key name `origin`
+// instead of the file, and a relative path in the value resolves against `directory`.
+struct ConfigOverride {
+  std::string assignment;           // "key=value"
+  std::string origin;               // e.g. "--set 'a.b=1'" or "sweep.toml:12:3"
+  std::filesystem::path directory;  // for relative paths; empty = the working directory
+};
+
+// `--set` arguments as overrides: origin "--set '<arg>'", paths relative to the working
+// directory.
+std::vector<ConfigOverride> CommandLineOverrides(const std::vector<std::string>& assignments);
+
 class Config {
  public:
-  // Parses `path` and applies `overrides` ("key=value"). Errors name the file, line and column.
+  // Parses `path` and applies `overrides` ("key=value", from the command line). Errors name the
+  // file, line and column.
   static Config FromFile(const std::filesystem::path& path,
                          const std::vector<std::string>& overrides = {});
+  static Config FromFile(const std::filesystem::path& path,
+                         const std::vector<ConfigOverride>& overrides);
   // As FromFile, for text held in memory; `source` names it in messages, relative paths
   // resolve against `directory`.
   static Config FromString(std::string_view text, const std::string& source,
                            const std::filesystem::path& directory,
                            const std::vector<std::string>& overrides = {});
+  static Config FromString(std::string_view text, const std::string& source,
+                           const std::filesystem::path& directory,
+                           const std::vector<ConfigOverride>& overrides);
 
   Config(Config&&) noexcept;
   Config& operator=(Config&&) noexcept;
@@ -61,6 +80,11 @@ class Config {
   void CheckAllUsed() const;
   // The whole configuration as TOML text after overrides (for provenance in outputs).
   std::string ToToml() const;
+  // As ToToml, with every path value that GetPath has read replaced by the absolute path it
+  // resolved to: a copy that runs the same from any folder (sweep run folders).
+  std::string ToResolvedToml() const;
+  // Where `key`'s value came from: the override's origin, or the file.
+  const std::string& OriginOf(std::string_view key) const;
 
  private:
   Config() = default;
@@ -72,7 +96,8 @@ class Config {
   struct Table;  // holds the toml::table
   std::unique_ptr<Table> table_;
   std::set<std::string> used_;
-  std::set<std::string> overridden_;  // keys set by --set
+  std::map<std::string, ConfigOverride, std::less<>> overridden_;  // key → its override
+  std::map<std::string, std::filesystem::path> resolved_paths_;     // GetPath results
 };
 
 }  // namespace dynid::io

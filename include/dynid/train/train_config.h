@@ -49,6 +49,12 @@ struct DataSpec {
   std::int64_t offset = 0;  // predict the output `offset` samples after the window's last input
   std::string on_bad_row = "error";  // error | skip
   double dt = 0.0;                   // sampling period [s]; 0 = estimate
+  // Training-set selections, applied to the training windows after the split (the studies'
+  // training-size sweeps). At most one segment length may be set (0 = off).
+  double segment_seconds = 0.0;        // one random contiguous segment of this duration
+  std::int64_t segment_samples = 0;    // ... or of this many target samples
+  std::int64_t segment_seed = -1;      // its seed; -1 = split.seed
+  double fraction = 1.0;               // the first fraction of each training trajectory's windows
 
   bool IsValid(std::string* error) const;
 };
@@ -56,9 +62,12 @@ struct DataSpec {
 // [split]
 struct SplitSpec {
   // shuffle: seeded shuffle-split of windows (the studies'); trajectory: whole files held out
-  // for validation (validation_files, or the last `validation_trajectories` files).
+  // for validation (validation_files, or the last `validation_trajectories` files);
+  // chronological: the first train_fraction of each trajectory's windows train, the rest
+  // validate, with `gap` windows dropped between them.
   std::string kind = "shuffle";
   double train_fraction = 0.8;
+  std::int64_t gap = 0;
   std::uint64_t seed = 1;
   std::vector<std::string> validation_files;
   std::int64_t validation_trajectories = 1;

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "dynid/nn/model.h"
+#include "dynid/stats/metrics.h"
 #include "dynid/train/train_config.h"
 
 namespace dynid::train {
@@ -58,9 +59,13 @@ struct TrainSummary {
   double final_val_loss = 0.0;
   std::int64_t train_windows = 0;
   std::int64_t val_windows = 0;
+  std::string selection;  // data.fraction / data.segment_*: what was kept ("" = every window)
   std::vector<EpochRecord> history;
   std::vector<nn::GruStability> stability;
   std::vector<std::string> outputs;
+  // Validation metrics in the outputs' own units (e.g. Nm); empty vectors without validation
+  // windows. val_mae, val_rmse, val_mae_mean and val_r2_global repeat its fields.
+  stats::RegressionMetrics validation{};
   std::vector<double> val_mae;  // per output, in the outputs' own units (e.g. Nm)
   std::vector<double> val_rmse;
   double val_mae_mean = 0.0;

@@ -1,0 +1,325 @@
+// dynid sweep: run a sweep specification (axes over training-configuration keys) locally or on
+// a Slurm cluster, follow it, and report it. Thin: parse, call dynid::sweep, print.
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "command.h"
+#include "dynid/core/error.h"
+#include "dynid/sweep/report.h"
+#include "dynid/sweep/runner.h"
+#include "dynid/sweep/slurm.h"
+#include "dynid/sweep/spec.h"
+
+namespace dynid::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::atomic<bool> g_stop{false};
+extern "C" void OnSweepStopSignal(int) { g_stop.store(true); }
+
+struct SignalScope {
+  SignalScope() {
+    std::signal(SIGINT, OnSweepStopSignal);
+    std::signal(SIGTERM, OnSweepStopSignal);
+  }
+  ~SignalScope() {
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+  }
+};
+
+// Exit codes beyond main's 0/1/2: 130 for an interrupted sweep or run.
+[[noreturn]] void ExitWith(int code) {
+  std::fflush(stdout);
+  std::fflush(stderr);
+  std::exit(code);
+}
+
+struct RunArgs {
+  std::string spec;
+  std::string out;
+  std::vector<std::string> sets;
+  std::string backend = "local";
+  int jobs = 0;
+  int threads = 0;
+  bool retry_failed = false;
+  bool dry_run = false;
+  bool quiet = false;
+  bool wait = false;
+  std::string partition;
+  int max_parallel = 0;
+  std::vector<std::string> sbatch;
+  std::string program;
+};
+
+void PrintFailures(const fs::path& dir) {
+  const sweep::SweepInfo info = sweep::ReadSweepInfo(dir);
+  int shown = 0;
+  for (int i = 0; i < info.runs && shown < 10; ++i) {
+    if (sweep::StateOf(dir, i) != sweep::RunState::kFailed) continue;
+    std::fprintf(stderr, "  r%04d failed: %s\n", i, sweep::FailureOf(dir, i).c_str());
+    ++shown;
+  }
+}
+
+void RunSweep(const RunArgs& a) {
+  const sweep::SweepSpec spec = sweep::SweepSpec::FromFile(a.spec, a.sets);
+  const std::vector<sweep::RunSpec> runs = sweep::ExpandRuns(spec);
+  if (a.dry_run) {
+    std::printf("%s: %zu runs (%d points x %d repeats%s)\n", a.spec.c_str(), runs.size(),
+                spec.NumPoints(), spec.repeats,
+                spec.folds == sweep::FoldScheme::kNone ? "" : " x folds");
+    for (const sweep::RunSpec& r : runs) {
+      std::string labels;
+      const std::vector<std::string> cols = spec.AxisColumns();
+      for (size_t i = 0; i < cols.size(); ++i) {
+        labels += (labels.empty() ? "" : ", ") + cols[i] + "=" + r.labels[i];
+      }
+      std::printf("%s point %d repeat %d%s%s seeds %llu/%llu  %s\n", r.id().c_str(), r.point,
+                  r.repeat, r.fold.empty() ? "" : " fold ", r.fold.c_str(),
+                  static_cast<unsigned long long>(r.train_seed),
+                  static_cast<unsigned long long>(r.split_seed), labels.c_str());
+    }
+    return;
+  }
+  sweep::PrepareFolder(spec, runs, a.out, a.retry_failed);
+  if (a.backend == "slurm") {
+    sweep::SlurmOptions o;
+    o.partition = a.partition;
+    o.max_parallel = a.max_parallel;
+    o.threads = a.threads > 0 ? a.threads : 1;
+    o.program = a.program;
+    o.sbatch_args = a.sbatch;
+    const sweep::SlurmSubmission s = sweep::SubmitSlurm(a.out, o);
+    if (s.tasks == 0) {
+      std::printf("nothing to submit: every run of %s is finished, running or queued\n",
+                  a.out.c_str());
+    } else {
+      std::printf("submitted %d runs as Slurm job%s", s.tasks, s.job_ids.size() == 1 ? "" : "s");
+      for (const std::string& id : s.job_ids) std::printf(" %s", id.c_str());
+      std::printf(" (%s); follow with: dynid sweep status %s, or dynid sweep wait %s\n",
+                  s.scripts.front().c_str(), a.out.c_str(), a.out.c_str());
+    }
+    if (!a.wait) return;
+    sweep::WaitOptions w;
+    w.progress = !a.quiet;
+    const sweep::SweepCounts c = sweep::WaitSlurm(a.out, w);
+    std::printf("%d done, %d failed, %d left of %d runs\n", c.done, c.failed, c.left(), c.total);
+    if (c.failed > 0) PrintFailures(a.out);
+    if (c.failed > 0 || c.left() > 0) ExitWith(1);
+    return;
+  }
+  sweep::LocalOptions o;
+  o.jobs = a.jobs;
+  o.threads = a.threads;
+  o.progress = !a.quiet;
+  o.program = a.program;
+  o.stop = &g_stop;
+  sweep::LocalSummary s;
+  {
+    SignalScope signals;
+    s = sweep::RunLocal(a.out, o);
+  }
+  std::printf("%s\n", s.BriefReport().c_str());
+  if (s.interrupted) {
+    std::fprintf(stderr, "dynid: sweep interrupted; run the same command again to resume\n");
+    ExitWith(130);
+  }
+  if (s.counts.failed > 0) {
+    std::fprintf(stderr, "dynid: %d runs failed (their errors are in %s/results.csv):\n",
+                 s.counts.failed, a.out.c_str());
+    PrintFailures(a.out);
+    std::fprintf(stderr, "rerun them with --retry-failed\n");
+    ExitWith(1);
+  }
+  std::printf("wrote %s/results.csv\n", a.out.c_str());
+}
+
+void RunOneCommand(const std::string& dir, int index, int threads) {
+  sweep::RunOneOptions o;
+  o.threads = threads;
+  o.stop = &g_stop;
+  sweep::RunOneOutcome outcome;
+  {
+    SignalScope signals;
+    outcome = sweep::RunOne(dir, index, o);
+  }
+  switch (outcome) {
+    case sweep::RunOneOutcome::kDone:
+      std::printf("r%04d done\n", index);
+      return;
+    case sweep::RunOneOutcome::kAlreadyDone:
+      std::printf("r%04d was already done\n", index);
+      return;
+    case sweep::RunOneOutcome::kFailed:
+      std::fprintf(stderr, "dynid: r%04d failed: %s\n", index, sweep::FailureOf(dir, index).c_str());
+      ExitWith(1);
+    case sweep::RunOneOutcome::kInterrupted:
+      std::fprintf(stderr, "dynid: r%04d interrupted (checkpoint kept; it resumes when run again)\n",
+                   index);
+      ExitWith(130);
+  }
+}
+
+void StatusCommand(const std::string& dir, bool json) {
+  const sweep::SweepInfo info = sweep::ReadSweepInfo(dir);
+  const sweep::SweepCounts c = sweep::CountRuns(dir);
+  int queued = -1;
+  if (fs::exists(fs::path(dir) / "slurm" / "jobs.json")) {
+    try {
+      queued = static_cast<int>(sweep::SlurmQueuedRuns(dir).size()) - c.running;
+    } catch (const Error&) {
+      queued = -1;  // Slurm not reachable from here: report the folders only
+    }
+  }
+  if (json) {
+    nlohmann::ordered_json j = {{"title", info.title}, {"runs", c.total},      {"done", c.done},
+                                {"failed", c.failed},  {"running", c.running}, {"pending", c.pending},
+                                {"left", c.left()}};
+    if (queued >= 0) j["queued"] = std::max(0, queued);
+    std::printf("%s\n", j.dump(2).c_str());
+    return;
+  }
+  std::printf("%s (%s): %d done / %d running / %d failed / %d left of %d runs", info.title.c_str(),
+              dir.c_str(), c.done, c.running, c.failed, c.left(), c.total);
+  if (queued >= 0) std::printf(" (%d queued on Slurm)", std::max(0, queued));
+  std::printf("\n");
+  if (c.failed > 0) PrintFailures(dir);
+}
+
+void SetupSweepCommand(CLI::App& app) {
+  CLI::App* sweep_cmd = app.add_subcommand(
+      "sweep",
+      "Sweeps: train a configuration over axes of its keys (grid or zip), with repeats and\n"
+      "optional leave-one-trajectory-out folds, on this machine's cores or on a Slurm cluster;\n"
+      "gather every run into DIR/results.csv (one row per run and evaluation set) and report it\n"
+      "with statistics and figures. The spec format is in docs/sweeps.md.");
+  sweep_cmd->require_subcommand(1);
+
+  auto ra = std::make_shared<RunArgs>();
+  CLI::App* run = sweep_cmd->add_subcommand(
+      "run",
+      "Run (or resume) a sweep into DIR. Every run gets DIR/runs/rNNNN/ with its resolved\n"
+      "config.toml (dynid train --config runs it alone), model, metrics, history and\n"
+      "evaluations; finished runs append their rows to DIR/results.csv. Interrupted (Ctrl-C,\n"
+      "kill -9, power loss)? Run the same command again: only unfinished runs are redone, and\n"
+      "those resume from their checkpoints. A failed run records its error and the sweep goes\n"
+      "on; --retry-failed runs those again. Exit: 0 all done, 1 runs failed, 130 interrupted.\n"
+      "Example: dynid sweep run --spec experiments/baxter/window_sweep.toml --out runs/window");
+  run->add_option("--spec", ra->spec, "sweep specification (TOML, docs/sweeps.md)")->required();
+  run->add_option("--out", ra->out, "sweep folder (created; must be new, empty or this sweep's)")
+      ->required();
+  run->add_option("--set", ra->sets,
+                  "override a spec key: --set repeats=1 --set set.training.epochs=2 "
+                  "--set 'axes.data.past=[1, 3]' (repeatable)");
+  run->add_option("--backend", ra->backend, "local (default: child processes here) or slurm")
+      ->check(CLI::IsMember({"local", "slurm"}));
+  run->add_option("--jobs", ra->jobs,
+                  "local: runs at once (default: cores / threads, no oversubscription)")
+      ->check(CLI::NonNegativeNumber);
+  run->add_option("--threads", ra->threads,
+                  "training threads per run (default local: cores / jobs; slurm: 1, also "
+                  "--cpus-per-task); results do not depend on it")
+      ->check(CLI::NonNegativeNumber);
+  run->add_flag("--retry-failed", ra->retry_failed, "run failed runs again");
+  run->add_flag("--dry-run", ra->dry_run, "check the spec and list the runs; run nothing");
+  run->add_flag("--quiet", ra->quiet, "no progress line");
+  run->add_option("--partition", ra->partition, "slurm: partition (default: the cluster's)");
+  run->add_option("--max-parallel", ra->max_parallel, "slurm: array tasks running at once (%M)")
+      ->check(CLI::NonNegativeNumber);
+  run->add_option("--sbatch", ra->sbatch,
+                  "slurm: extra sbatch option, e.g. --sbatch=--time=2:00:00 (repeatable)");
+  run->add_flag("--wait", ra->wait, "slurm: wait for the array to finish (as dynid sweep wait)");
+  run->add_option("--program", ra->program,
+                  "the dynid executable runs use (default: this one; on a cluster it must be on "
+                  "a file system the nodes share)");
+  run->callback([ra] { RunSweep(*ra); });
+
+  auto dir = std::make_shared<std::string>();
+  auto index = std::make_shared<int>(-1);
+  auto threads = std::make_shared<int>(0);
+  CLI::App* one = sweep_cmd->add_subcommand(
+      "run-one",
+      "Run one run of a prepared sweep folder (what the local and Slurm backends execute for\n"
+      "each run; safe to repeat: a finished run is left alone, an interrupted one resumes).\n"
+      "Exit: 0 done, 1 the run failed (recorded in results.csv), 130 interrupted.");
+  one->add_option("dir", *dir, "sweep folder")->required();
+  one->add_option("--index", *index, "run number (runs/rNNNN)")->required();
+  one->add_option("--threads", *threads, "training threads (default: the run's config)")
+      ->check(CLI::NonNegativeNumber);
+  one->callback([dir, index, threads] { RunOneCommand(*dir, *index, *threads); });
+
+  auto sdir = std::make_shared<std::string>();
+  auto sjson = std::make_shared<bool>(false);
+  CLI::App* status = sweep_cmd->add_subcommand(
+      "status",
+      "Counts of a sweep folder's runs: done / running / failed / left (and queued on Slurm),\n"
+      "with the errors of failed runs. --json prints {title, runs, done, failed, running,\n"
+      "pending, left[, queued]}.");
+  status->add_option("dir", *sdir, "sweep folder")->required();
+  status->add_flag("--json", *sjson, "print one JSON object");
+  status->callback([sdir, sjson] { StatusCommand(*sdir, *sjson); });
+
+  auto wdir = std::make_shared<std::string>();
+  auto wopt = std::make_shared<sweep::WaitOptions>();
+  CLI::App* wait = sweep_cmd->add_subcommand(
+      "wait",
+      "Wait until Slurm holds none of the sweep's tasks, then print the counts (and rebuild\n"
+      "results.csv in run order when every run has finished). Exit 1 when runs failed or are\n"
+      "left (cancelled, node failure): resubmit with dynid sweep run --backend slurm.");
+  wait->add_option("dir", *wdir, "sweep folder")->required();
+  wait->add_option("--timeout", wopt->timeout_seconds, "give up after this many seconds (0: never)");
+  wait->add_option("--poll", wopt->poll_seconds, "seconds between squeue calls")
+      ->check(CLI::PositiveNumber);
+  wait->callback([wdir, wopt] {
+    const sweep::SweepCounts c = sweep::WaitSlurm(*wdir, *wopt);
+    std::printf("%d done, %d failed, %d left of %d runs\n", c.done, c.failed, c.left(), c.total);
+    if (c.failed > 0) PrintFailures(*wdir);
+    if (c.failed > 0 || c.left() > 0) ExitWith(1);
+  });
+
+  auto rdir = std::make_shared<std::string>();
+  auto ropt = std::make_shared<sweep::ReportOptions>();
+  auto rout = std::make_shared<std::string>();
+  auto no_figures = std::make_shared<bool>(false);
+  CLI::App* report = sweep_cmd->add_subcommand(
+      "report",
+      "Write DIR/report/README.md and figures (PNG + SVG, drawn by matplotlib): per point and\n"
+      "per axis value n, mean ± std and the five-number summary of --metric on one evaluation\n"
+      "set, within each combination of the other axes and pooled; with repeats, one-way ANOVA,\n"
+      "Tukey HSD and compact letters (values sharing a letter do not differ). Figures: the\n"
+      "metric against each numeric axis with error bars, box plots with the letters, training\n"
+      "curves (history.csv), measured vs predicted outputs of the best run.");
+  report->add_option("dir", *rdir, "sweep folder")->required();
+  report->add_option("--metric", ropt->metric, "results.csv column (default mae_mean)");
+  report->add_option("--group", ropt->group, "report only this axis (default: every axis)");
+  report->add_option("--eval", ropt->eval,
+                     "evaluation set: validation, test (loto folds) or an [evaluate] set's name "
+                     "(default: the first after validation)");
+  report->add_option("--alpha", ropt->alpha, "family-wise error rate of Tukey's test")
+      ->check(CLI::Range(1e-12, 1.0 - 1e-12));
+  report->add_option("--out", *rout, "report folder (default DIR/report)");
+  report->add_flag("--no-figures", *no_figures, "the markdown only");
+  report->callback([rdir, ropt, rout, no_figures] {
+    ropt->out_dir = *rout;
+    ropt->figures = !*no_figures;
+    const sweep::ReportSummary s = sweep::WriteReport(*rdir, *ropt);
+    std::printf("wrote %s (%d rows of '%s', %zu figure files)\n", s.markdown.c_str(), s.rows,
+                s.eval.c_str(), s.figures.size());
+  });
+}
+
+}  // namespace
+
+DYNID_REGISTER_COMMAND(30, SetupSweepCommand);
+
+}  // namespace dynid::cli

@@ -1,0 +1,644 @@
+#include "dynid/sweep/runner.h"
+
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <sched.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cerrno>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "dynid/core/error.h"
+#include "dynid/io/atomic_file.h"
+#include "dynid/io/config.h"
+#include "dynid/io/file_lock.h"
+#include "dynid/sweep/results.h"
+#include "dynid/train/evaluate.h"
+#include "dynid/train/model_store.h"
+#include "dynid/train/trainer.h"
+
+namespace dynid::sweep {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+using Json = nlohmann::ordered_json;
+
+double Seconds(Clock::time_point since) {
+  return std::chrono::duration<double>(Clock::now() - since).count();
+}
+
+fs::path RunDir(const fs::path& dir, int index) { return dir / "runs" / fmt::format("r{:04d}", index); }
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(fmt::format("{}: cannot open", path.string()));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+Json ReadJson(const fs::path& path) {
+  try {
+    return Json::parse(ReadText(path));
+  } catch (const Json::exception& e) {
+    throw Error(fmt::format("{}: not valid JSON: {}", path.string(), e.what()));
+  }
+}
+
+std::string Num(double v) { return std::isfinite(v) ? fmt::format("{:.9g}", v) : ""; }
+std::string Sec(double v) { return std::isfinite(v) ? fmt::format("{:.4f}", v) : ""; }
+
+// Metric columns of one evaluation: means, then per output.
+void AddMetrics(const stats::RegressionMetrics& m, const std::vector<std::string>& outputs,
+                Row* row) {
+  row->emplace_back("mae_mean", Num(m.mae_mean));
+  row->emplace_back("rmse_mean", Num(m.rmse_mean));
+  row->emplace_back("mse_mean", Num(m.mse_mean));
+  row->emplace_back("r2_mean", Num(m.r2_mean));
+  row->emplace_back("r2_global", Num(m.r2_global));
+  for (const char* name : {"mae", "rmse", "r2"}) {
+    const std::vector<double>& v =
+        std::string(name) == "mae" ? m.mae : std::string(name) == "rmse" ? m.rmse : m.r2;
+    for (size_t j = 0; j < outputs.size(); ++j) {
+      row->emplace_back(fmt::format("{}_{}", name, outputs[j]), j < v.size() ? Num(v[j]) : "");
+    }
+  }
+}
+
+// Median time of one single-window forward pass of `model` (the engine's inference path),
+// after a warm-up.
+double SingleWindowMicroseconds(const train::TrainedModel& model) {
+  const int steps = model.window.past + 1 + model.window.future;
+  const auto n_in = static_cast<int>(model.columns.inputs.size());
+  Eigen::MatrixXf x = model.layout() == nn::InputLayout::kSequence
+                          ? Eigen::MatrixXf(n_in, steps)
+                          : Eigen::MatrixXf(steps * n_in, 1);
+  for (Eigen::Index i = 0; i < x.size(); ++i) x.data()[i] = 0.5f * std::sin(0.37f * static_cast<float>(i));
+  float sink = 0.0f;
+  for (int i = 0; i < 20; ++i) sink += model.PredictNormalized(x, 1)(0, 0);
+  std::vector<double> t(201);
+  for (double& ti : t) {
+    const auto start = Clock::now();
+    sink += model.PredictNormalized(x, 1)(0, 0);
+    ti = Seconds(start) * 1e6;
+  }
+  std::nth_element(t.begin(), t.begin() + 100, t.end());
+  if (!std::isfinite(sink)) return std::numeric_limits<double>::quiet_NaN();
+  return t[100];
+}
+
+const std::vector<std::string> kRunFiles = {"run.json", "config.toml"};
+
+// Removes a run's outputs (not its definition): before a fresh start or a retry.
+void ClearRunOutputs(const fs::path& run_dir, bool keep_checkpoint) {
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(run_dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (std::find(kRunFiles.begin(), kRunFiles.end(), name) != kRunFiles.end()) continue;
+    // log.txt is the current process's output (the local backend opened it before us).
+    if (name == ".lock" || name == "log.txt" || (keep_checkpoint && name == "checkpoint.h5")) {
+      continue;
+    }
+    fs::remove_all(entry.path(), ec);
+  }
+}
+
+Json RunJson(const RunSpec& r, const std::vector<std::string>& axis_columns,
+             const std::string& on_bad_row) {
+  Json labels = Json::array();
+  for (size_t i = 0; i < axis_columns.size(); ++i) labels.push_back({axis_columns[i], r.labels[i]});
+  Json evaluate = Json::array();
+  for (const EvalSet& e : r.evaluate) evaluate.push_back({{"name", e.name}, {"path", e.path.string()}});
+  return {{"index", r.index},           {"id", r.id()},
+          {"point", r.point},           {"repeat", r.repeat},
+          {"fold", r.fold},             {"labels", labels},
+          {"train_seed", r.train_seed}, {"split_seed", r.split_seed},
+          {"evaluate", evaluate},       {"on_bad_row", on_bad_row}};
+}
+
+Json InfoJson(const SweepSpec& spec, const std::vector<RunSpec>& runs, const std::string& fp) {
+  return {{"format", "dynid-sweep"},      {"format_version", 1},
+          {"title", spec.title},           {"spec", spec.path.string()},
+          {"base", spec.base.string()},    {"fingerprint", fp},
+          {"runs", runs.size()},           {"axis_columns", spec.AxisColumns()},
+          {"axes", [&spec] {
+             std::vector<std::string> keys;
+             for (const Axis& a : spec.axes) keys.push_back(a.key);
+             return keys;
+           }()},
+          {"mode", SweepModeToString(spec.mode)}, {"repeats", spec.repeats}};
+}
+
+}  // namespace
+
+const char* RunStateToString(RunState s) {
+  switch (s) {
+    case RunState::kPending:
+      return "pending";
+    case RunState::kRunning:
+      return "running";
+    case RunState::kDone:
+      return "done";
+    case RunState::kFailed:
+      return "failed";
+  }
+  return "?";
+}
+
+SweepInfo ReadSweepInfo(const fs::path& dir) {
+  const fs::path p = dir / "sweep.json";
+  std::error_code ec;
+  if (!fs::is_regular_file(p, ec)) {
+    throw Error(fmt::format("{}: not a sweep folder (no sweep.json); run 'dynid sweep run --spec "
+                            "F --out {}' first",
+                            dir.string(), dir.string()));
+  }
+  const Json j = ReadJson(p);
+  if (j.value("format", "") != "dynid-sweep") throw Error(p.string() + ": not a dynid sweep file");
+  if (j.value("format_version", 0) > 1) {
+    throw Error(fmt::format("{}: format_version {} is newer than this dynid reads (1)", p.string(),
+                            j.value("format_version", 0)));
+  }
+  SweepInfo info;
+  try {
+    info.title = j.at("title").get<std::string>();
+    info.spec = j.at("spec").get<std::string>();
+    info.fingerprint = j.at("fingerprint").get<std::string>();
+    info.runs = j.at("runs").get<int>();
+    info.axis_columns = j.at("axis_columns").get<std::vector<std::string>>();
+    info.axes = j.at("axes").get<std::vector<std::string>>();
+  } catch (const Json::exception& e) {
+    throw Error(fmt::format("{}: {}", p.string(), e.what()));
+  }
+  return info;
+}
+
+RunState StateOf(const fs::path& dir, int index) {
+  const fs::path run = RunDir(dir, index);
+  std::error_code ec;
+  if (fs::is_regular_file(run / "rows.csv", ec)) {
+    const Table t = ReadCsvFile(run / "rows.csv", false);
+    const int status = t.Find("status");
+    const bool failed = status >= 0 && !t.rows.empty() &&
+                        t.rows.front()[static_cast<size_t>(status)] == "failed";
+    return failed ? RunState::kFailed : RunState::kDone;
+  }
+  return io::FileLock::IsHeld(run / ".lock") ? RunState::kRunning : RunState::kPending;
+}
+
+std::string FailureOf(const fs::path& dir, int index) {
+  const fs::path rows = RunDir(dir, index) / "rows.csv";
+  std::error_code ec;
+  if (!fs::is_regular_file(rows, ec)) return "";
+  const Table t = ReadCsvFile(rows, false);
+  const int e = t.Find("error");
+  return e >= 0 && !t.rows.empty() ? t.rows.front()[static_cast<size_t>(e)] : "";
+}
+
+SweepCounts CountRuns(const fs::path& dir) {
+  const SweepInfo info = ReadSweepInfo(dir);
+  SweepCounts c;
+  c.total = info.runs;
+  for (int i = 0; i < info.runs; ++i) {
+    switch (StateOf(dir, i)) {
+      case RunState::kDone:
+        ++c.done;
+        break;
+      case RunState::kFailed:
+        ++c.failed;
+        break;
+      case RunState::kRunning:
+        ++c.running;
+        break;
+      case RunState::kPending:
+        ++c.pending;
+        break;
+    }
+  }
+  return c;
+}
+
+void RebuildResults(const fs::path& dir) {
+  const SweepInfo info = ReadSweepInfo(dir);
+  Table all;
+  for (int i = 0; i < info.runs; ++i) {
+    const fs::path rows = RunDir(dir, i) / "rows.csv";
+    std::error_code ec;
+    if (!fs::is_regular_file(rows, ec)) continue;
+    all = Concatenate(all, ReadCsvFile(rows, false));
+  }
+  if (all.header.empty()) {
+    std::error_code ec;
+    fs::remove(dir / "results.csv", ec);
+    return;
+  }
+  ReplaceTable(dir / "results.csv", all);
+}
+
+void PrepareFolder(const SweepSpec& spec, const std::vector<RunSpec>& runs, const fs::path& dir,
+                   bool retry_failed) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw Error(fmt::format("{}: cannot create folder: {}", dir.string(), ec.message()));
+  const std::string fp = Fingerprint(runs);
+  if (fs::is_regular_file(dir / "sweep.json", ec)) {
+    const SweepInfo info = ReadSweepInfo(dir);
+    if (info.fingerprint != fp) {
+      throw Error(fmt::format(
+          "{}: holds another sweep ('{}' from {}, {} runs, fingerprint {}; this spec gives {} runs, "
+          "fingerprint {}): choose another --out, or remove the folder to start again",
+          dir.string(), info.title, info.spec.string(), info.runs, info.fingerprint, runs.size(),
+          fp));
+    }
+  } else {
+    // A folder of our own half-prepared sweep may be re-prepared; anything else is refused.
+    const std::set<std::string> ours = {"runs", "spec.toml", ".sweep.lock"};
+    for (const auto& entry : fs::directory_iterator(dir, ec)) {
+      const std::string name = entry.path().filename().string();
+      if (ours.count(name) == 0) {
+        throw Error(fmt::format("{}: not empty and holds no sweep (found '{}'): choose a new or "
+                                "empty --out folder",
+                                dir.string(), name));
+      }
+    }
+    const std::vector<std::string> axis_columns = spec.AxisColumns();
+    for (const RunSpec& r : runs) {
+      const fs::path run = RunDir(dir, r.index);
+      io::WriteFileAtomic(run / "config.toml",
+                          fmt::format("# {} of sweep '{}' ({}); rerun alone with\n"
+                                      "#   dynid train --config {} --out DIR\n{}",
+                                      r.id(), spec.title, spec.path.string(),
+                                      (run / "config.toml").string(), r.config_toml));
+      io::WriteFileAtomic(run / "run.json",
+                          RunJson(r, axis_columns, spec.evaluate_on_bad_row).dump(2) + "\n");
+    }
+    io::WriteFileAtomic(dir / "spec.toml", spec.text + "\n");
+    io::WriteFileAtomic(dir / "sweep.json", InfoJson(spec, runs, fp).dump(2) + "\n");
+  }
+  if (retry_failed) {
+    for (const RunSpec& r : runs) {
+      if (StateOf(dir, r.index) == RunState::kFailed) ClearRunOutputs(RunDir(dir, r.index), false);
+    }
+  }
+  RebuildResults(dir);
+}
+
+// ---- one run --------------------------------------------------------------------------------
+
+RunOneOutcome RunOne(const fs::path& dir, int index, const RunOneOptions& options) {
+  const auto start = Clock::now();
+  const SweepInfo info = ReadSweepInfo(dir);
+  if (index < 0 || index >= info.runs) {
+    throw Error(fmt::format("{}: no run {} (the sweep has runs 0 to {})", dir.string(), index,
+                            info.runs - 1));
+  }
+  const fs::path run_dir = RunDir(dir, index);
+  io::FileLock lock(run_dir / ".lock", io::FileLock::Mode::kTry);
+  if (!lock.held()) {
+    throw Error(fmt::format("{}: run r{:04d} is running in another process (it holds {})",
+                            dir.string(), index, (run_dir / ".lock").string()));
+  }
+  std::error_code ec;
+  if (fs::is_regular_file(run_dir / "rows.csv", ec)) return RunOneOutcome::kAlreadyDone;
+
+  const Json run = ReadJson(run_dir / "run.json");
+  Row common = {{"run", run.at("id").get<std::string>()},
+                {"point", std::to_string(run.at("point").get<int>())}};
+  for (const auto& l : run.at("labels")) {
+    common.emplace_back(l.at(0).get<std::string>(), l.at(1).get<std::string>());
+  }
+  common.emplace_back("repeat", std::to_string(run.at("repeat").get<int>()));
+  common.emplace_back("fold", run.at("fold").get<std::string>());
+  common.emplace_back("train_seed", std::to_string(run.at("train_seed").get<std::uint64_t>()));
+  common.emplace_back("split_seed", std::to_string(run.at("split_seed").get<std::uint64_t>()));
+
+  std::vector<Row> rows;
+  Json timing;
+  RunOneOutcome outcome = RunOneOutcome::kDone;
+  try {
+    io::Config config = io::Config::FromFile(run_dir / "config.toml");
+    train::TrainConfig tc = train::TrainConfig::FromConfig(config);
+    if (options.threads > 0) tc.training.threads = options.threads;
+    train::TrainOptions to;
+    to.out_dir = run_dir;
+    to.resume = fs::is_regular_file(run_dir / "checkpoint.h5", ec);
+    if (!to.resume) ClearRunOutputs(run_dir, false);
+    to.progress = false;
+    to.stop = options.stop;
+    timing["resolve_seconds"] = Seconds(start);
+    timing["resumed"] = to.resume;
+    const auto train_start = Clock::now();
+    const train::TrainSummary s = train::Train(tc, to);
+    timing["train_seconds"] = Seconds(train_start);
+    if (s.termination == train::TrainTermination::kInterrupted) return RunOneOutcome::kInterrupted;
+
+    const auto eval_start = Clock::now();
+    const train::TrainedModel model = train::LoadTrainedModel(run_dir / "model.h5");
+    train::EvaluationOptions eo;
+    eo.on_bad_row = run.value("on_bad_row", "error") == "skip" ? data::OnBadRow::kSkip
+                                                                : data::OnBadRow::kError;
+    std::vector<std::pair<std::string, train::Evaluation>> evaluations;
+    for (const auto& e : run.at("evaluate")) {
+      const std::string name = e.at("name").get<std::string>();
+      train::Evaluation ev = train::Evaluate(model, {e.at("path").get<std::string>()}, eo);
+      io::WriteFileAtomic(run_dir / fmt::format("eval-{}.json", name),
+                          train::EvaluationJson(ev) + "\n");
+      evaluations.emplace_back(name, std::move(ev));
+    }
+    timing["eval_seconds"] = Seconds(eval_start);
+    const auto infer_start = Clock::now();
+    const double inference_us = SingleWindowMicroseconds(model);
+    timing["inference_timing_seconds"] = Seconds(infer_start);
+
+    double epoch_seconds = 0.0;
+    for (const train::EpochRecord& e : s.history) epoch_seconds += e.seconds;
+    const double windows_per_s =
+        epoch_seconds > 0.0
+            ? static_cast<double>(s.train_windows) * s.epochs_run / epoch_seconds
+            : std::numeric_limits<double>::quiet_NaN();
+    auto add_row = [&](const std::string& set, const stats::RegressionMetrics* m,
+                       std::int64_t windows) {
+      Row row = common;
+      row.emplace_back("eval", set);
+      row.emplace_back("status", "ok");
+      row.emplace_back("error", "");
+      row.emplace_back("termination", train::TrainTerminationToString(s.termination));
+      row.emplace_back("epochs", std::to_string(s.epochs_run));
+      row.emplace_back("best_epoch", std::to_string(s.best_epoch));
+      row.emplace_back("train_loss", Num(s.final_train_loss));
+      row.emplace_back("val_loss", Num(s.final_val_loss));
+      row.emplace_back("windows", std::to_string(windows));
+      if (m != nullptr) AddMetrics(*m, s.outputs, &row);
+      row.emplace_back("train_windows", std::to_string(s.train_windows));
+      row.emplace_back("val_windows", std::to_string(s.val_windows));
+      row.emplace_back("threads", std::to_string(tc.training.threads));
+      row.emplace_back("wall_seconds", Sec(Seconds(start)));
+      row.emplace_back("train_seconds", Sec(epoch_seconds));
+      row.emplace_back("train_windows_per_s", Num(windows_per_s));
+      row.emplace_back("inference_us", Num(inference_us));
+      rows.push_back(std::move(row));
+    };
+    add_row("validation", s.val_windows > 0 ? &s.validation : nullptr, s.val_windows);
+    for (const auto& [name, ev] : evaluations) add_row(name, &ev.overall, ev.windows);
+  } catch (const std::exception& e) {
+    Row row = common;
+    row.emplace_back("eval", "");
+    row.emplace_back("status", "failed");
+    row.emplace_back("error", e.what());
+    rows = {row};
+    outcome = RunOneOutcome::kFailed;
+  }
+  timing["wall_seconds"] = Seconds(start);
+  io::WriteFileAtomic(run_dir / "timing.json", timing.dump(2) + "\n");
+  const Table table = TableOfRows(rows);
+  io::WriteFileAtomic(run_dir / "rows.csv", FormatCsv(table));
+  AppendRows(dir / "results.csv", table);
+  return outcome;
+}
+
+// ---- the local backend ---------------------------------------------------------------------
+
+int AvailableCores() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) == 0) return std::max(1, CPU_COUNT(&set));
+  return std::max(1u, std::thread::hardware_concurrency());
+}
+
+fs::path SelfExecutable() {
+  std::error_code ec;
+  fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) throw Error(fmt::format("cannot find this program's path (/proc/self/exe): {}", ec.message()));
+  return p;
+}
+
+bool LocalOptions::IsValid(std::string* error) const {
+  if (jobs < 0 || threads < 0) {
+    if (error != nullptr) *error = "--jobs and --threads must be >= 1 (0: automatic)";
+    return false;
+  }
+  return true;
+}
+
+std::string LocalSummary::BriefReport() const {
+  return fmt::format(
+      "{}: {} done, {} failed, {} left of {} runs; {} started here ({} job{} x {} thread{}) in "
+      "{:.1f} s; overhead per run {:.3f} s mean, {:.3f} s max",
+      interrupted ? "interrupted" : (counts.left() == 0 ? "finished" : "stopped"), counts.done,
+      counts.failed, counts.left(), counts.total, started, jobs, jobs == 1 ? "" : "s", threads,
+      threads == 1 ? "" : "s", seconds, overhead_mean_seconds, overhead_max_seconds);
+}
+
+namespace {
+
+std::string Duration(double s) {
+  if (!std::isfinite(s) || s < 0) return "?";
+  const auto t = static_cast<long>(std::llround(s));
+  if (t >= 3600) return fmt::format("{}h{:02d}m", t / 3600, (t % 3600) / 60);
+  if (t >= 60) return fmt::format("{}m{:02d}s", t / 60, t % 60);
+  return fmt::format("{}s", t);
+}
+
+struct Child {
+  int index;
+  Clock::time_point started;
+};
+
+pid_t Spawn(const fs::path& program, const fs::path& dir, int index, int threads, pid_t parent) {
+  const fs::path log = RunDir(dir, index) / "log.txt";
+  const std::string dir_s = dir.string(), index_s = std::to_string(index),
+                    threads_s = std::to_string(threads), program_s = program.string();
+  std::fflush(nullptr);
+  const pid_t pid = ::fork();
+  if (pid < 0) throw Error(fmt::format("cannot start a run: fork: {}", std::strerror(errno)));
+  if (pid > 0) return pid;
+  // Child: die with the coordinator, whatever kills it.
+  ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+  if (::getppid() != parent) ::_exit(127);
+  const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (fd >= 0) {
+    ::dup2(fd, 1);
+    ::dup2(fd, 2);
+  }
+  const int null_in = ::open("/dev/null", O_RDONLY);
+  if (null_in >= 0) ::dup2(null_in, 0);
+  ::signal(SIGINT, SIG_DFL);
+  ::signal(SIGTERM, SIG_DFL);
+  ::execl(program_s.c_str(), program_s.c_str(), "sweep", "run-one", dir_s.c_str(), "--index",
+          index_s.c_str(), "--threads", threads_s.c_str(), static_cast<char*>(nullptr));
+  std::fprintf(stderr, "cannot execute %s: %s\n", program_s.c_str(), std::strerror(errno));
+  ::_exit(127);
+}
+
+// What the child reported it spent on the work itself.
+double ReportedWorkSeconds(const fs::path& run_dir) {
+  std::error_code ec;
+  if (!fs::is_regular_file(run_dir / "timing.json", ec)) return 0.0;
+  const Json t = ReadJson(run_dir / "timing.json");
+  return t.value("train_seconds", 0.0) + t.value("eval_seconds", 0.0) +
+         t.value("inference_timing_seconds", 0.0);
+}
+
+// The last line of a run's log (why a child died without recording its rows).
+std::string LastLogLine(const fs::path& run_dir) {
+  std::ifstream in(run_dir / "log.txt");
+  std::string line, last;
+  while (std::getline(in, line)) {
+    if (!line.empty()) last = line;
+  }
+  return last;
+}
+
+// A child that ended without writing its rows (a crash, a signal): record the failure so that
+// the sweep goes on and the table says what happened.
+void RecordCrash(const fs::path& dir, int index, int status) {
+  const fs::path run_dir = RunDir(dir, index);
+  std::error_code ec;
+  if (fs::is_regular_file(run_dir / "rows.csv", ec)) return;
+  const Json run = ReadJson(run_dir / "run.json");
+  std::string why = WIFSIGNALED(status)
+                        ? fmt::format("killed by signal {} ({})", WTERMSIG(status),
+                                      strsignal(WTERMSIG(status)))
+                        : fmt::format("exited with code {}", WEXITSTATUS(status));
+  const std::string last = LastLogLine(run_dir);
+  if (!last.empty()) why += ": " + last;
+  Row row = {{"run", run.at("id").get<std::string>()},
+             {"point", std::to_string(run.at("point").get<int>())}};
+  for (const auto& l : run.at("labels")) {
+    row.emplace_back(l.at(0).get<std::string>(), l.at(1).get<std::string>());
+  }
+  row.emplace_back("repeat", std::to_string(run.at("repeat").get<int>()));
+  row.emplace_back("fold", run.at("fold").get<std::string>());
+  row.emplace_back("train_seed", std::to_string(run.at("train_seed").get<std::uint64_t>()));
+  row.emplace_back("split_seed", std::to_string(run.at("split_seed").get<std::uint64_t>()));
+  row.emplace_back("eval", "");
+  row.emplace_back("status", "failed");
+  row.emplace_back("error", why);
+  const Table t = TableOfRows({row});
+  io::WriteFileAtomic(run_dir / "rows.csv", FormatCsv(t));
+  AppendRows(dir / "results.csv", t);
+}
+
+}  // namespace
+
+LocalSummary RunLocal(const fs::path& dir, const LocalOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw Error(error);
+  const auto start = Clock::now();
+  io::FileLock coordinator(dir / ".sweep.lock", io::FileLock::Mode::kTry);
+  if (!coordinator.held()) {
+    throw Error(fmt::format("{}: another 'dynid sweep run' is running on this folder",
+                            dir.string()));
+  }
+  const SweepInfo info = ReadSweepInfo(dir);
+  const int cores = AvailableCores();
+  LocalSummary summary;
+  summary.threads = options.threads > 0  ? options.threads
+                    : options.jobs > 0   ? std::max(1, cores / options.jobs)
+                                         : std::min(cores, 2);
+  summary.jobs = options.jobs > 0 ? options.jobs : std::max(1, cores / summary.threads);
+  const fs::path program = options.program.empty() ? SelfExecutable() : options.program;
+
+  std::vector<int> pending;
+  for (int i = 0; i < info.runs; ++i) {
+    const RunState s = StateOf(dir, i);
+    if (s == RunState::kRunning) {
+      throw Error(fmt::format("{}: run r{:04d} is running in another process", dir.string(), i));
+    }
+    if (s == RunState::kPending) pending.push_back(i);
+  }
+  SweepCounts counts = CountRuns(dir);
+  const bool tty = options.progress && ::isatty(2) == 1;
+  std::map<pid_t, Child> running;
+  std::vector<double> run_seconds, overheads;
+  size_t next = 0;
+  bool stopping = false;
+  auto last_print = Clock::now() - std::chrono::hours(1);
+  const pid_t self = ::getpid();
+  auto print = [&](bool force) {
+    if (!options.progress) return;
+    if (!force && Seconds(last_print) < (tty ? 1.0 : 30.0)) return;
+    last_print = Clock::now();
+    const int left = static_cast<int>(pending.size() - next);
+    double eta = std::numeric_limits<double>::quiet_NaN();
+    if (!run_seconds.empty()) {
+      double mean = 0.0;
+      for (double s : run_seconds) mean += s;
+      mean /= static_cast<double>(run_seconds.size());
+      eta = mean * (left + static_cast<double>(running.size()) / 2.0) / summary.jobs;
+    }
+    const std::string line =
+        fmt::format("sweep: {} done / {} running / {} failed / {} left of {}, ETA {}", counts.done,
+                    running.size(), counts.failed, left, counts.total, Duration(eta));
+    if (tty) {
+      std::fprintf(stderr, "\r%s\033[K", line.c_str());
+    } else {
+      std::fprintf(stderr, "%s\n", line.c_str());
+    }
+    std::fflush(stderr);
+  };
+  print(true);
+  while (!running.empty() || (next < pending.size() && !stopping)) {
+    if (options.stop != nullptr && options.stop->load() && !stopping) {
+      stopping = true;
+      for (const auto& [pid, child] : running) ::kill(pid, SIGINT);  // they checkpoint and exit
+    }
+    while (!stopping && running.size() < static_cast<size_t>(summary.jobs) &&
+           next < pending.size()) {
+      const int index = pending[next++];
+      const pid_t pid = Spawn(program, dir, index, summary.threads, self);
+      running.emplace(pid, Child{index, Clock::now()});
+      ++summary.started;
+    }
+    int status = 0;
+    const pid_t pid = ::waitpid(-1, &status, WNOHANG);
+    if (pid <= 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      print(false);
+      continue;
+    }
+    const auto it = running.find(pid);
+    if (it == running.end()) continue;
+    const Child child = it->second;
+    running.erase(it);
+    const double wall = Seconds(child.started);
+    const bool interrupted = WIFEXITED(status) && WEXITSTATUS(status) == 130;
+    if (!interrupted) {
+      RecordCrash(dir, child.index, status);
+      run_seconds.push_back(wall);
+      overheads.push_back(std::max(0.0, wall - ReportedWorkSeconds(RunDir(dir, child.index))));
+    }
+    if (StateOf(dir, child.index) == RunState::kDone) ++counts.done;
+    if (StateOf(dir, child.index) == RunState::kFailed) ++counts.failed;
+    print(true);
+  }
+  if (tty) std::fputs("\n", stderr);
+  summary.interrupted = stopping;
+  summary.counts = CountRuns(dir);
+  if (summary.counts.left() == 0) RebuildResults(dir);
+  if (!overheads.empty()) {
+    double sum = 0.0;
+    for (double o : overheads) sum += o;
+    summary.overhead_mean_seconds = sum / static_cast<double>(overheads.size());
+    summary.overhead_max_seconds = *std::max_element(overheads.begin(), overheads.end());
+  }
+  summary.seconds = Seconds(start);
+  return summary;
+}
+
+}  // namespace dynid::sweep
