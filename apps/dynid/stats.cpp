@@ -2,11 +2,13 @@
 // one-way ANOVA, Tukey HSD and compact letter display. The work is done by dynid::stats; this
 // file parses options and prints (text or one JSON object).
 #include <CLI/CLI.hpp>
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "command.h"
 #include "dynid/core/error.h"
@@ -23,7 +25,31 @@ struct StatsArguments {
   double alpha = 0.05;
   std::string letters = "given";
   bool json = false;
+  std::vector<std::string> where;  // column=value
 };
+
+stats::GroupedColumnOptions TableOptions(const StatsArguments& args, std::size_t* skipped) {
+  stats::GroupedColumnOptions o;
+  for (const std::string& w : args.where) {
+    const size_t eq = w.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      throw Error(fmt::format("--where '{}': expected column=value", w));
+    }
+    o.where.emplace_back(w.substr(0, eq), w.substr(eq + 1));
+  }
+  // Sweep results tables (dynid sweep run): one evaluation set at a time, failed runs left out.
+  o.single_valued = {"eval"};
+  o.status_column = "status";
+  o.skipped_rows = skipped;
+  return o;
+}
+
+void NoteSkipped(std::size_t skipped) {
+  if (skipped > 0) {
+    std::fprintf(stderr, "dynid stats: left out %zu rows of failed runs (status is not ok)\n",
+                 skipped);
+  }
+}
 
 void AddTableOptions(CLI::App* command, StatsArguments& args) {
   command
@@ -34,15 +60,22 @@ void AddTableOptions(CLI::App* command, StatsArguments& args) {
       ->required();
   command->add_option("--metric", args.metric, "numeric column to compare")->required();
   command->add_flag("--json", args.json, "print one JSON object instead of tables");
+  command->add_option("--where", args.where,
+                      "only rows whose column has this text: --where eval=validation "
+                      "--where model.units=[64] (repeatable; all must hold). A sweep's "
+                      "results.csv needs one evaluation set (--where eval=NAME) when it has "
+                      "several; rows of failed runs (status not ok) are left out");
 }
 
 // nlohmann::ordered_json keeps the groups in the file's order.
 using Json = nlohmann::ordered_json;
 
 void RunAnova(const StatsArguments& args) {
-  stats::GroupedColumnOptions read_options;
+  std::size_t skipped = 0;
+  stats::GroupedColumnOptions read_options = TableOptions(args, &skipped);
   read_options.min_groups = 2;
   const auto groups = stats::ReadGroupedColumn(args.results, args.group, args.metric, read_options);
+  NoteSkipped(skipped);
   stats::GroupComparisonOptions options;
   options.tukey.alpha = args.alpha;
   options.letter_order = stats::StringToLetterOrder(args.letters);
@@ -78,7 +111,10 @@ void RunAnova(const StatsArguments& args) {
 }
 
 void RunSummary(const StatsArguments& args) {
-  const auto groups = stats::ReadGroupedColumn(args.results, args.group, args.metric);
+  std::size_t skipped = 0;
+  const auto groups =
+      stats::ReadGroupedColumn(args.results, args.group, args.metric, TableOptions(args, &skipped));
+  NoteSkipped(skipped);
   const auto summaries = stats::SummarizeGroups(groups);
   if (!args.json) {
     std::fputs(stats::FormatGroupSummaries(groups, summaries, args.metric, args.group).c_str(),

@@ -176,7 +176,10 @@ void StatusCommand(const std::string& dir, bool json) {
   int queued = -1;
   if (fs::exists(fs::path(dir) / "slurm" / "jobs.json")) {
     try {
-      queued = static_cast<int>(sweep::SlurmQueuedRuns(dir).size()) - c.running;
+      queued = 0;
+      for (const auto& [index, state] : sweep::SlurmQueuedRuns(dir)) {
+        queued += state == "RUNNING" ? 0 : 1;
+      }
     } catch (const Error&) {
       queued = -1;  // Slurm not reachable from here: report the folders only
     }

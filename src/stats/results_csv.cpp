@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -86,6 +87,24 @@ std::vector<Group> ReadGroupedColumn(const std::string& path, const std::string&
   if (header.empty()) throw Error(fmt::format("{}: empty file (expected a header line)", path));
   const std::size_t group_index = FindColumn(header, group_column, path);
   const std::size_t metric_index = FindColumn(header, metric_column, path);
+  std::vector<std::pair<std::size_t, std::string>> filters;
+  for (const auto& [column, value] : options.where) {
+    filters.emplace_back(FindColumn(header, column, path), value);
+  }
+  // Single-valued columns present in the table, with the values seen (in order).
+  std::vector<std::pair<std::size_t, std::vector<std::string>>> single;
+  for (const std::string& column : options.single_valued) {
+    for (std::size_t i = 0; i < header.size(); ++i) {
+      if (header[i] == column) single.push_back({i, {}});
+    }
+  }
+  std::ptrdiff_t status_index = -1;
+  for (std::size_t i = 0; i < header.size(); ++i) {
+    if (!options.status_column.empty() && header[i] == options.status_column) {
+      status_index = static_cast<std::ptrdiff_t>(i);
+    }
+  }
+  std::size_t skipped = 0;
 
   std::vector<Group> groups;
   std::map<std::string, std::size_t> index_of;
@@ -98,6 +117,18 @@ std::vector<Group> ReadGroupedColumn(const std::string& path, const std::string&
     if (fields.size() != header.size()) {
       throw Error(
           fmt::format("{}: expected {} fields, found {}", where, header.size(), fields.size()));
+    }
+    bool selected = true;
+    for (const auto& [index, value] : filters) selected = selected && fields[index] == value;
+    if (!selected) continue;
+    if (status_index >= 0 && fields[static_cast<std::size_t>(status_index)] != "ok") {
+      ++skipped;
+      continue;
+    }
+    for (auto& [index, seen] : single) {
+      if (std::find(seen.begin(), seen.end(), fields[index]) == seen.end()) {
+        seen.push_back(fields[index]);
+      }
     }
     const std::string& text = fields[metric_index];
     double value = 0.0;
@@ -114,6 +145,14 @@ std::vector<Group> ReadGroupedColumn(const std::string& path, const std::string&
       groups.push_back({name, {}});
     }
     groups[it->second].values.push_back(value);
+  }
+  if (options.skipped_rows != nullptr) *options.skipped_rows = skipped;
+  for (const auto& [index, seen] : single) {
+    if (seen.size() > 1) {
+      throw Error(fmt::format(
+          "{}: the rows hold {} values of '{}' ({}): compare one of them, e.g. --where {}={}", path,
+          seen.size(), header[index], fmt::join(seen, ", "), header[index], seen.front()));
+    }
   }
   if (groups.size() < options.min_groups) {
     throw Error(fmt::format("{}: column '{}' has {} group{} (at least {} needed)", path,

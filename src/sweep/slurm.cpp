@@ -116,7 +116,7 @@ std::string CompressIndices(const std::vector<int>& indices) {
   return out;
 }
 
-std::set<int> SlurmQueuedRuns(const fs::path& dir) {
+std::map<int, std::string> SlurmQueuedRuns(const fs::path& dir) {
   // One line per array task (-r); the task id in %K, the offset of its array in the comment.
   const CommandResult r = Run(fmt::format("squeue -h -r -u {} -n {} -o '%K|%k|%T'",
                                           ShellQuote(UserName()), ShellQuote(SlurmJobName(dir))));
@@ -124,7 +124,7 @@ std::set<int> SlurmQueuedRuns(const fs::path& dir) {
     throw Error(fmt::format(
         "squeue failed (exit {}): is Slurm reachable from here (SLURM_CONF, munge)?", r.status));
   }
-  std::set<int> queued;
+  std::map<int, std::string> queued;
   std::istringstream in(r.out);
   std::string line;
   while (std::getline(in, line)) {
@@ -136,7 +136,7 @@ std::set<int> SlurmQueuedRuns(const fs::path& dir) {
     int offset = 0;
     if (comment.rfind("offset=", 0) == 0) offset = std::atoi(comment.c_str() + 7);
     if (task.empty() || task.find_first_not_of("0123456789") != std::string::npos) continue;
-    queued.insert(std::stoi(task) + offset);
+    queued[std::stoi(task) + offset] = state;
   }
   return queued;
 }
@@ -150,7 +150,7 @@ SlurmSubmission SubmitSlurm(const fs::path& dir, const SlurmOptions& options) {
                             dir.string()));
   }
   const SweepInfo info = ReadSweepInfo(dir);
-  const std::set<int> queued = SlurmQueuedRuns(dir);
+  const std::map<int, std::string> queued = SlurmQueuedRuns(dir);
   std::vector<int> todo;
   for (int i = 0; i < info.runs; ++i) {
     if (queued.count(i) == 0 && StateOf(dir, i) == RunState::kPending) todo.push_back(i);
@@ -223,12 +223,14 @@ SweepCounts WaitSlurm(const fs::path& dir, const WaitOptions& options) {
   std::string last_line;
   SweepCounts c;
   while (true) {
-    const std::set<int> queued = SlurmQueuedRuns(dir);
+    const std::map<int, std::string> queued = SlurmQueuedRuns(dir);
     c = CountRuns(dir);
-    const int waiting = static_cast<int>(queued.size()) - c.running;
+    int running = 0;
+    for (const auto& [index, state] : queued) running += state == "RUNNING" ? 1 : 0;
     const std::string line = fmt::format(
-        "sweep: {} done / {} running / {} failed / {} queued / {} left of {}", c.done, c.running,
-        c.failed, std::max(0, waiting), c.left(), c.total);
+        "sweep: {} done / {} running / {} failed / {} queued / {} left of {}", c.done,
+        std::max(running, c.running), c.failed, static_cast<int>(queued.size()) - running,
+        c.left(), c.total);
     if (options.progress && line != last_line) {
       std::fprintf(stderr, tty ? "\r%s\033[K" : "%s\n", line.c_str());
       std::fflush(stderr);

@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "dynid/stats/group.h"
@@ -15,6 +16,15 @@ namespace dynid::stats {
 struct GroupedColumnOptions {
   std::size_t min_groups = 1;            // fewer distinct groups → error
   std::size_t min_values_per_group = 2;  // a group with fewer values → error
+  // Only rows whose column has this text (`--where eval=validation`); every filter must hold.
+  std::vector<std::pair<std::string, std::string>> where;
+  // Columns whose selected rows must agree (a sweep's `eval`: mixing evaluation sets would
+  // compare unlike numbers); the error lists the values and how to pick one.
+  std::vector<std::string> single_valued;
+  // When the table has this column, rows whose value is not "ok" (failed runs) are skipped and
+  // counted in *skipped_rows ("" = keep every row).
+  std::string status_column;
+  std::size_t* skipped_rows = nullptr;
 };
 
 // Splits one CSV line into fields: comma-separated, surrounding spaces trimmed, fields may be

@@ -8,7 +8,7 @@
 #define DYNID_SWEEP_SLURM_H_
 
 #include <filesystem>
-#include <set>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -35,8 +35,8 @@ struct SlurmSubmission {
 // The job name that marks this sweep's jobs in squeue ("dynid-" + a digest of the folder path).
 std::string SlurmJobName(const std::filesystem::path& dir);
 
-// The runs of `dir` that Slurm holds now (pending or running tasks of the sweep's jobs).
-std::set<int> SlurmQueuedRuns(const std::filesystem::path& dir);
+// The runs of `dir` that Slurm holds now, with their squeue state (PENDING, RUNNING, ...).
+std::map<int, std::string> SlurmQueuedRuns(const std::filesystem::path& dir);
 
 // Writes the array script(s) under DIR/slurm/ and submits them with sbatch. Runs that are
 // finished, running or already queued are left out; nothing is submitted when none is left.
