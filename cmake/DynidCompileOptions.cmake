@@ -5,6 +5,11 @@ function(dynid_set_compile_options target)
   if(DYNID_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
+  # GCC 12 reports a false -Wrestrict inside std::string's operator+(const char*, string&&)
+  # when it inlines it at -O2 and above (GCC bug 105329, fixed in 13).
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    target_compile_options(${target} PRIVATE -Wno-restrict)
+  endif()
   # Native code generation is the default: Eigen's small GEMMs run ~30% faster with AVX-512
   # than with AVX2 on our machines. DYNID_NATIVE=OFF gives a portable x86-64 build.
   if(DYNID_NATIVE)

@@ -13,11 +13,15 @@ BUILD_PKGS=(
   libtomlplusplus-dev nlohmann-json3-dev
   clang-format clang-tidy
 )
-# Reference tools for tests and the peer benchmark (Debian's python, not a pyenv one).
-TOOL_PKGS=(python3 python3-numpy python3-scipy python3-h5py)
+# Reference tools for tests and the peer benchmark (Debian's python, not a pyenv one);
+# matplotlib draws the report figures (share/dynid_plot.py).
+TOOL_PKGS=(python3 python3-numpy python3-scipy python3-h5py python3-matplotlib)
+# The Slurm backend of dynid sweep, and the one-node cluster its tests start
+# (scripts/slurm-local.sh).
+CLUSTER_PKGS=(slurm-wlm munge)
 PEER_PKGS=(python3-torch libopenblas0-pthread)
 
-want=("${BUILD_PKGS[@]}" "${TOOL_PKGS[@]}")
+want=("${BUILD_PKGS[@]}" "${TOOL_PKGS[@]}" "${CLUSTER_PKGS[@]}")
 if [[ "${DYNID_WITH_PEER:-0}" == "1" ]]; then want+=("${PEER_PKGS[@]}"); fi
 
 missing=()

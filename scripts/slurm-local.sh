@@ -22,19 +22,22 @@ conf=$dir/slurm.conf
 port_in_use() { (exec 3<>"/dev/tcp/127.0.0.1/$1") 2>/dev/null; }
 
 stop_cluster() {
+  local slurm=() munge=() pid
+  for pidfile in "$dir/slurmd.pid" "$dir/slurmctld.pid"; do
+    [[ -f $pidfile ]] && pid=$(cat "$pidfile" 2>/dev/null) && [[ -n $pid ]] && slurm+=("$pid")
+  done
+  [[ -f $dir/munge/munged.pid ]] && pid=$(cat "$dir/munge/munged.pid" 2>/dev/null) &&
+    [[ -n $pid ]] && munge+=("$pid")
   if [[ -f $conf ]]; then
     SLURM_CONF=$conf scontrol shutdown >/dev/null 2>&1 || true
   fi
-  for pidfile in "$dir/slurmd.pid" "$dir/slurmctld.pid" "$dir/munge/munged.pid"; do
-    [[ -f $pidfile ]] || continue
-    pid=$(cat "$pidfile" 2>/dev/null || true)
-    [[ -n $pid ]] || continue
-    for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
-    kill "$pid" 2>/dev/null || true
-    for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
-    kill -9 "$pid" 2>/dev/null || true
-    rm -f "$pidfile"
-  done
+  alive() { for p in "$@"; do kill -0 "$p" 2>/dev/null && return 0; done; return 1; }
+  for _ in $(seq 50); do alive "${slurm[@]}" || break; sleep 0.1; done
+  # Daemons that did not take the shutdown, and munged, get TERM, then KILL.
+  for p in "${slurm[@]}" "${munge[@]}"; do kill "$p" 2>/dev/null || true; done
+  for _ in $(seq 30); do alive "${slurm[@]}" "${munge[@]}" || break; sleep 0.1; done
+  for p in "${slurm[@]}" "${munge[@]}"; do kill -9 "$p" 2>/dev/null || true; done
+  rm -f "$dir/slurmd.pid" "$dir/slurmctld.pid" "$dir/munge/munged.pid"
 }
 
 case $cmd in

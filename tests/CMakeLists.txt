@@ -13,6 +13,8 @@ foreach(module IN LISTS DYNID_TEST_MODULES)
     continue()
   endif()
   file(GLOB module_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp")
+  # Tests against a real Slurm cluster get a program of their own that needs the cluster fixture.
+  list(FILTER module_sources EXCLUDE REGEX "/slurm_test\\.cpp$")
   if(NOT module_sources)
     continue()
   endif()
@@ -32,3 +34,24 @@ foreach(module IN LISTS DYNID_TEST_MODULES)
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60
                        PROPERTIES LABELS ${module} ENVIRONMENT "DYNID_SHARED_DIR=${DYNID_SHARED_DIR}")
 endforeach()
+
+# A one-node Slurm cluster (scripts/slurm-local.sh) for the tests of the Slurm backend: ctest
+# starts it before them and stops it after, in both suites.
+set(DYNID_SLURM_DIR "${CMAKE_BINARY_DIR}/slurm-cluster")
+add_executable(dynid_sweep_slurm_tests "${CMAKE_CURRENT_SOURCE_DIR}/sweep/slurm_test.cpp")
+target_link_libraries(dynid_sweep_slurm_tests PRIVATE dynid GTest::gtest GTest::gmock GTest::gtest_main)
+target_include_directories(dynid_sweep_slurm_tests PRIVATE "${CMAKE_SOURCE_DIR}/src" "${CMAKE_CURRENT_SOURCE_DIR}")
+target_compile_definitions(dynid_sweep_slurm_tests PRIVATE
+  DYNID_SHARED_DIR="${DYNID_SHARED_DIR}"
+  DYNID_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  DYNID_CLI_PATH="$<TARGET_FILE:dynid_cli>"
+  DYNID_SLURM_CONF="${DYNID_SLURM_DIR}/slurm.conf")
+add_dependencies(dynid_sweep_slurm_tests dynid_cli)
+dynid_set_compile_options(dynid_sweep_slurm_tests)
+add_test(NAME slurm_cluster_start COMMAND "${CMAKE_SOURCE_DIR}/scripts/slurm-local.sh" start "${DYNID_SLURM_DIR}")
+add_test(NAME slurm_cluster_stop COMMAND "${CMAKE_SOURCE_DIR}/scripts/slurm-local.sh" stop "${DYNID_SLURM_DIR}")
+set_tests_properties(slurm_cluster_start PROPERTIES FIXTURES_SETUP slurm_cluster LABELS sweep)
+set_tests_properties(slurm_cluster_stop PROPERTIES FIXTURES_CLEANUP slurm_cluster LABELS sweep)
+gtest_discover_tests(dynid_sweep_slurm_tests DISCOVERY_TIMEOUT 60
+                     PROPERTIES LABELS sweep FIXTURES_REQUIRED slurm_cluster RUN_SERIAL TRUE
+                     ENVIRONMENT "DYNID_SHARED_DIR=${DYNID_SHARED_DIR}")

@@ -167,32 +167,35 @@ void ApplySpecOverride(toml::table& root, const std::string& assignment, Origins
 
 // The entries of a table in the order they were written (toml++ keeps tables sorted by key;
 // entries added by --set, which have no position, come last).
-std::vector<std::pair<std::string, const toml::node*>> InWrittenOrder(const toml::table& t) {
-  std::vector<std::tuple<std::uint32_t, std::uint32_t, std::string, const toml::node*>> items;
-  for (const auto& [k, v] : t) {
-    const auto& b = k.source().begin;
-    const std::uint32_t line = b.line == 0 ? UINT32_MAX : b.line;
-    items.emplace_back(line, b.column, std::string(k.str()), &v);
-  }
-  std::stable_sort(items.begin(), items.end(), [](const auto& a, const auto& b) {
-    return std::tie(std::get<0>(a), std::get<1>(a)) < std::tie(std::get<0>(b), std::get<1>(b));
-  });
-  std::vector<std::pair<std::string, const toml::node*>> out;
-  for (auto& [line, col, key, node] : items) out.emplace_back(std::move(key), node);
-  return out;
+struct TableEntry {
+  std::string key;
+  toml::source_region where;  // of the key: messages point at the line's start
+  const toml::node* node;
+};
+
+std::vector<TableEntry> InWrittenOrder(const toml::table& t) {
+  std::vector<TableEntry> items;
+  for (const auto& [k, v] : t) items.push_back({std::string(k.str()), k.source(), &v});
+  auto pos = [](const TableEntry& e) {
+    const auto& b = e.where.begin;
+    return std::pair<std::uint32_t, std::uint32_t>(b.line == 0 ? UINT32_MAX : b.line, b.column);
+  };
+  std::stable_sort(items.begin(), items.end(),
+                   [&](const TableEntry& a, const TableEntry& b) { return pos(a) < pos(b); });
+  return items;
 }
 
 // [set] may nest tables ([set.training] epochs = 2) or quote dotted keys ("training.epochs");
 // both flatten to "training.epochs".
 void FlattenSet(const toml::table& t, const std::string& prefix, const Origins& o,
                 std::vector<Setting>* out) {
-  for (const auto& [k, v] : InWrittenOrder(t)) {
+  for (const auto& [k, at, v] : InWrittenOrder(t)) {
     const std::string key = prefix.empty() ? k : prefix + "." + k;
     if (const toml::table* inner = v->as_table()) {
       FlattenSet(*inner, key, o, out);
       continue;
     }
-    const std::string where = o.Of("set/" + key, v->source());
+    const std::string where = o.Of("set/" + key, at);
     out->push_back({key, ValueText(*v, true, where), where});
   }
 }
@@ -266,8 +269,8 @@ std::vector<std::string> GetStrings(const toml::table& t, const char* key, const
 }
 
 void ReadAxes(const toml::table& axes, const Origins& o, SweepSpec* spec) {
-  for (const auto& [key, node] : InWrittenOrder(axes)) {
-    const std::string where = o.Of("axes/" + key, node->source());
+  for (const auto& [key, at, node] : InWrittenOrder(axes)) {
+    const std::string where = o.Of("axes/" + key, at);
     if (key.find('.') == std::string::npos || key.front() == '.' || key.back() == '.') {
       throw Error(fmt::format(
           "{}: axis '{}' is not a configuration key (section.key); write the key quoted, e.g. "
@@ -280,7 +283,7 @@ void ReadAxes(const toml::table& axes, const Origins& o, SweepSpec* spec) {
         axis.values.push_back({ValueText(v, false, where), ValueText(v, true, where)});
       }
     } else if (const toml::table* labelled = node->as_table()) {
-      for (const auto& [label, v] : InWrittenOrder(*labelled)) {
+      for (const auto& [label, label_at, v] : InWrittenOrder(*labelled)) {
         axis.values.push_back({label, ValueText(*v, true, where)});
       }
     } else {
@@ -381,8 +384,8 @@ SweepSpec SweepSpec::FromFile(const fs::path& path, const std::vector<std::strin
   if (const toml::table* set = SectionTable(root, "set", o)) FlattenSet(*set, "", o, &spec.set);
   if (const toml::table* axes = SectionTable(root, "axes", o)) ReadAxes(*axes, o, &spec);
   if (const toml::table* tie = SectionTable(root, "tie", o)) {
-    for (const auto& [key, node] : InWrittenOrder(*tie)) {
-      const std::string where = o.Of("tie/" + key, node->source());
+    for (const auto& [key, at, node] : InWrittenOrder(*tie)) {
+      const std::string where = o.Of("tie/" + key, at);
       if (!node->is_string()) {
         throw Error(fmt::format("{}: tie '{}' must name an axis (a string)", where, key));
       }
