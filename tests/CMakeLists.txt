@@ -4,7 +4,7 @@ include(GoogleTest)
 
 # tests/common: helpers shared by test programs, not a module. The counting operator new goes
 # only into the programs that assert "no allocation" (it replaces ASan's own operator new).
-set(DYNID_COUNTED_ALLOCATION_MODULES ad nn)
+set(DYNID_COUNTED_ALLOCATION_MODULES ad nn runtime)
 
 file(GLOB DYNID_TEST_MODULES LIST_DIRECTORIES true RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}"
      CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*")
@@ -32,3 +32,11 @@ foreach(module IN LISTS DYNID_TEST_MODULES)
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60
                        PROPERTIES LABELS ${module} ENVIRONMENT "DYNID_SHARED_DIR=${DYNID_SHARED_DIR}")
 endforeach()
+
+# The runtime tests compile the exported C++ headers with this build's compiler and Eigen.
+if(TARGET dynid_runtime_tests)
+  get_target_property(dynid_eigen_dirs Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+  list(GET dynid_eigen_dirs 0 dynid_eigen_dir)
+  target_compile_definitions(dynid_runtime_tests PRIVATE
+    DYNID_CXX_COMPILER="${CMAKE_CXX_COMPILER}" DYNID_EIGEN_DIR="${dynid_eigen_dir}")
+endif()

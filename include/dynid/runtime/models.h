@@ -1,0 +1,601 @@
+// dynid's header-only real-time runtime: runs an exported model (runtime/model_data.h) in a
+// control loop. Depends on Eigen only (no tape, no HDF5, no file I/O); docs/export.md.
+//
+// Every model has the same interface:
+//   Step(x, y)            pushes one sample of the model's input columns (physical units);
+//                         once the window is full, writes the outputs (physical units) of the
+//                         sample latency() samples back and returns true (false before);
+//   Reset()               forgets the pushed samples;
+//   PredictWindow(w, y)   one whole window, row-major (window() samples × num_inputs());
+//   PredictBatch(w, n, y) n windows back to back, outputs row-major n × num_outputs().
+// All memory is allocated by the constructor; Step, Reset, PredictWindow and PredictBatch
+// allocate nothing, throw nothing and may run in a real-time thread. A model object is not
+// thread-safe (it holds its scratch space): use one per thread.
+//
+// Sizes known at compile time (the code `dynid export --format cpp` writes) are template
+// parameters of Brnn, so its kernels are fixed-size; kDynamic takes them from the data.
+// The streaming state caches each sample's input projection W·x + b of the first recurrent
+// layer, which every window containing the sample reuses.
+#ifndef DYNID_RUNTIME_MODELS_H_
+#define DYNID_RUNTIME_MODELS_H_
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include "dynid/core/error.h"
+#include "dynid/runtime/model_data.h"
+
+namespace dynid::runtime {
+
+inline constexpr int kDynamic = Eigen::Dynamic;
+
+// Cell tags for Brnn.
+struct Gru {};
+struct Lstm {};
+
+namespace internal {
+
+// A float array allocated once, by the constructor.
+class Buffer {
+ public:
+  Buffer() = default;
+  explicit Buffer(std::size_t n) : data_(n > 0 ? new float[n]() : nullptr), size_(n) {}
+  Buffer(Buffer&&) noexcept = default;
+  Buffer& operator=(Buffer&&) noexcept = default;
+  Buffer(const Buffer& o) : Buffer(o.size_) { std::copy(o.begin(), o.end(), begin()); }
+  Buffer& operator=(const Buffer& o) {
+    if (this != &o) *this = Buffer(o);
+    return *this;
+  }
+  float* data() { return data_.get(); }
+  const float* data() const { return data_.get(); }
+  float* begin() { return data_.get(); }
+  float* end() { return data_.get() + size_; }
+  const float* begin() const { return data_.get(); }
+  const float* end() const { return data_.get() + size_; }
+  std::size_t size() const { return size_; }
+  float& operator[](std::size_t i) { return data_[i]; }
+  float operator[](std::size_t i) const { return data_[i]; }
+
+ private:
+  std::unique_ptr<float[]> data_;
+  std::size_t size_ = 0;
+};
+
+inline Buffer ToFloat(const std::vector<double>& v) {
+  Buffer b(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) b[i] = static_cast<float>(v[i]);
+  return b;
+}
+
+// Rows [first, first + count) of a column-major matrix, as a contiguous column-major copy.
+inline Buffer RowBlock(const Matrix& m, int first, int count) {
+  Buffer b(static_cast<std::size_t>(count) * static_cast<std::size_t>(m.cols));
+  for (int c = 0; c < m.cols; ++c) {
+    for (int r = 0; r < count; ++r) {
+      b[static_cast<std::size_t>(c) * count + r] = static_cast<float>(m(first + r, c));
+    }
+  }
+  return b;
+}
+
+constexpr int Times(int k, int n) { return n == kDynamic ? kDynamic : k * n; }
+
+// y += A x with A rows × cols column-major; R, C fixed or kDynamic.
+template <int R, int C>
+inline void GemvAcc(const float* A, const float* x, float* y, int rows, int cols) noexcept {
+  const Eigen::Map<const Eigen::Matrix<float, R, C>> a(A, rows, cols);
+  const Eigen::Map<const Eigen::Matrix<float, C, 1>> v(x, cols);
+  Eigen::Map<Eigen::Matrix<float, R, 1>> out(y, rows);
+  out.noalias() += a * v;
+}
+
+// The engine's element-wise functions (ad/ops.cpp): Eigen's vectorised tanh, and the logistic
+// through it, σ(x) = ½ tanh(x/2) + ½.
+template <int N>
+inline void TanhInPlace(float* y, int n) noexcept {
+  Eigen::Map<Eigen::Array<float, N, 1>> v(y, n);
+  v = v.tanh();
+}
+template <int N>
+inline void SigmoidInPlace(float* y, int n) noexcept {
+  Eigen::Map<Eigen::Array<float, N, 1>> v(y, n);
+  v = 0.5f * (0.5f * v).tanh() + 0.5f;
+}
+
+inline void Activate(float* y, int n, Activation a, float slope) noexcept {
+  Eigen::Map<Eigen::ArrayXf> v(y, n);
+  switch (a) {
+    case Activation::kTanh:
+      v = v.tanh();
+      break;
+    case Activation::kSigmoid:
+      v = 0.5f * (0.5f * v).tanh() + 0.5f;
+      break;
+    case Activation::kRelu:
+      v = v.max(0.0f);
+      break;
+    case Activation::kLeakyRelu:
+      v = (v > 0.0f).select(v, slope * v);
+      break;
+    case Activation::kLinear:
+      break;
+  }
+}
+
+// y = f(W x + b).
+template <int Out = kDynamic, int In = kDynamic>
+struct DenseKernel {
+  Buffer W, b;
+  int in = 0, out = 0;
+  Activation activation = Activation::kLinear;
+  float slope = 0.01f;
+
+  DenseKernel() = default;
+  explicit DenseKernel(const Layer& l)
+      : W(RowBlock(l.W, 0, l.units)),
+        b(ToFloat(l.b.data)),
+        in(l.inputs),
+        out(l.units),
+        activation(l.activation),
+        slope(static_cast<float>(l.leaky_slope)) {}
+  void Apply(const float* x, float* y) const noexcept {
+    std::copy(b.begin(), b.end(), y);
+    GemvAcc<Out, In>(W.data(), x, y, out, in);
+    Activate(y, out, activation, slope);
+  }
+};
+
+// One GRU or LSTM layer: the input projection p = W x + b of a sample, and one recurrent step
+// on it. Gate layouts of ad/recurrent.h; `first` means the state before the step is zero, so
+// the recurrent products vanish (as the engine skips them).
+template <class Tag, int In, int N>
+struct CellKernel;
+
+template <int In, int N>
+struct CellKernel<Gru, In, N> {
+  static constexpr int kGates = 3;
+  Buffer W, Uzr, Uh, b;
+  int in = 0, n = 0;
+
+  CellKernel() = default;
+  explicit CellKernel(const Layer& l)
+      : W(RowBlock(l.W, 0, 3 * l.units)),
+        Uzr(RowBlock(l.U, 0, 2 * l.units)),
+        Uh(RowBlock(l.U, 2 * l.units, l.units)),
+        b(ToFloat(l.b.data)),
+        in(l.inputs),
+        n(l.units) {}
+  int state_size() const { return n; }
+  int proj_size() const { return 3 * n; }
+  int scratch_size() const { return 4 * n; }
+  void Project(const float* x, float* p) const noexcept {
+    std::copy(b.begin(), b.end(), p);
+    GemvAcc<Times(3, N), In>(W.data(), x, p, 3 * n, in);
+  }
+  // h: n, updated in place; g: scratch_size().
+  void Step(const float* p, float* h, float* g, bool first) const noexcept {
+    float* z = g;
+    float* hc = g + 2 * n;
+    float* rx = g + 3 * n;
+    if (first) {
+      std::copy(p, p + n, z);
+      std::copy(p + 2 * n, p + 3 * n, hc);
+      SigmoidInPlace<N>(z, n);
+      TanhInPlace<N>(hc, n);
+      for (int i = 0; i < n; ++i) h[i] = hc[i] + z[i] * (0.0f - hc[i]);
+      return;
+    }
+    std::copy(p, p + 3 * n, g);
+    GemvAcc<Times(2, N), N>(Uzr.data(), h, g, 2 * n, n);
+    SigmoidInPlace<Times(2, N)>(g, 2 * n);
+    const float* r = g + n;
+    for (int i = 0; i < n; ++i) rx[i] = r[i] * h[i];
+    GemvAcc<N, N>(Uh.data(), rx, hc, n, n);
+    TanhInPlace<N>(hc, n);
+    for (int i = 0; i < n; ++i) h[i] = hc[i] + z[i] * (h[i] - hc[i]);
+  }
+};
+
+template <int In, int N>
+struct CellKernel<Lstm, In, N> {
+  static constexpr int kGates = 4;
+  Buffer W, U, b;
+  int in = 0, n = 0;
+
+  CellKernel() = default;
+  explicit CellKernel(const Layer& l)
+      : W(RowBlock(l.W, 0, 4 * l.units)),
+        U(RowBlock(l.U, 0, 4 * l.units)),
+        b(ToFloat(l.b.data)),
+        in(l.inputs),
+        n(l.units) {}
+  int state_size() const { return 2 * n; }  // [h; c]
+  int proj_size() const { return 4 * n; }
+  int scratch_size() const { return 4 * n; }
+  void Project(const float* x, float* p) const noexcept {
+    std::copy(b.begin(), b.end(), p);
+    GemvAcc<Times(4, N), In>(W.data(), x, p, 4 * n, in);
+  }
+  // s = [h; c] (2n), updated in place; a: scratch_size().
+  void Step(const float* p, float* s, float* a, bool first) const noexcept {
+    float* h = s;
+    float* c = s + n;
+    std::copy(p, p + 4 * n, a);
+    if (!first) GemvAcc<Times(4, N), N>(U.data(), h, a, 4 * n, n);
+    SigmoidInPlace<Times(2, N)>(a, 2 * n);
+    TanhInPlace<N>(a + 2 * n, n);
+    SigmoidInPlace<N>(a + 3 * n, n);
+    const float* i_gate = a;
+    const float* f_gate = a + n;
+    const float* g_gate = a + 2 * n;
+    const float* o_gate = a + 3 * n;
+    for (int k = 0; k < n; ++k) c[k] = f_gate[k] * (first ? 0.0f : c[k]) + i_gate[k] * g_gate[k];
+    float* tc = a;  // i is no longer needed
+    std::copy(c, c + n, tc);
+    TanhInPlace<N>(tc, n);
+    for (int k = 0; k < n; ++k) h[k] = o_gate[k] * tc[k];
+  }
+};
+
+// ---- networks: what a window computes, given its normalised samples ---------------------
+// Each has proj_size() (floats cached per sample by the stream), Project(x, p) for one
+// normalised sample, and Eval(window, proj, y) with window = window() samples × num_inputs
+// (sample-major), proj = window() × proj_size() and y the normalised outputs.
+
+template <class Tag, int NIn, int NOut, int N>
+class BrnnNet {
+ public:
+  explicit BrnnNet(const ModelData& d)
+      : fwd_(d.layers[0]),
+        bwd_(d.layers[1]),
+        out_(d.layers[2]),
+        past_(d.past),
+        window_(d.window()),
+        h_(static_cast<std::size_t>(2 * fwd_.state_size())),
+        hb_(static_cast<std::size_t>(bwd_.state_size())),
+        g_(static_cast<std::size_t>(fwd_.scratch_size())) {
+    if ((NIn != kDynamic && NIn != d.num_inputs) || (NOut != kDynamic && NOut != d.num_outputs) ||
+        (N != kDynamic && N != d.layers[0].units)) {
+      throw Error(d.kind + ": the model's sizes differ from the runtime type's template sizes");
+    }
+  }
+  int proj_size() const { return fwd_.proj_size() + bwd_.proj_size(); }
+  void Project(const float* x, float* p) const noexcept {
+    fwd_.Project(x, p);
+    bwd_.Project(x, p + fwd_.proj_size());
+  }
+  void Eval(const float* /*window*/, const float* proj, float* y) noexcept {
+    const int ps = proj_size();
+    const int n = fwd_.n;
+    float* hf = h_.data();  // state of the forward cell ([h; c] for LSTM)
+    float* hb = hb_.data();
+    std::fill(hf, hf + fwd_.state_size(), 0.0f);
+    std::fill(hb, hb + bwd_.state_size(), 0.0f);
+    for (int s = 0; s <= past_; ++s) fwd_.Step(proj + s * ps, hf, g_.data(), s == 0);
+    const float* pb = proj + fwd_.proj_size();
+    for (int s = window_ - 1; s >= past_; --s) {
+      bwd_.Step(pb + s * ps, hb, g_.data(), s == window_ - 1);
+    }
+    // [h_fwd; h_bwd]: h of each state sits in its first n entries.
+    // (For LSTM this overwrites c_fwd, no longer needed.)
+    std::copy(hb, hb + n, hf + n);
+    out_.Apply(hf, y);
+  }
+
+ private:
+  CellKernel<Tag, NIn, N> fwd_, bwd_;
+  DenseKernel<NOut, Times(2, N)> out_;
+  int past_, window_;
+  Buffer h_, hb_, g_;
+};
+
+// Stacked GRU (kind gru: samples 0..past) or LSTM (kind lstm: the whole window) layers, the
+// last layer's final h, then dense layers.
+template <class Tag>
+class StackNet {
+ public:
+  explicit StackNet(const ModelData& d) : window_(d.window()) {
+    const std::string cell = std::is_same_v<Tag, Gru> ? "gru" : "lstm";
+    steps_ = cell == "gru" ? d.past + 1 : d.window();
+    std::size_t i = 0;
+    int widest = 1, scratch = 1;
+    for (; i < d.layers.size() && d.layers[i].type == cell; ++i) {
+      cells_.emplace_back(d.layers[i]);
+      widest = std::max({widest, cells_.back().state_size(), cells_.back().proj_size()});
+      scratch = std::max(scratch, cells_.back().scratch_size());
+    }
+    for (; i < d.layers.size(); ++i) {
+      dense_.emplace_back(d.layers[i]);
+      widest = std::max(widest, d.layers[i].units);
+    }
+    const auto seq = static_cast<std::size_t>(steps_) * static_cast<std::size_t>(widest);
+    seq_a_ = Buffer(seq);
+    seq_b_ = Buffer(seq);
+    state_ = Buffer(static_cast<std::size_t>(widest));
+    proj_ = Buffer(static_cast<std::size_t>(widest));
+    g_ = Buffer(static_cast<std::size_t>(scratch));
+    dense_a_ = Buffer(static_cast<std::size_t>(widest));
+    dense_b_ = Buffer(static_cast<std::size_t>(widest));
+  }
+  int proj_size() const { return cells_.front().proj_size(); }
+  void Project(const float* x, float* p) const noexcept { cells_.front().Project(x, p); }
+  void Eval(const float* /*window*/, const float* proj, float* y) noexcept {
+    const int ps = proj_size();
+    const float* below = nullptr;  // outputs (h) of the layer below, steps × its n
+    int below_n = 0;
+    float* outs[2] = {seq_a_.data(), seq_b_.data()};
+    for (std::size_t l = 0; l < cells_.size(); ++l) {
+      const auto& cell = cells_[l];
+      float* s = state_.data();
+      std::fill(s, s + cell.state_size(), 0.0f);
+      float* out = outs[l % 2];
+      const bool last = l + 1 == cells_.size();
+      for (int t = 0; t < steps_; ++t) {
+        const float* p = proj + t * ps;
+        if (l > 0) {
+          cell.Project(below + t * below_n, proj_.data());
+          p = proj_.data();
+        }
+        cell.Step(p, s, g_.data(), t == 0);
+        if (!last) std::copy(s, s + cell.n, out + t * cell.n);
+      }
+      below = out;
+      below_n = cell.n;
+    }
+    const float* h = state_.data();
+    float* bufs[2] = {dense_a_.data(), dense_b_.data()};
+    for (std::size_t k = 0; k < dense_.size(); ++k) {
+      float* o = k + 1 == dense_.size() ? y : bufs[k % 2];
+      dense_[k].Apply(h, o);
+      h = o;
+    }
+  }
+
+ private:
+  std::vector<CellKernel<Tag, kDynamic, kDynamic>> cells_;
+  std::vector<DenseKernel<>> dense_;
+  int window_ = 0, steps_ = 0;
+  Buffer seq_a_, seq_b_, state_, proj_, g_, dense_a_, dense_b_;
+};
+
+// Dense layers on the flattened window (mlp, relu).
+class MlpNet {
+ public:
+  explicit MlpNet(const ModelData& d) {
+    int widest = 1;
+    for (const Layer& l : d.layers) {
+      dense_.emplace_back(l);
+      widest = std::max(widest, l.units);
+    }
+    a_ = Buffer(static_cast<std::size_t>(widest));
+    b_ = Buffer(static_cast<std::size_t>(widest));
+  }
+  int proj_size() const { return 0; }
+  void Project(const float* /*x*/, float* /*p*/) const noexcept {}
+  void Eval(const float* window, const float* /*proj*/, float* y) noexcept {
+    const float* h = window;
+    float* bufs[2] = {a_.data(), b_.data()};
+    for (std::size_t k = 0; k < dense_.size(); ++k) {
+      float* o = k + 1 == dense_.size() ? y : bufs[k % 2];
+      dense_[k].Apply(h, o);
+      h = o;
+    }
+  }
+
+ private:
+  std::vector<DenseKernel<>> dense_;
+  Buffer a_, b_;
+};
+
+// ols: y = W x + b on the flattened window; poly: on its features [x, x_i x_j (i <= j)].
+class LinearNet {
+ public:
+  explicit LinearNet(const ModelData& d)
+      : dense_(d.layers[0]), poly_(d.layers[0].type == "poly"), n_(d.layers[0].inputs) {
+    if (poly_) features_ = Buffer(static_cast<std::size_t>(NumPolynomialFeatures(n_)));
+  }
+  int proj_size() const { return 0; }
+  void Project(const float* /*x*/, float* /*p*/) const noexcept {}
+  void Eval(const float* window, const float* /*proj*/, float* y) noexcept {
+    if (!poly_) {
+      dense_.Apply(window, y);
+      return;
+    }
+    float* f = features_.data();
+    std::copy(window, window + n_, f);
+    float* q = f + n_;
+    for (int i = 0; i < n_; ++i) {
+      const float xi = window[i];
+      for (int j = i; j < n_; ++j) *q++ = xi * window[j];
+    }
+    dense_.Apply(f, y);
+  }
+
+ private:
+  DenseKernel<> dense_;
+  bool poly_ = false;
+  int n_ = 0;
+  Buffer features_;
+};
+
+}  // namespace internal
+
+// A network with its normalisation and the streaming state of a control loop.
+template <class Net>
+class StreamingModel {
+ public:
+  explicit StreamingModel(const ModelData& d) : StreamingModel(d, Checked(d)) {}
+
+  int num_inputs() const { return n_in_; }
+  int num_outputs() const { return n_out_; }
+  int window() const { return window_; }
+  int latency() const { return latency_; }
+  // Samples pushed since construction or the last Reset().
+  std::int64_t samples() const { return count_; }
+
+  void Reset() noexcept { count_ = 0; }
+
+  bool Step(const float* x, float* y) noexcept {
+    const auto slot = static_cast<int>(count_ % window_);
+    float* xs = ring_.data() + static_cast<std::ptrdiff_t>(slot) * n_in_;
+    Normalise(x, xs);
+    std::copy(xs, xs + n_in_, xs + static_cast<std::ptrdiff_t>(window_) * n_in_);
+    if (ps_ > 0) {
+      float* p = proj_.data() + static_cast<std::ptrdiff_t>(slot) * ps_;
+      net_.Project(xs, p);
+      std::copy(p, p + ps_, p + static_cast<std::ptrdiff_t>(window_) * ps_);
+    }
+    if (!rbd_.empty()) {
+      float* r = rbd_ring_.data() + static_cast<std::ptrdiff_t>(slot) * n_out_;
+      for (int j = 0; j < n_out_; ++j) r[j] = x[rbd_[static_cast<std::size_t>(j)]];
+      std::copy(r, r + n_out_, r + static_cast<std::ptrdiff_t>(window_) * n_out_);
+    }
+    ++count_;
+    if (count_ < window_) return false;
+    // The window (oldest first) starts at the slot after the newest sample's.
+    const auto start = static_cast<std::ptrdiff_t>(count_ % window_);
+    net_.Eval(ring_.data() + start * n_in_, proj_.data() + start * ps_, yn_.data());
+    const float* rbd = rbd_.empty() ? nullptr : rbd_ring_.data() + (start + target_) * n_out_;
+    Finish(rbd, y, 1);
+    return true;
+  }
+
+  void PredictWindow(const float* window, float* y) noexcept {
+    for (int s = 0; s < window_; ++s) {
+      float* xs = win_.data() + static_cast<std::ptrdiff_t>(s) * n_in_;
+      Normalise(window + static_cast<std::ptrdiff_t>(s) * n_in_, xs);
+      if (ps_ > 0) net_.Project(xs, win_proj_.data() + static_cast<std::ptrdiff_t>(s) * ps_);
+    }
+    net_.Eval(win_.data(), win_proj_.data(), yn_.data());
+    Finish(window + static_cast<std::ptrdiff_t>(target_) * n_in_, y, 0);
+  }
+
+  void PredictBatch(const float* windows, int count, float* y) noexcept {
+    const std::ptrdiff_t in = static_cast<std::ptrdiff_t>(window_) * n_in_;
+    for (int b = 0; b < count; ++b) PredictWindow(windows + b * in, y + b * n_out_);
+  }
+
+ private:
+  static const ModelData& Checked(const ModelData& d) {
+    std::string error;
+    if (!d.IsValid(&error)) throw Error("runtime model: " + error);
+    return d;
+  }
+  StreamingModel(const ModelData& d, const ModelData& /*checked*/)
+      : net_(d),
+        n_in_(d.num_inputs),
+        n_out_(d.num_outputs),
+        window_(d.window()),
+        latency_(d.latency()),
+        target_(d.target_index()),
+        ps_(net_.proj_size()),
+        offset_(Offsets(d.input_scaling, n_in_)),
+        scale_(Scales(d.input_scaling, n_in_)),
+        out_offset_(Offsets(d.output_scaling, n_out_)),
+        out_scale_(Scales(d.output_scaling, n_out_)),
+        rbd_(d.rbd_inputs),
+        ring_(Size(2 * window_, n_in_)),
+        proj_(Size(2 * window_, ps_)),
+        rbd_ring_(Size(2 * window_, rbd_.empty() ? 0 : n_out_)),
+        win_(Size(window_, n_in_)),
+        win_proj_(Size(window_, ps_)),
+        yn_(Size(1, n_out_)) {}
+
+  static std::size_t Size(int a, int b) {
+    return static_cast<std::size_t>(a) * static_cast<std::size_t>(b);
+  }
+  static internal::Buffer Offsets(const Scaling& s, int n) {
+    if (s.kind == "none") return internal::Buffer(static_cast<std::size_t>(n));
+    return internal::ToFloat(s.offset);
+  }
+  static internal::Buffer Scales(const Scaling& s, int n) {
+    if (s.kind != "none") return internal::ToFloat(s.scale);
+    internal::Buffer b(static_cast<std::size_t>(n));
+    std::fill(b.begin(), b.end(), 1.0f);
+    return b;
+  }
+  void Normalise(const float* x, float* xs) const noexcept {
+    for (int j = 0; j < n_in_; ++j) xs[j] = (x[j] - offset_[j]) / scale_[j];
+  }
+  // rbd: τ_RBD of the target sample, at stride 1 (the stream's ring) or, with `raw_window`
+  // set, the target sample's raw input row.
+  void Finish(const float* rbd, float* y, int ring) const noexcept {
+    for (int j = 0; j < n_out_; ++j) {
+      float v = out_offset_[j] + out_scale_[j] * yn_[j];
+      if (!rbd_.empty()) v += ring ? rbd[j] : rbd[rbd_[static_cast<std::size_t>(j)]];
+      y[j] = v;
+    }
+  }
+
+  Net net_;
+  int n_in_, n_out_, window_, latency_, target_, ps_;
+  internal::Buffer offset_, scale_, out_offset_, out_scale_;
+  std::vector<int> rbd_;
+  internal::Buffer ring_, proj_, rbd_ring_, win_, win_proj_, yn_;
+  std::int64_t count_ = 0;
+};
+
+// brnn (Gru) and brnn_lstm (Lstm); fixed sizes make the kernels fixed-size.
+template <class Cell, int NIn = kDynamic, int NOut = kDynamic, int Units = kDynamic>
+using Brnn = StreamingModel<internal::BrnnNet<Cell, NIn, NOut, Units>>;
+using GruStack = StreamingModel<internal::StackNet<Gru>>;    // kind gru
+using LstmStack = StreamingModel<internal::StackNet<Lstm>>;  // kind lstm
+using Mlp = StreamingModel<internal::MlpNet>;                // mlp, relu
+using Linear = StreamingModel<internal::LinearNet>;          // ols, poly
+
+// Any kind, chosen from the data at construction (sizes from the data).
+class AnyModel {
+ public:
+  explicit AnyModel(const ModelData& d) : model_(Make(d)) {}
+  int num_inputs() const {
+    return std::visit([](const auto& m) { return m.num_inputs(); }, model_);
+  }
+  int num_outputs() const {
+    return std::visit([](const auto& m) { return m.num_outputs(); }, model_);
+  }
+  int window() const {
+    return std::visit([](const auto& m) { return m.window(); }, model_);
+  }
+  int latency() const {
+    return std::visit([](const auto& m) { return m.latency(); }, model_);
+  }
+  void Reset() noexcept {
+    std::visit([](auto& m) { m.Reset(); }, model_);
+  }
+  bool Step(const float* x, float* y) noexcept {
+    return std::visit([&](auto& m) { return m.Step(x, y); }, model_);
+  }
+  void PredictWindow(const float* window, float* y) noexcept {
+    std::visit([&](auto& m) { m.PredictWindow(window, y); }, model_);
+  }
+  void PredictBatch(const float* windows, int count, float* y) noexcept {
+    std::visit([&](auto& m) { m.PredictBatch(windows, count, y); }, model_);
+  }
+
+ private:
+  using Variant = std::variant<Brnn<Gru>, Brnn<Lstm>, GruStack, LstmStack, Mlp, Linear>;
+  static Variant Make(const ModelData& d) {
+    if (d.kind == "brnn") return Variant(std::in_place_type<Brnn<Gru>>, d);
+    if (d.kind == "brnn_lstm") return Variant(std::in_place_type<Brnn<Lstm>>, d);
+    if (d.kind == "gru") return Variant(std::in_place_type<GruStack>, d);
+    if (d.kind == "lstm") return Variant(std::in_place_type<LstmStack>, d);
+    if (d.kind == "mlp" || d.kind == "relu") return Variant(std::in_place_type<Mlp>, d);
+    if (d.kind == "ols" || d.kind == "poly") return Variant(std::in_place_type<Linear>, d);
+    throw Error("runtime model: unknown kind '" + d.kind + "'");
+  }
+  Variant model_;
+};
+
+}  // namespace dynid::runtime
+
+#endif  // DYNID_RUNTIME_MODELS_H_
