@@ -42,3 +42,38 @@ endif()
 if(DYNID_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
+
+# ---- install: find_package(dynid) + dynid::dynid (docs/export.md) ---------------------------
+# Kept apart from the build settings above. The library's include folders are build-tree paths;
+# the installed package sees <prefix>/include instead.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+set_property(TARGET dynid PROPERTY INTERFACE_INCLUDE_DIRECTORIES
+  "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include;${CMAKE_CURRENT_BINARY_DIR}/include>"
+  "$<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>")
+install(TARGETS dynid dynid_hdf5 dynid_urdfdom EXPORT dynidTargets
+        ARCHIVE DESTINATION "${CMAKE_INSTALL_LIBDIR}")
+install(TARGETS dynid_cli RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
+install(DIRECTORY include/dynid DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}")
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/include/dynid/core/version.h"
+        DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}/dynid/core")
+set(DYNID_CMAKE_DIR "${CMAKE_INSTALL_LIBDIR}/cmake/dynid")
+install(EXPORT dynidTargets NAMESPACE dynid:: DESTINATION "${DYNID_CMAKE_DIR}")
+configure_package_config_file(cmake/dynidConfig.cmake.in
+  "${CMAKE_CURRENT_BINARY_DIR}/dynidConfig.cmake" INSTALL_DESTINATION "${DYNID_CMAKE_DIR}")
+write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/dynidConfigVersion.cmake"
+  COMPATIBILITY SameMinorVersion)
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/dynidConfig.cmake"
+              "${CMAKE_CURRENT_BINARY_DIR}/dynidConfigVersion.cmake"
+        DESTINATION "${DYNID_CMAKE_DIR}")
+# One test builds and runs examples/ against an installed tree (not under the sanitizers: the
+# installed library would carry their flags into the example's build).
+if(DYNID_BUILD_TESTS AND NOT DYNID_SANITIZE)
+  add_test(NAME dynid_installed_example
+           COMMAND "${CMAKE_COMMAND}" "-DBUILD_DIR=${CMAKE_BINARY_DIR}"
+                   "-DSOURCE_DIR=${CMAKE_SOURCE_DIR}" "-DWORK_DIR=${CMAKE_BINARY_DIR}/installed-example"
+                   "-DSHARED_DIR=${DYNID_SHARED_DIR}" "-DGENERATOR=${CMAKE_GENERATOR}"
+                   "-DCXX=${CMAKE_CXX_COMPILER}"
+                   -P "${CMAKE_SOURCE_DIR}/examples/run_installed_example.cmake")
+  set_tests_properties(dynid_installed_example PROPERTIES LABELS install TIMEOUT 1200)
+endif()

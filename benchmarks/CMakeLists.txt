@@ -8,3 +8,6 @@ foreach(src IN LISTS bench_sources)
   target_compile_definitions(dynid_${name} PRIVATE DYNID_SHARED_DIR="${DYNID_SHARED_DIR}")
   dynid_set_compile_options(dynid_${name})
 endforeach()
+if(TARGET dynid_runtime_benchmark)
+  target_link_libraries(dynid_runtime_benchmark PRIVATE ${CMAKE_DL_LIBS})  # dlopen of the exported C
+endif()

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Runs the single-step latency benchmark of every model kind (engine, header-only runtime,
+# exported C) and its PyTorch peer one after the other on this machine, and prints one table
+# with the ratios. Usage: benchmarks/compare_runtime_peers.sh [build dir, default build/release]
+# Needs DYNID_WITH_PEER=1 scripts/install-deps.sh (python3-torch) and a built benchmark.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build=${1:-build/release}
+bench="$build/benchmarks/dynid_runtime_benchmark"
+[[ -x "$bench" ]] || { echo "no $bench: build the benchmarks first" >&2; exit 1; }
+json=$(mktemp)
+peer=$(mktemp)
+trap 'rm -f "$json" "$peer"' EXIT
+"$bench" --benchmark_out="$json" --benchmark_out_format=json --benchmark_min_time=0.5
+/usr/bin/python3 benchmarks/runtime_peer_torch.py | tee "$peer"
+/usr/bin/python3 - "$json" "$peer" <<'PY'
+import json, sys
+runs = json.load(open(sys.argv[1]))["benchmarks"]
+ns = {}
+for r in runs:
+    kind, model = r["name"].split("/")[:2]
+    scale = {"ns": 1, "us": 1e3, "ms": 1e6}[r["time_unit"]]
+    ns[(kind, model)] = r["real_time"] * scale
+peer = {}
+for line in open(sys.argv[2]):
+    if not line.startswith("#"):
+        name, t = line.split()
+        peer[name] = float(t)
+models = sorted({m for _, m in ns}, key=lambda m: list(peer).index(m) if m in peer else 99)
+print(f"{'model':<22}{'engine':>10}{'runtime':>10}{'C -O2':>10}{'C native':>10}{'PyTorch':>10}"
+      f"{'engine/rt':>11}{'torch/rt':>10}   (ns per step)")
+for m in models:
+    rt = ns[("BM_RuntimeFixed", m)] if ("BM_RuntimeFixed", m) in ns else ns[("BM_Runtime", m)]
+    e, c, cn, p = ns[("BM_Engine", m)], ns[("BM_C", m)], ns[("BM_CNative", m)], peer.get(m, float("nan"))
+    print(f"{m:<22}{e:>10.1f}{rt:>10.1f}{c:>10.1f}{cn:>10.1f}{p:>10.1f}{e / rt:>10.1f}x{p / rt:>9.1f}x")
+PY
