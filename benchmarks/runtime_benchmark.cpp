@@ -212,9 +212,32 @@ void BM_C(benchmark::State& state, const Spec& spec, const std::string& flags) {
   }
 }
 
+// The arithmetic bound of this machine: independent fused multiply-adds on Eigen's float
+// packets (8 lanes with AVX2, 4 with SSE2), ten chains deep so latency is hidden. Counter
+// `GMAC/s`: float multiply-adds per second.
+void BM_PeakFma(benchmark::State& state) {
+  using P = runtime::internal::Packet;
+  constexpr int kLanes = runtime::internal::kPacket;
+  P a[10];
+  for (int i = 0; i < 10; ++i)
+    a[i] = Eigen::internal::pset1<P>(1.0f + 1e-3f * static_cast<float>(i));
+  const P m = Eigen::internal::pset1<P>(0.999999f), c = Eigen::internal::pset1<P>(1e-7f);
+  constexpr int kInner = 1000;
+  for (auto _ : state) {
+    for (int k = 0; k < kInner; ++k) {
+      for (int i = 0; i < 10; ++i) a[i] = Eigen::internal::pmadd(a[i], m, c);
+    }
+    benchmark::DoNotOptimize(a);
+  }
+  state.counters["GMAC/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * kInner * 10 * kLanes * 1e-9,
+                         benchmark::Counter::kIsRate);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  benchmark::RegisterBenchmark("BM_PeakFma", BM_PeakFma);
   for (const Spec& s : Specs()) {
     benchmark::RegisterBenchmark(("BM_Engine/" + s.name).c_str(), BM_Engine, s);
     benchmark::RegisterBenchmark(("BM_Runtime/" + s.name).c_str(), BM_Runtime, s);

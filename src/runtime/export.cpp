@@ -116,6 +116,20 @@ std::string FloatArray(const std::string& name, const std::vector<double>& v) {
   return s + "};\n";
 }
 
+std::string DoubleCArray(const std::string& name, const std::vector<double>& v) {
+  std::string s =
+      fmt::format("static const double {}[{}] = {{", name, std::max<size_t>(v.size(), 1));
+  if (v.empty()) s += "0.0";
+  for (size_t i = 0; i < v.size(); ++i) {
+    if (i % 6 == 0) s += "\n  ";
+    std::string d = fmt::format("{}", v[i]);
+    if (d.find_first_of(".e") == std::string::npos) d += ".0";
+    s += d;
+    if (i + 1 < v.size()) s += ", ";
+  }
+  return s + "};\n";
+}
+
 std::string Upper(const std::string& s) {
   std::string u = s;
   for (char& c : u) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
@@ -127,12 +141,23 @@ int ActivationCode(Activation a) { return static_cast<int>(a); }
 // The kernels every header carries (NAME_ replaced). tanh is Eigen's rational approximation, as
 // the engine computes it; σ(x) = ½ tanh(x/2) + ½ as in the engine.
 constexpr const char* kCKernels = R"C(
-static inline float NAME_tanh_(float a) {
+/* The kernels are inlined into their callers, where the sizes are constants, so that the
+ * compiler unrolls and vectorises their loops at -O2. */
+#if defined(__GNUC__)
+#define NAME_INLINE_ static inline __attribute__((always_inline))
+#else
+#define NAME_INLINE_ static inline
+#endif
+
+NAME_INLINE_ float NAME_tanh_(float a) {
+  /* Branch-free (selects, the division always done), so that loops over it vectorise. */
   const float clamp = 7.90531110763549805f;
-  const float x = a > clamp ? clamp : (a < -clamp ? -clamp : a);
+  const float lo = a < -clamp ? -clamp : a;
+  const float x = lo > clamp ? clamp : lo;
   const float x2 = x * x;
   float p = x2 * -2.76076847742355e-16f + 2.00018790482477e-13f;
   float q = x2 * 1.19825839466702e-06f + 1.18534705686654e-04f;
+  float r;
   p = x2 * p + -8.60467152213735e-11f;
   p = x2 * p + 5.12229709037114e-08f;
   p = x2 * p + 1.48572235717979e-05f;
@@ -141,23 +166,40 @@ static inline float NAME_tanh_(float a) {
   p = x * p;
   q = x2 * q + 2.26843463243900e-03f;
   q = x2 * q + 4.89352518554385e-03f;
-  return fabsf(a) < 0.0004f ? a : p / q;
+  r = p / q;
+  return fabsf(a) < 0.0004f ? a : r;
 }
 
-static inline float NAME_sigmoid_(float x) { return 0.5f * NAME_tanh_(0.5f * x) + 0.5f; }
+NAME_INLINE_ float NAME_sigmoid_(float x) { return 0.5f * NAME_tanh_(0.5f * x) + 0.5f; }
+
+/* y += A x, A rows x cols column-major with leading dimension ld; four columns per pass, so
+ * that y is read and written a quarter as often. */
+NAME_INLINE_ void NAME_gemv_(const float* restrict A, int ld, const float* restrict x, int rows,
+                       int cols, float* restrict y) {
+  int i, j = 0;
+  for (; j + 4 <= cols; j += 4) {
+    const float x0 = x[j], x1 = x[j + 1], x2 = x[j + 2], x3 = x[j + 3];
+    const float* restrict a0 = A + (long)j * ld;
+    const float* restrict a1 = a0 + ld;
+    const float* restrict a2 = a1 + ld;
+    const float* restrict a3 = a2 + ld;
+    for (i = 0; i < rows; ++i) y[i] += a0[i] * x0 + a1[i] * x1 + a2[i] * x2 + a3[i] * x3;
+  }
+  for (; j < cols; ++j) {
+    const float xj = x[j];
+    const float* restrict a = A + (long)j * ld;
+    for (i = 0; i < rows; ++i) y[i] += a[i] * xj;
+  }
+}
 
 /* y = f(W x + b), W rows x cols column-major; act: 0 linear, 1 tanh, 2 sigmoid, 3 relu,
  * 4 leaky relu. */
-static inline void NAME_dense_(const float* restrict W, const float* restrict b,
-                               const float* restrict x, int rows, int cols, int act, float slope,
-                               float* restrict y) {
-  int i, j;
+NAME_INLINE_ void NAME_dense_(const float* restrict W, const float* restrict b,
+                        const float* restrict x, int rows, int cols, int act, float slope,
+                        float* restrict y) {
+  int i;
   for (i = 0; i < rows; ++i) y[i] = b[i];
-  for (j = 0; j < cols; ++j) {
-    const float xj = x[j];
-    const float* restrict w = W + (long)j * rows;
-    for (i = 0; i < rows; ++i) y[i] += w[i] * xj;
-  }
+  NAME_gemv_(W, rows, x, rows, cols, y);
   for (i = 0; i < rows; ++i) {
     const float v = y[i];
     if (act == 1) {
@@ -172,21 +214,22 @@ static inline void NAME_dense_(const float* restrict W, const float* restrict b,
   }
 }
 
-/* y += A x, A rows x cols column-major with leading dimension ld. */
-static inline void NAME_gemv_(const float* restrict A, int ld, const float* restrict x, int rows,
-                              int cols, float* restrict y) {
+/* y = W x + b in double (the linear models: their least-squares weights need it). */
+NAME_INLINE_ void NAME_affine_d_(const double* restrict W, const double* restrict b,
+                           const double* restrict x, int rows, int cols, double* restrict y) {
   int i, j;
+  for (i = 0; i < rows; ++i) y[i] = b[i];
   for (j = 0; j < cols; ++j) {
-    const float xj = x[j];
-    const float* restrict a = A + (long)j * ld;
-    for (i = 0; i < rows; ++i) y[i] += a[i] * xj;
+    const double xj = x[j];
+    const double* restrict w = W + (long)j * rows;
+    for (i = 0; i < rows; ++i) y[i] += w[i] * xj;
   }
 }
 
 /* One GRU step: p = W x + b of the sample (3n, gates [z; r; h]), h (n) in place, U 3n x n
  * column-major, g scratch of 4n; first: h is zero (no recurrent products). */
-static inline void NAME_gru_step_(const float* restrict U, const float* restrict p, int n,
-                                  int first, float* restrict h, float* restrict g) {
+NAME_INLINE_ void NAME_gru_step_(const float* restrict U, const float* restrict p, int n,
+                           int first, float* restrict h, float* restrict g) {
   int i;
   float* restrict rx = g + 3 * n;
   for (i = 0; i < 3 * n; ++i) g[i] = p[i];
@@ -203,8 +246,8 @@ static inline void NAME_gru_step_(const float* restrict U, const float* restrict
 }
 
 /* One LSTM step: p (4n, gates [i; f; g; o]), s = [h; c] (2n) in place, U 4n x n, a scratch 4n. */
-static inline void NAME_lstm_step_(const float* restrict U, const float* restrict p, int n,
-                                   int first, float* restrict s, float* restrict a) {
+NAME_INLINE_ void NAME_lstm_step_(const float* restrict U, const float* restrict p, int n,
+                            int first, float* restrict s, float* restrict a) {
   int k;
   float* h = s;
   float* c = s + n;
@@ -331,19 +374,22 @@ CCode CNetwork(const ModelData& m, const std::string& N) {
     c.eval = dense_bufs + "  (void)p;\n" + dense_chain(0, "xn") + "  (void)da;\n  (void)db;\n";
     return c;
   }
-  // ols, poly
+  // ols, poly: in double.
   const Layer& l = L[0];
-  if (l.type == "linear") {
-    c.eval = "  (void)p;\n" + dense_call(0, "xn", "yn");
-    return c;
-  }
+  const int nf = l.type == "poly" ? NumPolynomialFeatures(l.inputs) : l.inputs;
   c.eval = fmt::format(
-      "  float f[{nf}];\n  int i, j, q = {n};\n  (void)p;\n"
-      "  for (i = 0; i < {n}; ++i) f[i] = xn[i];\n"
-      "  for (i = 0; i < {n}; ++i)\n    for (j = i; j < {n}; ++j) f[q++] = xn[i] * xn[j];\n",
-      fmt::arg("nf", NumPolynomialFeatures(l.inputs)), fmt::arg("n", l.inputs));
-  c.eval += fmt::format("  {}_dense_({}, {}, f, {}, {}, 0, 0.0f, yn);\n", N, w(0, "W"), w(0, "b"),
-                        l.units, NumPolynomialFeatures(l.inputs));
+      "  double f[{nf}], yd[{out}];\n  int i, j, q = {n};\n  (void)p;\n  (void)q;\n  (void)j;\n"
+      "  for (i = 0; i < {n}; ++i) f[i] = xn[i];\n",
+      fmt::arg("nf", nf), fmt::arg("out", l.units), fmt::arg("n", l.inputs));
+  if (l.type == "poly") {
+    c.eval += fmt::format(
+        "  for (i = 0; i < {n}; ++i)\n    for (j = i; j < {n}; ++j) f[q++] = f[i] * f[j];\n",
+        fmt::arg("n", l.inputs));
+  }
+  c.eval += fmt::format(
+      "  {0}_affine_d_({1}, {2}, f, {3}, {4}, yd);\n"
+      "  for (i = 0; i < {3}; ++i) yn[i] = (float)yd[i];\n",
+      N, w(0, "W"), w(0, "b"), l.units, nf);
   return c;
 }
 
@@ -400,11 +446,17 @@ std::string CHeader(const ModelData& m, const std::string& N) {
   std::vector<double> ooff(static_cast<size_t>(NO), 0.0), osc(static_cast<size_t>(NO), 1.0);
   if (m.input_scaling.kind != "none") ioff = m.input_scaling.offset, isc = m.input_scaling.scale;
   if (m.output_scaling.kind != "none") ooff = m.output_scaling.offset, osc = m.output_scaling.scale;
-  s += FloatArray(N + "_in_offset_", ioff) + FloatArray(N + "_in_scale_", isc);
-  s += FloatArray(N + "_out_offset_", ooff) + FloatArray(N + "_out_scale_", osc);
+  s += "/* Normalisation in double, as the engine's. */\n";
+  s += DoubleCArray(N + "_in_offset_", ioff) + DoubleCArray(N + "_in_scale_", isc);
+  s += DoubleCArray(N + "_out_offset_", ooff) + DoubleCArray(N + "_out_scale_", osc);
   for (size_t i = 0; i < m.layers.size(); ++i) {
     const Layer& l = m.layers[i];
     s += fmt::format("/* layer {}: {} ({}), {} -> {} */\n", i, l.name, l.type, l.inputs, l.units);
+    if (l.type == "linear" || l.type == "poly") {
+      s += DoubleCArray(fmt::format("{}_L{}_W", N, i), l.W.data);
+      s += DoubleCArray(fmt::format("{}_L{}_b", N, i), l.b.data);
+      continue;
+    }
     s += FloatArray(fmt::format("{}_L{}_W", N, i), l.W.data);
     if (l.recurrent()) s += FloatArray(fmt::format("{}_L{}_U", N, i), l.U.data);
     s += FloatArray(fmt::format("{}_L{}_b", N, i), l.b.data);
@@ -448,7 +500,7 @@ std::string CHeader(const ModelData& m, const std::string& N) {
       "  float yn[{no}];\n"
       "  int j, start;\n"
       "  for (j = 0; j < {ni}; ++j) {{\n"
-      "    xs[j] = (x[j] - {N}_in_offset_[j]) / {N}_in_scale_[j];\n"
+      "    xs[j] = (float)(((double)x[j] - {N}_in_offset_[j]) / {N}_in_scale_[j]);\n"
       "    xs[{wni} + j] = xs[j];\n"
       "  }}\n{proj}{rbd}"
       "  st->head = slot + 1 == {w} ? 0 : slot + 1;\n"
@@ -456,7 +508,8 @@ std::string CHeader(const ModelData& m, const std::string& N) {
       "  if (st->filled < {w}) return 0;\n"
       "  start = st->head; /* the oldest sample of the window */\n"
       "  {N}_eval_(st->x + start * {ni}, {pwin}, yn);\n"
-      "  for (j = 0; j < {no}; ++j) y[j] = {N}_out_offset_[j] + {N}_out_scale_[j] * yn[j]{add};\n"
+      "  for (j = 0; j < {no}; ++j)\n"
+      "    y[j] = (float)({N}_out_offset_[j] + {N}_out_scale_[j] * (double)yn[j]{add});\n"
       "  return 1;\n}}\n\n",
       fmt::arg("N", N), fmt::arg("ni", NI), fmt::arg("no", NO), fmt::arg("wni", W * NI),
       fmt::arg("w", W),
@@ -480,10 +533,12 @@ std::string CHeader(const ModelData& m, const std::string& N) {
       "  int s, j;\n"
       "  for (s = 0; s < {w}; ++s) {{\n"
       "    for (j = 0; j < {ni}; ++j)\n"
-      "      xn[s * {ni} + j] = (window[s * {ni} + j] - {N}_in_offset_[j]) / {N}_in_scale_[j];\n"
+      "      xn[s * {ni} + j] =\n"
+      "          (float)(((double)window[s * {ni} + j] - {N}_in_offset_[j]) / {N}_in_scale_[j]);\n"
       "{pcall}  }}\n"
       "  {N}_eval_(xn, {pwin}, yn);\n"
-      "  for (j = 0; j < {no}; ++j) y[j] = {N}_out_offset_[j] + {N}_out_scale_[j] * yn[j]{add};\n"
+      "  for (j = 0; j < {no}; ++j)\n"
+      "    y[j] = (float)({N}_out_offset_[j] + {N}_out_scale_[j] * (double)yn[j]{add});\n"
       "}}\n\n#endif /* {guard} */\n",
       fmt::arg("N", N), fmt::arg("ni", NI), fmt::arg("no", NO), fmt::arg("wni", W * NI),
       fmt::arg("w", W), fmt::arg("guard", guard),

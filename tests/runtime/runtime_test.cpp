@@ -6,6 +6,7 @@
 // Agreement: |runtime − engine| <= 1e-5 · max(|engine|, scale_j) for output j, where scale_j
 // is the RMS of the measured output j over the compared windows (outputs near zero are held
 // to the output's scale, not to their own size).
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -39,7 +40,8 @@ namespace fs = std::filesystem;
 constexpr double kRelTol = 1e-5;
 constexpr int kWindows = 1000;
 
-const data::Dataset& Baxter() {
+// The recording as read (double), τ_RBD columns added.
+const data::Dataset& BaxterDouble() {
   static const data::Dataset d = [] {
     data::Dataset ds =
         data::ReadDataset({std::string(DYNID_SHARED_DIR) +
@@ -53,6 +55,18 @@ const data::Dataset& Baxter() {
       const Eigen::VectorXd tau = t.Column(std::string("torq_left_") + j);
       t.AddColumn(std::string("tau_rbd_left_") + j, 0.8 * tau + 2.0 * q.array().sin().matrix());
     }
+    return ds;
+  }();
+  return d;
+}
+
+// The same rounded to float, the samples a controller holds and pushes: the reference and the
+// data every test uses. (Ill-conditioned least-squares fits are sensitive to that rounding
+// itself; the streaming test prints by how much.)
+const data::Dataset& Baxter() {
+  static const data::Dataset d = [] {
+    data::Dataset ds = BaxterDouble();
+    for (data::Trajectory& t : ds.trajectories) t.values = t.values.cast<float>().cast<double>();
     return ds;
   }();
   return d;
@@ -176,8 +190,8 @@ struct Reference {
   Eigen::VectorXd scale;           // RMS of each measured output over these windows
 };
 
-Reference EngineReference(const train::TrainedModel& m) {
-  const std::vector<train::FilePrediction> p = train::PredictDataset(m, Baxter(), {});
+Reference EngineReference(const train::TrainedModel& m, const data::Dataset& data) {
+  const std::vector<train::FilePrediction> p = train::PredictDataset(m, data, {});
   Reference r;
   const auto n = static_cast<Eigen::Index>(kWindows);
   EXPECT_GE(p.front().predicted.rows(), n);
@@ -235,12 +249,14 @@ Eigen::MatrixXd StreamAll(M& model, const std::vector<float>& x, Eigen::Index ro
 class RuntimeTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
+    if (!entries().empty()) return;  // shared by the derived fixture
     for (const Case& c : Cases()) {
       Entry e;
       e.name = CaseName(c);
       e.c = c;
       e.model = std::make_shared<train::TrainedModel>(MakeModel(c, 7 + entries().size()));
-      e.ref = EngineReference(*e.model);
+      e.ref = EngineReference(*e.model, Baxter());
+      e.ref_double = EngineReference(*e.model, BaxterDouble());
       e.data = ToModelData(*e.model);
       e.x = InputRows(*e.model);
       entries().push_back(std::move(e));
@@ -251,6 +267,7 @@ class RuntimeTest : public ::testing::Test {
     Case c;
     std::shared_ptr<train::TrainedModel> model;
     Reference ref;
+    Reference ref_double;  // the engine on the unrounded recording
     ModelData data;
     std::vector<float> x;
   };
@@ -284,8 +301,13 @@ TEST_F(RuntimeTest, StreamingAndWindowsReproduceTheEngineForEveryKind) {
     const double window_err = MaxRelError(e.ref, [&](Eigen::Index r, Eigen::Index j) {
       return static_cast<double>(y[static_cast<size_t>((r - e.ref.rows.front()) * n_out + j)]);
     });
-    std::printf("[ %-14s ] runtime max relative error: stream %.2e, window %.2e\n", e.name.c_str(),
-                stream_err, window_err);
+    const double rounding = MaxRelError(e.ref, [&](Eigen::Index r, Eigen::Index j) {
+      return e.ref_double.predicted(r - e.ref.rows.front(), j);
+    });
+    std::printf(
+        "[ %-14s ] runtime max relative error: stream %.2e, window %.2e (the engine itself, "
+        "float vs double inputs: %.2e)\n",
+        e.name.c_str(), stream_err, window_err, rounding);
     EXPECT_LE(stream_err, kRelTol);
     EXPECT_LE(window_err, kRelTol);
     // Reset starts over: the first output comes after a full window again, identical.
@@ -463,9 +485,9 @@ TEST_F(CompiledExportTest, CHeadersCompileBareAndReproduceTheEngine) {
   for (size_t i = 0; i < entries().size(); ++i) {
     ExportOptions o;
     o.format = ExportFormat::kC;
-    o.name = "m" + std::to_string(i);
+    o.name = fmt::format("m{}", i);
     std::ofstream(dir / (o.name + ".h")) << ExportText(entries()[i].data, o);
-    driver += "#include \"" + o.name + ".h\"\n";
+    driver += fmt::format("#include \"{}.h\"\n", o.name);
   }
   driver += "int main(void) {\n";
   for (size_t i = 0; i < entries().size(); ++i) driver += DriverBody(i, true);
@@ -480,7 +502,7 @@ TEST_F(CompiledExportTest, CHeadersCompileBareAndReproduceTheEngine) {
                                     "dynid_model_NUM_INPUTS] = {0}, y[dynid_model_NUM_OUTPUTS];\n"
                                     "  dynid_model_init(&s);\n  return dynid_model_step(&s, x, y) "
                                     "+ dynid_model_WINDOW - 11 + dynid_model_LATENCY - 5;\n}\n";
-  const std::string cd = "cd '" + dir.string() + "' && ";
+  const std::string cd = fmt::format("cd '{}' && ", dir.string());
   ASSERT_EQ(Run(cd + "cc -std=c99 -O2 -Wall -Wextra -Werror alone.c -o alone -lm && ./alone"), 0);
   ASSERT_EQ(Run(cd + "cc -std=c99 -O2 -Wall -Wextra -Werror driver.c -o driver -lm && ./driver"),
             0);
@@ -494,17 +516,17 @@ TEST_F(CompiledExportTest, CppHeadersReproduceTheEngine) {
   for (size_t i = 0; i < entries().size(); ++i) {
     ExportOptions o;
     o.format = ExportFormat::kCpp;
-    o.name = "m" + std::to_string(i);
+    o.name = fmt::format("m{}", i);
     std::ofstream(dir / (o.name + ".h")) << ExportText(entries()[i].data, o);
-    driver += "#include \"" + o.name + ".h\"\n";
+    driver += fmt::format("#include \"{}.h\"\n", o.name);
   }
   driver += "int main() {\n";
   for (size_t i = 0; i < entries().size(); ++i) driver += DriverBody(i, false);
   driver += "  return 0;\n}\n";
   std::ofstream(dir / "driver.cpp") << driver;
-  const std::string cmd = "cd '" + dir.string() +
-                          "' && " DYNID_CXX_COMPILER " -std=c++20 -O2 -I'" DYNID_SOURCE_DIR
-                          "/include' -isystem " DYNID_EIGEN_DIR " driver.cpp -o driver && ./driver";
+  const std::string cmd = fmt::format(
+      "cd '{}' && {} -std=c++20 -O2 -I'{}/include' -isystem {} driver.cpp -o driver && ./driver",
+      dir.string(), DYNID_CXX_COMPILER, DYNID_SOURCE_DIR, DYNID_EIGEN_DIR);
   ASSERT_EQ(Run(cmd), 0);
   Check(dir, "C++");
 }

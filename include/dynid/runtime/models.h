@@ -90,14 +90,68 @@ inline Buffer RowBlock(const Matrix& m, int first, int count) {
 
 constexpr int Times(int k, int n) { return n == kDynamic ? kDynamic : k * n; }
 
-// y += A x with A rows × cols column-major; R, C fixed or kDynamic.
-template <int R, int C>
-inline void GemvAcc(const float* A, const float* x, float* y, int rows, int cols) noexcept {
-  const Eigen::Map<const Eigen::Matrix<float, R, C>> a(A, rows, cols);
-  const Eigen::Map<const Eigen::Matrix<float, C, 1>> v(x, cols);
-  Eigen::Map<Eigen::Matrix<float, R, 1>> out(y, rows);
-  out.noalias() += a * v;
+// y += A x, A rows × cols column-major with leading dimension lda, on Eigen's SIMD packets
+// (AVX2/FMA with -march=native here, SSE2 in a portable build): blocks of up to 8 packets of
+// rows are accumulated in registers over all columns, so y is read and written once.
+// (GCC warns that the SIMD types' alignment attributes are dropped in template arguments, as
+// Eigen's own headers do; harmless here.)
+#if defined(__GNUC__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wignored-attributes"
+#endif
+using Packet = Eigen::internal::packet_traits<float>::type;
+inline constexpr int kPacket = Eigen::internal::packet_traits<float>::size;
+
+template <int Regs>
+EIGEN_STRONG_INLINE void GemvBlock(const float* A, int lda, const float* x, float* y,
+                                   int cols) noexcept {
+  using Eigen::internal::ploadu;
+  using Eigen::internal::pmadd;
+  Packet acc[Regs];
+  for (int k = 0; k < Regs; ++k) acc[k] = ploadu<Packet>(y + k * kPacket);
+  for (int j = 0; j < cols; ++j) {
+    const Packet xj = Eigen::internal::pset1<Packet>(x[j]);
+    const float* a = A + static_cast<std::ptrdiff_t>(j) * lda;
+    for (int k = 0; k < Regs; ++k) acc[k] = pmadd(ploadu<Packet>(a + k * kPacket), xj, acc[k]);
+  }
+  for (int k = 0; k < Regs; ++k) Eigen::internal::pstoreu(y + k * kPacket, acc[k]);
 }
+
+EIGEN_STRONG_INLINE void GemvAccLd(const float* A, int lda, const float* x, float* y, int rows,
+                                   int cols) noexcept {
+  int r = 0;
+  for (; r + 8 * kPacket <= rows; r += 8 * kPacket) GemvBlock<8>(A + r, lda, x, y + r, cols);
+  if (r + 4 * kPacket <= rows) {
+    GemvBlock<4>(A + r, lda, x, y + r, cols);
+    r += 4 * kPacket;
+  }
+  if (r + 2 * kPacket <= rows) {
+    GemvBlock<2>(A + r, lda, x, y + r, cols);
+    r += 2 * kPacket;
+  }
+  if (r + kPacket <= rows) {
+    GemvBlock<1>(A + r, lda, x, y + r, cols);
+    r += kPacket;
+  }
+  for (; r < rows; ++r) {
+    float s = y[r];
+    for (int j = 0; j < cols; ++j) s += A[static_cast<std::ptrdiff_t>(j) * lda + r] * x[j];
+    y[r] = s;
+  }
+}
+
+// y += A x with A rows × cols column-major (lda = rows); R, C fixed or kDynamic (fixed sizes
+// become constants in the inlined loops).
+template <int R, int C>
+EIGEN_STRONG_INLINE void GemvAcc(const float* A, const float* x, float* y, int rows,
+                                 int cols) noexcept {
+  if constexpr (R != kDynamic) rows = R;
+  if constexpr (C != kDynamic) cols = C;
+  GemvAccLd(A, rows, x, y, rows, cols);
+}
+#if defined(__GNUC__)
+#pragma GCC diagnostic pop
+#endif
 
 // The engine's element-wise functions (ad/ops.cpp): Eigen's vectorised tanh, and the logistic
 // through it, σ(x) = ½ tanh(x/2) + ½.
@@ -398,34 +452,41 @@ class MlpNet {
 };
 
 // ols: y = W x + b on the flattened window; poly: on its features [x, x_i x_j (i <= j)].
+// In double, as the engine fits and evaluates them: least-squares weights of correlated
+// features cancel each other, and float weights or sums lose digits the output needs.
 class LinearNet {
  public:
   explicit LinearNet(const ModelData& d)
-      : dense_(d.layers[0]), poly_(d.layers[0].type == "poly"), n_(d.layers[0].inputs) {
-    if (poly_) features_ = Buffer(static_cast<std::size_t>(NumPolynomialFeatures(n_)));
-  }
+      : poly_(d.layers[0].type == "poly"),
+        n_(d.layers[0].inputs),
+        features_(poly_ ? NumPolynomialFeatures(n_) : n_),
+        out_(d.layers[0].units),
+        W_(d.layers[0].W.data),
+        b_(d.layers[0].b.data),
+        f_(static_cast<std::size_t>(features_)),
+        y_(static_cast<std::size_t>(out_)) {}
   int proj_size() const { return 0; }
   void Project(const float* /*x*/, float* /*p*/) const noexcept {}
   void Eval(const float* window, const float* /*proj*/, float* y) noexcept {
-    if (!poly_) {
-      dense_.Apply(window, y);
-      return;
+    double* f = f_.data();
+    for (int i = 0; i < n_; ++i) f[i] = window[i];
+    if (poly_) {
+      double* q = f + n_;
+      for (int i = 0; i < n_; ++i) {
+        for (int j = i; j < n_; ++j) *q++ = f[i] * f[j];
+      }
     }
-    float* f = features_.data();
-    std::copy(window, window + n_, f);
-    float* q = f + n_;
-    for (int i = 0; i < n_; ++i) {
-      const float xi = window[i];
-      for (int j = i; j < n_; ++j) *q++ = xi * window[j];
-    }
-    dense_.Apply(f, y);
+    const Eigen::Map<const Eigen::MatrixXd> W(W_.data(), out_, features_);
+    Eigen::Map<Eigen::VectorXd> out(y_.data(), out_);
+    out = Eigen::Map<const Eigen::VectorXd>(b_.data(), out_);
+    out.noalias() += W * Eigen::Map<const Eigen::VectorXd>(f, features_);
+    for (int j = 0; j < out_; ++j) y[j] = static_cast<float>(out[j]);
   }
 
  private:
-  DenseKernel<> dense_;
   bool poly_ = false;
-  int n_ = 0;
-  Buffer features_;
+  int n_ = 0, features_ = 0, out_ = 0;
+  std::vector<double> W_, b_, f_, y_;
 };
 
 }  // namespace internal
@@ -514,32 +575,33 @@ class StreamingModel {
   static std::size_t Size(int a, int b) {
     return static_cast<std::size_t>(a) * static_cast<std::size_t>(b);
   }
-  static internal::Buffer Offsets(const Scaling& s, int n) {
-    if (s.kind == "none") return internal::Buffer(static_cast<std::size_t>(n));
-    return internal::ToFloat(s.offset);
+  static std::vector<double> Offsets(const Scaling& s, int n) {
+    return s.kind == "none" ? std::vector<double>(static_cast<std::size_t>(n), 0.0) : s.offset;
   }
-  static internal::Buffer Scales(const Scaling& s, int n) {
-    if (s.kind != "none") return internal::ToFloat(s.scale);
-    internal::Buffer b(static_cast<std::size_t>(n));
-    std::fill(b.begin(), b.end(), 1.0f);
-    return b;
+  static std::vector<double> Scales(const Scaling& s, int n) {
+    return s.kind == "none" ? std::vector<double>(static_cast<std::size_t>(n), 1.0) : s.scale;
   }
+  // In double, then rounded, as the engine normalises its data.
   void Normalise(const float* x, float* xs) const noexcept {
-    for (int j = 0; j < n_in_; ++j) xs[j] = (x[j] - offset_[j]) / scale_[j];
+    for (int j = 0; j < n_in_; ++j) {
+      const auto k = static_cast<std::size_t>(j);
+      xs[j] = static_cast<float>((static_cast<double>(x[j]) - offset_[k]) / scale_[k]);
+    }
   }
   // rbd: τ_RBD of the target sample, at stride 1 (the stream's ring) or, with `raw_window`
   // set, the target sample's raw input row.
   void Finish(const float* rbd, float* y, int ring) const noexcept {
     for (int j = 0; j < n_out_; ++j) {
-      float v = out_offset_[j] + out_scale_[j] * yn_[j];
-      if (!rbd_.empty()) v += ring ? rbd[j] : rbd[rbd_[static_cast<std::size_t>(j)]];
-      y[j] = v;
+      const auto k = static_cast<std::size_t>(j);
+      double v = out_offset_[k] + out_scale_[k] * static_cast<double>(yn_[j]);
+      if (!rbd_.empty()) v += ring ? rbd[j] : rbd[rbd_[k]];
+      y[j] = static_cast<float>(v);
     }
   }
 
   Net net_;
   int n_in_, n_out_, window_, latency_, target_, ps_;
-  internal::Buffer offset_, scale_, out_offset_, out_scale_;
+  std::vector<double> offset_, scale_, out_offset_, out_scale_;
   std::vector<int> rbd_;
   internal::Buffer ring_, proj_, rbd_ring_, win_, win_proj_, yn_;
   std::int64_t count_ = 0;
