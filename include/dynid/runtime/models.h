@@ -149,6 +149,78 @@ EIGEN_STRONG_INLINE void GemvAcc(const float* A, const float* x, float* y, int r
   if constexpr (C != kDynamic) cols = C;
   GemvAccLd(A, rows, x, y, rows, cols);
 }
+
+// Y += A X for a few columns: A rows × inner (lda), X inner × cols (ldx), Y rows × cols (ldy),
+// all column-major. Each column's sums run in the same order as GemvAccLd's, so a column of
+// the result equals the matrix-vector product bit for bit; A is read once for all columns.
+template <int Regs, int Cols>
+EIGEN_STRONG_INLINE void GemmBlock(const float* A, int lda, const float* X, int ldx, float* Y,
+                                   int ldy, int inner) noexcept {
+  using Eigen::internal::ploadu;
+  using Eigen::internal::pmadd;
+  Packet acc[Cols][Regs];
+  for (int c = 0; c < Cols; ++c) {
+    for (int k = 0; k < Regs; ++k) acc[c][k] = ploadu<Packet>(Y + c * ldy + k * kPacket);
+  }
+  for (int j = 0; j < inner; ++j) {
+    const float* a = A + static_cast<std::ptrdiff_t>(j) * lda;
+    Packet av[Regs];
+    for (int k = 0; k < Regs; ++k) av[k] = ploadu<Packet>(a + k * kPacket);
+    for (int c = 0; c < Cols; ++c) {
+      const Packet x = Eigen::internal::pset1<Packet>(X[c * ldx + j]);
+      for (int k = 0; k < Regs; ++k) acc[c][k] = pmadd(av[k], x, acc[c][k]);
+    }
+  }
+  for (int c = 0; c < Cols; ++c) {
+    for (int k = 0; k < Regs; ++k) Eigen::internal::pstoreu(Y + c * ldy + k * kPacket, acc[c][k]);
+  }
+}
+
+template <int Cols>
+EIGEN_STRONG_INLINE void GemmRows(const float* A, int lda, const float* X, int ldx, float* Y,
+                                  int ldy, int rows, int inner) noexcept {
+  int r = 0;
+  for (; r + 2 * kPacket <= rows; r += 2 * kPacket) {
+    GemmBlock<2, Cols>(A + r, lda, X, ldx, Y + r, ldy, inner);
+  }
+  if (r + kPacket <= rows) {
+    GemmBlock<1, Cols>(A + r, lda, X, ldx, Y + r, ldy, inner);
+    r += kPacket;
+  }
+  for (; r < rows; ++r) {
+    for (int c = 0; c < Cols; ++c) {
+      float s = Y[c * ldy + r];
+      for (int j = 0; j < inner; ++j)
+        s += A[static_cast<std::ptrdiff_t>(j) * lda + r] * X[c * ldx + j];
+      Y[c * ldy + r] = s;
+    }
+  }
+}
+
+inline void GemmAcc(const float* A, int lda, const float* X, int ldx, float* Y, int ldy, int rows,
+                    int inner, int cols) noexcept {
+  for (int c0 = 0; c0 < cols; c0 += 5) {
+    const float* x = X + c0 * ldx;
+    float* y = Y + c0 * ldy;
+    switch (std::min(5, cols - c0)) {
+      case 1:
+        GemmRows<1>(A, lda, x, ldx, y, ldy, rows, inner);
+        break;
+      case 2:
+        GemmRows<2>(A, lda, x, ldx, y, ldy, rows, inner);
+        break;
+      case 3:
+        GemmRows<3>(A, lda, x, ldx, y, ldy, rows, inner);
+        break;
+      case 4:
+        GemmRows<4>(A, lda, x, ldx, y, ldy, rows, inner);
+        break;
+      default:
+        GemmRows<5>(A, lda, x, ldx, y, ldy, rows, inner);
+        break;
+    }
+  }
+}
 #if defined(__GNUC__)
 #pragma GCC diagnostic pop
 #endif
@@ -258,6 +330,30 @@ struct CellKernel<Gru, In, N> {
     TanhInPlace<N>(hc, n);
     for (int i = 0; i < n; ++i) h[i] = hc[i] + z[i] * (h[i] - hc[i]);
   }
+  // Step() for C states side by side (H: n × C) that all read the same sample's projection p;
+  // g: scratch of 4n·C. Equal to C calls of Step, with U read once.
+  void StepColumns(const float* p, float* H, int C, float* g) const noexcept {
+    float* zr = g;              // 2n × C
+    float* hc = g + 2 * n * C;  // n × C
+    float* rx = g + 3 * n * C;  // n × C
+    for (int c = 0; c < C; ++c) {
+      std::copy(p, p + 2 * n, zr + 2 * n * c);
+      std::copy(p + 2 * n, p + 3 * n, hc + n * c);
+    }
+    GemmAcc(Uzr.data(), 2 * n, H, n, zr, 2 * n, 2 * n, n, C);
+    SigmoidInPlace<kDynamic>(zr, 2 * n * C);
+    for (int c = 0; c < C; ++c) {
+      for (int i = 0; i < n; ++i) rx[n * c + i] = zr[2 * n * c + n + i] * H[n * c + i];
+    }
+    GemmAcc(Uh.data(), n, rx, n, hc, n, n, n, C);
+    TanhInPlace<kDynamic>(hc, n * C);
+    for (int c = 0; c < C; ++c) {
+      const float* z = zr + 2 * n * c;
+      float* h = H + n * c;
+      const float* t = hc + n * c;
+      for (int i = 0; i < n; ++i) h[i] = t[i] + z[i] * (h[i] - t[i]);
+    }
+  }
 };
 
 template <int In, int N>
@@ -315,9 +411,13 @@ class BrnnNet {
         out_(d.layers[2]),
         past_(d.past),
         window_(d.window()),
+        future_(d.future),
         h_(static_cast<std::size_t>(2 * fwd_.state_size())),
         hb_(static_cast<std::size_t>(bwd_.state_size())),
-        g_(static_cast<std::size_t>(fwd_.scratch_size())) {
+        g_(static_cast<std::size_t>(fwd_.scratch_size())),
+        chains_(static_cast<std::size_t>(fwd_.n) * static_cast<std::size_t>(std::max(past_, 1))),
+        done_(static_cast<std::size_t>(fwd_.n) * static_cast<std::size_t>(future_ + 1)),
+        gs_(static_cast<std::size_t>(4 * fwd_.n) * static_cast<std::size_t>(std::max(past_, 1))) {
     if ((NIn != kDynamic && NIn != d.num_inputs) || (NOut != kDynamic && NOut != d.num_outputs) ||
         (N != kDynamic && N != d.layers[0].units)) {
       throw Error(d.kind + ": the model's sizes differ from the runtime type's template sizes");
@@ -346,11 +446,56 @@ class BrnnNet {
     out_.Apply(hf, y);
   }
 
+  // Streaming (GRU cells): the forward chains of the next `past` windows advance together
+  // as each sample arrives, since they all read it (U_fwd is read once per sample instead of
+  // once per chain); a chain is complete `future` samples before its window's output.
+  static constexpr bool kStreams = std::is_same_v<Tag, Gru>;
+  void StreamReset() noexcept {
+    std::fill(chains_.begin(), chains_.end(), 0.0f);
+    std::fill(done_.begin(), done_.end(), 0.0f);
+    column_ = slot_ = 0;
+  }
+  // p: the projections of the sample just pushed.
+  void StreamPush(const float* p) noexcept {
+    const int n = fwd_.n;
+    float* done = done_.data() + static_cast<std::ptrdiff_t>(slot_) * n;
+    if (past_ > 0) {
+      fwd_.StepColumns(p, chains_.data(), past_, gs_.data());
+      float* oldest = chains_.data() + static_cast<std::ptrdiff_t>(column_) * n;
+      std::copy(oldest, oldest + n, done);    // it has read samples a .. a + past
+      fwd_.Step(p, oldest, g_.data(), true);  // the chain of the window starting here
+      column_ = column_ + 1 == past_ ? 0 : column_ + 1;
+    } else {
+      fwd_.Step(p, done, g_.data(), true);
+    }
+    slot_ = slot_ == future_ ? 0 : slot_ + 1;
+  }
+  // After StreamPush of the window's newest sample.
+  void StreamEval(const float* proj, float* y) noexcept {
+    const int ps = proj_size();
+    const int n = fwd_.n;
+    float* hf = h_.data();
+    const float* done = done_.data() + static_cast<std::ptrdiff_t>(slot_) * n;
+    std::copy(done, done + n, hf);
+    float* hb = hb_.data();
+    std::fill(hb, hb + n, 0.0f);
+    const float* pb = proj + fwd_.proj_size();
+    for (int s = window_ - 1; s >= past_; --s) {
+      bwd_.Step(pb + s * ps, hb, g_.data(), s == window_ - 1);
+    }
+    std::copy(hb, hb + n, hf + n);
+    out_.Apply(hf, y);
+  }
+
  private:
   CellKernel<Tag, NIn, N> fwd_, bwd_;
   DenseKernel<NOut, Times(2, N)> out_;
-  int past_, window_;
+  int past_, window_, future_;
   Buffer h_, hb_, g_;
+  Buffer chains_;  // n × past: forward states of the windows in flight
+  Buffer done_;    // (future + 1) × n: completed forward states, by window
+  Buffer gs_;      // scratch of StepColumns
+  int column_ = 0, slot_ = 0;
 };
 
 // Stacked GRU (kind gru: samples 0..past) or LSTM (kind lstm: the whole window) layers, the
@@ -501,13 +646,13 @@ class StreamingModel {
   int num_outputs() const { return n_out_; }
   int window() const { return window_; }
   int latency() const { return latency_; }
-  // Samples pushed since construction or the last Reset().
-  std::int64_t samples() const { return count_; }
-
-  void Reset() noexcept { count_ = 0; }
+  void Reset() noexcept {
+    head_ = filled_ = 0;
+    if constexpr (Streams()) net_.StreamReset();
+  }
 
   bool Step(const float* x, float* y) noexcept {
-    const auto slot = static_cast<int>(count_ % window_);
+    const int slot = head_;
     float* xs = ring_.data() + static_cast<std::ptrdiff_t>(slot) * n_in_;
     Normalise(x, xs);
     std::copy(xs, xs + n_in_, xs + static_cast<std::ptrdiff_t>(window_) * n_in_);
@@ -515,17 +660,23 @@ class StreamingModel {
       float* p = proj_.data() + static_cast<std::ptrdiff_t>(slot) * ps_;
       net_.Project(xs, p);
       std::copy(p, p + ps_, p + static_cast<std::ptrdiff_t>(window_) * ps_);
+      if constexpr (Streams()) net_.StreamPush(p);
     }
     if (!rbd_.empty()) {
       float* r = rbd_ring_.data() + static_cast<std::ptrdiff_t>(slot) * n_out_;
       for (int j = 0; j < n_out_; ++j) r[j] = x[rbd_[static_cast<std::size_t>(j)]];
       std::copy(r, r + n_out_, r + static_cast<std::ptrdiff_t>(window_) * n_out_);
     }
-    ++count_;
-    if (count_ < window_) return false;
+    head_ = slot + 1 == window_ ? 0 : slot + 1;
+    if (filled_ < window_) ++filled_;
+    if (filled_ < window_) return false;
     // The window (oldest first) starts at the slot after the newest sample's.
-    const auto start = static_cast<std::ptrdiff_t>(count_ % window_);
-    net_.Eval(ring_.data() + start * n_in_, proj_.data() + start * ps_, yn_.data());
+    const auto start = static_cast<std::ptrdiff_t>(head_);
+    if constexpr (Streams()) {
+      net_.StreamEval(proj_.data() + start * ps_, yn_.data());
+    } else {
+      net_.Eval(ring_.data() + start * n_in_, proj_.data() + start * ps_, yn_.data());
+    }
     const float* rbd = rbd_.empty() ? nullptr : rbd_ring_.data() + (start + target_) * n_out_;
     Finish(rbd, y, 1);
     return true;
@@ -604,7 +755,16 @@ class StreamingModel {
   std::vector<double> offset_, scale_, out_offset_, out_scale_;
   std::vector<int> rbd_;
   internal::Buffer ring_, proj_, rbd_ring_, win_, win_proj_, yn_;
-  std::int64_t count_ = 0;
+  int head_ = 0;    // slot of the next sample
+  int filled_ = 0;  // samples held, up to the window
+
+  static constexpr bool Streams() {
+    if constexpr (requires { Net::kStreams; }) {
+      return Net::kStreams;
+    } else {
+      return false;
+    }
+  }
 };
 
 // brnn (Gru) and brnn_lstm (Lstm); fixed sizes make the kernels fixed-size.
