@@ -478,7 +478,15 @@ class CompiledExportTest : public RuntimeTest {
   }
 };
 
+// The compiled drivers carry no sanitizer, so the sanitizer suite skips them (CI time).
+#if defined(__SANITIZE_ADDRESS__)
+#define DYNID_SKIP_UNDER_SANITIZERS() GTEST_SKIP() << "runs in the release suite"
+#else
+#define DYNID_SKIP_UNDER_SANITIZERS() (void)0
+#endif
+
 TEST_F(CompiledExportTest, CHeadersCompileBareAndReproduceTheEngine) {
+  DYNID_SKIP_UNDER_SANITIZERS();
   const fs::path dir = test_support::FreshTestDir("dynid_export_c");
   WriteInputs(dir);
   std::string driver = DriverPrelude();
@@ -510,6 +518,7 @@ TEST_F(CompiledExportTest, CHeadersCompileBareAndReproduceTheEngine) {
 }
 
 TEST_F(CompiledExportTest, CppHeadersReproduceTheEngine) {
+  DYNID_SKIP_UNDER_SANITIZERS();
   const fs::path dir = test_support::FreshTestDir("dynid_export_cpp");
   WriteInputs(dir);
   std::string driver = DriverPrelude();
