@@ -10,12 +10,20 @@ bench="$build/benchmarks/dynid_runtime_benchmark"
 [[ -x "$bench" ]] || { echo "no $bench: build the benchmarks first" >&2; exit 1; }
 json=$(mktemp)
 peer=$(mktemp)
-trap 'rm -f "$json" "$peer"' EXIT
-"$bench" --benchmark_out="$json" --benchmark_out_format=json --benchmark_min_time=0.5
+models=$(mktemp -d)
+portable=$(mktemp)
+trap 'rm -rf "$json" "$peer" "$models" "$portable" "$portable.bin"' EXIT
+DYNID_RUNTIME_JSON_DIR="$models" "$bench" --benchmark_out="$json" --benchmark_out_format=json \
+  --benchmark_min_time=0.5
+# The header-only runtime built without -march (portable x86-64), on the same models.
+c++ -std=c++20 -O3 -DNDEBUG -Iinclude -isystem /usr/include/eigen3 \
+  benchmarks/runtime_portable_bench.cpp -lbenchmark -lpthread -o "$portable.bin"
+"$portable.bin" "$models" --benchmark_out="$portable" --benchmark_out_format=json \
+  --benchmark_min_time=0.5
 /usr/bin/python3 benchmarks/runtime_peer_torch.py | tee "$peer"
-/usr/bin/python3 - "$json" "$peer" <<'PY'
+/usr/bin/python3 - "$json" "$peer" "$portable" <<'PY'
 import json, sys
-runs = json.load(open(sys.argv[1]))["benchmarks"]
+runs = json.load(open(sys.argv[1]))["benchmarks"] + json.load(open(sys.argv[3]))["benchmarks"]
 ns = {}
 for r in runs:
     kind, model = r["name"].split("/")[:2]
@@ -27,10 +35,17 @@ for line in open(sys.argv[2]):
         name, t = line.split()
         peer[name] = float(t)
 models = sorted({m for _, m in ns}, key=lambda m: list(peer).index(m) if m in peer else 99)
-print(f"{'model':<22}{'engine':>10}{'runtime':>10}{'C -O2':>10}{'C native':>10}{'PyTorch':>10}"
-      f"{'engine/rt':>11}{'torch/rt':>10}   (ns per step)")
+models = [m for m in models if ("BM_Engine", m) in ns]
+print(f"{'model':<22}{'engine':>10}{'runtime':>10}{'rt port.':>10}{'C -O2':>10}{'C native':>10}"
+      f"{'PyTorch':>10}{'engine/rt':>11}{'torch/rt':>10}   (ns per step, real time)")
 for m in models:
-    rt = ns[("BM_RuntimeFixed", m)] if ("BM_RuntimeFixed", m) in ns else ns[("BM_Runtime", m)]
+    fixed = ("BM_RuntimeFixed", m) in ns
+    rt = ns[("BM_RuntimeFixed", m)] if fixed else ns[("BM_Runtime", m)]
+    rp = ns.get(("BM_RuntimePortableFixed" if fixed else "BM_RuntimePortable", m), float("nan"))
     e, c, cn, p = ns[("BM_Engine", m)], ns[("BM_C", m)], ns[("BM_CNative", m)], peer.get(m, float("nan"))
-    print(f"{m:<22}{e:>10.1f}{rt:>10.1f}{c:>10.1f}{cn:>10.1f}{p:>10.1f}{e / rt:>10.1f}x{p / rt:>9.1f}x")
+    print(f"{m:<22}{e:>10.1f}{rt:>10.1f}{rp:>10.1f}{c:>10.1f}{cn:>10.1f}{p:>10.1f}"
+          f"{e / rt:>10.1f}x{p / rt:>9.1f}x")
+peak = [r for r in runs if r["name"] == "BM_PeakFma"]
+if peak:
+    print(f"machine peak: {peak[0]['GMAC/s']:.1f} GMAC/s float (BM_PeakFma)")
 PY

@@ -237,6 +237,14 @@ void BM_PeakFma(benchmark::State& state) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // DYNID_RUNTIME_JSON_DIR=D: also write each model's JSON export to D/<model>.json (for
+  // runtime_portable_bench.cpp, the header-only runtime built without -march).
+  if (const char* dir = std::getenv("DYNID_RUNTIME_JSON_DIR")) {
+    for (const Spec& s : Specs()) {
+      std::ofstream(std::filesystem::path(dir) / (s.name + ".json"))
+          << runtime::ToJson(runtime::ToModelData(Make(s)));
+    }
+  }
   benchmark::RegisterBenchmark("BM_PeakFma", BM_PeakFma);
   for (const Spec& s : Specs()) {
     benchmark::RegisterBenchmark(("BM_Engine/" + s.name).c_str(), BM_Engine, s);

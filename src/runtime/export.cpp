@@ -426,7 +426,9 @@ std::string CHeader(const ModelData& m, const std::string& N) {
                             : ""),
       fmt::arg("inputs", CommentColumns(m.input_columns)),
       fmt::arg("outputs", CommentColumns(m.output_columns)), fmt::arg("guard", guard),
-      fmt::arg("ni", NI), fmt::arg("no", NO), fmt::arg("w", W), fmt::arg("lat", m.latency()),
+      fmt::arg("ni", NI), fmt::arg("no", NO), fmt::arg("w", W),
+      fmt::arg("lat",
+               m.latency() < 0 ? fmt::format("({})", m.latency()) : std::to_string(m.latency())),
       fmt::arg("fv", m.format_version));
   s += "typedef struct {\n";
   s += fmt::format(
