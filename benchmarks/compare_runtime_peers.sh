@@ -26,6 +26,8 @@ import json, sys
 runs = json.load(open(sys.argv[1]))["benchmarks"] + json.load(open(sys.argv[3]))["benchmarks"]
 ns = {}
 for r in runs:
+    if "/" not in r["name"]:
+        continue
     kind, model = r["name"].split("/")[:2]
     scale = {"ns": 1, "us": 1e3, "ms": 1e6}[r["time_unit"]]
     ns[(kind, model)] = r["real_time"] * scale

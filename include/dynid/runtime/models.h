@@ -251,7 +251,8 @@ inline void Activate(float* y, int n, Activation a, float slope) noexcept {
       v = v.max(0.0f);
       break;
     case Activation::kLeakyRelu:
-      v = (v > 0.0f).select(v, slope * v);
+      // The engine's (v > 0).select(v, slope v), without a branch per element.
+      v = v.max(0.0f) + slope * v.min(0.0f);
       break;
     case Activation::kLinear:
       break;
@@ -606,10 +607,9 @@ class LinearNet {
         n_(d.layers[0].inputs),
         features_(poly_ ? NumPolynomialFeatures(n_) : n_),
         out_(d.layers[0].units),
-        W_(d.layers[0].W.data),
+        Wt_(Transposed(d.layers[0].W)),
         b_(d.layers[0].b.data),
-        f_(static_cast<std::size_t>(features_)),
-        y_(static_cast<std::size_t>(out_)) {}
+        f_(static_cast<std::size_t>(features_)) {}
   int proj_size() const { return 0; }
   void Project(const float* /*x*/, float* /*p*/) const noexcept {}
   void Eval(const float* window, const float* /*proj*/, float* y) noexcept {
@@ -621,17 +621,30 @@ class LinearNet {
         for (int j = i; j < n_; ++j) *q++ = f[i] * f[j];
       }
     }
-    const Eigen::Map<const Eigen::MatrixXd> W(W_.data(), out_, features_);
-    Eigen::Map<Eigen::VectorXd> out(y_.data(), out_);
-    out = Eigen::Map<const Eigen::VectorXd>(b_.data(), out_);
-    out.noalias() += W * Eigen::Map<const Eigen::VectorXd>(f, features_);
-    for (int j = 0; j < out_; ++j) y[j] = static_cast<float>(out[j]);
+    // A few outputs: one vectorised dot product each over the rows of W (kept transposed).
+    const Eigen::Map<const Eigen::VectorXd> fv(f, features_);
+    for (int r = 0; r < out_; ++r) {
+      const Eigen::Map<const Eigen::VectorXd> w(
+          Wt_.data() + static_cast<std::ptrdiff_t>(r) * features_, features_);
+      y[r] = static_cast<float>(b_[static_cast<std::size_t>(r)] + w.dot(fv));
+    }
   }
 
  private:
+  static std::vector<double> Transposed(const Matrix& m) {
+    std::vector<double> t(m.data.size());
+    for (int r = 0; r < m.rows; ++r) {
+      for (int c = 0; c < m.cols; ++c) {
+        t[static_cast<std::size_t>(r) * static_cast<std::size_t>(m.cols) +
+          static_cast<std::size_t>(c)] = m(r, c);
+      }
+    }
+    return t;
+  }
+
   bool poly_ = false;
   int n_ = 0, features_ = 0, out_ = 0;
-  std::vector<double> W_, b_, f_, y_;
+  std::vector<double> Wt_, b_, f_;
 };
 
 }  // namespace internal
@@ -712,7 +725,7 @@ class StreamingModel {
         target_(d.target_index()),
         ps_(net_.proj_size()),
         offset_(Offsets(d.input_scaling, n_in_)),
-        scale_(Scales(d.input_scaling, n_in_)),
+        inv_scale_(Inverse(Scales(d.input_scaling, n_in_))),
         out_offset_(Offsets(d.output_scaling, n_out_)),
         out_scale_(Scales(d.output_scaling, n_out_)),
         rbd_(d.rbd_inputs),
@@ -729,14 +742,19 @@ class StreamingModel {
   static std::vector<double> Offsets(const Scaling& s, int n) {
     return s.kind == "none" ? std::vector<double>(static_cast<std::size_t>(n), 0.0) : s.offset;
   }
+  static std::vector<double> Inverse(std::vector<double> v) {
+    for (double& x : v) x = 1.0 / x;
+    return v;
+  }
   static std::vector<double> Scales(const Scaling& s, int n) {
     return s.kind == "none" ? std::vector<double>(static_cast<std::size_t>(n), 1.0) : s.scale;
   }
-  // In double, then rounded, as the engine normalises its data.
+  // In double, then rounded, as the engine normalises its data (by the reciprocal: a division
+  // per input costs more than the whole OLS model).
   void Normalise(const float* x, float* xs) const noexcept {
     for (int j = 0; j < n_in_; ++j) {
       const auto k = static_cast<std::size_t>(j);
-      xs[j] = static_cast<float>((static_cast<double>(x[j]) - offset_[k]) / scale_[k]);
+      xs[j] = static_cast<float>((static_cast<double>(x[j]) - offset_[k]) * inv_scale_[k]);
     }
   }
   // rbd: τ_RBD of the target sample, at stride 1 (the stream's ring) or, with `raw_window`
@@ -752,7 +770,7 @@ class StreamingModel {
 
   Net net_;
   int n_in_, n_out_, window_, latency_, target_, ps_;
-  std::vector<double> offset_, scale_, out_offset_, out_scale_;
+  std::vector<double> offset_, inv_scale_, out_offset_, out_scale_;
   std::vector<int> rbd_;
   internal::Buffer ring_, proj_, rbd_ring_, win_, win_proj_, yn_;
   int head_ = 0;    // slot of the next sample
