@@ -4,7 +4,7 @@ include(GoogleTest)
 
 # tests/common: helpers shared by test programs, not a module. The counting operator new goes
 # only into the programs that assert "no allocation" (it replaces ASan's own operator new).
-set(DYNID_COUNTED_ALLOCATION_MODULES ad nn)
+set(DYNID_COUNTED_ALLOCATION_MODULES ad nn runtime)
 
 file(GLOB DYNID_TEST_MODULES LIST_DIRECTORIES true RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}"
      CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*")
@@ -55,3 +55,10 @@ set_tests_properties(slurm_cluster_stop PROPERTIES FIXTURES_CLEANUP slurm_cluste
 gtest_discover_tests(dynid_sweep_slurm_tests DISCOVERY_TIMEOUT 60
                      PROPERTIES LABELS sweep FIXTURES_REQUIRED slurm_cluster RUN_SERIAL TRUE
                      ENVIRONMENT "DYNID_SHARED_DIR=${DYNID_SHARED_DIR}")
+# The runtime tests compile the exported C++ headers with this build's compiler and Eigen.
+if(TARGET dynid_runtime_tests)
+  get_target_property(dynid_eigen_dirs Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+  list(GET dynid_eigen_dirs 0 dynid_eigen_dir)
+  target_compile_definitions(dynid_runtime_tests PRIVATE
+    DYNID_CXX_COMPILER="${CMAKE_CXX_COMPILER}" DYNID_EIGEN_DIR="${dynid_eigen_dir}")
+endif()

@@ -1,0 +1,841 @@
+// dynid's header-only real-time runtime: runs an exported model (runtime/model_data.h) in a
+// control loop. Depends on Eigen only (no tape, no HDF5, no file I/O); docs/export.md.
+//
+// Every model has the same interface:
+//   Step(x, y)            pushes one sample of the model's input columns (physical units);
+//                         once the window is full, writes the outputs (physical units) of the
+//                         sample latency() samples back and returns true (false before);
+//   Reset()               forgets the pushed samples;
+//   PredictWindow(w, y)   one whole window, row-major (window() samples × num_inputs());
+//   PredictBatch(w, n, y) n windows back to back, outputs row-major n × num_outputs().
+// All memory is allocated by the constructor; Step, Reset, PredictWindow and PredictBatch
+// allocate nothing, throw nothing and may run in a real-time thread. A model object is not
+// thread-safe (it holds its scratch space): use one per thread.
+//
+// Sizes known at compile time (the code `dynid export --format cpp` writes) are template
+// parameters of Brnn, so its kernels are fixed-size; kDynamic takes them from the data.
+// The streaming state caches each sample's input projection W·x + b of the first recurrent
+// layer, which every window containing the sample reuses.
+#ifndef DYNID_RUNTIME_MODELS_H_
+#define DYNID_RUNTIME_MODELS_H_
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include "dynid/core/error.h"
+#include "dynid/runtime/model_data.h"
+
+namespace dynid::runtime {
+
+inline constexpr int kDynamic = Eigen::Dynamic;
+
+// Cell tags for Brnn.
+struct Gru {};
+struct Lstm {};
+
+namespace internal {
+
+// A float array allocated once, by the constructor.
+class Buffer {
+ public:
+  Buffer() = default;
+  explicit Buffer(std::size_t n) : data_(n > 0 ? new float[n]() : nullptr), size_(n) {}
+  Buffer(Buffer&&) noexcept = default;
+  Buffer& operator=(Buffer&&) noexcept = default;
+  Buffer(const Buffer& o) : Buffer(o.size_) { std::copy(o.begin(), o.end(), begin()); }
+  Buffer& operator=(const Buffer& o) {
+    if (this != &o) *this = Buffer(o);
+    return *this;
+  }
+  float* data() { return data_.get(); }
+  const float* data() const { return data_.get(); }
+  float* begin() { return data_.get(); }
+  float* end() { return data_.get() + size_; }
+  const float* begin() const { return data_.get(); }
+  const float* end() const { return data_.get() + size_; }
+  std::size_t size() const { return size_; }
+  float& operator[](std::size_t i) { return data_[i]; }
+  float operator[](std::size_t i) const { return data_[i]; }
+
+ private:
+  std::unique_ptr<float[]> data_;
+  std::size_t size_ = 0;
+};
+
+inline Buffer ToFloat(const std::vector<double>& v) {
+  Buffer b(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) b[i] = static_cast<float>(v[i]);
+  return b;
+}
+
+// Rows [first, first + count) of a column-major matrix, as a contiguous column-major copy.
+inline Buffer RowBlock(const Matrix& m, int first, int count) {
+  Buffer b(static_cast<std::size_t>(count) * static_cast<std::size_t>(m.cols));
+  for (int c = 0; c < m.cols; ++c) {
+    for (int r = 0; r < count; ++r) {
+      b[static_cast<std::size_t>(c) * count + r] = static_cast<float>(m(first + r, c));
+    }
+  }
+  return b;
+}
+
+constexpr int Times(int k, int n) { return n == kDynamic ? kDynamic : k * n; }
+
+// y += A x, A rows × cols column-major with leading dimension lda, on Eigen's SIMD packets
+// (AVX2/FMA with -march=native here, SSE2 in a portable build): blocks of up to 8 packets of
+// rows are accumulated in registers over all columns, so y is read and written once.
+// (GCC warns that the SIMD types' alignment attributes are dropped in template arguments, as
+// Eigen's own headers do; harmless here.)
+#if defined(__GNUC__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wignored-attributes"
+#endif
+using Packet = Eigen::internal::packet_traits<float>::type;
+inline constexpr int kPacket = Eigen::internal::packet_traits<float>::size;
+
+template <int Regs>
+EIGEN_STRONG_INLINE void GemvBlock(const float* A, int lda, const float* x, float* y,
+                                   int cols) noexcept {
+  using Eigen::internal::ploadu;
+  using Eigen::internal::pmadd;
+  Packet acc[Regs];
+  for (int k = 0; k < Regs; ++k) acc[k] = ploadu<Packet>(y + k * kPacket);
+  for (int j = 0; j < cols; ++j) {
+    const Packet xj = Eigen::internal::pset1<Packet>(x[j]);
+    const float* a = A + static_cast<std::ptrdiff_t>(j) * lda;
+    for (int k = 0; k < Regs; ++k) acc[k] = pmadd(ploadu<Packet>(a + k * kPacket), xj, acc[k]);
+  }
+  for (int k = 0; k < Regs; ++k) Eigen::internal::pstoreu(y + k * kPacket, acc[k]);
+}
+
+EIGEN_STRONG_INLINE void GemvAccLd(const float* A, int lda, const float* x, float* y, int rows,
+                                   int cols) noexcept {
+  int r = 0;
+  for (; r + 8 * kPacket <= rows; r += 8 * kPacket) GemvBlock<8>(A + r, lda, x, y + r, cols);
+  if (r + 4 * kPacket <= rows) {
+    GemvBlock<4>(A + r, lda, x, y + r, cols);
+    r += 4 * kPacket;
+  }
+  if (r + 2 * kPacket <= rows) {
+    GemvBlock<2>(A + r, lda, x, y + r, cols);
+    r += 2 * kPacket;
+  }
+  if (r + kPacket <= rows) {
+    GemvBlock<1>(A + r, lda, x, y + r, cols);
+    r += kPacket;
+  }
+  for (; r < rows; ++r) {
+    float s = y[r];
+    for (int j = 0; j < cols; ++j) s += A[static_cast<std::ptrdiff_t>(j) * lda + r] * x[j];
+    y[r] = s;
+  }
+}
+
+// y += A x with A rows × cols column-major (lda = rows); R, C fixed or kDynamic (fixed sizes
+// become constants in the inlined loops).
+template <int R, int C>
+EIGEN_STRONG_INLINE void GemvAcc(const float* A, const float* x, float* y, int rows,
+                                 int cols) noexcept {
+  if constexpr (R != kDynamic) rows = R;
+  if constexpr (C != kDynamic) cols = C;
+  GemvAccLd(A, rows, x, y, rows, cols);
+}
+
+// Y += A X for a few columns: A rows × inner (lda), X inner × cols (ldx), Y rows × cols (ldy),
+// all column-major. Each column's sums run in the same order as GemvAccLd's, so a column of
+// the result equals the matrix-vector product bit for bit; A is read once for all columns.
+template <int Regs, int Cols>
+EIGEN_STRONG_INLINE void GemmBlock(const float* A, int lda, const float* X, int ldx, float* Y,
+                                   int ldy, int inner) noexcept {
+  using Eigen::internal::ploadu;
+  using Eigen::internal::pmadd;
+  Packet acc[Cols][Regs];
+  for (int c = 0; c < Cols; ++c) {
+    for (int k = 0; k < Regs; ++k) acc[c][k] = ploadu<Packet>(Y + c * ldy + k * kPacket);
+  }
+  for (int j = 0; j < inner; ++j) {
+    const float* a = A + static_cast<std::ptrdiff_t>(j) * lda;
+    Packet av[Regs];
+    for (int k = 0; k < Regs; ++k) av[k] = ploadu<Packet>(a + k * kPacket);
+    for (int c = 0; c < Cols; ++c) {
+      const Packet x = Eigen::internal::pset1<Packet>(X[c * ldx + j]);
+      for (int k = 0; k < Regs; ++k) acc[c][k] = pmadd(av[k], x, acc[c][k]);
+    }
+  }
+  for (int c = 0; c < Cols; ++c) {
+    for (int k = 0; k < Regs; ++k) Eigen::internal::pstoreu(Y + c * ldy + k * kPacket, acc[c][k]);
+  }
+}
+
+template <int Cols>
+EIGEN_STRONG_INLINE void GemmRows(const float* A, int lda, const float* X, int ldx, float* Y,
+                                  int ldy, int rows, int inner) noexcept {
+  int r = 0;
+  for (; r + 2 * kPacket <= rows; r += 2 * kPacket) {
+    GemmBlock<2, Cols>(A + r, lda, X, ldx, Y + r, ldy, inner);
+  }
+  if (r + kPacket <= rows) {
+    GemmBlock<1, Cols>(A + r, lda, X, ldx, Y + r, ldy, inner);
+    r += kPacket;
+  }
+  for (; r < rows; ++r) {
+    for (int c = 0; c < Cols; ++c) {
+      float s = Y[c * ldy + r];
+      for (int j = 0; j < inner; ++j)
+        s += A[static_cast<std::ptrdiff_t>(j) * lda + r] * X[c * ldx + j];
+      Y[c * ldy + r] = s;
+    }
+  }
+}
+
+inline void GemmAcc(const float* A, int lda, const float* X, int ldx, float* Y, int ldy, int rows,
+                    int inner, int cols) noexcept {
+  for (int c0 = 0; c0 < cols; c0 += 5) {
+    const float* x = X + c0 * ldx;
+    float* y = Y + c0 * ldy;
+    switch (std::min(5, cols - c0)) {
+      case 1:
+        GemmRows<1>(A, lda, x, ldx, y, ldy, rows, inner);
+        break;
+      case 2:
+        GemmRows<2>(A, lda, x, ldx, y, ldy, rows, inner);
+        break;
+      case 3:
+        GemmRows<3>(A, lda, x, ldx, y, ldy, rows, inner);
+        break;
+      case 4:
+        GemmRows<4>(A, lda, x, ldx, y, ldy, rows, inner);
+        break;
+      default:
+        GemmRows<5>(A, lda, x, ldx, y, ldy, rows, inner);
+        break;
+    }
+  }
+}
+#if defined(__GNUC__)
+#pragma GCC diagnostic pop
+#endif
+
+// The engine's element-wise functions (ad/ops.cpp): Eigen's vectorised tanh, and the logistic
+// through it, σ(x) = ½ tanh(x/2) + ½.
+template <int N>
+inline void TanhInPlace(float* y, int n) noexcept {
+  Eigen::Map<Eigen::Array<float, N, 1>> v(y, n);
+  v = v.tanh();
+}
+template <int N>
+inline void SigmoidInPlace(float* y, int n) noexcept {
+  Eigen::Map<Eigen::Array<float, N, 1>> v(y, n);
+  v = 0.5f * (0.5f * v).tanh() + 0.5f;
+}
+
+inline void Activate(float* y, int n, Activation a, float slope) noexcept {
+  Eigen::Map<Eigen::ArrayXf> v(y, n);
+  switch (a) {
+    case Activation::kTanh:
+      v = v.tanh();
+      break;
+    case Activation::kSigmoid:
+      v = 0.5f * (0.5f * v).tanh() + 0.5f;
+      break;
+    case Activation::kRelu:
+      v = v.max(0.0f);
+      break;
+    case Activation::kLeakyRelu:
+      // The engine's (v > 0).select(v, slope v), without a branch per element.
+      v = v.max(0.0f) + slope * v.min(0.0f);
+      break;
+    case Activation::kLinear:
+      break;
+  }
+}
+
+// y = f(W x + b).
+template <int Out = kDynamic, int In = kDynamic>
+struct DenseKernel {
+  Buffer W, b;
+  int in = 0, out = 0;
+  Activation activation = Activation::kLinear;
+  float slope = 0.01f;
+
+  DenseKernel() = default;
+  explicit DenseKernel(const Layer& l)
+      : W(RowBlock(l.W, 0, l.units)),
+        b(ToFloat(l.b.data)),
+        in(l.inputs),
+        out(l.units),
+        activation(l.activation),
+        slope(static_cast<float>(l.leaky_slope)) {}
+  void Apply(const float* x, float* y) const noexcept {
+    std::copy(b.begin(), b.end(), y);
+    GemvAcc<Out, In>(W.data(), x, y, out, in);
+    Activate(y, out, activation, slope);
+  }
+};
+
+// One GRU or LSTM layer: the input projection p = W x + b of a sample, and one recurrent step
+// on it. Gate layouts of ad/recurrent.h; `first` means the state before the step is zero, so
+// the recurrent products vanish (as the engine skips them).
+template <class Tag, int In, int N>
+struct CellKernel;
+
+template <int In, int N>
+struct CellKernel<Gru, In, N> {
+  static constexpr int kGates = 3;
+  Buffer W, Uzr, Uh, b;
+  int in = 0, n = 0;
+
+  CellKernel() = default;
+  explicit CellKernel(const Layer& l)
+      : W(RowBlock(l.W, 0, 3 * l.units)),
+        Uzr(RowBlock(l.U, 0, 2 * l.units)),
+        Uh(RowBlock(l.U, 2 * l.units, l.units)),
+        b(ToFloat(l.b.data)),
+        in(l.inputs),
+        n(l.units) {}
+  int state_size() const { return n; }
+  int proj_size() const { return 3 * n; }
+  int scratch_size() const { return 4 * n; }
+  void Project(const float* x, float* p) const noexcept {
+    std::copy(b.begin(), b.end(), p);
+    GemvAcc<Times(3, N), In>(W.data(), x, p, 3 * n, in);
+  }
+  // h: n, updated in place; g: scratch_size().
+  void Step(const float* p, float* h, float* g, bool first) const noexcept {
+    float* z = g;
+    float* hc = g + 2 * n;
+    float* rx = g + 3 * n;
+    if (first) {
+      std::copy(p, p + n, z);
+      std::copy(p + 2 * n, p + 3 * n, hc);
+      SigmoidInPlace<N>(z, n);
+      TanhInPlace<N>(hc, n);
+      for (int i = 0; i < n; ++i) h[i] = hc[i] + z[i] * (0.0f - hc[i]);
+      return;
+    }
+    std::copy(p, p + 3 * n, g);
+    GemvAcc<Times(2, N), N>(Uzr.data(), h, g, 2 * n, n);
+    SigmoidInPlace<Times(2, N)>(g, 2 * n);
+    const float* r = g + n;
+    for (int i = 0; i < n; ++i) rx[i] = r[i] * h[i];
+    GemvAcc<N, N>(Uh.data(), rx, hc, n, n);
+    TanhInPlace<N>(hc, n);
+    for (int i = 0; i < n; ++i) h[i] = hc[i] + z[i] * (h[i] - hc[i]);
+  }
+  // Step() for C states side by side (H: n × C) that all read the same sample's projection p;
+  // g: scratch of 4n·C. Equal to C calls of Step, with U read once.
+  void StepColumns(const float* p, float* H, int C, float* g) const noexcept {
+    float* zr = g;              // 2n × C
+    float* hc = g + 2 * n * C;  // n × C
+    float* rx = g + 3 * n * C;  // n × C
+    for (int c = 0; c < C; ++c) {
+      std::copy(p, p + 2 * n, zr + 2 * n * c);
+      std::copy(p + 2 * n, p + 3 * n, hc + n * c);
+    }
+    GemmAcc(Uzr.data(), 2 * n, H, n, zr, 2 * n, 2 * n, n, C);
+    SigmoidInPlace<kDynamic>(zr, 2 * n * C);
+    for (int c = 0; c < C; ++c) {
+      for (int i = 0; i < n; ++i) rx[n * c + i] = zr[2 * n * c + n + i] * H[n * c + i];
+    }
+    GemmAcc(Uh.data(), n, rx, n, hc, n, n, n, C);
+    TanhInPlace<kDynamic>(hc, n * C);
+    for (int c = 0; c < C; ++c) {
+      const float* z = zr + 2 * n * c;
+      float* h = H + n * c;
+      const float* t = hc + n * c;
+      for (int i = 0; i < n; ++i) h[i] = t[i] + z[i] * (h[i] - t[i]);
+    }
+  }
+};
+
+template <int In, int N>
+struct CellKernel<Lstm, In, N> {
+  static constexpr int kGates = 4;
+  Buffer W, U, b;
+  int in = 0, n = 0;
+
+  CellKernel() = default;
+  explicit CellKernel(const Layer& l)
+      : W(RowBlock(l.W, 0, 4 * l.units)),
+        U(RowBlock(l.U, 0, 4 * l.units)),
+        b(ToFloat(l.b.data)),
+        in(l.inputs),
+        n(l.units) {}
+  int state_size() const { return 2 * n; }  // [h; c]
+  int proj_size() const { return 4 * n; }
+  int scratch_size() const { return 4 * n; }
+  void Project(const float* x, float* p) const noexcept {
+    std::copy(b.begin(), b.end(), p);
+    GemvAcc<Times(4, N), In>(W.data(), x, p, 4 * n, in);
+  }
+  // s = [h; c] (2n), updated in place; a: scratch_size().
+  void Step(const float* p, float* s, float* a, bool first) const noexcept {
+    float* h = s;
+    float* c = s + n;
+    std::copy(p, p + 4 * n, a);
+    if (!first) GemvAcc<Times(4, N), N>(U.data(), h, a, 4 * n, n);
+    SigmoidInPlace<Times(2, N)>(a, 2 * n);
+    TanhInPlace<N>(a + 2 * n, n);
+    SigmoidInPlace<N>(a + 3 * n, n);
+    const float* i_gate = a;
+    const float* f_gate = a + n;
+    const float* g_gate = a + 2 * n;
+    const float* o_gate = a + 3 * n;
+    for (int k = 0; k < n; ++k) c[k] = f_gate[k] * (first ? 0.0f : c[k]) + i_gate[k] * g_gate[k];
+    float* tc = a;  // i is no longer needed
+    std::copy(c, c + n, tc);
+    TanhInPlace<N>(tc, n);
+    for (int k = 0; k < n; ++k) h[k] = o_gate[k] * tc[k];
+  }
+};
+
+// ---- networks: what a window computes, given its normalised samples ---------------------
+// Each has proj_size() (floats cached per sample by the stream), Project(x, p) for one
+// normalised sample, and Eval(window, proj, y) with window = window() samples × num_inputs
+// (sample-major), proj = window() × proj_size() and y the normalised outputs.
+
+template <class Tag, int NIn, int NOut, int N>
+class BrnnNet {
+ public:
+  explicit BrnnNet(const ModelData& d)
+      : fwd_(d.layers[0]),
+        bwd_(d.layers[1]),
+        out_(d.layers[2]),
+        past_(d.past),
+        window_(d.window()),
+        future_(d.future),
+        h_(static_cast<std::size_t>(2 * fwd_.state_size())),
+        hb_(static_cast<std::size_t>(bwd_.state_size())),
+        g_(static_cast<std::size_t>(fwd_.scratch_size())),
+        chains_(static_cast<std::size_t>(fwd_.n) * static_cast<std::size_t>(std::max(past_, 1))),
+        done_(static_cast<std::size_t>(fwd_.n) * static_cast<std::size_t>(future_ + 1)),
+        gs_(static_cast<std::size_t>(4 * fwd_.n) * static_cast<std::size_t>(std::max(past_, 1))) {
+    if ((NIn != kDynamic && NIn != d.num_inputs) || (NOut != kDynamic && NOut != d.num_outputs) ||
+        (N != kDynamic && N != d.layers[0].units)) {
+      throw Error(d.kind + ": the model's sizes differ from the runtime type's template sizes");
+    }
+  }
+  int proj_size() const { return fwd_.proj_size() + bwd_.proj_size(); }
+  void Project(const float* x, float* p) const noexcept {
+    fwd_.Project(x, p);
+    bwd_.Project(x, p + fwd_.proj_size());
+  }
+  void Eval(const float* /*window*/, const float* proj, float* y) noexcept {
+    const int ps = proj_size();
+    const int n = fwd_.n;
+    float* hf = h_.data();  // state of the forward cell ([h; c] for LSTM)
+    float* hb = hb_.data();
+    std::fill(hf, hf + fwd_.state_size(), 0.0f);
+    std::fill(hb, hb + bwd_.state_size(), 0.0f);
+    for (int s = 0; s <= past_; ++s) fwd_.Step(proj + s * ps, hf, g_.data(), s == 0);
+    const float* pb = proj + fwd_.proj_size();
+    for (int s = window_ - 1; s >= past_; --s) {
+      bwd_.Step(pb + s * ps, hb, g_.data(), s == window_ - 1);
+    }
+    // [h_fwd; h_bwd]: h of each state sits in its first n entries.
+    // (For LSTM this overwrites c_fwd, no longer needed.)
+    std::copy(hb, hb + n, hf + n);
+    out_.Apply(hf, y);
+  }
+
+  // Streaming (GRU cells): the forward chains of the next `past` windows advance together
+  // as each sample arrives, since they all read it (U_fwd is read once per sample instead of
+  // once per chain); a chain is complete `future` samples before its window's output.
+  static constexpr bool kStreams = std::is_same_v<Tag, Gru>;
+  void StreamReset() noexcept {
+    std::fill(chains_.begin(), chains_.end(), 0.0f);
+    std::fill(done_.begin(), done_.end(), 0.0f);
+    column_ = slot_ = 0;
+  }
+  // p: the projections of the sample just pushed.
+  void StreamPush(const float* p) noexcept {
+    const int n = fwd_.n;
+    float* done = done_.data() + static_cast<std::ptrdiff_t>(slot_) * n;
+    if (past_ > 0) {
+      fwd_.StepColumns(p, chains_.data(), past_, gs_.data());
+      float* oldest = chains_.data() + static_cast<std::ptrdiff_t>(column_) * n;
+      std::copy(oldest, oldest + n, done);    // it has read samples a .. a + past
+      fwd_.Step(p, oldest, g_.data(), true);  // the chain of the window starting here
+      column_ = column_ + 1 == past_ ? 0 : column_ + 1;
+    } else {
+      fwd_.Step(p, done, g_.data(), true);
+    }
+    slot_ = slot_ == future_ ? 0 : slot_ + 1;
+  }
+  // After StreamPush of the window's newest sample.
+  void StreamEval(const float* proj, float* y) noexcept {
+    const int ps = proj_size();
+    const int n = fwd_.n;
+    float* hf = h_.data();
+    const float* done = done_.data() + static_cast<std::ptrdiff_t>(slot_) * n;
+    std::copy(done, done + n, hf);
+    float* hb = hb_.data();
+    std::fill(hb, hb + n, 0.0f);
+    const float* pb = proj + fwd_.proj_size();
+    for (int s = window_ - 1; s >= past_; --s) {
+      bwd_.Step(pb + s * ps, hb, g_.data(), s == window_ - 1);
+    }
+    std::copy(hb, hb + n, hf + n);
+    out_.Apply(hf, y);
+  }
+
+ private:
+  CellKernel<Tag, NIn, N> fwd_, bwd_;
+  DenseKernel<NOut, Times(2, N)> out_;
+  int past_, window_, future_;
+  Buffer h_, hb_, g_;
+  Buffer chains_;  // n × past: forward states of the windows in flight
+  Buffer done_;    // (future + 1) × n: completed forward states, by window
+  Buffer gs_;      // scratch of StepColumns
+  int column_ = 0, slot_ = 0;
+};
+
+// Stacked GRU (kind gru: samples 0..past) or LSTM (kind lstm: the whole window) layers, the
+// last layer's final h, then dense layers.
+template <class Tag>
+class StackNet {
+ public:
+  explicit StackNet(const ModelData& d) : window_(d.window()) {
+    const std::string cell = std::is_same_v<Tag, Gru> ? "gru" : "lstm";
+    steps_ = cell == "gru" ? d.past + 1 : d.window();
+    std::size_t i = 0;
+    int widest = 1, scratch = 1;
+    for (; i < d.layers.size() && d.layers[i].type == cell; ++i) {
+      cells_.emplace_back(d.layers[i]);
+      widest = std::max({widest, cells_.back().state_size(), cells_.back().proj_size()});
+      scratch = std::max(scratch, cells_.back().scratch_size());
+    }
+    for (; i < d.layers.size(); ++i) {
+      dense_.emplace_back(d.layers[i]);
+      widest = std::max(widest, d.layers[i].units);
+    }
+    const auto seq = static_cast<std::size_t>(steps_) * static_cast<std::size_t>(widest);
+    seq_a_ = Buffer(seq);
+    seq_b_ = Buffer(seq);
+    state_ = Buffer(static_cast<std::size_t>(widest));
+    proj_ = Buffer(static_cast<std::size_t>(widest));
+    g_ = Buffer(static_cast<std::size_t>(scratch));
+    dense_a_ = Buffer(static_cast<std::size_t>(widest));
+    dense_b_ = Buffer(static_cast<std::size_t>(widest));
+  }
+  int proj_size() const { return cells_.front().proj_size(); }
+  void Project(const float* x, float* p) const noexcept { cells_.front().Project(x, p); }
+  void Eval(const float* /*window*/, const float* proj, float* y) noexcept {
+    const int ps = proj_size();
+    const float* below = nullptr;  // outputs (h) of the layer below, steps × its n
+    int below_n = 0;
+    float* outs[2] = {seq_a_.data(), seq_b_.data()};
+    for (std::size_t l = 0; l < cells_.size(); ++l) {
+      const auto& cell = cells_[l];
+      float* s = state_.data();
+      std::fill(s, s + cell.state_size(), 0.0f);
+      float* out = outs[l % 2];
+      const bool last = l + 1 == cells_.size();
+      for (int t = 0; t < steps_; ++t) {
+        const float* p = proj + t * ps;
+        if (l > 0) {
+          cell.Project(below + t * below_n, proj_.data());
+          p = proj_.data();
+        }
+        cell.Step(p, s, g_.data(), t == 0);
+        if (!last) std::copy(s, s + cell.n, out + t * cell.n);
+      }
+      below = out;
+      below_n = cell.n;
+    }
+    const float* h = state_.data();
+    float* bufs[2] = {dense_a_.data(), dense_b_.data()};
+    for (std::size_t k = 0; k < dense_.size(); ++k) {
+      float* o = k + 1 == dense_.size() ? y : bufs[k % 2];
+      dense_[k].Apply(h, o);
+      h = o;
+    }
+  }
+
+ private:
+  std::vector<CellKernel<Tag, kDynamic, kDynamic>> cells_;
+  std::vector<DenseKernel<>> dense_;
+  int window_ = 0, steps_ = 0;
+  Buffer seq_a_, seq_b_, state_, proj_, g_, dense_a_, dense_b_;
+};
+
+// Dense layers on the flattened window (mlp, relu).
+class MlpNet {
+ public:
+  explicit MlpNet(const ModelData& d) {
+    int widest = 1;
+    for (const Layer& l : d.layers) {
+      dense_.emplace_back(l);
+      widest = std::max(widest, l.units);
+    }
+    a_ = Buffer(static_cast<std::size_t>(widest));
+    b_ = Buffer(static_cast<std::size_t>(widest));
+  }
+  int proj_size() const { return 0; }
+  void Project(const float* /*x*/, float* /*p*/) const noexcept {}
+  void Eval(const float* window, const float* /*proj*/, float* y) noexcept {
+    const float* h = window;
+    float* bufs[2] = {a_.data(), b_.data()};
+    for (std::size_t k = 0; k < dense_.size(); ++k) {
+      float* o = k + 1 == dense_.size() ? y : bufs[k % 2];
+      dense_[k].Apply(h, o);
+      h = o;
+    }
+  }
+
+ private:
+  std::vector<DenseKernel<>> dense_;
+  Buffer a_, b_;
+};
+
+// ols: y = W x + b on the flattened window; poly: on its features [x, x_i x_j (i <= j)].
+// In double, as the engine fits and evaluates them: least-squares weights of correlated
+// features cancel each other, and float weights or sums lose digits the output needs.
+class LinearNet {
+ public:
+  explicit LinearNet(const ModelData& d)
+      : poly_(d.layers[0].type == "poly"),
+        n_(d.layers[0].inputs),
+        features_(poly_ ? NumPolynomialFeatures(n_) : n_),
+        out_(d.layers[0].units),
+        Wt_(Transposed(d.layers[0].W)),
+        b_(d.layers[0].b.data),
+        f_(static_cast<std::size_t>(features_)) {}
+  int proj_size() const { return 0; }
+  void Project(const float* /*x*/, float* /*p*/) const noexcept {}
+  void Eval(const float* window, const float* /*proj*/, float* y) noexcept {
+    double* f = f_.data();
+    for (int i = 0; i < n_; ++i) f[i] = window[i];
+    if (poly_) {
+      double* q = f + n_;
+      for (int i = 0; i < n_; ++i) {
+        for (int j = i; j < n_; ++j) *q++ = f[i] * f[j];
+      }
+    }
+    // A few outputs: one vectorised dot product each over the rows of W (kept transposed).
+    const Eigen::Map<const Eigen::VectorXd> fv(f, features_);
+    for (int r = 0; r < out_; ++r) {
+      const Eigen::Map<const Eigen::VectorXd> w(
+          Wt_.data() + static_cast<std::ptrdiff_t>(r) * features_, features_);
+      y[r] = static_cast<float>(b_[static_cast<std::size_t>(r)] + w.dot(fv));
+    }
+  }
+
+ private:
+  static std::vector<double> Transposed(const Matrix& m) {
+    std::vector<double> t(m.data.size());
+    for (int r = 0; r < m.rows; ++r) {
+      for (int c = 0; c < m.cols; ++c) {
+        t[static_cast<std::size_t>(r) * static_cast<std::size_t>(m.cols) +
+          static_cast<std::size_t>(c)] = m(r, c);
+      }
+    }
+    return t;
+  }
+
+  bool poly_ = false;
+  int n_ = 0, features_ = 0, out_ = 0;
+  std::vector<double> Wt_, b_, f_;
+};
+
+}  // namespace internal
+
+// A network with its normalisation and the streaming state of a control loop.
+template <class Net>
+class StreamingModel {
+ public:
+  explicit StreamingModel(const ModelData& d) : StreamingModel(d, Checked(d)) {}
+
+  int num_inputs() const { return n_in_; }
+  int num_outputs() const { return n_out_; }
+  int window() const { return window_; }
+  int latency() const { return latency_; }
+  void Reset() noexcept {
+    head_ = filled_ = 0;
+    if constexpr (Streams()) net_.StreamReset();
+  }
+
+  bool Step(const float* x, float* y) noexcept {
+    const int slot = head_;
+    float* xs = ring_.data() + static_cast<std::ptrdiff_t>(slot) * n_in_;
+    Normalise(x, xs);
+    std::copy(xs, xs + n_in_, xs + static_cast<std::ptrdiff_t>(window_) * n_in_);
+    if (ps_ > 0) {
+      float* p = proj_.data() + static_cast<std::ptrdiff_t>(slot) * ps_;
+      net_.Project(xs, p);
+      std::copy(p, p + ps_, p + static_cast<std::ptrdiff_t>(window_) * ps_);
+      if constexpr (Streams()) net_.StreamPush(p);
+    }
+    if (!rbd_.empty()) {
+      float* r = rbd_ring_.data() + static_cast<std::ptrdiff_t>(slot) * n_out_;
+      for (int j = 0; j < n_out_; ++j) r[j] = x[rbd_[static_cast<std::size_t>(j)]];
+      std::copy(r, r + n_out_, r + static_cast<std::ptrdiff_t>(window_) * n_out_);
+    }
+    head_ = slot + 1 == window_ ? 0 : slot + 1;
+    if (filled_ < window_) ++filled_;
+    if (filled_ < window_) return false;
+    // The window (oldest first) starts at the slot after the newest sample's.
+    const auto start = static_cast<std::ptrdiff_t>(head_);
+    if constexpr (Streams()) {
+      net_.StreamEval(proj_.data() + start * ps_, yn_.data());
+    } else {
+      net_.Eval(ring_.data() + start * n_in_, proj_.data() + start * ps_, yn_.data());
+    }
+    const float* rbd = rbd_.empty() ? nullptr : rbd_ring_.data() + (start + target_) * n_out_;
+    Finish(rbd, y, 1);
+    return true;
+  }
+
+  void PredictWindow(const float* window, float* y) noexcept {
+    for (int s = 0; s < window_; ++s) {
+      float* xs = win_.data() + static_cast<std::ptrdiff_t>(s) * n_in_;
+      Normalise(window + static_cast<std::ptrdiff_t>(s) * n_in_, xs);
+      if (ps_ > 0) net_.Project(xs, win_proj_.data() + static_cast<std::ptrdiff_t>(s) * ps_);
+    }
+    net_.Eval(win_.data(), win_proj_.data(), yn_.data());
+    Finish(window + static_cast<std::ptrdiff_t>(target_) * n_in_, y, 0);
+  }
+
+  void PredictBatch(const float* windows, int count, float* y) noexcept {
+    const std::ptrdiff_t in = static_cast<std::ptrdiff_t>(window_) * n_in_;
+    for (int b = 0; b < count; ++b) PredictWindow(windows + b * in, y + b * n_out_);
+  }
+
+ private:
+  static const ModelData& Checked(const ModelData& d) {
+    std::string error;
+    if (!d.IsValid(&error)) throw Error("runtime model: " + error);
+    return d;
+  }
+  StreamingModel(const ModelData& d, const ModelData& /*checked*/)
+      : net_(d),
+        n_in_(d.num_inputs),
+        n_out_(d.num_outputs),
+        window_(d.window()),
+        latency_(d.latency()),
+        target_(d.target_index()),
+        ps_(net_.proj_size()),
+        offset_(Offsets(d.input_scaling, n_in_)),
+        inv_scale_(Inverse(Scales(d.input_scaling, n_in_))),
+        out_offset_(Offsets(d.output_scaling, n_out_)),
+        out_scale_(Scales(d.output_scaling, n_out_)),
+        rbd_(d.rbd_inputs),
+        ring_(Size(2 * window_, n_in_)),
+        proj_(Size(2 * window_, ps_)),
+        rbd_ring_(Size(2 * window_, rbd_.empty() ? 0 : n_out_)),
+        win_(Size(window_, n_in_)),
+        win_proj_(Size(window_, ps_)),
+        yn_(Size(1, n_out_)) {}
+
+  static std::size_t Size(int a, int b) {
+    return static_cast<std::size_t>(a) * static_cast<std::size_t>(b);
+  }
+  static std::vector<double> Offsets(const Scaling& s, int n) {
+    return s.kind == "none" ? std::vector<double>(static_cast<std::size_t>(n), 0.0) : s.offset;
+  }
+  static std::vector<double> Inverse(std::vector<double> v) {
+    for (double& x : v) x = 1.0 / x;
+    return v;
+  }
+  static std::vector<double> Scales(const Scaling& s, int n) {
+    return s.kind == "none" ? std::vector<double>(static_cast<std::size_t>(n), 1.0) : s.scale;
+  }
+  // In double, then rounded, as the engine normalises its data (by the reciprocal: a division
+  // per input costs more than the whole OLS model).
+  void Normalise(const float* x, float* xs) const noexcept {
+    for (int j = 0; j < n_in_; ++j) {
+      const auto k = static_cast<std::size_t>(j);
+      xs[j] = static_cast<float>((static_cast<double>(x[j]) - offset_[k]) * inv_scale_[k]);
+    }
+  }
+  // rbd: τ_RBD of the target sample, at stride 1 (the stream's ring) or, with `raw_window`
+  // set, the target sample's raw input row.
+  void Finish(const float* rbd, float* y, int ring) const noexcept {
+    for (int j = 0; j < n_out_; ++j) {
+      const auto k = static_cast<std::size_t>(j);
+      double v = out_offset_[k] + out_scale_[k] * static_cast<double>(yn_[j]);
+      if (!rbd_.empty()) v += ring ? rbd[j] : rbd[rbd_[k]];
+      y[j] = static_cast<float>(v);
+    }
+  }
+
+  Net net_;
+  int n_in_, n_out_, window_, latency_, target_, ps_;
+  std::vector<double> offset_, inv_scale_, out_offset_, out_scale_;
+  std::vector<int> rbd_;
+  internal::Buffer ring_, proj_, rbd_ring_, win_, win_proj_, yn_;
+  int head_ = 0;    // slot of the next sample
+  int filled_ = 0;  // samples held, up to the window
+
+  static constexpr bool Streams() {
+    if constexpr (requires { Net::kStreams; }) {
+      return Net::kStreams;
+    } else {
+      return false;
+    }
+  }
+};
+
+// brnn (Gru) and brnn_lstm (Lstm); fixed sizes make the kernels fixed-size.
+template <class Cell, int NIn = kDynamic, int NOut = kDynamic, int Units = kDynamic>
+using Brnn = StreamingModel<internal::BrnnNet<Cell, NIn, NOut, Units>>;
+using GruStack = StreamingModel<internal::StackNet<Gru>>;    // kind gru
+using LstmStack = StreamingModel<internal::StackNet<Lstm>>;  // kind lstm
+using Mlp = StreamingModel<internal::MlpNet>;                // mlp, relu
+using Linear = StreamingModel<internal::LinearNet>;          // ols, poly
+
+// Any kind, chosen from the data at construction (sizes from the data).
+class AnyModel {
+ public:
+  explicit AnyModel(const ModelData& d) : model_(Make(d)) {}
+  int num_inputs() const {
+    return std::visit([](const auto& m) { return m.num_inputs(); }, model_);
+  }
+  int num_outputs() const {
+    return std::visit([](const auto& m) { return m.num_outputs(); }, model_);
+  }
+  int window() const {
+    return std::visit([](const auto& m) { return m.window(); }, model_);
+  }
+  int latency() const {
+    return std::visit([](const auto& m) { return m.latency(); }, model_);
+  }
+  void Reset() noexcept {
+    std::visit([](auto& m) { m.Reset(); }, model_);
+  }
+  bool Step(const float* x, float* y) noexcept {
+    return std::visit([&](auto& m) { return m.Step(x, y); }, model_);
+  }
+  void PredictWindow(const float* window, float* y) noexcept {
+    std::visit([&](auto& m) { m.PredictWindow(window, y); }, model_);
+  }
+  void PredictBatch(const float* windows, int count, float* y) noexcept {
+    std::visit([&](auto& m) { m.PredictBatch(windows, count, y); }, model_);
+  }
+
+ private:
+  using Variant = std::variant<Brnn<Gru>, Brnn<Lstm>, GruStack, LstmStack, Mlp, Linear>;
+  static Variant Make(const ModelData& d) {
+    if (d.kind == "brnn") return Variant(std::in_place_type<Brnn<Gru>>, d);
+    if (d.kind == "brnn_lstm") return Variant(std::in_place_type<Brnn<Lstm>>, d);
+    if (d.kind == "gru") return Variant(std::in_place_type<GruStack>, d);
+    if (d.kind == "lstm") return Variant(std::in_place_type<LstmStack>, d);
+    if (d.kind == "mlp" || d.kind == "relu") return Variant(std::in_place_type<Mlp>, d);
+    if (d.kind == "ols" || d.kind == "poly") return Variant(std::in_place_type<Linear>, d);
+    throw Error("runtime model: unknown kind '" + d.kind + "'");
+  }
+  Variant model_;
+};
+
+}  // namespace dynid::runtime
+
+#endif  // DYNID_RUNTIME_MODELS_H_
