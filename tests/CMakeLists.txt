@@ -6,6 +6,12 @@ include(GoogleTest)
 # only into the programs that assert "no allocation" (it replaces ASan's own operator new).
 set(DYNID_COUNTED_ALLOCATION_MODULES ad nn runtime)
 
+# Each test program compiles its sources in batches of a few files (one GoogleTest/Eigen parse
+# and one set of template instantiations per batch): the cold build of the two suites that
+# scripts/test.sh runs is the larger part of CI's time.
+option(DYNID_UNITY_TESTS "Compile test sources in unity batches" ON)
+set(DYNID_UNITY_TEST_BATCH 4 CACHE STRING "Test sources per unity batch")
+
 file(GLOB DYNID_TEST_MODULES LIST_DIRECTORIES true RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}"
      CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*")
 foreach(module IN LISTS DYNID_TEST_MODULES)
@@ -25,6 +31,12 @@ foreach(module IN LISTS DYNID_TEST_MODULES)
   endif()
   target_link_libraries(${target} PRIVATE dynid GTest::gtest GTest::gmock GTest::gtest_main)
   target_include_directories(${target} PRIVATE "${CMAKE_SOURCE_DIR}/src" "${CMAKE_CURRENT_SOURCE_DIR}")
+  if(DYNID_UNITY_TESTS)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON
+                                               UNITY_BUILD_BATCH_SIZE ${DYNID_UNITY_TEST_BATCH})
+    set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/common/counting_allocator.cpp"
+                                PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+  endif()
   target_compile_definitions(${target} PRIVATE
     DYNID_SHARED_DIR="${DYNID_SHARED_DIR}"
     DYNID_SOURCE_DIR="${CMAKE_SOURCE_DIR}"

@@ -10,7 +10,7 @@
 namespace dynid::io {
 namespace {
 
-std::string Message(const std::function<void()>& f) { return test_support::ErrorMessage(f); }
+using test_support::ErrorMessage;
 
 constexpr const char* kText = R"(
 [model]
@@ -55,20 +55,20 @@ TEST(ConfigTest, OverridesParseTomlValuesOrTakeText) {
 }
 
 TEST(ConfigTest, ErrorsNameFileKeyAndPlace) {
-  EXPECT_EQ(Message([] { Config::FromString("[model]\nunits = = 3\n", "bad.toml", "/"); }),
+  EXPECT_EQ(ErrorMessage([] { Config::FromString("[model]\nunits = = 3\n", "bad.toml", "/"); }),
             "bad.toml:2:9: Error while parsing value: could not determine value type");
   Config c = Config::FromString(kText, "nid.toml", "/cfg");
-  EXPECT_EQ(Message([&] { c.GetInt("model.kind", 0); }),
+  EXPECT_EQ(ErrorMessage([&] { c.GetInt("model.kind", 0); }),
             "nid.toml: key 'model.kind' must be an integer, found a string");
-  EXPECT_EQ(Message([&] {
+  EXPECT_EQ(ErrorMessage([&] {
               c.GetChoice("model.kind", "", {"mlp", "gru"});
             }),
             "nid.toml: key 'model.kind' is 'brnn', expected one of: mlp, gru");
-  EXPECT_EQ(Message([&] { c.RequireString("data.format"); }),
+  EXPECT_EQ(ErrorMessage([&] { c.RequireString("data.format"); }),
             "nid.toml: missing key 'data.format'");
-  EXPECT_EQ(Message([] { Config::FromString("", "x.toml", "/", {"novalue"}); }),
+  EXPECT_EQ(ErrorMessage([] { Config::FromString("", "x.toml", "/", {"novalue"}); }),
             "--set 'novalue': expected key=value");
-  EXPECT_EQ(Message([] { Config::FromFile("/nonexistent/nid.toml"); }),
+  EXPECT_EQ(ErrorMessage([] { Config::FromFile("/nonexistent/nid.toml"); }),
             "/nonexistent/nid.toml: no such file");
 }
 
@@ -76,7 +76,7 @@ TEST(ConfigTest, UnknownKeysAreRejectedWithTheKnownOnes) {
   Config c = Config::FromString("[model]\nkind = \"gru\"\nunitz = 3\n", "nid.toml", "/");
   c.GetString("model.kind", "");
   c.GetInt("model.units", 64);
-  EXPECT_EQ(Message([&] { c.CheckAllUsed(); }),
+  EXPECT_EQ(ErrorMessage([&] { c.CheckAllUsed(); }),
             "nid.toml: unknown key 'model.unitz' (known in [model]: kind, units)");
 }
 

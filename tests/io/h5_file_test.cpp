@@ -66,31 +66,31 @@ TEST_F(H5FileTest, RoundTripKeepsValuesShapesAndStrings) {
   EXPECT_FALSE(r.HasAttribute("/", "nothing"));
 }
 
-std::string Message(const std::function<void()>& f) { return test_support::ErrorMessage(f); }
+using test_support::ErrorMessage;
 
 TEST_F(H5FileTest, ShapeKindAndMissingObjectsAreNamed) {
   const fs::path p = WriteSample();
   H5Reader r(p);
   const std::string f = p.string() + ": ";
-  EXPECT_EQ(Message([&] { r.ReadMatrix("/weights/layer0/W", 3, 2); }),
+  EXPECT_EQ(ErrorMessage([&] { r.ReadMatrix("/weights/layer0/W", 3, 2); }),
             f + "/weights/layer0/W: has shape 2x3, expected 3x2");
-  EXPECT_EQ(Message([&] { r.ReadMatrix("/weights/layer0/b"); }),
+  EXPECT_EQ(ErrorMessage([&] { r.ReadMatrix("/weights/layer0/b"); }),
             f + "/weights/layer0/b: has rank 1, expected 2");
-  EXPECT_EQ(Message([&] { r.ReadVector("/weights/layer0/b", 3); }),
+  EXPECT_EQ(ErrorMessage([&] { r.ReadVector("/weights/layer0/b", 3); }),
             f + "/weights/layer0/b: has 2 entries, expected 3");
-  EXPECT_EQ(Message([&] { r.ReadMatrix("/weights/layer9/W"); }), f + "/weights/layer9/W: missing");
-  EXPECT_EQ(Message([&] { r.ReadMatrix("/weights"); }), f + "/weights: is not a dataset");
-  EXPECT_EQ(Message([&] { r.ReadMatrix("/columns/inputs"); }),
+  EXPECT_EQ(ErrorMessage([&] { r.ReadMatrix("/weights/layer9/W"); }), f + "/weights/layer9/W: missing");
+  EXPECT_EQ(ErrorMessage([&] { r.ReadMatrix("/weights"); }), f + "/weights: is not a dataset");
+  EXPECT_EQ(ErrorMessage([&] { r.ReadMatrix("/columns/inputs"); }),
             f + "/columns/inputs: is not a floating-point dataset");
-  EXPECT_EQ(Message([&] { r.StringAttribute("/", "version"); }),
+  EXPECT_EQ(ErrorMessage([&] { r.StringAttribute("/", "version"); }),
             f + "/: attribute 'version' is not a string");
-  EXPECT_EQ(Message([&] { r.IntAttribute("/", "missing"); }), f + "/: attribute 'missing' missing");
+  EXPECT_EQ(ErrorMessage([&] { r.IntAttribute("/", "missing"); }), f + "/: attribute 'missing' missing");
 }
 
 TEST_F(H5FileTest, ForeignAndTruncatedFilesAreRejected) {
   const fs::path text = dir_ / "model.h5";
   std::ofstream(text) << "this is not HDF5\n";
-  EXPECT_EQ(Message([&] { H5Reader r(text); }),
+  EXPECT_EQ(ErrorMessage([&] { H5Reader r(text); }),
             text.string() + ": not a readable HDF5 file (foreign or truncated)");
 
   const fs::path good = WriteSample();
@@ -98,14 +98,14 @@ TEST_F(H5FileTest, ForeignAndTruncatedFilesAreRejected) {
   fs::copy_file(good, cut);
   fs::resize_file(cut, fs::file_size(good) / 2);
   // A truncated file either fails to open or fails on the first read: never reads garbage.
-  std::string msg = Message([&] {
+  std::string msg = ErrorMessage([&] {
     H5Reader r(cut);
     r.ReadMatrix("/weights/layer0/W", 2, 3);
     r.ReadStrings("/columns/inputs");
   });
   EXPECT_EQ(msg.rfind(cut.string() + ": ", 0), 0u) << msg;
 
-  EXPECT_EQ(Message([&] { H5Reader r(dir_ / "none.h5"); }),
+  EXPECT_EQ(ErrorMessage([&] { H5Reader r(dir_ / "none.h5"); }),
             (dir_ / "none.h5").string() + ": no such file");
 }
 

@@ -13,7 +13,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string Message(const std::function<void()>& f) { return test_support::ErrorMessage(f); }
+using test_support::ErrorMessage;
 
 class ModelFileTest : public ::testing::Test {
  protected:
@@ -64,9 +64,9 @@ TEST_F(ModelFileTest, BadFilesAreRejectedClearly) {
   const fs::path p = dir_ / "model.h5";
   WriteModelFile(p, Sample());
   ModelFile m = ReadModelFile(p);
-  EXPECT_EQ(Message([&] { m.Weight("gru_fwd/W", 192, 14); }),
+  EXPECT_EQ(ErrorMessage([&] { m.Weight("gru_fwd/W", 192, 14); }),
             p.string() + ": /weights/gru_fwd/W: has shape 9x2, expected 192x14");
-  EXPECT_EQ(Message([&] { m.Weight("gru_bwd/W", 9, 2); }),
+  EXPECT_EQ(ErrorMessage([&] { m.Weight("gru_bwd/W", 9, 2); }),
             p.string() + ": /weights/gru_bwd/W: missing");
 
   // A valid HDF5 file that is not a dynid model.
@@ -76,7 +76,7 @@ TEST_F(ModelFileTest, BadFilesAreRejectedClearly) {
     w.WriteVector("/x", Eigen::Vector3d::Zero());
     w.Close();
   }
-  EXPECT_EQ(Message([&] { ReadModelFile(foreign); }),
+  EXPECT_EQ(ErrorMessage([&] { ReadModelFile(foreign); }),
             foreign.string() + ": not a dynid model file (no format = 'dynid-model' attribute)");
 
   // A newer format.
@@ -88,7 +88,7 @@ TEST_F(ModelFileTest, BadFilesAreRejectedClearly) {
     w.Close();
   }
   EXPECT_EQ(
-      Message([&] { ReadModelFile(newer); }),
+      ErrorMessage([&] { ReadModelFile(newer); }),
       newer.string() + ": model format version 99 is not supported (this dynid reads 1 to 1)");
 
   // Truncated at every tenth of its length: always a clean error, never a crash.
@@ -96,7 +96,7 @@ TEST_F(ModelFileTest, BadFilesAreRejectedClearly) {
     const fs::path cut = dir_ / ("cut" + std::to_string(tenth) + ".h5");
     fs::copy_file(p, cut);
     fs::resize_file(cut, fs::file_size(p) * tenth / 10);
-    std::string msg = Message([&] { ReadModelFile(cut); });
+    std::string msg = ErrorMessage([&] { ReadModelFile(cut); });
     EXPECT_EQ(msg.rfind(cut.string() + ": ", 0), 0u) << msg;
   }
 }
@@ -104,7 +104,7 @@ TEST_F(ModelFileTest, BadFilesAreRejectedClearly) {
 TEST_F(ModelFileTest, InconsistentNormalisationIsRefusedOnWrite) {
   ModelFile m = Sample();
   m.input_scaling.scale = Eigen::Vector3d::Ones();
-  EXPECT_EQ(Message([&] { WriteModelFile(dir_ / "m.h5", m); }),
+  EXPECT_EQ(ErrorMessage([&] { WriteModelFile(dir_ / "m.h5", m); }),
             "/normalization/inputs normalisation has 2 offsets and 3 scales for 2 columns");
   EXPECT_FALSE(fs::exists(dir_ / "m.h5"));
 }

@@ -14,20 +14,12 @@
 
 #include "dynid/core/error.h"
 #include "stats/test_paths.h"
+#include "stats/temp_file.h"
 
 namespace dynid::stats {
 namespace {
 
-// The unequal-n example of algorithms.md §2. Reference: algorithms.md (scipy 1.10) and
-// scipy 1.10.1 (/usr/bin/python3):
-//   r = scipy.stats.f_oneway(A, B, C, D)  -> F 35.678303577354484, p 4.5487887052515824e-07
-//   two-pass numpy sums                   -> SSB 5.658578947368421, SSW 0.7930000000000004
-std::vector<Group> UnequalExample() {
-  return {{"A", {4.1, 3.9, 4.5, 4.4, 4.0}},
-          {"B", {4.6, 4.8, 5.1, 4.9}},
-          {"C", {5.6, 5.2, 5.9, 5.4, 5.7, 5.5}},
-          {"D", {4.3, 4.7, 4.4, 4.6}}};
-}
+using testing::UnequalExample;  // algorithms.md §2
 
 TEST(AnovaTest, UnequalGroupsMatchReference) {
   const AnovaTable t = OneWayAnova(UnequalExample());

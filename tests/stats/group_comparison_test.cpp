@@ -5,16 +5,12 @@
 #include <string>
 
 #include "dynid/core/error.h"
+#include "stats/temp_file.h"
 
 namespace dynid::stats {
 namespace {
 
-std::vector<Group> UnequalExample() {  // algorithms.md §2
-  return {{"A", {4.1, 3.9, 4.5, 4.4, 4.0}},
-          {"B", {4.6, 4.8, 5.1, 4.9}},
-          {"C", {5.6, 5.2, 5.9, 5.4, 5.7, 5.5}},
-          {"D", {4.3, 4.7, 4.4, 4.6}}};
-}
+using testing::UnequalExample;  // algorithms.md §2
 
 // The comparison bundles what tukey_test / anova_test / letters_test check one by one; here:
 // that the pieces are wired to the same groups, and what the text tables show (F, p and the

@@ -7,6 +7,9 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
+
+#include "dynid/stats/group.h"
 
 namespace dynid::stats::testing {
 
@@ -29,7 +32,18 @@ class TempFile {
   std::filesystem::path path_;
 };
 
-// The unequal-n example of algorithms.md §2 as a results table (A, B, C, D; 19 runs).
+// The unequal-n example of algorithms.md §2 (A, B, C, D; 19 values). Reference:
+// algorithms.md (scipy 1.10) and scipy 1.10.1 (/usr/bin/python3):
+//   r = scipy.stats.f_oneway(A, B, C, D)  -> F 35.678303577354484, p 4.5487887052515824e-07
+//   two-pass numpy sums                   -> SSB 5.658578947368421, SSW 0.7930000000000004
+inline std::vector<Group> UnequalExample() {
+  return {{"A", {4.1, 3.9, 4.5, 4.4, 4.0}},
+          {"B", {4.6, 4.8, 5.1, 4.9}},
+          {"C", {5.6, 5.2, 5.9, 5.4, 5.7, 5.5}},
+          {"D", {4.3, 4.7, 4.4, 4.6}}};
+}
+
+// The same example as a results table.
 inline std::string UnequalExampleCsv() {
   return "model,seed,rmse\n"
          "A,1,4.1\nA,2,3.9\nA,3,4.5\nA,4,4.4\nA,5,4.0\n"

@@ -20,14 +20,10 @@ namespace dynid::sweep {
 namespace {
 
 namespace fs = std::filesystem;
+using sweep_test::Read;
 using sweep_test::WriteText;
 using test_support::RunDynid;
 using ::testing::HasSubstr;
-
-std::string Read(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
 
 int Count(const std::string& text, const std::string& pattern) {
   const std::regex re(pattern);

@@ -16,11 +16,7 @@ namespace dynid::sweep {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string Read(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
+using sweep_test::Read;
 
 TEST(ResultsTable, FieldsWithCommasQuotesAndLineBreaksRoundTrip) {
   const Table t = TableOfRows({{{"run", "r0000"}, {"model.units", "[64, 64]"}},

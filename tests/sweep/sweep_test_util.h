@@ -15,6 +15,11 @@ inline std::filesystem::path BaxterDir() {
   return std::filesystem::path(DYNID_SHARED_DIR) / "datasets" / "baxter" / "train";
 }
 
+inline std::string Read(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
 inline void WriteText(const std::filesystem::path& path, const std::string& text) {
   std::filesystem::create_directories(path.parent_path());
   std::ofstream(path) << text;

@@ -10,7 +10,7 @@
 namespace dynid::train {
 namespace {
 
-std::string Message(const std::function<void()>& f) { return test_support::ErrorMessage(f); }
+using test_support::ErrorMessage;
 
 TrainConfig Parse(const std::string& text, const std::vector<std::string>& overrides = {}) {
   io::Config c = io::Config::FromString(text, "t.toml", "/cfg", overrides);
@@ -44,17 +44,21 @@ TEST(TrainConfigTest, KindDependentDefaults) {
 }
 
 TEST(TrainConfigTest, BadConfigsNameTheKey) {
-  EXPECT_EQ(Message([] { Parse("[model]\nkind = \"cnn\"\n"); }),
+  EXPECT_EQ(ErrorMessage([] { Parse("[model]\nkind = \"cnn\"\n"); }),
             "t.toml: key 'model.kind' is 'cnn', expected one of: brnn, gru, brnn_lstm, lstm, mlp, "
             "relu, ols, poly");
-  EXPECT_EQ(Message([] { Parse("[data]\ndir = \"d\"\n[training]\nepoch = 3\n"); }),
+  EXPECT_EQ(ErrorMessage([] { Parse("[data]\ndir = \"d\"\n[training]\nepoch = 3\n"); }),
             "t.toml: unknown key 'training.epoch' (known in [training]: batch, checkpoint_every, "
             "epochs, patience, restore_best, seed, threads)");
-  EXPECT_EQ(Message([] { Parse("[model]\nunits = [0]\n[data]\ndir = \"d\"\n"); }),
+  EXPECT_EQ(ErrorMessage([] { Parse("[model]\nunits = [0]\n[data]\ndir = \"d\"\n"); }),
             "t.toml: model.units must list positive layer sizes");
-  EXPECT_EQ(Message([] { Parse(""); }), "t.toml: data.dir is not set (use --set data.dir=PATH)");
-  EXPECT_EQ(Message([] { Parse("[data]\ndir = \"d\"\n", {"split.train_fraction=1.5"}); }),
-            "t.toml: split.train_fraction must be in (0, 1)");
+  EXPECT_EQ(ErrorMessage([] { Parse(""); }), "t.toml: data.dir is not set (use --set data.dir=PATH)");
+  // A bad value from --set names the argument, not the file.
+  EXPECT_EQ(ErrorMessage([] { Parse("[data]\ndir = \"d\"\n", {"split.train_fraction=1.5"}); }),
+            "--set 'split.train_fraction=1.5': split.train_fraction must be in (0, 1)");
+  EXPECT_EQ(ErrorMessage([] { Parse("[data]\ndir = \"d\"\n", {"training.epochs=\"x\""}); }),
+            "--set 'training.epochs=\"x\"': key 'training.epochs' must be an integer, found a "
+            "string");
 }
 
 }  // namespace

@@ -21,7 +21,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string Message(const std::function<void()>& f) { return test_support::ErrorMessage(f); }
+using test_support::ErrorMessage;
 
 class TrainerTest : public ::testing::Test {
  protected:
@@ -167,7 +167,7 @@ TEST_F(TrainerTest, ResumeGivesTheSameWeights) {
   TrainOptions other = Options("resumed");
   other.resume = true;
   EXPECT_EQ(
-      Message([&] {
+      ErrorMessage([&] {
         Train(Config(kGru, {"training.epochs=4", "model.units=[6]", "training.checkpoint_every=1"}),
               other);
       }),
@@ -177,12 +177,12 @@ TEST_F(TrainerTest, ResumeGivesTheSameWeights) {
 
 TEST_F(TrainerTest, BadInputNamesTheProblemAndWritesNothing) {
   WriteDelayData(1, 50, 1);
-  EXPECT_EQ(Message([&] { Train(Config(kGru, {"data.outputs=[\"torque\"]"}), Options("o1")); }),
+  EXPECT_EQ(ErrorMessage([&] { Train(Config(kGru, {"data.outputs=[\"torque\"]"}), Options("o1")); }),
             (dir_ / "data" / "run0.csv").string() + ": no column named 'torque'");
   EXPECT_EQ(
-      Message([&] { Train(Config(kGru, {"data.past=60"}), Options("o2")); }),
+      ErrorMessage([&] { Train(Config(kGru, {"data.past=60"}), Options("o2")); }),
       (dir_ / "data" / "run0.csv").string() + ": 50 rows, shorter than one window (61 samples)");
-  EXPECT_EQ(Message([&] { Train(Config(kGru, {"data.files=[\"*.txt\"]"}), Options("o3")); }),
+  EXPECT_EQ(ErrorMessage([&] { Train(Config(kGru, {"data.files=[\"*.txt\"]"}), Options("o3")); }),
             "data.dir '" + (dir_ / "data").string() + "': no file matches data.files");
   EXPECT_FALSE(fs::exists(dir_ / "o1"));
   EXPECT_FALSE(fs::exists(dir_ / "o2"));
@@ -262,12 +262,12 @@ TEST_F(TrainerTest, LevenbergMarquardtTrainsAnMlp) {
 
 TEST_F(TrainerTest, LevenbergMarquardtRefusesWhatItCannotTrain) {
   WriteStaticData(2, 50);
-  EXPECT_EQ(Message([&] { Train(Config(kLm, {"model.kind=\"gru\""}), Options("o1")); }),
+  EXPECT_EQ(ErrorMessage([&] { Train(Config(kLm, {"model.kind=\"gru\""}), Options("o1")); }),
             "optimizer.kind = \"lm\" trains feed-forward networks (model.kind = \"mlp\" or "
             "\"relu\"); model.kind = \"gru\" needs optimizer.kind = \"adam\"");
-  EXPECT_EQ(Message([&] { Train(Config(kLm, {"model.dropout=0.2"}), Options("o2")); }),
+  EXPECT_EQ(ErrorMessage([&] { Train(Config(kLm, {"model.dropout=0.2"}), Options("o2")); }),
             "optimizer.kind = \"lm\" does not use model.dropout; set it to 0");
-  EXPECT_EQ(Message([&] { Train(Config(kLm, {"model.hidden=[2048, 2048]"}), Options("o3")); }),
+  EXPECT_EQ(ErrorMessage([&] { Train(Config(kLm, {"model.hidden=[2048, 2048]"}), Options("o3")); }),
             "optimizer.kind = \"lm\": 50 windows x 1 outputs x 4204545 weights need 263427.3 GiB "
             "for the Jacobian and normal equations (limit 4 GiB); use fewer windows "
             "(data.stride), a smaller network, or adam");
