@@ -27,6 +27,18 @@ target_include_directories(dynid
   PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
 target_link_libraries(dynid PUBLIC ${DYNID_DEPENDENCIES})
 dynid_set_compile_options(dynid)
+# Unity batches: the sources share one parse of Eigen, Ceres, CLI11 and the rest per batch, and
+# one copy of their inline code. The cold build of the two suites of scripts/test.sh is most
+# of CI's time. OFF gives one object per source (the tidy preset turns it off).
+option(DYNID_UNITY_BUILD "Compile the library and the program in unity batches" ON)
+if(DYNID_UNITY_BUILD)
+  set_target_properties(dynid PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
+  # GCC takes a source #included by a unity file for a header and warns that a class with
+  # external linkage holds a member of an anonymous-namespace type; in a .cpp that is intended.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(dynid PRIVATE -Wno-subobject-linkage)
+  endif()
+endif()
 
 # ---- the dynid program: one file per subcommand, self-registering ----------------------------
 file(GLOB DYNID_APP_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/apps/dynid/*.cpp")
@@ -34,6 +46,10 @@ add_executable(dynid_cli ${DYNID_APP_SOURCES})
 set_target_properties(dynid_cli PROPERTIES OUTPUT_NAME dynid RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
 target_link_libraries(dynid_cli PRIVATE dynid CLI11::CLI11)
 dynid_set_compile_options(dynid_cli)
+if(DYNID_UNITY_BUILD)
+  # CLI11 is header-only: one batch compiles its inline code once instead of once per command.
+  set_target_properties(dynid_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+endif()
 # The figure-drawing script sits beside the program as it will when installed
 # (<prefix>/bin/dynid, <prefix>/share/dynid/dynid_plot.py).
 configure_file(share/dynid_plot.py "${CMAKE_BINARY_DIR}/share/dynid/dynid_plot.py" COPYONLY)

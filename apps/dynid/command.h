@@ -32,7 +32,7 @@ struct CommandRegistrar {
 #define DYNID_CLI_CONCAT(a, b) DYNID_CLI_CONCAT_INNER(a, b)
 // Registers `setup` (a function void(CLI::App&)) at help position `order`.
 #define DYNID_REGISTER_COMMAND(order, setup)                                     \
-  static const ::dynid::cli::CommandRegistrar DYNID_CLI_CONCAT(kRegistrar_, __LINE__) { \
+  static const ::dynid::cli::CommandRegistrar DYNID_CLI_CONCAT(kRegistrar_, __COUNTER__) { \
     order, setup                                                                 \
   }
 

@@ -23,8 +23,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::atomic<bool> g_stop{false};
-extern "C" void OnSweepStopSignal(int) { g_stop.store(true); }
+std::atomic<bool> g_sweep_stop{false};
+extern "C" void OnSweepStopSignal(int) { g_sweep_stop.store(true); }
 
 struct SignalScope {
   SignalScope() {
@@ -123,7 +123,7 @@ void RunSweep(const RunArgs& a) {
   o.threads = a.threads;
   o.progress = !a.quiet;
   o.program = a.program;
-  o.stop = &g_stop;
+  o.stop = &g_sweep_stop;
   sweep::LocalSummary s;
   {
     SignalScope signals;
@@ -147,7 +147,7 @@ void RunSweep(const RunArgs& a) {
 void RunOneCommand(const std::string& dir, int index, int threads) {
   sweep::RunOneOptions o;
   o.threads = threads;
-  o.stop = &g_stop;
+  o.stop = &g_sweep_stop;
   sweep::RunOneOutcome outcome;
   {
     SignalScope signals;
