@@ -34,6 +34,18 @@ if(NOT TARGET dynid::urdfdom)
   add_library(dynid::urdfdom ALIAS dynid_urdfdom)
 endif()
 
+# MuJoCo (Debian's libmujoco-dev 2.2.2): the contact engine of the hexapod-leg simulator and the
+# independent inverse-dynamics cross-check of rbd. Its CMake config names a qhull include folder
+# that need not exist, so the header and the library are found directly.
+if(NOT TARGET dynid::mujoco)
+  find_path(DYNID_MUJOCO_INCLUDE_DIR mujoco/mujoco.h REQUIRED)
+  find_library(DYNID_MUJOCO_LIBRARY NAMES mujoco REQUIRED)
+  add_library(dynid_mujoco INTERFACE)
+  target_include_directories(dynid_mujoco SYSTEM INTERFACE "${DYNID_MUJOCO_INCLUDE_DIR}")
+  target_link_libraries(dynid_mujoco INTERFACE "${DYNID_MUJOCO_LIBRARY}")
+  add_library(dynid::mujoco ALIAS dynid_mujoco)
+endif()
+
 if(TARGET NLopt::nlopt)
   set(DYNID_NLOPT_TARGET NLopt::nlopt)
 else()
@@ -42,4 +54,5 @@ endif()
 
 set(DYNID_DEPENDENCIES
   Eigen3::Eigen Ceres::ceres ${DYNID_NLOPT_TARGET} dynid::hdf5 dynid::urdfdom
-  fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json PkgConfig::TOMLPP Threads::Threads)
+  fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json PkgConfig::TOMLPP Threads::Threads
+  dynid::mujoco)

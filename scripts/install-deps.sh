@@ -11,6 +11,7 @@ BUILD_PKGS=(
   libgtest-dev libgmock-dev libbenchmark-dev
   liburdfdom-dev liburdfdom-headers-dev
   libtomlplusplus-dev nlohmann-json3-dev
+  libmujoco-dev
   clang-format clang-tidy
 )
 # Reference tools for tests and the peer benchmark (Debian's python, not a pyenv one).

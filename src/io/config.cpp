@@ -222,6 +222,25 @@ std::vector<std::int64_t> Config::GetInts(std::string_view key,
   TypeError(key, "an integer or an array of integers");
 }
 
+std::vector<double> Config::GetDoubles(std::string_view key, const std::vector<double>& fallback) {
+  used_.emplace(key);
+  const auto* n = static_cast<const toml::node*>(Find(key));
+  if (n == nullptr) return fallback;
+  const auto number = [](const toml::node& e) {
+    return e.is_integer() ? static_cast<double>(*e.value<std::int64_t>()) : *e.value<double>();
+  };
+  if (n->is_number()) return {number(*n)};
+  if (const toml::array* a = n->as_array()) {
+    std::vector<double> out;
+    for (const toml::node& e : *a) {
+      if (!e.is_number()) TypeError(key, "a number or an array of numbers");
+      out.push_back(number(e));
+    }
+    return out;
+  }
+  TypeError(key, "a number or an array of numbers");
+}
+
 std::filesystem::path Config::GetPath(std::string_view key, const std::filesystem::path& fallback) {
   if (!Has(key)) {
     used_.emplace(key);

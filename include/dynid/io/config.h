@@ -49,6 +49,8 @@ class Config {
   // An integer or an array of integers.
   std::vector<std::int64_t> GetInts(std::string_view key,
                                     const std::vector<std::int64_t>& fallback);
+  // A number or an array of numbers (integers are accepted).
+  std::vector<double> GetDoubles(std::string_view key, const std::vector<double>& fallback);
   // A path value resolved against directory(), or against the working directory when it came
   // from an override (absolute paths are kept).
   std::filesystem::path GetPath(std::string_view key, const std::filesystem::path& fallback);

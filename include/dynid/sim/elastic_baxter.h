@@ -1,0 +1,116 @@
+// Simulated Baxter left arm with series elastic actuators (the BRNN study): the shared Baxter
+// URDF's rigid links, a motor inertia and a spring with damping between each motor and its link,
+// joint friction and the passive spring of s1, under the study's PID + gravity-compensation
+// loop (its Fig. 3) at 500 Hz, integrated at 2 kHz:
+//   M(q) q̈ + C(q, q̇) q̇ + g(q) + ξ(q, q̇) = τ_s,   τ_s = K (θ − q) + D (θ̇ − q̇)
+//   B θ̈ = τ_c − τ_s
+//   ξ_j = f_c,j tanh(q̇_j/ε) + f_v,j q̇_j + k_j q_j + c_j   (k ≠ 0 on s1 only: the passive spring)
+//   τ_c = K_p e + K_i ∫e + K_d ė + g_URDF(q),  e = q_d − q   (commanded torque, logged)
+// Desired Cartesian paths of the hand (Table 1's helices (13) and spirals (14), circles in XY
+// and XZ, a square, random point-to-point) through damped least-squares inverse kinematics, or
+// desired joint paths from recordings (the realism check). Logged at 500 Hz and decimated to
+// 100 Hz like the released files: ang_left_*, vel_left_*, torq_left_*. Integration: symplectic
+// Euler with friction and spring damping implicit on the link (stable at the springs' stiffness).
+#ifndef DYNID_SIM_ELASTIC_BAXTER_H_
+#define DYNID_SIM_ELASTIC_BAXTER_H_
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "dynid/data/trajectory.h"
+#include "dynid/rbd/model.h"
+#include "dynid/sim/common.h"
+
+namespace dynid::sim {
+
+struct ElasticBaxterActuators {
+  // Per joint s0 s1 e0 e1 w0 w1 w2.
+  std::vector<double> stiffness = {843, 843, 843, 843, 250, 250, 250};  // K [Nm/rad]
+  std::vector<double> spring_damping = {2, 2, 2, 2, 0.5, 0.5, 0.5};     // D [Nm s/rad]
+  std::vector<double> motor_inertia;  // B [kg m²], link side (identified, see the .cpp)
+  // ξ: identified from the real recordings (docs/simulate.md, experiments/baxter_sim/).
+  std::vector<double> coulomb, viscous, spring, offset;
+  double sign_epsilon = 0.02;  // ε [rad/s]
+};
+
+struct ElasticBaxterController {
+  std::vector<double> kp = {150, 150, 100, 100, 40, 30, 20};
+  std::vector<double> ki = {40, 40, 20, 20, 8, 6, 4};
+  std::vector<double> kd = {10, 10, 6, 6, 1.5, 1.0, 0.5};
+  double rate = 500.0;               // [Hz]
+  bool gravity_compensation = true;  // + g_URDF(q)
+};
+
+struct ElasticBaxterOptions {
+  std::string urdf;  // default ${DYNID_SHARED_DIR}/robots/baxter/baxter.urdf
+  std::string base = "base", tip = "left_hand";
+  ElasticBaxterActuators actuators;
+  ElasticBaxterController controller;
+  // Paths: "table1" (Table 1's 10 helices and 3 spirals + random point-to-point), "test"
+  // (circle XY, circle XZ, helix, square), "recordings" (each file of recordings_dir as a desired
+  // joint path), or one of "helix", "spiral", "circle_xy", "circle_xz", "square", "random".
+  std::string paths = "table1";
+  double period = 2.5, radius = 0.18, period_z = 15.0, duration = 60.0;  // single paths
+  std::string recordings_dir;                                            // for paths = "recordings"
+  double recordings_filter_hz = 10.0;  // low-pass of the recorded positions [Hz]
+  std::vector<std::string> recordings_files = {"*_ang_vel_torq.csv"};
+  double random_duration = 60.0;  // the random point-to-point path [s]
+  // Joint lock (Fig. 9): joint name or "all"; "" none.
+  std::string lock_joint;
+  double lock_start = 0.0, lock_duration = 0.25;
+  double internal_rate = 2000.0;  // integration [Hz]
+  double log_rate = 100.0;        // 500 (the controller's) or 100 (the released files)
+  std::uint64_t seed = 1;
+  OutputOptions output;
+
+  ElasticBaxterOptions();
+  void Bind(Keys* keys);
+  bool IsValid(std::string* error) const;
+};
+
+struct ElasticBaxterResult {
+  data::Dataset dataset;
+  nlohmann::json truth;
+  double simulated_seconds = 0.0;
+  std::vector<double> max_tracking_error;  // per joint over all recordings [rad]
+};
+
+// A desired joint path sampled at the controller rate: q_d and q̇_d (rows = samples).
+struct JointPath {
+  std::string name;
+  Eigen::MatrixXd q, qd;
+  double dt = 0.002;
+};
+
+rbd::Model LoadElasticBaxter(const ElasticBaxterOptions& options);
+
+// The desired joint paths of options.paths (inverse kinematics for Cartesian ones).
+std::vector<JointPath> ElasticBaxterPaths(const ElasticBaxterOptions& options,
+                                          const rbd::Model& model);
+
+// Runs the closed loop along each path. `model` is the arm; the truth uses options.
+ElasticBaxterResult SimulateElasticBaxter(const ElasticBaxterOptions& options,
+                                          const ProgressCallback& progress = {});
+ElasticBaxterResult SimulateElasticBaxterPaths(const ElasticBaxterOptions& options,
+                                               const rbd::Model& model,
+                                               const std::vector<JointPath>& paths,
+                                               const ProgressCallback& progress = {});
+
+// Total energy of the elastic arm (links, motors, springs, gravity, the linear springs of ξ):
+// for the energy-balance test.
+double ElasticBaxterEnergy(const ElasticBaxterOptions& options, const rbd::Model& model,
+                           const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+                           const Eigen::VectorXd& theta, const Eigen::VectorXd& thetad);
+
+// One free (unforced: τ_c = 0) integration of `seconds` from a state with the simulator's
+// integrator at step h; returns the largest |E(t) − E(0)|.
+double ElasticBaxterFreeEnergyDrift(const ElasticBaxterOptions& options, const rbd::Model& model,
+                                    const Eigen::VectorXd& q0, const Eigen::VectorXd& qd0,
+                                    double seconds, double h);
+
+}  // namespace dynid::sim
+
+#endif  // DYNID_SIM_ELASTIC_BAXTER_H_
