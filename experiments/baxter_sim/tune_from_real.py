@@ -1,16 +1,17 @@
 #!/usr/bin/env python3
 """Identifies the elastic-Baxter simulator's joint terms from the real recordings.
 
-The simulated arm is M(q) q̈ + C q̇ + g + ξ = τ_s with the URDF's inertias, and the motors' inertia
-B adds B θ̈ ≈ B q̈ to the commanded torque. With the URDF's rigid-body torques τ_RBD fixed, each
-joint's residual of the real commanded torques is linear in the unknowns:
+The simulated arm is (M(q) + diag(a)) q̈ + C q̇ + g + ξ = τ_s with the URDF's inertias, a per-joint
+armature a (a correction of the inertia about each joint axis; negative where the URDF's is too
+large) and ξ = f_c tanh(q̇/ε) + f_v q̇ + k q + c. With the URDF's rigid-body torques τ_RBD fixed,
+each joint's residual of the real commanded torques is linear in the unknowns:
 
-    τ_j − τ_RBD,j = B_j q̈_j + f_c,j tanh(q̇_j/ε) + f_v,j q̇_j + c_j (+ k q_j on s1 only)
+    τ_j − τ_RBD,j = a_j q̈_j + f_c,j tanh(q̇_j/ε) + f_v,j q̇_j + c_j (+ k q_j on s1 only)
 
-solved per joint by bounded least squares over the 12 training files
-(scipy.optimize.lsq_linear; B ≥ 0.005 kg m², f_c ≥ 0, f_v ≥ 0: a simulator cannot use a negative
-inertia or friction, which the unbounded fit gives for some joints). The printed values are the
-defaults of src/sim/elastic_baxter.cpp (kCoulomb, kViscous, kSpring, kOffset, kMotorInertia).
+solved per joint by bounded least squares over the 12 training files (scipy.optimize.lsq_linear,
+f_c ≥ 0 and f_v ≥ 0: friction must dissipate; the unbounded fit makes f_v negative on s0, e0,
+e1). The printed values are the defaults of src/sim/elastic_baxter.cpp (kArmature, kCoulomb,
+kViscous, kSpring, kOffset).
 
 Usage (from the repository root, after a release build):
   build/ci/bin/dynid rbd --urdf $DYNID_SHARED_DIR/robots/baxter/baxter.urdf --base base \
@@ -63,12 +64,12 @@ def main():
     for j in JOINTS:
         q, qd, qdd, r = (np.concatenate([x[k] for x in rows[j]]) for k in range(4))
         cols = [qdd, np.tanh(qd / EPS), qd, np.ones_like(q)]
-        names = ["B", "coulomb", "viscous", "offset"]
+        names = ["armature", "coulomb", "viscous", "offset"]
         if j == "s1":
             cols.append(q)
             names.append("spring")
         A = np.stack(cols, axis=1)
-        lower = [0.005, 0.0, 0.0, -np.inf] + ([-np.inf] if j == "s1" else [])
+        lower = [0.0, 0.0, 0.0, -np.inf] + ([-np.inf] if j == "s1" else [])
         from scipy.optimize import lsq_linear
         x = lsq_linear(A, r, bounds=(lower, [np.inf] * len(lower)), method="bvls").x
         fit = dict(zip(names, x))
@@ -78,7 +79,7 @@ def main():
         fit["rms_after"] = float(np.sqrt(np.mean(res ** 2)))
         result[j] = {k: float(v) for k, v in fit.items()}
     print(json.dumps(result, indent=2))
-    for key in ["B", "coulomb", "viscous", "spring", "offset"]:
+    for key in ["armature", "coulomb", "viscous", "spring", "offset"]:
         print(f"{key:8s} = {{" + ", ".join(f"{result[j][key]:.4g}" for j in JOINTS) + "}")
 
 

@@ -26,19 +26,24 @@ constexpr double kPi = std::numbers::pi;
 constexpr int kJoints = 7;
 const char* const kShortNames[kJoints] = {"s0", "s1", "e0", "e1", "w0", "w1", "w2"};
 
-// ξ and the motor inertias of the simulated arm, identified from the 12 real training recordings
-// with the URDF's inertias fixed (bounded least squares per joint of the commanded torque minus
-// the URDF's RNEA torque on B q̈, tanh(q̇/0.02), q̇, 1 and, on s1, q; B ≥ 0.005 kg m², f_c, f_v ≥
-// 0): experiments/baxter_sim/tune_from_real.py, whose output docs/simulate.md shows. B hit its
-// bound on every joint but e0 (the URDF already holds the arm's inertia).
-const std::vector<double> kMotorInertia = {0.005, 0.005, 0.02216, 0.005, 0.005, 0.005, 0.005};
-const std::vector<double> kCoulomb = {0.1522, 0.6328, 0.2677, 0.01063, 0.07951, 0.01434, 0.06715};
-const std::vector<double> kViscous = {0, 0.1479, 0, 0, 0, 0.008189, 0.002323};
+// ξ and the joint armature of the simulated arm, identified from the 12 real training recordings
+// with the URDF's inertias fixed (least squares per joint of the commanded torque minus the
+// URDF's RNEA torque on q̈ (armature), tanh(q̇/0.02), q̇, 1 and, on s1, q; armature, f_c, f_v ≥ 0):
+// experiments/baxter_sim/tune_from_real.py, whose output docs/simulate.md shows. Unbounded, the
+// fit wants −0.32 and −0.18 kg m² about s0 and s1 (the URDF's inertia there exceeds what the
+// commanded torques show), which makes M(q) + diag(a) indefinite in some postures. No motor
+// inertia appears in the commanded torques (Baxter's SEA torque loop hides it), hence the inner
+// spring-torque loop of ElasticArm.
+const std::vector<double> kArmature = {0, 0, 0.02216, 0, 0.0009589, 0, 0.003756};
+const std::vector<double> kCoulomb = {0.1522, 0.6338, 0.2677, 0.01064, 0.07934, 0.01456, 0.06675};
+const std::vector<double> kViscous = {0, 0.1461, 0, 0, 0.0004678, 0.007891, 0.002978};
 const std::vector<double> kSpring = {0, 24.05, 0, 0, 0, 0, 0};
-const std::vector<double> kOffset = {-0.4817, 37.15, -0.6641, 0.5091, 0.06193, 0.3104, -0.1767};
+const std::vector<double> kOffset = {-0.4817, 37.15, -0.6641, 0.5091, 0.06191, 0.3104, -0.1767};
 
-// A neutral posture the inverse kinematics leans towards in the arm's null space.
-const double kRest[kJoints] = {0.0, -0.55, 0.0, 1.3, 0.0, 0.8, 0.0};
+// The posture the inverse kinematics leans towards in the arm's null space: the mean joint
+// positions of the 12 real training recordings (so the simulated arm holds its elbow and wrist as
+// the real one did on these paths).
+const double kRest[kJoints] = {-0.774, -0.804, -0.051, 1.854, 0.055, 0.536, -0.091};
 
 std::string DefaultUrdf() {
   const char* shared = std::getenv("DYNID_SHARED_DIR");
@@ -181,7 +186,7 @@ std::vector<CartesianPath> CartesianPaths(const ElasticBaxterOptions& o) {
 // Damped least-squares inverse kinematics of the hand position, leaning towards kRest in the
 // null space; starts from q.
 bool SolveIk(const rbd::Model& model, rbd::Data& data, const Eigen::Vector3d& target, Vec* q,
-             int iterations) {
+             int iterations, bool settle_posture = false) {
   const Vec lower = model.LowerLimits(), upper = model.UpperLimits();
   Eigen::Matrix<double, 3, Eigen::Dynamic> J(3, model.nq());
   for (int it = 0; it < iterations; ++it) {
@@ -199,7 +204,7 @@ bool SolveIk(const rbd::Model& model, rbd::Data& data, const Eigen::Vector3d& ta
     const double n = dq.norm();
     if (n > 0.2) dq *= 0.2 / n;
     *q = (*q + dq).cwiseMax(lower).cwiseMin(upper);
-    if (e.norm() < 1e-6) return true;
+    if (e.norm() < 1e-6 && !settle_posture) return true;
   }
   return (target - rbd::ForwardKinematics(model, data, *q).p).norm() < 1e-4;
 }
@@ -215,7 +220,8 @@ JointPath FromCartesian(const rbd::Model& model, const CartesianPath& c, double 
   for (int i = 0; i < model.nq(); ++i) q(i) = kRest[i];
   for (Eigen::Index k = 0; k < rows; ++k) {
     const double t = static_cast<double>(k) * dt;
-    if (!SolveIk(model, data, c.x(t), &q, k == 0 ? 500 : 50)) {
+    // The first point converges in the null space too (no jump of the posture at the start).
+    if (!SolveIk(model, data, c.x(t), &q, k == 0 ? 3000 : 50, k == 0)) {
       const Eigen::Vector3d x = c.x(t);
       throw Error(
           fmt::format("path '{}': the hand position ({:.3f}, {:.3f}, {:.3f}) at t = {:.3f} s "
@@ -314,6 +320,16 @@ class ElasticArm {
     fv_ = Eigen::Map<const Vec>(a.viscous.data(), n_);
     k_ = Eigen::Map<const Vec>(a.spring.data(), n_);
     c_ = Eigen::Map<const Vec>(a.offset.data(), n_);
+    arm_ = Eigen::Map<const Vec>(a.armature.data(), n_);
+    // Inner loop: with the link held, B/K τ̈_s + D_f/K τ̇_s + (1 + K_f) τ_s = (1 + K_f) τ_c, so
+    // ω² = K (1 + K_f)/B and 2ζω = D_f/B.
+    const double w = 2.0 * kPi * a.torque_bandwidth;
+    Kf_.resize(n_);
+    Df_.resize(n_);
+    for (int j = 0; j < n_; ++j) {
+      Kf_(j) = a.torque_loop ? std::max(0.0, B_(j) * w * w / K_(j) - 1.0) : 0.0;
+      Df_(j) = a.torque_loop ? 2.0 * a.torque_damping_ratio * w * B_(j) : 0.0;
+    }
   }
 
   // Symplectic Euler step of length h with commanded motor torques tau_c; `locked` joints are
@@ -332,7 +348,7 @@ class ElasticArm {
       const double xi = fc_(j) * th + fv_(j) * x->qd(j) + k_(j) * x->q(j) + c_(j);
       const double slope = fc_(j) * (1 - th * th) / eps + fv_(j) + D_(j);
       rhs(j) = tau_s(j) - nle(j) - xi;
-      A(j, j) += h * slope;
+      A(j, j) += arm_(j) + h * slope;
     }
     const bool any_locked = !locked.empty();
     if (any_locked) {
@@ -346,11 +362,16 @@ class ElasticArm {
       }
     }
     llt_.compute(A);
+    if (llt_.info() != Eigen::Success) {
+      throw Error("elastic Baxter: M(q) + diag(joints.armature) is not positive definite");
+    }
     const Vec7 qdd = llt_.solve(rhs);
     for (int j = 0; j < kJoints; ++j) {
       x->qd(j) += h * qdd(j);
       if (any_locked && locked[static_cast<size_t>(j)]) x->qd(j) = 0.0;
-      x->thetad(j) += h * (tau_c(j) - tau_s(j)) / B_(j);
+      const double tau_m =
+          tau_c(j) + Kf_(j) * (tau_c(j) - tau_s(j)) - Df_(j) * (x->thetad(j) - x->qd(j));
+      x->thetad(j) += h * (tau_m - tau_s(j)) / B_(j);
       x->q(j) += h * x->qd(j);
       x->theta(j) += h * x->thetad(j);
     }
@@ -373,7 +394,7 @@ class ElasticArm {
   const rbd::Model& model_;
   rbd::Data data_;
   int n_;
-  Vec K_, D_, B_, fc_, fv_, k_, c_;
+  Vec K_, D_, B_, fc_, fv_, k_, c_, arm_, Kf_, Df_;
   Eigen::LLT<Eigen::Matrix<double, kJoints, kJoints>> llt_;
 };
 
@@ -387,7 +408,7 @@ void CheckPerJoint(const std::vector<double>& v, const char* key) {
 }  // namespace
 
 ElasticBaxterOptions::ElasticBaxterOptions() {
-  actuators.motor_inertia = kMotorInertia;
+  actuators.armature = kArmature;
   actuators.coulomb = kCoulomb;
   actuators.viscous = kViscous;
   actuators.spring = kSpring;
@@ -404,6 +425,15 @@ void ElasticBaxterOptions::Bind(Keys* keys) {
   keys->Doubles("actuators.spring_damping", &a.spring_damping, "SEA damping D [Nm s/rad]", 0.0);
   keys->Doubles("actuators.motor_inertia", &a.motor_inertia, "motor inertia B, link side [kg m²]",
                 1e-9);
+  keys->Positive("actuators.torque_bandwidth", &a.torque_bandwidth,
+                 "bandwidth of the SEA's inner spring-torque loop [Hz]");
+  keys->Positive("actuators.torque_damping_ratio", &a.torque_damping_ratio,
+                 "damping ratio of that loop");
+  keys->Bool("actuators.torque_loop", &a.torque_loop,
+             "close the inner spring-torque loop (false: the motor gets τ_c itself)");
+  keys->Doubles(
+      "joints.armature", &a.armature,
+      "inertia added about each joint axis [kg m²] (identified; negative: the URDF's is larger)");
   keys->Doubles("joints.coulomb", &a.coulomb, "f_c [Nm] of ξ (identified from the real recordings)",
                 0.0);
   keys->Doubles("joints.viscous", &a.viscous, "f_v [Nm s/rad] of ξ (identified)");
@@ -416,6 +446,8 @@ void ElasticBaxterOptions::Bind(Keys* keys) {
   keys->Doubles("controller.kd", &c.kd, "K_d [Nm s/rad]", 0.0);
   keys->Positive("controller.rate", &c.rate, "PID rate [Hz] (the study's 500)");
   keys->Bool("controller.gravity_compensation", &c.gravity_compensation, "+ g_URDF(q)");
+  keys->Bool("controller.spring_compensation", &c.spring_compensation,
+             "+ k q + c of the joints' ξ (s1's passive spring and the offsets)");
   keys->Choice("paths.set", &paths,
                {"table1", "test", "recordings", "helix", "spiral", "circle_xy", "circle_xz",
                 "square", "random"},
@@ -504,8 +536,8 @@ ElasticBaxterResult SimulateElasticBaxterPaths(const ElasticBaxterOptions& o,
                                                const ProgressCallback& progress) {
   for (const std::vector<double>* v :
        {&o.actuators.stiffness, &o.actuators.spring_damping, &o.actuators.motor_inertia,
-        &o.actuators.coulomb, &o.actuators.viscous, &o.actuators.spring, &o.actuators.offset,
-        &o.controller.kp, &o.controller.ki, &o.controller.kd}) {
+        &o.actuators.armature, &o.actuators.coulomb, &o.actuators.viscous, &o.actuators.spring,
+        &o.actuators.offset, &o.controller.kp, &o.controller.ki, &o.controller.kd}) {
     CheckPerJoint(*v, "actuators/joints/controller");
   }
   if (model.nq() != kJoints)
@@ -556,6 +588,12 @@ ElasticBaxterResult SimulateElasticBaxterPaths(const ElasticBaxterOptions& o,
       integral += p.dt * e;
       Vec tau_c = kp.cwiseProduct(e) + ki.cwiseProduct(integral) + kd.cwiseProduct(ed);
       if (o.controller.gravity_compensation) tau_c += arm.Gravity(x.q);
+      if (o.controller.spring_compensation) {
+        for (int j = 0; j < n; ++j) {
+          const auto i = static_cast<size_t>(j);
+          tau_c(j) += o.actuators.spring[i] * x.q(j) + o.actuators.offset[i];
+        }
+      }
       if (k % per_log == 0) {
         const Eigen::Index r = k / per_log;
         log.row(r).segment(0, n) = x.q.transpose();
@@ -592,7 +630,8 @@ ElasticBaxterResult SimulateElasticBaxterPaths(const ElasticBaxterOptions& o,
   result.truth = {
       {"robot", "elastic_baxter"},
       {"model",
-       "M q̈ + C q̇ + g + ξ = K(θ − q) + D(θ̇ − q̇), B θ̈ = τ_c − K(θ − q) − D(θ̇ − q̇), "
+       "(M + diag(a)) q̈ + C q̇ + g + ξ = τ_s = K(θ − q) + D(θ̇ − q̇), B θ̈ = τ_m − τ_s, τ_m = τ_c + "
+       "K_f (τ_c − τ_s) − D_f (θ̇ − q̇), "
        "ξ = f_c tanh(q̇/ε) + f_v q̇ + k q + c; τ_c = K_p e + K_i ∫e + K_d ė + g_URDF(q)"},
       {"urdf", o.urdf.empty() ? DefaultUrdf() : o.urdf},
       {"base", o.base},
@@ -601,6 +640,9 @@ ElasticBaxterResult SimulateElasticBaxterPaths(const ElasticBaxterOptions& o,
       {"stiffness", a.stiffness},
       {"spring_damping", a.spring_damping},
       {"motor_inertia", a.motor_inertia},
+      {"torque_bandwidth", a.torque_bandwidth},
+      {"torque_damping_ratio", a.torque_damping_ratio},
+      {"armature", a.armature},
       {"coulomb", a.coulomb},
       {"viscous", a.viscous},
       {"spring", a.spring},
@@ -611,7 +653,8 @@ ElasticBaxterResult SimulateElasticBaxterPaths(const ElasticBaxterOptions& o,
         {"ki", o.controller.ki},
         {"kd", o.controller.kd},
         {"rate", o.controller.rate},
-        {"gravity_compensation", o.controller.gravity_compensation}}},
+        {"gravity_compensation", o.controller.gravity_compensation},
+        {"spring_compensation", o.controller.spring_compensation}}},
       {"paths", o.paths},
       {"lock", {{"joint", o.lock_joint}, {"start", o.lock_start}, {"duration", o.lock_duration}}},
       {"internal_rate", o.internal_rate},
@@ -626,6 +669,9 @@ double ElasticBaxterEnergy(const ElasticBaxterOptions& o, const rbd::Model& mode
   rbd::Data data(model);
   double e = rbd::KineticEnergy(model, data, q, qd) + rbd::PotentialEnergy(model, data, q);
   for (int j = 0; j < model.nq(); ++j) {
+    e += 0.5 * o.actuators.armature[static_cast<size_t>(j)] * qd(j) * qd(j);
+  }
+  for (int j = 0; j < model.nq(); ++j) {
     const auto i = static_cast<size_t>(j);
     const double d = theta(j) - q(j);
     e += 0.5 * o.actuators.motor_inertia[i] * thetad(j) * thetad(j) +
@@ -637,7 +683,9 @@ double ElasticBaxterEnergy(const ElasticBaxterOptions& o, const rbd::Model& mode
 
 double ElasticBaxterFreeEnergyDrift(const ElasticBaxterOptions& o, const rbd::Model& model,
                                     const Vec& q0, const Vec& qd0, double seconds, double h) {
-  ElasticArm arm(o, model);
+  ElasticBaxterOptions bare = o;  // unforced: no inner torque loop either
+  bare.actuators.torque_loop = false;
+  ElasticArm arm(bare, model);
   ArmState x{q0, qd0, q0, Vec::Zero(model.nq())};
   const double e0 = ElasticBaxterEnergy(o, model, x.q, x.qd, x.theta, x.thetad);
   double worst = 0.0;

@@ -2,8 +2,8 @@
 // URDF's rigid links, a motor inertia and a spring with damping between each motor and its link,
 // joint friction and the passive spring of s1, under the study's PID + gravity-compensation
 // loop (its Fig. 3) at 500 Hz, integrated at 2 kHz:
-//   M(q) q̈ + C(q, q̇) q̇ + g(q) + ξ(q, q̇) = τ_s,   τ_s = K (θ − q) + D (θ̇ − q̇)
-//   B θ̈ = τ_c − τ_s
+//   (M(q) + diag(a)) q̈ + C(q, q̇) q̇ + g(q) + ξ(q, q̇) = τ_s,   τ_s = K (θ − q) + D (θ̇ − q̇)
+//   B θ̈ = τ_m − τ_s,  τ_m = τ_c + K_f (τ_c − τ_s) − D_f (θ̇ − q̇)   (the SEA's torque loop)
 //   ξ_j = f_c,j tanh(q̇_j/ε) + f_v,j q̇_j + k_j q_j + c_j   (k ≠ 0 on s1 only: the passive spring)
 //   τ_c = K_p e + K_i ∫e + K_d ė + g_URDF(q),  e = q_d − q   (commanded torque, logged)
 // Desired Cartesian paths of the hand (Table 1's helices (13) and spirals (14), circles in XY
@@ -28,20 +28,27 @@ namespace dynid::sim {
 
 struct ElasticBaxterActuators {
   // Per joint s0 s1 e0 e1 w0 w1 w2.
-  std::vector<double> stiffness = {843, 843, 843, 843, 250, 250, 250};  // K [Nm/rad]
-  std::vector<double> spring_damping = {2, 2, 2, 2, 0.5, 0.5, 0.5};     // D [Nm s/rad]
-  std::vector<double> motor_inertia;  // B [kg m²], link side (identified, see the .cpp)
+  std::vector<double> stiffness = {843, 843, 843, 843, 250, 250, 250};         // K [Nm/rad]
+  std::vector<double> spring_damping = {2, 2, 2, 2, 0.5, 0.5, 0.5};            // D [Nm s/rad]
+  std::vector<double> motor_inertia = {0.1, 0.1, 0.1, 0.1, 0.05, 0.05, 0.05};  // B [kg m²]
+  // The SEA's inner loop makes the spring torque follow the command: τ_m = τ_c + K_f (τ_c − τ_s)
+  // − D_f (θ̇ − q̇), with K_f, D_f such that τ_s/τ_c is 2nd order at this bandwidth and damping
+  // (the commanded torque then carries no motor inertia, as the real recordings show).
+  double torque_bandwidth = 20.0;  // [Hz]
+  double torque_damping_ratio = 0.7;
+  bool torque_loop = true;  // false: τ_m = τ_c (the bare two-mass SEA)
   // ξ: identified from the real recordings (docs/simulate.md, experiments/baxter_sim/).
-  std::vector<double> coulomb, viscous, spring, offset;
+  std::vector<double> armature, coulomb, viscous, spring, offset;
   double sign_epsilon = 0.02;  // ε [rad/s]
 };
 
 struct ElasticBaxterController {
-  std::vector<double> kp = {150, 150, 100, 100, 40, 30, 20};
-  std::vector<double> ki = {40, 40, 20, 20, 8, 6, 4};
-  std::vector<double> kd = {10, 10, 6, 6, 1.5, 1.0, 0.5};
+  std::vector<double> kp = {150, 150, 100, 100, 30, 30, 5};
+  std::vector<double> ki = {40, 40, 20, 20, 6, 6, 2};
+  std::vector<double> kd = {40, 20, 25, 12, 3, 2, 0.5};
   double rate = 500.0;               // [Hz]
   bool gravity_compensation = true;  // + g_URDF(q)
+  bool spring_compensation = true;   // + k q + c of ξ (s1's passive spring and the offsets)
 };
 
 struct ElasticBaxterOptions {
