@@ -47,10 +47,10 @@ std::string Capsule(double length, double radius, const char* name) {
 
 // Obstacles of the collision trials (leg base frame = world): trial 1 none; 2–4 a small block
 // just outside the foot's circle (its inner face 3 mm outside, so the 8 mm foot sphere, not the
-// tibia inside the circle, strikes it) where the foot descends at the front, passes the lowest point and rises at
-// the back; 5–6 a thin bar across the tibia's sweep (at 70% of the tibia from the knee, where the
-// tibia is at 35% and 75% of the period; the foot passes beside it). Geoms: contype 0,
-// conaffinity 1 (only the leg's geoms touch them).
+// tibia inside the circle, strikes it) where the foot descends at the front, passes the lowest
+// point and rises at the back; 5–6 a thin bar across the tibia's sweep (at 70% of the tibia from
+// the knee, where the tibia is at 35% and 75% of the period; the foot passes beside it). Geoms:
+// contype 0, conaffinity 1 (only the leg's geoms touch them).
 std::string Obstacles(const HexapodLegOptions& o, int trial) {
   const double cx = o.circle_centre[0], cy = o.circle_centre[1], cz = o.circle_centre[2];
   const double r = o.circle_diameter / 2.0;
@@ -58,7 +58,8 @@ std::string Obstacles(const HexapodLegOptions& o, int trial) {
   if (trial >= 2 && trial <= 4) {
     const double a = trial == 2 ? -0.35 : trial == 3 ? -pi / 2 - 0.3 : -pi / 2 - 0.9;
     return fmt::format(
-        "    <geom name=\"obstacle\" type=\"box\" pos=\"{:.17g} {:.17g} {:.17g}\" size=\"0.005 0.02 "
+        "    <geom name=\"obstacle\" type=\"box\" pos=\"{:.17g} {:.17g} {:.17g}\" size=\"0.005 "
+        "0.02 "
         "0.005\" contype=\"0\" conaffinity=\"1\"/>\n",
         cx + (r + 0.008) * std::cos(a), cy, cz + (r + 0.008) * std::sin(a));
   }
@@ -299,8 +300,8 @@ namespace {
 struct LegRun {
   Eigen::MatrixXd log;
   double simulated = 0.0;
-  int contacts = 0;            // control steps with a leg–obstacle contact
-  int first_contact_row = -1;  // log row of the first contact
+  int contacts = 0;               // control steps with a leg–obstacle contact
+  int first_contact_row = -1;     // log row of the first contact
   double link_minus_servo = 0.0;  // RMS of the tibia link's angle minus its servo's (loosen_t)
   std::string first_contact_geom;
 };
@@ -436,7 +437,7 @@ HexapodLegResult SimulateHexapodLeg(const HexapodLegOptions& options,
       result.simulated_seconds += run.simulated;
       runs.push_back({{"name", fmt::format("collision_T{}", trial)},
                       {"obstacle", trial == 1   ? "none"
-                                   : trial <= 4 ? "plate (foot)"
+                                   : trial <= 4 ? "block (foot)"
                                                 : "bar (tibia)"},
                       {"contact_steps", run.contacts},
                       {"first_contact_row", run.first_contact_row},

@@ -75,7 +75,7 @@ const std::vector<Robot>& Registry() {
            [](const HydraulicArmOptions& o, const ProgressCallback& p) {
              return SimulateHydraulicArm(o, p);
            },
-           [](HydraulicArmOptions* o) { o->series = 40; })},
+           [](HydraulicArmOptions* o) { o->series = 120; })},
       {{"hexapod_leg",
         "SCARAB hexapod leg (Table 1), AX-12A servos by eq. (2) with Table 2, P control at 1 "
         "kHz, MuJoCo; presets: the nine datasets of Table 3 (preset = vanilla, halved_t, "

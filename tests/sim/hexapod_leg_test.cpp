@@ -111,12 +111,15 @@ TEST(HexapodLegSimTest, ServosTrackTheirPathsAndPresetsChangeWhatTheyShould) {
     EXPECT_GT(mae, 1e-3) << j;
     EXPECT_LT(worst, 0.25) << j;
   }
-  // Successive commands at 100 Hz move the foot by at most 5 path steps of 0.4 mm (500 Hz).
+  // Successive commands at 100 Hz move the foot by at most ceil(command_rate/100) path steps of
+  // at most 0.4 mm each.
   const HexapodLegOptions o;
+  const double steps_per_row = std::ceil(o.command_rate / o.log_rate);
   for (Eigen::Index k = 1; k < v.rows(); ++k) {
     const Eigen::Vector3d a = v.values.row(k - 1).segment(1, 3).transpose();
     const Eigen::Vector3d b = v.values.row(k).segment(1, 3).transpose();
-    EXPECT_LE((HexapodLegFoot(o, b) - HexapodLegFoot(o, a)).norm(), 5 * 4e-4 + 1e-12) << k;
+    EXPECT_LE((HexapodLegFoot(o, b) - HexapodLegFoot(o, a)).norm(), steps_per_row * o.step + 1e-12)
+        << k;
   }
   // Positions are multiples of the servo's resolution.
   const double r = o.servo.resolution;
