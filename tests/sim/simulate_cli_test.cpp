@@ -3,12 +3,14 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "common/cli.h"
 #include "common/temp_dir.h"
+#include "dynid/data/reader.h"
 #include "dynid/sim/simulate.h"
 
 namespace dynid::sim {
@@ -52,7 +54,19 @@ TEST_P(SimulateCliTest, SimulatesLoadsAndTrainsDeterministically) {
   for (const auto& e : fs::directory_iterator(outs[0])) {
     const fs::path other = fs::path(outs[1]) / e.path().filename();
     ASSERT_TRUE(fs::exists(other)) << other;
-    if (e.path().extension() == ".h5") continue;  // HDF5 stores creation times
+    if (e.path().extension() == ".h5") {
+      // HDF5 files carry creation times; their values are the same to the bit.
+      const auto a = data::ReadFile(e.path().string(), data::ReadOptions(), nullptr);
+      const auto b = data::ReadFile(other.string(), data::ReadOptions(), nullptr);
+      ASSERT_EQ(a.size(), b.size());
+      for (size_t i = 0; i < a.size(); ++i) {
+        ASSERT_EQ(a[i].values.size(), b[i].values.size());
+        EXPECT_EQ(std::memcmp(a[i].values.data(), b[i].values.data(),
+                              sizeof(double) * static_cast<size_t>(a[i].values.size())),
+                  0);
+      }
+      continue;
+    }
     EXPECT_EQ(Slurp(e.path()), Slurp(other)) << e.path().filename();
     ++files;
   }
