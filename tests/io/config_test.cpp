@@ -54,6 +54,18 @@ TEST(ConfigTest, OverridesParseTomlValuesOrTakeText) {
   EXPECT_TRUE(c.GetBool("training.quiet", false));
 }
 
+TEST(ConfigTest, DoublesTakeANumberOrAnArrayOfNumbers) {
+  Config c = Config::FromString("a = [1, 2.5, -3e-2]\nb = 4\nc = 0.5\nd = [1, \"x\"]\n", "d.toml",
+                                "/", {"e=[7, 8.5]"});
+  EXPECT_EQ(c.GetDoubles("a", {}), (std::vector<double>{1.0, 2.5, -0.03}));
+  EXPECT_EQ(c.GetDoubles("b", {}), (std::vector<double>{4.0}));
+  EXPECT_EQ(c.GetDoubles("c", {}), (std::vector<double>{0.5}));
+  EXPECT_EQ(c.GetDoubles("e", {}), (std::vector<double>{7.0, 8.5}));
+  EXPECT_EQ(c.GetDoubles("missing", {9.0}), (std::vector<double>{9.0}));
+  EXPECT_EQ(Message([&] { c.GetDoubles("d", {}); }),
+            "d.toml: key 'd' must be a number or an array of numbers, found an array");
+}
+
 TEST(ConfigTest, ErrorsNameFileKeyAndPlace) {
   EXPECT_EQ(Message([] { Config::FromString("[model]\nunits = = 3\n", "bad.toml", "/"); }),
             "bad.toml:2:9: Error while parsing value: could not determine value type");
