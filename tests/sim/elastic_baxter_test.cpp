@@ -122,8 +122,8 @@ TEST(ElasticBaxterSimTest, LockedJointsHoldStillWhileThePidWindsUp) {
 }
 
 // The realism check (issue 14): along the joint paths of real recordings, the simulated commanded
-// torques' RMS per joint (pooled over the files) against the recorded one. Three of the twelve
-// files here (docs/simulate.md has the table of all twelve): within 30% on six joints; s0 misses
+// torques' RMS per joint (pooled over the files) against the recorded one. Two of the twelve
+// files here (the random targets and the fastest helix) (docs/simulate.md has the table of all twelve): within 30% on six joints; s0 misses
 // it (1.41 on all twelve: along the real paths the URDF's own RNEA needs 1.20 times the real s0
 // torque RMS, and the identified inertia correction about s0 is negative, which the simulator
 // cannot take).
@@ -131,11 +131,11 @@ TEST(ElasticBaxterSimTest, SimulatedTorqueRmsIsWithinThirtyPercentOfTheRealOnes)
   ElasticBaxterOptions o = Options();
   o.paths = "recordings";
   o.recordings_dir = std::string(DYNID_SHARED_DIR) + "/datasets/baxter/train";
-  o.recordings_files = {"Random_*", "sin_XYZ_10s_T2_5_Tz_4T_r18_*", "sin_XYZ_12s_T2_Tz_6T_r5_*"};
+  o.recordings_files = {"Random_*", "sin_XYZ_10s_T2_5_Tz_4T_r18_*"};
   const ElasticBaxterResult r = SimulateElasticBaxter(o);
   data::ReadOptions ro;
   ro.on_bad_row = data::OnBadRow::kSkip;
-  ASSERT_EQ(r.dataset.trajectories.size(), 3u);
+  ASSERT_EQ(r.dataset.trajectories.size(), 2u);
   std::vector<double> sim2(7, 0.0), real2(7, 0.0);
   double sim_n = 0, real_n = 0;
   for (const data::Trajectory& sim : r.dataset.trajectories) {

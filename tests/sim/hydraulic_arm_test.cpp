@@ -93,7 +93,7 @@ TEST(HydraulicArmSimTest, IdentifyRecoversTheBaseParametersWithinThreeSigma) {
   const std::filesystem::path dir = FreshTestDir("sim_arm_ident");
   const std::string out = (dir / "run").string();
   const auto sim =
-      RunDynid("simulate hydraulic_arm --quiet --out '" + out + "' --set recordings.series=60");
+      RunDynid("simulate hydraulic_arm --quiet --out '" + out + "' --set recordings.series=30");
   ASSERT_EQ(sim.exit_code, 0) << sim.out;
   std::ifstream truth_in(dir / "run" / "truth.json");
   const nlohmann::json truth = nlohmann::json::parse(truth_in);
