@@ -70,7 +70,7 @@ include(CMakePackageConfigHelpers)
 set_property(TARGET dynid PROPERTY INTERFACE_INCLUDE_DIRECTORIES
   "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include;${CMAKE_CURRENT_BINARY_DIR}/include>"
   "$<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>")
-install(TARGETS dynid dynid_hdf5 dynid_urdfdom EXPORT dynidTargets
+install(TARGETS dynid dynid_hdf5 dynid_urdfdom dynid_mujoco EXPORT dynidTargets
         ARCHIVE DESTINATION "${CMAKE_INSTALL_LIBDIR}")
 install(TARGETS dynid_cli RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
 install(DIRECTORY include/dynid DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}")

@@ -15,7 +15,7 @@
 namespace dynid::sim {
 namespace {
 
-constexpr const char* kJoints[3] = {"coxa", "femur", "tibia"};
+constexpr const char* kLegJoints[3] = {"coxa", "femur", "tibia"};
 
 struct PresetInfo {
   const char* name;
@@ -131,7 +131,7 @@ void HexapodLegOptions::Bind(Keys* keys) {
                "Table 3's dataset; sets the modification keys below, which may then be changed");
   if (keys->reading()) ApplyPreset();
   for (int i = 0; i < 3; ++i) {
-    const std::string j = kJoints[i];
+    const std::string j = kLegJoints[i];
     keys->Positive("leg." + j + "_length", &geometry.length[static_cast<size_t>(i)],
                    "link length [m] (Table 1)");
     keys->Double("leg." + j + "_com", &geometry.com[static_cast<size_t>(i)],
@@ -165,7 +165,7 @@ void HexapodLegOptions::Bind(Keys* keys) {
   keys->Double("modification.loose_damping", &m.loose_damping,
                "damping of the loose tibia joint [Nm s/rad]", 0.0);
   for (int i = 1; i < 3; ++i) {
-    const std::string j = kJoints[i];
+    const std::string j = kLegJoints[i];
     keys->Double("modification." + j + "_rubber", &m.rubber_stiffness[static_cast<size_t>(i)],
                  "rubber band stiffness [Nm/rad] (rubber_*: 0.25)", 0.0);
     keys->Double("modification." + j + "_rubber_rest", &m.rubber_rest[static_cast<size_t>(i)],
@@ -208,8 +208,8 @@ rbd::Model HexapodLegModel(const HexapodLegOptions& o) {
   for (int i = 0; i < 3; ++i) {
     rbd::Body& b = bodies[static_cast<size_t>(i)];
     const auto k = static_cast<size_t>(i);
-    b.joint_name = kJoints[i];
-    b.link_name = std::string(kJoints[i]) + "_link";
+    b.joint_name = kLegJoints[i];
+    b.link_name = std::string(kLegJoints[i]) + "_link";
     b.type = rbd::JointType::kRevolute;
     b.axis = axes[i];
     b.placement.p = Eigen::Vector3d(i == 0 ? 0.0 : g.length[k - 1], 0, 0);
@@ -317,7 +317,7 @@ LegRun RunLeg(const HexapodLegOptions& o, int trial, int rows, double settle, Co
   // The servos' joints (the horn for a loose tibia) and the link joints.
   int servo_qpos[3], servo_dof[3], link_qpos[3];
   for (int i = 0; i < 3; ++i) {
-    const int id = mj_name2id(m, mjOBJ_JOINT, kJoints[i]);
+    const int id = mj_name2id(m, mjOBJ_JOINT, kLegJoints[i]);
     link_qpos[i] = servo_qpos[i] = m->jnt_qposadr[id];
     servo_dof[i] = m->jnt_dofadr[id];
   }
@@ -507,7 +507,7 @@ HexapodLegResult SimulateHexapodLeg(const HexapodLegOptions& options,
   const Eigen::VectorXd pi = model.InertialParameters();
   for (int i = 0; i < 3; ++i) {
     for (int k = 0; k < 10; ++k) {
-      inertial[std::string(kJoints[i]) + "." + rbd::kInertialParameterSuffixes[k]] = pi(10 * i + k);
+      inertial[std::string(kLegJoints[i]) + "." + rbd::kInertialParameterSuffixes[k]] = pi(10 * i + k);
     }
   }
   result.truth = {{"robot", "hexapod_leg"},

@@ -62,7 +62,7 @@ TEST(ConfigTest, DoublesTakeANumberOrAnArrayOfNumbers) {
   EXPECT_EQ(c.GetDoubles("c", {}), (std::vector<double>{0.5}));
   EXPECT_EQ(c.GetDoubles("e", {}), (std::vector<double>{7.0, 8.5}));
   EXPECT_EQ(c.GetDoubles("missing", {9.0}), (std::vector<double>{9.0}));
-  EXPECT_EQ(Message([&] { c.GetDoubles("d", {}); }),
+  EXPECT_EQ(ErrorMessage([&] { c.GetDoubles("d", {}); }),
             "d.toml: key 'd' must be a number or an array of numbers, found an array");
 }
 
