@@ -31,8 +31,15 @@ dynid_set_compile_options(dynid)
 # one copy of their inline code. The cold build of the two suites of scripts/test.sh is most
 # of CI's time. OFF gives one object per source (the tidy preset turns it off).
 option(DYNID_UNITY_BUILD "Compile the library and the program in unity batches" ON)
+# Sources per library batch. 0 puts every source in one batch: a build with 0 shows every
+# file-local name that two sources define alike, which any batching may bring together.
+set(DYNID_UNITY_BATCH 4 CACHE STRING "Sources per unity batch of the library (0: all in one)")
 if(DYNID_UNITY_BUILD)
-  set_target_properties(dynid PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
+  set_target_properties(dynid PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${DYNID_UNITY_BATCH})
+  # The excitation design's tests follow NLopt runs whose paths depend on the last bit of every
+  # criterion evaluation; batching changes what GCC inlines (and fuses into FMAs) there. It is
+  # also the longest source: alone it balances the two cores better.
+  set_source_files_properties(src/ident/excitation.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
   # GCC takes a source #included by a unity file for a header and warns that a class with
   # external linkage holds a member of an anonymous-namespace type; in a .cpp that is intended.
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")

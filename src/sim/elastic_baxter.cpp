@@ -22,7 +22,6 @@
 namespace dynid::sim {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 constexpr int kJoints = 7;
 const char* const kShortNames[kJoints] = {"s0", "s1", "e0", "e1", "w0", "w1", "w2"};
 
@@ -62,8 +61,9 @@ struct CartesianPath {
 };
 
 Eigen::Vector3d Helix(double t, double T, double r, double Tz) {
-  return {r * std::sin(2 * kPi * t / T) + 0.56, r * std::cos(2 * kPi * t / T) + 0.06,
-          -0.22 * std::cos(2 * kPi * t / Tz) + 0.18};
+  return {r * std::sin(2 * std::numbers::pi * t / T) + 0.56,
+          r * std::cos(2 * std::numbers::pi * t / T) + 0.06,
+          -0.22 * std::cos(2 * std::numbers::pi * t / Tz) + 0.18};
 }
 
 std::string Num(double v) {
@@ -138,16 +138,16 @@ std::vector<CartesianPath> CartesianPaths(const ElasticBaxterOptions& o) {
                     8 * Tz, nullptr};
     p.x = [T, r, Tz](double t) {
       const double rt = r - 0.01 / Tz * t;
-      return Eigen::Vector3d(rt * std::sin(2 * kPi * t / T) + 0.56,
-                             rt * std::cos(2 * kPi * t / T) + 0.06,
-                             -0.22 * std::cos(2 * kPi * t / Tz) + 0.18);
+      return Eigen::Vector3d(rt * std::sin(2 * std::numbers::pi * t / T) + 0.56,
+                             rt * std::cos(2 * std::numbers::pi * t / T) + 0.06,
+                             -0.22 * std::cos(2 * std::numbers::pi * t / Tz) + 0.18);
     };
     return p;
   };
   auto circle = [&](bool xz, double T, double r, double duration) {
     CartesianPath p{xz ? "circle_xz" : "circle_xy", duration, nullptr};
     p.x = [xz, T, r](double t) {
-      const double a = 2 * kPi * t / T;
+      const double a = 2 * std::numbers::pi * t / T;
       return xz ? Eigen::Vector3d(r * std::sin(a) + 0.56, 0.06 + 0.1, r * std::cos(a) + 0.18)
                 : Eigen::Vector3d(r * std::sin(a) + 0.56, r * std::cos(a) + 0.06, 0.18);
     };
@@ -323,7 +323,7 @@ class ElasticArm {
     arm_ = Eigen::Map<const Vec>(a.armature.data(), n_);
     // Inner loop: with the link held, B/K τ̈_s + D_f/K τ̇_s + (1 + K_f) τ_s = (1 + K_f) τ_c, so
     // ω² = K (1 + K_f)/B and 2ζω = D_f/B.
-    const double w = 2.0 * kPi * a.torque_bandwidth;
+    const double w = 2.0 * std::numbers::pi * a.torque_bandwidth;
     Kf_.resize(n_);
     Df_.resize(n_);
     for (int j = 0; j < n_; ++j) {

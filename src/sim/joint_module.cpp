@@ -13,8 +13,6 @@
 namespace dynid::sim {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
 // Fourier coefficients (T_f = 10 s, 3 harmonics, rest at both ends) chosen for this simulator:
 // the study's Table II is an image in the available text. They were scaled so that the largest
 // velocity over a period is π/3 rad/s (identification) and π/6 rad/s (validation), the study's
@@ -263,7 +261,7 @@ JointModuleResult SimulateJointModule(const JointModuleOptions& options,
   const double dt = 1.0 / options.rate;
   const double h = dt / options.substeps;
   const auto steps = static_cast<Eigen::Index>(std::floor(options.duration * options.rate)) + 1;
-  const double resolution = 2.0 * kPi / s.encoder_counts;
+  const double resolution = 2.0 * std::numbers::pi / s.encoder_counts;
   const std::vector<double> current_decay =
       Decays(p.current_time_constant, h / 2, 2 * options.substeps + 1);
   const std::vector<double> brake_decay =

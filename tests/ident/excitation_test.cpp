@@ -514,12 +514,14 @@ TEST(OptimizeExcitation, TwoLinkContinuationAndFreeOffsetsImprove) {
 }
 
 // The polish run starts from the best local result on the true criterion: it is reported,
-// the result is the better of the two, and with the local runs stopped early (30 evaluations)
+// the result is the better of the two, and with the local runs stopped early (10 evaluations)
 // it improves on them.
 TEST(OptimizeExcitation, PolishRefinesTheBestLocalResult) {
   ExcitationOptions options = TwoLinkSlsqpOptions();
   options.local_starts = 2;
-  options.local_evaluations = 30;
+  // Ten evaluations leave SLSQP far from converged whatever the build's rounding (at 30 an
+  // ASan build's local run had already come within 0.2% of the polish's optimum).
+  options.local_evaluations = 10;
   options.polish_evaluations = 300;
   const JointLimits limits = Limits(2);
   const RegressorJacobianFunction jacobian = TwoLinkJacobian;
