@@ -161,11 +161,12 @@ void RunOneCommand(const std::string& dir, int index, int threads) {
       std::printf("r%04d was already done\n", index);
       return;
     case sweep::RunOneOutcome::kFailed:
-      std::fprintf(stderr, "dynid: r%04d failed: %s\n", index, sweep::FailureOf(dir, index).c_str());
+      std::fprintf(stderr, "dynid: r%04d failed: %s\n", index,
+                   sweep::FailureOf(dir, index).c_str());
       ExitWith(1);
     case sweep::RunOneOutcome::kInterrupted:
-      std::fprintf(stderr, "dynid: r%04d interrupted (checkpoint kept; it resumes when run again)\n",
-                   index);
+      std::fprintf(
+          stderr, "dynid: r%04d interrupted (checkpoint kept; it resumes when run again)\n", index);
       ExitWith(130);
   }
 }
@@ -185,9 +186,9 @@ void StatusCommand(const std::string& dir, bool json) {
     }
   }
   if (json) {
-    nlohmann::ordered_json j = {{"title", info.title}, {"runs", c.total},      {"done", c.done},
-                                {"failed", c.failed},  {"running", c.running}, {"pending", c.pending},
-                                {"left", c.left()}};
+    nlohmann::ordered_json j = {
+        {"title", info.title},  {"runs", c.total},      {"done", c.done},  {"failed", c.failed},
+        {"running", c.running}, {"pending", c.pending}, {"left", c.left()}};
     if (queued >= 0) j["queued"] = std::max(0, queued);
     std::printf("%s\n", j.dump(2).c_str());
     return;
@@ -227,11 +228,14 @@ void SetupSweepCommand(CLI::App& app) {
   run->add_option("--backend", ra->backend, "local (default: child processes here) or slurm")
       ->check(CLI::IsMember({"local", "slurm"}));
   run->add_option("--jobs", ra->jobs,
-                  "local: runs at once (default: cores / threads, no oversubscription)")
+                  "local: runs at once (default: one per core, no oversubscription; runs side by "
+                  "side train faster than threads within one)")
       ->check(CLI::NonNegativeNumber);
-  run->add_option("--threads", ra->threads,
-                  "training threads per run (default local: cores / jobs; slurm: 1, also "
-                  "--cpus-per-task); results do not depend on it")
+  run->add_option(
+         "--threads", ra->threads,
+         "training threads per run (default local: 1, or cores / jobs with --jobs, up to 2 "
+         "when fewer runs than cores are left; slurm: 1, also "
+         "--cpus-per-task); results do not depend on it")
       ->check(CLI::NonNegativeNumber);
   run->add_flag("--retry-failed", ra->retry_failed, "run failed runs again");
   run->add_flag("--dry-run", ra->dry_run, "check the spec and list the runs; run nothing");
@@ -280,7 +284,8 @@ void SetupSweepCommand(CLI::App& app) {
       "results.csv in run order when every run has finished). Exit 1 when runs failed or are\n"
       "left (cancelled, node failure): resubmit with dynid sweep run --backend slurm.");
   wait->add_option("dir", *wdir, "sweep folder")->required();
-  wait->add_option("--timeout", wopt->timeout_seconds, "give up after this many seconds (0: never)");
+  wait->add_option("--timeout", wopt->timeout_seconds,
+                   "give up after this many seconds (0: never)");
   wait->add_option("--poll", wopt->poll_seconds, "seconds between squeue calls")
       ->check(CLI::PositiveNumber);
   wait->callback([wdir, wopt] {

@@ -8,19 +8,20 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
-#include <cerrno>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
-#include <limits>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 #include "dynid/core/error.h"
 #include "dynid/io/atomic_file.h"
@@ -42,7 +43,9 @@ double Seconds(Clock::time_point since) {
   return std::chrono::duration<double>(Clock::now() - since).count();
 }
 
-fs::path RunDir(const fs::path& dir, int index) { return dir / "runs" / fmt::format("r{:04d}", index); }
+fs::path RunDir(const fs::path& dir, int index) {
+  return dir / "runs" / fmt::format("r{:04d}", index);
+}
 
 std::string ReadText(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -72,8 +75,9 @@ void AddMetrics(const stats::RegressionMetrics& m, const std::vector<std::string
   row->emplace_back("r2_mean", Num(m.r2_mean));
   row->emplace_back("r2_global", Num(m.r2_global));
   for (const char* name : {"mae", "rmse", "r2"}) {
-    const std::vector<double>& v =
-        std::string(name) == "mae" ? m.mae : std::string(name) == "rmse" ? m.rmse : m.r2;
+    const std::vector<double>& v = std::string(name) == "mae"    ? m.mae
+                                   : std::string(name) == "rmse" ? m.rmse
+                                                                 : m.r2;
     for (size_t j = 0; j < outputs.size(); ++j) {
       row->emplace_back(fmt::format("{}_{}", name, outputs[j]), j < v.size() ? Num(v[j]) : "");
     }
@@ -88,7 +92,8 @@ double SingleWindowMicroseconds(const train::TrainedModel& model) {
   Eigen::MatrixXf x = model.layout() == nn::InputLayout::kSequence
                           ? Eigen::MatrixXf(n_in, steps)
                           : Eigen::MatrixXf(steps * n_in, 1);
-  for (Eigen::Index i = 0; i < x.size(); ++i) x.data()[i] = 0.5f * std::sin(0.37f * static_cast<float>(i));
+  for (Eigen::Index i = 0; i < x.size(); ++i)
+    x.data()[i] = 0.5f * std::sin(0.37f * static_cast<float>(i));
   float sink = 0.0f;
   for (int i = 0; i < 20; ++i) sink += model.PredictNormalized(x, 1)(0, 0);
   std::vector<double> t(201);
@@ -123,25 +128,37 @@ Json RunJson(const RunSpec& r, const std::vector<std::string>& axis_columns,
   Json labels = Json::array();
   for (size_t i = 0; i < axis_columns.size(); ++i) labels.push_back({axis_columns[i], r.labels[i]});
   Json evaluate = Json::array();
-  for (const EvalSet& e : r.evaluate) evaluate.push_back({{"name", e.name}, {"path", e.path.string()}});
-  return {{"index", r.index},           {"id", r.id()},
-          {"point", r.point},           {"repeat", r.repeat},
-          {"fold", r.fold},             {"labels", labels},
-          {"train_seed", r.train_seed}, {"split_seed", r.split_seed},
-          {"evaluate", evaluate},       {"on_bad_row", on_bad_row}};
+  for (const EvalSet& e : r.evaluate)
+    evaluate.push_back({{"name", e.name}, {"path", e.path.string()}});
+  return {{"index", r.index},
+          {"id", r.id()},
+          {"point", r.point},
+          {"repeat", r.repeat},
+          {"fold", r.fold},
+          {"labels", labels},
+          {"train_seed", r.train_seed},
+          {"split_seed", r.split_seed},
+          {"evaluate", evaluate},
+          {"on_bad_row", on_bad_row}};
 }
 
 Json InfoJson(const SweepSpec& spec, const std::vector<RunSpec>& runs, const std::string& fp) {
-  return {{"format", "dynid-sweep"},      {"format_version", 1},
-          {"title", spec.title},           {"spec", spec.path.string()},
-          {"base", spec.base.string()},    {"fingerprint", fp},
-          {"runs", runs.size()},           {"axis_columns", spec.AxisColumns()},
-          {"axes", [&spec] {
+  return {{"format", "dynid-sweep"},
+          {"format_version", 1},
+          {"title", spec.title},
+          {"spec", spec.path.string()},
+          {"base", spec.base.string()},
+          {"fingerprint", fp},
+          {"runs", runs.size()},
+          {"axis_columns", spec.AxisColumns()},
+          {"axes",
+           [&spec] {
              std::vector<std::string> keys;
              for (const Axis& a : spec.axes) keys.push_back(a.key);
              return keys;
            }()},
-          {"mode", SweepModeToString(spec.mode)}, {"repeats", spec.repeats}};
+          {"mode", SweepModeToString(spec.mode)},
+          {"repeats", spec.repeats}};
 }
 
 }  // namespace
@@ -164,9 +181,10 @@ SweepInfo ReadSweepInfo(const fs::path& dir) {
   const fs::path p = dir / "sweep.json";
   std::error_code ec;
   if (!fs::is_regular_file(p, ec)) {
-    throw Error(fmt::format("{}: not a sweep folder (no sweep.json); run 'dynid sweep run --spec "
-                            "F --out {}' first",
-                            dir.string(), dir.string()));
+    throw Error(
+        fmt::format("{}: not a sweep folder (no sweep.json); run 'dynid sweep run --spec "
+                    "F --out {}' first",
+                    dir.string(), dir.string()));
   }
   const Json j = ReadJson(p);
   if (j.value("format", "") != "dynid-sweep") throw Error(p.string() + ": not a dynid sweep file");
@@ -194,8 +212,8 @@ RunState StateOf(const fs::path& dir, int index) {
   if (fs::is_regular_file(run / "rows.csv", ec)) {
     const Table t = ReadCsvFile(run / "rows.csv", false);
     const int status = t.Find("status");
-    const bool failed = status >= 0 && !t.rows.empty() &&
-                        t.rows.front()[static_cast<size_t>(status)] == "failed";
+    const bool failed =
+        status >= 0 && !t.rows.empty() && t.rows.front()[static_cast<size_t>(status)] == "failed";
     return failed ? RunState::kFailed : RunState::kDone;
   }
   return io::FileLock::IsHeld(run / ".lock") ? RunState::kRunning : RunState::kPending;
@@ -259,11 +277,12 @@ void PrepareFolder(const SweepSpec& spec, const std::vector<RunSpec>& runs, cons
   if (fs::is_regular_file(dir / "sweep.json", ec)) {
     const SweepInfo info = ReadSweepInfo(dir);
     if (info.fingerprint != fp) {
-      throw Error(fmt::format(
-          "{}: holds another sweep ('{}' from {}, {} runs, fingerprint {}; this spec gives {} runs, "
-          "fingerprint {}): choose another --out, or remove the folder to start again",
-          dir.string(), info.title, info.spec.string(), info.runs, info.fingerprint, runs.size(),
-          fp));
+      throw Error(
+          fmt::format("{}: holds another sweep ('{}' from {}, {} runs, fingerprint {}; this spec "
+                      "gives {} runs, "
+                      "fingerprint {}): choose another --out, or remove the folder to start again",
+                      dir.string(), info.title, info.spec.string(), info.runs, info.fingerprint,
+                      runs.size(), fp));
     }
   } else {
     // A folder of our own half-prepared sweep may be re-prepared; anything else is refused.
@@ -271,9 +290,10 @@ void PrepareFolder(const SweepSpec& spec, const std::vector<RunSpec>& runs, cons
     for (const auto& entry : fs::directory_iterator(dir, ec)) {
       const std::string name = entry.path().filename().string();
       if (ours.count(name) == 0) {
-        throw Error(fmt::format("{}: not empty and holds no sweep (found '{}'): choose a new or "
-                                "empty --out folder",
-                                dir.string(), name));
+        throw Error(
+            fmt::format("{}: not empty and holds no sweep (found '{}'): choose a new or "
+                        "empty --out folder",
+                        dir.string(), name));
       }
     }
     const std::vector<std::string> axis_columns = spec.AxisColumns();
@@ -350,8 +370,8 @@ RunOneOutcome RunOne(const fs::path& dir, int index, const RunOneOptions& option
     const auto eval_start = Clock::now();
     const train::TrainedModel model = train::LoadTrainedModel(run_dir / "model.h5");
     train::EvaluationOptions eo;
-    eo.on_bad_row = run.value("on_bad_row", "error") == "skip" ? data::OnBadRow::kSkip
-                                                                : data::OnBadRow::kError;
+    eo.on_bad_row =
+        run.value("on_bad_row", "error") == "skip" ? data::OnBadRow::kSkip : data::OnBadRow::kError;
     std::vector<std::pair<std::string, train::Evaluation>> evaluations;
     for (const auto& e : run.at("evaluate")) {
       const std::string name = e.at("name").get<std::string>();
@@ -368,9 +388,8 @@ RunOneOutcome RunOne(const fs::path& dir, int index, const RunOneOptions& option
     double epoch_seconds = 0.0;
     for (const train::EpochRecord& e : s.history) epoch_seconds += e.seconds;
     const double windows_per_s =
-        epoch_seconds > 0.0
-            ? static_cast<double>(s.train_windows) * s.epochs_run / epoch_seconds
-            : std::numeric_limits<double>::quiet_NaN();
+        epoch_seconds > 0.0 ? static_cast<double>(s.train_windows) * s.epochs_run / epoch_seconds
+                            : std::numeric_limits<double>::quiet_NaN();
     auto add_row = [&](const std::string& set, const stats::RegressionMetrics* m,
                        std::int64_t windows) {
       Row row = common;
@@ -420,10 +439,22 @@ int AvailableCores() {
   return std::max(1u, std::thread::hardware_concurrency());
 }
 
+std::pair<int, int> LocalLayout(const LocalOptions& options, int cores, int runs_left) {
+  cores = std::max(1, cores);
+  // Runs side by side beat threads within a run: on the window sweep 2 jobs x 1 thread train
+  // 61,400 windows/s against 47,700 for 1 job x 2 threads (docs/sweeps.md).
+  const int threads = options.threads > 0 ? options.threads
+                      : options.jobs > 0  ? std::max(1, cores / options.jobs)
+                                          : std::clamp(cores / std::max(1, runs_left), 1, 2);
+  const int jobs = options.jobs > 0 ? options.jobs : std::max(1, cores / threads);
+  return {jobs, threads};
+}
+
 fs::path SelfExecutable() {
   std::error_code ec;
   fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) throw Error(fmt::format("cannot find this program's path (/proc/self/exe): {}", ec.message()));
+  if (ec)
+    throw Error(fmt::format("cannot find this program's path (/proc/self/exe): {}", ec.message()));
   return p;
 }
 
@@ -511,10 +542,9 @@ void RecordCrash(const fs::path& dir, int index, int status) {
   std::error_code ec;
   if (fs::is_regular_file(run_dir / "rows.csv", ec)) return;
   const Json run = ReadJson(run_dir / "run.json");
-  std::string why = WIFSIGNALED(status)
-                        ? fmt::format("killed by signal {} ({})", WTERMSIG(status),
-                                      strsignal(WTERMSIG(status)))
-                        : fmt::format("exited with code {}", WEXITSTATUS(status));
+  std::string why = WIFSIGNALED(status) ? fmt::format("killed by signal {} ({})", WTERMSIG(status),
+                                                      strsignal(WTERMSIG(status)))
+                                        : fmt::format("exited with code {}", WEXITSTATUS(status));
   const std::string last = LastLogLine(run_dir);
   if (!last.empty()) why += ": " + last;
   Row row = {{"run", run.at("id").get<std::string>()},
@@ -542,18 +572,10 @@ LocalSummary RunLocal(const fs::path& dir, const LocalOptions& options) {
   const auto start = Clock::now();
   io::FileLock coordinator(dir / ".sweep.lock", io::FileLock::Mode::kTry);
   if (!coordinator.held()) {
-    throw Error(fmt::format("{}: another 'dynid sweep run' is running on this folder",
-                            dir.string()));
+    throw Error(
+        fmt::format("{}: another 'dynid sweep run' is running on this folder", dir.string()));
   }
   const SweepInfo info = ReadSweepInfo(dir);
-  const int cores = AvailableCores();
-  LocalSummary summary;
-  summary.threads = options.threads > 0  ? options.threads
-                    : options.jobs > 0   ? std::max(1, cores / options.jobs)
-                                         : std::min(cores, 2);
-  summary.jobs = options.jobs > 0 ? options.jobs : std::max(1, cores / summary.threads);
-  const fs::path program = options.program.empty() ? SelfExecutable() : options.program;
-
   std::vector<int> pending;
   for (int i = 0; i < info.runs; ++i) {
     const RunState s = StateOf(dir, i);
@@ -562,6 +584,10 @@ LocalSummary RunLocal(const fs::path& dir, const LocalOptions& options) {
     }
     if (s == RunState::kPending) pending.push_back(i);
   }
+  LocalSummary summary;
+  std::tie(summary.jobs, summary.threads) =
+      LocalLayout(options, AvailableCores(), static_cast<int>(pending.size()));
+  const fs::path program = options.program.empty() ? SelfExecutable() : options.program;
   SweepCounts counts = CountRuns(dir);
   const bool tty = options.progress && ::isatty(2) == 1;
   std::map<pid_t, Child> running;

@@ -1,8 +1,8 @@
 #include "dynid/sweep/runner.h"
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <fmt/format.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -62,11 +62,26 @@ TEST_F(SweepRunnerTest, RunOneWritesRowsThatMatchTheRunsOwnOutputs) {
 
   const Table t = ReadCsvFile(out / "results.csv", false);
   ASSERT_EQ(t.rows.size(), 8u);  // validation + Random for each run
-  for (const char* column :
-       {"run", "point", "model.ridge", "repeat", "fold", "train_seed", "split_seed", "eval",
-        "status", "error", "epochs", "best_epoch", "mae_mean", "rmse_mean", "r2_global",
-        "mae_torq_left_s0", "r2_torq_left_w2", "wall_seconds", "train_windows_per_s",
-        "inference_us"}) {
+  for (const char* column : {"run",
+                             "point",
+                             "model.ridge",
+                             "repeat",
+                             "fold",
+                             "train_seed",
+                             "split_seed",
+                             "eval",
+                             "status",
+                             "error",
+                             "epochs",
+                             "best_epoch",
+                             "mae_mean",
+                             "rmse_mean",
+                             "r2_global",
+                             "mae_torq_left_s0",
+                             "r2_torq_left_w2",
+                             "wall_seconds",
+                             "train_windows_per_s",
+                             "inference_us"}) {
     EXPECT_GE(t.Find(column), 0) << column;
   }
   // Row 3: r0001 (ridge 0, repeat 1) on Random: its numbers are those of its eval file.
@@ -75,8 +90,8 @@ TEST_F(SweepRunnerTest, RunOneWritesRowsThatMatchTheRunsOwnOutputs) {
   EXPECT_EQ(row[static_cast<size_t>(t.Find("eval"))], "Random_ang_vel_torq.csv");
   EXPECT_EQ(row[static_cast<size_t>(t.Find("train_seed"))], "2");
   const nlohmann::json e = ReadJson(out / "runs/r0001/eval-Random_ang_vel_torq.csv.json");
-  EXPECT_NEAR(std::stod(row[static_cast<size_t>(t.Find("mae_mean"))]),
-              e["mae_mean"].get<double>(), 1e-8 * e["mae_mean"].get<double>());
+  EXPECT_NEAR(std::stod(row[static_cast<size_t>(t.Find("mae_mean"))]), e["mae_mean"].get<double>(),
+              1e-8 * e["mae_mean"].get<double>());
   // The validation row repeats metrics.json.
   const nlohmann::json m = ReadJson(out / "runs/r0001/metrics.json");
   EXPECT_NEAR(std::stod(t.rows[2][static_cast<size_t>(t.Find("mae_mean"))]),
@@ -98,8 +113,8 @@ TEST_F(SweepRunnerTest, LocalBackendRunsEveryRunAndAFailedRunDoesNotStopTheSweep
             "base = \"base.toml\"\n[axes]\n\"data.inputs\" = { q = [\"ang_left_*\"], "
             "missing = [\"nothing_*\"], q_qd = [\"ang_left_*\", \"vel_left_*\"] }\n");
   const fs::path out = dir_ / "out";
-  const auto r = RunDynid("sweep run --quiet --jobs 2 --threads 1 --spec " +
-                          Q(dir_ / "spec.toml") + " --out " + Q(out));
+  const auto r = RunDynid("sweep run --quiet --jobs 2 --threads 1 --spec " + Q(dir_ / "spec.toml") +
+                          " --out " + Q(out));
   EXPECT_EQ(r.exit_code, 1) << r.out;
   EXPECT_THAT(r.out, HasSubstr("1 runs failed"));
   EXPECT_THAT(r.out, HasSubstr("r0001 failed: "));
@@ -117,8 +132,8 @@ TEST_F(SweepRunnerTest, LocalBackendRunsEveryRunAndAFailedRunDoesNotStopTheSweep
   // Nothing left: a rerun starts nothing; --retry-failed runs the failed one again.
   auto again = RunDynid("sweep run --quiet --spec " + Q(dir_ / "spec.toml") + " --out " + Q(out));
   EXPECT_THAT(again.out, HasSubstr("0 started here"));
-  again = RunDynid("sweep run --quiet --retry-failed --spec " + Q(dir_ / "spec.toml") +
-                   " --out " + Q(out));
+  again = RunDynid("sweep run --quiet --retry-failed --spec " + Q(dir_ / "spec.toml") + " --out " +
+                   Q(out));
   EXPECT_THAT(again.out, HasSubstr("1 started here"));
   EXPECT_EQ(ReadCsvFile(out / "results.csv", false).rows.size(), 3u);
   const auto status = RunDynid("sweep status " + Q(out));
@@ -130,9 +145,8 @@ TEST_F(SweepRunnerTest, AFolderOfAnotherSweepOrOtherFilesIsRefused) {
   WriteText(dir_ / "a.toml", "base = \"base.toml\"\n[axes]\n\"data.past\" = [1]\n");
   WriteText(dir_ / "b.toml", "base = \"base.toml\"\n[axes]\n\"data.past\" = [2]\n");
   const fs::path out = dir_ / "out";
-  ASSERT_EQ(RunDynid("sweep run --quiet --spec " + Q(dir_ / "a.toml") + " --out " + Q(out))
-                .exit_code,
-            0);
+  ASSERT_EQ(
+      RunDynid("sweep run --quiet --spec " + Q(dir_ / "a.toml") + " --out " + Q(out)).exit_code, 0);
   const auto r = RunDynid("sweep run --quiet --spec " + Q(dir_ / "b.toml") + " --out " + Q(out));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.out, HasSubstr("holds another sweep ('a' from "));
@@ -165,7 +179,8 @@ TEST_F(SweepRunnerTest, KilledSweepResumesOnlyMissingRunsToTheUninterruptedResul
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(5);
   bool mid_run = false;
   while (std::chrono::steady_clock::now() < deadline) {
-    if (fs::exists(killed / "runs/r0000/rows.csv") && fs::exists(killed / "runs/r0001/checkpoint.h5") &&
+    if (fs::exists(killed / "runs/r0000/rows.csv") &&
+        fs::exists(killed / "runs/r0001/checkpoint.h5") &&
         !fs::exists(killed / "runs/r0001/rows.csv")) {
       mid_run = true;
       break;
@@ -204,12 +219,29 @@ TEST_F(SweepRunnerTest, RunOneRefusesAMissingRunAndANonSweepFolder) {
               HasSubstr("not a sweep folder (no sweep.json)"));
   WriteText(dir_ / "base.toml", sweep_test::OlsBase());
   WriteText(dir_ / "spec.toml", "base = \"base.toml\"\n");
-  ASSERT_EQ(RunDynid("sweep run --quiet --spec " + Q(dir_ / "spec.toml") + " --out " +
-                     Q(dir_ / "out"))
-                .exit_code,
-            0);
+  ASSERT_EQ(
+      RunDynid("sweep run --quiet --spec " + Q(dir_ / "spec.toml") + " --out " + Q(dir_ / "out"))
+          .exit_code,
+      0);
   EXPECT_THAT(RunDynid("sweep run-one " + Q(dir_ / "out") + " --index 5").out,
               HasSubstr("no run 5 (the sweep has runs 0 to 0)"));
+}
+
+// Runs side by side first; threads only for the cores that too few runs leave idle; --jobs or
+// --threads alone takes the rest of the cores.
+TEST(LocalLayout, PrefersRunsSideBySide) {
+  using L = std::pair<int, int>;
+  LocalOptions o;
+  EXPECT_EQ(LocalLayout(o, 2, 45), L(2, 1));
+  EXPECT_EQ(LocalLayout(o, 2, 2), L(2, 1));
+  EXPECT_EQ(LocalLayout(o, 2, 1), L(1, 2));
+  EXPECT_EQ(LocalLayout(o, 8, 3), L(4, 2));
+  EXPECT_EQ(LocalLayout(o, 1, 0), L(1, 1));
+  o.jobs = 1;
+  EXPECT_EQ(LocalLayout(o, 4, 45), L(1, 4));
+  o.jobs = 0;
+  o.threads = 2;
+  EXPECT_EQ(LocalLayout(o, 8, 45), L(4, 2));
 }
 
 }  // namespace

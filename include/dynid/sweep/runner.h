@@ -18,6 +18,7 @@
 #include <atomic>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "dynid/sweep/spec.h"
@@ -112,6 +113,11 @@ LocalSummary RunLocal(const std::filesystem::path& dir, const LocalOptions& opti
 
 // Processor cores this process may use (sched_getaffinity).
 int AvailableCores();
+
+// The jobs x threads layout RunLocal uses for `options` (0 = automatic) with `runs_left` runs
+// to do on `cores` cores: runs side by side first (1 thread each while runs_left >= cores),
+// threads (at most 2, the BRNN's directions) for the cores fewer runs leave idle.
+std::pair<int, int> LocalLayout(const LocalOptions& options, int cores, int runs_left);
 
 // The path of the running executable (/proc/self/exe).
 std::filesystem::path SelfExecutable();
