@@ -52,6 +52,9 @@ file(GLOB DYNID_APP_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/apps/
 add_executable(dynid_cli ${DYNID_APP_SOURCES})
 set_target_properties(dynid_cli PROPERTIES OUTPUT_NAME dynid RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
 target_link_libraries(dynid_cli PRIVATE dynid CLI11::CLI11)
+# `dynid reproduce` finds the study manifests here unless installed or told otherwise.
+target_compile_definitions(dynid_cli PRIVATE
+                           DYNID_DEFAULT_EXPERIMENTS="${CMAKE_CURRENT_SOURCE_DIR}/experiments")
 dynid_set_compile_options(dynid_cli)
 if(DYNID_UNITY_BUILD)
   # CLI11 is header-only: one batch compiles its inline code once instead of once per command.

@@ -1,0 +1,150 @@
+// dynid reproduce: the four studies' tables and figures, our numbers beside the paper's. Thin:
+// parse, call dynid::reproduce, print.
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "command.h"
+#include "dynid/core/error.h"
+#include "dynid/reproduce/study.h"
+#include "dynid/sweep/runner.h"
+
+#ifndef DYNID_DEFAULT_EXPERIMENTS
+#define DYNID_DEFAULT_EXPERIMENTS ""
+#endif
+
+namespace dynid::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::atomic<bool> g_reproduce_stop{false};
+extern "C" void OnReproduceStopSignal(int) { g_reproduce_stop.store(true); }
+
+struct ReproduceArgs {
+  std::string study;
+  std::string out = "runs/reproduce";
+  bool quick = false;
+  std::string backend = "local";
+  std::string only;
+  std::string baxter_test;
+  std::string experiments;
+  std::string shared;
+  std::string program;
+  int jobs = 0;
+  bool quiet = false;
+};
+
+// The experiments folder: --experiments, $DYNID_EXPERIMENTS, <prefix>/share/dynid/experiments
+// beside an installed program, else the source tree this program was built from.
+fs::path ExperimentsDir(const std::string& flag) {
+  if (!flag.empty()) return flag;
+  if (const char* env = std::getenv("DYNID_EXPERIMENTS"); env != nullptr && *env != 0) return env;
+  const fs::path installed = sweep::SelfExecutable().parent_path() / "../share/dynid/experiments";
+  if (fs::is_directory(installed)) return installed;
+  return DYNID_DEFAULT_EXPERIMENTS;
+}
+
+void Run(const ReproduceArgs& a) {
+  const fs::path experiments = ExperimentsDir(a.experiments);
+  std::vector<std::string> studies;
+  if (a.study == "all") {
+    studies = reproduce::StudyNames();
+  } else {
+    studies.push_back(a.study);
+  }
+  reproduce::ReproduceOptions o;
+  o.out = a.out;
+  o.quick = a.quick;
+  o.backend = a.backend;
+  o.only = a.only;
+  o.baxter_test = a.baxter_test;
+  o.shared = a.shared;
+  o.program = a.program;
+  o.jobs = a.jobs;
+  o.progress = !a.quiet;
+  o.stop = &g_reproduce_stop;
+  std::string error;
+  if (!o.IsValid(&error)) throw Error(error);
+  // Every manifest is read before anything runs: a typo fails in a second, not after an hour.
+  std::vector<reproduce::Study> loaded;
+  for (const std::string& s : studies) {
+    loaded.push_back(reproduce::Study::FromFile(reproduce::FindStudy(s, experiments)));
+  }
+  std::signal(SIGINT, OnReproduceStopSignal);
+  std::signal(SIGTERM, OnReproduceStopSignal);
+  int failed = 0;
+  bool interrupted = false;
+  for (const reproduce::Study& study : loaded) {
+    const reproduce::ReproduceSummary s = reproduce::Reproduce(study, o);
+    int ran = 0;
+    for (const reproduce::ItemSummary& i : s.items) ran += i.ran ? 1 : 0;
+    std::printf("%s: %d items run, %d failed, %.1f s; wrote %s\n", study.name.c_str(), ran,
+                s.failed(), s.seconds, s.readme.c_str());
+    failed += s.failed();
+    if (s.interrupted) {
+      interrupted = true;
+      break;
+    }
+  }
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  std::fflush(stdout);
+  if (interrupted) {
+    std::fprintf(stderr, "dynid: interrupted; run the same command again to resume\n");
+    std::exit(130);
+  }
+  if (failed > 0) {
+    std::fprintf(stderr, "dynid: %d items failed (their errors are in the READMEs)\n", failed);
+    std::exit(1);
+  }
+}
+
+void SetupReproduceCommand(CLI::App& app) {
+  auto a = std::make_shared<ReproduceArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "reproduce",
+      "Reproduce a study's tables and figures: runs (or resumes) every item of\n"
+      "experiments/<study>/reproduce.toml (simulations, trainings, identifications, sweeps) and\n"
+      "writes DIR/<study>/README.md with the paper's numbers beside ours, the figures, the exact\n"
+      "commands and one line per deviation. Interrupted? Run the same command again: finished\n"
+      "steps and runs are kept. Exit: 0 all items done, 1 an item failed, 130 interrupted.\n"
+      "Example: dynid reproduce joint-module --quick --out runs/reproduce");
+  cmd->add_option("study", a->study,
+                  "baxter-brnn, lstm-hydraulic, hexapod-leg, joint-module, all, or a "
+                  "reproduce.toml")
+      ->required();
+  cmd->add_option("--out", a->out, "output folder (default runs/reproduce): DIR/<study>/");
+  cmd->add_flag("--quick", a->quick,
+                "reduced sizes (few epochs, repeats, samples): tests the whole pipeline in "
+                "minutes; the numbers are not the paper's");
+  cmd->add_option("--backend", a->backend, "sweeps: local (default) or slurm")
+      ->check(CLI::IsMember({"local", "slurm"}));
+  cmd->add_option("--only", a->only, "run one item (its id, e.g. fig4)");
+  cmd->add_option("--baxter-test", a->baxter_test,
+                  "the released Baxter test trajectories (as datasets/fetch_baxter.sh lays them "
+                  "out); without it Table 2 is leave-one-trajectory-out on the training files");
+  cmd->add_option("--jobs", a->jobs, "sweeps: runs at once (default: one per core)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--experiments", a->experiments,
+                  "folder of the study manifests (default: $DYNID_EXPERIMENTS, the installed "
+                  "share/dynid/experiments, or the source tree's experiments/)");
+  cmd->add_option("--shared", a->shared,
+                  "shared data folder for {shared} (default: $DYNID_SHARED_DIR)");
+  cmd->add_option("--program", a->program, "the dynid executable steps run (default: this one)");
+  cmd->add_flag("--quiet", a->quiet, "no progress lines");
+  cmd->callback([a] { Run(*a); });
+}
+
+}  // namespace
+
+DYNID_REGISTER_COMMAND(95, SetupReproduceCommand);
+
+}  // namespace dynid::cli

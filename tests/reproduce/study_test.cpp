@@ -1,0 +1,205 @@
+#include "dynid/reproduce/study.h"
+
+#include <fmt/format.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "common/cli.h"
+#include "common/error_message.h"
+#include "common/temp_dir.h"
+
+namespace dynid::reproduce {
+namespace {
+
+namespace fs = std::filesystem;
+using test_support::ErrorMessage;
+using test_support::RunDynid;
+using ::testing::HasSubstr;
+using ::testing::Not;
+
+std::string Q(const fs::path& p) { return "'" + p.string() + "'"; }
+
+void Write(const fs::path& p, const std::string& text) {
+  fs::create_directories(p.parent_path());
+  std::ofstream(p) << text;
+}
+
+std::string Read(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+int Count(const std::string& text, const std::string& what) {
+  int n = 0;
+  for (size_t pos = text.find(what); pos != std::string::npos; pos = text.find(what, pos + 1)) ++n;
+  return n;
+}
+
+class ReproduceTest : public ::testing::Test {
+ protected:
+  void SetUp() override { dir_ = test_support::FreshTestDir("dynid_reproduce"); }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string LoadError(const std::string& text) {
+    Write(dir_ / "s" / "reproduce.toml", text);
+    return ErrorMessage([&] { Study::FromFile(dir_ / "s" / "reproduce.toml"); });
+  }
+  fs::path dir_;
+};
+
+constexpr const char* kHead = "study = \"s\"\ntitle = \"T\"\n";
+
+TEST_F(ReproduceTest, ManifestErrorsNameTheLine) {
+  EXPECT_THAT(LoadError(std::string(kHead) + "colour = 1\n[[item]]\nid = \"a\"\ntitle = \"A\"\n"),
+              HasSubstr("reproduce.toml:3:10: unknown key 'colour' in the study"));
+  EXPECT_THAT(LoadError(std::string(kHead) + "[[item]]\nid = \"a\"\ntitle = \"A\"\n"),
+              HasSubstr("reproduce.toml:3:1: item 'a' has neither steps nor a sweep"));
+  EXPECT_THAT(LoadError(std::string(kHead) +
+                        "[[item]]\nid = \"a\"\ntitle = \"A\"\n[[item.step]]\nargs = [\"x\"]\n"
+                        "[[item]]\nid = \"a\"\ntitle = \"B\"\n[[item.step]]\nargs = [\"y\"]\n"),
+              HasSubstr("reproduce.toml:8:1: a second item 'a'"));
+  EXPECT_THAT(LoadError(std::string(kHead) +
+                        "[[item]]\nid = \"a\"\ntitle = \"A\"\n[[item.step]]\nargs = [\"x\"]\n"
+                        "[[item.value]]\nname = \"v\"\npaper = \"1\"\n"),
+              HasSubstr(":8:1: value 'v' needs one of json + pointer, sweep_metric, or missing"));
+  EXPECT_THAT(LoadError(std::string(kHead) +
+                        "[[item]]\nid = \"a b\"\ntitle = \"A\"\n[[item.step]]\nargs = [\"x\"]\n"),
+              HasSubstr("item id 'a b' may hold letters, digits, '-' and '_' only"));
+  EXPECT_THAT(LoadError(std::string(kHead) + "[[item]]\nid = \"a\"\ntitle = \"A\"\nwhen = \"gpu\"\n"
+                                             "[[item.step]]\nargs = [\"x\"]\n"),
+              HasSubstr("when/unless take \"baxter_test\" only, not 'gpu'"));
+  EXPECT_THAT(LoadError(std::string(kHead)), HasSubstr("the study has no [[item]]"));
+  EXPECT_THAT(ErrorMessage([&] { FindStudy("nosuch", dir_); }), HasSubstr("no study 'nosuch'"));
+  EXPECT_THAT(ErrorMessage([&] { FindStudy("nosuch", dir_); }),
+              HasSubstr("baxter-brnn, lstm-hydraulic, hexapod-leg, joint-module, all"));
+}
+
+// Every shipped manifest loads, and every study name has one.
+TEST(ShippedStudies, EveryManifestLoads) {
+  for (const std::string& name : StudyNames()) {
+    const Study s = Study::FromFile(FindStudy(name, fs::path(DYNID_SOURCE_DIR) / "experiments"));
+    EXPECT_EQ(s.name, name);
+    EXPECT_FALSE(s.items.empty()) << name;
+    for (const Item& item : s.items)
+      EXPECT_FALSE(item.deviations.empty()) << name << " " << item.id;
+  }
+}
+
+// A study of two steps: the table lays the paper's figure beside the JSON value the steps
+// wrote and the truth; a second invocation runs nothing again; a changed step reruns.
+TEST_F(ReproduceTest, StepsRunOnceAndTheTableReadsTheirOutputs) {
+  Write(dir_ / "s" / "reproduce.toml", std::string(kHead) + R"(paper = "p.txt"
+[[item]]
+id = "jm"
+title = "Table X: friction"
+deviations = ["simulated"]
+[[item.step]]
+args = ["simulate", "joint_module", "--quick", "--out", "sim", "--quiet"]
+[[item.step]]
+args = ["identify", "--config", "{study}/identify.toml", "--set", "data.dir={item}/sim", "--json"]
+stdout = "id.json"
+[[item.value]]
+name = "f_v"
+paper = "0.61"
+json = "id.json"
+pointer = "/parameters/f_v/value"
+truth_json = "sim/truth.json"
+truth_pointer = "/identify_current_units/f_v"
+[[item.value]]
+name = "baseline"
+paper = "0.017"
+missing = "not yet"
+)");
+  Write(dir_ / "s" / "identify.toml", R"([model]
+kind = "single_joint"
+friction = "stribeck"
+sign = "tanh"
+sign_epsilon = 0.01
+[data]
+dir = "."
+files = ["identification.csv"]
+q = "q_joint"
+qd = "qd_joint"
+qdd = "qdd_joint"
+tau = "current"
+)");
+  const std::string cmd = "reproduce " + Q(dir_ / "s") + " --quiet --out " + Q(dir_ / "out");
+  const auto r = RunDynid(cmd);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const fs::path item = dir_ / "out" / "s" / "jm";
+  const nlohmann::json id = nlohmann::json::parse(Read(item / "id.json"));
+  const nlohmann::json truth = nlohmann::json::parse(Read(item / "sim" / "truth.json"));
+  const std::string md = Read(dir_ / "out" / "s" / "README.md");
+  EXPECT_THAT(md, HasSubstr(fmt::format("| f_v | 0.61 | {:.4g} | {:.4g} |",
+                                        id["parameters"]["f_v"]["value"].get<double>(),
+                                        truth["identify_current_units"]["f_v"].get<double>())));
+  EXPECT_THAT(md, HasSubstr("| baseline | 0.017 | – (not yet) | – |"));
+  EXPECT_THAT(md, HasSubstr("- simulated\n"));
+  EXPECT_THAT(md, HasSubstr("    dynid simulate joint_module --quick --out sim --quiet\n"));
+  EXPECT_THAT(md, HasSubstr("| Table X: friction | done ("));
+  EXPECT_EQ(Count(Read(item / "log.txt"), "$ dynid simulate"), 1);
+
+  const auto again = RunDynid(cmd);
+  ASSERT_EQ(again.exit_code, 0) << again.out;
+  EXPECT_EQ(Count(Read(item / "log.txt"), "$ dynid "), 2);  // nothing rerun
+
+  // A failing item is reported in the README and by the exit code; the table says where.
+  Write(dir_ / "s" / "identify.toml", "[model]\nkind = \"nonsense\"\n");
+  fs::remove(item / ".steps" / "1.done");
+  const auto failed = RunDynid(cmd);
+  EXPECT_EQ(failed.exit_code, 1) << failed.out;
+  const std::string md2 = Read(dir_ / "out" / "s" / "README.md");
+  EXPECT_THAT(md2, HasSubstr("**Failed:** step 2 ("));
+  EXPECT_THAT(md2, HasSubstr("nonsense"));
+  EXPECT_THAT(md2, HasSubstr("| Table X: friction | **failed** |"));
+  EXPECT_EQ(Count(Read(item / "log.txt"), "$ dynid simulate"), 1);  // step 1 kept
+}
+
+TEST_F(ReproduceTest, BadOptionsAreRefusedBeforeAnythingRuns) {
+  EXPECT_THAT(RunDynid("reproduce nosuch --out " + Q(dir_ / "o")).out,
+              HasSubstr("no study 'nosuch'"));
+  EXPECT_THAT(RunDynid("reproduce joint-module --only tableZ --out " + Q(dir_ / "o")).out,
+              HasSubstr("--only tableZ: joint-module has no such item (its items: table3)"));
+  EXPECT_THAT(RunDynid("reproduce baxter-brnn --baxter-test /no/such --out " + Q(dir_ / "o")).out,
+              HasSubstr("--baxter-test /no/such: no such folder"));
+  EXPECT_FALSE(fs::exists(dir_ / "o"));
+}
+
+#if defined(__SANITIZE_ADDRESS__)
+#define DYNID_SKIP_UNDER_SANITIZERS() GTEST_SKIP() << "runs in the release suite"
+#else
+#define DYNID_SKIP_UNDER_SANITIZERS() (void)0
+#endif
+
+// The whole pipeline at quick size: every study's README has every item done, the paper's
+// numbers and ours, and no failure.
+TEST_F(ReproduceTest, AllStudiesQuick) {
+  DYNID_SKIP_UNDER_SANITIZERS();
+  const auto r = RunDynid("reproduce all --quick --quiet --out " + Q(dir_ / "all"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  for (const std::string& name : StudyNames()) {
+    const std::string md = Read(dir_ / "all" / name / "README.md");
+    EXPECT_THAT(md, Not(HasSubstr("**Failed:**"))) << name << "\n" << md;
+    EXPECT_THAT(md, HasSubstr("Deviations from the paper:")) << name;
+    EXPECT_THAT(md, HasSubstr("dynid reproduce " + name + " --quick")) << name;
+  }
+  const std::string jm = Read(dir_ / "all" / "joint-module" / "README.md");
+  EXPECT_THAT(jm, HasSubstr("| f_c [A] | image only |"));
+  const std::string hex = Read(dir_ / "all" / "hexapod-leg" / "README.md");
+  EXPECT_THAT(hex, HasSubstr("| Linear regressor [rad] | 0.0069 |"));
+  const std::string baxter = Read(dir_ / "all" / "baxter-brnn" / "README.md");
+  EXPECT_THAT(baxter, HasSubstr("| RBD mean MAE [Nm] | 3.83 |"));
+  EXPECT_THAT(baxter, HasSubstr("![")) << baxter;  // the sweep figures
+  const std::string lstm = Read(dir_ / "all" / "lstm-hydraulic" / "README.md");
+  EXPECT_THAT(lstm, HasSubstr("| 100 | 0.0348 |"));
+}
+
+}  // namespace
+}  // namespace dynid::reproduce
