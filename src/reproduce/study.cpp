@@ -345,9 +345,11 @@ std::string LastLines(const fs::path& p, int n) {
 // The steps of an item, each run once: a finished step leaves its command line in
 // .steps/<n>.done and is skipped while that line is unchanged (a changed step reruns it and
 // those after it).
+// `seconds` gets the steps' wall time, as recorded when each ran (a skipped step keeps its own).
 std::vector<std::string> RunSteps(const Item& item, const Context& c, const fs::path& dir,
-                                  const fs::path& log) {
+                                  const fs::path& log, double* seconds) {
   std::vector<std::string> commands;
+  *seconds = 0.0;
   bool rerun_rest = false;
   fs::create_directories(dir / ".steps");
   for (size_t i = 0; i < item.steps.size(); ++i) {
@@ -361,7 +363,11 @@ std::vector<std::string> RunSteps(const Item& item, const Context& c, const fs::
         CommandLine(args) + (s.stdout_file.empty() ? "" : " > " + ShellQuote(s.stdout_file));
     commands.push_back(line);
     const fs::path done = dir / ".steps" / fmt::format("{}.done", i);
-    if (!rerun_rest && fs::exists(done) && ReadText(done) == line + "\n") continue;
+    const fs::path timing = dir / ".steps" / fmt::format("{}.seconds", i);
+    if (!rerun_rest && fs::exists(done) && ReadText(done) == line + "\n") {
+      *seconds += std::atof(ReadText(timing).c_str());
+      continue;
+    }
     rerun_rest = true;
     fs::remove(done);
     if (c.options->stop != nullptr && c.options->stop->load()) throw Error("interrupted");
@@ -371,14 +377,18 @@ std::vector<std::string> RunSteps(const Item& item, const Context& c, const fs::
     }
     const fs::path out = s.stdout_file.empty() ? fs::path() : dir / s.stdout_file;
     const fs::path tmp = out.empty() ? fs::path() : io::TemporaryPathFor(out);
+    const auto step_start = Clock::now();
     const int code = RunProgram(c.program, args, dir, tmp, log);
+    const double step_seconds = Seconds(step_start);
     if (code != 0) {
       if (!tmp.empty()) fs::remove(tmp);
       throw Error(
           fmt::format("step {} ({}) exited {}: {}", i + 1, s.where, code, LastLines(log, 1)));
     }
     if (!tmp.empty()) fs::rename(tmp, out);
+    io::WriteFileAtomic(timing, fmt::format("{:.3f}\n", step_seconds));
     io::WriteFileAtomic(done, line + "\n");
+    *seconds += step_seconds;
   }
   return commands;
 }
@@ -438,6 +448,23 @@ SweepOutcome RunSweep(const SweepItem& s, const Context& c, const fs::path& item
   ro.out_dir = item_dir / "report";
   outcome.report = sweep::WriteReport(outcome.dir, ro);
   return outcome;
+}
+
+// A command line as the README shows it: the item's folder as $ITEM, the source tree as
+// $DYNID_SOURCE, the shared folder as $DYNID_SHARED_DIR (no machine's paths in a committed file).
+std::string Display(std::string line, const Context& c, const fs::path& item_dir) {
+  const std::vector<std::pair<std::string, std::string>> names = {
+      {item_dir.string(), "$ITEM"},
+      {c.study->dir.parent_path().parent_path().string(), "$DYNID_SOURCE"},
+      {c.shared.string(), "$DYNID_SHARED_DIR"}};
+  for (const auto& [path, name] : names) {
+    if (path.size() < 2) continue;
+    for (size_t pos = line.find(path); pos != std::string::npos; pos = line.find(path, pos)) {
+      line.replace(pos, path.size(), name);
+      pos += name.size();
+    }
+  }
+  return line;
 }
 
 // ---- numbers -------------------------------------------------------------------------------
@@ -571,9 +598,11 @@ ItemResult RunItem(const Item& item, const Context& c, const fs::path& study_out
   std::string md = fmt::format("## {}\n\n", item.title);
   std::vector<std::string> commands;
   std::string body;
+  double step_seconds = 0.0, run_seconds = 0.0;
+  int runs = 0;
   try {
     fs::create_directories(dir);
-    commands = RunSteps(item, c, dir, log);
+    commands = RunSteps(item, c, dir, log, &step_seconds);
     std::optional<SweepOutcome> sw;
     sweep::Table table;
     if (item.sweep) {
@@ -583,6 +612,16 @@ ItemResult RunItem(const Item& item, const Context& c, const fs::path& study_out
                                      ShellQuote(sw->dir.string()), item.sweep->metric,
                                      item.sweep->group));
       table = sweep::ReadCsvFile(sw->dir / "results.csv", false);
+      {
+        // Each run's wall time once (a run has a row per evaluation set).
+        const int run = table.Find("run"), wall = table.Find("wall_seconds");
+        std::set<std::string> seen;
+        for (const auto& row : table.rows) {
+          if (run < 0 || wall < 0 || !seen.insert(row[static_cast<size_t>(run)]).second) continue;
+          run_seconds += std::atof(row[static_cast<size_t>(wall)].c_str());
+          ++runs;
+        }
+      }
       const SweepItem& s = *item.sweep;
       const int g = table.Find(s.group);
       if (g < 0) {
@@ -683,11 +722,15 @@ ItemResult RunItem(const Item& item, const Context& c, const fs::path& study_out
     md += "\n";
   }
   if (!commands.empty()) {
-    md += "Commands (in " + fs::relative(dir, study_out).string() + "/):\n\n";
-    for (const std::string& cmd : commands) md += "    " + cmd + "\n";
+    md += "Commands:\n\n";
+    md += fmt::format("    cd $ITEM    # DIR/{}/{}\n", c.study->name, item.id);
+    for (const std::string& cmd : commands) md += "    " + Display(cmd, c, dir) + "\n";
     md += "\n";
   }
-  md += fmt::format("Wall time: {:.1f} s.\n\n", result.summary.seconds);
+  md += fmt::format("Wall time: steps {:.1f} s", step_seconds);
+  if (runs > 0)
+    md += fmt::format(", sweep {} runs {:.1f} s summed (run side by side)", runs, run_seconds);
+  md += fmt::format("; this invocation {:.1f} s.\n\n", result.summary.seconds);
   result.markdown = md;
   return result;
 }
@@ -834,11 +877,11 @@ ReproduceSummary Reproduce(const Study& study, const ReproduceOptions& options) 
     md += fmt::format("Paper: `{}` (in the shared papers folder).\n\n", study.paper);
   if (!study.note.empty()) md += study.note + "\n\n";
   md += fmt::format(
-      "Written by `dynid reproduce {}{}` ({}; this invocation {:.1f} s wall on {} "
-      "cores).\n\n",
+      "Written by `dynid reproduce {}{}` ({}; {} cores; each item's wall time is under "
+      "it).\n\n",
       study.name, options.quick ? " --quick" : "",
       options.quick ? "quick: reduced sizes, not the paper's settings" : "full size",
-      summary.seconds, sweep::AvailableCores());
+      sweep::AvailableCores());
   md += "| item | status |\n|---|---|\n";
   std::string sections_md;
   for (const Item& item : study.items) {

@@ -142,13 +142,19 @@ tau = "current"
                                         truth["identify_current_units"]["f_v"].get<double>())));
   EXPECT_THAT(md, HasSubstr("| baseline | 0.017 | – (not yet) | – |"));
   EXPECT_THAT(md, HasSubstr("- simulated\n"));
-  EXPECT_THAT(md, HasSubstr("    dynid simulate joint_module --quick --out sim --quiet\n"));
+  EXPECT_THAT(md, HasSubstr("    cd $ITEM    # DIR/s/jm\n"
+                            "    dynid simulate joint_module --quick --out sim --quiet\n"));
+  EXPECT_THAT(md, HasSubstr("--set data.dir=$ITEM/sim --json > id.json\n"));
   EXPECT_THAT(md, HasSubstr("| Table X: friction | done ("));
   EXPECT_EQ(Count(Read(item / "log.txt"), "$ dynid simulate"), 1);
 
   const auto again = RunDynid(cmd);
   ASSERT_EQ(again.exit_code, 0) << again.out;
   EXPECT_EQ(Count(Read(item / "log.txt"), "$ dynid "), 2);  // nothing rerun
+  // The README keeps the steps' recorded time, not the resumed invocation's.
+  const std::string again_md = Read(dir_ / "out" / "s" / "README.md");
+  EXPECT_THAT(again_md, HasSubstr("Wall time: steps "));
+  EXPECT_THAT(again_md, Not(HasSubstr("Wall time: steps 0.0 s")));
 
   // A failing item is reported in the README and by the exit code; the table says where.
   Write(dir_ / "s" / "identify.toml", "[model]\nkind = \"nonsense\"\n");
