@@ -53,6 +53,40 @@ class SingleJointModel final : public DynamicsModel {
   double inertia_, f_c_, f_v_;
 };
 
+// A single joint with the Stribeck friction of `dynid identify` (docs/identification.md):
+// τ̂_f = [f_c + (f_s − f_c) exp(−|q̇/v_s|^δ)] s(q̇) + f_v q̇, with s = tanh(q̇/ε) for ε > 0
+// (as the joint-module simulator) or sgn (ε = 0), plus a constant offset. f_s = f_c gives
+// Coulomb–viscous friction.
+class StribeckJointModel final : public DynamicsModel {
+ public:
+  struct Parameters {
+    double inertia = 0.0;
+    double f_c = 0.0;
+    double f_v = 0.0;
+    double f_s = 0.0;
+    double v_s = 1.0;
+    double delta = 2.0;
+    double sign_epsilon = 0.0;
+    double offset = 0.0;  // a constant bias of the motor signal (identify's `offset = true`)
+  };
+  explicit StribeckJointModel(const Parameters& p) : p_(p) {}
+  int dof() const override { return 1; }
+  void MassMatrix(const Eigen::VectorXd& /*q*/, Eigen::MatrixXd* M) const override {
+    M->setConstant(1, 1, p_.inertia);
+  }
+  void Coriolis(const Eigen::VectorXd& /*q*/, const Eigen::VectorXd& /*qd*/,
+                Eigen::MatrixXd* C) const override {
+    C->setZero(1, 1);
+  }
+  void Gravity(const Eigen::VectorXd& /*q*/, Eigen::VectorXd* g) const override { g->setZero(1); }
+  void Friction(const Eigen::VectorXd& /*q*/, const Eigen::VectorXd& qd,
+                Eigen::VectorXd* tau_f) const override;
+  const Parameters& parameters() const { return p_; }
+
+ private:
+  Parameters p_;
+};
+
 }  // namespace dynid::observer
 
 #endif  // DYNID_OBSERVER_DYNAMICS_MODEL_H_

@@ -1,0 +1,168 @@
+#include "dynid/observer/observe_file.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "dynid/core/error.h"
+#include "dynid/data/reader.h"
+#include "dynid/io/atomic_file.h"
+#include "dynid/observer/momentum_observer.h"
+
+namespace dynid::observer {
+
+void StribeckJointModel::Friction(const Eigen::VectorXd& /*q*/, const Eigen::VectorXd& qd,
+                                  Eigen::VectorXd* tau_f) const {
+  const double v = qd(0);
+  const double s = p_.sign_epsilon > 0.0 ? std::tanh(v / p_.sign_epsilon)
+                                         : (v > 0.0 ? 1.0 : (v < 0.0 ? -1.0 : 0.0));
+  const double stribeck =
+      p_.v_s > 0.0 ? (p_.f_s - p_.f_c) * std::exp(-std::pow(std::abs(v / p_.v_s), p_.delta)) : 0.0;
+  tau_f->resize(1);
+  (*tau_f)(0) = (p_.f_c + stribeck) * s + p_.f_v * v + p_.offset;
+}
+
+bool ObserveFileOptions::IsValid(std::string* error) const {
+  auto fail = [error](const std::string& e) {
+    if (error != nullptr) *error = e;
+    return false;
+  };
+  if (data.empty()) return fail("--data must name a recording");
+  if (!(model.inertia > 0.0) || !std::isfinite(model.inertia)) {
+    return fail(fmt::format("the inertia must be positive, got {}", model.inertia));
+  }
+  for (const double v : {model.f_c, model.f_v, model.f_s, model.v_s, model.delta}) {
+    if (!std::isfinite(v)) return fail("friction parameters must be finite");
+  }
+  if (model.sign_epsilon < 0.0) return fail("--sign-epsilon must be >= 0 (0: sgn)");
+  if (!(gain > 0.0)) return fail(fmt::format("--gain must be positive, got {}", gain));
+  if (dt < 0.0) return fail("--dt must be >= 0 (0: from the recording)");
+  if (threshold < 0.0) return fail("--threshold must be >= 0 (0: no contact detection)");
+  if (!std::isfinite(scale) || scale == 0.0) return fail("--scale must be finite and non-zero");
+  if (on_bad_row != "error" && on_bad_row != "skip") {
+    return fail("--on-bad-row must be error or skip");
+  }
+  return true;
+}
+
+nlohmann::ordered_json ObserveFileSummary::ToJson() const {
+  nlohmann::ordered_json j = {{"samples", samples}, {"dt", dt}};
+  if (std::isfinite(rmse)) {
+    j["rmse"] = rmse;
+    j["r2"] = r2;
+  }
+  j["contact"] = contact;
+  if (contact) j["contact_time"] = contact_time;
+  return j;
+}
+
+std::string ObserveFileSummary::Report() const {
+  std::string s = fmt::format("momentum observer: {} samples, dt = {:.6g} s\n", samples, dt);
+  if (std::isfinite(rmse)) {
+    s += fmt::format("against the measured external torque: RMSE {:.6g}, R2 {:.6f}\n", rmse, r2);
+  }
+  if (contact) s += fmt::format("contact at t = {:.6g} s\n", contact_time);
+  return s;
+}
+
+void ReadIdentifiedParameters(const std::string& path, StribeckJointModel::Parameters* model) {
+  std::ifstream in(path);
+  if (!in) throw Error(fmt::format("{}: cannot open", path));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(ss.str());
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(fmt::format("{}: not JSON: {}", path, e.what()));
+  }
+  if (!j.contains("parameters") || !j["parameters"].is_object()) {
+    throw Error(
+        fmt::format("{}: no \"parameters\" object (a `dynid identify --json` result of "
+                    "a single joint)",
+                    path));
+  }
+  const nlohmann::json& p = j["parameters"];
+  auto get = [&](const char* name, bool required, double* out) {
+    if (!p.contains(name)) {
+      if (required) {
+        throw Error(
+            fmt::format("{}: parameters.{} missing (single-joint identification)", path, name));
+      }
+      return false;
+    }
+    const nlohmann::json& v = p[name].is_object() ? p[name]["value"] : p[name];
+    if (!v.is_number()) throw Error(fmt::format("{}: parameters.{} is not a number", path, name));
+    *out = v.get<double>();
+    return true;
+  };
+  get("I", true, &model->inertia);
+  get("f_c", true, &model->f_c);
+  get("f_v", true, &model->f_v);
+  if (!get("f_s", false, &model->f_s)) model->f_s = model->f_c;  // Coulomb–viscous
+  get("v_s", false, &model->v_s);
+  get("delta", false, &model->delta);
+  get("offset", false, &model->offset);
+}
+
+ObserveFileSummary ObserveFile(const ObserveFileOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw Error(error);
+  data::ReadOptions ro;
+  ro.on_bad_row = data::StringToOnBadRow(options.on_bad_row);
+  ro.dt = options.dt;
+  data::ReadSummary rs;
+  const data::Dataset ds = data::ReadDataset({options.data}, ro, &rs);
+  if (ds.trajectories.size() != 1) {
+    throw Error(fmt::format("{}: {} trajectories; dynid observe takes one recording", options.data,
+                            ds.trajectories.size()));
+  }
+  const data::Trajectory& t = ds.trajectories.front();
+  if (!(t.dt > 0.0)) {
+    throw Error(
+        fmt::format("{}: no sampling period (no t column, no estimate): give --dt", options.data));
+  }
+  const Eigen::VectorXd q = t.Column(options.q), qd = t.Column(options.qd),
+                        tau = t.Column(options.tau);
+  Eigen::VectorXd ext;
+  if (!options.external.empty()) ext = t.Column(options.external);
+
+  const StribeckJointModel model(options.model);
+  MomentumObserverOptions mo;
+  mo.gain = Eigen::VectorXd::Constant(1, options.gain);
+  mo.dt = t.dt;
+  if (options.threshold > 0.0) {
+    mo.threshold = Eigen::VectorXd::Constant(1, options.threshold / std::abs(options.scale));
+  }
+  if (!mo.IsValid(1, &error)) throw Error(fmt::format("{}: {}", options.data, error));
+  const ObserverRun run = RunMomentumObserver(model, mo, q, qd, tau);
+
+  ObserveFileSummary s;
+  s.samples = static_cast<long>(q.size());
+  s.dt = t.dt;
+  s.contact = run.contact;
+  s.contact_time = run.contact_time;
+  const Eigen::VectorXd r = run.r.col(0) * options.scale;
+  s.rmse = s.r2 = std::numeric_limits<double>::quiet_NaN();
+  if (ext.size() > 0) {
+    const double sse = (r - ext).squaredNorm();
+    const double sst = (ext.array() - ext.mean()).matrix().squaredNorm();
+    s.rmse = std::sqrt(sse / static_cast<double>(ext.size()));
+    s.r2 = sst > 0.0 ? 1.0 - sse / sst : std::numeric_limits<double>::quiet_NaN();
+  }
+  if (!options.out.empty()) {
+    std::string csv = ext.size() > 0 ? "t,r,r_scaled," + options.external + "\n" : "t,r,r_scaled\n";
+    for (Eigen::Index k = 0; k < r.size(); ++k) {
+      csv +=
+          fmt::format("{:.17g},{:.17g},{:.17g}", static_cast<double>(k) * t.dt, run.r(k, 0), r(k));
+      csv += ext.size() > 0 ? fmt::format(",{:.17g}\n", ext(k)) : std::string("\n");
+    }
+    io::WriteFileAtomic(options.out, csv);
+  }
+  return s;
+}
+
+}  // namespace dynid::observer
