@@ -15,15 +15,15 @@ namespace {
 
 using testing::TempDir;
 
-const std::string kBaxter = std::string(DYNID_SHARED_DIR) + "/datasets/baxter/train";
-const std::string kTruncated = kBaxter + "/sin_XYZ_8s_T2_Tz_4T_r5_ang_vel_torq.csv";
+const std::string kCliBaxter = std::string(DYNID_SHARED_DIR) + "/datasets/baxter/train";
+const std::string kCliTruncated = kCliBaxter + "/sin_XYZ_8s_T2_Tz_4T_r5_ang_vel_torq.csv";
 
 using test_support::CliRun;
 
 CliRun Dynid(const std::string& args) { return test_support::RunDynid(args); }
 
 TEST(DataCliTest, InfoOnBaxterFile) {
-  const CliRun r = Dynid("data info " + kBaxter + "/Random_ang_vel_torq.csv");
+  const CliRun r = Dynid("data info " + kCliBaxter + "/Random_ang_vel_torq.csv");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(
       r.out.find("columns: 21  ang_left_{s0,s1,e0,e1,w0,w1,w2} vel_left_{s0,s1,e0,e1,w0,w1,w2} "
@@ -38,15 +38,15 @@ TEST(DataCliTest, InfoOnBaxterFile) {
 }
 
 TEST(DataCliTest, InfoOnBaxterFolderFailsOnTruncatedRow) {
-  const CliRun r = Dynid("data info " + kBaxter);
+  const CliRun r = Dynid("data info " + kCliBaxter);
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_EQ(r.out, "dynid: error: " + kTruncated + ":5625: expected 21 fields, found 10\n");
+  EXPECT_EQ(r.out, "dynid: error: " + kCliTruncated + ":5625: expected 21 fields, found 10\n");
 }
 
 TEST(DataCliTest, InfoSkipListsLine5625AndJson) {
-  CliRun r = Dynid("data info --on-bad-row=skip " + kBaxter);
+  CliRun r = Dynid("data info --on-bad-row=skip " + kCliBaxter);
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_NE(r.out.find("  bad rows: 1 dropped\n    line 5625: " + kTruncated +
+  EXPECT_NE(r.out.find("  bad rows: 1 dropped\n    line 5625: " + kCliTruncated +
                        ":5625: expected 21 fields, found 10\n"),
             std::string::npos)
       << r.out;
@@ -54,7 +54,7 @@ TEST(DataCliTest, InfoSkipListsLine5625AndJson) {
             std::string::npos);
   EXPECT_NE(r.out.find("12 trajectories, 67858 rows, 1 bad rows dropped"), std::string::npos);
 
-  r = Dynid("data info --json --on-bad-row=skip --columns 'ang_left_*,torq_left_s0' " + kBaxter);
+  r = Dynid("data info --json --on-bad-row=skip --columns 'ang_left_*,torq_left_s0' " + kCliBaxter);
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   ASSERT_EQ(j["trajectories"].size(), 12u);
@@ -72,17 +72,17 @@ TEST(DataCliTest, InfoSkipListsLine5625AndJson) {
 TEST(DataCliTest, ConvertRoundTrip) {
   TempDir dir;
   const std::string h5 = dir.path() + "/b.h5";
-  CliRun r = Dynid("data convert --on-bad-row=skip " + kTruncated + " " + kBaxter +
+  CliRun r = Dynid("data convert --on-bad-row=skip " + kCliTruncated + " " + kCliBaxter +
                    "/Random_ang_vel_torq.csv --out " + h5);
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("wrote 2 trajectories (11284 rows) to 1 file: " + h5), std::string::npos)
       << r.out;
-  EXPECT_NE(r.out.find("dropped: " + kTruncated + ":5625"), std::string::npos);
+  EXPECT_NE(r.out.find("dropped: " + kCliTruncated + ":5625"), std::string::npos);
   r = Dynid("data convert " + h5 + " --out " + dir.path() + "/csv");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   ReadOptions skip;
   skip.on_bad_row = OnBadRow::kSkip;
-  const Dataset a = ReadDataset({kTruncated, kBaxter + "/Random_ang_vel_torq.csv"}, skip, nullptr);
+  const Dataset a = ReadDataset({kCliTruncated, kCliBaxter + "/Random_ang_vel_torq.csv"}, skip, nullptr);
   const Dataset b = ReadDataset({dir.path() + "/csv/sin_XYZ_8s_T2_Tz_4T_r5_ang_vel_torq.csv",
                                  dir.path() + "/csv/Random_ang_vel_torq.csv"},
                                 {}, nullptr);

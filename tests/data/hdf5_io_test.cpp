@@ -27,7 +27,7 @@ Trajectory Make(const std::string& name, int rows, double offset) {
   return t;
 }
 
-std::string ReadError(const std::string& path, const ReadOptions& o = {}) {
+std::string ReadH5Error(const std::string& path, const ReadOptions& o = {}) {
   try {
     ReadHdf5File(path, o, nullptr);
   } catch (const Error& e) {
@@ -97,8 +97,8 @@ TEST(Hdf5IoTest, LayoutBAndRootTable) {
 
 TEST(Hdf5IoTest, BadInput) {
   TempDir dir;
-  EXPECT_EQ(ReadError(dir.Write("e.h5", "")), dir.path() + "/e.h5: empty file");
-  EXPECT_EQ(ReadError(dir.Write("t.h5", "a b\n1 2\n")), dir.path() + "/t.h5: not an HDF5 file");
+  EXPECT_EQ(ReadH5Error(dir.Write("e.h5", "")), dir.path() + "/e.h5: empty file");
+  EXPECT_EQ(ReadH5Error(dir.Write("t.h5", "a b\n1 2\n")), dir.path() + "/t.h5: not an HDF5 file");
 
   const std::string p = dir.path() + "/bad.h5";
   {
@@ -111,14 +111,14 @@ TEST(Hdf5IoTest, BadInput) {
     g.createDataSet("b", H5::PredType::IEEE_F64LE, H5::DataSpace(1, n3))
         .write(v, H5::PredType::NATIVE_DOUBLE);
   }
-  EXPECT_EQ(ReadError(p), p + ":/g/b: 3 rows, expected 4 (as 'a')");
+  EXPECT_EQ(ReadH5Error(p), p + ":/g/b: 3 rows, expected 4 (as 'a')");
 
   // Layout A: a non-finite value, a wrong name count, duplicated names.
   Dataset d;
   d.trajectories = {Make("t", 4, 0.0)};
   d.trajectories[0].values(2, 1) = std::numeric_limits<double>::quiet_NaN();
   WriteHdf5File(p, d);
-  EXPECT_EQ(ReadError(p), p + ":/t:3:2: non-finite value nan (column 'qd')");
+  EXPECT_EQ(ReadH5Error(p), p + ":/t:3:2: non-finite value nan (column 'qd')");
   ReadOptions skip;
   skip.on_bad_row = OnBadRow::kSkip;
   std::vector<TrajectorySummary> s;
@@ -130,13 +130,13 @@ TEST(Hdf5IoTest, BadInput) {
   d.trajectories[0].values(2, 1) = 0.0;
   d.trajectories[0].columns = {"q", "qd", "q"};
   WriteHdf5File(p, d);
-  EXPECT_EQ(ReadError(p), p + ":/t: duplicate column name 'q' (columns 1 and 3)");
+  EXPECT_EQ(ReadH5Error(p), p + ":/t: duplicate column name 'q' (columns 1 and 3)");
   {
     H5::H5File f(p, H5F_ACC_RDWR);
     H5::DataSet ds = f.openDataSet("/t/values");
     ds.removeAttr("columns");
   }
-  EXPECT_EQ(ReadError(p), p + ":/t/values: missing attribute 'columns' (the column names)");
+  EXPECT_EQ(ReadH5Error(p), p + ":/t/values: missing attribute 'columns' (the column names)");
 
   d.trajectories.push_back(d.trajectories[0]);
   try {

@@ -13,7 +13,7 @@ namespace {
 
 using testing::TempDir;
 
-const std::string kBaxter = std::string(DYNID_SHARED_DIR) + "/datasets/baxter/train";
+const std::string kWriterBaxter = std::string(DYNID_SHARED_DIR) + "/datasets/baxter/train";
 
 void ExpectSameNumbers(const Dataset& a, const Dataset& b) {
   ASSERT_EQ(a.trajectories.size(), b.trajectories.size());
@@ -34,9 +34,9 @@ TEST(WriterTest, BaxterRoundTripIsLossless) {
   TempDir dir;
   ReadOptions o;
   o.on_bad_row = OnBadRow::kSkip;
-  const std::vector<std::string> inputs = {kBaxter + "/Random_ang_vel_torq.csv",
-                                           kBaxter + "/sin_XYZ_12s_T2_Tz_6T_r5_ang_vel_torq.csv",
-                                           kBaxter + "/sin_XYZ_8s_T2_Tz_4T_r5_ang_vel_torq.csv"};
+  const std::vector<std::string> inputs = {kWriterBaxter + "/Random_ang_vel_torq.csv",
+                                           kWriterBaxter + "/sin_XYZ_12s_T2_Tz_6T_r5_ang_vel_torq.csv",
+                                           kWriterBaxter + "/sin_XYZ_8s_T2_Tz_4T_r5_ang_vel_torq.csv"};
   const Dataset original = ReadDataset(inputs, o, nullptr);
   const std::string h5 = dir.path() + "/baxter.h5";
   EXPECT_EQ(WriteDataset(original, h5), std::vector<std::string>{h5});

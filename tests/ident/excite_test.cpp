@@ -18,7 +18,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr const char* kConfig = R"([trajectory]
+constexpr const char* kExciteConfig = R"([trajectory]
 harmonics = 4
 period = 5.0
 rate = 50.0
@@ -70,7 +70,7 @@ class ExciteTest : public ::testing::Test {
 };
 
 TEST_F(ExciteTest, LoadsConfigAndDesignsWithinLimits) {
-  const ExciteConfig config = LoadExciteConfig(WriteConfig(kConfig));
+  const ExciteConfig config = LoadExciteConfig(WriteConfig(kExciteConfig));
   EXPECT_EQ(config.joint_names, (std::vector<std::string>{"a", "b"}));
   EXPECT_EQ(config.limits.q_max(1), 1.0);
   EXPECT_EQ(config.limits.qdd_max(1), 3.0);
@@ -93,7 +93,7 @@ TEST_F(ExciteTest, LoadsConfigAndDesignsWithinLimits) {
 }
 
 TEST_F(ExciteTest, ErrorsNameTheKey) {
-  std::string text = kConfig;
+  std::string text = kExciteConfig;
   text.replace(text.find("seed = 3"), 8, "sed = 3");
   std::string path = WriteConfig(text);
   try {
@@ -102,7 +102,7 @@ TEST_F(ExciteTest, ErrorsNameTheKey) {
   } catch (const Error& e) {
     EXPECT_EQ(std::string(e.what()), path + ":17:7: unknown key 'optimizer.sed'");
   }
-  text = kConfig;
+  text = kExciteConfig;
   text.replace(text.find("q_min = [-1.0, -0.5]"), 20, "q_min = [-1.0]");
   path = WriteConfig(text);
   try {
@@ -111,7 +111,7 @@ TEST_F(ExciteTest, ErrorsNameTheKey) {
   } catch (const Error& e) {
     EXPECT_EQ(std::string(e.what()), path + ": key 'joints.q_min' has 1 entries for 2 joints");
   }
-  text = kConfig;
+  text = kExciteConfig;
   text.replace(text.find("local = \"LN_COBYLA\""), 19, "local = \"LN_PRAXIS\"");
   path = WriteConfig(text);
   try {
@@ -129,7 +129,7 @@ TEST_F(ExciteTest, ErrorsNameTheKey) {
 
 // The free-offset and continuation keys: read, and their errors name the key.
 TEST_F(ExciteTest, FreeOffsetsAndContinuationKeys) {
-  std::string text = kConfig;
+  std::string text = kExciteConfig;
   text.replace(text.find("rate = 50.0"), 11, "rate = 50.0\nfree_offsets = true");
   text += "continuation = [4, 16.0]\npolish_evaluations = 200\npolish = \"LN_SBPLX\"\n";
   text +=
@@ -157,7 +157,7 @@ TEST_F(ExciteTest, FreeOffsetsAndContinuationKeys) {
         std::string(e.what()),
         path + ": key 'trajectory.start' cannot be given with trajectory.free_offsets = true");
   }
-  text = kConfig + std::string("continuation = 4.0\n");
+  text = kExciteConfig + std::string("continuation = 4.0\n");
   path = WriteConfig(text);
   try {
     LoadExciteConfig(path);
@@ -168,7 +168,7 @@ TEST_F(ExciteTest, FreeOffsetsAndContinuationKeys) {
   }
   // coulomb_smoothing smooths the chain regressor's Jacobian: not for independent joints.
   for (const char* key : {"coulomb_smoothing", "polish_smoothing"}) {
-    EXPECT_EQ(LoadError(kConfig + fmt::format("{} = 0.02\n", key), &path),
+    EXPECT_EQ(LoadError(kExciteConfig + fmt::format("{} = 0.02\n", key), &path),
               path + fmt::format(": key 'optimizer.{}' needs [model] kind = \"chain\" and "
                                  "optimizer.formulation = \"linear\" (it smooths the regressor "
                                  "Jacobian's Coulomb columns)",
@@ -176,18 +176,18 @@ TEST_F(ExciteTest, FreeOffsetsAndContinuationKeys) {
   }
   // A direct-search polish uses no Jacobian: a polish ε for it is a mistake, said so.
   EXPECT_EQ(
-      LoadError(kConfig + std::string("polish = \"LN_SBPLX\"\npolish_smoothing = 0.0\n"), &path),
+      LoadError(kExciteConfig + std::string("polish = \"LN_SBPLX\"\npolish_smoothing = 0.0\n"), &path),
       path +
           ": key 'optimizer.polish_smoothing' has no effect with optimizer.polish = "
           "\"LN_SBPLX\" (a direct search of the exact criterion, without the smoothed "
           "Jacobian)");
-  EXPECT_EQ(LoadError(kConfig + std::string("polish = \"GN_ISRES\"\n"), &path),
+  EXPECT_EQ(LoadError(kExciteConfig + std::string("polish = \"GN_ISRES\"\n"), &path),
             path +
                 ": polish algorithm 'GN_ISRES' is not one of LN_COBYLA, LD_SLSQP, LD_MMA, "
                 "LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD");
-  EXPECT_EQ(LoadError(kConfig + std::string("coulomb_smoothing = -0.1\n"), &path),
+  EXPECT_EQ(LoadError(kExciteConfig + std::string("coulomb_smoothing = -0.1\n"), &path),
             path + ": key 'optimizer.coulomb_smoothing' must be finite and non-negative, got -0.1");
-  text = kConfig + std::string("continuation = [0.5]\n");
+  text = kExciteConfig + std::string("continuation = [0.5]\n");
   path = WriteConfig(text);
   try {
     LoadExciteConfig(path);
@@ -200,7 +200,7 @@ TEST_F(ExciteTest, FreeOffsetsAndContinuationKeys) {
 
 // `dynid excite --config … --out …` end to end: the CSV reads back with the data module.
 TEST_F(ExciteTest, CommandLineWritesTheTrajectory) {
-  const std::string config = WriteConfig(kConfig);
+  const std::string config = WriteConfig(kExciteConfig);
   const fs::path out = dir_ / "traj.csv";
   FILE* pipe = popen(
       fmt::format("'{}' excite --config '{}' --out '{}' 2>&1", DYNID_CLI_PATH, config, out.string())
@@ -239,6 +239,11 @@ TEST(ExciteExperimentConfig, JointModuleConfigLoads) {
 // 10 random starts, SLSQP with analytic gradients and linear constraints. The full design is
 // experiments/baxter/excite.toml.
 TEST(ExciteChain, BaxterLeftArmSmallDesignImprovesWithinUrdfLimits) {
+#if defined(__SANITIZE_ADDRESS__)
+  // 36 s in the release suite, minutes under the sanitizers (CI time); the two-link designs
+  // of excitation_test.cpp take the same code paths there.
+  GTEST_SKIP() << "runs in the release suite";
+#endif
   setenv("DYNID_SHARED_DIR", DYNID_SHARED_DIR, 0);
   const fs::path dir = fs::temp_directory_path() / fmt::format("dynid_excite_chain_{}", getpid());
   fs::create_directories(dir);
