@@ -40,6 +40,24 @@ bool GlobMatch(std::string_view pattern, std::string_view name) {
   return p == pattern.size();
 }
 
+namespace {
+
+// "a,b" given where a list was meant (--set 'data.inputs=q_*,qd_*' is one string).
+std::string ColumnListHint(const std::string& selector) {
+  if (selector.find(',') == std::string::npos) return "";
+  std::string array;
+  std::size_t start = 0;
+  while (start <= selector.size()) {
+    const std::size_t end = std::min(selector.find(',', start), selector.size());
+    array +=
+        fmt::format("{}\"{}\"", array.empty() ? "" : ", ", selector.substr(start, end - start));
+    start = end + 1;
+  }
+  return "; several columns are a TOML array: [" + array + "]";
+}
+
+}  // namespace
+
 std::vector<Eigen::Index> SelectColumns(const std::vector<std::string>& columns,
                                         const std::vector<std::string>& selectors,
                                         std::string_view source) {
@@ -76,10 +94,16 @@ std::vector<Eigen::Index> SelectColumns(const std::vector<std::string>& columns,
           any = true;
         }
       }
-      if (!any) throw Error(fmt::format("{}: no column matches '{}'", source, sel));
+      if (!any) {
+        throw Error(fmt::format("{}: no column matches '{}' (columns: {}){}", source, sel,
+                                CompactColumnNames(columns), ColumnListHint(sel)));
+      }
     } else {
       auto it = std::find(columns.begin(), columns.end(), sel);
-      if (it == columns.end()) throw Error(fmt::format("{}: no column named '{}'", source, sel));
+      if (it == columns.end()) {
+        throw Error(fmt::format("{}: no column named '{}' (columns: {}){}", source, sel,
+                                CompactColumnNames(columns), ColumnListHint(sel)));
+      }
       take(it - columns.begin(), s);
     }
   }
@@ -128,6 +152,17 @@ std::string CompactColumnNames(const std::vector<std::string>& columns) {
     }
     i = j;
   }
+  return out;
+}
+
+std::string NameListForMessage(const std::vector<std::string>& names, std::size_t max_names) {
+  if (names.empty()) return "none";
+  std::string out;
+  for (std::size_t i = 0; i < names.size() && i < max_names; ++i) {
+    if (i > 0) out += ", ";
+    out += names[i];
+  }
+  if (names.size() > max_names) out += fmt::format(", ... ({} in all)", names.size());
   return out;
 }
 

@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include "dynid/core/error.h"
+#include "dynid/data/columns.h"
 
 namespace dynid::data {
 
@@ -16,7 +17,8 @@ Eigen::Index Trajectory::FindColumn(std::string_view column) const {
 Eigen::Index Trajectory::ColumnIndex(std::string_view column) const {
   Eigen::Index i = FindColumn(column);
   if (i < 0) {
-    throw Error(fmt::format("{}: no column named '{}'", source.empty() ? name : source, column));
+    throw Error(fmt::format("{}: no column named '{}' (columns: {})",
+                            source.empty() ? name : source, column, CompactColumnNames(columns)));
   }
   return i;
 }

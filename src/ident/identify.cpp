@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -71,8 +73,17 @@ std::vector<std::string> DataFiles(io::Config* config, const std::string& sectio
       }
     }
     if (matched.empty()) {
-      throw Error(fmt::format("{}: key '{}': '{}' matches no file", config->source(), files_key,
-                              p.string()));
+      std::vector<std::string> names;
+      if (fs::is_directory(folder)) {
+        for (const auto& entry : fs::directory_iterator(folder)) {
+          if (entry.is_regular_file()) names.push_back(entry.path().filename().string());
+        }
+      }
+      std::sort(names.begin(), names.end());
+      throw Error(fmt::format(
+          "{}: key '{}': '{}' matches no file ({}: {})", config->source(), files_key, p.string(),
+          fs::is_directory(folder) ? "files there" : "no such folder",
+          fs::is_directory(folder) ? data::NameListForMessage(names) : folder.string()));
     }
     std::sort(matched.begin(), matched.end());
     out.insert(out.end(), matched.begin(), matched.end());
@@ -565,6 +576,36 @@ IdentifyConfig LoadIdentifyConfig(const std::string& path,
   return out;
 }
 
+namespace {
+
+// Estimates that fit the data but not the physics, and a residual bias the model lacks.
+std::vector<std::string> PlausibilityWarnings(const IdentifyConfig& config,
+                                              const JointModuleSummary& s,
+                                              const Eigen::VectorXd& residual) {
+  std::vector<std::string> out;
+  for (size_t k = 0; k < s.names.size(); ++k) {
+    const std::string& name = s.names[k];
+    const double value = s.values(static_cast<Eigen::Index>(k));
+    if ((name == "f_c" || name == "f_v" || name == "f_s" || name == "I") && value < 0.0) {
+      out.push_back(fmt::format(
+          "{} = {:.6g} is negative (std error {:.3g}): friction and inertia are >= 0 for a "
+          "passive joint; check the signs of the columns and the excitation",
+          name, value, s.std_errors(static_cast<Eigen::Index>(k))));
+    }
+  }
+  // Without an offset a constant bias (e.g. a current sensor's) stays in the residuals.
+  const double mean = residual.mean();
+  if (!config.joint.offset && s.fit.rmse > 0.0 && std::abs(mean) > 0.1 * s.fit.rmse) {
+    out.push_back(fmt::format(
+        "the residual mean {:.6g} is {:.0f}% of the RMSE {:.6g}: a constant bias the model "
+        "lacks; set [model] offset = true",
+        mean, 100.0 * std::abs(mean) / s.fit.rmse, s.fit.rmse));
+  }
+  return out;
+}
+
+}  // namespace
+
 IdentifyResult RunIdentify(const IdentifyConfig& config) {
   if (config.chain != nullptr) return RunChainIdentify(config);
   const JointModuleSamples samples = ReadSamples(config, config.files);
@@ -595,7 +636,90 @@ IdentifyResult RunIdentify(const IdentifyConfig& config) {
                                  {"r2", s.validation.r2},
                                  {"num_samples", s.validation.num_samples}};
   }
+  const Eigen::VectorXd fit = PredictJointModule(config.joint, s.values, samples.qd, samples.qdd);
+  const Eigen::VectorXd val_fit =
+      has_validation ? PredictJointModule(config.joint, s.values, validation.qd, validation.qdd)
+                     : Eigen::VectorXd();
+  const Eigen::Index n = samples.tau.size(), n_val = has_validation ? validation.tau.size() : 0;
+  result.measured.resize(n + n_val);
+  result.fitted.resize(n + n_val);
+  result.measured.head(n) = samples.tau;
+  result.fitted.head(n) = fit;
+  if (n_val > 0) {
+    result.measured.tail(n_val) = validation.tau;
+    result.fitted.tail(n_val) = val_fit;
+  }
+  result.validation.assign(static_cast<size_t>(samples.tau.size()), false);
+  result.validation.resize(static_cast<size_t>(result.measured.size()), true);
+  result.warnings = PlausibilityWarnings(config, s, samples.tau - fit);
+  result.json["warnings"] = result.warnings;
+  result.json["residual_mean"] = (samples.tau - fit).mean();
   return result;
+}
+
+std::vector<plot::Figure> IdentifyFigures(const std::string& residuals_csv) {
+  std::ifstream in(residuals_csv);
+  if (!in) throw Error(fmt::format("{}: cannot open", residuals_csv));
+  std::string line;
+  std::getline(in, line);
+  if (line != "sample,validation,measured,fitted,residual") {
+    throw Error(fmt::format(
+        "{}:1: expected the header sample,validation,measured,fitted,residual (dynid identify "
+        "--residuals writes it)",
+        residuals_csv));
+  }
+  // [0]: identification rows, [1]: validation rows.
+  std::array<plot::Series, 2> measured, fitted, residual;
+  for (int number = 2; std::getline(in, line); ++number) {
+    double v[5];
+    if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf", &v[0], &v[1], &v[2], &v[3], &v[4]) != 5) {
+      throw Error(fmt::format("{}:{}: expected 5 numbers", residuals_csv, number));
+    }
+    const size_t set = v[1] != 0.0 ? 1 : 0;
+    measured[set].x.push_back(v[0]);
+    measured[set].y.push_back(v[2]);
+    fitted[set].x.push_back(v[0]);
+    fitted[set].y.push_back(v[3]);
+    residual[set].x.push_back(v[0]);
+    residual[set].y.push_back(v[4]);
+  }
+  plot::Figure f;
+  f.file = "identification";
+  f.title = fmt::format("Identification fit and residuals ({})",
+                        fs::path(residuals_csv).filename().string());
+  f.columns = 2;
+  for (size_t set = 0; set < 2; ++set) {
+    if (measured[set].x.empty()) continue;
+    const char* name = set == 0 ? "identification" : "validation";
+    measured[set].label = "measured";
+    fitted[set].label = "fitted";
+    residual[set].label = "residual";
+    for (plot::Series* s : {&measured[set], &fitted[set], &residual[set]}) s->style = "line";
+    plot::Panel fit{fmt::format("fit ({})", name), "sample", "tau", false, false, {}, {}};
+    fit.series = {measured[set], fitted[set]};
+    plot::Panel res{
+        fmt::format("residuals ({})", name), "sample", "tau − fit", false, false, {}, {}};
+    res.series = {residual[set]};
+    f.panels.push_back(std::move(fit));
+    f.panels.push_back(std::move(res));
+  }
+  if (f.panels.empty()) throw Error(fmt::format("{}: no samples", residuals_csv));
+  return {f};
+}
+
+std::string ResidualsCsv(const IdentifyResult& result) {
+  if (result.chain.joints.size() > 0 || result.measured.size() == 0) {
+    throw Error("residuals CSV: only kind = \"single_joint\" results have them");
+  }
+  std::string out = "sample,validation,measured,fitted,residual\n";
+  Eigen::Index sample = 0;
+  for (Eigen::Index i = 0; i < result.measured.size(); ++i) {
+    const bool v = result.validation[static_cast<size_t>(i)];
+    if (i > 0 && v && !result.validation[static_cast<size_t>(i - 1)]) sample = 0;
+    out += fmt::format("{},{},{:.17g},{:.17g},{:.17g}\n", sample++, v ? 1 : 0, result.measured(i),
+                       result.fitted(i), result.measured(i) - result.fitted(i));
+  }
+  return out;
 }
 
 }  // namespace dynid::ident

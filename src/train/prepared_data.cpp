@@ -28,7 +28,15 @@ std::vector<std::string> ResolveDataFiles(const DataSpec& spec) {
     }
   }
   if (files.empty()) {
-    throw Error(fmt::format("data.dir '{}': no file matches data.files", spec.dir.string()));
+    std::vector<std::string> names;
+    for (const std::string& f : data::ListDataFiles(spec.dir.string())) {
+      names.push_back(std::filesystem::path(f).filename().string());
+    }
+    std::string globs;
+    for (const std::string& g : spec.files)
+      globs += fmt::format("{}\"{}\"", globs.empty() ? "" : ", ", g);
+    throw Error(fmt::format("data.dir '{}': no file matches data.files = [{}] (files: {})",
+                            spec.dir.string(), globs, data::NameListForMessage(names)));
   }
   return files;
 }

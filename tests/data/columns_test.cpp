@@ -39,8 +39,15 @@ TEST(ColumnsTest, SelectByNameGlobAndIndex) {
 }
 
 TEST(ColumnsTest, SelectErrors) {
-  EXPECT_EQ(SelectError({"acc_*"}), "f.csv: no column matches 'acc_*'");
-  EXPECT_EQ(SelectError({"tau"}), "f.csv: no column named 'tau'");
+  const std::string columns = " (columns: ang_left_{s0,s1} vel_left_{s0,s1} torq_left_s0 t)";
+  EXPECT_EQ(SelectError({"acc_*"}), "f.csv: no column matches 'acc_*'" + columns);
+  EXPECT_EQ(SelectError({"tau"}), "f.csv: no column named 'tau'" + columns);
+  // --set 'data.inputs=q_*,qd_*' is one string, not two patterns.
+  EXPECT_EQ(SelectError({"q_*,qd_*"}),
+            "f.csv: no column matches 'q_*,qd_*'" + columns +
+                "; several columns are a TOML array: [\"q_*\", \"qd_*\"]");
+  EXPECT_EQ(SelectError({"t,tau"}), "f.csv: no column named 't,tau'" + columns +
+                                        "; several columns are a TOML array: [\"t\", \"tau\"]");
   EXPECT_EQ(SelectError({"6"}), "f.csv: column index 6 out of range (the file has 6 columns)");
   EXPECT_EQ(SelectError({"*_s0", "vel_left_s0"}),
             "f.csv: column 'vel_left_s0' selected twice (by '*_s0' and 'vel_left_s0')");

@@ -149,7 +149,7 @@ TEST(ReaderTest, Errors) {
                                    " (2 vs 2 columns; first difference at column 2: 'z' vs 'y')");
   ReadOptions o;
   o.columns = {"y"};
-  EXPECT_EQ(ReadError({a, b}, o), b + ": no column named 'y'");
+  EXPECT_EQ(ReadError({a, b}, o), b + ": no column named 'y' (columns: x z)");
   o.columns = {"x"};
   EXPECT_EQ(ReadDataset({a, b}, o, nullptr).trajectories.size(), 2u);
   o.dt = -1;

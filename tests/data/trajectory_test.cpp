@@ -21,7 +21,7 @@ TEST(TrajectoryTest, ColumnsByName) {
     t.ColumnIndex("tau");
     FAIL() << "expected an error";
   } catch (const Error& e) {
-    EXPECT_STREQ(e.what(), "/tmp/a.csv: no column named 'tau'");
+    EXPECT_STREQ(e.what(), "/tmp/a.csv: no column named 'tau' (columns: q qd)");
   }
   EXPECT_THROW(t.AddColumn("q", Eigen::Vector3d::Zero()), Error);
   EXPECT_THROW(t.AddColumn("x", Eigen::Vector2d::Zero()), Error);

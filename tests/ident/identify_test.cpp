@@ -7,10 +7,14 @@
 #include "common/temp_dir.h"
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <sstream>
+#include <string>
 
 #include "dynid/core/error.h"
 #include "test_signals.h"
@@ -87,6 +91,107 @@ TEST_F(IdentifyTest, IdentifiesFromConfiguredFiles) {
   EXPECT_NE(result.report.find("Ceres Solver Report"), std::string::npos);
 }
 
+// Issue 18 item 10: the report and the JSON give the same iteration count; the per-sample CSV
+// gives back the RMSE and the residual mean by hand; a missing offset and a negative friction
+// coefficient are warned about, a sound fit is not.
+TEST_F(IdentifyTest, ResidualsIterationsAndPlausibilityWarnings) {
+  const IdentifyResult good = RunIdentify(LoadIdentifyConfig(WriteConfig(kConfig)));
+  EXPECT_NE(good.report.find(fmt::format("Iterations: {} (after the initial evaluation)",
+                                         good.json["iterations"].get<int>())),
+            std::string::npos)
+      << good.report;
+  EXPECT_TRUE(good.warnings.empty()) << ::testing::PrintToString(good.warnings);
+  const std::string csv = ResidualsCsv(good);
+  std::istringstream rows(csv);
+  std::string line;
+  std::getline(rows, line);
+  EXPECT_EQ(line, "sample,validation,measured,fitted,residual");
+  int n = 0, n_val = 0;
+  double sum = 0, sum_sq = 0;
+  while (std::getline(rows, line)) {
+    std::array<double, 5> v{};
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf", &v[0], &v[1], &v[2], &v[3], &v[4]),
+              5)
+        << line;
+    EXPECT_DOUBLE_EQ(v[4], v[2] - v[3]);
+    if (v[1] == 1.0) {
+      ++n_val;
+      continue;
+    }
+    EXPECT_EQ(v[0], n);
+    ++n;
+    sum += v[4];
+    sum_sq += v[4] * v[4];
+  }
+  EXPECT_EQ(n, good.json["num_samples"].get<int>());
+  EXPECT_EQ(n_val, good.json["validation"]["num_samples"].get<int>());
+  EXPECT_NEAR(std::sqrt(sum_sq / n), good.json["rmse"].get<double>(), 1e-12);
+  EXPECT_NEAR(sum / n, good.json["residual_mean"].get<double>(), 1e-12);
+
+  // dynid plot identify (item 11): the figure holds the CSV's columns, drawn by the program.
+  const fs::path csv_path = dir_ / "residuals.csv";
+  std::ofstream(csv_path) << csv;
+  const std::vector<plot::Figure> figures = IdentifyFigures(csv_path.string());
+  ASSERT_EQ(figures.size(), 1u);
+  ASSERT_EQ(figures[0].panels.size(), 4u);
+  EXPECT_EQ(figures[0].panels[0].title, "fit (identification)");
+  EXPECT_EQ(figures[0].panels[3].title, "residuals (validation)");
+  ASSERT_EQ(figures[0].panels[0].series.size(), 2u);
+  EXPECT_EQ(figures[0].panels[0].series[1].y.size(), static_cast<size_t>(n));
+  EXPECT_EQ(figures[0].panels[2].series[0].y.size(), static_cast<size_t>(n_val));
+  for (Eigen::Index i = 0; i < n; ++i) {
+    EXPECT_EQ(figures[0].panels[0].series[0].y[static_cast<size_t>(i)], good.measured(i));
+    EXPECT_EQ(figures[0].panels[0].series[1].y[static_cast<size_t>(i)], good.fitted(i));
+  }
+  const std::string cmd = std::string("'") + DYNID_CLI_PATH + "' plot identify '" +
+                          csv_path.string() + "' --out '" + (dir_ / "figs").string() + "' 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  char buf[512];
+  std::string printed;
+  while (std::fgets(buf, sizeof buf, pipe) != nullptr) printed += buf;
+  ASSERT_EQ(pclose(pipe), 0) << printed;
+  std::ifstream svg_in(dir_ / "figs" / "identification.svg");
+  const std::string svg((std::istreambuf_iterator<char>(svg_in)), std::istreambuf_iterator<char>());
+  for (const char* id : {"panel-3", "series-0-1", "series-3-0"}) {
+    EXPECT_NE(svg.find(std::string("id=\"") + id + "\""), std::string::npos) << id;
+  }
+
+  // The recording has offset 0.03 (noise σ = 0.005): without it the residuals keep the bias.
+  std::string text = kConfig;
+  text.replace(text.find("offset = true"), 13, "offset = false");
+  const IdentifyResult biased = RunIdentify(LoadIdentifyConfig(WriteConfig(text)));
+  ASSERT_EQ(biased.warnings.size(), 1u) << ::testing::PrintToString(biased.warnings);
+  EXPECT_EQ(biased.warnings[0].rfind("the residual mean 0.0", 0), 0u) << biased.warnings[0];
+  EXPECT_NE(biased.warnings[0].find("a constant bias the model lacks; set [model] offset = true"),
+            std::string::npos)
+      << biased.warnings[0];
+  EXPECT_GT(std::abs(biased.json["residual_mean"].get<double>()), 0.01);
+
+  // f_v = -0.02 in the data: the estimate is negative and is flagged.
+  {
+    const testing::JointSignal sig = testing::SumOfSines(10.0, 200.0, 0.0);
+    JointModuleOptions options;
+    options.offset = true;
+    Eigen::VectorXd truth(4);
+    truth << 0.05, 0.1, -0.02, 0.03;
+    const Eigen::VectorXd tau = PredictJointModule(options, truth, sig.qd, sig.qdd) +
+                                testing::GaussianNoise(sig.qd.size(), 0.005, 3);
+    std::ofstream out(dir_ / "data" / "odd.csv");
+    out << "t,q,qd,qdd,current\n";
+    for (Eigen::Index i = 0; i < sig.t.size(); ++i) {
+      out << fmt::format("{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}\n", sig.t(i), sig.q(i), sig.qd(i),
+                         sig.qdd(i), tau(i));
+    }
+  }
+  text = kConfig;
+  text.replace(text.find("files = [\"train.csv\"]"), 21, "files = [\"odd.csv\"]");
+  const IdentifyResult odd = RunIdentify(LoadIdentifyConfig(WriteConfig(text)));
+  ASSERT_EQ(odd.warnings.size(), 1u) << ::testing::PrintToString(odd.warnings);
+  EXPECT_EQ(odd.warnings[0].rfind("f_v = -0.0", 0), 0u) << odd.warnings[0];
+  EXPECT_NE(odd.warnings[0].find("is negative (std error "), std::string::npos) << odd.warnings[0];
+  EXPECT_EQ(odd.json["warnings"].size(), 1u);
+}
+
 // Without a qdd column q̈ comes from central differences of qd over t; at 200 Hz on these
 // smooth signals the error is O(h²) ≈ 1e-4 relative, so I stays within 1%.
 TEST_F(IdentifyTest, DifferentiatesQdWhenQddIsAbsent) {
@@ -98,8 +203,8 @@ TEST_F(IdentifyTest, DifferentiatesQdWhenQddIsAbsent) {
     RunIdentify(LoadIdentifyConfig(WriteConfig(text)));
     FAIL();
   } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()),
-              (dir_ / "data" / "train.csv").string() + ": no column named 'acc'");
+    EXPECT_EQ(std::string(e.what()), (dir_ / "data" / "train.csv").string() +
+                                         ": no column named 'acc' (columns: t q qd qdd current)");
   }
   // Remove the qdd column from the files: the default name is then differentiated.
   for (const char* name : {"train.csv", "valid.csv"}) {
@@ -140,7 +245,8 @@ TEST_F(IdentifyTest, ErrorsNameKeyFileAndColumn) {
     FAIL();
   } catch (const Error& e) {
     EXPECT_EQ(std::string(e.what()),
-              (dir_ / "data" / "train.csv").string() + ": no column named 'torque'");
+              (dir_ / "data" / "train.csv").string() +
+                  ": no column named 'torque' (columns: t q qd qdd current)");
   }
   text = kConfig;
   text.replace(text.find("friction = \"coulomb_viscous\""), 28, "friction = \"lugre\"");
@@ -495,9 +601,9 @@ TEST_F(ChainIdentifyTest, BadInputMessages) {
   };
   expect_error("spring_joints = [\"j2\"]", "spring_joints = [\"s1\"]",
                ": key 'model.spring_joints': no joint 's1' in the chain (j1, j2, j3)");
-  expect_error(
-      "files = [\"run_*.csv\"]", "files = [\"walk_*.csv\"]",
-      ": key 'data.files': '" + (dir_ / "data" / "walk_*.csv").string() + "' matches no file");
+  expect_error("files = [\"run_*.csv\"]", "files = [\"walk_*.csv\"]",
+               ": key 'data.files': '" + (dir_ / "data" / "walk_*.csv").string() +
+                   "' matches no file (files there: run_a.csv, run_b.csv, valid.csv)");
   expect_error("[data]\n", "[data]\nq = \"ang\"\n",
                ": key 'data.q': column pattern 'ang' has no {joint}");
   expect_error("method = \"ols\"", "method = \"svd\"",
@@ -519,7 +625,9 @@ TEST_F(ChainIdentifyTest, BadInputMessages) {
     FAIL();
   } catch (const Error& e) {
     EXPECT_EQ(std::string(e.what()),
-              (dir_ / "data" / "run_a.csv").string() + ": no column named 'tau_j1'");
+              (dir_ / "data" / "run_a.csv").string() +
+                  ": no column named 'tau_j1' (columns: t ang_{j1,j2,j3} vel_{j1,j2,j3} "
+                  "torq_{j1,j2,j3})");
   }
 }
 

@@ -35,6 +35,10 @@ Trajectory SelectColumns(const Trajectory& trajectory, const std::vector<std::st
 // '_' are written "prefix_{a,b,c}", e.g. "ang_left_{s0,s1,e0} vel_left_{s0,s1,e0}".
 std::string CompactColumnNames(const std::vector<std::string>& columns);
 
+// Up to `max_names` names joined by ", ", then "... (N in all)": for error messages that show
+// what there is.
+std::string NameListForMessage(const std::vector<std::string>& names, std::size_t max_names = 12);
+
 }  // namespace dynid::data
 
 #endif  // DYNID_DATA_COLUMNS_H_

@@ -13,6 +13,7 @@
 
 #include "dynid/ident/chain_identification.h"
 #include "dynid/ident/joint_module.h"
+#include "dynid/plot/figure.h"
 
 namespace dynid::ident {
 
@@ -50,8 +51,24 @@ struct IdentifyResult {
   JointModuleSummary joint;           // kind = "single_joint"
   ChainIdentificationSummary chain;   // kind = "chain"
   Eigen::VectorXd full_parameters;    // kind = "chain": ClosestFullParameters to the URDF's
-  std::vector<std::string> warnings;  // kind = "chain": links the URDF write-back left alone
+  // kind = "chain": links the URDF write-back left alone; "single_joint": physically odd
+  // estimates (negative friction) and a residual mean that suggests a missing offset.
+  std::vector<std::string> warnings;
+  // kind = "single_joint": measured and fitted torque per sample, identification data then
+  // validation data (`validation` marks the latter); ResidualsCsv writes them.
+  Eigen::VectorXd measured, fitted;
+  std::vector<bool> validation;
 };
+
+// "sample,validation,measured,fitted,residual" rows of a single-joint result (sample counts
+// from 0 in each set; validation 0/1). Throws dynid::Error for a chain result.
+std::string ResidualsCsv(const IdentifyResult& result);
+
+// `dynid plot identify`: the figure "identification" of a ResidualsCsv file: panels "fit
+// (identification)" (series "measured", "fitted" against sample) and "residuals
+// (identification)" (series "residual"), then the same two for the validation rows if any.
+// Throws dynid::Error naming the file and line of a malformed row.
+std::vector<plot::Figure> IdentifyFigures(const std::string& residuals_csv);
 
 // Reads the data files, identifies, evaluates on the validation files. Throws dynid::Error
 // naming the file and column for missing columns.
