@@ -35,14 +35,18 @@ void SetupIdentifyCommand(CLI::App& app) {
   auto json = std::make_shared<bool>(false);
   auto overrides = std::make_shared<std::vector<std::string>>();
   auto loto = std::make_shared<bool>(false);
+  auto residuals = std::make_shared<std::string>();
   cmd->add_option("--config", *config, "TOML configuration file")->required();
   cmd->add_option("--out", *out, "write {\"parameters\": {name: {value, std_error}}, ...} here");
   cmd->add_flag("--json", *json, "print the result as JSON instead of the text report");
   cmd->add_option("--set", *overrides, "override a configuration key: --set solver.loss=huber");
+  cmd->add_option("--residuals", *residuals,
+                  "single_joint: write sample,validation,measured,fitted,residual per sample "
+                  "(CSV; `dynid plot identify` draws it)");
   cmd->add_flag("--loto", *loto,
                 "chain: leave-one-trajectory-out evaluation over the [data] files instead of one "
                 "identification");
-  cmd->callback([config, out, json, overrides, loto]() {
+  cmd->callback([config, out, json, overrides, loto, residuals]() {
     const dynid::ident::IdentifyConfig cfg = dynid::ident::LoadIdentifyConfig(*config, *overrides);
     if (*loto) {
       const dynid::ident::LotoResult result = dynid::ident::RunIdentifyLoto(cfg);
@@ -57,6 +61,9 @@ void SetupIdentifyCommand(CLI::App& app) {
     }
     const std::string document = result.json.dump(2) + "\n";
     if (!out->empty()) dynid::io::WriteFileAtomic(*out, document);
+    if (!residuals->empty()) {
+      dynid::io::WriteFileAtomic(*residuals, dynid::ident::ResidualsCsv(result));
+    }
     std::fputs(*json ? document.c_str() : result.report.c_str(), stdout);
   });
 }

@@ -350,9 +350,15 @@ JointModuleSummary IdentifyJointModule(const JointModuleOptions& options,
   solver_options.logging_type = ceres::SILENT;
   ceres::Solver::Summary ceres_summary;
   ceres::Solve(solver_options, &problem, &ceres_summary);
-  summary.ceres_report = ceres_summary.BriefReport();
   summary.termination = ceres::TerminationTypeToString(ceres_summary.termination_type);
+  // Ceres's BriefReport counts iteration 0 (the initial evaluation) too; the report and the
+  // JSON both give the iterations after it.
   summary.iterations = static_cast<int>(ceres_summary.iterations.size()) - 1;
+  summary.ceres_report = fmt::format(
+      "Ceres Solver Report: Iterations: {} (after the initial evaluation), Initial cost: {:e}, "
+      "Final cost: {:e}, Termination: {}",
+      summary.iterations, ceres_summary.initial_cost, ceres_summary.final_cost,
+      summary.termination);
   summary.converged = ceres_summary.termination_type == ceres::CONVERGENCE;
   summary.initial_cost = ceres_summary.initial_cost;
   summary.final_cost = ceres_summary.final_cost;
