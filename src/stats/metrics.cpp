@@ -98,8 +98,11 @@ RegressionMetrics MetricsAccumulator::Result() const {
   r.mae.resize(m);
   r.r2.resize(m);
   r.nmse.resize(m);
+  r.nrmse.resize(m);
+  r.fit_percent.resize(m);
   double sse_all = 0.0;
   r.mse_mean = r.rmse_mean = r.mae_mean = r.r2_mean = 0.0;
+  r.nmse_mean = r.nrmse_mean = r.fit_percent_mean = 0.0;
   for (std::size_t j = 0; j < m; ++j) {
     const double sse = sse_[j].value();
     sse_all += sse;
@@ -108,6 +111,11 @@ RegressionMetrics MetricsAccumulator::Result() const {
     r.mae[j] = sae_[j].value() / n;
     r.r2[j] = m2_[j] > 0.0 ? 1.0 - sse / m2_[j] : nan;
     r.nmse[j] = m2_[j] > 0.0 ? r.mse[j] / (m2_[j] / n) : nan;
+    r.nrmse[j] = std::sqrt(r.nmse[j]);
+    r.fit_percent[j] = 100.0 * (1.0 - r.nrmse[j]);
+    r.nmse_mean += r.nmse[j];
+    r.nrmse_mean += r.nrmse[j];
+    r.fit_percent_mean += r.fit_percent[j];
     r.mse_mean += r.mse[j];
     r.rmse_mean += r.rmse[j];
     r.mae_mean += r.mae[j];
@@ -119,6 +127,9 @@ RegressionMetrics MetricsAccumulator::Result() const {
   r.rmse_mean /= dm;
   r.mae_mean /= dm;
   r.r2_mean /= dm;
+  r.nmse_mean /= dm;
+  r.nrmse_mean /= dm;
+  r.fit_percent_mean /= dm;
   r.r2_global = global_m2_ > 0.0 ? 1.0 - sse_all / global_m2_ : nan;
   return r;
 }

@@ -30,6 +30,13 @@ nlohmann::json MetricsObject(const std::vector<std::string>& outputs,
   j["r2_mean"] = Num(m.r2_mean);
   j["r2_global"] = Num(m.r2_global);
   j["mae_cumulative"] = Num(m.mae_cumulative);
+  // What System Identification Toolbox users compare (stats/metrics.h has the definitions).
+  j["nmse"] = Vec(m.nmse);
+  j["nmse_mean"] = Num(m.nmse_mean);
+  j["nrmse"] = Vec(m.nrmse);
+  j["nrmse_mean"] = Num(m.nrmse_mean);
+  j["fit_percent"] = Vec(m.fit_percent);
+  j["fit_percent_mean"] = Num(m.fit_percent_mean);
   return j;
 }
 
@@ -119,14 +126,17 @@ std::string EvaluationJson(const Evaluation& e) {
 }
 
 std::string EvaluationTable(const Evaluation& e) {
-  std::string s = fmt::format("{:<24} {:>10} {:>10} {:>8}\n", "output", "MAE", "RMSE", "r2");
+  std::string s =
+      fmt::format("{:<24} {:>10} {:>10} {:>8} {:>8}\n", "output", "MAE", "RMSE", "r2", "fit %");
   for (size_t j = 0; j < e.outputs.size(); ++j) {
-    s += fmt::format("{:<24} {:>10.4f} {:>10.4f} {:>8.4f}\n", e.outputs[j], e.overall.mae[j],
-                     e.overall.rmse[j], e.overall.r2[j]);
+    s +=
+        fmt::format("{:<24} {:>10.4f} {:>10.4f} {:>8.4f} {:>8.2f}\n", e.outputs[j],
+                    e.overall.mae[j], e.overall.rmse[j], e.overall.r2[j], e.overall.fit_percent[j]);
   }
-  s += fmt::format("{:<24} {:>10.4f} {:>10.4f} {:>8.4f}   (r2 global {:.4f}, {} windows)\n", "mean",
-                   e.overall.mae_mean, e.overall.rmse_mean, e.overall.r2_mean, e.overall.r2_global,
-                   e.windows);
+  s +=
+      fmt::format("{:<24} {:>10.4f} {:>10.4f} {:>8.4f} {:>8.2f}   (r2 global {:.4f}, {} windows)\n",
+                  "mean", e.overall.mae_mean, e.overall.rmse_mean, e.overall.r2_mean,
+                  e.overall.fit_percent_mean, e.overall.r2_global, e.windows);
   if (e.per_file.size() > 1) {
     s += "\nper file: mean MAE, r2 global\n";
     for (const auto& [name, m] : e.per_file) {

@@ -12,7 +12,11 @@ namespace {
 
 // Reference values: numpy 1.24 (/usr/bin/python3), with e = yt − yp:
 //   mse = (e**2).mean(0); mae = abs(e).mean(0); sst = ((yt - yt.mean(0))**2).sum(0)
-//   r2 = 1 - (e**2).sum(0)/sst; nmse = mse/(sst/n); r2_global = 1 -
+//   r2 = 1 - (e**2).sum(0)/sst; nmse = mse/(sst/n);
+//   nrmse = np.linalg.norm(e, axis=0)/np.linalg.norm(yt - yt.mean(0), axis=0) (MATLAB
+//   goodnessOfFit 'NRMSE'); fit_percent = 100*(1 - nrmse) (MATLAB compare's fit). By hand:
+//   output 0: ||e||² = 1.75, sst = 5, nrmse = sqrt(0.35); output 1: 3.25 / 14 -> sqrt(13/56).
+//   And r2_global = 1 -
 //   (e**2).sum()/((yt-yt.mean())**2).sum()
 // for yt = [[1,10],[2,12],[4,11],[3,15]], yp = [[1.5,9],[1.5,13],[3,11.5],[3.5,14]].
 Eigen::MatrixXd TrueValues() {
@@ -39,6 +43,13 @@ TEST(MetricsTest, SmallExampleMatchesNumpy) {
   EXPECT_NEAR(m.r2[1], 0.76785714285714285, 1e-15);
   EXPECT_NEAR(m.nmse[0], 0.35, 1e-15);
   EXPECT_NEAR(m.nmse[1], 0.23214285714285715, 1e-15);
+  EXPECT_NEAR(m.nrmse[0], 0.5916079783099616, 1e-15);
+  EXPECT_NEAR(m.nrmse[1], 0.48181205582971576, 1e-15);
+  EXPECT_NEAR(m.fit_percent[0], 40.83920216900384, 1e-12);
+  EXPECT_NEAR(m.fit_percent[1], 51.81879441702842, 1e-12);
+  EXPECT_NEAR(m.nmse_mean, (0.35 + 0.23214285714285715) / 2, 1e-15);
+  EXPECT_NEAR(m.nrmse_mean, 0.5367100170698387, 1e-15);
+  EXPECT_NEAR(m.fit_percent_mean, 46.32899829301613, 1e-12);
   EXPECT_NEAR(m.mse_mean, 0.625, 1e-15);
   EXPECT_NEAR(m.rmse_mean, (0.66143782776614768 + 0.90138781886599728) / 2, 1e-15);
   EXPECT_NEAR(m.mae_mean, 0.75, 1e-15);
@@ -54,6 +65,8 @@ TEST(MetricsTest, ConstantTargetGivesNanR2) {
   const RegressionMetrics m = ComputeRegressionMetrics(y, p);
   EXPECT_TRUE(std::isnan(m.r2[0]));
   EXPECT_TRUE(std::isnan(m.nmse[0]));
+  EXPECT_TRUE(std::isnan(m.nrmse[0]));
+  EXPECT_TRUE(std::isnan(m.fit_percent[0]));
   EXPECT_NEAR(m.mse[0], 1.0 / 3.0, 1e-16);
 }
 

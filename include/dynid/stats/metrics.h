@@ -6,12 +6,14 @@
 //   r2_j   = 1 − Σ e² / Σ (y_true − mean_j)²          (coefficient of determination per output)
 //   nmse_j = mse_j / var_j, var_j = Σ (y_true − mean_j)² / n (population variance of the target),
 //            so nmse_j = 1 − r2_j: 0 is perfect, 1 is no better than predicting the mean.
+//   nrmse_j = sqrt(nmse_j) = ||e_j|| / ||y_true_j − mean_j|| (MATLAB goodnessOfFit's 'NRMSE'
+//            cost), fit_percent_j = 100 (1 − nrmse_j) (the "fit %" of MATLAB's `compare`).
 //   *_mean = arithmetic mean over outputs of the per-output values (rmse_mean is the mean of the
 //            per-output RMSEs, not the square root of mse_mean).
 //   r2_global = 1 − Σ_all e² / Σ_all (y_true − mean of all y_true)²: ONE mean over every output
 //            and sample, as the Baxter study's code computes it (algorithms.md §9).
 //   mae_cumulative = Σ_j mae_j: the hexapod study's "cumulative MAE" (MAE summed over joints).
-// r2 and nmse are NaN for an output whose target is constant (zero variance).
+// r2, nmse, nrmse and fit_percent are NaN for an output whose target is constant (zero variance).
 #ifndef DYNID_STATS_METRICS_H_
 #define DYNID_STATS_METRICS_H_
 
@@ -24,8 +26,9 @@
 namespace dynid::stats {
 
 struct RegressionMetrics {
-  std::vector<double> mse, rmse, mae, r2, nmse;  // one entry per output
+  std::vector<double> mse, rmse, mae, r2, nmse, nrmse, fit_percent;  // one entry per output
   double mse_mean, rmse_mean, mae_mean, r2_mean, r2_global, mae_cumulative;
+  double nmse_mean, nrmse_mean, fit_percent_mean;
 };
 
 // Metrics of `y_pred` against `y_true` (rows = samples, cols = outputs). Throws dynid::Error on
