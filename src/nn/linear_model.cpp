@@ -4,10 +4,22 @@
 
 #include <Eigen/QR>
 #include <cmath>
+#include <limits>
 
 #include "dynid/core/error.h"
 
 namespace dynid::nn {
+namespace {
+
+// |r_11| / |r_kk| (k = rank) of a column-pivoted QR: its diagonal falls in magnitude.
+double LinearConditionEstimate(const Eigen::ColPivHouseholderQR<Eigen::MatrixXd>& qr) {
+  const Eigen::Index k = qr.rank();
+  if (k == 0) return std::numeric_limits<double>::infinity();
+  const auto& r = qr.matrixR();
+  return std::abs(r(0, 0)) / std::abs(r(k - 1, k - 1));
+}
+
+}  // namespace
 
 int NumPolynomialFeatures(int n) { return n + n * (n + 1) / 2; }
 
@@ -66,6 +78,7 @@ LinearModelSummary LinearModel::Fit(const Eigen::MatrixXd& X, const Eigen::Matri
   s.num_samples = static_cast<int>(X.rows());
   s.num_features = static_cast<int>(p);
   s.rank = static_cast<int>(qr.rank());
+  s.condition = LinearConditionEstimate(qr);
   s.train_mse = (Predict(X) - Y).squaredNorm() / static_cast<double>(Y.size());
   return s;
 }

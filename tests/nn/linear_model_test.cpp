@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/SVD>
+
 #include <cmath>
 
 #include "dynid/core/error.h"
@@ -80,6 +82,33 @@ TEST(LinearModelTest, CollinearInputsAreRankDeficientNotHuge) {
   LinearModel reference;  // same targets from the independent columns only
   reference.Fit(X.leftCols(2), Y.col(0), {});
   EXPECT_NEAR(s.train_mse, (reference.Predict(X.leftCols(2)) - Y.col(0)).squaredNorm() / 12, 1e-12);
+}
+
+// The condition estimate |r_11| / |r_kk| is a lower bound of the 2-norm condition number
+// (here from Eigen's JacobiSVD of the centred design): near 1 for independent inputs, huge for
+// a column that is another plus 1e-9 noise, and ridge rows bring it down.
+TEST(LinearModelTest, ConditionEstimateFlagsNearCollinearInputs) {
+  Eigen::MatrixXd X, Y;
+  MakeData(&X, &Y);
+  const auto svd_condition = [](const Eigen::MatrixXd& x) {
+    const Eigen::MatrixXd c = x.rowwise() - x.colwise().mean();
+    const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(c).singularValues();
+    return sv(0) / sv(sv.size() - 1);
+  };
+  LinearModel m;
+  const LinearModelSummary good = m.Fit(X, Y, {});
+  EXPECT_LE(good.condition, svd_condition(X) * (1 + 1e-12));
+  EXPECT_GE(good.condition, 1.0);
+  EXPECT_LT(good.condition, 100.0);
+  Eigen::MatrixXd near = X;
+  for (Eigen::Index i = 0; i < near.rows(); ++i) {
+    near(i, 2) = near(i, 0) + 1e-9 * std::sin(3.0 * static_cast<double>(i));
+  }
+  const LinearModelSummary bad = m.Fit(near, Y, {});
+  EXPECT_EQ(bad.rank, 3);
+  EXPECT_GT(bad.condition, 1e8);
+  EXPECT_LE(bad.condition, svd_condition(near) * (1 + 1e-3));
+  EXPECT_LT(m.Fit(near, Y, {.ridge = 1e-3}).condition, 1e4);
 }
 
 TEST(LinearModelTest, BadInputIsNamed) {

@@ -29,6 +29,10 @@ struct LinearModelSummary {
   int num_samples = 0;
   int num_features = 0;  // after polynomial expansion
   int rank = 0;          // numerical rank of the (centred) design matrix
+  // |r_11| / |r_kk| of the column-pivoted QR of the system solved (ridge rows included),
+  // k = rank: a lower bound of its 2-norm condition number. Above ~1e8 an unregularised fit
+  // follows the noise.
+  double condition = 0.0;
   double train_mse = 0.0;
 };
 
