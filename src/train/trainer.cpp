@@ -155,6 +155,8 @@ nlohmann::json MetricsJson(const TrainSummary& s) {
   j["termination"] = TrainTerminationToString(s.termination);
   j["epochs"] = s.epochs_run;
   j["best_epoch"] = s.best_epoch;
+  j["saved_epoch"] = s.saved_epoch;
+  j["saved_train_loss"] = Finite(s.saved_train_loss);
   j["train_loss"] = Finite(s.final_train_loss);
   j["val_loss"] = Finite(s.final_val_loss);
   j["best_val_loss"] = Finite(s.best_val_loss);
@@ -168,6 +170,15 @@ nlohmann::json MetricsJson(const TrainSummary& s) {
   j["val_mae"] = mae;
   j["val_rmse"] = rmse;
   j["val_mae_mean"] = Finite(s.val_mae_mean);
+  // nmse, nrmse, fit % per output (stats/metrics.h); empty without validation windows.
+  const auto per_output = [](const std::vector<double>& v) {
+    nlohmann::json a = nlohmann::json::array();
+    for (double x : v) a.push_back(Finite(x));
+    return a;
+  };
+  j["val_nmse"] = per_output(s.validation.nmse);
+  j["val_nrmse"] = per_output(s.validation.nrmse);
+  j["val_fit_percent"] = per_output(s.validation.fit_percent);
   j["val_r2_global"] = Finite(s.val_r2_global);
   nlohmann::json nu = nlohmann::json::array();
   for (const auto& g : s.stability) {
@@ -197,11 +208,14 @@ class Progress {
                  FormatDuration(elapsed).c_str(), FormatDuration(eta).c_str());
     std::fflush(stderr);
   }
-  void Epoch(const EpochRecord& e, bool best) {
+  void Epoch(const EpochRecord& e, bool best, double val_mae_mean, double eta) {
     if (!enabled_) return;
     if (tty_) std::fputs("\r\033[K", stderr);
-    spdlog::info("epoch {}/{}: train {:.6f} val {:.6f}{} ({:.2f} s)", e.epoch, epochs_,
-                 e.train_loss, e.val_loss, best ? " *" : "", e.seconds);
+    spdlog::info(
+        "epoch {}/{}: train {:.6f} val {:.6f}{}, val MAE mean {:.4g} (outputs' units) "
+        "({:.2f} s, ETA {})",
+        e.epoch, epochs_, e.train_loss, e.val_loss, best ? " *" : "", val_mae_mean, e.seconds,
+        FormatDuration(eta));
   }
 
  private:
@@ -211,16 +225,31 @@ class Progress {
 };
 
 // Mean validation MSE (normalised units) in batches of 1024 windows, no gradients.
+// With `mae_mean`, also the mean over outputs of the validation MAE in the outputs' units
+// (normalisation is affine per output: MAE_j = scale_j · normalised MAE_j).
 double ValidationLoss(const TrainedModel& model, const PreparedData<float>& data,
-                      const std::vector<data::WindowIndex>& windows, MatrixXf* x, MatrixXf* y) {
+                      const std::vector<data::WindowIndex>& windows, MatrixXf* x, MatrixXf* y,
+                      double* mae_mean = nullptr) {
+  if (mae_mean != nullptr) *mae_mean = std::numeric_limits<double>::quiet_NaN();
   if (windows.empty()) return std::numeric_limits<double>::quiet_NaN();
   double sum = 0.0;
+  Eigen::VectorXd abs_sum = Eigen::VectorXd::Zero(data.num_outputs());
   const size_t chunk = 1024;
   for (size_t first = 0; first < windows.size(); first += chunk) {
     const size_t n = std::min(chunk, windows.size() - first);
     GatherWindows(data, windows, first, n, model.layout(), x, y);
     const MatrixXf p = model.PredictNormalized(*x, static_cast<int>(n));
-    sum += (p - *y).cast<double>().squaredNorm();
+    const Eigen::MatrixXd e = (p - *y).cast<double>();
+    sum += e.squaredNorm();
+    if (mae_mean != nullptr) abs_sum += e.cwiseAbs().rowwise().sum();
+  }
+  if (mae_mean != nullptr) {
+    const io::ColumnScaling& os = model.output_scaling;
+    double total = 0.0;
+    for (Eigen::Index j = 0; j < abs_sum.size(); ++j) {
+      total += abs_sum(j) * (os.kind != "none" && j < os.scale.size() ? os.scale(j) : 1.0);
+    }
+    *mae_mean = total / static_cast<double>(windows.size() * static_cast<size_t>(abs_sum.size()));
   }
   return sum / static_cast<double>(windows.size() * static_cast<size_t>(data.num_outputs()));
 }
@@ -549,6 +578,14 @@ RunData LoadAndSplit(const TrainConfig& config) {
 
   std::vector<data::WindowIndex> train_w, val_w;
   SplitWindows(config.split, dataset, windows, &train_w, &val_w);
+  if (config.split.kind == "shuffle" && !val_w.empty() && window.length() > window.stride) {
+    spdlog::warn(
+        "split.kind = \"shuffle\" with windows of {} samples at stride {}: validation windows "
+        "share samples with training windows, so the validation loss flatters; "
+        "split.kind = \"chronological\" or \"trajectory\" measures it on unseen data "
+        "(docs/training.md)",
+        window.length(), window.stride);
+  }
   std::string selection = SelectTrainingWindows(config, dataset, &train_w);
   if (train_w.empty()) throw Error("no training windows");
 
@@ -575,6 +612,13 @@ void TrainLinear(const TrainConfig& config, const RunData& run, const PreparedDa
   lo.polynomial = ms.kind == "poly";
   lo.ridge = ms.ridge;
   nn::LinearModelSummary ls = linear_model.Fit(X.transpose(), Y.transpose(), lo);
+  if (ls.condition > 1e8) {
+    spdlog::warn(
+        "model.kind = \"{}\": the {} features of the {} training windows are nearly collinear "
+        "(condition number >= {:.2g}, model.ridge = {:g}): the fit can follow the noise; raise "
+        "model.ridge (docs/training.md)",
+        ms.kind, ls.num_features, ls.num_samples, ls.condition, ms.ridge);
+  }
   model->linear = std::move(linear_model);
   summary->termination = TrainTermination::kConverged;
   summary->epochs_run = 1;
@@ -724,7 +768,8 @@ bool TrainWithAdam(const TrainConfig& config, const TrainOptions& options,
     EpochRecord rec;
     rec.epoch = epoch + 1;
     rec.train_loss = ck.epoch_loss_sum / static_cast<double>(ck.epoch_windows);
-    rec.val_loss = ValidationLoss(*model, prepared, val_w, &x, &y);
+    double val_mae = 0.0;
+    rec.val_loss = ValidationLoss(*model, prepared, val_w, &x, &y, &val_mae);
     rec.seconds = Seconds(epoch_start);
     epoch_estimate = rec.seconds;
     ck.history.push_back(rec);
@@ -738,7 +783,7 @@ bool TrainWithAdam(const TrainConfig& config, const TrainOptions& options,
     } else {
       ++ck.bad_epochs;
     }
-    progress.Epoch(rec, best);
+    progress.Epoch(rec, best, val_mae, rec.seconds * static_cast<double>(epochs - rec.epoch));
     ck.epoch = epoch + 1;
     ck.batch = 0;
     ck.epoch_loss_sum = 0.0;
@@ -805,10 +850,23 @@ bool TrainOptions::IsValid(std::string* error) const {
 }
 
 std::string TrainSummary::BriefReport() const {
+  // Every figure is of the saved weights' epoch, which the line names (issue 18 item 6).
+  std::string which;
+  if (termination == TrainTermination::kConverged && epochs_run == 1 && message.empty()) {
+    which = "the least-squares solution";  // ols, poly: one closed-form "epoch"
+  } else if (restored_best) {
+    which = "best validation loss, training.restore_best";
+  } else if (val_windows > 0 && best_epoch > 0 && best_epoch != saved_epoch) {
+    which = fmt::format("the last; the best validation loss was epoch {}'s", best_epoch);
+  } else if (val_windows > 0 && best_epoch == saved_epoch) {
+    which = "the last, also the best validation loss";
+  } else {
+    which = "the last";
+  }
   return fmt::format(
-      "{}: {} epochs (best {}), train loss {:.6g}, val loss {:.6g}, val MAE mean {:.4g}, "
-      "{} train / {} val windows, {:.1f} s{}{}",
-      TrainTerminationToString(termination), epochs_run, best_epoch, final_train_loss,
+      "{}: {} epochs; model.h5 holds epoch {} ({}): train loss {:.6g}, val loss {:.6g}, val MAE "
+      "mean {:.4g}; {} train / {} val windows, {:.1f} s{}{}",
+      TrainTerminationToString(termination), epochs_run, saved_epoch, which, saved_train_loss,
       final_val_loss, val_mae_mean, train_windows, val_windows, seconds,
       message.empty() ? "" : ": ", message);
 }
@@ -868,6 +926,13 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
   MatrixXf x, y;
   // Validation metrics in physical units, then model file, learning curve and metrics.
   auto finish = [&]() {
+    summary.restored_best = config.training.restore_best && !val_w.empty() &&
+                            summary.best_epoch > 0 && summary.best_epoch < summary.epochs_run;
+    summary.saved_epoch = summary.restored_best ? summary.best_epoch : summary.epochs_run;
+    summary.saved_train_loss = summary.final_train_loss;
+    for (const EpochRecord& e : summary.history) {
+      if (e.epoch == summary.saved_epoch) summary.saved_train_loss = e.train_loss;
+    }
     MakeOutDir(options);
     PhysicalMetrics(model, prepared, val_w, &summary);
     summary.seconds = Seconds(start);

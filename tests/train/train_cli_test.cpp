@@ -6,14 +6,17 @@
 #include "common/temp_dir.h"
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "common/cli.h"
+#include "dynid/train/figures.h"
 
 namespace dynid::train {
 namespace {
@@ -80,6 +83,7 @@ TEST_F(TrainCliTest, TrainEvalPredictWriteWhatScriptsReadTheirOutputs) {
   test_support::CliRun r =
       RunDynid("train --quiet --config " + Path("gru.toml") + " --out " + Path("run"));
   ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_EQ(r.out, "");  // --quiet: no progress, no summary
   for (const char* f : {"model.h5", "metrics.json", "history.csv"}) {
     EXPECT_TRUE(fs::exists(dir_ / "run" / f)) << f;
   }
@@ -113,6 +117,82 @@ TEST_F(TrainCliTest, TrainEvalPredictWriteWhatScriptsReadTheirOutputs) {
   const std::string pred = ReadText(dir_ / "pred.csv");
   EXPECT_EQ(pred.substr(0, pred.find('\n')), "row,y_pred,y");
   EXPECT_EQ(std::count(pred.begin(), pred.end(), '\n'), 1 + 300 - 3);
+
+  // nmse, nrmse and fit % of the validation file by hand from predict's own columns:
+  // nrmse = ||y - y_pred|| / ||y - mean(y)||, fit = 100 (1 - nrmse) (MATLAB's compare).
+  r = RunDynid("predict --model " + Path("run/model.h5") + " --data " + Path("data/run2.csv") +
+               " --out " + Path("pred2.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  std::istringstream rows(ReadText(dir_ / "pred2.csv"));
+  std::string line;
+  std::getline(rows, line);
+  std::vector<double> y, y_pred;
+  while (std::getline(rows, line)) {
+    std::istringstream fields(line);
+    std::string row, p, t;
+    std::getline(fields, row, ',');
+    std::getline(fields, p, ',');
+    std::getline(fields, t, ',');
+    y_pred.push_back(std::stod(p));
+    y.push_back(std::stod(t));
+  }
+  ASSERT_EQ(y.size(), 297u);
+  double mean = 0, sse = 0, sst = 0;
+  for (double v : y) mean += v / static_cast<double>(y.size());
+  for (size_t k = 0; k < y.size(); ++k) {
+    sse += (y[k] - y_pred[k]) * (y[k] - y_pred[k]);
+    sst += (y[k] - mean) * (y[k] - mean);
+  }
+  const nlohmann::json& f = e["per_file"]["run2.csv"];
+  // predict writes %.9g-ish text: agree to 1e-6 relative.
+  EXPECT_NEAR(f["nmse"][0].get<double>(), sse / sst, 1e-6 * sse / sst);
+  EXPECT_NEAR(f["nrmse"][0].get<double>(), std::sqrt(sse / sst), 1e-6);
+  EXPECT_NEAR(f["fit_percent"][0].get<double>(), 100 * (1 - std::sqrt(sse / sst)), 1e-4);
+  EXPECT_NEAR(f["fit_percent_mean"].get<double>(), f["fit_percent"][0].get<double>(), 1e-12);
+  EXPECT_NEAR(m["val_fit_percent"][0].get<double>(), f["fit_percent"][0].get<double>(), 1e-4);
+  EXPECT_NEAR(m["val_nrmse"][0].get<double>(), f["nrmse"][0].get<double>(), 1e-6);
+
+  // dynid plot run (issue 18 item 11): the figures hold history.csv and predict's numbers.
+  RunFigureOptions fo;
+  fo.data = {(dir_ / "data" / "run2.csv").string()};
+  const std::vector<plot::Figure> figures = RunFigures(dir_ / "run", fo);
+  ASSERT_EQ(figures.size(), 3u);
+  EXPECT_EQ(figures[0].file, "learning_curve");
+  ASSERT_EQ(figures[0].panels.size(), 1u);
+  ASSERT_EQ(figures[0].panels[0].series.size(), 2u);
+  std::istringstream hist(history);
+  std::getline(hist, line);
+  for (size_t k = 0; std::getline(hist, line); ++k) {
+    double epoch = 0, tl = 0, vl = 0;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%lf", &epoch, &tl, &vl), 3) << line;
+    EXPECT_EQ(figures[0].panels[0].series[0].x[k], epoch);
+    EXPECT_EQ(figures[0].panels[0].series[0].y[k], tl);
+    EXPECT_EQ(figures[0].panels[0].series[1].y[k], vl);
+  }
+  const plot::Series& measured = figures[1].panels[0].series[0];
+  const plot::Series& predicted = figures[1].panels[0].series[1];
+  const plot::Series& residual = figures[2].panels[0].series[0];
+  ASSERT_EQ(predicted.y.size(), y.size());
+  ASSERT_EQ(residual.y.size(), y.size());
+  for (size_t k = 0; k < y.size(); ++k) {
+    EXPECT_NEAR(measured.y[k], y[k], 1e-8 * (1 + std::abs(y[k])));
+    EXPECT_NEAR(predicted.y[k], y_pred[k], 1e-8 * (1 + std::abs(y_pred[k])));
+    EXPECT_NEAR(residual.y[k], y[k] - y_pred[k], 1e-7);
+  }
+  r = RunDynid("plot run " + Path("run") + " --data " + Path("data/run2.csv") + " --out " +
+               Path("figs"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const std::string curve = ReadText(dir_ / "figs" / "learning_curve.svg");
+  EXPECT_NE(curve.find("id=\"series-0-1\""), std::string::npos);
+  EXPECT_EQ(curve.find("id=\"panel-1\""), std::string::npos);
+  const std::string compare = ReadText(dir_ / "figs" / "predicted.svg");
+  EXPECT_NE(compare.find("id=\"series-0-1\""), std::string::npos);
+  const std::string resid = ReadText(dir_ / "figs" / "residuals.svg");
+  EXPECT_NE(resid.find("id=\"series-0-0\""), std::string::npos);
+  EXPECT_EQ(resid.find("id=\"series-0-1\""), std::string::npos);
+  for (const char* png : {"learning_curve.png", "predicted.png", "residuals.png"}) {
+    EXPECT_GT(fs::file_size(dir_ / "figs" / png), 1000u) << png;
+  }
 }
 
 TEST_F(TrainCliTest, BadInputIsOneLineAndWritesNothing) {
@@ -133,6 +213,36 @@ TEST_F(TrainCliTest, BadInputIsOneLineAndWritesNothing) {
   r = RunDynid("eval --model " + Path("missing.h5") + " --data " + Path("data"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(r.out.rfind("dynid: error: ", 0), 0u) << r.out;
+}
+
+// A shuffle split of overlapping windows is warned about (issue 18 item 1); the summary line
+// names the epoch whose weights were saved (item 6).
+TEST_F(TrainCliTest, ShuffleSplitOfOverlappingWindowsWarns) {
+  const test_support::CliRun r =
+      RunDynid("train --config " + Path("gru.toml") +
+               " --set 'split.kind=\"shuffle\"' --set training.epochs=2 --set 'model.units=[4]'"
+               " --out " +
+               Path("shuffle"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("split.kind = \"shuffle\" with windows of 4 samples at stride 1: validation "
+                       "windows share samples with training windows, so the validation loss "
+                       "flatters; split.kind = \"chronological\" or \"trajectory\" measures it "
+                       "on unseen data (docs/training.md)"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("completed: 2 epochs; model.h5 holds epoch "), std::string::npos) << r.out;
+  // Each epoch's line has the validation MAE in the outputs' units (item 7): the saved epoch's
+  // is metrics.json's val_mae_mean to the 4 digits printed.
+  const nlohmann::json m = nlohmann::json::parse(ReadText(dir_ / "shuffle" / "metrics.json"));
+  const std::string tag = "epoch " + std::to_string(m["saved_epoch"].get<int>()) + "/2: train ";
+  const size_t at = r.out.find(tag);
+  ASSERT_NE(at, std::string::npos) << r.out;
+  const size_t mae_at = r.out.find("val MAE mean ", at);
+  ASSERT_NE(mae_at, std::string::npos) << r.out;
+  const double printed = std::stod(r.out.substr(mae_at + 13, 12));
+  EXPECT_NEAR(printed, m["val_mae_mean"].get<double>(), 6e-4 * printed) << r.out;
+  EXPECT_NE(r.out.find("(outputs' units) (", at), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(" s, ETA ", at), std::string::npos) << r.out;
 }
 
 TEST_F(TrainCliTest, LevenbergMarquardtFromTheCommandLine) {

@@ -4,7 +4,9 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <random>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -136,6 +138,54 @@ TEST_F(TrainerTest, RecurrenceIsNeededAndLearned) {
   EXPECT_EQ(with.stability[0].layer, "gru0");
 }
 
+// Issue 18 item 6: the end-of-training line and metrics.json name the epoch whose weights are
+// saved, and every loss they print is of that epoch: the best one with restore_best, the last
+// one without.
+TEST_F(TrainerTest, SummaryNamesTheSavedEpoch) {
+  WriteDelayData(2, 300, 2);
+  // The first learning rate at which the validation loss rises again before epoch 8.
+  std::vector<std::string> small;
+  TrainSummary best;
+  int argmin = 8;
+  for (const char* lr : {"0.05", "0.2", "0.5", "1.0", "2.0"}) {
+    small = {"training.epochs=8", "model.units=[6]", std::string("optimizer.lr=") + lr};
+    best = Train(Config(kGru, small), Options("best"));
+    ASSERT_EQ(best.history.size(), 8u);
+    argmin = 1;
+    for (const EpochRecord& e : best.history) {
+      if (e.val_loss < best.history[static_cast<size_t>(argmin - 1)].val_loss) argmin = e.epoch;
+    }
+    if (argmin < 8) break;
+  }
+  ASSERT_LT(argmin, 8) << "no learning rate made the validation loss rise after its best epoch";
+  std::vector<std::string> last_sets = small;
+  last_sets.push_back("training.restore_best=false");
+  const TrainSummary last = Train(Config(kGru, last_sets), Options("last"));
+  ASSERT_EQ(best.best_epoch, argmin);
+  EXPECT_EQ(best.saved_epoch, argmin);
+  EXPECT_TRUE(best.restored_best);
+  EXPECT_NEAR(best.final_val_loss, best.history[static_cast<size_t>(argmin - 1)].val_loss, 1e-6);
+  EXPECT_EQ(best.saved_train_loss, best.history[static_cast<size_t>(argmin - 1)].train_loss);
+  EXPECT_NE(best.BriefReport().find("completed: 8 epochs; model.h5 holds epoch " +
+                                    std::to_string(argmin) +
+                                    " (best validation loss, training.restore_best): train loss "),
+            std::string::npos)
+      << best.BriefReport();
+  // Same seed, so the same trajectory; the last epoch's weights are kept.
+  EXPECT_EQ(last.best_epoch, argmin);
+  EXPECT_EQ(last.saved_epoch, 8);
+  EXPECT_FALSE(last.restored_best);
+  EXPECT_NEAR(last.final_val_loss, last.history.back().val_loss, 1e-6);
+  EXPECT_NE(last.BriefReport().find("completed: 8 epochs; model.h5 holds epoch 8 (the last; the "
+                                    "best validation loss was epoch " +
+                                    std::to_string(argmin) + "'s): train loss "),
+            std::string::npos)
+      << last.BriefReport();
+  std::ifstream in(dir_ / "last" / "metrics.json");
+  const std::string metrics((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(metrics.find("\"saved_epoch\": 8"), std::string::npos) << metrics;
+}
+
 // Interrupting after 7 batches and resuming ends with bitwise the same weights as one run;
 // two uninterrupted runs are identical too (seeded shuffling, initialisation and dropout).
 TEST_F(TrainerTest, ResumeGivesTheSameWeights) {
@@ -177,13 +227,20 @@ TEST_F(TrainerTest, ResumeGivesTheSameWeights) {
 
 TEST_F(TrainerTest, BadInputNamesTheProblemAndWritesNothing) {
   WriteDelayData(1, 50, 1);
-  EXPECT_EQ(ErrorMessage([&] { Train(Config(kGru, {"data.outputs=[\"torque\"]"}), Options("o1")); }),
-            (dir_ / "data" / "run0.csv").string() + ": no column named 'torque'");
+  EXPECT_EQ(
+      ErrorMessage([&] { Train(Config(kGru, {"data.outputs=[\"torque\"]"}), Options("o1")); }),
+      (dir_ / "data" / "run0.csv").string() + ": no column named 'torque' (columns: u0 u1 y)");
+  // An unquoted list on the command line is one string: the message shows the TOML array.
+  EXPECT_EQ(ErrorMessage([&] { Train(Config(kGru, {"data.inputs=u*,y"}), Options("o1")); }),
+            (dir_ / "data" / "run0.csv").string() +
+                ": no column matches 'u*,y' (columns: u0 u1 y); several columns are a TOML "
+                "array: [\"u*\", \"y\"]");
   EXPECT_EQ(
       ErrorMessage([&] { Train(Config(kGru, {"data.past=60"}), Options("o2")); }),
       (dir_ / "data" / "run0.csv").string() + ": 50 rows, shorter than one window (61 samples)");
   EXPECT_EQ(ErrorMessage([&] { Train(Config(kGru, {"data.files=[\"*.txt\"]"}), Options("o3")); }),
-            "data.dir '" + (dir_ / "data").string() + "': no file matches data.files");
+            "data.dir '" + (dir_ / "data").string() +
+                "': no file matches data.files = [\"*.txt\"] (files: run0.csv)");
   EXPECT_FALSE(fs::exists(dir_ / "o1"));
   EXPECT_FALSE(fs::exists(dir_ / "o2"));
   EXPECT_FALSE(fs::exists(dir_ / "o3"));

@@ -55,8 +55,13 @@ struct TrainSummary {
   int epochs_run = 0;
   int best_epoch = 0;
   double best_val_loss = 0.0;
-  double final_train_loss = 0.0;
-  double final_val_loss = 0.0;
+  double final_train_loss = 0.0;  // the last epoch's
+  double final_val_loss = 0.0;    // of the saved weights (saved_epoch's)
+  // The epoch whose weights model.h5 holds: best_epoch with training.restore_best (and
+  // validation windows), else the last; saved_train_loss is that epoch's training loss.
+  int saved_epoch = 0;
+  bool restored_best = false;
+  double saved_train_loss = 0.0;
   std::int64_t train_windows = 0;
   std::int64_t val_windows = 0;
   std::string selection;  // data.fraction / data.segment_*: what was kept ("" = every window)
