@@ -53,6 +53,8 @@ add_executable(dynid_cli ${DYNID_APP_SOURCES})
 set_target_properties(dynid_cli PROPERTIES OUTPUT_NAME dynid RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
 target_link_libraries(dynid_cli PRIVATE dynid CLI11::CLI11)
 dynid_set_compile_options(dynid_cli)
+# --help names the manual page; an installed program finds <prefix>/share/doc/dynid first.
+target_compile_definitions(dynid_cli PRIVATE DYNID_SOURCE_DOCS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/docs")
 if(DYNID_UNITY_BUILD)
   # CLI11 is header-only: one batch compiles its inline code once instead of once per command.
   set_target_properties(dynid_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
@@ -80,6 +82,8 @@ set_property(TARGET dynid PROPERTY INTERFACE_INCLUDE_DIRECTORIES
 install(TARGETS dynid dynid_hdf5 dynid_urdfdom dynid_mujoco EXPORT dynidTargets
         ARCHIVE DESTINATION "${CMAKE_INSTALL_LIBDIR}")
 install(TARGETS dynid_cli RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
+install(FILES share/dynid_plot.py DESTINATION "${CMAKE_INSTALL_DATADIR}/dynid")
+install(DIRECTORY docs/ DESTINATION "${CMAKE_INSTALL_DOCDIR}")
 install(DIRECTORY include/dynid DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}")
 install(FILES "${CMAKE_CURRENT_BINARY_DIR}/include/dynid/core/version.h"
         DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}/dynid/core")

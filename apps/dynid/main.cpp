@@ -1,16 +1,51 @@
 // The dynid program: parses the command line and hands each subcommand to the library.
 // Errors are one line on stderr ("dynid: error: ...") and a non-zero exit code.
-#include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
+#include <map>
 #include <string>
+#include <string_view>
 
 #include "command.h"
 #include "dynid/core/build_info.h"
 #include "dynid/core/error.h"
+
+namespace {
+
+// The manual page of each command (docs/ of the sources, installed to <prefix>/share/doc/dynid).
+const std::map<std::string, std::string> kCommandPages = {{"train", "training.md"},
+                                                          {"eval", "training.md"},
+                                                          {"predict", "training.md"},
+                                                          {"sweep", "sweeps.md"},
+                                                          {"export", "export.md"},
+                                                          {"data", "data.md"},
+                                                          {"stats", "stats.md"},
+                                                          {"identify", "identification.md"},
+                                                          {"excite", "identification.md"},
+                                                          {"simulate", "simulate.md"},
+                                                          {"rbd", "rbd.md"},
+                                                          {"plot", "plot.md"}};
+
+// Installed: <prefix>/bin/dynid beside <prefix>/share/doc/dynid; a build tree: the sources' docs.
+std::string DocsDir() {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const fs::path installed = exe.parent_path().parent_path() / "share" / "doc" / "dynid";
+    if (fs::is_directory(installed, ec)) return installed.string();
+  }
+  if (fs::is_directory(DYNID_SOURCE_DOCS_DIR, ec)) return DYNID_SOURCE_DOCS_DIR;
+  return "docs in the dynid sources";
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -21,13 +56,29 @@ int main(int argc, char** argv) {
       "dynid"};
   app.require_subcommand(0, 1);
   app.set_version_flag("--version", dynid::BuildInfo());
-  app.footer("Documentation: docs/ in the source tree. Exit codes: 0 success, 1 bad input or "
-             "failed run, 2 bad command line.");
+  const std::string docs = DocsDir();
+  app.footer("Documentation: " + docs +
+             "/ (README.md of the sources lists the commands). Exit codes: 0 success, 1 bad "
+             "input or failed run, 2 bad command line.");
+
+  // With --json stdout holds exactly one JSON document: the library's log goes to stderr.
+  for (int i = 1; i < argc; ++i) {
+    if (std::string_view(argv[i]) == "--json") {
+      spdlog::set_default_logger(spdlog::stderr_color_mt("dynid"));
+      break;
+    }
+  }
 
   auto& registry = dynid::cli::CommandRegistry();
   std::stable_sort(registry.begin(), registry.end(),
                    [](const auto& a, const auto& b) { return a.order < b.order; });
   for (const auto& entry : registry) entry.setup(app);
+  for (CLI::App* command : app.get_subcommands([](CLI::App*) { return true; })) {
+    const auto page = kCommandPages.find(command->get_name());
+    if (page != kCommandPages.end()) {
+      command->footer("Documentation: " + docs + "/" + page->second);
+    }
+  }
 
   try {
     app.parse(argc, argv);

@@ -120,19 +120,28 @@ ParameterFile ReadParameterFile(const std::string& path, const rbd::Model& model
 }
 
 Json MetricsJson(const stats::RegressionMetrics& m) {
-  return {{"mae", m.mae}, {"mae_mean", m.mae_mean}, {"rmse", m.rmse},
-          {"r2", m.r2},   {"r2_mean", m.r2_mean},   {"r2_global", m.r2_global}};
+  return {{"mae", m.mae},
+          {"mae_mean", m.mae_mean},
+          {"rmse", m.rmse},
+          {"r2", m.r2},
+          {"r2_mean", m.r2_mean},
+          {"r2_global", m.r2_global},
+          {"nmse", m.nmse},
+          {"nrmse", m.nrmse},
+          {"fit_percent", m.fit_percent},
+          {"fit_percent_mean", m.fit_percent_mean}};
 }
 
 void PrintReport(const std::vector<std::string>& joints, const stats::RegressionMetrics& m,
-                 const std::string& title) {
-  std::printf("%s\n", title.c_str());
-  std::printf("  %-12s %10s %10s %10s\n", "joint", "MAE [Nm]", "RMSE [Nm]", "r2");
+                 const std::string& title, std::FILE* to) {
+  std::fprintf(to, "%s\n", title.c_str());
+  std::fprintf(to, "  %-12s %10s %10s %10s\n", "joint", "MAE [Nm]", "RMSE [Nm]", "r2");
   for (size_t j = 0; j < joints.size(); ++j) {
-    std::printf("  %-12s %10.4f %10.4f %10.4f\n", joints[j].c_str(), m.mae[j], m.rmse[j], m.r2[j]);
+    std::fprintf(to, "  %-12s %10.4f %10.4f %10.4f\n", joints[j].c_str(), m.mae[j], m.rmse[j],
+                 m.r2[j]);
   }
-  std::printf("  %-12s %10.4f %10.4f %10.4f   (r2 global %.4f)\n", "mean", m.mae_mean, m.rmse_mean,
-              m.r2_mean, m.r2_global);
+  std::fprintf(to, "  %-12s %10.4f %10.4f %10.4f   (r2 global %.4f)\n", "mean", m.mae_mean,
+               m.rmse_mean, m.r2_mean, m.r2_global);
 }
 
 void RunRbd(const RbdArguments& args) {
@@ -209,9 +218,11 @@ void RunRbd(const RbdArguments& args) {
   if (!compare) return;
   const stats::RegressionMetrics total = all.Result();
   if (args.report) {
-    for (const auto& [name, m] : file_metrics) PrintReport(joints, m, name);
+    // With --json stdout holds the JSON document alone.
+    std::FILE* to = args.json ? stderr : stdout;
+    for (const auto& [name, m] : file_metrics) PrintReport(joints, m, name, to);
     PrintReport(joints, total,
-                fmt::format("all {} files ({} samples)", file_metrics.size(), all.samples()));
+                fmt::format("all {} files ({} samples)", file_metrics.size(), all.samples()), to);
   }
   if (args.json) {
     Json out;
@@ -272,7 +283,8 @@ void SetupRbdCommand(CLI::App& app) {
       ->check(CLI::IsMember({"error", "skip"}))
       ->capture_default_str();
   command->add_flag("--report", args->report,
-                    "print MAE, RMSE and r2 per joint, per file and overall");
+                    "print MAE, RMSE and r2 per joint, per file and overall (on stderr with "
+                    "--json)");
   command->add_flag("--json", args->json,
                     "print one JSON object: outputs, mae, mae_mean, rmse, r2, r2_mean, r2_global, "
                     "per_file");

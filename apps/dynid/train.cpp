@@ -43,6 +43,7 @@ void RunTrain(const TrainArgs& a) {
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   if (s.termination == train::TrainTermination::kInterrupted) throw Error(s.message);
+  if (a.quiet) return;  // the files are the result; warnings and errors still reach stderr
   std::printf("%s\n", s.BriefReport().c_str());
   std::printf("wrote %s/model.h5, metrics.json, history.csv\n", a.out.c_str());
 }
@@ -106,7 +107,8 @@ void SetupTrainCommands(CLI::App& app) {
   t->add_flag(
       "--resume", targs->resume,
       "Continue from DIR/checkpoint.h5; ends with the same weights as an uninterrupted run");
-  t->add_flag("--quiet", targs->quiet, "No progress output");
+  t->add_flag("--quiet", targs->quiet,
+              "No progress and no summary line (warnings and errors still go to stderr)");
   t->callback([targs] { RunTrain(*targs); });
 
   auto eargs = std::make_shared<EvalArgs>();

@@ -3,8 +3,12 @@
 #define DYNID_TESTS_COMMON_CLI_H_
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 namespace dynid::test_support {
@@ -25,6 +29,36 @@ inline CliRun RunDynid(const std::string& args) {
   while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, n);
   const int status = pclose(pipe);
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+struct CliSplitRun {
+  int exit_code = -1;
+  std::string out;  // stdout alone
+  std::string err;  // stderr alone
+};
+
+// As RunDynid, with stdout and stderr kept apart (for "--json prints one document" checks).
+inline CliSplitRun RunDynidSplit(const std::string& args) {
+  CliSplitRun r;
+  char err_path[] = "/tmp/dynid_cli_stderr_XXXXXX";
+  const int fd = mkstemp(err_path);
+  if (fd < 0) return r;
+  close(fd);
+  const std::string cmd = std::string("'") + DYNID_CLI_PATH + "' " + args + " 2>'" + err_path + "'";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (pipe != nullptr) {
+    char buf[4096];
+    std::size_t n;
+    while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, n);
+    const int status = pclose(pipe);
+    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  std::ifstream in(err_path);
+  std::stringstream text;
+  text << in.rdbuf();
+  r.err = text.str();
+  std::remove(err_path);
   return r;
 }
 

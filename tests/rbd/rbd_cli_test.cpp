@@ -12,6 +12,7 @@
 
 #include <sys/wait.h>
 
+#include "common/cli.h"
 #include "dynid/data/reader.h"
 #include "dynid/data/text_io.h"
 
@@ -123,6 +124,26 @@ TEST_F(RbdCliTest, AppendsTorquesThatMatchTheClosedForm) {
   EXPECT_LT(json["mae_mean"].get<double>(), 1e-3);
   EXPECT_EQ(json["per_file"]["swing.txt"]["mae"].size(), 2u);
   EXPECT_THAT(json["qdd"].get<std::string>(), HasSubstr("central differences of vel_{joint}"));
+}
+
+// Issue 18 item 12: with --report and --json, stdout is the JSON document alone (it parses
+// whole) and the text report goes to stderr.
+TEST_F(RbdCliTest, JsonWithReportKeepsStdoutOneDocument) {
+  const dynid::test_support::CliSplitRun run =
+      dynid::test_support::RunDynidSplit("rbd " + Base() + " --report --json");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  ASSERT_EQ(run.out.front(), '{') << run.out;
+  const nlohmann::json json = nlohmann::json::parse(run.out);
+  EXPECT_EQ(json["samples"], 400);
+  EXPECT_EQ(json["outputs"], nlohmann::json({"j1", "j2"}));
+  EXPECT_THAT(run.err, HasSubstr("swing.txt\n  joint          MAE [Nm]  RMSE [Nm]         r2\n"));
+  EXPECT_THAT(run.err, HasSubstr("all 1 files (400 samples)\n"));
+  // Without --json the report is on stdout.
+  const dynid::test_support::CliSplitRun text =
+      dynid::test_support::RunDynidSplit("rbd " + Base() + " --report");
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  EXPECT_THAT(text.out, HasSubstr("all 1 files (400 samples)\n"));
+  EXPECT_THAT(text.err, ::testing::Not(HasSubstr("MAE [Nm]")));
 }
 
 TEST_F(RbdCliTest, ParameterFileAddsViscousFriction) {
