@@ -76,7 +76,11 @@ int main(int argc, char** argv) {
   for (CLI::App* command : app.get_subcommands([](CLI::App*) { return true; })) {
     const auto page = kCommandPages.find(command->get_name());
     if (page != kCommandPages.end()) {
-      command->footer("Documentation: " + docs + "/" + page->second);
+      // Appended: a command's own footer (simulate's robot list) stays.
+      std::string own = command->get_footer();
+      while (!own.empty() && own.back() == '\n') own.pop_back();
+      command->footer((own.empty() ? "" : own + "\n\n") + "Documentation: " + docs + "/" +
+                      page->second);
     }
   }
 
