@@ -3,7 +3,7 @@
 # and trains the Baxter study's NID model (experiments/baxter/nid.toml: BRNN, 64 GRU units per
 # direction, 200 epochs) on the recordings in ../shared/datasets/baxter/train, then evaluates it.
 # Writes runs/nid/{model.h5,metrics.json,history.csv}. Extra arguments go to `dynid train`
-# (e.g. --set training.epochs=20, --set data.dir=PATH).
+# (e.g. --set training.epochs=20, --set data.dir=PATH; --force to replace an earlier runs/nid).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh

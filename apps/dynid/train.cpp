@@ -1,4 +1,5 @@
 // dynid train / eval / predict: the learning commands. Thin: parse, call dynid::train, print.
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
@@ -7,6 +8,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "command.h"
 #include "dynid/core/error.h"
@@ -26,12 +29,41 @@ struct TrainArgs {
   std::vector<std::string> sets;
   std::string out;
   bool resume = false;
+  bool force = false;
   bool quiet = false;
 };
+
+// The files of a run in its folder (trainer.cpp writes them).
+constexpr const char* kRunFiles[] = {"model.h5", "metrics.json", "history.csv", "checkpoint.h5"};
+
+// A new run never trains over another (issue 18, item 4): a folder that holds a run's files is
+// refused unless --resume continues it or --force replaces it. --force removes the old files
+// first, so that an interrupted new run cannot leave the old model and metrics beside its own
+// checkpoint.
+void GuardOutput(const TrainArgs& a) {
+  namespace fs = std::filesystem;
+  if (a.resume) return;
+  std::vector<std::string> found;
+  for (const char* f : kRunFiles) {
+    std::error_code ec;
+    if (fs::exists(fs::path(a.out) / f, ec)) found.emplace_back(f);
+  }
+  if (found.empty()) return;
+  if (!a.force) {
+    std::string list;
+    for (const std::string& f : found) list += (list.empty() ? "" : ", ") + f;
+    throw Error(
+        fmt::format("{} holds another run ({}): --force replaces it, --resume "
+                    "continues it, or choose another --out",
+                    a.out, list));
+  }
+  for (const std::string& f : found) fs::remove(fs::path(a.out) / f);
+}
 
 void RunTrain(const TrainArgs& a) {
   io::Config c = io::Config::FromFile(a.config, a.sets);
   train::TrainConfig tc = train::TrainConfig::FromConfig(c);
+  GuardOutput(a);
   train::TrainOptions o;
   o.out_dir = a.out;
   o.resume = a.resume;
@@ -107,6 +139,9 @@ void SetupTrainCommands(CLI::App& app) {
   t->add_flag(
       "--resume", targs->resume,
       "Continue from DIR/checkpoint.h5; ends with the same weights as an uninterrupted run");
+  t->add_flag("--force", targs->force,
+              "Replace the run DIR holds (its model.h5, metrics.json, history.csv, "
+              "checkpoint.h5); without it such a DIR is refused");
   t->add_flag("--quiet", targs->quiet,
               "No progress and no summary line (warnings and errors still go to stderr)");
   t->callback([targs] { RunTrain(*targs); });

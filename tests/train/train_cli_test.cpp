@@ -195,6 +195,26 @@ TEST_F(TrainCliTest, TrainEvalPredictWriteWhatScriptsReadTheirOutputs) {
   }
 }
 
+// A second run into a run's folder is refused (its files untouched) unless --force, which
+// replaces them, or --resume (issue 18, item 4).
+TEST_F(TrainCliTest, OutputHoldingAnotherRunNeedsForce) {
+  ASSERT_EQ(
+      RunDynid("train --quiet --config " + Path("gru.toml") + " --out " + Path("run")).exit_code,
+      0);
+  const std::string metrics = ReadText(dir_ / "run" / "metrics.json");
+  test_support::CliRun r = RunDynid("train --quiet --config " + Path("gru.toml") +
+                                    " --set training.epochs=1 --out " + Path("run"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.out, "dynid: error: " + (dir_ / "run").string() +
+                       " holds another run (model.h5, metrics.json, history.csv): --force "
+                       "replaces it, --resume continues it, or choose another --out\n");
+  EXPECT_EQ(ReadText(dir_ / "run" / "metrics.json"), metrics);
+  r = RunDynid("train --quiet --force --config " + Path("gru.toml") +
+               " --set training.epochs=1 --out " + Path("run"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_EQ(nlohmann::json::parse(ReadText(dir_ / "run" / "metrics.json"))["epochs"], 1);
+}
+
 TEST_F(TrainCliTest, BadInputIsOneLineAndWritesNothing) {
   test_support::CliRun r = RunDynid("train --quiet --config " + Path("gru.toml") +
                                     " --set model.wings=2 --out " + Path("o1"));
