@@ -731,6 +731,7 @@ ItemResult RunItem(const Item& item, const Context& c, const fs::path& study_out
   if (runs > 0)
     md += fmt::format(", sweep {} runs {:.1f} s summed (run side by side)", runs, run_seconds);
   md += fmt::format("; this invocation {:.1f} s.\n\n", result.summary.seconds);
+  result.summary.recorded_seconds = step_seconds + run_seconds;
   result.markdown = md;
   return result;
 }
@@ -890,7 +891,7 @@ ReproduceSummary Reproduce(const Study& study, const ReproduceOptions& options) 
                                  [&](const ItemSummary& s) { return s.id == item.id; });
     std::string status = "not run";
     if (it != summary.items.end() && it->ran) {
-      status = it->ok ? fmt::format("done ({:.1f} s)", it->seconds) : "**failed**";
+      status = it->ok ? fmt::format("done ({:.1f} s)", it->recorded_seconds) : "**failed**";
     } else if (fs::exists(section)) {
       status = "from an earlier run";
     } else if (item.when == "baxter_test") {

@@ -132,7 +132,8 @@ struct ItemSummary {
   bool ran = false;  // false: skipped (--only, when/unless)
   bool ok = false;
   std::string error;
-  double seconds = 0.0;
+  double seconds = 0.0;           // this invocation
+  double recorded_seconds = 0.0;  // the steps' and sweep runs' recorded wall time
 };
 
 struct ReproduceSummary {
