@@ -2,9 +2,11 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <filesystem>
 #include <string>
 
 #include "command.h"
+#include "dynid/core/atomic_file.h"
 #include "dynid/data/text_io.h"
 #include "dynid/ident/excite.h"
 
@@ -42,6 +44,8 @@ void SetupExciteCommand(CLI::App& app) {
   cmd->callback([config, out]() {
     const dynid::ident::ExciteResult result =
         dynid::ident::RunExcite(dynid::ident::LoadExciteConfig(*config));
+    const std::filesystem::path input[] = {*config};
+    dynid::CheckNotAnInput(*out, input);
     dynid::data::WriteTextFile(*out, result.samples);
     std::fputs(result.report.c_str(), stdout);
     std::printf("wrote %ld samples to %s\n", static_cast<long>(result.samples.rows()),

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "command.h"
+#include "dynid/core/atomic_file.h"
 #include "dynid/core/error.h"
 #include "dynid/data/filters.h"
 #include "dynid/data/reader.h"
@@ -201,10 +202,8 @@ void RunRbd(const RbdArguments& args) {
         t.AddColumn("tau_rbd_" + joints[j], tau.col(static_cast<Eigen::Index>(j)));
       }
       const std::filesystem::path out_path = std::filesystem::path(args.out) / t.name;
-      std::error_code ec;
-      if (std::filesystem::equivalent(out_path, t.source, ec)) {
-        throw Error(out_path.string() + ": --out would overwrite the input file");
-      }
+      const std::filesystem::path input[] = {t.source};
+      CheckNotAnInput(out_path, input);
       const char delimiter = summary.trajectories[f].delimiter == "comma" ? ',' : ' ';
       data::WriteTextFile(out_path.string(), t, delimiter);
     }

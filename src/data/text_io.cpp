@@ -6,9 +6,11 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <memory>
 #include <unordered_map>
 
+#include "dynid/core/atomic_file.h"
 #include "dynid/core/error.h"
 
 namespace dynid::data {
@@ -249,33 +251,39 @@ void WriteTextFile(const std::string& path, const Trajectory& trajectory, char d
           fmt::format("{}: column name '{}' cannot be written with this delimiter", path, c));
     }
   }
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "wb"),
-                                                       &std::fclose);
-  if (!file) throw Error(fmt::format("{}: cannot create: {}", path, std::strerror(errno)));
-  fmt::memory_buffer out;
-  for (std::size_t j = 0; j < trajectory.columns.size(); ++j) {
-    if (j > 0) out.push_back(delimiter);
-    fmt::format_to(std::back_inserter(out), "{}", trajectory.columns[j]);
-  }
-  out.push_back('\n');
-  const Eigen::MatrixXd& v = trajectory.values;
-  for (Eigen::Index i = 0; i < v.rows(); ++i) {
-    for (Eigen::Index j = 0; j < v.cols(); ++j) {
+  // Through a temporary and a rename: a full disk or a kill mid-write never leaves a truncated
+  // file that reads back as a valid, shorter recording.
+  WriteAtomically(path, [&](const std::filesystem::path& tmp) {
+    std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(tmp.c_str(), "wb"),
+                                                         &std::fclose);
+    if (!file) throw Error(fmt::format("{}: cannot create: {}", path, std::strerror(errno)));
+    auto fail = [&]() {
+      throw Error(fmt::format("{}: cannot write: {}", path, std::strerror(errno)));
+    };
+    fmt::memory_buffer out;
+    for (std::size_t j = 0; j < trajectory.columns.size(); ++j) {
       if (j > 0) out.push_back(delimiter);
-      fmt::format_to(std::back_inserter(out), "{:.17g}", v(i, j));
+      fmt::format_to(std::back_inserter(out), "{}", trajectory.columns[j]);
     }
     out.push_back('\n');
-    if (out.size() > (1 << 20)) {
-      if (std::fwrite(out.data(), 1, out.size(), file.get()) != out.size()) {
-        throw Error(fmt::format("{}: write error", path));
+    const Eigen::MatrixXd& v = trajectory.values;
+    for (Eigen::Index i = 0; i < v.rows(); ++i) {
+      for (Eigen::Index j = 0; j < v.cols(); ++j) {
+        if (j > 0) out.push_back(delimiter);
+        fmt::format_to(std::back_inserter(out), "{:.17g}", v(i, j));
       }
-      out.clear();
+      out.push_back('\n');
+      if (out.size() > (1 << 20)) {
+        if (std::fwrite(out.data(), 1, out.size(), file.get()) != out.size()) fail();
+        out.clear();
+      }
     }
-  }
-  if (std::fwrite(out.data(), 1, out.size(), file.get()) != out.size() ||
-      std::fflush(file.get()) != 0) {
-    throw Error(fmt::format("{}: write error", path));
-  }
+    if (std::fwrite(out.data(), 1, out.size(), file.get()) != out.size() ||
+        std::fflush(file.get()) != 0) {
+      fail();
+    }
+    if (std::fclose(file.release()) != 0) fail();
+  });
 }
 
 }  // namespace dynid::data

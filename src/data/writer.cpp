@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <set>
 
+#include "dynid/core/atomic_file.h"
 #include "dynid/core/error.h"
 #include "dynid/data/hdf5_io.h"
 #include "dynid/data/text_io.h"
@@ -16,8 +17,17 @@ std::vector<std::string> WriteDataset(const Dataset& dataset, const std::string&
                                       const WriteOptions& options) {
   if (dataset.trajectories.empty()) throw Error(fmt::format("{}: no trajectories to write", out));
   const std::string ext = fs::path(out).extension().string();
+  // Outputs never replace the inputs they were read from (checked by file identity).
+  std::vector<fs::path> inputs;
+  for (const Trajectory& t : dataset.trajectories) {
+    const std::size_t group = t.source.rfind(":/");
+    inputs.emplace_back(fs::exists(t.source) || group == std::string::npos
+                            ? t.source
+                            : t.source.substr(0, group));
+  }
   if (ext == ".h5" || ext == ".hdf5") {
-    WriteHdf5File(out, dataset);
+    CheckNotAnInput(out, inputs);
+    WriteAtomically(out, [&](const fs::path& tmp) { WriteHdf5File(tmp.string(), dataset); });
     return {out};
   }
   std::error_code ec;
@@ -37,6 +47,7 @@ std::vector<std::string> WriteDataset(const Dataset& dataset, const std::string&
     }
     files.push_back((fs::path(out) / name).string());
   }
+  for (const std::string& f : files) CheckNotAnInput(f, inputs);
   for (std::size_t i = 0; i < files.size(); ++i) {
     WriteTextFile(files[i], dataset.trajectories[i], options.delimiter);
   }

@@ -32,6 +32,23 @@ inline CliRun RunDynid(const std::string& args) {
   return r;
 }
 
+// As RunDynid with the file-size limit (RLIMIT_FSIZE) set to `bytes` and SIGXFSZ ignored: a
+// write past the limit fails with EFBIG, as a write to a full disk fails with ENOSPC. The
+// fault injection of the "disk full" tests (no root, no tmpfs mount needed).
+inline CliRun RunDynidOnFullDisk(long bytes, const std::string& args) {
+  CliRun r;
+  const std::string cmd = "trap '' XFSZ; exec prlimit --fsize=" + std::to_string(bytes) + " '" +
+                          DYNID_CLI_PATH + "' " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (pipe == nullptr) return r;
+  char buf[4096];
+  std::size_t n;
+  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, n);
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
 struct CliSplitRun {
   int exit_code = -1;
   std::string out;  // stdout alone

@@ -2,9 +2,14 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "common/cli.h"
 #include "dynid/data/reader.h"
@@ -96,6 +101,62 @@ TEST(DataCliTest, ConvertRoundTrip) {
   EXPECT_EQ(r.out, "dynid: error: " + dir.path() + "/nope.csv: no such file or directory\n");
   r = Dynid("data info --on-bad-row=maybe " + h5);
   EXPECT_EQ(r.exit_code, 2);
+}
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+std::vector<std::string> FilesIn(const std::string& dir) {
+  std::vector<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    names.push_back(e.path().filename().string());
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+// Issue 19: `data convert --out` set to the input's own folder replaced the recording with the
+// selected columns and exited 0. Outputs are checked against inputs by file identity.
+TEST(DataCliTest, ConvertNeverOverwritesItsInput) {
+  TempDir dir;
+  const std::string csv = dir.Write("run.csv", "q,qd,tau\n1,2,3\n4,5,6\n");
+  CliRun r = Dynid("data convert " + csv + " --columns q --out " + dir.path());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.out, "dynid: error: " + csv + ": refusing to overwrite an input file (" + csv +
+                       "); choose another --out\n");
+  EXPECT_EQ(Slurp(csv), "q,qd,tau\n1,2,3\n4,5,6\n");
+  // The same folder through another spelling is the same file.
+  r = Dynid("data convert " + csv + " --out " + dir.path() + "/./");
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  const std::string h5 = dir.path() + "/run.h5";
+  ASSERT_EQ(Dynid("data convert " + csv + " --out " + h5).exit_code, 0);
+  const std::string before = Slurp(h5);
+  r = Dynid("data convert " + h5 + " --columns q --out " + h5);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.out.find("refusing to overwrite an input file"), std::string::npos) << r.out;
+  EXPECT_EQ(Slurp(h5), before);
+  EXPECT_EQ(FilesIn(dir.path()), (std::vector<std::string>{"run.csv", "run.h5"}));
+}
+
+// Issue 19: a full disk left half-written CSVs that read back as valid, shorter recordings.
+// Every output now goes through a temporary and a rename: the old file stays, nothing else.
+TEST(DataCliTest, ConvertOnAFullDiskLeavesNoPartialFile) {
+  TempDir dir;
+  const std::string out = dir.path() + "/out";
+  ASSERT_EQ(Dynid("data convert " + kCliBaxter + "/Random_ang_vel_torq.csv --out " + out).exit_code,
+            0);
+  const std::string file = out + "/Random_ang_vel_torq.csv";
+  const std::string before = Slurp(file);
+  ASSERT_GT(before.size(), 100000u);
+  CliRun r = test_support::RunDynidOnFullDisk(
+      65536, "data convert " + kCliBaxter + "/Random_ang_vel_torq.csv --columns 'ang_*' --out " +
+                 out);
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_EQ(r.out, "dynid: error: " + file + ": cannot write: File too large\n");
+  EXPECT_EQ(Slurp(file), before);
+  EXPECT_EQ(FilesIn(out), (std::vector<std::string>{"Random_ang_vel_torq.csv"}));
 }
 
 TEST(DataCliTest, HelpDescribesCommands) {

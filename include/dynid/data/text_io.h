@@ -24,6 +24,7 @@ Trajectory ReadTextFile(const std::string& path, const ReadOptions& options,
 
 // Writes a header line and one line per row, values as %.17g (reading them back gives the
 // same doubles), separated by `delimiter` (',' or ' '), lines ending in '\n'.
+// Written atomically (a temporary renamed over `path`): never a half-written file.
 void WriteTextFile(const std::string& path, const Trajectory& trajectory, char delimiter = ',');
 
 }  // namespace dynid::data
