@@ -10,6 +10,7 @@ tests and users can find them. Needs Debian's python3-matplotlib; nothing else.
 import json
 import math
 import os
+import socket
 import sys
 
 import matplotlib
@@ -86,9 +87,21 @@ def draw(fig_spec, out_dir, dpi):
     fig.tight_layout()
     for ext in ("png", "svg"):
         final = os.path.join(out_dir, f"{fig_spec['file']}.{ext}")
-        tmp = os.path.join(out_dir, f".{fig_spec['file']}.{ext}.tmp.{os.getpid()}")
-        fig.savefig(tmp, format=ext, dpi=dpi, metadata={"Date": None} if ext == "svg" else None)
-        os.replace(tmp, final)
+        # As dynid's atomic writer (src/core/atomic_file.cpp): a temporary named after host and
+        # pid, so that dynid sweeps a killed writer's leftovers; fsync, rename; removed on error.
+        host = socket.gethostname().replace(".", "_").replace("/", "_") or "host"
+        tmp = os.path.join(out_dir, f".{fig_spec['file']}.{ext}.tmp.{host}.{os.getpid()}.0")
+        try:
+            with open(tmp, "wb") as f:
+                fig.savefig(f, format=ext, dpi=dpi,
+                            metadata={"Date": None} if ext == "svg" else None)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, final)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.remove(tmp)
+            raise
     plt.close(fig)
 
 

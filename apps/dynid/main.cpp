@@ -104,7 +104,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "dynid: error: %s\n", e.what());
     return 1;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "dynid: error: %s\n", e.what());
+    std::fprintf(stderr, "dynid: error: %s\n", dynid::EscapeMessage(e.what()).c_str());
     return 1;
   }
   return 0;

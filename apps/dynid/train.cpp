@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -33,40 +34,13 @@ struct TrainArgs {
   bool quiet = false;
 };
 
-// The files of a run in its folder (trainer.cpp writes them).
-constexpr const char* kRunFiles[] = {"model.h5", "metrics.json", "history.csv", "checkpoint.h5"};
-
-// A new run never trains over another (issue 18, item 4): a folder that holds a run's files is
-// refused unless --resume continues it or --force replaces it. --force removes the old files
-// first, so that an interrupted new run cannot leave the old model and metrics beside its own
-// checkpoint.
-void GuardOutput(const TrainArgs& a) {
-  namespace fs = std::filesystem;
-  if (a.resume) return;
-  std::vector<std::string> found;
-  for (const char* f : kRunFiles) {
-    std::error_code ec;
-    if (fs::exists(fs::path(a.out) / f, ec)) found.emplace_back(f);
-  }
-  if (found.empty()) return;
-  if (!a.force) {
-    std::string list;
-    for (const std::string& f : found) list += (list.empty() ? "" : ", ") + f;
-    throw Error(
-        fmt::format("{} holds another run ({}): --force replaces it, --resume "
-                    "continues it, or choose another --out",
-                    a.out, list));
-  }
-  for (const std::string& f : found) fs::remove(fs::path(a.out) / f);
-}
-
 void RunTrain(const TrainArgs& a) {
   io::Config c = io::Config::FromFile(a.config, a.sets);
   train::TrainConfig tc = train::TrainConfig::FromConfig(c);
-  GuardOutput(a);
   train::TrainOptions o;
   o.out_dir = a.out;
   o.resume = a.resume;
+  o.force = a.force;
   o.progress = !a.quiet;
   o.stop = &g_stop;
   std::signal(SIGINT, OnStopSignal);
@@ -92,6 +66,15 @@ void RunEval(const EvalArgs& a) {
   train::EvaluationOptions o;
   o.on_bad_row = data::StringToOnBadRow(a.on_bad_row);
   train::Evaluation e = train::Evaluate(m, a.data, o);
+  if (!e.dropped.empty()) {
+    // On stderr, so that --json stays one document on stdout.
+    std::fprintf(stderr, "dynid eval: skipped %zu malformed rows (--on-bad-row skip):\n",
+                 e.dropped.size());
+    const std::size_t shown = std::min<std::size_t>(e.dropped.size(), 5);
+    for (std::size_t i = 0; i < shown; ++i) std::fprintf(stderr, "  %s\n", e.dropped[i].c_str());
+    if (shown < e.dropped.size())
+      std::fprintf(stderr, "  ... and %zu more\n", e.dropped.size() - shown);
+  }
   if (a.json) {
     std::printf("%s\n", train::EvaluationJson(e).c_str());
   } else {

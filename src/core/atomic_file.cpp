@@ -103,8 +103,7 @@ int SweepStaleTemporaries(const fs::path& folder) {
   return removed;
 }
 
-void WriteAtomically(const fs::path& path,
-                     const std::function<void(const fs::path&)>& write) {
+void WriteAtomically(const fs::path& path, const std::function<void(const fs::path&)>& write) {
   CreateParent(path);
   SweepStaleTemporaries(path.parent_path());
   const fs::path tmp = TemporaryPathFor(path);

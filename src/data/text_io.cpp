@@ -85,13 +85,23 @@ Trajectory ParseText(std::string_view text, const std::string& source, const Rea
   s.name = t.name;
   s.format = "text";
 
+  // A UTF-8 byte order mark (spreadsheet exports write one) is not part of the first column's
+  // name.
+  if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);
   const char* p = text.data();
   const char* end = p + text.size();
+  // Lines end in LF (CR LF: the CR is trimmed as a blank) or, in files from old Mac tools, in a
+  // lone CR: a file with no LF at all but a CR is read line by CR.
+  char eol = '\n';
+  if (std::memchr(p, '\n', text.size()) == nullptr &&
+      std::memchr(p, '\r', text.size()) != nullptr) {
+    eol = '\r';
+  }
   std::int64_t line_no = 0;
   auto next_line = [&](std::string_view* line) {
     if (p >= end) return false;
     const char* nl =
-        static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(end - p)));
+        static_cast<const char*>(std::memchr(p, eol, static_cast<std::size_t>(end - p)));
     const char* stop = nl == nullptr ? end : nl;
     *line = std::string_view(p, static_cast<std::size_t>(stop - p));
     p = nl == nullptr ? end : nl + 1;

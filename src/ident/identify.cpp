@@ -103,7 +103,8 @@ std::vector<std::string> DataFiles(io::Config* config, const std::string& sectio
 double Positive(io::Config* config, const std::string& key, double fallback) {
   const double v = config->GetDouble(key, fallback);
   if (!(v > 0.0))
-    throw Error(fmt::format("{}: key '{}' must be positive, got {}", config->source(), key, v));
+    throw Error(
+        fmt::format("{}: key '{}' must be positive, got {}", config->OriginOf(key), key, v));
   return v;
 }
 
@@ -331,18 +332,10 @@ void LoadChainConfig(io::Config* config, IdentifyConfig* out) {
     throw Error(source + ": key 'solver.loss' needs solver.method = \"ceres\"");
   }
   o.loss_scale = Positive(config, "solver.loss_scale", o.loss_scale);
-  const std::int64_t iterations = config->GetInt("solver.max_iterations", o.max_iterations);
-  if (iterations < 1 || iterations > 1000000) {
-    throw Error(fmt::format("{}: key 'solver.max_iterations' must be in [1, 1000000], got {}",
-                            source, iterations));
-  }
-  o.max_iterations = static_cast<int>(iterations);
-  const std::int64_t sparse = config->GetInt("solver.sparse_from_rows", o.sparse_from_rows);
-  if (sparse < 1 || sparse > 2000000000) {
-    throw Error(fmt::format("{}: key 'solver.sparse_from_rows' must be at least 1, got {}", source,
-                            sparse));
-  }
-  o.sparse_from_rows = static_cast<int>(sparse);
+  o.max_iterations =
+      static_cast<int>(config->GetInt("solver.max_iterations", o.max_iterations, 1, 1000000));
+  o.sparse_from_rows = static_cast<int>(
+      config->GetInt("solver.sparse_from_rows", o.sparse_from_rows, 1, 2000000000));
   if (config->Has("output.params")) {
     out->params_out = PathKey(config, "output.params", {}).lexically_normal().string();
   }
@@ -564,12 +557,8 @@ IdentifyConfig LoadIdentifyConfig(const std::string& path,
   const std::string loss = config.GetChoice("solver.loss", "none", {"none", "huber", "cauchy"});
   StringToLossKind(loss, &out.joint.loss);
   out.joint.loss_scale = Positive(&config, "solver.loss_scale", out.joint.loss_scale);
-  const std::int64_t iterations = config.GetInt("solver.max_iterations", out.joint.max_iterations);
-  if (iterations < 1 || iterations > 1000000) {
-    throw Error(fmt::format("{}: key 'solver.max_iterations' must be in [1, 1000000], got {}",
-                            out.source, iterations));
-  }
-  out.joint.max_iterations = static_cast<int>(iterations);
+  out.joint.max_iterations = static_cast<int>(
+      config.GetInt("solver.max_iterations", out.joint.max_iterations, 1, 1000000));
   config.CheckAllUsed();
   std::string error;
   if (!out.joint.IsValid(&error)) throw Error(out.source + ": " + error);

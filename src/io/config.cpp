@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <toml++/toml.h>
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -164,9 +165,19 @@ const void* Config::Find(std::string_view key) const {
   return n;
 }
 
-const std::string& Config::OriginOf(std::string_view key) const {
+std::string Config::OriginOf(std::string_view key) const {
   const auto it = overridden_.find(key);
-  return it == overridden_.end() ? source_ : it->second.origin;
+  if (it != overridden_.end()) return it->second.origin;
+  // A message about a whole table ("optimizer: need mu > 0 ...") blames the override that set a
+  // key of it, if any.
+  for (const auto& [k, o] : overridden_) {
+    if (k.size() > key.size() && k.compare(0, key.size(), key) == 0 && k[key.size()] == '.') {
+      return o.origin;
+    }
+  }
+  const auto* n = static_cast<const toml::node*>(Find(key));
+  if (n == nullptr || n->source().begin.line == 0) return source_;
+  return fmt::format("{}:{}:{}", source_, n->source().begin.line, n->source().begin.column);
 }
 
 void Config::TypeError(std::string_view key, const char* expected) const {
@@ -194,9 +205,19 @@ double Config::GetDouble(std::string_view key, double fallback) {
   used_.emplace(key);
   const auto* n = static_cast<const toml::node*>(Find(key));
   if (n == nullptr) return fallback;
-  if (n->is_floating_point()) return *n->value<double>();
+  if (n->is_floating_point()) return Finite(key, *n->value<double>());
   if (n->is_integer()) return static_cast<double>(*n->value<std::int64_t>());
   TypeError(key, "a number");
+}
+
+double Config::Finite(std::string_view key, double v) const {
+  // TOML spells inf and nan; no dynid setting means either (a learning rate of inf trained
+  // nothing and failed deep inside the optimiser).
+  if (!std::isfinite(v)) {
+    throw Error(
+        fmt::format("{}: key '{}' must be a finite number, found {}", OriginOf(key), key, v));
+  }
+  return v;
 }
 
 std::int64_t Config::GetInt(std::string_view key, std::int64_t fallback) {
@@ -205,6 +226,21 @@ std::int64_t Config::GetInt(std::string_view key, std::int64_t fallback) {
   if (n == nullptr) return fallback;
   if (n->is_integer()) return *n->value<std::int64_t>();
   TypeError(key, "an integer");
+}
+
+std::int64_t Config::GetInt(std::string_view key, std::int64_t fallback, std::int64_t lo,
+                            std::int64_t hi) {
+  const std::int64_t v = GetInt(key, fallback);
+  if (Has(key)) CheckRange(key, v, lo, hi);
+  return v;
+}
+
+void Config::CheckRange(std::string_view key, std::int64_t v, std::int64_t lo,
+                        std::int64_t hi) const {
+  if (v < lo || v > hi) {
+    throw Error(
+        fmt::format("{}: key '{}' must be in [{}, {}], found {}", OriginOf(key), key, lo, hi, v));
+  }
 }
 
 bool Config::GetBool(std::string_view key, bool fallback) {
@@ -249,12 +285,23 @@ std::vector<std::int64_t> Config::GetInts(std::string_view key,
   TypeError(key, "an integer or an array of integers");
 }
 
+std::vector<std::int64_t> Config::GetInts(std::string_view key,
+                                          const std::vector<std::int64_t>& fallback,
+                                          std::int64_t lo, std::int64_t hi) {
+  std::vector<std::int64_t> v = GetInts(key, fallback);
+  if (Has(key)) {
+    for (std::int64_t x : v) CheckRange(key, x, lo, hi);
+  }
+  return v;
+}
+
 std::vector<double> Config::GetDoubles(std::string_view key, const std::vector<double>& fallback) {
   used_.emplace(key);
   const auto* n = static_cast<const toml::node*>(Find(key));
   if (n == nullptr) return fallback;
-  const auto number = [](const toml::node& e) {
-    return e.is_integer() ? static_cast<double>(*e.value<std::int64_t>()) : *e.value<double>();
+  const auto number = [&](const toml::node& e) {
+    return e.is_integer() ? static_cast<double>(*e.value<std::int64_t>())
+                          : Finite(key, *e.value<double>());
   };
   if (n->is_number()) return {number(*n)};
   if (const toml::array* a = n->as_array()) {
@@ -280,8 +327,7 @@ std::filesystem::path Config::GetPath(std::string_view key, const std::filesyste
     const auto it = overridden_.find(key);
     std::filesystem::path base = directory_;
     if (it != overridden_.end()) {
-      base = it->second.directory.empty() ? std::filesystem::current_path()
-                                          : it->second.directory;
+      base = it->second.directory.empty() ? std::filesystem::current_path() : it->second.directory;
     }
     p = (base / p).lexically_normal();
   }

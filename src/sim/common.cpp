@@ -30,7 +30,8 @@ const std::string& Keys::source() const {
 }
 
 void Keys::Fail(const std::string& key, const std::string& message) const {
-  throw Error(fmt::format("{}: key '{}' {}", source(), key, message));
+  throw Error(fmt::format("{}: key '{}' {}", config_ != nullptr ? config_->OriginOf(key) : source(),
+                          key, message));
 }
 
 void Keys::Document(const std::string& key, const std::string& value, const std::string& help) {

@@ -99,8 +99,12 @@ Evaluation Evaluate(const TrainedModel& model, const std::vector<std::string>& p
   data::ReadOptions ro;
   ro.on_bad_row = options.on_bad_row;
   ro.require_same_columns = false;
-  data::Dataset dataset = data::ReadDataset(paths, ro, nullptr);
+  data::ReadSummary summary;
+  data::Dataset dataset = data::ReadDataset(paths, ro, &summary);
   Evaluation e;
+  for (const data::TrajectorySummary& t : summary.trajectories) {
+    for (const data::DroppedRow& d : t.dropped) e.dropped.push_back(d.message);
+  }
   e.outputs = model.columns.outputs;
   stats::MetricsAccumulator all;
   for (const FilePrediction& p : PredictDataset(model, dataset, options)) {
@@ -122,6 +126,7 @@ std::string EvaluationJson(const Evaluation& e) {
   }
   j["per_file"] = per;
   j["windows"] = e.windows;
+  j["dropped_rows"] = e.dropped.size();
   return j.dump();
 }
 

@@ -15,21 +15,39 @@ bool Fail(std::string* error, const std::string& message) {
   return false;
 }
 
-bool AllPositive(const std::vector<std::int64_t>& v) {
-  return std::all_of(v.begin(), v.end(), [](std::int64_t x) { return x > 0; });
+// Upper limits of the integer keys. The settings are 64-bit, but layer sizes, window lengths
+// and epoch counts end up in int loops and Eigen indices; a limit far above any real use keeps
+// 2^32 + 4 from becoming 4 (issue 19).
+constexpr std::int64_t kMaxLayerSize = 16384;
+constexpr std::int64_t kMaxWindowSide = 1000000;
+constexpr std::int64_t kMaxCount = 1000000000;
+constexpr std::int64_t kMaxThreads = 1024;
+
+bool AllInRange(const std::vector<std::int64_t>& v, std::int64_t lo, std::int64_t hi) {
+  return std::all_of(v.begin(), v.end(), [&](std::int64_t x) { return x >= lo && x <= hi; });
+}
+
+// "key must be in [lo, hi], got v" when v is outside; the key comes first, as FromConfig
+// names where its value came from by the message's first word.
+bool CheckRange(std::string* error, const char* key, std::int64_t v, std::int64_t lo,
+                std::int64_t hi) {
+  if (v >= lo && v <= hi) return true;
+  return Fail(error, fmt::format("{} must be in [{}, {}], got {}", key, lo, hi, v));
 }
 
 }  // namespace
 
 bool ModelSpec::IsValid(std::string* error) const {
   const bool recurrent = kind == "brnn" || kind == "gru" || kind == "brnn_lstm" || kind == "lstm";
-  if (recurrent && (units.empty() || !AllPositive(units))) {
-    return Fail(error, "model.units must list positive layer sizes");
+  if (recurrent && (units.empty() || !AllInRange(units, 1, kMaxLayerSize))) {
+    return Fail(error, fmt::format("model.units must list layer sizes in [1, {}]", kMaxLayerSize));
   }
   if (kind == "brnn" && units.size() != 1) {
     return Fail(error, "model.units: a brnn has one GRU per direction (give one size)");
   }
-  if (!AllPositive(hidden)) return Fail(error, "model.hidden must list positive widths");
+  if (!AllInRange(hidden, 1, kMaxLayerSize)) {
+    return Fail(error, fmt::format("model.hidden must list widths in [1, {}]", kMaxLayerSize));
+  }
   if ((kind == "mlp" || kind == "relu") && hidden.empty()) {
     return Fail(error, "model.hidden: an " + kind + " needs at least one hidden width");
   }
@@ -46,9 +64,13 @@ bool DataSpec::IsValid(std::string* error) const {
   if (dir.empty()) return Fail(error, "data.dir is not set (use --set data.dir=PATH)");
   if (inputs.empty()) return Fail(error, "data.inputs is empty");
   if (outputs.empty()) return Fail(error, "data.outputs is empty");
-  if (past < 0 || future < 0) return Fail(error, "data.past and data.future must be >= 0");
-  if (stride < 1) return Fail(error, "data.stride must be >= 1");
-  if (offset < 0) return Fail(error, "data.offset must be >= 0");
+  if (!CheckRange(error, "data.past", past, 0, kMaxWindowSide) ||
+      !CheckRange(error, "data.future", future, 0, kMaxWindowSide) ||
+      !CheckRange(error, "data.stride", stride, 1, kMaxWindowSide) ||
+      !CheckRange(error, "data.offset", offset, 0, kMaxWindowSide) ||
+      !CheckRange(error, "data.segment_samples", segment_samples, 0, kMaxCount)) {
+    return false;
+  }
   if (!(dt >= 0.0)) return Fail(error, "data.dt must be >= 0");
   if (!(segment_seconds >= 0.0) || !std::isfinite(segment_seconds)) {
     return Fail(error, "data.segment_seconds must be >= 0 (0: off)");
@@ -67,7 +89,7 @@ bool SplitSpec::IsValid(std::string* error) const {
       !(train_fraction > 0.0 && train_fraction < 1.0)) {
     return Fail(error, "split.train_fraction must be in (0, 1)");
   }
-  if (gap < 0) return Fail(error, "split.gap must be >= 0");
+  if (!CheckRange(error, "split.gap", gap, 0, kMaxCount)) return false;
   if (gap > 0 && kind != "chronological") {
     return Fail(error, "split.gap applies to split.kind = \"chronological\" only");
   }
@@ -89,17 +111,16 @@ bool OptimizerSpec::IsValid(std::string* error) const {
   if (!(mu > 0.0 && mu_dec > 0.0 && mu_dec < 1.0 && mu_inc > 1.0 && mu_max > mu)) {
     return Fail(error, "optimizer: need mu > 0, 0 < mu_dec < 1 < mu_inc, mu_max > mu");
   }
-  if (max_fail < 1) return Fail(error, "optimizer.max_fail must be >= 1");
+  if (!CheckRange(error, "optimizer.max_fail", max_fail, 1, kMaxCount)) return false;
   return true;
 }
 
 bool TrainingSpec::IsValid(std::string* error) const {
-  if (epochs < 1) return Fail(error, "training.epochs must be >= 1");
-  if (batch < 1) return Fail(error, "training.batch must be >= 1");
-  if (threads < 1) return Fail(error, "training.threads must be >= 1");
-  if (patience < 0) return Fail(error, "training.patience must be >= 0");
-  if (checkpoint_every < 0) return Fail(error, "training.checkpoint_every must be >= 0");
-  return true;
+  return CheckRange(error, "training.epochs", epochs, 1, kMaxCount) &&
+         CheckRange(error, "training.batch", batch, 1, kMaxCount) &&
+         CheckRange(error, "training.threads", threads, 1, kMaxThreads) &&
+         CheckRange(error, "training.patience", patience, 0, kMaxCount) &&
+         CheckRange(error, "training.checkpoint_every", checkpoint_every, 0, kMaxCount);
 }
 
 bool TrainConfig::IsValid(std::string* error) const {
@@ -183,8 +204,8 @@ TrainConfig TrainConfig::FromConfig(io::Config& c) {
   std::string error;
   if (!t.IsValid(&error)) {
     // Messages start with the key they are about: name where its value came from.
-    throw Error(fmt::format("{}: {}", c.OriginOf(error.substr(0, error.find_first_of(" :"))),
-                            error));
+    throw Error(
+        fmt::format("{}: {}", c.OriginOf(error.substr(0, error.find_first_of(" :"))), error));
   }
   t.toml = c.ToToml();
   return t;

@@ -9,8 +9,9 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <random>
+#include <memory>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <sstream>
 
 #include "dynid/ad/ops.h"
@@ -18,6 +19,7 @@
 #include "dynid/core/error.h"
 #include "dynid/data/splits.h"
 #include "dynid/io/atomic_file.h"
+#include "dynid/io/file_lock.h"
 #include "dynid/io/h5_file.h"
 #include "dynid/nn/mlp.h"
 #include "dynid/optim/adam.h"
@@ -68,6 +70,7 @@ struct Checkpoint {
   optim::AdamState<float> adam;
   std::vector<EpochRecord> history;
   std::string config_toml;
+  std::string data_fingerprint;  // DataFingerprint of the run's data; empty in old checkpoints
 };
 
 std::filesystem::path CheckpointPath(const TrainOptions& o) { return o.out_dir / "checkpoint.h5"; }
@@ -85,6 +88,7 @@ void WriteCheckpoint(const std::filesystem::path& path, const Checkpoint& c) {
     w.SetAttribute("/", "bad_epochs", std::int64_t{c.bad_epochs});
     w.SetAttribute("/", "adam_step", c.adam.step);
     w.SetAttribute("/", "config", c.config_toml);
+    w.SetAttribute("/", "data", c.data_fingerprint);
     // float32 storage of float values is exact, so a resumed run continues bit for bit.
     w.WriteVector("/weights", c.weights.cast<double>(), io::H5Precision::kFloat32);
     w.WriteVector("/best_weights", c.best_weights.cast<double>(), io::H5Precision::kFloat32);
@@ -125,6 +129,7 @@ Checkpoint ReadCheckpoint(const std::filesystem::path& path, Eigen::Index num_we
   c.bad_epochs = static_cast<int>(r.IntAttribute("/", "bad_epochs"));
   c.adam.step = r.IntAttribute("/", "adam_step");
   c.config_toml = r.StringAttribute("/", "config");
+  if (r.HasAttribute("/", "data")) c.data_fingerprint = r.StringAttribute("/", "data");
   c.weights = r.ReadVector("/weights", num_weights).cast<float>();
   c.best_weights = r.ReadVector("/best_weights", num_weights).cast<float>();
   Eigen::VectorXf m = r.ReadVector("/adam_m", num_weights).cast<float>();
@@ -364,15 +369,126 @@ void TrainWithLevenbergMarquardt(const TrainConfig& config, const PreparedData<d
   }
 }
 
-// Creates the run's output folder; called only when there is something to write, so bad
-// input leaves no trace.
-void MakeOutDir(const TrainOptions& options) {
-  std::error_code ec;
-  std::filesystem::create_directories(options.out_dir, ec);
-  if (ec) {
-    throw Error(
-        fmt::format("{}: cannot create folder: {}", options.out_dir.string(), ec.message()));
+// The files of a finished or interrupted run in its output folder.
+constexpr const char* kRunFiles[] = {"model.h5", "metrics.json", "history.csv", "checkpoint.h5"};
+constexpr const char* kLockFile = ".train.lock";
+
+// The run's output folder, held for the whole run (issue 19): an exclusive lock, so that a second
+// `dynid train` into the same folder fails at once instead of both exiting 0 with one's results
+// lost; another run's files refused unless options.force (which removes them first, so that an
+// interrupted new run cannot leave the old model beside its own checkpoint) or options.resume;
+// temporaries of killed writers swept; and no folder left behind by a run that failed before
+// writing anything.
+class RunFolder {
+ public:
+  explicit RunFolder(const TrainOptions& options) : dir_(options.out_dir) {
+    std::error_code ec;
+    created_ = !std::filesystem::exists(dir_, ec);
+    std::filesystem::create_directories(dir_, ec);
+    if (ec) throw Error(fmt::format("{}: cannot create folder: {}", dir_.string(), ec.message()));
+    lock_ = std::make_unique<io::FileLock>(dir_ / kLockFile, io::FileLock::Mode::kTry);
+    if (!lock_->held()) {
+      lock_.reset();
+      throw Error(fmt::format(
+          "{}: another dynid train is writing to this folder (it holds {}); wait for it to "
+          "finish or choose another --out",
+          dir_.string(), (dir_ / kLockFile).string()));
+    }
+    try {
+      io::SweepStaleTemporaries(dir_);
+      if (!options.resume) Guard(options.force);
+    } catch (...) {
+      RemoveIfEmpty();
+      throw;
+    }
   }
+  ~RunFolder() { RemoveIfEmpty(); }
+  RunFolder(const RunFolder&) = delete;
+  RunFolder& operator=(const RunFolder&) = delete;
+
+ private:
+  void Guard(bool force) const {
+    std::vector<std::string> found;
+    for (const char* f : kRunFiles) {
+      std::error_code ec;
+      if (std::filesystem::exists(dir_ / f, ec)) found.emplace_back(f);
+    }
+    if (found.empty()) return;
+    if (!force) {
+      throw Error(fmt::format(
+          "{} holds another run ({}): --force replaces it, --resume continues it, or choose "
+          "another --out",
+          dir_.string(), fmt::join(found, ", ")));
+    }
+    for (const std::string& f : found) {
+      std::error_code ec;
+      std::filesystem::remove(dir_ / f, ec);
+      if (ec) throw Error(fmt::format("{}: cannot remove: {}", (dir_ / f).string(), ec.message()));
+    }
+  }
+
+  // A folder this run created and wrote nothing into goes (with its lock file).
+  void RemoveIfEmpty() {
+    if (!created_) {
+      lock_.reset();
+      return;
+    }
+    std::error_code ec;
+    bool empty = true;
+    for (const auto& e : std::filesystem::directory_iterator(dir_, ec)) {
+      if (e.path().filename() != kLockFile) empty = false;
+    }
+    if (!ec && empty) {
+      std::filesystem::remove(dir_ / kLockFile, ec);
+      lock_.reset();
+      std::filesystem::remove(dir_, ec);
+    }
+    lock_.reset();
+  }
+
+  std::filesystem::path dir_;
+  bool created_ = false;
+  std::unique_ptr<io::FileLock> lock_;
+};
+
+// What the run trains on, for --resume to refuse a checkpoint of other data (a deleted or
+// edited file would otherwise resume on half the windows, issue 19): per trajectory its source,
+// shape and an FNV-1a hash of its column names and values, one line each.
+std::string DataFingerprint(const data::Dataset& dataset) {
+  std::string out;
+  for (const data::Trajectory& t : dataset.trajectories) {
+    std::uint64_t h = 14695981039346656037ull;
+    auto mix = [&](const void* p, std::size_t n) {
+      const auto* b = static_cast<const unsigned char*>(p);
+      for (std::size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
+    };
+    for (const std::string& c : t.columns) mix(c.data(), c.size() + 1);
+    mix(t.values.data(), static_cast<std::size_t>(t.values.size()) * sizeof(double));
+    out += fmt::format("{}\t{}x{}\t{:016x}\n", t.source, t.values.rows(), t.values.cols(), h);
+  }
+  return out;
+}
+
+// The first line where two fingerprints differ, said in words.
+std::string FingerprintDifference(const std::string& saved, const std::string& now) {
+  auto lines = [](const std::string& s) {
+    std::vector<std::string> v;
+    std::istringstream in(s);
+    for (std::string l; std::getline(in, l);) v.push_back(l);
+    return v;
+  };
+  auto source = [](const std::string& l) { return l.substr(0, l.find('\t')); };
+  const std::vector<std::string> a = lines(saved), b = lines(now);
+  for (const std::string& l : a) {
+    if (std::find(b.begin(), b.end(), l) != b.end()) continue;
+    const bool present = std::any_of(b.begin(), b.end(),
+                                     [&](const std::string& m) { return source(m) == source(l); });
+    return present ? source(l) + " changed" : source(l) + " is gone";
+  }
+  for (const std::string& l : b) {
+    if (std::find(a.begin(), a.end(), l) == a.end()) return source(l) + " is new";
+  }
+  return "the files differ";
 }
 
 // What Levenberg–Marquardt training cannot do, refused before any data is read.
@@ -428,8 +544,8 @@ void SplitWindows(const SplitSpec& split, const data::Dataset& dataset,
     // training one when gap >= past + future.
     for (const auto& traj : ByTrajectory(windows, dataset.trajectories.size())) {
       const auto n = static_cast<std::int64_t>(traj.size());
-      const auto n_train = static_cast<std::int64_t>(
-          std::floor(split.train_fraction * static_cast<double>(n)));
+      const auto n_train =
+          static_cast<std::int64_t>(std::floor(split.train_fraction * static_cast<double>(n)));
       for (std::int64_t i = 0; i < n; ++i) {
         if (i < n_train) {
           train_w->push_back(traj[static_cast<size_t>(i)]);
@@ -439,9 +555,10 @@ void SplitWindows(const SplitSpec& split, const data::Dataset& dataset,
       }
     }
     if (val_w->empty()) {
-      throw Error(fmt::format("split.kind = \"chronological\": train_fraction {} and gap {} "
-                              "leave no validation windows",
-                              split.train_fraction, split.gap));
+      throw Error(
+          fmt::format("split.kind = \"chronological\": train_fraction {} and gap {} "
+                      "leave no validation windows",
+                      split.train_fraction, split.gap));
     }
     return;
   }
@@ -494,8 +611,8 @@ std::string SelectTrainingWindows(const TrainConfig& config, const data::Dataset
           std::max(1.0, std::ceil(d.fraction * static_cast<double>(traj.size()))));
       kept.insert(kept.end(), traj.begin(), traj.begin() + static_cast<std::ptrdiff_t>(n));
     }
-    described = fmt::format("data.fraction {}: {} of {} training windows", d.fraction,
-                            kept.size(), train_w->size());
+    described = fmt::format("data.fraction {}: {} of {} training windows", d.fraction, kept.size(),
+                            train_w->size());
     *train_w = std::move(kept);
   }
   if (d.segment_seconds <= 0.0 && d.segment_samples <= 0) return described;
@@ -531,12 +648,13 @@ std::string SelectTrainingWindows(const TrainConfig& config, const data::Dataset
     throw Error(fmt::format("data.segment: no training trajectory spans {} samples (longest: {})",
                             m_first, longest));
   }
-  const std::uint64_t seed = d.segment_seed >= 0 ? static_cast<std::uint64_t>(d.segment_seed)
-                                                 : config.split.seed;
+  const std::uint64_t seed =
+      d.segment_seed >= 0 ? static_cast<std::uint64_t>(d.segment_seed) : config.split.seed;
   std::mt19937_64 rng(seed);
   std::uint64_t pick = data::UniformIndex(rng, total);
   size_t j = 0;
-  while (pick >= static_cast<std::uint64_t>(starts[j])) pick -= static_cast<std::uint64_t>(starts[j++]);
+  while (pick >= static_cast<std::uint64_t>(starts[j]))
+    pick -= static_cast<std::uint64_t>(starts[j++]);
   const Eigen::Index first = per_traj[j].front().target + static_cast<Eigen::Index>(pick);
   const Eigen::Index last = first + m_of[j] - 1;
   std::vector<data::WindowIndex> kept;
@@ -544,8 +662,8 @@ std::string SelectTrainingWindows(const TrainConfig& config, const data::Dataset
     if (w.target >= first && w.target <= last) kept.push_back(w);
   }
   described += fmt::format("{}data.segment: rows {}..{} of {} ({} samples, {} training windows)",
-                           described.empty() ? "" : "; ", first, last,
-                           dataset.trajectories[j].name, m_of[j], kept.size());
+                           described.empty() ? "" : "; ", first, last, dataset.trajectories[j].name,
+                           m_of[j], kept.size());
   *train_w = std::move(kept);
   return described;
 }
@@ -589,8 +707,8 @@ RunData LoadAndSplit(const TrainConfig& config) {
   std::string selection = SelectTrainingWindows(config, dataset, &train_w);
   if (train_w.empty()) throw Error("no training windows");
 
-  return {std::move(files), std::move(dataset),  std::move(plan),    window,
-          std::move(train_w), std::move(val_w), std::move(selection)};
+  return {std::move(files),   std::move(dataset), std::move(plan),     window,
+          std::move(train_w), std::move(val_w),   std::move(selection)};
 }
 
 // Closed-form least squares (ols, poly) on the flattened windows, in double.
@@ -657,14 +775,13 @@ nn::ModelConfig NetworkConfig(const TrainConfig& config, const PreparedData<floa
 // false if the run was interrupted (the summary says where; the checkpoint holds the state);
 // a non-finite loss throws after filling the summary.
 bool TrainWithAdam(const TrainConfig& config, const TrainOptions& options,
-                   const PreparedData<float>& prepared,
+                   const std::string& data_fingerprint, const PreparedData<float>& prepared,
                    const std::vector<data::WindowIndex>& train_w,
                    const std::vector<data::WindowIndex>& val_w, Clock::time_point start,
                    TrainedModel* model, TrainSummary* summary) {
   const ModelSpec& ms = config.model;
   nn::Model<float>& net = *model->network;
   MatrixXf x, y;
-  MakeOutDir(options);
   nn::ParameterStore<float>& params = net.parameters();
 
   optim::AdamOptions ao;
@@ -684,6 +801,7 @@ bool TrainWithAdam(const TrainConfig& config, const TrainOptions& options,
 
   Checkpoint ck;
   ck.config_toml = config.toml;
+  ck.data_fingerprint = data_fingerprint;
   params.GetValues(&ck.best_weights);
   const std::filesystem::path ck_path = CheckpointPath(options);
   if (options.resume) {
@@ -694,6 +812,12 @@ bool TrainWithAdam(const TrainConfig& config, const TrainOptions& options,
     if (saved.config_toml != config.toml) {
       throw Error(fmt::format("{}: checkpoint was written with a different configuration",
                               ck_path.string()));
+    }
+    if (!saved.data_fingerprint.empty() && saved.data_fingerprint != data_fingerprint) {
+      throw Error(fmt::format(
+          "{}: checkpoint was written for other data ({}); restore the data, or start again "
+          "with --force instead of --resume",
+          ck_path.string(), FingerprintDifference(saved.data_fingerprint, data_fingerprint)));
     }
     ck = std::move(saved);
     params.SetValues(ck.weights);
@@ -879,6 +1003,7 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
   const ModelSpec& ms = config.model;
   const bool lm = config.optimizer.kind == "lm";
   if (lm) CheckLevenbergMarquardtChoice(config, options);
+  const RunFolder folder(options);
   RunData run = LoadAndSplit(config);
   data::Dataset& dataset = run.dataset;
   const ColumnPlan& plan = run.plan;
@@ -933,7 +1058,6 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
     for (const EpochRecord& e : summary.history) {
       if (e.epoch == summary.saved_epoch) summary.saved_train_loss = e.train_loss;
     }
-    MakeOutDir(options);
     PhysicalMetrics(model, prepared, val_w, &summary);
     summary.seconds = Seconds(start);
     model.provenance["wall_seconds"] = summary.seconds;
@@ -960,7 +1084,8 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
     summary.final_val_loss = ValidationLoss(model, prepared, val_w, &x, &y);
     return finish();
   }
-  if (!TrainWithAdam(config, options, prepared, train_w, val_w, start, &model, &summary)) {
+  if (!TrainWithAdam(config, options, DataFingerprint(dataset), prepared, train_w, val_w, start,
+                     &model, &summary)) {
     return summary;  // interrupted: the checkpoint is the output
   }
   return finish();

@@ -120,9 +120,8 @@ TEST_F(AtomicFileTest, OutputThatIsAnInputIsRefusedByIdentity) {
       CheckNotAnInput(out, inputs);
       FAIL() << out;
     } catch (const Error& e) {
-      EXPECT_EQ(std::string(e.what()),
-                out.string() + ": refusing to overwrite an input file (" + input.string() +
-                    "); choose another --out");
+      EXPECT_EQ(std::string(e.what()), out.string() + ": refusing to overwrite an input file (" +
+                                           input.string() + "); choose another --out");
     }
   }
   WriteFileAtomic(dir_ / "other.csv", "q\n2\n");

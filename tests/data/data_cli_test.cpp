@@ -87,7 +87,8 @@ TEST(DataCliTest, ConvertRoundTrip) {
   ASSERT_EQ(r.exit_code, 0) << r.out;
   ReadOptions skip;
   skip.on_bad_row = OnBadRow::kSkip;
-  const Dataset a = ReadDataset({kCliTruncated, kCliBaxter + "/Random_ang_vel_torq.csv"}, skip, nullptr);
+  const Dataset a =
+      ReadDataset({kCliTruncated, kCliBaxter + "/Random_ang_vel_torq.csv"}, skip, nullptr);
   const Dataset b = ReadDataset({dir.path() + "/csv/sin_XYZ_8s_T2_Tz_4T_r5_ang_vel_torq.csv",
                                  dir.path() + "/csv/Random_ang_vel_torq.csv"},
                                 {}, nullptr);
@@ -151,8 +152,8 @@ TEST(DataCliTest, ConvertOnAFullDiskLeavesNoPartialFile) {
   const std::string before = Slurp(file);
   ASSERT_GT(before.size(), 100000u);
   CliRun r = test_support::RunDynidOnFullDisk(
-      65536, "data convert " + kCliBaxter + "/Random_ang_vel_torq.csv --columns 'ang_*' --out " +
-                 out);
+      65536,
+      "data convert " + kCliBaxter + "/Random_ang_vel_torq.csv --columns 'ang_*' --out " + out);
   EXPECT_EQ(r.exit_code, 1) << r.out;
   EXPECT_EQ(r.out, "dynid: error: " + file + ": cannot write: File too large\n");
   EXPECT_EQ(Slurp(file), before);

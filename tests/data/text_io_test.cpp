@@ -38,6 +38,40 @@ TEST(TextIoTest, WhitespaceWithHeaderAndCrlf) {
   EXPECT_EQ(s.file_columns, 3);
 }
 
+// Issue 19: a spreadsheet's UTF-8 byte order mark stayed in the first column's name, so that
+// train silently dropped ang_left_s0 and eval said it was missing.
+TEST(TextIoTest, ByteOrderMarkIsNotPartOfTheFirstName) {
+  Trajectory t = ParseText(
+      "\xEF\xBB\xBF"
+      "ang_left_s0,b\n1,2\n",
+      "f.csv", {}, nullptr);
+  EXPECT_EQ(t.columns, (std::vector<std::string>{"ang_left_s0", "b"}));
+  EXPECT_EQ(t.values(0, 0), 1.0);
+}
+
+// Issue 19: CR-only line endings read as one line ("duplicate column name '0.144'").
+TEST(TextIoTest, CarriageReturnOnlyLineEndings) {
+  TrajectorySummary s;
+  Trajectory t = ParseText("a b\r0.144 2\r\r0.144 4\r", "f.txt", {}, &s);
+  ASSERT_EQ(t.columns, (std::vector<std::string>{"a", "b"}));
+  ASSERT_EQ(t.rows(), 2);
+  EXPECT_EQ(t.values(1, 1), 4.0);
+  EXPECT_EQ(ParseError("a b\r1 2\r3\r"), "f.txt:3: expected 2 fields, found 1");
+}
+
+// Issue 19: messages echoed raw control bytes (ESC), invalid UTF-8, or stopped at a NUL.
+TEST(TextIoTest, MessagesEscapeControlBytesAndInvalidUtf8) {
+  EXPECT_EQ(ParseError("a b\n1 \x1b[2J\n"), "f.txt:2:2: non-numeric value '\\x1b[2J' (column 'b')");
+  EXPECT_EQ(ParseError(std::string("a b\n1 x\0y\n", 10)),
+            "f.txt:2:2: non-numeric value 'x\\x00y' (column 'b')");
+  EXPECT_EQ(ParseError("a b\n1 \xff\xfe\n"),
+            "f.txt:2:2: non-numeric value '\\xff\\xfe' (column 'b')");
+  // Valid UTF-8 is kept as it is.
+  EXPECT_EQ(ParseError("\xcf\x84 b\n1 q\xcc\x88\n"),
+            "f.txt:2:2: non-numeric value 'q\xcc\x88' (column 'b')");
+  EXPECT_EQ(EscapeMessage("\xed\xa0\x80 \xc0\xaf ok\tτ\n"), "\\xed\\xa0\\x80 \\xc0\\xaf ok\tτ\n");
+}
+
 TEST(TextIoTest, CommaAutoDetectedNoHeader) {
   TrajectorySummary s;
   Trajectory t = ParseText("1.5, -2e-3 ,+3\n4,5,6\n", "f.csv", {}, &s);

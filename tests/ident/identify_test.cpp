@@ -235,7 +235,7 @@ TEST_F(IdentifyTest, ErrorsNameKeyFileAndColumn) {
   } catch (const Error& e) {
     EXPECT_EQ(std::string(e.what()),
               path +
-                  ": unknown key 'model.ofset' (known in [model]: delta_initial, friction, "
+                  ":4:9: unknown key 'model.ofset' (known in [model]: delta_initial, friction, "
                   "kind, offset, sign, sign_epsilon, v_s_initial)");
   }
   text = kConfig;
@@ -257,7 +257,8 @@ TEST_F(IdentifyTest, ErrorsNameKeyFileAndColumn) {
   } catch (const Error& e) {
     EXPECT_EQ(std::string(e.what()),
               bad_choice +
-                  ": key 'model.friction' is 'lugre', expected one of: coulomb_viscous, stribeck");
+                  ":3:12: key 'model.friction' is 'lugre', expected one of: coulomb_viscous, "
+                  "stribeck");
   }
 }
 
@@ -290,7 +291,7 @@ TEST_F(IdentifyTest, CommandLinePrintsAndWritesJson) {
   const int status = pclose(pipe);
   EXPECT_EQ(WEXITSTATUS(status), 1);
   EXPECT_EQ(text, "dynid: error: " + bad_config +
-                      ": key 'solver.loss' is 'l1', expected one of: none, huber, cauchy\n");
+                      ":13:8: key 'solver.loss' is 'l1', expected one of: none, huber, cauchy\n");
 }
 
 // The formula by hand on x = t² at uneven times.
@@ -607,7 +608,7 @@ TEST_F(ChainIdentifyTest, BadInputMessages) {
   expect_error("[data]\n", "[data]\nq = \"ang\"\n",
                ": key 'data.q': column pattern 'ang' has no {joint}");
   expect_error("method = \"ols\"", "method = \"svd\"",
-               ": key 'solver.method' is 'svd', expected one of: ols, wls, ceres");
+               ":14:10: key 'solver.method' is 'svd', expected one of: ols, wls, ceres");
   expect_error("method = \"ols\"", "method = \"ols\"\nloss = \"huber\"",
                ": key 'solver.loss' needs solver.method = \"ceres\"");
   expect_error("urdf = \"arm3.urdf\"", "urdf = \"${DYNID_TEST_UNSET_VARIABLE}/arm3.urdf\"",

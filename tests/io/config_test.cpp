@@ -63,7 +63,7 @@ TEST(ConfigTest, DoublesTakeANumberOrAnArrayOfNumbers) {
   EXPECT_EQ(c.GetDoubles("e", {}), (std::vector<double>{7.0, 8.5}));
   EXPECT_EQ(c.GetDoubles("missing", {9.0}), (std::vector<double>{9.0}));
   EXPECT_EQ(ErrorMessage([&] { c.GetDoubles("d", {}); }),
-            "d.toml: key 'd' must be a number or an array of numbers, found an array");
+            "d.toml:4:5: key 'd' must be a number or an array of numbers, found an array");
 }
 
 TEST(ConfigTest, ErrorsNameFileKeyAndPlace) {
@@ -71,11 +71,11 @@ TEST(ConfigTest, ErrorsNameFileKeyAndPlace) {
             "bad.toml:2:9: Error while parsing value: could not determine value type");
   Config c = Config::FromString(kText, "nid.toml", "/cfg");
   EXPECT_EQ(ErrorMessage([&] { c.GetInt("model.kind", 0); }),
-            "nid.toml: key 'model.kind' must be an integer, found a string");
+            "nid.toml:3:8: key 'model.kind' must be an integer, found a string");
   EXPECT_EQ(ErrorMessage([&] {
               c.GetChoice("model.kind", "", {"mlp", "gru"});
             }),
-            "nid.toml: key 'model.kind' is 'brnn', expected one of: mlp, gru");
+            "nid.toml:3:8: key 'model.kind' is 'brnn', expected one of: mlp, gru");
   EXPECT_EQ(ErrorMessage([&] { c.RequireString("data.format"); }),
             "nid.toml: missing key 'data.format'");
   EXPECT_EQ(ErrorMessage([] { Config::FromString("", "x.toml", "/", {"novalue"}); }),
@@ -89,7 +89,7 @@ TEST(ConfigTest, UnknownKeysAreRejectedWithTheKnownOnes) {
   c.GetString("model.kind", "");
   c.GetInt("model.units", 64);
   EXPECT_EQ(ErrorMessage([&] { c.CheckAllUsed(); }),
-            "nid.toml: unknown key 'model.unitz' (known in [model]: kind, units)");
+            "nid.toml:3:9: unknown key 'model.unitz' (known in [model]: kind, units)");
 }
 
 }  // namespace

@@ -149,7 +149,7 @@ TEST_F(RbdCliTest, JsonWithReportKeepsStdoutOneDocument) {
 TEST_F(RbdCliTest, ParameterFileAddsViscousFriction) {
   std::ofstream(dir_ / "p.json") << R"({"parameters": {"j1.fv": {"value": 2.0}}})";
   const CliRun run = RunCli(Base() + " --out " + (dir_ / "out").string() + " --params " +
-                         (dir_ / "p.json").string());
+                            (dir_ / "p.json").string());
   ASSERT_EQ(run.status, 0) << run.out;
   EXPECT_THAT(run.out, HasSubstr("1 parameters from"));
   const dynid::data::Trajectory t =
@@ -177,7 +177,7 @@ TEST_F(RbdCliTest, BadInputsAreNamed) {
   EXPECT_THAT(run.out, HasSubstr("tip link 'nowhere' is not in the URDF (robot 'two_link')"));
   run = RunCli(Base() + " --out " + (dir_ / "in").string());
   EXPECT_EQ(run.status, 1);
-  EXPECT_THAT(run.out, HasSubstr("--out would overwrite the input file"));
+  EXPECT_THAT(run.out, HasSubstr("refusing to overwrite an input file"));
 }
 
 }  // namespace

@@ -193,13 +193,13 @@ TEST(JointModuleSimTest, BadConfigurationsGiveOneClearError) {
   WriteText(dir / "a.toml", "[plant]\ninertia = 0.3\n");
   SimulateRequest r{"joint_module", (dir / "a.toml").string(), {}, (dir / "out").string(), false};
   const std::string unknown = ErrorMessage([&] { RunSimulate(r); });
-  EXPECT_EQ(unknown.rfind((dir / "a.toml").string() + ": unknown key 'plant.inertia'", 0), 0u)
+  EXPECT_EQ(unknown.rfind((dir / "a.toml").string() + ":2:11: unknown key 'plant.inertia'", 0), 0u)
       << unknown;
   WriteText(dir / "b.toml", "[plant]\nviscous = -1.0\n");
   r.config = (dir / "b.toml").string();
-  EXPECT_EQ(
-      ErrorMessage([&] { RunSimulate(r); }),
-      (dir / "b.toml").string() + ": key 'plant.viscous' must be finite and in [0, inf], got -1");
+  EXPECT_EQ(ErrorMessage([&] { RunSimulate(r); }),
+            (dir / "b.toml").string() +
+                ":2:11: key 'plant.viscous' must be finite and in [0, inf], got -1");
   WriteText(dir / "c.toml", "[identification]\na = [0.1, -0.1]\n");
   r.config = (dir / "c.toml").string();
   EXPECT_EQ(ErrorMessage([&] { RunSimulate(r); }),

@@ -5,7 +5,12 @@
 
 #include "common/temp_dir.h"
 
+#include <fcntl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -16,6 +21,7 @@
 #include <vector>
 
 #include "common/cli.h"
+#include "dynid/io/file_lock.h"
 #include "dynid/train/figures.h"
 
 namespace dynid::train {
@@ -215,6 +221,65 @@ TEST_F(TrainCliTest, OutputHoldingAnotherRunNeedsForce) {
   EXPECT_EQ(nlohmann::json::parse(ReadText(dir_ / "run" / "metrics.json"))["epochs"], 1);
 }
 
+// Issue 19: two `dynid train` into one --out both exited 0 and one's results were lost. The
+// run holds an exclusive lock on its folder; a second run is refused at once, by name.
+TEST_F(TrainCliTest, SecondRunIntoABusyFolderIsRefused) {
+  const fs::path log = dir_ / "first.log";
+  const pid_t first = fork();
+  if (first == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(fd, 1);
+    ::dup2(fd, 2);
+    const std::string config = (dir_ / "gru.toml").string(), out = (dir_ / "run").string();
+    ::execl(DYNID_CLI_PATH, DYNID_CLI_PATH, "train", "--quiet", "--config", config.c_str(), "--set",
+            "training.epochs=100000000", "--out", out.c_str(), nullptr);
+    ::_exit(127);
+  }
+  ASSERT_GT(first, 0);
+  // Wait (up to 60 s: the sanitizer build starts slowly) until the first run holds its lock.
+  bool held = false;
+  for (int i = 0; i < 600 && !held; ++i) {
+    held = io::FileLock::IsHeld(dir_ / "run" / ".train.lock");
+    if (!held) ::usleep(100000);
+  }
+  ASSERT_TRUE(held) << ReadText(log);
+  const test_support::CliRun r =
+      RunDynid("train --quiet --force --config " + Path("gru.toml") + " --out " + Path("run"));
+  ::kill(first, SIGTERM);
+  int status = 0;
+  ::waitpid(first, &status, 0);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.out, "dynid: error: " + (dir_ / "run").string() +
+                       ": another dynid train is writing to this folder (it holds " +
+                       (dir_ / "run" / ".train.lock").string() +
+                       "); wait for it to finish or choose another --out\n");
+  // The first run was interrupted by SIGTERM and kept its checkpoint.
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 1) << ReadText(log);
+  EXPECT_TRUE(fs::exists(dir_ / "run" / "checkpoint.h5")) << ReadText(log);
+}
+
+// Issue 19: `eval --on-bad-row skip` dropped rows without saying so.
+TEST_F(TrainCliTest, EvalSaysWhichRowsItSkipped) {
+  ASSERT_EQ(RunDynid("train --quiet --config " + Path("gru.toml") +
+                     " --set training.epochs=1 "
+                     "--out " +
+                     Path("run"))
+                .exit_code,
+            0);
+  fs::create_directories(dir_ / "bad");
+  std::string text = ReadText(dir_ / "data" / "run0.csv");
+  const std::size_t line3 = text.find('\n', text.find('\n', text.find('\n') + 1) + 1) + 1;
+  text.insert(line3, "0.5 oops 1\n");  // becomes line 4
+  std::ofstream(dir_ / "bad" / "run0.csv") << text;
+  const std::string bad = (dir_ / "bad" / "run0.csv").string();
+  const test_support::CliSplitRun r = test_support::RunDynidSplit(
+      "eval --json --on-bad-row skip --model " + Path("run/model.h5") + " --data " + Path("bad"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "dynid eval: skipped 1 malformed rows (--on-bad-row skip):\n  " + bad +
+                       ":4:2: non-numeric value 'oops' (column 'u1')\n");
+  EXPECT_EQ(nlohmann::json::parse(r.out)["dropped_rows"], 1);
+}
+
 TEST_F(TrainCliTest, BadInputIsOneLineAndWritesNothing) {
   test_support::CliRun r = RunDynid("train --quiet --config " + Path("gru.toml") +
                                     " --set model.wings=2 --out " + Path("o1"));
@@ -229,6 +294,16 @@ TEST_F(TrainCliTest, BadInputIsOneLineAndWritesNothing) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.out.find("shorter than one window (401 samples)"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(dir_ / "o2"));
+
+  // lr = inf was refused only by the optimiser, without naming the key, and left an empty
+  // folder (issue 19).
+  r = RunDynid("train --quiet --config " + Path("gru.toml") + " --set optimizer.lr=inf --out " +
+               Path("o3"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.out,
+            "dynid: error: --set 'optimizer.lr=inf': key 'optimizer.lr' must be a finite "
+            "number, found inf\n");
+  EXPECT_FALSE(fs::exists(dir_ / "o3"));
 
   r = RunDynid("eval --model " + Path("missing.h5") + " --data " + Path("data"));
   EXPECT_EQ(r.exit_code, 1);

@@ -44,21 +44,48 @@ TEST(TrainConfigTest, KindDependentDefaults) {
 }
 
 TEST(TrainConfigTest, BadConfigsNameTheKey) {
-  EXPECT_EQ(ErrorMessage([] { Parse("[model]\nkind = \"cnn\"\n"); }),
-            "t.toml: key 'model.kind' is 'cnn', expected one of: brnn, gru, brnn_lstm, lstm, mlp, "
-            "relu, ols, poly");
-  EXPECT_EQ(ErrorMessage([] { Parse("[data]\ndir = \"d\"\n[training]\nepoch = 3\n"); }),
-            "t.toml: unknown key 'training.epoch' (known in [training]: batch, checkpoint_every, "
-            "epochs, patience, restore_best, seed, threads)");
+  EXPECT_EQ(
+      ErrorMessage([] { Parse("[model]\nkind = \"cnn\"\n"); }),
+      "t.toml:2:8: key 'model.kind' is 'cnn', expected one of: brnn, gru, brnn_lstm, lstm, mlp, "
+      "relu, ols, poly");
+  EXPECT_EQ(
+      ErrorMessage([] { Parse("[data]\ndir = \"d\"\n[training]\nepoch = 3\n"); }),
+      "t.toml:4:9: unknown key 'training.epoch' (known in [training]: batch, checkpoint_every, "
+      "epochs, patience, restore_best, seed, threads)");
   EXPECT_EQ(ErrorMessage([] { Parse("[model]\nunits = [0]\n[data]\ndir = \"d\"\n"); }),
-            "t.toml: model.units must list positive layer sizes");
-  EXPECT_EQ(ErrorMessage([] { Parse(""); }), "t.toml: data.dir is not set (use --set data.dir=PATH)");
+            "t.toml:2:9: model.units must list layer sizes in [1, 16384]");
+  EXPECT_EQ(ErrorMessage([] { Parse(""); }),
+            "t.toml: data.dir is not set (use --set data.dir=PATH)");
   // A bad value from --set names the argument, not the file.
   EXPECT_EQ(ErrorMessage([] { Parse("[data]\ndir = \"d\"\n", {"split.train_fraction=1.5"}); }),
             "--set 'split.train_fraction=1.5': split.train_fraction must be in (0, 1)");
   EXPECT_EQ(ErrorMessage([] { Parse("[data]\ndir = \"d\"\n", {"training.epochs=\"x\""}); }),
             "--set 'training.epochs=\"x\"': key 'training.epochs' must be an integer, found a "
             "string");
+}
+
+// Issue 19: integers wrapped at 32 bits (units = [4294967300] trained a 4-unit model, epochs =
+// 2147483648 ran 0 epochs, past = 4294967298 acted as 2) and lr = inf was refused deep in the
+// optimiser without naming the key. Each key has limits; messages give file:line:column or the
+// --set argument.
+TEST(TrainConfigTest, NumbersOutsideTheirKeysLimitsNameKeyAndPlace) {
+  EXPECT_EQ(ErrorMessage([] { Parse("[model]\nunits = [4294967300]\n[data]\ndir = \"d\"\n"); }),
+            "t.toml:2:9: model.units must list layer sizes in [1, 16384]");
+  EXPECT_EQ(ErrorMessage([] { Parse("[data]\ndir = \"d\"\n[training]\nepochs = 2147483648\n"); }),
+            "t.toml:4:10: training.epochs must be in [1, 1000000000], got 2147483648");
+  EXPECT_EQ(ErrorMessage([] { Parse("[data]\ndir = \"d\"\npast = 4294967298\n"); }),
+            "t.toml:3:8: data.past must be in [0, 1000000], got 4294967298");
+  EXPECT_EQ(ErrorMessage([] { Parse("[data]\ndir = \"d\"\n[optimizer]\nlr = inf\n"); }),
+            "t.toml:4:6: key 'optimizer.lr' must be a finite number, found inf");
+  EXPECT_EQ(ErrorMessage([] { Parse("[data]\ndir = \"d\"\n", {"optimizer.lr=nan"}); }),
+            "--set 'optimizer.lr=nan': key 'optimizer.lr' must be a finite number, found nan");
+  EXPECT_EQ(ErrorMessage([] { Parse("[data]\ndir = \"d\"\n", {"data.future=-3"}); }),
+            "--set 'data.future=-3': data.future must be in [0, 1000000], got -3");
+  // A message about a whole table blames the --set that changed a key of it.
+  EXPECT_EQ(
+      ErrorMessage(
+          [] { Parse("[data]\ndir = \"d\"\n[optimizer]\nkind = \"lm\"\n", {"optimizer.mu=-1"}); }),
+      "--set 'optimizer.mu=-1': optimizer: need mu > 0, 0 < mu_dec < 1 < mu_inc, mu_max > mu");
 }
 
 }  // namespace

@@ -149,7 +149,9 @@ TEST_F(TrainerTest, SummaryNamesTheSavedEpoch) {
   int argmin = 8;
   for (const char* lr : {"0.05", "0.2", "0.5", "1.0", "2.0"}) {
     small = {"training.epochs=8", "model.units=[6]", std::string("optimizer.lr=") + lr};
-    best = Train(Config(kGru, small), Options("best"));
+    TrainOptions o = Options("best");
+    o.force = true;  // each learning rate replaces the last one's run
+    best = Train(Config(kGru, small), o);
     ASSERT_EQ(best.history.size(), 8u);
     argmin = 1;
     for (const EpochRecord& e : best.history) {
@@ -223,6 +225,63 @@ TEST_F(TrainerTest, ResumeGivesTheSameWeights) {
       }),
       (dir_ / "resumed" / "checkpoint.h5").string() +
           ": checkpoint was written with a different configuration");
+}
+
+// Issue 19: --resume after a data file was deleted trained on half the windows and exited 0.
+// The checkpoint carries a fingerprint of the data (per file: source, shape, content hash).
+TEST_F(TrainerTest, ResumeRefusesACheckpointOfOtherData) {
+  WriteDelayData(3, 200, 2);
+  const std::vector<std::string> small = {"training.epochs=2", "model.units=[4]"};
+  TrainOptions first = Options("run");
+  first.stop_after_batches = 3;
+  ASSERT_EQ(Train(Config(kGru, small), first).termination, TrainTermination::kInterrupted);
+  TrainOptions again = Options("run");
+  again.resume = true;
+  const std::string ck = (dir_ / "run" / "checkpoint.h5").string();
+  const fs::path run2 = dir_ / "data" / "run2.csv";
+  const fs::path kept = dir_ / "run2.csv";
+  fs::rename(run2, kept);
+  EXPECT_EQ(ErrorMessage([&] { Train(Config(kGru, small), again); }),
+            ck + ": checkpoint was written for other data (" + run2.string() +
+                " is gone); restore the data, or start again with --force instead of --resume");
+  // The same file, one value edited.
+  std::string text;
+  {
+    std::ifstream in(kept);
+    text.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  // The first digit after the decimal point of the first value: a change of 0.1 or so.
+  const std::size_t digit = text.find('.', text.find('\n')) + 1;
+  text[digit] = text[digit] == '1' ? '2' : '1';
+  std::ofstream(run2) << text;
+  EXPECT_EQ(ErrorMessage([&] { Train(Config(kGru, small), again); }),
+            ck + ": checkpoint was written for other data (" + run2.string() +
+                " changed); restore the data, or start again with --force instead of --resume");
+  fs::rename(kept, run2);
+  EXPECT_EQ(Train(Config(kGru, small), again).termination, TrainTermination::kCompleted);
+}
+
+// Issue 19: a new run into a finished run's folder, interrupted, left the old model.h5 and
+// metrics.json beside the new checkpoint. The library refuses another run's files unless
+// force (which removes them first); a run that fails before writing leaves no folder.
+TEST_F(TrainerTest, AnotherRunsFolderNeedsForceAndFailedRunsLeaveNoFolder) {
+  WriteDelayData(2, 200, 2);
+  const std::vector<std::string> small = {"training.epochs=1", "model.units=[4]"};
+  Train(Config(kGru, small), Options("run"));
+  EXPECT_EQ(ErrorMessage([&] { Train(Config(kGru, small), Options("run")); }),
+            (dir_ / "run").string() +
+                " holds another run (model.h5, metrics.json, history.csv): --force replaces it, "
+                "--resume continues it, or choose another --out");
+  TrainOptions forced = Options("run");
+  forced.force = true;
+  forced.stop_after_batches = 1;
+  ASSERT_EQ(Train(Config(kGru, small), forced).termination, TrainTermination::kInterrupted);
+  EXPECT_TRUE(fs::exists(dir_ / "run" / "checkpoint.h5"));
+  EXPECT_FALSE(fs::exists(dir_ / "run" / "model.h5"));
+  EXPECT_FALSE(fs::exists(dir_ / "run" / "metrics.json"));
+  // Fails after the folder was made (the window is longer than the files): nothing stays.
+  EXPECT_NE(ErrorMessage([&] { Train(Config(kGru, {"data.past=300"}), Options("new/sub")); }), "");
+  EXPECT_FALSE(fs::exists(dir_ / "new" / "sub"));
 }
 
 TEST_F(TrainerTest, BadInputNamesTheProblemAndWritesNothing) {

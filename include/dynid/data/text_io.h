@@ -13,7 +13,8 @@ namespace dynid::data {
 
 // Parses `text` (the content of the file `source`, used in messages and Trajectory::source)
 // with options.delimiter, options.header and options.on_bad_row; other options are ignored.
-// Lines end in "\n" or "\r\n"; blank lines are ignored (but counted for line numbers).
+// Lines end in "\n" or "\r\n", or in "\r" alone when the text holds no "\n"; blank lines are
+// ignored (but counted for line numbers). A leading UTF-8 byte order mark is skipped.
 // Throws dynid::Error "source:line:column: message" (see reader.h). `summary` may be null.
 Trajectory ParseText(std::string_view text, const std::string& source, const ReadOptions& options,
                      TrajectorySummary* summary);

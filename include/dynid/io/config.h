@@ -59,8 +59,13 @@ class Config {
   bool Has(std::string_view key) const;
   std::string GetString(std::string_view key, const std::string& fallback);
   std::string RequireString(std::string_view key);
-  double GetDouble(std::string_view key, double fallback);  // integers are accepted
+  // A finite number (integers are accepted; inf and nan are refused, naming the key).
+  double GetDouble(std::string_view key, double fallback);
   std::int64_t GetInt(std::string_view key, std::int64_t fallback);
+  // As GetInt, refusing a value outside [lo, hi] with "<where>: key 'k' must be in [lo, hi],
+  // found v" (<where> is file:line:column or the --set argument). The fallback is not checked.
+  std::int64_t GetInt(std::string_view key, std::int64_t fallback, std::int64_t lo,
+                      std::int64_t hi);
   bool GetBool(std::string_view key, bool fallback);
   // A string or an array of strings.
   std::vector<std::string> GetStrings(std::string_view key,
@@ -68,6 +73,9 @@ class Config {
   // An integer or an array of integers.
   std::vector<std::int64_t> GetInts(std::string_view key,
                                     const std::vector<std::int64_t>& fallback);
+  // As GetInts, every element in [lo, hi].
+  std::vector<std::int64_t> GetInts(std::string_view key, const std::vector<std::int64_t>& fallback,
+                                    std::int64_t lo, std::int64_t hi);
   // A number or an array of numbers (integers are accepted).
   std::vector<double> GetDoubles(std::string_view key, const std::vector<double>& fallback);
   // A path value resolved against directory(), or against the working directory when it came
@@ -85,13 +93,16 @@ class Config {
   // As ToToml, with every path value that GetPath has read replaced by the absolute path it
   // resolved to: a copy that runs the same from any folder (sweep run folders).
   std::string ToResolvedToml() const;
-  // Where `key`'s value came from: the override's origin, or the file.
-  const std::string& OriginOf(std::string_view key) const;
+  // Where `key`'s value came from: the override's origin ("--set 'k=v'"), or the file with the
+  // line and column of the value ("train.toml:12:8"), or the file alone for a missing key.
+  std::string OriginOf(std::string_view key) const;
 
  private:
   Config() = default;
   const void* Find(std::string_view key) const;  // toml::node*
   [[noreturn]] void TypeError(std::string_view key, const char* expected) const;
+  double Finite(std::string_view key, double v) const;
+  void CheckRange(std::string_view key, std::int64_t v, std::int64_t lo, std::int64_t hi) const;
 
   std::string source_;
   std::filesystem::path directory_;
@@ -99,7 +110,7 @@ class Config {
   std::unique_ptr<Table> table_;
   std::set<std::string> used_;
   std::map<std::string, ConfigOverride, std::less<>> overridden_;  // key → its override
-  std::map<std::string, std::filesystem::path> resolved_paths_;     // GetPath results
+  std::map<std::string, std::filesystem::path> resolved_paths_;    // GetPath results
 };
 
 }  // namespace dynid::io

@@ -33,6 +33,9 @@ struct Evaluation {
   stats::RegressionMetrics overall;
   std::vector<std::pair<std::string, stats::RegressionMetrics>> per_file;  // in file order
   std::int64_t windows = 0;
+  // Rows that on_bad_row = kSkip dropped, with the error each would have raised: a result over
+  // fewer rows than the files hold says so (issue 19).
+  std::vector<std::string> dropped;
 };
 
 // Predicts every window of every trajectory of `dataset`.
@@ -44,7 +47,7 @@ Evaluation Evaluate(const TrainedModel& model, const std::vector<std::string>& p
                     const EvaluationOptions& options);
 
 // The JSON object of `dynid eval --json`: {"outputs", "mae", "mae_mean", "rmse", "r2",
-// "r2_mean", "r2_global", "per_file": {name: {same fields}}, "windows"}.
+// "r2_mean", "r2_global", "per_file": {name: {same fields}}, "windows", "dropped_rows"}.
 std::string EvaluationJson(const Evaluation& e);
 // A readable table of the same numbers.
 std::string EvaluationTable(const Evaluation& e);

@@ -23,7 +23,10 @@ namespace dynid::train {
 struct TrainOptions {
   std::filesystem::path out_dir;  // model.h5, metrics.json, history.csv, checkpoint.h5
   bool resume = false;            // continue from out_dir/checkpoint.h5
-  bool progress = true;           // progress bar on a terminal, log lines otherwise
+  // Replace another run's files in out_dir (else a folder holding model.h5, metrics.json,
+  // history.csv or checkpoint.h5 is refused unless resume is set).
+  bool force = false;
+  bool progress = true;  // progress bar on a terminal, log lines otherwise
   // Stop (checkpointing) when *stop becomes true, checked after every batch (signal handlers
   // set it). May be null.
   const std::atomic<bool>* stop = nullptr;
