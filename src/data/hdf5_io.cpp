@@ -1,19 +1,27 @@
 #include "dynid/data/hdf5_io.h"
 
-#include <H5Cpp.h>
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <mutex>
 #include <set>
 #include <unordered_map>
 
 #include "dynid/core/error.h"
+#include "dynid/io/atomic_file.h"
+#include "dynid/io/h5_file.h"
 
+// On io::H5Reader / io::H5Writer: their checks (types, shapes and sizes validated before any
+// read, variable-length strings decoded with bounds, checksums written and verified, writes
+// that fail cleanly on a full disk) apply to data files as to model files.
 namespace dynid::data {
 namespace {
+
+using io::H5Reader;
 
 // The Debian HDF5 build is not thread-safe: every call into it goes through this lock.
 std::mutex& Hdf5Mutex() {
@@ -21,68 +29,19 @@ std::mutex& Hdf5Mutex() {
   return mutex;
 }
 
-std::vector<std::string> ReadStrings(const H5::Attribute& attr) {
-  const H5::DataType type = attr.getDataType();
-  if (type.getClass() != H5T_STRING) throw Error("attribute is not a string");
-  const H5::StrType str_type = attr.getStrType();
-  const H5::DataSpace space = attr.getSpace();
-  const auto n = static_cast<std::size_t>(space.getSimpleExtentNpoints());
-  std::vector<std::string> out;
-  if (str_type.isVariableStr()) {
-    std::vector<char*> ptrs(n, nullptr);
-    attr.read(str_type, ptrs.data());
-    for (char* s : ptrs) out.emplace_back(s == nullptr ? "" : s);
-    H5Dvlen_reclaim(str_type.getId(), space.getId(), H5P_DEFAULT, ptrs.data());
-  } else {
-    const std::size_t len = str_type.getSize();
-    std::vector<char> buf(n * len);
-    attr.read(str_type, buf.data());
-    for (std::size_t i = 0; i < n; ++i) {
-      std::string s(buf.data() + i * len, len);
-      s.erase(std::find(s.begin(), s.end(), '\0'), s.end());
-      while (!s.empty() && s.back() == ' ') s.pop_back();  // H5T_STR_SPACEPAD
-      out.push_back(std::move(s));
-    }
-  }
-  return out;
-}
-
-void WriteStrings(H5::H5Object& obj, const std::string& name, const std::vector<std::string>& v,
-                  bool scalar) {
-  const H5::StrType str_type(H5::PredType::C_S1, H5T_VARIABLE);
-  const hsize_t dims[1] = {v.size()};
-  const H5::DataSpace space = scalar ? H5::DataSpace(H5S_SCALAR) : H5::DataSpace(1, dims);
-  H5::Attribute attr = obj.createAttribute(name, str_type, space);
-  std::vector<const char*> ptrs;
-  for (const std::string& s : v) ptrs.push_back(s.c_str());
-  attr.write(str_type, ptrs.data());
-}
-
-struct Column {
-  std::string name;
-  std::vector<double> samples;
-};
-
-void CheckNumeric(const H5::DataSet& ds, const std::string& where) {
-  const H5T_class_t c = ds.getTypeClass();
-  if (c != H5T_FLOAT && c != H5T_INTEGER) {
-    throw Error(fmt::format("{}: dataset is not numeric", where));
-  }
-}
-
-// Reads one group (or the root) into a trajectory; `where` = "file.h5:/group".
-Trajectory ReadGroup(const H5::Group& group, const std::string& where, const std::string& name,
-                     const ReadOptions& options, TrajectorySummary* s) {
+// Reads one group (or the root) into a trajectory; `where` = "file.h5:/group", `group` the
+// object path inside the file.
+Trajectory ReadGroup(const H5Reader& r, const std::string& group, const std::string& where,
+                     const std::string& name, const ReadOptions& options, TrajectorySummary* s) {
   Trajectory t;
   t.name = name;
   t.source = where;
   s->source = where;
   s->name = name;
   s->format = "hdf5";
-  if (group.attrExists("dt")) {
-    const H5::Attribute a = group.openAttribute("dt");
-    double dt = 0.0;
-    a.read(H5::PredType::NATIVE_DOUBLE, &dt);
+  const std::string prefix = group == "/" ? "/" : group + "/";
+  if (r.HasAttribute(group, "dt")) {
+    const double dt = r.DoubleAttribute(group, "dt");
     if (!(std::isfinite(dt) && dt >= 0.0)) {
       throw Error(fmt::format("{}: attribute 'dt' must be a finite non-negative number, got {}",
                               where, dt));
@@ -90,38 +49,33 @@ Trajectory ReadGroup(const H5::Group& group, const std::string& where, const std
     t.dt = dt;
   }
   Eigen::MatrixXd values;
-  if (group.nameExists("values")) {  // layout A
-    const H5::DataSet ds = group.openDataSet("values");
-    CheckNumeric(ds, where + "/values");
-    const H5::DataSpace space = ds.getSpace();
-    if (space.getSimpleExtentNdims() != 2) {
+  const H5Reader::Kind values_kind = r.KindOf(prefix + "values");
+  if (values_kind == H5Reader::Kind::kDataset) {  // layout A
+    const std::string ds = prefix + "values";
+    const std::vector<std::int64_t> dims = r.NumericShape(ds);
+    if (dims.size() != 2) {
       throw Error(fmt::format("{}/values: expected a 2-D dataset, found {} dimensions", where,
-                              space.getSimpleExtentNdims()));
+                              dims.size()));
     }
-    hsize_t dims[2];
-    space.getSimpleExtentDims(dims);
-    if (ds.attrExists("columns")) {
-      t.columns = ReadStrings(ds.openAttribute("columns"));
-    } else if (group.attrExists("columns")) {
-      t.columns = ReadStrings(group.openAttribute("columns"));
+    if (r.HasAttribute(ds, "columns")) {
+      t.columns = r.StringsAttribute(ds, "columns");
+    } else if (r.HasAttribute(group, "columns")) {
+      t.columns = r.StringsAttribute(group, "columns");
     } else {
       throw Error(fmt::format("{}/values: missing attribute 'columns' (the column names)", where));
     }
-    if (t.columns.size() != dims[1]) {
+    if (static_cast<std::int64_t>(t.columns.size()) != dims[1]) {
       throw Error(fmt::format("{}/values: attribute 'columns' has {} names, the dataset {} columns",
                               where, t.columns.size(), dims[1]));
     }
-    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rm(
-        static_cast<Eigen::Index>(dims[0]), static_cast<Eigen::Index>(dims[1]));
-    if (rm.size() > 0) ds.read(rm.data(), H5::PredType::NATIVE_DOUBLE);
-    values = rm;
+    values = r.ReadMatrix(ds);
   } else {  // layout B
     std::vector<std::string> names;
-    for (hsize_t i = 0; i < group.getNumObjs(); ++i) {
-      if (group.getObjTypeByIdx(i) == H5G_DATASET) names.push_back(group.getObjnameByIdx(i));
+    for (const std::string& child : r.Children(group)) {
+      if (r.KindOf(prefix + child) == H5Reader::Kind::kDataset) names.push_back(child);
     }
-    if (group.attrExists("columns")) {
-      std::vector<std::string> order = ReadStrings(group.openAttribute("columns"));
+    if (r.HasAttribute(group, "columns")) {
+      std::vector<std::string> order = r.StringsAttribute(group, "columns");
       for (const std::string& c : order) {
         if (std::find(names.begin(), names.end(), c) == names.end()) {
           throw Error(
@@ -133,26 +87,22 @@ Trajectory ReadGroup(const H5::Group& group, const std::string& where, const std
       names = order;
     }
     if (names.empty()) throw Error(fmt::format("{}: no datasets", where));
-    hsize_t rows = 0;
+    std::int64_t rows = 0;
     for (std::size_t j = 0; j < names.size(); ++j) {
-      const H5::DataSet ds = group.openDataSet(names[j]);
-      CheckNumeric(ds, where + "/" + names[j]);
-      const H5::DataSpace space = ds.getSpace();
-      if (space.getSimpleExtentNdims() != 1) {
+      const std::vector<std::int64_t> dims = r.NumericShape(prefix + names[j]);
+      if (dims.size() != 1) {
         throw Error(fmt::format("{}/{}: expected a 1-D dataset (one column), found {} dimensions",
-                                where, names[j], space.getSimpleExtentNdims()));
+                                where, names[j], dims.size()));
       }
-      hsize_t n;
-      space.getSimpleExtentDims(&n);
       if (j == 0) {
-        rows = n;
-        values.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(names.size()));
-      } else if (n != rows) {
-        throw Error(fmt::format("{}/{}: {} rows, expected {} (as '{}')", where, names[j], n, rows,
-                                names[0]));
+        rows = dims[0];
+      } else if (dims[0] != rows) {
+        throw Error(fmt::format("{}/{}: {} rows, expected {} (as '{}')", where, names[j], dims[0],
+                                rows, names[0]));
       }
-      if (n > 0)
-        ds.read(values.col(static_cast<Eigen::Index>(j)).data(), H5::PredType::NATIVE_DOUBLE);
+      Eigen::VectorXd column = r.ReadVector(prefix + names[j], rows);
+      if (j == 0) values.resize(rows, static_cast<Eigen::Index>(names.size()));
+      values.col(static_cast<Eigen::Index>(j)) = column;
     }
     t.columns = names;
   }
@@ -211,46 +161,47 @@ std::vector<Trajectory> ReadHdf5File(const std::string& path, const ReadOptions&
   if (!std::filesystem::exists(path, ec)) throw Error(fmt::format("{}: no such file", path));
   if (std::filesystem::file_size(path, ec) == 0) throw Error(fmt::format("{}: empty file", path));
   std::lock_guard<std::mutex> lock(Hdf5Mutex());
-  H5::Exception::dontPrint();
-  std::vector<Trajectory> out;
-  try {
-    if (H5::H5File::isHdf5(path.c_str()) <= 0) {
+  {
+    // The old message for files that are not HDF5 at all.
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    char magic[8] = {};
+    const bool read = f != nullptr && std::fread(magic, 1, 8, f) == 8;
+    if (f != nullptr) std::fclose(f);
+    if (!read || std::memcmp(magic, "\x89HDF\r\n\x1a\n", 8) != 0) {
       throw Error(fmt::format("{}: not an HDF5 file", path));
     }
-    const H5::H5File file(path, H5F_ACC_RDONLY);
-    const H5::Group root = file.openGroup("/");
-    std::vector<std::string> groups;
-    bool root_datasets = false;
-    for (hsize_t i = 0; i < root.getNumObjs(); ++i) {
-      const H5G_obj_t type = root.getObjTypeByIdx(i);
-      if (type == H5G_GROUP) groups.push_back(root.getObjnameByIdx(i));
-      if (type == H5G_DATASET) root_datasets = true;
-    }
-    if (root.attrExists("trajectories")) {
-      std::vector<std::string> order = ReadStrings(root.openAttribute("trajectories"));
-      for (const std::string& g : order) {
-        if (std::find(groups.begin(), groups.end(), g) == groups.end()) {
-          throw Error(fmt::format("{}: attribute 'trajectories' names '{}', which is not a group",
-                                  path, g));
-        }
+  }
+  const H5Reader r(path);
+  std::vector<Trajectory> out;
+  std::vector<std::string> groups;
+  bool root_datasets = false;
+  for (const std::string& child : r.Children("/")) {
+    const H5Reader::Kind kind = r.KindOf("/" + child);
+    if (kind == H5Reader::Kind::kGroup) groups.push_back(child);
+    if (kind == H5Reader::Kind::kDataset) root_datasets = true;
+  }
+  if (r.HasAttribute("/", "trajectories")) {
+    std::vector<std::string> order = r.StringsAttribute("/", "trajectories");
+    for (const std::string& g : order) {
+      if (std::find(groups.begin(), groups.end(), g) == groups.end()) {
+        throw Error(
+            fmt::format("{}: attribute 'trajectories' names '{}', which is not a group", path, g));
       }
-      groups = order;
     }
-    const std::string file_name = std::filesystem::path(path).filename().string();
-    if (groups.empty()) {
-      if (!root_datasets)
-        throw Error(fmt::format("{}: no trajectories (no groups, no datasets)", path));
-      TrajectorySummary s;
-      out.push_back(ReadGroup(root, path + ":/", file_name, options, &s));
-      if (summaries != nullptr) summaries->push_back(std::move(s));
-    }
-    for (const std::string& g : groups) {
-      TrajectorySummary s;
-      out.push_back(ReadGroup(file.openGroup(g), path + ":/" + g, g, options, &s));
-      if (summaries != nullptr) summaries->push_back(std::move(s));
-    }
-  } catch (const H5::Exception& e) {
-    throw Error(fmt::format("{}: HDF5 error in {}: {}", path, e.getFuncName(), e.getDetailMsg()));
+    groups = order;
+  }
+  const std::string file_name = std::filesystem::path(path).filename().string();
+  if (groups.empty()) {
+    if (!root_datasets)
+      throw Error(fmt::format("{}: no trajectories (no groups, no datasets)", path));
+    TrajectorySummary s;
+    out.push_back(ReadGroup(r, "/", path + ":/", file_name, options, &s));
+    if (summaries != nullptr) summaries->push_back(std::move(s));
+  }
+  for (const std::string& g : groups) {
+    TrajectorySummary s;
+    out.push_back(ReadGroup(r, "/" + g, path + ":/" + g, g, options, &s));
+    if (summaries != nullptr) summaries->push_back(std::move(s));
   }
   return out;
 }
@@ -271,31 +222,22 @@ void WriteHdf5File(const std::string& path, const Dataset& dataset) {
     }
   }
   std::lock_guard<std::mutex> lock(Hdf5Mutex());
-  H5::Exception::dontPrint();
-  try {
-    H5::H5File file(path, H5F_ACC_TRUNC);
-    H5::Group root = file.openGroup("/");
+  // Atomic: a full disk or a crash never leaves a half-written file (nor the temporary).
+  io::WriteAtomically(path, [&](const std::filesystem::path& tmp) {
+    io::H5Writer w(tmp, path);
     std::vector<std::string> order;
     for (const Trajectory& t : dataset.trajectories) order.push_back(t.name);
-    WriteStrings(root, "trajectories", order, false);
+    w.SetAttribute("/", "trajectories", order);
     for (const Trajectory& t : dataset.trajectories) {
-      H5::Group g = file.createGroup(t.name);
-      if (t.dt > 0.0) {
-        H5::Attribute a =
-            g.createAttribute("dt", H5::PredType::NATIVE_DOUBLE, H5::DataSpace(H5S_SCALAR));
-        a.write(H5::PredType::NATIVE_DOUBLE, &t.dt);
-      }
-      WriteStrings(g, "source", {t.source}, true);
-      const hsize_t dims[2] = {static_cast<hsize_t>(t.values.rows()),
-                               static_cast<hsize_t>(t.values.cols())};
-      H5::DataSet ds = g.createDataSet("values", H5::PredType::IEEE_F64LE, H5::DataSpace(2, dims));
-      const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rm = t.values;
-      if (rm.size() > 0) ds.write(rm.data(), H5::PredType::NATIVE_DOUBLE);
-      WriteStrings(ds, "columns", t.columns, false);
+      const std::string g = "/" + t.name;
+      w.CreateGroup(g);
+      if (t.dt > 0.0) w.SetAttribute(g, "dt", t.dt);
+      w.SetAttribute(g, "source", t.source);
+      w.WriteMatrix(g + "/values", t.values);
+      w.SetAttribute(g + "/values", "columns", t.columns);
     }
-  } catch (const H5::Exception& e) {
-    throw Error(fmt::format("{}: HDF5 error in {}: {}", path, e.getFuncName(), e.getDetailMsg()));
-  }
+    w.Close();
+  });
 }
 
 }  // namespace dynid::data

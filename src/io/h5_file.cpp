@@ -1,15 +1,22 @@
-// Implemented on HDF5's C API: its error codes map directly onto dynid::Error messages, and
-// the automatic error-stack printing can be silenced per call.
+// Implemented on HDF5's C API: every return value is checked, failures become dynid::Error
+// with the deepest message of HDF5's error stack folded in, and the automatic error-stack
+// printing is off.
 #include "dynid/io/h5_file.h"
 
+#include <fcntl.h>
 #include <fmt/format.h>
 #include <hdf5.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <mutex>
 
 #include "dynid/core/error.h"
+#include "io/h5_vlen.h"
 
 namespace dynid::io {
 namespace {
@@ -19,6 +26,38 @@ void SilenceHdf5() {
   static std::once_flag once;
   std::call_once(once, [] { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); });
 }
+
+// The deepest entry of HDF5's error stack (the origin of the failure), "" if none.
+std::string Hdf5Reason() {
+  std::string reason;
+  H5Ewalk2(
+      H5E_DEFAULT, H5E_WALK_DOWNWARD,
+      [](unsigned, const H5E_error2_t* e, void* data) -> herr_t {
+        if (e != nullptr && e->desc != nullptr && e->desc[0] != '\0') {
+          *static_cast<std::string*>(data) = e->desc;
+        }
+        return 0;
+      },
+      &reason);
+  H5Eclear2(H5E_DEFAULT);
+  return reason;
+}
+
+// "what (HDF5: reason)", or "damaged (checksum mismatch)" when a checksum failed.
+std::string WithReason(const std::string& what) {
+  const std::string reason = Hdf5Reason();
+  std::string lower = reason;
+  std::transform(lower.begin(), lower.end(), lower.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (lower.find("checksum") != std::string::npos) return "damaged (checksum mismatch)";
+  if (reason.empty()) return what;
+  return fmt::format("{} (HDF5: {})", what, reason);
+}
+
+// Chunks of at most 1 MiB: HDF5's default chunk cache, and small enough to checksum quickly.
+constexpr hsize_t kChunkBytes = hsize_t{1} << 20;
+// Largest string read: far above any dynid attribute, far below memory trouble.
+constexpr hsize_t kMaxStringBytes = hsize_t{1} << 28;
 
 // Owns an hid_t and closes it with the matching H5*close.
 class Handle {
@@ -63,32 +102,129 @@ std::vector<std::string> SplitPath(const std::string& path) {
   return parts;
 }
 
+// True if every component of `path` is a hard link: soft and external links (which could
+// point into other files) are never followed.
 bool LinkExists(hid_t file, const std::string& path) {
   if (path == "/" || path.empty()) return true;
   std::string prefix;
   for (const std::string& part : SplitPath(path)) {
     prefix += "/" + part;
     if (H5Lexists(file, prefix.c_str(), H5P_DEFAULT) <= 0) return false;
+    H5L_info_t info;
+    if (H5Lget_info(file, prefix.c_str(), &info, H5P_DEFAULT) < 0 || info.type != H5L_TYPE_HARD) {
+      return false;
+    }
   }
   return true;
 }
 
-Handle StringType() {
+Handle VariableStringType() {
   Handle t(H5Tcopy(H5T_C_S1), H5Tclose);
   H5Tset_size(t.get(), H5T_VARIABLE);
   H5Tset_cset(t.get(), H5T_CSET_UTF8);
   return t;
 }
 
+// Fixed-length UTF-8 strings padded with NULs (not terminated: a value may fill its width, as
+// h5py writes them).
+Handle FixedStringType(size_t width) {
+  Handle t(H5Tcopy(H5T_C_S1), H5Tclose);
+  if (!t.valid() || H5Tset_size(t.get(), std::max<size_t>(width, 1)) < 0 ||
+      H5Tset_strpad(t.get(), H5T_STR_NULLPAD) < 0 || H5Tset_cset(t.get(), H5T_CSET_UTF8) < 0) {
+    throw Error("HDF5: cannot make a string type");
+  }
+  return t;
+}
+
+// Values packed at a common width (the longest, at least 1).
+std::vector<char> PackStrings(const std::vector<std::string>& values, size_t* width) {
+  *width = 1;
+  for (const std::string& v : values) *width = std::max(*width, v.size());
+  std::vector<char> buf(values.size() * *width, '\0');
+  for (size_t i = 0; i < values.size(); ++i) {
+    std::memcpy(buf.data() + i * *width, values[i].data(), values[i].size());
+  }
+  return buf;
+}
+
+// Chunked, Fletcher-32 dataset creation properties for `rank` dims (contiguous when empty:
+// HDF5 chunks cannot be 0 long, and there are no bytes to protect).
+Handle ChecksummedLayout(int rank, const hsize_t* dims, size_t element_bytes) {
+  Handle dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  hsize_t points = 1;
+  for (int i = 0; i < rank; ++i) points *= dims[i];
+  if (!dcpl.valid()) throw Error("HDF5: cannot create dataset properties");
+  if (points == 0) return dcpl;
+  hsize_t chunk[2] = {1, 1};
+  const hsize_t per_chunk = std::max<hsize_t>(1, kChunkBytes / std::max<size_t>(element_bytes, 1));
+  if (rank == 1) {
+    chunk[0] = std::min(dims[0], per_chunk);
+  } else {
+    chunk[1] = std::min(dims[1], per_chunk);
+    chunk[0] = std::min(dims[0], std::max<hsize_t>(1, per_chunk / chunk[1]));
+  }
+  if (H5Pset_chunk(dcpl.get(), rank, chunk) < 0 || H5Pset_fletcher32(dcpl.get()) < 0) {
+    throw Error("HDF5: cannot set the checksum filter");
+  }
+  return dcpl;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
+// The memory of HDF5's core driver, taken over when it closes the file: H5Fget_file_image of an
+// open file in the newest format has a superblock whose checksum no longer matches (HDF5
+// 1.10.8), while the buffer the driver frees at close is the finished file.
+struct CoreImage {
+  void* mem = nullptr;
+  size_t size = 0;
+  std::vector<char> closed;  // the image at close
+  bool complete = false;
+
+  static void* Malloc(size_t size, H5FD_file_image_op_t, void* udata) {
+    auto* self = static_cast<CoreImage*>(udata);
+    self->mem = std::malloc(size);
+    self->size = self->mem != nullptr ? size : 0;
+    return self->mem;
+  }
+  static void* Memcpy(void* dest, const void* src, size_t size, H5FD_file_image_op_t, void*) {
+    return std::memcpy(dest, src, size);
+  }
+  static void* Realloc(void* ptr, size_t size, H5FD_file_image_op_t, void* udata) {
+    auto* self = static_cast<CoreImage*>(udata);
+    void* grown = std::realloc(ptr, size);
+    if (grown != nullptr) {
+      self->mem = grown;
+      self->size = size;
+    }
+    return grown;
+  }
+  static herr_t Free(void* ptr, H5FD_file_image_op_t op, void* udata) {
+    auto* self = static_cast<CoreImage*>(udata);
+    if (ptr != nullptr && ptr == self->mem && op == H5FD_FILE_IMAGE_OP_FILE_CLOSE) {
+      const char* bytes = static_cast<const char*>(ptr);
+      self->closed.assign(bytes, bytes + self->size);
+      self->complete = true;
+    }
+    if (ptr == self->mem) {
+      self->mem = nullptr;
+      self->size = 0;
+    }
+    std::free(ptr);
+    return 0;
+  }
+  static void* CopyUdata(void* udata) { return udata; }
+  static herr_t FreeUdata(void*) { return 0; }
+};
+
 struct H5Writer::Impl {
-  std::filesystem::path path;
-  Handle file;
+  std::filesystem::path path;  // where Close() writes
+  std::filesystem::path name;  // named in messages
+  CoreImage image;             // declared before `file`: outlives it
+  Handle file;                 // in memory (core driver, no backing store)
 
   [[noreturn]] void Fail(const std::string& object, const std::string& what) const {
-    throw Error(fmt::format("{}: {}: {}", path.string(), object, what));
+    throw Error(fmt::format("{}: {}: {}", name.string(), object, WithReason(what)));
   }
 
   void EnsureGroup(const std::string& group) {
@@ -108,65 +244,144 @@ struct H5Writer::Impl {
     if (LinkExists(file.get(), dataset)) Fail(dataset, "already written");
   }
 
-  void WriteAttribute(const std::string& object, const std::string& name, hid_t type,
-                      const void* data) {
+  void WriteAttribute(const std::string& object, const std::string& attr_name, hid_t type,
+                      hid_t space, const void* data) {
     if (!LinkExists(file.get(), object)) EnsureGroup(object);
     Handle obj(H5Oopen(file.get(), object.c_str(), H5P_DEFAULT), H5Oclose);
     if (!obj.valid()) Fail(object, "cannot open");
-    if (H5Aexists(obj.get(), name.c_str()) > 0) H5Adelete(obj.get(), name.c_str());
-    Handle space(H5Screate(H5S_SCALAR), H5Sclose);
-    Handle attr(H5Acreate2(obj.get(), name.c_str(), type, space.get(), H5P_DEFAULT, H5P_DEFAULT),
+    if (H5Aexists(obj.get(), attr_name.c_str()) > 0 &&
+        H5Adelete(obj.get(), attr_name.c_str()) < 0) {
+      Fail(object, fmt::format("cannot replace attribute '{}'", attr_name));
+    }
+    Handle attr(H5Acreate2(obj.get(), attr_name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT),
                 H5Aclose);
     if (!attr.valid() || H5Awrite(attr.get(), type, data) < 0) {
-      Fail(object, fmt::format("cannot write attribute '{}'", name));
+      Fail(object, fmt::format("cannot write attribute '{}'", attr_name));
     }
   }
 
-  void WriteDense(const std::string& dataset, const double* row_major, hsize_t rank,
-                  const hsize_t* dims, H5Precision precision) {
+  void WriteScalarAttribute(const std::string& object, const std::string& attr_name, hid_t type,
+                            const void* data) {
+    Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+    WriteAttribute(object, attr_name, type, space.get(), data);
+  }
+
+  void WriteDataset(const std::string& dataset, hid_t file_type, hid_t mem_type, int rank,
+                    const hsize_t* dims, const void* data, const char* what) {
     EnsureParent(dataset);
-    Handle space(H5Screate_simple(static_cast<int>(rank), dims, nullptr), H5Sclose);
-    hid_t file_type = precision == H5Precision::kFloat32 ? H5T_IEEE_F32LE : H5T_IEEE_F64LE;
+    Handle space(H5Screate_simple(rank, dims, nullptr), H5Sclose);
+    Handle dcpl = ChecksummedLayout(rank, dims, H5Tget_size(file_type));
     Handle ds(H5Dcreate2(file.get(), dataset.c_str(), file_type, space.get(), H5P_DEFAULT,
-                         H5P_DEFAULT, H5P_DEFAULT),
+                         dcpl.get(), H5P_DEFAULT),
               H5Dclose);
+    hsize_t points = 1;
+    for (int i = 0; i < rank; ++i) points *= dims[i];
     if (!ds.valid() ||
-        H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, row_major) < 0) {
-      Fail(dataset, "cannot write dataset");
+        (points > 0 && H5Dwrite(ds.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)) {
+      Fail(dataset, what);
     }
+  }
+
+  void WriteDense(const std::string& dataset, const double* row_major, int rank,
+                  const hsize_t* dims, H5Precision precision) {
+    hid_t file_type = precision == H5Precision::kFloat32 ? H5T_IEEE_F32LE : H5T_IEEE_F64LE;
+    WriteDataset(dataset, file_type, H5T_NATIVE_DOUBLE, rank, dims, row_major,
+                 "cannot write dataset");
   }
 };
 
-H5Writer::H5Writer(const std::filesystem::path& path) : impl_(std::make_unique<Impl>()) {
+H5Writer::H5Writer(const std::filesystem::path& path, const std::filesystem::path& name)
+    : impl_(std::make_unique<Impl>()) {
   SilenceHdf5();
   impl_->path = path;
-  impl_->file = Handle(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
-  if (!impl_->file.valid()) throw Error(fmt::format("{}: cannot create HDF5 file", path.string()));
+  impl_->name = name.empty() ? path : name;
+  Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+  H5FD_file_image_callbacks_t callbacks = {
+      &CoreImage::Malloc,    &CoreImage::Memcpy,    &CoreImage::Realloc, &CoreImage::Free,
+      &CoreImage::CopyUdata, &CoreImage::FreeUdata, &impl_->image};
+  if (!fapl.valid() || H5Pset_file_image_callbacks(fapl.get(), &callbacks) < 0 ||
+      H5Pset_fapl_core(fapl.get(), 1 << 12, 0) < 0 ||
+      H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST) < 0) {
+    throw Error(fmt::format("{}: cannot create HDF5 file: {}", impl_->name.string(),
+                            WithReason("file access properties")));
+  }
+  impl_->file = Handle(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose);
+  if (!impl_->file.valid()) {
+    throw Error(fmt::format("{}: {}", impl_->name.string(), WithReason("cannot create HDF5 file")));
+  }
 }
 
 H5Writer::~H5Writer() = default;
 
 void H5Writer::Close() {
-  if (impl_->file.valid() && H5Fflush(impl_->file.get(), H5F_SCOPE_GLOBAL) < 0) {
-    throw Error(fmt::format("{}: cannot flush HDF5 file", impl_->path.string()));
+  if (!impl_->file.valid()) return;
+  const std::string name = impl_->name.string();
+  if (H5Fflush(impl_->file.get(), H5F_SCOPE_GLOBAL) < 0) {
+    throw Error(fmt::format("{}: {}", name, WithReason("cannot flush HDF5 file")));
   }
-  impl_->file.Reset();
+  const herr_t closed = H5Fclose(impl_->file.get());
+  impl_->file = Handle();
+  if (closed < 0 || !impl_->image.complete) {
+    throw Error(fmt::format("{}: {}", name, WithReason("cannot close the HDF5 file")));
+  }
+  // The driver's buffer grows in 4 KiB steps: cut it at the end-of-file address of the
+  // superblock (version 2 or 3, as written here: 8-byte signature, 4 bytes of version and
+  // sizes, base, extension and end-of-file addresses), so nothing but the file is written.
+  std::vector<char>& image = impl_->image.closed;
+  std::uint64_t end = 0;
+  if (image.size() >= 48 && (image[8] == 2 || image[8] == 3) && image[9] == 8) {
+    for (int i = 7; i >= 0; --i) end = (end << 8) | static_cast<unsigned char>(image[28 + i]);
+  }
+  if (end == 0 || end > image.size()) {
+    throw Error(fmt::format("{}: cannot close the HDF5 file (unexpected superblock)", name));
+  }
+  image.resize(end);
+  // Plain checked writes: ENOSPC, EDQUOT, EFBIG or EIO end up here as one line.
+  const int fd = ::open(impl_->path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw Error(fmt::format("{}: cannot write: {}", name, std::strerror(errno)));
+  size_t done = 0;
+  int error = 0;
+  while (done < image.size()) {
+    const ssize_t n = ::write(fd, image.data() + done, image.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      error = n < 0 ? errno : ENOSPC;
+      break;
+    }
+    done += static_cast<size_t>(n);
+  }
+  if (::close(fd) != 0 && error == 0) error = errno;
+  if (error != 0) {
+    ::unlink(impl_->path.c_str());
+    throw Error(fmt::format("{}: cannot write: {}", name, std::strerror(error)));
+  }
 }
 
 void H5Writer::SetAttribute(const std::string& object, const std::string& name,
                             const std::string& value) {
-  Handle type = StringType();
-  const char* data = value.c_str();
-  impl_->WriteAttribute(object, name, type.get(), &data);
+  Handle type = FixedStringType(value.size());
+  std::string padded = value;
+  padded.resize(std::max<size_t>(value.size(), 1), '\0');
+  impl_->WriteScalarAttribute(object, name, type.get(), padded.data());
 }
 
 void H5Writer::SetAttribute(const std::string& object, const std::string& name, double value) {
-  impl_->WriteAttribute(object, name, H5T_NATIVE_DOUBLE, &value);
+  impl_->WriteScalarAttribute(object, name, H5T_NATIVE_DOUBLE, &value);
 }
 
 void H5Writer::SetAttribute(const std::string& object, const std::string& name,
                             std::int64_t value) {
-  impl_->WriteAttribute(object, name, H5T_NATIVE_INT64, &value);
+  impl_->WriteScalarAttribute(object, name, H5T_NATIVE_INT64, &value);
+}
+
+void H5Writer::SetAttribute(const std::string& object, const std::string& name,
+                            const std::vector<std::string>& values) {
+  size_t width = 1;
+  const std::vector<char> buf = PackStrings(values, &width);
+  Handle type = FixedStringType(width);
+  const hsize_t dims[1] = {static_cast<hsize_t>(values.size())};
+  Handle space(H5Screate_simple(1, dims, nullptr), H5Sclose);
+  impl_->WriteAttribute(object, name, type.get(), space.get(), buf.data());
 }
 
 void H5Writer::CreateGroup(const std::string& group) { impl_->EnsureGroup(group); }
@@ -186,29 +401,40 @@ void H5Writer::WriteVector(const std::string& dataset, const Eigen::VectorXd& v,
 }
 
 void H5Writer::WriteStrings(const std::string& dataset, const std::vector<std::string>& values) {
-  impl_->EnsureParent(dataset);
-  std::vector<const char*> ptrs;
-  ptrs.reserve(values.size());
-  for (const auto& s : values) ptrs.push_back(s.c_str());
+  size_t width = 1;
+  const std::vector<char> buf = PackStrings(values, &width);
+  Handle type = FixedStringType(width);
   const hsize_t dims[1] = {static_cast<hsize_t>(values.size())};
-  Handle space(H5Screate_simple(1, dims, nullptr), H5Sclose);
-  Handle type = StringType();
-  Handle ds(H5Dcreate2(impl_->file.get(), dataset.c_str(), type.get(), space.get(), H5P_DEFAULT,
-                       H5P_DEFAULT, H5P_DEFAULT),
-            H5Dclose);
-  if (!ds.valid() || (!values.empty() && H5Dwrite(ds.get(), type.get(), H5S_ALL, H5S_ALL,
-                                                  H5P_DEFAULT, ptrs.data()) < 0)) {
-    impl_->Fail(dataset, "cannot write strings");
-  }
+  impl_->WriteDataset(dataset, type.get(), type.get(), 1, dims, buf.data(), "cannot write strings");
 }
 
 // ---------------------------------------------------------------------------------------------
 struct H5Reader::Impl {
   std::filesystem::path path;
   Handle file;
+  std::uint64_t file_size = 0;
+  std::unique_ptr<h5_internal::RawFile> raw;  // for variable-length strings, made on demand
 
   [[noreturn]] void Fail(const std::string& object, const std::string& what) const {
-    throw Error(fmt::format("{}: {}: {}", path.string(), object, what));
+    throw Error(fmt::format("{}: {}: {}", path.string(), object, WithReason(what)));
+  }
+
+  const h5_internal::RawFile& Raw() {
+    if (raw == nullptr) {
+      hsize_t base = 0;
+      Handle fcpl(H5Fget_create_plist(file.get()), H5Pclose);
+      size_t addr_bytes = 0, length_bytes = 0;
+      if (!fcpl.valid() || H5Pget_userblock(fcpl.get(), &base) < 0 ||
+          H5Pget_sizes(fcpl.get(), &addr_bytes, &length_bytes) < 0 || addr_bytes != 8 ||
+          length_bytes != 8) {
+        throw Error(
+            fmt::format("{}: variable-length strings in a file with {}-byte addresses "
+                        "are not supported",
+                        path.string(), addr_bytes));
+      }
+      raw = std::make_unique<h5_internal::RawFile>(path, base);
+    }
+    return *raw;
   }
 
   Handle OpenObject(const std::string& object) const {
@@ -221,41 +447,161 @@ struct H5Reader::Impl {
   Handle OpenDataset(const std::string& dataset) const {
     if (!LinkExists(file.get(), dataset)) Fail(dataset, "missing");
     H5O_info_t info;
-    if (H5Oget_info_by_name2(file.get(), dataset.c_str(), &info, H5O_INFO_BASIC, H5P_DEFAULT) < 0 ||
-        info.type != H5O_TYPE_DATASET) {
-      Fail(dataset, "is not a dataset");
+    if (H5Oget_info_by_name2(file.get(), dataset.c_str(), &info, H5O_INFO_BASIC, H5P_DEFAULT) < 0) {
+      Fail(dataset, "cannot open (file damaged?)");
     }
+    if (info.type != H5O_TYPE_DATASET) Fail(dataset, "is not a dataset");
     Handle ds(H5Dopen2(file.get(), dataset.c_str(), H5P_DEFAULT), H5Dclose);
     if (!ds.valid()) Fail(dataset, "cannot open (file damaged?)");
     return ds;
   }
 
   Handle OpenAttribute(const std::string& object, const std::string& name, H5T_class_t cls,
-                       const char* kind) const {
+                       const char* kind, bool scalar = true) const {
     Handle obj = OpenObject(object);
-    if (H5Aexists(obj.get(), name.c_str()) <= 0) {
-      Fail(object, fmt::format("attribute '{}' missing", name));
-    }
+    const htri_t exists = H5Aexists(obj.get(), name.c_str());
+    if (exists < 0) Fail(object, fmt::format("cannot read attribute '{}'", name));
+    if (exists == 0) Fail(object, fmt::format("attribute '{}' missing", name));
     Handle attr(H5Aopen(obj.get(), name.c_str(), H5P_DEFAULT), H5Aclose);
     if (!attr.valid()) Fail(object, fmt::format("cannot open attribute '{}'", name));
     Handle type(H5Aget_type(attr.get()), H5Tclose);
     Handle space(H5Aget_space(attr.get()), H5Sclose);
-    if (H5Tget_class(type.get()) != cls || H5Sget_simple_extent_npoints(space.get()) != 1) {
+    if (!type.valid() || !space.valid()) {
+      Fail(object, fmt::format("cannot read attribute '{}'", name));
+    }
+    const H5T_class_t c = H5Tget_class(type.get());
+    const bool numeric_ok = cls == H5T_FLOAT && c == H5T_INTEGER;  // 1 for 1.0
+    const hssize_t points = H5Sget_simple_extent_npoints(space.get());
+    const int rank = H5Sget_simple_extent_ndims(space.get());
+    if ((c != cls && !numeric_ok) || points < 0 || rank < 0 || rank > 1 ||
+        (scalar && points != 1)) {
       Fail(object, fmt::format("attribute '{}' is not a {}", name, kind));
     }
     return attr;
   }
 
-  // Dataset dimensions, checking the element class is floating point and the rank ≤ 2.
-  std::vector<hsize_t> FloatShape(hid_t ds, const std::string& dataset) const {
+  // Dataset dimensions, checking the element class is numeric and the rank ≤ 2.
+  std::vector<hsize_t> NumericShape(hid_t ds, const std::string& dataset) const {
     Handle type(H5Dget_type(ds), H5Tclose);
-    if (H5Tget_class(type.get()) != H5T_FLOAT) Fail(dataset, "is not a floating-point dataset");
+    const H5T_class_t c = H5Tget_class(type.get());
+    if (c != H5T_FLOAT && c != H5T_INTEGER) Fail(dataset, "is not a floating-point dataset");
     Handle space(H5Dget_space(ds), H5Sclose);
     int rank = H5Sget_simple_extent_ndims(space.get());
-    if (rank < 0 || rank > 2) Fail(dataset, fmt::format("has rank {}, expected 1 or 2", rank));
+    if (rank < 0) Fail(dataset, "cannot read its shape (file damaged?)");
+    if (rank > 2) Fail(dataset, fmt::format("has rank {}, expected 1 or 2", rank));
     std::vector<hsize_t> dims(static_cast<size_t>(rank));
-    H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr);
+    if (H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr) < 0) {
+      Fail(dataset, "cannot read its shape (file damaged?)");
+    }
     return dims;
+  }
+
+  // Refuses a read of `bytes` that the file cannot hold: unfiltered data is stored in the file
+  // byte for byte; filtered (compressed) data is allowed 64 times the file size.
+  void CheckReadSize(hid_t ds, const std::string& dataset, long double bytes) const {
+    Handle dcpl(H5Dget_create_plist(ds), H5Pclose);
+    const int filters = dcpl.valid() ? H5Pget_nfilters(dcpl.get()) : -1;
+    if (filters < 0) Fail(dataset, "cannot read its storage properties (file damaged?)");
+    const long double room = std::max<long double>(static_cast<long double>(file_size), 1 << 20);
+    const long double limit = filters == 0 ? room : std::min<long double>(64 * room, 1ULL << 32);
+    if (bytes > limit) {
+      Fail(dataset, fmt::format("claims {:.0f} bytes of data, more than the file of {} bytes "
+                                "can hold (file damaged?)",
+                                static_cast<double>(bytes), file_size));
+    }
+  }
+
+  // Reads a whole numeric dataset as doubles into `out` (row-major, `points` values).
+  void ReadDoubles(hid_t ds, const std::string& dataset, hsize_t points, double* out) const {
+    if (points == 0) return;
+    if (H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out) < 0) {
+      Fail(dataset, "cannot read (file damaged?)");
+    }
+  }
+
+  // Variable-length string elements decoded from the file bytes (see h5_vlen.h); `descriptors`
+  // holds `count` 16-byte elements.
+  std::vector<std::string> DecodeVlen(const std::string& object, const std::uint8_t* descriptors,
+                                      std::uint64_t count) {
+    std::vector<std::string> out;
+    std::string why;
+    if (!Raw().DecodeStrings(descriptors, count, &out, &why)) {
+      Fail(object, fmt::format("damaged string ({})", why));
+    }
+    return out;
+  }
+
+  // Fixed-length strings of `width` bytes each: NUL-padded, NUL-terminated or space-padded,
+  // up to the width (a value that fills it keeps its last character).
+  static std::vector<std::string> SplitFixed(const std::vector<char>& buf, size_t width,
+                                             hsize_t count, H5T_str_t pad) {
+    std::vector<std::string> out;
+    out.reserve(count);
+    for (hsize_t i = 0; i < count; ++i) {
+      const char* s = buf.data() + i * width;
+      std::string v(s, strnlen(s, width));
+      if (pad == H5T_STR_SPACEPAD) {
+        while (!v.empty() && v.back() == ' ') v.pop_back();
+      }
+      out.push_back(std::move(v));
+    }
+    return out;
+  }
+
+  // Reads a string attribute (any rank ≤ 1).
+  std::vector<std::string> ReadStringAttribute(const std::string& object, const std::string& name,
+                                               bool scalar) {
+    Handle attr = OpenAttribute(object, name, H5T_STRING, "string", scalar);
+    Handle type(H5Aget_type(attr.get()), H5Tclose);
+    Handle space(H5Aget_space(attr.get()), H5Sclose);
+    const auto count = static_cast<hsize_t>(H5Sget_simple_extent_npoints(space.get()));
+    const htri_t variable = H5Tis_variable_str(type.get());
+    if (variable < 0) Fail(object, fmt::format("cannot read attribute '{}'", name));
+    if (variable > 0) {
+      // Located in the object header and decoded by hand: HDF5's own read overruns on a
+      // damaged heap (the crash of issue 19).
+      H5O_info_t info;
+      Handle obj = OpenObject(object);
+      if (H5Oget_info2(obj.get(), &info, H5O_INFO_BASIC) < 0) {
+        Fail(object, fmt::format("cannot read attribute '{}'", name));
+      }
+      std::vector<std::uint8_t> data;
+      std::string why;
+      switch (Raw().VlenAttributeData(info.addr, name, count, &data, &why)) {
+        case h5_internal::RawFile::Found::kData:
+          return DecodeVlen(object + " attribute '" + name + "'", data.data(), count);
+        case h5_internal::RawFile::Found::kDamaged:
+          Fail(object, fmt::format("attribute '{}': damaged ({})", name, why));
+        case h5_internal::RawFile::Found::kUnsupported:
+          break;
+      }
+      // Shared or dense attribute storage (never written by dynid): HDF5's read.
+      std::vector<char*> ptrs(count, nullptr);
+      Handle mem = VariableStringType();
+      if (H5Aread(attr.get(), mem.get(), ptrs.data()) < 0) {
+        Fail(object, fmt::format("cannot read attribute '{}'", name));
+      }
+      std::vector<std::string> out;
+      for (char* p : ptrs) out.emplace_back(p != nullptr ? p : "");
+      H5Dvlen_reclaim(mem.get(), space.get(), H5P_DEFAULT, ptrs.data());
+      return out;
+    }
+    const size_t width = H5Tget_size(type.get());
+    if (width == 0 || static_cast<long double>(width) * count > kMaxStringBytes ||
+        static_cast<long double>(width) * count > static_cast<long double>(file_size)) {
+      Fail(object, fmt::format("attribute '{}' claims more bytes than the file holds "
+                               "(file damaged?)",
+                               name));
+    }
+    std::vector<char> buf(width * count, '\0');
+    // The file's type (same width and character set) with NULLPAD: HDF5 then copies all
+    // `width` bytes (NULLTERM would overwrite the last one with the terminator).
+    Handle mem(H5Tcopy(type.get()), H5Tclose);
+    if (!mem.valid() || H5Tset_strpad(mem.get(), H5T_STR_NULLPAD) < 0 ||
+        (count > 0 && H5Aread(attr.get(), mem.get(), buf.data()) < 0)) {
+      Fail(object, fmt::format("cannot read attribute '{}'", name));
+    }
+    return SplitFixed(buf, width, count, H5Tget_strpad(type.get()));
   }
 };
 
@@ -266,12 +612,14 @@ H5Reader::H5Reader(const std::filesystem::path& path) : impl_(std::make_unique<I
   if (!std::filesystem::is_regular_file(path, ec)) {
     throw Error(fmt::format("{}: no such file", path.string()));
   }
+  impl_->file_size = std::filesystem::file_size(path, ec);
   if (H5Fis_hdf5(path.c_str()) <= 0) {
     throw Error(fmt::format("{}: not a readable HDF5 file (foreign or truncated)", path.string()));
   }
   impl_->file = Handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
   if (!impl_->file.valid()) {
-    throw Error(fmt::format("{}: not a readable HDF5 file (foreign or truncated)", path.string()));
+    const std::string reason = WithReason("not a readable HDF5 file (foreign or truncated)");
+    throw Error(fmt::format("{}: {}", path.string(), reason));
   }
 }
 
@@ -286,32 +634,31 @@ bool H5Reader::Exists(const std::string& object) const {
 bool H5Reader::HasAttribute(const std::string& object, const std::string& name) const {
   if (!Exists(object)) return false;
   Handle obj(H5Oopen(impl_->file.get(), object.c_str(), H5P_DEFAULT), H5Oclose);
-  return obj.valid() && H5Aexists(obj.get(), name.c_str()) > 0;
+  if (!obj.valid()) impl_->Fail(object, "cannot open (file damaged?)");
+  const htri_t exists = H5Aexists(obj.get(), name.c_str());
+  if (exists < 0) impl_->Fail(object, fmt::format("cannot read attribute '{}'", name));
+  return exists > 0;
+}
+
+H5Reader::Kind H5Reader::KindOf(const std::string& object) const {
+  if (!Exists(object)) return Kind::kMissing;
+  H5O_info_t info;
+  if (H5Oget_info_by_name2(impl_->file.get(), object.c_str(), &info, H5O_INFO_BASIC, H5P_DEFAULT) <
+      0) {
+    impl_->Fail(object, "cannot open (file damaged?)");
+  }
+  if (info.type == H5O_TYPE_GROUP) return Kind::kGroup;
+  if (info.type == H5O_TYPE_DATASET) return Kind::kDataset;
+  return Kind::kOther;
 }
 
 std::string H5Reader::StringAttribute(const std::string& object, const std::string& name) const {
-  Handle attr = impl_->OpenAttribute(object, name, H5T_STRING, "string");
-  Handle type(H5Aget_type(attr.get()), H5Tclose);
-  if (H5Tis_variable_str(type.get()) > 0) {
-    Handle mem = StringType();
-    char* value = nullptr;
-    if (H5Aread(attr.get(), mem.get(), &value) < 0 || value == nullptr) {
-      impl_->Fail(object, fmt::format("cannot read attribute '{}'", name));
-    }
-    std::string out(value);
-    H5free_memory(value);
-    return out;
-  }
-  // Fixed-length string (as written by some other tools).
-  size_t size = H5Tget_size(type.get());
-  std::string out(size, '\0');
-  Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
-  H5Tset_size(mem.get(), size);
-  if (H5Aread(attr.get(), mem.get(), out.data()) < 0) {
-    impl_->Fail(object, fmt::format("cannot read attribute '{}'", name));
-  }
-  out.resize(std::strlen(out.c_str()));
-  return out;
+  return impl_->ReadStringAttribute(object, name, true).front();
+}
+
+std::vector<std::string> H5Reader::StringsAttribute(const std::string& object,
+                                                    const std::string& name) const {
+  return impl_->ReadStringAttribute(object, name, false);
 }
 
 double H5Reader::DoubleAttribute(const std::string& object, const std::string& name) const {
@@ -332,11 +679,38 @@ std::int64_t H5Reader::IntAttribute(const std::string& object, const std::string
   return v;
 }
 
+std::vector<std::int64_t> H5Reader::NumericShape(const std::string& dataset) const {
+  Handle ds = impl_->OpenDataset(dataset);
+  std::vector<std::int64_t> out;
+  for (hsize_t d : impl_->NumericShape(ds.get(), dataset)) {
+    if (d > static_cast<hsize_t>(std::numeric_limits<std::int64_t>::max())) {
+      impl_->Fail(dataset, "has an impossible size (file damaged?)");
+    }
+    out.push_back(static_cast<std::int64_t>(d));
+  }
+  return out;
+}
+
+bool H5Reader::HasChecksum(const std::string& dataset) const {
+  Handle ds = impl_->OpenDataset(dataset);
+  Handle dcpl(H5Dget_create_plist(ds.get()), H5Pclose);
+  if (!dcpl.valid()) impl_->Fail(dataset, "cannot read its storage properties (file damaged?)");
+  Handle space(H5Dget_space(ds.get()), H5Sclose);
+  if (H5Sget_simple_extent_npoints(space.get()) == 0) return true;  // no bytes to protect
+  unsigned flags = 0;
+  size_t n = 0;
+  unsigned config = 0;
+  return H5Pget_filter_by_id2(dcpl.get(), H5Z_FILTER_FLETCHER32, &flags, &n, nullptr, 0, nullptr,
+                              &config) >= 0;
+}
+
 Eigen::MatrixXd H5Reader::ReadMatrix(const std::string& dataset, Eigen::Index rows,
                                      Eigen::Index cols) const {
   Handle ds = impl_->OpenDataset(dataset);
-  std::vector<hsize_t> dims = impl_->FloatShape(ds.get(), dataset);
+  std::vector<hsize_t> dims = impl_->NumericShape(ds.get(), dataset);
   if (dims.size() != 2) impl_->Fail(dataset, fmt::format("has rank {}, expected 2", dims.size()));
+  impl_->CheckReadSize(ds.get(), dataset,
+                       static_cast<long double>(dims[0]) * static_cast<long double>(dims[1]) * 8);
   const auto r = static_cast<Eigen::Index>(dims[0]);
   const auto c = static_cast<Eigen::Index>(dims[1]);
   if ((rows >= 0 && r != rows) || (cols >= 0 && c != cols)) {
@@ -345,27 +719,23 @@ Eigen::MatrixXd H5Reader::ReadMatrix(const std::string& dataset, Eigen::Index ro
                                      cols >= 0 ? std::to_string(cols) : "*"));
   }
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rm(r, c);
-  if (r * c > 0 &&
-      H5Dread(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, rm.data()) < 0) {
-    impl_->Fail(dataset, "cannot read (file damaged?)");
-  }
+  impl_->ReadDoubles(ds.get(), dataset, static_cast<hsize_t>(r * c), rm.data());
   return rm;
 }
 
 Eigen::VectorXd H5Reader::ReadVector(const std::string& dataset, Eigen::Index size) const {
   Handle ds = impl_->OpenDataset(dataset);
-  std::vector<hsize_t> dims = impl_->FloatShape(ds.get(), dataset);
+  std::vector<hsize_t> dims = impl_->NumericShape(ds.get(), dataset);
   if (dims.size() == 2 && dims[1] != 1) {
     impl_->Fail(dataset, fmt::format("has shape {}x{}, expected a vector", dims[0], dims[1]));
   }
+  impl_->CheckReadSize(ds.get(), dataset, static_cast<long double>(dims.empty() ? 1 : dims[0]) * 8);
   const auto n = static_cast<Eigen::Index>(dims.empty() ? 1 : dims[0]);
   if (size >= 0 && n != size) {
     impl_->Fail(dataset, fmt::format("has {} entries, expected {}", n, size));
   }
   Eigen::VectorXd v(n);
-  if (n > 0 && H5Dread(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0) {
-    impl_->Fail(dataset, "cannot read (file damaged?)");
-  }
+  impl_->ReadDoubles(ds.get(), dataset, static_cast<hsize_t>(n), v.data());
   return v;
 }
 
@@ -376,43 +746,54 @@ std::vector<std::string> H5Reader::ReadStrings(const std::string& dataset) const
   Handle space(H5Dget_space(ds.get()), H5Sclose);
   if (H5Sget_simple_extent_ndims(space.get()) != 1) impl_->Fail(dataset, "expected rank 1");
   hsize_t n = 0;
-  H5Sget_simple_extent_dims(space.get(), &n, nullptr);
-  std::vector<std::string> out;
-  out.reserve(n);
-  if (n == 0) return out;
-  if (H5Tis_variable_str(type.get()) > 0) {
-    std::vector<char*> ptrs(n, nullptr);
-    Handle mem = StringType();
-    if (H5Dread(ds.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()) < 0) {
-      impl_->Fail(dataset, "cannot read (file damaged?)");
-    }
-    for (char* p : ptrs) out.emplace_back(p != nullptr ? p : "");
-    H5Dvlen_reclaim(mem.get(), space.get(), H5P_DEFAULT, ptrs.data());
-  } else {
-    size_t size = H5Tget_size(type.get());
-    std::vector<char> buf(n * size + 1, '\0');
-    Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
-    H5Tset_size(mem.get(), size);
-    if (H5Dread(ds.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) < 0) {
-      impl_->Fail(dataset, "cannot read (file damaged?)");
-    }
-    for (hsize_t i = 0; i < n; ++i) {
-      const char* s = buf.data() + i * size;
-      out.emplace_back(s, strnlen(s, size));
-    }
+  if (H5Sget_simple_extent_dims(space.get(), &n, nullptr) < 0) {
+    impl_->Fail(dataset, "cannot read its shape (file damaged?)");
   }
-  return out;
+  if (n == 0) return {};
+  const htri_t variable = H5Tis_variable_str(type.get());
+  if (variable < 0) impl_->Fail(dataset, "cannot read (file damaged?)");
+  if (variable > 0) {
+    // Contiguous (as older dynid wrote them): the 16-byte elements are read from the file and
+    // decoded by hand, never by HDF5's overrunning variable-length read.
+    const haddr_t offset = H5Dget_offset(ds.get());
+    if (offset == HADDR_UNDEF) {
+      impl_->Fail(dataset, "variable-length strings not stored contiguously are not supported");
+    }
+    if (n > impl_->file_size / 16) impl_->Fail(dataset, "holds more strings than the file");
+    std::vector<std::uint8_t> raw;
+    if (!impl_->Raw().Read(offset, n * 16, &raw)) {
+      impl_->Fail(dataset, "damaged (its strings lie beyond the end of the file)");
+    }
+    return impl_->DecodeVlen(dataset, raw.data(), n);
+  }
+  const size_t size = H5Tget_size(type.get());
+  impl_->CheckReadSize(ds.get(), dataset, static_cast<long double>(size) * n);
+  if (size == 0 || static_cast<long double>(size) * n > kMaxStringBytes) {
+    impl_->Fail(dataset, "claims more bytes than the file holds (file damaged?)");
+  }
+  std::vector<char> buf(n * size, '\0');
+  Handle mem(H5Tcopy(type.get()), H5Tclose);  // as for attributes: all `size` bytes
+  if (!mem.valid() || H5Tset_strpad(mem.get(), H5T_STR_NULLPAD) < 0 ||
+      H5Dread(ds.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) < 0) {
+    impl_->Fail(dataset, "cannot read (file damaged?)");
+  }
+  return Impl::SplitFixed(buf, size, n, H5Tget_strpad(type.get()));
 }
 
 std::vector<std::string> H5Reader::Children(const std::string& group) const {
+  if (!LinkExists(impl_->file.get(), group)) impl_->Fail(group, "missing or not a group");
   Handle g(H5Gopen2(impl_->file.get(), group.c_str(), H5P_DEFAULT), H5Gclose);
   if (!g.valid()) impl_->Fail(group, "missing or not a group");
   std::vector<std::string> names;
-  auto collect = [](hid_t, const char* name, const H5L_info_t*, void* data) -> herr_t {
-    static_cast<std::vector<std::string>*>(data)->emplace_back(name);
+  auto collect = [](hid_t, const char* name, const H5L_info_t* info, void* data) -> herr_t {
+    if (info != nullptr && info->type == H5L_TYPE_HARD) {
+      static_cast<std::vector<std::string>*>(data)->emplace_back(name);
+    }
     return 0;
   };
-  H5Literate(g.get(), H5_INDEX_NAME, H5_ITER_INC, nullptr, collect, &names);
+  if (H5Literate(g.get(), H5_INDEX_NAME, H5_ITER_INC, nullptr, collect, &names) < 0) {
+    impl_->Fail(group, "cannot list its members (file damaged?)");
+  }
   std::sort(names.begin(), names.end());
   return names;
 }

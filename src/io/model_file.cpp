@@ -23,8 +23,20 @@ void WriteScaling(H5Writer& w, const std::string& group, const ColumnScaling& s,
   w.WriteVector(group + "/scale", s.scale);
 }
 
-ColumnScaling ReadScaling(const H5Reader& r, const std::string& group, size_t columns) {
+// Format 2 files carry Fletcher-32 checksums on every dataset (HDF5 verifies them on read);
+// a dataset without one in such a file was not written by dynid.
+void RequireChecksum(const H5Reader& r, const std::string& dataset, bool required) {
+  if (required && !r.HasChecksum(dataset)) {
+    throw Error(fmt::format("{}: {}: no checksum in a format-2 model file (file damaged?)",
+                            r.path().string(), dataset));
+  }
+}
+
+ColumnScaling ReadScaling(const H5Reader& r, const std::string& group, size_t columns,
+                          bool checksums) {
   ColumnScaling s;
+  RequireChecksum(r, group + "/offset", checksums);
+  RequireChecksum(r, group + "/scale", checksums);
   s.kind = r.StringAttribute(group, "kind");
   const Eigen::Index n = s.kind == "none" ? -1 : static_cast<Eigen::Index>(columns);
   s.offset = r.ReadVector(group + "/offset", n);
@@ -39,13 +51,14 @@ ColumnScaling ReadScaling(const H5Reader& r, const std::string& group, size_t co
 }
 
 void CollectWeights(const H5Reader& r, const std::string& group, const std::string& prefix,
-                    std::map<std::string, Eigen::MatrixXd>* out) {
+                    bool checksums, std::map<std::string, Eigen::MatrixXd>* out) {
   for (const std::string& child : r.Children(group)) {
     const std::string object = group + "/" + child;
     const std::string name = prefix.empty() ? child : prefix + "/" + child;
     if (r.HasAttribute(object, "dynid_group")) {
-      CollectWeights(r, object, name, out);
+      CollectWeights(r, object, name, checksums, out);
     } else {
+      RequireChecksum(r, object, checksums);
       (*out)[name] = r.ReadMatrix(object);
     }
   }
@@ -67,7 +80,7 @@ const Eigen::MatrixXd& ModelFile::Weight(const std::string& name, Eigen::Index r
 
 void WriteModelFile(const std::filesystem::path& path, const ModelFile& model) {
   WriteAtomically(path, [&](const std::filesystem::path& tmp) {
-    H5Writer w(tmp);
+    H5Writer w(tmp, path);
     w.SetAttribute("/", "format", std::string(kModelFormat));
     w.SetAttribute("/", "format_version", std::int64_t{kModelFormatVersion});
     w.SetAttribute("/", "kind", model.kind);
@@ -118,11 +131,15 @@ ModelFile ReadModelFile(const std::filesystem::path& path) {
     throw Error(
         fmt::format("{}: damaged architecture or provenance attribute: {}", where, e.what()));
   }
+  // Version 1 (older dynid) has no checksums and is read as before.
+  const bool checksums = version >= 2;
+  RequireChecksum(r, "/columns/inputs", checksums);
+  RequireChecksum(r, "/columns/outputs", checksums);
   m.input_columns = r.ReadStrings("/columns/inputs");
   m.output_columns = r.ReadStrings("/columns/outputs");
-  m.input_scaling = ReadScaling(r, "/normalization/inputs", m.input_columns.size());
-  m.output_scaling = ReadScaling(r, "/normalization/outputs", m.output_columns.size());
-  CollectWeights(r, "/weights", "", &m.weights);
+  m.input_scaling = ReadScaling(r, "/normalization/inputs", m.input_columns.size(), checksums);
+  m.output_scaling = ReadScaling(r, "/normalization/outputs", m.output_columns.size(), checksums);
+  CollectWeights(r, "/weights", "", checksums, &m.weights);
   return m;
 }
 

@@ -74,7 +74,7 @@ std::filesystem::path CheckpointPath(const TrainOptions& o) { return o.out_dir /
 
 void WriteCheckpoint(const std::filesystem::path& path, const Checkpoint& c) {
   io::WriteAtomically(path, [&](const std::filesystem::path& tmp) {
-    io::H5Writer w(tmp);
+    io::H5Writer w(tmp, path);
     w.SetAttribute("/", "format", std::string("dynid-checkpoint"));
     w.SetAttribute("/", "epoch", std::int64_t{c.epoch});
     w.SetAttribute("/", "batch", c.batch);

@@ -115,7 +115,7 @@ TEST_F(H5FileTest, H5pySeesRowsAndColumns) {
   const fs::path p = WriteSample();
   std::string cmd = "/usr/bin/python3 -c \"import h5py; f = h5py.File('" + p.string() +
                     "', 'r'); w = f['weights/layer0/W']; print(w.shape, w[1, 2], "
-                    "f['columns/inputs'][0].decode(), f.attrs['format'])\" 2>&1";
+                    "f['columns/inputs'][0].decode(), f.attrs['format'].decode())\" 2>&1";
   FILE* pipe = popen(cmd.c_str(), "r");
   ASSERT_NE(pipe, nullptr);
   char buf[512];

@@ -89,7 +89,7 @@ TEST_F(ModelFileTest, BadFilesAreRejectedClearly) {
   }
   EXPECT_EQ(
       ErrorMessage([&] { ReadModelFile(newer); }),
-      newer.string() + ": model format version 99 is not supported (this dynid reads 1 to 1)");
+      newer.string() + ": model format version 99 is not supported (this dynid reads 1 to 2)");
 
   // Truncated at every tenth of its length: always a clean error, never a crash.
   for (int tenth = 1; tenth < 10; ++tenth) {

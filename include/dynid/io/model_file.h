@@ -17,7 +17,9 @@
 namespace dynid::io {
 
 inline constexpr const char* kModelFormat = "dynid-model";
-inline constexpr int kModelFormatVersion = 1;
+// 2: checksummed (newest HDF5 format, Fletcher-32 datasets, fixed-length strings; h5_file.h).
+// 1 (no checksums) is still read.
+inline constexpr int kModelFormatVersion = 2;
 
 // Affine normalisation of columns: normalised = (x − offset) / scale, per column. z-score has
 // offset = mean, scale = std; min–max to [0, 1] offset = min, scale = max − min; to [−1, 1]

@@ -1,0 +1,231 @@
+#include "io/h5_vlen.h"
+
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cstring>
+
+namespace dynid::io::h5_internal {
+namespace {
+
+std::uint64_t Le(const std::uint8_t* p, int bytes) {
+  std::uint64_t v = 0;
+  for (int i = bytes - 1; i >= 0; --i) v = (v << 8) | p[i];
+  return v;
+}
+
+constexpr std::uint64_t Align8(std::uint64_t n) { return (n + 7) & ~std::uint64_t{7}; }
+
+constexpr std::uint64_t kUndefinedAddress = ~std::uint64_t{0};
+constexpr int kMaxHeaderChunks = 64;  // continuation blocks followed per object header
+
+}  // namespace
+
+RawFile::RawFile(const std::filesystem::path& path, std::uint64_t base) : base_(base) {
+  fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  struct stat st {};
+  if (fd_ >= 0 && ::fstat(fd_, &st) == 0) size_ = static_cast<std::uint64_t>(st.st_size);
+}
+
+RawFile::~RawFile() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+bool RawFile::Read(std::uint64_t offset, std::uint64_t n, std::vector<std::uint8_t>* out) const {
+  if (fd_ < 0 || offset > size_ || n > size_ - offset) return false;
+  out->resize(n);
+  std::uint64_t done = 0;
+  while (done < n) {
+    const ssize_t got =
+        ::pread(fd_, out->data() + done, n - done, static_cast<off_t>(offset + done));
+    if (got <= 0) return false;
+    done += static_cast<std::uint64_t>(got);
+  }
+  return true;
+}
+
+bool RawFile::DecodeStrings(const std::uint8_t* descriptors, std::uint64_t count,
+                            std::vector<std::string>* out, std::string* why) const {
+  out->clear();
+  for (std::uint64_t i = 0; i < count; ++i) {
+    const std::uint8_t* d = descriptors + 16 * i;
+    const std::uint64_t length = Le(d, 4);
+    const std::uint64_t address = Le(d + 4, 8);
+    const std::uint64_t index = Le(d + 12, 4);
+    if (length == 0) {  // empty string (HDF5 stores no heap object for it)
+      out->emplace_back();
+      continue;
+    }
+    if (address == kUndefinedAddress || address > size_ || base_ > size_ - address) {
+      *why = fmt::format("string {} points outside the file", i);
+      return false;
+    }
+    const std::uint64_t at = base_ + address;
+    auto it = heaps_.find(at);
+    if (it == heaps_.end()) {
+      // Collection: "GCOL", version 1, 3 reserved bytes, 8-byte collection size, objects.
+      std::vector<std::uint8_t> head;
+      if (!Read(at, 16, &head) || std::memcmp(head.data(), "GCOL", 4) != 0 || head[4] != 1) {
+        *why = fmt::format("string {}: no global heap at address {}", i, address);
+        return false;
+      }
+      const std::uint64_t collection = Le(head.data() + 8, 8);
+      std::vector<std::uint8_t> bytes;
+      if (collection < 16 || !Read(at, collection, &bytes)) {
+        *why = fmt::format("string {}: global heap at {} has size {}, beyond the file", i, address,
+                           collection);
+        return false;
+      }
+      it = heaps_.emplace(at, std::move(bytes)).first;
+    }
+    const std::vector<std::uint8_t>& heap = it->second;
+    // Objects: 2-byte index, 2-byte reference count, 4 reserved, 8-byte size, data padded to 8.
+    std::uint64_t p = 16;
+    bool found = false;
+    while (p + 16 <= heap.size()) {
+      const std::uint64_t object = Le(&heap[p], 2);
+      const std::uint64_t size = Le(&heap[p + 8], 8);
+      if (object == 0) break;  // free space: the end of the objects
+      if (size > heap.size() - p - 16) break;
+      if (object == index) {
+        if (length > size) {
+          *why = fmt::format("string {} has length {}, its heap object {} bytes", i, length, size);
+          return false;
+        }
+        out->emplace_back(reinterpret_cast<const char*>(&heap[p + 16]),
+                          static_cast<std::size_t>(length));
+        found = true;
+        break;
+      }
+      p += 16 + Align8(size);
+    }
+    if (!found) {
+      *why = fmt::format("string {}: object {} not in the global heap at {}", i, index, address);
+      return false;
+    }
+  }
+  return true;
+}
+
+RawFile::Found RawFile::VlenAttributeData(std::uint64_t header, const std::string& name,
+                                          std::uint64_t count, std::vector<std::uint8_t>* data,
+                                          std::string* why) const {
+  struct Chunk {
+    std::uint64_t offset, size;
+  };
+  std::vector<Chunk> chunks;
+  std::vector<std::uint8_t> prefix;
+  if (header > size_ || base_ > size_ - header || !Read(base_ + header, 32, &prefix)) {
+    *why = "object header outside the file";
+    return Found::kDamaged;
+  }
+  const std::uint64_t at = base_ + header;
+  int version = 0;
+  bool creation_order = false;
+  if (prefix[0] == 1) {  // v1: version, reserved, 2 count, 4 refcount, 4 size, 4 padding
+    version = 1;
+    chunks.push_back({at + 16, Le(&prefix[8], 4)});
+  } else if (std::memcmp(prefix.data(), "OHDR", 4) == 0 && prefix[4] == 2) {
+    version = 2;
+    const std::uint8_t flags = prefix[5];
+    std::uint64_t p = 6;
+    if (flags & 0x20) p += 16;  // access, modification, change, birth times
+    if (flags & 0x10) p += 4;   // attribute phase change values
+    const int size_bytes = 1 << (flags & 0x03);
+    chunks.push_back({at + p + size_bytes, Le(&prefix[p], size_bytes)});
+    creation_order = (flags & 0x04) != 0;
+  } else {
+    return Found::kUnsupported;
+  }
+  for (std::size_t c = 0; c < chunks.size(); ++c) {
+    if (c >= kMaxHeaderChunks) {
+      *why = "object header has too many continuation blocks";
+      return Found::kDamaged;
+    }
+    std::vector<std::uint8_t> bytes;
+    if (!Read(chunks[c].offset, chunks[c].size, &bytes)) {
+      *why = "object header block beyond the end of the file";
+      return Found::kDamaged;
+    }
+    std::uint64_t p = 0, end = bytes.size();
+    if (version == 2) {
+      if (c > 0) {  // "OCHK" continuation block
+        if (end < 8 || std::memcmp(bytes.data(), "OCHK", 4) != 0) {
+          *why = "damaged object header continuation";
+          return Found::kDamaged;
+        }
+        p = 4;
+      }
+      if (c > 0) end -= 4;  // the checksum; chunk 0's size excludes it
+    }
+    const std::uint64_t message_head = version == 1 ? 8 : (creation_order ? 6 : 4);
+    while (p + message_head <= end) {
+      std::uint64_t type, size, flags;
+      if (version == 1) {
+        type = Le(&bytes[p], 2);
+        size = Le(&bytes[p + 2], 2);
+        flags = bytes[p + 4];
+      } else {
+        type = bytes[p];
+        size = Le(&bytes[p + 1], 2);
+        flags = bytes[p + 3];
+      }
+      const std::uint64_t body = p + message_head;
+      if (size > end - body) {
+        *why = "object header message beyond its block";
+        return Found::kDamaged;
+      }
+      const std::uint8_t* m = bytes.data() + body;
+      if (type == 0x10 && size >= 16) {  // continuation: address, length
+        const std::uint64_t address = Le(m, 8), length = Le(m + 8, 8);
+        if (address > size_ || base_ > size_ - address) {
+          *why = "object header continuation outside the file";
+          return Found::kDamaged;
+        }
+        chunks.push_back({base_ + address, length});
+      } else if (type == 0x0C && size >= 8) {  // attribute
+        const int attr_version = m[0];
+        const std::uint64_t name_size = Le(m + 2, 2), type_size = Le(m + 4, 2),
+                            space_size = Le(m + 6, 2);
+        std::uint64_t q = attr_version == 3 ? 9 : 8;
+        const std::uint64_t name_at = q;
+        auto pad = [&](std::uint64_t n) { return attr_version == 1 ? Align8(n) : n; };
+        q += pad(name_size);
+        const std::uint64_t type_at = q;
+        q += pad(type_size);
+        q += pad(space_size);
+        if (attr_version < 1 || attr_version > 3 || name_size == 0 || q > size) {
+          *why = "damaged attribute message";
+          return Found::kDamaged;
+        }
+        const std::string attr_name(reinterpret_cast<const char*>(m + name_at),
+                                    static_cast<std::size_t>(name_size - 1));
+        if (attr_name != name) {
+          p = body + size;
+          continue;
+        }
+        if ((flags & 0x02) != 0 || (attr_version >= 2 && (m[1] & 0x03) != 0)) {
+          return Found::kUnsupported;  // shared datatype or dataspace
+        }
+        // Datatype: class 9 (variable-length), type 1 (string), 16 bytes per element on disk.
+        if (type_size < 8 || (m[type_at] & 0x0F) != 9 || (m[type_at + 1] & 0x0F) != 1 ||
+            Le(m + type_at + 4, 4) != 16) {
+          *why = fmt::format("attribute '{}' is not a variable-length string", name);
+          return Found::kDamaged;
+        }
+        if (count > (size - q) / 16) {
+          *why = fmt::format("attribute '{}' holds fewer strings than its dataspace", name);
+          return Found::kDamaged;
+        }
+        data->assign(m + q, m + q + 16 * count);
+        return Found::kData;
+      }
+      p = body + size;
+    }
+  }
+  return Found::kUnsupported;  // not in the header (dense storage)
+}
+
+}  // namespace dynid::io::h5_internal
