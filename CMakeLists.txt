@@ -15,8 +15,15 @@ set(DYNID_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undef
 set(DYNID_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH
     "Folder with the shared datasets, robots and reference data (tests read it; never copied)")
 
+option(DYNID_FUZZ "Build only the libFuzzer targets of fuzz/ (needs clang; scripts/fuzz.sh)" OFF)
+
 include(DynidDependencies)
 include(DynidCompileOptions)
+
+if(DYNID_FUZZ)
+  add_subdirectory(fuzz)
+  return()
+endif()
 
 # ---- library: every source under src/ -------------------------------------------------------
 file(GLOB_RECURSE DYNID_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")

@@ -2,6 +2,8 @@
 // (io::Config::FromString, train::TrainConfig::FromConfig, CheckAllUsed, IsValid).
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <string>
 #include <string_view>
 
@@ -17,7 +19,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     config.CheckAllUsed();
     std::string error;
     train.IsValid(&error);
-  } catch (const dynid::Error&) {
+  } catch (const dynid::Error& e) {
+    if (std::getenv("DYNID_FUZZ_VERBOSE") != nullptr) std::fprintf(stderr, "%s\n", e.what());
   }
   return 0;
 }

@@ -2,7 +2,7 @@
 #ifndef DYNID_FUZZ_FUZZ_UTIL_H_
 #define DYNID_FUZZ_FUZZ_UTIL_H_
 
-#include <sys/mman.h>
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <cstddef>
@@ -12,16 +12,20 @@
 
 namespace dynid::fuzz {
 
-// An anonymous in-memory file (memfd), reached as /proc/self/fd/N: nothing is left on disk
-// and no disk I/O slows the run.
+// A file in /dev/shm (memory; HDF5 resolves the real path of what it opens, so a memfd's
+// /proc/self/fd/N does not do), unique to the process and removed at exit.
 class MemoryFile {
  public:
   MemoryFile() {
-    fd_ = ::memfd_create("dynid-fuzz.h5", MFD_CLOEXEC);
+    const char* dir = ::access("/dev/shm", W_OK) == 0 ? "/dev/shm" : "/tmp";
+    path_ = std::string(dir) + "/dynid-fuzz-" + std::to_string(::getpid()) + ".h5";
+    fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
     if (fd_ < 0) std::abort();
-    path_ = "/proc/self/fd/" + std::to_string(fd_);
   }
-  ~MemoryFile() { ::close(fd_); }
+  ~MemoryFile() {
+    ::close(fd_);
+    ::unlink(path_.c_str());
+  }
   MemoryFile(const MemoryFile&) = delete;
   MemoryFile& operator=(const MemoryFile&) = delete;
 

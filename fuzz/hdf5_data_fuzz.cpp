@@ -2,6 +2,8 @@
 // bytes written to an in-memory file; bad rows are skipped or refused by the first byte.
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <vector>
 
 #include "dynid/core/error.h"
@@ -18,7 +20,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     std::vector<dynid::data::TrajectorySummary> summaries;
     std::vector<dynid::data::Trajectory> t = dynid::data::ReadHdf5File(path, options, &summaries);
     if (t.size() != summaries.size()) __builtin_trap();
-  } catch (const dynid::Error&) {
+  } catch (const dynid::Error& e) {
+    if (std::getenv("DYNID_FUZZ_VERBOSE") != nullptr) std::fprintf(stderr, "%s\n", e.what());
   }
   return 0;
 }

@@ -2,6 +2,8 @@
 // in-memory file. Refusals are dynid::Error; anything else is a finding.
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 
 #include "dynid/core/error.h"
 #include "dynid/io/model_file.h"
@@ -15,7 +17,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     for (const auto& [name, w] : m.weights) {
       if (w.size() < 0) __builtin_trap();
     }
-  } catch (const dynid::Error&) {
+  } catch (const dynid::Error& e) {
+    if (std::getenv("DYNID_FUZZ_VERBOSE") != nullptr) std::fprintf(stderr, "%s\n", e.what());
   }
   return 0;
 }

@@ -3,6 +3,8 @@
 // dynid::Error, any crash or sanitizer report is a finding.
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <string_view>
 
 #include "dynid/core/error.h"
@@ -21,7 +23,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     dynid::data::TrajectorySummary summary;
     dynid::data::Trajectory t = dynid::data::ParseText(text, "fuzz.csv", options, &summary);
     if (t.values.cols() != static_cast<Eigen::Index>(t.columns.size())) __builtin_trap();
-  } catch (const dynid::Error&) {
+  } catch (const dynid::Error& e) {
+    if (std::getenv("DYNID_FUZZ_VERBOSE") != nullptr) std::fprintf(stderr, "%s\n", e.what());
   }
   return 0;
 }

@@ -4,8 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 
+#include "common/file_size_limit.h"
 #include "dynid/core/error.h"
 #include "temp_files.h"
 
@@ -145,6 +149,74 @@ TEST(Hdf5IoTest, BadInput) {
   } catch (const Error& e) {
     EXPECT_EQ(std::string(e.what()), p + ": two trajectories are called 't'");
   }
+}
+
+// Issue 19: mutated data files were read as different numbers. A byte changed in the values
+// of a file dynid wrote is refused by its Fletcher-32 checksum, naming file and dataset.
+TEST(Hdf5IoTest, DamagedValuesAreRefused) {
+  TempDir dir;
+  const std::string p = dir.path() + "/d.h5";
+  Dataset d;
+  d.trajectories = {Make("t", 6, 0.0)};
+  d.trajectories[0].values(5, 2) = 123.75;
+  WriteHdf5File(p, d);
+  std::string bytes;
+  {
+    std::ifstream in(p, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const double value = 123.75;
+  const size_t at = bytes.find(std::string(reinterpret_cast<const char*>(&value), 8));
+  ASSERT_NE(at, std::string::npos);
+  bytes[at + 6] ^= 0x10;  // 123.75 would read as 121.75
+  std::ofstream(p, std::ios::binary) << bytes;
+  EXPECT_EQ(ReadH5Error(p), p + ": /t/values: damaged (checksum mismatch)");
+}
+
+// data convert to .h5 on a full disk (here: the file-size limit): one line naming the file,
+// and neither the file nor its temporary is left.
+TEST(Hdf5IoTest, FullDiskLeavesNothing) {
+  TempDir dir;
+  const std::string p = dir.path() + "/d.h5";
+  Dataset d;
+  d.trajectories = {Make("t", 400, 0.0)};
+  std::string msg;
+  {
+    dynid::test_support::FileSizeLimit limit(4096);
+    try {
+      WriteHdf5File(p, d);
+    } catch (const Error& e) {
+      msg = e.what();
+    }
+  }
+  EXPECT_EQ(msg, p + ": cannot write: File too large");
+  EXPECT_TRUE(std::filesystem::is_empty(dir.path()));
+}
+
+// Files of h5py (and of older dynid: the C++ API's defaults) hold variable-length string
+// attributes in the oldest format; they are read with bounds (the crash of issue 19 was in
+// HDF5's own read of them).
+TEST(Hdf5IoTest, VariableLengthAttributesOfH5py) {
+  TempDir dir;
+  const std::string p = dir.path() + "/h5py.h5";
+  const std::string cmd =
+      "/usr/bin/python3 -c \"import h5py, numpy as np; f = h5py.File('" + p +
+      "', 'w'); g = f.create_group('run'); g['values'] = np.arange(6.0).reshape(3, 2); "
+      "g['values'].attrs['columns'] = ['q', 'qd']; g.attrs['dt'] = 0.5; "
+      "f.attrs['trajectories'] = ['run']; f.close()\" 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string out;
+  char buf[256];
+  while (fgets(buf, sizeof buf, pipe) != nullptr) out += buf;
+  pclose(pipe);
+  if (out.find("No module named") != std::string::npos) GTEST_SKIP() << "h5py missing";
+  ASSERT_EQ(out, "");
+  const std::vector<Trajectory> r = ReadHdf5File(p, {}, nullptr);
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(r[0].columns, (std::vector<std::string>{"q", "qd"}));
+  EXPECT_EQ(r[0].dt, 0.5);
+  EXPECT_EQ(r[0].values(2, 1), 5.0);
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <string>
 
+#include "common/file_size_limit.h"
 #include "dynid/core/error.h"
 
 namespace dynid::io {
@@ -45,6 +46,20 @@ class H5FileTest : public ::testing::Test {
   fs::path dir_;
 };
 
+// Runs a Python snippet with Debian's python3 (h5py 3.7): its output, or "" with *skip set
+// when h5py is missing.
+std::string RunPython(const std::string& code, bool* skip) {
+  const std::string cmd = "/usr/bin/python3 -c \"" + code + "\" 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  std::string out;
+  if (pipe == nullptr) return out;
+  char buf[512];
+  while (fgets(buf, sizeof buf, pipe) != nullptr) out += buf;
+  pclose(pipe);
+  *skip = out.find("No module named") != std::string::npos || !fs::exists("/usr/bin/python3");
+  return out;
+}
+
 TEST_F(H5FileTest, RoundTripKeepsValuesShapesAndStrings) {
   H5Reader r(WriteSample());
   EXPECT_EQ(r.StringAttribute("/", "format"), "dynid-test");
@@ -78,13 +93,15 @@ TEST_F(H5FileTest, ShapeKindAndMissingObjectsAreNamed) {
             f + "/weights/layer0/b: has rank 1, expected 2");
   EXPECT_EQ(ErrorMessage([&] { r.ReadVector("/weights/layer0/b", 3); }),
             f + "/weights/layer0/b: has 2 entries, expected 3");
-  EXPECT_EQ(ErrorMessage([&] { r.ReadMatrix("/weights/layer9/W"); }), f + "/weights/layer9/W: missing");
+  EXPECT_EQ(ErrorMessage([&] { r.ReadMatrix("/weights/layer9/W"); }),
+            f + "/weights/layer9/W: missing");
   EXPECT_EQ(ErrorMessage([&] { r.ReadMatrix("/weights"); }), f + "/weights: is not a dataset");
   EXPECT_EQ(ErrorMessage([&] { r.ReadMatrix("/columns/inputs"); }),
             f + "/columns/inputs: is not a floating-point dataset");
   EXPECT_EQ(ErrorMessage([&] { r.StringAttribute("/", "version"); }),
             f + "/: attribute 'version' is not a string");
-  EXPECT_EQ(ErrorMessage([&] { r.IntAttribute("/", "missing"); }), f + "/: attribute 'missing' missing");
+  EXPECT_EQ(ErrorMessage([&] { r.IntAttribute("/", "missing"); }),
+            f + "/: attribute 'missing' missing");
 }
 
 TEST_F(H5FileTest, ForeignAndTruncatedFilesAreRejected) {
@@ -125,6 +142,86 @@ TEST_F(H5FileTest, H5pySeesRowsAndColumns) {
   if (out.find("No module named") != std::string::npos) GTEST_SKIP() << "h5py missing";
   EXPECT_EQ(status, 0) << out;
   EXPECT_EQ(out, "(2, 3) 6.25 ang_left_s0 dynid-test\n");
+}
+
+// h5py writes fixed-length strings NUL-padded, without a terminator when a value fills its
+// width: all its characters are read (a NUL-terminated memory type lost the last one), and
+// its variable-length strings (attributes and datasets) are read too.
+TEST_F(H5FileTest, H5pyStringsKeepEveryCharacter) {
+  const fs::path p = dir_ / "h5py.h5";
+  bool skip = false;
+  const std::string out =
+      RunPython("import h5py, numpy as np; f = h5py.File('" + p.string() +
+                    "', 'w'); f.attrs['format'] = np.bytes_('dynid-model'); "
+                    "f.attrs['names'] = np.array([b'ang_left_s0', b'q'], dtype='S11'); "
+                    "f.attrs['title'] = 'variable'; f.attrs['list'] = ['a', 'bc']; "
+                    "f['fixed'] = np.array([b'ang_left_s0', b'tau'], dtype='S11'); "
+                    "f.create_dataset('vlen', data=['x', 'yz', ''], dtype=h5py.string_dtype()); "
+                    "f.close()",
+                &skip);
+  if (skip) GTEST_SKIP() << "h5py missing";
+  ASSERT_EQ(out, "");
+  H5Reader r(p);
+  EXPECT_EQ(r.StringAttribute("/", "format"), "dynid-model");
+  EXPECT_EQ(r.StringsAttribute("/", "names"), (std::vector<std::string>{"ang_left_s0", "q"}));
+  EXPECT_EQ(r.StringAttribute("/", "title"), "variable");
+  EXPECT_EQ(r.StringsAttribute("/", "list"), (std::vector<std::string>{"a", "bc"}));
+  EXPECT_EQ(r.ReadStrings("/fixed"), (std::vector<std::string>{"ang_left_s0", "tau"}));
+  EXPECT_EQ(r.ReadStrings("/vlen"), (std::vector<std::string>{"x", "yz", ""}));
+}
+
+// Every dataset dynid writes is chunked with the Fletcher-32 filter and the file is in the
+// newest format (metadata checksums); h5py sees the filter and reads the values.
+TEST_F(H5FileTest, WrittenFilesCarryChecksums) {
+  const fs::path p = WriteSample();
+  H5Reader r(p);
+  EXPECT_TRUE(r.HasChecksum("/weights/layer0/W"));
+  EXPECT_TRUE(r.HasChecksum("/columns/inputs"));
+  bool skip = false;
+  const std::string out =
+      RunPython("import h5py; f = h5py.File('" + p.string() +
+                    "', 'r'); d = f['weights/layer0/b']; print(d.fletcher32, d.chunks, d[1], "
+                    "f.id.get_create_plist().get_version()[0])",
+                &skip);
+  if (skip) GTEST_SKIP() << "h5py missing";
+  // Superblock version 3: the newest format (checksummed metadata).
+  EXPECT_EQ(out, "True (2,) -0.3333333333333333 3\n");
+}
+
+// A damaged byte in a chunk is refused by its checksum, naming file and dataset.
+TEST_F(H5FileTest, DamagedChunkIsRefused) {
+  const fs::path p = WriteSample();
+  std::string bytes;
+  {
+    std::ifstream in(p, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const double value = 6.25;  // the last entry of layer0/W, stored as float64
+  const size_t at = bytes.find(std::string(reinterpret_cast<const char*>(&value), 8));
+  ASSERT_NE(at, std::string::npos);
+  bytes[at + 7] ^= 0x01;
+  std::ofstream(p, std::ios::binary) << bytes;
+  H5Reader r(p);
+  EXPECT_EQ(ErrorMessage([&] { r.ReadMatrix("/weights/layer0/W"); }),
+            p.string() + ": /weights/layer0/W: damaged (checksum mismatch)");
+  EXPECT_EQ(r.ReadVector("/weights/layer0/b")(0), 0.5);  // other datasets still read
+}
+
+// A write that meets a full disk (here: the file-size limit) is one line naming the file, and
+// leaves no partial file.
+TEST_F(H5FileTest, FailedWriteLeavesNoFile) {
+  const fs::path p = dir_ / "big.h5";
+  std::string msg;
+  {
+    test_support::FileSizeLimit limit(2000);
+    msg = ErrorMessage([&] {
+      H5Writer w(p, "named.h5");
+      w.WriteMatrix("/m", Eigen::MatrixXd::Constant(100, 10, 1.5));
+      w.Close();
+    });
+  }
+  EXPECT_EQ(msg, "named.h5: cannot write: File too large");
+  EXPECT_FALSE(fs::exists(p));
 }
 
 }  // namespace

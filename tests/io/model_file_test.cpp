@@ -4,8 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <functional>
 
+#include "common/file_size_limit.h"
 #include "dynid/core/error.h"
 
 namespace dynid::io {
@@ -107,6 +109,95 @@ TEST_F(ModelFileTest, InconsistentNormalisationIsRefusedOnWrite) {
   EXPECT_EQ(ErrorMessage([&] { WriteModelFile(dir_ / "m.h5", m); }),
             "/normalization/inputs normalisation has 2 offsets and 3 scales for 2 columns");
   EXPECT_FALSE(fs::exists(dir_ / "m.h5"));
+}
+
+std::string Bytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+bool SameModel(const ModelFile& a, const ModelFile& b) {
+  if (a.kind != b.kind || a.architecture != b.architecture || a.provenance != b.provenance ||
+      a.input_columns != b.input_columns || a.output_columns != b.output_columns ||
+      a.input_scaling.kind != b.input_scaling.kind ||
+      a.input_scaling.offset != b.input_scaling.offset ||
+      a.input_scaling.scale != b.input_scaling.scale ||
+      a.output_scaling.kind != b.output_scaling.kind ||
+      a.output_scaling.offset != b.output_scaling.offset ||
+      a.output_scaling.scale != b.output_scaling.scale || a.weights.size() != b.weights.size()) {
+    return false;
+  }
+  for (const auto& [name, w] : a.weights) {
+    auto it = b.weights.find(name);
+    if (it == b.weights.end() || it->second.rows() != w.rows() || it->second.cols() != w.cols() ||
+        it->second != w) {
+      return false;
+    }
+  }
+  return true;
+}
+
+// Issue 19: mutated model files were accepted with changed weights. A changed byte anywhere in
+// a file dynid wrote is now refused by a checksum (or lands in unused bytes: the same model).
+TEST_F(ModelFileTest, EveryDamagedByteIsRefusedOrHarmless) {
+  const fs::path p = dir_ / "model.h5";
+  WriteModelFile(p, Sample());
+  const ModelFile original = ReadModelFile(p);
+  const std::string bytes = Bytes(p);
+  const fs::path bad = dir_ / "bad.h5";
+  int refused = 0, same = 0, changed = 0;
+  for (size_t i = 0; i < bytes.size(); i += 31) {  // ~200 of the ~6,300 bytes
+    std::string b = bytes;
+    b[i] = static_cast<char>(b[i] ^ (1 << (i % 8)));
+    std::ofstream(bad, std::ios::binary) << b;
+    try {
+      const ModelFile m = ReadModelFile(bad);
+      (SameModel(m, original) ? same : changed) += 1;
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()).rfind(bad.string() + ": ", 0), 0u) << e.what();
+      ++refused;
+    }
+  }
+  EXPECT_EQ(changed, 0);
+  // About 70% of the bytes are checked; the rest is padding and free space.
+  EXPECT_GT(refused, (refused + same) / 2) << refused << " refused, " << same << " same";
+}
+
+// Format 1 (older dynid: no checksums, variable-length strings) still loads; this file was
+// written by dynid train before issue 19 (4-unit BRNN, nid, past = future = 2).
+TEST_F(ModelFileTest, OlderFormatStillLoads) {
+  const fs::path p = fs::path(DYNID_SOURCE_DIR) / "tests/io/data/model_v1.h5";
+  const ModelFile m = ReadModelFile(p);
+  EXPECT_EQ(m.kind, "brnn");
+  EXPECT_EQ(m.input_columns.size(), 14u);
+  EXPECT_EQ(m.input_columns.front(), "ang_left_s0");
+  EXPECT_EQ(m.output_columns.back(), "torq_left_w2");
+  EXPECT_EQ(m.input_scaling.kind, "zscore");
+  EXPECT_EQ(m.input_scaling.offset.size(), 14);
+  EXPECT_EQ(m.architecture["units"], nlohmann::json::array({4}));
+  EXPECT_EQ(m.weights.size(), 8u);
+}
+
+// The crash of issue 19: a format-1 file whose variable-length string points at the wrong
+// global-heap object (a flipped bit; found by the mutation probe) made HDF5 overrun a buffer.
+TEST_F(ModelFileTest, DamagedVariableLengthStringIsRefused) {
+  const fs::path p = fs::path(DYNID_SOURCE_DIR) / "tests/io/data/model_v1_damaged_heap.h5";
+  EXPECT_EQ(ErrorMessage([&] { ReadModelFile(p); }),
+            p.string() +
+                ": /columns/inputs: damaged string (string 0: object 19 not in the global heap "
+                "at 2048)");
+}
+
+// A full disk while writing model.h5: a clear message naming it, no file and no temporary left.
+TEST_F(ModelFileTest, FullDiskLeavesNothing) {
+  const fs::path p = dir_ / "model.h5";
+  std::string msg;
+  {
+    test_support::FileSizeLimit limit(1024);
+    msg = ErrorMessage([&] { WriteModelFile(p, Sample()); });
+  }
+  EXPECT_EQ(msg, p.string() + ": cannot write: File too large");
+  EXPECT_TRUE(fs::is_empty(dir_));
 }
 
 }  // namespace
