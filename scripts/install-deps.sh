@@ -14,6 +14,9 @@ BUILD_PKGS=(
   libmujoco-dev
   clang-format clang-tidy
 )
+# The libFuzzer targets (fuzz/, scripts/fuzz.sh, the third stage of scripts/test.sh): clang
+# and its runtime libraries (libFuzzer, ASan, UBSan).
+FUZZ_PKGS=(clang-14 libclang-rt-14-dev)
 # Reference tools for tests and the peer benchmark (Debian's python, not a pyenv one);
 # matplotlib draws the report figures (share/dynid_plot.py).
 TOOL_PKGS=(python3 python3-numpy python3-scipy python3-h5py python3-matplotlib)
@@ -22,7 +25,7 @@ TOOL_PKGS=(python3 python3-numpy python3-scipy python3-h5py python3-matplotlib)
 CLUSTER_PKGS=(slurm-wlm munge)
 PEER_PKGS=(python3-torch libopenblas0-pthread)
 
-want=("${BUILD_PKGS[@]}" "${TOOL_PKGS[@]}" "${CLUSTER_PKGS[@]}")
+want=("${BUILD_PKGS[@]}" "${FUZZ_PKGS[@]}" "${TOOL_PKGS[@]}" "${CLUSTER_PKGS[@]}")
 if [[ "${DYNID_WITH_PEER:-0}" == "1" ]]; then want+=("${PEER_PKGS[@]}"); fi
 
 missing=()

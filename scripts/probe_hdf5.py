@@ -17,6 +17,7 @@ Exits 1 if any mutated file crashed or was accepted with changed output.
 import argparse
 import os
 import random
+import re
 import shutil
 import subprocess
 import sys
@@ -104,6 +105,7 @@ def probe(name, original, cmd_for, n, rng, work, verbose):
         sys.exit(f"probe: the unmutated {name} file fails: {err}")
     counts = {k: 0 for k in ("crash", "changed", "same", "refused", "other")}
     examples = {}
+    reasons = {}
     path = os.path.join(work, name + "-mutant.h5")
     for i in range(n):
         data, kind = mutate(original, rng)
@@ -115,13 +117,16 @@ def probe(name, original, cmd_for, n, rng, work, verbose):
         except subprocess.TimeoutExpired:
             c, err = "other", "timeout"
         counts[c] += 1
+        if c == "refused":  # the message without the file name and numbers
+            r = re.sub(r"[0-9]+", "N", err.strip().split(path, 1)[-1])[:90]
+            reasons[r] = reasons.get(r, 0) + 1
         if c in ("crash", "changed", "other"):
             keep = os.path.join(work, f"{name}-{c}-{i}.h5")
             shutil.copyfile(path, keep)
             examples.setdefault(c, []).append((keep, kind, err.strip()[-300:]))
         if verbose and c != "refused":
             print(f"{name} {i} {kind}: {c} {err.strip()[-200:]}")
-    return counts, examples
+    return counts, examples, reasons
 
 
 def main():
@@ -170,8 +175,10 @@ def main():
     results["data"] = probe("data", data_bytes, lambda p: [dynid, "data", "info", p],
                             a.n, rng, work, a.verbose)
     bad = 0
-    for name, (counts, examples) in results.items():
+    for name, (counts, examples, reasons) in results.items():
         print(f"{name}: {a.n} mutants: " + ", ".join(f"{k} {v}" for k, v in counts.items()))
+        for r, k in sorted(reasons.items(), key=lambda x: -x[1])[:8]:
+            print(f"  refused {k}: ...{r}")
         for c, ex in examples.items():
             for keep, kind, err in ex[:3]:
                 print(f"  {c}: {keep} ({kind}): {err}")

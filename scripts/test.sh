@@ -2,7 +2,9 @@
 # The whole test suite from a fresh clone: installs what is missing, builds the release
 # configuration (native code, warnings as errors) and runs every test, then builds the
 # address + undefined-behaviour sanitizer configuration (asan preset) and runs every test
-# there too. --release-only skips the sanitizer suite (a quick local check; CI runs both).
+# there too, then runs each libFuzzer target for a short fixed time (scripts/fuzz.sh,
+# DYNID_CI_FUZZ_SECONDS, default 25 s each). --release-only skips the sanitizer suite and the
+# fuzzing (a quick local check; CI runs all three).
 # Exits non-zero if anything fails.
 # Usage: scripts/test.sh [--release-only]
 set -euo pipefail
@@ -32,5 +34,7 @@ esac
 run_suite ci
 if (( sanitizers )); then
   run_suite asan
+  echo "== fuzz: each target ${DYNID_CI_FUZZ_SECONDS:-25} s"
+  scripts/fuzz.sh "${DYNID_CI_FUZZ_SECONDS:-25}"
 fi
 echo "== all suites passed in $((SECONDS - start)) s"

@@ -50,13 +50,20 @@ ColumnScaling ReadScaling(const H5Reader& r, const std::string& group, size_t co
   return s;
 }
 
+// Weight names nest a level or two ("gru_fwd/W"); a damaged file can link a group into itself.
+constexpr int kMaxWeightDepth = 8;
+
 void CollectWeights(const H5Reader& r, const std::string& group, const std::string& prefix,
-                    bool checksums, std::map<std::string, Eigen::MatrixXd>* out) {
+                    bool checksums, std::map<std::string, Eigen::MatrixXd>* out, int depth = 0) {
+  if (depth > kMaxWeightDepth) {
+    throw Error(fmt::format("{}: {}: weight groups nested more than {} deep (file damaged?)",
+                            r.path().string(), group, kMaxWeightDepth));
+  }
   for (const std::string& child : r.Children(group)) {
     const std::string object = group + "/" + child;
     const std::string name = prefix.empty() ? child : prefix + "/" + child;
     if (r.HasAttribute(object, "dynid_group")) {
-      CollectWeights(r, object, name, checksums, out);
+      CollectWeights(r, object, name, checksums, out, depth + 1);
     } else {
       RequireChecksum(r, object, checksums);
       (*out)[name] = r.ReadMatrix(object);

@@ -2,6 +2,7 @@
 #include "common/error_message.h"
 
 #include <gtest/gtest.h>
+#include <hdf5.h>
 
 #include <filesystem>
 #include <fstream>
@@ -186,6 +187,25 @@ TEST_F(ModelFileTest, DamagedVariableLengthStringIsRefused) {
             p.string() +
                 ": /columns/inputs: damaged string (string 0: object 19 not in the global heap "
                 "at 2048)");
+}
+
+// Found by the mutation probe (scripts/probe_hdf5.py) in a format-1 file: a group linked into
+// itself made the weight walk recurse until the stack overflowed.
+TEST_F(ModelFileTest, GroupLinkedIntoItselfIsRefused) {
+  const fs::path p = dir_ / "model.h5";
+  WriteModelFile(p, Sample());
+  {
+    const hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    ASSERT_GE(H5Lcreate_hard(f, "/weights/gru_fwd", f, "/weights/gru_fwd/loop", H5P_DEFAULT,
+                             H5P_DEFAULT),
+              0);
+    H5Fclose(f);
+  }
+  std::string object = "/weights/gru_fwd";
+  for (int i = 0; i < 8; ++i) object += "/loop";
+  EXPECT_EQ(ErrorMessage([&] { ReadModelFile(p); }),
+            p.string() + ": " + object + ": weight groups nested more than 8 deep (file damaged?)");
 }
 
 // A full disk while writing model.h5: a clear message naming it, no file and no temporary left.
