@@ -1,0 +1,97 @@
+#!/usr/bin/python3
+"""SIGKILL probe of dynid's HDF5 writes (issue 19): `dynid train` (checkpoint every epoch) and
+`dynid data convert` to .h5 are killed at random moments (seeded); afterwards every HDF5 file
+under the output must be complete (h5py reads every dataset, which verifies the checksums).
+Temporary files (.NAME.tmp.PID.N) a kill leaves are counted, not failures (the next run
+sweeps them).
+Usage: scripts/probe_kill.py --dynid build/ci/bin/dynid [--trials 100] [--seed 1]
+"""
+
+import argparse
+import glob
+import os
+import random
+import subprocess
+import sys
+import tempfile
+import time
+
+SHARED = os.environ.get("DYNID_SHARED_DIR", os.path.join(os.path.dirname(__file__), "..", "..",
+                                                         "shared"))
+RECORDING = "sin_XYZ_10s_T2_5_Tz_4T_r15_ang_vel_torq.csv"
+TOML = """[model]
+kind = "brnn"
+configuration = "nid"
+units = [4]
+[data]
+dir = "{data}"
+files = ["{file}"]
+inputs = ["ang_left_*", "vel_left_*"]
+outputs = ["torq_left_*"]
+past = 2
+future = 2
+on_bad_row = "skip"
+[training]
+epochs = 6
+checkpoint_every = 1
+threads = 1
+"""
+READ_ALL = ("import h5py, sys; f = h5py.File(sys.argv[1], 'r'); "
+            "f.visititems(lambda n, o: o[()] if isinstance(o, h5py.Dataset) else None)")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--dynid", required=True)
+    ap.add_argument("--trials", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=1)
+    a = ap.parse_args()
+    dynid = os.path.abspath(a.dynid)
+    rng = random.Random(a.seed)
+    work = tempfile.mkdtemp(prefix="dynid-kill-")
+    recording = os.path.join(SHARED, "datasets", "baxter", "train", RECORDING)
+    toml = os.path.join(work, "ck.toml")
+    with open(toml, "w") as f:
+        f.write(TOML.format(data=os.path.dirname(recording), file=RECORDING))
+    commands = {
+        "train": lambda out: [dynid, "train", "--config", toml, "--out", out, "--force"],
+        "data convert": lambda out: [dynid, "data", "convert", recording, "--on-bad-row", "skip",
+                                     "--out", os.path.join(out, "d.h5")],
+    }
+    bad = 0
+    for name, cmd_for in commands.items():
+        # How long an uninterrupted run takes: kills fall uniformly inside it.
+        out = os.path.join(work, "calibrate")
+        os.makedirs(out, exist_ok=True)
+        t0 = time.monotonic()
+        subprocess.run(cmd_for(out), capture_output=True, check=True)
+        span = time.monotonic() - t0
+        counts = {"killed": 0, "finished": 0, "complete h5": 0, "damaged h5": 0, "temporaries": 0}
+        for trial in range(a.trials):
+            out = os.path.join(work, f"{name.replace(' ', '_')}-{trial}")
+            os.makedirs(out, exist_ok=True)
+            p = subprocess.Popen(cmd_for(out), stdout=subprocess.DEVNULL,
+                                 stderr=subprocess.DEVNULL)
+            time.sleep(rng.uniform(0.0, span))
+            if p.poll() is None:
+                p.kill()
+                counts["killed"] += 1
+            else:
+                counts["finished"] += 1
+            p.wait()
+            for h5 in glob.glob(os.path.join(out, "*.h5")):
+                ok = subprocess.run(["/usr/bin/python3", "-c", READ_ALL, h5],
+                                    capture_output=True).returncode == 0
+                counts["complete h5" if ok else "damaged h5"] += 1
+                if not ok:
+                    print(f"  damaged: {h5}")
+            counts["temporaries"] += len(glob.glob(os.path.join(out, ".*.tmp.*")))
+        print(f"{name}: {a.trials} trials over {span:.2f} s: " +
+              ", ".join(f"{k} {v}" for k, v in counts.items()))
+        bad += counts["damaged h5"]
+    print(f"files kept in {work}")
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
