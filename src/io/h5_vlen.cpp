@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
 
 namespace dynid::io::h5_internal {
@@ -117,7 +118,10 @@ RawFile::Found RawFile::VlenAttributeData(std::uint64_t header, const std::strin
   };
   std::vector<Chunk> chunks;
   std::vector<std::uint8_t> prefix;
-  if (header > size_ || base_ > size_ - header || !Read(base_ + header, 32, &prefix)) {
+  // The longest prefix: "OHDR", version, flags, 4 times, 2 phase values, 8-byte chunk size.
+  if (header > size_ || base_ > size_ - header ||
+      !Read(base_ + header, std::min<std::uint64_t>(34, size_ - base_ - header), &prefix) ||
+      prefix.size() < 16) {
     *why = "object header outside the file";
     return Found::kDamaged;
   }
@@ -134,6 +138,10 @@ RawFile::Found RawFile::VlenAttributeData(std::uint64_t header, const std::strin
     if (flags & 0x20) p += 16;  // access, modification, change, birth times
     if (flags & 0x10) p += 4;   // attribute phase change values
     const int size_bytes = 1 << (flags & 0x03);
+    if (p + size_bytes > prefix.size()) {
+      *why = "object header outside the file";
+      return Found::kDamaged;
+    }
     chunks.push_back({at + p + size_bytes, Le(&prefix[p], size_bytes)});
     creation_order = (flags & 0x04) != 0;
   } else {

@@ -140,7 +140,7 @@ std::vector<std::string> WriteRecordings(const data::Dataset& dataset, const std
   }
   if (options.format != OutputFormat::kCsv) {
     const fs::path path = fs::path(dir) / h5_name;
-    io::WriteAtomically(path, [&](const fs::path& tmp) { data::WriteHdf5File(tmp, dataset); });
+    data::WriteHdf5File(path.string(), dataset);  // atomic itself, its messages name `path`
     files.push_back(path.string());
   }
   const fs::path truth_path = fs::path(dir) / "truth.json";

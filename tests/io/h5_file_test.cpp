@@ -168,6 +168,18 @@ TEST_F(H5FileTest, H5pyStringsKeepEveryCharacter) {
   EXPECT_EQ(r.StringsAttribute("/", "list"), (std::vector<std::string>{"a", "bc"}));
   EXPECT_EQ(r.ReadStrings("/fixed"), (std::vector<std::string>{"ang_left_s0", "tau"}));
   EXPECT_EQ(r.ReadStrings("/vlen"), (std::vector<std::string>{"x", "yz", ""}));
+
+  // The newest format's object headers (version 2, "OHDR"), with creation order tracked.
+  const fs::path latest = dir_ / "latest.h5";
+  ASSERT_EQ(RunPython("import h5py; f = h5py.File('" + latest.string() +
+                          "', 'w', libver='latest', track_order=True); "
+                          "f.attrs['title'] = 'newest'; f.attrs['list'] = ['a', 'bc', 'def']; "
+                          "f.close()",
+                      &skip),
+            "");
+  H5Reader r2(latest);
+  EXPECT_EQ(r2.StringAttribute("/", "title"), "newest");
+  EXPECT_EQ(r2.StringsAttribute("/", "list"), (std::vector<std::string>{"a", "bc", "def"}));
 }
 
 // Every dataset dynid writes is chunked with the Fletcher-32 filter and the file is in the
