@@ -144,8 +144,9 @@ RawFile::Found RawFile::VlenAttributeData(std::uint64_t header, const std::strin
     }
     chunks.push_back({at + p + size_bytes, Le(&prefix[p], size_bytes)});
     creation_order = (flags & 0x04) != 0;
-  } else {
-    return Found::kUnsupported;
+  } else {  // HDF5 opened the object, so this is not its header
+    *why = "unknown object header version";
+    return Found::kDamaged;
   }
   for (std::size_t c = 0; c < chunks.size(); ++c) {
     if (c >= kMaxHeaderChunks) {
@@ -215,7 +216,13 @@ RawFile::Found RawFile::VlenAttributeData(std::uint64_t header, const std::strin
           continue;
         }
         if ((flags & 0x02) != 0 || (attr_version >= 2 && (m[1] & 0x03) != 0)) {
-          return Found::kUnsupported;  // shared datatype or dataspace
+          // Shared datatype or dataspace: left to HDF5 only in checksummed (version 2)
+          // headers, where these flags cannot be damage.
+          if (version == 1) {
+            *why = fmt::format("attribute '{}' has a shared type (damaged?)", name);
+            return Found::kDamaged;
+          }
+          return Found::kUnsupported;
         }
         // Datatype: class 9 (variable-length), type 1 (string), 16 bytes per element on disk.
         if (type_size < 8 || (m[type_at] & 0x0F) != 9 || (m[type_at + 1] & 0x0F) != 1 ||
@@ -233,7 +240,12 @@ RawFile::Found RawFile::VlenAttributeData(std::uint64_t header, const std::strin
       p = body + size;
     }
   }
-  return Found::kUnsupported;  // not in the header (dense storage)
+  // Not in the header: dense storage, which only version-2 headers have.
+  if (version == 1) {
+    *why = fmt::format("attribute '{}' not found in its object header", name);
+    return Found::kDamaged;
+  }
+  return Found::kUnsupported;
 }
 
 }  // namespace dynid::io::h5_internal

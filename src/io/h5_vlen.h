@@ -37,9 +37,9 @@ class RawFile {
   enum class Found { kData, kUnsupported, kDamaged };
   // The raw data (count descriptors) of attribute `name` of the object whose header is at
   // (relative) address `header`, if it is a variable-length string attribute stored in the
-  // header. kUnsupported: a layout this reader does not parse (shared or dense attributes;
-  // the caller falls back to HDF5); kDamaged: the header does not fit the file (`why` says
-  // how).
+  // header. kUnsupported: a layout this reader does not parse (shared or dense attributes in
+  // a checksummed version-2 header; the caller falls back to HDF5); kDamaged: the header does
+  // not fit the file or is not what HDF5 read (`why` says how).
   Found VlenAttributeData(std::uint64_t header, const std::string& name, std::uint64_t count,
                           std::vector<std::uint8_t>* data, std::string* why) const;
 
