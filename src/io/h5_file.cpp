@@ -6,10 +6,15 @@
 #include <fcntl.h>
 #include <fmt/format.h>
 #include <hdf5.h>
+#include <poll.h>
+#include <sys/syscall.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
+#include <csignal>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
@@ -17,6 +22,10 @@
 
 #include "dynid/core/error.h"
 #include "io/h5_vlen.h"
+
+// Provided by the sanitizer runtimes when built with them (the child of the sandbox below
+// clears libFuzzer's death callback); null otherwise.
+extern "C" void __sanitizer_set_death_callback(void (*)(void)) __attribute__((weak));
 
 namespace dynid::io {
 namespace {
@@ -605,6 +614,137 @@ struct H5Reader::Impl {
   }
 };
 
+namespace {
+
+// Reads everything dynid might read of an open file, bounded as H5Reader bounds it: every
+// object (H5Ovisit), every attribute but variable-length strings (decoded by hand), and the
+// data of every non-contiguous numeric or fixed-string dataset.
+struct Walk {
+  std::uint64_t file_size = 0;
+  bool Fits(long double bytes) const {
+    return bytes <= std::max<long double>(static_cast<long double>(file_size), 1 << 20) * 64;
+  }
+};
+
+herr_t WalkAttribute(hid_t loc, const char* name, const H5A_info_t*, void* data) {
+  const Walk& walk = *static_cast<const Walk*>(data);
+  Handle attr(H5Aopen(loc, name, H5P_DEFAULT), H5Aclose);
+  Handle type(H5Aget_type(attr.get()), H5Tclose);
+  Handle space(H5Aget_space(attr.get()), H5Sclose);
+  const hssize_t points = H5Sget_simple_extent_npoints(space.get());
+  if (!attr.valid() || !type.valid() || points <= 0) return 0;
+  const H5T_class_t c = H5Tget_class(type.get());
+  if ((c == H5T_INTEGER || c == H5T_FLOAT) && walk.Fits(points * 8.0L)) {
+    std::vector<double> v(static_cast<size_t>(points));
+    H5Aread(attr.get(), H5T_NATIVE_DOUBLE, v.data());
+  } else if (c == H5T_STRING && H5Tis_variable_str(type.get()) == 0) {
+    const size_t width = H5Tget_size(type.get());
+    if (width > 0 && walk.Fits(static_cast<long double>(width) * points)) {
+      std::vector<char> v(width * static_cast<size_t>(points));
+      Handle mem(H5Tcopy(type.get()), H5Tclose);
+      H5Tset_strpad(mem.get(), H5T_STR_NULLPAD);
+      H5Aread(attr.get(), mem.get(), v.data());
+    }
+  }
+  return 0;
+}
+
+herr_t WalkObject(hid_t root, const char* name, const H5O_info_t* info, void* data) {
+  const Walk& walk = *static_cast<const Walk*>(data);
+  Handle obj(H5Oopen(root, name, H5P_DEFAULT), H5Oclose);
+  if (!obj.valid()) return 0;
+  hsize_t n = 0;
+  H5Aiterate2(obj.get(), H5_INDEX_NAME, H5_ITER_NATIVE, &n, WalkAttribute, data);
+  if (info->type != H5O_TYPE_DATASET) return 0;
+  Handle type(H5Dget_type(obj.get()), H5Tclose);
+  Handle space(H5Dget_space(obj.get()), H5Sclose);
+  Handle dcpl(H5Dget_create_plist(obj.get()), H5Pclose);
+  if (!type.valid() || !space.valid() || !dcpl.valid()) return 0;
+  const hssize_t points = H5Sget_simple_extent_npoints(space.get());
+  if (points <= 0 || H5Pget_layout(dcpl.get()) == H5D_CONTIGUOUS) return 0;
+  H5Pget_nfilters(dcpl.get());
+  const H5T_class_t c = H5Tget_class(type.get());
+  if ((c == H5T_INTEGER || c == H5T_FLOAT) && walk.Fits(points * 8.0L)) {
+    std::vector<double> v(static_cast<size_t>(points));
+    H5Dread(obj.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  } else if (c == H5T_STRING && H5Tis_variable_str(type.get()) == 0) {
+    const size_t width = H5Tget_size(type.get());
+    if (width > 0 && walk.Fits(static_cast<long double>(width) * points)) {
+      std::vector<char> v(width * static_cast<size_t>(points));
+      Handle mem(H5Tcopy(type.get()), H5Tclose);
+      H5Tset_strpad(mem.get(), H5T_STR_NULLPAD);
+      H5Dread(obj.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+    }
+  }
+  return 0;
+}
+
+// Files in the older formats (superblock version 0 or 1: older dynid, h5py's and MATLAB's
+// defaults) have no metadata checksums, and HDF5 1.10.8 reads damaged metadata out of bounds
+// (found by the fuzz targets: attribute messages decoded past their object header, among
+// others). Such a file is first read in a forked child; if HDF5 dies or hangs there, the file
+// is refused and this process never touches it. HDF5 is deterministic, so the reads that
+// follow here are the ones that just succeeded. Newest-format files (what dynid writes) skip
+// this: their metadata checksums refuse damage before it is decoded.
+void CheckUnchecksummedFile(const std::filesystem::path& path, std::uint64_t file_size) {
+  {
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    unsigned char head[9] = {};
+    const bool read = f != nullptr && std::fread(head, 1, 9, f) == 9;
+    if (f != nullptr) std::fclose(f);
+    if (read && std::memcmp(head, "\x89HDF\r\n\x1a\n", 8) == 0 && head[8] >= 2) return;
+  }
+  std::fflush(nullptr);
+  const pid_t child = ::fork();
+  if (child < 0) return;  // no sandbox to be had: read as before
+  if (child == 0) {
+    // Quiet, and dying of what kills it: no handlers of the parent (libFuzzer, sanitizers).
+    for (int sig : {SIGSEGV, SIGBUS, SIGABRT, SIGFPE, SIGILL}) std::signal(sig, SIG_DFL);
+    if (__sanitizer_set_death_callback != nullptr) __sanitizer_set_death_callback(nullptr);
+    const int null = ::open("/dev/null", O_WRONLY);
+    if (null >= 0) ::dup2(null, STDERR_FILENO);
+    const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (file >= 0) {
+      Walk walk{file_size};
+      H5Ovisit2(file, H5_INDEX_NAME, H5_ITER_NATIVE, WalkObject, &walk, H5O_INFO_BASIC);
+      H5Fclose(file);
+    }
+    ::_exit(0);
+  }
+  // Wait up to 30 s for the child: on its pidfd when there is one (no polling delay).
+  int status = 0;
+  bool done = false;
+  const int pidfd = static_cast<int>(::syscall(SYS_pidfd_open, child, 0));
+  if (pidfd >= 0) {
+    pollfd p{pidfd, POLLIN, 0};
+    int r;
+    do {
+      r = ::poll(&p, 1, 30000);
+    } while (r < 0 && errno == EINTR);
+    ::close(pidfd);
+    done = r > 0 && ::waitpid(child, &status, 0) == child;
+  } else {
+    for (int waited_ms = 0; waited_ms < 30000 && !done; ++waited_ms) {
+      done = ::waitpid(child, &status, WNOHANG) == child;
+      if (!done) ::usleep(1000);
+    }
+  }
+  if (!done) {
+    ::kill(child, SIGKILL);
+    ::waitpid(child, &status, 0);
+    throw Error(
+        fmt::format("{}: damaged (HDF5 does not finish reading its unchecksummed "
+                    "metadata)",
+                    path.string()));
+  }
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    throw Error(
+        fmt::format("{}: damaged (HDF5 fails on its unchecksummed metadata)", path.string()));
+  }
+}
+
+}  // namespace
+
 H5Reader::H5Reader(const std::filesystem::path& path) : impl_(std::make_unique<Impl>()) {
   SilenceHdf5();
   impl_->path = path;
@@ -616,6 +756,7 @@ H5Reader::H5Reader(const std::filesystem::path& path) : impl_(std::make_unique<I
   if (H5Fis_hdf5(path.c_str()) <= 0) {
     throw Error(fmt::format("{}: not a readable HDF5 file (foreign or truncated)", path.string()));
   }
+  CheckUnchecksummedFile(path, impl_->file_size);
   impl_->file = Handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
   if (!impl_->file.valid()) {
     const std::string reason = WithReason("not a readable HDF5 file (foreign or truncated)");
