@@ -208,6 +208,19 @@ TEST_F(ModelFileTest, GroupLinkedIntoItselfIsRefused) {
             p.string() + ": " + object + ": weight groups nested more than 8 deep (file damaged?)");
 }
 
+// Inputs of the model_file fuzz target (format-1 files, no metadata checksums) on which HDF5
+// 1.10.8 itself fails under AddressSanitizer: a SEGV in H5A__close while iterating the
+// attributes, and a 2^60-byte allocation for an "on disk image buffer". They are read in a
+// forked child first (h5_file.cpp) and refused with one line naming the file.
+TEST_F(ModelFileTest, FuzzFoundHdf5FailuresAreRefused) {
+  for (const char* name : {"model_v1_fuzz_segv.h5", "model_v1_fuzz_alloc.h5"}) {
+    const fs::path p = fs::path(DYNID_SOURCE_DIR) / "tests/io/data" / name;
+    const std::string msg = ErrorMessage([&] { ReadModelFile(p); });
+    EXPECT_EQ(msg.rfind(p.string() + ": ", 0), 0u) << msg;
+    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+  }
+}
+
 // A full disk while writing model.h5: a clear message naming it, no file and no temporary left.
 TEST_F(ModelFileTest, FullDiskLeavesNothing) {
   const fs::path p = dir_ / "model.h5";
