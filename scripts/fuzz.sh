@@ -21,8 +21,8 @@ cmake --build "${build}" -j "$(nproc)"
 rm -rf "${build}/seeds"
 "${build}/fuzz/dynid_fuzz_seeds" "${build}/seeds" "${DYNID_SHARED_DIR}" "${PWD}"
 
-# HDF5's own leak on a failed metadata checksum is suppressed (fuzz/lsan.supp), nothing else.
-export LSAN_OPTIONS="suppressions=${PWD}/fuzz/lsan.supp:print_suppressions=0${LSAN_OPTIONS:+:${LSAN_OPTIONS}}"
+# HDF5's own leak on a failed metadata checksum is suppressed (cmake/lsan.supp), nothing else.
+export LSAN_OPTIONS="suppressions=${PWD}/cmake/lsan.supp:print_suppressions=0${LSAN_OPTIONS:+:${LSAN_OPTIONS}}"
 failed=0
 for t in "${targets[@]}"; do
   mkdir -p "${build}/corpus/${t}" "${build}/artifacts/${t}"

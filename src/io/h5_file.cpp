@@ -482,8 +482,10 @@ struct H5Reader::Impl {
     const bool numeric_ok = cls == H5T_FLOAT && c == H5T_INTEGER;  // 1 for 1.0
     const hssize_t points = H5Sget_simple_extent_npoints(space.get());
     const int rank = H5Sget_simple_extent_ndims(space.get());
+    const size_t element = H5Tget_size(type.get());
+    const bool size_ok = c == H5T_STRING || (element > 0 && element <= 16);
     if ((c != cls && !numeric_ok) || points < 0 || rank < 0 || rank > 1 ||
-        (scalar && points != 1)) {
+        (scalar && points != 1) || !size_ok) {
       Fail(object, fmt::format("attribute '{}' is not a {}", name, kind));
     }
     return attr;
@@ -494,6 +496,11 @@ struct H5Reader::Impl {
     Handle type(H5Dget_type(ds), H5Tclose);
     const H5T_class_t c = H5Tget_class(type.get());
     if (c != H5T_FLOAT && c != H5T_INTEGER) Fail(dataset, "is not a floating-point dataset");
+    // HDF5 sizes its conversion buffer by the file's element size: a damaged one asks for GBs.
+    const size_t element = H5Tget_size(type.get());
+    if (element == 0 || element > 16) {
+      Fail(dataset, fmt::format("has {}-byte numbers (file damaged?)", element));
+    }
     Handle space(H5Dget_space(ds), H5Sclose);
     int rank = H5Sget_simple_extent_ndims(space.get());
     if (rank < 0) Fail(dataset, "cannot read its shape (file damaged?)");
@@ -634,7 +641,9 @@ herr_t WalkAttribute(hid_t loc, const char* name, const H5A_info_t*, void* data)
   const hssize_t points = H5Sget_simple_extent_npoints(space.get());
   if (!attr.valid() || !type.valid() || points <= 0) return 0;
   const H5T_class_t c = H5Tget_class(type.get());
-  if ((c == H5T_INTEGER || c == H5T_FLOAT) && walk.Fits(points * 8.0L)) {
+  const size_t element = H5Tget_size(type.get());
+  if ((c == H5T_INTEGER || c == H5T_FLOAT) && element > 0 && element <= 16 &&
+      walk.Fits(points * 8.0L)) {
     std::vector<double> v(static_cast<size_t>(points));
     H5Aread(attr.get(), H5T_NATIVE_DOUBLE, v.data());
   } else if (c == H5T_STRING && H5Tis_variable_str(type.get()) == 0) {
@@ -664,7 +673,9 @@ herr_t WalkObject(hid_t root, const char* name, const H5O_info_t* info, void* da
   if (points <= 0 || H5Pget_layout(dcpl.get()) == H5D_CONTIGUOUS) return 0;
   H5Pget_nfilters(dcpl.get());
   const H5T_class_t c = H5Tget_class(type.get());
-  if ((c == H5T_INTEGER || c == H5T_FLOAT) && walk.Fits(points * 8.0L)) {
+  const size_t element = H5Tget_size(type.get());
+  if ((c == H5T_INTEGER || c == H5T_FLOAT) && element > 0 && element <= 16 &&
+      walk.Fits(points * 8.0L)) {
     std::vector<double> v(static_cast<size_t>(points));
     H5Dread(obj.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
   } else if (c == H5T_STRING && H5Tis_variable_str(type.get()) == 0) {

@@ -221,6 +221,14 @@ TEST_F(ModelFileTest, FuzzFoundHdf5FailuresAreRefused) {
   }
 }
 
+// A model_file fuzz input (format 1) whose weight claims 4,160,749,315-byte floats: HDF5 sized
+// its conversion buffer by them (a 4 GB malloc, libFuzzer's out-of-memory).
+TEST_F(ModelFileTest, FuzzFoundHugeElementIsRefused) {
+  const fs::path p = fs::path(DYNID_SOURCE_DIR) / "tests/io/data/model_v1_fuzz_oom.h5";
+  EXPECT_EQ(ErrorMessage([&] { ReadModelFile(p); }),
+            p.string() + ": /weights/gru_fwd/W: has 4160749315-byte numbers (file damaged?)");
+}
+
 // A full disk while writing model.h5: a clear message naming it, no file and no temporary left.
 TEST_F(ModelFileTest, FullDiskLeavesNothing) {
   const fs::path p = dir_ / "model.h5";
