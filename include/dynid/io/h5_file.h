@@ -13,7 +13,9 @@
 // is refused ("...: damaged (checksum mismatch)") instead of read as different numbers. This
 // needs no format of our own and h5py verifies the same checksums. Files of older dynid
 // versions and of other tools (no checksums, variable-length strings) are still read: their
-// variable-length strings are checked against the file's global heap before HDF5 reads them.
+// variable-length strings are decoded from the file bytes with every length and heap reference
+// bounded (src/io/h5_vlen.h; never by HDF5's overrunning read), and a file in the older HDF5
+// formats is first read in a forked child, refused if HDF5 dies or hangs on it there.
 //
 // Writing builds the file in memory (HDF5's core driver) and writes it out with plain, checked
 // POSIX writes at Close(): a full disk is an error naming the file, never a failure inside HDF5
