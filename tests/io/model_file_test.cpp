@@ -2,10 +2,13 @@
 #include "common/error_message.h"
 
 #include <gtest/gtest.h>
+#include <hdf5.h>
 
 #include <filesystem>
+#include <fstream>
 #include <functional>
 
+#include "common/file_size_limit.h"
 #include "dynid/core/error.h"
 
 namespace dynid::io {
@@ -89,7 +92,7 @@ TEST_F(ModelFileTest, BadFilesAreRejectedClearly) {
   }
   EXPECT_EQ(
       ErrorMessage([&] { ReadModelFile(newer); }),
-      newer.string() + ": model format version 99 is not supported (this dynid reads 1 to 1)");
+      newer.string() + ": model format version 99 is not supported (this dynid reads 1 to 2)");
 
   // Truncated at every tenth of its length: always a clean error, never a crash.
   for (int tenth = 1; tenth < 10; ++tenth) {
@@ -107,6 +110,135 @@ TEST_F(ModelFileTest, InconsistentNormalisationIsRefusedOnWrite) {
   EXPECT_EQ(ErrorMessage([&] { WriteModelFile(dir_ / "m.h5", m); }),
             "/normalization/inputs normalisation has 2 offsets and 3 scales for 2 columns");
   EXPECT_FALSE(fs::exists(dir_ / "m.h5"));
+}
+
+std::string Bytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+bool SameModel(const ModelFile& a, const ModelFile& b) {
+  if (a.kind != b.kind || a.architecture != b.architecture || a.provenance != b.provenance ||
+      a.input_columns != b.input_columns || a.output_columns != b.output_columns ||
+      a.input_scaling.kind != b.input_scaling.kind ||
+      a.input_scaling.offset != b.input_scaling.offset ||
+      a.input_scaling.scale != b.input_scaling.scale ||
+      a.output_scaling.kind != b.output_scaling.kind ||
+      a.output_scaling.offset != b.output_scaling.offset ||
+      a.output_scaling.scale != b.output_scaling.scale || a.weights.size() != b.weights.size()) {
+    return false;
+  }
+  for (const auto& [name, w] : a.weights) {
+    auto it = b.weights.find(name);
+    if (it == b.weights.end() || it->second.rows() != w.rows() || it->second.cols() != w.cols() ||
+        it->second != w) {
+      return false;
+    }
+  }
+  return true;
+}
+
+// Issue 19: mutated model files were accepted with changed weights. A changed byte anywhere in
+// a file dynid wrote is now refused by a checksum (or lands in unused bytes: the same model).
+TEST_F(ModelFileTest, EveryDamagedByteIsRefusedOrHarmless) {
+  const fs::path p = dir_ / "model.h5";
+  WriteModelFile(p, Sample());
+  const ModelFile original = ReadModelFile(p);
+  const std::string bytes = Bytes(p);
+  const fs::path bad = dir_ / "bad.h5";
+  int refused = 0, same = 0, changed = 0;
+  for (size_t i = 0; i < bytes.size(); i += 31) {  // ~200 of the ~6,300 bytes
+    std::string b = bytes;
+    b[i] = static_cast<char>(b[i] ^ (1 << (i % 8)));
+    std::ofstream(bad, std::ios::binary) << b;
+    try {
+      const ModelFile m = ReadModelFile(bad);
+      (SameModel(m, original) ? same : changed) += 1;
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()).rfind(bad.string() + ": ", 0), 0u) << e.what();
+      ++refused;
+    }
+  }
+  EXPECT_EQ(changed, 0);
+  // About 70% of the bytes are checked; the rest is padding and free space.
+  EXPECT_GT(refused, (refused + same) / 2) << refused << " refused, " << same << " same";
+}
+
+// Format 1 (older dynid: no checksums, variable-length strings) still loads; this file was
+// written by dynid train before issue 19 (4-unit BRNN, nid, past = future = 2).
+TEST_F(ModelFileTest, OlderFormatStillLoads) {
+  const fs::path p = fs::path(DYNID_SOURCE_DIR) / "tests/io/data/model_v1.h5";
+  const ModelFile m = ReadModelFile(p);
+  EXPECT_EQ(m.kind, "brnn");
+  EXPECT_EQ(m.input_columns.size(), 14u);
+  EXPECT_EQ(m.input_columns.front(), "ang_left_s0");
+  EXPECT_EQ(m.output_columns.back(), "torq_left_w2");
+  EXPECT_EQ(m.input_scaling.kind, "zscore");
+  EXPECT_EQ(m.input_scaling.offset.size(), 14);
+  EXPECT_EQ(m.architecture["units"], nlohmann::json::array({4}));
+  EXPECT_EQ(m.weights.size(), 8u);
+}
+
+// The crash of issue 19: a format-1 file whose variable-length string points at the wrong
+// global-heap object (a flipped bit; found by the mutation probe) made HDF5 overrun a buffer.
+TEST_F(ModelFileTest, DamagedVariableLengthStringIsRefused) {
+  const fs::path p = fs::path(DYNID_SOURCE_DIR) / "tests/io/data/model_v1_damaged_heap.h5";
+  EXPECT_EQ(ErrorMessage([&] { ReadModelFile(p); }),
+            p.string() +
+                ": /columns/inputs: damaged string (string 0: object 19 not in the global heap "
+                "at 2048)");
+}
+
+// Found by the mutation probe (scripts/probe_hdf5.py) in a format-1 file: a group linked into
+// itself made the weight walk recurse until the stack overflowed.
+TEST_F(ModelFileTest, GroupLinkedIntoItselfIsRefused) {
+  const fs::path p = dir_ / "model.h5";
+  WriteModelFile(p, Sample());
+  {
+    const hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    ASSERT_GE(H5Lcreate_hard(f, "/weights/gru_fwd", f, "/weights/gru_fwd/loop", H5P_DEFAULT,
+                             H5P_DEFAULT),
+              0);
+    H5Fclose(f);
+  }
+  std::string object = "/weights/gru_fwd";
+  for (int i = 0; i < 8; ++i) object += "/loop";
+  EXPECT_EQ(ErrorMessage([&] { ReadModelFile(p); }),
+            p.string() + ": " + object + ": weight groups nested more than 8 deep (file damaged?)");
+}
+
+// Inputs of the model_file fuzz target (format-1 files, no metadata checksums) on which HDF5
+// 1.10.8 itself fails under AddressSanitizer: a SEGV in H5A__close while iterating the
+// attributes, and a 2^60-byte allocation for an "on disk image buffer". They are read in a
+// forked child first (h5_file.cpp) and refused with one line naming the file.
+TEST_F(ModelFileTest, FuzzFoundHdf5FailuresAreRefused) {
+  for (const char* name : {"model_v1_fuzz_segv.h5", "model_v1_fuzz_alloc.h5"}) {
+    const fs::path p = fs::path(DYNID_SOURCE_DIR) / "tests/io/data" / name;
+    const std::string msg = ErrorMessage([&] { ReadModelFile(p); });
+    EXPECT_EQ(msg.rfind(p.string() + ": ", 0), 0u) << msg;
+    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+  }
+}
+
+// A model_file fuzz input (format 1) whose weight claims 4,160,749,315-byte floats: HDF5 sized
+// its conversion buffer by them (a 4 GB malloc, libFuzzer's out-of-memory).
+TEST_F(ModelFileTest, FuzzFoundHugeElementIsRefused) {
+  const fs::path p = fs::path(DYNID_SOURCE_DIR) / "tests/io/data/model_v1_fuzz_oom.h5";
+  EXPECT_EQ(ErrorMessage([&] { ReadModelFile(p); }),
+            p.string() + ": /weights/gru_fwd/W: has 4160749315-byte numbers (file damaged?)");
+}
+
+// A full disk while writing model.h5: a clear message naming it, no file and no temporary left.
+TEST_F(ModelFileTest, FullDiskLeavesNothing) {
+  const fs::path p = dir_ / "model.h5";
+  std::string msg;
+  {
+    test_support::FileSizeLimit limit(1024);
+    msg = ErrorMessage([&] { WriteModelFile(p, Sample()); });
+  }
+  EXPECT_EQ(msg, p.string() + ": cannot write: File too large");
+  EXPECT_TRUE(fs::is_empty(dir_));
 }
 
 }  // namespace
