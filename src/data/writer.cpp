@@ -21,13 +21,12 @@ std::vector<std::string> WriteDataset(const Dataset& dataset, const std::string&
   std::vector<fs::path> inputs;
   for (const Trajectory& t : dataset.trajectories) {
     const std::size_t group = t.source.rfind(":/");
-    inputs.emplace_back(fs::exists(t.source) || group == std::string::npos
-                            ? t.source
-                            : t.source.substr(0, group));
+    inputs.emplace_back(
+        fs::exists(t.source) || group == std::string::npos ? t.source : t.source.substr(0, group));
   }
   if (ext == ".h5" || ext == ".hdf5") {
     CheckNotAnInput(out, inputs);
-    WriteAtomically(out, [&](const fs::path& tmp) { WriteHdf5File(tmp.string(), dataset); });
+    WriteHdf5File(out, dataset);  // atomic itself; its messages name `out`
     return {out};
   }
   std::error_code ec;

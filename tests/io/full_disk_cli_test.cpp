@@ -125,9 +125,18 @@ TEST_F(FullDiskCliTest, ExportEveryFormat) {
   }
 }
 
-TEST_F(FullDiskCliTest, DataConvertToText) {
+TEST_F(FullDiskCliTest, DataConvertToTextAndHdf5) {
   ExpectCleanFailure("data convert " + Q(*dir_ / "data") + " --out " + Q(out_ / "csv"),
                      out_ / "csv" / "run0.csv");
+  ExpectCleanFailure("data convert " + Q(*dir_ / "data") + " --out " + Q(out_ / "d.h5"),
+                     out_ / "d.h5");
+}
+
+// The run's folder, made by train and holding only its lock file when model.h5 fails, goes.
+TEST_F(FullDiskCliTest, Train) {
+  ExpectCleanFailure("train --quiet --config " + Q(*dir_ / "gru.toml") + " --out " + Q(out_ / "t"),
+                     out_ / "t" / "model.h5");
+  EXPECT_FALSE(fs::exists(out_ / "t"));
 }
 
 TEST_F(FullDiskCliTest, Rbd) {
