@@ -60,10 +60,10 @@ void SetupIdentifyCommand(CLI::App& app) {
       std::fprintf(stderr, "dynid identify: warning: %s\n", w.c_str());
     }
     const std::string document = result.json.dump(2) + "\n";
-    if (!out->empty()) dynid::io::WriteFileAtomic(*out, document);
-    if (!residuals->empty()) {
-      dynid::io::WriteFileAtomic(*residuals, dynid::ident::ResidualsCsv(result));
-    }
+    dynid::OutputSet outputs;  // both or neither
+    if (!out->empty()) outputs.Write(*out, document);
+    if (!residuals->empty()) outputs.Write(*residuals, dynid::ident::ResidualsCsv(result));
+    outputs.Commit();
     std::fputs(*json ? document.c_str() : result.report.c_str(), stdout);
   });
 }

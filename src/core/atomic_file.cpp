@@ -162,4 +162,22 @@ void CheckNotAnInput(const fs::path& output, std::span<const fs::path> inputs) {
   }
 }
 
+OutputSet::~OutputSet() {
+  if (committed_) return;
+  for (const fs::path& p : written_) {
+    std::error_code ignored;
+    fs::remove(p, ignored);
+  }
+}
+
+void OutputSet::Write(const fs::path& path, std::string_view contents) {
+  WriteFileAtomic(path, contents);
+  written_.push_back(path);
+}
+
+void OutputSet::WriteWith(const fs::path& path, const std::function<void(const fs::path&)>& write) {
+  WriteAtomically(path, write);
+  written_.push_back(path);
+}
+
 }  // namespace dynid

@@ -55,7 +55,8 @@ std::string FiguresJson(const std::vector<Figure>& figures) {
       }
       Json boxes = Json::array();
       for (const Box& b : p.boxes) {
-        boxes.push_back({{"label", b.label}, {"values", Numbers(b.values)}, {"letters", b.letters}});
+        boxes.push_back(
+            {{"label", b.label}, {"values", Numbers(b.values)}, {"letters", b.letters}});
       }
       panels.push_back({{"title", p.title},
                         {"xlabel", p.xlabel},
@@ -65,7 +66,8 @@ std::string FiguresJson(const std::vector<Figure>& figures) {
                         {"series", series},
                         {"boxes", boxes}});
     }
-    out.push_back({{"file", f.file}, {"title", f.title}, {"columns", f.columns}, {"panels", panels}});
+    out.push_back(
+        {{"file", f.file}, {"title", f.title}, {"columns", f.columns}, {"panels", panels}});
   }
   return Json({{"figures", out}}).dump() + "\n";
 }
@@ -86,9 +88,10 @@ fs::path PlotScript(const RenderOptions& options) {
   for (const fs::path& c : candidates) {
     if (fs::is_regular_file(c, ec)) return c;
   }
-  throw Error(fmt::format("the plotting script is missing (looked for {}); set DYNID_PLOT_SCRIPT "
-                          "to share/dynid_plot.py of the dynid sources",
-                          candidates.front().string()));
+  throw Error(
+      fmt::format("the plotting script is missing (looked for {}); set DYNID_PLOT_SCRIPT "
+                  "to share/dynid_plot.py of the dynid sources",
+                  candidates.front().string()));
 }
 
 std::vector<fs::path> Render(const std::vector<Figure>& figures, const fs::path& out_dir,
@@ -117,13 +120,23 @@ std::vector<fs::path> Render(const std::vector<Figure>& figures, const fs::path&
   std::string message = ss.str();
   fs::remove(log, ec);
   if (status != 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    while (!message.empty() && (message.back() == '\n' || message.back() == ' ')) message.pop_back();
+    // A failed drawing (a full disk, say) leaves none of the figures: no spec without its
+    // pictures, no half the pictures.
+    OutputSet outputs;
+    outputs.Add(spec);
+    for (const Figure& f : figures) {
+      outputs.Add(out_dir / (f.file + ".png"));
+      outputs.Add(out_dir / (f.file + ".svg"));
+    }
+    while (!message.empty() && (message.back() == '\n' || message.back() == ' '))
+      message.pop_back();
     const size_t last = message.rfind('\n');
     const std::string tail = last == std::string::npos ? message : message.substr(last + 1);
     if (message.find("No module named 'matplotlib'") != std::string::npos) {
-      throw Error(fmt::format("{} has no matplotlib: install Debian's python3-matplotlib, or set "
-                              "DYNID_PYTHON to a python3 that has it",
-                              python.string()));
+      throw Error(
+          fmt::format("{} has no matplotlib: install Debian's python3-matplotlib, or set "
+                      "DYNID_PYTHON to a python3 that has it",
+                      python.string()));
     }
     throw Error(fmt::format("drawing figures with {} {} failed: {}", python.string(),
                             script.string(), tail.empty() ? "no message" : tail));

@@ -1062,9 +1062,14 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
     summary.seconds = Seconds(start);
     model.provenance["wall_seconds"] = summary.seconds;
     model.provenance["termination"] = TrainTerminationToString(summary.termination);
+    // The three files are one result: a full disk at metrics.json leaves none of them (the
+    // checkpoint stays for --resume), not a model without its metrics.
+    io::OutputSet outputs;
     io::WriteModelFile(options.out_dir / "model.h5", ToModelFile(model));
-    io::WriteFileAtomic(options.out_dir / "history.csv", HistoryCsv(summary.history));
-    io::WriteFileAtomic(options.out_dir / "metrics.json", MetricsJson(summary).dump(2) + "\n");
+    outputs.Add(options.out_dir / "model.h5");
+    outputs.Write(options.out_dir / "history.csv", HistoryCsv(summary.history));
+    outputs.Write(options.out_dir / "metrics.json", MetricsJson(summary).dump(2) + "\n");
+    outputs.Commit();
     return summary;
   };
   if (ms.kind == "ols" || ms.kind == "poly") {

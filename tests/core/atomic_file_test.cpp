@@ -108,6 +108,28 @@ TEST_F(AtomicFileTest, NextWriteSweepsADeadWritersTemporary) {
   EXPECT_EQ(SweepStaleTemporaries(dir_), 0);
 }
 
+// Issue 19 probe: on a nearly full disk train left model.h5 without its metrics, identify its
+// --out without --residuals. A set's files go together.
+TEST_F(AtomicFileTest, OutputSetLeavesNoneWhenOneFails) {
+  {
+    OutputSet set;
+    set.Write(dir_ / "model.h5", "model");
+    EXPECT_THROW(
+        set.WriteWith(dir_ / "metrics.json", [](const fs::path&) { throw Error("disk full"); }),
+        Error);
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "model.h5"));
+  EXPECT_EQ(FilesIn(dir_), 0u);
+  {
+    OutputSet set;
+    set.Write(dir_ / "model.h5", "model");
+    set.Write(dir_ / "metrics.json", "{}");
+    set.Commit();
+  }
+  EXPECT_EQ(ReadAll(dir_ / "model.h5"), "model");
+  EXPECT_EQ(FilesIn(dir_), 2u);
+}
+
 TEST_F(AtomicFileTest, OutputThatIsAnInputIsRefusedByIdentity) {
   fs::create_directories(dir_ / "sub");
   const fs::path input = dir_ / "sub" / "run.csv";

@@ -9,6 +9,7 @@
 #include <functional>
 #include <span>
 #include <string_view>
+#include <vector>
 
 namespace dynid {
 
@@ -37,6 +38,29 @@ int SweepStaleTemporaries(const std::filesystem::path& folder);
 // identity (device and inode, so links and "./" spellings count), not by name.
 void CheckNotAnInput(const std::filesystem::path& output,
                      std::span<const std::filesystem::path> inputs);
+
+// Files written together as one result (train's model.h5, history.csv and metrics.json;
+// identify's --out and --residuals): each is written atomically, and if a later one fails, the
+// ones this set already wrote are removed when the set is destroyed without Commit(), so a
+// failed command leaves none of its outputs rather than some of them.
+class OutputSet {
+ public:
+  OutputSet() = default;
+  OutputSet(const OutputSet&) = delete;
+  OutputSet& operator=(const OutputSet&) = delete;
+  ~OutputSet();
+
+  void Write(const std::filesystem::path& path, std::string_view contents);
+  void WriteWith(const std::filesystem::path& path,
+                 const std::function<void(const std::filesystem::path&)>& write);
+  // A file written by other means (a child process) that belongs to the set.
+  void Add(const std::filesystem::path& path) { written_.push_back(path); }
+  void Commit() { committed_ = true; }
+
+ private:
+  std::vector<std::filesystem::path> written_;
+  bool committed_ = false;
+};
 
 }  // namespace dynid
 

@@ -8,6 +8,7 @@
 namespace dynid::io {
 
 using ::dynid::CheckNotAnInput;
+using ::dynid::OutputSet;
 using ::dynid::SweepStaleTemporaries;
 using ::dynid::TemporaryPathFor;
 using ::dynid::WriteAtomically;
