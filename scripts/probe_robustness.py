@@ -161,11 +161,13 @@ def probe_kill(a, work, rng):
     run (--resume when a checkpoint is there, else --force) must end with the weights of an
     uninterrupted run."""
     data = os.path.join(work, "data")
-    write_data(data, files=3, rows=400)
+    # About a second of training with a checkpoint every epoch: most kills land in the epochs,
+    # many during a checkpoint write.
+    write_data(data, files=3, rows=1500)
     cfg = os.path.join(work, "k.toml")
     with open(cfg, "w") as f:
-        f.write(TOML.format(data=data).replace("epochs = 1", "epochs = 12\ncheckpoint_every = 1")
-                .replace("units = [4]", "units = [16]"))
+        f.write(TOML.format(data=data).replace("epochs = 1", "epochs = 10\ncheckpoint_every = 1")
+                .replace("units = [4]", "units = [32]"))
     ref = os.path.join(work, "ref")
     t0 = time.time()
     code, _, err = run(a.dynid, ["train", "--quiet", "--config", cfg, "--out", ref])
@@ -231,6 +233,30 @@ def limit_fsize():
     resource.setrlimit(resource.RLIMIT_FSIZE, (0, 0))
 
 
+RESUMABLE = ("sweep run", "reproduce")
+
+
+def whole(path):
+    """A JSON or TOML file parses; other files (logs, Markdown) count as whole."""
+    try:
+        if path.endswith(".json"):
+            json.load(open(path))
+        elif path.endswith(".toml"):
+            import tomllib  # Python 3.11
+            tomllib.load(open(path, "rb"))
+    except (ValueError, ImportError):
+        return path.endswith(".toml") and sys.version_info < (3, 11)
+    return True
+
+
+def fill(disk):
+    with open(os.path.join(disk, ".filler"), "wb") as f:
+        try:
+            f.write(b"\0" * (200 * 1024 - 8 * 1024))
+        except OSError:
+            pass
+
+
 def probe_disk(a, work, rng):
     """Every command that writes, into a full 200 KB tmpfs (root) or with writes refused."""
     data = os.path.join(work, "data")
@@ -252,6 +278,10 @@ def probe_disk(a, work, rng):
     baxter = os.path.join(a.shared, "datasets", "baxter", "train", "Random_ang_vel_torq.csv")
     urdf = os.path.join(a.shared, "robots", "baxter", "baxter.urdf")
 
+    sweep_spec = os.path.join(work, "sweep.toml")
+    with open(sweep_spec, "w") as f:
+        f.write('base = "t.toml"\ntitle = "probe"\nrepeats = 1\n[axes]\n"model.units" = [[2], [3]]\n')
+
     disk = os.path.join(work, "disk")
     os.makedirs(disk)
     mounted = False
@@ -260,11 +290,7 @@ def probe_disk(a, work, rng):
     preexec = None if mounted else limit_fsize
     # Fill the tmpfs, leaving a few KB: writes start and then fail half-way.
     if mounted:
-        with open(os.path.join(disk, ".filler"), "wb") as f:
-            try:
-                f.write(b"\0" * (200 * 1024 - 8 * 1024))
-            except OSError:
-                pass
+        fill(disk)
 
     d = lambda *p: os.path.join(disk, *p)
     commands = {
@@ -283,6 +309,9 @@ def probe_disk(a, work, rng):
                     "--out", d("r.csv")],
         "simulate": ["simulate", "joint_module", "--quick", "--quiet", "--out", d("sim")],
         "plot run": ["plot", "run", model_dir, "--out", d("fig")],
+        "sweep run": ["sweep", "run", "--spec", sweep_spec, "--out", d("sweep"), "--quiet"],
+        "reproduce": ["reproduce", "joint-module", "--quick", "--quiet", "--out", d("repro"),
+                      "--shared", a.shared],
     }
     counts = {"commands": 0, "clean_failure": 0, "succeeded": 0, "crash": 0, "partial_files": 0}
     problems = []
@@ -304,6 +333,17 @@ def probe_disk(a, work, rng):
             new = []
             for root, _, files in os.walk(disk):
                 new += [os.path.join(root, f) for f in files if os.path.join(root, f) not in before]
+            if c != "ok" and new and name in RESUMABLE:
+                # Sweeps and reproductions keep their state to resume (run definitions, logs,
+                # finished items): what they leave must be whole.
+                broken = [n for n in new if not whole(n)]
+                if broken:
+                    counts["partial_files"] += 1
+                    problems.append("%s: not whole: %s" % (name, [os.path.relpath(n, disk) for n in broken]))
+                else:
+                    counts["kept_state"] = counts.get("kept_state", 0) + 1
+                shutil.rmtree(os.path.join(disk, args[args.index("--out") + 1]), ignore_errors=True)
+                continue
             if c != "ok" and new:
                 counts["partial_files"] += 1
                 problems.append("%s: left %s" % (name, [os.path.relpath(n, disk) for n in new]))
