@@ -10,6 +10,7 @@ set(DYNID_FUZZ_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all
 configure_file(${CMAKE_SOURCE_DIR}/cmake/version.h.in
                "${CMAKE_BINARY_DIR}/include/dynid/core/version.h" @ONLY)
 add_library(dynid_fuzz_lib STATIC
+  ${CMAKE_SOURCE_DIR}/src/core/atomic_file.cpp
   ${CMAKE_SOURCE_DIR}/src/core/build_info.cpp
   ${CMAKE_SOURCE_DIR}/src/data/columns.cpp
   ${CMAKE_SOURCE_DIR}/src/data/hdf5_io.cpp
@@ -17,7 +18,6 @@ add_library(dynid_fuzz_lib STATIC
   ${CMAKE_SOURCE_DIR}/src/data/sampling.cpp
   ${CMAKE_SOURCE_DIR}/src/data/text_io.cpp
   ${CMAKE_SOURCE_DIR}/src/data/trajectory.cpp
-  ${CMAKE_SOURCE_DIR}/src/io/atomic_file.cpp
   ${CMAKE_SOURCE_DIR}/src/io/config.cpp
   ${CMAKE_SOURCE_DIR}/src/io/h5_file.cpp
   ${CMAKE_SOURCE_DIR}/src/io/h5_vlen.cpp
