@@ -135,7 +135,7 @@ std::vector<std::string> WriteRecordings(const data::Dataset& dataset, const std
   if (options.format != OutputFormat::kHdf5) {
     for (const data::Trajectory& t : dataset.trajectories) {
       const fs::path path = fs::path(dir) / (t.name + ".csv");
-      io::WriteAtomically(path, [&](const fs::path& tmp) { data::WriteTextFile(tmp, t, ','); });
+      data::WriteTextFile(path.string(), t, ',');  // atomic itself, its messages name `path`
       files.push_back(path.string());
     }
   }

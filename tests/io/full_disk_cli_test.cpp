@@ -176,6 +176,9 @@ TEST_F(FullDiskCliTest, Simulate) {
   const CliRun r = RunDynidOnFullDisk(
       0, "simulate joint_module --quick --quiet --set output.format=csv --out " + Q(out_ / "s"));
   EXPECT_EQ(r.exit_code, 1) << r.out;
+  // The message names the file, not a temporary of it.
+  EXPECT_NE(r.out.find("dynid: error: " + (out_ / "s").string() + "/"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find(".tmp."), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("File too large"), std::string::npos) << r.out;
   EXPECT_EQ(Entries(out_), before);
 }
