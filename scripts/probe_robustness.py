@@ -69,24 +69,34 @@ def mutate(data, rng):
     return bytes(data)
 
 
+def mutation_loop(a, work, rng, base, ext, command):
+    """Runs `command(path)` on a.mutations mutations of `base`; keeps the crashing inputs."""
+    counts = {"ok": 0, "refused": 0, "unescaped": 0, "crash": 0}
+    crashes = []
+    for k in range(a.mutations):
+        path = os.path.join(work, "m." + ext)
+        with open(path, "wb") as f:
+            f.write(mutate(base, rng))
+        # A mutation may ask for many epochs or big layers: a bounded run is not a hang.
+        try:
+            code, _, err = run(a.dynid, command(path), timeout=60)
+        except subprocess.TimeoutExpired:
+            code, err = 0, ""
+        c = classify(code, err)
+        counts[c] += 1
+        if c == "crash":
+            keep = os.path.join(work, "crash_%s_%d.%s" % (ext, k, ext))
+            shutil.copy(path, keep)
+            crashes.append((keep, code, err[-300:]))
+    return counts, crashes
+
+
 def probe_csv(a, work, rng):
     src = os.path.join(a.shared, "datasets", "baxter", "train", "Random_ang_vel_torq.csv")
     with open(src, "rb") as f:
         head = b"".join(f.readlines()[:120])
-    counts = {"ok": 0, "refused": 0, "unescaped": 0, "crash": 0}
-    crashes = []
-    for k in range(a.mutations):
-        path = os.path.join(work, "m.csv")
-        with open(path, "wb") as f:
-            f.write(mutate(head, rng))
-        code, _, err = run(a.dynid, ["data", "info", "--json", path], timeout=60)
-        c = classify(code, err)
-        counts[c] += 1
-        if c == "crash":
-            keep = os.path.join(work, "crash_csv_%d.csv" % k)
-            shutil.copy(path, keep)
-            crashes.append((keep, code, err[-300:]))
-    return counts, crashes
+    return mutation_loop(a, work, rng, head, "csv",
+                         lambda path: ["data", "info", "--json", path])
 
 
 TOML = """[model]
@@ -123,27 +133,12 @@ def probe_toml(a, work, rng):
     data = os.path.join(work, "data")
     write_data(data)
     base = TOML.format(data=data).encode()
-    counts = {"ok": 0, "refused": 0, "unescaped": 0, "crash": 0}
-    crashes = []
-    for k in range(a.mutations):
-        path = os.path.join(work, "m.toml")
-        with open(path, "wb") as f:
-            f.write(mutate(base, rng))
-        out = os.path.join(work, "out")
+    out = os.path.join(work, "out")
+
+    def train(path):
         shutil.rmtree(out, ignore_errors=True)
-        # A mutation may ask for many epochs or big layers: a bounded run is not a hang.
-        try:
-            code, _, err = run(a.dynid, ["train", "--quiet", "--config", path, "--out", out],
-                               timeout=60)
-        except subprocess.TimeoutExpired:
-            code, err = 0, ""
-        c = classify(code, err)
-        counts[c] += 1
-        if c == "crash":
-            keep = os.path.join(work, "crash_toml_%d.toml" % k)
-            shutil.copy(path, keep)
-            crashes.append((keep, code, err[-300:]))
-    return counts, crashes
+        return ["train", "--quiet", "--config", path, "--out", out]
+    return mutation_loop(a, work, rng, base, "toml", train)
 
 
 def model_weights(dynid, model, data_file, work):

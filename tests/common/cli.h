@@ -18,10 +18,9 @@ struct CliRun {
   std::string out;  // stdout and stderr, interleaved as the program wrote them
 };
 
-// `args` is appended to the program path as a shell command line (quote paths yourself).
-inline CliRun RunDynid(const std::string& args) {
+// Runs `cmd` through the shell and collects its output and exit code.
+inline CliRun RunShell(const std::string& cmd) {
   CliRun r;
-  const std::string cmd = std::string("'") + DYNID_CLI_PATH + "' " + args + " 2>&1";
   FILE* pipe = popen(cmd.c_str(), "r");
   if (pipe == nullptr) return r;
   char buf[4096];
@@ -32,21 +31,17 @@ inline CliRun RunDynid(const std::string& args) {
   return r;
 }
 
+// `args` is appended to the program path as a shell command line (quote paths yourself).
+inline CliRun RunDynid(const std::string& args) {
+  return RunShell(std::string("'") + DYNID_CLI_PATH + "' " + args + " 2>&1");
+}
+
 // As RunDynid with the file-size limit (RLIMIT_FSIZE) set to `bytes` and SIGXFSZ ignored: a
 // write past the limit fails with EFBIG, as a write to a full disk fails with ENOSPC. The
 // fault injection of the "disk full" tests (no root, no tmpfs mount needed).
 inline CliRun RunDynidOnFullDisk(long bytes, const std::string& args) {
-  CliRun r;
-  const std::string cmd = "trap '' XFSZ; exec prlimit --fsize=" + std::to_string(bytes) + " '" +
-                          DYNID_CLI_PATH + "' " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return r;
-  char buf[4096];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return RunShell("trap '' XFSZ; exec prlimit --fsize=" + std::to_string(bytes) + " '" +
+                  DYNID_CLI_PATH + "' " + args + " 2>&1");
 }
 
 struct CliSplitRun {
