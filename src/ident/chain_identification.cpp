@@ -13,6 +13,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <regex>
 
@@ -114,6 +115,200 @@ std::string InertialXml(const Eigen::Matrix<double, 10, 1>& pi, const std::strin
       "iyz=\"{9:.17g}\" izz=\"{10:.17g}\"/>\n{0}</inertial>",
       indent, c.x(), c.y(), c.z(), m, I_c(0, 0), I_c(0, 1), I_c(0, 2), I_c(1, 1), I_c(1, 2),
       I_c(2, 2));
+}
+
+// The pseudo-inertia J(π) = [Σ h; hᵀ m] of one body's 10 parameters (rbd order), Σ = ½ tr(I_O) 1
+// − I_O, h = m c (Wensing, Kim & Slotine, "Linear matrix inequalities for physically consistent
+// inertial parameter identification", IEEE RA-L 2017): linear in π, J = Σ_i π_i E_i. J ≻ 0 is
+// exactly a body that some positive mass density can make (m > 0, inertia about the COM
+// positive definite with its triangle inequalities).
+Eigen::Matrix4d PseudoInertia(const Eigen::Matrix<double, 10, 1>& pi) {
+  Eigen::Matrix3d I_O;
+  I_O << pi(4), pi(5), pi(7), pi(5), pi(6), pi(8), pi(7), pi(8), pi(9);
+  Eigen::Matrix4d J;
+  J.topLeftCorner<3, 3>() = 0.5 * I_O.trace() * Eigen::Matrix3d::Identity() - I_O;
+  J.topRightCorner<3, 1>() = pi.segment<3>(1);
+  J.bottomLeftCorner<1, 3>() = pi.segment<3>(1).transpose();
+  J(3, 3) = pi(0);
+  return J;
+}
+
+// E_i = ∂J/∂π_i.
+std::array<Eigen::Matrix4d, 10> PseudoInertiaBasis() {
+  std::array<Eigen::Matrix4d, 10> E;
+  for (int i = 0; i < 10; ++i) {
+    Eigen::Matrix<double, 10, 1> unit = Eigen::Matrix<double, 10, 1>::Zero();
+    unit(i) = 1.0;
+    E[static_cast<size_t>(i)] = PseudoInertia(unit);
+  }
+  return E;
+}
+
+// The consistent fit (ChainSolver::kConsistent): a convex problem in π (Lee, Wensing & Park,
+// "Geometric robot dynamic identification: a convex programming approach", IEEE T-RO 2020),
+//   F(π) = ‖A π − z‖² + γ Σ_b [tr(J0_b⁻¹ J_b) − log det J_b] − γ Σ_k log φ_k,
+// A π − z the weighted data residual reduced to the base normal matrix's Cholesky factor, J_b the
+// pseudo-inertia of body b's identified part (J0_b: the URDF's), φ_k the Coulomb and viscous
+// coefficients. The bracket is the entropic (log-det) divergence from the URDF's body, ≥ 0 and 0
+// only there: a prior of weight γ in the data's χ² units that is also a barrier, so every
+// iterate is a body and friction stays positive. Damped Newton with a backtracking line search.
+Eigen::VectorXd FitConsistent(const ChainModel& model, const ChainIdentificationOptions& options,
+                              const Eigen::MatrixXd& W, const Eigen::VectorXd& y,
+                              const Eigen::VectorXd& w, const Eigen::VectorXd& start,
+                              std::string* report) {
+  const int nq = model.nq(), p = model.layout.num_parameters(), r = model.base.rank;
+  // ‖Ω^½(W_b K π − y)‖² = ‖R K π − z‖² + const, R the Cholesky factor of W_bᵀ Ω W_b (W_b holds
+  // the base columns: full column rank), so the cost does not grow with the samples.
+  Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(r, r);
+  normal.selfadjointView<Eigen::Lower>().rankUpdate((w.cwiseSqrt().asDiagonal() * W).transpose());
+  const Eigen::VectorXd g_b = W.transpose() * w.cwiseProduct(y);
+  const Eigen::LLT<Eigen::MatrixXd> llt(normal.selfadjointView<Eigen::Lower>());
+  if (llt.info() != Eigen::Success) {
+    throw Error("chain identification: the base regressor is rank deficient on these samples");
+  }
+  const Eigen::MatrixXd A = llt.matrixU() * model.base.K;
+  const Eigen::VectorXd z = llt.matrixL().solve(g_b);
+  const Eigen::MatrixXd AtA2 = 2.0 * A.transpose() * A;
+
+  Eigen::VectorXd fixed = Eigen::VectorXd::Zero(10 * nq);
+  if (options.fixed_inertial.size() == 10 * nq) fixed = options.fixed_inertial;
+  const Eigen::VectorXd urdf = model.model.InertialParameters();
+  const std::array<Eigen::Matrix4d, 10> E = PseudoInertiaBasis();
+  double gamma = options.prior_weight;
+
+  // The prior bodies J0 (the URDF's identified part), made positive definite where the URDF's
+  // is not (a massless link), and the start: there, with friction at least 1e-3.
+  Eigen::VectorXd pi = start;
+  std::vector<Eigen::Matrix<double, 10, 1>> prior_trace(static_cast<size_t>(nq));  // tr(J0⁻¹E_i)
+  std::vector<double> prior_logdet(static_cast<size_t>(nq));
+  for (int b = 0; b < nq; ++b) {
+    Eigen::Matrix<double, 10, 1> own = urdf.segment<10>(10 * b) - fixed.segment<10>(10 * b);
+    Eigen::LLT<Eigen::Matrix4d> j0(PseudoInertia(own));
+    for (double shift = 1e-9; j0.info() != Eigen::Success; shift *= 10.0) {
+      if (shift > 1e3) throw Error("chain identification: no consistent prior for a body");
+      own(0) = std::max(own(0), 0.0) + shift;
+      own(4) += shift;
+      own(6) += shift;
+      own(9) += shift;
+      j0.compute(PseudoInertia(own));
+    }
+    const Eigen::Matrix4d J0inv = j0.solve(Eigen::Matrix4d::Identity());
+    for (int i = 0; i < 10; ++i) {
+      prior_trace[static_cast<size_t>(b)](i) = (J0inv * E[static_cast<size_t>(i)]).trace();
+    }
+    prior_logdet[static_cast<size_t>(b)] =
+        2.0 * j0.matrixLLT().diagonal().array().log().sum();
+    pi.segment<10>(10 * b) = own + fixed.segment<10>(10 * b);
+  }
+  std::vector<int> bounded;  // f_c, f_v: positive
+  for (int k = 10 * nq; k < p; ++k) {
+    const std::string& name = model.layout.names()[static_cast<size_t>(k)];
+    if (name.ends_with(".fc") || name.ends_with(".fv")) {
+      bounded.push_back(k);
+      pi(k) = std::max(pi(k), 1e-3);
+    }
+  }
+
+  // F, and its gradient and Hessian when asked; +inf outside the domain.
+  auto evaluate = [&](const Eigen::VectorXd& x, Eigen::VectorXd* grad, Eigen::MatrixXd* hess) {
+    const Eigen::VectorXd res = A * x - z;
+    double F = res.squaredNorm();
+    if (grad != nullptr) {
+      *grad = 2.0 * A.transpose() * res;  // from the residual: AᵀA x − Aᵀz cancels
+      *hess = AtA2;
+    }
+    for (int b = 0; b < nq; ++b) {
+      const Eigen::Matrix<double, 10, 1> own =
+          x.segment<10>(10 * b) - fixed.segment<10>(10 * b);
+      const Eigen::LLT<Eigen::Matrix4d> j(PseudoInertia(own));
+      if (j.info() != Eigen::Success) return HUGE_VAL;
+      const double logdet = 2.0 * j.matrixLLT().diagonal().array().log().sum();
+      // The divergence tr(J0⁻¹J) − log det(J0⁻¹J) − 4 (≥ 0); the constants only shift F.
+      F += gamma * (prior_trace[static_cast<size_t>(b)].dot(own) - logdet +
+                    prior_logdet[static_cast<size_t>(b)] - 4.0);
+      if (grad == nullptr) continue;
+      const Eigen::Matrix4d Jinv = j.solve(Eigen::Matrix4d::Identity());
+      std::array<Eigen::Matrix4d, 10> JE;
+      for (int i = 0; i < 10; ++i) JE[static_cast<size_t>(i)] = Jinv * E[static_cast<size_t>(i)];
+      for (int i = 0; i < 10; ++i) {
+        (*grad)(10 * b + i) +=
+            gamma * (prior_trace[static_cast<size_t>(b)](i) - JE[static_cast<size_t>(i)].trace());
+        for (int k = 0; k <= i; ++k) {
+          // ∂²(−log det J)/∂π_i∂π_k = tr(J⁻¹E_i J⁻¹E_k).
+          const double h = gamma * (JE[static_cast<size_t>(i)].cwiseProduct(
+                                        JE[static_cast<size_t>(k)].transpose()))
+                                       .sum();
+          (*hess)(10 * b + i, 10 * b + k) += h;
+          if (k != i) (*hess)(10 * b + k, 10 * b + i) += h;
+        }
+      }
+    }
+    for (int k : bounded) {
+      if (!(x(k) > 0.0)) return HUGE_VAL;
+      F -= gamma * std::log(x(k));
+      if (grad == nullptr) continue;
+      (*grad)(k) -= gamma / x(k);
+      (*hess)(k, k) += gamma / (x(k) * x(k));
+    }
+    return F;
+  };
+
+  // Path following (Boyd & Vandenberghe §11.3): a barrier weight γ_t from about the data term's
+  // size at the start down to γ by factors of 10, each stage's Newton iterations warm-started
+  // at the last; a small γ from a far start alone takes hundreds of damped steps.
+  const double target = gamma;
+  gamma = std::max(target, (A * pi - z).squaredNorm() / static_cast<double>(p));
+  Eigen::VectorXd grad;
+  Eigen::MatrixXd hess;
+  double F = evaluate(pi, &grad, &hess);
+  double decrement = HUGE_VAL;
+  int iterations = 0;
+  bool converged = false, stalled = false;
+  while (iterations < options.max_iterations) {
+    // F is in χ² units: a predicted gain of 1e-9 is none (Boyd & Vandenberghe §9.5).
+    const double tolerance = gamma > target ? 1e-3 : 1e-9;
+    bool stage_done = false;
+    for (; iterations < options.max_iterations; ++iterations) {
+      // Jacobi-scaled solve: the data's curvature (weights 1/σ²) and the barrier's differ by
+      // many orders of magnitude.
+      const Eigen::VectorXd d = hess.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+      const Eigen::LDLT<Eigen::MatrixXd> ldlt(d.asDiagonal() * hess * d.asDiagonal());
+      const Eigen::VectorXd step = -d.cwiseProduct(ldlt.solve(d.cwiseProduct(grad)));
+      decrement = -grad.dot(step);  // λ², the Newton decrement squared
+      if (!(decrement > 0.0) || decrement / 2.0 < tolerance) {
+        stage_done = true;
+        break;
+      }
+      double t = 1.0, F_new = HUGE_VAL;
+      for (int halvings = 0; halvings < 60; ++halvings, t *= 0.5) {
+        F_new = evaluate(pi + t * step, nullptr, nullptr);
+        if (F_new <= F - 0.25 * t * decrement) break;
+      }
+      if (!(F_new < F)) {  // no descent left at rounding level
+        stage_done = decrement / 2.0 < 1e-6 * (1.0 + std::abs(F));
+        stalled = !stage_done;
+        break;
+      }
+      pi += t * step;
+      F = evaluate(pi, &grad, &hess);
+    }
+    if (!stage_done) break;
+    if (gamma <= target) {
+      converged = true;
+      break;
+    }
+    gamma = std::max(target, 0.1 * gamma);
+    F = evaluate(pi, &grad, &hess);
+  }
+  *report = fmt::format(
+      "consistent: {} rows, {} full parameters (every link's pseudo-inertia positive definite, "
+      "f_c, f_v > 0), weights 1/sigma_j^2 from OLS, entropic prior at the URDF with weight {:g}; "
+      "path-following Newton: {} iterations, objective {:.6g}, decrement {:.3g}, {}",
+      W.rows(), p, target, iterations, F, decrement,
+      converged ? "converged"
+      : stalled ? "NOT converged (no descent along the Newton step)"
+                : "NOT converged (solver.max_iterations)");
+  return pi;
 }
 
 }  // namespace
@@ -240,6 +435,8 @@ const char* ChainSolverToString(ChainSolver solver) {
       return "wls";
     case ChainSolver::kCeres:
       return "ceres";
+    case ChainSolver::kConsistent:
+      return "consistent";
   }
   return "unknown";
 }
@@ -251,6 +448,8 @@ bool StringToChainSolver(const std::string& name, ChainSolver* solver) {
     *solver = ChainSolver::kWeighted;
   } else if (name == "ceres") {
     *solver = ChainSolver::kCeres;
+  } else if (name == "consistent") {
+    *solver = ChainSolver::kConsistent;
   } else {
     return false;
   }
@@ -268,6 +467,14 @@ bool ChainIdentificationOptions::IsValid(std::string* error) const {
   }
   if (sparse_from_rows < 1) {
     *error = fmt::format("sparse_from_rows must be at least 1, got {}", sparse_from_rows);
+    return false;
+  }
+  if (!(prior_weight > 0.0) || !std::isfinite(prior_weight)) {
+    *error = fmt::format("prior_weight must be positive and finite, got {}", prior_weight);
+    return false;
+  }
+  if (fixed_inertial.size() != 0 && !fixed_inertial.allFinite()) {
+    *error = "fixed_inertial holds a value that is not finite";
     return false;
   }
   return true;
@@ -305,7 +512,8 @@ ChainIdentificationSummary IdentifyChain(const ChainModel& model,
     s.covariance = ols.covariance;
     s.solver_report =
         fmt::format("ols: {} rows, {} base parameters (rank {})", W.rows(), W.cols(), ols.rank);
-  } else if (options.solver == ChainSolver::kWeighted) {
+  } else if (options.solver == ChainSolver::kWeighted ||
+             options.solver == ChainSolver::kConsistent) {
     Eigen::VectorXd w(W.rows());
     const double floor = 1e-12 * std::max(1.0, s.joint_sigma.maxCoeff());
     for (Eigen::Index k = 0; k < N; ++k) {
@@ -319,6 +527,17 @@ ChainIdentificationSummary IdentifyChain(const ChainModel& model,
     s.covariance = wls.covariance;
     s.solver_report = fmt::format("wls: {} rows, {} base parameters, weights 1/sigma_j^2 from OLS",
                                   W.rows(), W.cols());
+    if (options.solver == ChainSolver::kConsistent) {
+      if (options.fixed_inertial.size() != 0 && options.fixed_inertial.size() != 10 * n) {
+        throw Error(fmt::format("chain identification: fixed_inertial has {} values for {} bodies",
+                                options.fixed_inertial.size(), n));
+      }
+      s.full_parameters = FitConsistent(model, options, W, y, w, model.base.FullFromBase(wls.theta),
+                                        &s.solver_report);
+      s.values = model.base.K * s.full_parameters;
+      // Standard errors: the weighted fit's (linearised; exact where no bound is active).
+      s.solver_report += "; std errors of the weighted fit";
+    }
   } else {
     Eigen::VectorXd theta = Eigen::VectorXd::Zero(W.cols());
     ceres::Problem problem;
@@ -380,7 +599,9 @@ ChainIdentificationSummary IdentifyChain(const ChainModel& model,
     s.validation = Quality(StackTorques(validation->tau), yv_hat);
     s.validation_metrics = stats::ComputeRegressionMetrics(validation->tau, Unstack(yv_hat, n));
   }
-  s.full_parameters = model.base.FullFromBase(s.values);
+  if (options.solver != ChainSolver::kConsistent) {
+    s.full_parameters = model.base.FullFromBase(s.values);
+  }
   return s;
 }
 
@@ -497,6 +718,21 @@ nlohmann::json ParameterFileJson(const rbd::RegressorLayout& layout, const Eigen
   if (layout.options().stribeck) {
     out["stribeck_velocity"] = layout.options().stribeck_velocity;
     out["stribeck_exponent"] = layout.options().stribeck_exponent;
+  }
+  return out;
+}
+
+Eigen::VectorXd WeldedInertials(const std::string& xml, const rbd::Model& model,
+                                const std::string& source) {
+  const urdf::ModelInterfaceSharedPtr urdf = urdf::parseURDF(xml);
+  if (!urdf) throw Error(source + ": cannot parse the URDF");
+  const Eigen::VectorXd pi_urdf = model.InertialParameters();
+  Eigen::VectorXd out(10 * model.nq());
+  for (int b = 0; b < model.nq(); ++b) {
+    const std::string& name = model.body(b).link_name;
+    const urdf::LinkConstSharedPtr link = urdf->getLink(name);
+    if (!link) throw Error(source + ": no link '" + name + "'");
+    out.segment<10>(10 * b) = pi_urdf.segment<10>(10 * b) - LinkParameters(*link);
   }
   return out;
 }

@@ -274,6 +274,14 @@ std::string ChainHeader(const IdentifyConfig& config, size_t files, Eigen::Index
                         config.qdd));
 }
 
+std::string ReadUrdfText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error("cannot read the URDF " + path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
 void LoadChainConfig(io::Config* config, IdentifyConfig* out) {
   const std::string& source = out->source;
   if (!config->Has("model.urdf")) {
@@ -325,8 +333,20 @@ void LoadChainConfig(io::Config* config, IdentifyConfig* out) {
   out->validation_files = DataFiles(config, "validation", /*required=*/false);
 
   ChainIdentificationOptions& o = out->chain_options;
-  StringToChainSolver(config->GetChoice("solver.method", "wls", {"ols", "wls", "ceres"}),
-                      &o.solver);
+  StringToChainSolver(
+      config->GetChoice("solver.method", "wls", {"ols", "wls", "ceres", "consistent"}), &o.solver);
+  if (config->Has("solver.prior_weight")) {
+    if (o.solver != ChainSolver::kConsistent) {
+      throw Error(fmt::format("{}: key 'solver.prior_weight' needs solver.method = \"consistent\"",
+                              config->OriginOf("solver.prior_weight")));
+    }
+    o.prior_weight = Positive(config, "solver.prior_weight", o.prior_weight);
+  }
+  // The consistent fit identifies each joint's child link; the links welded to it keep their
+  // URDF values (as the URDF write-back does), so every written link is consistent.
+  if (o.solver == ChainSolver::kConsistent) {
+    o.fixed_inertial = WeldedInertials(ReadUrdfText(out->urdf), out->chain->model, out->urdf);
+  }
   StringToLossKind(config->GetChoice("solver.loss", "none", {"none", "huber", "cauchy"}), &o.loss);
   if (o.loss != LossKind::kNone && o.solver != ChainSolver::kCeres) {
     throw Error(source + ": key 'solver.loss' needs solver.method = \"ceres\"");
@@ -356,8 +376,8 @@ IdentifyResult RunChainIdentify(const IdentifyConfig& config) {
   const bool has_validation = !config.validation_files.empty();
   if (has_validation) validation = ConcatenateAll(ReadChainFiles(config, config.validation_files));
   IdentifyResult result;
-  result.chain =
-      IdentifyChain(chain, config.chain_options, samples, has_validation ? &validation : nullptr);
+  const ChainIdentificationOptions& options = config.chain_options;
+  result.chain = IdentifyChain(chain, options, samples, has_validation ? &validation : nullptr);
   const ChainIdentificationSummary& s = result.chain;
   result.report = ChainHeader(config, config.files.size(), samples.q.rows());
   if (train.dropped_rows > 0) {
@@ -366,24 +386,26 @@ IdentifyResult RunChainIdentify(const IdentifyConfig& config) {
   }
   result.report += s.Report();
   result.json = s.ToJson();
+  const bool consistent = options.solver == ChainSolver::kConsistent;
   result.full_parameters =
-      ClosestFullParameters(chain.base, s.values, rbd::DefaultParameters(chain.model, chain.layout),
-                            PriorScales(chain.model, chain.layout));
+      consistent ? s.full_parameters
+                 : ClosestFullParameters(chain.base, s.values,
+                                         rbd::DefaultParameters(chain.model, chain.layout),
+                                         PriorScales(chain.model, chain.layout));
   if (!config.params_out.empty()) {
     nlohmann::json file = ParameterFileJson(chain.layout, result.full_parameters);
-    file["note"] =
-        "full parameters closest to the URDF's with the identified base parameters "
-        "(dynid identify, docs/identification.md)";
+    file["note"] = consistent
+                       ? "physically consistent full parameters (dynid identify, solver.method = "
+                         "\"consistent\", docs/identification.md)"
+                       : "full parameters closest to the URDF's with the identified base "
+                         "parameters (dynid identify, docs/identification.md)";
     io::WriteFileAtomic(config.params_out, file.dump(2) + "\n");
     result.report += "wrote the full parameters to " + config.params_out + "\n";
     result.json["params_file"] = config.params_out;
   }
   if (!config.urdf_out.empty()) {
-    std::ifstream in(config.urdf, std::ios::binary);
-    std::stringstream text;
-    text << in.rdbuf();
     const UrdfWriteBack back =
-        WriteBackInertials(text.str(), chain.model,
+        WriteBackInertials(ReadUrdfText(config.urdf), chain.model,
                            result.full_parameters.head(chain.layout.num_inertial()), config.urdf);
     io::WriteFileAtomic(config.urdf_out, back.xml);
     result.warnings = back.warnings;

@@ -29,6 +29,8 @@ const std::string& Keys::source() const {
   return config_ != nullptr ? config_->source() : none;
 }
 
+bool Keys::Has(const std::string& key) const { return config_ != nullptr && config_->Has(key); }
+
 void Keys::Fail(const std::string& key, const std::string& message) const {
   throw Error(fmt::format("{}: key '{}' {}", config_ != nullptr ? config_->OriginOf(key) : source(),
                           key, message));

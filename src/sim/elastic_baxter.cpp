@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <map>
 #include <functional>
 #include <memory>
 #include <numbers>
@@ -17,6 +19,7 @@
 #include "dynid/data/reader.h"
 #include "dynid/rbd/algorithms.h"
 #include "dynid/rbd/data.h"
+#include "dynid/rbd/regressor.h"
 #include "dynid/rbd/urdf.h"
 
 namespace dynid::sim {
@@ -418,6 +421,10 @@ ElasticBaxterOptions::ElasticBaxterOptions() {
 void ElasticBaxterOptions::Bind(Keys* keys) {
   keys->Path("robot.urdf", &urdf,
              "Baxter URDF; \"\": ${DYNID_SHARED_DIR}/robots/baxter/baxter.urdf");
+  keys->Path("robot.plant_parameters", &plant_parameters,
+             "the plant as identified: a `dynid identify` [output] params file whose inertials "
+             "replace the URDF's in the arm (not in the controller) and whose fc, fv, k, offset "
+             "are ξ (joints.* then unset); \"\": none");
   keys->String("robot.base", &base, "base link (the paths' frame)");
   keys->String("robot.tip", &tip, "hand link the paths move");
   ElasticBaxterActuators& a = actuators;
@@ -440,6 +447,14 @@ void ElasticBaxterOptions::Bind(Keys* keys) {
   keys->Doubles("joints.spring", &a.spring, "k [Nm/rad] of ξ: s1's passive spring (identified)");
   keys->Doubles("joints.offset", &a.offset, "c [Nm] of ξ (identified)");
   keys->Positive("joints.sign_epsilon", &a.sign_epsilon, "ε [rad/s] of tanh(q̇/ε)");
+  if (keys->reading() && !plant_parameters.empty()) {
+    for (const char* key :
+         {"joints.armature", "joints.coulomb", "joints.viscous", "joints.spring", "joints.offset"}) {
+      if (keys->Has(key)) {
+        keys->Fail(key, "cannot be set with robot.plant_parameters (the file holds ξ)");
+      }
+    }
+  }
   ElasticBaxterController& c = controller;
   keys->Doubles("controller.kp", &c.kp, "K_p [Nm/rad]", 0.0);
   keys->Doubles("controller.ki", &c.ki, "K_i [Nm/(rad s)]", 0.0);
@@ -522,18 +537,96 @@ std::vector<JointPath> ElasticBaxterPaths(const ElasticBaxterOptions& o, const r
   return out;
 }
 
+rbd::Model LoadPlantParameters(const ElasticBaxterOptions& o, const rbd::Model& model,
+                               ElasticBaxterOptions* resolved) {
+  *resolved = o;
+  const std::string& path = o.plant_parameters;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error("key 'robot.plant_parameters': cannot read " + path);
+  nlohmann::json file;
+  try {
+    file = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(fmt::format("{}: not a parameter file ({})", path, e.what()));
+  }
+  if (!file.is_object() || !file.contains("parameters") || !file["parameters"].is_object()) {
+    throw Error(path + ": not a parameter file (no \"parameters\" object; docs/rbd.md)");
+  }
+  const std::vector<std::string> joints = model.JointNames();
+  std::map<std::string, double> values;
+  for (const auto& [name, entry] : file["parameters"].items()) {
+    if (!entry.is_object() || !entry.contains("value") || !entry["value"].is_number()) {
+      throw Error(fmt::format("{}: parameter '{}' has no numeric \"value\"", path, name));
+    }
+    const double v = entry["value"].get<double>();
+    if (!std::isfinite(v)) throw Error(fmt::format("{}: parameter '{}' is not finite", path, name));
+    const size_t dot = name.rfind('.');
+    const std::string joint = dot == std::string::npos ? "" : name.substr(0, dot);
+    if (std::find(joints.begin(), joints.end(), joint) == joints.end()) {
+      throw Error(fmt::format("{}: parameter '{}' is not of the chain's joints ({} … {})", path,
+                              name, joints.front(), joints.back()));
+    }
+    if (name.substr(dot + 1) == "fs") {
+      throw Error(fmt::format("{}: parameter '{}': Stribeck friction is not simulated", path, name));
+    }
+    values[name] = v;
+  }
+  Eigen::VectorXd pi = model.InertialParameters();
+  ElasticBaxterActuators& a = resolved->actuators;
+  a.armature.assign(joints.size(), 0.0);
+  std::vector<double>* xi[4] = {&a.coulomb, &a.viscous, &a.spring, &a.offset};
+  const char* xi_suffix[4] = {"fc", "fv", "k", "offset"};
+  for (std::vector<double>* v : xi) v->assign(joints.size(), 0.0);
+  size_t used = 0;
+  for (size_t j = 0; j < joints.size(); ++j) {
+    for (int i = 0; i < 10; ++i) {
+      const std::string name = joints[j] + "." + rbd::kInertialParameterSuffixes[i];
+      const auto it = values.find(name);
+      if (it == values.end()) throw Error(fmt::format("{}: no parameter '{}'", path, name));
+      pi(static_cast<Eigen::Index>(10 * j) + i) = it->second;
+      ++used;
+    }
+    for (int k = 0; k < 4; ++k) {
+      const auto it = values.find(joints[j] + "." + xi_suffix[k]);
+      if (it != values.end()) {
+        (*xi[k])[j] = it->second;
+        ++used;
+      }
+    }
+  }
+  if (used != values.size()) {
+    for (const auto& [name, v] : values) {
+      const std::string suffix = name.substr(name.rfind('.') + 1);
+      if (std::find(std::begin(rbd::kInertialParameterSuffixes),
+                    std::end(rbd::kInertialParameterSuffixes), suffix) ==
+              std::end(rbd::kInertialParameterSuffixes) &&
+          suffix != "fc" && suffix != "fv" && suffix != "k" && suffix != "offset") {
+        throw Error(fmt::format("{}: unknown parameter '{}'", path, name));
+      }
+    }
+  }
+  return model.WithInertialParameters(pi);
+}
+
 ElasticBaxterResult SimulateElasticBaxter(const ElasticBaxterOptions& o,
                                           const ProgressCallback& progress) {
   std::string error;
   if (!o.IsValid(&error)) throw Error(error);
   const rbd::Model model = LoadElasticBaxter(o);
-  return SimulateElasticBaxterPaths(o, model, ElasticBaxterPaths(o, model), progress);
+  if (o.plant_parameters.empty()) {
+    return SimulateElasticBaxterPaths(o, model, ElasticBaxterPaths(o, model), progress);
+  }
+  ElasticBaxterOptions resolved;
+  const rbd::Model plant = LoadPlantParameters(o, model, &resolved);
+  return SimulateElasticBaxterPaths(resolved, model, ElasticBaxterPaths(resolved, model), progress,
+                                    &plant);
 }
 
 ElasticBaxterResult SimulateElasticBaxterPaths(const ElasticBaxterOptions& o,
                                                const rbd::Model& model,
                                                const std::vector<JointPath>& paths,
-                                               const ProgressCallback& progress) {
+                                               const ProgressCallback& progress,
+                                               const rbd::Model* plant) {
   for (const std::vector<double>* v :
        {&o.actuators.stiffness, &o.actuators.spring_damping, &o.actuators.motor_inertia,
         &o.actuators.armature, &o.actuators.coulomb, &o.actuators.viscous, &o.actuators.spring,
@@ -569,7 +662,10 @@ ElasticBaxterResult SimulateElasticBaxterPaths(const ElasticBaxterOptions& o,
   const double h = 1.0 / o.internal_rate;
   ElasticBaxterResult result;
   result.max_tracking_error.assign(static_cast<size_t>(n), 0.0);
-  ElasticArm arm(o, model);
+  ElasticArm arm(o, plant != nullptr ? *plant : model);
+  // The controller's model (g_URDF of the gravity compensation): the URDF, also when the plant
+  // is an identified one.
+  rbd::Data controller_data(model);
   double total = 0.0, done = 0.0;
   for (const JointPath& p : paths) total += static_cast<double>(p.q.rows());
   nlohmann::json recs = nlohmann::json::array();
@@ -587,7 +683,9 @@ ElasticBaxterResult SimulateElasticBaxterPaths(const ElasticBaxterOptions& o,
       const Vec ed = p.qd.row(k).transpose() - x.qd;
       integral += p.dt * e;
       Vec tau_c = kp.cwiseProduct(e) + ki.cwiseProduct(integral) + kd.cwiseProduct(ed);
-      if (o.controller.gravity_compensation) tau_c += arm.Gravity(x.q);
+      if (o.controller.gravity_compensation) {
+        tau_c += rbd::GravityTorque(model, controller_data, x.q);
+      }
       if (o.controller.spring_compensation) {
         for (int j = 0; j < n; ++j) {
           const auto i = static_cast<size_t>(j);
@@ -634,6 +732,7 @@ ElasticBaxterResult SimulateElasticBaxterPaths(const ElasticBaxterOptions& o,
        "K_f (τ_c − τ_s) − D_f (θ̇ − q̇), "
        "ξ = f_c tanh(q̇/ε) + f_v q̇ + k q + c; τ_c = K_p e + K_i ∫e + K_d ė + g_URDF(q)"},
       {"urdf", o.urdf.empty() ? DefaultUrdf() : o.urdf},
+      {"plant_parameters", o.plant_parameters},
       {"base", o.base},
       {"tip", o.tip},
       {"joints", joints},

@@ -6,6 +6,8 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -437,6 +439,79 @@ TEST(WriteBackInertials, RoundTripsAndRefusesInconsistentLinks) {
     const double expected = (i >= 20 && i < 30) ? urdf(i) : pi(i);
     EXPECT_NEAR(out(i), expected, 1e-12 * (1.0 + std::abs(expected))) << i;
   }
+}
+
+// The consistent solver on data of a consistent truth (URDF inertias, known friction, noise
+// 0.05 N·m): the base parameters agree with the weighted fit's within its standard errors, the
+// cost of the constraint is nil, every identified link is consistent and the written URDF takes
+// all seven, and f_c, f_v ≥ 0.
+TEST(ChainIdentification, ConsistentSolverKeepsEveryLinkPhysical) {
+  const ChainModel& c = BaxterLeftArm();
+  std::ifstream in(kUrdf);
+  const std::string xml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const ChainSamples samples = SimulateTwo(c, 3, 0.05);
+  ChainIdentificationOptions options;
+  const ChainIdentificationSummary wls = IdentifyChain(c, options, samples);
+  options.solver = ChainSolver::kConsistent;
+  options.fixed_inertial = WeldedInertials(xml, c.model, kUrdf);
+  const ChainIdentificationSummary s = IdentifyChain(c, options, samples);
+  EXPECT_NE(s.solver_report.find("consistent:"), std::string::npos) << s.solver_report;
+  EXPECT_NE(s.solver_report.find(", converged"), std::string::npos) << s.solver_report;
+  ASSERT_EQ(s.full_parameters.size(), c.layout.num_parameters());
+  const Eigen::VectorXd truth = c.base.BaseFromFull(TrueParameters(c));
+  int outside = 0;
+  for (Eigen::Index i = 0; i < truth.size(); ++i) {
+    outside += std::abs(s.values(i) - truth(i)) > 3.0 * wls.std_errors(i) ? 1 : 0;
+  }
+  EXPECT_LE(outside, 2) << "of " << truth.size();
+  // The prior and the bounds cost a few χ² units over 7014 rows: RMSE within 0.5% of the fit
+  // without them.
+  EXPECT_LT(s.fit.rmse, wls.fit.rmse * 1.005) << s.solver_report;
+  RecordProperty("report", s.solver_report);
+  EXPECT_NEAR((c.base.K * s.full_parameters - s.values).cwiseAbs().maxCoeff(), 0.0, 1e-9);
+  for (int k = 0; k < c.layout.num_parameters(); ++k) {
+    const std::string& name = c.layout.names()[static_cast<size_t>(k)];
+    if (name.ends_with(".fc") || name.ends_with(".fv")) {
+      EXPECT_GE(s.full_parameters(k), 0.0) << name;
+    }
+  }
+  const UrdfWriteBack back =
+      WriteBackInertials(xml, c.model, s.full_parameters.head(c.layout.num_inertial()), kUrdf);
+  EXPECT_TRUE(back.warnings.empty()) << back.warnings.front();
+  EXPECT_EQ(back.updated.size(), 7u);
+  options.prior_weight = 0.0;
+  std::string error;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_EQ(error, "prior_weight must be positive and finite, got 0");
+}
+
+// Where the data pull a body towards an impossible one (torques of the URDF arm minus a
+// rotor-like −0.3 kg m² about s0, which no rigid body can give), the weighted fit's full vector
+// leaves links inconsistent and the consistent fit none.
+TEST(ChainIdentification, ConsistentSolverStaysPhysicalWhereTheDataAreNot) {
+  const ChainModel& c = BaxterLeftArm();
+  std::ifstream in(kUrdf);
+  const std::string xml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ChainSamples samples = SimulateTwo(c, 4, 0.05);
+  samples.tau.col(0) -= 0.3 * samples.qdd.col(0);
+  ChainIdentificationOptions options;
+  const ChainIdentificationSummary wls = IdentifyChain(c, options, samples);
+  const Eigen::VectorXd closest = ClosestFullParameters(
+      c.base, wls.values, rbd::DefaultParameters(c.model, c.layout), PriorScales(c.model, c.layout));
+  const UrdfWriteBack unconstrained =
+      WriteBackInertials(xml, c.model, closest.head(c.layout.num_inertial()), kUrdf);
+  EXPECT_FALSE(unconstrained.warnings.empty());
+  options.solver = ChainSolver::kConsistent;
+  options.fixed_inertial = WeldedInertials(xml, c.model, kUrdf);
+  const ChainIdentificationSummary s = IdentifyChain(c, options, samples);
+  const UrdfWriteBack back =
+      WriteBackInertials(xml, c.model, s.full_parameters.head(c.layout.num_inertial()), kUrdf);
+  EXPECT_TRUE(back.warnings.empty()) << back.warnings.front();
+  EXPECT_EQ(back.updated.size(), 7u);
+  // The constraint costs fit: more than nothing, far less than ignoring the −0.3 kg m².
+  EXPECT_GT(s.fit.rmse, wls.fit.rmse);
+  RecordProperty("rmse_wls", fmt::format("{:.6g}", wls.fit.rmse));
+  RecordProperty("rmse_consistent", fmt::format("{:.6g}", s.fit.rmse));
 }
 
 }  // namespace

@@ -573,6 +573,55 @@ TEST_F(ChainIdentifyTest, CommandLineWritesParametersTheRbdCommandReads) {
   }
 }
 
+// solver.method = "consistent" on the same data: all three links written (l2 too, which the
+// closest full solution leaves inconsistent above), the written URDF reproduces the parameter
+// file's inertias, and `dynid rbd --params` replays the identified torques.
+TEST_F(ChainIdentifyTest, ConsistentSolverWritesEveryLink) {
+  std::string text = kChainConfig;
+  text.replace(text.find("method = \"ols\""), 14, "method = \"consistent\"\nprior_weight = 1.0");
+  text += "[output]\nparams = \"params.json\"\nurdf = \"arm3_identified.urdf\"\n";
+  const std::string config = WriteConfig(text);
+  int status = 0;
+  const std::string printed =
+      Run(fmt::format("'{}' identify --config '{}' --json 2>'{}'", DYNID_CLI_PATH, config,
+                      (dir_ / "stderr.txt").string()),
+          &status);
+  ASSERT_EQ(status, 0) << printed;
+  const nlohmann::json j = nlohmann::json::parse(printed);
+  EXPECT_EQ(j["urdf_updated"], nlohmann::json({"l1", "l2", "l3"}));
+  EXPECT_TRUE(j["warnings"].empty()) << j["warnings"];
+  EXPECT_NE(j["solver"].get<std::string>().find("consistent:"), std::string::npos);
+  EXPECT_NE(j["solver"].get<std::string>().find(", converged"), std::string::npos) << j["solver"];
+  // Noise-free data of a consistent truth: the fit stays exact to the q̈ differences' error.
+  EXPECT_GT(j["r2"].get<double>(), 1.0 - 1e-6);
+  const std::string rbd =
+      Run(fmt::format("'{}' rbd --urdf '{}' --base base --tip tool --data '{}' '{}' --params '{}' "
+                      "--json 2>/dev/null",
+                      DYNID_CLI_PATH, (dir_ / "arm3.urdf").string(),
+                      (dir_ / "data" / "run_a.csv").string(),
+                      (dir_ / "data" / "run_b.csv").string(), (dir_ / "params.json").string()),
+          &status);
+  ASSERT_EQ(status, 0) << rbd;
+  const nlohmann::json r = nlohmann::json::parse(rbd);
+  for (int k = 0; k < 3; ++k) {
+    const double identified = j["joint_mae"][k], replayed = r["mae"][k];
+    EXPECT_NEAR(replayed, identified, 1e-9 + 1e-6 * identified) << k;
+  }
+  const rbd::Model written =
+      rbd::LoadUrdfChain((dir_ / "arm3_identified.urdf").string(), "base", "tool");
+  std::ifstream params(dir_ / "params.json");
+  const nlohmann::json p = nlohmann::json::parse(params);
+  const Eigen::VectorXd pi = written.InertialParameters();
+  for (int b = 0; b < 3; ++b) {
+    for (int k = 0; k < 10; ++k) {
+      const std::string name =
+          model_.JointNames()[static_cast<size_t>(b)] + "." + rbd::kInertialParameterSuffixes[k];
+      const double expected = p["parameters"][name]["value"].get<double>();
+      EXPECT_NEAR(pi(10 * b + k), expected, 1e-12 * (1.0 + std::abs(expected))) << name;
+    }
+  }
+}
+
 TEST_F(ChainIdentifyTest, LeaveOneTrajectoryOutBeatsTheUrdfModel) {
   std::string text = kChainConfig;
   text.replace(text.find("files = [\"run_*.csv\"]"), 21, "files = [\"*.csv\"]");
@@ -608,7 +657,10 @@ TEST_F(ChainIdentifyTest, BadInputMessages) {
   expect_error("[data]\n", "[data]\nq = \"ang\"\n",
                ": key 'data.q': column pattern 'ang' has no {joint}");
   expect_error("method = \"ols\"", "method = \"svd\"",
-               ":14:10: key 'solver.method' is 'svd', expected one of: ols, wls, ceres");
+               ":14:10: key 'solver.method' is 'svd', expected one of: ols, wls, ceres, "
+               "consistent");
+  expect_error("method = \"ols\"", "method = \"ols\"\nprior_weight = 2.0",
+               ":15:16: key 'solver.prior_weight' needs solver.method = \"consistent\"");
   expect_error("method = \"ols\"", "method = \"ols\"\nloss = \"huber\"",
                ": key 'solver.loss' needs solver.method = \"ceres\"");
   expect_error("urdf = \"arm3.urdf\"", "urdf = \"${DYNID_TEST_UNSET_VARIABLE}/arm3.urdf\"",

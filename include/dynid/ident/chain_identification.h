@@ -65,8 +65,13 @@ RegressorFunction BaseRegressorFunction(const ChainModel& model);
 RegressorJacobianFunction BaseRegressorJacobianFunction(const ChainModel& model,
                                                         double coulomb_smoothing = 0.0);
 
-enum class ChainSolver { kOrdinary, kWeighted, kCeres };
-// "ols" / "wls" / "ceres".
+// kConsistent: the full parameters with every body physically consistent (its 4 × 4
+// pseudo-inertia positive definite; Wensing, Kim & Slotine, IEEE RA-L 2017) and Coulomb and
+// viscous friction positive: the weighted data term of kWeighted plus the entropic (log-det)
+// divergence from the URDF's bodies (Lee, Wensing & Park, IEEE T-RO 2020), a convex problem
+// solved by damped Newton (ChainIdentificationOptions::prior_weight).
+enum class ChainSolver { kOrdinary, kWeighted, kCeres, kConsistent };
+// "ols" / "wls" / "ceres" / "consistent".
 const char* ChainSolverToString(ChainSolver solver);
 bool StringToChainSolver(const std::string& name, ChainSolver* solver);
 
@@ -78,6 +83,15 @@ struct ChainIdentificationOptions {
   int max_iterations = 100;
   // Ceres uses SPARSE_NORMAL_CHOLESKY (SuiteSparse) from this many stacked rows, DENSE_QR below.
   int sparse_from_rows = 20000;
+  // kConsistent only: the weight γ of the prior, in the χ² units of the weighted data term (1:
+  // the URDF's bodies count as much as one standard deviation of one torque sample). It decides
+  // the directions the data cannot see, and barely moves the ones they can; it is also the
+  // barrier that keeps each body inside the consistent set.
+  double prior_weight = 1.0;
+  // kConsistent only: the part of each body's 10 parameters that is not identified and stays
+  // as given (the URDF links welded to the joint's child link: WeldedInertials), 10 nq values
+  // or empty (none). The identified rest, the child link itself, is the consistent part.
+  Eigen::VectorXd fixed_inertial;
 
   bool IsValid(std::string* error) const;
 };
@@ -96,7 +110,9 @@ struct ChainIdentificationSummary {
   FitQuality validation;
   stats::RegressionMetrics validation_metrics;
   std::string solver_report;        // Ceres BriefReport, or "ols"/"wls" with the rank
-  Eigen::VectorXd full_parameters;  // one full π with the same torques (π_2 = 0)
+  // kConsistent: the identified full π (values = K π). Otherwise one full π with the same
+  // torques (π_2 = 0).
+  Eigen::VectorXd full_parameters;
 
   std::string Report() const;
   // {"parameters": {base_i: {"value", "std_error", "description"}}, "rmse", "r2", …}
@@ -121,6 +137,12 @@ bool IsPhysicallyConsistent(const Eigen::Matrix<double, 10, 1>& pi, std::string*
 // cannot see left at the prior. Throws dynid::Error on sizes that do not fit `base`.
 Eigen::VectorXd ClosestFullParameters(const rbd::BaseParameters& base, const Eigen::VectorXd& pi_b,
                                       const Eigen::VectorXd& prior, const Eigen::VectorXd& scale);
+
+// Per body of `model` (loaded from the URDF text `xml`), the parameters of the links welded to
+// its joint's child link, in body coordinates: the body's URDF parameters minus the child
+// link's own (the part WriteBackInertials keeps). Throws dynid::Error as WriteBackInertials.
+Eigen::VectorXd WeldedInertials(const std::string& xml, const rbd::Model& model,
+                                const std::string& source);
 
 // Scales for ClosestFullParameters from a model's URDF inertias, per body: its mass for m, its
 // mass times 0.1 m for mc_x, mc_y, mc_z, the mean diagonal of its rotational inertia about the

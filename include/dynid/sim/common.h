@@ -75,6 +75,8 @@ class Keys {
   Keys(io::Config* config, std::vector<KeyDoc>* docs) : config_(config), docs_(docs) {}
   bool reading() const { return config_ != nullptr; }
   const std::string& source() const;
+  // Whether the configuration sets `key` (false when documenting).
+  bool Has(const std::string& key) const;
 
   // Each reads `key` into *value (which holds the default). Bounds are inclusive.
   void Double(const std::string& key, double* value, const std::string& help, double lo = -HUGE_VAL,

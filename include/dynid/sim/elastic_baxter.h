@@ -53,6 +53,12 @@ struct ElasticBaxterController {
 
 struct ElasticBaxterOptions {
   std::string urdf;  // default ${DYNID_SHARED_DIR}/robots/baxter/baxter.urdf
+  // The plant as identified (a `dynid identify` parameter file, [output] params, e.g. from
+  // solver.method = "consistent"): its inertial parameters replace the URDF's in the arm's
+  // dynamics, and its <joint>.fc, .fv, .k, .offset become ξ (armature 0). The controller's
+  // gravity compensation and the inverse kinematics keep the URDF, as on the real robot.
+  // Empty: the plant is the URDF with the joints.* values.
+  std::string plant_parameters;
   std::string base = "base", tip = "left_hand";
   ElasticBaxterActuators actuators;
   ElasticBaxterController controller;
@@ -101,10 +107,18 @@ std::vector<JointPath> ElasticBaxterPaths(const ElasticBaxterOptions& options,
 // Runs the closed loop along each path. `model` is the arm; the truth uses options.
 ElasticBaxterResult SimulateElasticBaxter(const ElasticBaxterOptions& options,
                                           const ProgressCallback& progress = {});
+// `plant` (null: `model`) is the arm's dynamics; `model` is the controller's (g_URDF).
 ElasticBaxterResult SimulateElasticBaxterPaths(const ElasticBaxterOptions& options,
                                                const rbd::Model& model,
                                                const std::vector<JointPath>& paths,
-                                               const ProgressCallback& progress = {});
+                                               const ProgressCallback& progress = {},
+                                               const rbd::Model* plant = nullptr);
+
+// The plant of options.plant_parameters: `model` with the file's inertial parameters, and
+// `options` with ξ from the file (*resolved). Throws dynid::Error naming the file for a missing
+// inertial parameter, a name that is not the chain's, or a Stribeck term (not simulated).
+rbd::Model LoadPlantParameters(const ElasticBaxterOptions& options, const rbd::Model& model,
+                               ElasticBaxterOptions* resolved);
 
 // Total energy of the elastic arm (links, motors, springs, gravity, the linear springs of ξ):
 // for the energy-balance test.
