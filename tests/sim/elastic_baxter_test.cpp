@@ -6,12 +6,19 @@
 #include <cmath>
 #include <cstring>
 
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "common/temp_dir.h"
 #include "dynid/data/reader.h"
+#include "dynid/ident/identify.h"
 #include "dynid/rbd/algorithms.h"
 #include "dynid/rbd/data.h"
 #include "dynid/rbd/urdf.h"
 #include "dynid/sim/common.h"
 #include "dynid/sim/mujoco_model.h"
+#include "dynid/sim/simulate.h"
+#include "dynid/core/error.h"
 
 namespace dynid::sim {
 namespace {
@@ -155,6 +162,168 @@ TEST(ElasticBaxterSimTest, SimulatedTorqueRmsIsWithinThirtyPercentOfTheRealOnes)
     std::printf("%s: simulated / real torque RMS = %.3f\n",
                 r.dataset.trajectories[0].columns[k + 14].c_str(), ratio);
     EXPECT_NEAR(ratio, 1.0, j == 0 ? 0.5 : 0.3) << j;
+  }
+}
+
+// Per joint simulated / real commanded-torque RMS of r's recordings against the real files.
+std::vector<double> TorqueRmsRatios(const ElasticBaxterResult& r, const std::string& dir) {
+  data::ReadOptions ro;
+  ro.on_bad_row = data::OnBadRow::kSkip;
+  std::vector<double> sim2(7, 0.0), real2(7, 0.0), ratio(7, 0.0);
+  double sim_n = 0, real_n = 0;
+  for (const data::Trajectory& sim : r.dataset.trajectories) {
+    const std::vector<data::Trajectory> real =
+        data::ReadFile(dir + "/" + sim.name + ".csv", ro, nullptr);
+    for (size_t k = 0; k < 7; ++k) {
+      sim2[k] += sim.values.col(static_cast<Eigen::Index>(14 + k)).squaredNorm();
+      real2[k] += real[0].Column(sim.columns[14 + k]).squaredNorm();
+    }
+    sim_n += static_cast<double>(sim.rows());
+    real_n += static_cast<double>(real[0].rows());
+  }
+  for (size_t k = 0; k < 7; ++k) ratio[k] = std::sqrt(sim2[k] / sim_n) / std::sqrt(real2[k] / real_n);
+  return ratio;
+}
+
+// The identified plant on motions it was not identified on: `dynid identify` (solver
+// "consistent", experiments/baxter_sim/identify_plant.toml) on the other ten recordings, then
+// the two held-out ones simulated with robot.plant_parameters: every joint's commanded-torque
+// RMS within 30% of the real (with the URDF's plant s0 is 35% high: the test above).
+TEST(ElasticBaxterSimTest, IdentifiedPlantMatchesHeldOutRecordingsWithinThirtyPercent) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "an identification on 400,000 torque samples: the release suite runs it";
+#endif
+  const std::filesystem::path dir = test_support::FreshTestDir("dynid_plant_test");
+  setenv("DYNID_SHARED_DIR", DYNID_SHARED_DIR, 0);
+  const ident::IdentifyConfig config = ident::LoadIdentifyConfig(
+      std::string(DYNID_SOURCE_DIR) + "/experiments/baxter_sim/identify_plant.toml",
+      {"data.exclude=[\"Random_*\", \"sin_XYZ_10s_T2_5_Tz_4T_r18_*\"]",
+       "output.params=\"" + (dir / "plant.json").string() + "\"",
+       "output.urdf=\"" + (dir / "plant.urdf").string() + "\""});
+  ASSERT_EQ(config.files.size(), 10u);
+  const ident::IdentifyResult id = ident::RunIdentify(config);
+  EXPECT_TRUE(id.warnings.empty());
+  EXPECT_NE(id.json["solver"].get<std::string>().find(", converged"), std::string::npos);
+  ElasticBaxterOptions o = Options();
+  o.paths = "recordings";
+  o.recordings_dir = std::string(DYNID_SHARED_DIR) + "/datasets/baxter/train";
+  o.recordings_files = {"Random_*", "sin_XYZ_10s_T2_5_Tz_4T_r18_*"};
+  o.plant_parameters = (dir / "plant.json").string();
+  const ElasticBaxterResult r = SimulateElasticBaxter(o);
+  ASSERT_EQ(r.dataset.trajectories.size(), 2u);
+  EXPECT_EQ(r.truth["plant_parameters"], o.plant_parameters);
+  const std::vector<double> ratio = TorqueRmsRatios(r, o.recordings_dir);
+  for (size_t k = 0; k < 7; ++k) {
+    std::printf("%s: simulated / real torque RMS = %.3f\n",
+                r.dataset.trajectories[0].columns[k + 14].c_str(), ratio[k]);
+    EXPECT_NEAR(ratio[k], 1.0, 0.3) << k;
+  }
+}
+
+// The shipped plant file is what the shipped identification gives today (it is not edited by
+// hand and does not go stale), and every link of it is physically consistent.
+TEST(ElasticBaxterSimTest, ShippedPlantParametersAreTheShippedIdentification) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "an identification on 475,000 torque samples: the release suite runs it";
+#endif
+  const std::filesystem::path dir = test_support::FreshTestDir("dynid_plant_test");
+  setenv("DYNID_SHARED_DIR", DYNID_SHARED_DIR, 0);
+  const std::string shipped =
+      std::string(DYNID_SOURCE_DIR) + "/experiments/baxter_sim/baxter_plant_params.json";
+  const ident::IdentifyConfig config = ident::LoadIdentifyConfig(
+      std::string(DYNID_SOURCE_DIR) + "/experiments/baxter_sim/identify_plant.toml",
+      {"output.params=\"" + (dir / "plant.json").string() + "\"",
+       "output.urdf=\"" + (dir / "plant.urdf").string() + "\""});
+  const ident::IdentifyResult id = ident::RunIdentify(config);
+  EXPECT_TRUE(id.warnings.empty());
+  std::ifstream a(shipped), b(dir / "plant.json");
+  ASSERT_TRUE(a.good()) << shipped;
+  const nlohmann::json want = nlohmann::json::parse(a), got = nlohmann::json::parse(b);
+  ASSERT_EQ(want["parameters"].size(), got["parameters"].size());
+  for (const auto& [name, entry] : got["parameters"].items()) {
+    const double v = entry["value"].get<double>(), w = want["parameters"][name]["value"].get<double>();
+    EXPECT_NEAR(w, v, 1e-6 * (1.0 + std::abs(v))) << name;
+  }
+}
+
+// robot.plant_parameters: what it takes from the file, and one clear error per bad file.
+TEST(ElasticBaxterSimTest, PlantParametersReplaceInertiasAndFrictionWithClearErrors) {
+  const std::filesystem::path dir = test_support::FreshTestDir("dynid_plant_test");
+  ElasticBaxterOptions o = Options();
+  const rbd::Model model = LoadElasticBaxter(o);
+  const std::vector<std::string> joints = model.JointNames();
+  const Eigen::VectorXd urdf = model.InertialParameters();
+  nlohmann::json params = nlohmann::json::object();
+  for (size_t j = 0; j < 7; ++j) {
+    for (int i = 0; i < 10; ++i) {
+      params[joints[j] + "." + rbd::kInertialParameterSuffixes[i]] = {
+          {"value", (i == 0 ? 0.9 : 1.0) * urdf(static_cast<Eigen::Index>(10 * j) + i)}};
+    }
+    params[joints[j] + ".fc"] = {{"value", 0.1 * static_cast<double>(j + 1)}};
+  }
+  params["left_s1.k"] = {{"value", 20.0}};
+  auto write = [&](const std::string& name, const nlohmann::json& p) {
+    const std::string path = (dir / name).string();
+    std::ofstream(path) << nlohmann::json{{"parameters", p}}.dump();
+    return path;
+  };
+  o.plant_parameters = write("good.json", params);
+  ElasticBaxterOptions resolved;
+  const rbd::Model plant = LoadPlantParameters(o, model, &resolved);
+  EXPECT_DOUBLE_EQ(plant.InertialParameters()(0), 0.9 * urdf(0));
+  EXPECT_DOUBLE_EQ(plant.InertialParameters()(15), urdf(15));
+  EXPECT_DOUBLE_EQ(resolved.actuators.coulomb[2], 0.3);
+  EXPECT_DOUBLE_EQ(resolved.actuators.viscous[2], 0.0);
+  EXPECT_DOUBLE_EQ(resolved.actuators.spring[1], 20.0);
+  EXPECT_DOUBLE_EQ(resolved.actuators.armature[2], 0.0);
+  auto expect_error = [&](const std::string& path, const std::string& message) {
+    o.plant_parameters = path;
+    try {
+      LoadPlantParameters(o, model, &resolved);
+      ADD_FAILURE() << "no error for " << path;
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()), message);
+    }
+  };
+  nlohmann::json missing = params;
+  missing.erase("left_w2.I_zz");
+  expect_error(write("missing.json", missing),
+               (dir / "missing.json").string() + ": no parameter 'left_w2.I_zz'");
+  nlohmann::json other = params;
+  other["right_s0.m"] = {{"value", 1.0}};
+  expect_error(write("other.json", other),
+               (dir / "other.json").string() +
+                   ": parameter 'right_s0.m' is not of the chain's joints (left_s0 … left_w2)");
+  nlohmann::json stribeck = params;
+  stribeck["left_e0.fs"] = {{"value", 0.1}};
+  expect_error(write("stribeck.json", stribeck),
+               (dir / "stribeck.json").string() +
+                   ": parameter 'left_e0.fs': Stribeck friction is not simulated");
+  nlohmann::json unknown = params;
+  unknown["left_e0.mystery"] = {{"value", 0.1}};
+  expect_error(write("unknown.json", unknown),
+               (dir / "unknown.json").string() + ": unknown parameter 'left_e0.mystery'");
+  std::ofstream(dir / "empty.json") << "{}";
+  expect_error((dir / "empty.json").string(),
+               (dir / "empty.json").string() +
+                   ": not a parameter file (no \"parameters\" object; docs/rbd.md)");
+  expect_error((dir / "absent.json").string(),
+               "key 'robot.plant_parameters': cannot read " + (dir / "absent.json").string());
+  // The file holds ξ: joints.* beside it is refused, naming the key.
+  SimulateRequest request;
+  request.robot = "elastic_baxter";
+  request.out = (dir / "out").string();
+  request.overrides = {"robot.urdf=" + BaxterUrdf(),
+                       "robot.plant_parameters=" + (dir / "good.json").string(),
+                       "joints.coulomb=[0,0,0,0,0,0,0]"};
+  try {
+    RunSimulate(request);
+    ADD_FAILURE() << "no error for joints.coulomb with robot.plant_parameters";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_TRUE(what.ends_with(
+        "key 'joints.coulomb' cannot be set with robot.plant_parameters (the file holds ξ)"))
+        << what;
   }
 }
 

@@ -50,7 +50,8 @@ struct IdentifyResult {
   nlohmann::json json;                // the document described above
   JointModuleSummary joint;           // kind = "single_joint"
   ChainIdentificationSummary chain;   // kind = "chain"
-  Eigen::VectorXd full_parameters;    // kind = "chain": ClosestFullParameters to the URDF's
+  // kind = "chain": ClosestFullParameters to the URDF's, or the consistent fit's π
+  Eigen::VectorXd full_parameters;
   // kind = "chain": links the URDF write-back left alone; "single_joint": physically odd
   // estimates (negative friction) and a residual mean that suggests a missing offset.
   std::vector<std::string> warnings;
