@@ -7,6 +7,7 @@
 //   BM_Runtime/<model>     runtime::AnyModel::Step (header-only runtime, sizes from the data);
 //   BM_RuntimeFixed/...    runtime::Brnn<Gru, 14, 7, 64>::Step (sizes as template parameters,
 //                          what `dynid export --format cpp` instantiates);
+//   BM_RuntimeFixed2Threads/...  the same after SetThreads(2) (forward chains on a helper);
 //   BM_C/<model>           NAME_step of the exported C header, compiled here with
 //                          `cc -std=c99 -O2` (no -march: any x86-64) into a shared object;
 //   BM_CNative/<model>     the same header with `cc -std=c99 -O3 -march=native`.
@@ -161,6 +162,13 @@ void BM_RuntimeFixedBrnn(benchmark::State& state, const Spec& spec) {
   RunSteps(state, model, spec.inputs, spec.outputs);
 }
 
+// The same with SetThreads(2): the forward chains on a helper thread (the second core).
+void BM_RuntimeFixedBrnn2(benchmark::State& state, const Spec& spec) {
+  runtime::Brnn<runtime::Gru, 14, 7, 64> model(runtime::ToModelData(Make(spec)));
+  if (!model.SetThreads(2)) state.SkipWithError("SetThreads(2) refused");
+  RunSteps(state, model, spec.inputs, spec.outputs);
+}
+
 // The exported C header behind a tiny wrapper, compiled into a shared object and loaded.
 struct CModel {
   using Init = void (*)();
@@ -251,6 +259,8 @@ int main(int argc, char** argv) {
     benchmark::RegisterBenchmark(("BM_Runtime/" + s.name).c_str(), BM_Runtime, s);
     if (s.name == "baxter_brnn") {
       benchmark::RegisterBenchmark(("BM_RuntimeFixed/" + s.name).c_str(), BM_RuntimeFixedBrnn, s);
+      benchmark::RegisterBenchmark(("BM_RuntimeFixed2Threads/" + s.name).c_str(),
+                                   BM_RuntimeFixedBrnn2, s);
     }
     benchmark::RegisterBenchmark(("BM_C/" + s.name).c_str(), BM_C, s, std::string("-O2"));
     benchmark::RegisterBenchmark(("BM_CNative/" + s.name).c_str(), BM_C, s,

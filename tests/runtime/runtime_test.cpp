@@ -379,6 +379,33 @@ TEST_F(RuntimeTest, StepAndWindowsAllocateNothing) {
   }
 }
 
+// SetThreads(2): the forward chains on a helper thread give the same outputs bit for bit
+// (the same arithmetic in the same order), through Reset, with the helper kept spinning or
+// asleep between steps (spin 0: every step finds it asleep and may take its job back), and
+// the steps allocate nothing. Kinds that cannot use it say so and stay on one thread.
+TEST_F(RuntimeTest, HelperThreadGivesTheSameOutputsBitForBit) {
+  for (const Entry& e : entries()) {
+    SCOPED_TRACE(e.name);
+    AnyModel one(e.data);
+    const bool takes = e.data.kind == "brnn" && e.data.future > 0;
+    for (long spin_ns : {2'000'000L, 0L}) {
+      AnyModel two(e.data);
+      EXPECT_EQ(two.SetThreads(2, spin_ns), takes);
+      EXPECT_TRUE(one.SetThreads(1));
+      one.Reset();
+      const Eigen::MatrixXd a = StreamAll(one, e.x, 300);
+      const long before = test_support::AllocationCount();
+      const Eigen::MatrixXd b = StreamAll(two, e.x, 300);
+      EXPECT_EQ(test_support::AllocationCount() - before, 1);  // StreamAll's output matrix
+      EXPECT_TRUE((a.array() == b.array() || (a.array().isNaN() && b.array().isNaN())).all());
+      two.Reset();
+      one.Reset();
+      const Eigen::MatrixXd c = StreamAll(two, e.x, 100), d = StreamAll(one, e.x, 100);
+      EXPECT_TRUE((c.array() == d.array() || (c.array().isNaN() && d.array().isNaN())).all());
+    }
+  }
+}
+
 TEST_F(RuntimeTest, FixedSizeBrnnMatchesAndChecksItsSizes) {
   const Entry& e = entries().front();
   Brnn<Gru, 14, 7, 64> fixed(e.data);

@@ -22,10 +22,14 @@
 #include <Eigen/Core>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <new>
 #include <string>
+#include <thread>
 #include <type_traits>
 #include <utility>
 #include <variant>
@@ -44,11 +48,14 @@ struct Lstm {};
 
 namespace internal {
 
-// A float array allocated once, by the constructor.
+// A float array allocated once, by the constructor, zeroed, on a 64-byte boundary: the kernels
+// load whole SIMD registers from it, and an AVX-512 load that straddles two cache lines costs
+// two (a GEMV over a 16-byte-aligned matrix ran at half speed).
 class Buffer {
  public:
+  static constexpr std::align_val_t kAlignment{64};
   Buffer() = default;
-  explicit Buffer(std::size_t n) : data_(n > 0 ? new float[n]() : nullptr), size_(n) {}
+  explicit Buffer(std::size_t n) : data_(Allocate(n)), size_(n) {}
   Buffer(Buffer&&) noexcept = default;
   Buffer& operator=(Buffer&&) noexcept = default;
   Buffer(const Buffer& o) : Buffer(o.size_) { std::copy(o.begin(), o.end(), begin()); }
@@ -63,11 +70,20 @@ class Buffer {
   const float* begin() const { return data_.get(); }
   const float* end() const { return data_.get() + size_; }
   std::size_t size() const { return size_; }
-  float& operator[](std::size_t i) { return data_[i]; }
-  float operator[](std::size_t i) const { return data_[i]; }
+  float& operator[](std::size_t i) { return data_.get()[i]; }
+  float operator[](std::size_t i) const { return data_.get()[i]; }
 
  private:
-  std::unique_ptr<float[]> data_;
+  struct Free {
+    void operator()(float* p) const noexcept { ::operator delete[](p, kAlignment); }
+  };
+  static float* Allocate(std::size_t n) {
+    if (n == 0) return nullptr;
+    auto* p = static_cast<float*>(::operator new[](n * sizeof(float), kAlignment));
+    std::fill(p, p + n, 0.0f);
+    return p;
+  }
+  std::unique_ptr<float, Free> data_;
   std::size_t size_ = 0;
 };
 
@@ -102,19 +118,60 @@ constexpr int Times(int k, int n) { return n == kDynamic ? kDynamic : k * n; }
 using Packet = Eigen::internal::packet_traits<float>::type;
 inline constexpr int kPacket = Eigen::internal::packet_traits<float>::size;
 
+// Below 8 packets of rows a single set of accumulators is bound by the FMA latency (each adds
+// `cols` products in sequence), so the even and odd columns go to two sets, added at the end.
 template <int Regs>
 EIGEN_STRONG_INLINE void GemvBlock(const float* A, int lda, const float* x, float* y,
                                    int cols) noexcept {
   using Eigen::internal::ploadu;
   using Eigen::internal::pmadd;
-  Packet acc[Regs];
-  for (int k = 0; k < Regs; ++k) acc[k] = ploadu<Packet>(y + k * kPacket);
-  for (int j = 0; j < cols; ++j) {
+  constexpr int kSets = Regs >= 8 ? 1 : 2;
+  Packet acc[kSets][Regs];
+  for (int k = 0; k < Regs; ++k) acc[0][k] = ploadu<Packet>(y + k * kPacket);
+  if constexpr (kSets == 2) {
+    for (int k = 0; k < Regs; ++k) acc[1][k] = Eigen::internal::pset1<Packet>(0.0f);
+  }
+  int j = 0;
+  for (; j + kSets <= cols; j += kSets) {
+    for (int s = 0; s < kSets; ++s) {
+      const Packet xj = Eigen::internal::pset1<Packet>(x[j + s]);
+      const float* a = A + static_cast<std::ptrdiff_t>(j + s) * lda;
+      for (int k = 0; k < Regs; ++k) {
+        acc[s][k] = pmadd(ploadu<Packet>(a + k * kPacket), xj, acc[s][k]);
+      }
+    }
+  }
+  for (; j < cols; ++j) {
     const Packet xj = Eigen::internal::pset1<Packet>(x[j]);
     const float* a = A + static_cast<std::ptrdiff_t>(j) * lda;
-    for (int k = 0; k < Regs; ++k) acc[k] = pmadd(ploadu<Packet>(a + k * kPacket), xj, acc[k]);
+    for (int k = 0; k < Regs; ++k) acc[0][k] = pmadd(ploadu<Packet>(a + k * kPacket), xj, acc[0][k]);
   }
-  for (int k = 0; k < Regs; ++k) Eigen::internal::pstoreu(y + k * kPacket, acc[k]);
+  if constexpr (kSets == 2) {
+    for (int k = 0; k < Regs; ++k) acc[0][k] = Eigen::internal::padd(acc[0][k], acc[1][k]);
+  }
+  for (int k = 0; k < Regs; ++k) Eigen::internal::pstoreu(y + k * kPacket, acc[0][k]);
+}
+
+// y += A x for fewer rows than a packet, with At = Aᵀ (row-major A, rows × cols): one dot
+// product per row on packets along the columns (the column-major loop would be scalar).
+EIGEN_STRONG_INLINE void GemvRowMajorAcc(const float* At, const float* x, float* y, int rows,
+                                         int cols) noexcept {
+  using Eigen::internal::ploadu;
+  using Eigen::internal::pmadd;
+  const int vec = cols - cols % kPacket;
+  for (int r = 0; r < rows; ++r) {
+    const float* a = At + static_cast<std::ptrdiff_t>(r) * cols;
+    Packet acc0 = Eigen::internal::pset1<Packet>(0.0f), acc1 = acc0;
+    int j = 0;
+    for (; j + 2 * kPacket <= vec; j += 2 * kPacket) {
+      acc0 = pmadd(ploadu<Packet>(a + j), ploadu<Packet>(x + j), acc0);
+      acc1 = pmadd(ploadu<Packet>(a + j + kPacket), ploadu<Packet>(x + j + kPacket), acc1);
+    }
+    if (j < vec) acc0 = pmadd(ploadu<Packet>(a + j), ploadu<Packet>(x + j), acc0);
+    float sum = Eigen::internal::predux(Eigen::internal::padd(acc0, acc1));
+    for (j = vec; j < cols; ++j) sum += a[j] * x[j];
+    y[r] += sum;
+  }
 }
 
 EIGEN_STRONG_INLINE void GemvAccLd(const float* A, int lda, const float* x, float* y, int rows,
@@ -259,25 +316,45 @@ inline void Activate(float* y, int n, Activation a, float slope) noexcept {
   }
 }
 
-// y = f(W x + b).
+// A row-major copy of a column-major matrix.
+inline Buffer Transposed(const Matrix& m) {
+  Buffer b(static_cast<std::size_t>(m.rows) * static_cast<std::size_t>(m.cols));
+  for (int r = 0; r < m.rows; ++r) {
+    for (int c = 0; c < m.cols; ++c) {
+      b[static_cast<std::size_t>(r) * static_cast<std::size_t>(m.cols) + c] =
+          static_cast<float>(m(r, c));
+    }
+  }
+  return b;
+}
+
+// y = f(W x + b). Fewer outputs than a packet from at least a packet of inputs (a torque head)
+// take the row-major dot products.
 template <int Out = kDynamic, int In = kDynamic>
 struct DenseKernel {
   Buffer W, b;
   int in = 0, out = 0;
+  bool row_major = false;
   Activation activation = Activation::kLinear;
   float slope = 0.01f;
 
   DenseKernel() = default;
   explicit DenseKernel(const Layer& l)
-      : W(RowBlock(l.W, 0, l.units)),
+      : W(RowMajor(l) ? Transposed(l.W) : RowBlock(l.W, 0, l.units)),
         b(ToFloat(l.b.data)),
         in(l.inputs),
         out(l.units),
+        row_major(RowMajor(l)),
         activation(l.activation),
         slope(static_cast<float>(l.leaky_slope)) {}
+  static bool RowMajor(const Layer& l) { return l.units < kPacket && l.inputs >= kPacket; }
   void Apply(const float* x, float* y) const noexcept {
     std::copy(b.begin(), b.end(), y);
-    GemvAcc<Out, In>(W.data(), x, y, out, in);
+    if (row_major) {
+      GemvRowMajorAcc(W.data(), x, y, out, in);
+    } else {
+      GemvAcc<Out, In>(W.data(), x, y, out, in);
+    }
     Activate(y, out, activation, slope);
   }
 };
@@ -398,6 +475,77 @@ struct CellKernel<Lstm, In, N> {
   }
 };
 
+// A second thread for one job at a time, spinning between jobs so that a post costs no system
+// call. Post() offers the job and returns; Finish() (before the next post, or before anything
+// that reads the job's results) waits for the helper or, if the helper has not picked the job
+// up (it was asleep, or descheduled), runs the job itself: nothing waits on a wake-up. After
+// spin_ns without a job the helper sleeps (std::atomic::wait) until a post wakes it.
+class Helper {
+ public:
+  using Job = void (*)(void*);
+  Helper(Job job, void* context, long spin_ns)
+      : job_(job), context_(context), spin_ns_(spin_ns), thread_([this] { Loop(); }) {}
+  Helper(const Helper&) = delete;
+  Helper& operator=(const Helper&) = delete;
+  ~Helper() {
+    stop_.store(true, std::memory_order_release);
+    state_.store(kPosted, std::memory_order_release);
+    state_.notify_one();
+    thread_.join();
+  }
+  void Post() noexcept {
+    state_.store(kPosted, std::memory_order_release);
+    if (sleeping_.load(std::memory_order_acquire)) state_.notify_one();
+  }
+  void Finish() noexcept {
+    if (state_.load(std::memory_order_acquire) == kIdle) return;  // nothing posted
+    int expected = kPosted;
+    if (state_.compare_exchange_strong(expected, kIdle, std::memory_order_acq_rel)) {
+      job_(context_);  // taken back: the helper never started it
+      return;
+    }
+    while (state_.load(std::memory_order_acquire) != kDone) Pause();
+    state_.store(kIdle, std::memory_order_release);
+  }
+
+ private:
+  static constexpr int kIdle = 0, kPosted = 1, kRunning = 2, kDone = 3;
+  static void Pause() noexcept {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+  }
+  void Loop() noexcept {
+    using Clock = std::chrono::steady_clock;
+    auto last = Clock::now();
+    for (;;) {
+      int expected = kPosted;
+      if (state_.compare_exchange_weak(expected, kRunning, std::memory_order_acq_rel)) {
+        if (stop_.load(std::memory_order_acquire)) return;
+        job_(context_);
+        state_.store(kDone, std::memory_order_release);
+        last = Clock::now();
+        continue;
+      }
+      if (stop_.load(std::memory_order_acquire)) return;
+      Pause();
+      if (Clock::now() - last > std::chrono::nanoseconds(spin_ns_)) {
+        sleeping_.store(true, std::memory_order_release);
+        state_.wait(kIdle, std::memory_order_acquire);  // returns at once unless still idle
+        sleeping_.store(false, std::memory_order_release);
+        last = Clock::now();
+      }
+    }
+  }
+
+  Job job_;
+  void* context_;
+  long spin_ns_;
+  std::atomic<int> state_{kIdle};
+  std::atomic<bool> sleeping_{false}, stop_{false};
+  std::thread thread_;
+};
+
 // ---- networks: what a window computes, given its normalised samples ---------------------
 // Each has proj_size() (floats cached per sample by the stream), Project(x, p) for one
 // normalised sample, and Eval(window, proj, y) with window = window() samples × num_inputs
@@ -418,7 +566,8 @@ class BrnnNet {
         g_(static_cast<std::size_t>(fwd_.scratch_size())),
         chains_(static_cast<std::size_t>(fwd_.n) * static_cast<std::size_t>(std::max(past_, 1))),
         done_(static_cast<std::size_t>(fwd_.n) * static_cast<std::size_t>(future_ + 1)),
-        gs_(static_cast<std::size_t>(4 * fwd_.n) * static_cast<std::size_t>(std::max(past_, 1))) {
+        gs_(static_cast<std::size_t>(4 * fwd_.n) * static_cast<std::size_t>(std::max(past_, 1))),
+        gf_(static_cast<std::size_t>(fwd_.scratch_size())) {
     if ((NIn != kDynamic && NIn != d.num_inputs) || (NOut != kDynamic && NOut != d.num_outputs) ||
         (N != kDynamic && N != d.layers[0].units)) {
       throw Error(d.kind + ": the model's sizes differ from the runtime type's template sizes");
@@ -452,43 +601,80 @@ class BrnnNet {
   // once per chain); a chain is complete `future` samples before its window's output.
   static constexpr bool kStreams = std::is_same_v<Tag, Gru>;
   void StreamReset() noexcept {
+    StreamFinish();
     std::fill(chains_.begin(), chains_.end(), 0.0f);
     std::fill(done_.begin(), done_.end(), 0.0f);
     column_ = slot_ = 0;
   }
-  // p: the projections of the sample just pushed.
+  // p: the projections of the sample just pushed. With a helper thread (SetThreads(2)) the
+  // forward chains advance there while StreamEval runs the backward chain here and Step
+  // returns: the output of this sample's window reads the forward state completed `future`
+  // samples ago, not this push's (so future = 0 keeps one thread), and the next push or Reset
+  // first joins the job (StreamFinish; PredictWindow shares only the weights with it). The projection ring's slot the job reads
+  // is not written again before that.
   void StreamPush(const float* p) noexcept {
-    const int n = fwd_.n;
-    float* done = done_.data() + static_cast<std::ptrdiff_t>(slot_) * n;
-    if (past_ > 0) {
-      fwd_.StepColumns(p, chains_.data(), past_, gs_.data());
-      float* oldest = chains_.data() + static_cast<std::ptrdiff_t>(column_) * n;
-      std::copy(oldest, oldest + n, done);    // it has read samples a .. a + past
-      fwd_.Step(p, oldest, g_.data(), true);  // the chain of the window starting here
-      column_ = column_ + 1 == past_ ? 0 : column_ + 1;
-    } else {
-      fwd_.Step(p, done, g_.data(), true);
-    }
+    StreamFinish();  // the previous push's job (long done, normally: a whole step ago)
+    job_p_ = p;
+    job_slot_ = slot_;
+    job_column_ = column_;
+    if (past_ > 0) column_ = column_ + 1 == past_ ? 0 : column_ + 1;
     slot_ = slot_ == future_ ? 0 : slot_ + 1;
+    if (helper_.p != nullptr) {
+      helper_.p->Post();
+    } else {
+      ForwardJob(this);
+    }
+  }
+  void StreamFinish() noexcept {
+    if (helper_.p != nullptr) helper_.p->Finish();
+  }
+  // threads: 1 (default) or 2 (a helper thread that spins spin_ns between steps, then sleeps).
+  // Not on the hot path: it starts or stops the thread. Returns false if 2 cannot help (no
+  // future samples) and keeps one thread.
+  bool SetThreads(int threads, long spin_ns) {
+    StreamFinish();
+    helper_.p.reset();
+    if (threads < 2 || future_ == 0 || !kStreams) return threads < 2;
+    helper_.p = std::make_unique<Helper>(&BrnnNet::ForwardJob, this, spin_ns);
+    return true;
   }
   // After StreamPush of the window's newest sample.
   void StreamEval(const float* proj, float* y) noexcept {
     const int ps = proj_size();
     const int n = fwd_.n;
-    float* hf = h_.data();
-    const float* done = done_.data() + static_cast<std::ptrdiff_t>(slot_) * n;
-    std::copy(done, done + n, hf);
     float* hb = hb_.data();
     std::fill(hb, hb + n, 0.0f);
     const float* pb = proj + fwd_.proj_size();
     for (int s = window_ - 1; s >= past_; --s) {
       bwd_.Step(pb + s * ps, hb, g_.data(), s == window_ - 1);
     }
+    if (future_ == 0) StreamFinish();  // the output reads this push's chain
+    float* hf = h_.data();
+    const float* done = done_.data() + static_cast<std::ptrdiff_t>(slot_) * n;
+    std::copy(done, done + n, hf);
     std::copy(hb, hb + n, hf + n);
     out_.Apply(hf, y);
   }
 
  private:
+  // The forward half of StreamPush, on the state the push recorded (job_*): run by the helper
+  // thread or inline. It touches only chains_, done_[job_slot_] and gf_, gs_.
+  static void ForwardJob(void* self) noexcept {
+    if constexpr (kStreams) ForwardChains(static_cast<BrnnNet*>(self));
+  }
+  static void ForwardChains(BrnnNet* net) noexcept {
+    const int n = net->fwd_.n;
+    float* done = net->done_.data() + static_cast<std::ptrdiff_t>(net->job_slot_) * n;
+    if (net->past_ > 0) {
+      net->fwd_.StepColumns(net->job_p_, net->chains_.data(), net->past_, net->gs_.data());
+      float* oldest = net->chains_.data() + static_cast<std::ptrdiff_t>(net->job_column_) * n;
+      std::copy(oldest, oldest + n, done);  // it has read samples a .. a + past
+      net->fwd_.Step(net->job_p_, oldest, net->gf_.data(), true);  // the window starting here
+    } else {
+      net->fwd_.Step(net->job_p_, done, net->gf_.data(), true);
+    }
+  }
+
   CellKernel<Tag, NIn, N> fwd_, bwd_;
   DenseKernel<NOut, Times(2, N)> out_;
   int past_, window_, future_;
@@ -496,7 +682,26 @@ class BrnnNet {
   Buffer chains_;  // n × past: forward states of the windows in flight
   Buffer done_;    // (future + 1) × n: completed forward states, by window
   Buffer gs_;      // scratch of StepColumns
+  Buffer gf_;      // scratch of the forward job's Step (g_ is the backward chain's)
   int column_ = 0, slot_ = 0;
+  const float* job_p_ = nullptr;
+  int job_slot_ = 0, job_column_ = 0;
+  // SetThreads(2). A copied or moved-to model starts on one thread (the helper's job points
+  // at this object); declared last, so it joins before the buffers go.
+  struct HelperSlot {
+    std::unique_ptr<Helper> p;
+    HelperSlot() = default;
+    HelperSlot(const HelperSlot&) {}
+    HelperSlot(HelperSlot&&) noexcept {}
+    HelperSlot& operator=(const HelperSlot&) {
+      p.reset();
+      return *this;
+    }
+    HelperSlot& operator=(HelperSlot&&) noexcept {
+      p.reset();
+      return *this;
+    }
+  } helper_;
 };
 
 // Stacked GRU (kind gru: samples 0..past) or LSTM (kind lstm: the whole window) layers, the
@@ -663,6 +868,19 @@ class StreamingModel {
     head_ = filled_ = 0;
     if constexpr (Streams()) net_.StreamReset();
   }
+  // BRNN with GRU cells: threads = 2 runs the forward direction's chains on a helper thread
+  // while Step runs the backward chain (the two directions are independent), for control loops
+  // that can spare the second core. The helper spins spin_ns after each step (so the next post
+  // costs no system call), then sleeps; a step that finds it asleep does the work itself.
+  // Starts or stops a thread: call it before the loop, not in it. Returns whether the model
+  // takes the setting (false: other kinds, or a window without future samples, stay on one).
+  bool SetThreads(int threads, long spin_ns = 2'000'000) {
+    if constexpr (requires { net_.SetThreads(threads, spin_ns); }) {
+      return net_.SetThreads(threads, spin_ns);
+    } else {
+      return threads < 2;
+    }
+  }
 
   bool Step(const float* x, float* y) noexcept {
     const int slot = head_;
@@ -820,6 +1038,10 @@ class AnyModel {
   }
   void PredictBatch(const float* windows, int count, float* y) noexcept {
     std::visit([&](auto& m) { m.PredictBatch(windows, count, y); }, model_);
+  }
+  // StreamingModel::SetThreads.
+  bool SetThreads(int threads, long spin_ns = 2'000'000) {
+    return std::visit([&](auto& m) { return m.SetThreads(threads, spin_ns); }, model_);
   }
 
  private:
