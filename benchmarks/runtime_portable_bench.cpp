@@ -1,6 +1,8 @@
 // The header-only runtime alone, built by benchmarks/compare_runtime_peers.sh without -march
-// (any x86-64: SSE2) from nothing but its headers, Eigen and nlohmann-json: single-step latency
-// of the models that runtime_benchmark.cpp exported as JSON (DYNID_RUNTIME_JSON_DIR).
+// (any x86-64: SSE2; names BM_RuntimePortable...) and with -march=x86-64-v3 (AVX2 + FMA, no
+// AVX-512; -DDYNID_BENCH_FLAVOUR=\"Avx2\", names BM_RuntimeAvx2...) from nothing but its
+// headers, Eigen and nlohmann-json: single-step latency of the models that
+// runtime_benchmark.cpp exported as JSON (DYNID_RUNTIME_JSON_DIR).
 //
 //   c++ -std=c++20 -O3 -DNDEBUG -Iinclude -isystem /usr/include/eigen3
 //       benchmarks/runtime_portable_bench.cpp -lbenchmark -lpthread -o runtime_portable_bench
@@ -16,6 +18,10 @@
 
 #include "dynid/runtime/json.h"
 #include "dynid/runtime/models.h"
+
+#ifndef DYNID_BENCH_FLAVOUR
+#define DYNID_BENCH_FLAVOUR "Portable"
+#endif
 
 namespace {
 
@@ -49,14 +55,20 @@ int main(int argc, char** argv) {
   for (const auto& f : files) {
     const dynid::runtime::ModelData d = dynid::runtime::ReadModelJson(f);
     const std::string name = f.stem().string();
-    benchmark::RegisterBenchmark(("BM_RuntimePortable/" + name).c_str(), [d](benchmark::State& s) {
+    const std::string prefix = std::string("BM_Runtime") + DYNID_BENCH_FLAVOUR;
+    benchmark::RegisterBenchmark((prefix + "/" + name).c_str(), [d](benchmark::State& s) {
       dynid::runtime::AnyModel m(d);
       Steps(s, m);
     });
     if (d.kind == "brnn" && d.num_inputs == 14 && d.num_outputs == 7 && d.layers[0].units == 64) {
-      benchmark::RegisterBenchmark(("BM_RuntimePortableFixed/" + name).c_str(),
+      benchmark::RegisterBenchmark((prefix + "Fixed/" + name).c_str(), [d](benchmark::State& s) {
+        dynid::runtime::Brnn<dynid::runtime::Gru, 14, 7, 64> m(d);
+        Steps(s, m);
+      });
+      benchmark::RegisterBenchmark((prefix + "Fixed2Threads/" + name).c_str(),
                                    [d](benchmark::State& s) {
                                      dynid::runtime::Brnn<dynid::runtime::Gru, 14, 7, 64> m(d);
+                                     if (!m.SetThreads(2)) s.SkipWithError("SetThreads(2)");
                                      Steps(s, m);
                                    });
     }
