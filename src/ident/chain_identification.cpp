@@ -196,8 +196,7 @@ Eigen::VectorXd FitConsistent(const ChainModel& model, const ChainIdentification
     for (int i = 0; i < 10; ++i) {
       prior_trace[static_cast<size_t>(b)](i) = (J0inv * E[static_cast<size_t>(i)]).trace();
     }
-    prior_logdet[static_cast<size_t>(b)] =
-        2.0 * j0.matrixLLT().diagonal().array().log().sum();
+    prior_logdet[static_cast<size_t>(b)] = 2.0 * j0.matrixLLT().diagonal().array().log().sum();
     pi.segment<10>(10 * b) = own + fixed.segment<10>(10 * b);
   }
   std::vector<int> bounded;  // f_c, f_v: positive
@@ -218,8 +217,7 @@ Eigen::VectorXd FitConsistent(const ChainModel& model, const ChainIdentification
       *hess = AtA2;
     }
     for (int b = 0; b < nq; ++b) {
-      const Eigen::Matrix<double, 10, 1> own =
-          x.segment<10>(10 * b) - fixed.segment<10>(10 * b);
+      const Eigen::Matrix<double, 10, 1> own = x.segment<10>(10 * b) - fixed.segment<10>(10 * b);
       const Eigen::LLT<Eigen::Matrix4d> j(PseudoInertia(own));
       if (j.info() != Eigen::Success) return HUGE_VAL;
       const double logdet = 2.0 * j.matrixLLT().diagonal().array().log().sum();
@@ -235,9 +233,10 @@ Eigen::VectorXd FitConsistent(const ChainModel& model, const ChainIdentification
             gamma * (prior_trace[static_cast<size_t>(b)](i) - JE[static_cast<size_t>(i)].trace());
         for (int k = 0; k <= i; ++k) {
           // ∂²(−log det J)/∂π_i∂π_k = tr(J⁻¹E_i J⁻¹E_k).
-          const double h = gamma * (JE[static_cast<size_t>(i)].cwiseProduct(
-                                        JE[static_cast<size_t>(k)].transpose()))
-                                       .sum();
+          const double h =
+              gamma *
+              (JE[static_cast<size_t>(i)].cwiseProduct(JE[static_cast<size_t>(k)].transpose()))
+                  .sum();
           (*hess)(10 * b + i, 10 * b + k) += h;
           if (k != i) (*hess)(10 * b + k, 10 * b + i) += h;
         }

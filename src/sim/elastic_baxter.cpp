@@ -8,8 +8,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <map>
 #include <functional>
+#include <map>
 #include <memory>
 #include <numbers>
 
@@ -448,8 +448,8 @@ void ElasticBaxterOptions::Bind(Keys* keys) {
   keys->Doubles("joints.offset", &a.offset, "c [Nm] of ξ (identified)");
   keys->Positive("joints.sign_epsilon", &a.sign_epsilon, "ε [rad/s] of tanh(q̇/ε)");
   if (keys->reading() && !plant_parameters.empty()) {
-    for (const char* key :
-         {"joints.armature", "joints.coulomb", "joints.viscous", "joints.spring", "joints.offset"}) {
+    for (const char* key : {"joints.armature", "joints.coulomb", "joints.viscous", "joints.spring",
+                            "joints.offset"}) {
       if (keys->Has(key)) {
         keys->Fail(key, "cannot be set with robot.plant_parameters (the file holds ξ)");
       }
@@ -567,7 +567,8 @@ rbd::Model LoadPlantParameters(const ElasticBaxterOptions& o, const rbd::Model& 
                               name, joints.front(), joints.back()));
     }
     if (name.substr(dot + 1) == "fs") {
-      throw Error(fmt::format("{}: parameter '{}': Stribeck friction is not simulated", path, name));
+      throw Error(
+          fmt::format("{}: parameter '{}': Stribeck friction is not simulated", path, name));
     }
     values[name] = v;
   }
@@ -598,8 +599,8 @@ rbd::Model LoadPlantParameters(const ElasticBaxterOptions& o, const rbd::Model& 
     for (const auto& [name, v] : values) {
       const std::string suffix = name.substr(name.rfind('.') + 1);
       if (std::find(std::begin(rbd::kInertialParameterSuffixes),
-                    std::end(rbd::kInertialParameterSuffixes), suffix) ==
-              std::end(rbd::kInertialParameterSuffixes) &&
+                    std::end(rbd::kInertialParameterSuffixes),
+                    suffix) == std::end(rbd::kInertialParameterSuffixes) &&
           suffix != "fc" && suffix != "fv" && suffix != "k" && suffix != "offset") {
         throw Error(fmt::format("{}: unknown parameter '{}'", path, name));
       }

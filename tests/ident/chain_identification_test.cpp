@@ -496,8 +496,9 @@ TEST(ChainIdentification, ConsistentSolverStaysPhysicalWhereTheDataAreNot) {
   samples.tau.col(0) -= 0.3 * samples.qdd.col(0);
   ChainIdentificationOptions options;
   const ChainIdentificationSummary wls = IdentifyChain(c, options, samples);
-  const Eigen::VectorXd closest = ClosestFullParameters(
-      c.base, wls.values, rbd::DefaultParameters(c.model, c.layout), PriorScales(c.model, c.layout));
+  const Eigen::VectorXd closest =
+      ClosestFullParameters(c.base, wls.values, rbd::DefaultParameters(c.model, c.layout),
+                            PriorScales(c.model, c.layout));
   const UrdfWriteBack unconstrained =
       WriteBackInertials(xml, c.model, closest.head(c.layout.num_inertial()), kUrdf);
   EXPECT_FALSE(unconstrained.warnings.empty());

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/temp_dir.h"
+#include "dynid/core/error.h"
 #include "dynid/data/reader.h"
 #include "dynid/ident/identify.h"
 #include "dynid/rbd/algorithms.h"
@@ -18,7 +19,6 @@
 #include "dynid/sim/common.h"
 #include "dynid/sim/mujoco_model.h"
 #include "dynid/sim/simulate.h"
-#include "dynid/core/error.h"
 
 namespace dynid::sim {
 namespace {
@@ -130,10 +130,10 @@ TEST(ElasticBaxterSimTest, LockedJointsHoldStillWhileThePidWindsUp) {
 
 // The realism check (issue 14): along the joint paths of real recordings, the simulated commanded
 // torques' RMS per joint (pooled over the files) against the recorded one. Two of the twelve
-// files here (the random targets and the fastest helix) (docs/simulate.md has the table of all twelve): within 30% on six joints; s0 misses
-// it (1.41 on all twelve: along the real paths the URDF's own RNEA needs 1.20 times the real s0
-// torque RMS, and the identified inertia correction about s0 is negative, which the simulator
-// cannot take).
+// files here (the random targets and the fastest helix) (docs/simulate.md has the table of all
+// twelve): within 30% on six joints; s0 misses it (1.41 on all twelve: along the real paths the
+// URDF's own RNEA needs 1.20 times the real s0 torque RMS, and the identified inertia correction
+// about s0 is negative, which the simulator cannot take).
 TEST(ElasticBaxterSimTest, SimulatedTorqueRmsIsWithinThirtyPercentOfTheRealOnes) {
   ElasticBaxterOptions o = Options();
   o.paths = "recordings";
@@ -181,7 +181,8 @@ std::vector<double> TorqueRmsRatios(const ElasticBaxterResult& r, const std::str
     sim_n += static_cast<double>(sim.rows());
     real_n += static_cast<double>(real[0].rows());
   }
-  for (size_t k = 0; k < 7; ++k) ratio[k] = std::sqrt(sim2[k] / sim_n) / std::sqrt(real2[k] / real_n);
+  for (size_t k = 0; k < 7; ++k)
+    ratio[k] = std::sqrt(sim2[k] / sim_n) / std::sqrt(real2[k] / real_n);
   return ratio;
 }
 
@@ -241,7 +242,8 @@ TEST(ElasticBaxterSimTest, ShippedPlantParametersAreTheShippedIdentification) {
   const nlohmann::json want = nlohmann::json::parse(a), got = nlohmann::json::parse(b);
   ASSERT_EQ(want["parameters"].size(), got["parameters"].size());
   for (const auto& [name, entry] : got["parameters"].items()) {
-    const double v = entry["value"].get<double>(), w = want["parameters"][name]["value"].get<double>();
+    const double v = entry["value"].get<double>(),
+                 w = want["parameters"][name]["value"].get<double>();
     EXPECT_NEAR(w, v, 1e-6 * (1.0 + std::abs(v))) << name;
   }
 }

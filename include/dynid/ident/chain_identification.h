@@ -109,7 +109,7 @@ struct ChainIdentificationSummary {
   bool has_validation = false;
   FitQuality validation;
   stats::RegressionMetrics validation_metrics;
-  std::string solver_report;        // Ceres BriefReport, or "ols"/"wls" with the rank
+  std::string solver_report;  // Ceres BriefReport, or "ols"/"wls" with the rank
   // kConsistent: the identified full π (values = K π). Otherwise one full π with the same
   // torques (π_2 = 0).
   Eigen::VectorXd full_parameters;

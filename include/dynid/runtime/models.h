@@ -144,7 +144,8 @@ EIGEN_STRONG_INLINE void GemvBlock(const float* A, int lda, const float* x, floa
   for (; j < cols; ++j) {
     const Packet xj = Eigen::internal::pset1<Packet>(x[j]);
     const float* a = A + static_cast<std::ptrdiff_t>(j) * lda;
-    for (int k = 0; k < Regs; ++k) acc[0][k] = pmadd(ploadu<Packet>(a + k * kPacket), xj, acc[0][k]);
+    for (int k = 0; k < Regs; ++k)
+      acc[0][k] = pmadd(ploadu<Packet>(a + k * kPacket), xj, acc[0][k]);
   }
   if constexpr (kSets == 2) {
     for (int k = 0; k < Regs; ++k) acc[0][k] = Eigen::internal::padd(acc[0][k], acc[1][k]);
@@ -610,8 +611,8 @@ class BrnnNet {
   // forward chains advance there while StreamEval runs the backward chain here and Step
   // returns: the output of this sample's window reads the forward state completed `future`
   // samples ago, not this push's (so future = 0 keeps one thread), and the next push or Reset
-  // first joins the job (StreamFinish; PredictWindow shares only the weights with it). The projection ring's slot the job reads
-  // is not written again before that.
+  // first joins the job (StreamFinish; PredictWindow shares only the weights with it). The
+  // projection ring's slot the job reads is not written again before that.
   void StreamPush(const float* p) noexcept {
     StreamFinish();  // the previous push's job (long done, normally: a whole step ago)
     job_p_ = p;
