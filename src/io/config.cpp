@@ -315,24 +315,40 @@ std::vector<double> Config::GetDoubles(std::string_view key, const std::vector<d
   TypeError(key, "a number or an array of numbers");
 }
 
+std::filesystem::path Config::PathBase(std::string_view key) const {
+  // A path given on the command line is relative to where the command runs, one from another
+  // file (a sweep spec) to that file, and one in this file to this file.
+  const auto it = overridden_.find(key);
+  if (it == overridden_.end()) return directory_;
+  return it->second.directory.empty() ? std::filesystem::current_path() : it->second.directory;
+}
+
 std::filesystem::path Config::GetPath(std::string_view key, const std::filesystem::path& fallback) {
   if (!Has(key)) {
     used_.emplace(key);
     return fallback;
   }
   std::filesystem::path p = GetString(key, "");
-  if (!p.is_absolute()) {
-    // A path given on the command line is relative to where the command runs, one from
-    // another file (a sweep spec) to that file, and one in this file to this file.
-    const auto it = overridden_.find(key);
-    std::filesystem::path base = directory_;
-    if (it != overridden_.end()) {
-      base = it->second.directory.empty() ? std::filesystem::current_path() : it->second.directory;
-    }
-    p = (base / p).lexically_normal();
-  }
+  if (!p.is_absolute()) p = (PathBase(key) / p).lexically_normal();
   resolved_paths_.insert_or_assign(std::string(key), std::filesystem::absolute(p));
   return p;
+}
+
+std::vector<std::filesystem::path> Config::GetPaths(
+    std::string_view key, const std::vector<std::filesystem::path>& fallback) {
+  if (!Has(key)) {
+    used_.emplace(key);
+    return fallback;
+  }
+  std::vector<std::filesystem::path> out, absolute;
+  for (const std::string& s : GetStrings(key, {})) {
+    std::filesystem::path p = s;
+    if (!p.is_absolute()) p = (PathBase(key) / p).lexically_normal();
+    out.push_back(p);
+    absolute.push_back(std::filesystem::absolute(p));
+  }
+  resolved_path_lists_.insert_or_assign(std::string(key), std::move(absolute));
+  return out;
 }
 
 std::string Config::GetChoice(std::string_view key, const std::string& fallback,
@@ -384,6 +400,17 @@ std::string Config::ToResolvedToml() const {
       t = child != nullptr ? child->as_table() : nullptr;
     }
     if (t != nullptr) t->insert_or_assign(parts.back(), path.string());
+  }
+  for (const auto& [key, paths] : resolved_path_lists_) {
+    const std::vector<std::string> parts = SplitKey(key);
+    toml::table* t = &copy;
+    for (size_t i = 0; i + 1 < parts.size() && t != nullptr; ++i) {
+      toml::node* child = t->get(parts[i]);
+      t = child != nullptr ? child->as_table() : nullptr;
+    }
+    toml::array a;
+    for (const std::filesystem::path& p : paths) a.push_back(p.string());
+    if (t != nullptr) t->insert_or_assign(parts.back(), std::move(a));
   }
   std::stringstream ss;
   ss << copy;

@@ -158,6 +158,7 @@ TrainConfig TrainConfig::FromConfig(io::Config& c) {
   d.stride = c.GetInt("data.stride", d.stride);
   d.offset = c.GetInt("data.offset", d.offset);
   d.on_bad_row = c.GetChoice("data.on_bad_row", d.on_bad_row, {"error", "skip"});
+  d.test_files = c.GetPaths("data.test_files", d.test_files);
   d.dt = c.GetDouble("data.dt", d.dt);
   d.segment_seconds = c.GetDouble("data.segment_seconds", d.segment_seconds);
   d.segment_samples = c.GetInt("data.segment_samples", d.segment_samples);

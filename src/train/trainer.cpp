@@ -190,6 +190,11 @@ nlohmann::json MetricsJson(const TrainSummary& s) {
     nu.push_back({{"layer", g.layer}, {"nu_iss", g.nu_iss}, {"nu_diss", g.nu_diss}});
   }
   j["stability"] = nu;
+  if (!s.test_files.empty()) {
+    // The object `dynid eval --json` prints for the same model and files, and the files.
+    j["test"] = nlohmann::json::parse(EvaluationJson(s.test));
+    j["test"]["files"] = s.test_files;
+  }
   j["wall_seconds"] = s.seconds;
   return j;
 }
@@ -514,6 +519,7 @@ void CheckLevenbergMarquardtChoice(const TrainConfig& config, const TrainOptions
 // The recordings, their columns, windows and the train/validation split of the windows.
 struct RunData {
   std::vector<std::string> files;
+  std::vector<std::string> test_files;  // data.test_files, expanded and checked
   data::Dataset dataset;
   ColumnPlan plan;
   data::WindowOptions window;
@@ -668,6 +674,34 @@ std::string SelectTrainingWindows(const TrainConfig& config, const data::Dataset
   return described;
 }
 
+// data.test_files expanded (folders to their files), each checked to exist now, before the
+// training, and to be none of the training files (by device and inode, not by name).
+std::vector<std::string> HeldOutTestFiles(const DataSpec& spec,
+                                          const std::vector<std::string>& training) {
+  std::vector<std::string> out;
+  for (const std::filesystem::path& p : spec.test_files) {
+    std::vector<std::string> listed;
+    try {
+      listed = data::ListDataFiles(p.string());
+    } catch (const Error& e) {
+      throw Error(fmt::format("data.test_files: {}", e.what()));
+    }
+    for (const std::string& f : listed) {
+      for (const std::string& t : training) {
+        std::error_code ec;
+        if (std::filesystem::equivalent(f, t, ec)) {
+          throw Error(fmt::format(
+              "data.test_files: '{}' is also a training file (data.dir, data.files): a test set "
+              "must be held out",
+              f));
+        }
+      }
+      out.push_back(f);
+    }
+  }
+  return out;
+}
+
 RunData LoadAndSplit(const TrainConfig& config) {
   const ModelSpec& ms = config.model;
   std::string error;
@@ -706,9 +740,10 @@ RunData LoadAndSplit(const TrainConfig& config) {
   }
   std::string selection = SelectTrainingWindows(config, dataset, &train_w);
   if (train_w.empty()) throw Error("no training windows");
+  std::vector<std::string> test_files = HeldOutTestFiles(config.data, files);
 
-  return {std::move(files),   std::move(dataset), std::move(plan),     window,
-          std::move(train_w), std::move(val_w),   std::move(selection)};
+  return {std::move(files), std::move(test_files), std::move(dataset), std::move(plan),
+          window,           std::move(train_w),    std::move(val_w),   std::move(selection)};
 }
 
 // Closed-form least squares (ols, poly) on the flattened windows, in double.
@@ -987,11 +1022,15 @@ std::string TrainSummary::BriefReport() const {
   } else {
     which = "the last";
   }
+  const std::string test_part =
+      test_files.empty() ? std::string()
+                         : fmt::format("; test MAE mean {:.4g} ({} files, {} windows)",
+                                       test.overall.mae_mean, test_files.size(), test.windows);
   return fmt::format(
       "{}: {} epochs; model.h5 holds epoch {} ({}): train loss {:.6g}, val loss {:.6g}, val MAE "
-      "mean {:.4g}; {} train / {} val windows, {:.1f} s{}{}",
+      "mean {:.4g}{}; {} train / {} val windows, {:.1f} s{}{}",
       TrainTerminationToString(termination), epochs_run, saved_epoch, which, saved_train_loss,
-      final_val_loss, val_mae_mean, train_windows, val_windows, seconds,
+      final_val_loss, val_mae_mean, test_part, train_windows, val_windows, seconds,
       message.empty() ? "" : ": ", message);
 }
 
@@ -1059,6 +1098,16 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
       if (e.epoch == summary.saved_epoch) summary.saved_train_loss = e.train_loss;
     }
     PhysicalMetrics(model, prepared, val_w, &summary);
+    if (!run.test_files.empty()) {
+      EvaluationOptions eo;
+      eo.on_bad_row =
+          config.data.on_bad_row == "skip" ? data::OnBadRow::kSkip : data::OnBadRow::kError;
+      summary.test_files = run.test_files;
+      summary.test = Evaluate(model, run.test_files, eo);
+      spdlog::info("test ({} files, {} windows): MAE mean {:.6g}, r2 global {:.6f}",
+                   run.test_files.size(), summary.test.windows, summary.test.overall.mae_mean,
+                   summary.test.overall.r2_global);
+    }
     summary.seconds = Seconds(start);
     model.provenance["wall_seconds"] = summary.seconds;
     model.provenance["termination"] = TrainTerminationToString(summary.termination);

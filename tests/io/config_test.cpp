@@ -54,6 +54,21 @@ TEST(ConfigTest, OverridesParseTomlValuesOrTakeText) {
   EXPECT_TRUE(c.GetBool("training.quiet", false));
 }
 
+// GetPaths: each element resolved as GetPath does (file-relative in the file, working-directory
+// relative on the command line), and ToResolvedToml writes the absolute list.
+TEST(ConfigTest, PathListsResolveLikePaths) {
+  Config c = Config::FromString("[data]\ntest_files = [\"../held/a.csv\", \"/abs/b.csv\"]\n",
+                                "t.toml", "/cfg", {"x.more=[\"rel/c.csv\"]"});
+  EXPECT_EQ(c.GetPaths("data.test_files", {}),
+            (std::vector<std::filesystem::path>{"/held/a.csv", "/abs/b.csv"}));
+  EXPECT_EQ(c.GetPaths("x.more", {}),
+            (std::vector<std::filesystem::path>{(std::filesystem::current_path() / "rel/c.csv")}));
+  EXPECT_EQ(c.GetPaths("x.none", {"d"}), (std::vector<std::filesystem::path>{"d"}));
+  Config back = Config::FromString(c.ToResolvedToml(), "back.toml", "/elsewhere");
+  EXPECT_EQ(back.GetPaths("data.test_files", {}),
+            (std::vector<std::filesystem::path>{"/held/a.csv", "/abs/b.csv"}));
+}
+
 TEST(ConfigTest, DoublesTakeANumberOrAnArrayOfNumbers) {
   Config c = Config::FromString("a = [1, 2.5, -3e-2]\nb = 4\nc = 0.5\nd = [1, \"x\"]\n", "d.toml",
                                 "/", {"e=[7, 8.5]"});

@@ -201,6 +201,51 @@ TEST_F(TrainCliTest, TrainEvalPredictWriteWhatScriptsReadTheirOutputs) {
   }
 }
 
+// data.test_files (issue 17 item 4): after training, the saved model on held-out recordings;
+// metrics.json "test" is what `dynid eval --json` prints for the same model and files; the
+// summary line names it; a test file that is also a training file is refused before training.
+TEST_F(TrainCliTest, TestFilesAreEvaluatedAfterTrainingAndMustBeHeldOut) {
+  fs::create_directories(dir_ / "held_out");
+  fs::rename(dir_ / "data" / "run2.csv", dir_ / "held_out" / "run2.csv");
+  fs::copy_file(dir_ / "data" / "run1.csv", dir_ / "held_out" / "copy_of_run1.csv");
+  // On the command line a relative path is relative to where the command runs: absolute here.
+  const std::string held_out = (dir_ / "held_out").string();
+  test_support::CliRun r =
+      RunDynid("train --config " + Path("gru.toml") + " --set 'data.test_files=[\"" + held_out +
+               "/run2.csv\"]' --out " + Path("run"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("; test MAE mean "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("(1 files, 297 windows)"), std::string::npos) << r.out;
+  const nlohmann::json m = nlohmann::json::parse(ReadText(dir_ / "run" / "metrics.json"));
+  ASSERT_TRUE(m.contains("test")) << m.dump();
+  r = RunDynid("eval --json --model " + Path("run/model.h5") + " --data " +
+               Path("held_out/run2.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  nlohmann::json e = nlohmann::json::parse(r.out), t = m["test"];
+  EXPECT_EQ(t["files"], nlohmann::json::array({(dir_ / "held_out" / "run2.csv").string()}));
+  t.erase("files");
+  EXPECT_EQ(t, e);
+  EXPECT_EQ(t["windows"], 297);
+
+  // A folder of test files, one of which is a training file under another name: refused
+  // before any training, nothing written. (A copy is a different file: it is accepted.)
+  fs::create_hard_link(dir_ / "data" / "run0.csv", dir_ / "held_out" / "link_to_run0.csv");
+  r = RunDynid("train --quiet --config " + Path("gru.toml") + " --set 'data.test_files=[\"" +
+               held_out + "\"]' --out " + Path("o1"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.out, "dynid: error: data.test_files: '" +
+                       (dir_ / "held_out" / "link_to_run0.csv").string() +
+                       "' is also a training file (data.dir, data.files): a test set must be "
+                       "held out\n");
+  EXPECT_FALSE(fs::exists(dir_ / "o1"));
+  r = RunDynid("train --quiet --config " + Path("gru.toml") + " --set 'data.test_files=[\"" +
+               held_out + "/nowhere.csv\"]' --out " + Path("o2"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.out.rfind("dynid: error: data.test_files: ", 0), 0u) << r.out;
+  EXPECT_NE(r.out.find("nowhere.csv"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(dir_ / "o2"));
+}
+
 // A second run into a run's folder is refused (its files untouched) unless --force, which
 // replaces them, or --resume (issue 18, item 4).
 TEST_F(TrainCliTest, OutputHoldingAnotherRunNeedsForce) {

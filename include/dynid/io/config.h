@@ -81,6 +81,9 @@ class Config {
   // A path value resolved against directory(), or against the working directory when it came
   // from an override (absolute paths are kept).
   std::filesystem::path GetPath(std::string_view key, const std::filesystem::path& fallback);
+  // A string or an array of strings, each resolved as GetPath does.
+  std::vector<std::filesystem::path> GetPaths(std::string_view key,
+                                              const std::vector<std::filesystem::path>& fallback);
   // One of `choices`; the error lists them.
   std::string GetChoice(std::string_view key, const std::string& fallback,
                         const std::vector<std::string>& choices);
@@ -98,6 +101,7 @@ class Config {
   std::string OriginOf(std::string_view key) const;
 
  private:
+  std::filesystem::path PathBase(std::string_view key) const;
   Config() = default;
   const void* Find(std::string_view key) const;  // toml::node*
   [[noreturn]] void TypeError(std::string_view key, const char* expected) const;
@@ -111,6 +115,7 @@ class Config {
   std::set<std::string> used_;
   std::map<std::string, ConfigOverride, std::less<>> overridden_;  // key → its override
   std::map<std::string, std::filesystem::path> resolved_paths_;    // GetPath results
+  std::map<std::string, std::vector<std::filesystem::path>> resolved_path_lists_;  // GetPaths
 };
 
 }  // namespace dynid::io

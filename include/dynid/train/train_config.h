@@ -51,10 +51,13 @@ struct DataSpec {
   double dt = 0.0;                   // sampling period [s]; 0 = estimate
   // Training-set selections, applied to the training windows after the split (the studies'
   // training-size sweeps). At most one segment length may be set (0 = off).
-  double segment_seconds = 0.0;        // one random contiguous segment of this duration
-  std::int64_t segment_samples = 0;    // ... or of this many target samples
-  std::int64_t segment_seed = -1;      // its seed; -1 = split.seed
-  double fraction = 1.0;               // the first fraction of each training trajectory's windows
+  double segment_seconds = 0.0;      // one random contiguous segment of this duration
+  std::int64_t segment_samples = 0;  // ... or of this many target samples
+  std::int64_t segment_seed = -1;    // its seed; -1 = split.seed
+  double fraction = 1.0;             // the first fraction of each training trajectory's windows
+  // Held-out recordings (files or folders) that the saved model is evaluated on after training,
+  // as `dynid eval` does: metrics.json "test", the summary line. None may be a training file.
+  std::vector<std::filesystem::path> test_files;
 
   bool IsValid(std::string* error) const;
 };

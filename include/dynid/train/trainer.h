@@ -16,6 +16,7 @@
 
 #include "dynid/nn/model.h"
 #include "dynid/stats/metrics.h"
+#include "dynid/train/evaluate.h"
 #include "dynid/train/train_config.h"
 
 namespace dynid::train {
@@ -78,6 +79,9 @@ struct TrainSummary {
   std::vector<double> val_rmse;
   double val_mae_mean = 0.0;
   double val_r2_global = 0.0;
+  // data.test_files: the saved model on the held-out recordings (test_files resolved).
+  std::vector<std::string> test_files;
+  Evaluation test;
   double seconds = 0.0;
 
   std::string BriefReport() const;
