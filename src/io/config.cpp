@@ -392,25 +392,21 @@ std::string Config::ToToml() const {
 
 std::string Config::ToResolvedToml() const {
   toml::table copy = table_->t;
-  for (const auto& [key, path] : resolved_paths_) {
+  // Replaces the value of dotted `key` in `copy` (if its tables exist) by `value`.
+  const auto replace = [&copy](const std::string& key, auto value) {
     const std::vector<std::string> parts = SplitKey(key);
     toml::table* t = &copy;
     for (size_t i = 0; i + 1 < parts.size() && t != nullptr; ++i) {
       toml::node* child = t->get(parts[i]);
       t = child != nullptr ? child->as_table() : nullptr;
     }
-    if (t != nullptr) t->insert_or_assign(parts.back(), path.string());
-  }
+    if (t != nullptr) t->insert_or_assign(parts.back(), std::move(value));
+  };
+  for (const auto& [key, path] : resolved_paths_) replace(key, path.string());
   for (const auto& [key, paths] : resolved_path_lists_) {
-    const std::vector<std::string> parts = SplitKey(key);
-    toml::table* t = &copy;
-    for (size_t i = 0; i + 1 < parts.size() && t != nullptr; ++i) {
-      toml::node* child = t->get(parts[i]);
-      t = child != nullptr ? child->as_table() : nullptr;
-    }
     toml::array a;
     for (const std::filesystem::path& p : paths) a.push_back(p.string());
-    if (t != nullptr) t->insert_or_assign(parts.back(), std::move(a));
+    replace(key, std::move(a));
   }
   std::stringstream ss;
   ss << copy;

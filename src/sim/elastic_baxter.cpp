@@ -566,9 +566,16 @@ rbd::Model LoadPlantParameters(const ElasticBaxterOptions& o, const rbd::Model& 
       throw Error(fmt::format("{}: parameter '{}' is not of the chain's joints ({} … {})", path,
                               name, joints.front(), joints.back()));
     }
-    if (name.substr(dot + 1) == "fs") {
+    const std::string suffix = name.substr(dot + 1);
+    if (suffix == "fs") {
       throw Error(
           fmt::format("{}: parameter '{}': Stribeck friction is not simulated", path, name));
+    }
+    const bool inertial = std::find(std::begin(rbd::kInertialParameterSuffixes),
+                                    std::end(rbd::kInertialParameterSuffixes),
+                                    suffix) != std::end(rbd::kInertialParameterSuffixes);
+    if (!inertial && suffix != "fc" && suffix != "fv" && suffix != "k" && suffix != "offset") {
+      throw Error(fmt::format("{}: unknown parameter '{}'", path, name));
     }
     values[name] = v;
   }
@@ -578,32 +585,16 @@ rbd::Model LoadPlantParameters(const ElasticBaxterOptions& o, const rbd::Model& 
   std::vector<double>* xi[4] = {&a.coulomb, &a.viscous, &a.spring, &a.offset};
   const char* xi_suffix[4] = {"fc", "fv", "k", "offset"};
   for (std::vector<double>* v : xi) v->assign(joints.size(), 0.0);
-  size_t used = 0;
   for (size_t j = 0; j < joints.size(); ++j) {
     for (int i = 0; i < 10; ++i) {
       const std::string name = joints[j] + "." + rbd::kInertialParameterSuffixes[i];
       const auto it = values.find(name);
       if (it == values.end()) throw Error(fmt::format("{}: no parameter '{}'", path, name));
       pi(static_cast<Eigen::Index>(10 * j) + i) = it->second;
-      ++used;
     }
     for (int k = 0; k < 4; ++k) {
       const auto it = values.find(joints[j] + "." + xi_suffix[k]);
-      if (it != values.end()) {
-        (*xi[k])[j] = it->second;
-        ++used;
-      }
-    }
-  }
-  if (used != values.size()) {
-    for (const auto& [name, v] : values) {
-      const std::string suffix = name.substr(name.rfind('.') + 1);
-      if (std::find(std::begin(rbd::kInertialParameterSuffixes),
-                    std::end(rbd::kInertialParameterSuffixes),
-                    suffix) == std::end(rbd::kInertialParameterSuffixes) &&
-          suffix != "fc" && suffix != "fv" && suffix != "k" && suffix != "offset") {
-        throw Error(fmt::format("{}: unknown parameter '{}'", path, name));
-      }
+      if (it != values.end()) (*xi[k])[j] = it->second;
     }
   }
   return model.WithInertialParameters(pi);

@@ -457,6 +457,42 @@ class ChainIdentifyTest : public ::testing::Test {
     *status = pclose(pipe);
     return text;
   }
+  // `dynid rbd --params params.json` on the training files gives `identified`'s per-joint MAE.
+  void ExpectRbdReplays(const nlohmann::json& identified) const {
+    int status = 0;
+    const std::string rbd = Run(
+        fmt::format("'{}' rbd --urdf '{}' --base base --tip tool --data '{}' '{}' --params '{}' "
+                    "--json 2>/dev/null",
+                    DYNID_CLI_PATH, (dir_ / "arm3.urdf").string(),
+                    (dir_ / "data" / "run_a.csv").string(), (dir_ / "data" / "run_b.csv").string(),
+                    (dir_ / "params.json").string()),
+        &status);
+    ASSERT_EQ(status, 0) << rbd;
+    ASSERT_EQ(rbd.substr(0, 1), "{") << rbd;
+    const nlohmann::json r = nlohmann::json::parse(rbd);
+    for (int k = 0; k < 3; ++k) {
+      const double mae = identified["joint_mae"][k], replayed = r["mae"][k];
+      EXPECT_NEAR(replayed, mae, 1e-9 + 1e-6 * mae) << k;
+    }
+  }
+  // arm3_identified.urdf holds params.json's inertias, except body `unchanged` (−1: none),
+  // which keeps the URDF's.
+  void ExpectWrittenUrdfHoldsParameters(int unchanged) const {
+    const rbd::Model written =
+        rbd::LoadUrdfChain((dir_ / "arm3_identified.urdf").string(), "base", "tool");
+    std::ifstream params(dir_ / "params.json");
+    const nlohmann::json p = nlohmann::json::parse(params);
+    const Eigen::VectorXd pi = written.InertialParameters(), pi_urdf = model_.InertialParameters();
+    for (int b = 0; b < 3; ++b) {
+      for (int k = 0; k < 10; ++k) {
+        const std::string name =
+            model_.JointNames()[static_cast<size_t>(b)] + "." + rbd::kInertialParameterSuffixes[k];
+        const double expected =
+            b == unchanged ? pi_urdf(10 * b + k) : p["parameters"][name]["value"].get<double>();
+        EXPECT_NEAR(pi(10 * b + k), expected, 1e-12 * (1.0 + std::abs(expected))) << name;
+      }
+    }
+  }
 
   fs::path dir_;
   rbd::Model model_, truth_;
@@ -542,35 +578,10 @@ TEST_F(ChainIdentifyTest, CommandLineWritesParametersTheRbdCommandReads) {
   std::getline(err_file, err_line);
   EXPECT_EQ(err_line.substr(0, 25 + prefix.size()), "dynid identify: warning: " + prefix);
   // rbd with the parameter file on the training files: the same per-joint MAE as identify.
-  const std::string rbd =
-      Run(fmt::format("'{}' rbd --urdf '{}' --base base --tip tool --data '{}' '{}' --params '{}' "
-                      "--json 2>/dev/null",
-                      DYNID_CLI_PATH, (dir_ / "arm3.urdf").string(),
-                      (dir_ / "data" / "run_a.csv").string(),
-                      (dir_ / "data" / "run_b.csv").string(), (dir_ / "params.json").string()),
-          &status);
-  ASSERT_EQ(status, 0) << rbd;
-  ASSERT_EQ(rbd.substr(0, 1), "{") << rbd;
-  const nlohmann::json r = nlohmann::json::parse(rbd);
-  for (int k = 0; k < 3; ++k) {
-    const double identified = j["joint_mae"][k], replayed = r["mae"][k];
-    EXPECT_NEAR(replayed, identified, 1e-9 + 1e-6 * identified) << k;
-  }
-  // The written URDF carries the full parameters' inertias (tool welded to l3 as before).
-  const rbd::Model written =
-      rbd::LoadUrdfChain((dir_ / "arm3_identified.urdf").string(), "base", "tool");
-  std::ifstream params(dir_ / "params.json");
-  const nlohmann::json p = nlohmann::json::parse(params);
-  const Eigen::VectorXd pi = written.InertialParameters(), pi_urdf = model_.InertialParameters();
-  for (int b = 0; b < 3; ++b) {
-    for (int k = 0; k < 10; ++k) {
-      const std::string name =
-          model_.JointNames()[static_cast<size_t>(b)] + "." + rbd::kInertialParameterSuffixes[k];
-      const double expected =
-          b == 1 ? pi_urdf(10 * b + k) : p["parameters"][name]["value"].get<double>();
-      EXPECT_NEAR(pi(10 * b + k), expected, 1e-12 * (1.0 + std::abs(expected))) << name;
-    }
-  }
+  ExpectRbdReplays(j);
+  // The written URDF carries the full parameters' inertias (tool welded to l3 as before); l2
+  // keeps the URDF's.
+  ExpectWrittenUrdfHoldsParameters(1);
 }
 
 // solver.method = "consistent" on the same data: all three links written (l2 too, which the
@@ -594,32 +605,8 @@ TEST_F(ChainIdentifyTest, ConsistentSolverWritesEveryLink) {
   EXPECT_NE(j["solver"].get<std::string>().find(", converged"), std::string::npos) << j["solver"];
   // Noise-free data of a consistent truth: the fit stays exact to the q̈ differences' error.
   EXPECT_GT(j["r2"].get<double>(), 1.0 - 1e-6);
-  const std::string rbd =
-      Run(fmt::format("'{}' rbd --urdf '{}' --base base --tip tool --data '{}' '{}' --params '{}' "
-                      "--json 2>/dev/null",
-                      DYNID_CLI_PATH, (dir_ / "arm3.urdf").string(),
-                      (dir_ / "data" / "run_a.csv").string(),
-                      (dir_ / "data" / "run_b.csv").string(), (dir_ / "params.json").string()),
-          &status);
-  ASSERT_EQ(status, 0) << rbd;
-  const nlohmann::json r = nlohmann::json::parse(rbd);
-  for (int k = 0; k < 3; ++k) {
-    const double identified = j["joint_mae"][k], replayed = r["mae"][k];
-    EXPECT_NEAR(replayed, identified, 1e-9 + 1e-6 * identified) << k;
-  }
-  const rbd::Model written =
-      rbd::LoadUrdfChain((dir_ / "arm3_identified.urdf").string(), "base", "tool");
-  std::ifstream params(dir_ / "params.json");
-  const nlohmann::json p = nlohmann::json::parse(params);
-  const Eigen::VectorXd pi = written.InertialParameters();
-  for (int b = 0; b < 3; ++b) {
-    for (int k = 0; k < 10; ++k) {
-      const std::string name =
-          model_.JointNames()[static_cast<size_t>(b)] + "." + rbd::kInertialParameterSuffixes[k];
-      const double expected = p["parameters"][name]["value"].get<double>();
-      EXPECT_NEAR(pi(10 * b + k), expected, 1e-12 * (1.0 + std::abs(expected))) << name;
-    }
-  }
+  ExpectRbdReplays(j);
+  ExpectWrittenUrdfHoldsParameters(-1);
 }
 
 TEST_F(ChainIdentifyTest, LeaveOneTrajectoryOutBeatsTheUrdfModel) {

@@ -186,6 +186,22 @@ std::vector<double> TorqueRmsRatios(const ElasticBaxterResult& r, const std::str
   return ratio;
 }
 
+// experiments/baxter_sim/identify_plant.toml with `overrides`, writing plant.json and
+// plant.urdf into `dir`: `files` recordings, converged, every link written.
+ident::IdentifyResult IdentifyPlant(const std::filesystem::path& dir, size_t files,
+                                    std::vector<std::string> overrides) {
+  setenv("DYNID_SHARED_DIR", DYNID_SHARED_DIR, 0);
+  overrides.push_back("output.params=\"" + (dir / "plant.json").string() + "\"");
+  overrides.push_back("output.urdf=\"" + (dir / "plant.urdf").string() + "\"");
+  const ident::IdentifyConfig config = ident::LoadIdentifyConfig(
+      std::string(DYNID_SOURCE_DIR) + "/experiments/baxter_sim/identify_plant.toml", overrides);
+  EXPECT_EQ(config.files.size(), files);
+  ident::IdentifyResult id = ident::RunIdentify(config);
+  EXPECT_TRUE(id.warnings.empty());
+  EXPECT_NE(id.json["solver"].get<std::string>().find(", converged"), std::string::npos);
+  return id;
+}
+
 // The identified plant on motions it was not identified on: `dynid identify` (solver
 // "consistent", experiments/baxter_sim/identify_plant.toml) on the other ten recordings, then
 // the two held-out ones simulated with robot.plant_parameters: every joint's commanded-torque
@@ -195,16 +211,7 @@ TEST(ElasticBaxterSimTest, IdentifiedPlantMatchesHeldOutRecordingsWithinThirtyPe
   GTEST_SKIP() << "an identification on 400,000 torque samples: the release suite runs it";
 #endif
   const std::filesystem::path dir = test_support::FreshTestDir("dynid_plant_test");
-  setenv("DYNID_SHARED_DIR", DYNID_SHARED_DIR, 0);
-  const ident::IdentifyConfig config = ident::LoadIdentifyConfig(
-      std::string(DYNID_SOURCE_DIR) + "/experiments/baxter_sim/identify_plant.toml",
-      {"data.exclude=[\"Random_*\", \"sin_XYZ_10s_T2_5_Tz_4T_r18_*\"]",
-       "output.params=\"" + (dir / "plant.json").string() + "\"",
-       "output.urdf=\"" + (dir / "plant.urdf").string() + "\""});
-  ASSERT_EQ(config.files.size(), 10u);
-  const ident::IdentifyResult id = ident::RunIdentify(config);
-  EXPECT_TRUE(id.warnings.empty());
-  EXPECT_NE(id.json["solver"].get<std::string>().find(", converged"), std::string::npos);
+  IdentifyPlant(dir, 10, {"data.exclude=[\"Random_*\", \"sin_XYZ_10s_T2_5_Tz_4T_r18_*\"]"});
   ElasticBaxterOptions o = Options();
   o.paths = "recordings";
   o.recordings_dir = std::string(DYNID_SHARED_DIR) + "/datasets/baxter/train";
@@ -228,15 +235,9 @@ TEST(ElasticBaxterSimTest, ShippedPlantParametersAreTheShippedIdentification) {
   GTEST_SKIP() << "an identification on 475,000 torque samples: the release suite runs it";
 #endif
   const std::filesystem::path dir = test_support::FreshTestDir("dynid_plant_test");
-  setenv("DYNID_SHARED_DIR", DYNID_SHARED_DIR, 0);
   const std::string shipped =
       std::string(DYNID_SOURCE_DIR) + "/experiments/baxter_sim/baxter_plant_params.json";
-  const ident::IdentifyConfig config = ident::LoadIdentifyConfig(
-      std::string(DYNID_SOURCE_DIR) + "/experiments/baxter_sim/identify_plant.toml",
-      {"output.params=\"" + (dir / "plant.json").string() + "\"",
-       "output.urdf=\"" + (dir / "plant.urdf").string() + "\""});
-  const ident::IdentifyResult id = ident::RunIdentify(config);
-  EXPECT_TRUE(id.warnings.empty());
+  IdentifyPlant(dir, 12, {});
   std::ifstream a(shipped), b(dir / "plant.json");
   ASSERT_TRUE(a.good()) << shipped;
   const nlohmann::json want = nlohmann::json::parse(a), got = nlohmann::json::parse(b);
