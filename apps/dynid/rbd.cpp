@@ -1,7 +1,6 @@
 // `dynid rbd`: rigid-body inverse dynamics of recorded trajectories from a URDF. Appends
 // tau_rbd_<joint> columns to every file and, on request, compares them with the measured
-// torques. The dynamics are dynid::rbd's; reading, differentiation and filtering dynid::data's;
-// the metrics dynid::stats'. This file parses options, maps columns and prints.
+// torques. The work is physics::RunInverseDynamics; this file parses options and prints.
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -15,20 +14,13 @@
 #include <vector>
 
 #include "command.h"
-#include "dynid/core/atomic_file.h"
 #include "dynid/core/error.h"
-#include "dynid/data/filters.h"
 #include "dynid/data/reader.h"
-#include "dynid/data/text_io.h"
-#include "dynid/rbd/regressor.h"
-#include "dynid/rbd/torques.h"
-#include "dynid/rbd/urdf.h"
+#include "dynid/physics/rigid_body_torques.h"
 #include "dynid/stats/metrics.h"
 
 namespace dynid::cli {
 namespace {
-
-using Json = nlohmann::ordered_json;
 
 struct RbdArguments {
   std::string urdf;
@@ -47,92 +39,6 @@ struct RbdArguments {
   bool json = false;
 };
 
-std::string ColumnName(const std::string& pattern, const std::string& joint) {
-  const auto at = pattern.find("{joint}");
-  if (at == std::string::npos) {
-    throw Error("column pattern '" + pattern + "' has no {joint}");
-  }
-  std::string out = pattern;
-  out.replace(at, 7, joint);
-  return out;
-}
-
-Eigen::MatrixXd Columns(const data::Trajectory& t, const std::string& pattern,
-                        const std::vector<std::string>& joints) {
-  Eigen::MatrixXd out(t.rows(), static_cast<Eigen::Index>(joints.size()));
-  for (size_t j = 0; j < joints.size(); ++j) {
-    out.col(static_cast<Eigen::Index>(j)) =
-        t.values.col(t.ColumnIndex(ColumnName(pattern, joints[j])));
-  }
-  return out;
-}
-
-// The identified-parameter file (docs/rbd.md):
-//   {"parameters": {"left_s0.m": {"value": 5.7}, "left_s1.fc": {"value": 0.8}, ...},
-//    "stribeck_velocity": 0.01, "stribeck_exponent": 2.0}
-// Every friction kind gets columns; a joint gets a spring column if "<joint>.k" is given.
-// Names not in the file keep the URDF's inertias and zero friction.
-struct ParameterFile {
-  rbd::RegressorLayout layout;
-  Eigen::VectorXd pi;
-  int given = 0;
-};
-
-ParameterFile ReadParameterFile(const std::string& path, const rbd::Model& model) {
-  std::ifstream in(path);
-  if (!in) throw Error(path + ": cannot open the parameter file");
-  Json root;
-  try {
-    root = Json::parse(in);
-  } catch (const Json::parse_error& e) {
-    throw Error(path + ": not valid JSON (" + e.what() + ")");
-  }
-  if (!root.is_object() || !root.contains("parameters") || !root["parameters"].is_object()) {
-    throw Error(path + ": expected an object with a \"parameters\" object");
-  }
-  rbd::RegressorOptions options;
-  options.coulomb = options.viscous = options.offset = options.stribeck = true;
-  for (const char* key : {"stribeck_velocity", "stribeck_exponent"}) {
-    if (!root.contains(key)) continue;
-    if (!root[key].is_number()) throw Error(path + ": \"" + key + "\" must be a number");
-    (std::string(key) == "stribeck_velocity" ? options.stribeck_velocity
-                                             : options.stribeck_exponent) = root[key].get<double>();
-  }
-  std::vector<std::pair<std::string, double>> values;
-  for (const auto& [name, entry] : root["parameters"].items()) {
-    if (!entry.is_object() || !entry.contains("value") || !entry["value"].is_number()) {
-      throw Error(path + ": parameters.\"" + name +
-                  "\" must be an object with a numeric \"value\"");
-    }
-    values.emplace_back(name, entry["value"].get<double>());
-    const std::string suffix = ".k";
-    if (name.size() > suffix.size() && name.ends_with(suffix)) {
-      const std::string joint = name.substr(0, name.size() - suffix.size());
-      if (model.JointIndex(joint) < 0) {
-        throw Error(path + ": unknown parameter '" + name + "' (no joint '" + joint + "')");
-      }
-      options.spring_joints.push_back(joint);
-    }
-  }
-  rbd::RegressorLayout layout(model, options);
-  Eigen::VectorXd pi =
-      rbd::ParametersFromNames(layout, rbd::DefaultParameters(model, layout), values, path);
-  return {std::move(layout), std::move(pi), static_cast<int>(values.size())};
-}
-
-Json MetricsJson(const stats::RegressionMetrics& m) {
-  return {{"mae", m.mae},
-          {"mae_mean", m.mae_mean},
-          {"rmse", m.rmse},
-          {"r2", m.r2},
-          {"r2_mean", m.r2_mean},
-          {"r2_global", m.r2_global},
-          {"nmse", m.nmse},
-          {"nrmse", m.nrmse},
-          {"fit_percent", m.fit_percent},
-          {"fit_percent_mean", m.fit_percent_mean}};
-}
-
 void PrintReport(const std::vector<std::string>& joints, const stats::RegressionMetrics& m,
                  const std::string& title, std::FILE* to) {
   std::fprintf(to, "%s\n", title.c_str());
@@ -146,97 +52,35 @@ void PrintReport(const std::vector<std::string>& joints, const stats::Regression
 }
 
 void RunRbd(const RbdArguments& args) {
-  const rbd::Model model = rbd::LoadUrdfChain(args.urdf, args.base, args.tip);
-  const std::vector<std::string> joints = model.JointNames();
-  std::unique_ptr<ParameterFile> params;
-  if (!args.params.empty()) {
-    params = std::make_unique<ParameterFile>(ReadParameterFile(args.params, model));
-  }
-
-  data::ReadOptions read;
-  read.on_bad_row = data::StringToOnBadRow(args.on_bad_row);
-  read.dt = args.dt;
-  data::ReadSummary summary;
-  data::Dataset dataset = data::ReadDataset(args.data, read, &summary);
-  for (const auto& t : summary.trajectories) {
-    for (const auto& d : t.dropped) {
-      std::fprintf(stderr, "dynid rbd: skipped %s\n", d.message.c_str());
-    }
-  }
-
-  const std::string qdd_method =
-      args.filter_hz > 0.0
-          ? fmt::format(
-                "central differences of {} after a zero-phase 2nd-order Butterworth "
-                "low-pass at {:g} Hz (filtfilt)",
-                args.qd_pattern, args.filter_hz)
-          : fmt::format("central differences of {} (unfiltered)", args.qd_pattern);
-  const bool compare = args.report || args.json;
-  if (!args.out.empty()) std::filesystem::create_directories(args.out);
-
-  stats::MetricsAccumulator all;
-  Json per_file = Json::object();
-  std::vector<std::pair<std::string, stats::RegressionMetrics>> file_metrics;
-  for (size_t f = 0; f < dataset.trajectories.size(); ++f) {
-    data::Trajectory& t = dataset.trajectories[f];
-    if (!(t.dt > 0.0)) {
-      throw Error(t.source + ": the sampling period is unknown; give it with --dt");
-    }
-    const Eigen::MatrixXd q = Columns(t, args.q_pattern, joints);
-    const Eigen::MatrixXd qd = Columns(t, args.qd_pattern, joints);
-    const Eigen::MatrixXd qd_for_qdd =
-        args.filter_hz > 0.0
-            ? data::FiltFilt(data::ButterworthLowPass2(args.filter_hz, 1.0 / t.dt), qd)
-            : qd;
-    const Eigen::MatrixXd qdd = data::CentralDifference(qd_for_qdd, t.dt);
-    const Eigen::MatrixXd tau =
-        params ? rbd::TrajectoryTorques(model, params->layout, params->pi, q, qd, qdd)
-               : rbd::TrajectoryTorques(model, q, qd, qdd);
-    if (compare) {
-      const Eigen::MatrixXd measured = Columns(t, args.tau_pattern, joints);
-      all.Add(measured, tau);
-      file_metrics.emplace_back(t.name, stats::ComputeRegressionMetrics(measured, tau));
-    }
-    if (!args.out.empty()) {
-      for (size_t j = 0; j < joints.size(); ++j) {
-        t.AddColumn("tau_rbd_" + joints[j], tau.col(static_cast<Eigen::Index>(j)));
-      }
-      const std::filesystem::path out_path = std::filesystem::path(args.out) / t.name;
-      const std::filesystem::path input[] = {t.source};
-      CheckNotAnInput(out_path, input);
-      const char delimiter = summary.trajectories[f].delimiter == "comma" ? ',' : ' ';
-      data::WriteTextFile(out_path.string(), t, delimiter);
-    }
-  }
-
-  std::fprintf(stderr, "dynid rbd: %s from '%s' to '%s', %d joints, %s; qdd: %s\n",
-               args.urdf.c_str(), args.base.c_str(), args.tip.c_str(), model.nq(),
-               params ? fmt::format("{} parameters from {}", params->given, args.params).c_str()
-                      : "URDF inertias, no friction",
-               qdd_method.c_str());
-  if (!compare) return;
-  const stats::RegressionMetrics total = all.Result();
+  physics::InverseDynamicsOptions o;
+  o.physics.urdf = args.urdf;
+  o.physics.base = args.base;
+  o.physics.tip = args.tip;
+  o.physics.parameters = args.params;
+  o.physics.q = args.q_pattern;
+  o.physics.qd = args.qd_pattern;
+  o.physics.filter_hz = args.filter_hz;
+  o.physics = physics::LoadPhysicsFiles(o.physics);
+  o.data = args.data;
+  o.out = args.out;
+  o.tau = args.tau_pattern;
+  o.compare = args.report || args.json;
+  o.dt = args.dt;
+  o.on_bad_row = data::StringToOnBadRow(args.on_bad_row);
+  const physics::InverseDynamicsResult r = physics::RunInverseDynamics(o);
+  for (const std::string& m : r.skipped_rows)
+    std::fprintf(stderr, "dynid rbd: skipped %s\n", m.c_str());
+  std::fprintf(stderr, "dynid rbd: %s; qdd: %s\n", r.model_description.c_str(),
+               r.acceleration_description.c_str());
+  if (!r.total) return;
   if (args.report) {
     // With --json stdout holds the JSON document alone.
     std::FILE* to = args.json ? stderr : stdout;
-    for (const auto& [name, m] : file_metrics) PrintReport(joints, m, name, to);
-    PrintReport(joints, total,
-                fmt::format("all {} files ({} samples)", file_metrics.size(), all.samples()), to);
+    for (const auto& [name, m] : r.per_file) PrintReport(r.joints, m, name, to);
+    PrintReport(r.joints, *r.total,
+                fmt::format("all {} files ({} samples)", r.per_file.size(), r.samples), to);
   }
-  if (args.json) {
-    Json out;
-    out["outputs"] = joints;
-    const Json totals = MetricsJson(total);
-    for (auto& [key, value] : totals.items()) out[key] = value;
-    out["samples"] = all.samples();
-    out["qdd"] = qdd_method;
-    out["parameters"] = params ? args.params : "urdf";
-    for (const auto& [name, m] : file_metrics) {
-      per_file[name] = MetricsJson(m);
-    }
-    out["per_file"] = per_file;
-    std::puts(out.dump(2).c_str());
-  }
+  if (args.json) std::puts(r.Json().dump(2).c_str());
 }
 
 void SetupRbdCommand(CLI::App& app) {

@@ -166,4 +166,30 @@ std::string NameListForMessage(const std::vector<std::string>& names, std::size_
   return out;
 }
 
+std::string JointColumnName(std::string_view pattern, std::string_view joint) {
+  constexpr std::string_view kJoint = "{joint}";
+  if (pattern.find(kJoint) == std::string_view::npos) {
+    throw Error(fmt::format("column pattern '{}' has no {{joint}}", pattern));
+  }
+  std::string out;
+  for (size_t at = 0;;) {
+    const size_t next = pattern.find(kJoint, at);
+    out += pattern.substr(at, next - at);
+    if (next == std::string_view::npos) break;
+    out += joint;
+    at = next + kJoint.size();
+  }
+  return out;
+}
+
+Eigen::MatrixXd JointColumns(const Trajectory& trajectory, std::string_view pattern,
+                             const std::vector<std::string>& joints) {
+  Eigen::MatrixXd out(trajectory.rows(), static_cast<Eigen::Index>(joints.size()));
+  for (size_t j = 0; j < joints.size(); ++j) {
+    out.col(static_cast<Eigen::Index>(j)) =
+        trajectory.values.col(trajectory.ColumnIndex(JointColumnName(pattern, joints[j])));
+  }
+  return out;
+}
+
 }  // namespace dynid::data

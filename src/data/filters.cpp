@@ -268,4 +268,19 @@ Eigen::MatrixXd FiltFilt(const Filter& f, const Eigen::Ref<const Eigen::MatrixXd
   return PerColumn(x, [&f, pad](const Eigen::VectorXd& c) { return FiltFilt1(f, c, pad); });
 }
 
+Eigen::MatrixXd EstimateAcceleration(const Eigen::Ref<const Eigen::MatrixXd>& qd, double dt,
+                                     double filter_hz) {
+  if (!(filter_hz > 0.0)) return CentralDifference(qd, dt);
+  CheckDt(dt, "EstimateAcceleration");
+  return CentralDifference(FiltFilt(ButterworthLowPass2(filter_hz, 1.0 / dt), qd), dt);
+}
+
+std::string DescribeAccelerationEstimate(std::string_view qd_pattern, double filter_hz) {
+  return filter_hz > 0.0 ? fmt::format(
+                               "central differences of {} after a zero-phase 2nd-order "
+                               "Butterworth low-pass at {:g} Hz (filtfilt)",
+                               qd_pattern, filter_hz)
+                         : fmt::format("central differences of {} (unfiltered)", qd_pattern);
+}
+
 }  // namespace dynid::data

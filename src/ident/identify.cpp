@@ -18,6 +18,7 @@
 #include "dynid/io/config.h"
 #include "dynid/rbd/torques.h"
 #include "dynid/rbd/urdf.h"
+#include "dynid/stats/metrics_json.h"
 
 namespace dynid::ident {
 namespace {
@@ -160,24 +161,14 @@ JointModuleSamples ReadSamples(const IdentifyConfig& config,
   return samples;
 }
 
-std::string JointColumn(const std::string& pattern, const std::string& joint) {
-  std::string out = pattern;
-  for (size_t at = out.find("{joint}"); at != std::string::npos; at = out.find("{joint}", at)) {
-    out.replace(at, 7, joint);
-    at += joint.size();
-  }
-  return out;
-}
-
 struct ChainFiles {
   std::vector<std::string> names;     // file names
   std::vector<ChainSamples> samples;  // one per file
   Eigen::Index dropped_rows = 0;
 };
 
-// Reads a chain recording per file: q, q̇, τ columns by pattern; q̈ from its column, or the
-// central difference of q̇ (data::CentralDifference) after an optional zero-phase
-// second-order Butterworth low-pass (data::FiltFilt), as `dynid rbd` computes it.
+// Reads a chain recording per file: q, q̇, τ columns by pattern; q̈ from its column, or
+// data::EstimateAcceleration of q̇, as `dynid rbd` and [physics] models compute it.
 ChainFiles ReadChainFiles(const IdentifyConfig& config, const std::vector<std::string>& files) {
   const std::vector<std::string> joints = config.chain->model.JointNames();
   const auto n = static_cast<Eigen::Index>(joints.size());
@@ -195,10 +186,10 @@ ChainFiles ReadChainFiles(const IdentifyConfig& config, const std::vector<std::s
     std::vector<Eigen::Index> differentiate;
     for (Eigen::Index j = 0; j < n; ++j) {
       const std::string& joint = joints[static_cast<size_t>(j)];
-      part.q.col(j) = t.Column(JointColumn(config.q, joint));
-      part.qd.col(j) = t.Column(JointColumn(config.qd, joint));
-      part.tau.col(j) = t.Column(JointColumn(config.tau, joint));
-      const std::string qdd = JointColumn(config.qdd, joint);
+      part.q.col(j) = t.Column(data::JointColumnName(config.q, joint));
+      part.qd.col(j) = t.Column(data::JointColumnName(config.qd, joint));
+      part.tau.col(j) = t.Column(data::JointColumnName(config.tau, joint));
+      const std::string qdd = data::JointColumnName(config.qdd, joint);
       if (config.qdd_required || t.FindColumn(qdd) >= 0) {
         part.qdd.col(j) = t.Column(qdd);
       } else {
@@ -213,11 +204,7 @@ ChainFiles ReadChainFiles(const IdentifyConfig& config, const std::vector<std::s
             t.source));
       }
       try {
-        const Eigen::MatrixXd qd =
-            config.filter_hz > 0.0
-                ? data::FiltFilt(data::ButterworthLowPass2(config.filter_hz, 1.0 / t.dt), part.qd)
-                : part.qd;
-        const Eigen::MatrixXd qdd = data::CentralDifference(qd, t.dt);
+        const Eigen::MatrixXd qdd = data::EstimateAcceleration(part.qd, t.dt, config.filter_hz);
         for (Eigen::Index j : differentiate) part.qdd.col(j) = qdd.col(j);
       } catch (const Error& e) {
         throw Error(t.source + ": " + e.what());
@@ -418,14 +405,6 @@ IdentifyResult RunChainIdentify(const IdentifyConfig& config) {
   return result;
 }
 
-nlohmann::json MetricsJson(const stats::RegressionMetrics& m) {
-  return {{"mae", m.mae},
-          {"mae_mean", m.mae_mean},
-          {"rmse", m.rmse},
-          {"r2", m.r2},
-          {"r2_global", m.r2_global}};
-}
-
 }  // namespace
 
 std::string ExpandEnvironment(const std::string& value, const std::string& source,
@@ -514,8 +493,8 @@ LotoResult RunIdentifyLoto(const IdentifyConfig& config) {
   nlohmann::json folds = nlohmann::json::array();
   for (const LotoFold& f : result.folds) {
     folds.push_back({{"file", f.file},
-                     {"identified", MetricsJson(f.identified)},
-                     {"urdf", MetricsJson(f.urdf)}});
+                     {"identified", stats::RegressionMetricsJson(f.identified)},
+                     {"urdf", stats::RegressionMetricsJson(f.urdf)}});
   }
   result.json = {{"joints", result.joints},
                  {"folds", folds},

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 
 #include "dynid/core/build_info.h"
@@ -89,7 +91,8 @@ void WriteModelFile(const std::filesystem::path& path, const ModelFile& model) {
   WriteAtomically(path, [&](const std::filesystem::path& tmp) {
     H5Writer w(tmp, path);
     w.SetAttribute("/", "format", std::string(kModelFormat));
-    w.SetAttribute("/", "format_version", std::int64_t{kModelFormatVersion});
+    w.SetAttribute("/", "format_version",
+                   std::int64_t{model.documents.empty() ? 2 : kModelFormatVersion});
     w.SetAttribute("/", "kind", model.kind);
     w.SetAttribute("/", "architecture", model.architecture.dump());
     w.SetAttribute("/", "provenance", model.provenance.dump());
@@ -98,6 +101,14 @@ void WriteModelFile(const std::filesystem::path& path, const ModelFile& model) {
     w.WriteStrings("/columns/outputs", model.output_columns);
     WriteScaling(w, "/normalization/inputs", model.input_scaling, model.input_columns.size());
     WriteScaling(w, "/normalization/outputs", model.output_scaling, model.output_columns.size());
+    if (!model.documents.empty()) w.CreateGroup("/documents");
+    for (const auto& [name, text] : model.documents) {
+      const bool plain = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || c == '_';
+      });
+      if (!plain) throw Error(fmt::format("model document name '{}' is not [A-Za-z0-9_]+", name));
+      w.WriteStrings("/documents/" + name, {text});
+    }
     w.CreateGroup("/weights");
     for (const auto& [name, m] : model.weights) {
       // Intermediate groups of names like "gru_fwd/W" are marked so the reader can tell them
@@ -147,6 +158,17 @@ ModelFile ReadModelFile(const std::filesystem::path& path) {
   m.input_scaling = ReadScaling(r, "/normalization/inputs", m.input_columns.size(), checksums);
   m.output_scaling = ReadScaling(r, "/normalization/outputs", m.output_columns.size(), checksums);
   CollectWeights(r, "/weights", "", checksums, &m.weights);
+  if (version >= 3 && r.Exists("/documents")) {
+    for (const std::string& name : r.Children("/documents")) {
+      const std::string object = "/documents/" + name;
+      RequireChecksum(r, object, checksums);
+      const std::vector<std::string> text = r.ReadStrings(object);
+      if (text.size() != 1) {
+        throw Error(fmt::format("{}: {}: expected one text, found {}", where, object, text.size()));
+      }
+      m.documents[name] = text.front();
+    }
+  }
   return m;
 }
 

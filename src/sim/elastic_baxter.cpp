@@ -19,6 +19,7 @@
 #include "dynid/data/reader.h"
 #include "dynid/rbd/algorithms.h"
 #include "dynid/rbd/data.h"
+#include "dynid/rbd/parameter_file.h"
 #include "dynid/rbd/regressor.h"
 #include "dynid/rbd/urdf.h"
 
@@ -541,25 +542,13 @@ rbd::Model LoadPlantParameters(const ElasticBaxterOptions& o, const rbd::Model& 
                                ElasticBaxterOptions* resolved) {
   *resolved = o;
   const std::string& path = o.plant_parameters;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error("key 'robot.plant_parameters': cannot read " + path);
-  nlohmann::json file;
-  try {
-    file = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(fmt::format("{}: not a parameter file ({})", path, e.what()));
+  if (!std::filesystem::is_regular_file(path)) {
+    throw Error("key 'robot.plant_parameters': cannot read " + path);
   }
-  if (!file.is_object() || !file.contains("parameters") || !file["parameters"].is_object()) {
-    throw Error(path + ": not a parameter file (no \"parameters\" object; docs/rbd.md)");
-  }
+  const rbd::ParameterFile file = rbd::ReadParameterFile(path);
   const std::vector<std::string> joints = model.JointNames();
   std::map<std::string, double> values;
-  for (const auto& [name, entry] : file["parameters"].items()) {
-    if (!entry.is_object() || !entry.contains("value") || !entry["value"].is_number()) {
-      throw Error(fmt::format("{}: parameter '{}' has no numeric \"value\"", path, name));
-    }
-    const double v = entry["value"].get<double>();
-    if (!std::isfinite(v)) throw Error(fmt::format("{}: parameter '{}' is not finite", path, name));
+  for (const auto& [name, v] : file.values) {
     const size_t dot = name.rfind('.');
     const std::string joint = dot == std::string::npos ? "" : name.substr(0, dot);
     if (std::find(joints.begin(), joints.end(), joint) == joints.end()) {

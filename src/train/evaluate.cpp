@@ -6,45 +6,31 @@
 
 #include "dynid/core/error.h"
 #include "dynid/data/windows.h"
+#include "dynid/stats/metrics_json.h"
 
 namespace dynid::train {
 namespace {
-
-nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
-
-nlohmann::json Vec(const std::vector<double>& v) {
-  nlohmann::json a = nlohmann::json::array();
-  for (double x : v) a.push_back(Num(x));
-  return a;
-}
 
 nlohmann::json MetricsObject(const std::vector<std::string>& outputs,
                              const stats::RegressionMetrics& m) {
   nlohmann::json j;
   j["outputs"] = outputs;
-  j["mae"] = Vec(m.mae);
-  j["mae_mean"] = Num(m.mae_mean);
-  j["rmse"] = Vec(m.rmse);
-  j["rmse_mean"] = Num(m.rmse_mean);
-  j["r2"] = Vec(m.r2);
-  j["r2_mean"] = Num(m.r2_mean);
-  j["r2_global"] = Num(m.r2_global);
-  j["mae_cumulative"] = Num(m.mae_cumulative);
-  // What System Identification Toolbox users compare (stats/metrics.h has the definitions).
-  j["nmse"] = Vec(m.nmse);
-  j["nmse_mean"] = Num(m.nmse_mean);
-  j["nrmse"] = Vec(m.nrmse);
-  j["nrmse_mean"] = Num(m.nrmse_mean);
-  j["fit_percent"] = Vec(m.fit_percent);
-  j["fit_percent_mean"] = Num(m.fit_percent_mean);
+  j.update(stats::RegressionMetricsJson(m));
   return j;
 }
 
 }  // namespace
 
-std::vector<FilePrediction> PredictDataset(const TrainedModel& model, const data::Dataset& dataset,
+std::vector<FilePrediction> PredictDataset(const TrainedModel& model, const data::Dataset& given,
                                            const EvaluationOptions& options) {
   if (options.batch < 1) throw Error("evaluation batch must be >= 1");
+  // A [physics] model computes its τ_RBD columns from q, q̇ (replacing any of those names).
+  data::Dataset with_physics;
+  if (model.physics) {
+    with_physics = given;
+    model.physics->AddColumns(&with_physics);
+  }
+  const data::Dataset& dataset = model.physics ? with_physics : given;
   // Check every column is there, naming the file, before any work.
   std::vector<std::string> needed = model.columns.inputs;
   needed.insert(needed.end(), model.columns.outputs.begin(), model.columns.outputs.end());

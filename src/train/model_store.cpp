@@ -17,6 +17,7 @@ nlohmann::json ArchitectureJson(const TrainedModel& m) {
   a["future"] = m.window.future;
   a["stride"] = m.window.stride;
   a["target_offset"] = m.window.target_offset;
+  if (m.physics) a["physics"] = m.physics->options().ToJson();
   if (m.network) {
     const nn::ModelConfig& c = m.network_config;
     a["units"] = c.units;
@@ -37,6 +38,30 @@ T Get(const nlohmann::json& j, const char* key, const std::string& where) {
     return j.at(key).get<T>();
   } catch (const nlohmann::json::exception&) {
     throw Error(fmt::format("{}: architecture '{}' has the wrong type", where, key));
+  }
+}
+
+// The model file's documents holding a [physics] model's texts.
+constexpr const char* kUrdfDocument = "physics_urdf";
+constexpr const char* kParametersDocument = "physics_parameters";
+
+std::shared_ptr<const physics::RigidBodyTorques> PhysicsFromFile(const io::ModelFile& f,
+                                                                 const std::string& where) {
+  physics::PhysicsOptions o =
+      physics::PhysicsOptions::FromJson(f.architecture.at("physics"), where);
+  auto text = [&](const char* name) {
+    const auto it = f.documents.find(name);
+    if (it == f.documents.end()) {
+      throw Error(fmt::format("{}: a [physics] model without /documents/{}", where, name));
+    }
+    return it->second;
+  };
+  o.urdf_text = text(kUrdfDocument);
+  if (!o.parameters.empty()) o.parameters_text = text(kParametersDocument);
+  try {
+    return std::make_shared<const physics::RigidBodyTorques>(std::move(o));
+  } catch (const Error& e) {
+    throw Error(fmt::format("{}: physics: {}", where, e.what()));
   }
 }
 
@@ -66,6 +91,12 @@ io::ModelFile ToModelFile(const TrainedModel& m) {
   f.input_scaling = m.input_scaling;
   f.output_scaling = m.output_scaling;
   f.provenance = m.provenance;
+  if (m.physics) {
+    f.documents[kUrdfDocument] = m.physics->options().urdf_text;
+    if (!m.physics->options().parameters.empty()) {
+      f.documents[kParametersDocument] = m.physics->options().parameters_text;
+    }
+  }
   if (m.network) {
     f.precision = io::H5Precision::kFloat32;
     const auto& p = m.network->parameters();
@@ -96,6 +127,7 @@ TrainedModel FromModelFile(const io::ModelFile& f) {
   m.input_scaling = f.input_scaling;
   m.output_scaling = f.output_scaling;
   m.provenance = f.provenance;
+  if (a.contains("physics")) m.physics = PhysicsFromFile(f, where);
   const int n_in = static_cast<int>(f.input_columns.size());
   const int n_out = static_cast<int>(f.output_columns.size());
   const int steps = m.window.length();

@@ -128,6 +128,44 @@ bool TrainConfig::IsValid(std::string* error) const {
          normalization.IsValid(error) && optimizer.IsValid(error) && training.IsValid(error);
 }
 
+namespace {
+
+// [physics] (docs/training.md): the rigid-body part of a sid/esid model.
+physics::PhysicsOptions PhysicsFromConfig(io::Config& c, const TrainConfig& t) {
+  physics::PhysicsOptions p;
+  if (!c.Has("physics.urdf")) {
+    throw Error(fmt::format("{}: [physics] needs the key 'physics.urdf'", c.source()));
+  }
+  p.urdf = c.GetPath("physics.urdf", {}).string();
+  p.base = c.GetString("physics.base", p.base);
+  p.tip = c.GetString("physics.tip", p.tip);
+  if (c.Has("physics.parameters")) p.parameters = c.GetPath("physics.parameters", {}).string();
+  p.q = c.GetString("physics.q", p.q);
+  p.qd = c.GetString("physics.qd", p.qd);
+  p.qdd = c.GetString("physics.qdd", p.qdd);
+  p.filter_hz = c.GetDouble("physics.filter_hz", p.filter_hz);
+  p.column = c.GetString("physics.column", p.column);
+  if (t.model.configuration == "nid") {
+    throw Error(fmt::format(
+        "{}: [physics] needs model.configuration = \"sid\" or \"esid\" (an nid model has no "
+        "rigid-body part)",
+        c.OriginOf("model.configuration")));
+  }
+  if (c.Has("data.rbd")) {
+    throw Error(fmt::format(
+        "{}: data.rbd selects τ_RBD columns; with [physics] the model computes them (named by "
+        "physics.column): remove one of the two",
+        c.OriginOf("data.rbd")));
+  }
+  std::string error;
+  physics::PhysicsOptions unread = p;  // the keys checked before the files are read
+  unread.urdf_text = unread.parameters_text = "-";
+  if (!unread.IsValid(&error)) throw Error(fmt::format("{}: {}", c.source(), error));
+  return physics::LoadPhysicsFiles(std::move(p));
+}
+
+}  // namespace
+
 TrainConfig TrainConfig::FromConfig(io::Config& c) {
   TrainConfig t;
   ModelSpec& m = t.model;
@@ -200,6 +238,8 @@ TrainConfig TrainConfig::FromConfig(io::Config& c) {
   r.patience = c.GetInt("training.patience", r.patience);
   r.checkpoint_every = c.GetInt("training.checkpoint_every", r.checkpoint_every);
   r.restore_best = c.GetBool("training.restore_best", r.restore_best);
+
+  if (c.Has("physics")) t.physics = PhysicsFromConfig(c, t);
 
   c.CheckAllUsed();
   std::string error;

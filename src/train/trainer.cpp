@@ -26,6 +26,7 @@
 #include "dynid/optim/feed_forward_residuals.h"
 #include "dynid/optim/levenberg_marquardt.h"
 #include "dynid/stats/metrics.h"
+#include "dynid/stats/metrics_json.h"
 #include "dynid/train/model_store.h"
 #include "dynid/train/prepared_data.h"
 #include "dynid/train/training_step.h"
@@ -153,38 +154,36 @@ std::string HistoryCsv(const std::vector<EpochRecord>& history) {
   return out;
 }
 
-nlohmann::json Finite(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
-
 nlohmann::json MetricsJson(const TrainSummary& s) {
   nlohmann::json j;
   j["termination"] = TrainTerminationToString(s.termination);
   j["epochs"] = s.epochs_run;
   j["best_epoch"] = s.best_epoch;
   j["saved_epoch"] = s.saved_epoch;
-  j["saved_train_loss"] = Finite(s.saved_train_loss);
-  j["train_loss"] = Finite(s.final_train_loss);
-  j["val_loss"] = Finite(s.final_val_loss);
-  j["best_val_loss"] = Finite(s.best_val_loss);
+  j["saved_train_loss"] = stats::FiniteOrNull(s.saved_train_loss);
+  j["train_loss"] = stats::FiniteOrNull(s.final_train_loss);
+  j["val_loss"] = stats::FiniteOrNull(s.final_val_loss);
+  j["best_val_loss"] = stats::FiniteOrNull(s.best_val_loss);
   j["train_windows"] = s.train_windows;
   j["val_windows"] = s.val_windows;
   if (!s.selection.empty()) j["selection"] = s.selection;
   j["outputs"] = s.outputs;
   nlohmann::json mae = nlohmann::json::array(), rmse = nlohmann::json::array();
-  for (double v : s.val_mae) mae.push_back(Finite(v));
-  for (double v : s.val_rmse) rmse.push_back(Finite(v));
+  for (double v : s.val_mae) mae.push_back(stats::FiniteOrNull(v));
+  for (double v : s.val_rmse) rmse.push_back(stats::FiniteOrNull(v));
   j["val_mae"] = mae;
   j["val_rmse"] = rmse;
-  j["val_mae_mean"] = Finite(s.val_mae_mean);
+  j["val_mae_mean"] = stats::FiniteOrNull(s.val_mae_mean);
   // nmse, nrmse, fit % per output (stats/metrics.h); empty without validation windows.
   const auto per_output = [](const std::vector<double>& v) {
     nlohmann::json a = nlohmann::json::array();
-    for (double x : v) a.push_back(Finite(x));
+    for (double x : v) a.push_back(stats::FiniteOrNull(x));
     return a;
   };
   j["val_nmse"] = per_output(s.validation.nmse);
   j["val_nrmse"] = per_output(s.validation.nrmse);
   j["val_fit_percent"] = per_output(s.validation.fit_percent);
-  j["val_r2_global"] = Finite(s.val_r2_global);
+  j["val_r2_global"] = stats::FiniteOrNull(s.val_r2_global);
   nlohmann::json nu = nlohmann::json::array();
   for (const auto& g : s.stability) {
     nu.push_back({{"layer", g.layer}, {"nu_iss", g.nu_iss}, {"nu_diss", g.nu_diss}});
@@ -525,6 +524,7 @@ struct RunData {
   data::WindowOptions window;
   std::vector<data::WindowIndex> train_w, val_w;
   std::string selection;  // what SelectTrainingWindows kept, for metrics.json ("" = all)
+  std::shared_ptr<const physics::RigidBodyTorques> physics;  // [physics]; null without
 };
 
 // The windows of each trajectory, in order (windows come sorted by trajectory, then target).
@@ -712,7 +712,23 @@ RunData LoadAndSplit(const TrainConfig& config) {
     spdlog::warn("skipped {} malformed rows (data.on_bad_row = \"skip\"):\n{}",
                  read_summary.dropped_rows, read_summary.Report());
   }
-  ColumnPlan plan = PlanColumns(dataset, config.data, ms.configuration);
+  DataSpec columns = config.data;
+  std::shared_ptr<const physics::RigidBodyTorques> torques;
+  if (config.physics) {
+    // The model keeps the training data's sampling period for its q̈ estimate (physics.h):
+    // the median over the training files (they share the reader's pooled estimate).
+    physics::PhysicsOptions p = *config.physics;
+    std::vector<double> periods;
+    for (const data::Trajectory& t : dataset.trajectories) periods.push_back(t.dt);
+    std::nth_element(periods.begin(), periods.begin() + periods.size() / 2, periods.end());
+    if (p.qdd.empty()) p.dt = periods[periods.size() / 2];
+    torques = std::make_shared<const physics::RigidBodyTorques>(std::move(p));
+    torques->AddColumns(&dataset);
+    columns.rbd = torques->ColumnNames();
+    spdlog::info("physics: {}; qdd: {}", torques->ModelDescription(),
+                 torques->AccelerationDescription());
+  }
+  ColumnPlan plan = PlanColumns(dataset, columns, ms.configuration);
   data::WindowOptions window;
   window.past = static_cast<int>(config.data.past);
   window.future = static_cast<int>(config.data.future);
@@ -742,8 +758,9 @@ RunData LoadAndSplit(const TrainConfig& config) {
   if (train_w.empty()) throw Error("no training windows");
   std::vector<std::string> test_files = HeldOutTestFiles(config.data, files);
 
-  return {std::move(files), std::move(test_files), std::move(dataset), std::move(plan),
-          window,           std::move(train_w),    std::move(val_w),   std::move(selection)};
+  return {
+      std::move(files),   std::move(test_files), std::move(dataset),   std::move(plan),   window,
+      std::move(train_w), std::move(val_w),      std::move(selection), std::move(torques)};
 }
 
 // Closed-form least squares (ols, poly) on the flattened windows, in double.
@@ -1066,6 +1083,7 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
   TrainedModel model;
   model.kind = ms.kind;
   model.columns = plan;
+  model.physics = run.physics;
   model.window = window;
   model.input_scaling = FitScaling(config.normalization.inputs, dataset, plan.inputs,
                                    data::InputRows(train_w, window));

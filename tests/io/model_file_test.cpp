@@ -63,6 +63,27 @@ TEST_F(ModelFileTest, RoundTrip) {
   EXPECT_EQ(m.provenance["seed"], 7);
 }
 
+// Documents (a [physics] model's URDF) come back byte for byte, in a version-3 file; a model
+// without documents stays version 2, which older dynid reads.
+TEST_F(ModelFileTest, DocumentsRoundTripAndRaiseTheVersion) {
+  const fs::path plain = dir_ / "plain.h5", with = dir_ / "with.h5";
+  WriteModelFile(plain, Sample());
+  ModelFile m = Sample();
+  std::string urdf = "<robot name=\"r\">\n  <link name=\"a\"/>\n</robot>\n";
+  urdf += std::string(70000, ' ') + "<!-- longer than an HDF5 compact attribute -->\n";
+  m.documents["physics_urdf"] = urdf;
+  m.documents["physics_parameters"] = R"({"parameters": {}})";
+  WriteModelFile(with, m);
+  EXPECT_EQ(H5Reader(plain).IntAttribute("/", "format_version"), 2);
+  EXPECT_EQ(H5Reader(with).IntAttribute("/", "format_version"), 3);
+  const ModelFile back = ReadModelFile(with);
+  EXPECT_EQ(back.documents, m.documents);
+  EXPECT_TRUE(ReadModelFile(plain).documents.empty());
+  m.documents = {{"bad/name", "x"}};
+  EXPECT_THROW(WriteModelFile(dir_ / "bad.h5", m), Error);
+  EXPECT_FALSE(fs::exists(dir_ / "bad.h5"));
+}
+
 TEST_F(ModelFileTest, BadFilesAreRejectedClearly) {
   const fs::path p = dir_ / "model.h5";
   WriteModelFile(p, Sample());
@@ -92,7 +113,7 @@ TEST_F(ModelFileTest, BadFilesAreRejectedClearly) {
   }
   EXPECT_EQ(
       ErrorMessage([&] { ReadModelFile(newer); }),
-      newer.string() + ": model format version 99 is not supported (this dynid reads 1 to 2)");
+      newer.string() + ": model format version 99 is not supported (this dynid reads 1 to 3)");
 
   // Truncated at every tenth of its length: always a clean error, never a crash.
   for (int tenth = 1; tenth < 10; ++tenth) {
@@ -197,9 +218,9 @@ TEST_F(ModelFileTest, GroupLinkedIntoItselfIsRefused) {
   {
     const hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
     ASSERT_GE(f, 0);
-    ASSERT_GE(H5Lcreate_hard(f, "/weights/gru_fwd", f, "/weights/gru_fwd/loop", H5P_DEFAULT,
-                             H5P_DEFAULT),
-              0);
+    ASSERT_GE(
+        H5Lcreate_hard(f, "/weights/gru_fwd", f, "/weights/gru_fwd/loop", H5P_DEFAULT, H5P_DEFAULT),
+        0);
     H5Fclose(f);
   }
   std::string object = "/weights/gru_fwd";

@@ -39,6 +39,16 @@ std::string CompactColumnNames(const std::vector<std::string>& columns);
 // what there is.
 std::string NameListForMessage(const std::vector<std::string>& names, std::size_t max_names = 12);
 
+// A joint's column under a pattern in which "{joint}" stands for the joint name:
+// ("ang_{joint}", "left_s0") gives "ang_left_s0". Every occurrence is replaced. Throws
+// dynid::Error when the pattern has no "{joint}" (every joint would read the same column).
+std::string JointColumnName(std::string_view pattern, std::string_view joint);
+
+// The columns JointColumnName(pattern, joint) of every joint, samples in rows (rows × joints).
+// Throws dynid::Error naming trajectory.source and the column when one is missing.
+Eigen::MatrixXd JointColumns(const Trajectory& trajectory, std::string_view pattern,
+                             const std::vector<std::string>& joints);
+
 }  // namespace dynid::data
 
 #endif  // DYNID_DATA_COLUMNS_H_

@@ -24,6 +24,17 @@ namespace dynid::data {
 // Needs n >= 3 and dt > 0 (throws dynid::Error).
 Eigen::MatrixXd CentralDifference(const Eigen::Ref<const Eigen::MatrixXd>& x, double dt);
 
+// Joint accelerations q̈ from velocities (samples in rows): the central difference above of q̇,
+// after a zero-phase 2nd-order Butterworth low-pass at `filter_hz` (FiltFilt) when it is > 0.
+// The one estimate `dynid rbd`, `dynid identify` and [physics] models use. Throws dynid::Error
+// for dt <= 0, a cut-off at or above Nyquist, or fewer than 3 samples.
+Eigen::MatrixXd EstimateAcceleration(const Eigen::Ref<const Eigen::MatrixXd>& qd, double dt,
+                                     double filter_hz);
+
+// How EstimateAcceleration computes q̈ from the columns `qd_pattern`, in words (for logs and
+// result files).
+std::string DescribeAccelerationEstimate(std::string_view qd_pattern, double filter_hz);
+
 // Second derivative: (x[k+1] - 2 x[k] + x[k-1]) / dt² inside; second-order one-sided
 // (2 x0 - 5 x1 + 4 x2 - x3) / dt² at the ends (exact for cubics). Needs n >= 4.
 Eigen::MatrixXd SecondDifference(const Eigen::Ref<const Eigen::MatrixXd>& x, double dt);

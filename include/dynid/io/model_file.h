@@ -17,9 +17,12 @@
 namespace dynid::io {
 
 inline constexpr const char* kModelFormat = "dynid-model";
+// 3: version 2 with /documents (texts the model computes with: a [physics] model's URDF and
+//    parameter file); written only by models that have documents, so that an older dynid
+//    refuses such a model instead of running it without its rigid-body part.
 // 2: checksummed (newest HDF5 format, Fletcher-32 datasets, fixed-length strings; h5_file.h).
 // 1 (no checksums) is still read.
-inline constexpr int kModelFormatVersion = 2;
+inline constexpr int kModelFormatVersion = 3;
 
 // Affine normalisation of columns: normalised = (x − offset) / scale, per column. z-score has
 // offset = mean, scale = std; min–max to [0, 1] offset = min, scale = max − min; to [−1, 1]
@@ -39,6 +42,8 @@ struct ModelFile {
   ColumnScaling output_scaling;
   std::map<std::string, Eigen::MatrixXd> weights;  // name ("gru_fwd/W") → matrix
   H5Precision precision = H5Precision::kFloat32;   // storage type of the weights
+  // Texts the model needs to run (name → contents; names are [A-Za-z0-9_]), in /documents.
+  std::map<std::string, std::string> documents;
   nlohmann::json provenance;   // dynid version, config, seed, data files, metrics, time
   std::filesystem::path path;  // where it was read from (empty for a new one)
 

@@ -12,6 +12,7 @@
 #include "dynid/io/model_file.h"
 #include "dynid/nn/linear_model.h"
 #include "dynid/nn/model.h"
+#include "dynid/physics/rigid_body_torques.h"
 #include "dynid/train/prepared_data.h"
 
 namespace dynid::train {
@@ -25,6 +26,9 @@ struct TrainedModel {
   nn::ModelConfig network_config;             // networks
   std::unique_ptr<nn::Model<float>> network;  // networks
   std::optional<nn::LinearModel> linear;      // ols / poly
+  // [physics] models: computes the columns columns.rbd from q, q̇ of the data (kept in the
+  // model file with its URDF and parameter file); null when τ_RBD columns are read.
+  std::shared_ptr<const physics::RigidBodyTorques> physics;
   nlohmann::json provenance;
 
   bool is_linear() const { return linear.has_value(); }

@@ -5,10 +5,12 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "dynid/io/config.h"
+#include "dynid/physics/rigid_body_torques.h"
 
 namespace dynid::train {
 
@@ -126,6 +128,9 @@ struct TrainConfig {
   NormalizationSpec normalization;
   OptimizerSpec optimizer;
   TrainingSpec training;
+  // [physics]: sid/esid models compute their τ_RBD columns from q, q̇ with this rigid-body
+  // model (files read: the texts are set) instead of reading data.rbd columns.
+  std::optional<physics::PhysicsOptions> physics;
   std::string toml;  // the configuration after overrides, for provenance
 
   // Reads every section and rejects unknown keys and invalid values (dynid::Error naming the

@@ -1,0 +1,238 @@
+#include "dynid/physics/rigid_body_torques.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "dynid/core/atomic_file.h"
+#include "dynid/core/error.h"
+#include "dynid/data/columns.h"
+#include "dynid/data/filters.h"
+#include "dynid/data/text_io.h"
+#include "dynid/rbd/torques.h"
+#include "dynid/rbd/urdf.h"
+#include "dynid/stats/metrics_json.h"
+
+namespace dynid::physics {
+namespace {
+
+std::string ReadWholeFile(const std::string& path, const char* what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(fmt::format("{}: cannot read the {}", path, what));
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+bool HasJoint(const std::string& pattern) { return pattern.find("{joint}") != std::string::npos; }
+
+}  // namespace
+
+bool PhysicsOptions::IsValid(std::string* error) const {
+  auto fail = [error](std::string message) {
+    if (error != nullptr) *error = std::move(message);
+    return false;
+  };
+  if (urdf_text.empty()) return fail("physics: no URDF (urdf)");
+  if (base.empty() || tip.empty()) return fail("physics: base and tip links must be named");
+  if (!parameters.empty() && parameters_text.empty()) {
+    return fail("physics: parameter file '" + parameters + "' not loaded");
+  }
+  for (const auto& [key, pattern] :
+       {std::pair<const char*, const std::string*>{"q", &q}, {"qd", &qd}, {"column", &column}}) {
+    if (!HasJoint(*pattern)) {
+      return fail(fmt::format("column pattern '{}' has no {{joint}} (physics {})", *pattern, key));
+    }
+  }
+  if (!qdd.empty() && !HasJoint(qdd)) {
+    return fail(fmt::format("column pattern '{}' has no {{joint}} (physics qdd)", qdd));
+  }
+  if (!(filter_hz >= 0.0)) return fail(fmt::format("physics: filter_hz = {} < 0", filter_hz));
+  if (!(dt >= 0.0) || !std::isfinite(dt)) return fail(fmt::format("physics: dt = {} < 0", dt));
+  if (!qdd.empty() && filter_hz > 0.0) {
+    return fail("physics: filter_hz applies to estimated q̈; with qdd columns leave it 0");
+  }
+  return true;
+}
+
+nlohmann::json PhysicsOptions::ToJson() const {
+  return {{"urdf", urdf}, {"base", base},    {"tip", tip}, {"parameters", parameters},
+          {"q", q},       {"qd", qd},        {"qdd", qdd}, {"filter_hz", filter_hz},
+          {"dt", dt},     {"column", column}};
+}
+
+PhysicsOptions PhysicsOptions::FromJson(const nlohmann::json& j, const std::string& where) {
+  PhysicsOptions o;
+  try {
+    o.urdf = j.at("urdf").get<std::string>();
+    o.base = j.at("base").get<std::string>();
+    o.tip = j.at("tip").get<std::string>();
+    o.parameters = j.at("parameters").get<std::string>();
+    o.q = j.at("q").get<std::string>();
+    o.qd = j.at("qd").get<std::string>();
+    o.qdd = j.at("qdd").get<std::string>();
+    o.filter_hz = j.at("filter_hz").get<double>();
+    o.dt = j.at("dt").get<double>();
+    o.column = j.at("column").get<std::string>();
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(fmt::format("{}: damaged physics description ({})", where, e.what()));
+  }
+  return o;
+}
+
+PhysicsOptions LoadPhysicsFiles(PhysicsOptions o) {
+  if (o.urdf.empty()) throw Error("physics: no URDF (urdf)");
+  o.urdf_text = ReadWholeFile(o.urdf, "URDF");
+  if (!o.parameters.empty()) o.parameters_text = ReadWholeFile(o.parameters, "parameter file");
+  return o;
+}
+
+RigidBodyTorques::RigidBodyTorques(PhysicsOptions options) : options_(std::move(options)) {
+  std::string error;
+  if (!options_.IsValid(&error)) throw Error(error);
+  model_ = rbd::ParseUrdfChain(options_.urdf_text, options_.base, options_.tip, {}, options_.urdf);
+  joints_ = model_.JointNames();
+  if (!options_.parameters.empty()) {
+    parameters_ = rbd::ParametersOnModel(
+        rbd::ParseParameterFile(options_.parameters_text, options_.parameters), model_);
+  }
+}
+
+std::vector<std::string> RigidBodyTorques::ColumnNames() const {
+  std::vector<std::string> names;
+  for (const std::string& j : joints_) names.push_back(data::JointColumnName(options_.column, j));
+  return names;
+}
+
+std::string RigidBodyTorques::ModelDescription() const {
+  return fmt::format(
+      "{} from '{}' to '{}', {} joints, {}", options_.urdf, options_.base, options_.tip,
+      model_.nq(),
+      parameters_ ? fmt::format("{} parameters from {}", parameters_->given, options_.parameters)
+                  : std::string("URDF inertias, no friction"));
+}
+
+std::string RigidBodyTorques::AccelerationDescription() const {
+  if (!options_.qdd.empty()) return "the columns " + options_.qdd;
+  return data::DescribeAccelerationEstimate(options_.qd, options_.filter_hz);
+}
+
+Eigen::MatrixXd RigidBodyTorques::Compute(const data::Trajectory& t) const {
+  const Eigen::MatrixXd q = data::JointColumns(t, options_.q, joints_);
+  const Eigen::MatrixXd qd = data::JointColumns(t, options_.qd, joints_);
+  Eigen::MatrixXd qdd;
+  if (!options_.qdd.empty()) {
+    qdd = data::JointColumns(t, options_.qdd, joints_);
+  } else {
+    const double dt = options_.dt > 0.0 ? options_.dt : t.dt;
+    if (!(dt > 0.0)) {
+      throw Error(t.source +
+                  ": the sampling period is unknown, so q̈ cannot be estimated; give it (dynid "
+                  "rbd --dt, data.dt in a training config)");
+    }
+    if (options_.dt > 0.0 && t.dt > 0.0 && std::abs(t.dt / options_.dt - 1.0) > kRateTolerance) {
+      throw Error(fmt::format(
+          "{}: sampled every {:g} s; the model's rigid-body part was made for {:g} s (more than "
+          "{:g}% apart: another rate)",
+          t.source, t.dt, options_.dt, 100.0 * kRateTolerance));
+    }
+    try {
+      qdd = data::EstimateAcceleration(qd, dt, options_.filter_hz);
+    } catch (const Error& e) {
+      throw Error(t.source + ": " + e.what());
+    }
+  }
+  return parameters_
+             ? rbd::TrajectoryTorques(model_, parameters_->layout, parameters_->pi, q, qd, qdd)
+             : rbd::TrajectoryTorques(model_, q, qd, qdd);
+}
+
+void RigidBodyTorques::AddColumns(data::Dataset* dataset) const {
+  const std::vector<std::string> names = ColumnNames();
+  for (data::Trajectory& t : dataset->trajectories) {
+    const Eigen::MatrixXd tau = Compute(t);
+    for (size_t j = 0; j < names.size(); ++j) {
+      const auto c = static_cast<Eigen::Index>(j);
+      const Eigen::Index at = t.FindColumn(names[j]);
+      if (at >= 0) {
+        t.values.col(at) = tau.col(c);
+      } else {
+        t.AddColumn(names[j], tau.col(c));
+      }
+    }
+  }
+}
+
+nlohmann::ordered_json InverseDynamicsResult::Json() const {
+  nlohmann::ordered_json out;
+  out["outputs"] = joints;
+  if (total) {
+    const nlohmann::json metrics = stats::RegressionMetricsJson(*total);
+    for (const auto& [key, value] : metrics.items()) out[key] = value;
+  }
+  out["samples"] = samples;
+  out["qdd"] = acceleration_description;
+  out["parameters"] = parameters.empty() ? std::string("urdf") : parameters;
+  out["model"] = model_description;
+  nlohmann::ordered_json files = nlohmann::ordered_json::object();
+  for (const auto& [name, m] : per_file) files[name] = stats::RegressionMetricsJson(m);
+  out["per_file"] = files;
+  return out;
+}
+
+InverseDynamicsResult RunInverseDynamics(const InverseDynamicsOptions& options) {
+  const RigidBodyTorques torques(options.physics);
+  InverseDynamicsResult result;
+  result.joints = torques.joints();
+  result.model_description = torques.ModelDescription();
+  result.acceleration_description = torques.AccelerationDescription();
+  result.parameters = options.physics.parameters;
+
+  data::ReadOptions read;
+  read.on_bad_row = options.on_bad_row;
+  read.dt = options.dt;
+  data::ReadSummary summary;
+  data::Dataset dataset = data::ReadDataset(options.data, read, &summary);
+  for (const auto& t : summary.trajectories) {
+    for (const auto& d : t.dropped) result.skipped_rows.push_back(d.message);
+  }
+  stats::MetricsAccumulator all;
+  const std::vector<std::string> names = torques.ColumnNames();
+  for (data::Trajectory& t : dataset.trajectories) {
+    const Eigen::MatrixXd tau = torques.Compute(t);
+    if (options.compare) {
+      const Eigen::MatrixXd measured = data::JointColumns(t, options.tau, result.joints);
+      all.Add(measured, tau);
+      result.per_file.emplace_back(t.name, stats::ComputeRegressionMetrics(measured, tau));
+    }
+    if (!options.out.empty()) {
+      for (size_t j = 0; j < names.size(); ++j) {
+        t.AddColumn(names[j], tau.col(static_cast<Eigen::Index>(j)));
+      }
+    }
+  }
+  if (options.compare) {
+    result.total = all.Result();
+    result.samples = all.samples();
+  }
+  if (options.out.empty()) return result;
+  // Every output checked before the first is written.
+  std::vector<std::filesystem::path> inputs;
+  for (const data::Trajectory& t : dataset.trajectories) inputs.emplace_back(t.source);
+  for (const data::Trajectory& t : dataset.trajectories) {
+    CheckNotAnInput(std::filesystem::path(options.out) / t.name, inputs);
+  }
+  std::filesystem::create_directories(options.out);
+  for (size_t f = 0; f < dataset.trajectories.size(); ++f) {
+    const data::Trajectory& t = dataset.trajectories[f];
+    const std::string path = (std::filesystem::path(options.out) / t.name).string();
+    data::WriteTextFile(path, t, summary.trajectories[f].delimiter == "comma" ? ',' : ' ');
+    result.written.push_back(path);
+  }
+  return result;
+}
+
+}  // namespace dynid::physics

@@ -1,0 +1,199 @@
+// Issue 17 item 1: an ESID model trained with [physics] computes τ_RBD itself, so it predicts
+// from q, q̇ alone, and equals the model trained on `dynid rbd` columns. End to end through the
+// built program: dynid rbd, dynid train, dynid predict, dynid eval.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "common/cli.h"
+#include "common/temp_dir.h"
+#include "dynid/data/text_io.h"
+#include "dynid/io/model_file.h"
+#include "dynid/rbd/algorithms.h"
+#include "dynid/rbd/data.h"
+#include "dynid/rbd/urdf.h"
+
+namespace dynid::train {
+namespace {
+
+namespace fs = std::filesystem;
+using test_support::RunDynid;
+using ::testing::HasSubstr;
+
+std::string BaxterUrdf() {
+  const char* env = std::getenv("DYNID_SHARED_DIR");
+  return (env != nullptr ? std::string(env) : std::string(DYNID_SHARED_DIR)) +
+         "/robots/baxter/baxter.urdf";
+}
+
+std::string WholeFile(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class PhysicsModelTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = test_support::FreshTestDir("dynid_physics_model");
+    fs::create_directories(dir_ / "data");
+    // Baxter's left arm on multi-sines at 100 Hz; the "measured" torque is the URDF's RNEA plus
+    // joint friction 0.8 tanh(20 q̇) + 0.3 q̇ that the rigid-body model lacks (the residual the
+    // network learns). Three files: two train, one validates.
+    const rbd::Model model = rbd::LoadUrdfChain(BaxterUrdf(), "left_arm_mount", "left_hand");
+    rbd::Data d(model);
+    const std::vector<std::string> joints = model.JointNames();
+    for (int f = 0; f < 3; ++f) {
+      std::ofstream out(dir_ / "data" / ("f" + std::to_string(f) + ".csv"));
+      out.precision(17);
+      std::string header;
+      for (const char* prefix : {"ang_", "vel_", "torq_"}) {
+        for (const std::string& j : joints)
+          header += (header.empty() ? std::string() : std::string(",")) + prefix + j;
+      }
+      out << header << "\n";
+      for (int k = 0; k < 400; ++k) {
+        const double t = 0.01 * k;
+        Eigen::VectorXd q(7), qd(7), qdd(7);
+        for (int j = 0; j < 7; ++j) {
+          const double w = 0.7 + 0.3 * j + 0.2 * f, a = 0.4 - 0.03 * j;
+          q[j] = a * std::sin(w * t + f) + 0.1 * j;
+          qd[j] = a * w * std::cos(w * t + f);
+          qdd[j] = -a * w * w * std::sin(w * t + f);
+        }
+        Eigen::VectorXd tau = rbd::Rnea(model, d, q, qd, qdd);
+        for (int j = 0; j < 7; ++j) tau[j] += 0.8 * std::tanh(20 * qd[j]) + 0.3 * qd[j];
+        for (const Eigen::VectorXd* v : {&q, &qd, &tau}) {
+          for (int j = 0; j < 7; ++j) out << (v == &q && j == 0 ? "" : ",") << (*v)[j];
+        }
+        out << "\n";
+      }
+    }
+    const std::string common = R"([model]
+kind = "brnn"
+configuration = "esid"
+units = [8]
+[data]
+inputs = ["ang_left_*", "vel_left_*"]
+outputs = ["torq_left_*"]
+past = 3
+future = 3
+[split]
+kind = "trajectory"
+validation_files = ["f2.csv"]
+[training]
+epochs = 2
+batch = 64
+threads = 1
+)";
+    // data.dir differs: the rbd columns' copy, or the raw recordings with [physics].
+    std::string fed = common;
+    fed.insert(fed.find("inputs"), "dir = \"fed\"\nrbd = [\"tau_rbd_left_*\"]\n");
+    std::ofstream(dir_ / "fed.toml") << fed;
+    std::string phys = common;
+    phys.insert(phys.find("inputs"), "dir = \"data\"\n");
+    phys += "[physics]\nurdf = \"" + BaxterUrdf() + "\"\nfilter_hz = 10\n";
+    std::ofstream(dir_ / "physics.toml") << phys;
+  }
+  void TearDown() override {
+    if (!std::getenv("KEEP")) fs::remove_all(dir_);
+  }
+
+  std::string Path(const std::string& name) const { return "'" + (dir_ / name).string() + "'"; }
+
+  fs::path dir_;
+};
+
+Eigen::MatrixXd PredictionValues(const fs::path& csv) {
+  return data::ReadTextFile(csv.string(), {}, nullptr).values;
+}
+
+TEST_F(PhysicsModelTest, PredictsFromQAndQdAloneAsTheColumnFedModel) {
+  test_support::CliRun r = RunDynid("rbd --urdf '" + BaxterUrdf() + "' --data " + Path("data") +
+                                    " --out " + Path("fed") + " --filter-hz 10");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  r = RunDynid("train --quiet --config " + Path("fed.toml") + " --out " + Path("run_fed"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  r = RunDynid("train --config " + Path("physics.toml") + " --out " + Path("run_phys"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("physics: " + BaxterUrdf() +
+                               " from 'left_arm_mount' to 'left_hand', 7 joints, URDF inertias, "
+                               "no friction; qdd: central differences of vel_{joint} after a "
+                               "zero-phase 2nd-order Butterworth low-pass at 10 Hz"));
+
+  // The raw file has no τ_RBD column; the physics model computes it.
+  ASSERT_EQ(WholeFile(dir_ / "data" / "f2.csv").find("tau_rbd"), std::string::npos);
+  r = RunDynid("predict --model " + Path("run_phys/model.h5") + " --data " + Path("data/f2.csv") +
+               " --out " + Path("phys.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  r = RunDynid("predict --model " + Path("run_fed/model.h5") + " --data " + Path("fed/f2.csv") +
+               " --out " + Path("fed.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const Eigen::MatrixXd phys = PredictionValues(dir_ / "phys.csv");
+  const Eigen::MatrixXd fed = PredictionValues(dir_ / "fed.csv");
+  ASSERT_EQ(phys.rows(), 394);
+  ASSERT_EQ(phys.rows(), fed.rows());
+  ASSERT_EQ(phys.cols(), fed.cols());
+  EXPECT_LT((phys - fed).cwiseAbs().maxCoeff(), 1e-5);
+
+  // Given a file that has τ_RBD columns, the physics model still uses its own (same values).
+  r = RunDynid("predict --model " + Path("run_phys/model.h5") + " --data " + Path("fed/f2.csv") +
+               " --out " + Path("phys_on_fed.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_LT((PredictionValues(dir_ / "phys_on_fed.csv") - phys).cwiseAbs().maxCoeff(), 1e-9);
+
+  // eval agrees with predict's agreement.
+  r = RunDynid("eval --json --model " + Path("run_phys/model.h5") + " --data " +
+               Path("data/f2.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const nlohmann::json e_phys = nlohmann::json::parse(r.out);
+  r = RunDynid("eval --json --model " + Path("run_fed/model.h5") + " --data " + Path("fed/f2.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const nlohmann::json e_fed = nlohmann::json::parse(r.out);
+  EXPECT_NEAR(e_phys["mae_mean"].get<double>(), e_fed["mae_mean"].get<double>(), 1e-6);
+
+  // The model file carries the URDF and says how it computes τ_RBD; format version 3.
+  const io::ModelFile m = io::ReadModelFile(dir_ / "run_phys" / "model.h5");
+  ASSERT_EQ(m.documents.count("physics_urdf"), 1u);
+  EXPECT_EQ(m.documents.at("physics_urdf"), WholeFile(BaxterUrdf()));
+  EXPECT_EQ(m.architecture["physics"]["filter_hz"], 10.0);
+  EXPECT_EQ(m.architecture["physics"]["base"], "left_arm_mount");
+  // The training files' pooled sampling period (no time column: estimated from q, q̇).
+  EXPECT_NEAR(m.architecture["physics"]["dt"].get<double>(), 0.01, 1e-6);
+  EXPECT_EQ(m.input_columns.back(), "tau_rbd_left_w2");
+  EXPECT_TRUE(io::ReadModelFile(dir_ / "run_fed" / "model.h5").documents.empty());
+}
+
+TEST_F(PhysicsModelTest, ConfigErrorsNameTheKey) {
+  auto train = [&](const std::string& sets) {
+    return RunDynid("train --quiet --config " + Path("physics.toml") + " " + sets + " --out " +
+                    Path("o"));
+  };
+  test_support::CliRun r = train("--set model.configuration=nid");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.out, HasSubstr("[physics] needs model.configuration = \"sid\" or \"esid\""));
+  r = train("--set 'data.rbd=[\"tau_rbd_left_*\"]'");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.out, HasSubstr("--set 'data.rbd=[\"tau_rbd_left_*\"]': data.rbd selects τ_RBD "
+                               "columns; with [physics] the model computes them"));
+  r = train("--set physics.urdf=/nowhere/robot.urdf");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.out, HasSubstr("/nowhere/robot.urdf: cannot read the URDF"));
+  r = train("--set physics.q=angle");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.out, HasSubstr("column pattern 'angle' has no {joint} (physics q)"));
+  r = train("--set physics.tipp=x");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.out, HasSubstr("unknown key 'physics.tipp'"));
+  EXPECT_FALSE(fs::exists(dir_ / "o" / "model.h5"));
+}
+
+}  // namespace
+}  // namespace dynid::train
