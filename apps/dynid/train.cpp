@@ -42,6 +42,8 @@ void RunTrain(const TrainArgs& a) {
   o.resume = a.resume;
   o.force = a.force;
   o.progress = !a.quiet;
+  // --quiet: warnings and errors only (the run's notes, such as the [physics] line, are info).
+  if (a.quiet) spdlog::set_level(spdlog::level::warn);
   o.stop = &g_stop;
   std::signal(SIGINT, OnStopSignal);
   std::signal(SIGTERM, OnStopSignal);

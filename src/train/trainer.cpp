@@ -712,8 +712,8 @@ RunData LoadAndSplit(const TrainConfig& config) {
     spdlog::warn("skipped {} malformed rows (data.on_bad_row = \"skip\"):\n{}",
                  read_summary.dropped_rows, read_summary.Report());
   }
-  DataSpec columns = config.data;
   std::shared_ptr<const physics::RigidBodyTorques> torques;
+  ColumnPlan plan;
   if (config.physics) {
     // The model keeps the training data's sampling period for its q̈ estimate (physics.h):
     // the median over the training files (they share the reader's pooled estimate).
@@ -723,12 +723,27 @@ RunData LoadAndSplit(const TrainConfig& config) {
     std::nth_element(periods.begin(), periods.begin() + periods.size() / 2, periods.end());
     if (p.qdd.empty()) p.dt = periods[periods.size() / 2];
     torques = std::make_shared<const physics::RigidBodyTorques>(std::move(p));
-    torques->AddColumns(&dataset);
-    columns.rbd = torques->ColumnNames();
     spdlog::info("physics: {}; qdd: {}", torques->ModelDescription(),
                  torques->AccelerationDescription());
+    // data.inputs and data.outputs select among the recordings' own columns; the computed τ_RBD
+    // columns follow the inputs (so a glob such as "tau_*" never picks them up).
+    plan = PlanColumns(dataset, config.data, "nid");
+    torques->AddColumns(&dataset);
+    plan.configuration = ms.configuration;
+    plan.rbd = torques->ColumnNames();
+    for (const std::string& c : plan.rbd) {
+      if (std::find(plan.inputs.begin(), plan.inputs.end(), c) != plan.inputs.end() ||
+          std::find(plan.outputs.begin(), plan.outputs.end(), c) != plan.outputs.end()) {
+        throw Error(fmt::format(
+            "column '{}' is selected by data.inputs or data.outputs and computed by [physics] "
+            "(physics.column): select the recordings' own columns only",
+            c));
+      }
+      plan.inputs.push_back(c);
+    }
+  } else {
+    plan = PlanColumns(dataset, config.data, ms.configuration);
   }
-  ColumnPlan plan = PlanColumns(dataset, columns, ms.configuration);
   data::WindowOptions window;
   window.past = static_cast<int>(config.data.past);
   window.future = static_cast<int>(config.data.future);

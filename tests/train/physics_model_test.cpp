@@ -195,5 +195,48 @@ TEST_F(PhysicsModelTest, ConfigErrorsNameTheKey) {
   EXPECT_FALSE(fs::exists(dir_ / "o" / "model.h5"));
 }
 
+// Issue 17 item 5: experiments/baxter/recommended.sh TRAIN_DIR OUT_DIR leaves a model.h5 that
+// `dynid eval` runs on a recording with only the q, q̇ and τ columns (one epoch here: the route,
+// not its accuracy, which experiments/baxter/README.md reports by leave-one-trajectory-out).
+TEST(RecommendedRouteTest, LeavesAModelThatRunsOnQQdTauRecordings) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "an identification on 130,000 torque samples: the release suite runs it";
+#endif
+  const fs::path dir = test_support::FreshTestDir("dynid_recommended");
+  const char* env = std::getenv("DYNID_SHARED_DIR");
+  const fs::path shared = env != nullptr ? fs::path(env) : fs::path(DYNID_SHARED_DIR);
+  const fs::path recordings = shared / "datasets" / "baxter" / "train";
+  fs::create_directories(dir / "train");
+  for (const char* f : {"sin_XYZ_10s_T2_Tz_5T_r10_ang_vel_torq.csv",
+                        "sin_XYZ_12s_T2_Tz_6T_r5_ang_vel_torq.csv",
+                        "sin_XYZ_15s_T2_5_Tz_6T_r18_ang_vel_torq.csv"}) {
+    fs::create_symlink(recordings / f, dir / "train" / f);
+  }
+  const test_support::CliRun r = test_support::RunShell(
+      "DYNID='" + std::string(DYNID_CLI_PATH) + "' DYNID_SHARED_DIR='" + shared.string() + "' '" +
+      std::string(DYNID_SOURCE_DIR) + "/experiments/baxter/recommended.sh' '" +
+      (dir / "train").string() + "' '" + (dir / "out").string() +
+      "' --quiet --set training.epochs=1 2>&1");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  // The identification is the consistent one, and the model holds it.
+  const nlohmann::json identify = nlohmann::json::parse(WholeFile(dir / "out" / "identify.json"));
+  EXPECT_THAT(identify["solver"].get<std::string>(), HasSubstr("consistent: "));
+  EXPECT_EQ(identify["urdf_updated"].size(), 7u) << identify["warnings"].dump();
+  const io::ModelFile m = io::ReadModelFile(dir / "out" / "model.h5");
+  ASSERT_EQ(m.documents.count("physics_parameters"), 1u);
+  EXPECT_EQ(m.documents.at("physics_parameters"), WholeFile(dir / "out" / "params.json"));
+  // A held-out recording as released: q, q̇, τ only.
+  const fs::path test_file = recordings / "Random_ang_vel_torq.csv";
+  ASSERT_EQ(WholeFile(test_file).find("tau_rbd"), std::string::npos);
+  const test_support::CliRun e = RunDynid("eval --json --model '" +
+                                          (dir / "out" / "model.h5").string() + "' --data '" +
+                                          test_file.string() + "'");
+  ASSERT_EQ(e.exit_code, 0) << e.out;
+  const double mae = nlohmann::json::parse(e.out)["mae_mean"].get<double>();
+  EXPECT_GT(mae, 0.0);
+  EXPECT_LT(mae, 1.5);  // Nm; the URDF model alone is 1.0 here, the identified one 0.37
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace dynid::train

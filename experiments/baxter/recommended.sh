@@ -1,0 +1,71 @@
+#!/usr/bin/env bash
+# The recommended route for new motions (recommended.toml): identify the arm with the physically
+# consistent solver on the recordings in TRAIN_DIR, then train an ESID BRNN with that rigid-body
+# model inside it ([physics]). Leaves OUT_DIR/model.h5, which runs on recordings that hold only
+# the q, q̇ and τ columns:
+#   dynid eval --model OUT_DIR/model.h5 --data FILES
+#
+#   experiments/baxter/recommended.sh TRAIN_DIR OUT_DIR [robot options] [training options]
+# Robot options (defaults: Baxter's left arm, the released recordings' columns):
+#   --urdf FILE       URDF of the robot ($DYNID_SHARED_DIR/robots/baxter/baxter.urdf)
+#   --base LINK --tip LINK               the chain (left_arm_mount, left_hand)
+#   --q PATTERN --qd PATTERN --tau PATTERN  columns, {joint} = URDF joint name
+#                                        (ang_{joint}, vel_{joint}, torq_{joint})
+#   --springs J1,J2   joints with a passive spring k·q (left_s1 with the default URDF; none
+#                     with another)
+# Training options are passed to `dynid train` (e.g. --set training.epochs=10, --quiet).
+# Environment: DYNID (the dynid program, default build/release/bin/dynid), DYNID_SHARED_DIR
+# (default ../shared).
+# Writes OUT_DIR/params.json, identify.json, identified.urdf (the identification) and the
+# training run (model.h5, metrics.json, history.csv).
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/../.." && pwd)
+usage() { sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+(( $# >= 2 )) || usage
+[[ -d "$1" ]] || { echo "recommended.sh: TRAIN_DIR '$1' is not a folder" >&2; exit 2; }
+train=$(cd "$1" && pwd)
+mkdir -p "$2"
+out=$(cd "$2" && pwd)
+shift 2
+dynid=${DYNID:-$root/build/release/bin/dynid}
+export DYNID_SHARED_DIR=${DYNID_SHARED_DIR:-$root/../shared}
+urdf="$DYNID_SHARED_DIR/robots/baxter/baxter.urdf"
+base=left_arm_mount tip=left_hand q='ang_{joint}' qd='vel_{joint}' tau='torq_{joint}'
+springs=default
+rest=()
+while (( $# > 0 )); do
+  case "$1" in
+    --urdf|--base|--tip|--q|--qd|--tau|--springs)
+      (( $# >= 2 )) || { echo "recommended.sh: $1 needs a value" >&2; exit 2; }
+      case "$1" in
+        --urdf) urdf=$(cd "$(dirname "$2")" && pwd)/$(basename "$2") ;;
+        --base) base=$2 ;; --tip) tip=$2 ;; --q) q=$2 ;; --qd) qd=$2 ;; --tau) tau=$2 ;;
+        --springs) springs=$2 ;;
+      esac
+      shift 2 ;;
+    -h|--help) usage ;;
+    *) rest+=("$1"); shift ;;
+  esac
+done
+if [[ "$springs" == default ]]; then
+  [[ "$urdf" == "$DYNID_SHARED_DIR/robots/baxter/baxter.urdf" ]] && springs=left_s1 || springs=
+fi
+spring_list=""
+IFS=',' read -ra spring_array <<< "$springs"
+for s in "${spring_array[@]}"; do spring_list+="${spring_list:+, }\"$s\""; done
+glob() { echo "${1//\{joint\}/*}"; }
+
+"$dynid" identify --config "$here/identify.toml" --json --set data.dir="$train" \
+  --set 'data.files=["*"]' --set 'solver.method="consistent"' \
+  --set model.urdf="$urdf" --set "model.base=\"$base\"" --set "model.tip=\"$tip\"" \
+  --set "model.spring_joints=[$spring_list]" \
+  --set "data.q=\"$q\"" --set "data.qd=\"$qd\"" --set "data.tau=\"$tau\"" \
+  --set output.params="$out/params.json" --set output.urdf="$out/identified.urdf" \
+  > "$out/identify.json" 2> "$out/identify.log" ||
+  { echo "recommended.sh: the identification failed; see $out/identify.log" >&2; exit 1; }
+"$dynid" train --config "$here/recommended.toml" --set data.dir="$train" \
+  --set "data.inputs=[\"$(glob "$q")\", \"$(glob "$qd")\"]" --set "data.outputs=[\"$(glob "$tau")\"]" \
+  --set physics.urdf="$urdf" --set "physics.base=\"$base\"" --set "physics.tip=\"$tip\"" \
+  --set "physics.q=\"$q\"" --set "physics.qd=\"$qd\"" \
+  --set physics.parameters="$out/params.json" --out "$out" --force "${rest[@]}"
