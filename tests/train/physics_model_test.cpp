@@ -1,6 +1,7 @@
 // Issue 17 item 1: an ESID model trained with [physics] computes τ_RBD itself, so it predicts
 // from q, q̇ alone, and equals the model trained on `dynid rbd` columns. End to end through the
 // built program: dynid rbd, dynid train, dynid predict, dynid eval.
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -207,9 +208,9 @@ TEST(RecommendedRouteTest, LeavesAModelThatRunsOnQQdTauRecordings) {
   const fs::path shared = env != nullptr ? fs::path(env) : fs::path(DYNID_SHARED_DIR);
   const fs::path recordings = shared / "datasets" / "baxter" / "train";
   fs::create_directories(dir / "train");
-  for (const char* f : {"sin_XYZ_10s_T2_Tz_5T_r10_ang_vel_torq.csv",
-                        "sin_XYZ_12s_T2_Tz_6T_r5_ang_vel_torq.csv",
-                        "sin_XYZ_15s_T2_5_Tz_6T_r18_ang_vel_torq.csv"}) {
+  for (const char* f :
+       {"sin_XYZ_10s_T2_Tz_5T_r10_ang_vel_torq.csv", "sin_XYZ_12s_T2_Tz_6T_r5_ang_vel_torq.csv",
+        "sin_XYZ_15s_T2_5_Tz_6T_r18_ang_vel_torq.csv"}) {
     fs::create_symlink(recordings / f, dir / "train" / f);
   }
   const test_support::CliRun r = test_support::RunShell(
@@ -228,13 +229,56 @@ TEST(RecommendedRouteTest, LeavesAModelThatRunsOnQQdTauRecordings) {
   // A held-out recording as released: q, q̇, τ only.
   const fs::path test_file = recordings / "Random_ang_vel_torq.csv";
   ASSERT_EQ(WholeFile(test_file).find("tau_rbd"), std::string::npos);
-  const test_support::CliRun e = RunDynid("eval --json --model '" +
-                                          (dir / "out" / "model.h5").string() + "' --data '" +
-                                          test_file.string() + "'");
+  const test_support::CliRun e =
+      RunDynid("eval --json --model '" + (dir / "out" / "model.h5").string() + "' --data '" +
+               test_file.string() + "'");
   ASSERT_EQ(e.exit_code, 0) << e.out;
   const double mae = nlohmann::json::parse(e.out)["mae_mean"].get<double>();
   EXPECT_GT(mae, 0.0);
   EXPECT_LT(mae, 1.5);  // Nm; the URDF model alone is 1.0 here, the identified one 0.37
+  fs::remove_all(dir);
+}
+
+// Issue 17: the same route, recommended.toml unchanged, on another robot given its URDF and its
+// q, q̇, τ columns: the simulated hydraulic arm (docs/simulate.md). Its torques are the URDF's
+// Newton–Euler plus Coulomb and viscous friction plus sensor noise, so the identified model is
+// the whole truth and the held-out error must sit at the noise floor (0.798 σ per joint).
+TEST(RecommendedRouteTest, TrainsUnchangedOnAnotherRobot) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "an identification and a training run: the release suite runs them";
+#endif
+  const fs::path dir = test_support::FreshTestDir("dynid_recommended_arm");
+  const std::string source = DYNID_SOURCE_DIR;
+  test_support::CliRun r =
+      RunDynid("simulate hydraulic_arm --config '" + source +
+               "/experiments/hydraulic_arm/simulate.toml' --set recordings.series=14 --out '" +
+               (dir / "arm").string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  fs::create_directories(dir / "train");
+  fs::create_directories(dir / "test");
+  for (int s = 0; s < 14; ++s) {
+    const std::string name = fmt::format("series_{:03d}.csv", s);
+    fs::create_symlink(dir / "arm" / name, dir / (s < 12 ? "train" : "test") / name);
+  }
+  r = test_support::RunShell("DYNID='" + std::string(DYNID_CLI_PATH) + "' '" + source +
+                             "/experiments/baxter/recommended.sh' '" + (dir / "train").string() +
+                             "' '" + (dir / "out").string() + "' --urdf '" + source +
+                             "/datasets/robots/hydraulic_arm.urdf' --base base_link --tip "
+                             "tool_tip --q 'q_{joint}' --qd 'qd_{joint}' --tau 'tau_{joint}' "
+                             "--quiet --set training.epochs=3 2>&1");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  r = RunDynid("eval --json --model '" + (dir / "out" / "model.h5").string() + "' --data '" +
+               (dir / "test").string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const nlohmann::json e = nlohmann::json::parse(r.out);
+  EXPECT_EQ(e["outputs"],
+            nlohmann::json({"tau_j1", "tau_j2", "tau_j3", "tau_j4", "tau_j5", "tau_j6", "tau_j7"}));
+  const double sigma[7] = {20, 40, 20, 5, 3, 2, 1};  // experiments/hydraulic_arm/simulate.toml
+  for (int j = 0; j < 7; ++j) {
+    const double floor = 0.798 * sigma[j];
+    EXPECT_GT(e["mae"][j].get<double>(), 0.9 * floor) << "joint " << j;
+    EXPECT_LT(e["mae"][j].get<double>(), 1.25 * floor) << "joint " << j;
+  }
   fs::remove_all(dir);
 }
 
