@@ -57,17 +57,32 @@ void RunTrain(const TrainArgs& a) {
 }
 
 struct EvalArgs {
-  std::string model;
+  std::vector<std::string> models;
   std::vector<std::string> data;
   bool json = false;
   std::string on_bad_row = "error";
+  std::string combine = "mean";
 };
 
+// Every --model, loaded (an ensemble when there are several).
+std::vector<train::TrainedModel> LoadModels(const std::vector<std::string>& paths) {
+  std::vector<train::TrainedModel> models;
+  for (const std::string& p : paths) models.push_back(train::LoadTrainedModel(p));
+  return models;
+}
+
+std::vector<const train::TrainedModel*> Pointers(const std::vector<train::TrainedModel>& models) {
+  std::vector<const train::TrainedModel*> out;
+  for (const train::TrainedModel& m : models) out.push_back(&m);
+  return out;
+}
+
 void RunEval(const EvalArgs& a) {
-  train::TrainedModel m = train::LoadTrainedModel(a.model);
+  const std::vector<train::TrainedModel> models = LoadModels(a.models);
   train::EvaluationOptions o;
   o.on_bad_row = data::StringToOnBadRow(a.on_bad_row);
-  train::Evaluation e = train::Evaluate(m, a.data, o);
+  train::Evaluation e =
+      train::Evaluate(Pointers(models), a.data, o, train::StringToEnsembleCombine(a.combine));
   if (!e.dropped.empty()) {
     // On stderr, so that --json stays one document on stdout.
     std::fprintf(stderr, "dynid eval: skipped %zu malformed rows (--on-bad-row skip):\n",
@@ -85,14 +100,15 @@ void RunEval(const EvalArgs& a) {
 }
 
 struct PredictArgs {
-  std::string model;
+  std::vector<std::string> models;
   std::string data;
   std::string out;
   std::string on_bad_row = "error";
+  std::string combine = "mean";
 };
 
 void RunPredict(const PredictArgs& a) {
-  train::TrainedModel m = train::LoadTrainedModel(a.model);
+  const std::vector<train::TrainedModel> models = LoadModels(a.models);
   data::ReadOptions ro;
   ro.on_bad_row = data::StringToOnBadRow(a.on_bad_row);
   data::Dataset d = data::ReadDataset({a.data}, ro, nullptr);
@@ -101,8 +117,11 @@ void RunPredict(const PredictArgs& a) {
                 " trajectories found); use eval for folders");
   }
   train::EvaluationOptions o;
-  std::vector<train::FilePrediction> p = train::PredictDataset(m, d, o);
-  io::WriteFileAtomic(a.out, train::PredictionCsv(p.front(), m.columns.outputs));
+  std::vector<std::vector<train::FilePrediction>> members;
+  for (const train::TrainedModel& m : models) members.push_back(train::PredictDataset(m, d, o));
+  const std::vector<train::FilePrediction> p =
+      train::CombinePredictions(members, train::StringToEnsembleCombine(a.combine));
+  io::WriteFileAtomic(a.out, train::PredictionCsv(p.front(), models.front().columns.outputs));
   std::printf("wrote %zu predictions to %s\n", static_cast<size_t>(p.front().predicted.rows()),
               a.out.c_str());
 }
@@ -138,8 +157,19 @@ void SetupTrainCommands(CLI::App& app) {
       "units, their means, the global r² of the Baxter study's code, per file and overall.\n"
       "With --json one object: {\"outputs\", \"mae\", \"mae_mean\", \"rmse\", \"r2\", "
       "\"r2_mean\",\n"
-      "\"r2_global\", \"per_file\": {file: {same fields}}}.");
-  e->add_option("--model", eargs->model, "model.h5 written by dynid train")->required();
+      "\"r2_global\", \"per_file\": {file: {same fields}}}; for an ensemble also \"members\",\n"
+      "\"combine\" and \"spread_mean\" (the members' mean standard deviation per output).");
+  e->add_option("--model", eargs->models,
+                "model.h5 written by dynid train; repeat it for an ensemble (e.g. one model per "
+                "training seed): the members' predictions are combined (--combine) and their "
+                "spread reported")
+      ->required();
+  e->add_option("--combine", eargs->combine,
+                "ensembles: mean of the members, or shrink (ESID: the mean residual r times "
+                "r^2/(r^2 + spread^2), so that where the members disagree the rigid-body model "
+                "is left)")
+      ->check(CLI::IsMember({"mean", "shrink"}))
+      ->capture_default_str();
   e->add_option("--data", eargs->data, "Recording files or folders")->required();
   e->add_flag("--json", eargs->json, "Print one JSON object");
   e->add_option("--on-bad-row", eargs->on_bad_row, "error (default) or skip malformed rows")
@@ -151,7 +181,13 @@ void SetupTrainCommands(CLI::App& app) {
       "predict",
       "Predict the outputs of one recording and write them beside the measured ones as CSV:\n"
       "row,<out>_pred,<out>,... (row = 0-based data row of the window's target).");
-  p->add_option("--model", pargs->model, "model.h5 written by dynid train")->required();
+  p->add_option("--model", pargs->models,
+                "model.h5 written by dynid train; repeat it for an ensemble (adds <out>_spread "
+                "columns: the members' standard deviation)")
+      ->required();
+  p->add_option("--combine", pargs->combine, "ensembles: mean or shrink (as dynid eval)")
+      ->check(CLI::IsMember({"mean", "shrink"}))
+      ->capture_default_str();
   p->add_option("--data", pargs->data, "One recording file")->required();
   p->add_option("--out", pargs->out, "Output CSV file")->required();
   p->add_option("--on-bad-row", pargs->on_bad_row, "error (default) or skip malformed rows")

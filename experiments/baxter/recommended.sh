@@ -13,6 +13,9 @@
 #                                        (ang_{joint}, vel_{joint}, torq_{joint})
 #   --springs J1,J2   joints with a passive spring k·q (left_s1 with the default URDF; none
 #                     with another)
+#   --seeds N         train N models (training.seed 1..N; seed 1 in OUT_DIR, the others in
+#                     OUT_DIR/seed_<k>) for an ensemble: dynid eval --model … --model …
+#                     [--combine shrink] combines them and reports their spread
 # Training options are passed to `dynid train` (e.g. --set training.epochs=10, --quiet).
 # Environment: DYNID (the dynid program, default build/release/bin/dynid), DYNID_SHARED_DIR
 # (default ../shared).
@@ -21,7 +24,7 @@
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
-usage() { sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 (( $# >= 2 )) || usage
 [[ -d "$1" ]] || { echo "recommended.sh: TRAIN_DIR '$1' is not a folder" >&2; exit 2; }
 train=$(cd "$1" && pwd)
@@ -32,16 +35,16 @@ dynid=${DYNID:-$root/build/release/bin/dynid}
 export DYNID_SHARED_DIR=${DYNID_SHARED_DIR:-$root/../shared}
 urdf="$DYNID_SHARED_DIR/robots/baxter/baxter.urdf"
 base=left_arm_mount tip=left_hand q='ang_{joint}' qd='vel_{joint}' tau='torq_{joint}'
-springs=default
+springs=default seeds=1
 rest=()
 while (( $# > 0 )); do
   case "$1" in
-    --urdf|--base|--tip|--q|--qd|--tau|--springs)
+    --urdf|--base|--tip|--q|--qd|--tau|--springs|--seeds)
       (( $# >= 2 )) || { echo "recommended.sh: $1 needs a value" >&2; exit 2; }
       case "$1" in
         --urdf) urdf=$(cd "$(dirname "$2")" && pwd)/$(basename "$2") ;;
         --base) base=$2 ;; --tip) tip=$2 ;; --q) q=$2 ;; --qd) qd=$2 ;; --tau) tau=$2 ;;
-        --springs) springs=$2 ;;
+        --springs) springs=$2 ;; --seeds) seeds=$2 ;;
       esac
       shift 2 ;;
     -h|--help) usage ;;
@@ -64,8 +67,13 @@ glob() { echo "${1//\{joint\}/*}"; }
   --set output.params="$out/params.json" --set output.urdf="$out/identified.urdf" \
   > "$out/identify.json" 2> "$out/identify.log" ||
   { echo "recommended.sh: the identification failed; see $out/identify.log" >&2; exit 1; }
-"$dynid" train --config "$here/recommended.toml" --set data.dir="$train" \
-  --set "data.inputs=[\"$(glob "$q")\", \"$(glob "$qd")\"]" --set "data.outputs=[\"$(glob "$tau")\"]" \
-  --set physics.urdf="$urdf" --set "physics.base=\"$base\"" --set "physics.tip=\"$tip\"" \
-  --set "physics.q=\"$q\"" --set "physics.qd=\"$qd\"" \
-  --set physics.parameters="$out/params.json" --out "$out" --force "${rest[@]}"
+[[ "$seeds" =~ ^[1-9][0-9]*$ ]] || { echo "recommended.sh: --seeds needs a positive integer" >&2; exit 2; }
+for (( k = 1; k <= seeds; k++ )); do
+  run=$out
+  (( k == 1 )) || run=$out/seed_$k
+  "$dynid" train --config "$here/recommended.toml" --set data.dir="$train" \
+    --set "data.inputs=[\"$(glob "$q")\", \"$(glob "$qd")\"]" --set "data.outputs=[\"$(glob "$tau")\"]" \
+    --set physics.urdf="$urdf" --set "physics.base=\"$base\"" --set "physics.tip=\"$tip\"" \
+    --set "physics.q=\"$q\"" --set "physics.qd=\"$qd\"" --set training.seed=$k \
+    --set physics.parameters="$out/params.json" --out "$run" --force "${rest[@]}"
+done

@@ -5,9 +5,13 @@
 #
 #   experiments/baxter/recommended_loto.sh [OUT_DIR] [--set key=value ...]
 # Environment: DYNID, DYNID_SHARED_DIR as for recommended.sh; DYNID_BAXTER_DIR (the
-# recordings, default $DYNID_SHARED_DIR/datasets/baxter/train); LOTO_FILES (how many folds).
-# Writes OUT_DIR/<file>/ (recommended.sh's outputs and eval.json) and OUT_DIR/loto.csv
-# (file,mae_mean,r2_global,mae_<joint>...); reruns skip finished folds.
+# recordings, default $DYNID_SHARED_DIR/datasets/baxter/train); LOTO_FILES (how many folds);
+# ENSEMBLE (K > 1: recommended.sh --seeds K, and the K models evaluated together with
+# --combine mean and --combine shrink as well).
+# Writes OUT_DIR/<file>/ (recommended.sh's outputs, eval.json of the seed-1 model and, for an
+# ensemble, eval_mean.json and eval_shrink.json) and OUT_DIR/loto.csv
+# (file,mae_mean,r2_global,mae_<joint>...; loto_mean.csv, loto_shrink.csv for an ensemble);
+# reruns skip finished folds.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
@@ -18,6 +22,7 @@ export DYNID DYNID_SHARED_DIR=${DYNID_SHARED_DIR:-$root/../shared}
 data=${DYNID_BAXTER_DIR:-$DYNID_SHARED_DIR/datasets/baxter/train}
 mapfile -t files < <(cd "$data" && ls -1 *.csv | sort)
 count=${LOTO_FILES:-${#files[@]}}
+ensemble=${ENSEMBLE:-1}
 mkdir -p "$out"
 for (( i = 0; i < count; i++ )); do
   test_file=${files[i]}
@@ -27,26 +32,38 @@ for (( i = 0; i < count; i++ )); do
   for f in "${files[@]}"; do
     [[ "$f" == "$test_file" ]] || ln -s "$data/$f" "$fold/train/$f"
   done
-  DYNID=$dynid "$here/recommended.sh" "$fold/train" "$fold" --quiet "$@"
+  DYNID=$dynid "$here/recommended.sh" "$fold/train" "$fold" --seeds "$ensemble" --quiet "$@"
+  if (( ensemble > 1 )); then
+    members=(--model "$fold/model.h5")
+    for (( k = 2; k <= ensemble; k++ )); do members+=(--model "$fold/seed_$k/model.h5"); done
+    for combine in mean shrink; do
+      "$dynid" eval --json --on-bad-row skip "${members[@]}" --combine $combine \
+        --data "$data/$test_file" > "$fold/eval_$combine.json"
+    done
+  fi
   "$dynid" eval --json --on-bad-row skip --model "$fold/model.h5" --data "$data/$test_file" \
     > "$fold/eval.json.tmp"
-  mv "$fold/eval.json.tmp" "$fold/eval.json"
+  mv "$fold/eval.json.tmp" "$fold/eval.json"  # last: marks the fold done
 done
-/usr/bin/env python3 - "$out" "${files[@]:0:$count}" <<'PY'
+/usr/bin/env python3 - "$out" "$ensemble" "${files[@]:0:$count}" <<'PY'
 import json, sys, os
-out, files = sys.argv[1], sys.argv[2:]
-rows, means = [], []
-for f in files:
-    e = json.load(open(os.path.join(out, f, "eval.json")))
-    rows.append([f, e["mae_mean"], e["r2_global"]] + e["mae"])
-    means.append(e["mae_mean"])
-    joints = [o.replace("torq_", "") for o in e["outputs"]]
-with open(os.path.join(out, "loto.csv.tmp"), "w") as c:
-    c.write("file,mae_mean,r2_global," + ",".join("mae_" + j for j in joints) + "\n")
+out, ensemble, files = sys.argv[1], int(sys.argv[2]), sys.argv[3:]
+variants = [("", "eval.json")] + ([("_mean", "eval_mean.json"), ("_shrink", "eval_shrink.json")]
+                                  if ensemble > 1 else [])
+for suffix, name in variants:
+    rows = []
+    for f in files:
+        e = json.load(open(os.path.join(out, f, name)))
+        joints = [o.replace("torq_", "") for o in e["outputs"]]
+        rows.append([f, e["mae_mean"], e["r2_global"]] + e["mae"])
+    path = os.path.join(out, "loto%s.csv" % suffix)
+    with open(path + ".tmp", "w") as c:
+        c.write("file,mae_mean,r2_global," + ",".join("mae_" + j for j in joints) + "\n")
+        for r in rows:
+            c.write(",".join([r[0]] + ["%.6g" % v for v in r[1:]]) + "\n")
+    os.replace(path + ".tmp", path)
+    print("%s:" % (name[:-5]))
     for r in rows:
-        c.write(",".join([r[0]] + ["%.6g" % v for v in r[1:]]) + "\n")
-os.replace(os.path.join(out, "loto.csv.tmp"), os.path.join(out, "loto.csv"))
-for r in rows:
-    print("%-50s %.4f" % (r[0], r[1]))
-print("mean of %d folds: %.4f Nm" % (len(means), sum(means) / len(means)))
+        print("  %-50s %.4f" % (r[0], r[1]))
+    print("  mean of %d folds: %.4f Nm" % (len(rows), sum(r[1] for r in rows) / len(rows)))
 PY

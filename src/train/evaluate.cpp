@@ -58,6 +58,7 @@ std::vector<FilePrediction> PredictDataset(const TrainedModel& model, const data
     fp.predicted.resize(static_cast<Eigen::Index>(windows.size()), n_out);
     fp.measured.resize(fp.predicted.rows(), n_out);
     const auto& t = prepared.trajectories[ti];
+    if (t.R.size() > 0) fp.baseline.resize(fp.predicted.rows(), n_out);
     for (size_t first = 0; first < windows.size(); first += static_cast<size_t>(options.batch)) {
       const size_t n = std::min(static_cast<size_t>(options.batch), windows.size() - first);
       GatherWindows(prepared, windows, first, n, model.layout(), &x, &y);
@@ -68,7 +69,10 @@ std::vector<FilePrediction> PredictDataset(const TrainedModel& model, const data
         for (Eigen::Index j = 0; j < n_out; ++j) {
           double v = p(j, static_cast<Eigen::Index>(b));
           if (os.kind != "none") v = os.offset(j) + os.scale(j) * v;
-          if (t.R.size() > 0) v += t.R(j, row);
+          if (t.R.size() > 0) {
+            v += t.R(j, row);
+            fp.baseline(r, j) = t.R(j, row);
+          }
           fp.predicted(r, j) = v;
           fp.measured(r, j) = t.Y_raw(j, row);
         }
@@ -80,8 +84,73 @@ std::vector<FilePrediction> PredictDataset(const TrainedModel& model, const data
   return out;
 }
 
+EnsembleCombine StringToEnsembleCombine(const std::string& name) {
+  if (name == "mean") return EnsembleCombine::kMean;
+  if (name == "shrink") return EnsembleCombine::kShrink;
+  throw Error(fmt::format("ensemble combination '{}': expected mean or shrink", name));
+}
+
+const char* EnsembleCombineToString(EnsembleCombine c) {
+  return c == EnsembleCombine::kMean ? "mean" : "shrink";
+}
+
+std::vector<FilePrediction> CombinePredictions(
+    const std::vector<std::vector<FilePrediction>>& members, EnsembleCombine combine) {
+  if (members.empty()) throw Error("an ensemble needs at least one member");
+  if (members.size() == 1) return members.front();
+  std::vector<FilePrediction> out = members.front();
+  const auto k = static_cast<double>(members.size());
+  for (size_t f = 0; f < out.size(); ++f) {
+    FilePrediction& p = out[f];
+    for (size_t m = 1; m < members.size(); ++m) {
+      const FilePrediction& q = members[m].at(f);
+      if (q.name != p.name || q.rows != p.rows || q.predicted.cols() != p.predicted.cols() ||
+          q.baseline.size() != p.baseline.size()) {
+        throw Error(fmt::format(
+            "{}: the ensemble's members predict different windows or outputs (every member "
+            "needs the same window, outputs and configuration)",
+            p.name));
+      }
+    }
+    // Mean and spread (population standard deviation over the members) of the residual the
+    // members add to τ_RBD (ESID), or of their whole predictions.
+    const bool residual = p.baseline.size() > 0;
+    Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(p.predicted.rows(), p.predicted.cols());
+    Eigen::MatrixXd sum_sq = sum;
+    for (const auto& member : members) {
+      const Eigen::MatrixXd r =
+          residual ? Eigen::MatrixXd(member[f].predicted - p.baseline) : member[f].predicted;
+      sum += r;
+      sum_sq += r.cwiseProduct(r);
+    }
+    const Eigen::MatrixXd mean = sum / k;
+    p.spread = (sum_sq / k - mean.cwiseProduct(mean)).cwiseMax(0.0).cwiseSqrt();
+    Eigen::MatrixXd kept = mean;
+    if (combine == EnsembleCombine::kShrink && residual) {
+      const Eigen::ArrayXXd m2 = mean.array().square();
+      const Eigen::ArrayXXd gain =
+          (m2 + p.spread.array().square() > 0.0).select(m2 / (m2 + p.spread.array().square()), 1.0);
+      kept = (mean.array() * gain).matrix();
+    }
+    p.predicted = residual ? Eigen::MatrixXd(p.baseline + kept) : kept;
+  }
+  return out;
+}
+
 Evaluation Evaluate(const TrainedModel& model, const std::vector<std::string>& paths,
                     const EvaluationOptions& options) {
+  return Evaluate(std::vector<const TrainedModel*>{&model}, paths, options, EnsembleCombine::kMean);
+}
+
+Evaluation Evaluate(const std::vector<const TrainedModel*>& models,
+                    const std::vector<std::string>& paths, const EvaluationOptions& options,
+                    EnsembleCombine combine) {
+  if (models.empty()) throw Error("evaluation needs a model");
+  for (const TrainedModel* m : models) {
+    if (m->columns.outputs != models.front()->columns.outputs) {
+      throw Error("the ensemble's members predict different outputs");
+    }
+  }
   data::ReadOptions ro;
   ro.on_bad_row = options.on_bad_row;
   ro.require_same_columns = false;
@@ -91,14 +160,25 @@ Evaluation Evaluate(const TrainedModel& model, const std::vector<std::string>& p
   for (const data::TrajectorySummary& t : summary.trajectories) {
     for (const data::DroppedRow& d : t.dropped) e.dropped.push_back(d.message);
   }
-  e.outputs = model.columns.outputs;
+  e.outputs = models.front()->columns.outputs;
+  std::vector<std::vector<FilePrediction>> members;
+  for (const TrainedModel* m : models) members.push_back(PredictDataset(*m, dataset, options));
   stats::MetricsAccumulator all;
-  for (const FilePrediction& p : PredictDataset(model, dataset, options)) {
+  Eigen::VectorXd spread_sum = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(e.outputs.size()));
+  for (const FilePrediction& p : CombinePredictions(members, combine)) {
     all.Add(p.measured, p.predicted);
     e.per_file.emplace_back(p.name, stats::ComputeRegressionMetrics(p.measured, p.predicted));
     e.windows += p.predicted.rows();
+    if (p.spread.size() > 0) spread_sum += p.spread.colwise().sum().transpose();
   }
   e.overall = all.Result();
+  e.members = static_cast<int>(models.size());
+  if (e.members > 1) {
+    e.combine = EnsembleCombineToString(combine);
+    for (Eigen::Index j = 0; j < spread_sum.size(); ++j) {
+      e.spread_mean.push_back(spread_sum(j) / static_cast<double>(e.windows));
+    }
+  }
   return e;
 }
 
@@ -113,6 +193,11 @@ std::string EvaluationJson(const Evaluation& e) {
   j["per_file"] = per;
   j["windows"] = e.windows;
   j["dropped_rows"] = e.dropped.size();
+  if (e.members > 1) {
+    j["members"] = e.members;
+    j["combine"] = e.combine;
+    j["spread_mean"] = e.spread_mean;
+  }
   return j.dump();
 }
 
@@ -128,6 +213,11 @@ std::string EvaluationTable(const Evaluation& e) {
       fmt::format("{:<24} {:>10.4f} {:>10.4f} {:>8.4f} {:>8.2f}   (r2 global {:.4f}, {} windows)\n",
                   "mean", e.overall.mae_mean, e.overall.rmse_mean, e.overall.r2_mean,
                   e.overall.fit_percent_mean, e.overall.r2_global, e.windows);
+  if (e.members > 1) {
+    s += fmt::format("ensemble of {} models ({}); mean spread per output:", e.members, e.combine);
+    for (double v : e.spread_mean) s += fmt::format(" {:.4g}", v);
+    s += "\n";
+  }
   if (e.per_file.size() > 1) {
     s += "\nper file: mean MAE, r2 global\n";
     for (const auto& [name, m] : e.per_file) {
@@ -140,12 +230,16 @@ std::string EvaluationTable(const Evaluation& e) {
 std::string PredictionCsv(const FilePrediction& p, const std::vector<std::string>& outputs) {
   std::string s = "row";
   for (const std::string& o : outputs) s += "," + o + "_pred," + o;
+  if (p.spread.size() > 0) {
+    for (const std::string& o : outputs) s += "," + o + "_spread";
+  }
   s += "\n";
   for (Eigen::Index r = 0; r < p.predicted.rows(); ++r) {
     s += std::to_string(p.rows[static_cast<size_t>(r)]);
     for (Eigen::Index j = 0; j < p.predicted.cols(); ++j) {
       s += fmt::format(",{:.9g},{:.9g}", p.predicted(r, j), p.measured(r, j));
     }
+    for (Eigen::Index j = 0; j < p.spread.cols(); ++j) s += fmt::format(",{:.9g}", p.spread(r, j));
     s += "\n";
   }
   return s;

@@ -160,6 +160,26 @@ TEST_F(PhysicsModelTest, PredictsFromQAndQdAloneAsTheColumnFedModel) {
   const nlohmann::json e_fed = nlohmann::json::parse(r.out);
   EXPECT_NEAR(e_phys["mae_mean"].get<double>(), e_fed["mae_mean"].get<double>(), 1e-6);
 
+  // An ensemble of two seeds: eval combines them and reports their spread; predict adds
+  // <out>_spread columns.
+  r = RunDynid("train --quiet --config " + Path("physics.toml") + " --set training.seed=2 --out " +
+               Path("run_phys2"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  r = RunDynid("eval --json --combine shrink --model " + Path("run_phys/model.h5") + " --model " +
+               Path("run_phys2/model.h5") + " --data " + Path("data/f2.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const nlohmann::json e_ens = nlohmann::json::parse(r.out);
+  EXPECT_EQ(e_ens["members"], 2);
+  EXPECT_EQ(e_ens["combine"], "shrink");
+  ASSERT_EQ(e_ens["spread_mean"].size(), 7u);
+  for (const auto& v : e_ens["spread_mean"]) EXPECT_GT(v.get<double>(), 0.0);
+  r = RunDynid("predict --model " + Path("run_phys/model.h5") + " --model " +
+               Path("run_phys2/model.h5") + " --data " + Path("data/f2.csv") + " --out " +
+               Path("ens.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_THAT(WholeFile(dir_ / "ens.csv").substr(0, 400),
+              HasSubstr(",torq_left_w2,torq_left_s0_spread,"));
+
   // The model file carries the URDF and says how it computes τ_RBD; format version 3.
   const io::ModelFile m = io::ReadModelFile(dir_ / "run_phys" / "model.h5");
   ASSERT_EQ(m.documents.count("physics_urdf"), 1u);

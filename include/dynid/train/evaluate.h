@@ -26,7 +26,24 @@ struct FilePrediction {
   std::vector<Eigen::Index> rows;  // target row of each window (0-based data row)
   Eigen::MatrixXd predicted;       // windows × outputs, in the outputs' units
   Eigen::MatrixXd measured;        // windows × outputs
+  // ESID: the τ_RBD each prediction adds back (windows × outputs); empty for other models.
+  Eigen::MatrixXd baseline;
+  // Ensembles: the standard deviation over the members of each prediction (windows × outputs);
+  // empty for one model.
+  Eigen::MatrixXd spread;
 };
+
+// How an ensemble's members are combined (CombinePredictions).
+enum class EnsembleCombine {
+  kMean,  // the mean of the members' predictions
+  // ESID: τ_RBD + r̄ · r̄² / (r̄² + s²) per output and sample, r̄ the members' mean residual
+  // (prediction − τ_RBD) and s their spread: where the members disagree (motions unlike the
+  // training data) the residual shrinks towards zero and the rigid-body model is left; where
+  // they agree it is kept (a Wiener-filter gain with the spread as noise). Other models: kMean.
+  kShrink,
+};
+EnsembleCombine StringToEnsembleCombine(const std::string& name);  // "mean" | "shrink"
+const char* EnsembleCombineToString(EnsembleCombine c);
 
 struct Evaluation {
   std::vector<std::string> outputs;
@@ -36,15 +53,30 @@ struct Evaluation {
   // Rows that on_bad_row = kSkip dropped, with the error each would have raised: a result over
   // fewer rows than the files hold says so (issue 19).
   std::vector<std::string> dropped;
+  // Ensembles: the members, how they were combined, and the mean spread per output (the
+  // uncertainty the members' disagreement gives, in the outputs' units).
+  int members = 1;
+  std::string combine;
+  std::vector<double> spread_mean;
 };
 
 // Predicts every window of every trajectory of `dataset`.
 std::vector<FilePrediction> PredictDataset(const TrainedModel& model, const data::Dataset& dataset,
                                            const EvaluationOptions& options);
 
+// One prediction from the members' predictions of the same dataset (same files, windows and
+// outputs), with their spread. Throws dynid::Error when the members do not match.
+std::vector<FilePrediction> CombinePredictions(
+    const std::vector<std::vector<FilePrediction>>& members, EnsembleCombine combine);
+
 // Reads `paths` (files or folders) and evaluates the model on them.
 Evaluation Evaluate(const TrainedModel& model, const std::vector<std::string>& paths,
                     const EvaluationOptions& options);
+// The same for an ensemble of models with the same outputs and window (one model: as above).
+// The Evaluation's spread_mean is the members' mean spread per output.
+Evaluation Evaluate(const std::vector<const TrainedModel*>& models,
+                    const std::vector<std::string>& paths, const EvaluationOptions& options,
+                    EnsembleCombine combine);
 
 // The JSON object of `dynid eval --json`: {"outputs", "mae", "mae_mean", "rmse", "r2",
 // "r2_mean", "r2_global", "per_file": {name: {same fields}}, "windows", "dropped_rows"}.
@@ -52,7 +84,8 @@ std::string EvaluationJson(const Evaluation& e);
 // A readable table of the same numbers.
 std::string EvaluationTable(const Evaluation& e);
 
-// CSV of predictions beside measurements: row, then <out>_pred and <out> for each output.
+// CSV of predictions beside measurements: row, then <out>_pred and <out> for each output (and
+// <out>_spread after them for an ensemble).
 std::string PredictionCsv(const FilePrediction& p, const std::vector<std::string>& outputs);
 
 }  // namespace dynid::train

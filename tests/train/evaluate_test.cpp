@@ -1,0 +1,91 @@
+// train/evaluate: combining an ensemble's predictions (mean, spread, the shrunk residual) and
+// the CSV and JSON forms of predictions and evaluations.
+#include "dynid/train/evaluate.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "dynid/core/error.h"
+
+namespace dynid::train {
+namespace {
+
+using ::testing::HasSubstr;
+
+// One file, two windows, one output; ESID when baseline is given.
+FilePrediction Member(double p0, double p1, std::vector<double> baseline = {}) {
+  FilePrediction f;
+  f.name = "a.csv";
+  f.rows = {4, 5};
+  f.predicted = Eigen::MatrixXd(2, 1);
+  f.predicted << p0, p1;
+  f.measured = Eigen::MatrixXd::Constant(2, 1, 1.0);
+  if (!baseline.empty()) {
+    f.baseline = Eigen::MatrixXd(2, 1);
+    f.baseline << baseline[0], baseline[1];
+  }
+  return f;
+}
+
+TEST(CombinePredictionsTest, MeanAndPopulationSpread) {
+  const std::vector<FilePrediction> c =
+      CombinePredictions({{Member(1.0, 2.0)}, {Member(3.0, 2.0)}}, EnsembleCombine::kMean);
+  ASSERT_EQ(c.size(), 1u);
+  EXPECT_DOUBLE_EQ(c[0].predicted(0, 0), 2.0);
+  EXPECT_DOUBLE_EQ(c[0].predicted(1, 0), 2.0);
+  EXPECT_DOUBLE_EQ(c[0].spread(0, 0), 1.0);  // std of {1, 3} over the 2 members
+  EXPECT_DOUBLE_EQ(c[0].spread(1, 0), 0.0);
+  // Shrink without a baseline (not ESID) is the mean.
+  const std::vector<FilePrediction> s =
+      CombinePredictions({{Member(1.0, 2.0)}, {Member(3.0, 2.0)}}, EnsembleCombine::kShrink);
+  EXPECT_EQ(s[0].predicted, c[0].predicted);
+}
+
+// ESID: residuals r = prediction − τ_RBD. Window 0: members' residuals 1 and 3, mean 2, spread
+// 1, gain 4/(4 + 1) = 0.8, so τ_RBD + 1.6. Window 1: residuals −1 and +1, mean 0: τ_RBD alone.
+TEST(CombinePredictionsTest, ShrinkKeepsAgreedResidualsAndDropsDisputedOnes) {
+  const std::vector<double> tau_rbd = {10.0, -5.0};
+  const std::vector<FilePrediction> c = CombinePredictions(
+      {{Member(11.0, -6.0, tau_rbd)}, {Member(13.0, -4.0, tau_rbd)}}, EnsembleCombine::kShrink);
+  EXPECT_DOUBLE_EQ(c[0].predicted(0, 0), 10.0 + 2.0 * 0.8);
+  EXPECT_DOUBLE_EQ(c[0].predicted(1, 0), -5.0);
+  EXPECT_DOUBLE_EQ(c[0].spread(0, 0), 1.0);
+  EXPECT_DOUBLE_EQ(c[0].spread(1, 0), 1.0);
+  // Members that agree exactly keep their residual (gain 1; 0/0 is taken as 1).
+  const std::vector<FilePrediction> same = CombinePredictions(
+      {{Member(12.0, -5.0, tau_rbd)}, {Member(12.0, -5.0, tau_rbd)}}, EnsembleCombine::kShrink);
+  EXPECT_DOUBLE_EQ(same[0].predicted(0, 0), 12.0);
+  EXPECT_DOUBLE_EQ(same[0].predicted(1, 0), -5.0);
+  // The mean of the same members.
+  const std::vector<FilePrediction> mean = CombinePredictions(
+      {{Member(11.0, -6.0, tau_rbd)}, {Member(13.0, -4.0, tau_rbd)}}, EnsembleCombine::kMean);
+  EXPECT_DOUBLE_EQ(mean[0].predicted(0, 0), 12.0);
+  EXPECT_DOUBLE_EQ(mean[0].predicted(1, 0), -5.0);
+}
+
+TEST(CombinePredictionsTest, MembersMustPredictTheSameWindows) {
+  FilePrediction other = Member(1.0, 2.0);
+  other.rows = {5, 6};
+  try {
+    CombinePredictions({{Member(1.0, 2.0)}, {other}}, EnsembleCombine::kMean);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("a.csv: the ensemble's members predict different windows"));
+  }
+  EXPECT_THROW(CombinePredictions({}, EnsembleCombine::kMean), Error);
+  EXPECT_EQ(StringToEnsembleCombine("shrink"), EnsembleCombine::kShrink);
+  EXPECT_STREQ(EnsembleCombineToString(EnsembleCombine::kMean), "mean");
+  EXPECT_THROW(StringToEnsembleCombine("median"), Error);
+}
+
+TEST(PredictionCsvTest, SpreadColumnsFollowForAnEnsemble) {
+  EXPECT_EQ(PredictionCsv(Member(1.5, 2.0), {"y"}), "row,y_pred,y\n4,1.5,1\n5,2,1\n");
+  const std::vector<FilePrediction> c =
+      CombinePredictions({{Member(1.0, 2.0)}, {Member(3.0, 2.0)}}, EnsembleCombine::kMean);
+  EXPECT_EQ(PredictionCsv(c[0], {"y"}), "row,y_pred,y,y_spread\n4,2,1,1\n5,2,1,0\n");
+}
+
+}  // namespace
+}  // namespace dynid::train
