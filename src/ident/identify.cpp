@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "dynid/core/error.h"
+#include "dynid/core/read_file.h"
 #include "dynid/data/columns.h"
 #include "dynid/data/filters.h"
 #include "dynid/data/reader.h"
@@ -261,13 +262,7 @@ std::string ChainHeader(const IdentifyConfig& config, size_t files, Eigen::Index
                         config.qdd));
 }
 
-std::string ReadUrdfText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error("cannot read the URDF " + path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+std::string ReadUrdfText(const std::string& path) { return ReadFileText(path, "URDF file"); }
 
 void LoadChainConfig(io::Config* config, IdentifyConfig* out) {
   const std::string& source = out->source;

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "dynid/core/error.h"
+#include "dynid/core/read_file.h"
 #include "dynid/data/reader.h"
 #include "dynid/io/atomic_file.h"
 #include "dynid/observer/momentum_observer.h"
@@ -69,13 +70,10 @@ std::string ObserveFileSummary::Report() const {
 }
 
 void ReadIdentifiedParameters(const std::string& path, StribeckJointModel::Parameters* model) {
-  std::ifstream in(path);
-  if (!in) throw Error(fmt::format("{}: cannot open", path));
-  std::stringstream ss;
-  ss << in.rdbuf();
+  const std::string text = ReadFileText(path);
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(ss.str());
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
     throw Error(fmt::format("{}: not JSON: {}", path, e.what()));
   }

@@ -9,6 +9,7 @@
 
 #include "dynid/core/atomic_file.h"
 #include "dynid/core/error.h"
+#include "dynid/core/read_file.h"
 #include "dynid/data/columns.h"
 #include "dynid/data/filters.h"
 #include "dynid/data/text_io.h"
@@ -18,14 +19,6 @@
 
 namespace dynid::physics {
 namespace {
-
-std::string ReadWholeFile(const std::string& path, const char* what) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(fmt::format("{}: cannot read the {}", path, what));
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 
 bool HasJoint(const std::string& pattern) { return pattern.find("{joint}") != std::string::npos; }
 
@@ -85,8 +78,8 @@ PhysicsOptions PhysicsOptions::FromJson(const nlohmann::json& j, const std::stri
 
 PhysicsOptions LoadPhysicsFiles(PhysicsOptions o) {
   if (o.urdf.empty()) throw Error("physics: no URDF (urdf)");
-  o.urdf_text = ReadWholeFile(o.urdf, "URDF");
-  if (!o.parameters.empty()) o.parameters_text = ReadWholeFile(o.parameters, "parameter file");
+  o.urdf_text = ReadFileText(o.urdf, "URDF file");
+  if (!o.parameters.empty()) o.parameters_text = ReadFileText(o.parameters, "parameter file");
   return o;
 }
 

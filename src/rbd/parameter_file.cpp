@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "dynid/core/error.h"
+#include "dynid/core/read_file.h"
 
 namespace dynid::rbd {
 
@@ -44,11 +45,7 @@ ParameterFile ParseParameterFile(const std::string& text, const std::string& sou
 }
 
 ParameterFile ReadParameterFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path + ": cannot read the parameter file");
-  std::stringstream text;
-  text << in.rdbuf();
-  return ParseParameterFile(text.str(), path);
+  return ParseParameterFile(ReadFileText(path, "parameter file"), path);
 }
 
 ParameterSet ParametersOnModel(const ParameterFile& file, const Model& model) {

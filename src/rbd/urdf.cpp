@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "dynid/core/error.h"
+#include "dynid/core/read_file.h"
 
 namespace dynid::rbd {
 namespace {
@@ -197,11 +198,7 @@ Model ParseUrdfChain(const std::string& xml, const std::string& base_link,
 
 Model LoadUrdfChain(const std::string& path, const std::string& base_link,
                     const std::string& tip_link, const UrdfOptions& options) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path + ": cannot open the URDF file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return ParseUrdfChain(text.str(), base_link, tip_link, options, path);
+  return ParseUrdfChain(ReadFileText(path, "URDF file"), base_link, tip_link, options, path);
 }
 
 }  // namespace dynid::rbd

@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "dynid/core/error.h"
+#include "dynid/core/read_file.h"
 #include "dynid/io/atomic_file.h"
 #include "dynid/io/file_lock.h"
 #include "dynid/stats/results_csv.h"
@@ -166,8 +167,8 @@ Table ParseCsv(const std::string& text, const std::string& source, bool drop_tor
       continue;
     }
     if (fields.size() != t.header.size()) {
-      throw Error(fmt::format("{}: expected {} fields, found {}", where, t.header.size(),
-                              fields.size()));
+      throw Error(
+          fmt::format("{}: expected {} fields, found {}", where, t.header.size(), fields.size()));
     }
     t.rows.push_back(std::move(fields));
   }
@@ -175,11 +176,7 @@ Table ParseCsv(const std::string& text, const std::string& source, bool drop_tor
 }
 
 Table ReadCsvFile(const std::filesystem::path& path, bool drop_torn_last_line) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(fmt::format("{}: cannot open", path.string()));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ParseCsv(ss.str(), path.string(), drop_torn_last_line);
+  return ParseCsv(ReadFileText(path), path.string(), drop_torn_last_line);
 }
 
 void AppendRows(const std::filesystem::path& path, const Table& rows) {

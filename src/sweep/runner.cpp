@@ -24,6 +24,7 @@
 #include <tuple>
 
 #include "dynid/core/error.h"
+#include "dynid/core/read_file.h"
 #include "dynid/io/atomic_file.h"
 #include "dynid/io/config.h"
 #include "dynid/io/file_lock.h"
@@ -47,17 +48,9 @@ fs::path RunDir(const fs::path& dir, int index) {
   return dir / "runs" / fmt::format("r{:04d}", index);
 }
 
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(fmt::format("{}: cannot open", path.string()));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 Json ReadJson(const fs::path& path) {
   try {
-    return Json::parse(ReadText(path));
+    return Json::parse(ReadFileText(path));
   } catch (const Json::exception& e) {
     throw Error(fmt::format("{}: not valid JSON: {}", path.string(), e.what()));
   }

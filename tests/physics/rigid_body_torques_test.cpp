@@ -162,7 +162,7 @@ TEST(RigidBodyTorquesTest, ErrorsNameTheFileAndTheProblem) {
   };
   PhysicsOptions o;
   o.urdf = (dir / "absent.urdf").string();
-  expect_error([&] { LoadPhysicsFiles(o); }, o.urdf + ": cannot read the URDF");
+  expect_error([&] { LoadPhysicsFiles(o); }, o.urdf + ": cannot open the URDF file");
   o = Baxter();
   o.tip = "right_hand";
   expect_error([&] { (void)RigidBodyTorques(o); }, "tip link 'right_hand' is not below base link");

@@ -206,7 +206,7 @@ TEST_F(PhysicsModelTest, ConfigErrorsNameTheKey) {
                                "columns; with [physics] the model computes them"));
   r = train("--set physics.urdf=/nowhere/robot.urdf");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_THAT(r.out, HasSubstr("/nowhere/robot.urdf: cannot read the URDF"));
+  EXPECT_THAT(r.out, HasSubstr("/nowhere/robot.urdf: cannot open the URDF file"));
   r = train("--set physics.q=angle");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.out, HasSubstr("column pattern 'angle' has no {joint} (physics q)"));
