@@ -30,7 +30,10 @@ TEST(TrainConfigTest, ShippedNidExperimentHasTheStudySetUp) {
   EXPECT_DOUBLE_EQ(t.optimizer.lr, 1e-3);
   EXPECT_EQ(t.training.batch, 32);
   EXPECT_EQ(t.training.epochs, 200);
-  EXPECT_DOUBLE_EQ(t.split.train_fraction, 0.8);
+  // Validation on a whole recording by default (issue 17 item 4); the study's shuffle split
+  // is an override.
+  EXPECT_EQ(t.split.kind, "trajectory");
+  EXPECT_EQ(t.split.validation_trajectories, 1);
   EXPECT_EQ(t.normalization.inputs, "zscore");
 }
 
