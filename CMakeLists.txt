@@ -29,6 +29,18 @@ endif()
 file(GLOB_RECURSE DYNID_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
 configure_file(cmake/version.h.in "${CMAKE_CURRENT_BINARY_DIR}/include/dynid/core/version.h" @ONLY)
 add_library(dynid STATIC ${DYNID_SOURCES})
+# The module map of docs/architecture.md, checked before the library compiles: a source or
+# public header that includes a module its own may not use fails the build, naming the file.
+file(GLOB_RECURSE DYNID_HEADERS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/include/dynid/*.h"
+     "${CMAKE_CURRENT_SOURCE_DIR}/src/*.h")
+set(DYNID_LAYERING_STAMP "${CMAKE_CURRENT_BINARY_DIR}/layering.stamp")
+add_custom_command(OUTPUT "${DYNID_LAYERING_STAMP}"
+  COMMAND "${CMAKE_COMMAND}" "-DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}"
+          "-DSTAMP=${DYNID_LAYERING_STAMP}" -P "${CMAKE_CURRENT_SOURCE_DIR}/cmake/CheckLayering.cmake"
+  DEPENDS ${DYNID_SOURCES} ${DYNID_HEADERS} "${CMAKE_CURRENT_SOURCE_DIR}/cmake/CheckLayering.cmake"
+  COMMENT "Checking the module map (docs/architecture.md)")
+add_custom_target(dynid_layering DEPENDS "${DYNID_LAYERING_STAMP}")
+add_dependencies(dynid dynid_layering)
 target_include_directories(dynid
   PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include" "${CMAKE_CURRENT_BINARY_DIR}/include"
   PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")

@@ -74,3 +74,10 @@ if(TARGET dynid_runtime_tests)
   target_compile_definitions(dynid_runtime_tests PRIVATE
     DYNID_CXX_COMPILER="${CMAKE_CXX_COMPILER}" DYNID_EIGEN_DIR="${dynid_eigen_dir}")
 endif()
+
+# The module map as a build rule (cmake/CheckLayering.cmake) refuses forbidden includes.
+add_test(NAME layering_check_refuses_forbidden_includes
+         COMMAND "${CMAKE_COMMAND}" "-DCHECK=${CMAKE_SOURCE_DIR}/cmake/CheckLayering.cmake"
+                 "-DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}"
+                 -P "${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layering_test.cmake")
+set_tests_properties(layering_check_refuses_forbidden_includes PROPERTIES LABELS core)

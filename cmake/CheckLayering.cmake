@@ -1,0 +1,81 @@
+# The module map of docs/architecture.md as a build rule: every source and public header of a
+# module may include dynid headers of the modules listed for it here, and no other. Run by the
+# build before the library compiles (target dynid_layering) and by a test on a tree with a
+# forbidden include:
+#   cmake -DSOURCE_DIR=<tree> [-DSTAMP=<file>] -P cmake/CheckLayering.cmake
+# Changing the map means changing this table and docs/architecture.md together.
+cmake_minimum_required(VERSION 3.25)
+if(NOT SOURCE_DIR)
+  message(FATAL_ERROR "CheckLayering: set SOURCE_DIR")
+endif()
+
+set(uses_core "")
+set(uses_ad core)
+set(uses_nn ad core)
+set(uses_optim ad core)
+set(uses_data core io)
+set(uses_stats core)
+set(uses_io core)
+set(uses_plot core io)
+set(uses_rbd core)
+set(uses_physics rbd data stats core)
+set(uses_train ad nn optim data stats io plot physics core)
+set(uses_ident rbd data stats io plot core)
+set(uses_observer data io core)
+set(uses_sim rbd ident data io core)
+set(uses_sweep train data stats io plot core)
+set(uses_reproduce sweep io core)
+set(uses_runtime nn train io core)
+# The runtime's header-only part is what controllers compile: Eigen, nlohmann-json and these.
+set(runtime_header_only models.h json.h model_data.h)
+set(uses_runtime_header_only core runtime)
+
+set(violations "")
+file(GLOB source_modules LIST_DIRECTORIES true RELATIVE "${SOURCE_DIR}/src" "${SOURCE_DIR}/src/*")
+file(GLOB header_modules LIST_DIRECTORIES true RELATIVE "${SOURCE_DIR}/include/dynid"
+     "${SOURCE_DIR}/include/dynid/*")
+set(modules ${source_modules} ${header_modules})
+list(REMOVE_DUPLICATES modules)
+list(SORT modules)
+foreach(module IN LISTS modules)
+  if(NOT IS_DIRECTORY "${SOURCE_DIR}/src/${module}" AND
+     NOT IS_DIRECTORY "${SOURCE_DIR}/include/dynid/${module}")
+    continue()
+  endif()
+  if(NOT DEFINED uses_${module})
+    string(APPEND violations "\n  ${module}: a module the map does not know (add it to "
+           "cmake/CheckLayering.cmake and docs/architecture.md)")
+    continue()
+  endif()
+  file(GLOB_RECURSE files "${SOURCE_DIR}/src/${module}/*.cpp" "${SOURCE_DIR}/src/${module}/*.h"
+       "${SOURCE_DIR}/include/dynid/${module}/*.h")
+  foreach(file IN LISTS files)
+    get_filename_component(name "${file}" NAME)
+    set(allowed ${uses_${module}} ${module})
+    if(module STREQUAL "runtime" AND file MATCHES "/include/" AND name IN_LIST runtime_header_only)
+      set(allowed ${uses_runtime_header_only})
+    endif()
+    file(STRINGS "${file}" includes REGEX "^[ \t]*#[ \t]*include[ \t]*\"dynid/[a-z_]+/")
+    foreach(line IN LISTS includes)
+      string(REGEX REPLACE "^[ \t]*#[ \t]*include[ \t]*\"dynid/([a-z_]+)/.*" "\\1" used "${line}")
+      if(NOT used IN_LIST allowed)
+        file(RELATIVE_PATH where "${SOURCE_DIR}" "${file}")
+        list(JOIN allowed ", " allowed_text)
+        string(APPEND violations "\n  ${where}: includes dynid/${used}/, but ${module} may use "
+               "only ${allowed_text}")
+      endif()
+    endforeach()
+    file(STRINGS "${file}" apps REGEX "^[ \t]*#[ \t]*include[ \t]*\"(apps/|command\\.h)")
+    if(apps)
+      file(RELATIVE_PATH where "${SOURCE_DIR}" "${file}")
+      string(APPEND violations "\n  ${where}: includes the program (apps/): the library may not")
+    endif()
+  endforeach()
+endforeach()
+
+if(violations)
+  message(FATAL_ERROR "dynid's module map (docs/architecture.md) is broken:${violations}")
+endif()
+if(STAMP)
+  file(WRITE "${STAMP}" "layering checked\n")
+endif()

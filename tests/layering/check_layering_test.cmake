@@ -1,0 +1,42 @@
+# Test of cmake/CheckLayering.cmake: a tree that keeps the module map passes; one with a
+# forbidden include (rbd using train), one where the runtime's header-only part includes nn, and
+# one where the library includes the program each fail, naming the file.
+#   cmake -DCHECK=<repo>/cmake/CheckLayering.cmake -DWORK_DIR=<scratch> -P check_layering_test.cmake
+cmake_minimum_required(VERSION 3.25)
+set(tree "${WORK_DIR}/layering_tree")
+file(REMOVE_RECURSE "${tree}")
+file(WRITE "${tree}/src/rbd/a.cpp" "#include \"dynid/rbd/model.h\"\n#include \"dynid/core/error.h\"\n")
+file(WRITE "${tree}/src/train/b.cpp" "#include \"dynid/physics/rigid_body_torques.h\"\n")
+file(WRITE "${tree}/include/dynid/runtime/export.h" "#include \"dynid/train/model_store.h\"\n")
+file(WRITE "${tree}/include/dynid/runtime/models.h" "#include \"dynid/core/error.h\"\n")
+
+function(run expect_ok expected_text)
+  execute_process(COMMAND "${CMAKE_COMMAND}" -DSOURCE_DIR=${tree} -P "${CHECK}"
+                  RESULT_VARIABLE status ERROR_VARIABLE err OUTPUT_VARIABLE out)
+  if(expect_ok AND NOT status EQUAL 0)
+    message(FATAL_ERROR "a tree that keeps the map was refused:\n${err}")
+  endif()
+  if(NOT expect_ok)
+    if(status EQUAL 0)
+      message(FATAL_ERROR "a forbidden include was accepted (${expected_text})")
+    endif()
+    string(FIND "${err}" "${expected_text}" at)
+    if(at LESS 0)
+      message(FATAL_ERROR "the error does not say '${expected_text}':\n${err}")
+    endif()
+  endif()
+endfunction()
+
+run(TRUE "")
+file(APPEND "${tree}/src/rbd/a.cpp" "#include \"dynid/train/trainer.h\"\n")
+run(FALSE "src/rbd/a.cpp: includes dynid/train/, but rbd may use only core, rbd")
+file(WRITE "${tree}/src/rbd/a.cpp" "#include \"dynid/rbd/model.h\"\n")
+file(APPEND "${tree}/include/dynid/runtime/models.h" "#include \"dynid/nn/model.h\"\n")
+run(FALSE "include/dynid/runtime/models.h: includes dynid/nn/, but runtime may use only core, runtime")
+file(WRITE "${tree}/include/dynid/runtime/models.h" "\n")
+file(WRITE "${tree}/src/sweep/c.cpp" "#include \"command.h\"\n")
+run(FALSE "src/sweep/c.cpp: includes the program (apps/)")
+file(REMOVE "${tree}/src/sweep/c.cpp")
+file(WRITE "${tree}/src/wheel/d.cpp" "\n")
+run(FALSE "wheel: a module the map does not know")
+file(REMOVE_RECURSE "${tree}")
