@@ -283,4 +283,25 @@ std::string DescribeAccelerationEstimate(std::string_view qd_pattern, double fil
                          : fmt::format("central differences of {} (unfiltered)", qd_pattern);
 }
 
+Eigen::VectorXd CentralDifferenceAtTimes(const Eigen::VectorXd& x, const Eigen::VectorXd& t) {
+  const Eigen::Index n = x.size();
+  if (t.size() != n || n < 2) {
+    throw Error(
+        fmt::format("differentiation needs at least 2 samples and as many times ({} "
+                    "and {})",
+                    n, t.size()));
+  }
+  for (Eigen::Index i = 1; i < n; ++i) {
+    if (!(t(i) > t(i - 1))) {
+      throw Error(fmt::format("time is not strictly increasing at sample {} ({} after {})", i, t(i),
+                              t(i - 1)));
+    }
+  }
+  Eigen::VectorXd d(n);
+  d(0) = (x(1) - x(0)) / (t(1) - t(0));
+  d(n - 1) = (x(n - 1) - x(n - 2)) / (t(n - 1) - t(n - 2));
+  for (Eigen::Index i = 1; i + 1 < n; ++i) d(i) = (x(i + 1) - x(i - 1)) / (t(i + 1) - t(i - 1));
+  return d;
+}
+
 }  // namespace dynid::data

@@ -138,7 +138,7 @@ JointModuleSamples ReadSamples(const IdentifyConfig& config,
                         file, config.qdd, config.t, config.qd));
       }
       try {
-        a = DifferentiateCentral(v, t);
+        a = data::CentralDifferenceAtTimes(v, t);
       } catch (const Error& e) {
         throw Error(file + ": " + e.what());
       }
@@ -496,27 +496,6 @@ LotoResult RunIdentifyLoto(const IdentifyConfig& config) {
                  {"identified_mae_mean", identified},
                  {"urdf_mae_mean", urdf}};
   return result;
-}
-
-Eigen::VectorXd DifferentiateCentral(const Eigen::VectorXd& x, const Eigen::VectorXd& t) {
-  const Eigen::Index n = x.size();
-  if (t.size() != n || n < 2) {
-    throw Error(
-        fmt::format("differentiation needs at least 2 samples and as many times ({} "
-                    "and {})",
-                    n, t.size()));
-  }
-  for (Eigen::Index i = 1; i < n; ++i) {
-    if (!(t(i) > t(i - 1))) {
-      throw Error(fmt::format("time is not strictly increasing at sample {} ({} after {})", i, t(i),
-                              t(i - 1)));
-    }
-  }
-  Eigen::VectorXd d(n);
-  d(0) = (x(1) - x(0)) / (t(1) - t(0));
-  d(n - 1) = (x(n - 1) - x(n - 2)) / (t(n - 1) - t(n - 2));
-  for (Eigen::Index i = 1; i + 1 < n; ++i) d(i) = (x(i + 1) - x(i - 1)) / (t(i + 1) - t(i - 1));
-  return d;
 }
 
 IdentifyConfig LoadIdentifyConfig(const std::string& path,

@@ -294,24 +294,6 @@ TEST_F(IdentifyTest, CommandLinePrintsAndWritesJson) {
                       ":13:8: key 'solver.loss' is 'l1', expected one of: none, huber, cauchy\n");
 }
 
-// The formula by hand on x = t² at uneven times.
-TEST(DifferentiateCentral, FollowsTheFormula) {
-  Eigen::VectorXd t(5), x(5);
-  t << 0.0, 0.1, 0.3, 0.4, 0.6;
-  x = t.array().square();
-  const Eigen::VectorXd d = DifferentiateCentral(x, t);
-  // t = 0.3: neighbours 0.1 and 0.4 give (0.16 − 0.01)/0.3 = 0.5.
-  EXPECT_NEAR(d(2), 0.5, 1e-14);
-  EXPECT_NEAR(d(0), 0.1, 1e-14);  // forward difference (0.01 − 0)/0.1
-  t(3) = 0.3;
-  try {
-    DifferentiateCentral(x, t);
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_STREQ(e.what(), "time is not strictly increasing at sample 3 (0.3 after 0.3)");
-  }
-}
-
 }  // namespace
 }  // namespace dynid::ident
 

@@ -24,6 +24,12 @@ namespace dynid::data {
 // Needs n >= 3 and dt > 0 (throws dynid::Error).
 Eigen::MatrixXd CentralDifference(const Eigen::Ref<const Eigen::MatrixXd>& x, double dt);
 
+// First derivative of x sampled at the times t (strictly increasing, not necessarily evenly
+// spaced, e.g. a recording's time column): (x[k+1] − x[k−1]) / (t[k+1] − t[k−1]) inside,
+// first-order one-sided differences at the two ends. Needs n >= 2 (throws dynid::Error, which
+// also names the first sample where t does not increase).
+Eigen::VectorXd CentralDifferenceAtTimes(const Eigen::VectorXd& x, const Eigen::VectorXd& t);
+
 // Joint accelerations q̈ from velocities (samples in rows): the central difference above of q̇,
 // after a zero-phase 2nd-order Butterworth low-pass at `filter_hz` (FiltFilt) when it is > 0.
 // The one estimate `dynid rbd`, `dynid identify` and [physics] models use. Throws dynid::Error

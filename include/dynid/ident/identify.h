@@ -96,9 +96,6 @@ LotoResult RunIdentifyLoto(const IdentifyConfig& config);
 std::string ExpandEnvironment(const std::string& value, const std::string& source,
                               const std::string& key);
 
-// Central differences of x over the times t (one-sided at both ends); t strictly increasing.
-Eigen::VectorXd DifferentiateCentral(const Eigen::VectorXd& x, const Eigen::VectorXd& t);
-
 }  // namespace dynid::ident
 
 #endif  // DYNID_IDENT_IDENTIFY_H_
