@@ -77,7 +77,7 @@ endif()
 
 # The module map as a build rule (cmake/CheckLayering.cmake) refuses forbidden includes.
 add_test(NAME layering_check_refuses_forbidden_includes
-         COMMAND "${CMAKE_COMMAND}" "-DCHECK=${CMAKE_SOURCE_DIR}/cmake/CheckLayering.cmake"
+         COMMAND "${CMAKE_COMMAND}" "-DCHECK=${PROJECT_SOURCE_DIR}/cmake/CheckLayering.cmake"
                  "-DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}"
                  -P "${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layering_test.cmake")
 set_tests_properties(layering_check_refuses_forbidden_includes PROPERTIES LABELS core)

@@ -109,6 +109,7 @@ struct PredictArgs {
 
 void RunPredict(const PredictArgs& a) {
   const std::vector<train::TrainedModel> models = LoadModels(a.models);
+  train::CheckEnsembleMembers(Pointers(models));
   data::ReadOptions ro;
   ro.on_bad_row = data::StringToOnBadRow(a.on_bad_row);
   data::Dataset d = data::ReadDataset({a.data}, ro, nullptr);

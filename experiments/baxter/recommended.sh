@@ -24,7 +24,7 @@
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
-usage() { sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { sed -n '2,23p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 (( $# >= 2 )) || usage
 [[ -d "$1" ]] || { echo "recommended.sh: TRAIN_DIR '$1' is not a folder" >&2; exit 2; }
 train=$(cd "$1" && pwd)
@@ -42,7 +42,9 @@ while (( $# > 0 )); do
     --urdf|--base|--tip|--q|--qd|--tau|--springs|--seeds)
       (( $# >= 2 )) || { echo "recommended.sh: $1 needs a value" >&2; exit 2; }
       case "$1" in
-        --urdf) urdf=$(cd "$(dirname "$2")" && pwd)/$(basename "$2") ;;
+        --urdf)
+          [[ -f "$2" ]] || { echo "recommended.sh: --urdf '$2' is not a file" >&2; exit 2; }
+          urdf=$(cd "$(dirname "$2")" && pwd)/$(basename "$2") ;;
         --base) base=$2 ;; --tip) tip=$2 ;; --q) q=$2 ;; --qd) qd=$2 ;; --tau) tau=$2 ;;
         --springs) springs=$2 ;; --seeds) seeds=$2 ;;
       esac
@@ -51,8 +53,10 @@ while (( $# > 0 )); do
     *) rest+=("$1"); shift ;;
   esac
 done
+[[ "$seeds" =~ ^[1-9][0-9]*$ ]] || { echo "recommended.sh: --seeds needs a positive integer" >&2; exit 2; }
 if [[ "$springs" == default ]]; then
-  [[ "$urdf" == "$DYNID_SHARED_DIR/robots/baxter/baxter.urdf" ]] && springs=left_s1 || springs=
+  # Baxter's s1 spring when the URDF is Baxter's (by robot name, whatever the path).
+  grep -q '<robot[^>]*name="baxter"' "$urdf" && springs=left_s1 || springs=
 fi
 spring_list=""
 IFS=',' read -ra spring_array <<< "$springs"
@@ -67,13 +71,13 @@ glob() { echo "${1//\{joint\}/*}"; }
   --set output.params="$out/params.json" --set output.urdf="$out/identified.urdf" \
   > "$out/identify.json" 2> "$out/identify.log" ||
   { echo "recommended.sh: the identification failed; see $out/identify.log" >&2; exit 1; }
-[[ "$seeds" =~ ^[1-9][0-9]*$ ]] || { echo "recommended.sh: --seeds needs a positive integer" >&2; exit 2; }
 for (( k = 1; k <= seeds; k++ )); do
   run=$out
   (( k == 1 )) || run=$out/seed_$k
   "$dynid" train --config "$here/recommended.toml" --set data.dir="$train" \
     --set "data.inputs=[\"$(glob "$q")\", \"$(glob "$qd")\"]" --set "data.outputs=[\"$(glob "$tau")\"]" \
     --set physics.urdf="$urdf" --set "physics.base=\"$base\"" --set "physics.tip=\"$tip\"" \
-    --set "physics.q=\"$q\"" --set "physics.qd=\"$qd\"" --set training.seed=$k \
+    --set "physics.q=\"$q\"" --set "physics.qd=\"$qd\"" --set "physics.tau=\"$tau\"" \
+    --set training.seed=$k \
     --set physics.parameters="$out/params.json" --out "$run" --force "${rest[@]}"
 done

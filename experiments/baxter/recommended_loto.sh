@@ -20,14 +20,22 @@ shift $(( $# >= 1 ? 1 : 0 )) || true
 dynid=${DYNID:-$root/build/release/bin/dynid}
 export DYNID DYNID_SHARED_DIR=${DYNID_SHARED_DIR:-$root/../shared}
 data=${DYNID_BAXTER_DIR:-$DYNID_SHARED_DIR/datasets/baxter/train}
-mapfile -t files < <(cd "$data" && ls -1 *.csv | sort)
+[[ -d "$data" ]] || { echo "recommended_loto.sh: no folder $data" >&2; exit 1; }
+data=$(cd "$data" && pwd)  # the fold folders link to it
+mapfile -t files < <(cd "$data" && ls -1 *.csv 2>/dev/null | sort)
+(( ${#files[@]} >= 3 )) || { echo "recommended_loto.sh: need at least 3 recordings in $data" >&2; exit 1; }
 count=${LOTO_FILES:-${#files[@]}}
 ensemble=${ENSEMBLE:-1}
 mkdir -p "$out"
 for (( i = 0; i < count; i++ )); do
   test_file=${files[i]}
   fold="$out/$test_file"
-  [[ -f "$fold/eval.json" ]] && continue
+  # A fold is done when it has every evaluation this run asks for (a rerun with a larger
+  # ENSEMBLE redoes folds made with another one).
+  if [[ -f "$fold/eval.json" && ( $ensemble == 1 || ( -f "$fold/eval_shrink.json" &&
+        -f "$fold/seed_$ensemble/model.h5" && ! -d "$fold/seed_$((ensemble + 1))" ) ) ]]; then
+    continue
+  fi
   rm -rf "$fold" && mkdir -p "$fold/train"
   for f in "${files[@]}"; do
     [[ "$f" == "$test_file" ]] || ln -s "$data/$f" "$fold/train/$f"
@@ -55,12 +63,12 @@ for suffix, name in variants:
     for f in files:
         e = json.load(open(os.path.join(out, f, name)))
         joints = [o.replace("torq_", "") for o in e["outputs"]]
-        rows.append([f, e["mae_mean"], e["r2_global"]] + e["mae"])
+        rows.append([f, e["mae_mean"], e["r2_global"]] + e["mae"])  # null r2: nan below
     path = os.path.join(out, "loto%s.csv" % suffix)
     with open(path + ".tmp", "w") as c:
         c.write("file,mae_mean,r2_global," + ",".join("mae_" + j for j in joints) + "\n")
         for r in rows:
-            c.write(",".join([r[0]] + ["%.6g" % v for v in r[1:]]) + "\n")
+            c.write(",".join([r[0]] + ["nan" if v is None else "%.6g" % v for v in r[1:]]) + "\n")
     os.replace(path + ".tmp", path)
     print("%s:" % (name[:-5]))
     for r in rows:

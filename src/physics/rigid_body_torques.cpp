@@ -22,6 +22,20 @@ namespace {
 
 bool HasJoint(const std::string& pattern) { return pattern.find("{joint}") != std::string::npos; }
 
+// Sets the columns `names` of t to the columns of tau, replacing columns of those names.
+void SetColumns(const std::vector<std::string>& names, const Eigen::MatrixXd& tau,
+                data::Trajectory* t) {
+  for (size_t j = 0; j < names.size(); ++j) {
+    const auto c = static_cast<Eigen::Index>(j);
+    const Eigen::Index at = t->FindColumn(names[j]);
+    if (at >= 0) {
+      t->values.col(at) = tau.col(c);
+    } else {
+      t->AddColumn(names[j], tau.col(c));
+    }
+  }
+}
+
 }  // namespace
 
 bool PhysicsOptions::IsValid(std::string* error) const {
@@ -34,8 +48,10 @@ bool PhysicsOptions::IsValid(std::string* error) const {
   if (!parameters.empty() && parameters_text.empty()) {
     return fail("physics: parameter file '" + parameters + "' not loaded");
   }
-  for (const auto& [key, pattern] :
-       {std::pair<const char*, const std::string*>{"q", &q}, {"qd", &qd}, {"column", &column}}) {
+  for (const auto& [key, pattern] : {std::pair<const char*, const std::string*>{"q", &q},
+                                     {"qd", &qd},
+                                     {"tau", &tau},
+                                     {"column", &column}}) {
     if (!HasJoint(*pattern)) {
       return fail(fmt::format("column pattern '{}' has no {{joint}} (physics {})", *pattern, key));
     }
@@ -44,7 +60,9 @@ bool PhysicsOptions::IsValid(std::string* error) const {
     return fail(fmt::format("column pattern '{}' has no {{joint}} (physics qdd)", qdd));
   }
   if (!(filter_hz >= 0.0)) return fail(fmt::format("physics: filter_hz = {} < 0", filter_hz));
-  if (!(dt >= 0.0) || !std::isfinite(dt)) return fail(fmt::format("physics: dt = {} < 0", dt));
+  if (!(dt >= 0.0) || !std::isfinite(dt)) {
+    return fail(fmt::format("physics: dt = {} must be finite and >= 0", dt));
+  }
   if (!qdd.empty() && filter_hz > 0.0) {
     return fail("physics: filter_hz applies to estimated q̈; with qdd columns leave it 0");
   }
@@ -52,9 +70,9 @@ bool PhysicsOptions::IsValid(std::string* error) const {
 }
 
 nlohmann::json PhysicsOptions::ToJson() const {
-  return {{"urdf", urdf}, {"base", base},    {"tip", tip}, {"parameters", parameters},
-          {"q", q},       {"qd", qd},        {"qdd", qdd}, {"filter_hz", filter_hz},
-          {"dt", dt},     {"column", column}};
+  return {{"urdf", urdf}, {"base", base}, {"tip", tip},      {"parameters", parameters},
+          {"q", q},       {"qd", qd},     {"qdd", qdd},      {"filter_hz", filter_hz},
+          {"dt", dt},     {"tau", tau},   {"column", column}};
 }
 
 PhysicsOptions PhysicsOptions::FromJson(const nlohmann::json& j, const std::string& where) {
@@ -67,6 +85,7 @@ PhysicsOptions PhysicsOptions::FromJson(const nlohmann::json& j, const std::stri
     o.q = j.at("q").get<std::string>();
     o.qd = j.at("qd").get<std::string>();
     o.qdd = j.at("qdd").get<std::string>();
+    o.tau = j.value("tau", o.tau);
     o.filter_hz = j.at("filter_hz").get<double>();
     o.dt = j.at("dt").get<double>();
     o.column = j.at("column").get<std::string>();
@@ -79,7 +98,11 @@ PhysicsOptions PhysicsOptions::FromJson(const nlohmann::json& j, const std::stri
 PhysicsOptions LoadPhysicsFiles(PhysicsOptions o) {
   if (o.urdf.empty()) throw Error("physics: no URDF (urdf)");
   o.urdf_text = ReadFileText(o.urdf, "URDF file");
-  if (!o.parameters.empty()) o.parameters_text = ReadFileText(o.parameters, "parameter file");
+  if (o.urdf_text.empty()) throw Error(o.urdf + ": the URDF file is empty");
+  if (!o.parameters.empty()) {
+    o.parameters_text = ReadFileText(o.parameters, "parameter file");
+    if (o.parameters_text.empty()) throw Error(o.parameters + ": the parameter file is empty");
+  }
   return o;
 }
 
@@ -97,6 +120,12 @@ RigidBodyTorques::RigidBodyTorques(PhysicsOptions options) : options_(std::move(
 std::vector<std::string> RigidBodyTorques::ColumnNames() const {
   std::vector<std::string> names;
   for (const std::string& j : joints_) names.push_back(data::JointColumnName(options_.column, j));
+  return names;
+}
+
+std::vector<std::string> RigidBodyTorques::TorqueColumnNames() const {
+  std::vector<std::string> names;
+  for (const std::string& j : joints_) names.push_back(data::JointColumnName(options_.tau, j));
   return names;
 }
 
@@ -145,18 +174,7 @@ Eigen::MatrixXd RigidBodyTorques::Compute(const data::Trajectory& t) const {
 
 void RigidBodyTorques::AddColumns(data::Dataset* dataset) const {
   const std::vector<std::string> names = ColumnNames();
-  for (data::Trajectory& t : dataset->trajectories) {
-    const Eigen::MatrixXd tau = Compute(t);
-    for (size_t j = 0; j < names.size(); ++j) {
-      const auto c = static_cast<Eigen::Index>(j);
-      const Eigen::Index at = t.FindColumn(names[j]);
-      if (at >= 0) {
-        t.values.col(at) = tau.col(c);
-      } else {
-        t.AddColumn(names[j], tau.col(c));
-      }
-    }
-  }
+  for (data::Trajectory& t : dataset->trajectories) SetColumns(names, Compute(t), &t);
 }
 
 nlohmann::ordered_json InverseDynamicsResult::Json() const {
@@ -201,11 +219,7 @@ InverseDynamicsResult RunInverseDynamics(const InverseDynamicsOptions& options) 
       all.Add(measured, tau);
       result.per_file.emplace_back(t.name, stats::ComputeRegressionMetrics(measured, tau));
     }
-    if (!options.out.empty()) {
-      for (size_t j = 0; j < names.size(); ++j) {
-        t.AddColumn(names[j], tau.col(static_cast<Eigen::Index>(j)));
-      }
-    }
+    if (!options.out.empty()) SetColumns(names, tau, &t);
   }
   if (options.compare) {
     result.total = all.Result();
@@ -219,12 +233,17 @@ InverseDynamicsResult RunInverseDynamics(const InverseDynamicsOptions& options) 
     CheckNotAnInput(std::filesystem::path(options.out) / t.name, inputs);
   }
   std::filesystem::create_directories(options.out);
+  // One result: a failure at the k-th file (a full disk) leaves none of them.
+  OutputSet outputs;
   for (size_t f = 0; f < dataset.trajectories.size(); ++f) {
     const data::Trajectory& t = dataset.trajectories[f];
-    const std::string path = (std::filesystem::path(options.out) / t.name).string();
-    data::WriteTextFile(path, t, summary.trajectories[f].delimiter == "comma" ? ',' : ' ');
-    result.written.push_back(path);
+    const std::filesystem::path path = std::filesystem::path(options.out) / t.name;
+    const char delimiter = summary.trajectories[f].delimiter == "comma" ? ',' : ' ';
+    data::WriteTextFile(path.string(), t, delimiter);  // atomic, naming `path` on failure
+    outputs.Add(path);
+    result.written.push_back(path.string());
   }
+  outputs.Commit();
   return result;
 }
 

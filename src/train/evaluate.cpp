@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "dynid/core/error.h"
+#include "dynid/data/columns.h"
 #include "dynid/data/windows.h"
 #include "dynid/stats/metrics_json.h"
 
@@ -112,19 +113,23 @@ std::vector<FilePrediction> CombinePredictions(
             p.name));
       }
     }
-    // Mean and spread (population standard deviation over the members) of the residual the
-    // members add to τ_RBD (ESID), or of their whole predictions.
+    // Mean and spread (population standard deviation over the members) of the residual each
+    // member adds to its own τ_RBD (ESID), or of their whole predictions; the baseline is the
+    // members' mean τ_RBD (equal when they share the rigid-body model).
     const bool residual = p.baseline.size() > 0;
     Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(p.predicted.rows(), p.predicted.cols());
     Eigen::MatrixXd sum_sq = sum;
+    Eigen::MatrixXd baseline = sum;
     for (const auto& member : members) {
-      const Eigen::MatrixXd r =
-          residual ? Eigen::MatrixXd(member[f].predicted - p.baseline) : member[f].predicted;
+      const FilePrediction& q = member[f];
+      const Eigen::MatrixXd r = residual ? Eigen::MatrixXd(q.predicted - q.baseline) : q.predicted;
       sum += r;
       sum_sq += r.cwiseProduct(r);
+      if (residual) baseline += q.baseline;
     }
     const Eigen::MatrixXd mean = sum / k;
     p.spread = (sum_sq / k - mean.cwiseProduct(mean)).cwiseMax(0.0).cwiseSqrt();
+    if (residual) p.baseline = baseline / k;
     Eigen::MatrixXd kept = mean;
     if (combine == EnsembleCombine::kShrink && residual) {
       const Eigen::ArrayXXd m2 = mean.array().square();
@@ -142,15 +147,25 @@ Evaluation Evaluate(const TrainedModel& model, const std::vector<std::string>& p
   return Evaluate(std::vector<const TrainedModel*>{&model}, paths, options, EnsembleCombine::kMean);
 }
 
+void CheckEnsembleMembers(const std::vector<const TrainedModel*>& models) {
+  if (models.empty()) throw Error("an ensemble needs at least one model");
+  const TrainedModel& first = *models.front();
+  for (const TrainedModel* m : models) {
+    if (m->columns.outputs != first.columns.outputs ||
+        m->columns.configuration != first.columns.configuration) {
+      throw Error(fmt::format(
+          "the ensemble's members differ: {} ({}) against {} ({}); every member needs the same "
+          "outputs, in the same order, and the same configuration",
+          data::CompactColumnNames(m->columns.outputs), m->columns.configuration,
+          data::CompactColumnNames(first.columns.outputs), first.columns.configuration));
+    }
+  }
+}
+
 Evaluation Evaluate(const std::vector<const TrainedModel*>& models,
                     const std::vector<std::string>& paths, const EvaluationOptions& options,
                     EnsembleCombine combine) {
-  if (models.empty()) throw Error("evaluation needs a model");
-  for (const TrainedModel* m : models) {
-    if (m->columns.outputs != models.front()->columns.outputs) {
-      throw Error("the ensemble's members predict different outputs");
-    }
-  }
+  CheckEnsembleMembers(models);
   data::ReadOptions ro;
   ro.on_bad_row = options.on_bad_row;
   ro.require_same_columns = false;
@@ -174,7 +189,9 @@ Evaluation Evaluate(const std::vector<const TrainedModel*>& models,
   e.overall = all.Result();
   e.members = static_cast<int>(models.size());
   if (e.members > 1) {
-    e.combine = EnsembleCombineToString(combine);
+    // Shrinking acts on ESID residuals; other models are averaged, and the result says so.
+    const bool residual = models.front()->columns.configuration == "esid";
+    e.combine = EnsembleCombineToString(residual ? combine : EnsembleCombine::kMean);
     for (Eigen::Index j = 0; j < spread_sum.size(); ++j) {
       e.spread_mean.push_back(spread_sum(j) / static_cast<double>(e.windows));
     }

@@ -143,6 +143,7 @@ physics::PhysicsOptions PhysicsFromConfig(io::Config& c, const TrainConfig& t) {
   p.q = c.GetString("physics.q", p.q);
   p.qd = c.GetString("physics.qd", p.qd);
   p.qdd = c.GetString("physics.qdd", p.qdd);
+  p.tau = c.GetString("physics.tau", p.tau);
   p.filter_hz = c.GetDouble("physics.filter_hz", p.filter_hz);
   p.column = c.GetString("physics.column", p.column);
   if (t.model.configuration == "nid") {

@@ -17,6 +17,7 @@
 #include "dynid/ad/ops.h"
 #include "dynid/core/build_info.h"
 #include "dynid/core/error.h"
+#include "dynid/data/columns.h"
 #include "dynid/data/splits.h"
 #include "dynid/io/atomic_file.h"
 #include "dynid/io/file_lock.h"
@@ -720,6 +721,7 @@ RunData LoadAndSplit(const TrainConfig& config) {
     physics::PhysicsOptions p = *config.physics;
     std::vector<double> periods;
     for (const data::Trajectory& t : dataset.trajectories) periods.push_back(t.dt);
+    if (periods.empty()) throw Error("no trajectories to train on");
     std::nth_element(periods.begin(), periods.begin() + periods.size() / 2, periods.end());
     if (p.qdd.empty()) p.dt = periods[periods.size() / 2];
     torques = std::make_shared<const physics::RigidBodyTorques>(std::move(p));
@@ -728,6 +730,16 @@ RunData LoadAndSplit(const TrainConfig& config) {
     // data.inputs and data.outputs select among the recordings' own columns; the computed τ_RBD
     // columns follow the inputs (so a glob such as "tau_*" never picks them up).
     plan = PlanColumns(dataset, config.data, "nid");
+    // Each output is paired with its joint's τ_RBD: the outputs must be the chain's torque
+    // columns, in chain order.
+    const std::vector<std::string> torque_columns = torques->TorqueColumnNames();
+    if (plan.outputs != torque_columns) {
+      throw Error(
+          fmt::format("data.outputs selects {}; with [physics] the outputs are the chain's torques "
+                      "physics.tau = '{}', in chain order: {} (list them so in data.outputs)",
+                      data::NameListForMessage(plan.outputs), torques->options().tau,
+                      data::NameListForMessage(torque_columns)));
+    }
     torques->AddColumns(&dataset);
     plan.configuration = ms.configuration;
     plan.rbd = torques->ColumnNames();

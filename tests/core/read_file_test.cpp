@@ -30,6 +30,12 @@ TEST(ReadFileTextTest, ReadsEveryByteAndNamesWhatItCannotOpen) {
   } catch (const Error& e) {
     EXPECT_EQ(std::string(e.what()), (dir / "absent.csv").string() + ": cannot open");
   }
+  try {
+    ReadFileText(dir, "URDF file");
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), dir.string() + ": cannot open the URDF file (a folder)");
+  }
   std::filesystem::remove_all(dir);
 }
 

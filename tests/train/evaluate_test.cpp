@@ -65,6 +65,16 @@ TEST(CombinePredictionsTest, ShrinkKeepsAgreedResidualsAndDropsDisputedOnes) {
   EXPECT_DOUBLE_EQ(mean[0].predicted(1, 0), -5.0);
 }
 
+// Members on different rigid-body models: each one's residual is over its own τ_RBD, and the
+// baseline is their mean. Residuals 1 and 3 over τ_RBD 10 and 12: baseline 11, mean residual 2.
+TEST(CombinePredictionsTest, EachMembersResidualIsOverItsOwnBaseline) {
+  const std::vector<FilePrediction> c = CombinePredictions(
+      {{Member(11.0, 0.0, {10.0, 0.0})}, {Member(15.0, 0.0, {12.0, 0.0})}}, EnsembleCombine::kMean);
+  EXPECT_DOUBLE_EQ(c[0].baseline(0, 0), 11.0);
+  EXPECT_DOUBLE_EQ(c[0].predicted(0, 0), 13.0);
+  EXPECT_DOUBLE_EQ(c[0].spread(0, 0), 1.0);
+}
+
 TEST(CombinePredictionsTest, MembersMustPredictTheSameWindows) {
   FilePrediction other = Member(1.0, 2.0);
   other.rows = {5, 6};

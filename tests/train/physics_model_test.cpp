@@ -144,8 +144,14 @@ TEST_F(PhysicsModelTest, PredictsFromQAndQdAloneAsTheColumnFedModel) {
   ASSERT_EQ(phys.cols(), fed.cols());
   EXPECT_LT((phys - fed).cwiseAbs().maxCoeff(), 1e-5);
 
-  // Given a file that has τ_RBD columns, the physics model still uses its own (same values).
-  r = RunDynid("predict --model " + Path("run_phys/model.h5") + " --data " + Path("fed/f2.csv") +
+  // Given a file whose τ_RBD columns hold something else, the physics model uses its own.
+  data::Trajectory wrong = data::ReadTextFile((dir_ / "fed" / "f2.csv").string(), {}, nullptr);
+  for (Eigen::Index c = 0; c < wrong.values.cols(); ++c) {
+    if (wrong.columns[static_cast<size_t>(c)].rfind("tau_rbd_", 0) == 0)
+      wrong.values.col(c).setConstant(99.0);
+  }
+  data::WriteTextFile((dir_ / "wrong_rbd.csv").string(), wrong, ',');
+  r = RunDynid("predict --model " + Path("run_phys/model.h5") + " --data " + Path("wrong_rbd.csv") +
                " --out " + Path("phys_on_fed.csv"));
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_LT((PredictionValues(dir_ / "phys_on_fed.csv") - phys).cwiseAbs().maxCoeff(), 1e-9);
@@ -210,6 +216,12 @@ TEST_F(PhysicsModelTest, ConfigErrorsNameTheKey) {
   r = train("--set physics.q=angle");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.out, HasSubstr("column pattern 'angle' has no {joint} (physics q)"));
+  r = train("--set 'data.outputs=[\"torq_left_s1\", \"torq_left_s0\"]'");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.out,
+              HasSubstr("data.outputs selects torq_left_s1, torq_left_s0; with [physics] the "
+                        "outputs are the chain's torques physics.tau = 'torq_{joint}', in "
+                        "chain order: torq_left_s0, torq_left_s1, "));
   r = train("--set physics.tipp=x");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.out, HasSubstr("unknown key 'physics.tipp'"));

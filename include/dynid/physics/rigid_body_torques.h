@@ -39,7 +39,10 @@ struct PhysicsOptions {
   std::string parameters_text;    // its contents
   std::string q = "ang_{joint}";  // column patterns; {joint} is the URDF joint name
   std::string qd = "vel_{joint}";
-  std::string qdd;         // measured q̈ columns; empty: estimated from q̇
+  std::string qdd;  // measured q̈ columns; empty: estimated from q̇
+  // The measured torques an ESID/SID model's outputs must be, joint by joint in chain order
+  // (each output is paired with its joint's τ_RBD).
+  std::string tau = "torq_{joint}";
   double filter_hz = 0.0;  // q̈ estimate: low-pass of q̇ first (data/filters.h)
   // Sampling period of the q̈ estimate; 0: each recording's own. A trained model keeps the
   // period of its training data, so that a recording gives the same τ_RBD whether it is read
@@ -72,6 +75,8 @@ class RigidBodyTorques {
   const std::vector<std::string>& joints() const { return joints_; }
   // column with {joint} replaced, one per joint, in chain order.
   std::vector<std::string> ColumnNames() const;
+  // tau with {joint} replaced, one per joint, in chain order.
+  std::vector<std::string> TorqueColumnNames() const;
   // "baxter.urdf from 'left_arm_mount' to 'left_hand', 7 joints, 92 parameters from F" or
   // "..., URDF inertias, no friction".
   std::string ModelDescription() const;

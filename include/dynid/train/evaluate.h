@@ -69,6 +69,10 @@ std::vector<FilePrediction> PredictDataset(const TrainedModel& model, const data
 std::vector<FilePrediction> CombinePredictions(
     const std::vector<std::vector<FilePrediction>>& members, EnsembleCombine combine);
 
+// Throws dynid::Error unless the models have the same outputs (in the same order) and the
+// same configuration: what CombinePredictions needs of its members.
+void CheckEnsembleMembers(const std::vector<const TrainedModel*>& models);
+
 // Reads `paths` (files or folders) and evaluates the model on them.
 Evaluation Evaluate(const TrainedModel& model, const std::vector<std::string>& paths,
                     const EvaluationOptions& options);
