@@ -52,6 +52,16 @@ bool ModelSpec::IsValid(std::string* error) const {
     return Fail(error, "model.hidden: an " + kind + " needs at least one hidden width");
   }
   if (!(dropout >= 0.0 && dropout < 1.0)) return Fail(error, "model.dropout must be in [0, 1)");
+  // Dropout acts on the outputs of dense hidden layers (nn/mlp.cpp, LstmStack): elsewhere a
+  // value would change nothing, silently.
+  const bool has_dense_hidden =
+      kind == "mlp" || kind == "relu" || (kind == "lstm" && !hidden.empty());
+  if (dropout > 0.0 && !has_dense_hidden) {
+    return Fail(error,
+                "model.dropout acts between dense hidden layers (mlp, relu, or lstm with "
+                "model.hidden); a " +
+                    kind + " model has none, so it would change nothing");
+  }
   if (!(stability_weight >= 0.0)) return Fail(error, "model.stability_weight must be >= 0");
   if (!(ridge >= 0.0)) return Fail(error, "model.ridge must be >= 0");
   if (!(leaky_slope >= 0.0 && leaky_slope < 1.0)) {

@@ -37,6 +37,17 @@ TEST(TrainConfigTest, ShippedNidExperimentHasTheStudySetUp) {
   EXPECT_EQ(t.normalization.inputs, "zscore");
 }
 
+// A dropout that would change nothing is refused: it acts between dense hidden layers only
+// (a BRNN LOTO with dropout 0.2 came out bit for bit as the one without, 2026-12-24).
+TEST(TrainConfigTest, DropoutWithoutDenseHiddenLayersIsRefused) {
+  EXPECT_EQ(ErrorMessage([] { Parse("[model]\ndropout = 0.2\n[data]\ndir = \"d\"\n"); }),
+            "t.toml:2:11: model.dropout acts between dense hidden layers (mlp, relu, or lstm "
+            "with model.hidden); a brnn model has none, so it would change nothing");
+  EXPECT_NO_THROW(Parse("[model]\nkind = \"mlp\"\ndropout = 0.2\n[data]\ndir = \"d\"\n"));
+  EXPECT_NO_THROW(Parse(
+      "[model]\nkind = \"lstm\"\nunits = [8]\nhidden = [4]\ndropout = 0.2\n[data]\ndir = \"d\"\n"));
+}
+
 TEST(TrainConfigTest, KindDependentDefaults) {
   TrainConfig mlp = Parse("[model]\nkind = \"mlp\"\n[data]\ndir = \"d\"\n");
   EXPECT_EQ(mlp.model.hidden, (std::vector<std::int64_t>{64, 128, 64}));
