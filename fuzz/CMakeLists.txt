@@ -12,6 +12,7 @@ configure_file(${CMAKE_SOURCE_DIR}/cmake/version.h.in
 add_library(dynid_fuzz_lib STATIC
   ${CMAKE_SOURCE_DIR}/src/core/atomic_file.cpp
   ${CMAKE_SOURCE_DIR}/src/core/build_info.cpp
+  ${CMAKE_SOURCE_DIR}/src/core/read_file.cpp
   ${CMAKE_SOURCE_DIR}/src/data/columns.cpp
   ${CMAKE_SOURCE_DIR}/src/data/hdf5_io.cpp
   ${CMAKE_SOURCE_DIR}/src/data/reader.cpp
@@ -22,6 +23,7 @@ add_library(dynid_fuzz_lib STATIC
   ${CMAKE_SOURCE_DIR}/src/io/h5_file.cpp
   ${CMAKE_SOURCE_DIR}/src/io/h5_vlen.cpp
   ${CMAKE_SOURCE_DIR}/src/io/model_file.cpp
+  ${CMAKE_SOURCE_DIR}/src/physics/physics_options.cpp
   ${CMAKE_SOURCE_DIR}/src/train/train_config.cpp)
 target_include_directories(dynid_fuzz_lib
   PUBLIC "${CMAKE_SOURCE_DIR}/include" "${CMAKE_BINARY_DIR}/include"

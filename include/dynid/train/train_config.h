@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "dynid/io/config.h"
-#include "dynid/physics/rigid_body_torques.h"
+#include "dynid/physics/physics_options.h"
 
 namespace dynid::train {
 
