@@ -169,10 +169,9 @@ physics::PhysicsOptions PhysicsFromConfig(io::Config& c, const TrainConfig& t) {
         c.OriginOf("data.rbd")));
   }
   std::string error;
-  physics::PhysicsOptions unread = p;  // the keys checked before the files are read
-  unread.urdf_text = unread.parameters_text = "-";
-  if (!unread.IsValid(&error)) throw Error(fmt::format("{}: {}", c.source(), error));
-  return physics::LoadPhysicsFiles(std::move(p));
+  p = physics::LoadPhysicsFiles(std::move(p));
+  if (!p.IsValid(&error)) throw Error(fmt::format("{}: {}", c.source(), error));
+  return p;
 }
 
 }  // namespace

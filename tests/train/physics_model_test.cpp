@@ -9,11 +9,11 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
 
 #include "common/cli.h"
 #include "common/temp_dir.h"
+#include "dynid/core/read_file.h"
 #include "dynid/data/text_io.h"
 #include "dynid/io/model_file.h"
 #include "dynid/rbd/algorithms.h"
@@ -31,13 +31,6 @@ std::string BaxterUrdf() {
   const char* env = std::getenv("DYNID_SHARED_DIR");
   return (env != nullptr ? std::string(env) : std::string(DYNID_SHARED_DIR)) +
          "/robots/baxter/baxter.urdf";
-}
-
-std::string WholeFile(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 class PhysicsModelTest : public ::testing::Test {
@@ -130,7 +123,7 @@ TEST_F(PhysicsModelTest, PredictsFromQAndQdAloneAsTheColumnFedModel) {
                                "zero-phase 2nd-order Butterworth low-pass at 10 Hz"));
 
   // The raw file has no τ_RBD column; the physics model computes it.
-  ASSERT_EQ(WholeFile(dir_ / "data" / "f2.csv").find("tau_rbd"), std::string::npos);
+  ASSERT_EQ(ReadFileText(dir_ / "data" / "f2.csv").find("tau_rbd"), std::string::npos);
   r = RunDynid("predict --model " + Path("run_phys/model.h5") + " --data " + Path("data/f2.csv") +
                " --out " + Path("phys.csv"));
   ASSERT_EQ(r.exit_code, 0) << r.out;
@@ -183,13 +176,13 @@ TEST_F(PhysicsModelTest, PredictsFromQAndQdAloneAsTheColumnFedModel) {
                Path("run_phys2/model.h5") + " --data " + Path("data/f2.csv") + " --out " +
                Path("ens.csv"));
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_THAT(WholeFile(dir_ / "ens.csv").substr(0, 400),
+  EXPECT_THAT(ReadFileText(dir_ / "ens.csv").substr(0, 400),
               HasSubstr(",torq_left_w2,torq_left_s0_spread,"));
 
   // The model file carries the URDF and says how it computes τ_RBD; format version 3.
   const io::ModelFile m = io::ReadModelFile(dir_ / "run_phys" / "model.h5");
   ASSERT_EQ(m.documents.count("physics_urdf"), 1u);
-  EXPECT_EQ(m.documents.at("physics_urdf"), WholeFile(BaxterUrdf()));
+  EXPECT_EQ(m.documents.at("physics_urdf"), ReadFileText(BaxterUrdf()));
   EXPECT_EQ(m.architecture["physics"]["filter_hz"], 10.0);
   EXPECT_EQ(m.architecture["physics"]["base"], "left_arm_mount");
   // The training files' pooled sampling period (no time column: estimated from q, q̇).
@@ -252,15 +245,16 @@ TEST(RecommendedRouteTest, LeavesAModelThatRunsOnQQdTauRecordings) {
       "' --quiet --set training.epochs=1 2>&1");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   // The identification is the consistent one, and the model holds it.
-  const nlohmann::json identify = nlohmann::json::parse(WholeFile(dir / "out" / "identify.json"));
+  const nlohmann::json identify =
+      nlohmann::json::parse(ReadFileText(dir / "out" / "identify.json"));
   EXPECT_THAT(identify["solver"].get<std::string>(), HasSubstr("consistent: "));
   EXPECT_EQ(identify["urdf_updated"].size(), 7u) << identify["warnings"].dump();
   const io::ModelFile m = io::ReadModelFile(dir / "out" / "model.h5");
   ASSERT_EQ(m.documents.count("physics_parameters"), 1u);
-  EXPECT_EQ(m.documents.at("physics_parameters"), WholeFile(dir / "out" / "params.json"));
+  EXPECT_EQ(m.documents.at("physics_parameters"), ReadFileText(dir / "out" / "params.json"));
   // A held-out recording as released: q, q̇, τ only.
   const fs::path test_file = recordings / "Random_ang_vel_torq.csv";
-  ASSERT_EQ(WholeFile(test_file).find("tau_rbd"), std::string::npos);
+  ASSERT_EQ(ReadFileText(test_file).find("tau_rbd"), std::string::npos);
   const test_support::CliRun e =
       RunDynid("eval --json --model '" + (dir / "out" / "model.h5").string() + "' --data '" +
                test_file.string() + "'");
