@@ -120,8 +120,8 @@ Step ReadStep(const Reader& r, const toml::table& t) {
 
 SweepItem ReadSweep(const Reader& r, const toml::table& t) {
   r.Keys(t,
-         {"spec", "quick", "set", "metric", "group", "eval", "where", "quick_where", "paper_column",
-          "paper"},
+         {"spec", "quick", "set", "metric", "group", "columns", "also", "eval", "where",
+          "quick_where", "paper_column", "paper"},
          "[item.sweep]");
   SweepItem s;
   s.where_in_manifest = r.At(t);
@@ -130,6 +130,12 @@ SweepItem ReadSweep(const Reader& r, const toml::table& t) {
   s.set = r.Strings(t, "set");
   if (t.get("metric") != nullptr) s.metric = r.String(t, "metric", true, "[item.sweep]");
   s.group = r.String(t, "group", true, "[item.sweep]");
+  s.columns = r.String(t, "columns", false, "[item.sweep]");
+  if (s.columns == s.group && !s.columns.empty()) {
+    throw Error(
+        fmt::format("{}: 'columns' must be another axis than 'group' ('{}')", r.At(t), s.group));
+  }
+  s.also = r.Strings(t, "also");
   s.eval = r.String(t, "eval", false, "[item.sweep]");
   s.where = r.Strings(t, "where");
   s.quick_where = r.Strings(t, "quick_where");
@@ -396,6 +402,7 @@ std::vector<std::string> RunSteps(const Item& item, const Context& c, const fs::
 struct SweepOutcome {
   fs::path dir;
   sweep::ReportSummary report;
+  std::vector<sweep::ReportSummary> also;  // one per SweepItem::also metric
   std::string command;
 };
 
@@ -447,6 +454,11 @@ SweepOutcome RunSweep(const SweepItem& s, const Context& c, const fs::path& item
   ro.eval = s.eval;
   ro.out_dir = item_dir / "report";
   outcome.report = sweep::WriteReport(outcome.dir, ro);
+  for (const std::string& metric : s.also) {
+    ro.metric = metric;
+    ro.out_dir = item_dir / ("report-" + metric);
+    outcome.also.push_back(sweep::WriteReport(outcome.dir, ro));
+  }
   return outcome;
 }
 
@@ -582,6 +594,81 @@ std::string Cell(std::string s) {
   return s;
 }
 
+// The item's table of one sweep metric: a row per value of `group`, the paper's figure (for the
+// item's own metric) and ours, in one column or, with `columns`, one per value of that axis.
+std::string SweepTableMarkdown(const sweep::Table& table, const SweepItem& s,
+                               const std::string& metric, const std::string& eval,
+                               const std::vector<std::string>& where, bool with_paper) {
+  const auto column_of = [&](const std::string& name) {
+    const int col = table.Find(name);
+    if (col < 0) {
+      throw Error(fmt::format("{}: results.csv has no column '{}'", s.where_in_manifest, name));
+    }
+    return static_cast<size_t>(col);
+  };
+  const size_t g = column_of(s.group);
+  const std::optional<size_t> k =
+      s.columns.empty() ? std::nullopt : std::optional<size_t>(column_of(s.columns));
+  const auto rows = SweepRows(table, eval, where, s.where_in_manifest);
+  std::vector<std::string> groups, columns;
+  const auto add = [](std::vector<std::string>* v, const std::string& x) {
+    if (std::find(v->begin(), v->end(), x) == v->end()) v->push_back(x);
+  };
+  for (const auto* row : rows) {
+    add(&groups, (*row)[g]);
+    if (k) add(&columns, (*row)[*k]);
+  }
+  if (!k) columns.push_back("");
+  std::string filters;
+  for (const std::string& w : where) filters += (filters.empty() ? "" : ", ") + w;
+  std::string md = fmt::format("`{}` on {}{}, per `{}`{}:\n\n", metric, eval,
+                               filters.empty() ? "" : " (" + filters + ")", s.group,
+                               k ? fmt::format(" and `{}`", s.columns) : "");
+  std::string header = fmt::format("| `{}` |", s.group), rule = "|---|";
+  if (with_paper) {
+    header +=
+        fmt::format(" paper{} |", s.paper_column.empty() ? "" : " (" + Cell(s.paper_column) + ")");
+    rule += "---|";
+  }
+  for (const std::string& col : columns) {
+    header += col.empty() ? fmt::format(" ours: {} |", metric)
+                          : fmt::format(" ours: {}, {} |", metric, Cell(col));
+    rule += "---|";
+  }
+  md += header + "\n" + rule + "\n";
+  for (const std::string& label : groups) {
+    std::string line = fmt::format("| {} |", Cell(label));
+    if (with_paper) {
+      const auto p = s.paper.find(label);
+      line += fmt::format(" {} |", p == s.paper.end() ? "–" : Cell(p->second));
+    }
+    for (const std::string& col : columns) {
+      std::vector<const std::vector<std::string>*> in;
+      for (const auto* row : rows) {
+        if ((*row)[g] == label && (!k || (*row)[*k] == col)) in.push_back(row);
+      }
+      line += fmt::format(" {} |", StatsText(MetricOf(table, in, metric, s.where_in_manifest)));
+    }
+    md += line + "\n";
+  }
+  return md + "\n";
+}
+
+// The report's PNG figures and a link to its full tables; `metric_only` leaves out the figures
+// that do not depend on the report's metric (training curves, predictions), shown once already.
+std::string FiguresMarkdown(const sweep::ReportSummary& report, const fs::path& study_out,
+                            bool metric_only = false) {
+  std::string md;
+  for (const fs::path& f : report.figures) {
+    if (f.extension() != ".png") continue;
+    const std::string stem = f.stem().string();
+    if (metric_only && (stem == "curves" || stem == "predicted")) continue;
+    md += fmt::format("![{}]({})\n", f.stem().string(), fs::relative(f, study_out).string());
+  }
+  const std::string link = fs::relative(report.markdown, study_out).string();
+  return md + fmt::format("\nFull tables, ANOVA and letters: [{}]({}).\n\n", link, link);
+}
+
 // ---- one item ------------------------------------------------------------------------------
 
 struct ItemResult {
@@ -611,6 +698,11 @@ ItemResult RunItem(const Item& item, const Context& c, const fs::path& study_out
       commands.push_back(fmt::format("dynid sweep report {} --metric {} --group {}",
                                      ShellQuote(sw->dir.string()), item.sweep->metric,
                                      item.sweep->group));
+      for (const std::string& metric : item.sweep->also) {
+        commands.push_back(fmt::format("dynid sweep report {} --metric {} --group {} --out {}",
+                                       ShellQuote(sw->dir.string()), metric, item.sweep->group,
+                                       ShellQuote((dir / ("report-" + metric)).string())));
+      }
       table = sweep::ReadCsvFile(sw->dir / "results.csv", false);
       {
         // Each run's wall time once (a run has a row per evaluation set).
@@ -623,44 +715,13 @@ ItemResult RunItem(const Item& item, const Context& c, const fs::path& study_out
         }
       }
       const SweepItem& s = *item.sweep;
-      const int g = table.Find(s.group);
-      if (g < 0) {
-        throw Error(
-            fmt::format("{}: results.csv has no column '{}'", s.where_in_manifest, s.group));
-      }
       const std::vector<std::string>& where = c.options->quick ? s.quick_where : s.where;
-      const auto rows = SweepRows(table, sw->report.eval, where, s.where_in_manifest);
-      std::vector<std::string> groups;
-      for (const auto* row : rows) {
-        const std::string& label = (*row)[static_cast<size_t>(g)];
-        if (std::find(groups.begin(), groups.end(), label) == groups.end()) groups.push_back(label);
+      body += SweepTableMarkdown(table, s, s.metric, sw->report.eval, where, /*paper=*/true);
+      body += FiguresMarkdown(sw->report, study_out);
+      for (size_t k = 0; k < s.also.size(); ++k) {
+        body += SweepTableMarkdown(table, s, s.also[k], sw->report.eval, where, /*paper=*/false);
+        body += FiguresMarkdown(sw->also[k], study_out, /*metric_only=*/true);
       }
-      std::string filters;
-      for (const std::string& w : where) filters += (filters.empty() ? "" : ", ") + w;
-      body += fmt::format("`{}` on {}{}, per `{}`:\n\n", s.metric, sw->report.eval,
-                          filters.empty() ? "" : " (" + filters + ")", s.group);
-      body +=
-          fmt::format("| `{}` | paper{} | ours: {} |\n|---|---|---|\n", s.group,
-                      s.paper_column.empty() ? "" : " (" + Cell(s.paper_column) + ")", s.metric);
-      for (const std::string& label : groups) {
-        std::vector<const std::vector<std::string>*> in;
-        for (const auto* row : rows) {
-          if ((*row)[static_cast<size_t>(g)] == label) in.push_back(row);
-        }
-        const auto p = s.paper.find(label);
-        body += fmt::format("| {} | {} | {} |\n", Cell(label),
-                            p == s.paper.end() ? "–" : Cell(p->second),
-                            StatsText(MetricOf(table, in, s.metric, s.where_in_manifest)));
-      }
-      body += "\n";
-      for (const fs::path& f : sw->report.figures) {
-        if (f.extension() != ".png") continue;
-        const fs::path rel = fs::relative(f, study_out);
-        body += fmt::format("![{}]({})\n", f.stem().string(), rel.string());
-      }
-      body += fmt::format("\nFull tables, ANOVA and letters: [{}]({}).\n\n",
-                          fs::relative(sw->report.markdown, study_out).string(),
-                          fs::relative(sw->report.markdown, study_out).string());
     }
     if (!item.values.empty()) {
       const bool truth = std::any_of(item.values.begin(), item.values.end(),

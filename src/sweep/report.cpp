@@ -7,6 +7,7 @@
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -32,6 +33,19 @@ bool ParseNumber(const std::string& text, double* value) {
 }
 
 std::string Fmt(double v) { return std::isfinite(v) ? fmt::format("{:.4g}", v) : "–"; }
+
+// Values that are all positive and spread over more than a factor 20 are drawn on a log axis
+// (the hexapod study's Figs. 5–6 span three decades of training length and error).
+bool SpansDecades(const std::vector<double>& v) {
+  double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
+  for (double x : v) {
+    if (!std::isfinite(x)) continue;
+    if (x <= 0.0) return false;
+    lo = std::min(lo, x);
+    hi = std::max(hi, x);
+  }
+  return hi > 0.0 && hi >= 20.0 * lo;
+}
 
 std::string FileStem(const std::string& key) {
   std::string s = key;
@@ -110,10 +124,10 @@ Comparison Compare(const std::string& title,
 
 std::string ComparisonMarkdown(const Comparison& c, const std::string& axis,
                                const std::string& metric) {
-  std::string md = fmt::format("**{}**\n\n| {} | n | {} mean ± std | min | Q1 | median | Q3 | "
-                               "max |{}\n|---|---|---|---|---|---|---|---|{}\n",
-                               c.title, axis, metric, c.tested ? " letters |" : "",
-                               c.tested ? "---|" : "");
+  std::string md = fmt::format(
+      "**{}**\n\n| {} | n | {} mean ± std | min | Q1 | median | Q3 | "
+      "max |{}\n|---|---|---|---|---|---|---|---|{}\n",
+      c.title, axis, metric, c.tested ? " letters |" : "", c.tested ? "---|" : "");
   for (size_t i = 0; i < c.groups.size(); ++i) {
     const stats::SampleSummary& s = c.summaries[i];
     md += fmt::format("| {} | {} | {} ± {} | {} | {} | {} | {} | {} |{}\n", c.groups[i].name, s.n,
@@ -122,9 +136,10 @@ std::string ComparisonMarkdown(const Comparison& c, const std::string& axis,
   }
   if (c.tested) {
     const stats::AnovaTable& a = c.comparison.anova;
-    md += fmt::format("\nOne-way ANOVA: F({}, {}) = {:.4g}, p = {:.4g}. Values sharing a letter do "
-                      "not differ at family-wise α = {} (Tukey HSD).\n",
-                      a.df_between, a.df_within, a.f, a.p, c.comparison.tukey.alpha);
+    md += fmt::format(
+        "\nOne-way ANOVA: F({}, {}) = {:.4g}, p = {:.4g}. Values sharing a letter do "
+        "not differ at family-wise α = {} (Tukey HSD).\n",
+        a.df_between, a.df_within, a.f, a.p, c.comparison.tukey.alpha);
     if (c.groups.size() <= 8) {
       md += "\n| pair | difference | CI low | CI high | p adj |\n|---|---|---|---|---|\n";
       for (const stats::TukeyPair& p : c.comparison.tukey.pairs) {
@@ -208,8 +223,8 @@ plot::Figure PredictionFigure(const fs::path& dir, int run, const std::string& e
   if (fs::is_directory(path)) files = {data::ListDataFiles(path).front()};
   const train::TrainedModel model = train::LoadTrainedModel(run_dir / "model.h5");
   data::ReadOptions ro;
-  ro.on_bad_row = j.value("on_bad_row", "error") == "skip" ? data::OnBadRow::kSkip
-                                                            : data::OnBadRow::kError;
+  ro.on_bad_row =
+      j.value("on_bad_row", "error") == "skip" ? data::OnBadRow::kSkip : data::OnBadRow::kError;
   const data::Dataset d = data::ReadDataset(files, ro, nullptr);
   const std::vector<train::FilePrediction> p = train::PredictDataset(model, d, {});
   const train::FilePrediction& fp = p.front();
@@ -218,8 +233,8 @@ plot::Figure PredictionFigure(const fs::path& dir, int run, const std::string& e
   f.file = "predicted";
   f.title = fmt::format("{}: r{:04d} on {}", eval, run, fp.name);
   for (size_t o = 0; o < model.columns.outputs.size(); ++o) {
-    plot::Panel panel{model.columns.outputs[o], dt > 0 ? "time [s]" : "sample", "", false, false,
-                      {}, {}};
+    plot::Panel panel{
+        model.columns.outputs[o], dt > 0 ? "time [s]" : "sample", "", false, false, {}, {}};
     plot::Series measured{"measured", {}, {}, {}, "line"};
     plot::Series predicted{"predicted", {}, {}, {}, "line"};
     for (Eigen::Index i = 0; i < n; ++i) {
@@ -233,8 +248,8 @@ plot::Figure PredictionFigure(const fs::path& dir, int run, const std::string& e
     panel.series = {std::move(measured), std::move(predicted)};
     f.panels.push_back(std::move(panel));
   }
-  *described = fmt::format("run r{:04d} (the lowest on {}) on {}, first {} samples", run, eval,
-                           fp.name, n);
+  *described =
+      fmt::format("run r{:04d} (the lowest on {}) on {}, first {} samples", run, eval, fp.name, n);
   return f;
 }
 
@@ -290,7 +305,8 @@ ReportSummary WriteReport(const fs::path& dir, const ReportOptions& options) {
   if (!options.group.empty()) {
     if (std::find(axes.begin(), axes.end(), options.group) == axes.end()) {
       throw Error(fmt::format("{}: '{}' is not an axis of this sweep (axes: {})", dir.string(),
-                              options.group, axes.empty() ? "none" : fmt::format("{}", fmt::join(axes, ", "))));
+                              options.group,
+                              axes.empty() ? "none" : fmt::format("{}", fmt::join(axes, ", "))));
     }
   }
   std::vector<int> axis_cols;
@@ -394,6 +410,13 @@ ReportSummary WriteReport(const fs::path& dir, const ReportOptions& options) {
         }
         p.series.push_back(std::move(s));
       }
+      std::vector<double> xs, ys;
+      for (const plot::Series& s : p.series) {
+        xs.insert(xs.end(), s.x.begin(), s.x.end());
+        ys.insert(ys.end(), s.y.begin(), s.y.end());
+      }
+      p.logx = SpansDecades(xs);
+      p.logy = SpansDecades(ys);
       f.panels.push_back(std::move(p));
       figure_notes.emplace_back(f.file, f.title);
       figures.push_back(std::move(f));
@@ -405,10 +428,13 @@ ReportSummary WriteReport(const fs::path& dir, const ReportOptions& options) {
     for (size_t i = 0; i < comparisons.size() && i < 12; ++i) {
       const Comparison& c = comparisons[i];
       plot::Panel p{c.title, axes[a], options.metric, false, false, {}, {}};
+      std::vector<double> all;
       for (size_t g = 0; g < c.groups.size(); ++g) {
         p.boxes.push_back({c.groups[g].name, c.groups[g].values,
                            c.tested ? c.comparison.letters[g] : std::string()});
+        all.insert(all.end(), c.groups[g].values.begin(), c.groups[g].values.end());
       }
+      p.logy = SpansDecades(all);
       box.panels.push_back(std::move(p));
     }
     figure_notes.emplace_back(box.file, box.title);
@@ -420,10 +446,9 @@ ReportSummary WriteReport(const fs::path& dir, const ReportOptions& options) {
     figures.push_back(std::move(curves));
   }
   if (eval != "validation" && !samples.empty()) {
-    const Sample& best = *std::min_element(samples.begin(), samples.end(),
-                                           [](const Sample& x, const Sample& y) {
-                                             return x.value < y.value;
-                                           });
+    const Sample& best =
+        *std::min_element(samples.begin(), samples.end(),
+                          [](const Sample& x, const Sample& y) { return x.value < y.value; });
     std::string described;
     plot::Figure f = PredictionFigure(dir, best.run, eval, options.max_samples, &described);
     if (!f.panels.empty()) {

@@ -67,6 +67,7 @@ void AddMetrics(const stats::RegressionMetrics& m, const std::vector<std::string
   row->emplace_back("mse_mean", Num(m.mse_mean));
   row->emplace_back("r2_mean", Num(m.r2_mean));
   row->emplace_back("r2_global", Num(m.r2_global));
+  row->emplace_back("mae_cumulative", Num(m.mae_cumulative));  // Σ_j mae_j (hexapod study)
   for (const char* name : {"mae", "rmse", "r2"}) {
     const std::vector<double>& v = std::string(name) == "mae"    ? m.mae
                                    : std::string(name) == "rmse" ? m.rmse

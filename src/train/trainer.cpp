@@ -175,6 +175,7 @@ nlohmann::json MetricsJson(const TrainSummary& s) {
   j["val_mae"] = mae;
   j["val_rmse"] = rmse;
   j["val_mae_mean"] = stats::FiniteOrNull(s.val_mae_mean);
+  j["val_mae_cumulative"] = stats::FiniteOrNull(s.validation.mae_cumulative);
   // nmse, nrmse, fit % per output (stats/metrics.h); empty without validation windows.
   const auto per_output = [](const std::vector<double>& v) {
     nlohmann::json a = nlohmann::json::array();

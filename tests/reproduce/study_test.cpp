@@ -4,6 +4,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -171,8 +172,9 @@ tau = "current"
 TEST_F(ReproduceTest, BadOptionsAreRefusedBeforeAnythingRuns) {
   EXPECT_THAT(RunDynid("reproduce nosuch --out " + Q(dir_ / "o")).out,
               HasSubstr("no study 'nosuch'"));
-  EXPECT_THAT(RunDynid("reproduce joint-module --only tableZ --out " + Q(dir_ / "o")).out,
-              HasSubstr("--only tableZ: joint-module has no such item (its items: table3, table6)"));
+  EXPECT_THAT(
+      RunDynid("reproduce joint-module --only tableZ --out " + Q(dir_ / "o")).out,
+      HasSubstr("--only tableZ: joint-module has no such item (its items: table3, table6)"));
   EXPECT_THAT(RunDynid("reproduce baxter-brnn --baxter-test /no/such --out " + Q(dir_ / "o")).out,
               HasSubstr("--baxter-test /no/such: no such folder"));
   EXPECT_FALSE(fs::exists(dir_ / "o"));
@@ -205,6 +207,106 @@ TEST_F(ReproduceTest, AllStudiesQuick) {
   EXPECT_THAT(baxter, HasSubstr("![")) << baxter;  // the sweep figures
   const std::string lstm = Read(dir_ / "all" / "lstm-hydraulic" / "README.md");
   EXPECT_THAT(lstm, HasSubstr("| 100 | 0.0348 |"));
+
+  // Table 2 without --baxter-test: leave one trajectory out, a row per model, the RBD beside.
+  EXPECT_THAT(baxter, HasSubstr("`mae_mean` on test, per `model.kind`:"));
+  for (const char* row : {"| MLP | 1.88 (", "| RNN | 0.435 (", "| NID | 0.2025 (",
+                          "| SID | 0.175 (", "| ESID | 0.19 ("}) {
+    EXPECT_THAT(baxter, HasSubstr(row));
+  }
+  EXPECT_THAT(baxter, HasSubstr("| Table 2: MAE and r² of RBD, MLP, RNN, NID, SID, ESID on the "
+                                "released test trajectories | needs --baxter-test |"));
+  const nlohmann::json rbd =
+      nlohmann::json::parse(Read(dir_ / "all" / "baxter-brnn" / "table2" / "rbd.json"));
+  EXPECT_EQ(rbd["per_file"].size(), 12u);
+  EXPECT_THAT(baxter, HasSubstr(fmt::format("| RBD: MAE [Nm], the 12 files' samples pooled | 3.66 "
+                                            "(3.83, 3.27, 3.17, 4.37) | {:.4g} |",
+                                            rbd["mae_mean"].get<double>())));
+  // Table 3: ν per direction and the losses, read from the two models' metrics.json.
+  const nlohmann::json iss = nlohmann::json::parse(
+      Read(dir_ / "all" / "baxter-brnn" / "table3" / "nid_iss" / "metrics.json"));
+  ASSERT_EQ(iss["stability"].size(), 2u);
+  EXPECT_THAT(baxter, HasSubstr(fmt::format("| NID_sb: ν_ISS, forward GRU | v_sb = 0.17 | {:.4g} |",
+                                            iss["stability"][0]["nu_iss"].get<double>())));
+  EXPECT_THAT(baxter, HasSubstr(fmt::format("| NID_sb: MSE validation | 2.26e-5 | {:.4g} |",
+                                            iss["val_loss"].get<double>())));
+  // The joint module's LM-trained network on the 4 V set beside the observer.
+  const nlohmann::json bpnn = nlohmann::json::parse(
+      Read(dir_ / "all" / "joint-module" / "table6" / "bpnn" / "metrics.json"));
+  EXPECT_THAT(jm, HasSubstr(fmt::format("| BPNN (LM-trained network): RMSE [Nm], 4 V | image only "
+                                        "| {:.4g} |",
+                                        bpnn["test"]["rmse_mean"].get<double>())));
+  EXPECT_EQ(bpnn["test"]["files"].size(), 1u);
+  // The hexapod's training-length sweep: a column per regressor, a second metric's table, and
+  // log axes where the lengths and errors span decades (Figs. 5–6).
+  EXPECT_THAT(hex, HasSubstr("| `data.segment_seconds` | paper (Fig. 5: a plot, no numbers in the "
+                             "text) | ours: mae_cumulative, linear | ours: mae_cumulative, "
+                             "polynomial | ours: mae_cumulative, relu |"));
+  EXPECT_THAT(hex, HasSubstr("| `data.segment_seconds` | ours: train_seconds, linear |"));
+  EXPECT_THAT(hex,
+              HasSubstr("(fig5/report-train_seconds/train_seconds_vs_data_segment_seconds.png)"));
+  EXPECT_EQ(Count(hex, "(fig5/report/curves.png)"), 1);
+  EXPECT_EQ(Count(hex, "report-train_seconds/curves.png"), 0);
+  EXPECT_THAT(hex, HasSubstr("| Linear regressor: prediction time [µs] | 0.5 | "));
+  // Table 4's cumulative MAE is the three joints' MAE summed.
+  const nlohmann::json ols =
+      nlohmann::json::parse(Read(dir_ / "all" / "hexapod-leg" / "table4" / "ols" / "metrics.json"));
+  ASSERT_EQ(ols["val_mae"].size(), 3u);
+  double cumulative = 0.0;
+  for (const auto& v : ols["val_mae"]) cumulative += v.get<double>();
+  EXPECT_NEAR(ols["val_mae_cumulative"].get<double>(), cumulative, 1e-12);
+  EXPECT_THAT(hex,
+              HasSubstr(fmt::format("| Linear regressor [rad] | 0.0069 | {:.4g} |", cumulative)));
+  const nlohmann::json fig5 = nlohmann::json::parse(
+      Read(dir_ / "all" / "hexapod-leg" / "fig5" / "report" / "figures.json"));
+  bool found = false;
+  for (const auto& f : fig5["figures"]) {
+    if (f["file"] != "mae_cumulative_vs_data_segment_seconds") continue;
+    found = true;
+    EXPECT_TRUE(f["panels"][0]["logx"].get<bool>());
+    EXPECT_TRUE(f["panels"][0]["logy"].get<bool>());
+  }
+  EXPECT_TRUE(found) << fig5.dump();
+  const nlohmann::json fig4 = nlohmann::json::parse(
+      Read(dir_ / "all" / "baxter-brnn" / "fig4" / "report" / "figures.json"));
+  for (const auto& f : fig4["figures"]) {
+    if (f["file"] == "mae_mean_vs_data_past") {
+      EXPECT_FALSE(f["panels"][0]["logx"].get<bool>());
+    }
+  }
+}
+
+// With the released test trajectories (as datasets/fetch_baxter.sh lays them out), Table 2 trains
+// once on the training files and evaluates on DIR/test; the leave-one-out item stands aside.
+TEST_F(ReproduceTest, BaxterTable2TakesTheTestTrajectoriesAsAPath) {
+  DYNID_SKIP_UNDER_SANITIZERS();
+  const char* shared = std::getenv("DYNID_SHARED_DIR");
+  ASSERT_NE(shared, nullptr);
+  const fs::path train = fs::path(shared) / "datasets" / "baxter" / "train";
+  fs::create_directories(dir_ / "bt" / "test");
+  fs::copy_file(train / "sin_XYZ_8s_T2_Tz_4T_r5_ang_vel_torq.csv", dir_ / "bt" / "test" / "a.csv");
+  fs::copy_file(train / "Random_ang_vel_torq.csv", dir_ / "bt" / "test" / "b.csv");
+  const auto r =
+      RunDynid("reproduce baxter-brnn --quick --quiet --only table2-test --baxter-test " +
+               Q(dir_ / "bt") + " --out " + Q(dir_ / "o"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const fs::path item = dir_ / "o" / "baxter-brnn" / "table2-test";
+  const std::string md = Read(dir_ / "o" / "baxter-brnn" / "README.md");
+  EXPECT_THAT(md, HasSubstr("`mae_mean` on test_rbd, per `model.kind`:"));
+  const nlohmann::json rbd = nlohmann::json::parse(Read(item / "rbd.json"));
+  EXPECT_EQ(rbd["per_file"].size(), 2u);
+  EXPECT_THAT(md, HasSubstr(fmt::format("| RBD: MAE [Nm], all test files | 3.66 (3.83, 3.27, "
+                                        "3.17, 4.37) | {:.4g} |",
+                                        rbd["mae_mean"].get<double>())));
+  // Five models, each evaluated on the two test files with their τ_RBD columns.
+  int evaluated = 0;
+  for (const auto& run : fs::directory_iterator(item / "sweep-quick" / "runs")) {
+    const nlohmann::json e = nlohmann::json::parse(Read(run.path() / "eval-test_rbd.json"));
+    EXPECT_EQ(e["per_file"].size(), 2u) << run.path();
+    ++evaluated;
+  }
+  EXPECT_EQ(evaluated, 5);
+  EXPECT_FALSE(fs::exists(dir_ / "o" / "baxter-brnn" / "table2"));
 }
 
 }  // namespace

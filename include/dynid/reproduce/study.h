@@ -57,6 +57,8 @@ struct SweepItem {
   std::vector<std::string> set;              // spec overrides always
   std::string metric = "mae_mean";           // results.csv column
   std::string group;                         // axis whose values are the table's rows
+  std::string columns;                       // optional: a column of ours per value of this axis
+  std::vector<std::string> also;             // more metrics: a table and figures each
   std::string eval;                          // evaluation set ("" = validation)
   std::vector<std::string> where;            // row filters "column=value"
   std::vector<std::string> quick_where;      // under --quick (default: where)
