@@ -57,7 +57,8 @@ Json ReadJson(const fs::path& path) {
 }
 
 std::string Num(double v) { return std::isfinite(v) ? fmt::format("{:.9g}", v) : ""; }
-std::string Sec(double v) { return std::isfinite(v) ? fmt::format("{:.4f}", v) : ""; }
+// Microseconds: a least-squares fit of a few samples takes some tens of them (hexapod Fig. 6).
+std::string Sec(double v) { return std::isfinite(v) ? fmt::format("{:.6f}", v) : ""; }
 
 // Metric columns of one evaluation: means, then per output.
 void AddMetrics(const stats::RegressionMetrics& m, const std::vector<std::string>& outputs,
@@ -381,6 +382,8 @@ RunOneOutcome RunOne(const fs::path& dir, int index, const RunOneOptions& option
 
     double epoch_seconds = 0.0;
     for (const train::EpochRecord& e : s.history) epoch_seconds += e.seconds;
+    // Training, not the per-epoch validation passes (the hexapod study's Fig. 6).
+    epoch_seconds = std::max(0.0, epoch_seconds - s.validation_seconds);
     const double windows_per_s =
         epoch_seconds > 0.0 ? static_cast<double>(s.train_windows) * s.epochs_run / epoch_seconds
                             : std::numeric_limits<double>::quiet_NaN();

@@ -793,7 +793,7 @@ RunData LoadAndSplit(const TrainConfig& config) {
 
 // Closed-form least squares (ols, poly) on the flattened windows, in double.
 void TrainLinear(const TrainConfig& config, const RunData& run, const PreparedData<float>& prepared,
-                 Clock::time_point start, TrainedModel* model, TrainSummary* summary) {
+                 TrainedModel* model, TrainSummary* summary) {
   const ModelSpec& ms = config.model;
   const data::Dataset& dataset = run.dataset;
   const ColumnPlan& plan = run.plan;
@@ -803,6 +803,9 @@ void TrainLinear(const TrainConfig& config, const RunData& run, const PreparedDa
   MatrixXf x, y;
   const PreparedData<double> pd =
       Prepare<double>(dataset, plan, window, model->input_scaling, model->output_scaling);
+  // The history's seconds are the fit's (design matrix and solve), as an epoch's are the
+  // epoch's: the hexapod study's Fig. 6 times the training, not the reading of the data.
+  const Clock::time_point fit_start = Clock::now();
   Eigen::MatrixXd X, Y;
   GatherWindows(pd, train_w, 0, train_w.size(), nn::InputLayout::kFlat, &X, &Y);
   nn::LinearModel linear_model;
@@ -810,6 +813,7 @@ void TrainLinear(const TrainConfig& config, const RunData& run, const PreparedDa
   lo.polynomial = ms.kind == "poly";
   lo.ridge = ms.ridge;
   nn::LinearModelSummary ls = linear_model.Fit(X.transpose(), Y.transpose(), lo);
+  const double fit_seconds = Seconds(fit_start);
   if (ls.condition > 1e8) {
     spdlog::warn(
         "model.kind = \"{}\": the {} features of the {} training windows are nearly collinear "
@@ -824,7 +828,7 @@ void TrainLinear(const TrainConfig& config, const RunData& run, const PreparedDa
   summary->final_train_loss = ls.train_mse;
   summary->final_val_loss = ValidationLoss(*model, prepared, val_w, &x, &y);
   summary->best_val_loss = summary->final_val_loss;
-  summary->history.push_back({1, ls.train_mse, summary->final_val_loss, Seconds(start)});
+  summary->history.push_back({1, ls.train_mse, summary->final_val_loss, fit_seconds});
 }
 
 // The network of model.kind with the data's input and output counts.
@@ -973,7 +977,9 @@ bool TrainWithAdam(const TrainConfig& config, const TrainOptions& options,
     rec.epoch = epoch + 1;
     rec.train_loss = ck.epoch_loss_sum / static_cast<double>(ck.epoch_windows);
     double val_mae = 0.0;
+    const Clock::time_point val_start = Clock::now();
     rec.val_loss = ValidationLoss(*model, prepared, val_w, &x, &y, &val_mae);
+    summary->validation_seconds += Seconds(val_start);
     rec.seconds = Seconds(epoch_start);
     epoch_estimate = rec.seconds;
     ck.history.push_back(rec);
@@ -1168,7 +1174,7 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
     return summary;
   };
   if (ms.kind == "ols" || ms.kind == "poly") {
-    TrainLinear(config, run, prepared, start, &model, &summary);
+    TrainLinear(config, run, prepared, &model, &summary);
     return finish();
   }
   if (window.target_offset != 0 && (ms.kind == "brnn" || ms.kind == "brnn_lstm")) {

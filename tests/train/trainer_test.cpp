@@ -186,6 +186,12 @@ TEST_F(TrainerTest, SummaryNamesTheSavedEpoch) {
   std::ifstream in(dir_ / "last" / "metrics.json");
   const std::string metrics((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_NE(metrics.find("\"saved_epoch\": 8"), std::string::npos) << metrics;
+  // The validation passes are timed apart, inside the epochs' seconds (sweeps report training
+  // time without them).
+  double epoch_seconds = 0.0;
+  for (const EpochRecord& e : last.history) epoch_seconds += e.seconds;
+  EXPECT_GT(last.validation_seconds, 0.0);
+  EXPECT_LT(last.validation_seconds, epoch_seconds);
 }
 
 // Interrupting after 7 batches and resuming ends with bitwise the same weights as one run;

@@ -83,6 +83,9 @@ struct TrainSummary {
   std::vector<std::string> test_files;
   Evaluation test;
   double seconds = 0.0;
+  // Of the history's seconds, those spent in the per-epoch validation passes of Adam training
+  // (the epochs this process ran: after --resume, not the earlier ones').
+  double validation_seconds = 0.0;
 
   std::string BriefReport() const;
 };
