@@ -450,8 +450,10 @@ SweepOutcome RunSweep(const SweepItem& s, const Context& c, const fs::path& item
   }
   sweep::ReportOptions ro;
   ro.metric = s.metric;
-  ro.group = s.group;
-  ro.eval = s.eval;
+  // A table over every evaluation set (eval = "*", group = "eval"): the report, which compares
+  // within one set, takes the first set after validation and the columns' axis.
+  ro.group = s.group == "eval" ? s.columns : s.group;
+  ro.eval = s.eval == "*" ? "" : s.eval;
   ro.out_dir = item_dir / "report";
   outcome.report = sweep::WriteReport(outcome.dir, ro);
   for (const std::string& metric : s.also) {
@@ -560,7 +562,11 @@ std::vector<const std::vector<std::string>*> SweepRows(const sweep::Table& t,
   const int e = t.Find("eval"), st = t.Find("status");
   std::vector<const std::vector<std::string>*> rows;
   for (const auto& row : t.rows) {
-    if (e >= 0 && row[static_cast<size_t>(e)] != eval) continue;
+    // "*": every evaluation set but the training run's own validation part.
+    if (e >= 0 && (eval == "*" ? row[static_cast<size_t>(e)] == "validation"
+                               : row[static_cast<size_t>(e)] != eval)) {
+      continue;
+    }
     if (st >= 0 && row[static_cast<size_t>(st)] != "ok") continue;
     bool pass = true;
     for (const auto& [col, value] : filters) pass = pass && row[static_cast<size_t>(col)] == value;
@@ -621,7 +627,8 @@ std::string SweepTableMarkdown(const sweep::Table& table, const SweepItem& s,
   if (!k) columns.push_back("");
   std::string filters;
   for (const std::string& w : where) filters += (filters.empty() ? "" : ", ") + w;
-  std::string md = fmt::format("`{}` on {}{}, per `{}`{}:\n\n", metric, eval,
+  std::string md = fmt::format("`{}` on {}{}, per `{}`{}:\n\n", metric,
+                               eval == "*" ? "every evaluation set" : eval,
                                filters.empty() ? "" : " (" + filters + ")", s.group,
                                k ? fmt::format(" and `{}`", s.columns) : "");
   std::string header = fmt::format("| `{}` |", s.group), rule = "|---|";
@@ -716,10 +723,11 @@ ItemResult RunItem(const Item& item, const Context& c, const fs::path& study_out
       }
       const SweepItem& s = *item.sweep;
       const std::vector<std::string>& where = c.options->quick ? s.quick_where : s.where;
-      body += SweepTableMarkdown(table, s, s.metric, sw->report.eval, where, /*paper=*/true);
+      const std::string eval = s.eval == "*" ? "*" : sw->report.eval;
+      body += SweepTableMarkdown(table, s, s.metric, eval, where, /*paper=*/true);
       body += FiguresMarkdown(sw->report, study_out);
       for (size_t k = 0; k < s.also.size(); ++k) {
-        body += SweepTableMarkdown(table, s, s.also[k], sw->report.eval, where, /*paper=*/false);
+        body += SweepTableMarkdown(table, s, s.also[k], eval, where, /*paper=*/false);
         body += FiguresMarkdown(sw->also[k], study_out, /*metric_only=*/true);
       }
     }
@@ -743,8 +751,8 @@ ItemResult RunItem(const Item& item, const Context& c, const fs::path& study_out
           }
           Stats st =
               MetricOf(table,
-                       SweepRows(table, sw->report.eval, c.options->quick ? v.quick_where : v.where,
-                                 v.where_in_manifest),
+                       SweepRows(table, item.sweep->eval == "*" ? "*" : sw->report.eval,
+                                 c.options->quick ? v.quick_where : v.where, v.where_in_manifest),
                        v.sweep_metric, v.where_in_manifest);
           st.mean *= v.scale;
           st.std *= v.scale;

@@ -257,6 +257,13 @@ TEST_F(ReproduceTest, AllStudiesQuick) {
   EXPECT_NEAR(ols["val_mae_cumulative"].get<double>(), cumulative, 1e-12);
   EXPECT_THAT(hex,
               HasSubstr(fmt::format("| Linear regressor [rad] | 0.0069 | {:.4g} |", cumulative)));
+  // The analytic baseline beside them (dynid baseline hexapod_leg).
+  const nlohmann::json baseline =
+      nlohmann::json::parse(Read(dir_ / "all" / "hexapod-leg" / "table4" / "baseline.json"));
+  EXPECT_THAT(hex, HasSubstr(fmt::format("| Baseline dynamic model [rad] | 0.0170 | {:.4g} |",
+                                         baseline["mae_cumulative"].get<double>())));
+  EXPECT_THAT(hex, HasSubstr("| Baseline dynamic model on rubber_ft [rad] | Fig. 4: a plot | "));
+  EXPECT_THAT(hex, Not(HasSubstr("not yet")));
   const nlohmann::json fig5 = nlohmann::json::parse(
       Read(dir_ / "all" / "hexapod-leg" / "fig5" / "report" / "figures.json"));
   bool found = false;
