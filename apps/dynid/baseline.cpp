@@ -45,6 +45,10 @@ void SetupBaselineCommand(CLI::App& app) {
   cmd->add_option("--real", a->o.real, "measured column pattern (default theta_real_{joint})");
   cmd->add_option("--on-bad-row", a->o.on_bad_row, "error (default) or skip")
       ->check(CLI::IsMember({"error", "skip"}));
+  cmd->add_option("--threshold", a->o.threshold,
+                  "contact detection (the study's Fig. 7): per file, the first target row where "
+                  "the error of any joint exceeds this [rad] (JSON: per_file.<file>.exceeds_row)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--json", a->json, "print the summary as one JSON document");
   cmd->callback([a] {
     const sim::HexapodBaselineSummary s = sim::RunHexapodBaseline(a->o);

@@ -62,6 +62,7 @@ struct EvalArgs {
   bool json = false;
   std::string on_bad_row = "error";
   std::string combine = "mean";
+  double threshold = 0.0;
 };
 
 // Every --model, loaded (an ensemble when there are several).
@@ -81,6 +82,7 @@ void RunEval(const EvalArgs& a) {
   const std::vector<train::TrainedModel> models = LoadModels(a.models);
   train::EvaluationOptions o;
   o.on_bad_row = data::StringToOnBadRow(a.on_bad_row);
+  o.threshold = a.threshold;
   train::Evaluation e =
       train::Evaluate(Pointers(models), a.data, o, train::StringToEnsembleCombine(a.combine));
   if (!e.dropped.empty()) {
@@ -175,6 +177,11 @@ void SetupTrainCommands(CLI::App& app) {
   e->add_flag("--json", eargs->json, "Print one JSON object");
   e->add_option("--on-bad-row", eargs->on_bad_row, "error (default) or skip malformed rows")
       ->check(CLI::IsMember({"error", "skip"}));
+  e->add_option("--threshold", eargs->threshold,
+                "contact detection by prediction error (the hexapod study's Fig. 7): per file, "
+                "the first target row where |predicted - measured| of any output exceeds this "
+                "(JSON: per_file.<file>.exceeds_row, -1 for none)")
+      ->check(CLI::NonNegativeNumber);
   e->callback([eargs] { RunEval(*eargs); });
 
   auto pargs = std::make_shared<PredictArgs>();

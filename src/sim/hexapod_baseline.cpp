@@ -122,6 +122,7 @@ bool HexapodBaselineOptions::IsValid(std::string* error) const {
   if (on_bad_row != "error" && on_bad_row != "skip") {
     return fail("--on-bad-row must be error or skip");
   }
+  if (!(threshold >= 0.0)) return fail(fmt::format("--threshold must be >= 0, got {}", threshold));
   for (const std::string* p : {&des, &real}) {
     if (p->find("{joint}") == std::string::npos) {
       return fail(fmt::format("column pattern '{}' needs {{joint}}", *p));
@@ -136,8 +137,13 @@ nlohmann::ordered_json HexapodBaselineSummary::ToJson() const {
   const nlohmann::json metrics = stats::RegressionMetricsJson(overall);
   for (const auto& [k, v] : metrics.items()) j[k] = v;
   nlohmann::ordered_json per = nlohmann::ordered_json::object();
-  for (const auto& [name, m] : per_file) per[name] = stats::RegressionMetricsJson(m);
+  for (size_t i = 0; i < per_file.size(); ++i) {
+    nlohmann::json f = stats::RegressionMetricsJson(per_file[i].second);
+    if (i < exceeds_row.size()) f["exceeds_row"] = exceeds_row[i];
+    per[per_file[i].first] = f;
+  }
   j["per_file"] = per;
+  if (threshold > 0.0) j["threshold"] = threshold;
   j["predictions"] = predictions;
   j["microseconds_per_prediction"] = microseconds_per_prediction;
   j["model"] = model;
@@ -196,9 +202,19 @@ HexapodBaselineSummary RunHexapodBaseline(const HexapodBaselineOptions& options)
     measured = real.middleRows(n - 1 + m, count);
     all.Add(measured, predicted);
     summary.per_file.emplace_back(t.name, stats::ComputeRegressionMetrics(measured, predicted));
+    if (options.threshold > 0.0) {
+      Eigen::Index row = -1;
+      for (Eigen::Index k = 0; k < count && row < 0; ++k) {
+        if ((predicted.row(k) - measured.row(k)).cwiseAbs().maxCoeff() > options.threshold) {
+          row = k + n - 1 + m;  // the target's data row
+        }
+      }
+      summary.exceeds_row.push_back(row);
+    }
     summary.predictions += count;
   }
   summary.overall = all.Result();
+  summary.threshold = options.threshold;
   summary.microseconds_per_prediction = 1e6 * seconds / static_cast<double>(summary.predictions);
   return summary;
 }

@@ -183,10 +183,12 @@ Evaluation Evaluate(const std::vector<const TrainedModel*>& models,
   for (const FilePrediction& p : CombinePredictions(members, combine)) {
     all.Add(p.measured, p.predicted);
     e.per_file.emplace_back(p.name, stats::ComputeRegressionMetrics(p.measured, p.predicted));
+    if (options.threshold > 0.0) e.exceeds_row.push_back(FirstExceedance(p, options.threshold));
     e.windows += p.predicted.rows();
     if (p.spread.size() > 0) spread_sum += p.spread.colwise().sum().transpose();
   }
   e.overall = all.Result();
+  e.threshold = options.threshold;
   e.members = static_cast<int>(models.size());
   if (e.members > 1) {
     // Shrinking acts on ESID residuals; other models are averaged, and the result says so.
@@ -202,11 +204,14 @@ Evaluation Evaluate(const std::vector<const TrainedModel*>& models,
 std::string EvaluationJson(const Evaluation& e) {
   nlohmann::json j = MetricsObject(e.outputs, e.overall);
   nlohmann::json per = nlohmann::json::object();
-  for (const auto& [name, m] : e.per_file) {
+  for (size_t i = 0; i < e.per_file.size(); ++i) {
+    const auto& [name, m] = e.per_file[i];
     nlohmann::json f = MetricsObject(e.outputs, m);
     f.erase("outputs");
+    if (i < e.exceeds_row.size()) f["exceeds_row"] = e.exceeds_row[i];
     per[name] = f;
   }
+  if (e.threshold > 0.0) j["threshold"] = e.threshold;
   j["per_file"] = per;
   j["windows"] = e.windows;
   j["dropped_rows"] = e.dropped.size();
@@ -216,6 +221,15 @@ std::string EvaluationJson(const Evaluation& e) {
     j["spread_mean"] = e.spread_mean;
   }
   return j.dump();
+}
+
+Eigen::Index FirstExceedance(const FilePrediction& p, double threshold) {
+  for (Eigen::Index k = 0; k < p.predicted.rows(); ++k) {
+    if ((p.predicted.row(k) - p.measured.row(k)).cwiseAbs().maxCoeff() > threshold) {
+      return p.rows[static_cast<size_t>(k)];
+    }
+  }
+  return -1;
 }
 
 std::string EvaluationTable(const Evaluation& e) {
@@ -235,10 +249,18 @@ std::string EvaluationTable(const Evaluation& e) {
     for (double v : e.spread_mean) s += fmt::format(" {:.4g}", v);
     s += "\n";
   }
-  if (e.per_file.size() > 1) {
-    s += "\nper file: mean MAE, r2 global\n";
-    for (const auto& [name, m] : e.per_file) {
-      s += fmt::format("  {:<52} {:>8.4f} {:>8.4f}\n", name, m.mae_mean, m.r2_global);
+  if (e.per_file.size() > 1 || !e.exceeds_row.empty()) {
+    s += e.exceeds_row.empty()
+             ? "\nper file: mean MAE, r2 global\n"
+             : fmt::format("\nper file: mean MAE, r2 global, first row with an error above {:g}\n",
+                           e.threshold);
+    for (size_t i = 0; i < e.per_file.size(); ++i) {
+      const auto& [name, m] = e.per_file[i];
+      s += fmt::format("  {:<52} {:>8.4f} {:>8.4f}", name, m.mae_mean, m.r2_global);
+      if (i < e.exceeds_row.size()) {
+        s += e.exceeds_row[i] >= 0 ? fmt::format(" {:>6}", e.exceeds_row[i]) : "   none";
+      }
+      s += "\n";
     }
   }
   return s;

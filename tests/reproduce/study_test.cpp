@@ -264,6 +264,17 @@ TEST_F(ReproduceTest, AllStudiesQuick) {
                                          baseline["mae_cumulative"].get<double>())));
   EXPECT_THAT(hex, HasSubstr("| Baseline dynamic model on rubber_ft [rad] | Fig. 4: a plot | "));
   EXPECT_THAT(hex, Not(HasSubstr("not yet")));
+  // Fig. 7: each model's first row above 0.052 rad per trial, beside the simulated contact.
+  const nlohmann::json collision = nlohmann::json::parse(
+      Read(dir_ / "all" / "hexapod-leg" / "fig7" / "collision" / "truth.json"));
+  const nlohmann::json ols7 =
+      nlohmann::json::parse(Read(dir_ / "all" / "hexapod-leg" / "fig7" / "ols_collision.json"));
+  EXPECT_THAT(hex, HasSubstr(fmt::format(
+                       "| T2 (plate, foot): linear regressor, first row above 0.052 rad | detects, "
+                       "near the baseline | {} | {} |",
+                       ols7["per_file"]["collision_T2.csv"]["exceeds_row"].get<int>(),
+                       collision["recordings"][1]["first_contact_row"].get<int>())));
+  EXPECT_GT(collision["recordings"][1]["first_contact_row"].get<int>(), 0);
   const nlohmann::json fig5 = nlohmann::json::parse(
       Read(dir_ / "all" / "hexapod-leg" / "fig5" / "report" / "figures.json"));
   bool found = false;

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 
 #include "common/error_message.h"
 #include "common/temp_dir.h"
@@ -111,6 +112,30 @@ TEST(HexapodBaselineTest, PredictsTheSimulatedLegAndMissesItsModification) {
   o.overrides = {"preset=\"rubber_t\""};
   const HexapodBaselineSummary told = RunHexapodBaseline(o);
   EXPECT_LT(told.overall.mae_cumulative, rubber.overall.mae_cumulative) << told.Report();
+  fs::remove_all(dir);
+}
+
+// A still leg commanded 1 rad away: the saturated coxa servo moves it 0.035 rad in the 20 ms
+// predicted (armature and damping limit it), so a threshold below that detects the first
+// predicted row and one above it never does.
+TEST(HexapodBaselineTest, ThresholdGivesTheFirstRowWhoseErrorExceedsIt) {
+  const fs::path dir = test_support::FreshTestDir("dynid_hexapod_baseline_rest");
+  {
+    std::ofstream f(dir / "rest.csv");
+    f << "t,theta_des_coxa,theta_des_femur,theta_des_tibia,theta_real_coxa,theta_real_femur,"
+         "theta_real_tibia\n";
+    for (int k = 0; k < 10; ++k) f << k * 0.01 << ",1,0,1.5,0,0,1.5\n";
+  }
+  HexapodBaselineOptions o;
+  o.data = {(dir / "rest.csv").string()};
+  o.threshold = 0.03;
+  const HexapodBaselineSummary low = RunHexapodBaseline(o);
+  ASSERT_EQ(low.exceeds_row.size(), 1u);
+  EXPECT_EQ(low.exceeds_row[0], 5);  // rows 0-3 measured, row 5 the first predicted
+  EXPECT_NEAR(low.overall.mae[0], 0.035, 0.002);
+  o.threshold = 0.04;
+  EXPECT_EQ(RunHexapodBaseline(o).exceeds_row[0], -1);
+  EXPECT_EQ(RunHexapodBaseline(o).ToJson()["per_file"]["rest.csv"]["exceeds_row"], -1);
   fs::remove_all(dir);
 }
 

@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "dynid/core/error.h"
+#include "dynid/stats/metrics.h"
 
 namespace dynid::train {
 namespace {
@@ -95,6 +96,25 @@ TEST(PredictionCsvTest, SpreadColumnsFollowForAnEnsemble) {
   const std::vector<FilePrediction> c =
       CombinePredictions({{Member(1.0, 2.0)}, {Member(3.0, 2.0)}}, EnsembleCombine::kMean);
   EXPECT_EQ(PredictionCsv(c[0], {"y"}), "row,y_pred,y,y_spread\n4,2,1,1\n5,2,1,0\n");
+}
+
+// Contact detection by prediction error (the hexapod study's Fig. 7): the first target row
+// whose error exceeds the threshold, in either direction; -1 when none does.
+TEST(FirstExceedanceTest, FirstTargetRowAboveTheThreshold) {
+  EXPECT_EQ(FirstExceedance(Member(1.01, 1.2), 0.05), 5);
+  EXPECT_EQ(FirstExceedance(Member(0.9, 1.2), 0.05), 4);   // |0.9 - 1| = 0.1
+  EXPECT_EQ(FirstExceedance(Member(1.01, 1.2), 0.2), -1);  // 0.2 is not above 0.2
+  Evaluation e;
+  e.outputs = {"y"};
+  e.per_file.emplace_back("a.csv", stats::ComputeRegressionMetrics(Member(1.0, 1.2).measured,
+                                                                   Member(1.0, 1.2).predicted));
+  e.overall = e.per_file[0].second;
+  e.threshold = 0.05;
+  e.exceeds_row = {5};
+  const std::string json = EvaluationJson(e);
+  EXPECT_THAT(json, HasSubstr("\"exceeds_row\":5"));
+  EXPECT_THAT(json, HasSubstr("\"threshold\":0.05"));
+  EXPECT_THAT(EvaluationTable(e), HasSubstr("first row with an error above 0.05"));
 }
 
 }  // namespace

@@ -64,12 +64,17 @@ struct HexapodBaselineOptions {
   std::string des = "theta_des_{joint}";
   std::string real = "theta_real_{joint}";
   std::string on_bad_row = "error";  // or "skip"
+  // > 0: contact detection (the study's Fig. 7): per file, the first target row where the
+  // error of any joint exceeds it.
+  double threshold = 0.0;
   bool IsValid(std::string* error) const;
 };
 
 struct HexapodBaselineSummary {
   std::vector<std::string> outputs;  // the θ_real columns predicted
   std::vector<std::pair<std::string, stats::RegressionMetrics>> per_file;
+  std::vector<Eigen::Index> exceeds_row;  // with a threshold: per file, −1 for none
+  double threshold = 0.0;
   stats::RegressionMetrics overall{};
   std::int64_t predictions = 0;
   double microseconds_per_prediction = 0.0;  // mean, one core

@@ -19,6 +19,9 @@ namespace dynid::train {
 struct EvaluationOptions {
   data::OnBadRow on_bad_row = data::OnBadRow::kError;
   int batch = 1024;
+  // > 0: contact detection by prediction error (the hexapod study's Fig. 7): per file, the
+  // first target row where |predicted − measured| of any output exceeds it.
+  double threshold = 0.0;
 };
 
 struct FilePrediction {
@@ -58,7 +61,15 @@ struct Evaluation {
   int members = 1;
   std::string combine;
   std::vector<double> spread_mean;
+  // EvaluationOptions::threshold > 0: per file (per_file's order), the first target row whose
+  // error exceeds it, −1 where none does.
+  double threshold = 0.0;
+  std::vector<Eigen::Index> exceeds_row;
 };
+
+// The first of `p`'s target rows where |predicted − measured| of any output exceeds
+// `threshold`; −1 if none.
+Eigen::Index FirstExceedance(const FilePrediction& p, double threshold);
 
 // Predicts every window of every trajectory of `dataset`.
 std::vector<FilePrediction> PredictDataset(const TrainedModel& model, const data::Dataset& dataset,
