@@ -196,8 +196,10 @@ Value ReadValue(const Reader& r, const toml::table& t) {
 }
 
 Item ReadItem(const Reader& r, const toml::table& t) {
-  r.Keys(t, {"id", "title", "when", "unless", "step", "sweep", "value", "deviations", "note"},
-         "[[item]]");
+  r.Keys(
+      t,
+      {"id", "title", "when", "unless", "step", "sweep", "value", "deviations", "note", "figures"},
+      "[[item]]");
   Item item;
   item.id = r.String(t, "id", true, "[[item]]");
   for (const char c : item.id) {
@@ -223,6 +225,7 @@ Item ReadItem(const Reader& r, const toml::table& t) {
   for (const toml::table* v : r.Tables(t, "value")) item.values.push_back(ReadValue(r, *v));
   item.deviations = r.Strings(t, "deviations");
   item.note = r.String(t, "note", false, "");
+  item.figures = r.Strings(t, "figures");
   if (item.steps.empty() && !item.sweep) {
     throw Error(fmt::format("{}: item '{}' has neither steps nor a sweep", r.At(t), item.id));
   }
@@ -731,6 +734,16 @@ ItemResult RunItem(const Item& item, const Context& c, const fs::path& study_out
         body += FiguresMarkdown(sw->also[k], study_out, /*metric_only=*/true);
       }
     }
+    for (const std::string& f : item.figures) {
+      const fs::path path = dir / Expand(f, c, dir);
+      if (!fs::exists(path)) {
+        throw Error(fmt::format("item '{}': figure {} was not written by its steps", item.id,
+                                path.string()));
+      }
+      body +=
+          fmt::format("![{}]({})\n", path.stem().string(), fs::relative(path, study_out).string());
+    }
+    if (!item.figures.empty()) body += "\n";
     if (!item.values.empty()) {
       const bool truth = std::any_of(item.values.begin(), item.values.end(),
                                      [](const Value& v) { return !v.truth_json.empty(); });

@@ -169,6 +169,23 @@ tau = "current"
   EXPECT_EQ(Count(Read(item / "log.txt"), "$ dynid simulate"), 1);  // step 1 kept
 }
 
+// An item's figures are the steps' images; one that no step wrote fails the item, by name.
+TEST_F(ReproduceTest, ItemFiguresMustBeWrittenByTheSteps) {
+  Write(dir_ / "s" / "reproduce.toml", std::string(kHead) + R"(
+[[item]]
+id = "f"
+title = "Fig. X"
+figures = ["sim/truth.json", "missing.png"]
+[[item.step]]
+args = ["simulate", "joint_module", "--quick", "--out", "sim", "--quiet"]
+)");
+  const auto r = RunDynid("reproduce " + Q(dir_ / "s") + " --quiet --out " + Q(dir_ / "out"));
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  const std::string md = Read(dir_ / "out" / "s" / "README.md");
+  EXPECT_THAT(md, HasSubstr("**Failed:** item 'f': figure "));
+  EXPECT_THAT(md, HasSubstr("missing.png was not written by its steps"));
+}
+
 TEST_F(ReproduceTest, BadOptionsAreRefusedBeforeAnythingRuns) {
   EXPECT_THAT(RunDynid("reproduce nosuch --out " + Q(dir_ / "o")).out,
               HasSubstr("no study 'nosuch'"));
@@ -200,6 +217,9 @@ TEST_F(ReproduceTest, AllStudiesQuick) {
   }
   const std::string jm = Read(dir_ / "all" / "joint-module" / "README.md");
   EXPECT_THAT(jm, HasSubstr("| f_c [A] | image only |"));
+  EXPECT_THAT(jm, HasSubstr("![identification](table3/figures/identification.png)"));
+  EXPECT_TRUE(
+      fs::exists(dir_ / "all" / "joint-module" / "table3" / "figures" / "identification.png"));
   const std::string hex = Read(dir_ / "all" / "hexapod-leg" / "README.md");
   EXPECT_THAT(hex, HasSubstr("| Linear regressor [rad] | 0.0069 |"));
   const std::string baxter = Read(dir_ / "all" / "baxter-brnn" / "README.md");

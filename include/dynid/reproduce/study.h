@@ -94,6 +94,9 @@ struct Item {
   std::vector<Value> values;
   std::vector<std::string> deviations;
   std::string note;
+  // Images the steps wrote (item-relative PNG paths), shown in the README; a missing one fails
+  // the item.
+  std::vector<std::string> figures;
 };
 
 struct Study {
