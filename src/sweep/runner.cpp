@@ -398,6 +398,9 @@ RunOneOutcome RunOne(const fs::path& dir, int index, const RunOneOptions& option
       row.emplace_back("best_epoch", std::to_string(s.best_epoch));
       row.emplace_back("train_loss", Num(s.final_train_loss));
       row.emplace_back("val_loss", Num(s.final_val_loss));
+      // The validation RMSE in the normalised units training uses: with min–max outputs, the
+      // LSTM study's RMSE (its Table 2).
+      row.emplace_back("val_rmse_scaled", Num(std::sqrt(s.final_val_loss)));
       row.emplace_back("windows", std::to_string(windows));
       if (m != nullptr) AddMetrics(*m, s.outputs, &row);
       row.emplace_back("train_windows", std::to_string(s.train_windows));
