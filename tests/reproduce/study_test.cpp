@@ -345,6 +345,23 @@ TEST_F(ReproduceTest, BaxterTable2TakesTheTestTrajectoriesAsAPath) {
   }
   EXPECT_EQ(evaluated, 5);
   EXPECT_FALSE(fs::exists(dir_ / "o" / "baxter-brnn" / "table2"));
+
+  // Fig. 5 needs the test trajectories too: the subsets, each evaluated on DIR/test.
+  const auto f5 = RunDynid("reproduce baxter-brnn --quick --quiet --only fig5 --baxter-test " +
+                           Q(dir_ / "bt") + " --out " + Q(dir_ / "o"));
+  ASSERT_EQ(f5.exit_code, 0) << f5.out;
+  const std::string md5 = Read(dir_ / "o" / "baxter-brnn" / "README.md");
+  EXPECT_THAT(md5, HasSubstr("`mae_mean` on test_trajectories, per `data.files`:"));
+  for (const char* row : {"| random | (i): ", "| helical | (ii): ", "| helical_random | (iii): "}) {
+    EXPECT_THAT(md5, HasSubstr(row)) << md5;
+  }
+  // Without --baxter-test it is not run, and says why.
+  const auto none =
+      RunDynid("reproduce baxter-brnn --quick --quiet --only fig5 --out " + Q(dir_ / "o2"));
+  ASSERT_EQ(none.exit_code, 0) << none.out;
+  EXPECT_THAT(Read(dir_ / "o2" / "baxter-brnn" / "README.md"),
+              HasSubstr("| Fig. 5: NID trained on trajectory subsets, on the released test "
+                        "trajectories (ANOVA, Tukey letters) | needs --baxter-test |"));
 }
 
 }  // namespace
