@@ -1,5 +1,6 @@
 // dynid plot: figures of one training run or one identification, drawn by matplotlib through
 // share/dynid_plot.py as `dynid sweep report` draws its own. Thin: parse, describe, render.
+#include <fmt/format.h>
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
@@ -9,7 +10,9 @@
 #include <vector>
 
 #include "command.h"
+#include "dynid/core/error.h"
 #include "dynid/ident/identify.h"
+#include "dynid/observer/observe_file.h"
 #include "dynid/plot/figure.h"
 #include "dynid/train/figures.h"
 
@@ -34,7 +37,9 @@ void SetupPlotCommand(CLI::App& app) {
       "  plot run DIR [--data PATH]  learning curve of a `dynid train` folder; with --data, the\n"
       "                              predicted and measured outputs and the residuals per\n"
       "                              output on the first recording (MATLAB's compare / resid)\n"
-      "  plot identify FILE.csv      fit and residuals of `dynid identify --residuals FILE.csv`");
+      "  plot identify FILE.csv      fit and residuals of `dynid identify --residuals FILE.csv`\n"
+      "  plot observe FILE.csv       external torque of `dynid observe --out FILE.csv` beside\n"
+      "                              learned estimates (--estimate LABEL=PREDICT.csv), errors");
   cmd->require_subcommand(1);
 
   auto run = std::make_shared<PlotArgs>();
@@ -63,6 +68,29 @@ void SetupPlotCommand(CLI::App& app) {
   i->add_option("--out", ident->out, "folder for the figures (created)")->required();
   i->callback(
       [ident] { PrintWritten(plot::Render(ident::IdentifyFigures(ident->path), ident->out)); });
+
+  auto obs = std::make_shared<PlotArgs>();
+  auto estimates = std::make_shared<std::vector<std::string>>();
+  CLI::App* o = cmd->add_subcommand(
+      "observe",
+      "the figure 'external_torque' of a `dynid observe --out` CSV: measured external torque, "
+      "the observer's estimate and each --estimate LABEL=PREDICT.csv (a `dynid predict` CSV of "
+      "the same recording), and their errors, into --out");
+  o->add_option("residuals", obs->path, "CSV written by dynid observe --out")->required();
+  o->add_option("--estimate", *estimates,
+                "LABEL=FILE: a learned estimate to draw beside the observer's (repeatable)");
+  o->add_option("--out", obs->out, "folder for the figures (created)")->required();
+  o->callback([obs, estimates] {
+    std::vector<observer::EstimateCsv> e;
+    for (const std::string& s : *estimates) {
+      const size_t eq = s.find('=');
+      if (eq == std::string::npos || eq == 0 || eq + 1 == s.size()) {
+        throw Error(fmt::format("--estimate '{}': expected LABEL=FILE", s));
+      }
+      e.push_back({s.substr(0, eq), s.substr(eq + 1)});
+    }
+    PrintWritten(plot::Render(observer::ObserverFigures(obs->path, e), obs->out));
+  });
 }
 
 }  // namespace

@@ -2,7 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -161,6 +163,98 @@ ObserveFileSummary ObserveFile(const ObserveFileOptions& options) {
     io::WriteFileAtomic(options.out, csv);
   }
   return s;
+}
+
+}  // namespace dynid::observer
+
+namespace dynid::observer {
+namespace {
+
+// Every k-th sample, so that a series keeps at most `limit` points.
+plot::Series Thinned(const std::string& label, const Eigen::VectorXd& x, const Eigen::VectorXd& y,
+                     Eigen::Index limit) {
+  plot::Series s{label, {}, {}, {}, "line"};
+  const Eigen::Index k = std::max<Eigen::Index>(1, (x.size() + limit - 1) / limit);
+  for (Eigen::Index i = 0; i < x.size(); i += k) {
+    if (!std::isfinite(y(i))) continue;  // a sample the estimate has no value for
+    s.x.push_back(x(i));
+    s.y.push_back(y(i));
+  }
+  return s;
+}
+
+data::Trajectory ReadOne(const std::string& path) {
+  data::ReadOptions ro;
+  data::Dataset d = data::ReadDataset({path}, ro, nullptr);
+  if (d.trajectories.size() != 1) {
+    throw Error(fmt::format("{}: expected one recording, found {}", path, d.trajectories.size()));
+  }
+  return std::move(d.trajectories.front());
+}
+
+}  // namespace
+
+std::vector<plot::Figure> ObserverFigures(const std::string& residual_csv,
+                                          const std::vector<EstimateCsv>& estimates) {
+  constexpr Eigen::Index kPoints = 5000;
+  const data::Trajectory r = ReadOne(residual_csv);
+  if (r.FindColumn("t") < 0 || r.FindColumn("r_scaled") < 0) {
+    throw Error(
+        fmt::format("{}: expected the columns t and r_scaled (dynid observe --out writes "
+                    "them)",
+                    residual_csv));
+  }
+  const Eigen::VectorXd t = r.Column("t");
+  // The measured external torque: the column after t, r, r_scaled, if any.
+  const bool measured = r.columns.size() > 3;
+  const Eigen::VectorXd external = measured ? r.values.col(3) : Eigen::VectorXd();
+  std::vector<std::pair<std::string, Eigen::VectorXd>> series = {{"MOB", r.Column("r_scaled")}};
+  for (const EstimateCsv& e : estimates) {
+    const data::Trajectory p = ReadOne(e.path);
+    Eigen::Index pred = -1;
+    for (size_t c = 0; c < p.columns.size(); ++c) {
+      const std::string& name = p.columns[c];
+      if (pred < 0 && name.size() > 5 && name.compare(name.size() - 5, 5, "_pred") == 0) {
+        pred = static_cast<Eigen::Index>(c);
+      }
+    }
+    if (p.FindColumn("row") < 0 || pred < 0) {
+      throw Error(
+          fmt::format("{}: expected the columns row and <output>_pred (dynid predict "
+                      "writes them)",
+                      e.path));
+    }
+    // On the residual file's samples: rows the model did not predict (window edges) are NaN.
+    Eigen::VectorXd y =
+        Eigen::VectorXd::Constant(t.size(), std::numeric_limits<double>::quiet_NaN());
+    const Eigen::VectorXd rows = p.Column("row");
+    for (Eigen::Index i = 0; i < rows.size(); ++i) {
+      const auto k = static_cast<Eigen::Index>(std::llround(rows(i)));
+      if (k < 0 || k >= t.size()) {
+        throw Error(fmt::format("{}: row {} is outside the {} samples of {}", e.path, k, t.size(),
+                                residual_csv));
+      }
+      y(k) = p.values(i, pred);
+    }
+    series.emplace_back(e.label, std::move(y));
+  }
+  plot::Figure f;
+  f.file = "external_torque";
+  f.title = fmt::format("External torque estimates ({})",
+                        std::filesystem::path(residual_csv).filename().string());
+  f.columns = 1;
+  plot::Panel values{"estimates", "t [s]", "external torque", false, false, {}, {}};
+  if (measured) values.series.push_back(Thinned("measured", t, external, kPoints));
+  for (const auto& [label, y] : series) values.series.push_back(Thinned(label, t, y, kPoints));
+  f.panels.push_back(std::move(values));
+  if (measured) {
+    plot::Panel errors{"estimate − measured", "t [s]", "error", false, false, {}, {}};
+    for (const auto& [label, y] : series) {
+      errors.series.push_back(Thinned(label, t, y - external, kPoints));
+    }
+    f.panels.push_back(std::move(errors));
+  }
+  return {f};
 }
 
 }  // namespace dynid::observer

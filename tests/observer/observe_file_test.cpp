@@ -130,5 +130,50 @@ TEST_F(ObserveFileTest, ErrorsNameTheFileAndKey) {
               HasSubstr("bad.json: parameters.f_c missing"));
 }
 
+// The figure of Figs. 12–13: the estimates on the residual file's time axis (a predict CSV's
+// rows are its samples), their errors against the measured torque, every k-th sample drawn.
+TEST_F(ObserveFileTest, FigureDrawsTheEstimatesAndTheirErrors) {
+  ObserveFileOptions o;
+  o.data = (dir_ / "rec.csv").string();
+  o.external = "brake";
+  ReadIdentifiedParameters((dir_ / "id.json").string(), &o.model);
+  o.out = (dir_ / "r.csv").string();
+  ObserveFile(o);
+  {
+    std::ofstream p(dir_ / "pred.csv");
+    p << "row,brake_pred,brake\n";
+    for (int k = 2; k < 2998; ++k) p << k << "," << (k >= 1000 ? 0.4 : 0.1) << ",0\n";
+  }
+  const std::vector<plot::Figure> f =
+      ObserverFigures((dir_ / "r.csv").string(), {{"net", (dir_ / "pred.csv").string()}});
+  ASSERT_EQ(f.size(), 1u);
+  EXPECT_EQ(f[0].file, "external_torque");
+  ASSERT_EQ(f[0].panels.size(), 2u);
+  const auto& values = f[0].panels[0].series;
+  ASSERT_EQ(values.size(), 3u);  // measured, MOB, net
+  EXPECT_EQ(values[0].label, "measured");
+  EXPECT_EQ(values[1].label, "MOB");
+  EXPECT_EQ(values[2].label, "net");
+  EXPECT_EQ(values[0].x.size(), 3000u);  // under 5,000 points: every sample
+  EXPECT_EQ(values[2].x.size(), 2996u);  // the rows the estimate has
+  EXPECT_DOUBLE_EQ(values[2].x.front(), 0.002);
+  // The errors: the net's estimate minus the measured 0 / 0.5 step.
+  const auto& net_error = f[0].panels[1].series[1];
+  EXPECT_EQ(net_error.label, "net");
+  EXPECT_NEAR(net_error.y.front(), 0.1, 1e-12);
+  EXPECT_NEAR(net_error.y.back(), 0.4 - 0.5, 1e-12);
+
+  std::ofstream(dir_ / "bad.csv") << "row,brake\n1,2\n";
+  EXPECT_THAT(ErrorMessage([&] {
+                ObserverFigures((dir_ / "r.csv").string(), {{"net", (dir_ / "bad.csv").string()}});
+              }),
+              HasSubstr("expected the columns row and <output>_pred"));
+  std::ofstream(dir_ / "far.csv") << "row,y_pred\n5000,1\n";
+  EXPECT_THAT(ErrorMessage([&] {
+                ObserverFigures((dir_ / "r.csv").string(), {{"net", (dir_ / "far.csv").string()}});
+              }),
+              HasSubstr("row 5000 is outside the 3000 samples"));
+}
+
 }  // namespace
 }  // namespace dynid::observer

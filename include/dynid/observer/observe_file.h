@@ -7,10 +7,12 @@
 #define DYNID_OBSERVER_OBSERVE_FILE_H_
 
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "dynid/observer/dynamics_model.h"
+#include "dynid/plot/figure.h"
 
 namespace dynid::observer {
 
@@ -50,6 +52,20 @@ void ReadIdentifiedParameters(const std::string& path, StribeckJointModel::Param
 
 // Runs the observer over options.data. Throws dynid::Error naming file and column on bad input.
 ObserveFileSummary ObserveFile(const ObserveFileOptions& options);
+
+// A learned estimate of the same external torque to draw beside the observer's: a `dynid
+// predict` CSV (row, <out>_pred, <out>, ...; rows at the residual file's sampling period).
+struct EstimateCsv {
+  std::string label;  // e.g. "BPNN"
+  std::string path;
+};
+
+// `dynid plot observe`: the figure "external_torque" of an ObserveFile --out CSV (t, r,
+// r_scaled[, external]): the measured external torque, the observer's r · scale and each
+// estimate against time, and (with the measured torque) each one's error: the joint-module
+// study's Figs. 12–13. At most 5,000 points per series are drawn (every k-th sample).
+std::vector<plot::Figure> ObserverFigures(const std::string& residual_csv,
+                                          const std::vector<EstimateCsv>& estimates);
 
 }  // namespace dynid::observer
 
