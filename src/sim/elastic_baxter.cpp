@@ -22,6 +22,8 @@
 #include "dynid/rbd/parameter_file.h"
 #include "dynid/rbd/regressor.h"
 #include "dynid/rbd/urdf.h"
+#include "dynid/runtime/json.h"
+#include "dynid/runtime/models.h"
 
 namespace dynid::sim {
 namespace {
@@ -409,6 +411,98 @@ void CheckPerJoint(const std::vector<double>& v, const char* key) {
   }
 }
 
+// The controller's feedforward (ElasticBaxterController::feedforward; the study's Section 3.5):
+// τ_ff at control sample k of a desired path.
+class Feedforward {
+ public:
+  Feedforward(const ElasticBaxterOptions& o, const rbd::Model& model)
+      : kind_(o.controller.feedforward), model_(model), data_(model) {
+    if (kind_ != "model") return;
+    md_ = runtime::ReadModelJson(o.controller.model);
+    if (md_.configuration != "nid") {
+      throw Error(
+          fmt::format("controller.model {}: a {} model needs τ_RBD inputs; the "
+                      "feedforward runs NID models (q, q̇ inputs only)",
+                      o.controller.model, md_.configuration));
+    }
+    const std::vector<std::string> joints = model.JointNames();
+    for (const std::string& c : md_.input_columns) {
+      int found = -1, which = -1;
+      for (size_t j = 0; j < joints.size(); ++j) {
+        if (c == "ang_" + joints[j]) found = static_cast<int>(j), which = 0;
+        if (c == "vel_" + joints[j]) found = static_cast<int>(j), which = 1;
+      }
+      if (found < 0) {
+        throw Error(
+            fmt::format("controller.model {}: input '{}' is not an ang_/vel_ column of "
+                        "the arm's joints",
+                        o.controller.model, c));
+      }
+      inputs_.emplace_back(which, found);
+    }
+    for (const std::string& c : md_.output_columns) {
+      int found = -1;
+      for (size_t j = 0; j < joints.size(); ++j) {
+        if (c == "torq_" + joints[j]) found = static_cast<int>(j);
+      }
+      if (found < 0) {
+        throw Error(
+            fmt::format("controller.model {}: output '{}' is not a torq_ column of the "
+                        "arm's joints",
+                        o.controller.model, c));
+      }
+      outputs_.push_back(found);
+    }
+    stride_ = static_cast<int>(std::lround(o.controller.model_dt * o.controller.rate));
+    if (stride_ < 1 || std::abs(stride_ - o.controller.model_dt * o.controller.rate) > 1e-6) {
+      throw Error(
+          fmt::format("controller.model_dt = {} s must be a multiple of the control "
+                      "period 1/{} s",
+                      o.controller.model_dt, o.controller.rate));
+    }
+    net_ = std::make_unique<runtime::AnyModel>(md_);
+    window_.assign(static_cast<size_t>(md_.window() * md_.num_inputs), 0.0f);
+    out_.assign(static_cast<size_t>(md_.num_outputs), 0.0f);
+  }
+  bool active() const { return kind_ != "none"; }
+
+  // τ_ff at sample k of `p`; samples beyond the path's ends repeat its first / last.
+  void Compute(const JointPath& p, Eigen::Index k, Vec* tau) {
+    const Eigen::Index last = p.q.rows() - 1;
+    if (kind_ == "rbd") {
+      const Eigen::Index a = std::max<Eigen::Index>(k - 1, 0), b = std::min(k + 1, last);
+      const Vec qdd = b > a ? Vec((p.qd.row(b) - p.qd.row(a)).transpose() / ((b - a) * p.dt))
+                            : Vec::Zero(p.qd.cols());
+      *tau = rbd::Rnea(model_, data_, p.q.row(k).transpose(), p.qd.row(k).transpose(), qdd);
+      return;
+    }
+    const int n_in = md_.num_inputs;
+    for (int i = 0; i < md_.window(); ++i) {
+      const Eigen::Index r = std::clamp<Eigen::Index>(
+          k + static_cast<Eigen::Index>(i - md_.target_index()) * stride_, 0, last);
+      for (int c = 0; c < n_in; ++c) {
+        const auto [which, joint] = inputs_[static_cast<size_t>(c)];
+        window_[static_cast<size_t>(i * n_in + c)] =
+            static_cast<float>(which == 0 ? p.q(r, joint) : p.qd(r, joint));
+      }
+    }
+    net_->PredictWindow(window_.data(), out_.data());
+    tau->setZero(p.q.cols());
+    for (size_t o = 0; o < outputs_.size(); ++o) (*tau)(outputs_[o]) = out_[o];
+  }
+
+ private:
+  std::string kind_;
+  const rbd::Model& model_;
+  rbd::Data data_;
+  runtime::ModelData md_;
+  std::unique_ptr<runtime::AnyModel> net_;
+  std::vector<std::pair<int, int>> inputs_;  // per model input: (0 = q, 1 = q̇), joint
+  std::vector<int> outputs_;                 // per model output: joint
+  int stride_ = 1;
+  std::vector<float> window_, out_;
+};
+
 }  // namespace
 
 ElasticBaxterOptions::ElasticBaxterOptions() {
@@ -462,6 +556,18 @@ void ElasticBaxterOptions::Bind(Keys* keys) {
   keys->Doubles("controller.kd", &c.kd, "K_d [Nm s/rad]", 0.0);
   keys->Positive("controller.rate", &c.rate, "PID rate [Hz] (the study's 500)");
   keys->Bool("controller.gravity_compensation", &c.gravity_compensation, "+ g_URDF(q)");
+  keys->Choice("controller.feedforward", &c.feedforward, {"none", "rbd", "model"},
+               "feedforward torque: none (PID + gravity compensation), rbd (RNEA of the URDF on "
+               "the desired path) or model (controller.model on windows of the desired path)");
+  keys->Path("controller.model", &c.model,
+             "`dynid export --format json` file of a learned inverse dynamics model (ang_/vel_ "
+             "inputs), for controller.feedforward = \"model\"");
+  keys->Positive("controller.model_dt", &c.model_dt,
+                 "sampling period the model was trained at [s] (its window's spacing)");
+  keys->Double("controller.pd_off_start", &c.pd_off_start,
+               "the feedback off from this time [s] (Fig. 9E)", 0.0);
+  keys->Double("controller.pd_off_duration", &c.pd_off_duration,
+               "for this long [s] (Fig. 9E: 0.5; 0: never off)", 0.0);
   keys->Bool("controller.spring_compensation", &c.spring_compensation,
              "+ k q + c of the joints' ξ (s1's passive spring and the offsets)");
   keys->Choice("paths.set", &paths,
@@ -517,6 +623,10 @@ bool ElasticBaxterOptions::IsValid(std::string* error) const {
     *error =
         "recordings.internal_rate must be a multiple of controller.rate, and controller.rate "
         "of recordings.log_rate";
+    return false;
+  }
+  if (controller.feedforward == "model" && controller.model.empty()) {
+    *error = "controller.feedforward = \"model\" needs controller.model (a dynid export JSON)";
     return false;
   }
   if (paths == "recordings" && recordings_dir.empty()) {
@@ -647,6 +757,8 @@ ElasticBaxterResult SimulateElasticBaxterPaths(const ElasticBaxterOptions& o,
   // The controller's model (g_URDF of the gravity compensation): the URDF, also when the plant
   // is an identified one.
   rbd::Data controller_data(model);
+  Feedforward feedforward(o, model);
+  const ElasticBaxterController& ctl = o.controller;
   double total = 0.0, done = 0.0;
   for (const JointPath& p : paths) total += static_cast<double>(p.q.rows());
   nlohmann::json recs = nlohmann::json::array();
@@ -658,13 +770,27 @@ ElasticBaxterResult SimulateElasticBaxterPaths(const ElasticBaxterOptions& o,
     Eigen::MatrixXd log(rows, 3 * n);
     std::vector<double> worst(static_cast<size_t>(n), 0.0);
     const std::vector<bool> none;
+    // Table 4: the hand's tracking error (URDF kinematics of q against q_d) after the first
+    // second, and how much of the command the feedback carries (Fig. 9C).
+    double hand_error_sum = 0.0, hand_error_max = 0.0, feedback_ss = 0.0, command_ss = 0.0;
+    long tracked = 0;
+    Vec tau_ff = Vec::Zero(n), joint_error_sum = Vec::Zero(n);
     for (Eigen::Index k = 0; k < p.q.rows(); ++k) {
       const double t = static_cast<double>(k) * p.dt;
       const Vec e = p.q.row(k).transpose() - x.q;
       const Vec ed = p.qd.row(k).transpose() - x.qd;
-      integral += p.dt * e;
-      Vec tau_c = kp.cwiseProduct(e) + ki.cwiseProduct(integral) + kd.cwiseProduct(ed);
-      if (o.controller.gravity_compensation) {
+      const bool feedback_off = ctl.pd_off_duration > 0.0 && t >= ctl.pd_off_start &&
+                                t < ctl.pd_off_start + ctl.pd_off_duration;
+      Vec tau_c = Vec::Zero(n);
+      if (!feedback_off) {
+        integral += p.dt * e;
+        tau_c = kp.cwiseProduct(e) + ki.cwiseProduct(integral) + kd.cwiseProduct(ed);
+      }
+      const double feedback_sq = tau_c.squaredNorm();
+      if (feedforward.active()) {
+        feedforward.Compute(p, k, &tau_ff);
+        tau_c += tau_ff;
+      } else if (o.controller.gravity_compensation) {
         tau_c += rbd::GravityTorque(model, controller_data, x.q);
       }
       if (o.controller.spring_compensation) {
@@ -685,6 +811,18 @@ ElasticBaxterResult SimulateElasticBaxterPaths(const ElasticBaxterOptions& o,
         for (int j = 0; j < n; ++j)
           worst[static_cast<size_t>(j)] = std::max(worst[static_cast<size_t>(j)], std::abs(e(j)));
       }
+      if (t >= 1.0) {
+        const Eigen::Vector3d hand = rbd::ForwardKinematics(model, controller_data, x.q).p;
+        const Eigen::Vector3d wanted =
+            rbd::ForwardKinematics(model, controller_data, p.q.row(k).transpose()).p;
+        const double err = (hand - wanted).norm();
+        hand_error_sum += err;
+        hand_error_max = std::max(hand_error_max, err);
+        feedback_ss += feedback_sq;
+        command_ss += tau_c.squaredNorm();
+        joint_error_sum += e.cwiseAbs();
+        ++tracked;
+      }
       for (int s = 0; s < substeps; ++s) arm.Step(&x, tau_c, h, locked ? lock_mask : none);
       if (!x.q.allFinite()) {
         throw Error(
@@ -702,7 +840,17 @@ ElasticBaxterResult SimulateElasticBaxterPaths(const ElasticBaxterOptions& o,
       result.max_tracking_error[static_cast<size_t>(j)] = std::max(
           result.max_tracking_error[static_cast<size_t>(j)], worst[static_cast<size_t>(j)]);
     }
-    recs.push_back({{"name", p.name}, {"samples", rows}, {"max_tracking_error", worst}});
+    const double m = static_cast<double>(std::max(tracked, 1L));
+    const Vec joint_mae = joint_error_sum / m;
+    recs.push_back(
+        {{"name", p.name},
+         {"samples", rows},
+         {"max_tracking_error", worst},
+         {"joint_error_mean", std::vector<double>(joint_mae.data(), joint_mae.data() + n)},
+         {"hand_error_mean", hand_error_sum / m},
+         {"hand_error_max", hand_error_max},
+         {"feedback_rms", std::sqrt(feedback_ss / m)},
+         {"command_rms", std::sqrt(command_ss / m)}});
   }
   if (progress) progress(1.0, "done");
   const ElasticBaxterActuators& a = o.actuators;

@@ -242,6 +242,13 @@ TEST_F(ReproduceTest, AllStudiesQuick) {
   EXPECT_THAT(baxter, HasSubstr(fmt::format("| RBD: MAE [Nm], the 12 files' samples pooled | 3.66 "
                                             "(3.83, 3.27, 3.17, 4.37) | {:.4g} |",
                                             rbd["mae_mean"].get<double>())));
+  // Table 4: the exported NID in the simulated arm's control loop, beside the factory PID.
+  const nlohmann::json nid_pd = nlohmann::json::parse(
+      Read(dir_ / "all" / "baxter-brnn" / "table4" / "nid_pd" / "truth.json"));
+  EXPECT_THAT(baxter,
+              HasSubstr(fmt::format("| End-effector MAE [m]: NID + PD | 0.007 | {:.4g} |",
+                                    nid_pd["recordings"][0]["hand_error_mean"].get<double>())));
+  EXPECT_GT(nid_pd["recordings"][0]["hand_error_mean"].get<double>(), 0.0);
   // Table 3: ν per direction and the losses, read from the two models' metrics.json.
   const nlohmann::json iss = nlohmann::json::parse(
       Read(dir_ / "all" / "baxter-brnn" / "table3" / "nid_iss" / "metrics.json"));

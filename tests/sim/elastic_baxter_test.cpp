@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
 
+#include <array>
 #include <cmath>
 #include <cstring>
 
@@ -126,6 +127,39 @@ TEST(ElasticBaxterSimTest, LockedJointsHoldStillWhileThePidWindsUp) {
   }
   // The commanded torque moves away from its pre-lock value as the error grows.
   EXPECT_GT((t.values.row(1124).tail(7) - t.values.row(1000).tail(7)).cwiseAbs().maxCoeff(), 1.0);
+}
+
+// The study's Section 3.5: the rigid-body feedforward (the plant's own URDF RNEA on the desired
+// path) leaves the feedback less to do and the hand nearer its circle than the PID with gravity
+// compensation; switching the feedback off (Fig. 9E) with no feedforward lets the arm fall.
+TEST(ElasticBaxterSimTest, FeedforwardTracksBetterAndTheFeedbackCanBeSwitchedOff) {
+  ElasticBaxterOptions o = Options();
+  o.paths = "circle_xy";
+  o.radius = 0.15;
+  o.duration = 4.0;
+  const auto hand = [&](const ElasticBaxterOptions& options) {
+    const nlohmann::json r = SimulateElasticBaxter(options).truth["recordings"][0];
+    return std::array<double, 3>{r["hand_error_mean"].get<double>(),
+                                 r["feedback_rms"].get<double>(), r["command_rms"].get<double>()};
+  };
+  const auto pid = hand(o);
+  o.controller.feedforward = "rbd";
+  const auto rbd = hand(o);
+  EXPECT_LT(rbd[0], 0.5 * pid[0]) << rbd[0] << " against " << pid[0];
+  EXPECT_LT(rbd[1], 0.5 * pid[1]);
+  EXPECT_GT(rbd[2], 5.0 * rbd[1]);  // the feedforward carries the command
+  EXPECT_GT(pid[0], 0.0);
+  o.controller.feedforward = "none";
+  o.controller.pd_off_start = 2.0;
+  o.controller.pd_off_duration = 0.5;
+  o.controller.gravity_compensation = false;
+  const auto off = hand(o);
+  EXPECT_GT(off[0], 3.0 * pid[0]);
+  o.controller.feedforward = "model";
+  std::string error;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_EQ(error,
+            "controller.feedforward = \"model\" needs controller.model (a dynid export JSON)");
 }
 
 // The realism check (issue 14): along the joint paths of real recordings, the simulated commanded

@@ -49,6 +49,17 @@ struct ElasticBaxterController {
   double rate = 500.0;               // [Hz]
   bool gravity_compensation = true;  // + g_URDF(q)
   bool spring_compensation = true;   // + k q + c of ξ (s1's passive spring and the offsets)
+  // The study's Section 3.5 (Table 4, Figs. 8–9): a feedforward torque beside the feedback.
+  //   "none":  τ_c = PID + g_URDF(q) (the gravity compensation above);
+  //   "rbd":   τ_c = PID + RNEA_URDF(q_d, q̇_d, q̈_d) (q̈_d by central differences of q̇_d);
+  //   "model": τ_c = PID + an exported learned model (`dynid export --format json`) on windows
+  //            of the desired path's q_d, q̇_d (its ang_/vel_ input columns) every model_dt.
+  // With a feedforward the gravity compensation is left out (the feedforward carries it).
+  std::string feedforward = "none";
+  std::string model;       // the JSON export, for feedforward = "model"
+  double model_dt = 0.01;  // the model's sampling period [s] (the released files' 100 Hz)
+  // Fig. 9E: the feedback (PID) switched off for pd_off_duration seconds from pd_off_start.
+  double pd_off_start = 0.0, pd_off_duration = 0.0;
 };
 
 struct ElasticBaxterOptions {
