@@ -793,7 +793,8 @@ ElasticBaxterResult SimulateElasticBaxterPaths(const ElasticBaxterOptions& o,
       } else if (o.controller.gravity_compensation) {
         tau_c += rbd::GravityTorque(model, controller_data, x.q);
       }
-      if (o.controller.spring_compensation) {
+      // A learned model was trained on commands that held this compensation already.
+      if (o.controller.spring_compensation && ctl.feedforward != "model") {
         for (int j = 0; j < n; ++j) {
           const auto i = static_cast<size_t>(j);
           tau_c(j) += o.actuators.spring[i] * x.q(j) + o.actuators.offset[i];

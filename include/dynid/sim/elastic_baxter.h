@@ -54,7 +54,8 @@ struct ElasticBaxterController {
   //   "rbd":   τ_c = PID + RNEA_URDF(q_d, q̇_d, q̈_d) (q̈_d by central differences of q̇_d);
   //   "model": τ_c = PID + an exported learned model (`dynid export --format json`) on windows
   //            of the desired path's q_d, q̇_d (its ang_/vel_ input columns) every model_dt.
-  // With a feedforward the gravity compensation is left out (the feedforward carries it).
+  // With a feedforward the gravity compensation is left out (the feedforward carries it), and
+  // with "model" the spring compensation too: the model learned commands that held it.
   std::string feedforward = "none";
   std::string model;       // the JSON export, for feedforward = "model"
   double model_dt = 0.01;  // the model's sampling period [s] (the released files' 100 Hz)
