@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -23,6 +24,8 @@
 
 namespace dynid::sim {
 namespace {
+
+namespace fs = std::filesystem;
 
 std::string BaxterUrdf() { return std::string(DYNID_SHARED_DIR) + "/robots/baxter/baxter.urdf"; }
 
@@ -160,6 +163,69 @@ TEST(ElasticBaxterSimTest, FeedforwardTracksBetterAndTheFeedbackCanBeSwitchedOff
   EXPECT_FALSE(o.IsValid(&error));
   EXPECT_EQ(error,
             "controller.feedforward = \"model\" needs controller.model (a dynid export JSON)");
+}
+
+// A learned feedforward replaces the gravity and spring compensation (its training commands held
+// both): with a model that outputs zero, the loop is the bare PID, bit for bit, whatever
+// controller.spring_compensation says. Adding the compensation on top of the model again biased
+// s1 by about 10 Nm (the first full run of reproduce baxter-brnn table4).
+TEST(ElasticBaxterSimTest, ModelFeedforwardCarriesTheCompensationItself) {
+  const fs::path dir = test_support::FreshTestDir("dynid_elastic_feedforward");
+  const std::vector<std::string> joints = {"left_s0", "left_s1", "left_e0", "left_e1",
+                                           "left_w0", "left_w1", "left_w2"};
+  nlohmann::json inputs = nlohmann::json::array(), outputs = nlohmann::json::array();
+  for (const char* prefix : {"ang_", "vel_"}) {
+    for (const std::string& j : joints) inputs.push_back(prefix + j);
+  }
+  for (const std::string& j : joints) outputs.push_back("torq_" + j);
+  const nlohmann::json model = {
+      {"format", "dynid-runtime-model"},
+      {"format_version", 1},
+      {"kind", "ols"},
+      {"configuration", "nid"},
+      {"num_inputs", 14},
+      {"num_outputs", 7},
+      {"window", {{"past", 0}, {"future", 0}, {"target_offset", 0}}},
+      {"columns", {{"inputs", inputs}, {"outputs", outputs}}},
+      {"normalization", {{"inputs", {{"kind", "none"}}}, {"outputs", {{"kind", "none"}}}}},
+      {"rbd_inputs", nlohmann::json::array()},
+      {"layers",
+       {{{"name", "linear"},
+         {"type", "linear"},
+         {"inputs", 14},
+         {"units", 7},
+         {"reverse", false},
+         {"activation", "linear"},
+         {"leaky_slope", 0.01},
+         {"W", std::vector<std::vector<double>>(7, std::vector<double>(14, 0.0))},
+         {"b", std::vector<double>(7, 0.0)}}}}};
+  std::ofstream(dir / "zero.json") << model.dump();
+  ElasticBaxterOptions o = Options();
+  o.paths = "circle_xy";
+  o.duration = 2.0;
+  o.controller.gravity_compensation = false;
+  o.controller.spring_compensation = false;
+  const ElasticBaxterResult bare = SimulateElasticBaxter(o);
+  o.controller.feedforward = "model";
+  o.controller.model = (dir / "zero.json").string();
+  o.controller.spring_compensation = true;  // left out with a model
+  o.controller.gravity_compensation = true;
+  const ElasticBaxterResult zero = SimulateElasticBaxter(o);
+  EXPECT_EQ(zero.dataset.trajectories[0].values, bare.dataset.trajectories[0].values);
+  // With a model whose columns are not the arm's, it says which.
+  nlohmann::json wrong = model;
+  wrong["columns"]["inputs"][0] = "ang_right_s0";
+  std::ofstream(dir / "wrong.json") << wrong.dump();
+  o.controller.model = (dir / "wrong.json").string();
+  try {
+    SimulateElasticBaxter(o);
+    ADD_FAILURE() << "a model with another arm's columns ran";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("input 'ang_right_s0' is not an ang_/vel_ column"),
+              std::string::npos)
+        << e.what();
+  }
+  fs::remove_all(dir);
 }
 
 // The realism check (issue 14): along the joint paths of real recordings, the simulated commanded
