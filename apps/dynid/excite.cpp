@@ -7,6 +7,7 @@
 
 #include "command.h"
 #include "dynid/core/atomic_file.h"
+#include "dynid/core/error.h"
 #include "dynid/data/text_io.h"
 #include "dynid/ident/excite.h"
 
@@ -36,17 +37,41 @@ void SetupExciteCommand(CLI::App& app) {
       "evaluations; see "
       "docs/identification.md).\n"
       "Output: a CSV with t, q_<joint>, qd_<joint>, qdd_<joint> over one period at the rate; "
-      "prints the criterion of the best random feasible start and of the optimum.");
+      "prints the criterion of the best random feasible start and of the optimum. With --json, "
+      "the design as JSON: criteria, the scaled regressor's condition number, per joint the "
+      "limits, the peaks reached, and the coefficients (q0, a, b, and the position form "
+      "q = a + sum b_n sin(n w t) + c_n cos(n w t) of the joint-module study's Table II).\n"
+      "Draw it with `dynid plot excite FILE.csv`.");
   auto config = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>();
+  auto json = std::make_shared<std::string>();
   cmd->add_option("--config", *config, "TOML configuration file")->required();
   cmd->add_option("--out", *out, "CSV file to write the trajectory to")->required();
-  cmd->callback([config, out]() {
-    const dynid::ident::ExciteResult result =
-        dynid::ident::RunExcite(dynid::ident::LoadExciteConfig(*config));
+  cmd->add_option("--json", *json, "also write the design (coefficients, criteria) to this file");
+  cmd->callback([config, out, json]() {
+    const dynid::ident::ExciteConfig c = dynid::ident::LoadExciteConfig(*config);
     const std::filesystem::path input[] = {*config};
     dynid::CheckNotAnInput(*out, input);
+    if (!json->empty()) {
+      dynid::CheckNotAnInput(*json, input);
+      if (std::filesystem::absolute(*json) == std::filesystem::absolute(*out)) {
+        throw dynid::Error("--json and --out name the same file");
+      }
+    }
+    const dynid::ident::ExciteResult result = dynid::ident::RunExcite(c);
+    // Both files or neither: a failed JSON write removes the CSV this run wrote.
+    const std::string json_text =
+        json->empty() ? std::string() : dynid::ident::ExciteJson(c, result).dump(2) + "\n";
     dynid::data::WriteTextFile(*out, result.samples);
+    if (!json->empty()) {
+      try {
+        dynid::WriteFileAtomic(*json, json_text);
+      } catch (...) {
+        std::error_code ec;
+        std::filesystem::remove(*out, ec);
+        throw;
+      }
+    }
     std::fputs(result.report.c_str(), stdout);
     std::printf("wrote %ld samples to %s\n", static_cast<long>(result.samples.rows()),
                 out->c_str());

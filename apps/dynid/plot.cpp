@@ -7,10 +7,12 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "command.h"
 #include "dynid/core/error.h"
+#include "dynid/ident/excite.h"
 #include "dynid/ident/identify.h"
 #include "dynid/observer/observe_file.h"
 #include "dynid/plot/figure.h"
@@ -39,7 +41,8 @@ void SetupPlotCommand(CLI::App& app) {
       "                              output on the first recording (MATLAB's compare / resid)\n"
       "  plot identify FILE.csv      fit and residuals of `dynid identify --residuals FILE.csv`\n"
       "  plot observe FILE.csv       external torque of `dynid observe --out FILE.csv` beside\n"
-      "                              learned estimates (--estimate LABEL=PREDICT.csv), errors");
+      "                              learned estimates (--estimate LABEL=PREDICT.csv), errors\n"
+      "  plot excite [LABEL=]FILE.csv...  q, q̇, q̈ of `dynid excite` trajectories against t");
   cmd->require_subcommand(1);
 
   auto run = std::make_shared<PlotArgs>();
@@ -90,6 +93,31 @@ void SetupPlotCommand(CLI::App& app) {
       e.push_back({s.substr(0, eq), s.substr(eq + 1)});
     }
     PrintWritten(plot::Render(observer::ObserverFigures(obs->path, e), obs->out));
+  });
+
+  auto excite_files = std::make_shared<std::vector<std::string>>();
+  auto excite_out = std::make_shared<std::string>();
+  CLI::App* e = cmd->add_subcommand(
+      "excite",
+      "the figure 'excitation' (the joint-module study's Fig. 9): q, q̇ and q̈ against t of each "
+      "`dynid excite` CSV (LABEL=FILE names its series; FILE alone is labelled by its stem), "
+      "into --out");
+  e->add_option("trajectories", *excite_files, "[LABEL=]FILE.csv written by dynid excite")
+      ->required();
+  e->add_option("--out", *excite_out, "folder for the figures (created)")->required();
+  e->callback([excite_files, excite_out] {
+    std::vector<std::pair<std::string, std::string>> labelled;
+    for (const std::string& s : *excite_files) {
+      const size_t eq = s.find('=');
+      if (eq == std::string::npos) {
+        labelled.emplace_back(std::filesystem::path(s).stem().string(), s);
+      } else if (eq == 0 || eq + 1 == s.size()) {
+        throw Error(fmt::format("'{}': expected LABEL=FILE or FILE", s));
+      } else {
+        labelled.emplace_back(s.substr(0, eq), s.substr(eq + 1));
+      }
+    }
+    PrintWritten(plot::Render(ident::ExcitationFigures(labelled), *excite_out));
   });
 }
 

@@ -11,6 +11,8 @@
 #include <thread>
 
 #include "dynid/core/error.h"
+#include "dynid/data/reader.h"
+#include "dynid/data/text_io.h"
 #include "dynid/ident/identify.h"
 #include "dynid/rbd/urdf.h"
 
@@ -313,6 +315,112 @@ data::Trajectory TrajectoryTable(const FourierTrajectory& trajectory,
     }
   }
   return table;
+}
+
+nlohmann::json ExciteJson(const ExciteConfig& config, const ExciteResult& result) {
+  const ExcitationSummary& s = result.summary;
+  const FourierTrajectory& f = s.trajectory;
+  const double w = f.omega();
+  const InformationSpectrum spectrum =
+      ScaledInformationSpectrum(f, MakeExciteRegressor(config), config.optimizer.criterion_samples);
+  nlohmann::json j;
+  j["source"] = config.source;
+  j["criterion"] = ExcitationCriterionToString(config.optimizer.criterion);
+  j["start_criterion"] = s.start_criterion;
+  j["final_criterion"] = s.final_criterion;
+  // cond of the column-scaled regressor over criterion_samples states, whatever the criterion.
+  j["condition_number"] = std::sqrt(spectrum.lambda.maxCoeff() / spectrum.lambda.minCoeff());
+  j["max_violation"] = s.max_violation;
+  j["evaluations"] = s.evaluations;
+  j["seconds"] = s.seconds;
+  j["period"] = f.period();
+  j["omega"] = w;
+  j["harmonics"] = f.harmonics();
+  j["rate"] = config.rate;
+  const data::Trajectory& t = result.samples;
+  nlohmann::json joints = nlohmann::json::array();
+  for (int i = 0; i < f.dof(); ++i) {
+    const std::string& name = config.joint_names[static_cast<size_t>(i)];
+    const Eigen::VectorXd q = t.Column("q_" + name), qd = t.Column("qd_" + name),
+                          qdd = t.Column("qdd_" + name);
+    nlohmann::json joint;
+    joint["name"] = name;
+    joint["limits"] = {{"q_min", config.limits.q_min(i)},
+                       {"q_max", config.limits.q_max(i)},
+                       {"qd_max", config.limits.qd_max(i)},
+                       {"qdd_max", config.limits.qdd_max(i)}};
+    joint["reached"] = {{"q_min", q.minCoeff()},
+                        {"q_max", q.maxCoeff()},
+                        {"qd_max", qd.cwiseAbs().maxCoeff()},
+                        {"qdd_max", qdd.cwiseAbs().maxCoeff()}};
+    std::vector<double> a(static_cast<size_t>(f.harmonics())), b(a.size()), sin_c(a.size()),
+        cos_c(a.size());
+    for (int l = 0; l < f.harmonics(); ++l) {
+      const auto k = static_cast<size_t>(l);
+      a[k] = f.a()(i, l);
+      b[k] = f.b()(i, l);
+      sin_c[k] = a[k] / (w * (l + 1));
+      cos_c[k] = -b[k] / (w * (l + 1));
+    }
+    joint["q0"] = f.q0()(i);
+    joint["a"] = a;
+    joint["b"] = b;
+    joint["position_series"] = {{"a", f.q0()(i)}, {"b", sin_c}, {"c", cos_c}};
+    joints.push_back(std::move(joint));
+  }
+  j["joints"] = std::move(joints);
+  return j;
+}
+
+std::vector<plot::Figure> ExcitationFigures(
+    const std::vector<std::pair<std::string, std::string>>& labelled_csvs) {
+  if (labelled_csvs.empty()) throw Error("excitation figure: no trajectory given");
+  plot::Figure f;
+  f.file = "excitation";
+  f.title = "Excitation trajectories";
+  f.columns = 1;
+  const std::pair<const char*, const char*> signals[3] = {
+      {"q_", "q [rad]"}, {"qd_", "q̇ [rad/s]"}, {"qdd_", "q̈ [rad/s²]"}};
+  for (const auto& [prefix, ylabel] : signals) {
+    plot::Panel p;
+    p.title = ylabel;
+    p.xlabel = "t [s]";
+    p.ylabel = ylabel;
+    f.panels.push_back(std::move(p));
+  }
+  for (const auto& [label, path] : labelled_csvs) {
+    data::ReadOptions options;
+    const data::Trajectory t = data::ReadTextFile(path, options, nullptr);
+    if (t.FindColumn("t") < 0) {
+      throw Error(
+          fmt::format("{}: no column t (a `dynid excite` CSV has t, q_*, qd_*, qdd_*)", path));
+    }
+    const Eigen::VectorXd time = t.Column("t");
+    const auto joints = std::count_if(t.columns.begin(), t.columns.end(),
+                                      [](const std::string& c) { return c.rfind("q_", 0) == 0; });
+    int drawn = 0;
+    for (size_t k = 0; k < 3; ++k) {
+      const std::string prefix = signals[k].first;
+      for (const std::string& column : t.columns) {
+        if (column.rfind(prefix, 0) != 0) continue;
+        const std::string joint = column.substr(prefix.size());
+        const Eigen::VectorXd y = t.Column(column);
+        plot::Series series;
+        series.label = joints == 1 ? label : fmt::format("{}: {}", label, joint);
+        series.x.assign(time.data(), time.data() + time.size());
+        series.y.assign(y.data(), y.data() + y.size());
+        f.panels[k].series.push_back(std::move(series));
+        ++drawn;
+      }
+    }
+    if (drawn == 0) {
+      throw Error(
+          fmt::format("{}: no q_<joint> column (a `dynid excite` CSV has t, q_*, qd_*, "
+                      "qdd_*)",
+                      path));
+    }
+  }
+  return {f};
 }
 
 std::string SpectrumReport(const InformationSpectrum& spectrum,

@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -176,7 +178,8 @@ TEST_F(ExciteTest, FreeOffsetsAndContinuationKeys) {
   }
   // A direct-search polish uses no Jacobian: a polish ε for it is a mistake, said so.
   EXPECT_EQ(
-      LoadError(kExciteConfig + std::string("polish = \"LN_SBPLX\"\npolish_smoothing = 0.0\n"), &path),
+      LoadError(kExciteConfig + std::string("polish = \"LN_SBPLX\"\npolish_smoothing = 0.0\n"),
+                &path),
       path +
           ": key 'optimizer.polish_smoothing' has no effect with optimizer.polish = "
           "\"LN_SBPLX\" (a direct search of the exact criterion, without the smoothed "
@@ -221,6 +224,98 @@ TEST_F(ExciteTest, CommandLineWritesTheTrajectory) {
   EXPECT_DOUBLE_EQ(read[0].Column("t")(250), 5.0);
 }
 
+// --json: the study's position form q = a + Σ b_n sin(n ω t) + c_n cos(n ω t) (its Eq. 7)
+// rebuilt from the JSON must give the CSV's q at every sample, and the peaks must be the CSV's;
+// the condition number is the criterion the optimiser minimised (criterion "cond").
+TEST_F(ExciteTest, JsonHoldsThePositionFormAndThePeaks) {
+  const ExciteConfig config = LoadExciteConfig(WriteConfig(kExciteConfig));
+  const ExciteResult result = RunExcite(config);
+  const nlohmann::json j = ExciteJson(config, result);
+  EXPECT_EQ(j["criterion"], "cond");
+  EXPECT_EQ(j["harmonics"], 4);
+  EXPECT_DOUBLE_EQ(j["omega"].get<double>(), 2 * M_PI / 5.0);
+  EXPECT_NEAR(j["condition_number"].get<double>(), result.summary.final_criterion,
+              1e-6 * result.summary.final_criterion);
+  ASSERT_EQ(j["joints"].size(), 2u);
+  const data::Trajectory& s = result.samples;
+  const double w = j["omega"].get<double>();
+  for (int i = 0; i < 2; ++i) {
+    const nlohmann::json& joint = j["joints"][i];
+    const std::string name = joint["name"];
+    const Eigen::VectorXd t = s.Column("t"), q = s.Column("q_" + name);
+    const double a = joint["position_series"]["a"];
+    const auto b = joint["position_series"]["b"].get<std::vector<double>>();
+    const auto c = joint["position_series"]["c"].get<std::vector<double>>();
+    ASSERT_EQ(b.size(), 4u);
+    double worst = 0.0;
+    for (Eigen::Index k = 0; k < t.size(); ++k) {
+      double x = a;
+      for (size_t n = 0; n < b.size(); ++n) {
+        const double arg = static_cast<double>(n + 1) * w * t(k);
+        x += b[n] * std::sin(arg) + c[n] * std::cos(arg);
+      }
+      worst = std::max(worst, std::abs(x - q(k)));
+    }
+    EXPECT_LT(worst, 1e-12) << name;
+    EXPECT_EQ(joint["reached"]["qd_max"].get<double>(),
+              s.Column("qd_" + name).cwiseAbs().maxCoeff());
+    EXPECT_EQ(joint["reached"]["q_min"].get<double>(), q.minCoeff());
+    EXPECT_LE(joint["reached"]["qd_max"].get<double>(), joint["limits"]["qd_max"].get<double>());
+  }
+  EXPECT_EQ(j["joints"][1]["limits"]["qdd_max"], 3.0);
+}
+
+// `dynid excite --json` and `dynid plot excite` end to end; the figure has one series per file
+// in each of its q, q̇, q̈ panels, and a CSV without t is refused by name.
+TEST_F(ExciteTest, CommandLineWritesJsonAndTheFigure) {
+  const std::string config = WriteConfig(kExciteConfig);
+  const fs::path out = dir_ / "traj.csv", json = dir_ / "traj.json";
+  auto run = [](const std::string& command, std::string* text) {
+    FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+    if (pipe == nullptr) return -1;
+    std::array<char, 4096> buffer;
+    while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe)) text->append(buffer.data(), n);
+    return pclose(pipe);
+  };
+  std::string text;
+  ASSERT_EQ(run(fmt::format("'{}' excite --config '{}' --out '{}' --json '{}'", DYNID_CLI_PATH,
+                            config, out.string(), json.string()),
+                &text),
+            0)
+      << text;
+  std::ifstream in(json);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["joints"][0]["name"], "a");
+  EXPECT_GT(j["condition_number"].get<double>(), 1.0);
+
+  text.clear();
+  EXPECT_NE(run(fmt::format("'{}' excite --config '{}' --out '{}' --json '{}'", DYNID_CLI_PATH,
+                            config, out.string(), out.string()),
+                &text),
+            0);
+  EXPECT_NE(text.find("the same file"), std::string::npos) << text;
+
+  const std::vector<plot::Figure> figures =
+      ExcitationFigures({{"first", out.string()}, {"second", out.string()}});
+  ASSERT_EQ(figures.size(), 1u);
+  ASSERT_EQ(figures[0].panels.size(), 3u);
+  for (const plot::Panel& p : figures[0].panels) {
+    ASSERT_EQ(p.series.size(), 4u);  // 2 files × 2 joints
+    EXPECT_EQ(p.series[0].label, "first: a");
+    EXPECT_EQ(p.series[0].x.size(), 251u);
+  }
+  EXPECT_NEAR(figures[0].panels[1].series[1].y.back(), 0.0, 1e-12);  // q̇_b at rest at T_f
+
+  const fs::path bad = dir_ / "bad.csv";
+  std::ofstream(bad) << "time,q_a\n0,1\n1,2\n";
+  try {
+    ExcitationFigures({{"bad", bad.string()}});
+    ADD_FAILURE() << "a CSV without t was drawn";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.csv: no column t"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace dynid::ident
 
@@ -233,6 +328,14 @@ TEST(ExciteExperimentConfig, JointModuleConfigLoads) {
   EXPECT_EQ(config.optimizer.harmonics, 5);
   EXPECT_EQ(config.optimizer.random_starts, 100);
   EXPECT_EQ(config.limits.qdd_max(0), 15.0);
+  // The study's Table II trajectories: third order, π/3 and π/6 rad/s (its Section 5.1).
+  const std::string dir = std::string(DYNID_SOURCE_DIR) + "/experiments/joint_module/";
+  const ExciteConfig ident = LoadExciteConfig(dir + "excite_identification.toml");
+  const ExciteConfig valid = LoadExciteConfig(dir + "excite_validation.toml");
+  EXPECT_EQ(ident.optimizer.harmonics, 3);
+  EXPECT_EQ(valid.optimizer.harmonics, 3);
+  EXPECT_DOUBLE_EQ(ident.limits.qd_max(0), M_PI / 3);
+  EXPECT_DOUBLE_EQ(valid.limits.qd_max(0), M_PI / 6);
 }
 
 // Baxter's left arm from the shared URDF, small and fast: 3 harmonics, 40 criterion samples,

@@ -5,14 +5,18 @@
 #ifndef DYNID_IDENT_EXCITE_H_
 #define DYNID_IDENT_EXCITE_H_
 
+#include <nlohmann/json.hpp>
+
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "dynid/data/trajectory.h"
 #include "dynid/ident/chain_identification.h"
 #include "dynid/ident/excitation.h"
 #include "dynid/ident/joint_module.h"
+#include "dynid/plot/figure.h"
 
 namespace dynid::ident {
 
@@ -59,6 +63,19 @@ std::string SpectrumReport(const InformationSpectrum& spectrum,
                            const std::vector<std::string>& names);
 
 ExciteResult RunExcite(const ExciteConfig& config);
+
+// The design as JSON (`dynid excite --json`): the criterion before and after optimisation, the
+// series (period, ω_f, harmonics) and per joint its limits, the peaks reached at the output rate,
+// the coefficients as dynid writes them (q0, a, b of fourier_trajectory.h) and in the position
+// form q(t) = a + Σ_n [b_n sin(n ω_f t) + c_n cos(n ω_f t)] of the joint-module study's Eq. (7)
+// (its Table II): a = q0, b_n = a_n/(n ω_f), c_n = −b_n/(n ω_f) in dynid's coefficients.
+nlohmann::json ExciteJson(const ExciteConfig& config, const ExciteResult& result);
+
+// The figure "excitation" (the joint-module study's Fig. 9): q, q̇ and q̈ against t of each
+// `dynid excite` CSV, one series per file and joint, labelled by the pair's first member.
+// Throws dynid::Error naming the file for one without a t or q_* column.
+std::vector<plot::Figure> ExcitationFigures(
+    const std::vector<std::pair<std::string, std::string>>& labelled_csvs);
 
 // The trajectory sampled at `rate` over one period, as named columns.
 data::Trajectory TrajectoryTable(const FourierTrajectory& trajectory,
