@@ -41,13 +41,41 @@ int ConstraintSamples(const ExcitationOptions& options) {
   return options.constraint_samples > 0 ? options.constraint_samples : 40 * options.harmonics;
 }
 
-bool IsKnownAlgorithm(const std::string& name) {
-  return nlopt_algorithm_from_string(name.c_str()) >= 0;
+nlopt::algorithm NloptAlgorithm(LocalAlgorithm algorithm) {
+  switch (algorithm) {
+    case LocalAlgorithm::kCobyla:
+      return nlopt::LN_COBYLA;
+    case LocalAlgorithm::kSlsqp:
+      return nlopt::LD_SLSQP;
+    case LocalAlgorithm::kMma:
+      return nlopt::LD_MMA;
+    case LocalAlgorithm::kBobyqa:
+      return nlopt::LN_BOBYQA;
+    case LocalAlgorithm::kSbplx:
+      return nlopt::LN_SBPLX;
+    case LocalAlgorithm::kNelderMead:
+      return nlopt::LN_NELDERMEAD;
+    case LocalAlgorithm::kNone:
+      break;
+  }
+  throw Error("excitation: the local algorithm 'none' runs no NLopt stage");
 }
 
-bool IsLocalAlgorithm(const std::string& name) {
-  return name == "LN_COBYLA" || name == "LD_SLSQP" || name == "LD_MMA" ||
-         IsUnconstrainedAlgorithm(name);
+// Name tables of the option enums, in the enums' order.
+constexpr const char* kGlobalStageNames[] = {"GN_ISRES", "multistart", "none"};
+constexpr const char* kLocalAlgorithmNames[] = {"none",      "LN_COBYLA", "LD_SLSQP",     "LD_MMA",
+                                                "LN_BOBYQA", "LN_SBPLX",  "LN_NELDERMEAD"};
+constexpr const char* kFormulationNames[] = {"constrained", "linear", "scaled"};
+
+template <typename Enum, size_t N>
+bool FromName(const char* const (&names)[N], const std::string& name, Enum* value) {
+  for (size_t i = 0; i < N; ++i) {
+    if (name == names[i]) {
+      *value = static_cast<Enum>(i);
+      return true;
+    }
+  }
+  return false;
 }
 
 // ∂(q, q̇, q̈)(t)/∂x for the free coefficients x: the series is affine in x, so column m is the
@@ -347,12 +375,12 @@ void ConstraintCallback(unsigned m, double* c, unsigned n, const double* x, doub
 }
 
 // Runs one NLopt stage from x (updated in place); returns the result name.
-std::string RunStage(const std::string& algorithm, int max_evaluations, DesignProblem* problem,
+std::string RunStage(nlopt::algorithm algorithm, int max_evaluations, DesignProblem* problem,
                      const std::vector<double>& lower, const std::vector<double>& upper,
                      std::vector<double>* x) {
   const unsigned n = static_cast<unsigned>(x->size());
   const unsigned m = static_cast<unsigned>(4 * problem->q_start->size());
-  nlopt::opt opt(algorithm.c_str(), n);
+  nlopt::opt opt(algorithm, n);
   opt.set_lower_bounds(lower);
   opt.set_upper_bounds(upper);
   opt.set_min_objective(ObjectiveCallback, problem);
@@ -365,7 +393,8 @@ std::string RunStage(const std::string& algorithm, int max_evaluations, DesignPr
     opt.add_inequality_mconstraint(ConstraintCallback, problem,
                                    std::vector<double>(m, problem->options->constraint_tolerance));
   }
-  if (problem->options->initial_step > 0.0 && algorithm.rfind("LN_", 0) == 0) {
+  const std::string name = nlopt_algorithm_to_string(static_cast<nlopt_algorithm>(algorithm));
+  if (problem->options->initial_step > 0.0 && name.rfind("LN_", 0) == 0) {
     std::vector<double> step(n);
     for (unsigned j = 0; j < n; ++j)
       step[j] = problem->options->initial_step * (upper[j] - lower[j]);
@@ -477,8 +506,28 @@ bool JointLimits::IsValid(int dof, std::string* error) const {
   return true;
 }
 
-bool IsUnconstrainedAlgorithm(const std::string& name) {
-  return name == "LN_BOBYQA" || name == "LN_SBPLX" || name == "LN_NELDERMEAD";
+const char* GlobalStageToString(GlobalStage stage) {
+  return kGlobalStageNames[static_cast<size_t>(stage)];
+}
+bool StringToGlobalStage(const std::string& name, GlobalStage* stage) {
+  return FromName(kGlobalStageNames, name, stage);
+}
+const char* LocalAlgorithmToString(LocalAlgorithm algorithm) {
+  return kLocalAlgorithmNames[static_cast<size_t>(algorithm)];
+}
+bool StringToLocalAlgorithm(const std::string& name, LocalAlgorithm* algorithm) {
+  return FromName(kLocalAlgorithmNames, name, algorithm);
+}
+const char* ExcitationFormulationToString(ExcitationFormulation formulation) {
+  return kFormulationNames[static_cast<size_t>(formulation)];
+}
+bool StringToExcitationFormulation(const std::string& name, ExcitationFormulation* formulation) {
+  return FromName(kFormulationNames, name, formulation);
+}
+
+bool IsUnconstrainedAlgorithm(LocalAlgorithm algorithm) {
+  return algorithm == LocalAlgorithm::kBobyqa || algorithm == LocalAlgorithm::kSbplx ||
+         algorithm == LocalAlgorithm::kNelderMead;
 }
 
 bool ExcitationOptions::IsValid(std::string* error) const {
@@ -497,45 +546,25 @@ bool ExcitationOptions::IsValid(std::string* error) const {
         criterion_samples, constraint_samples);
     return false;
   }
-  if (global_algorithm != "multistart" && global_algorithm != "none" &&
-      global_algorithm != "GN_ISRES") {
-    *error = fmt::format("global algorithm '{}' is not one of GN_ISRES, multistart, none",
-                         global_algorithm);
+  const bool scaled = formulation == ExcitationFormulation::kScaled;
+  if (polish_algorithm == LocalAlgorithm::kNone) {
+    *error = "polish algorithm 'none': leave polish_algorithm unset, or polish_evaluations 0";
     return false;
   }
-  if (formulation != "constrained" && formulation != "scaled" && formulation != "linear") {
-    *error = fmt::format("formulation '{}' is not one of constrained, linear, scaled", formulation);
-    return false;
-  }
-  const bool unconstrained = IsUnconstrainedAlgorithm(local_algorithm);
-  if (local_algorithm != "none" && !IsLocalAlgorithm(local_algorithm)) {
-    *error = fmt::format(
-        "local algorithm '{}' is not one of LN_COBYLA, LD_SLSQP, LD_MMA, LN_BOBYQA, LN_SBPLX, "
-        "LN_NELDERMEAD, none",
-        local_algorithm);
-    return false;
-  }
-  if (!polish_algorithm.empty() && !IsLocalAlgorithm(polish_algorithm)) {
-    *error = fmt::format(
-        "polish algorithm '{}' is not one of LN_COBYLA, LD_SLSQP, LD_MMA, LN_BOBYQA, LN_SBPLX, "
-        "LN_NELDERMEAD",
-        polish_algorithm);
-    return false;
-  }
-  if (!polish_algorithm.empty() && formulation == "scaled" &&
-      !IsUnconstrainedAlgorithm(polish_algorithm)) {
+  if (polish_algorithm.has_value() && scaled && !IsUnconstrainedAlgorithm(*polish_algorithm)) {
     *error = fmt::format(
         "polish algorithm '{}' takes constraints: with formulation 'scaled' use one of "
         "LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD",
-        polish_algorithm);
+        LocalAlgorithmToString(*polish_algorithm));
     return false;
   }
-  if (unconstrained && formulation != "scaled") {
+  if (IsUnconstrainedAlgorithm(local_algorithm) && !scaled) {
     *error = fmt::format("local algorithm '{}' takes no constraints: it needs formulation 'scaled'",
-                         local_algorithm);
+                         LocalAlgorithmToString(local_algorithm));
     return false;
   }
-  if (global_algorithm == "GN_ISRES" && formulation != "constrained") {
+  if (global_algorithm == GlobalStage::kIsres &&
+      formulation != ExcitationFormulation::kConstrained) {
     *error = "global algorithm GN_ISRES needs formulation 'constrained'";
     return false;
   }
@@ -551,7 +580,7 @@ bool ExcitationOptions::IsValid(std::string* error) const {
     *error = fmt::format("initial_step must be in [0, 1], got {}", initial_step);
     return false;
   }
-  if (global_algorithm == "multistart" && local_algorithm == "none") {
+  if (global_algorithm == GlobalStage::kMultistart && local_algorithm == LocalAlgorithm::kNone) {
     *error = "global algorithm 'multistart' needs a local algorithm";
     return false;
   }
@@ -562,10 +591,6 @@ bool ExcitationOptions::IsValid(std::string* error) const {
   }
   if (!(constraint_tolerance >= 0.0)) {
     *error = "constraint_tolerance must be non-negative";
-    return false;
-  }
-  if (local_algorithm != "none" && !IsKnownAlgorithm(local_algorithm)) {
-    *error = "NLopt does not know " + local_algorithm;
     return false;
   }
   if (polish_evaluations < 0) {
@@ -580,7 +605,7 @@ bool ExcitationOptions::IsValid(std::string* error) const {
       *error = fmt::format("{} applies to criterion 'cond' only", name);
       return false;
     }
-    if (local_algorithm == "none") {
+    if (local_algorithm == LocalAlgorithm::kNone) {
       *error = fmt::format("{} needs a local algorithm", name);
       return false;
     }
@@ -611,7 +636,7 @@ bool ExcitationOptions::IsValid(std::string* error) const {
     *error = fmt::format("threads must be in [1, 64], got {}", threads);
     return false;
   }
-  if (hops > 0 && local_algorithm == "none") {
+  if (hops > 0 && local_algorithm == LocalAlgorithm::kNone) {
     *error = "hops need a local algorithm";
     return false;
   }
@@ -878,7 +903,7 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
   const int constraint_samples = ConstraintSamples(options);
   LinearConstraints linear;
   TrajectoryBasis basis;
-  if (options.formulation == "linear") {
+  if (options.formulation == ExcitationFormulation::kLinear) {
     linear = MakeLinearConstraints(options, limits, q_start, constraint_samples);
     if (jacobian_factory != nullptr) basis = MakeBasis(options, q_start, CriterionTimes(options));
   }
@@ -890,8 +915,8 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
     problem.q_start = &q_start;
     problem.regressor = &regressors[static_cast<size_t>(t)];
     problem.constraint_samples = constraint_samples;
-    problem.scaled = options.formulation == "scaled";
-    if (options.formulation == "linear") {
+    problem.scaled = options.formulation == ExcitationFormulation::kScaled;
+    if (options.formulation == ExcitationFormulation::kLinear) {
       problem.linear = &linear;
       if (jacobian_factory != nullptr) {
         problem.jacobian = &jacobians[static_cast<size_t>(t)];
@@ -962,16 +987,15 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
   // One local run on thread t: the continuation stages on the soft condition number, then the
   // criterion.
   auto local_run = [&](int t, std::vector<double>* x, const std::vector<double>& powers) {
+    const nlopt::algorithm local = NloptAlgorithm(options.local_algorithm);
     DesignProblem* p = &problems[static_cast<size_t>(t)];
     std::string result;
     for (const double power : powers) {
       p->power = power;
-      result +=
-          RunStage(options.local_algorithm, options.local_evaluations, p, lower, upper, x) + "+";
+      result += RunStage(local, options.local_evaluations, p, lower, upper, x) + "+";
     }
     p->power = 0.0;
-    return result +
-           RunStage(options.local_algorithm, options.local_evaluations, p, lower, upper, x);
+    return result + RunStage(local, options.local_evaluations, p, lower, upper, x);
   };
   // Local runs from `from` on the threads; then, in order, each result is considered and its
   // NLopt results appended to *results (comma-separated) and its criterion to *criteria.
@@ -992,13 +1016,13 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
     }
   };
 
-  if (options.global_algorithm == "GN_ISRES") {
+  if (options.global_algorithm == GlobalStage::kIsres) {
     const Eigen::VectorXd start = DesignVector(options, best);
     std::vector<double> x(start.data(), start.data() + dim);
     summary.global_result =
-        RunStage("GN_ISRES", options.global_evaluations, &problem, lower, upper, &x);
+        RunStage(nlopt::GN_ISRES, options.global_evaluations, &problem, lower, upper, &x);
     consider(x);
-  } else if (options.global_algorithm == "multistart") {
+  } else if (options.global_algorithm == GlobalStage::kMultistart) {
     std::vector<FourierTrajectory> from = {best};
     for (int k = 1; k < options.multistart_points; ++k) {
       from.push_back(RandomFeasibleTrajectory(options, limits, q_start, &rng));
@@ -1010,7 +1034,7 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
   }
   summary.global_criterion = best_value;
 
-  if (options.local_algorithm != "none") {
+  if (options.local_algorithm != LocalAlgorithm::kNone) {
     // The global result (or the best random start) first, then the next best random starts.
     std::vector<FourierTrajectory> from = {best};
     for (size_t k = 1; k < starts.size() && static_cast<int>(from.size()) < options.local_starts;
@@ -1031,9 +1055,9 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
     }
     local_runs(from, options.hop_continuation, &summary.hop_result, &summary.hop_criteria);
   }
-  const std::string& polish_algorithm =
-      options.polish_algorithm.empty() ? options.local_algorithm : options.polish_algorithm;
-  if (options.polish_evaluations > 0 && polish_algorithm != "none") {
+  const LocalAlgorithm polish_algorithm =
+      options.polish_algorithm.value_or(options.local_algorithm);
+  if (options.polish_evaluations > 0 && polish_algorithm != LocalAlgorithm::kNone) {
     // The best design so far, once more on the true criterion with its own budget (the local
     // runs' last stages mostly stop at their evaluation limit).
     const Eigen::VectorXd start = DesignVector(options, best);
@@ -1054,9 +1078,9 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
       polish_jacobian = (*polish_jacobian_factory)();
       problem.jacobian = &polish_jacobian;
     }
-    summary.polish_algorithm = polish_algorithm;
-    summary.polish_result =
-        RunStage(polish_algorithm, options.polish_evaluations, &problem, lower, upper, &x);
+    summary.polish_algorithm = LocalAlgorithmToString(polish_algorithm);
+    summary.polish_result = RunStage(NloptAlgorithm(polish_algorithm), options.polish_evaluations,
+                                     &problem, lower, upper, &x);
     summary.polish_criterion = consider(x);
     problem.scaled = local_scaled;
     problem.linear = local_linear;

@@ -70,7 +70,24 @@ class StrictToml {
       if (c == v) return v;
       list += (list.empty() ? "" : ", ") + c;
     }
-    throw Error(fmt::format("{}: key '{}' is '{}', expected one of: {}", source_, key, v, list));
+    throw Error(fmt::format("{}: key '{}' is '{}', expected one of: {}", Where(key), key, v, list));
+  }
+  // A named enum value: `parse` maps the key's string (default `fallback`'s name) to it;
+  // `names` lists the accepted ones for the error, which gives the key's line and column.
+  template <typename Enum>
+  Enum Named(const std::string& key, Enum fallback, const char* (*to_string)(Enum),
+             bool (*parse)(const std::string&, Enum*), const std::vector<std::string>& names) {
+    Enum value = fallback;
+    if (!parse(Choice(key, to_string(fallback), names), &value)) {
+      throw Error(fmt::format("{}: key '{}' has no value", Where(key), key));
+    }
+    return value;
+  }
+  // "file:line:column" of the key, or the file when the key is absent.
+  std::string Where(const std::string& key) const {
+    const toml::node* n = Node(key);
+    if (n == nullptr) return source_;
+    return fmt::format("{}:{}:{}", source_, n->source().begin.line, n->source().begin.column);
   }
   std::vector<std::string> Strings(const std::string& key) {
     const toml::node* n = Use(key);
@@ -229,8 +246,11 @@ ExciteConfig LoadExciteConfig(const std::string& path) {
       static_cast<int>(toml.Int("optimizer.constraint_samples", o.constraint_samples));
   StringToExcitationCriterion(toml.Choice("optimizer.criterion", "cond", {"cond", "logdet"}),
                               &o.criterion);
-  o.global_algorithm = toml.String("optimizer.global", o.global_algorithm);
-  o.local_algorithm = toml.String("optimizer.local", o.local_algorithm);
+  o.global_algorithm = toml.Named("optimizer.global", o.global_algorithm, GlobalStageToString,
+                                  StringToGlobalStage, {"GN_ISRES", "multistart", "none"});
+  o.local_algorithm = toml.Named(
+      "optimizer.local", o.local_algorithm, LocalAlgorithmToString, StringToLocalAlgorithm,
+      {"LN_COBYLA", "LD_SLSQP", "LD_MMA", "LN_BOBYQA", "LN_SBPLX", "LN_NELDERMEAD", "none"});
   o.global_evaluations =
       static_cast<int>(toml.Int("optimizer.global_evaluations", o.global_evaluations));
   o.local_evaluations =
@@ -239,8 +259,8 @@ ExciteConfig LoadExciteConfig(const std::string& path) {
       static_cast<int>(toml.Int("optimizer.multistart_points", o.multistart_points));
   o.random_starts = static_cast<int>(toml.Int("optimizer.random_starts", o.random_starts));
   o.seed = static_cast<unsigned>(toml.Int("optimizer.seed", o.seed));
-  o.formulation =
-      toml.Choice("optimizer.formulation", o.formulation, {"constrained", "linear", "scaled"});
+  o.formulation = toml.Named("optimizer.formulation", o.formulation, ExcitationFormulationToString,
+                             StringToExcitationFormulation, {"constrained", "linear", "scaled"});
   o.log_criterion = toml.Bool("optimizer.log_criterion", o.log_criterion);
   o.local_starts = static_cast<int>(toml.Int("optimizer.local_starts", o.local_starts));
   o.initial_step = toml.Double("optimizer.initial_step", o.initial_step);
@@ -254,7 +274,7 @@ ExciteConfig LoadExciteConfig(const std::string& path) {
       throw Error(fmt::format("{}: key 'optimizer.{}' must be finite and non-negative, got {}",
                               path, key, value));
     }
-    if (value > 0.0 && (c.chain == nullptr || o.formulation != "linear")) {
+    if (value > 0.0 && (c.chain == nullptr || o.formulation != ExcitationFormulation::kLinear)) {
       throw Error(fmt::format(
           "{}: key 'optimizer.{}' needs [model] kind = \"chain\" and "
           "optimizer.formulation = \"linear\" (it smooths the regressor Jacobian's Coulomb "
@@ -264,12 +284,17 @@ ExciteConfig LoadExciteConfig(const std::string& path) {
   }
   o.polish_evaluations =
       static_cast<int>(toml.Int("optimizer.polish_evaluations", o.polish_evaluations));
-  o.polish_algorithm = toml.String("optimizer.polish", o.polish_algorithm);
-  if (toml.Has("optimizer.polish_smoothing") && IsUnconstrainedAlgorithm(o.polish_algorithm)) {
+  if (toml.Has("optimizer.polish")) {
+    o.polish_algorithm = toml.Named(
+        "optimizer.polish", LocalAlgorithm::kCobyla, LocalAlgorithmToString, StringToLocalAlgorithm,
+        {"LN_COBYLA", "LD_SLSQP", "LD_MMA", "LN_BOBYQA", "LN_SBPLX", "LN_NELDERMEAD"});
+  }
+  if (toml.Has("optimizer.polish_smoothing") && o.polish_algorithm.has_value() &&
+      IsUnconstrainedAlgorithm(*o.polish_algorithm)) {
     throw Error(fmt::format(
         "{}: key 'optimizer.polish_smoothing' has no effect with optimizer.polish = \"{}\" (a "
         "direct search of the exact criterion, without the smoothed Jacobian)",
-        path, o.polish_algorithm));
+        toml.Where("optimizer.polish_smoothing"), LocalAlgorithmToString(*o.polish_algorithm)));
   }
   o.hops = static_cast<int>(toml.Int("optimizer.hops", o.hops));
   o.hop_size = toml.Double("optimizer.hop_size", o.hop_size);

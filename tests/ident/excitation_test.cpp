@@ -114,9 +114,9 @@ JointLimits Limits(int dof) {
 ExcitationOptions TwoLinkSlsqpOptions() {
   ExcitationOptions options;
   options.harmonics = 4;
-  options.global_algorithm = "none";
-  options.formulation = "linear";
-  options.local_algorithm = "LD_SLSQP";
+  options.global_algorithm = GlobalStage::kNone;
+  options.formulation = ExcitationFormulation::kLinear;
+  options.local_algorithm = LocalAlgorithm::kSlsqp;
   options.log_criterion = true;
   options.random_starts = 20;
   return options;
@@ -162,7 +162,7 @@ TEST(ScaleIntoLimits, PutsTheTrajectoryOnTheLimits) {
 // points, 20× the optimiser's), and the criterion is lower than the best random start.
 TEST(OptimizeExcitation, SingleJointMultistartImprovesAndStaysWithinLimits) {
   ExcitationOptions options;
-  options.global_algorithm = "multistart";
+  options.global_algorithm = GlobalStage::kMultistart;
   options.multistart_points = 3;
   options.local_evaluations = 400;
   options.random_starts = 10;
@@ -211,8 +211,8 @@ TEST(OptimizeExcitation, TwoLinkIsresThenCobylaImprovesBothCriteria) {
 TEST(OptimizeExcitation, LdSlsqpWithFiniteDifferenceGradientsImproves) {
   ExcitationOptions options;
   options.harmonics = 3;
-  options.global_algorithm = "none";
-  options.local_algorithm = "LD_SLSQP";
+  options.global_algorithm = GlobalStage::kNone;
+  options.local_algorithm = LocalAlgorithm::kSlsqp;
   options.local_evaluations = 300;
   options.random_starts = 5;
   const JointLimits limits = Limits(2);
@@ -227,9 +227,9 @@ TEST(OptimizeExcitation, LdSlsqpWithFiniteDifferenceGradientsImproves) {
 TEST(OptimizeExcitation, ScaledSubplexWithLocalStartsImprovesWithinLimits) {
   ExcitationOptions options;
   options.harmonics = 3;
-  options.global_algorithm = "none";
-  options.formulation = "scaled";
-  options.local_algorithm = "LN_SBPLX";
+  options.global_algorithm = GlobalStage::kNone;
+  options.formulation = ExcitationFormulation::kScaled;
+  options.local_algorithm = LocalAlgorithm::kSbplx;
   options.log_criterion = true;
   options.local_starts = 3;
   options.local_evaluations = 300;
@@ -251,9 +251,9 @@ TEST(OptimizeExcitation, ScaledSubplexWithLocalStartsImprovesWithinLimits) {
 TEST(OptimizeExcitation, LinearConstraintsKeepTheDesignFeasible) {
   ExcitationOptions options;
   options.harmonics = 3;
-  options.global_algorithm = "none";
-  options.formulation = "linear";
-  options.local_algorithm = "LD_SLSQP";
+  options.global_algorithm = GlobalStage::kNone;
+  options.formulation = ExcitationFormulation::kLinear;
+  options.local_algorithm = LocalAlgorithm::kSlsqp;
   options.local_evaluations = 300;
   options.random_starts = 5;
   const JointLimits limits = Limits(2);
@@ -265,27 +265,17 @@ TEST(OptimizeExcitation, LinearConstraintsKeepTheDesignFeasible) {
 
 TEST(OptimizeExcitation, RejectsBadInput) {
   ExcitationOptions options;
-  options.global_algorithm = "GN_DIRECT";
   std::string error;
-  EXPECT_FALSE(options.IsValid(&error));
-  EXPECT_EQ(error, "global algorithm 'GN_DIRECT' is not one of GN_ISRES, multistart, none");
-  options = ExcitationOptions();
-  options.local_algorithm = "LN_PRAXIS";
-  EXPECT_FALSE(options.IsValid(&error));
-  EXPECT_EQ(error,
-            "local algorithm 'LN_PRAXIS' is not one of LN_COBYLA, LD_SLSQP, LD_MMA, LN_BOBYQA, "
-            "LN_SBPLX, LN_NELDERMEAD, none");
-  options.local_algorithm = "LN_BOBYQA";
+  // Names are parsed at the configuration boundary (LoadExciteConfig, excite_test.cpp); here
+  // the combinations.
+  options.local_algorithm = LocalAlgorithm::kBobyqa;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error,
             "local algorithm 'LN_BOBYQA' takes no constraints: it needs formulation 'scaled'");
-  options.formulation = "penalty";
-  EXPECT_FALSE(options.IsValid(&error));
-  EXPECT_EQ(error, "formulation 'penalty' is not one of constrained, linear, scaled");
-  options.formulation = "scaled";
+  options.formulation = ExcitationFormulation::kScaled;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error, "global algorithm GN_ISRES needs formulation 'constrained'");
-  options.global_algorithm = "none";
+  options.global_algorithm = GlobalStage::kNone;
   options.local_starts = 0;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error, "local_starts must be at least 1, got 0");
@@ -598,7 +588,7 @@ TEST(OptimizeExcitation, DirectSearchPolishStepsAcrossCoulombEdges) {
   const ExcitationSummary slsqp =
       OptimizeExcitation(options, limits, q_s, regressor, &jacobian, &jacobian);
   const int slsqp_calls = calls;
-  options.polish_algorithm = "LN_SBPLX";
+  options.polish_algorithm = LocalAlgorithm::kSbplx;
   calls = 0;
   const ExcitationSummary sbplx =
       OptimizeExcitation(options, limits, q_s, regressor, &jacobian, &jacobian);
@@ -634,21 +624,20 @@ TEST(OptimizeExcitation, DirectSearchPolishStepsAcrossCoulombEdges) {
 TEST(OptimizeExcitation, RejectsBadPolishAlgorithm) {
   ExcitationOptions options = TwoLinkSlsqpOptions();
   std::string error;
-  options.polish_algorithm = "GN_ISRES";
+  options.polish_algorithm = LocalAlgorithm::kNone;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error,
-            "polish algorithm 'GN_ISRES' is not one of LN_COBYLA, LD_SLSQP, LD_MMA, LN_BOBYQA, "
-            "LN_SBPLX, LN_NELDERMEAD");
-  options.polish_algorithm = "LN_BOBYQA";
+            "polish algorithm 'none': leave polish_algorithm unset, or polish_evaluations 0");
+  options.polish_algorithm = LocalAlgorithm::kBobyqa;
   EXPECT_TRUE(options.IsValid(&error)) << error;
-  options.formulation = "scaled";
-  options.local_algorithm = "LN_SBPLX";
-  options.polish_algorithm = "LN_COBYLA";
+  options.formulation = ExcitationFormulation::kScaled;
+  options.local_algorithm = LocalAlgorithm::kSbplx;
+  options.polish_algorithm = LocalAlgorithm::kCobyla;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error,
             "polish algorithm 'LN_COBYLA' takes constraints: with formulation 'scaled' use one of "
             "LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD");
-  options.polish_algorithm = "LN_NELDERMEAD";
+  options.polish_algorithm = LocalAlgorithm::kNelderMead;
   EXPECT_TRUE(options.IsValid(&error)) << error;
 }
 
@@ -787,7 +776,7 @@ TEST(OptimizeExcitation, BasinHoppingImprovesOnTheLocalRun) {
 // the one-regressor overload refuses more than one thread.
 TEST(OptimizeExcitation, TwoThreadsGiveTheOneThreadResult) {
   ExcitationOptions options = TwoLinkSlsqpOptions();
-  options.global_algorithm = "multistart";
+  options.global_algorithm = GlobalStage::kMultistart;
   options.multistart_points = 3;
   options.free_offsets = true;
   options.continuation = {4.0, 16.0};
@@ -849,10 +838,10 @@ TEST(OptimizeExcitation, RejectsBadHops) {
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error, "hop_size must be in (0, 1], got 1.5");
   options.hop_size = 0.1;
-  options.local_algorithm = "none";
+  options.local_algorithm = LocalAlgorithm::kNone;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error, "hops need a local algorithm");
-  options.local_algorithm = "LN_COBYLA";
+  options.local_algorithm = LocalAlgorithm::kCobyla;
   options.hop_continuation = {0.5};
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error, "hop_continuation powers must be finite and at least 1, got 0.5");
@@ -883,10 +872,10 @@ TEST(OptimizeExcitation, RejectsBadContinuation) {
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error, "continuation powers must be finite and at least 1, got 0.5");
   options.continuation = {4.0};
-  options.local_algorithm = "none";
+  options.local_algorithm = LocalAlgorithm::kNone;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error, "continuation needs a local algorithm");
-  options.local_algorithm = "LN_COBYLA";
+  options.local_algorithm = LocalAlgorithm::kCobyla;
   options.criterion = ExcitationCriterion::kLogDet;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_EQ(error, "continuation applies to criterion 'cond' only");

@@ -120,12 +120,10 @@ TEST_F(ExciteTest, ErrorsNameTheKey) {
     LoadExciteConfig(path);
     FAIL();
   } catch (const Error& e) {
-    EXPECT_EQ(
-        std::string(e.what()),
-        path +
-            ": local algorithm 'LN_PRAXIS' is not one of LN_COBYLA, LD_SLSQP, LD_MMA, LN_BOBYQA, "
-            "LN_SBPLX, LN_NELDERMEAD, "
-            "none");
+    EXPECT_EQ(std::string(e.what()),
+              path +
+                  ":19:9: key 'optimizer.local' is 'LN_PRAXIS', expected one of: LN_COBYLA, "
+                  "LD_SLSQP, LD_MMA, LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD, none");
   }
 }
 
@@ -140,7 +138,7 @@ TEST_F(ExciteTest, FreeOffsetsAndContinuationKeys) {
   std::string path = WriteConfig(text);
   const ExciteConfig config = LoadExciteConfig(path);
   EXPECT_EQ(config.optimizer.polish_evaluations, 200);
-  EXPECT_EQ(config.optimizer.polish_algorithm, "LN_SBPLX");
+  EXPECT_EQ(config.optimizer.polish_algorithm, LocalAlgorithm::kSbplx);
   EXPECT_EQ(config.optimizer.hops, 7);
   EXPECT_EQ(config.optimizer.hop_size, 0.25);
   EXPECT_EQ(config.optimizer.hop_continuation, (std::vector<double>{64.0}));
@@ -181,13 +179,27 @@ TEST_F(ExciteTest, FreeOffsetsAndContinuationKeys) {
       LoadError(kExciteConfig + std::string("polish = \"LN_SBPLX\"\npolish_smoothing = 0.0\n"),
                 &path),
       path +
-          ": key 'optimizer.polish_smoothing' has no effect with optimizer.polish = "
+          ":24:20: key 'optimizer.polish_smoothing' has no effect with optimizer.polish = "
           "\"LN_SBPLX\" (a direct search of the exact criterion, without the smoothed "
           "Jacobian)");
+  // Algorithm and formulation names are checked where they are read, with line and column.
   EXPECT_EQ(LoadError(kExciteConfig + std::string("polish = \"GN_ISRES\"\n"), &path),
             path +
-                ": polish algorithm 'GN_ISRES' is not one of LN_COBYLA, LD_SLSQP, LD_MMA, "
-                "LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD");
+                ":23:10: key 'optimizer.polish' is 'GN_ISRES', expected one of: LN_COBYLA, "
+                "LD_SLSQP, LD_MMA, LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD");
+  {
+    std::string bad = kExciteConfig;
+    const std::string global = "global = \"multistart\"";
+    bad.replace(bad.find(global), global.size(), "global = \"GN_DIRECT\"");
+    EXPECT_EQ(LoadError(bad, &path),
+              path +
+                  ":18:10: key 'optimizer.global' is 'GN_DIRECT', expected one of: GN_ISRES, "
+                  "multistart, none");
+    EXPECT_EQ(LoadError(kExciteConfig + std::string("formulation = \"penalty\"\n"), &path),
+              path +
+                  ":23:15: key 'optimizer.formulation' is 'penalty', expected one of: "
+                  "constrained, linear, scaled");
+  }
   EXPECT_EQ(LoadError(kExciteConfig + std::string("coulomb_smoothing = -0.1\n"), &path),
             path + ": key 'optimizer.coulomb_smoothing' must be finite and non-negative, got -0.1");
   text = kExciteConfig + std::string("continuation = [0.5]\n");
@@ -433,7 +445,7 @@ TEST(ExciteExperimentConfig, BaxterConfigLoads) {
   EXPECT_EQ(config.optimizer.hops, 40);
   EXPECT_EQ(config.optimizer.hop_joints, 2);
   EXPECT_EQ(config.coulomb_smoothing, 0.02);
-  EXPECT_EQ(config.optimizer.polish_algorithm, "LN_SBPLX");
+  EXPECT_EQ(config.optimizer.polish_algorithm, LocalAlgorithm::kSbplx);
   EXPECT_EQ(config.optimizer.polish_evaluations, 3000);
 }
 

@@ -13,6 +13,7 @@
 #include <Eigen/Core>
 
 #include <functional>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -40,9 +41,27 @@ enum class ExcitationCriterion {
 const char* ExcitationCriterionToString(ExcitationCriterion criterion);
 bool StringToExcitationCriterion(const std::string& name, ExcitationCriterion* criterion);
 
+// The global stage of OptimizeExcitation: NLopt's GN_ISRES, a multistart of the local
+// algorithm from the best random starts, or none. Names "GN_ISRES", "multistart", "none".
+enum class GlobalStage { kIsres, kMultistart, kNone };
+const char* GlobalStageToString(GlobalStage stage);
+bool StringToGlobalStage(const std::string& name, GlobalStage* stage);
+
+// The NLopt local algorithms OptimizeExcitation runs, named as NLopt names them ("LN_COBYLA",
+// "LD_SLSQP", "LD_MMA", "LN_BOBYQA", "LN_SBPLX", "LN_NELDERMEAD"; "none": no local stage).
+enum class LocalAlgorithm { kNone, kCobyla, kSlsqp, kMma, kBobyqa, kSbplx, kNelderMead };
+const char* LocalAlgorithmToString(LocalAlgorithm algorithm);
+bool StringToLocalAlgorithm(const std::string& name, LocalAlgorithm* algorithm);
+
 // The local algorithms that take no constraints (LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD): they
 // run in the formulation "scaled" (ExcitationOptions::formulation, polish_algorithm).
-bool IsUnconstrainedAlgorithm(const std::string& name);
+bool IsUnconstrainedAlgorithm(LocalAlgorithm algorithm);
+
+// How the limits reach the optimiser (ExcitationOptions::formulation); names "constrained",
+// "linear", "scaled".
+enum class ExcitationFormulation { kConstrained, kLinear, kScaled };
+const char* ExcitationFormulationToString(ExcitationFormulation formulation);
+bool StringToExcitationFormulation(const std::string& name, ExcitationFormulation* formulation);
 
 struct JointLimits {
   Eigen::VectorXd q_min, q_max;  // [rad]
@@ -58,20 +77,20 @@ struct ExcitationOptions {
   int criterion_samples = 100;  // regressor evaluations over one period
   int constraint_samples = 0;   // limit checks over one period; 0 → 40 N
   ExcitationCriterion criterion = ExcitationCriterion::kConditionNumber;
-  std::string global_algorithm = "GN_ISRES";  // "GN_ISRES", "multistart" or "none"
-  // "LN_COBYLA", "LD_SLSQP", "LD_MMA", "none"; with formulation = "scaled" also the
-  // unconstrained derivative-free "LN_BOBYQA", "LN_SBPLX", "LN_NELDERMEAD".
-  std::string local_algorithm = "LN_COBYLA";
-  // "constrained": the limits are NLopt inequality constraints (per joint the largest excess
-  // over the constraint grid). "linear": every limit at every constraint-grid point is its own
+  GlobalStage global_algorithm = GlobalStage::kIsres;
+  // LN_COBYLA, LD_SLSQP, LD_MMA, none; with formulation kScaled also the unconstrained
+  // derivative-free LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD.
+  LocalAlgorithm local_algorithm = LocalAlgorithm::kCobyla;
+  // kConstrained: the limits are NLopt inequality constraints (per joint the largest excess
+  // over the constraint grid). kLinear: every limit at every constraint-grid point is its own
   // inequality, linear in the coefficients (q, q̇, q̈ are), with its exact gradient; with a
   // regressor Jacobian (OptimizeExcitation's last argument) the LD_ algorithms get the
-  // criterion's analytic gradient (ExcitationCriterionGradient). "scaled": no constraints; the
+  // criterion's analytic gradient (ExcitationCriterionGradient). kScaled: no constraints; the
   // optimiser moves freely and every candidate is scaled about its start onto 99.9% of the
   // limits on the 4× denser grid that results are checked on (ScaleIntoLimits with grow)
   // before the criterion is evaluated, so every evaluated trajectory is feasible, touches a
   // limit and is the one returned (the random starts are scaled onto the limits too).
-  std::string formulation = "constrained";
+  ExcitationFormulation formulation = ExcitationFormulation::kConstrained;
   // The optimisers minimise log(criterion) (cond only; a monotone change that makes the
   // landscape of a condition number closer to quadratic for BOBYQA's models).
   bool log_criterion = false;
@@ -100,14 +119,14 @@ struct ExcitationOptions {
   // > 0: after the local stage (and the hops) the best design gets one more local run of the
   // true criterion with this many evaluations (the result is kept only if it is better).
   int polish_evaluations = 0;
-  // The polish run's algorithm; empty: local_algorithm (in the configured formulation). The
+  // The polish run's algorithm; unset: local_algorithm (in the configured formulation). The
   // derivative-free unconstrained LN_BOBYQA, LN_SBPLX and LN_NELDERMEAD polish in the
-  // formulation "scaled" whatever `formulation` is: every candidate is scaled onto the limits
+  // formulation kScaled whatever `formulation` is: every candidate is scaled onto the limits
   // and the criterion is the exact one, without smoothed gradients. With Coulomb friction the
   // sampled criterion jumps wherever a joint's velocity changes sign at a criterion sample
   // (sgn q̇); a gradient-based run stops at such an edge, a direct search steps across it.
   // initial_step applies to it as to the local runs.
-  std::string polish_algorithm;
+  std::optional<LocalAlgorithm> polish_algorithm;
   // Monotonic basin hopping (Wales & Doye 1997; Leary 2000) after the local stage: `hops`
   // times, the best design so far is perturbed (each joint's free coefficients by up to
   // ±hop_size of that joint's largest one, its start by up to ±hop_size of half its swing;
