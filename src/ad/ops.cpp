@@ -314,6 +314,21 @@ void MseBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
   if (t.input_grad(n, 1)) InputGradMap(t, n, 1) -= c * (p - y);
 }
 
+// operand 2 = the 1 x n column mask; alpha = 1 / (m * sum(mask)).
+template <typename Scalar>
+void MaskedMseBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
+  const auto p = t.operand(n, 0).map();
+  const auto y = t.operand(n, 1).map();
+  const auto mask = t.operand(n, 2).map();
+  const Scalar c = Scalar(2) * n.grad[0] * n.alpha;
+  for (Eigen::Index j = 0; j < p.cols(); ++j) {
+    if (mask(0, j) == Scalar(0)) continue;
+    const Scalar w = c * mask(0, j);
+    if (t.input_grad(n, 0)) InputGradMap(t, n, 0).col(j) += w * (p.col(j) - y.col(j));
+    if (t.input_grad(n, 1)) InputGradMap(t, n, 1).col(j) -= w * (p.col(j) - y.col(j));
+  }
+}
+
 // iarg[0] = arg-max row.
 template <typename Scalar>
 void InfNormBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
@@ -532,6 +547,34 @@ Var<Scalar> MseLoss(const Var<Scalar>& prediction, const Var<Scalar>& target) {
 }
 
 template <typename Scalar>
+Var<Scalar> MaskedMseLoss(const Var<Scalar>& prediction, const Var<Scalar>& target,
+                          const Var<Scalar>& mask) {
+  CheckSameTape("MaskedMseLoss", prediction, target);
+  CheckSameTape("MaskedMseLoss", prediction, mask);
+  if (prediction.rows() != target.rows() || prediction.cols() != target.cols()) {
+    ThrowShapes("MaskedMseLoss", prediction, target);
+  }
+  if (mask.rows() != 1 || mask.cols() != prediction.cols()) {
+    ThrowShapes("MaskedMseLoss", prediction, mask);
+  }
+  const Scalar kept = mask.value().sum();
+  if (prediction.rows() == 0 || !(kept > Scalar(0))) {
+    throw Error("ad: MaskedMseLoss: the mask keeps no entry");
+  }
+  Tape<Scalar>& t = *prediction.tape();
+  const Scalar inverse = Scalar(1) / (Scalar(prediction.rows()) * kept);
+  Var<Scalar> out = t.NewValue(1, 1);
+  const auto d = prediction.value() - target.value();
+  out.mutable_value()(0, 0) =
+      (d.colwise().squaredNorm().array() * mask.value().array()).sum() * inverse;
+  if (t.ShouldRecord({prediction, target})) {
+    t.Record("MaskedMseLoss", &MaskedMseBackward<Scalar>, &out, {prediction, target, mask})->alpha =
+        inverse;
+  }
+  return out;
+}
+
+template <typename Scalar>
 Var<Scalar> InfNorm(const Var<Scalar>& a) {
   if (!a.valid()) throw Error("ad: InfNorm: empty Var");
   if (a.size() == 0) throw Error("ad: InfNorm: empty matrix " + ShapeOf(a));
@@ -603,5 +646,8 @@ Var<Scalar> Dropout(const Var<Scalar>& a, Scalar rate, std::uint64_t seed, bool 
 DYNID_AD_INSTANTIATE_OPS(float)
 DYNID_AD_INSTANTIATE_OPS(double)
 #undef DYNID_AD_INSTANTIATE_OPS
+
+template Var<float> MaskedMseLoss(const Var<float>&, const Var<float>&, const Var<float>&);
+template Var<double> MaskedMseLoss(const Var<double>&, const Var<double>&, const Var<double>&);
 
 }  // namespace dynid::ad

@@ -180,6 +180,28 @@ TEST_F(OpsTest, MseLossGradientsAndValue) {
               1e-15);
 }
 
+TEST_F(OpsTest, MaskedMseLossGradientsAndValue) {
+  const int m = Dim(), n = Dim() + 2;
+  Eigen::MatrixXd mask = Eigen::MatrixXd::Ones(1, n);
+  mask(0, n - 1) = 0.0;  // padding: one column left out
+  Check({{m, n}, {m, n}},
+        [&](const Inputs& x) { return MaskedMseLoss(x[0], x[1], x[0].tape()->Constant(mask)); });
+  // The value is the MseLoss of the kept columns, and the left-out column gets no gradient
+  // whatever its entries.
+  Tape<double> t;
+  Eigen::MatrixXd p = RandomMatrix(rng_, m, n), y = RandomMatrix(rng_, m, n);
+  p(0, n - 1) = 1e6;
+  const V pv = t.Variable(p);
+  const V loss = MaskedMseLoss(pv, t.Constant(y), t.Constant(mask));
+  EXPECT_NEAR(loss.value()(0, 0), (p.leftCols(n - 1) - y.leftCols(n - 1)).array().square().mean(),
+              1e-12);
+  t.Backward(loss);
+  EXPECT_TRUE(Eigen::MatrixXd(t.grad(pv)).col(n - 1).isZero(0.0));
+  EXPECT_THROW(MaskedMseLoss(pv, t.Constant(y), t.Constant(Eigen::MatrixXd::Zero(1, n))), Error);
+  EXPECT_THROW(MaskedMseLoss(pv, t.Constant(y), t.Constant(Eigen::MatrixXd::Ones(1, n + 1))),
+               Error);
+}
+
 TEST_F(OpsTest, InfNormIsMaxAbsoluteRowSum) {
   // The section 1 test vector's update gate [W_z U_z b_z] (algorithms.md): rows
   // |.1|+|.2|+|-.1|+|-1| = 1.4 and |-.2|+|.05|+|.1|+|-.5| = 0.85, so the norm is 1.4 and

@@ -97,6 +97,13 @@ Var<Scalar> ColMean(const Var<Scalar>& a);
 // mean((prediction - target)^2) over all entries -> 1 x 1. Shapes equal.
 template <typename Scalar>
 Var<Scalar> MseLoss(const Var<Scalar>& prediction, const Var<Scalar>& target);
+// MseLoss over the columns a mask keeps: mask is 1 x n of 0/1 weights, one per column, and the
+// value is sum_j mask_j |p_j - y_j|^2 / (m * sum_j mask_j) -> 1 x 1, so masked-out columns
+// (padding of variable-length series) add neither loss nor gradient. The mask is a constant:
+// it receives no gradient. Throws when the mask keeps no column.
+template <typename Scalar>
+Var<Scalar> MaskedMseLoss(const Var<Scalar>& prediction, const Var<Scalar>& target,
+                          const Var<Scalar>& mask);
 // Induced infinity norm max_i sum_j |a_ij| (maximum absolute ROW sum) -> 1 x 1, as the GRU
 // stability conditions use it (Bonassi et al. 2021; algorithms.md section 1). Subgradient:
 // sign(a_ij) on the arg-max row (the first one on ties), zero elsewhere.
