@@ -23,6 +23,10 @@ bool ModelConfig::IsValid(std::string* error) const {
   }
   if (!(dropout >= 0.0 && dropout < 1.0)) return fail("dropout must be in [0, 1)");
   if (threads < 1) return fail("threads must be >= 1");
+  if (series && kind != "lstm") return fail("sequence-to-sequence (series) is for kind lstm only");
+  if (series && (past != 0 || future != 0)) {
+    return fail("a sequence-to-sequence (series) model reads whole series: past and future are 0");
+  }
   return true;
 }
 

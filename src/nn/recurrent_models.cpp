@@ -204,13 +204,23 @@ template <typename Scalar>
 ad::Var<Scalar> LstmStack<Scalar>::Forward(ad::Tape<Scalar>& tape, const ad::Var<Scalar>& x,
                                            int batch, const ForwardContext& context) const {
   const ModelConfig& c = this->config_;
-  CheckInput("lstm", x, batch, c);
-  const int steps = c.steps();
+  int steps = c.steps();
+  if (c.series) {
+    // Any length: right padding only follows the real steps, so it cannot reach them.
+    if (batch < 1 || x.rows() != c.num_inputs || x.cols() % batch != 0 || x.cols() == 0) {
+      throw Error(fmt::format("lstm: input is {}x{}, expected {}x(T*{}) (series of T steps)",
+                              x.rows(), x.cols(), c.num_inputs, batch));
+    }
+    steps = x.cols() / batch;
+  } else {
+    CheckInput("lstm", x, batch, c);
+  }
   ad::Var<Scalar> h = x;
   for (size_t i = 0; i < layers_.size(); ++i) {
     const RecurrentCell<Scalar>& cell = layers_[i];
     ad::SequenceOptions o;
-    o.output = i + 1 < layers_.size() ? ad::SequenceOutput::kAll : ad::SequenceOutput::kFinal;
+    o.output =
+        c.series || i + 1 < layers_.size() ? ad::SequenceOutput::kAll : ad::SequenceOutput::kFinal;
     ad::Var<Scalar> s =
         ad::LstmSequence(h, tape.Filled(2 * cell.units, batch, Scalar(0)),
                          tape.Param(*cell.W), tape.Param(*cell.U), tape.Param(*cell.b), steps, o);

@@ -178,5 +178,113 @@ TEST(RecurrentModelsTest, LstmForgetBiasAndShapes) {
   }
 }
 
+// data.sequence = "series": an lstm over whole series (past = future = 0), output per step.
+ModelConfig SeriesConfig() {
+  ModelConfig c = Config("lstm");
+  c.past = c.future = 0;
+  c.series = true;
+  return c;
+}
+
+// Series b of a padded batch of B: its first `length` columns of block layout t·B + b.
+Eigen::MatrixXd Column(const Eigen::MatrixXd& m, int B, int b, int length) {
+  Eigen::MatrixXd out(m.rows(), length);
+  for (int k = 0; k < length; ++k) out.col(k) = m.col(k * B + b);
+  return out;
+}
+
+// Two series of 6 and 3 steps in one batch, the shorter right-padded with junk: the outputs
+// at the real steps are those of each series run alone (the padding comes after the real
+// steps of a causal LSTM, so it cannot reach them).
+TEST(LstmSeriesTest, PaddedBatchEqualsEachSeriesAlone) {
+  LstmStack<double> model(SeriesConfig());
+  const int B = 2, T = 6, short_length = 3;
+  Eigen::MatrixXd x = Eigen::MatrixXd::Random(3, T * B);
+  for (int k = short_length; k < T; ++k) x.col(k * B + 1).setConstant(1e3);  // padding
+  ad::Tape<double> tape;
+  const Eigen::MatrixXd y = model.Forward(tape, tape.Constant(x), B, {}).value();
+  ASSERT_EQ(y.rows(), 2);
+  ASSERT_EQ(y.cols(), T * B);
+  const int lengths[] = {T, short_length};
+  for (int b = 0; b < B; ++b) {
+    const Eigen::MatrixXd alone_x = Column(x, B, b, lengths[b]);
+    ad::Tape<double> t1;
+    const Eigen::MatrixXd alone = model.Forward(t1, t1.Constant(alone_x), 1, {}).value();
+    EXPECT_LT((Column(y, B, b, lengths[b]) - alone).cwiseAbs().maxCoeff(), 1e-14) << b;
+  }
+  // A series of one step is the window model with past = future = 0 (same weights).
+  ModelConfig window = Config("lstm");
+  window.past = window.future = 0;
+  LstmStack<double> w(window);
+  ad::Tape<double> t2;
+  const Eigen::MatrixXd first_step = x.leftCols(B);
+  EXPECT_LT(
+      (w.Forward(t2, t2.Constant(first_step), B, {}).value() - y.leftCols(B)).cwiseAbs().maxCoeff(),
+      1e-14);
+  ad::Tape<double> t3;
+  EXPECT_THROW(model.Forward(t3, t3.Constant(Eigen::MatrixXd::Zero(3, 7)), 2, {}), Error);
+}
+
+// The masked loss of a padded batch is the sample-weighted mean of each series' own MSE, and
+// so is its parameter gradient: padding adds no gradient. And the gradient matches central
+// differences.
+TEST(LstmSeriesTest, MaskedLossGradientIgnoresPadding) {
+  LstmStack<double> model(SeriesConfig());
+  const int B = 2, T = 5, short_length = 2;
+  Eigen::MatrixXd x = Eigen::MatrixXd::Random(3, T * B);
+  Eigen::MatrixXd y = Eigen::MatrixXd::Random(2, T * B);
+  Eigen::MatrixXd mask = Eigen::MatrixXd::Ones(1, T * B);
+  for (int k = short_length; k < T; ++k) {
+    x.col(k * B + 1).setConstant(5.0);
+    y.col(k * B + 1).setConstant(1e3);
+    mask(0, k * B + 1) = 0.0;
+  }
+  auto loss_of = [&](ad::Tape<double>& tape, const Eigen::MatrixXd& xs, const Eigen::MatrixXd& ys,
+                     const Eigen::MatrixXd& ms, int batch) {
+    return ad::MaskedMseLoss(model.Forward(tape, tape.Constant(xs), batch, {}), tape.Constant(ys),
+                             tape.Constant(ms));
+  };
+  auto gradient = [&](const Eigen::MatrixXd& xs, const Eigen::MatrixXd& ys,
+                      const Eigen::MatrixXd& ms, int batch, double* value) {
+    ad::Tape<double> tape;
+    model.parameters().ZeroGrad();
+    const ad::Var<double> l = loss_of(tape, xs, ys, ms, batch);
+    *value = l.value()(0, 0);
+    tape.Backward(l);
+    VectorX<double> g;
+    model.parameters().GetGradients(&g);
+    return g;
+  };
+  double batched = 0, first = 0, second = 0;
+  const VectorX<double> g = gradient(x, y, mask, B, &batched);
+  const int lengths[] = {T, short_length};
+  const VectorX<double> g0 =
+      gradient(Column(x, B, 0, T), Column(y, B, 0, T), Eigen::MatrixXd::Ones(1, T), 1, &first);
+  const VectorX<double> g1 = gradient(Column(x, B, 1, short_length), Column(y, B, 1, short_length),
+                                      Eigen::MatrixXd::Ones(1, short_length), 1, &second);
+  const double n = lengths[0] + lengths[1];
+  EXPECT_NEAR(batched, (lengths[0] * first + lengths[1] * second) / n, 1e-13);
+  EXPECT_LT((g - (lengths[0] * g0 + lengths[1] * g1) / n).cwiseAbs().maxCoeff(), 1e-12);
+
+  VectorX<double> w;
+  model.parameters().GetValues(&w);
+  double worst = 0;
+  for (Eigen::Index i = 0; i < w.size(); ++i) {
+    const double h = 1e-6 * std::max(1.0, std::abs(w(i)));
+    auto at = [&](double delta) {
+      VectorX<double> v = w;
+      v(i) += delta;
+      model.parameters().SetValues(v);
+      ad::Tape<double> tape;
+      ad::NoGradGuard guard;
+      return loss_of(tape, x, y, mask, B).value()(0, 0);
+    };
+    const double numeric = (at(h) - at(-h)) / (2 * h);
+    worst = std::max(worst, std::abs(numeric - g(i)) / std::max(1.0, std::abs(g(i))));
+  }
+  model.parameters().SetValues(w);
+  EXPECT_LT(worst, 1e-7);
+}
+
 }  // namespace
 }  // namespace dynid::nn

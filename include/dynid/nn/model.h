@@ -1,8 +1,8 @@
 // Models that map a window of input samples to the outputs at one instant (many-to-one), the
-// form of every network in the studies. The trainer gathers a batch of B windows of
-// `steps = past + 1 + future` samples of `num_inputs` columns in the layout the model asks
-// for, and the model returns num_outputs × B. Models own their parameters (a ParameterStore)
-// and keep no per-call state: activations live on the caller's tape.
+// form of every network in the studies; kind lstm also runs sequence to sequence (`series`). The
+// trainer gathers a batch of B windows of `steps = past + 1 + future` samples of `num_inputs`
+// columns in the layout the model asks for, and the model returns num_outputs × B. Models own their
+// parameters (a ParameterStore) and keep no per-call state: activations live on the caller's tape.
 #ifndef DYNID_NN_MODEL_H_
 #define DYNID_NN_MODEL_H_
 
@@ -40,6 +40,10 @@ struct ModelConfig {
   // parallel (for batches of kMinParallelBatch windows or more). A run-time setting, not part
   // of the model file.
   int threads = 1;
+  // Sequence to sequence (kind lstm only, past = future = 0): x holds B series of T steps in
+  // the kSequence layout (T = x.cols() / B, shorter series right-padded) and Forward returns
+  // num_outputs × (T · B), column t·B + b the outputs at step t of series b.
+  bool series = false;
 
   int steps() const { return past + 1 + future; }
   bool IsValid(std::string* error) const;

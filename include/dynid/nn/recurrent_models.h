@@ -9,7 +9,8 @@
 // UniGru — kind gru: the forward half only (past + t).
 // LstmStack — kind lstm (the hydraulic-arm study): stacked LSTM layers over the whole window,
 //   the last layer's final h, optional dense hidden layers (with dropout), linear output.
-//   Parameters "lstm0/{W,U,b}", …, "dense0/{W,b}", …, "output/{W,b}".
+//   Parameters "lstm0/{W,U,b}", …, "dense0/{W,b}", …, "output/{W,b}". With config.series
+//   (model.h) the stack runs over whole series and the head applies to the h of every step.
 // Initialisation as Keras: Glorot uniform input weights, orthogonal recurrent weights,
 // zero biases except the LSTM forget gate (1).
 #ifndef DYNID_NN_RECURRENT_MODELS_H_
