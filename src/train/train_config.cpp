@@ -133,9 +133,43 @@ bool TrainingSpec::IsValid(std::string* error) const {
          CheckRange(error, "training.checkpoint_every", checkpoint_every, 0, kMaxCount);
 }
 
+namespace {
+
+// data.sequence = "series" against the other sections (a message starts with its key).
+bool SeriesIsValid(const TrainConfig& t, std::string* error) {
+  if (t.data.sequence != "series") return true;
+  if (t.model.kind != "lstm") {
+    return Fail(error, fmt::format("data.sequence = \"series\" trains model.kind = \"lstm\" only "
+                                   "(sequence to sequence); a {} model is many-to-one: use "
+                                   "data.sequence = \"window\"",
+                                   t.model.kind));
+  }
+  const char* why =
+      "with data.sequence = \"series\" the LSTM reads each whole series from its first sample, "
+      "so there is no window around a sample";
+  if (t.data.past != 0) return Fail(error, fmt::format("data.past must be 0: {}", why));
+  if (t.data.future != 0) return Fail(error, fmt::format("data.future must be 0: {}", why));
+  if (t.data.offset != 0) return Fail(error, fmt::format("data.offset must be 0: {}", why));
+  if (t.data.stride != 1) {
+    return Fail(error,
+                "data.stride must be 1 with data.sequence = \"series\" (every sample of a "
+                "series is read)");
+  }
+  if (t.split.kind == "shuffle") {
+    return Fail(error,
+                "split.kind = \"shuffle\" splits single samples, not series: with "
+                "data.sequence = \"series\" use split.kind = \"trajectory\" (whole "
+                "series held out) or \"chronological\"");
+  }
+  return true;
+}
+
+}  // namespace
+
 bool TrainConfig::IsValid(std::string* error) const {
   return model.IsValid(error) && data.IsValid(error) && split.IsValid(error) &&
-         normalization.IsValid(error) && optimizer.IsValid(error) && training.IsValid(error);
+         normalization.IsValid(error) && optimizer.IsValid(error) && training.IsValid(error) &&
+         SeriesIsValid(*this, error);
 }
 
 namespace {
@@ -205,6 +239,7 @@ TrainConfig TrainConfig::FromConfig(io::Config& c) {
   d.future = c.GetInt("data.future", d.future);
   d.stride = c.GetInt("data.stride", d.stride);
   d.offset = c.GetInt("data.offset", d.offset);
+  d.sequence = c.GetChoice("data.sequence", d.sequence, {"window", "series"});
   d.on_bad_row = c.GetChoice("data.on_bad_row", d.on_bad_row, {"error", "skip"});
   d.test_files = c.GetPaths("data.test_files", d.test_files);
   d.dt = c.GetDouble("data.dt", d.dt);

@@ -1,6 +1,7 @@
 #include "dynid/train/train_config.h"
 #include "common/error_message.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <functional>
@@ -76,6 +77,29 @@ TEST(TrainConfigTest, BadConfigsNameTheKey) {
   EXPECT_EQ(ErrorMessage([] { Parse("[data]\ndir = \"d\"\n", {"training.epochs=\"x\""}); }),
             "--set 'training.epochs=\"x\"': key 'training.epochs' must be an integer, found a "
             "string");
+}
+
+// data.sequence = "series" is the lstm's sequence-to-sequence training: other kinds and
+// windows are refused by key.
+TEST(TrainConfigTest, SeriesSequenceIsForWholeSeriesLstmOnly) {
+  const std::string base =
+      "[model]\nkind = \"lstm\"\nunits = [4]\n[data]\ndir = \"d\"\npast = 0\nfuture = 0\n"
+      "sequence = \"series\"\n[split]\nkind = \"trajectory\"\n";
+  const TrainConfig ok = Parse(base);
+  EXPECT_EQ(ok.data.sequence, "series");
+  EXPECT_EQ(Parse("[data]\ndir = \"d\"\n").data.sequence, "window");
+  EXPECT_EQ(ErrorMessage([&] { Parse(base, {"model.kind=\"gru\""}); }),
+            "t.toml:8:12: data.sequence = \"series\" trains model.kind = \"lstm\" only (sequence "
+            "to sequence); a gru model is many-to-one: use data.sequence = \"window\"");
+  EXPECT_EQ(ErrorMessage([&] { Parse(base, {"data.past=10"}); }),
+            "--set 'data.past=10': data.past must be 0: with data.sequence = \"series\" the LSTM "
+            "reads each whole series from its first sample, so there is no window around a sample");
+  EXPECT_THAT(ErrorMessage([&] { Parse(base, {"data.future=2"}); }),
+              testing::HasSubstr("data.future must be 0"));
+  EXPECT_THAT(ErrorMessage([&] { Parse(base, {"split.kind=\"shuffle\""}); }),
+              testing::HasSubstr("split.kind = \"shuffle\" splits single samples"));
+  EXPECT_THAT(ErrorMessage([&] { Parse(base, {"data.sequence=\"seq\""}); }),
+              testing::HasSubstr("expected one of: window, series"));
 }
 
 // Issue 19: integers wrapped at 32 bits (units = [4294967300] trained a 4-unit model, epochs =

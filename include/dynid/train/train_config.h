@@ -49,6 +49,10 @@ struct DataSpec {
   std::int64_t future = 5;                         // samples after it
   std::int64_t stride = 1;
   std::int64_t offset = 0;  // predict the output `offset` samples after the window's last input
+  // window: many-to-one on windows of past + 1 + future samples; series: sequence to sequence
+  // (model.kind lstm, past = future = 0): the LSTM reads each whole training series from a
+  // zero state and predicts the outputs at every step, batches of whole series.
+  std::string sequence = "window";
   std::string on_bad_row = "error";  // error | skip
   double dt = 0.0;                   // sampling period [s]; 0 = estimate
   // Training-set selections, applied to the training windows after the split (the studies'
