@@ -20,6 +20,31 @@ nlohmann::json MetricsObject(const std::vector<std::string>& outputs,
   return j;
 }
 
+// The prediction of every row of one trajectory by a series model (model.network_config.series).
+FilePrediction PredictSeriesFile(const TrainedModel& model, const std::string& name,
+                                 const PreparedTrajectory<float>& t) {
+  FilePrediction fp;
+  fp.name = name;
+  const Eigen::Index rows = t.X.cols();
+  if (rows == 0) throw Error(fmt::format("{}: no rows to predict", name));
+  const Eigen::MatrixXd p = model.PredictNormalized(t.X, 1).cast<double>();
+  const io::ColumnScaling& os = model.output_scaling;
+  const Eigen::Index n_out = p.rows();
+  fp.predicted.resize(rows, n_out);
+  fp.measured = t.Y_raw.transpose();
+  if (t.R.size() > 0) fp.baseline = t.R.transpose();
+  for (Eigen::Index r = 0; r < rows; ++r) {
+    for (Eigen::Index j = 0; j < n_out; ++j) {
+      double v = p(j, r);
+      if (os.kind != "none") v = os.offset(j) + os.scale(j) * v;
+      if (t.R.size() > 0) v += t.R(j, r);
+      fp.predicted(r, j) = v;
+    }
+    fp.rows.push_back(r);
+  }
+  return fp;
+}
+
 }  // namespace
 
 std::vector<FilePrediction> PredictDataset(const TrainedModel& model, const data::Dataset& given,
@@ -46,6 +71,12 @@ std::vector<FilePrediction> PredictDataset(const TrainedModel& model, const data
   for (size_t ti = 0; ti < dataset.trajectories.size(); ++ti) {
     data::Dataset one;
     one.trajectories.push_back(dataset.trajectories[ti]);
+    if (model.network && model.network_config.series) {
+      // A sequence-to-sequence LSTM reads the whole file from a zero state: every row.
+      out.push_back(
+          PredictSeriesFile(model, dataset.trajectories[ti].name, prepared.trajectories[ti]));
+      continue;
+    }
     std::vector<data::WindowIndex> windows = data::MakeWindows(one, model.window);
     if (windows.empty()) {
       throw Error(fmt::format("{}: {} rows, shorter than the model's window ({} samples)",

@@ -25,6 +25,8 @@ nlohmann::json ArchitectureJson(const TrainedModel& m) {
     a["activation"] = nn::ActivationToString(c.activation);
     a["leaky_slope"] = c.leaky_slope;
     a["dropout"] = c.dropout;
+    // Only series models carry the key: window models' files stay as they were.
+    if (c.series) a["sequence"] = "series";
   } else {
     a["polynomial"] = m.linear->polynomial();
   }
@@ -151,6 +153,14 @@ TrainedModel FromModelFile(const io::ModelFile& f) {
   c.activation = nn::ActivationFromString(Get<std::string>(a, "activation", where));
   c.leaky_slope = Get<double>(a, "leaky_slope", where);
   c.dropout = Get<double>(a, "dropout", where);
+  if (a.contains("sequence")) {
+    const std::string sequence = Get<std::string>(a, "sequence", where);
+    if (sequence != "series" && sequence != "window") {
+      throw Error(
+          fmt::format("{}: architecture 'sequence' is '{}' (window or series)", where, sequence));
+    }
+    c.series = sequence == "series";
+  }
   if (m.window.target_offset != 0 && c.future != 0) {
     throw Error(fmt::format("{}: a window with a target offset has no future samples", where));
   }

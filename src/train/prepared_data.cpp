@@ -175,6 +175,55 @@ void GatherWindows(const PreparedData<Scalar>& data, const std::vector<data::Win
   }
 }
 
+std::vector<SeriesIndex> SeriesOfWindows(const std::vector<data::WindowIndex>& windows) {
+  std::vector<std::pair<int, Eigen::Index>> rows;
+  rows.reserve(windows.size());
+  for (const data::WindowIndex& w : windows) rows.emplace_back(w.trajectory, w.target);
+  std::sort(rows.begin(), rows.end());
+  std::vector<SeriesIndex> out;
+  for (const auto& [trajectory, row] : rows) {
+    if (!out.empty() && out.back().trajectory == trajectory &&
+        out.back().start + out.back().length == row) {
+      ++out.back().length;
+    } else {
+      out.push_back({trajectory, row, 1});
+    }
+  }
+  return out;
+}
+
+template <typename Scalar>
+Eigen::Index GatherSeries(const PreparedData<Scalar>& data, const std::vector<SeriesIndex>& order,
+                          size_t first, size_t count,
+                          Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* x,
+                          Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* y,
+                          Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* mask) {
+  const int n_in = data.num_inputs();
+  const int n_out = data.num_outputs();
+  const auto B = static_cast<Eigen::Index>(count);
+  Eigen::Index T = 0, real = 0;
+  for (size_t i = first; i < first + count; ++i) {
+    T = std::max(T, order[i].length);
+    real += order[i].length;
+  }
+  if (x->rows() != n_in || x->cols() != T * B) x->resize(n_in, T * B);
+  if (y->rows() != n_out || y->cols() != T * B) y->resize(n_out, T * B);
+  if (mask->rows() != 1 || mask->cols() != T * B) mask->resize(1, T * B);
+  x->setZero();
+  y->setZero();
+  mask->setZero();
+  for (Eigen::Index b = 0; b < B; ++b) {
+    const SeriesIndex& s = order[first + static_cast<size_t>(b)];
+    const PreparedTrajectory<Scalar>& t = data.trajectories[static_cast<size_t>(s.trajectory)];
+    for (Eigen::Index k = 0; k < s.length; ++k) {
+      x->col(k * B + b) = t.X.col(s.start + k);
+      y->col(k * B + b) = t.Y.col(s.start + k);
+      (*mask)(0, k * B + b) = Scalar(1);
+    }
+  }
+  return real;
+}
+
 template PreparedData<float> Prepare<float>(const data::Dataset&, const ColumnPlan&,
                                             const data::WindowOptions&, const io::ColumnScaling&,
                                             const io::ColumnScaling&);
@@ -187,5 +236,8 @@ template void GatherWindows<float>(const PreparedData<float>&,
 template void GatherWindows<double>(const PreparedData<double>&,
                                     const std::vector<data::WindowIndex>&, size_t, size_t,
                                     nn::InputLayout, Eigen::MatrixXd*, Eigen::MatrixXd*);
+template Eigen::Index GatherSeries<float>(const PreparedData<float>&,
+                                          const std::vector<SeriesIndex>&, size_t, size_t,
+                                          Eigen::MatrixXf*, Eigen::MatrixXf*, Eigen::MatrixXf*);
 
 }  // namespace dynid::train

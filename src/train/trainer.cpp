@@ -301,6 +301,90 @@ void PhysicalMetrics(const TrainedModel& model, const PreparedData<float>& data,
   s->val_r2_global = m.r2_global;
 }
 
+// ---- data.sequence = "series" ------------------------------------------------------------------
+
+// Normalised predictions of each series (num_outputs × its length), the LSTM run over each
+// whole series from a zero state, in batches of series padded to the longest.
+std::vector<MatrixXf> PredictSeries(const TrainedModel& model, const PreparedData<float>& data,
+                                    const std::vector<SeriesIndex>& series) {
+  std::vector<MatrixXf> out;
+  MatrixXf x, y, mask;
+  const size_t chunk = 64;
+  for (size_t first = 0; first < series.size(); first += chunk) {
+    const size_t n = std::min(chunk, series.size() - first);
+    GatherSeries(data, series, first, n, &x, &y, &mask);
+    const MatrixXf p = model.PredictNormalized(x, static_cast<int>(n));
+    const auto B = static_cast<Eigen::Index>(n);
+    for (Eigen::Index b = 0; b < B; ++b) {
+      const SeriesIndex& s = series[first + static_cast<size_t>(b)];
+      MatrixXf one(p.rows(), s.length);
+      for (Eigen::Index k = 0; k < s.length; ++k) one.col(k) = p.col(k * B + b);
+      out.push_back(std::move(one));
+    }
+  }
+  return out;
+}
+
+// ValidationLoss over series: the MSE over every real step and output, as over windows.
+double SeriesValidationLoss(const TrainedModel& model, const PreparedData<float>& data,
+                            const std::vector<SeriesIndex>& series, double* mae_mean = nullptr) {
+  if (mae_mean != nullptr) *mae_mean = std::numeric_limits<double>::quiet_NaN();
+  if (series.empty()) return std::numeric_limits<double>::quiet_NaN();
+  const std::vector<MatrixXf> p = PredictSeries(model, data, series);
+  double sum = 0.0;
+  Eigen::VectorXd abs_sum = Eigen::VectorXd::Zero(data.num_outputs());
+  std::int64_t samples = 0;
+  for (size_t i = 0; i < series.size(); ++i) {
+    const SeriesIndex& s = series[i];
+    const auto& t = data.trajectories[static_cast<size_t>(s.trajectory)];
+    const Eigen::MatrixXd e = (p[i] - t.Y.middleCols(s.start, s.length)).cast<double>();
+    sum += e.squaredNorm();
+    abs_sum += e.cwiseAbs().rowwise().sum();
+    samples += s.length;
+  }
+  const double entries = static_cast<double>(samples) * static_cast<double>(data.num_outputs());
+  if (mae_mean != nullptr) {
+    const io::ColumnScaling& os = model.output_scaling;
+    double total = 0.0;
+    for (Eigen::Index j = 0; j < abs_sum.size(); ++j) {
+      total += abs_sum(j) * (os.kind != "none" && j < os.scale.size() ? os.scale(j) : 1.0);
+    }
+    *mae_mean = total / entries;
+  }
+  return sum / entries;
+}
+
+// PhysicalMetrics over series: every sample of every validation series.
+void SeriesPhysicalMetrics(const TrainedModel& model, const PreparedData<float>& data,
+                           const std::vector<SeriesIndex>& series, TrainSummary* s) {
+  s->val_mae.assign(static_cast<size_t>(data.num_outputs()),
+                    std::numeric_limits<double>::quiet_NaN());
+  s->val_rmse = s->val_mae;
+  s->val_mae_mean = s->val_r2_global = std::numeric_limits<double>::quiet_NaN();
+  if (series.empty()) return;
+  const std::vector<MatrixXf> p = PredictSeries(model, data, series);
+  const io::ColumnScaling& os = model.output_scaling;
+  stats::MetricsAccumulator acc;
+  for (size_t i = 0; i < series.size(); ++i) {
+    const SeriesIndex& sr = series[i];
+    const auto& t = data.trajectories[static_cast<size_t>(sr.trajectory)];
+    Eigen::MatrixXd pred = p[i].cast<double>();
+    for (Eigen::Index k = 0; k < sr.length; ++k) {
+      for (Eigen::Index j = 0; j < pred.rows(); ++j) {
+        if (os.kind != "none") pred(j, k) = os.offset(j) + os.scale(j) * pred(j, k);
+        if (t.R.size() > 0) pred(j, k) += t.R(j, sr.start + k);
+      }
+    }
+    acc.Add(t.Y_raw.middleCols(sr.start, sr.length).transpose(), pred.transpose());
+  }
+  stats::RegressionMetrics m = acc.Result();
+  s->validation = m;
+  s->val_mae = m.mae;
+  s->val_rmse = m.rmse;
+  s->val_mae_mean = m.mae_mean;
+  s->val_r2_global = m.r2_global;
+}
+
 // Above this the Levenberg–Marquardt Jacobian is refused: JᵀJ and its solve grow as P², P³,
 // so trainlm is for small networks (the joint-module study's 3-10-1) on tens of thousands of
 // samples, not for the Baxter MLP on every window.
@@ -848,6 +932,7 @@ nn::ModelConfig NetworkConfig(const TrainConfig& config, const PreparedData<floa
   mc.dropout = ms.dropout;
   mc.seed = config.training.seed;
   mc.threads = static_cast<int>(config.training.threads);
+  mc.series = config.data.sequence == "series";
   if (window.target_offset != 0 && (ms.kind == "brnn" || ms.kind == "brnn_lstm")) {
     throw Error("data.offset needs a past-only window: not available for brnn models");
   }
@@ -861,8 +946,9 @@ nn::ModelConfig NetworkConfig(const TrainConfig& config, const PreparedData<floa
 bool TrainWithAdam(const TrainConfig& config, const TrainOptions& options,
                    const std::string& data_fingerprint, const PreparedData<float>& prepared,
                    const std::vector<data::WindowIndex>& train_w,
-                   const std::vector<data::WindowIndex>& val_w, Clock::time_point start,
-                   TrainedModel* model, TrainSummary* summary) {
+                   const std::vector<data::WindowIndex>& val_w,
+                   const std::vector<SeriesIndex>& train_s, const std::vector<SeriesIndex>& val_s,
+                   Clock::time_point start, TrainedModel* model, TrainSummary* summary) {
   const ModelSpec& ms = config.model;
   nn::Model<float>& net = *model->network;
   MatrixXf x, y;
@@ -916,8 +1002,16 @@ bool TrainWithAdam(const TrainConfig& config, const TrainOptions& options,
   TrainingStep step(&net, &adam, step_options);
   const int epochs = static_cast<int>(config.training.epochs);
   const auto batch = static_cast<size_t>(config.training.batch);
-  const auto n_batches = static_cast<std::int64_t>((train_w.size() + batch - 1) / batch);
-  std::vector<data::WindowIndex> order(train_w.size());
+  // A training example is a window, or with data.sequence = "series" a whole series.
+  const bool series = model->network_config.series;
+  const size_t n_items = series ? train_s.size() : train_w.size();
+  const auto n_batches = static_cast<std::int64_t>((n_items + batch - 1) / batch);
+  std::vector<data::WindowIndex> order(series ? 0 : train_w.size());
+  std::vector<SeriesIndex> order_s(series ? train_s.size() : 0);
+  auto validation_loss = [&](double* mae_mean) {
+    return series ? SeriesValidationLoss(*model, prepared, val_s, mae_mean)
+                  : ValidationLoss(*model, prepared, val_w, &x, &y, mae_mean);
+  };
   Progress progress(options.progress, epochs);
   std::int64_t batches_this_process = 0;
   double epoch_estimate = 0.0;
@@ -926,15 +1020,24 @@ bool TrainWithAdam(const TrainConfig& config, const TrainOptions& options,
 
   for (int epoch = ck.epoch; epoch < epochs && !stopped && !nonfinite; ++epoch) {
     const auto epoch_start = Clock::now();
-    const std::vector<size_t> perm =
-        data::Permutation(train_w.size(), Mix(config.training.seed, epoch));
-    for (size_t i = 0; i < perm.size(); ++i) order[i] = train_w[perm[i]];
+    const std::vector<size_t> perm = data::Permutation(n_items, Mix(config.training.seed, epoch));
+    for (size_t i = 0; i < perm.size(); ++i) {
+      if (series) {
+        order_s[i] = train_s[perm[i]];
+      } else {
+        order[i] = train_w[perm[i]];
+      }
+    }
     for (std::int64_t k = ck.batch; k < n_batches; ++k) {
       const size_t first = static_cast<size_t>(k) * batch;
-      const size_t n = std::min(batch, order.size() - first);
-      const TrainingStepResult r =
-          step.Run(prepared, order, first, n,
-                   Mix(config.training.seed, epoch, static_cast<std::uint64_t>(k)));
+      const size_t n = std::min(batch, n_items - first);
+      const std::uint64_t dropout_seed =
+          Mix(config.training.seed, epoch, static_cast<std::uint64_t>(k));
+      const TrainingStepResult r = series
+                                       ? step.RunSeries(prepared, order_s, first, n, dropout_seed)
+                                       : step.Run(prepared, order, first, n, dropout_seed);
+      // The epoch's loss is the mean over samples (real steps of series), as one batch's is.
+      const std::int64_t weight = series ? r.samples : static_cast<std::int64_t>(n);
       const double value = r.mse;
       if (!r.finite) {
         nonfinite = true;
@@ -945,8 +1048,8 @@ bool TrainWithAdam(const TrainConfig& config, const TrainOptions& options,
             std::isfinite(value) ? r.loss : value, epoch + 1, k + 1);
         break;
       }
-      ck.epoch_loss_sum += value * static_cast<double>(n);
-      ck.epoch_windows += static_cast<std::int64_t>(n);
+      ck.epoch_loss_sum += value * static_cast<double>(weight);
+      ck.epoch_windows += weight;
       ++batches_this_process;
       progress.Batch(
           epoch, k, n_batches, ck.epoch_loss_sum / ck.epoch_windows, Seconds(start),
@@ -978,7 +1081,7 @@ bool TrainWithAdam(const TrainConfig& config, const TrainOptions& options,
     rec.train_loss = ck.epoch_loss_sum / static_cast<double>(ck.epoch_windows);
     double val_mae = 0.0;
     const Clock::time_point val_start = Clock::now();
-    rec.val_loss = ValidationLoss(*model, prepared, val_w, &x, &y, &val_mae);
+    rec.val_loss = validation_loss(&val_mae);
     summary->validation_seconds += Seconds(val_start);
     rec.seconds = Seconds(epoch_start);
     epoch_estimate = rec.seconds;
@@ -1028,7 +1131,7 @@ bool TrainWithAdam(const TrainConfig& config, const TrainOptions& options,
   summary->best_epoch = ck.best_epoch;
   summary->best_val_loss = ck.best_val;
   summary->final_train_loss = ck.history.empty() ? 0.0 : ck.history.back().train_loss;
-  summary->final_val_loss = ValidationLoss(*model, prepared, val_w, &x, &y);
+  summary->final_val_loss = validation_loss(nullptr);
   summary->stability = net.Stability();
   return true;
 }
@@ -1100,6 +1203,14 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
   const data::WindowOptions& window = run.window;
   const std::vector<data::WindowIndex>& train_w = run.train_w;
   const std::vector<data::WindowIndex>& val_w = run.val_w;
+  // data.sequence = "series": the windows (one per sample) joined into whole series.
+  std::vector<SeriesIndex> train_s, val_s;
+  if (config.data.sequence == "series") {
+    train_s = SeriesOfWindows(train_w);
+    val_s = SeriesOfWindows(val_w);
+    spdlog::info("data.sequence = \"series\": {} training series, {} validation series",
+                 train_s.size(), val_s.size());
+  }
 
   // ---- normalisation (training part only) ----------------------------------------------------
   std::vector<std::string> target_columns = plan.outputs;
@@ -1149,7 +1260,11 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
     for (const EpochRecord& e : summary.history) {
       if (e.epoch == summary.saved_epoch) summary.saved_train_loss = e.train_loss;
     }
-    PhysicalMetrics(model, prepared, val_w, &summary);
+    if (model.network && model.network_config.series) {
+      SeriesPhysicalMetrics(model, prepared, val_s, &summary);
+    } else {
+      PhysicalMetrics(model, prepared, val_w, &summary);
+    }
     if (!run.test_files.empty()) {
       EvaluationOptions eo;
       eo.on_bad_row =
@@ -1190,8 +1305,8 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
     summary.final_val_loss = ValidationLoss(model, prepared, val_w, &x, &y);
     return finish();
   }
-  if (!TrainWithAdam(config, options, DataFingerprint(dataset), prepared, train_w, val_w, start,
-                     &model, &summary)) {
+  if (!TrainWithAdam(config, options, DataFingerprint(dataset), prepared, train_w, val_w, train_s,
+                     val_s, start, &model, &summary)) {
     return summary;  // interrupted: the checkpoint is the output
   }
   return finish();

@@ -24,8 +24,28 @@ TrainingStepResult TrainingStep::Run(const PreparedData<float>& data,
   const ad::Var<float> yv =
       tape_.ConstantView(y_.data(), static_cast<int>(y_.rows()), static_cast<int>(y_.cols()));
   const nn::ForwardContext context{true, dropout_seed};
-  const ad::Var<float> mse =
-      ad::MseLoss(model_->Forward(tape_, xv, static_cast<int>(n), context), yv);
+  return Finish(ad::MseLoss(model_->Forward(tape_, xv, static_cast<int>(n), context), yv));
+}
+
+TrainingStepResult TrainingStep::RunSeries(const PreparedData<float>& data,
+                                           const std::vector<SeriesIndex>& order, size_t first,
+                                           size_t n, std::uint64_t dropout_seed) {
+  const Eigen::Index samples = GatherSeries(data, order, first, n, &x_, &y_, &mask_);
+  tape_.Reset();
+  model_->parameters().ZeroGrad();
+  const ad::Var<float> xv =
+      tape_.ConstantView(x_.data(), static_cast<int>(x_.rows()), static_cast<int>(x_.cols()));
+  const ad::Var<float> yv =
+      tape_.ConstantView(y_.data(), static_cast<int>(y_.rows()), static_cast<int>(y_.cols()));
+  const ad::Var<float> mv = tape_.ConstantView(mask_.data(), 1, static_cast<int>(mask_.cols()));
+  const nn::ForwardContext context{true, dropout_seed};
+  TrainingStepResult result =
+      Finish(ad::MaskedMseLoss(model_->Forward(tape_, xv, static_cast<int>(n), context), yv, mv));
+  result.samples = static_cast<std::int64_t>(samples);
+  return result;
+}
+
+TrainingStepResult TrainingStep::Finish(const ad::Var<float>& mse) {
   ad::Var<float> loss = mse;
   if (options_.stability_weight > 0) {
     const ad::Var<float> p = model_->StabilityPenalty(

@@ -267,6 +267,78 @@ TEST_F(TrainerTest, ResumeRefusesACheckpointOfOtherData) {
   EXPECT_EQ(Train(Config(kGru, small), again).termination, TrainTermination::kCompleted);
 }
 
+constexpr const char* kLstmSeries = R"(
+[model]
+kind = "lstm"
+units = [12]
+[data]
+inputs = ["u*"]
+outputs = ["y"]
+past = 0
+future = 0
+sequence = "series"
+[split]
+kind = "trajectory"
+validation_trajectories = 2
+[optimizer]
+lr = 0.02
+[training]
+epochs = 80
+batch = 3
+seed = 3
+)";
+
+// data.sequence = "series": the LSTM reads each whole file from a zero state and learns the
+// delayed copy y[k] = u0[k-3] + 0.5 u1[k] that a memoryless model cannot (val loss > 0.6, see
+// RecurrenceIsNeededAndLearned), with batches of whole series (6 training files of different
+// lengths, batch 3: 2 steps an epoch, 80 epochs); evaluation predicts every row of a file.
+TEST_F(TrainerTest, SeriesModeLearnsTheRecurrenceOnWholeSeries) {
+  WriteDelayData(8, 240, 3);
+  // Files of different lengths, so batches are padded.
+  for (int f = 0; f < 8; f += 2) {
+    const fs::path p = dir_ / "data" / ("run" + std::to_string(f) + ".csv");
+    std::ifstream in(p);
+    std::string text, line;
+    for (int k = 0; k < 1 + 240 - 40 * (f / 2 + 1) && std::getline(in, line); ++k) {
+      text += line + "\n";
+    }
+    in.close();
+    std::ofstream(p) << text;
+  }
+  const TrainSummary s = Train(Config(kLstmSeries), Options("series"));
+  EXPECT_EQ(s.termination, TrainTermination::kCompleted);
+  ASSERT_EQ(s.history.size(), 80u);
+  // Samples, not windows: every row of the 6 training and 2 validation files.
+  EXPECT_EQ(s.train_windows, 200 + 240 + 160 + 240 + 120 + 240);
+  EXPECT_EQ(s.val_windows, 80 + 240);
+  // Seen: epoch 1 train 0.92, val 0.83; epoch 80 train 0.0038, val 0.0051, RMSE 0.046 (y's
+  // standard deviation is 0.65).
+  EXPECT_GT(s.history.front().val_loss, 0.5) << s.BriefReport();
+  EXPECT_LT(s.history.back().train_loss, 0.02) << s.BriefReport();
+  EXPECT_LT(s.final_val_loss, 0.02) << s.BriefReport();
+  ASSERT_EQ(s.val_rmse.size(), 1u);
+  EXPECT_LT(s.val_rmse[0], 0.1);
+
+  // The saved model predicts every row of a file, each alone as training validated them in a
+  // padded batch: the same RMSE.
+  const TrainedModel model = LoadTrainedModel(dir_ / "series" / "model.h5");
+  EXPECT_TRUE(model.network_config.series);
+  const Evaluation e = Evaluate(
+      model, {(dir_ / "data" / "run6.csv").string(), (dir_ / "data" / "run7.csv").string()}, {});
+  EXPECT_EQ(e.windows, 80 + 240);
+  ASSERT_EQ(e.overall.rmse.size(), 1u);
+  EXPECT_NEAR(e.overall.rmse[0], s.val_rmse[0], 1e-5 * s.val_rmse[0]);
+
+  // Interrupted and resumed: the same weights as the uninterrupted run.
+  TrainOptions first = Options("resumed");
+  first.stop_after_batches = 5;
+  EXPECT_EQ(Train(Config(kLstmSeries), first).termination, TrainTermination::kInterrupted);
+  TrainOptions second = Options("resumed");
+  second.resume = true;
+  EXPECT_EQ(Train(Config(kLstmSeries), second).termination, TrainTermination::kCompleted);
+  EXPECT_EQ(Weights(dir_ / "series" / "model.h5"), Weights(dir_ / "resumed" / "model.h5"));
+}
+
 // Issue 19: a new run into a finished run's folder, interrupted, left the old model.h5 and
 // metrics.json beside the new checkpoint. The library refuses another run's files unless
 // force (which removes them first); a run that fails before writing leaves no folder.

@@ -83,6 +83,29 @@ void GatherWindows(const PreparedData<Scalar>& data, const std::vector<data::Win
                    Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* x,
                    Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* y);
 
+// data.sequence = "series": one series, the rows [start, start + length) of a trajectory.
+struct SeriesIndex {
+  int trajectory = 0;
+  Eigen::Index start = 0;
+  Eigen::Index length = 0;
+};
+
+// The series of single-sample windows (past = future = 0): each maximal run of consecutive
+// target rows of one trajectory (a whole file under split.kind = "trajectory", the two parts
+// under "chronological"), trajectory by trajectory.
+std::vector<SeriesIndex> SeriesOfWindows(const std::vector<data::WindowIndex>& windows);
+
+// Gathers series order[first, first + count) right-padded to the longest, T steps:
+// x num_inputs × (T · B) in the kSequence layout (zeros in the padding), y num_outputs × (T · B)
+// and mask 1 × (T · B) (1 on real steps, 0 on padding), column t·B + b step t of series b.
+// Returns the number of real steps. Matrices are resized only when their shapes change.
+template <typename Scalar>
+Eigen::Index GatherSeries(const PreparedData<Scalar>& data, const std::vector<SeriesIndex>& order,
+                          size_t first, size_t count,
+                          Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* x,
+                          Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* y,
+                          Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* mask);
+
 }  // namespace dynid::train
 
 #endif  // DYNID_TRAIN_PREPARED_DATA_H_

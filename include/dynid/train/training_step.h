@@ -26,9 +26,10 @@ struct TrainingStepOptions {
 };
 
 struct TrainingStepResult {
-  double mse = 0.0;    // the batch's mean squared error
-  double loss = 0.0;   // mse + penalty
-  bool finite = true;  // false: nothing was updated
+  double mse = 0.0;          // the batch's mean squared error
+  double loss = 0.0;         // mse + penalty
+  std::int64_t samples = 0;  // RunSeries: the real (unpadded) steps the mse is over
+  bool finite = true;        // false: nothing was updated
 };
 
 class TrainingStep {
@@ -41,13 +42,21 @@ class TrainingStep {
   TrainingStepResult Run(const PreparedData<float>& data,
                          const std::vector<data::WindowIndex>& order, size_t first, size_t n,
                          std::uint64_t dropout_seed);
+  // data.sequence = "series": the step on series order[first, first + n), padded to the
+  // longest; the mse is over the real steps only (ad::MaskedMseLoss).
+  TrainingStepResult RunSeries(const PreparedData<float>& data,
+                               const std::vector<SeriesIndex>& order, size_t first, size_t n,
+                               std::uint64_t dropout_seed);
 
  private:
+  // Adds the stability penalty to `mse` and, when finite, backward and the Adam update.
+  TrainingStepResult Finish(const ad::Var<float>& mse);
+
   nn::Model<float>* model_;
   optim::Adam<float>* adam_;
   TrainingStepOptions options_;
   ad::Tape<float> tape_;
-  Eigen::MatrixXf x_, y_;
+  Eigen::MatrixXf x_, y_, mask_;
 };
 
 }  // namespace dynid::train
