@@ -722,6 +722,14 @@ bool ExportOptions::IsValid(std::string* error) const {
 }
 
 ModelData ToModelData(const train::TrainedModel& model) {
+  if (model.network && model.network_config.series) {
+    // The runtime's models are many-to-one on a window; a series model needs the LSTM's state
+    // carried from step to step, which the runtime does not have yet.
+    throw Error(
+        "a sequence-to-sequence model (data.sequence = \"series\") cannot be exported: the "
+        "runtime runs windowed many-to-one models only; train with data.sequence = \"window\" "
+        "to export");
+  }
   ModelData d;
   d.kind = model.kind;
   d.configuration = model.columns.configuration;

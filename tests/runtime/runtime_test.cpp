@@ -612,6 +612,19 @@ TEST_F(RuntimeTest, RefusesWhatItCannotStream) {
   ExportOptions o;
   o.name = "2bad";
   EXPECT_THROW(ExportText(entries().front().data, o), Error);
+  // A sequence-to-sequence LSTM (data.sequence = "series") needs a stateful runtime.
+  Case series{"lstm", "nid", {8}, {}, nn::Activation::kTanh, 0, 0, 0};
+  train::TrainedModel s = MakeModel(series, 3);
+  s.network_config.series = true;
+  try {
+    ToModelData(s);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "a sequence-to-sequence model (data.sequence = \"series\") cannot be exported: the "
+              "runtime runs windowed many-to-one models only; train with data.sequence = "
+              "\"window\" to export");
+  }
 }
 
 TEST_F(RuntimeTest, CommandLineWritesEachFormat) {
