@@ -191,7 +191,7 @@ TEST_F(ReproduceTest, BadOptionsAreRefusedBeforeAnythingRuns) {
               HasSubstr("no study 'nosuch'"));
   EXPECT_THAT(
       RunDynid("reproduce joint-module --only tableZ --out " + Q(dir_ / "o")).out,
-      HasSubstr("--only tableZ: joint-module has no such item (its items: table3, table6)"));
+      HasSubstr("--only tableZ: joint-module has no such item (its items: table2, table3, table6)"));
   EXPECT_THAT(RunDynid("reproduce baxter-brnn --baxter-test /no/such --out " + Q(dir_ / "o")).out,
               HasSubstr("--baxter-test /no/such: no such folder"));
   EXPECT_FALSE(fs::exists(dir_ / "o"));
