@@ -384,6 +384,35 @@ void Config::CheckAllUsed() const {
   }
 }
 
+std::string TomlWithout(std::string_view text, const std::string& key, const std::string& source,
+                        std::string* value) {
+  toml::table table;
+  try {
+    table = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw Error(fmt::format("{}:{}:{}: {}", source, e.source().begin.line, e.source().begin.column,
+                            e.description()));
+  }
+  const std::vector<std::string> parts = SplitKey(key);
+  toml::table* t = &table;
+  for (size_t i = 0; i + 1 < parts.size() && t != nullptr; ++i) {
+    toml::node* child = t->get(parts[i]);
+    t = child != nullptr ? child->as_table() : nullptr;
+  }
+  if (value != nullptr) value->clear();
+  if (t != nullptr) {
+    if (const toml::node* n = t->get(parts.back()); n != nullptr && value != nullptr) {
+      std::stringstream v;
+      n->visit([&v](const auto& node) { v << node; });
+      *value = v.str();
+    }
+    t->erase(parts.back());
+  }
+  std::stringstream ss;
+  ss << table;
+  return ss.str();
+}
+
 std::string Config::ToToml() const {
   std::stringstream ss;
   ss << table_->t;

@@ -118,8 +118,30 @@ void ClearRunOutputs(const fs::path& run_dir, bool keep_checkpoint) {
   }
 }
 
+// With chain_epochs, per run the index of the run it extends (the one whose configuration
+// differs only in a smaller training.epochs, the largest such), or -1.
+std::vector<int> ChainPredecessors(const std::vector<RunSpec>& runs) {
+  std::map<std::string, std::vector<std::pair<std::int64_t, int>>> chains;
+  for (const RunSpec& r : runs) {
+    std::string epochs;
+    const std::string rest = io::TomlWithout(r.config_toml, "training.epochs", r.id(), &epochs);
+    if (epochs.empty()) continue;  // the default epochs: not part of a chain
+    chains[rest].emplace_back(std::stoll(epochs), r.index);
+  }
+  std::vector<int> after(runs.size(), -1);
+  for (auto& [rest, members] : chains) {
+    std::sort(members.begin(), members.end());
+    for (size_t k = 1; k < members.size(); ++k) {
+      if (members[k].first > members[k - 1].first) {
+        after[static_cast<size_t>(members[k].second)] = members[k - 1].second;
+      }
+    }
+  }
+  return after;
+}
+
 Json RunJson(const RunSpec& r, const std::vector<std::string>& axis_columns,
-             const std::string& on_bad_row) {
+             const std::string& on_bad_row, bool chain, int after) {
   Json labels = Json::array();
   for (size_t i = 0; i < axis_columns.size(); ++i) labels.push_back({axis_columns[i], r.labels[i]});
   Json evaluate = Json::array();
@@ -134,7 +156,9 @@ Json RunJson(const RunSpec& r, const std::vector<std::string>& axis_columns,
           {"train_seed", r.train_seed},
           {"split_seed", r.split_seed},
           {"evaluate", evaluate},
-          {"on_bad_row", on_bad_row}};
+          {"on_bad_row", on_bad_row},
+          {"chain", chain},
+          {"after", after}};
 }
 
 Json InfoJson(const SweepSpec& spec, const std::vector<RunSpec>& runs, const std::string& fp) {
@@ -292,6 +316,14 @@ void PrepareFolder(const SweepSpec& spec, const std::vector<RunSpec>& runs, cons
       }
     }
     const std::vector<std::string> axis_columns = spec.AxisColumns();
+    const std::vector<int> after =
+        spec.chain_epochs ? ChainPredecessors(runs) : std::vector<int>(runs.size(), -1);
+    if (spec.chain_epochs && std::all_of(after.begin(), after.end(), [](int a) { return a < 0; })) {
+      throw Error(fmt::format(
+          "{}: chain_epochs = true, but no two runs differ only in training.epochs (give "
+          "training.epochs as an axis)",
+          spec.path.string()));
+    }
     for (const RunSpec& r : runs) {
       const fs::path run = RunDir(dir, r.index);
       io::WriteFileAtomic(run / "config.toml",
@@ -300,7 +332,10 @@ void PrepareFolder(const SweepSpec& spec, const std::vector<RunSpec>& runs, cons
                                       r.id(), spec.title, spec.path.string(),
                                       (run / "config.toml").string(), r.config_toml));
       io::WriteFileAtomic(run / "run.json",
-                          RunJson(r, axis_columns, spec.evaluate_on_bad_row).dump(2) + "\n");
+                          RunJson(r, axis_columns, spec.evaluate_on_bad_row, spec.chain_epochs,
+                                  after[static_cast<size_t>(r.index)])
+                                  .dump(2) +
+                              "\n");
     }
     io::WriteFileAtomic(dir / "spec.toml", spec.text + "\n");
     io::WriteFileAtomic(dir / "sweep.json", InfoJson(spec, runs, fp).dump(2) + "\n");
@@ -353,6 +388,21 @@ RunOneOutcome RunOne(const fs::path& dir, int index, const RunOneOptions& option
     to.out_dir = run_dir;
     to.resume = fs::is_regular_file(run_dir / "checkpoint.h5", ec);
     if (!to.resume) ClearRunOutputs(run_dir, false);
+    // chain_epochs: keep the final state for the next longer run, and continue the shorter
+    // one's if it finished all its epochs (else train from the start: the same result).
+    if (run.value("chain", false)) to.final_checkpoint = run_dir / "final_checkpoint.h5";
+    const int after = run.value("after", -1);
+    if (after >= 0) {
+      to.extend = true;
+      const fs::path from = RunDir(dir, after) / "final_checkpoint.h5";
+      if (!to.resume && StateOf(dir, after) == RunState::kDone && fs::is_regular_file(from, ec)) {
+        io::WriteAtomically(run_dir / "checkpoint.h5", [&from](const fs::path& tmp) {
+          fs::copy_file(from, tmp, fs::copy_options::overwrite_existing);
+        });
+        to.resume = true;
+        timing["chained_from"] = fmt::format("r{:04d}", after);
+      }
+    }
     to.progress = false;
     to.stop = options.stop;
     timing["resolve_seconds"] = Seconds(start);
@@ -592,7 +642,23 @@ LocalSummary RunLocal(const fs::path& dir, const LocalOptions& options) {
   const bool tty = options.progress && ::isatty(2) == 1;
   std::map<pid_t, Child> running;
   std::vector<double> run_seconds, overheads;
-  size_t next = 0;
+  // chain_epochs: a run waits for the run it extends while that one is still to finish here.
+  std::map<int, int> after;
+  for (const int i : pending) {
+    const int a = ReadJson(RunDir(dir, i) / "run.json").value("after", -1);
+    if (a >= 0) after[i] = a;
+  }
+  std::set<int> unfinished(pending.begin(), pending.end());
+  std::vector<bool> started(pending.size(), false);
+  size_t next = 0;  // runs started
+  auto next_ready = [&]() -> int {
+    for (size_t k = 0; k < pending.size(); ++k) {
+      if (started[k]) continue;
+      const auto it = after.find(pending[k]);
+      if (it == after.end() || unfinished.count(it->second) == 0) return static_cast<int>(k);
+    }
+    return -1;
+  };
   bool stopping = false;
   auto last_print = Clock::now() - std::chrono::hours(1);
   const pid_t self = ::getpid();
@@ -626,7 +692,11 @@ LocalSummary RunLocal(const fs::path& dir, const LocalOptions& options) {
     }
     while (!stopping && running.size() < static_cast<size_t>(summary.jobs) &&
            next < pending.size()) {
-      const int index = pending[next++];
+      const int k = next_ready();
+      if (k < 0) break;  // the rest wait for running runs they extend
+      started[static_cast<size_t>(k)] = true;
+      ++next;
+      const int index = pending[static_cast<size_t>(k)];
       const pid_t pid = Spawn(program, dir, index, summary.threads, self);
       running.emplace(pid, Child{index, Clock::now()});
       ++summary.started;
@@ -642,6 +712,7 @@ LocalSummary RunLocal(const fs::path& dir, const LocalOptions& options) {
     if (it == running.end()) continue;
     const Child child = it->second;
     running.erase(it);
+    unfinished.erase(child.index);
     const double wall = Seconds(child.started);
     const bool interrupted = WIFEXITED(status) && WEXITSTATUS(status) == 130;
     if (!interrupted) {

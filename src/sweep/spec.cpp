@@ -93,7 +93,7 @@ std::string ValueText(const toml::node& n, bool quote_strings, const std::string
 // ---- where things are ----------------------------------------------------------------------
 
 struct Origins {
-  std::string file;                          // the spec as the user named it
+  std::string file;                               // the spec as the user named it
   std::map<std::string, std::string> overridden;  // "section/key" → "--set '...'"
 
   std::string At(const toml::source_region& r) const {
@@ -208,8 +208,8 @@ const toml::table* SectionTable(const toml::table& root, const char* name, const
   const toml::node* n = root.get(name);
   if (n == nullptr) return nullptr;
   if (!n->is_table()) {
-    throw Error(fmt::format("{}: '{}' must be a table ([{}])", Where(o, std::string("/") + name, *n),
-                            name, name));
+    throw Error(fmt::format("{}: '{}' must be a table ([{}])",
+                            Where(o, std::string("/") + name, *n), name, name));
   }
   return n->as_table();
 }
@@ -220,8 +220,8 @@ void CheckKeys(const toml::table& t, const std::string& section,
     if (std::find(known.begin(), known.end(), std::string(k.str())) != known.end()) continue;
     std::string list;
     for (const std::string& s : known) list += (list.empty() ? "" : ", ") + s;
-    const std::string name = section.empty() ? std::string(k.str())
-                                             : section + "." + std::string(k.str());
+    const std::string name =
+        section.empty() ? std::string(k.str()) : section + "." + std::string(k.str());
     throw Error(fmt::format("{}: unknown key '{}' (known{}: {})", o.At(k.source()), name,
                             section.empty() ? "" : " in [" + section + "]", list));
   }
@@ -232,20 +232,23 @@ std::string GetString(const toml::table& t, const char* key, const std::string& 
   const toml::node* n = t.get(key);
   if (n == nullptr) return fallback;
   if (!n->is_string()) {
-    throw Error(fmt::format("{}: '{}' must be a string", Where(o, id, *n), id.substr(id.find('/') + 1)));
+    throw Error(
+        fmt::format("{}: '{}' must be a string", Where(o, id, *n), id.substr(id.find('/') + 1)));
   }
   return n->as_string()->get();
 }
 
-std::int64_t GetInt(const toml::table& t, const char* key, const std::string& id,
-                    const Origins& o, std::int64_t fallback, std::int64_t min, std::int64_t max) {
+std::int64_t GetInt(const toml::table& t, const char* key, const std::string& id, const Origins& o,
+                    std::int64_t fallback, std::int64_t min, std::int64_t max) {
   const toml::node* n = t.get(key);
   if (n == nullptr) return fallback;
   const std::string name = id.substr(id.find('/') + 1);
-  if (!n->is_integer()) throw Error(fmt::format("{}: '{}' must be an integer", Where(o, id, *n), name));
+  if (!n->is_integer())
+    throw Error(fmt::format("{}: '{}' must be an integer", Where(o, id, *n), name));
   const std::int64_t v = n->as_integer()->get();
   if (v < min || v > max) {
-    throw Error(fmt::format("{}: '{}' = {} is outside [{}, {}]", Where(o, id, *n), name, v, min, max));
+    throw Error(
+        fmt::format("{}: '{}' = {} is outside [{}, {}]", Where(o, id, *n), name, v, min, max));
   }
   return v;
 }
@@ -264,8 +267,8 @@ std::vector<std::string> GetStrings(const toml::table& t, const char* key, const
     }
     if (out.size() == a->size()) return out;
   }
-  throw Error(fmt::format("{}: '{}' must be a string or an array of strings", Where(o, id, *n),
-                          name));
+  throw Error(
+      fmt::format("{}: '{}' must be a string or an array of strings", Where(o, id, *n), name));
 }
 
 void ReadAxes(const toml::table& axes, const Origins& o, SweepSpec* spec) {
@@ -288,8 +291,8 @@ void ReadAxes(const toml::table& axes, const Origins& o, SweepSpec* spec) {
       }
     } else {
       throw Error(fmt::format(
-          "{}: axis '{}' must be an array of values or a table of labelled values, found {}",
-          where, key, ValueText(*node, true, where)));
+          "{}: axis '{}' must be an array of values or a table of labelled values, found {}", where,
+          key, ValueText(*node, true, where)));
     }
     if (axis.values.empty()) throw Error(fmt::format("{}: axis '{}' has no values", where, key));
     std::set<std::string> labels;
@@ -327,7 +330,8 @@ void CheckKeyClashes(const SweepSpec& spec) {
   }
   if (spec.folds == FoldScheme::kLeaveOneTrajectoryOut) {
     for (const Entry& e : entries) {
-      if (e.key == "split.kind" || (spec.fold_validation_next && e.key == "split.validation_files")) {
+      if (e.key == "split.kind" ||
+          (spec.fold_validation_next && e.key == "split.validation_files")) {
         throw Error(fmt::format("{}: {} '{}': [folds] kind = \"loto\" sets it for every fold",
                                 e.where, e.what, e.key));
       }
@@ -337,9 +341,7 @@ void CheckKeyClashes(const SweepSpec& spec) {
 
 }  // namespace
 
-const char* SweepModeToString(SweepMode mode) {
-  return mode == SweepMode::kGrid ? "grid" : "zip";
-}
+const char* SweepModeToString(SweepMode mode) { return mode == SweepMode::kGrid ? "grid" : "zip"; }
 
 SweepSpec SweepSpec::FromFile(const fs::path& path, const std::vector<std::string>& overrides) {
   std::error_code ec;
@@ -358,11 +360,14 @@ SweepSpec SweepSpec::FromFile(const fs::path& path, const std::vector<std::strin
   SweepSpec spec;
   spec.path = fs::absolute(path).lexically_normal();
   const fs::path dir = spec.path.parent_path();
-  CheckKeys(root, "", {"base", "title", "mode", "repeats", "set", "axes", "tie", "folds", "evaluate"},
+  CheckKeys(root, "",
+            {"base", "title", "mode", "repeats", "set", "axes", "tie", "folds", "evaluate",
+             "chain_epochs"},
             o);
 
   const toml::node* base = root.get("base");
-  if (base == nullptr) throw Error(fmt::format("{}: missing key 'base' (the training configuration)", o.file));
+  if (base == nullptr)
+    throw Error(fmt::format("{}: missing key 'base' (the training configuration)", o.file));
   const std::string base_text = GetString(root, "base", "/base", o, "");
   spec.base = (dir / base_text).lexically_normal();
   if (fs::path(base_text).is_absolute()) spec.base = base_text;
@@ -376,10 +381,17 @@ SweepSpec SweepSpec::FromFile(const fs::path& path, const std::vector<std::strin
   } else if (mode == "zip") {
     spec.mode = SweepMode::kZip;
   } else {
-    throw Error(fmt::format("{}: mode is '{}', expected grid or zip", Where(o, "/mode", *root.get("mode")),
-                            mode));
+    throw Error(fmt::format("{}: mode is '{}', expected grid or zip",
+                            Where(o, "/mode", *root.get("mode")), mode));
   }
   spec.repeats = static_cast<int>(GetInt(root, "repeats", "/repeats", o, 1, 1, 1000));
+  if (const toml::node* chain = root.get("chain_epochs")) {
+    if (!chain->is_boolean()) {
+      throw Error(
+          fmt::format("{}: chain_epochs must be true or false", Where(o, "/chain_epochs", *chain)));
+    }
+    spec.chain_epochs = *chain->value<bool>();
+  }
 
   if (const toml::table* set = SectionTable(root, "set", o)) FlattenSet(*set, "", o, &spec.set);
   if (const toml::table* axes = SectionTable(root, "axes", o)) ReadAxes(*axes, o, &spec);
@@ -471,7 +483,8 @@ int SweepSpec::NumPoints() const {
   std::int64_t n = 1;
   for (const Axis& a : axes) {
     n *= static_cast<std::int64_t>(a.values.size());
-    if (n > 1000000) throw Error(fmt::format("{}: more than 10^6 axis combinations", path.string()));
+    if (n > 1000000)
+      throw Error(fmt::format("{}: more than 10^6 axis combinations", path.string()));
   }
   return static_cast<int>(n);
 }
@@ -579,9 +592,9 @@ std::vector<RunSpec> ExpandRuns(const SweepSpec& spec) {
     const size_t n_folds =
         fold_files.empty()
             ? 1
-            : (spec.fold_count > 0 ? std::min<size_t>(static_cast<size_t>(spec.fold_count),
-                                                      fold_files.size())
-                                   : fold_files.size());
+            : (spec.fold_count > 0
+                   ? std::min<size_t>(static_cast<size_t>(spec.fold_count), fold_files.size())
+                   : fold_files.size());
     for (int r = 0; r < spec.repeats; ++r) {
       for (size_t f = 0; f < n_folds; ++f) {
         RunSpec run;
@@ -604,7 +617,8 @@ std::vector<RunSpec> ExpandRuns(const SweepSpec& spec) {
           }
           const std::string fold_origin =
               fmt::format("{} (fold {}: {})", spec.path.string(), f, run.fold);
-          run.overrides.push_back({fmt::format("data.files={}", TomlList(train_files)), fold_origin, {}});
+          run.overrides.push_back(
+              {fmt::format("data.files={}", TomlList(train_files)), fold_origin, {}});
           if (spec.fold_validation_next) {
             run.overrides.push_back({"split.kind=\"trajectory\"", fold_origin, {}});
             run.overrides.push_back(

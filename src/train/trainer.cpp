@@ -20,6 +20,7 @@
 #include "dynid/data/columns.h"
 #include "dynid/data/splits.h"
 #include "dynid/io/atomic_file.h"
+#include "dynid/io/config.h"
 #include "dynid/io/file_lock.h"
 #include "dynid/io/h5_file.h"
 #include "dynid/nn/mlp.h"
@@ -73,6 +74,9 @@ struct Checkpoint {
   std::vector<EpochRecord> history;
   std::string config_toml;
   std::string data_fingerprint;  // DataFingerprint of the run's data; empty in old checkpoints
+  // Seconds of the per-epoch validation passes so far (0 in old checkpoints): a resumed run's
+  // training time excludes the passes of every epoch, not only this process's.
+  double validation_seconds = 0.0;
 };
 
 std::filesystem::path CheckpointPath(const TrainOptions& o) { return o.out_dir / "checkpoint.h5"; }
@@ -91,6 +95,7 @@ void WriteCheckpoint(const std::filesystem::path& path, const Checkpoint& c) {
     w.SetAttribute("/", "adam_step", c.adam.step);
     w.SetAttribute("/", "config", c.config_toml);
     w.SetAttribute("/", "data", c.data_fingerprint);
+    w.SetAttribute("/", "validation_seconds", c.validation_seconds);
     // float32 storage of float values is exact, so a resumed run continues bit for bit.
     w.WriteVector("/weights", c.weights.cast<double>(), io::H5Precision::kFloat32);
     w.WriteVector("/best_weights", c.best_weights.cast<double>(), io::H5Precision::kFloat32);
@@ -132,6 +137,9 @@ Checkpoint ReadCheckpoint(const std::filesystem::path& path, Eigen::Index num_we
   c.adam.step = r.IntAttribute("/", "adam_step");
   c.config_toml = r.StringAttribute("/", "config");
   if (r.HasAttribute("/", "data")) c.data_fingerprint = r.StringAttribute("/", "data");
+  if (r.HasAttribute("/", "validation_seconds")) {
+    c.validation_seconds = r.DoubleAttribute("/", "validation_seconds");
+  }
   c.weights = r.ReadVector("/weights", num_weights).cast<float>();
   c.best_weights = r.ReadVector("/best_weights", num_weights).cast<float>();
   Eigen::VectorXf m = r.ReadVector("/adam_m", num_weights).cast<float>();
@@ -980,8 +988,22 @@ bool TrainWithAdam(const TrainConfig& config, const TrainOptions& options,
     }
     Checkpoint saved = ReadCheckpoint(ck_path, params.NumScalars());
     if (saved.config_toml != config.toml) {
-      throw Error(fmt::format("{}: checkpoint was written with a different configuration",
-                              ck_path.string()));
+      // options.extend: a shorter run of the same configuration may be continued (its epochs
+      // replay exactly: the shuffles and dropout masks depend on the seed and epoch only).
+      std::string saved_epochs;
+      const bool same_but_epochs =
+          options.extend &&
+          io::TomlWithout(saved.config_toml, "training.epochs", ck_path.string(), &saved_epochs) ==
+              io::TomlWithout(config.toml, "training.epochs", "the configuration", nullptr);
+      if (!same_but_epochs) {
+        throw Error(fmt::format("{}: checkpoint was written with a different configuration",
+                                ck_path.string()));
+      }
+      if (saved.epoch > config.training.epochs) {
+        throw Error(fmt::format("{}: checkpoint is at epoch {}, past training.epochs = {}",
+                                ck_path.string(), saved.epoch, config.training.epochs));
+      }
+      saved.config_toml = config.toml;
     }
     if (!saved.data_fingerprint.empty() && saved.data_fingerprint != data_fingerprint) {
       throw Error(fmt::format(
@@ -1082,7 +1104,7 @@ bool TrainWithAdam(const TrainConfig& config, const TrainOptions& options,
     double val_mae = 0.0;
     const Clock::time_point val_start = Clock::now();
     rec.val_loss = validation_loss(&val_mae);
-    summary->validation_seconds += Seconds(val_start);
+    ck.validation_seconds += Seconds(val_start);
     rec.seconds = Seconds(epoch_start);
     epoch_estimate = rec.seconds;
     ck.history.push_back(rec);
@@ -1116,6 +1138,13 @@ bool TrainWithAdam(const TrainConfig& config, const TrainOptions& options,
   }
   summary->history = ck.history;
   summary->epochs_run = static_cast<int>(ck.history.size());
+  summary->validation_seconds = ck.validation_seconds;
+  if (!options.final_checkpoint.empty() && summary->termination == TrainTermination::kCompleted) {
+    // The state after the last epoch (before restore_best), for a longer run to extend.
+    params.GetValues(&ck.weights);
+    ck.adam = adam.GetState();
+    WriteCheckpoint(options.final_checkpoint, ck);
+  }
   if (stopped || nonfinite) {
     summary->best_epoch = ck.best_epoch;
     summary->best_val_loss = ck.best_val;
@@ -1157,6 +1186,10 @@ const char* TrainTerminationToString(TrainTermination t) {
 bool TrainOptions::IsValid(std::string* error) const {
   if (out_dir.empty()) {
     if (error != nullptr) *error = "no output folder given (--out DIR)";
+    return false;
+  }
+  if (extend && !resume) {
+    if (error != nullptr) *error = "extend continues a checkpoint: it needs resume";
     return false;
   }
   return true;

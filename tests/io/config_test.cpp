@@ -107,5 +107,29 @@ TEST(ConfigTest, UnknownKeysAreRejectedWithTheKnownOnes) {
             "nid.toml:3:9: unknown key 'model.unitz' (known in [model]: kind, units)");
 }
 
+// TomlWithout: two configurations that differ only in the removed key give the same text; the
+// key's value comes back as TOML, "" when absent; unparsable text names its source.
+TEST(ConfigTest, TomlWithoutDropsOneKey) {
+  std::string value;
+  const std::string a = TomlWithout("[training]\nepochs = 50\nbatch = 8\n[model]\nunits = [3]\n",
+                                    "training.epochs", "a", &value);
+  EXPECT_EQ(value, "50");
+  const std::string b = TomlWithout("[model]\nunits = [3]\n[training]\nbatch = 8\nepochs = 200\n",
+                                    "training.epochs", "b", &value);
+  EXPECT_EQ(value, "200");
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(a.find("epochs"), std::string::npos);
+  EXPECT_NE(TomlWithout("[training]\nepochs = 50\nbatch = 9\n", "training.epochs", "c", nullptr),
+            TomlWithout("[training]\nepochs = 50\nbatch = 8\n", "training.epochs", "c", nullptr));
+  TomlWithout("[training]\nbatch = 8\n", "training.epochs", "d", &value);
+  EXPECT_EQ(value, "");
+  try {
+    TomlWithout("[training\n", "training.epochs", "e.toml", nullptr);
+    ADD_FAILURE() << "parsed";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("e.toml:1:", 0), 0u) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace dynid::io

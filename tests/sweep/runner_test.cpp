@@ -140,6 +140,45 @@ TEST_F(SweepRunnerTest, LocalBackendRunsEveryRunAndAFailedRunDoesNotStopTheSweep
   EXPECT_THAT(status.out, HasSubstr("2 done / 0 running / 1 failed / 0 left of 3 runs"));
 }
 
+// chain_epochs: the runs of an epochs axis continue each other (r0001 the 1-epoch run, r0002
+// the 2-epoch one, per units value) and give the same rows, timings aside, as training each from
+// the start; the local backend starts a run only after the one it extends. A spec whose runs
+// differ in no epochs is refused.
+TEST_F(SweepRunnerTest, ChainedEpochsGiveTheRowsOfRunsFromTheStart) {
+  WriteText(dir_ / "base.toml", sweep_test::BrnnBase(1));
+  const std::string axes =
+      "[axes]\n\"model.units\" = [[3], [4]]\n\"training.epochs\" = [3, 1, 2]\n";
+  WriteText(dir_ / "plain.toml", "base = \"base.toml\"\n" + axes);
+  WriteText(dir_ / "chained.toml", "base = \"base.toml\"\nchain_epochs = true\n" + axes);
+  for (const char* name : {"plain", "chained"}) {
+    const auto r = RunDynid(fmt::format("sweep run --quiet --jobs 2 --threads 1 --spec {} --out {}",
+                                        Q(dir_ / (std::string(name) + ".toml")), Q(dir_ / name)));
+    ASSERT_EQ(r.exit_code, 0) << r.out;
+  }
+  const Table plain = ReadCsvFile(dir_ / "plain" / "results.csv", false);
+  const Table chained = ReadCsvFile(dir_ / "chained" / "results.csv", false);
+  ASSERT_EQ(plain.rows.size(), 6u);
+  EXPECT_EQ(sweep_test::WithoutTimings(plain).rows, sweep_test::WithoutTimings(chained).rows);
+  // Epochs 3, 1, 2 per units value: r0000 (3) extends r0002 (2), which extends r0001 (1).
+  const fs::path runs = dir_ / "chained" / "runs";
+  EXPECT_EQ(ReadJson(runs / "r0000" / "run.json")["after"], 2);
+  EXPECT_EQ(ReadJson(runs / "r0002" / "run.json")["after"], 1);
+  EXPECT_EQ(ReadJson(runs / "r0001" / "run.json")["after"], -1);
+  EXPECT_EQ(ReadJson(runs / "r0003" / "run.json")["after"], 5);
+  EXPECT_EQ(ReadJson(runs / "r0000" / "timing.json")["chained_from"], "r0002");
+  EXPECT_EQ(ReadJson(runs / "r0005" / "timing.json")["chained_from"], "r0004");
+  EXPECT_FALSE(ReadJson(runs / "r0001" / "timing.json").contains("chained_from"));
+  EXPECT_EQ(ReadJson(runs / "r0000" / "metrics.json")["epochs"], 3);
+
+  WriteText(dir_ / "nochain.toml",
+            "base = \"base.toml\"\nchain_epochs = true\n[axes]\n\"model.units\" = [[3], [4]]\n");
+  const auto refused = RunDynid("sweep run --quiet --spec " + Q(dir_ / "nochain.toml") + " --out " +
+                                Q(dir_ / "nochain"));
+  EXPECT_NE(refused.exit_code, 0);
+  EXPECT_THAT(refused.out, HasSubstr("chain_epochs = true, but no two runs differ only in "
+                                     "training.epochs"));
+}
+
 TEST_F(SweepRunnerTest, AFolderOfAnotherSweepOrOtherFilesIsRefused) {
   WriteText(dir_ / "base.toml", sweep_test::OlsBase());
   WriteText(dir_ / "a.toml", "base = \"base.toml\"\n[axes]\n\"data.past\" = [1]\n");

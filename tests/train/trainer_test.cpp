@@ -233,6 +233,64 @@ TEST_F(TrainerTest, ResumeGivesTheSameWeights) {
           ": checkpoint was written with a different configuration");
 }
 
+// extend: a 5-epoch run that continues a 2-epoch run's final checkpoint ends bit for bit where
+// a 5-epoch run from the start ends (dropout on, restore_best on: the best weights and the
+// early-stopping state travel in the checkpoint); another configuration is still refused, and
+// so is a checkpoint past the run's epochs. Its training time excludes every epoch's validation.
+TEST_F(TrainerTest, ExtendContinuesAShorterRunBitForBit) {
+  WriteDelayData(2, 300, 2);
+  const std::vector<std::string> base = {"model.units=[6]", "model.kind=\"lstm\"",
+                                         "model.hidden=[5]", "model.dropout=0.2",
+                                         "training.restore_best=true"};
+  auto with = [&base](const std::string& epochs) {
+    std::vector<std::string> sets = base;
+    sets.push_back("training.epochs=" + epochs);
+    return sets;
+  };
+  const TrainSummary fresh = Train(Config(kGru, with("5")), Options("fresh"));
+  TrainOptions short_run = Options("short");
+  short_run.final_checkpoint = dir_ / "short_final.h5";
+  const TrainSummary s2 = Train(Config(kGru, with("2")), short_run);
+  ASSERT_EQ(s2.termination, TrainTermination::kCompleted);
+  ASSERT_TRUE(fs::exists(dir_ / "short_final.h5"));
+
+  fs::create_directories(dir_ / "long");
+  fs::copy_file(dir_ / "short_final.h5", dir_ / "long" / "checkpoint.h5");
+  TrainOptions long_run = Options("long");
+  long_run.resume = true;
+  // Without extend the other epoch count is another configuration.
+  EXPECT_EQ(ErrorMessage([&] { Train(Config(kGru, with("5")), long_run); }),
+            (dir_ / "long" / "checkpoint.h5").string() +
+                ": checkpoint was written with a different configuration");
+  long_run.extend = true;
+  EXPECT_EQ(ErrorMessage([&] { Train(Config(kGru, with("1")), long_run); }),
+            (dir_ / "long" / "checkpoint.h5").string() +
+                ": checkpoint is at epoch 2, past training.epochs = 1");
+  std::vector<std::string> other = with("5");
+  other.push_back("optimizer.lr=0.02");
+  EXPECT_EQ(ErrorMessage([&] { Train(Config(kGru, other), long_run); }),
+            (dir_ / "long" / "checkpoint.h5").string() +
+                ": checkpoint was written with a different configuration");
+  const TrainSummary extended = Train(Config(kGru, with("5")), long_run);
+  EXPECT_EQ(extended.termination, TrainTermination::kCompleted);
+  EXPECT_EQ(Weights(dir_ / "fresh" / "model.h5"), Weights(dir_ / "long" / "model.h5"));
+  ASSERT_EQ(extended.history.size(), 5u);
+  for (size_t e = 0; e < 5; ++e) {
+    EXPECT_EQ(extended.history[e].train_loss, fresh.history[e].train_loss) << e;
+    EXPECT_EQ(extended.history[e].val_loss, fresh.history[e].val_loss) << e;
+  }
+  EXPECT_EQ(extended.best_epoch, fresh.best_epoch);
+  EXPECT_EQ(extended.final_val_loss, fresh.final_val_loss);
+  // The short run's two validation passes are counted with the long run's three.
+  EXPECT_GE(extended.validation_seconds, s2.validation_seconds);
+  EXPECT_GT(s2.validation_seconds, 0.0);
+  TrainOptions bad = Options("bad");
+  bad.extend = true;
+  std::string error;
+  EXPECT_FALSE(bad.IsValid(&error));
+  EXPECT_EQ(error, "extend continues a checkpoint: it needs resume");
+}
+
 // Issue 19: --resume after a data file was deleted trained on half the windows and exited 0.
 // The checkpoint carries a fingerprint of the data (per file: source, shape, content hash).
 TEST_F(TrainerTest, ResumeRefusesACheckpointOfOtherData) {

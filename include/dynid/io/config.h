@@ -31,6 +31,12 @@ struct ConfigOverride {
 // directory.
 std::vector<ConfigOverride> CommandLineOverrides(const std::vector<std::string>& assignments);
 
+// The TOML `text` without the dotted `key` (as toml++ writes it back), and in *value (may be
+// null) the key's value as TOML ("" when absent). Two configurations that differ only in `key`
+// give the same text. Throws dynid::Error naming `source` if the text does not parse.
+std::string TomlWithout(std::string_view text, const std::string& key, const std::string& source,
+                        std::string* value);
+
 class Config {
  public:
   // Parses `path` and applies `overrides` ("key=value", from the command line). Errors name the

@@ -69,8 +69,8 @@ struct Tie {
 };
 
 struct EvalSet {
-  std::string name;             // file or folder name ("test" for a fold's held-out file)
-  std::filesystem::path path;   // absolute
+  std::string name;            // file or folder name ("test" for a fold's held-out file)
+  std::filesystem::path path;  // absolute
 };
 
 struct SweepSpec {
@@ -87,6 +87,10 @@ struct SweepSpec {
   int fold_count = 0;                // loto: only the first N folds (0 = all)
   std::vector<EvalSet> evaluate;
   std::string evaluate_on_bad_row = "error";  // error | skip
+  // Runs whose configurations differ only in training.epochs form a chain: each continues the
+  // next shorter one's final state instead of training from the start (RunOne), with the same
+  // result bit for bit, so an epochs axis of E_1 < … < E_n costs E_n epochs, not their sum.
+  bool chain_epochs = false;
   std::string text;  // the effective spec (after --set) as TOML, for the record
 
   // Reads `path` and applies `overrides` ("key=value" as for `dynid train --set`; keys inside
@@ -103,13 +107,13 @@ struct SweepSpec {
 
 // One training run of a sweep: an axis combination, a repeat and a fold.
 struct RunSpec {
-  int index = 0;   // 0-based; its folder is runs/<id()>
-  int point = 0;   // axis combination
-  int repeat = 0;  // 0-based
-  std::string fold;                 // the held-out file's name ("" without folds)
-  std::vector<std::string> labels;  // per AxisColumns() entry, as written
-  std::uint64_t train_seed = 0;     // training.seed of this run
-  std::uint64_t split_seed = 0;     // split.seed of this run
+  int index = 0;                              // 0-based; its folder is runs/<id()>
+  int point = 0;                              // axis combination
+  int repeat = 0;                             // 0-based
+  std::string fold;                           // the held-out file's name ("" without folds)
+  std::vector<std::string> labels;            // per AxisColumns() entry, as written
+  std::uint64_t train_seed = 0;               // training.seed of this run
+  std::uint64_t split_seed = 0;               // split.seed of this run
   std::vector<io::ConfigOverride> overrides;  // applied to the base configuration
   std::vector<EvalSet> evaluate;
   std::string config_toml;  // the resolved configuration (absolute paths): `dynid train

@@ -24,6 +24,14 @@ namespace dynid::train {
 struct TrainOptions {
   std::filesystem::path out_dir;  // model.h5, metrics.json, history.csv, checkpoint.h5
   bool resume = false;            // continue from out_dir/checkpoint.h5
+  // With resume: the checkpoint may also be a shorter run's whose configuration differs from
+  // this one only in training.epochs (at most this run's). The run continues it, and ends bit
+  // for bit as if trained from the start: shuffles and dropout masks depend on the seed and the
+  // epoch only (a sweep's chained epoch counts, docs/sweeps.md).
+  bool extend = false;
+  // A run that completes all its epochs also writes its final state here (a checkpoint, before
+  // restore_best) for a longer run to extend. Empty: none.
+  std::filesystem::path final_checkpoint;
   // Replace another run's files in out_dir (else a folder holding model.h5, metrics.json,
   // history.csv or checkpoint.h5 is refused unless resume is set).
   bool force = false;
