@@ -28,6 +28,16 @@ struct PlotArgs {
   int max_samples = 5000;
 };
 
+// "LABEL=FILE" as {LABEL, FILE}; a bare FILE (when `bare` allows it) is labelled by its stem.
+std::pair<std::string, std::string> Labelled(const std::string& s, const char* option, bool bare) {
+  const size_t eq = s.find('=');
+  if (eq == std::string::npos && bare) return {std::filesystem::path(s).stem().string(), s};
+  if (eq == std::string::npos || eq == 0 || eq + 1 == s.size()) {
+    throw Error(fmt::format("{}'{}': expected LABEL=FILE{}", option, s, bare ? " or FILE" : ""));
+  }
+  return {s.substr(0, eq), s.substr(eq + 1)};
+}
+
 void PrintWritten(const std::vector<std::filesystem::path>& written) {
   for (const auto& f : written) std::printf("wrote %s\n", f.string().c_str());
 }
@@ -86,11 +96,8 @@ void SetupPlotCommand(CLI::App& app) {
   o->callback([obs, estimates] {
     std::vector<observer::EstimateCsv> e;
     for (const std::string& s : *estimates) {
-      const size_t eq = s.find('=');
-      if (eq == std::string::npos || eq == 0 || eq + 1 == s.size()) {
-        throw Error(fmt::format("--estimate '{}': expected LABEL=FILE", s));
-      }
-      e.push_back({s.substr(0, eq), s.substr(eq + 1)});
+      auto [label, file] = Labelled(s, "--estimate ", false);
+      e.push_back({std::move(label), std::move(file)});
     }
     PrintWritten(plot::Render(observer::ObserverFigures(obs->path, e), obs->out));
   });
@@ -107,16 +114,7 @@ void SetupPlotCommand(CLI::App& app) {
   e->add_option("--out", *excite_out, "folder for the figures (created)")->required();
   e->callback([excite_files, excite_out] {
     std::vector<std::pair<std::string, std::string>> labelled;
-    for (const std::string& s : *excite_files) {
-      const size_t eq = s.find('=');
-      if (eq == std::string::npos) {
-        labelled.emplace_back(std::filesystem::path(s).stem().string(), s);
-      } else if (eq == 0 || eq + 1 == s.size()) {
-        throw Error(fmt::format("'{}': expected LABEL=FILE or FILE", s));
-      } else {
-        labelled.emplace_back(s.substr(0, eq), s.substr(eq + 1));
-      }
-    }
+    for (const std::string& s : *excite_files) labelled.push_back(Labelled(s, "", true));
     PrintWritten(plot::Render(ident::ExcitationFigures(labelled), *excite_out));
   });
 }

@@ -274,6 +274,15 @@ double ValidationLoss(const TrainedModel& model, const PreparedData<float>& data
 }
 
 // Validation metrics in the outputs' own units (denormalised; τ_RBD added back for esid).
+// The summary's validation metrics (in physical units) of window and series runs alike.
+void SetValidationMetrics(const stats::RegressionMetrics& m, TrainSummary* s) {
+  s->validation = m;
+  s->val_mae = m.mae;
+  s->val_rmse = m.rmse;
+  s->val_mae_mean = m.mae_mean;
+  s->val_r2_global = m.r2_global;
+}
+
 void PhysicalMetrics(const TrainedModel& model, const PreparedData<float>& data,
                      const std::vector<data::WindowIndex>& windows, TrainSummary* s) {
   s->val_mae.assign(static_cast<size_t>(data.num_outputs()),
@@ -301,12 +310,7 @@ void PhysicalMetrics(const TrainedModel& model, const PreparedData<float>& data,
     }
     acc.Add(truth.transpose(), p.transpose());
   }
-  stats::RegressionMetrics m = acc.Result();
-  s->validation = m;
-  s->val_mae = m.mae;
-  s->val_rmse = m.rmse;
-  s->val_mae_mean = m.mae_mean;
-  s->val_r2_global = m.r2_global;
+  SetValidationMetrics(acc.Result(), s);
 }
 
 // ---- data.sequence = "series" ------------------------------------------------------------------
@@ -385,12 +389,7 @@ void SeriesPhysicalMetrics(const TrainedModel& model, const PreparedData<float>&
     }
     acc.Add(t.Y_raw.middleCols(sr.start, sr.length).transpose(), pred.transpose());
   }
-  stats::RegressionMetrics m = acc.Result();
-  s->validation = m;
-  s->val_mae = m.mae;
-  s->val_rmse = m.rmse;
-  s->val_mae_mean = m.mae_mean;
-  s->val_r2_global = m.r2_global;
+  SetValidationMetrics(acc.Result(), s);
 }
 
 // Above this the Levenberg–Marquardt Jacobian is refused: JᵀJ and its solve grow as P², P³,

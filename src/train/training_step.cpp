@@ -17,30 +17,29 @@ TrainingStepResult TrainingStep::Run(const PreparedData<float>& data,
                                      const std::vector<data::WindowIndex>& order, size_t first,
                                      size_t n, std::uint64_t dropout_seed) {
   GatherWindows(data, order, first, n, model_->layout(), &x_, &y_);
+  ad::Var<float> y;
+  const ad::Var<float> prediction = Forward(n, dropout_seed, &y);
+  return Finish(ad::MseLoss(prediction, y));
+}
+
+ad::Var<float> TrainingStep::Forward(size_t n, std::uint64_t dropout_seed, ad::Var<float>* y) {
   tape_.Reset();
   model_->parameters().ZeroGrad();
   const ad::Var<float> xv =
       tape_.ConstantView(x_.data(), static_cast<int>(x_.rows()), static_cast<int>(x_.cols()));
-  const ad::Var<float> yv =
-      tape_.ConstantView(y_.data(), static_cast<int>(y_.rows()), static_cast<int>(y_.cols()));
+  *y = tape_.ConstantView(y_.data(), static_cast<int>(y_.rows()), static_cast<int>(y_.cols()));
   const nn::ForwardContext context{true, dropout_seed};
-  return Finish(ad::MseLoss(model_->Forward(tape_, xv, static_cast<int>(n), context), yv));
+  return model_->Forward(tape_, xv, static_cast<int>(n), context);
 }
 
 TrainingStepResult TrainingStep::RunSeries(const PreparedData<float>& data,
                                            const std::vector<SeriesIndex>& order, size_t first,
                                            size_t n, std::uint64_t dropout_seed) {
   const Eigen::Index samples = GatherSeries(data, order, first, n, &x_, &y_, &mask_);
-  tape_.Reset();
-  model_->parameters().ZeroGrad();
-  const ad::Var<float> xv =
-      tape_.ConstantView(x_.data(), static_cast<int>(x_.rows()), static_cast<int>(x_.cols()));
-  const ad::Var<float> yv =
-      tape_.ConstantView(y_.data(), static_cast<int>(y_.rows()), static_cast<int>(y_.cols()));
-  const ad::Var<float> mv = tape_.ConstantView(mask_.data(), 1, static_cast<int>(mask_.cols()));
-  const nn::ForwardContext context{true, dropout_seed};
-  TrainingStepResult result =
-      Finish(ad::MaskedMseLoss(model_->Forward(tape_, xv, static_cast<int>(n), context), yv, mv));
+  ad::Var<float> y;
+  const ad::Var<float> prediction = Forward(n, dropout_seed, &y);
+  const ad::Var<float> mask = tape_.ConstantView(mask_.data(), 1, static_cast<int>(mask_.cols()));
+  TrainingStepResult result = Finish(ad::MaskedMseLoss(prediction, y, mask));
   result.samples = static_cast<std::int64_t>(samples);
   return result;
 }

@@ -50,6 +50,9 @@ class TrainingStep {
 
  private:
   // Adds the stability penalty to `mse` and, when finite, backward and the Adam update.
+  // Resets the tape and gradients and runs the model on the gathered x_ (training mode);
+  // *y views the gathered targets.
+  ad::Var<float> Forward(size_t n, std::uint64_t dropout_seed, ad::Var<float>* y);
   TrainingStepResult Finish(const ad::Var<float>& mse);
 
   nn::Model<float>* model_;
