@@ -25,12 +25,13 @@ if(DYNID_FUZZ)
   return()
 endif()
 
-# ---- library: every source under src/ -------------------------------------------------------
-file(GLOB_RECURSE DYNID_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
+# ---- library: one static library per module, linked as docs/architecture.md's table says ----
 configure_file(cmake/version.h.in "${CMAKE_CURRENT_BINARY_DIR}/include/dynid/core/version.h" @ONLY)
-add_library(dynid STATIC ${DYNID_SOURCES})
-# The module map of docs/architecture.md, checked before the library compiles: a source or
+# The module map of docs/architecture.md, checked before any module compiles: a source or
 # public header that includes a module its own may not use fails the build, naming the file.
+# The per-module targets below enforce the same map at link time: a module links only the
+# modules it may use, so a call into any other has no library to resolve it.
+file(GLOB_RECURSE DYNID_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
 file(GLOB_RECURSE DYNID_HEADERS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/include/dynid/*.h"
      "${CMAKE_CURRENT_SOURCE_DIR}/src/*.h")
 set(DYNID_LAYERING_STAMP "${CMAKE_CURRENT_BINARY_DIR}/layering.stamp")
@@ -40,31 +41,81 @@ add_custom_command(OUTPUT "${DYNID_LAYERING_STAMP}"
   DEPENDS ${DYNID_SOURCES} ${DYNID_HEADERS} "${CMAKE_CURRENT_SOURCE_DIR}/cmake/CheckLayering.cmake"
   COMMENT "Checking the module map (docs/architecture.md)")
 add_custom_target(dynid_layering DEPENDS "${DYNID_LAYERING_STAMP}")
-add_dependencies(dynid dynid_layering)
-target_include_directories(dynid
-  PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include" "${CMAKE_CURRENT_BINARY_DIR}/include"
-  PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
-target_link_libraries(dynid PUBLIC ${DYNID_DEPENDENCIES})
-dynid_set_compile_options(dynid)
+
 # Unity batches: the sources share one parse of Eigen, Ceres, CLI11 and the rest per batch, and
 # one copy of their inline code. The cold build of the two suites of scripts/test.sh is most
 # of CI's time. OFF gives one object per source (the tidy preset turns it off).
 option(DYNID_UNITY_BUILD "Compile the library and the program in unity batches" ON)
-# Sources per library batch. 0 puts every source in one batch: a build with 0 shows every
-# file-local name that two sources define alike, which any batching may bring together.
-set(DYNID_UNITY_BATCH 4 CACHE STRING "Sources per unity batch of the library (0: all in one)")
-if(DYNID_UNITY_BUILD)
-  set_target_properties(dynid PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${DYNID_UNITY_BATCH})
-  # The excitation design's tests follow NLopt runs whose paths depend on the last bit of every
-  # criterion evaluation; batching changes what GCC inlines (and fuses into FMAs) there. It is
-  # also the longest source: alone it balances the two cores better.
-  set_source_files_properties(src/ident/excitation.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
-  # GCC takes a source #included by a unity file for a header and warns that a class with
-  # external linkage holds a member of an anonymous-namespace type; in a .cpp that is intended.
-  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-    target_compile_options(dynid PRIVATE -Wno-subobject-linkage)
+# Sources per library batch. 0 puts every source of a module in one batch: a build with 0 shows
+# every file-local name that two sources define alike, which any batching may bring together.
+set(DYNID_UNITY_BATCH 4 CACHE STRING "Sources per unity batch of a module library (0: all in one)")
+
+# dynid_module(<name> USES <modules...> EXTERNAL <targets...>): the library dynid_<name> from
+# src/<name>/*.cpp. USES is the module's row of the map (cmake/CheckLayering.cmake); EXTERNAL
+# the packages its sources or public headers include.
+set(DYNID_MODULES "")
+function(dynid_module name)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "" "USES;EXTERNAL")
+  file(GLOB sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/${name}/*.cpp")
+  set(target dynid_${name})
+  add_library(${target} STATIC ${sources})
+  add_library(dynid::${name} ALIAS ${target})
+  set_target_properties(${target} PROPERTIES EXPORT_NAME ${name})
+  target_include_directories(${target}
+    PUBLIC "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include;${CMAKE_CURRENT_BINARY_DIR}/include>"
+           "$<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>"
+    PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
+  list(TRANSFORM arg_USES PREPEND dynid_)
+  target_link_libraries(${target} PUBLIC ${arg_USES} ${arg_EXTERNAL})
+  add_dependencies(${target} dynid_layering)
+  dynid_set_compile_options(${target})
+  if(DYNID_UNITY_BUILD)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${DYNID_UNITY_BATCH})
+    # GCC takes a source #included by a unity file for a header and warns that a class with
+    # external linkage holds a member of an anonymous-namespace type; in a .cpp that is intended.
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+      target_compile_options(${target} PRIVATE -Wno-subobject-linkage)
+    endif()
   endif()
-endif()
+  set(DYNID_MODULES ${DYNID_MODULES} ${target} PARENT_SCOPE)
+endfunction()
+
+include(GNUInstallDirs)
+# Bottom up, in the order of docs/architecture.md's table.
+dynid_module(core EXTERNAL Eigen3::Eigen fmt::fmt Threads::Threads)
+dynid_module(ad USES core)
+dynid_module(nn USES ad core)
+dynid_module(optim USES ad core)
+dynid_module(io USES core EXTERNAL dynid::hdf5 nlohmann_json::nlohmann_json PkgConfig::TOMLPP)
+dynid_module(data USES core io)
+dynid_module(stats USES core EXTERNAL nlohmann_json::nlohmann_json)
+dynid_module(plot USES core io)
+dynid_module(rbd USES core EXTERNAL dynid::urdfdom nlohmann_json::nlohmann_json)
+dynid_module(physics USES rbd data stats core)
+dynid_module(train USES ad nn optim data stats io plot physics core EXTERNAL spdlog::spdlog)
+dynid_module(ident USES rbd data stats io plot core EXTERNAL Ceres::ceres ${DYNID_NLOPT_TARGET})
+dynid_module(observer USES data io plot core)
+dynid_module(runtime USES nn train io core)
+dynid_module(sim USES rbd ident data io stats runtime core EXTERNAL dynid::mujoco)
+dynid_module(sweep USES train data stats io plot core)
+dynid_module(reproduce USES sweep io core)
+# The excitation design's tests follow NLopt runs whose paths depend on the last bit of every
+# criterion evaluation; batching changes what GCC inlines (and fuses into FMAs) there. It is
+# also the longest source: alone it balances the two cores better.
+set_source_files_properties(src/ident/excitation.cpp TARGET_DIRECTORY dynid_ident
+                            PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+# Every module directory must have its target: a new src/<module>/ is added above and to the map.
+file(GLOB DYNID_SOURCE_MODULES LIST_DIRECTORIES true RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}/src"
+     "${CMAKE_CURRENT_SOURCE_DIR}/src/*")
+foreach(module IN LISTS DYNID_SOURCE_MODULES)
+  if(IS_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/src/${module}" AND NOT TARGET dynid_${module})
+    message(FATAL_ERROR "src/${module}/ has no library target: add dynid_module(${module} ...) "
+                        "to CMakeLists.txt and its row to cmake/CheckLayering.cmake")
+  endif()
+endforeach()
+# dynid: the whole library, for the program, the tests and users (dynid::dynid).
+add_library(dynid INTERFACE)
+target_link_libraries(dynid INTERFACE ${DYNID_MODULES})
 
 # ---- the dynid program: one file per subcommand, self-registering ----------------------------
 file(GLOB DYNID_APP_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/apps/dynid/*.cpp")
@@ -94,14 +145,11 @@ if(DYNID_BUILD_BENCHMARKS)
 endif()
 
 # ---- install: find_package(dynid) + dynid::dynid (docs/export.md) ---------------------------
-# Kept apart from the build settings above. The library's include folders are build-tree paths;
-# the installed package sees <prefix>/include instead.
-include(GNUInstallDirs)
+# Kept apart from the build settings above. The module libraries' include folders are
+# build-tree paths; the installed package sees <prefix>/include instead (dynid_module above).
+# dynid::dynid links every module; dynid::<module> (e.g. dynid::runtime) links one and what it uses.
 include(CMakePackageConfigHelpers)
-set_property(TARGET dynid PROPERTY INTERFACE_INCLUDE_DIRECTORIES
-  "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include;${CMAKE_CURRENT_BINARY_DIR}/include>"
-  "$<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>")
-install(TARGETS dynid dynid_hdf5 dynid_urdfdom dynid_mujoco EXPORT dynidTargets
+install(TARGETS dynid ${DYNID_MODULES} dynid_hdf5 dynid_urdfdom dynid_mujoco EXPORT dynidTargets
         ARCHIVE DESTINATION "${CMAKE_INSTALL_LIBDIR}")
 install(TARGETS dynid_cli RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
 install(FILES share/dynid_plot.py DESTINATION "${CMAKE_INSTALL_DATADIR}/dynid")

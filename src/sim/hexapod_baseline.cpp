@@ -20,7 +20,7 @@
 namespace dynid::sim {
 namespace {
 
-constexpr const char* kJoints[3] = {"coxa", "femur", "tibia"};
+constexpr const char* kBaselineJoints[3] = {"coxa", "femur", "tibia"};
 
 HexapodLegOptions ReadLegOptions(const HexapodBaselineOptions& o) {
   io::Config config =
@@ -169,10 +169,10 @@ HexapodBaselineSummary RunHexapodBaseline(const HexapodBaselineOptions& options)
   ro.on_bad_row = options.on_bad_row == "skip" ? data::OnBadRow::kSkip : data::OnBadRow::kError;
   const data::Dataset dataset = data::ReadDataset(options.data, ro, nullptr);
   HexapodBaselineSummary summary;
-  for (const char* joint : kJoints) {
+  for (const char* joint : kBaselineJoints) {
     summary.outputs.push_back(data::JointColumnName(options.real, joint));
   }
-  const std::vector<std::string> joints(std::begin(kJoints), std::end(kJoints));
+  const std::vector<std::string> joints(std::begin(kBaselineJoints), std::end(kBaselineJoints));
   stats::MetricsAccumulator all;
   double seconds = 0.0;
   for (const data::Trajectory& t : dataset.trajectories) {
