@@ -81,3 +81,17 @@ add_test(NAME layering_check_refuses_forbidden_includes
                  "-DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}"
                  -P "${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layering_test.cmake")
 set_tests_properties(layering_check_refuses_forbidden_includes PROPERTIES LABELS core)
+
+# The same map at link time (cmake/check_link_layering.py over the module libraries): the real
+# libraries keep to it, and a map with runtime's row cut to core is refused, naming the call.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME link_layering_holds
+         COMMAND "${Python3_EXECUTABLE}" "${PROJECT_SOURCE_DIR}/cmake/check_link_layering.py"
+                 "${PROJECT_SOURCE_DIR}/cmake/CheckLayering.cmake" "$<TARGET_FILE_DIR:dynid_core>")
+add_test(NAME link_layering_refuses_a_call_outside_the_map
+         COMMAND sh -c "sed 's/^set(uses_runtime .*/set(uses_runtime core)/' \"$0\" > \"$1/cut_map.cmake\" && ! \"$2\" \"$3\" \"$1/cut_map.cmake\" \"$4\" > \"$1/cut_map.out\" 2>&1 && grep -q '^  runtime calls dynid::' \"$1/cut_map.out\""
+                 "${PROJECT_SOURCE_DIR}/cmake/CheckLayering.cmake" "${CMAKE_CURRENT_BINARY_DIR}"
+                 "${Python3_EXECUTABLE}" "${PROJECT_SOURCE_DIR}/cmake/check_link_layering.py"
+                 "$<TARGET_FILE_DIR:dynid_core>")
+set_tests_properties(link_layering_holds link_layering_refuses_a_call_outside_the_map
+                     PROPERTIES LABELS core)
