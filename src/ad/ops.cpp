@@ -6,11 +6,16 @@
 #include <cmath>
 #include <string>
 
+#include "ad/tape_internal.h"
 #include "dynid/core/error.h"
 
 namespace dynid::ad {
 
 namespace {
+
+using internal::Node;
+using internal::Operand;
+using internal::OpTape;
 
 template <typename Scalar>
 std::string ShapeOf(const Var<Scalar>& v) {
@@ -35,7 +40,7 @@ MatrixMap<Scalar> GradMap(const Node<Scalar>& n) {
 }
 
 template <typename Scalar>
-MatrixMap<Scalar> InputGradMap(const Tape<Scalar>& t, const Node<Scalar>& n, int i) {
+MatrixMap<Scalar> InputGradMap(const OpTape<Scalar>& t, const Node<Scalar>& n, int i) {
   const Operand<Scalar>& op = t.operand(n, i);
   return MatrixMap<Scalar>(t.input_grad(n, i), op.rows, op.cols);
 }
@@ -44,7 +49,7 @@ MatrixMap<Scalar> InputGradMap(const Tape<Scalar>& t, const Node<Scalar>& n, int
 
 // C = A B: dA += G B^T, dB += A^T G.
 template <typename Scalar>
-void MatMulBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
+void MatMulBackward(OpTape<Scalar>& t, const Node<Scalar>& n) {
   const auto g = GradMap(n);
   if (t.input_grad(n, 0)) InputGradMap(t, n, 0).noalias() += g * t.operand(n, 1).map().transpose();
   if (t.input_grad(n, 1)) InputGradMap(t, n, 1).noalias() += t.operand(n, 0).map().transpose() * g;
@@ -52,7 +57,7 @@ void MatMulBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
 
 // C = A^T B: dA += B G^T, dB += A G.
 template <typename Scalar>
-void MatMulTNBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
+void MatMulTNBackward(OpTape<Scalar>& t, const Node<Scalar>& n) {
   const auto g = GradMap(n);
   if (t.input_grad(n, 0)) InputGradMap(t, n, 0).noalias() += t.operand(n, 1).map() * g.transpose();
   if (t.input_grad(n, 1)) InputGradMap(t, n, 1).noalias() += t.operand(n, 0).map() * g;
@@ -60,7 +65,7 @@ void MatMulTNBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
 
 // C = A B^T: dA += G B, dB += G^T A.
 template <typename Scalar>
-void MatMulNTBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
+void MatMulNTBackward(OpTape<Scalar>& t, const Node<Scalar>& n) {
   const auto g = GradMap(n);
   if (t.input_grad(n, 0)) InputGradMap(t, n, 0).noalias() += g * t.operand(n, 1).map();
   if (t.input_grad(n, 1)) InputGradMap(t, n, 1).noalias() += g.transpose() * t.operand(n, 0).map();
@@ -80,7 +85,7 @@ Broadcast BroadcastOf(const char* op, const Var<Scalar>& a, const Var<Scalar>& b
 
 // iarg[0] = broadcast kind, alpha = sign of b (+1 add, -1 subtract).
 template <typename Scalar>
-void AddBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
+void AddBackward(OpTape<Scalar>& t, const Node<Scalar>& n) {
   const auto g = GradMap(n);
   if (t.input_grad(n, 0)) InputGradMap(t, n, 0) += g;
   if (t.input_grad(n, 1)) {
@@ -103,7 +108,7 @@ template <typename Scalar>
 Var<Scalar> AddOrSub(const char* op, const Var<Scalar>& a, const Var<Scalar>& b, Scalar sign) {
   CheckSameTape(op, a, b);
   const Broadcast kind = BroadcastOf(op, a, b);
-  Tape<Scalar>& t = *a.tape();
+  OpTape<Scalar> t(*a.tape());
   Var<Scalar> out = t.NewValue(a.rows(), a.cols());
   auto y = out.mutable_value();
   switch (kind) {
@@ -128,14 +133,14 @@ Var<Scalar> AddOrSub(const char* op, const Var<Scalar>& a, const Var<Scalar>& b,
 // ---- Mul / Scale ------------------------------------------------------------------------
 
 template <typename Scalar>
-void MulBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
+void MulBackward(OpTape<Scalar>& t, const Node<Scalar>& n) {
   const auto g = GradMap(n).array();
   if (t.input_grad(n, 0)) InputGradMap(t, n, 0).array() += g * t.operand(n, 1).map().array();
   if (t.input_grad(n, 1)) InputGradMap(t, n, 1).array() += g * t.operand(n, 0).map().array();
 }
 
 template <typename Scalar>
-void ScaleBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
+void ScaleBackward(OpTape<Scalar>& t, const Node<Scalar>& n) {
   InputGradMap(t, n, 0) += n.alpha * GradMap(n);
 }
 
@@ -144,7 +149,7 @@ void ScaleBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
 enum Unary { kSigmoid, kTanh, kRelu, kLeakyRelu, kExp, kLog, kSquare, kAbs };
 
 template <typename Scalar>
-void UnaryBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
+void UnaryBackward(OpTape<Scalar>& t, const Node<Scalar>& n) {
   const auto g = GradMap(n).array();
   const auto x = t.operand(n, 0).map().array();
   const auto y = ConstMatrixMap<Scalar>(n.value, n.rows, n.cols).array();
@@ -181,7 +186,7 @@ void UnaryBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
 template <typename Scalar>
 Var<Scalar> UnaryOp(const char* op, Unary kind, const Var<Scalar>& a, Scalar alpha = 0) {
   if (!a.valid()) throw Error(std::string("ad: ") + op + ": empty Var");
-  Tape<Scalar>& t = *a.tape();
+  OpTape<Scalar> t(*a.tape());
   Var<Scalar> out = t.NewValue(a.rows(), a.cols());
   auto y = out.mutable_value().array();
   const auto x = a.value().array();
@@ -224,7 +229,7 @@ Var<Scalar> UnaryOp(const char* op, Unary kind, const Var<Scalar>& a, Scalar alp
 // ---- concat / slice ---------------------------------------------------------------------
 
 template <typename Scalar>
-void ConcatRowsBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
+void ConcatRowsBackward(OpTape<Scalar>& t, const Node<Scalar>& n) {
   const auto g = GradMap(n);
   const int m1 = t.operand(n, 0).rows;
   if (t.input_grad(n, 0)) InputGradMap(t, n, 0) += g.topRows(m1);
@@ -232,7 +237,7 @@ void ConcatRowsBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
 }
 
 template <typename Scalar>
-void ConcatColsBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
+void ConcatColsBackward(OpTape<Scalar>& t, const Node<Scalar>& n) {
   const auto g = GradMap(n);
   const int n1 = t.operand(n, 0).cols;
   if (t.input_grad(n, 0)) InputGradMap(t, n, 0) += g.leftCols(n1);
@@ -241,12 +246,12 @@ void ConcatColsBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
 
 // iarg[0] = start.
 template <typename Scalar>
-void SliceRowsBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
+void SliceRowsBackward(OpTape<Scalar>& t, const Node<Scalar>& n) {
   InputGradMap(t, n, 0).middleRows(n.iarg[0], n.rows) += GradMap(n);
 }
 
 template <typename Scalar>
-void SliceColsBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
+void SliceColsBackward(OpTape<Scalar>& t, const Node<Scalar>& n) {
   InputGradMap(t, n, 0).middleCols(n.iarg[0], n.cols) += GradMap(n);
 }
 
@@ -256,7 +261,7 @@ enum Reduce { kAll, kPerRow, kPerColumn };
 
 // iarg[0] = kind, alpha = 1 (sum) or 1/count (mean).
 template <typename Scalar>
-void ReduceBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
+void ReduceBackward(OpTape<Scalar>& t, const Node<Scalar>& n) {
   const auto g = GradMap(n);
   auto dx = InputGradMap(t, n, 0);
   switch (n.iarg[0]) {
@@ -276,7 +281,7 @@ template <typename Scalar>
 Var<Scalar> ReduceOp(const char* op, Reduce kind, bool mean, const Var<Scalar>& a) {
   if (!a.valid()) throw Error(std::string("ad: ") + op + ": empty Var");
   if (a.size() == 0) throw Error(std::string("ad: ") + op + ": empty matrix " + ShapeOf(a));
-  Tape<Scalar>& t = *a.tape();
+  OpTape<Scalar> t(*a.tape());
   const int rows = kind == kPerColumn ? 1 : (kind == kPerRow ? a.rows() : 1);
   const int cols = kind == kPerRow ? 1 : (kind == kPerColumn ? a.cols() : 1);
   const Scalar count =
@@ -306,7 +311,7 @@ Var<Scalar> ReduceOp(const char* op, Reduce kind, bool mean, const Var<Scalar>& 
 // ---- losses -----------------------------------------------------------------------------
 
 template <typename Scalar>
-void MseBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
+void MseBackward(OpTape<Scalar>& t, const Node<Scalar>& n) {
   const auto p = t.operand(n, 0).map();
   const auto y = t.operand(n, 1).map();
   const Scalar c = Scalar(2) * n.grad[0] / Scalar(p.size());
@@ -316,7 +321,7 @@ void MseBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
 
 // operand 2 = the 1 x n column mask; alpha = 1 / (m * sum(mask)).
 template <typename Scalar>
-void MaskedMseBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
+void MaskedMseBackward(OpTape<Scalar>& t, const Node<Scalar>& n) {
   const auto p = t.operand(n, 0).map();
   const auto y = t.operand(n, 1).map();
   const auto mask = t.operand(n, 2).map();
@@ -331,7 +336,7 @@ void MaskedMseBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
 
 // iarg[0] = arg-max row.
 template <typename Scalar>
-void InfNormBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
+void InfNormBackward(OpTape<Scalar>& t, const Node<Scalar>& n) {
   const int r = n.iarg[0];
   InputGradMap(t, n, 0).row(r).array() += n.grad[0] * t.operand(n, 0).map().row(r).array().sign();
 }
@@ -346,7 +351,7 @@ inline double UniformHash(std::uint64_t seed, std::uint64_t index) {
 }
 
 template <typename Scalar>
-void DropoutBackward(Tape<Scalar>& t, const Node<Scalar>& n) {
+void DropoutBackward(OpTape<Scalar>& t, const Node<Scalar>& n) {
   InputGradMap(t, n, 0).array() +=
       GradMap(n).array() * ConstMatrixMap<Scalar>(n.saved, n.rows, n.cols).array();
 }
@@ -357,7 +362,7 @@ template <typename Scalar>
 Var<Scalar> MatMul(const Var<Scalar>& a, const Var<Scalar>& b) {
   CheckSameTape("MatMul", a, b);
   if (a.cols() != b.rows()) ThrowShapes("MatMul", a, b);
-  Tape<Scalar>& t = *a.tape();
+  OpTape<Scalar> t(*a.tape());
   Var<Scalar> out = t.NewValue(a.rows(), b.cols());
   out.mutable_value().noalias() = a.value() * b.value();
   if (t.ShouldRecord({a, b})) t.Record("MatMul", &MatMulBackward<Scalar>, &out, {a, b});
@@ -368,7 +373,7 @@ template <typename Scalar>
 Var<Scalar> MatMulTN(const Var<Scalar>& a, const Var<Scalar>& b) {
   CheckSameTape("MatMulTN", a, b);
   if (a.rows() != b.rows()) ThrowShapes("MatMulTN", a, b);
-  Tape<Scalar>& t = *a.tape();
+  OpTape<Scalar> t(*a.tape());
   Var<Scalar> out = t.NewValue(a.cols(), b.cols());
   out.mutable_value().noalias() = a.value().transpose() * b.value();
   if (t.ShouldRecord({a, b})) t.Record("MatMulTN", &MatMulTNBackward<Scalar>, &out, {a, b});
@@ -379,7 +384,7 @@ template <typename Scalar>
 Var<Scalar> MatMulNT(const Var<Scalar>& a, const Var<Scalar>& b) {
   CheckSameTape("MatMulNT", a, b);
   if (a.cols() != b.cols()) ThrowShapes("MatMulNT", a, b);
-  Tape<Scalar>& t = *a.tape();
+  OpTape<Scalar> t(*a.tape());
   Var<Scalar> out = t.NewValue(a.rows(), b.rows());
   out.mutable_value().noalias() = a.value() * b.value().transpose();
   if (t.ShouldRecord({a, b})) t.Record("MatMulNT", &MatMulNTBackward<Scalar>, &out, {a, b});
@@ -400,7 +405,7 @@ template <typename Scalar>
 Var<Scalar> Mul(const Var<Scalar>& a, const Var<Scalar>& b) {
   CheckSameTape("Mul", a, b);
   if (a.rows() != b.rows() || a.cols() != b.cols()) ThrowShapes("Mul", a, b);
-  Tape<Scalar>& t = *a.tape();
+  OpTape<Scalar> t(*a.tape());
   Var<Scalar> out = t.NewValue(a.rows(), a.cols());
   out.mutable_value().array() = a.value().array() * b.value().array();
   if (t.ShouldRecord({a, b})) t.Record("Mul", &MulBackward<Scalar>, &out, {a, b});
@@ -410,7 +415,7 @@ Var<Scalar> Mul(const Var<Scalar>& a, const Var<Scalar>& b) {
 template <typename Scalar>
 Var<Scalar> Scale(const Var<Scalar>& a, Scalar c) {
   if (!a.valid()) throw Error("ad: Scale: empty Var");
-  Tape<Scalar>& t = *a.tape();
+  OpTape<Scalar> t(*a.tape());
   Var<Scalar> out = t.NewValue(a.rows(), a.cols());
   out.mutable_value() = c * a.value();
   if (t.ShouldRecord({a})) t.Record("Scale", &ScaleBackward<Scalar>, &out, {a})->alpha = c;
@@ -454,7 +459,7 @@ template <typename Scalar>
 Var<Scalar> ConcatRows(const Var<Scalar>& a, const Var<Scalar>& b) {
   CheckSameTape("ConcatRows", a, b);
   if (a.cols() != b.cols()) ThrowShapes("ConcatRows", a, b);
-  Tape<Scalar>& t = *a.tape();
+  OpTape<Scalar> t(*a.tape());
   Var<Scalar> out = t.NewValue(a.rows() + b.rows(), a.cols());
   out.mutable_value().topRows(a.rows()) = a.value();
   out.mutable_value().bottomRows(b.rows()) = b.value();
@@ -466,7 +471,7 @@ template <typename Scalar>
 Var<Scalar> ConcatCols(const Var<Scalar>& a, const Var<Scalar>& b) {
   CheckSameTape("ConcatCols", a, b);
   if (a.rows() != b.rows()) ThrowShapes("ConcatCols", a, b);
-  Tape<Scalar>& t = *a.tape();
+  OpTape<Scalar> t(*a.tape());
   Var<Scalar> out = t.NewValue(a.rows(), a.cols() + b.cols());
   out.mutable_value().leftCols(a.cols()) = a.value();
   out.mutable_value().rightCols(b.cols()) = b.value();
@@ -481,7 +486,7 @@ Var<Scalar> SliceRows(const Var<Scalar>& a, int start, int count) {
     throw Error("ad: SliceRows: rows [" + std::to_string(start) + ", " +
                 std::to_string(start + count) + ") outside a " + ShapeOf(a) + " matrix");
   }
-  Tape<Scalar>& t = *a.tape();
+  OpTape<Scalar> t(*a.tape());
   Var<Scalar> out = t.NewValue(count, a.cols());
   out.mutable_value() = a.value().middleRows(start, count);
   if (t.ShouldRecord({a}))
@@ -496,7 +501,7 @@ Var<Scalar> SliceCols(const Var<Scalar>& a, int start, int count) {
     throw Error("ad: SliceCols: columns [" + std::to_string(start) + ", " +
                 std::to_string(start + count) + ") outside a " + ShapeOf(a) + " matrix");
   }
-  Tape<Scalar>& t = *a.tape();
+  OpTape<Scalar> t(*a.tape());
   Var<Scalar> out = t.NewValue(a.rows(), count);
   out.mutable_value() = a.value().middleCols(start, count);
   if (t.ShouldRecord({a}))
@@ -536,7 +541,7 @@ Var<Scalar> MseLoss(const Var<Scalar>& prediction, const Var<Scalar>& target) {
     ThrowShapes("MseLoss", prediction, target);
   }
   if (prediction.size() == 0) throw Error("ad: MseLoss: empty matrices");
-  Tape<Scalar>& t = *prediction.tape();
+  OpTape<Scalar> t(*prediction.tape());
   Var<Scalar> out = t.NewValue(1, 1);
   out.mutable_value()(0, 0) =
       (prediction.value() - target.value()).squaredNorm() / Scalar(prediction.size());
@@ -561,7 +566,7 @@ Var<Scalar> MaskedMseLoss(const Var<Scalar>& prediction, const Var<Scalar>& targ
   if (prediction.rows() == 0 || !(kept > Scalar(0))) {
     throw Error("ad: MaskedMseLoss: the mask keeps no entry");
   }
-  Tape<Scalar>& t = *prediction.tape();
+  OpTape<Scalar> t(*prediction.tape());
   const Scalar inverse = Scalar(1) / (Scalar(prediction.rows()) * kept);
   Var<Scalar> out = t.NewValue(1, 1);
   const auto d = prediction.value() - target.value();
@@ -578,7 +583,7 @@ template <typename Scalar>
 Var<Scalar> InfNorm(const Var<Scalar>& a) {
   if (!a.valid()) throw Error("ad: InfNorm: empty Var");
   if (a.size() == 0) throw Error("ad: InfNorm: empty matrix " + ShapeOf(a));
-  Tape<Scalar>& t = *a.tape();
+  OpTape<Scalar> t(*a.tape());
   Eigen::Index row = 0;
   const Scalar norm = a.value().cwiseAbs().rowwise().sum().maxCoeff(&row);
   Var<Scalar> out = t.NewValue(1, 1);
@@ -596,7 +601,7 @@ Var<Scalar> Dropout(const Var<Scalar>& a, Scalar rate, std::uint64_t seed, bool 
     throw Error("ad: Dropout: rate must be in [0, 1), got " + std::to_string(double(rate)));
   }
   if (!training || rate == Scalar(0)) return a;
-  Tape<Scalar>& t = *a.tape();
+  OpTape<Scalar> t(*a.tape());
   const bool record = t.ShouldRecord({a});
   Var<Scalar> out = t.NewValue(a.rows(), a.cols());
   Scalar* mask = record ? t.AllocateSaved(static_cast<std::size_t>(a.size())) : nullptr;

@@ -8,11 +8,15 @@
 #include <string>
 
 #include "ad/small_gemm.h"
+#include "ad/tape_internal.h"
 #include "dynid/core/error.h"
 
 namespace dynid::ad {
 
 namespace {
+
+using internal::Node;
+using internal::OpTape;
 
 template <typename Scalar>
 using Map = MatrixMap<Scalar>;
@@ -236,7 +240,7 @@ std::size_t GruScratchSize(const SeqDims& d) {
 
 // Node layout for GRU sequences: inputs X, x0, W, U, b; iarg = {steps, reverse, all, x0 is zero}.
 template <typename Scalar>
-SeqDims GruDimsOf(const Tape<Scalar>& t, const Node<Scalar>& node, int first) {
+SeqDims GruDimsOf(const OpTape<Scalar>& t, const Node<Scalar>& node, int first) {
   SeqDims d;
   d.n_in = t.operand(node, first).rows;
   d.n_h = t.operand(node, first + 1).rows;
@@ -246,7 +250,7 @@ SeqDims GruDimsOf(const Tape<Scalar>& t, const Node<Scalar>& node, int first) {
 }
 
 template <typename Scalar>
-void GruSequenceBackward(Tape<Scalar>& t, const Node<Scalar>& node) {
+void GruSequenceBackward(OpTape<Scalar>& t, const Node<Scalar>& node) {
   SeqDims d = GruDimsOf(t, node, 0);
   d.reverse = node.iarg[1] != 0;
   d.all = node.iarg[2] != 0;
@@ -261,7 +265,7 @@ void GruSequenceBackward(Tape<Scalar>& t, const Node<Scalar>& node) {
 // iarg = {reverse1, reverse2, x01 is zero, x02 is zero};
 // saved = [saved1 | saved2]; context = worker.
 template <typename Scalar>
-void GruPairBackward(Tape<Scalar>& t, const Node<Scalar>& node) {
+void GruPairBackward(OpTape<Scalar>& t, const Node<Scalar>& node) {
   SeqDims d1 = GruDimsOf(t, node, 0), d2 = GruDimsOf(t, node, 5);
   d1.reverse = node.iarg[0] != 0;
   d2.reverse = node.iarg[1] != 0;
@@ -301,7 +305,7 @@ Var<Scalar> GruSequence(const Var<Scalar>& inputs, const Var<Scalar>& x0, const 
                         const Var<Scalar>& U, const Var<Scalar>& b, int steps,
                         const SequenceOptions& options) {
   const SeqDims d = CheckRecurrent("GruSequence", 3, 1, inputs, x0, W, U, b, steps, options);
-  Tape<Scalar>& t = *inputs.tape();
+  OpTape<Scalar> t(*inputs.tape());
   const bool record = t.ShouldRecord({inputs, x0, W, U, b});
   Scalar* saved = t.AllocateSaved(GruSaved<Scalar>::Size(d));
   Var<Scalar> out = t.NewValue(d.n_h, d.all ? d.tb() : d.batch);
@@ -343,7 +347,7 @@ Var<Scalar> GruSequencePair(const GruSequenceArgs<Scalar>& first,
   if (first.inputs.tape() != second.inputs.tape()) {
     throw Error("ad: GruSequencePair: inputs on different tapes");
   }
-  Tape<Scalar>& t = *first.inputs.tape();
+  OpTape<Scalar> t(*first.inputs.tape());
   const Var<Scalar> in[10] = {first.inputs,  first.x0,  first.W,  first.U,  first.b,
                               second.inputs, second.x0, second.W, second.U, second.b};
   const bool record = t.ShouldRecord(in, 10);
@@ -509,7 +513,7 @@ void LstmBackwardKernel(const SeqDims& d, const Scalar* X, const Scalar* W, cons
 }
 
 template <typename Scalar>
-void LstmSequenceBackward(Tape<Scalar>& t, const Node<Scalar>& node) {
+void LstmSequenceBackward(OpTape<Scalar>& t, const Node<Scalar>& node) {
   SeqDims d;
   d.n_in = t.operand(node, 0).rows;
   d.n_h = t.operand(node, 1).rows / 2;
@@ -533,7 +537,7 @@ Var<Scalar> LstmSequence(const Var<Scalar>& inputs, const Var<Scalar>& state0, c
                          const Var<Scalar>& U, const Var<Scalar>& b, int steps,
                          const SequenceOptions& options) {
   const SeqDims d = CheckRecurrent("LstmSequence", 4, 2, inputs, state0, W, U, b, steps, options);
-  Tape<Scalar>& t = *inputs.tape();
+  OpTape<Scalar> t(*inputs.tape());
   const bool record = t.ShouldRecord({inputs, state0, W, U, b});
   Scalar* saved = t.AllocateSaved(LstmSaved<Scalar>::Size(d));
   Var<Scalar> out = t.NewValue(2 * d.n_h, d.all ? d.tb() : d.batch);

@@ -5,6 +5,7 @@
 #include <new>
 #include <string>
 
+#include "ad/tape_internal.h"
 #include "dynid/core/error.h"
 
 namespace dynid::ad {
@@ -14,6 +15,10 @@ namespace {
 constexpr std::size_t kAlignBytes = 64;
 
 thread_local bool grad_mode_enabled = true;
+
+using internal::Node;
+using internal::Operand;
+using internal::OpTape;
 
 }  // namespace
 
@@ -75,6 +80,14 @@ template <typename Scalar>
 Tape<Scalar>::Tape() = default;
 
 template <typename Scalar>
+Tape<Scalar>::~Tape() = default;
+
+template <typename Scalar>
+std::size_t Tape<Scalar>::num_nodes() const {
+  return nodes_.size();
+}
+
+template <typename Scalar>
 void Tape<Scalar>::Reset() {
   nodes_.clear();
   operands_.clear();
@@ -114,14 +127,9 @@ template <typename Scalar>
 Var<Scalar> Tape<Scalar>::Variable(const Eigen::Ref<const MatrixX<Scalar>>& value) {
   Var<Scalar> v = Constant(value);
   if (!GradModeEnabled()) return v;
-  Node<Scalar> n;
-  n.name = "variable";
-  n.value = const_cast<Scalar*>(v.data());
-  n.rows = v.rows();
-  n.cols = v.cols();
-  n.first_input = static_cast<int>(operands_.size());
-  nodes_.push_back(n);
-  return Var<Scalar>(this, n.value, n.rows, n.cols, static_cast<int>(nodes_.size()) - 1);
+  Scalar* data = const_cast<Scalar*>(v.data());
+  return Var<Scalar>(this, data, v.rows(), v.cols(),
+                     AddLeaf("variable", data, v.rows(), v.cols(), nullptr));
 }
 
 template <typename Scalar>
@@ -135,65 +143,23 @@ Var<Scalar> Tape<Scalar>::Param(Parameter<Scalar>& parameter) {
                 std::to_string(parameter.grad().cols()) + " but its value is " +
                 std::to_string(rows) + "x" + std::to_string(cols));
   }
+  return Var<Scalar>(this, data, rows, cols,
+                     AddLeaf("parameter", data, rows, cols, parameter.mutable_grad().data()));
+}
+
+template <typename Scalar>
+int Tape<Scalar>::AddLeaf(const char* name, Scalar* value, int rows, int cols,
+                          Scalar* external_grad) {
   Node<Scalar> n;
-  n.name = "parameter";
-  n.value = data;
-  n.grad = parameter.mutable_grad().data();
-  n.external_grad = true;
+  n.name = name;
+  n.value = value;
+  n.grad = external_grad;
+  n.external_grad = external_grad != nullptr;
   n.rows = rows;
   n.cols = cols;
   n.first_input = static_cast<int>(operands_.size());
   nodes_.push_back(n);
-  return Var<Scalar>(this, data, rows, cols, static_cast<int>(nodes_.size()) - 1);
-}
-
-template <typename Scalar>
-bool Tape<Scalar>::ShouldRecord(const Var<Scalar>* inputs, int n) const {
-  if (!GradModeEnabled()) return false;
-  for (int i = 0; i < n; ++i) {
-    if (inputs[i].requires_grad()) return true;
-  }
-  return false;
-}
-
-template <typename Scalar>
-bool Tape<Scalar>::ShouldRecord(std::initializer_list<Var<Scalar>> inputs) const {
-  return ShouldRecord(inputs.begin(), static_cast<int>(inputs.size()));
-}
-
-template <typename Scalar>
-Node<Scalar>* Tape<Scalar>::Record(const char* name, BackwardFn<Scalar> backward,
-                                   Var<Scalar>* output, const Var<Scalar>* inputs, int n) {
-  Node<Scalar> node;
-  node.name = name;
-  node.backward = backward;
-  node.value = const_cast<Scalar*>(output->data());
-  node.rows = output->rows();
-  node.cols = output->cols();
-  node.first_input = static_cast<int>(operands_.size());
-  node.num_inputs = n;
-  for (int i = 0; i < n; ++i) {
-    if (inputs[i].valid() && inputs[i].tape() != this) {
-      throw Error(std::string("ad: ") + name + ": input " + std::to_string(i) +
-                  " belongs to another tape");
-    }
-    Operand<Scalar> op;
-    op.value = inputs[i].data();
-    op.rows = inputs[i].rows();
-    op.cols = inputs[i].cols();
-    op.node = inputs[i].node();
-    operands_.push_back(op);
-  }
-  nodes_.push_back(node);
-  const int index = static_cast<int>(nodes_.size()) - 1;
-  *output = Var<Scalar>(this, node.value, node.rows, node.cols, index);
-  return &nodes_.back();
-}
-
-template <typename Scalar>
-Node<Scalar>* Tape<Scalar>::Record(const char* name, BackwardFn<Scalar> backward,
-                                   Var<Scalar>* output, std::initializer_list<Var<Scalar>> inputs) {
-  return Record(name, backward, output, inputs.begin(), static_cast<int>(inputs.size()));
+  return static_cast<int>(nodes_.size()) - 1;
 }
 
 template <typename Scalar>
@@ -246,13 +212,14 @@ void Tape<Scalar>::RunBackward(int output_node) {
     }
   }
   // Pass 2: run each node once all its consumers have added their gradient.
+  OpTape<Scalar> ops(*this);
   ready_.clear();
   ready_.push_back(output_node);
   while (!ready_.empty()) {
     const int i = ready_.back();
     ready_.pop_back();
     const Node<Scalar>& n = nodes_[static_cast<std::size_t>(i)];
-    if (n.backward != nullptr) n.backward(*this, n);
+    if (n.backward != nullptr) n.backward(ops, n);
     for (int k = 0; k < n.num_inputs; ++k) {
       const int in = operands_[static_cast<std::size_t>(n.first_input + k)].node;
       if (in < 0) continue;
@@ -279,6 +246,65 @@ TapeStats Tape<Scalar>::stats() const {
   s.grad_arena_bytes = grads_.capacity_bytes();
   return s;
 }
+
+// ---- OpTape -----------------------------------------------------------------------------
+
+namespace internal {
+
+template <typename Scalar>
+bool OpTape<Scalar>::ShouldRecord(const Var<Scalar>* inputs, int n) const {
+  if (!GradModeEnabled()) return false;
+  for (int i = 0; i < n; ++i) {
+    if (inputs[i].requires_grad()) return true;
+  }
+  return false;
+}
+
+template <typename Scalar>
+bool OpTape<Scalar>::ShouldRecord(std::initializer_list<Var<Scalar>> inputs) const {
+  return ShouldRecord(inputs.begin(), static_cast<int>(inputs.size()));
+}
+
+template <typename Scalar>
+Node<Scalar>* OpTape<Scalar>::Record(const char* name, BackwardFn<Scalar> backward,
+                                     Var<Scalar>* output, const Var<Scalar>* inputs, int n) {
+  Node<Scalar> node;
+  node.name = name;
+  node.backward = backward;
+  node.value = const_cast<Scalar*>(output->data());
+  node.rows = output->rows();
+  node.cols = output->cols();
+  node.first_input = static_cast<int>(tape_->operands_.size());
+  node.num_inputs = n;
+  for (int i = 0; i < n; ++i) {
+    if (inputs[i].valid() && inputs[i].tape() != tape_) {
+      throw Error(std::string("ad: ") + name + ": input " + std::to_string(i) +
+                  " belongs to another tape");
+    }
+    Operand<Scalar> op;
+    op.value = inputs[i].data();
+    op.rows = inputs[i].rows();
+    op.cols = inputs[i].cols();
+    op.node = inputs[i].node();
+    tape_->operands_.push_back(op);
+  }
+  tape_->nodes_.push_back(node);
+  const int index = static_cast<int>(tape_->nodes_.size()) - 1;
+  *output = Var<Scalar>(tape_, node.value, node.rows, node.cols, index);
+  return &tape_->nodes_.back();
+}
+
+template <typename Scalar>
+Node<Scalar>* OpTape<Scalar>::Record(const char* name, BackwardFn<Scalar> backward,
+                                     Var<Scalar>* output,
+                                     std::initializer_list<Var<Scalar>> inputs) {
+  return Record(name, backward, output, inputs.begin(), static_cast<int>(inputs.size()));
+}
+
+template class OpTape<float>;
+template class OpTape<double>;
+
+}  // namespace internal
 
 template class Arena<float>;
 template class Arena<double>;

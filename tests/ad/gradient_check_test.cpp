@@ -5,6 +5,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "ad/tape_internal.h"
 #include "dynid/ad/ops.h"
 #include "dynid/core/error.h"
 
@@ -12,9 +13,11 @@ namespace dynid::ad {
 namespace {
 
 using V = Var<double>;
+using internal::Node;
+using internal::OpTape;
 
 // A deliberately wrong op: forward x^2, backward claims 3x (instead of 2x) for entry 1.
-void WrongSquareBackward(Tape<double>& t, const Node<double>& n) {
+void WrongSquareBackward(OpTape<double>& t, const Node<double>& n) {
   auto dx = Eigen::Map<Eigen::MatrixXd>(t.input_grad(n, 0), n.rows, n.cols);
   const auto x = t.operand(n, 0).map();
   auto g = Eigen::Map<const Eigen::MatrixXd>(n.grad, n.rows, n.cols);
@@ -23,7 +26,7 @@ void WrongSquareBackward(Tape<double>& t, const Node<double>& n) {
 }
 
 V WrongSquare(const V& a) {
-  Tape<double>& t = *a.tape();
+  OpTape<double> t(*a.tape());
   V out = t.NewValue(a.rows(), a.cols());
   out.mutable_value() = a.value().array().square().matrix();
   if (t.ShouldRecord({a})) t.Record("WrongSquare", &WrongSquareBackward, &out, {a});
