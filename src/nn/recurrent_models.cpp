@@ -78,12 +78,11 @@ Brnn<Scalar>::Brnn(const ModelConfig& config) : Model<Scalar>(config) {
                                        rng);
   output_ = Dense<Scalar>(this->parameters_, "output", 2 * n, config.num_outputs,
                           Activation::kLinear, Scalar(0), rng);
-  if (!lstm && config.threads >= 2) worker_ = std::make_unique<ad::ParallelWorker>();
 }
 
 template <typename Scalar>
 ad::Var<Scalar> Brnn<Scalar>::Forward(ad::Tape<Scalar>& tape, const ad::Var<Scalar>& x, int batch,
-                                      const ForwardContext& /*context*/) const {
+                                      const ForwardContext& context) const {
   const ModelConfig& c = this->config_;
   CheckInput("brnn", x, batch, c);
   const int n = fwd_.units;
@@ -99,7 +98,9 @@ ad::Var<Scalar> Brnn<Scalar>::Forward(ad::Tape<Scalar>& tape, const ad::Var<Scal
     ad::GruSequenceArgs<Scalar> b{
         future,       x0,  tape.Param(*bwd_.W), tape.Param(*bwd_.U), tape.Param(*bwd_.b),
         future_steps, true};
-    h = ad::GruSequencePair(a, b, batch >= kMinParallelBatch ? worker_.get() : nullptr);
+    const bool parallel =
+        batch >= kMinParallelBatch && UsesWorker() && context.workspace != nullptr;
+    h = ad::GruSequencePair(a, b, parallel ? context.workspace->worker() : nullptr);
   } else {
     const ad::Var<Scalar> s0 = tape.Filled(2 * n, batch, Scalar(0));
     ad::SequenceOptions reverse;
@@ -154,8 +155,8 @@ ad::Var<Scalar> UniGru<Scalar>::Forward(ad::Tape<Scalar>& tape, const ad::Var<Sc
     const RecurrentCell<Scalar>& cell = layers_[i];
     ad::SequenceOptions o;
     o.output = i + 1 < layers_.size() ? ad::SequenceOutput::kAll : ad::SequenceOutput::kFinal;
-    h = ad::GruSequence(h, tape.Filled(cell.units, batch, Scalar(0)),
-                        tape.Param(*cell.W), tape.Param(*cell.U), tape.Param(*cell.b), steps, o);
+    h = ad::GruSequence(h, tape.Filled(cell.units, batch, Scalar(0)), tape.Param(*cell.W),
+                        tape.Param(*cell.U), tape.Param(*cell.b), steps, o);
   }
   return output_.Forward(tape, h);
 }
@@ -222,8 +223,8 @@ ad::Var<Scalar> LstmStack<Scalar>::Forward(ad::Tape<Scalar>& tape, const ad::Var
     o.output =
         c.series || i + 1 < layers_.size() ? ad::SequenceOutput::kAll : ad::SequenceOutput::kFinal;
     ad::Var<Scalar> s =
-        ad::LstmSequence(h, tape.Filled(2 * cell.units, batch, Scalar(0)),
-                         tape.Param(*cell.W), tape.Param(*cell.U), tape.Param(*cell.b), steps, o);
+        ad::LstmSequence(h, tape.Filled(2 * cell.units, batch, Scalar(0)), tape.Param(*cell.W),
+                         tape.Param(*cell.U), tape.Param(*cell.b), steps, o);
     h = ad::SliceRows(s, 0, cell.units);  // h of [h; c]
   }
   const auto rate = static_cast<Scalar>(c.dropout);

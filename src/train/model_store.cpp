@@ -71,14 +71,17 @@ std::shared_ptr<const physics::RigidBodyTorques> PhysicsFromFile(const io::Model
 
 Eigen::MatrixXf TrainedModel::PredictNormalized(const Eigen::MatrixXf& x, int batch) const {
   if (network) {
+    // Per-thread resources, so that threads may predict with one model at once.
     thread_local ad::Tape<float> tape;
+    thread_local nn::Workspace workspace;
     tape.Reset();
+    workspace.Prepare(*network);
     ad::NoGradGuard no_grad;
     return network
         ->Forward(
             tape,
             tape.ConstantView(x.data(), static_cast<int>(x.rows()), static_cast<int>(x.cols())),
-            batch, {})
+            batch, {false, 0, &workspace})
         .value();
   }
   return linear->Predict(x.transpose().cast<double>()).transpose().cast<float>();

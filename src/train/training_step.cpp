@@ -11,6 +11,7 @@ TrainingStep::TrainingStep(nn::Model<float>* model, optim::Adam<float>* adam,
                            const TrainingStepOptions& options)
     : model_(model), adam_(adam), options_(options) {
   if (model_ == nullptr || adam_ == nullptr) throw Error("TrainingStep: null model or optimizer");
+  workspace_.Prepare(*model_);
 }
 
 TrainingStepResult TrainingStep::Run(const PreparedData<float>& data,
@@ -28,7 +29,7 @@ ad::Var<float> TrainingStep::Forward(size_t n, std::uint64_t dropout_seed, ad::V
   const ad::Var<float> xv =
       tape_.ConstantView(x_.data(), static_cast<int>(x_.rows()), static_cast<int>(x_.cols()));
   *y = tape_.ConstantView(y_.data(), static_cast<int>(y_.rows()), static_cast<int>(y_.cols()));
-  const nn::ForwardContext context{true, dropout_seed};
+  const nn::ForwardContext context{true, dropout_seed, &workspace_};
   return model_->Forward(tape_, xv, static_cast<int>(n), context);
 }
 
@@ -58,7 +59,7 @@ TrainingStepResult TrainingStep::Finish(const ad::Var<float>& mse) {
   result.finite = std::isfinite(result.mse) && std::isfinite(result.loss);
   if (!result.finite) return result;  // keep the weights of the last good step
   tape_.Backward(loss);
-  adam_->Step(model_->worker());
+  adam_->Step(workspace_.worker());
   return result;
 }
 

@@ -81,8 +81,9 @@ TEST(BrnnTest, TwoThreadsEqualOneBitwise) {
     int i = 0;
     for (Brnn<float>* m : {&one, &two}) {
       ad::Tape<float> tape;
+      Workspace workspace(*m);
       m->parameters().ZeroGrad();
-      const ad::Var<float> out = m->Forward(tape, tape.Constant(x), B, {});
+      const ad::Var<float> out = m->Forward(tape, tape.Constant(x), B, {false, 0, &workspace});
       tape.Backward(ad::Sum(ad::Square(out)));
       y[i] = Eigen::MatrixXf(out.value()).reshaped();
       m->parameters().GetGradients(&g[i]);
@@ -108,11 +109,12 @@ TEST(RecurrentModelsTest, SteadyStateAllocatesNothing) {
         model->layout() == InputLayout::kFlat ? c.num_inputs * c.steps() : c.num_inputs;
     const int cols = model->layout() == InputLayout::kFlat ? B : c.steps() * B;
     ad::Tape<float> tape;
+    Workspace workspace(*model);
     auto train_step = [&] {
       tape.Reset();
       model->parameters().ZeroGrad();
       const ad::Var<float> out =
-          model->Forward(tape, tape.ConstantView(x.data(), rows, cols), B, {true, 3});
+          model->Forward(tape, tape.ConstantView(x.data(), rows, cols), B, {true, 3, &workspace});
       tape.Backward(ad::MseLoss(out, tape.ConstantView(y.data(), c.num_outputs, B)));
     };
     auto infer = [&] {
@@ -120,7 +122,8 @@ TEST(RecurrentModelsTest, SteadyStateAllocatesNothing) {
       tape.Reset();
       const int r1 = model->layout() == InputLayout::kFlat ? rows : c.num_inputs;
       const int c1 = model->layout() == InputLayout::kFlat ? 1 : c.steps();
-      return model->Forward(tape, tape.ConstantView(x.data(), r1, c1), 1, {}).value()(0, 0);
+      return model->Forward(tape, tape.ConstantView(x.data(), r1, c1), 1, {false, 0, &workspace})
+          .value()(0, 0);
     };
     for (int i = 0; i < 3; ++i) train_step();
     for (int i = 0; i < 3; ++i) infer();

@@ -2,7 +2,8 @@
 // form of every network in the studies; kind lstm also runs sequence to sequence (`series`). The
 // trainer gathers a batch of B windows of `steps = past + 1 + future` samples of `num_inputs`
 // columns in the layout the model asks for, and the model returns num_outputs × B. Models own their
-// parameters (a ParameterStore) and keep no per-call state: activations live on the caller's tape.
+// parameters (a ParameterStore) and keep no per-call state: activations live on the caller's tape,
+// other per-call resources (the BRNN's second thread) in the caller's Workspace.
 #ifndef DYNID_NN_MODEL_H_
 #define DYNID_NN_MODEL_H_
 
@@ -49,10 +50,15 @@ struct ModelConfig {
   bool IsValid(std::string* error) const;
 };
 
+class Workspace;
+
 // Per-forward settings.
 struct ForwardContext {
   bool training = false;  // dropout on
   std::uint64_t dropout_seed = 0;
+  // The caller's per-call resources; null (or a workspace made for another model) runs the
+  // whole pass on the calling thread, with bitwise the same result.
+  Workspace* workspace = nullptr;
 };
 
 // ν_ISS and ν_δISS of one GRU (algorithms.md section 1): stable when negative.
@@ -87,13 +93,39 @@ class Model {
   ParameterStore<Scalar>& parameters() { return parameters_; }
   const ParameterStore<Scalar>& parameters() const { return parameters_; }
 
-  // The model's second thread (config.threads >= 2 and a model that has one), which the
-  // optimiser step may borrow between passes; null otherwise.
-  virtual ad::ParallelWorker* worker() const { return nullptr; }
+  // True when Forward runs part of a pass on the workspace's worker thread (the BRNN's two
+  // directions with config.threads >= 2).
+  virtual bool UsesWorker() const { return false; }
 
  protected:
   ModelConfig config_;
   ParameterStore<Scalar> parameters_;
+};
+
+// Per-call resources of a model, kept apart from its parameters as Pinocchio keeps Data apart
+// from Model: the model stays const and shareable, and each caller (a training step, a
+// prediction thread) holds its own workspace, used by one pass at a time.
+class Workspace {
+ public:
+  Workspace() = default;
+  template <typename Scalar>
+  explicit Workspace(const Model<Scalar>& model) {
+    Prepare(model);
+  }
+  Workspace(const Workspace&) = delete;
+  Workspace& operator=(const Workspace&) = delete;
+
+  // Adds what `model` needs and this workspace lacks (nothing once it has it).
+  template <typename Scalar>
+  void Prepare(const Model<Scalar>& model) {
+    if (model.UsesWorker() && worker_ == nullptr) worker_ = std::make_unique<ad::ParallelWorker>();
+  }
+  // The second thread, which an optimiser step may also borrow between passes; null when no
+  // model prepared here uses one.
+  ad::ParallelWorker* worker() const { return worker_.get(); }
+
+ private:
+  std::unique_ptr<ad::ParallelWorker> worker_;
 };
 
 // Builds the model `config.kind` with freshly initialised weights (seeded by config.seed).

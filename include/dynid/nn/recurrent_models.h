@@ -16,11 +16,9 @@
 #ifndef DYNID_NN_RECURRENT_MODELS_H_
 #define DYNID_NN_RECURRENT_MODELS_H_
 
-#include <memory>
 #include <string>
 #include <vector>
 
-#include "dynid/ad/parallel.h"
 #include "dynid/nn/dense.h"
 #include "dynid/nn/model.h"
 
@@ -53,14 +51,13 @@ class Brnn : public Model<Scalar> {
                           const ForwardContext& context) const override;
   std::vector<GruStability> Stability() const override;
   ad::Var<Scalar> StabilityPenalty(ad::Tape<Scalar>& tape, bool diss, Scalar margin) const override;
-  ad::ParallelWorker* worker() const override { return worker_.get(); }
+  // GRU directions with config.threads >= 2 run in parallel (forward and backward pass) on the
+  // workspace's worker, for batches of kMinParallelBatch windows or more.
+  bool UsesWorker() const override { return !fwd_.lstm && this->config_.threads >= 2; }
 
  private:
   RecurrentCell<Scalar> fwd_, bwd_;
   Dense<Scalar> output_;
-  // Runs the two directions in parallel (forward and backward pass); shared by const
-  // Forward calls of one thread at a time.
-  std::unique_ptr<ad::ParallelWorker> worker_;
 };
 
 template <typename Scalar>

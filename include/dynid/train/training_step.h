@@ -1,7 +1,8 @@
 // One mini-batch step of gradient training, as `dynid train` runs it and the training-step
 // benchmark times it: gather the batch's windows, forward, MSE (plus the optional GRU
-// stability penalty), and, if the loss is finite, backward and an Adam update. The tape and the
-// batch buffers live here and are reused, so a step allocates nothing after the first.
+// stability penalty), and, if the loss is finite, backward and an Adam update. The tape, the
+// model's workspace and the batch buffers live here and are reused, so a step allocates nothing
+// after the first.
 #ifndef DYNID_TRAIN_TRAINING_STEP_H_
 #define DYNID_TRAIN_TRAINING_STEP_H_
 
@@ -59,6 +60,7 @@ class TrainingStep {
   optim::Adam<float>* adam_;
   TrainingStepOptions options_;
   ad::Tape<float> tape_;
+  nn::Workspace workspace_;  // the BRNN's second thread, also lent to the Adam step
   Eigen::MatrixXf x_, y_, mask_;
 };
 
