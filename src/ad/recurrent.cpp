@@ -5,6 +5,7 @@
 #include "dynid/ad/recurrent.h"
 
 #include <cstring>
+#include <initializer_list>
 #include <string>
 
 #include "ad/small_gemm.h"
@@ -231,6 +232,21 @@ void GruBackwardKernel(const SeqDims& d, const Scalar* X, const Scalar* W, const
   }
 }
 
+// Records a fused sequence node (GruSequence, LstmSequence) with what its backward reads: the
+// kernel's saved state, the step count, the direction, whether every step's state is an output,
+// and whether the initial state was zero.
+template <typename Scalar>
+void RecordSequence(OpTape<Scalar>& t, const char* name, internal::BackwardFn<Scalar> backward,
+                    Var<Scalar>* out, std::initializer_list<Var<Scalar>> inputs, Scalar* saved,
+                    int steps, const SeqDims& d, bool zero_state0) {
+  Node<Scalar>* node = t.Record(name, backward, out, inputs);
+  node->saved = saved;
+  node->iarg[0] = steps;
+  node->iarg[1] = d.reverse;
+  node->iarg[2] = d.all;
+  node->iarg[3] = zero_state0;
+}
+
 template <typename Scalar>
 std::size_t GruScratchSize(const SeqDims& d) {
   return static_cast<std::size_t>(3) * d.n_h * d.tb() +
@@ -313,13 +329,8 @@ Var<Scalar> GruSequence(const Var<Scalar>& inputs, const Var<Scalar>& x0, const 
   GruForwardKernel(d, inputs.data(), x0.data(), W.data(), U.data(), b.data(),
                    GruSaved<Scalar>(saved, d), out.mutable_value().data(), zero_x0);
   if (record) {
-    Node<Scalar>* node =
-        t.Record("GruSequence", &GruSequenceBackward<Scalar>, &out, {inputs, x0, W, U, b});
-    node->saved = saved;
-    node->iarg[0] = steps;
-    node->iarg[1] = d.reverse;
-    node->iarg[2] = d.all;
-    node->iarg[3] = zero_x0;
+    RecordSequence(t, "GruSequence", &GruSequenceBackward<Scalar>, &out, {inputs, x0, W, U, b},
+                   saved, steps, d, zero_x0);
   }
   return out;
 }
@@ -545,13 +556,8 @@ Var<Scalar> LstmSequence(const Var<Scalar>& inputs, const Var<Scalar>& state0, c
   LstmForwardKernel(d, inputs.data(), state0.data(), W.data(), U.data(), b.data(),
                     LstmSaved<Scalar>(saved, d), out.mutable_value().data(), zero_state0);
   if (record) {
-    Node<Scalar>* node =
-        t.Record("LstmSequence", &LstmSequenceBackward<Scalar>, &out, {inputs, state0, W, U, b});
-    node->saved = saved;
-    node->iarg[0] = steps;
-    node->iarg[1] = d.reverse;
-    node->iarg[2] = d.all;
-    node->iarg[3] = zero_state0;
+    RecordSequence(t, "LstmSequence", &LstmSequenceBackward<Scalar>, &out,
+                   {inputs, state0, W, U, b}, saved, steps, d, zero_state0);
   }
   return out;
 }

@@ -10,40 +10,31 @@
 
 #include "dynid/ad/gradient_check.h"
 #include "dynid/core/error.h"
-#include "test_seed.h"
+#include "seeded_test.h"
 
 namespace dynid::ad {
 namespace {
 
-using testing_util::RandomInt;
-using testing_util::RandomMatrix;
-using V = Var<double>;
-using Inputs = std::vector<V>;
+using testing_util::Inputs;
+using testing_util::V;
+using testing_util::WeightedSum;
 
 constexpr double kTolerance = 1e-6;
 
-// Reduces a matrix output to a scalar with fixed random weights so that every output entry
-// reaches the gradient.
-V WeightedSum(Tape<double>& tape, const V& y, const Eigen::MatrixXd& weights) {
-  return Sum(Mul(y, tape.Constant(weights)));
-}
-
-class OpsTest : public ::testing::Test {
+class OpsTest : public testing_util::SeededTest {
  protected:
-  void SetUp() override { rng_.seed(testing_util::TestSeed()); }
-
   // Checks an op with inputs of the given shapes; `make` applies the op.
   template <typename F>
   void Check(const std::vector<std::pair<int, int>>& shapes, F make, double lo = -1.0,
              double hi = 1.0) {
     std::vector<Eigen::MatrixXd> inputs;
-    for (auto [r, c] : shapes) inputs.push_back(RandomMatrix(rng_, r, c, lo, hi));
+    for (auto [r, c] : shapes) inputs.push_back(RandomMatrix(r, c, lo, hi));
     // Probe the output shape once to build the weights.
     Tape<double> probe;
     Inputs pv;
     for (const auto& x : inputs) pv.push_back(probe.Constant(x));
     const V py = make(pv);
-    const Eigen::MatrixXd weights = RandomMatrix(rng_, py.rows(), py.cols());
+    const Eigen::MatrixXd weights = RandomMatrix(py.rows(), py.cols());
     const GradientCheckSummary s = CheckGradients(
         [&](Tape<double>& tape, const Inputs& in) { return WeightedSum(tape, make(in), weights); },
         inputs);
@@ -52,9 +43,7 @@ class OpsTest : public ::testing::Test {
     EXPECT_GT(s.num_entries, 0);
   }
 
-  int Dim() { return RandomInt(rng_, 1, 6); }
-
-  std::mt19937_64 rng_;
+  int Dim() { return RandomInt(1, 6); }
 };
 
 TEST_F(OpsTest, MatMulGradients) {
@@ -66,8 +55,8 @@ TEST_F(OpsTest, MatMulGradients) {
 
 TEST_F(OpsTest, MatMulValues) {
   Tape<double> t;
-  const Eigen::MatrixXd a = RandomMatrix(rng_, 3, 4), b = RandomMatrix(rng_, 4, 2),
-                        c = RandomMatrix(rng_, 3, 2), d = RandomMatrix(rng_, 5, 4);
+  const Eigen::MatrixXd a = RandomMatrix(3, 4), b = RandomMatrix(4, 2), c = RandomMatrix(3, 2),
+                        d = RandomMatrix(5, 4);
   EXPECT_TRUE(MatMul(t.Constant(a), t.Constant(b)).value().isApprox(a * b, 1e-14));
   EXPECT_TRUE(MatMulTN(t.Constant(a), t.Constant(c)).value().isApprox(a.transpose() * c, 1e-14));
   EXPECT_TRUE(MatMulNT(t.Constant(a), t.Constant(d)).value().isApprox(a * d.transpose(), 1e-14));
@@ -83,8 +72,7 @@ TEST_F(OpsTest, AddSubGradientsWithBroadcasting) {
 
 TEST_F(OpsTest, BroadcastValues) {
   Tape<double> t;
-  const Eigen::MatrixXd a = RandomMatrix(rng_, 3, 4), row = RandomMatrix(rng_, 1, 4),
-                        col = RandomMatrix(rng_, 3, 1);
+  const Eigen::MatrixXd a = RandomMatrix(3, 4), row = RandomMatrix(1, 4), col = RandomMatrix(3, 1);
   const Eigen::MatrixXd by_row = a.rowwise() + row.row(0);
   const Eigen::MatrixXd by_col = a.colwise() - col.col(0);
   EXPECT_TRUE(Add(t.Constant(a), t.Constant(row)).value().isApprox(by_row, 1e-15));
@@ -114,7 +102,7 @@ TEST_F(OpsTest, ElementwiseGradients) {
 
 TEST_F(OpsTest, ElementwiseValues) {
   Tape<double> t;
-  const Eigen::MatrixXd a = RandomMatrix(rng_, 4, 3, -3, 3);
+  const Eigen::MatrixXd a = RandomMatrix(4, 3, -3, 3);
   const V x = t.Constant(a);
   const Eigen::ArrayXXd ax = a.array();
   EXPECT_TRUE(Sigmoid(x).value().array().isApprox(1.0 / (1.0 + (-ax).exp()), 1e-14));
@@ -138,7 +126,7 @@ TEST_F(OpsTest, ConcatAndSliceGradients) {
 
 TEST_F(OpsTest, ConcatSliceValues) {
   Tape<double> t;
-  const Eigen::MatrixXd a = RandomMatrix(rng_, 2, 3), b = RandomMatrix(rng_, 4, 3);
+  const Eigen::MatrixXd a = RandomMatrix(2, 3), b = RandomMatrix(4, 3);
   Eigen::MatrixXd ab(6, 3);
   ab << a, b;
   const V cat = ConcatRows(t.Constant(a), t.Constant(b));
@@ -161,7 +149,7 @@ TEST_F(OpsTest, ReductionGradients) {
 
 TEST_F(OpsTest, ReductionValues) {
   Tape<double> t;
-  const Eigen::MatrixXd a = RandomMatrix(rng_, 3, 5);
+  const Eigen::MatrixXd a = RandomMatrix(3, 5);
   const V x = t.Constant(a);
   EXPECT_NEAR(Sum(x).value()(0, 0), a.sum(), 1e-14);
   EXPECT_NEAR(Mean(x).value()(0, 0), a.mean(), 1e-14);
@@ -175,7 +163,7 @@ TEST_F(OpsTest, MseLossGradientsAndValue) {
   const int m = Dim(), n = Dim();
   Check({{m, n}, {m, n}}, [](const Inputs& x) { return MseLoss(x[0], x[1]); });
   Tape<double> t;
-  const Eigen::MatrixXd p = RandomMatrix(rng_, 3, 2), y = RandomMatrix(rng_, 3, 2);
+  const Eigen::MatrixXd p = RandomMatrix(3, 2), y = RandomMatrix(3, 2);
   EXPECT_NEAR(MseLoss(t.Constant(p), t.Constant(y)).value()(0, 0), (p - y).array().square().mean(),
               1e-15);
 }
@@ -189,7 +177,7 @@ TEST_F(OpsTest, MaskedMseLossGradientsAndValue) {
   // The value is the MseLoss of the kept columns, and the left-out column gets no gradient
   // whatever its entries.
   Tape<double> t;
-  Eigen::MatrixXd p = RandomMatrix(rng_, m, n), y = RandomMatrix(rng_, m, n);
+  Eigen::MatrixXd p = RandomMatrix(m, n), y = RandomMatrix(m, n);
   p(0, n - 1) = 1e6;
   const V pv = t.Variable(p);
   const V loss = MaskedMseLoss(pv, t.Constant(y), t.Constant(mask));
@@ -223,7 +211,7 @@ TEST_F(OpsTest, InfNormIsMaxAbsoluteRowSum) {
 TEST_F(OpsTest, DropoutIsSeededAndInvertible) {
   const int m = 20, n = 30;
   Tape<double> t;
-  const Eigen::MatrixXd a = RandomMatrix(rng_, m, n, 0.5, 1.5);  // no zeros in a
+  const Eigen::MatrixXd a = RandomMatrix(m, n, 0.5, 1.5);  // no zeros in a
   const V x = t.Variable(a);
   const V y1 = Dropout(x, 0.25, 7);
   const V y2 = Dropout(x, 0.25, 7);
@@ -270,7 +258,7 @@ TEST_F(OpsTest, ShapeErrorsNameTheOpAndShapes) {
 TEST_F(OpsTest, FloatInstantiationMatchesDouble) {
   Tape<float> tf;
   Tape<double> td;
-  const Eigen::MatrixXd a = RandomMatrix(rng_, 4, 3), b = RandomMatrix(rng_, 3, 2);
+  const Eigen::MatrixXd a = RandomMatrix(4, 3), b = RandomMatrix(3, 2);
   const Var<float> yf =
       Sum(Tanh(MatMul(tf.Variable(a.cast<float>()), tf.Constant(b.cast<float>()))));
   const V yd = Sum(Tanh(MatMul(td.Variable(a), td.Constant(b))));

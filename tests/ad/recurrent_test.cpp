@@ -12,15 +12,14 @@
 #include "dynid/ad/gradient_check.h"
 #include "dynid/ad/ops.h"
 #include "dynid/core/error.h"
-#include "test_seed.h"
+#include "seeded_test.h"
 
 namespace dynid::ad {
 namespace {
 
-using testing_util::RandomInt;
-using testing_util::RandomMatrix;
-using V = Var<double>;
-using Inputs = std::vector<V>;
+using testing_util::Inputs;
+using testing_util::V;
+using testing_util::WeightedSum;
 
 constexpr double kEquivalence = 1e-10;
 
@@ -73,21 +72,19 @@ struct Problem {
   std::vector<Eigen::MatrixXd> inputs;  // X, s0, W, U, b
 };
 
-class RecurrentTest : public ::testing::Test {
+class RecurrentTest : public testing_util::SeededTest {
  protected:
-  void SetUp() override { rng_.seed(testing_util::TestSeed()); }
-
   Problem Make(int gates, int state_per_unit, int T) {
     Problem p;
-    p.n_in = RandomInt(rng_, 1, 5);
-    p.n_h = RandomInt(rng_, 1, 5);
-    p.B = RandomInt(rng_, 1, 4);
+    p.n_in = RandomInt(1, 5);
+    p.n_h = RandomInt(1, 5);
+    p.B = RandomInt(1, 4);
     p.T = T;
     p.gates = gates;
     p.state_rows = state_per_unit * p.n_h;
-    p.inputs = {RandomMatrix(rng_, p.n_in, T * p.B), RandomMatrix(rng_, p.state_rows, p.B),
-                RandomMatrix(rng_, gates * p.n_h, p.n_in), RandomMatrix(rng_, gates * p.n_h, p.n_h),
-                RandomMatrix(rng_, gates * p.n_h, 1)};
+    p.inputs = {RandomMatrix(p.n_in, T * p.B), RandomMatrix(p.state_rows, p.B),
+                RandomMatrix(gates * p.n_h, p.n_in), RandomMatrix(gates * p.n_h, p.n_h),
+                RandomMatrix(gates * p.n_h, 1)};
     return p;
   }
 
@@ -106,9 +103,9 @@ class RecurrentTest : public ::testing::Test {
     ASSERT_EQ(y1.rows(), y2.rows());
     ASSERT_EQ(y1.cols(), y2.cols());
     EXPECT_LT((y1.value() - y2.value()).cwiseAbs().maxCoeff(), kEquivalence);
-    const Eigen::MatrixXd w = RandomMatrix(rng_, y1.rows(), y1.cols());
-    t1.Backward(Sum(Mul(y1, t1.Constant(w))));
-    t2.Backward(Sum(Mul(y2, t2.Constant(w))));
+    const Eigen::MatrixXd w = RandomMatrix(y1.rows(), y1.cols());
+    t1.Backward(WeightedSum(t1, y1, w));
+    t2.Backward(WeightedSum(t2, y2, w));
     EXPECT_LT(t1.num_nodes(), 10u);  // the fused graph is a handful of nodes
     for (std::size_t i = 0; i < v1.size(); ++i) {
       const Eigen::MatrixXd g1 = t1.grad(v1[i]), g2 = t2.grad(v2[i]);
@@ -116,8 +113,6 @@ class RecurrentTest : public ::testing::Test {
       EXPECT_GT(g1.cwiseAbs().maxCoeff(), 1e-6) << "input " << i << " got no gradient";
     }
   }
-
-  std::mt19937_64 rng_;
 };
 
 TEST_F(RecurrentTest, GruStepEqualsComposition) {
@@ -130,7 +125,7 @@ TEST_F(RecurrentTest, GruStepEqualsComposition) {
 TEST_F(RecurrentTest, GruSequenceEqualsComposition) {
   for (bool reverse : {false, true}) {
     for (SequenceOutput out : {SequenceOutput::kFinal, SequenceOutput::kAll}) {
-      const Problem p = Make(3, 1, RandomInt(rng_, 2, 7));
+      const Problem p = Make(3, 1, RandomInt(2, 7));
       SequenceOptions o;
       o.reverse = reverse;
       o.output = out;
@@ -153,7 +148,7 @@ TEST_F(RecurrentTest, LstmStepEqualsComposition) {
 TEST_F(RecurrentTest, LstmSequenceEqualsComposition) {
   for (bool reverse : {false, true}) {
     for (SequenceOutput out : {SequenceOutput::kFinal, SequenceOutput::kAll}) {
-      const Problem p = Make(4, 2, RandomInt(rng_, 2, 7));
+      const Problem p = Make(4, 2, RandomInt(2, 7));
       SequenceOptions o;
       o.reverse = reverse;
       o.output = out;
@@ -171,12 +166,12 @@ TEST_F(RecurrentTest, FusedSequencesPassGradientCheck) {
     const Problem p = Make(gates, gates == 3 ? 1 : 2, 4);
     SequenceOptions o;
     o.output = SequenceOutput::kAll;
-    const Eigen::MatrixXd w = RandomMatrix(rng_, p.state_rows, p.T * p.B);
+    const Eigen::MatrixXd w = RandomMatrix(p.state_rows, p.T * p.B);
     const GradientCheckSummary s = CheckGradients(
         [&](Tape<double>& t, const Inputs& x) {
           const V y = gates == 3 ? GruSequence(x[0], x[1], x[2], x[3], x[4], p.T, o)
                                  : LstmSequence(x[0], x[1], x[2], x[3], x[4], p.T, o);
-          return Sum(Mul(y, t.Constant(w)));
+          return WeightedSum(t, y, w);
         },
         p.inputs);
     EXPECT_TRUE(s.passed) << s.BriefReport();
@@ -188,8 +183,8 @@ TEST_F(RecurrentTest, GruPairEqualsTwoSequences) {
   Problem b = Make(3, 1, 6);
   const Problem* problems[2] = {&a, &b};
   // Same batch for both directions.
-  b.inputs[0] = RandomMatrix(rng_, b.n_in, 6 * a.B);
-  b.inputs[1] = RandomMatrix(rng_, b.n_h, a.B);
+  b.inputs[0] = RandomMatrix(b.n_in, 6 * a.B);
+  b.inputs[1] = RandomMatrix(b.n_h, a.B);
   ParallelWorker worker;
   for (ParallelWorker* w : {static_cast<ParallelWorker*>(nullptr), &worker}) {
     Tape<double> t1, t2;
@@ -208,9 +203,9 @@ TEST_F(RecurrentTest, GruPairEqualsTwoSequences) {
     const V y2 = ConcatRows(GruSequence(v2[0], v2[1], v2[2], v2[3], v2[4], 6),
                             GruSequence(v2[5], v2[6], v2[7], v2[8], v2[9], 6, rev));
     EXPECT_LT((y1.value() - y2.value()).cwiseAbs().maxCoeff(), 1e-14);
-    const Eigen::MatrixXd wt = RandomMatrix(rng_, y1.rows(), y1.cols());
-    t1.Backward(Sum(Mul(y1, t1.Constant(wt))));
-    t2.Backward(Sum(Mul(y2, t2.Constant(wt))));
+    const Eigen::MatrixXd wt = RandomMatrix(y1.rows(), y1.cols());
+    t1.Backward(WeightedSum(t1, y1, wt));
+    t2.Backward(WeightedSum(t2, y2, wt));
     for (std::size_t i = 0; i < v1.size(); ++i) {
       EXPECT_LT((Eigen::MatrixXd(t1.grad(v1[i])) - t2.grad(v2[i])).cwiseAbs().maxCoeff(), 1e-14)
           << "input " << i;
@@ -226,7 +221,7 @@ TEST_F(RecurrentTest, ZeroInitialStateEqualsComposition) {
     for (bool reverse : {false, true}) {
       for (SequenceOutput out : {SequenceOutput::kFinal, SequenceOutput::kAll}) {
         for (bool x0_variable : {false, true}) {
-          Problem p = Make(gates, gates == 3 ? 1 : 2, RandomInt(rng_, 2, 6));
+          Problem p = Make(gates, gates == 3 ? 1 : 2, RandomInt(2, 6));
           p.inputs[1].setZero();
           SequenceOptions o;
           o.reverse = reverse;
@@ -243,9 +238,9 @@ TEST_F(RecurrentTest, ZeroInitialStateEqualsComposition) {
           const V y2 = SequenceComposed(gates == 3 ? GruStepComposed : LstmStepComposed, v2[0],
                                         v2[1], v2[2], v2[3], v2[4], p.T, o);
           EXPECT_LT((y1.value() - y2.value()).cwiseAbs().maxCoeff(), kEquivalence);
-          const Eigen::MatrixXd w = RandomMatrix(rng_, y1.rows(), y1.cols());
-          t1.Backward(Sum(Mul(y1, t1.Constant(w))));
-          t2.Backward(Sum(Mul(y2, t2.Constant(w))));
+          const Eigen::MatrixXd w = RandomMatrix(y1.rows(), y1.cols());
+          t1.Backward(WeightedSum(t1, y1, w));
+          t2.Backward(WeightedSum(t2, y2, w));
           for (std::size_t i = 0; i < v1.size(); ++i) {
             if (i == 1 && !x0_variable) continue;
             const Eigen::MatrixXd g1 = t1.grad(v1[i]), g2 = t2.grad(v2[i]);
@@ -279,9 +274,9 @@ TEST_F(RecurrentTest, ZeroInitialStateEqualsComposition) {
       ConcatRows(SequenceComposed(GruStepComposed, v2[0], v2[1], v2[2], v2[3], v2[4], 6, {}),
                  SequenceComposed(GruStepComposed, v2[5], v2[6], v2[7], v2[8], v2[9], 6, rev));
   EXPECT_LT((y1.value() - y2.value()).cwiseAbs().maxCoeff(), kEquivalence);
-  const Eigen::MatrixXd wt = RandomMatrix(rng_, y1.rows(), y1.cols());
-  t1.Backward(Sum(Mul(y1, t1.Constant(wt))));
-  t2.Backward(Sum(Mul(y2, t2.Constant(wt))));
+  const Eigen::MatrixXd wt = RandomMatrix(y1.rows(), y1.cols());
+  t1.Backward(WeightedSum(t1, y1, wt));
+  t2.Backward(WeightedSum(t2, y2, wt));
   for (std::size_t i : {0u, 2u, 3u, 4u, 5u, 7u, 8u, 9u}) {
     EXPECT_LT((Eigen::MatrixXd(t1.grad(v1[i])) - t2.grad(v2[i])).cwiseAbs().maxCoeff(),
               kEquivalence)
@@ -317,11 +312,10 @@ TEST_F(RecurrentTest, FloatKernelsMatchDoubleAtModelSizes) {
   for (const Size& z : {Size{14, 64, 32, 6}, Size{9, 21, 5, 4}}) {
     for (int gates : {3, 4}) {
       const int rows = gates == 3 ? z.n_h : 2 * z.n_h;
-      std::vector<Eigen::MatrixXd> in = {RandomMatrix(rng_, z.n_in, z.T * z.B),
-                                         RandomMatrix(rng_, rows, z.B),
-                                         RandomMatrix(rng_, gates * z.n_h, z.n_in, -0.3, 0.3),
-                                         RandomMatrix(rng_, gates * z.n_h, z.n_h, -0.3, 0.3),
-                                         RandomMatrix(rng_, gates * z.n_h, 1)};
+      std::vector<Eigen::MatrixXd> in = {RandomMatrix(z.n_in, z.T * z.B), RandomMatrix(rows, z.B),
+                                         RandomMatrix(gates * z.n_h, z.n_in, -0.3, 0.3),
+                                         RandomMatrix(gates * z.n_h, z.n_h, -0.3, 0.3),
+                                         RandomMatrix(gates * z.n_h, 1)};
       Tape<float> tf;
       Tape<double> td;
       std::vector<Var<float>> vf;

@@ -7,22 +7,12 @@
 #include "common/counting_allocator.h"
 #include "dynid/core/error.h"
 #include "model_gradient.h"
+#include "test_config.h"
 
 namespace dynid::nn {
 namespace {
 
-ModelConfig Config(const std::string& kind) {
-  ModelConfig c;
-  c.kind = kind;
-  c.num_inputs = 3;
-  c.num_outputs = 2;
-  c.past = 2;
-  c.future = 2;
-  c.units = kind == "lstm" ? std::vector<int>{4, 3} : std::vector<int>{4};
-  c.hidden = kind == "lstm" ? std::vector<int>{5} : std::vector<int>{};
-  c.seed = 21;
-  return c;
-}
+using testing_util::Config;
 
 Eigen::ArrayXXd Sig(const Eigen::ArrayXXd& a) { return 1.0 / (1.0 + (-a).exp()); }
 
