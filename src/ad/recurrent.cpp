@@ -5,7 +5,6 @@
 #include "dynid/ad/recurrent.h"
 
 #include <cstring>
-#include <initializer_list>
 #include <string>
 
 #include "ad/small_gemm.h"
@@ -232,19 +231,33 @@ void GruBackwardKernel(const SeqDims& d, const Scalar* X, const Scalar* W, const
   }
 }
 
-// Records a fused sequence node (GruSequence, LstmSequence) with what its backward reads: the
-// kernel's saved state, the step count, the direction, whether every step's state is an output,
-// and whether the initial state was zero.
-template <typename Scalar>
-void RecordSequence(OpTape<Scalar>& t, const char* name, internal::BackwardFn<Scalar> backward,
-                    Var<Scalar>* out, std::initializer_list<Var<Scalar>> inputs, Scalar* saved,
-                    int steps, const SeqDims& d, bool zero_state0) {
-  Node<Scalar>* node = t.Record(name, backward, out, inputs);
-  node->saved = saved;
-  node->iarg[0] = steps;
-  node->iarg[1] = d.reverse;
-  node->iarg[2] = d.all;
-  node->iarg[3] = zero_state0;
+// The fused sequence op of either cell: checks the shapes, runs `forward` into a fresh output
+// (state_rows · n_h rows: x, or [h; c]) and, when gradients are wanted, records one node whose
+// backward reads the kernel's saved state, the step count, the direction, whether every step's
+// state is an output, and whether the initial state was zero.
+template <typename Scalar, typename Saved, typename Forward>
+Var<Scalar> FusedSequence(const char* name, int gates, int state_rows, Forward forward,
+                          internal::BackwardFn<Scalar> backward, const Var<Scalar>& inputs,
+                          const Var<Scalar>& state0, const Var<Scalar>& W, const Var<Scalar>& U,
+                          const Var<Scalar>& b, int steps, const SequenceOptions& options) {
+  const SeqDims d =
+      CheckRecurrent(name, gates, state_rows, inputs, state0, W, U, b, steps, options);
+  OpTape<Scalar> t(*inputs.tape());
+  const bool record = t.ShouldRecord({inputs, state0, W, U, b});
+  Scalar* saved = t.AllocateSaved(Saved::Size(d));
+  Var<Scalar> out = t.NewValue(state_rows * d.n_h, d.all ? d.tb() : d.batch);
+  const bool zero_state0 = IsZero(state0.data(), static_cast<std::size_t>(state0.value().size()));
+  forward(d, inputs.data(), state0.data(), W.data(), U.data(), b.data(), Saved(saved, d),
+          out.mutable_value().data(), zero_state0);
+  if (record) {
+    Node<Scalar>* node = t.Record(name, backward, &out, {inputs, state0, W, U, b});
+    node->saved = saved;
+    node->iarg[0] = steps;
+    node->iarg[1] = d.reverse;
+    node->iarg[2] = d.all;
+    node->iarg[3] = zero_state0;
+  }
+  return out;
 }
 
 template <typename Scalar>
@@ -320,19 +333,9 @@ template <typename Scalar>
 Var<Scalar> GruSequence(const Var<Scalar>& inputs, const Var<Scalar>& x0, const Var<Scalar>& W,
                         const Var<Scalar>& U, const Var<Scalar>& b, int steps,
                         const SequenceOptions& options) {
-  const SeqDims d = CheckRecurrent("GruSequence", 3, 1, inputs, x0, W, U, b, steps, options);
-  OpTape<Scalar> t(*inputs.tape());
-  const bool record = t.ShouldRecord({inputs, x0, W, U, b});
-  Scalar* saved = t.AllocateSaved(GruSaved<Scalar>::Size(d));
-  Var<Scalar> out = t.NewValue(d.n_h, d.all ? d.tb() : d.batch);
-  const bool zero_x0 = IsZero(x0.data(), static_cast<std::size_t>(x0.value().size()));
-  GruForwardKernel(d, inputs.data(), x0.data(), W.data(), U.data(), b.data(),
-                   GruSaved<Scalar>(saved, d), out.mutable_value().data(), zero_x0);
-  if (record) {
-    RecordSequence(t, "GruSequence", &GruSequenceBackward<Scalar>, &out, {inputs, x0, W, U, b},
-                   saved, steps, d, zero_x0);
-  }
-  return out;
+  return FusedSequence<Scalar, GruSaved<Scalar>>("GruSequence", 3, 1, &GruForwardKernel<Scalar>,
+                                                 &GruSequenceBackward<Scalar>, inputs, x0, W, U, b,
+                                                 steps, options);
 }
 
 template <typename Scalar>
@@ -547,19 +550,9 @@ template <typename Scalar>
 Var<Scalar> LstmSequence(const Var<Scalar>& inputs, const Var<Scalar>& state0, const Var<Scalar>& W,
                          const Var<Scalar>& U, const Var<Scalar>& b, int steps,
                          const SequenceOptions& options) {
-  const SeqDims d = CheckRecurrent("LstmSequence", 4, 2, inputs, state0, W, U, b, steps, options);
-  OpTape<Scalar> t(*inputs.tape());
-  const bool record = t.ShouldRecord({inputs, state0, W, U, b});
-  Scalar* saved = t.AllocateSaved(LstmSaved<Scalar>::Size(d));
-  Var<Scalar> out = t.NewValue(2 * d.n_h, d.all ? d.tb() : d.batch);
-  const bool zero_state0 = IsZero(state0.data(), static_cast<std::size_t>(state0.value().size()));
-  LstmForwardKernel(d, inputs.data(), state0.data(), W.data(), U.data(), b.data(),
-                    LstmSaved<Scalar>(saved, d), out.mutable_value().data(), zero_state0);
-  if (record) {
-    RecordSequence(t, "LstmSequence", &LstmSequenceBackward<Scalar>, &out,
-                   {inputs, state0, W, U, b}, saved, steps, d, zero_state0);
-  }
-  return out;
+  return FusedSequence<Scalar, LstmSaved<Scalar>>("LstmSequence", 4, 2, &LstmForwardKernel<Scalar>,
+                                                  &LstmSequenceBackward<Scalar>, inputs, state0, W,
+                                                  U, b, steps, options);
 }
 
 template <typename Scalar>
