@@ -42,6 +42,20 @@ ad::Var<Scalar> PenaltyOf(ad::Tape<Scalar>& tape, const RecurrentCell<Scalar>& c
   return ad::Relu(shifted);
 }
 
+// Creates the cells "<prefix>0", "<prefix>1", … of config.units, each reading the previous one's
+// state (the first the inputs); returns the last one's size.
+template <typename Scalar>
+int StackCells(const ModelConfig& config, const char* prefix, bool lstm, Rng& rng,
+               ParameterStore<Scalar>* store, std::vector<RecurrentCell<Scalar>>* layers) {
+  int in = config.num_inputs;
+  for (size_t i = 0; i < config.units.size(); ++i) {
+    layers->push_back(RecurrentCell<Scalar>::Create(*store, fmt::format("{}{}", prefix, i), in,
+                                                    config.units[i], lstm, rng));
+    in = config.units[i];
+  }
+  return in;
+}
+
 }  // namespace
 
 template <typename Scalar>
@@ -134,12 +148,7 @@ template <typename Scalar>
 UniGru<Scalar>::UniGru(const ModelConfig& config) : Model<Scalar>(config) {
   CheckConfig(config, "gru");
   Rng rng(config.seed);
-  int in = config.num_inputs;
-  for (size_t i = 0; i < config.units.size(); ++i) {
-    layers_.push_back(RecurrentCell<Scalar>::Create(this->parameters_, fmt::format("gru{}", i), in,
-                                                    config.units[i], false, rng));
-    in = config.units[i];
-  }
+  const int in = StackCells(config, "gru", false, rng, &this->parameters_, &layers_);
   output_ = Dense<Scalar>(this->parameters_, "output", in, config.num_outputs, Activation::kLinear,
                           Scalar(0), rng);
 }
@@ -185,12 +194,7 @@ template <typename Scalar>
 LstmStack<Scalar>::LstmStack(const ModelConfig& config) : Model<Scalar>(config) {
   CheckConfig(config, "lstm");
   Rng rng(config.seed);
-  int in = config.num_inputs;
-  for (size_t i = 0; i < config.units.size(); ++i) {
-    layers_.push_back(RecurrentCell<Scalar>::Create(this->parameters_, fmt::format("lstm{}", i), in,
-                                                    config.units[i], true, rng));
-    in = config.units[i];
-  }
+  int in = StackCells(config, "lstm", true, rng, &this->parameters_, &layers_);
   const auto slope = static_cast<Scalar>(config.leaky_slope);
   for (size_t i = 0; i < config.hidden.size(); ++i) {
     dense_.emplace_back(this->parameters_, fmt::format("dense{}", i), in, config.hidden[i],
