@@ -8,11 +8,15 @@
 #include <string>
 
 #include "ad/small_gemm.h"
+#include "ad/tape_internal.h"
 #include "dynid/core/error.h"
 
 namespace dynid::ad {
 
 namespace {
+
+using internal::Node;
+using internal::OpTape;
 
 template <typename Scalar>
 using Map = MatrixMap<Scalar>;
@@ -227,6 +231,35 @@ void GruBackwardKernel(const SeqDims& d, const Scalar* X, const Scalar* W, const
   }
 }
 
+// The fused sequence op of either cell: checks the shapes, runs `forward` into a fresh output
+// (state_rows · n_h rows: x, or [h; c]) and, when gradients are wanted, records one node whose
+// backward reads the kernel's saved state, the step count, the direction, whether every step's
+// state is an output, and whether the initial state was zero.
+template <typename Scalar, typename Saved, typename Forward>
+Var<Scalar> FusedSequence(const char* name, int gates, int state_rows, Forward forward,
+                          internal::BackwardFn<Scalar> backward, const Var<Scalar>& inputs,
+                          const Var<Scalar>& state0, const Var<Scalar>& W, const Var<Scalar>& U,
+                          const Var<Scalar>& b, int steps, const SequenceOptions& options) {
+  const SeqDims d =
+      CheckRecurrent(name, gates, state_rows, inputs, state0, W, U, b, steps, options);
+  OpTape<Scalar> t(*inputs.tape());
+  const bool record = t.ShouldRecord({inputs, state0, W, U, b});
+  Scalar* saved = t.AllocateSaved(Saved::Size(d));
+  Var<Scalar> out = t.NewValue(state_rows * d.n_h, d.all ? d.tb() : d.batch);
+  const bool zero_state0 = IsZero(state0.data(), static_cast<std::size_t>(state0.value().size()));
+  forward(d, inputs.data(), state0.data(), W.data(), U.data(), b.data(), Saved(saved, d),
+          out.mutable_value().data(), zero_state0);
+  if (record) {
+    Node<Scalar>* node = t.Record(name, backward, &out, {inputs, state0, W, U, b});
+    node->saved = saved;
+    node->iarg[0] = steps;
+    node->iarg[1] = d.reverse;
+    node->iarg[2] = d.all;
+    node->iarg[3] = zero_state0;
+  }
+  return out;
+}
+
 template <typename Scalar>
 std::size_t GruScratchSize(const SeqDims& d) {
   return static_cast<std::size_t>(3) * d.n_h * d.tb() +
@@ -236,7 +269,7 @@ std::size_t GruScratchSize(const SeqDims& d) {
 
 // Node layout for GRU sequences: inputs X, x0, W, U, b; iarg = {steps, reverse, all, x0 is zero}.
 template <typename Scalar>
-SeqDims GruDimsOf(const Tape<Scalar>& t, const Node<Scalar>& node, int first) {
+SeqDims GruDimsOf(const OpTape<Scalar>& t, const Node<Scalar>& node, int first) {
   SeqDims d;
   d.n_in = t.operand(node, first).rows;
   d.n_h = t.operand(node, first + 1).rows;
@@ -246,7 +279,7 @@ SeqDims GruDimsOf(const Tape<Scalar>& t, const Node<Scalar>& node, int first) {
 }
 
 template <typename Scalar>
-void GruSequenceBackward(Tape<Scalar>& t, const Node<Scalar>& node) {
+void GruSequenceBackward(OpTape<Scalar>& t, const Node<Scalar>& node) {
   SeqDims d = GruDimsOf(t, node, 0);
   d.reverse = node.iarg[1] != 0;
   d.all = node.iarg[2] != 0;
@@ -261,7 +294,7 @@ void GruSequenceBackward(Tape<Scalar>& t, const Node<Scalar>& node) {
 // iarg = {reverse1, reverse2, x01 is zero, x02 is zero};
 // saved = [saved1 | saved2]; context = worker.
 template <typename Scalar>
-void GruPairBackward(Tape<Scalar>& t, const Node<Scalar>& node) {
+void GruPairBackward(OpTape<Scalar>& t, const Node<Scalar>& node) {
   SeqDims d1 = GruDimsOf(t, node, 0), d2 = GruDimsOf(t, node, 5);
   d1.reverse = node.iarg[0] != 0;
   d2.reverse = node.iarg[1] != 0;
@@ -300,24 +333,9 @@ template <typename Scalar>
 Var<Scalar> GruSequence(const Var<Scalar>& inputs, const Var<Scalar>& x0, const Var<Scalar>& W,
                         const Var<Scalar>& U, const Var<Scalar>& b, int steps,
                         const SequenceOptions& options) {
-  const SeqDims d = CheckRecurrent("GruSequence", 3, 1, inputs, x0, W, U, b, steps, options);
-  Tape<Scalar>& t = *inputs.tape();
-  const bool record = t.ShouldRecord({inputs, x0, W, U, b});
-  Scalar* saved = t.AllocateSaved(GruSaved<Scalar>::Size(d));
-  Var<Scalar> out = t.NewValue(d.n_h, d.all ? d.tb() : d.batch);
-  const bool zero_x0 = IsZero(x0.data(), static_cast<std::size_t>(x0.value().size()));
-  GruForwardKernel(d, inputs.data(), x0.data(), W.data(), U.data(), b.data(),
-                   GruSaved<Scalar>(saved, d), out.mutable_value().data(), zero_x0);
-  if (record) {
-    Node<Scalar>* node =
-        t.Record("GruSequence", &GruSequenceBackward<Scalar>, &out, {inputs, x0, W, U, b});
-    node->saved = saved;
-    node->iarg[0] = steps;
-    node->iarg[1] = d.reverse;
-    node->iarg[2] = d.all;
-    node->iarg[3] = zero_x0;
-  }
-  return out;
+  return FusedSequence<Scalar, GruSaved<Scalar>>("GruSequence", 3, 1, &GruForwardKernel<Scalar>,
+                                                 &GruSequenceBackward<Scalar>, inputs, x0, W, U, b,
+                                                 steps, options);
 }
 
 template <typename Scalar>
@@ -343,7 +361,7 @@ Var<Scalar> GruSequencePair(const GruSequenceArgs<Scalar>& first,
   if (first.inputs.tape() != second.inputs.tape()) {
     throw Error("ad: GruSequencePair: inputs on different tapes");
   }
-  Tape<Scalar>& t = *first.inputs.tape();
+  OpTape<Scalar> t(*first.inputs.tape());
   const Var<Scalar> in[10] = {first.inputs,  first.x0,  first.W,  first.U,  first.b,
                               second.inputs, second.x0, second.W, second.U, second.b};
   const bool record = t.ShouldRecord(in, 10);
@@ -509,7 +527,7 @@ void LstmBackwardKernel(const SeqDims& d, const Scalar* X, const Scalar* W, cons
 }
 
 template <typename Scalar>
-void LstmSequenceBackward(Tape<Scalar>& t, const Node<Scalar>& node) {
+void LstmSequenceBackward(OpTape<Scalar>& t, const Node<Scalar>& node) {
   SeqDims d;
   d.n_in = t.operand(node, 0).rows;
   d.n_h = t.operand(node, 1).rows / 2;
@@ -532,24 +550,9 @@ template <typename Scalar>
 Var<Scalar> LstmSequence(const Var<Scalar>& inputs, const Var<Scalar>& state0, const Var<Scalar>& W,
                          const Var<Scalar>& U, const Var<Scalar>& b, int steps,
                          const SequenceOptions& options) {
-  const SeqDims d = CheckRecurrent("LstmSequence", 4, 2, inputs, state0, W, U, b, steps, options);
-  Tape<Scalar>& t = *inputs.tape();
-  const bool record = t.ShouldRecord({inputs, state0, W, U, b});
-  Scalar* saved = t.AllocateSaved(LstmSaved<Scalar>::Size(d));
-  Var<Scalar> out = t.NewValue(2 * d.n_h, d.all ? d.tb() : d.batch);
-  const bool zero_state0 = IsZero(state0.data(), static_cast<std::size_t>(state0.value().size()));
-  LstmForwardKernel(d, inputs.data(), state0.data(), W.data(), U.data(), b.data(),
-                    LstmSaved<Scalar>(saved, d), out.mutable_value().data(), zero_state0);
-  if (record) {
-    Node<Scalar>* node =
-        t.Record("LstmSequence", &LstmSequenceBackward<Scalar>, &out, {inputs, state0, W, U, b});
-    node->saved = saved;
-    node->iarg[0] = steps;
-    node->iarg[1] = d.reverse;
-    node->iarg[2] = d.all;
-    node->iarg[3] = zero_state0;
-  }
-  return out;
+  return FusedSequence<Scalar, LstmSaved<Scalar>>("LstmSequence", 4, 2, &LstmForwardKernel<Scalar>,
+                                                  &LstmSequenceBackward<Scalar>, inputs, state0, W,
+                                                  U, b, steps, options);
 }
 
 template <typename Scalar>

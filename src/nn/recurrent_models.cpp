@@ -42,6 +42,20 @@ ad::Var<Scalar> PenaltyOf(ad::Tape<Scalar>& tape, const RecurrentCell<Scalar>& c
   return ad::Relu(shifted);
 }
 
+// Creates the cells "<prefix>0", "<prefix>1", … of config.units, each reading the previous one's
+// state (the first the inputs); returns the last one's size.
+template <typename Scalar>
+int StackCells(const ModelConfig& config, const char* prefix, bool lstm, Rng& rng,
+               ParameterStore<Scalar>* store, std::vector<RecurrentCell<Scalar>>* layers) {
+  int in = config.num_inputs;
+  for (size_t i = 0; i < config.units.size(); ++i) {
+    layers->push_back(RecurrentCell<Scalar>::Create(*store, fmt::format("{}{}", prefix, i), in,
+                                                    config.units[i], lstm, rng));
+    in = config.units[i];
+  }
+  return in;
+}
+
 }  // namespace
 
 template <typename Scalar>
@@ -78,12 +92,11 @@ Brnn<Scalar>::Brnn(const ModelConfig& config) : Model<Scalar>(config) {
                                        rng);
   output_ = Dense<Scalar>(this->parameters_, "output", 2 * n, config.num_outputs,
                           Activation::kLinear, Scalar(0), rng);
-  if (!lstm && config.threads >= 2) worker_ = std::make_unique<ad::ParallelWorker>();
 }
 
 template <typename Scalar>
 ad::Var<Scalar> Brnn<Scalar>::Forward(ad::Tape<Scalar>& tape, const ad::Var<Scalar>& x, int batch,
-                                      const ForwardContext& /*context*/) const {
+                                      const ForwardContext& context) const {
   const ModelConfig& c = this->config_;
   CheckInput("brnn", x, batch, c);
   const int n = fwd_.units;
@@ -99,7 +112,9 @@ ad::Var<Scalar> Brnn<Scalar>::Forward(ad::Tape<Scalar>& tape, const ad::Var<Scal
     ad::GruSequenceArgs<Scalar> b{
         future,       x0,  tape.Param(*bwd_.W), tape.Param(*bwd_.U), tape.Param(*bwd_.b),
         future_steps, true};
-    h = ad::GruSequencePair(a, b, batch >= kMinParallelBatch ? worker_.get() : nullptr);
+    const bool parallel =
+        batch >= kMinParallelBatch && UsesWorker() && context.workspace != nullptr;
+    h = ad::GruSequencePair(a, b, parallel ? context.workspace->worker() : nullptr);
   } else {
     const ad::Var<Scalar> s0 = tape.Filled(2 * n, batch, Scalar(0));
     ad::SequenceOptions reverse;
@@ -133,12 +148,7 @@ template <typename Scalar>
 UniGru<Scalar>::UniGru(const ModelConfig& config) : Model<Scalar>(config) {
   CheckConfig(config, "gru");
   Rng rng(config.seed);
-  int in = config.num_inputs;
-  for (size_t i = 0; i < config.units.size(); ++i) {
-    layers_.push_back(RecurrentCell<Scalar>::Create(this->parameters_, fmt::format("gru{}", i), in,
-                                                    config.units[i], false, rng));
-    in = config.units[i];
-  }
+  const int in = StackCells(config, "gru", false, rng, &this->parameters_, &layers_);
   output_ = Dense<Scalar>(this->parameters_, "output", in, config.num_outputs, Activation::kLinear,
                           Scalar(0), rng);
 }
@@ -154,8 +164,8 @@ ad::Var<Scalar> UniGru<Scalar>::Forward(ad::Tape<Scalar>& tape, const ad::Var<Sc
     const RecurrentCell<Scalar>& cell = layers_[i];
     ad::SequenceOptions o;
     o.output = i + 1 < layers_.size() ? ad::SequenceOutput::kAll : ad::SequenceOutput::kFinal;
-    h = ad::GruSequence(h, tape.Filled(cell.units, batch, Scalar(0)),
-                        tape.Param(*cell.W), tape.Param(*cell.U), tape.Param(*cell.b), steps, o);
+    h = ad::GruSequence(h, tape.Filled(cell.units, batch, Scalar(0)), tape.Param(*cell.W),
+                        tape.Param(*cell.U), tape.Param(*cell.b), steps, o);
   }
   return output_.Forward(tape, h);
 }
@@ -184,12 +194,7 @@ template <typename Scalar>
 LstmStack<Scalar>::LstmStack(const ModelConfig& config) : Model<Scalar>(config) {
   CheckConfig(config, "lstm");
   Rng rng(config.seed);
-  int in = config.num_inputs;
-  for (size_t i = 0; i < config.units.size(); ++i) {
-    layers_.push_back(RecurrentCell<Scalar>::Create(this->parameters_, fmt::format("lstm{}", i), in,
-                                                    config.units[i], true, rng));
-    in = config.units[i];
-  }
+  int in = StackCells(config, "lstm", true, rng, &this->parameters_, &layers_);
   const auto slope = static_cast<Scalar>(config.leaky_slope);
   for (size_t i = 0; i < config.hidden.size(); ++i) {
     dense_.emplace_back(this->parameters_, fmt::format("dense{}", i), in, config.hidden[i],
@@ -222,8 +227,8 @@ ad::Var<Scalar> LstmStack<Scalar>::Forward(ad::Tape<Scalar>& tape, const ad::Var
     o.output =
         c.series || i + 1 < layers_.size() ? ad::SequenceOutput::kAll : ad::SequenceOutput::kFinal;
     ad::Var<Scalar> s =
-        ad::LstmSequence(h, tape.Filled(2 * cell.units, batch, Scalar(0)),
-                         tape.Param(*cell.W), tape.Param(*cell.U), tape.Param(*cell.b), steps, o);
+        ad::LstmSequence(h, tape.Filled(2 * cell.units, batch, Scalar(0)), tape.Param(*cell.W),
+                         tape.Param(*cell.U), tape.Param(*cell.b), steps, o);
     h = ad::SliceRows(s, 0, cell.units);  // h of [h; c]
   }
   const auto rate = static_cast<Scalar>(c.dropout);

@@ -7,22 +7,12 @@
 #include "common/counting_allocator.h"
 #include "dynid/core/error.h"
 #include "model_gradient.h"
+#include "test_config.h"
 
 namespace dynid::nn {
 namespace {
 
-ModelConfig Config(const std::string& kind) {
-  ModelConfig c;
-  c.kind = kind;
-  c.num_inputs = 3;
-  c.num_outputs = 2;
-  c.past = 2;
-  c.future = 2;
-  c.units = kind == "lstm" ? std::vector<int>{4, 3} : std::vector<int>{4};
-  c.hidden = kind == "lstm" ? std::vector<int>{5} : std::vector<int>{};
-  c.seed = 21;
-  return c;
-}
+using testing_util::Config;
 
 Eigen::ArrayXXd Sig(const Eigen::ArrayXXd& a) { return 1.0 / (1.0 + (-a).exp()); }
 
@@ -81,8 +71,9 @@ TEST(BrnnTest, TwoThreadsEqualOneBitwise) {
     int i = 0;
     for (Brnn<float>* m : {&one, &two}) {
       ad::Tape<float> tape;
+      Workspace workspace(*m);
       m->parameters().ZeroGrad();
-      const ad::Var<float> out = m->Forward(tape, tape.Constant(x), B, {});
+      const ad::Var<float> out = m->Forward(tape, tape.Constant(x), B, {false, 0, &workspace});
       tape.Backward(ad::Sum(ad::Square(out)));
       y[i] = Eigen::MatrixXf(out.value()).reshaped();
       m->parameters().GetGradients(&g[i]);
@@ -108,11 +99,12 @@ TEST(RecurrentModelsTest, SteadyStateAllocatesNothing) {
         model->layout() == InputLayout::kFlat ? c.num_inputs * c.steps() : c.num_inputs;
     const int cols = model->layout() == InputLayout::kFlat ? B : c.steps() * B;
     ad::Tape<float> tape;
+    Workspace workspace(*model);
     auto train_step = [&] {
       tape.Reset();
       model->parameters().ZeroGrad();
       const ad::Var<float> out =
-          model->Forward(tape, tape.ConstantView(x.data(), rows, cols), B, {true, 3});
+          model->Forward(tape, tape.ConstantView(x.data(), rows, cols), B, {true, 3, &workspace});
       tape.Backward(ad::MseLoss(out, tape.ConstantView(y.data(), c.num_outputs, B)));
     };
     auto infer = [&] {
@@ -120,7 +112,8 @@ TEST(RecurrentModelsTest, SteadyStateAllocatesNothing) {
       tape.Reset();
       const int r1 = model->layout() == InputLayout::kFlat ? rows : c.num_inputs;
       const int c1 = model->layout() == InputLayout::kFlat ? 1 : c.steps();
-      return model->Forward(tape, tape.ConstantView(x.data(), r1, c1), 1, {}).value()(0, 0);
+      return model->Forward(tape, tape.ConstantView(x.data(), r1, c1), 1, {false, 0, &workspace})
+          .value()(0, 0);
     };
     for (int i = 0; i < 3; ++i) train_step();
     for (int i = 0; i < 3; ++i) infer();
