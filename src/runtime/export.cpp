@@ -731,8 +731,8 @@ ModelData ToModelData(const train::TrainedModel& model) {
         "to export");
   }
   ModelData d;
-  d.kind = model.kind;
-  d.configuration = model.columns.configuration;
+  d.kind = train::ModelKindToString(model.kind);
+  d.configuration = train::ModelConfigurationToString(model.columns.configuration);
   d.num_inputs = static_cast<int>(model.columns.inputs.size());
   d.num_outputs = static_cast<int>(model.columns.outputs.size());
   d.past = model.window.past;

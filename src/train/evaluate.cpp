@@ -187,8 +187,10 @@ void CheckEnsembleMembers(const std::vector<const TrainedModel*>& models) {
       throw Error(fmt::format(
           "the ensemble's members differ: {} ({}) against {} ({}); every member needs the same "
           "outputs, in the same order, and the same configuration",
-          data::CompactColumnNames(m->columns.outputs), m->columns.configuration,
-          data::CompactColumnNames(first.columns.outputs), first.columns.configuration));
+          data::CompactColumnNames(m->columns.outputs),
+          ModelConfigurationToString(m->columns.configuration),
+          data::CompactColumnNames(first.columns.outputs),
+          ModelConfigurationToString(first.columns.configuration)));
     }
   }
 }
@@ -223,7 +225,7 @@ Evaluation Evaluate(const std::vector<const TrainedModel*>& models,
   e.members = static_cast<int>(models.size());
   if (e.members > 1) {
     // Shrinking acts on ESID residuals; other models are averaged, and the result says so.
-    const bool residual = models.front()->columns.configuration == "esid";
+    const bool residual = models.front()->columns.configuration == ModelConfiguration::kEsid;
     e.combine = EnsembleCombineToString(residual ? combine : EnsembleCombine::kMean);
     for (Eigen::Index j = 0; j < spread_sum.size(); ++j) {
       e.spread_mean.push_back(spread_sum(j) / static_cast<double>(e.windows));

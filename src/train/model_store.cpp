@@ -10,8 +10,8 @@ namespace {
 
 nlohmann::json ArchitectureJson(const TrainedModel& m) {
   nlohmann::json a;
-  a["kind"] = m.kind;
-  a["configuration"] = m.columns.configuration;
+  a["kind"] = ModelKindToString(m.kind);
+  a["configuration"] = ModelConfigurationToString(m.columns.configuration);
   a["rbd_columns"] = m.columns.rbd;
   a["past"] = m.window.past;
   a["future"] = m.window.future;
@@ -40,6 +40,17 @@ T Get(const nlohmann::json& j, const char* key, const std::string& where) {
     return j.at(key).get<T>();
   } catch (const nlohmann::json::exception&) {
     throw Error(fmt::format("{}: architecture '{}' has the wrong type", where, key));
+  }
+}
+
+// A spelling of the file read as an enum; an unknown one names the file and the key.
+template <typename E>
+E Parse(E (*from_string)(std::string_view), const std::string& value, const char* key,
+        const std::string& where) {
+  try {
+    return from_string(value);
+  } catch (const Error& e) {
+    throw Error(fmt::format("{}: {}: {}", where, key, e.what()));
   }
 }
 
@@ -86,7 +97,7 @@ Eigen::MatrixXf TrainedModel::PredictNormalized(const Eigen::MatrixXf& x, int ba
 
 io::ModelFile ToModelFile(const TrainedModel& m) {
   io::ModelFile f;
-  f.kind = m.kind;
+  f.kind = ModelKindToString(m.kind);
   f.architecture = ArchitectureJson(m);
   f.input_columns = m.columns.inputs;
   f.output_columns = m.columns.outputs;
@@ -115,10 +126,12 @@ TrainedModel FromModelFile(const io::ModelFile& f) {
   const std::string where = f.path.empty() ? std::string("model") : f.path.string();
   const nlohmann::json& a = f.architecture;
   TrainedModel m;
-  m.kind = f.kind;
+  m.kind = Parse(StringToModelKind, f.kind, "kind", where);
   m.columns.inputs = f.input_columns;
   m.columns.outputs = f.output_columns;
-  m.columns.configuration = Get<std::string>(a, "configuration", where);
+  m.columns.configuration =
+      Parse(StringToModelConfiguration, Get<std::string>(a, "configuration", where),
+            "architecture 'configuration'", where);
   m.columns.rbd = Get<std::vector<std::string>>(a, "rbd_columns", where);
   m.window.past = Get<int>(a, "past", where);
   m.window.future = Get<int>(a, "future", where);
@@ -133,7 +146,7 @@ TrainedModel FromModelFile(const io::ModelFile& f) {
   const int n_in = static_cast<int>(f.input_columns.size());
   const int n_out = static_cast<int>(f.output_columns.size());
   const int steps = m.window.length();
-  if (f.kind == "ols" || f.kind == "poly") {
+  if (IsLinear(m.kind)) {
     const bool poly = Get<bool>(a, "polynomial", where);
     const int features = poly ? nn::NumPolynomialFeatures(n_in * steps) : n_in * steps;
     nn::LinearModel lm;
@@ -143,7 +156,7 @@ TrainedModel FromModelFile(const io::ModelFile& f) {
     return m;
   }
   nn::ModelConfig& c = m.network_config;
-  c.kind = f.kind;
+  c.kind = f.kind;  // nn::ModelConfig spells the kind as the file does
   c.num_inputs = n_in;
   c.num_outputs = n_out;
   c.past = m.window.past;
@@ -154,12 +167,8 @@ TrainedModel FromModelFile(const io::ModelFile& f) {
   c.leaky_slope = Get<double>(a, "leaky_slope", where);
   c.dropout = Get<double>(a, "dropout", where);
   if (a.contains("sequence")) {
-    const std::string sequence = Get<std::string>(a, "sequence", where);
-    if (sequence != "series" && sequence != "window") {
-      throw Error(
-          fmt::format("{}: architecture 'sequence' is '{}' (window or series)", where, sequence));
-    }
-    c.series = sequence == "series";
+    c.series = Parse(StringToSequenceMode, Get<std::string>(a, "sequence", where),
+                     "architecture 'sequence'", where) == SequenceMode::kSeries;
   }
   if (m.window.target_offset != 0 && c.future != 0) {
     throw Error(fmt::format("{}: a window with a target offset has no future samples", where));

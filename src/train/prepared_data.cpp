@@ -44,7 +44,7 @@ std::vector<std::string> ResolveDataFiles(const DataSpec& spec) {
 data::Dataset ReadRecordings(const std::vector<std::string>& files, const DataSpec& spec,
                              data::ReadSummary* summary) {
   data::ReadOptions o;
-  o.on_bad_row = spec.on_bad_row == "skip" ? data::OnBadRow::kSkip : data::OnBadRow::kError;
+  o.on_bad_row = spec.on_bad_row;
   o.dt = spec.dt;
   return data::ReadDataset(files, o, summary);
 }
@@ -62,14 +62,14 @@ std::vector<std::string> Names(const data::Trajectory& t, const std::vector<std:
 }  // namespace
 
 ColumnPlan PlanColumns(const data::Dataset& dataset, const DataSpec& spec,
-                       const std::string& configuration) {
+                       ModelConfiguration configuration) {
   if (dataset.trajectories.empty()) throw Error("no trajectories to train on");
   const data::Trajectory& first = dataset.trajectories.front();
   ColumnPlan plan;
   plan.configuration = configuration;
   plan.inputs = Names(first, spec.inputs);
   plan.outputs = Names(first, spec.outputs);
-  if (configuration != "nid") {
+  if (configuration != ModelConfiguration::kNid) {
     plan.rbd = Names(first, spec.rbd);
     if (plan.rbd.size() != plan.outputs.size()) {
       throw Error(fmt::format("{}: data.rbd selects {} columns for {} outputs", first.source,
@@ -85,16 +85,15 @@ ColumnPlan PlanColumns(const data::Dataset& dataset, const DataSpec& spec,
   return plan;
 }
 
-io::ColumnScaling FitScaling(const std::string& kind, const data::Dataset& dataset,
+io::ColumnScaling FitScaling(const Normalization& kind, const data::Dataset& dataset,
                              const std::vector<std::string>& columns,
                              const std::vector<data::RowRef>& rows) {
   io::ColumnScaling s;
-  s.kind = kind;
-  if (kind == "none") return s;
+  s.kind = NormalizationToString(kind);
+  if (!kind) return s;
   std::vector<Eigen::Index> idx;
   for (const std::string& c : columns) idx.push_back(dataset.trajectories.front().ColumnIndex(c));
-  data::Normalizer n =
-      data::Normalizer::Fit(data::StringToNormalizerKind(kind), dataset, idx, rows);
+  data::Normalizer n = data::Normalizer::Fit(*kind, dataset, idx, rows);
   s.offset = Eigen::Map<const Eigen::VectorXd>(n.offset().data(), n.size());
   s.scale = Eigen::Map<const Eigen::VectorXd>(n.scale().data(), n.size());
   return s;
@@ -110,7 +109,7 @@ PreparedData<Scalar> Prepare(const data::Dataset& dataset, const ColumnPlan& pla
   p.window = window;
   p.input_scaling = input_scaling;
   p.output_scaling = output_scaling;
-  const bool esid = plan.configuration == "esid";
+  const bool esid = plan.configuration == ModelConfiguration::kEsid;
   auto scale = [](const io::ColumnScaling& s, Eigen::Index j, double v) {
     return s.kind == "none" ? v : (v - s.offset(j)) / s.scale(j);
   };

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 
 #include "dynid/core/error.h"
 
@@ -35,32 +36,142 @@ bool CheckRange(std::string* error, const char* key, std::int64_t v, std::int64_
   return Fail(error, fmt::format("{} must be in [{}, {}], got {}", key, lo, hi, v));
 }
 
+// One enum value and how the configuration files spell it. The tables list the values in the
+// order the error messages give them.
+template <typename E>
+struct Spelling {
+  E value;
+  const char* name;
+};
+
+constexpr Spelling<ModelKind> kModelKinds[] = {
+    {ModelKind::kBrnn, "brnn"}, {ModelKind::kGru, "gru"},  {ModelKind::kBrnnLstm, "brnn_lstm"},
+    {ModelKind::kLstm, "lstm"}, {ModelKind::kMlp, "mlp"},  {ModelKind::kRelu, "relu"},
+    {ModelKind::kOls, "ols"},   {ModelKind::kPoly, "poly"}};
+constexpr Spelling<ModelConfiguration> kConfigurations[] = {{ModelConfiguration::kNid, "nid"},
+                                                            {ModelConfiguration::kSid, "sid"},
+                                                            {ModelConfiguration::kEsid, "esid"}};
+constexpr Spelling<StabilityResidual> kStabilityResiduals[] = {{StabilityResidual::kIss, "iss"},
+                                                               {StabilityResidual::kDiss, "diss"}};
+constexpr Spelling<SequenceMode> kSequenceModes[] = {{SequenceMode::kWindow, "window"},
+                                                     {SequenceMode::kSeries, "series"}};
+constexpr Spelling<SplitKind> kSplitKinds[] = {{SplitKind::kShuffle, "shuffle"},
+                                               {SplitKind::kTrajectory, "trajectory"},
+                                               {SplitKind::kChronological, "chronological"}};
+constexpr Spelling<OptimizerKind> kOptimizerKinds[] = {{OptimizerKind::kAdam, "adam"},
+                                                       {OptimizerKind::kLm, "lm"}};
+constexpr Spelling<optim::WeightDecayType> kL2Modes[] = {
+    {optim::WeightDecayType::kL2, "loss"}, {optim::WeightDecayType::kDecoupled, "decoupled"}};
+constexpr Spelling<Normalization> kNormalizations[] = {
+    {std::nullopt, "none"},
+    {data::NormalizerKind::kZScore, "zscore"},
+    {data::NormalizerKind::kMinMax01, "minmax01"},
+    {data::NormalizerKind::kMinMaxSymmetric, "minmax11"}};
+
+template <typename E, std::size_t N>
+std::vector<std::string> Names(const Spelling<E> (&table)[N]) {
+  std::vector<std::string> names;
+  for (const Spelling<E>& s : table) names.emplace_back(s.name);
+  return names;
+}
+
+template <typename E, std::size_t N>
+const char* NameOf(const Spelling<E> (&table)[N], const E& value) {
+  for (const Spelling<E>& s : table) {
+    if (s.value == value) return s.name;
+  }
+  return "unknown";
+}
+
+// `what` names the choice in the error ("model kind").
+template <typename E, std::size_t N>
+E ValueOf(const Spelling<E> (&table)[N], std::string_view name, const char* what) {
+  for (const Spelling<E>& s : table) {
+    if (name == s.name) return s.value;
+  }
+  throw Error(fmt::format("unknown {} '{}', expected one of: {}", what, name,
+                          fmt::join(Names(table), ", ")));
+}
+
+// The value of `key` as an enum: io::Config::GetChoice's error (file:line:col, the allowed
+// values) for a value outside the table.
+template <typename E, std::size_t N>
+E GetEnum(io::Config& c, std::string_view key, const E& fallback, const Spelling<E> (&table)[N]) {
+  return ValueOf(table, c.GetChoice(key, NameOf(table, fallback), Names(table)), "value");
+}
+
 }  // namespace
 
+const char* ModelKindToString(ModelKind kind) { return NameOf(kModelKinds, kind); }
+ModelKind StringToModelKind(std::string_view s) { return ValueOf(kModelKinds, s, "model kind"); }
+const char* ModelConfigurationToString(ModelConfiguration configuration) {
+  return NameOf(kConfigurations, configuration);
+}
+ModelConfiguration StringToModelConfiguration(std::string_view s) {
+  return ValueOf(kConfigurations, s, "model configuration");
+}
+const char* StabilityResidualToString(StabilityResidual residual) {
+  return NameOf(kStabilityResiduals, residual);
+}
+StabilityResidual StringToStabilityResidual(std::string_view s) {
+  return ValueOf(kStabilityResiduals, s, "stability residual");
+}
+const char* SequenceModeToString(SequenceMode mode) { return NameOf(kSequenceModes, mode); }
+SequenceMode StringToSequenceMode(std::string_view s) {
+  return ValueOf(kSequenceModes, s, "sequence mode");
+}
+const char* SplitKindToString(SplitKind kind) { return NameOf(kSplitKinds, kind); }
+SplitKind StringToSplitKind(std::string_view s) { return ValueOf(kSplitKinds, s, "split kind"); }
+const char* OptimizerKindToString(OptimizerKind kind) { return NameOf(kOptimizerKinds, kind); }
+OptimizerKind StringToOptimizerKind(std::string_view s) {
+  return ValueOf(kOptimizerKinds, s, "optimizer kind");
+}
+std::string NormalizationToString(const Normalization& normalization) {
+  return NameOf(kNormalizations, normalization);
+}
+Normalization StringToNormalization(std::string_view s) {
+  return ValueOf(kNormalizations, s, "normalization");
+}
+const char* L2ModeToString(optim::WeightDecayType type) { return NameOf(kL2Modes, type); }
+optim::WeightDecayType StringToL2Mode(std::string_view s) {
+  return ValueOf(kL2Modes, s, "l2 mode");
+}
+
+bool IsRecurrent(ModelKind kind) {
+  return kind == ModelKind::kBrnn || kind == ModelKind::kGru || kind == ModelKind::kBrnnLstm ||
+         kind == ModelKind::kLstm;
+}
+bool IsBidirectional(ModelKind kind) {
+  return kind == ModelKind::kBrnn || kind == ModelKind::kBrnnLstm;
+}
+bool IsFeedForward(ModelKind kind) { return kind == ModelKind::kMlp || kind == ModelKind::kRelu; }
+bool IsLinear(ModelKind kind) { return kind == ModelKind::kOls || kind == ModelKind::kPoly; }
+
 bool ModelSpec::IsValid(std::string* error) const {
-  const bool recurrent = kind == "brnn" || kind == "gru" || kind == "brnn_lstm" || kind == "lstm";
-  if (recurrent && (units.empty() || !AllInRange(units, 1, kMaxLayerSize))) {
+  if (IsRecurrent(kind) && (units.empty() || !AllInRange(units, 1, kMaxLayerSize))) {
     return Fail(error, fmt::format("model.units must list layer sizes in [1, {}]", kMaxLayerSize));
   }
-  if (kind == "brnn" && units.size() != 1) {
+  if (kind == ModelKind::kBrnn && units.size() != 1) {
     return Fail(error, "model.units: a brnn has one GRU per direction (give one size)");
   }
   if (!AllInRange(hidden, 1, kMaxLayerSize)) {
     return Fail(error, fmt::format("model.hidden must list widths in [1, {}]", kMaxLayerSize));
   }
-  if ((kind == "mlp" || kind == "relu") && hidden.empty()) {
-    return Fail(error, "model.hidden: an " + kind + " needs at least one hidden width");
+  if (IsFeedForward(kind) && hidden.empty()) {
+    return Fail(error, std::string("model.hidden: an ") + ModelKindToString(kind) +
+                           " needs at least one hidden width");
   }
   if (!(dropout >= 0.0 && dropout < 1.0)) return Fail(error, "model.dropout must be in [0, 1)");
   // Dropout acts on the outputs of dense hidden layers (nn/mlp.cpp, LstmStack): elsewhere a
   // value would change nothing, silently.
   const bool has_dense_hidden =
-      kind == "mlp" || kind == "relu" || (kind == "lstm" && !hidden.empty());
+      IsFeedForward(kind) || (kind == ModelKind::kLstm && !hidden.empty());
   if (dropout > 0.0 && !has_dense_hidden) {
     return Fail(error,
                 "model.dropout acts between dense hidden layers (mlp, relu, or lstm with "
                 "model.hidden); a " +
-                    kind + " model has none, so it would change nothing");
+                    std::string(ModelKindToString(kind)) +
+                    " model has none, so it would change nothing");
   }
   if (!(stability_weight >= 0.0)) return Fail(error, "model.stability_weight must be >= 0");
   if (!(ridge >= 0.0)) return Fail(error, "model.ridge must be >= 0");
@@ -95,15 +206,15 @@ bool DataSpec::IsValid(std::string* error) const {
 }
 
 bool SplitSpec::IsValid(std::string* error) const {
-  if ((kind == "shuffle" || kind == "chronological") &&
+  if ((kind == SplitKind::kShuffle || kind == SplitKind::kChronological) &&
       !(train_fraction > 0.0 && train_fraction < 1.0)) {
     return Fail(error, "split.train_fraction must be in (0, 1)");
   }
   if (!CheckRange(error, "split.gap", gap, 0, kMaxCount)) return false;
-  if (gap > 0 && kind != "chronological") {
+  if (gap > 0 && kind != SplitKind::kChronological) {
     return Fail(error, "split.gap applies to split.kind = \"chronological\" only");
   }
-  if (kind == "trajectory" && validation_files.empty() && validation_trajectories < 1) {
+  if (kind == SplitKind::kTrajectory && validation_files.empty() && validation_trajectories < 1) {
     return Fail(error, "split.validation_trajectories must be >= 1");
   }
   return true;
@@ -137,12 +248,12 @@ namespace {
 
 // data.sequence = "series" against the other sections (a message starts with its key).
 bool SeriesIsValid(const TrainConfig& t, std::string* error) {
-  if (t.data.sequence != "series") return true;
-  if (t.model.kind != "lstm") {
+  if (t.data.sequence != SequenceMode::kSeries) return true;
+  if (t.model.kind != ModelKind::kLstm) {
     return Fail(error, fmt::format("data.sequence = \"series\" trains model.kind = \"lstm\" only "
                                    "(sequence to sequence); a {} model is many-to-one: use "
                                    "data.sequence = \"window\"",
-                                   t.model.kind));
+                                   ModelKindToString(t.model.kind)));
   }
   const char* why =
       "with data.sequence = \"series\" the LSTM reads each whole series from its first sample, "
@@ -155,7 +266,7 @@ bool SeriesIsValid(const TrainConfig& t, std::string* error) {
                 "data.stride must be 1 with data.sequence = \"series\" (every sample of a "
                 "series is read)");
   }
-  if (t.split.kind == "shuffle") {
+  if (t.split.kind == SplitKind::kShuffle) {
     return Fail(error,
                 "split.kind = \"shuffle\" splits single samples, not series: with "
                 "data.sequence = \"series\" use split.kind = \"trajectory\" (whole "
@@ -190,7 +301,7 @@ physics::PhysicsOptions PhysicsFromConfig(io::Config& c, const TrainConfig& t) {
   p.tau = c.GetString("physics.tau", p.tau);
   p.filter_hz = c.GetDouble("physics.filter_hz", p.filter_hz);
   p.column = c.GetString("physics.column", p.column);
-  if (t.model.configuration == "nid") {
+  if (t.model.configuration == ModelConfiguration::kNid) {
     throw Error(fmt::format(
         "{}: [physics] needs model.configuration = \"sid\" or \"esid\" (an nid model has no "
         "rigid-body part)",
@@ -213,20 +324,21 @@ physics::PhysicsOptions PhysicsFromConfig(io::Config& c, const TrainConfig& t) {
 TrainConfig TrainConfig::FromConfig(io::Config& c) {
   TrainConfig t;
   ModelSpec& m = t.model;
-  m.kind = c.GetChoice("model.kind", m.kind,
-                       {"brnn", "gru", "brnn_lstm", "lstm", "mlp", "relu", "ols", "poly"});
-  m.configuration = c.GetChoice("model.configuration", m.configuration, {"nid", "sid", "esid"});
+  m.kind = GetEnum(c, "model.kind", m.kind, kModelKinds);
+  m.configuration = GetEnum(c, "model.configuration", m.configuration, kConfigurations);
   m.units = c.GetInts("model.units", m.units);
-  m.hidden = c.GetInts("model.hidden", m.kind == "mlp"    ? std::vector<std::int64_t>{64, 128, 64}
-                                       : m.kind == "relu" ? std::vector<std::int64_t>{100}
-                                                          : m.hidden);
-  m.activation = c.GetChoice("model.activation", m.kind == "relu" ? "leaky_relu" : m.activation,
-                             {"tanh", "sigmoid", "relu", "leaky_relu", "linear"});
+  m.hidden =
+      c.GetInts("model.hidden", m.kind == ModelKind::kMlp ? std::vector<std::int64_t>{64, 128, 64}
+                                : m.kind == ModelKind::kRelu ? std::vector<std::int64_t>{100}
+                                                             : m.hidden);
+  m.activation =
+      c.GetChoice("model.activation", m.kind == ModelKind::kRelu ? "leaky_relu" : m.activation,
+                  {"tanh", "sigmoid", "relu", "leaky_relu", "linear"});
   m.leaky_slope = c.GetDouble("model.leaky_slope", m.leaky_slope);
   m.dropout = c.GetDouble("model.dropout", m.dropout);
   m.stability_weight = c.GetDouble("model.stability_weight", m.stability_weight);
   m.stability_margin = c.GetDouble("model.stability_margin", m.stability_margin);
-  m.stability = c.GetChoice("model.stability", m.stability, {"iss", "diss"});
+  m.stability = GetEnum(c, "model.stability", m.stability, kStabilityResiduals);
   m.ridge = c.GetDouble("model.ridge", m.ridge);
 
   DataSpec& d = t.data;
@@ -239,8 +351,9 @@ TrainConfig TrainConfig::FromConfig(io::Config& c) {
   d.future = c.GetInt("data.future", d.future);
   d.stride = c.GetInt("data.stride", d.stride);
   d.offset = c.GetInt("data.offset", d.offset);
-  d.sequence = c.GetChoice("data.sequence", d.sequence, {"window", "series"});
-  d.on_bad_row = c.GetChoice("data.on_bad_row", d.on_bad_row, {"error", "skip"});
+  d.sequence = GetEnum(c, "data.sequence", d.sequence, kSequenceModes);
+  d.on_bad_row = data::StringToOnBadRow(
+      c.GetChoice("data.on_bad_row", data::OnBadRowToString(d.on_bad_row), {"error", "skip"}));
   d.test_files = c.GetPaths("data.test_files", d.test_files);
   d.dt = c.GetDouble("data.dt", d.dt);
   d.segment_seconds = c.GetDouble("data.segment_seconds", d.segment_seconds);
@@ -249,25 +362,25 @@ TrainConfig TrainConfig::FromConfig(io::Config& c) {
   d.fraction = c.GetDouble("data.fraction", d.fraction);
 
   SplitSpec& s = t.split;
-  s.kind = c.GetChoice("split.kind", s.kind, {"shuffle", "trajectory", "chronological"});
+  s.kind = GetEnum(c, "split.kind", s.kind, kSplitKinds);
   s.train_fraction = c.GetDouble("split.train_fraction", s.train_fraction);
   s.gap = c.GetInt("split.gap", s.gap);
   s.seed = static_cast<std::uint64_t>(c.GetInt("split.seed", static_cast<std::int64_t>(s.seed)));
   s.validation_files = c.GetStrings("split.validation_files", s.validation_files);
   s.validation_trajectories = c.GetInt("split.validation_trajectories", s.validation_trajectories);
 
-  const std::vector<std::string> scalings{"none", "zscore", "minmax01", "minmax11"};
-  t.normalization.inputs = c.GetChoice("normalization.inputs", t.normalization.inputs, scalings);
-  t.normalization.outputs = c.GetChoice("normalization.outputs", t.normalization.outputs, scalings);
+  NormalizationSpec& n = t.normalization;
+  n.inputs = GetEnum(c, "normalization.inputs", n.inputs, kNormalizations);
+  n.outputs = GetEnum(c, "normalization.outputs", n.outputs, kNormalizations);
 
   OptimizerSpec& o = t.optimizer;
-  o.kind = c.GetChoice("optimizer.kind", o.kind, {"adam", "lm"});
+  o.kind = GetEnum(c, "optimizer.kind", o.kind, kOptimizerKinds);
   o.lr = c.GetDouble("optimizer.lr", o.lr);
   o.beta1 = c.GetDouble("optimizer.beta1", o.beta1);
   o.beta2 = c.GetDouble("optimizer.beta2", o.beta2);
   o.epsilon = c.GetDouble("optimizer.epsilon", o.epsilon);
   o.l2 = c.GetDouble("optimizer.l2", o.l2);
-  o.l2_mode = c.GetChoice("optimizer.l2_mode", o.l2_mode, {"loss", "decoupled"});
+  o.l2_mode = GetEnum(c, "optimizer.l2_mode", o.l2_mode, kL2Modes);
   o.mu = c.GetDouble("optimizer.mu", o.mu);
   o.mu_dec = c.GetDouble("optimizer.mu_dec", o.mu_dec);
   o.mu_inc = c.GetDouble("optimizer.mu_inc", o.mu_inc);

@@ -591,11 +591,11 @@ std::string FingerprintDifference(const std::string& saved, const std::string& n
 // What Levenberg–Marquardt training cannot do, refused before any data is read.
 void CheckLevenbergMarquardtChoice(const TrainConfig& config, const TrainOptions& options) {
   const ModelSpec& ms = config.model;
-  if (ms.kind != "mlp" && ms.kind != "relu") {
+  if (!IsFeedForward(ms.kind)) {
     throw Error(
         fmt::format("optimizer.kind = \"lm\" trains feed-forward networks (model.kind = \"mlp\" or "
                     "\"relu\"); model.kind = \"{}\" needs optimizer.kind = \"adam\"",
-                    ms.kind));
+                    ModelKindToString(ms.kind)));
   }
   if (ms.dropout > 0)
     throw Error("optimizer.kind = \"lm\" does not use model.dropout; set it to 0");
@@ -631,13 +631,13 @@ std::vector<std::vector<data::WindowIndex>> ByTrajectory(
 void SplitWindows(const SplitSpec& split, const data::Dataset& dataset,
                   const std::vector<data::WindowIndex>& windows,
                   std::vector<data::WindowIndex>* train_w, std::vector<data::WindowIndex>* val_w) {
-  if (split.kind == "shuffle") {
+  if (split.kind == SplitKind::kShuffle) {
     data::Split s = data::ShuffleSplit(windows.size(), 1.0 - split.train_fraction, split.seed);
     *train_w = data::Subset(windows, s.train);
     *val_w = data::Subset(windows, s.test);
     return;
   }
-  if (split.kind == "chronological") {
+  if (split.kind == SplitKind::kChronological) {
     // Blocked split of each recording: the first part trains, the last validates, `gap`
     // windows between them are dropped so that no validation window shares samples with a
     // training one when gap >= past + future.
@@ -821,7 +821,7 @@ RunData LoadAndSplit(const TrainConfig& config) {
                  torques->AccelerationDescription());
     // data.inputs and data.outputs select among the recordings' own columns; the computed τ_RBD
     // columns follow the inputs (so a glob such as "tau_*" never picks them up).
-    plan = PlanColumns(dataset, config.data, "nid");
+    plan = PlanColumns(dataset, config.data, ModelConfiguration::kNid);
     // Each output is paired with its joint's τ_RBD: the outputs must be the chain's torque
     // columns, in chain order.
     const std::vector<std::string> torque_columns = torques->TorqueColumnNames();
@@ -865,7 +865,8 @@ RunData LoadAndSplit(const TrainConfig& config) {
 
   std::vector<data::WindowIndex> train_w, val_w;
   SplitWindows(config.split, dataset, windows, &train_w, &val_w);
-  if (config.split.kind == "shuffle" && !val_w.empty() && window.length() > window.stride) {
+  if (config.split.kind == SplitKind::kShuffle && !val_w.empty() &&
+      window.length() > window.stride) {
     spdlog::warn(
         "split.kind = \"shuffle\" with windows of {} samples at stride {}: validation windows "
         "share samples with training windows, so the validation loss flatters; "
@@ -901,7 +902,7 @@ void TrainLinear(const TrainConfig& config, const RunData& run, const PreparedDa
   GatherWindows(pd, train_w, 0, train_w.size(), nn::InputLayout::kFlat, &X, &Y);
   nn::LinearModel linear_model;
   nn::LinearModelOptions lo;
-  lo.polynomial = ms.kind == "poly";
+  lo.polynomial = ms.kind == ModelKind::kPoly;
   lo.ridge = ms.ridge;
   nn::LinearModelSummary ls = linear_model.Fit(X.transpose(), Y.transpose(), lo);
   const double fit_seconds = Seconds(fit_start);
@@ -910,7 +911,7 @@ void TrainLinear(const TrainConfig& config, const RunData& run, const PreparedDa
         "model.kind = \"{}\": the {} features of the {} training windows are nearly collinear "
         "(condition number >= {:.2g}, model.ridge = {:g}): the fit can follow the noise; raise "
         "model.ridge (docs/training.md)",
-        ms.kind, ls.num_features, ls.num_samples, ls.condition, ms.ridge);
+        ModelKindToString(ms.kind), ls.num_features, ls.num_samples, ls.condition, ms.ridge);
   }
   model->linear = std::move(linear_model);
   summary->termination = TrainTermination::kConverged;
@@ -927,7 +928,7 @@ nn::ModelConfig NetworkConfig(const TrainConfig& config, const PreparedData<floa
                               const data::WindowOptions& window) {
   const ModelSpec& ms = config.model;
   nn::ModelConfig mc;
-  mc.kind = ms.kind;
+  mc.kind = ModelKindToString(ms.kind);
   mc.num_inputs = prepared.num_inputs();
   mc.num_outputs = prepared.num_outputs();
   mc.past = window.past;
@@ -939,8 +940,8 @@ nn::ModelConfig NetworkConfig(const TrainConfig& config, const PreparedData<floa
   mc.dropout = ms.dropout;
   mc.seed = config.training.seed;
   mc.threads = static_cast<int>(config.training.threads);
-  mc.series = config.data.sequence == "series";
-  if (window.target_offset != 0 && (ms.kind == "brnn" || ms.kind == "brnn_lstm")) {
+  mc.series = config.data.sequence == SequenceMode::kSeries;
+  if (window.target_offset != 0 && IsBidirectional(ms.kind)) {
     throw Error("data.offset needs a past-only window: not available for brnn models");
   }
   return mc;
@@ -967,9 +968,7 @@ bool TrainWithAdam(const TrainConfig& config, const TrainOptions& options,
   ao.beta2 = config.optimizer.beta2;
   ao.epsilon = config.optimizer.epsilon;
   ao.weight_decay = config.optimizer.l2;
-  ao.weight_decay_type = config.optimizer.l2_mode == "decoupled"
-                             ? optim::WeightDecayType::kDecoupled
-                             : optim::WeightDecayType::kL2;
+  ao.weight_decay_type = config.optimizer.l2_mode;
   optim::Adam<float> adam(ao);
   for (int i = 0; i < params.size(); ++i) {
     adam.AddParameterBlock(params.at(i).mutable_value().data(), params.at(i).grad().data(),
@@ -1018,7 +1017,7 @@ bool TrainWithAdam(const TrainConfig& config, const TrainOptions& options,
 
   TrainingStepOptions step_options;
   step_options.stability_weight = ms.stability_weight;
-  step_options.stability_diss = ms.stability == "diss";
+  step_options.stability_diss = ms.stability == StabilityResidual::kDiss;
   step_options.stability_margin = ms.stability_margin;
   TrainingStep step(&net, &adam, step_options);
   const int epochs = static_cast<int>(config.training.epochs);
@@ -1226,7 +1225,7 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
   if (!config.IsValid(&error)) throw Error(error);
   if (!options.IsValid(&error)) throw Error(error);
   const ModelSpec& ms = config.model;
-  const bool lm = config.optimizer.kind == "lm";
+  const bool lm = config.optimizer.kind == OptimizerKind::kLm;
   if (lm) CheckLevenbergMarquardtChoice(config, options);
   const RunFolder folder(options);
   RunData run = LoadAndSplit(config);
@@ -1237,7 +1236,7 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
   const std::vector<data::WindowIndex>& val_w = run.val_w;
   // data.sequence = "series": the windows (one per sample) joined into whole series.
   std::vector<SeriesIndex> train_s, val_s;
-  if (config.data.sequence == "series") {
+  if (config.data.sequence == SequenceMode::kSeries) {
     train_s = SeriesOfWindows(train_w);
     val_s = SeriesOfWindows(val_w);
     spdlog::info("data.sequence = \"series\": {} training series, {} validation series",
@@ -1246,7 +1245,7 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
 
   // ---- normalisation (training part only) ----------------------------------------------------
   std::vector<std::string> target_columns = plan.outputs;
-  if (plan.configuration == "esid") {
+  if (plan.configuration == ModelConfiguration::kEsid) {
     target_columns.clear();
     for (data::Trajectory& t : dataset.trajectories) {
       for (size_t j = 0; j < plan.outputs.size(); ++j) {
@@ -1299,8 +1298,7 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
     }
     if (!run.test_files.empty()) {
       EvaluationOptions eo;
-      eo.on_bad_row =
-          config.data.on_bad_row == "skip" ? data::OnBadRow::kSkip : data::OnBadRow::kError;
+      eo.on_bad_row = config.data.on_bad_row;
       summary.test_files = run.test_files;
       summary.test = Evaluate(model, run.test_files, eo);
       spdlog::info("test ({} files, {} windows): MAE mean {:.6g}, r2 global {:.6f}",
@@ -1320,11 +1318,11 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
     outputs.Commit();
     return summary;
   };
-  if (ms.kind == "ols" || ms.kind == "poly") {
+  if (IsLinear(ms.kind)) {
     TrainLinear(config, run, prepared, &model, &summary);
     return finish();
   }
-  if (window.target_offset != 0 && (ms.kind == "brnn" || ms.kind == "brnn_lstm")) {
+  if (window.target_offset != 0 && IsBidirectional(ms.kind)) {
     throw Error("data.offset needs a past-only window: not available for brnn models");
   }
   model.network_config = NetworkConfig(config, prepared, window);

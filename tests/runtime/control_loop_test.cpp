@@ -69,7 +69,7 @@ data::Dataset PlantData() {
 train::TrainedModel FitPlantModel() {
   const data::Dataset d = PlantData();
   train::TrainedModel m;
-  m.kind = "ols";
+  m.kind = train::ModelKind::kOls;
   for (int j = 0; j < kJoints; ++j) {
     for (const char* c : {"sin_q", "qd", "qdd"}) m.columns.inputs.push_back(c + std::to_string(j));
     m.columns.outputs.push_back("tau" + std::to_string(j));
@@ -99,7 +99,7 @@ train::TrainedModel FitPlantModel() {
 
 train::TrainedModel BaxterBrnn() {
   train::TrainedModel m;
-  m.kind = "brnn";
+  m.kind = train::ModelKind::kBrnn;
   for (const char* p : {"ang_left_", "vel_left_"}) {
     for (const char* j : {"s0", "s1", "e0", "e1", "w0", "w1", "w2"}) {
       m.columns.inputs.push_back(std::string(p) + j);

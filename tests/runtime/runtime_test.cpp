@@ -125,8 +125,8 @@ std::string CaseName(const Case& c) { return c.kind + "_" + c.configuration; }
 // bias path counts), linear models fitted to the recording.
 train::TrainedModel MakeModel(const Case& c, std::uint64_t seed) {
   train::TrainedModel m;
-  m.kind = c.kind;
-  m.columns.configuration = c.configuration;
+  m.kind = train::StringToModelKind(c.kind);
+  m.columns.configuration = train::StringToModelConfiguration(c.configuration);
   m.columns.inputs = Columns("ang_left_");
   for (const std::string& v : Columns("vel_left_")) m.columns.inputs.push_back(v);
   m.columns.outputs = Columns("torq_left_");

@@ -132,7 +132,7 @@ TEST_F(SweepSpecTest, LeaveOneTrajectoryOutHoldsOutEachFileAndValidatesOnTheNext
   const train::TrainConfig tc = train::TrainConfig::FromConfig(c);
   EXPECT_EQ(tc.data.files.size(), 11u);
   EXPECT_THAT(tc.data.files, ::testing::Not(::testing::Contains("Random_ang_vel_torq.csv")));
-  EXPECT_EQ(tc.split.kind, "trajectory");
+  EXPECT_EQ(tc.split.kind, train::SplitKind::kTrajectory);
   EXPECT_EQ(tc.split.validation_files,
             (std::vector<std::string>{"sin_XYZ_10s_T2_5_Tz_4T_r15_ang_vel_torq.csv"}));
   ASSERT_EQ(runs[0].evaluate.size(), 1u);

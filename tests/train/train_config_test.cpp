@@ -4,7 +4,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include <functional>
+#include <optional>
+#include <utility>
 
 #include "dynid/core/error.h"
 
@@ -22,20 +26,20 @@ TEST(TrainConfigTest, ShippedNidExperimentHasTheStudySetUp) {
   io::Config c = io::Config::FromFile(
       std::string(DYNID_SOURCE_DIR) + "/experiments/baxter/nid.toml", {"data.dir=/data"});
   TrainConfig t = TrainConfig::FromConfig(c);
-  EXPECT_EQ(t.model.kind, "brnn");
+  EXPECT_EQ(t.model.kind, ModelKind::kBrnn);
   EXPECT_EQ(t.model.units, (std::vector<std::int64_t>{64}));
   EXPECT_EQ(t.data.past, 5);
   EXPECT_EQ(t.data.future, 5);
   EXPECT_EQ(t.data.dir, std::filesystem::path("/data"));
-  EXPECT_EQ(t.optimizer.kind, "adam");
+  EXPECT_EQ(t.optimizer.kind, OptimizerKind::kAdam);
   EXPECT_DOUBLE_EQ(t.optimizer.lr, 1e-3);
   EXPECT_EQ(t.training.batch, 32);
   EXPECT_EQ(t.training.epochs, 200);
   // Validation on a whole recording by default (issue 17 item 4); the study's shuffle split
   // is an override.
-  EXPECT_EQ(t.split.kind, "trajectory");
+  EXPECT_EQ(t.split.kind, SplitKind::kTrajectory);
   EXPECT_EQ(t.split.validation_trajectories, 1);
-  EXPECT_EQ(t.normalization.inputs, "zscore");
+  EXPECT_EQ(t.normalization.inputs, data::NormalizerKind::kZScore);
 }
 
 // A dropout that would change nothing is refused: it acts between dense hidden layers only
@@ -86,8 +90,8 @@ TEST(TrainConfigTest, SeriesSequenceIsForWholeSeriesLstmOnly) {
       "[model]\nkind = \"lstm\"\nunits = [4]\n[data]\ndir = \"d\"\npast = 0\nfuture = 0\n"
       "sequence = \"series\"\n[split]\nkind = \"trajectory\"\n";
   const TrainConfig ok = Parse(base);
-  EXPECT_EQ(ok.data.sequence, "series");
-  EXPECT_EQ(Parse("[data]\ndir = \"d\"\n").data.sequence, "window");
+  EXPECT_EQ(ok.data.sequence, SequenceMode::kSeries);
+  EXPECT_EQ(Parse("[data]\ndir = \"d\"\n").data.sequence, SequenceMode::kWindow);
   EXPECT_EQ(ErrorMessage([&] { Parse(base, {"model.kind=\"gru\""}); }),
             "t.toml:8:12: data.sequence = \"series\" trains model.kind = \"lstm\" only (sequence "
             "to sequence); a gru model is many-to-one: use data.sequence = \"window\"");
@@ -124,6 +128,120 @@ TEST(TrainConfigTest, NumbersOutsideTheirKeysLimitsNameKeyAndPlace) {
       ErrorMessage(
           [] { Parse("[data]\ndir = \"d\"\n[optimizer]\nkind = \"lm\"\n", {"optimizer.mu=-1"}); }),
       "--set 'optimizer.mu=-1': optimizer: need mu > 0, 0 < mu_dec < 1 < mu_inc, mu_max > mu");
+}
+
+// Every choice key: a value outside its list names the key, the place (file:line:col or the
+// --set argument) and the allowed values, as io::Config::GetChoice words it.
+TEST(TrainConfigTest, BadChoiceNamesKeyPlaceAndAllowedValues) {
+  struct Case {
+    const char* table;
+    const char* key;
+    const char* allowed;
+  };
+  const Case cases[] = {
+      {"model", "kind", "brnn, gru, brnn_lstm, lstm, mlp, relu, ols, poly"},
+      {"model", "configuration", "nid, sid, esid"},
+      {"model", "stability", "iss, diss"},
+      {"data", "sequence", "window, series"},
+      {"data", "on_bad_row", "error, skip"},
+      {"split", "kind", "shuffle, trajectory, chronological"},
+      {"normalization", "inputs", "none, zscore, minmax01, minmax11"},
+      {"normalization", "outputs", "none, zscore, minmax01, minmax11"},
+      {"optimizer", "kind", "adam, lm"},
+      {"optimizer", "l2_mode", "loss, decoupled"},
+  };
+  for (const Case& c : cases) {
+    // The key on line 4 in its own table ([data] continued by a blank line).
+    const bool data_table = std::string(c.table) == "data";
+    const std::string text = "[data]\ndir = \"d\"\n" +
+                             (data_table ? std::string("\n") : fmt::format("[{}]\n", c.table)) +
+                             c.key + " = \"bogus\"\n";
+    const std::string key = std::string(c.table) + "." + c.key;
+    const int column = static_cast<int>(std::string(c.key).size()) + 4;
+    EXPECT_EQ(ErrorMessage([&] { Parse(text); }),
+              fmt::format("t.toml:4:{}: key '{}' is 'bogus', expected one of: {}", column, key,
+                          c.allowed))
+        << key;
+    EXPECT_EQ(ErrorMessage([&] { Parse("[data]\ndir = \"d\"\n", {key + "=\"bogus\""}); }),
+              fmt::format("--set '{}=\"bogus\"': key '{}' is 'bogus', expected one of: {}", key,
+                          key, c.allowed))
+        << key;
+  }
+}
+
+// Each spelling read back gives its value, and each value written gives its spelling.
+template <typename E, typename ToString, typename FromString>
+void ExpectRoundTrip(const std::vector<std::pair<E, std::string>>& spellings, ToString to_string,
+                     FromString from_string) {
+  for (const auto& [value, name] : spellings) {
+    EXPECT_EQ(std::string(to_string(value)), name);
+    EXPECT_EQ(from_string(to_string(value)), value) << name;
+  }
+}
+
+TEST(TrainConfigTest, EnumsRoundTripThroughTheirSpellings) {
+  ExpectRoundTrip<ModelKind>({{ModelKind::kBrnn, "brnn"},
+                              {ModelKind::kGru, "gru"},
+                              {ModelKind::kBrnnLstm, "brnn_lstm"},
+                              {ModelKind::kLstm, "lstm"},
+                              {ModelKind::kMlp, "mlp"},
+                              {ModelKind::kRelu, "relu"},
+                              {ModelKind::kOls, "ols"},
+                              {ModelKind::kPoly, "poly"}},
+                             ModelKindToString, StringToModelKind);
+  ExpectRoundTrip<ModelConfiguration>({{ModelConfiguration::kNid, "nid"},
+                                       {ModelConfiguration::kSid, "sid"},
+                                       {ModelConfiguration::kEsid, "esid"}},
+                                      ModelConfigurationToString, StringToModelConfiguration);
+  ExpectRoundTrip<StabilityResidual>(
+      {{StabilityResidual::kIss, "iss"}, {StabilityResidual::kDiss, "diss"}},
+      StabilityResidualToString, StringToStabilityResidual);
+  ExpectRoundTrip<SequenceMode>(
+      {{SequenceMode::kWindow, "window"}, {SequenceMode::kSeries, "series"}}, SequenceModeToString,
+      StringToSequenceMode);
+  ExpectRoundTrip<SplitKind>({{SplitKind::kShuffle, "shuffle"},
+                              {SplitKind::kTrajectory, "trajectory"},
+                              {SplitKind::kChronological, "chronological"}},
+                             SplitKindToString, StringToSplitKind);
+  ExpectRoundTrip<OptimizerKind>({{OptimizerKind::kAdam, "adam"}, {OptimizerKind::kLm, "lm"}},
+                                 OptimizerKindToString, StringToOptimizerKind);
+  ExpectRoundTrip<optim::WeightDecayType>(
+      {{optim::WeightDecayType::kL2, "loss"}, {optim::WeightDecayType::kDecoupled, "decoupled"}},
+      L2ModeToString, StringToL2Mode);
+  ExpectRoundTrip<Normalization>({{std::nullopt, "none"},
+                                  {data::NormalizerKind::kZScore, "zscore"},
+                                  {data::NormalizerKind::kMinMax01, "minmax01"},
+                                  {data::NormalizerKind::kMinMaxSymmetric, "minmax11"}},
+                                 NormalizationToString, StringToNormalization);
+  ExpectRoundTrip<data::OnBadRow>(
+      {{data::OnBadRow::kError, "error"}, {data::OnBadRow::kSkip, "skip"}}, data::OnBadRowToString,
+      data::StringToOnBadRow);
+  // The config's values parse to the enums (the boundary): one key per table.
+  const TrainConfig t = Parse(
+      "[model]\nkind = \"gru\"\nconfiguration = \"esid\"\nstability = \"diss\"\n[data]\n"
+      "dir = \"d\"\non_bad_row = \"skip\"\n[split]\nkind = \"chronological\"\n"
+      "[normalization]\ninputs = \"none\"\noutputs = \"minmax11\"\n[optimizer]\n"
+      "l2_mode = \"decoupled\"\n");
+  EXPECT_EQ(t.model.kind, ModelKind::kGru);
+  EXPECT_EQ(t.model.configuration, ModelConfiguration::kEsid);
+  EXPECT_EQ(t.model.stability, StabilityResidual::kDiss);
+  EXPECT_EQ(t.data.on_bad_row, data::OnBadRow::kSkip);
+  EXPECT_EQ(t.split.kind, SplitKind::kChronological);
+  EXPECT_EQ(t.normalization.inputs, std::nullopt);
+  EXPECT_EQ(t.normalization.outputs, data::NormalizerKind::kMinMaxSymmetric);
+  EXPECT_EQ(t.optimizer.l2_mode, optim::WeightDecayType::kDecoupled);
+}
+
+TEST(TrainConfigTest, UnknownSpellingsListTheAllowedValues) {
+  EXPECT_EQ(ErrorMessage([] { StringToModelKind("cnn"); }),
+            "unknown model kind 'cnn', expected one of: brnn, gru, brnn_lstm, lstm, mlp, relu, "
+            "ols, poly");
+  EXPECT_EQ(ErrorMessage([] { StringToModelConfiguration("xid"); }),
+            "unknown model configuration 'xid', expected one of: nid, sid, esid");
+  EXPECT_EQ(ErrorMessage([] { StringToNormalization("robust"); }),
+            "unknown normalization 'robust', expected one of: none, zscore, minmax01, minmax11");
+  EXPECT_EQ(ErrorMessage([] { StringToL2Mode("l2"); }),
+            "unknown l2 mode 'l2', expected one of: loss, decoupled");
 }
 
 }  // namespace

@@ -18,7 +18,7 @@
 namespace dynid::train {
 
 struct TrainedModel {
-  std::string kind;  // ModelSpec::kind
+  ModelKind kind = ModelKind::kBrnn;
   ColumnPlan columns;
   data::WindowOptions window;
   io::ColumnScaling input_scaling;

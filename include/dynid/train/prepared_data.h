@@ -23,7 +23,7 @@ struct ColumnPlan {
   std::vector<std::string> inputs;   // model inputs (q, q̇, and τ_RBD for sid/esid)
   std::vector<std::string> outputs;  // measured targets τ
   std::vector<std::string> rbd;      // τ_RBD, one per output (esid: added back to predictions)
-  std::string configuration = "nid";
+  ModelConfiguration configuration = ModelConfiguration::kNid;
 };
 
 // Data files of `spec`: the files of spec.dir matching spec.files (sorted). Throws
@@ -36,7 +36,7 @@ data::Dataset ReadRecordings(const std::vector<std::string>& files, const DataSp
 
 // Resolves the column selectors of `spec` against the dataset's columns for `configuration`.
 ColumnPlan PlanColumns(const data::Dataset& dataset, const DataSpec& spec,
-                       const std::string& configuration);
+                       ModelConfiguration configuration);
 
 // One trajectory, normalised: X is n_in × rows, Y is n_out × rows (targets: τ, or τ − τ_RBD
 // for esid), R is n_out × rows of τ_RBD (esid only, unnormalised, double).
@@ -63,7 +63,7 @@ struct PreparedData {
 
 // Normalisation statistics of the given columns over the rows that `windows` use (inputs) or
 // target (outputs): fitted on the training part only.
-io::ColumnScaling FitScaling(const std::string& kind, const data::Dataset& dataset,
+io::ColumnScaling FitScaling(const Normalization& kind, const data::Dataset& dataset,
                              const std::vector<std::string>& columns,
                              const std::vector<data::RowRef>& rows);
 

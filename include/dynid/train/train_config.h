@@ -7,12 +7,55 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "dynid/data/normalizer.h"
+#include "dynid/data/reader.h"
 #include "dynid/io/config.h"
+#include "dynid/optim/adam.h"
 #include "dynid/physics/physics_options.h"
 
 namespace dynid::train {
+
+// The configuration's choices, parsed once by FromConfig. Each XToString gives the spelling of
+// the configuration files (and of model.h5, run.json); each StringToX throws dynid::Error
+// naming the allowed values.
+enum class ModelKind { kBrnn, kGru, kBrnnLstm, kLstm, kMlp, kRelu, kOls, kPoly };
+enum class ModelConfiguration { kNid, kSid, kEsid };
+enum class StabilityResidual { kIss, kDiss };
+enum class SequenceMode { kWindow, kSeries };
+enum class SplitKind { kShuffle, kTrajectory, kChronological };
+enum class OptimizerKind { kAdam, kLm };
+// A column scaling: a normaliser, or none ("none").
+using Normalization = std::optional<data::NormalizerKind>;
+
+const char* ModelKindToString(ModelKind kind);
+ModelKind StringToModelKind(std::string_view s);
+const char* ModelConfigurationToString(ModelConfiguration configuration);
+ModelConfiguration StringToModelConfiguration(std::string_view s);
+const char* StabilityResidualToString(StabilityResidual residual);
+StabilityResidual StringToStabilityResidual(std::string_view s);
+const char* SequenceModeToString(SequenceMode mode);
+SequenceMode StringToSequenceMode(std::string_view s);
+const char* SplitKindToString(SplitKind kind);
+SplitKind StringToSplitKind(std::string_view s);
+const char* OptimizerKindToString(OptimizerKind kind);
+OptimizerKind StringToOptimizerKind(std::string_view s);
+std::string NormalizationToString(const Normalization& normalization);  // "none", "zscore", ...
+Normalization StringToNormalization(std::string_view s);
+// optimizer.l2_mode spells optim::WeightDecayType its own way: "loss" (kL2) | "decoupled".
+const char* L2ModeToString(optim::WeightDecayType type);
+optim::WeightDecayType StringToL2Mode(std::string_view s);
+
+// Recurrent kinds (model.units applies).
+bool IsRecurrent(ModelKind kind);
+// brnn, brnn_lstm: a window around the target (past and future halves).
+bool IsBidirectional(ModelKind kind);
+// mlp, relu: feed-forward networks on the flattened window.
+bool IsFeedForward(ModelKind kind);
+// ols, poly: closed-form least squares.
+bool IsLinear(ModelKind kind);
 
 // [model]
 struct ModelSpec {
@@ -21,10 +64,10 @@ struct ModelSpec {
   // lstm: stacked LSTM over the whole window (the hydraulic-arm study); mlp / relu: dense
   // networks on the flattened window; ols / poly: linear least squares on the flattened window
   // (poly adds squares and cross products).
-  std::string kind = "brnn";
+  ModelKind kind = ModelKind::kBrnn;
   // nid: inputs → τ; sid: inputs + τ_RBD → τ; esid: inputs + τ_RBD → τ − τ_RBD, predicting
   // τ_RBD + output.
-  std::string configuration = "nid";
+  ModelConfiguration configuration = ModelConfiguration::kNid;
   std::vector<std::int64_t> units{64};  // recurrent layer sizes (per direction for brnn)
   std::vector<std::int64_t> hidden;     // dense hidden widths (mlp 64-128-64, relu 100, lstm head)
   std::string activation = "tanh";  // hidden dense activation: tanh|sigmoid|relu|leaky_relu|linear
@@ -32,8 +75,8 @@ struct ModelSpec {
   double dropout = 0.0;            // on the hidden dense layers / recurrent outputs (training only)
   double stability_weight = 0.0;   // λ of the GRU stability penalty λ·Σ max(ν + ε, 0)
   double stability_margin = 0.05;  // ε
-  std::string stability = "iss";   // which residual the penalty uses: iss | diss
-  double ridge = 0.0;              // ols / poly: ridge λ (0 = plain least squares)
+  StabilityResidual stability = StabilityResidual::kIss;  // which residual the penalty uses
+  double ridge = 0.0;  // ols / poly: ridge λ (0 = plain least squares)
 
   bool IsValid(std::string* error) const;
 };
@@ -52,9 +95,9 @@ struct DataSpec {
   // window: many-to-one on windows of past + 1 + future samples; series: sequence to sequence
   // (model.kind lstm, past = future = 0): the LSTM reads each whole training series from a
   // zero state and predicts the outputs at every step, batches of whole series.
-  std::string sequence = "window";
-  std::string on_bad_row = "error";  // error | skip
-  double dt = 0.0;                   // sampling period [s]; 0 = estimate
+  SequenceMode sequence = SequenceMode::kWindow;
+  data::OnBadRow on_bad_row = data::OnBadRow::kError;
+  double dt = 0.0;  // sampling period [s]; 0 = estimate
   // Training-set selections, applied to the training windows after the split (the studies'
   // training-size sweeps). At most one segment length may be set (0 = off).
   double segment_seconds = 0.0;      // one random contiguous segment of this duration
@@ -74,7 +117,7 @@ struct SplitSpec {
   // for validation (validation_files, or the last `validation_trajectories` files);
   // chronological: the first train_fraction of each trajectory's windows train, the rest
   // validate, with `gap` windows dropped between them.
-  std::string kind = "shuffle";
+  SplitKind kind = SplitKind::kShuffle;
   double train_fraction = 0.8;
   std::int64_t gap = 0;
   std::uint64_t seed = 1;
@@ -86,21 +129,22 @@ struct SplitSpec {
 
 // [normalization]
 struct NormalizationSpec {
-  std::string inputs = "zscore";  // none | zscore | minmax01 | minmax11
-  std::string outputs = "zscore";
+  Normalization inputs = data::NormalizerKind::kZScore;  // none | zscore | minmax01 | minmax11
+  Normalization outputs = data::NormalizerKind::kZScore;
 
   bool IsValid(std::string* error) const;
 };
 
 // [optimizer]
 struct OptimizerSpec {
-  std::string kind = "adam";  // adam | lm
+  OptimizerKind kind = OptimizerKind::kAdam;
   double lr = 1e-3;
   double beta1 = 0.9;
   double beta2 = 0.999;
   double epsilon = 1e-7;  // Keras's default (the Baxter study's code)
   double l2 = 0.0;
-  std::string l2_mode = "loss";  // loss (MATLAB L2Regularization: λ/2‖w‖² in the loss) | decoupled
+  // loss (kL2; MATLAB L2Regularization: λ/2‖w‖² in the loss) | decoupled (AdamW)
+  optim::WeightDecayType l2_mode = optim::WeightDecayType::kL2;
   // Levenberg–Marquardt (MATLAB trainlm defaults).
   double mu = 1e-3;
   double mu_dec = 0.1;
