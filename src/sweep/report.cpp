@@ -223,8 +223,7 @@ plot::Figure PredictionFigure(const fs::path& dir, int run, const std::string& e
   if (fs::is_directory(path)) files = {data::ListDataFiles(path).front()};
   const train::TrainedModel model = train::LoadTrainedModel(run_dir / "model.h5");
   data::ReadOptions ro;
-  ro.on_bad_row =
-      j.value("on_bad_row", "error") == "skip" ? data::OnBadRow::kSkip : data::OnBadRow::kError;
+  ro.on_bad_row = data::StringToOnBadRow(j.value("on_bad_row", "error"));
   const data::Dataset d = data::ReadDataset(files, ro, nullptr);
   const std::vector<train::FilePrediction> p = train::PredictDataset(model, d, {});
   const train::FilePrediction& fp = p.front();

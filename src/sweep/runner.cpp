@@ -25,6 +25,7 @@
 
 #include "dynid/core/error.h"
 #include "dynid/core/read_file.h"
+#include "dynid/data/reader.h"
 #include "dynid/io/atomic_file.h"
 #include "dynid/io/config.h"
 #include "dynid/io/file_lock.h"
@@ -415,8 +416,7 @@ RunOneOutcome RunOne(const fs::path& dir, int index, const RunOneOptions& option
     const auto eval_start = Clock::now();
     const train::TrainedModel model = train::LoadTrainedModel(run_dir / "model.h5");
     train::EvaluationOptions eo;
-    eo.on_bad_row =
-        run.value("on_bad_row", "error") == "skip" ? data::OnBadRow::kSkip : data::OnBadRow::kError;
+    eo.on_bad_row = data::StringToOnBadRow(run.value("on_bad_row", "error"));
     std::vector<std::pair<std::string, train::Evaluation>> evaluations;
     for (const auto& e : run.at("evaluate")) {
       const std::string name = e.at("name").get<std::string>();

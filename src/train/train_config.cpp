@@ -321,9 +321,11 @@ physics::PhysicsOptions PhysicsFromConfig(io::Config& c, const TrainConfig& t) {
 
 }  // namespace
 
-TrainConfig TrainConfig::FromConfig(io::Config& c) {
-  TrainConfig t;
-  ModelSpec& m = t.model;
+namespace {
+
+// The sections of FromConfig, each key read with its default.
+ModelSpec ModelFromConfig(io::Config& c) {
+  ModelSpec m;
   m.kind = GetEnum(c, "model.kind", m.kind, kModelKinds);
   m.configuration = GetEnum(c, "model.configuration", m.configuration, kConfigurations);
   m.units = c.GetInts("model.units", m.units);
@@ -340,8 +342,11 @@ TrainConfig TrainConfig::FromConfig(io::Config& c) {
   m.stability_margin = c.GetDouble("model.stability_margin", m.stability_margin);
   m.stability = GetEnum(c, "model.stability", m.stability, kStabilityResiduals);
   m.ridge = c.GetDouble("model.ridge", m.ridge);
+  return m;
+}
 
-  DataSpec& d = t.data;
+DataSpec DataFromConfig(io::Config& c) {
+  DataSpec d;
   d.dir = c.GetPath("data.dir", d.dir);
   d.files = c.GetStrings("data.files", d.files);
   d.inputs = c.GetStrings("data.inputs", d.inputs);
@@ -360,20 +365,29 @@ TrainConfig TrainConfig::FromConfig(io::Config& c) {
   d.segment_samples = c.GetInt("data.segment_samples", d.segment_samples);
   d.segment_seed = c.GetInt("data.segment_seed", d.segment_seed);
   d.fraction = c.GetDouble("data.fraction", d.fraction);
+  return d;
+}
 
-  SplitSpec& s = t.split;
+SplitSpec SplitFromConfig(io::Config& c) {
+  SplitSpec s;
   s.kind = GetEnum(c, "split.kind", s.kind, kSplitKinds);
   s.train_fraction = c.GetDouble("split.train_fraction", s.train_fraction);
   s.gap = c.GetInt("split.gap", s.gap);
   s.seed = static_cast<std::uint64_t>(c.GetInt("split.seed", static_cast<std::int64_t>(s.seed)));
   s.validation_files = c.GetStrings("split.validation_files", s.validation_files);
   s.validation_trajectories = c.GetInt("split.validation_trajectories", s.validation_trajectories);
+  return s;
+}
 
-  NormalizationSpec& n = t.normalization;
+NormalizationSpec NormalizationFromConfig(io::Config& c) {
+  NormalizationSpec n;
   n.inputs = GetEnum(c, "normalization.inputs", n.inputs, kNormalizations);
   n.outputs = GetEnum(c, "normalization.outputs", n.outputs, kNormalizations);
+  return n;
+}
 
-  OptimizerSpec& o = t.optimizer;
+OptimizerSpec OptimizerFromConfig(io::Config& c) {
+  OptimizerSpec o;
   o.kind = GetEnum(c, "optimizer.kind", o.kind, kOptimizerKinds);
   o.lr = c.GetDouble("optimizer.lr", o.lr);
   o.beta1 = c.GetDouble("optimizer.beta1", o.beta1);
@@ -387,8 +401,11 @@ TrainConfig TrainConfig::FromConfig(io::Config& c) {
   o.mu_max = c.GetDouble("optimizer.mu_max", o.mu_max);
   o.min_grad = c.GetDouble("optimizer.min_grad", o.min_grad);
   o.max_fail = c.GetInt("optimizer.max_fail", o.max_fail);
+  return o;
+}
 
-  TrainingSpec& r = t.training;
+TrainingSpec TrainingFromConfig(io::Config& c) {
+  TrainingSpec r;
   r.epochs = c.GetInt("training.epochs", r.epochs);
   r.batch = c.GetInt("training.batch", r.batch);
   r.seed = static_cast<std::uint64_t>(c.GetInt("training.seed", static_cast<std::int64_t>(r.seed)));
@@ -396,7 +413,19 @@ TrainConfig TrainConfig::FromConfig(io::Config& c) {
   r.patience = c.GetInt("training.patience", r.patience);
   r.checkpoint_every = c.GetInt("training.checkpoint_every", r.checkpoint_every);
   r.restore_best = c.GetBool("training.restore_best", r.restore_best);
+  return r;
+}
 
+}  // namespace
+
+TrainConfig TrainConfig::FromConfig(io::Config& c) {
+  TrainConfig t;
+  t.model = ModelFromConfig(c);
+  t.data = DataFromConfig(c);
+  t.split = SplitFromConfig(c);
+  t.normalization = NormalizationFromConfig(c);
+  t.optimizer = OptimizerFromConfig(c);
+  t.training = TrainingFromConfig(c);
   if (c.Has("physics")) t.physics = PhysicsFromConfig(c, t);
 
   c.CheckAllUsed();

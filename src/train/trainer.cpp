@@ -32,6 +32,7 @@
 #include "dynid/train/model_store.h"
 #include "dynid/train/prepared_data.h"
 #include "dynid/train/training_step.h"
+#include "train/trainer_internal.h"
 
 namespace dynid::train {
 namespace {
@@ -59,102 +60,6 @@ std::string FormatDuration(double s) {
   return fmt::format("{}s", t);
 }
 
-// ---- checkpoint -----------------------------------------------------------------------------
-
-struct Checkpoint {
-  int epoch = 0;           // epoch in progress (0-based)
-  std::int64_t batch = 0;  // next batch of that epoch
-  double epoch_loss_sum = 0.0;
-  std::int64_t epoch_windows = 0;
-  int best_epoch = 0;
-  double best_val = std::numeric_limits<double>::infinity();
-  int bad_epochs = 0;
-  Eigen::VectorXf weights, best_weights;
-  optim::AdamState<float> adam;
-  std::vector<EpochRecord> history;
-  std::string config_toml;
-  std::string data_fingerprint;  // DataFingerprint of the run's data; empty in old checkpoints
-  // Seconds of the per-epoch validation passes so far (0 in old checkpoints): a resumed run's
-  // training time excludes the passes of every epoch, not only this process's.
-  double validation_seconds = 0.0;
-};
-
-std::filesystem::path CheckpointPath(const TrainOptions& o) { return o.out_dir / "checkpoint.h5"; }
-
-void WriteCheckpoint(const std::filesystem::path& path, const Checkpoint& c) {
-  io::WriteAtomically(path, [&](const std::filesystem::path& tmp) {
-    io::H5Writer w(tmp, path);
-    w.SetAttribute("/", "format", std::string("dynid-checkpoint"));
-    w.SetAttribute("/", "epoch", std::int64_t{c.epoch});
-    w.SetAttribute("/", "batch", c.batch);
-    w.SetAttribute("/", "epoch_loss_sum", c.epoch_loss_sum);
-    w.SetAttribute("/", "epoch_windows", c.epoch_windows);
-    w.SetAttribute("/", "best_epoch", std::int64_t{c.best_epoch});
-    w.SetAttribute("/", "best_val", c.best_val);
-    w.SetAttribute("/", "bad_epochs", std::int64_t{c.bad_epochs});
-    w.SetAttribute("/", "adam_step", c.adam.step);
-    w.SetAttribute("/", "config", c.config_toml);
-    w.SetAttribute("/", "data", c.data_fingerprint);
-    w.SetAttribute("/", "validation_seconds", c.validation_seconds);
-    // float32 storage of float values is exact, so a resumed run continues bit for bit.
-    w.WriteVector("/weights", c.weights.cast<double>(), io::H5Precision::kFloat32);
-    w.WriteVector("/best_weights", c.best_weights.cast<double>(), io::H5Precision::kFloat32);
-    w.WriteVector(
-        "/adam_m",
-        Eigen::Map<const Eigen::VectorXf>(c.adam.first_moment.data(),
-                                          static_cast<Eigen::Index>(c.adam.first_moment.size()))
-            .cast<double>(),
-        io::H5Precision::kFloat32);
-    w.WriteVector(
-        "/adam_v",
-        Eigen::Map<const Eigen::VectorXf>(c.adam.second_moment.data(),
-                                          static_cast<Eigen::Index>(c.adam.second_moment.size()))
-            .cast<double>(),
-        io::H5Precision::kFloat32);
-    Eigen::MatrixXd h(static_cast<Eigen::Index>(c.history.size()), 4);
-    for (size_t i = 0; i < c.history.size(); ++i) {
-      h.row(static_cast<Eigen::Index>(i)) << c.history[i].epoch, c.history[i].train_loss,
-          c.history[i].val_loss, c.history[i].seconds;
-    }
-    w.WriteMatrix("/history", h);
-    w.Close();
-  });
-}
-
-Checkpoint ReadCheckpoint(const std::filesystem::path& path, Eigen::Index num_weights) {
-  io::H5Reader r(path);
-  if (!r.HasAttribute("/", "format") || r.StringAttribute("/", "format") != "dynid-checkpoint") {
-    throw Error(fmt::format("{}: not a dynid checkpoint", path.string()));
-  }
-  Checkpoint c;
-  c.epoch = static_cast<int>(r.IntAttribute("/", "epoch"));
-  c.batch = r.IntAttribute("/", "batch");
-  c.epoch_loss_sum = r.DoubleAttribute("/", "epoch_loss_sum");
-  c.epoch_windows = r.IntAttribute("/", "epoch_windows");
-  c.best_epoch = static_cast<int>(r.IntAttribute("/", "best_epoch"));
-  c.best_val = r.DoubleAttribute("/", "best_val");
-  c.bad_epochs = static_cast<int>(r.IntAttribute("/", "bad_epochs"));
-  c.adam.step = r.IntAttribute("/", "adam_step");
-  c.config_toml = r.StringAttribute("/", "config");
-  if (r.HasAttribute("/", "data")) c.data_fingerprint = r.StringAttribute("/", "data");
-  if (r.HasAttribute("/", "validation_seconds")) {
-    c.validation_seconds = r.DoubleAttribute("/", "validation_seconds");
-  }
-  c.weights = r.ReadVector("/weights", num_weights).cast<float>();
-  c.best_weights = r.ReadVector("/best_weights", num_weights).cast<float>();
-  Eigen::VectorXf m = r.ReadVector("/adam_m", num_weights).cast<float>();
-  Eigen::VectorXf v = r.ReadVector("/adam_v", num_weights).cast<float>();
-  c.adam.first_moment.assign(m.data(), m.data() + m.size());
-  c.adam.second_moment.assign(v.data(), v.data() + v.size());
-  Eigen::MatrixXd h = r.ReadMatrix("/history", -1, 4);
-  for (Eigen::Index i = 0; i < h.rows(); ++i) {
-    c.history.push_back({static_cast<int>(h(i, 0)), h(i, 1), h(i, 2), h(i, 3)});
-  }
-  return c;
-}
-
-// ---- outputs --------------------------------------------------------------------------------
-
 std::string HistoryCsv(const std::vector<EpochRecord>& history) {
   std::string out = "epoch,train_loss,val_loss,seconds\n";
   for (const EpochRecord& e : history) {
@@ -177,22 +82,22 @@ nlohmann::json MetricsJson(const TrainSummary& s) {
   j["val_windows"] = s.val_windows;
   if (!s.selection.empty()) j["selection"] = s.selection;
   j["outputs"] = s.outputs;
-  nlohmann::json mae = nlohmann::json::array(), rmse = nlohmann::json::array();
-  for (double v : s.val_mae) mae.push_back(stats::FiniteOrNull(v));
-  for (double v : s.val_rmse) rmse.push_back(stats::FiniteOrNull(v));
-  j["val_mae"] = mae;
-  j["val_rmse"] = rmse;
-  j["val_mae_mean"] = stats::FiniteOrNull(s.val_mae_mean);
-  j["val_mae_cumulative"] = stats::FiniteOrNull(s.validation.mae_cumulative);
-  // nmse, nrmse, fit % per output (stats/metrics.h); empty without validation windows.
+  // Per output, in the outputs' units; NaN-filled (null) without validation windows.
   const auto per_output = [](const std::vector<double>& v) {
     nlohmann::json a = nlohmann::json::array();
     for (double x : v) a.push_back(stats::FiniteOrNull(x));
     return a;
   };
-  j["val_nmse"] = per_output(s.validation.nmse);
-  j["val_nrmse"] = per_output(s.validation.nrmse);
-  j["val_fit_percent"] = per_output(s.validation.fit_percent);
+  j["val_mae"] = per_output(s.val_mae);
+  j["val_rmse"] = per_output(s.val_rmse);
+  j["val_mae_mean"] = stats::FiniteOrNull(s.val_mae_mean);
+  // The cumulative MAE and nmse, nrmse, fit % per output (stats/metrics.h) as `dynid eval`
+  // writes them; empty without validation windows.
+  const nlohmann::json validation = stats::RegressionMetricsJson(s.validation);
+  j["val_mae_cumulative"] = validation["mae_cumulative"];
+  j["val_nmse"] = validation["nmse"];
+  j["val_nrmse"] = validation["nrmse"];
+  j["val_fit_percent"] = validation["fit_percent"];
   j["val_r2_global"] = stats::FiniteOrNull(s.val_r2_global);
   nlohmann::json nu = nlohmann::json::array();
   for (const auto& g : s.stability) {
@@ -548,47 +453,6 @@ class RunFolder {
   std::unique_ptr<io::FileLock> lock_;
 };
 
-// What the run trains on, for --resume to refuse a checkpoint of other data (a deleted or
-// edited file would otherwise resume on half the windows, issue 19): per trajectory its source,
-// shape and an FNV-1a hash of its column names and values, one line each.
-std::string DataFingerprint(const data::Dataset& dataset) {
-  std::string out;
-  for (const data::Trajectory& t : dataset.trajectories) {
-    std::uint64_t h = 14695981039346656037ull;
-    auto mix = [&](const void* p, std::size_t n) {
-      const auto* b = static_cast<const unsigned char*>(p);
-      for (std::size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
-    };
-    for (const std::string& c : t.columns) mix(c.data(), c.size() + 1);
-    mix(t.values.data(), static_cast<std::size_t>(t.values.size()) * sizeof(double));
-    out += fmt::format("{}\t{}x{}\t{:016x}\n", t.source, t.values.rows(), t.values.cols(), h);
-  }
-  return out;
-}
-
-// The first line where two fingerprints differ, said in words.
-std::string FingerprintDifference(const std::string& saved, const std::string& now) {
-  auto lines = [](const std::string& s) {
-    std::vector<std::string> v;
-    std::istringstream in(s);
-    for (std::string l; std::getline(in, l);) v.push_back(l);
-    return v;
-  };
-  auto source = [](const std::string& l) { return l.substr(0, l.find('\t')); };
-  const std::vector<std::string> a = lines(saved), b = lines(now);
-  for (const std::string& l : a) {
-    if (std::find(b.begin(), b.end(), l) != b.end()) continue;
-    const bool present = std::any_of(b.begin(), b.end(),
-                                     [&](const std::string& m) { return source(m) == source(l); });
-    return present ? source(l) + " changed" : source(l) + " is gone";
-  }
-  for (const std::string& l : b) {
-    if (std::find(a.begin(), a.end(), l) == a.end()) return source(l) + " is new";
-  }
-  return "the files differ";
-}
-
-// What Levenberg–Marquardt training cannot do, refused before any data is read.
 void CheckLevenbergMarquardtChoice(const TrainConfig& config, const TrainOptions& options) {
   const ModelSpec& ms = config.model;
   if (!IsFeedForward(ms.kind)) {
@@ -795,64 +659,61 @@ std::vector<std::string> HeldOutTestFiles(const DataSpec& spec,
   return out;
 }
 
-RunData LoadAndSplit(const TrainConfig& config) {
-  const ModelSpec& ms = config.model;
+// [physics]: the rigid-body model that computes the τ_RBD columns (added to the dataset) and
+// the column plan with them as inputs.
+ColumnPlan PlanPhysicsColumns(const TrainConfig& config, data::Dataset* dataset,
+                              std::shared_ptr<const physics::RigidBodyTorques>* out) {
+  const data::Dataset& d = *dataset;
+  // The model keeps the training data's sampling period for its q̈ estimate (physics.h):
+  // the median over the training files (they share the reader's pooled estimate).
+  physics::PhysicsOptions p = *config.physics;
+  std::vector<double> periods;
+  for (const data::Trajectory& t : d.trajectories) periods.push_back(t.dt);
+  if (periods.empty()) throw Error("no trajectories to train on");
+  std::nth_element(periods.begin(), periods.begin() + periods.size() / 2, periods.end());
+  if (p.qdd.empty()) p.dt = periods[periods.size() / 2];
+  auto torques = std::make_shared<const physics::RigidBodyTorques>(std::move(p));
+  spdlog::info("physics: {}; qdd: {}", torques->ModelDescription(),
+               torques->AccelerationDescription());
+  // data.inputs and data.outputs select among the recordings' own columns; the computed τ_RBD
+  // columns follow the inputs (so a glob such as "tau_*" never picks them up).
+  ColumnPlan plan = PlanColumns(d, config.data, ModelConfiguration::kNid);
+  // Each output is paired with its joint's τ_RBD: the outputs must be the chain's torque
+  // columns, in chain order.
+  const std::vector<std::string> torque_columns = torques->TorqueColumnNames();
+  if (plan.outputs != torque_columns) {
+    throw Error(
+        fmt::format("data.outputs selects {}; with [physics] the outputs are the chain's torques "
+                    "physics.tau = '{}', in chain order: {} (list them so in data.outputs)",
+                    data::NameListForMessage(plan.outputs), torques->options().tau,
+                    data::NameListForMessage(torque_columns)));
+  }
+  torques->AddColumns(dataset);
+  plan.configuration = config.model.configuration;
+  plan.rbd = torques->ColumnNames();
+  for (const std::string& c : plan.rbd) {
+    if (std::find(plan.inputs.begin(), plan.inputs.end(), c) != plan.inputs.end() ||
+        std::find(plan.outputs.begin(), plan.outputs.end(), c) != plan.outputs.end()) {
+      throw Error(fmt::format(
+          "column '{}' is selected by data.inputs or data.outputs and computed by [physics] "
+          "(physics.column): select the recordings' own columns only",
+          c));
+    }
+    plan.inputs.push_back(c);
+  }
+  *out = std::move(torques);
+  return plan;
+}
+
+// The windows of data.past, data.future, data.stride and data.offset, checked to fit in every
+// trajectory.
+data::WindowOptions WindowsOf(const DataSpec& spec, const data::Dataset& dataset) {
   std::string error;
-  std::vector<std::string> files = ResolveDataFiles(config.data);
-  data::ReadSummary read_summary;
-  data::Dataset dataset = ReadRecordings(files, config.data, &read_summary);
-  if (read_summary.dropped_rows > 0) {
-    spdlog::warn("skipped {} malformed rows (data.on_bad_row = \"skip\"):\n{}",
-                 read_summary.dropped_rows, read_summary.Report());
-  }
-  std::shared_ptr<const physics::RigidBodyTorques> torques;
-  ColumnPlan plan;
-  if (config.physics) {
-    // The model keeps the training data's sampling period for its q̈ estimate (physics.h):
-    // the median over the training files (they share the reader's pooled estimate).
-    physics::PhysicsOptions p = *config.physics;
-    std::vector<double> periods;
-    for (const data::Trajectory& t : dataset.trajectories) periods.push_back(t.dt);
-    if (periods.empty()) throw Error("no trajectories to train on");
-    std::nth_element(periods.begin(), periods.begin() + periods.size() / 2, periods.end());
-    if (p.qdd.empty()) p.dt = periods[periods.size() / 2];
-    torques = std::make_shared<const physics::RigidBodyTorques>(std::move(p));
-    spdlog::info("physics: {}; qdd: {}", torques->ModelDescription(),
-                 torques->AccelerationDescription());
-    // data.inputs and data.outputs select among the recordings' own columns; the computed τ_RBD
-    // columns follow the inputs (so a glob such as "tau_*" never picks them up).
-    plan = PlanColumns(dataset, config.data, ModelConfiguration::kNid);
-    // Each output is paired with its joint's τ_RBD: the outputs must be the chain's torque
-    // columns, in chain order.
-    const std::vector<std::string> torque_columns = torques->TorqueColumnNames();
-    if (plan.outputs != torque_columns) {
-      throw Error(
-          fmt::format("data.outputs selects {}; with [physics] the outputs are the chain's torques "
-                      "physics.tau = '{}', in chain order: {} (list them so in data.outputs)",
-                      data::NameListForMessage(plan.outputs), torques->options().tau,
-                      data::NameListForMessage(torque_columns)));
-    }
-    torques->AddColumns(&dataset);
-    plan.configuration = ms.configuration;
-    plan.rbd = torques->ColumnNames();
-    for (const std::string& c : plan.rbd) {
-      if (std::find(plan.inputs.begin(), plan.inputs.end(), c) != plan.inputs.end() ||
-          std::find(plan.outputs.begin(), plan.outputs.end(), c) != plan.outputs.end()) {
-        throw Error(fmt::format(
-            "column '{}' is selected by data.inputs or data.outputs and computed by [physics] "
-            "(physics.column): select the recordings' own columns only",
-            c));
-      }
-      plan.inputs.push_back(c);
-    }
-  } else {
-    plan = PlanColumns(dataset, config.data, ms.configuration);
-  }
   data::WindowOptions window;
-  window.past = static_cast<int>(config.data.past);
-  window.future = static_cast<int>(config.data.future);
-  window.stride = static_cast<int>(config.data.stride);
-  window.target_offset = static_cast<int>(config.data.offset);
+  window.past = static_cast<int>(spec.past);
+  window.future = static_cast<int>(spec.future);
+  window.stride = static_cast<int>(spec.stride);
+  window.target_offset = static_cast<int>(spec.offset);
   if (!window.IsValid(&error)) throw Error("data: " + error);
   const Eigen::Index needed = window.length() + std::max(0, window.target_offset - window.future);
   for (const data::Trajectory& t : dataset.trajectories) {
@@ -861,6 +722,21 @@ RunData LoadAndSplit(const TrainConfig& config) {
                               t.rows(), needed));
     }
   }
+  return window;
+}
+
+RunData LoadAndSplit(const TrainConfig& config) {
+  std::vector<std::string> files = ResolveDataFiles(config.data);
+  data::ReadSummary read_summary;
+  data::Dataset dataset = ReadRecordings(files, config.data, &read_summary);
+  if (read_summary.dropped_rows > 0) {
+    spdlog::warn("skipped {} malformed rows (data.on_bad_row = \"skip\"):\n{}",
+                 read_summary.dropped_rows, read_summary.Report());
+  }
+  std::shared_ptr<const physics::RigidBodyTorques> torques;
+  ColumnPlan plan = config.physics ? PlanPhysicsColumns(config, &dataset, &torques)
+                                   : PlanColumns(dataset, config.data, config.model.configuration);
+  const data::WindowOptions window = WindowsOf(config.data, dataset);
   const std::vector<data::WindowIndex> windows = data::MakeWindows(dataset, window);
 
   std::vector<data::WindowIndex> train_w, val_w;
@@ -947,221 +823,261 @@ nn::ModelConfig NetworkConfig(const TrainConfig& config, const PreparedData<floa
   return mc;
 }
 
-// Mini-batch Adam training of the model's network with checkpoints (every N epochs, on a stop
-// request), --resume, early stopping on the validation loss and best-weight restore. Returns
-// false if the run was interrupted (the summary says where; the checkpoint holds the state);
-// a non-finite loss throws after filling the summary.
-bool TrainWithAdam(const TrainConfig& config, const TrainOptions& options,
-                   const std::string& data_fingerprint, const PreparedData<float>& prepared,
-                   const std::vector<data::WindowIndex>& train_w,
-                   const std::vector<data::WindowIndex>& val_w,
-                   const std::vector<SeriesIndex>& train_s, const std::vector<SeriesIndex>& val_s,
-                   Clock::time_point start, TrainedModel* model, TrainSummary* summary) {
-  const ModelSpec& ms = config.model;
-  nn::Model<float>& net = *model->network;
-  MatrixXf x, y;
-  nn::ParameterStore<float>& params = net.parameters();
-
+optim::AdamOptions AdamOptionsOf(const OptimizerSpec& o) {
   optim::AdamOptions ao;
-  ao.learning_rate = config.optimizer.lr;
-  ao.beta1 = config.optimizer.beta1;
-  ao.beta2 = config.optimizer.beta2;
-  ao.epsilon = config.optimizer.epsilon;
-  ao.weight_decay = config.optimizer.l2;
-  ao.weight_decay_type = config.optimizer.l2_mode;
-  optim::Adam<float> adam(ao);
-  for (int i = 0; i < params.size(); ++i) {
-    adam.AddParameterBlock(params.at(i).mutable_value().data(), params.at(i).grad().data(),
-                           params.at(i).value().size());
+  ao.learning_rate = o.lr;
+  ao.beta1 = o.beta1;
+  ao.beta2 = o.beta2;
+  ao.epsilon = o.epsilon;
+  ao.weight_decay = o.l2;
+  ao.weight_decay_type = o.l2_mode;
+  return ao;
+}
+
+TrainingStepOptions StepOptionsOf(const ModelSpec& ms) {
+  TrainingStepOptions so;
+  so.stability_weight = ms.stability_weight;
+  so.stability_diss = ms.stability == StabilityResidual::kDiss;
+  so.stability_margin = ms.stability_margin;
+  return so;
+}
+
+// Mini-batch Adam training of the model's network with checkpoints (every N epochs, on a stop
+// request), --resume, early stopping on the validation loss and best-weight restore. A training
+// example is a window, or with data.sequence = "series" a whole series; the shuffle of an epoch
+// and the dropout masks of a batch are pure functions of (seed, epoch, batch), so that a resumed
+// run ends bit for bit as an uninterrupted one.
+class AdamTraining {
+ public:
+  AdamTraining(const TrainConfig& config, const TrainOptions& options,
+               const PreparedData<float>& prepared, const std::vector<data::WindowIndex>& train_w,
+               const std::vector<data::WindowIndex>& val_w, const std::vector<SeriesIndex>& train_s,
+               const std::vector<SeriesIndex>& val_s, Clock::time_point start, TrainedModel* model)
+      : config_(config),
+        options_(options),
+        prepared_(prepared),
+        train_w_(train_w),
+        val_w_(val_w),
+        train_s_(train_s),
+        val_s_(val_s),
+        start_(start),
+        model_(*model),
+        params_(model->network->parameters()),
+        adam_(AdamOptionsOf(config.optimizer)),
+        step_(model->network.get(), &adam_, StepOptionsOf(config.model)),
+        series_(model->network_config.series),
+        batch_(static_cast<size_t>(config.training.batch)),
+        epochs_(static_cast<int>(config.training.epochs)),
+        n_items_(series_ ? train_s.size() : train_w.size()),
+        n_batches_(static_cast<std::int64_t>((n_items_ + batch_ - 1) / batch_)),
+        order_(series_ ? 0 : train_w.size()),
+        order_s_(series_ ? train_s.size() : 0),
+        ck_path_(internal::CheckpointPath(options)),
+        progress_(options.progress, epochs_) {
+    for (int i = 0; i < params_.size(); ++i) {
+      adam_.AddParameterBlock(params_.at(i).mutable_value().data(), params_.at(i).grad().data(),
+                              params_.at(i).value().size());
+    }
   }
 
-  Checkpoint ck;
-  ck.config_toml = config.toml;
-  ck.data_fingerprint = data_fingerprint;
-  params.GetValues(&ck.best_weights);
-  const std::filesystem::path ck_path = CheckpointPath(options);
-  if (options.resume) {
-    if (!std::filesystem::exists(ck_path)) {
-      throw Error(fmt::format("--resume: no checkpoint at {}", ck_path.string()));
+  // Returns false if the run was interrupted (the summary says where; the checkpoint holds the
+  // state); a non-finite loss throws after filling the summary.
+  bool Run(const std::string& data_fingerprint, TrainSummary* summary) {
+    Start(data_fingerprint);
+    summary->termination = TrainTermination::kCompleted;
+    bool running = true;
+    for (int epoch = ck_.epoch; epoch < epochs_ && running; ++epoch) {
+      const auto epoch_start = Clock::now();
+      Shuffle(epoch);
+      running = RunBatches(epoch, epoch_start, summary) && EndEpoch(epoch, epoch_start, summary);
     }
-    Checkpoint saved = ReadCheckpoint(ck_path, params.NumScalars());
-    if (saved.config_toml != config.toml) {
-      // options.extend: a shorter run of the same configuration may be continued (its epochs
-      // replay exactly: the shuffles and dropout masks depend on the seed and epoch only).
-      std::string saved_epochs;
-      const bool same_but_epochs =
-          options.extend &&
-          io::TomlWithout(saved.config_toml, "training.epochs", ck_path.string(), &saved_epochs) ==
-              io::TomlWithout(config.toml, "training.epochs", "the configuration", nullptr);
-      if (!same_but_epochs) {
-        throw Error(fmt::format("{}: checkpoint was written with a different configuration",
-                                ck_path.string()));
-      }
-      if (saved.epoch > config.training.epochs) {
-        throw Error(fmt::format("{}: checkpoint is at epoch {}, past training.epochs = {}",
-                                ck_path.string(), saved.epoch, config.training.epochs));
-      }
-      saved.config_toml = config.toml;
-    }
-    if (!saved.data_fingerprint.empty() && saved.data_fingerprint != data_fingerprint) {
-      throw Error(fmt::format(
-          "{}: checkpoint was written for other data ({}); restore the data, or start again "
-          "with --force instead of --resume",
-          ck_path.string(), FingerprintDifference(saved.data_fingerprint, data_fingerprint)));
-    }
-    ck = std::move(saved);
-    params.SetValues(ck.weights);
-    adam.SetState(ck.adam);
-    spdlog::info("resuming at epoch {}, batch {}", ck.epoch + 1, ck.batch);
+    return Finish(summary);
   }
 
-  TrainingStepOptions step_options;
-  step_options.stability_weight = ms.stability_weight;
-  step_options.stability_diss = ms.stability == StabilityResidual::kDiss;
-  step_options.stability_margin = ms.stability_margin;
-  TrainingStep step(&net, &adam, step_options);
-  const int epochs = static_cast<int>(config.training.epochs);
-  const auto batch = static_cast<size_t>(config.training.batch);
-  // A training example is a window, or with data.sequence = "series" a whole series.
-  const bool series = model->network_config.series;
-  const size_t n_items = series ? train_s.size() : train_w.size();
-  const auto n_batches = static_cast<std::int64_t>((n_items + batch - 1) / batch);
-  std::vector<data::WindowIndex> order(series ? 0 : train_w.size());
-  std::vector<SeriesIndex> order_s(series ? train_s.size() : 0);
-  auto validation_loss = [&](double* mae_mean) {
-    return series ? SeriesValidationLoss(*model, prepared, val_s, mae_mean)
-                  : ValidationLoss(*model, prepared, val_w, &x, &y, mae_mean);
-  };
-  Progress progress(options.progress, epochs);
-  std::int64_t batches_this_process = 0;
-  double epoch_estimate = 0.0;
-  bool stopped = false, nonfinite = false;
-  summary->termination = TrainTermination::kCompleted;
+ private:
+  // The initial weights, or with --resume the checkpoint's state.
+  void Start(const std::string& data_fingerprint) {
+    ck_.config_toml = config_.toml;
+    ck_.data_fingerprint = data_fingerprint;
+    params_.GetValues(&ck_.best_weights);
+    if (!options_.resume) return;
+    ck_ = internal::ReadCheckpointToResume(ck_path_, config_, options_.extend, data_fingerprint,
+                                           params_.NumScalars());
+    params_.SetValues(ck_.weights);
+    adam_.SetState(ck_.adam);
+    spdlog::info("resuming at epoch {}, batch {}", ck_.epoch + 1, ck_.batch);
+  }
 
-  for (int epoch = ck.epoch; epoch < epochs && !stopped && !nonfinite; ++epoch) {
-    const auto epoch_start = Clock::now();
-    const std::vector<size_t> perm = data::Permutation(n_items, Mix(config.training.seed, epoch));
+  // The epoch's order of the training examples.
+  void Shuffle(int epoch) {
+    const std::vector<size_t> perm = data::Permutation(n_items_, Mix(config_.training.seed, epoch));
     for (size_t i = 0; i < perm.size(); ++i) {
-      if (series) {
-        order_s[i] = train_s[perm[i]];
+      if (series_) {
+        order_s_[i] = train_s_[perm[i]];
       } else {
-        order[i] = train_w[perm[i]];
+        order_[i] = train_w_[perm[i]];
       }
     }
-    for (std::int64_t k = ck.batch; k < n_batches; ++k) {
-      const size_t first = static_cast<size_t>(k) * batch;
-      const size_t n = std::min(batch, n_items - first);
+  }
+
+  // The epoch's batches from the checkpoint's position. Returns false when the loss became
+  // non-finite or a stop was requested (checkpoint written).
+  bool RunBatches(int epoch, Clock::time_point epoch_start, TrainSummary* summary) {
+    for (std::int64_t k = ck_.batch; k < n_batches_; ++k) {
+      const size_t first = static_cast<size_t>(k) * batch_;
+      const size_t n = std::min(batch_, n_items_ - first);
       const std::uint64_t dropout_seed =
-          Mix(config.training.seed, epoch, static_cast<std::uint64_t>(k));
-      const TrainingStepResult r = series
-                                       ? step.RunSeries(prepared, order_s, first, n, dropout_seed)
-                                       : step.Run(prepared, order, first, n, dropout_seed);
-      // The epoch's loss is the mean over samples (real steps of series), as one batch's is.
-      const std::int64_t weight = series ? r.samples : static_cast<std::int64_t>(n);
-      const double value = r.mse;
+          Mix(config_.training.seed, epoch, static_cast<std::uint64_t>(k));
+      const TrainingStepResult r =
+          series_ ? step_.RunSeries(prepared_, order_s_, first, n, dropout_seed)
+                  : step_.Run(prepared_, order_, first, n, dropout_seed);
       if (!r.finite) {
-        nonfinite = true;
+        nonfinite_ = true;
         summary->termination = TrainTermination::kNonFinite;
         summary->message = fmt::format(
             "loss is {} at epoch {}, batch {}; stopped (last good checkpoint kept; try a "
             "smaller optimizer.lr)",
-            std::isfinite(value) ? r.loss : value, epoch + 1, k + 1);
-        break;
+            std::isfinite(r.mse) ? r.loss : r.mse, epoch + 1, k + 1);
+        return false;
       }
-      ck.epoch_loss_sum += value * static_cast<double>(weight);
-      ck.epoch_windows += weight;
-      ++batches_this_process;
-      progress.Batch(
-          epoch, k, n_batches, ck.epoch_loss_sum / ck.epoch_windows, Seconds(start),
-          epoch_estimate > 0 ? epoch_estimate : Seconds(epoch_start) * n_batches / (k + 1));
-      const bool stop_now =
-          (options.stop != nullptr && options.stop->load()) ||
-          (options.stop_after_batches > 0 && batches_this_process >= options.stop_after_batches);
-      if (stop_now && !(epoch + 1 == epochs && k + 1 == n_batches)) {
-        ck.epoch = epoch;
-        ck.batch = k + 1;
-        params.GetValues(&ck.weights);
-        ck.adam = adam.GetState();
-        if (ck.batch == n_batches) {
-          // The epoch's batches are done: finish its bookkeeping next time.
-        }
-        WriteCheckpoint(ck_path, ck);
-        stopped = true;
+      // The epoch's loss is the mean over samples (real steps of series), as one batch's is.
+      const std::int64_t weight = series_ ? r.samples : static_cast<std::int64_t>(n);
+      ck_.epoch_loss_sum += r.mse * static_cast<double>(weight);
+      ck_.epoch_windows += weight;
+      ++batches_this_process_;
+      progress_.Batch(
+          epoch, k, n_batches_, ck_.epoch_loss_sum / ck_.epoch_windows, Seconds(start_),
+          epoch_estimate_ > 0 ? epoch_estimate_ : Seconds(epoch_start) * n_batches_ / (k + 1));
+      if (StopRequested() && !(epoch + 1 == epochs_ && k + 1 == n_batches_)) {
+        ck_.epoch = epoch;
+        ck_.batch = k + 1;  // == n_batches: the epoch's bookkeeping is done on resume
+        SaveState(ck_path_);
+        stopped_ = true;
         summary->termination = TrainTermination::kInterrupted;
         summary->message =
             fmt::format("stopped at epoch {}, batch {}; checkpoint {} (resume with --resume)",
-                        epoch + 1, k + 1, ck_path.string());
-        break;
+                        epoch + 1, k + 1, ck_path_.string());
+        return false;
       }
     }
-    if (stopped || nonfinite) break;
-    // ---- end of epoch ------------------------------------------------------------------------
+    return true;
+  }
+
+  bool StopRequested() const {
+    return (options_.stop != nullptr && options_.stop->load()) ||
+           (options_.stop_after_batches > 0 &&
+            batches_this_process_ >= options_.stop_after_batches);
+  }
+
+  // The epoch's record, validation pass, best weights and checkpoint. Returns false when the
+  // patience is exhausted.
+  bool EndEpoch(int epoch, Clock::time_point epoch_start, TrainSummary* summary) {
     EpochRecord rec;
     rec.epoch = epoch + 1;
-    rec.train_loss = ck.epoch_loss_sum / static_cast<double>(ck.epoch_windows);
+    rec.train_loss = ck_.epoch_loss_sum / static_cast<double>(ck_.epoch_windows);
     double val_mae = 0.0;
     const Clock::time_point val_start = Clock::now();
-    rec.val_loss = validation_loss(&val_mae);
-    ck.validation_seconds += Seconds(val_start);
+    rec.val_loss = Validation(&val_mae);
+    ck_.validation_seconds += Seconds(val_start);
     rec.seconds = Seconds(epoch_start);
-    epoch_estimate = rec.seconds;
-    ck.history.push_back(rec);
+    epoch_estimate_ = rec.seconds;
+    ck_.history.push_back(rec);
     const double score = std::isfinite(rec.val_loss) ? rec.val_loss : rec.train_loss;
-    const bool best = score < ck.best_val;
+    const bool best = score < ck_.best_val;
     if (best) {
-      ck.best_val = score;
-      ck.best_epoch = rec.epoch;
-      params.GetValues(&ck.best_weights);
-      ck.bad_epochs = 0;
+      ck_.best_val = score;
+      ck_.best_epoch = rec.epoch;
+      params_.GetValues(&ck_.best_weights);
+      ck_.bad_epochs = 0;
     } else {
-      ++ck.bad_epochs;
+      ++ck_.bad_epochs;
     }
-    progress.Epoch(rec, best, val_mae, rec.seconds * static_cast<double>(epochs - rec.epoch));
-    ck.epoch = epoch + 1;
-    ck.batch = 0;
-    ck.epoch_loss_sum = 0.0;
-    ck.epoch_windows = 0;
-    const bool early = config.training.patience > 0 && ck.bad_epochs >= config.training.patience;
-    if (config.training.checkpoint_every > 0 &&
-        (rec.epoch % config.training.checkpoint_every == 0 || early) && epoch + 1 < epochs) {
-      params.GetValues(&ck.weights);
-      ck.adam = adam.GetState();
-      WriteCheckpoint(ck_path, ck);
+    progress_.Epoch(rec, best, val_mae, rec.seconds * static_cast<double>(epochs_ - rec.epoch));
+    ck_.epoch = epoch + 1;
+    ck_.batch = 0;
+    ck_.epoch_loss_sum = 0.0;
+    ck_.epoch_windows = 0;
+    const bool early = config_.training.patience > 0 && ck_.bad_epochs >= config_.training.patience;
+    if (config_.training.checkpoint_every > 0 &&
+        (rec.epoch % config_.training.checkpoint_every == 0 || early) && epoch + 1 < epochs_) {
+      SaveState(ck_path_);
     }
     if (early) {
       summary->termination = TrainTermination::kEarlyStopped;
-      summary->message = fmt::format("no validation improvement for {} epochs", ck.bad_epochs);
-      break;
+      summary->message = fmt::format("no validation improvement for {} epochs", ck_.bad_epochs);
+      return false;
     }
+    return true;
   }
-  summary->history = ck.history;
-  summary->epochs_run = static_cast<int>(ck.history.size());
-  summary->validation_seconds = ck.validation_seconds;
-  if (!options.final_checkpoint.empty() && summary->termination == TrainTermination::kCompleted) {
-    // The state after the last epoch (before restore_best), for a longer run to extend.
-    params.GetValues(&ck.weights);
-    ck.adam = adam.GetState();
-    WriteCheckpoint(options.final_checkpoint, ck);
+
+  // The validation loss (normalised) and, with mae_mean, the MAE mean in the outputs' units.
+  double Validation(double* mae_mean) {
+    return series_ ? SeriesValidationLoss(model_, prepared_, val_s_, mae_mean)
+                   : ValidationLoss(model_, prepared_, val_w_, &x_, &y_, mae_mean);
   }
-  if (stopped || nonfinite) {
-    summary->best_epoch = ck.best_epoch;
-    summary->best_val_loss = ck.best_val;
-    if (!ck.history.empty()) {
-      summary->final_train_loss = ck.history.back().train_loss;
-      summary->final_val_loss = ck.history.back().val_loss;
+
+  void SaveState(const std::filesystem::path& path) {
+    params_.GetValues(&ck_.weights);
+    ck_.adam = adam_.GetState();
+    internal::WriteCheckpoint(path, ck_);
+  }
+
+  // The summary after the loop; the best weights restored (training.restore_best).
+  bool Finish(TrainSummary* summary) {
+    summary->history = ck_.history;
+    summary->epochs_run = static_cast<int>(ck_.history.size());
+    summary->validation_seconds = ck_.validation_seconds;
+    if (!options_.final_checkpoint.empty() &&
+        summary->termination == TrainTermination::kCompleted) {
+      // The state after the last epoch (before restore_best), for a longer run to extend.
+      SaveState(options_.final_checkpoint);
     }
-    summary->seconds = Seconds(start);
-    if (nonfinite) throw Error(summary->message);
-    return false;
+    summary->best_epoch = ck_.best_epoch;
+    summary->best_val_loss = ck_.best_val;
+    if (stopped_ || nonfinite_) {
+      if (!ck_.history.empty()) {
+        summary->final_train_loss = ck_.history.back().train_loss;
+        summary->final_val_loss = ck_.history.back().val_loss;
+      }
+      summary->seconds = Seconds(start_);
+      if (nonfinite_) throw Error(summary->message);
+      return false;
+    }
+    if (config_.training.restore_best && ck_.best_epoch > 0) params_.SetValues(ck_.best_weights);
+    summary->final_train_loss = ck_.history.empty() ? 0.0 : ck_.history.back().train_loss;
+    summary->final_val_loss = Validation(nullptr);
+    summary->stability = model_.network->Stability();
+    return true;
   }
-  if (config.training.restore_best && ck.best_epoch > 0) params.SetValues(ck.best_weights);
-  summary->best_epoch = ck.best_epoch;
-  summary->best_val_loss = ck.best_val;
-  summary->final_train_loss = ck.history.empty() ? 0.0 : ck.history.back().train_loss;
-  summary->final_val_loss = validation_loss(nullptr);
-  summary->stability = net.Stability();
-  return true;
-}
+
+  const TrainConfig& config_;
+  const TrainOptions& options_;
+  const PreparedData<float>& prepared_;
+  const std::vector<data::WindowIndex>& train_w_;
+  const std::vector<data::WindowIndex>& val_w_;
+  const std::vector<SeriesIndex>& train_s_;
+  const std::vector<SeriesIndex>& val_s_;
+  const Clock::time_point start_;
+  TrainedModel& model_;
+  nn::ParameterStore<float>& params_;
+  optim::Adam<float> adam_;
+  TrainingStep step_;
+  const bool series_;
+  const size_t batch_;
+  const int epochs_;
+  const size_t n_items_;
+  const std::int64_t n_batches_;
+  std::vector<data::WindowIndex> order_;
+  std::vector<SeriesIndex> order_s_;
+  const std::filesystem::path ck_path_;
+  Progress progress_;
+  internal::Checkpoint ck_;
+  MatrixXf x_, y_;  // validation batches
+  std::int64_t batches_this_process_ = 0;
+  double epoch_estimate_ = 0.0;
+  bool stopped_ = false;
+  bool nonfinite_ = false;
+};
 
 }  // namespace
 
@@ -1219,6 +1135,88 @@ std::string TrainSummary::BriefReport() const {
       message.empty() ? "" : ": ", message);
 }
 
+namespace {
+
+// The columns the model learns: the outputs, or for esid τ − τ_RBD (added to the dataset as
+// esid_target_<output>).
+std::vector<std::string> TargetColumns(const ColumnPlan& plan, data::Dataset* dataset) {
+  if (plan.configuration != ModelConfiguration::kEsid) return plan.outputs;
+  for (data::Trajectory& t : dataset->trajectories) {
+    for (size_t j = 0; j < plan.outputs.size(); ++j) {
+      const std::string name = "esid_target_" + plan.outputs[j];
+      if (t.FindColumn(name) < 0)
+        t.AddColumn(name, t.Column(plan.outputs[j]) - t.Column(plan.rbd[j]));
+    }
+  }
+  std::vector<std::string> target_columns;
+  for (const std::string& o : plan.outputs) target_columns.push_back("esid_target_" + o);
+  return target_columns;
+}
+
+// The model before training: its columns, window and the scalings fitted on the training part
+// only, and the run's provenance.
+TrainedModel UntrainedModel(const TrainConfig& config, RunData* run) {
+  const std::vector<std::string> target_columns = TargetColumns(run->plan, &run->dataset);
+  TrainedModel model;
+  model.kind = config.model.kind;
+  model.columns = run->plan;
+  model.physics = run->physics;
+  model.window = run->window;
+  model.input_scaling = FitScaling(config.normalization.inputs, run->dataset, run->plan.inputs,
+                                   data::InputRows(run->train_w, run->window));
+  model.output_scaling = FitScaling(config.normalization.outputs, run->dataset, target_columns,
+                                    data::TargetRows(run->train_w));
+  model.provenance = {{"dynid", BuildInfo()},
+                      {"config", config.toml},
+                      {"files", run->files},
+                      {"train_windows", static_cast<std::int64_t>(run->train_w.size())},
+                      {"val_windows", static_cast<std::int64_t>(run->val_w.size())},
+                      {"seed", config.training.seed},
+                      {"threads", config.training.threads}};
+  return model;
+}
+
+// The end of a run that trained: validation metrics in physical units, the held-out test files,
+// then model file, learning curve and metrics.
+void FinishRun(const TrainConfig& config, const TrainOptions& options, const RunData& run,
+               const PreparedData<float>& prepared, const std::vector<SeriesIndex>& val_s,
+               Clock::time_point start, TrainedModel* model, TrainSummary* summary) {
+  summary->restored_best = config.training.restore_best && !run.val_w.empty() &&
+                           summary->best_epoch > 0 && summary->best_epoch < summary->epochs_run;
+  summary->saved_epoch = summary->restored_best ? summary->best_epoch : summary->epochs_run;
+  summary->saved_train_loss = summary->final_train_loss;
+  for (const EpochRecord& e : summary->history) {
+    if (e.epoch == summary->saved_epoch) summary->saved_train_loss = e.train_loss;
+  }
+  if (model->network && model->network_config.series) {
+    SeriesPhysicalMetrics(*model, prepared, val_s, summary);
+  } else {
+    PhysicalMetrics(*model, prepared, run.val_w, summary);
+  }
+  if (!run.test_files.empty()) {
+    EvaluationOptions eo;
+    eo.on_bad_row = config.data.on_bad_row;
+    summary->test_files = run.test_files;
+    summary->test = Evaluate(*model, run.test_files, eo);
+    spdlog::info("test ({} files, {} windows): MAE mean {:.6g}, r2 global {:.6f}",
+                 run.test_files.size(), summary->test.windows, summary->test.overall.mae_mean,
+                 summary->test.overall.r2_global);
+  }
+  summary->seconds = Seconds(start);
+  model->provenance["wall_seconds"] = summary->seconds;
+  model->provenance["termination"] = TrainTerminationToString(summary->termination);
+  // The three files are one result: a full disk at metrics.json leaves none of them (the
+  // checkpoint stays for --resume), not a model without its metrics.
+  io::OutputSet outputs;
+  io::WriteModelFile(options.out_dir / "model.h5", ToModelFile(*model));
+  outputs.Add(options.out_dir / "model.h5");
+  outputs.Write(options.out_dir / "history.csv", HistoryCsv(summary->history));
+  outputs.Write(options.out_dir / "metrics.json", MetricsJson(*summary).dump(2) + "\n");
+  outputs.Commit();
+}
+
+}  // namespace
+
 TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
   const auto start = Clock::now();
   std::string error;
@@ -1229,117 +1227,47 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
   if (lm) CheckLevenbergMarquardtChoice(config, options);
   const RunFolder folder(options);
   RunData run = LoadAndSplit(config);
-  data::Dataset& dataset = run.dataset;
-  const ColumnPlan& plan = run.plan;
   const data::WindowOptions& window = run.window;
-  const std::vector<data::WindowIndex>& train_w = run.train_w;
-  const std::vector<data::WindowIndex>& val_w = run.val_w;
   // data.sequence = "series": the windows (one per sample) joined into whole series.
   std::vector<SeriesIndex> train_s, val_s;
   if (config.data.sequence == SequenceMode::kSeries) {
-    train_s = SeriesOfWindows(train_w);
-    val_s = SeriesOfWindows(val_w);
+    train_s = SeriesOfWindows(run.train_w);
+    val_s = SeriesOfWindows(run.val_w);
     spdlog::info("data.sequence = \"series\": {} training series, {} validation series",
                  train_s.size(), val_s.size());
   }
-
-  // ---- normalisation (training part only) ----------------------------------------------------
-  std::vector<std::string> target_columns = plan.outputs;
-  if (plan.configuration == ModelConfiguration::kEsid) {
-    target_columns.clear();
-    for (data::Trajectory& t : dataset.trajectories) {
-      for (size_t j = 0; j < plan.outputs.size(); ++j) {
-        const std::string name = "esid_target_" + plan.outputs[j];
-        if (t.FindColumn(name) < 0)
-          t.AddColumn(name, t.Column(plan.outputs[j]) - t.Column(plan.rbd[j]));
-      }
-    }
-    for (const std::string& o : plan.outputs) target_columns.push_back("esid_target_" + o);
-  }
-  TrainedModel model;
-  model.kind = ms.kind;
-  model.columns = plan;
-  model.physics = run.physics;
-  model.window = window;
-  model.input_scaling = FitScaling(config.normalization.inputs, dataset, plan.inputs,
-                                   data::InputRows(train_w, window));
-  model.output_scaling =
-      FitScaling(config.normalization.outputs, dataset, target_columns, data::TargetRows(train_w));
+  TrainedModel model = UntrainedModel(config, &run);
   const PreparedData<float> prepared =
-      Prepare<float>(dataset, plan, window, model.input_scaling, model.output_scaling);
+      Prepare<float>(run.dataset, run.plan, window, model.input_scaling, model.output_scaling);
 
   TrainSummary summary;
-  summary.outputs = plan.outputs;
-  summary.train_windows = static_cast<std::int64_t>(train_w.size());
-  summary.val_windows = static_cast<std::int64_t>(val_w.size());
+  summary.outputs = run.plan.outputs;
+  summary.train_windows = static_cast<std::int64_t>(run.train_w.size());
+  summary.val_windows = static_cast<std::int64_t>(run.val_w.size());
   summary.selection = run.selection;
   if (!run.selection.empty()) spdlog::info("{}", run.selection);
-  model.provenance = {{"dynid", BuildInfo()},
-                      {"config", config.toml},
-                      {"files", run.files},
-                      {"train_windows", summary.train_windows},
-                      {"val_windows", summary.val_windows},
-                      {"seed", config.training.seed},
-                      {"threads", config.training.threads}};
-  MatrixXf x, y;
-  // Validation metrics in physical units, then model file, learning curve and metrics.
-  auto finish = [&]() {
-    summary.restored_best = config.training.restore_best && !val_w.empty() &&
-                            summary.best_epoch > 0 && summary.best_epoch < summary.epochs_run;
-    summary.saved_epoch = summary.restored_best ? summary.best_epoch : summary.epochs_run;
-    summary.saved_train_loss = summary.final_train_loss;
-    for (const EpochRecord& e : summary.history) {
-      if (e.epoch == summary.saved_epoch) summary.saved_train_loss = e.train_loss;
-    }
-    if (model.network && model.network_config.series) {
-      SeriesPhysicalMetrics(model, prepared, val_s, &summary);
-    } else {
-      PhysicalMetrics(model, prepared, val_w, &summary);
-    }
-    if (!run.test_files.empty()) {
-      EvaluationOptions eo;
-      eo.on_bad_row = config.data.on_bad_row;
-      summary.test_files = run.test_files;
-      summary.test = Evaluate(model, run.test_files, eo);
-      spdlog::info("test ({} files, {} windows): MAE mean {:.6g}, r2 global {:.6f}",
-                   run.test_files.size(), summary.test.windows, summary.test.overall.mae_mean,
-                   summary.test.overall.r2_global);
-    }
-    summary.seconds = Seconds(start);
-    model.provenance["wall_seconds"] = summary.seconds;
-    model.provenance["termination"] = TrainTerminationToString(summary.termination);
-    // The three files are one result: a full disk at metrics.json leaves none of them (the
-    // checkpoint stays for --resume), not a model without its metrics.
-    io::OutputSet outputs;
-    io::WriteModelFile(options.out_dir / "model.h5", ToModelFile(model));
-    outputs.Add(options.out_dir / "model.h5");
-    outputs.Write(options.out_dir / "history.csv", HistoryCsv(summary.history));
-    outputs.Write(options.out_dir / "metrics.json", MetricsJson(summary).dump(2) + "\n");
-    outputs.Commit();
-    return summary;
-  };
   if (IsLinear(ms.kind)) {
     TrainLinear(config, run, prepared, &model, &summary);
-    return finish();
+  } else {
+    model.network_config = NetworkConfig(config, prepared, window);
+    model.network = nn::CreateModel<float>(model.network_config);
+    if (lm) {
+      const PreparedData<double> pd =
+          Prepare<double>(run.dataset, run.plan, window, model.input_scaling, model.output_scaling);
+      TrainWithLevenbergMarquardt(config, pd, run.train_w, run.val_w,
+                                  dynamic_cast<nn::Mlp<float>*>(model.network.get()), &summary);
+      MatrixXf x, y;
+      summary.final_val_loss = ValidationLoss(model, prepared, run.val_w, &x, &y);
+    } else {
+      AdamTraining adam(config, options, prepared, run.train_w, run.val_w, train_s, val_s, start,
+                        &model);
+      if (!adam.Run(internal::DataFingerprint(run.dataset), &summary)) {
+        return summary;  // interrupted: the checkpoint is the output
+      }
+    }
   }
-  if (window.target_offset != 0 && IsBidirectional(ms.kind)) {
-    throw Error("data.offset needs a past-only window: not available for brnn models");
-  }
-  model.network_config = NetworkConfig(config, prepared, window);
-  model.network = nn::CreateModel<float>(model.network_config);
-  if (lm) {
-    const PreparedData<double> pd =
-        Prepare<double>(dataset, plan, window, model.input_scaling, model.output_scaling);
-    TrainWithLevenbergMarquardt(config, pd, train_w, val_w,
-                                dynamic_cast<nn::Mlp<float>*>(model.network.get()), &summary);
-    summary.final_val_loss = ValidationLoss(model, prepared, val_w, &x, &y);
-    return finish();
-  }
-  if (!TrainWithAdam(config, options, DataFingerprint(dataset), prepared, train_w, val_w, train_s,
-                     val_s, start, &model, &summary)) {
-    return summary;  // interrupted: the checkpoint is the output
-  }
-  return finish();
+  FinishRun(config, options, run, prepared, val_s, start, &model, &summary);
+  return summary;
 }
 
 }  // namespace dynid::train
