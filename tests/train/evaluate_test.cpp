@@ -1,5 +1,5 @@
 // train/evaluate: combining an ensemble's predictions (mean, spread, the shrunk residual) and
-// the CSV and JSON forms of predictions and evaluations.
+// the CSV and JSON forms of predictions and evaluations; a hand-set model evaluated on a file.
 #include "dynid/train/evaluate.h"
 
 #include <gmock/gmock.h>
@@ -7,8 +7,10 @@
 
 #include <cmath>
 
+#include "common/temp_dir.h"
 #include "dynid/core/error.h"
 #include "dynid/stats/metrics.h"
+#include "train/hand_models.h"
 
 namespace dynid::train {
 namespace {
@@ -115,6 +117,28 @@ TEST(FirstExceedanceTest, FirstTargetRowAboveTheThreshold) {
   EXPECT_THAT(json, HasSubstr("\"exceeds_row\":5"));
   EXPECT_THAT(json, HasSubstr("\"threshold\":0.05"));
   EXPECT_THAT(EvaluationTable(e), HasSubstr("first row with an error above 0.05"));
+}
+
+// HandLinearModel on its recording: predictions 11.5 and 17.5 against 12 and 20 at rows 1, 2.
+TEST(EvaluateTest, HandModelOnARecordingGivesTheWorkedOutMetrics) {
+  const std::filesystem::path dir = test_support::FreshTestDir("evaluate");
+  const std::string rec = test_models::WriteHandRecording(dir).string();
+  const TrainedModel model = test_models::HandLinearModel();
+  const Evaluation e = Evaluate(model, {rec}, {});
+  EXPECT_EQ(e.outputs, (std::vector<std::string>{"tau"}));
+  EXPECT_EQ(e.windows, 2);
+  EXPECT_EQ(e.members, 1);
+  ASSERT_EQ(e.overall.mae.size(), 1u);
+  EXPECT_DOUBLE_EQ(e.overall.mae[0], 1.5);
+  EXPECT_DOUBLE_EQ(e.overall.rmse[0], std::sqrt(3.25));
+  ASSERT_EQ(e.per_file.size(), 1u);
+  EXPECT_EQ(e.per_file[0].first, "rec.csv");
+  EXPECT_DOUBLE_EQ(e.per_file[0].second.mae[0], 1.5);
+
+  EvaluationOptions threshold;
+  threshold.threshold = 1.0;  // |error| 2.5 > 1 first at row 2
+  EXPECT_EQ(Evaluate(model, {rec}, threshold).exceeds_row, (std::vector<Eigen::Index>{2}));
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -1,0 +1,108 @@
+// Trained models to model files and back (train/model_store.h): what the file holds, that the
+// rebuilt model predicts the same numbers, and the errors for files naming an unknown kind or
+// configuration.
+#include "dynid/train/model_store.h"
+
+#include <gtest/gtest.h>
+
+#include "common/error_message.h"
+#include "common/temp_dir.h"
+#include "train/hand_models.h"
+
+namespace dynid::train {
+namespace {
+
+using test_support::ErrorMessage;
+
+TrainedModel GruModel(bool series) {
+  TrainedModel m;
+  m.kind = series ? ModelKind::kLstm : ModelKind::kGru;
+  m.columns.inputs = {"q", "v", "tau_rbd"};
+  m.columns.outputs = {"tau"};
+  m.columns.rbd = {"tau_rbd"};
+  m.columns.configuration = ModelConfiguration::kSid;
+  m.window.past = series ? 0 : 3;
+  m.window.future = 0;
+  m.input_scaling.kind = "none";
+  m.output_scaling.kind = "none";
+  nn::ModelConfig& c = m.network_config;
+  c.kind = series ? "lstm" : "gru";
+  c.num_inputs = 3;
+  c.num_outputs = 1;
+  c.past = m.window.past;
+  c.future = 0;
+  c.units = {5};
+  c.seed = 11;
+  c.series = series;
+  m.network = nn::CreateModel<float>(c);
+  return m;
+}
+
+TEST(ModelStoreTest, LinearModelFileHoldsItsKindAndPredictsTheSame) {
+  const io::ModelFile f = ToModelFile(test_models::HandLinearModel());
+  EXPECT_EQ(f.kind, "ols");
+  EXPECT_EQ(f.architecture.at("configuration"), "nid");
+  EXPECT_EQ(f.architecture.at("past"), 1);
+  EXPECT_EQ(f.architecture.at("polynomial"), false);
+  EXPECT_FALSE(f.architecture.contains("sequence"));
+  EXPECT_EQ(f.precision, io::H5Precision::kFloat64);
+  const TrainedModel back = FromModelFile(f);
+  EXPECT_EQ(back.kind, ModelKind::kOls);
+  EXPECT_EQ(back.columns.configuration, ModelConfiguration::kNid);
+  ASSERT_TRUE(back.is_linear());
+  // One window, flattened: q(t-1) = 1, v(t-1) = 2, q(t) = 3, v(t) = 4: 1 + 4 + 9 + 16 + 0.5.
+  const Eigen::MatrixXf x = (Eigen::MatrixXf(4, 1) << 1, 2, 3, 4).finished();
+  EXPECT_FLOAT_EQ(back.PredictNormalized(x, 1)(0, 0), 30.5f);
+}
+
+TEST(ModelStoreTest, NetworkRoundTripsThroughADiskFileBitForBit) {
+  const std::filesystem::path dir = test_support::FreshTestDir("model_store");
+  const TrainedModel m = GruModel(false);
+  io::WriteModelFile(dir / "model.h5", ToModelFile(m));
+  const TrainedModel back = LoadTrainedModel(dir / "model.h5");
+  EXPECT_EQ(back.kind, ModelKind::kGru);
+  EXPECT_EQ(back.columns.configuration, ModelConfiguration::kSid);
+  EXPECT_EQ(back.columns.rbd, (std::vector<std::string>{"tau_rbd"}));
+  EXPECT_EQ(back.window.past, 3);
+  EXPECT_FALSE(back.network_config.series);
+  // Two windows of 4 steps, 3 inputs: 3 × 8 in the kSequence layout, 12 × 2 flat.
+  const bool sequence = m.layout() == nn::InputLayout::kSequence;
+  Eigen::MatrixXf x(sequence ? 3 : 12, sequence ? 8 : 2);
+  for (Eigen::Index i = 0; i < x.size(); ++i) x.data()[i] = 0.1f * static_cast<float>(i % 7) - 0.3f;
+  const Eigen::MatrixXf p = m.PredictNormalized(x, 2);
+  const Eigen::MatrixXf q = back.PredictNormalized(x, 2);
+  ASSERT_EQ(p.rows(), 1);
+  ASSERT_EQ(p.cols(), 2);
+  EXPECT_EQ(p, q);  // float32 weights stored as float32: exact
+  std::filesystem::remove_all(dir);
+}
+
+TEST(ModelStoreTest, SeriesModelsCarryTheSequenceKey) {
+  const io::ModelFile f = ToModelFile(GruModel(true));
+  EXPECT_EQ(f.kind, "lstm");
+  EXPECT_EQ(f.architecture.at("sequence"), "series");
+  EXPECT_TRUE(FromModelFile(f).network_config.series);
+}
+
+TEST(ModelStoreTest, UnknownSpellingsNameTheFileAndTheKey) {
+  io::ModelFile f = ToModelFile(test_models::HandLinearModel());
+  f.path = "m.h5";
+  f.kind = "cnn";
+  EXPECT_EQ(ErrorMessage([&] { FromModelFile(f); }),
+            "m.h5: kind: unknown model kind 'cnn', expected one of: brnn, gru, brnn_lstm, lstm, "
+            "mlp, relu, ols, poly");
+  f.kind = "ols";
+  f.architecture["configuration"] = "xid";
+  EXPECT_EQ(ErrorMessage([&] { FromModelFile(f); }),
+            "m.h5: architecture 'configuration': unknown model configuration 'xid', expected one "
+            "of: nid, sid, esid");
+  io::ModelFile g = ToModelFile(GruModel(true));
+  g.path = "s.h5";
+  g.architecture["sequence"] = "batch";
+  EXPECT_EQ(ErrorMessage([&] { FromModelFile(g); }),
+            "s.h5: architecture 'sequence': unknown sequence mode 'batch', expected one of: "
+            "window, series");
+}
+
+}  // namespace
+}  // namespace dynid::train
