@@ -323,96 +323,138 @@ physics::PhysicsOptions PhysicsFromConfig(io::Config& c, const TrainConfig& t) {
 
 namespace {
 
-// The sections of FromConfig, each key read with its default.
+// The keys of one table, each read with the field's current value as its default:
+// Read("lr", &o.lr) reads optimizer.lr into o.lr.
+class Section {
+ public:
+  Section(io::Config& c, std::string_view table) : c_(c), table_(table) {}
+
+  void Read(std::string_view key, double* v) { *v = c_.GetDouble(Key(key), *v); }
+  void Read(std::string_view key, std::int64_t* v) { *v = c_.GetInt(Key(key), *v); }
+  void Read(std::string_view key, std::uint64_t* v) {
+    *v = static_cast<std::uint64_t>(c_.GetInt(Key(key), static_cast<std::int64_t>(*v)));
+  }
+  void Read(std::string_view key, bool* v) { *v = c_.GetBool(Key(key), *v); }
+  void Read(std::string_view key, std::vector<std::string>* v) { *v = c_.GetStrings(Key(key), *v); }
+  void Read(std::string_view key, std::vector<std::int64_t>* v) { *v = c_.GetInts(Key(key), *v); }
+  void Read(std::string_view key, std::filesystem::path* v) { *v = c_.GetPath(Key(key), *v); }
+  void Read(std::string_view key, std::vector<std::filesystem::path>* v) {
+    *v = c_.GetPaths(Key(key), *v);
+  }
+  template <typename E, std::size_t N>
+  void Read(std::string_view key, E* v, const Spelling<E> (&table)[N]) {
+    *v = GetEnum(c_, Key(key), *v, table);
+  }
+  // A string among `choices`.
+  void Read(std::string_view key, std::string* v, const std::vector<std::string>& choices) {
+    *v = c_.GetChoice(Key(key), *v, choices);
+  }
+
+ private:
+  std::string Key(std::string_view key) const { return fmt::format("{}.{}", table_, key); }
+
+  io::Config& c_;
+  std::string_view table_;
+};
+
+// The sections of FromConfig.
 ModelSpec ModelFromConfig(io::Config& c) {
   ModelSpec m;
-  m.kind = GetEnum(c, "model.kind", m.kind, kModelKinds);
-  m.configuration = GetEnum(c, "model.configuration", m.configuration, kConfigurations);
-  m.units = c.GetInts("model.units", m.units);
-  m.hidden =
-      c.GetInts("model.hidden", m.kind == ModelKind::kMlp ? std::vector<std::int64_t>{64, 128, 64}
-                                : m.kind == ModelKind::kRelu ? std::vector<std::int64_t>{100}
-                                                             : m.hidden);
-  m.activation =
-      c.GetChoice("model.activation", m.kind == ModelKind::kRelu ? "leaky_relu" : m.activation,
-                  {"tanh", "sigmoid", "relu", "leaky_relu", "linear"});
-  m.leaky_slope = c.GetDouble("model.leaky_slope", m.leaky_slope);
-  m.dropout = c.GetDouble("model.dropout", m.dropout);
-  m.stability_weight = c.GetDouble("model.stability_weight", m.stability_weight);
-  m.stability_margin = c.GetDouble("model.stability_margin", m.stability_margin);
-  m.stability = GetEnum(c, "model.stability", m.stability, kStabilityResiduals);
-  m.ridge = c.GetDouble("model.ridge", m.ridge);
+  Section section(c, "model");
+  section.Read("kind", &m.kind, kModelKinds);
+  section.Read("configuration", &m.configuration, kConfigurations);
+  section.Read("units", &m.units);
+  // The studies' dense networks: the Baxter MLP 64-128-64, the hexapod's leaky ReLU 100.
+  if (m.kind == ModelKind::kMlp) m.hidden = {64, 128, 64};
+  if (m.kind == ModelKind::kRelu) {
+    m.hidden = {100};
+    m.activation = "leaky_relu";
+  }
+  section.Read("hidden", &m.hidden);
+  section.Read("activation", &m.activation, {"tanh", "sigmoid", "relu", "leaky_relu", "linear"});
+  section.Read("leaky_slope", &m.leaky_slope);
+  section.Read("dropout", &m.dropout);
+  section.Read("stability_weight", &m.stability_weight);
+  section.Read("stability_margin", &m.stability_margin);
+  section.Read("stability", &m.stability, kStabilityResiduals);
+  section.Read("ridge", &m.ridge);
   return m;
 }
 
 DataSpec DataFromConfig(io::Config& c) {
   DataSpec d;
-  d.dir = c.GetPath("data.dir", d.dir);
-  d.files = c.GetStrings("data.files", d.files);
-  d.inputs = c.GetStrings("data.inputs", d.inputs);
-  d.outputs = c.GetStrings("data.outputs", d.outputs);
-  d.rbd = c.GetStrings("data.rbd", d.rbd);
-  d.past = c.GetInt("data.past", d.past);
-  d.future = c.GetInt("data.future", d.future);
-  d.stride = c.GetInt("data.stride", d.stride);
-  d.offset = c.GetInt("data.offset", d.offset);
-  d.sequence = GetEnum(c, "data.sequence", d.sequence, kSequenceModes);
-  d.on_bad_row = data::StringToOnBadRow(
-      c.GetChoice("data.on_bad_row", data::OnBadRowToString(d.on_bad_row), {"error", "skip"}));
-  d.test_files = c.GetPaths("data.test_files", d.test_files);
-  d.dt = c.GetDouble("data.dt", d.dt);
-  d.segment_seconds = c.GetDouble("data.segment_seconds", d.segment_seconds);
-  d.segment_samples = c.GetInt("data.segment_samples", d.segment_samples);
-  d.segment_seed = c.GetInt("data.segment_seed", d.segment_seed);
-  d.fraction = c.GetDouble("data.fraction", d.fraction);
+  Section section(c, "data");
+  section.Read("dir", &d.dir);
+  section.Read("files", &d.files);
+  section.Read("inputs", &d.inputs);
+  section.Read("outputs", &d.outputs);
+  section.Read("rbd", &d.rbd);
+  section.Read("past", &d.past);
+  section.Read("future", &d.future);
+  section.Read("stride", &d.stride);
+  section.Read("offset", &d.offset);
+  section.Read("sequence", &d.sequence, kSequenceModes);
+  std::string on_bad_row = data::OnBadRowToString(d.on_bad_row);
+  section.Read("on_bad_row", &on_bad_row, {"error", "skip"});
+  d.on_bad_row = data::StringToOnBadRow(on_bad_row);
+  section.Read("test_files", &d.test_files);
+  section.Read("dt", &d.dt);
+  section.Read("segment_seconds", &d.segment_seconds);
+  section.Read("segment_samples", &d.segment_samples);
+  section.Read("segment_seed", &d.segment_seed);
+  section.Read("fraction", &d.fraction);
   return d;
 }
 
 SplitSpec SplitFromConfig(io::Config& c) {
   SplitSpec s;
-  s.kind = GetEnum(c, "split.kind", s.kind, kSplitKinds);
-  s.train_fraction = c.GetDouble("split.train_fraction", s.train_fraction);
-  s.gap = c.GetInt("split.gap", s.gap);
-  s.seed = static_cast<std::uint64_t>(c.GetInt("split.seed", static_cast<std::int64_t>(s.seed)));
-  s.validation_files = c.GetStrings("split.validation_files", s.validation_files);
-  s.validation_trajectories = c.GetInt("split.validation_trajectories", s.validation_trajectories);
+  Section section(c, "split");
+  section.Read("kind", &s.kind, kSplitKinds);
+  section.Read("train_fraction", &s.train_fraction);
+  section.Read("gap", &s.gap);
+  section.Read("seed", &s.seed);
+  section.Read("validation_files", &s.validation_files);
+  section.Read("validation_trajectories", &s.validation_trajectories);
   return s;
 }
 
 NormalizationSpec NormalizationFromConfig(io::Config& c) {
   NormalizationSpec n;
-  n.inputs = GetEnum(c, "normalization.inputs", n.inputs, kNormalizations);
-  n.outputs = GetEnum(c, "normalization.outputs", n.outputs, kNormalizations);
+  Section section(c, "normalization");
+  section.Read("inputs", &n.inputs, kNormalizations);
+  section.Read("outputs", &n.outputs, kNormalizations);
   return n;
 }
 
 OptimizerSpec OptimizerFromConfig(io::Config& c) {
   OptimizerSpec o;
-  o.kind = GetEnum(c, "optimizer.kind", o.kind, kOptimizerKinds);
-  o.lr = c.GetDouble("optimizer.lr", o.lr);
-  o.beta1 = c.GetDouble("optimizer.beta1", o.beta1);
-  o.beta2 = c.GetDouble("optimizer.beta2", o.beta2);
-  o.epsilon = c.GetDouble("optimizer.epsilon", o.epsilon);
-  o.l2 = c.GetDouble("optimizer.l2", o.l2);
-  o.l2_mode = GetEnum(c, "optimizer.l2_mode", o.l2_mode, kL2Modes);
-  o.mu = c.GetDouble("optimizer.mu", o.mu);
-  o.mu_dec = c.GetDouble("optimizer.mu_dec", o.mu_dec);
-  o.mu_inc = c.GetDouble("optimizer.mu_inc", o.mu_inc);
-  o.mu_max = c.GetDouble("optimizer.mu_max", o.mu_max);
-  o.min_grad = c.GetDouble("optimizer.min_grad", o.min_grad);
-  o.max_fail = c.GetInt("optimizer.max_fail", o.max_fail);
+  Section section(c, "optimizer");
+  section.Read("kind", &o.kind, kOptimizerKinds);
+  section.Read("lr", &o.lr);
+  section.Read("beta1", &o.beta1);
+  section.Read("beta2", &o.beta2);
+  section.Read("epsilon", &o.epsilon);
+  section.Read("l2", &o.l2);
+  section.Read("l2_mode", &o.l2_mode, kL2Modes);
+  section.Read("mu", &o.mu);
+  section.Read("mu_dec", &o.mu_dec);
+  section.Read("mu_inc", &o.mu_inc);
+  section.Read("mu_max", &o.mu_max);
+  section.Read("min_grad", &o.min_grad);
+  section.Read("max_fail", &o.max_fail);
   return o;
 }
 
 TrainingSpec TrainingFromConfig(io::Config& c) {
   TrainingSpec r;
-  r.epochs = c.GetInt("training.epochs", r.epochs);
-  r.batch = c.GetInt("training.batch", r.batch);
-  r.seed = static_cast<std::uint64_t>(c.GetInt("training.seed", static_cast<std::int64_t>(r.seed)));
-  r.threads = c.GetInt("training.threads", r.threads);
-  r.patience = c.GetInt("training.patience", r.patience);
-  r.checkpoint_every = c.GetInt("training.checkpoint_every", r.checkpoint_every);
-  r.restore_best = c.GetBool("training.restore_best", r.restore_best);
+  Section section(c, "training");
+  section.Read("epochs", &r.epochs);
+  section.Read("batch", &r.batch);
+  section.Read("seed", &r.seed);
+  section.Read("threads", &r.threads);
+  section.Read("patience", &r.patience);
+  section.Read("checkpoint_every", &r.checkpoint_every);
+  section.Read("restore_best", &r.restore_best);
   return r;
 }
 

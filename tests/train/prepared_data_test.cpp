@@ -45,6 +45,20 @@ DataSpec Spec() {
   return s;
 }
 
+// Windows of two samples ending at the target.
+data::WindowOptions PastOne() {
+  data::WindowOptions w;
+  w.past = 1;
+  w.future = 0;
+  return w;
+}
+
+io::ColumnScaling NoScaling() {
+  io::ColumnScaling s;
+  s.kind = "none";
+  return s;
+}
+
 TEST(PlanColumnsTest, SidAndEsidAppendTheRbdColumnsToTheInputs) {
   const data::Dataset d = TwoTrajectories();
   const ColumnPlan nid = PlanColumns(d, Spec(), ModelConfiguration::kNid);
@@ -90,16 +104,11 @@ TEST(FitScalingTest, StatisticsOfTheGivenRowsOnly) {
 TEST(PrepareTest, EsidTargetsAreTheResidualScaledAndRawTorquesKept) {
   const data::Dataset d = TwoTrajectories();
   const ColumnPlan plan = PlanColumns(d, Spec(), ModelConfiguration::kEsid);
-  data::WindowOptions w;
-  w.past = 1;
-  w.future = 0;
   io::ColumnScaling in;  // q: (q - 1) / 2; tau_rbd: (r - 0) / 1
   in.kind = "zscore";
   in.offset = Eigen::Vector2d(1.0, 0.0);
   in.scale = Eigen::Vector2d(2.0, 1.0);
-  io::ColumnScaling out;
-  out.kind = "none";
-  const PreparedData<double> p = Prepare<double>(d, plan, w, in, out);
+  const PreparedData<double> p = Prepare<double>(d, plan, PastOne(), in, NoScaling());
   ASSERT_EQ(p.trajectories.size(), 2u);
   const PreparedTrajectory<double>& a = p.trajectories[0];
   EXPECT_EQ(a.name, "a.csv");
@@ -115,11 +124,8 @@ TEST(PrepareTest, EsidTargetsAreTheResidualScaledAndRawTorquesKept) {
 TEST(GatherTest, WindowsInBothLayoutsAndSeriesPaddedWithAMask) {
   const data::Dataset d = TwoTrajectories();
   const ColumnPlan plan = PlanColumns(d, Spec(), ModelConfiguration::kNid);
-  data::WindowOptions w;
-  w.past = 1;
-  w.future = 0;
-  io::ColumnScaling none;
-  none.kind = "none";
+  const data::WindowOptions w = PastOne();
+  const io::ColumnScaling none = NoScaling();
   const PreparedData<double> p = Prepare<double>(d, plan, w, none, none);
   // Windows of 2 samples: a has targets 1, 2, 3; b has 1, 2.
   const std::vector<data::WindowIndex> windows = data::MakeWindows(d, w);
