@@ -74,7 +74,7 @@ io::ColumnScaling RandomScaling(int n, std::mt19937& rng) {
 train::TrainedModel Make(const Spec& s) {
   std::mt19937 rng(11);
   train::TrainedModel m;
-  m.kind = s.kind;
+  m.kind = train::StringToModelKind(s.kind);
   for (int i = 0; i < s.inputs; ++i) m.columns.inputs.push_back(fmt::format("x{}", i));
   for (int i = 0; i < s.outputs; ++i) m.columns.outputs.push_back(fmt::format("y{}", i));
   m.window.past = s.past;
