@@ -36,7 +36,7 @@ FilePrediction PredictSeriesFile(const TrainedModel& model, const std::string& n
   for (Eigen::Index r = 0; r < rows; ++r) {
     for (Eigen::Index j = 0; j < n_out; ++j) {
       double v = p(j, r);
-      if (os.kind != "none") v = os.offset(j) + os.scale(j) * v;
+      v = Denormalize(os, j, v);
       if (t.R.size() > 0) v += t.R(j, r);
       fp.predicted(r, j) = v;
     }
@@ -100,7 +100,7 @@ std::vector<FilePrediction> PredictDataset(const TrainedModel& model, const data
         const auto r = static_cast<Eigen::Index>(first + b);
         for (Eigen::Index j = 0; j < n_out; ++j) {
           double v = p(j, static_cast<Eigen::Index>(b));
-          if (os.kind != "none") v = os.offset(j) + os.scale(j) * v;
+          v = Denormalize(os, j, v);
           if (t.R.size() > 0) {
             v += t.R(j, row);
             fp.baseline(r, j) = t.R(j, row);

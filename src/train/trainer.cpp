@@ -148,6 +148,16 @@ class Progress {
   int epochs_;
 };
 
+// The sum over outputs of normalised absolute errors, each in its output's units
+// (normalisation is affine per output: |e_j| = scale_j · normalised |e_j|).
+double AbsoluteErrorInUnits(const io::ColumnScaling& os, const Eigen::VectorXd& abs_sum) {
+  double total = 0.0;
+  for (Eigen::Index j = 0; j < abs_sum.size(); ++j) {
+    total += abs_sum(j) * (os.kind != "none" && j < os.scale.size() ? os.scale(j) : 1.0);
+  }
+  return total;
+}
+
 // Mean validation MSE (normalised units) in batches of 1024 windows, no gradients.
 // With `mae_mean`, also the mean over outputs of the validation MAE in the outputs' units
 // (normalisation is affine per output: MAE_j = scale_j · normalised MAE_j).
@@ -168,12 +178,8 @@ double ValidationLoss(const TrainedModel& model, const PreparedData<float>& data
     if (mae_mean != nullptr) abs_sum += e.cwiseAbs().rowwise().sum();
   }
   if (mae_mean != nullptr) {
-    const io::ColumnScaling& os = model.output_scaling;
-    double total = 0.0;
-    for (Eigen::Index j = 0; j < abs_sum.size(); ++j) {
-      total += abs_sum(j) * (os.kind != "none" && j < os.scale.size() ? os.scale(j) : 1.0);
-    }
-    *mae_mean = total / static_cast<double>(windows.size() * static_cast<size_t>(abs_sum.size()));
+    *mae_mean = AbsoluteErrorInUnits(model.output_scaling, abs_sum) /
+                static_cast<double>(windows.size() * static_cast<size_t>(abs_sum.size()));
   }
   return sum / static_cast<double>(windows.size() * static_cast<size_t>(data.num_outputs()));
 }
@@ -208,7 +214,7 @@ void PhysicalMetrics(const TrainedModel& model, const PreparedData<float>& data,
       const data::WindowIndex& w = windows[first + static_cast<size_t>(b)];
       const auto& t = data.trajectories[static_cast<size_t>(w.trajectory)];
       for (Eigen::Index j = 0; j < p.rows(); ++j) {
-        if (os.kind != "none") p(j, b) = os.offset(j) + os.scale(j) * p(j, b);
+        p(j, b) = Denormalize(os, j, p(j, b));
         if (t.R.size() > 0) p(j, b) += t.R(j, w.target);
         truth(j, b) = t.Y_raw(j, w.target);
       }
@@ -261,12 +267,7 @@ double SeriesValidationLoss(const TrainedModel& model, const PreparedData<float>
   }
   const double entries = static_cast<double>(samples) * static_cast<double>(data.num_outputs());
   if (mae_mean != nullptr) {
-    const io::ColumnScaling& os = model.output_scaling;
-    double total = 0.0;
-    for (Eigen::Index j = 0; j < abs_sum.size(); ++j) {
-      total += abs_sum(j) * (os.kind != "none" && j < os.scale.size() ? os.scale(j) : 1.0);
-    }
-    *mae_mean = total / entries;
+    *mae_mean = AbsoluteErrorInUnits(model.output_scaling, abs_sum) / entries;
   }
   return sum / entries;
 }
@@ -288,7 +289,7 @@ void SeriesPhysicalMetrics(const TrainedModel& model, const PreparedData<float>&
     Eigen::MatrixXd pred = p[i].cast<double>();
     for (Eigen::Index k = 0; k < sr.length; ++k) {
       for (Eigen::Index j = 0; j < pred.rows(); ++j) {
-        if (os.kind != "none") pred(j, k) = os.offset(j) + os.scale(j) * pred(j, k);
+        pred(j, k) = Denormalize(os, j, pred(j, k));
         if (t.R.size() > 0) pred(j, k) += t.R(j, sr.start + k);
       }
     }

@@ -61,6 +61,11 @@ struct PreparedData {
   int num_outputs() const { return static_cast<int>(columns.outputs.size()); }
 };
 
+// Value v of column j back in the column's own units (unchanged for kind "none").
+inline double Denormalize(const io::ColumnScaling& s, Eigen::Index j, double v) {
+  return s.kind == "none" ? v : s.offset(j) + s.scale(j) * v;
+}
+
 // Normalisation statistics of the given columns over the rows that `windows` use (inputs) or
 // target (outputs): fitted on the training part only.
 io::ColumnScaling FitScaling(const Normalization& kind, const data::Dataset& dataset,
