@@ -36,7 +36,7 @@ FilePrediction PredictSeriesFile(const TrainedModel& model, const std::string& n
   for (Eigen::Index r = 0; r < rows; ++r) {
     for (Eigen::Index j = 0; j < n_out; ++j) {
       double v = p(j, r);
-      if (os.kind != "none") v = os.offset(j) + os.scale(j) * v;
+      v = Denormalize(os, j, v);
       if (t.R.size() > 0) v += t.R(j, r);
       fp.predicted(r, j) = v;
     }
@@ -100,7 +100,7 @@ std::vector<FilePrediction> PredictDataset(const TrainedModel& model, const data
         const auto r = static_cast<Eigen::Index>(first + b);
         for (Eigen::Index j = 0; j < n_out; ++j) {
           double v = p(j, static_cast<Eigen::Index>(b));
-          if (os.kind != "none") v = os.offset(j) + os.scale(j) * v;
+          v = Denormalize(os, j, v);
           if (t.R.size() > 0) {
             v += t.R(j, row);
             fp.baseline(r, j) = t.R(j, row);
@@ -187,8 +187,10 @@ void CheckEnsembleMembers(const std::vector<const TrainedModel*>& models) {
       throw Error(fmt::format(
           "the ensemble's members differ: {} ({}) against {} ({}); every member needs the same "
           "outputs, in the same order, and the same configuration",
-          data::CompactColumnNames(m->columns.outputs), m->columns.configuration,
-          data::CompactColumnNames(first.columns.outputs), first.columns.configuration));
+          data::CompactColumnNames(m->columns.outputs),
+          ModelConfigurationToString(m->columns.configuration),
+          data::CompactColumnNames(first.columns.outputs),
+          ModelConfigurationToString(first.columns.configuration)));
     }
   }
 }
@@ -223,7 +225,7 @@ Evaluation Evaluate(const std::vector<const TrainedModel*>& models,
   e.members = static_cast<int>(models.size());
   if (e.members > 1) {
     // Shrinking acts on ESID residuals; other models are averaged, and the result says so.
-    const bool residual = models.front()->columns.configuration == "esid";
+    const bool residual = models.front()->columns.configuration == ModelConfiguration::kEsid;
     e.combine = EnsembleCombineToString(residual ? combine : EnsembleCombine::kMean);
     for (Eigen::Index j = 0; j < spread_sum.size(); ++j) {
       e.spread_mean.push_back(spread_sum(j) / static_cast<double>(e.windows));
