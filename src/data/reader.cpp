@@ -144,25 +144,27 @@ std::vector<Trajectory> ReadFile(const std::string& path, const ReadOptions& opt
   return out;
 }
 
-Dataset ReadDataset(const std::vector<std::string>& paths, const ReadOptions& options,
-                    ReadSummary* summary) {
-  const auto start = std::chrono::steady_clock::now();
-  std::string error;
-  if (!options.IsValid(&error)) throw Error("read options: " + error);
-  if (paths.empty()) throw Error("no input files given");
+namespace {
+
+std::vector<std::string> ExpandPaths(const std::vector<std::string>& paths) {
   std::vector<std::string> files;
   for (const std::string& p : paths) {
     std::vector<std::string> f = ListDataFiles(p);
     files.insert(files.end(), f.begin(), f.end());
   }
+  return files;
+}
 
-  // Parse files in parallel; results and errors are kept per file and used in file order, so
-  // the outcome (and the first error reported) does not depend on the thread schedule.
-  struct FileResult {
-    std::vector<Trajectory> trajectories;
-    std::vector<TrajectorySummary> summaries;
-    std::exception_ptr error;
-  };
+struct FileResult {
+  std::vector<Trajectory> trajectories;
+  std::vector<TrajectorySummary> summaries;
+  std::exception_ptr error;
+};
+
+// Parses files in parallel; results and errors are kept per file and used in file order, so
+// the outcome (and the first error reported) does not depend on the thread schedule.
+std::vector<FileResult> ReadFilesInParallel(const std::vector<std::string>& files,
+                                            const ReadOptions& options) {
   std::vector<FileResult> results(files.size());
   unsigned n_threads = options.threads > 0 ? static_cast<unsigned>(options.threads)
                                            : std::max(1u, std::thread::hardware_concurrency());
@@ -187,6 +189,125 @@ Dataset ReadDataset(const std::vector<std::string>& paths, const ReadOptions& op
   for (const FileResult& r : results) {
     if (r.error) std::rethrow_exception(r.error);
   }
+  return results;
+}
+
+// The position/velocity estimates of the files that have no other source of dt.
+struct DtPool {
+  std::vector<double> ratios;
+  std::vector<std::size_t> members;  // trajectory indices
+  std::size_t pairs = 0;
+  double file_min = 0.0, file_max = 0.0;
+};
+
+// dt from central dq/qd ratios of the position/velocity column pairs; false if there are none.
+bool EstimateDtFromPairs(const ReadOptions& options, std::size_t i, Trajectory* trajectory,
+                         TrajectorySummary* summary, DtPool* pool) {
+  Trajectory& t = *trajectory;
+  TrajectorySummary& ts = *summary;
+  const auto pairs = FindPositionVelocityPairs(t.columns, options.dt_pairs);
+  std::vector<double> ratios;
+  for (const auto& [qc, vc] : pairs) {
+    AppendDtRatios(t.values.col(qc), t.values.col(vc), options.dt_min_velocity_fraction, &ratios);
+  }
+  if (ratios.empty()) {
+    ts.dt_method = "unknown (no time column, no position/velocity pairs)";
+    return false;
+  }
+  pool->ratios.insert(pool->ratios.end(), ratios.begin(), ratios.end());
+  pool->members.push_back(i);
+  pool->pairs += pairs.size();
+  const std::size_t n_ratios = ratios.size();
+  t.dt = MedianInPlace(&ratios);
+  ts.dt_file_estimate = t.dt;
+  ts.dt_source = DtSource::kPositionVelocity;
+  ts.dt_method =
+      fmt::format("median of central dq/qd over {} samples of {} column pairs ({}/{}...)", n_ratios,
+                  pairs.size(), t.columns[pairs[0].first], t.columns[pairs[0].second]);
+  if (pool->members.size() == 1) pool->file_min = pool->file_max = t.dt;
+  pool->file_min = std::min(pool->file_min, t.dt);
+  pool->file_max = std::max(pool->file_max, t.dt);
+  return true;
+}
+
+// The sampling period of trajectory i (on all columns, before selection): given, from a time
+// column, from the file, or estimated from position/velocity pairs.
+void EstimateSamplingPeriod(const ReadOptions& options, std::size_t i, Trajectory* trajectory,
+                            TrajectorySummary* summary, DtPool* pool) {
+  Trajectory& t = *trajectory;
+  TrajectorySummary& ts = *summary;
+  std::string time_column = options.time_column;
+  if (time_column.empty() && options.dt <= 0.0 && t.dt <= 0.0) {
+    if (t.FindColumn("time") >= 0)
+      time_column = "time";
+    else if (t.FindColumn("t") >= 0)
+      time_column = "t";
+  }
+  if (options.dt > 0.0) {
+    t.dt = options.dt;
+    ts.dt_source = DtSource::kGiven;
+    ts.dt_method = "given";
+  } else if (!options.time_column.empty() || (t.dt <= 0.0 && !time_column.empty())) {
+    t.dt = EstimateDtFromTime(t, time_column);
+    ts.dt_file_estimate = t.dt;
+    ts.dt_source = DtSource::kTimeColumn;
+    ts.dt_method = fmt::format("median step of time column '{}'", time_column);
+  } else if (t.dt > 0.0) {
+    ts.dt_source = DtSource::kFile;
+    ts.dt_method = "HDF5 attribute 'dt'";
+  } else if (!EstimateDtFromPairs(options, i, &t, &ts, pool)) {
+    return;
+  }
+  ts.dt = t.dt;
+}
+
+// One dt for all pooled files: the median of all their ratios.
+void PoolDt(const ReadOptions& options, DtPool* pool, Dataset* dataset, ReadSummary* s) {
+  if (!options.dt_pooled || pool->members.size() <= 1) return;
+  const std::size_t n = pool->ratios.size();
+  const double dt = MedianInPlace(&pool->ratios);
+  for (std::size_t i : pool->members) {
+    dataset->trajectories[i].dt = dt;
+    s->trajectories[i].dt = dt;
+    s->trajectories[i].dt_method = fmt::format(
+        "median of central dq/qd pooled over {} files ({} samples, {} column pairs); this "
+        "file alone: {:.6g} s; per-file range {:.6g}..{:.6g} s",
+        pool->members.size(), n, pool->pairs, s->trajectories[i].dt_file_estimate, pool->file_min,
+        pool->file_max);
+  }
+}
+
+// Column selection and alignment check; counts the rows.
+void SelectAndAlignColumns(const ReadOptions& options, Dataset* dataset, ReadSummary* s) {
+  for (std::size_t i = 0; i < dataset->trajectories.size(); ++i) {
+    Trajectory& t = dataset->trajectories[i];
+    if (!options.columns.empty()) t = SelectColumns(t, options.columns);
+    const Trajectory& first = dataset->trajectories[0];
+    if (options.require_same_columns && i > 0 && t.columns != first.columns) {
+      const std::vector<std::string>& c0 = first.columns;
+      std::size_t j = 0;
+      while (j < t.columns.size() && j < c0.size() && t.columns[j] == c0[j]) ++j;
+      throw Error(fmt::format(
+          "{}: columns differ from {} ({} vs {} columns; first difference at column {}: '{}' vs "
+          "'{}')",
+          t.source, first.source, t.columns.size(), c0.size(), j + 1,
+          j < t.columns.size() ? t.columns[j] : "", j < c0.size() ? c0[j] : ""));
+    }
+    s->rows += t.rows();
+    s->dropped_rows += static_cast<Eigen::Index>(s->trajectories[i].dropped.size());
+  }
+}
+
+}  // namespace
+
+Dataset ReadDataset(const std::vector<std::string>& paths, const ReadOptions& options,
+                    ReadSummary* summary) {
+  const auto start = std::chrono::steady_clock::now();
+  std::string error;
+  if (!options.IsValid(&error)) throw Error("read options: " + error);
+  if (paths.empty()) throw Error("no input files given");
+  const std::vector<std::string> files = ExpandPaths(paths);
+  std::vector<FileResult> results = ReadFilesInParallel(files, options);
 
   Dataset dataset;
   ReadSummary local;
@@ -199,92 +320,12 @@ Dataset ReadDataset(const std::vector<std::string>& paths, const ReadOptions& op
       s.trajectories.push_back(std::move(r.summaries[k]));
     }
   }
-
-  // Sampling periods (on all columns, before selection).
-  std::vector<double> pooled;
-  std::vector<std::size_t> pooled_members;
-  std::size_t pooled_pairs = 0;
-  double file_min = 0.0, file_max = 0.0;
+  DtPool pool;
   for (std::size_t i = 0; i < dataset.trajectories.size(); ++i) {
-    Trajectory& t = dataset.trajectories[i];
-    TrajectorySummary& ts = s.trajectories[i];
-    std::string time_column = options.time_column;
-    if (time_column.empty() && options.dt <= 0.0 && t.dt <= 0.0) {
-      if (t.FindColumn("time") >= 0)
-        time_column = "time";
-      else if (t.FindColumn("t") >= 0)
-        time_column = "t";
-    }
-    if (options.dt > 0.0) {
-      t.dt = options.dt;
-      ts.dt_source = DtSource::kGiven;
-      ts.dt_method = "given";
-    } else if (!options.time_column.empty() || (t.dt <= 0.0 && !time_column.empty())) {
-      t.dt = EstimateDtFromTime(t, time_column);
-      ts.dt_file_estimate = t.dt;
-      ts.dt_source = DtSource::kTimeColumn;
-      ts.dt_method = fmt::format("median step of time column '{}'", time_column);
-    } else if (t.dt > 0.0) {
-      ts.dt_source = DtSource::kFile;
-      ts.dt_method = "HDF5 attribute 'dt'";
-    } else {
-      const auto pairs = FindPositionVelocityPairs(t.columns, options.dt_pairs);
-      std::vector<double> ratios;
-      for (const auto& [qc, vc] : pairs) {
-        AppendDtRatios(t.values.col(qc), t.values.col(vc), options.dt_min_velocity_fraction,
-                       &ratios);
-      }
-      if (ratios.empty()) {
-        ts.dt_method = "unknown (no time column, no position/velocity pairs)";
-        continue;
-      }
-      pooled.insert(pooled.end(), ratios.begin(), ratios.end());
-      pooled_members.push_back(i);
-      pooled_pairs += pairs.size();
-      const std::size_t n_ratios = ratios.size();
-      t.dt = MedianInPlace(&ratios);
-      ts.dt_file_estimate = t.dt;
-      ts.dt_source = DtSource::kPositionVelocity;
-      ts.dt_method = fmt::format(
-          "median of central dq/qd over {} samples of {} column pairs ({}/{}...)", n_ratios,
-          pairs.size(), t.columns[pairs[0].first], t.columns[pairs[0].second]);
-      if (pooled_members.size() == 1) file_min = file_max = t.dt;
-      file_min = std::min(file_min, t.dt);
-      file_max = std::max(file_max, t.dt);
-    }
-    ts.dt = t.dt;
+    EstimateSamplingPeriod(options, i, &dataset.trajectories[i], &s.trajectories[i], &pool);
   }
-  if (options.dt_pooled && pooled_members.size() > 1) {
-    const std::size_t n = pooled.size();
-    const double dt = MedianInPlace(&pooled);
-    for (std::size_t i : pooled_members) {
-      dataset.trajectories[i].dt = dt;
-      s.trajectories[i].dt = dt;
-      s.trajectories[i].dt_method = fmt::format(
-          "median of central dq/qd pooled over {} files ({} samples, {} column pairs); this "
-          "file alone: {:.6g} s; per-file range {:.6g}..{:.6g} s",
-          pooled_members.size(), n, pooled_pairs, s.trajectories[i].dt_file_estimate, file_min,
-          file_max);
-    }
-  }
-
-  // Column selection and alignment check.
-  for (std::size_t i = 0; i < dataset.trajectories.size(); ++i) {
-    Trajectory& t = dataset.trajectories[i];
-    if (!options.columns.empty()) t = SelectColumns(t, options.columns);
-    if (options.require_same_columns && i > 0 && t.columns != dataset.trajectories[0].columns) {
-      const std::vector<std::string>& c0 = dataset.trajectories[0].columns;
-      std::size_t j = 0;
-      while (j < t.columns.size() && j < c0.size() && t.columns[j] == c0[j]) ++j;
-      throw Error(fmt::format(
-          "{}: columns differ from {} ({} vs {} columns; first difference at column {}: '{}' vs "
-          "'{}')",
-          t.source, dataset.trajectories[0].source, t.columns.size(), c0.size(), j + 1,
-          j < t.columns.size() ? t.columns[j] : "", j < c0.size() ? c0[j] : ""));
-    }
-    s.rows += t.rows();
-    s.dropped_rows += static_cast<Eigen::Index>(s.trajectories[i].dropped.size());
-  }
+  PoolDt(options, &pool, &dataset, &s);
+  SelectAndAlignColumns(options, &dataset, &s);
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return dataset;
 }

@@ -69,6 +69,124 @@ std::string Shorten(std::string_view token) {
   return std::string(token.substr(0, 37)) + "...";
 }
 
+bool IsBlankLine(std::string_view line) {
+  for (char c : line) {
+    if (!IsBlank(c)) return false;
+  }
+  return true;
+}
+
+// The lines of a text, numbered from 1. Lines end in LF (CR LF: the CR is trimmed as a blank)
+// or, in files from old Mac tools, in a lone CR: a text with no LF at all but a CR is read line
+// by CR.
+class LineReader {
+ public:
+  explicit LineReader(std::string_view text) : p_(text.data()), end_(p_ + text.size()) {
+    if (std::memchr(p_, '\n', text.size()) == nullptr &&
+        std::memchr(p_, '\r', text.size()) != nullptr) {
+      eol_ = '\r';
+    }
+  }
+  bool Next(std::string_view* line) {
+    if (p_ >= end_) return false;
+    const char* nl =
+        static_cast<const char*>(std::memchr(p_, eol_, static_cast<std::size_t>(end_ - p_)));
+    const char* stop = nl == nullptr ? end_ : nl;
+    *line = std::string_view(p_, static_cast<std::size_t>(stop - p_));
+    p_ = nl == nullptr ? end_ : nl + 1;
+    ++line_no_;
+    return true;
+  }
+  bool NextNonBlank(std::string_view* line) {
+    while (Next(line)) {
+      if (!IsBlankLine(*line)) return true;
+    }
+    return false;
+  }
+  std::int64_t line_no() const { return line_no_; }
+  std::size_t remaining() const { return static_cast<std::size_t>(end_ - p_); }
+
+ private:
+  const char* p_;
+  const char* end_;
+  char eol_ = '\n';
+  std::int64_t line_no_ = 0;
+};
+
+// A first line with an empty or non-numeric field is a header.
+bool LooksLikeHeader(const std::vector<std::string_view>& fields) {
+  for (std::string_view f : fields) {
+    double v;
+    TokenStatus st = ParseDouble(f, &v);
+    if (st == TokenStatus::kNotNumber || st == TokenStatus::kEmpty) return true;
+  }
+  return false;
+}
+
+// The header's names (non-empty, distinct), or col0, col1, ... without a header.
+std::vector<std::string> ColumnNames(const std::vector<std::string_view>& first_fields, bool header,
+                                     const std::string& source, std::int64_t line_no) {
+  std::vector<std::string> columns;
+  const std::size_t n_fields = first_fields.size();
+  if (!header) {
+    for (std::size_t j = 0; j < n_fields; ++j) columns.push_back(fmt::format("col{}", j));
+    return columns;
+  }
+  std::unordered_map<std::string_view, std::size_t> seen;
+  for (std::size_t j = 0; j < n_fields; ++j) {
+    if (first_fields[j].empty()) {
+      throw Error(fmt::format("{}:{}:{}: empty column name", source, line_no, j + 1));
+    }
+    auto [it, inserted] = seen.emplace(first_fields[j], j);
+    if (!inserted) {
+      throw Error(fmt::format("{}:{}:{}: duplicate column name '{}' (also column {})", source,
+                              line_no, j + 1, first_fields[j], it->second + 1));
+    }
+    columns.emplace_back(first_fields[j]);
+  }
+  return columns;
+}
+
+// Parses a data line into *row (one value per column); returns why it is bad, or "".
+std::string ParseRow(std::string_view line, bool comma, const std::vector<std::string>& columns,
+                     const std::string& source, std::int64_t line_no, std::vector<double>* row) {
+  const std::size_t n_fields = columns.size();
+  std::size_t count = 0;
+  std::size_t bad_field = 0;  // 1-based; 0 = none
+  TokenStatus bad_status = TokenStatus::kOk;
+  std::string_view bad_token;
+  ForEachField(line, comma, [&](std::string_view f) {
+    if (count < n_fields && bad_field == 0) {
+      TokenStatus st = ParseDouble(f, &(*row)[count]);
+      if (st != TokenStatus::kOk) {
+        bad_field = count + 1;
+        bad_status = st;
+        bad_token = f;
+      }
+    }
+    ++count;
+  });
+  // A wrong count comes first: the fields cannot be trusted to be in their columns.
+  if (count != n_fields) {
+    return fmt::format("{}:{}: expected {} fields, found {}", source, line_no, n_fields, count);
+  }
+  if (bad_field == 0) return std::string();
+  const std::string& name = columns[bad_field - 1];
+  switch (bad_status) {
+    case TokenStatus::kEmpty:
+      return fmt::format("{}:{}:{}: empty field (column '{}')", source, line_no, bad_field, name);
+    case TokenStatus::kNotFinite:
+      return fmt::format("{}:{}:{}: non-finite value '{}' (column '{}')", source, line_no,
+                         bad_field, Shorten(bad_token), name);
+    case TokenStatus::kOutOfRange:
+      return fmt::format("{}:{}:{}: value '{}' out of the double range (column '{}')", source,
+                         line_no, bad_field, Shorten(bad_token), name);
+    default:
+      return fmt::format("{}:{}:{}: non-numeric value '{}' (column '{}')", source, line_no,
+                         bad_field, Shorten(bad_token), name);
+  }
+}
+
 }  // namespace
 
 Trajectory ParseText(std::string_view text, const std::string& source, const ReadOptions& options,
@@ -88,42 +206,9 @@ Trajectory ParseText(std::string_view text, const std::string& source, const Rea
   // A UTF-8 byte order mark (spreadsheet exports write one) is not part of the first column's
   // name.
   if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);
-  const char* p = text.data();
-  const char* end = p + text.size();
-  // Lines end in LF (CR LF: the CR is trimmed as a blank) or, in files from old Mac tools, in a
-  // lone CR: a file with no LF at all but a CR is read line by CR.
-  char eol = '\n';
-  if (std::memchr(p, '\n', text.size()) == nullptr &&
-      std::memchr(p, '\r', text.size()) != nullptr) {
-    eol = '\r';
-  }
-  std::int64_t line_no = 0;
-  auto next_line = [&](std::string_view* line) {
-    if (p >= end) return false;
-    const char* nl =
-        static_cast<const char*>(std::memchr(p, eol, static_cast<std::size_t>(end - p)));
-    const char* stop = nl == nullptr ? end : nl;
-    *line = std::string_view(p, static_cast<std::size_t>(stop - p));
-    p = nl == nullptr ? end : nl + 1;
-    ++line_no;
-    return true;
-  };
-  auto is_blank_line = [](std::string_view line) {
-    for (char c : line) {
-      if (!IsBlank(c)) return false;
-    }
-    return true;
-  };
-
+  LineReader lines(text);
   std::string_view line;
-  bool found = false;
-  while (next_line(&line)) {
-    if (!is_blank_line(line)) {
-      found = true;
-      break;
-    }
-  }
-  if (!found) throw Error(fmt::format("{}: empty file", source));
+  if (!lines.NextNonBlank(&line)) throw Error(fmt::format("{}: empty file", source));
 
   bool comma = options.delimiter == Delimiter::kComma;
   if (options.delimiter == Delimiter::kAuto) comma = line.find(',') != std::string_view::npos;
@@ -131,96 +216,30 @@ Trajectory ParseText(std::string_view text, const std::string& source, const Rea
 
   std::vector<std::string_view> first_fields;
   ForEachField(line, comma, [&](std::string_view f) { first_fields.push_back(f); });
-  bool header = options.header == HeaderMode::kYes;
-  if (options.header == HeaderMode::kAuto) {
-    for (std::string_view f : first_fields) {
-      double v;
-      TokenStatus st = ParseDouble(f, &v);
-      if (st == TokenStatus::kNotNumber || st == TokenStatus::kEmpty) {
-        header = true;
-        break;
-      }
-    }
-  }
+  const bool header = options.header == HeaderMode::kYes ||
+                      (options.header == HeaderMode::kAuto && LooksLikeHeader(first_fields));
   s.header = header;
   const std::size_t n_fields = first_fields.size();
-  if (header) {
-    std::unordered_map<std::string_view, std::size_t> seen;
-    for (std::size_t j = 0; j < n_fields; ++j) {
-      if (first_fields[j].empty()) {
-        throw Error(fmt::format("{}:{}:{}: empty column name", source, line_no, j + 1));
-      }
-      auto [it, inserted] = seen.emplace(first_fields[j], j);
-      if (!inserted) {
-        throw Error(fmt::format("{}:{}:{}: duplicate column name '{}' (also column {})", source,
-                                line_no, j + 1, first_fields[j], it->second + 1));
-      }
-      t.columns.emplace_back(first_fields[j]);
-    }
-  } else {
-    for (std::size_t j = 0; j < n_fields; ++j) t.columns.push_back(fmt::format("col{}", j));
-  }
+  t.columns = ColumnNames(first_fields, header, source, lines.line_no());
   s.file_columns = static_cast<Eigen::Index>(n_fields);
 
   // Row-major buffer, transposed once at the end into the column-major matrix.
   std::vector<double> buffer;
-  buffer.reserve(n_fields * (static_cast<std::size_t>(end - p) / (n_fields * 16 + 1) + 16));
+  buffer.reserve(n_fields * (lines.remaining() / (n_fields * 16 + 1) + 16));
   std::vector<double> row(n_fields);
   Eigen::Index rows = 0;
-
-  auto parse_row = [&](std::string_view data_line) {
-    std::size_t count = 0;
-    std::size_t bad_field = 0;  // 1-based; 0 = none
-    TokenStatus bad_status = TokenStatus::kOk;
-    std::string_view bad_token;
-    ForEachField(data_line, comma, [&](std::string_view f) {
-      if (count < n_fields && bad_field == 0) {
-        TokenStatus st = ParseDouble(f, &row[count]);
-        if (st != TokenStatus::kOk) {
-          bad_field = count + 1;
-          bad_status = st;
-          bad_token = f;
-        }
-      }
-      ++count;
-    });
-    // A wrong count comes first: the fields cannot be trusted to be in their columns.
-    if (count != n_fields) {
-      return fmt::format("{}:{}: expected {} fields, found {}", source, line_no, n_fields, count);
-    }
-    if (bad_field != 0) {
-      const std::string& name = t.columns[bad_field - 1];
-      switch (bad_status) {
-        case TokenStatus::kEmpty:
-          return fmt::format("{}:{}:{}: empty field (column '{}')", source, line_no, bad_field,
-                             name);
-        case TokenStatus::kNotFinite:
-          return fmt::format("{}:{}:{}: non-finite value '{}' (column '{}')", source, line_no,
-                             bad_field, Shorten(bad_token), name);
-        case TokenStatus::kOutOfRange:
-          return fmt::format("{}:{}:{}: value '{}' out of the double range (column '{}')", source,
-                             line_no, bad_field, Shorten(bad_token), name);
-        default:
-          return fmt::format("{}:{}:{}: non-numeric value '{}' (column '{}')", source, line_no,
-                             bad_field, Shorten(bad_token), name);
-      }
-    }
-    buffer.insert(buffer.end(), row.begin(), row.end());
-    ++rows;
-    return std::string();
-  };
   auto handle = [&](std::string_view data_line) {
-    std::string message = parse_row(data_line);
-    if (message.empty()) return;
+    std::string message = ParseRow(data_line, comma, t.columns, source, lines.line_no(), &row);
+    if (message.empty()) {
+      buffer.insert(buffer.end(), row.begin(), row.end());
+      ++rows;
+      return;
+    }
     if (options.on_bad_row == OnBadRow::kError) throw Error(message);
-    s.dropped.push_back({line_no, std::move(message)});
+    s.dropped.push_back({lines.line_no(), std::move(message)});
   };
-
   if (!header) handle(line);
-  while (next_line(&line)) {
-    if (is_blank_line(line)) continue;
-    handle(line);
-  }
+  while (lines.NextNonBlank(&line)) handle(line);
   if (rows == 0) {
     if (s.dropped.empty()) throw Error(fmt::format("{}: no data rows", source));
     throw Error(fmt::format("{}: no valid data rows ({} dropped, first: {})", source,

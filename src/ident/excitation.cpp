@@ -530,82 +530,101 @@ bool IsUnconstrainedAlgorithm(LocalAlgorithm algorithm) {
          algorithm == LocalAlgorithm::kNelderMead;
 }
 
-bool ExcitationOptions::IsValid(std::string* error) const {
-  if (harmonics < 2) {
-    *error = fmt::format("harmonics must be at least 2, got {}", harmonics);
+namespace {
+
+// The Fourier series and its sampling.
+bool CheckSampling(const ExcitationOptions& o, std::string* error) {
+  if (o.harmonics < 2) {
+    *error = fmt::format("harmonics must be at least 2, got {}", o.harmonics);
     return false;
   }
-  if (!(period > 0.0) || !std::isfinite(period)) {
-    *error = fmt::format("period must be positive, got {}", period);
+  if (!(o.period > 0.0) || !std::isfinite(o.period)) {
+    *error = fmt::format("period must be positive, got {}", o.period);
     return false;
   }
-  if (criterion_samples < 2 || constraint_samples < 0) {
+  if (o.criterion_samples < 2 || o.constraint_samples < 0) {
     *error = fmt::format(
         "criterion_samples must be at least 2 and constraint_samples "
         "non-negative, got {} and {}",
-        criterion_samples, constraint_samples);
+        o.criterion_samples, o.constraint_samples);
     return false;
   }
-  const bool scaled = formulation == ExcitationFormulation::kScaled;
-  if (polish_algorithm == LocalAlgorithm::kNone) {
+  return true;
+}
+
+// The stages and algorithms, and the formulation they need.
+bool CheckAlgorithms(const ExcitationOptions& o, std::string* error) {
+  const bool scaled = o.formulation == ExcitationFormulation::kScaled;
+  if (o.polish_algorithm == LocalAlgorithm::kNone) {
     *error = "polish algorithm 'none': leave polish_algorithm unset, or polish_evaluations 0";
     return false;
   }
-  if (polish_algorithm.has_value() && scaled && !IsUnconstrainedAlgorithm(*polish_algorithm)) {
+  if (o.polish_algorithm.has_value() && scaled && !IsUnconstrainedAlgorithm(*o.polish_algorithm)) {
     *error = fmt::format(
         "polish algorithm '{}' takes constraints: with formulation 'scaled' use one of "
         "LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD",
-        LocalAlgorithmToString(*polish_algorithm));
+        LocalAlgorithmToString(*o.polish_algorithm));
     return false;
   }
-  if (IsUnconstrainedAlgorithm(local_algorithm) && !scaled) {
+  if (IsUnconstrainedAlgorithm(o.local_algorithm) && !scaled) {
     *error = fmt::format("local algorithm '{}' takes no constraints: it needs formulation 'scaled'",
-                         LocalAlgorithmToString(local_algorithm));
+                         LocalAlgorithmToString(o.local_algorithm));
     return false;
   }
-  if (global_algorithm == GlobalStage::kIsres &&
-      formulation != ExcitationFormulation::kConstrained) {
+  if (o.global_algorithm == GlobalStage::kIsres &&
+      o.formulation != ExcitationFormulation::kConstrained) {
     *error = "global algorithm GN_ISRES needs formulation 'constrained'";
     return false;
   }
-  if (log_criterion && criterion != ExcitationCriterion::kConditionNumber) {
+  if (o.log_criterion && o.criterion != ExcitationCriterion::kConditionNumber) {
     *error = "log_criterion applies to criterion 'cond' only";
     return false;
   }
-  if (local_starts < 1) {
-    *error = fmt::format("local_starts must be at least 1, got {}", local_starts);
+  if (o.local_starts < 1) {
+    *error = fmt::format("local_starts must be at least 1, got {}", o.local_starts);
     return false;
   }
-  if (!(initial_step >= 0.0 && initial_step <= 1.0)) {
-    *error = fmt::format("initial_step must be in [0, 1], got {}", initial_step);
+  if (!(o.initial_step >= 0.0 && o.initial_step <= 1.0)) {
+    *error = fmt::format("initial_step must be in [0, 1], got {}", o.initial_step);
     return false;
   }
-  if (global_algorithm == GlobalStage::kMultistart && local_algorithm == LocalAlgorithm::kNone) {
+  if (o.global_algorithm == GlobalStage::kMultistart &&
+      o.local_algorithm == LocalAlgorithm::kNone) {
     *error = "global algorithm 'multistart' needs a local algorithm";
     return false;
   }
-  if (global_evaluations < 1 || local_evaluations < 1 || multistart_points < 1 ||
-      random_starts < 1) {
+  return true;
+}
+
+// Evaluation counts and tolerances.
+bool CheckBudgets(const ExcitationOptions& o, std::string* error) {
+  if (o.global_evaluations < 1 || o.local_evaluations < 1 || o.multistart_points < 1 ||
+      o.random_starts < 1) {
     *error = "evaluation counts, multistart_points and random_starts must be at least 1";
     return false;
   }
-  if (!(constraint_tolerance >= 0.0)) {
+  if (!(o.constraint_tolerance >= 0.0)) {
     *error = "constraint_tolerance must be non-negative";
     return false;
   }
-  if (polish_evaluations < 0) {
-    *error = fmt::format("polish_evaluations must be non-negative, got {}", polish_evaluations);
+  if (o.polish_evaluations < 0) {
+    *error = fmt::format("polish_evaluations must be non-negative, got {}", o.polish_evaluations);
     return false;
   }
+  return true;
+}
+
+// The continuation schedules of the soft condition number.
+bool CheckContinuation(const ExcitationOptions& o, std::string* error) {
   for (const auto& [name, powers] :
-       {std::pair<const char*, const std::vector<double>*>{"continuation", &continuation},
-        {"hop_continuation", &hop_continuation}}) {
+       {std::pair<const char*, const std::vector<double>*>{"continuation", &o.continuation},
+        {"hop_continuation", &o.hop_continuation}}) {
     if (powers->empty()) continue;
-    if (criterion != ExcitationCriterion::kConditionNumber) {
+    if (o.criterion != ExcitationCriterion::kConditionNumber) {
       *error = fmt::format("{} applies to criterion 'cond' only", name);
       return false;
     }
-    if (local_algorithm == LocalAlgorithm::kNone) {
+    if (o.local_algorithm == LocalAlgorithm::kNone) {
       *error = fmt::format("{} needs a local algorithm", name);
       return false;
     }
@@ -616,31 +635,44 @@ bool ExcitationOptions::IsValid(std::string* error) const {
       }
     }
   }
-  if (hops < 0) {
-    *error = fmt::format("hops must be non-negative, got {}", hops);
+  return true;
+}
+
+// Basin hopping and the worker threads.
+bool CheckHopsAndThreads(const ExcitationOptions& o, std::string* error) {
+  if (o.hops < 0) {
+    *error = fmt::format("hops must be non-negative, got {}", o.hops);
     return false;
   }
-  if (!(hop_size > 0.0 && hop_size <= 1.0)) {
-    *error = fmt::format("hop_size must be in (0, 1], got {}", hop_size);
+  if (!(o.hop_size > 0.0 && o.hop_size <= 1.0)) {
+    *error = fmt::format("hop_size must be in (0, 1], got {}", o.hop_size);
     return false;
   }
-  if (hop_joints < 0) {
-    *error = fmt::format("hop_joints must be non-negative, got {}", hop_joints);
+  if (o.hop_joints < 0) {
+    *error = fmt::format("hop_joints must be non-negative, got {}", o.hop_joints);
     return false;
   }
-  if (hop_round < 1) {
-    *error = fmt::format("hop_round must be at least 1, got {}", hop_round);
+  if (o.hop_round < 1) {
+    *error = fmt::format("hop_round must be at least 1, got {}", o.hop_round);
     return false;
   }
-  if (threads < 1 || threads > 64) {
-    *error = fmt::format("threads must be in [1, 64], got {}", threads);
+  if (o.threads < 1 || o.threads > 64) {
+    *error = fmt::format("threads must be in [1, 64], got {}", o.threads);
     return false;
   }
-  if (hops > 0 && local_algorithm == LocalAlgorithm::kNone) {
+  if (o.hops > 0 && o.local_algorithm == LocalAlgorithm::kNone) {
     *error = "hops need a local algorithm";
     return false;
   }
   return true;
+}
+
+}  // namespace
+
+bool ExcitationOptions::IsValid(std::string* error) const {
+  return CheckSampling(*this, error) && CheckAlgorithms(*this, error) &&
+         CheckBudgets(*this, error) && CheckContinuation(*this, error) &&
+         CheckHopsAndThreads(*this, error);
 }
 
 double LogSoftConditionNumber(const Eigen::VectorXd& lambda, double p, Eigen::VectorXd* d_log) {
@@ -872,12 +904,11 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
                             jacobian != nullptr ? &jacobians : nullptr);
 }
 
-ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const JointLimits& limits,
-                                     const Eigen::VectorXd& q_start,
-                                     const RegressorFactory& regressor_factory,
-                                     const RegressorJacobianFactory* jacobian_factory,
-                                     const RegressorJacobianFactory* polish_jacobian_factory) {
-  const auto t0 = std::chrono::steady_clock::now();
+namespace {
+
+// Throws unless the options, the limits and the start position make a design problem.
+void CheckDesignInputs(const ExcitationOptions& options, const JointLimits& limits,
+                       const Eigen::VectorXd& q_start) {
   std::string error;
   if (!options.IsValid(&error)) throw Error("excitation options: " + error);
   const int n = static_cast<int>(q_start.size());
@@ -890,178 +921,234 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
                       q_start(i), i, limits.q_min(i), limits.q_max(i)));
     }
   }
+}
+
+// One run of OptimizeExcitation: the per-thread problems, the bounds, the random generator and
+// the best design so far. Run() goes through the stages in order: random starts, global stage,
+// local runs, basin hopping, polish.
+class ExcitationDesigner {
+ public:
+  ExcitationDesigner(const ExcitationOptions& options, const JointLimits& limits,
+                     const Eigen::VectorXd& q_start, const RegressorFactory& regressor_factory,
+                     const RegressorJacobianFactory* jacobian_factory,
+                     const RegressorJacobianFactory* polish_jacobian_factory)
+      : options_(options),
+        limits_(limits),
+        q_start_(q_start),
+        polish_jacobian_factory_(polish_jacobian_factory),
+        n_(static_cast<int>(q_start.size())),
+        threads_(options.threads),
+        dim_(DesignSize(options, n_)) {
+    MakeProblems(regressor_factory, jacobian_factory);
+    MakeBounds();
+  }
+  ExcitationDesigner(const ExcitationDesigner&) = delete;
+  ExcitationDesigner& operator=(const ExcitationDesigner&) = delete;
+
+  ExcitationSummary Run(std::chrono::steady_clock::time_point t0) {
+    rng_.seed(options_.seed);
+    nlopt_srand(options_.seed);  // ISRES draws from NLopt's own generator
+    DrawRandomStarts();
+    RunGlobalStage();
+    summary_.global_criterion = best_value_;
+    RunLocalStage();
+    summary_.local_criterion = best_value_;
+    RunBasinHopping();
+    Polish();
+    summary_.trajectory = best_;
+    summary_.final_criterion = best_value_;
+    summary_.max_violation =
+        ExcitationConstraints(best_, limits_, problems_[0].constraint_samples * 4).maxCoeff();
+    for (const DesignProblem& p : problems_) summary_.evaluations += p.evaluations;
+    summary_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return summary_;
+  }
+
+ private:
   // One problem (callbacks with their own workspace, evaluation count, continuation power) per
-  // thread; problems[0] also serves the main thread between the parallel sections.
-  const int threads = options.threads;
-  std::vector<RegressorFunction> regressors;
-  std::vector<RegressorJacobianFunction> jacobians;
-  for (int t = 0; t < threads; ++t) {
-    regressors.push_back(regressor_factory());
-    if (jacobian_factory != nullptr) jacobians.push_back((*jacobian_factory)());
-  }
-  const RegressorFunction& regressor = regressors[0];
-  const int constraint_samples = ConstraintSamples(options);
-  LinearConstraints linear;
-  TrajectoryBasis basis;
-  if (options.formulation == ExcitationFormulation::kLinear) {
-    linear = MakeLinearConstraints(options, limits, q_start, constraint_samples);
-    if (jacobian_factory != nullptr) basis = MakeBasis(options, q_start, CriterionTimes(options));
-  }
-  std::vector<DesignProblem> problems(static_cast<size_t>(threads));
-  for (int t = 0; t < threads; ++t) {
-    DesignProblem& problem = problems[static_cast<size_t>(t)];
-    problem.options = &options;
-    problem.limits = &limits;
-    problem.q_start = &q_start;
-    problem.regressor = &regressors[static_cast<size_t>(t)];
-    problem.constraint_samples = constraint_samples;
-    problem.scaled = options.formulation == ExcitationFormulation::kScaled;
-    if (options.formulation == ExcitationFormulation::kLinear) {
-      problem.linear = &linear;
+  // thread; problems_[0] also serves the main thread between the parallel sections.
+  void MakeProblems(const RegressorFactory& regressor_factory,
+                    const RegressorJacobianFactory* jacobian_factory) {
+    for (int t = 0; t < threads_; ++t) {
+      regressors_.push_back(regressor_factory());
+      if (jacobian_factory != nullptr) jacobians_.push_back((*jacobian_factory)());
+    }
+    const int constraint_samples = ConstraintSamples(options_);
+    if (options_.formulation == ExcitationFormulation::kLinear) {
+      linear_ = MakeLinearConstraints(options_, limits_, q_start_, constraint_samples);
       if (jacobian_factory != nullptr) {
-        problem.jacobian = &jacobians[static_cast<size_t>(t)];
-        problem.basis = basis;
+        basis_ = MakeBasis(options_, q_start_, CriterionTimes(options_));
+      }
+    }
+    problems_.resize(static_cast<size_t>(threads_));
+    for (int t = 0; t < threads_; ++t) {
+      DesignProblem& problem = problems_[static_cast<size_t>(t)];
+      problem.options = &options_;
+      problem.limits = &limits_;
+      problem.q_start = &q_start_;
+      problem.regressor = &regressors_[static_cast<size_t>(t)];
+      problem.constraint_samples = constraint_samples;
+      problem.scaled = options_.formulation == ExcitationFormulation::kScaled;
+      if (options_.formulation == ExcitationFormulation::kLinear) {
+        problem.linear = &linear_;
+        if (jacobian_factory != nullptr) {
+          problem.jacobian = &jacobians_[static_cast<size_t>(t)];
+          problem.basis = basis_;
+        }
       }
     }
   }
-  DesignProblem& problem = problems[0];
-  const int dim = DesignSize(options, n);
-  std::vector<double> lower(dim), upper(dim);
-  const int m = options.harmonics - 1;
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < 2 * m; ++j) {
-      lower[2 * m * i + j] = -limits.qd_max(i);
-      upper[2 * m * i + j] = limits.qd_max(i);
-    }
-    if (options.free_offsets) {
-      // Strictly inside (0.1% of the range), so that scaling about q_s is defined.
-      const double margin = 1e-3 * (limits.q_max(i) - limits.q_min(i));
-      lower[2 * m * n + i] = limits.q_min(i) + margin;
-      upper[2 * m * n + i] = limits.q_max(i) - margin;
+
+  // Coefficients within ±q̇_max of their joint; free offsets strictly inside the joint range.
+  void MakeBounds() {
+    lower_.resize(static_cast<size_t>(dim_));
+    upper_.resize(static_cast<size_t>(dim_));
+    const int m = options_.harmonics - 1;
+    for (int i = 0; i < n_; ++i) {
+      for (int j = 0; j < 2 * m; ++j) {
+        lower_[2 * m * i + j] = -limits_.qd_max(i);
+        upper_[2 * m * i + j] = limits_.qd_max(i);
+      }
+      if (options_.free_offsets) {
+        // Strictly inside (0.1% of the range), so that scaling about q_s is defined.
+        const double margin = 1e-3 * (limits_.q_max(i) - limits_.q_min(i));
+        lower_[2 * m * n_ + i] = limits_.q_min(i) + margin;
+        upper_[2 * m * n_ + i] = limits_.q_max(i) - margin;
+      }
     }
   }
-  std::mt19937 rng(options.seed);
-  nlopt_srand(options.seed);  // ISRES draws from NLopt's own generator
 
-  auto evaluate = [&](const FourierTrajectory& f) {
-    ++problem.evaluations;
-    return EvaluateExcitationCriterion(options.criterion, f, regressor, options.criterion_samples);
-  };
+  double Evaluate(const FourierTrajectory& f) {
+    ++problems_[0].evaluations;
+    return EvaluateExcitationCriterion(options_.criterion, f, regressors_[0],
+                                       options_.criterion_samples);
+  }
+
   // Brings a stage's result back inside the limits (COBYLA and ISRES may end marginally out)
   // and 0.1% below them, which covers the peaks between the points of a grid with 160 points
   // per period of the highest harmonic (a sampled maximum is low by at most ~(π/160)²/2).
-  auto feasible = [&](const std::vector<double>& x) {
-    const FourierTrajectory f = problem.Trajectory(x.data(), static_cast<unsigned>(dim));
+  FourierTrajectory Feasible(const std::vector<double>& x) const {
+    const DesignProblem& problem = problems_[0];
+    const FourierTrajectory f = problem.Trajectory(x.data(), static_cast<unsigned>(dim_));
     if (problem.scaled) return problem.ScaledOntoLimits(f);  // what the objective evaluated
-    return ScaleIntoLimits(f, f.StartPosition(), limits, problem.constraint_samples * 4, 1e-3);
-  };
-
-  ExcitationSummary summary;
-  FourierTrajectory best;
-  double best_value = std::numeric_limits<double>::infinity();
-  std::vector<std::pair<double, FourierTrajectory>> starts;
-  for (int k = 0; k < options.random_starts; ++k) {
-    FourierTrajectory candidate = RandomFeasibleTrajectory(options, limits, q_start, &rng);
-    const double value = evaluate(candidate);
-    starts.emplace_back(value, candidate);
-    if (value < best_value) {
-      best_value = value;
-      best = candidate;
-    }
+    return ScaleIntoLimits(f, f.StartPosition(), limits_, problem.constraint_samples * 4, 1e-3);
   }
-  std::stable_sort(starts.begin(), starts.end(),
-                   [](const auto& a, const auto& b) { return a.first < b.first; });
-  summary.start_criterion = best_value;
-  summary.random_starts = options.random_starts;
 
-  auto consider = [&](const std::vector<double>& x) {
-    const FourierTrajectory f = feasible(x);
-    const double value = evaluate(f);
-    if (value < best_value) {
-      best_value = value;
-      best = f;
+  // The feasible design of x, kept if it beats the best so far; returns its criterion.
+  double Consider(const std::vector<double>& x) {
+    const FourierTrajectory f = Feasible(x);
+    const double value = Evaluate(f);
+    if (value < best_value_) {
+      best_value_ = value;
+      best_ = f;
     }
     return value;
-  };
+  }
+
+  std::vector<double> DesignOf(const FourierTrajectory& f) const {
+    const Eigen::VectorXd start = DesignVector(options_, f);
+    return std::vector<double>(start.data(), start.data() + dim_);
+  }
+
+  void DrawRandomStarts() {
+    for (int k = 0; k < options_.random_starts; ++k) {
+      FourierTrajectory candidate = RandomFeasibleTrajectory(options_, limits_, q_start_, &rng_);
+      const double value = Evaluate(candidate);
+      starts_.emplace_back(value, candidate);
+      if (value < best_value_) {
+        best_value_ = value;
+        best_ = candidate;
+      }
+    }
+    std::stable_sort(starts_.begin(), starts_.end(),
+                     [](const auto& a, const auto& b) { return a.first < b.first; });
+    summary_.start_criterion = best_value_;
+    summary_.random_starts = options_.random_starts;
+  }
 
   // One local run on thread t: the continuation stages on the soft condition number, then the
   // criterion.
-  auto local_run = [&](int t, std::vector<double>* x, const std::vector<double>& powers) {
-    const nlopt::algorithm local = NloptAlgorithm(options.local_algorithm);
-    DesignProblem* p = &problems[static_cast<size_t>(t)];
+  std::string LocalRun(int t, std::vector<double>* x, const std::vector<double>& powers) {
+    const nlopt::algorithm local = NloptAlgorithm(options_.local_algorithm);
+    DesignProblem* p = &problems_[static_cast<size_t>(t)];
     std::string result;
     for (const double power : powers) {
       p->power = power;
-      result += RunStage(local, options.local_evaluations, p, lower, upper, x) + "+";
+      result += RunStage(local, options_.local_evaluations, p, lower_, upper_, x) + "+";
     }
     p->power = 0.0;
-    return result + RunStage(local, options.local_evaluations, p, lower, upper, x);
-  };
+    return result + RunStage(local, options_.local_evaluations, p, lower_, upper_, x);
+  }
+
   // Local runs from `from` on the threads; then, in order, each result is considered and its
   // NLopt results appended to *results (comma-separated) and its criterion to *criteria.
-  auto local_runs = [&](const std::vector<FourierTrajectory>& from,
-                        const std::vector<double>& powers, std::string* results,
-                        std::vector<double>* criteria) {
+  void LocalRuns(const std::vector<FourierTrajectory>& from, const std::vector<double>& powers,
+                 std::string* results, std::vector<double>* criteria) {
     std::vector<std::vector<double>> x(from.size());
     std::vector<std::string> result(from.size());
-    ParallelFor(static_cast<int>(from.size()), threads, [&](int k, int t) {
-      const Eigen::VectorXd start = DesignVector(options, from[static_cast<size_t>(k)]);
-      x[static_cast<size_t>(k)].assign(start.data(), start.data() + dim);
-      result[static_cast<size_t>(k)] = local_run(t, &x[static_cast<size_t>(k)], powers);
+    ParallelFor(static_cast<int>(from.size()), threads_, [&](int k, int t) {
+      x[static_cast<size_t>(k)] = DesignOf(from[static_cast<size_t>(k)]);
+      result[static_cast<size_t>(k)] = LocalRun(t, &x[static_cast<size_t>(k)], powers);
     });
     for (size_t k = 0; k < from.size(); ++k) {
       *results += (results->empty() ? "" : ",") + result[k];
-      const double value = consider(x[k]);
+      const double value = Consider(x[k]);
       if (criteria != nullptr) criteria->push_back(value);
     }
-  };
-
-  if (options.global_algorithm == GlobalStage::kIsres) {
-    const Eigen::VectorXd start = DesignVector(options, best);
-    std::vector<double> x(start.data(), start.data() + dim);
-    summary.global_result =
-        RunStage(nlopt::GN_ISRES, options.global_evaluations, &problem, lower, upper, &x);
-    consider(x);
-  } else if (options.global_algorithm == GlobalStage::kMultistart) {
-    std::vector<FourierTrajectory> from = {best};
-    for (int k = 1; k < options.multistart_points; ++k) {
-      from.push_back(RandomFeasibleTrajectory(options, limits, q_start, &rng));
-    }
-    summary.global_result = "";
-    local_runs(from, options.continuation, &summary.global_result, nullptr);
-  } else {
-    summary.global_result = "skipped";
   }
-  summary.global_criterion = best_value;
 
-  if (options.local_algorithm != LocalAlgorithm::kNone) {
-    // The global result (or the best random start) first, then the next best random starts.
-    std::vector<FourierTrajectory> from = {best};
-    for (size_t k = 1; k < starts.size() && static_cast<int>(from.size()) < options.local_starts;
+  void RunGlobalStage() {
+    if (options_.global_algorithm == GlobalStage::kIsres) {
+      std::vector<double> x = DesignOf(best_);
+      summary_.global_result =
+          RunStage(nlopt::GN_ISRES, options_.global_evaluations, &problems_[0], lower_, upper_, &x);
+      Consider(x);
+    } else if (options_.global_algorithm == GlobalStage::kMultistart) {
+      std::vector<FourierTrajectory> from = {best_};
+      for (int k = 1; k < options_.multistart_points; ++k) {
+        from.push_back(RandomFeasibleTrajectory(options_, limits_, q_start_, &rng_));
+      }
+      summary_.global_result = "";
+      LocalRuns(from, options_.continuation, &summary_.global_result, nullptr);
+    } else {
+      summary_.global_result = "skipped";
+    }
+  }
+
+  // The global result (or the best random start) first, then the next best random starts.
+  void RunLocalStage() {
+    if (options_.local_algorithm == LocalAlgorithm::kNone) {
+      summary_.local_result = "skipped";
+      return;
+    }
+    std::vector<FourierTrajectory> from = {best_};
+    for (size_t k = 1; k < starts_.size() && static_cast<int>(from.size()) < options_.local_starts;
          ++k) {
-      from.push_back(starts[k].second);
+      from.push_back(starts_[k].second);
     }
-    summary.local_result.clear();
-    local_runs(from, options.continuation, &summary.local_result, &summary.local_criteria);
-  } else {
-    summary.local_result = "skipped";
+    summary_.local_result.clear();
+    LocalRuns(from, options_.continuation, &summary_.local_result, &summary_.local_criteria);
   }
-  summary.local_criterion = best_value;
-  for (int k = 0; k < options.hops; k += options.hop_round) {
-    // A round's perturbations are all drawn from the same best design, one after the other.
-    std::vector<FourierTrajectory> from;
-    for (int j = k; j < std::min(options.hops, k + options.hop_round); ++j) {
-      from.push_back(PerturbDesign(options, limits, q_start, best, &rng));
+
+  void RunBasinHopping() {
+    for (int k = 0; k < options_.hops; k += options_.hop_round) {
+      // A round's perturbations are all drawn from the same best design, one after the other.
+      std::vector<FourierTrajectory> from;
+      for (int j = k; j < std::min(options_.hops, k + options_.hop_round); ++j) {
+        from.push_back(PerturbDesign(options_, limits_, q_start_, best_, &rng_));
+      }
+      LocalRuns(from, options_.hop_continuation, &summary_.hop_result, &summary_.hop_criteria);
     }
-    local_runs(from, options.hop_continuation, &summary.hop_result, &summary.hop_criteria);
   }
-  const LocalAlgorithm polish_algorithm =
-      options.polish_algorithm.value_or(options.local_algorithm);
-  if (options.polish_evaluations > 0 && polish_algorithm != LocalAlgorithm::kNone) {
-    // The best design so far, once more on the true criterion with its own budget (the local
-    // runs' last stages mostly stop at their evaluation limit).
-    const Eigen::VectorXd start = DesignVector(options, best);
-    std::vector<double> x(start.data(), start.data() + dim);
+
+  // The best design so far, once more on the true criterion with its own budget (the local
+  // runs' last stages mostly stop at their evaluation limit).
+  void Polish() {
+    const LocalAlgorithm polish_algorithm =
+        options_.polish_algorithm.value_or(options_.local_algorithm);
+    if (options_.polish_evaluations <= 0 || polish_algorithm == LocalAlgorithm::kNone) return;
+    DesignProblem& problem = problems_[0];
+    std::vector<double> x = DesignOf(best_);
     problem.power = 0.0;
     RegressorJacobianFunction polish_jacobian;
     // The local runs' set-up, restored after the polish.
@@ -1070,29 +1157,53 @@ ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const Joi
     const RegressorJacobianFunction* local_jacobian = problem.jacobian;
     if (IsUnconstrainedAlgorithm(polish_algorithm)) {
       // A direct search of the exact criterion, every candidate scaled onto the limits (and
-      // `feasible` then scales the result as the objective did).
+      // Feasible then scales the result as the objective did).
       problem.scaled = true;
       problem.linear = nullptr;
       problem.jacobian = nullptr;
-    } else if (polish_jacobian_factory != nullptr && problem.jacobian != nullptr) {
-      polish_jacobian = (*polish_jacobian_factory)();
+    } else if (polish_jacobian_factory_ != nullptr && problem.jacobian != nullptr) {
+      polish_jacobian = (*polish_jacobian_factory_)();
       problem.jacobian = &polish_jacobian;
     }
-    summary.polish_algorithm = LocalAlgorithmToString(polish_algorithm);
-    summary.polish_result = RunStage(NloptAlgorithm(polish_algorithm), options.polish_evaluations,
-                                     &problem, lower, upper, &x);
-    summary.polish_criterion = consider(x);
+    summary_.polish_algorithm = LocalAlgorithmToString(polish_algorithm);
+    summary_.polish_result = RunStage(NloptAlgorithm(polish_algorithm), options_.polish_evaluations,
+                                      &problem, lower_, upper_, &x);
+    summary_.polish_criterion = Consider(x);
     problem.scaled = local_scaled;
     problem.linear = local_linear;
-    problem.jacobian = local_jacobian;  // polish_jacobian ends with this block
+    problem.jacobian = local_jacobian;  // polish_jacobian ends with this function
   }
-  summary.trajectory = best;
-  summary.final_criterion = best_value;
-  summary.max_violation =
-      ExcitationConstraints(best, limits, problem.constraint_samples * 4).maxCoeff();
-  for (const DesignProblem& p : problems) summary.evaluations += p.evaluations;
-  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return summary;
+
+  const ExcitationOptions& options_;
+  const JointLimits& limits_;
+  const Eigen::VectorXd& q_start_;
+  const RegressorJacobianFactory* polish_jacobian_factory_;
+  const int n_, threads_, dim_;
+  std::vector<RegressorFunction> regressors_;
+  std::vector<RegressorJacobianFunction> jacobians_;
+  LinearConstraints linear_;
+  TrajectoryBasis basis_;
+  std::vector<DesignProblem> problems_;
+  std::vector<double> lower_, upper_;
+  std::mt19937 rng_;
+  ExcitationSummary summary_;
+  FourierTrajectory best_;
+  double best_value_ = std::numeric_limits<double>::infinity();
+  std::vector<std::pair<double, FourierTrajectory>> starts_;  // random starts, best first
+};
+
+}  // namespace
+
+ExcitationSummary OptimizeExcitation(const ExcitationOptions& options, const JointLimits& limits,
+                                     const Eigen::VectorXd& q_start,
+                                     const RegressorFactory& regressor_factory,
+                                     const RegressorJacobianFactory* jacobian_factory,
+                                     const RegressorJacobianFactory* polish_jacobian_factory) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CheckDesignInputs(options, limits, q_start);
+  ExcitationDesigner designer(options, limits, q_start, regressor_factory, jacobian_factory,
+                              polish_jacobian_factory);
+  return designer.Run(t0);
 }
 
 }  // namespace dynid::ident

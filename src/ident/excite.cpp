@@ -165,57 +165,56 @@ class StrictToml {
 
 }  // namespace
 
-ExciteConfig LoadExciteConfig(const std::string& path) {
-  StrictToml toml(path);
-  ExciteConfig c;
-  c.source = path;
-  ExcitationOptions& o = c.optimizer;
-  o.harmonics = static_cast<int>(toml.Int("trajectory.harmonics", o.harmonics));
-  o.period = toml.Double("trajectory.period", o.period);
-  c.rate = toml.Double("trajectory.rate", c.rate);
-  if (!(c.rate > 0.0)) {
-    throw Error(fmt::format("{}: key 'trajectory.rate' must be positive, got {}", path, c.rate));
+namespace {
+
+// [model] kind = "single_joint": independent joints with friction (and an offset).
+void ReadSingleJointModel(StrictToml& toml, const std::string& path, ExciteConfig* config) {
+  ExciteConfig& c = *config;
+  StringToFrictionKind(toml.Choice("model.friction", "coulomb_viscous", {"coulomb_viscous"}),
+                       &c.joint.friction);
+  c.joint.offset = toml.Bool("model.offset", false);
+  c.joint_names = toml.Strings("joints.names");
+  if (c.joint_names.empty()) {
+    throw Error(fmt::format("{}: key 'joints.names' must list at least one joint", path));
   }
-  c.kind = toml.Choice("model.kind", "single_joint", {"single_joint", "chain"});
-  std::string error;
-  if (c.kind == "single_joint") {
-    StringToFrictionKind(toml.Choice("model.friction", "coulomb_viscous", {"coulomb_viscous"}),
-                         &c.joint.friction);
-    c.joint.offset = toml.Bool("model.offset", false);
-    c.joint_names = toml.Strings("joints.names");
-    if (c.joint_names.empty()) {
-      throw Error(fmt::format("{}: key 'joints.names' must list at least one joint", path));
-    }
-  } else {
-    if (!toml.Has("model.urdf") || !toml.Has("model.base") || !toml.Has("model.tip")) {
+}
+
+// [model] kind = "chain": the base parameters of a URDF chain.
+void ReadChainModel(StrictToml& toml, const std::string& path, ExciteConfig* config) {
+  ExciteConfig& c = *config;
+  if (!toml.Has("model.urdf") || !toml.Has("model.base") || !toml.Has("model.tip")) {
+    throw Error(
+        fmt::format("{}: [model] kind = \"chain\" needs the keys urdf, base and tip", path));
+  }
+  std::filesystem::path urdf = ExpandEnvironment(toml.String("model.urdf", ""), path, "model.urdf");
+  if (urdf.is_relative()) urdf = toml.directory() / urdf;
+  rbd::RegressorOptions regressor;
+  regressor.coulomb = toml.Bool("model.coulomb", true);
+  regressor.viscous = toml.Bool("model.viscous", true);
+  regressor.offset = toml.Bool("model.offset", false);
+  regressor.spring_joints = toml.Strings("model.spring_joints");
+  rbd::Model model =
+      rbd::LoadUrdfChain(urdf.lexically_normal().string(), toml.String("model.base", ""),
+                         toml.String("model.tip", ""));
+  const std::vector<std::string> joints = model.JointNames();
+  for (const std::string& spring : regressor.spring_joints) {
+    if (std::find(joints.begin(), joints.end(), spring) == joints.end()) {
       throw Error(
-          fmt::format("{}: [model] kind = \"chain\" needs the keys urdf, base and tip", path));
-    }
-    std::filesystem::path urdf =
-        ExpandEnvironment(toml.String("model.urdf", ""), path, "model.urdf");
-    if (urdf.is_relative()) urdf = toml.directory() / urdf;
-    rbd::RegressorOptions regressor;
-    regressor.coulomb = toml.Bool("model.coulomb", true);
-    regressor.viscous = toml.Bool("model.viscous", true);
-    regressor.offset = toml.Bool("model.offset", false);
-    regressor.spring_joints = toml.Strings("model.spring_joints");
-    rbd::Model model =
-        rbd::LoadUrdfChain(urdf.lexically_normal().string(), toml.String("model.base", ""),
-                           toml.String("model.tip", ""));
-    const std::vector<std::string> joints = model.JointNames();
-    for (const std::string& spring : regressor.spring_joints) {
-      if (std::find(joints.begin(), joints.end(), spring) == joints.end()) {
-        throw Error(
-            fmt::format("{}: key 'model.spring_joints': no joint '{}' in the chain", path, spring));
-      }
-    }
-    rbd::RegressorLayout layout(model, regressor);
-    c.chain = std::make_shared<const ChainModel>(std::move(model), std::move(layout));
-    c.joint_names = joints;
-    if (toml.Has("joints.names") && toml.Strings("joints.names") != c.joint_names) {
-      throw Error(fmt::format("{}: key 'joints.names' differs from the URDF chain's joints", path));
+          fmt::format("{}: key 'model.spring_joints': no joint '{}' in the chain", path, spring));
     }
   }
+  rbd::RegressorLayout layout(model, regressor);
+  c.chain = std::make_shared<const ChainModel>(std::move(model), std::move(layout));
+  c.joint_names = joints;
+  if (toml.Has("joints.names") && toml.Strings("joints.names") != c.joint_names) {
+    throw Error(fmt::format("{}: key 'joints.names' differs from the URDF chain's joints", path));
+  }
+}
+
+// [joints] limits (a chain's own from its URDF unless given) and the start position.
+void ReadLimitsAndStart(StrictToml& toml, const std::string& path, ExciteConfig* config) {
+  ExciteConfig& c = *config;
+  ExcitationOptions& o = config->optimizer;
   const auto n = static_cast<Eigen::Index>(c.joint_names.size());
   if (c.chain != nullptr) {
     const rbd::Model& m = c.chain->model;
@@ -230,6 +229,7 @@ ExciteConfig LoadExciteConfig(const std::string& path) {
     c.limits.qd_max = toml.Vector("joints.qd_max", n);
   }
   c.limits.qdd_max = toml.Vector("joints.qdd_max", n);
+  std::string error;
   if (!c.limits.IsValid(static_cast<int>(n), &error)) throw Error(path + ": " + error);
   o.free_offsets = toml.Bool("trajectory.free_offsets", o.free_offsets);
   if (o.free_offsets && toml.Has("trajectory.start")) {
@@ -239,7 +239,11 @@ ExciteConfig LoadExciteConfig(const std::string& path) {
   c.q_start = toml.Has("trajectory.start")
                   ? toml.Vector("trajectory.start", n)
                   : Eigen::VectorXd(0.5 * (c.limits.q_min + c.limits.q_max));
+}
 
+// The optimizer's sampling, criterion, stages and budgets.
+void ReadStages(StrictToml& toml, ExciteConfig* config) {
+  ExcitationOptions& o = config->optimizer;
   o.criterion_samples =
       static_cast<int>(toml.Int("optimizer.criterion_samples", o.criterion_samples));
   o.constraint_samples =
@@ -265,6 +269,12 @@ ExciteConfig LoadExciteConfig(const std::string& path) {
   o.local_starts = static_cast<int>(toml.Int("optimizer.local_starts", o.local_starts));
   o.initial_step = toml.Double("optimizer.initial_step", o.initial_step);
   o.continuation = toml.Numbers("optimizer.continuation");
+}
+
+// The Coulomb smoothing of the regressor Jacobian, which the linear chain design needs.
+void ReadSmoothing(StrictToml& toml, const std::string& path, ExciteConfig* config) {
+  ExciteConfig& c = *config;
+  ExcitationOptions& o = config->optimizer;
   c.coulomb_smoothing = toml.Double("optimizer.coulomb_smoothing", c.coulomb_smoothing);
   c.polish_smoothing = toml.Double("optimizer.polish_smoothing", c.coulomb_smoothing);
   for (const auto& [key, value] :
@@ -282,6 +292,11 @@ ExciteConfig LoadExciteConfig(const std::string& path) {
           path, key));
     }
   }
+}
+
+// The polish of the best design.
+void ReadPolish(StrictToml& toml, ExciteConfig* config) {
+  ExcitationOptions& o = config->optimizer;
   o.polish_evaluations =
       static_cast<int>(toml.Int("optimizer.polish_evaluations", o.polish_evaluations));
   if (toml.Has("optimizer.polish")) {
@@ -296,6 +311,11 @@ ExciteConfig LoadExciteConfig(const std::string& path) {
         "direct search of the exact criterion, without the smoothed Jacobian)",
         toml.Where("optimizer.polish_smoothing"), LocalAlgorithmToString(*o.polish_algorithm)));
   }
+}
+
+// Basin hopping and the worker threads.
+void ReadHopsAndThreads(StrictToml& toml, ExciteConfig* config) {
+  ExcitationOptions& o = config->optimizer;
   o.hops = static_cast<int>(toml.Int("optimizer.hops", o.hops));
   o.hop_size = toml.Double("optimizer.hop_size", o.hop_size);
   o.hop_continuation = toml.Numbers("optimizer.hop_continuation");
@@ -305,7 +325,34 @@ ExciteConfig LoadExciteConfig(const std::string& path) {
   o.threads = static_cast<int>(
       toml.Int("optimizer.threads",
                std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1, 8)));
+}
+
+}  // namespace
+
+ExciteConfig LoadExciteConfig(const std::string& path) {
+  StrictToml toml(path);
+  ExciteConfig c;
+  c.source = path;
+  ExcitationOptions& o = c.optimizer;
+  o.harmonics = static_cast<int>(toml.Int("trajectory.harmonics", o.harmonics));
+  o.period = toml.Double("trajectory.period", o.period);
+  c.rate = toml.Double("trajectory.rate", c.rate);
+  if (!(c.rate > 0.0)) {
+    throw Error(fmt::format("{}: key 'trajectory.rate' must be positive, got {}", path, c.rate));
+  }
+  c.kind = toml.Choice("model.kind", "single_joint", {"single_joint", "chain"});
+  if (c.kind == "single_joint") {
+    ReadSingleJointModel(toml, path, &c);
+  } else {
+    ReadChainModel(toml, path, &c);
+  }
+  ReadLimitsAndStart(toml, path, &c);
+  ReadStages(toml, &c);
+  ReadSmoothing(toml, path, &c);
+  ReadPolish(toml, &c);
+  ReadHopsAndThreads(toml, &c);
   toml.CheckAllUsed();
+  std::string error;
   if (!o.IsValid(&error)) throw Error(path + ": " + error);
   return c;
 }

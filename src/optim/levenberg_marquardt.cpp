@@ -13,6 +13,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include <fmt/format.h>
 #include <Eigen/Cholesky>
@@ -193,9 +194,15 @@ std::string LevenbergMarquardtSummary::FullReport() const {
   return out;
 }
 
-void Solve(const LevenbergMarquardtOptions& options, const LeastSquaresProblem& problem,
-           Eigen::VectorXd* w, LevenbergMarquardtSummary* summary) {
-  const auto start_time = std::chrono::steady_clock::now();
+namespace {
+
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// Throws on options, arguments or problem sizes the solver cannot run with.
+void CheckArguments(const LevenbergMarquardtOptions& options, const LeastSquaresProblem& problem,
+                    const Eigen::VectorXd* w, const LevenbergMarquardtSummary* summary) {
   std::string error;
   if (!options.IsValid(&error)) throw Error("Levenberg-Marquardt options: " + error);
   if (w == nullptr || summary == nullptr)
@@ -226,228 +233,315 @@ void Solve(const LevenbergMarquardtOptions& options, const LeastSquaresProblem& 
   if (validation != nullptr && validation->NumResiduals() < 1) {
     throw Error("Levenberg-Marquardt: the validation function has no residuals");
   }
+}
 
-  *summary = LevenbergMarquardtSummary();
-  LevenbergMarquardtSummary& s = *summary;
-  s.has_validation = validation != nullptr;
-  s.best_validation_performance = kNaN;
-  auto finish = [&](TerminationType type, std::string message) {
-    s.termination_type = type;
-    s.message = std::move(message);
-    s.wall_time_seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
-  };
+// One run of the solver: its state, its workspace (allocated once) and the named steps of an
+// epoch. Minimize() is the loop over them, in the shape of Ceres's trust_region_minimizer.cc.
+class Minimizer {
+ public:
+  Minimizer(const LevenbergMarquardtOptions& options, const LeastSquaresProblem& problem,
+            Eigen::VectorXd* w, LevenbergMarquardtSummary* summary,
+            std::chrono::steady_clock::time_point start_time)
+      : options_(options),
+        f_(*problem.residuals),
+        validation_(problem.validation),
+        w_(*w),
+        s_(*summary),
+        start_time_(start_time),
+        r_(f_.NumResiduals()),
+        r_trial_(f_.NumResiduals()),
+        je_(f_.NumParameters()),
+        dw_(f_.NumParameters()),
+        w_trial_(f_.NumParameters()),
+        diag_(f_.NumParameters()),
+        scale_(f_.NumParameters()),
+        J_(f_.NumResiduals(), f_.NumParameters()),
+        jj_(f_.NumParameters(), f_.NumParameters()),
+        A_(f_.NumParameters(), f_.NumParameters()),
+        llt_(f_.NumParameters()),
+        r_val_(validation_ != nullptr ? validation_->NumResiduals() : 0) {}
 
-  // Workspace, allocated once.
-  Eigen::VectorXd r(m), r_trial(m), je(n), dw(n), w_trial(n), diag(n), scale(n);
-  Eigen::MatrixXd J(m, n), jj(n, n), A(n, n);
-  Eigen::LLT<Eigen::MatrixXd> llt(n);
-  Eigen::VectorXd r_val(validation != nullptr ? validation->NumResiduals() : 0);
-
-  auto validation_mse = [&](const Eigen::VectorXd& x) {
-    if (validation == nullptr) return kNaN;
-    // A failed validation evaluation counts as an infinitely bad validation error.
-    return EvaluateChecked(*validation, x, &r_val, nullptr) ? Mse(r_val) : kInf;
-  };
-  // Jᵀe, JᵀJ and ‖Jᵀe‖₂ at the current point.
-  auto normal_equations = [&]() {
-    je.noalias() = J.transpose() * r;
-    jj.setZero();
-    jj.selfadjointView<Eigen::Lower>().rankUpdate(J.transpose());
-    jj.triangularView<Eigen::StrictlyUpper>() = jj.transpose();
-    return je.norm();
-  };
-
-  ++s.num_jacobian_evaluations;
-  if (!EvaluateChecked(f, *w, &r, &J)) {
-    finish(TerminationType::kFailure,
-           "the residuals or Jacobian could not be evaluated (or are not finite) at the initial "
-           "point");
-    return;
-  }
-  double perf = Mse(r);
-  double gradient = normal_equations();
-  double mu = options.mu;
-  double nu = 2.0;  // gain-ratio rejection factor (Madsen, Nielsen & Tingleff 2004)
-  double vperf = validation_mse(*w);
-  Eigen::VectorXd best_w = *w;
-  double best_vperf = vperf;
-  int best_epoch = 0;
-  int val_fail = 0;
-  s.initial_performance = perf;
-
-  auto record = [&](int epoch, int trials) {
-    if (!options.record_history) return;
-    const double elapsed =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
-    s.history.push_back({epoch, perf, vperf, mu, gradient, trials, val_fail, elapsed});
-  };
-  record(0, 0);
-
-  bool function_tolerance_reached = false;
-  bool parameter_tolerance_reached = false;
-  int epoch = 0;
-  TerminationType stop;
-  std::string stop_message;
-  for (;; ++epoch) {
-    // Stopping rules in trainlm's order and with its comparisons (perf <= goal, gradient <=
-    // min_grad, mu >= mu_max, val_fail >= max_fail), checked before each epoch's step.
-    if (perf <= options.goal) {
-      stop = TerminationType::kGoalMet;
-      stop_message = fmt::format("performance {:.6e} <= goal {:.6e}", perf, options.goal);
-      break;
+  void Minimize() {
+    s_ = LevenbergMarquardtSummary();
+    s_.has_validation = validation_ != nullptr;
+    s_.best_validation_performance = kNaN;
+    if (!EvaluateInitialPoint()) {
+      Finish(TerminationType::kFailure,
+             "the residuals or Jacobian could not be evaluated (or are not finite) at the "
+             "initial point");
+      return;
     }
-    if (epoch == options.epochs) {
-      stop = TerminationType::kMaxEpochs;
-      stop_message = fmt::format("maximum of {} epochs reached", options.epochs);
-      break;
-    }
-    if (gradient <= options.min_grad) {
-      stop = TerminationType::kMinGradient;
-      stop_message =
-          fmt::format("gradient norm {:.6e} <= min_grad {:.6e}", gradient, options.min_grad);
-      break;
-    }
-    if (mu >= options.mu_max) {
-      stop = TerminationType::kMaxMu;
-      stop_message = fmt::format("mu {:.6e} >= mu_max {:.6e}", mu, options.mu_max);
-      break;
-    }
-    if (validation != nullptr && val_fail >= options.max_fail) {
-      stop = TerminationType::kValidationStop;
-      stop_message = fmt::format("validation MSE rose {} epochs in a row", val_fail);
-      break;
-    }
-    if (function_tolerance_reached) {
-      stop = TerminationType::kFunctionTolerance;
-      stop_message = fmt::format("relative MSE decrease <= function_tolerance {:.6e}",
-                                 options.function_tolerance);
-      break;
-    }
-    if (parameter_tolerance_reached) {
-      stop = TerminationType::kParameterTolerance;
-      stop_message = fmt::format("relative step norm <= parameter_tolerance {:.6e}",
-                                 options.parameter_tolerance);
-      break;
-    }
-
-    // The damping matrix D is fixed within an epoch (it depends on J at the current point).
-    if (options.damping == DampingType::kJacobianDiagonal) {
-      diag = jj.diagonal().cwiseMax(options.min_diagonal).cwiseMin(options.max_diagonal);
-    } else {
-      diag.setOnes();
-    }
-
-    // Inner loop: raise μ until a step lowers the error, or μ passes mu_max.
-    bool accepted = false;
-    int trials = 0;
-    double perf_trial = 0.0;
-    while (mu <= options.mu_max) {
-      ++trials;
-      // Cholesky of the symmetrically equilibrated S(JᵀJ + μD)S, S = diag(A)^(-1/2): the same
-      // step in exact arithmetic, but far less rounding when the columns of J differ by orders
-      // of magnitude in scale, which plain normal equations square.
-      A = jj;
-      A.diagonal() += mu * diag;
-      scale = A.diagonal().cwiseSqrt().cwiseInverse();
-      A = scale.asDiagonal() * A * scale.asDiagonal();
-      llt.compute(A);
-      bool ok = llt.info() == Eigen::Success && scale.allFinite();
-      if (ok) {
-        dw = -scale.cwiseProduct(llt.solve(scale.cwiseProduct(je)));
-        ok = dw.allFinite();
-      }
-      if (ok && options.parameter_tolerance > 0 &&
-          dw.norm() <= options.parameter_tolerance * (w->norm() + options.parameter_tolerance)) {
-        parameter_tolerance_reached = true;
-        break;
-      }
-      if (ok) {
-        w_trial = *w + dw;
-        ++s.num_residual_evaluations;
-        ok = EvaluateChecked(f, w_trial, &r_trial, nullptr);
-        if (ok) perf_trial = Mse(r_trial);
-      }
-      // Gain ratio ρ = actual / predicted decrease of ½‖e‖², with the predicted decrease of the
-      // damped model L(0) − L(dw) = ½ dwᵀ(μ D dw − Jᵀe) (MNT 2004, eq. 3.14 with D).
-      double rho = 0.0;
-      if (ok) {
-        const double actual = 0.5 * (r.squaredNorm() - r_trial.squaredNorm());
-        const double predicted = 0.5 * dw.dot(mu * diag.cwiseProduct(dw) - je);
-        rho = predicted > 0 ? actual / predicted : 0.0;
-      }
-      // trainlm's rule is the plain decrease test; ρ only matters when asked for.
-      if (ok && perf_trial < perf &&
-          (options.min_relative_decrease == 0 || rho > options.min_relative_decrease)) {
-        accepted = true;
-        if (options.mu_update == MuUpdateType::kFactors) {
-          mu = std::max(mu * options.mu_dec, options.mu_min);
-        } else {
-          const double t = 2.0 * rho - 1.0;
-          mu = std::max(mu * std::max(1.0 / 3.0, 1.0 - t * t * t), options.mu_min);
-          nu = 2.0;
-        }
-        break;
-      }
-      if (options.mu_update == MuUpdateType::kFactors) {
-        mu *= options.mu_inc;
-      } else {
-        mu *= nu;
-        nu *= 2.0;
-      }
-    }
-
-    if (accepted) {
-      const double perf_old = perf;
-      *w = w_trial;
-      ++s.num_jacobian_evaluations;
-      if (!EvaluateChecked(f, *w, &r, &J)) {
+    int epoch = 0;
+    TerminationType stop = TerminationType::kFailure;
+    std::string stop_message;
+    for (;; ++epoch) {
+      if (ShouldStop(epoch, &stop, &stop_message)) break;
+      ComputeDampingDiagonal();
+      int trials = 0;
+      if (FindDecreasingStep(&trials) && !AcceptStep(epoch)) {
         // The residuals evaluated a moment ago; only the Jacobian can have failed.
-        perf = perf_trial;
-        record(epoch + 1, trials);
+        perf_ = perf_trial_;
+        Record(epoch + 1, trials);
         ++epoch;
         stop = TerminationType::kFailure;
         stop_message = "the Jacobian could not be evaluated at an accepted point";
         break;
       }
-      perf = Mse(r);
-      gradient = normal_equations();
-      if (options.function_tolerance > 0 &&
-          perf_old - perf <= options.function_tolerance * perf_old) {
-        function_tolerance_reached = true;
-      }
-      vperf = validation_mse(*w);
-      // MATLAB's trackBestNetwork: a strictly better validation error resets the count, a worse
-      // one increments it, an equal one leaves it alone.
-      if (validation != nullptr) {
-        if (vperf < best_vperf) {
-          best_vperf = vperf;
-          best_w = *w;
-          best_epoch = epoch + 1;
-          val_fail = 0;
-        } else if (vperf > best_vperf) {
-          ++val_fail;
-        }
-      }
+      // As in trainlm, an epoch whose trials all failed still counts; the next check stops on μ.
+      Record(epoch + 1, trials);
     }
-    // As in trainlm, an epoch whose trials all failed still counts; the next check stops on μ.
-    record(epoch + 1, trials);
+    SummarizeFinalPoint(epoch);
+    Finish(stop, std::move(stop_message));
   }
 
-  s.num_epochs = epoch;
-  s.final_mu = mu;
-  s.final_gradient_norm = gradient;
-  s.final_performance = perf;
-  if (validation != nullptr) {
-    s.best_validation_performance = best_vperf;
-    s.best_validation_epoch = best_epoch;
-    if (options.return_best_validation_weights && best_epoch != epoch) {
-      *w = best_w;
-      ++s.num_residual_evaluations;
-      s.final_performance = EvaluateChecked(f, *w, &r, nullptr) ? Mse(r) : kNaN;
+ private:
+  // Residuals, Jacobian, normal equations and validation error at the starting point.
+  bool EvaluateInitialPoint() {
+    ++s_.num_jacobian_evaluations;
+    if (!EvaluateChecked(f_, w_, &r_, &J_)) return false;
+    perf_ = Mse(r_);
+    gradient_ = FormNormalEquations();
+    mu_ = options_.mu;
+    vperf_ = ValidationMse(w_);
+    best_w_ = w_;
+    best_vperf_ = vperf_;
+    s_.initial_performance = perf_;
+    Record(0, 0);
+    return true;
+  }
+
+  double ValidationMse(const Eigen::VectorXd& x) {
+    if (validation_ == nullptr) return kNaN;
+    // A failed validation evaluation counts as an infinitely bad validation error.
+    return EvaluateChecked(*validation_, x, &r_val_, nullptr) ? Mse(r_val_) : kInf;
+  }
+
+  // Jᵀe, JᵀJ and ‖Jᵀe‖₂ at the current point.
+  double FormNormalEquations() {
+    je_.noalias() = J_.transpose() * r_;
+    jj_.setZero();
+    jj_.selfadjointView<Eigen::Lower>().rankUpdate(J_.transpose());
+    jj_.triangularView<Eigen::StrictlyUpper>() = jj_.transpose();
+    return je_.norm();
+  }
+
+  void Record(int epoch, int trials) {
+    if (!options_.record_history) return;
+    s_.history.push_back(
+        {epoch, perf_, vperf_, mu_, gradient_, trials, val_fail_, SecondsSince(start_time_)});
+  }
+
+  // Stopping rules in trainlm's order and with its comparisons (perf <= goal, gradient <=
+  // min_grad, mu >= mu_max, val_fail >= max_fail), checked before each epoch's step.
+  bool ShouldStop(int epoch, TerminationType* type, std::string* message) const {
+    auto stop = [&](TerminationType t, std::string text) {
+      *type = t;
+      *message = std::move(text);
+      return true;
+    };
+    if (perf_ <= options_.goal) {
+      return stop(TerminationType::kGoalMet,
+                  fmt::format("performance {:.6e} <= goal {:.6e}", perf_, options_.goal));
+    }
+    if (epoch == options_.epochs) {
+      return stop(TerminationType::kMaxEpochs,
+                  fmt::format("maximum of {} epochs reached", options_.epochs));
+    }
+    if (gradient_ <= options_.min_grad) {
+      return stop(
+          TerminationType::kMinGradient,
+          fmt::format("gradient norm {:.6e} <= min_grad {:.6e}", gradient_, options_.min_grad));
+    }
+    if (mu_ >= options_.mu_max) {
+      return stop(TerminationType::kMaxMu,
+                  fmt::format("mu {:.6e} >= mu_max {:.6e}", mu_, options_.mu_max));
+    }
+    if (validation_ != nullptr && val_fail_ >= options_.max_fail) {
+      return stop(TerminationType::kValidationStop,
+                  fmt::format("validation MSE rose {} epochs in a row", val_fail_));
+    }
+    if (function_tolerance_reached_) {
+      return stop(TerminationType::kFunctionTolerance,
+                  fmt::format("relative MSE decrease <= function_tolerance {:.6e}",
+                              options_.function_tolerance));
+    }
+    if (parameter_tolerance_reached_) {
+      return stop(TerminationType::kParameterTolerance,
+                  fmt::format("relative step norm <= parameter_tolerance {:.6e}",
+                              options_.parameter_tolerance));
+    }
+    return false;
+  }
+
+  // The damping matrix D is fixed within an epoch (it depends on J at the current point).
+  void ComputeDampingDiagonal() {
+    if (options_.damping == DampingType::kJacobianDiagonal) {
+      diag_ = jj_.diagonal().cwiseMax(options_.min_diagonal).cwiseMin(options_.max_diagonal);
+    } else {
+      diag_.setOnes();
     }
   }
-  finish(stop, std::move(stop_message));
+
+  // Inner loop: raise μ until a step lowers the error (true), or μ passes mu_max or the step
+  // meets the parameter tolerance (false).
+  bool FindDecreasingStep(int* trials) {
+    while (mu_ <= options_.mu_max) {
+      ++*trials;
+      bool ok = SolveDampedStep();
+      if (ok && options_.parameter_tolerance > 0 &&
+          dw_.norm() <= options_.parameter_tolerance * (w_.norm() + options_.parameter_tolerance)) {
+        parameter_tolerance_reached_ = true;
+        return false;
+      }
+      if (ok) ok = EvaluateTrialPoint();
+      const double rho = ok ? GainRatio() : 0.0;
+      // trainlm's rule is the plain decrease test; ρ only matters when asked for.
+      if (ok && perf_trial_ < perf_ &&
+          (options_.min_relative_decrease == 0 || rho > options_.min_relative_decrease)) {
+        DecreaseMu(rho);
+        return true;
+      }
+      IncreaseMu();
+    }
+    return false;
+  }
+
+  // Cholesky of the symmetrically equilibrated S(JᵀJ + μD)S, S = diag(A)^(-1/2): the same step
+  // in exact arithmetic, but far less rounding when the columns of J differ by orders of
+  // magnitude in scale, which plain normal equations square. False if the step is not finite.
+  bool SolveDampedStep() {
+    A_ = jj_;
+    A_.diagonal() += mu_ * diag_;
+    scale_ = A_.diagonal().cwiseSqrt().cwiseInverse();
+    A_ = scale_.asDiagonal() * A_ * scale_.asDiagonal();
+    llt_.compute(A_);
+    if (llt_.info() != Eigen::Success || !scale_.allFinite()) return false;
+    dw_ = -scale_.cwiseProduct(llt_.solve(scale_.cwiseProduct(je_)));
+    return dw_.allFinite();
+  }
+
+  bool EvaluateTrialPoint() {
+    w_trial_ = w_ + dw_;
+    ++s_.num_residual_evaluations;
+    if (!EvaluateChecked(f_, w_trial_, &r_trial_, nullptr)) return false;
+    perf_trial_ = Mse(r_trial_);
+    return true;
+  }
+
+  // Gain ratio ρ = actual / predicted decrease of ½‖e‖², with the predicted decrease of the
+  // damped model L(0) − L(dw) = ½ dwᵀ(μ D dw − Jᵀe) (MNT 2004, eq. 3.14 with D).
+  double GainRatio() const {
+    const double actual = 0.5 * (r_.squaredNorm() - r_trial_.squaredNorm());
+    const double predicted = 0.5 * dw_.dot(mu_ * diag_.cwiseProduct(dw_) - je_);
+    return predicted > 0 ? actual / predicted : 0.0;
+  }
+
+  void DecreaseMu(double rho) {
+    if (options_.mu_update == MuUpdateType::kFactors) {
+      mu_ = std::max(mu_ * options_.mu_dec, options_.mu_min);
+    } else {
+      const double t = 2.0 * rho - 1.0;
+      mu_ = std::max(mu_ * std::max(1.0 / 3.0, 1.0 - t * t * t), options_.mu_min);
+      nu_ = 2.0;
+    }
+  }
+
+  void IncreaseMu() {
+    if (options_.mu_update == MuUpdateType::kFactors) {
+      mu_ *= options_.mu_inc;
+    } else {
+      mu_ *= nu_;
+      nu_ *= 2.0;
+    }
+  }
+
+  // Moves to the trial point and evaluates there; false if its Jacobian cannot be evaluated.
+  bool AcceptStep(int epoch) {
+    const double perf_old = perf_;
+    w_ = w_trial_;
+    ++s_.num_jacobian_evaluations;
+    if (!EvaluateChecked(f_, w_, &r_, &J_)) return false;
+    perf_ = Mse(r_);
+    gradient_ = FormNormalEquations();
+    if (options_.function_tolerance > 0 &&
+        perf_old - perf_ <= options_.function_tolerance * perf_old) {
+      function_tolerance_reached_ = true;
+    }
+    vperf_ = ValidationMse(w_);
+    TrackBestValidation(epoch + 1);
+    return true;
+  }
+
+  // MATLAB's trackBestNetwork: a strictly better validation error resets the count, a worse one
+  // increments it, an equal one leaves it alone.
+  void TrackBestValidation(int epoch) {
+    if (validation_ == nullptr) return;
+    if (vperf_ < best_vperf_) {
+      best_vperf_ = vperf_;
+      best_w_ = w_;
+      best_epoch_ = epoch;
+      val_fail_ = 0;
+    } else if (vperf_ > best_vperf_) {
+      ++val_fail_;
+    }
+  }
+
+  void SummarizeFinalPoint(int epoch) {
+    s_.num_epochs = epoch;
+    s_.final_mu = mu_;
+    s_.final_gradient_norm = gradient_;
+    s_.final_performance = perf_;
+    if (validation_ == nullptr) return;
+    s_.best_validation_performance = best_vperf_;
+    s_.best_validation_epoch = best_epoch_;
+    if (options_.return_best_validation_weights && best_epoch_ != epoch) {
+      w_ = best_w_;
+      ++s_.num_residual_evaluations;
+      s_.final_performance = EvaluateChecked(f_, w_, &r_, nullptr) ? Mse(r_) : kNaN;
+    }
+  }
+
+  void Finish(TerminationType type, std::string message) {
+    s_.termination_type = type;
+    s_.message = std::move(message);
+    s_.wall_time_seconds = SecondsSince(start_time_);
+  }
+
+  const LevenbergMarquardtOptions& options_;
+  const ResidualFunction& f_;
+  const ResidualFunction* validation_;
+  Eigen::VectorXd& w_;
+  LevenbergMarquardtSummary& s_;
+  const std::chrono::steady_clock::time_point start_time_;
+
+  // Workspace.
+  Eigen::VectorXd r_, r_trial_, je_, dw_, w_trial_, diag_, scale_;
+  Eigen::MatrixXd J_, jj_, A_;
+  Eigen::LLT<Eigen::MatrixXd> llt_;
+  Eigen::VectorXd r_val_;
+
+  // State of the iteration.
+  double perf_ = 0.0;
+  double perf_trial_ = 0.0;
+  double gradient_ = 0.0;
+  double mu_ = 0.0;
+  double nu_ = 2.0;  // gain-ratio rejection factor (Madsen, Nielsen & Tingleff 2004)
+  double vperf_ = kNaN;
+  Eigen::VectorXd best_w_;
+  double best_vperf_ = kNaN;
+  int best_epoch_ = 0;
+  int val_fail_ = 0;
+  bool function_tolerance_reached_ = false;
+  bool parameter_tolerance_reached_ = false;
+};
+
+}  // namespace
+
+void Solve(const LevenbergMarquardtOptions& options, const LeastSquaresProblem& problem,
+           Eigen::VectorXd* w, LevenbergMarquardtSummary* summary) {
+  const auto start_time = std::chrono::steady_clock::now();
+  CheckArguments(options, problem, w, summary);
+  Minimizer(options, problem, w, summary, start_time).Minimize();
 }
 
 }  // namespace dynid::optim
