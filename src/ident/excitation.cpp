@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "dynid/core/error.h"
+#include "ident/excitation_internal.h"
 
 namespace dynid::ident {
 namespace {

@@ -18,6 +18,7 @@
 #include "dynid/rbd/algorithms.h"
 #include "dynid/rbd/data.h"
 #include "dynid/rbd/urdf.h"
+#include "ident/excitation_internal.h"
 
 namespace dynid::ident {
 namespace {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "dynid/core/error.h"
+#include "ident/excitation_internal.h"
 
 namespace dynid::ident {
 namespace {

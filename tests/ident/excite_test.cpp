@@ -14,6 +14,7 @@
 
 #include "dynid/core/error.h"
 #include "dynid/data/reader.h"
+#include "ident/excitation_internal.h"
 
 namespace dynid::ident {
 namespace {

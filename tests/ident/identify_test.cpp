@@ -320,6 +320,7 @@ TEST(IdentifyExperimentConfig, JointModuleConfigLoads) {
 #include "dynid/rbd/algorithms.h"
 #include "dynid/rbd/data.h"
 #include "dynid/rbd/urdf.h"
+#include "ident/excitation_internal.h"
 
 namespace dynid::ident {
 namespace {
