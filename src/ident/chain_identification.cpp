@@ -100,14 +100,23 @@ Eigen::Matrix<double, 10, 1> LinkParameters(const urdf::Link& link) {
   return pi;
 }
 
-std::string InertialXml(const Eigen::Matrix<double, 10, 1>& pi, const std::string& indent) {
+// The rotational inertia about the COM, I_c = I_O − m S(c)ᵀS(c) with c = h/m, of the inertial
+// parameters π = [m, h, I_O(xx, xy, yy, xz, yz, zz)]; the COM into *com (may be null).
+Eigen::Matrix3d InertiaAboutCom(const Eigen::Matrix<double, 10, 1>& pi, Eigen::Vector3d* com) {
   const double m = pi(0);
   const Eigen::Vector3d c = pi.segment<3>(1) / m;
   Eigen::Matrix3d I_O;
   I_O << pi(4), pi(5), pi(7), pi(5), pi(6), pi(8), pi(7), pi(8), pi(9);
   Eigen::Matrix3d S;
   S << 0, -c.z(), c.y(), c.z(), 0, -c.x(), -c.y(), c.x(), 0;
-  const Eigen::Matrix3d I_c = I_O - m * S.transpose() * S;
+  if (com != nullptr) *com = c;
+  return I_O - m * S.transpose() * S;
+}
+
+std::string InertialXml(const Eigen::Matrix<double, 10, 1>& pi, const std::string& indent) {
+  const double m = pi(0);
+  Eigen::Vector3d c;
+  const Eigen::Matrix3d I_c = InertiaAboutCom(pi, &c);
   return fmt::format(
       "<inertial>\n{0}  <origin xyz=\"{1:.17g} {2:.17g} {3:.17g}\" rpy=\"0 0 0\"/>\n"
       "{0}  <mass value=\"{4:.17g}\"/>\n"
@@ -657,12 +666,7 @@ bool IsPhysicallyConsistent(const Eigen::Matrix<double, 10, 1>& pi, std::string*
     if (why != nullptr) *why = fmt::format("mass {} is not positive", m);
     return false;
   }
-  const Eigen::Vector3d c = pi.segment<3>(1) / m;
-  Eigen::Matrix3d I_O;
-  I_O << pi(4), pi(5), pi(7), pi(5), pi(6), pi(8), pi(7), pi(8), pi(9);
-  Eigen::Matrix3d S;
-  S << 0, -c.z(), c.y(), c.z(), 0, -c.x(), -c.y(), c.x(), 0;
-  const Eigen::Matrix3d I_c = I_O - m * S.transpose() * S;
+  const Eigen::Matrix3d I_c = InertiaAboutCom(pi, nullptr);
   const Eigen::Vector3d eig = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(I_c).eigenvalues();
   if (!(eig.minCoeff() > 0.0)) {
     if (why != nullptr) {

@@ -633,6 +633,28 @@ struct Walk {
   }
 };
 
+// Reads `points` values of an attribute's or dataset's file type `type` through
+// read(memory type, buffer): numbers as doubles, fixed-length strings as their bytes; other
+// types, and sizes Walk::Fits refuses, are not read.
+template <typename Read>
+void ReadNumbersOrFixedStrings(const Walk& walk, hid_t type, hssize_t points, Read read) {
+  const H5T_class_t c = H5Tget_class(type);
+  const size_t element = H5Tget_size(type);
+  if ((c == H5T_INTEGER || c == H5T_FLOAT) && element > 0 && element <= 16 &&
+      walk.Fits(points * 8.0L)) {
+    std::vector<double> v(static_cast<size_t>(points));
+    read(H5T_NATIVE_DOUBLE, v.data());
+  } else if (c == H5T_STRING && H5Tis_variable_str(type) == 0) {
+    const size_t width = H5Tget_size(type);
+    if (width > 0 && walk.Fits(static_cast<long double>(width) * points)) {
+      std::vector<char> v(width * static_cast<size_t>(points));
+      Handle mem(H5Tcopy(type), H5Tclose);
+      H5Tset_strpad(mem.get(), H5T_STR_NULLPAD);
+      read(mem.get(), v.data());
+    }
+  }
+}
+
 herr_t WalkAttribute(hid_t loc, const char* name, const H5A_info_t*, void* data) {
   const Walk& walk = *static_cast<const Walk*>(data);
   Handle attr(H5Aopen(loc, name, H5P_DEFAULT), H5Aclose);
@@ -640,21 +662,9 @@ herr_t WalkAttribute(hid_t loc, const char* name, const H5A_info_t*, void* data)
   Handle space(H5Aget_space(attr.get()), H5Sclose);
   const hssize_t points = H5Sget_simple_extent_npoints(space.get());
   if (!attr.valid() || !type.valid() || points <= 0) return 0;
-  const H5T_class_t c = H5Tget_class(type.get());
-  const size_t element = H5Tget_size(type.get());
-  if ((c == H5T_INTEGER || c == H5T_FLOAT) && element > 0 && element <= 16 &&
-      walk.Fits(points * 8.0L)) {
-    std::vector<double> v(static_cast<size_t>(points));
-    H5Aread(attr.get(), H5T_NATIVE_DOUBLE, v.data());
-  } else if (c == H5T_STRING && H5Tis_variable_str(type.get()) == 0) {
-    const size_t width = H5Tget_size(type.get());
-    if (width > 0 && walk.Fits(static_cast<long double>(width) * points)) {
-      std::vector<char> v(width * static_cast<size_t>(points));
-      Handle mem(H5Tcopy(type.get()), H5Tclose);
-      H5Tset_strpad(mem.get(), H5T_STR_NULLPAD);
-      H5Aread(attr.get(), mem.get(), v.data());
-    }
-  }
+  ReadNumbersOrFixedStrings(walk, type.get(), points, [&](hid_t mem_type, void* buffer) {
+    H5Aread(attr.get(), mem_type, buffer);
+  });
   return 0;
 }
 
@@ -672,21 +682,9 @@ herr_t WalkObject(hid_t root, const char* name, const H5O_info_t* info, void* da
   const hssize_t points = H5Sget_simple_extent_npoints(space.get());
   if (points <= 0 || H5Pget_layout(dcpl.get()) == H5D_CONTIGUOUS) return 0;
   H5Pget_nfilters(dcpl.get());
-  const H5T_class_t c = H5Tget_class(type.get());
-  const size_t element = H5Tget_size(type.get());
-  if ((c == H5T_INTEGER || c == H5T_FLOAT) && element > 0 && element <= 16 &&
-      walk.Fits(points * 8.0L)) {
-    std::vector<double> v(static_cast<size_t>(points));
-    H5Dread(obj.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
-  } else if (c == H5T_STRING && H5Tis_variable_str(type.get()) == 0) {
-    const size_t width = H5Tget_size(type.get());
-    if (width > 0 && walk.Fits(static_cast<long double>(width) * points)) {
-      std::vector<char> v(width * static_cast<size_t>(points));
-      Handle mem(H5Tcopy(type.get()), H5Tclose);
-      H5Tset_strpad(mem.get(), H5T_STR_NULLPAD);
-      H5Dread(obj.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
-    }
-  }
+  ReadNumbersOrFixedStrings(walk, type.get(), points, [&](hid_t mem_type, void* buffer) {
+    H5Dread(obj.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer);
+  });
   return 0;
 }
 

@@ -1,10 +1,5 @@
-// GCC 12 reports -W(maybe-)uninitialized false positives inside Eigen 3.4's AVX-512 kernels
-// (-march=native; _mm512_undefined_pd operands); the pragmas have to precede the first include
-// of <immintrin.h> to cover them.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#pragma GCC diagnostic ignored "-Wuninitialized"
-#endif
+// Before any Eigen include (see the header).
+#include "optim/avx512_warnings_internal.h"
 
 #include "dynid/optim/levenberg_marquardt.h"
 
