@@ -29,6 +29,126 @@ std::mutex& Hdf5Mutex() {
   return mutex;
 }
 
+// Layout A: one 2-D dataset "values" with the column names as its (or the group's) attribute.
+Eigen::MatrixXd ReadValuesDataset(const H5Reader& r, const std::string& group,
+                                  const std::string& prefix, const std::string& where,
+                                  std::vector<std::string>* columns) {
+  const std::string ds = prefix + "values";
+  const std::vector<std::int64_t> dims = r.NumericShape(ds);
+  if (dims.size() != 2) {
+    throw Error(
+        fmt::format("{}/values: expected a 2-D dataset, found {} dimensions", where, dims.size()));
+  }
+  if (r.HasAttribute(ds, "columns")) {
+    *columns = r.StringsAttribute(ds, "columns");
+  } else if (r.HasAttribute(group, "columns")) {
+    *columns = r.StringsAttribute(group, "columns");
+  } else {
+    throw Error(fmt::format("{}/values: missing attribute 'columns' (the column names)", where));
+  }
+  if (static_cast<std::int64_t>(columns->size()) != dims[1]) {
+    throw Error(fmt::format("{}/values: attribute 'columns' has {} names, the dataset {} columns",
+                            where, columns->size(), dims[1]));
+  }
+  return r.ReadMatrix(ds);
+}
+
+// Layout B: one 1-D dataset per column, in the order of the group's "columns" attribute if it
+// has one.
+Eigen::MatrixXd ReadColumnDatasets(const H5Reader& r, const std::string& group,
+                                   const std::string& prefix, const std::string& where,
+                                   std::vector<std::string>* columns) {
+  Eigen::MatrixXd values;
+  std::vector<std::string> names;
+  for (const std::string& child : r.Children(group)) {
+    if (r.KindOf(prefix + child) == H5Reader::Kind::kDataset) names.push_back(child);
+  }
+  if (r.HasAttribute(group, "columns")) {
+    std::vector<std::string> order = r.StringsAttribute(group, "columns");
+    for (const std::string& c : order) {
+      if (std::find(names.begin(), names.end(), c) == names.end()) {
+        throw Error(
+            fmt::format("{}: attribute 'columns' names '{}', which is not a dataset of "
+                        "the group",
+                        where, c));
+      }
+    }
+    names = order;
+  }
+  if (names.empty()) throw Error(fmt::format("{}: no datasets", where));
+  std::int64_t rows = 0;
+  for (std::size_t j = 0; j < names.size(); ++j) {
+    const std::vector<std::int64_t> dims = r.NumericShape(prefix + names[j]);
+    if (dims.size() != 1) {
+      throw Error(fmt::format("{}/{}: expected a 1-D dataset (one column), found {} dimensions",
+                              where, names[j], dims.size()));
+    }
+    if (j == 0) {
+      rows = dims[0];
+    } else if (dims[0] != rows) {
+      throw Error(fmt::format("{}/{}: {} rows, expected {} (as '{}')", where, names[j], dims[0],
+                              rows, names[0]));
+    }
+    Eigen::VectorXd column = r.ReadVector(prefix + names[j], rows);
+    if (j == 0) values.resize(rows, static_cast<Eigen::Index>(names.size()));
+    values.col(static_cast<Eigen::Index>(j)) = column;
+  }
+  *columns = names;
+  return values;
+}
+
+void CheckColumnNames(const std::vector<std::string>& columns, const std::string& where) {
+  std::unordered_map<std::string, std::size_t> seen;
+  for (std::size_t j = 0; j < columns.size(); ++j) {
+    if (columns[j].empty())
+      throw Error(fmt::format("{}: column {} has an empty name", where, j + 1));
+    auto [it, inserted] = seen.emplace(columns[j], j);
+    if (!inserted) {
+      throw Error(fmt::format("{}: duplicate column name '{}' (columns {} and {})", where,
+                              columns[j], it->second + 1, j + 1));
+    }
+  }
+}
+
+// The rows without a non-finite value; the others are bad rows, as in text files.
+Eigen::MatrixXd DropBadRows(Eigen::MatrixXd values, const std::vector<std::string>& columns,
+                            const std::string& where, const ReadOptions& options,
+                            TrajectorySummary* s) {
+  Eigen::MatrixXd out;
+  std::vector<Eigen::Index> keep;
+  keep.reserve(static_cast<std::size_t>(values.rows()));
+  for (Eigen::Index i = 0; i < values.rows(); ++i) {
+    Eigen::Index bad = -1;
+    for (Eigen::Index j = 0; j < values.cols(); ++j) {
+      if (!std::isfinite(values(i, j))) {
+        bad = j;
+        break;
+      }
+    }
+    if (bad < 0) {
+      keep.push_back(i);
+      continue;
+    }
+    std::string message = fmt::format("{}:{}:{}: non-finite value {} (column '{}')", where, i + 1,
+                                      bad + 1, values(i, bad), columns[bad]);
+    if (options.on_bad_row == OnBadRow::kError) throw Error(message);
+    s->dropped.push_back({i + 1, std::move(message)});
+  }
+  if (keep.empty()) {
+    if (s->dropped.empty()) throw Error(fmt::format("{}: no data rows", where));
+    throw Error(fmt::format("{}: no valid data rows ({} dropped, first: {})", where,
+                            s->dropped.size(), s->dropped.front().message));
+  }
+  if (static_cast<Eigen::Index>(keep.size()) == values.rows()) {
+    out = std::move(values);
+  } else {
+    out.resize(static_cast<Eigen::Index>(keep.size()), values.cols());
+    for (std::size_t i = 0; i < keep.size(); ++i)
+      out.row(static_cast<Eigen::Index>(i)) = values.row(keep[i]);
+  }
+  return out;
+}
+
 // Reads one group (or the root) into a trajectory; `where` = "file.h5:/group", `group` the
 // object path inside the file.
 Trajectory ReadGroup(const H5Reader& r, const std::string& group, const std::string& where,
@@ -48,107 +168,12 @@ Trajectory ReadGroup(const H5Reader& r, const std::string& group, const std::str
     }
     t.dt = dt;
   }
-  Eigen::MatrixXd values;
-  const H5Reader::Kind values_kind = r.KindOf(prefix + "values");
-  if (values_kind == H5Reader::Kind::kDataset) {  // layout A
-    const std::string ds = prefix + "values";
-    const std::vector<std::int64_t> dims = r.NumericShape(ds);
-    if (dims.size() != 2) {
-      throw Error(fmt::format("{}/values: expected a 2-D dataset, found {} dimensions", where,
-                              dims.size()));
-    }
-    if (r.HasAttribute(ds, "columns")) {
-      t.columns = r.StringsAttribute(ds, "columns");
-    } else if (r.HasAttribute(group, "columns")) {
-      t.columns = r.StringsAttribute(group, "columns");
-    } else {
-      throw Error(fmt::format("{}/values: missing attribute 'columns' (the column names)", where));
-    }
-    if (static_cast<std::int64_t>(t.columns.size()) != dims[1]) {
-      throw Error(fmt::format("{}/values: attribute 'columns' has {} names, the dataset {} columns",
-                              where, t.columns.size(), dims[1]));
-    }
-    values = r.ReadMatrix(ds);
-  } else {  // layout B
-    std::vector<std::string> names;
-    for (const std::string& child : r.Children(group)) {
-      if (r.KindOf(prefix + child) == H5Reader::Kind::kDataset) names.push_back(child);
-    }
-    if (r.HasAttribute(group, "columns")) {
-      std::vector<std::string> order = r.StringsAttribute(group, "columns");
-      for (const std::string& c : order) {
-        if (std::find(names.begin(), names.end(), c) == names.end()) {
-          throw Error(
-              fmt::format("{}: attribute 'columns' names '{}', which is not a dataset of "
-                          "the group",
-                          where, c));
-        }
-      }
-      names = order;
-    }
-    if (names.empty()) throw Error(fmt::format("{}: no datasets", where));
-    std::int64_t rows = 0;
-    for (std::size_t j = 0; j < names.size(); ++j) {
-      const std::vector<std::int64_t> dims = r.NumericShape(prefix + names[j]);
-      if (dims.size() != 1) {
-        throw Error(fmt::format("{}/{}: expected a 1-D dataset (one column), found {} dimensions",
-                                where, names[j], dims.size()));
-      }
-      if (j == 0) {
-        rows = dims[0];
-      } else if (dims[0] != rows) {
-        throw Error(fmt::format("{}/{}: {} rows, expected {} (as '{}')", where, names[j], dims[0],
-                                rows, names[0]));
-      }
-      Eigen::VectorXd column = r.ReadVector(prefix + names[j], rows);
-      if (j == 0) values.resize(rows, static_cast<Eigen::Index>(names.size()));
-      values.col(static_cast<Eigen::Index>(j)) = column;
-    }
-    t.columns = names;
-  }
-  std::unordered_map<std::string, std::size_t> seen;
-  for (std::size_t j = 0; j < t.columns.size(); ++j) {
-    if (t.columns[j].empty())
-      throw Error(fmt::format("{}: column {} has an empty name", where, j + 1));
-    auto [it, inserted] = seen.emplace(t.columns[j], j);
-    if (!inserted) {
-      throw Error(fmt::format("{}: duplicate column name '{}' (columns {} and {})", where,
-                              t.columns[j], it->second + 1, j + 1));
-    }
-  }
+  Eigen::MatrixXd values = r.KindOf(prefix + "values") == H5Reader::Kind::kDataset
+                               ? ReadValuesDataset(r, group, prefix, where, &t.columns)
+                               : ReadColumnDatasets(r, group, prefix, where, &t.columns);
+  CheckColumnNames(t.columns, where);
   s->file_columns = static_cast<Eigen::Index>(t.columns.size());
-  // Non-finite values are bad rows, as in text files.
-  std::vector<Eigen::Index> keep;
-  keep.reserve(static_cast<std::size_t>(values.rows()));
-  for (Eigen::Index i = 0; i < values.rows(); ++i) {
-    Eigen::Index bad = -1;
-    for (Eigen::Index j = 0; j < values.cols(); ++j) {
-      if (!std::isfinite(values(i, j))) {
-        bad = j;
-        break;
-      }
-    }
-    if (bad < 0) {
-      keep.push_back(i);
-      continue;
-    }
-    std::string message = fmt::format("{}:{}:{}: non-finite value {} (column '{}')", where, i + 1,
-                                      bad + 1, values(i, bad), t.columns[bad]);
-    if (options.on_bad_row == OnBadRow::kError) throw Error(message);
-    s->dropped.push_back({i + 1, std::move(message)});
-  }
-  if (keep.empty()) {
-    if (s->dropped.empty()) throw Error(fmt::format("{}: no data rows", where));
-    throw Error(fmt::format("{}: no valid data rows ({} dropped, first: {})", where,
-                            s->dropped.size(), s->dropped.front().message));
-  }
-  if (static_cast<Eigen::Index>(keep.size()) == values.rows()) {
-    t.values = std::move(values);
-  } else {
-    t.values.resize(static_cast<Eigen::Index>(keep.size()), values.cols());
-    for (std::size_t i = 0; i < keep.size(); ++i)
-      t.values.row(static_cast<Eigen::Index>(i)) = values.row(keep[i]);
-  }
+  t.values = DropBadRows(std::move(values), t.columns, where, options, s);
   s->rows = t.values.rows();
   return t;
 }

@@ -161,13 +161,17 @@ std::array<Eigen::Matrix4d, 10> PseudoInertiaBasis() {
 // coefficients. The bracket is the entropic (log-det) divergence from the URDF's body, ≥ 0 and 0
 // only there: a prior of weight γ in the data's χ² units that is also a barrier, so every
 // iterate is a body and friction stays positive. Damped Newton with a backtracking line search.
-Eigen::VectorXd FitConsistent(const ChainModel& model, const ChainIdentificationOptions& options,
-                              const Eigen::MatrixXd& W, const Eigen::VectorXd& y,
-                              const Eigen::VectorXd& w, const Eigen::VectorXd& start,
-                              std::string* report) {
-  const int nq = model.nq(), p = model.layout.num_parameters(), r = model.base.rank;
-  // ‖Ω^½(W_b K π − y)‖² = ‖R K π − z‖² + const, R the Cholesky factor of W_bᵀ Ω W_b (W_b holds
-  // the base columns: full column rank), so the cost does not grow with the samples.
+// The data term of the consistent fit: ‖Ω^½(W_b K π − y)‖² = ‖A π − z‖² + const with
+// A = R K, R the Cholesky factor of W_bᵀ Ω W_b (W_b holds the base columns: full column rank), so
+// the cost does not grow with the samples.
+struct ConsistentDataTerm {
+  Eigen::MatrixXd A;
+  Eigen::VectorXd z;
+};
+
+ConsistentDataTerm MakeConsistentDataTerm(const ChainModel& model, const Eigen::MatrixXd& W,
+                                          const Eigen::VectorXd& y, const Eigen::VectorXd& w) {
+  const int r = model.base.rank;
   Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(r, r);
   normal.selfadjointView<Eigen::Lower>().rankUpdate((w.cwiseSqrt().asDiagonal() * W).transpose());
   const Eigen::VectorXd g_b = W.transpose() * w.cwiseProduct(y);
@@ -175,83 +179,74 @@ Eigen::VectorXd FitConsistent(const ChainModel& model, const ChainIdentification
   if (llt.info() != Eigen::Success) {
     throw Error("chain identification: the base regressor is rank deficient on these samples");
   }
-  const Eigen::MatrixXd A = llt.matrixU() * model.base.K;
-  const Eigen::VectorXd z = llt.matrixL().solve(g_b);
-  const Eigen::MatrixXd AtA2 = 2.0 * A.transpose() * A;
+  ConsistentDataTerm d;
+  d.A = llt.matrixU() * model.base.K;
+  d.z = llt.matrixL().solve(g_b);
+  return d;
+}
 
-  Eigen::VectorXd fixed = Eigen::VectorXd::Zero(10 * nq);
-  if (options.fixed_inertial.size() == 10 * nq) fixed = options.fixed_inertial;
-  const Eigen::VectorXd urdf = model.model.InertialParameters();
-  const std::array<Eigen::Matrix4d, 10> E = PseudoInertiaBasis();
-  double gamma = options.prior_weight;
+// F(π) of the consistent fit with barrier weight gamma, from its data term and prior.
+class ConsistentObjective {
+ public:
+  ConsistentObjective(const ChainModel& model, const ChainIdentificationOptions& options,
+                      ConsistentDataTerm data)
+      : nq_(model.nq()),
+        A_(std::move(data.A)),
+        z_(std::move(data.z)),
+        AtA2_(2.0 * A_.transpose() * A_),
+        fixed_(Eigen::VectorXd::Zero(10 * model.nq())),
+        E_(PseudoInertiaBasis()),
+        prior_trace_(static_cast<size_t>(model.nq())),
+        prior_logdet_(static_cast<size_t>(model.nq())) {
+    if (options.fixed_inertial.size() == 10 * nq_) fixed_ = options.fixed_inertial;
+  }
 
   // The prior bodies J0 (the URDF's identified part), made positive definite where the URDF's
   // is not (a massless link), and the start: there, with friction at least 1e-3.
-  Eigen::VectorXd pi = start;
-  std::vector<Eigen::Matrix<double, 10, 1>> prior_trace(static_cast<size_t>(nq));  // tr(J0⁻¹E_i)
-  std::vector<double> prior_logdet(static_cast<size_t>(nq));
-  for (int b = 0; b < nq; ++b) {
-    Eigen::Matrix<double, 10, 1> own = urdf.segment<10>(10 * b) - fixed.segment<10>(10 * b);
-    Eigen::LLT<Eigen::Matrix4d> j0(PseudoInertia(own));
-    for (double shift = 1e-9; j0.info() != Eigen::Success; shift *= 10.0) {
-      if (shift > 1e3) throw Error("chain identification: no consistent prior for a body");
-      own(0) = std::max(own(0), 0.0) + shift;
-      own(4) += shift;
-      own(6) += shift;
-      own(9) += shift;
-      j0.compute(PseudoInertia(own));
+  Eigen::VectorXd SetPriorAndStart(const ChainModel& model, const Eigen::VectorXd& start) {
+    const int p = model.layout.num_parameters();
+    const Eigen::VectorXd urdf = model.model.InertialParameters();
+    Eigen::VectorXd pi = start;
+    for (int b = 0; b < nq_; ++b) {
+      Eigen::Matrix<double, 10, 1> own = urdf.segment<10>(10 * b) - fixed_.segment<10>(10 * b);
+      Eigen::LLT<Eigen::Matrix4d> j0(PseudoInertia(own));
+      for (double shift = 1e-9; j0.info() != Eigen::Success; shift *= 10.0) {
+        if (shift > 1e3) throw Error("chain identification: no consistent prior for a body");
+        own(0) = std::max(own(0), 0.0) + shift;
+        own(4) += shift;
+        own(6) += shift;
+        own(9) += shift;
+        j0.compute(PseudoInertia(own));
+      }
+      const Eigen::Matrix4d J0inv = j0.solve(Eigen::Matrix4d::Identity());
+      for (int i = 0; i < 10; ++i) {
+        prior_trace_[static_cast<size_t>(b)](i) = (J0inv * E_[static_cast<size_t>(i)]).trace();
+      }
+      prior_logdet_[static_cast<size_t>(b)] = 2.0 * j0.matrixLLT().diagonal().array().log().sum();
+      pi.segment<10>(10 * b) = own + fixed_.segment<10>(10 * b);
     }
-    const Eigen::Matrix4d J0inv = j0.solve(Eigen::Matrix4d::Identity());
-    for (int i = 0; i < 10; ++i) {
-      prior_trace[static_cast<size_t>(b)](i) = (J0inv * E[static_cast<size_t>(i)]).trace();
+    for (int k = 10 * nq_; k < p; ++k) {
+      const std::string& name = model.layout.names()[static_cast<size_t>(k)];
+      if (name.ends_with(".fc") || name.ends_with(".fv")) {
+        bounded_.push_back(k);
+        pi(k) = std::max(pi(k), 1e-3);
+      }
     }
-    prior_logdet[static_cast<size_t>(b)] = 2.0 * j0.matrixLLT().diagonal().array().log().sum();
-    pi.segment<10>(10 * b) = own + fixed.segment<10>(10 * b);
-  }
-  std::vector<int> bounded;  // f_c, f_v: positive
-  for (int k = 10 * nq; k < p; ++k) {
-    const std::string& name = model.layout.names()[static_cast<size_t>(k)];
-    if (name.ends_with(".fc") || name.ends_with(".fv")) {
-      bounded.push_back(k);
-      pi(k) = std::max(pi(k), 1e-3);
-    }
+    return pi;
   }
 
   // F, and its gradient and Hessian when asked; +inf outside the domain.
-  auto evaluate = [&](const Eigen::VectorXd& x, Eigen::VectorXd* grad, Eigen::MatrixXd* hess) {
-    const Eigen::VectorXd res = A * x - z;
+  double Evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* grad, Eigen::MatrixXd* hess) const {
+    const Eigen::VectorXd res = A_ * x - z_;
     double F = res.squaredNorm();
     if (grad != nullptr) {
-      *grad = 2.0 * A.transpose() * res;  // from the residual: AᵀA x − Aᵀz cancels
-      *hess = AtA2;
+      *grad = 2.0 * A_.transpose() * res;  // from the residual: AᵀA x − Aᵀz cancels
+      *hess = AtA2_;
     }
-    for (int b = 0; b < nq; ++b) {
-      const Eigen::Matrix<double, 10, 1> own = x.segment<10>(10 * b) - fixed.segment<10>(10 * b);
-      const Eigen::LLT<Eigen::Matrix4d> j(PseudoInertia(own));
-      if (j.info() != Eigen::Success) return HUGE_VAL;
-      const double logdet = 2.0 * j.matrixLLT().diagonal().array().log().sum();
-      // The divergence tr(J0⁻¹J) − log det(J0⁻¹J) − 4 (≥ 0); the constants only shift F.
-      F += gamma * (prior_trace[static_cast<size_t>(b)].dot(own) - logdet +
-                    prior_logdet[static_cast<size_t>(b)] - 4.0);
-      if (grad == nullptr) continue;
-      const Eigen::Matrix4d Jinv = j.solve(Eigen::Matrix4d::Identity());
-      std::array<Eigen::Matrix4d, 10> JE;
-      for (int i = 0; i < 10; ++i) JE[static_cast<size_t>(i)] = Jinv * E[static_cast<size_t>(i)];
-      for (int i = 0; i < 10; ++i) {
-        (*grad)(10 * b + i) +=
-            gamma * (prior_trace[static_cast<size_t>(b)](i) - JE[static_cast<size_t>(i)].trace());
-        for (int k = 0; k <= i; ++k) {
-          // ∂²(−log det J)/∂π_i∂π_k = tr(J⁻¹E_i J⁻¹E_k).
-          const double h =
-              gamma *
-              (JE[static_cast<size_t>(i)].cwiseProduct(JE[static_cast<size_t>(k)].transpose()))
-                  .sum();
-          (*hess)(10 * b + i, 10 * b + k) += h;
-          if (k != i) (*hess)(10 * b + k, 10 * b + i) += h;
-        }
-      }
+    for (int b = 0; b < nq_; ++b) {
+      if (!AddBodyTerm(b, x, &F, grad, hess)) return HUGE_VAL;
     }
-    for (int k : bounded) {
+    for (int k : bounded_) {
       if (!(x(k) > 0.0)) return HUGE_VAL;
       F -= gamma * std::log(x(k));
       if (grad == nullptr) continue;
@@ -259,63 +254,129 @@ Eigen::VectorXd FitConsistent(const ChainModel& model, const ChainIdentification
       (*hess)(k, k) += gamma / (x(k) * x(k));
     }
     return F;
-  };
+  }
 
-  // Path following (Boyd & Vandenberghe §11.3): a barrier weight γ_t from about the data term's
-  // size at the start down to γ by factors of 10, each stage's Newton iterations warm-started
-  // at the last; a small γ from a far start alone takes hundreds of damped steps.
-  const double target = gamma;
-  gamma = std::max(target, (A * pi - z).squaredNorm() / static_cast<double>(p));
-  Eigen::VectorXd grad;
-  Eigen::MatrixXd hess;
-  double F = evaluate(pi, &grad, &hess);
+  double DataResidual(const Eigen::VectorXd& x) const { return (A_ * x - z_).squaredNorm(); }
+
+  double gamma = 0.0;  // the barrier (prior) weight
+
+ private:
+  // Body b's divergence term (and its derivatives); false outside the domain.
+  bool AddBodyTerm(int b, const Eigen::VectorXd& x, double* F_sum, Eigen::VectorXd* grad,
+                   Eigen::MatrixXd* hess) const {
+    double& F = *F_sum;
+    const Eigen::Matrix<double, 10, 1> own = x.segment<10>(10 * b) - fixed_.segment<10>(10 * b);
+    const Eigen::LLT<Eigen::Matrix4d> j(PseudoInertia(own));
+    if (j.info() != Eigen::Success) return false;
+    const double logdet = 2.0 * j.matrixLLT().diagonal().array().log().sum();
+    // The divergence tr(J0⁻¹J) − log det(J0⁻¹J) − 4 (≥ 0); the constants only shift F.
+    F += gamma * (prior_trace_[static_cast<size_t>(b)].dot(own) - logdet +
+                  prior_logdet_[static_cast<size_t>(b)] - 4.0);
+    if (grad == nullptr) return true;
+    const Eigen::Matrix4d Jinv = j.solve(Eigen::Matrix4d::Identity());
+    std::array<Eigen::Matrix4d, 10> JE;
+    for (int i = 0; i < 10; ++i) JE[static_cast<size_t>(i)] = Jinv * E_[static_cast<size_t>(i)];
+    for (int i = 0; i < 10; ++i) {
+      (*grad)(10 * b + i) +=
+          gamma * (prior_trace_[static_cast<size_t>(b)](i) - JE[static_cast<size_t>(i)].trace());
+      for (int k = 0; k <= i; ++k) {
+        // ∂²(−log det J)/∂π_i∂π_k = tr(J⁻¹E_i J⁻¹E_k).
+        const double h =
+            gamma *
+            (JE[static_cast<size_t>(i)].cwiseProduct(JE[static_cast<size_t>(k)].transpose())).sum();
+        (*hess)(10 * b + i, 10 * b + k) += h;
+        if (k != i) (*hess)(10 * b + k, 10 * b + i) += h;
+      }
+    }
+    return true;
+  }
+
+  const int nq_;
+  const Eigen::MatrixXd A_;
+  const Eigen::VectorXd z_;
+  const Eigen::MatrixXd AtA2_;
+  Eigen::VectorXd fixed_;
+  const std::array<Eigen::Matrix4d, 10> E_;
+  std::vector<Eigen::Matrix<double, 10, 1>> prior_trace_;  // tr(J0⁻¹E_i)
+  std::vector<double> prior_logdet_;
+  std::vector<int> bounded_;  // f_c, f_v: positive
+};
+
+struct NewtonOutcome {
+  double F = 0.0;
   double decrement = HUGE_VAL;
   int iterations = 0;
   bool converged = false, stalled = false;
-  while (iterations < options.max_iterations) {
+};
+
+// Path following (Boyd & Vandenberghe §11.3): a barrier weight γ_t from about the data term's
+// size at the start down to γ by factors of 10, each stage's Newton iterations warm-started
+// at the last; a small γ from a far start alone takes hundreds of damped steps.
+NewtonOutcome FollowBarrierPath(ConsistentObjective* objective, double target, int p,
+                                int max_iterations, Eigen::VectorXd* pi_inout) {
+  Eigen::VectorXd& pi = *pi_inout;
+  double& gamma = objective->gamma;
+  gamma = std::max(target, objective->DataResidual(pi) / static_cast<double>(p));
+  NewtonOutcome o;
+  Eigen::VectorXd grad;
+  Eigen::MatrixXd hess;
+  o.F = objective->Evaluate(pi, &grad, &hess);
+  while (o.iterations < max_iterations) {
     // F is in χ² units: a predicted gain of 1e-9 is none (Boyd & Vandenberghe §9.5).
     const double tolerance = gamma > target ? 1e-3 : 1e-9;
     bool stage_done = false;
-    for (; iterations < options.max_iterations; ++iterations) {
+    for (; o.iterations < max_iterations; ++o.iterations) {
       // Jacobi-scaled solve: the data's curvature (weights 1/σ²) and the barrier's differ by
       // many orders of magnitude.
       const Eigen::VectorXd d = hess.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
       const Eigen::LDLT<Eigen::MatrixXd> ldlt(d.asDiagonal() * hess * d.asDiagonal());
       const Eigen::VectorXd step = -d.cwiseProduct(ldlt.solve(d.cwiseProduct(grad)));
-      decrement = -grad.dot(step);  // λ², the Newton decrement squared
-      if (!(decrement > 0.0) || decrement / 2.0 < tolerance) {
+      o.decrement = -grad.dot(step);  // λ², the Newton decrement squared
+      if (!(o.decrement > 0.0) || o.decrement / 2.0 < tolerance) {
         stage_done = true;
         break;
       }
       double t = 1.0, F_new = HUGE_VAL;
       for (int halvings = 0; halvings < 60; ++halvings, t *= 0.5) {
-        F_new = evaluate(pi + t * step, nullptr, nullptr);
-        if (F_new <= F - 0.25 * t * decrement) break;
+        F_new = objective->Evaluate(pi + t * step, nullptr, nullptr);
+        if (F_new <= o.F - 0.25 * t * o.decrement) break;
       }
-      if (!(F_new < F)) {  // no descent left at rounding level
-        stage_done = decrement / 2.0 < 1e-6 * (1.0 + std::abs(F));
-        stalled = !stage_done;
+      if (!(F_new < o.F)) {  // no descent left at rounding level
+        stage_done = o.decrement / 2.0 < 1e-6 * (1.0 + std::abs(o.F));
+        o.stalled = !stage_done;
         break;
       }
       pi += t * step;
-      F = evaluate(pi, &grad, &hess);
+      o.F = objective->Evaluate(pi, &grad, &hess);
     }
     if (!stage_done) break;
     if (gamma <= target) {
-      converged = true;
+      o.converged = true;
       break;
     }
     gamma = std::max(target, 0.1 * gamma);
-    F = evaluate(pi, &grad, &hess);
+    o.F = objective->Evaluate(pi, &grad, &hess);
   }
+  return o;
+}
+
+Eigen::VectorXd FitConsistent(const ChainModel& model, const ChainIdentificationOptions& options,
+                              const Eigen::MatrixXd& W, const Eigen::VectorXd& y,
+                              const Eigen::VectorXd& w, const Eigen::VectorXd& start,
+                              std::string* report) {
+  const int p = model.layout.num_parameters();
+  ConsistentObjective objective(model, options, MakeConsistentDataTerm(model, W, y, w));
+  Eigen::VectorXd pi = objective.SetPriorAndStart(model, start);
+  const double target = options.prior_weight;
+  const NewtonOutcome o = FollowBarrierPath(&objective, target, p, options.max_iterations, &pi);
   *report = fmt::format(
       "consistent: {} rows, {} full parameters (every link's pseudo-inertia positive definite, "
       "f_c, f_v > 0), weights 1/sigma_j^2 from OLS, entropic prior at the URDF with weight {:g}; "
       "path-following Newton: {} iterations, objective {:.6g}, decrement {:.3g}, {}",
-      W.rows(), p, target, iterations, F, decrement,
-      converged ? "converged"
-      : stalled ? "NOT converged (no descent along the Newton step)"
-                : "NOT converged (solver.max_iterations)");
+      W.rows(), p, target, o.iterations, o.F, o.decrement,
+      o.converged ? "converged"
+      : o.stalled ? "NOT converged (no descent along the Newton step)"
+                  : "NOT converged (solver.max_iterations)");
   return pi;
 }
 
@@ -488,6 +549,121 @@ bool ChainIdentificationOptions::IsValid(std::string* error) const {
   return true;
 }
 
+namespace {
+
+// The per-joint residual RMS of the OLS fit, which weights the second pass.
+void SetJointSigma(const LinearFit& ols, int n, Eigen::Index N, ChainIdentificationSummary* s) {
+  s->joint_sigma.resize(n);
+  for (int j = 0; j < n; ++j) {
+    double rss = 0.0;
+    for (Eigen::Index k = 0; k < N; ++k) rss += ols.residual(k * n + j) * ols.residual(k * n + j);
+    s->joint_sigma(j) = std::sqrt(rss / static_cast<double>(N));
+  }
+}
+
+// WLS with weights 1/σ_j², and for kConsistent the consistent fit started from it.
+void SolveWeighted(const ChainModel& model, const ChainIdentificationOptions& options,
+                   const Eigen::MatrixXd& W, const Eigen::VectorXd& y, int n, Eigen::Index N,
+                   ChainIdentificationSummary* s) {
+  Eigen::VectorXd w(W.rows());
+  const double floor = 1e-12 * std::max(1.0, s->joint_sigma.maxCoeff());
+  for (Eigen::Index k = 0; k < N; ++k) {
+    for (int j = 0; j < n; ++j) {
+      const double sj = std::max(s->joint_sigma(j), floor);
+      w(k * n + j) = 1.0 / (sj * sj);
+    }
+  }
+  const LinearFit wls = FitLinear(W, y, &w);
+  s->values = wls.theta;
+  s->covariance = wls.covariance;
+  s->solver_report = fmt::format("wls: {} rows, {} base parameters, weights 1/sigma_j^2 from OLS",
+                                 W.rows(), W.cols());
+  if (options.solver == ChainSolver::kConsistent) {
+    if (options.fixed_inertial.size() != 0 && options.fixed_inertial.size() != 10 * n) {
+      throw Error(fmt::format("chain identification: fixed_inertial has {} values for {} bodies",
+                              options.fixed_inertial.size(), n));
+    }
+    s->full_parameters = FitConsistent(model, options, W, y, w, model.base.FullFromBase(wls.theta),
+                                       &s->solver_report);
+    s->values = model.base.K * s->full_parameters;
+    // Standard errors: the weighted fit's (linearised; exact where no bound is active).
+    s->solver_report += "; std errors of the weighted fit";
+  }
+}
+
+// Ceres with the robust loss, and the covariance of its estimate.
+void SolveWithCeres(const ChainIdentificationOptions& options, const Eigen::MatrixXd& W,
+                    const Eigen::VectorXd& y, int n, Eigen::Index N,
+                    ChainIdentificationSummary* s) {
+  Eigen::VectorXd theta = Eigen::VectorXd::Zero(W.cols());
+  ceres::Problem problem;
+  ceres::LossFunction* loss = nullptr;
+  if (options.loss == LossKind::kHuber) loss = new ceres::HuberLoss(options.loss_scale);
+  if (options.loss == LossKind::kCauchy) loss = new ceres::CauchyLoss(options.loss_scale);
+  for (Eigen::Index k = 0; k < N; ++k) {
+    problem.AddResidualBlock(new ChainSampleCost(&W, &y, k * n, n), loss, theta.data());
+  }
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_type =
+      W.rows() >= options.sparse_from_rows ? ceres::SPARSE_NORMAL_CHOLESKY : ceres::DENSE_QR;
+  solver_options.max_num_iterations = options.max_iterations;
+  solver_options.function_tolerance = 1e-15;
+  solver_options.gradient_tolerance = 1e-16;
+  solver_options.parameter_tolerance = 1e-15;
+  solver_options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options, &problem, &summary);
+  if (summary.termination_type == ceres::FAILURE) {
+    throw Error("chain identification: Ceres failed: " + summary.message);
+  }
+  s->solver_report = summary.BriefReport();
+  s->values = theta;
+  const Eigen::VectorXd r = y - W * theta;
+  const double sigma2 = r.squaredNorm() / static_cast<double>(W.rows() - W.cols());
+  ceres::Covariance::Options cov_options;
+  // SPARSE_QR (SuiteSparse), not DENSE_SVD: Debian links Ceres statically and its Eigen SVD
+  // instantiations, built for SSE2, clash with ours built with -march=native (the same
+  // template symbols with different blocking/stack rules corrupted the heap in BDCSVD).
+  cov_options.algorithm_type = ceres::SPARSE_QR;
+  ceres::Covariance covariance(cov_options);
+  std::vector<std::pair<const double*, const double*>> blocks = {{theta.data(), theta.data()}};
+  if (!covariance.Compute(blocks, &problem)) {
+    throw Error("chain identification: covariance is singular (base parameters not excited)");
+  }
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cov(W.cols(), W.cols());
+  covariance.GetCovarianceBlock(theta.data(), theta.data(), cov.data());
+  s->covariance = sigma2 * cov;
+}
+
+// Standard errors, the fit's quality and metrics, on the samples and the validation samples.
+void AssessFit(const ChainModel& model, const ChainSamples& samples, const ChainSamples* validation,
+               const Eigen::MatrixXd& W, const Eigen::VectorXd& y, int n, Eigen::Index N,
+               ChainIdentificationSummary* s) {
+  s->std_errors = s->covariance.diagonal().cwiseSqrt();
+  const Eigen::VectorXd y_hat = W * s->values;
+  s->fit = Quality(y, y_hat);
+  s->metrics = stats::ComputeRegressionMetrics(samples.tau, Unstack(y_hat, n));
+  s->joint_rmse.resize(n);
+  for (int j = 0; j < n; ++j) {
+    double sse = 0.0;
+    for (Eigen::Index k = 0; k < N; ++k) {
+      const double e = y(k * n + j) - y_hat(k * n + j);
+      sse += e * e;
+    }
+    s->joint_rmse(j) = std::sqrt(sse / static_cast<double>(N));
+  }
+  if (validation != nullptr) {
+    s->has_validation = true;
+    const Eigen::MatrixXd Wv =
+        StackBaseRegressor(model, validation->q, validation->qd, validation->qdd);
+    const Eigen::VectorXd yv_hat = Wv * s->values;
+    s->validation = Quality(StackTorques(validation->tau), yv_hat);
+    s->validation_metrics = stats::ComputeRegressionMetrics(validation->tau, Unstack(yv_hat, n));
+  }
+}
+
+}  // namespace
+
 ChainIdentificationSummary IdentifyChain(const ChainModel& model,
                                          const ChainIdentificationOptions& options,
                                          const ChainSamples& samples,
@@ -508,13 +684,7 @@ ChainIdentificationSummary IdentifyChain(const ChainModel& model,
 
   // First pass: OLS, and the per-joint residual variances that weight the second.
   const LinearFit ols = FitLinear(W, y);
-  s.joint_sigma.resize(n);
-  for (int j = 0; j < n; ++j) {
-    double rss = 0.0;
-    for (Eigen::Index k = 0; k < N; ++k) rss += ols.residual(k * n + j) * ols.residual(k * n + j);
-    s.joint_sigma(j) = std::sqrt(rss / static_cast<double>(N));
-  }
-
+  SetJointSigma(ols, n, N, &s);
   if (options.solver == ChainSolver::kOrdinary) {
     s.values = ols.theta;
     s.covariance = ols.covariance;
@@ -522,91 +692,11 @@ ChainIdentificationSummary IdentifyChain(const ChainModel& model,
         fmt::format("ols: {} rows, {} base parameters (rank {})", W.rows(), W.cols(), ols.rank);
   } else if (options.solver == ChainSolver::kWeighted ||
              options.solver == ChainSolver::kConsistent) {
-    Eigen::VectorXd w(W.rows());
-    const double floor = 1e-12 * std::max(1.0, s.joint_sigma.maxCoeff());
-    for (Eigen::Index k = 0; k < N; ++k) {
-      for (int j = 0; j < n; ++j) {
-        const double sj = std::max(s.joint_sigma(j), floor);
-        w(k * n + j) = 1.0 / (sj * sj);
-      }
-    }
-    const LinearFit wls = FitLinear(W, y, &w);
-    s.values = wls.theta;
-    s.covariance = wls.covariance;
-    s.solver_report = fmt::format("wls: {} rows, {} base parameters, weights 1/sigma_j^2 from OLS",
-                                  W.rows(), W.cols());
-    if (options.solver == ChainSolver::kConsistent) {
-      if (options.fixed_inertial.size() != 0 && options.fixed_inertial.size() != 10 * n) {
-        throw Error(fmt::format("chain identification: fixed_inertial has {} values for {} bodies",
-                                options.fixed_inertial.size(), n));
-      }
-      s.full_parameters = FitConsistent(model, options, W, y, w, model.base.FullFromBase(wls.theta),
-                                        &s.solver_report);
-      s.values = model.base.K * s.full_parameters;
-      // Standard errors: the weighted fit's (linearised; exact where no bound is active).
-      s.solver_report += "; std errors of the weighted fit";
-    }
+    SolveWeighted(model, options, W, y, n, N, &s);
   } else {
-    Eigen::VectorXd theta = Eigen::VectorXd::Zero(W.cols());
-    ceres::Problem problem;
-    ceres::LossFunction* loss = nullptr;
-    if (options.loss == LossKind::kHuber) loss = new ceres::HuberLoss(options.loss_scale);
-    if (options.loss == LossKind::kCauchy) loss = new ceres::CauchyLoss(options.loss_scale);
-    for (Eigen::Index k = 0; k < N; ++k) {
-      problem.AddResidualBlock(new ChainSampleCost(&W, &y, k * n, n), loss, theta.data());
-    }
-    ceres::Solver::Options solver_options;
-    solver_options.linear_solver_type =
-        W.rows() >= options.sparse_from_rows ? ceres::SPARSE_NORMAL_CHOLESKY : ceres::DENSE_QR;
-    solver_options.max_num_iterations = options.max_iterations;
-    solver_options.function_tolerance = 1e-15;
-    solver_options.gradient_tolerance = 1e-16;
-    solver_options.parameter_tolerance = 1e-15;
-    solver_options.logging_type = ceres::SILENT;
-    ceres::Solver::Summary summary;
-    ceres::Solve(solver_options, &problem, &summary);
-    if (summary.termination_type == ceres::FAILURE) {
-      throw Error("chain identification: Ceres failed: " + summary.message);
-    }
-    s.solver_report = summary.BriefReport();
-    s.values = theta;
-    const Eigen::VectorXd r = y - W * theta;
-    const double sigma2 = r.squaredNorm() / static_cast<double>(W.rows() - W.cols());
-    ceres::Covariance::Options cov_options;
-    // SPARSE_QR (SuiteSparse), not DENSE_SVD: Debian links Ceres statically and its Eigen SVD
-    // instantiations, built for SSE2, clash with ours built with -march=native (the same
-    // template symbols with different blocking/stack rules corrupted the heap in BDCSVD).
-    cov_options.algorithm_type = ceres::SPARSE_QR;
-    ceres::Covariance covariance(cov_options);
-    std::vector<std::pair<const double*, const double*>> blocks = {{theta.data(), theta.data()}};
-    if (!covariance.Compute(blocks, &problem)) {
-      throw Error("chain identification: covariance is singular (base parameters not excited)");
-    }
-    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cov(W.cols(), W.cols());
-    covariance.GetCovarianceBlock(theta.data(), theta.data(), cov.data());
-    s.covariance = sigma2 * cov;
+    SolveWithCeres(options, W, y, n, N, &s);
   }
-  s.std_errors = s.covariance.diagonal().cwiseSqrt();
-  const Eigen::VectorXd y_hat = W * s.values;
-  s.fit = Quality(y, y_hat);
-  s.metrics = stats::ComputeRegressionMetrics(samples.tau, Unstack(y_hat, n));
-  s.joint_rmse.resize(n);
-  for (int j = 0; j < n; ++j) {
-    double sse = 0.0;
-    for (Eigen::Index k = 0; k < N; ++k) {
-      const double e = y(k * n + j) - y_hat(k * n + j);
-      sse += e * e;
-    }
-    s.joint_rmse(j) = std::sqrt(sse / static_cast<double>(N));
-  }
-  if (validation != nullptr) {
-    s.has_validation = true;
-    const Eigen::MatrixXd Wv =
-        StackBaseRegressor(model, validation->q, validation->qd, validation->qdd);
-    const Eigen::VectorXd yv_hat = Wv * s.values;
-    s.validation = Quality(StackTorques(validation->tau), yv_hat);
-    s.validation_metrics = stats::ComputeRegressionMetrics(validation->tau, Unstack(yv_hat, n));
-  }
+  AssessFit(model, samples, validation, W, y, n, N, &s);
   if (options.solver != ChainSolver::kConsistent) {
     s.full_parameters = model.base.FullFromBase(s.values);
   }

@@ -264,7 +264,8 @@ std::string ChainHeader(const IdentifyConfig& config, size_t files, Eigen::Index
 
 std::string ReadUrdfText(const std::string& path) { return ReadFileText(path, "URDF file"); }
 
-void LoadChainConfig(io::Config* config, IdentifyConfig* out) {
+// [model]: the URDF chain and its regressor columns.
+void LoadChainModel(io::Config* config, IdentifyConfig* out) {
   const std::string& source = out->source;
   if (!config->Has("model.urdf")) {
     throw Error(source + ": [model] kind = \"chain\" needs the key 'model.urdf'");
@@ -289,7 +290,11 @@ void LoadChainConfig(io::Config* config, IdentifyConfig* out) {
   }
   rbd::RegressorLayout layout(model, regressor);
   out->chain = std::make_shared<const ChainModel>(std::move(model), std::move(layout));
+}
 
+// [data] and [validation]: the recordings and their column patterns.
+void LoadChainData(io::Config* config, IdentifyConfig* out) {
+  const std::string& source = out->source;
   out->files = DataFiles(config, "data", /*required=*/true);
   const std::pair<const char*, std::string*> patterns[4] = {
       {"data.q", &out->q}, {"data.qd", &out->qd}, {"data.qdd", &out->qdd}, {"data.tau", &out->tau}};
@@ -313,7 +318,11 @@ void LoadChainConfig(io::Config* config, IdentifyConfig* out) {
   if (config->Has("data.dt")) out->dt = Positive(config, "data.dt", 1.0);
   out->skip_bad_rows = config->GetChoice("data.on_bad_row", "error", {"error", "skip"}) == "skip";
   out->validation_files = DataFiles(config, "validation", /*required=*/false);
+}
 
+// [solver]: the fit and its loss.
+void LoadChainSolver(io::Config* config, IdentifyConfig* out) {
+  const std::string& source = out->source;
   ChainIdentificationOptions& o = out->chain_options;
   StringToChainSolver(
       config->GetChoice("solver.method", "wls", {"ols", "wls", "ceres", "consistent"}), &o.solver);
@@ -338,6 +347,11 @@ void LoadChainConfig(io::Config* config, IdentifyConfig* out) {
       static_cast<int>(config->GetInt("solver.max_iterations", o.max_iterations, 1, 1000000));
   o.sparse_from_rows = static_cast<int>(
       config->GetInt("solver.sparse_from_rows", o.sparse_from_rows, 1, 2000000000));
+}
+
+// [output]: where the parameters and the written-back URDF go.
+void LoadChainOutput(io::Config* config, IdentifyConfig* out) {
+  const std::string& source = out->source;
   if (config->Has("output.params")) {
     out->params_out = PathKey(config, "output.params", {}).lexically_normal().string();
   }
@@ -348,6 +362,13 @@ void LoadChainConfig(io::Config* config, IdentifyConfig* out) {
       throw Error(source + ": key 'output.urdf' would overwrite the input URDF " + out->urdf);
     }
   }
+}
+
+void LoadChainConfig(io::Config* config, IdentifyConfig* out) {
+  LoadChainModel(config, out);
+  LoadChainData(config, out);
+  LoadChainSolver(config, out);
+  LoadChainOutput(config, out);
 }
 
 IdentifyResult RunChainIdentify(const IdentifyConfig& config) {

@@ -262,32 +262,23 @@ std::string JointModuleSummary::Report() const {
   return out;
 }
 
-JointModuleSummary IdentifyJointModule(const JointModuleOptions& options,
-                                       const JointModuleSamples& samples,
-                                       const JointModuleSamples* validation) {
-  std::string error;
-  if (!options.IsValid(&error)) throw Error("joint module options: " + error);
-  CheckSamples(samples, "identification");
-  if (validation != nullptr) CheckSamples(*validation, "validation");
-  const Layout layout = MakeLayout(options);
-  const Eigen::Index n = samples.tau.size();
-  if (n <= layout.size) {
-    throw Error(fmt::format("joint module: {} samples for {} parameters", n, layout.size));
-  }
+namespace {
 
-  JointModuleSummary summary;
-  summary.names = JointModuleParameterNames(options);
-  Eigen::VectorXd theta = Eigen::VectorXd::Zero(layout.size);
-
+// The start of the nonlinear fit: the OLS solution with Coulomb–viscous friction (used as the
+// start only with a robust loss); with Stribeck friction, the linear fit for fixed v_s, δ at the
+// best v_s of a log grid.
+void LinearStart(const JointModuleOptions& options, const Layout& layout,
+                 const JointModuleSamples& samples, Eigen::VectorXd* theta,
+                 JointModuleSummary* summary) {
   if (options.friction == FrictionKind::kCoulombViscous) {
     const LinearFit ls =
         FitLinear(JointModuleRegressor(options, samples.qd, samples.qdd), samples.tau);
-    summary.has_least_squares = true;
-    summary.ls_values = ls.theta;
-    summary.ls_std_errors = ls.std_error;
+    summary->has_least_squares = true;
+    summary->ls_values = ls.theta;
+    summary->ls_std_errors = ls.std_error;
     // Without a robust loss Ceres starts from zero, so that its agreement with QR checks the
     // cost function; with one it starts from the OLS solution (as IRLS does).
-    if (options.loss != LossKind::kNone) theta = ls.theta;
+    if (options.loss != LossKind::kNone) *theta = ls.theta;
   } else {
     // Stribeck start: the model is linear for fixed v_s, δ; pick v_s on a log grid.
     const double qd_max = samples.qd.cwiseAbs().maxCoeff();
@@ -312,34 +303,40 @@ JointModuleSummary IdentifyJointModule(const JointModuleOptions& options,
       }
       if (ls.rss < best_rss) {
         best_rss = ls.rss;
-        theta(layout.I) = ls.theta(0);
-        theta(layout.f_c) = ls.theta(1);
-        theta(layout.f_s) = ls.theta(2);
-        theta(layout.f_v) = ls.theta(3);
-        if (layout.offset >= 0) theta(layout.offset) = ls.theta(4);
-        theta(layout.v_s) = v_s;
-        theta(layout.delta) = options.delta_initial;
+        (*theta)(layout.I) = ls.theta(0);
+        (*theta)(layout.f_c) = ls.theta(1);
+        (*theta)(layout.f_s) = ls.theta(2);
+        (*theta)(layout.f_v) = ls.theta(3);
+        if (layout.offset >= 0) (*theta)(layout.offset) = ls.theta(4);
+        (*theta)(layout.v_s) = v_s;
+        (*theta)(layout.delta) = options.delta_initial;
       }
     }
     if (!std::isfinite(best_rss)) {
       throw Error("joint module: the Stribeck regressor is rank deficient for every v_s tried");
     }
   }
+}
 
-  ceres::Problem problem;
+// Minimises the residuals of every sample from *theta with Ceres (robust loss, Stribeck bounds);
+// the problem stays for the covariance.
+void SolveWithCeres(const JointModuleOptions& options, const Layout& layout,
+                    const JointModuleSamples& samples, ceres::Problem* problem,
+                    Eigen::VectorXd* theta, JointModuleSummary* summary) {
+  const Eigen::Index n = samples.tau.size();
   ceres::LossFunction* loss = nullptr;
   if (options.loss == LossKind::kHuber) loss = new ceres::HuberLoss(options.loss_scale);
   if (options.loss == LossKind::kCauchy) loss = new ceres::CauchyLoss(options.loss_scale);
   // The problem owns the loss once; Ceres deletes shared loss functions only once.
   for (Eigen::Index i = 0; i < n; ++i) {
-    problem.AddResidualBlock(
+    problem->AddResidualBlock(
         new JointSampleCost(&options, &layout, samples.qd(i), samples.qdd(i), samples.tau(i)), loss,
-        theta.data());
+        theta->data());
   }
   if (options.friction == FrictionKind::kStribeck) {
-    problem.SetParameterLowerBound(theta.data(), layout.v_s, 1e-12);
-    problem.SetParameterLowerBound(theta.data(), layout.delta, 0.1);
-    problem.SetParameterUpperBound(theta.data(), layout.delta, 20.0);
+    problem->SetParameterLowerBound(theta->data(), layout.v_s, 1e-12);
+    problem->SetParameterLowerBound(theta->data(), layout.delta, 0.1);
+    problem->SetParameterUpperBound(theta->data(), layout.delta, 20.0);
   }
   ceres::Solver::Options solver_options;
   solver_options.linear_solver_type = ceres::DENSE_QR;
@@ -349,46 +346,74 @@ JointModuleSummary IdentifyJointModule(const JointModuleOptions& options,
   solver_options.parameter_tolerance = options.parameter_tolerance;
   solver_options.logging_type = ceres::SILENT;
   ceres::Solver::Summary ceres_summary;
-  ceres::Solve(solver_options, &problem, &ceres_summary);
-  summary.termination = ceres::TerminationTypeToString(ceres_summary.termination_type);
+  ceres::Solve(solver_options, problem, &ceres_summary);
+  summary->termination = ceres::TerminationTypeToString(ceres_summary.termination_type);
   // Ceres's BriefReport counts iteration 0 (the initial evaluation) too; the report and the
   // JSON both give the iterations after it.
-  summary.iterations = static_cast<int>(ceres_summary.iterations.size()) - 1;
-  summary.ceres_report = fmt::format(
+  summary->iterations = static_cast<int>(ceres_summary.iterations.size()) - 1;
+  summary->ceres_report = fmt::format(
       "Ceres Solver Report: Iterations: {} (after the initial evaluation), Initial cost: {:e}, "
       "Final cost: {:e}, Termination: {}",
-      summary.iterations, ceres_summary.initial_cost, ceres_summary.final_cost,
-      summary.termination);
-  summary.converged = ceres_summary.termination_type == ceres::CONVERGENCE;
-  summary.initial_cost = ceres_summary.initial_cost;
-  summary.final_cost = ceres_summary.final_cost;
+      summary->iterations, ceres_summary.initial_cost, ceres_summary.final_cost,
+      summary->termination);
+  summary->converged = ceres_summary.termination_type == ceres::CONVERGENCE;
+  summary->initial_cost = ceres_summary.initial_cost;
+  summary->final_cost = ceres_summary.final_cost;
   if (ceres_summary.termination_type == ceres::FAILURE ||
       ceres_summary.termination_type == ceres::USER_FAILURE) {
     throw Error("joint module: Ceres failed: " + ceres_summary.message);
   }
-  summary.values = theta;
+}
 
-  const Eigen::VectorXd tau_hat = PredictJointModule(options, theta, samples.qd, samples.qdd);
-  summary.rss = (samples.tau - tau_hat).squaredNorm();
-  summary.sigma2 = summary.rss / static_cast<double>(n - layout.size);
-  summary.fit = EvaluateFit(samples.tau, tau_hat);
-
+// The parameter covariance σ²(JᵀJ)⁻¹ at the solution, and the standard errors.
+void SetCovariance(const JointModuleOptions& options, const Layout& layout, ceres::Problem* problem,
+                   Eigen::VectorXd* theta, JointModuleSummary* summary) {
   ceres::Covariance::Options cov_options;
   cov_options.algorithm_type = ceres::DENSE_SVD;
   cov_options.min_reciprocal_condition_number = options.min_reciprocal_condition_number;
   ceres::Covariance covariance(cov_options);
-  std::vector<std::pair<const double*, const double*>> blocks = {{theta.data(), theta.data()}};
-  if (!covariance.Compute(blocks, &problem)) {
+  std::vector<std::pair<const double*, const double*>> blocks = {{theta->data(), theta->data()}};
+  if (!covariance.Compute(blocks, problem)) {
     throw Error(
         "joint module: covariance is singular (parameters not identifiable from these "
         "data: is the excitation rich enough?)");
   }
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cov(layout.size,
                                                                              layout.size);
-  covariance.GetCovarianceBlock(theta.data(), theta.data(), cov.data());
+  covariance.GetCovarianceBlock(theta->data(), theta->data(), cov.data());
   // Ceres returns (JᵀJ)⁻¹ for the cost ½Σr²; the parameter covariance is σ² times that.
-  summary.covariance = summary.sigma2 * cov;
-  summary.std_errors = summary.covariance.diagonal().cwiseSqrt();
+  summary->covariance = summary->sigma2 * cov;
+  summary->std_errors = summary->covariance.diagonal().cwiseSqrt();
+}
+
+}  // namespace
+
+JointModuleSummary IdentifyJointModule(const JointModuleOptions& options,
+                                       const JointModuleSamples& samples,
+                                       const JointModuleSamples* validation) {
+  std::string error;
+  if (!options.IsValid(&error)) throw Error("joint module options: " + error);
+  CheckSamples(samples, "identification");
+  if (validation != nullptr) CheckSamples(*validation, "validation");
+  const Layout layout = MakeLayout(options);
+  const Eigen::Index n = samples.tau.size();
+  if (n <= layout.size) {
+    throw Error(fmt::format("joint module: {} samples for {} parameters", n, layout.size));
+  }
+
+  JointModuleSummary summary;
+  summary.names = JointModuleParameterNames(options);
+  Eigen::VectorXd theta = Eigen::VectorXd::Zero(layout.size);
+  LinearStart(options, layout, samples, &theta, &summary);
+  ceres::Problem problem;
+  SolveWithCeres(options, layout, samples, &problem, &theta, &summary);
+  summary.values = theta;
+
+  const Eigen::VectorXd tau_hat = PredictJointModule(options, theta, samples.qd, samples.qdd);
+  summary.rss = (samples.tau - tau_hat).squaredNorm();
+  summary.sigma2 = summary.rss / static_cast<double>(n - layout.size);
+  summary.fit = EvaluateFit(samples.tau, tau_hat);
+  SetCovariance(options, layout, &problem, &theta, &summary);
 
   if (validation != nullptr) {
     summary.has_validation = true;

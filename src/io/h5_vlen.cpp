@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <optional>
 
 namespace dynid::io::h5_internal {
 namespace {
@@ -110,6 +111,97 @@ bool RawFile::DecodeStrings(const std::uint8_t* descriptors, std::uint64_t count
   return true;
 }
 
+namespace {
+
+// Where an object header's messages start: its version, whether messages carry a creation order,
+// and its first block (absolute offset, size).
+struct HeaderStart {
+  int version = 0;
+  bool creation_order = false;
+  std::uint64_t offset = 0, size = 0;
+};
+
+// Parses the header prefix read at absolute offset `at`; false with a reason if it is not a
+// version 1 or 2 object header.
+bool ParseHeaderStart(const std::vector<std::uint8_t>& prefix, std::uint64_t at, HeaderStart* h,
+                      std::string* why) {
+  if (prefix[0] == 1) {  // v1: version, reserved, 2 count, 4 refcount, 4 size, 4 padding
+    h->version = 1;
+    h->offset = at + 16;
+    h->size = Le(&prefix[8], 4);
+    return true;
+  }
+  if (std::memcmp(prefix.data(), "OHDR", 4) == 0 && prefix[4] == 2) {
+    h->version = 2;
+    const std::uint8_t flags = prefix[5];
+    std::uint64_t p = 6;
+    if (flags & 0x20) p += 16;  // access, modification, change, birth times
+    if (flags & 0x10) p += 4;   // attribute phase change values
+    const int size_bytes = 1 << (flags & 0x03);
+    if (p + size_bytes > prefix.size()) {
+      *why = "object header outside the file";
+      return false;
+    }
+    h->offset = at + p + size_bytes;
+    h->size = Le(&prefix[p], size_bytes);
+    h->creation_order = (flags & 0x04) != 0;
+    return true;
+  }
+  // HDF5 opened the object, so this is not its header.
+  *why = "unknown object header version";
+  return false;
+}
+
+// An attribute message (body m, `size` bytes, message flags `flags`) in a header of
+// `header_version`: nullopt if it is another attribute; else the `count` descriptors of
+// attribute `name` into *data (kData), or why they cannot be had.
+std::optional<RawFile::Found> MatchVlenAttribute(const std::uint8_t* m, std::uint64_t size,
+                                                 std::uint64_t flags, int header_version,
+                                                 const std::string& name, std::uint64_t count,
+                                                 std::vector<std::uint8_t>* data,
+                                                 std::string* why) {
+  using Found = RawFile::Found;
+  const int attr_version = m[0];
+  const std::uint64_t name_size = Le(m + 2, 2), type_size = Le(m + 4, 2), space_size = Le(m + 6, 2);
+  std::uint64_t q = attr_version == 3 ? 9 : 8;
+  const std::uint64_t name_at = q;
+  auto pad = [&](std::uint64_t n) { return attr_version == 1 ? Align8(n) : n; };
+  q += pad(name_size);
+  const std::uint64_t type_at = q;
+  q += pad(type_size);
+  q += pad(space_size);
+  if (attr_version < 1 || attr_version > 3 || name_size == 0 || q > size) {
+    *why = "damaged attribute message";
+    return Found::kDamaged;
+  }
+  const std::string attr_name(reinterpret_cast<const char*>(m + name_at),
+                              static_cast<std::size_t>(name_size - 1));
+  if (attr_name != name) return std::nullopt;
+  if ((flags & 0x02) != 0 || (attr_version >= 2 && (m[1] & 0x03) != 0)) {
+    // Shared datatype or dataspace: left to HDF5 only in checksummed (version 2)
+    // headers, where these flags cannot be damage.
+    if (header_version == 1) {
+      *why = fmt::format("attribute '{}' has a shared type (damaged?)", name);
+      return Found::kDamaged;
+    }
+    return Found::kUnsupported;
+  }
+  // Datatype: class 9 (variable-length), type 1 (string), 16 bytes per element on disk.
+  if (type_size < 8 || (m[type_at] & 0x0F) != 9 || (m[type_at + 1] & 0x0F) != 1 ||
+      Le(m + type_at + 4, 4) != 16) {
+    *why = fmt::format("attribute '{}' is not a variable-length string", name);
+    return Found::kDamaged;
+  }
+  if (count > (size - q) / 16) {
+    *why = fmt::format("attribute '{}' holds fewer strings than its dataspace", name);
+    return Found::kDamaged;
+  }
+  data->assign(m + q, m + q + 16 * count);
+  return Found::kData;
+}
+
+}  // namespace
+
 RawFile::Found RawFile::VlenAttributeData(std::uint64_t header, const std::string& name,
                                           std::uint64_t count, std::vector<std::uint8_t>* data,
                                           std::string* why) const {
@@ -125,29 +217,10 @@ RawFile::Found RawFile::VlenAttributeData(std::uint64_t header, const std::strin
     *why = "object header outside the file";
     return Found::kDamaged;
   }
-  const std::uint64_t at = base_ + header;
-  int version = 0;
-  bool creation_order = false;
-  if (prefix[0] == 1) {  // v1: version, reserved, 2 count, 4 refcount, 4 size, 4 padding
-    version = 1;
-    chunks.push_back({at + 16, Le(&prefix[8], 4)});
-  } else if (std::memcmp(prefix.data(), "OHDR", 4) == 0 && prefix[4] == 2) {
-    version = 2;
-    const std::uint8_t flags = prefix[5];
-    std::uint64_t p = 6;
-    if (flags & 0x20) p += 16;  // access, modification, change, birth times
-    if (flags & 0x10) p += 4;   // attribute phase change values
-    const int size_bytes = 1 << (flags & 0x03);
-    if (p + size_bytes > prefix.size()) {
-      *why = "object header outside the file";
-      return Found::kDamaged;
-    }
-    chunks.push_back({at + p + size_bytes, Le(&prefix[p], size_bytes)});
-    creation_order = (flags & 0x04) != 0;
-  } else {  // HDF5 opened the object, so this is not its header
-    *why = "unknown object header version";
-    return Found::kDamaged;
-  }
+  HeaderStart start;
+  if (!ParseHeaderStart(prefix, base_ + header, &start, why)) return Found::kDamaged;
+  const int version = start.version;
+  chunks.push_back({start.offset, start.size});
   for (std::size_t c = 0; c < chunks.size(); ++c) {
     if (c >= kMaxHeaderChunks) {
       *why = "object header has too many continuation blocks";
@@ -169,7 +242,7 @@ RawFile::Found RawFile::VlenAttributeData(std::uint64_t header, const std::strin
       }
       if (c > 0) end -= 4;  // the checksum; chunk 0's size excludes it
     }
-    const std::uint64_t message_head = version == 1 ? 8 : (creation_order ? 6 : 4);
+    const std::uint64_t message_head = version == 1 ? 8 : (start.creation_order ? 6 : 4);
     while (p + message_head <= end) {
       std::uint64_t type, size, flags;
       if (version == 1) {
@@ -195,47 +268,9 @@ RawFile::Found RawFile::VlenAttributeData(std::uint64_t header, const std::strin
         }
         chunks.push_back({base_ + address, length});
       } else if (type == 0x0C && size >= 8) {  // attribute
-        const int attr_version = m[0];
-        const std::uint64_t name_size = Le(m + 2, 2), type_size = Le(m + 4, 2),
-                            space_size = Le(m + 6, 2);
-        std::uint64_t q = attr_version == 3 ? 9 : 8;
-        const std::uint64_t name_at = q;
-        auto pad = [&](std::uint64_t n) { return attr_version == 1 ? Align8(n) : n; };
-        q += pad(name_size);
-        const std::uint64_t type_at = q;
-        q += pad(type_size);
-        q += pad(space_size);
-        if (attr_version < 1 || attr_version > 3 || name_size == 0 || q > size) {
-          *why = "damaged attribute message";
-          return Found::kDamaged;
-        }
-        const std::string attr_name(reinterpret_cast<const char*>(m + name_at),
-                                    static_cast<std::size_t>(name_size - 1));
-        if (attr_name != name) {
-          p = body + size;
-          continue;
-        }
-        if ((flags & 0x02) != 0 || (attr_version >= 2 && (m[1] & 0x03) != 0)) {
-          // Shared datatype or dataspace: left to HDF5 only in checksummed (version 2)
-          // headers, where these flags cannot be damage.
-          if (version == 1) {
-            *why = fmt::format("attribute '{}' has a shared type (damaged?)", name);
-            return Found::kDamaged;
-          }
-          return Found::kUnsupported;
-        }
-        // Datatype: class 9 (variable-length), type 1 (string), 16 bytes per element on disk.
-        if (type_size < 8 || (m[type_at] & 0x0F) != 9 || (m[type_at + 1] & 0x0F) != 1 ||
-            Le(m + type_at + 4, 4) != 16) {
-          *why = fmt::format("attribute '{}' is not a variable-length string", name);
-          return Found::kDamaged;
-        }
-        if (count > (size - q) / 16) {
-          *why = fmt::format("attribute '{}' holds fewer strings than its dataspace", name);
-          return Found::kDamaged;
-        }
-        data->assign(m + q, m + q + 16 * count);
-        return Found::kData;
+        const std::optional<Found> found =
+            MatchVlenAttribute(m, size, flags, version, name, count, data, why);
+        if (found.has_value()) return *found;
       }
       p = body + size;
     }

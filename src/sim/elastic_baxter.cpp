@@ -513,16 +513,23 @@ ElasticBaxterOptions::ElasticBaxterOptions() {
   actuators.offset = kOffset;
 }
 
-void ElasticBaxterOptions::Bind(Keys* keys) {
-  keys->Path("robot.urdf", &urdf,
+namespace {
+
+// [robot]: the model and the plant parameters.
+void BindRobot(Keys* keys, ElasticBaxterOptions* o) {
+  keys->Path("robot.urdf", &o->urdf,
              "Baxter URDF; \"\": ${DYNID_SHARED_DIR}/robots/baxter/baxter.urdf");
-  keys->Path("robot.plant_parameters", &plant_parameters,
+  keys->Path("robot.plant_parameters", &o->plant_parameters,
              "the plant as identified: a `dynid identify` [output] params file whose inertials "
              "replace the URDF's in the arm (not in the controller) and whose fc, fv, k, offset "
              "are ξ (joints.* then unset); \"\": none");
-  keys->String("robot.base", &base, "base link (the paths' frame)");
-  keys->String("robot.tip", &tip, "hand link the paths move");
-  ElasticBaxterActuators& a = actuators;
+  keys->String("robot.base", &o->base, "base link (the paths' frame)");
+  keys->String("robot.tip", &o->tip, "hand link the paths move");
+}
+
+// [actuators] (the SEAs) and [joints] (ξ, unless the plant parameters hold it).
+void BindActuatorsAndJoints(Keys* keys, ElasticBaxterOptions* o) {
+  ElasticBaxterActuators& a = o->actuators;
   keys->Doubles("actuators.stiffness", &a.stiffness, "SEA spring K per joint [Nm/rad]", 1e-3);
   keys->Doubles("actuators.spring_damping", &a.spring_damping, "SEA damping D [Nm s/rad]", 0.0);
   keys->Doubles("actuators.motor_inertia", &a.motor_inertia, "motor inertia B, link side [kg m²]",
@@ -542,7 +549,7 @@ void ElasticBaxterOptions::Bind(Keys* keys) {
   keys->Doubles("joints.spring", &a.spring, "k [Nm/rad] of ξ: s1's passive spring (identified)");
   keys->Doubles("joints.offset", &a.offset, "c [Nm] of ξ (identified)");
   keys->Positive("joints.sign_epsilon", &a.sign_epsilon, "ε [rad/s] of tanh(q̇/ε)");
-  if (keys->reading() && !plant_parameters.empty()) {
+  if (keys->reading() && !o->plant_parameters.empty()) {
     for (const char* key : {"joints.armature", "joints.coulomb", "joints.viscous", "joints.spring",
                             "joints.offset"}) {
       if (keys->Has(key)) {
@@ -550,7 +557,11 @@ void ElasticBaxterOptions::Bind(Keys* keys) {
       }
     }
   }
-  ElasticBaxterController& c = controller;
+}
+
+// [controller]: PID, gravity compensation and feedforward.
+void BindController(Keys* keys, ElasticBaxterOptions* o) {
+  ElasticBaxterController& c = o->controller;
   keys->Doubles("controller.kp", &c.kp, "K_p [Nm/rad]", 0.0);
   keys->Doubles("controller.ki", &c.ki, "K_i [Nm/(rad s)]", 0.0);
   keys->Doubles("controller.kd", &c.kd, "K_d [Nm s/rad]", 0.0);
@@ -570,24 +581,28 @@ void ElasticBaxterOptions::Bind(Keys* keys) {
                "for this long [s] (Fig. 9E: 0.5; 0: never off)", 0.0);
   keys->Bool("controller.spring_compensation", &c.spring_compensation,
              "+ k q + c of the joints' ξ (s1's passive spring and the offsets)");
-  keys->Choice("paths.set", &paths,
+}
+
+// [paths]: the desired paths.
+void BindPaths(Keys* keys, ElasticBaxterOptions* o) {
+  keys->Choice("paths.set", &o->paths,
                {"table1", "test", "recordings", "helix", "spiral", "circle_xy", "circle_xz",
                 "square", "random"},
                "desired paths");
-  keys->Positive("paths.period", &period,
+  keys->Positive("paths.period", &o->period,
                  "T: xy period of a helix/spiral/circle, side time of the square [s]");
-  keys->Positive("paths.radius", &radius, "r [m]");
-  keys->Positive("paths.period_z", &period_z, "T_z [s]");
-  keys->Positive("paths.duration", &duration, "length of each helix/circle/square path [s]");
-  keys->Positive("paths.random_duration", &random_duration, "random point-to-point path [s]");
-  keys->Double("paths.recordings_filter_hz", &recordings_filter_hz,
+  keys->Positive("paths.radius", &o->radius, "r [m]");
+  keys->Positive("paths.period_z", &o->period_z, "T_z [s]");
+  keys->Positive("paths.duration", &o->duration, "length of each helix/circle/square path [s]");
+  keys->Positive("paths.random_duration", &o->random_duration, "random point-to-point path [s]");
+  keys->Double("paths.recordings_filter_hz", &o->recordings_filter_hz,
                "low-pass of the recorded positions before they become the path [Hz] (0: none)",
                0.0);
   keys->Path(
-      "paths.recordings_dir", &recordings_dir,
+      "paths.recordings_dir", &o->recordings_dir,
       "paths.set = \"recordings\": folder of recordings whose ang_*/vel_* are the desired paths");
   if (keys->reading()) {
-    std::vector<std::string>* files = &recordings_files;
+    std::vector<std::string>* files = &o->recordings_files;
     std::string joined;
     for (const std::string& f : *files) joined += (joined.empty() ? "" : ",") + f;
     keys->String("paths.recordings_files", &joined, "comma-separated globs in recordings_dir");
@@ -605,14 +620,28 @@ void ElasticBaxterOptions::Bind(Keys* keys) {
     std::string joined = "*_ang_vel_torq.csv";
     keys->String("paths.recordings_files", &joined, "comma-separated globs in recordings_dir");
   }
-  keys->String("lock.joint", &lock_joint,
+}
+
+// [lock] and [recordings].
+void BindLockAndRecordings(Keys* keys, ElasticBaxterOptions* o) {
+  keys->String("lock.joint", &o->lock_joint,
                "lock this joint (or \"all\") during the lock (Fig. 9); \"\": none");
-  keys->Double("lock.start", &lock_start, "lock start [s]", 0.0);
-  keys->Double("lock.duration", &lock_duration, "lock length [s] (Fig. 9: 0.25)", 0.0);
-  keys->Positive("recordings.internal_rate", &internal_rate, "integration rate [Hz]");
-  keys->Positive("recordings.log_rate", &log_rate,
+  keys->Double("lock.start", &o->lock_start, "lock start [s]", 0.0);
+  keys->Double("lock.duration", &o->lock_duration, "lock length [s] (Fig. 9: 0.25)", 0.0);
+  keys->Positive("recordings.internal_rate", &o->internal_rate, "integration rate [Hz]");
+  keys->Positive("recordings.log_rate", &o->log_rate,
                  "logged rate [Hz]: 500 (the controller's) or 100 (decimated, as released)");
-  keys->Seed("recordings.seed", &seed, "seed of the random point-to-point path");
+  keys->Seed("recordings.seed", &o->seed, "seed of the random point-to-point path");
+}
+
+}  // namespace
+
+void ElasticBaxterOptions::Bind(Keys* keys) {
+  BindRobot(keys, this);
+  BindActuatorsAndJoints(keys, this);
+  BindController(keys, this);
+  BindPaths(keys, this);
+  BindLockAndRecordings(keys, this);
   output.Bind(keys);
 }
 

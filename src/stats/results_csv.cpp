@@ -69,85 +69,68 @@ std::vector<std::string> SplitCsvLine(const std::string& line, const std::string
   return fields;
 }
 
-std::vector<Group> ReadGroupedColumn(const std::string& path, const std::string& group_column,
-                                     const std::string& metric_column,
-                                     const GroupedColumnOptions& options) {
-  std::ifstream in(path);
-  if (!in) throw Error(fmt::format("{}: cannot open file", path));
-  std::string line;
-  int line_number = 0;
-  std::vector<std::string> header;
-  while (std::getline(in, line)) {
-    ++line_number;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (IsBlank(line)) continue;
-    header = SplitCsvLine(line, fmt::format("{}:{}", path, line_number));
-    break;
+namespace {
+
+// The next non-blank line (a trailing CR removed), counting lines; false at the end.
+bool NextLine(std::ifstream& in, std::string* line, int* line_number) {
+  while (std::getline(in, *line)) {
+    ++*line_number;
+    if (!line->empty() && line->back() == '\r') line->pop_back();
+    if (!IsBlank(*line)) return true;
   }
-  if (header.empty()) throw Error(fmt::format("{}: empty file (expected a header line)", path));
-  const std::size_t group_index = FindColumn(header, group_column, path);
-  const std::size_t metric_index = FindColumn(header, metric_column, path);
-  std::vector<std::pair<std::size_t, std::string>> filters;
-  for (const auto& [column, value] : options.where) {
-    filters.emplace_back(FindColumn(header, column, path), value);
-  }
+  return false;
+}
+
+// Where the columns ReadGroupedColumn uses are in the header.
+struct ColumnPlan {
+  std::size_t group_index = 0, metric_index = 0;
+  std::vector<std::pair<std::size_t, std::string>> filters;  // --where column = value
   // Single-valued columns present in the table, with the values seen (in order).
   std::vector<std::pair<std::size_t, std::vector<std::string>>> single;
+  std::ptrdiff_t status_index = -1;
+};
+
+ColumnPlan PlanColumns(const std::vector<std::string>& header, const std::string& path,
+                       const std::string& group_column, const std::string& metric_column,
+                       const GroupedColumnOptions& options) {
+  ColumnPlan plan;
+  plan.group_index = FindColumn(header, group_column, path);
+  plan.metric_index = FindColumn(header, metric_column, path);
+  for (const auto& [column, value] : options.where) {
+    plan.filters.emplace_back(FindColumn(header, column, path), value);
+  }
   for (const std::string& column : options.single_valued) {
     for (std::size_t i = 0; i < header.size(); ++i) {
-      if (header[i] == column) single.push_back({i, {}});
+      if (header[i] == column) plan.single.push_back({i, {}});
     }
   }
-  std::ptrdiff_t status_index = -1;
   for (std::size_t i = 0; i < header.size(); ++i) {
     if (!options.status_column.empty() && header[i] == options.status_column) {
-      status_index = static_cast<std::ptrdiff_t>(i);
+      plan.status_index = static_cast<std::ptrdiff_t>(i);
     }
   }
-  std::size_t skipped = 0;
+  return plan;
+}
 
-  std::vector<Group> groups;
-  std::map<std::string, std::size_t> index_of;
-  while (std::getline(in, line)) {
-    ++line_number;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (IsBlank(line)) continue;
-    const std::string where = fmt::format("{}:{}", path, line_number);
-    const std::vector<std::string> fields = SplitCsvLine(line, where);
-    if (fields.size() != header.size()) {
-      throw Error(
-          fmt::format("{}: expected {} fields, found {}", where, header.size(), fields.size()));
-    }
-    bool selected = true;
-    for (const auto& [index, value] : filters) selected = selected && fields[index] == value;
-    if (!selected) continue;
-    if (status_index >= 0 && fields[static_cast<std::size_t>(status_index)] != "ok") {
-      ++skipped;
-      continue;
-    }
-    for (auto& [index, seen] : single) {
-      if (std::find(seen.begin(), seen.end(), fields[index]) == seen.end()) {
-        seen.push_back(fields[index]);
-      }
-    }
-    const std::string& text = fields[metric_index];
-    double value = 0.0;
-    const char* end = text.data() + text.size();
-    const auto [ptr, ec] = std::from_chars(text.data(), end, value);
-    if (ec != std::errc() || ptr != end || !std::isfinite(value)) {
-      throw Error(
-          fmt::format("{}: column '{}' is not a finite number: '{}'", where, metric_column, text));
-    }
-    const std::string& name = fields[group_index];
-    auto it = index_of.find(name);
-    if (it == index_of.end()) {
-      it = index_of.emplace(name, groups.size()).first;
-      groups.push_back({name, {}});
-    }
-    groups[it->second].values.push_back(value);
+double ParseMetric(const std::string& text, const std::string& where,
+                   const std::string& metric_column) {
+  double value = 0.0;
+  const char* end = text.data() + text.size();
+  const auto [ptr, ec] = std::from_chars(text.data(), end, value);
+  if (ec != std::errc() || ptr != end || !std::isfinite(value)) {
+    throw Error(
+        fmt::format("{}: column '{}' is not a finite number: '{}'", where, metric_column, text));
   }
-  if (options.skipped_rows != nullptr) *options.skipped_rows = skipped;
-  for (const auto& [index, seen] : single) {
+  return value;
+}
+
+// Throws unless each single-valued column held one value and there are enough groups and
+// values.
+void CheckGroups(const std::vector<Group>& groups, const ColumnPlan& plan,
+                 const std::vector<std::string>& header, const std::string& path,
+                 const std::string& group_column, const std::string& metric_column,
+                 const GroupedColumnOptions& options) {
+  for (const auto& [index, seen] : plan.single) {
     if (seen.size() > 1) {
       throw Error(fmt::format(
           "{}: the rows hold {} values of '{}' ({}): compare one of them, e.g. --where {}={}", path,
@@ -166,6 +149,56 @@ std::vector<Group> ReadGroupedColumn(const std::string& path, const std::string&
                               metric_column, options.min_values_per_group));
     }
   }
+}
+
+}  // namespace
+
+std::vector<Group> ReadGroupedColumn(const std::string& path, const std::string& group_column,
+                                     const std::string& metric_column,
+                                     const GroupedColumnOptions& options) {
+  std::ifstream in(path);
+  if (!in) throw Error(fmt::format("{}: cannot open file", path));
+  std::string line;
+  int line_number = 0;
+  std::vector<std::string> header;
+  if (NextLine(in, &line, &line_number)) {
+    header = SplitCsvLine(line, fmt::format("{}:{}", path, line_number));
+  }
+  if (header.empty()) throw Error(fmt::format("{}: empty file (expected a header line)", path));
+  ColumnPlan plan = PlanColumns(header, path, group_column, metric_column, options);
+  std::size_t skipped = 0;
+  std::vector<Group> groups;
+  std::map<std::string, std::size_t> index_of;
+  while (NextLine(in, &line, &line_number)) {
+    const std::string where = fmt::format("{}:{}", path, line_number);
+    const std::vector<std::string> fields = SplitCsvLine(line, where);
+    if (fields.size() != header.size()) {
+      throw Error(
+          fmt::format("{}: expected {} fields, found {}", where, header.size(), fields.size()));
+    }
+    bool selected = true;
+    for (const auto& [index, value] : plan.filters) selected = selected && fields[index] == value;
+    if (!selected) continue;
+    if (plan.status_index >= 0 && fields[static_cast<std::size_t>(plan.status_index)] != "ok") {
+      ++skipped;
+      continue;
+    }
+    for (auto& [index, seen] : plan.single) {
+      if (std::find(seen.begin(), seen.end(), fields[index]) == seen.end()) {
+        seen.push_back(fields[index]);
+      }
+    }
+    const double value = ParseMetric(fields[plan.metric_index], where, metric_column);
+    const std::string& name = fields[plan.group_index];
+    auto it = index_of.find(name);
+    if (it == index_of.end()) {
+      it = index_of.emplace(name, groups.size()).first;
+      groups.push_back({name, {}});
+    }
+    groups[it->second].values.push_back(value);
+  }
+  if (options.skipped_rows != nullptr) *options.skipped_rows = skipped;
+  CheckGroups(groups, plan, header, path, group_column, metric_column, options);
   return groups;
 }
 
