@@ -201,18 +201,5 @@ TEST(RigidBodyTorquesTest, ErrorsNameTheFileAndTheProblem) {
   expect_error([&] { torques.Compute(t); }, "sine.csv: no column named 'ang_left_s1'");
 }
 
-TEST(RigidBodyTorquesTest, OptionsRoundTripThroughJson) {
-  PhysicsOptions o = Baxter();
-  o.parameters = "p.json";
-  o.filter_hz = 7.5;
-  o.column = "rbd_{joint}";
-  const PhysicsOptions back = PhysicsOptions::FromJson(o.ToJson(), "m.h5");
-  EXPECT_EQ(back.ToJson(), o.ToJson());
-  EXPECT_TRUE(back.urdf_text.empty());  // the texts travel apart (model documents)
-  nlohmann::json broken = o.ToJson();
-  broken.erase("tip");
-  EXPECT_THROW(PhysicsOptions::FromJson(broken, "m.h5"), Error);
-}
-
 }  // namespace
 }  // namespace dynid::physics

@@ -15,7 +15,7 @@ namespace {
 
 using ::testing::HasSubstr;
 
-std::string ErrorOf(const std::string& text) {
+std::string ParameterFileErrorOf(const std::string& text) {
   try {
     (void)ParseParameterFile(text, "p.json");
   } catch (const Error& e) {
@@ -48,18 +48,18 @@ TEST(ParameterFileTest, ParsesValuesInFileOrderAndTheStribeckShape) {
 }
 
 TEST(ParameterFileTest, ErrorsNameTheSourceAndTheEntry) {
-  EXPECT_THAT(ErrorOf("{parameters"), HasSubstr("p.json: not a parameter file ("));
-  EXPECT_EQ(ErrorOf("[1, 2]"),
+  EXPECT_THAT(ParameterFileErrorOf("{parameters"), HasSubstr("p.json: not a parameter file ("));
+  EXPECT_EQ(ParameterFileErrorOf("[1, 2]"),
             "p.json: not a parameter file (no \"parameters\" object; docs/rbd.md)");
-  EXPECT_EQ(ErrorOf(R"({"parameters": [1]})"),
+  EXPECT_EQ(ParameterFileErrorOf(R"({"parameters": [1]})"),
             "p.json: not a parameter file (no \"parameters\" object; docs/rbd.md)");
-  EXPECT_EQ(ErrorOf(R"({"parameters": {"a.m": 1.0}})"),
+  EXPECT_EQ(ParameterFileErrorOf(R"({"parameters": {"a.m": 1.0}})"),
             "p.json: parameter 'a.m' has no numeric \"value\"");
-  EXPECT_EQ(ErrorOf(R"({"parameters": {"a.m": {"value": "1"}}})"),
+  EXPECT_EQ(ParameterFileErrorOf(R"({"parameters": {"a.m": {"value": "1"}}})"),
             "p.json: parameter 'a.m' has no numeric \"value\"");
-  EXPECT_EQ(ErrorOf(R"({"parameters": {}, "stribeck_velocity": "fast"})"),
+  EXPECT_EQ(ParameterFileErrorOf(R"({"parameters": {}, "stribeck_velocity": "fast"})"),
             "p.json: \"stribeck_velocity\" must be a number");
-  EXPECT_EQ(ErrorOf(R"({"parameters": {}, "stribeck_exponent": null})"),
+  EXPECT_EQ(ParameterFileErrorOf(R"({"parameters": {}, "stribeck_exponent": null})"),
             "p.json: \"stribeck_exponent\" must be a number");
 }
 

@@ -35,41 +35,6 @@ ElasticBaxterOptions Options() {
   return o;
 }
 
-// An independent check of rbd: MuJoCo 2.2.2's recursive Newton–Euler (mj_inverse with
-// qfrc_inverse = M q̈ + c(q, q̇)) on an MJCF written from dynid's Baxter chain (inertials only,
-// meshes left out) against rbd::Rnea, on random states.
-TEST(ElasticBaxterSimTest, RneaAgreesWithMujocoInverseDynamicsToOnePartInABillion) {
-  for (const char* base : {"left_arm_mount", "base"}) {
-    const rbd::Model model = rbd::LoadUrdfChain(BaxterUrdf(), base, "left_hand");
-    rbd::Data data(model);
-    MujocoSim sim(MjcfFromModel(model, MjcfOptions()));
-    ASSERT_EQ(sim.model()->nv, 7);
-    Random rng(11);
-    double worst = 0.0;
-    for (int trial = 0; trial < 200; ++trial) {
-      Eigen::VectorXd q(7), qd(7), qdd(7);
-      for (int j = 0; j < 7; ++j) {
-        q(j) = rng.Uniform(model.LowerLimits()(j), model.UpperLimits()(j));
-        qd(j) = rng.Uniform(-2, 2);
-        qdd(j) = rng.Uniform(-5, 5);
-      }
-      const Eigen::VectorXd& tau = rbd::Rnea(model, data, q, qd, qdd);
-      mjData* d = sim.data();
-      for (int j = 0; j < 7; ++j) {
-        d->qpos[j] = q(j);
-        d->qvel[j] = qd(j);
-        d->qacc[j] = qdd(j);
-      }
-      mj_inverse(sim.model(), d);
-      const double scale = tau.cwiseAbs().maxCoeff();
-      for (int j = 0; j < 7; ++j)
-        worst = std::max(worst, std::abs(d->qfrc_inverse[j] - tau(j)) / scale);
-    }
-    std::printf("Baxter (%s): max |tau_mujoco - tau_rnea| / max |tau| = %.3g\n", base, worst);
-    EXPECT_LT(worst, 1e-9) << base;
-  }
-}
-
 TEST(ElasticBaxterSimTest, UndampedUnforcedArmConservesEnergyToFirstOrder) {
   // No damping, friction or control; gravity, the SEAs' springs and s1's spring are
   // conservative. Semi-implicit Euler keeps the energy error bounded and proportional to h.

@@ -1,0 +1,122 @@
+#include "dynid/physics/physics_options.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <string>
+
+#include "common/temp_dir.h"
+#include "dynid/core/error.h"
+
+namespace dynid::physics {
+namespace {
+
+std::string OptionsTestUrdf() {
+  const char* env = std::getenv("DYNID_SHARED_DIR");
+  return (env != nullptr ? std::string(env) : std::string(DYNID_SHARED_DIR)) +
+         "/robots/baxter/baxter.urdf";
+}
+
+PhysicsOptions LoadedBaxterOptions() {
+  PhysicsOptions o;
+  o.urdf = OptionsTestUrdf();
+  return LoadPhysicsFiles(o);
+}
+
+std::string WhyInvalid(const PhysicsOptions& o) {
+  std::string error;
+  return o.IsValid(&error) ? "valid" : error;
+}
+
+std::string OptionsErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(PhysicsOptionsTest, DefaultsOnALoadedUrdfAreValid) {
+  const PhysicsOptions o = LoadedBaxterOptions();
+  EXPECT_FALSE(o.urdf_text.empty());
+  EXPECT_EQ(WhyInvalid(o), "valid");
+  EXPECT_TRUE(o.IsValid(nullptr));
+}
+
+TEST(PhysicsOptionsTest, IsValidSaysWhatIsWrong) {
+  PhysicsOptions o;
+  EXPECT_EQ(WhyInvalid(o), "physics: no URDF (urdf)");
+  o = LoadedBaxterOptions();
+  o.tip = "";
+  EXPECT_EQ(WhyInvalid(o), "physics: base and tip links must be named");
+  o = LoadedBaxterOptions();
+  o.parameters = "p.json";
+  EXPECT_EQ(WhyInvalid(o), "physics: parameter file 'p.json' not loaded");
+  o = LoadedBaxterOptions();
+  o.tau = "torque";
+  EXPECT_EQ(WhyInvalid(o), "column pattern 'torque' has no {joint} (physics tau)");
+  o = LoadedBaxterOptions();
+  o.column = "rbd";
+  EXPECT_EQ(WhyInvalid(o), "column pattern 'rbd' has no {joint} (physics column)");
+  o = LoadedBaxterOptions();
+  o.qdd = "acc";
+  EXPECT_EQ(WhyInvalid(o), "column pattern 'acc' has no {joint} (physics qdd)");
+  o = LoadedBaxterOptions();
+  o.filter_hz = -1.0;
+  EXPECT_EQ(WhyInvalid(o), "physics: filter_hz = -1 < 0");
+  o = LoadedBaxterOptions();
+  o.dt = -0.5;
+  EXPECT_EQ(WhyInvalid(o), "physics: dt = -0.5 must be finite and >= 0");
+  o = LoadedBaxterOptions();
+  o.qdd = "acc_{joint}";
+  o.filter_hz = 5.0;
+  EXPECT_EQ(WhyInvalid(o),
+            "physics: filter_hz applies to estimated q̈; with qdd columns leave it 0");
+  o.filter_hz = 0.0;
+  EXPECT_EQ(WhyInvalid(o), "valid");
+}
+
+TEST(PhysicsOptionsTest, OptionsRoundTripThroughJson) {
+  PhysicsOptions o = LoadedBaxterOptions();
+  o.parameters = "p.json";
+  o.filter_hz = 7.5;
+  o.column = "rbd_{joint}";
+  const PhysicsOptions back = PhysicsOptions::FromJson(o.ToJson(), "m.h5");
+  EXPECT_EQ(back.ToJson(), o.ToJson());
+  EXPECT_EQ(back.filter_hz, 7.5);
+  EXPECT_EQ(back.column, "rbd_{joint}");
+  EXPECT_TRUE(back.urdf_text.empty());  // the texts travel apart (model documents)
+  nlohmann::json broken = o.ToJson();
+  broken.erase("tip");
+  EXPECT_THROW(PhysicsOptions::FromJson(broken, "m.h5"), Error);
+  // Older documents have no "tau": the default pattern.
+  nlohmann::json old = o.ToJson();
+  old.erase("tau");
+  EXPECT_EQ(PhysicsOptions::FromJson(old, "m.h5").tau, "torq_{joint}");
+}
+
+TEST(PhysicsOptionsTest, LoadPhysicsFilesReadsTheTextsAndNamesMissingOnes) {
+  const std::filesystem::path dir = test_support::FreshTestDir("dynid_physics_options");
+  PhysicsOptions o;
+  EXPECT_EQ(OptionsErrorOf([&] { (void)LoadPhysicsFiles(o); }), "physics: no URDF (urdf)");
+  o.urdf = (dir / "empty.urdf").string();
+  std::ofstream(o.urdf) << "";
+  EXPECT_EQ(OptionsErrorOf([&] { (void)LoadPhysicsFiles(o); }),
+            o.urdf + ": the URDF file is empty");
+  std::ofstream(o.urdf) << "<robot/>";
+  o.parameters = (dir / "p.json").string();
+  std::ofstream(o.parameters) << "";
+  EXPECT_EQ(OptionsErrorOf([&] { (void)LoadPhysicsFiles(o); }),
+            o.parameters + ": the parameter file is empty");
+  std::ofstream(o.parameters) << "{\"parameters\": {}}";
+  const PhysicsOptions loaded = LoadPhysicsFiles(o);
+  EXPECT_EQ(loaded.urdf_text, "<robot/>");
+  EXPECT_EQ(loaded.parameters_text, "{\"parameters\": {}}");
+}
+
+}  // namespace
+}  // namespace dynid::physics
