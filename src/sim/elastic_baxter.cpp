@@ -742,21 +742,11 @@ ElasticBaxterResult SimulateElasticBaxter(const ElasticBaxterOptions& o,
                                     &plant);
 }
 
-ElasticBaxterResult SimulateElasticBaxterPaths(const ElasticBaxterOptions& o,
-                                               const rbd::Model& model,
-                                               const std::vector<JointPath>& paths,
-                                               const ProgressCallback& progress,
-                                               const rbd::Model* plant) {
-  for (const std::vector<double>* v :
-       {&o.actuators.stiffness, &o.actuators.spring_damping, &o.actuators.motor_inertia,
-        &o.actuators.armature, &o.actuators.coulomb, &o.actuators.viscous, &o.actuators.spring,
-        &o.actuators.offset, &o.controller.kp, &o.controller.ki, &o.controller.kd}) {
-    CheckPerJoint(*v, "actuators/joints/controller");
-  }
-  if (model.nq() != kJoints)
-    throw Error(fmt::format("{}: the chain has {} joints, expected 7", model.source(), model.nq()));
+namespace {
+
+// The joints lock.joint names ("all", a URDF name or s0..w2).
+std::vector<bool> LockMask(const ElasticBaxterOptions& o, const std::vector<std::string>& joints) {
   const int n = kJoints;
-  const std::vector<std::string> joints = model.JointNames();
   std::vector<bool> lock_mask(static_cast<size_t>(n), false);
   if (!o.lock_joint.empty()) {
     for (int j = 0; j < n; ++j) {
@@ -770,121 +760,162 @@ ElasticBaxterResult SimulateElasticBaxterPaths(const ElasticBaxterOptions& o,
                               o.lock_joint));
     }
   }
-  std::vector<std::string> columns;
-  for (const char* prefix : {"ang_", "vel_", "torq_"}) {
-    for (const std::string& j : joints) columns.push_back(prefix + j);
-  }
-  const Vec kp = Eigen::Map<const Vec>(o.controller.kp.data(), n);
-  const Vec ki = Eigen::Map<const Vec>(o.controller.ki.data(), n);
-  const Vec kd = Eigen::Map<const Vec>(o.controller.kd.data(), n);
-  const int substeps = static_cast<int>(std::lround(o.internal_rate / o.controller.rate));
-  const int per_log = static_cast<int>(std::lround(o.controller.rate / o.log_rate));
-  const double h = 1.0 / o.internal_rate;
-  ElasticBaxterResult result;
-  result.max_tracking_error.assign(static_cast<size_t>(n), 0.0);
-  ElasticArm arm(o, plant != nullptr ? *plant : model);
-  // The controller's model (g_URDF of the gravity compensation): the URDF, also when the plant
-  // is an identified one.
-  rbd::Data controller_data(model);
-  Feedforward feedforward(o, model);
-  const ElasticBaxterController& ctl = o.controller;
-  double total = 0.0, done = 0.0;
-  for (const JointPath& p : paths) total += static_cast<double>(p.q.rows());
-  nlohmann::json recs = nlohmann::json::array();
-  for (const JointPath& p : paths) {
+  return lock_mask;
+}
+
+// What Table 4 and Fig. 9C report of one path, summed after its first second (the start from
+// rest at a moving reference): the hand's tracking error (URDF kinematics of q against q_d), how
+// much of the command the feedback carries, and the joints' errors.
+struct PathTracking {
+  double hand_error_sum = 0.0, hand_error_max = 0.0, feedback_ss = 0.0, command_ss = 0.0;
+  long tracked = 0;
+  Vec joint_error_sum = Vec::Zero(kJoints);
+  std::vector<double> worst = std::vector<double>(kJoints, 0.0);  // max |e| outside the lock
+};
+
+// One run over the paths: the elastic arm, the controller (on the URDF's model) and the
+// feedforward.
+class ElasticBaxterRun {
+ public:
+  ElasticBaxterRun(const ElasticBaxterOptions& o, const rbd::Model& model, const rbd::Model* plant)
+      : o_(o),
+        model_(model),
+        kp_(Eigen::Map<const Vec>(o.controller.kp.data(), kJoints)),
+        ki_(Eigen::Map<const Vec>(o.controller.ki.data(), kJoints)),
+        kd_(Eigen::Map<const Vec>(o.controller.kd.data(), kJoints)),
+        substeps_(static_cast<int>(std::lround(o.internal_rate / o.controller.rate))),
+        per_log_(static_cast<int>(std::lround(o.controller.rate / o.log_rate))),
+        h_(1.0 / o.internal_rate),
+        lock_mask_(LockMask(o, model.JointNames())),
+        arm_(o, plant != nullptr ? *plant : model),
+        controller_data_(model),
+        feedforward_(o, model) {}
+
+  // Simulates path p from rest on it: the log (ang_, vel_, torq_ every per_log control steps)
+  // and the tracking sums. `done` counts the control steps of every path for the progress.
+  Eigen::MatrixXd SimulatePath(const JointPath& p, PathTracking* tracking, double* done,
+                               double total, const ProgressCallback& progress) {
+    const int n = kJoints;
+    const ElasticBaxterController& ctl = o_.controller;
     ArmState x{p.q.row(0).transpose(), Vec::Zero(n), Vec::Zero(n), Vec::Zero(n)};
-    x.theta = arm.RestingMotor(x.q);
+    x.theta = arm_.RestingMotor(x.q);
     Vec integral = Vec::Zero(n);
-    const Eigen::Index rows = (p.q.rows() - 1) / per_log + 1;
+    const Eigen::Index rows = (p.q.rows() - 1) / per_log_ + 1;
     Eigen::MatrixXd log(rows, 3 * n);
-    std::vector<double> worst(static_cast<size_t>(n), 0.0);
     const std::vector<bool> none;
-    // Table 4: the hand's tracking error (URDF kinematics of q against q_d) after the first
-    // second, and how much of the command the feedback carries (Fig. 9C).
-    double hand_error_sum = 0.0, hand_error_max = 0.0, feedback_ss = 0.0, command_ss = 0.0;
-    long tracked = 0;
-    Vec tau_ff = Vec::Zero(n), joint_error_sum = Vec::Zero(n);
+    Vec tau_ff = Vec::Zero(n);
     for (Eigen::Index k = 0; k < p.q.rows(); ++k) {
       const double t = static_cast<double>(k) * p.dt;
       const Vec e = p.q.row(k).transpose() - x.q;
       const Vec ed = p.qd.row(k).transpose() - x.qd;
       const bool feedback_off = ctl.pd_off_duration > 0.0 && t >= ctl.pd_off_start &&
                                 t < ctl.pd_off_start + ctl.pd_off_duration;
-      Vec tau_c = Vec::Zero(n);
-      if (!feedback_off) {
-        integral += p.dt * e;
-        tau_c = kp.cwiseProduct(e) + ki.cwiseProduct(integral) + kd.cwiseProduct(ed);
-      }
-      const double feedback_sq = tau_c.squaredNorm();
-      if (feedforward.active()) {
-        feedforward.Compute(p, k, &tau_ff);
-        tau_c += tau_ff;
-      } else if (o.controller.gravity_compensation) {
-        tau_c += rbd::GravityTorque(model, controller_data, x.q);
-      }
-      // A learned model was trained on commands that held this compensation already.
-      if (o.controller.spring_compensation && ctl.feedforward != "model") {
-        for (int j = 0; j < n; ++j) {
-          const auto i = static_cast<size_t>(j);
-          tau_c(j) += o.actuators.spring[i] * x.q(j) + o.actuators.offset[i];
-        }
-      }
-      if (k % per_log == 0) {
-        const Eigen::Index r = k / per_log;
+      double feedback_sq = 0.0;
+      const Vec tau_c =
+          ControlTorque(p, k, x, e, ed, feedback_off, &integral, &tau_ff, &feedback_sq);
+      if (k % per_log_ == 0) {
+        const Eigen::Index r = k / per_log_;
         log.row(r).segment(0, n) = x.q.transpose();
         log.row(r).segment(n, n) = x.qd.transpose();
         log.row(r).segment(2 * n, n) = tau_c.transpose();
       }
       const bool locked =
-          !o.lock_joint.empty() && t >= o.lock_start && t < o.lock_start + o.lock_duration;
+          !o_.lock_joint.empty() && t >= o_.lock_start && t < o_.lock_start + o_.lock_duration;
       if (!locked && t >= 1.0) {
-        for (int j = 0; j < n; ++j)
-          worst[static_cast<size_t>(j)] = std::max(worst[static_cast<size_t>(j)], std::abs(e(j)));
+        for (int j = 0; j < n; ++j) {
+          tracking->worst[static_cast<size_t>(j)] =
+              std::max(tracking->worst[static_cast<size_t>(j)], std::abs(e(j)));
+        }
       }
-      if (t >= 1.0) {
-        const Eigen::Vector3d hand = rbd::ForwardKinematics(model, controller_data, x.q).p;
-        const Eigen::Vector3d wanted =
-            rbd::ForwardKinematics(model, controller_data, p.q.row(k).transpose()).p;
-        const double err = (hand - wanted).norm();
-        hand_error_sum += err;
-        hand_error_max = std::max(hand_error_max, err);
-        feedback_ss += feedback_sq;
-        command_ss += tau_c.squaredNorm();
-        joint_error_sum += e.cwiseAbs();
-        ++tracked;
-      }
-      for (int s = 0; s < substeps; ++s) arm.Step(&x, tau_c, h, locked ? lock_mask : none);
+      if (t >= 1.0) Track(p, k, x, e, tau_c, feedback_sq, tracking);
+      for (int s = 0; s < substeps_; ++s) arm_.Step(&x, tau_c, h_, locked ? lock_mask_ : none);
       if (!x.q.allFinite()) {
         throw Error(
             fmt::format("path '{}': the simulation diverged at t = {:.3f} s (stiffer springs or "
                         "higher gains need a higher recordings.internal_rate)",
                         p.name, t));
       }
-      done += 1.0;
-      if (progress && k % 5000 == 0) progress(done / total, p.name);
+      *done += 1.0;
+      if (progress && k % 5000 == 0) progress(*done / total, p.name);
     }
-    result.dataset.trajectories.push_back(MakeTrajectory(p.name, 1.0 / o.log_rate, columns, log));
-    result.simulated_seconds += static_cast<double>(p.q.rows() - 1) * p.dt;
-    // Tracking after the first second (the start from rest at a moving reference).
-    for (int j = 0; j < n; ++j) {
-      result.max_tracking_error[static_cast<size_t>(j)] = std::max(
-          result.max_tracking_error[static_cast<size_t>(j)], worst[static_cast<size_t>(j)]);
-    }
-    const double m = static_cast<double>(std::max(tracked, 1L));
-    const Vec joint_mae = joint_error_sum / m;
-    recs.push_back(
-        {{"name", p.name},
-         {"samples", rows},
-         {"max_tracking_error", worst},
-         {"joint_error_mean", std::vector<double>(joint_mae.data(), joint_mae.data() + n)},
-         {"hand_error_mean", hand_error_sum / m},
-         {"hand_error_max", hand_error_max},
-         {"feedback_rms", std::sqrt(feedback_ss / m)},
-         {"command_rms", std::sqrt(command_ss / m)}});
+    return log;
   }
-  if (progress) progress(1.0, "done");
+
+ private:
+  // τ_c = K_p e + K_i ∫e + K_d ė (unless the feedback is off), plus the feedforward or the
+  // gravity compensation, plus the spring compensation; ‖feedback‖² into *feedback_sq.
+  Vec ControlTorque(const JointPath& p, Eigen::Index k, const ArmState& x, const Vec& e,
+                    const Vec& ed, bool feedback_off, Vec* integral, Vec* tau_ff,
+                    double* feedback_sq) {
+    const int n = kJoints;
+    Vec tau_c = Vec::Zero(n);
+    if (!feedback_off) {
+      *integral += p.dt * e;
+      tau_c = kp_.cwiseProduct(e) + ki_.cwiseProduct(*integral) + kd_.cwiseProduct(ed);
+    }
+    *feedback_sq = tau_c.squaredNorm();
+    if (feedforward_.active()) {
+      feedforward_.Compute(p, k, tau_ff);
+      tau_c += *tau_ff;
+    } else if (o_.controller.gravity_compensation) {
+      tau_c += rbd::GravityTorque(model_, controller_data_, x.q);
+    }
+    // A learned model was trained on commands that held this compensation already.
+    if (o_.controller.spring_compensation && o_.controller.feedforward != "model") {
+      for (int j = 0; j < n; ++j) {
+        const auto i = static_cast<size_t>(j);
+        tau_c(j) += o_.actuators.spring[i] * x.q(j) + o_.actuators.offset[i];
+      }
+    }
+    return tau_c;
+  }
+
+  void Track(const JointPath& p, Eigen::Index k, const ArmState& x, const Vec& e, const Vec& tau_c,
+             double feedback_sq, PathTracking* tracking) {
+    const Eigen::Vector3d hand = rbd::ForwardKinematics(model_, controller_data_, x.q).p;
+    const Eigen::Vector3d wanted =
+        rbd::ForwardKinematics(model_, controller_data_, p.q.row(k).transpose()).p;
+    const double err = (hand - wanted).norm();
+    tracking->hand_error_sum += err;
+    tracking->hand_error_max = std::max(tracking->hand_error_max, err);
+    tracking->feedback_ss += feedback_sq;
+    tracking->command_ss += tau_c.squaredNorm();
+    tracking->joint_error_sum += e.cwiseAbs();
+    ++tracking->tracked;
+  }
+
+  const ElasticBaxterOptions& o_;
+  const rbd::Model& model_;
+  const Vec kp_, ki_, kd_;
+  const int substeps_, per_log_;
+  const double h_;
+  const std::vector<bool> lock_mask_;
+  ElasticArm arm_;
+  // The controller's model (g_URDF of the gravity compensation): the URDF, also when the plant
+  // is an identified one.
+  rbd::Data controller_data_;
+  Feedforward feedforward_;
+};
+
+nlohmann::json PathRecord(const JointPath& p, Eigen::Index rows, const PathTracking& tracking) {
+  const int n = kJoints;
+  const double m = static_cast<double>(std::max(tracking.tracked, 1L));
+  const Vec joint_mae = tracking.joint_error_sum / m;
+  return {{"name", p.name},
+          {"samples", rows},
+          {"max_tracking_error", tracking.worst},
+          {"joint_error_mean", std::vector<double>(joint_mae.data(), joint_mae.data() + n)},
+          {"hand_error_mean", tracking.hand_error_sum / m},
+          {"hand_error_max", tracking.hand_error_max},
+          {"feedback_rms", std::sqrt(tracking.feedback_ss / m)},
+          {"command_rms", std::sqrt(tracking.command_ss / m)}};
+}
+
+nlohmann::json ElasticBaxterTruth(const ElasticBaxterOptions& o,
+                                  const std::vector<std::string>& joints,
+                                  const nlohmann::json& recs) {
   const ElasticBaxterActuators& a = o.actuators;
-  result.truth = {
+  return {
       {"robot", "elastic_baxter"},
       {"model",
        "(M + diag(a)) q̈ + C q̇ + g + ξ = τ_s = K(θ − q) + D(θ̇ − q̇), B θ̈ = τ_m − τ_s, τ_m = τ_c + "
@@ -919,6 +950,50 @@ ElasticBaxterResult SimulateElasticBaxterPaths(const ElasticBaxterOptions& o,
       {"log_rate", o.log_rate},
       {"recordings", recs},
       {"seed", o.seed}};
+}
+
+}  // namespace
+
+ElasticBaxterResult SimulateElasticBaxterPaths(const ElasticBaxterOptions& o,
+                                               const rbd::Model& model,
+                                               const std::vector<JointPath>& paths,
+                                               const ProgressCallback& progress,
+                                               const rbd::Model* plant) {
+  for (const std::vector<double>* v :
+       {&o.actuators.stiffness, &o.actuators.spring_damping, &o.actuators.motor_inertia,
+        &o.actuators.armature, &o.actuators.coulomb, &o.actuators.viscous, &o.actuators.spring,
+        &o.actuators.offset, &o.controller.kp, &o.controller.ki, &o.controller.kd}) {
+    CheckPerJoint(*v, "actuators/joints/controller");
+  }
+  if (model.nq() != kJoints)
+    throw Error(fmt::format("{}: the chain has {} joints, expected 7", model.source(), model.nq()));
+  const int n = kJoints;
+  const std::vector<std::string> joints = model.JointNames();
+  std::vector<std::string> columns;
+  for (const char* prefix : {"ang_", "vel_", "torq_"}) {
+    for (const std::string& j : joints) columns.push_back(prefix + j);
+  }
+  ElasticBaxterRun run(o, model, plant);
+  ElasticBaxterResult result;
+  result.max_tracking_error.assign(static_cast<size_t>(n), 0.0);
+  double total = 0.0, done = 0.0;
+  for (const JointPath& p : paths) total += static_cast<double>(p.q.rows());
+  nlohmann::json recs = nlohmann::json::array();
+  for (const JointPath& p : paths) {
+    PathTracking tracking;
+    const Eigen::MatrixXd log = run.SimulatePath(p, &tracking, &done, total, progress);
+    result.dataset.trajectories.push_back(MakeTrajectory(p.name, 1.0 / o.log_rate, columns, log));
+    result.simulated_seconds += static_cast<double>(p.q.rows() - 1) * p.dt;
+    // Tracking after the first second (the start from rest at a moving reference).
+    for (int j = 0; j < n; ++j) {
+      result.max_tracking_error[static_cast<size_t>(j)] =
+          std::max(result.max_tracking_error[static_cast<size_t>(j)],
+                   tracking.worst[static_cast<size_t>(j)]);
+    }
+    recs.push_back(PathRecord(p, log.rows(), tracking));
+  }
+  if (progress) progress(1.0, "done");
+  result.truth = ElasticBaxterTruth(o, joints, recs);
   return result;
 }
 

@@ -306,6 +306,48 @@ struct LegRun {
   std::string first_contact_geom;
 };
 
+// The qpos/dof addresses of the servos' joints (the horn for a loose tibia) and of the link
+// joints, and the servos' actuators.
+struct LegIndices {
+  int servo_qpos[3], servo_dof[3], link_qpos[3], actuator[3];
+};
+
+LegIndices FindLegIndices(const mjModel* m, bool loosen_tibia) {
+  LegIndices ix;
+  for (int i = 0; i < 3; ++i) {
+    const int id = mj_name2id(m, mjOBJ_JOINT, kLegJoints[i]);
+    ix.link_qpos[i] = ix.servo_qpos[i] = m->jnt_qposadr[id];
+    ix.servo_dof[i] = m->jnt_dofadr[id];
+  }
+  ix.actuator[0] = mj_name2id(m, mjOBJ_ACTUATOR, "coxa_motor");
+  ix.actuator[1] = mj_name2id(m, mjOBJ_ACTUATOR, "femur_motor");
+  ix.actuator[2] = mj_name2id(m, mjOBJ_ACTUATOR, "tibia_motor");
+  if (loosen_tibia) {
+    const int id = mj_name2id(m, mjOBJ_JOINT, "tibia_servo");
+    ix.servo_qpos[2] = m->jnt_qposadr[id];
+    ix.servo_dof[2] = m->jnt_dofadr[id];
+    ix.actuator[2] = mj_name2id(m, mjOBJ_ACTUATOR, "tibia_servo_motor");
+  }
+  return ix;
+}
+
+// The leg's geom in the current contacts (foot before tibia before the others).
+std::string FirstContactGeom(const mjModel* m, const mjData* d) {
+  std::string best;
+  for (int c = 0; c < d->ncon; ++c) {
+    for (int g : {d->contact[c].geom1, d->contact[c].geom2}) {
+      const char* name = mj_id2name(m, mjOBJ_GEOM, g);
+      const std::string n = name != nullptr ? name : "";
+      if (n == "obstacle") continue;
+      const std::string short_name = n == "foot" ? "foot" : n.substr(0, n.find('_'));
+      if (best.empty() || short_name == "foot" || (short_name == "tibia" && best != "foot")) {
+        best = short_name;
+      }
+    }
+  }
+  return best;
+}
+
 template <typename Command>
 LegRun RunLeg(const HexapodLegOptions& o, int trial, int rows, double settle, Command command,
               const ProgressCallback& progress, const std::string& label, double done0,
@@ -314,22 +356,11 @@ LegRun RunLeg(const HexapodLegOptions& o, int trial, int rows, double settle, Co
   mjModel* m = sim.model();
   mjData* d = sim.data();
   const AX12Servo& s = o.servo;
-  // The servos' joints (the horn for a loose tibia) and the link joints.
-  int servo_qpos[3], servo_dof[3], link_qpos[3];
-  for (int i = 0; i < 3; ++i) {
-    const int id = mj_name2id(m, mjOBJ_JOINT, kLegJoints[i]);
-    link_qpos[i] = servo_qpos[i] = m->jnt_qposadr[id];
-    servo_dof[i] = m->jnt_dofadr[id];
-  }
-  int actuator[3] = {mj_name2id(m, mjOBJ_ACTUATOR, "coxa_motor"),
-                     mj_name2id(m, mjOBJ_ACTUATOR, "femur_motor"),
-                     mj_name2id(m, mjOBJ_ACTUATOR, "tibia_motor")};
-  if (o.modification.loosen_tibia) {
-    const int id = mj_name2id(m, mjOBJ_JOINT, "tibia_servo");
-    servo_qpos[2] = m->jnt_qposadr[id];
-    servo_dof[2] = m->jnt_dofadr[id];
-    actuator[2] = mj_name2id(m, mjOBJ_ACTUATOR, "tibia_servo_motor");
-  }
+  const LegIndices ix = FindLegIndices(m, o.modification.loosen_tibia);
+  const int* servo_qpos = ix.servo_qpos;
+  const int* servo_dof = ix.servo_dof;
+  const int* link_qpos = ix.link_qpos;
+  const int* actuator = ix.actuator;
   Eigen::Vector3d des;
   command(0.0, &des);
   for (int i = 0; i < 3; ++i) {
@@ -372,20 +403,7 @@ LegRun RunLeg(const HexapodLegOptions& o, int trial, int rows, double settle, Co
       ++run.contacts;
       if (run.first_contact_row < 0) {
         run.first_contact_row = static_cast<int>(logged / per_log);
-        // The leg's geom in the first contact (foot before tibia before the others).
-        std::string best;
-        for (int c = 0; c < d->ncon; ++c) {
-          for (int g : {d->contact[c].geom1, d->contact[c].geom2}) {
-            const char* name = mj_id2name(m, mjOBJ_GEOM, g);
-            const std::string n = name != nullptr ? name : "";
-            if (n == "obstacle") continue;
-            const std::string short_name = n == "foot" ? "foot" : n.substr(0, n.find('_'));
-            if (best.empty() || short_name == "foot" || (short_name == "tibia" && best != "foot")) {
-              best = short_name;
-            }
-          }
-        }
-        run.first_contact_geom = best;
+        run.first_contact_geom = FirstContactGeom(m, d);
       }
     }
     if (progress && step % 20000 == 0) {
@@ -397,6 +415,163 @@ LegRun RunLeg(const HexapodLegOptions& o, int trial, int rows, double settle, Co
   return run;
 }
 
+const std::vector<std::string>& HexapodLegColumns() {
+  static const std::vector<std::string> columns = {"t",
+                                                   "theta_des_coxa",
+                                                   "theta_des_femur",
+                                                   "theta_des_tibia",
+                                                   "theta_real_coxa",
+                                                   "theta_real_femur",
+                                                   "theta_real_tibia",
+                                                   "target_theta_coxa",
+                                                   "target_theta_femur",
+                                                   "target_theta_tibia"};
+  return columns;
+}
+
+// Preset "collision": the foot commanded around a circle, one trial per obstacle setting.
+void RunCollisionTrials(const HexapodLegOptions& o, int rows, const ProgressCallback& progress,
+                        HexapodLegResult* result, nlohmann::json* runs) {
+  const std::vector<std::string>& columns = HexapodLegColumns();
+  const double log_dt = 1.0 / o.log_rate;
+  const double radius = o.circle_diameter / 2.0;
+  for (int trial = 1; trial <= o.trials; ++trial) {
+    // 100 points per period, each commanded for period/100.
+    auto command = [&](double t, Eigen::Vector3d* des) {
+      const double k = std::floor(t / o.circle_period * 100.0 + 1e-9);
+      const double a = std::numbers::pi / 2 - 2 * std::numbers::pi * k / 100.0;
+      const Eigen::Vector3d foot(o.circle_centre[0] + radius * std::cos(a), o.circle_centre[1],
+                                 o.circle_centre[2] + radius * std::sin(a));
+      if (!HexapodLegIk(o, foot, des)) throw Error("hexapod: the circle leaves the workspace");
+    };
+    const LegRun run =
+        RunLeg(o, trial, rows, 0.5, command, progress, fmt::format("collision T{}", trial),
+               static_cast<double>(trial - 1) / o.trials, 1.0 / o.trials);
+    result->dataset.trajectories.push_back(
+        MakeTrajectory(fmt::format("collision_T{}", trial), log_dt, columns, run.log));
+    result->simulated_seconds += run.simulated;
+    runs->push_back({{"name", fmt::format("collision_T{}", trial)},
+                     {"obstacle", trial == 1   ? "none"
+                                  : trial <= 4 ? "block (foot)"
+                                               : "bar (tibia)"},
+                     {"contact_steps", run.contacts},
+                     {"first_contact_row", run.first_contact_row},
+                     {"first_contact_geom", run.first_contact_geom}});
+  }
+}
+
+// The other presets: random targets joined by straight foot paths in steps ≤ `step`, one step
+// per command period.
+void RunRandomTargets(const HexapodLegOptions& o, int rows, const ProgressCallback& progress,
+                      HexapodLegResult* result, nlohmann::json* runs) {
+  const std::vector<std::string>& columns = HexapodLegColumns();
+  const double log_dt = 1.0 / o.log_rate;
+  Random rng(o.seed);
+  std::vector<Eigen::Vector3d> path;  // joint commands, generated ahead as needed
+  Eigen::Vector3d foot_now;
+  int targets = 0, rejected = 0;
+  auto draw_target = [&]() {
+    Eigen::Vector3d qt;
+    for (int i = 0; i < 3; ++i) {
+      const auto k = static_cast<size_t>(i);
+      qt(i) = rng.Uniform(o.target_min[k], o.target_max[k]);
+    }
+    return HexapodLegFoot(o, qt);
+  };
+  foot_now = draw_target();
+  Eigen::Vector3d q0;
+  HexapodLegIk(o, foot_now, &q0);
+  path.push_back(q0);
+  auto extend = [&]() {
+    while (true) {
+      const Eigen::Vector3d target = draw_target();
+      const double distance = (target - foot_now).norm();
+      const int n = std::max(1, static_cast<int>(std::ceil(distance / o.step)));
+      std::vector<Eigen::Vector3d> segment;
+      bool ok = true;
+      for (int k = 1; k <= n && ok; ++k) {
+        Eigen::Vector3d q;
+        ok = HexapodLegIk(o, foot_now + (target - foot_now) * (static_cast<double>(k) / n), &q);
+        segment.push_back(q);
+      }
+      if (!ok) {
+        ++rejected;
+        continue;
+      }
+      path.insert(path.end(), segment.begin(), segment.end());
+      foot_now = target;
+      ++targets;
+      return;
+    }
+  };
+  auto command = [&](double t, Eigen::Vector3d* des) {
+    // (+1e-9: t is a multiple of the control step, and k·dt·rate may round just below k·…)
+    const auto k = static_cast<size_t>(std::floor(t * o.command_rate + 1e-9));
+    while (k >= path.size()) extend();
+    *des = path[k];
+  };
+  const LegRun run = RunLeg(o, 0, rows, 0.5, command, progress, o.preset, 0.0, 1.0);
+  result->dataset.trajectories.push_back(MakeTrajectory(o.preset, log_dt, columns, run.log));
+  result->simulated_seconds += run.simulated;
+  runs->push_back({{"name", o.preset},
+                   {"targets", targets},
+                   {"rejected_targets", rejected},
+                   {"tibia_link_minus_servo_rms", run.link_minus_servo},
+                   {"path_steps", path.size()}});
+}
+
+nlohmann::json HexapodLegTruth(const HexapodLegOptions& o, const nlohmann::json& runs) {
+  const rbd::Model model = HexapodLegModel(o);
+  const AX12Servo& s = o.servo;
+  const HexapodLegModification& m = o.modification;
+  nlohmann::json inertial = nlohmann::json::object();
+  const Eigen::VectorXd pi = model.InertialParameters();
+  for (int i = 0; i < 3; ++i) {
+    for (int k = 0; k < 10; ++k) {
+      inertial[std::string(kLegJoints[i]) + "." + rbd::kInertialParameterSuffixes[k]] =
+          pi(10 * i + k);
+    }
+  }
+  return {{"robot", "hexapod_leg"},
+          {"preset", o.preset},
+          {"engine",
+           fmt::format("MuJoCo {} (mj_step, Euler, {:g} s)", mj_version(), 1.0 / o.control_rate)},
+          {"geometry",
+           {{"length", o.geometry.length},
+            {"com", o.geometry.com},
+            {"mass", o.geometry.mass},
+            {"rod_radius", o.geometry.rod_radius}}},
+          {"inertial_parameters", inertial},
+          {"servo",
+           {{"rotor_inertia", s.rotor_inertia},
+            {"rotor_damping", s.rotor_damping},
+            {"static_friction", s.static_friction},
+            {"gear_ratio", s.gear_ratio},
+            {"torque_constant", s.torque_constant},
+            {"resistance", s.resistance},
+            {"max_voltage", s.max_voltage},
+            {"kp", s.kp},
+            {"resolution", s.resolution},
+            {"output_armature", s.Armature()},
+            {"output_damping", s.Damping()},
+            {"output_friction", s.FrictionLoss()},
+            {"output_torque_per_volt", s.TorquePerVolt()}}},
+          {"modification",
+           {{"tibia_added_mass", m.tibia_added_mass},
+            {"tibia_mass_lever", m.tibia_mass_lever},
+            {"femur_added_mass", m.femur_added_mass},
+            {"femur_mass_lever", m.femur_mass_lever},
+            {"loosen_tibia", m.loosen_tibia},
+            {"loose_damping", m.loose_damping},
+            {"rubber_stiffness", m.rubber_stiffness},
+            {"rubber_rest", m.rubber_rest}}},
+          {"path", {{"step", o.step}, {"command_rate", o.command_rate}}},
+          {"recordings", runs},
+          {"log_rate", o.log_rate},
+          {"control_rate", o.control_rate},
+          {"seed", o.seed}};
+}
+
 }  // namespace
 
 HexapodLegResult SimulateHexapodLeg(const HexapodLegOptions& options,
@@ -405,149 +580,15 @@ HexapodLegResult SimulateHexapodLeg(const HexapodLegOptions& options,
   if (!options.IsValid(&error)) throw Error(error);
   const HexapodLegOptions& o = options;
   const int rows = o.samples > 0 ? o.samples : HexapodLegPresetSize(o.preset);
-  const std::vector<std::string> columns = {"t",
-                                            "theta_des_coxa",
-                                            "theta_des_femur",
-                                            "theta_des_tibia",
-                                            "theta_real_coxa",
-                                            "theta_real_femur",
-                                            "theta_real_tibia",
-                                            "target_theta_coxa",
-                                            "target_theta_femur",
-                                            "target_theta_tibia"};
   HexapodLegResult result;
   nlohmann::json runs = nlohmann::json::array();
-  const double log_dt = 1.0 / o.log_rate;
   if (o.preset == "collision") {
-    const double radius = o.circle_diameter / 2.0;
-    for (int trial = 1; trial <= o.trials; ++trial) {
-      // 100 points per period, each commanded for period/100.
-      auto command = [&](double t, Eigen::Vector3d* des) {
-        const double k = std::floor(t / o.circle_period * 100.0 + 1e-9);
-        const double a = std::numbers::pi / 2 - 2 * std::numbers::pi * k / 100.0;
-        const Eigen::Vector3d foot(o.circle_centre[0] + radius * std::cos(a), o.circle_centre[1],
-                                   o.circle_centre[2] + radius * std::sin(a));
-        if (!HexapodLegIk(o, foot, des)) throw Error("hexapod: the circle leaves the workspace");
-      };
-      const LegRun run =
-          RunLeg(o, trial, rows, 0.5, command, progress, fmt::format("collision T{}", trial),
-                 static_cast<double>(trial - 1) / o.trials, 1.0 / o.trials);
-      result.dataset.trajectories.push_back(
-          MakeTrajectory(fmt::format("collision_T{}", trial), log_dt, columns, run.log));
-      result.simulated_seconds += run.simulated;
-      runs.push_back({{"name", fmt::format("collision_T{}", trial)},
-                      {"obstacle", trial == 1   ? "none"
-                                   : trial <= 4 ? "block (foot)"
-                                                : "bar (tibia)"},
-                      {"contact_steps", run.contacts},
-                      {"first_contact_row", run.first_contact_row},
-                      {"first_contact_geom", run.first_contact_geom}});
-    }
+    RunCollisionTrials(o, rows, progress, &result, &runs);
   } else {
-    // Random targets joined by straight foot paths in steps ≤ `step`, one step per command period.
-    Random rng(o.seed);
-    std::vector<Eigen::Vector3d> path;  // joint commands, generated ahead as needed
-    Eigen::Vector3d foot_now;
-    int targets = 0, rejected = 0;
-    auto draw_target = [&]() {
-      Eigen::Vector3d qt;
-      for (int i = 0; i < 3; ++i) {
-        const auto k = static_cast<size_t>(i);
-        qt(i) = rng.Uniform(o.target_min[k], o.target_max[k]);
-      }
-      return HexapodLegFoot(o, qt);
-    };
-    foot_now = draw_target();
-    Eigen::Vector3d q0;
-    HexapodLegIk(o, foot_now, &q0);
-    path.push_back(q0);
-    auto extend = [&]() {
-      while (true) {
-        const Eigen::Vector3d target = draw_target();
-        const double distance = (target - foot_now).norm();
-        const int n = std::max(1, static_cast<int>(std::ceil(distance / o.step)));
-        std::vector<Eigen::Vector3d> segment;
-        bool ok = true;
-        for (int k = 1; k <= n && ok; ++k) {
-          Eigen::Vector3d q;
-          ok = HexapodLegIk(o, foot_now + (target - foot_now) * (static_cast<double>(k) / n), &q);
-          segment.push_back(q);
-        }
-        if (!ok) {
-          ++rejected;
-          continue;
-        }
-        path.insert(path.end(), segment.begin(), segment.end());
-        foot_now = target;
-        ++targets;
-        return;
-      }
-    };
-    auto command = [&](double t, Eigen::Vector3d* des) {
-      // (+1e-9: t is a multiple of the control step, and k·dt·rate may round just below k·…)
-      const auto k = static_cast<size_t>(std::floor(t * o.command_rate + 1e-9));
-      while (k >= path.size()) extend();
-      *des = path[k];
-    };
-    const LegRun run = RunLeg(o, 0, rows, 0.5, command, progress, o.preset, 0.0, 1.0);
-    result.dataset.trajectories.push_back(MakeTrajectory(o.preset, log_dt, columns, run.log));
-    result.simulated_seconds += run.simulated;
-    runs.push_back({{"name", o.preset},
-                    {"targets", targets},
-                    {"rejected_targets", rejected},
-                    {"tibia_link_minus_servo_rms", run.link_minus_servo},
-                    {"path_steps", path.size()}});
+    RunRandomTargets(o, rows, progress, &result, &runs);
   }
   if (progress) progress(1.0, o.preset);
-
-  const rbd::Model model = HexapodLegModel(o);
-  const AX12Servo& s = o.servo;
-  const HexapodLegModification& m = o.modification;
-  nlohmann::json inertial = nlohmann::json::object();
-  const Eigen::VectorXd pi = model.InertialParameters();
-  for (int i = 0; i < 3; ++i) {
-    for (int k = 0; k < 10; ++k) {
-      inertial[std::string(kLegJoints[i]) + "." + rbd::kInertialParameterSuffixes[k]] = pi(10 * i + k);
-    }
-  }
-  result.truth = {{"robot", "hexapod_leg"},
-                  {"preset", o.preset},
-                  {"engine", fmt::format("MuJoCo {} (mj_step, Euler, {:g} s)", mj_version(),
-                                         1.0 / o.control_rate)},
-                  {"geometry",
-                   {{"length", o.geometry.length},
-                    {"com", o.geometry.com},
-                    {"mass", o.geometry.mass},
-                    {"rod_radius", o.geometry.rod_radius}}},
-                  {"inertial_parameters", inertial},
-                  {"servo",
-                   {{"rotor_inertia", s.rotor_inertia},
-                    {"rotor_damping", s.rotor_damping},
-                    {"static_friction", s.static_friction},
-                    {"gear_ratio", s.gear_ratio},
-                    {"torque_constant", s.torque_constant},
-                    {"resistance", s.resistance},
-                    {"max_voltage", s.max_voltage},
-                    {"kp", s.kp},
-                    {"resolution", s.resolution},
-                    {"output_armature", s.Armature()},
-                    {"output_damping", s.Damping()},
-                    {"output_friction", s.FrictionLoss()},
-                    {"output_torque_per_volt", s.TorquePerVolt()}}},
-                  {"modification",
-                   {{"tibia_added_mass", m.tibia_added_mass},
-                    {"tibia_mass_lever", m.tibia_mass_lever},
-                    {"femur_added_mass", m.femur_added_mass},
-                    {"femur_mass_lever", m.femur_mass_lever},
-                    {"loosen_tibia", m.loosen_tibia},
-                    {"loose_damping", m.loose_damping},
-                    {"rubber_stiffness", m.rubber_stiffness},
-                    {"rubber_rest", m.rubber_rest}}},
-                  {"path", {{"step", o.step}, {"command_rate", o.command_rate}}},
-                  {"recordings", runs},
-                  {"log_rate", o.log_rate},
-                  {"control_rate", o.control_rate},
-                  {"seed", o.seed}};
+  result.truth = HexapodLegTruth(o, runs);
   return result;
 }
 

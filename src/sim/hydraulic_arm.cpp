@@ -81,11 +81,10 @@ bool HydraulicArmOptions::IsValid(std::string* error) const {
   return true;
 }
 
-HydraulicArmResult SimulateHydraulicArm(const HydraulicArmOptions& options,
-                                        const ProgressCallback& progress) {
-  std::string error;
-  if (!options.IsValid(&error)) throw Error(error);
-  const rbd::Model model = LoadHydraulicArm(options);
+namespace {
+
+// The per-joint options' sizes and the limits every joint needs; returns the velocity limits.
+Eigen::VectorXd CheckArm(const HydraulicArmOptions& options, const rbd::Model& model) {
   const int n = model.nq();
   const auto per_joint = [&](const std::vector<double>& v, const char* key) {
     if (static_cast<int>(v.size()) != n) {
@@ -105,81 +104,104 @@ HydraulicArmResult SimulateHydraulicArm(const HydraulicArmOptions& options,
                               model.source(), joints[static_cast<size_t>(j)]));
     }
   }
+  return vmax;
+}
 
-  std::vector<std::string> columns = {"t"};
-  for (const char* prefix : {"q_", "qd_", "qdd_", "tau_"}) {
-    for (const std::string& j : joints) columns.push_back(prefix + j);
-  }
-  const double dt = 1.0 / options.rate;
-  rbd::Data data(model);
-  Random rng(options.seed);
-  HydraulicArmResult result;
-  Eigen::VectorXd q(n), qd(n), qdd(n);
-  for (int s = 0; s < options.series; ++s) {
+// The recordings of one run: quintic minimum-jerk moves between random dwells per joint, the
+// torques by RNEA plus friction and noise. One random generator for the whole run.
+class HydraulicSeries {
+ public:
+  HydraulicSeries(const HydraulicArmOptions& options, const rbd::Model& model, Eigen::VectorXd vmax)
+      : options_(options),
+        model_(model),
+        n_(model.nq()),
+        lower_(model.LowerLimits()),
+        upper_(model.UpperLimits()),
+        vmax_(std::move(vmax)),
+        data_(model),
+        rng_(options.seed),
+        q_(n_),
+        qd_(n_),
+        qdd_(n_) {}
+
+  // The next series: its length drawn first, then its schedule and samples.
+  Eigen::MatrixXd Next(Eigen::Index columns) {
     const int rows =
-        options.min_samples +
-        static_cast<int>(rng.Uniform() * (options.max_samples - options.min_samples + 1));
+        options_.min_samples +
+        static_cast<int>(rng_.Uniform() * (options_.max_samples - options_.min_samples + 1));
     // Each joint starts at rest at a random position inside its limits (5% margin) and waits a
     // random part of the longest dwell before its first move.
-    std::vector<JointSchedule> schedule(static_cast<size_t>(n));
-    auto next_move = [&](int j, JointSchedule* js, double now) {
-      const double margin = 0.05 * (upper(j) - lower(j));
-      js->from = js->to;
-      js->to = std::clamp(js->from + rng.Uniform(-options.max_step, options.max_step),
-                          lower(j) + margin, upper(j) - margin);
-      const double step = std::abs(js->to - js->from);
-      const double amax = options.acceleration_limit * vmax(j);
-      js->duration = std::max({options.min_move_time, kPeakVelocity * step / vmax(j),
-                               std::sqrt(kPeakAcceleration * step / amax)});
-      js->move_start = now + rng.Uniform(options.dwell_min, options.dwell_max);
-    };
-    for (int j = 0; j < n; ++j) {
+    std::vector<JointSchedule> schedule(static_cast<size_t>(n_));
+    for (int j = 0; j < n_; ++j) {
       JointSchedule& js = schedule[static_cast<size_t>(j)];
-      const double margin = 0.05 * (upper(j) - lower(j));
-      js.to = rng.Uniform(lower(j) + margin, upper(j) - margin);
-      next_move(j, &js, 0.0);
-      js.move_start = rng.Uniform(0.0, options.dwell_max);
+      const double margin = 0.05 * (upper_(j) - lower_(j));
+      js.to = rng_.Uniform(lower_(j) + margin, upper_(j) - margin);
+      NextMove(j, &js, 0.0);
+      js.move_start = rng_.Uniform(0.0, options_.dwell_max);
     }
-    Eigen::MatrixXd log(rows, static_cast<Eigen::Index>(columns.size()));
+    const double dt = 1.0 / options_.rate;
+    Eigen::MatrixXd log(rows, columns);
     for (int k = 0; k < rows; ++k) {
       const double t = k * dt;
-      for (int j = 0; j < n; ++j) {
+      for (int j = 0; j < n_; ++j) {
         JointSchedule& js = schedule[static_cast<size_t>(j)];
-        while (t >= js.move_start + js.duration) next_move(j, &js, js.move_start + js.duration);
+        while (t >= js.move_start + js.duration) NextMove(j, &js, js.move_start + js.duration);
         const double delta = js.to - js.from;
         if (t <= js.move_start) {
-          q(j) = js.from;
-          qd(j) = 0.0;
-          qdd(j) = 0.0;
+          q_(j) = js.from;
+          qd_(j) = 0.0;
+          qdd_(j) = 0.0;
         } else {
           const double u = (t - js.move_start) / js.duration, T = js.duration;
-          q(j) = js.from + delta * u * u * u * (10.0 + u * (-15.0 + 6.0 * u));
-          qd(j) = delta / T * u * u * (30.0 + u * (-60.0 + 30.0 * u));
-          qdd(j) = delta / (T * T) * u * (60.0 + u * (-180.0 + 120.0 * u));
+          q_(j) = js.from + delta * u * u * u * (10.0 + u * (-15.0 + 6.0 * u));
+          qd_(j) = delta / T * u * u * (30.0 + u * (-60.0 + 30.0 * u));
+          qdd_(j) = delta / (T * T) * u * (60.0 + u * (-180.0 + 120.0 * u));
         }
       }
-      const Eigen::VectorXd& tau = rbd::Rnea(model, data, q, qd, qdd);
+      const Eigen::VectorXd& tau = rbd::Rnea(model_, data_, q_, qd_, qdd_);
       log(k, 0) = t;
-      for (int j = 0; j < n; ++j) {
+      for (int j = 0; j < n_; ++j) {
         const auto i = static_cast<size_t>(j);
-        log(k, 1 + j) = q(j) + rng.Normal(options.position_noise);
-        log(k, 1 + n + j) = qd(j);
-        log(k, 1 + 2 * n + j) = qdd(j);
-        log(k, 1 + 3 * n + j) = tau(j) + options.coulomb[i] * Sgn(qd(j)) +
-                                options.viscous[i] * qd(j) + rng.Normal(options.torque_noise[i]);
+        log(k, 1 + j) = q_(j) + rng_.Normal(options_.position_noise);
+        log(k, 1 + n_ + j) = qd_(j);
+        log(k, 1 + 2 * n_ + j) = qdd_(j);
+        log(k, 1 + 3 * n_ + j) = tau(j) + options_.coulomb[i] * Sgn(qd_(j)) +
+                                 options_.viscous[i] * qd_(j) +
+                                 rng_.Normal(options_.torque_noise[i]);
       }
     }
-    result.dataset.trajectories.push_back(
-        MakeTrajectory(fmt::format("series_{:03d}", s), dt, columns, log));
-    result.simulated_seconds += (rows - 1) * dt;
-    if (progress && (s % 10 == 9 || s + 1 == options.series)) {
-      progress(static_cast<double>(s + 1) / options.series, fmt::format("series {}", s + 1));
-    }
+    return log;
   }
 
-  // Truth: the URDF's inertial parameters, the friction, and the base parameters of the layout
-  // `dynid identify` uses for this arm (coulomb + viscous, no offset; ident::ChainModel with its
-  // default base-parameter options), with their meaning.
+ private:
+  // Joint j's next move from where it is to a random target, starting a random dwell after now.
+  void NextMove(int j, JointSchedule* js, double now) {
+    const double margin = 0.05 * (upper_(j) - lower_(j));
+    js->from = js->to;
+    js->to = std::clamp(js->from + rng_.Uniform(-options_.max_step, options_.max_step),
+                        lower_(j) + margin, upper_(j) - margin);
+    const double step = std::abs(js->to - js->from);
+    const double amax = options_.acceleration_limit * vmax_(j);
+    js->duration = std::max({options_.min_move_time, kPeakVelocity * step / vmax_(j),
+                             std::sqrt(kPeakAcceleration * step / amax)});
+    js->move_start = now + rng_.Uniform(options_.dwell_min, options_.dwell_max);
+  }
+
+  const HydraulicArmOptions& options_;
+  const rbd::Model& model_;
+  const int n_;
+  const Eigen::VectorXd lower_, upper_, vmax_;
+  rbd::Data data_;
+  Random rng_;
+  Eigen::VectorXd q_, qd_, qdd_;
+};
+
+// Truth: the URDF's inertial parameters, the friction, and the base parameters of the layout
+// `dynid identify` uses for this arm (coulomb + viscous, no offset; ident::ChainModel with its
+// default base-parameter options), with their meaning.
+nlohmann::json HydraulicArmTruth(const HydraulicArmOptions& options, const rbd::Model& model,
+                                 const std::vector<std::string>& joints) {
+  const int n = model.nq();
   rbd::RegressorOptions ro;
   ro.coulomb = true;
   ro.viscous = true;
@@ -201,31 +223,58 @@ HydraulicArmResult SimulateHydraulicArm(const HydraulicArmOptions& options,
     base_json[base_names[static_cast<size_t>(b)]] = {
         {"value", base(b)}, {"description", chain.base.names[static_cast<size_t>(b)]}};
   }
-  result.truth = {
-      {"robot", "hydraulic_arm"},
-      {"model", "tau = RNEA(q, qd, qdd) + fc sgn(qd) + fv qd + N(0, sigma^2) per joint"},
-      {"urdf",
-       options.urdf.empty() ? "built in (datasets/robots/hydraulic_arm.urdf)" : options.urdf},
-      {"base", options.base},
-      {"tip", options.tip},
-      {"joints", joints},
-      {"parameters", full},
-      {"base_parameters", base_json},
-      {"base_layout",
-       "inertial + coulomb + viscous per joint, no offset (dynid identify [model] "
-       "kind = \"chain\", coulomb = true, viscous = true, offset = false)"},
-      {"torque_noise", options.torque_noise},
-      {"position_noise", options.position_noise},
-      {"trajectory",
-       {{"profile", "quintic minimum-jerk moves between dwells, per joint"},
-        {"acceleration_limit", options.acceleration_limit},
-        {"max_step", options.max_step},
-        {"min_move_time", options.min_move_time},
-        {"dwell_min", options.dwell_min},
-        {"dwell_max", options.dwell_max}}},
-      {"series", options.series},
-      {"rate", options.rate},
-      {"seed", options.seed}};
+  return {{"robot", "hydraulic_arm"},
+          {"model", "tau = RNEA(q, qd, qdd) + fc sgn(qd) + fv qd + N(0, sigma^2) per joint"},
+          {"urdf",
+           options.urdf.empty() ? "built in (datasets/robots/hydraulic_arm.urdf)" : options.urdf},
+          {"base", options.base},
+          {"tip", options.tip},
+          {"joints", joints},
+          {"parameters", full},
+          {"base_parameters", base_json},
+          {"base_layout",
+           "inertial + coulomb + viscous per joint, no offset (dynid identify [model] "
+           "kind = \"chain\", coulomb = true, viscous = true, offset = false)"},
+          {"torque_noise", options.torque_noise},
+          {"position_noise", options.position_noise},
+          {"trajectory",
+           {{"profile", "quintic minimum-jerk moves between dwells, per joint"},
+            {"acceleration_limit", options.acceleration_limit},
+            {"max_step", options.max_step},
+            {"min_move_time", options.min_move_time},
+            {"dwell_min", options.dwell_min},
+            {"dwell_max", options.dwell_max}}},
+          {"series", options.series},
+          {"rate", options.rate},
+          {"seed", options.seed}};
+}
+
+}  // namespace
+
+HydraulicArmResult SimulateHydraulicArm(const HydraulicArmOptions& options,
+                                        const ProgressCallback& progress) {
+  std::string error;
+  if (!options.IsValid(&error)) throw Error(error);
+  const rbd::Model model = LoadHydraulicArm(options);
+  HydraulicSeries series(options, model, CheckArm(options, model));
+  const std::vector<std::string> joints = model.JointNames();
+  std::vector<std::string> columns = {"t"};
+  for (const char* prefix : {"q_", "qd_", "qdd_", "tau_"}) {
+    for (const std::string& j : joints) columns.push_back(prefix + j);
+  }
+  const double dt = 1.0 / options.rate;
+  HydraulicArmResult result;
+  for (int s = 0; s < options.series; ++s) {
+    const Eigen::MatrixXd log = series.Next(static_cast<Eigen::Index>(columns.size()));
+    const auto rows = static_cast<int>(log.rows());
+    result.dataset.trajectories.push_back(
+        MakeTrajectory(fmt::format("series_{:03d}", s), dt, columns, log));
+    result.simulated_seconds += (rows - 1) * dt;
+    if (progress && (s % 10 == 9 || s + 1 == options.series)) {
+      progress(static_cast<double>(s + 1) / options.series, fmt::format("series {}", s + 1));
+    }
+  }
+  result.truth = HydraulicArmTruth(options, model, joints);
   return result;
 }
 

@@ -251,28 +251,163 @@ bool JointModuleOptions::IsValid(std::string* error) const {
   return true;
 }
 
+namespace {
+
+struct JointModuleRecording {
+  std::string name;
+  const JointModuleExcitation* excitation;
+  double voltage;
+};
+
+// What every recording of a run shares: the sign function, the steps and the lags' decays.
+struct JointModuleStepping {
+  ident::SignOptions sign;
+  double dt = 0.0, h = 0.0, resolution = 0.0;
+  Eigen::Index steps = 0;
+  std::vector<double> current_decay, brake_decay;
+};
+
+const std::vector<std::string>& JointModuleColumns() {
+  static const std::vector<std::string> columns = {
+      "t", "q_joint", "qd_joint", "qdd_joint", "current", "brake_torque", "brake_voltage"};
+  return columns;
+}
+
+// One recording: the measurements at each control step, then the control for the period and
+// the RK4 substeps of (q, q̇) with the exactly solved current and brake lags. Reports progress
+// as recording r of `count`.
+Eigen::MatrixXd SimulateJointModuleRecording(const JointModuleOptions& options,
+                                             const JointModuleStepping& stepping,
+                                             const JointModuleRecording& rec, Random rng, size_t r,
+                                             size_t count, const ProgressCallback& progress) {
+  const JointModulePlant& p = options.plant;
+  const JointModuleSensors& s = options.sensors;
+  const ident::SignOptions& sign = stepping.sign;
+  const double dt = stepping.dt, h = stepping.h, resolution = stepping.resolution;
+  const Eigen::Index steps = stepping.steps;
+  const std::vector<double>& current_decay = stepping.current_decay;
+  const std::vector<double>& brake_decay = stepping.brake_decay;
+  const ExcitationSignal desired(*rec.excitation);
+  Eigen::MatrixXd log(steps, static_cast<Eigen::Index>(JointModuleColumns().size()));
+  double q0, qd0, qdd0;
+  desired.Evaluate(0.0, &q0, &qd0, &qdd0);
+  double q = q0, qd = qd0, current = 0.0, capacity = 0.0;
+  for (Eigen::Index k = 0; k < steps; ++k) {
+    const double t = static_cast<double>(k) * dt;
+    // Measurements at t.
+    const double qdd = Acceleration(p, qd, current, capacity);
+    const double q_m = Quantize(q, resolution);
+    const double qd_m = qd + rng.Normal(s.velocity_noise);
+    const double qdd_m = qdd + rng.Normal(s.acceleration_noise);
+    const double i_m = current + rng.Normal(s.current_noise);
+    const double tau_b_m = BrakeTorque(p, qd, capacity) + rng.Normal(s.torque_noise);
+    log.row(k) << t, q_m, qd_m, qdd_m, i_m, tau_b_m, rec.voltage;
+    // Control for [t, t + dt).
+    double qd_d, qdd_d, q_d;
+    desired.Evaluate(t, &q_d, &qd_d, &qdd_d);
+    double tau_cmd = options.controller.kp * (q_d - q_m) + options.controller.kd * (qd_d - qd_m);
+    if (options.controller.feedforward) {
+      tau_cmd += p.Inertia() * qdd_d + p.viscous * qd_d + p.coulomb * ident::Sign(qd_d, sign);
+    }
+    const double i_cmd = std::clamp(tau_cmd / p.torque_constant, -p.max_current, p.max_current);
+    const Lag current_lag{current, i_cmd, &current_decay};
+    const Lag brake_lag{capacity, p.brake_torque_per_volt * rec.voltage, &brake_decay};
+    for (int j = 0; j < options.substeps; ++j) Rk4Step(p, current_lag, brake_lag, j, h, &q, &qd);
+    current = current_lag.At(2 * options.substeps);
+    capacity = brake_lag.At(2 * options.substeps);
+    if (progress && (k % 5000 == 0 || k + 1 == steps)) {
+      progress((static_cast<double>(r) + static_cast<double>(k + 1) / static_cast<double>(steps)) /
+                   static_cast<double>(count),
+               rec.name);
+    }
+  }
+  return log;
+}
+
+nlohmann::json JointModuleTruth(const JointModuleOptions& options,
+                                const std::vector<JointModuleRecording>& recordings,
+                                double resolution) {
+  const JointModulePlant& p = options.plant;
+  const JointModuleSensors& s = options.sensors;
+  const double kt = p.torque_constant;
+  const double I = p.Inertia();
+  nlohmann::json recs = nlohmann::json::array();
+  for (const JointModuleRecording& rec : recordings) {
+    recs.push_back({{"name", rec.name},
+                    {"excitation",
+                     rec.excitation == &options.identification ? "identification" : "validation"},
+                    {"brake_voltage", rec.voltage}});
+  }
+  return {{"robot", "joint_module"},
+          {"model",
+           "I q̈ = K_t i − [f_c + (f_s − f_c) exp(−|q̇/v_s|^δ)] tanh(q̇/ε) − f_v q̇ + τ_b, "
+           "I = J_m N² + J_l (docs/simulate.md)"},
+          {"plant",
+           {{"motor_inertia", p.motor_inertia},
+            {"gear_ratio", p.gear_ratio},
+            {"link_inertia", p.link_inertia},
+            {"inertia", I},
+            {"torque_constant", kt},
+            {"coulomb", p.coulomb},
+            {"static_friction", p.static_friction},
+            {"stribeck_velocity", p.stribeck_velocity},
+            {"stribeck_exponent", p.stribeck_exponent},
+            {"viscous", p.viscous},
+            {"load_friction", p.load_friction},
+            {"sign_epsilon", p.sign_epsilon},
+            {"current_time_constant", p.current_time_constant},
+            {"max_current", p.max_current},
+            {"brake_torque_per_volt", p.brake_torque_per_volt},
+            {"brake_time_constant", p.brake_time_constant},
+            {"brake_slip_velocity", p.brake_slip_velocity}}},
+          // The parameters `dynid identify` estimates (single_joint, stribeck, tau = "current"):
+          // every torque divided by K_t, so they are in current units; brake off.
+          {"identify_current_units",
+           {{"I", I / kt},
+            {"f_c", p.coulomb / kt},
+            {"f_s", p.static_friction / kt},
+            {"f_v", p.viscous / kt},
+            {"v_s", p.stribeck_velocity},
+            {"delta", p.stribeck_exponent},
+            {"offset", 0.0}}},
+          {"sensors",
+           {{"encoder_counts", s.encoder_counts},
+            {"position_resolution", resolution},
+            {"velocity_noise", s.velocity_noise},
+            {"acceleration_noise", s.acceleration_noise},
+            {"current_noise", s.current_noise},
+            {"torque_noise", s.torque_noise}}},
+          {"controller",
+           {{"kp", options.controller.kp},
+            {"kd", options.controller.kd},
+            {"feedforward", options.controller.feedforward}}},
+          {"identification_excitation", ExcitationJson(options.identification)},
+          {"validation_excitation", ExcitationJson(options.validation)},
+          {"recordings", recs},
+          {"rate", options.rate},
+          {"duration", options.duration},
+          {"substeps", options.substeps},
+          {"seed", options.seed}};
+}
+
+}  // namespace
+
 JointModuleResult SimulateJointModule(const JointModuleOptions& options,
                                       const ProgressCallback& progress) {
   std::string error;
   if (!options.IsValid(&error)) throw Error(error);
   const JointModulePlant& p = options.plant;
-  const JointModuleSensors& s = options.sensors;
-  const ident::SignOptions sign = TanhSign(p.sign_epsilon);
-  const double dt = 1.0 / options.rate;
-  const double h = dt / options.substeps;
-  const auto steps = static_cast<Eigen::Index>(std::floor(options.duration * options.rate)) + 1;
-  const double resolution = 2.0 * std::numbers::pi / s.encoder_counts;
-  const std::vector<double> current_decay =
-      Decays(p.current_time_constant, h / 2, 2 * options.substeps + 1);
-  const std::vector<double> brake_decay =
-      Decays(p.brake_time_constant, h / 2, 2 * options.substeps + 1);
+  JointModuleStepping stepping;
+  stepping.sign = TanhSign(p.sign_epsilon);
+  stepping.dt = 1.0 / options.rate;
+  stepping.h = stepping.dt / options.substeps;
+  stepping.steps = static_cast<Eigen::Index>(std::floor(options.duration * options.rate)) + 1;
+  stepping.resolution = 2.0 * std::numbers::pi / options.sensors.encoder_counts;
+  stepping.current_decay =
+      Decays(p.current_time_constant, stepping.h / 2, 2 * options.substeps + 1);
+  stepping.brake_decay = Decays(p.brake_time_constant, stepping.h / 2, 2 * options.substeps + 1);
 
-  struct Recording {
-    std::string name;
-    const JointModuleExcitation* excitation;
-    double voltage;
-  };
-  std::vector<Recording> recordings = {{"identification", &options.identification, 0.0}};
+  std::vector<JointModuleRecording> recordings = {{"identification", &options.identification, 0.0}};
   if (options.write_validation) recordings.push_back({"validation", &options.validation, 0.0});
   for (double v : options.brake_voltages) {
     recordings.push_back({fmt::format("brake_{:g}V", v), &options.identification, v});
@@ -280,110 +415,15 @@ JointModuleResult SimulateJointModule(const JointModuleOptions& options,
 
   Random seeds(options.seed);
   JointModuleResult result;
-  const std::vector<std::string> columns = {"t",       "q_joint",      "qd_joint",     "qdd_joint",
-                                            "current", "brake_torque", "brake_voltage"};
   for (size_t r = 0; r < recordings.size(); ++r) {
-    const Recording& rec = recordings[r];
-    const ExcitationSignal desired(*rec.excitation);
-    Random rng(seeds.Fork());
-    Eigen::MatrixXd log(steps, static_cast<Eigen::Index>(columns.size()));
-    double q0, qd0, qdd0;
-    desired.Evaluate(0.0, &q0, &qd0, &qdd0);
-    double q = q0, qd = qd0, current = 0.0, capacity = 0.0;
-    for (Eigen::Index k = 0; k < steps; ++k) {
-      const double t = static_cast<double>(k) * dt;
-      // Measurements at t.
-      const double qdd = Acceleration(p, qd, current, capacity);
-      const double q_m = Quantize(q, resolution);
-      const double qd_m = qd + rng.Normal(s.velocity_noise);
-      const double qdd_m = qdd + rng.Normal(s.acceleration_noise);
-      const double i_m = current + rng.Normal(s.current_noise);
-      const double tau_b_m = BrakeTorque(p, qd, capacity) + rng.Normal(s.torque_noise);
-      log.row(k) << t, q_m, qd_m, qdd_m, i_m, tau_b_m, rec.voltage;
-      // Control for [t, t + dt).
-      double qd_d, qdd_d, q_d;
-      desired.Evaluate(t, &q_d, &qd_d, &qdd_d);
-      double tau_cmd = options.controller.kp * (q_d - q_m) + options.controller.kd * (qd_d - qd_m);
-      if (options.controller.feedforward) {
-        tau_cmd += p.Inertia() * qdd_d + p.viscous * qd_d + p.coulomb * ident::Sign(qd_d, sign);
-      }
-      const double i_cmd = std::clamp(tau_cmd / p.torque_constant, -p.max_current, p.max_current);
-      const Lag current_lag{current, i_cmd, &current_decay};
-      const Lag brake_lag{capacity, p.brake_torque_per_volt * rec.voltage, &brake_decay};
-      for (int j = 0; j < options.substeps; ++j) Rk4Step(p, current_lag, brake_lag, j, h, &q, &qd);
-      current = current_lag.At(2 * options.substeps);
-      capacity = brake_lag.At(2 * options.substeps);
-      if (progress && (k % 5000 == 0 || k + 1 == steps)) {
-        progress(
-            (static_cast<double>(r) + static_cast<double>(k + 1) / static_cast<double>(steps)) /
-                static_cast<double>(recordings.size()),
-            rec.name);
-      }
-    }
-    result.dataset.trajectories.push_back(MakeTrajectory(rec.name, dt, columns, log));
-    result.simulated_seconds += static_cast<double>(steps - 1) * dt;
+    const JointModuleRecording& rec = recordings[r];
+    const Eigen::MatrixXd log = SimulateJointModuleRecording(
+        options, stepping, rec, Random(seeds.Fork()), r, recordings.size(), progress);
+    result.dataset.trajectories.push_back(
+        MakeTrajectory(rec.name, stepping.dt, JointModuleColumns(), log));
+    result.simulated_seconds += static_cast<double>(stepping.steps - 1) * stepping.dt;
   }
-
-  const double kt = p.torque_constant;
-  const double I = p.Inertia();
-  nlohmann::json recs = nlohmann::json::array();
-  for (const Recording& rec : recordings) {
-    recs.push_back({{"name", rec.name},
-                    {"excitation",
-                     rec.excitation == &options.identification ? "identification" : "validation"},
-                    {"brake_voltage", rec.voltage}});
-  }
-  result.truth = {
-      {"robot", "joint_module"},
-      {"model",
-       "I q̈ = K_t i − [f_c + (f_s − f_c) exp(−|q̇/v_s|^δ)] tanh(q̇/ε) − f_v q̇ + τ_b, "
-       "I = J_m N² + J_l (docs/simulate.md)"},
-      {"plant",
-       {{"motor_inertia", p.motor_inertia},
-        {"gear_ratio", p.gear_ratio},
-        {"link_inertia", p.link_inertia},
-        {"inertia", I},
-        {"torque_constant", kt},
-        {"coulomb", p.coulomb},
-        {"static_friction", p.static_friction},
-        {"stribeck_velocity", p.stribeck_velocity},
-        {"stribeck_exponent", p.stribeck_exponent},
-        {"viscous", p.viscous},
-        {"load_friction", p.load_friction},
-        {"sign_epsilon", p.sign_epsilon},
-        {"current_time_constant", p.current_time_constant},
-        {"max_current", p.max_current},
-        {"brake_torque_per_volt", p.brake_torque_per_volt},
-        {"brake_time_constant", p.brake_time_constant},
-        {"brake_slip_velocity", p.brake_slip_velocity}}},
-      // The parameters `dynid identify` estimates (single_joint, stribeck, tau = "current"):
-      // every torque divided by K_t, so they are in current units; brake off.
-      {"identify_current_units",
-       {{"I", I / kt},
-        {"f_c", p.coulomb / kt},
-        {"f_s", p.static_friction / kt},
-        {"f_v", p.viscous / kt},
-        {"v_s", p.stribeck_velocity},
-        {"delta", p.stribeck_exponent},
-        {"offset", 0.0}}},
-      {"sensors",
-       {{"encoder_counts", s.encoder_counts},
-        {"position_resolution", resolution},
-        {"velocity_noise", s.velocity_noise},
-        {"acceleration_noise", s.acceleration_noise},
-        {"current_noise", s.current_noise},
-        {"torque_noise", s.torque_noise}}},
-      {"controller",
-       {{"kp", options.controller.kp},
-        {"kd", options.controller.kd},
-        {"feedforward", options.controller.feedforward}}},
-      {"identification_excitation", ExcitationJson(options.identification)},
-      {"validation_excitation", ExcitationJson(options.validation)},
-      {"recordings", recs},
-      {"rate", options.rate},
-      {"duration", options.duration},
-      {"substeps", options.substeps},
-      {"seed", options.seed}};
+  result.truth = JointModuleTruth(options, recordings, stepping.resolution);
   return result;
 }
 
