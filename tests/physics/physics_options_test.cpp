@@ -8,6 +8,7 @@
 #include <functional>
 #include <string>
 
+#include "common/error_message.h"
 #include "common/temp_dir.h"
 #include "dynid/core/error.h"
 
@@ -29,15 +30,6 @@ PhysicsOptions LoadedBaxterOptions() {
 std::string WhyInvalid(const PhysicsOptions& o) {
   std::string error;
   return o.IsValid(&error) ? "valid" : error;
-}
-
-std::string OptionsErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
 }
 
 TEST(PhysicsOptionsTest, DefaultsOnALoadedUrdfAreValid) {
@@ -102,15 +94,16 @@ TEST(PhysicsOptionsTest, OptionsRoundTripThroughJson) {
 TEST(PhysicsOptionsTest, LoadPhysicsFilesReadsTheTextsAndNamesMissingOnes) {
   const std::filesystem::path dir = test_support::FreshTestDir("dynid_physics_options");
   PhysicsOptions o;
-  EXPECT_EQ(OptionsErrorOf([&] { (void)LoadPhysicsFiles(o); }), "physics: no URDF (urdf)");
+  EXPECT_EQ(test_support::ErrorMessage([&] { (void)LoadPhysicsFiles(o); }),
+            "physics: no URDF (urdf)");
   o.urdf = (dir / "empty.urdf").string();
   std::ofstream(o.urdf) << "";
-  EXPECT_EQ(OptionsErrorOf([&] { (void)LoadPhysicsFiles(o); }),
+  EXPECT_EQ(test_support::ErrorMessage([&] { (void)LoadPhysicsFiles(o); }),
             o.urdf + ": the URDF file is empty");
   std::ofstream(o.urdf) << "<robot/>";
   o.parameters = (dir / "p.json").string();
   std::ofstream(o.parameters) << "";
-  EXPECT_EQ(OptionsErrorOf([&] { (void)LoadPhysicsFiles(o); }),
+  EXPECT_EQ(test_support::ErrorMessage([&] { (void)LoadPhysicsFiles(o); }),
             o.parameters + ": the parameter file is empty");
   std::ofstream(o.parameters) << "{\"parameters\": {}}";
   const PhysicsOptions loaded = LoadPhysicsFiles(o);

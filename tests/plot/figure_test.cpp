@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "common/error_message.h"
 #include "common/temp_dir.h"
 #include "dynid/core/error.h"
 
@@ -18,15 +19,6 @@ namespace dynid::plot {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
 
 // A stand-in for python3: a shell script run as `<it> <script> <spec> <out_dir> --dpi N`.
 fs::path FakePython(const fs::path& dir, const std::string& body) {
@@ -76,7 +68,7 @@ TEST(FigureTest, PlotScriptIsTheGivenOneOrNamesWhatIsMissing) {
   const fs::path dir = test_support::FreshTestDir("dynid_plot");
   RenderOptions options;
   options.script = dir / "plot.py";
-  EXPECT_EQ(ErrorOf([&] { (void)PlotScript(options); }),
+  EXPECT_EQ(test_support::ErrorMessage([&] { (void)PlotScript(options); }),
             "the plotting script is missing (looked for " + options.script.string() +
                 "); set DYNID_PLOT_SCRIPT to share/dynid_plot.py of the dynid sources");
   std::ofstream(options.script) << "";
@@ -115,7 +107,7 @@ TEST(FigureTest, AFailedDrawingLeavesNoFiguresAndGivesTheLastLine) {
   std::ofstream(options.script) << "";
   const fs::path out = dir / "out";
   options.python = FakePython(dir, ": > \"$3/fig.png\"; echo first; echo 'disk full  '; exit 3\n");
-  EXPECT_EQ(ErrorOf([&] { (void)Render(OneFigure(), out, options); }),
+  EXPECT_EQ(test_support::ErrorMessage([&] { (void)Render(OneFigure(), out, options); }),
             "drawing figures with " + options.python.string() + " " + options.script.string() +
                 " failed: disk full");
   EXPECT_FALSE(fs::exists(out / "figures.json"));
@@ -123,13 +115,13 @@ TEST(FigureTest, AFailedDrawingLeavesNoFiguresAndGivesTheLastLine) {
 
   options.python =
       FakePython(dir, "echo \"ModuleNotFoundError: No module named 'matplotlib'\"; exit 1\n");
-  EXPECT_EQ(ErrorOf([&] { (void)Render(OneFigure(), out, options); }),
+  EXPECT_EQ(test_support::ErrorMessage([&] { (void)Render(OneFigure(), out, options); }),
             options.python.string() +
                 " has no matplotlib: install Debian's python3-matplotlib, or set DYNID_PYTHON to "
                 "a python3 that has it");
 
   options.python = FakePython(dir, "exit 0\n");  // succeeds without drawing
-  EXPECT_EQ(ErrorOf([&] { (void)Render(OneFigure(), out, options); }),
+  EXPECT_EQ(test_support::ErrorMessage([&] { (void)Render(OneFigure(), out, options); }),
             (out / "fig.png").string() + ": the plotting script did not write it");
 }
 

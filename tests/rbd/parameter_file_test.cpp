@@ -6,6 +6,7 @@
 #include <fstream>
 #include <string>
 
+#include "common/error_message.h"
 #include "common/temp_dir.h"
 #include "dynid/core/error.h"
 #include "rbd_test_util.h"
@@ -15,13 +16,8 @@ namespace {
 
 using ::testing::HasSubstr;
 
-std::string ParameterFileErrorOf(const std::string& text) {
-  try {
-    (void)ParseParameterFile(text, "p.json");
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
+std::string ParseError(const std::string& text) {
+  return test_support::ErrorMessage([&] { (void)ParseParameterFile(text, "p.json"); });
 }
 
 TEST(ParameterFileTest, ParsesValuesInFileOrderAndTheStribeckShape) {
@@ -48,18 +44,18 @@ TEST(ParameterFileTest, ParsesValuesInFileOrderAndTheStribeckShape) {
 }
 
 TEST(ParameterFileTest, ErrorsNameTheSourceAndTheEntry) {
-  EXPECT_THAT(ParameterFileErrorOf("{parameters"), HasSubstr("p.json: not a parameter file ("));
-  EXPECT_EQ(ParameterFileErrorOf("[1, 2]"),
+  EXPECT_THAT(ParseError("{parameters"), HasSubstr("p.json: not a parameter file ("));
+  EXPECT_EQ(ParseError("[1, 2]"),
             "p.json: not a parameter file (no \"parameters\" object; docs/rbd.md)");
-  EXPECT_EQ(ParameterFileErrorOf(R"({"parameters": [1]})"),
+  EXPECT_EQ(ParseError(R"({"parameters": [1]})"),
             "p.json: not a parameter file (no \"parameters\" object; docs/rbd.md)");
-  EXPECT_EQ(ParameterFileErrorOf(R"({"parameters": {"a.m": 1.0}})"),
+  EXPECT_EQ(ParseError(R"({"parameters": {"a.m": 1.0}})"),
             "p.json: parameter 'a.m' has no numeric \"value\"");
-  EXPECT_EQ(ParameterFileErrorOf(R"({"parameters": {"a.m": {"value": "1"}}})"),
+  EXPECT_EQ(ParseError(R"({"parameters": {"a.m": {"value": "1"}}})"),
             "p.json: parameter 'a.m' has no numeric \"value\"");
-  EXPECT_EQ(ParameterFileErrorOf(R"({"parameters": {}, "stribeck_velocity": "fast"})"),
+  EXPECT_EQ(ParseError(R"({"parameters": {}, "stribeck_velocity": "fast"})"),
             "p.json: \"stribeck_velocity\" must be a number");
-  EXPECT_EQ(ParameterFileErrorOf(R"({"parameters": {}, "stribeck_exponent": null})"),
+  EXPECT_EQ(ParseError(R"({"parameters": {}, "stribeck_exponent": null})"),
             "p.json: \"stribeck_exponent\" must be a number");
 }
 

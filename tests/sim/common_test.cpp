@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "common/error_message.h"
 #include "common/temp_dir.h"
 #include "dynid/core/error.h"
 #include "dynid/data/hdf5_io.h"
@@ -26,15 +27,6 @@ namespace fs = std::filesystem;
 
 io::Config ConfigOf(const std::string& text) {
   return io::Config::FromString(text, "sim.toml", ".");
-}
-
-std::string CommonErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
 }
 
 TEST(SimCommonTest, KeysDocumentDefaultsWithoutAConfiguration) {
@@ -109,15 +101,15 @@ TEST(SimCommonTest, KeysNameTheFileLineAndKeyOfABadValue) {
   int n = 0;
   std::uint64_t seed = 0;
   std::vector<double> v;
-  EXPECT_EQ(CommonErrorOf([&] { keys.Double("a.x", &x, "", 0.0, 10.0); }),
+  EXPECT_EQ(test_support::ErrorMessage([&] { keys.Double("a.x", &x, "", 0.0, 10.0); }),
             "sim.toml:2:5: key 'a.x' must be finite and in [0, 10], got 20");
-  EXPECT_EQ(CommonErrorOf([&] { keys.Int("a.n", &n, "", 0, 10); }),
+  EXPECT_EQ(test_support::ErrorMessage([&] { keys.Int("a.n", &n, "", 0, 10); }),
             "sim.toml:3:5: key 'a.n' must be in [0, 10], got -1");
-  EXPECT_EQ(CommonErrorOf([&] { keys.Positive("a.p", &p, ""); }),
+  EXPECT_EQ(test_support::ErrorMessage([&] { keys.Positive("a.p", &p, ""); }),
             "sim.toml:4:5: key 'a.p' must be positive, got 0");
-  EXPECT_EQ(CommonErrorOf([&] { keys.Seed("a.seed", &seed, ""); }),
+  EXPECT_EQ(test_support::ErrorMessage([&] { keys.Seed("a.seed", &seed, ""); }),
             "sim.toml:5:8: key 'a.seed' must be non-negative, got -3");
-  EXPECT_EQ(CommonErrorOf([&] { keys.Doubles("a.v", &v, "", 0.0, 1.0); }),
+  EXPECT_EQ(test_support::ErrorMessage([&] { keys.Doubles("a.v", &v, "", 0.0, 1.0); }),
             "sim.toml:6:5: key 'a.v' entries must be finite and in [0, 1], got 2");
   EXPECT_EQ(x, 0.0);  // unchanged after an error
 }
@@ -152,7 +144,7 @@ TEST(SimCommonTest, MakeTrajectoryChecksTheColumnCount) {
   EXPECT_EQ(t.columns, (std::vector<std::string>{"q", "qd"}));
   EXPECT_EQ(t.values, values);
   EXPECT_EQ(t.dt, 0.01);
-  EXPECT_EQ(CommonErrorOf([&] { (void)MakeTrajectory("run_1", 0.01, {"q"}, values); }),
+  EXPECT_EQ(test_support::ErrorMessage([&] { (void)MakeTrajectory("run_1", 0.01, {"q"}, values); }),
             "run_1: 1 column names for 2 columns");
 }
 
@@ -193,7 +185,7 @@ TEST(SimCommonTest, WriteRecordingsNamesAnUncreatableFolder) {
   const fs::path dir = test_support::FreshTestDir("dynid_sim_common");
   std::ofstream(dir / "file") << "x";
   EXPECT_THAT(
-      CommonErrorOf(
+      test_support::ErrorMessage(
           [&] { (void)WriteRecordings({}, (dir / "file" / "out").string(), "a.h5", {}, {}); }),
       ::testing::StartsWith((dir / "file" / "out").string() + ": cannot create the output folder"));
 }

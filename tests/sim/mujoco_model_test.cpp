@@ -9,6 +9,7 @@
 #include <functional>
 #include <string>
 
+#include "common/error_message.h"
 #include "dynid/core/error.h"
 #include "dynid/rbd/algorithms.h"
 #include "dynid/rbd/data.h"
@@ -28,15 +29,6 @@ const rbd::Model& BaxterArm() {
   static const rbd::Model model =
       rbd::LoadUrdfChain(MujocoTestUrdf(), "left_arm_mount", "left_hand");
   return model;
-}
-
-std::string MujocoErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
 }
 
 // An independent check of rbd: MuJoCo 2.2.2's recursive Newton–Euler (mj_inverse with
@@ -112,14 +104,15 @@ TEST(MujocoModelTest, ErrorsSayWhatDoesNotFit) {
   const rbd::Model& model = BaxterArm();
   MjcfOptions o;
   o.damping = {1.0, 2.0};
-  EXPECT_EQ(MujocoErrorOf([&] { (void)MjcfFromModel(model, o); }),
+  EXPECT_EQ(test_support::ErrorMessage([&] { (void)MjcfFromModel(model, o); }),
             "MJCF: a per-joint option has 2 entries, the model has 7 joints");
   o = MjcfOptions();
   o.body_geoms = {"<geom/>"};
-  EXPECT_EQ(MujocoErrorOf([&] { (void)MjcfFromModel(model, o); }),
+  EXPECT_EQ(test_support::ErrorMessage([&] { (void)MjcfFromModel(model, o); }),
             "MJCF: body_geoms needs one entry per body");
-  EXPECT_THAT(MujocoErrorOf([] { MujocoSim sim("<mujoco><worldbody><body></mujoco>"); }),
-              ::testing::StartsWith("MuJoCo: cannot load the model: "));
+  EXPECT_THAT(
+      test_support::ErrorMessage([] { MujocoSim sim("<mujoco><worldbody><body></mujoco>"); }),
+      ::testing::StartsWith("MuJoCo: cannot load the model: "));
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "common/error_message.h"
 #include "common/temp_dir.h"
 #include "dynid/core/error.h"
 #include "dynid/data/reader.h"
@@ -22,15 +23,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
-
-std::string SimulateErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
 
 std::string SimulateReadText(const fs::path& path) {
   std::ifstream in(path);
@@ -62,7 +54,7 @@ TEST(SimulateTest, RobotKeysDocumentEveryKeyWithItsDefault) {
     }
     EXPECT_TRUE(has_format) << r.name;
   }
-  EXPECT_THAT(SimulateErrorOf([] { (void)RobotKeys("crane"); }),
+  EXPECT_THAT(test_support::ErrorMessage([] { (void)RobotKeys("crane"); }),
               ::testing::StartsWith("unknown robot 'crane' (robots: joint_module, hydraulic_arm, "
                                     "hexapod_leg, elastic_baxter)"));
 }
@@ -117,12 +109,13 @@ TEST(SimulateTest, KeysAreCheckedBeforeTheRunAndTheOutputFolderIsRequired) {
   request.out = (dir / "out").string();
   request.quick = true;
   request.overrides = {"plant.inertiaa=0.3"};
-  EXPECT_THAT(SimulateErrorOf([&] { (void)RunSimulate(request); }),
+  EXPECT_THAT(test_support::ErrorMessage([&] { (void)RunSimulate(request); }),
               HasSubstr("unknown key 'plant.inertiaa'"));
   EXPECT_FALSE(fs::exists(dir / "out"));
   request.overrides.clear();
   request.out.clear();
-  EXPECT_EQ(SimulateErrorOf([&] { (void)RunSimulate(request); }), "simulate: --out is required");
+  EXPECT_EQ(test_support::ErrorMessage([&] { (void)RunSimulate(request); }),
+            "simulate: --out is required");
 }
 
 }  // namespace
