@@ -14,6 +14,7 @@
 #include <iterator>
 #include <random>
 
+#include "common/error_message.h"
 #include "dynid/core/error.h"
 #include "dynid/rbd/algorithms.h"
 #include "dynid/rbd/data.h"
@@ -183,14 +184,9 @@ TEST(ChainIdentification, ValidationAndShapeErrors) {
   EXPECT_GT(s.validation.r2, 1.0 - 1e-10);
   ChainSamples bad = train;
   bad.tau.conservativeResize(bad.tau.rows(), 6);
-  try {
-    IdentifyChain(c, {}, bad);
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_STREQ(e.what(),
-                 "identification samples: q, qd, qdd, tau must be samples × 7 (got "
-                 "501×7, 501×7, 501×7, 501×6)");
-  }
+  EXPECT_EQ(test_support::ErrorMessage([&] { (void)IdentifyChain(c, {}, bad); }),
+            "identification samples: q, qd, qdd, tau must be samples × 7 (got "
+            "501×7, 501×7, 501×7, 501×6)");
 }
 
 TEST(IsPhysicallyConsistent, ChecksMassAndInertiaAboutTheCom) {
@@ -396,14 +392,10 @@ TEST(ClosestFullParameters, MeetsTheBaseParametersAndKeepsThePrior) {
         std::max(worst, (Y * pi - W.middleRows(k * c.nq(), c.nq()) * target).cwiseAbs().maxCoeff());
   }
   EXPECT_LT(worst, 1e-8);
-  try {
-    ClosestFullParameters(c.base, target, prior, -scale);
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_STREQ(e.what(),
-                 "closest full parameters: 65 base, 92 prior and 92 positive scale values for 65 "
-                 "base of 92 parameters");
-  }
+  EXPECT_EQ(test_support::ErrorMessage(
+                [&] { (void)ClosestFullParameters(c.base, target, prior, -scale); }),
+            "closest full parameters: 65 base, 92 prior and 92 positive scale values for 65 "
+            "base of 92 parameters");
 }
 
 TEST(ParameterFileJson, NamesEveryColumn) {

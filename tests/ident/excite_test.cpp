@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "common/error_message.h"
 #include "dynid/core/error.h"
 #include "dynid/data/reader.h"
 #include "ident/excitation_internal.h"
@@ -99,33 +100,20 @@ TEST_F(ExciteTest, ErrorsNameTheKey) {
   std::string text = kExciteConfig;
   text.replace(text.find("seed = 3"), 8, "sed = 3");
   std::string path = WriteConfig(text);
-  try {
-    LoadExciteConfig(path);
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()), path + ":17:7: unknown key 'optimizer.sed'");
-  }
+  EXPECT_EQ(test_support::ErrorMessage([&] { (void)LoadExciteConfig(path); }),
+            path + ":17:7: unknown key 'optimizer.sed'");
   text = kExciteConfig;
   text.replace(text.find("q_min = [-1.0, -0.5]"), 20, "q_min = [-1.0]");
   path = WriteConfig(text);
-  try {
-    LoadExciteConfig(path);
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()), path + ": key 'joints.q_min' has 1 entries for 2 joints");
-  }
+  EXPECT_EQ(test_support::ErrorMessage([&] { (void)LoadExciteConfig(path); }),
+            path + ": key 'joints.q_min' has 1 entries for 2 joints");
   text = kExciteConfig;
   text.replace(text.find("local = \"LN_COBYLA\""), 19, "local = \"LN_PRAXIS\"");
   path = WriteConfig(text);
-  try {
-    LoadExciteConfig(path);
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()),
-              path +
-                  ":19:9: key 'optimizer.local' is 'LN_PRAXIS', expected one of: LN_COBYLA, "
-                  "LD_SLSQP, LD_MMA, LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD, none");
-  }
+  EXPECT_EQ(test_support::ErrorMessage([&] { (void)LoadExciteConfig(path); }),
+            path +
+                ":19:9: key 'optimizer.local' is 'LN_PRAXIS', expected one of: LN_COBYLA, "
+                "LD_SLSQP, LD_MMA, LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD, none");
 }
 
 // The free-offset and continuation keys: read, and their errors name the key.
@@ -160,13 +148,8 @@ TEST_F(ExciteTest, FreeOffsetsAndContinuationKeys) {
   }
   text = kExciteConfig + std::string("continuation = 4.0\n");
   path = WriteConfig(text);
-  try {
-    LoadExciteConfig(path);
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()),
-              path + ":23:16: key 'optimizer.continuation' must be an array of numbers");
-  }
+  EXPECT_EQ(test_support::ErrorMessage([&] { (void)LoadExciteConfig(path); }),
+            path + ":23:16: key 'optimizer.continuation' must be an array of numbers");
   // coulomb_smoothing smooths the chain regressor's Jacobian: not for independent joints.
   for (const char* key : {"coulomb_smoothing", "polish_smoothing"}) {
     EXPECT_EQ(LoadError(kExciteConfig + fmt::format("{} = 0.02\n", key), &path),
@@ -205,13 +188,8 @@ TEST_F(ExciteTest, FreeOffsetsAndContinuationKeys) {
             path + ": key 'optimizer.coulomb_smoothing' must be finite and non-negative, got -0.1");
   text = kExciteConfig + std::string("continuation = [0.5]\n");
   path = WriteConfig(text);
-  try {
-    LoadExciteConfig(path);
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()),
-              path + ": continuation powers must be finite and at least 1, got 0.5");
-  }
+  EXPECT_EQ(test_support::ErrorMessage([&] { (void)LoadExciteConfig(path); }),
+            path + ": continuation powers must be finite and at least 1, got 0.5");
 }
 
 // `dynid excite --config … --out …` end to end: the CSV reads back with the data module.
