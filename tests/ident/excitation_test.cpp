@@ -209,40 +209,44 @@ TEST(OptimizeExcitation, TwoLinkIsresThenCobylaImprovesBothCriteria) {
   }
 }
 
-TEST(OptimizeExcitation, LdSlsqpWithFiniteDifferenceGradientsImproves) {
+// Three harmonics, no global stage, one local algorithm with 300 evaluations from the best of
+// `random_starts` random starts.
+ExcitationOptions LocalStageOnly(LocalAlgorithm algorithm, int random_starts) {
   ExcitationOptions options;
   options.harmonics = 3;
   options.global_algorithm = GlobalStage::kNone;
-  options.local_algorithm = LocalAlgorithm::kSlsqp;
+  options.local_algorithm = algorithm;
   options.local_evaluations = 300;
-  options.random_starts = 5;
-  const JointLimits limits = Limits(2);
-  const ExcitationSummary summary =
-      OptimizeExcitation(options, limits, Eigen::VectorXd::Constant(2, 0.2), TwoLinkRegressor);
+  options.random_starts = random_starts;
+  return options;
+}
+
+// The two-link design from q_s = 0.2 within Limits(2).
+ExcitationSummary DesignTwoLink(const ExcitationOptions& options) {
+  return OptimizeExcitation(options, Limits(2), Eigen::VectorXd::Constant(2, 0.2),
+                            TwoLinkRegressor);
+}
+
+TEST(OptimizeExcitation, LdSlsqpWithFiniteDifferenceGradientsImproves) {
+  const ExcitationOptions options = LocalStageOnly(LocalAlgorithm::kSlsqp, 5);
+  const ExcitationSummary summary = DesignTwoLink(options);
   EXPECT_LT(summary.final_criterion, summary.start_criterion) << summary.Report(options.criterion);
-  EXPECT_LE(ExcitationConstraints(summary.trajectory, limits, 4000).maxCoeff(), 0.0);
+  EXPECT_LE(ExcitationConstraints(summary.trajectory, Limits(2), 4000).maxCoeff(), 0.0);
 }
 
 // The unconstrained formulation: every candidate is scaled onto the limits, so the result is
 // feasible and touches a limit; with three local starts the local stage reports three runs.
 TEST(OptimizeExcitation, ScaledSubplexWithLocalStartsImprovesWithinLimits) {
-  ExcitationOptions options;
-  options.harmonics = 3;
-  options.global_algorithm = GlobalStage::kNone;
+  ExcitationOptions options = LocalStageOnly(LocalAlgorithm::kSbplx, 10);
   options.formulation = ExcitationFormulation::kScaled;
-  options.local_algorithm = LocalAlgorithm::kSbplx;
   options.log_criterion = true;
   options.local_starts = 3;
-  options.local_evaluations = 300;
-  options.random_starts = 10;
-  const JointLimits limits = Limits(2);
-  const ExcitationSummary summary =
-      OptimizeExcitation(options, limits, Eigen::VectorXd::Constant(2, 0.2), TwoLinkRegressor);
+  const ExcitationSummary summary = DesignTwoLink(options);
   const std::string report = summary.Report(options.criterion);
   EXPECT_LT(summary.final_criterion, 0.9 * summary.start_criterion) << report;
   EXPECT_EQ(std::count(summary.local_result.begin(), summary.local_result.end(), ','), 2)
       << summary.local_result;
-  const double worst = ExcitationConstraints(summary.trajectory, limits, 4000).maxCoeff();
+  const double worst = ExcitationConstraints(summary.trajectory, Limits(2), 4000).maxCoeff();
   EXPECT_LE(worst, 0.0) << report;
   EXPECT_GT(worst, -0.01) << report;  // on (99.9% of) a limit
 }
@@ -250,18 +254,11 @@ TEST(OptimizeExcitation, ScaledSubplexWithLocalStartsImprovesWithinLimits) {
 // Linear per-point constraints without a regressor Jacobian: SLSQP with forward-difference
 // criterion gradients and exact constraint gradients.
 TEST(OptimizeExcitation, LinearConstraintsKeepTheDesignFeasible) {
-  ExcitationOptions options;
-  options.harmonics = 3;
-  options.global_algorithm = GlobalStage::kNone;
+  ExcitationOptions options = LocalStageOnly(LocalAlgorithm::kSlsqp, 5);
   options.formulation = ExcitationFormulation::kLinear;
-  options.local_algorithm = LocalAlgorithm::kSlsqp;
-  options.local_evaluations = 300;
-  options.random_starts = 5;
-  const JointLimits limits = Limits(2);
-  const ExcitationSummary summary =
-      OptimizeExcitation(options, limits, Eigen::VectorXd::Constant(2, 0.2), TwoLinkRegressor);
+  const ExcitationSummary summary = DesignTwoLink(options);
   EXPECT_LT(summary.final_criterion, summary.start_criterion) << summary.Report(options.criterion);
-  EXPECT_LE(ExcitationConstraints(summary.trajectory, limits, 4000).maxCoeff(), 0.0);
+  EXPECT_LE(ExcitationConstraints(summary.trajectory, Limits(2), 4000).maxCoeff(), 0.0);
 }
 
 TEST(OptimizeExcitation, RejectsBadInput) {

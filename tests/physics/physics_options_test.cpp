@@ -7,6 +7,8 @@
 #include <fstream>
 #include <functional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "common/error_message.h"
 #include "common/temp_dir.h"
@@ -40,36 +42,32 @@ TEST(PhysicsOptionsTest, DefaultsOnALoadedUrdfAreValid) {
 }
 
 TEST(PhysicsOptionsTest, IsValidSaysWhatIsWrong) {
-  PhysicsOptions o;
-  EXPECT_EQ(WhyInvalid(o), "physics: no URDF (urdf)");
-  o = LoadedBaxterOptions();
-  o.tip = "";
-  EXPECT_EQ(WhyInvalid(o), "physics: base and tip links must be named");
-  o = LoadedBaxterOptions();
-  o.parameters = "p.json";
-  EXPECT_EQ(WhyInvalid(o), "physics: parameter file 'p.json' not loaded");
-  o = LoadedBaxterOptions();
-  o.tau = "torque";
-  EXPECT_EQ(WhyInvalid(o), "column pattern 'torque' has no {joint} (physics tau)");
-  o = LoadedBaxterOptions();
-  o.column = "rbd";
-  EXPECT_EQ(WhyInvalid(o), "column pattern 'rbd' has no {joint} (physics column)");
-  o = LoadedBaxterOptions();
-  o.qdd = "acc";
-  EXPECT_EQ(WhyInvalid(o), "column pattern 'acc' has no {joint} (physics qdd)");
-  o = LoadedBaxterOptions();
-  o.filter_hz = -1.0;
-  EXPECT_EQ(WhyInvalid(o), "physics: filter_hz = -1 < 0");
-  o = LoadedBaxterOptions();
-  o.dt = -0.5;
-  EXPECT_EQ(WhyInvalid(o), "physics: dt = -0.5 must be finite and >= 0");
-  o = LoadedBaxterOptions();
-  o.qdd = "acc_{joint}";
-  o.filter_hz = 5.0;
-  EXPECT_EQ(WhyInvalid(o),
-            "physics: filter_hz applies to estimated q̈; with qdd columns leave it 0");
-  o.filter_hz = 0.0;
-  EXPECT_EQ(WhyInvalid(o), "valid");
+  EXPECT_EQ(WhyInvalid(PhysicsOptions()), "physics: no URDF (urdf)");
+  // One change to the loaded defaults each, and the message it gives.
+  const std::vector<std::pair<std::function<void(PhysicsOptions*)>, std::string>> cases = {
+      {[](PhysicsOptions* o) { o->tip = ""; }, "physics: base and tip links must be named"},
+      {[](PhysicsOptions* o) { o->parameters = "p.json"; },
+       "physics: parameter file 'p.json' not loaded"},
+      {[](PhysicsOptions* o) { o->tau = "torque"; },
+       "column pattern 'torque' has no {joint} (physics tau)"},
+      {[](PhysicsOptions* o) { o->column = "rbd"; },
+       "column pattern 'rbd' has no {joint} (physics column)"},
+      {[](PhysicsOptions* o) { o->qdd = "acc"; },
+       "column pattern 'acc' has no {joint} (physics qdd)"},
+      {[](PhysicsOptions* o) { o->filter_hz = -1.0; }, "physics: filter_hz = -1 < 0"},
+      {[](PhysicsOptions* o) { o->dt = -0.5; }, "physics: dt = -0.5 must be finite and >= 0"},
+      {[](PhysicsOptions* o) {
+         o->qdd = "acc_{joint}";
+         o->filter_hz = 5.0;
+       },
+       "physics: filter_hz applies to estimated q̈; with qdd columns leave it 0"},
+      {[](PhysicsOptions* o) { o->qdd = "acc_{joint}"; }, "valid"},
+  };
+  for (const auto& [change, message] : cases) {
+    PhysicsOptions o = LoadedBaxterOptions();
+    change(&o);
+    EXPECT_EQ(WhyInvalid(o), message);
+  }
 }
 
 TEST(PhysicsOptionsTest, OptionsRoundTripThroughJson) {
