@@ -252,6 +252,249 @@ plot::Figure PredictionFigure(const fs::path& dir, int run, const std::string& e
   return f;
 }
 
+// The columns of results.csv that a report reads.
+struct ResultColumns {
+  int metric = -1;
+  int eval = -1;
+  int status = -1;
+  int run = -1;
+  int point = -1;
+};
+
+ResultColumns FindResultColumns(const Table& t, const fs::path& csv, const std::string& metric) {
+  ResultColumns c;
+  c.metric = t.Find(metric);
+  c.eval = t.Find("eval");
+  c.status = t.Find("status");
+  c.run = t.Find("run");
+  c.point = t.Find("point");
+  if (c.metric < 0) {
+    throw Error(fmt::format("{}: no column '{}' (columns: {})", csv.string(), metric,
+                            fmt::join(t.header, ", ")));
+  }
+  if (c.eval < 0 || c.status < 0 || c.run < 0 || c.point < 0) {
+    throw Error(fmt::format("{}: not a sweep results table (needs run, point, eval, status)",
+                            csv.string()));
+  }
+  return c;
+}
+
+// The evaluation sets there are, in order.
+std::vector<std::string> EvaluationSets(const Table& t, const ResultColumns& cols,
+                                        const fs::path& csv) {
+  std::vector<std::string> sets;
+  for (const auto& r : t.rows) {
+    const std::string& e = r[static_cast<size_t>(cols.eval)];
+    if (!e.empty() && std::find(sets.begin(), sets.end(), e) == sets.end()) sets.push_back(e);
+  }
+  if (sets.empty()) throw Error(fmt::format("{}: no finished run succeeded", csv.string()));
+  return sets;
+}
+
+// The requested set, or by default the second (the first held-out one) if there is one.
+std::string ChooseEvaluationSet(const std::vector<std::string>& sets, const std::string& requested,
+                                const fs::path& csv) {
+  std::string eval = requested;
+  if (eval.empty()) eval = sets.size() > 1 ? sets[1] : sets[0];
+  if (std::find(sets.begin(), sets.end(), eval) == sets.end()) {
+    throw Error(fmt::format("{}: no evaluation set '{}' (sets: {})", csv.string(), eval,
+                            fmt::join(sets, ", ")));
+  }
+  return eval;
+}
+
+void CheckGroupAxis(const fs::path& dir, const std::vector<std::string>& axes,
+                    const std::string& group) {
+  if (group.empty()) return;
+  if (std::find(axes.begin(), axes.end(), group) == axes.end()) {
+    throw Error(fmt::format("{}: '{}' is not an axis of this sweep (axes: {})", dir.string(), group,
+                            axes.empty() ? "none" : fmt::format("{}", fmt::join(axes, ", "))));
+  }
+}
+
+// The successful rows on one evaluation set; *failed counts the rows of failed runs.
+std::vector<Sample> CollectSamples(const Table& t, const ResultColumns& cols,
+                                   const std::vector<int>& axis_cols, const std::string& eval,
+                                   const fs::path& csv, const std::string& metric, int* failed) {
+  std::vector<Sample> samples;
+  for (size_t i = 0; i < t.rows.size(); ++i) {
+    const auto& r = t.rows[i];
+    if (r[static_cast<size_t>(cols.status)] != "ok") {
+      ++*failed;
+      continue;
+    }
+    if (r[static_cast<size_t>(cols.eval)] != eval) continue;
+    Sample s;
+    double v;
+    if (!ParseNumber(r[static_cast<size_t>(cols.metric)], &v) || !std::isfinite(v)) {
+      throw Error(fmt::format("{}: row {}: '{}' is not a finite number: '{}'", csv.string(), i + 2,
+                              metric, r[static_cast<size_t>(cols.metric)]));
+    }
+    s.value = v;
+    double run, point;
+    ParseNumber(r[static_cast<size_t>(cols.run)].substr(1), &run);
+    ParseNumber(r[static_cast<size_t>(cols.point)], &point);
+    s.run = static_cast<int>(run);
+    s.point = static_cast<int>(point);
+    for (int c : axis_cols) s.labels.push_back(c >= 0 ? r[static_cast<size_t>(c)] : "");
+    samples.push_back(std::move(s));
+  }
+  return samples;
+}
+
+// One row per point: its axis labels and the metric's summary over its runs.
+std::string PointsMarkdown(const std::vector<std::string>& axes, const std::vector<Sample>& samples,
+                           const std::string& metric) {
+  std::string md = "## Points\n\n|";
+  for (const std::string& a : axes) md += " " + a + " |";
+  md += fmt::format(" runs | {} mean ± std | min | median | max |\n|", metric);
+  for (size_t i = 0; i < axes.size() + 5; ++i) md += "---|";
+  md += "\n";
+  for (const auto& [key, runs] :
+       GroupBy(samples, [](const Sample& s) { return std::to_string(s.point); })) {
+    std::vector<double> v;
+    for (const Sample* s : runs) v.push_back(s->value);
+    const stats::SampleSummary s = stats::Summarize(v);
+    md += "|";
+    for (const std::string& l : runs.front()->labels) md += " " + l + " |";
+    md += fmt::format(" {} | {} ± {} | {} | {} | {} |\n", s.n, Fmt(s.mean), Fmt(s.std), Fmt(s.min),
+                      Fmt(s.median), Fmt(s.max));
+  }
+  return md + "\n";
+}
+
+// The figures of a report, each with its caption.
+struct ReportFigures {
+  std::vector<plot::Figure> figures;
+  std::vector<std::pair<std::string, std::string>> notes;  // file, caption
+
+  void Add(plot::Figure f, const std::string& caption) {
+    notes.emplace_back(f.file, caption);
+    figures.push_back(std::move(f));
+  }
+};
+
+// True if every group of every comparison is named by a number (the axis can be an x axis).
+bool IsNumericAxis(const std::vector<Comparison>& comparisons) {
+  bool numeric = true;
+  for (const Comparison& c : comparisons) {
+    for (const stats::Group& g : c.groups) {
+      double v;
+      numeric = numeric && ParseNumber(g.name, &v);
+    }
+  }
+  return numeric;
+}
+
+// Error bars against a numeric axis, one series per slice.
+plot::Figure ErrorBarFigure(const std::vector<Comparison>& comparisons, const std::string& axis,
+                            const std::string& eval, const std::string& metric) {
+  plot::Figure f;
+  f.file = fmt::format("{}_vs_{}", metric, FileStem(axis));
+  f.title = fmt::format("{} ({}) against {}", metric, eval, axis);
+  plot::Panel p{"mean ± std over runs", axis, metric, false, false, {}, {}};
+  for (const Comparison& c : comparisons) {
+    plot::Series s{c.title, {}, {}, {}, "line+markers"};
+    for (size_t g = 0; g < c.groups.size(); ++g) {
+      double x;
+      ParseNumber(c.groups[g].name, &x);
+      s.x.push_back(x);
+      s.y.push_back(c.summaries[g].mean);
+      s.yerr.push_back(std::isfinite(c.summaries[g].std) ? c.summaries[g].std : 0.0);
+    }
+    p.series.push_back(std::move(s));
+  }
+  std::vector<double> xs, ys;
+  for (const plot::Series& s : p.series) {
+    xs.insert(xs.end(), s.x.begin(), s.x.end());
+    ys.insert(ys.end(), s.y.begin(), s.y.end());
+  }
+  p.logx = SpansDecades(xs);
+  p.logy = SpansDecades(ys);
+  f.panels.push_back(std::move(p));
+  return f;
+}
+
+// Box plots with letters, a panel per slice (at most 12).
+plot::Figure BoxFigure(const std::vector<Comparison>& comparisons, const std::string& axis,
+                       const std::string& eval, const std::string& metric) {
+  plot::Figure box;
+  box.file = "box_" + FileStem(axis);
+  box.title = fmt::format("{} ({}) per {}", metric, eval, axis);
+  for (size_t i = 0; i < comparisons.size() && i < 12; ++i) {
+    const Comparison& c = comparisons[i];
+    plot::Panel p{c.title, axis, metric, false, false, {}, {}};
+    std::vector<double> all;
+    for (size_t g = 0; g < c.groups.size(); ++g) {
+      p.boxes.push_back({c.groups[g].name, c.groups[g].values,
+                         c.tested ? c.comparison.letters[g] : std::string()});
+      all.insert(all.end(), c.groups[g].values.begin(), c.groups[g].values.end());
+    }
+    p.logy = SpansDecades(all);
+    box.panels.push_back(std::move(p));
+  }
+  return box;
+}
+
+// The section of one axis: its comparisons per slice of the other axes (and pooled), in
+// markdown, and its figures.
+std::string AxisSection(const std::vector<Sample>& samples, const std::vector<std::string>& axes,
+                        size_t a, const std::string& eval, const ReportOptions& options,
+                        ReportFigures* figures) {
+  std::string md = fmt::format("## {}\n\n", axes[a]);
+  const auto slices = GroupBy(samples, [&](const Sample& s) { return Join(axes, s.labels, a); });
+  std::vector<Comparison> comparisons;
+  for (const auto& [title, members] : slices) {
+    std::vector<Sample> slice;
+    for (const Sample* s : members) slice.push_back(*s);
+    comparisons.push_back(Compare(title.empty() ? "all runs" : title,
+                                  GroupBy(slice, [&](const Sample& s) { return s.labels[a]; }),
+                                  options));
+  }
+  for (const Comparison& c : comparisons) md += ComparisonMarkdown(c, axes[a], options.metric);
+  if (slices.size() > 1) {
+    md += ComparisonMarkdown(
+        Compare(fmt::format("pooled over the other axes"),
+                GroupBy(samples, [&](const Sample& s) { return s.labels[a]; }), options),
+        axes[a], options.metric);
+  }
+  if (IsNumericAxis(comparisons)) {
+    plot::Figure f = ErrorBarFigure(comparisons, axes[a], eval, options.metric);
+    const std::string caption = f.title;
+    figures->Add(std::move(f), caption);
+  }
+  plot::Figure box = BoxFigure(comparisons, axes[a], eval, options.metric);
+  const std::string caption = box.title;
+  figures->Add(std::move(box), caption);
+  return md;
+}
+
+// The training curves and, on a held-out set, the predictions of the best run.
+void AddRunFigures(const fs::path& dir, const std::vector<Sample>& samples,
+                   const std::vector<std::string>& axes, const std::string& eval,
+                   const ReportOptions& options, ReportFigures* figures) {
+  plot::Figure curves = CurvesFigure(dir, samples, axes, 12);
+  if (!curves.panels.empty()) {
+    const std::string caption = curves.title;
+    figures->Add(std::move(curves), caption);
+  }
+  if (eval == "validation" || samples.empty()) return;
+  const Sample& best =
+      *std::min_element(samples.begin(), samples.end(),
+                        [](const Sample& x, const Sample& y) { return x.value < y.value; });
+  std::string described;
+  plot::Figure f = PredictionFigure(dir, best.run, eval, options.max_samples, &described);
+  if (!f.panels.empty()) figures->Add(std::move(f), "Measured and predicted: " + described);
+}
+
+std::string FiguresMarkdown(const ReportFigures& figures) {
+  std::string md = "## Figures\n\n";
+  for (const auto& [file, caption] : figures.notes) {
+    md += fmt::format("{}\n\n![{}]({}.png) ([SVG]({}.svg))\n\n", caption, caption, file, file);
+  }
+  return md;
+}
+
 }  // namespace
 
 bool ReportOptions::IsValid(std::string* error) const {
@@ -276,65 +519,16 @@ ReportSummary WriteReport(const fs::path& dir, const ReportOptions& options) {
     throw Error(fmt::format("{}: no results yet (no finished run)", dir.string()));
   }
   const Table t = ReadCsvFile(csv, true);
-  const int metric = t.Find(options.metric);
-  const int eval_col = t.Find("eval"), status = t.Find("status"), run_col = t.Find("run"),
-            point_col = t.Find("point");
-  if (metric < 0) {
-    throw Error(fmt::format("{}: no column '{}' (columns: {})", csv.string(), options.metric,
-                            fmt::join(t.header, ", ")));
-  }
-  if (eval_col < 0 || status < 0 || run_col < 0 || point_col < 0) {
-    throw Error(fmt::format("{}: not a sweep results table (needs run, point, eval, status)",
-                            csv.string()));
-  }
-  // The evaluation sets there are, in order.
-  std::vector<std::string> sets;
-  for (const auto& r : t.rows) {
-    const std::string& e = r[static_cast<size_t>(eval_col)];
-    if (!e.empty() && std::find(sets.begin(), sets.end(), e) == sets.end()) sets.push_back(e);
-  }
-  if (sets.empty()) throw Error(fmt::format("{}: no finished run succeeded", csv.string()));
-  std::string eval = options.eval;
-  if (eval.empty()) eval = sets.size() > 1 ? sets[1] : sets[0];
-  if (std::find(sets.begin(), sets.end(), eval) == sets.end()) {
-    throw Error(fmt::format("{}: no evaluation set '{}' (sets: {})", csv.string(), eval,
-                            fmt::join(sets, ", ")));
-  }
-  std::vector<std::string> axes = info.axes;
-  if (!options.group.empty()) {
-    if (std::find(axes.begin(), axes.end(), options.group) == axes.end()) {
-      throw Error(fmt::format("{}: '{}' is not an axis of this sweep (axes: {})", dir.string(),
-                              options.group,
-                              axes.empty() ? "none" : fmt::format("{}", fmt::join(axes, ", "))));
-    }
-  }
+  const ResultColumns cols = FindResultColumns(t, csv, options.metric);
+  const std::vector<std::string> sets = EvaluationSets(t, cols, csv);
+  const std::string eval = ChooseEvaluationSet(sets, options.eval, csv);
+  const std::vector<std::string>& axes = info.axes;
+  CheckGroupAxis(dir, axes, options.group);
   std::vector<int> axis_cols;
   for (const std::string& a : axes) axis_cols.push_back(t.Find(a));
-
-  std::vector<Sample> samples;
   int failed = 0;
-  for (size_t i = 0; i < t.rows.size(); ++i) {
-    const auto& r = t.rows[i];
-    if (r[static_cast<size_t>(status)] != "ok") {
-      ++failed;
-      continue;
-    }
-    if (r[static_cast<size_t>(eval_col)] != eval) continue;
-    Sample s;
-    double v;
-    if (!ParseNumber(r[static_cast<size_t>(metric)], &v) || !std::isfinite(v)) {
-      throw Error(fmt::format("{}: row {}: '{}' is not a finite number: '{}'", csv.string(), i + 2,
-                              options.metric, r[static_cast<size_t>(metric)]));
-    }
-    s.value = v;
-    double run, point;
-    ParseNumber(r[static_cast<size_t>(run_col)].substr(1), &run);
-    ParseNumber(r[static_cast<size_t>(point_col)], &point);
-    s.run = static_cast<int>(run);
-    s.point = static_cast<int>(point);
-    for (int c : axis_cols) s.labels.push_back(c >= 0 ? r[static_cast<size_t>(c)] : "");
-    samples.push_back(std::move(s));
-  }
+  const std::vector<Sample> samples =
+      CollectSamples(t, cols, axis_cols, eval, csv, options.metric, &failed);
 
   const fs::path out = options.out_dir.empty() ? dir / "report" : options.out_dir;
   const SweepCounts counts = CountRuns(dir);
@@ -344,127 +538,20 @@ ReportSummary WriteReport(const fs::path& dir, const ReportOptions& options) {
       "`{}` on the evaluation set `{}` ({} rows; sets: {}).\n\n",
       dir.string(), info.spec.string(), counts.done, counts.total, counts.failed, counts.left(),
       options.metric, eval, samples.size(), fmt::join(sets, ", "));
-
-  // Per point.
-  md += "## Points\n\n|";
-  for (const std::string& a : axes) md += " " + a + " |";
-  md += fmt::format(" runs | {} mean ± std | min | median | max |\n|", options.metric);
-  for (size_t i = 0; i < axes.size() + 5; ++i) md += "---|";
-  md += "\n";
-  for (const auto& [key, runs] :
-       GroupBy(samples, [](const Sample& s) { return std::to_string(s.point); })) {
-    std::vector<double> v;
-    for (const Sample* s : runs) v.push_back(s->value);
-    const stats::SampleSummary s = stats::Summarize(v);
-    md += "|";
-    for (const std::string& l : runs.front()->labels) md += " " + l + " |";
-    md += fmt::format(" {} | {} ± {} | {} | {} | {} |\n", s.n, Fmt(s.mean), Fmt(s.std), Fmt(s.min),
-                      Fmt(s.median), Fmt(s.max));
-  }
-  md += "\n";
-
-  std::vector<plot::Figure> figures;
-  std::vector<std::pair<std::string, std::string>> figure_notes;  // file, caption
+  md += PointsMarkdown(axes, samples, options.metric);
+  ReportFigures figures;
   for (size_t a = 0; a < axes.size(); ++a) {
     if (!options.group.empty() && axes[a] != options.group) continue;
-    md += fmt::format("## {}\n\n", axes[a]);
-    const auto slices = GroupBy(samples, [&](const Sample& s) { return Join(axes, s.labels, a); });
-    std::vector<Comparison> comparisons;
-    for (const auto& [title, members] : slices) {
-      std::vector<Sample> slice;
-      for (const Sample* s : members) slice.push_back(*s);
-      comparisons.push_back(Compare(title.empty() ? "all runs" : title,
-                                    GroupBy(slice, [&](const Sample& s) { return s.labels[a]; }),
-                                    options));
-    }
-    for (const Comparison& c : comparisons) md += ComparisonMarkdown(c, axes[a], options.metric);
-    if (slices.size() > 1) {
-      md += ComparisonMarkdown(
-          Compare(fmt::format("pooled over the other axes"),
-                  GroupBy(samples, [&](const Sample& s) { return s.labels[a]; }), options),
-          axes[a], options.metric);
-    }
-    // Error bars against a numeric axis, one series per slice.
-    bool numeric = true;
-    for (const Comparison& c : comparisons) {
-      for (const stats::Group& g : c.groups) {
-        double v;
-        numeric = numeric && ParseNumber(g.name, &v);
-      }
-    }
-    const std::string stem = FileStem(axes[a]);
-    if (numeric) {
-      plot::Figure f;
-      f.file = fmt::format("{}_vs_{}", options.metric, stem);
-      f.title = fmt::format("{} ({}) against {}", options.metric, eval, axes[a]);
-      plot::Panel p{"mean ± std over runs", axes[a], options.metric, false, false, {}, {}};
-      for (const Comparison& c : comparisons) {
-        plot::Series s{c.title, {}, {}, {}, "line+markers"};
-        for (size_t g = 0; g < c.groups.size(); ++g) {
-          double x;
-          ParseNumber(c.groups[g].name, &x);
-          s.x.push_back(x);
-          s.y.push_back(c.summaries[g].mean);
-          s.yerr.push_back(std::isfinite(c.summaries[g].std) ? c.summaries[g].std : 0.0);
-        }
-        p.series.push_back(std::move(s));
-      }
-      std::vector<double> xs, ys;
-      for (const plot::Series& s : p.series) {
-        xs.insert(xs.end(), s.x.begin(), s.x.end());
-        ys.insert(ys.end(), s.y.begin(), s.y.end());
-      }
-      p.logx = SpansDecades(xs);
-      p.logy = SpansDecades(ys);
-      f.panels.push_back(std::move(p));
-      figure_notes.emplace_back(f.file, f.title);
-      figures.push_back(std::move(f));
-    }
-    // Box plots with letters, a panel per slice.
-    plot::Figure box;
-    box.file = "box_" + stem;
-    box.title = fmt::format("{} ({}) per {}", options.metric, eval, axes[a]);
-    for (size_t i = 0; i < comparisons.size() && i < 12; ++i) {
-      const Comparison& c = comparisons[i];
-      plot::Panel p{c.title, axes[a], options.metric, false, false, {}, {}};
-      std::vector<double> all;
-      for (size_t g = 0; g < c.groups.size(); ++g) {
-        p.boxes.push_back({c.groups[g].name, c.groups[g].values,
-                           c.tested ? c.comparison.letters[g] : std::string()});
-        all.insert(all.end(), c.groups[g].values.begin(), c.groups[g].values.end());
-      }
-      p.logy = SpansDecades(all);
-      box.panels.push_back(std::move(p));
-    }
-    figure_notes.emplace_back(box.file, box.title);
-    figures.push_back(std::move(box));
+    md += AxisSection(samples, axes, a, eval, options, &figures);
   }
-  plot::Figure curves = CurvesFigure(dir, samples, axes, 12);
-  if (!curves.panels.empty()) {
-    figure_notes.emplace_back(curves.file, curves.title);
-    figures.push_back(std::move(curves));
-  }
-  if (eval != "validation" && !samples.empty()) {
-    const Sample& best =
-        *std::min_element(samples.begin(), samples.end(),
-                          [](const Sample& x, const Sample& y) { return x.value < y.value; });
-    std::string described;
-    plot::Figure f = PredictionFigure(dir, best.run, eval, options.max_samples, &described);
-    if (!f.panels.empty()) {
-      figure_notes.emplace_back(f.file, "Measured and predicted: " + described);
-      figures.push_back(std::move(f));
-    }
-  }
+  AddRunFigures(dir, samples, axes, eval, options, &figures);
 
   ReportSummary summary;
   summary.eval = eval;
   summary.rows = static_cast<int>(samples.size());
   if (options.figures) {
-    summary.figures = plot::Render(figures, out, options.render);
-    md += "## Figures\n\n";
-    for (const auto& [file, caption] : figure_notes) {
-      md += fmt::format("{}\n\n![{}]({}.png) ([SVG]({}.svg))\n\n", caption, caption, file, file);
-    }
+    summary.figures = plot::Render(figures.figures, out, options.render);
+    md += FiguresMarkdown(figures);
   }
   if (failed > 0) md += fmt::format("{} failed runs are left out (see results.csv).\n", failed);
   summary.markdown = out / "README.md";

@@ -339,15 +339,12 @@ void CheckKeyClashes(const SweepSpec& spec) {
   }
 }
 
-}  // namespace
-
-const char* SweepModeToString(SweepMode mode) { return mode == SweepMode::kGrid ? "grid" : "zip"; }
-
-SweepSpec SweepSpec::FromFile(const fs::path& path, const std::vector<std::string>& overrides) {
+// The spec's TOML with the command line's overrides applied (recorded in *o).
+toml::table ParseSpecFile(const fs::path& path, const std::vector<std::string>& overrides,
+                          Origins* o) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) throw Error(fmt::format("{}: no such file", path.string()));
-  Origins o;
-  o.file = path.string();
+  o->file = path.string();
   toml::table root;
   try {
     root = toml::parse_file(path.string());
@@ -355,121 +352,149 @@ SweepSpec SweepSpec::FromFile(const fs::path& path, const std::vector<std::strin
     throw Error(fmt::format("{}:{}:{}: {}", path.string(), e.source().begin.line,
                             e.source().begin.column, e.description()));
   }
-  for (const std::string& a : overrides) ApplySpecOverride(root, a, &o);
+  for (const std::string& a : overrides) ApplySpecOverride(root, a, o);
+  return root;
+}
 
-  SweepSpec spec;
-  spec.path = fs::absolute(path).lexically_normal();
-  const fs::path dir = spec.path.parent_path();
-  CheckKeys(root, "",
-            {"base", "title", "mode", "repeats", "set", "axes", "tie", "folds", "evaluate",
-             "chain_epochs"},
-            o);
-
+// base (the training configuration, relative to the spec), title, mode, repeats and
+// chain_epochs.
+void ReadTopLevel(const toml::table& root, const Origins& o, SweepSpec* spec) {
+  std::error_code ec;
+  const fs::path dir = spec->path.parent_path();
   const toml::node* base = root.get("base");
   if (base == nullptr)
     throw Error(fmt::format("{}: missing key 'base' (the training configuration)", o.file));
   const std::string base_text = GetString(root, "base", "/base", o, "");
-  spec.base = (dir / base_text).lexically_normal();
-  if (fs::path(base_text).is_absolute()) spec.base = base_text;
-  if (!fs::is_regular_file(spec.base, ec)) {
+  spec->base = (dir / base_text).lexically_normal();
+  if (fs::path(base_text).is_absolute()) spec->base = base_text;
+  if (!fs::is_regular_file(spec->base, ec)) {
     throw Error(fmt::format("{}: base '{}': no such file", Where(o, "/base", *base), base_text));
   }
-  spec.title = GetString(root, "title", "/title", o, spec.path.stem().string());
+  spec->title = GetString(root, "title", "/title", o, spec->path.stem().string());
   const std::string mode = GetString(root, "mode", "/mode", o, "grid");
   if (mode == "grid") {
-    spec.mode = SweepMode::kGrid;
+    spec->mode = SweepMode::kGrid;
   } else if (mode == "zip") {
-    spec.mode = SweepMode::kZip;
+    spec->mode = SweepMode::kZip;
   } else {
     throw Error(fmt::format("{}: mode is '{}', expected grid or zip",
                             Where(o, "/mode", *root.get("mode")), mode));
   }
-  spec.repeats = static_cast<int>(GetInt(root, "repeats", "/repeats", o, 1, 1, 1000));
+  spec->repeats = static_cast<int>(GetInt(root, "repeats", "/repeats", o, 1, 1, 1000));
   if (const toml::node* chain = root.get("chain_epochs")) {
     if (!chain->is_boolean()) {
       throw Error(
           fmt::format("{}: chain_epochs must be true or false", Where(o, "/chain_epochs", *chain)));
     }
-    spec.chain_epochs = *chain->value<bool>();
+    spec->chain_epochs = *chain->value<bool>();
   }
+}
 
+// [tie]: keys that take the value of an axis.
+void ReadTies(const toml::table& tie, const Origins& o, SweepSpec* spec) {
+  for (const auto& [key, at, node] : InWrittenOrder(tie)) {
+    const std::string where = o.Of("tie/" + key, at);
+    if (!node->is_string()) {
+      throw Error(fmt::format("{}: tie '{}' must name an axis (a string)", where, key));
+    }
+    const std::string axis = node->as_string()->get();
+    const bool known = std::any_of(spec->axes.begin(), spec->axes.end(),
+                                   [&](const Axis& a) { return a.key == axis; });
+    if (!known) {
+      std::string list;
+      for (const Axis& a : spec->axes) list += (list.empty() ? "" : ", ") + a.key;
+      throw Error(fmt::format("{}: tie '{}' = '{}' is not an axis (axes: {})", where, key, axis,
+                              list.empty() ? "none" : list));
+    }
+    spec->ties.push_back({key, axis, where});
+  }
+}
+
+// [folds]: kind, validation and count.
+void ReadFolds(const toml::table& folds, const Origins& o, SweepSpec* spec) {
+  CheckKeys(folds, "folds", {"kind", "validation", "count"}, o);
+  const std::string kind = GetString(folds, "kind", "folds/kind", o, "none");
+  if (kind == "loto") {
+    spec->folds = FoldScheme::kLeaveOneTrajectoryOut;
+  } else if (kind != "none") {
+    throw Error(fmt::format("{}: folds.kind is '{}', expected loto or none",
+                            Where(o, "folds/kind", *folds.get("kind")), kind));
+  }
+  const std::string validation = GetString(folds, "validation", "folds/validation", o, "next");
+  if (validation != "next" && validation != "config") {
+    throw Error(fmt::format(
+        "{}: folds.validation is '{}', expected next (the next file in name order) or config "
+        "(the base configuration's split)",
+        Where(o, "folds/validation", *folds.get("validation")), validation));
+  }
+  spec->fold_validation_next = validation == "next";
+  spec->fold_count = static_cast<int>(GetInt(folds, "count", "folds/count", o, 0, 0, 100000));
+}
+
+// [evaluate]: the extra evaluation sets, named by their file or folder, and on_bad_row.
+void ReadEvaluate(const toml::table& ev, const Origins& o, SweepSpec* spec) {
+  std::error_code ec;
+  const fs::path dir = spec->path.parent_path();
+  CheckKeys(ev, "evaluate", {"data", "on_bad_row"}, o);
+  std::set<std::string> names;
+  for (const std::string& p : GetStrings(ev, "data", "evaluate/data", o)) {
+    const std::string where = Where(o, "evaluate/data", *ev.get("data"));
+    const bool from_command_line = o.overridden.count("evaluate/data") != 0;
+    fs::path full = fs::path(p).is_absolute() ? fs::path(p)
+                    : from_command_line       ? fs::absolute(p).lexically_normal()
+                                              : (dir / p).lexically_normal();
+    if (!fs::exists(full, ec)) {
+      throw Error(fmt::format("{}: evaluate.data '{}': no such file or folder", where, p));
+    }
+    std::string name = full.filename().string();
+    if (name.empty()) name = full.parent_path().filename().string();
+    if (name == "validation" || name == "test" || !names.insert(name).second) {
+      throw Error(fmt::format(
+          "{}: evaluate.data: two sets named '{}' (sets are named by their file or folder; "
+          "'validation' and 'test' are reserved)",
+          where, name));
+    }
+    spec->evaluate.push_back({name, fs::absolute(full)});
+  }
+  spec->evaluate_on_bad_row = GetString(ev, "on_bad_row", "evaluate/on_bad_row", o, "error");
+  if (spec->evaluate_on_bad_row != "error" && spec->evaluate_on_bad_row != "skip") {
+    throw Error(fmt::format("{}: evaluate.on_bad_row is '{}', expected error or skip",
+                            Where(o, "evaluate/on_bad_row", *ev.get("on_bad_row")),
+                            spec->evaluate_on_bad_row));
+  }
+}
+
+// mode = "zip" pairs the axes' values: they must have as many each.
+void CheckZipLengths(const SweepSpec& spec) {
+  if (spec.mode != SweepMode::kZip) return;
+  for (const Axis& a : spec.axes) {
+    if (a.values.size() != spec.axes.front().values.size()) {
+      throw Error(fmt::format(
+          "{}: mode = \"zip\" pairs the axes' values, but '{}' has {} and '{}' has {}", a.where,
+          a.key, a.values.size(), spec.axes.front().key, spec.axes.front().values.size()));
+    }
+  }
+}
+}  // namespace
+
+const char* SweepModeToString(SweepMode mode) { return mode == SweepMode::kGrid ? "grid" : "zip"; }
+
+SweepSpec SweepSpec::FromFile(const fs::path& path, const std::vector<std::string>& overrides) {
+  Origins o;
+  const toml::table root = ParseSpecFile(path, overrides, &o);
+  SweepSpec spec;
+  spec.path = fs::absolute(path).lexically_normal();
+  CheckKeys(root, "",
+            {"base", "title", "mode", "repeats", "set", "axes", "tie", "folds", "evaluate",
+             "chain_epochs"},
+            o);
+  ReadTopLevel(root, o, &spec);
   if (const toml::table* set = SectionTable(root, "set", o)) FlattenSet(*set, "", o, &spec.set);
   if (const toml::table* axes = SectionTable(root, "axes", o)) ReadAxes(*axes, o, &spec);
-  if (const toml::table* tie = SectionTable(root, "tie", o)) {
-    for (const auto& [key, at, node] : InWrittenOrder(*tie)) {
-      const std::string where = o.Of("tie/" + key, at);
-      if (!node->is_string()) {
-        throw Error(fmt::format("{}: tie '{}' must name an axis (a string)", where, key));
-      }
-      const std::string axis = node->as_string()->get();
-      const bool known = std::any_of(spec.axes.begin(), spec.axes.end(),
-                                     [&](const Axis& a) { return a.key == axis; });
-      if (!known) {
-        std::string list;
-        for (const Axis& a : spec.axes) list += (list.empty() ? "" : ", ") + a.key;
-        throw Error(fmt::format("{}: tie '{}' = '{}' is not an axis (axes: {})", where, key, axis,
-                                list.empty() ? "none" : list));
-      }
-      spec.ties.push_back({key, axis, where});
-    }
-  }
-  if (const toml::table* folds = SectionTable(root, "folds", o)) {
-    CheckKeys(*folds, "folds", {"kind", "validation", "count"}, o);
-    const std::string kind = GetString(*folds, "kind", "folds/kind", o, "none");
-    if (kind == "loto") {
-      spec.folds = FoldScheme::kLeaveOneTrajectoryOut;
-    } else if (kind != "none") {
-      throw Error(fmt::format("{}: folds.kind is '{}', expected loto or none",
-                              Where(o, "folds/kind", *folds->get("kind")), kind));
-    }
-    const std::string validation = GetString(*folds, "validation", "folds/validation", o, "next");
-    if (validation != "next" && validation != "config") {
-      throw Error(fmt::format(
-          "{}: folds.validation is '{}', expected next (the next file in name order) or config "
-          "(the base configuration's split)",
-          Where(o, "folds/validation", *folds->get("validation")), validation));
-    }
-    spec.fold_validation_next = validation == "next";
-    spec.fold_count = static_cast<int>(GetInt(*folds, "count", "folds/count", o, 0, 0, 100000));
-  }
-  if (const toml::table* ev = SectionTable(root, "evaluate", o)) {
-    CheckKeys(*ev, "evaluate", {"data", "on_bad_row"}, o);
-    std::set<std::string> names;
-    for (const std::string& p : GetStrings(*ev, "data", "evaluate/data", o)) {
-      const std::string where = Where(o, "evaluate/data", *ev->get("data"));
-      const bool from_command_line = o.overridden.count("evaluate/data") != 0;
-      fs::path full = fs::path(p).is_absolute() ? fs::path(p)
-                      : from_command_line       ? fs::absolute(p).lexically_normal()
-                                                : (dir / p).lexically_normal();
-      if (!fs::exists(full, ec)) {
-        throw Error(fmt::format("{}: evaluate.data '{}': no such file or folder", where, p));
-      }
-      std::string name = full.filename().string();
-      if (name.empty()) name = full.parent_path().filename().string();
-      if (name == "validation" || name == "test" || !names.insert(name).second) {
-        throw Error(fmt::format(
-            "{}: evaluate.data: two sets named '{}' (sets are named by their file or folder; "
-            "'validation' and 'test' are reserved)",
-            where, name));
-      }
-      spec.evaluate.push_back({name, fs::absolute(full)});
-    }
-    spec.evaluate_on_bad_row = GetString(*ev, "on_bad_row", "evaluate/on_bad_row", o, "error");
-    if (spec.evaluate_on_bad_row != "error" && spec.evaluate_on_bad_row != "skip") {
-      throw Error(fmt::format("{}: evaluate.on_bad_row is '{}', expected error or skip",
-                              Where(o, "evaluate/on_bad_row", *ev->get("on_bad_row")),
-                              spec.evaluate_on_bad_row));
-    }
-  }
-  if (spec.mode == SweepMode::kZip) {
-    for (const Axis& a : spec.axes) {
-      if (a.values.size() != spec.axes.front().values.size()) {
-        throw Error(fmt::format(
-            "{}: mode = \"zip\" pairs the axes' values, but '{}' has {} and '{}' has {}", a.where,
-            a.key, a.values.size(), spec.axes.front().key, spec.axes.front().values.size()));
-      }
-    }
-  }
+  if (const toml::table* tie = SectionTable(root, "tie", o)) ReadTies(*tie, o, &spec);
+  if (const toml::table* folds = SectionTable(root, "folds", o)) ReadFolds(*folds, o, &spec);
+  if (const toml::table* ev = SectionTable(root, "evaluate", o)) ReadEvaluate(*ev, o, &spec);
+  CheckZipLengths(spec);
   CheckKeyClashes(spec);
   std::stringstream ss;
   ss << root;
@@ -530,6 +555,119 @@ std::string TomlList(const std::vector<std::string>& items) {
   return out + "]";
 }
 
+// The configuration overrides of one point (the spec's [set], then its axis values and ties)
+// and its axis labels.
+struct PointSettings {
+  std::vector<io::ConfigOverride> overrides;
+  std::vector<std::string> labels;
+};
+
+PointSettings PointSettingsOf(const SweepSpec& spec, const std::vector<size_t>& idx) {
+  PointSettings point;
+  // Relative paths in spec values are relative to the spec; in --set values, to the
+  // working directory.
+  auto dir = [&spec](const std::string& where) {
+    return where.rfind("--set", 0) == 0 ? fs::path() : spec.path.parent_path();
+  };
+  for (const Setting& s : spec.set) {
+    point.overrides.push_back({s.key + "=" + s.toml, s.where, dir(s.where)});
+  }
+  for (size_t a = 0; a < spec.axes.size(); ++a) {
+    const Axis& axis = spec.axes[a];
+    const AxisValue& v = axis.values[idx[a]];
+    point.overrides.push_back({axis.key + "=" + v.toml,
+                               fmt::format("{} (axis '{}' = {})", axis.where, axis.key, v.label),
+                               dir(axis.where)});
+    point.labels.push_back(v.label);
+  }
+  for (const Tie& t : spec.ties) {
+    size_t a = 0;
+    while (spec.axes[a].key != t.axis) ++a;
+    const AxisValue& v = spec.axes[a].values[idx[a]];
+    point.overrides.push_back({t.key + "=" + v.toml,
+                               fmt::format("{} (tie '{}' = {})", t.where, t.key, v.label),
+                               dir(t.where)});
+    point.labels.push_back(v.label);
+  }
+  return point;
+}
+
+// The names of a point's data files under [folds] kind = "loto" (none otherwise), cached in
+// *files_of by data.dir and data.files.
+std::vector<std::string> FoldFilesOf(const SweepSpec& spec,
+                                     const std::vector<io::ConfigOverride>& overrides, int point,
+                                     std::map<std::string, std::vector<std::string>>* files_of) {
+  if (spec.folds != FoldScheme::kLeaveOneTrajectoryOut) return {};
+  io::Config c = io::Config::FromFile(spec.base, overrides);
+  const train::TrainConfig tc = train::TrainConfig::FromConfig(c);
+  const std::string cache_key = tc.data.dir.string() + "\n" + TomlList(tc.data.files);
+  auto it = files_of->find(cache_key);
+  if (it == files_of->end()) {
+    std::vector<std::string> names;
+    for (const std::string& f : train::ResolveDataFiles(tc.data)) {
+      names.push_back(fs::path(f).filename().string());
+    }
+    it = files_of->emplace(cache_key, std::move(names)).first;
+  }
+  std::vector<std::string> fold_files = it->second;
+  if (fold_files.size() < (spec.fold_validation_next ? 3u : 2u)) {
+    throw Error(fmt::format(
+        "{}: [folds] kind = \"loto\" needs at least {} data files; point {} has {}",
+        spec.path.string(), spec.fold_validation_next ? 3 : 2, point, fold_files.size()));
+  }
+  return fold_files;
+}
+
+size_t NumFolds(const SweepSpec& spec, const std::vector<std::string>& fold_files) {
+  if (fold_files.empty()) return 1;
+  return spec.fold_count > 0
+             ? std::min<size_t>(static_cast<size_t>(spec.fold_count), fold_files.size())
+             : fold_files.size();
+}
+
+// The overrides that make fold f: train on every file but the held-out one (and, with
+// validation = "next", validate on the file after it).
+void AddFoldOverrides(const SweepSpec& spec, const std::vector<std::string>& fold_files, size_t f,
+                      RunSpec* run) {
+  run->fold = fold_files[f];
+  std::vector<std::string> train_files;
+  for (const std::string& name : fold_files) {
+    if (name != run->fold) train_files.push_back(name);
+  }
+  const std::string fold_origin = fmt::format("{} (fold {}: {})", spec.path.string(), f, run->fold);
+  run->overrides.push_back({fmt::format("data.files={}", TomlList(train_files)), fold_origin, {}});
+  if (spec.fold_validation_next) {
+    run->overrides.push_back({"split.kind=\"trajectory\"", fold_origin, {}});
+    run->overrides.push_back({fmt::format("split.validation_files={}",
+                                          TomlList({fold_files[(f + 1) % fold_files.size()]})),
+                              fold_origin,
+                              {}});
+  }
+}
+
+// Repeat r of a point (seeds + r) on fold f, with its resolved configuration and evaluation sets.
+RunSpec MakeRun(const SweepSpec& spec, int index, int point, const PointSettings& settings,
+                std::uint64_t train_seed, std::uint64_t split_seed, int r,
+                const std::vector<std::string>& fold_files, size_t f) {
+  RunSpec run;
+  run.index = index;
+  run.point = point;
+  run.repeat = r;
+  run.labels = settings.labels;
+  run.train_seed = train_seed + static_cast<std::uint64_t>(r);
+  run.split_seed = split_seed + static_cast<std::uint64_t>(r);
+  run.overrides = settings.overrides;
+  const std::string repeat_origin = fmt::format("{} (repeat {})", spec.path.string(), r);
+  run.overrides.push_back({fmt::format("training.seed={}", run.train_seed), repeat_origin, {}});
+  run.overrides.push_back({fmt::format("split.seed={}", run.split_seed), repeat_origin, {}});
+  if (!fold_files.empty()) AddFoldOverrides(spec, fold_files, f, &run);
+  io::Config c = io::Config::FromFile(spec.base, run.overrides);
+  const train::TrainConfig tc = train::TrainConfig::FromConfig(c);
+  run.config_toml = c.ToResolvedToml();
+  if (!run.fold.empty()) run.evaluate.push_back({"test", tc.data.dir / run.fold});
+  run.evaluate.insert(run.evaluate.end(), spec.evaluate.begin(), spec.evaluate.end());
+  return run;
+}
 }  // namespace
 
 std::vector<RunSpec> ExpandRuns(const SweepSpec& spec) {
@@ -537,103 +675,17 @@ std::vector<RunSpec> ExpandRuns(const SweepSpec& spec) {
   const int points = spec.NumPoints();
   std::map<std::string, std::vector<std::string>> files_of;  // data.dir + files → names
   for (int p = 0; p < points; ++p) {
-    const std::vector<size_t> idx = PointValues(spec, p);
-    std::vector<io::ConfigOverride> overrides;
-    std::vector<std::string> labels;
-    // Relative paths in spec values are relative to the spec; in --set values, to the
-    // working directory.
-    auto dir = [&spec](const std::string& where) {
-      return where.rfind("--set", 0) == 0 ? fs::path() : spec.path.parent_path();
-    };
-    for (const Setting& s : spec.set) {
-      overrides.push_back({s.key + "=" + s.toml, s.where, dir(s.where)});
-    }
-    for (size_t a = 0; a < spec.axes.size(); ++a) {
-      const Axis& axis = spec.axes[a];
-      const AxisValue& v = axis.values[idx[a]];
-      overrides.push_back({axis.key + "=" + v.toml,
-                           fmt::format("{} (axis '{}' = {})", axis.where, axis.key, v.label),
-                           dir(axis.where)});
-      labels.push_back(v.label);
-    }
-    for (const Tie& t : spec.ties) {
-      size_t a = 0;
-      while (spec.axes[a].key != t.axis) ++a;
-      const AxisValue& v = spec.axes[a].values[idx[a]];
-      overrides.push_back({t.key + "=" + v.toml,
-                           fmt::format("{} (tie '{}' = {})", t.where, t.key, v.label),
-                           dir(t.where)});
-      labels.push_back(v.label);
-    }
+    const PointSettings settings = PointSettingsOf(spec, PointValues(spec, p));
     // Seeds of the point's configuration; repeats add 0, 1, 2, ...
-    io::Config point_config = io::Config::FromFile(spec.base, overrides);
+    io::Config point_config = io::Config::FromFile(spec.base, settings.overrides);
     const std::uint64_t train_seed = SeedOf(point_config, "training.seed");
     const std::uint64_t split_seed = SeedOf(point_config, "split.seed");
-    std::vector<std::string> fold_files;  // names of the point's data files (loto)
-    if (spec.folds == FoldScheme::kLeaveOneTrajectoryOut) {
-      io::Config c = io::Config::FromFile(spec.base, overrides);
-      const train::TrainConfig tc = train::TrainConfig::FromConfig(c);
-      const std::string cache_key = tc.data.dir.string() + "\n" + TomlList(tc.data.files);
-      auto it = files_of.find(cache_key);
-      if (it == files_of.end()) {
-        std::vector<std::string> names;
-        for (const std::string& f : train::ResolveDataFiles(tc.data)) {
-          names.push_back(fs::path(f).filename().string());
-        }
-        it = files_of.emplace(cache_key, std::move(names)).first;
-      }
-      fold_files = it->second;
-      if (fold_files.size() < (spec.fold_validation_next ? 3u : 2u)) {
-        throw Error(fmt::format(
-            "{}: [folds] kind = \"loto\" needs at least {} data files; point {} has {}",
-            spec.path.string(), spec.fold_validation_next ? 3 : 2, p, fold_files.size()));
-      }
-    }
-    const size_t n_folds =
-        fold_files.empty()
-            ? 1
-            : (spec.fold_count > 0
-                   ? std::min<size_t>(static_cast<size_t>(spec.fold_count), fold_files.size())
-                   : fold_files.size());
+    const std::vector<std::string> fold_files = FoldFilesOf(spec, settings.overrides, p, &files_of);
+    const size_t n_folds = NumFolds(spec, fold_files);
     for (int r = 0; r < spec.repeats; ++r) {
       for (size_t f = 0; f < n_folds; ++f) {
-        RunSpec run;
-        run.index = static_cast<int>(runs.size());
-        run.point = p;
-        run.repeat = r;
-        run.labels = labels;
-        run.train_seed = train_seed + static_cast<std::uint64_t>(r);
-        run.split_seed = split_seed + static_cast<std::uint64_t>(r);
-        run.overrides = overrides;
-        const std::string repeat_origin = fmt::format("{} (repeat {})", spec.path.string(), r);
-        run.overrides.push_back(
-            {fmt::format("training.seed={}", run.train_seed), repeat_origin, {}});
-        run.overrides.push_back({fmt::format("split.seed={}", run.split_seed), repeat_origin, {}});
-        if (!fold_files.empty()) {
-          run.fold = fold_files[f];
-          std::vector<std::string> train_files;
-          for (const std::string& name : fold_files) {
-            if (name != run.fold) train_files.push_back(name);
-          }
-          const std::string fold_origin =
-              fmt::format("{} (fold {}: {})", spec.path.string(), f, run.fold);
-          run.overrides.push_back(
-              {fmt::format("data.files={}", TomlList(train_files)), fold_origin, {}});
-          if (spec.fold_validation_next) {
-            run.overrides.push_back({"split.kind=\"trajectory\"", fold_origin, {}});
-            run.overrides.push_back(
-                {fmt::format("split.validation_files={}",
-                             TomlList({fold_files[(f + 1) % fold_files.size()]})),
-                 fold_origin,
-                 {}});
-          }
-        }
-        io::Config c = io::Config::FromFile(spec.base, run.overrides);
-        const train::TrainConfig tc = train::TrainConfig::FromConfig(c);
-        run.config_toml = c.ToResolvedToml();
-        if (!run.fold.empty()) run.evaluate.push_back({"test", tc.data.dir / run.fold});
-        run.evaluate.insert(run.evaluate.end(), spec.evaluate.begin(), spec.evaluate.end());
-        runs.push_back(std::move(run));
+        runs.push_back(MakeRun(spec, static_cast<int>(runs.size()), p, settings, train_seed,
+                               split_seed, r, fold_files, f));
       }
     }
   }
