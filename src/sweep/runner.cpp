@@ -351,6 +351,166 @@ void PrepareFolder(const SweepSpec& spec, const std::vector<RunSpec>& runs, cons
 
 // ---- one run --------------------------------------------------------------------------------
 
+namespace {
+
+// The columns every row of a run starts with: its id, point, axis labels, repeat, fold and
+// seeds.
+Row RunColumns(const Json& run) {
+  Row row = {{"run", run.at("id").get<std::string>()},
+             {"point", std::to_string(run.at("point").get<int>())}};
+  for (const auto& l : run.at("labels")) {
+    row.emplace_back(l.at(0).get<std::string>(), l.at(1).get<std::string>());
+  }
+  row.emplace_back("repeat", std::to_string(run.at("repeat").get<int>()));
+  row.emplace_back("fold", run.at("fold").get<std::string>());
+  row.emplace_back("train_seed", std::to_string(run.at("train_seed").get<std::uint64_t>()));
+  row.emplace_back("split_seed", std::to_string(run.at("split_seed").get<std::uint64_t>()));
+  return row;
+}
+
+// The one row of a run that failed with `error`.
+Row FailedRow(const Row& common, const std::string& error) {
+  Row row = common;
+  row.emplace_back("eval", "");
+  row.emplace_back("status", "failed");
+  row.emplace_back("error", error);
+  return row;
+}
+
+// How to train a run: resume its checkpoint if it has one, else start clean; with
+// chain_epochs, keep the final state for the next longer run and continue the shorter one's if
+// it finished all its epochs (else train from the start: the same result).
+train::TrainOptions RunTrainOptions(const fs::path& dir, const fs::path& run_dir, const Json& run,
+                                    const RunOneOptions& options, Json* timing) {
+  std::error_code ec;
+  train::TrainOptions to;
+  to.out_dir = run_dir;
+  to.resume = fs::is_regular_file(run_dir / "checkpoint.h5", ec);
+  if (!to.resume) ClearRunOutputs(run_dir, false);
+  if (run.value("chain", false)) to.final_checkpoint = run_dir / "final_checkpoint.h5";
+  const int after = run.value("after", -1);
+  if (after >= 0) {
+    to.extend = true;
+    const fs::path from = RunDir(dir, after) / "final_checkpoint.h5";
+    if (!to.resume && StateOf(dir, after) == RunState::kDone && fs::is_regular_file(from, ec)) {
+      io::WriteAtomically(run_dir / "checkpoint.h5", [&from](const fs::path& tmp) {
+        fs::copy_file(from, tmp, fs::copy_options::overwrite_existing);
+      });
+      to.resume = true;
+      (*timing)["chained_from"] = fmt::format("r{:04d}", after);
+    }
+  }
+  to.progress = false;
+  to.stop = options.stop;
+  return to;
+}
+
+using NamedEvaluations = std::vector<std::pair<std::string, train::Evaluation>>;
+
+// Evaluates the trained model on each of the run's evaluation sets, writing eval-NAME.json.
+NamedEvaluations EvaluateRunSets(const train::TrainedModel& model, const Json& run,
+                                 const fs::path& run_dir) {
+  train::EvaluationOptions eo;
+  eo.on_bad_row = data::StringToOnBadRow(run.value("on_bad_row", "error"));
+  NamedEvaluations evaluations;
+  for (const auto& e : run.at("evaluate")) {
+    const std::string name = e.at("name").get<std::string>();
+    train::Evaluation ev = train::Evaluate(model, {e.at("path").get<std::string>()}, eo);
+    io::WriteFileAtomic(run_dir / fmt::format("eval-{}.json", name),
+                        train::EvaluationJson(ev) + "\n");
+    evaluations.emplace_back(name, std::move(ev));
+  }
+  return evaluations;
+}
+
+// What a finished run measured, the same on each of its rows.
+struct RunMeasures {
+  const train::TrainSummary* summary = nullptr;
+  int threads = 0;
+  Clock::time_point start;
+  double epoch_seconds = 0.0;  // training, without the per-epoch validation passes
+  double windows_per_s = 0.0;
+  double inference_us = 0.0;
+};
+
+RunMeasures MeasuresOf(const train::TrainSummary& s, int threads, Clock::time_point start,
+                       double inference_us) {
+  RunMeasures r;
+  r.summary = &s;
+  r.threads = threads;
+  r.start = start;
+  r.inference_us = inference_us;
+  for (const train::EpochRecord& e : s.history) r.epoch_seconds += e.seconds;
+  // Training, not the per-epoch validation passes (the hexapod study's Fig. 6).
+  r.epoch_seconds = std::max(0.0, r.epoch_seconds - s.validation_seconds);
+  r.windows_per_s = r.epoch_seconds > 0.0
+                        ? static_cast<double>(s.train_windows) * s.epochs_run / r.epoch_seconds
+                        : std::numeric_limits<double>::quiet_NaN();
+  return r;
+}
+
+// The row of a finished run on one evaluation set (m is null for an empty validation set).
+Row ResultRow(const Row& common, const std::string& set, const stats::RegressionMetrics* m,
+              std::int64_t windows, const RunMeasures& r) {
+  const train::TrainSummary& s = *r.summary;
+  Row row = common;
+  row.emplace_back("eval", set);
+  row.emplace_back("status", "ok");
+  row.emplace_back("error", "");
+  row.emplace_back("termination", train::TrainTerminationToString(s.termination));
+  row.emplace_back("epochs", std::to_string(s.epochs_run));
+  row.emplace_back("best_epoch", std::to_string(s.best_epoch));
+  row.emplace_back("train_loss", Num(s.final_train_loss));
+  row.emplace_back("val_loss", Num(s.final_val_loss));
+  // The validation RMSE in the normalised units training uses: with min–max outputs, the
+  // LSTM study's RMSE (its Table 2).
+  row.emplace_back("val_rmse_scaled", Num(std::sqrt(s.final_val_loss)));
+  row.emplace_back("windows", std::to_string(windows));
+  if (m != nullptr) AddMetrics(*m, s.outputs, &row);
+  row.emplace_back("train_windows", std::to_string(s.train_windows));
+  row.emplace_back("val_windows", std::to_string(s.val_windows));
+  row.emplace_back("threads", std::to_string(r.threads));
+  row.emplace_back("wall_seconds", Sec(Seconds(r.start)));
+  row.emplace_back("train_seconds", Sec(r.epoch_seconds));
+  row.emplace_back("train_windows_per_s", Num(r.windows_per_s));
+  row.emplace_back("inference_us", Num(r.inference_us));
+  return row;
+}
+
+// Trains and evaluates a run, adding its rows (validation, then each evaluation set) to *rows
+// and its timings to *timing. False if training was interrupted (no rows).
+bool TrainAndEvaluate(const fs::path& dir, const fs::path& run_dir, const Json& run,
+                      const RunOneOptions& options, Clock::time_point start, const Row& common,
+                      Json* timing, std::vector<Row>* rows) {
+  io::Config config = io::Config::FromFile(run_dir / "config.toml");
+  train::TrainConfig tc = train::TrainConfig::FromConfig(config);
+  if (options.threads > 0) tc.training.threads = options.threads;
+  const train::TrainOptions to = RunTrainOptions(dir, run_dir, run, options, timing);
+  (*timing)["resolve_seconds"] = Seconds(start);
+  (*timing)["resumed"] = to.resume;
+  const auto train_start = Clock::now();
+  const train::TrainSummary s = train::Train(tc, to);
+  (*timing)["train_seconds"] = Seconds(train_start);
+  if (s.termination == train::TrainTermination::kInterrupted) return false;
+
+  const auto eval_start = Clock::now();
+  const train::TrainedModel model = train::LoadTrainedModel(run_dir / "model.h5");
+  const NamedEvaluations evaluations = EvaluateRunSets(model, run, run_dir);
+  (*timing)["eval_seconds"] = Seconds(eval_start);
+  const auto infer_start = Clock::now();
+  const double inference_us = SingleWindowMicroseconds(model);
+  (*timing)["inference_timing_seconds"] = Seconds(infer_start);
+
+  const RunMeasures measures = MeasuresOf(s, tc.training.threads, start, inference_us);
+  rows->push_back(ResultRow(common, "validation", s.val_windows > 0 ? &s.validation : nullptr,
+                            s.val_windows, measures));
+  for (const auto& [name, ev] : evaluations) {
+    rows->push_back(ResultRow(common, name, &ev.overall, ev.windows, measures));
+  }
+  return true;
+}
+
+}  // namespace
 RunOneOutcome RunOne(const fs::path& dir, int index, const RunOneOptions& options) {
   const auto start = Clock::now();
   const SweepInfo info = ReadSweepInfo(dir);
@@ -368,108 +528,16 @@ RunOneOutcome RunOne(const fs::path& dir, int index, const RunOneOptions& option
   if (fs::is_regular_file(run_dir / "rows.csv", ec)) return RunOneOutcome::kAlreadyDone;
 
   const Json run = ReadJson(run_dir / "run.json");
-  Row common = {{"run", run.at("id").get<std::string>()},
-                {"point", std::to_string(run.at("point").get<int>())}};
-  for (const auto& l : run.at("labels")) {
-    common.emplace_back(l.at(0).get<std::string>(), l.at(1).get<std::string>());
-  }
-  common.emplace_back("repeat", std::to_string(run.at("repeat").get<int>()));
-  common.emplace_back("fold", run.at("fold").get<std::string>());
-  common.emplace_back("train_seed", std::to_string(run.at("train_seed").get<std::uint64_t>()));
-  common.emplace_back("split_seed", std::to_string(run.at("split_seed").get<std::uint64_t>()));
-
+  const Row common = RunColumns(run);
   std::vector<Row> rows;
   Json timing;
   RunOneOutcome outcome = RunOneOutcome::kDone;
   try {
-    io::Config config = io::Config::FromFile(run_dir / "config.toml");
-    train::TrainConfig tc = train::TrainConfig::FromConfig(config);
-    if (options.threads > 0) tc.training.threads = options.threads;
-    train::TrainOptions to;
-    to.out_dir = run_dir;
-    to.resume = fs::is_regular_file(run_dir / "checkpoint.h5", ec);
-    if (!to.resume) ClearRunOutputs(run_dir, false);
-    // chain_epochs: keep the final state for the next longer run, and continue the shorter
-    // one's if it finished all its epochs (else train from the start: the same result).
-    if (run.value("chain", false)) to.final_checkpoint = run_dir / "final_checkpoint.h5";
-    const int after = run.value("after", -1);
-    if (after >= 0) {
-      to.extend = true;
-      const fs::path from = RunDir(dir, after) / "final_checkpoint.h5";
-      if (!to.resume && StateOf(dir, after) == RunState::kDone && fs::is_regular_file(from, ec)) {
-        io::WriteAtomically(run_dir / "checkpoint.h5", [&from](const fs::path& tmp) {
-          fs::copy_file(from, tmp, fs::copy_options::overwrite_existing);
-        });
-        to.resume = true;
-        timing["chained_from"] = fmt::format("r{:04d}", after);
-      }
+    if (!TrainAndEvaluate(dir, run_dir, run, options, start, common, &timing, &rows)) {
+      return RunOneOutcome::kInterrupted;
     }
-    to.progress = false;
-    to.stop = options.stop;
-    timing["resolve_seconds"] = Seconds(start);
-    timing["resumed"] = to.resume;
-    const auto train_start = Clock::now();
-    const train::TrainSummary s = train::Train(tc, to);
-    timing["train_seconds"] = Seconds(train_start);
-    if (s.termination == train::TrainTermination::kInterrupted) return RunOneOutcome::kInterrupted;
-
-    const auto eval_start = Clock::now();
-    const train::TrainedModel model = train::LoadTrainedModel(run_dir / "model.h5");
-    train::EvaluationOptions eo;
-    eo.on_bad_row = data::StringToOnBadRow(run.value("on_bad_row", "error"));
-    std::vector<std::pair<std::string, train::Evaluation>> evaluations;
-    for (const auto& e : run.at("evaluate")) {
-      const std::string name = e.at("name").get<std::string>();
-      train::Evaluation ev = train::Evaluate(model, {e.at("path").get<std::string>()}, eo);
-      io::WriteFileAtomic(run_dir / fmt::format("eval-{}.json", name),
-                          train::EvaluationJson(ev) + "\n");
-      evaluations.emplace_back(name, std::move(ev));
-    }
-    timing["eval_seconds"] = Seconds(eval_start);
-    const auto infer_start = Clock::now();
-    const double inference_us = SingleWindowMicroseconds(model);
-    timing["inference_timing_seconds"] = Seconds(infer_start);
-
-    double epoch_seconds = 0.0;
-    for (const train::EpochRecord& e : s.history) epoch_seconds += e.seconds;
-    // Training, not the per-epoch validation passes (the hexapod study's Fig. 6).
-    epoch_seconds = std::max(0.0, epoch_seconds - s.validation_seconds);
-    const double windows_per_s =
-        epoch_seconds > 0.0 ? static_cast<double>(s.train_windows) * s.epochs_run / epoch_seconds
-                            : std::numeric_limits<double>::quiet_NaN();
-    auto add_row = [&](const std::string& set, const stats::RegressionMetrics* m,
-                       std::int64_t windows) {
-      Row row = common;
-      row.emplace_back("eval", set);
-      row.emplace_back("status", "ok");
-      row.emplace_back("error", "");
-      row.emplace_back("termination", train::TrainTerminationToString(s.termination));
-      row.emplace_back("epochs", std::to_string(s.epochs_run));
-      row.emplace_back("best_epoch", std::to_string(s.best_epoch));
-      row.emplace_back("train_loss", Num(s.final_train_loss));
-      row.emplace_back("val_loss", Num(s.final_val_loss));
-      // The validation RMSE in the normalised units training uses: with min–max outputs, the
-      // LSTM study's RMSE (its Table 2).
-      row.emplace_back("val_rmse_scaled", Num(std::sqrt(s.final_val_loss)));
-      row.emplace_back("windows", std::to_string(windows));
-      if (m != nullptr) AddMetrics(*m, s.outputs, &row);
-      row.emplace_back("train_windows", std::to_string(s.train_windows));
-      row.emplace_back("val_windows", std::to_string(s.val_windows));
-      row.emplace_back("threads", std::to_string(tc.training.threads));
-      row.emplace_back("wall_seconds", Sec(Seconds(start)));
-      row.emplace_back("train_seconds", Sec(epoch_seconds));
-      row.emplace_back("train_windows_per_s", Num(windows_per_s));
-      row.emplace_back("inference_us", Num(inference_us));
-      rows.push_back(std::move(row));
-    };
-    add_row("validation", s.val_windows > 0 ? &s.validation : nullptr, s.val_windows);
-    for (const auto& [name, ev] : evaluations) add_row(name, &ev.overall, ev.windows);
   } catch (const std::exception& e) {
-    Row row = common;
-    row.emplace_back("eval", "");
-    row.emplace_back("status", "failed");
-    row.emplace_back("error", e.what());
-    rows = {row};
+    rows = {FailedRow(common, e.what())};
     outcome = RunOneOutcome::kFailed;
   }
   timing["wall_seconds"] = Seconds(start);
@@ -597,23 +665,148 @@ void RecordCrash(const fs::path& dir, int index, int status) {
                                         : fmt::format("exited with code {}", WEXITSTATUS(status));
   const std::string last = LastLogLine(run_dir);
   if (!last.empty()) why += ": " + last;
-  Row row = {{"run", run.at("id").get<std::string>()},
-             {"point", std::to_string(run.at("point").get<int>())}};
-  for (const auto& l : run.at("labels")) {
-    row.emplace_back(l.at(0).get<std::string>(), l.at(1).get<std::string>());
-  }
-  row.emplace_back("repeat", std::to_string(run.at("repeat").get<int>()));
-  row.emplace_back("fold", run.at("fold").get<std::string>());
-  row.emplace_back("train_seed", std::to_string(run.at("train_seed").get<std::uint64_t>()));
-  row.emplace_back("split_seed", std::to_string(run.at("split_seed").get<std::uint64_t>()));
-  row.emplace_back("eval", "");
-  row.emplace_back("status", "failed");
-  row.emplace_back("error", why);
+  const Row row = FailedRow(RunColumns(run), why);
   const Table t = TableOfRows({row});
   io::WriteFileAtomic(run_dir / "rows.csv", FormatCsv(t));
   AppendRows(dir / "results.csv", t);
 }
 
+// The runs pending in `dir`, in order; refuses a folder with a run running elsewhere.
+std::vector<int> PendingRuns(const fs::path& dir, int runs) {
+  std::vector<int> pending;
+  for (int i = 0; i < runs; ++i) {
+    const RunState s = StateOf(dir, i);
+    if (s == RunState::kRunning) {
+      throw Error(fmt::format("{}: run r{:04d} is running in another process", dir.string(), i));
+    }
+    if (s == RunState::kPending) pending.push_back(i);
+  }
+  return pending;
+}
+
+// The pending runs in start order. chain_epochs: a run waits for the run it extends while that
+// one is still to finish here.
+class RunQueue {
+ public:
+  RunQueue(const fs::path& dir, std::vector<int> pending)
+      : pending_(std::move(pending)),
+        unfinished_(pending_.begin(), pending_.end()),
+        started_(pending_.size(), false) {
+    for (const int i : pending_) {
+      const int a = ReadJson(RunDir(dir, i) / "run.json").value("after", -1);
+      if (a >= 0) after_[i] = a;
+    }
+  }
+
+  bool AllStarted() const { return next_ >= pending_.size(); }
+  int Left() const { return static_cast<int>(pending_.size() - next_); }
+
+  // The first run not started whose predecessor is done, marked started; -1 if none.
+  int StartNext() {
+    for (size_t k = 0; k < pending_.size(); ++k) {
+      if (started_[k]) continue;
+      const auto it = after_.find(pending_[k]);
+      if (it == after_.end() || unfinished_.count(it->second) == 0) {
+        started_[k] = true;
+        ++next_;
+        return pending_[k];
+      }
+    }
+    return -1;
+  }
+
+  void Finished(int index) { unfinished_.erase(index); }
+
+ private:
+  std::vector<int> pending_;
+  std::map<int, int> after_;
+  std::set<int> unfinished_;
+  std::vector<bool> started_;
+  size_t next_ = 0;  // runs started
+};
+
+// The child processes of the local backend and what their ends tell.
+struct LocalState {
+  std::map<pid_t, Child> running;
+  std::vector<double> run_seconds;  // wall time of each run that ended
+  std::vector<double> overheads;    // of each run that ended, beyond its reported work
+  SweepCounts counts;
+  bool stopping = false;
+};
+
+// One progress line on stderr: at most every second on a terminal (rewritten in place), every
+// 30 s in a log, or when forced.
+class LocalProgress {
+ public:
+  LocalProgress(bool enabled, bool tty) : enabled_(enabled), tty_(tty) {}
+
+  void Print(bool force, const LocalState& state, const RunQueue& queue, int jobs) {
+    if (!enabled_) return;
+    if (!force && Seconds(last_print_) < (tty_ ? 1.0 : 30.0)) return;
+    last_print_ = Clock::now();
+    const int left = queue.Left();
+    double eta = std::numeric_limits<double>::quiet_NaN();
+    if (!state.run_seconds.empty()) {
+      double mean = 0.0;
+      for (double s : state.run_seconds) mean += s;
+      mean /= static_cast<double>(state.run_seconds.size());
+      eta = mean * (left + static_cast<double>(state.running.size()) / 2.0) / jobs;
+    }
+    const std::string line = fmt::format(
+        "sweep: {} done / {} running / {} failed / {} left of {}, ETA {}", state.counts.done,
+        state.running.size(), state.counts.failed, left, state.counts.total, Duration(eta));
+    if (tty_) {
+      std::fprintf(stderr, "\r%s\033[K", line.c_str());
+    } else {
+      std::fprintf(stderr, "%s\n", line.c_str());
+    }
+    std::fflush(stderr);
+  }
+
+ private:
+  bool enabled_;
+  bool tty_;
+  Clock::time_point last_print_ = Clock::now() - std::chrono::hours(1);
+};
+
+// Starts ready runs while there are free job slots.
+void StartReadyRuns(const fs::path& program, const fs::path& dir, pid_t self, LocalSummary* summary,
+                    RunQueue* queue, LocalState* state) {
+  while (!state->stopping && state->running.size() < static_cast<size_t>(summary->jobs) &&
+         !queue->AllStarted()) {
+    const int index = queue->StartNext();
+    if (index < 0) break;  // the rest wait for running runs they extend
+    const pid_t pid = Spawn(program, dir, index, summary->threads, self);
+    state->running.emplace(pid, Child{index, Clock::now()});
+    ++summary->started;
+  }
+}
+
+// Accounts for a child that ended with `status`: records a crash, its times and its state.
+void ChildEnded(const fs::path& dir, pid_t pid, int status, RunQueue* queue, LocalState* state) {
+  const auto it = state->running.find(pid);
+  if (it == state->running.end()) return;
+  const Child child = it->second;
+  state->running.erase(it);
+  queue->Finished(child.index);
+  const double wall = Seconds(child.started);
+  const bool interrupted = WIFEXITED(status) && WEXITSTATUS(status) == 130;
+  if (!interrupted) {
+    RecordCrash(dir, child.index, status);
+    state->run_seconds.push_back(wall);
+    state->overheads.push_back(std::max(0.0, wall - ReportedWorkSeconds(RunDir(dir, child.index))));
+  }
+  if (StateOf(dir, child.index) == RunState::kDone) ++state->counts.done;
+  if (StateOf(dir, child.index) == RunState::kFailed) ++state->counts.failed;
+}
+
+void SummarizeOverheads(const std::vector<double>& overheads, LocalSummary* summary) {
+  if (overheads.empty()) return;
+  double sum = 0.0;
+  for (double o : overheads) sum += o;
+  summary->overhead_mean_seconds = sum / static_cast<double>(overheads.size());
+  summary->overhead_max_seconds = *std::max_element(overheads.begin(), overheads.end());
+}
 }  // namespace
 
 LocalSummary RunLocal(const fs::path& dir, const LocalOptions& options) {
@@ -626,114 +819,40 @@ LocalSummary RunLocal(const fs::path& dir, const LocalOptions& options) {
         fmt::format("{}: another 'dynid sweep run' is running on this folder", dir.string()));
   }
   const SweepInfo info = ReadSweepInfo(dir);
-  std::vector<int> pending;
-  for (int i = 0; i < info.runs; ++i) {
-    const RunState s = StateOf(dir, i);
-    if (s == RunState::kRunning) {
-      throw Error(fmt::format("{}: run r{:04d} is running in another process", dir.string(), i));
-    }
-    if (s == RunState::kPending) pending.push_back(i);
-  }
+  std::vector<int> pending = PendingRuns(dir, info.runs);
   LocalSummary summary;
   std::tie(summary.jobs, summary.threads) =
       LocalLayout(options, AvailableCores(), static_cast<int>(pending.size()));
   const fs::path program = options.program.empty() ? SelfExecutable() : options.program;
-  SweepCounts counts = CountRuns(dir);
+  LocalState state;
+  state.counts = CountRuns(dir);
   const bool tty = options.progress && ::isatty(2) == 1;
-  std::map<pid_t, Child> running;
-  std::vector<double> run_seconds, overheads;
-  // chain_epochs: a run waits for the run it extends while that one is still to finish here.
-  std::map<int, int> after;
-  for (const int i : pending) {
-    const int a = ReadJson(RunDir(dir, i) / "run.json").value("after", -1);
-    if (a >= 0) after[i] = a;
-  }
-  std::set<int> unfinished(pending.begin(), pending.end());
-  std::vector<bool> started(pending.size(), false);
-  size_t next = 0;  // runs started
-  auto next_ready = [&]() -> int {
-    for (size_t k = 0; k < pending.size(); ++k) {
-      if (started[k]) continue;
-      const auto it = after.find(pending[k]);
-      if (it == after.end() || unfinished.count(it->second) == 0) return static_cast<int>(k);
-    }
-    return -1;
-  };
-  bool stopping = false;
-  auto last_print = Clock::now() - std::chrono::hours(1);
+  RunQueue queue(dir, std::move(pending));
+  LocalProgress progress(options.progress, tty);
   const pid_t self = ::getpid();
-  auto print = [&](bool force) {
-    if (!options.progress) return;
-    if (!force && Seconds(last_print) < (tty ? 1.0 : 30.0)) return;
-    last_print = Clock::now();
-    const int left = static_cast<int>(pending.size() - next);
-    double eta = std::numeric_limits<double>::quiet_NaN();
-    if (!run_seconds.empty()) {
-      double mean = 0.0;
-      for (double s : run_seconds) mean += s;
-      mean /= static_cast<double>(run_seconds.size());
-      eta = mean * (left + static_cast<double>(running.size()) / 2.0) / summary.jobs;
+  progress.Print(true, state, queue, summary.jobs);
+  while (!state.running.empty() || (!queue.AllStarted() && !state.stopping)) {
+    if (options.stop != nullptr && options.stop->load() && !state.stopping) {
+      state.stopping = true;
+      for (const auto& [pid, child] : state.running) ::kill(pid, SIGINT);  // they checkpoint
     }
-    const std::string line =
-        fmt::format("sweep: {} done / {} running / {} failed / {} left of {}, ETA {}", counts.done,
-                    running.size(), counts.failed, left, counts.total, Duration(eta));
-    if (tty) {
-      std::fprintf(stderr, "\r%s\033[K", line.c_str());
-    } else {
-      std::fprintf(stderr, "%s\n", line.c_str());
-    }
-    std::fflush(stderr);
-  };
-  print(true);
-  while (!running.empty() || (next < pending.size() && !stopping)) {
-    if (options.stop != nullptr && options.stop->load() && !stopping) {
-      stopping = true;
-      for (const auto& [pid, child] : running) ::kill(pid, SIGINT);  // they checkpoint and exit
-    }
-    while (!stopping && running.size() < static_cast<size_t>(summary.jobs) &&
-           next < pending.size()) {
-      const int k = next_ready();
-      if (k < 0) break;  // the rest wait for running runs they extend
-      started[static_cast<size_t>(k)] = true;
-      ++next;
-      const int index = pending[static_cast<size_t>(k)];
-      const pid_t pid = Spawn(program, dir, index, summary.threads, self);
-      running.emplace(pid, Child{index, Clock::now()});
-      ++summary.started;
-    }
+    StartReadyRuns(program, dir, self, &summary, &queue, &state);
     int status = 0;
     const pid_t pid = ::waitpid(-1, &status, WNOHANG);
     if (pid <= 0) {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
-      print(false);
+      progress.Print(false, state, queue, summary.jobs);
       continue;
     }
-    const auto it = running.find(pid);
-    if (it == running.end()) continue;
-    const Child child = it->second;
-    running.erase(it);
-    unfinished.erase(child.index);
-    const double wall = Seconds(child.started);
-    const bool interrupted = WIFEXITED(status) && WEXITSTATUS(status) == 130;
-    if (!interrupted) {
-      RecordCrash(dir, child.index, status);
-      run_seconds.push_back(wall);
-      overheads.push_back(std::max(0.0, wall - ReportedWorkSeconds(RunDir(dir, child.index))));
-    }
-    if (StateOf(dir, child.index) == RunState::kDone) ++counts.done;
-    if (StateOf(dir, child.index) == RunState::kFailed) ++counts.failed;
-    print(true);
+    if (state.running.count(pid) == 0) continue;
+    ChildEnded(dir, pid, status, &queue, &state);
+    progress.Print(true, state, queue, summary.jobs);
   }
   if (tty) std::fputs("\n", stderr);
-  summary.interrupted = stopping;
+  summary.interrupted = state.stopping;
   summary.counts = CountRuns(dir);
   if (summary.counts.left() == 0) RebuildResults(dir);
-  if (!overheads.empty()) {
-    double sum = 0.0;
-    for (double o : overheads) sum += o;
-    summary.overhead_mean_seconds = sum / static_cast<double>(overheads.size());
-    summary.overhead_max_seconds = *std::max_element(overheads.begin(), overheads.end());
-  }
+  SummarizeOverheads(state.overheads, &summary);
   summary.seconds = Seconds(start);
   return summary;
 }
