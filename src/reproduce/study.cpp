@@ -686,135 +686,176 @@ struct ItemResult {
   std::string markdown;
 };
 
-ItemResult RunItem(const Item& item, const Context& c, const fs::path& study_out) {
-  ItemResult result;
-  result.summary.id = item.id;
-  const auto start = Clock::now();
-  const fs::path dir = study_out / item.id;
-  const fs::path log = dir / "log.txt";
-  std::string md = fmt::format("## {}\n\n", item.title);
-  std::vector<std::string> commands;
-  std::string body;
-  double step_seconds = 0.0, run_seconds = 0.0;
+// What an item's run has made so far: a failure keeps what came before it.
+struct ItemProgress {
+  std::vector<std::string> commands;  // as run, for the section's "Commands:"
+  std::string body;                   // tables and figures
+  double step_seconds = 0.0;
+  double run_seconds = 0.0;  // the sweep's runs, summed
   int runs = 0;
-  try {
-    fs::create_directories(dir);
-    commands = RunSteps(item, c, dir, log, &step_seconds);
-    std::optional<SweepOutcome> sw;
-    sweep::Table table;
-    if (item.sweep) {
-      sw = RunSweep(*item.sweep, c, dir);
-      commands.push_back(sw->command);
-      commands.push_back(fmt::format("dynid sweep report {} --metric {} --group {}",
-                                     ShellQuote(sw->dir.string()), item.sweep->metric,
-                                     item.sweep->group));
-      for (const std::string& metric : item.sweep->also) {
-        commands.push_back(fmt::format("dynid sweep report {} --metric {} --group {} --out {}",
-                                       ShellQuote(sw->dir.string()), metric, item.sweep->group,
-                                       ShellQuote((dir / ("report-" + metric)).string())));
-      }
-      table = sweep::ReadCsvFile(sw->dir / "results.csv", false);
-      {
-        // Each run's wall time once (a run has a row per evaluation set).
-        const int run = table.Find("run"), wall = table.Find("wall_seconds");
-        std::set<std::string> seen;
-        for (const auto& row : table.rows) {
-          if (run < 0 || wall < 0 || !seen.insert(row[static_cast<size_t>(run)]).second) continue;
-          run_seconds += std::atof(row[static_cast<size_t>(wall)].c_str());
-          ++runs;
-        }
-      }
-      const SweepItem& s = *item.sweep;
-      const std::vector<std::string>& where = c.options->quick ? s.quick_where : s.where;
-      const std::string eval = s.eval == "*" ? "*" : sw->report.eval;
-      body += SweepTableMarkdown(table, s, s.metric, eval, where, /*paper=*/true);
-      body += FiguresMarkdown(sw->report, study_out);
-      for (size_t k = 0; k < s.also.size(); ++k) {
-        body += SweepTableMarkdown(table, s, s.also[k], eval, where, /*paper=*/false);
-        body += FiguresMarkdown(sw->also[k], study_out, /*metric_only=*/true);
-      }
-    }
-    for (const std::string& f : item.figures) {
-      const fs::path path = dir / Expand(f, c, dir);
-      if (!fs::exists(path)) {
-        throw Error(fmt::format("item '{}': figure {} was not written by its steps", item.id,
-                                path.string()));
-      }
-      body +=
-          fmt::format("![{}]({})\n", path.stem().string(), fs::relative(path, study_out).string());
-    }
-    if (!item.figures.empty()) body += "\n";
-    if (!item.values.empty()) {
-      const bool truth = std::any_of(item.values.begin(), item.values.end(),
-                                     [](const Value& v) { return !v.truth_json.empty(); });
-      body += truth ? "| quantity | paper | ours | truth (simulator) |\n|---|---|---|---|\n"
-                    : "| quantity | paper | ours |\n|---|---|---|\n";
-      for (const Value& v : item.values) {
-        std::string ours;
-        if (!v.missing.empty()) {
-          ours = "– (" + v.missing + ")";
-        } else if (!v.json.empty()) {
-          ours = JsonValue(dir / Expand(v.json, c, dir), v.pointer, v.scale);
-        } else {
-          if (!sw) {
-            throw Error(
-                fmt::format("{}: value '{}' reads a sweep metric but the item has no "
-                            "sweep",
-                            v.where_in_manifest, v.name));
-          }
-          Stats st =
-              MetricOf(table,
-                       SweepRows(table, item.sweep->eval == "*" ? "*" : sw->report.eval,
-                                 c.options->quick ? v.quick_where : v.where, v.where_in_manifest),
-                       v.sweep_metric, v.where_in_manifest);
-          st.mean *= v.scale;
-          st.std *= v.scale;
-          ours = StatsText(st);
-        }
-        std::string line = fmt::format("| {} | {} | {} |", Cell(v.name), Cell(v.paper), Cell(ours));
-        if (truth) {
-          line += fmt::format(" {} |", v.truth_json.empty()
-                                           ? "–"
-                                           : Cell(JsonValue(dir / Expand(v.truth_json, c, dir),
-                                                            v.truth_pointer, 1.0)));
-        }
-        body += line + "\n";
-      }
-      body += "\n";
-    }
-    result.summary.ok = true;
-  } catch (const Error& e) {
-    result.summary.error = e.what();
-    body += fmt::format("**Failed:** {}\n\n", Cell(e.what()));
-    if (fs::exists(log)) {
-      body += fmt::format("Last lines of {}:\n\n```\n{}\n```\n\n",
-                          fs::relative(log, study_out).string(), LastLines(log, 8));
-    }
-  } catch (const std::exception& e) {
-    result.summary.error = e.what();
-    body += fmt::format("**Failed:** {}\n\n", Cell(e.what()));
+};
+
+// The report commands that re-make a sweep item's reports.
+void AddReportCommands(const SweepItem& s, const SweepOutcome& sw, const fs::path& dir,
+                       std::vector<std::string>* commands) {
+  commands->push_back(fmt::format("dynid sweep report {} --metric {} --group {}",
+                                  ShellQuote(sw.dir.string()), s.metric, s.group));
+  for (const std::string& metric : s.also) {
+    commands->push_back(fmt::format("dynid sweep report {} --metric {} --group {} --out {}",
+                                    ShellQuote(sw.dir.string()), metric, s.group,
+                                    ShellQuote((dir / ("report-" + metric)).string())));
   }
-  result.summary.ran = true;
-  result.summary.seconds = Seconds(start);
-  md += body;
+}
+
+// Each run's wall time once (a run has a row per evaluation set).
+void SumRunWallTimes(const sweep::Table& table, ItemProgress* p) {
+  const int run = table.Find("run"), wall = table.Find("wall_seconds");
+  std::set<std::string> seen;
+  for (const auto& row : table.rows) {
+    if (run < 0 || wall < 0 || !seen.insert(row[static_cast<size_t>(run)]).second) continue;
+    p->run_seconds += std::atof(row[static_cast<size_t>(wall)].c_str());
+    ++p->runs;
+  }
+}
+
+// The sweep's tables (the paper's metric, then the others) and report figures.
+void AppendSweepTables(const SweepItem& s, const SweepOutcome& sw, const sweep::Table& table,
+                       const Context& c, const fs::path& study_out, std::string* body) {
+  const std::vector<std::string>& where = c.options->quick ? s.quick_where : s.where;
+  const std::string eval = s.eval == "*" ? "*" : sw.report.eval;
+  *body += SweepTableMarkdown(table, s, s.metric, eval, where, /*paper=*/true);
+  *body += FiguresMarkdown(sw.report, study_out);
+  for (size_t k = 0; k < s.also.size(); ++k) {
+    *body += SweepTableMarkdown(table, s, s.also[k], eval, where, /*paper=*/false);
+    *body += FiguresMarkdown(sw.also[k], study_out, /*metric_only=*/true);
+  }
+}
+
+// The figures the item's steps wrote.
+void AppendItemFigures(const Item& item, const Context& c, const fs::path& dir,
+                       const fs::path& study_out, std::string* body) {
+  for (const std::string& f : item.figures) {
+    const fs::path path = dir / Expand(f, c, dir);
+    if (!fs::exists(path)) {
+      throw Error(
+          fmt::format("item '{}': figure {} was not written by its steps", item.id, path.string()));
+    }
+    *body +=
+        fmt::format("![{}]({})\n", path.stem().string(), fs::relative(path, study_out).string());
+  }
+  if (!item.figures.empty()) *body += "\n";
+}
+
+// Our number for a value: missing, read from a JSON file, or a sweep metric's mean ± std.
+std::string OurValue(const Value& v, const Item& item, const SweepOutcome* sw,
+                     const sweep::Table& table, const Context& c, const fs::path& dir) {
+  if (!v.missing.empty()) return "– (" + v.missing + ")";
+  if (!v.json.empty()) return JsonValue(dir / Expand(v.json, c, dir), v.pointer, v.scale);
+  if (sw == nullptr) {
+    throw Error(
+        fmt::format("{}: value '{}' reads a sweep metric but the item has no "
+                    "sweep",
+                    v.where_in_manifest, v.name));
+  }
+  Stats st = MetricOf(table,
+                      SweepRows(table, item.sweep->eval == "*" ? "*" : sw->report.eval,
+                                c.options->quick ? v.quick_where : v.where, v.where_in_manifest),
+                      v.sweep_metric, v.where_in_manifest);
+  st.mean *= v.scale;
+  st.std *= v.scale;
+  return StatsText(st);
+}
+
+// The table of the item's values: the paper's, ours and (for simulated robots) the truth.
+void AppendValuesTable(const Item& item, const SweepOutcome* sw, const sweep::Table& table,
+                       const Context& c, const fs::path& dir, std::string* body) {
+  if (item.values.empty()) return;
+  const bool truth = std::any_of(item.values.begin(), item.values.end(),
+                                 [](const Value& v) { return !v.truth_json.empty(); });
+  *body += truth ? "| quantity | paper | ours | truth (simulator) |\n|---|---|---|---|\n"
+                 : "| quantity | paper | ours |\n|---|---|---|\n";
+  for (const Value& v : item.values) {
+    const std::string ours = OurValue(v, item, sw, table, c, dir);
+    std::string line = fmt::format("| {} | {} | {} |", Cell(v.name), Cell(v.paper), Cell(ours));
+    if (truth) {
+      line += fmt::format(
+          " {} |", v.truth_json.empty()
+                       ? "–"
+                       : Cell(JsonValue(dir / Expand(v.truth_json, c, dir), v.truth_pointer, 1.0)));
+    }
+    *body += line + "\n";
+  }
+  *body += "\n";
+}
+
+// Runs the item's steps and sweep and writes its tables and figures into *p.
+void RunItemParts(const Item& item, const Context& c, const fs::path& study_out,
+                  const fs::path& dir, const fs::path& log, ItemProgress* p) {
+  fs::create_directories(dir);
+  p->commands = RunSteps(item, c, dir, log, &p->step_seconds);
+  std::optional<SweepOutcome> sw;
+  sweep::Table table;
+  if (item.sweep) {
+    sw = RunSweep(*item.sweep, c, dir);
+    p->commands.push_back(sw->command);
+    AddReportCommands(*item.sweep, *sw, dir, &p->commands);
+    table = sweep::ReadCsvFile(sw->dir / "results.csv", false);
+    SumRunWallTimes(table, p);
+    AppendSweepTables(*item.sweep, *sw, table, c, study_out, &p->body);
+  }
+  AppendItemFigures(item, c, dir, study_out, &p->body);
+  AppendValuesTable(item, sw ? &*sw : nullptr, table, c, dir, &p->body);
+}
+
+// The end of an item's section: its note, deviations, commands and wall times.
+std::string ItemFooter(const Item& item, const Context& c, const fs::path& dir,
+                       const ItemProgress& p, double seconds) {
+  std::string md;
   if (!item.note.empty()) md += item.note + "\n\n";
   if (!item.deviations.empty()) {
     md += "Deviations from the paper:\n\n";
     for (const std::string& d : item.deviations) md += "- " + d + "\n";
     md += "\n";
   }
-  if (!commands.empty()) {
+  if (!p.commands.empty()) {
     md += "Commands:\n\n";
     md += fmt::format("    cd $ITEM    # DIR/{}/{}\n", c.study->name, item.id);
-    for (const std::string& cmd : commands) md += "    " + Display(cmd, c, dir) + "\n";
+    for (const std::string& cmd : p.commands) md += "    " + Display(cmd, c, dir) + "\n";
     md += "\n";
   }
-  md += fmt::format("Wall time: steps {:.1f} s", step_seconds);
-  if (runs > 0)
-    md += fmt::format(", sweep {} runs {:.1f} s summed (run side by side)", runs, run_seconds);
-  md += fmt::format("; this invocation {:.1f} s.\n\n", result.summary.seconds);
-  result.summary.recorded_seconds = step_seconds + run_seconds;
-  result.markdown = md;
+  md += fmt::format("Wall time: steps {:.1f} s", p.step_seconds);
+  if (p.runs > 0)
+    md += fmt::format(", sweep {} runs {:.1f} s summed (run side by side)", p.runs, p.run_seconds);
+  md += fmt::format("; this invocation {:.1f} s.\n\n", seconds);
+  return md;
+}
+
+ItemResult RunItem(const Item& item, const Context& c, const fs::path& study_out) {
+  ItemResult result;
+  result.summary.id = item.id;
+  const auto start = Clock::now();
+  const fs::path dir = study_out / item.id;
+  const fs::path log = dir / "log.txt";
+  ItemProgress p;
+  try {
+    RunItemParts(item, c, study_out, dir, log, &p);
+    result.summary.ok = true;
+  } catch (const Error& e) {
+    result.summary.error = e.what();
+    p.body += fmt::format("**Failed:** {}\n\n", Cell(e.what()));
+    if (fs::exists(log)) {
+      p.body += fmt::format("Last lines of {}:\n\n```\n{}\n```\n\n",
+                            fs::relative(log, study_out).string(), LastLines(log, 8));
+    }
+  } catch (const std::exception& e) {
+    result.summary.error = e.what();
+    p.body += fmt::format("**Failed:** {}\n\n", Cell(e.what()));
+  }
+  result.summary.ran = true;
+  result.summary.seconds = Seconds(start);
+  result.summary.recorded_seconds = p.step_seconds + p.run_seconds;
+  result.markdown = fmt::format("## {}\n\n", item.title) + p.body +
+                    ItemFooter(item, c, dir, p, result.summary.seconds);
   return result;
 }
 
@@ -894,17 +935,21 @@ int ReproduceSummary::failed() const {
                                         [](const ItemSummary& i) { return i.ran && !i.ok; }));
 }
 
-ReproduceSummary Reproduce(const Study& study, const ReproduceOptions& options) {
-  std::string error;
-  if (!options.IsValid(&error)) throw Error(error);
-  if (!options.only.empty() && std::none_of(study.items.begin(), study.items.end(),
-                                            [&](const Item& i) { return i.id == options.only; })) {
-    std::string ids;
-    for (const Item& i : study.items) ids += (ids.empty() ? "" : ", ") + i.id;
-    throw Error(fmt::format("--only {}: {} has no such item (its items: {})", options.only,
-                            study.name, ids));
+namespace {
+
+void CheckOnlyItem(const Study& study, const std::string& only) {
+  if (only.empty() || std::any_of(study.items.begin(), study.items.end(),
+                                  [&](const Item& i) { return i.id == only; })) {
+    return;
   }
-  const auto start = Clock::now();
+  std::string ids;
+  for (const Item& i : study.items) ids += (ids.empty() ? "" : ", ") + i.id;
+  throw Error(fmt::format("--only {}: {} has no such item (its items: {})", only, study.name, ids));
+}
+
+// The program to run and the shared folder: --shared, else $DYNID_SHARED_DIR, else the
+// checkout's sibling.
+Context MakeContext(const Study& study, const ReproduceOptions& options) {
   Context c;
   c.study = &study;
   c.options = &options;
@@ -916,22 +961,29 @@ ReproduceSummary Reproduce(const Study& study, const ReproduceOptions& options) 
   } else {
     c.shared = fs::weakly_canonical(study.dir / "../../../shared");
   }
-  const fs::path study_out = fs::absolute(options.out) / study.name;
-  fs::create_directories(study_out);
+  return c;
+}
 
-  ReproduceSummary summary;
-  std::vector<std::string> sections;
+// Not this invocation's: another --only, or the other one of a --baxter-test pair.
+bool SkipsItem(const Item& item, const ReproduceOptions& options) {
+  const bool has_test = !options.baxter_test.empty();
+  return (!options.only.empty() && item.id != options.only) ||
+         (item.when == "baxter_test" && !has_test) || (item.unless == "baxter_test" && has_test);
+}
+
+// Runs the study's items in order, each finished one's section written to items/ID.md; stops
+// after the item during which options.stop became true.
+void RunItems(const Study& study, const ReproduceOptions& options, const Context& c,
+              const fs::path& study_out, ReproduceSummary* summary) {
   for (const Item& item : study.items) {
-    ItemSummary skipped;
-    skipped.id = item.id;
-    const bool has_test = !options.baxter_test.empty();
-    if ((!options.only.empty() && item.id != options.only) ||
-        (item.when == "baxter_test" && !has_test) || (item.unless == "baxter_test" && has_test)) {
-      summary.items.push_back(skipped);
+    if (SkipsItem(item, options)) {
+      ItemSummary skipped;
+      skipped.id = item.id;
+      summary->items.push_back(skipped);
       continue;
     }
     if (options.stop != nullptr && options.stop->load()) {
-      summary.interrupted = true;
+      summary->interrupted = true;
       break;
     }
     if (options.progress) {
@@ -939,22 +991,35 @@ ReproduceSummary Reproduce(const Study& study, const ReproduceOptions& options) 
     }
     ItemResult r = RunItem(item, c, study_out);
     if (!r.summary.ok && options.stop != nullptr && options.stop->load()) {
-      summary.interrupted = true;
+      summary->interrupted = true;
     }
     if (options.progress) {
       std::fprintf(stderr, "reproduce %s: %s %s (%.1f s)%s%s\n", study.name.c_str(),
                    item.id.c_str(), r.summary.ok ? "done" : "FAILED", r.summary.seconds,
                    r.summary.ok ? "" : ": ", r.summary.error.c_str());
     }
-    summary.items.push_back(r.summary);
-    sections.push_back(r.markdown);
+    summary->items.push_back(r.summary);
     // Each finished item keeps its section, so an interrupted run's README shows what is done.
     io::WriteFileAtomic(study_out / "items" / (item.id + ".md"), r.markdown);
-    if (summary.interrupted) break;
+    if (summary->interrupted) break;
   }
-  summary.seconds = Seconds(start);
+}
 
-  // The README holds every item that has a section, in manifest order (earlier runs' too).
+std::string ItemStatus(const Item& item, const ReproduceSummary& summary, const fs::path& section) {
+  const auto it = std::find_if(summary.items.begin(), summary.items.end(),
+                               [&](const ItemSummary& s) { return s.id == item.id; });
+  if (it != summary.items.end() && it->ran) {
+    return it->ok ? fmt::format("done ({:.1f} s)", it->recorded_seconds) : "**failed**";
+  }
+  if (fs::exists(section)) return "from an earlier run";
+  if (item.when == "baxter_test") return "needs --baxter-test";
+  if (item.unless == "baxter_test") return "replaced by the --baxter-test item";
+  return "not run";
+}
+
+// The README holds every item that has a section, in manifest order (earlier runs' too).
+std::string ReadmeMarkdown(const Study& study, const ReproduceOptions& options,
+                           const ReproduceSummary& summary, const fs::path& study_out) {
   std::string md = fmt::format("# {}\n\n", study.title);
   if (!study.paper.empty())
     md += fmt::format("Paper: `{}` (in the shared papers folder).\n\n", study.paper);
@@ -969,24 +1034,26 @@ ReproduceSummary Reproduce(const Study& study, const ReproduceOptions& options) 
   std::string sections_md;
   for (const Item& item : study.items) {
     const fs::path section = study_out / "items" / (item.id + ".md");
-    const auto it = std::find_if(summary.items.begin(), summary.items.end(),
-                                 [&](const ItemSummary& s) { return s.id == item.id; });
-    std::string status = "not run";
-    if (it != summary.items.end() && it->ran) {
-      status = it->ok ? fmt::format("done ({:.1f} s)", it->recorded_seconds) : "**failed**";
-    } else if (fs::exists(section)) {
-      status = "from an earlier run";
-    } else if (item.when == "baxter_test") {
-      status = "needs --baxter-test";
-    } else if (item.unless == "baxter_test") {
-      status = "replaced by the --baxter-test item";
-    }
-    md += fmt::format("| {} | {} |\n", Cell(item.title), status);
+    md += fmt::format("| {} | {} |\n", Cell(item.title), ItemStatus(item, summary, section));
     if (fs::exists(section)) sections_md += ReadText(section);
   }
-  md += "\n" + sections_md;
+  return md + "\n" + sections_md;
+}
+
+}  // namespace
+ReproduceSummary Reproduce(const Study& study, const ReproduceOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw Error(error);
+  CheckOnlyItem(study, options.only);
+  const auto start = Clock::now();
+  const Context c = MakeContext(study, options);
+  const fs::path study_out = fs::absolute(options.out) / study.name;
+  fs::create_directories(study_out);
+  ReproduceSummary summary;
+  RunItems(study, options, c, study_out, &summary);
+  summary.seconds = Seconds(start);
   summary.readme = study_out / "README.md";
-  io::WriteFileAtomic(summary.readme, md);
+  io::WriteFileAtomic(summary.readme, ReadmeMarkdown(study, options, summary, study_out));
   return summary;
 }
 
