@@ -283,99 +283,119 @@ struct CCode {
   std::string project, eval;
 };
 
-CCode CNetwork(const ModelData& m, const std::string& N) {
+// The C names of layer i's parameters: NAME_L<i>_W, _U, _b.
+std::string LayerArray(const std::string& N, size_t i, const char* what) {
+  return fmt::format("{}_L{}_{}", N, i, what);
+}
+
+// A call of NAME_dense_ for layer i from x to y.
+std::string DenseCall(const ModelData& m, const std::string& N, size_t i, const std::string& x,
+                      const std::string& y) {
+  const Layer& l = m.layers[i];
+  return fmt::format("  {}_dense_({}, {}, {}, {}, {}, {}, {}, {});\n", N, LayerArray(N, i, "W"),
+                     LayerArray(N, i, "b"), x, l.units, l.inputs, ActivationCode(l.activation),
+                     FloatLiteral(l.leaky_slope), y);
+}
+
+// The dense layers from `first` to the output yn, alternating buffers da and db.
+std::string DenseChain(const ModelData& m, const std::string& N, size_t first,
+                       const std::string& x0) {
+  std::string s;
+  std::string in = x0;
+  for (size_t i = first; i < m.layers.size(); ++i) {
+    const std::string out = i + 1 == m.layers.size() ? "yn" : (i % 2 ? "da" : "db");
+    s += DenseCall(m, N, i, in, out);
+    in = out;
+  }
+  return s;
+}
+
+std::string DenseBuffers(const ModelData& m) {
+  return fmt::format("  float da[{0}], db[{0}];\n", MaxWidth(m));
+}
+
+// brnn, brnn_lstm: both directions' layer-0 projections are cached per sample; the forward
+// cell runs over past + t, the backward one over future + t, then the dense output.
+CCode CBidirectional(const ModelData& m, const std::string& N) {
   CCode c;
   const auto& L = m.layers;
-  auto w = [&](size_t i, const char* what) { return fmt::format("{}_L{}_{}", N, i, what); };
-  auto dense_call = [&](size_t i, const std::string& x, const std::string& y) {
-    const Layer& l = L[i];
-    return fmt::format("  {}_dense_({}, {}, {}, {}, {}, {}, {}, {});\n", N, w(i, "W"), w(i, "b"), x,
-                       l.units, l.inputs, ActivationCode(l.activation), FloatLiteral(l.leaky_slope),
-                       y);
-  };
-  auto dense_chain = [&](size_t first, const std::string& x0) {
-    std::string s;
-    std::string in = x0;
-    for (size_t i = first; i < L.size(); ++i) {
-      const std::string out = i + 1 == L.size() ? "yn" : (i % 2 ? "da" : "db");
-      s += dense_call(i, in, out);
-      in = out;
-    }
-    return s;
-  };
+  const bool lstm = m.kind == "brnn_lstm";
+  const int n = L[0].units;
+  const int g = L[0].gates() * n;
+  c.proj = 2 * g;
+  c.project = fmt::format(
+      "  {0}_dense_({1}, {2}, xn, {4}, {5}, 0, 0.0f, p);\n"
+      "  {0}_dense_({3}, {6}, xn, {4}, {5}, 0, 0.0f, p + {4});\n",
+      N, LayerArray(N, 0, "W"), LayerArray(N, 0, "b"), LayerArray(N, 1, "W"), g, m.num_inputs,
+      LayerArray(N, 1, "b"));
+  const std::string step = lstm ? "lstm_step_" : "gru_step_";
+  const int state = lstm ? 2 * n : n;
+  c.eval = fmt::format(
+      "  float hf[{state2}], hb[{state}], g[{g4}];\n"
+      "  int s;\n"
+      "  for (s = 0; s < {state}; ++s) hf[s] = hb[s] = 0.0f;\n"
+      "  for (s = {state}; s < {state2}; ++s) hf[s] = 0.0f;\n"
+      "  for (s = 0; s <= {past}; ++s) {N}_{step}({Uf}, p + s * {ps}, {n}, s == 0, hf, g);\n"
+      "  for (s = {last}; s >= {past}; --s)\n"
+      "    {N}_{step}({Ub}, p + s * {ps} + {gn}, {n}, s == {last}, hb, g);\n"
+      "  for (s = 0; s < {n}; ++s) hf[{n} + s] = hb[s];\n"
+      "  (void)xn;\n",
+      fmt::arg("state2", 2 * n), fmt::arg("state", state), fmt::arg("g4", 4 * n),
+      fmt::arg("past", m.past), fmt::arg("N", N), fmt::arg("step", step),
+      fmt::arg("Uf", LayerArray(N, 0, "U")), fmt::arg("Ub", LayerArray(N, 1, "U")),
+      fmt::arg("ps", c.proj), fmt::arg("n", n), fmt::arg("last", m.window() - 1),
+      fmt::arg("gn", g));
+  c.eval += DenseCall(m, N, 2, "hf", "yn");
+  return c;
+}
+
+// gru, lstm: stacked cells over the window (gru: past + t), layer 0's projections cached per
+// sample, each later layer projecting the previous one's sequence; then the dense layers.
+CCode CStacked(const ModelData& m, const std::string& N) {
+  CCode c;
+  const auto& L = m.layers;
+  const bool lstm = m.kind == "lstm";
+  const std::string step = lstm ? "lstm_step_" : "gru_step_";
+  const int steps = lstm ? m.window() : m.past + 1;
   const int width = MaxWidth(m);
-  const std::string dense_bufs = fmt::format("  float da[{0}], db[{0}];\n", width);
-  if (m.kind == "brnn" || m.kind == "brnn_lstm") {
-    const bool lstm = m.kind == "brnn_lstm";
-    const int n = L[0].units;
-    const int g = L[0].gates() * n;
-    c.proj = 2 * g;
-    c.project = fmt::format(
-        "  {0}_dense_({1}, {2}, xn, {4}, {5}, 0, 0.0f, p);\n"
-        "  {0}_dense_({3}, {6}, xn, {4}, {5}, 0, 0.0f, p + {4});\n",
-        N, w(0, "W"), w(0, "b"), w(1, "W"), g, m.num_inputs, w(1, "b"));
-    const std::string step = lstm ? "lstm_step_" : "gru_step_";
+  size_t cells = 0;
+  while (cells < L.size() && L[cells].type == m.kind) ++cells;
+  c.proj = L[0].gates() * L[0].units;
+  c.project = fmt::format("  {}_dense_({}, {}, xn, {}, {}, 0, 0.0f, p);\n", N,
+                          LayerArray(N, 0, "W"), LayerArray(N, 0, "b"), c.proj, m.num_inputs);
+  c.eval = fmt::format(
+      "  float seq[2][{steps} * {width}], st[{width}], pr[{width}], g[{width}];\n{bufs}"
+      "  int t, k;\n  (void)xn;\n",
+      fmt::arg("steps", steps), fmt::arg("width", width), fmt::arg("bufs", DenseBuffers(m)));
+  for (size_t l = 0; l < cells; ++l) {
+    const Layer& layer = L[l];
+    const int n = layer.units;
     const int state = lstm ? 2 * n : n;
-    c.eval = fmt::format(
-        "  float hf[{state2}], hb[{state}], g[{g4}];\n"
-        "  int s;\n"
-        "  for (s = 0; s < {state}; ++s) hf[s] = hb[s] = 0.0f;\n"
-        "  for (s = {state}; s < {state2}; ++s) hf[s] = 0.0f;\n"
-        "  for (s = 0; s <= {past}; ++s) {N}_{step}({Uf}, p + s * {ps}, {n}, s == 0, hf, g);\n"
-        "  for (s = {last}; s >= {past}; --s)\n"
-        "    {N}_{step}({Ub}, p + s * {ps} + {gn}, {n}, s == {last}, hb, g);\n"
-        "  for (s = 0; s < {n}; ++s) hf[{n} + s] = hb[s];\n"
-        "  (void)xn;\n",
-        fmt::arg("state2", 2 * n), fmt::arg("state", state), fmt::arg("g4", 4 * n),
-        fmt::arg("past", m.past), fmt::arg("N", N), fmt::arg("step", step),
-        fmt::arg("Uf", w(0, "U")), fmt::arg("Ub", w(1, "U")), fmt::arg("ps", c.proj),
-        fmt::arg("n", n), fmt::arg("last", m.window() - 1), fmt::arg("gn", g));
-    c.eval += dense_call(2, "hf", "yn");
-    return c;
-  }
-  if (m.kind == "gru" || m.kind == "lstm") {
-    const bool lstm = m.kind == "lstm";
-    const std::string step = lstm ? "lstm_step_" : "gru_step_";
-    const int steps = lstm ? m.window() : m.past + 1;
-    size_t cells = 0;
-    while (cells < L.size() && L[cells].type == m.kind) ++cells;
-    c.proj = L[0].gates() * L[0].units;
-    c.project = fmt::format("  {}_dense_({}, {}, xn, {}, {}, 0, 0.0f, p);\n", N, w(0, "W"),
-                            w(0, "b"), c.proj, m.num_inputs);
-    c.eval = fmt::format(
-        "  float seq[2][{steps} * {width}], st[{width}], pr[{width}], g[{width}];\n{bufs}"
-        "  int t, k;\n  (void)xn;\n",
-        fmt::arg("steps", steps), fmt::arg("width", width), fmt::arg("bufs", dense_bufs));
-    for (size_t l = 0; l < cells; ++l) {
-      const Layer& layer = L[l];
-      const int n = layer.units;
-      const int state = lstm ? 2 * n : n;
-      const bool last = l + 1 == cells;
-      std::string proj = l == 0 ? fmt::format("p + t * {}", c.proj) : "pr";
-      c.eval += fmt::format("  for (k = 0; k < {}; ++k) st[k] = 0.0f;\n", state);
-      c.eval += fmt::format("  for (t = 0; t < {}; ++t) {{\n", steps);
-      if (l > 0) {
-        c.eval +=
-            "  " + fmt::format("  {}_dense_({}, {}, seq[{}] + t * {}, {}, {}, 0, 0.0f, pr);\n", N,
-                               w(l, "W"), w(l, "b"), (l - 1) % 2, L[l - 1].units, layer.gates() * n,
-                               layer.inputs);
-      }
-      c.eval += fmt::format("    {}_{}({}, {}, {}, t == 0, st, g);\n", N, step, w(l, "U"), proj, n);
-      if (!last) {
-        c.eval +=
-            fmt::format("    for (k = 0; k < {0}; ++k) seq[{1}][t * {0} + k] = st[k];\n", n, l % 2);
-      }
-      c.eval += "  }\n";
+    const bool last = l + 1 == cells;
+    std::string proj = l == 0 ? fmt::format("p + t * {}", c.proj) : "pr";
+    c.eval += fmt::format("  for (k = 0; k < {}; ++k) st[k] = 0.0f;\n", state);
+    c.eval += fmt::format("  for (t = 0; t < {}; ++t) {{\n", steps);
+    if (l > 0) {
+      c.eval += "  " + fmt::format("  {}_dense_({}, {}, seq[{}] + t * {}, {}, {}, 0, 0.0f, pr);\n",
+                                   N, LayerArray(N, l, "W"), LayerArray(N, l, "b"), (l - 1) % 2,
+                                   L[l - 1].units, layer.gates() * n, layer.inputs);
     }
-    c.eval += "  (void)seq;\n  (void)pr;\n  (void)da;\n  (void)db;\n" + dense_chain(cells, "st");
-    return c;
+    c.eval += fmt::format("    {}_{}({}, {}, {}, t == 0, st, g);\n", N, step, LayerArray(N, l, "U"),
+                          proj, n);
+    if (!last) {
+      c.eval +=
+          fmt::format("    for (k = 0; k < {0}; ++k) seq[{1}][t * {0} + k] = st[k];\n", n, l % 2);
+    }
+    c.eval += "  }\n";
   }
-  if (m.kind == "mlp" || m.kind == "relu") {
-    c.eval = dense_bufs + "  (void)p;\n" + dense_chain(0, "xn") + "  (void)da;\n  (void)db;\n";
-    return c;
-  }
-  // ols, poly: in double.
-  const Layer& l = L[0];
+  c.eval += "  (void)seq;\n  (void)pr;\n  (void)da;\n  (void)db;\n" + DenseChain(m, N, cells, "st");
+  return c;
+}
+
+// ols, poly: the (polynomial) features and the affine map, in double.
+CCode CLeastSquares(const ModelData& m, const std::string& N) {
+  CCode c;
+  const Layer& l = m.layers[0];
   const int nf = l.type == "poly" ? NumPolynomialFeatures(l.inputs) : l.inputs;
   c.eval = fmt::format(
       "  double f[{nf}], yd[{out}];\n  int i, j, q = {n};\n  (void)p;\n  (void)q;\n  (void)j;\n"
@@ -389,8 +409,20 @@ CCode CNetwork(const ModelData& m, const std::string& N) {
   c.eval += fmt::format(
       "  {0}_affine_d_({1}, {2}, f, {3}, {4}, yd);\n"
       "  for (i = 0; i < {3}; ++i) yn[i] = (float)yd[i];\n",
-      N, w(0, "W"), w(0, "b"), l.units, nf);
+      N, LayerArray(N, 0, "W"), LayerArray(N, 0, "b"), l.units, nf);
   return c;
+}
+
+CCode CNetwork(const ModelData& m, const std::string& N) {
+  if (m.kind == "brnn" || m.kind == "brnn_lstm") return CBidirectional(m, N);
+  if (m.kind == "gru" || m.kind == "lstm") return CStacked(m, N);
+  if (m.kind == "mlp" || m.kind == "relu") {
+    CCode c;
+    c.eval =
+        DenseBuffers(m) + "  (void)p;\n" + DenseChain(m, N, 0, "xn") + "  (void)da;\n  (void)db;\n";
+    return c;
+  }
+  return CLeastSquares(m, N);
 }
 
 std::string CommentColumns(const std::vector<std::string>& cols) {
@@ -399,12 +431,10 @@ std::string CommentColumns(const std::vector<std::string>& cols) {
   return s;
 }
 
-std::string CHeader(const ModelData& m, const std::string& N) {
-  const std::string guard = Upper(N) + "_H_";
-  const CCode code = CNetwork(m, N);
+// The header's comment (usage and columns), include guard and size macros.
+std::string CPreamble(const ModelData& m, const std::string& N, const std::string& guard) {
   const bool esid = !m.rbd_inputs.empty();
-  const int W = m.window(), NI = m.num_inputs, NO = m.num_outputs;
-  std::string s = fmt::format(
+  return fmt::format(
       "/* {N}.h: a {kind} model ({config}) exported by dynid {ver} (dynid export --format c).\n"
       " * Self-contained C99: no allocation, no I/O, only <math.h>. docs/export.md.\n"
       " *\n"
@@ -426,29 +456,41 @@ std::string CHeader(const ModelData& m, const std::string& N) {
                             : ""),
       fmt::arg("inputs", CommentColumns(m.input_columns)),
       fmt::arg("outputs", CommentColumns(m.output_columns)), fmt::arg("guard", guard),
-      fmt::arg("ni", NI), fmt::arg("no", NO), fmt::arg("w", W),
+      fmt::arg("ni", m.num_inputs), fmt::arg("no", m.num_outputs), fmt::arg("w", m.window()),
       fmt::arg("lat",
                m.latency() < 0 ? fmt::format("({})", m.latency()) : std::to_string(m.latency())),
       fmt::arg("fv", m.format_version));
-  s += "typedef struct {\n";
+}
+
+// NAME_state: the window of normalised samples (and projections, tau_RBD), each twice so that
+// a window is contiguous from any slot.
+std::string CStateStruct(const ModelData& m, const std::string& N, int proj) {
+  const int W = m.window(), NI = m.num_inputs, NO = m.num_outputs;
+  std::string s = "typedef struct {\n";
   s += fmt::format(
       "  float x[{}]; /* normalised samples, each stored twice (slot, slot + window) */\n",
       2 * W * NI);
-  if (code.proj > 0) {
+  if (proj > 0) {
     s += fmt::format("  float p[{}]; /* per-sample input projections W x + b, likewise */\n",
-                     2 * W * code.proj);
+                     2 * W * proj);
   }
-  if (esid) s += fmt::format("  float r[{}]; /* per-sample tau_RBD */\n", 2 * W * NO);
+  if (!m.rbd_inputs.empty())
+    s += fmt::format("  float r[{}]; /* per-sample tau_RBD */\n", 2 * W * NO);
   s += fmt::format(
       "  int head;   /* slot of the next sample */\n  int filled; /* samples held, up to "
       "the window */\n}} {}_state;\n\n",
       N);
-  // Normalisation (identity for "none") and weights.
+  return s;
+}
+
+// Normalisation (identity for "none") and weights; ESID's tau_RBD columns.
+std::string CParameters(const ModelData& m, const std::string& N) {
+  const int NI = m.num_inputs, NO = m.num_outputs;
   std::vector<double> ioff(static_cast<size_t>(NI), 0.0), isc(static_cast<size_t>(NI), 1.0);
   std::vector<double> ooff(static_cast<size_t>(NO), 0.0), osc(static_cast<size_t>(NO), 1.0);
   if (m.input_scaling.kind != "none") ioff = m.input_scaling.offset, isc = m.input_scaling.scale;
   if (m.output_scaling.kind != "none") ooff = m.output_scaling.offset, osc = m.output_scaling.scale;
-  s += "/* Normalisation in double, as the engine's. */\n";
+  std::string s = "/* Normalisation in double, as the engine's. */\n";
   s += DoubleCArray(N + "_in_offset_", ioff) + DoubleCArray(N + "_in_scale_", isc);
   s += DoubleCArray(N + "_out_offset_", ooff) + DoubleCArray(N + "_out_scale_", osc);
   for (size_t i = 0; i < m.layers.size(); ++i) {
@@ -463,13 +505,17 @@ std::string CHeader(const ModelData& m, const std::string& N) {
     if (l.recurrent()) s += FloatArray(fmt::format("{}_L{}_U", N, i), l.U.data);
     s += FloatArray(fmt::format("{}_L{}_b", N, i), l.b.data);
   }
-  if (esid) {
+  if (!m.rbd_inputs.empty()) {
     s += fmt::format("static const int {}_rbd_[{}] = {{", N, NO);
     for (int j = 0; j < NO; ++j) s += fmt::format("{}{}", j ? ", " : "", m.rbd_inputs[j]);
     s += "};\n";
   }
-  s += Replace(kCKernels, "NAME", N);
-  s += fmt::format(
+  return s;
+}
+
+// NAME_project_ and NAME_eval_ around the network's code.
+std::string CProjectAndEval(const std::string& N, const CCode& code) {
+  std::string s = fmt::format(
       "\n/* Layer-0 projections of one normalised sample. */\n"
       "static inline void {0}_project_(const float* restrict xn, float* restrict p) {{\n{1}"
       "{2}}}\n\n",
@@ -479,8 +525,13 @@ std::string CHeader(const ModelData& m, const std::string& N) {
       "static inline void {0}_eval_(const float* restrict xn, const float* restrict p, "
       "float* restrict yn) {{\n{1}}}\n\n",
       N, code.eval);
-  const int ps = code.proj;
-  s += fmt::format(
+  return s;
+}
+
+std::string CInitAndReset(const ModelData& m, const std::string& N, int ps) {
+  const int W = m.window(), NI = m.num_inputs, NO = m.num_outputs;
+  const bool esid = !m.rbd_inputs.empty();
+  return fmt::format(
       "static inline void {N}_reset({N}_state* st) {{\n  st->head = 0;\n  st->filled = 0;\n}}\n\n"
       "static inline void {N}_init({N}_state* st) {{\n  int i;\n"
       "  for (i = 0; i < {xs}; ++i) st->x[i] = 0.0f;\n{pinit}{rinit}  {N}_reset(st);\n}}\n\n",
@@ -491,11 +542,16 @@ std::string CHeader(const ModelData& m, const std::string& N) {
       fmt::arg(
           "rinit",
           esid ? fmt::format("  for (i = 0; i < {}; ++i) st->r[i] = 0.0f;\n", 2 * W * NO) : ""));
+}
+
+// NAME_step: normalise and store one sample (and its projections, tau_RBD), then evaluate the
+// window once it is full.
+std::string CStep(const ModelData& m, const std::string& N, int ps) {
+  const int W = m.window(), NI = m.num_inputs, NO = m.num_outputs;
+  const bool esid = !m.rbd_inputs.empty();
   const std::string rbd_add_step =
       esid ? fmt::format(" + st->r[(start + {}) * {} + j]", m.target_index(), NO) : "";
-  const std::string rbd_add_window =
-      esid ? fmt::format(" + window[{} * {} + {}_rbd_[j]]", m.target_index(), NI, N) : "";
-  s += fmt::format(
+  return fmt::format(
       "static inline int {N}_step({N}_state* st, const float* x, float* y) {{\n"
       "  const int slot = st->head;\n"
       "  float* xs = st->x + slot * {ni};\n"
@@ -528,7 +584,17 @@ std::string CHeader(const ModelData& m, const std::string& N) {
                            : ""),
       fmt::arg("pwin", ps > 0 ? fmt::format("st->p + start * {}", ps) : "0"),
       fmt::arg("add", rbd_add_step));
-  s += fmt::format(
+}
+
+// NAME_predict_window (a whole window at once) and the end of the include guard.
+std::string CPredictWindow(const ModelData& m, const std::string& N, int ps,
+                           const std::string& guard) {
+  const int W = m.window(), NI = m.num_inputs, NO = m.num_outputs;
+  const std::string rbd_add_window =
+      m.rbd_inputs.empty()
+          ? ""
+          : fmt::format(" + window[{} * {} + {}_rbd_[j]]", m.target_index(), NI, N);
+  return fmt::format(
       "static inline void {N}_predict_window(const float* window, float* y) {{\n"
       "  float xn[{wni}];\n{pdecl}"
       "  float yn[{no}];\n"
@@ -548,6 +614,19 @@ std::string CHeader(const ModelData& m, const std::string& N) {
       fmt::arg("pcall",
                ps > 0 ? fmt::format("    {}_project_(xn + s * {}, p + s * {});\n", N, NI, ps) : ""),
       fmt::arg("pwin", ps > 0 ? "p" : "0"), fmt::arg("add", rbd_add_window));
+}
+
+std::string CHeader(const ModelData& m, const std::string& N) {
+  const std::string guard = Upper(N) + "_H_";
+  const CCode code = CNetwork(m, N);
+  std::string s = CPreamble(m, N, guard);
+  s += CStateStruct(m, N, code.proj);
+  s += CParameters(m, N);
+  s += Replace(kCKernels, "NAME", N);
+  s += CProjectAndEval(N, code);
+  s += CInitAndReset(m, N, code.proj);
+  s += CStep(m, N, code.proj);
+  s += CPredictWindow(m, N, code.proj, guard);
   return s;
 }
 
@@ -721,15 +800,20 @@ bool ExportOptions::IsValid(std::string* error) const {
   return true;
 }
 
-ModelData ToModelData(const train::TrainedModel& model) {
-  if (model.network && model.network_config.series) {
-    // The runtime's models are many-to-one on a window; a series model needs the LSTM's state
-    // carried from step to step, which the runtime does not have yet.
-    throw Error(
-        "a sequence-to-sequence model (data.sequence = \"series\") cannot be exported: the "
-        "runtime runs windowed many-to-one models only; train with data.sequence = \"window\" "
-        "to export");
+namespace {
+
+Scaling ScalingOf(const io::ColumnScaling& s) {
+  Scaling out;
+  out.kind = s.kind;
+  if (s.kind != "none") {
+    out.offset.assign(s.offset.data(), s.offset.data() + s.offset.size());
+    out.scale.assign(s.scale.data(), s.scale.data() + s.scale.size());
   }
+  return out;
+}
+
+// The kind, columns, window and normalisation of a model (its layers apart).
+ModelData ModelShape(const train::TrainedModel& model) {
   ModelData d;
   d.kind = train::ModelKindToString(model.kind);
   d.configuration = train::ModelConfigurationToString(model.columns.configuration);
@@ -740,71 +824,89 @@ ModelData ToModelData(const train::TrainedModel& model) {
   d.target_offset = model.window.target_offset;
   d.input_columns = model.columns.inputs;
   d.output_columns = model.columns.outputs;
-  auto scaling = [](const io::ColumnScaling& s) {
-    Scaling out;
-    out.kind = s.kind;
-    if (s.kind != "none") {
-      out.offset.assign(s.offset.data(), s.offset.data() + s.offset.size());
-      out.scale.assign(s.scale.data(), s.scale.data() + s.scale.size());
+  d.input_scaling = ScalingOf(model.input_scaling);
+  d.output_scaling = ScalingOf(model.output_scaling);
+  return d;
+}
+
+// ESID: the input column of each output's tau_RBD.
+void AddRbdInputs(const train::TrainedModel& model, ModelData* d) {
+  if (d->configuration != "esid") return;
+  for (const std::string& r : model.columns.rbd) {
+    const auto it = std::find(d->input_columns.begin(), d->input_columns.end(), r);
+    if (it == d->input_columns.end()) {
+      throw Error("export: esid model has no input column '" + r + "' for its tau_RBD");
     }
-    return out;
-  };
-  d.input_scaling = scaling(model.input_scaling);
-  d.output_scaling = scaling(model.output_scaling);
-  if (d.configuration == "esid") {
-    for (const std::string& r : model.columns.rbd) {
-      const auto it = std::find(d.input_columns.begin(), d.input_columns.end(), r);
-      if (it == d.input_columns.end()) {
-        throw Error("export: esid model has no input column '" + r + "' for its tau_RBD");
-      }
-      d.rbd_inputs.push_back(static_cast<int>(it - d.input_columns.begin()));
+    d->rbd_inputs.push_back(static_cast<int>(it - d->input_columns.begin()));
+  }
+}
+
+// ols, poly: one affine layer on the flattened window (poly: on its polynomial features).
+void AddLinearLayer(const train::TrainedModel& model, ModelData* d) {
+  Layer l;
+  l.name = "linear";
+  l.type = model.linear->polynomial() ? "poly" : "linear";
+  l.inputs = d->num_inputs * d->window();
+  l.units = d->num_outputs;
+  l.W = FromEigen(model.linear->W());
+  l.b = FromEigen(model.linear->b());
+  d->layers.push_back(std::move(l));
+}
+
+// The recurrent layers (both directions of a brnn, or the stack of a gru/lstm) and the dense
+// ones (hidden, where the kind has them, then the output), with each GRU's stability bounds.
+void AddNetworkLayers(const train::TrainedModel& model, ModelData* d) {
+  const nn::ModelConfig& c = model.network_config;
+  const ParamLookup p(model.network->parameters());
+  const Activation act = FromNn(c.activation);
+  const std::string& k = d->kind;
+  int in = 0;
+  if (k == "brnn" || k == "brnn_lstm") {
+    const std::string cell = k == "brnn" ? "gru" : "lstm";
+    const int n = c.units.front();
+    d->layers.push_back(Recurrent(p, cell + "_fwd", cell, d->num_inputs, n, false));
+    d->layers.push_back(Recurrent(p, cell + "_bwd", cell, d->num_inputs, n, true));
+    in = 2 * n;
+  } else if (k == "gru" || k == "lstm") {
+    in = d->num_inputs;
+    for (size_t i = 0; i < c.units.size(); ++i) {
+      d->layers.push_back(Recurrent(p, fmt::format("{}{}", k, i), k, in, c.units[i], false));
+      in = c.units[i];
+    }
+  } else {
+    in = d->num_inputs * d->window();
+  }
+  if (k != "brnn" && k != "brnn_lstm" && k != "gru") {
+    for (size_t i = 0; i < c.hidden.size(); ++i) {
+      d->layers.push_back(Dense(p, fmt::format("dense{}", i), in, c.hidden[i], act, c.leaky_slope));
+      in = c.hidden[i];
     }
   }
-  const int flat = d.num_inputs * d.window();
+  d->layers.push_back(Dense(p, "output", in, d->num_outputs, Activation::kLinear, c.leaky_slope));
+  for (const Layer& l : d->layers) {
+    if (l.type != "gru") continue;
+    const nn::GruStabilityBounds b =
+        nn::ComputeGruStability(ToEigen(l.W), ToEigen(l.U), ToEigen(l.b));
+    d->stability.push_back({l.name, b.nu_iss, b.nu_diss});
+  }
+}
+
+}  // namespace
+ModelData ToModelData(const train::TrainedModel& model) {
+  if (model.network && model.network_config.series) {
+    // The runtime's models are many-to-one on a window; a series model needs the LSTM's state
+    // carried from step to step, which the runtime does not have yet.
+    throw Error(
+        "a sequence-to-sequence model (data.sequence = \"series\") cannot be exported: the "
+        "runtime runs windowed many-to-one models only; train with data.sequence = \"window\" "
+        "to export");
+  }
+  ModelData d = ModelShape(model);
+  AddRbdInputs(model, &d);
   if (model.is_linear()) {
-    Layer l;
-    l.name = "linear";
-    l.type = model.linear->polynomial() ? "poly" : "linear";
-    l.inputs = flat;
-    l.units = d.num_outputs;
-    l.W = FromEigen(model.linear->W());
-    l.b = FromEigen(model.linear->b());
-    d.layers.push_back(std::move(l));
+    AddLinearLayer(model, &d);
   } else {
-    const nn::ModelConfig& c = model.network_config;
-    const ParamLookup p(model.network->parameters());
-    const Activation act = FromNn(c.activation);
-    const std::string& k = d.kind;
-    int in = 0;
-    if (k == "brnn" || k == "brnn_lstm") {
-      const std::string cell = k == "brnn" ? "gru" : "lstm";
-      const int n = c.units.front();
-      d.layers.push_back(Recurrent(p, cell + "_fwd", cell, d.num_inputs, n, false));
-      d.layers.push_back(Recurrent(p, cell + "_bwd", cell, d.num_inputs, n, true));
-      in = 2 * n;
-    } else if (k == "gru" || k == "lstm") {
-      in = d.num_inputs;
-      for (size_t i = 0; i < c.units.size(); ++i) {
-        d.layers.push_back(Recurrent(p, fmt::format("{}{}", k, i), k, in, c.units[i], false));
-        in = c.units[i];
-      }
-    } else {
-      in = flat;
-    }
-    if (k != "brnn" && k != "brnn_lstm" && k != "gru") {
-      for (size_t i = 0; i < c.hidden.size(); ++i) {
-        d.layers.push_back(
-            Dense(p, fmt::format("dense{}", i), in, c.hidden[i], act, c.leaky_slope));
-        in = c.hidden[i];
-      }
-    }
-    d.layers.push_back(Dense(p, "output", in, d.num_outputs, Activation::kLinear, c.leaky_slope));
-    for (const Layer& l : d.layers) {
-      if (l.type != "gru") continue;
-      const nn::GruStabilityBounds b =
-          nn::ComputeGruStability(ToEigen(l.W), ToEigen(l.U), ToEigen(l.b));
-      d.stability.push_back({l.name, b.nu_iss, b.nu_diss});
-    }
+    AddNetworkLayers(model, &d);
   }
   d.provenance_json = model.provenance.is_null() ? "{}" : model.provenance.dump();
   d.dynid_version = model.provenance.is_object() && model.provenance.contains("dynid_version") &&

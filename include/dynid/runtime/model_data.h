@@ -134,102 +134,128 @@ struct ModelData {
   bool IsValid(std::string* error) const;
 };
 
-inline bool ModelData::IsValid(std::string* error) const {
-  auto fail = [&](const std::string& m) {
-    if (error != nullptr) *error = m;
-    return false;
-  };
-  const auto n = static_cast<std::size_t>(num_inputs);
-  const auto m = static_cast<std::size_t>(num_outputs);
-  if (format_version < 1 || format_version > kFormatVersion) {
-    return fail("format_version " + std::to_string(format_version) + " is not supported (1.." +
-                std::to_string(kFormatVersion) + ")");
+namespace internal {
+
+inline bool ModelDataScalingFits(const Scaling& s, std::size_t size) {
+  if (s.kind == "none") return s.offset.empty() && s.scale.empty();
+  if (s.offset.size() != size || s.scale.size() != size) return false;
+  for (double v : s.scale) {
+    if (!(v > 0.0) || v > 1e300) return false;
   }
-  if (num_inputs < 1 || num_outputs < 1) return fail("needs at least one input and one output");
-  if (past < 0 || future < 0) return fail("past and future must be >= 0");
-  if (input_columns.size() != n || output_columns.size() != m) {
-    return fail("column names do not match num_inputs / num_outputs");
+  return true;
+}
+
+// The format version, sizes, columns, normalisation and ESID inputs: the error, or "".
+inline std::string ModelDataHeaderError(const ModelData& d) {
+  const auto n = static_cast<std::size_t>(d.num_inputs);
+  const auto m = static_cast<std::size_t>(d.num_outputs);
+  if (d.format_version < 1 || d.format_version > kFormatVersion) {
+    return "format_version " + std::to_string(d.format_version) + " is not supported (1.." +
+           std::to_string(kFormatVersion) + ")";
   }
-  auto check_scaling = [&](const Scaling& s, std::size_t size) {
-    if (s.kind == "none") return s.offset.empty() && s.scale.empty();
-    if (s.offset.size() != size || s.scale.size() != size) return false;
-    for (double v : s.scale) {
-      if (!(v > 0.0) || v > 1e300) return false;
+  if (d.num_inputs < 1 || d.num_outputs < 1) return "needs at least one input and one output";
+  if (d.past < 0 || d.future < 0) return "past and future must be >= 0";
+  if (d.input_columns.size() != n || d.output_columns.size() != m) {
+    return "column names do not match num_inputs / num_outputs";
+  }
+  if (!ModelDataScalingFits(d.input_scaling, n)) return "normalization/inputs: bad sizes";
+  if (!ModelDataScalingFits(d.output_scaling, m)) return "normalization/outputs: bad sizes";
+  if (!d.rbd_inputs.empty()) {
+    if (d.rbd_inputs.size() != m) return "rbd_inputs: needs one input per output";
+    for (int r : d.rbd_inputs) {
+      if (r < 0 || r >= d.num_inputs) return "rbd_inputs: index out of range";
     }
-    return true;
-  };
-  if (!check_scaling(input_scaling, n)) return fail("normalization/inputs: bad sizes");
-  if (!check_scaling(output_scaling, m)) return fail("normalization/outputs: bad sizes");
-  if (!rbd_inputs.empty()) {
-    if (rbd_inputs.size() != m) return fail("rbd_inputs: needs one input per output");
-    for (int r : rbd_inputs) {
-      if (r < 0 || r >= num_inputs) return fail("rbd_inputs: index out of range");
-    }
-    if (target_index() < 0 || target_index() >= window()) {
-      return fail(
-          "esid needs its target sample inside the window (target_offset in [-past, future])");
+    if (d.target_index() < 0 || d.target_index() >= d.window()) {
+      return "esid needs its target sample inside the window (target_offset in [-past, future])";
     }
   }
-  if (layers.empty()) return fail("no layers");
-  for (const Layer& l : layers) {
-    if (l.inputs < 1 || l.units < 1) return fail(l.name + ": sizes must be positive");
+  return "";
+}
+
+// Each layer's sizes, parameter shapes and type on its own: the error, or "".
+inline std::string ModelDataLayerError(const ModelData& d) {
+  if (d.layers.empty()) return "no layers";
+  for (const Layer& l : d.layers) {
+    if (l.inputs < 1 || l.units < 1) return l.name + ": sizes must be positive";
     const int rows = l.gates() * l.units;
     const int cols = l.type == "poly" ? NumPolynomialFeatures(l.inputs) : l.inputs;
-    if (!l.W.HasShape(rows, cols)) return fail(l.name + "/W: wrong shape");
-    if (!l.b.HasShape(rows, 1)) return fail(l.name + "/b: wrong shape");
+    if (!l.W.HasShape(rows, cols)) return l.name + "/W: wrong shape";
+    if (!l.b.HasShape(rows, 1)) return l.name + "/b: wrong shape";
     if (l.recurrent() ? !l.U.HasShape(rows, l.units) : !l.U.data.empty()) {
-      return fail(l.name + "/U: wrong shape");
+      return l.name + "/U: wrong shape";
     }
     if (l.type != "gru" && l.type != "lstm" && l.type != "dense" && l.type != "linear" &&
         l.type != "poly") {
-      return fail(l.name + ": unknown layer type '" + l.type + "'");
+      return l.name + ": unknown layer type '" + l.type + "'";
     }
   }
-  const int flat = window() * num_inputs;
+  return "";
+}
+
+// True if the layers from `first` on are dense, the first fed `in` values, the last linear.
+inline bool ModelDataDenseChain(const ModelData& d, std::size_t first, int in) {
+  for (std::size_t i = first; i < d.layers.size(); ++i) {
+    if (d.layers[i].type != "dense" || d.layers[i].inputs != in) return false;
+    in = d.layers[i].units;
+  }
+  return d.layers.back().activation == Activation::kLinear;
+}
+
+// The sequence of layers the kind has: the error, or "".
+inline std::string ModelDataKindError(const ModelData& d) {
+  const std::vector<Layer>& layers = d.layers;
+  const std::string& kind = d.kind;
+  const int flat = d.window() * d.num_inputs;
   const Layer& last = layers.back();
-  if (last.units != num_outputs) return fail(last.name + ": does not produce num_outputs");
-  auto chain = [&](std::size_t first, int in) {  // dense layers from `first`, fed `in` values
-    for (std::size_t i = first; i < layers.size(); ++i) {
-      if (layers[i].type != "dense" || layers[i].inputs != in) return false;
-      in = layers[i].units;
-    }
-    return layers.back().activation == Activation::kLinear;
-  };
+  if (last.units != d.num_outputs) return last.name + ": does not produce num_outputs";
   if (kind == "brnn" || kind == "brnn_lstm") {
     const std::string cell = kind == "brnn" ? "gru" : "lstm";
     if (layers.size() != 3 || layers[0].type != cell || layers[1].type != cell ||
-        layers[0].reverse || !layers[1].reverse || layers[0].inputs != num_inputs ||
-        layers[1].inputs != num_inputs || layers[0].units != layers[1].units ||
-        !chain(2, 2 * layers[0].units)) {
-      return fail(kind + ": layers must be [" + cell + " fwd, " + cell + " bwd, dense output]");
+        layers[0].reverse || !layers[1].reverse || layers[0].inputs != d.num_inputs ||
+        layers[1].inputs != d.num_inputs || layers[0].units != layers[1].units ||
+        !ModelDataDenseChain(d, 2, 2 * layers[0].units)) {
+      return kind + ": layers must be [" + cell + " fwd, " + cell + " bwd, dense output]";
     }
-    return true;
+    return "";
   }
   if (kind == "gru" || kind == "lstm") {
     std::size_t i = 0;
-    int in = num_inputs;
+    int in = d.num_inputs;
     for (; i < layers.size() && layers[i].type == kind; ++i) {
-      if (layers[i].inputs != in || layers[i].reverse) return fail(layers[i].name + ": bad input");
+      if (layers[i].inputs != in || layers[i].reverse) return layers[i].name + ": bad input";
       in = layers[i].units;
     }
-    if (i == 0 || !chain(i, in)) {
-      return fail(kind + ": layers must be " + kind + " layers, then dense layers");
+    if (i == 0 || !ModelDataDenseChain(d, i, in)) {
+      return kind + ": layers must be " + kind + " layers, then dense layers";
     }
-    if (kind == "gru" && i + 1 != layers.size()) return fail("gru: one dense output layer");
-    return true;
+    if (kind == "gru" && i + 1 != layers.size()) return "gru: one dense output layer";
+    return "";
   }
   if (kind == "mlp" || kind == "relu") {
-    if (!chain(0, flat)) return fail(kind + ": layers must be dense on the flattened window");
-    return true;
+    if (!ModelDataDenseChain(d, 0, flat)) {
+      return kind + ": layers must be dense on the flattened window";
+    }
+    return "";
   }
   if (kind == "ols" || kind == "poly") {
     const std::string type = kind == "ols" ? "linear" : "poly";
     if (layers.size() != 1 || layers[0].type != type || layers[0].inputs != flat) {
-      return fail(kind + ": one '" + type + "' layer on the flattened window");
+      return kind + ": one '" + type + "' layer on the flattened window";
     }
-    return true;
+    return "";
   }
-  return fail("unknown model kind '" + kind + "'");
+  return "unknown model kind '" + kind + "'";
+}
+
+}  // namespace internal
+
+inline bool ModelData::IsValid(std::string* error) const {
+  std::string e = internal::ModelDataHeaderError(*this);
+  if (e.empty()) e = internal::ModelDataLayerError(*this);
+  if (e.empty()) e = internal::ModelDataKindError(*this);
+  if (e.empty()) return true;
+  if (error != nullptr) *error = e;
+  return false;
 }
 
 }  // namespace dynid::runtime
