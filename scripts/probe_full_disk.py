@@ -16,34 +16,14 @@ import subprocess
 import sys
 import tempfile
 
-SHARED = os.environ.get("DYNID_SHARED_DIR", os.path.join(os.path.dirname(__file__), "..", "..",
-                                                         "shared"))
-RECORDING = "sin_XYZ_10s_T2_5_Tz_4T_r15_ang_vel_torq.csv"
-TOML = """[model]
-kind = "brnn"
-configuration = "nid"
-units = [4]
-[data]
-dir = "{data}"
-files = ["{file}"]
-inputs = ["ang_left_*", "vel_left_*"]
-outputs = ["torq_left_*"]
-past = 2
-future = 2
-on_bad_row = "skip"
-[training]
+from probe_common import READ_ALL, recording_path, run, train_toml
+
+TOML_TAIL = """[training]
 epochs = 3
 checkpoint_every = 1
 threads = 1
 """
 SIZE_KB = 200
-READ_ALL = ("import h5py, sys; f = h5py.File(sys.argv[1], 'r'); "
-            "f.visititems(lambda n, o: o[()] if isinstance(o, h5py.Dataset) else None)")
-
-
-def run(cmd):
-    p = subprocess.run(cmd, capture_output=True, text=True, errors="replace", timeout=600)
-    return p.returncode, p.stdout, p.stderr
 
 
 def main():
@@ -59,13 +39,13 @@ def main():
     work = tempfile.mkdtemp(prefix="dynid-full-")
     disk = os.path.join(work, "disk")
     os.makedirs(disk)
-    recording = os.path.join(SHARED, "datasets", "baxter", "train", RECORDING)
+    recording = recording_path()
     toml = os.path.join(work, "ck.toml")
     with open(toml, "w") as f:
-        f.write(TOML.format(data=os.path.dirname(recording), file=RECORDING))
+        f.write(train_toml(TOML_TAIL))
     plain = os.path.join(work, "plain.toml")  # no checkpoints: model.h5 meets the full disk
     with open(plain, "w") as f:
-        f.write(TOML.format(data=os.path.dirname(recording), file=RECORDING).replace(
+        f.write(train_toml(TOML_TAIL).replace(
             "checkpoint_every = 1", "checkpoint_every = 0"))
     commands = {
         "train": lambda out: [dynid, "train", "--config", toml, "--out", out, "--force"],
@@ -91,7 +71,7 @@ def main():
                     except OSError:
                         pass
                 out = os.path.join(disk, "out")
-                rc, stdout, err = run(cmd_for(out))
+                rc, stdout, err = run(cmd_for(out), timeout=600)
                 lines = [l for l in err.strip().splitlines() if "error" in l]
                 if rc < 0:
                     counts["crash"] += 1
@@ -102,7 +82,7 @@ def main():
                     check = ([dynid, "eval", "--model", model, "--data", recording,
                               "--on-bad-row", "skip"] if trained else
                              [dynid, "data", "info", model])
-                    if run(check)[0] != 0:
+                    if run(check, timeout=600)[0] != 0:
                         counts["unreadable"] += 1
                 elif rc == 1 and len(lines) == 1 and "No space left on device" in lines[0]:
                     counts["refused"] += 1
@@ -115,7 +95,7 @@ def main():
                         if ".tmp." in os.path.basename(p)]
                 # Any HDF5 file left must be complete: h5py reads every dataset (checksums).
                 for h5 in glob.glob(os.path.join(disk, "**", "*.h5"), recursive=True):
-                    if run(["/usr/bin/python3", "-c", READ_ALL, h5])[0] != 0:
+                    if run(["/usr/bin/python3", "-c", READ_ALL, h5], timeout=600)[0] != 0:
                         left.append(h5 + " (unreadable)")
                 if left:
                     counts["left"] += 1

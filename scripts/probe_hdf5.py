@@ -23,23 +23,9 @@ import subprocess
 import sys
 import tempfile
 
-SHARED = os.environ.get("DYNID_SHARED_DIR", os.path.join(os.path.dirname(__file__), "..", "..",
-                                                         "shared"))
-RECORDING = "sin_XYZ_10s_T2_5_Tz_4T_r15_ang_vel_torq.csv"
+from probe_common import recording_path, run, train_toml
 
-TRAIN_TOML = """[model]
-kind = "brnn"
-configuration = "nid"
-units = [4]
-[data]
-dir = "{data}"
-files = ["{file}"]
-inputs = ["ang_left_*", "vel_left_*"]
-outputs = ["torq_left_*"]
-past = 2
-future = 2
-on_bad_row = "skip"
-[split]
+TRAIN_TOML_TAIL = """[split]
 kind = "shuffle"
 train_fraction = 0.8
 seed = 1
@@ -55,11 +41,6 @@ batch = 32
 seed = 1
 threads = 1
 """
-
-
-def run(cmd, timeout=60):
-    p = subprocess.run(cmd, capture_output=True, text=True, errors="replace", timeout=timeout)
-    return p.returncode, p.stdout, p.stderr
 
 
 def mutate(data, rng):
@@ -142,13 +123,13 @@ def main():
     dynid = os.path.abspath(a.dynid)
     work = a.work or tempfile.mkdtemp(prefix="dynid-probe-")
     os.makedirs(work, exist_ok=True)
-    recording = os.path.join(SHARED, "datasets", "baxter", "train", RECORDING)
+    recording = recording_path()
 
     model = a.model
     if model is None:
         toml = os.path.join(work, "small.toml")
         with open(toml, "w") as f:
-            f.write(TRAIN_TOML.format(data=os.path.dirname(recording), file=RECORDING))
+            f.write(train_toml(TRAIN_TOML_TAIL))
         rc, out, err = run([dynid, "train", "--config", toml, "--out",
                             os.path.join(work, "run"), "--force"], timeout=600)
         if rc != 0:

@@ -16,28 +16,13 @@ import sys
 import tempfile
 import time
 
-SHARED = os.environ.get("DYNID_SHARED_DIR", os.path.join(os.path.dirname(__file__), "..", "..",
-                                                         "shared"))
-RECORDING = "sin_XYZ_10s_T2_5_Tz_4T_r15_ang_vel_torq.csv"
-TOML = """[model]
-kind = "brnn"
-configuration = "nid"
-units = [4]
-[data]
-dir = "{data}"
-files = ["{file}"]
-inputs = ["ang_left_*", "vel_left_*"]
-outputs = ["torq_left_*"]
-past = 2
-future = 2
-on_bad_row = "skip"
-[training]
+from probe_common import READ_ALL, recording_path, train_toml
+
+TOML_TAIL = """[training]
 epochs = 6
 checkpoint_every = 1
 threads = 1
 """
-READ_ALL = ("import h5py, sys; f = h5py.File(sys.argv[1], 'r'); "
-            "f.visititems(lambda n, o: o[()] if isinstance(o, h5py.Dataset) else None)")
 
 
 def main():
@@ -49,10 +34,10 @@ def main():
     dynid = os.path.abspath(a.dynid)
     rng = random.Random(a.seed)
     work = tempfile.mkdtemp(prefix="dynid-kill-")
-    recording = os.path.join(SHARED, "datasets", "baxter", "train", RECORDING)
+    recording = recording_path()
     toml = os.path.join(work, "ck.toml")
     with open(toml, "w") as f:
-        f.write(TOML.format(data=os.path.dirname(recording), file=RECORDING))
+        f.write(train_toml(TOML_TAIL))
     commands = {
         "train": lambda out: [dynid, "train", "--config", toml, "--out", out, "--force"],
         "data convert": lambda out: [dynid, "data", "convert", recording, "--on-bad-row", "skip",
