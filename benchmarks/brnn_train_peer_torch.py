@@ -10,11 +10,10 @@ final states concatenated (128) -> Linear(128, 7) -> MSELoss, backward, torch.op
     /usr/bin/python3 benchmarks/brnn_train_peer_torch.py [threads...]
 """
 import sys
-import time
 
 import torch
 
-from brnn_peer_torch import Brnn  # the same model as the forward/backward peer
+from brnn_peer_torch import Brnn, time_loop  # the forward/backward peer's model and timing
 
 ROWS, N_IN, N_OUT, N_H, PAST, FUTURE, B = 20000, 14, 7, 64, 5, 5, 32
 WINDOW = PAST + 1 + FUTURE
@@ -47,19 +46,10 @@ def measure(threads, min_seconds=5.0):
         loss.backward()
         adam.step()
 
-    for _ in range(50):
-        step()
-    n, start, cpu = 0, time.perf_counter(), time.process_time()
-    while True:
-        step()
-        n += 1
-        elapsed = time.perf_counter() - start
-        if elapsed >= min_seconds and n >= 100:
-            break
-    cpu = time.process_time() - cpu
-    print(f"torch {torch.__version__} threads {threads}: {elapsed / n * 1e6:.1f} us/batch wall "
-          f"({cpu / n * 1e6:.1f} us CPU), {B * n / elapsed:.0f} windows/s", flush=True)
-    return B * n / elapsed
+    wall, cpu = time_loop(step, min_seconds)  # per batch
+    print(f"torch {torch.__version__} threads {threads}: {wall * 1e6:.1f} us/batch wall "
+          f"({cpu * 1e6:.1f} us CPU), {B / wall:.0f} windows/s", flush=True)
+    return B / wall
 
 
 def main():

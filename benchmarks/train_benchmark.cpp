@@ -52,6 +52,18 @@ train::PreparedData<float> RandomTrajectory() {
   return d;
 }
 
+// The Baxter NID BRNN of both benchmarks (the model's default units unless a benchmark sets them).
+nn::ModelConfig BaxterBrnnConfig(int threads) {
+  nn::ModelConfig mc;
+  mc.kind = "brnn";
+  mc.num_inputs = kInputs;
+  mc.num_outputs = kOutputs;
+  mc.past = kPast;
+  mc.future = kFuture;
+  mc.threads = threads;
+  return mc;
+}
+
 void BM_BrnnTrainingStep(benchmark::State& state) {
   const train::PreparedData<float> data = RandomTrajectory();
   std::vector<data::WindowIndex> windows;
@@ -60,14 +72,8 @@ void BM_BrnnTrainingStep(benchmark::State& state) {
   std::vector<data::WindowIndex> order(windows.size());
   for (size_t i = 0; i < perm.size(); ++i) order[i] = windows[perm[i]];
 
-  nn::ModelConfig mc;
-  mc.kind = "brnn";
-  mc.num_inputs = kInputs;
-  mc.num_outputs = kOutputs;
-  mc.past = kPast;
-  mc.future = kFuture;
+  nn::ModelConfig mc = BaxterBrnnConfig(static_cast<int>(state.range(0)));
   mc.units = {64};
-  mc.threads = static_cast<int>(state.range(0));
   std::unique_ptr<nn::Model<float>> net = nn::CreateModel<float>(mc);
   nn::ParameterStore<float>& params = net->parameters();
   optim::Adam<float> adam(optim::AdamOptions{});
@@ -95,13 +101,8 @@ BENCHMARK(BM_BrnnTrainingStep)
 // Single-window inference through the model (batch 1, no-grad), as `dynid predict` and an
 // embedded controller run it.
 void BM_BrnnInferenceOneWindow(benchmark::State& state) {
-  nn::ModelConfig mc;
-  mc.kind = "brnn";
-  mc.num_inputs = kInputs;
-  mc.num_outputs = kOutputs;
-  mc.past = kPast;
-  mc.future = kFuture;
-  mc.threads = 2;  // below kMinParallelBatch the model stays on the calling thread anyway
+  // Two threads: below kMinParallelBatch the model stays on the calling thread anyway.
+  const nn::ModelConfig mc = BaxterBrnnConfig(2);
   std::unique_ptr<nn::Model<float>> net = nn::CreateModel<float>(mc);
   const Eigen::MatrixXf x = Eigen::MatrixXf::Random(kInputs, mc.steps());
   ad::Tape<float> tape;
