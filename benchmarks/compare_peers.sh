@@ -4,10 +4,7 @@
 # Usage: benchmarks/compare_peers.sh [build dir, default build/release]
 # Needs DYNID_WITH_PEER=1 scripts/install-deps.sh (python3-torch, libopenblas0-pthread).
 set -euo pipefail
-cd "$(dirname "$0")/.."
-build=${1:-build/release}
-bench="$build/benchmarks/dynid_train_benchmark"
-[[ -x "$bench" ]] || { echo "no $bench: build the benchmarks first" >&2; exit 1; }
+source "$(dirname "$0")/peer_common.sh" dynid_train_benchmark "$@"
 json=$(mktemp)
 trap 'rm -f "$json"' EXIT
 "$bench" --benchmark_filter='BM_BrnnTrainingStep|BM_BrnnInference' \

@@ -4,10 +4,7 @@
 # with the ratios. Usage: benchmarks/compare_runtime_peers.sh [build dir, default build/release]
 # Needs DYNID_WITH_PEER=1 scripts/install-deps.sh (python3-torch) and a built benchmark.
 set -euo pipefail
-cd "$(dirname "$0")/.."
-build=${1:-build/release}
-bench="$build/benchmarks/dynid_runtime_benchmark"
-[[ -x "$bench" ]] || { echo "no $bench: build the benchmarks first" >&2; exit 1; }
+source "$(dirname "$0")/peer_common.sh" dynid_runtime_benchmark "$@"
 json=$(mktemp)
 peer=$(mktemp)
 models=$(mktemp -d)
