@@ -28,18 +28,13 @@ namespace fs = std::filesystem;
 std::atomic<bool> g_reproduce_stop{false};
 extern "C" void OnReproduceStopSignal(int) { g_reproduce_stop.store(true); }
 
+// The flags bind straight into the library's options (no second copy of its fields).
 struct ReproduceArgs {
+  ReproduceArgs() { options.out = "runs/reproduce"; }
   std::string study;
-  std::string out = "runs/reproduce";
-  bool quick = false;
-  std::string backend = "local";
-  std::string only;
-  std::string baxter_test;
   std::string experiments;
-  std::string shared;
-  std::string program;
-  int jobs = 0;
   bool quiet = false;
+  reproduce::ReproduceOptions options;
 };
 
 // The experiments folder: --experiments, $DYNID_EXPERIMENTS, <prefix>/share/dynid/experiments
@@ -60,15 +55,7 @@ void Run(const ReproduceArgs& a) {
   } else {
     studies.push_back(a.study);
   }
-  reproduce::ReproduceOptions o;
-  o.out = a.out;
-  o.quick = a.quick;
-  o.backend = a.backend;
-  o.only = a.only;
-  o.baxter_test = a.baxter_test;
-  o.shared = a.shared;
-  o.program = a.program;
-  o.jobs = a.jobs;
+  reproduce::ReproduceOptions o = a.options;
   o.progress = !a.quiet;
   o.stop = &g_reproduce_stop;
   std::string error;
@@ -121,24 +108,25 @@ void SetupReproduceCommand(CLI::App& app) {
                   "baxter-brnn, lstm-hydraulic, hexapod-leg, joint-module, all, or a "
                   "reproduce.toml")
       ->required();
-  cmd->add_option("--out", a->out, "output folder (default runs/reproduce): DIR/<study>/");
-  cmd->add_flag("--quick", a->quick,
+  cmd->add_option("--out", a->options.out, "output folder (default runs/reproduce): DIR/<study>/");
+  cmd->add_flag("--quick", a->options.quick,
                 "reduced sizes (few epochs, repeats, samples): tests the whole pipeline in "
                 "minutes; the numbers are not the paper's");
-  cmd->add_option("--backend", a->backend, "sweeps: local (default) or slurm")
+  cmd->add_option("--backend", a->options.backend, "sweeps: local (default) or slurm")
       ->check(CLI::IsMember({"local", "slurm"}));
-  cmd->add_option("--only", a->only, "run one item (its id, e.g. fig4)");
-  cmd->add_option("--baxter-test", a->baxter_test,
+  cmd->add_option("--only", a->options.only, "run one item (its id, e.g. fig4)");
+  cmd->add_option("--baxter-test", a->options.baxter_test,
                   "the released Baxter test trajectories (as datasets/fetch_baxter.sh lays them "
                   "out); without it Table 2 is leave-one-trajectory-out on the training files");
-  cmd->add_option("--jobs", a->jobs, "sweeps: runs at once (default: one per core)")
+  cmd->add_option("--jobs", a->options.jobs, "sweeps: runs at once (default: one per core)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--experiments", a->experiments,
                   "folder of the study manifests (default: $DYNID_EXPERIMENTS, the installed "
                   "share/dynid/experiments, or the source tree's experiments/)");
-  cmd->add_option("--shared", a->shared,
+  cmd->add_option("--shared", a->options.shared,
                   "shared data folder for {shared} (default: $DYNID_SHARED_DIR)");
-  cmd->add_option("--program", a->program, "the dynid executable steps run (default: this one)");
+  cmd->add_option("--program", a->options.program,
+                  "the dynid executable steps run (default: this one)");
   cmd->add_flag("--quiet", a->quiet, "no progress lines");
   cmd->callback([a] { Run(*a); });
 }
