@@ -2,9 +2,9 @@
 
 #include <gtest/gtest.h>
 
-#include <cstdio>
 #include <string>
 
+#include "common/cli.h"
 #include "dynid/core/version.h"
 
 namespace dynid {
@@ -17,15 +17,9 @@ TEST(BuildInfoTest, VersionMatchesProject) {
 
 // The program answers --version with the same line and exits 0.
 TEST(BuildInfoTest, CliPrintsVersion) {
-  std::string cmd = std::string(DYNID_CLI_PATH) + " --version";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  char buffer[512];
-  std::string out;
-  while (fgets(buffer, sizeof buffer, pipe) != nullptr) out += buffer;
-  int status = pclose(pipe);
-  EXPECT_EQ(status, 0);
-  EXPECT_NE(out.find("dynid " + VersionString()), std::string::npos) << out;
+  const test_support::CliRun r = test_support::RunDynid("--version");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("dynid " + VersionString()), std::string::npos) << r.out;
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <string>
 
+#include "common/cli.h"
 #include "common/file_size_limit.h"
 #include "dynid/core/error.h"
 
@@ -50,12 +51,7 @@ class H5FileTest : public ::testing::Test {
 // when h5py is missing.
 std::string RunPython(const std::string& code, bool* skip) {
   const std::string cmd = "/usr/bin/python3 -c \"" + code + "\" 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  if (pipe == nullptr) return out;
-  char buf[512];
-  while (fgets(buf, sizeof buf, pipe) != nullptr) out += buf;
-  pclose(pipe);
+  const std::string out = test_support::RunShell(cmd).out;
   *skip = out.find("No module named") != std::string::npos || !fs::exists("/usr/bin/python3");
   return out;
 }
@@ -133,15 +129,10 @@ TEST_F(H5FileTest, H5pySeesRowsAndColumns) {
   std::string cmd = "/usr/bin/python3 -c \"import h5py; f = h5py.File('" + p.string() +
                     "', 'r'); w = f['weights/layer0/W']; print(w.shape, w[1, 2], "
                     "f['columns/inputs'][0].decode(), f.attrs['format'].decode())\" 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  char buf[512];
-  std::string out;
-  while (fgets(buf, sizeof buf, pipe) != nullptr) out += buf;
-  int status = pclose(pipe);
-  if (out.find("No module named") != std::string::npos) GTEST_SKIP() << "h5py missing";
-  EXPECT_EQ(status, 0) << out;
-  EXPECT_EQ(out, "(2, 3) 6.25 ang_left_s0 dynid-test\n");
+  const test_support::CliRun r = test_support::RunShell(cmd);
+  if (r.out.find("No module named") != std::string::npos) GTEST_SKIP() << "h5py missing";
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_EQ(r.out, "(2, 3) 6.25 ang_left_s0 dynid-test\n");
 }
 
 // h5py writes fixed-length strings NUL-padded, without a terminator when a value fills its

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <string>
 
+#include "common/error_message.h"
 #include "dynid/core/error.h"
 #include "dynid/rbd/algorithms.h"
 #include "rbd_test_util.h"
@@ -13,6 +14,7 @@
 namespace dynid::rbd {
 namespace {
 
+using test_support::ErrorMessage;
 using testing::BaxterLeftArm;
 using testing::BaxterUrdfPath;
 using ::testing::HasSubstr;
@@ -201,56 +203,25 @@ TEST(UrdfTest, PrismaticJoint) {
 
 TEST(UrdfTest, ErrorsNameTheFileAndTheLink) {
   const std::string path = BaxterUrdfPath();
-  try {
-    LoadUrdfChain(path, "left_arm_mount", "left_pinky");
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()),
-              path + ": tip link 'left_pinky' is not in the URDF (robot 'baxter')");
-  }
-  try {
-    LoadUrdfChain(path, "nowhere", "left_hand");
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()),
-              path + ": base link 'nowhere' is not in the URDF (robot 'baxter')");
-  }
-  try {
-    LoadUrdfChain(path, "right_arm_mount", "left_hand");
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()),
-              path + ": tip link 'left_hand' is not below base link 'right_arm_mount'");
-  }
-  try {
-    LoadUrdfChain(path, "left_hand", "left_gripper");
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()),
-              path + ": the chain from 'left_hand' to 'left_gripper' has no moving joint");
-  }
-  try {
-    LoadUrdfChain("/nonexistent/robot.urdf", "a", "b");
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()), "/nonexistent/robot.urdf: cannot open the URDF file");
-  }
-  try {
-    ParseUrdfChain("<robot name='x'><link name='a'/>", "a", "a", UrdfOptions(), "broken.urdf");
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()),
-              "broken.urdf: cannot parse the URDF (urdfdom rejected it; its message is above)");
-  }
+  EXPECT_EQ(ErrorMessage([&] { LoadUrdfChain(path, "left_arm_mount", "left_pinky"); }),
+            path + ": tip link 'left_pinky' is not in the URDF (robot 'baxter')");
+  EXPECT_EQ(ErrorMessage([&] { LoadUrdfChain(path, "nowhere", "left_hand"); }),
+            path + ": base link 'nowhere' is not in the URDF (robot 'baxter')");
+  EXPECT_EQ(ErrorMessage([&] { LoadUrdfChain(path, "right_arm_mount", "left_hand"); }),
+            path + ": tip link 'left_hand' is not below base link 'right_arm_mount'");
+  EXPECT_EQ(ErrorMessage([&] { LoadUrdfChain(path, "left_hand", "left_gripper"); }),
+            path + ": the chain from 'left_hand' to 'left_gripper' has no moving joint");
+  EXPECT_EQ(ErrorMessage([&] { LoadUrdfChain("/nonexistent/robot.urdf", "a", "b"); }),
+            "/nonexistent/robot.urdf: cannot open the URDF file");
+  EXPECT_EQ(ErrorMessage([&] {
+              ParseUrdfChain("<robot name='x'><link name='a'/>", "a", "a", UrdfOptions(),
+                             "broken.urdf");
+            }),
+            "broken.urdf: cannot parse the URDF (urdfdom rejected it; its message is above)");
   const std::string floating = R"(<robot name="f"><link name="a"/><link name="b"/>
     <joint name="free" type="floating"><parent link="a"/><child link="b"/></joint></robot>)";
-  try {
-    ParseUrdfChain(floating, "a", "b", UrdfOptions(), "f.urdf");
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_THAT(std::string(e.what()),
-                HasSubstr("f.urdf: joint 'free' between 'a' and 'b' is floating; only revolute"));
-  }
+  EXPECT_THAT(ErrorMessage([&] { ParseUrdfChain(floating, "a", "b", UrdfOptions(), "f.urdf"); }),
+              HasSubstr("f.urdf: joint 'free' between 'a' and 'b' is floating; only revolute"));
 }
 
 }  // namespace
