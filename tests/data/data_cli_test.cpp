@@ -12,13 +12,13 @@
 #include <vector>
 
 #include "common/cli.h"
+#include "common/temp_dir.h"
 #include "dynid/data/reader.h"
-#include "temp_files.h"
 
 namespace dynid::data {
 namespace {
 
-using testing::TempDir;
+using test_support::TempDir;
 
 const std::string kCliBaxter = std::string(DYNID_SHARED_DIR) + "/datasets/baxter/train";
 const std::string kCliTruncated = kCliBaxter + "/sin_XYZ_8s_T2_Tz_4T_r5_ang_vel_torq.csv";

@@ -10,13 +10,13 @@
 #include <limits>
 
 #include "common/file_size_limit.h"
+#include "common/temp_dir.h"
 #include "dynid/core/error.h"
-#include "temp_files.h"
 
 namespace dynid::data {
 namespace {
 
-using testing::TempDir;
+using test_support::TempDir;
 
 Trajectory Make(const std::string& name, int rows, double offset) {
   Trajectory t;

@@ -2,13 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include "common/temp_dir.h"
 #include "dynid/core/error.h"
-#include "temp_files.h"
 
 namespace dynid::data {
 namespace {
 
-using testing::TempDir;
+using test_support::TempDir;
 
 TEST(InfoTest, DescribeAndFormat) {
   TempDir dir;

@@ -4,14 +4,14 @@
 
 #include <map>
 
+#include "common/temp_dir.h"
 #include "dynid/core/error.h"
 #include "dynid/data/hdf5_io.h"
-#include "temp_files.h"
 
 namespace dynid::data {
 namespace {
 
-using testing::TempDir;
+using test_support::TempDir;
 
 const std::string kBaxter = std::string(DYNID_SHARED_DIR) + "/datasets/baxter/train";
 const std::string kTruncated = "sin_XYZ_8s_T2_Tz_4T_r5_ang_vel_torq.csv";

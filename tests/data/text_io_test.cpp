@@ -5,13 +5,13 @@
 #include <cmath>
 #include <limits>
 
+#include "common/temp_dir.h"
 #include "dynid/core/error.h"
-#include "temp_files.h"
 
 namespace dynid::data {
 namespace {
 
-using testing::TempDir;
+using test_support::TempDir;
 
 // Parses `text` as file "f.txt" and returns the error message ("" if none).
 std::string ParseError(const std::string& text, const ReadOptions& options = {}) {

@@ -4,14 +4,14 @@
 
 #include <filesystem>
 
+#include "common/temp_dir.h"
 #include "dynid/core/error.h"
 #include "dynid/data/reader.h"
-#include "temp_files.h"
 
 namespace dynid::data {
 namespace {
 
-using testing::TempDir;
+using test_support::TempDir;
 
 const std::string kWriterBaxter = std::string(DYNID_SHARED_DIR) + "/datasets/baxter/train";
 
@@ -34,9 +34,10 @@ TEST(WriterTest, BaxterRoundTripIsLossless) {
   TempDir dir;
   ReadOptions o;
   o.on_bad_row = OnBadRow::kSkip;
-  const std::vector<std::string> inputs = {kWriterBaxter + "/Random_ang_vel_torq.csv",
-                                           kWriterBaxter + "/sin_XYZ_12s_T2_Tz_6T_r5_ang_vel_torq.csv",
-                                           kWriterBaxter + "/sin_XYZ_8s_T2_Tz_4T_r5_ang_vel_torq.csv"};
+  const std::vector<std::string> inputs = {
+      kWriterBaxter + "/Random_ang_vel_torq.csv",
+      kWriterBaxter + "/sin_XYZ_12s_T2_Tz_6T_r5_ang_vel_torq.csv",
+      kWriterBaxter + "/sin_XYZ_8s_T2_Tz_4T_r5_ang_vel_torq.csv"};
   const Dataset original = ReadDataset(inputs, o, nullptr);
   const std::string h5 = dir.path() + "/baxter.h5";
   EXPECT_EQ(WriteDataset(original, h5), std::vector<std::string>{h5});

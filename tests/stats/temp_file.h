@@ -1,14 +1,11 @@
-// A text file in the system's temporary folder, removed when the object goes out of scope.
+// A text file in a temporary folder of its own, removed when the object goes out of scope.
 #ifndef DYNID_TESTS_STATS_TEMP_FILE_H_
 #define DYNID_TESTS_STATS_TEMP_FILE_H_
 
-#include <unistd.h>
-
-#include <filesystem>
-#include <fstream>
 #include <string>
 #include <vector>
 
+#include "common/temp_dir.h"
 #include "dynid/stats/group.h"
 
 namespace dynid::stats::testing {
@@ -16,20 +13,12 @@ namespace dynid::stats::testing {
 class TempFile {
  public:
   TempFile(const std::string& name, const std::string& contents)
-      : path_(std::filesystem::temp_directory_path() /
-              ("dynid_stats_" + std::to_string(::getpid()) + "_" + name)) {
-    std::ofstream(path_) << contents;
-  }
-  ~TempFile() {
-    std::error_code ignored;
-    std::filesystem::remove(path_, ignored);
-  }
-  TempFile(const TempFile&) = delete;
-  TempFile& operator=(const TempFile&) = delete;
-  std::string path() const { return path_.string(); }
+      : path_(dir_.Write(name, contents)) {}
+  std::string path() const { return path_; }
 
  private:
-  std::filesystem::path path_;
+  test_support::TempDir dir_{"dynid_stats"};  // before path_: constructed first
+  std::string path_;
 };
 
 // The unequal-n example of algorithms.md §2 (A, B, C, D; 19 values). Reference:
