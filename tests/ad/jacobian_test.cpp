@@ -9,6 +9,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "common/central_difference.h"
 #include "dynid/ad/ops.h"
 #include "dynid/core/error.h"
 #include "test_seed.h"
@@ -45,16 +46,14 @@ TEST(JacobianTest, EqualsCentralDifferences) {
     FeedForwardSpec<double> probe = spec;
     double worst = 0;
     for (Eigen::Index p = 0; p < w.size(); ++p) {
-      const double h = 1e-6;
-      Eigen::VectorXd wp = w, wm = w;
-      wp(p) += h;
-      wm(p) -= h;
-      UnpackParameters(wp, &probe);
-      const Eigen::MatrixXd yp = FeedForward(probe, X);
-      UnpackParameters(wm, &probe);
-      const Eigen::MatrixXd ym = FeedForward(probe, X);
+      const Eigen::MatrixXd difference = test_support::CentralDifference(
+          [&](const Eigen::VectorXd& at) -> Eigen::MatrixXd {
+            UnpackParameters(at, &probe);
+            return FeedForward(probe, X);
+          },
+          w, p, 1e-6);
       // Rows q * n_out + h: the column-major flattening of the n_out x N outputs.
-      const Eigen::VectorXd numeric = ((yp - ym) / (2 * h)).reshaped();
+      const Eigen::VectorXd numeric = difference.reshaped();
       worst = std::max(worst, (J.col(p) - numeric).cwiseAbs().maxCoeff());
     }
     EXPECT_LT(worst, 1e-8) << ActivationToString(hidden);

@@ -14,6 +14,7 @@
 #include <iterator>
 #include <random>
 
+#include "common/central_difference.h"
 #include "common/error_message.h"
 #include "dynid/core/error.h"
 #include "dynid/rbd/algorithms.h"
@@ -54,10 +55,8 @@ Eigen::VectorXd TrueParameters(const ChainModel& c) {
                                   "test");
 }
 
-// Random 5-harmonic, 10 s Fourier trajectories within the URDF position/velocity limits and
-// |q̈| ≤ 3 rad/s², sampled at 50 Hz; torques from RNEA (an independent path from the regressor)
-// plus friction, offset and spring, plus Gaussian noise of `noise` N·m.
-ChainSamples Simulate(const ChainModel& c, unsigned seed, double noise) {
+// The URDF's position and velocity limits with |q̈| ≤ 3 rad/s².
+JointLimits UrdfLimitsAndAcceleration3(const ChainModel& c) {
   const int n = c.nq();
   JointLimits limits;
   limits.q_min = c.model.LowerLimits();
@@ -65,6 +64,15 @@ ChainSamples Simulate(const ChainModel& c, unsigned seed, double noise) {
   limits.qd_max.resize(n);
   for (int j = 0; j < n; ++j) limits.qd_max(j) = c.model.body(j).limits.velocity;
   limits.qdd_max = Eigen::VectorXd::Constant(n, 3.0);
+  return limits;
+}
+
+// Random 5-harmonic, 10 s Fourier trajectories within the URDF position/velocity limits and
+// |q̈| ≤ 3 rad/s², sampled at 50 Hz; torques from RNEA (an independent path from the regressor)
+// plus friction, offset and spring, plus Gaussian noise of `noise` N·m.
+ChainSamples Simulate(const ChainModel& c, unsigned seed, double noise) {
+  const int n = c.nq();
+  const JointLimits limits = UrdfLimitsAndAcceleration3(c);
   ExcitationOptions options;
   std::mt19937 rng(seed);
   const Eigen::VectorXd q_s = 0.5 * (limits.q_min + limits.q_max);
@@ -298,15 +306,9 @@ TEST(BaseRegressorJacobianFunction, SmoothsTheCoulombColumns) {
 // themselves with ~1e-3 noise).
 TEST(ExcitationCriterionGradient, MatchesCentralDifferences) {
   const ChainModel& c = BaxterLeftArm();
-  const int n = c.nq();
   const RegressorJacobianFunction jacobian = BaseRegressorJacobianFunction(c);
   const RegressorFunction regressor = BaseRegressorFunction(c);
-  JointLimits limits;
-  limits.q_min = c.model.LowerLimits();
-  limits.q_max = c.model.UpperLimits();
-  limits.qd_max.resize(n);
-  for (int j = 0; j < n; ++j) limits.qd_max(j) = c.model.body(j).limits.velocity;
-  limits.qdd_max = Eigen::VectorXd::Constant(n, 3.0);
+  const JointLimits limits = UrdfLimitsAndAcceleration3(c);
   ExcitationOptions options;
   const Eigen::VectorXd q_s = 0.5 * (limits.q_min + limits.q_max);
   auto criterion = [&](const ExcitationOptions& o, const Eigen::VectorXd& coefficients) {
@@ -350,11 +352,7 @@ TEST(ExcitationCriterionGradient, MatchesCentralDifferences) {
     }
     double worst = 0.0;
     for (Eigen::Index m = 0; m < x.size(); ++m) {
-      const double h = 1e-6;
-      Eigen::VectorXd xp = x, xm = x;
-      xp(m) += h;
-      xm(m) -= h;
-      const double fd = (value(xp) - value(xm)) / (2 * h);
+      const double fd = test_support::CentralDifference(value, x, m, 1e-6);
       worst =
           std::max(worst, std::abs(g(m) - fd) / (1e-3 * g.cwiseAbs().maxCoeff() + std::abs(fd)));
     }

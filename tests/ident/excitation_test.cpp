@@ -9,6 +9,7 @@
 #include <cmath>
 #include <vector>
 
+#include "common/central_difference.h"
 #include "dynid/core/error.h"
 #include "ident/excitation_internal.h"
 
@@ -400,13 +401,11 @@ TEST(ExcitationCriterionGradient, SoftAndTrueLogCondMatchCentralDifferences) {
     }
     ASSERT_EQ(g.size(), x.size());
     for (Eigen::Index m = 0; m < x.size(); ++m) {
-      const double h = 1e-6;
-      Eigen::VectorXd xp = x, xm = x;
-      xp(m) += h;
-      xm(m) -= h;
-      const double fd = (ExcitationCriterionGradient(options, q_s, xp, jacobian, nullptr, power) -
-                         ExcitationCriterionGradient(options, q_s, xm, jacobian, nullptr, power)) /
-                        (2 * h);
+      const double fd = test_support::CentralDifference(
+          [&](const Eigen::VectorXd& at) {
+            return ExcitationCriterionGradient(options, q_s, at, jacobian, nullptr, power);
+          },
+          x, m, 1e-6);
       EXPECT_NEAR(g(m), fd, 1e-6 * g.cwiseAbs().maxCoeff()) << "p " << power << " m " << m;
     }
   }

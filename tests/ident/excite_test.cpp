@@ -5,13 +5,13 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
+#include "common/cli.h"
 #include "common/error_message.h"
 #include "dynid/core/error.h"
 #include "dynid/data/reader.h"
@@ -196,15 +196,10 @@ TEST_F(ExciteTest, FreeOffsetsAndContinuationKeys) {
 TEST_F(ExciteTest, CommandLineWritesTheTrajectory) {
   const std::string config = WriteConfig(kExciteConfig);
   const fs::path out = dir_ / "traj.csv";
-  FILE* pipe = popen(
-      fmt::format("'{}' excite --config '{}' --out '{}' 2>&1", DYNID_CLI_PATH, config, out.string())
-          .c_str(),
-      "r");
-  ASSERT_NE(pipe, nullptr);
-  std::string text;
-  std::array<char, 4096> buffer;
-  while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe)) text.append(buffer.data(), n);
-  ASSERT_EQ(pclose(pipe), 0) << text;
+  const test_support::CliRun run = test_support::RunShell(fmt::format(
+      "'{}' excite --config '{}' --out '{}' 2>&1", DYNID_CLI_PATH, config, out.string()));
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  const std::string& text = run.out;
   EXPECT_NE(text.find("random feasible starts: "), std::string::npos) << text;
   EXPECT_NE(text.find("wrote 251 samples"), std::string::npos) << text;
   const std::vector<data::Trajectory> read =
@@ -262,11 +257,9 @@ TEST_F(ExciteTest, CommandLineWritesJsonAndTheFigure) {
   const std::string config = WriteConfig(kExciteConfig);
   const fs::path out = dir_ / "traj.csv", json = dir_ / "traj.json";
   auto run = [](const std::string& command, std::string* text) {
-    FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-    if (pipe == nullptr) return -1;
-    std::array<char, 4096> buffer;
-    while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe)) text->append(buffer.data(), n);
-    return pclose(pipe);
+    const test_support::CliRun r = test_support::RunShell(command + " 2>&1");
+    *text += r.out;
+    return r.exit_code;
   };
   std::string text;
   ASSERT_EQ(run(fmt::format("'{}' excite --config '{}' --out '{}' --json '{}'", DYNID_CLI_PATH,
@@ -306,12 +299,6 @@ TEST_F(ExciteTest, CommandLineWritesJsonAndTheFigure) {
     EXPECT_NE(std::string(e.what()).find("bad.csv: no column t"), std::string::npos) << e.what();
   }
 }
-
-}  // namespace
-}  // namespace dynid::ident
-
-namespace dynid::ident {
-namespace {
 
 TEST(ExciteExperimentConfig, JointModuleConfigLoads) {
   const ExciteConfig config =

@@ -16,7 +16,13 @@
 #include <sstream>
 #include <string>
 
+#include "common/cli.h"
 #include "dynid/core/error.h"
+#include "dynid/ident/excitation.h"
+#include "dynid/rbd/algorithms.h"
+#include "dynid/rbd/data.h"
+#include "dynid/rbd/urdf.h"
+#include "ident/excitation_internal.h"
 #include "test_signals.h"
 
 namespace dynid::ident {
@@ -145,11 +151,8 @@ TEST_F(IdentifyTest, ResidualsIterationsAndPlausibilityWarnings) {
   }
   const std::string cmd = std::string("'") + DYNID_CLI_PATH + "' plot identify '" +
                           csv_path.string() + "' --out '" + (dir_ / "figs").string() + "' 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  char buf[512];
-  std::string printed;
-  while (std::fgets(buf, sizeof buf, pipe) != nullptr) printed += buf;
-  ASSERT_EQ(pclose(pipe), 0) << printed;
+  const test_support::CliRun plotted = test_support::RunShell(cmd);
+  ASSERT_EQ(plotted.exit_code, 0) << plotted.out;
   std::ifstream svg_in(dir_ / "figs" / "identification.svg");
   const std::string svg((std::istreambuf_iterator<char>(svg_in)), std::istreambuf_iterator<char>());
   for (const char* id : {"panel-3", "series-0-1", "series-3-0"}) {
@@ -268,13 +271,9 @@ TEST_F(IdentifyTest, CommandLinePrintsAndWritesJson) {
   const fs::path out = dir_ / "params.json";
   const std::string command = fmt::format("'{}' identify --config '{}' --json --out '{}' 2>&1",
                                           DYNID_CLI_PATH, config, out.string());
-  FILE* pipe = popen(command.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  std::string text;
-  std::array<char, 4096> buffer;
-  while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe)) text.append(buffer.data(), n);
-  ASSERT_EQ(pclose(pipe), 0) << text;
-  const nlohmann::json printed = nlohmann::json::parse(text);
+  const test_support::CliRun run = test_support::RunShell(command);
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  const nlohmann::json printed = nlohmann::json::parse(run.out);
   std::ifstream in(out);
   const nlohmann::json written = nlohmann::json::parse(in);
   EXPECT_EQ(printed, written);
@@ -284,21 +283,13 @@ TEST_F(IdentifyTest, CommandLinePrintsAndWritesJson) {
   std::string bad = kConfig;
   bad += "[solver]\nloss = \"l1\"\n";
   const std::string bad_config = WriteConfig(bad);
-  pipe = popen(fmt::format("'{}' identify --config '{}' 2>&1", DYNID_CLI_PATH, bad_config).c_str(),
-               "r");
-  text.clear();
-  while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe)) text.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  EXPECT_EQ(WEXITSTATUS(status), 1);
-  EXPECT_EQ(text, "dynid: error: " + bad_config +
-                      ":13:8: key 'solver.loss' is 'l1', expected one of: none, huber, cauchy\n");
+  const test_support::CliRun refused = test_support::RunShell(
+      fmt::format("'{}' identify --config '{}' 2>&1", DYNID_CLI_PATH, bad_config));
+  EXPECT_EQ(refused.exit_code, 1);
+  EXPECT_EQ(refused.out,
+            "dynid: error: " + bad_config +
+                ":13:8: key 'solver.loss' is 'l1', expected one of: none, huber, cauchy\n");
 }
-
-}  // namespace
-}  // namespace dynid::ident
-
-namespace dynid::ident {
-namespace {
 
 // The shipped experiment configuration parses (its data files are recordings not in the repo).
 TEST(IdentifyExperimentConfig, JointModuleConfigLoads) {
@@ -311,19 +302,8 @@ TEST(IdentifyExperimentConfig, JointModuleConfigLoads) {
   ASSERT_EQ(config.validation_files.size(), 1u);
 }
 
-}  // namespace
-}  // namespace dynid::ident
-
 // kind = "chain": a 3-joint arm with a welded tool, recordings simulated by RNEA from known
 // parameters (URDF inertias perturbed, friction, offsets, a spring on j2), 1 kHz, 8 s each.
-#include "dynid/ident/excitation.h"
-#include "dynid/rbd/algorithms.h"
-#include "dynid/rbd/data.h"
-#include "dynid/rbd/urdf.h"
-#include "ident/excitation_internal.h"
-
-namespace dynid::ident {
-namespace {
 
 constexpr const char* kArmUrdf = R"(<?xml version="1.0"?>
 <robot name="arm3">
@@ -433,12 +413,9 @@ class ChainIdentifyTest : public ::testing::Test {
     return path.string();
   }
   static std::string Run(const std::string& command, int* status) {
-    FILE* pipe = popen(command.c_str(), "r");
-    std::string text;
-    std::array<char, 4096> buffer;
-    while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe)) text.append(buffer.data(), n);
-    *status = pclose(pipe);
-    return text;
+    const test_support::CliRun r = test_support::RunShell(command);
+    *status = r.exit_code;
+    return r.out;
   }
   // `dynid rbd --params params.json` on the training files gives `identified`'s per-joint MAE.
   void ExpectRbdReplays(const nlohmann::json& identified) const {
@@ -653,12 +630,6 @@ TEST_F(ChainIdentifyTest, BadInputMessages) {
                   "torq_{j1,j2,j3})");
   }
 }
-
-}  // namespace
-}  // namespace dynid::ident
-
-namespace dynid::ident {
-namespace {
 
 // The shipped Baxter configuration loads (shared folder from the environment).
 TEST(IdentifyExperimentConfig, BaxterConfigLoads) {
