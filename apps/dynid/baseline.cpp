@@ -43,8 +43,7 @@ void SetupBaselineCommand(CLI::App& app) {
   cmd->add_option("--horizon", a->o.horizon, "samples ahead predicted (default 2)");
   cmd->add_option("--des", a->o.des, "command column pattern (default theta_des_{joint})");
   cmd->add_option("--real", a->o.real, "measured column pattern (default theta_real_{joint})");
-  cmd->add_option("--on-bad-row", a->o.on_bad_row, "error (default) or skip")
-      ->check(CLI::IsMember({"error", "skip"}));
+  AddOnBadRowOption(cmd, &a->o.on_bad_row, "error (default) or skip");
   cmd->add_option("--threshold", a->o.threshold,
                   "contact detection (the study's Fig. 7): per file, the first target row where "
                   "the error of any joint exceeds this [rad] (JSON: per_file.<file>.exceeds_row)")

@@ -6,6 +6,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <string>
 #include <vector>
 
 namespace dynid::cli {
@@ -26,14 +27,20 @@ struct CommandRegistrar {
   CommandRegistrar(int order, CommandSetup setup) { CommandRegistry().push_back({order, setup}); }
 };
 
+// --on-bad-row: what the data reader does with a malformed row, one of the choices
+// data::StringToOnBadRow parses. `help` is the command's own wording of them.
+inline CLI::Option* AddOnBadRowOption(CLI::App* cmd, std::string* value, const std::string& help) {
+  return cmd->add_option("--on-bad-row", *value, help)->check(CLI::IsMember({"error", "skip"}));
+}
+
 }  // namespace dynid::cli
 
 #define DYNID_CLI_CONCAT_INNER(a, b) a##b
 #define DYNID_CLI_CONCAT(a, b) DYNID_CLI_CONCAT_INNER(a, b)
 // Registers `setup` (a function void(CLI::App&)) at help position `order`.
-#define DYNID_REGISTER_COMMAND(order, setup)                                     \
+#define DYNID_REGISTER_COMMAND(order, setup)                                               \
   static const ::dynid::cli::CommandRegistrar DYNID_CLI_CONCAT(kRegistrar_, __COUNTER__) { \
-    order, setup                                                                 \
+    order, setup                                                                           \
   }
 
 #endif  // DYNID_APPS_COMMAND_H_

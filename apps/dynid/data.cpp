@@ -41,10 +41,10 @@ void AddReadFlags(CLI::App* cmd, ReadFlags* f) {
                   "Text header line: auto (a non-numeric field in the first line), yes or no")
       ->check(CLI::IsMember({"auto", "yes", "no"}))
       ->capture_default_str();
-  cmd->add_option("--on-bad-row", f->on_bad_row,
-                  "A row with a wrong field count, a non-numeric or a NaN/Inf value: error "
-                  "(stop with path:line:column: message) or skip (drop it and list it)")
-      ->check(CLI::IsMember({"error", "skip"}))
+  dynid::cli::AddOnBadRowOption(
+      cmd, &f->on_bad_row,
+      "A row with a wrong field count, a non-numeric or a NaN/Inf value: error "
+      "(stop with path:line:column: message) or skip (drop it and list it)")
       ->capture_default_str();
   cmd->add_option("--dt", f->dt, "Sampling period [s]; default: estimated (see docs/data.md)")
       ->check(CLI::NonNegativeNumber);

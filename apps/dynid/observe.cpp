@@ -53,8 +53,7 @@ void SetupObserveCommand(CLI::App& app) {
   cmd->add_option("--dt", a->o.dt, "sampling period [s] (default: the recording's)");
   cmd->add_option("--threshold", a->o.threshold,
                   "contact when |r * scale| exceeds this (default 0: no detection)");
-  cmd->add_option("--on-bad-row", a->o.on_bad_row, "error (default) or skip")
-      ->check(CLI::IsMember({"error", "skip"}));
+  AddOnBadRowOption(cmd, &a->o.on_bad_row, "error (default) or skip");
   cmd->add_option("--out", a->o.out, "CSV of t, r, r_scaled[, external], written atomically");
   cmd->add_flag("--json", a->json, "print the summary as one JSON document");
   cmd->callback([a] {

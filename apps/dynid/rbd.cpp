@@ -119,11 +119,9 @@ void SetupRbdCommand(CLI::App& app) {
                    "sampling period [s]; 0 = estimate from positions and velocities")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  command
-      ->add_option("--on-bad-row", args->on_bad_row,
-                   "a malformed row (e.g. truncated) is an error or is skipped (listed on "
-                   "stderr)")
-      ->check(CLI::IsMember({"error", "skip"}))
+  AddOnBadRowOption(command, &args->on_bad_row,
+                    "a malformed row (e.g. truncated) is an error or is skipped (listed on "
+                    "stderr)")
       ->capture_default_str();
   command->add_flag("--report", args->report,
                     "print MAE, RMSE and r2 per joint, per file and overall (on stderr with "

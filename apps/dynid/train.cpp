@@ -175,8 +175,7 @@ void SetupTrainCommands(CLI::App& app) {
       ->capture_default_str();
   e->add_option("--data", eargs->data, "Recording files or folders")->required();
   e->add_flag("--json", eargs->json, "Print one JSON object");
-  e->add_option("--on-bad-row", eargs->on_bad_row, "error (default) or skip malformed rows")
-      ->check(CLI::IsMember({"error", "skip"}));
+  AddOnBadRowOption(e, &eargs->on_bad_row, "error (default) or skip malformed rows");
   e->add_option("--threshold", eargs->threshold,
                 "contact detection by prediction error (the hexapod study's Fig. 7): per file, "
                 "the first target row where |predicted - measured| of any output exceeds this "
@@ -198,8 +197,7 @@ void SetupTrainCommands(CLI::App& app) {
       ->capture_default_str();
   p->add_option("--data", pargs->data, "One recording file")->required();
   p->add_option("--out", pargs->out, "Output CSV file")->required();
-  p->add_option("--on-bad-row", pargs->on_bad_row, "error (default) or skip malformed rows")
-      ->check(CLI::IsMember({"error", "skip"}));
+  AddOnBadRowOption(p, &pargs->on_bad_row, "error (default) or skip malformed rows");
   p->callback([pargs] { RunPredict(*pargs); });
 }
 
