@@ -9,6 +9,7 @@
 #include <fstream>
 #include <limits>
 
+#include "common/cli.h"
 #include "common/file_size_limit.h"
 #include "common/temp_dir.h"
 #include "dynid/core/error.h"
@@ -204,12 +205,7 @@ TEST(Hdf5IoTest, VariableLengthAttributesOfH5py) {
       "', 'w'); g = f.create_group('run'); g['values'] = np.arange(6.0).reshape(3, 2); "
       "g['values'].attrs['columns'] = ['q', 'qd']; g.attrs['dt'] = 0.5; "
       "f.attrs['trajectories'] = ['run']; f.close()\" 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  std::string out;
-  char buf[256];
-  while (fgets(buf, sizeof buf, pipe) != nullptr) out += buf;
-  pclose(pipe);
+  const std::string out = test_support::RunShell(cmd).out;
   if (out.find("No module named") != std::string::npos) GTEST_SKIP() << "h5py missing";
   ASSERT_EQ(out, "");
   const std::vector<Trajectory> r = ReadHdf5File(p, {}, nullptr);

@@ -13,6 +13,7 @@
 
 #include "common/cli.h"
 #include "common/error_message.h"
+#include "common/temp_dir.h"
 #include "dynid/core/error.h"
 #include "dynid/data/reader.h"
 #include "ident/excitation_internal.h"
@@ -48,12 +49,7 @@ random_starts = 10
 
 class ExciteTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           fmt::format("dynid_excite_test_{}_{}", getpid(),
-                       ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
+  void SetUp() override { dir_ = test_support::FreshTestDir("dynid_excite_test"); }
   void TearDown() override { fs::remove_all(dir_); }
   std::string WriteConfig(const std::string& text) {
     const fs::path path = dir_ / "excite.toml";

@@ -10,6 +10,7 @@
 
 #include "common/cli.h"
 #include "common/file_size_limit.h"
+#include "common/temp_dir.h"
 #include "dynid/core/error.h"
 
 namespace dynid::io {
@@ -19,13 +20,7 @@ namespace fs = std::filesystem;
 
 class H5FileTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           (std::string("dynid_h5_") +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
+  void SetUp() override { dir_ = test_support::FreshTestDir("dynid_h5"); }
   void TearDown() override { fs::remove_all(dir_); }
 
   fs::path WriteSample() {

@@ -9,6 +9,7 @@
 #include <functional>
 
 #include "common/file_size_limit.h"
+#include "common/temp_dir.h"
 #include "dynid/core/error.h"
 
 namespace dynid::io {
@@ -20,13 +21,7 @@ using test_support::ErrorMessage;
 
 class ModelFileTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           (std::string("dynid_model_") +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
+  void SetUp() override { dir_ = test_support::FreshTestDir("dynid_model"); }
   void TearDown() override { fs::remove_all(dir_); }
 
   static ModelFile Sample() {

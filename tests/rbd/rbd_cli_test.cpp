@@ -10,15 +10,15 @@
 #include <fstream>
 #include <string>
 
-#include <sys/wait.h>
-
 #include "common/cli.h"
+#include "common/temp_dir.h"
 #include "dynid/data/reader.h"
 #include "dynid/data/text_io.h"
 
 namespace {
 
 namespace fs = std::filesystem;
+using dynid::test_support::CliRun;
 using ::testing::HasSubstr;
 
 // A planar 2R arm (Spong et al. 2006, §7.3.1) whose base is tilted by 90° about x under the
@@ -54,28 +54,14 @@ std::array<double, 2> TwoLinkTorque(const double q[2], const double qd[2], const
           m12 * qdd[0] + m22 * qdd[1] - h * qd[0] * qd[0] + g2};
 }
 
-struct CliRun {
-  int status;
-  std::string out;
-};
-
 CliRun RunCli(const std::string& args) {
-  const std::string command = std::string(DYNID_CLI_PATH) + " rbd " + args + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  std::string out;
-  char buffer[4096];
-  while (size_t n = fread(buffer, 1, sizeof(buffer), pipe)) out.append(buffer, n);
-  const int status = pclose(pipe);
-  return {WEXITSTATUS(status), out};
+  return dynid::test_support::RunShell(std::string(DYNID_CLI_PATH) + " rbd " + args + " 2>&1");
 }
 
 class RbdCliTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("dynid_rbd_cli_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-            "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
+    dir_ = dynid::test_support::FreshTestDir("dynid_rbd_cli");
     fs::create_directories(dir_ / "in");
     std::ofstream(dir_ / "arm.urdf") << kTwoLinkUrdf;
     // q1 = 0.5 sin(ω1 t), q2 = 0.8 cos(ω2 t) + 0.2, sampled at 200 Hz; q̇ and q̈ analytic.
@@ -106,7 +92,7 @@ class RbdCliTest : public ::testing::Test {
 
 TEST_F(RbdCliTest, AppendsTorquesThatMatchTheClosedForm) {
   const CliRun run = RunCli(Base() + " --out " + (dir_ / "out").string() + " --json");
-  ASSERT_EQ(run.status, 0) << run.out;
+  ASSERT_EQ(run.exit_code, 0) << run.out;
   const dynid::data::Trajectory t =
       dynid::data::ReadTextFile((dir_ / "out" / "swing.txt").string(), {}, nullptr);
   ASSERT_EQ(t.columns.size(), 8u);
@@ -150,7 +136,7 @@ TEST_F(RbdCliTest, ParameterFileAddsViscousFriction) {
   std::ofstream(dir_ / "p.json") << R"({"parameters": {"j1.fv": {"value": 2.0}}})";
   const CliRun run = RunCli(Base() + " --out " + (dir_ / "out").string() + " --params " +
                             (dir_ / "p.json").string());
-  ASSERT_EQ(run.status, 0) << run.out;
+  ASSERT_EQ(run.exit_code, 0) << run.out;
   EXPECT_THAT(run.out, HasSubstr("1 parameters from"));
   const dynid::data::Trajectory t =
       dynid::data::ReadTextFile((dir_ / "out" / "swing.txt").string(), {}, nullptr);
@@ -163,20 +149,20 @@ TEST_F(RbdCliTest, ParameterFileAddsViscousFriction) {
 TEST_F(RbdCliTest, BadInputsAreNamed) {
   std::ofstream(dir_ / "bad.json") << R"({"parameters": {"j1.mass": {"value": 2.0}}})";
   CliRun run = RunCli(Base() + " --json --params " + (dir_ / "bad.json").string());
-  EXPECT_EQ(run.status, 1);
+  EXPECT_EQ(run.exit_code, 1);
   EXPECT_THAT(run.out, HasSubstr("dynid: error: " + (dir_ / "bad.json").string() +
                                  ": unknown parameter 'j1.mass' (the model's are like 'j1.m')"));
   run = RunCli(Base() + " --json --tau effort_{joint}");
-  EXPECT_EQ(run.status, 1);
+  EXPECT_EQ(run.exit_code, 1);
   EXPECT_THAT(run.out, HasSubstr("effort_j1"));
   run = RunCli(Base() + " --json --q angle");
-  EXPECT_EQ(run.status, 1);
+  EXPECT_EQ(run.exit_code, 1);
   EXPECT_THAT(run.out, HasSubstr("dynid: error: column pattern 'angle' has no {joint}"));
   run = RunCli(Base("nowhere") + " --json");
-  EXPECT_EQ(run.status, 1);
+  EXPECT_EQ(run.exit_code, 1);
   EXPECT_THAT(run.out, HasSubstr("tip link 'nowhere' is not in the URDF (robot 'two_link')"));
   run = RunCli(Base() + " --out " + (dir_ / "in").string());
-  EXPECT_EQ(run.status, 1);
+  EXPECT_EQ(run.exit_code, 1);
   EXPECT_THAT(run.out, HasSubstr("refusing to overwrite an input file"));
 }
 

@@ -1,37 +1,22 @@
 // End-to-end tests of `dynid stats` (apps/dynid/stats.cpp) through the built program.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <nlohmann/json.hpp>
 
-#include <cstdio>
 #include <string>
 
+#include "common/cli.h"
 #include "stats/temp_file.h"
 
 namespace dynid::stats {
 namespace {
 
+using test_support::CliRun;
 using testing::TempFile;
 
-struct CliRun {
-  int exit_code = -1;
-  std::string output;
-};
-
 // Runs the dynid program with `arguments`; stderr joins stdout when `merge_stderr`.
-CliRun RunCli(const std::string& arguments, bool merge_stderr) {
-  const std::string command = std::string("'") + DYNID_CLI_PATH + "' " + arguments +
-                              (merge_stderr ? " 2>&1" : " 2>/dev/null");
-  CliRun run;
-  FILE* pipe = ::popen(command.c_str(), "r");
-  if (pipe == nullptr) return run;
-  char buffer[4096];
-  for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0;) {
-    run.output.append(buffer, n);
-  }
-  const int status = ::pclose(pipe);
-  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return run;
+test_support::CliRun RunCli(const std::string& arguments, bool merge_stderr) {
+  return test_support::RunShell(std::string("'") + DYNID_CLI_PATH + "' " + arguments +
+                                (merge_stderr ? " 2>&1" : " 2>/dev/null"));
 }
 
 std::string Quote(const std::string& path) { return "'" + path + "'"; }
@@ -44,11 +29,10 @@ std::string Quote(const std::string& path) { return "'" + path + "'"; }
 //   np.std(A, ddof=1) = 0.2588435821108958.
 TEST(StatsCliTest, AnovaJsonMatchesReference) {
   const TempFile csv("anova.csv", testing::UnequalExampleCsv());
-  const CliRun run = RunCli("stats anova --results " + Quote(csv.path()) +
-                                " --group model --metric rmse --json",
-                            false);
-  ASSERT_EQ(run.exit_code, 0) << run.output;
-  const nlohmann::json j = nlohmann::json::parse(run.output);  // exactly one JSON value
+  const CliRun run = RunCli(
+      "stats anova --results " + Quote(csv.path()) + " --group model --metric rmse --json", false);
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  const nlohmann::json j = nlohmann::json::parse(run.out);  // exactly one JSON value
   ASSERT_TRUE(j.is_object());
   EXPECT_EQ(j.size(), 4u);
   const auto& a = j.at("anova");
@@ -104,8 +88,8 @@ TEST(StatsCliTest, AnovaMeanOrderLettersMarkHighestMean) {
   const CliRun run = RunCli("stats anova --results " + Quote(csv.path()) +
                                 " --group model --metric rmse --json --letters mean",
                             false);
-  ASSERT_EQ(run.exit_code, 0) << run.output;
-  const auto letters = nlohmann::json::parse(run.output).at("letters");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  const auto letters = nlohmann::json::parse(run.out).at("letters");
   EXPECT_EQ(letters.at("C").get<std::string>(), "a");
   EXPECT_EQ(letters.at("B").get<std::string>(), "b");
   EXPECT_EQ(letters.at("D").get<std::string>(), "bc");
@@ -117,11 +101,10 @@ TEST(StatsCliTest, AnovaTextAndAlpha) {
   const CliRun run = RunCli(
       "stats anova --results " + Quote(csv.path()) + " --group model --metric rmse --alpha 0.01",
       true);
-  ASSERT_EQ(run.exit_code, 0) << run.output;
-  EXPECT_NE(run.output.find("Tukey HSD (Tukey–Kramer), 99% family-wise confidence"),
-            std::string::npos)
-      << run.output;
-  EXPECT_NE(run.output.find("B - A         0.67"), std::string::npos) << run.output;
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("Tukey HSD (Tukey–Kramer), 99% family-wise confidence"), std::string::npos)
+      << run.out;
+  EXPECT_NE(run.out.find("B - A         0.67"), std::string::npos) << run.out;
 }
 
 // numpy 1.24: np.quantile(A, [0, .25, .5, .75, 1]) = [3.9, 4.0, 4.1, 4.4, 4.5].
@@ -130,8 +113,8 @@ TEST(StatsCliTest, SummaryJson) {
   const CliRun run =
       RunCli("stats summary --results " + Quote(csv.path()) + " --group model --metric rmse --json",
              false);
-  ASSERT_EQ(run.exit_code, 0) << run.output;
-  const auto a = nlohmann::json::parse(run.output).at("groups").at("A");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  const auto a = nlohmann::json::parse(run.out).at("groups").at("A");
   EXPECT_EQ(a.at("n").get<int>(), 5);
   EXPECT_NEAR(a.at("mean").get<double>(), 4.18, 1e-15);
   EXPECT_NEAR(a.at("std").get<double>(), 0.2588435821108958, 1e-15);
@@ -146,10 +129,10 @@ TEST(StatsCliTest, SummaryText) {
   const TempFile csv("summary_text.csv", testing::UnequalExampleCsv());
   const CliRun run =
       RunCli("stats summary --results " + Quote(csv.path()) + " --group model --metric rmse", true);
-  ASSERT_EQ(run.exit_code, 0) << run.output;
-  EXPECT_NE(run.output.find("A          5           4.18 ± 0.258844          3.9            4  "),
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("A          5           4.18 ± 0.258844          3.9            4  "),
             std::string::npos)
-      << run.output;
+      << run.out;
 }
 
 // Bad input: exit code 1 and one line "dynid: error: <message>".
@@ -157,7 +140,7 @@ TEST(StatsCliTest, BadInputMessages) {
   const auto expect_error = [](const std::string& arguments, const std::string& message) {
     const CliRun run = RunCli(arguments, true);
     EXPECT_EQ(run.exit_code, 1) << arguments;
-    EXPECT_EQ(run.output, "dynid: error: " + message + "\n") << arguments;
+    EXPECT_EQ(run.out, "dynid: error: " + message + "\n") << arguments;
   };
   expect_error("stats anova --results /nonexistent/r.csv --group model --metric rmse",
                "/nonexistent/r.csv: cannot open file");
@@ -178,8 +161,8 @@ TEST(StatsCliTest, BadInputMessages) {
 TEST(StatsCliTest, HelpDescribesInputsAndOutputs) {
   const CliRun run = RunCli("stats anova --help", true);
   EXPECT_EQ(run.exit_code, 0);
-  EXPECT_NE(run.output.find("--results"), std::string::npos);
-  EXPECT_NE(run.output.find("\"tukey\""), std::string::npos) << run.output;
+  EXPECT_NE(run.out.find("--results"), std::string::npos);
+  EXPECT_NE(run.out.find("\"tukey\""), std::string::npos) << run.out;
   const CliRun missing = RunCli("stats", true);
   EXPECT_NE(missing.exit_code, 0);
 }
