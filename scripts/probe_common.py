@@ -37,6 +37,11 @@ def train_toml(tail):
     return TRAIN_TOML_HEAD.format(data=os.path.dirname(recording), file=RECORDING) + tail
 
 
+def checkpointing_toml(epochs):
+    """train_toml with a checkpoint every epoch, on one thread (the write probes' training run)."""
+    return train_toml(f"[training]\nepochs = {epochs}\ncheckpoint_every = 1\nthreads = 1\n")
+
+
 def run(cmd, timeout=60):
     """(exit code, stdout, stderr) of cmd, output decoded with replacement."""
     p = subprocess.run(cmd, capture_output=True, text=True, errors="replace", timeout=timeout)

@@ -16,13 +16,8 @@ import subprocess
 import sys
 import tempfile
 
-from probe_common import READ_ALL, recording_path, run, train_toml
+from probe_common import READ_ALL, checkpointing_toml, recording_path, run
 
-TOML_TAIL = """[training]
-epochs = 3
-checkpoint_every = 1
-threads = 1
-"""
 SIZE_KB = 200
 
 
@@ -42,10 +37,10 @@ def main():
     recording = recording_path()
     toml = os.path.join(work, "ck.toml")
     with open(toml, "w") as f:
-        f.write(train_toml(TOML_TAIL))
+        f.write(checkpointing_toml(3))
     plain = os.path.join(work, "plain.toml")  # no checkpoints: model.h5 meets the full disk
     with open(plain, "w") as f:
-        f.write(train_toml(TOML_TAIL).replace(
+        f.write(checkpointing_toml(3).replace(
             "checkpoint_every = 1", "checkpoint_every = 0"))
     commands = {
         "train": lambda out: [dynid, "train", "--config", toml, "--out", out, "--force"],

@@ -16,13 +16,8 @@ import sys
 import tempfile
 import time
 
-from probe_common import READ_ALL, recording_path, train_toml
+from probe_common import READ_ALL, checkpointing_toml, recording_path
 
-TOML_TAIL = """[training]
-epochs = 6
-checkpoint_every = 1
-threads = 1
-"""
 
 
 def main():
@@ -37,7 +32,7 @@ def main():
     recording = recording_path()
     toml = os.path.join(work, "ck.toml")
     with open(toml, "w") as f:
-        f.write(train_toml(TOML_TAIL))
+        f.write(checkpointing_toml(6))
     commands = {
         "train": lambda out: [dynid, "train", "--config", toml, "--out", out, "--force"],
         "data convert": lambda out: [dynid, "data", "convert", recording, "--on-bad-row", "skip",
