@@ -1,8 +1,8 @@
 #include "dynid/sweep/report.h"
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <fmt/format.h>
 
 #include <unistd.h>
 
@@ -27,8 +27,8 @@ using ::testing::HasSubstr;
 
 int Count(const std::string& text, const std::string& pattern) {
   const std::regex re(pattern);
-  return static_cast<int>(std::distance(std::sregex_iterator(text.begin(), text.end(), re),
-                                        std::sregex_iterator()));
+  return static_cast<int>(
+      std::distance(std::sregex_iterator(text.begin(), text.end(), re), std::sregex_iterator()));
 }
 
 // A 3 x 2 grid of OLS runs with 3 repeats of a random segment each (repeats change the
@@ -37,17 +37,17 @@ class SweepReportTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     // FreshTestDir names folders after the running test; a suite set-up has none.
-    dir_ = new fs::path(fs::temp_directory_path() /
-                        ("dynid_report_" + std::to_string(getpid())));
+    dir_ = new fs::path(fs::temp_directory_path() / ("dynid_report_" + std::to_string(getpid())));
     fs::remove_all(*dir_);
     fs::create_directories(*dir_);
     WriteText(*dir_ / "base.toml", sweep_test::OlsBase() + "\n");
-    WriteText(*dir_ / "spec.toml",
-              "base = \"base.toml\"\nrepeats = 3\n[set]\n\"data.segment_samples\" = 400\n"
-              "[axes]\n\"data.past\" = [0, 1, 4]\n\"model.ridge\" = { none = 0.0, strong = 100.0 }\n"
-              "[evaluate]\ndata = [\"" +
-                  (sweep_test::BaxterDir() / "Random_ang_vel_torq.csv").string() +
-                  "\"]\non_bad_row = \"skip\"\n");
+    WriteText(
+        *dir_ / "spec.toml",
+        "base = \"base.toml\"\nrepeats = 3\n[set]\n\"data.segment_samples\" = 400\n"
+        "[axes]\n\"data.past\" = [0, 1, 4]\n\"model.ridge\" = { none = 0.0, strong = 100.0 }\n"
+        "[evaluate]\ndata = [\"" +
+            (sweep_test::BaxterDir() / "Random_ang_vel_torq.csv").string() +
+            "\"]\non_bad_row = \"skip\"\n");
     const auto r = RunDynid("sweep run --quiet --spec '" + (*dir_ / "spec.toml").string() +
                             "' --out '" + (*dir_ / "out").string() + "'");
     ASSERT_EQ(r.exit_code, 0) << r.out;
@@ -69,17 +69,17 @@ TEST_F(SweepReportTest, TablesAndLettersEqualTheStatisticsOfTheResultsTable) {
   // The pooled comparison over ridge, recomputed from results.csv by the stats module.
   stats::GroupedColumnOptions ro;
   ro.where = {{"eval", "Random_ang_vel_torq.csv"}};
-  const auto groups = stats::ReadGroupedColumn((out / "results.csv").string(), "data.past",
-                                               "mae_mean", ro);
+  const auto groups =
+      stats::ReadGroupedColumn((out / "results.csv").string(), "data.past", "mae_mean", ro);
   ASSERT_EQ(groups.size(), 3u);
   ASSERT_EQ(groups[0].values.size(), 6u);
   stats::GroupComparisonOptions co;
   co.letter_order = stats::LetterOrder::kGroupOrder;
   const stats::GroupComparison c = stats::CompareGroups(groups, co);
   EXPECT_THAT(md, HasSubstr("**pooled over the other axes**"));
-  EXPECT_THAT(md, HasSubstr(fmt::format("One-way ANOVA: F({}, {}) = {:.4g}, p = {:.4g}",
-                                        c.anova.df_between, c.anova.df_within, c.anova.f,
-                                        c.anova.p)));
+  EXPECT_THAT(
+      md, HasSubstr(fmt::format("One-way ANOVA: F({}, {}) = {:.4g}, p = {:.4g}", c.anova.df_between,
+                                c.anova.df_within, c.anova.f, c.anova.p)));
   for (size_t g = 0; g < groups.size(); ++g) {
     EXPECT_THAT(md, HasSubstr(fmt::format("| {} | 6 | {:.4g} ± {:.4g} |", groups[g].name,
                                           c.summaries[g].mean, c.summaries[g].std)));
@@ -117,14 +117,10 @@ TEST_F(SweepReportTest, FiguresHaveTheirPanelsSeriesBoxesAndLetters) {
   // Every PNG decodes (matplotlib's reader) with a plausible size.
   for (const fs::path& f : s.figures) {
     if (f.extension() != ".png") continue;
-    FILE* p = popen(("/usr/bin/python3 -c \"import matplotlib.image as m; a = m.imread('" +
-                     f.string() + "'); print(a.shape[0] > 200 and a.shape[1] > 300)\"")
-                        .c_str(),
-                    "r");
-    char buf[64] = {0};
-    ASSERT_NE(fgets(buf, sizeof buf, p), nullptr) << f;
-    pclose(p);
-    EXPECT_STREQ(buf, "True\n") << f;
+    const test_support::CliRun decoded = test_support::RunShell(
+        "/usr/bin/python3 -c \"import matplotlib.image as m; a = m.imread('" + f.string() +
+        "'); print(a.shape[0] > 200 and a.shape[1] > 300)\"");
+    EXPECT_EQ(decoded.out, "True\n") << f;
   }
   EXPECT_THAT(Read(s.markdown), HasSubstr("![mae_mean (Random_ang_vel_torq.csv) per data.past]"
                                           "(box_data_past.png)"));
@@ -147,8 +143,9 @@ TEST_F(SweepReportTest, UnknownMetricAxisOrSetIsRefusedWithWhatThereIs) {
       Error);
   o.metric = "mae_mean";
   o.group = "data.future";
-  EXPECT_THAT(RunDynid("sweep report '" + out.string() + "' --no-figures --group data.future").out,
-              HasSubstr("'data.future' is not an axis of this sweep (axes: data.past, model.ridge)"));
+  EXPECT_THAT(
+      RunDynid("sweep report '" + out.string() + "' --no-figures --group data.future").out,
+      HasSubstr("'data.future' is not an axis of this sweep (axes: data.past, model.ridge)"));
   EXPECT_THAT(RunDynid("sweep report '" + out.string() + "' --no-figures --eval test").out,
               HasSubstr("no evaluation set 'test' (sets: validation, Random_ang_vel_torq.csv)"));
   // dynid stats reads the same table, one evaluation set at a time.
