@@ -43,9 +43,9 @@ class SweepSpecTest : public ::testing::Test {
 };
 
 TEST_F(SweepSpecTest, GridVariesTheLastAxisFastestAndRepeatsChangeBothSeeds) {
-  const SweepSpec spec = SweepSpec::FromFile(Spec(
-      "repeats = 2\n[set]\n\"split.seed\" = 10\n[axes]\n\"data.past\" = [1, 3]\n"
-      "\"model.ridge\" = [0.0, 0.5, 2.0]\n"));
+  const SweepSpec spec = SweepSpec::FromFile(
+      Spec("repeats = 2\n[set]\n\"split.seed\" = 10\n[axes]\n\"data.past\" = [1, 3]\n"
+           "\"model.ridge\" = [0.0, 0.5, 2.0]\n"));
   EXPECT_EQ(spec.NumPoints(), 6);
   const std::vector<RunSpec> runs = ExpandRuns(spec);
   ASSERT_EQ(runs.size(), 12u);
@@ -80,9 +80,9 @@ TEST_F(SweepSpecTest, ZipPairsValuesAndTiesFollowTheirAxis) {
 
 TEST_F(SweepSpecTest, LabelledValuesKeepTheirWrittenOrder) {
   // toml++ sorts table keys; the spec's order (zeta before alpha) must survive.
-  const SweepSpec spec = SweepSpec::FromFile(Spec(
-      "[axes]\n\"data.inputs\" = { zeta = [\"ang_left_*\"], alpha = [\"ang_left_*\", "
-      "\"vel_left_*\"] }\n"));
+  const SweepSpec spec = SweepSpec::FromFile(
+      Spec("[axes]\n\"data.inputs\" = { zeta = [\"ang_left_*\"], alpha = [\"ang_left_*\", "
+           "\"vel_left_*\"] }\n"));
   ASSERT_EQ(spec.axes.size(), 1u);
   ASSERT_EQ(spec.axes[0].values.size(), 2u);
   EXPECT_EQ(spec.axes[0].values[0].label, "zeta");
@@ -120,9 +120,9 @@ TEST_F(SweepSpecTest, SetOverridesReachSetAxesAndTopLevelKeys) {
 }
 
 TEST_F(SweepSpecTest, LeaveOneTrajectoryOutHoldsOutEachFileAndValidatesOnTheNext) {
-  WriteText(dir_ / "base.toml",
-            "[model]\nkind = \"ols\"\n[data]\ndir = \"" + sweep_test::BaxterDir().string() +
-                "\"\nfiles = [\"*_ang_vel_torq.csv\"]\n");
+  WriteText(dir_ / "base.toml", "[model]\nkind = \"ols\"\n[data]\ndir = \"" +
+                                    sweep_test::BaxterDir().string() +
+                                    "\"\nfiles = [\"*_ang_vel_torq.csv\"]\n");
   const std::vector<RunSpec> runs =
       ExpandRuns(SweepSpec::FromFile(Spec("repeats = 2\n[folds]\nkind = \"loto\"\n")));
   ASSERT_EQ(runs.size(), 24u);  // 12 files x 2 repeats
