@@ -200,15 +200,8 @@ void StatusCommand(const std::string& dir, bool json) {
   if (c.failed > 0) PrintFailures(dir);
 }
 
-void SetupSweepCommand(CLI::App& app) {
-  CLI::App* sweep_cmd = app.add_subcommand(
-      "sweep",
-      "Sweeps: train a configuration over axes of its keys (grid or zip), with repeats and\n"
-      "optional leave-one-trajectory-out folds, on this machine's cores or on a Slurm cluster;\n"
-      "gather every run into DIR/results.csv (one row per run and evaluation set) and report it\n"
-      "with statistics and figures. The spec format is in docs/sweeps.md.");
-  sweep_cmd->require_subcommand(1);
-
+// dynid sweep run: prepare DIR and run its runs here or on Slurm.
+void AddRunCommand(CLI::App* sweep_cmd) {
   auto ra = std::make_shared<RunArgs>();
   CLI::App* run = sweep_cmd->add_subcommand(
       "run",
@@ -250,7 +243,10 @@ void SetupSweepCommand(CLI::App& app) {
                   "the dynid executable runs use (default: this one; on a cluster it must be on "
                   "a file system the nodes share)");
   run->callback([ra] { RunSweep(*ra); });
+}
 
+// dynid sweep run-one: one run of a prepared folder (what the backends execute).
+void AddRunOneCommand(CLI::App* sweep_cmd) {
   auto dir = std::make_shared<std::string>();
   auto index = std::make_shared<int>(-1);
   auto threads = std::make_shared<int>(0);
@@ -264,7 +260,10 @@ void SetupSweepCommand(CLI::App& app) {
   one->add_option("--threads", *threads, "training threads (default: the run's config)")
       ->check(CLI::NonNegativeNumber);
   one->callback([dir, index, threads] { RunOneCommand(*dir, *index, *threads); });
+}
 
+// dynid sweep status: the counts of a sweep folder.
+void AddStatusCommand(CLI::App* sweep_cmd) {
   auto sdir = std::make_shared<std::string>();
   auto sjson = std::make_shared<bool>(false);
   CLI::App* status = sweep_cmd->add_subcommand(
@@ -275,7 +274,10 @@ void SetupSweepCommand(CLI::App& app) {
   status->add_option("dir", *sdir, "sweep folder")->required();
   status->add_flag("--json", *sjson, "print one JSON object");
   status->callback([sdir, sjson] { StatusCommand(*sdir, *sjson); });
+}
 
+// dynid sweep wait: wait for a Slurm array, then the counts.
+void AddWaitCommand(CLI::App* sweep_cmd) {
   auto wdir = std::make_shared<std::string>();
   auto wopt = std::make_shared<sweep::WaitOptions>();
   CLI::App* wait = sweep_cmd->add_subcommand(
@@ -294,7 +296,10 @@ void SetupSweepCommand(CLI::App& app) {
     if (c.failed > 0) PrintFailures(*wdir);
     if (c.failed > 0 || c.left() > 0) ExitWith(1);
   });
+}
 
+// dynid sweep report: tables, statistics and figures of a sweep folder.
+void AddReportCommand(CLI::App* sweep_cmd) {
   auto rdir = std::make_shared<std::string>();
   auto ropt = std::make_shared<sweep::ReportOptions>();
   auto rout = std::make_shared<std::string>();
@@ -324,6 +329,21 @@ void SetupSweepCommand(CLI::App& app) {
     std::printf("wrote %s (%d rows of '%s', %zu figure files)\n", s.markdown.c_str(), s.rows,
                 s.eval.c_str(), s.figures.size());
   });
+}
+
+void SetupSweepCommand(CLI::App& app) {
+  CLI::App* sweep_cmd = app.add_subcommand(
+      "sweep",
+      "Sweeps: train a configuration over axes of its keys (grid or zip), with repeats and\n"
+      "optional leave-one-trajectory-out folds, on this machine's cores or on a Slurm cluster;\n"
+      "gather every run into DIR/results.csv (one row per run and evaluation set) and report it\n"
+      "with statistics and figures. The spec format is in docs/sweeps.md.");
+  sweep_cmd->require_subcommand(1);
+  AddRunCommand(sweep_cmd);
+  AddRunOneCommand(sweep_cmd);
+  AddStatusCommand(sweep_cmd);
+  AddWaitCommand(sweep_cmd);
+  AddReportCommand(sweep_cmd);
 }
 
 }  // namespace
