@@ -6,8 +6,13 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cerrno>
+#include <cstdio>
 #include <string>
+#include <string_view>
 #include <vector>
+
+#include "dynid/core/error.h"
 
 namespace dynid::cli {
 
@@ -31,6 +36,16 @@ struct CommandRegistrar {
 // data::StringToOnBadRow parses. `help` is the command's own wording of them.
 inline CLI::Option* AddOnBadRowOption(CLI::App* cmd, std::string* value, const std::string& help) {
   return cmd->add_option("--on-bad-row", *value, help)->check(CLI::IsMember({"error", "skip"}));
+}
+
+// Writes `text` to `out`. A failed write (a full disk behind a redirection) is an error, not a
+// silently short output; main flushes stdout at the end and checks that too.
+inline void Print(std::string_view text, std::FILE* out = stdout) {
+  if (std::fwrite(text.data(), 1, text.size(), out) != text.size()) {
+    throw Error(std::string("cannot write to ") +
+                (out == stderr ? "standard error" : "standard output") + ": " +
+                ErrnoMessage(errno));
+  }
 }
 
 }  // namespace dynid::cli

@@ -89,7 +89,11 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
     if (app.get_subcommands().empty()) {
-      std::fputs(app.help().c_str(), stdout);
+      dynid::cli::Print(app.help());
+    }
+    // Buffered output reaches the file here: a full disk must not pass as success.
+    if (std::fflush(stdout) != 0) {
+      throw dynid::Error("cannot write to standard output: " + dynid::ErrnoMessage(errno));
     }
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);

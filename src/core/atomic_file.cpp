@@ -118,7 +118,7 @@ void WriteAtomically(const fs::path& path, const std::function<void(const fs::pa
     const int saved = errno;
     std::error_code ignored;
     fs::remove(tmp, ignored);
-    throw Error(fmt::format("{}: cannot write: {}", path.string(), std::strerror(saved)));
+    throw Error(fmt::format("{}: cannot write: {}", path.string(), ErrnoMessage(saved)));
   }
   std::error_code ec;
   fs::rename(tmp, path, ec);
@@ -134,7 +134,7 @@ void WriteFileAtomic(const fs::path& path, std::string_view contents) {
   WriteAtomically(path, [&](const fs::path& tmp) {
     std::FILE* f = std::fopen(tmp.c_str(), "wb");
     if (f == nullptr) {
-      throw Error(fmt::format("{}: cannot write: {}", path.string(), std::strerror(errno)));
+      throw Error(fmt::format("{}: cannot write: {}", path.string(), ErrnoMessage(errno)));
     }
     const size_t written = std::fwrite(contents.data(), 1, contents.size(), f);
     bool ok = written == contents.size() && std::fflush(f) == 0;
@@ -144,7 +144,7 @@ void WriteFileAtomic(const fs::path& path, std::string_view contents) {
       saved = errno;
     }
     if (!ok) {
-      throw Error(fmt::format("{}: cannot write: {}", path.string(), std::strerror(saved)));
+      throw Error(fmt::format("{}: cannot write: {}", path.string(), ErrnoMessage(saved)));
     }
   });
 }

@@ -256,7 +256,7 @@ Trajectory ReadTextFile(const std::string& path, const ReadOptions& options,
                         TrajectorySummary* summary) {
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "rb"),
                                                        &std::fclose);
-  if (!file) throw Error(fmt::format("{}: cannot open: {}", path, std::strerror(errno)));
+  if (!file) throw Error(fmt::format("{}: cannot open: {}", path, ErrnoMessage(errno)));
   std::string text;
   char chunk[1 << 16];
   std::size_t n;
@@ -285,9 +285,9 @@ void WriteTextFile(const std::string& path, const Trajectory& trajectory, char d
   WriteAtomically(path, [&](const std::filesystem::path& tmp) {
     std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(tmp.c_str(), "wb"),
                                                          &std::fclose);
-    if (!file) throw Error(fmt::format("{}: cannot create: {}", path, std::strerror(errno)));
+    if (!file) throw Error(fmt::format("{}: cannot create: {}", path, ErrnoMessage(errno)));
     auto fail = [&]() {
-      throw Error(fmt::format("{}: cannot write: {}", path, std::strerror(errno)));
+      throw Error(fmt::format("{}: cannot write: {}", path, ErrnoMessage(errno)));
     };
     fmt::memory_buffer out;
     for (std::size_t j = 0; j < trajectory.columns.size(); ++j) {

@@ -16,7 +16,7 @@ namespace dynid::io {
 FileLock::FileLock(const std::filesystem::path& path, Mode mode) {
   fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd_ < 0) {
-    throw Error(fmt::format("{}: cannot open lock file: {}", path.string(), std::strerror(errno)));
+    throw Error(fmt::format("{}: cannot open lock file: {}", path.string(), ErrnoMessage(errno)));
   }
   int rc;
   do {
@@ -27,7 +27,7 @@ FileLock::FileLock(const std::filesystem::path& path, Mode mode) {
     const int saved = errno;
     ::close(fd_);
     fd_ = -1;
-    throw Error(fmt::format("{}: cannot lock: {}", path.string(), std::strerror(saved)));
+    throw Error(fmt::format("{}: cannot lock: {}", path.string(), ErrnoMessage(saved)));
   }
 }
 

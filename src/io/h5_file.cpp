@@ -347,7 +347,7 @@ void H5Writer::Close() {
   image.resize(end);
   // Plain checked writes: ENOSPC, EDQUOT, EFBIG or EIO end up here as one line.
   const int fd = ::open(impl_->path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw Error(fmt::format("{}: cannot write: {}", name, std::strerror(errno)));
+  if (fd < 0) throw Error(fmt::format("{}: cannot write: {}", name, ErrnoMessage(errno)));
   size_t done = 0;
   int error = 0;
   while (done < image.size()) {
@@ -362,7 +362,7 @@ void H5Writer::Close() {
   if (::close(fd) != 0 && error == 0) error = errno;
   if (error != 0) {
     ::unlink(impl_->path.c_str());
-    throw Error(fmt::format("{}: cannot write: {}", name, std::strerror(error)));
+    throw Error(fmt::format("{}: cannot write: {}", name, ErrnoMessage(error)));
   }
 }
 

@@ -300,7 +300,7 @@ int RunProgram(const fs::path& program, const std::vector<std::string>& args, co
                const fs::path& out_path, const fs::path& log) {
   std::fflush(nullptr);
   const pid_t pid = ::fork();
-  if (pid < 0) throw Error(fmt::format("cannot start a step: fork: {}", std::strerror(errno)));
+  if (pid < 0) throw Error(fmt::format("cannot start a step: fork: {}", ErrnoMessage(errno)));
   if (pid == 0) {
     if (::chdir(cwd.c_str()) != 0) ::_exit(126);
     const int err = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
@@ -322,7 +322,7 @@ int RunProgram(const fs::path& program, const std::vector<std::string>& args, co
   }
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) throw Error(fmt::format("waitpid: {}", std::strerror(errno)));
+    if (errno != EINTR) throw Error(fmt::format("waitpid: {}", ErrnoMessage(errno)));
   }
   if (WIFEXITED(status)) return WEXITSTATUS(status);
   if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);

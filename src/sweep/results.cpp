@@ -74,13 +74,13 @@ std::string ReadAll(int fd, const std::filesystem::path& path) {
   std::string text;
   char buffer[65536];
   if (::lseek(fd, 0, SEEK_SET) < 0) {
-    throw Error(fmt::format("{}: cannot read: {}", path.string(), std::strerror(errno)));
+    throw Error(fmt::format("{}: cannot read: {}", path.string(), ErrnoMessage(errno)));
   }
   while (true) {
     const ssize_t n = ::read(fd, buffer, sizeof buffer);
     if (n < 0) {
       if (errno == EINTR) continue;
-      throw Error(fmt::format("{}: cannot read: {}", path.string(), std::strerror(errno)));
+      throw Error(fmt::format("{}: cannot read: {}", path.string(), ErrnoMessage(errno)));
     }
     if (n == 0) break;
     text.append(buffer, static_cast<size_t>(n));
@@ -94,12 +94,12 @@ void WriteAll(int fd, const std::string& text, const std::filesystem::path& path
     const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
     if (n < 0) {
       if (errno == EINTR) continue;
-      throw Error(fmt::format("{}: cannot append: {}", path.string(), std::strerror(errno)));
+      throw Error(fmt::format("{}: cannot append: {}", path.string(), ErrnoMessage(errno)));
     }
     done += static_cast<size_t>(n);
   }
   if (::fsync(fd) != 0) {
-    throw Error(fmt::format("{}: cannot sync: {}", path.string(), std::strerror(errno)));
+    throw Error(fmt::format("{}: cannot sync: {}", path.string(), ErrnoMessage(errno)));
   }
 }
 
@@ -183,7 +183,7 @@ void AppendRows(const std::filesystem::path& path, const Table& rows) {
   io::FileLock lock(LockPath(path), io::FileLock::Mode::kWait);
   const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd < 0) {
-    throw Error(fmt::format("{}: cannot open: {}", path.string(), std::strerror(errno)));
+    throw Error(fmt::format("{}: cannot open: {}", path.string(), ErrnoMessage(errno)));
   }
   struct Closer {
     int fd;
@@ -194,7 +194,7 @@ void AppendRows(const std::filesystem::path& path, const Table& rows) {
   if (!text.empty() && text.back() != '\n') {
     const size_t keep = text.rfind('\n') == std::string::npos ? 0 : text.rfind('\n') + 1;
     if (::ftruncate(fd, static_cast<off_t>(keep)) != 0) {
-      throw Error(fmt::format("{}: cannot truncate: {}", path.string(), std::strerror(errno)));
+      throw Error(fmt::format("{}: cannot truncate: {}", path.string(), ErrnoMessage(errno)));
     }
     text.resize(keep);
   }

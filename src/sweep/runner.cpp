@@ -614,7 +614,7 @@ pid_t Spawn(const fs::path& program, const fs::path& dir, int index, int threads
                     threads_s = std::to_string(threads), program_s = program.string();
   std::fflush(nullptr);
   const pid_t pid = ::fork();
-  if (pid < 0) throw Error(fmt::format("cannot start a run: fork: {}", std::strerror(errno)));
+  if (pid < 0) throw Error(fmt::format("cannot start a run: fork: {}", ErrnoMessage(errno)));
   if (pid > 0) return pid;
   // Child: die with the coordinator, whatever kills it.
   ::prctl(PR_SET_PDEATHSIG, SIGKILL);

@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <system_error>
 
 namespace dynid {
 
@@ -82,6 +83,10 @@ class Error : public std::runtime_error {
  public:
   explicit Error(const std::string& message) : std::runtime_error(EscapeMessage(message)) {}
 };
+
+// The text of an errno value ("No such file or directory"). std::strerror may share one buffer
+// between threads (concurrency-mt-unsafe); the error category's message does not.
+inline std::string ErrnoMessage(int error) { return std::generic_category().message(error); }
 
 }  // namespace dynid
 
