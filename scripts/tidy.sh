@@ -9,7 +9,9 @@
 # out of the batches (src/ident/excitation.cpp) are checked on their own. Findings in included
 # sources and headers are reported by HeaderFilterRegex, each once.
 #
-# Usage: scripts/tidy.sh [BUILD_DIR]     (DYNID_TIDY_JOBS: parallel runs, default nproc)
+# Usage: scripts/tidy.sh [BUILD_DIR]     (DYNID_TIDY_JOBS: parallel runs, default nproc;
+#        DYNID_TIDY_ONLY: a regex on the unit paths, e.g. 'dynid_(ad|nn)\.dir|src/ident/', to
+#        check some modules only while working on them)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build/ci}
@@ -42,6 +44,9 @@ for entry in json.load(open(db)):
         print(f)
 EOF
 )
+if [[ -n "${DYNID_TIDY_ONLY:-}" ]]; then
+  mapfile -t units < <(printf '%s\n' "${units[@]}" | grep -E "${DYNID_TIDY_ONLY}" || true)
+fi
 if (( ${#units[@]} == 0 )); then
   echo "tidy: no library sources in ${db}" >&2
   exit 2
