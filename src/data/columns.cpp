@@ -56,6 +56,39 @@ std::string ColumnListHint(const std::string& selector) {
   return "; several columns are a TOML array: [" + array + "]";
 }
 
+// The columns one selector names, in file order: an index, a glob pattern (at least one
+// match) or a name.
+std::vector<Eigen::Index> ColumnsOfSelector(const std::vector<std::string>& columns,
+                                            const std::string& sel, std::string_view source) {
+  const auto n = static_cast<Eigen::Index>(columns.size());
+  if (IsIndexSelector(sel)) {
+    Eigen::Index index = -1;
+    auto [ptr, ec] = std::from_chars(sel.data(), sel.data() + sel.size(), index);
+    if (ec != std::errc() || index >= n) {
+      throw Error(fmt::format("{}: column index {} out of range (the file has {} columns)", source,
+                              sel, n));
+    }
+    return {index};
+  }
+  if (IsPattern(sel)) {
+    std::vector<Eigen::Index> matches;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (GlobMatch(sel, columns[i])) matches.push_back(i);
+    }
+    if (matches.empty()) {
+      throw Error(fmt::format("{}: no column matches '{}' (columns: {}){}", source, sel,
+                              CompactColumnNames(columns), ColumnListHint(sel)));
+    }
+    return matches;
+  }
+  auto it = std::find(columns.begin(), columns.end(), sel);
+  if (it == columns.end()) {
+    throw Error(fmt::format("{}: no column named '{}' (columns: {}){}", source, sel,
+                            CompactColumnNames(columns), ColumnListHint(sel)));
+  }
+  return {it - columns.begin()};
+}
+
 }  // namespace
 
 std::vector<Eigen::Index> SelectColumns(const std::vector<std::string>& columns,
@@ -68,43 +101,14 @@ std::vector<Eigen::Index> SelectColumns(const std::vector<std::string>& columns,
     return selected;
   }
   std::vector<int> chosen_by(columns.size(), -1);  // selector that took each column
-  auto take = [&](Eigen::Index i, std::size_t s) {
-    if (chosen_by[i] >= 0) {
-      throw Error(fmt::format("{}: column '{}' selected twice (by '{}' and '{}')", source,
-                              columns[i], selectors[chosen_by[i]], selectors[s]));
-    }
-    chosen_by[i] = static_cast<int>(s);
-    selected.push_back(i);
-  };
   for (std::size_t s = 0; s < selectors.size(); ++s) {
-    const std::string& sel = selectors[s];
-    if (IsIndexSelector(sel)) {
-      Eigen::Index index = -1;
-      auto [ptr, ec] = std::from_chars(sel.data(), sel.data() + sel.size(), index);
-      if (ec != std::errc() || index >= n) {
-        throw Error(fmt::format("{}: column index {} out of range (the file has {} columns)",
-                                source, sel, n));
+    for (const Eigen::Index i : ColumnsOfSelector(columns, selectors[s], source)) {
+      if (chosen_by[i] >= 0) {
+        throw Error(fmt::format("{}: column '{}' selected twice (by '{}' and '{}')", source,
+                                columns[i], selectors[chosen_by[i]], selectors[s]));
       }
-      take(index, s);
-    } else if (IsPattern(sel)) {
-      bool any = false;
-      for (Eigen::Index i = 0; i < n; ++i) {
-        if (GlobMatch(sel, columns[i])) {
-          take(i, s);
-          any = true;
-        }
-      }
-      if (!any) {
-        throw Error(fmt::format("{}: no column matches '{}' (columns: {}){}", source, sel,
-                                CompactColumnNames(columns), ColumnListHint(sel)));
-      }
-    } else {
-      auto it = std::find(columns.begin(), columns.end(), sel);
-      if (it == columns.end()) {
-        throw Error(fmt::format("{}: no column named '{}' (columns: {}){}", source, sel,
-                                CompactColumnNames(columns), ColumnListHint(sel)));
-      }
-      take(it - columns.begin(), s);
+      chosen_by[i] = static_cast<int>(s);
+      selected.push_back(i);
     }
   }
   return selected;

@@ -132,6 +132,24 @@ Eigen::VectorXd SavgolCoefficients(const SavgolOptions& o) {
   return w;
 }
 
+// Mode interp: the first and last half windows of *y from a polynomial fit to the first and
+// last `window` samples (positions 0..window-1), evaluated there.
+static void InterpolateEdges(const Eigen::Ref<const Eigen::VectorXd>& x, const SavgolOptions& o,
+                             Eigen::VectorXd* y) {
+  const Eigen::Index n = x.size();
+  const int half = o.window / 2;
+  Eigen::VectorXd z(o.window);
+  for (int i = 0; i < o.window; ++i) z[i] = i;
+  const double scale = 1.0 / std::pow(o.delta, o.deriv);
+  const Eigen::VectorXd c0 = PolyFit(z, x.head(o.window), o.order);
+  const Eigen::VectorXd c1 = PolyFit(z, x.tail(o.window), o.order);
+  for (int i = 0; i < half; ++i) {
+    (*y)[i] = o.deriv > o.order ? 0.0 : PolyDerivAt(c0, o.deriv, i) * scale;
+    const int zi = o.window - half + i;
+    (*y)[n - half + i] = o.deriv > o.order ? 0.0 : PolyDerivAt(c1, o.deriv, zi) * scale;
+  }
+}
+
 static Eigen::VectorXd SavitzkyGolay1(const Eigen::Ref<const Eigen::VectorXd>& x,
                                       const SavgolOptions& o) {
   const Eigen::VectorXd w = SavgolCoefficients(o);
@@ -153,19 +171,7 @@ static Eigen::VectorXd SavitzkyGolay1(const Eigen::Ref<const Eigen::VectorXd>& x
     }
     y[k] = s;
   }
-  if (o.mode == SavgolMode::kInterp && half > 0) {
-    // Fit the first and last `window` samples (positions 0..window-1) and evaluate there.
-    Eigen::VectorXd z(o.window);
-    for (int i = 0; i < o.window; ++i) z[i] = i;
-    const double scale = 1.0 / std::pow(o.delta, o.deriv);
-    const Eigen::VectorXd c0 = PolyFit(z, x.head(o.window), o.order);
-    const Eigen::VectorXd c1 = PolyFit(z, x.tail(o.window), o.order);
-    for (int i = 0; i < half; ++i) {
-      y[i] = o.deriv > o.order ? 0.0 : PolyDerivAt(c0, o.deriv, i) * scale;
-      const int zi = o.window - half + i;
-      y[n - half + i] = o.deriv > o.order ? 0.0 : PolyDerivAt(c1, o.deriv, zi) * scale;
-    }
-  }
+  if (o.mode == SavgolMode::kInterp && half > 0) InterpolateEdges(x, o, &y);
   return y;
 }
 
@@ -232,7 +238,7 @@ Eigen::VectorXd LFilterZi(const Filter& f) {
   Eigen::VectorXd b, a;
   Normalized(f, &b, &a);
   const Eigen::Index m = b.size() - 1;
-  if (m == 0) return Eigen::VectorXd();
+  if (m == 0) return {};
   // scipy: (I - companion(a).T) zi = b[1:] - a[1:] b[0], companion's first row = -a[1:].
   Eigen::MatrixXd companion = Eigen::MatrixXd::Zero(m, m);
   companion.row(0) = -a.tail(m).transpose();

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <memory>
 #include <mutex>
 #include <set>
 #include <unordered_map>
@@ -188,10 +189,11 @@ std::vector<Trajectory> ReadHdf5File(const std::string& path, const ReadOptions&
   std::lock_guard<std::mutex> lock(Hdf5Mutex());
   {
     // The old message for files that are not HDF5 at all.
-    std::FILE* f = std::fopen(path.c_str(), "rb");
+    // Read only: a failed close loses nothing.
+    const std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path.c_str(), "rb"),
+                                                            &std::fclose);
     char magic[8] = {};
-    const bool read = f != nullptr && std::fread(magic, 1, 8, f) == 8;
-    if (f != nullptr) std::fclose(f);
+    const bool read = f != nullptr && std::fread(magic, 1, 8, f.get()) == 8;
     if (!read || std::memcmp(magic, "\x89HDF\r\n\x1a\n", 8) != 0) {
       throw Error(fmt::format("{}: not an HDF5 file", path));
     }
@@ -225,7 +227,7 @@ std::vector<Trajectory> ReadHdf5File(const std::string& path, const ReadOptions&
   }
   for (const std::string& g : groups) {
     TrajectorySummary s;
-    out.push_back(ReadGroup(r, "/" + g, path + ":/" + g, g, options, &s));
+    out.push_back(ReadGroup(r, "/" + g, fmt::format("{}:/{}", path, g), g, options, &s));
     if (summaries != nullptr) summaries->push_back(std::move(s));
   }
   return out;

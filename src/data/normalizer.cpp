@@ -104,7 +104,7 @@ Normalizer FromStats(NormalizerKind kind, const ColumnStats& s) {
     }
     if (!(scale[j] > 0.0)) scale[j] = 1.0;
   }
-  return Normalizer(kind, std::move(offset), std::move(scale));
+  return {kind, std::move(offset), std::move(scale)};
 }
 
 void CheckColumns(const Trajectory& t, const std::vector<Eigen::Index>& columns) {

@@ -63,7 +63,7 @@ std::vector<Split> KFold(std::size_t n, int k, bool shuffle, std::uint64_t seed)
   } else {
     for (std::size_t i = 0; i < n; ++i) order[i] = i;
   }
-  const std::size_t kk = static_cast<std::size_t>(k);
+  const auto kk = static_cast<std::size_t>(k);
   std::vector<std::size_t> fold_of(n);
   std::size_t pos = 0;
   for (std::size_t f = 0; f < kk; ++f) {
@@ -83,7 +83,7 @@ Split SplitByTrajectory(const std::vector<WindowIndex>& windows,
   const std::set<int> test(test_trajectories.begin(), test_trajectories.end());
   Split s;
   for (std::size_t i = 0; i < windows.size(); ++i) {
-    (test.count(windows[i].trajectory) > 0 ? s.test : s.train).push_back(i);
+    (test.contains(windows[i].trajectory) ? s.test : s.train).push_back(i);
   }
   return s;
 }
@@ -98,6 +98,7 @@ std::vector<Split> LeaveOneTrajectoryOut(const std::vector<WindowIndex>& windows
                     trajectories.size()));
   }
   std::vector<Split> splits;
+  splits.reserve(trajectories.size());
   for (int t : trajectories) splits.push_back(SplitByTrajectory(windows, {t}));
   return splits;
 }

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -70,10 +71,7 @@ std::string Shorten(std::string_view token) {
 }
 
 bool IsBlankLine(std::string_view line) {
-  for (char c : line) {
-    if (!IsBlank(c)) return false;
-  }
-  return true;
+  return std::ranges::all_of(line, [](char c) { return IsBlank(c); });
 }
 
 // The lines of a text, numbered from 1. Lines end in LF (CR LF: the CR is trimmed as a blank)
@@ -170,7 +168,7 @@ std::string ParseRow(std::string_view line, bool comma, const std::vector<std::s
   if (count != n_fields) {
     return fmt::format("{}:{}: expected {} fields, found {}", source, line_no, n_fields, count);
   }
-  if (bad_field == 0) return std::string();
+  if (bad_field == 0) return {};
   const std::string& name = columns[bad_field - 1];
   switch (bad_status) {
     case TokenStatus::kEmpty:
@@ -261,16 +259,21 @@ Trajectory ReadTextFile(const std::string& path, const ReadOptions& options,
   char chunk[1 << 16];
   std::size_t n;
   if (std::fseek(file.get(), 0, SEEK_END) == 0) {
-    const long size = std::ftell(file.get());
+    const auto size = std::ftell(file.get());
     if (size > 0) text.reserve(static_cast<std::size_t>(size));
-    std::fseek(file.get(), 0, SEEK_SET);
+    if (std::fseek(file.get(), 0, SEEK_SET) != 0) {
+      throw Error(fmt::format("{}: cannot seek: {}", path, ErrnoMessage(errno)));
+    }
   }
   while ((n = std::fread(chunk, 1, sizeof chunk, file.get())) > 0) text.append(chunk, n);
-  if (std::ferror(file.get())) throw Error(fmt::format("{}: read error", path));
+  if (std::ferror(file.get()) != 0) throw Error(fmt::format("{}: read error", path));
   return ParseText(text, path, options, summary);
 }
 
-void WriteTextFile(const std::string& path, const Trajectory& trajectory, char delimiter) {
+namespace {
+
+// Throws unless every column name can be written with `delimiter` (',' or ' ').
+void CheckWritable(const std::string& path, const Trajectory& trajectory, char delimiter) {
   if (delimiter != ',' && delimiter != ' ') {
     throw Error(fmt::format("{}: delimiter must be ',' or ' '", path));
   }
@@ -280,38 +283,52 @@ void WriteTextFile(const std::string& path, const Trajectory& trajectory, char d
           fmt::format("{}: column name '{}' cannot be written with this delimiter", path, c));
     }
   }
+}
+
+// The header line and the rows (17 significant digits: they read back to the same bits),
+// written to `file` about 1 MiB at a time; a failed write throws "<path>: cannot write: <reason>".
+void WriteRows(std::FILE* file, const std::string& path, const Trajectory& trajectory,
+               char delimiter) {
+  auto fail = [&]() {
+    throw Error(fmt::format("{}: cannot write: {}", path, ErrnoMessage(errno)));
+  };
+  fmt::memory_buffer out;
+  for (std::size_t j = 0; j < trajectory.columns.size(); ++j) {
+    if (j > 0) out.push_back(delimiter);
+    fmt::format_to(std::back_inserter(out), "{}", trajectory.columns[j]);
+  }
+  out.push_back('\n');
+  const Eigen::MatrixXd& v = trajectory.values;
+  for (Eigen::Index i = 0; i < v.rows(); ++i) {
+    for (Eigen::Index j = 0; j < v.cols(); ++j) {
+      if (j > 0) out.push_back(delimiter);
+      fmt::format_to(std::back_inserter(out), "{:.17g}", v(i, j));
+    }
+    out.push_back('\n');
+    if (out.size() > (1 << 20)) {
+      if (std::fwrite(out.data(), 1, out.size(), file) != out.size()) fail();
+      out.clear();
+    }
+  }
+  if (std::fwrite(out.data(), 1, out.size(), file) != out.size() || std::fflush(file) != 0) {
+    fail();
+  }
+}
+
+}  // namespace
+
+void WriteTextFile(const std::string& path, const Trajectory& trajectory, char delimiter) {
+  CheckWritable(path, trajectory, delimiter);
   // Through a temporary and a rename: a full disk or a kill mid-write never leaves a truncated
   // file that reads back as a valid, shorter recording.
   WriteAtomically(path, [&](const std::filesystem::path& tmp) {
     std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(tmp.c_str(), "wb"),
                                                          &std::fclose);
     if (!file) throw Error(fmt::format("{}: cannot create: {}", path, ErrnoMessage(errno)));
-    auto fail = [&]() {
+    WriteRows(file.get(), path, trajectory, delimiter);
+    if (std::fclose(file.release()) != 0) {
       throw Error(fmt::format("{}: cannot write: {}", path, ErrnoMessage(errno)));
-    };
-    fmt::memory_buffer out;
-    for (std::size_t j = 0; j < trajectory.columns.size(); ++j) {
-      if (j > 0) out.push_back(delimiter);
-      fmt::format_to(std::back_inserter(out), "{}", trajectory.columns[j]);
     }
-    out.push_back('\n');
-    const Eigen::MatrixXd& v = trajectory.values;
-    for (Eigen::Index i = 0; i < v.rows(); ++i) {
-      for (Eigen::Index j = 0; j < v.cols(); ++j) {
-        if (j > 0) out.push_back(delimiter);
-        fmt::format_to(std::back_inserter(out), "{:.17g}", v(i, j));
-      }
-      out.push_back('\n');
-      if (out.size() > (1 << 20)) {
-        if (std::fwrite(out.data(), 1, out.size(), file.get()) != out.size()) fail();
-        out.clear();
-      }
-    }
-    if (std::fwrite(out.data(), 1, out.size(), file.get()) != out.size() ||
-        std::fflush(file.get()) != 0) {
-      fail();
-    }
-    if (std::fclose(file.release()) != 0) fail();
   });
 }
 

@@ -45,6 +45,27 @@ std::vector<WindowIndex> MakeWindows(const Dataset& dataset, const WindowOptions
   return windows;
 }
 
+namespace {
+
+// The values of window b's trajectory; throws unless the window lies inside it.
+const Eigen::MatrixXd& WindowValues(const Dataset& dataset, const WindowIndex& w, Eigen::Index b,
+                                    Eigen::Index length) {
+  if (w.trajectory < 0 || static_cast<std::size_t>(w.trajectory) >= dataset.trajectories.size()) {
+    throw Error(fmt::format("GatherBatch: window {} names trajectory {} of {}", b, w.trajectory,
+                            dataset.trajectories.size()));
+  }
+  const Eigen::MatrixXd& v = dataset.trajectories[static_cast<std::size_t>(w.trajectory)].values;
+  if (w.start < 0 || w.start + length > v.rows() || w.target < 0 || w.target >= v.rows()) {
+    throw Error(
+        fmt::format("GatherBatch: window {} (rows {}..{}, target {}) is outside "
+                    "trajectory {} ({} rows)",
+                    b, w.start, w.start + length - 1, w.target, w.trajectory, v.rows()));
+  }
+  return v;
+}
+
+}  // namespace
+
 template <typename Scalar>
 void GatherBatch(const Dataset& dataset, const WindowOptions& options,
                  std::span<const WindowIndex> windows, std::span<const Eigen::Index> input_columns,
@@ -65,17 +86,7 @@ void GatherBatch(const Dataset& dataset, const WindowOptions& options,
   }
   for (Eigen::Index b = 0; b < batch; ++b) {
     const WindowIndex& w = windows[static_cast<std::size_t>(b)];
-    if (w.trajectory < 0 || static_cast<std::size_t>(w.trajectory) >= dataset.trajectories.size()) {
-      throw Error(fmt::format("GatherBatch: window {} names trajectory {} of {}", b, w.trajectory,
-                              dataset.trajectories.size()));
-    }
-    const Eigen::MatrixXd& v = dataset.trajectories[static_cast<std::size_t>(w.trajectory)].values;
-    if (w.start < 0 || w.start + length > v.rows() || w.target < 0 || w.target >= v.rows()) {
-      throw Error(
-          fmt::format("GatherBatch: window {} (rows {}..{}, target {}) is outside "
-                      "trajectory {} ({} rows)",
-                      b, w.start, w.start + length - 1, w.target, w.trajectory, v.rows()));
-    }
+    const Eigen::MatrixXd& v = WindowValues(dataset, w, b, length);
     for (Eigen::Index j = 0; j < n_in; ++j) {
       const Eigen::Index c = input_columns[static_cast<std::size_t>(j)];
       if (c < 0 || c >= v.cols())

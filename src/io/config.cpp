@@ -17,7 +17,8 @@ std::vector<std::string> SplitKey(std::string_view key) {
   size_t start = 0;
   while (true) {
     size_t dot = key.find('.', start);
-    parts.emplace_back(key.substr(start, dot == std::string_view::npos ? key.npos : dot - start));
+    parts.emplace_back(
+        key.substr(start, dot == std::string_view::npos ? std::string_view::npos : dot - start));
     if (dot == std::string_view::npos) break;
     start = dot + 1;
   }
@@ -183,7 +184,7 @@ std::string Config::OriginOf(std::string_view key) const {
 void Config::TypeError(std::string_view key, const char* expected) const {
   const auto* n = static_cast<const toml::node*>(Find(key));
   throw Error(fmt::format("{}: key '{}' must be {}, found {}", OriginOf(key), key, expected,
-                          n ? TypeName(*n) : "nothing"));
+                          n != nullptr ? TypeName(*n) : "nothing"));
 }
 
 bool Config::Has(std::string_view key) const { return Find(key) != nullptr; }
@@ -367,7 +368,7 @@ void Config::CheckAllUsed() const {
   std::vector<std::string> keys;
   CollectKeys(table_->t, "", &keys);
   for (const std::string& k : keys) {
-    if (used_.count(k) != 0) continue;
+    if (used_.contains(k)) continue;
     // Name the known keys of the same table, to point at the likely typo.
     const size_t dot = k.rfind('.');
     const std::string table = dot == std::string::npos ? "" : k.substr(0, dot);

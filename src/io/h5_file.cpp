@@ -18,6 +18,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <mutex>
 
 #include "dynid/core/error.h"
@@ -25,7 +26,9 @@
 
 // Provided by the sanitizer runtimes when built with them (the child of the sandbox below
 // clears libFuzzer's death callback); null otherwise.
-extern "C" void __sanitizer_set_death_callback(void (*)(void)) __attribute__((weak));
+// NOLINTNEXTLINE(bugprone-reserved-identifier,cert-dcl37-c,cert-dcl51-cpp): the sanitizer
+// runtime's own API, declared under its own name.
+extern "C" void __sanitizer_set_death_callback(void (*)()) __attribute__((weak));
 
 namespace dynid::io {
 namespace {
@@ -190,16 +193,17 @@ struct CoreImage {
   std::vector<char> closed;  // the image at close
   bool complete = false;
 
-  static void* Malloc(size_t size, H5FD_file_image_op_t, void* udata) {
+  static void* Malloc(size_t size, H5FD_file_image_op_t /*op*/, void* udata) {
     auto* self = static_cast<CoreImage*>(udata);
     self->mem = std::malloc(size);
     self->size = self->mem != nullptr ? size : 0;
     return self->mem;
   }
-  static void* Memcpy(void* dest, const void* src, size_t size, H5FD_file_image_op_t, void*) {
+  static void* Memcpy(void* dest, const void* src, size_t size, H5FD_file_image_op_t /*op*/,
+                      void* /*udata*/) {
     return std::memcpy(dest, src, size);
   }
-  static void* Realloc(void* ptr, size_t size, H5FD_file_image_op_t, void* udata) {
+  static void* Realloc(void* ptr, size_t size, H5FD_file_image_op_t /*op*/, void* udata) {
     auto* self = static_cast<CoreImage*>(udata);
     void* grown = std::realloc(ptr, size);
     if (grown != nullptr) {
@@ -223,7 +227,7 @@ struct CoreImage {
     return 0;
   }
   static void* CopyUdata(void* udata) { return udata; }
-  static herr_t FreeUdata(void*) { return 0; }
+  static herr_t FreeUdata(void* /*udata*/) { return 0; }
 };
 
 struct H5Writer::Impl {
@@ -236,7 +240,7 @@ struct H5Writer::Impl {
     throw Error(fmt::format("{}: {}: {}", name.string(), object, WithReason(what)));
   }
 
-  void EnsureGroup(const std::string& group) {
+  void EnsureGroup(const std::string& group) const {
     std::string prefix;
     for (const std::string& part : SplitPath(group)) {
       prefix += "/" + part;
@@ -309,7 +313,7 @@ H5Writer::H5Writer(const std::filesystem::path& path, const std::filesystem::pat
       &CoreImage::Malloc,    &CoreImage::Memcpy,    &CoreImage::Realloc, &CoreImage::Free,
       &CoreImage::CopyUdata, &CoreImage::FreeUdata, &impl_->image};
   if (!fapl.valid() || H5Pset_file_image_callbacks(fapl.get(), &callbacks) < 0 ||
-      H5Pset_fapl_core(fapl.get(), 1 << 12, 0) < 0 ||
+      H5Pset_fapl_core(fapl.get(), 1 << 12, false) < 0 ||
       H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST) < 0) {
     throw Error(fmt::format("{}: cannot create HDF5 file: {}", impl_->name.string(),
                             WithReason("file access properties")));
@@ -655,7 +659,7 @@ void ReadNumbersOrFixedStrings(const Walk& walk, hid_t type, hssize_t points, Re
   }
 }
 
-herr_t WalkAttribute(hid_t loc, const char* name, const H5A_info_t*, void* data) {
+herr_t WalkAttribute(hid_t loc, const char* name, const H5A_info_t* /*info*/, void* data) {
   const Walk& walk = *static_cast<const Walk*>(data);
   Handle attr(H5Aopen(loc, name, H5P_DEFAULT), H5Aclose);
   Handle type(H5Aget_type(attr.get()), H5Tclose);
@@ -695,34 +699,37 @@ herr_t WalkObject(hid_t root, const char* name, const H5O_info_t* info, void* da
 // is refused and this process never touches it. HDF5 is deterministic, so the reads that
 // follow here are the ones that just succeeded. Newest-format files (what dynid writes) skip
 // this: their metadata checksums refuse damage before it is decoded.
-void CheckUnchecksummedFile(const std::filesystem::path& path, std::uint64_t file_size) {
-  {
-    std::FILE* f = std::fopen(path.c_str(), "rb");
-    unsigned char head[9] = {};
-    const bool read = f != nullptr && std::fread(head, 1, 9, f) == 9;
-    if (f != nullptr) std::fclose(f);
-    if (read && std::memcmp(head, "\x89HDF\r\n\x1a\n", 8) == 0 && head[8] >= 2) return;
+// Whether the file starts with the HDF5 signature and a superblock of version 2 or newer (the
+// formats with metadata checksums).
+bool HasChecksummedSuperblock(const std::filesystem::path& path) {
+  // Read only: a failed close loses nothing.
+  const std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path.c_str(), "rb"),
+                                                          &std::fclose);
+  unsigned char head[9] = {};
+  const bool read = f != nullptr && std::fread(head, 1, 9, f.get()) == 9;
+  return read && std::memcmp(head, "\x89HDF\r\n\x1a\n", 8) == 0 && head[8] >= 2;
+}
+
+// The sandbox child: reads every object of the file and exits 0, or dies of what HDF5 does.
+[[noreturn]] void ReadInChild(const std::filesystem::path& path, std::uint64_t file_size) {
+  // Quiet, and dying of what kills it: no handlers of the parent (libFuzzer, sanitizers). A
+  // handler that cannot be reset leaves the parent's, which also ends the child.
+  for (int sig : {SIGSEGV, SIGBUS, SIGABRT, SIGFPE, SIGILL}) (void)std::signal(sig, SIG_DFL);
+  if (__sanitizer_set_death_callback != nullptr) __sanitizer_set_death_callback(nullptr);
+  const int null = ::open("/dev/null", O_WRONLY);
+  if (null >= 0) ::dup2(null, STDERR_FILENO);
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (file >= 0) {
+    Walk walk{file_size};
+    H5Ovisit2(file, H5_INDEX_NAME, H5_ITER_NATIVE, WalkObject, &walk, H5O_INFO_BASIC);
+    H5Fclose(file);
   }
-  std::fflush(nullptr);
-  const pid_t child = ::fork();
-  if (child < 0) return;  // no sandbox to be had: read as before
-  if (child == 0) {
-    // Quiet, and dying of what kills it: no handlers of the parent (libFuzzer, sanitizers).
-    for (int sig : {SIGSEGV, SIGBUS, SIGABRT, SIGFPE, SIGILL}) std::signal(sig, SIG_DFL);
-    if (__sanitizer_set_death_callback != nullptr) __sanitizer_set_death_callback(nullptr);
-    const int null = ::open("/dev/null", O_WRONLY);
-    if (null >= 0) ::dup2(null, STDERR_FILENO);
-    const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-    if (file >= 0) {
-      Walk walk{file_size};
-      H5Ovisit2(file, H5_INDEX_NAME, H5_ITER_NATIVE, WalkObject, &walk, H5O_INFO_BASIC);
-      H5Fclose(file);
-    }
-    ::_exit(0);
-  }
-  // Wait up to 30 s for the child: on its pidfd when there is one (no polling delay).
-  int status = 0;
-  bool done = false;
+  ::_exit(0);
+}
+
+// Waits up to 30 s for the child: on its pidfd when there is one (no polling delay). False if
+// it did not end in time.
+bool WaitForChild(pid_t child, int* status) {
   const int pidfd = static_cast<int>(::syscall(SYS_pidfd_open, child, 0));
   if (pidfd >= 0) {
     pollfd p{pidfd, POLLIN, 0};
@@ -731,14 +738,26 @@ void CheckUnchecksummedFile(const std::filesystem::path& path, std::uint64_t fil
       r = ::poll(&p, 1, 30000);
     } while (r < 0 && errno == EINTR);
     ::close(pidfd);
-    done = r > 0 && ::waitpid(child, &status, 0) == child;
-  } else {
-    for (int waited_ms = 0; waited_ms < 30000 && !done; ++waited_ms) {
-      done = ::waitpid(child, &status, WNOHANG) == child;
-      if (!done) ::usleep(1000);
-    }
+    return r > 0 && ::waitpid(child, status, 0) == child;
   }
-  if (!done) {
+  bool done = false;
+  for (int waited_ms = 0; waited_ms < 30000 && !done; ++waited_ms) {
+    done = ::waitpid(child, status, WNOHANG) == child;
+    if (!done) ::usleep(1000);
+  }
+  return done;
+}
+
+void CheckUnchecksummedFile(const std::filesystem::path& path, std::uint64_t file_size) {
+  if (HasChecksummedSuperblock(path)) return;
+  // Buffered output is flushed so that the child does not write it again; a failed flush only
+  // risks that.
+  (void)std::fflush(nullptr);
+  const pid_t child = ::fork();
+  if (child < 0) return;  // no sandbox to be had: read as before
+  if (child == 0) ReadInChild(path, file_size);
+  int status = 0;
+  if (!WaitForChild(child, &status)) {
     ::kill(child, SIGKILL);
     ::waitpid(child, &status, 0);
     throw Error(
@@ -869,7 +888,8 @@ Eigen::MatrixXd H5Reader::ReadMatrix(const std::string& dataset, Eigen::Index ro
                                      cols >= 0 ? std::to_string(cols) : "*"));
   }
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rm(r, c);
-  impl_->ReadDoubles(ds.get(), dataset, static_cast<hsize_t>(r * c), rm.data());
+  impl_->ReadDoubles(ds.get(), dataset, static_cast<hsize_t>(r) * static_cast<hsize_t>(c),
+                     rm.data());
   return rm;
 }
 

@@ -48,6 +48,58 @@ bool RawFile::Read(std::uint64_t offset, std::uint64_t n, std::vector<std::uint8
   return true;
 }
 
+namespace {
+
+// String i (`length` bytes, heap object `index`) from the global heap collection `heap` (read
+// from `address`) into *out; false with a reason if it is not there.
+bool StringFromHeap(const std::vector<std::uint8_t>& heap, std::uint64_t index,
+                    std::uint64_t length, std::uint64_t i, std::uint64_t address,
+                    std::vector<std::string>* out, std::string* why) {
+  // Objects: 2-byte index, 2-byte reference count, 4 reserved, 8-byte size, data padded to 8.
+  std::uint64_t p = 16;
+  while (p + 16 <= heap.size()) {
+    const std::uint64_t object = Le(&heap[p], 2);
+    const std::uint64_t size = Le(&heap[p + 8], 8);
+    if (object == 0) break;  // free space: the end of the objects
+    if (size > heap.size() - p - 16) break;
+    if (object == index) {
+      if (length > size) {
+        *why = fmt::format("string {} has length {}, its heap object {} bytes", i, length, size);
+        return false;
+      }
+      out->emplace_back(reinterpret_cast<const char*>(&heap[p + 16]),
+                        static_cast<std::size_t>(length));
+      return true;
+    }
+    p += 16 + Align8(size);
+  }
+  *why = fmt::format("string {}: object {} not in the global heap at {}", i, index, address);
+  return false;
+}
+
+}  // namespace
+
+const std::vector<std::uint8_t>* RawFile::GlobalHeap(std::uint64_t address, std::uint64_t i,
+                                                     std::string* why) const {
+  const std::uint64_t at = base_ + address;
+  auto it = heaps_.find(at);
+  if (it != heaps_.end()) return &it->second;
+  // Collection: "GCOL", version 1, 3 reserved bytes, 8-byte collection size, objects.
+  std::vector<std::uint8_t> head;
+  if (!Read(at, 16, &head) || std::memcmp(head.data(), "GCOL", 4) != 0 || head[4] != 1) {
+    *why = fmt::format("string {}: no global heap at address {}", i, address);
+    return nullptr;
+  }
+  const std::uint64_t collection = Le(head.data() + 8, 8);
+  std::vector<std::uint8_t> bytes;
+  if (collection < 16 || !Read(at, collection, &bytes)) {
+    *why = fmt::format("string {}: global heap at {} has size {}, beyond the file", i, address,
+                       collection);
+    return nullptr;
+  }
+  return &heaps_.emplace(at, std::move(bytes)).first->second;
+}
+
 bool RawFile::DecodeStrings(const std::uint8_t* descriptors, std::uint64_t count,
                             std::vector<std::string>* out, std::string* why) const {
   out->clear();
@@ -64,47 +116,8 @@ bool RawFile::DecodeStrings(const std::uint8_t* descriptors, std::uint64_t count
       *why = fmt::format("string {} points outside the file", i);
       return false;
     }
-    const std::uint64_t at = base_ + address;
-    auto it = heaps_.find(at);
-    if (it == heaps_.end()) {
-      // Collection: "GCOL", version 1, 3 reserved bytes, 8-byte collection size, objects.
-      std::vector<std::uint8_t> head;
-      if (!Read(at, 16, &head) || std::memcmp(head.data(), "GCOL", 4) != 0 || head[4] != 1) {
-        *why = fmt::format("string {}: no global heap at address {}", i, address);
-        return false;
-      }
-      const std::uint64_t collection = Le(head.data() + 8, 8);
-      std::vector<std::uint8_t> bytes;
-      if (collection < 16 || !Read(at, collection, &bytes)) {
-        *why = fmt::format("string {}: global heap at {} has size {}, beyond the file", i, address,
-                           collection);
-        return false;
-      }
-      it = heaps_.emplace(at, std::move(bytes)).first;
-    }
-    const std::vector<std::uint8_t>& heap = it->second;
-    // Objects: 2-byte index, 2-byte reference count, 4 reserved, 8-byte size, data padded to 8.
-    std::uint64_t p = 16;
-    bool found = false;
-    while (p + 16 <= heap.size()) {
-      const std::uint64_t object = Le(&heap[p], 2);
-      const std::uint64_t size = Le(&heap[p + 8], 8);
-      if (object == 0) break;  // free space: the end of the objects
-      if (size > heap.size() - p - 16) break;
-      if (object == index) {
-        if (length > size) {
-          *why = fmt::format("string {} has length {}, its heap object {} bytes", i, length, size);
-          return false;
-        }
-        out->emplace_back(reinterpret_cast<const char*>(&heap[p + 16]),
-                          static_cast<std::size_t>(length));
-        found = true;
-        break;
-      }
-      p += 16 + Align8(size);
-    }
-    if (!found) {
-      *why = fmt::format("string {}: object {} not in the global heap at {}", i, index, address);
+    const std::vector<std::uint8_t>* heap = GlobalHeap(address, i, why);
+    if (heap == nullptr || !StringFromHeap(*heap, index, length, i, address, out, why)) {
       return false;
     }
   }
@@ -135,8 +148,8 @@ bool ParseHeaderStart(const std::vector<std::uint8_t>& prefix, std::uint64_t at,
     h->version = 2;
     const std::uint8_t flags = prefix[5];
     std::uint64_t p = 6;
-    if (flags & 0x20) p += 16;  // access, modification, change, birth times
-    if (flags & 0x10) p += 4;   // attribute phase change values
+    if ((flags & 0x20) != 0) p += 16;  // access, modification, change, birth times
+    if ((flags & 0x10) != 0) p += 4;   // attribute phase change values
     const int size_bytes = 1 << (flags & 0x03);
     if (p + size_bytes > prefix.size()) {
       *why = "object header outside the file";
@@ -200,15 +213,63 @@ std::optional<RawFile::Found> MatchVlenAttribute(const std::uint8_t* m, std::uin
   return Found::kData;
 }
 
+struct HeaderChunk {
+  std::uint64_t offset, size;
+};
+
+// The messages of header block c (`bytes`, a header of start.version) in a file of `file_size`
+// bytes with user block `base`: a continuation message appends its block to *chunks; attribute
+// `name` ends the search with what MatchVlenAttribute finds; nullopt to go on to the next block.
+std::optional<RawFile::Found> ScanHeaderBlock(const std::vector<std::uint8_t>& bytes, std::size_t c,
+                                              const HeaderStart& start, std::uint64_t file_size,
+                                              std::uint64_t base, const std::string& name,
+                                              std::uint64_t count, std::vector<HeaderChunk>* chunks,
+                                              std::vector<std::uint8_t>* data, std::string* why) {
+  using Found = RawFile::Found;
+  const int version = start.version;
+  std::uint64_t p = 0, end = bytes.size();
+  if (version == 2 && c > 0) {  // "OCHK" continuation block
+    if (end < 8 || std::memcmp(bytes.data(), "OCHK", 4) != 0) {
+      *why = "damaged object header continuation";
+      return Found::kDamaged;
+    }
+    p = 4;
+    end -= 4;  // the checksum; chunk 0's size excludes it
+  }
+  const std::uint64_t message_head = version == 1 ? 8 : (start.creation_order ? 6 : 4);
+  while (p + message_head <= end) {
+    const std::uint64_t type = version == 1 ? Le(&bytes[p], 2) : bytes[p];
+    const std::uint64_t size = version == 1 ? Le(&bytes[p + 2], 2) : Le(&bytes[p + 1], 2);
+    const std::uint64_t flags = version == 1 ? bytes[p + 4] : bytes[p + 3];
+    const std::uint64_t body = p + message_head;
+    if (size > end - body) {
+      *why = "object header message beyond its block";
+      return Found::kDamaged;
+    }
+    const std::uint8_t* m = bytes.data() + body;
+    if (type == 0x10 && size >= 16) {  // continuation: address, length
+      const std::uint64_t address = Le(m, 8), length = Le(m + 8, 8);
+      if (address > file_size || base > file_size - address) {
+        *why = "object header continuation outside the file";
+        return Found::kDamaged;
+      }
+      chunks->push_back({base + address, length});
+    } else if (type == 0x0C && size >= 8) {  // attribute
+      const std::optional<Found> found =
+          MatchVlenAttribute(m, size, flags, version, name, count, data, why);
+      if (found.has_value()) return found;
+    }
+    p = body + size;
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 RawFile::Found RawFile::VlenAttributeData(std::uint64_t header, const std::string& name,
                                           std::uint64_t count, std::vector<std::uint8_t>* data,
                                           std::string* why) const {
-  struct Chunk {
-    std::uint64_t offset, size;
-  };
-  std::vector<Chunk> chunks;
+  std::vector<HeaderChunk> chunks;
   std::vector<std::uint8_t> prefix;
   // The longest prefix: "OHDR", version, flags, 4 times, 2 phase values, 8-byte chunk size.
   if (header > size_ || base_ > size_ - header ||
@@ -219,7 +280,6 @@ RawFile::Found RawFile::VlenAttributeData(std::uint64_t header, const std::strin
   }
   HeaderStart start;
   if (!ParseHeaderStart(prefix, base_ + header, &start, why)) return Found::kDamaged;
-  const int version = start.version;
   chunks.push_back({start.offset, start.size});
   for (std::size_t c = 0; c < chunks.size(); ++c) {
     if (c >= kMaxHeaderChunks) {
@@ -231,52 +291,12 @@ RawFile::Found RawFile::VlenAttributeData(std::uint64_t header, const std::strin
       *why = "object header block beyond the end of the file";
       return Found::kDamaged;
     }
-    std::uint64_t p = 0, end = bytes.size();
-    if (version == 2) {
-      if (c > 0) {  // "OCHK" continuation block
-        if (end < 8 || std::memcmp(bytes.data(), "OCHK", 4) != 0) {
-          *why = "damaged object header continuation";
-          return Found::kDamaged;
-        }
-        p = 4;
-      }
-      if (c > 0) end -= 4;  // the checksum; chunk 0's size excludes it
-    }
-    const std::uint64_t message_head = version == 1 ? 8 : (start.creation_order ? 6 : 4);
-    while (p + message_head <= end) {
-      std::uint64_t type, size, flags;
-      if (version == 1) {
-        type = Le(&bytes[p], 2);
-        size = Le(&bytes[p + 2], 2);
-        flags = bytes[p + 4];
-      } else {
-        type = bytes[p];
-        size = Le(&bytes[p + 1], 2);
-        flags = bytes[p + 3];
-      }
-      const std::uint64_t body = p + message_head;
-      if (size > end - body) {
-        *why = "object header message beyond its block";
-        return Found::kDamaged;
-      }
-      const std::uint8_t* m = bytes.data() + body;
-      if (type == 0x10 && size >= 16) {  // continuation: address, length
-        const std::uint64_t address = Le(m, 8), length = Le(m + 8, 8);
-        if (address > size_ || base_ > size_ - address) {
-          *why = "object header continuation outside the file";
-          return Found::kDamaged;
-        }
-        chunks.push_back({base_ + address, length});
-      } else if (type == 0x0C && size >= 8) {  // attribute
-        const std::optional<Found> found =
-            MatchVlenAttribute(m, size, flags, version, name, count, data, why);
-        if (found.has_value()) return *found;
-      }
-      p = body + size;
-    }
+    const std::optional<Found> found =
+        ScanHeaderBlock(bytes, c, start, size_, base_, name, count, &chunks, data, why);
+    if (found.has_value()) return *found;
   }
   // Not in the header: dense storage, which only version-2 headers have.
-  if (version == 1) {
+  if (start.version == 1) {
     *why = fmt::format("attribute '{}' not found in its object header", name);
     return Found::kDamaged;
   }

@@ -44,6 +44,11 @@ class RawFile {
                           std::vector<std::uint8_t>* data, std::string* why) const;
 
  private:
+  // The global heap collection at `address` (relative to the base), read once and cached; null
+  // with a reason naming string i if it is not one.
+  const std::vector<std::uint8_t>* GlobalHeap(std::uint64_t address, std::uint64_t i,
+                                              std::string* why) const;
+
   int fd_ = -1;
   std::uint64_t size_ = 0;
   std::uint64_t base_ = 0;

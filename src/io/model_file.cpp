@@ -104,7 +104,7 @@ void WriteModelFile(const std::filesystem::path& path, const ModelFile& model) {
     if (!model.documents.empty()) w.CreateGroup("/documents");
     for (const auto& [name, text] : model.documents) {
       const bool plain = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
-        return std::isalnum(static_cast<unsigned char>(c)) || c == '_';
+        return (std::isalnum(static_cast<unsigned char>(c)) != 0) || c == '_';
       });
       if (!plain) throw Error(fmt::format("model document name '{}' is not [A-Za-z0-9_]+", name));
       w.WriteStrings("/documents/" + name, {text});

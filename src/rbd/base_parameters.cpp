@@ -53,19 +53,17 @@ void BaseParameters::SelectColumns(const Eigen::Ref<const Eigen::MatrixXd>& W,
   for (int k = 0; k < rank; ++k) W_b.col(k) = W.col(independent[static_cast<size_t>(k)]);
 }
 
-BaseParameters ComputeBaseParameters(const Model& model, const RegressorLayout& layout,
-                                     const BaseParameterOptions& options) {
-  std::string error;
-  if (!options.IsValid(&error)) throw Error("BaseParameterOptions: " + error);
+namespace {
+
+// Step 1: the regressor stacked over num_samples random states (positions within the joint
+// limits, or [−π, π] for unbounded joints; velocities and accelerations within the options'
+// bounds).
+Eigen::MatrixXd SampleRegressor(const Model& model, const RegressorLayout& layout,
+                                const BaseParameterOptions& options) {
   const int n = model.nq();
-  const int p = layout.num_parameters();
-  if (layout.num_joints() != n) {
-    throw Error("regressor layout has " + std::to_string(layout.num_joints()) +
-                " joints, the model has " + std::to_string(n) + " joints");
-  }
   std::mt19937_64 rng(options.seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  Eigen::MatrixXd W(static_cast<Eigen::Index>(options.num_samples) * n, p);
+  Eigen::MatrixXd W(static_cast<Eigen::Index>(options.num_samples) * n, layout.num_parameters());
   Data data(model);
   Eigen::VectorXd q(n), qd(n), qdd(n);
   for (int s = 0; s < options.num_samples; ++s) {
@@ -81,6 +79,42 @@ BaseParameters ComputeBaseParameters(const Model& model, const RegressorLayout& 
     Regressor<double>(model, data, layout, q, qd, qdd,
                       W.middleRows(static_cast<Eigen::Index>(s) * n, n));
   }
+  return W;
+}
+
+// Step 3: the name of base parameter k: the kept parameter plus the dependent ones it absorbs
+// (|β| > 1e-10).
+std::string BaseParameterName(const BaseParameters& out, const std::vector<std::string>& names,
+                              int k) {
+  const int p = out.num_parameters;
+  std::string name = names[static_cast<size_t>(out.independent[static_cast<size_t>(k)])];
+  for (int d = 0; d < p - out.rank; ++d) {
+    const double b = out.beta(k, d);
+    if (std::abs(b) <= 1e-10) continue;
+    char coefficient[32];
+    if (std::snprintf(coefficient, sizeof(coefficient), "%.6g", std::abs(b)) < 0) {
+      throw Error("base parameters: cannot format a coefficient");
+    }
+    name += (b > 0 ? " + " : " - ") + std::string(coefficient) + "*" +
+            names[static_cast<size_t>(out.dependent[static_cast<size_t>(d)])];
+  }
+  return name;
+}
+
+}  // namespace
+
+BaseParameters ComputeBaseParameters(const Model& model, const RegressorLayout& layout,
+                                     const BaseParameterOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw Error("BaseParameterOptions: " + error);
+  const int n = model.nq();
+  const int p = layout.num_parameters();
+  if (layout.num_joints() != n) {
+    throw Error("regressor layout has " + std::to_string(layout.num_joints()) +
+                " joints, the model has " + std::to_string(n) + " joints");
+  }
+  const Eigen::MatrixXd W = SampleRegressor(model, layout, options);
+  // Step 2: the rank and the column split of a column-pivoted QR of W.
   const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(W);
   const Eigen::MatrixXd R = qr.matrixR()
                                 .topRows(std::min<Eigen::Index>(W.rows(), p))
@@ -109,20 +143,7 @@ BaseParameters ComputeBaseParameters(const Model& model, const RegressorLayout& 
   for (int d = 0; d < p - rank; ++d) {
     out.K.col(out.dependent[static_cast<size_t>(d)]) = out.beta.col(d);
   }
-  // Names: the kept parameter plus the dependent ones it absorbs (|β| > 1e-10).
-  const auto& names = layout.names();
-  for (int k = 0; k < rank; ++k) {
-    std::string name = names[static_cast<size_t>(out.independent[static_cast<size_t>(k)])];
-    for (int d = 0; d < p - rank; ++d) {
-      const double b = out.beta(k, d);
-      if (std::abs(b) <= 1e-10) continue;
-      char coefficient[32];
-      std::snprintf(coefficient, sizeof(coefficient), "%.6g", std::abs(b));
-      name += (b > 0 ? " + " : " - ") + std::string(coefficient) + "*" +
-              names[static_cast<size_t>(out.dependent[static_cast<size_t>(d)])];
-    }
-    out.names.push_back(std::move(name));
-  }
+  for (int k = 0; k < rank; ++k) out.names.push_back(BaseParameterName(out, layout.names(), k));
   return out;
 }
 

@@ -1,5 +1,7 @@
 #include "dynid/rbd/regressor.h"
 
+#include <fmt/format.h>
+
 #include <set>
 #include <string>
 #include <utility>
@@ -38,7 +40,7 @@ RegressorLayout::RegressorLayout(std::vector<std::string> joint_names, Regressor
     if (!found) throw Error("RegressorOptions: spring joint '" + spring + "' is not in the model");
   }
   for (size_t j = 0; j < joint_names_.size(); ++j) {
-    if (springs.count(joint_names_[j]) == 0) continue;
+    if (!springs.contains(joint_names_[j])) continue;
     spring_joints_.push_back(static_cast<int>(j));
     names_.push_back(joint_names_[j] + ".k");
   }
@@ -73,10 +75,12 @@ Eigen::VectorXd ParametersFromNames(const RegressorLayout& layout, const Eigen::
   for (const auto& [name, value] : values) {
     const int k = layout.Find(name);
     if (k < 0) {
-      throw Error(source + ": unknown parameter '" + name + "' (the model's are like '" +
-                  layout.names().front() + "')");
+      throw Error(fmt::format("{}: unknown parameter '{}' (the model's are like '{}')", source,
+                              name, layout.names().front()));
     }
-    if (!seen.insert(name).second) throw Error(source + ": parameter '" + name + "' given twice");
+    if (!seen.insert(name).second) {
+      throw Error(fmt::format("{}: parameter '{}' given twice", source, name));
+    }
     pi[k] = value;
   }
   return pi;

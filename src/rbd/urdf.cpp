@@ -1,5 +1,6 @@
 #include "dynid/rbd/urdf.h"
 
+#include <fmt/format.h>
 #include <urdf_parser/urdf_parser.h>
 
 #include <algorithm>
@@ -30,7 +31,7 @@ Pose ToPose(const urdf::Pose& p) {
 
 // The link's inertia about its origin in its frame: Ī = R I_c Rᵀ + m S(c)ᵀ S(c).
 Inertia LinkInertia(const urdf::Link& link) {
-  if (!link.inertial) return Inertia();
+  if (!link.inertial) return {};
   const urdf::Inertial& in = *link.inertial;
   const Pose frame = ToPose(in.origin);
   Eigen::Matrix3d I_c;
@@ -74,8 +75,8 @@ class ChainBuilder {
     std::vector<urdf::JointSharedPtr> path;
     for (urdf::LinkConstSharedPtr link = tip; link != base;) {
       if (!link->parent_joint) {
-        throw Error(source_ + ": tip link '" + tip_name + "' is not below base link '" + base_name +
-                    "'");
+        throw Error(fmt::format("{}: tip link '{}' is not below base link '{}'", source_, tip_name,
+                                base_name));
       }
       path.push_back(link->parent_joint);
       link = urdf_.getLink(link->parent_joint->parent_link_name);
@@ -105,7 +106,7 @@ class ChainBuilder {
                   "' has no moving joint");
     }
     const Eigen::Vector3d gravity = RootOrientation(*base).transpose() * options_.gravity;
-    return Model(std::move(bodies), gravity, pending, base_name, tip_name, source_);
+    return {std::move(bodies), gravity, pending, base_name, tip_name, source_};
   }
 
  private:
@@ -151,8 +152,7 @@ class ChainBuilder {
     if (link.name != body->link_name) body->merged_links.push_back(link.name);
     if (!options_.merge_fixed_descendants) return;
     for (const auto& joint : link.child_joints) {
-      if (joint->type != urdf::Joint::FIXED || on_path_.count(joint->child_link_name) != 0)
-        continue;
+      if (joint->type != urdf::Joint::FIXED || on_path_.contains(joint->child_link_name)) continue;
       const urdf::LinkConstSharedPtr child = urdf_.getLink(joint->child_link_name);
       Weld(*child, pose * JointOrigin(*joint), body);
     }

@@ -3,7 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <cmath>
+#include <cmath>  // also ::lgamma_r (POSIX; glibc declares it with _GNU_SOURCE)
 #include <numbers>
 #include <utility>
 
@@ -11,6 +11,13 @@
 
 namespace dynid::stats {
 namespace {
+
+// log Γ(x) without std::lgamma's write to the global signgam (not thread safe): glibc's
+// lgamma is lgamma_r with &signgam, so the values are the same bits.
+double LogGamma(double x) {
+  int sign = 0;
+  return ::lgamma_r(x, &sign);
+}
 
 // Continued fraction of I_x(a, b) (Numerical Recipes eq. 6.4.5), modified Lentz method.
 double BetaContinuedFraction(double x, double a, double b) {
@@ -149,7 +156,7 @@ double RegularizedIncompleteBeta(double x, double a, double b) {
     x = 1.0 - x;
   }
   const double log_front =
-      std::lgamma(a + b) - std::lgamma(a) - std::lgamma(b) + a * std::log(x) + b * std::log1p(-x);
+      LogGamma(a + b) - LogGamma(a) - LogGamma(b) + a * std::log(x) + b * std::log1p(-x);
   const double value = std::exp(log_front) * BetaContinuedFraction(x, a, b) / a;
   return swap ? 1.0 - value : value;
 }
@@ -166,13 +173,13 @@ double FDistributionSf(double f, double d1, double d2) {
 
 bool StudentizedRangeOptions::IsValid(std::string* error) const {
   if (first_interval_splits < 0 || first_interval_splits > 60) {
-    if (error)
+    if (error != nullptr)
       *error =
           fmt::format("first_interval_splits must be in [0, 60], got {}", first_interval_splits);
     return false;
   }
   if (inner_interval_factor < 1 || inner_interval_factor > 100) {
-    if (error)
+    if (error != nullptr)
       *error =
           fmt::format("inner_interval_factor must be in [1, 100], got {}", inner_interval_factor);
     return false;
@@ -190,7 +197,7 @@ double StudentizedRangeCdf(double q, double k, double df, const StudentizedRange
 
   // log of the chi-square-type density's constant: (ν/2) log ν − ν log 2 − log Γ(ν/2).
   const double f2 = 0.5 * df;
-  const double log_c = f2 * std::log(df) - df * std::numbers::ln2 - std::lgamma(f2);
+  const double log_c = f2 * std::log(df) - df * std::numbers::ln2 - LogGamma(f2);
   const double ulen = df <= 100.0 ? 1.0 : df <= 800.0 ? 0.5 : df <= 5000.0 ? 0.25 : 0.125;
   double total = 0.0;
   for (int i = 1; i <= 50; ++i) {
@@ -218,6 +225,9 @@ double StudentizedRangeSf(double q, double k, double df, const StudentizedRangeO
   return 1.0 - StudentizedRangeCdf(q, k, df, options);
 }
 
+// NOLINTNEXTLINE(readability-function-cognitive-complexity): Brent's zero (Brent 1973, as in
+// R's zeroin.c) is one published iteration whose steps share the state a, b, c, d, e; it reads
+// best whole, next to its source.
 double StudentizedRangeQuantile(double p, double k, double df,
                                 const StudentizedRangeOptions& options) {
   CheckTukeyArguments(k, df, options);

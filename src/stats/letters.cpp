@@ -37,8 +37,9 @@ void Absorb(std::vector<Column>& columns) {
 }
 
 std::string LetterName(std::size_t column) {
-  if (column < 26) return std::string(1, static_cast<char>('a' + column));
-  if (column < 52) return std::string(1, static_cast<char>('A' + column - 26));
+  // {c}: the one-character string (std::string's initializer-list constructor).
+  if (column < 26) return {static_cast<char>('a' + column)};
+  if (column < 52) return {static_cast<char>('A' + column - 26)};
   throw Error(
       fmt::format("letter display: {} letter columns needed, at most 52 supported", column + 1));
 }

@@ -21,7 +21,8 @@ namespace dynid::stats {
 
 bool LinearRegressionOptions::IsValid(std::string* error) const {
   if (!(rank_tolerance >= 0.0 && rank_tolerance < 1.0)) {
-    if (error) *error = fmt::format("rank_tolerance must be in [0, 1), got {}", rank_tolerance);
+    if (error != nullptr)
+      *error = fmt::format("rank_tolerance must be in [0, 1), got {}", rank_tolerance);
     return false;
   }
   return true;
@@ -97,9 +98,9 @@ void LinearRegression::Fit(const Eigen::MatrixXd& X, const Eigen::VectorXd& y) {
   }
 
   const auto get = [&y](std::size_t i) { return y(static_cast<Eigen::Index>(i)); };
-  const std::size_t count = static_cast<std::size_t>(n);
+  const auto count = static_cast<std::size_t>(n);
   const double center = options_.fit_intercept ? internal::TwoPassMean<double>(count, get) : 0.0;
-  const double ss_total = internal::CentredSumOfSquares<double>(count, center, get);
+  const auto ss_total = internal::CentredSumOfSquares<double>(count, center, get);
   ss_regression_ = ss_total - ss_residual_;
   r2_ = 1.0 - ss_residual_ / ss_total;
   fitted_ = true;

@@ -46,17 +46,17 @@ void MetricsAccumulator::Add(const Eigen::MatrixXd& y_true, const Eigen::MatrixX
     throw Error(fmt::format("regression metrics: batch has {} outputs, earlier batches had {}", m,
                             sse_.size()));
   }
-  const std::size_t rows = static_cast<std::size_t>(y_true.rows());
-  const double n_b = static_cast<double>(rows);
-  const double n_a = static_cast<double>(n_);
+  const auto rows = static_cast<std::size_t>(y_true.rows());
+  const auto n_b = static_cast<double>(rows);
+  const auto n_a = static_cast<double>(n_);
   for (Eigen::Index j = 0; j < m; ++j) {
     // Two-pass moments of the batch on data shifted by a sample of the first batch, then
     // merged. The shift keeps the batch means small: unshifted, a mean's rounding error
     // (half an ulp of the offset) is multiplied by n_a n_b / n in the merge.
     const double shift = shift_[j];
     const auto get = [&](std::size_t i) { return y_true(static_cast<Eigen::Index>(i), j) - shift; };
-    const double batch_mean = internal::TwoPassMean<double>(rows, get);
-    const double batch_m2 = internal::CentredSumOfSquares<double>(rows, batch_mean, get);
+    const auto batch_mean = internal::TwoPassMean<double>(rows, get);
+    const auto batch_m2 = internal::CentredSumOfSquares<double>(rows, batch_mean, get);
     for (Eigen::Index i = 0; i < y_true.rows(); ++i) {
       const double e = y_true(i, j) - y_pred(i, j);
       sse_[j].Add(e * e);
@@ -74,8 +74,8 @@ void MetricsAccumulator::Add(const Eigen::MatrixXd& y_true, const Eigen::MatrixX
   const double* data = y_true.data();
   const double global_shift = global_shift_;
   const auto get_all = [data, global_shift](std::size_t i) { return data[i] - global_shift; };
-  const double batch_global_mean = internal::TwoPassMean<double>(count, get_all);
-  const double batch_global_m2 =
+  const auto batch_global_mean = internal::TwoPassMean<double>(count, get_all);
+  const auto batch_global_m2 =
       internal::CentredSumOfSquares<double>(count, batch_global_mean, get_all);
   if (n_ == 0) {
     global_mean_ = batch_global_mean;
@@ -90,7 +90,7 @@ void MetricsAccumulator::Add(const Eigen::MatrixXd& y_true, const Eigen::MatrixX
 RegressionMetrics MetricsAccumulator::Result() const {
   if (n_ == 0) throw Error("regression metrics: no samples (empty input)");
   const std::size_t m = sse_.size();
-  const double n = static_cast<double>(n_);
+  const auto n = static_cast<double>(n_);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   RegressionMetrics r;
   r.mse.resize(m);
@@ -122,7 +122,7 @@ RegressionMetrics MetricsAccumulator::Result() const {
     r.r2_mean += r.r2[j];
   }
   r.mae_cumulative = r.mae_mean;
-  const double dm = static_cast<double>(m);
+  const auto dm = static_cast<double>(m);
   r.mse_mean /= dm;
   r.rmse_mean /= dm;
   r.mae_mean /= dm;

@@ -16,7 +16,7 @@ namespace {
 double SortedQuantile(const std::vector<double>& sorted, double p) {
   const double h = static_cast<double>(sorted.size() - 1) * p;
   const double lower = std::floor(h);
-  const std::size_t i = static_cast<std::size_t>(lower);
+  const auto i = static_cast<std::size_t>(lower);
   if (i + 1 >= sorted.size()) return sorted.back();
   return sorted[i] + (h - lower) * (sorted[i + 1] - sorted[i]);
 }
@@ -36,7 +36,7 @@ SampleSummary Summarize(std::span<const double> values) {
   SampleSummary s;
   s.n = values.size();
   const auto get = [&](std::size_t i) { return static_cast<long double>(values[i]); };
-  const long double mean = internal::TwoPassMean<long double>(s.n, get);
+  const auto mean = internal::TwoPassMean<long double>(s.n, get);
   s.mean = static_cast<double>(mean);
   s.std = s.n > 1 ? static_cast<double>(std::sqrt(internal::CentredSumOfSquares(s.n, mean, get) /
                                                   static_cast<long double>(s.n - 1)))

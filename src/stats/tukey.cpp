@@ -12,7 +12,7 @@ namespace dynid::stats {
 
 bool TukeyOptions::IsValid(std::string* error) const {
   if (!(alpha > 0.0 && alpha < 1.0)) {
-    if (error) *error = fmt::format("alpha must be in (0, 1), got {}", alpha);
+    if (error != nullptr) *error = fmt::format("alpha must be in (0, 1), got {}", alpha);
     return false;
   }
   return distribution.IsValid(error);
@@ -29,7 +29,7 @@ TukeyResult TukeyHsd(const std::vector<Group>& groups, const TukeyOptions& optio
   r.alpha = options.alpha;
   r.means = anova.means;
   r.n = anova.n;
-  const double kk = static_cast<double>(k);
+  const auto kk = static_cast<double>(k);
   r.q_critical = StudentizedRangeQuantile(1.0 - options.alpha, kk, r.df, options.distribution);
   for (std::size_t b = 0; b + 1 < k; ++b) {
     for (std::size_t a = b + 1; a < k; ++a) {

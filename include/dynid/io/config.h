@@ -54,8 +54,8 @@ class Config {
                            const std::filesystem::path& directory,
                            const std::vector<ConfigOverride>& overrides);
 
-  Config(Config&&) noexcept;
-  Config& operator=(Config&&) noexcept;
+  Config(Config&& other) noexcept;
+  Config& operator=(Config&& other) noexcept;
   ~Config();
 
   const std::string& source() const { return source_; }

@@ -14,7 +14,7 @@ void UpdateJointTransforms(const ModelTpl<Scalar>& model, DataTpl<Scalar>& data,
     const auto& body = model.body(i);
     auto& X = data.X[static_cast<size_t>(i)];
     // Body pose in its parent: placement · (joint motion about/along the axis).
-    const size_t k = static_cast<size_t>(i);
+    const auto k = static_cast<size_t>(i);
     if (body.type == JointType::kPrismatic) {
       X.E = data.E0[k];
       X.r = body.placement.p + body.placement.R * (body.axis * q[i]);
@@ -23,7 +23,7 @@ void UpdateJointTransforms(const ModelTpl<Scalar>& model, DataTpl<Scalar>& data,
       using std::cos;
       using std::sin;
       const Scalar s = sin(q[i]);
-      const Scalar c = Scalar(1) - cos(q[i]);
+      const Scalar c = static_cast<Scalar>(1) - cos(q[i]);
       X.E = data.E0[k] - s * data.E1[k] + c * data.E2[k];
       X.r = body.placement.p;
     }
@@ -46,7 +46,7 @@ void RneaPass(const ModelTpl<Scalar>& model, DataTpl<Scalar>& data, const ConstV
   const int n = model.nq();
   const Vector6T<Scalar> a0 = BaseAcceleration(model);
   for (int i = 0; i < n; ++i) {
-    const size_t k = static_cast<size_t>(i);
+    const auto k = static_cast<size_t>(i);
     const auto& X = data.X[k];
     const Vector6T<Scalar>& S = data.S[k];
     const auto& I = model.body(i).inertia;
@@ -60,10 +60,11 @@ void RneaPass(const ModelTpl<Scalar>& model, DataTpl<Scalar>& data, const ConstV
     }
     if (qdd != nullptr) data.a[k] += S * (*qdd)[i];
     data.f[k] = I * data.a[k];
-    if (qd != nullptr) data.f[k] += CrossForce(data.v[k], Vector6T<Scalar>(I * data.v[k]));
+    if (qd != nullptr)
+      data.f[k] += CrossForce(data.v[k], static_cast<Vector6T<Scalar>>(I * data.v[k]));
   }
   for (int i = n - 1; i >= 0; --i) {
-    const size_t k = static_cast<size_t>(i);
+    const auto k = static_cast<size_t>(i);
     data.tau[i] = data.S[k].dot(data.f[k]);
     if (i > 0) data.f[k - 1] += data.X[k].ApplyTransposeForce(data.f[k]);
   }
@@ -110,7 +111,7 @@ const MatrixXT<Scalar>& MassMatrix(const ModelTpl<Scalar>& model, DataTpl<Scalar
   const int n = model.nq();
   for (int i = 0; i < n; ++i) data.Ic[static_cast<size_t>(i)] = model.body(i).inertia;
   for (int i = n - 1; i > 0; --i) {
-    const size_t k = static_cast<size_t>(i);
+    const auto k = static_cast<size_t>(i);
     data.Ic[k - 1] += data.Ic[k].ExpressedIn(data.X[k]);
   }
   for (int i = 0; i < n; ++i) {
@@ -134,7 +135,7 @@ const MatrixXT<Scalar>& CoriolisMatrix(const ModelTpl<Scalar>& model, DataTpl<Sc
   internal::UpdateJointTransforms(model, data, q);
   const int n = model.nq();
   for (int i = 0; i < n; ++i) {
-    const size_t k = static_cast<size_t>(i);
+    const auto k = static_cast<size_t>(i);
     const Vector6T<Scalar> vj = data.S[k] * qd[i];
     data.v[k] = (i == 0) ? vj : Vector6T<Scalar>(data.X[k].ApplyMotion(data.v[k - 1]) + vj);
   }
@@ -142,7 +143,7 @@ const MatrixXT<Scalar>& CoriolisMatrix(const ModelTpl<Scalar>& model, DataTpl<Sc
   for (int j = 0; j < n; ++j) {
     // Forward: reference velocity q̇_r = e_j, reference acceleration q̈_r = 0.
     for (int i = 0; i < n; ++i) {
-      const size_t k = static_cast<size_t>(i);
+      const auto k = static_cast<size_t>(i);
       if (i < j) {
         data.f[k].setZero();
         continue;
@@ -161,7 +162,7 @@ const MatrixXT<Scalar>& CoriolisMatrix(const ModelTpl<Scalar>& model, DataTpl<Sc
                                            I * CrossMotion(data.v[k], data.vr[k]));
     }
     for (int i = n - 1; i >= 0; --i) {
-      const size_t k = static_cast<size_t>(i);
+      const auto k = static_cast<size_t>(i);
       data.C(i, j) = data.S[k].dot(data.f[k]);
       if (i > 0) data.f[k - 1] += data.X[k].ApplyTransposeForce(data.f[k]);
     }
@@ -175,7 +176,7 @@ const PoseTpl<Scalar>& ForwardKinematics(const ModelTpl<Scalar>& model, DataTpl<
   CheckJointVectorSize("q", q.size(), model.nq());
   internal::UpdateJointTransforms(model, data, q);
   for (int i = 0; i < model.nq(); ++i) {
-    const size_t k = static_cast<size_t>(i);
+    const auto k = static_cast<size_t>(i);
     const PoseTpl<Scalar> local{data.X[k].E.transpose(), data.X[k].r};
     data.oMi[k] = (i == 0) ? local : data.oMi[k - 1] * local;
   }
@@ -217,7 +218,7 @@ Scalar KineticEnergy(const ModelTpl<Scalar>& model, DataTpl<Scalar>& data,
   CheckJointVectorSize("qd", qd.size(), model.nq());
   MassMatrix(model, data, q);
   data.rhs.noalias() = data.M * qd;
-  return Scalar(0.5) * qd.dot(data.rhs);
+  return static_cast<Scalar>(0.5) * qd.dot(data.rhs);
 }
 
 // Instantiated once for double in src/rbd/algorithms.cpp.

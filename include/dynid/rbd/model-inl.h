@@ -13,11 +13,11 @@
 namespace dynid::rbd {
 
 template <typename Scalar>
-ModelTpl<Scalar>::ModelTpl(std::vector<BodyTpl<Scalar>> bodies, const Vector3& gravity,
+ModelTpl<Scalar>::ModelTpl(std::vector<BodyTpl<Scalar>> bodies, Vector3 gravity,
                            const PoseTpl<Scalar>& tip_placement, std::string base_link,
                            std::string tip_link, std::string source)
     : bodies_(std::move(bodies)),
-      gravity_(gravity),
+      gravity_(std::move(gravity)),
       tip_placement_(tip_placement),
       base_link_(std::move(base_link)),
       tip_link_(std::move(tip_link)),
@@ -29,7 +29,7 @@ ModelTpl<Scalar>::ModelTpl(std::vector<BodyTpl<Scalar>> bodies, const Vector3& g
   }
   for (const auto& b : bodies_) {
     const Scalar norm2 = b.axis.squaredNorm();
-    if (!(abs(norm2 - Scalar(1)) < Scalar(1e-9))) {
+    if (!(abs(norm2 - static_cast<Scalar>(1)) < static_cast<Scalar>(1e-9))) {
       throw Error(source_ + ": joint '" + b.joint_name +
                   "' has an axis that is not of unit length");
     }

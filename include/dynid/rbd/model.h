@@ -71,7 +71,7 @@ class ModelTpl {
   // `gravity` is the gravity acceleration in base coordinates (e.g. (0, 0, −9.81));
   // `tip_placement` the tip frame in the last body's frame. Throws dynid::Error on an empty
   // chain or an axis that is not of unit length.
-  ModelTpl(std::vector<BodyTpl<Scalar>> bodies, const Vector3& gravity,
+  ModelTpl(std::vector<BodyTpl<Scalar>> bodies, Vector3 gravity,
            const PoseTpl<Scalar>& tip_placement, std::string base_link, std::string tip_link,
            std::string source);
 

@@ -50,7 +50,7 @@ const MatrixXT<Scalar>& InertialRegressor(const ModelTpl<Scalar>& model, DataTpl
   const int n = model.nq();
   const Vector6T<Scalar> a0 = internal::BaseAcceleration(model);
   for (int i = 0; i < n; ++i) {
-    const size_t k = static_cast<size_t>(i);
+    const auto k = static_cast<size_t>(i);
     const auto& X = data.X[k];
     const Vector6T<Scalar> vj = data.S[k] * qd[i];
     data.v[k] = (i == 0) ? vj : Vector6T<Scalar>(X.ApplyMotion(data.v[k - 1]) + vj);
@@ -96,12 +96,14 @@ void Regressor(const ModelTpl<Scalar>& model, DataTpl<Scalar>& data, const Regre
   for (int j = 0; j < n; ++j) {
     int col = 10 * n + j * per_joint;
     const Scalar sign =
-        qd[j] > Scalar(0) ? Scalar(1) : (qd[j] < Scalar(0) ? Scalar(-1) : Scalar(0));
+        qd[j] > static_cast<Scalar>(0)
+            ? static_cast<Scalar>(1)
+            : (qd[j] < static_cast<Scalar>(0) ? static_cast<Scalar>(-1) : static_cast<Scalar>(0));
     if (options.coulomb) Y(j, col++) = sign;
     if (options.viscous) Y(j, col++) = qd[j];
-    if (options.offset) Y(j, col++) = Scalar(1);
+    if (options.offset) Y(j, col++) = static_cast<Scalar>(1);
     if (options.stribeck) {
-      const Scalar x = abs(qd[j] / Scalar(options.stribeck_velocity));
+      const Scalar x = abs(qd[j] / static_cast<Scalar>(options.stribeck_velocity));
       Y(j, col++) = sign * exp(-pow(x, options.stribeck_exponent));
     }
   }

@@ -36,7 +36,8 @@ using MatrixXT = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
 template <typename Scalar>
 Matrix3T<Scalar> Skew(const Vector3T<Scalar>& v) {
   Matrix3T<Scalar> s;
-  s << Scalar(0), -v.z(), v.y(), v.z(), Scalar(0), -v.x(), -v.y(), v.x(), Scalar(0);
+  s << static_cast<Scalar>(0), -v.z(), v.y(), v.z(), static_cast<Scalar>(0), -v.x(), -v.y(), v.x(),
+      static_cast<Scalar>(0);
   return s;
 }
 
@@ -142,7 +143,7 @@ Vector6T<Scalar> CrossForce(const Vector6T<Scalar>& v, const Vector6T<Scalar>& f
 // Pinocchio's order are [m, h_x, h_y, h_z, Ī_xx, Ī_xy, Ī_yy, Ī_xz, Ī_yz, Ī_zz].
 template <typename Scalar>
 struct SpatialInertiaTpl {
-  Scalar m = Scalar(0);
+  Scalar m = static_cast<Scalar>(0);
   Vector3T<Scalar> h = Vector3T<Scalar>::Zero();
   Matrix3T<Scalar> I = Matrix3T<Scalar>::Zero();
 
