@@ -25,6 +25,10 @@
 namespace dynid::ident {
 namespace {
 
+// Inertial parameters per body in π (m, m c, I; rbd::InertialParameters' order): body b's
+// start at kPerBody · b (Eigen::Index, so that the product is formed in the index type).
+constexpr Eigen::Index kPerBody = 10;
+
 // τ̂_k − τ_k for one sample: nq residuals, linear in π_b with the precomputed rows of W_b.
 class ChainSampleCost : public ceres::CostFunction {
  public:
@@ -194,11 +198,11 @@ class ConsistentObjective {
         A_(std::move(data.A)),
         z_(std::move(data.z)),
         AtA2_(2.0 * A_.transpose() * A_),
-        fixed_(Eigen::VectorXd::Zero(10 * model.nq())),
+        fixed_(Eigen::VectorXd::Zero(kPerBody * model.nq())),
         E_(PseudoInertiaBasis()),
         prior_trace_(static_cast<size_t>(model.nq())),
         prior_logdet_(static_cast<size_t>(model.nq())) {
-    if (options.fixed_inertial.size() == 10 * nq_) fixed_ = options.fixed_inertial;
+    if (options.fixed_inertial.size() == kPerBody * nq_) fixed_ = options.fixed_inertial;
   }
 
   // The prior bodies J0 (the URDF's identified part), made positive definite where the URDF's
@@ -208,22 +212,26 @@ class ConsistentObjective {
     const Eigen::VectorXd urdf = model.model.InertialParameters();
     Eigen::VectorXd pi = start;
     for (int b = 0; b < nq_; ++b) {
-      Eigen::Matrix<double, 10, 1> own = urdf.segment<10>(10 * b) - fixed_.segment<10>(10 * b);
+      Eigen::Matrix<double, 10, 1> own =
+          urdf.segment<10>(kPerBody * b) - fixed_.segment<10>(kPerBody * b);
       Eigen::LLT<Eigen::Matrix4d> j0(PseudoInertia(own));
-      for (double shift = 1e-9; j0.info() != Eigen::Success; shift *= 10.0) {
+      // Shifts 1e-9, 1e-8, ... (each the last times 10) until J0 is positive definite.
+      double shift = 1e-9;
+      while (j0.info() != Eigen::Success) {
         if (shift > 1e3) throw Error("chain identification: no consistent prior for a body");
         own(0) = std::max(own(0), 0.0) + shift;
         own(4) += shift;
         own(6) += shift;
         own(9) += shift;
         j0.compute(PseudoInertia(own));
+        shift *= 10.0;
       }
       const Eigen::Matrix4d J0inv = j0.solve(Eigen::Matrix4d::Identity());
       for (int i = 0; i < 10; ++i) {
         prior_trace_[static_cast<size_t>(b)](i) = (J0inv * E_[static_cast<size_t>(i)]).trace();
       }
       prior_logdet_[static_cast<size_t>(b)] = 2.0 * j0.matrixLLT().diagonal().array().log().sum();
-      pi.segment<10>(10 * b) = own + fixed_.segment<10>(10 * b);
+      pi.segment<10>(kPerBody * b) = own + fixed_.segment<10>(kPerBody * b);
     }
     for (int k = 10 * nq_; k < p; ++k) {
       const std::string& name = model.layout.names()[static_cast<size_t>(k)];
@@ -264,14 +272,14 @@ class ConsistentObjective {
   // Body b's divergence term (and its derivatives); false outside the domain.
   bool AddBodyTerm(int b, const Eigen::VectorXd& x, double* F_sum, Eigen::VectorXd* grad,
                    Eigen::MatrixXd* hess) const {
-    double& F = *F_sum;
-    const Eigen::Matrix<double, 10, 1> own = x.segment<10>(10 * b) - fixed_.segment<10>(10 * b);
+    const Eigen::Matrix<double, 10, 1> own =
+        x.segment<10>(kPerBody * b) - fixed_.segment<10>(kPerBody * b);
     const Eigen::LLT<Eigen::Matrix4d> j(PseudoInertia(own));
     if (j.info() != Eigen::Success) return false;
     const double logdet = 2.0 * j.matrixLLT().diagonal().array().log().sum();
     // The divergence tr(J0⁻¹J) − log det(J0⁻¹J) − 4 (≥ 0); the constants only shift F.
-    F += gamma * (prior_trace_[static_cast<size_t>(b)].dot(own) - logdet +
-                  prior_logdet_[static_cast<size_t>(b)] - 4.0);
+    *F_sum += gamma * (prior_trace_[static_cast<size_t>(b)].dot(own) - logdet +
+                       prior_logdet_[static_cast<size_t>(b)] - 4.0);
     if (grad == nullptr) return true;
     const Eigen::Matrix4d Jinv = j.solve(Eigen::Matrix4d::Identity());
     std::array<Eigen::Matrix4d, 10> JE;
@@ -337,9 +345,10 @@ NewtonOutcome FollowBarrierPath(ConsistentObjective* objective, double target, i
         break;
       }
       double t = 1.0, F_new = HUGE_VAL;
-      for (int halvings = 0; halvings < 60; ++halvings, t *= 0.5) {
+      for (int halvings = 0; halvings < 60; ++halvings) {
         F_new = objective->Evaluate(pi + t * step, nullptr, nullptr);
         if (F_new <= o.F - 0.25 * t * o.decrement) break;
+        t *= 0.5;
       }
       if (!(F_new < o.F)) {  // no descent left at rounding level
         stage_done = o.decrement / 2.0 < 1e-6 * (1.0 + std::abs(o.F));
@@ -390,6 +399,7 @@ ChainModel::ChainModel(rbd::Model m, rbd::RegressorLayout l,
 
 std::vector<std::string> ChainModel::BaseNames() const {
   std::vector<std::string> names;
+  names.reserve(static_cast<size_t>(base.rank));
   for (int k = 0; k < base.rank; ++k) names.push_back(fmt::format("base_{}", k));
   return names;
 }
@@ -425,73 +435,94 @@ RegressorFunction BaseRegressorFunction(const ChainModel& model) {
   };
 }
 
+namespace {
+
+// (base column, joint) of every Coulomb column: friction columns are never combined into base
+// parameters, so each is one of the kept columns.
+std::vector<std::pair<Eigen::Index, int>> CoulombColumns(const ChainModel& model) {
+  std::vector<std::pair<Eigen::Index, int>> coulomb;
+  const std::vector<std::string> joints = model.model.JointNames();
+  for (int j = 0; j < model.nq(); ++j) {
+    const int column = model.layout.Find(joints[static_cast<size_t>(j)] + ".fc");
+    if (column < 0) continue;
+    const auto it = std::find(model.base.independent.begin(), model.base.independent.end(), column);
+    if (it != model.base.independent.end()) {
+      coulomb.emplace_back(it - model.base.independent.begin(), j);
+    }
+  }
+  return coulomb;
+}
+
+using Jet3 = ceres::Jet<double, 3>;
+
+// The regressor of a chain in jets of (q_j, q̇_j, q̈_j) seeds, reused across calls.
+struct JetRegressorWorkspace {
+  rbd::ModelTpl<Jet3> jet_model;
+  rbd::DataTpl<Jet3> data;
+  Eigen::Matrix<Jet3, Eigen::Dynamic, Eigen::Dynamic> Y;
+  Eigen::MatrixXd value, d;
+  explicit JetRegressorWorkspace(const ChainModel& m)
+      : jet_model(m.model.cast<Jet3>()),
+        data(jet_model),
+        Y(m.nq(), m.layout.num_parameters()),
+        value(m.nq(), m.layout.num_parameters()),
+        d(m.nq(), m.layout.num_parameters()) {}
+};
+
+// Rows of W_b at (q, q̇, q̈) and their derivatives in q_j, q̇_j, q̈_j (d_rows[k n + j]): one
+// jet regressor per joint j, seeded in its three directions.
+void JetBaseRows(const ChainModel& model, JetRegressorWorkspace* ws, const Eigen::VectorXd& q,
+                 const Eigen::VectorXd& qd, const Eigen::VectorXd& qdd, Eigen::MatrixXd* rows,
+                 std::vector<Eigen::MatrixXd>* d_rows) {
+  const int n = model.nq(), r = model.base.rank;
+  rows->resize(n, r);
+  d_rows->resize(3 * static_cast<size_t>(n));
+  rbd::VectorXT<Jet3> qj(n), qdj(n), qddj(n);
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i < n; ++i) {
+      qj[i] = Jet3(q(i));
+      qdj[i] = Jet3(qd(i));
+      qddj[i] = Jet3(qdd(i));
+    }
+    qj[j].v[0] = 1.0;
+    qdj[j].v[1] = 1.0;
+    qddj[j].v[2] = 1.0;
+    rbd::Regressor(ws->jet_model, ws->data, model.layout, qj, qdj, qddj, ws->Y);
+    if (j == 0) {
+      for (Eigen::Index c = 0; c < ws->Y.size(); ++c) ws->value(c) = ws->Y(c).a;
+      model.base.SelectColumns(ws->value, *rows);
+    }
+    for (int k = 0; k < 3; ++k) {
+      for (Eigen::Index c = 0; c < ws->Y.size(); ++c) ws->d(c) = ws->Y(c).v[k];
+      Eigen::MatrixXd& out =
+          (*d_rows)[static_cast<size_t>(k) * static_cast<size_t>(n) + static_cast<size_t>(j)];
+      out.resize(n, r);
+      model.base.SelectColumns(ws->d, out);
+    }
+  }
+}
+
+}  // namespace
+
 RegressorJacobianFunction BaseRegressorJacobianFunction(const ChainModel& model,
                                                         double coulomb_smoothing) {
   if (!(coulomb_smoothing >= 0.0 && std::isfinite(coulomb_smoothing))) {
     throw Error(fmt::format("coulomb_smoothing must be finite and non-negative, got {}",
                             coulomb_smoothing));
   }
-  // (base column, joint) of every Coulomb column: friction columns are never combined into
-  // base parameters, so each is one of the kept columns.
   std::vector<std::pair<Eigen::Index, int>> coulomb;
-  if (coulomb_smoothing > 0.0) {
-    const std::vector<std::string> joints = model.model.JointNames();
-    for (int j = 0; j < model.nq(); ++j) {
-      const int column = model.layout.Find(joints[static_cast<size_t>(j)] + ".fc");
-      if (column < 0) continue;
-      const auto it =
-          std::find(model.base.independent.begin(), model.base.independent.end(), column);
-      if (it != model.base.independent.end()) {
-        coulomb.emplace_back(it - model.base.independent.begin(), j);
-      }
-    }
-  }
-  using Jet = ceres::Jet<double, 3>;
-  struct Workspace {
-    rbd::ModelTpl<Jet> jet_model;
-    rbd::DataTpl<Jet> data;
-    Eigen::Matrix<Jet, Eigen::Dynamic, Eigen::Dynamic> Y;
-    Eigen::MatrixXd value, d;
-    explicit Workspace(const ChainModel& m)
-        : jet_model(m.model.cast<Jet>()),
-          data(jet_model),
-          Y(m.nq(), m.layout.num_parameters()),
-          value(m.nq(), m.layout.num_parameters()),
-          d(m.nq(), m.layout.num_parameters()) {}
-  };
-  auto ws = std::make_shared<Workspace>(model);
+  if (coulomb_smoothing > 0.0) coulomb = CoulombColumns(model);
+  auto ws = std::make_shared<JetRegressorWorkspace>(model);
   return [&model, ws, coulomb, eps = coulomb_smoothing](
              const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const Eigen::VectorXd& qdd,
              Eigen::MatrixXd* rows, std::vector<Eigen::MatrixXd>* d_rows) {
-    const int n = model.nq(), r = model.base.rank;
-    rows->resize(n, r);
-    d_rows->resize(static_cast<size_t>(3 * n));
-    rbd::VectorXT<Jet> qj(n), qdj(n), qddj(n);
-    for (int j = 0; j < n; ++j) {
-      for (int i = 0; i < n; ++i) {
-        qj[i] = Jet(q(i));
-        qdj[i] = Jet(qd(i));
-        qddj[i] = Jet(qdd(i));
-      }
-      qj[j].v[0] = 1.0;
-      qdj[j].v[1] = 1.0;
-      qddj[j].v[2] = 1.0;
-      rbd::Regressor(ws->jet_model, ws->data, model.layout, qj, qdj, qddj, ws->Y);
-      if (j == 0) {
-        for (Eigen::Index c = 0; c < ws->Y.size(); ++c) ws->value(c) = ws->Y(c).a;
-        model.base.SelectColumns(ws->value, *rows);
-      }
-      for (int k = 0; k < 3; ++k) {
-        for (Eigen::Index c = 0; c < ws->Y.size(); ++c) ws->d(c) = ws->Y(c).v[k];
-        Eigen::MatrixXd& out = (*d_rows)[static_cast<size_t>(k * n + j)];
-        out.resize(n, r);
-        model.base.SelectColumns(ws->d, out);
-      }
-    }
+    JetBaseRows(model, ws.get(), q, qd, qdd, rows, d_rows);
+    // The smoothed Coulomb columns tanh(q̇_j/ε) and their q̇_j derivative.
+    const auto n = static_cast<size_t>(model.nq());
     for (const auto& [c, j] : coulomb) {
       const double t = std::tanh(qd(j) / eps);
       (*rows)(j, c) = t;
-      (*d_rows)[static_cast<size_t>(n + j)](j, c) = (1.0 - t * t) / eps;
+      (*d_rows)[n + static_cast<size_t>(j)](j, c) = (1.0 - t * t) / eps;
     }
   };
 }
@@ -579,7 +610,7 @@ void SolveWeighted(const ChainModel& model, const ChainIdentificationOptions& op
   s->solver_report = fmt::format("wls: {} rows, {} base parameters, weights 1/sigma_j^2 from OLS",
                                  W.rows(), W.cols());
   if (options.solver == ChainSolver::kConsistent) {
-    if (options.fixed_inertial.size() != 0 && options.fixed_inertial.size() != 10 * n) {
+    if (options.fixed_inertial.size() != 0 && options.fixed_inertial.size() != kPerBody * n) {
       throw Error(fmt::format("chain identification: fixed_inertial has {} values for {} bodies",
                               options.fixed_inertial.size(), n));
     }
@@ -788,12 +819,13 @@ Eigen::VectorXd PriorScales(const rbd::Model& model, const rbd::RegressorLayout&
   Eigen::VectorXd scale = Eigen::VectorXd::Ones(layout.num_parameters());
   const Eigen::VectorXd pi = model.InertialParameters();
   for (int b = 0; b < model.nq(); ++b) {
-    const double m = pi(10 * b);
+    const double m = pi(kPerBody * b);
     if (!(m > 0.0)) continue;
-    const double inertia = (pi(10 * b + 4) + pi(10 * b + 6) + pi(10 * b + 9)) / 3.0;
-    scale(10 * b) = m;
-    scale.segment<3>(10 * b + 1).setConstant(0.1 * m);
-    if (inertia > 0.0) scale.segment<6>(10 * b + 4).setConstant(inertia);
+    const double inertia =
+        (pi(kPerBody * b + 4) + pi(kPerBody * b + 6) + pi(kPerBody * b + 9)) / 3.0;
+    scale(kPerBody * b) = m;
+    scale.segment<3>(kPerBody * b + 1).setConstant(0.1 * m);
+    if (inertia > 0.0) scale.segment<6>(kPerBody * b + 4).setConstant(inertia);
   }
   return scale;
 }
@@ -818,37 +850,88 @@ nlohmann::json ParameterFileJson(const rbd::RegressorLayout& layout, const Eigen
 Eigen::VectorXd WeldedInertials(const std::string& xml, const rbd::Model& model,
                                 const std::string& source) {
   const urdf::ModelInterfaceSharedPtr urdf = urdf::parseURDF(xml);
-  if (!urdf) throw Error(source + ": cannot parse the URDF");
+  if (!urdf) throw Error(fmt::format("{}: cannot parse the URDF", source));
   const Eigen::VectorXd pi_urdf = model.InertialParameters();
   Eigen::VectorXd out(10 * model.nq());
   for (int b = 0; b < model.nq(); ++b) {
     const std::string& name = model.body(b).link_name;
     const urdf::LinkConstSharedPtr link = urdf->getLink(name);
-    if (!link) throw Error(source + ": no link '" + name + "'");
-    out.segment<10>(10 * b) = pi_urdf.segment<10>(10 * b) - LinkParameters(*link);
+    if (!link) throw Error(fmt::format("{}: no link '{}'", source, name));
+    out.segment<10>(kPerBody * b) = pi_urdf.segment<10>(kPerBody * b) - LinkParameters(*link);
   }
   return out;
 }
 
+namespace {
+
+// The regex of the opening tag of <link name="`name`"> (name quoted for the regex).
+std::regex LinkOpenTag(const std::string& name) {
+  std::string quoted;
+  for (char ch : name) {
+    if (std::string_view(R"(\^$.|?*+()[]{})").find(ch) != std::string::npos) quoted += '\\';
+    quoted += ch;
+  }
+  return std::regex(fmt::format(R"(<link\s[^>]*name\s*=\s*["']{}["'][^>]*>)", quoted));
+}
+
+// Replaces the <inertial> of link `name` in *xml by `own`'s (or adds one), indented as the
+// link's tag is.
+void ReplaceLinkInertial(std::string* xml, const std::string& name,
+                         const Eigen::Matrix<double, 10, 1>& own, const std::string& source) {
+  std::smatch match;
+  if (!std::regex_search(*xml, match, LinkOpenTag(name))) {
+    throw Error(fmt::format("{}: cannot find <link name=\"{}\"> in the text", source, name));
+  }
+  const auto begin = static_cast<size_t>(match.position(0));
+  const size_t head_end = begin + static_cast<size_t>(match.length(0));
+  const size_t line_start = xml->rfind('\n', begin);
+  const std::string indent =
+      xml->substr(line_start + 1, begin - line_start - 1).find_first_not_of(" \t") ==
+              std::string::npos
+          ? xml->substr(line_start + 1, begin - line_start - 1)
+          : std::string();
+  const std::string inertial = InertialXml(own, indent + "  ");
+  if ((*xml)[head_end - 2] == '/') {  // <link name="x"/>: no body yet
+    xml->replace(head_end - 2, 2, fmt::format(">\n{0}  {1}\n{0}</link>", indent, inertial));
+    return;
+  }
+  const size_t close = xml->find("</link>", head_end);
+  if (close == std::string::npos) {
+    throw Error(fmt::format("{}: link '{}' is not closed", source, name));
+  }
+  const size_t in_begin = xml->find("<inertial", head_end);
+  if (in_begin != std::string::npos && in_begin < close) {
+    const size_t in_end = xml->find("</inertial>", in_begin);
+    if (in_end == std::string::npos || in_end > close) {
+      throw Error(fmt::format("{}: the <inertial> of link '{}' is not closed", source, name));
+    }
+    xml->replace(in_begin, in_end + 11 - in_begin, inertial);
+  } else {
+    xml->insert(close, fmt::format("  {}\n{}", inertial, indent));
+  }
+}
+
+}  // namespace
+
 UrdfWriteBack WriteBackInertials(const std::string& xml, const rbd::Model& model,
                                  const Eigen::VectorXd& pi_inertial, const std::string& source) {
-  if (pi_inertial.size() != 10 * model.nq()) {
+  if (pi_inertial.size() != kPerBody * model.nq()) {
     throw Error(fmt::format("{}: {} inertial parameters for {} bodies", source, pi_inertial.size(),
                             model.nq()));
   }
   const urdf::ModelInterfaceSharedPtr urdf = urdf::parseURDF(xml);
-  if (!urdf) throw Error(source + ": cannot parse the URDF");
+  if (!urdf) throw Error(fmt::format("{}: cannot parse the URDF", source));
   const Eigen::VectorXd pi_urdf = model.InertialParameters();
   UrdfWriteBack out;
   out.xml = xml;
   for (int b = 0; b < model.nq(); ++b) {
     const std::string& name = model.body(b).link_name;
     const urdf::LinkConstSharedPtr link = urdf->getLink(name);
-    if (!link) throw Error(source + ": no link '" + name + "'");
+    if (!link) throw Error(fmt::format("{}: no link '{}'", source, name));
     // The welded links keep their URDF share of the body.
     const Eigen::Matrix<double, 10, 1> own_urdf = LinkParameters(*link);
     const Eigen::Matrix<double, 10, 1> own =
-        pi_inertial.segment<10>(10 * b) - (pi_urdf.segment<10>(10 * b) - own_urdf);
+        pi_inertial.segment<10>(kPerBody * b) - (pi_urdf.segment<10>(kPerBody * b) - own_urdf);
     std::string why;
     if (!IsPhysicallyConsistent(own, &why)) {
       out.warnings.push_back(fmt::format(
@@ -857,42 +940,7 @@ UrdfWriteBack WriteBackInertials(const std::string& xml, const rbd::Model& model
           name, why));
       continue;
     }
-    std::string quoted;
-    for (char ch : name) {
-      if (std::string("\\^$.|?*+()[]{}").find(ch) != std::string::npos) quoted += '\\';
-      quoted += ch;
-    }
-    const std::regex open("<link\\s[^>]*name\\s*=\\s*[\"']" + quoted + "[\"'][^>]*>");
-    std::smatch match;
-    if (!std::regex_search(out.xml, match, open)) {
-      throw Error(source + ": cannot find <link name=\"" + name + "\"> in the text");
-    }
-    const size_t begin = static_cast<size_t>(match.position(0));
-    const size_t head_end = begin + static_cast<size_t>(match.length(0));
-    const size_t line_start = out.xml.rfind('\n', begin);
-    const std::string indent =
-        out.xml.substr(line_start + 1, begin - line_start - 1).find_first_not_of(" \t") ==
-                std::string::npos
-            ? out.xml.substr(line_start + 1, begin - line_start - 1)
-            : std::string();
-    const std::string inertial = InertialXml(own, indent + "  ");
-    if (out.xml[head_end - 2] == '/') {  // <link name="x"/>: no body yet
-      out.xml.replace(head_end - 2, 2,
-                      ">\n" + indent + "  " + inertial + "\n" + indent + "</link>");
-    } else {
-      const size_t close = out.xml.find("</link>", head_end);
-      if (close == std::string::npos) throw Error(source + ": link '" + name + "' is not closed");
-      const size_t in_begin = out.xml.find("<inertial", head_end);
-      if (in_begin != std::string::npos && in_begin < close) {
-        const size_t in_end = out.xml.find("</inertial>", in_begin);
-        if (in_end == std::string::npos || in_end > close) {
-          throw Error(source + ": the <inertial> of link '" + name + "' is not closed");
-        }
-        out.xml.replace(in_begin, in_end + 11 - in_begin, inertial);
-      } else {
-        out.xml.insert(close, "  " + inertial + "\n" + indent);
-      }
-    }
+    ReplaceLinkInertial(&out.xml, name, own, source);
     out.updated.push_back(name);
   }
   return out;

@@ -18,6 +18,7 @@
 #include <functional>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -119,75 +120,104 @@ Eigen::VectorXd CriterionTimes(const ExcitationOptions& options) {
   return t;
 }
 
+// The regressor stacked over the criterion samples (W, r rows per sample) and each sample's
+// row derivatives d[k] (RegressorJacobianFunction's d_rows).
+void StackRegressor(const ExcitationOptions& options, const FourierTrajectory& f,
+                    const RegressorJacobianFunction& jacobian, Eigen::MatrixXd* W, Eigen::Index* r,
+                    std::vector<std::vector<Eigen::MatrixXd>>* d) {
+  const int samples = options.criterion_samples;
+  Eigen::VectorXd q, qd, qdd;
+  Eigen::MatrixXd rows;
+  d->resize(static_cast<size_t>(samples));
+  for (int k = 0; k < samples; ++k) {
+    f.Evaluate(options.period * k / samples, &q, &qd, &qdd);
+    SnapRest(&qd);
+    jacobian(q, qd, qdd, &rows, &(*d)[static_cast<size_t>(k)]);
+    if (k == 0) {
+      *r = rows.rows();
+      W->resize(*r * samples, rows.cols());
+    }
+    W->middleRows(k * *r, *r) = rows;
+  }
+}
+
+// The condition-number criterion of W (columns scaled to unit norm): log cond, or with
+// power > 0 the log soft condition number; exp of it unless options.log_criterion. With G,
+// also ∂criterion/∂W into *G. kSingular for a rank-deficient W.
+std::optional<double> ConditionCriterion(const ExcitationOptions& options, const Eigen::MatrixXd& W,
+                                         double power, Eigen::MatrixXd* G) {
+  const Eigen::Index p = W.cols();
+  Eigen::VectorXd norms(p);
+  for (Eigen::Index j = 0; j < p; ++j) {
+    norms(j) = W.col(j).norm();
+    if (!(norms(j) > 0.0)) return std::nullopt;
+  }
+  const Eigen::MatrixXd Ws = W * norms.cwiseInverse().asDiagonal();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Ws.transpose() * Ws);
+  const double lmin = eig.eigenvalues()(0), lmax = eig.eigenvalues()(p - 1);
+  if (!(lmin > 1e-10 * lmax)) return std::nullopt;
+  double value = 0.0;
+  if (power > 0.0) {
+    Eigen::VectorXd w;
+    value = LogSoftConditionNumber(eig.eigenvalues(), power, G != nullptr ? &w : nullptr);
+    if (G != nullptr) {
+      // ∂λ_i/∂W̃ = 2 W̃ v_i v_iᵀ, so ∂/∂W̃ = W̃ V diag(2w) Vᵀ.
+      const Eigen::MatrixXd& V = eig.eigenvectors();
+      const Eigen::MatrixXd H = (Ws * V) * (2.0 * w).asDiagonal() * V.transpose();
+      const Eigen::VectorXd along = (Ws.cwiseProduct(H)).colwise().sum().transpose();
+      *G = (H - Ws * along.asDiagonal()) * norms.cwiseInverse().asDiagonal();
+    }
+  } else {
+    value = 0.5 * std::log(lmax / lmin);
+  }
+  if (G != nullptr && !(power > 0.0)) {
+    const Eigen::VectorXd v1 = eig.eigenvectors().col(p - 1), vr = eig.eigenvectors().col(0);
+    // ∂ log σ_i/∂W̃ = u_i v_iᵀ/σ_i = W̃ v_i v_iᵀ/λ_i.
+    const Eigen::MatrixXd H = (Ws * v1) * v1.transpose() / lmax - (Ws * vr) * vr.transpose() / lmin;
+    const Eigen::VectorXd along = (Ws.cwiseProduct(H)).colwise().sum().transpose();
+    *G = (H - Ws * along.asDiagonal()) * norms.cwiseInverse().asDiagonal();
+  }
+  if (!options.log_criterion) {
+    value = std::exp(value);
+    if (G != nullptr) *G *= value;
+  }
+  return value;
+}
+
+// −log det(WᵀW) + p log(rows) (the log-det criterion); with G, ∂/∂W into *G. nullopt if WᵀW
+// is not positive definite.
+std::optional<double> LogDetCriterion(const Eigen::MatrixXd& W, Eigen::MatrixXd* G) {
+  const Eigen::Index p = W.cols();
+  const Eigen::MatrixXd info = W.transpose() * W;
+  const Eigen::LLT<Eigen::MatrixXd> llt(info);
+  if (llt.info() != Eigen::Success) return std::nullopt;
+  const double logdet = 2.0 * llt.matrixLLT().diagonal().array().log().sum();
+  const double value = -(logdet - static_cast<double>(p) * std::log(static_cast<double>(W.rows())));
+  if (G != nullptr) {
+    *G = -2.0 * W * llt.solve(Eigen::MatrixXd::Identity(p, p));
+  }
+  return value;
+}
+
 double CriterionAndGradient(const ExcitationOptions& options, const Eigen::VectorXd& q_start,
                             const TrajectoryBasis& basis, const Eigen::VectorXd& x,
                             const RegressorJacobianFunction& jacobian, double power,
                             Eigen::VectorXd* grad) {
   const FourierTrajectory f = TrajectoryFromDesign(options, q_start, x);
   const int n = f.dof(), samples = options.criterion_samples;
-  Eigen::VectorXd q, qd, qdd;
-  Eigen::MatrixXd rows, W;
-  std::vector<std::vector<Eigen::MatrixXd>> d(static_cast<size_t>(samples));
+  Eigen::MatrixXd W;
+  std::vector<std::vector<Eigen::MatrixXd>> d;
   Eigen::Index r = 0;
-  for (int k = 0; k < samples; ++k) {
-    f.Evaluate(options.period * k / samples, &q, &qd, &qdd);
-    SnapRest(&qd);
-    jacobian(q, qd, qdd, &rows, &d[static_cast<size_t>(k)]);
-    if (k == 0) {
-      r = rows.rows();
-      W.resize(r * samples, rows.cols());
-    }
-    W.middleRows(k * r, r) = rows;
-  }
+  StackRegressor(options, f, jacobian, &W, &r, &d);
   const Eigen::Index p = W.cols();
   if (W.rows() < p) return kSingular;
   Eigen::MatrixXd G;  // ∂criterion/∂W
-  double value = 0.0;
-  if (options.criterion == ExcitationCriterion::kConditionNumber) {
-    Eigen::VectorXd norms(p);
-    for (Eigen::Index j = 0; j < p; ++j) {
-      norms(j) = W.col(j).norm();
-      if (!(norms(j) > 0.0)) return kSingular;
-    }
-    const Eigen::MatrixXd Ws = W * norms.cwiseInverse().asDiagonal();
-    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Ws.transpose() * Ws);
-    const double lmin = eig.eigenvalues()(0), lmax = eig.eigenvalues()(p - 1);
-    if (!(lmin > 1e-10 * lmax)) return kSingular;
-    if (power > 0.0) {
-      Eigen::VectorXd w;
-      value = LogSoftConditionNumber(eig.eigenvalues(), power, grad != nullptr ? &w : nullptr);
-      if (grad != nullptr) {
-        // ∂λ_i/∂W̃ = 2 W̃ v_i v_iᵀ, so ∂/∂W̃ = W̃ V diag(2w) Vᵀ.
-        const Eigen::MatrixXd& V = eig.eigenvectors();
-        const Eigen::MatrixXd H = (Ws * V) * (2.0 * w).asDiagonal() * V.transpose();
-        const Eigen::VectorXd along = (Ws.cwiseProduct(H)).colwise().sum().transpose();
-        G = (H - Ws * along.asDiagonal()) * norms.cwiseInverse().asDiagonal();
-      }
-    } else {
-      value = 0.5 * std::log(lmax / lmin);
-    }
-    if (grad != nullptr && !(power > 0.0)) {
-      const Eigen::VectorXd v1 = eig.eigenvectors().col(p - 1), vr = eig.eigenvectors().col(0);
-      // ∂ log σ_i/∂W̃ = u_i v_iᵀ/σ_i = W̃ v_i v_iᵀ/λ_i.
-      const Eigen::MatrixXd H =
-          (Ws * v1) * v1.transpose() / lmax - (Ws * vr) * vr.transpose() / lmin;
-      const Eigen::VectorXd along = (Ws.cwiseProduct(H)).colwise().sum().transpose();
-      G = (H - Ws * along.asDiagonal()) * norms.cwiseInverse().asDiagonal();
-    }
-    if (!options.log_criterion) {
-      value = std::exp(value);
-      if (grad != nullptr) G *= value;
-    }
-  } else {
-    const Eigen::MatrixXd info = W.transpose() * W;
-    const Eigen::LLT<Eigen::MatrixXd> llt(info);
-    if (llt.info() != Eigen::Success) return kSingular;
-    const double logdet = 2.0 * llt.matrixLLT().diagonal().array().log().sum();
-    value = -(logdet - static_cast<double>(p) * std::log(static_cast<double>(W.rows())));
-    if (grad != nullptr) {
-      G = -2.0 * W * llt.solve(Eigen::MatrixXd::Identity(p, p));
-    }
-  }
+  Eigen::MatrixXd* const G_out = grad != nullptr ? &G : nullptr;
+  const std::optional<double> criterion = options.criterion == ExcitationCriterion::kConditionNumber
+                                              ? ConditionCriterion(options, W, power, G_out)
+                                              : LogDetCriterion(W, G_out);
+  if (!criterion.has_value()) return kSingular;
+  const double value = *criterion;
   if (grad != nullptr) {
     grad->setZero(x.size());
     for (int k = 0; k < samples; ++k) {
@@ -379,8 +409,8 @@ void ConstraintCallback(unsigned m, double* c, unsigned n, const double* x, doub
 std::string RunStage(nlopt::algorithm algorithm, int max_evaluations, DesignProblem* problem,
                      const std::vector<double>& lower, const std::vector<double>& upper,
                      std::vector<double>* x) {
-  const unsigned n = static_cast<unsigned>(x->size());
-  const unsigned m = static_cast<unsigned>(4 * problem->q_start->size());
+  const auto n = static_cast<unsigned>(x->size());
+  const auto m = static_cast<unsigned>(4 * problem->q_start->size());
   nlopt::opt opt(algorithm, n);
   opt.set_lower_bounds(lower);
   opt.set_upper_bounds(upper);
@@ -466,7 +496,7 @@ FourierTrajectory ScaleJointsIntoLimits(const FourierTrajectory& trajectory,
     a.row(i) *= scale;
     b.row(i) *= scale;
   }
-  return FourierTrajectory(trajectory.period(), a, b, q_s);
+  return {trajectory.period(), a, b, q_s};
 }
 
 }  // namespace
@@ -787,8 +817,7 @@ FourierTrajectory ScaleIntoLimits(const FourierTrajectory& trajectory,
   }
   if (!grow) scale = std::min(scale, 1.0);
   if (!std::isfinite(scale) || scale == 1.0) return trajectory;
-  return FourierTrajectory(trajectory.period(), scale * trajectory.a(), scale * trajectory.b(),
-                           q_start);
+  return {trajectory.period(), scale * trajectory.a(), scale * trajectory.b(), q_start};
 }
 
 FourierTrajectory RandomFeasibleTrajectory(const ExcitationOptions& options,
@@ -828,7 +857,7 @@ FourierTrajectory PerturbDesign(const ExcitationOptions& options, const JointLim
     std::sort(joints.begin(), joints.end());
   }
   for (const int i : joints) {
-    const double size = options.hop_size * x.segment(m * i, m).cwiseAbs().maxCoeff();
+    const double size = options.hop_size * x.segment(Eigen::Index{m} * i, m).cwiseAbs().maxCoeff();
     for (int j = 0; j < m; ++j) x(m * i + j) += size * unit(*rng);
     if (options.free_offsets) {
       const double swing = 0.5 * (s.q.col(i).maxCoeff() - s.q.col(i).minCoeff());
@@ -939,7 +968,8 @@ class ExcitationDesigner {
         polish_jacobian_factory_(polish_jacobian_factory),
         n_(static_cast<int>(q_start.size())),
         threads_(options.threads),
-        dim_(DesignSize(options, n_)) {
+        dim_(DesignSize(options, n_)),
+        rng_(options.seed) {
     MakeProblems(regressor_factory, jacobian_factory);
     MakeBounds();
   }
@@ -947,7 +977,7 @@ class ExcitationDesigner {
   ExcitationDesigner& operator=(const ExcitationDesigner&) = delete;
 
   ExcitationSummary Run(std::chrono::steady_clock::time_point t0) {
-    rng_.seed(options_.seed);
+    rng_.seed(options_.seed);    // from the seed on every run
     nlopt_srand(options_.seed);  // ISRES draws from NLopt's own generator
     DrawRandomStarts();
     RunGlobalStage();
@@ -1048,7 +1078,7 @@ class ExcitationDesigner {
 
   std::vector<double> DesignOf(const FourierTrajectory& f) const {
     const Eigen::VectorXd start = DesignVector(options_, f);
-    return std::vector<double>(start.data(), start.data() + dim_);
+    return {start.data(), start.data() + dim_};  // the iterator-range constructor
   }
 
   void DrawRandomStarts() {
@@ -1101,8 +1131,8 @@ class ExcitationDesigner {
   void RunGlobalStage() {
     if (options_.global_algorithm == GlobalStage::kIsres) {
       std::vector<double> x = DesignOf(best_);
-      summary_.global_result =
-          RunStage(nlopt::GN_ISRES, options_.global_evaluations, &problems_[0], lower_, upper_, &x);
+      summary_.global_result = RunStage(nlopt::GN_ISRES, options_.global_evaluations,
+                                        problems_.data(), lower_, upper_, &x);
       Consider(x);
     } else if (options_.global_algorithm == GlobalStage::kMultistart) {
       std::vector<FourierTrajectory> from = {best_};

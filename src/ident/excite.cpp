@@ -64,7 +64,7 @@ class StrictToml {
   }
   std::string Choice(const std::string& key, const std::string& fallback,
                      const std::vector<std::string>& choices) {
-    const std::string v = String(key, fallback);
+    std::string v = String(key, fallback);
     std::string list;
     for (const std::string& c : choices) {
       if (c == v) return v;
@@ -151,7 +151,7 @@ class StrictToml {
       const std::string key = prefix + std::string(k.str());
       if (const toml::table* sub = v.as_table()) {
         Check(*sub, key + ".");
-      } else if (used_.count(key) == 0) {
+      } else if (!used_.contains(key)) {
         throw Error(fmt::format("{}:{}:{}: unknown key '{}'", source_, v.source().begin.line,
                                 v.source().begin.column, key));
       }
@@ -340,8 +340,9 @@ ExciteConfig LoadExciteConfig(const std::string& path) {
   if (!(c.rate > 0.0)) {
     throw Error(fmt::format("{}: key 'trajectory.rate' must be positive, got {}", path, c.rate));
   }
-  c.kind = toml.Choice("model.kind", "single_joint", {"single_joint", "chain"});
-  if (c.kind == "single_joint") {
+  // Choice refuses other spellings (naming the file, line and the choices).
+  StringToModelKind(toml.Choice("model.kind", "single_joint", {"single_joint", "chain"}), &c.kind);
+  if (c.kind == ModelKind::kSingleJoint) {
     ReadSingleJointModel(toml, path, &c);
   } else {
     ReadChainModel(toml, path, &c);

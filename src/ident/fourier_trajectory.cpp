@@ -67,7 +67,7 @@ FourierTrajectory FourierTrajectory::FromFreeCoefficients(double period, int har
     a(i, 0) = -sum_a;
     b(i, 0) = -sum_lb;
   }
-  return FourierTrajectory(period, a, b, q_start);
+  return {period, a, b, q_start};
 }
 
 Eigen::VectorXd FourierTrajectory::FreeCoefficients() const {

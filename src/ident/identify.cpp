@@ -4,11 +4,13 @@
 
 #include <algorithm>
 #include <array>
+#include <charconv>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string_view>
 
 #include "dynid/core/error.h"
 #include "dynid/core/read_file.h"
@@ -41,22 +43,63 @@ fs::path PathKey(io::Config* config, const std::string& key, const fs::path& fal
 // [section] files = [...] (relative to `dir`, itself relative to the configuration's folder;
 // entries may be globs such as "sin_*.csv"), or every *.csv in `dir` when `files` is absent;
 // [section] exclude = [...] (globs on file names) drops files.
+// Every *.csv in `dir`, sorted.
+std::vector<std::string> CsvFilesIn(const fs::path& dir, io::Config* config,
+                                    const std::string& dir_key) {
+  if (!fs::is_directory(dir)) {
+    throw Error(
+        fmt::format("{}: key '{}': '{}' is not a folder", config->source(), dir_key, dir.string()));
+  }
+  std::vector<std::string> out;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    if (entry.path().extension() == ".csv") out.push_back(entry.path().string());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// The regular files of `folder` whose names match the glob `pattern` (full paths), sorted; the
+// empty list if the folder does not exist.
+std::vector<std::string> GlobFiles(const fs::path& folder, const std::string& pattern) {
+  std::vector<std::string> matched;
+  if (!fs::is_directory(folder)) return matched;
+  for (const auto& entry : fs::directory_iterator(folder)) {
+    if (entry.is_regular_file() && data::GlobMatch(pattern, entry.path().filename().string())) {
+      matched.push_back(entry.path().lexically_normal().string());
+    }
+  }
+  std::sort(matched.begin(), matched.end());
+  return matched;
+}
+
+// "<source>: key '<files_key>': '<p>' matches no file (files there: ...)" or "(no such
+// folder: ...)".
+[[noreturn]] void ThrowNoMatch(io::Config* config, const std::string& files_key,
+                               const fs::path& p) {
+  const fs::path folder = p.parent_path();
+  std::vector<std::string> names;
+  if (fs::is_directory(folder)) {
+    for (const auto& entry : fs::directory_iterator(folder)) {
+      if (entry.is_regular_file()) names.push_back(entry.path().filename().string());
+    }
+  }
+  std::sort(names.begin(), names.end());
+  throw Error(
+      fmt::format("{}: key '{}': '{}' matches no file ({}: {})", config->source(), files_key,
+                  p.string(), fs::is_directory(folder) ? "files there" : "no such folder",
+                  fs::is_directory(folder) ? data::NameListForMessage(names) : folder.string()));
+}
+
+// [section] files = [...] (relative to `dir`, itself relative to the configuration's folder;
+// entries may be globs such as "sin_*.csv"), or every *.csv in `dir` when `files` is absent;
+// [section] exclude = [...] (globs on file names) drops files.
 std::vector<std::string> DataFiles(io::Config* config, const std::string& section, bool required) {
   const std::string dir_key = section + ".dir", files_key = section + ".files";
   const fs::path dir = PathKey(config, dir_key, config->directory());
   std::vector<std::string> files = config->GetStrings(files_key, {});
   const std::vector<std::string> exclude = config->GetStrings(section + ".exclude", {});
   std::vector<std::string> out;
-  if (files.empty() && config->Has(dir_key)) {
-    if (!fs::is_directory(dir)) {
-      throw Error(fmt::format("{}: key '{}': '{}' is not a folder", config->source(), dir_key,
-                              dir.string()));
-    }
-    for (const auto& entry : fs::directory_iterator(dir)) {
-      if (entry.path().extension() == ".csv") out.push_back(entry.path().string());
-    }
-    std::sort(out.begin(), out.end());
-  }
+  if (files.empty() && config->Has(dir_key)) out = CsvFilesIn(dir, config, dir_key);
   for (const std::string& raw : files) {
     const std::string f = ExpandEnvironment(raw, config->source(), files_key);
     const fs::path p = fs::path(f).is_absolute() ? fs::path(f) : dir / f;
@@ -64,30 +107,8 @@ std::vector<std::string> DataFiles(io::Config* config, const std::string& sectio
       out.push_back(p.lexically_normal().string());
       continue;
     }
-    std::vector<std::string> matched;
-    const fs::path folder = p.parent_path();
-    if (fs::is_directory(folder)) {
-      for (const auto& entry : fs::directory_iterator(folder)) {
-        if (entry.is_regular_file() &&
-            data::GlobMatch(p.filename().string(), entry.path().filename().string())) {
-          matched.push_back(entry.path().lexically_normal().string());
-        }
-      }
-    }
-    if (matched.empty()) {
-      std::vector<std::string> names;
-      if (fs::is_directory(folder)) {
-        for (const auto& entry : fs::directory_iterator(folder)) {
-          if (entry.is_regular_file()) names.push_back(entry.path().filename().string());
-        }
-      }
-      std::sort(names.begin(), names.end());
-      throw Error(fmt::format(
-          "{}: key '{}': '{}' matches no file ({}: {})", config->source(), files_key, p.string(),
-          fs::is_directory(folder) ? "files there" : "no such folder",
-          fs::is_directory(folder) ? data::NameListForMessage(names) : folder.string()));
-    }
-    std::sort(matched.begin(), matched.end());
+    const std::vector<std::string> matched = GlobFiles(p.parent_path(), p.filename().string());
+    if (matched.empty()) ThrowNoMatch(config, files_key, p);
     out.insert(out.end(), matched.begin(), matched.end());
   }
   std::erase_if(out, [&](const std::string& f) {
@@ -435,6 +456,8 @@ std::string ExpandEnvironment(const std::string& value, const std::string& sourc
       throw Error(fmt::format("{}: key '{}': unclosed '${{' in '{}'", source, key, value));
     }
     const std::string name = value.substr(open + 2, close - open - 2);
+    // NOLINTNEXTLINE(concurrency-mt-unsafe): read while a configuration loads, before any
+    // worker thread starts; nothing in dynid sets the environment.
     const char* v = std::getenv(name.c_str());
     if (v == nullptr) {
       throw Error(
@@ -524,8 +547,10 @@ IdentifyConfig LoadIdentifyConfig(const std::string& path,
   io::Config config = io::Config::FromFile(path, overrides);
   IdentifyConfig out;
   out.source = config.source();
-  out.kind = config.GetChoice("model.kind", "single_joint", {"single_joint", "chain"});
-  if (out.kind == "chain") {
+  // GetChoice refuses other spellings (naming the file, line and the choices).
+  StringToModelKind(config.GetChoice("model.kind", "single_joint", {"single_joint", "chain"}),
+                    &out.kind);
+  if (out.kind == ModelKind::kChain) {
     LoadChainConfig(&config, &out);
     config.CheckAllUsed();
     return out;
@@ -642,6 +667,32 @@ IdentifyResult RunIdentify(const IdentifyConfig& config) {
   return result;
 }
 
+namespace {
+
+// The 5 comma-separated numbers of a ResidualsCsv row; false unless the whole line is that
+// (blanks around the numbers and a CR of a CRLF file allowed, nothing else after the last).
+bool ParseResidualRow(std::string_view line, std::array<double, 5>* v) {
+  const char* at = line.data();
+  const char* const end = line.data() + line.size();
+  auto skip_blanks = [&] {
+    while (at != end && (*at == ' ' || *at == '\t' || *at == '\r')) ++at;
+  };
+  for (size_t k = 0; k < v->size(); ++k) {
+    if (k > 0) {
+      if (at == end || *at != ',') return false;
+      ++at;
+    }
+    skip_blanks();
+    const auto [ptr, ec] = std::from_chars(at, end, (*v)[k]);
+    if (ec != std::errc()) return false;
+    at = ptr;
+    skip_blanks();
+  }
+  return at == end;
+}
+
+}  // namespace
+
 std::vector<plot::Figure> IdentifyFigures(const std::string& residuals_csv) {
   std::ifstream in(residuals_csv);
   if (!in) throw Error(fmt::format("{}: cannot open", residuals_csv));
@@ -656,8 +707,8 @@ std::vector<plot::Figure> IdentifyFigures(const std::string& residuals_csv) {
   // [0]: identification rows, [1]: validation rows.
   std::array<plot::Series, 2> measured, fitted, residual;
   for (int number = 2; std::getline(in, line); ++number) {
-    double v[5];
-    if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf", &v[0], &v[1], &v[2], &v[3], &v[4]) != 5) {
+    std::array<double, 5> v{};
+    if (!ParseResidualRow(line, &v)) {
       throw Error(fmt::format("{}:{}: expected 5 numbers", residuals_csv, number));
     }
     const size_t set = v[1] != 0.0 ? 1 : 0;
@@ -693,7 +744,7 @@ std::vector<plot::Figure> IdentifyFigures(const std::string& residuals_csv) {
 }
 
 std::string ResidualsCsv(const IdentifyResult& result) {
-  if (result.chain.joints.size() > 0 || result.measured.size() == 0) {
+  if (!result.chain.joints.empty() || result.measured.size() == 0) {
     throw Error("residuals CSV: only kind = \"single_joint\" results have them");
   }
   std::string out = "sample,validation,measured,fitted,residual\n";

@@ -119,6 +119,16 @@ const char* LossKindToString(LossKind kind) {
   return "unknown";
 }
 
+const char* ModelKindToString(ModelKind kind) {
+  return kind == ModelKind::kChain ? "chain" : "single_joint";
+}
+
+bool StringToModelKind(const std::string& name, ModelKind* kind) {
+  if (name != "single_joint" && name != "chain") return false;
+  *kind = name == "chain" ? ModelKind::kChain : ModelKind::kSingleJoint;
+  return true;
+}
+
 bool StringToLossKind(const std::string& name, LossKind* kind) {
   if (name == "none") {
     *kind = LossKind::kNone;
@@ -171,13 +181,13 @@ bool JointModuleOptions::IsValid(std::string* error) const {
 
 std::vector<std::string> JointModuleParameterNames(const JointModuleOptions& options) {
   std::vector<std::string> names = {"I", "f_c"};
-  if (options.friction == FrictionKind::kStribeck) names.push_back("f_s");
-  names.push_back("f_v");
+  if (options.friction == FrictionKind::kStribeck) names.emplace_back("f_s");
+  names.emplace_back("f_v");
   if (options.friction == FrictionKind::kStribeck) {
-    names.push_back("v_s");
-    names.push_back("delta");
+    names.emplace_back("v_s");
+    names.emplace_back("delta");
   }
-  if (options.offset) names.push_back("offset");
+  if (options.offset) names.emplace_back("offset");
   return names;
 }
 
@@ -264,58 +274,64 @@ std::string JointModuleSummary::Report() const {
 
 namespace {
 
+// Stribeck start: the model is linear for fixed v_s, δ; the v_s of a log grid (or
+// options.v_s_initial) with the least residual sum of squares, and its linear fit.
+void StribeckGridStart(const JointModuleOptions& options, const Layout& layout,
+                       const JointModuleSamples& samples, Eigen::VectorXd* theta) {
+  const double qd_max = samples.qd.cwiseAbs().maxCoeff();
+  if (!(qd_max > 0.0)) throw Error("joint module: velocity is zero everywhere");
+  std::vector<double> grid;
+  if (options.v_s_initial > 0.0) {
+    grid.push_back(options.v_s_initial);
+  } else {
+    for (int k = 0; k < options.stribeck_grid; ++k) {
+      grid.push_back(qd_max * std::pow(10.0, -3.0 + 3.0 * k / (options.stribeck_grid - 1)));
+    }
+  }
+  double best_rss = std::numeric_limits<double>::infinity();
+  for (double v_s : grid) {
+    LinearFit ls;
+    try {
+      ls = FitLinear(
+          JointModuleRegressor(options, samples.qd, samples.qdd, v_s, options.delta_initial),
+          samples.tau);
+    } catch (const Error&) {
+      continue;  // a v_s at which the Stribeck columns are collinear
+    }
+    if (ls.rss < best_rss) {
+      best_rss = ls.rss;
+      (*theta)(layout.I) = ls.theta(0);
+      (*theta)(layout.f_c) = ls.theta(1);
+      (*theta)(layout.f_s) = ls.theta(2);
+      (*theta)(layout.f_v) = ls.theta(3);
+      if (layout.offset >= 0) (*theta)(layout.offset) = ls.theta(4);
+      (*theta)(layout.v_s) = v_s;
+      (*theta)(layout.delta) = options.delta_initial;
+    }
+  }
+  if (!std::isfinite(best_rss)) {
+    throw Error("joint module: the Stribeck regressor is rank deficient for every v_s tried");
+  }
+}
+
 // The start of the nonlinear fit: the OLS solution with Coulomb–viscous friction (used as the
 // start only with a robust loss); with Stribeck friction, the linear fit for fixed v_s, δ at the
 // best v_s of a log grid.
 void LinearStart(const JointModuleOptions& options, const Layout& layout,
                  const JointModuleSamples& samples, Eigen::VectorXd* theta,
                  JointModuleSummary* summary) {
-  if (options.friction == FrictionKind::kCoulombViscous) {
-    const LinearFit ls =
-        FitLinear(JointModuleRegressor(options, samples.qd, samples.qdd), samples.tau);
-    summary->has_least_squares = true;
-    summary->ls_values = ls.theta;
-    summary->ls_std_errors = ls.std_error;
-    // Without a robust loss Ceres starts from zero, so that its agreement with QR checks the
-    // cost function; with one it starts from the OLS solution (as IRLS does).
-    if (options.loss != LossKind::kNone) *theta = ls.theta;
-  } else {
-    // Stribeck start: the model is linear for fixed v_s, δ; pick v_s on a log grid.
-    const double qd_max = samples.qd.cwiseAbs().maxCoeff();
-    if (!(qd_max > 0.0)) throw Error("joint module: velocity is zero everywhere");
-    std::vector<double> grid;
-    if (options.v_s_initial > 0.0) {
-      grid.push_back(options.v_s_initial);
-    } else {
-      for (int k = 0; k < options.stribeck_grid; ++k) {
-        grid.push_back(qd_max * std::pow(10.0, -3.0 + 3.0 * k / (options.stribeck_grid - 1)));
-      }
-    }
-    double best_rss = std::numeric_limits<double>::infinity();
-    for (double v_s : grid) {
-      LinearFit ls;
-      try {
-        ls = FitLinear(
-            JointModuleRegressor(options, samples.qd, samples.qdd, v_s, options.delta_initial),
-            samples.tau);
-      } catch (const Error&) {
-        continue;  // a v_s at which the Stribeck columns are collinear
-      }
-      if (ls.rss < best_rss) {
-        best_rss = ls.rss;
-        (*theta)(layout.I) = ls.theta(0);
-        (*theta)(layout.f_c) = ls.theta(1);
-        (*theta)(layout.f_s) = ls.theta(2);
-        (*theta)(layout.f_v) = ls.theta(3);
-        if (layout.offset >= 0) (*theta)(layout.offset) = ls.theta(4);
-        (*theta)(layout.v_s) = v_s;
-        (*theta)(layout.delta) = options.delta_initial;
-      }
-    }
-    if (!std::isfinite(best_rss)) {
-      throw Error("joint module: the Stribeck regressor is rank deficient for every v_s tried");
-    }
+  if (options.friction != FrictionKind::kCoulombViscous) {
+    StribeckGridStart(options, layout, samples, theta);
+    return;
   }
+  const LinearFit ls =
+      FitLinear(JointModuleRegressor(options, samples.qd, samples.qdd), samples.tau);
+  summary->has_least_squares = true;
+  summary->ls_values = ls.theta;
+  summary->ls_std_errors = ls.std_error;
+  // Without a robust loss Ceres starts from zero, so that its agreement with QR checks the
+  // cost function; with one it starts from the OLS solution (as IRLS does).
+  if (options.loss != LossKind::kNone) *theta = ls.theta;
 }
 
 // Minimises the residuals of every sample from *theta with Ceres (robust loss, Stribeck bounds);

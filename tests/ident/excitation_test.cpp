@@ -184,17 +184,23 @@ TEST(OptimizeExcitation, SingleJointMultistartImprovesAndStaysWithinLimits) {
   EXPECT_NEAR(qd.norm() + qdd.norm(), 0.0, 1e-12);
 }
 
+// The default stages (ISRES, then COBYLA) on `criterion` with half the default evaluation
+// budgets, 4 harmonics and 10 random starts.
+ExcitationOptions HalfBudget(ExcitationCriterion criterion) {
+  ExcitationOptions options;
+  options.criterion = criterion;
+  options.harmonics = 4;
+  options.global_evaluations = options.local_evaluations = 1500;
+  options.random_starts = 10;
+  return options;
+}
+
 // ISRES then COBYLA on the two-link base regressor with friction (9 parameters), for both
 // criteria.
 TEST(OptimizeExcitation, TwoLinkIsresThenCobylaImprovesBothCriteria) {
   for (ExcitationCriterion criterion :
        {ExcitationCriterion::kConditionNumber, ExcitationCriterion::kLogDet}) {
-    ExcitationOptions options;
-    options.criterion = criterion;
-    options.harmonics = 4;
-    options.global_evaluations = 1500;
-    options.local_evaluations = 1500;
-    options.random_starts = 10;
+    const ExcitationOptions options = HalfBudget(criterion);
     const JointLimits limits = Limits(2);
     const ExcitationSummary summary =
         OptimizeExcitation(options, limits, Eigen::VectorXd::Constant(2, 0.2), TwoLinkRegressor);

@@ -17,6 +17,7 @@
 #include <string>
 
 #include "common/cli.h"
+#include "common/error_message.h"
 #include "dynid/core/error.h"
 #include "dynid/ident/excitation.h"
 #include "dynid/rbd/algorithms.h"
@@ -149,6 +150,14 @@ TEST_F(IdentifyTest, ResidualsIterationsAndPlausibilityWarnings) {
     EXPECT_EQ(figures[0].panels[0].series[0].y[static_cast<size_t>(i)], good.measured(i));
     EXPECT_EQ(figures[0].panels[0].series[1].y[static_cast<size_t>(i)], good.fitted(i));
   }
+  // A row is exactly 5 numbers (blanks and a CRLF line end allowed); trailing text is refused.
+  const std::string header = "sample,validation,measured,fitted,residual\n";
+  std::ofstream(dir_ / "crlf.csv") << header << "0, 0,1.5,1.25,0.25\r\n";
+  EXPECT_EQ(IdentifyFigures((dir_ / "crlf.csv").string())[0].panels[0].series[0].y.at(0), 1.5);
+  std::ofstream(dir_ / "junk.csv") << header << "0,0,1.5,1.25,0.25x\n";
+  const std::string junk =
+      test_support::ErrorMessage([&] { IdentifyFigures((dir_ / "junk.csv").string()); });
+  EXPECT_NE(junk.find("junk.csv:2: expected 5 numbers"), std::string::npos) << junk;
   const std::string cmd = std::string("'") + DYNID_CLI_PATH + "' plot identify '" +
                           csv_path.string() + "' --out '" + (dir_ / "figs").string() + "' 2>&1";
   const test_support::CliRun plotted = test_support::RunShell(cmd);

@@ -33,6 +33,19 @@ Eigen::VectorXd StribeckTruth() {
   return truth;
 }
 
+// [model] kind: the two spellings of the configurations, and nothing else.
+TEST(JointModule, ModelKindSpellings) {
+  ModelKind kind = ModelKind::kSingleJoint;
+  ASSERT_TRUE(StringToModelKind("chain", &kind));
+  EXPECT_EQ(kind, ModelKind::kChain);
+  EXPECT_STREQ(ModelKindToString(kind), "chain");
+  ASSERT_TRUE(StringToModelKind("single_joint", &kind));
+  EXPECT_EQ(kind, ModelKind::kSingleJoint);
+  EXPECT_STREQ(ModelKindToString(kind), "single_joint");
+  EXPECT_FALSE(StringToModelKind("Chain", &kind));
+  EXPECT_EQ(kind, ModelKind::kSingleJoint);
+}
+
 TEST(JointModule, ParameterNamesFollowOptions) {
   JointModuleOptions options;
   EXPECT_EQ(JointModuleParameterNames(options), (std::vector<std::string>{"I", "f_c", "f_v"}));

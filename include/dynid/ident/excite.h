@@ -29,7 +29,7 @@ struct ExciteConfig {
   Eigen::VectorXd q_start;  // [trajectory] start; default the middle of each range
   // [model] kind = "single_joint": each joint an independent joint module (friction, offset);
   // the regressor is block diagonal.
-  std::string kind = "single_joint";
+  ModelKind kind = ModelKind::kSingleJoint;
   JointModuleOptions joint;
   // [model] kind = "chain": urdf, base, tip, coulomb, viscous, offset, spring_joints; the
   // regressor is the chain's base regressor (rbd). The joints and, unless [joints] gives them,

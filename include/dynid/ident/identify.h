@@ -19,7 +19,7 @@ namespace dynid::ident {
 
 struct IdentifyConfig {
   std::string source;  // the configuration file
-  std::string kind = "single_joint";
+  ModelKind kind = ModelKind::kSingleJoint;
   JointModuleOptions joint;                   // [model] friction/offset/sign, [solver]
   std::vector<std::string> files;             // [data] files (resolved paths)
   std::vector<std::string> validation_files;  // [validation] files
@@ -46,10 +46,10 @@ IdentifyConfig LoadIdentifyConfig(const std::string& path,
                                   const std::vector<std::string>& overrides = {});
 
 struct IdentifyResult {
-  std::string report;                 // Ceres summary, parameter table, RMSE/R²
-  nlohmann::json json;                // the document described above
-  JointModuleSummary joint;           // kind = "single_joint"
-  ChainIdentificationSummary chain;   // kind = "chain"
+  std::string report;                // Ceres summary, parameter table, RMSE/R²
+  nlohmann::json json;               // the document described above
+  JointModuleSummary joint;          // kind = "single_joint"
+  ChainIdentificationSummary chain;  // kind = "chain"
   // kind = "chain": ClosestFullParameters to the URDF's, or the consistent fit's π
   Eigen::VectorXd full_parameters;
   // kind = "chain": links the URDF write-back left alone; "single_joint": physically odd
@@ -86,7 +86,10 @@ struct LotoResult {
   std::vector<std::string> joints;
   std::vector<LotoFold> folds;
   std::string report;  // per fold mean MAE, per-joint MAE tables, means over folds
-  nlohmann::json json;
+  // null, by json's value_t constructor: json's noexcept default constructor calls that
+  // (possibly throwing) one, so bugprone-exception-escape would fault this struct's implicit
+  // noexcept default constructor; this one is not noexcept.
+  nlohmann::json json = nlohmann::json(nlohmann::json::value_t::null);
 };
 // Throws dynid::Error unless kind = "chain" with at least 3 data files.
 LotoResult RunIdentifyLoto(const IdentifyConfig& config);

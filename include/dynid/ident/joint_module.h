@@ -22,6 +22,13 @@ enum class LossKind { kNone, kHuber, kCauchy };
 const char* LossKindToString(LossKind kind);
 bool StringToLossKind(const std::string& name, LossKind* kind);
 
+// [model] kind of the identify and excite configurations: an independent joint module per
+// joint, or the rigid-body chain of a URDF.
+enum class ModelKind { kSingleJoint, kChain };
+// "single_joint" / "chain".
+const char* ModelKindToString(ModelKind kind);
+bool StringToModelKind(const std::string& name, ModelKind* kind);
+
 struct JointModuleOptions {
   FrictionKind friction = FrictionKind::kCoulombViscous;
   bool offset = false;  // constant torque offset (sensor bias, gravity of an unbalanced link)
