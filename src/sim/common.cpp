@@ -18,7 +18,7 @@ std::string Number(double v) { return fmt::format("{}", v); }
 
 std::string Numbers(const std::vector<double>& v) {
   std::string s = "[";
-  for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + Number(v[i]);
+  for (size_t i = 0; i < v.size(); ++i) s += (i != 0u ? ", " : "") + Number(v[i]);
   return s + "]";
 }
 

@@ -26,6 +26,40 @@
 #include "dynid/runtime/models.h"
 
 namespace dynid::sim {
+
+const std::vector<std::pair<std::string, FeedforwardKind>>& FeedforwardKindNames() {
+  static const std::vector<std::pair<std::string, FeedforwardKind>> names = {
+      {"none", FeedforwardKind::kNone},
+      {"rbd", FeedforwardKind::kRbd},
+      {"model", FeedforwardKind::kModel}};
+  return names;
+}
+
+const std::vector<std::pair<std::string, PathSet>>& PathSetNames() {
+  static const std::vector<std::pair<std::string, PathSet>> names = {
+      {"table1", PathSet::kTable1},         {"test", PathSet::kTest},
+      {"recordings", PathSet::kRecordings}, {"helix", PathSet::kHelix},
+      {"spiral", PathSet::kSpiral},         {"circle_xy", PathSet::kCircleXy},
+      {"circle_xz", PathSet::kCircleXz},    {"square", PathSet::kSquare},
+      {"random", PathSet::kRandom}};
+  return names;
+}
+
+namespace {
+
+template <typename Enum>
+std::string NameOf(const std::vector<std::pair<std::string, Enum>>& names, Enum value) {
+  for (const auto& [name, e] : names) {
+    if (e == value) return name;
+  }
+  throw Error(fmt::format("elastic Baxter: no name for enum value {}", static_cast<int>(value)));
+}
+
+}  // namespace
+
+std::string ToString(FeedforwardKind kind) { return NameOf(FeedforwardKindNames(), kind); }
+std::string ToString(PathSet set) { return NameOf(PathSetNames(), set); }
+
 namespace {
 
 constexpr int kJoints = 7;
@@ -51,6 +85,8 @@ const std::vector<double> kOffset = {-0.4817, 37.15, -0.6641, 0.5091, 0.06191, 0
 const double kRest[kJoints] = {-0.774, -0.804, -0.051, 1.854, 0.055, 0.536, -0.091};
 
 std::string DefaultUrdf() {
+  // NOLINTNEXTLINE(concurrency-mt-unsafe): read while the options are built, before any worker
+  // thread starts; nothing in dynid sets the environment.
   const char* shared = std::getenv("DYNID_SHARED_DIR");
   return (std::filesystem::path(shared != nullptr ? shared : "../shared") / "robots" / "baxter" /
           "baxter.urdf")
@@ -159,7 +195,7 @@ std::vector<CartesianPath> CartesianPaths(const ElasticBaxterOptions& o) {
     };
     return p;
   };
-  if (o.paths == "table1") {
+  if (o.paths == PathSet::kTable1) {
     // The released helices (Table 1's helical rows, as the 11 files of the public repository
     // name them), the three spirals of Table 1 and the random point-to-point set.
     const double helices[][3] = {{2.5, 0.15, 10}, {2.5, 0.18, 10},   {2.0, 0.10, 10},
@@ -169,21 +205,21 @@ std::vector<CartesianPath> CartesianPaths(const ElasticBaxterOptions& o) {
     for (const auto& h : helices) out.push_back(helix(h[0], h[1], h[2], o.duration));
     for (double Tz : {10.0, 12.5, 15.0}) out.push_back(spiral(2.5, 0.18, Tz));
     out.push_back(RandomPath(o.random_duration, o.seed));
-  } else if (o.paths == "test") {
+  } else if (o.paths == PathSet::kTest) {
     out.push_back(circle(false, o.period, 0.15, o.duration));
     out.push_back(circle(true, o.period, 0.15, o.duration));
     out.push_back(helix(2.0, 0.12, 9.0, o.duration));
     out.back().name = "helix";
     out.push_back(Square(o.period, o.duration));
-  } else if (o.paths == "helix") {
+  } else if (o.paths == PathSet::kHelix) {
     out.push_back(helix(o.period, o.radius, o.period_z, o.duration));
-  } else if (o.paths == "spiral") {
+  } else if (o.paths == PathSet::kSpiral) {
     out.push_back(spiral(o.period, o.radius, o.period_z));
-  } else if (o.paths == "circle_xy" || o.paths == "circle_xz") {
-    out.push_back(circle(o.paths == "circle_xz", o.period, o.radius, o.duration));
-  } else if (o.paths == "square") {
+  } else if (o.paths == PathSet::kCircleXy || o.paths == PathSet::kCircleXz) {
+    out.push_back(circle(o.paths == PathSet::kCircleXz, o.period, o.radius, o.duration));
+  } else if (o.paths == PathSet::kSquare) {
     out.push_back(Square(o.period, o.duration));
-  } else if (o.paths == "random") {
+  } else if (o.paths == PathSet::kRandom) {
     out.push_back(RandomPath(o.duration, o.seed));
   }
   return out;
@@ -199,8 +235,8 @@ bool SolveIk(const rbd::Model& model, rbd::Data& data, const Eigen::Vector3d& ta
     const rbd::PoseTpl<double>& tip = rbd::ForwardKinematics(model, data, *q);
     const Eigen::Vector3d e = target - tip.p;
     for (int i = 0; i < model.nq(); ++i) {
-      const rbd::PoseTpl<double>& oMi = data.oMi[static_cast<size_t>(i)];
-      J.col(i) = (oMi.R * model.body(i).axis).cross(tip.p - oMi.p);
+      const rbd::PoseTpl<double>& pose = data.oMi[static_cast<size_t>(i)];  // body i in the base
+      J.col(i) = (pose.R * model.body(i).axis).cross(tip.p - pose.p);
     }
     const Eigen::Matrix3d JJt = J * J.transpose() + 1e-9 * Eigen::Matrix3d::Identity();
     const Eigen::MatrixXd Jp = J.transpose() * JJt.inverse();
@@ -417,7 +453,7 @@ class Feedforward {
  public:
   Feedforward(const ElasticBaxterOptions& o, const rbd::Model& model)
       : kind_(o.controller.feedforward), model_(model), data_(model) {
-    if (kind_ != "model") return;
+    if (kind_ != FeedforwardKind::kModel) return;
     md_ = runtime::ReadModelJson(o.controller.model);
     if (md_.configuration != "nid") {
       throw Error(
@@ -461,15 +497,15 @@ class Feedforward {
                       o.controller.model_dt, o.controller.rate));
     }
     net_ = std::make_unique<runtime::AnyModel>(md_);
-    window_.assign(static_cast<size_t>(md_.window() * md_.num_inputs), 0.0f);
+    window_.assign(static_cast<size_t>(md_.window()) * static_cast<size_t>(md_.num_inputs), 0.0f);
     out_.assign(static_cast<size_t>(md_.num_outputs), 0.0f);
   }
-  bool active() const { return kind_ != "none"; }
+  bool active() const { return kind_ != FeedforwardKind::kNone; }
 
   // τ_ff at sample k of `p`; samples beyond the path's ends repeat its first / last.
   void Compute(const JointPath& p, Eigen::Index k, Vec* tau) {
     const Eigen::Index last = p.q.rows() - 1;
-    if (kind_ == "rbd") {
+    if (kind_ == FeedforwardKind::kRbd) {
       const Eigen::Index a = std::max<Eigen::Index>(k - 1, 0), b = std::min(k + 1, last);
       const Vec qdd = b > a ? Vec((p.qd.row(b) - p.qd.row(a)).transpose() / ((b - a) * p.dt))
                             : Vec::Zero(p.qd.cols());
@@ -482,7 +518,7 @@ class Feedforward {
           k + static_cast<Eigen::Index>(i - md_.target_index()) * stride_, 0, last);
       for (int c = 0; c < n_in; ++c) {
         const auto [which, joint] = inputs_[static_cast<size_t>(c)];
-        window_[static_cast<size_t>(i * n_in + c)] =
+        window_[static_cast<size_t>(i) * static_cast<size_t>(n_in) + static_cast<size_t>(c)] =
             static_cast<float>(which == 0 ? p.q(r, joint) : p.qd(r, joint));
       }
     }
@@ -492,7 +528,7 @@ class Feedforward {
   }
 
  private:
-  std::string kind_;
+  FeedforwardKind kind_;
   const rbd::Model& model_;
   rbd::Data data_;
   runtime::ModelData md_;
@@ -567,7 +603,7 @@ void BindController(Keys* keys, ElasticBaxterOptions* o) {
   keys->Doubles("controller.kd", &c.kd, "K_d [Nm s/rad]", 0.0);
   keys->Positive("controller.rate", &c.rate, "PID rate [Hz] (the study's 500)");
   keys->Bool("controller.gravity_compensation", &c.gravity_compensation, "+ g_URDF(q)");
-  keys->Choice("controller.feedforward", &c.feedforward, {"none", "rbd", "model"},
+  keys->Choice("controller.feedforward", &c.feedforward, FeedforwardKindNames(),
                "feedforward torque: none (PID + gravity compensation), rbd (RNEA of the URDF on "
                "the desired path) or model (controller.model on windows of the desired path)");
   keys->Path("controller.model", &c.model,
@@ -585,10 +621,7 @@ void BindController(Keys* keys, ElasticBaxterOptions* o) {
 
 // [paths]: the desired paths.
 void BindPaths(Keys* keys, ElasticBaxterOptions* o) {
-  keys->Choice("paths.set", &o->paths,
-               {"table1", "test", "recordings", "helix", "spiral", "circle_xy", "circle_xz",
-                "square", "random"},
-               "desired paths");
+  keys->Choice("paths.set", &o->paths, PathSetNames(), "desired paths");
   keys->Positive("paths.period", &o->period,
                  "T: xy period of a helix/spiral/circle, side time of the square [s]");
   keys->Positive("paths.radius", &o->radius, "r [m]");
@@ -625,7 +658,7 @@ void BindPaths(Keys* keys, ElasticBaxterOptions* o) {
 // [lock] and [recordings].
 void BindLockAndRecordings(Keys* keys, ElasticBaxterOptions* o) {
   keys->String("lock.joint", &o->lock_joint,
-               "lock this joint (or \"all\") during the lock (Fig. 9); \"\": none");
+               R"(lock this joint (or "all") during the lock (Fig. 9); "": none)");
   keys->Double("lock.start", &o->lock_start, "lock start [s]", 0.0);
   keys->Double("lock.duration", &o->lock_duration, "lock length [s] (Fig. 9: 0.25)", 0.0);
   keys->Positive("recordings.internal_rate", &o->internal_rate, "integration rate [Hz]");
@@ -654,11 +687,11 @@ bool ElasticBaxterOptions::IsValid(std::string* error) const {
         "of recordings.log_rate";
     return false;
   }
-  if (controller.feedforward == "model" && controller.model.empty()) {
+  if (controller.feedforward == FeedforwardKind::kModel && controller.model.empty()) {
     *error = "controller.feedforward = \"model\" needs controller.model (a dynid export JSON)";
     return false;
   }
-  if (paths == "recordings" && recordings_dir.empty()) {
+  if (paths == PathSet::kRecordings && recordings_dir.empty()) {
     *error = "paths.set = \"recordings\" needs paths.recordings_dir";
     return false;
   }
@@ -671,7 +704,7 @@ rbd::Model LoadElasticBaxter(const ElasticBaxterOptions& o) {
 
 std::vector<JointPath> ElasticBaxterPaths(const ElasticBaxterOptions& o, const rbd::Model& model) {
   const double dt = 1.0 / o.controller.rate;
-  if (o.paths == "recordings") return FromRecordings(o, model, dt);
+  if (o.paths == PathSet::kRecordings) return FromRecordings(o, model, dt);
   std::vector<JointPath> out;
   for (const CartesianPath& c : CartesianPaths(o)) out.push_back(FromCartesian(model, c, dt));
   return out;
@@ -768,7 +801,7 @@ std::vector<bool> LockMask(const ElasticBaxterOptions& o, const std::vector<std:
 // much of the command the feedback carries, and the joints' errors.
 struct PathTracking {
   double hand_error_sum = 0.0, hand_error_max = 0.0, feedback_ss = 0.0, command_ss = 0.0;
-  long tracked = 0;
+  std::int64_t tracked = 0;
   Vec joint_error_sum = Vec::Zero(kJoints);
   std::vector<double> worst = std::vector<double>(kJoints, 0.0);  // max |e| outside the lock
 };
@@ -817,7 +850,7 @@ class ElasticBaxterRun {
         const Eigen::Index r = k / per_log_;
         log.row(r).segment(0, n) = x.q.transpose();
         log.row(r).segment(n, n) = x.qd.transpose();
-        log.row(r).segment(2 * n, n) = tau_c.transpose();
+        log.row(r).segment(2 * Eigen::Index{n}, n) = tau_c.transpose();
       }
       const bool locked =
           !o_.lock_joint.empty() && t >= o_.lock_start && t < o_.lock_start + o_.lock_duration;
@@ -861,7 +894,7 @@ class ElasticBaxterRun {
       tau_c += rbd::GravityTorque(model_, controller_data_, x.q);
     }
     // A learned model was trained on commands that held this compensation already.
-    if (o_.controller.spring_compensation && o_.controller.feedforward != "model") {
+    if (o_.controller.spring_compensation && o_.controller.feedforward != FeedforwardKind::kModel) {
       for (int j = 0; j < n; ++j) {
         const auto i = static_cast<size_t>(j);
         tau_c(j) += o_.actuators.spring[i] * x.q(j) + o_.actuators.offset[i];
@@ -944,7 +977,7 @@ nlohmann::json ElasticBaxterTruth(const ElasticBaxterOptions& o,
         {"rate", o.controller.rate},
         {"gravity_compensation", o.controller.gravity_compensation},
         {"spring_compensation", o.controller.spring_compensation}}},
-      {"paths", o.paths},
+      {"paths", ToString(o.paths)},
       {"lock", {{"joint", o.lock_joint}, {"start", o.lock_start}, {"duration", o.lock_duration}}},
       {"internal_rate", o.internal_rate},
       {"log_rate", o.log_rate},
@@ -1023,8 +1056,8 @@ double ElasticBaxterFreeEnergyDrift(const ElasticBaxterOptions& o, const rbd::Mo
   const double e0 = ElasticBaxterEnergy(o, model, x.q, x.qd, x.theta, x.thetad);
   double worst = 0.0;
   const Vec zero = Vec::Zero(model.nq());
-  const auto steps = static_cast<long>(std::lround(seconds / h));
-  for (long k = 0; k < steps; ++k) {
+  const auto steps = static_cast<std::int64_t>(std::lround(seconds / h));
+  for (std::int64_t k = 0; k < steps; ++k) {
     arm.Step(&x, zero, h, {});
     worst =
         std::max(worst, std::abs(ElasticBaxterEnergy(o, model, x.q, x.qd, x.theta, x.thetad) - e0));

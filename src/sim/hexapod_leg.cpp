@@ -225,8 +225,8 @@ rbd::Model HexapodLegModel(const HexapodLegOptions& o) {
   bodies[2].inertia = Plus(bodies[2].inertia, point(m.tibia_added_mass, m.tibia_mass_lever));
   rbd::PoseTpl<double> tip;
   tip.p = Eigen::Vector3d(g.length[2], 0, 0);
-  return rbd::Model(std::move(bodies), Eigen::Vector3d(0, 0, -9.81), tip, "leg_base", "foot",
-                    "hexapod leg (Table 1)");
+  return {std::move(bodies),      Eigen::Vector3d(0, 0, -9.81), tip, "leg_base", "foot",
+          "hexapod leg (Table 1)"};
 }
 
 std::string HexapodLegMjcf(const HexapodLegOptions& o, int trial) {
@@ -374,9 +374,9 @@ LegRun RunLeg(const HexapodLegOptions& o, int trial, int rows, double settle, Co
   const double dt = 1.0 / o.control_rate;
   LegRun run;
   run.log.resize(rows, 10);
-  const long total = settle_steps + static_cast<long>(rows) * per_log;
-  for (long step = 0; step < total; ++step) {
-    const long logged = step - settle_steps;
+  const std::int64_t total = settle_steps + static_cast<std::int64_t>(rows) * per_log;
+  for (std::int64_t step = 0; step < total; ++step) {
+    const std::int64_t logged = step - settle_steps;
     const double t = logged >= 0 ? static_cast<double>(logged) * dt : 0.0;
     command(t, &des);
     Eigen::Vector3d measured;

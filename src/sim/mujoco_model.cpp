@@ -64,8 +64,10 @@ std::string MjcfFromModel(const rbd::Model& model, const MjcfOptions& o) {
         "limited=\"false\"/>\n",
         indent, b.joint_name, type, V3(b.axis), At(o.armature, i), At(o.damping, i),
         At(o.frictionloss, i), At(o.stiffness, i), At(o.springref, i));
-    if (!o.body_geoms.empty()) xml += indent + "  " + o.body_geoms[static_cast<size_t>(i)] + "\n";
-    close = indent + "</body>\n" + close;
+    if (!o.body_geoms.empty()) {
+      xml += fmt::format("{}  {}\n", indent, o.body_geoms[static_cast<size_t>(i)]);
+    }
+    close = fmt::format("{}</body>\n{}", indent, close);
   }
   xml += close + o.worldbody_extra + "  </worldbody>\n";
   if (o.motors || !o.actuator_extra.empty()) {

@@ -18,7 +18,8 @@ namespace {
 
 struct Outcome {
   data::Dataset dataset;
-  nlohmann::json truth;
+  // null, not by json's noexcept default constructor (see ElasticBaxterResult::truth).
+  nlohmann::json truth = nlohmann::json(nlohmann::json::value_t::null);
   double simulated_seconds = 0.0;
   OutputOptions output;
 };
@@ -97,7 +98,7 @@ const std::vector<Robot>& Registry() {
              return SimulateElasticBaxter(o, p);
            },
            [](ElasticBaxterOptions* o) {
-             o->paths = "helix";
+             o->paths = PathSet::kHelix;
              o->duration = 20.0;
            })},
   };

@@ -35,6 +35,23 @@ ElasticBaxterOptions Options() {
   return o;
 }
 
+// paths.set and controller.feedforward: the configuration spellings (docs/simulate.md), each
+// converted back by ToString (truth.json's "paths").
+TEST(ElasticBaxterSimTest, EnumSpellingsRoundTrip) {
+  const std::vector<std::string> sets = {"table1",    "test",      "recordings", "helix", "spiral",
+                                         "circle_xy", "circle_xz", "square",     "random"};
+  ASSERT_EQ(PathSetNames().size(), sets.size());
+  for (size_t i = 0; i < sets.size(); ++i) {
+    EXPECT_EQ(PathSetNames()[i].first, sets[i]);
+    EXPECT_EQ(ToString(PathSetNames()[i].second), sets[i]);
+  }
+  EXPECT_EQ(ToString(PathSet::kCircleXz), "circle_xz");
+  ASSERT_EQ(FeedforwardKindNames().size(), 3u);
+  EXPECT_EQ(ToString(FeedforwardKind::kNone), "none");
+  EXPECT_EQ(ToString(FeedforwardKind::kRbd), "rbd");
+  EXPECT_EQ(ToString(FeedforwardKind::kModel), "model");
+}
+
 TEST(ElasticBaxterSimTest, UndampedUnforcedArmConservesEnergyToFirstOrder) {
   // No damping, friction or control; gravity, the SEAs' springs and s1's spring are
   // conservative. Semi-implicit Euler keeps the energy error bounded and proportional to h.
@@ -60,7 +77,7 @@ TEST(ElasticBaxterSimTest, UndampedUnforcedArmConservesEnergyToFirstOrder) {
 
 TEST(ElasticBaxterSimTest, PidTracksAHelixAndTheRunIsDeterministic) {
   ElasticBaxterOptions o = Options();
-  o.paths = "helix";
+  o.paths = PathSet::kHelix;
   o.duration = 8.0;
   const ElasticBaxterResult a = SimulateElasticBaxter(o);
   ASSERT_EQ(a.dataset.trajectories.size(), 1u);
@@ -79,7 +96,7 @@ TEST(ElasticBaxterSimTest, PidTracksAHelixAndTheRunIsDeterministic) {
 
 TEST(ElasticBaxterSimTest, LockedJointsHoldStillWhileThePidWindsUp) {
   ElasticBaxterOptions o = Options();
-  o.paths = "circle_xy";
+  o.paths = PathSet::kCircleXy;
   o.radius = 0.15;
   o.duration = 4.0;
   o.log_rate = 500.0;
@@ -102,7 +119,7 @@ TEST(ElasticBaxterSimTest, LockedJointsHoldStillWhileThePidWindsUp) {
 // compensation; switching the feedback off (Fig. 9E) with no feedforward lets the arm fall.
 TEST(ElasticBaxterSimTest, FeedforwardTracksBetterAndTheFeedbackCanBeSwitchedOff) {
   ElasticBaxterOptions o = Options();
-  o.paths = "circle_xy";
+  o.paths = PathSet::kCircleXy;
   o.radius = 0.15;
   o.duration = 4.0;
   const auto hand = [&](const ElasticBaxterOptions& options) {
@@ -111,19 +128,19 @@ TEST(ElasticBaxterSimTest, FeedforwardTracksBetterAndTheFeedbackCanBeSwitchedOff
                                  r["feedback_rms"].get<double>(), r["command_rms"].get<double>()};
   };
   const auto pid = hand(o);
-  o.controller.feedforward = "rbd";
+  o.controller.feedforward = FeedforwardKind::kRbd;
   const auto rbd = hand(o);
   EXPECT_LT(rbd[0], 0.5 * pid[0]) << rbd[0] << " against " << pid[0];
   EXPECT_LT(rbd[1], 0.5 * pid[1]);
   EXPECT_GT(rbd[2], 5.0 * rbd[1]);  // the feedforward carries the command
   EXPECT_GT(pid[0], 0.0);
-  o.controller.feedforward = "none";
+  o.controller.feedforward = FeedforwardKind::kNone;
   o.controller.pd_off_start = 2.0;
   o.controller.pd_off_duration = 0.5;
   o.controller.gravity_compensation = false;
   const auto off = hand(o);
   EXPECT_GT(off[0], 3.0 * pid[0]);
-  o.controller.feedforward = "model";
+  o.controller.feedforward = FeedforwardKind::kModel;
   std::string error;
   EXPECT_FALSE(o.IsValid(&error));
   EXPECT_EQ(error,
@@ -166,12 +183,12 @@ TEST(ElasticBaxterSimTest, ModelFeedforwardCarriesTheCompensationItself) {
          {"b", std::vector<double>(7, 0.0)}}}}};
   std::ofstream(dir / "zero.json") << model.dump();
   ElasticBaxterOptions o = Options();
-  o.paths = "circle_xy";
+  o.paths = PathSet::kCircleXy;
   o.duration = 2.0;
   o.controller.gravity_compensation = false;
   o.controller.spring_compensation = false;
   const ElasticBaxterResult bare = SimulateElasticBaxter(o);
-  o.controller.feedforward = "model";
+  o.controller.feedforward = FeedforwardKind::kModel;
   o.controller.model = (dir / "zero.json").string();
   o.controller.spring_compensation = true;  // left out with a model
   o.controller.gravity_compensation = true;
@@ -201,7 +218,7 @@ TEST(ElasticBaxterSimTest, ModelFeedforwardCarriesTheCompensationItself) {
 // about s0 is negative, which the simulator cannot take).
 TEST(ElasticBaxterSimTest, SimulatedTorqueRmsIsWithinThirtyPercentOfTheRealOnes) {
   ElasticBaxterOptions o = Options();
-  o.paths = "recordings";
+  o.paths = PathSet::kRecordings;
   o.recordings_dir = std::string(DYNID_SHARED_DIR) + "/datasets/baxter/train";
   o.recordings_files = {"Random_*", "sin_XYZ_10s_T2_5_Tz_4T_r18_*"};
   const ElasticBaxterResult r = SimulateElasticBaxter(o);
@@ -278,7 +295,7 @@ TEST(ElasticBaxterSimTest, IdentifiedPlantMatchesHeldOutRecordingsWithinThirtyPe
   const std::filesystem::path dir = test_support::FreshTestDir("dynid_plant_test");
   IdentifyPlant(dir, 10, {"data.exclude=[\"Random_*\", \"sin_XYZ_10s_T2_5_Tz_4T_r18_*\"]"});
   ElasticBaxterOptions o = Options();
-  o.paths = "recordings";
+  o.paths = PathSet::kRecordings;
   o.recordings_dir = std::string(DYNID_SHARED_DIR) + "/datasets/baxter/train";
   o.recordings_files = {"Random_*", "sin_XYZ_10s_T2_5_Tz_4T_r18_*"};
   o.plant_parameters = (dir / "plant.json").string();

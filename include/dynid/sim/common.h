@@ -12,6 +12,7 @@
 #include <numbers>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "dynid/data/trajectory.h"
@@ -88,6 +89,22 @@ class Keys {
   void String(const std::string& key, std::string* value, const std::string& help);
   void Choice(const std::string& key, std::string* value, const std::vector<std::string>& choices,
               const std::string& help);
+  // The same for an enum: `names` pairs each value with its spelling (the choices, in order);
+  // the key's string is parsed here, once, and *value holds the enum after.
+  template <typename Enum>
+  void Choice(const std::string& key, Enum* value,
+              const std::vector<std::pair<std::string, Enum>>& names, const std::string& help) {
+    std::string name;
+    std::vector<std::string> choices;
+    for (const auto& [spelling, e] : names) {
+      choices.push_back(spelling);
+      if (e == *value) name = spelling;
+    }
+    Choice(key, &name, choices, help);
+    for (const auto& [spelling, e] : names) {
+      if (spelling == name) *value = e;
+    }
+  }
   void Doubles(const std::string& key, std::vector<double>* value, const std::string& help,
                double lo = -HUGE_VAL, double hi = HUGE_VAL);
   void Path(const std::string& key, std::string* value, const std::string& help);

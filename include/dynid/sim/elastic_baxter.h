@@ -18,6 +18,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "dynid/data/trajectory.h"
@@ -42,6 +43,27 @@ struct ElasticBaxterActuators {
   double sign_epsilon = 0.02;  // ε [rad/s]
 };
 
+// controller.feedforward: "none", "rbd", "model" (ElasticBaxterController::feedforward).
+enum class FeedforwardKind { kNone, kRbd, kModel };
+// paths.set: "table1", "test", "recordings", "helix", "spiral", "circle_xy", "circle_xz",
+// "square", "random" (ElasticBaxterOptions::paths).
+enum class PathSet {
+  kTable1,
+  kTest,
+  kRecordings,
+  kHelix,
+  kSpiral,
+  kCircleXy,
+  kCircleXz,
+  kSquare,
+  kRandom
+};
+// Each value with its configuration spelling, in the order --help lists them.
+const std::vector<std::pair<std::string, FeedforwardKind>>& FeedforwardKindNames();
+const std::vector<std::pair<std::string, PathSet>>& PathSetNames();
+std::string ToString(FeedforwardKind kind);
+std::string ToString(PathSet set);
+
 struct ElasticBaxterController {
   std::vector<double> kp = {150, 150, 100, 100, 30, 30, 5};
   std::vector<double> ki = {40, 40, 20, 20, 6, 6, 2};
@@ -56,7 +78,7 @@ struct ElasticBaxterController {
   //            of the desired path's q_d, q̇_d (its ang_/vel_ input columns) every model_dt.
   // With a feedforward the gravity compensation is left out (the feedforward carries it), and
   // with "model" the spring compensation too: the model learned commands that held it.
-  std::string feedforward = "none";
+  FeedforwardKind feedforward = FeedforwardKind::kNone;
   std::string model;       // the JSON export, for feedforward = "model"
   double model_dt = 0.01;  // the model's sampling period [s] (the released files' 100 Hz)
   // Fig. 9E: the feedback (PID) switched off for pd_off_duration seconds from pd_off_start.
@@ -77,7 +99,7 @@ struct ElasticBaxterOptions {
   // Paths: "table1" (Table 1's 10 helices and 3 spirals + random point-to-point), "test"
   // (circle XY, circle XZ, helix, square), "recordings" (each file of recordings_dir as a desired
   // joint path), or one of "helix", "spiral", "circle_xy", "circle_xz", "square", "random".
-  std::string paths = "table1";
+  PathSet paths = PathSet::kTable1;
   double period = 2.5, radius = 0.18, period_z = 15.0, duration = 60.0;  // single paths
   std::string recordings_dir;                                            // for paths = "recordings"
   double recordings_filter_hz = 10.0;  // low-pass of the recorded positions [Hz]
@@ -98,7 +120,10 @@ struct ElasticBaxterOptions {
 
 struct ElasticBaxterResult {
   data::Dataset dataset;
-  nlohmann::json truth;
+  // null, by json's value_t constructor: json's noexcept default constructor calls that
+  // (possibly throwing) one, so bugprone-exception-escape would fault this struct's implicit
+  // noexcept default constructor; this one is not noexcept.
+  nlohmann::json truth = nlohmann::json(nlohmann::json::value_t::null);
   double simulated_seconds = 0.0;
   std::vector<double> max_tracking_error;  // per joint over all recordings [rad]
 };

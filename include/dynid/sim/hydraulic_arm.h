@@ -45,7 +45,11 @@ struct HydraulicArmOptions {
 
 struct HydraulicArmResult {
   data::Dataset dataset;  // series_000 … (one trajectory per series)
-  nlohmann::json truth;   // URDF inertials, friction, noise, base parameters
+  // URDF inertials, friction, noise, base parameters.
+  // null, by json's value_t constructor: json's noexcept default constructor calls that
+  // (possibly throwing) one, so bugprone-exception-escape would fault this struct's implicit
+  // noexcept default constructor; this one is not noexcept.
+  nlohmann::json truth = nlohmann::json(nlohmann::json::value_t::null);
   double simulated_seconds = 0.0;
 };
 

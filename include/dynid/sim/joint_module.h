@@ -96,7 +96,10 @@ struct JointModuleOptions {
 
 struct JointModuleResult {
   data::Dataset dataset;  // identification, [validation], brake_<V>V ...
-  nlohmann::json truth;
+  // null, by json's value_t constructor: json's noexcept default constructor calls that
+  // (possibly throwing) one, so bugprone-exception-escape would fault this struct's implicit
+  // noexcept default constructor; this one is not noexcept.
+  nlohmann::json truth = nlohmann::json(nlohmann::json::value_t::null);
   double simulated_seconds = 0.0;
 };
 
