@@ -15,6 +15,7 @@ namespace {
 
 struct ObserveArgs {
   observer::ObserveFileOptions o;
+  std::string on_bad_row = "error";  // --on-bad-row, parsed into o.on_bad_row
   std::string params;
   bool json = false;
 };
@@ -53,11 +54,12 @@ void SetupObserveCommand(CLI::App& app) {
   cmd->add_option("--dt", a->o.dt, "sampling period [s] (default: the recording's)");
   cmd->add_option("--threshold", a->o.threshold,
                   "contact when |r * scale| exceeds this (default 0: no detection)");
-  AddOnBadRowOption(cmd, &a->o.on_bad_row, "error (default) or skip");
+  AddOnBadRowOption(cmd, &a->on_bad_row, "error (default) or skip");
   cmd->add_option("--out", a->o.out, "CSV of t, r, r_scaled[, external], written atomically");
   cmd->add_flag("--json", a->json, "print the summary as one JSON document");
   cmd->callback([a] {
     observer::ObserveFileOptions o = a->o;
+    o.on_bad_row = data::StringToOnBadRow(a->on_bad_row);
     const bool fs_given = a->o.model.f_s != 0.0;
     if (!a->params.empty()) {
       const double eps = o.model.sign_epsilon;

@@ -45,9 +45,6 @@ bool ObserveFileOptions::IsValid(std::string* error) const {
   if (dt < 0.0) return fail("--dt must be >= 0 (0: from the recording)");
   if (threshold < 0.0) return fail("--threshold must be >= 0 (0: no contact detection)");
   if (!std::isfinite(scale) || scale == 0.0) return fail("--scale must be finite and non-zero");
-  if (on_bad_row != "error" && on_bad_row != "skip") {
-    return fail("--on-bad-row must be error or skip");
-  }
   return true;
 }
 
@@ -112,7 +109,7 @@ ObserveFileSummary ObserveFile(const ObserveFileOptions& options) {
   std::string error;
   if (!options.IsValid(&error)) throw Error(error);
   data::ReadOptions ro;
-  ro.on_bad_row = data::StringToOnBadRow(options.on_bad_row);
+  ro.on_bad_row = options.on_bad_row;
   ro.dt = options.dt;
   data::ReadSummary rs;
   const data::Dataset ds = data::ReadDataset({options.data}, ro, &rs);
@@ -141,7 +138,7 @@ ObserveFileSummary ObserveFile(const ObserveFileOptions& options) {
   const ObserverRun run = RunMomentumObserver(model, mo, q, qd, tau);
 
   ObserveFileSummary s;
-  s.samples = static_cast<long>(q.size());
+  s.samples = static_cast<std::int64_t>(q.size());
   s.dt = t.dt;
   s.contact = run.contact;
   s.contact_time = run.contact_time;

@@ -25,15 +25,14 @@ using ::testing::HasSubstr;
 // τ̂_f = [f_c + (f_s − f_c) exp(−|q̇/v_s|^δ)] tanh(q̇/ε) + f_v q̇ + offset, by hand at
 // q̇ = 0.1: exp(−(0.1/0.05)^2) = exp(−4) = 0.018315639, tanh(10) = 0.99999999587.
 TEST(StribeckJointModel, FrictionByHand) {
-  StribeckJointModel::Parameters p;
-  p.inertia = 0.05;
-  p.f_c = 0.3;
-  p.f_s = 0.4;
-  p.f_v = 0.6;
-  p.v_s = 0.05;
-  p.delta = 2.0;
-  p.sign_epsilon = 0.01;
-  p.offset = 0.02;
+  StribeckJointModel::Parameters p{.inertia = 0.05,
+                                   .f_c = 0.3,
+                                   .f_v = 0.6,
+                                   .f_s = 0.4,
+                                   .v_s = 0.05,
+                                   .delta = 2.0,
+                                   .sign_epsilon = 0.01,
+                                   .offset = 0.02};
   const StribeckJointModel m(p);
   Eigen::VectorXd tau_f;
   m.Friction(Eigen::VectorXd::Zero(1), Eigen::VectorXd::Constant(1, 0.1), &tau_f);

@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 
+#include <cstdint>
 #include <string>
 
 #include "dynid/observer/dynamics_model.h"
@@ -41,17 +42,17 @@ class MomentumObserver {
 
   const Eigen::VectorXd& residual() const { return r_; }
   // Number of samples fed since the last reset (the index of the last one is samples() − 1).
-  long samples() const { return k_; }
+  std::int64_t samples() const { return k_; }
   // Contact detection: sample index and joint of the first threshold crossing, −1 if none yet.
-  long contact_sample() const { return contact_sample_; }
+  std::int64_t contact_sample() const { return contact_sample_; }
   int contact_joint() const { return contact_joint_; }
 
  private:
   const DynamicsModel& model_;
   Eigen::VectorXd gain_, threshold_;
   double dt_;
-  long k_ = 0;
-  long contact_sample_ = -1;
+  std::int64_t k_ = 0;
+  std::int64_t contact_sample_ = -1;
   int contact_joint_ = -1;
   Eigen::VectorXd p0_, S_, r_, q_prev_, qd_prev_, tau_prev_;
   // Scratch, preallocated so that Update does not allocate after the first call.
@@ -60,10 +61,10 @@ class MomentumObserver {
 };
 
 struct ObserverRun {
-  Eigen::MatrixXd r;          // samples × dof residuals
-  bool contact = false;       // a threshold was crossed
-  long contact_sample = -1;   // first sample with |r_j| > threshold_j
-  double contact_time = 0.0;  // contact_sample · dt [s]
+  Eigen::MatrixXd r;                 // samples × dof residuals
+  bool contact = false;              // a threshold was crossed
+  std::int64_t contact_sample = -1;  // first sample with |r_j| > threshold_j
+  double contact_time = 0.0;         // contact_sample · dt [s]
   int contact_joint = -1;
 };
 

@@ -6,11 +6,13 @@
 #ifndef DYNID_OBSERVER_OBSERVE_FILE_H_
 #define DYNID_OBSERVER_OBSERVE_FILE_H_
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "dynid/data/reader.h"
 #include "dynid/observer/dynamics_model.h"
 #include "dynid/plot/figure.h"
 
@@ -27,14 +29,14 @@ struct ObserveFileOptions {
   double dt = 0.0;         // 0: from the recording (its t column or estimate)
   double threshold = 0.0;  // contact threshold on |r · scale| (0 = no detection)
   double scale = 1.0;      // r · scale is compared with `external` (e.g. K_t: current → Nm)
-  std::string on_bad_row = "error";
+  data::OnBadRow on_bad_row = data::OnBadRow::kError;
   std::string out;  // CSV written atomically: t, r, r_scaled[, external] ("" = none)
 
   bool IsValid(std::string* error) const;
 };
 
 struct ObserveFileSummary {
-  long samples = 0;
+  std::int64_t samples = 0;
   double dt = 0.0;
   // Against `external` (NaN without it): RMSE and R² of r · scale.
   double rmse = 0.0;
