@@ -456,8 +456,9 @@ std::string ExpandEnvironment(const std::string& value, const std::string& sourc
       throw Error(fmt::format("{}: key '{}': unclosed '${{' in '{}'", source, key, value));
     }
     const std::string name = value.substr(open + 2, close - open - 2);
-    // NOLINTNEXTLINE(concurrency-mt-unsafe): read while a configuration loads, before any
-    // worker thread starts; nothing in dynid sets the environment.
+    // getenv: read while a configuration loads, before any worker thread starts; nothing in
+    // dynid sets the environment.
+    // NOLINTNEXTLINE(concurrency-mt-unsafe)
     const char* v = std::getenv(name.c_str());
     if (v == nullptr) {
       throw Error(

@@ -26,8 +26,8 @@
 
 // Provided by the sanitizer runtimes when built with them (the child of the sandbox below
 // clears libFuzzer's death callback); null otherwise.
-// NOLINTNEXTLINE(bugprone-reserved-identifier,cert-dcl37-c,cert-dcl51-cpp): the sanitizer
-// runtime's own API, declared under its own name.
+// A reserved identifier: the sanitizer runtime's own API, declared under its own name.
+// NOLINTNEXTLINE(bugprone-reserved-identifier,cert-dcl37-c,cert-dcl51-cpp)
 extern "C" void __sanitizer_set_death_callback(void (*)()) __attribute__((weak));
 
 namespace dynid::io {

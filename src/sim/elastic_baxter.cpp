@@ -85,8 +85,9 @@ const std::vector<double> kOffset = {-0.4817, 37.15, -0.6641, 0.5091, 0.06191, 0
 const double kRest[kJoints] = {-0.774, -0.804, -0.051, 1.854, 0.055, 0.536, -0.091};
 
 std::string DefaultUrdf() {
-  // NOLINTNEXTLINE(concurrency-mt-unsafe): read while the options are built, before any worker
-  // thread starts; nothing in dynid sets the environment.
+  // getenv: read while the options are built, before any worker thread starts; nothing in
+  // dynid sets the environment.
+  // NOLINTNEXTLINE(concurrency-mt-unsafe)
   const char* shared = std::getenv("DYNID_SHARED_DIR");
   return (std::filesystem::path(shared != nullptr ? shared : "../shared") / "robots" / "baxter" /
           "baxter.urdf")

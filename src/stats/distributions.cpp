@@ -225,9 +225,9 @@ double StudentizedRangeSf(double q, double k, double df, const StudentizedRangeO
   return 1.0 - StudentizedRangeCdf(q, k, df, options);
 }
 
-// NOLINTNEXTLINE(readability-function-cognitive-complexity): Brent's zero (Brent 1973, as in
-// R's zeroin.c) is one published iteration whose steps share the state a, b, c, d, e; it reads
-// best whole, next to its source.
+// Cognitive complexity: Brent's zero (Brent 1973, as in R's zeroin.c) is one published
+// iteration whose steps share the state a, b, c, d, e; it reads best whole, next to its source.
+// NOLINTNEXTLINE(readability-function-cognitive-complexity)
 double StudentizedRangeQuantile(double p, double k, double df,
                                 const StudentizedRangeOptions& options) {
   CheckTukeyArguments(k, df, options);
