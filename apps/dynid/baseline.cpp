@@ -52,9 +52,9 @@ void SetupBaselineCommand(CLI::App& app) {
   cmd->callback([a] {
     const sim::HexapodBaselineSummary s = sim::RunHexapodBaseline(a->o);
     if (a->json) {
-      std::printf("%s\n", s.ToJson().dump(2).c_str());
+      Print(s.ToJson().dump(2) + "\n");
     } else {
-      std::fputs(s.Report().c_str(), stdout);
+      Print(s.Report());
     }
   });
 }

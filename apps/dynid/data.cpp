@@ -127,14 +127,12 @@ void SetupDataCommand(CLI::App& app) {
         data::ReadDataset(info_flags->paths, ToReadOptions(*info_flags), &summary);
     const std::vector<data::TrajectoryInfo> described = data::DescribeDataset(d, summary);
     if (*json) {
-      std::fputs((InfoJson(described, summary).dump(2) + "\n").c_str(), stdout);
+      dynid::cli::Print(InfoJson(described, summary).dump(2) + "\n");
     } else {
-      std::fputs(data::FormatInfo(described).c_str(), stdout);
-      std::fputs(
+      dynid::cli::Print(data::FormatInfo(described));
+      dynid::cli::Print(
           fmt::format("{} trajectories, {} rows, {} bad rows dropped, read in {:.3f} s\n",
-                      d.trajectories.size(), summary.rows, summary.dropped_rows, summary.seconds)
-              .c_str(),
-          stdout);
+                      d.trajectories.size(), summary.rows, summary.dropped_rows, summary.seconds));
     }
   });
 
@@ -163,14 +161,12 @@ void SetupDataCommand(CLI::App& app) {
     const std::vector<std::string> files = data::WriteDataset(d, *out, w);
     for (const data::TrajectorySummary& t : summary.trajectories) {
       for (const data::DroppedRow& r : t.dropped) {
-        std::fputs(fmt::format("dropped: {}\n", r.message).c_str(), stdout);
+        dynid::cli::Print(fmt::format("dropped: {}\n", r.message));
       }
     }
-    std::fputs(
-        fmt::format("wrote {} trajectories ({} rows) to {} file{}: {}\n", d.trajectories.size(),
-                    summary.rows, files.size(), files.size() == 1 ? "" : "s", *out)
-            .c_str(),
-        stdout);
+    dynid::cli::Print(fmt::format("wrote {} trajectories ({} rows) to {} file{}: {}\n",
+                                  d.trajectories.size(), summary.rows, files.size(),
+                                  files.size() == 1 ? "" : "s", *out));
   });
 }
 

@@ -1,4 +1,5 @@
 // dynid excite: optimal Fourier excitation trajectories for identification.
+#include <fmt/format.h>
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
@@ -72,9 +73,8 @@ void SetupExciteCommand(CLI::App& app) {
         throw;
       }
     }
-    std::fputs(result.report.c_str(), stdout);
-    std::printf("wrote %ld samples to %s\n", static_cast<long>(result.samples.rows()),
-                out->c_str());
+    dynid::cli::Print(result.report);
+    dynid::cli::Print(fmt::format("wrote {} samples to {}\n", result.samples.rows(), *out));
   });
 }
 

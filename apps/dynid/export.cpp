@@ -1,5 +1,6 @@
 // dynid export: a trained model as a C99 header, a C++ header for the header-only runtime, or
 // JSON (docs/export.md). Thin: parse, call dynid::runtime, print.
+#include <fmt/format.h>
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
@@ -29,7 +30,7 @@ void RunExport(const ExportArgs& a) {
   std::string error;
   if (!o.IsValid(&error)) throw Error("--name: " + error);
   runtime::ExportModelFile(a.model, a.out, o);
-  std::printf("wrote %s (%s)\n", a.out.c_str(), runtime::ExportFormatToString(o.format));
+  Print(fmt::format("wrote {} ({})\n", a.out, runtime::ExportFormatToString(o.format)));
 }
 
 void SetupExportCommand(CLI::App& app) {

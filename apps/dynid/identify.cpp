@@ -53,19 +53,19 @@ void SetupIdentifyCommand(CLI::App& app) {
       const dynid::ident::LotoResult result = dynid::ident::RunIdentifyLoto(cfg);
       const std::string document = result.json.dump(2) + "\n";
       if (!out->empty()) dynid::io::WriteFileAtomic(*out, document);
-      std::fputs(*json ? document.c_str() : result.report.c_str(), stdout);
+      dynid::cli::Print(*json ? document : result.report);
       return;
     }
     const dynid::ident::IdentifyResult result = dynid::ident::RunIdentify(cfg);
     for (const std::string& w : result.warnings) {
-      std::fprintf(stderr, "dynid identify: warning: %s\n", w.c_str());
+      dynid::cli::Print("dynid identify: warning: " + w + "\n", stderr);
     }
     const std::string document = result.json.dump(2) + "\n";
     dynid::OutputSet outputs;  // both or neither
     if (!out->empty()) outputs.Write(*out, document);
     if (!residuals->empty()) outputs.Write(*residuals, dynid::ident::ResidualsCsv(result));
     outputs.Commit();
-    std::fputs(*json ? document.c_str() : result.report.c_str(), stdout);
+    dynid::cli::Print(*json ? document : result.report);
   });
 }
 

@@ -47,9 +47,27 @@ std::string DocsDir() {
   return "docs in the dynid sources";
 }
 
-}  // namespace
+// Each command's --help ends with its manual page. Appended: a command's own footer (simulate's
+// robot list) stays.
+void AddDocumentationFooters(CLI::App* app, const std::string& docs) {
+  for (CLI::App* command : app->get_subcommands([](CLI::App* /*command*/) { return true; })) {
+    const auto page = kCommandPages.find(command->get_name());
+    if (page == kCommandPages.end()) continue;
+    std::string footer = command->get_footer();
+    while (!footer.empty() && footer.back() == '\n') footer.pop_back();
+    if (!footer.empty()) footer += "\n\n";
+    footer += "Documentation: ";
+    footer += docs;
+    footer += "/";
+    footer += page->second;
+    command->footer(footer);
+  }
+}
 
-int main(int argc, char** argv) {
+// The program's work: builds the command line, runs the chosen command and returns the exit
+// code. CLI11's own outcomes (help, version, a bad command line) return here; dynid's errors
+// reach main.
+int Run(int argc, char** argv) {
   CLI::App app{
       "dynid: learn and identify the inverse dynamics of robots.\n"
       "Trains recurrent and feed-forward torque models (BRNN/GRU/LSTM/MLP/linear), identifies\n"
@@ -75,16 +93,7 @@ int main(int argc, char** argv) {
   std::stable_sort(registry.begin(), registry.end(),
                    [](const auto& a, const auto& b) { return a.order < b.order; });
   for (const auto& entry : registry) entry.setup(app);
-  for (CLI::App* command : app.get_subcommands([](CLI::App*) { return true; })) {
-    const auto page = kCommandPages.find(command->get_name());
-    if (page != kCommandPages.end()) {
-      // Appended: a command's own footer (simulate's robot list) stays.
-      std::string own = command->get_footer();
-      while (!own.empty() && own.back() == '\n') own.pop_back();
-      command->footer((own.empty() ? "" : own + "\n\n") + "Documentation: " + docs + "/" +
-                      page->second);
-    }
-  }
+  AddDocumentationFooters(&app, docs);
 
   try {
     app.parse(argc, argv);
@@ -104,12 +113,21 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     app.exit(e);
     return 2;
-  } catch (const dynid::Error& e) {
-    std::fprintf(stderr, "dynid: error: %s\n", e.what());
-    return 1;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "dynid: error: %s\n", dynid::EscapeMessage(e.what()).c_str());
-    return 1;
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // The error line is the last thing the program can say: if stderr fails too, nothing can.
+  try {
+    return Run(argc, argv);
+  } catch (const dynid::Error& e) {
+    (void)std::fprintf(stderr, "dynid: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    (void)std::fprintf(stderr, "dynid: error: %s\n", dynid::EscapeMessage(e.what()).c_str());
+    return 1;
+  }
 }

@@ -68,10 +68,10 @@ void SetupObserveCommand(CLI::App& app) {
     }
     const observer::ObserveFileSummary s = observer::ObserveFile(o);
     if (a->json) {
-      std::printf("%s\n", s.ToJson().dump(2).c_str());
+      Print(s.ToJson().dump(2) + "\n");
     } else {
-      std::fputs(s.Report().c_str(), stdout);
-      if (!o.out.empty()) std::printf("wrote %s\n", o.out.c_str());
+      Print(s.Report());
+      if (!o.out.empty()) Print("wrote " + o.out + "\n");
     }
   });
 }

@@ -39,7 +39,7 @@ std::pair<std::string, std::string> Labelled(const std::string& s, const char* o
 }
 
 void PrintWritten(const std::vector<std::filesystem::path>& written) {
-  for (const auto& f : written) std::printf("wrote %s\n", f.string().c_str());
+  for (const auto& f : written) Print("wrote " + f.string() + "\n");
 }
 
 void SetupPlotCommand(CLI::App& app) {

@@ -41,14 +41,15 @@ struct RbdArguments {
 
 void PrintReport(const std::vector<std::string>& joints, const stats::RegressionMetrics& m,
                  const std::string& title, std::FILE* to) {
-  std::fprintf(to, "%s\n", title.c_str());
-  std::fprintf(to, "  %-12s %10s %10s %10s\n", "joint", "MAE [Nm]", "RMSE [Nm]", "r2");
+  std::string text = title + "\n";
+  text += fmt::format("  {:<12} {:>10} {:>10} {:>10}\n", "joint", "MAE [Nm]", "RMSE [Nm]", "r2");
   for (size_t j = 0; j < joints.size(); ++j) {
-    std::fprintf(to, "  %-12s %10.4f %10.4f %10.4f\n", joints[j].c_str(), m.mae[j], m.rmse[j],
-                 m.r2[j]);
+    text += fmt::format("  {:<12} {:10.4f} {:10.4f} {:10.4f}\n", joints[j], m.mae[j], m.rmse[j],
+                        m.r2[j]);
   }
-  std::fprintf(to, "  %-12s %10.4f %10.4f %10.4f   (r2 global %.4f)\n", "mean", m.mae_mean,
-               m.rmse_mean, m.r2_mean, m.r2_global);
+  text += fmt::format("  {:<12} {:10.4f} {:10.4f} {:10.4f}   (r2 global {:.4f})\n", "mean",
+                      m.mae_mean, m.rmse_mean, m.r2_mean, m.r2_global);
+  Print(text, to);
 }
 
 void RunRbd(const RbdArguments& args) {
@@ -68,10 +69,9 @@ void RunRbd(const RbdArguments& args) {
   o.dt = args.dt;
   o.on_bad_row = data::StringToOnBadRow(args.on_bad_row);
   const physics::InverseDynamicsResult r = physics::RunInverseDynamics(o);
-  for (const std::string& m : r.skipped_rows)
-    std::fprintf(stderr, "dynid rbd: skipped %s\n", m.c_str());
-  std::fprintf(stderr, "dynid rbd: %s; qdd: %s\n", r.model_description.c_str(),
-               r.acceleration_description.c_str());
+  for (const std::string& m : r.skipped_rows) Print("dynid rbd: skipped " + m + "\n", stderr);
+  Print(fmt::format("dynid rbd: {}; qdd: {}\n", r.model_description, r.acceleration_description),
+        stderr);
   if (!r.total) return;
   if (args.report) {
     // With --json stdout holds the JSON document alone.
@@ -80,7 +80,7 @@ void RunRbd(const RbdArguments& args) {
     PrintReport(r.joints, *r.total,
                 fmt::format("all {} files ({} samples)", r.per_file.size(), r.samples), to);
   }
-  if (args.json) std::puts(r.Json().dump(2).c_str());
+  if (args.json) Print(r.Json().dump(2) + "\n");
 }
 
 void SetupRbdCommand(CLI::App& app) {

@@ -1,5 +1,6 @@
 // dynid reproduce: the four studies' tables and figures, our numbers beside the paper's. Thin:
 // parse, call dynid::reproduce, print.
+#include <fmt/format.h>
 #include <CLI/CLI.hpp>
 
 #include <atomic>
@@ -26,13 +27,14 @@ namespace {
 namespace fs = std::filesystem;
 
 std::atomic<bool> g_reproduce_stop{false};
-extern "C" void OnReproduceStopSignal(int) { g_reproduce_stop.store(true); }
+extern "C" void OnReproduceStopSignal(int /*signal*/) { g_reproduce_stop.store(true); }
 
 // The flags bind straight into the library's options (no second copy of its fields).
 struct ReproduceArgs {
   ReproduceArgs() { options.out = "runs/reproduce"; }
   std::string study;
   std::string experiments;
+  std::string backend = "local";  // reproduce::StringToSweepBackend's spellings
   bool quiet = false;
   reproduce::ReproduceOptions options;
 };
@@ -41,10 +43,18 @@ struct ReproduceArgs {
 // beside an installed program, else the source tree this program was built from.
 fs::path ExperimentsDir(const std::string& flag) {
   if (!flag.empty()) return flag;
-  if (const char* env = std::getenv("DYNID_EXPERIMENTS"); env != nullptr && *env != 0) return env;
-  const fs::path installed = sweep::SelfExecutable().parent_path() / "../share/dynid/experiments";
+  // NOLINTNEXTLINE(concurrency-mt-unsafe): read once by the CLI before any thread starts
+  if (const char* env = std::getenv("DYNID_EXPERIMENTS"); env != nullptr && *env != 0) {
+    return env;
+  }
+  fs::path installed = sweep::SelfExecutable().parent_path() / "../share/dynid/experiments";
   if (fs::is_directory(installed)) return installed;
   return DYNID_DEFAULT_EXPERIMENTS;
+}
+
+// Exit codes beyond main's 0/1/2: 130 for an interrupted reproduction.
+[[noreturn]] void ExitReproduce(int code) {
+  std::exit(code);  // NOLINT(concurrency-mt-unsafe): the CLI's only thread, studies finished
 }
 
 void Run(const ReproduceArgs& a) {
@@ -58,39 +68,45 @@ void Run(const ReproduceArgs& a) {
   reproduce::ReproduceOptions o = a.options;
   o.progress = !a.quiet;
   o.stop = &g_reproduce_stop;
+  o.backend = reproduce::StringToSweepBackend(a.backend);
   std::string error;
   if (!o.IsValid(&error)) throw Error(error);
   // Every manifest is read before anything runs: a typo fails in a second, not after an hour.
   std::vector<reproduce::Study> loaded;
+  loaded.reserve(studies.size());
   for (const std::string& s : studies) {
     loaded.push_back(reproduce::Study::FromFile(reproduce::FindStudy(s, experiments)));
   }
-  std::signal(SIGINT, OnReproduceStopSignal);
-  std::signal(SIGTERM, OnReproduceStopSignal);
+  // SIGINT and SIGTERM are valid signals: std::signal cannot fail here.
+  (void)std::signal(SIGINT, OnReproduceStopSignal);
+  (void)std::signal(SIGTERM, OnReproduceStopSignal);
   int failed = 0;
   bool interrupted = false;
   for (const reproduce::Study& study : loaded) {
     const reproduce::ReproduceSummary s = reproduce::Reproduce(study, o);
     int ran = 0;
     for (const reproduce::ItemSummary& i : s.items) ran += i.ran ? 1 : 0;
-    std::printf("%s: %d items run, %d failed, %.1f s; wrote %s\n", study.name.c_str(), ran,
-                s.failed(), s.seconds, s.readme.c_str());
+    Print(fmt::format("{}: {} items run, {} failed, {:.1f} s; wrote {}\n", study.name, ran,
+                      s.failed(), s.seconds, s.readme.string()));
     failed += s.failed();
     if (s.interrupted) {
       interrupted = true;
       break;
     }
   }
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
-  std::fflush(stdout);
+  (void)std::signal(SIGINT, SIG_DFL);
+  (void)std::signal(SIGTERM, SIG_DFL);
+  // The summaries before stderr's last word; main checks the final flush of a successful run,
+  // and a failed one exits non-zero anyway.
+  (void)std::fflush(stdout);
   if (interrupted) {
-    std::fprintf(stderr, "dynid: interrupted; run the same command again to resume\n");
-    std::exit(130);
+    Print("dynid: interrupted; run the same command again to resume\n", stderr);
+    ExitReproduce(130);
   }
   if (failed > 0) {
-    std::fprintf(stderr, "dynid: %d items failed (their errors are in the READMEs)\n", failed);
-    std::exit(1);
+    Print(fmt::format("dynid: {} items failed (their errors are in the READMEs)\n", failed),
+          stderr);
+    ExitReproduce(1);
   }
 }
 
@@ -112,7 +128,7 @@ void SetupReproduceCommand(CLI::App& app) {
   cmd->add_flag("--quick", a->options.quick,
                 "reduced sizes (few epochs, repeats, samples): tests the whole pipeline in "
                 "minutes; the numbers are not the paper's");
-  cmd->add_option("--backend", a->options.backend, "sweeps: local (default) or slurm")
+  cmd->add_option("--backend", a->backend, "sweeps: local (default) or slurm")
       ->check(CLI::IsMember({"local", "slurm"}));
   cmd->add_option("--only", a->options.only, "run one item (its id, e.g. fig4)");
   cmd->add_option("--baxter-test", a->options.baxter_test,

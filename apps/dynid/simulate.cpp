@@ -53,12 +53,13 @@ void SetupSimulateCommand(CLI::App& app) {
       const int percent = static_cast<int>(f * 100.0);
       if (show && percent != last) {
         last = percent;
-        std::fprintf(stderr, "\rsimulate: %3d%% (%s)        ", percent, label.c_str());
-        if (percent >= 100) std::fputc('\n', stderr);
+        // Progress is best-effort: a terminal that went away must not fail the simulation.
+        (void)std::fprintf(stderr, "\rsimulate: %3d%% (%s)        ", percent, label.c_str());
+        if (percent >= 100) (void)std::fputc('\n', stderr);
       }
     };
     const dynid::sim::SimulateSummary s = dynid::sim::RunSimulate(request, progress);
-    std::fputs(s.report.c_str(), stdout);
+    dynid::cli::Print(s.report);
   });
 }
 

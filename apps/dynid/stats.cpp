@@ -1,8 +1,8 @@
 // `dynid stats`: statistics of results tables (CSV, one row per run): per-group summaries,
 // one-way ANOVA, Tukey HSD and compact letter display. The work is done by dynid::stats; this
 // file parses options and prints (text or one JSON object).
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
@@ -46,8 +46,8 @@ stats::GroupedColumnOptions TableOptions(const StatsArguments& args, std::size_t
 
 void NoteSkipped(std::size_t skipped) {
   if (skipped > 0) {
-    std::fprintf(stderr, "dynid stats: left out %zu rows of failed runs (status is not ok)\n",
-                 skipped);
+    Print(fmt::format("dynid stats: left out {} rows of failed runs (status is not ok)\n", skipped),
+          stderr);
   }
 }
 
@@ -81,7 +81,7 @@ void RunAnova(const StatsArguments& args) {
   options.letter_order = stats::StringToLetterOrder(args.letters);
   const stats::GroupComparison c = stats::CompareGroups(groups, options);
   if (!args.json) {
-    std::fputs(stats::FormatGroupComparison(c, args.metric, args.group).c_str(), stdout);
+    Print(stats::FormatGroupComparison(c, args.metric, args.group));
     return;
   }
   Json out;
@@ -107,7 +107,7 @@ void RunAnova(const StatsArguments& args) {
   }
   out["letters"] = letters;
   out["groups"] = summary;
-  std::puts(out.dump(2).c_str());
+  Print(out.dump(2) + "\n");
 }
 
 void RunSummary(const StatsArguments& args) {
@@ -117,8 +117,7 @@ void RunSummary(const StatsArguments& args) {
   NoteSkipped(skipped);
   const auto summaries = stats::SummarizeGroups(groups);
   if (!args.json) {
-    std::fputs(stats::FormatGroupSummaries(groups, summaries, args.metric, args.group).c_str(),
-               stdout);
+    Print(stats::FormatGroupSummaries(groups, summaries, args.metric, args.group));
     return;
   }
   Json out;
@@ -130,7 +129,7 @@ void RunSummary(const StatsArguments& args) {
                                  {"q3", s.q3},   {"max", s.max}};
   }
   out["groups"] = per_group;
-  std::puts(out.dump(2).c_str());
+  Print(out.dump(2) + "\n");
 }
 
 void SetupStatsCommand(CLI::App& app) {

@@ -1,5 +1,6 @@
 // dynid sweep: run a sweep specification (axes over training-configuration keys) locally or on
 // a Slurm cluster, follow it, and report it. Thin: parse, call dynid::sweep, print.
+#include <fmt/format.h>
 #include <CLI/CLI.hpp>
 
 #include <atomic>
@@ -24,24 +25,28 @@ namespace {
 namespace fs = std::filesystem;
 
 std::atomic<bool> g_sweep_stop{false};
-extern "C" void OnSweepStopSignal(int) { g_sweep_stop.store(true); }
+extern "C" void OnSweepStopSignal(int /*signal*/) { g_sweep_stop.store(true); }
 
 struct SignalScope {
   SignalScope() {
-    std::signal(SIGINT, OnSweepStopSignal);
-    std::signal(SIGTERM, OnSweepStopSignal);
+    // SIGINT and SIGTERM are valid signals: std::signal cannot fail here.
+    (void)std::signal(SIGINT, OnSweepStopSignal);
+    (void)std::signal(SIGTERM, OnSweepStopSignal);
   }
   ~SignalScope() {
-    std::signal(SIGINT, SIG_DFL);
-    std::signal(SIGTERM, SIG_DFL);
+    (void)std::signal(SIGINT, SIG_DFL);
+    (void)std::signal(SIGTERM, SIG_DFL);
   }
+  SignalScope(const SignalScope&) = delete;
+  SignalScope& operator=(const SignalScope&) = delete;
 };
 
 // Exit codes beyond main's 0/1/2: 130 for an interrupted sweep or run.
 [[noreturn]] void ExitWith(int code) {
-  std::fflush(stdout);
-  std::fflush(stderr);
-  std::exit(code);
+  // The exit code already says the command failed; a failed flush cannot be reported better.
+  (void)std::fflush(stdout);
+  (void)std::fflush(stderr);
+  std::exit(code);  // NOLINT(concurrency-mt-unsafe): the CLI's only thread, workers joined
 }
 
 struct RunArgs {
@@ -66,58 +71,67 @@ void PrintFailures(const fs::path& dir) {
   int shown = 0;
   for (int i = 0; i < info.runs && shown < 10; ++i) {
     if (sweep::StateOf(dir, i) != sweep::RunState::kFailed) continue;
-    std::fprintf(stderr, "  r%04d failed: %s\n", i, sweep::FailureOf(dir, i).c_str());
+    Print(fmt::format("  r{:04d} failed: {}\n", i, sweep::FailureOf(dir, i)), stderr);
     ++shown;
   }
 }
 
-void RunSweep(const RunArgs& a) {
-  const sweep::SweepSpec spec = sweep::SweepSpec::FromFile(a.spec, a.sets);
-  const std::vector<sweep::RunSpec> runs = sweep::ExpandRuns(spec);
-  if (a.dry_run) {
-    std::printf("%s: %zu runs (%d points x %d repeats%s)\n", a.spec.c_str(), runs.size(),
-                spec.NumPoints(), spec.repeats,
-                spec.folds == sweep::FoldScheme::kNone ? "" : " x folds");
-    for (const sweep::RunSpec& r : runs) {
-      std::string labels;
-      const std::vector<std::string> cols = spec.AxisColumns();
-      for (size_t i = 0; i < cols.size(); ++i) {
-        labels += (labels.empty() ? "" : ", ") + cols[i] + "=" + r.labels[i];
-      }
-      std::printf("%s point %d repeat %d%s%s seeds %llu/%llu  %s\n", r.id().c_str(), r.point,
-                  r.repeat, r.fold.empty() ? "" : " fold ", r.fold.c_str(),
-                  static_cast<unsigned long long>(r.train_seed),
-                  static_cast<unsigned long long>(r.split_seed), labels.c_str());
+void PrintCounts(const sweep::SweepCounts& c) {
+  Print(
+      fmt::format("{} done, {} failed, {} left of {} runs\n", c.done, c.failed, c.left(), c.total));
+}
+
+// --dry-run: the runs the spec expands to, one line each.
+void PrintDryRun(const RunArgs& a, const sweep::SweepSpec& spec,
+                 const std::vector<sweep::RunSpec>& runs) {
+  Print(fmt::format("{}: {} runs ({} points x {} repeats{})\n", a.spec, runs.size(),
+                    spec.NumPoints(), spec.repeats,
+                    spec.folds == sweep::FoldScheme::kNone ? "" : " x folds"));
+  const std::vector<std::string> cols = spec.AxisColumns();
+  for (const sweep::RunSpec& r : runs) {
+    std::string labels;
+    for (size_t i = 0; i < cols.size(); ++i) {
+      if (!labels.empty()) labels += ", ";
+      labels += cols[i];
+      labels += "=";
+      labels += r.labels[i];
     }
-    return;
+    Print(fmt::format("{} point {} repeat {}{}{} seeds {}/{}  {}\n", r.id(), r.point, r.repeat,
+                      r.fold.empty() ? "" : " fold ", r.fold, r.train_seed, r.split_seed, labels));
   }
-  sweep::PrepareFolder(spec, runs, a.out, a.retry_failed);
-  if (a.backend == "slurm") {
-    sweep::SlurmOptions o;
-    o.partition = a.partition;
-    o.max_parallel = a.max_parallel;
-    o.threads = a.threads > 0 ? a.threads : 1;
-    o.program = a.program;
-    o.sbatch_args = a.sbatch;
-    const sweep::SlurmSubmission s = sweep::SubmitSlurm(a.out, o);
-    if (s.tasks == 0) {
-      std::printf("nothing to submit: every run of %s is finished, running or queued\n",
-                  a.out.c_str());
-    } else {
-      std::printf("submitted %d runs as Slurm job%s", s.tasks, s.job_ids.size() == 1 ? "" : "s");
-      for (const std::string& id : s.job_ids) std::printf(" %s", id.c_str());
-      std::printf(" (%s); follow with: dynid sweep status %s, or dynid sweep wait %s\n",
-                  s.scripts.front().c_str(), a.out.c_str(), a.out.c_str());
-    }
-    if (!a.wait) return;
-    sweep::WaitOptions w;
-    w.progress = !a.quiet;
-    const sweep::SweepCounts c = sweep::WaitSlurm(a.out, w);
-    std::printf("%d done, %d failed, %d left of %d runs\n", c.done, c.failed, c.left(), c.total);
-    if (c.failed > 0) PrintFailures(a.out);
-    if (c.failed > 0 || c.left() > 0) ExitWith(1);
-    return;
+}
+
+// --backend slurm: submit the prepared folder's runs (and with --wait, wait for them).
+void RunOnSlurm(const RunArgs& a) {
+  sweep::SlurmOptions o;
+  o.partition = a.partition;
+  o.max_parallel = a.max_parallel;
+  o.threads = a.threads > 0 ? a.threads : 1;
+  o.program = a.program;
+  o.sbatch_args = a.sbatch;
+  const sweep::SlurmSubmission s = sweep::SubmitSlurm(a.out, o);
+  if (s.tasks == 0) {
+    Print(
+        fmt::format("nothing to submit: every run of {} is finished, running or queued\n", a.out));
+  } else {
+    std::string line =
+        fmt::format("submitted {} runs as Slurm job{}", s.tasks, s.job_ids.size() == 1 ? "" : "s");
+    for (const std::string& id : s.job_ids) line += " " + id;
+    line += fmt::format(" ({}); follow with: dynid sweep status {}, or dynid sweep wait {}\n",
+                        s.scripts.front().string(), a.out, a.out);
+    Print(line);
   }
+  if (!a.wait) return;
+  sweep::WaitOptions w;
+  w.progress = !a.quiet;
+  const sweep::SweepCounts c = sweep::WaitSlurm(a.out, w);
+  PrintCounts(c);
+  if (c.failed > 0) PrintFailures(a.out);
+  if (c.failed > 0 || c.left() > 0) ExitWith(1);
+}
+
+// --backend local: run the prepared folder's runs here.
+void RunHere(const RunArgs& a) {
   sweep::LocalOptions o;
   o.jobs = a.jobs;
   o.threads = a.threads;
@@ -129,19 +143,35 @@ void RunSweep(const RunArgs& a) {
     SignalScope signals;
     s = sweep::RunLocal(a.out, o);
   }
-  std::printf("%s\n", s.BriefReport().c_str());
+  Print(s.BriefReport() + "\n");
   if (s.interrupted) {
-    std::fprintf(stderr, "dynid: sweep interrupted; run the same command again to resume\n");
+    Print("dynid: sweep interrupted; run the same command again to resume\n", stderr);
     ExitWith(130);
   }
   if (s.counts.failed > 0) {
-    std::fprintf(stderr, "dynid: %d runs failed (their errors are in %s/results.csv):\n",
-                 s.counts.failed, a.out.c_str());
+    Print(fmt::format("dynid: {} runs failed (their errors are in {}/results.csv):\n",
+                      s.counts.failed, a.out),
+          stderr);
     PrintFailures(a.out);
-    std::fprintf(stderr, "rerun them with --retry-failed\n");
+    Print("rerun them with --retry-failed\n", stderr);
     ExitWith(1);
   }
-  std::printf("wrote %s/results.csv\n", a.out.c_str());
+  Print(fmt::format("wrote {}/results.csv\n", a.out));
+}
+
+void RunSweep(const RunArgs& a) {
+  const sweep::SweepSpec spec = sweep::SweepSpec::FromFile(a.spec, a.sets);
+  const std::vector<sweep::RunSpec> runs = sweep::ExpandRuns(spec);
+  if (a.dry_run) {
+    PrintDryRun(a, spec, runs);
+    return;
+  }
+  sweep::PrepareFolder(spec, runs, a.out, a.retry_failed);
+  if (a.backend == "slurm") {
+    RunOnSlurm(a);
+  } else {
+    RunHere(a);
+  }
 }
 
 void RunOneCommand(const std::string& dir, int index, int threads) {
@@ -155,18 +185,19 @@ void RunOneCommand(const std::string& dir, int index, int threads) {
   }
   switch (outcome) {
     case sweep::RunOneOutcome::kDone:
-      std::printf("r%04d done\n", index);
+      Print(fmt::format("r{:04d} done\n", index));
       return;
     case sweep::RunOneOutcome::kAlreadyDone:
-      std::printf("r%04d was already done\n", index);
+      Print(fmt::format("r{:04d} was already done\n", index));
       return;
     case sweep::RunOneOutcome::kFailed:
-      std::fprintf(stderr, "dynid: r%04d failed: %s\n", index,
-                   sweep::FailureOf(dir, index).c_str());
+      Print(fmt::format("dynid: r{:04d} failed: {}\n", index, sweep::FailureOf(dir, index)),
+            stderr);
       ExitWith(1);
     case sweep::RunOneOutcome::kInterrupted:
-      std::fprintf(
-          stderr, "dynid: r%04d interrupted (checkpoint kept; it resumes when run again)\n", index);
+      Print(fmt::format("dynid: r{:04d} interrupted (checkpoint kept; it resumes when run again)\n",
+                        index),
+            stderr);
       ExitWith(130);
   }
 }
@@ -190,13 +221,13 @@ void StatusCommand(const std::string& dir, bool json) {
         {"title", info.title},  {"runs", c.total},      {"done", c.done},  {"failed", c.failed},
         {"running", c.running}, {"pending", c.pending}, {"left", c.left()}};
     if (queued >= 0) j["queued"] = std::max(0, queued);
-    std::printf("%s\n", j.dump(2).c_str());
+    Print(j.dump(2) + "\n");
     return;
   }
-  std::printf("%s (%s): %d done / %d running / %d failed / %d left of %d runs", info.title.c_str(),
-              dir.c_str(), c.done, c.running, c.failed, c.left(), c.total);
-  if (queued >= 0) std::printf(" (%d queued on Slurm)", std::max(0, queued));
-  std::printf("\n");
+  std::string line = fmt::format("{} ({}): {} done / {} running / {} failed / {} left of {} runs",
+                                 info.title, dir, c.done, c.running, c.failed, c.left(), c.total);
+  if (queued >= 0) line += fmt::format(" ({} queued on Slurm)", std::max(0, queued));
+  Print(line + "\n");
   if (c.failed > 0) PrintFailures(dir);
 }
 
@@ -292,7 +323,7 @@ void AddWaitCommand(CLI::App* sweep_cmd) {
       ->check(CLI::PositiveNumber);
   wait->callback([wdir, wopt] {
     const sweep::SweepCounts c = sweep::WaitSlurm(*wdir, *wopt);
-    std::printf("%d done, %d failed, %d left of %d runs\n", c.done, c.failed, c.left(), c.total);
+    PrintCounts(c);
     if (c.failed > 0) PrintFailures(*wdir);
     if (c.failed > 0 || c.left() > 0) ExitWith(1);
   });
@@ -326,8 +357,8 @@ void AddReportCommand(CLI::App* sweep_cmd) {
     ropt->out_dir = *rout;
     ropt->figures = !*no_figures;
     const sweep::ReportSummary s = sweep::WriteReport(*rdir, *ropt);
-    std::printf("wrote %s (%d rows of '%s', %zu figure files)\n", s.markdown.c_str(), s.rows,
-                s.eval.c_str(), s.figures.size());
+    Print(fmt::format("wrote {} ({} rows of '{}', {} figure files)\n", s.markdown.string(), s.rows,
+                      s.eval, s.figures.size()));
   });
 }
 

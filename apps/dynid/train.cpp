@@ -23,7 +23,7 @@ namespace dynid::cli {
 namespace {
 
 std::atomic<bool> g_stop{false};
-extern "C" void OnStopSignal(int) { g_stop.store(true); }
+extern "C" void OnStopSignal(int /*signal*/) { g_stop.store(true); }
 
 struct TrainArgs {
   std::string config;
@@ -45,15 +45,16 @@ void RunTrain(const TrainArgs& a) {
   // --quiet: warnings and errors only (the run's notes, such as the [physics] line, are info).
   if (a.quiet) spdlog::set_level(spdlog::level::warn);
   o.stop = &g_stop;
-  std::signal(SIGINT, OnStopSignal);
-  std::signal(SIGTERM, OnStopSignal);
+  // SIGINT and SIGTERM are valid signals: std::signal cannot fail here.
+  (void)std::signal(SIGINT, OnStopSignal);
+  (void)std::signal(SIGTERM, OnStopSignal);
   train::TrainSummary s = train::Train(tc, o);
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
+  (void)std::signal(SIGINT, SIG_DFL);
+  (void)std::signal(SIGTERM, SIG_DFL);
   if (s.termination == train::TrainTermination::kInterrupted) throw Error(s.message);
   if (a.quiet) return;  // the files are the result; warnings and errors still reach stderr
-  std::printf("%s\n", s.BriefReport().c_str());
-  std::printf("wrote %s/model.h5, metrics.json, history.csv\n", a.out.c_str());
+  Print(s.BriefReport() + "\n");
+  Print(fmt::format("wrote {}/model.h5, metrics.json, history.csv\n", a.out));
 }
 
 struct EvalArgs {
@@ -68,12 +69,14 @@ struct EvalArgs {
 // Every --model, loaded (an ensemble when there are several).
 std::vector<train::TrainedModel> LoadModels(const std::vector<std::string>& paths) {
   std::vector<train::TrainedModel> models;
+  models.reserve(paths.size());
   for (const std::string& p : paths) models.push_back(train::LoadTrainedModel(p));
   return models;
 }
 
 std::vector<const train::TrainedModel*> Pointers(const std::vector<train::TrainedModel>& models) {
   std::vector<const train::TrainedModel*> out;
+  out.reserve(models.size());
   for (const train::TrainedModel& m : models) out.push_back(&m);
   return out;
 }
@@ -87,17 +90,18 @@ void RunEval(const EvalArgs& a) {
       train::Evaluate(Pointers(models), a.data, o, train::StringToEnsembleCombine(a.combine));
   if (!e.dropped.empty()) {
     // On stderr, so that --json stays one document on stdout.
-    std::fprintf(stderr, "dynid eval: skipped %zu malformed rows (--on-bad-row skip):\n",
-                 e.dropped.size());
+    std::string note = fmt::format("dynid eval: skipped {} malformed rows (--on-bad-row skip):\n",
+                                   e.dropped.size());
     const std::size_t shown = std::min<std::size_t>(e.dropped.size(), 5);
-    for (std::size_t i = 0; i < shown; ++i) std::fprintf(stderr, "  %s\n", e.dropped[i].c_str());
+    for (std::size_t i = 0; i < shown; ++i) note += "  " + e.dropped[i] + "\n";
     if (shown < e.dropped.size())
-      std::fprintf(stderr, "  ... and %zu more\n", e.dropped.size() - shown);
+      note += fmt::format("  ... and {} more\n", e.dropped.size() - shown);
+    Print(note, stderr);
   }
   if (a.json) {
-    std::printf("%s\n", train::EvaluationJson(e).c_str());
+    Print(train::EvaluationJson(e) + "\n");
   } else {
-    std::fputs(train::EvaluationTable(e).c_str(), stdout);
+    Print(train::EvaluationTable(e));
   }
 }
 
@@ -121,12 +125,12 @@ void RunPredict(const PredictArgs& a) {
   }
   train::EvaluationOptions o;
   std::vector<std::vector<train::FilePrediction>> members;
+  members.reserve(models.size());
   for (const train::TrainedModel& m : models) members.push_back(train::PredictDataset(m, d, o));
   const std::vector<train::FilePrediction> p =
       train::CombinePredictions(members, train::StringToEnsembleCombine(a.combine));
   io::WriteFileAtomic(a.out, train::PredictionCsv(p.front(), models.front().columns.outputs));
-  std::printf("wrote %zu predictions to %s\n", static_cast<size_t>(p.front().predicted.rows()),
-              a.out.c_str());
+  Print(fmt::format("wrote {} predictions to {}\n", p.front().predicted.rows(), a.out));
 }
 
 void SetupTrainCommands(CLI::App& app) {

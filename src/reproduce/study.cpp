@@ -56,7 +56,7 @@ struct Reader {
   void Keys(const toml::table& t, const std::set<std::string>& allowed,
             const std::string& what) const {
     for (const auto& [k, v] : t) {
-      if (allowed.count(std::string(k.str())) == 0) {
+      if (!allowed.contains(std::string(k.str()))) {
         std::string list;
         for (const std::string& a : allowed) list += (list.empty() ? "" : ", ") + a;
         throw Error(
@@ -203,20 +203,21 @@ Item ReadItem(const Reader& r, const toml::table& t) {
   Item item;
   item.id = r.String(t, "id", true, "[[item]]");
   for (const char c : item.id) {
-    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_') {
+    if (std::isalnum(static_cast<unsigned char>(c)) == 0 && c != '-' && c != '_') {
       throw Error(fmt::format("{}: item id '{}' may hold letters, digits, '-' and '_' only",
                               r.At(t), item.id));
     }
   }
   item.title = r.String(t, "title", true, "[[item]]");
-  item.when = r.String(t, "when", false, "");
-  item.unless = r.String(t, "unless", false, "");
-  for (const std::string* c : {&item.when, &item.unless}) {
-    if (!c->empty() && *c != "baxter_test") {
-      throw Error(fmt::format("{}: item '{}': when/unless take \"baxter_test\" only, not '{}'",
-                              r.At(t), item.id, *c));
-    }
-  }
+  const auto condition = [&](const char* key) {
+    const std::string c = r.String(t, key, false, "");
+    if (c.empty()) return ItemCondition::kNone;
+    if (c == "baxter_test") return ItemCondition::kBaxterTest;
+    throw Error(fmt::format("{}: item '{}': when/unless take \"baxter_test\" only, not '{}'",
+                            r.At(t), item.id, c));
+  };
+  item.when = condition("when");
+  item.unless = condition("unless");
   for (const toml::table* s : r.Tables(t, "step")) item.steps.push_back(ReadStep(r, *s));
   if (const toml::node* s = t.get("sweep")) {
     if (!s->is_table()) throw Error(fmt::format("{}: 'sweep' must be a table", r.At(*s)));
@@ -298,7 +299,9 @@ std::string CommandLine(const std::vector<std::string>& args) {
 // Returns the exit status (128 + signal for a signal).
 int RunProgram(const fs::path& program, const std::vector<std::string>& args, const fs::path& cwd,
                const fs::path& out_path, const fs::path& log) {
-  std::fflush(nullptr);
+  // So that the child does not write our buffered output again; a failed flush of our own
+  // output is not the step's concern.
+  (void)std::fflush(nullptr);
   const pid_t pid = ::fork();
   if (pid < 0) throw Error(fmt::format("cannot start a step: fork: {}", ErrnoMessage(errno)));
   if (pid == 0) {
@@ -329,6 +332,19 @@ int RunProgram(const fs::path& program, const std::vector<std::string>& args, co
   return 1;
 }
 
+// Seconds recorded as text ("12.345\n"); empty: none recorded (a run that crashed).
+double RecordedSeconds(const std::string& text, const std::string& context) {
+  const size_t last = text.find_last_not_of(" \t\r\n");
+  if (last == std::string::npos) return 0.0;
+  const std::string number = text.substr(0, last + 1);
+  char* end = nullptr;
+  const double v = std::strtod(number.c_str(), &end);
+  if (end != number.c_str() + number.size()) {
+    throw Error(fmt::format("{}: '{}' is not a number of seconds", context, number));
+  }
+  return v;
+}
+
 std::string ReadText(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
   std::stringstream ss;
@@ -351,6 +367,37 @@ std::string LastLines(const fs::path& p, int n) {
   return out;
 }
 
+// A step's arguments, {placeholders} expanded; --quick adds the step's quick ones.
+std::vector<std::string> StepArgs(const Step& s, const Context& c, const fs::path& dir) {
+  std::vector<std::string> args;
+  for (const std::string& a : s.args) args.push_back(Expand(a, c, dir));
+  if (c.options->quick) {
+    for (const std::string& a : s.quick) args.push_back(Expand(a, c, dir));
+  }
+  return args;
+}
+
+// Runs step i (its command `line` in the log), its stdout to its file; returns its seconds.
+double RunStep(size_t i, const Step& s, const std::vector<std::string>& args,
+               const std::string& line, const Context& c, const fs::path& dir,
+               const fs::path& log) {
+  {
+    std::ofstream l(log, std::ios::app);
+    l << "$ " << line << "\n";
+  }
+  const fs::path out = s.stdout_file.empty() ? fs::path() : dir / s.stdout_file;
+  const fs::path tmp = out.empty() ? fs::path() : io::TemporaryPathFor(out);
+  const auto step_start = Clock::now();
+  const int code = RunProgram(c.program, args, dir, tmp, log);
+  const double step_seconds = Seconds(step_start);
+  if (code != 0) {
+    if (!tmp.empty()) fs::remove(tmp);
+    throw Error(fmt::format("step {} ({}) exited {}: {}", i + 1, s.where, code, LastLines(log, 1)));
+  }
+  if (!tmp.empty()) fs::rename(tmp, out);
+  return step_seconds;
+}
+
 // The steps of an item, each run once: a finished step leaves its command line in
 // .steps/<n>.done and is skipped while that line is unchanged (a changed step reruns it and
 // those after it).
@@ -363,38 +410,20 @@ std::vector<std::string> RunSteps(const Item& item, const Context& c, const fs::
   fs::create_directories(dir / ".steps");
   for (size_t i = 0; i < item.steps.size(); ++i) {
     const Step& s = item.steps[i];
-    std::vector<std::string> args;
-    for (const std::string& a : s.args) args.push_back(Expand(a, c, dir));
-    if (c.options->quick) {
-      for (const std::string& a : s.quick) args.push_back(Expand(a, c, dir));
-    }
+    const std::vector<std::string> args = StepArgs(s, c, dir);
     const std::string line =
         CommandLine(args) + (s.stdout_file.empty() ? "" : " > " + ShellQuote(s.stdout_file));
     commands.push_back(line);
     const fs::path done = dir / ".steps" / fmt::format("{}.done", i);
     const fs::path timing = dir / ".steps" / fmt::format("{}.seconds", i);
     if (!rerun_rest && fs::exists(done) && ReadText(done) == line + "\n") {
-      *seconds += std::atof(ReadText(timing).c_str());
+      *seconds += RecordedSeconds(ReadText(timing), timing.string());
       continue;
     }
     rerun_rest = true;
     fs::remove(done);
     if (c.options->stop != nullptr && c.options->stop->load()) throw Error("interrupted");
-    {
-      std::ofstream l(log, std::ios::app);
-      l << "$ " << line << "\n";
-    }
-    const fs::path out = s.stdout_file.empty() ? fs::path() : dir / s.stdout_file;
-    const fs::path tmp = out.empty() ? fs::path() : io::TemporaryPathFor(out);
-    const auto step_start = Clock::now();
-    const int code = RunProgram(c.program, args, dir, tmp, log);
-    const double step_seconds = Seconds(step_start);
-    if (code != 0) {
-      if (!tmp.empty()) fs::remove(tmp);
-      throw Error(
-          fmt::format("step {} ({}) exited {}: {}", i + 1, s.where, code, LastLines(log, 1)));
-    }
-    if (!tmp.empty()) fs::rename(tmp, out);
+    const double step_seconds = RunStep(i, s, args, line, c, dir, log);
     io::WriteFileAtomic(timing, fmt::format("{:.3f}\n", step_seconds));
     io::WriteFileAtomic(done, line + "\n");
     *seconds += step_seconds;
@@ -421,7 +450,7 @@ SweepOutcome RunSweep(const SweepItem& s, const Context& c, const fs::path& item
   std::vector<std::string> args = {
       "sweep", "run", "--spec", spec_path.string(), "--out", outcome.dir.string()};
   for (const std::string& o : overrides) {
-    args.push_back("--set");
+    args.emplace_back("--set");
     args.push_back(o);
   }
   outcome.command = CommandLine(args);
@@ -429,7 +458,7 @@ SweepOutcome RunSweep(const SweepItem& s, const Context& c, const fs::path& item
   const std::vector<sweep::RunSpec> runs = sweep::ExpandRuns(spec);
   sweep::PrepareFolder(spec, runs, outcome.dir, /*retry_failed=*/true);
   sweep::SweepCounts counts;
-  if (c.options->backend == "slurm") {
+  if (c.options->backend == SweepBackend::kSlurm) {
     sweep::SlurmOptions so;
     so.program = c.program;
     sweep::SubmitSlurm(outcome.dir, so);
@@ -592,6 +621,7 @@ Stats MetricOf(const sweep::Table& t, const std::vector<const std::vector<std::s
   const int m = t.Find(metric);
   if (m < 0) throw Error(fmt::format("{}: results.csv has no column '{}'", context, metric));
   std::vector<double> v;
+  v.reserve(rows.size());
   for (const auto* row : rows) v.push_back(Number((*row)[static_cast<size_t>(m)], context));
   return Summarise(v);
 }
@@ -601,6 +631,23 @@ std::string Cell(std::string s) {
     if (ch == '|' || ch == '\n') ch = ' ';
   }
   return s;
+}
+
+// The header and rule lines of SweepTableMarkdown's table.
+std::string SweepTableHeader(const SweepItem& s, const std::string& metric,
+                             const std::vector<std::string>& columns, bool with_paper) {
+  std::string header = fmt::format("| `{}` |", s.group), rule = "|---|";
+  if (with_paper) {
+    header +=
+        fmt::format(" paper{} |", s.paper_column.empty() ? "" : " (" + Cell(s.paper_column) + ")");
+    rule += "---|";
+  }
+  for (const std::string& col : columns) {
+    header += col.empty() ? fmt::format(" ours: {} |", metric)
+                          : fmt::format(" ours: {}, {} |", metric, Cell(col));
+    rule += "---|";
+  }
+  return header + "\n" + rule + "\n";
 }
 
 // The item's table of one sweep metric: a row per value of `group`, the paper's figure (for the
@@ -627,25 +674,14 @@ std::string SweepTableMarkdown(const sweep::Table& table, const SweepItem& s,
     add(&groups, (*row)[g]);
     if (k) add(&columns, (*row)[*k]);
   }
-  if (!k) columns.push_back("");
+  if (!k) columns.emplace_back();
   std::string filters;
   for (const std::string& w : where) filters += (filters.empty() ? "" : ", ") + w;
   std::string md = fmt::format("`{}` on {}{}, per `{}`{}:\n\n", metric,
                                eval == "*" ? "every evaluation set" : eval,
                                filters.empty() ? "" : " (" + filters + ")", s.group,
                                k ? fmt::format(" and `{}`", s.columns) : "");
-  std::string header = fmt::format("| `{}` |", s.group), rule = "|---|";
-  if (with_paper) {
-    header +=
-        fmt::format(" paper{} |", s.paper_column.empty() ? "" : " (" + Cell(s.paper_column) + ")");
-    rule += "---|";
-  }
-  for (const std::string& col : columns) {
-    header += col.empty() ? fmt::format(" ours: {} |", metric)
-                          : fmt::format(" ours: {}, {} |", metric, Cell(col));
-    rule += "---|";
-  }
-  md += header + "\n" + rule + "\n";
+  md += SweepTableHeader(s, metric, columns, with_paper);
   for (const std::string& label : groups) {
     std::string line = fmt::format("| {} |", Cell(label));
     if (with_paper) {
@@ -713,7 +749,7 @@ void SumRunWallTimes(const sweep::Table& table, ItemProgress* p) {
   std::set<std::string> seen;
   for (const auto& row : table.rows) {
     if (run < 0 || wall < 0 || !seen.insert(row[static_cast<size_t>(run)]).second) continue;
-    p->run_seconds += std::atof(row[static_cast<size_t>(wall)].c_str());
+    p->run_seconds += RecordedSeconds(row[static_cast<size_t>(wall)], "results.csv wall_seconds");
     ++p->runs;
   }
 }
@@ -723,10 +759,10 @@ void AppendSweepTables(const SweepItem& s, const SweepOutcome& sw, const sweep::
                        const Context& c, const fs::path& study_out, std::string* body) {
   const std::vector<std::string>& where = c.options->quick ? s.quick_where : s.where;
   const std::string eval = s.eval == "*" ? "*" : sw.report.eval;
-  *body += SweepTableMarkdown(table, s, s.metric, eval, where, /*paper=*/true);
+  *body += SweepTableMarkdown(table, s, s.metric, eval, where, /*with_paper=*/true);
   *body += FiguresMarkdown(sw.report, study_out);
   for (size_t k = 0; k < s.also.size(); ++k) {
-    *body += SweepTableMarkdown(table, s, s.also[k], eval, where, /*paper=*/false);
+    *body += SweepTableMarkdown(table, s, s.also[k], eval, where, /*with_paper=*/false);
     *body += FiguresMarkdown(sw.also[k], study_out, /*metric_only=*/true);
   }
 }
@@ -898,17 +934,34 @@ Study Study::FromFile(const fs::path& path) {
 }
 
 fs::path FindStudy(const std::string& name_or_path, const fs::path& experiments_dir) {
-  const fs::path as_path(name_or_path);
+  fs::path as_path(name_or_path);
   if (fs::is_regular_file(as_path)) return as_path;
   if (fs::is_directory(as_path) && fs::is_regular_file(as_path / "reproduce.toml")) {
     return as_path / "reproduce.toml";
   }
-  const fs::path file = experiments_dir / name_or_path / "reproduce.toml";
+  fs::path file = experiments_dir / name_or_path / "reproduce.toml";
   if (fs::is_regular_file(file)) return file;
   std::string known;
   for (const std::string& n : StudyNames()) known += (known.empty() ? "" : ", ") + n;
   throw Error(fmt::format("no study '{}' (no {}); the studies are: {}, all", name_or_path,
                           file.string(), known));
+}
+
+const char* SweepBackendToString(SweepBackend backend) {
+  switch (backend) {
+    case SweepBackend::kSlurm:
+      return "slurm";
+    case SweepBackend::kLocal:
+      break;
+  }
+  return "local";
+}
+
+SweepBackend StringToSweepBackend(const std::string& name) {
+  for (const SweepBackend b : {SweepBackend::kLocal, SweepBackend::kSlurm}) {
+    if (name == SweepBackendToString(b)) return b;
+  }
+  throw Error(fmt::format("--backend must be local or slurm, not '{}'", name));
 }
 
 bool ReproduceOptions::IsValid(std::string* error) const {
@@ -917,9 +970,6 @@ bool ReproduceOptions::IsValid(std::string* error) const {
     return false;
   };
   if (out.empty()) return fail("--out must name a folder");
-  if (backend != "local" && backend != "slurm") {
-    return fail(fmt::format("--backend must be local or slurm, not '{}'", backend));
-  }
   if (jobs < 0) return fail("--jobs must be >= 0 (0: automatic)");
   if (!baxter_test.empty() && !fs::is_directory(baxter_test)) {
     return fail(
@@ -954,9 +1004,11 @@ Context MakeContext(const Study& study, const ReproduceOptions& options) {
   c.study = &study;
   c.options = &options;
   c.program = options.program.empty() ? sweep::SelfExecutable() : options.program;
+  // NOLINTNEXTLINE(concurrency-mt-unsafe): read before the study starts any thread or child
+  const char* env = std::getenv("DYNID_SHARED_DIR");
   if (!options.shared.empty()) {
     c.shared = fs::absolute(options.shared);
-  } else if (const char* env = std::getenv("DYNID_SHARED_DIR"); env != nullptr && *env != 0) {
+  } else if (env != nullptr && *env != 0) {
     c.shared = fs::absolute(env);
   } else {
     c.shared = fs::weakly_canonical(study.dir / "../../../shared");
@@ -968,7 +1020,8 @@ Context MakeContext(const Study& study, const ReproduceOptions& options) {
 bool SkipsItem(const Item& item, const ReproduceOptions& options) {
   const bool has_test = !options.baxter_test.empty();
   return (!options.only.empty() && item.id != options.only) ||
-         (item.when == "baxter_test" && !has_test) || (item.unless == "baxter_test" && has_test);
+         (item.when == ItemCondition::kBaxterTest && !has_test) ||
+         (item.unless == ItemCondition::kBaxterTest && has_test);
 }
 
 // Runs the study's items in order, each finished one's section written to items/ID.md; stops
@@ -987,16 +1040,17 @@ void RunItems(const Study& study, const ReproduceOptions& options, const Context
       break;
     }
     if (options.progress) {
-      std::fprintf(stderr, "reproduce %s: %s ...\n", study.name.c_str(), item.id.c_str());
+      // Progress is best-effort: a terminal that went away must not stop the study.
+      (void)std::fprintf(stderr, "reproduce %s: %s ...\n", study.name.c_str(), item.id.c_str());
     }
     ItemResult r = RunItem(item, c, study_out);
     if (!r.summary.ok && options.stop != nullptr && options.stop->load()) {
       summary->interrupted = true;
     }
     if (options.progress) {
-      std::fprintf(stderr, "reproduce %s: %s %s (%.1f s)%s%s\n", study.name.c_str(),
-                   item.id.c_str(), r.summary.ok ? "done" : "FAILED", r.summary.seconds,
-                   r.summary.ok ? "" : ": ", r.summary.error.c_str());
+      (void)std::fprintf(stderr, "reproduce %s: %s %s (%.1f s)%s%s\n", study.name.c_str(),
+                         item.id.c_str(), r.summary.ok ? "done" : "FAILED", r.summary.seconds,
+                         r.summary.ok ? "" : ": ", r.summary.error.c_str());
     }
     summary->items.push_back(r.summary);
     // Each finished item keeps its section, so an interrupted run's README shows what is done.
@@ -1012,8 +1066,8 @@ std::string ItemStatus(const Item& item, const ReproduceSummary& summary, const 
     return it->ok ? fmt::format("done ({:.1f} s)", it->recorded_seconds) : "**failed**";
   }
   if (fs::exists(section)) return "from an earlier run";
-  if (item.when == "baxter_test") return "needs --baxter-test";
-  if (item.unless == "baxter_test") return "replaced by the --baxter-test item";
+  if (item.when == ItemCondition::kBaxterTest) return "needs --baxter-test";
+  if (item.unless == ItemCondition::kBaxterTest) return "replaced by the --baxter-test item";
   return "not run";
 }
 

@@ -303,7 +303,7 @@ std::string DenseChain(const ModelData& m, const std::string& N, size_t first,
   std::string s;
   std::string in = x0;
   for (size_t i = first; i < m.layers.size(); ++i) {
-    const std::string out = i + 1 == m.layers.size() ? "yn" : (i % 2 ? "da" : "db");
+    const std::string out = i + 1 == m.layers.size() ? "yn" : (i % 2 != 0 ? "da" : "db");
     s += DenseCall(m, N, i, in, out);
     in = out;
   }
@@ -507,7 +507,7 @@ std::string CParameters(const ModelData& m, const std::string& N) {
   }
   if (!m.rbd_inputs.empty()) {
     s += fmt::format("static const int {}_rbd_[{}] = {{", N, NO);
-    for (int j = 0; j < NO; ++j) s += fmt::format("{}{}", j ? ", " : "", m.rbd_inputs[j]);
+    for (int j = 0; j < NO; ++j) s += fmt::format("{}{}", j != 0 ? ", " : "", m.rbd_inputs[j]);
     s += "};\n";
   }
   return s;
@@ -662,13 +662,13 @@ std::string Quote(const std::string& text) {
 
 std::string Strings(const std::vector<std::string>& v) {
   std::string s = "{";
-  for (size_t i = 0; i < v.size(); ++i) s += fmt::format("{}{}", i ? ", " : "", Quote(v[i]));
+  for (size_t i = 0; i < v.size(); ++i) s += fmt::format("{}{}", i != 0 ? ", " : "", Quote(v[i]));
   return s + "}";
 }
 
 std::string Doubles(const std::vector<double>& v) {
   std::string s = "{";
-  for (size_t i = 0; i < v.size(); ++i) s += fmt::format("{}{}", i ? ", " : "", v[i]);
+  for (size_t i = 0; i < v.size(); ++i) s += fmt::format("{}{}", i != 0 ? ", " : "", v[i]);
   return s + "}";
 }
 
@@ -762,9 +762,9 @@ std::string CppHeader(const ModelData& m, const std::string& N) {
 }
 
 bool IsIdentifier(const std::string& s) {
-  if (s.empty() || std::isdigit(static_cast<unsigned char>(s[0]))) return false;
+  if (s.empty() || std::isdigit(static_cast<unsigned char>(s[0])) != 0) return false;
   return std::all_of(s.begin(), s.end(), [](char c) {
-    return std::isalnum(static_cast<unsigned char>(c)) || c == '_';
+    return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_';
   });
 }
 
@@ -783,13 +783,12 @@ const char* ExportFormatToString(ExportFormat format) {
 }
 
 bool StringToExportFormat(const std::string& name, ExportFormat* format) {
-  for (ExportFormat f : {ExportFormat::kC, ExportFormat::kCpp, ExportFormat::kJson}) {
-    if (name == ExportFormatToString(f)) {
-      *format = f;
-      return true;
-    }
-  }
-  return false;
+  const auto all = {ExportFormat::kC, ExportFormat::kCpp, ExportFormat::kJson};
+  const auto* it = std::find_if(all.begin(), all.end(),
+                                [&](ExportFormat f) { return name == ExportFormatToString(f); });
+  if (it == all.end()) return false;
+  *format = *it;
+  return true;
 }
 
 bool ExportOptions::IsValid(std::string* error) const {

@@ -50,7 +50,7 @@ bool SpansDecades(const std::vector<double>& v) {
 std::string FileStem(const std::string& key) {
   std::string s = key;
   for (char& c : s) {
-    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-') c = '_';
+    if (std::isalnum(static_cast<unsigned char>(c)) == 0 && c != '-') c = '_';
   }
   return s;
 }
@@ -153,6 +153,39 @@ std::string ComparisonMarkdown(const Comparison& c, const std::string& axis,
   return md + "\n";
 }
 
+// Sums and counts of a loss per epoch, over runs.
+using EpochSums = std::map<int, std::pair<double, int>>;
+
+// Adds one run's history.csv (if it has one) to the training and validation sums.
+void AddRunHistory(const fs::path& history, EpochSums* tr, EpochSums* va) {
+  std::error_code ec;
+  if (!fs::is_regular_file(history, ec)) return;
+  const Table t = ReadCsvFile(history, false);
+  const int e = t.Find("epoch"), a = t.Find("train_loss"), b = t.Find("val_loss");
+  if (e < 0 || a < 0 || b < 0) return;
+  const auto add = [](EpochSums* sums, double epoch, double x) {
+    auto& acc = (*sums)[static_cast<int>(epoch)];
+    acc.first += x;
+    ++acc.second;
+  };
+  for (const auto& r : t.rows) {
+    double epoch, x, y;
+    if (!ParseNumber(r[static_cast<size_t>(e)], &epoch)) continue;
+    if (ParseNumber(r[static_cast<size_t>(a)], &x) && std::isfinite(x)) add(tr, epoch, x);
+    if (ParseNumber(r[static_cast<size_t>(b)], &y) && std::isfinite(y)) add(va, epoch, y);
+  }
+}
+
+// The mean loss per epoch as a line.
+plot::Series MeanCurve(const std::string& label, const EpochSums& sums) {
+  plot::Series s{label, {}, {}, {}, "line"};
+  for (const auto& [epoch, acc] : sums) {
+    s.x.push_back(epoch);
+    s.y.push_back(acc.first / acc.second);
+  }
+  return s;
+}
+
 // Training curves: mean over a point's runs of each epoch's losses.
 plot::Figure CurvesFigure(const fs::path& dir, const std::vector<Sample>& samples,
                           const std::vector<std::string>& axes, int max_points) {
@@ -165,40 +198,14 @@ plot::Figure CurvesFigure(const fs::path& dir, const std::vector<Sample>& sample
   int shown = 0;
   for (const auto& [key, runs] : points) {
     if (shown++ >= max_points) break;
-    std::map<int, std::pair<double, int>> tr, va;
+    EpochSums tr, va;
     for (const Sample* s : runs) {
-      const fs::path h = dir / "runs" / fmt::format("r{:04d}", s->run) / "history.csv";
-      std::error_code ec;
-      if (!fs::is_regular_file(h, ec)) continue;
-      const Table t = ReadCsvFile(h, false);
-      const int e = t.Find("epoch"), a = t.Find("train_loss"), b = t.Find("val_loss");
-      if (e < 0 || a < 0 || b < 0) continue;
-      for (const auto& r : t.rows) {
-        double epoch, x, y;
-        if (!ParseNumber(r[static_cast<size_t>(e)], &epoch)) continue;
-        if (ParseNumber(r[static_cast<size_t>(a)], &x) && std::isfinite(x)) {
-          auto& acc = tr[static_cast<int>(epoch)];
-          acc.first += x;
-          ++acc.second;
-        }
-        if (ParseNumber(r[static_cast<size_t>(b)], &y) && std::isfinite(y)) {
-          auto& acc = va[static_cast<int>(epoch)];
-          acc.first += y;
-          ++acc.second;
-        }
-      }
+      AddRunHistory(dir / "runs" / fmt::format("r{:04d}", s->run) / "history.csv", &tr, &va);
     }
     const std::string label = Join(axes, runs.front()->labels, axes.size());
-    plot::Series st{label.empty() ? "runs" : label, {}, {}, {}, "line"};
-    plot::Series sv = st;
-    for (const auto& [epoch, acc] : tr) {
-      st.x.push_back(epoch);
-      st.y.push_back(acc.first / acc.second);
-    }
-    for (const auto& [epoch, acc] : va) {
-      sv.x.push_back(epoch);
-      sv.y.push_back(acc.first / acc.second);
-    }
+    const std::string name = label.empty() ? "runs" : label;
+    plot::Series st = MeanCurve(name, tr);
+    plot::Series sv = MeanCurve(name, va);
     if (!st.x.empty()) train.series.push_back(std::move(st));
     if (!sv.x.empty()) val.series.push_back(std::move(sv));
   }
@@ -525,6 +532,7 @@ ReportSummary WriteReport(const fs::path& dir, const ReportOptions& options) {
   const std::vector<std::string>& axes = info.axes;
   CheckGroupAxis(dir, axes, options.group);
   std::vector<int> axis_cols;
+  axis_cols.reserve(axes.size());
   for (const std::string& a : axes) axis_cols.push_back(t.Find(a));
   int failed = 0;
   const std::vector<Sample> samples =

@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -33,6 +34,7 @@
 #include "dynid/train/evaluate.h"
 #include "dynid/train/model_store.h"
 #include "dynid/train/trainer.h"
+#include "sweep/process_internal.h"
 
 namespace dynid::sweep {
 namespace {
@@ -309,7 +311,7 @@ void PrepareFolder(const SweepSpec& spec, const std::vector<RunSpec>& runs, cons
     const std::set<std::string> ours = {"runs", "spec.toml", ".sweep.lock"};
     for (const auto& entry : fs::directory_iterator(dir, ec)) {
       const std::string name = entry.path().filename().string();
-      if (ours.count(name) == 0) {
+      if (!ours.contains(name)) {
         throw Error(
             fmt::format("{}: not empty and holds no sweep (found '{}'): choose a new or "
                         "empty --out folder",
@@ -593,11 +595,130 @@ std::string LocalSummary::BriefReport() const {
       threads == 1 ? "" : "s", seconds, overhead_mean_seconds, overhead_max_seconds);
 }
 
+namespace internal {
+namespace {
+
+// write(2) until done or failed: async-signal-safe, for a forked child before exec. The child
+// has nobody to report a failed write to (it exits 127 either way).
+void WriteAll(int fd, const char* text, std::size_t size) noexcept {
+  while (size > 0) {
+    const ssize_t written = ::write(fd, text, size);
+    if (written <= 0) return;
+    text += written;
+    size -= static_cast<std::size_t>(written);
+  }
+}
+
+// The forked child, up to exec: only async-signal-safe calls (everything it needs was prepared
+// before the fork). Never returns.
+[[noreturn]] void ExecChild(char* const* argv, const char* log, const std::string& exec_failed,
+                            const ProcessOptions& o) noexcept {
+  if (o.die_with != 0) {
+    // Die with the coordinator, whatever kills it.
+    (void)::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (::getppid() != o.die_with) ::_exit(127);
+  }
+  if (log != nullptr) {
+    const int fd = ::open(log, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+    if (fd >= 0) {
+      ::dup2(fd, 1);
+      ::dup2(fd, 2);
+    }
+  }
+  if (o.stdout_fd >= 0) ::dup2(o.stdout_fd, 1);
+  if (o.stderr_to_null) {
+    const int null_err = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
+    if (null_err >= 0) ::dup2(null_err, 2);
+  }
+  if (o.stdin_from_null) {
+    const int null_in = ::open("/dev/null", O_RDONLY);
+    if (null_in >= 0) ::dup2(null_in, 0);
+  }
+  // Valid signals: signal() cannot fail here.
+  (void)::signal(SIGINT, SIG_DFL);
+  (void)::signal(SIGTERM, SIG_DFL);
+  if (o.search_path) {
+    ::execvp(argv[0], argv);
+  } else {
+    ::execv(argv[0], argv);
+  }
+  // strerrordesc_np: the text of strerror from a static table, without its locale and buffer.
+  const char* reason = strerrordesc_np(errno);
+  if (reason == nullptr) reason = "unknown error";
+  WriteAll(2, exec_failed.data(), exec_failed.size());
+  WriteAll(2, reason, std::strlen(reason));
+  WriteAll(2, "\n", 1);
+  ::_exit(127);
+}
+
+}  // namespace
+
+pid_t StartProcess(const std::vector<std::string>& argv, const ProcessOptions& options) {
+  if (argv.empty()) throw Error("StartProcess: no program");
+  std::vector<std::string> args = argv;  // execvp takes char* const*
+  std::vector<char*> pointers;
+  pointers.reserve(args.size() + 1);
+  for (std::string& a : args) pointers.push_back(a.data());
+  pointers.push_back(nullptr);
+  const std::string log = options.log.string();
+  const std::string exec_failed = "cannot execute " + argv.front() + ": ";
+  // So that the child does not write the parent's buffered output again. A failed flush of
+  // the parent's own output is not the child's concern.
+  (void)std::fflush(nullptr);
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    throw Error(fmt::format("cannot start {}: fork: {}", argv.front(), ErrnoMessage(errno)));
+  }
+  if (pid == 0)
+    ExecChild(pointers.data(), log.empty() ? nullptr : log.c_str(), exec_failed, options);
+  return pid;
+}
+
+CapturedOutput RunCaptured(const std::vector<std::string>& argv, bool stderr_to_null) {
+  int fds[2];
+  if (::pipe2(fds, O_CLOEXEC) != 0) {
+    throw Error(fmt::format("cannot run {}: pipe: {}", argv.front(), ErrnoMessage(errno)));
+  }
+  ProcessOptions o;
+  o.stdout_fd = fds[1];
+  o.stderr_to_null = stderr_to_null;
+  pid_t pid = -1;
+  try {
+    pid = StartProcess(argv, o);
+  } catch (...) {
+    ::close(fds[0]);
+    ::close(fds[1]);
+    throw;
+  }
+  ::close(fds[1]);
+  CapturedOutput r;
+  char buffer[4096];
+  while (true) {
+    const ssize_t n = ::read(fds[0], buffer, sizeof buffer);
+    if (n > 0) {
+      r.out.append(buffer, static_cast<std::size_t>(n));
+    } else if (n == 0 || errno != EINTR) {
+      break;
+    }
+  }
+  ::close(fds[0]);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) {
+      throw Error(fmt::format("{}: waitpid: {}", argv.front(), ErrnoMessage(errno)));
+    }
+  }
+  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return r;
+}
+
+}  // namespace internal
+
 namespace {
 
 std::string Duration(double s) {
   if (!std::isfinite(s) || s < 0) return "?";
-  const auto t = static_cast<long>(std::llround(s));
+  const std::int64_t t = std::llround(s);
   if (t >= 3600) return fmt::format("{}h{:02d}m", t / 3600, (t % 3600) / 60);
   if (t >= 60) return fmt::format("{}m{:02d}s", t / 60, t % 60);
   return fmt::format("{}s", t);
@@ -609,29 +730,14 @@ struct Child {
 };
 
 pid_t Spawn(const fs::path& program, const fs::path& dir, int index, int threads, pid_t parent) {
-  const fs::path log = RunDir(dir, index) / "log.txt";
-  const std::string dir_s = dir.string(), index_s = std::to_string(index),
-                    threads_s = std::to_string(threads), program_s = program.string();
-  std::fflush(nullptr);
-  const pid_t pid = ::fork();
-  if (pid < 0) throw Error(fmt::format("cannot start a run: fork: {}", ErrnoMessage(errno)));
-  if (pid > 0) return pid;
-  // Child: die with the coordinator, whatever kills it.
-  ::prctl(PR_SET_PDEATHSIG, SIGKILL);
-  if (::getppid() != parent) ::_exit(127);
-  const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-  if (fd >= 0) {
-    ::dup2(fd, 1);
-    ::dup2(fd, 2);
-  }
-  const int null_in = ::open("/dev/null", O_RDONLY);
-  if (null_in >= 0) ::dup2(null_in, 0);
-  ::signal(SIGINT, SIG_DFL);
-  ::signal(SIGTERM, SIG_DFL);
-  ::execl(program_s.c_str(), program_s.c_str(), "sweep", "run-one", dir_s.c_str(), "--index",
-          index_s.c_str(), "--threads", threads_s.c_str(), static_cast<char*>(nullptr));
-  std::fprintf(stderr, "cannot execute %s: %s\n", program_s.c_str(), std::strerror(errno));
-  ::_exit(127);
+  internal::ProcessOptions o;
+  o.log = RunDir(dir, index) / "log.txt";
+  o.stdin_from_null = true;
+  o.die_with = parent;
+  o.search_path = false;  // a program without a '/' is one in the working folder
+  return internal::StartProcess({program.string(), "sweep", "run-one", dir.string(), "--index",
+                                 std::to_string(index), "--threads", std::to_string(threads)},
+                                o);
 }
 
 // What the child reported it spent on the work itself.
@@ -653,6 +759,12 @@ std::string LastLogLine(const fs::path& run_dir) {
   return last;
 }
 
+// strsignal's text ("Killed"), from glibc's static table: strsignal itself is not thread-safe.
+std::string SignalDescription(int signal) {
+  const char* description = sigdescr_np(signal);
+  return description != nullptr ? description : fmt::format("Unknown signal {}", signal);
+}
+
 // A child that ended without writing its rows (a crash, a signal): record the failure so that
 // the sweep goes on and the table says what happened.
 void RecordCrash(const fs::path& dir, int index, int status) {
@@ -661,7 +773,7 @@ void RecordCrash(const fs::path& dir, int index, int status) {
   if (fs::is_regular_file(run_dir / "rows.csv", ec)) return;
   const Json run = ReadJson(run_dir / "run.json");
   std::string why = WIFSIGNALED(status) ? fmt::format("killed by signal {} ({})", WTERMSIG(status),
-                                                      strsignal(WTERMSIG(status)))
+                                                      SignalDescription(WTERMSIG(status)))
                                         : fmt::format("exited with code {}", WEXITSTATUS(status));
   const std::string last = LastLogLine(run_dir);
   if (!last.empty()) why += ": " + last;
@@ -706,7 +818,7 @@ class RunQueue {
     for (size_t k = 0; k < pending_.size(); ++k) {
       if (started_[k]) continue;
       const auto it = after_.find(pending_[k]);
-      if (it == after_.end() || unfinished_.count(it->second) == 0) {
+      if (it == after_.end() || !unfinished_.contains(it->second)) {
         started_[k] = true;
         ++next_;
         return pending_[k];
@@ -755,12 +867,13 @@ class LocalProgress {
     const std::string line = fmt::format(
         "sweep: {} done / {} running / {} failed / {} left of {}, ETA {}", state.counts.done,
         state.running.size(), state.counts.failed, left, state.counts.total, Duration(eta));
+    // Progress is best-effort: a terminal that went away must not stop the sweep.
     if (tty_) {
-      std::fprintf(stderr, "\r%s\033[K", line.c_str());
+      (void)std::fprintf(stderr, "\r%s\033[K", line.c_str());
     } else {
-      std::fprintf(stderr, "%s\n", line.c_str());
+      (void)std::fprintf(stderr, "%s\n", line.c_str());
     }
-    std::fflush(stderr);
+    (void)std::fflush(stderr);
   }
 
  private:
@@ -844,11 +957,11 @@ LocalSummary RunLocal(const fs::path& dir, const LocalOptions& options) {
       progress.Print(false, state, queue, summary.jobs);
       continue;
     }
-    if (state.running.count(pid) == 0) continue;
+    if (!state.running.contains(pid)) continue;
     ChildEnded(dir, pid, status, &queue, &state);
     progress.Print(true, state, queue, summary.jobs);
   }
-  if (tty) std::fputs("\n", stderr);
+  if (tty) (void)std::fputs("\n", stderr);  // ends the progress line; best-effort
   summary.interrupted = state.stopping;
   summary.counts = CountRuns(dir);
   if (summary.counts.left() == 0) RebuildResults(dir);

@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -13,10 +14,12 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 #include "dynid/core/error.h"
 #include "dynid/io/atomic_file.h"
 #include "dynid/io/file_lock.h"
+#include "sweep/process_internal.h"
 
 namespace dynid::sweep {
 namespace {
@@ -24,6 +27,9 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
+using internal::RunCaptured;
+
+// For the submission script, which bash reads.
 std::string ShellQuote(const std::string& s) {
   std::string out = "'";
   for (const char c : s) {
@@ -36,32 +42,34 @@ std::string ShellQuote(const std::string& s) {
   return out + "'";
 }
 
-struct CommandResult {
-  int status = 0;
-  std::string out;
-};
-
-// Runs a shell command line, capturing stdout (stderr goes to ours).
-CommandResult Run(const std::string& command) {
-  std::FILE* p = ::popen(command.c_str(), "r");
-  if (p == nullptr) throw Error(fmt::format("cannot run '{}'", command));
-  CommandResult r;
-  char buffer[4096];
-  size_t n;
-  while ((n = std::fread(buffer, 1, sizeof buffer, p)) > 0) r.out.append(buffer, n);
-  const int status = ::pclose(p);
-  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  return r;
+// The array offset in a task's comment "offset=N" (our submission scripts write it).
+int ParseOffset(const std::string& comment) {
+  const char* first = comment.data() + 7;
+  const char* last = comment.data() + comment.size();
+  int offset = 0;
+  const auto [end, ec] = std::from_chars(first, last, offset);
+  if (ec != std::errc() || end != last) {
+    throw Error(fmt::format("squeue: comment '{}' of a dynid task: expected offset=N", comment));
+  }
+  return offset;
 }
 
 std::string UserName() {
-  const passwd* pw = ::getpwuid(::getuid());
-  return pw != nullptr ? pw->pw_name : std::to_string(::getuid());
+  // getpwuid_r: getpwuid's static result is not thread-safe.
+  passwd pw{};
+  passwd* found = nullptr;
+  std::vector<char> buffer(16384);
+  if (::getpwuid_r(::getuid(), &pw, buffer.data(), buffer.size(), &found) == 0 &&
+      found != nullptr) {
+    return pw.pw_name;
+  }
+  return std::to_string(::getuid());
 }
 
 // MaxArraySize of the cluster (highest array index + 1); Slurm's default when unknown.
 int MaxArraySize() {
-  const CommandResult r = Run("scontrol show config 2>/dev/null");
+  const internal::CapturedOutput r =
+      RunCaptured({"scontrol", "show", "config"}, /*stderr_to_null=*/true);
   std::istringstream in(r.out);
   std::string line;
   while (std::getline(in, line)) {
@@ -118,8 +126,8 @@ std::string CompressIndices(const std::vector<int>& indices) {
 
 std::map<int, std::string> SlurmQueuedRuns(const fs::path& dir) {
   // One line per array task (-r); the task id in %K, the offset of its array in the comment.
-  const CommandResult r = Run(fmt::format("squeue -h -r -u {} -n {} -o '%K|%k|%T'",
-                                          ShellQuote(UserName()), ShellQuote(SlurmJobName(dir))));
+  const internal::CapturedOutput r = RunCaptured(
+      {"squeue", "-h", "-r", "-u", UserName(), "-n", SlurmJobName(dir), "-o", "%K|%k|%T"});
   if (r.status != 0) {
     throw Error(fmt::format(
         "squeue failed (exit {}): is Slurm reachable from here (SLURM_CONF, munge)?", r.status));
@@ -134,26 +142,70 @@ std::map<int, std::string> SlurmQueuedRuns(const fs::path& dir) {
     std::getline(fields, comment, '|');
     std::getline(fields, state, '|');
     int offset = 0;
-    if (comment.rfind("offset=", 0) == 0) offset = std::atoi(comment.c_str() + 7);
+    if (comment.rfind("offset=", 0) == 0) offset = ParseOffset(comment);
     if (task.empty() || task.find_first_not_of("0123456789") != std::string::npos) continue;
     queued[std::stoi(task) + offset] = state;
   }
   return queued;
 }
 
+namespace {
+
+// The sbatch script of one array: the runs `ids` (offset + id is the run number).
+std::string SubmissionScript(const SweepInfo& info, const fs::path& abs_dir,
+                             const fs::path& program, const SlurmOptions& options,
+                             const std::vector<int>& ids, int offset) {
+  std::string script = "#!/bin/bash\n";
+  script +=
+      fmt::format("# dynid sweep '{}': {} runs of {}\n", info.title, ids.size(), abs_dir.string());
+  script += fmt::format("#SBATCH --job-name={}\n", SlurmJobName(abs_dir));
+  script += fmt::format("#SBATCH --comment=offset={}\n", offset);
+  script += fmt::format("#SBATCH --array={}{}\n", CompressIndices(ids),
+                        options.max_parallel > 0 ? fmt::format("%{}", options.max_parallel) : "");
+  script += fmt::format("#SBATCH --cpus-per-task={}\n", options.threads);
+  script += fmt::format("#SBATCH --output={}/slurm/%A_%a.log\n", abs_dir.string());
+  if (!options.partition.empty())
+    script += fmt::format("#SBATCH --partition={}\n", options.partition);
+  for (const std::string& a : options.sbatch_args) script += "#SBATCH " + a + "\n";
+  script += fmt::format(
+      "exec {} sweep run-one {} --index $((SLURM_ARRAY_TASK_ID + {})) "
+      "--threads {}\n",
+      ShellQuote(program.string()), ShellQuote(abs_dir.string()), offset, options.threads);
+  return script;
+}
+
+// Appends the submitted jobs to slurm/jobs.json (an unreadable record starts again).
+void RecordJobs(const fs::path& jobs, const SlurmSubmission& s) {
+  nlohmann::json record = nlohmann::json::array();
+  if (fs::exists(jobs)) {
+    std::ifstream in(jobs);
+    try {
+      record = nlohmann::json::parse(in);
+    } catch (const nlohmann::json::exception&) {
+      record = nlohmann::json::array();
+    }
+  }
+  for (size_t i = 0; i < s.job_ids.size(); ++i) {
+    record.push_back({{"job_id", s.job_ids[i]}, {"script", s.scripts[i].string()}});
+  }
+  io::WriteFileAtomic(jobs, record.dump(2) + "\n");
+}
+
+}  // namespace
+
 SlurmSubmission SubmitSlurm(const fs::path& dir, const SlurmOptions& options) {
   std::string error;
   if (!options.IsValid(&error)) throw Error(error);
   io::FileLock coordinator(dir / ".sweep.lock", io::FileLock::Mode::kTry);
   if (!coordinator.held()) {
-    throw Error(fmt::format("{}: another 'dynid sweep run' is running on this folder",
-                            dir.string()));
+    throw Error(
+        fmt::format("{}: another 'dynid sweep run' is running on this folder", dir.string()));
   }
   const SweepInfo info = ReadSweepInfo(dir);
   const std::map<int, std::string> queued = SlurmQueuedRuns(dir);
   std::vector<int> todo;
   for (int i = 0; i < info.runs; ++i) {
-    if (queued.count(i) == 0 && StateOf(dir, i) == RunState::kPending) todo.push_back(i);
+    if (!queued.contains(i) && StateOf(dir, i) == RunState::kPending) todo.push_back(i);
   }
   SlurmSubmission s;
   if (todo.empty()) return s;
@@ -169,25 +221,11 @@ SlurmSubmission SubmitSlurm(const fs::path& dir, const SlurmOptions& options) {
     std::vector<int> ids;
     size_t j = first;
     while (j < todo.size() && todo[j] < offset + block) ids.push_back(todo[j++] - offset);
-    std::string script = "#!/bin/bash\n";
-    script += fmt::format("# dynid sweep '{}': {} runs of {}\n", info.title, ids.size(),
-                          abs_dir.string());
-    script += fmt::format("#SBATCH --job-name={}\n", SlurmJobName(abs_dir));
-    script += fmt::format("#SBATCH --comment=offset={}\n", offset);
-    script += fmt::format("#SBATCH --array={}{}\n", CompressIndices(ids),
-                          options.max_parallel > 0 ? fmt::format("%{}", options.max_parallel) : "");
-    script += fmt::format("#SBATCH --cpus-per-task={}\n", options.threads);
-    script += fmt::format("#SBATCH --output={}/slurm/%A_%a.log\n", abs_dir.string());
-    if (!options.partition.empty()) script += fmt::format("#SBATCH --partition={}\n", options.partition);
-    for (const std::string& a : options.sbatch_args) script += "#SBATCH " + a + "\n";
-    script += fmt::format("exec {} sweep run-one {} --index $((SLURM_ARRAY_TASK_ID + {})) "
-                          "--threads {}\n",
-                          ShellQuote(program.string()), ShellQuote(abs_dir.string()), offset,
-                          options.threads);
+    const std::string script = SubmissionScript(info, abs_dir, program, options, ids, offset);
     const fs::path path = abs_dir / "slurm" / fmt::format("submit-{}.sh", serial++);
     io::WriteFileAtomic(path, script);
     fs::permissions(path, fs::perms::owner_exec, fs::perm_options::add);
-    const CommandResult r = Run(fmt::format("sbatch --parsable {}", ShellQuote(path.string())));
+    const internal::CapturedOutput r = RunCaptured({"sbatch", "--parsable", path.string()});
     std::string id = r.out.substr(0, r.out.find_first_of(";\n"));
     if (r.status != 0 || id.empty()) {
       throw Error(fmt::format("sbatch {} failed (exit {}){}", path.string(), r.status,
@@ -200,20 +238,7 @@ SlurmSubmission SubmitSlurm(const fs::path& dir, const SlurmOptions& options) {
     s.tasks += static_cast<int>(ids.size());
     first = j;
   }
-  nlohmann::json record = nlohmann::json::array();
-  const fs::path jobs = abs_dir / "slurm" / "jobs.json";
-  if (fs::exists(jobs)) {
-    std::ifstream in(jobs);
-    try {
-      record = nlohmann::json::parse(in);
-    } catch (const nlohmann::json::exception&) {
-      record = nlohmann::json::array();
-    }
-  }
-  for (size_t i = 0; i < s.job_ids.size(); ++i) {
-    record.push_back({{"job_id", s.job_ids[i]}, {"script", s.scripts[i].string()}});
-  }
-  io::WriteFileAtomic(jobs, record.dump(2) + "\n");
+  RecordJobs(abs_dir / "slurm" / "jobs.json", s);
   return s;
 }
 
@@ -227,25 +252,26 @@ SweepCounts WaitSlurm(const fs::path& dir, const WaitOptions& options) {
     c = CountRuns(dir);
     int running = 0;
     for (const auto& [index, state] : queued) running += state == "RUNNING" ? 1 : 0;
-    const std::string line = fmt::format(
-        "sweep: {} done / {} running / {} failed / {} queued / {} left of {}", c.done,
-        std::max(running, c.running), c.failed, static_cast<int>(queued.size()) - running,
-        c.left(), c.total);
+    const std::string line =
+        fmt::format("sweep: {} done / {} running / {} failed / {} queued / {} left of {}", c.done,
+                    std::max(running, c.running), c.failed,
+                    static_cast<int>(queued.size()) - running, c.left(), c.total);
     if (options.progress && line != last_line) {
-      std::fprintf(stderr, tty ? "\r%s\033[K" : "%s\n", line.c_str());
-      std::fflush(stderr);
+      // Progress is best-effort: a terminal that went away must not stop the wait.
+      (void)std::fprintf(stderr, tty ? "\r%s\033[K" : "%s\n", line.c_str());
+      (void)std::fflush(stderr);
       last_line = line;
     }
     if (queued.empty() && c.running == 0) break;
     const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
     if (options.timeout_seconds > 0.0 && elapsed > options.timeout_seconds) {
-      if (tty) std::fputs("\n", stderr);
+      if (tty) (void)std::fputs("\n", stderr);  // ends the progress line; best-effort
       throw Error(fmt::format("{}: still {} runs in Slurm after {:.0f} s", dir.string(),
                               queued.size(), elapsed));
     }
     std::this_thread::sleep_for(std::chrono::duration<double>(options.poll_seconds));
   }
-  if (tty) std::fputs("\n", stderr);
+  if (tty) (void)std::fputs("\n", stderr);  // ends the progress line; best-effort
   if (c.left() == 0) RebuildResults(dir);
   return c;
 }

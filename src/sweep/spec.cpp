@@ -190,7 +190,9 @@ std::vector<TableEntry> InWrittenOrder(const toml::table& t) {
 void FlattenSet(const toml::table& t, const std::string& prefix, const Origins& o,
                 std::vector<Setting>* out) {
   for (const auto& [k, at, v] : InWrittenOrder(t)) {
-    const std::string key = prefix.empty() ? k : prefix + "." + k;
+    std::string key = prefix;
+    if (!key.empty()) key += ".";
+    key += k;
     if (const toml::table* inner = v->as_table()) {
       FlattenSet(*inner, key, o, out);
       continue;
@@ -439,7 +441,7 @@ void ReadEvaluate(const toml::table& ev, const Origins& o, SweepSpec* spec) {
   std::set<std::string> names;
   for (const std::string& p : GetStrings(ev, "data", "evaluate/data", o)) {
     const std::string where = Where(o, "evaluate/data", *ev.get("data"));
-    const bool from_command_line = o.overridden.count("evaluate/data") != 0;
+    const bool from_command_line = o.overridden.contains("evaluate/data");
     fs::path full = fs::path(p).is_absolute() ? fs::path(p)
                     : from_command_line       ? fs::absolute(p).lexically_normal()
                                               : (dir / p).lexically_normal();

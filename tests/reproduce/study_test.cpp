@@ -82,6 +82,32 @@ TEST_F(ReproduceTest, ManifestErrorsNameTheLine) {
               HasSubstr("baxter-brnn, lstm-hydraulic, hexapod-leg, joint-module, all"));
 }
 
+// when / unless are read once into ItemCondition; --backend's spellings into SweepBackend.
+TEST_F(ReproduceTest, ConditionsAndBackendAreParsedOnce) {
+  Write(dir_ / "s" / "reproduce.toml",
+        std::string(kHead) +
+            "[[item]]\nid = \"a\"\ntitle = \"A\"\nwhen = \"baxter_test\"\n"
+            "[[item.step]]\nargs = [\"x\"]\n"
+            "[[item]]\nid = \"b\"\ntitle = \"B\"\nunless = \"baxter_test\"\n"
+            "[[item.step]]\nargs = [\"x\"]\n"
+            "[[item]]\nid = \"c\"\ntitle = \"C\"\n[[item.step]]\nargs = [\"x\"]\n");
+  const Study s = Study::FromFile(dir_ / "s" / "reproduce.toml");
+  ASSERT_EQ(s.items.size(), 3U);
+  EXPECT_EQ(s.items[0].when, ItemCondition::kBaxterTest);
+  EXPECT_EQ(s.items[0].unless, ItemCondition::kNone);
+  EXPECT_EQ(s.items[1].when, ItemCondition::kNone);
+  EXPECT_EQ(s.items[1].unless, ItemCondition::kBaxterTest);
+  EXPECT_EQ(s.items[2].when, ItemCondition::kNone);
+  EXPECT_EQ(s.items[2].unless, ItemCondition::kNone);
+
+  EXPECT_EQ(StringToSweepBackend("local"), SweepBackend::kLocal);
+  EXPECT_EQ(StringToSweepBackend("slurm"), SweepBackend::kSlurm);
+  EXPECT_STREQ(SweepBackendToString(SweepBackend::kSlurm), "slurm");
+  EXPECT_STREQ(SweepBackendToString(SweepBackend::kLocal), "local");
+  EXPECT_THAT(ErrorMessage([] { StringToSweepBackend("lsf"); }),
+              HasSubstr("--backend must be local or slurm, not 'lsf'"));
+}
+
 // Every shipped manifest loads, and every study name has one.
 TEST(ShippedStudies, EveryManifestLoads) {
   for (const std::string& name : StudyNames()) {
@@ -191,7 +217,8 @@ TEST_F(ReproduceTest, BadOptionsAreRefusedBeforeAnythingRuns) {
               HasSubstr("no study 'nosuch'"));
   EXPECT_THAT(
       RunDynid("reproduce joint-module --only tableZ --out " + Q(dir_ / "o")).out,
-      HasSubstr("--only tableZ: joint-module has no such item (its items: table2, table3, table6)"));
+      HasSubstr(
+          "--only tableZ: joint-module has no such item (its items: table2, table3, table6)"));
   EXPECT_THAT(RunDynid("reproduce baxter-brnn --baxter-test /no/such --out " + Q(dir_ / "o")).out,
               HasSubstr("--baxter-test /no/such: no such folder"));
   EXPECT_FALSE(fs::exists(dir_ / "o"));

@@ -84,11 +84,14 @@ struct Value {
   std::string where_in_manifest;
 };
 
+// An item's `when` / `unless` in the manifest: absent, or "baxter_test" (--baxter-test given).
+enum class ItemCondition { kNone, kBaxterTest };
+
 struct Item {
   std::string id;
   std::string title;
-  std::string when;    // "baxter_test": runs only with --baxter-test
-  std::string unless;  // "baxter_test": runs only without it
+  ItemCondition when = ItemCondition::kNone;    // kBaxterTest: runs only with --baxter-test
+  ItemCondition unless = ItemCondition::kNone;  // kBaxterTest: runs only without it
   std::vector<Step> steps;
   std::optional<SweepItem> sweep;
   std::vector<Value> values;
@@ -117,10 +120,16 @@ struct Study {
 std::filesystem::path FindStudy(const std::string& name_or_path,
                                 const std::filesystem::path& experiments_dir);
 
+// Where the sweeps of a study run (--backend).
+enum class SweepBackend { kLocal, kSlurm };
+const char* SweepBackendToString(SweepBackend backend);
+// "local" or "slurm"; anything else is an Error that lists them.
+SweepBackend StringToSweepBackend(const std::string& name);
+
 struct ReproduceOptions {
-  std::filesystem::path out;          // DIR: DIR/<study>/ is written
-  bool quick = false;                 // reduced sizes (a few minutes for all four studies)
-  std::string backend = "local";      // sweeps: local | slurm
+  std::filesystem::path out;  // DIR: DIR/<study>/ is written
+  bool quick = false;         // reduced sizes (a few minutes for all four studies)
+  SweepBackend backend = SweepBackend::kLocal;
   std::string only;                   // one item id ("" = all)
   std::filesystem::path program;      // dynid for steps and runs ("" = this executable)
   std::filesystem::path shared;       // {shared} ("" = $DYNID_SHARED_DIR, else ../shared)

@@ -7,6 +7,7 @@
 #ifndef DYNID_RUNTIME_MODEL_DATA_H_
 #define DYNID_RUNTIME_MODEL_DATA_H_
 
+#include <algorithm>
 #include <cstddef>
 #include <string>
 #include <vector>
@@ -37,14 +38,13 @@ inline const char* ActivationName(Activation a) {
 }
 
 inline bool ActivationFromName(const std::string& name, Activation* a) {
-  for (Activation c : {Activation::kLinear, Activation::kTanh, Activation::kSigmoid,
-                       Activation::kRelu, Activation::kLeakyRelu}) {
-    if (name == ActivationName(c)) {
-      *a = c;
-      return true;
-    }
-  }
-  return false;
+  const auto all = {Activation::kLinear, Activation::kTanh, Activation::kSigmoid, Activation::kRelu,
+                    Activation::kLeakyRelu};
+  const auto* it =
+      std::find_if(all.begin(), all.end(), [&](Activation c) { return name == ActivationName(c); });
+  if (it == all.end()) return false;
+  *a = *it;
+  return true;
 }
 
 // Second-order polynomial features of n inputs: n + n(n+1)/2 (nn/linear_model.h's order).
@@ -139,10 +139,9 @@ namespace internal {
 inline bool ModelDataScalingFits(const Scaling& s, std::size_t size) {
   if (s.kind == "none") return s.offset.empty() && s.scale.empty();
   if (s.offset.size() != size || s.scale.size() != size) return false;
-  for (double v : s.scale) {
-    if (!(v > 0.0) || v > 1e300) return false;
-  }
-  return true;
+  // Positive and finite (NaN fails both comparisons).
+  return std::all_of(s.scale.begin(), s.scale.end(),
+                     [](double v) { return v > 0.0 && v <= 1e300; });
 }
 
 // The format version, sizes, columns, normalisation and ESID inputs: the error, or "".
@@ -201,6 +200,34 @@ inline bool ModelDataDenseChain(const ModelData& d, std::size_t first, int in) {
   return d.layers.back().activation == Activation::kLinear;
 }
 
+// brnn / brnn_lstm: [cell fwd, cell bwd, dense output]; the error, or "".
+inline std::string BidirectionalLayersError(const ModelData& d) {
+  const std::vector<Layer>& layers = d.layers;
+  const std::string cell = d.kind == "brnn" ? "gru" : "lstm";
+  if (layers.size() != 3 || layers[0].type != cell || layers[1].type != cell || layers[0].reverse ||
+      !layers[1].reverse || layers[0].inputs != d.num_inputs || layers[1].inputs != d.num_inputs ||
+      layers[0].units != layers[1].units || !ModelDataDenseChain(d, 2, 2 * layers[0].units)) {
+    return d.kind + ": layers must be [" + cell + " fwd, " + cell + " bwd, dense output]";
+  }
+  return "";
+}
+
+// gru / lstm: stacked cells of the kind, then dense layers (gru: the output alone).
+inline std::string StackedLayersError(const ModelData& d) {
+  const std::vector<Layer>& layers = d.layers;
+  std::size_t i = 0;
+  int in = d.num_inputs;
+  for (; i < layers.size() && layers[i].type == d.kind; ++i) {
+    if (layers[i].inputs != in || layers[i].reverse) return layers[i].name + ": bad input";
+    in = layers[i].units;
+  }
+  if (i == 0 || !ModelDataDenseChain(d, i, in)) {
+    return d.kind + ": layers must be " + d.kind + " layers, then dense layers";
+  }
+  if (d.kind == "gru" && i + 1 != layers.size()) return "gru: one dense output layer";
+  return "";
+}
+
 // The sequence of layers the kind has: the error, or "".
 inline std::string ModelDataKindError(const ModelData& d) {
   const std::vector<Layer>& layers = d.layers;
@@ -208,29 +235,8 @@ inline std::string ModelDataKindError(const ModelData& d) {
   const int flat = d.window() * d.num_inputs;
   const Layer& last = layers.back();
   if (last.units != d.num_outputs) return last.name + ": does not produce num_outputs";
-  if (kind == "brnn" || kind == "brnn_lstm") {
-    const std::string cell = kind == "brnn" ? "gru" : "lstm";
-    if (layers.size() != 3 || layers[0].type != cell || layers[1].type != cell ||
-        layers[0].reverse || !layers[1].reverse || layers[0].inputs != d.num_inputs ||
-        layers[1].inputs != d.num_inputs || layers[0].units != layers[1].units ||
-        !ModelDataDenseChain(d, 2, 2 * layers[0].units)) {
-      return kind + ": layers must be [" + cell + " fwd, " + cell + " bwd, dense output]";
-    }
-    return "";
-  }
-  if (kind == "gru" || kind == "lstm") {
-    std::size_t i = 0;
-    int in = d.num_inputs;
-    for (; i < layers.size() && layers[i].type == kind; ++i) {
-      if (layers[i].inputs != in || layers[i].reverse) return layers[i].name + ": bad input";
-      in = layers[i].units;
-    }
-    if (i == 0 || !ModelDataDenseChain(d, i, in)) {
-      return kind + ": layers must be " + kind + " layers, then dense layers";
-    }
-    if (kind == "gru" && i + 1 != layers.size()) return "gru: one dense output layer";
-    return "";
-  }
+  if (kind == "brnn" || kind == "brnn_lstm") return BidirectionalLayersError(d);
+  if (kind == "gru" || kind == "lstm") return StackedLayersError(d);
   if (kind == "mlp" || kind == "relu") {
     if (!ModelDataDenseChain(d, 0, flat)) {
       return kind + ": layers must be dense on the flattened window";

@@ -26,6 +26,7 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <exception>
 #include <memory>
 #include <new>
 #include <string>
@@ -127,7 +128,8 @@ EIGEN_STRONG_INLINE void GemvBlock(const float* A, int lda, const float* x, floa
   using Eigen::internal::pmadd;
   constexpr int kSets = Regs >= 8 ? 1 : 2;
   Packet acc[kSets][Regs];
-  for (int k = 0; k < Regs; ++k) acc[0][k] = ploadu<Packet>(y + k * kPacket);
+  for (int k = 0; k < Regs; ++k)
+    acc[0][k] = ploadu<Packet>(y + static_cast<std::ptrdiff_t>(k) * kPacket);
   if constexpr (kSets == 2) {
     for (int k = 0; k < Regs; ++k) acc[1][k] = Eigen::internal::pset1<Packet>(0.0f);
   }
@@ -137,7 +139,8 @@ EIGEN_STRONG_INLINE void GemvBlock(const float* A, int lda, const float* x, floa
       const Packet xj = Eigen::internal::pset1<Packet>(x[j + s]);
       const float* a = A + static_cast<std::ptrdiff_t>(j + s) * lda;
       for (int k = 0; k < Regs; ++k) {
-        acc[s][k] = pmadd(ploadu<Packet>(a + k * kPacket), xj, acc[s][k]);
+        acc[s][k] =
+            pmadd(ploadu<Packet>(a + static_cast<std::ptrdiff_t>(k) * kPacket), xj, acc[s][k]);
       }
     }
   }
@@ -145,12 +148,14 @@ EIGEN_STRONG_INLINE void GemvBlock(const float* A, int lda, const float* x, floa
     const Packet xj = Eigen::internal::pset1<Packet>(x[j]);
     const float* a = A + static_cast<std::ptrdiff_t>(j) * lda;
     for (int k = 0; k < Regs; ++k)
-      acc[0][k] = pmadd(ploadu<Packet>(a + k * kPacket), xj, acc[0][k]);
+      acc[0][k] =
+          pmadd(ploadu<Packet>(a + static_cast<std::ptrdiff_t>(k) * kPacket), xj, acc[0][k]);
   }
   if constexpr (kSets == 2) {
     for (int k = 0; k < Regs; ++k) acc[0][k] = Eigen::internal::padd(acc[0][k], acc[1][k]);
   }
-  for (int k = 0; k < Regs; ++k) Eigen::internal::pstoreu(y + k * kPacket, acc[0][k]);
+  for (int k = 0; k < Regs; ++k)
+    Eigen::internal::pstoreu(y + static_cast<std::ptrdiff_t>(k) * kPacket, acc[0][k]);
 }
 
 // y += A x for fewer rows than a packet, with At = Aᵀ (row-major A, rows × cols): one dot
@@ -218,19 +223,25 @@ EIGEN_STRONG_INLINE void GemmBlock(const float* A, int lda, const float* X, int 
   using Eigen::internal::pmadd;
   Packet acc[Cols][Regs];
   for (int c = 0; c < Cols; ++c) {
-    for (int k = 0; k < Regs; ++k) acc[c][k] = ploadu<Packet>(Y + c * ldy + k * kPacket);
+    for (int k = 0; k < Regs; ++k)
+      acc[c][k] = ploadu<Packet>(Y + static_cast<std::ptrdiff_t>(c) * ldy +
+                                 static_cast<std::ptrdiff_t>(k) * kPacket);
   }
   for (int j = 0; j < inner; ++j) {
     const float* a = A + static_cast<std::ptrdiff_t>(j) * lda;
     Packet av[Regs];
-    for (int k = 0; k < Regs; ++k) av[k] = ploadu<Packet>(a + k * kPacket);
+    for (int k = 0; k < Regs; ++k)
+      av[k] = ploadu<Packet>(a + static_cast<std::ptrdiff_t>(k) * kPacket);
     for (int c = 0; c < Cols; ++c) {
       const Packet x = Eigen::internal::pset1<Packet>(X[c * ldx + j]);
       for (int k = 0; k < Regs; ++k) acc[c][k] = pmadd(av[k], x, acc[c][k]);
     }
   }
   for (int c = 0; c < Cols; ++c) {
-    for (int k = 0; k < Regs; ++k) Eigen::internal::pstoreu(Y + c * ldy + k * kPacket, acc[c][k]);
+    for (int k = 0; k < Regs; ++k)
+      Eigen::internal::pstoreu(
+          Y + static_cast<std::ptrdiff_t>(c) * ldy + static_cast<std::ptrdiff_t>(k) * kPacket,
+          acc[c][k]);
   }
 }
 
@@ -258,8 +269,8 @@ EIGEN_STRONG_INLINE void GemmRows(const float* A, int lda, const float* X, int l
 inline void GemmAcc(const float* A, int lda, const float* X, int ldx, float* Y, int ldy, int rows,
                     int inner, int cols) noexcept {
   for (int c0 = 0; c0 < cols; c0 += 5) {
-    const float* x = X + c0 * ldx;
-    float* y = Y + c0 * ldy;
+    const float* x = X + static_cast<std::ptrdiff_t>(c0) * ldx;
+    float* y = Y + static_cast<std::ptrdiff_t>(c0) * ldy;
     switch (std::min(5, cols - c0)) {
       case 1:
         GemmRows<1>(A, lda, x, ldx, y, ldy, rows, inner);
@@ -285,13 +296,14 @@ inline void GemmAcc(const float* A, int lda, const float* X, int ldx, float* Y, 
 
 // The engine's element-wise functions (ad/ops.cpp): Eigen's vectorised tanh, and the logistic
 // through it, σ(x) = ½ tanh(x/2) + ½.
+// (Eigen::Map writes through y; the check does not look into the dependent Map type.)
 template <int N>
-inline void TanhInPlace(float* y, int n) noexcept {
+inline void TanhInPlace(float* y, int n) noexcept {  // NOLINT(readability-non-const-parameter)
   Eigen::Map<Eigen::Array<float, N, 1>> v(y, n);
   v = v.tanh();
 }
 template <int N>
-inline void SigmoidInPlace(float* y, int n) noexcept {
+inline void SigmoidInPlace(float* y, int n) noexcept {  // NOLINT(readability-non-const-parameter)
   Eigen::Map<Eigen::Array<float, N, 1>> v(y, n);
   v = 0.5f * (0.5f * v).tanh() + 0.5f;
 }
@@ -390,17 +402,17 @@ struct CellKernel<Gru, In, N> {
   // h: n, updated in place; g: scratch_size().
   void Step(const float* p, float* h, float* g, bool first) const noexcept {
     float* z = g;
-    float* hc = g + 2 * n;
-    float* rx = g + 3 * n;
+    float* hc = g + std::ptrdiff_t{2} * n;
+    float* rx = g + std::ptrdiff_t{3} * n;
     if (first) {
       std::copy(p, p + n, z);
-      std::copy(p + 2 * n, p + 3 * n, hc);
+      std::copy(p + std::ptrdiff_t{2} * n, p + std::ptrdiff_t{3} * n, hc);
       SigmoidInPlace<N>(z, n);
       TanhInPlace<N>(hc, n);
       for (int i = 0; i < n; ++i) h[i] = hc[i] + z[i] * (0.0f - hc[i]);
       return;
     }
-    std::copy(p, p + 3 * n, g);
+    std::copy(p, p + std::ptrdiff_t{3} * n, g);
     GemvAcc<Times(2, N), N>(Uzr.data(), h, g, 2 * n, n);
     SigmoidInPlace<Times(2, N)>(g, 2 * n);
     const float* r = g + n;
@@ -412,12 +424,13 @@ struct CellKernel<Gru, In, N> {
   // Step() for C states side by side (H: n × C) that all read the same sample's projection p;
   // g: scratch of 4n·C. Equal to C calls of Step, with U read once.
   void StepColumns(const float* p, float* H, int C, float* g) const noexcept {
-    float* zr = g;              // 2n × C
-    float* hc = g + 2 * n * C;  // n × C
-    float* rx = g + 3 * n * C;  // n × C
+    float* zr = g;                              // 2n × C
+    float* hc = g + std::ptrdiff_t{2} * n * C;  // n × C
+    float* rx = g + std::ptrdiff_t{3} * n * C;  // n × C
     for (int c = 0; c < C; ++c) {
-      std::copy(p, p + 2 * n, zr + 2 * n * c);
-      std::copy(p + 2 * n, p + 3 * n, hc + n * c);
+      std::copy(p, p + std::ptrdiff_t{2} * n, zr + std::ptrdiff_t{2} * n * c);
+      std::copy(p + std::ptrdiff_t{2} * n, p + std::ptrdiff_t{3} * n,
+                hc + static_cast<std::ptrdiff_t>(n) * c);
     }
     GemmAcc(Uzr.data(), 2 * n, H, n, zr, 2 * n, 2 * n, n, C);
     SigmoidInPlace<kDynamic>(zr, 2 * n * C);
@@ -427,9 +440,9 @@ struct CellKernel<Gru, In, N> {
     GemmAcc(Uh.data(), n, rx, n, hc, n, n, n, C);
     TanhInPlace<kDynamic>(hc, n * C);
     for (int c = 0; c < C; ++c) {
-      const float* z = zr + 2 * n * c;
-      float* h = H + n * c;
-      const float* t = hc + n * c;
+      const float* z = zr + std::ptrdiff_t{2} * n * c;
+      float* h = H + static_cast<std::ptrdiff_t>(n) * c;
+      const float* t = hc + static_cast<std::ptrdiff_t>(n) * c;
       for (int i = 0; i < n; ++i) h[i] = t[i] + z[i] * (h[i] - t[i]);
     }
   }
@@ -459,15 +472,15 @@ struct CellKernel<Lstm, In, N> {
   void Step(const float* p, float* s, float* a, bool first) const noexcept {
     float* h = s;
     float* c = s + n;
-    std::copy(p, p + 4 * n, a);
+    std::copy(p, p + std::ptrdiff_t{4} * n, a);
     if (!first) GemvAcc<Times(4, N), N>(U.data(), h, a, 4 * n, n);
     SigmoidInPlace<Times(2, N)>(a, 2 * n);
-    TanhInPlace<N>(a + 2 * n, n);
-    SigmoidInPlace<N>(a + 3 * n, n);
+    TanhInPlace<N>(a + std::ptrdiff_t{2} * n, n);
+    SigmoidInPlace<N>(a + std::ptrdiff_t{3} * n, n);
     const float* i_gate = a;
     const float* f_gate = a + n;
-    const float* g_gate = a + 2 * n;
-    const float* o_gate = a + 3 * n;
+    const float* g_gate = a + std::ptrdiff_t{2} * n;
+    const float* o_gate = a + std::ptrdiff_t{3} * n;
     for (int k = 0; k < n; ++k) c[k] = f_gate[k] * (first ? 0.0f : c[k]) + i_gate[k] * g_gate[k];
     float* tc = a;  // i is no longer needed
     std::copy(c, c + n, tc);
@@ -484,7 +497,7 @@ struct CellKernel<Lstm, In, N> {
 class Helper {
  public:
   using Job = void (*)(void*);
-  Helper(Job job, void* context, long spin_ns)
+  Helper(Job job, void* context, std::int64_t spin_ns)
       : job_(job), context_(context), spin_ns_(spin_ns), thread_([this] { Loop(); }) {}
   Helper(const Helper&) = delete;
   Helper& operator=(const Helper&) = delete;
@@ -541,7 +554,7 @@ class Helper {
 
   Job job_;
   void* context_;
-  long spin_ns_;
+  std::int64_t spin_ns_;
   std::atomic<int> state_{kIdle};
   std::atomic<bool> sleeping_{false}, stop_{false};
   std::thread thread_;
@@ -586,10 +599,11 @@ class BrnnNet {
     float* hb = hb_.data();
     std::fill(hf, hf + fwd_.state_size(), 0.0f);
     std::fill(hb, hb + bwd_.state_size(), 0.0f);
-    for (int s = 0; s <= past_; ++s) fwd_.Step(proj + s * ps, hf, g_.data(), s == 0);
+    for (int s = 0; s <= past_; ++s)
+      fwd_.Step(proj + static_cast<std::ptrdiff_t>(s) * ps, hf, g_.data(), s == 0);
     const float* pb = proj + fwd_.proj_size();
     for (int s = window_ - 1; s >= past_; --s) {
-      bwd_.Step(pb + s * ps, hb, g_.data(), s == window_ - 1);
+      bwd_.Step(pb + static_cast<std::ptrdiff_t>(s) * ps, hb, g_.data(), s == window_ - 1);
     }
     // [h_fwd; h_bwd]: h of each state sits in its first n entries.
     // (For LSTM this overwrites c_fwd, no longer needed.)
@@ -632,7 +646,7 @@ class BrnnNet {
   // threads: 1 (default) or 2 (a helper thread that spins spin_ns between steps, then sleeps).
   // Not on the hot path: it starts or stops the thread. Returns false if 2 cannot help (no
   // future samples) and keeps one thread.
-  bool SetThreads(int threads, long spin_ns) {
+  bool SetThreads(int threads, std::int64_t spin_ns) {
     StreamFinish();
     helper_.p.reset();
     if (threads < 2 || future_ == 0 || !kStreams) return threads < 2;
@@ -647,7 +661,7 @@ class BrnnNet {
     std::fill(hb, hb + n, 0.0f);
     const float* pb = proj + fwd_.proj_size();
     for (int s = window_ - 1; s >= past_; --s) {
-      bwd_.Step(pb + s * ps, hb, g_.data(), s == window_ - 1);
+      bwd_.Step(pb + static_cast<std::ptrdiff_t>(s) * ps, hb, g_.data(), s == window_ - 1);
     }
     if (future_ == 0) StreamFinish();  // the output reads this push's chain
     float* hf = h_.data();
@@ -692,13 +706,14 @@ class BrnnNet {
   struct HelperSlot {
     std::unique_ptr<Helper> p;
     HelperSlot() = default;
-    HelperSlot(const HelperSlot&) {}
-    HelperSlot(HelperSlot&&) noexcept {}
-    HelperSlot& operator=(const HelperSlot&) {
-      p.reset();
+    HelperSlot(const HelperSlot& /*other*/) {}
+    HelperSlot(HelperSlot&& /*other*/) noexcept {}
+    // Self-assignment keeps the helper: its job still points at this object.
+    HelperSlot& operator=(const HelperSlot& other) {
+      if (this != &other) p.reset();
       return *this;
     }
-    HelperSlot& operator=(HelperSlot&&) noexcept {
+    HelperSlot& operator=(HelperSlot&& /*other*/) noexcept {
       p.reset();
       return *this;
     }
@@ -725,8 +740,8 @@ class StackNet {
       widest = std::max(widest, d.layers[i].units);
     }
     const auto seq = static_cast<std::size_t>(steps_) * static_cast<std::size_t>(widest);
-    seq_a_ = Buffer(seq);
-    seq_b_ = Buffer(seq);
+    seq_a_ = Buffer{seq};
+    seq_b_ = Buffer{seq};
     state_ = Buffer(static_cast<std::size_t>(widest));
     proj_ = Buffer(static_cast<std::size_t>(widest));
     g_ = Buffer(static_cast<std::size_t>(scratch));
@@ -747,9 +762,9 @@ class StackNet {
       float* out = outs[l % 2];
       const bool last = l + 1 == cells_.size();
       for (int t = 0; t < steps_; ++t) {
-        const float* p = proj + t * ps;
+        const float* p = proj + static_cast<std::ptrdiff_t>(t) * ps;
         if (l > 0) {
-          cell.Project(below + t * below_n, proj_.data());
+          cell.Project(below + static_cast<std::ptrdiff_t>(t) * below_n, proj_.data());
           p = proj_.data();
         }
         cell.Step(p, s, g_.data(), t == 0);
@@ -786,7 +801,7 @@ class MlpNet {
     a_ = Buffer(static_cast<std::size_t>(widest));
     b_ = Buffer(static_cast<std::size_t>(widest));
   }
-  int proj_size() const { return 0; }
+  static int proj_size() { return 0; }
   void Project(const float* /*x*/, float* /*p*/) const noexcept {}
   void Eval(const float* window, const float* /*proj*/, float* y) noexcept {
     const float* h = window;
@@ -816,7 +831,7 @@ class LinearNet {
         Wt_(Transposed(d.layers[0].W)),
         b_(d.layers[0].b.data),
         f_(static_cast<std::size_t>(features_)) {}
-  int proj_size() const { return 0; }
+  static int proj_size() { return 0; }
   void Project(const float* /*x*/, float* /*p*/) const noexcept {}
   void Eval(const float* window, const float* /*proj*/, float* y) noexcept {
     double* f = f_.data();
@@ -875,7 +890,7 @@ class StreamingModel {
   // costs no system call), then sleeps; a step that finds it asleep does the work itself.
   // Starts or stops a thread: call it before the loop, not in it. Returns whether the model
   // takes the setting (false: other kinds, or a window without future samples, stay on one).
-  bool SetThreads(int threads, long spin_ns = 2'000'000) {
+  bool SetThreads(int threads, std::int64_t spin_ns = 2'000'000) {
     if constexpr (requires { net_.SetThreads(threads, spin_ns); }) {
       return net_.SetThreads(threads, spin_ns);
     } else {
@@ -926,7 +941,8 @@ class StreamingModel {
 
   void PredictBatch(const float* windows, int count, float* y) noexcept {
     const std::ptrdiff_t in = static_cast<std::ptrdiff_t>(window_) * n_in_;
-    for (int b = 0; b < count; ++b) PredictWindow(windows + b * in, y + b * n_out_);
+    for (int b = 0; b < count; ++b)
+      PredictWindow(windows + b * in, y + static_cast<std::ptrdiff_t>(b) * n_out_);
   }
 
  private:
@@ -982,7 +998,7 @@ class StreamingModel {
     for (int j = 0; j < n_out_; ++j) {
       const auto k = static_cast<std::size_t>(j);
       double v = out_offset_[k] + out_scale_[k] * static_cast<double>(yn_[j]);
-      if (!rbd_.empty()) v += ring ? rbd[j] : rbd[rbd_[k]];
+      if (!rbd_.empty()) v += ring != 0 ? rbd[j] : rbd[rbd_[k]];
       y[j] = static_cast<float>(v);
     }
   }
@@ -1029,19 +1045,19 @@ class AnyModel {
     return std::visit([](const auto& m) { return m.latency(); }, model_);
   }
   void Reset() noexcept {
-    std::visit([](auto& m) { m.Reset(); }, model_);
+    Dispatch(model_, [](auto& m) { m.Reset(); });
   }
   bool Step(const float* x, float* y) noexcept {
-    return std::visit([&](auto& m) { return m.Step(x, y); }, model_);
+    return Dispatch(model_, [&](auto& m) { return m.Step(x, y); });
   }
   void PredictWindow(const float* window, float* y) noexcept {
-    std::visit([&](auto& m) { m.PredictWindow(window, y); }, model_);
+    Dispatch(model_, [&](auto& m) { m.PredictWindow(window, y); });
   }
   void PredictBatch(const float* windows, int count, float* y) noexcept {
-    std::visit([&](auto& m) { m.PredictBatch(windows, count, y); }, model_);
+    Dispatch(model_, [&](auto& m) { m.PredictBatch(windows, count, y); });
   }
   // StreamingModel::SetThreads.
-  bool SetThreads(int threads, long spin_ns = 2'000'000) {
+  bool SetThreads(int threads, std::int64_t spin_ns = 2'000'000) {
     return std::visit([&](auto& m) { return m.SetThreads(threads, spin_ns); }, model_);
   }
 
@@ -1055,6 +1071,21 @@ class AnyModel {
     if (d.kind == "mlp" || d.kind == "relu") return Variant(std::in_place_type<Mlp>, d);
     if (d.kind == "ols" || d.kind == "poly") return Variant(std::in_place_type<Linear>, d);
     throw Error("runtime model: unknown kind '" + d.kind + "'");
+  }
+  // The inference calls dispatch on the index rather than through std::visit, which throws
+  // std::bad_variant_access on a valueless variant: they stay noexcept without a throw inside.
+  // Valueless (only after an assignment from another model that ran out of memory) ends the
+  // program, as std::visit's exception through noexcept did.
+  template <class F>
+  using DispatchResult = std::invoke_result_t<const F&, std::variant_alternative_t<0, Variant>&>;
+  template <std::size_t I = 0, class F>
+  static DispatchResult<F> Dispatch(Variant& v, const F& f) noexcept {
+    if constexpr (I + 1 < std::variant_size_v<Variant>) {
+      if (v.index() != I) return Dispatch<I + 1>(v, f);
+    }
+    auto* model = std::get_if<I>(&v);
+    if (model == nullptr) std::terminate();
+    return f(*model);
   }
   Variant model_;
 };
