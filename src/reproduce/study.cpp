@@ -633,6 +633,18 @@ std::string Cell(std::string s) {
   return s;
 }
 
+// The rows of one table cell: group column g holds `label` and (with a column axis k) k holds
+// `col`.
+std::vector<const std::vector<std::string>*> CellRows(
+    const std::vector<const std::vector<std::string>*>& rows, size_t g, const std::string& label,
+    const std::optional<size_t>& k, const std::string& col) {
+  std::vector<const std::vector<std::string>*> in;
+  for (const auto* row : rows) {
+    if ((*row)[g] == label && (!k || (*row)[*k] == col)) in.push_back(row);
+  }
+  return in;
+}
+
 // The header and rule lines of SweepTableMarkdown's table.
 std::string SweepTableHeader(const SweepItem& s, const std::string& metric,
                              const std::vector<std::string>& columns, bool with_paper) {
@@ -689,10 +701,7 @@ std::string SweepTableMarkdown(const sweep::Table& table, const SweepItem& s,
       line += fmt::format(" {} |", p == s.paper.end() ? "–" : Cell(p->second));
     }
     for (const std::string& col : columns) {
-      std::vector<const std::vector<std::string>*> in;
-      for (const auto* row : rows) {
-        if ((*row)[g] == label && (!k || (*row)[*k] == col)) in.push_back(row);
-      }
+      const auto in = CellRows(rows, g, label, k, col);
       line += fmt::format(" {} |", StatsText(MetricOf(table, in, metric, s.where_in_manifest)));
     }
     md += line + "\n";
