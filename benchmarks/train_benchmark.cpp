@@ -101,7 +101,8 @@ BENCHMARK(BM_BrnnTrainingStep)
 // Single-window inference through the model (batch 1, no-grad), as `dynid predict` and an
 // embedded controller run it.
 void BM_BrnnInferenceOneWindow(benchmark::State& state) {
-  // Two threads: below kMinParallelBatch the model stays on the calling thread anyway.
+  // The config of the training benchmark; without a workspace (and at a batch of 1, below
+  // kMinParallelBatch) Forward runs on the calling thread whatever its `threads`.
   const nn::ModelConfig mc = BaxterBrnnConfig(2);
   std::unique_ptr<nn::Model<float>> net = nn::CreateModel<float>(mc);
   const Eigen::MatrixXf x = Eigen::MatrixXf::Random(kInputs, mc.steps());

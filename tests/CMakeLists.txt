@@ -4,7 +4,7 @@ include(GoogleTest)
 
 # tests/common: helpers shared by test programs, not a module. The counting operator new goes
 # only into the programs that assert "no allocation" (it replaces ASan's own operator new).
-set(DYNID_COUNTED_ALLOCATION_MODULES ad nn runtime)
+set(DYNID_COUNTED_ALLOCATION_MODULES ad nn runtime train)
 
 # Each test program compiles its sources in batches of a few files (one GoogleTest/Eigen parse
 # and one set of template instantiations per batch): the cold build of the two suites that

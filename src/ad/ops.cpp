@@ -111,15 +111,26 @@ Var<Scalar> AddOrSub(const char* op, const Var<Scalar>& a, const Var<Scalar>& b,
   OpTape<Scalar> t(*a.tape());
   Var<Scalar> out = t.NewValue(a.rows(), a.cols());
   auto y = out.mutable_value();
+  // The broadcasts add or subtract b's row or column itself: `sign * b.col(0)` would be
+  // evaluated into a heap temporary by Eigen's Replicate (a malloc per Dense bias add).
+  // a + (-1)·b and a - b are the same in IEEE arithmetic.
   switch (kind) {
     case kSameShape:
       y = a.value() + sign * b.value();
       break;
     case kRow:
-      y = a.value().rowwise() + sign * b.value().row(0);
+      if (sign > 0) {
+        y = a.value().rowwise() + b.value().row(0);
+      } else {
+        y = a.value().rowwise() - b.value().row(0);
+      }
       break;
     default:
-      y = a.value().colwise() + sign * b.value().col(0);
+      if (sign > 0) {
+        y = a.value().colwise() + b.value().col(0);
+      } else {
+        y = a.value().colwise() - b.value().col(0);
+      }
       break;
   }
   if (t.ShouldRecord({a, b})) {

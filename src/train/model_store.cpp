@@ -80,19 +80,23 @@ std::shared_ptr<const physics::RigidBodyTorques> PhysicsFromFile(const io::Model
 
 }  // namespace
 
-Eigen::MatrixXf TrainedModel::PredictNormalized(const Eigen::MatrixXf& x, int batch) const {
+Eigen::MatrixXf TrainedModel::PredictNormalized(const Eigen::MatrixXf& x, int batch,
+                                                nn::Workspace* workspace) const {
   if (network) {
     // Per-thread resources, so that threads may predict with one model at once.
     thread_local ad::Tape<float> tape;
-    thread_local nn::Workspace workspace;
+    thread_local nn::Workspace own_workspace;
     tape.Reset();
-    workspace.Prepare(*network);
+    if (workspace == nullptr) {
+      own_workspace.Prepare(*network);
+      workspace = &own_workspace;
+    }
     ad::NoGradGuard no_grad;
     return network
         ->Forward(
             tape,
             tape.ConstantView(x.data(), static_cast<int>(x.rows()), static_cast<int>(x.cols())),
-            batch, {false, 0, &workspace})
+            batch, {false, 0, workspace})
         .value();
   }
   return linear->Predict(x.transpose().cast<double>()).transpose().cast<float>();

@@ -143,35 +143,92 @@ PreparedData<Scalar> Prepare(const data::Dataset& dataset, const ColumnPlan& pla
   return p;
 }
 
+namespace {
+
 template <typename Scalar>
-void GatherWindows(const PreparedData<Scalar>& data, const std::vector<data::WindowIndex>& windows,
-                   size_t first, size_t count, nn::InputLayout layout,
-                   Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* x,
-                   Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* y) {
+using MatrixMap = Eigen::Map<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>>;
+
+// The outputs of the gathers: a matrix, resized when its shape changes, or a grow-only buffer.
+template <typename Scalar>
+MatrixMap<Scalar> Shape(Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* m, Eigen::Index rows,
+                        Eigen::Index cols) {
+  if (m->rows() != rows || m->cols() != cols) m->resize(rows, cols);
+  return MatrixMap<Scalar>(m->data(), rows, cols);
+}
+template <typename Scalar>
+MatrixMap<Scalar> Shape(BatchBuffer<Scalar>* b, Eigen::Index rows, Eigen::Index cols) {
+  return b->Resize(rows, cols);
+}
+
+template <typename Scalar, typename Out>
+void GatherWindowsInto(const PreparedData<Scalar>& data,
+                       const std::vector<data::WindowIndex>& windows, size_t first, size_t count,
+                       nn::InputLayout layout, Out* x_out, Out* y_out) {
   const int n_in = data.num_inputs();
   const int steps = data.window.length();
   const auto B = static_cast<Eigen::Index>(count);
-  if (layout == nn::InputLayout::kSequence) {
-    if (x->rows() != n_in || x->cols() != steps * B) x->resize(n_in, steps * B);
-  } else if (x->rows() != n_in * steps || x->cols() != B) {
-    x->resize(n_in * steps, B);
-  }
-  if (y != nullptr && (y->rows() != data.num_outputs() || y->cols() != B)) {
-    y->resize(data.num_outputs(), B);
-  }
+  MatrixMap<Scalar> x = layout == nn::InputLayout::kSequence ? Shape(x_out, n_in, steps * B)
+                                                             : Shape(x_out, n_in * steps, B);
+  const int n_out = data.num_outputs();
+  Scalar* y = y_out != nullptr ? Shape(y_out, n_out, B).data() : nullptr;
   for (Eigen::Index b = 0; b < B; ++b) {
     const data::WindowIndex& w = windows[first + static_cast<size_t>(b)];
     const PreparedTrajectory<Scalar>& t = data.trajectories[static_cast<size_t>(w.trajectory)];
     const Scalar* src = t.X.data() + w.start * n_in;  // steps consecutive columns
     if (layout == nn::InputLayout::kSequence) {
       for (int s = 0; s < steps; ++s) {
-        std::memcpy(x->data() + (s * B + b) * n_in, src + s * n_in, sizeof(Scalar) * n_in);
+        std::memcpy(x.data() + (s * B + b) * n_in, src + s * n_in, sizeof(Scalar) * n_in);
       }
     } else {
-      std::memcpy(x->data() + b * n_in * steps, src, sizeof(Scalar) * n_in * steps);
+      std::memcpy(x.data() + b * n_in * steps, src, sizeof(Scalar) * n_in * steps);
     }
-    if (y != nullptr) y->col(b) = t.Y.col(w.target);
+    if (y != nullptr) MatrixMap<Scalar>(y + b * n_out, n_out, 1) = t.Y.col(w.target);
   }
+}
+
+template <typename Scalar, typename Out>
+Eigen::Index GatherSeriesInto(const PreparedData<Scalar>& data,
+                              const std::vector<SeriesIndex>& order, size_t first, size_t count,
+                              Out* x_out, Out* y_out, Out* mask_out) {
+  const auto B = static_cast<Eigen::Index>(count);
+  Eigen::Index T = 0, real = 0;
+  for (size_t i = first; i < first + count; ++i) {
+    T = std::max(T, order[i].length);
+    real += order[i].length;
+  }
+  MatrixMap<Scalar> x = Shape(x_out, data.num_inputs(), T * B);
+  MatrixMap<Scalar> y = Shape(y_out, data.num_outputs(), T * B);
+  MatrixMap<Scalar> mask = Shape(mask_out, 1, T * B);
+  x.setZero();
+  y.setZero();
+  mask.setZero();
+  for (Eigen::Index b = 0; b < B; ++b) {
+    const SeriesIndex& s = order[first + static_cast<size_t>(b)];
+    const PreparedTrajectory<Scalar>& t = data.trajectories[static_cast<size_t>(s.trajectory)];
+    for (Eigen::Index k = 0; k < s.length; ++k) {
+      x.col(k * B + b) = t.X.col(s.start + k);
+      y.col(k * B + b) = t.Y.col(s.start + k);
+      mask(0, k * B + b) = Scalar(1);
+    }
+  }
+  return real;
+}
+
+}  // namespace
+
+template <typename Scalar>
+void GatherWindows(const PreparedData<Scalar>& data, const std::vector<data::WindowIndex>& windows,
+                   size_t first, size_t count, nn::InputLayout layout,
+                   Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* x,
+                   Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* y) {
+  GatherWindowsInto(data, windows, first, count, layout, x, y);
+}
+
+template <typename Scalar>
+void GatherWindows(const PreparedData<Scalar>& data, const std::vector<data::WindowIndex>& windows,
+                   size_t first, size_t count, nn::InputLayout layout, BatchBuffer<Scalar>* x,
+                   BatchBuffer<Scalar>* y) {
+  GatherWindowsInto(data, windows, first, count, layout, x, y);
 }
 
 std::vector<SeriesIndex> SeriesOfWindows(const std::vector<data::WindowIndex>& windows) {
@@ -197,30 +254,14 @@ Eigen::Index GatherSeries(const PreparedData<Scalar>& data, const std::vector<Se
                           Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* x,
                           Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* y,
                           Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* mask) {
-  const int n_in = data.num_inputs();
-  const int n_out = data.num_outputs();
-  const auto B = static_cast<Eigen::Index>(count);
-  Eigen::Index T = 0, real = 0;
-  for (size_t i = first; i < first + count; ++i) {
-    T = std::max(T, order[i].length);
-    real += order[i].length;
-  }
-  if (x->rows() != n_in || x->cols() != T * B) x->resize(n_in, T * B);
-  if (y->rows() != n_out || y->cols() != T * B) y->resize(n_out, T * B);
-  if (mask->rows() != 1 || mask->cols() != T * B) mask->resize(1, T * B);
-  x->setZero();
-  y->setZero();
-  mask->setZero();
-  for (Eigen::Index b = 0; b < B; ++b) {
-    const SeriesIndex& s = order[first + static_cast<size_t>(b)];
-    const PreparedTrajectory<Scalar>& t = data.trajectories[static_cast<size_t>(s.trajectory)];
-    for (Eigen::Index k = 0; k < s.length; ++k) {
-      x->col(k * B + b) = t.X.col(s.start + k);
-      y->col(k * B + b) = t.Y.col(s.start + k);
-      (*mask)(0, k * B + b) = Scalar(1);
-    }
-  }
-  return real;
+  return GatherSeriesInto(data, order, first, count, x, y, mask);
+}
+
+template <typename Scalar>
+Eigen::Index GatherSeries(const PreparedData<Scalar>& data, const std::vector<SeriesIndex>& order,
+                          size_t first, size_t count, BatchBuffer<Scalar>* x,
+                          BatchBuffer<Scalar>* y, BatchBuffer<Scalar>* mask) {
+  return GatherSeriesInto(data, order, first, count, x, y, mask);
 }
 
 template PreparedData<float> Prepare<float>(const data::Dataset&, const ColumnPlan&,
@@ -238,5 +279,12 @@ template void GatherWindows<double>(const PreparedData<double>&,
 template Eigen::Index GatherSeries<float>(const PreparedData<float>&,
                                           const std::vector<SeriesIndex>&, size_t, size_t,
                                           Eigen::MatrixXf*, Eigen::MatrixXf*, Eigen::MatrixXf*);
+template void GatherWindows<float>(const PreparedData<float>&,
+                                   const std::vector<data::WindowIndex>&, size_t, size_t,
+                                   nn::InputLayout, BatchBuffer<float>*, BatchBuffer<float>*);
+template Eigen::Index GatherSeries<float>(const PreparedData<float>&,
+                                          const std::vector<SeriesIndex>&, size_t, size_t,
+                                          BatchBuffer<float>*, BatchBuffer<float>*,
+                                          BatchBuffer<float>*);
 
 }  // namespace dynid::train

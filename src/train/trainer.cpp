@@ -163,7 +163,7 @@ double AbsoluteErrorInUnits(const io::ColumnScaling& os, const Eigen::VectorXd& 
 // (normalisation is affine per output: MAE_j = scale_j · normalised MAE_j).
 double ValidationLoss(const TrainedModel& model, const PreparedData<float>& data,
                       const std::vector<data::WindowIndex>& windows, MatrixXf* x, MatrixXf* y,
-                      double* mae_mean = nullptr) {
+                      double* mae_mean = nullptr, nn::Workspace* workspace = nullptr) {
   if (mae_mean != nullptr) *mae_mean = std::numeric_limits<double>::quiet_NaN();
   if (windows.empty()) return std::numeric_limits<double>::quiet_NaN();
   double sum = 0.0;
@@ -172,7 +172,7 @@ double ValidationLoss(const TrainedModel& model, const PreparedData<float>& data
   for (size_t first = 0; first < windows.size(); first += chunk) {
     const size_t n = std::min(chunk, windows.size() - first);
     GatherWindows(data, windows, first, n, model.layout(), x, y);
-    const MatrixXf p = model.PredictNormalized(*x, static_cast<int>(n));
+    const MatrixXf p = model.PredictNormalized(*x, static_cast<int>(n), workspace);
     const Eigen::MatrixXd e = (p - *y).cast<double>();
     sum += e.squaredNorm();
     if (mae_mean != nullptr) abs_sum += e.cwiseAbs().rowwise().sum();
@@ -184,7 +184,6 @@ double ValidationLoss(const TrainedModel& model, const PreparedData<float>& data
   return sum / static_cast<double>(windows.size() * static_cast<size_t>(data.num_outputs()));
 }
 
-// Validation metrics in the outputs' own units (denormalised; τ_RBD added back for esid).
 // The summary's validation metrics (in physical units) of window and series runs alike.
 void SetValidationMetrics(const stats::RegressionMetrics& m, TrainSummary* s) {
   s->validation = m;
@@ -194,6 +193,7 @@ void SetValidationMetrics(const stats::RegressionMetrics& m, TrainSummary* s) {
   s->val_r2_global = m.r2_global;
 }
 
+// Validation metrics in the outputs' own units (denormalised; τ_RBD added back for esid).
 void PhysicalMetrics(const TrainedModel& model, const PreparedData<float>& data,
                      const std::vector<data::WindowIndex>& windows, TrainSummary* s) {
   s->val_mae.assign(static_cast<size_t>(data.num_outputs()),
@@ -229,14 +229,15 @@ void PhysicalMetrics(const TrainedModel& model, const PreparedData<float>& data,
 // Normalised predictions of each series (num_outputs × its length), the LSTM run over each
 // whole series from a zero state, in batches of series padded to the longest.
 std::vector<MatrixXf> PredictSeries(const TrainedModel& model, const PreparedData<float>& data,
-                                    const std::vector<SeriesIndex>& series) {
+                                    const std::vector<SeriesIndex>& series,
+                                    nn::Workspace* workspace = nullptr) {
   std::vector<MatrixXf> out;
   MatrixXf x, y, mask;
   const size_t chunk = 64;
   for (size_t first = 0; first < series.size(); first += chunk) {
     const size_t n = std::min(chunk, series.size() - first);
     GatherSeries(data, series, first, n, &x, &y, &mask);
-    const MatrixXf p = model.PredictNormalized(x, static_cast<int>(n));
+    const MatrixXf p = model.PredictNormalized(x, static_cast<int>(n), workspace);
     const auto B = static_cast<Eigen::Index>(n);
     for (Eigen::Index b = 0; b < B; ++b) {
       const SeriesIndex& s = series[first + static_cast<size_t>(b)];
@@ -250,10 +251,11 @@ std::vector<MatrixXf> PredictSeries(const TrainedModel& model, const PreparedDat
 
 // ValidationLoss over series: the MSE over every real step and output, as over windows.
 double SeriesValidationLoss(const TrainedModel& model, const PreparedData<float>& data,
-                            const std::vector<SeriesIndex>& series, double* mae_mean = nullptr) {
+                            const std::vector<SeriesIndex>& series, double* mae_mean = nullptr,
+                            nn::Workspace* workspace = nullptr) {
   if (mae_mean != nullptr) *mae_mean = std::numeric_limits<double>::quiet_NaN();
   if (series.empty()) return std::numeric_limits<double>::quiet_NaN();
-  const std::vector<MatrixXf> p = PredictSeries(model, data, series);
+  const std::vector<MatrixXf> p = PredictSeries(model, data, series, workspace);
   double sum = 0.0;
   Eigen::VectorXd abs_sum = Eigen::VectorXd::Zero(data.num_outputs());
   std::int64_t samples = 0;
@@ -1012,9 +1014,11 @@ class AdamTraining {
   }
 
   // The validation loss (normalised) and, with mae_mean, the MAE mean in the outputs' units.
+  // On the step's workspace: one BRNN worker thread for training and validation.
   double Validation(double* mae_mean) {
-    return series_ ? SeriesValidationLoss(model_, prepared_, val_s_, mae_mean)
-                   : ValidationLoss(model_, prepared_, val_w_, &x_, &y_, mae_mean);
+    nn::Workspace* workspace = step_.workspace();
+    return series_ ? SeriesValidationLoss(model_, prepared_, val_s_, mae_mean, workspace)
+                   : ValidationLoss(model_, prepared_, val_w_, &x_, &y_, mae_mean, workspace);
   }
 
   void SaveState(const std::filesystem::path& path) {

@@ -1,6 +1,6 @@
-// A counting replacement of the global operator new, linked into the ad and nn test programs
-// (tests/CMakeLists.txt) to prove that steady-state training steps and inference allocate
-// nothing.
+// A counting replacement of the global operator new (and, outside ASan, of malloc, which Eigen
+// uses), linked into the test programs of tests/CMakeLists.txt's DYNID_COUNTED_ALLOCATION_MODULES
+// to prove that steady-state training steps and inference allocate nothing.
 #ifndef DYNID_TESTS_COMMON_COUNTING_ALLOCATOR_H_
 #define DYNID_TESTS_COMMON_COUNTING_ALLOCATOR_H_
 

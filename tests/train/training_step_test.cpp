@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include "common/counting_allocator.h"
 #include "dynid/ad/ops.h"
 
 namespace dynid::train {
@@ -132,6 +133,50 @@ TEST(TrainingStepTest, StabilityPenaltyIsAddedToTheLoss) {
   const TrainingStepResult r = step.Run(data, windows, 0, 8, 0);
   EXPECT_TRUE(r.finite);
   EXPECT_NEAR(r.loss - r.mse, 0.25 * penalty, 1e-4 * (1.0 + penalty));
+}
+
+// The epoch's short last batch and the next epoch's first full one alternate: once both shapes
+// were seen, a step allocates nothing (the batch buffers only grow; before, the gathered x and
+// y were reallocated at every change of batch size).
+TEST(TrainingStepTest, StepsAllocateNothingOnceTheLargestBatchWasSeen) {
+  const PreparedData<float> data = Trajectory(3, 2, 2, 0, 60);
+  const std::vector<data::WindowIndex> windows = Windows(data, 60);
+  auto net = nn::CreateModel<float>(Config("mlp"));
+  optim::Adam<float> adam(optim::AdamOptions{});
+  Register(*net, &adam);
+  TrainingStep step(net.get(), &adam);
+  step.Run(data, windows, 0, 8, 0);
+  step.Run(data, windows, 8, 3, 1);
+  const long before = test_support::AllocationCount();
+  for (std::uint64_t i = 0; i < 4; ++i) {
+    EXPECT_TRUE(step.Run(data, windows, 0, 8, 2 * i).finite);
+    EXPECT_TRUE(step.Run(data, windows, 8, 3, 2 * i + 1).finite);
+  }
+  EXPECT_EQ(test_support::AllocationCount() - before, 0);
+}
+
+// Series batches are padded to their longest series, so T changes from batch to batch: after
+// the longest batch, steps on shorter ones allocate nothing.
+TEST(TrainingStepTest, SeriesStepsAllocateNothingOnceTheLongestBatchWasSeen) {
+  const PreparedData<float> data = Trajectory(3, 2, 0, 0, 60);
+  const std::vector<SeriesIndex> series = {{0, 0, 12}, {0, 12, 7}, {0, 19, 5}, {0, 24, 3}};
+  nn::ModelConfig mc = Config("lstm");
+  mc.past = 0;
+  mc.future = 0;
+  mc.series = true;
+  auto net = nn::CreateModel<float>(mc);
+  optim::Adam<float> adam(optim::AdamOptions{});
+  Register(*net, &adam);
+  TrainingStep step(net.get(), &adam);
+  EXPECT_EQ(step.RunSeries(data, series, 0, 2, 0).samples, 19);  // T = 12
+  EXPECT_EQ(step.RunSeries(data, series, 2, 2, 1).samples, 8);   // T = 5
+  const long before = test_support::AllocationCount();
+  for (std::uint64_t i = 0; i < 3; ++i) {
+    EXPECT_TRUE(step.RunSeries(data, series, 2, 2, 2 * i).finite);
+    EXPECT_TRUE(step.RunSeries(data, series, 0, 2, 2 * i + 1).finite);
+    EXPECT_TRUE(step.RunSeries(data, series, 1, 2, 2 * i + 1).finite);  // T = 7
+  }
+  EXPECT_EQ(test_support::AllocationCount() - before, 0);
 }
 
 }  // namespace

@@ -33,8 +33,11 @@ struct TrainedModel {
 
   bool is_linear() const { return linear.has_value(); }
   nn::InputLayout layout() const { return network ? network->layout() : nn::InputLayout::kFlat; }
-  // Normalised predictions (n_out × B) for inputs in layout().
-  Eigen::MatrixXf PredictNormalized(const Eigen::MatrixXf& x, int batch) const;
+  // Normalised predictions (n_out × B) for inputs in layout(). `workspace` (prepared for this
+  // network) lends its BRNN worker, so that training's validation runs on the step's thread
+  // pair; null: a per-thread workspace (threads may predict with one model at once).
+  Eigen::MatrixXf PredictNormalized(const Eigen::MatrixXf& x, int batch,
+                                    nn::Workspace* workspace = nullptr) const;
 };
 
 io::ModelFile ToModelFile(const TrainedModel& model);

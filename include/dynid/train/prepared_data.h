@@ -80,13 +80,43 @@ PreparedData<Scalar> Prepare(const data::Dataset& dataset, const ColumnPlan& pla
                              const io::ColumnScaling& input_scaling,
                              const io::ColumnScaling& output_scaling);
 
+// A batch matrix over storage that only grows: a training step reuses it for batches of any
+// shape up to the largest seen (the epoch's short last batch, series padded to different
+// lengths) without allocating, where an Eigen matrix reallocates on every change of size.
+template <typename Scalar>
+class BatchBuffer {
+ public:
+  using Map = Eigen::Map<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>>;
+  // The rows × cols view, column-major over the first rows·cols scalars of the storage.
+  Map Resize(Eigen::Index rows, Eigen::Index cols) {
+    if (storage_.size() < rows * cols) storage_.resize(rows * cols);
+    rows_ = rows;
+    cols_ = cols;
+    return Map(storage_.data(), rows_, cols_);
+  }
+  Map view() { return Map(storage_.data(), rows_, cols_); }
+  const Scalar* data() const { return storage_.data(); }
+  Eigen::Index rows() const { return rows_; }
+  Eigen::Index cols() const { return cols_; }
+
+ private:
+  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> storage_;
+  Eigen::Index rows_ = 0;
+  Eigen::Index cols_ = 0;
+};
+
 // Gathers windows into the model's input layout (nn/model.h) and their targets
-// (n_out × B). x and y are resized only when the batch size changes.
+// (n_out × B). x and y are resized only when the batch size changes. y may be null.
 template <typename Scalar>
 void GatherWindows(const PreparedData<Scalar>& data, const std::vector<data::WindowIndex>& windows,
                    size_t first, size_t count, nn::InputLayout layout,
                    Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* x,
                    Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* y);
+// The same into grow-only buffers (TrainingStep): no allocation once the largest batch was seen.
+template <typename Scalar>
+void GatherWindows(const PreparedData<Scalar>& data, const std::vector<data::WindowIndex>& windows,
+                   size_t first, size_t count, nn::InputLayout layout, BatchBuffer<Scalar>* x,
+                   BatchBuffer<Scalar>* y);
 
 // data.sequence = "series": one series, the rows [start, start + length) of a trajectory.
 struct SeriesIndex {
@@ -110,6 +140,10 @@ Eigen::Index GatherSeries(const PreparedData<Scalar>& data, const std::vector<Se
                           Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* x,
                           Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* y,
                           Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* mask);
+template <typename Scalar>
+Eigen::Index GatherSeries(const PreparedData<Scalar>& data, const std::vector<SeriesIndex>& order,
+                          size_t first, size_t count, BatchBuffer<Scalar>* x,
+                          BatchBuffer<Scalar>* y, BatchBuffer<Scalar>* mask);
 
 }  // namespace dynid::train
 

@@ -48,20 +48,22 @@ class TrainingStep {
   TrainingStepResult RunSeries(const PreparedData<float>& data,
                                const std::vector<SeriesIndex>& order, size_t first, size_t n,
                                std::uint64_t dropout_seed);
+  // The step's workspace, for predictions between steps (validation) on the same worker.
+  nn::Workspace* workspace() { return &workspace_; }
 
  private:
-  // Adds the stability penalty to `mse` and, when finite, backward and the Adam update.
   // Resets the tape and gradients and runs the model on the gathered x_ (training mode);
   // *y views the gathered targets.
   ad::Var<float> Forward(size_t n, std::uint64_t dropout_seed, ad::Var<float>* y);
+  // Adds the stability penalty to `mse` and, when finite, backward and the Adam update.
   TrainingStepResult Finish(const ad::Var<float>& mse);
 
   nn::Model<float>* model_;
   optim::Adam<float>* adam_;
   TrainingStepOptions options_;
   ad::Tape<float> tape_;
-  nn::Workspace workspace_;  // the BRNN's second thread, also lent to the Adam step
-  Eigen::MatrixXf x_, y_, mask_;
+  nn::Workspace workspace_;          // the BRNN's second thread, also lent to the Adam step
+  BatchBuffer<float> x_, y_, mask_;  // grow-only: the short last batch allocates nothing
 };
 
 }  // namespace dynid::train
