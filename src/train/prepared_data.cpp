@@ -208,7 +208,7 @@ Eigen::Index GatherSeriesInto(const PreparedData<Scalar>& data,
     for (Eigen::Index k = 0; k < s.length; ++k) {
       x.col(k * B + b) = t.X.col(s.start + k);
       y.col(k * B + b) = t.Y.col(s.start + k);
-      mask(0, k * B + b) = Scalar(1);
+      mask(0, k * B + b) = static_cast<Scalar>(1);
     }
   }
   return real;
