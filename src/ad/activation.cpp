@@ -1,5 +1,7 @@
 #include "dynid/ad/activation.h"
 
+#include "dynid/core/enum_names.h"
+
 namespace dynid::ad {
 
 const char* ActivationToString(Activation activation) {
@@ -19,14 +21,10 @@ const char* ActivationToString(Activation activation) {
 }
 
 bool StringToActivation(const std::string& name, Activation* activation) {
-  for (Activation a : {Activation::kLinear, Activation::kTanh, Activation::kSigmoid,
-                       Activation::kRelu, Activation::kLeakyRelu}) {
-    if (name == ActivationToString(a)) {
-      *activation = a;
-      return true;
-    }
-  }
-  return false;
+  return FromName(name,
+                  {Activation::kLinear, Activation::kTanh, Activation::kSigmoid, Activation::kRelu,
+                   Activation::kLeakyRelu},
+                  ActivationToString, activation);
 }
 
 }  // namespace dynid::ad

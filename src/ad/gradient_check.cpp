@@ -26,11 +26,13 @@ bool GradientCheckOptions::IsValid(std::string* error) const {
 
 std::string GradientCheckSummary::BriefReport() const {
   char buffer[256];
-  std::snprintf(buffer, sizeof(buffer),
-                "%s: max error %.3g over %d entries at input %d (%d, %d): analytic %.17g, "
-                "numeric %.17g",
-                passed ? "passed" : "FAILED", max_error, num_entries, worst_input, worst_row,
-                worst_col, worst_analytic, worst_numeric);
+  // Truncation at 255 characters is acceptable for a report line; the return value says only that.
+  static_cast<void>(
+      std::snprintf(buffer, sizeof(buffer),
+                    "%s: max error %.3g over %d entries at input %d (%d, %d): analytic %.17g, "
+                    "numeric %.17g",
+                    passed ? "passed" : "FAILED", max_error, num_entries, worst_input, worst_row,
+                    worst_col, worst_analytic, worst_numeric));
   return buffer;
 }
 
@@ -41,6 +43,7 @@ double Evaluate(const GradientCheckFunction& f, const std::vector<Eigen::MatrixX
   NoGradGuard no_grad;
   tape->Reset();
   vars->clear();
+  vars->reserve(inputs.size());
   for (const Eigen::MatrixXd& x : inputs) vars->push_back(tape->Constant(x));
   const Var<double> y = f(*tape, *vars);
   if (y.rows() != 1 || y.cols() != 1) {
@@ -61,6 +64,7 @@ GradientCheckSummary CheckGradients(const GradientCheckFunction& f,
   // Analytic gradients.
   Tape<double> tape;
   std::vector<Var<double>> vars;
+  vars.reserve(inputs.size());
   for (const Eigen::MatrixXd& x : inputs) vars.push_back(tape.Variable(x));
   const Var<double> y = f(tape, vars);
   if (y.rows() != 1 || y.cols() != 1) {
@@ -69,6 +73,7 @@ GradientCheckSummary CheckGradients(const GradientCheckFunction& f,
   }
   tape.Backward(y);
   std::vector<Eigen::MatrixXd> analytic;
+  analytic.reserve(vars.size());
   for (const Var<double>& v : vars) analytic.emplace_back(tape.grad(v));
 
   GradientCheckSummary summary;

@@ -69,10 +69,11 @@ void Activate(Activation f, Scalar slope, const MatrixX<Scalar>& n, MatrixX<Scal
       break;
     case Activation::kLeakyRelu:
       *a = (n.array() > zero).select(n.array(), slope * n.array()).matrix();
-      if (da)
+      if (da) {
         *da = (n.array() > zero)
                   .select(MatrixX<Scalar>::Ones(n.rows(), n.cols()).array(), slope)
                   .matrix();
+      }
       break;
   }
 }

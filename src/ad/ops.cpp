@@ -175,7 +175,7 @@ void UnaryBackward(OpTape<Scalar>& t, const Node<Scalar>& n) {
       dx += g / x;
       break;
     case kSquare:
-      dx += Scalar(2) * g * x;
+      dx += static_cast<Scalar>(2) * g * x;
       break;
     default:
       dx += g * x.sign();
@@ -284,9 +284,9 @@ Var<Scalar> ReduceOp(const char* op, Reduce kind, bool mean, const Var<Scalar>& 
   OpTape<Scalar> t(*a.tape());
   const int rows = kind == kPerColumn ? 1 : (kind == kPerRow ? a.rows() : 1);
   const int cols = kind == kPerRow ? 1 : (kind == kPerColumn ? a.cols() : 1);
-  const Scalar count =
-      kind == kAll ? Scalar(a.size()) : Scalar(kind == kPerRow ? a.cols() : a.rows());
-  const Scalar alpha = mean ? Scalar(1) / count : Scalar(1);
+  const Scalar count = kind == kAll ? static_cast<Scalar>(a.size())
+                                    : static_cast<Scalar>(kind == kPerRow ? a.cols() : a.rows());
+  const Scalar alpha = mean ? static_cast<Scalar>(1) / count : static_cast<Scalar>(1);
   Var<Scalar> out = t.NewValue(rows, cols);
   auto y = out.mutable_value();
   switch (kind) {
@@ -314,7 +314,7 @@ template <typename Scalar>
 void MseBackward(OpTape<Scalar>& t, const Node<Scalar>& n) {
   const auto p = t.operand(n, 0).map();
   const auto y = t.operand(n, 1).map();
-  const Scalar c = Scalar(2) * n.grad[0] / Scalar(p.size());
+  const Scalar c = static_cast<Scalar>(2) * n.grad[0] / static_cast<Scalar>(p.size());
   if (t.input_grad(n, 0)) InputGradMap(t, n, 0) += c * (p - y);
   if (t.input_grad(n, 1)) InputGradMap(t, n, 1) -= c * (p - y);
 }
@@ -325,9 +325,9 @@ void MaskedMseBackward(OpTape<Scalar>& t, const Node<Scalar>& n) {
   const auto p = t.operand(n, 0).map();
   const auto y = t.operand(n, 1).map();
   const auto mask = t.operand(n, 2).map();
-  const Scalar c = Scalar(2) * n.grad[0] * n.alpha;
+  const Scalar c = static_cast<Scalar>(2) * n.grad[0] * n.alpha;
   for (Eigen::Index j = 0; j < p.cols(); ++j) {
-    if (mask(0, j) == Scalar(0)) continue;
+    if (mask(0, j) == static_cast<Scalar>(0)) continue;
     const Scalar w = c * mask(0, j);
     if (t.input_grad(n, 0)) InputGradMap(t, n, 0).col(j) += w * (p.col(j) - y.col(j));
     if (t.input_grad(n, 1)) InputGradMap(t, n, 1).col(j) -= w * (p.col(j) - y.col(j));
@@ -393,12 +393,12 @@ Var<Scalar> MatMulNT(const Var<Scalar>& a, const Var<Scalar>& b) {
 
 template <typename Scalar>
 Var<Scalar> Add(const Var<Scalar>& a, const Var<Scalar>& b) {
-  return AddOrSub("Add", a, b, Scalar(1));
+  return AddOrSub("Add", a, b, static_cast<Scalar>(1));
 }
 
 template <typename Scalar>
 Var<Scalar> Sub(const Var<Scalar>& a, const Var<Scalar>& b) {
-  return AddOrSub("Sub", a, b, Scalar(-1));
+  return AddOrSub("Sub", a, b, static_cast<Scalar>(-1));
 }
 
 template <typename Scalar>
@@ -544,7 +544,7 @@ Var<Scalar> MseLoss(const Var<Scalar>& prediction, const Var<Scalar>& target) {
   OpTape<Scalar> t(*prediction.tape());
   Var<Scalar> out = t.NewValue(1, 1);
   out.mutable_value()(0, 0) =
-      (prediction.value() - target.value()).squaredNorm() / Scalar(prediction.size());
+      (prediction.value() - target.value()).squaredNorm() / static_cast<Scalar>(prediction.size());
   if (t.ShouldRecord({prediction, target})) {
     t.Record("MseLoss", &MseBackward<Scalar>, &out, {prediction, target});
   }
@@ -563,11 +563,11 @@ Var<Scalar> MaskedMseLoss(const Var<Scalar>& prediction, const Var<Scalar>& targ
     ThrowShapes("MaskedMseLoss", prediction, mask);
   }
   const Scalar kept = mask.value().sum();
-  if (prediction.rows() == 0 || !(kept > Scalar(0))) {
+  if (prediction.rows() == 0 || !(kept > static_cast<Scalar>(0))) {
     throw Error("ad: MaskedMseLoss: the mask keeps no entry");
   }
   OpTape<Scalar> t(*prediction.tape());
-  const Scalar inverse = Scalar(1) / (Scalar(prediction.rows()) * kept);
+  const Scalar inverse = static_cast<Scalar>(1) / (static_cast<Scalar>(prediction.rows()) * kept);
   Var<Scalar> out = t.NewValue(1, 1);
   const auto d = prediction.value() - target.value();
   out.mutable_value()(0, 0) =
@@ -597,20 +597,22 @@ Var<Scalar> InfNorm(const Var<Scalar>& a) {
 template <typename Scalar>
 Var<Scalar> Dropout(const Var<Scalar>& a, Scalar rate, std::uint64_t seed, bool training) {
   if (!a.valid()) throw Error("ad: Dropout: empty Var");
-  if (!(rate >= Scalar(0) && rate < Scalar(1))) {
-    throw Error("ad: Dropout: rate must be in [0, 1), got " + std::to_string(double(rate)));
+  if (!(rate >= static_cast<Scalar>(0) && rate < static_cast<Scalar>(1))) {
+    throw Error("ad: Dropout: rate must be in [0, 1), got " +
+                std::to_string(static_cast<double>(rate)));
   }
-  if (!training || rate == Scalar(0)) return a;
+  if (!training || rate == static_cast<Scalar>(0)) return a;
   OpTape<Scalar> t(*a.tape());
   const bool record = t.ShouldRecord({a});
   Var<Scalar> out = t.NewValue(a.rows(), a.cols());
   Scalar* mask = record ? t.AllocateSaved(static_cast<std::size_t>(a.size())) : nullptr;
-  const Scalar keep_scale = Scalar(1) / (Scalar(1) - rate);
+  const Scalar keep_scale = static_cast<Scalar>(1) / (static_cast<Scalar>(1) - rate);
   const Scalar* x = a.data();
   Scalar* y = out.mutable_value().data();
   for (int i = 0; i < a.size(); ++i) {
-    const Scalar m =
-        UniformHash(seed, static_cast<std::uint64_t>(i)) >= double(rate) ? keep_scale : Scalar(0);
+    const Scalar m = UniformHash(seed, static_cast<std::uint64_t>(i)) >= static_cast<double>(rate)
+                         ? keep_scale
+                         : static_cast<Scalar>(0);
     y[i] = m * x[i];
     if (mask) mask[i] = m;
   }

@@ -36,7 +36,8 @@ void Transpose(const Scalar* U, int rows, int cols, Scalar* out) {
 template <typename Derived>
 void SigmoidInPlace(Eigen::ArrayBase<Derived>&& a) {
   using Scalar = typename Derived::Scalar;
-  a.derived() = Scalar(0.5) * (Scalar(0.5) * a).tanh() + Scalar(0.5);
+  a.derived() =
+      static_cast<Scalar>(0.5) * (static_cast<Scalar>(0.5) * a).tanh() + static_cast<Scalar>(0.5);
 }
 
 std::string Shape(int r, int c) { return std::to_string(r) + "x" + std::to_string(c); }
@@ -115,7 +116,7 @@ struct GruSaved {
 template <typename Scalar>
 bool IsZero(const Scalar* x, std::size_t size) {
   for (std::size_t i = 0; i < size; ++i) {
-    if (x[i] != Scalar(0)) return false;
+    if (x[i] != static_cast<Scalar>(0)) return false;
   }
   return true;
 }
@@ -174,11 +175,11 @@ void GruForwardKernel(const SeqDims& d, const Scalar* X, const Scalar* x0, const
 // zero_x0: the forward pass had x0 = 0 (then the first step's recurrent terms vanish).
 template <typename Scalar>
 void GruBackwardKernel(const SeqDims& d, const Scalar* X, const Scalar* W, const Scalar* U,
-                       const GruSaved<Scalar>& s, const Scalar* gout, Scalar* scratch, Scalar* dX,
-                       Scalar* dx0, Scalar* dW, Scalar* dU, Scalar* db, bool zero_x0) {
+                       const GruSaved<Scalar>& s, const Scalar* gout, Scalar* scratch, Scalar* dx,
+                       Scalar* dx0, Scalar* dw, Scalar* du, Scalar* db, bool zero_x0) {
   const int n = d.n_h, B = d.batch;
   const CMap<Scalar> G(s.G, 3 * n, d.tb()), Hp(s.Hp, n, d.tb()), RX(s.RX, n, d.tb());
-  Map<Scalar> dA(scratch, 3 * n, d.tb());
+  Map<Scalar> dgates(scratch, 3 * n, d.tb());
   Map<Scalar> dh(scratch + static_cast<std::size_t>(3) * n * d.tb(), n, B);
   Map<Scalar> drx(
       scratch + static_cast<std::size_t>(3) * n * d.tb() + static_cast<std::size_t>(n) * B, n, B);
@@ -198,36 +199,38 @@ void GruBackwardKernel(const SeqDims& d, const Scalar* X, const Scalar* W, const
     const auto r = G.block(n, c, n, B).array();
     const auto hc = G.block(2 * n, c, n, B).array();
     const auto x = Hp.middleCols(c, B).array();
-    auto dAz = dA.block(0, c, n, B).array();
-    auto dAr = dA.block(n, c, n, B).array();
-    auto dAh = dA.block(2 * n, c, n, B).array();
+    auto dgate_z = dgates.block(0, c, n, B).array();
+    auto dgate_r = dgates.block(n, c, n, B).array();
+    auto dgate_h = dgates.block(2 * n, c, n, B).array();
     const auto g = dh.array();
-    dAz = g * (x - hc) * z * (Scalar(1) - z);
-    dAh = g * (Scalar(1) - z) * (Scalar(1) - hc.square());
+    dgate_z = g * (x - hc) * z * (static_cast<Scalar>(1) - z);
+    dgate_h = g * (static_cast<Scalar>(1) - z) * (static_cast<Scalar>(1) - hc.square());
     if (step == 0 && zero_x0 && dx0 == nullptr) {
-      dAr.setZero();  // ∝ x = 0, and no gradient of x0 is wanted
+      dgate_r.setZero();  // ∝ x = 0, and no gradient of x0 is wanted
       break;
     }
-    Scalar* da = dA.data() + c * 3 * n;
+    Scalar* da = dgates.data() + c * 3 * n;
     SmallGemm(n, B, n, Ut + 2 * n * n, n, da + 2 * n, 1, 3 * n, drx.data(), n, false);
-    dAr = drx.array() * x * r * (Scalar(1) - r);
+    dgate_r = drx.array() * x * r * (static_cast<Scalar>(1) - r);
     // dx = dh .* z + drx .* r + U_zr^T [dA_z; dA_r]
     dh.array() = g * z + drx.array() * r;
     SmallGemm(n, B, 2 * n, Ut, n, da, 1, 3 * n, dh.data(), n, true);
   }
   if (dx0) Map<Scalar>(dx0, n, B) += dh;
-  if (dW) SmallGemm(3 * n, d.n_in, d.tb(), dA.data(), 3 * n, X, d.n_in, 1, dW, 3 * n, true);
-  if (dX)
-    Map<Scalar>(dX, d.n_in, d.tb()).noalias() += CMap<Scalar>(W, 3 * n, d.n_in).transpose() * dA;
-  if (db) Map<Scalar>(db, 3 * n, 1) += dA.rowwise().sum();
-  if (dU) {
+  if (dw) SmallGemm(3 * n, d.n_in, d.tb(), dgates.data(), 3 * n, X, d.n_in, 1, dw, 3 * n, true);
+  if (dx) {
+    Map<Scalar>(dx, d.n_in, d.tb()).noalias() +=
+        CMap<Scalar>(W, 3 * n, d.n_in).transpose() * dgates;
+  }
+  if (db) Map<Scalar>(db, 3 * n, 1) += dgates.rowwise().sum();
+  if (du) {
     // Hp and RX are zero in the first step's columns when x0 = 0.
     const LaterSteps k = LaterStepColumns(d, zero_x0);
-    const Scalar* da = dA.data() + k.first * 3 * n;
-    SmallGemm(2 * n, n, static_cast<int>(k.count), da, 3 * n, s.Hp + k.first * n, n, 1, dU, 3 * n,
+    const Scalar* da = dgates.data() + k.first * 3 * n;
+    SmallGemm(2 * n, n, static_cast<int>(k.count), da, 3 * n, s.Hp + k.first * n, n, 1, du, 3 * n,
               true);
     SmallGemm(n, n, static_cast<int>(k.count), da + 2 * n, 3 * n, s.RX + k.first * n, n, 1,
-              dU + 2 * n, 3 * n, true);
+              du + 2 * n, 3 * n, true);
   }
 }
 
@@ -469,12 +472,12 @@ void LstmForwardKernel(const SeqDims& d, const Scalar* X, const Scalar* state0, 
 // scratch: 4 n_h x TB + 3 n_h x B + 4 n_h x n_h.
 template <typename Scalar>
 void LstmBackwardKernel(const SeqDims& d, const Scalar* X, const Scalar* W, const Scalar* U,
-                        const LstmSaved<Scalar>& s, const Scalar* gout, Scalar* scratch, Scalar* dX,
-                        Scalar* dstate0, Scalar* dW, Scalar* dU, Scalar* db, bool zero_state0) {
+                        const LstmSaved<Scalar>& s, const Scalar* gout, Scalar* scratch, Scalar* dx,
+                        Scalar* dstate0, Scalar* dw, Scalar* du, Scalar* db, bool zero_state0) {
   const int n = d.n_h, B = d.batch;
   const CMap<Scalar> G(s.G, 4 * n, d.tb()), Hp(s.Hp, n, d.tb()), Cp(s.Cp, n, d.tb()),
       TC(s.TC, n, d.tb());
-  Map<Scalar> dA(scratch, 4 * n, d.tb());
+  Map<Scalar> dgates(scratch, 4 * n, d.tb());
   Scalar* tail = scratch + static_cast<std::size_t>(4) * n * d.tb();
   Map<Scalar> dh(tail, n, B), dc(tail + static_cast<std::size_t>(n) * B, n, B);
   Scalar* Ut = tail + static_cast<std::size_t>(3) * n * B;  // Uᵀ, n × 4n
@@ -502,27 +505,29 @@ void LstmBackwardKernel(const SeqDims& d, const Scalar* X, const Scalar* W, cons
     const Scalar one(1);
     // Total gradient of c after this step: direct plus through h = o .* tanh(c).
     dc.array() += dh.array() * o * (one - tc.square());
-    dA.block(3 * n, c, n, B).array() = dh.array() * tc * o * (one - o);
-    dA.block(0, c, n, B).array() = dc.array() * g * i * (one - i);
-    dA.block(2 * n, c, n, B).array() = dc.array() * i * (one - g.square());
-    dA.block(n, c, n, B).array() = dc.array() * cp * f * (one - f);
+    dgates.block(3 * n, c, n, B).array() = dh.array() * tc * o * (one - o);
+    dgates.block(0, c, n, B).array() = dc.array() * g * i * (one - i);
+    dgates.block(2 * n, c, n, B).array() = dc.array() * i * (one - g.square());
+    dgates.block(n, c, n, B).array() = dc.array() * cp * f * (one - f);
     if (step == 0 && zero_state0 && dstate0 == nullptr) break;  // h0, c0 need no gradient
     dc.array() *= f;
-    SmallGemm(n, B, 4 * n, Ut, n, dA.data() + c * 4 * n, 1, 4 * n, dh.data(), n, false);
+    SmallGemm(n, B, 4 * n, Ut, n, dgates.data() + c * 4 * n, 1, 4 * n, dh.data(), n, false);
   }
   if (dstate0) {
     Map<Scalar> ds(dstate0, 2 * n, B);
     ds.topRows(n) += dh;
     ds.bottomRows(n) += dc;
   }
-  if (dW) SmallGemm(4 * n, d.n_in, d.tb(), dA.data(), 4 * n, X, d.n_in, 1, dW, 4 * n, true);
-  if (dX)
-    Map<Scalar>(dX, d.n_in, d.tb()).noalias() += CMap<Scalar>(W, 4 * n, d.n_in).transpose() * dA;
-  if (db) Map<Scalar>(db, 4 * n, 1) += dA.rowwise().sum();
-  if (dU) {
+  if (dw) SmallGemm(4 * n, d.n_in, d.tb(), dgates.data(), 4 * n, X, d.n_in, 1, dw, 4 * n, true);
+  if (dx) {
+    Map<Scalar>(dx, d.n_in, d.tb()).noalias() +=
+        CMap<Scalar>(W, 4 * n, d.n_in).transpose() * dgates;
+  }
+  if (db) Map<Scalar>(db, 4 * n, 1) += dgates.rowwise().sum();
+  if (du) {
     const LaterSteps k = LaterStepColumns(d, zero_state0);  // Hp = 0 in the first step
-    SmallGemm(4 * n, n, static_cast<int>(k.count), dA.data() + k.first * 4 * n, 4 * n,
-              s.Hp + k.first * n, n, 1, dU, 4 * n, true);
+    SmallGemm(4 * n, n, static_cast<int>(k.count), dgates.data() + k.first * 4 * n, 4 * n,
+              s.Hp + k.first * n, n, 1, du, 4 * n, true);
   }
 }
 

@@ -54,14 +54,15 @@ inline void Tile(int K, const float* A, Eigen::Index lda, const float* B, Eigen:
                  Eigen::Index bcs, float* C, Eigen::Index ldc, bool accumulate, __mmask16 tail) {
   __mmask16 mask[MV];
 #pragma GCC unroll 4
-  for (int v = 0; v < MV; ++v) mask[v] = v + 1 == MV ? tail : __mmask16(0xFFFF);
+  for (int v = 0; v < MV; ++v) mask[v] = v + 1 == MV ? tail : static_cast<__mmask16>(0xFFFF);
   __m512 c[MV][NR];
   if (accumulate) {
 #pragma GCC unroll 4
     for (int v = 0; v < MV; ++v) {
 #pragma GCC unroll 8
       for (int j = 0; j < NR; ++j)
-        c[v][j] = _mm512_maskz_loadu_ps(mask[v], C + j * ldc + v * kLanes);
+        c[v][j] =
+            _mm512_maskz_loadu_ps(mask[v], C + j * ldc + static_cast<Eigen::Index>(v) * kLanes);
     }
   } else {
 #pragma GCC unroll 4
@@ -74,7 +75,8 @@ inline void Tile(int K, const float* A, Eigen::Index lda, const float* B, Eigen:
     const float* a = A + k * lda;
     __m512 av[MV];
 #pragma GCC unroll 4
-    for (int v = 0; v < MV; ++v) av[v] = _mm512_maskz_loadu_ps(mask[v], a + v * kLanes);
+    for (int v = 0; v < MV; ++v)
+      av[v] = _mm512_maskz_loadu_ps(mask[v], a + static_cast<Eigen::Index>(v) * kLanes);
     const float* b = B + k * brs;
 #pragma GCC unroll 8
     for (int j = 0; j < NR; ++j) {
@@ -86,7 +88,8 @@ inline void Tile(int K, const float* A, Eigen::Index lda, const float* B, Eigen:
 #pragma GCC unroll 4
   for (int v = 0; v < MV; ++v) {
 #pragma GCC unroll 8
-    for (int j = 0; j < NR; ++j) _mm512_mask_storeu_ps(C + j * ldc + v * kLanes, mask[v], c[v][j]);
+    for (int j = 0; j < NR; ++j)
+      _mm512_mask_storeu_ps(C + j * ldc + static_cast<Eigen::Index>(v) * kLanes, mask[v], c[v][j]);
   }
 }
 
@@ -137,10 +140,11 @@ void SmallGemm(int M, int N, int K, const Scalar* A, Eigen::Index lda, const Sca
                bool accumulate) {
   if (M <= 0 || N <= 0) return;
   if (K <= 0) {
-    if (!accumulate)
+    if (!accumulate) {
       Eigen::Map<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>, 0, Eigen::OuterStride<>>(
           C, M, N, Eigen::OuterStride<>(ldc))
           .setZero();
+    }
     return;
   }
 #if defined(__AVX512F__)

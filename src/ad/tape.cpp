@@ -127,7 +127,7 @@ template <typename Scalar>
 Var<Scalar> Tape<Scalar>::Variable(const Eigen::Ref<const MatrixX<Scalar>>& value) {
   Var<Scalar> v = Constant(value);
   if (!GradModeEnabled()) return v;
-  Scalar* data = const_cast<Scalar*>(v.data());
+  auto* data = const_cast<Scalar*>(v.data());
   return Var<Scalar>(this, data, v.rows(), v.cols(),
                      AddLeaf("variable", data, v.rows(), v.cols(), nullptr));
 }
@@ -205,7 +205,8 @@ void Tape<Scalar>::RunBackward(int output_node) {
     if (pending_[static_cast<std::size_t>(i)] < 0) continue;
     const Node<Scalar>& n = nodes_[static_cast<std::size_t>(i)];
     for (int k = 0; k < n.num_inputs; ++k) {
-      const int in = operands_[static_cast<std::size_t>(n.first_input + k)].node;
+      const int in =
+          operands_[static_cast<std::size_t>(n.first_input) + static_cast<std::size_t>(k)].node;
       if (in < 0) continue;
       int& p = pending_[static_cast<std::size_t>(in)];
       p = p < 0 ? 1 : p + 1;
@@ -221,7 +222,8 @@ void Tape<Scalar>::RunBackward(int output_node) {
     const Node<Scalar>& n = nodes_[static_cast<std::size_t>(i)];
     if (n.backward != nullptr) n.backward(ops, n);
     for (int k = 0; k < n.num_inputs; ++k) {
-      const int in = operands_[static_cast<std::size_t>(n.first_input + k)].node;
+      const int in =
+          operands_[static_cast<std::size_t>(n.first_input) + static_cast<std::size_t>(k)].node;
       if (in < 0) continue;
       if (--pending_[static_cast<std::size_t>(in)] == 0) ready_.push_back(in);
     }

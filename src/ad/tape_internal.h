@@ -68,7 +68,8 @@ class OpTape {
   Node<Scalar>* Record(const char* name, BackwardFn<Scalar> backward, Var<Scalar>* output,
                        const Var<Scalar>* inputs, int n);
   const Operand<Scalar>& operand(const Node<Scalar>& node, int i) const {
-    return tape_->operands_[static_cast<std::size_t>(node.first_input + i)];
+    return tape_
+        ->operands_[static_cast<std::size_t>(node.first_input) + static_cast<std::size_t>(i)];
   }
   // Gradient buffer of input i of `node`, or nullptr when that input wants no gradient.
   Scalar* input_grad(const Node<Scalar>& node, int i) const {

@@ -2,13 +2,14 @@
 
 #include <fcntl.h>
 #include <fmt/format.h>
-#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <cerrno>
 #include <charconv>
+#include <csignal>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -55,11 +56,12 @@ const std::string& HostName() {
 
 // Parses ".<name>.tmp.<host>.<pid>.<n>" (and the older ".<name>.tmp.<pid>.<n>", which named no
 // host). Returns the pid when the file is a temporary of this host, else 0.
-long LocalWriterPid(const std::string& file) {
+std::int64_t LocalWriterPid(const std::string& file) {
   if (file.size() < 2 || file[0] != '.') return 0;
   const std::size_t mark = file.rfind(kTmpMark);
   if (mark == std::string::npos || mark == 0) return 0;
-  std::string_view rest = std::string_view(file).substr(mark + kTmpMark.size());
+  const std::string_view whole = file;
+  std::string_view rest = whole.substr(mark + kTmpMark.size());
   const std::size_t last_dot = rest.rfind('.');
   if (last_dot == std::string_view::npos) return 0;
   std::string_view head = rest.substr(0, last_dot);  // "<host>.<pid>" or "<pid>"
@@ -73,7 +75,7 @@ long LocalWriterPid(const std::string& file) {
     if (head.substr(0, host_dot) != HostName()) return 0;
     pid_text = head.substr(host_dot + 1);
   }
-  long pid = 0;
+  std::int64_t pid = 0;
   auto [ptr, ec] = std::from_chars(pid_text.data(), pid_text.data() + pid_text.size(), pid);
   if (ec != std::errc() || ptr != pid_text.data() + pid_text.size() || pid <= 0) return 0;
   return pid;
@@ -93,7 +95,7 @@ int SweepStaleTemporaries(const fs::path& folder) {
   if (ec) return 0;
   int removed = 0;
   for (const fs::directory_entry& entry : it) {
-    const long pid = LocalWriterPid(entry.path().filename().string());
+    const std::int64_t pid = LocalWriterPid(entry.path().filename().string());
     if (pid == 0 || pid == ::getpid()) continue;
     // kill(pid, 0) fails with ESRCH only when no such process exists.
     if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;

@@ -1,7 +1,9 @@
 // GCC 12 with -march=native (AVX-512) reports false -Wmaybe-uninitialized warnings inside
 // Eigen's QR/LU kernels (avx512fintrin.h); they are not in this code.
 // The pragma must precede the first Eigen include (the warnings point into that header).
+#if defined(__GNUC__) && !defined(__clang__)  // clang has no -Wmaybe-uninitialized
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #pragma GCC diagnostic ignored "-Wuninitialized"  // the same, as the sanitizer build reports it
 
 #include "dynid/data/filters.h"

@@ -61,7 +61,7 @@ ad::Var<Scalar> GruStabilityResidual(const ad::Var<Scalar>& W, const ad::Var<Sca
                        ad::SliceRows(b, g * n, n));
     return ad::InfNorm(m);
   };
-  const ad::Var<Scalar> one = tape.Filled(1, 1, Scalar(1));
+  const ad::Var<Scalar> one = tape.Filled(1, 1, static_cast<Scalar>(1));
   const ad::Var<Scalar> uh = ad::InfNorm(ad::SliceRows(U, 2 * n, n));
   const ad::Var<Scalar> sigma_r = ad::Sigmoid(gate_norm(1));
   if (!diss) return ad::Sub(ad::Mul(uh, sigma_r), one);
@@ -70,9 +70,10 @@ ad::Var<Scalar> GruStabilityResidual(const ad::Var<Scalar>& W, const ad::Var<Sca
   const ad::Var<Scalar> phi_h = ad::Tanh(gate_norm(2));
   // 1 / (1 − σ(a)) = 1 + e^a.
   const ad::Var<Scalar> inv_one_minus_sigma_z = ad::Add(ad::Exp(gate_norm(0)), one);
-  const ad::Var<Scalar> first = ad::Mul(uh, ad::Add(ad::Scale(ur, Scalar(0.25)), sigma_r));
-  const ad::Var<Scalar> second =
-      ad::Scale(ad::Mul(ad::Mul(ad::Add(phi_h, one), inv_one_minus_sigma_z), uz), Scalar(0.25));
+  const ad::Var<Scalar> first =
+      ad::Mul(uh, ad::Add(ad::Scale(ur, static_cast<Scalar>(0.25)), sigma_r));
+  const ad::Var<Scalar> second = ad::Scale(
+      ad::Mul(ad::Mul(ad::Add(phi_h, one), inv_one_minus_sigma_z), uz), static_cast<Scalar>(0.25));
   return ad::Sub(ad::Add(first, second), one);
 }
 

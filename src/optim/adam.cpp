@@ -5,6 +5,8 @@
 
 #include <fmt/format.h>
 
+#include "dynid/core/enum_names.h"
+
 namespace dynid::optim {
 
 const char* WeightDecayTypeToString(WeightDecayType type) {
@@ -18,13 +20,8 @@ const char* WeightDecayTypeToString(WeightDecayType type) {
 }
 
 bool StringToWeightDecayType(const std::string& value, WeightDecayType* type) {
-  for (WeightDecayType t : {WeightDecayType::kL2, WeightDecayType::kDecoupled}) {
-    if (value == WeightDecayTypeToString(t)) {
-      *type = t;
-      return true;
-    }
-  }
-  return false;
+  return FromName(value, {WeightDecayType::kL2, WeightDecayType::kDecoupled},
+                  WeightDecayTypeToString, type);
 }
 
 bool AdamOptions::IsValid(std::string* error) const {

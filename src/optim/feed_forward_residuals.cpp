@@ -3,14 +3,15 @@
 #include <fmt/format.h>
 
 #include <limits>
+#include <utility>
 
 #include "dynid/core/error.h"
 
 namespace dynid::optim {
 
-FeedForwardResiduals::FeedForwardResiduals(const ad::FeedForwardSpec<double>& architecture,
+FeedForwardResiduals::FeedForwardResiduals(ad::FeedForwardSpec<double> architecture,
                                            const Eigen::MatrixXd& X, const Eigen::MatrixXd& T)
-    : spec_(architecture), X_(X), T_(T) {
+    : spec_(std::move(architecture)), X_(X), T_(T) {
   std::string error;
   if (!spec_.IsValid(&error)) throw Error("feed-forward residuals: " + error);
   if (X.rows() != spec_.num_inputs() || T.rows() != spec_.num_outputs() || X.cols() != T.cols()) {
@@ -45,7 +46,7 @@ bool FeedForwardResiduals::Evaluate(const Eigen::VectorXd& w, Eigen::VectorXd* r
 std::int64_t FeedForwardResiduals::WorkspaceBytes(std::int64_t samples, std::int64_t outputs,
                                                   std::int64_t parameters) {
   // In double: 4e6 weights would overflow int64 as P² bytes long before memory runs out.
-  const double p = static_cast<double>(parameters);
+  const auto p = static_cast<double>(parameters);
   const double bytes =
       (static_cast<double>(samples) * static_cast<double>(outputs) * p + 2.0 * p * p) *
       static_cast<double>(sizeof(double));

@@ -13,6 +13,7 @@
 #include <fmt/format.h>
 #include <Eigen/Cholesky>
 
+#include "dynid/core/enum_names.h"
 #include "dynid/core/error.h"
 
 namespace dynid::optim {
@@ -48,13 +49,8 @@ const char* DampingTypeToString(DampingType type) {
 }
 
 bool StringToDampingType(const std::string& value, DampingType* type) {
-  for (DampingType t : {DampingType::kIdentity, DampingType::kJacobianDiagonal}) {
-    if (value == DampingTypeToString(t)) {
-      *type = t;
-      return true;
-    }
-  }
-  return false;
+  return FromName(value, {DampingType::kIdentity, DampingType::kJacobianDiagonal},
+                  DampingTypeToString, type);
 }
 
 const char* MuUpdateTypeToString(MuUpdateType type) {
@@ -68,13 +64,8 @@ const char* MuUpdateTypeToString(MuUpdateType type) {
 }
 
 bool StringToMuUpdateType(const std::string& value, MuUpdateType* type) {
-  for (MuUpdateType t : {MuUpdateType::kFactors, MuUpdateType::kGainRatio}) {
-    if (value == MuUpdateTypeToString(t)) {
-      *type = t;
-      return true;
-    }
-  }
-  return false;
+  return FromName(value, {MuUpdateType::kFactors, MuUpdateType::kGainRatio}, MuUpdateTypeToString,
+                  type);
 }
 
 const char* TerminationTypeToString(TerminationType type) {
@@ -100,16 +91,12 @@ const char* TerminationTypeToString(TerminationType type) {
 }
 
 bool StringToTerminationType(const std::string& value, TerminationType* type) {
-  for (TerminationType t : {TerminationType::kGoalMet, TerminationType::kMaxEpochs,
-                            TerminationType::kMinGradient, TerminationType::kMaxMu,
-                            TerminationType::kValidationStop, TerminationType::kFunctionTolerance,
-                            TerminationType::kParameterTolerance, TerminationType::kFailure}) {
-    if (value == TerminationTypeToString(t)) {
-      *type = t;
-      return true;
-    }
-  }
-  return false;
+  return FromName(value,
+                  {TerminationType::kGoalMet, TerminationType::kMaxEpochs,
+                   TerminationType::kMinGradient, TerminationType::kMaxMu,
+                   TerminationType::kValidationStop, TerminationType::kFunctionTolerance,
+                   TerminationType::kParameterTolerance, TerminationType::kFailure},
+                  TerminationTypeToString, type);
 }
 
 bool LevenbergMarquardtOptions::IsValid(std::string* error) const {

@@ -45,6 +45,60 @@ FilePrediction PredictSeriesFile(const TrainedModel& model, const std::string& n
   return fp;
 }
 
+// Every input and output column of `model` in every trajectory, naming the file of a missing
+// one, before any work.
+void CheckColumns(const TrainedModel& model, const data::Dataset& dataset) {
+  std::vector<std::string> needed = model.columns.inputs;
+  needed.insert(needed.end(), model.columns.outputs.begin(), model.columns.outputs.end());
+  for (const data::Trajectory& t : dataset.trajectories) {
+    for (const std::string& c : needed) t.ColumnIndex(c);
+  }
+}
+
+// The prediction of every window of trajectory `ti` of `dataset`, `batch` windows at a time.
+FilePrediction PredictWindowedFile(const TrainedModel& model, const data::Dataset& dataset,
+                                   const PreparedData<float>& prepared, size_t ti, int batch) {
+  data::Dataset one;
+  one.trajectories.push_back(dataset.trajectories[ti]);
+  std::vector<data::WindowIndex> windows = data::MakeWindows(one, model.window);
+  if (windows.empty()) {
+    throw Error(fmt::format("{}: {} rows, shorter than the model's window ({} samples)",
+                            dataset.trajectories[ti].source, dataset.trajectories[ti].rows(),
+                            model.window.length()));
+  }
+  for (auto& w : windows) w.trajectory = static_cast<int>(ti);
+  FilePrediction fp;
+  fp.name = dataset.trajectories[ti].name;
+  const auto n_out = static_cast<Eigen::Index>(model.columns.outputs.size());
+  fp.predicted.resize(static_cast<Eigen::Index>(windows.size()), n_out);
+  fp.measured.resize(fp.predicted.rows(), n_out);
+  const auto& t = prepared.trajectories[ti];
+  if (t.R.size() > 0) fp.baseline.resize(fp.predicted.rows(), n_out);
+  const io::ColumnScaling& os = model.output_scaling;
+  Eigen::MatrixXf x, y;
+  for (size_t first = 0; first < windows.size(); first += static_cast<size_t>(batch)) {
+    const size_t n = std::min(static_cast<size_t>(batch), windows.size() - first);
+    GatherWindows(prepared, windows, first, n, model.layout(), &x, &y);
+    const Eigen::MatrixXf p = model.PredictNormalized(x, static_cast<int>(n));
+    for (size_t b = 0; b < n; ++b) {
+      const Eigen::Index row = windows[first + b].target;
+      const auto r = static_cast<Eigen::Index>(first + b);
+      for (Eigen::Index j = 0; j < n_out; ++j) {
+        double v = p(j, static_cast<Eigen::Index>(b));
+        v = Denormalize(os, j, v);
+        if (t.R.size() > 0) {
+          v += t.R(j, row);
+          fp.baseline(r, j) = t.R(j, row);
+        }
+        fp.predicted(r, j) = v;
+        fp.measured(r, j) = t.Y_raw(j, row);
+      }
+      fp.rows.push_back(row);
+    }
+  }
+  return fp;
+}
+
 }  // namespace
 
 std::vector<FilePrediction> PredictDataset(const TrainedModel& model, const data::Dataset& given,
@@ -57,61 +111,19 @@ std::vector<FilePrediction> PredictDataset(const TrainedModel& model, const data
     model.physics->AddColumns(&with_physics);
   }
   const data::Dataset& dataset = model.physics ? with_physics : given;
-  // Check every column is there, naming the file, before any work.
-  std::vector<std::string> needed = model.columns.inputs;
-  needed.insert(needed.end(), model.columns.outputs.begin(), model.columns.outputs.end());
-  for (const data::Trajectory& t : dataset.trajectories) {
-    for (const std::string& c : needed) t.ColumnIndex(c);
-  }
+  CheckColumns(model, dataset);
   PreparedData<float> prepared = Prepare<float>(dataset, model.columns, model.window,
                                                 model.input_scaling, model.output_scaling);
   std::vector<FilePrediction> out;
-  Eigen::MatrixXf x, y;
-  const io::ColumnScaling& os = model.output_scaling;
+  out.reserve(dataset.trajectories.size());
   for (size_t ti = 0; ti < dataset.trajectories.size(); ++ti) {
-    data::Dataset one;
-    one.trajectories.push_back(dataset.trajectories[ti]);
     if (model.network && model.network_config.series) {
       // A sequence-to-sequence LSTM reads the whole file from a zero state: every row.
       out.push_back(
           PredictSeriesFile(model, dataset.trajectories[ti].name, prepared.trajectories[ti]));
-      continue;
+    } else {
+      out.push_back(PredictWindowedFile(model, dataset, prepared, ti, options.batch));
     }
-    std::vector<data::WindowIndex> windows = data::MakeWindows(one, model.window);
-    if (windows.empty()) {
-      throw Error(fmt::format("{}: {} rows, shorter than the model's window ({} samples)",
-                              dataset.trajectories[ti].source, dataset.trajectories[ti].rows(),
-                              model.window.length()));
-    }
-    for (auto& w : windows) w.trajectory = static_cast<int>(ti);
-    FilePrediction fp;
-    fp.name = dataset.trajectories[ti].name;
-    const auto n_out = static_cast<Eigen::Index>(model.columns.outputs.size());
-    fp.predicted.resize(static_cast<Eigen::Index>(windows.size()), n_out);
-    fp.measured.resize(fp.predicted.rows(), n_out);
-    const auto& t = prepared.trajectories[ti];
-    if (t.R.size() > 0) fp.baseline.resize(fp.predicted.rows(), n_out);
-    for (size_t first = 0; first < windows.size(); first += static_cast<size_t>(options.batch)) {
-      const size_t n = std::min(static_cast<size_t>(options.batch), windows.size() - first);
-      GatherWindows(prepared, windows, first, n, model.layout(), &x, &y);
-      const Eigen::MatrixXf p = model.PredictNormalized(x, static_cast<int>(n));
-      for (size_t b = 0; b < n; ++b) {
-        const Eigen::Index row = windows[first + b].target;
-        const auto r = static_cast<Eigen::Index>(first + b);
-        for (Eigen::Index j = 0; j < n_out; ++j) {
-          double v = p(j, static_cast<Eigen::Index>(b));
-          v = Denormalize(os, j, v);
-          if (t.R.size() > 0) {
-            v += t.R(j, row);
-            fp.baseline(r, j) = t.R(j, row);
-          }
-          fp.predicted(r, j) = v;
-          fp.measured(r, j) = t.Y_raw(j, row);
-        }
-        fp.rows.push_back(row);
-      }
-    }
-    out.push_back(std::move(fp));
   }
   return out;
 }
@@ -210,6 +222,7 @@ Evaluation Evaluate(const std::vector<const TrainedModel*>& models,
   }
   e.outputs = models.front()->columns.outputs;
   std::vector<std::vector<FilePrediction>> members;
+  members.reserve(models.size());
   for (const TrainedModel* m : models) members.push_back(PredictDataset(*m, dataset, options));
   stats::MetricsAccumulator all;
   Eigen::VectorXd spread_sum = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(e.outputs.size()));
@@ -301,7 +314,7 @@ std::string EvaluationTable(const Evaluation& e) {
 
 std::string PredictionCsv(const FilePrediction& p, const std::vector<std::string>& outputs) {
   std::string s = "row";
-  for (const std::string& o : outputs) s += "," + o + "_pred," + o;
+  for (const std::string& o : outputs) s.append(",").append(o).append("_pred,").append(o);
   if (p.spread.size() > 0) {
     for (const std::string& o : outputs) s += "," + o + "_spread";
   }

@@ -98,7 +98,7 @@ std::vector<plot::Figure> RunFigures(const fs::path& run_dir, const RunFigureOpt
     plot::Series predicted{"predicted", {}, {}, {}, "line"};
     plot::Series residual{"measured − predicted", {}, {}, {}, "line"};
     for (Eigen::Index i = 0; i < n; ++i) {
-      const double row = static_cast<double>(p.rows[static_cast<size_t>(i)]);
+      const auto row = static_cast<double>(p.rows[static_cast<size_t>(i)]);
       const double x = dt > 0 ? row * dt : row;
       measured.x.push_back(x);
       measured.y.push_back(p.measured(i, j));

@@ -92,12 +92,56 @@ io::ColumnScaling FitScaling(const Normalization& kind, const data::Dataset& dat
   s.kind = NormalizationToString(kind);
   if (!kind) return s;
   std::vector<Eigen::Index> idx;
+  idx.reserve(columns.size());
   for (const std::string& c : columns) idx.push_back(dataset.trajectories.front().ColumnIndex(c));
   data::Normalizer n = data::Normalizer::Fit(*kind, dataset, idx, rows);
   s.offset = Eigen::Map<const Eigen::VectorXd>(n.offset().data(), n.size());
   s.scale = Eigen::Map<const Eigen::VectorXd>(n.scale().data(), n.size());
   return s;
 }
+
+namespace {
+
+double Scale(const io::ColumnScaling& s, Eigen::Index j, double v) {
+  return s.kind == "none" ? v : (v - s.offset(j)) / s.scale(j);
+}
+
+// One trajectory's normalised inputs and targets (and, for esid, its τ_RBD baseline).
+template <typename Scalar>
+PreparedTrajectory<Scalar> PrepareTrajectory(const data::Trajectory& t, const ColumnPlan& plan,
+                                             const io::ColumnScaling& input_scaling,
+                                             const io::ColumnScaling& output_scaling) {
+  const bool esid = plan.configuration == ModelConfiguration::kEsid;
+  const auto n_in = static_cast<int>(plan.inputs.size());
+  const auto n_out = static_cast<int>(plan.outputs.size());
+  PreparedTrajectory<Scalar> pt;
+  pt.name = t.name;
+  const Eigen::Index rows = t.rows();
+  pt.X.resize(n_in, rows);
+  for (int j = 0; j < n_in; ++j) {
+    const Eigen::Index c = t.ColumnIndex(plan.inputs[static_cast<size_t>(j)]);
+    for (Eigen::Index r = 0; r < rows; ++r) {
+      pt.X(j, r) = static_cast<Scalar>(Scale(input_scaling, j, t.values(r, c)));
+    }
+  }
+  pt.Y.resize(n_out, rows);
+  pt.Y_raw.resize(n_out, rows);
+  if (esid) pt.R.resize(n_out, rows);
+  for (int j = 0; j < n_out; ++j) {
+    const Eigen::Index c = t.ColumnIndex(plan.outputs[static_cast<size_t>(j)]);
+    const Eigen::Index cr = esid ? t.ColumnIndex(plan.rbd[static_cast<size_t>(j)]) : -1;
+    for (Eigen::Index r = 0; r < rows; ++r) {
+      const double tau = t.values(r, c);
+      const double target = esid ? tau - t.values(r, cr) : tau;
+      pt.Y_raw(j, r) = tau;
+      if (esid) pt.R(j, r) = t.values(r, cr);
+      pt.Y(j, r) = static_cast<Scalar>(Scale(output_scaling, j, target));
+    }
+  }
+  return pt;
+}
+
+}  // namespace
 
 template <typename Scalar>
 PreparedData<Scalar> Prepare(const data::Dataset& dataset, const ColumnPlan& plan,
@@ -109,36 +153,9 @@ PreparedData<Scalar> Prepare(const data::Dataset& dataset, const ColumnPlan& pla
   p.window = window;
   p.input_scaling = input_scaling;
   p.output_scaling = output_scaling;
-  const bool esid = plan.configuration == ModelConfiguration::kEsid;
-  auto scale = [](const io::ColumnScaling& s, Eigen::Index j, double v) {
-    return s.kind == "none" ? v : (v - s.offset(j)) / s.scale(j);
-  };
+  p.trajectories.reserve(dataset.trajectories.size());
   for (const data::Trajectory& t : dataset.trajectories) {
-    PreparedTrajectory<Scalar> pt;
-    pt.name = t.name;
-    const Eigen::Index rows = t.rows();
-    pt.X.resize(p.num_inputs(), rows);
-    for (int j = 0; j < p.num_inputs(); ++j) {
-      const Eigen::Index c = t.ColumnIndex(plan.inputs[static_cast<size_t>(j)]);
-      for (Eigen::Index r = 0; r < rows; ++r) {
-        pt.X(j, r) = static_cast<Scalar>(scale(input_scaling, j, t.values(r, c)));
-      }
-    }
-    pt.Y.resize(p.num_outputs(), rows);
-    pt.Y_raw.resize(p.num_outputs(), rows);
-    if (esid) pt.R.resize(p.num_outputs(), rows);
-    for (int j = 0; j < p.num_outputs(); ++j) {
-      const Eigen::Index c = t.ColumnIndex(plan.outputs[static_cast<size_t>(j)]);
-      const Eigen::Index cr = esid ? t.ColumnIndex(plan.rbd[static_cast<size_t>(j)]) : -1;
-      for (Eigen::Index r = 0; r < rows; ++r) {
-        const double tau = t.values(r, c);
-        const double target = esid ? tau - t.values(r, cr) : tau;
-        pt.Y_raw(j, r) = tau;
-        if (esid) pt.R(j, r) = t.values(r, cr);
-        pt.Y(j, r) = static_cast<Scalar>(scale(output_scaling, j, target));
-      }
-    }
-    p.trajectories.push_back(std::move(pt));
+    p.trajectories.push_back(PrepareTrajectory<Scalar>(t, plan, input_scaling, output_scaling));
   }
   return p;
 }
@@ -217,7 +234,7 @@ Eigen::Index GatherSeries(const PreparedData<Scalar>& data, const std::vector<Se
     for (Eigen::Index k = 0; k < s.length; ++k) {
       x->col(k * B + b) = t.X.col(s.start + k);
       y->col(k * B + b) = t.Y.col(s.start + k);
-      (*mask)(0, k * B + b) = Scalar(1);
+      (*mask)(0, k * B + b) = static_cast<Scalar>(1);
     }
   }
   return real;

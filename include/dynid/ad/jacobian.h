@@ -26,7 +26,7 @@ struct DenseLayerSpec {
   MatrixX<Scalar> W;
   MatrixX<Scalar> b;
   Activation activation = Activation::kLinear;
-  Scalar leaky_slope = Scalar(0.01);  // kLeakyRelu only
+  Scalar leaky_slope = static_cast<Scalar>(0.01);  // kLeakyRelu only
 };
 
 template <typename Scalar>

@@ -5,7 +5,9 @@
 // GCC 12 reports false -W(maybe-)uninitialized inside its own AVX-512 intrinsics when Eigen
 // is compiled with -march=native (GCC bug 105593); silence it for Eigen's headers only.
 #pragma GCC diagnostic push
+#if defined(__GNUC__) && !defined(__clang__)  // clang has no -Wmaybe-uninitialized
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #pragma GCC diagnostic ignored "-Wuninitialized"
 #include <Eigen/Core>
 #pragma GCC diagnostic pop

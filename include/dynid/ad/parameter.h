@@ -20,8 +20,8 @@ class Parameter {
   Parameter& operator=(const Parameter&) = delete;
   // Movable (e.g. into a std::vector); Eigen moves keep the heap buffers, but Vars recorded
   // before a move still point at them: move only between training steps.
-  Parameter(Parameter&&) = default;
-  Parameter& operator=(Parameter&&) = default;
+  Parameter(Parameter&&) noexcept = default;
+  Parameter& operator=(Parameter&&) noexcept = default;
 
   const MatrixX<Scalar>& value() const { return value_; }
   // Change the entries, not the shape (an optimizer step).

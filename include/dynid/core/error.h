@@ -69,9 +69,10 @@ inline std::string EscapeMessage(std::string_view text) {
         continue;
       }
     }
-    char hex[5];
-    std::snprintf(hex, sizeof hex, "\\x%02x", c);
-    out += hex;
+    constexpr std::string_view kHexDigits = "0123456789abcdef";
+    out += "\\x";
+    out += kHexDigits[c >> 4U];
+    out += kHexDigits[c & 0xFU];
     ++i;
   }
   return out;

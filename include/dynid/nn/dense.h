@@ -34,7 +34,7 @@ class Dense {
   int in_ = 0;
   int out_ = 0;
   Activation activation_ = Activation::kLinear;
-  Scalar leaky_slope_ = Scalar(0.01);
+  Scalar leaky_slope_ = static_cast<Scalar>(0.01);
 };
 
 }  // namespace dynid::nn

@@ -135,29 +135,29 @@ void Adam<Scalar>::AddParameterBlock(std::span<Scalar> value, std::span<const Sc
                             blocks_.size(), value.size(), gradient.size()));
   }
   blocks_.push_back({value.data(), gradient.data(), value.size(), m_.size()});
-  m_.resize(m_.size() + value.size(), Scalar(0));
-  v_.resize(v_.size() + value.size(), Scalar(0));
+  m_.resize(m_.size() + value.size(), static_cast<Scalar>(0));
+  v_.resize(v_.size() + value.size(), static_cast<Scalar>(0));
 }
 
 template <typename Scalar>
 void Adam<Scalar>::Step(ad::ParallelWorker* worker) {
   ++step_;
-  const double t = static_cast<double>(step_);
+  const auto t = static_cast<double>(step_);
   // Scalars in double, then rounded to Scalar once, as PyTorch does with Python floats.
   const double bias_correction1 = 1.0 - std::pow(options_.beta1, t);
   const double bias_correction2 = 1.0 - std::pow(options_.beta2, t);
-  const Scalar step_size = static_cast<Scalar>(options_.learning_rate / bias_correction1);
-  const Scalar bias_correction2_sqrt = static_cast<Scalar>(std::sqrt(bias_correction2));
-  const Scalar beta1 = static_cast<Scalar>(options_.beta1);
-  const Scalar beta2 = static_cast<Scalar>(options_.beta2);
-  const Scalar one_minus_beta1 = static_cast<Scalar>(1.0 - options_.beta1);
-  const Scalar one_minus_beta2 = static_cast<Scalar>(1.0 - options_.beta2);
-  const Scalar eps = static_cast<Scalar>(options_.epsilon);
-  const Scalar lambda = static_cast<Scalar>(options_.weight_decay);
+  const auto step_size = static_cast<Scalar>(options_.learning_rate / bias_correction1);
+  const auto bias_correction2_sqrt = static_cast<Scalar>(std::sqrt(bias_correction2));
+  const auto beta1 = static_cast<Scalar>(options_.beta1);
+  const auto beta2 = static_cast<Scalar>(options_.beta2);
+  const auto one_minus_beta1 = static_cast<Scalar>(1.0 - options_.beta1);
+  const auto one_minus_beta2 = static_cast<Scalar>(1.0 - options_.beta2);
+  const auto eps = static_cast<Scalar>(options_.epsilon);
+  const auto lambda = static_cast<Scalar>(options_.weight_decay);
   const bool l2 = options_.weight_decay != 0 && options_.weight_decay_type == WeightDecayType::kL2;
   const bool decoupled =
       options_.weight_decay != 0 && options_.weight_decay_type == WeightDecayType::kDecoupled;
-  const Scalar shrink = static_cast<Scalar>(1.0 - options_.learning_rate * options_.weight_decay);
+  const auto shrink = static_cast<Scalar>(1.0 - options_.learning_rate * options_.weight_decay);
 
   // Whole-block array expressions (Eigen packets: vectorised sqrt and division) with the
   // options branched on once per block, not per element: the scalar loop cost a training
@@ -220,8 +220,8 @@ void Adam<Scalar>::SetState(const AdamState<Scalar>& state) {
 
 template <typename Scalar>
 void Adam<Scalar>::Reset() {
-  std::fill(m_.begin(), m_.end(), Scalar(0));
-  std::fill(v_.begin(), v_.end(), Scalar(0));
+  std::fill(m_.begin(), m_.end(), static_cast<Scalar>(0));
+  std::fill(v_.begin(), v_.end(), static_cast<Scalar>(0));
   step_ = 0;
 }
 

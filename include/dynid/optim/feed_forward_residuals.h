@@ -20,7 +20,7 @@ class FeedForwardResiduals : public ResidualFunction {
   // them from w, in ad::PackParameters order). X: n_in × N inputs, T: n_out × N targets; both
   // are referenced, not copied, and must outlive this object. Throws dynid::Error when the
   // shapes disagree.
-  FeedForwardResiduals(const ad::FeedForwardSpec<double>& architecture, const Eigen::MatrixXd& X,
+  FeedForwardResiduals(ad::FeedForwardSpec<double> architecture, const Eigen::MatrixXd& X,
                        const Eigen::MatrixXd& T);
 
   int NumResiduals() const override;
@@ -31,7 +31,7 @@ class FeedForwardResiduals : public ResidualFunction {
   // Bytes Levenberg–Marquardt needs for the N·n_out × P Jacobian and the two P × P matrices of
   // its normal equations, in double.
   static std::int64_t WorkspaceBytes(std::int64_t samples, std::int64_t outputs,
-                                    std::int64_t parameters);
+                                     std::int64_t parameters);
 
  private:
   // Scratch reused across calls (the solver calls Evaluate from one thread).

@@ -71,8 +71,8 @@ struct Evaluation {
 // `threshold`; −1 if none.
 Eigen::Index FirstExceedance(const FilePrediction& p, double threshold);
 
-// Predicts every window of every trajectory of `dataset`.
-std::vector<FilePrediction> PredictDataset(const TrainedModel& model, const data::Dataset& dataset,
+// Predicts every window of every trajectory of `given`.
+std::vector<FilePrediction> PredictDataset(const TrainedModel& model, const data::Dataset& given,
                                            const EvaluationOptions& options);
 
 // One prediction from the members' predictions of the same dataset (same files, windows and
