@@ -34,6 +34,7 @@
 #include "dynid/runtime/export.h"
 #include "dynid/runtime/models.h"
 #include "dynid/train/model_store.h"
+#include "dynid/train/trainer.h"
 
 namespace {
 
@@ -91,16 +92,13 @@ train::TrainedModel Make(const Spec& s) {
     m.linear = std::move(lm);
     return m;
   }
-  nn::ModelConfig& c = m.network_config;
-  c.kind = s.kind;
-  c.num_inputs = s.inputs;
-  c.num_outputs = s.outputs;
-  c.past = s.past;
-  c.future = s.future;
-  c.units = s.units;
-  c.hidden = s.hidden;
-  c.activation = s.activation;
-  m.network = nn::CreateModel<float>(c);
+  train::ModelSpec spec;
+  spec.kind = m.kind;
+  spec.units.assign(s.units.begin(), s.units.end());
+  spec.hidden.assign(s.hidden.begin(), s.hidden.end());
+  spec.activation = s.activation;
+  m.network_config = train::NetworkConfigOf(spec, s.inputs, s.outputs, m.window);
+  m.network = nn::CreateModel<float>(m.network_config);
   return m;
 }
 

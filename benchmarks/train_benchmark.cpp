@@ -55,7 +55,7 @@ train::PreparedData<float> RandomTrajectory() {
 // The Baxter NID BRNN of both benchmarks (the model's default units unless a benchmark sets them).
 nn::ModelConfig BaxterBrnnConfig(int threads) {
   nn::ModelConfig mc;
-  mc.kind = "brnn";
+  mc.kind = nn::ModelKind::kBrnn;
   mc.num_inputs = kInputs;
   mc.num_outputs = kOutputs;
   mc.past = kPast;

@@ -1,14 +1,57 @@
 #include "dynid/nn/model.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
+#include <iterator>
 
 #include "dynid/core/error.h"
 #include "dynid/nn/mlp.h"
 #include "dynid/nn/recurrent_models.h"
 
 namespace dynid::nn {
+namespace {
+
+// In the order the error message lists them.
+constexpr ModelKind kModelKinds[] = {ModelKind::kBrnn, ModelKind::kGru, ModelKind::kBrnnLstm,
+                                     ModelKind::kLstm, ModelKind::kMlp, ModelKind::kRelu,
+                                     ModelKind::kOls,  ModelKind::kPoly};
+
+}  // namespace
+
+const char* ModelKindToString(ModelKind kind) {
+  switch (kind) {
+    case ModelKind::kBrnn:
+      return "brnn";
+    case ModelKind::kGru:
+      return "gru";
+    case ModelKind::kBrnnLstm:
+      return "brnn_lstm";
+    case ModelKind::kLstm:
+      return "lstm";
+    case ModelKind::kMlp:
+      return "mlp";
+    case ModelKind::kRelu:
+      return "relu";
+    case ModelKind::kOls:
+      return "ols";
+    case ModelKind::kPoly:
+      return "poly";
+  }
+  return "unknown";
+}
+
+ModelKind StringToModelKind(std::string_view s) {
+  const ModelKind* found = std::ranges::find_if(
+      kModelKinds, [&](ModelKind kind) { return s == ModelKindToString(kind); });
+  if (found != std::end(kModelKinds)) return *found;
+  std::vector<std::string_view> names;
+  names.reserve(std::size(kModelKinds));
+  for (ModelKind kind : kModelKinds) names.emplace_back(ModelKindToString(kind));
+  throw Error(
+      fmt::format("unknown model kind '{}', expected one of: {}", s, fmt::join(names, ", ")));
+}
 
 bool ModelConfig::IsValid(std::string* error) const {
   auto fail = [&](const std::string& m) {
@@ -23,7 +66,8 @@ bool ModelConfig::IsValid(std::string* error) const {
   }
   if (!(dropout >= 0.0 && dropout < 1.0)) return fail("dropout must be in [0, 1)");
   if (threads < 1) return fail("threads must be >= 1");
-  if (series && kind != "lstm") return fail("sequence-to-sequence (series) is for kind lstm only");
+  if (series && kind != ModelKind::kLstm)
+    return fail("sequence-to-sequence (series) is for kind lstm only");
   if (series && (past != 0 || future != 0)) {
     return fail("a sequence-to-sequence (series) model reads whole series: past and future are 0");
   }
@@ -32,13 +76,22 @@ bool ModelConfig::IsValid(std::string* error) const {
 
 template <typename Scalar>
 std::unique_ptr<Model<Scalar>> CreateModel(const ModelConfig& config) {
-  if (config.kind == "mlp" || config.kind == "relu") return std::make_unique<Mlp<Scalar>>(config);
-  if (config.kind == "brnn" || config.kind == "brnn_lstm") {
-    return std::make_unique<Brnn<Scalar>>(config);
+  switch (config.kind) {
+    case ModelKind::kMlp:
+    case ModelKind::kRelu:
+      return std::make_unique<Mlp<Scalar>>(config);
+    case ModelKind::kBrnn:
+    case ModelKind::kBrnnLstm:
+      return std::make_unique<Brnn<Scalar>>(config);
+    case ModelKind::kGru:
+      return std::make_unique<UniGru<Scalar>>(config);
+    case ModelKind::kLstm:
+      return std::make_unique<LstmStack<Scalar>>(config);
+    case ModelKind::kOls:
+    case ModelKind::kPoly:
+      break;  // linear models are nn::LinearModel, not networks
   }
-  if (config.kind == "gru") return std::make_unique<UniGru<Scalar>>(config);
-  if (config.kind == "lstm") return std::make_unique<LstmStack<Scalar>>(config);
-  throw Error(fmt::format("model kind '{}' is not available", config.kind));
+  throw Error(fmt::format("model kind '{}' is not available", ModelKindToString(config.kind)));
 }
 
 template std::unique_ptr<Model<float>> CreateModel<float>(const ModelConfig&);

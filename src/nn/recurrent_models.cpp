@@ -82,7 +82,7 @@ RecurrentCell<Scalar> RecurrentCell<Scalar>::Create(ParameterStore<Scalar>& stor
 template <typename Scalar>
 Brnn<Scalar>::Brnn(const ModelConfig& config) : Model<Scalar>(config) {
   CheckConfig(config, "brnn");
-  const bool lstm = config.kind == "brnn_lstm";
+  const bool lstm = config.kind == ModelKind::kBrnnLstm;
   const std::string cell = lstm ? "lstm" : "gru";
   Rng rng(config.seed);
   const int n = config.units.front();
@@ -91,7 +91,7 @@ Brnn<Scalar>::Brnn(const ModelConfig& config) : Model<Scalar>(config) {
   bwd_ = RecurrentCell<Scalar>::Create(this->parameters_, cell + "_bwd", config.num_inputs, n, lstm,
                                        rng);
   output_ = Dense<Scalar>(this->parameters_, "output", 2 * n, config.num_outputs,
-                          Activation::kLinear, Scalar(0), rng);
+                          Activation::kLinear, static_cast<Scalar>(0), rng);
 }
 
 template <typename Scalar>
@@ -106,7 +106,7 @@ ad::Var<Scalar> Brnn<Scalar>::Forward(ad::Tape<Scalar>& tape, const ad::Var<Scal
   const ad::Var<Scalar> future = ad::SliceCols(x, c.past * batch, future_steps * batch);
   ad::Var<Scalar> h;
   if (!fwd_.lstm) {
-    const ad::Var<Scalar> x0 = tape.Filled(n, batch, Scalar(0));
+    const ad::Var<Scalar> x0 = tape.Filled(n, batch, static_cast<Scalar>(0));
     ad::GruSequenceArgs<Scalar> a{
         past, x0, tape.Param(*fwd_.W), tape.Param(*fwd_.U), tape.Param(*fwd_.b), past_steps, false};
     ad::GruSequenceArgs<Scalar> b{
@@ -116,7 +116,7 @@ ad::Var<Scalar> Brnn<Scalar>::Forward(ad::Tape<Scalar>& tape, const ad::Var<Scal
         batch >= kMinParallelBatch && UsesWorker() && context.workspace != nullptr;
     h = ad::GruSequencePair(a, b, parallel ? context.workspace->worker() : nullptr);
   } else {
-    const ad::Var<Scalar> s0 = tape.Filled(2 * n, batch, Scalar(0));
+    const ad::Var<Scalar> s0 = tape.Filled(2 * n, batch, static_cast<Scalar>(0));
     ad::SequenceOptions reverse;
     reverse.reverse = true;
     const ad::Var<Scalar> sf = ad::LstmSequence(past, s0, tape.Param(*fwd_.W), tape.Param(*fwd_.U),
@@ -150,7 +150,7 @@ UniGru<Scalar>::UniGru(const ModelConfig& config) : Model<Scalar>(config) {
   Rng rng(config.seed);
   const int in = StackCells(config, "gru", false, rng, &this->parameters_, &layers_);
   output_ = Dense<Scalar>(this->parameters_, "output", in, config.num_outputs, Activation::kLinear,
-                          Scalar(0), rng);
+                          static_cast<Scalar>(0), rng);
 }
 
 template <typename Scalar>
@@ -164,8 +164,8 @@ ad::Var<Scalar> UniGru<Scalar>::Forward(ad::Tape<Scalar>& tape, const ad::Var<Sc
     const RecurrentCell<Scalar>& cell = layers_[i];
     ad::SequenceOptions o;
     o.output = i + 1 < layers_.size() ? ad::SequenceOutput::kAll : ad::SequenceOutput::kFinal;
-    h = ad::GruSequence(h, tape.Filled(cell.units, batch, Scalar(0)), tape.Param(*cell.W),
-                        tape.Param(*cell.U), tape.Param(*cell.b), steps, o);
+    h = ad::GruSequence(h, tape.Filled(cell.units, batch, static_cast<Scalar>(0)),
+                        tape.Param(*cell.W), tape.Param(*cell.U), tape.Param(*cell.b), steps, o);
   }
   return output_.Forward(tape, h);
 }
@@ -227,8 +227,8 @@ ad::Var<Scalar> LstmStack<Scalar>::Forward(ad::Tape<Scalar>& tape, const ad::Var
     o.output =
         c.series || i + 1 < layers_.size() ? ad::SequenceOutput::kAll : ad::SequenceOutput::kFinal;
     ad::Var<Scalar> s =
-        ad::LstmSequence(h, tape.Filled(2 * cell.units, batch, Scalar(0)), tape.Param(*cell.W),
-                         tape.Param(*cell.U), tape.Param(*cell.b), steps, o);
+        ad::LstmSequence(h, tape.Filled(2 * cell.units, batch, static_cast<Scalar>(0)),
+                         tape.Param(*cell.W), tape.Param(*cell.U), tape.Param(*cell.b), steps, o);
     h = ad::SliceRows(s, 0, cell.units);  // h of [h; c]
   }
   const auto rate = static_cast<Scalar>(c.dropout);

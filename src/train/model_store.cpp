@@ -159,7 +159,7 @@ TrainedModel FromModelFile(const io::ModelFile& f) {
     return m;
   }
   nn::ModelConfig& c = m.network_config;
-  c.kind = f.kind;  // nn::ModelConfig spells the kind as the file does
+  c.kind = m.kind;
   c.num_inputs = n_in;
   c.num_outputs = n_out;
   c.past = m.window.past;

@@ -51,6 +51,11 @@ constexpr Spelling<ModelKind> kModelKinds[] = {
 constexpr Spelling<ModelConfiguration> kConfigurations[] = {{ModelConfiguration::kNid, "nid"},
                                                             {ModelConfiguration::kSid, "sid"},
                                                             {ModelConfiguration::kEsid, "esid"}};
+constexpr Spelling<nn::Activation> kActivations[] = {{nn::Activation::kTanh, "tanh"},
+                                                     {nn::Activation::kSigmoid, "sigmoid"},
+                                                     {nn::Activation::kRelu, "relu"},
+                                                     {nn::Activation::kLeakyRelu, "leaky_relu"},
+                                                     {nn::Activation::kLinear, "linear"}};
 constexpr Spelling<StabilityResidual> kStabilityResiduals[] = {{StabilityResidual::kIss, "iss"},
                                                                {StabilityResidual::kDiss, "diss"}};
 constexpr Spelling<SequenceMode> kSequenceModes[] = {{SequenceMode::kWindow, "window"},
@@ -102,8 +107,6 @@ E GetEnum(io::Config& c, std::string_view key, const E& fallback, const Spelling
 
 }  // namespace
 
-const char* ModelKindToString(ModelKind kind) { return NameOf(kModelKinds, kind); }
-ModelKind StringToModelKind(std::string_view s) { return ValueOf(kModelKinds, s, "model kind"); }
 const char* ModelConfigurationToString(ModelConfiguration configuration) {
   return NameOf(kConfigurations, configuration);
 }
@@ -220,6 +223,9 @@ bool SplitSpec::IsValid(std::string* error) const {
   return true;
 }
 
+// A member like every section's IsValid (TrainConfig::IsValid calls them alike); the enums
+// leave nothing to check yet.
+// NOLINTNEXTLINE(readability-convert-member-functions-to-static): the section-struct interface
 bool NormalizationSpec::IsValid(std::string* /*error*/) const { return true; }
 
 bool OptimizerSpec::IsValid(std::string* error) const {
@@ -232,8 +238,7 @@ bool OptimizerSpec::IsValid(std::string* error) const {
   if (!(mu > 0.0 && mu_dec > 0.0 && mu_dec < 1.0 && mu_inc > 1.0 && mu_max > mu)) {
     return Fail(error, "optimizer: need mu > 0, 0 < mu_dec < 1 < mu_inc, mu_max > mu");
   }
-  if (!CheckRange(error, "optimizer.max_fail", max_fail, 1, kMaxCount)) return false;
-  return true;
+  return CheckRange(error, "optimizer.max_fail", max_fail, 1, kMaxCount);
 }
 
 bool TrainingSpec::IsValid(std::string* error) const {
@@ -368,10 +373,10 @@ ModelSpec ModelFromConfig(io::Config& c) {
   if (m.kind == ModelKind::kMlp) m.hidden = {64, 128, 64};
   if (m.kind == ModelKind::kRelu) {
     m.hidden = {100};
-    m.activation = "leaky_relu";
+    m.activation = nn::Activation::kLeakyRelu;
   }
   section.Read("hidden", &m.hidden);
-  section.Read("activation", &m.activation, {"tanh", "sigmoid", "relu", "leaky_relu", "linear"});
+  section.Read("activation", &m.activation, kActivations);
   section.Read("leaky_slope", &m.leaky_slope);
   section.Read("dropout", &m.dropout);
   section.Read("stability_weight", &m.stability_weight);

@@ -54,7 +54,7 @@ std::uint64_t Mix(std::uint64_t a, std::uint64_t b, std::uint64_t c = 0) {
 
 std::string FormatDuration(double s) {
   if (!std::isfinite(s) || s < 0) return "?";
-  const auto t = static_cast<long>(s + 0.5);
+  const auto t = static_cast<std::int64_t>(std::llround(s));
   if (t >= 3600) return fmt::format("{}h{:02}m", t / 3600, (t / 60) % 60);
   if (t >= 60) return fmt::format("{}m{:02}s", t / 60, t % 60);
   return fmt::format("{}s", t);
@@ -119,22 +119,24 @@ class Progress {
  public:
   Progress(bool enabled, int epochs)
       : tty_(enabled && ::isatty(2) == 1), enabled_(enabled), epochs_(epochs) {}
+  // Progress output is best effort: a failed write to stderr is not an error of the training.
   void Batch(int epoch, std::int64_t batch, std::int64_t batches, double loss, double elapsed,
-             double epoch_seconds_estimate) {
+             double epoch_seconds_estimate) const {
     if (!tty_ || (batch % 16 != 0 && batch + 1 != batches)) return;
     const double frac = static_cast<double>(batch + 1) / static_cast<double>(batches);
     const int width = 30;
     const int filled = static_cast<int>(frac * width);
     const double eta = epoch_seconds_estimate * ((epochs_ - epoch - 1) + (1.0 - frac));
-    std::fprintf(stderr, "\repoch %d/%d [%s%s] loss %.5f elapsed %s ETA %s   ", epoch + 1, epochs_,
-                 std::string(static_cast<size_t>(filled), '#').c_str(),
-                 std::string(static_cast<size_t>(width - filled), '.').c_str(), loss,
-                 FormatDuration(elapsed).c_str(), FormatDuration(eta).c_str());
-    std::fflush(stderr);
+    static_cast<void>(
+        std::fprintf(stderr, "\repoch %d/%d [%s%s] loss %.5f elapsed %s ETA %s   ", epoch + 1,
+                     epochs_, std::string(static_cast<size_t>(filled), '#').c_str(),
+                     std::string(static_cast<size_t>(width - filled), '.').c_str(), loss,
+                     FormatDuration(elapsed).c_str(), FormatDuration(eta).c_str()));
+    static_cast<void>(std::fflush(stderr));
   }
   void Epoch(const EpochRecord& e, bool best, double val_mae_mean, double eta) {
     if (!enabled_) return;
-    if (tty_) std::fputs("\r\033[K", stderr);
+    if (tty_) static_cast<void>(std::fputs("\r\033[K", stderr));
     spdlog::info(
         "epoch {}/{}: train {:.6f} val {:.6f}{}, val MAE mean {:.4g} (outputs' units) "
         "({:.2f} s, ETA {})",
@@ -493,6 +495,72 @@ std::vector<std::vector<data::WindowIndex>> ByTrajectory(
   return out;
 }
 
+// split.kind = "chronological": a blocked split of each recording. The first part trains, the
+// last validates, `gap` windows between them are dropped so that no validation window shares
+// samples with a training one when gap >= past + future.
+void SplitChronologically(const SplitSpec& split, const data::Dataset& dataset,
+                          const std::vector<data::WindowIndex>& windows,
+                          std::vector<data::WindowIndex>* train_w,
+                          std::vector<data::WindowIndex>* val_w) {
+  for (const auto& traj : ByTrajectory(windows, dataset.trajectories.size())) {
+    const auto n = static_cast<std::int64_t>(traj.size());
+    const auto n_train =
+        static_cast<std::int64_t>(std::floor(split.train_fraction * static_cast<double>(n)));
+    for (std::int64_t i = 0; i < n; ++i) {
+      if (i < n_train) {
+        train_w->push_back(traj[static_cast<size_t>(i)]);
+      } else if (i >= n_train + split.gap) {
+        val_w->push_back(traj[static_cast<size_t>(i)]);
+      }
+    }
+  }
+  if (val_w->empty()) {
+    throw Error(
+        fmt::format("split.kind = \"chronological\": train_fraction {} and gap {} "
+                    "leave no validation windows",
+                    split.train_fraction, split.gap));
+  }
+}
+
+// The index of the trajectory named `name` (the last of that name), or an error listing them.
+int TrajectoryNamed(const data::Dataset& dataset, const std::string& name) {
+  int found = -1;
+  const auto n_traj = static_cast<int>(dataset.trajectories.size());
+  for (int i = 0; i < n_traj; ++i) {
+    if (dataset.trajectories[static_cast<size_t>(i)].name == name) found = i;
+  }
+  if (found >= 0) return found;
+  std::string names;
+  for (const data::Trajectory& t : dataset.trajectories) {
+    names += (names.empty() ? "" : ", ") + t.name;
+  }
+  throw Error(
+      fmt::format("split.validation_files: no file '{}' among the data files ({})", name, names));
+}
+
+// split.kind = "trajectory": the trajectories that validate (split.validation_files by name,
+// else the last split.validation_trajectories).
+std::vector<int> HeldOutTrajectories(const SplitSpec& split, const data::Dataset& dataset) {
+  std::vector<int> held;
+  if (!split.validation_files.empty()) {
+    for (const std::string& name : split.validation_files) {
+      held.push_back(TrajectoryNamed(dataset, name));
+    }
+    return held;
+  }
+  const auto n_traj = static_cast<int>(dataset.trajectories.size());
+  if (split.validation_trajectories >= n_traj) {
+    throw Error(
+        fmt::format("split.validation_trajectories = {} leaves no training file "
+                    "(there are {})",
+                    split.validation_trajectories, n_traj));
+  }
+  for (int i = n_traj - static_cast<int>(split.validation_trajectories); i < n_traj; ++i) {
+    held.push_back(i);
+  }
+  return held;
+}
+
 void SplitWindows(const SplitSpec& split, const data::Dataset& dataset,
                   const std::vector<data::WindowIndex>& windows,
                   std::vector<data::WindowIndex>* train_w, std::vector<data::WindowIndex>* val_w) {
@@ -503,59 +571,10 @@ void SplitWindows(const SplitSpec& split, const data::Dataset& dataset,
     return;
   }
   if (split.kind == SplitKind::kChronological) {
-    // Blocked split of each recording: the first part trains, the last validates, `gap`
-    // windows between them are dropped so that no validation window shares samples with a
-    // training one when gap >= past + future.
-    for (const auto& traj : ByTrajectory(windows, dataset.trajectories.size())) {
-      const auto n = static_cast<std::int64_t>(traj.size());
-      const auto n_train =
-          static_cast<std::int64_t>(std::floor(split.train_fraction * static_cast<double>(n)));
-      for (std::int64_t i = 0; i < n; ++i) {
-        if (i < n_train) {
-          train_w->push_back(traj[static_cast<size_t>(i)]);
-        } else if (i >= n_train + split.gap) {
-          val_w->push_back(traj[static_cast<size_t>(i)]);
-        }
-      }
-    }
-    if (val_w->empty()) {
-      throw Error(
-          fmt::format("split.kind = \"chronological\": train_fraction {} and gap {} "
-                      "leave no validation windows",
-                      split.train_fraction, split.gap));
-    }
+    SplitChronologically(split, dataset, windows, train_w, val_w);
     return;
   }
-  std::vector<int> held;
-  const auto n_traj = static_cast<int>(dataset.trajectories.size());
-  if (!split.validation_files.empty()) {
-    for (const std::string& name : split.validation_files) {
-      int found = -1;
-      for (int i = 0; i < n_traj; ++i) {
-        if (dataset.trajectories[static_cast<size_t>(i)].name == name) found = i;
-      }
-      if (found < 0) {
-        std::string names;
-        for (const data::Trajectory& t : dataset.trajectories) {
-          names += (names.empty() ? "" : ", ") + t.name;
-        }
-        throw Error(fmt::format("split.validation_files: no file '{}' among the data files ({})",
-                                name, names));
-      }
-      held.push_back(found);
-    }
-  } else {
-    if (split.validation_trajectories >= n_traj) {
-      throw Error(
-          fmt::format("split.validation_trajectories = {} leaves no training file "
-                      "(there are {})",
-                      split.validation_trajectories, n_traj));
-    }
-    for (int i = n_traj - static_cast<int>(split.validation_trajectories); i < n_traj; ++i) {
-      held.push_back(i);
-    }
-  }
-  data::Split s = data::SplitByTrajectory(windows, held);
+  data::Split s = data::SplitByTrajectory(windows, HeldOutTrajectories(split, dataset));
   *train_w = data::Subset(windows, s.train);
   *val_w = data::Subset(windows, s.test);
 }
@@ -803,24 +822,11 @@ void TrainLinear(const TrainConfig& config, const RunData& run, const PreparedDa
 // The network of model.kind with the data's input and output counts.
 nn::ModelConfig NetworkConfig(const TrainConfig& config, const PreparedData<float>& prepared,
                               const data::WindowOptions& window) {
-  const ModelSpec& ms = config.model;
-  nn::ModelConfig mc;
-  mc.kind = ModelKindToString(ms.kind);
-  mc.num_inputs = prepared.num_inputs();
-  mc.num_outputs = prepared.num_outputs();
-  mc.past = window.past;
-  mc.future = window.future;
-  mc.units.assign(ms.units.begin(), ms.units.end());
-  mc.hidden.assign(ms.hidden.begin(), ms.hidden.end());
-  mc.activation = nn::ActivationFromString(ms.activation);
-  mc.leaky_slope = ms.leaky_slope;
-  mc.dropout = ms.dropout;
+  nn::ModelConfig mc =
+      NetworkConfigOf(config.model, prepared.num_inputs(), prepared.num_outputs(), window);
   mc.seed = config.training.seed;
   mc.threads = static_cast<int>(config.training.threads);
   mc.series = config.data.sequence == SequenceMode::kSeries;
-  if (window.target_offset != 0 && IsBidirectional(ms.kind)) {
-    throw Error("data.offset needs a past-only window: not available for brnn models");
-  }
   return mc;
 }
 
@@ -1269,6 +1275,25 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
   }
   FinishRun(config, options, run, prepared, val_s, start, &model, &summary);
   return summary;
+}
+
+nn::ModelConfig NetworkConfigOf(const ModelSpec& model, int num_inputs, int num_outputs,
+                                const data::WindowOptions& window) {
+  if (window.target_offset != 0 && IsBidirectional(model.kind)) {
+    throw Error("data.offset needs a past-only window: not available for brnn models");
+  }
+  nn::ModelConfig mc;
+  mc.kind = model.kind;
+  mc.num_inputs = num_inputs;
+  mc.num_outputs = num_outputs;
+  mc.past = window.past;
+  mc.future = window.future;
+  mc.units.assign(model.units.begin(), model.units.end());
+  mc.hidden.assign(model.hidden.begin(), model.hidden.end());
+  mc.activation = model.activation;
+  mc.leaky_slope = model.leaky_slope;
+  mc.dropout = model.dropout;
+  return mc;
 }
 
 }  // namespace dynid::train

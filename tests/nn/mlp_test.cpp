@@ -11,7 +11,7 @@ namespace {
 
 ModelConfig SmallConfig() {
   ModelConfig c;
-  c.kind = "mlp";
+  c.kind = ModelKind::kMlp;
   c.num_inputs = 2;
   c.num_outputs = 2;
   c.past = 1;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gmock/gmock.h>
@@ -103,14 +104,34 @@ TEST(CreateModelTest, SameSeedSameWeightsOtherSeedOthers) {
 
 TEST(CreateModelTest, UnknownKindAndInvalidConfigThrow) {
   try {
-    CreateModel<float>(Config("transformer"));
+    CreateModel<float>(Config("ols"));  // a linear model, not a network
     FAIL() << "expected dynid::Error";
   } catch (const Error& e) {
-    EXPECT_STREQ(e.what(), "model kind 'transformer' is not available");
+    EXPECT_STREQ(e.what(), "model kind 'ols' is not available");
   }
   ModelConfig c = Config("brnn");
   c.num_outputs = 0;
   EXPECT_THROW(CreateModel<double>(c), Error);
+}
+
+// The spellings of the configuration and model files (docs/training.md, model.h5 "kind").
+TEST(ModelKindTest, SpellingsRoundTripAndUnknownNamesTheChoices) {
+  const std::pair<ModelKind, const char*> spellings[] = {
+      {ModelKind::kBrnn, "brnn"}, {ModelKind::kGru, "gru"},  {ModelKind::kBrnnLstm, "brnn_lstm"},
+      {ModelKind::kLstm, "lstm"}, {ModelKind::kMlp, "mlp"},  {ModelKind::kRelu, "relu"},
+      {ModelKind::kOls, "ols"},   {ModelKind::kPoly, "poly"}};
+  for (const auto& [kind, name] : spellings) {
+    EXPECT_STREQ(ModelKindToString(kind), name);
+    EXPECT_EQ(StringToModelKind(name), kind) << name;
+  }
+  try {
+    StringToModelKind("transformer");
+    FAIL() << "expected dynid::Error";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(),
+                 "unknown model kind 'transformer', expected one of: brnn, gru, brnn_lstm, lstm, "
+                 "mlp, relu, ols, poly");
+  }
 }
 
 TEST(WorkspaceTest, HoldsAWorkerOnlyForAParallelGruBrnn) {

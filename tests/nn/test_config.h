@@ -13,7 +13,7 @@ namespace dynid::nn::testing_util {
 
 inline ModelConfig Config(const std::string& kind) {
   ModelConfig c;
-  c.kind = kind;
+  c.kind = StringToModelKind(kind);
   c.num_inputs = 3;
   c.num_outputs = 2;
   c.past = 2;

@@ -49,7 +49,6 @@ TEST(StribeckJointModel, FrictionByHand) {
 class ObserveFileTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = test_support::FreshTestDir("dynid_observe");
     // A joint on a sinusoid, τ = I q̈ + τ_f(q̇) − τ_ext with a 0.5 step of τ_ext at t = 1 s
     // (M q̈ + τ_f = τ + τ_ext), 1 kHz for 3 s.
     std::ofstream f(dir_ / "rec.csv");
@@ -66,8 +65,8 @@ class ObserveFileTest : public ::testing::Test {
     std::ofstream(dir_ / "id.json")
         << R"({"parameters": {"I": {"value": 0.05}, "f_c": {"value": 0.3}, "f_v": {"value": 0.6}}})";
   }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
+  test_support::TempDir temp_{"dynid_observe"};  // removed after the test
+  fs::path dir_ = temp_.path();
 };
 
 // The residual follows τ_ext through ṙ = K_O (τ_ext − r): 1 − exp(−K_O (t − 1)) after the

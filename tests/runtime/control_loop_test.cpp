@@ -111,7 +111,7 @@ train::TrainedModel BaxterBrnn() {
   m.window.past = 5;
   m.window.future = 5;
   nn::ModelConfig& c = m.network_config;
-  c.kind = "brnn";
+  c.kind = nn::ModelKind::kBrnn;
   c.num_inputs = 14;
   c.num_outputs = 7;
   c.units = {64};

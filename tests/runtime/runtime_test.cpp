@@ -157,7 +157,7 @@ train::TrainedModel MakeModel(const Case& c, std::uint64_t seed) {
     return m;
   }
   nn::ModelConfig& mc = m.network_config;
-  mc.kind = c.kind;
+  mc.kind = m.kind;
   mc.num_inputs = n_in;
   mc.num_outputs = static_cast<int>(m.columns.outputs.size());
   mc.past = c.past;

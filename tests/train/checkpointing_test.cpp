@@ -16,28 +16,27 @@ namespace {
 using test_support::ErrorMessage;
 
 Checkpoint Example() {
-  Checkpoint c;
-  c.epoch = 3;
-  c.batch = 7;
-  c.epoch_loss_sum = 1.25;
-  c.epoch_windows = 224;
-  c.best_epoch = 2;
-  c.best_val = 0.0625;
-  c.bad_epochs = 1;
-  c.weights = (Eigen::VectorXf(3) << 0.1f, -2.5f, 3e-8f).finished();
-  c.best_weights = (Eigen::VectorXf(3) << 0.2f, -2.0f, 1e-7f).finished();
-  c.adam.step = 42;
-  c.adam.first_moment = {0.01f, 0.02f, -0.03f};
-  c.adam.second_moment = {1e-4f, 2e-4f, 3e-4f};
-  c.history = {{1, 0.5, 0.25, 1.5}, {2, 0.375, 0.0625, 1.25}, {3, 0.3, 0.07, 1.0}};
-  c.config_toml = "[training]\nepochs = 5\n";
-  c.data_fingerprint = "a.csv\t4x3\t0123456789abcdef\n";
-  c.validation_seconds = 0.75;
-  return c;
+  return {.epoch = 3,
+          .batch = 7,
+          .epoch_loss_sum = 1.25,
+          .epoch_windows = 224,
+          .best_epoch = 2,
+          .best_val = 0.0625,
+          .bad_epochs = 1,
+          .weights = (Eigen::VectorXf(3) << 0.1f, -2.5f, 3e-8f).finished(),
+          .best_weights = (Eigen::VectorXf(3) << 0.2f, -2.0f, 1e-7f).finished(),
+          .adam = {.step = 42,
+                   .first_moment = {0.01f, 0.02f, -0.03f},
+                   .second_moment = {1e-4f, 2e-4f, 3e-4f}},
+          .history = {{1, 0.5, 0.25, 1.5}, {2, 0.375, 0.0625, 1.25}, {3, 0.3, 0.07, 1.0}},
+          .config_toml = "[training]\nepochs = 5\n",
+          .data_fingerprint = "a.csv\t4x3\t0123456789abcdef\n",
+          .validation_seconds = 0.75};
 }
 
 TEST(CheckpointTest, ReadsBackExactlyWhatWasWritten) {
-  const std::filesystem::path dir = test_support::FreshTestDir("checkpointing");
+  const test_support::TempDir temp("checkpointing");
+  const std::filesystem::path dir = temp.path();
   const Checkpoint c = Example();
   WriteCheckpoint(dir / "checkpoint.h5", c);
   const Checkpoint r = ReadCheckpoint(dir / "checkpoint.h5", 3);
@@ -64,11 +63,11 @@ TEST(CheckpointTest, ReadsBackExactlyWhatWasWritten) {
   TrainOptions o;
   o.out_dir = dir;
   EXPECT_EQ(CheckpointPath(o), dir / "checkpoint.h5");
-  std::filesystem::remove_all(dir);
 }
 
 TEST(CheckpointTest, ResumeRefusesAnotherConfigurationUnlessOnlyTheEpochsGrew) {
-  const std::filesystem::path dir = test_support::FreshTestDir("checkpointing");
+  const test_support::TempDir temp("checkpointing");
+  const std::filesystem::path dir = temp.path();
   const std::filesystem::path path = dir / "checkpoint.h5";
   EXPECT_EQ(ErrorMessage([&] { ReadCheckpointToResume(path, TrainConfig{}, false, "", 3); }),
             "--resume: no checkpoint at " + path.string());
@@ -103,7 +102,6 @@ TEST(CheckpointTest, ResumeRefusesAnotherConfigurationUnlessOnlyTheEpochsGrew) {
             path.string() +
                 ": checkpoint was written for other data (a.csv changed); restore the data, or "
                 "start again with --force instead of --resume");
-  std::filesystem::remove_all(dir);
 }
 
 TEST(DataFingerprintTest, OneLinePerTrajectoryAndTheDifferenceInWords) {

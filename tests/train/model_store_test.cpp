@@ -26,7 +26,7 @@ TrainedModel GruModel(bool series) {
   m.input_scaling.kind = "none";
   m.output_scaling.kind = "none";
   nn::ModelConfig& c = m.network_config;
-  c.kind = series ? "lstm" : "gru";
+  c.kind = m.kind;
   c.num_inputs = 3;
   c.num_outputs = 1;
   c.past = m.window.past;

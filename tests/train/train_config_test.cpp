@@ -58,7 +58,7 @@ TEST(TrainConfigTest, KindDependentDefaults) {
   EXPECT_EQ(mlp.model.hidden, (std::vector<std::int64_t>{64, 128, 64}));
   TrainConfig relu = Parse("[model]\nkind = \"relu\"\n[data]\ndir = \"d\"\n");
   EXPECT_EQ(relu.model.hidden, (std::vector<std::int64_t>{100}));
-  EXPECT_EQ(relu.model.activation, "leaky_relu");
+  EXPECT_EQ(relu.model.activation, nn::Activation::kLeakyRelu);
   EXPECT_EQ(relu.data.dir, std::filesystem::path("/cfg/d"));
 }
 

@@ -7,6 +7,7 @@
 #include <iterator>
 #include <random>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -24,6 +25,38 @@ namespace {
 namespace fs = std::filesystem;
 
 using test_support::ErrorMessage;
+
+// The network of a [model] section: the section's kind, sizes and activation, the data's column
+// counts and the window's halves; a target offset refuses the bidirectional kinds.
+TEST(NetworkConfigOfTest, TakesTheSectionTheColumnsAndTheWindow) {
+  ModelSpec m;
+  m.kind = ModelKind::kRelu;
+  m.units = {};
+  m.hidden = {100, 7};
+  m.activation = nn::Activation::kLeakyRelu;
+  m.leaky_slope = 0.05;
+  m.dropout = 0.25;
+  data::WindowOptions w;
+  w.past = 3;
+  w.future = 0;
+  w.target_offset = 2;
+  const nn::ModelConfig c = NetworkConfigOf(m, 6, 3, w);
+  EXPECT_EQ(c.kind, nn::ModelKind::kRelu);
+  EXPECT_EQ(c.num_inputs, 6);
+  EXPECT_EQ(c.num_outputs, 3);
+  EXPECT_EQ(c.past, 3);
+  EXPECT_EQ(c.future, 0);
+  EXPECT_TRUE(c.units.empty());
+  EXPECT_EQ(c.hidden, (std::vector<int>{100, 7}));
+  EXPECT_EQ(c.activation, nn::Activation::kLeakyRelu);
+  EXPECT_EQ(c.leaky_slope, 0.05);
+  EXPECT_EQ(c.dropout, 0.25);
+  EXPECT_EQ(c.seed, 1u);    // nn's default: Train sets [training] seed
+  EXPECT_EQ(c.threads, 1);  // and threads
+  m.kind = ModelKind::kBrnn;
+  EXPECT_EQ(ErrorMessage([&] { NetworkConfigOf(m, 6, 3, w); }),
+            "data.offset needs a past-only window: not available for brnn models");
+}
 
 class TrainerTest : public ::testing::Test {
  protected:

@@ -28,7 +28,7 @@ PreparedData<float> Trajectory(int inputs, int outputs, int past, int future, Ei
 
 nn::ModelConfig Config(const std::string& kind) {
   nn::ModelConfig mc;
-  mc.kind = kind;
+  mc.kind = nn::StringToModelKind(kind);
   mc.num_inputs = 3;
   mc.num_outputs = 2;
   mc.past = 2;

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "dynid/ad/parallel.h"
@@ -25,8 +26,16 @@ enum class InputLayout {
   kFlat,
 };
 
+// The model kinds, as the configuration and model files spell them: brnn | gru | brnn_lstm |
+// lstm | mlp | relu (networks, CreateModel) | ols | poly (nn::LinearModel, fitted in closed form).
+enum class ModelKind { kBrnn, kGru, kBrnnLstm, kLstm, kMlp, kRelu, kOls, kPoly };
+
+const char* ModelKindToString(ModelKind kind);
+// Throws dynid::Error naming the allowed spellings.
+ModelKind StringToModelKind(std::string_view s);
+
 struct ModelConfig {
-  std::string kind = "brnn";  // brnn | gru | brnn_lstm | lstm | mlp | relu
+  ModelKind kind = ModelKind::kBrnn;  // a network kind (not ols / poly)
   int num_inputs = 0;
   int num_outputs = 0;
   int past = 5;

@@ -13,6 +13,7 @@
 #include "dynid/data/normalizer.h"
 #include "dynid/data/reader.h"
 #include "dynid/io/config.h"
+#include "dynid/nn/model.h"
 #include "dynid/optim/adam.h"
 #include "dynid/physics/physics_options.h"
 
@@ -21,7 +22,10 @@ namespace dynid::train {
 // The configuration's choices, parsed once by FromConfig. Each XToString gives the spelling of
 // the configuration files (and of model.h5, run.json); each StringToX throws dynid::Error
 // naming the allowed values.
-enum class ModelKind { kBrnn, kGru, kBrnnLstm, kLstm, kMlp, kRelu, kOls, kPoly };
+// The model kinds are nn's (nn::ModelKind, nn::ModelKindToString, nn::StringToModelKind).
+using nn::ModelKind;
+using nn::ModelKindToString;
+using nn::StringToModelKind;
 enum class ModelConfiguration { kNid, kSid, kEsid };
 enum class StabilityResidual { kIss, kDiss };
 enum class SequenceMode { kWindow, kSeries };
@@ -30,8 +34,6 @@ enum class OptimizerKind { kAdam, kLm };
 // A column scaling: a normaliser, or none ("none").
 using Normalization = std::optional<data::NormalizerKind>;
 
-const char* ModelKindToString(ModelKind kind);
-ModelKind StringToModelKind(std::string_view s);
 const char* ModelConfigurationToString(ModelConfiguration configuration);
 ModelConfiguration StringToModelConfiguration(std::string_view s);
 const char* StabilityResidualToString(StabilityResidual residual);
@@ -70,7 +72,8 @@ struct ModelSpec {
   ModelConfiguration configuration = ModelConfiguration::kNid;
   std::vector<std::int64_t> units{64};  // recurrent layer sizes (per direction for brnn)
   std::vector<std::int64_t> hidden;     // dense hidden widths (mlp 64-128-64, relu 100, lstm head)
-  std::string activation = "tanh";  // hidden dense activation: tanh|sigmoid|relu|leaky_relu|linear
+  // hidden dense activation: tanh | sigmoid | relu | leaky_relu | linear
+  nn::Activation activation = nn::Activation::kTanh;
   double leaky_slope = 0.01;
   double dropout = 0.0;            // on the hidden dense layers / recurrent outputs (training only)
   double stability_weight = 0.0;   // λ of the GRU stability penalty λ·Σ max(ν + ε, 0)

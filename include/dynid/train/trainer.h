@@ -98,6 +98,13 @@ struct TrainSummary {
   std::string BriefReport() const;
 };
 
+// The network a [model] section describes for data of num_inputs input and num_outputs output
+// columns read through `window`: what Train builds (Train then sets the seed, threads and
+// sequence mode from [training] and [data]). Throws dynid::Error for a target offset with a
+// bidirectional kind.
+nn::ModelConfig NetworkConfigOf(const ModelSpec& model, int num_inputs, int num_outputs,
+                                const data::WindowOptions& window);
+
 // Runs `config`. Throws dynid::Error for bad input before anything is written.
 TrainSummary Train(const TrainConfig& config, const TrainOptions& options);
 
