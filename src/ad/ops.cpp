@@ -598,8 +598,8 @@ template <typename Scalar>
 Var<Scalar> Dropout(const Var<Scalar>& a, Scalar rate, std::uint64_t seed, bool training) {
   if (!a.valid()) throw Error("ad: Dropout: empty Var");
   if (!(rate >= static_cast<Scalar>(0) && rate < static_cast<Scalar>(1))) {
-    throw Error("ad: Dropout: rate must be in [0, 1), got " +
-                std::to_string(static_cast<double>(rate)));
+    const double shown = rate;  // the message does not depend on Scalar
+    throw Error("ad: Dropout: rate must be in [0, 1), got " + std::to_string(shown));
   }
   if (!training || rate == static_cast<Scalar>(0)) return a;
   OpTape<Scalar> t(*a.tape());

@@ -49,6 +49,7 @@ constexpr int kLanes = 16;
 // One tile of MV·16 rows (the last vector masked by `tail`) × NR columns: NR·MV accumulators
 // in registers, K rank-1 updates from A's columns and broadcasts of B. The loops over v and j
 // must unroll completely so that the accumulators stay in registers.
+// NOLINTBEGIN(readability-function-cognitive-complexity): one unrolled register micro-kernel
 template <int MV, int NR>
 inline void Tile(int K, const float* A, Eigen::Index lda, const float* B, Eigen::Index brs,
                  Eigen::Index bcs, float* C, Eigen::Index ldc, bool accumulate, __mmask16 tail) {
@@ -92,6 +93,7 @@ inline void Tile(int K, const float* A, Eigen::Index lda, const float* B, Eigen:
       _mm512_mask_storeu_ps(C + j * ldc + static_cast<Eigen::Index>(v) * kLanes, mask[v], c[v][j]);
   }
 }
+// NOLINTEND(readability-function-cognitive-complexity)
 
 template <int MV>
 void RowBlock(int N, int K, const float* A, Eigen::Index lda, const float* B, Eigen::Index brs,
