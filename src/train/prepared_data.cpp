@@ -116,21 +116,21 @@ PreparedTrajectory<Scalar> PrepareTrajectory(const data::Trajectory& t, const Co
   const auto n_out = static_cast<int>(plan.outputs.size());
   PreparedTrajectory<Scalar> pt;
   pt.name = t.name;
-  const Eigen::Index rows = t.rows();
-  pt.X.resize(n_in, rows);
+  const Eigen::Index samples = t.rows();
+  pt.X.resize(n_in, samples);
   for (int j = 0; j < n_in; ++j) {
     const Eigen::Index c = t.ColumnIndex(plan.inputs[static_cast<size_t>(j)]);
-    for (Eigen::Index r = 0; r < rows; ++r) {
+    for (Eigen::Index r = 0; r < samples; ++r) {
       pt.X(j, r) = static_cast<Scalar>(Scale(input_scaling, j, t.values(r, c)));
     }
   }
-  pt.Y.resize(n_out, rows);
-  pt.Y_raw.resize(n_out, rows);
-  if (esid) pt.R.resize(n_out, rows);
+  pt.Y.resize(n_out, samples);
+  pt.Y_raw.resize(n_out, samples);
+  if (esid) pt.R.resize(n_out, samples);
   for (int j = 0; j < n_out; ++j) {
     const Eigen::Index c = t.ColumnIndex(plan.outputs[static_cast<size_t>(j)]);
     const Eigen::Index cr = esid ? t.ColumnIndex(plan.rbd[static_cast<size_t>(j)]) : -1;
-    for (Eigen::Index r = 0; r < rows; ++r) {
+    for (Eigen::Index r = 0; r < samples; ++r) {
       const double tau = t.values(r, c);
       const double target = esid ? tau - t.values(r, cr) : tau;
       pt.Y_raw(j, r) = tau;
