@@ -394,9 +394,19 @@ TEST_F(RuntimeTest, HelperThreadGivesTheSameOutputsBitForBit) {
       EXPECT_TRUE(one.SetThreads(1));
       one.Reset();
       const Eigen::MatrixXd a = StreamAll(one, e.x, 300);
+      // StreamAll's own output matrix and y: what they cost in allocations (the count includes
+      // Eigen's mallocs outside ASan, operator new only under it).
+      long own = test_support::AllocationCount();
+      {
+        const Eigen::MatrixXd m = Eigen::MatrixXd::Constant(300, two.num_outputs(), NAN);
+        const std::vector<float> y(static_cast<size_t>(two.num_outputs()));
+        EXPECT_NE(m.data(), nullptr);  // used: the pair may not be optimised away
+        EXPECT_NE(y.data(), nullptr);
+      }
+      own = test_support::AllocationCount() - own;
       const long before = test_support::AllocationCount();
       const Eigen::MatrixXd b = StreamAll(two, e.x, 300);
-      EXPECT_EQ(test_support::AllocationCount() - before, 1);  // StreamAll's output matrix
+      EXPECT_EQ(test_support::AllocationCount() - before, own);
       EXPECT_TRUE((a.array() == b.array() || (a.array().isNaN() && b.array().isNaN())).all());
       two.Reset();
       one.Reset();
