@@ -63,7 +63,7 @@ std::string ApplyOverride(toml::table& root, const ConfigOverride& o) {
   if (eq == std::string::npos || eq == 0) {
     throw Error(fmt::format("{}: expected key=value", o.origin));
   }
-  const std::string key = assignment.substr(0, eq);
+  std::string key = assignment.substr(0, eq);  // not const: returned by move
   const std::vector<std::string> parts = SplitKey(key);
   toml::table* t = &root;
   for (size_t i = 0; i < parts.size(); ++i) {

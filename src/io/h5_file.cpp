@@ -251,12 +251,16 @@ struct H5Writer::Impl {
     }
   }
 
+  // Not const: it writes groups into the file (through the handle, which the check cannot see).
+  // NOLINTNEXTLINE(readability-make-member-function-const)
   void EnsureParent(const std::string& dataset) {
     size_t slash = dataset.rfind('/');
     if (slash != std::string::npos && slash > 0) EnsureGroup(dataset.substr(0, slash));
     if (LinkExists(file.get(), dataset)) Fail(dataset, "already written");
   }
 
+  // Not const: it writes the attribute into the file.
+  // NOLINTNEXTLINE(readability-make-member-function-const)
   void WriteAttribute(const std::string& object, const std::string& attr_name, hid_t type,
                       hid_t space, const void* data) {
     if (!LinkExists(file.get(), object)) EnsureGroup(object);
@@ -602,6 +606,7 @@ struct H5Reader::Impl {
         Fail(object, fmt::format("cannot read attribute '{}'", name));
       }
       std::vector<std::string> out;
+      out.reserve(ptrs.size());
       for (char* p : ptrs) out.emplace_back(p != nullptr ? p : "");
       H5Dvlen_reclaim(mem.get(), space.get(), H5P_DEFAULT, ptrs.data());
       return out;

@@ -217,6 +217,18 @@ struct HeaderChunk {
   std::uint64_t offset, size;
 };
 
+struct MessageHead {
+  std::uint64_t type, size, flags;
+};
+
+// The type, size and flags of the header message at bytes[p]: version 1 heads are 8 bytes
+// (type 2, size 2, flags 1, reserved 3), version 2 heads 4 or 6 (type 1, size 2, flags 1, and
+// the creation order when tracked).
+MessageHead ReadMessageHead(const std::vector<std::uint8_t>& bytes, std::uint64_t p, int version) {
+  if (version == 1) return {Le(&bytes[p], 2), Le(&bytes[p + 2], 2), bytes[p + 4]};
+  return {bytes[p], Le(&bytes[p + 1], 2), bytes[p + 3]};
+}
+
 // The messages of header block c (`bytes`, a header of start.version) in a file of `file_size`
 // bytes with user block `base`: a continuation message appends its block to *chunks; attribute
 // `name` ends the search with what MatchVlenAttribute finds; nullopt to go on to the next block.
@@ -238,9 +250,7 @@ std::optional<RawFile::Found> ScanHeaderBlock(const std::vector<std::uint8_t>& b
   }
   const std::uint64_t message_head = version == 1 ? 8 : (start.creation_order ? 6 : 4);
   while (p + message_head <= end) {
-    const std::uint64_t type = version == 1 ? Le(&bytes[p], 2) : bytes[p];
-    const std::uint64_t size = version == 1 ? Le(&bytes[p + 2], 2) : Le(&bytes[p + 1], 2);
-    const std::uint64_t flags = version == 1 ? bytes[p + 4] : bytes[p + 3];
+    const auto [type, size, flags] = ReadMessageHead(bytes, p, version);
     const std::uint64_t body = p + message_head;
     if (size > end - body) {
       *why = "object header message beyond its block";

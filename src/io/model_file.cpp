@@ -62,8 +62,8 @@ void CollectWeights(const H5Reader& r, const std::string& group, const std::stri
                             r.path().string(), group, kMaxWeightDepth));
   }
   for (const std::string& child : r.Children(group)) {
-    const std::string object = group + "/" + child;
-    const std::string name = prefix.empty() ? child : prefix + "/" + child;
+    const std::string object = fmt::format("{}/{}", group, child);
+    const std::string name = prefix.empty() ? child : fmt::format("{}/{}", prefix, child);
     if (r.HasAttribute(object, "dynid_group")) {
       CollectWeights(r, object, name, checksums, out, depth + 1);
     } else {

@@ -24,8 +24,8 @@ ModelTpl<Scalar>::ModelTpl(std::vector<BodyTpl<Scalar>> bodies, Vector3 gravity,
       source_(std::move(source)) {
   using std::abs;
   if (bodies_.empty()) {
-    throw Error(source_ + ": the chain from '" + base_link_ + "' to '" + tip_link_ +
-                "' has no moving joint");
+    throw Error{source_ + ": the chain from '" + base_link_ + "' to '" + tip_link_ +
+                "' has no moving joint"};  // braces: Error(dependent) reads as a C-style cast
   }
   for (const auto& b : bodies_) {
     const Scalar norm2 = b.axis.squaredNorm();

@@ -80,8 +80,9 @@ void Regressor(const ModelTpl<Scalar>& model, DataTpl<Scalar>& data, const Regre
   using std::pow;
   const int n = model.nq();
   if (layout.num_joints() != n) {
-    throw Error("regressor layout has " + std::to_string(layout.num_joints()) +
-                " joints, the model has " + std::to_string(n) + " joints");
+    throw Error{"regressor layout has " + std::to_string(layout.num_joints()) +
+                " joints, the model has " + std::to_string(n) +
+                " joints"};  // braces: Error(dependent) reads as a C-style cast
   }
   if (Y.rows() != n || Y.cols() != layout.num_parameters()) {
     throw Error("regressor matrix is " + std::to_string(Y.rows()) + " × " +

@@ -238,10 +238,11 @@ EIGEN_STRONG_INLINE void GemmBlock(const float* A, int lda, const float* X, int 
     }
   }
   for (int c = 0; c < Cols; ++c) {
-    for (int k = 0; k < Regs; ++k)
+    for (int k = 0; k < Regs; ++k) {
       Eigen::internal::pstoreu(
           Y + static_cast<std::ptrdiff_t>(c) * ldy + static_cast<std::ptrdiff_t>(k) * kPacket,
           acc[c][k]);
+    }
   }
 }
 
