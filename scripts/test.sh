@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # The whole test suite from a fresh clone: installs what is missing, builds the release
-# configuration (native code, warnings as errors) and runs every test, then builds the
-# address + undefined-behaviour sanitizer configuration (asan preset) and runs every test
-# there too, then runs each libFuzzer target for a short fixed time (scripts/fuzz.sh,
-# DYNID_CI_FUZZ_SECONDS, default 25 s each). --release-only skips the sanitizer suite and the
-# fuzzing (a quick local check; CI runs all three).
+# configuration (native code, warnings as errors) and runs every test, then runs clang-tidy
+# over that build (scripts/tidy.sh; zero findings is the rule), then builds the address +
+# undefined-behaviour sanitizer configuration (asan preset) and runs every test there too,
+# then runs each libFuzzer target for a short fixed time (scripts/fuzz.sh,
+# DYNID_CI_FUZZ_SECONDS, default 25 s each). --release-only skips clang-tidy, the sanitizer
+# suite and the fuzzing (a quick local check; CI runs all four).
 # Exits non-zero if anything fails.
 # Usage: scripts/test.sh [--release-only]
 set -euo pipefail
@@ -33,6 +34,8 @@ case "${1:-}" in
 esac
 run_suite ci
 if (( sanitizers )); then
+  echo "== tidy: clang-tidy over the ci build"
+  scripts/tidy.sh build/ci
   run_suite asan
   echo "== fuzz: each target ${DYNID_CI_FUZZ_SECONDS:-25} s"
   scripts/fuzz.sh "${DYNID_CI_FUZZ_SECONDS:-25}"
