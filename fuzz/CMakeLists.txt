@@ -23,6 +23,7 @@ add_library(dynid_fuzz_lib STATIC
   ${CMAKE_SOURCE_DIR}/src/io/h5_file.cpp
   ${CMAKE_SOURCE_DIR}/src/io/h5_vlen.cpp
   ${CMAKE_SOURCE_DIR}/src/io/model_file.cpp
+  ${CMAKE_SOURCE_DIR}/src/nn/model_kind.cpp
   ${CMAKE_SOURCE_DIR}/src/physics/physics_options.cpp
   ${CMAKE_SOURCE_DIR}/src/train/train_config.cpp)
 target_include_directories(dynid_fuzz_lib

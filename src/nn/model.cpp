@@ -11,47 +11,6 @@
 #include "dynid/nn/recurrent_models.h"
 
 namespace dynid::nn {
-namespace {
-
-// In the order the error message lists them.
-constexpr ModelKind kModelKinds[] = {ModelKind::kBrnn, ModelKind::kGru, ModelKind::kBrnnLstm,
-                                     ModelKind::kLstm, ModelKind::kMlp, ModelKind::kRelu,
-                                     ModelKind::kOls,  ModelKind::kPoly};
-
-}  // namespace
-
-const char* ModelKindToString(ModelKind kind) {
-  switch (kind) {
-    case ModelKind::kBrnn:
-      return "brnn";
-    case ModelKind::kGru:
-      return "gru";
-    case ModelKind::kBrnnLstm:
-      return "brnn_lstm";
-    case ModelKind::kLstm:
-      return "lstm";
-    case ModelKind::kMlp:
-      return "mlp";
-    case ModelKind::kRelu:
-      return "relu";
-    case ModelKind::kOls:
-      return "ols";
-    case ModelKind::kPoly:
-      return "poly";
-  }
-  return "unknown";
-}
-
-ModelKind StringToModelKind(std::string_view s) {
-  const ModelKind* found = std::ranges::find_if(
-      kModelKinds, [&](ModelKind kind) { return s == ModelKindToString(kind); });
-  if (found != std::end(kModelKinds)) return *found;
-  std::vector<std::string_view> names;
-  names.reserve(std::size(kModelKinds));
-  for (ModelKind kind : kModelKinds) names.emplace_back(ModelKindToString(kind));
-  throw Error(
-      fmt::format("unknown model kind '{}', expected one of: {}", s, fmt::join(names, ", ")));
-}
 
 bool ModelConfig::IsValid(std::string* error) const {
   auto fail = [&](const std::string& m) {
