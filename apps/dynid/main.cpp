@@ -100,8 +100,9 @@ int Run(int argc, char** argv) {
     if (app.get_subcommands().empty()) {
       dynid::cli::Print(app.help());
     }
-    // Buffered output reaches the file here: a full disk must not pass as success.
-    if (std::fflush(stdout) != 0) {
+    // Buffered output reaches the file here: a full disk must not pass as success. ferror also
+    // catches a write that failed earlier (a mid-run flush of output not written by Print).
+    if (std::fflush(stdout) != 0 || std::ferror(stdout) != 0) {
       throw dynid::Error("cannot write to standard output: " + dynid::ErrnoMessage(errno));
     }
   } catch (const CLI::CallForHelp& e) {
