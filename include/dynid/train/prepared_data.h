@@ -94,7 +94,6 @@ class BatchBuffer {
     cols_ = cols;
     return Map(storage_.data(), rows_, cols_);
   }
-  Map view() { return Map(storage_.data(), rows_, cols_); }
   const Scalar* data() const { return storage_.data(); }
   Eigen::Index rows() const { return rows_; }
   Eigen::Index cols() const { return cols_; }
