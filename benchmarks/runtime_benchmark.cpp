@@ -65,7 +65,7 @@ std::vector<Spec> Specs() {
 io::ColumnScaling RandomScaling(int n, std::mt19937& rng) {
   std::uniform_real_distribution<double> u(0.5, 2.0);
   io::ColumnScaling s;
-  s.kind = "zscore";
+  s.kind = io::ScalingKind::kZScore;
   s.offset.resize(n);
   s.scale.resize(n);
   for (int i = 0; i < n; ++i) s.offset(i) = u(rng) - 1.0, s.scale(i) = u(rng);

@@ -60,7 +60,8 @@ int main(int argc, char** argv) {
       dynid::runtime::AnyModel m(d);
       Steps(s, m);
     });
-    if (d.kind == "brnn" && d.num_inputs == 14 && d.num_outputs == 7 && d.layers[0].units == 64) {
+    if (d.kind == dynid::runtime::ModelKind::kBrnn && d.num_inputs == 14 && d.num_outputs == 7 &&
+        d.layers[0].units == 64) {
       benchmark::RegisterBenchmark((prefix + "Fixed/" + name).c_str(), [d](benchmark::State& s) {
         dynid::runtime::Brnn<dynid::runtime::Gru, 14, 7, 64> m(d);
         Steps(s, m);

@@ -159,10 +159,10 @@ int main(int argc, char** argv) {
     m.provenance = {{"seed", 1}};
     m.input_columns = {"ang_left_s0", "vel_left_s0"};
     m.output_columns = {"torq_left_s0"};
-    m.input_scaling.kind = "zscore";
+    m.input_scaling.kind = dynid::io::ScalingKind::kZScore;
     m.input_scaling.offset = Eigen::Vector2d(0.1, -0.2);
     m.input_scaling.scale = Eigen::Vector2d(1.5, 2.0);
-    m.output_scaling.kind = "none";
+    m.output_scaling.kind = dynid::io::ScalingKind::kNone;
     m.weights["gru_fwd/W"] = Eigen::MatrixXd::Constant(6, 3, 0.25);
     m.weights["gru_fwd/b"] = Eigen::MatrixXd::Constant(6, 1, -0.5);
     m.weights["dense/W"] = Eigen::MatrixXd::Identity(1, 4);

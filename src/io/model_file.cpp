@@ -1,10 +1,13 @@
 #include "dynid/io/model_file.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <iterator>
+#include <vector>
 
 #include "dynid/core/build_info.h"
 #include "dynid/core/error.h"
@@ -13,14 +16,18 @@
 namespace dynid::io {
 namespace {
 
+// In the order the error message lists them.
+constexpr ScalingKind kScalingKinds[] = {ScalingKind::kNone, ScalingKind::kZScore,
+                                         ScalingKind::kMinMax01, ScalingKind::kMinMax11};
+
 void WriteScaling(H5Writer& w, const std::string& group, const ColumnScaling& s, size_t columns) {
   if (s.offset.size() != s.scale.size() ||
-      (s.kind != "none" && static_cast<size_t>(s.offset.size()) != columns)) {
+      (s.kind != ScalingKind::kNone && static_cast<size_t>(s.offset.size()) != columns)) {
     throw Error(fmt::format("{} normalisation has {} offsets and {} scales for {} columns", group,
                             s.offset.size(), s.scale.size(), columns));
   }
   w.CreateGroup(group);
-  w.SetAttribute(group, "kind", s.kind);
+  w.SetAttribute(group, "kind", std::string(ScalingKindToString(s.kind)));
   w.WriteVector(group + "/offset", s.offset);
   w.WriteVector(group + "/scale", s.scale);
 }
@@ -39,8 +46,13 @@ ColumnScaling ReadScaling(const H5Reader& r, const std::string& group, size_t co
   ColumnScaling s;
   RequireChecksum(r, group + "/offset", checksums);
   RequireChecksum(r, group + "/scale", checksums);
-  s.kind = r.StringAttribute(group, "kind");
-  const Eigen::Index n = s.kind == "none" ? -1 : static_cast<Eigen::Index>(columns);
+  const std::string kind = r.StringAttribute(group, "kind");
+  try {
+    s.kind = StringToScalingKind(kind);
+  } catch (const Error& e) {
+    throw Error(fmt::format("{}: {} kind: {}", r.path().string(), group, e.what()));
+  }
+  const Eigen::Index n = s.kind == ScalingKind::kNone ? -1 : static_cast<Eigen::Index>(columns);
   s.offset = r.ReadVector(group + "/offset", n);
   s.scale = r.ReadVector(group + "/scale", s.offset.size());
   for (Eigen::Index i = 0; i < s.scale.size(); ++i) {
@@ -74,6 +86,31 @@ void CollectWeights(const H5Reader& r, const std::string& group, const std::stri
 }
 
 }  // namespace
+
+const char* ScalingKindToString(ScalingKind kind) {
+  switch (kind) {
+    case ScalingKind::kZScore:
+      return "zscore";
+    case ScalingKind::kMinMax01:
+      return "minmax01";
+    case ScalingKind::kMinMax11:
+      return "minmax11";
+    case ScalingKind::kNone:
+      break;
+  }
+  return "none";
+}
+
+ScalingKind StringToScalingKind(std::string_view s) {
+  const ScalingKind* found = std::ranges::find_if(
+      kScalingKinds, [&](ScalingKind kind) { return s == ScalingKindToString(kind); });
+  if (found != std::end(kScalingKinds)) return *found;
+  std::vector<std::string_view> names;
+  names.reserve(std::size(kScalingKinds));
+  for (ScalingKind kind : kScalingKinds) names.emplace_back(ScalingKindToString(kind));
+  throw Error(fmt::format("unknown normalization kind '{}', expected one of: {}", s,
+                          fmt::join(names, ", ")));
+}
 
 const Eigen::MatrixXd& ModelFile::Weight(const std::string& name, Eigen::Index rows,
                                          Eigen::Index cols) const {

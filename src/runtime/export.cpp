@@ -5,8 +5,9 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
-#include <array>
 #include <cctype>
+#include <string>
+#include <string_view>
 
 #include "dynid/core/build_info.h"
 #include "dynid/core/error.h"
@@ -28,9 +29,15 @@ Eigen::MatrixXd ToEigen(const Matrix& m) {
   return Eigen::Map<const Eigen::MatrixXd>(m.data.data(), m.rows, m.cols);
 }
 
-Activation FromNn(nn::Activation a) {
-  Activation out = Activation::kLinear;
-  ActivationFromName(nn::ActivationToString(a), &out);
+// The runtime's enum of a value the engine names `name` (the spellings are the same: the file
+// formats share them).
+template <class E>
+E Converted(std::string_view name) {
+  E out{};
+  if (!FromName(name, &out)) {
+    throw Error("export: '" + std::string(name) + "' is not one of the runtime's " +
+                AllowedNames<E>());
+  }
   return out;
 }
 
@@ -48,7 +55,7 @@ class ParamLookup {
   const nn::ParameterStore<float>& p_;
 };
 
-Layer Recurrent(const ParamLookup& p, const std::string& name, const std::string& type, int inputs,
+Layer Recurrent(const ParamLookup& p, const std::string& name, LayerType type, int inputs,
                 int units, bool reverse) {
   Layer l;
   l.name = name;
@@ -66,7 +73,7 @@ Layer Dense(const ParamLookup& p, const std::string& name, int inputs, int units
             double slope) {
   Layer l;
   l.name = name;
-  l.type = "dense";
+  l.type = LayerType::kDense;
   l.inputs = inputs;
   l.units = units;
   l.activation = a;
@@ -88,7 +95,7 @@ nlohmann::json RowsJson(const Matrix& m) {
 
 nlohmann::json ScalingJson(const Scaling& s) {
   nlohmann::json j;
-  j["kind"] = s.kind;
+  j["kind"] = NameOf(s.kind);
   j["offset"] = s.offset;
   j["scale"] = s.scale;
   return j;
@@ -319,7 +326,7 @@ std::string DenseBuffers(const ModelData& m) {
 CCode CBidirectional(const ModelData& m, const std::string& N) {
   CCode c;
   const auto& L = m.layers;
-  const bool lstm = m.kind == "brnn_lstm";
+  const bool lstm = m.kind == ModelKind::kBrnnLstm;
   const int n = L[0].units;
   const int g = L[0].gates() * n;
   c.proj = 2 * g;
@@ -354,12 +361,12 @@ CCode CBidirectional(const ModelData& m, const std::string& N) {
 CCode CStacked(const ModelData& m, const std::string& N) {
   CCode c;
   const auto& L = m.layers;
-  const bool lstm = m.kind == "lstm";
+  const bool lstm = m.kind == ModelKind::kLstm;
   const std::string step = lstm ? "lstm_step_" : "gru_step_";
   const int steps = lstm ? m.window() : m.past + 1;
   const int width = MaxWidth(m);
   size_t cells = 0;
-  while (cells < L.size() && L[cells].type == m.kind) ++cells;
+  while (cells < L.size() && L[cells].type == internal::CellOf(m.kind)) ++cells;
   c.proj = L[0].gates() * L[0].units;
   c.project = fmt::format("  {}_dense_({}, {}, xn, {}, {}, 0, 0.0f, p);\n", N,
                           LayerArray(N, 0, "W"), LayerArray(N, 0, "b"), c.proj, m.num_inputs);
@@ -396,12 +403,12 @@ CCode CStacked(const ModelData& m, const std::string& N) {
 CCode CLeastSquares(const ModelData& m, const std::string& N) {
   CCode c;
   const Layer& l = m.layers[0];
-  const int nf = l.type == "poly" ? NumPolynomialFeatures(l.inputs) : l.inputs;
+  const int nf = l.type == LayerType::kPoly ? NumPolynomialFeatures(l.inputs) : l.inputs;
   c.eval = fmt::format(
       "  double f[{nf}], yd[{out}];\n  int i, j, q = {n};\n  (void)p;\n  (void)q;\n  (void)j;\n"
       "  for (i = 0; i < {n}; ++i) f[i] = xn[i];\n",
       fmt::arg("nf", nf), fmt::arg("out", l.units), fmt::arg("n", l.inputs));
-  if (l.type == "poly") {
+  if (l.type == LayerType::kPoly) {
     c.eval += fmt::format(
         "  for (i = 0; i < {n}; ++i)\n    for (j = i; j < {n}; ++j) f[q++] = f[i] * f[j];\n",
         fmt::arg("n", l.inputs));
@@ -414,13 +421,23 @@ CCode CLeastSquares(const ModelData& m, const std::string& N) {
 }
 
 CCode CNetwork(const ModelData& m, const std::string& N) {
-  if (m.kind == "brnn" || m.kind == "brnn_lstm") return CBidirectional(m, N);
-  if (m.kind == "gru" || m.kind == "lstm") return CStacked(m, N);
-  if (m.kind == "mlp" || m.kind == "relu") {
-    CCode c;
-    c.eval =
-        DenseBuffers(m) + "  (void)p;\n" + DenseChain(m, N, 0, "xn") + "  (void)da;\n  (void)db;\n";
-    return c;
+  switch (m.kind) {
+    case ModelKind::kBrnn:
+    case ModelKind::kBrnnLstm:
+      return CBidirectional(m, N);
+    case ModelKind::kGru:
+    case ModelKind::kLstm:
+      return CStacked(m, N);
+    case ModelKind::kMlp:
+    case ModelKind::kRelu: {
+      CCode c;
+      c.eval = DenseBuffers(m) + "  (void)p;\n" + DenseChain(m, N, 0, "xn") +
+               "  (void)da;\n  (void)db;\n";
+      return c;
+    }
+    case ModelKind::kOls:
+    case ModelKind::kPoly:
+      break;
   }
   return CLeastSquares(m, N);
 }
@@ -449,8 +466,8 @@ std::string CPreamble(const ModelData& m, const std::string& N, const std::strin
       "#ifndef {guard}\n#define {guard}\n\n#include <math.h>\n\n"
       "#define {N}_NUM_INPUTS {ni}\n#define {N}_NUM_OUTPUTS {no}\n#define {N}_WINDOW {w}\n"
       "#define {N}_LATENCY {lat}\n#define {N}_FORMAT_VERSION {fv}\n\n",
-      fmt::arg("N", N), fmt::arg("kind", m.kind), fmt::arg("config", m.configuration),
-      fmt::arg("ver", VersionString()),
+      fmt::arg("N", N), fmt::arg("kind", NameOf(m.kind)),
+      fmt::arg("config", NameOf(m.configuration)), fmt::arg("ver", VersionString()),
       fmt::arg("esid", esid ? " * ESID: each output adds its tau_RBD input column at the target "
                               "sample.\n"
                             : ""),
@@ -488,15 +505,18 @@ std::string CParameters(const ModelData& m, const std::string& N) {
   const int NI = m.num_inputs, NO = m.num_outputs;
   std::vector<double> ioff(static_cast<size_t>(NI), 0.0), isc(static_cast<size_t>(NI), 1.0);
   std::vector<double> ooff(static_cast<size_t>(NO), 0.0), osc(static_cast<size_t>(NO), 1.0);
-  if (m.input_scaling.kind != "none") ioff = m.input_scaling.offset, isc = m.input_scaling.scale;
-  if (m.output_scaling.kind != "none") ooff = m.output_scaling.offset, osc = m.output_scaling.scale;
+  if (m.input_scaling.kind != ScalingKind::kNone)
+    ioff = m.input_scaling.offset, isc = m.input_scaling.scale;
+  if (m.output_scaling.kind != ScalingKind::kNone)
+    ooff = m.output_scaling.offset, osc = m.output_scaling.scale;
   std::string s = "/* Normalisation in double, as the engine's. */\n";
   s += DoubleCArray(N + "_in_offset_", ioff) + DoubleCArray(N + "_in_scale_", isc);
   s += DoubleCArray(N + "_out_offset_", ooff) + DoubleCArray(N + "_out_scale_", osc);
   for (size_t i = 0; i < m.layers.size(); ++i) {
     const Layer& l = m.layers[i];
-    s += fmt::format("/* layer {}: {} ({}), {} -> {} */\n", i, l.name, l.type, l.inputs, l.units);
-    if (l.type == "linear" || l.type == "poly") {
+    s += fmt::format("/* layer {}: {} ({}), {} -> {} */\n", i, l.name, NameOf(l.type), l.inputs,
+                     l.units);
+    if (l.type == LayerType::kLinear || l.type == LayerType::kPoly) {
       s += DoubleCArray(fmt::format("{}_L{}_W", N, i), l.W.data);
       s += DoubleCArray(fmt::format("{}_L{}_b", N, i), l.b.data);
       continue;
@@ -673,14 +693,23 @@ std::string Doubles(const std::vector<double>& v) {
 }
 
 std::string CppType(const ModelData& m) {
-  if (m.kind == "brnn" || m.kind == "brnn_lstm") {
-    return fmt::format("::dynid::runtime::Brnn<::dynid::runtime::{}, {}, {}, {}>",
-                       m.kind == "brnn" ? "Gru" : "Lstm", m.num_inputs, m.num_outputs,
-                       m.layers[0].units);
+  switch (m.kind) {
+    case ModelKind::kBrnn:
+    case ModelKind::kBrnnLstm:
+      return fmt::format("::dynid::runtime::Brnn<::dynid::runtime::{}, {}, {}, {}>",
+                         m.kind == ModelKind::kBrnn ? "Gru" : "Lstm", m.num_inputs, m.num_outputs,
+                         m.layers[0].units);
+    case ModelKind::kGru:
+      return "::dynid::runtime::GruStack";
+    case ModelKind::kLstm:
+      return "::dynid::runtime::LstmStack";
+    case ModelKind::kMlp:
+    case ModelKind::kRelu:
+      return "::dynid::runtime::Mlp";
+    case ModelKind::kOls:
+    case ModelKind::kPoly:
+      break;
   }
-  if (m.kind == "gru") return "::dynid::runtime::GruStack";
-  if (m.kind == "lstm") return "::dynid::runtime::LstmStack";
-  if (m.kind == "mlp" || m.kind == "relu") return "::dynid::runtime::Mlp";
   return "::dynid::runtime::Linear";
 }
 
@@ -696,10 +725,10 @@ std::string CppHeader(const ModelData& m, const std::string& N) {
       "inline constexpr int kNumInputs = {ni};\ninline constexpr int kNumOutputs = {no};\n"
       "inline constexpr int kWindow = {w};\ninline constexpr int kLatency = {lat};\n\n"
       "using Model = {type};\n\nnamespace weights {{\n",
-      fmt::arg("N", N), fmt::arg("kind", m.kind), fmt::arg("config", m.configuration),
-      fmt::arg("ver", VersionString()), fmt::arg("guard", guard), fmt::arg("ni", m.num_inputs),
-      fmt::arg("no", m.num_outputs), fmt::arg("w", m.window()), fmt::arg("lat", m.latency()),
-      fmt::arg("type", CppType(m)));
+      fmt::arg("N", N), fmt::arg("kind", NameOf(m.kind)),
+      fmt::arg("config", NameOf(m.configuration)), fmt::arg("ver", VersionString()),
+      fmt::arg("guard", guard), fmt::arg("ni", m.num_inputs), fmt::arg("no", m.num_outputs),
+      fmt::arg("w", m.window()), fmt::arg("lat", m.latency()), fmt::arg("type", CppType(m)));
   for (size_t i = 0; i < m.layers.size(); ++i) {
     const Layer& l = m.layers[i];
     s += DoubleArray(fmt::format("L{}_W", i), l.W.data);
@@ -716,8 +745,10 @@ std::string CppHeader(const ModelData& m, const std::string& N) {
       "    m.data.assign(v, v + static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols));\n"
       "    return m;\n  };\n";
   s += "  rt::ModelData d;\n";
-  s += fmt::format("  d.format_version = {};\n  d.kind = {};\n  d.configuration = {};\n",
-                   m.format_version, Quote(m.kind), Quote(m.configuration));
+  s += fmt::format(
+      "  d.format_version = {};\n  d.kind = rt::ModelKind::{};\n"
+      "  d.configuration = rt::Configuration::{};\n",
+      m.format_version, EnumeratorOf(m.kind), EnumeratorOf(m.configuration));
   s += fmt::format("  d.num_inputs = {};\n  d.num_outputs = {};\n", m.num_inputs, m.num_outputs);
   s += fmt::format("  d.past = {};\n  d.future = {};\n  d.target_offset = {};\n", m.past, m.future,
                    m.target_offset);
@@ -725,24 +756,24 @@ std::string CppHeader(const ModelData& m, const std::string& N) {
                    Strings(m.output_columns));
   for (const auto& [field, sc] :
        {std::pair{"input_scaling", &m.input_scaling}, {"output_scaling", &m.output_scaling}}) {
-    s += fmt::format("  d.{0}.kind = {1};\n  d.{0}.offset = {2};\n  d.{0}.scale = {3};\n", field,
-                     Quote(sc->kind), sc->offset.empty() ? "{}" : Doubles(sc->offset),
-                     sc->scale.empty() ? "{}" : Doubles(sc->scale));
+    s += fmt::format(
+        "  d.{0}.kind = rt::ScalingKind::{1};\n  d.{0}.offset = {2};\n  d.{0}.scale = {3};\n",
+        field, EnumeratorOf(sc->kind), sc->offset.empty() ? "{}" : Doubles(sc->offset),
+        sc->scale.empty() ? "{}" : Doubles(sc->scale));
   }
   if (!m.rbd_inputs.empty())
     s += fmt::format("  d.rbd_inputs = {{{}}};\n", fmt::join(m.rbd_inputs, ", "));
   for (size_t i = 0; i < m.layers.size(); ++i) {
     const Layer& l = m.layers[i];
     s += "  {\n    rt::Layer l;\n";
-    s += fmt::format("    l.name = {};\n    l.type = {};\n    l.inputs = {};\n    l.units = {};\n",
-                     Quote(l.name), Quote(l.type), l.inputs, l.units);
+    s += fmt::format(
+        "    l.name = {};\n    l.type = rt::LayerType::{};\n    l.inputs = {};\n"
+        "    l.units = {};\n",
+        Quote(l.name), EnumeratorOf(l.type), l.inputs, l.units);
     s += fmt::format(
         "    l.reverse = {};\n    l.activation = rt::Activation::{};\n"
         "    l.leaky_slope = {};\n",
-        l.reverse ? "true" : "false",
-        std::array{"kLinear", "kTanh", "kSigmoid", "kRelu",
-                   "kLeakyRelu"}[static_cast<size_t>(l.activation)],
-        l.leaky_slope);
+        l.reverse ? "true" : "false", EnumeratorOf(l.activation), l.leaky_slope);
     s += fmt::format("    l.W = mat({}, {}, weights::L{}_W);\n", l.W.rows, l.W.cols, i);
     if (l.recurrent())
       s += fmt::format("    l.U = mat({}, {}, weights::L{}_U);\n", l.U.rows, l.U.cols, i);
@@ -803,8 +834,8 @@ namespace {
 
 Scaling ScalingOf(const io::ColumnScaling& s) {
   Scaling out;
-  out.kind = s.kind;
-  if (s.kind != "none") {
+  out.kind = Converted<ScalingKind>(io::ScalingKindToString(s.kind));
+  if (s.kind != io::ScalingKind::kNone) {
     out.offset.assign(s.offset.data(), s.offset.data() + s.offset.size());
     out.scale.assign(s.scale.data(), s.scale.data() + s.scale.size());
   }
@@ -814,8 +845,9 @@ Scaling ScalingOf(const io::ColumnScaling& s) {
 // The kind, columns, window and normalisation of a model (its layers apart).
 ModelData ModelShape(const train::TrainedModel& model) {
   ModelData d;
-  d.kind = train::ModelKindToString(model.kind);
-  d.configuration = train::ModelConfigurationToString(model.columns.configuration);
+  d.kind = Converted<ModelKind>(train::ModelKindToString(model.kind));
+  d.configuration =
+      Converted<Configuration>(train::ModelConfigurationToString(model.columns.configuration));
   d.num_inputs = static_cast<int>(model.columns.inputs.size());
   d.num_outputs = static_cast<int>(model.columns.outputs.size());
   d.past = model.window.past;
@@ -830,7 +862,7 @@ ModelData ModelShape(const train::TrainedModel& model) {
 
 // ESID: the input column of each output's tau_RBD.
 void AddRbdInputs(const train::TrainedModel& model, ModelData* d) {
-  if (d->configuration != "esid") return;
+  if (d->configuration != Configuration::kEsid) return;
   for (const std::string& r : model.columns.rbd) {
     const auto it = std::find(d->input_columns.begin(), d->input_columns.end(), r);
     if (it == d->input_columns.end()) {
@@ -844,7 +876,7 @@ void AddRbdInputs(const train::TrainedModel& model, ModelData* d) {
 void AddLinearLayer(const train::TrainedModel& model, ModelData* d) {
   Layer l;
   l.name = "linear";
-  l.type = model.linear->polynomial() ? "poly" : "linear";
+  l.type = model.linear->polynomial() ? LayerType::kPoly : LayerType::kLinear;
   l.inputs = d->num_inputs * d->window();
   l.units = d->num_outputs;
   l.W = FromEigen(model.linear->W());
@@ -857,25 +889,28 @@ void AddLinearLayer(const train::TrainedModel& model, ModelData* d) {
 void AddNetworkLayers(const train::TrainedModel& model, ModelData* d) {
   const nn::ModelConfig& c = model.network_config;
   const ParamLookup p(model.network->parameters());
-  const Activation act = FromNn(c.activation);
-  const std::string& k = d->kind;
+  const Activation act = Converted<Activation>(nn::ActivationToString(c.activation));
+  const ModelKind k = d->kind;
+  const bool bidirectional = k == ModelKind::kBrnn || k == ModelKind::kBrnnLstm;
+  const LayerType cell = internal::CellOf(k);
+  const std::string cell_name = NameOf(cell);  // also the weight groups' prefix
   int in = 0;
-  if (k == "brnn" || k == "brnn_lstm") {
-    const std::string cell = k == "brnn" ? "gru" : "lstm";
+  if (bidirectional) {
     const int n = c.units.front();
-    d->layers.push_back(Recurrent(p, cell + "_fwd", cell, d->num_inputs, n, false));
-    d->layers.push_back(Recurrent(p, cell + "_bwd", cell, d->num_inputs, n, true));
+    d->layers.push_back(Recurrent(p, cell_name + "_fwd", cell, d->num_inputs, n, false));
+    d->layers.push_back(Recurrent(p, cell_name + "_bwd", cell, d->num_inputs, n, true));
     in = 2 * n;
-  } else if (k == "gru" || k == "lstm") {
+  } else if (k == ModelKind::kGru || k == ModelKind::kLstm) {
     in = d->num_inputs;
     for (size_t i = 0; i < c.units.size(); ++i) {
-      d->layers.push_back(Recurrent(p, fmt::format("{}{}", k, i), k, in, c.units[i], false));
+      d->layers.push_back(
+          Recurrent(p, fmt::format("{}{}", cell_name, i), cell, in, c.units[i], false));
       in = c.units[i];
     }
   } else {
     in = d->num_inputs * d->window();
   }
-  if (k != "brnn" && k != "brnn_lstm" && k != "gru") {
+  if (!bidirectional && k != ModelKind::kGru) {
     for (size_t i = 0; i < c.hidden.size(); ++i) {
       d->layers.push_back(Dense(p, fmt::format("dense{}", i), in, c.hidden[i], act, c.leaky_slope));
       in = c.hidden[i];
@@ -883,7 +918,7 @@ void AddNetworkLayers(const train::TrainedModel& model, ModelData* d) {
   }
   d->layers.push_back(Dense(p, "output", in, d->num_outputs, Activation::kLinear, c.leaky_slope));
   for (const Layer& l : d->layers) {
-    if (l.type != "gru") continue;
+    if (l.type != LayerType::kGru) continue;
     const nn::GruStabilityBounds b =
         nn::ComputeGruStability(ToEigen(l.W), ToEigen(l.U), ToEigen(l.b));
     d->stability.push_back({l.name, b.nu_iss, b.nu_diss});
@@ -931,8 +966,8 @@ std::string ToJson(const ModelData& m) {
   nlohmann::ordered_json j;
   j["format"] = kJsonFormat;
   j["format_version"] = m.format_version;
-  j["kind"] = m.kind;
-  j["configuration"] = m.configuration;
+  j["kind"] = NameOf(m.kind);
+  j["configuration"] = NameOf(m.configuration);
   j["num_inputs"] = m.num_inputs;
   j["num_outputs"] = m.num_outputs;
   j["window"] = {{"past", m.past},
@@ -949,11 +984,11 @@ std::string ToJson(const ModelData& m) {
   for (const Layer& l : m.layers) {
     nlohmann::ordered_json lj;
     lj["name"] = l.name;
-    lj["type"] = l.type;
+    lj["type"] = NameOf(l.type);
     lj["inputs"] = l.inputs;
     lj["units"] = l.units;
     lj["reverse"] = l.reverse;
-    lj["activation"] = ActivationName(l.activation);
+    lj["activation"] = NameOf(l.activation);
     lj["leaky_slope"] = l.leaky_slope;
     lj["W"] = RowsJson(l.W);
     if (l.recurrent()) lj["U"] = RowsJson(l.U);

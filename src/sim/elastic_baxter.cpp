@@ -456,11 +456,11 @@ class Feedforward {
       : kind_(o.controller.feedforward), model_(model), data_(model) {
     if (kind_ != FeedforwardKind::kModel) return;
     md_ = runtime::ReadModelJson(o.controller.model);
-    if (md_.configuration != "nid") {
+    if (md_.configuration != runtime::Configuration::kNid) {
       throw Error(
           fmt::format("controller.model {}: a {} model needs τ_RBD inputs; the "
                       "feedforward runs NID models (q, q̇ inputs only)",
-                      o.controller.model, md_.configuration));
+                      o.controller.model, runtime::NameOf(md_.configuration)));
     }
     const std::vector<std::string> joints = model.JointNames();
     for (const std::string& c : md_.input_columns) {

@@ -89,7 +89,7 @@ io::ColumnScaling FitScaling(const Normalization& kind, const data::Dataset& dat
                              const std::vector<std::string>& columns,
                              const std::vector<data::RowRef>& rows) {
   io::ColumnScaling s;
-  s.kind = NormalizationToString(kind);
+  s.kind = io::StringToScalingKind(NormalizationToString(kind));
   if (!kind) return s;
   std::vector<Eigen::Index> idx;
   idx.reserve(columns.size());
@@ -103,7 +103,7 @@ io::ColumnScaling FitScaling(const Normalization& kind, const data::Dataset& dat
 namespace {
 
 double Scale(const io::ColumnScaling& s, Eigen::Index j, double v) {
-  return s.kind == "none" ? v : (v - s.offset(j)) / s.scale(j);
+  return s.kind == io::ScalingKind::kNone ? v : (v - s.offset(j)) / s.scale(j);
 }
 
 // One trajectory's normalised inputs and targets (and, for esid, its τ_RBD baseline).

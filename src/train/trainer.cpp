@@ -155,7 +155,8 @@ class Progress {
 double AbsoluteErrorInUnits(const io::ColumnScaling& os, const Eigen::VectorXd& abs_sum) {
   double total = 0.0;
   for (Eigen::Index j = 0; j < abs_sum.size(); ++j) {
-    total += abs_sum(j) * (os.kind != "none" && j < os.scale.size() ? os.scale(j) : 1.0);
+    total +=
+        abs_sum(j) * (os.kind != io::ScalingKind::kNone && j < os.scale.size() ? os.scale(j) : 1.0);
   }
   return total;
 }

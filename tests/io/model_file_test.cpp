@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <string>
+#include <utility>
 
 #include "common/file_size_limit.h"
 #include "common/temp_dir.h"
@@ -30,8 +32,9 @@ class ModelFileTest : public ::testing::Test {
     m.architecture = {{"units", 3}, {"past", 5}, {"future", 5}};
     m.input_columns = {"ang_left_s0", "vel_left_s0"};
     m.output_columns = {"torq_left_s0"};
-    m.input_scaling = {"zscore", Eigen::Vector2d(0.5, -1.0), Eigen::Vector2d(2.0, 0.25)};
-    m.output_scaling = {"none", Eigen::VectorXd(), Eigen::VectorXd()};
+    m.input_scaling = {ScalingKind::kZScore, Eigen::Vector2d(0.5, -1.0),
+                       Eigen::Vector2d(2.0, 0.25)};
+    m.output_scaling = {ScalingKind::kNone, Eigen::VectorXd(), Eigen::VectorXd()};
     m.weights["gru_fwd/W"] = Eigen::MatrixXd::Constant(9, 2, 0.375);
     m.weights["gru_fwd/b"] = Eigen::MatrixXd::Constant(9, 1, -1.5);
     m.weights["dense/W"] = Eigen::MatrixXd::Constant(1, 6, 0.125);
@@ -49,9 +52,9 @@ TEST_F(ModelFileTest, RoundTrip) {
   EXPECT_EQ(m.architecture["units"], 3);
   EXPECT_EQ(m.input_columns, Sample().input_columns);
   EXPECT_EQ(m.output_columns, Sample().output_columns);
-  EXPECT_EQ(m.input_scaling.kind, "zscore");
+  EXPECT_EQ(m.input_scaling.kind, ScalingKind::kZScore);
   EXPECT_EQ(m.input_scaling.scale(1), 0.25);
-  EXPECT_EQ(m.output_scaling.kind, "none");
+  EXPECT_EQ(m.output_scaling.kind, ScalingKind::kNone);
   ASSERT_EQ(m.weights.size(), 3u);
   EXPECT_EQ(m.Weight("gru_fwd/W", 9, 2)(8, 1), 0.375);
   EXPECT_EQ(m.Weight("gru_fwd/b", 9, 1)(0, 0), -1.5);
@@ -118,6 +121,53 @@ TEST_F(ModelFileTest, BadFilesAreRejectedClearly) {
     std::string msg = ErrorMessage([&] { ReadModelFile(cut); });
     EXPECT_EQ(msg.rfind(cut.string() + ": ", 0), 0u) << msg;
   }
+}
+
+// The normalisation kind is parsed once on reading: each spelling comes back as its kind and
+// is written back as the same "kind" attribute (files keep their bytes); another is refused
+// with the allowed ones.
+TEST_F(ModelFileTest, ScalingKindsRoundTripAsTheirAttribute) {
+  const std::pair<ScalingKind, std::string> kinds[] = {{ScalingKind::kNone, "none"},
+                                                       {ScalingKind::kZScore, "zscore"},
+                                                       {ScalingKind::kMinMax01, "minmax01"},
+                                                       {ScalingKind::kMinMax11, "minmax11"}};
+  for (const auto& [kind, name] : kinds) {
+    EXPECT_EQ(ScalingKindToString(kind), name);
+    EXPECT_EQ(StringToScalingKind(name), kind);
+    const fs::path p = dir_ / (name + ".h5");
+    ModelFile m = Sample();
+    m.input_scaling.kind = kind;
+    if (kind == ScalingKind::kNone) m.input_scaling = {};
+    WriteModelFile(p, m);
+    EXPECT_EQ(H5Reader(p).StringAttribute("/normalization/inputs", "kind"), name);
+    EXPECT_EQ(ReadModelFile(p).input_scaling.kind, kind);
+  }
+  EXPECT_EQ(ErrorMessage([] { StringToScalingKind("robust"); }),
+            "unknown normalization kind 'robust', expected one of: none, zscore, minmax01, "
+            "minmax11");
+}
+
+TEST_F(ModelFileTest, UnknownScalingKindIsRefusedOnRead) {
+  const fs::path p = dir_ / "robust.h5";
+  {
+    H5Writer w(p);
+    w.SetAttribute("/", "format", std::string("dynid-model"));
+    w.SetAttribute("/", "format_version", std::int64_t{2});
+    w.SetAttribute("/", "kind", std::string("brnn"));
+    w.SetAttribute("/", "architecture", std::string("{}"));
+    w.SetAttribute("/", "provenance", std::string("{}"));
+    w.WriteStrings("/columns/inputs", {"q"});
+    w.WriteStrings("/columns/outputs", {"tau"});
+    w.CreateGroup("/normalization/inputs");
+    w.SetAttribute("/normalization/inputs", "kind", std::string("robust"));
+    w.WriteVector("/normalization/inputs/offset", Eigen::VectorXd::Zero(1));
+    w.WriteVector("/normalization/inputs/scale", Eigen::VectorXd::Ones(1));
+    w.Close();
+  }
+  EXPECT_EQ(ErrorMessage([&] { ReadModelFile(p); }),
+            p.string() +
+                ": /normalization/inputs kind: unknown normalization kind 'robust', expected one "
+                "of: none, zscore, minmax01, minmax11");
 }
 
 TEST_F(ModelFileTest, InconsistentNormalisationIsRefusedOnWrite) {
@@ -189,7 +239,7 @@ TEST_F(ModelFileTest, OlderFormatStillLoads) {
   EXPECT_EQ(m.input_columns.size(), 14u);
   EXPECT_EQ(m.input_columns.front(), "ang_left_s0");
   EXPECT_EQ(m.output_columns.back(), "torq_left_w2");
-  EXPECT_EQ(m.input_scaling.kind, "zscore");
+  EXPECT_EQ(m.input_scaling.kind, ScalingKind::kZScore);
   EXPECT_EQ(m.input_scaling.offset.size(), 14);
   EXPECT_EQ(m.architecture["units"], nlohmann::json::array({4}));
   EXPECT_EQ(m.weights.size(), 8u);

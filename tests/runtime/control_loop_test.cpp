@@ -76,7 +76,7 @@ train::TrainedModel FitPlantModel() {
   }
   m.window.past = 5;
   m.window.future = 5;
-  m.input_scaling.kind = "zscore";
+  m.input_scaling.kind = io::ScalingKind::kZScore;
   const data::Trajectory& t = d.trajectories.front();
   const auto n_in = static_cast<Eigen::Index>(m.columns.inputs.size());
   m.input_scaling.offset.resize(n_in);

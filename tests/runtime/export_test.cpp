@@ -19,22 +19,22 @@ using test_support::ErrorMessage;
 
 TEST(ToModelDataTest, LinearModelKeepsItsSpellingsAndWeights) {
   train::TrainedModel m = train::test_models::HandLinearModel();
-  m.input_scaling.kind = "zscore";
+  m.input_scaling.kind = io::ScalingKind::kZScore;
   m.input_scaling.offset = Eigen::Vector2d(1.0, -1.0);
   m.input_scaling.scale = Eigen::Vector2d(2.0, 4.0);
   const ModelData d = ToModelData(m);
-  EXPECT_EQ(d.kind, "ols");
-  EXPECT_EQ(d.configuration, "nid");
+  EXPECT_EQ(d.kind, ModelKind::kOls);
+  EXPECT_EQ(d.configuration, Configuration::kNid);
   EXPECT_EQ(d.num_inputs, 2);
   EXPECT_EQ(d.num_outputs, 1);
   EXPECT_EQ(d.window(), 2);
-  EXPECT_EQ(d.input_scaling.kind, "zscore");
+  EXPECT_EQ(d.input_scaling.kind, ScalingKind::kZScore);
   EXPECT_EQ(d.input_scaling.offset, (std::vector<double>{1.0, -1.0}));
   EXPECT_EQ(d.input_scaling.scale, (std::vector<double>{2.0, 4.0}));
-  EXPECT_EQ(d.output_scaling.kind, "none");
+  EXPECT_EQ(d.output_scaling.kind, ScalingKind::kNone);
   EXPECT_TRUE(d.output_scaling.offset.empty());
   ASSERT_EQ(d.layers.size(), 1u);
-  EXPECT_EQ(d.layers[0].type, "linear");
+  EXPECT_EQ(d.layers[0].type, LayerType::kLinear);
   EXPECT_EQ(d.layers[0].inputs, 4);
   EXPECT_EQ(d.layers[0].units, 1);
   EXPECT_EQ(d.layers[0].W.data, (std::vector<double>{1, 2, 3, 4}));
@@ -49,7 +49,7 @@ TEST(ToModelDataTest, EsidFindsEachOutputsRbdInput) {
   m.columns.configuration = train::ModelConfiguration::kEsid;
   m.columns.rbd = {"v"};
   const ModelData d = ToModelData(m);
-  EXPECT_EQ(d.configuration, "esid");
+  EXPECT_EQ(d.configuration, Configuration::kEsid);
   EXPECT_EQ(d.rbd_inputs, (std::vector<int>{1}));  // "v" is input 1
   m.columns.rbd = {"tau_rbd"};
   EXPECT_EQ(ErrorMessage([&] { ToModelData(m); }),

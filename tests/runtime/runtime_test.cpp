@@ -81,7 +81,7 @@ std::vector<std::string> Columns(const std::string& prefix) {
 io::ColumnScaling ZScore(const std::vector<std::string>& cols) {
   const data::Trajectory& t = Baxter().trajectories.front();
   io::ColumnScaling s;
-  s.kind = "zscore";
+  s.kind = io::ScalingKind::kZScore;
   s.offset.resize(static_cast<Eigen::Index>(cols.size()));
   s.scale.resize(s.offset.size());
   for (size_t j = 0; j < cols.size(); ++j) {
@@ -345,7 +345,7 @@ TEST_F(RuntimeTest, JsonRoundTripsExactly) {
 
 TEST_F(RuntimeTest, JsonCarriesTheGruStabilityCertificate) {
   const Entry& brnn = entries().front();
-  ASSERT_EQ(brnn.data.kind, "brnn");
+  ASSERT_EQ(brnn.data.kind, ModelKind::kBrnn);
   const std::vector<nn::GruStability> expected = brnn.model->network->Stability();
   ASSERT_EQ(brnn.data.stability.size(), 2u);
   const nlohmann::json j = nlohmann::json::parse(ToJson(brnn.data));
@@ -387,7 +387,7 @@ TEST_F(RuntimeTest, HelperThreadGivesTheSameOutputsBitForBit) {
   for (const Entry& e : entries()) {
     SCOPED_TRACE(e.name);
     AnyModel one(e.data);
-    const bool takes = e.data.kind == "brnn" && e.data.future > 0;
+    const bool takes = e.data.kind == ModelKind::kBrnn && e.data.future > 0;
     for (long spin_ns : {2'000'000L, 0L}) {
       AnyModel two(e.data);
       EXPECT_EQ(two.SetThreads(2, spin_ns), takes);

@@ -20,8 +20,8 @@ inline TrainedModel HandLinearModel() {
   m.columns.outputs = {"tau"};
   m.window.past = 1;
   m.window.future = 0;
-  m.input_scaling.kind = "none";
-  m.output_scaling.kind = "none";
+  m.input_scaling.kind = io::ScalingKind::kNone;
+  m.output_scaling.kind = io::ScalingKind::kNone;
   nn::LinearModel lm;
   lm.Set(4, false, (Eigen::MatrixXd(1, 4) << 1, 2, 3, 4).finished(),
          Eigen::VectorXd::Constant(1, 0.5));

@@ -23,8 +23,8 @@ TrainedModel GruModel(bool series) {
   m.columns.configuration = ModelConfiguration::kSid;
   m.window.past = series ? 0 : 3;
   m.window.future = 0;
-  m.input_scaling.kind = "none";
-  m.output_scaling.kind = "none";
+  m.input_scaling.kind = io::ScalingKind::kNone;
+  m.output_scaling.kind = io::ScalingKind::kNone;
   nn::ModelConfig& c = m.network_config;
   c.kind = m.kind;
   c.num_inputs = 3;

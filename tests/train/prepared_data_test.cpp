@@ -55,7 +55,7 @@ data::WindowOptions PastOne() {
 
 io::ColumnScaling NoScaling() {
   io::ColumnScaling s;
-  s.kind = "none";
+  s.kind = io::ScalingKind::kNone;
   return s;
 }
 
@@ -86,18 +86,18 @@ TEST(FitScalingTest, StatisticsOfTheGivenRowsOnly) {
   std::vector<data::RowRef> rows;
   for (Eigen::Index r = 0; r < 4; ++r) rows.push_back({0, r});
   const io::ColumnScaling z = FitScaling(data::NormalizerKind::kZScore, d, {"q"}, rows);
-  EXPECT_EQ(z.kind, "zscore");
+  EXPECT_EQ(z.kind, io::ScalingKind::kZScore);
   ASSERT_EQ(z.offset.size(), 1);
   EXPECT_DOUBLE_EQ(z.offset(0), 2.5);
   EXPECT_DOUBLE_EQ(z.scale(0), std::sqrt(1.25));
   // minmax11 over rows 1, 2 of b (60, 70): centre 65, half range 5.
   const io::ColumnScaling m =
       FitScaling(data::NormalizerKind::kMinMaxSymmetric, d, {"tau"}, {{1, 1}, {1, 2}});
-  EXPECT_EQ(m.kind, "minmax11");
+  EXPECT_EQ(m.kind, io::ScalingKind::kMinMax11);
   EXPECT_DOUBLE_EQ(m.offset(0), 65.0);
   EXPECT_DOUBLE_EQ(m.scale(0), 5.0);
   const io::ColumnScaling none = FitScaling(std::nullopt, d, {"q"}, rows);
-  EXPECT_EQ(none.kind, "none");
+  EXPECT_EQ(none.kind, io::ScalingKind::kNone);
   EXPECT_EQ(none.offset.size(), 0);
 }
 
@@ -105,7 +105,7 @@ TEST(PrepareTest, EsidTargetsAreTheResidualScaledAndRawTorquesKept) {
   const data::Dataset d = TwoTrajectories();
   const ColumnPlan plan = PlanColumns(d, Spec(), ModelConfiguration::kEsid);
   io::ColumnScaling in;  // q: (q - 1) / 2; tau_rbd: (r - 0) / 1
-  in.kind = "zscore";
+  in.kind = io::ScalingKind::kZScore;
   in.offset = Eigen::Vector2d(1.0, 0.0);
   in.scale = Eigen::Vector2d(2.0, 1.0);
   const PreparedData<double> p = Prepare<double>(d, plan, PastOne(), in, NoScaling());

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <map>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "dynid/io/h5_file.h"
@@ -27,8 +28,15 @@ inline constexpr int kModelFormatVersion = 3;
 // Affine normalisation of columns: normalised = (x − offset) / scale, per column. z-score has
 // offset = mean, scale = std; min–max to [0, 1] offset = min, scale = max − min; to [−1, 1]
 // offset = (max + min)/2, scale = (max − min)/2; "none" offset 0, scale 1.
+// The kinds are io's own (io may not use data, whose data::NormalizerKind names the fitted
+// three); the file's "kind" attribute spells them as ScalingKindToString does.
+enum class ScalingKind { kNone, kZScore, kMinMax01, kMinMax11 };
+const char* ScalingKindToString(ScalingKind kind);  // "none", "zscore", "minmax01", "minmax11"
+// Throws dynid::Error "unknown normalization kind 'x', expected one of: none, zscore, ...".
+ScalingKind StringToScalingKind(std::string_view s);
+
 struct ColumnScaling {
-  std::string kind = "none";  // "none", "zscore", "minmax01", "minmax11"
+  ScalingKind kind = ScalingKind::kNone;
   Eigen::VectorXd offset;
   Eigen::VectorXd scale;
 };

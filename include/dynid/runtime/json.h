@@ -39,6 +39,17 @@ class JsonReader {
       Fail(path + key, "has the wrong type");
     }
   }
+  // A name of E (model_data.h's tables), parsed here once: the rest of the runtime compares
+  // enums. Another name fails with the allowed ones: "kind: is 'cnn', expected one of: ...".
+  template <typename E>
+  E Enum(const nlohmann::json& j, const char* key, const std::string& path) const {
+    const std::string name = Get<std::string>(j, key, path);
+    E value{};
+    if (!FromName(name, &value)) {
+      Fail(path + key, "is '" + name + "', expected one of: " + AllowedNames<E>());
+    }
+    return value;
+  }
   std::vector<double> Vector(const nlohmann::json& j, const std::string& key) const {
     if (!j.is_array()) Fail(key, "is not an array");
     std::vector<double> v;
@@ -71,8 +82,8 @@ class JsonReader {
   }
   Scaling ReadScaling(const nlohmann::json& j, const std::string& path) const {
     Scaling s;
-    s.kind = Get<std::string>(j, "kind", path);
-    if (s.kind != "none") {
+    s.kind = Enum<ScalingKind>(j, "kind", path);
+    if (s.kind != ScalingKind::kNone) {
       s.offset = Vector(At(j, "offset", path), path + "offset");
       s.scale = Vector(At(j, "scale", path), path + "scale");
     }
@@ -104,8 +115,8 @@ inline ModelData ParseModelJson(const std::string& text, const std::string& wher
     r.Fail("format_version", std::to_string(d.format_version) + " is newer than this reader (" +
                                  std::to_string(kFormatVersion) + ")");
   }
-  d.kind = r.Get<std::string>(j, "kind", "");
-  d.configuration = r.Get<std::string>(j, "configuration", "");
+  d.kind = r.Enum<ModelKind>(j, "kind", "");
+  d.configuration = r.Enum<Configuration>(j, "configuration", "");
   d.num_inputs = r.Get<int>(j, "num_inputs", "");
   d.num_outputs = r.Get<int>(j, "num_outputs", "");
   const nlohmann::json& w = r.At(j, "window", "");
@@ -126,13 +137,11 @@ inline ModelData ParseModelJson(const std::string& text, const std::string& wher
     const nlohmann::json& lj = layers[i];
     Layer l;
     l.name = r.Get<std::string>(lj, "name", p);
-    l.type = r.Get<std::string>(lj, "type", p);
+    l.type = r.Enum<LayerType>(lj, "type", p);
     l.inputs = r.Get<int>(lj, "inputs", p);
     l.units = r.Get<int>(lj, "units", p);
     l.reverse = r.Get<bool>(lj, "reverse", p);
-    if (!ActivationFromName(r.Get<std::string>(lj, "activation", p), &l.activation)) {
-      r.Fail(p + "activation", "unknown activation");
-    }
+    l.activation = r.Enum<Activation>(lj, "activation", p);
     l.leaky_slope = r.Get<double>(lj, "leaky_slope", p);
     l.W = r.Rows(r.At(lj, "W", p), p + "W");
     const std::vector<double> b = r.Vector(r.At(lj, "b", p), p + "b");

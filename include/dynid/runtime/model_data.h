@@ -9,7 +9,9 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace dynid::runtime {
@@ -19,32 +21,110 @@ namespace dynid::runtime {
 inline constexpr int kFormatVersion = 1;
 inline constexpr const char* kJsonFormat = "dynid-runtime-model";
 
+// The enums of the JSON format. Each is spelled there (and in the exported sources' comments) by
+// its name in the tables below, and the C++ export writes its enumerator; the JSON reader
+// (json.h) parses the names once, so the model's code compares enums, not strings.
+enum class ModelKind { kBrnn, kBrnnLstm, kGru, kLstm, kMlp, kRelu, kOls, kPoly };
+enum class Configuration { kNid, kSid, kEsid };
+enum class LayerType { kGru, kLstm, kDense, kLinear, kPoly };
+enum class ScalingKind { kNone, kZScore, kMinMax01, kMinMax11 };
 enum class Activation { kLinear, kTanh, kSigmoid, kRelu, kLeakyRelu };
 
-inline const char* ActivationName(Activation a) {
-  switch (a) {
-    case Activation::kTanh:
-      return "tanh";
-    case Activation::kSigmoid:
-      return "sigmoid";
-    case Activation::kRelu:
-      return "relu";
-    case Activation::kLeakyRelu:
-      return "leaky_relu";
-    case Activation::kLinear:
-      break;
-  }
-  return "linear";
+namespace internal {
+
+template <class E>
+struct Spelling {
+  E value;
+  const char* name;        // in the JSON: "brnn_lstm"
+  const char* enumerator;  // in C++: "kBrnnLstm"
+};
+
+// In the order error messages list them.
+inline constexpr Spelling<ModelKind> kModelKinds[] = {
+    {ModelKind::kBrnn, "brnn", "kBrnn"}, {ModelKind::kBrnnLstm, "brnn_lstm", "kBrnnLstm"},
+    {ModelKind::kGru, "gru", "kGru"},    {ModelKind::kLstm, "lstm", "kLstm"},
+    {ModelKind::kMlp, "mlp", "kMlp"},    {ModelKind::kRelu, "relu", "kRelu"},
+    {ModelKind::kOls, "ols", "kOls"},    {ModelKind::kPoly, "poly", "kPoly"}};
+inline constexpr Spelling<Configuration> kConfigurations[] = {
+    {Configuration::kNid, "nid", "kNid"},
+    {Configuration::kSid, "sid", "kSid"},
+    {Configuration::kEsid, "esid", "kEsid"}};
+inline constexpr Spelling<LayerType> kLayerTypes[] = {{LayerType::kGru, "gru", "kGru"},
+                                                      {LayerType::kLstm, "lstm", "kLstm"},
+                                                      {LayerType::kDense, "dense", "kDense"},
+                                                      {LayerType::kLinear, "linear", "kLinear"},
+                                                      {LayerType::kPoly, "poly", "kPoly"}};
+inline constexpr Spelling<ScalingKind> kScalingKinds[] = {
+    {ScalingKind::kNone, "none", "kNone"},
+    {ScalingKind::kZScore, "zscore", "kZScore"},
+    {ScalingKind::kMinMax01, "minmax01", "kMinMax01"},
+    {ScalingKind::kMinMax11, "minmax11", "kMinMax11"}};
+inline constexpr Spelling<Activation> kActivations[] = {
+    {Activation::kLinear, "linear", "kLinear"},
+    {Activation::kTanh, "tanh", "kTanh"},
+    {Activation::kSigmoid, "sigmoid", "kSigmoid"},
+    {Activation::kRelu, "relu", "kRelu"},
+    {Activation::kLeakyRelu, "leaky_relu", "kLeakyRelu"}};
+
+// The table of E, chosen by overload.
+inline std::span<const Spelling<ModelKind>> SpellingsOf(ModelKind /*tag*/) { return kModelKinds; }
+inline std::span<const Spelling<Configuration>> SpellingsOf(Configuration /*tag*/) {
+  return kConfigurations;
+}
+inline std::span<const Spelling<LayerType>> SpellingsOf(LayerType /*tag*/) { return kLayerTypes; }
+inline std::span<const Spelling<ScalingKind>> SpellingsOf(ScalingKind /*tag*/) {
+  return kScalingKinds;
+}
+inline std::span<const Spelling<Activation>> SpellingsOf(Activation /*tag*/) {
+  return kActivations;
 }
 
-inline bool ActivationFromName(const std::string& name, Activation* a) {
-  const auto all = {Activation::kLinear, Activation::kTanh, Activation::kSigmoid, Activation::kRelu,
-                    Activation::kLeakyRelu};
-  const auto* it =
-      std::find_if(all.begin(), all.end(), [&](Activation c) { return name == ActivationName(c); });
-  if (it == all.end()) return false;
-  *a = *it;
-  return true;
+template <class E>
+const Spelling<E>* SpellingOf(E value) {
+  for (const Spelling<E>& s : SpellingsOf(E{})) {
+    if (s.value == value) return &s;
+  }
+  return nullptr;  // a value cast from outside the enum
+}
+
+}  // namespace internal
+
+// The name of `value` in the JSON format ("brnn", "esid", "dense", "zscore", "tanh"), or "?"
+// for a value outside the enum.
+template <class E>
+const char* NameOf(E value) {
+  const internal::Spelling<E>* s = internal::SpellingOf(value);
+  return s != nullptr ? s->name : "?";
+}
+
+// The enumerator of `value` as C++ spells it ("kBrnn"), for the exported sources.
+template <class E>
+const char* EnumeratorOf(E value) {
+  const internal::Spelling<E>* s = internal::SpellingOf(value);
+  return s != nullptr ? s->enumerator : "?";
+}
+
+// The value named `name`; false (and `value` unchanged) if no value of E has that name.
+template <class E>
+bool FromName(std::string_view name, E* value) {
+  for (const internal::Spelling<E>& s : internal::SpellingsOf(E{})) {
+    if (name == s.name) {
+      *value = s.value;
+      return true;
+    }
+  }
+  return false;
+}
+
+// The names of E, in order, for error messages: "none, zscore, minmax01, minmax11".
+template <class E>
+std::string AllowedNames() {
+  std::string names;
+  for (const internal::Spelling<E>& s : internal::SpellingsOf(E{})) {
+    if (!names.empty()) names += ", ";
+    names += s.name;
+  }
+  return names;
 }
 
 // Second-order polynomial features of n inputs: n + n(n+1)/2 (nn/linear_model.h's order).
@@ -64,13 +144,13 @@ struct Matrix {
   }
 };
 
-// One layer. type "gru" / "lstm": W (gates·units × inputs), U (gates·units × units), b
-// (gates·units × 1), gates in the order [z; r; h] (GRU) or [i; f; g; o] (LSTM); "dense":
-// y = f(W x + b), W units × inputs; "linear": y = W x + b on the flattened window; "poly": the
+// One layer. type gru / lstm: W (gates·units × inputs), U (gates·units × units), b
+// (gates·units × 1), gates in the order [z; r; h] (GRU) or [i; f; g; o] (LSTM); dense:
+// y = f(W x + b), W units × inputs; linear: y = W x + b on the flattened window; poly: the
 // same on its second-order polynomial features.
 struct Layer {
   std::string name;  // weight group in the model file: "gru_fwd", "dense0", "output", "linear"
-  std::string type;  // "gru", "lstm", "dense", "linear", "poly"
+  LayerType type = LayerType::kDense;
   int inputs = 0;
   int units = 0;         // state size (recurrent) or output width
   bool reverse = false;  // recurrent: reads its part of the window from the end backwards
@@ -78,13 +158,13 @@ struct Layer {
   double leaky_slope = 0.01;
   Matrix W, U, b;
 
-  int gates() const { return type == "lstm" ? 4 : type == "gru" ? 3 : 1; }
-  bool recurrent() const { return type == "gru" || type == "lstm"; }
+  int gates() const { return type == LayerType::kLstm ? 4 : type == LayerType::kGru ? 3 : 1; }
+  bool recurrent() const { return type == LayerType::kGru || type == LayerType::kLstm; }
 };
 
-// normalised = (x − offset) / scale per column; kind "none" has empty vectors.
+// normalised = (x − offset) / scale per column; kind none has empty vectors.
 struct Scaling {
-  std::string kind = "none";
+  ScalingKind kind = ScalingKind::kNone;
   std::vector<double> offset;
   std::vector<double> scale;
 };
@@ -105,8 +185,8 @@ struct Stability {
 //   ols / poly        [one "linear" / "poly" layer on the flattened window]
 struct ModelData {
   int format_version = kFormatVersion;
-  std::string kind;
-  std::string configuration = "nid";  // nid | sid | esid
+  ModelKind kind = ModelKind::kBrnn;
+  Configuration configuration = Configuration::kNid;
   int num_inputs = 0;
   int num_outputs = 0;
   int past = 0;
@@ -137,7 +217,7 @@ struct ModelData {
 namespace internal {
 
 inline bool ModelDataScalingFits(const Scaling& s, std::size_t size) {
-  if (s.kind == "none") return s.offset.empty() && s.scale.empty();
+  if (s.kind == ScalingKind::kNone) return s.offset.empty() && s.scale.empty();
   if (s.offset.size() != size || s.scale.size() != size) return false;
   // Positive and finite (NaN fails both comparisons).
   return std::all_of(s.scale.begin(), s.scale.end(),
@@ -175,17 +255,16 @@ inline std::string ModelDataHeaderError(const ModelData& d) {
 inline std::string ModelDataLayerError(const ModelData& d) {
   if (d.layers.empty()) return "no layers";
   for (const Layer& l : d.layers) {
+    if (SpellingOf(l.type) == nullptr) {
+      return l.name + ": unknown layer type " + std::to_string(static_cast<int>(l.type));
+    }
     if (l.inputs < 1 || l.units < 1) return l.name + ": sizes must be positive";
     const int rows = l.gates() * l.units;
-    const int cols = l.type == "poly" ? NumPolynomialFeatures(l.inputs) : l.inputs;
+    const int cols = l.type == LayerType::kPoly ? NumPolynomialFeatures(l.inputs) : l.inputs;
     if (!l.W.HasShape(rows, cols)) return l.name + "/W: wrong shape";
     if (!l.b.HasShape(rows, 1)) return l.name + "/b: wrong shape";
     if (l.recurrent() ? !l.U.HasShape(rows, l.units) : !l.U.data.empty()) {
       return l.name + "/U: wrong shape";
-    }
-    if (l.type != "gru" && l.type != "lstm" && l.type != "dense" && l.type != "linear" &&
-        l.type != "poly") {
-      return l.name + ": unknown layer type '" + l.type + "'";
     }
   }
   return "";
@@ -194,20 +273,27 @@ inline std::string ModelDataLayerError(const ModelData& d) {
 // True if the layers from `first` on are dense, the first fed `in` values, the last linear.
 inline bool ModelDataDenseChain(const ModelData& d, std::size_t first, int in) {
   for (std::size_t i = first; i < d.layers.size(); ++i) {
-    if (d.layers[i].type != "dense" || d.layers[i].inputs != in) return false;
+    if (d.layers[i].type != LayerType::kDense || d.layers[i].inputs != in) return false;
     in = d.layers[i].units;
   }
   return d.layers.back().activation == Activation::kLinear;
 }
 
+// The recurrent cell of brnn, gru (GRU) and brnn_lstm, lstm (LSTM).
+inline LayerType CellOf(ModelKind kind) {
+  return kind == ModelKind::kBrnn || kind == ModelKind::kGru ? LayerType::kGru : LayerType::kLstm;
+}
+
 // brnn / brnn_lstm: [cell fwd, cell bwd, dense output]; the error, or "".
 inline std::string BidirectionalLayersError(const ModelData& d) {
   const std::vector<Layer>& layers = d.layers;
-  const std::string cell = d.kind == "brnn" ? "gru" : "lstm";
+  const LayerType cell = CellOf(d.kind);
   if (layers.size() != 3 || layers[0].type != cell || layers[1].type != cell || layers[0].reverse ||
       !layers[1].reverse || layers[0].inputs != d.num_inputs || layers[1].inputs != d.num_inputs ||
       layers[0].units != layers[1].units || !ModelDataDenseChain(d, 2, 2 * layers[0].units)) {
-    return d.kind + ": layers must be [" + cell + " fwd, " + cell + " bwd, dense output]";
+    const std::string c = NameOf(cell);
+    return std::string(NameOf(d.kind)) + ": layers must be [" + c + " fwd, " + c +
+           " bwd, dense output]";
   }
   return "";
 }
@@ -215,42 +301,51 @@ inline std::string BidirectionalLayersError(const ModelData& d) {
 // gru / lstm: stacked cells of the kind, then dense layers (gru: the output alone).
 inline std::string StackedLayersError(const ModelData& d) {
   const std::vector<Layer>& layers = d.layers;
+  const LayerType cell = CellOf(d.kind);
   std::size_t i = 0;
   int in = d.num_inputs;
-  for (; i < layers.size() && layers[i].type == d.kind; ++i) {
+  for (; i < layers.size() && layers[i].type == cell; ++i) {
     if (layers[i].inputs != in || layers[i].reverse) return layers[i].name + ": bad input";
     in = layers[i].units;
   }
   if (i == 0 || !ModelDataDenseChain(d, i, in)) {
-    return d.kind + ": layers must be " + d.kind + " layers, then dense layers";
+    const std::string kind = NameOf(d.kind);
+    return kind + ": layers must be " + kind + " layers, then dense layers";
   }
-  if (d.kind == "gru" && i + 1 != layers.size()) return "gru: one dense output layer";
+  if (d.kind == ModelKind::kGru && i + 1 != layers.size()) return "gru: one dense output layer";
   return "";
 }
 
 // The sequence of layers the kind has: the error, or "".
 inline std::string ModelDataKindError(const ModelData& d) {
   const std::vector<Layer>& layers = d.layers;
-  const std::string& kind = d.kind;
+  const std::string kind = NameOf(d.kind);
   const int flat = d.window() * d.num_inputs;
   const Layer& last = layers.back();
   if (last.units != d.num_outputs) return last.name + ": does not produce num_outputs";
-  if (kind == "brnn" || kind == "brnn_lstm") return BidirectionalLayersError(d);
-  if (kind == "gru" || kind == "lstm") return StackedLayersError(d);
-  if (kind == "mlp" || kind == "relu") {
-    if (!ModelDataDenseChain(d, 0, flat)) {
-      return kind + ": layers must be dense on the flattened window";
+  switch (d.kind) {
+    case ModelKind::kBrnn:
+    case ModelKind::kBrnnLstm:
+      return BidirectionalLayersError(d);
+    case ModelKind::kGru:
+    case ModelKind::kLstm:
+      return StackedLayersError(d);
+    case ModelKind::kMlp:
+    case ModelKind::kRelu:
+      if (!ModelDataDenseChain(d, 0, flat)) {
+        return kind + ": layers must be dense on the flattened window";
+      }
+      return "";
+    case ModelKind::kOls:
+    case ModelKind::kPoly: {
+      const LayerType type = d.kind == ModelKind::kOls ? LayerType::kLinear : LayerType::kPoly;
+      if (layers.size() != 1 || layers[0].type != type || layers[0].inputs != flat) {
+        return kind + ": one '" + NameOf(type) + "' layer on the flattened window";
+      }
+      return "";
     }
-    return "";
   }
-  if (kind == "ols" || kind == "poly") {
-    const std::string type = kind == "ols" ? "linear" : "poly";
-    if (layers.size() != 1 || layers[0].type != type || layers[0].inputs != flat) {
-      return kind + ": one '" + type + "' layer on the flattened window";
-    }
-    return "";
-  }
-  return "unknown model kind '" + kind + "'";
+  return "unknown model kind " + std::to_string(static_cast<int>(d.kind));
 }
 
 }  // namespace internal

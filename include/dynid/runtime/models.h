@@ -585,7 +585,8 @@ class BrnnNet {
         gf_(static_cast<std::size_t>(fwd_.scratch_size())) {
     if ((NIn != kDynamic && NIn != d.num_inputs) || (NOut != kDynamic && NOut != d.num_outputs) ||
         (N != kDynamic && N != d.layers[0].units)) {
-      throw Error(d.kind + ": the model's sizes differ from the runtime type's template sizes");
+      throw Error(std::string(NameOf(d.kind)) +
+                  ": the model's sizes differ from the runtime type's template sizes");
     }
   }
   int proj_size() const { return fwd_.proj_size() + bwd_.proj_size(); }
@@ -727,8 +728,8 @@ template <class Tag>
 class StackNet {
  public:
   explicit StackNet(const ModelData& d) : window_(d.window()) {
-    const std::string cell = std::is_same_v<Tag, Gru> ? "gru" : "lstm";
-    steps_ = cell == "gru" ? d.past + 1 : d.window();
+    const LayerType cell = std::is_same_v<Tag, Gru> ? LayerType::kGru : LayerType::kLstm;
+    steps_ = cell == LayerType::kGru ? d.past + 1 : d.window();
     std::size_t i = 0;
     int widest = 1, scratch = 1;
     for (; i < d.layers.size() && d.layers[i].type == cell; ++i) {
@@ -825,7 +826,7 @@ class MlpNet {
 class LinearNet {
  public:
   explicit LinearNet(const ModelData& d)
-      : poly_(d.layers[0].type == "poly"),
+      : poly_(d.layers[0].type == LayerType::kPoly),
         n_(d.layers[0].inputs),
         features_(poly_ ? NumPolynomialFeatures(n_) : n_),
         out_(d.layers[0].units),
@@ -976,14 +977,16 @@ class StreamingModel {
     return static_cast<std::size_t>(a) * static_cast<std::size_t>(b);
   }
   static std::vector<double> Offsets(const Scaling& s, int n) {
-    return s.kind == "none" ? std::vector<double>(static_cast<std::size_t>(n), 0.0) : s.offset;
+    return s.kind == ScalingKind::kNone ? std::vector<double>(static_cast<std::size_t>(n), 0.0)
+                                        : s.offset;
   }
   static std::vector<double> Inverse(std::vector<double> v) {
     for (double& x : v) x = 1.0 / x;
     return v;
   }
   static std::vector<double> Scales(const Scaling& s, int n) {
-    return s.kind == "none" ? std::vector<double>(static_cast<std::size_t>(n), 1.0) : s.scale;
+    return s.kind == ScalingKind::kNone ? std::vector<double>(static_cast<std::size_t>(n), 1.0)
+                                        : s.scale;
   }
   // In double, then rounded, as the engine normalises its data (by the reciprocal: a division
   // per input costs more than the whole OLS model).
@@ -1065,13 +1068,23 @@ class AnyModel {
  private:
   using Variant = std::variant<Brnn<Gru>, Brnn<Lstm>, GruStack, LstmStack, Mlp, Linear>;
   static Variant Make(const ModelData& d) {
-    if (d.kind == "brnn") return Variant(std::in_place_type<Brnn<Gru>>, d);
-    if (d.kind == "brnn_lstm") return Variant(std::in_place_type<Brnn<Lstm>>, d);
-    if (d.kind == "gru") return Variant(std::in_place_type<GruStack>, d);
-    if (d.kind == "lstm") return Variant(std::in_place_type<LstmStack>, d);
-    if (d.kind == "mlp" || d.kind == "relu") return Variant(std::in_place_type<Mlp>, d);
-    if (d.kind == "ols" || d.kind == "poly") return Variant(std::in_place_type<Linear>, d);
-    throw Error("runtime model: unknown kind '" + d.kind + "'");
+    switch (d.kind) {
+      case ModelKind::kBrnn:
+        return Variant(std::in_place_type<Brnn<Gru>>, d);
+      case ModelKind::kBrnnLstm:
+        return Variant(std::in_place_type<Brnn<Lstm>>, d);
+      case ModelKind::kGru:
+        return Variant(std::in_place_type<GruStack>, d);
+      case ModelKind::kLstm:
+        return Variant(std::in_place_type<LstmStack>, d);
+      case ModelKind::kMlp:
+      case ModelKind::kRelu:
+        return Variant(std::in_place_type<Mlp>, d);
+      case ModelKind::kOls:
+      case ModelKind::kPoly:
+        return Variant(std::in_place_type<Linear>, d);
+    }
+    throw Error("runtime model: unknown kind " + std::to_string(static_cast<int>(d.kind)));
   }
   // The inference calls dispatch on the index rather than through std::visit, which throws
   // std::bad_variant_access on a valueless variant: they stay noexcept without a throw inside.

@@ -63,7 +63,7 @@ struct PreparedData {
 
 // Value v of column j back in the column's own units (unchanged for kind "none").
 inline double Denormalize(const io::ColumnScaling& s, Eigen::Index j, double v) {
-  return s.kind == "none" ? v : s.offset(j) + s.scale(j) * v;
+  return s.kind == io::ScalingKind::kNone ? v : s.offset(j) + s.scale(j) * v;
 }
 
 // Normalisation statistics of the given columns over the rows that `windows` use (inputs) or
