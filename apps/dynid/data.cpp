@@ -70,6 +70,18 @@ data::ReadOptions ToReadOptions(const ReadFlags& f) {
   return o;
 }
 
+// The JSON's "delimiter": the one found for a text file, "" for HDF5.
+std::string DelimiterJson(const data::TrajectorySummary& s) {
+  return s.format == data::FileFormat::kText ? data::DelimiterToString(s.delimiter) : "";
+}
+
+// --out-delimiter's spellings (CLI11 checks them first) as the character written.
+char OutDelimiter(const std::string& name) {
+  if (name == "comma") return ',';
+  if (name == "space") return ' ';
+  throw dynid::Error("--out-delimiter must be comma or space, not '" + name + "'");
+}
+
 nlohmann::json InfoJson(const std::vector<data::TrajectoryInfo>& info, const data::ReadSummary& s) {
   nlohmann::json files = nlohmann::json::array();
   for (const data::TrajectoryInfo& t : info) {
@@ -83,8 +95,8 @@ nlohmann::json InfoJson(const std::vector<data::TrajectoryInfo>& info, const dat
     }
     files.push_back({{"source", t.summary.source},
                      {"name", t.summary.name},
-                     {"format", t.summary.format},
-                     {"delimiter", t.summary.delimiter},
+                     {"format", data::FileFormatToString(t.summary.format)},
+                     {"delimiter", DelimiterJson(t.summary)},
                      {"header", t.summary.header},
                      {"file_columns", t.summary.file_columns},
                      {"columns", t.columns},
@@ -157,7 +169,7 @@ void SetupDataCommand(CLI::App& app) {
     const data::Dataset d =
         data::ReadDataset(convert_flags->paths, ToReadOptions(*convert_flags), &summary);
     data::WriteOptions w;
-    w.delimiter = *out_delimiter == "space" ? ' ' : ',';
+    w.delimiter = OutDelimiter(*out_delimiter);
     const std::vector<std::string> files = data::WriteDataset(d, *out, w);
     for (const data::TrajectorySummary& t : summary.trajectories) {
       for (const data::DroppedRow& r : t.dropped) {

@@ -159,7 +159,7 @@ Trajectory ReadGroup(const H5Reader& r, const std::string& group, const std::str
   t.source = where;
   s->source = where;
   s->name = name;
-  s->format = "hdf5";
+  s->format = FileFormat::kHdf5;
   const std::string prefix = group == "/" ? "/" : group + "/";
   if (r.HasAttribute(group, "dt")) {
     const double dt = r.DoubleAttribute(group, "dt");

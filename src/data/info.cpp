@@ -37,12 +37,12 @@ std::string FormatInfo(const std::vector<TrajectoryInfo>& info) {
     const TrajectorySummary& s = t.summary;
     out += s.source + '\n';
     out += fmt::format("  columns: {}  {}\n", t.columns.size(), CompactColumnNames(t.columns));
-    if (s.format == "text") {
+    if (s.format == FileFormat::kText) {
       out += fmt::format("  rows: {} (text, {}-separated, {})\n", s.rows,
-                         s.delimiter == "comma" ? "comma" : "whitespace",
+                         s.delimiter == Delimiter::kComma ? "comma" : "whitespace",
                          s.header ? "header line" : "no header");
     } else {
-      out += fmt::format("  rows: {} ({})\n", s.rows, s.format);
+      out += fmt::format("  rows: {} ({})\n", s.rows, FileFormatToString(s.format));
     }
     if (s.dt > 0.0) {
       out += fmt::format("  dt: {:.6g} s  ({})\n", s.dt, s.dt_method);

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <thread>
 
+#include "dynid/core/enum_names.h"
 #include "dynid/core/error.h"
 #include "dynid/data/columns.h"
 #include "dynid/data/hdf5_io.h"
@@ -30,9 +31,11 @@ std::string DelimiterToString(Delimiter d) {
   }
 }
 Delimiter StringToDelimiter(std::string_view s) {
-  if (s == "auto") return Delimiter::kAuto;
-  if (s == "whitespace") return Delimiter::kWhitespace;
-  if (s == "comma") return Delimiter::kComma;
+  Delimiter d = Delimiter::kAuto;
+  if (FromName(s, {Delimiter::kAuto, Delimiter::kWhitespace, Delimiter::kComma}, DelimiterToString,
+               &d)) {
+    return d;
+  }
   throw Error(fmt::format("unknown delimiter '{}' (expected auto, whitespace or comma)", s));
 }
 std::string HeaderModeToString(HeaderMode h) {
@@ -46,16 +49,26 @@ std::string HeaderModeToString(HeaderMode h) {
   }
 }
 HeaderMode StringToHeaderMode(std::string_view s) {
-  if (s == "auto") return HeaderMode::kAuto;
-  if (s == "yes") return HeaderMode::kYes;
-  if (s == "no") return HeaderMode::kNo;
+  HeaderMode h = HeaderMode::kAuto;
+  if (FromName(s, {HeaderMode::kAuto, HeaderMode::kYes, HeaderMode::kNo}, HeaderModeToString, &h)) {
+    return h;
+  }
   throw Error(fmt::format("unknown header mode '{}' (expected auto, yes or no)", s));
 }
 std::string OnBadRowToString(OnBadRow p) { return p == OnBadRow::kSkip ? "skip" : "error"; }
+bool StringToOnBadRow(std::string_view s, OnBadRow* out) {
+  return FromName(s, {OnBadRow::kError, OnBadRow::kSkip}, OnBadRowToString, out);
+}
 OnBadRow StringToOnBadRow(std::string_view s) {
-  if (s == "error") return OnBadRow::kError;
-  if (s == "skip") return OnBadRow::kSkip;
+  OnBadRow p = OnBadRow::kError;
+  if (StringToOnBadRow(s, &p)) return p;
   throw Error(fmt::format("unknown bad-row policy '{}' (expected error or skip)", s));
+}
+std::string FileFormatToString(FileFormat f) { return f == FileFormat::kHdf5 ? "hdf5" : "text"; }
+FileFormat StringToFileFormat(std::string_view s) {
+  FileFormat f = FileFormat::kText;
+  if (FromName(s, {FileFormat::kText, FileFormat::kHdf5}, FileFormatToString, &f)) return f;
+  throw Error(fmt::format("unknown file format '{}' (expected text or hdf5)", s));
 }
 std::string DtSourceToString(DtSource s) {
   switch (s) {

@@ -199,7 +199,7 @@ Trajectory ParseText(std::string_view text, const std::string& source, const Rea
   TrajectorySummary& s = summary != nullptr ? *summary : local;
   s.source = source;
   s.name = t.name;
-  s.format = "text";
+  s.format = FileFormat::kText;
 
   // A UTF-8 byte order mark (spreadsheet exports write one) is not part of the first column's
   // name.
@@ -210,7 +210,7 @@ Trajectory ParseText(std::string_view text, const std::string& source, const Rea
 
   bool comma = options.delimiter == Delimiter::kComma;
   if (options.delimiter == Delimiter::kAuto) comma = line.find(',') != std::string_view::npos;
-  s.delimiter = comma ? "comma" : "whitespace";
+  s.delimiter = comma ? Delimiter::kComma : Delimiter::kWhitespace;
 
   std::vector<std::string_view> first_fields;
   ForEachField(line, comma, [&](std::string_view f) { first_fields.push_back(f); });

@@ -167,7 +167,7 @@ InverseDynamicsResult RunInverseDynamics(const InverseDynamicsOptions& options) 
   for (size_t f = 0; f < dataset.trajectories.size(); ++f) {
     const data::Trajectory& t = dataset.trajectories[f];
     const std::filesystem::path path = std::filesystem::path(options.out) / t.name;
-    const char delimiter = summary.trajectories[f].delimiter == "comma" ? ',' : ' ';
+    const char delimiter = summary.trajectories[f].delimiter == data::Delimiter::kComma ? ',' : ' ';
     data::WriteTextFile(path.string(), t, delimiter);  // atomic, naming `path` on failure
     outputs.Add(path);
     result.written.push_back(path.string());

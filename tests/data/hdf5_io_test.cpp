@@ -60,7 +60,7 @@ TEST(Hdf5IoTest, RoundTripLayoutA) {
     ASSERT_EQ(r[k].values.rows(), d.trajectories[k].values.rows());
     EXPECT_TRUE((r[k].values.array() == d.trajectories[k].values.array()).all());
   }
-  EXPECT_EQ(s[1].format, "hdf5");
+  EXPECT_EQ(s[1].format, FileFormat::kHdf5);
   EXPECT_EQ(s[1].rows, 5);
 }
 

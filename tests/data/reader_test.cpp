@@ -4,6 +4,7 @@
 
 #include <map>
 
+#include "common/error_message.h"
 #include "common/temp_dir.h"
 #include "dynid/core/error.h"
 #include "dynid/data/hdf5_io.h"
@@ -11,6 +12,7 @@
 namespace dynid::data {
 namespace {
 
+using test_support::ErrorMessage;
 using test_support::TempDir;
 
 const std::string kBaxter = std::string(DYNID_SHARED_DIR) + "/datasets/baxter/train";
@@ -69,7 +71,7 @@ TEST(ReaderTest, BaxterAllFilesWithSkip) {
     EXPECT_GE(t.dt, 0.0100);
     EXPECT_LE(t.dt, 0.0101);
     EXPECT_EQ(s.trajectories[i].dt_source, DtSource::kPositionVelocity);
-    EXPECT_EQ(s.trajectories[i].delimiter, "whitespace");
+    EXPECT_EQ(s.trajectories[i].delimiter, Delimiter::kWhitespace);
     EXPECT_TRUE(s.trajectories[i].header);
     // Each file's own estimate is near 10 ms too (not used: the pooled one is).
     EXPECT_NEAR(s.trajectories[i].dt_file_estimate, 0.01, 2e-4);
@@ -177,6 +179,66 @@ TEST(ReaderTest, Hdf5InDirectory) {
   ASSERT_EQ(r.trajectories.size(), 1u);
   EXPECT_EQ(r.trajectories[0].dt, 0.002);
   EXPECT_EQ(s.trajectories[0].dt_source, DtSource::kFile);
+}
+
+// The spellings of the reading options and of TrajectorySummary::format are the CLI's and
+// docs/data.md's: each reads back to its value, and an unknown one names the allowed ones.
+TEST(ReaderTest, EnumSpellingsRoundTrip) {
+  for (Delimiter d : {Delimiter::kAuto, Delimiter::kWhitespace, Delimiter::kComma}) {
+    EXPECT_EQ(StringToDelimiter(DelimiterToString(d)), d);
+  }
+  EXPECT_EQ(DelimiterToString(Delimiter::kComma), "comma");
+  EXPECT_EQ(ErrorMessage([] { StringToDelimiter("tab"); }),
+            "unknown delimiter 'tab' (expected auto, whitespace or comma)");
+  for (HeaderMode h : {HeaderMode::kAuto, HeaderMode::kYes, HeaderMode::kNo}) {
+    EXPECT_EQ(StringToHeaderMode(HeaderModeToString(h)), h);
+  }
+  EXPECT_EQ(ErrorMessage([] { StringToHeaderMode("maybe"); }),
+            "unknown header mode 'maybe' (expected auto, yes or no)");
+  for (OnBadRow p : {OnBadRow::kError, OnBadRow::kSkip}) {
+    EXPECT_EQ(StringToOnBadRow(OnBadRowToString(p)), p);
+    OnBadRow q = p == OnBadRow::kSkip ? OnBadRow::kError : OnBadRow::kSkip;
+    EXPECT_TRUE(StringToOnBadRow(OnBadRowToString(p), &q));
+    EXPECT_EQ(q, p);
+  }
+  EXPECT_EQ(OnBadRowToString(OnBadRow::kSkip), "skip");
+  EXPECT_EQ(ErrorMessage([] { StringToOnBadRow("drop"); }),
+            "unknown bad-row policy 'drop' (expected error or skip)");
+  OnBadRow kept = OnBadRow::kSkip;
+  EXPECT_FALSE(StringToOnBadRow("drop", &kept));
+  EXPECT_EQ(kept, OnBadRow::kSkip);  // left alone
+  for (FileFormat f : {FileFormat::kText, FileFormat::kHdf5}) {
+    EXPECT_EQ(StringToFileFormat(FileFormatToString(f)), f);
+  }
+  EXPECT_EQ(FileFormatToString(FileFormat::kText), "text");
+  EXPECT_EQ(FileFormatToString(FileFormat::kHdf5), "hdf5");
+  EXPECT_EQ(ErrorMessage([] { StringToFileFormat("csv"); }),
+            "unknown file format 'csv' (expected text or hdf5)");
+}
+
+// TrajectorySummary carries the file's kind and the delimiter found as enums: a comma file
+// read with kAuto says kComma, an HDF5 group says kHdf5 and no delimiter (kAuto).
+TEST(ReaderTest, SummaryFormatAndDelimiter) {
+  TempDir dir;
+  const std::string c = dir.Write("c.csv", "x,y\n1,2\n");
+  const std::string w = dir.Write("w.txt", "x y\n1 2\n");
+  Dataset d;
+  Trajectory t;
+  t.name = "g";
+  t.AddColumn("x", Eigen::Vector2d(1, 2));
+  d.trajectories = {t};
+  WriteHdf5File(dir.path() + "/h.h5", d);
+  std::vector<TrajectorySummary> s;
+  ReadFile(c, {}, &s);
+  ReadFile(w, {}, &s);
+  ReadFile(dir.path() + "/h.h5", {}, &s);
+  ASSERT_EQ(s.size(), 3u);
+  EXPECT_EQ(s[0].format, FileFormat::kText);
+  EXPECT_EQ(s[0].delimiter, Delimiter::kComma);
+  EXPECT_EQ(s[1].format, FileFormat::kText);
+  EXPECT_EQ(s[1].delimiter, Delimiter::kWhitespace);
+  EXPECT_EQ(s[2].format, FileFormat::kHdf5);
+  EXPECT_EQ(s[2].delimiter, Delimiter::kAuto);
 }
 
 }  // namespace

@@ -32,7 +32,7 @@ TEST(TextIoTest, WhitespaceWithHeaderAndCrlf) {
   ASSERT_EQ(t.rows(), 3);
   EXPECT_EQ(t.values(1, 0), 4.0);
   EXPECT_EQ(t.values(2, 2), 9.0);
-  EXPECT_EQ(s.delimiter, "whitespace");
+  EXPECT_EQ(s.delimiter, Delimiter::kWhitespace);
   EXPECT_TRUE(s.header);
   EXPECT_EQ(s.rows, 3);
   EXPECT_EQ(s.file_columns, 3);
@@ -75,7 +75,7 @@ TEST(TextIoTest, MessagesEscapeControlBytesAndInvalidUtf8) {
 TEST(TextIoTest, CommaAutoDetectedNoHeader) {
   TrajectorySummary s;
   Trajectory t = ParseText("1.5, -2e-3 ,+3\n4,5,6\n", "f.csv", {}, &s);
-  EXPECT_EQ(s.delimiter, "comma");
+  EXPECT_EQ(s.delimiter, Delimiter::kComma);
   EXPECT_FALSE(s.header);
   ASSERT_EQ(t.columns, (std::vector<std::string>{"col0", "col1", "col2"}));
   EXPECT_EQ(t.values(0, 0), 1.5);

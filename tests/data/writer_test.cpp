@@ -82,7 +82,7 @@ TEST(WriterTest, NamesAndErrors) {
   TrajectorySummary s;
   std::vector<TrajectorySummary> ss;
   ReadFile(f[0], {}, &ss);
-  EXPECT_EQ(ss[0].delimiter, "whitespace");
+  EXPECT_EQ(ss[0].delimiter, Delimiter::kWhitespace);
   EXPECT_THROW(WriteDataset(Dataset{}, dir.path() + "/e.h5"), Error);
 }
 

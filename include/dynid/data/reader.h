@@ -29,6 +29,8 @@ namespace dynid::data {
 enum class Delimiter { kAuto, kWhitespace, kComma };
 enum class HeaderMode { kAuto, kYes, kNo };
 enum class OnBadRow { kError, kSkip };
+// The kind of file a trajectory was read from (TrajectorySummary::format).
+enum class FileFormat { kText, kHdf5 };
 // Where the sampling period of a trajectory comes from (see ReadOptions::dt).
 enum class DtSource { kUnknown, kGiven, kFile, kTimeColumn, kPositionVelocity };
 
@@ -38,6 +40,11 @@ std::string HeaderModeToString(HeaderMode h);
 HeaderMode StringToHeaderMode(std::string_view s);  // "auto", "yes", "no"; throws
 std::string OnBadRowToString(OnBadRow p);
 OnBadRow StringToOnBadRow(std::string_view s);  // "error", "skip"; throws
+// The same without throwing: false (leaving *out alone) for an unknown spelling, for callers
+// that report it with their own file:line:column.
+bool StringToOnBadRow(std::string_view s, OnBadRow* out);
+std::string FileFormatToString(FileFormat f);
+FileFormat StringToFileFormat(std::string_view s);  // "text", "hdf5"; throws
 std::string DtSourceToString(DtSource s);
 
 struct ReadOptions {
@@ -91,13 +98,13 @@ struct DroppedRow {
 
 // What was read for one trajectory.
 struct TrajectorySummary {
-  std::string source;             // file path (HDF5: "file.h5:/group")
-  std::string name;               // trajectory name
-  std::string format;             // "text" or "hdf5"
-  std::string delimiter;          // "whitespace" or "comma" (text only)
-  bool header = false;            // text: the first line was a header
-  Eigen::Index file_columns = 0;  // columns in the file, before selection
-  Eigen::Index rows = 0;          // rows kept
+  std::string source;  // file path (HDF5: "file.h5:/group")
+  std::string name;    // trajectory name
+  FileFormat format = FileFormat::kText;
+  Delimiter delimiter = Delimiter::kAuto;  // text: kWhitespace or kComma; HDF5: kAuto
+  bool header = false;                     // text: the first line was a header
+  Eigen::Index file_columns = 0;           // columns in the file, before selection
+  Eigen::Index rows = 0;                   // rows kept
   std::vector<DroppedRow> dropped;
   double dt = 0.0;  // the period the trajectory got
   DtSource dt_source = DtSource::kUnknown;
