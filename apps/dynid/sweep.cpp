@@ -14,6 +14,7 @@
 
 #include "command.h"
 #include "dynid/core/error.h"
+#include "dynid/sweep/backend.h"
 #include "dynid/sweep/report.h"
 #include "dynid/sweep/runner.h"
 #include "dynid/sweep/slurm.h"
@@ -53,7 +54,7 @@ struct RunArgs {
   std::string spec;
   std::string out;
   std::vector<std::string> sets;
-  std::string backend = "local";
+  std::string backend = "local";  // sweep::StringToSweepBackend's spellings
   int jobs = 0;
   int threads = 0;
   bool retry_failed = false;
@@ -160,6 +161,7 @@ void RunHere(const RunArgs& a) {
 }
 
 void RunSweep(const RunArgs& a) {
+  const sweep::SweepBackend backend = sweep::StringToSweepBackend(a.backend);
   const sweep::SweepSpec spec = sweep::SweepSpec::FromFile(a.spec, a.sets);
   const std::vector<sweep::RunSpec> runs = sweep::ExpandRuns(spec);
   if (a.dry_run) {
@@ -167,10 +169,13 @@ void RunSweep(const RunArgs& a) {
     return;
   }
   sweep::PrepareFolder(spec, runs, a.out, a.retry_failed);
-  if (a.backend == "slurm") {
-    RunOnSlurm(a);
-  } else {
-    RunHere(a);
+  switch (backend) {
+    case sweep::SweepBackend::kSlurm:
+      RunOnSlurm(a);
+      return;
+    case sweep::SweepBackend::kLocal:
+      RunHere(a);
+      return;
   }
 }
 

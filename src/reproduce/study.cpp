@@ -956,23 +956,6 @@ fs::path FindStudy(const std::string& name_or_path, const fs::path& experiments_
                           file.string(), known));
 }
 
-const char* SweepBackendToString(SweepBackend backend) {
-  switch (backend) {
-    case SweepBackend::kSlurm:
-      return "slurm";
-    case SweepBackend::kLocal:
-      break;
-  }
-  return "local";
-}
-
-SweepBackend StringToSweepBackend(const std::string& name) {
-  for (const SweepBackend b : {SweepBackend::kLocal, SweepBackend::kSlurm}) {
-    if (name == SweepBackendToString(b)) return b;
-  }
-  throw Error(fmt::format("--backend must be local or slurm, not '{}'", name));
-}
-
 bool ReproduceOptions::IsValid(std::string* error) const {
   auto fail = [error](const std::string& e) {
     if (error != nullptr) *error = e;

@@ -144,7 +144,7 @@ std::vector<int> ChainPredecessors(const std::vector<RunSpec>& runs) {
 }
 
 Json RunJson(const RunSpec& r, const std::vector<std::string>& axis_columns,
-             const std::string& on_bad_row, bool chain, int after) {
+             data::OnBadRow on_bad_row, bool chain, int after) {
   Json labels = Json::array();
   for (size_t i = 0; i < axis_columns.size(); ++i) labels.push_back({axis_columns[i], r.labels[i]});
   Json evaluate = Json::array();
@@ -159,7 +159,7 @@ Json RunJson(const RunSpec& r, const std::vector<std::string>& axis_columns,
           {"train_seed", r.train_seed},
           {"split_seed", r.split_seed},
           {"evaluate", evaluate},
-          {"on_bad_row", on_bad_row},
+          {"on_bad_row", data::OnBadRowToString(on_bad_row)},
           {"chain", chain},
           {"after", after}};
 }

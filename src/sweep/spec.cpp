@@ -11,6 +11,7 @@
 #include <set>
 #include <sstream>
 
+#include "dynid/core/enum_names.h"
 #include "dynid/core/error.h"
 #include "dynid/train/prepared_data.h"
 #include "dynid/train/train_config.h"
@@ -374,11 +375,7 @@ void ReadTopLevel(const toml::table& root, const Origins& o, SweepSpec* spec) {
   }
   spec->title = GetString(root, "title", "/title", o, spec->path.stem().string());
   const std::string mode = GetString(root, "mode", "/mode", o, "grid");
-  if (mode == "grid") {
-    spec->mode = SweepMode::kGrid;
-  } else if (mode == "zip") {
-    spec->mode = SweepMode::kZip;
-  } else {
+  if (!StringToSweepMode(mode, &spec->mode)) {
     throw Error(fmt::format("{}: mode is '{}', expected grid or zip",
                             Where(o, "/mode", *root.get("mode")), mode));
   }
@@ -416,9 +413,7 @@ void ReadTies(const toml::table& tie, const Origins& o, SweepSpec* spec) {
 void ReadFolds(const toml::table& folds, const Origins& o, SweepSpec* spec) {
   CheckKeys(folds, "folds", {"kind", "validation", "count"}, o);
   const std::string kind = GetString(folds, "kind", "folds/kind", o, "none");
-  if (kind == "loto") {
-    spec->folds = FoldScheme::kLeaveOneTrajectoryOut;
-  } else if (kind != "none") {
+  if (!StringToFoldScheme(kind, &spec->folds)) {
     throw Error(fmt::format("{}: folds.kind is '{}', expected loto or none",
                             Where(o, "folds/kind", *folds.get("kind")), kind));
   }
@@ -458,11 +453,10 @@ void ReadEvaluate(const toml::table& ev, const Origins& o, SweepSpec* spec) {
     }
     spec->evaluate.push_back({name, fs::absolute(full)});
   }
-  spec->evaluate_on_bad_row = GetString(ev, "on_bad_row", "evaluate/on_bad_row", o, "error");
-  if (spec->evaluate_on_bad_row != "error" && spec->evaluate_on_bad_row != "skip") {
+  const std::string on_bad_row = GetString(ev, "on_bad_row", "evaluate/on_bad_row", o, "error");
+  if (!data::StringToOnBadRow(on_bad_row, &spec->evaluate_on_bad_row)) {
     throw Error(fmt::format("{}: evaluate.on_bad_row is '{}', expected error or skip",
-                            Where(o, "evaluate/on_bad_row", *ev.get("on_bad_row")),
-                            spec->evaluate_on_bad_row));
+                            Where(o, "evaluate/on_bad_row", *ev.get("on_bad_row")), on_bad_row));
   }
 }
 
@@ -480,6 +474,16 @@ void CheckZipLengths(const SweepSpec& spec) {
 }  // namespace
 
 const char* SweepModeToString(SweepMode mode) { return mode == SweepMode::kGrid ? "grid" : "zip"; }
+bool StringToSweepMode(std::string_view s, SweepMode* mode) {
+  return FromName(s, {SweepMode::kGrid, SweepMode::kZip}, SweepModeToString, mode);
+}
+const char* FoldSchemeToString(FoldScheme scheme) {
+  return scheme == FoldScheme::kLeaveOneTrajectoryOut ? "loto" : "none";
+}
+bool StringToFoldScheme(std::string_view s, FoldScheme* scheme) {
+  return FromName(s, {FoldScheme::kNone, FoldScheme::kLeaveOneTrajectoryOut}, FoldSchemeToString,
+                  scheme);
+}
 
 SweepSpec SweepSpec::FromFile(const fs::path& path, const std::vector<std::string>& overrides) {
   Origins o;

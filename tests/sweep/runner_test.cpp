@@ -54,6 +54,8 @@ TEST_F(SweepRunnerTest, RunOneWritesRowsThatMatchTheRunsOwnOutputs) {
   const fs::path out = dir_ / "out";
   PrepareFolder(spec, runs, out, false);
   EXPECT_EQ(CountRuns(out).pending, 4);
+  // [evaluate] on_bad_row, carried as data::OnBadRow, is written back in its spelling.
+  EXPECT_EQ(ReadJson(out / "runs" / "r0000" / "run.json")["on_bad_row"], "skip");
   for (const RunSpec& r : runs) EXPECT_EQ(RunOne(out, r.index, {}), RunOneOutcome::kDone);
   EXPECT_EQ(RunOne(out, 0, {}), RunOneOutcome::kAlreadyDone);
   const SweepCounts c = CountRuns(out);

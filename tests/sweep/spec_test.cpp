@@ -219,5 +219,45 @@ TEST_F(SweepSpecTest, MissingBaseAndSyntaxErrorsAreRefused) {
   EXPECT_THAT(ErrorOf("[axes\n"), HasSubstr("spec.toml:2:"));
 }
 
+// mode, [folds] kind and [evaluate] on_bad_row are read once into their enums.
+TEST_F(SweepSpecTest, ModeFoldsAndOnBadRowAreParsedIntoEnums) {
+  const SweepSpec plain = SweepSpec::FromFile(Spec(""));
+  EXPECT_EQ(plain.mode, SweepMode::kGrid);
+  EXPECT_EQ(plain.folds, FoldScheme::kNone);
+  EXPECT_EQ(plain.evaluate_on_bad_row, data::OnBadRow::kError);
+  const SweepSpec spec = SweepSpec::FromFile(
+      Spec("mode = \"zip\"\n[folds]\nkind = \"loto\"\n[evaluate]\non_bad_row = \"skip\"\n"));
+  EXPECT_EQ(spec.mode, SweepMode::kZip);
+  EXPECT_EQ(spec.folds, FoldScheme::kLeaveOneTrajectoryOut);
+  EXPECT_EQ(spec.evaluate_on_bad_row, data::OnBadRow::kSkip);
+  EXPECT_THAT(ErrorOf("[evaluate]\non_bad_row = \"drop\"\n"),
+              HasSubstr("spec.toml:3:14: evaluate.on_bad_row is 'drop', expected error or skip"));
+  EXPECT_THAT(ErrorOf("[folds]\nkind = \"lofo\"\n"),
+              HasSubstr("spec.toml:3:8: folds.kind is 'lofo', expected loto or none"));
+}
+
+TEST(SweepSpecNamesTest, ModeAndFoldSchemeSpellingsRoundTrip) {
+  for (SweepMode m : {SweepMode::kGrid, SweepMode::kZip}) {
+    SweepMode back = m == SweepMode::kGrid ? SweepMode::kZip : SweepMode::kGrid;
+    EXPECT_TRUE(StringToSweepMode(SweepModeToString(m), &back));
+    EXPECT_EQ(back, m);
+  }
+  EXPECT_STREQ(SweepModeToString(SweepMode::kZip), "zip");
+  SweepMode mode = SweepMode::kZip;
+  EXPECT_FALSE(StringToSweepMode("cross", &mode));
+  EXPECT_EQ(mode, SweepMode::kZip);  // left alone
+  for (FoldScheme f : {FoldScheme::kNone, FoldScheme::kLeaveOneTrajectoryOut}) {
+    FoldScheme back =
+        f == FoldScheme::kNone ? FoldScheme::kLeaveOneTrajectoryOut : FoldScheme::kNone;
+    EXPECT_TRUE(StringToFoldScheme(FoldSchemeToString(f), &back));
+    EXPECT_EQ(back, f);
+  }
+  EXPECT_STREQ(FoldSchemeToString(FoldScheme::kLeaveOneTrajectoryOut), "loto");
+  EXPECT_STREQ(FoldSchemeToString(FoldScheme::kNone), "none");
+  FoldScheme scheme = FoldScheme::kNone;
+  EXPECT_FALSE(StringToFoldScheme("lofo", &scheme));
+  EXPECT_EQ(scheme, FoldScheme::kNone);
+}
+
 }  // namespace
 }  // namespace dynid::sweep

@@ -35,6 +35,8 @@
 #include <string>
 #include <vector>
 
+#include "dynid/sweep/backend.h"
+
 namespace dynid::reproduce {
 
 // The studies dynid reproduces, in the order `dynid reproduce all` runs them.
@@ -120,11 +122,10 @@ struct Study {
 std::filesystem::path FindStudy(const std::string& name_or_path,
                                 const std::filesystem::path& experiments_dir);
 
-// Where the sweeps of a study run (--backend).
-enum class SweepBackend { kLocal, kSlurm };
-const char* SweepBackendToString(SweepBackend backend);
-// "local" or "slurm"; anything else is an Error that lists them.
-SweepBackend StringToSweepBackend(const std::string& name);
+// Where the sweeps of a study run (--backend): the sweep module's enum and spellings.
+using sweep::StringToSweepBackend;
+using sweep::SweepBackend;
+using sweep::SweepBackendToString;
 
 struct ReproduceOptions {
   std::filesystem::path out;  // DIR: DIR/<study>/ is written

@@ -25,8 +25,10 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "dynid/data/reader.h"
 #include "dynid/io/config.h"
 
 namespace dynid::sweep {
@@ -36,6 +38,8 @@ enum class SweepMode {
   kZip,   // the i-th value of every axis together (axes of equal length)
 };
 const char* SweepModeToString(SweepMode mode);
+// "grid" or "zip"; false (leaving *mode alone) for anything else.
+bool StringToSweepMode(std::string_view s, SweepMode* mode);
 
 enum class FoldScheme {
   kNone,
@@ -43,6 +47,9 @@ enum class FoldScheme {
   // file in name order, or as the base configuration says) and evaluate on the held-out file.
   kLeaveOneTrajectoryOut,
 };
+const char* FoldSchemeToString(FoldScheme scheme);  // "none", "loto" ([folds] kind)
+// "none" or "loto"; false (leaving *scheme alone) for anything else.
+bool StringToFoldScheme(std::string_view s, FoldScheme* scheme);
 
 // One configuration value set by the spec: a [set] entry, an axis value or a tie.
 struct Setting {
@@ -86,7 +93,7 @@ struct SweepSpec {
   bool fold_validation_next = true;  // loto: validate on the next file in name order
   int fold_count = 0;                // loto: only the first N folds (0 = all)
   std::vector<EvalSet> evaluate;
-  std::string evaluate_on_bad_row = "error";  // error | skip
+  data::OnBadRow evaluate_on_bad_row = data::OnBadRow::kError;  // [evaluate] on_bad_row
   // Runs whose configurations differ only in training.epochs form a chain: each continues the
   // next shorter one's final state instead of training from the start (RunOne), with the same
   // result bit for bit, so an epochs axis of E_1 < … < E_n costs E_n epochs, not their sum.
