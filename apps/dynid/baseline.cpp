@@ -7,6 +7,7 @@
 #include <string>
 
 #include "command.h"
+#include "dynid/data/reader.h"
 #include "dynid/sim/hexapod_baseline.h"
 
 namespace dynid::cli {
@@ -15,6 +16,7 @@ namespace {
 struct BaselineArgs {
   sim::HexapodBaselineOptions o;
   std::string model;
+  std::string on_bad_row = "error";  // --on-bad-row, parsed into o.on_bad_row
   bool json = false;
 };
 
@@ -43,13 +45,14 @@ void SetupBaselineCommand(CLI::App& app) {
   cmd->add_option("--horizon", a->o.horizon, "samples ahead predicted (default 2)");
   cmd->add_option("--des", a->o.des, "command column pattern (default theta_des_{joint})");
   cmd->add_option("--real", a->o.real, "measured column pattern (default theta_real_{joint})");
-  AddOnBadRowOption(cmd, &a->o.on_bad_row, "error (default) or skip");
+  AddOnBadRowOption(cmd, &a->on_bad_row, "error (default) or skip");
   cmd->add_option("--threshold", a->o.threshold,
                   "contact detection (the study's Fig. 7): per file, the first target row where "
                   "the error of any joint exceeds this [rad] (JSON: per_file.<file>.exceeds_row)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--json", a->json, "print the summary as one JSON document");
   cmd->callback([a] {
+    a->o.on_bad_row = data::StringToOnBadRow(a->on_bad_row);
     const sim::HexapodBaselineSummary s = sim::RunHexapodBaseline(a->o);
     if (a->json) {
       Print(s.ToJson().dump(2) + "\n");

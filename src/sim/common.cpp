@@ -113,14 +113,10 @@ void Keys::Path(const std::string& key, std::string* value, const std::string& h
 }
 
 void OutputOptions::Bind(Keys* keys) {
-  std::string name = format == OutputFormat::kCsv    ? "csv"
-                     : format == OutputFormat::kHdf5 ? "h5"
-                                                     : "both";
-  keys->Choice("output.format", &name, {"csv", "h5", "both"},
-               "recordings as text files (one .csv per recording), one HDF5 file, or both");
-  format = name == "csv"  ? OutputFormat::kCsv
-           : name == "h5" ? OutputFormat::kHdf5
-                          : OutputFormat::kBoth;
+  keys->Choice(
+      "output.format", &format,
+      {{"csv", OutputFormat::kCsv}, {"h5", OutputFormat::kHdf5}, {"both", OutputFormat::kBoth}},
+      "recordings as text files (one .csv per recording), one HDF5 file, or both");
 }
 
 std::vector<std::string> WriteRecordings(const data::Dataset& dataset, const std::string& dir,

@@ -119,9 +119,6 @@ bool HexapodBaselineOptions::IsValid(std::string* error) const {
   if (data.empty()) return fail("--data must name at least one recording");
   if (history < 2) return fail(fmt::format("--history must be >= 2, got {}", history));
   if (horizon < 1) return fail(fmt::format("--horizon must be >= 1, got {}", horizon));
-  if (on_bad_row != "error" && on_bad_row != "skip") {
-    return fail("--on-bad-row must be error or skip");
-  }
   if (!(threshold >= 0.0)) return fail(fmt::format("--threshold must be >= 0, got {}", threshold));
   for (const std::string* p : {&des, &real}) {
     if (p->find("{joint}") == std::string::npos) {
@@ -166,7 +163,7 @@ HexapodBaselineSummary RunHexapodBaseline(const HexapodBaselineOptions& options)
   if (!options.IsValid(&error)) throw Error(error);
   const HexapodLegOptions leg = ReadLegOptions(options);
   data::ReadOptions ro;
-  ro.on_bad_row = options.on_bad_row == "skip" ? data::OnBadRow::kSkip : data::OnBadRow::kError;
+  ro.on_bad_row = options.on_bad_row;
   const data::Dataset dataset = data::ReadDataset(options.data, ro, nullptr);
   HexapodBaselineSummary summary;
   for (const char* joint : kBaselineJoints) {

@@ -1,6 +1,7 @@
 #include "dynid/sim/hexapod_leg.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
@@ -18,12 +19,27 @@ namespace {
 constexpr const char* kLegJoints[3] = {"coxa", "femur", "tibia"};
 
 struct PresetInfo {
+  HexapodLegPreset preset;
   const char* name;
   int size;  // Table 3
 };
-constexpr PresetInfo kPresets[] = {{"vanilla", 55333},  {"halved_t", 27859},  {"weight_t", 27033},
-                                   {"weight_f", 27603}, {"loosen_t", 26994},  {"rubber_t", 27277},
-                                   {"rubber_f", 27273}, {"rubber_ft", 27493}, {"collision", 100}};
+// In Table 3's order (the order of HexapodLegPresets() and of the error listing them).
+constexpr PresetInfo kPresets[] = {{HexapodLegPreset::kVanilla, "vanilla", 55333},
+                                   {HexapodLegPreset::kHalvedTibia, "halved_t", 27859},
+                                   {HexapodLegPreset::kWeightTibia, "weight_t", 27033},
+                                   {HexapodLegPreset::kWeightFemur, "weight_f", 27603},
+                                   {HexapodLegPreset::kLoosenTibia, "loosen_t", 26994},
+                                   {HexapodLegPreset::kRubberTibia, "rubber_t", 27277},
+                                   {HexapodLegPreset::kRubberFemur, "rubber_f", 27273},
+                                   {HexapodLegPreset::kRubberFemurTibia, "rubber_ft", 27493},
+                                   {HexapodLegPreset::kCollision, "collision", 100}};
+
+const PresetInfo& InfoOf(HexapodLegPreset preset) {
+  for (const PresetInfo& p : kPresets) {
+    if (p.preset == preset) return p;
+  }
+  throw Error(fmt::format("hexapod preset {} out of range", static_cast<int>(preset)));
+}
 
 // A rigid rod of mass m along +x with its centre of mass at c, about the link origin.
 rbd::SpatialInertiaTpl<double> Rod(double m, double c, double length, double radius) {
@@ -95,12 +111,17 @@ const std::vector<std::string>& HexapodLegPresets() {
   return names;
 }
 
-int HexapodLegPresetSize(const std::string& preset) {
+const char* HexapodLegPresetToString(HexapodLegPreset preset) { return InfoOf(preset).name; }
+
+HexapodLegPreset StringToHexapodLegPreset(std::string_view name) {
   for (const PresetInfo& p : kPresets) {
-    if (preset == p.name) return p.size;
+    if (name == p.name) return p.preset;
   }
-  throw Error(fmt::format("unknown hexapod preset '{}'", preset));
+  throw Error(fmt::format("unknown hexapod preset '{}', expected one of: {}", name,
+                          fmt::join(HexapodLegPresets(), ", ")));
 }
+
+int HexapodLegPresetSize(HexapodLegPreset preset) { return InfoOf(preset).size; }
 
 void HexapodLegOptions::ApplyPreset() {
   HexapodLegModification& m = modification;
@@ -109,25 +130,42 @@ void HexapodLegOptions::ApplyPreset() {
   // weight(t)/(f) +31 g (at the middle of the link), loosen(t) a free tibia link, rubber bands
   // on the tibia and/or femur joints (stiffness chosen: 0.25 Nm/rad, about 15% of the servo's
   // stall torque over the workspace).
-  if (preset == "halved_t") {
-    m.tibia_added_mass = -0.012;
-    m.tibia_mass_lever = 0.75 * geometry.length[2];
-  } else if (preset == "weight_t") {
-    m.tibia_added_mass = 0.031;
-    m.tibia_mass_lever = 0.5 * geometry.length[2];
-  } else if (preset == "weight_f") {
-    m.femur_added_mass = 0.031;
-    m.femur_mass_lever = 0.5 * geometry.length[1];
-  } else if (preset == "loosen_t") {
-    m.loosen_tibia = true;
-  } else if (preset == "rubber_t" || preset == "rubber_ft") {
-    m.rubber_stiffness[2] = 0.25;
+  switch (preset) {
+    case HexapodLegPreset::kHalvedTibia:
+      m.tibia_added_mass = -0.012;
+      m.tibia_mass_lever = 0.75 * geometry.length[2];
+      break;
+    case HexapodLegPreset::kWeightTibia:
+      m.tibia_added_mass = 0.031;
+      m.tibia_mass_lever = 0.5 * geometry.length[2];
+      break;
+    case HexapodLegPreset::kWeightFemur:
+      m.femur_added_mass = 0.031;
+      m.femur_mass_lever = 0.5 * geometry.length[1];
+      break;
+    case HexapodLegPreset::kLoosenTibia:
+      m.loosen_tibia = true;
+      break;
+    case HexapodLegPreset::kRubberTibia:
+      m.rubber_stiffness[2] = 0.25;
+      break;
+    case HexapodLegPreset::kRubberFemur:
+      m.rubber_stiffness[1] = 0.25;
+      break;
+    case HexapodLegPreset::kRubberFemurTibia:
+      m.rubber_stiffness[2] = 0.25;
+      m.rubber_stiffness[1] = 0.25;
+      break;
+    case HexapodLegPreset::kVanilla:
+    case HexapodLegPreset::kCollision:
+      break;
   }
-  if (preset == "rubber_f" || preset == "rubber_ft") m.rubber_stiffness[1] = 0.25;
 }
 
 void HexapodLegOptions::Bind(Keys* keys) {
-  keys->Choice("preset", &preset, HexapodLegPresets(),
+  std::vector<std::pair<std::string, HexapodLegPreset>> names;
+  for (const PresetInfo& p : kPresets) names.emplace_back(p.name, p.preset);
+  keys->Choice("preset", &preset, names,
                "Table 3's dataset; sets the modification keys below, which may then be changed");
   if (keys->reading()) ApplyPreset();
   for (int i = 0; i < 3; ++i) {
@@ -510,10 +548,11 @@ void RunRandomTargets(const HexapodLegOptions& o, int rows, const ProgressCallba
     while (k >= path.size()) extend();
     *des = path[k];
   };
-  const LegRun run = RunLeg(o, 0, rows, 0.5, command, progress, o.preset, 0.0, 1.0);
-  result->dataset.trajectories.push_back(MakeTrajectory(o.preset, log_dt, columns, run.log));
+  const std::string name = HexapodLegPresetToString(o.preset);
+  const LegRun run = RunLeg(o, 0, rows, 0.5, command, progress, name, 0.0, 1.0);
+  result->dataset.trajectories.push_back(MakeTrajectory(name, log_dt, columns, run.log));
   result->simulated_seconds += run.simulated;
-  runs->push_back({{"name", o.preset},
+  runs->push_back({{"name", name},
                    {"targets", targets},
                    {"rejected_targets", rejected},
                    {"tibia_link_minus_servo_rms", run.link_minus_servo},
@@ -533,7 +572,7 @@ nlohmann::json HexapodLegTruth(const HexapodLegOptions& o, const nlohmann::json&
     }
   }
   return {{"robot", "hexapod_leg"},
-          {"preset", o.preset},
+          {"preset", HexapodLegPresetToString(o.preset)},
           {"engine",
            fmt::format("MuJoCo {} (mj_step, Euler, {:g} s)", mj_version(), 1.0 / o.control_rate)},
           {"geometry",
@@ -582,12 +621,12 @@ HexapodLegResult SimulateHexapodLeg(const HexapodLegOptions& options,
   const int rows = o.samples > 0 ? o.samples : HexapodLegPresetSize(o.preset);
   HexapodLegResult result;
   nlohmann::json runs = nlohmann::json::array();
-  if (o.preset == "collision") {
+  if (o.preset == HexapodLegPreset::kCollision) {
     RunCollisionTrials(o, rows, progress, &result, &runs);
   } else {
     RunRandomTargets(o, rows, progress, &result, &runs);
   }
-  if (progress) progress(1.0, o.preset);
+  if (progress) progress(1.0, HexapodLegPresetToString(o.preset));
   result.truth = HexapodLegTruth(o, runs);
   return result;
 }

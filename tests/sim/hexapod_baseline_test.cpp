@@ -71,7 +71,7 @@ TEST(HexapodBaselineTest, PredictionIsTheEulerIntegrationFromTheFittedState) {
 // Simulated recordings written as `dynid simulate` writes them.
 fs::path Simulate(const fs::path& dir, const std::string& preset, int samples) {
   HexapodLegOptions o;
-  o.preset = preset;
+  o.preset = StringToHexapodLegPreset(preset);
   o.ApplyPreset();
   o.samples = samples;
   const HexapodLegResult r = SimulateHexapodLeg(o);
@@ -155,6 +155,30 @@ TEST(HexapodBaselineTest, BadInputNamesTheProblem) {
   o.horizon = 300;
   EXPECT_THAT(ErrorMessage([&] { RunHexapodBaseline(o); }),
               HasSubstr("200 rows; the baseline needs more than history + horizon = 303"));
+  fs::remove_all(dir);
+}
+
+// --on-bad-row (HexapodBaselineOptions::on_bad_row, a data::OnBadRow): a short row stops the
+// baseline with its line (kError) or is dropped (kSkip), which leaves the threshold test's
+// numbers: 10 rows, 5 predictions, coxa MAE 0.035.
+TEST(HexapodBaselineTest, OnBadRowErrorStopsAndSkipDropsAShortRow) {
+  const fs::path dir = test_support::FreshTestDir("dynid_hexapod_baseline_bad_row");
+  {
+    std::ofstream f(dir / "rest.csv");
+    f << "t,theta_des_coxa,theta_des_femur,theta_des_tibia,theta_real_coxa,theta_real_femur,"
+         "theta_real_tibia\n";
+    for (int k = 0; k < 10; ++k) f << k * 0.01 << ",1,0,1.5,0,0,1.5\n";
+    f << "0.1,1,0\n";
+  }
+  HexapodBaselineOptions o;
+  o.data = {(dir / "rest.csv").string()};
+  EXPECT_EQ(o.on_bad_row, data::OnBadRow::kError);
+  EXPECT_THAT(ErrorMessage([&] { RunHexapodBaseline(o); }),
+              HasSubstr("rest.csv:12: expected 7 fields, found 3"));
+  o.on_bad_row = data::OnBadRow::kSkip;
+  const HexapodBaselineSummary s = RunHexapodBaseline(o);
+  EXPECT_EQ(s.predictions, 5);
+  EXPECT_NEAR(s.overall.mae[0], 0.035, 0.002);
   fs::remove_all(dir);
 }
 

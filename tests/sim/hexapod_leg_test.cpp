@@ -1,11 +1,14 @@
 #include "dynid/sim/hexapod_leg.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
 
 #include <cmath>
 #include <cstring>
 
+#include "common/error_message.h"
+#include "dynid/io/config.h"
 #include "dynid/rbd/algorithms.h"
 #include "dynid/rbd/data.h"
 #include "dynid/sim/common.h"
@@ -15,7 +18,7 @@ namespace {
 
 HexapodLegOptions Preset(const std::string& name, int samples) {
   HexapodLegOptions o;
-  o.preset = name;
+  o.preset = StringToHexapodLegPreset(name);
   o.ApplyPreset();
   o.samples = samples;
   return o;
@@ -189,6 +192,55 @@ TEST(HexapodLegSimTest, UndampedUnforcedLegConservesEnergy) {
   }
   EXPECT_LT(drift[0], 1e-6);
   EXPECT_GT(drift[0] / drift[1], 6.0);  // 4th order: 16 in the limit
+}
+
+// The preset's spellings are the configuration's (`preset = "rubber_ft"`): each reads back to
+// its value, an unknown one is refused with the list, and each sets Table 3's modification.
+TEST(HexapodLegSimTest, PresetSpellingsRoundTripAndSetTheirModifications) {
+  const std::vector<std::string>& names = HexapodLegPresets();
+  ASSERT_EQ(names.size(), 9u);
+  for (const std::string& name : names) {
+    EXPECT_EQ(HexapodLegPresetToString(StringToHexapodLegPreset(name)), name);
+  }
+  EXPECT_EQ(StringToHexapodLegPreset("rubber_ft"), HexapodLegPreset::kRubberFemurTibia);
+  EXPECT_EQ(test_support::ErrorMessage([] { StringToHexapodLegPreset("rubber_tf"); }),
+            "unknown hexapod preset 'rubber_tf', expected one of: vanilla, halved_t, weight_t, "
+            "weight_f, loosen_t, rubber_t, rubber_f, rubber_ft, collision");
+  // Table 3's sizes.
+  EXPECT_EQ(HexapodLegPresetSize(HexapodLegPreset::kVanilla), 55333);
+  EXPECT_EQ(HexapodLegPresetSize(HexapodLegPreset::kRubberFemurTibia), 27493);
+  EXPECT_EQ(HexapodLegPresetSize(HexapodLegPreset::kCollision), 100);
+
+  const HexapodLegOptions halved = Preset("halved_t", 0);
+  EXPECT_EQ(halved.modification.tibia_added_mass, -0.012);
+  EXPECT_EQ(halved.modification.tibia_mass_lever, 0.75 * 0.132);
+  const HexapodLegOptions femur = Preset("weight_f", 0);
+  EXPECT_EQ(femur.modification.femur_added_mass, 0.031);
+  EXPECT_EQ(femur.modification.femur_mass_lever, 0.5 * 0.066);
+  EXPECT_TRUE(Preset("loosen_t", 0).modification.loosen_tibia);
+  EXPECT_EQ(Preset("rubber_t", 0).modification.rubber_stiffness,
+            (std::array<double, 3>{0.0, 0.0, 0.25}));
+  EXPECT_EQ(Preset("rubber_f", 0).modification.rubber_stiffness,
+            (std::array<double, 3>{0.0, 0.25, 0.0}));
+  EXPECT_EQ(Preset("rubber_ft", 0).modification.rubber_stiffness,
+            (std::array<double, 3>{0.0, 0.25, 0.25}));
+  EXPECT_EQ(Preset("collision", 0).modification.rubber_stiffness,
+            (std::array<double, 3>{0.0, 0.0, 0.0}));
+
+  // Read from a configuration: the key is parsed once into the enum, and the modification
+  // follows it; a wrong spelling names the file, line and the choices.
+  io::Config config = io::Config::FromString("preset = \"rubber_ft\"\n", "leg.toml", ".");
+  Keys keys(&config, nullptr);
+  HexapodLegOptions o;
+  o.Bind(&keys);
+  EXPECT_EQ(o.preset, HexapodLegPreset::kRubberFemurTibia);
+  EXPECT_EQ(o.modification.rubber_stiffness, (std::array<double, 3>{0.0, 0.25, 0.25}));
+  io::Config bad = io::Config::FromString("preset = \"rubber\"\n", "leg.toml", ".");
+  Keys bad_keys(&bad, nullptr);
+  HexapodLegOptions b;
+  EXPECT_THAT(
+      test_support::ErrorMessage([&] { b.Bind(&bad_keys); }),
+      ::testing::AllOf(::testing::HasSubstr("leg.toml:1:"), ::testing::HasSubstr("rubber_ft")));
 }
 
 }  // namespace

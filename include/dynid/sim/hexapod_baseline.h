@@ -22,6 +22,7 @@
 #include <utility>
 #include <vector>
 
+#include "dynid/data/reader.h"
 #include "dynid/rbd/data.h"
 #include "dynid/rbd/model.h"
 #include "dynid/sim/hexapod_leg.h"
@@ -63,7 +64,7 @@ struct HexapodBaselineOptions {
   int horizon = 2;                     // the study's m
   std::string des = "theta_des_{joint}";
   std::string real = "theta_real_{joint}";
-  std::string on_bad_row = "error";  // or "skip"
+  data::OnBadRow on_bad_row = data::OnBadRow::kError;
   // > 0: contact detection (the study's Fig. 7): per file, the first target row where the
   // error of any joint exceeds it.
   double threshold = 0.0;

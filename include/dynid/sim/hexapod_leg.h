@@ -21,6 +21,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "dynid/data/trajectory.h"
@@ -69,8 +70,24 @@ struct HexapodLegModification {
   std::array<double, 3> rubber_rest = {0.0, -1.5, 0.0};  // [rad] where each band is slack
 };
 
+// Table 3's datasets. The configuration's spellings (key `preset`) are in the comments.
+enum class HexapodLegPreset {
+  kVanilla,           // vanilla
+  kHalvedTibia,       // halved_t
+  kWeightTibia,       // weight_t
+  kWeightFemur,       // weight_f
+  kLoosenTibia,       // loosen_t
+  kRubberTibia,       // rubber_t
+  kRubberFemur,       // rubber_f
+  kRubberFemurTibia,  // rubber_ft
+  kCollision,         // collision
+};
+const char* HexapodLegPresetToString(HexapodLegPreset preset);
+// A spelling above; anything else is an Error that lists them.
+HexapodLegPreset StringToHexapodLegPreset(std::string_view name);
+
 struct HexapodLegOptions {
-  std::string preset = "vanilla";
+  HexapodLegPreset preset = HexapodLegPreset::kVanilla;
   HexapodLegGeometry geometry;
   AX12Servo servo;
   HexapodLegModification modification;
@@ -110,7 +127,7 @@ struct HexapodLegResult {
 // The preset names, in Table 3's order.
 const std::vector<std::string>& HexapodLegPresets();
 // Table 3's dataset size of a preset.
-int HexapodLegPresetSize(const std::string& preset);
+int HexapodLegPresetSize(HexapodLegPreset preset);
 
 // The leg as an rbd chain (the modifications' masses merged into the links; the loose tibia is
 // still its link). Gravity −z; at q = 0 the leg is straight along +x.
