@@ -56,12 +56,12 @@ HeaderMode StringToHeaderMode(std::string_view s) {
   throw Error(fmt::format("unknown header mode '{}' (expected auto, yes or no)", s));
 }
 std::string OnBadRowToString(OnBadRow p) { return p == OnBadRow::kSkip ? "skip" : "error"; }
-bool StringToOnBadRow(std::string_view s, OnBadRow* out) {
+bool TryStringToOnBadRow(std::string_view s, OnBadRow* out) {
   return FromName(s, {OnBadRow::kError, OnBadRow::kSkip}, OnBadRowToString, out);
 }
 OnBadRow StringToOnBadRow(std::string_view s) {
   OnBadRow p = OnBadRow::kError;
-  if (StringToOnBadRow(s, &p)) return p;
+  if (TryStringToOnBadRow(s, &p)) return p;
   throw Error(fmt::format("unknown bad-row policy '{}' (expected error or skip)", s));
 }
 std::string FileFormatToString(FileFormat f) { return f == FileFormat::kHdf5 ? "hdf5" : "text"; }

@@ -454,7 +454,7 @@ void ReadEvaluate(const toml::table& ev, const Origins& o, SweepSpec* spec) {
     spec->evaluate.push_back({name, fs::absolute(full)});
   }
   const std::string on_bad_row = GetString(ev, "on_bad_row", "evaluate/on_bad_row", o, "error");
-  if (!data::StringToOnBadRow(on_bad_row, &spec->evaluate_on_bad_row)) {
+  if (!data::TryStringToOnBadRow(on_bad_row, &spec->evaluate_on_bad_row)) {
     throw Error(fmt::format("{}: evaluate.on_bad_row is '{}', expected error or skip",
                             Where(o, "evaluate/on_bad_row", *ev.get("on_bad_row")), on_bad_row));
   }

@@ -198,14 +198,14 @@ TEST(ReaderTest, EnumSpellingsRoundTrip) {
   for (OnBadRow p : {OnBadRow::kError, OnBadRow::kSkip}) {
     EXPECT_EQ(StringToOnBadRow(OnBadRowToString(p)), p);
     OnBadRow q = p == OnBadRow::kSkip ? OnBadRow::kError : OnBadRow::kSkip;
-    EXPECT_TRUE(StringToOnBadRow(OnBadRowToString(p), &q));
+    EXPECT_TRUE(TryStringToOnBadRow(OnBadRowToString(p), &q));
     EXPECT_EQ(q, p);
   }
   EXPECT_EQ(OnBadRowToString(OnBadRow::kSkip), "skip");
   EXPECT_EQ(ErrorMessage([] { StringToOnBadRow("drop"); }),
             "unknown bad-row policy 'drop' (expected error or skip)");
   OnBadRow kept = OnBadRow::kSkip;
-  EXPECT_FALSE(StringToOnBadRow("drop", &kept));
+  EXPECT_FALSE(TryStringToOnBadRow("drop", &kept));
   EXPECT_EQ(kept, OnBadRow::kSkip);  // left alone
   for (FileFormat f : {FileFormat::kText, FileFormat::kHdf5}) {
     EXPECT_EQ(StringToFileFormat(FileFormatToString(f)), f);

@@ -42,7 +42,7 @@ std::string OnBadRowToString(OnBadRow p);
 OnBadRow StringToOnBadRow(std::string_view s);  // "error", "skip"; throws
 // The same without throwing: false (leaving *out alone) for an unknown spelling, for callers
 // that report it with their own file:line:column.
-bool StringToOnBadRow(std::string_view s, OnBadRow* out);
+bool TryStringToOnBadRow(std::string_view s, OnBadRow* out);
 std::string FileFormatToString(FileFormat f);
 FileFormat StringToFileFormat(std::string_view s);  // "text", "hdf5"; throws
 std::string DtSourceToString(DtSource s);
