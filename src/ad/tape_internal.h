@@ -76,9 +76,6 @@ class OpTape {
     const int n = operand(node, i).node;
     return n < 0 ? nullptr : tape_->nodes_[static_cast<std::size_t>(n)].grad;
   }
-  const Node<Scalar>& node(int index) const {
-    return tape_->nodes_[static_cast<std::size_t>(index)];
-  }
 
  private:
   Tape<Scalar>* tape_;
