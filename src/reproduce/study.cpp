@@ -18,6 +18,7 @@
 #include <sstream>
 
 #include "dynid/core/error.h"
+#include "dynid/core/table_number.h"
 #include "dynid/io/atomic_file.h"
 #include "dynid/sweep/report.h"
 #include "dynid/sweep/results.h"
@@ -515,10 +516,8 @@ std::string Display(std::string line, const Context& c, const fs::path& item_dir
 
 // ---- numbers -------------------------------------------------------------------------------
 
-std::string Fmt(double v) { return std::isfinite(v) ? fmt::format("{:.4g}", v) : "–"; }
-
 std::string JsonText(const nlohmann::json& j, double scale) {
-  if (j.is_number()) return Fmt(j.get<double>() * scale);
+  if (j.is_number()) return TableNumber(j.get<double>() * scale);
   if (j.is_string()) return j.get<std::string>();
   if (j.is_array()) {
     std::string out;
@@ -569,8 +568,8 @@ Stats Summarise(const std::vector<double>& v) {
 
 std::string StatsText(const Stats& s) {
   if (s.n == 0) return "–";
-  if (s.n == 1) return Fmt(s.mean);
-  return fmt::format("{} ± {} (n = {})", Fmt(s.mean), Fmt(s.std), s.n);
+  if (s.n == 1) return TableNumber(s.mean);
+  return fmt::format("{} ± {} (n = {})", TableNumber(s.mean), TableNumber(s.std), s.n);
 }
 
 // The sweep's rows of the reported evaluation set that pass `where`.

@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "dynid/core/error.h"
+#include "dynid/core/table_number.h"
 #include "dynid/data/reader.h"
 #include "dynid/io/atomic_file.h"
 #include "dynid/stats/group_comparison.h"
@@ -31,8 +32,6 @@ bool ParseNumber(const std::string& text, double* value) {
   const auto [ptr, ec] = std::from_chars(text.data(), end, *value);
   return ec == std::errc() && ptr == end && !text.empty();
 }
-
-std::string Fmt(double v) { return std::isfinite(v) ? fmt::format("{:.4g}", v) : "–"; }
 
 // Values that are all positive and spread over more than a factor 20 are drawn on a log axis
 // (the hexapod study's Figs. 5–6 span three decades of training length and error).
@@ -131,8 +130,9 @@ std::string ComparisonMarkdown(const Comparison& c, const std::string& axis,
   for (size_t i = 0; i < c.groups.size(); ++i) {
     const stats::SampleSummary& s = c.summaries[i];
     md += fmt::format("| {} | {} | {} ± {} | {} | {} | {} | {} | {} |{}\n", c.groups[i].name, s.n,
-                      Fmt(s.mean), Fmt(s.std), Fmt(s.min), Fmt(s.q1), Fmt(s.median), Fmt(s.q3),
-                      Fmt(s.max), c.tested ? " " + c.comparison.letters[i] + " |" : "");
+                      TableNumber(s.mean), TableNumber(s.std), TableNumber(s.min),
+                      TableNumber(s.q1), TableNumber(s.median), TableNumber(s.q3),
+                      TableNumber(s.max), c.tested ? " " + c.comparison.letters[i] + " |" : "");
   }
   if (c.tested) {
     const stats::AnovaTable& a = c.comparison.anova;
@@ -143,8 +143,8 @@ std::string ComparisonMarkdown(const Comparison& c, const std::string& axis,
     if (c.groups.size() <= 8) {
       md += "\n| pair | difference | CI low | CI high | p adj |\n|---|---|---|---|---|\n";
       for (const stats::TukeyPair& p : c.comparison.tukey.pairs) {
-        md += fmt::format("| {} − {} | {} | {} | {} | {:.4g} |\n", p.name_a, p.name_b, Fmt(p.diff),
-                          Fmt(p.lower), Fmt(p.upper), p.p);
+        md += fmt::format("| {} − {} | {} | {} | {} | {:.4g} |\n", p.name_a, p.name_b,
+                          TableNumber(p.diff), TableNumber(p.lower), TableNumber(p.upper), p.p);
       }
     }
   } else {
@@ -364,8 +364,9 @@ std::string PointsMarkdown(const std::vector<std::string>& axes, const std::vect
     const stats::SampleSummary s = stats::Summarize(v);
     md += "|";
     for (const std::string& l : runs.front()->labels) md += " " + l + " |";
-    md += fmt::format(" {} | {} ± {} | {} | {} | {} |\n", s.n, Fmt(s.mean), Fmt(s.std), Fmt(s.min),
-                      Fmt(s.median), Fmt(s.max));
+    md += fmt::format(" {} | {} ± {} | {} | {} | {} |\n", s.n, TableNumber(s.mean),
+                      TableNumber(s.std), TableNumber(s.min), TableNumber(s.median),
+                      TableNumber(s.max));
   }
   return md + "\n";
 }
