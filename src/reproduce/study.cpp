@@ -2,7 +2,6 @@
 
 #include <fcntl.h>
 #include <fmt/format.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <toml++/toml.h>
@@ -18,6 +17,7 @@
 #include <sstream>
 
 #include "dynid/core/error.h"
+#include "dynid/core/process.h"
 #include "dynid/core/table_number.h"
 #include "dynid/io/atomic_file.h"
 #include "dynid/sweep/report.h"
@@ -300,37 +300,27 @@ std::string CommandLine(const std::vector<std::string>& args) {
 // Returns the exit status (128 + signal for a signal).
 int RunProgram(const fs::path& program, const std::vector<std::string>& args, const fs::path& cwd,
                const fs::path& out_path, const fs::path& log) {
-  // So that the child does not write our buffered output again; a failed flush of our own
-  // output is not the step's concern.
-  (void)std::fflush(nullptr);
-  const pid_t pid = ::fork();
-  if (pid < 0) throw Error(fmt::format("cannot start a step: fork: {}", ErrnoMessage(errno)));
-  if (pid == 0) {
-    if (::chdir(cwd.c_str()) != 0) ::_exit(126);
-    const int err = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-    if (err < 0) ::_exit(126);
-    const int out = out_path.empty()
-                        ? err
-                        : ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (out < 0) ::_exit(126);
-    ::dup2(out, 1);
-    ::dup2(err, 2);
-    std::vector<char*> argv;
-    std::string prog = program.string();
-    argv.push_back(prog.data());
-    std::vector<std::string> copy = args;
-    for (std::string& a : copy) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    ::execv(prog.c_str(), argv.data());
-    ::_exit(127);
+  std::vector<std::string> argv = {program.string()};
+  argv.insert(argv.end(), args.begin(), args.end());
+  ProcessOptions o;
+  o.log = log;
+  o.cwd = cwd;
+  o.search_path = false;  // a program without a '/' is one in `cwd`
+  if (!out_path.empty()) {
+    o.stdout_fd = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (o.stdout_fd < 0) {
+      throw Error(fmt::format("{}: cannot write: {}", out_path.string(), ErrnoMessage(errno)));
+    }
   }
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) throw Error(fmt::format("waitpid: {}", ErrnoMessage(errno)));
+  pid_t pid = -1;
+  try {
+    pid = StartProcess(argv, o);
+  } catch (...) {
+    if (o.stdout_fd >= 0) ::close(o.stdout_fd);
+    throw;
   }
-  if (WIFEXITED(status)) return WEXITSTATUS(status);
-  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
-  return 1;
+  if (o.stdout_fd >= 0) ::close(o.stdout_fd);
+  return WaitForExit(pid, argv.front());
 }
 
 // Seconds recorded as text ("12.345\n"); empty: none recorded (a run that crashed).

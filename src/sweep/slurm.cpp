@@ -17,17 +17,15 @@
 #include <vector>
 
 #include "dynid/core/error.h"
+#include "dynid/core/process.h"
 #include "dynid/io/atomic_file.h"
 #include "dynid/io/file_lock.h"
-#include "sweep/process_internal.h"
 
 namespace dynid::sweep {
 namespace {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
-
-using internal::RunCaptured;
 
 // For the submission script, which bash reads.
 std::string ShellQuote(const std::string& s) {
@@ -68,8 +66,7 @@ std::string UserName() {
 
 // MaxArraySize of the cluster (highest array index + 1); Slurm's default when unknown.
 int MaxArraySize() {
-  const internal::CapturedOutput r =
-      RunCaptured({"scontrol", "show", "config"}, /*stderr_to_null=*/true);
+  const CapturedOutput r = RunCaptured({"scontrol", "show", "config"}, /*stderr_to_null=*/true);
   std::istringstream in(r.out);
   std::string line;
   while (std::getline(in, line)) {
@@ -126,7 +123,7 @@ std::string CompressIndices(const std::vector<int>& indices) {
 
 std::map<int, std::string> SlurmQueuedRuns(const fs::path& dir) {
   // One line per array task (-r); the task id in %K, the offset of its array in the comment.
-  const internal::CapturedOutput r = RunCaptured(
+  const CapturedOutput r = RunCaptured(
       {"squeue", "-h", "-r", "-u", UserName(), "-n", SlurmJobName(dir), "-o", "%K|%k|%T"});
   if (r.status != 0) {
     throw Error(fmt::format(
@@ -225,7 +222,7 @@ SlurmSubmission SubmitSlurm(const fs::path& dir, const SlurmOptions& options) {
     const fs::path path = abs_dir / "slurm" / fmt::format("submit-{}.sh", serial++);
     io::WriteFileAtomic(path, script);
     fs::permissions(path, fs::perms::owner_exec, fs::perm_options::add);
-    const internal::CapturedOutput r = RunCaptured({"sbatch", "--parsable", path.string()});
+    const CapturedOutput r = RunCaptured({"sbatch", "--parsable", path.string()});
     std::string id = r.out.substr(0, r.out.find_first_of(";\n"));
     if (r.status != 0 || id.empty()) {
       throw Error(fmt::format("sbatch {} failed (exit {}){}", path.string(), r.status,

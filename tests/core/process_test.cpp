@@ -1,7 +1,7 @@
-// The sweep backends' child processes (src/sweep/process_internal.h): argv reaches the program
-// as given (no shell parses it), the exit status and stdout come back, and a program that
-// cannot be executed reads as exit 127 with the reason on the log.
-#include "sweep/process_internal.h"
+// Child processes (include/dynid/core/process.h): argv reaches the program as given (no shell
+// parses it), the exit status and stdout come back, and a program that cannot be executed
+// reads as exit 127 with the reason on the log.
+#include "dynid/core/process.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -13,12 +13,12 @@
 
 #include "common/temp_dir.h"
 
-namespace dynid::sweep::internal {
+namespace dynid {
 namespace {
 
 using ::testing::HasSubstr;
 
-std::string ReadAll(const std::filesystem::path& p) {
+std::string ReadLog(const std::filesystem::path& p) {
   std::ifstream in(p);
   std::stringstream ss;
   ss << in.rdbuf();
@@ -53,7 +53,7 @@ TEST(ProcessTest, MissingProgramExits127WithTheReasonOnTheLog) {
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 127);
-  EXPECT_EQ(ReadAll(o.log),
+  EXPECT_EQ(ReadLog(o.log),
             "cannot execute /nonexistent/dynid-no-such-program: No such file or directory\n");
 }
 
@@ -67,8 +67,22 @@ TEST(ProcessTest, LogAppendsStdoutAndStderr) {
     ASSERT_EQ(::waitpid(pid, &status, 0), pid);
     EXPECT_EQ(WEXITSTATUS(status), 0);
   }
-  EXPECT_EQ(ReadAll(o.log), "out\nerr\nout\nerr\n");
+  EXPECT_EQ(ReadLog(o.log), "out\nerr\nout\nerr\n");
+}
+
+// The working folder is entered before the program runs (a study step's outputs land there);
+// one that cannot be entered reads as exit 126.
+TEST(ProcessTest, WorkingFolderAndWaitForExit) {
+  test_support::TempDir dir("process");
+  ProcessOptions o;
+  o.cwd = dir.path();
+  o.log = std::filesystem::path(dir.path()) / "log.txt";
+  EXPECT_EQ(WaitForExit(StartProcess({"sh", "-c", "pwd -P; exit 4"}, o), "sh"), 4);
+  EXPECT_EQ(ReadLog(o.log), std::filesystem::canonical(dir.path()).string() + "\n");
+  o.cwd = std::filesystem::path(dir.path()) / "no-such-folder";
+  EXPECT_EQ(WaitForExit(StartProcess({"sh", "-c", "exit 0"}, o), "sh"), 126);
+  EXPECT_EQ(WaitForExit(StartProcess({"sh", "-c", "kill -TERM $$"}, {}), "sh"), 128 + SIGTERM);
 }
 
 }  // namespace
-}  // namespace dynid::sweep::internal
+}  // namespace dynid
