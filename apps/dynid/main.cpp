@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
@@ -64,6 +65,22 @@ void AddDocumentationFooters(CLI::App* app, const std::string& docs) {
   }
 }
 
+// Buffered output reaches the file here: a full disk must not pass as success. ferror also
+// catches a write that failed earlier (a mid-run flush of output not written by Print).
+void FlushStandardOutput() {
+  if (std::fflush(stdout) != 0 || std::ferror(stdout) != 0) {
+    throw dynid::Error("cannot write to standard output: " + dynid::ErrnoMessage(errno));
+  }
+}
+
+// CLI11 prints --help and --version inside app.exit (to std::cout, which writes through stdout):
+// their output is checked as a command's is.
+int ExitAfterPrinting(const CLI::App& app, const CLI::Error& e) {
+  const int code = app.exit(e);
+  FlushStandardOutput();
+  return code;
+}
+
 // The program's work: builds the command line, runs the chosen command and returns the exit
 // code. CLI11's own outcomes (help, version, a bad command line) return here; dynid's errors
 // reach main.
@@ -100,17 +117,13 @@ int Run(int argc, char** argv) {
     if (app.get_subcommands().empty()) {
       dynid::cli::Print(app.help());
     }
-    // Buffered output reaches the file here: a full disk must not pass as success. ferror also
-    // catches a write that failed earlier (a mid-run flush of output not written by Print).
-    if (std::fflush(stdout) != 0 || std::ferror(stdout) != 0) {
-      throw dynid::Error("cannot write to standard output: " + dynid::ErrnoMessage(errno));
-    }
+    FlushStandardOutput();
   } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
+    return ExitAfterPrinting(app, e);
   } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
+    return ExitAfterPrinting(app, e);
   } catch (const CLI::CallForVersion& e) {
-    return app.exit(e);
+    return ExitAfterPrinting(app, e);
   } catch (const CLI::ParseError& e) {
     app.exit(e);
     return 2;
