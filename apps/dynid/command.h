@@ -12,7 +12,9 @@
 #include <string_view>
 #include <vector>
 
+#include "dynid/core/enum_names.h"
 #include "dynid/core/error.h"
+#include "dynid/data/reader.h"
 
 namespace dynid::cli {
 
@@ -32,10 +34,13 @@ struct CommandRegistrar {
   CommandRegistrar(int order, CommandSetup setup) { CommandRegistry().push_back({order, setup}); }
 };
 
-// --on-bad-row: what the data reader does with a malformed row, one of the choices
-// data::StringToOnBadRow parses. `help` is the command's own wording of them.
+// --on-bad-row: what the data reader does with a malformed row, one of the spellings of
+// data::OnBadRowToString (which data::StringToOnBadRow parses). `help` is the command's own
+// wording of them.
 inline CLI::Option* AddOnBadRowOption(CLI::App* cmd, std::string* value, const std::string& help) {
-  return cmd->add_option("--on-bad-row", *value, help)->check(CLI::IsMember({"error", "skip"}));
+  const std::vector<std::string> names =
+      NamesOf({data::OnBadRow::kError, data::OnBadRow::kSkip}, data::OnBadRowToString);
+  return cmd->add_option("--on-bad-row", *value, help)->check(CLI::IsMember(names));
 }
 
 // Writes `text` to `out`. A failed write (a full disk behind a redirection) is an error, not a

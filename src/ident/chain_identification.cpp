@@ -17,6 +17,7 @@
 #include <cmath>
 #include <regex>
 
+#include "dynid/core/enum_names.h"
 #include "dynid/core/error.h"
 #include "dynid/ident/least_squares.h"
 #include "dynid/rbd/algorithms.h"
@@ -542,18 +543,7 @@ const char* ChainSolverToString(ChainSolver solver) {
 }
 
 bool StringToChainSolver(const std::string& name, ChainSolver* solver) {
-  if (name == "ols") {
-    *solver = ChainSolver::kOrdinary;
-  } else if (name == "wls") {
-    *solver = ChainSolver::kWeighted;
-  } else if (name == "ceres") {
-    *solver = ChainSolver::kCeres;
-  } else if (name == "consistent") {
-    *solver = ChainSolver::kConsistent;
-  } else {
-    return false;
-  }
-  return true;
+  return FromName(name, kAllChainSolvers, ChainSolverToString, solver);
 }
 
 bool ChainIdentificationOptions::IsValid(std::string* error) const {

@@ -22,6 +22,7 @@
 #include <thread>
 #include <vector>
 
+#include "dynid/core/enum_names.h"
 #include "dynid/core/error.h"
 #include "ident/excitation_internal.h"
 
@@ -68,17 +69,6 @@ constexpr const char* kGlobalStageNames[] = {"GN_ISRES", "multistart", "none"};
 constexpr const char* kLocalAlgorithmNames[] = {"none",      "LN_COBYLA", "LD_SLSQP",     "LD_MMA",
                                                 "LN_BOBYQA", "LN_SBPLX",  "LN_NELDERMEAD"};
 constexpr const char* kFormulationNames[] = {"constrained", "linear", "scaled"};
-
-template <typename Enum, size_t N>
-bool FromName(const char* const (&names)[N], const std::string& name, Enum* value) {
-  for (size_t i = 0; i < N; ++i) {
-    if (name == names[i]) {
-      *value = static_cast<Enum>(i);
-      return true;
-    }
-  }
-  return false;
-}
 
 // ∂(q, q̇, q̈)(t)/∂x for the free coefficients x: the series is affine in x, so column m is the
 // trajectory of the unit vector e_m minus that of 0.
@@ -506,14 +496,7 @@ const char* ExcitationCriterionToString(ExcitationCriterion criterion) {
 }
 
 bool StringToExcitationCriterion(const std::string& name, ExcitationCriterion* criterion) {
-  if (name == "cond") {
-    *criterion = ExcitationCriterion::kConditionNumber;
-  } else if (name == "logdet") {
-    *criterion = ExcitationCriterion::kLogDet;
-  } else {
-    return false;
-  }
-  return true;
+  return FromName(name, kAllExcitationCriteria, ExcitationCriterionToString, criterion);
 }
 
 bool JointLimits::IsValid(int dof, std::string* error) const {
@@ -541,19 +524,19 @@ const char* GlobalStageToString(GlobalStage stage) {
   return kGlobalStageNames[static_cast<size_t>(stage)];
 }
 bool StringToGlobalStage(const std::string& name, GlobalStage* stage) {
-  return FromName(kGlobalStageNames, name, stage);
+  return FromName(name, kAllGlobalStages, GlobalStageToString, stage);
 }
 const char* LocalAlgorithmToString(LocalAlgorithm algorithm) {
   return kLocalAlgorithmNames[static_cast<size_t>(algorithm)];
 }
 bool StringToLocalAlgorithm(const std::string& name, LocalAlgorithm* algorithm) {
-  return FromName(kLocalAlgorithmNames, name, algorithm);
+  return FromName(name, kAllLocalStages, LocalAlgorithmToString, algorithm);
 }
 const char* ExcitationFormulationToString(ExcitationFormulation formulation) {
   return kFormulationNames[static_cast<size_t>(formulation)];
 }
 bool StringToExcitationFormulation(const std::string& name, ExcitationFormulation* formulation) {
-  return FromName(kFormulationNames, name, formulation);
+  return FromName(name, kAllExcitationFormulations, ExcitationFormulationToString, formulation);
 }
 
 bool IsUnconstrainedAlgorithm(LocalAlgorithm algorithm) {

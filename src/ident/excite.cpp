@@ -10,11 +10,12 @@
 #include <set>
 #include <thread>
 
+#include "dynid/core/enum_names.h"
 #include "dynid/core/error.h"
 #include "dynid/data/reader.h"
 #include "dynid/data/text_io.h"
 #include "dynid/ident/identify.h"
-#include "dynid/rbd/urdf.h"
+#include "ident/chain_model_section_internal.h"
 
 namespace dynid::ident {
 namespace {
@@ -72,15 +73,13 @@ class StrictToml {
     }
     throw Error(fmt::format("{}: key '{}' is '{}', expected one of: {}", Where(key), key, v, list));
   }
-  // A named enum value: `parse` maps the key's string (default `fallback`'s name) to it;
-  // `names` lists the accepted ones for the error, which gives the key's line and column.
-  template <typename Enum>
-  Enum Named(const std::string& key, Enum fallback, const char* (*to_string)(Enum),
-             bool (*parse)(const std::string&, Enum*), const std::vector<std::string>& names) {
+  // A named enum value, one of `values` (default `fallback`), read through the enum's name
+  // table `name`: the error lists those names and gives the key's line and column.
+  template <typename Enum, std::size_t N>
+  Enum Named(const std::string& key, Enum fallback, const Enum (&values)[N],
+             const char* (*name)(Enum)) {
     Enum value = fallback;
-    if (!parse(Choice(key, to_string(fallback), names), &value)) {
-      throw Error(fmt::format("{}: key '{}' has no value", Where(key), key));
-    }
+    (void)FromName(Choice(key, name(fallback), NamesOf(values, name)), values, name, &value);
     return value;
   }
   // "file:line:column" of the key, or the file when the key is absent.
@@ -170,8 +169,9 @@ namespace {
 // [model] kind = "single_joint": independent joints with friction (and an offset).
 void ReadSingleJointModel(StrictToml& toml, const std::string& path, ExciteConfig* config) {
   ExciteConfig& c = *config;
-  StringToFrictionKind(toml.Choice("model.friction", "coulomb_viscous", {"coulomb_viscous"}),
-                       &c.joint.friction);
+  // The design knows the Coulomb + viscous columns only.
+  c.joint.friction = toml.Named("model.friction", FrictionKind::kCoulombViscous,
+                                {FrictionKind::kCoulombViscous}, FrictionKindToString);
   c.joint.offset = toml.Bool("model.offset", false);
   c.joint_names = toml.Strings("joints.names");
   if (c.joint_names.empty()) {
@@ -179,33 +179,31 @@ void ReadSingleJointModel(StrictToml& toml, const std::string& path, ExciteConfi
   }
 }
 
-// [model] kind = "chain": the base parameters of a URDF chain.
+// The [model] keys of excite's reader, for the chain loader excite shares with identify.
+class TomlModelKeys : public internal::ModelKeys {
+ public:
+  explicit TomlModelKeys(StrictToml* toml) : toml_(toml) {}
+  const std::string& source() const override { return toml_->source(); }
+  bool Has(const std::string& key) const override { return toml_->Has(key); }
+  std::string String(const std::string& key) override { return toml_->String(key, ""); }
+  bool Bool(const std::string& key, bool fallback) override { return toml_->Bool(key, fallback); }
+  std::vector<std::string> Strings(const std::string& key) override { return toml_->Strings(key); }
+  std::filesystem::path Path(const std::string& key) override {
+    std::filesystem::path p = ExpandEnvironment(toml_->String(key, ""), source(), key);
+    return p.is_relative() ? toml_->directory() / p : p;
+  }
+
+ private:
+  StrictToml* toml_;
+};
+
+// [model] kind = "chain": the base parameters of a URDF chain; excite's offset column is off
+// unless [model] offset = true (docs/identification.md).
 void ReadChainModel(StrictToml& toml, const std::string& path, ExciteConfig* config) {
   ExciteConfig& c = *config;
-  if (!toml.Has("model.urdf") || !toml.Has("model.base") || !toml.Has("model.tip")) {
-    throw Error(
-        fmt::format("{}: [model] kind = \"chain\" needs the keys urdf, base and tip", path));
-  }
-  std::filesystem::path urdf = ExpandEnvironment(toml.String("model.urdf", ""), path, "model.urdf");
-  if (urdf.is_relative()) urdf = toml.directory() / urdf;
-  rbd::RegressorOptions regressor;
-  regressor.coulomb = toml.Bool("model.coulomb", true);
-  regressor.viscous = toml.Bool("model.viscous", true);
-  regressor.offset = toml.Bool("model.offset", false);
-  regressor.spring_joints = toml.Strings("model.spring_joints");
-  rbd::Model model =
-      rbd::LoadUrdfChain(urdf.lexically_normal().string(), toml.String("model.base", ""),
-                         toml.String("model.tip", ""));
-  const std::vector<std::string> joints = model.JointNames();
-  for (const std::string& spring : regressor.spring_joints) {
-    if (std::find(joints.begin(), joints.end(), spring) == joints.end()) {
-      throw Error(
-          fmt::format("{}: key 'model.spring_joints': no joint '{}' in the chain", path, spring));
-    }
-  }
-  rbd::RegressorLayout layout(model, regressor);
-  c.chain = std::make_shared<const ChainModel>(std::move(model), std::move(layout));
-  c.joint_names = joints;
+  TomlModelKeys keys(&toml);
+  c.chain = internal::LoadChainModelSection(&keys, /*default_offset=*/false).chain;
+  c.joint_names = c.chain->model.JointNames();
   if (toml.Has("joints.names") && toml.Strings("joints.names") != c.joint_names) {
     throw Error(fmt::format("{}: key 'joints.names' differs from the URDF chain's joints", path));
   }
@@ -248,13 +246,12 @@ void ReadStages(StrictToml& toml, ExciteConfig* config) {
       static_cast<int>(toml.Int("optimizer.criterion_samples", o.criterion_samples));
   o.constraint_samples =
       static_cast<int>(toml.Int("optimizer.constraint_samples", o.constraint_samples));
-  StringToExcitationCriterion(toml.Choice("optimizer.criterion", "cond", {"cond", "logdet"}),
-                              &o.criterion);
-  o.global_algorithm = toml.Named("optimizer.global", o.global_algorithm, GlobalStageToString,
-                                  StringToGlobalStage, {"GN_ISRES", "multistart", "none"});
-  o.local_algorithm = toml.Named(
-      "optimizer.local", o.local_algorithm, LocalAlgorithmToString, StringToLocalAlgorithm,
-      {"LN_COBYLA", "LD_SLSQP", "LD_MMA", "LN_BOBYQA", "LN_SBPLX", "LN_NELDERMEAD", "none"});
+  o.criterion = toml.Named("optimizer.criterion", ExcitationCriterion::kConditionNumber,
+                           kAllExcitationCriteria, ExcitationCriterionToString);
+  o.global_algorithm =
+      toml.Named("optimizer.global", o.global_algorithm, kAllGlobalStages, GlobalStageToString);
+  o.local_algorithm =
+      toml.Named("optimizer.local", o.local_algorithm, kAllLocalStages, LocalAlgorithmToString);
   o.global_evaluations =
       static_cast<int>(toml.Int("optimizer.global_evaluations", o.global_evaluations));
   o.local_evaluations =
@@ -263,8 +260,8 @@ void ReadStages(StrictToml& toml, ExciteConfig* config) {
       static_cast<int>(toml.Int("optimizer.multistart_points", o.multistart_points));
   o.random_starts = static_cast<int>(toml.Int("optimizer.random_starts", o.random_starts));
   o.seed = static_cast<unsigned>(toml.Int("optimizer.seed", o.seed));
-  o.formulation = toml.Named("optimizer.formulation", o.formulation, ExcitationFormulationToString,
-                             StringToExcitationFormulation, {"constrained", "linear", "scaled"});
+  o.formulation = toml.Named("optimizer.formulation", o.formulation, kAllExcitationFormulations,
+                             ExcitationFormulationToString);
   o.log_criterion = toml.Bool("optimizer.log_criterion", o.log_criterion);
   o.local_starts = static_cast<int>(toml.Int("optimizer.local_starts", o.local_starts));
   o.initial_step = toml.Double("optimizer.initial_step", o.initial_step);
@@ -300,9 +297,8 @@ void ReadPolish(StrictToml& toml, ExciteConfig* config) {
   o.polish_evaluations =
       static_cast<int>(toml.Int("optimizer.polish_evaluations", o.polish_evaluations));
   if (toml.Has("optimizer.polish")) {
-    o.polish_algorithm = toml.Named(
-        "optimizer.polish", LocalAlgorithm::kCobyla, LocalAlgorithmToString, StringToLocalAlgorithm,
-        {"LN_COBYLA", "LD_SLSQP", "LD_MMA", "LN_BOBYQA", "LN_SBPLX", "LN_NELDERMEAD"});
+    o.polish_algorithm = toml.Named("optimizer.polish", LocalAlgorithm::kCobyla,
+                                    kAllLocalAlgorithms, LocalAlgorithmToString);
   }
   if (toml.Has("optimizer.polish_smoothing") && o.polish_algorithm.has_value() &&
       IsUnconstrainedAlgorithm(*o.polish_algorithm)) {
@@ -341,7 +337,7 @@ ExciteConfig LoadExciteConfig(const std::string& path) {
     throw Error(fmt::format("{}: key 'trajectory.rate' must be positive, got {}", path, c.rate));
   }
   // Choice refuses other spellings (naming the file, line and the choices).
-  StringToModelKind(toml.Choice("model.kind", "single_joint", {"single_joint", "chain"}), &c.kind);
+  c.kind = toml.Named("model.kind", ModelKind::kSingleJoint, kAllModelKinds, ModelKindToString);
   if (c.kind == ModelKind::kSingleJoint) {
     ReadSingleJointModel(toml, path, &c);
   } else {

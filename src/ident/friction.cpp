@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include "dynid/core/enum_names.h"
+
 namespace dynid::ident {
 
 const char* FrictionKindToString(FrictionKind kind) {
@@ -15,14 +17,7 @@ const char* FrictionKindToString(FrictionKind kind) {
 }
 
 bool StringToFrictionKind(const std::string& name, FrictionKind* kind) {
-  if (name == "coulomb_viscous") {
-    *kind = FrictionKind::kCoulombViscous;
-  } else if (name == "stribeck") {
-    *kind = FrictionKind::kStribeck;
-  } else {
-    return false;
-  }
-  return true;
+  return FromName(name, kAllFrictionKinds, FrictionKindToString, kind);
 }
 
 const char* SignModeToString(SignMode mode) {
@@ -38,16 +33,7 @@ const char* SignModeToString(SignMode mode) {
 }
 
 bool StringToSignMode(const std::string& name, SignMode* mode) {
-  if (name == "exact") {
-    *mode = SignMode::kExact;
-  } else if (name == "dead_band") {
-    *mode = SignMode::kDeadBand;
-  } else if (name == "tanh") {
-    *mode = SignMode::kTanh;
-  } else {
-    return false;
-  }
-  return true;
+  return FromName(name, kAllSignModes, SignModeToString, mode);
 }
 
 bool SignOptions::IsValid(std::string* error) const {

@@ -12,6 +12,7 @@
 #include <sstream>
 #include <string_view>
 
+#include "dynid/core/enum_names.h"
 #include "dynid/core/error.h"
 #include "dynid/core/read_file.h"
 #include "dynid/data/columns.h"
@@ -22,6 +23,7 @@
 #include "dynid/rbd/torques.h"
 #include "dynid/rbd/urdf.h"
 #include "dynid/stats/metrics_json.h"
+#include "ident/chain_model_section_internal.h"
 
 namespace dynid::ident {
 namespace {
@@ -123,6 +125,17 @@ std::vector<std::string> DataFiles(io::Config* config, const std::string& sectio
   return out;
 }
 
+// A key holding a name of `values` (default: `fallback`'s), read through the enum's own name
+// table: GetChoice's error names the file, line and these names.
+template <typename Enum, std::size_t N, typename NameFn>
+Enum NamedKey(io::Config* config, const std::string& key, Enum fallback, const Enum (&values)[N],
+              NameFn name) {
+  Enum value = fallback;
+  (void)FromName(config->GetChoice(key, name(fallback), NamesOf(values, name)), values, name,
+                 &value);
+  return value;
+}
+
 double Positive(io::Config* config, const std::string& key, double fallback) {
   const double v = config->GetDouble(key, fallback);
   if (!(v > 0.0))
@@ -195,7 +208,7 @@ ChainFiles ReadChainFiles(const IdentifyConfig& config, const std::vector<std::s
   const std::vector<std::string> joints = config.chain->model.JointNames();
   const auto n = static_cast<Eigen::Index>(joints.size());
   data::ReadOptions options;
-  options.on_bad_row = config.skip_bad_rows ? data::OnBadRow::kSkip : data::OnBadRow::kError;
+  options.on_bad_row = config.on_bad_row;
   options.dt = config.dt;
   options.threads = 1;
   data::ReadSummary summary;
@@ -285,32 +298,33 @@ std::string ChainHeader(const IdentifyConfig& config, size_t files, Eigen::Index
 
 std::string ReadUrdfText(const std::string& path) { return ReadFileText(path, "URDF file"); }
 
-// [model]: the URDF chain and its regressor columns.
+// The [model] keys of an io::Config, for the chain loader identify shares with excite.
+class ConfigModelKeys : public internal::ModelKeys {
+ public:
+  explicit ConfigModelKeys(io::Config* config) : config_(config) {}
+  const std::string& source() const override { return config_->source(); }
+  bool Has(const std::string& key) const override { return config_->Has(key); }
+  std::string String(const std::string& key) override { return config_->RequireString(key); }
+  bool Bool(const std::string& key, bool fallback) override {
+    return config_->GetBool(key, fallback);
+  }
+  std::vector<std::string> Strings(const std::string& key) override {
+    return config_->GetStrings(key, {});
+  }
+  fs::path Path(const std::string& key) override { return PathKey(config_, key, {}); }
+
+ private:
+  io::Config* config_;
+};
+
+// [model]: the URDF chain and its regressor columns; identify's offset column is on unless
+// [model] offset = false (docs/identification.md).
 void LoadChainModel(io::Config* config, IdentifyConfig* out) {
-  const std::string& source = out->source;
-  if (!config->Has("model.urdf")) {
-    throw Error(source + ": [model] kind = \"chain\" needs the key 'model.urdf'");
-  }
-  out->urdf = PathKey(config, "model.urdf", {}).lexically_normal().string();
-  const std::string base = config->RequireString("model.base");
-  const std::string tip = config->RequireString("model.tip");
-  rbd::RegressorOptions regressor;
-  regressor.coulomb = config->GetBool("model.coulomb", true);
-  regressor.viscous = config->GetBool("model.viscous", true);
-  regressor.offset = config->GetBool("model.offset", true);
-  regressor.spring_joints = config->GetStrings("model.spring_joints", {});
-  rbd::Model model = rbd::LoadUrdfChain(out->urdf, base, tip);
-  const std::vector<std::string> joints = model.JointNames();
-  for (const std::string& spring : regressor.spring_joints) {
-    if (std::find(joints.begin(), joints.end(), spring) == joints.end()) {
-      std::string list;
-      for (const std::string& j : joints) list += (list.empty() ? "" : ", ") + j;
-      throw Error(fmt::format("{}: key 'model.spring_joints': no joint '{}' in the chain ({})",
-                              source, spring, list));
-    }
-  }
-  rbd::RegressorLayout layout(model, regressor);
-  out->chain = std::make_shared<const ChainModel>(std::move(model), std::move(layout));
+  ConfigModelKeys keys(config);
+  internal::ChainModelSection section =
+      internal::LoadChainModelSection(&keys, /*default_offset=*/true);
+  out->urdf = std::move(section.urdf);
+  out->chain = std::move(section.chain);
 }
 
 // [data] and [validation]: the recordings and their column patterns.
@@ -337,7 +351,9 @@ void LoadChainData(io::Config* config, IdentifyConfig* out) {
                             out->filter_hz));
   }
   if (config->Has("data.dt")) out->dt = Positive(config, "data.dt", 1.0);
-  out->skip_bad_rows = config->GetChoice("data.on_bad_row", "error", {"error", "skip"}) == "skip";
+  out->on_bad_row =
+      NamedKey(config, "data.on_bad_row", data::OnBadRow::kError,
+               {data::OnBadRow::kError, data::OnBadRow::kSkip}, data::OnBadRowToString);
   out->validation_files = DataFiles(config, "validation", /*required=*/false);
 }
 
@@ -345,8 +361,8 @@ void LoadChainData(io::Config* config, IdentifyConfig* out) {
 void LoadChainSolver(io::Config* config, IdentifyConfig* out) {
   const std::string& source = out->source;
   ChainIdentificationOptions& o = out->chain_options;
-  StringToChainSolver(
-      config->GetChoice("solver.method", "wls", {"ols", "wls", "ceres", "consistent"}), &o.solver);
+  o.solver = NamedKey(config, "solver.method", ChainSolver::kWeighted, kAllChainSolvers,
+                      ChainSolverToString);
   if (config->Has("solver.prior_weight")) {
     if (o.solver != ChainSolver::kConsistent) {
       throw Error(fmt::format("{}: key 'solver.prior_weight' needs solver.method = \"consistent\"",
@@ -359,7 +375,7 @@ void LoadChainSolver(io::Config* config, IdentifyConfig* out) {
   if (o.solver == ChainSolver::kConsistent) {
     o.fixed_inertial = WeldedInertials(ReadUrdfText(out->urdf), out->chain->model, out->urdf);
   }
-  StringToLossKind(config->GetChoice("solver.loss", "none", {"none", "huber", "cauchy"}), &o.loss);
+  o.loss = NamedKey(config, "solver.loss", LossKind::kNone, kAllLossKinds, LossKindToString);
   if (o.loss != LossKind::kNone && o.solver != ChainSolver::kCeres) {
     throw Error(source + ": key 'solver.loss' needs solver.method = \"ceres\"");
   }
@@ -549,19 +565,18 @@ IdentifyConfig LoadIdentifyConfig(const std::string& path,
   IdentifyConfig out;
   out.source = config.source();
   // GetChoice refuses other spellings (naming the file, line and the choices).
-  StringToModelKind(config.GetChoice("model.kind", "single_joint", {"single_joint", "chain"}),
-                    &out.kind);
+  out.kind =
+      NamedKey(&config, "model.kind", ModelKind::kSingleJoint, kAllModelKinds, ModelKindToString);
   if (out.kind == ModelKind::kChain) {
     LoadChainConfig(&config, &out);
     config.CheckAllUsed();
     return out;
   }
-  const std::string friction =
-      config.GetChoice("model.friction", "coulomb_viscous", {"coulomb_viscous", "stribeck"});
-  StringToFrictionKind(friction, &out.joint.friction);
+  out.joint.friction = NamedKey(&config, "model.friction", FrictionKind::kCoulombViscous,
+                                kAllFrictionKinds, FrictionKindToString);
   out.joint.offset = config.GetBool("model.offset", false);
-  const std::string sign = config.GetChoice("model.sign", "exact", {"exact", "dead_band", "tanh"});
-  StringToSignMode(sign, &out.joint.sign.mode);
+  out.joint.sign.mode =
+      NamedKey(&config, "model.sign", SignMode::kExact, kAllSignModes, SignModeToString);
   out.joint.sign.epsilon = Positive(&config, "model.sign_epsilon", out.joint.sign.epsilon);
   out.joint.v_s_initial = config.GetDouble("model.v_s_initial", out.joint.v_s_initial);
   out.joint.delta_initial = Positive(&config, "model.delta_initial", out.joint.delta_initial);
@@ -576,8 +591,8 @@ IdentifyConfig LoadIdentifyConfig(const std::string& path,
   if (config.Has("data.rate")) out.rate = Positive(&config, "data.rate", 1.0);
   out.validation_files = DataFiles(&config, "validation", /*required=*/false);
 
-  const std::string loss = config.GetChoice("solver.loss", "none", {"none", "huber", "cauchy"});
-  StringToLossKind(loss, &out.joint.loss);
+  out.joint.loss =
+      NamedKey(&config, "solver.loss", LossKind::kNone, kAllLossKinds, LossKindToString);
   out.joint.loss_scale = Positive(&config, "solver.loss_scale", out.joint.loss_scale);
   out.joint.max_iterations = static_cast<int>(
       config.GetInt("solver.max_iterations", out.joint.max_iterations, 1, 1000000));

@@ -8,6 +8,7 @@
 #include <limits>
 #include <memory>
 
+#include "dynid/core/enum_names.h"
 #include "dynid/core/error.h"
 #include "dynid/ident/least_squares.h"
 
@@ -124,22 +125,11 @@ const char* ModelKindToString(ModelKind kind) {
 }
 
 bool StringToModelKind(const std::string& name, ModelKind* kind) {
-  if (name != "single_joint" && name != "chain") return false;
-  *kind = name == "chain" ? ModelKind::kChain : ModelKind::kSingleJoint;
-  return true;
+  return FromName(name, kAllModelKinds, ModelKindToString, kind);
 }
 
 bool StringToLossKind(const std::string& name, LossKind* kind) {
-  if (name == "none") {
-    *kind = LossKind::kNone;
-  } else if (name == "huber") {
-    *kind = LossKind::kHuber;
-  } else if (name == "cauchy") {
-    *kind = LossKind::kCauchy;
-  } else {
-    return false;
-  }
-  return true;
+  return FromName(name, kAllLossKinds, LossKindToString, kind);
 }
 
 bool JointModuleOptions::IsValid(std::string* error) const {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <vector>
 
 namespace dynid {
 namespace {
@@ -36,6 +37,15 @@ TEST(FromNameTest, LeavesTheValueAloneForAnUnknownOrUnlistedSpelling) {
   EXPECT_FALSE(FromName("blue", {Color::kRed, Color::kGreen}, ColorName, &c));  // not listed
   EXPECT_FALSE(FromName("", {Color::kRed}, ColorName, &c));
   EXPECT_EQ(c, Color::kGreen);
+}
+
+TEST(NamesOfTest, ListsTheNamesInTheOrderGiven) {
+  constexpr Color kAll[] = {Color::kRed, Color::kGreen, Color::kBlue};
+  EXPECT_EQ(NamesOf(kAll, ColorName), (std::vector<std::string>{"red", "green", "blue"}));
+  EXPECT_EQ(NamesOf({Color::kBlue, Color::kRed}, ColorName),
+            (std::vector<std::string>{"blue", "red"}));
+  EXPECT_EQ(JoinedNamesOf(kAll, ColorName, ", "), "red, green, blue");
+  EXPECT_EQ(JoinedNamesOf({Color::kGreen}, ColorName, " | "), "green");
 }
 
 }  // namespace

@@ -388,7 +388,7 @@ TEST(ExciteChain, ChainNeedsUrdfBaseAndTip) {
     FAIL();
   } catch (const Error& e) {
     EXPECT_EQ(std::string(e.what()),
-              path.string() + ": [model] kind = \"chain\" needs the keys urdf, base and tip");
+              path.string() + ": [model] kind = \"chain\" needs the key 'model.base'");
   }
   fs::remove(path);
 }

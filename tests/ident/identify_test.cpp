@@ -650,7 +650,7 @@ TEST(IdentifyExperimentConfig, BaxterConfigLoads) {
   EXPECT_EQ(config.chain->num_base(), 65);
   EXPECT_EQ(config.chain_options.solver, ChainSolver::kWeighted);
   EXPECT_DOUBLE_EQ(config.filter_hz, 10.0);
-  EXPECT_TRUE(config.skip_bad_rows);
+  EXPECT_EQ(config.on_bad_row, data::OnBadRow::kSkip);
 }
 
 }  // namespace

@@ -1,11 +1,15 @@
-// Parsing an enum from its spelling: the one loop behind the StringToX functions.
+// Parsing an enum from its spelling, and the list of spellings: the one loop behind the
+// StringToX functions and the one source of the choices a config error or a CLI11
+// IsMember check lists.
 #ifndef DYNID_CORE_ENUM_NAMES_H_
 #define DYNID_CORE_ENUM_NAMES_H_
 
 #include <algorithm>
 #include <cstddef>
 #include <iterator>
+#include <string>
 #include <string_view>
+#include <vector>
 
 namespace dynid {
 
@@ -18,6 +22,27 @@ bool FromName(std::string_view text, const Enum (&all)[N], NameFn name, Enum* ou
   if (found == std::end(all)) return false;
   *out = *found;
   return true;
+}
+
+// The names of `values` in their order: NamesOf(kAllX, XToString) for every choice, or a
+// braced subset ({X::kA, X::kC}) where a key accepts only some.
+template <typename Enum, std::size_t N, typename NameFn>
+std::vector<std::string> NamesOf(const Enum (&values)[N], NameFn name) {
+  std::vector<std::string> names;
+  names.reserve(N);
+  for (const Enum value : values) names.emplace_back(name(value));
+  return names;
+}
+
+// The names joined with `separator` ("a, b, c"), for help texts and error messages.
+template <typename Enum, std::size_t N, typename NameFn>
+std::string JoinedNamesOf(const Enum (&values)[N], NameFn name, std::string_view separator) {
+  std::string text;
+  for (const Enum value : values) {
+    if (!text.empty()) text += separator;
+    text += name(value);
+  }
+  return text;
 }
 
 }  // namespace dynid

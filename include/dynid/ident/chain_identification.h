@@ -72,6 +72,8 @@ RegressorJacobianFunction BaseRegressorJacobianFunction(const ChainModel& model,
 // solved by damped Newton (ChainIdentificationOptions::prior_weight).
 enum class ChainSolver { kOrdinary, kWeighted, kCeres, kConsistent };
 // "ols" / "wls" / "ceres" / "consistent".
+inline constexpr ChainSolver kAllChainSolvers[] = {ChainSolver::kOrdinary, ChainSolver::kWeighted,
+                                                   ChainSolver::kCeres, ChainSolver::kConsistent};
 const char* ChainSolverToString(ChainSolver solver);
 bool StringToChainSolver(const std::string& name, ChainSolver* solver);
 

@@ -37,18 +37,31 @@ enum class ExcitationCriterion {
   kLogDet,           // −log det(WᵀW / rows), D-optimality of the information matrix
 };
 // "cond" / "logdet".
+inline constexpr ExcitationCriterion kAllExcitationCriteria[] = {
+    ExcitationCriterion::kConditionNumber, ExcitationCriterion::kLogDet};
 const char* ExcitationCriterionToString(ExcitationCriterion criterion);
 bool StringToExcitationCriterion(const std::string& name, ExcitationCriterion* criterion);
 
 // The global stage of OptimizeExcitation: NLopt's GN_ISRES, a multistart of the local
 // algorithm from the best random starts, or none. Names "GN_ISRES", "multistart", "none".
 enum class GlobalStage { kIsres, kMultistart, kNone };
+inline constexpr GlobalStage kAllGlobalStages[] = {GlobalStage::kIsres, GlobalStage::kMultistart,
+                                                   GlobalStage::kNone};
 const char* GlobalStageToString(GlobalStage stage);
 bool StringToGlobalStage(const std::string& name, GlobalStage* stage);
 
 // The NLopt local algorithms OptimizeExcitation runs, named as NLopt names them ("LN_COBYLA",
 // "LD_SLSQP", "LD_MMA", "LN_BOBYQA", "LN_SBPLX", "LN_NELDERMEAD"; "none": no local stage).
 enum class LocalAlgorithm { kNone, kCobyla, kSlsqp, kMma, kBobyqa, kSbplx, kNelderMead };
+// The algorithms of a local or polish stage, in the order of docs/identification.md ("none",
+// no stage, is a choice of the local stage only: kAllLocalStages).
+inline constexpr LocalAlgorithm kAllLocalAlgorithms[] = {
+    LocalAlgorithm::kCobyla, LocalAlgorithm::kSlsqp, LocalAlgorithm::kMma,
+    LocalAlgorithm::kBobyqa, LocalAlgorithm::kSbplx, LocalAlgorithm::kNelderMead};
+inline constexpr LocalAlgorithm kAllLocalStages[] = {
+    LocalAlgorithm::kCobyla, LocalAlgorithm::kSlsqp, LocalAlgorithm::kMma,
+    LocalAlgorithm::kBobyqa, LocalAlgorithm::kSbplx, LocalAlgorithm::kNelderMead,
+    LocalAlgorithm::kNone};
 const char* LocalAlgorithmToString(LocalAlgorithm algorithm);
 bool StringToLocalAlgorithm(const std::string& name, LocalAlgorithm* algorithm);
 
@@ -59,6 +72,9 @@ bool IsUnconstrainedAlgorithm(LocalAlgorithm algorithm);
 // How the limits reach the optimiser (ExcitationOptions::formulation); names "constrained",
 // "linear", "scaled".
 enum class ExcitationFormulation { kConstrained, kLinear, kScaled };
+inline constexpr ExcitationFormulation kAllExcitationFormulations[] = {
+    ExcitationFormulation::kConstrained, ExcitationFormulation::kLinear,
+    ExcitationFormulation::kScaled};
 const char* ExcitationFormulationToString(ExcitationFormulation formulation);
 bool StringToExcitationFormulation(const std::string& name, ExcitationFormulation* formulation);
 

@@ -14,7 +14,10 @@ enum class FrictionKind {
   kStribeck,        // τ_f = [f_c + (f_s − f_c) e^{−|q̇/v_s|^δ}] sgn(q̇) + f_v q̇
 };
 
-// "coulomb_viscous" / "stribeck".
+// Every kind, in the order of docs/identification.md: the one list of the names
+// ("coulomb_viscous" / "stribeck") a configuration may give.
+inline constexpr FrictionKind kAllFrictionKinds[] = {FrictionKind::kCoulombViscous,
+                                                     FrictionKind::kStribeck};
 const char* FrictionKindToString(FrictionKind kind);
 // Returns false (and leaves *kind) for an unknown name.
 bool StringToFrictionKind(const std::string& name, FrictionKind* kind);
@@ -26,6 +29,8 @@ enum class SignMode {
 };
 
 // "exact" / "dead_band" / "tanh".
+inline constexpr SignMode kAllSignModes[] = {SignMode::kExact, SignMode::kDeadBand,
+                                             SignMode::kTanh};
 const char* SignModeToString(SignMode mode);
 bool StringToSignMode(const std::string& name, SignMode* mode);
 

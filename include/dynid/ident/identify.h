@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "dynid/data/reader.h"
 #include "dynid/ident/chain_identification.h"
 #include "dynid/ident/joint_module.h"
 #include "dynid/plot/figure.h"
@@ -33,11 +34,11 @@ struct IdentifyConfig {
   std::shared_ptr<const ChainModel> chain;
   std::string urdf;  // [model] urdf (resolved path)
   ChainIdentificationOptions chain_options;
-  double filter_hz = 0.0;      // [data] filter_hz: zero-phase low-pass of q̇ before q̈
-  double dt = 0.0;             // [data] dt [s]; 0: the reader's estimate
-  bool skip_bad_rows = false;  // [data] on_bad_row = "skip"
-  std::string params_out;      // [output] params: parameter file for `dynid rbd --params`
-  std::string urdf_out;        // [output] urdf: the URDF with identified inertials
+  double filter_hz = 0.0;  // [data] filter_hz: zero-phase low-pass of q̇ before q̈
+  double dt = 0.0;         // [data] dt [s]; 0: the reader's estimate
+  data::OnBadRow on_bad_row = data::OnBadRow::kError;  // [data] on_bad_row
+  std::string params_out;  // [output] params: parameter file for `dynid rbd --params`
+  std::string urdf_out;    // [output] urdf: the URDF with identified inertials
 };
 
 // Reads and checks the configuration; `overrides` are "key=value" (as `--set`). Throws

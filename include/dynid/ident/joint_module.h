@@ -19,6 +19,7 @@ namespace dynid::ident {
 
 enum class LossKind { kNone, kHuber, kCauchy };
 // "none" / "huber" / "cauchy".
+inline constexpr LossKind kAllLossKinds[] = {LossKind::kNone, LossKind::kHuber, LossKind::kCauchy};
 const char* LossKindToString(LossKind kind);
 bool StringToLossKind(const std::string& name, LossKind* kind);
 
@@ -26,6 +27,7 @@ bool StringToLossKind(const std::string& name, LossKind* kind);
 // joint, or the rigid-body chain of a URDF.
 enum class ModelKind { kSingleJoint, kChain };
 // "single_joint" / "chain".
+inline constexpr ModelKind kAllModelKinds[] = {ModelKind::kSingleJoint, ModelKind::kChain};
 const char* ModelKindToString(ModelKind kind);
 bool StringToModelKind(const std::string& name, ModelKind* kind);
 
