@@ -35,10 +35,7 @@ FilePrediction PredictSeriesFile(const TrainedModel& model, const std::string& n
   if (t.R.size() > 0) fp.baseline = t.R.transpose();
   for (Eigen::Index r = 0; r < rows; ++r) {
     for (Eigen::Index j = 0; j < n_out; ++j) {
-      double v = p(j, r);
-      v = Denormalize(os, j, v);
-      if (t.R.size() > 0) v += t.R(j, r);
-      fp.predicted(r, j) = v;
+      fp.predicted(r, j) = PredictionInUnits(os, t, j, r, p(j, r));
     }
     fp.rows.push_back(r);
   }
@@ -84,13 +81,8 @@ FilePrediction PredictWindowedFile(const TrainedModel& model, const data::Datase
       const Eigen::Index row = windows[first + b].target;
       const auto r = static_cast<Eigen::Index>(first + b);
       for (Eigen::Index j = 0; j < n_out; ++j) {
-        double v = p(j, static_cast<Eigen::Index>(b));
-        v = Denormalize(os, j, v);
-        if (t.R.size() > 0) {
-          v += t.R(j, row);
-          fp.baseline(r, j) = t.R(j, row);
-        }
-        fp.predicted(r, j) = v;
+        fp.predicted(r, j) = PredictionInUnits(os, t, j, row, p(j, static_cast<Eigen::Index>(b)));
+        if (t.R.size() > 0) fp.baseline(r, j) = t.R(j, row);
         fp.measured(r, j) = t.Y_raw(j, row);
       }
       fp.rows.push_back(row);

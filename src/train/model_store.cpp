@@ -80,26 +80,48 @@ std::shared_ptr<const physics::RigidBodyTorques> PhysicsFromFile(const io::Model
 
 }  // namespace
 
+namespace {
+
+// The network's inference pass on the rows × cols inputs at x, on the calling thread's tape:
+// the view is valid until the thread's next prediction.
+ad::ConstMatrixMap<float> NetworkForward(const nn::Model<float>& network, const float* x,
+                                         Eigen::Index rows, Eigen::Index cols, int batch,
+                                         nn::Workspace* workspace) {
+  // Per-thread resources, so that threads may predict with one model at once.
+  thread_local ad::Tape<float> tape;
+  thread_local nn::Workspace own_workspace;
+  tape.Reset();
+  if (workspace == nullptr) {
+    own_workspace.Prepare(network);
+    workspace = &own_workspace;
+  }
+  ad::NoGradGuard no_grad;
+  return network
+      .Forward(tape, tape.ConstantView(x, static_cast<int>(rows), static_cast<int>(cols)), batch,
+               {false, 0, workspace})
+      .value();
+}
+
+}  // namespace
+
 Eigen::MatrixXf TrainedModel::PredictNormalized(const Eigen::MatrixXf& x, int batch,
                                                 nn::Workspace* workspace) const {
-  if (network) {
-    // Per-thread resources, so that threads may predict with one model at once.
-    thread_local ad::Tape<float> tape;
-    thread_local nn::Workspace own_workspace;
-    tape.Reset();
-    if (workspace == nullptr) {
-      own_workspace.Prepare(*network);
-      workspace = &own_workspace;
-    }
-    ad::NoGradGuard no_grad;
-    return network
-        ->Forward(
-            tape,
-            tape.ConstantView(x.data(), static_cast<int>(x.rows()), static_cast<int>(x.cols())),
-            batch, {false, 0, workspace})
-        .value();
-  }
+  if (network) return NetworkForward(*network, x.data(), x.rows(), x.cols(), batch, workspace);
   return linear->Predict(x.transpose().cast<double>()).transpose().cast<float>();
+}
+
+BatchBuffer<float>::ConstMap TrainedModel::PredictNormalized(const BatchBuffer<float>& x, int batch,
+                                                             nn::Workspace* workspace,
+                                                             BatchBuffer<float>* out) const {
+  if (!network) {  // ols / poly: no per-epoch validation, so the copies do not matter
+    const Eigen::MatrixXf p = PredictNormalized(Eigen::MatrixXf(x.view()), batch, workspace);
+    out->Resize(p.rows(), p.cols()) = p;
+    return out->view();
+  }
+  const ad::ConstMatrixMap<float> p =
+      NetworkForward(*network, x.data(), x.rows(), x.cols(), batch, workspace);
+  out->Resize(p.rows(), p.cols()) = p;
+  return out->view();
 }
 
 io::ModelFile ToModelFile(const TrainedModel& m) {

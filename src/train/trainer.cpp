@@ -160,22 +160,26 @@ double AbsoluteErrorInUnits(const io::ColumnScaling& os, const Eigen::VectorXd& 
   return total;
 }
 
-// Mean validation MSE (normalised units) in batches of 1024 windows, no gradients.
-// With `mae_mean`, also the mean over outputs of the validation MAE in the outputs' units
-// (normalisation is affine per output: MAE_j = scale_j · normalised MAE_j).
+}  // namespace
+
+namespace internal {
+
 double ValidationLoss(const TrainedModel& model, const PreparedData<float>& data,
-                      const std::vector<data::WindowIndex>& windows, MatrixXf* x, MatrixXf* y,
-                      double* mae_mean = nullptr, nn::Workspace* workspace = nullptr) {
+                      const std::vector<data::WindowIndex>& windows, ValidationBuffers* buffers,
+                      double* mae_mean, nn::Workspace* workspace) {
   if (mae_mean != nullptr) *mae_mean = std::numeric_limits<double>::quiet_NaN();
   if (windows.empty()) return std::numeric_limits<double>::quiet_NaN();
   double sum = 0.0;
-  Eigen::VectorXd abs_sum = Eigen::VectorXd::Zero(data.num_outputs());
+  Eigen::VectorXd& abs_sum = buffers->abs_sum;
+  abs_sum.setZero(data.num_outputs());
   const size_t chunk = 1024;
   for (size_t first = 0; first < windows.size(); first += chunk) {
     const size_t n = std::min(chunk, windows.size() - first);
-    GatherWindows(data, windows, first, n, model.layout(), x, y);
-    const MatrixXf p = model.PredictNormalized(*x, static_cast<int>(n), workspace);
-    const Eigen::MatrixXd e = (p - *y).cast<double>();
+    GatherWindows(data, windows, first, n, model.layout(), &buffers->x, &buffers->y);
+    const BatchBuffer<float>::ConstMap p =
+        model.PredictNormalized(buffers->x, static_cast<int>(n), workspace, &buffers->p);
+    BatchBuffer<double>::Map e = buffers->e.Resize(p.rows(), p.cols());
+    e = (p - buffers->y.view()).cast<double>();
     sum += e.squaredNorm();
     if (mae_mean != nullptr) abs_sum += e.cwiseAbs().rowwise().sum();
   }
@@ -185,6 +189,13 @@ double ValidationLoss(const TrainedModel& model, const PreparedData<float>& data
   }
   return sum / static_cast<double>(windows.size() * static_cast<size_t>(data.num_outputs()));
 }
+
+}  // namespace internal
+
+namespace {
+
+using internal::ValidationBuffers;
+using internal::ValidationLoss;
 
 // The summary's validation metrics (in physical units) of window and series runs alike.
 void SetValidationMetrics(const stats::RegressionMetrics& m, TrainSummary* s) {
@@ -216,8 +227,7 @@ void PhysicalMetrics(const TrainedModel& model, const PreparedData<float>& data,
       const data::WindowIndex& w = windows[first + static_cast<size_t>(b)];
       const auto& t = data.trajectories[static_cast<size_t>(w.trajectory)];
       for (Eigen::Index j = 0; j < p.rows(); ++j) {
-        p(j, b) = Denormalize(os, j, p(j, b));
-        if (t.R.size() > 0) p(j, b) += t.R(j, w.target);
+        p(j, b) = PredictionInUnits(os, t, j, w.target, p(j, b));
         truth(j, b) = t.Y_raw(j, w.target);
       }
     }
@@ -293,8 +303,7 @@ void SeriesPhysicalMetrics(const TrainedModel& model, const PreparedData<float>&
     Eigen::MatrixXd pred = p[i].cast<double>();
     for (Eigen::Index k = 0; k < sr.length; ++k) {
       for (Eigen::Index j = 0; j < pred.rows(); ++j) {
-        pred(j, k) = Denormalize(os, j, pred(j, k));
-        if (t.R.size() > 0) pred(j, k) += t.R(j, sr.start + k);
+        pred(j, k) = PredictionInUnits(os, t, j, sr.start + k, pred(j, k));
       }
     }
     acc.Add(t.Y_raw.middleCols(sr.start, sr.length).transpose(), pred.transpose());
@@ -790,7 +799,6 @@ void TrainLinear(const TrainConfig& config, const RunData& run, const PreparedDa
   const data::WindowOptions& window = run.window;
   const std::vector<data::WindowIndex>& train_w = run.train_w;
   const std::vector<data::WindowIndex>& val_w = run.val_w;
-  MatrixXf x, y;
   const PreparedData<double> pd =
       Prepare<double>(dataset, plan, window, model->input_scaling, model->output_scaling);
   // The history's seconds are the fit's (design matrix and solve), as an epoch's are the
@@ -816,7 +824,8 @@ void TrainLinear(const TrainConfig& config, const RunData& run, const PreparedDa
   summary->epochs_run = 1;
   summary->best_epoch = 1;
   summary->final_train_loss = ls.train_mse;
-  summary->final_val_loss = ValidationLoss(*model, prepared, val_w, &x, &y);
+  ValidationBuffers buffers;
+  summary->final_val_loss = ValidationLoss(*model, prepared, val_w, &buffers);
   summary->best_val_loss = summary->final_val_loss;
   summary->history.push_back({1, ls.train_mse, summary->final_val_loss, fit_seconds});
 }
@@ -1024,7 +1033,7 @@ class AdamTraining {
   double Validation(double* mae_mean) {
     nn::Workspace* workspace = step_.workspace();
     return series_ ? SeriesValidationLoss(model_, prepared_, val_s_, mae_mean, workspace)
-                   : ValidationLoss(model_, prepared_, val_w_, &x_, &y_, mae_mean, workspace);
+                   : ValidationLoss(model_, prepared_, val_w_, &validation_, mae_mean, workspace);
   }
 
   void SaveState(const std::filesystem::path& path) {
@@ -1083,7 +1092,7 @@ class AdamTraining {
   const std::filesystem::path ck_path_;
   Progress progress_;
   internal::Checkpoint ck_;
-  MatrixXf x_, y_;  // validation batches
+  ValidationBuffers validation_;  // grow-only: a steady-state validation pass allocates nothing
   std::int64_t batches_this_process_ = 0;
   double epoch_estimate_ = 0.0;
   bool stopped_ = false;
@@ -1267,8 +1276,8 @@ TrainSummary Train(const TrainConfig& config, const TrainOptions& options) {
           Prepare<double>(run.dataset, run.plan, window, model.input_scaling, model.output_scaling);
       TrainWithLevenbergMarquardt(config, pd, run.train_w, run.val_w,
                                   dynamic_cast<nn::Mlp<float>*>(model.network.get()), &summary);
-      MatrixXf x, y;
-      summary.final_val_loss = ValidationLoss(model, prepared, run.val_w, &x, &y);
+      ValidationBuffers buffers;
+      summary.final_val_loss = ValidationLoss(model, prepared, run.val_w, &buffers);
     } else {
       AdamTraining adam(config, options, prepared, run.train_w, run.val_w, train_s, val_s, start,
                         &model);

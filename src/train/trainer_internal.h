@@ -12,7 +12,10 @@
 #include <Eigen/Core>
 
 #include "dynid/data/trajectory.h"
+#include "dynid/data/windows.h"
 #include "dynid/optim/adam.h"
+#include "dynid/train/model_store.h"
+#include "dynid/train/prepared_data.h"
 #include "dynid/train/train_config.h"
 #include "dynid/train/trainer.h"
 
@@ -57,6 +60,22 @@ Checkpoint ReadCheckpointToResume(const std::filesystem::path& path, const Train
 std::string DataFingerprint(const data::Dataset& dataset);
 // The first line where two fingerprints differ, said in words ("b.csv changed").
 std::string FingerprintDifference(const std::string& saved, const std::string& now);
+
+// The per-epoch validation pass's batches, reused from epoch to epoch: they only grow, so once
+// the largest chunk (and the short last one) was seen a pass allocates nothing.
+struct ValidationBuffers {
+  BatchBuffer<float> x, y, p;  // gathered inputs and targets, normalised predictions
+  BatchBuffer<double> e;       // p − y
+  Eigen::VectorXd abs_sum;     // per output: Σ |e|
+};
+
+// Mean validation MSE (normalised units) over `windows` in chunks of 1024, no gradients. With
+// `mae_mean`, also the mean over outputs of the validation MAE in the outputs' units
+// (normalisation is affine per output: MAE_j = scale_j · normalised MAE_j). `workspace` as in
+// TrainedModel::PredictNormalized.
+double ValidationLoss(const TrainedModel& model, const PreparedData<float>& data,
+                      const std::vector<data::WindowIndex>& windows, ValidationBuffers* buffers,
+                      double* mae_mean = nullptr, nn::Workspace* workspace = nullptr);
 
 }  // namespace dynid::train::internal
 

@@ -101,6 +101,25 @@ TEST(FitScalingTest, StatisticsOfTheGivenRowsOnly) {
   EXPECT_EQ(none.offset.size(), 0);
 }
 
+// A normalised prediction back in units: offset + scale·v, then τ_RBD of the row for esid.
+TEST(PredictionInUnitsTest, DenormalisesThenAddsTheRbdTorqueOfTheRow) {
+  const data::Dataset d = TwoTrajectories();
+  // minmax11 over tau = 60, 70 (rows 1, 2 of b): offset 65, scale 5.
+  const io::ColumnScaling out =
+      FitScaling(data::NormalizerKind::kMinMaxSymmetric, d, {"tau"}, {{1, 1}, {1, 2}});
+  const ColumnPlan esid = PlanColumns(d, Spec(), ModelConfiguration::kEsid);
+  const PreparedData<float> p = Prepare<float>(d, esid, PastOne(), NoScaling(), out);
+  // Row 2 of a: τ_RBD = 3; 65 + 5 · 0.5 + 3.
+  EXPECT_EQ(PredictionInUnits(out, p.trajectories[0], 0, 2, 0.5), 70.5);
+  EXPECT_EQ(PredictionInUnits(NoScaling(), p.trajectories[0], 0, 2, 0.5), 3.5);
+  // nid trajectories carry no τ_RBD: denormalised only.
+  const ColumnPlan nid = PlanColumns(d, Spec(), ModelConfiguration::kNid);
+  const PreparedData<float> q = Prepare<float>(d, nid, PastOne(), NoScaling(), out);
+  ASSERT_EQ(q.trajectories[0].R.size(), 0);
+  EXPECT_EQ(PredictionInUnits(out, q.trajectories[0], 0, 2, 0.5), 67.5);
+  EXPECT_EQ(PredictionInUnits(out, q.trajectories[1], 0, 0, -1.0), 60.0);
+}
+
 TEST(PrepareTest, EsidTargetsAreTheResidualScaledAndRawTorquesKept) {
   const data::Dataset d = TwoTrajectories();
   const ColumnPlan plan = PlanColumns(d, Spec(), ModelConfiguration::kEsid);

@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include "common/counting_allocator.h"
 #include "common/error_message.h"
 #include "common/temp_dir.h"
 #include "dynid/core/error.h"
@@ -18,6 +19,7 @@
 #include "dynid/io/model_file.h"
 #include "dynid/train/evaluate.h"
 #include "dynid/train/model_store.h"
+#include "train/trainer_internal.h"
 
 namespace dynid::train {
 namespace {
@@ -25,6 +27,80 @@ namespace {
 namespace fs = std::filesystem;
 
 using test_support::ErrorMessage;
+
+// A model of `kind` (3 inputs, 2 outputs, windows of past 2) on one random trajectory of
+// `windows` + 2 rows, and its windows.
+struct ValidationCase {
+  TrainedModel model;
+  PreparedData<float> data;
+  std::vector<data::WindowIndex> windows;
+};
+
+ValidationCase MakeValidationCase(nn::ModelKind kind, Eigen::Index windows) {
+  ValidationCase c;
+  c.data.columns.inputs = {"u0", "u1", "u2"};
+  c.data.columns.outputs = {"y0", "y1"};
+  c.data.window.past = 2;
+  c.data.window.future = 0;
+  PreparedTrajectory<float> t;
+  t.name = "t";
+  t.X = Eigen::MatrixXf::Random(3, windows + 2);
+  t.Y = Eigen::MatrixXf::Random(2, windows + 2);
+  c.data.trajectories.push_back(std::move(t));
+  for (Eigen::Index r = 2; r < windows + 2; ++r) c.windows.push_back({0, r - 2, r});
+  c.model.kind = kind;
+  c.model.window = c.data.window;
+  c.model.network_config.kind = kind;
+  c.model.network_config.num_inputs = 3;
+  c.model.network_config.num_outputs = 2;
+  c.model.network_config.past = 2;
+  c.model.network_config.future = 0;
+  c.model.network_config.units = {4};
+  c.model.network_config.hidden = {5};
+  c.model.network = nn::CreateModel<float>(c.model.network_config);
+  return c;
+}
+
+// The per-epoch validation pass over 1500 windows (a chunk of 1024 and a short one of 476) is
+// the MSE and MAE of the chunks' predictions, bit for bit as the pass computed them on fresh
+// Eigen matrices before its buffers were reused; once its buffers have seen both chunk shapes,
+// a pass (an epoch's validation) allocates nothing.
+TEST(ValidationLossTest, IsTheChunksMseAndAllocatesNothingOnceBothChunksWereSeen) {
+  for (nn::ModelKind kind : {nn::ModelKind::kMlp, nn::ModelKind::kGru}) {
+    SCOPED_TRACE(nn::ModelKindToString(kind));
+    const ValidationCase c = MakeValidationCase(kind, 1500);
+    double sum = 0.0;
+    Eigen::VectorXd abs_sum = Eigen::VectorXd::Zero(2);
+    for (size_t first = 0; first < 1500; first += 1024) {
+      const size_t n = std::min<size_t>(1024, 1500 - first);
+      Eigen::MatrixXf x, y;
+      GatherWindows(c.data, c.windows, first, n, c.model.layout(), &x, &y);
+      const Eigen::MatrixXd e =
+          (c.model.PredictNormalized(x, static_cast<int>(n)) - y).cast<double>();
+      sum += e.squaredNorm();
+      abs_sum += e.cwiseAbs().rowwise().sum();
+    }
+    internal::ValidationBuffers buffers;
+    nn::Workspace workspace(*c.model.network);
+    double mae_mean = 0.0;
+    const double mse =
+        internal::ValidationLoss(c.model, c.data, c.windows, &buffers, &mae_mean, &workspace);
+    EXPECT_EQ(mse, sum / 3000.0);
+    EXPECT_EQ(mae_mean, abs_sum.sum() / 3000.0);  // output scaling "none": already in units
+    EXPECT_GT(mse, 0.0);
+
+    const long before = test_support::AllocationCount();
+    double again = 0.0;
+    double mae_again = 0.0;
+    for (int epoch = 0; epoch < 2; ++epoch) {
+      again =
+          internal::ValidationLoss(c.model, c.data, c.windows, &buffers, &mae_again, &workspace);
+    }
+    EXPECT_EQ(test_support::AllocationCount() - before, 0);
+    EXPECT_EQ(again, mse);
+    EXPECT_EQ(mae_again, mae_mean);
+  }
+}
 
 // The network of a [model] section: the section's kind, sizes and activation, the data's column
 // counts and the window's halves; a target offset refuses the bidirectional kinds.

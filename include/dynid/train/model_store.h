@@ -38,6 +38,11 @@ struct TrainedModel {
   // pair; null: a per-thread workspace (threads may predict with one model at once).
   Eigen::MatrixXf PredictNormalized(const Eigen::MatrixXf& x, int batch,
                                     nn::Workspace* workspace = nullptr) const;
+  // The same on a gathered batch, into *out (grow-only): a network with a prepared `workspace`
+  // allocates nothing once the largest batch was seen (training's per-epoch validation).
+  BatchBuffer<float>::ConstMap PredictNormalized(const BatchBuffer<float>& x, int batch,
+                                                 nn::Workspace* workspace,
+                                                 BatchBuffer<float>* out) const;
 };
 
 io::ModelFile ToModelFile(const TrainedModel& model);

@@ -66,6 +66,17 @@ inline double Denormalize(const io::ColumnScaling& s, Eigen::Index j, double v) 
   return s.kind == "none" ? v : s.offset(j) + s.scale(j) * v;
 }
 
+// Normalised prediction v of output j for row `row` of t in the output's own units:
+// denormalised, then τ_RBD added back when t carries it (esid). Training's validation metrics
+// and evaluation's predictions both convert through here, so they agree bit for bit.
+template <typename Scalar>
+double PredictionInUnits(const io::ColumnScaling& s, const PreparedTrajectory<Scalar>& t,
+                         Eigen::Index j, Eigen::Index row, double v) {
+  v = Denormalize(s, j, v);
+  if (t.R.size() > 0) v += t.R(j, row);
+  return v;
+}
+
 // Normalisation statistics of the given columns over the rows that `windows` use (inputs) or
 // target (outputs): fitted on the training part only.
 io::ColumnScaling FitScaling(const Normalization& kind, const data::Dataset& dataset,
@@ -87,6 +98,7 @@ template <typename Scalar>
 class BatchBuffer {
  public:
   using Map = Eigen::Map<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>>;
+  using ConstMap = Eigen::Map<const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>>;
   // The rows × cols view, column-major over the first rows·cols scalars of the storage.
   Map Resize(Eigen::Index rows, Eigen::Index cols) {
     if (storage_.size() < rows * cols) storage_.resize(rows * cols);
@@ -94,6 +106,8 @@ class BatchBuffer {
     cols_ = cols;
     return Map(storage_.data(), rows_, cols_);
   }
+  // The view of the last Resize.
+  ConstMap view() const { return ConstMap(storage_.data(), rows_, cols_); }
   const Scalar* data() const { return storage_.data(); }
   Eigen::Index rows() const { return rows_; }
   Eigen::Index cols() const { return cols_; }
