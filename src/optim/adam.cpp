@@ -12,7 +12,7 @@ namespace dynid::optim {
 const char* WeightDecayTypeToString(WeightDecayType type) {
   switch (type) {
     case WeightDecayType::kL2:
-      return "l2";
+      return "loss";
     case WeightDecayType::kDecoupled:
       return "decoupled";
   }
@@ -20,8 +20,11 @@ const char* WeightDecayTypeToString(WeightDecayType type) {
 }
 
 bool StringToWeightDecayType(const std::string& value, WeightDecayType* type) {
-  return FromName(value, {WeightDecayType::kL2, WeightDecayType::kDecoupled},
-                  WeightDecayTypeToString, type);
+  if (value == "l2") {
+    *type = WeightDecayType::kL2;
+    return true;
+  }
+  return FromName(value, kWeightDecayTypes, WeightDecayTypeToString, type);
 }
 
 bool AdamOptions::IsValid(std::string* error) const {

@@ -249,13 +249,22 @@ TEST(AdamTest, StateRoundTripResumesExactly) {
   for (double m : resumed.GetState().first_moment) EXPECT_EQ(m, 0.0);
 }
 
+// One spelling per type, the configuration's (optimizer.l2_mode), each read back to its type;
+// "l2", optim's old spelling of kL2, stays an alias.
 TEST(AdamTest, EnumStrings) {
-  WeightDecayType t;
-  EXPECT_TRUE(StringToWeightDecayType("decoupled", &t));
-  EXPECT_EQ(t, WeightDecayType::kDecoupled);
+  EXPECT_STREQ(WeightDecayTypeToString(WeightDecayType::kL2), "loss");
+  EXPECT_STREQ(WeightDecayTypeToString(WeightDecayType::kDecoupled), "decoupled");
+  for (WeightDecayType type : kWeightDecayTypes) {
+    WeightDecayType t =
+        type == WeightDecayType::kL2 ? WeightDecayType::kDecoupled : WeightDecayType::kL2;
+    EXPECT_TRUE(StringToWeightDecayType(WeightDecayTypeToString(type), &t));
+    EXPECT_EQ(t, type);
+  }
+  WeightDecayType t = WeightDecayType::kDecoupled;
   EXPECT_TRUE(StringToWeightDecayType("l2", &t));
   EXPECT_EQ(t, WeightDecayType::kL2);
   EXPECT_FALSE(StringToWeightDecayType("adamw", &t));
+  EXPECT_EQ(t, WeightDecayType::kL2);
 }
 
 TEST(AdamTest, InvalidOptionsMessages) {

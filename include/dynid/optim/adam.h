@@ -33,8 +33,14 @@ enum class WeightDecayType {
   kL2,         // λw added to the gradient before the moments (coupled; Adam's weight_decay)
   kDecoupled,  // w shrunk by lr·λ before the Adam update, outside the moments (AdamW)
 };
+// Every type, in the order the errors list them.
+inline constexpr WeightDecayType kWeightDecayTypes[] = {WeightDecayType::kL2,
+                                                        WeightDecayType::kDecoupled};
+// The spellings of optimizer.l2_mode (docs/training.md): "loss" (kL2, λ/2‖w‖² in the loss) and
+// "decoupled".
 const char* WeightDecayTypeToString(WeightDecayType type);
-// Returns false if `value` names no type ("l2", "decoupled").
+// Returns false if `value` names no type: "loss", "decoupled", or "l2" (optim's spelling of kL2
+// before it took the configuration's, kept as an alias).
 bool StringToWeightDecayType(const std::string& value, WeightDecayType* type);
 
 struct AdamOptions {
