@@ -26,7 +26,7 @@ nlohmann::json ArchitectureJson(const TrainedModel& m) {
     a["leaky_slope"] = c.leaky_slope;
     a["dropout"] = c.dropout;
     // Only series models carry the key: window models' files stay as they were.
-    if (c.series) a["sequence"] = "series";
+    if (c.series) a["sequence"] = SequenceModeToString(SequenceMode::kSeries);
   } else {
     a["polynomial"] = m.linear->polynomial();
   }

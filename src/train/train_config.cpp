@@ -1,11 +1,13 @@
 #include "dynid/train/train_config.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
 
+#include "dynid/core/enum_names.h"
 #include "dynid/core/error.h"
 
 namespace dynid::train {
@@ -36,42 +38,14 @@ bool CheckRange(std::string* error, const char* key, std::int64_t v, std::int64_
   return Fail(error, fmt::format("{} must be in [{}, {}], got {}", key, lo, hi, v));
 }
 
-// One enum value and how the configuration files spell it. The tables list the values in the
-// order the error messages give them.
+// The choice keys' spellings, one table per enum, read in both directions (the value of a key,
+// the spelling of a default, the allowed values of an error). An enum that train owns has its
+// table here: its values with their spellings, in the order the errors list them.
 template <typename E>
 struct Spelling {
   E value;
   const char* name;
 };
-
-constexpr Spelling<ModelKind> kModelKinds[] = {
-    {ModelKind::kBrnn, "brnn"}, {ModelKind::kGru, "gru"},  {ModelKind::kBrnnLstm, "brnn_lstm"},
-    {ModelKind::kLstm, "lstm"}, {ModelKind::kMlp, "mlp"},  {ModelKind::kRelu, "relu"},
-    {ModelKind::kOls, "ols"},   {ModelKind::kPoly, "poly"}};
-constexpr Spelling<ModelConfiguration> kConfigurations[] = {{ModelConfiguration::kNid, "nid"},
-                                                            {ModelConfiguration::kSid, "sid"},
-                                                            {ModelConfiguration::kEsid, "esid"}};
-constexpr Spelling<nn::Activation> kActivations[] = {{nn::Activation::kTanh, "tanh"},
-                                                     {nn::Activation::kSigmoid, "sigmoid"},
-                                                     {nn::Activation::kRelu, "relu"},
-                                                     {nn::Activation::kLeakyRelu, "leaky_relu"},
-                                                     {nn::Activation::kLinear, "linear"}};
-constexpr Spelling<StabilityResidual> kStabilityResiduals[] = {{StabilityResidual::kIss, "iss"},
-                                                               {StabilityResidual::kDiss, "diss"}};
-constexpr Spelling<SequenceMode> kSequenceModes[] = {{SequenceMode::kWindow, "window"},
-                                                     {SequenceMode::kSeries, "series"}};
-constexpr Spelling<SplitKind> kSplitKinds[] = {{SplitKind::kShuffle, "shuffle"},
-                                               {SplitKind::kTrajectory, "trajectory"},
-                                               {SplitKind::kChronological, "chronological"}};
-constexpr Spelling<OptimizerKind> kOptimizerKinds[] = {{OptimizerKind::kAdam, "adam"},
-                                                       {OptimizerKind::kLm, "lm"}};
-constexpr Spelling<optim::WeightDecayType> kL2Modes[] = {
-    {optim::WeightDecayType::kL2, "loss"}, {optim::WeightDecayType::kDecoupled, "decoupled"}};
-constexpr Spelling<Normalization> kNormalizations[] = {
-    {std::nullopt, "none"},
-    {data::NormalizerKind::kZScore, "zscore"},
-    {data::NormalizerKind::kMinMax01, "minmax01"},
-    {data::NormalizerKind::kMinMaxSymmetric, "minmax11"}};
 
 template <typename E, std::size_t N>
 std::vector<std::string> Names(const Spelling<E> (&table)[N]) {
@@ -88,7 +62,7 @@ const char* NameOf(const Spelling<E> (&table)[N], const E& value) {
   return "unknown";
 }
 
-// `what` names the choice in the error ("model kind").
+// `what` names the choice in the error ("model configuration").
 template <typename E, std::size_t N>
 E ValueOf(const Spelling<E> (&table)[N], std::string_view name, const char* what) {
   for (const Spelling<E>& s : table) {
@@ -98,11 +72,73 @@ E ValueOf(const Spelling<E> (&table)[N], std::string_view name, const char* what
                           fmt::join(Names(table), ", ")));
 }
 
+// An enum that another module spells: its values, in the order the errors list them, and that
+// module's name function, the one source of the spellings (StringToX reads the same function
+// through core/enum_names.h FromName).
+template <typename E, std::size_t N, typename NameFn>
+struct NamedBy {
+  const E (&values)[N];
+  NameFn name;
+};
+template <typename E, std::size_t N, typename NameFn>
+NamedBy(const E (&)[N], NameFn) -> NamedBy<E, N, NameFn>;
+
+template <typename E, std::size_t N, typename NameFn>
+std::vector<std::string> Names(const NamedBy<E, N, NameFn>& table) {
+  std::vector<std::string> names;
+  for (const E& value : table.values) names.emplace_back(table.name(value));
+  return names;
+}
+
+template <typename E, std::size_t N, typename NameFn>
+std::string NameOf(const NamedBy<E, N, NameFn>& table, const E& value) {
+  return table.name(value);
+}
+
+template <typename E, std::size_t N, typename NameFn>
+E ValueOf(const NamedBy<E, N, NameFn>& table, std::string_view name, const char* what) {
+  E value{};
+  if (FromName(name, table.values, table.name, &value)) return value;
+  throw Error(fmt::format("unknown {} '{}', expected one of: {}", what, name,
+                          fmt::join(Names(table), ", ")));
+}
+
+constexpr Spelling<ModelConfiguration> kConfigurations[] = {{ModelConfiguration::kNid, "nid"},
+                                                            {ModelConfiguration::kSid, "sid"},
+                                                            {ModelConfiguration::kEsid, "esid"}};
+constexpr Spelling<StabilityResidual> kStabilityResiduals[] = {{StabilityResidual::kIss, "iss"},
+                                                               {StabilityResidual::kDiss, "diss"}};
+constexpr Spelling<SequenceMode> kSequenceModes[] = {{SequenceMode::kWindow, "window"},
+                                                     {SequenceMode::kSeries, "series"}};
+constexpr Spelling<SplitKind> kSplitKinds[] = {{SplitKind::kShuffle, "shuffle"},
+                                               {SplitKind::kTrajectory, "trajectory"},
+                                               {SplitKind::kChronological, "chronological"}};
+constexpr Spelling<OptimizerKind> kOptimizerKinds[] = {{OptimizerKind::kAdam, "adam"},
+                                                       {OptimizerKind::kLm, "lm"}};
+
+constexpr ModelKind kModelKindValues[] = {ModelKind::kBrnn, ModelKind::kGru, ModelKind::kBrnnLstm,
+                                          ModelKind::kLstm, ModelKind::kMlp, ModelKind::kRelu,
+                                          ModelKind::kOls,  ModelKind::kPoly};
+constexpr NamedBy kModelKinds{kModelKindValues, &nn::ModelKindToString};
+constexpr nn::Activation kActivationValues[] = {nn::Activation::kTanh, nn::Activation::kSigmoid,
+                                                nn::Activation::kRelu, nn::Activation::kLeakyRelu,
+                                                nn::Activation::kLinear};
+constexpr NamedBy kActivations{kActivationValues, &nn::ActivationToString};
+constexpr data::OnBadRow kOnBadRowValues[] = {data::OnBadRow::kError, data::OnBadRow::kSkip};
+constexpr NamedBy kOnBadRows{kOnBadRowValues, &data::OnBadRowToString};
+// "none" and data's normalisers, spelt by NormalizationToString (data::NormalizerKindToString).
+constexpr Normalization kNormalizationValues[] = {std::nullopt, data::NormalizerKind::kZScore,
+                                                  data::NormalizerKind::kMinMax01,
+                                                  data::NormalizerKind::kMinMaxSymmetric};
+constexpr NamedBy kNormalizations{kNormalizationValues, &NormalizationToString};
+constexpr NamedBy kWeightDecayTypes{optim::kWeightDecayTypes, &optim::WeightDecayTypeToString};
+
 // The value of `key` as an enum: io::Config::GetChoice's error (file:line:col, the allowed
 // values) for a value outside the table.
-template <typename E, std::size_t N>
-E GetEnum(io::Config& c, std::string_view key, const E& fallback, const Spelling<E> (&table)[N]) {
-  return ValueOf(table, c.GetChoice(key, NameOf(table, fallback), Names(table)), "value");
+template <typename E, typename Table>
+E GetEnum(io::Config& c, std::string_view key, const E& fallback, const Table& table) {
+  return ValueOf(table, c.GetChoice(key, std::string(NameOf(table, fallback)), Names(table)),
+                 "value");
 }
 
 }  // namespace
@@ -113,31 +149,12 @@ const char* ModelConfigurationToString(ModelConfiguration configuration) {
 ModelConfiguration StringToModelConfiguration(std::string_view s) {
   return ValueOf(kConfigurations, s, "model configuration");
 }
-const char* StabilityResidualToString(StabilityResidual residual) {
-  return NameOf(kStabilityResiduals, residual);
-}
-StabilityResidual StringToStabilityResidual(std::string_view s) {
-  return ValueOf(kStabilityResiduals, s, "stability residual");
-}
 const char* SequenceModeToString(SequenceMode mode) { return NameOf(kSequenceModes, mode); }
 SequenceMode StringToSequenceMode(std::string_view s) {
   return ValueOf(kSequenceModes, s, "sequence mode");
 }
-const char* SplitKindToString(SplitKind kind) { return NameOf(kSplitKinds, kind); }
-SplitKind StringToSplitKind(std::string_view s) { return ValueOf(kSplitKinds, s, "split kind"); }
-const char* OptimizerKindToString(OptimizerKind kind) { return NameOf(kOptimizerKinds, kind); }
-OptimizerKind StringToOptimizerKind(std::string_view s) {
-  return ValueOf(kOptimizerKinds, s, "optimizer kind");
-}
 std::string NormalizationToString(const Normalization& normalization) {
-  return NameOf(kNormalizations, normalization);
-}
-Normalization StringToNormalization(std::string_view s) {
-  return ValueOf(kNormalizations, s, "normalization");
-}
-const char* L2ModeToString(optim::WeightDecayType type) { return NameOf(kL2Modes, type); }
-optim::WeightDecayType StringToL2Mode(std::string_view s) {
-  return ValueOf(kL2Modes, s, "l2 mode");
+  return normalization ? data::NormalizerKindToString(*normalization) : "none";
 }
 
 bool IsRecurrent(ModelKind kind) {
@@ -346,13 +363,10 @@ class Section {
   void Read(std::string_view key, std::vector<std::filesystem::path>* v) {
     *v = c_.GetPaths(Key(key), *v);
   }
-  template <typename E, std::size_t N>
-  void Read(std::string_view key, E* v, const Spelling<E> (&table)[N]) {
+  // A choice: one of `table`'s spellings (Spelling<E>[], NamedBy).
+  template <typename E, typename Table>
+  void Read(std::string_view key, E* v, const Table& table) {
     *v = GetEnum(c_, Key(key), *v, table);
-  }
-  // A string among `choices`.
-  void Read(std::string_view key, std::string* v, const std::vector<std::string>& choices) {
-    *v = c_.GetChoice(Key(key), *v, choices);
   }
 
  private:
@@ -399,9 +413,7 @@ DataSpec DataFromConfig(io::Config& c) {
   section.Read("stride", &d.stride);
   section.Read("offset", &d.offset);
   section.Read("sequence", &d.sequence, kSequenceModes);
-  std::string on_bad_row = data::OnBadRowToString(d.on_bad_row);
-  section.Read("on_bad_row", &on_bad_row, {"error", "skip"});
-  d.on_bad_row = data::StringToOnBadRow(on_bad_row);
+  section.Read("on_bad_row", &d.on_bad_row, kOnBadRows);
   section.Read("test_files", &d.test_files);
   section.Read("dt", &d.dt);
   section.Read("segment_seconds", &d.segment_seconds);
@@ -440,7 +452,7 @@ OptimizerSpec OptimizerFromConfig(io::Config& c) {
   section.Read("beta2", &o.beta2);
   section.Read("epsilon", &o.epsilon);
   section.Read("l2", &o.l2);
-  section.Read("l2_mode", &o.l2_mode, kL2Modes);
+  section.Read("l2_mode", &o.l2_mode, kWeightDecayTypes);
   section.Read("mu", &o.mu);
   section.Read("mu_dec", &o.mu_dec);
   section.Read("mu_inc", &o.mu_inc);

@@ -193,26 +193,11 @@ TEST(TrainConfigTest, EnumsRoundTripThroughTheirSpellings) {
                                        {ModelConfiguration::kSid, "sid"},
                                        {ModelConfiguration::kEsid, "esid"}},
                                       ModelConfigurationToString, StringToModelConfiguration);
-  ExpectRoundTrip<StabilityResidual>(
-      {{StabilityResidual::kIss, "iss"}, {StabilityResidual::kDiss, "diss"}},
-      StabilityResidualToString, StringToStabilityResidual);
   ExpectRoundTrip<SequenceMode>(
       {{SequenceMode::kWindow, "window"}, {SequenceMode::kSeries, "series"}}, SequenceModeToString,
       StringToSequenceMode);
-  ExpectRoundTrip<SplitKind>({{SplitKind::kShuffle, "shuffle"},
-                              {SplitKind::kTrajectory, "trajectory"},
-                              {SplitKind::kChronological, "chronological"}},
-                             SplitKindToString, StringToSplitKind);
-  ExpectRoundTrip<OptimizerKind>({{OptimizerKind::kAdam, "adam"}, {OptimizerKind::kLm, "lm"}},
-                                 OptimizerKindToString, StringToOptimizerKind);
-  ExpectRoundTrip<optim::WeightDecayType>(
-      {{optim::WeightDecayType::kL2, "loss"}, {optim::WeightDecayType::kDecoupled, "decoupled"}},
-      L2ModeToString, StringToL2Mode);
-  ExpectRoundTrip<Normalization>({{std::nullopt, "none"},
-                                  {data::NormalizerKind::kZScore, "zscore"},
-                                  {data::NormalizerKind::kMinMax01, "minmax01"},
-                                  {data::NormalizerKind::kMinMaxSymmetric, "minmax11"}},
-                                 NormalizationToString, StringToNormalization);
+  EXPECT_EQ(NormalizationToString(std::nullopt), "none");
+  EXPECT_EQ(NormalizationToString(data::NormalizerKind::kMinMaxSymmetric), "minmax11");
   ExpectRoundTrip<data::OnBadRow>(
       {{data::OnBadRow::kError, "error"}, {data::OnBadRow::kSkip, "skip"}}, data::OnBadRowToString,
       data::StringToOnBadRow);
@@ -230,6 +215,25 @@ TEST(TrainConfigTest, EnumsRoundTripThroughTheirSpellings) {
   EXPECT_EQ(t.normalization.inputs, std::nullopt);
   EXPECT_EQ(t.normalization.outputs, data::NormalizerKind::kMinMaxSymmetric);
   EXPECT_EQ(t.optimizer.l2_mode, optim::WeightDecayType::kDecoupled);
+  // The other values of the remaining keys; "loss" as experiments/lstm-hydraulic/table2.toml
+  // spells it.
+  const TrainConfig u = Parse(
+      "[model]\nkind = \"lstm\"\nactivation = \"leaky_relu\"\n[data]\ndir = \"d\"\n"
+      "sequence = \"series\"\npast = 0\nfuture = 0\n[split]\nkind = \"trajectory\"\n"
+      "[optimizer]\nkind = \"lm\"\nl2_mode = \"loss\"\n");
+  EXPECT_EQ(u.model.activation, nn::Activation::kLeakyRelu);
+  EXPECT_EQ(u.data.sequence, SequenceMode::kSeries);
+  EXPECT_EQ(u.split.kind, SplitKind::kTrajectory);
+  EXPECT_EQ(u.optimizer.kind, OptimizerKind::kLm);
+  EXPECT_EQ(u.optimizer.l2_mode, optim::WeightDecayType::kL2);
+}
+
+// optimizer.l2_mode takes optim's spellings, whose table lists "loss" for kL2; optim's alias
+// "l2" is not a configuration spelling (the files accept what they accepted).
+TEST(TrainConfigTest, L2ModeIsSpeltByOptim) {
+  EXPECT_EQ(std::string(optim::WeightDecayTypeToString(TrainConfig{}.optimizer.l2_mode)), "loss");
+  EXPECT_EQ(ErrorMessage([] { Parse("[data]\ndir = \"d\"\n[optimizer]\nl2_mode = \"l2\"\n"); }),
+            "t.toml:4:11: key 'optimizer.l2_mode' is 'l2', expected one of: loss, decoupled");
 }
 
 TEST(TrainConfigTest, UnknownSpellingsListTheAllowedValues) {
@@ -238,10 +242,6 @@ TEST(TrainConfigTest, UnknownSpellingsListTheAllowedValues) {
             "ols, poly");
   EXPECT_EQ(ErrorMessage([] { StringToModelConfiguration("xid"); }),
             "unknown model configuration 'xid', expected one of: nid, sid, esid");
-  EXPECT_EQ(ErrorMessage([] { StringToNormalization("robust"); }),
-            "unknown normalization 'robust', expected one of: none, zscore, minmax01, minmax11");
-  EXPECT_EQ(ErrorMessage([] { StringToL2Mode("l2"); }),
-            "unknown l2 mode 'l2', expected one of: loss, decoupled");
 }
 
 }  // namespace

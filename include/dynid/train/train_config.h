@@ -36,19 +36,11 @@ using Normalization = std::optional<data::NormalizerKind>;
 
 const char* ModelConfigurationToString(ModelConfiguration configuration);
 ModelConfiguration StringToModelConfiguration(std::string_view s);
-const char* StabilityResidualToString(StabilityResidual residual);
-StabilityResidual StringToStabilityResidual(std::string_view s);
 const char* SequenceModeToString(SequenceMode mode);
 SequenceMode StringToSequenceMode(std::string_view s);
-const char* SplitKindToString(SplitKind kind);
-SplitKind StringToSplitKind(std::string_view s);
-const char* OptimizerKindToString(OptimizerKind kind);
-OptimizerKind StringToOptimizerKind(std::string_view s);
 std::string NormalizationToString(const Normalization& normalization);  // "none", "zscore", ...
-Normalization StringToNormalization(std::string_view s);
-// optimizer.l2_mode spells optim::WeightDecayType its own way: "loss" (kL2) | "decoupled".
-const char* L2ModeToString(optim::WeightDecayType type);
-optim::WeightDecayType StringToL2Mode(std::string_view s);
+// The other choices (stability residual, split and optimizer kind, optimizer.l2_mode, which is
+// optim::WeightDecayTypeToString's spelling) are read by FromConfig only.
 
 // Recurrent kinds (model.units applies).
 bool IsRecurrent(ModelKind kind);
@@ -146,7 +138,8 @@ struct OptimizerSpec {
   double beta2 = 0.999;
   double epsilon = 1e-7;  // Keras's default (the Baxter study's code)
   double l2 = 0.0;
-  // loss (kL2; MATLAB L2Regularization: λ/2‖w‖² in the loss) | decoupled (AdamW)
+  // loss (kL2; MATLAB L2Regularization: λ/2‖w‖² in the loss) | decoupled (AdamW), spelt as
+  // optim::WeightDecayTypeToString
   optim::WeightDecayType l2_mode = optim::WeightDecayType::kL2;
   // Levenberg–Marquardt (MATLAB trainlm defaults).
   double mu = 1e-3;
