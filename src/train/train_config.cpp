@@ -73,8 +73,8 @@ E ValueOf(const Spelling<E> (&table)[N], std::string_view name, const char* what
 }
 
 // An enum that another module spells: its values, in the order the errors list them, and that
-// module's name function, the one source of the spellings (StringToX reads the same function
-// through core/enum_names.h FromName).
+// module's name function (its XToString), the one source of the spellings; parsed with
+// core/enum_names.h FromName over the same function.
 template <typename E, std::size_t N, typename NameFn>
 struct NamedBy {
   const E (&values)[N];

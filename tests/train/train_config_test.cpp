@@ -228,6 +228,18 @@ TEST(TrainConfigTest, EnumsRoundTripThroughTheirSpellings) {
   EXPECT_EQ(u.optimizer.l2_mode, optim::WeightDecayType::kL2);
 }
 
+// model.kind lists the kinds nn lists (train's value list beside nn's table): a kind added to
+// nn but not here would fail this.
+TEST(TrainConfigTest, ModelKindListsNnsKinds) {
+  const std::string nn_error = ErrorMessage([] { StringToModelKind("bogus"); });
+  const std::string config_error =
+      ErrorMessage([] { Parse("[data]\ndir = \"d\"\n[model]\nkind = \"bogus\"\n"); });
+  const std::string list = "expected one of: ";
+  ASSERT_NE(nn_error.find(list), std::string::npos) << nn_error;
+  ASSERT_NE(config_error.find(list), std::string::npos) << config_error;
+  EXPECT_EQ(config_error.substr(config_error.find(list)), nn_error.substr(nn_error.find(list)));
+}
+
 // optimizer.l2_mode takes optim's spellings, whose table lists "loss" for kL2; optim's alias
 // "l2" is not a configuration spelling (the files accept what they accepted).
 TEST(TrainConfigTest, L2ModeIsSpeltByOptim) {
