@@ -137,8 +137,8 @@ constexpr NamedBy kWeightDecayTypes{optim::kWeightDecayTypes, &optim::WeightDeca
 // values) for a value outside the table.
 template <typename E, typename Table>
 E GetEnum(io::Config& c, std::string_view key, const E& fallback, const Table& table) {
-  return ValueOf(table, c.GetChoice(key, std::string(NameOf(table, fallback)), Names(table)),
-                 "value");
+  const std::string fallback_name = NameOf(table, fallback);
+  return ValueOf(table, c.GetChoice(key, fallback_name, Names(table)), "value");
 }
 
 }  // namespace
