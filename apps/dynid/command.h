@@ -38,8 +38,7 @@ struct CommandRegistrar {
 // data::OnBadRowToString (which data::StringToOnBadRow parses). `help` is the command's own
 // wording of them.
 inline CLI::Option* AddOnBadRowOption(CLI::App* cmd, std::string* value, const std::string& help) {
-  const std::vector<std::string> names =
-      NamesOf({data::OnBadRow::kError, data::OnBadRow::kSkip}, data::OnBadRowToString);
+  const std::vector<std::string> names = NamesOf(data::kAllOnBadRows, data::OnBadRowToString);
   return cmd->add_option("--on-bad-row", *value, help)->check(CLI::IsMember(names));
 }
 

@@ -21,10 +21,7 @@ const char* ActivationToString(Activation activation) {
 }
 
 bool StringToActivation(const std::string& name, Activation* activation) {
-  return FromName(name,
-                  {Activation::kLinear, Activation::kTanh, Activation::kSigmoid, Activation::kRelu,
-                   Activation::kLeakyRelu},
-                  ActivationToString, activation);
+  return FromName(name, kAllActivations, ActivationToString, activation);
 }
 
 }  // namespace dynid::ad

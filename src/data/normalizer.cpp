@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "dynid/core/enum_names.h"
 #include "dynid/core/error.h"
 
 namespace dynid::data {
@@ -21,9 +22,8 @@ std::string NormalizerKindToString(NormalizerKind k) {
 }
 
 NormalizerKind StringToNormalizerKind(std::string_view s) {
-  if (s == "zscore") return NormalizerKind::kZScore;
-  if (s == "minmax01") return NormalizerKind::kMinMax01;
-  if (s == "minmax11") return NormalizerKind::kMinMaxSymmetric;
+  NormalizerKind k = NormalizerKind::kZScore;
+  if (FromName(s, kAllNormalizerKinds, NormalizerKindToString, &k)) return k;
   throw Error(fmt::format("unknown normaliser '{}' (expected zscore, minmax01 or minmax11)", s));
 }
 

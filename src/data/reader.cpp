@@ -57,7 +57,7 @@ HeaderMode StringToHeaderMode(std::string_view s) {
 }
 std::string OnBadRowToString(OnBadRow p) { return p == OnBadRow::kSkip ? "skip" : "error"; }
 bool TryStringToOnBadRow(std::string_view s, OnBadRow* out) {
-  return FromName(s, {OnBadRow::kError, OnBadRow::kSkip}, OnBadRowToString, out);
+  return FromName(s, kAllOnBadRows, OnBadRowToString, out);
 }
 OnBadRow StringToOnBadRow(std::string_view s) {
   OnBadRow p = OnBadRow::kError;

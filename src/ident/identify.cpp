@@ -351,9 +351,8 @@ void LoadChainData(io::Config* config, IdentifyConfig* out) {
                             out->filter_hz));
   }
   if (config->Has("data.dt")) out->dt = Positive(config, "data.dt", 1.0);
-  out->on_bad_row =
-      NamedKey(config, "data.on_bad_row", data::OnBadRow::kError,
-               {data::OnBadRow::kError, data::OnBadRow::kSkip}, data::OnBadRowToString);
+  out->on_bad_row = NamedKey(config, "data.on_bad_row", data::OnBadRow::kError, data::kAllOnBadRows,
+                             data::OnBadRowToString);
   out->validation_files = DataFiles(config, "validation", /*required=*/false);
 }
 

@@ -12,15 +12,6 @@
 #include "dynid/nn/model.h"
 
 namespace dynid::nn {
-namespace {
-
-// In the order the error message lists them.
-constexpr ModelKind kModelKinds[] = {ModelKind::kBrnn, ModelKind::kGru, ModelKind::kBrnnLstm,
-                                     ModelKind::kLstm, ModelKind::kMlp, ModelKind::kRelu,
-                                     ModelKind::kOls,  ModelKind::kPoly};
-
-}  // namespace
-
 const char* ModelKindToString(ModelKind kind) {
   switch (kind) {
     case ModelKind::kBrnn:
@@ -45,11 +36,11 @@ const char* ModelKindToString(ModelKind kind) {
 
 ModelKind StringToModelKind(std::string_view s) {
   const ModelKind* found = std::ranges::find_if(
-      kModelKinds, [&](ModelKind kind) { return s == ModelKindToString(kind); });
-  if (found != std::end(kModelKinds)) return *found;
+      kAllModelKinds, [&](ModelKind kind) { return s == ModelKindToString(kind); });
+  if (found != std::end(kAllModelKinds)) return *found;
   std::vector<std::string_view> names;
-  names.reserve(std::size(kModelKinds));
-  for (ModelKind kind : kModelKinds) names.emplace_back(ModelKindToString(kind));
+  names.reserve(std::size(kAllModelKinds));
+  for (ModelKind kind : kAllModelKinds) names.emplace_back(ModelKindToString(kind));
   throw Error(
       fmt::format("unknown model kind '{}', expected one of: {}", s, fmt::join(names, ", ")));
 }

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <iterator>
 
 #include "dynid/core/enum_names.h"
 #include "dynid/core/error.h"
@@ -116,20 +117,15 @@ constexpr Spelling<SplitKind> kSplitKinds[] = {{SplitKind::kShuffle, "shuffle"},
 constexpr Spelling<OptimizerKind> kOptimizerKinds[] = {{OptimizerKind::kAdam, "adam"},
                                                        {OptimizerKind::kLm, "lm"}};
 
-constexpr ModelKind kModelKindValues[] = {ModelKind::kBrnn, ModelKind::kGru, ModelKind::kBrnnLstm,
-                                          ModelKind::kLstm, ModelKind::kMlp, ModelKind::kRelu,
-                                          ModelKind::kOls,  ModelKind::kPoly};
-constexpr NamedBy kModelKinds{kModelKindValues, &nn::ModelKindToString};
-constexpr nn::Activation kActivationValues[] = {nn::Activation::kTanh, nn::Activation::kSigmoid,
-                                                nn::Activation::kRelu, nn::Activation::kLeakyRelu,
-                                                nn::Activation::kLinear};
-constexpr NamedBy kActivations{kActivationValues, &nn::ActivationToString};
-constexpr data::OnBadRow kOnBadRowValues[] = {data::OnBadRow::kError, data::OnBadRow::kSkip};
-constexpr NamedBy kOnBadRows{kOnBadRowValues, &data::OnBadRowToString};
+constexpr NamedBy kModelKinds{nn::kAllModelKinds, &nn::ModelKindToString};
+constexpr NamedBy kActivations{nn::kAllActivations, &nn::ActivationToString};
+constexpr NamedBy kOnBadRows{data::kAllOnBadRows, &data::OnBadRowToString};
 // "none" and data's normalisers, spelt by NormalizationToString (data::NormalizerKindToString).
 constexpr Normalization kNormalizationValues[] = {std::nullopt, data::NormalizerKind::kZScore,
                                                   data::NormalizerKind::kMinMax01,
                                                   data::NormalizerKind::kMinMaxSymmetric};
+static_assert(std::size(kNormalizationValues) == 1 + std::size(data::kAllNormalizerKinds),
+              "kNormalizationValues: \"none\" and every data::NormalizerKind");
 constexpr NamedBy kNormalizations{kNormalizationValues, &NormalizationToString};
 constexpr NamedBy kWeightDecayTypes{optim::kWeightDecayTypes, &optim::WeightDecayTypeToString};
 

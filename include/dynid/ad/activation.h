@@ -10,6 +10,10 @@ namespace dynid::ad {
 
 // kLeakyRelu: f(x) = x for x > 0, slope·x otherwise (the slope is a layer setting).
 enum class Activation { kLinear, kTanh, kSigmoid, kRelu, kLeakyRelu };
+// Every activation, in the order configuration errors list them.
+inline constexpr Activation kAllActivations[] = {Activation::kTanh, Activation::kSigmoid,
+                                                 Activation::kRelu, Activation::kLeakyRelu,
+                                                 Activation::kLinear};
 
 // "linear", "tanh", "sigmoid", "relu", "leaky_relu".
 const char* ActivationToString(Activation activation);

@@ -21,6 +21,8 @@
 namespace dynid::data {
 
 enum class NormalizerKind { kZScore, kMinMax01, kMinMaxSymmetric };
+inline constexpr NormalizerKind kAllNormalizerKinds[] = {
+    NormalizerKind::kZScore, NormalizerKind::kMinMax01, NormalizerKind::kMinMaxSymmetric};
 std::string NormalizerKindToString(NormalizerKind k);       // "zscore", "minmax01", "minmax11"
 NormalizerKind StringToNormalizerKind(std::string_view s);  // throws dynid::Error
 

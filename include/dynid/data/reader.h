@@ -29,6 +29,7 @@ namespace dynid::data {
 enum class Delimiter { kAuto, kWhitespace, kComma };
 enum class HeaderMode { kAuto, kYes, kNo };
 enum class OnBadRow { kError, kSkip };
+inline constexpr OnBadRow kAllOnBadRows[] = {OnBadRow::kError, OnBadRow::kSkip};
 // The kind of file a trajectory was read from (TrajectorySummary::format).
 enum class FileFormat { kText, kHdf5 };
 // Where the sampling period of a trajectory comes from (see ReadOptions::dt).

@@ -11,6 +11,7 @@ namespace dynid::nn {
 
 using ad::Activation;
 using ad::ActivationToString;
+using ad::kAllActivations;
 
 // "linear", "tanh", "sigmoid", "relu", "leaky_relu"; throws dynid::Error otherwise.
 Activation ActivationFromString(const std::string& name);

@@ -29,6 +29,10 @@ enum class InputLayout {
 // The model kinds, as the configuration and model files spell them: brnn | gru | brnn_lstm |
 // lstm | mlp | relu (networks, CreateModel) | ols | poly (nn::LinearModel, fitted in closed form).
 enum class ModelKind { kBrnn, kGru, kBrnnLstm, kLstm, kMlp, kRelu, kOls, kPoly };
+// Every kind, in the order the documentation and the error messages list them.
+inline constexpr ModelKind kAllModelKinds[] = {
+    ModelKind::kBrnn, ModelKind::kGru,  ModelKind::kBrnnLstm, ModelKind::kLstm,
+    ModelKind::kMlp,  ModelKind::kRelu, ModelKind::kOls,      ModelKind::kPoly};
 
 const char* ModelKindToString(ModelKind kind);
 // Throws dynid::Error naming the allowed spellings.
