@@ -889,7 +889,7 @@ void AddLinearLayer(const train::TrainedModel& model, ModelData* d) {
 void AddNetworkLayers(const train::TrainedModel& model, ModelData* d) {
   const nn::ModelConfig& c = model.network_config;
   const ParamLookup p(model.network->parameters());
-  const Activation act = Converted<Activation>(nn::ActivationToString(c.activation));
+  const auto act = Converted<Activation>(nn::ActivationToString(c.activation));
   const ModelKind k = d->kind;
   const bool bidirectional = k == ModelKind::kBrnn || k == ModelKind::kBrnnLstm;
   const LayerType cell = internal::CellOf(k);

@@ -19,20 +19,20 @@ namespace {
 constexpr const char* kLegJoints[3] = {"coxa", "femur", "tibia"};
 
 struct PresetInfo {
-  HexapodLegPreset preset;
   const char* name;
+  HexapodLegPreset preset;
   int size;  // Table 3
 };
 // In Table 3's order (the order of HexapodLegPresets() and of the error listing them).
-constexpr PresetInfo kPresets[] = {{HexapodLegPreset::kVanilla, "vanilla", 55333},
-                                   {HexapodLegPreset::kHalvedTibia, "halved_t", 27859},
-                                   {HexapodLegPreset::kWeightTibia, "weight_t", 27033},
-                                   {HexapodLegPreset::kWeightFemur, "weight_f", 27603},
-                                   {HexapodLegPreset::kLoosenTibia, "loosen_t", 26994},
-                                   {HexapodLegPreset::kRubberTibia, "rubber_t", 27277},
-                                   {HexapodLegPreset::kRubberFemur, "rubber_f", 27273},
-                                   {HexapodLegPreset::kRubberFemurTibia, "rubber_ft", 27493},
-                                   {HexapodLegPreset::kCollision, "collision", 100}};
+constexpr PresetInfo kPresets[] = {{"vanilla", HexapodLegPreset::kVanilla, 55333},
+                                   {"halved_t", HexapodLegPreset::kHalvedTibia, 27859},
+                                   {"weight_t", HexapodLegPreset::kWeightTibia, 27033},
+                                   {"weight_f", HexapodLegPreset::kWeightFemur, 27603},
+                                   {"loosen_t", HexapodLegPreset::kLoosenTibia, 26994},
+                                   {"rubber_t", HexapodLegPreset::kRubberTibia, 27277},
+                                   {"rubber_f", HexapodLegPreset::kRubberFemur, 27273},
+                                   {"rubber_ft", HexapodLegPreset::kRubberFemurTibia, 27493},
+                                   {"collision", HexapodLegPreset::kCollision, 100}};
 
 const PresetInfo& InfoOf(HexapodLegPreset preset) {
   for (const PresetInfo& p : kPresets) {

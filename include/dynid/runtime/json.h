@@ -43,7 +43,7 @@ class JsonReader {
   // enums. Another name fails with the allowed ones: "kind: is 'cnn', expected one of: ...".
   template <typename E>
   E Enum(const nlohmann::json& j, const char* key, const std::string& path) const {
-    const std::string name = Get<std::string>(j, key, path);
+    const auto name = Get<std::string>(j, key, path);
     E value{};
     if (!FromName(name, &value)) {
       Fail(path + key, "is '" + name + "', expected one of: " + AllowedNames<E>());

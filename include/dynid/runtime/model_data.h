@@ -107,13 +107,12 @@ const char* EnumeratorOf(E value) {
 // The value named `name`; false (and `value` unchanged) if no value of E has that name.
 template <class E>
 bool FromName(std::string_view name, E* value) {
-  for (const internal::Spelling<E>& s : internal::SpellingsOf(E{})) {
-    if (name == s.name) {
-      *value = s.value;
-      return true;
-    }
-  }
-  return false;
+  const std::span<const internal::Spelling<E>> all = internal::SpellingsOf(E{});
+  const auto found =
+      std::ranges::find_if(all, [&](const internal::Spelling<E>& s) { return name == s.name; });
+  if (found == all.end()) return false;
+  *value = found->value;
+  return true;
 }
 
 // The names of E, in order, for error messages: "none, zscore, minmax01, minmax11".
