@@ -111,30 +111,34 @@ std::string FloatLiteral(double v) {
   return s + "f";
 }
 
-std::string FloatArray(const std::string& name, const std::vector<double>& v) {
+// Shortest text that reads back as the same double, with a decimal point.
+std::string DoubleLiteral(double v) {
+  std::string d = fmt::format("{}", v);
+  if (d.find_first_of(".e") == std::string::npos) d += ".0";
+  return d;
+}
+
+// `static const <type> name[n] = {...};` with `per_line` literals a line (one 0 for an empty v:
+// C has no empty arrays).
+std::string CArray(const char* type, const std::string& name, const std::vector<double>& v,
+                   size_t per_line, std::string (*literal)(double)) {
   std::string s =
-      fmt::format("static const float {}[{}] = {{", name, std::max<size_t>(v.size(), 1));
-  if (v.empty()) s += "0.0f";
+      fmt::format("static const {} {}[{}] = {{", type, name, std::max<size_t>(v.size(), 1));
+  if (v.empty()) s += literal(0.0);
   for (size_t i = 0; i < v.size(); ++i) {
-    if (i % 8 == 0) s += "\n  ";
-    s += FloatLiteral(v[i]);
+    if (i % per_line == 0) s += "\n  ";
+    s += literal(v[i]);
     if (i + 1 < v.size()) s += ", ";
   }
   return s + "};\n";
 }
 
+std::string FloatArray(const std::string& name, const std::vector<double>& v) {
+  return CArray("float", name, v, 8, FloatLiteral);
+}
+
 std::string DoubleCArray(const std::string& name, const std::vector<double>& v) {
-  std::string s =
-      fmt::format("static const double {}[{}] = {{", name, std::max<size_t>(v.size(), 1));
-  if (v.empty()) s += "0.0";
-  for (size_t i = 0; i < v.size(); ++i) {
-    if (i % 6 == 0) s += "\n  ";
-    std::string d = fmt::format("{}", v[i]);
-    if (d.find_first_of(".e") == std::string::npos) d += ".0";
-    s += d;
-    if (i + 1 < v.size()) s += ", ";
-  }
-  return s + "};\n";
+  return CArray("double", name, v, 6, DoubleLiteral);
 }
 
 std::string Upper(const std::string& s) {
