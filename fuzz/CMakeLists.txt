@@ -10,11 +10,14 @@ set(DYNID_FUZZ_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all
 configure_file(${CMAKE_SOURCE_DIR}/cmake/version.h.in
                "${CMAKE_BINARY_DIR}/include/dynid/core/version.h" @ONLY)
 add_library(dynid_fuzz_lib STATIC
+  ${CMAKE_SOURCE_DIR}/src/ad/activation.cpp
+  ${CMAKE_SOURCE_DIR}/src/ad/parallel.cpp
   ${CMAKE_SOURCE_DIR}/src/core/atomic_file.cpp
   ${CMAKE_SOURCE_DIR}/src/core/build_info.cpp
   ${CMAKE_SOURCE_DIR}/src/core/read_file.cpp
   ${CMAKE_SOURCE_DIR}/src/data/columns.cpp
   ${CMAKE_SOURCE_DIR}/src/data/hdf5_io.cpp
+  ${CMAKE_SOURCE_DIR}/src/data/normalizer.cpp
   ${CMAKE_SOURCE_DIR}/src/data/reader.cpp
   ${CMAKE_SOURCE_DIR}/src/data/sampling.cpp
   ${CMAKE_SOURCE_DIR}/src/data/text_io.cpp
@@ -24,6 +27,7 @@ add_library(dynid_fuzz_lib STATIC
   ${CMAKE_SOURCE_DIR}/src/io/h5_vlen.cpp
   ${CMAKE_SOURCE_DIR}/src/io/model_file.cpp
   ${CMAKE_SOURCE_DIR}/src/nn/model_kind.cpp
+  ${CMAKE_SOURCE_DIR}/src/optim/adam.cpp
   ${CMAKE_SOURCE_DIR}/src/physics/physics_options.cpp
   ${CMAKE_SOURCE_DIR}/src/train/train_config.cpp)
 target_include_directories(dynid_fuzz_lib
