@@ -1,15 +1,13 @@
 #include "dynid/io/model_file.h"
 
 #include <fmt/format.h>
-#include <fmt/ranges.h>
 
-#include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <iterator>
 #include <vector>
 
 #include "dynid/core/build_info.h"
+#include "dynid/core/enum_names.h"
 #include "dynid/core/error.h"
 #include "dynid/io/atomic_file.h"
 
@@ -102,14 +100,10 @@ const char* ScalingKindToString(ScalingKind kind) {
 }
 
 ScalingKind StringToScalingKind(std::string_view s) {
-  const ScalingKind* found = std::ranges::find_if(
-      kScalingKinds, [&](ScalingKind kind) { return s == ScalingKindToString(kind); });
-  if (found != std::end(kScalingKinds)) return *found;
-  std::vector<std::string_view> names;
-  names.reserve(std::size(kScalingKinds));
-  for (ScalingKind kind : kScalingKinds) names.emplace_back(ScalingKindToString(kind));
+  ScalingKind kind = ScalingKind::kNone;
+  if (FromName(s, kScalingKinds, ScalingKindToString, &kind)) return kind;
   throw Error(fmt::format("unknown normalization kind '{}', expected one of: {}", s,
-                          fmt::join(names, ", ")));
+                          JoinedNamesOf(kScalingKinds, ScalingKindToString, ", ")));
 }
 
 const Eigen::MatrixXd& ModelFile::Weight(const std::string& name, Eigen::Index rows,

@@ -1,13 +1,10 @@
 // The spellings of nn::ModelKind (model files, [model] kind): apart from the networks so that
 // readers of configurations and model files (and the fuzz targets) need not link them.
 #include <fmt/format.h>
-#include <fmt/ranges.h>
 
-#include <algorithm>
-#include <iterator>
 #include <string_view>
-#include <vector>
 
+#include "dynid/core/enum_names.h"
 #include "dynid/core/error.h"
 #include "dynid/nn/model.h"
 
@@ -35,14 +32,10 @@ const char* ModelKindToString(ModelKind kind) {
 }
 
 ModelKind StringToModelKind(std::string_view s) {
-  const ModelKind* found = std::ranges::find_if(
-      kAllModelKinds, [&](ModelKind kind) { return s == ModelKindToString(kind); });
-  if (found != std::end(kAllModelKinds)) return *found;
-  std::vector<std::string_view> names;
-  names.reserve(std::size(kAllModelKinds));
-  for (ModelKind kind : kAllModelKinds) names.emplace_back(ModelKindToString(kind));
-  throw Error(
-      fmt::format("unknown model kind '{}', expected one of: {}", s, fmt::join(names, ", ")));
+  ModelKind kind = ModelKind::kBrnn;
+  if (FromName(s, kAllModelKinds, ModelKindToString, &kind)) return kind;
+  throw Error(fmt::format("unknown model kind '{}', expected one of: {}", s,
+                          JoinedNamesOf(kAllModelKinds, ModelKindToString, ", ")));
 }
 
 }  // namespace dynid::nn
