@@ -15,6 +15,7 @@
 #include "command.h"
 #include "dynid/core/error.h"
 #include "dynid/reproduce/study.h"
+#include "dynid/sweep/backend.h"
 #include "dynid/sweep/runner.h"
 
 #ifndef DYNID_DEFAULT_EXPERIMENTS
@@ -129,7 +130,7 @@ void SetupReproduceCommand(CLI::App& app) {
                 "reduced sizes (few epochs, repeats, samples): tests the whole pipeline in "
                 "minutes; the numbers are not the paper's");
   cmd->add_option("--backend", a->backend, "sweeps: local (default) or slurm")
-      ->check(CLI::IsMember({"local", "slurm"}));
+      ->check(CLI::IsMember(NamesOf(sweep::kAllSweepBackends, sweep::SweepBackendToString)));
   cmd->add_option("--only", a->options.only, "run one item (its id, e.g. fig4)");
   cmd->add_option("--baxter-test", a->options.baxter_test,
                   "the released Baxter test trajectories (as datasets/fetch_baxter.sh lays them "

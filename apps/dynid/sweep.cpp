@@ -255,7 +255,7 @@ void AddRunCommand(CLI::App* sweep_cmd) {
                   "override a spec key: --set repeats=1 --set set.training.epochs=2 "
                   "--set 'axes.data.past=[1, 3]' (repeatable)");
   run->add_option("--backend", ra->backend, "local (default: child processes here) or slurm")
-      ->check(CLI::IsMember({"local", "slurm"}));
+      ->check(CLI::IsMember(NamesOf(sweep::kAllSweepBackends, sweep::SweepBackendToString)));
   run->add_option("--jobs", ra->jobs,
                   "local: runs at once (default: one per core, no oversubscription; runs side by "
                   "side train faster than threads within one)")

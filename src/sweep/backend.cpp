@@ -19,11 +19,9 @@ const char* SweepBackendToString(SweepBackend backend) {
 
 SweepBackend StringToSweepBackend(std::string_view name) {
   SweepBackend backend = SweepBackend::kLocal;
-  if (FromName(name, {SweepBackend::kLocal, SweepBackend::kSlurm}, SweepBackendToString,
-               &backend)) {
-    return backend;
-  }
-  throw Error(fmt::format("--backend must be local or slurm, not '{}'", name));
+  if (FromName(name, kAllSweepBackends, SweepBackendToString, &backend)) return backend;
+  throw Error(fmt::format("--backend must be {}, not '{}'",
+                          JoinedNamesOf(kAllSweepBackends, SweepBackendToString, " or "), name));
 }
 
 }  // namespace dynid::sweep

@@ -11,6 +11,7 @@ enum class SweepBackend {
   kLocal,  // child processes on this machine (runner.h)
   kSlurm,  // one Slurm job array (slurm.h)
 };
+inline constexpr SweepBackend kAllSweepBackends[] = {SweepBackend::kLocal, SweepBackend::kSlurm};
 const char* SweepBackendToString(SweepBackend backend);  // "local", "slurm"
 // "local" or "slurm"; anything else is an Error that lists them.
 SweepBackend StringToSweepBackend(std::string_view name);
