@@ -35,11 +35,11 @@ void AddReadFlags(CLI::App* cmd, ReadFlags* f) {
                   "(e.g. 'ang_left_*,torq_left_s?'), or 0-based indices")
       ->delimiter(',');
   cmd->add_option("--delimiter", f->delimiter, "Text field separator: auto, whitespace or comma")
-      ->check(CLI::IsMember({"auto", "whitespace", "comma"}))
+      ->check(CLI::IsMember(dynid::NamesOf(data::kAllDelimiters, data::DelimiterToString)))
       ->capture_default_str();
   cmd->add_option("--header", f->header,
                   "Text header line: auto (a non-numeric field in the first line), yes or no")
-      ->check(CLI::IsMember({"auto", "yes", "no"}))
+      ->check(CLI::IsMember(dynid::NamesOf(data::kAllHeaderModes, data::HeaderModeToString)))
       ->capture_default_str();
   dynid::cli::AddOnBadRowOption(
       cmd, &f->on_bad_row,

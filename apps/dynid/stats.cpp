@@ -13,6 +13,7 @@
 #include "command.h"
 #include "dynid/core/error.h"
 #include "dynid/stats/group_comparison.h"
+#include "dynid/stats/letters.h"
 #include "dynid/stats/results_csv.h"
 
 namespace dynid::cli {
@@ -163,7 +164,7 @@ void SetupStatsCommand(CLI::App& app) {
                    "the reference example of algorithms.md section 2) or 'mean' (groups by "
                    "decreasing mean, 'a' = highest)")
       ->default_val("given")
-      ->check(CLI::IsMember({"mean", "given"}));
+      ->check(CLI::IsMember(NamesOf(stats::kAllLetterOrders, stats::LetterOrderToString)));
   anova->callback([anova_args] { RunAnova(*anova_args); });
 
   auto summary_args = std::make_shared<StatsArguments>();

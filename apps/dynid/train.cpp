@@ -175,7 +175,7 @@ void SetupTrainCommands(CLI::App& app) {
                 "ensembles: mean of the members, or shrink (ESID: the mean residual r times "
                 "r^2/(r^2 + spread^2), so that where the members disagree the rigid-body model "
                 "is left)")
-      ->check(CLI::IsMember({"mean", "shrink"}))
+      ->check(CLI::IsMember(NamesOf(train::kAllEnsembleCombines, train::EnsembleCombineToString)))
       ->capture_default_str();
   e->add_option("--data", eargs->data, "Recording files or folders")->required();
   e->add_flag("--json", eargs->json, "Print one JSON object");
@@ -197,7 +197,7 @@ void SetupTrainCommands(CLI::App& app) {
                 "columns: the members' standard deviation)")
       ->required();
   p->add_option("--combine", pargs->combine, "ensembles: mean or shrink (as dynid eval)")
-      ->check(CLI::IsMember({"mean", "shrink"}))
+      ->check(CLI::IsMember(NamesOf(train::kAllEnsembleCombines, train::EnsembleCombineToString)))
       ->capture_default_str();
   p->add_option("--data", pargs->data, "One recording file")->required();
   p->add_option("--out", pargs->out, "Output CSV file")->required();

@@ -32,8 +32,7 @@ std::string DelimiterToString(Delimiter d) {
 }
 Delimiter StringToDelimiter(std::string_view s) {
   Delimiter d = Delimiter::kAuto;
-  if (FromName(s, {Delimiter::kAuto, Delimiter::kWhitespace, Delimiter::kComma}, DelimiterToString,
-               &d)) {
+  if (FromName(s, kAllDelimiters, DelimiterToString, &d)) {
     return d;
   }
   throw Error(fmt::format("unknown delimiter '{}' (expected auto, whitespace or comma)", s));
@@ -50,7 +49,7 @@ std::string HeaderModeToString(HeaderMode h) {
 }
 HeaderMode StringToHeaderMode(std::string_view s) {
   HeaderMode h = HeaderMode::kAuto;
-  if (FromName(s, {HeaderMode::kAuto, HeaderMode::kYes, HeaderMode::kNo}, HeaderModeToString, &h)) {
+  if (FromName(s, kAllHeaderModes, HeaderModeToString, &h)) {
     return h;
   }
   throw Error(fmt::format("unknown header mode '{}' (expected auto, yes or no)", s));

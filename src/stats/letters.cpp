@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <numeric>
 
+#include "dynid/core/enum_names.h"
 #include "dynid/core/error.h"
 
 namespace dynid::stats {
@@ -51,8 +52,8 @@ const char* LetterOrderToString(LetterOrder order) {
 }
 
 LetterOrder StringToLetterOrder(const std::string& name) {
-  if (name == "mean") return LetterOrder::kDecreasingMean;
-  if (name == "given") return LetterOrder::kGroupOrder;
+  LetterOrder order = LetterOrder::kDecreasingMean;
+  if (FromName(name, kAllLetterOrders, LetterOrderToString, &order)) return order;
   throw Error(fmt::format("letter order '{}' is unknown (use 'mean' or 'given')", name));
 }
 

@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "dynid/core/enum_names.h"
 #include "dynid/core/error.h"
 #include "dynid/data/columns.h"
 #include "dynid/data/windows.h"
@@ -121,8 +122,8 @@ std::vector<FilePrediction> PredictDataset(const TrainedModel& model, const data
 }
 
 EnsembleCombine StringToEnsembleCombine(const std::string& name) {
-  if (name == "mean") return EnsembleCombine::kMean;
-  if (name == "shrink") return EnsembleCombine::kShrink;
+  EnsembleCombine c = EnsembleCombine::kMean;
+  if (FromName(name, kAllEnsembleCombines, EnsembleCombineToString, &c)) return c;
   throw Error(fmt::format("ensemble combination '{}': expected mean or shrink", name));
 }
 

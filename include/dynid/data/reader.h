@@ -27,7 +27,11 @@
 namespace dynid::data {
 
 enum class Delimiter { kAuto, kWhitespace, kComma };
+inline constexpr Delimiter kAllDelimiters[] = {Delimiter::kAuto, Delimiter::kWhitespace,
+                                               Delimiter::kComma};
 enum class HeaderMode { kAuto, kYes, kNo };
+inline constexpr HeaderMode kAllHeaderModes[] = {HeaderMode::kAuto, HeaderMode::kYes,
+                                                 HeaderMode::kNo};
 enum class OnBadRow { kError, kSkip };
 inline constexpr OnBadRow kAllOnBadRows[] = {OnBadRow::kError, OnBadRow::kSkip};
 // The kind of file a trajectory was read from (TrajectorySummary::format).

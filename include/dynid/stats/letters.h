@@ -20,6 +20,8 @@ enum class LetterOrder {
   kDecreasingMean,  // groups sorted by decreasing mean (ties: input order): 'a' marks the highest
   kGroupOrder,      // the groups' input order (multcompLetters on the factor levels)
 };
+inline constexpr LetterOrder kAllLetterOrders[] = {LetterOrder::kDecreasingMean,
+                                                   LetterOrder::kGroupOrder};
 
 const char* LetterOrderToString(LetterOrder order);
 // "mean" or "given"; throws dynid::Error otherwise.

@@ -45,6 +45,8 @@ enum class EnsembleCombine {
   // they agree it is kept (a Wiener-filter gain with the spread as noise). Other models: kMean.
   kShrink,
 };
+inline constexpr EnsembleCombine kAllEnsembleCombines[] = {EnsembleCombine::kMean,
+                                                           EnsembleCombine::kShrink};
 EnsembleCombine StringToEnsembleCombine(const std::string& name);  // "mean" | "shrink"
 const char* EnsembleCombineToString(EnsembleCombine c);
 
