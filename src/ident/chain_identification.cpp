@@ -12,6 +12,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <Eigen/QR>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -613,16 +614,37 @@ void SolveWeighted(const ChainModel& model, const ChainIdentificationOptions& op
 }
 
 // Ceres with the robust loss, and the covariance of its estimate.
+//
+// Ceres solves in the orthogonalised coordinates φ = R θ of the regressor W = Q R (Householder
+// QR): its Jacobian is then Q (condition number 1) instead of W. Its normal equations on W have
+// cond(W)², and near convergence, where Levenberg–Marquardt's damping shrinks with the growing
+// trust region, CHOLMOD could not factor them: a Baxter leave-one-trajectory-out fold (11 real
+// recordings, 65 base parameters) ended in "consecutive invalid steps" on the unscaled problem.
 void SolveWithCeres(const ChainIdentificationOptions& options, const Eigen::MatrixXd& W,
                     const Eigen::VectorXd& y, int n, Eigen::Index N,
                     ChainIdentificationSummary* s) {
-  Eigen::VectorXd theta = Eigen::VectorXd::Zero(W.cols());
+  const Eigen::Index p = W.cols();
+  Eigen::MatrixXd Q = W;
+  Eigen::MatrixXd R;
+  {
+    Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(Q);
+    R = qr.matrixQR().topRows(p).triangularView<Eigen::Upper>();
+  }
+  const double largest = R.diagonal().cwiseAbs().maxCoeff();
+  if (!(R.diagonal().cwiseAbs().minCoeff() > 1e-12 * largest)) {
+    throw Error(
+        "chain identification: the regressor is rank deficient (base parameters not "
+        "excited)");
+  }
+  Q = W;
+  R.triangularView<Eigen::Upper>().solveInPlace<Eigen::OnTheRight>(Q);  // Q = W R⁻¹
+  Eigen::VectorXd phi = Eigen::VectorXd::Zero(p);
   ceres::Problem problem;
   ceres::LossFunction* loss = nullptr;
   if (options.loss == LossKind::kHuber) loss = new ceres::HuberLoss(options.loss_scale);
   if (options.loss == LossKind::kCauchy) loss = new ceres::CauchyLoss(options.loss_scale);
   for (Eigen::Index k = 0; k < N; ++k) {
-    problem.AddResidualBlock(new ChainSampleCost(&W, &y, k * n, n), loss, theta.data());
+    problem.AddResidualBlock(new ChainSampleCost(&Q, &y, k * n, n), loss, phi.data());
   }
   ceres::Solver::Options solver_options;
   solver_options.linear_solver_type =
@@ -637,23 +659,26 @@ void SolveWithCeres(const ChainIdentificationOptions& options, const Eigen::Matr
   if (summary.termination_type == ceres::FAILURE) {
     throw Error("chain identification: Ceres failed: " + summary.message);
   }
-  s->solver_report = summary.BriefReport();
-  s->values = theta;
-  const Eigen::VectorXd r = y - W * theta;
-  const double sigma2 = r.squaredNorm() / static_cast<double>(W.rows() - W.cols());
+  s->solver_report = summary.BriefReport() + " (in the QR-orthogonalised coordinates R theta)";
+  s->values = R.triangularView<Eigen::Upper>().solve(phi);
+  const Eigen::VectorXd r = y - W * s->values;
+  const double sigma2 = r.squaredNorm() / static_cast<double>(W.rows() - p);
   ceres::Covariance::Options cov_options;
   // SPARSE_QR (SuiteSparse), not DENSE_SVD: Debian links Ceres statically and its Eigen SVD
   // instantiations, built for SSE2, clash with ours built with -march=native (the same
   // template symbols with different blocking/stack rules corrupted the heap in BDCSVD).
   cov_options.algorithm_type = ceres::SPARSE_QR;
   ceres::Covariance covariance(cov_options);
-  std::vector<std::pair<const double*, const double*>> blocks = {{theta.data(), theta.data()}};
+  std::vector<std::pair<const double*, const double*>> blocks = {{phi.data(), phi.data()}};
   if (!covariance.Compute(blocks, &problem)) {
     throw Error("chain identification: covariance is singular (base parameters not excited)");
   }
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cov(W.cols(), W.cols());
-  covariance.GetCovarianceBlock(theta.data(), theta.data(), cov.data());
-  s->covariance = sigma2 * cov;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cov_phi(p, p);
+  covariance.GetCovarianceBlock(phi.data(), phi.data(), cov_phi.data());
+  // θ = R⁻¹ φ, so Cov(θ) = R⁻¹ Cov(φ) R⁻ᵀ.
+  const Eigen::MatrixXd R_inv =
+      R.triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(p, p));
+  s->covariance = sigma2 * R_inv * cov_phi * R_inv.transpose();
 }
 
 // Standard errors, the fit's quality and metrics, on the samples and the validation samples.

@@ -503,8 +503,12 @@ LotoResult RunIdentifyLoto(const IdentifyConfig& config) {
       if (i != k) parts.push_back(&files.samples[i]);
     }
     const ChainSamples& held = files.samples[k];
-    const ChainIdentificationSummary s =
-        IdentifyChain(chain, config.chain_options, Concatenate(parts), &held);
+    ChainIdentificationSummary s;
+    try {
+      s = IdentifyChain(chain, config.chain_options, Concatenate(parts), &held);
+    } catch (const Error& e) {
+      throw Error(fmt::format("fold without {}: {}", files.names[k], e.what()));
+    }
     LotoFold fold;
     fold.file = files.names[k];
     fold.identified = s.validation_metrics;

@@ -184,6 +184,47 @@ TEST(ChainIdentification, CeresSparseAgreesWithOrdinaryLeastSquares) {
   EXPECT_DOUBLE_EQ(j["parameters"]["base_0"]["value"].get<double>(), ceres.values(0));
 }
 
+// A poorly excited regressor: velocities and accelerations scaled down (RNEA gives the torque
+// of any q, q̇, q̈), so the inertial columns are small against gravity, friction and the spring
+// and cond(W) is large. Ceres factors the normal equations of its Jacobian; it solves in the
+// QR-orthogonalised coordinates, so it still converges to the QR solution of ordinary least
+// squares (on W itself the sparse Cholesky failed near convergence on a real Baxter fold).
+TEST(ChainIdentification, CeresAgreesWithQrOnAnIllConditionedRegressor) {
+  const ChainModel& c = BaxterLeftArm();
+  constexpr double kSlow = 0.001;
+  ChainSamples samples = SimulateTwo(c, 3, 0.0);
+  samples.qd *= kSlow;
+  samples.qdd *= kSlow * kSlow;
+  std::mt19937 rng(11);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const Eigen::MatrixXd Y = StackBaseRegressor(c, samples.q, samples.qd, samples.qdd);
+  const Eigen::VectorXd truth = c.base.BaseFromFull(TrueParameters(c));
+  for (Eigen::Index k = 0; k < samples.q.rows(); ++k) {
+    for (int j = 0; j < c.nq(); ++j) {
+      samples.tau(k, j) = Y.row(k * c.nq() + j).dot(truth) + 0.01 * normal(rng);
+    }
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> gram(Y.transpose() * Y);
+  const double cond = std::sqrt(gram.eigenvalues().maxCoeff() / gram.eigenvalues().minCoeff());
+  RecordProperty("cond_W", fmt::format("{:.3g}", cond));
+  ASSERT_GT(cond, 1e5);
+  ChainIdentificationOptions options;
+  options.solver = ChainSolver::kOrdinary;
+  const ChainIdentificationSummary ols = IdentifyChain(c, options, samples);
+  options.solver = ChainSolver::kCeres;
+  for (int sparse_from_rows : {1, 1000000}) {  // SPARSE_NORMAL_CHOLESKY, then DENSE_QR
+    options.sparse_from_rows = sparse_from_rows;
+    const ChainIdentificationSummary ceres = IdentifyChain(c, options, samples);
+    EXPECT_NE(ceres.solver_report.find("CONVERGENCE"), std::string::npos) << ceres.solver_report;
+    for (Eigen::Index i = 0; i < ols.values.size(); ++i) {
+      EXPECT_NEAR(ceres.values(i), ols.values(i), 1e-6 * ols.std_errors(i))
+          << sparse_from_rows << " " << ols.names[i];
+      EXPECT_NEAR(ceres.std_errors(i), ols.std_errors(i), 1e-6 * ols.std_errors(i))
+          << sparse_from_rows << " " << ols.names[i];
+    }
+  }
+}
+
 TEST(ChainIdentification, ValidationAndShapeErrors) {
   const ChainModel& c = BaxterLeftArm();
   const ChainSamples train = Simulate(c, 7, 0.0), valid = Simulate(c, 8, 0.0);
