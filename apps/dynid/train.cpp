@@ -64,6 +64,7 @@ struct EvalArgs {
   std::string on_bad_row = "error";
   std::string combine = "mean";
   double threshold = 0.0;
+  bool shrink_outside = false;
 };
 
 // Every --model, loaded (an ensemble when there are several).
@@ -86,6 +87,7 @@ void RunEval(const EvalArgs& a) {
   train::EvaluationOptions o;
   o.on_bad_row = data::StringToOnBadRow(a.on_bad_row);
   o.threshold = a.threshold;
+  o.shrink_outside = a.shrink_outside;
   train::Evaluation e =
       train::Evaluate(Pointers(models), a.data, o, train::StringToEnsembleCombine(a.combine));
   if (!e.dropped.empty()) {
@@ -111,6 +113,7 @@ struct PredictArgs {
   std::string out;
   std::string on_bad_row = "error";
   std::string combine = "mean";
+  bool shrink_outside = false;
 };
 
 void RunPredict(const PredictArgs& a) {
@@ -124,6 +127,7 @@ void RunPredict(const PredictArgs& a) {
                 " trajectories found); use eval for folders");
   }
   train::EvaluationOptions o;
+  o.shrink_outside = a.shrink_outside;
   std::vector<std::vector<train::FilePrediction>> members;
   members.reserve(models.size());
   for (const train::TrainedModel& m : models) members.push_back(train::PredictDataset(m, d, o));
@@ -132,6 +136,12 @@ void RunPredict(const PredictArgs& a) {
   io::WriteFileAtomic(a.out, train::PredictionCsv(p.front(), models.front().columns.outputs));
   Print(fmt::format("wrote {} predictions to {}\n", p.front().predicted.rows(), a.out));
 }
+
+constexpr const char* kShrinkOutsideHelp =
+    "ESID models: multiply the learned residual over tau_RBD by 1/(1 + d^2), d^2 the squared "
+    "distance of the target row's inputs outside the training range in training standard "
+    "deviations (kept inside the range, halved one deviation outside it; JSON: "
+    "shrink_gain_mean)";
 
 void SetupTrainCommands(CLI::App& app) {
   auto targs = std::make_shared<TrainArgs>();
@@ -185,6 +195,7 @@ void SetupTrainCommands(CLI::App& app) {
                 "the first target row where |predicted - measured| of any output exceeds this "
                 "(JSON: per_file.<file>.exceeds_row, -1 for none)")
       ->check(CLI::NonNegativeNumber);
+  e->add_flag("--shrink-outside", eargs->shrink_outside, kShrinkOutsideHelp);
   e->callback([eargs] { RunEval(*eargs); });
 
   auto pargs = std::make_shared<PredictArgs>();
@@ -202,6 +213,8 @@ void SetupTrainCommands(CLI::App& app) {
   p->add_option("--data", pargs->data, "One recording file")->required();
   p->add_option("--out", pargs->out, "Output CSV file")->required();
   AddOnBadRowOption(p, &pargs->on_bad_row, "error (default) or skip malformed rows");
+  p->add_flag("--shrink-outside", pargs->shrink_outside,
+              std::string(kShrinkOutsideHelp) + "; adds a shrink_gain column");
   p->callback([pargs] { RunPredict(*pargs); });
 }
 

@@ -4,6 +4,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <limits>
+
 #include "dynid/core/enum_names.h"
 #include "dynid/core/error.h"
 #include "dynid/data/columns.h"
@@ -117,8 +120,48 @@ std::vector<FilePrediction> PredictDataset(const TrainedModel& model, const data
     } else {
       out.push_back(PredictWindowedFile(model, dataset, prepared, ti, options.batch));
     }
+    if (options.shrink_outside) {
+      ShrinkOutsideEnvelope(model.envelope, model.columns.inputs, dataset.trajectories[ti],
+                            &out.back());
+    }
   }
   return out;
+}
+
+void ShrinkOutsideEnvelope(const InputEnvelope& envelope, const std::vector<std::string>& inputs,
+                           const data::Trajectory& t, FilePrediction* p) {
+  if (p->baseline.size() == 0) {
+    throw Error(
+        "shrinking outside the training data needs an ESID model (a residual over tau_RBD)");
+  }
+  const auto n = static_cast<Eigen::Index>(inputs.size());
+  if (envelope.empty()) {
+    throw Error(
+        "the model file has no input envelope (written before dynid recorded one): retrain it "
+        "to shrink outside the training data");
+  }
+  if (envelope.min.size() != n || envelope.max.size() != n || envelope.scale.size() != n) {
+    throw Error(fmt::format("input envelope of {} values for {} inputs", envelope.min.size(), n));
+  }
+  std::vector<Eigen::Index> idx;
+  idx.reserve(inputs.size());
+  for (const std::string& c : inputs) idx.push_back(t.ColumnIndex(c));
+  p->gain.resize(p->predicted.rows());
+  for (Eigen::Index w = 0; w < p->predicted.rows(); ++w) {
+    const Eigen::Index row = p->rows[static_cast<size_t>(w)];
+    double d2 = 0.0;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double x = t.values(row, idx[static_cast<size_t>(i)]);
+      const double excess = std::max({envelope.min(i) - x, x - envelope.max(i), 0.0});
+      if (excess > 0.0) {
+        d2 += envelope.scale(i) > 0.0 ? (excess / envelope.scale(i)) * (excess / envelope.scale(i))
+                                      : std::numeric_limits<double>::infinity();
+      }
+    }
+    const double gain = 1.0 / (1.0 + d2);
+    p->gain(w) = gain;
+    p->predicted.row(w) = p->baseline.row(w) + gain * (p->predicted.row(w) - p->baseline.row(w));
+  }
 }
 
 EnsembleCombine StringToEnsembleCombine(const std::string& name) {
@@ -219,14 +262,21 @@ Evaluation Evaluate(const std::vector<const TrainedModel*>& models,
   for (const TrainedModel* m : models) members.push_back(PredictDataset(*m, dataset, options));
   stats::MetricsAccumulator all;
   Eigen::VectorXd spread_sum = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(e.outputs.size()));
+  double gain_sum = 0.0;
   for (const FilePrediction& p : CombinePredictions(members, combine)) {
     all.Add(p.measured, p.predicted);
     e.per_file.emplace_back(p.name, stats::ComputeRegressionMetrics(p.measured, p.predicted));
     if (options.threshold > 0.0) e.exceeds_row.push_back(FirstExceedance(p, options.threshold));
     e.windows += p.predicted.rows();
     if (p.spread.size() > 0) spread_sum += p.spread.colwise().sum().transpose();
+    if (p.gain.size() > 0) {
+      gain_sum += p.gain.sum();
+      e.file_gain_mean.push_back(p.gain.mean());
+    }
   }
   e.overall = all.Result();
+  e.shrink_outside = options.shrink_outside;
+  if (e.shrink_outside && e.windows > 0) e.gain_mean = gain_sum / static_cast<double>(e.windows);
   e.threshold = options.threshold;
   e.members = static_cast<int>(models.size());
   if (e.members > 1) {
@@ -248,12 +298,17 @@ std::string EvaluationJson(const Evaluation& e) {
     nlohmann::json f = MetricsObject(e.outputs, m);
     f.erase("outputs");
     if (i < e.exceeds_row.size()) f["exceeds_row"] = e.exceeds_row[i];
+    if (i < e.file_gain_mean.size()) f["shrink_gain_mean"] = e.file_gain_mean[i];
     per[name] = f;
   }
   if (e.threshold > 0.0) j["threshold"] = e.threshold;
   j["per_file"] = per;
   j["windows"] = e.windows;
   j["dropped_rows"] = e.dropped.size();
+  if (e.shrink_outside) {
+    j["shrink_outside"] = true;
+    j["shrink_gain_mean"] = e.gain_mean;
+  }
   if (e.members > 1) {
     j["members"] = e.members;
     j["combine"] = e.combine;
@@ -288,6 +343,12 @@ std::string EvaluationTable(const Evaluation& e) {
     for (double v : e.spread_mean) s += fmt::format(" {:.4g}", v);
     s += "\n";
   }
+  if (e.shrink_outside) {
+    s += fmt::format(
+        "residual shrunk outside the training data: mean gain {:.4f} (1 = every target row "
+        "inside the training range)\n",
+        e.gain_mean);
+  }
   if (e.per_file.size() > 1 || !e.exceeds_row.empty()) {
     s += e.exceeds_row.empty()
              ? "\nper file: mean MAE, r2 global\n"
@@ -311,6 +372,7 @@ std::string PredictionCsv(const FilePrediction& p, const std::vector<std::string
   if (p.spread.size() > 0) {
     for (const std::string& o : outputs) s += "," + o + "_spread";
   }
+  if (p.gain.size() > 0) s += ",shrink_gain";
   s += "\n";
   for (Eigen::Index r = 0; r < p.predicted.rows(); ++r) {
     s += std::to_string(p.rows[static_cast<size_t>(r)]);
@@ -318,6 +380,7 @@ std::string PredictionCsv(const FilePrediction& p, const std::vector<std::string
       s += fmt::format(",{:.9g},{:.9g}", p.predicted(r, j), p.measured(r, j));
     }
     for (Eigen::Index j = 0; j < p.spread.cols(); ++j) s += fmt::format(",{:.9g}", p.spread(r, j));
+    if (p.gain.size() > 0) s += fmt::format(",{:.9g}", p.gain(r));
     s += "\n";
   }
   return s;

@@ -2,6 +2,13 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
 #include "dynid/ad/tape.h"
 #include "dynid/core/error.h"
 
@@ -57,6 +64,51 @@ E Parse(E (*from_string)(std::string_view), const std::string& value, const char
 // The model file's documents holding a [physics] model's texts.
 constexpr const char* kUrdfDocument = "physics_urdf";
 constexpr const char* kParametersDocument = "physics_parameters";
+constexpr const char* kEnvelopeDocument = "input_envelope";
+
+std::string EnvelopeDocument(const InputEnvelope& e) {
+  auto list = [](const Eigen::VectorXd& v) { return std::vector<double>(v.begin(), v.end()); };
+  return nlohmann::json{{"min", list(e.min)}, {"max", list(e.max)}, {"scale", list(e.scale)}}
+      .dump();
+}
+
+// The envelope of `f`'s inputs, checked: one finite value per input column in each list,
+// min ≤ max, scale ≥ 0.
+InputEnvelope EnvelopeFromFile(const io::ModelFile& f, const std::string& where) {
+  const std::string what = where + ": /documents/" + kEnvelopeDocument;
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(f.documents.at(kEnvelopeDocument));
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(fmt::format("{}: not JSON ({})", what, e.what()));
+  }
+  const auto n = static_cast<Eigen::Index>(f.input_columns.size());
+  auto read = [&](const char* key) {
+    if (!j.is_object() || !j.contains(key) || !j[key].is_array() ||
+        static_cast<Eigen::Index>(j[key].size()) != n) {
+      throw Error(fmt::format("{}: '{}' must be a list of {} numbers (one per input column)", what,
+                              key, n));
+    }
+    Eigen::VectorXd v(n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const nlohmann::json& x = j[key][static_cast<size_t>(i)];
+      if (!x.is_number() || !std::isfinite(x.get<double>())) {
+        throw Error(fmt::format("{}: '{}'[{}] is not a finite number", what, key, i));
+      }
+      v(i) = x.get<double>();
+    }
+    return v;
+  };
+  InputEnvelope e{read("min"), read("max"), read("scale")};
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (!(e.min(i) <= e.max(i)) || !(e.scale(i) >= 0.0)) {
+      throw Error(fmt::format("{}: input {} ({}) has min {} > max {} or a negative scale {}", what,
+                              i, f.input_columns[static_cast<size_t>(i)], e.min(i), e.max(i),
+                              e.scale(i)));
+    }
+  }
+  return e;
+}
 
 std::shared_ptr<const physics::RigidBodyTorques> PhysicsFromFile(const io::ModelFile& f,
                                                                  const std::string& where) {
@@ -124,6 +176,35 @@ BatchBuffer<float>::ConstMap TrainedModel::PredictNormalized(const BatchBuffer<f
   return out->view();
 }
 
+InputEnvelope FitEnvelope(const data::Dataset& dataset, const std::vector<std::string>& columns,
+                          const std::vector<data::RowRef>& rows) {
+  const auto n = static_cast<Eigen::Index>(columns.size());
+  InputEnvelope e{Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity()),
+                  Eigen::VectorXd::Constant(n, -std::numeric_limits<double>::infinity()),
+                  Eigen::VectorXd::Zero(n)};
+  if (rows.empty() || dataset.trajectories.empty()) return {};
+  std::vector<Eigen::Index> idx;
+  for (const std::string& c : columns) idx.push_back(dataset.trajectories.front().ColumnIndex(c));
+  // Welford's mean and M2 per column, with the range (not the normaliser's fits: they replace
+  // a zero range or spread by 1).
+  Eigen::VectorXd mean = Eigen::VectorXd::Zero(n), m2 = Eigen::VectorXd::Zero(n);
+  double count = 0.0;
+  for (const data::RowRef& r : rows) {
+    const data::Trajectory& t = dataset.trajectories[static_cast<size_t>(r.trajectory)];
+    count += 1.0;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const double x = t.values(r.row, idx[static_cast<size_t>(j)]);
+      e.min(j) = std::min(e.min(j), x);
+      e.max(j) = std::max(e.max(j), x);
+      const double delta = x - mean(j);
+      mean(j) += delta / count;
+      m2(j) += delta * (x - mean(j));
+    }
+  }
+  e.scale = (m2 / count).cwiseSqrt();
+  return e;
+}
+
 io::ModelFile ToModelFile(const TrainedModel& m) {
   io::ModelFile f;
   f.kind = ModelKindToString(m.kind);
@@ -139,6 +220,7 @@ io::ModelFile ToModelFile(const TrainedModel& m) {
       f.documents[kParametersDocument] = m.physics->options().parameters_text;
     }
   }
+  if (!m.envelope.empty()) f.documents[kEnvelopeDocument] = EnvelopeDocument(m.envelope);
   if (m.network) {
     f.precision = io::H5Precision::kFloat32;
     const auto& p = m.network->parameters();
@@ -172,6 +254,7 @@ TrainedModel FromModelFile(const io::ModelFile& f) {
   m.output_scaling = f.output_scaling;
   m.provenance = f.provenance;
   if (a.contains("physics")) m.physics = PhysicsFromFile(f, where);
+  if (f.documents.count(kEnvelopeDocument) > 0) m.envelope = EnvelopeFromFile(f, where);
   const int n_in = static_cast<int>(f.input_columns.size());
   const int n_out = static_cast<int>(f.output_columns.size());
   const int steps = m.window.length();

@@ -1187,6 +1187,8 @@ TrainedModel UntrainedModel(const TrainConfig& config, RunData* run) {
                                    data::InputRows(run->train_w, run->window));
   model.output_scaling = FitScaling(config.normalization.outputs, run->dataset, target_columns,
                                     data::TargetRows(run->train_w));
+  model.envelope =
+      FitEnvelope(run->dataset, run->plan.inputs, data::InputRows(run->train_w, run->window));
   model.provenance = {{"dynid", BuildInfo()},
                       {"config", config.toml},
                       {"files", run->files},

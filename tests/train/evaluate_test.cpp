@@ -7,6 +7,7 @@
 
 #include <cmath>
 
+#include "common/error_message.h"
 #include "common/temp_dir.h"
 #include "dynid/core/error.h"
 #include "dynid/stats/metrics.h"
@@ -117,6 +118,46 @@ TEST(FirstExceedanceTest, FirstTargetRowAboveTheThreshold) {
   EXPECT_THAT(json, HasSubstr("\"exceeds_row\":5"));
   EXPECT_THAT(json, HasSubstr("\"threshold\":0.05"));
   EXPECT_THAT(EvaluationTable(e), HasSubstr("first row with an error above 0.05"));
+}
+
+// Envelope q ∈ [0, 1] (s = 0.5), v ∈ [−1, 1] (s = 2). Residuals over τ_RBD = 10 are 4 in both
+// windows. Row 4: q = 0.5, v = 0 inside: gain 1, 14. Row 5: q = 1.5 (0.5 beyond, one s) and
+// v = 3 (2 beyond, one s): d² = 2, gain 1/3, 10 + 4/3.
+TEST(ShrinkOutsideEnvelopeTest, ResidualKeptInsideAndShrunkByDistanceOutside) {
+  data::Trajectory t;
+  t.name = "a.csv";
+  t.columns = {"q", "v"};
+  t.values = Eigen::MatrixXd::Zero(6, 2);
+  t.values.row(4) << 0.5, 0.0;
+  t.values.row(5) << 1.5, 3.0;
+  const InputEnvelope e{Eigen::Vector2d(0.0, -1.0), Eigen::Vector2d(1.0, 1.0),
+                        Eigen::Vector2d(0.5, 2.0)};
+  FilePrediction p = Member(14.0, 14.0, {10.0, 10.0});
+  ShrinkOutsideEnvelope(e, {"q", "v"}, t, &p);
+  EXPECT_DOUBLE_EQ(p.predicted(0, 0), 14.0);
+  EXPECT_DOUBLE_EQ(p.predicted(1, 0), 10.0 + 4.0 / 3.0);
+  EXPECT_DOUBLE_EQ(p.gain(0), 1.0);
+  EXPECT_DOUBLE_EQ(p.gain(1), 1.0 / 3.0);
+  EXPECT_EQ(PredictionCsv(p, {"tau"}),
+            "row,tau_pred,tau,shrink_gain\n4,14,1,1\n5,11.3333333,1,"
+            "0.333333333\n");
+  // An input that never varied in training: any excess leaves τ_RBD alone.
+  const InputEnvelope flat{Eigen::Vector2d(0.0, -1.0), Eigen::Vector2d(1.0, 1.0),
+                           Eigen::Vector2d(0.0, 2.0)};
+  FilePrediction f = Member(14.0, 14.0, {10.0, 10.0});
+  ShrinkOutsideEnvelope(flat, {"q", "v"}, t, &f);
+  EXPECT_DOUBLE_EQ(f.predicted(0, 0), 14.0);
+  EXPECT_DOUBLE_EQ(f.predicted(1, 0), 10.0);
+  // Not an ESID prediction, or a model without an envelope: refused.
+  FilePrediction nid = Member(14.0, 14.0);
+  EXPECT_THAT(test_support::ErrorMessage([&] {
+                ShrinkOutsideEnvelope(e, {"q", "v"}, t, &nid);
+              }),
+              HasSubstr("needs an ESID model"));
+  EXPECT_THAT(test_support::ErrorMessage([&] {
+                ShrinkOutsideEnvelope({}, {"q", "v"}, t, &p);
+              }),
+              HasSubstr("has no input envelope"));
 }
 
 // HandLinearModel on its recording: predictions 11.5 and 17.5 against 12 and 20 at rows 1, 2.

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "common/error_message.h"
 #include "common/temp_dir.h"
 #include "train/hand_models.h"
@@ -102,6 +104,52 @@ TEST(ModelStoreTest, UnknownSpellingsNameTheFileAndTheKey) {
   EXPECT_EQ(ErrorMessage([&] { FromModelFile(g); }),
             "s.h5: architecture 'sequence': unknown sequence mode 'batch', expected one of: "
             "window, series");
+}
+
+// The input envelope goes to /documents/input_envelope and back exactly; a damaged one is
+// refused naming the file and the list.
+TEST(ModelStoreTest, InputEnvelopeRoundTripsAndIsChecked) {
+  const std::filesystem::path dir = test_support::FreshTestDir("model_store_envelope");
+  TrainedModel m = test_models::HandLinearModel();
+  m.envelope = {Eigen::Vector2d(-1.25, 0.0), Eigen::Vector2d(2.5, 0.0), Eigen::Vector2d(0.75, 0.0)};
+  io::WriteModelFile(dir / "model.h5", ToModelFile(m));
+  const TrainedModel back = LoadTrainedModel(dir / "model.h5");
+  EXPECT_EQ(back.envelope.min, m.envelope.min);
+  EXPECT_EQ(back.envelope.max, m.envelope.max);
+  EXPECT_EQ(back.envelope.scale, m.envelope.scale);
+  EXPECT_TRUE(FromModelFile(ToModelFile(test_models::HandLinearModel())).envelope.empty());
+
+  io::ModelFile f = ToModelFile(m);
+  f.path = "m.h5";
+  f.documents["input_envelope"] = R"({"min": [0, 0], "max": [1], "scale": [1, 1]})";
+  EXPECT_EQ(ErrorMessage([&] { FromModelFile(f); }),
+            "m.h5: /documents/input_envelope: 'max' must be a list of 2 numbers (one per input "
+            "column)");
+  f.documents["input_envelope"] = R"({"min": [0, 2], "max": [1, 1], "scale": [1, 1]})";
+  EXPECT_EQ(ErrorMessage([&] { FromModelFile(f); }),
+            "m.h5: /documents/input_envelope: input 1 (v) has min 2 > max 1 or a negative scale 1");
+  f.documents["input_envelope"] = "{";
+  EXPECT_EQ(ErrorMessage([&] { FromModelFile(f); }).substr(0, 42),
+            "m.h5: /documents/input_envelope: not JSON ");
+  std::filesystem::remove_all(dir);
+}
+
+// The envelope of the given rows only: range and population standard deviation, a constant
+// column keeping its zero range and spread.
+TEST(ModelStoreTest, FitEnvelopeUsesTheGivenRowsOnly) {
+  data::Dataset d;
+  data::Trajectory t;
+  t.name = "a";
+  t.columns = {"q", "c"};
+  t.values = (Eigen::MatrixXd(4, 2) << 1, 5, 3, 5, 2, 5, 100, 5).finished();
+  d.trajectories.push_back(t);
+  const InputEnvelope e = FitEnvelope(d, {"q", "c"}, {{0, 0}, {0, 1}, {0, 2}});  // not row 3
+  EXPECT_DOUBLE_EQ(e.min(0), 1.0);
+  EXPECT_DOUBLE_EQ(e.max(0), 3.0);
+  EXPECT_DOUBLE_EQ(e.scale(0), std::sqrt(2.0 / 3.0));  // values 1, 3, 2 about their mean 2
+  EXPECT_DOUBLE_EQ(e.min(1), 5.0);
+  EXPECT_DOUBLE_EQ(e.max(1), 5.0);
+  EXPECT_DOUBLE_EQ(e.scale(1), 0.0);
 }
 
 }  // namespace

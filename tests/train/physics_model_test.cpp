@@ -5,6 +5,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -19,6 +20,7 @@
 #include "dynid/rbd/algorithms.h"
 #include "dynid/rbd/data.h"
 #include "dynid/rbd/urdf.h"
+#include "dynid/train/model_store.h"
 
 namespace dynid::train {
 namespace {
@@ -188,7 +190,33 @@ TEST_F(PhysicsModelTest, PredictsFromQAndQdAloneAsTheColumnFedModel) {
   // The training files' pooled sampling period (no time column: estimated from q, q̇).
   EXPECT_NEAR(m.architecture["physics"]["dt"].get<double>(), 0.01, 1e-6);
   EXPECT_EQ(m.input_columns.back(), "tau_rbd_left_w2");
-  EXPECT_TRUE(io::ReadModelFile(dir_ / "run_fed" / "model.h5").documents.empty());
+  EXPECT_EQ(io::ReadModelFile(dir_ / "run_fed" / "model.h5").documents.size(), 1u);  // envelope
+
+  // The input envelope is over the training files f0, f1 only (f2 validates), and shrinking
+  // outside it changes nothing on a training file: every target row lies inside.
+  const TrainedModel phys_model = LoadTrainedModel(dir_ / "run_phys" / "model.h5");
+  ASSERT_EQ(phys_model.envelope.min.size(), 21);
+  const Eigen::MatrixXd f0 = PredictionValues(dir_ / "data" / "f0.csv");
+  const Eigen::MatrixXd f1 = PredictionValues(dir_ / "data" / "f1.csv");
+  EXPECT_EQ(phys_model.envelope.min(0), std::min(f0.col(0).minCoeff(), f1.col(0).minCoeff()));
+  EXPECT_EQ(phys_model.envelope.max(7), std::max(f0.col(7).maxCoeff(), f1.col(7).maxCoeff()));
+  r = RunDynid("eval --json --shrink-outside --model " + Path("run_phys/model.h5") + " --data " +
+               Path("data/f0.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const nlohmann::json inside = nlohmann::json::parse(r.out);
+  EXPECT_EQ(inside["shrink_outside"], true);
+  EXPECT_EQ(inside["shrink_gain_mean"], 1.0);
+  r = RunDynid("eval --json --model " + Path("run_phys/model.h5") + " --data " +
+               Path("data/f0.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["mae_mean"], inside["mae_mean"]);
+  // f2 leaves the training range somewhere (other frequencies and phases): gains below 1.
+  r = RunDynid("eval --json --shrink-outside --model " + Path("run_phys/model.h5") + " --data " +
+               Path("data/f2.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const double gain = nlohmann::json::parse(r.out)["shrink_gain_mean"].get<double>();
+  EXPECT_GT(gain, 0.0);
+  EXPECT_LT(gain, 1.0);
 }
 
 TEST_F(PhysicsModelTest, ConfigErrorsNameTheKey) {

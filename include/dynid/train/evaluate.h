@@ -22,6 +22,9 @@ struct EvaluationOptions {
   // > 0: contact detection by prediction error (the hexapod study's Fig. 7): per file, the
   // first target row where |predicted − measured| of any output exceeds it.
   double threshold = 0.0;
+  // ESID models: shrink the learned residual where the inputs leave the training data
+  // (ShrinkOutsideEnvelope). Needs a model file with an input envelope.
+  bool shrink_outside = false;
 };
 
 struct FilePrediction {
@@ -34,7 +37,20 @@ struct FilePrediction {
   // Ensembles: the standard deviation over the members of each prediction (windows × outputs);
   // empty for one model.
   Eigen::MatrixXd spread;
+  // EvaluationOptions::shrink_outside: the gain each window's residual was multiplied by.
+  Eigen::VectorXd gain;
 };
+
+// Input-distance shrinkage of an ESID prediction (issue 17: a residual that is shrunk towards
+// zero where the input is far from the training data). Each window's residual over τ_RBD is
+// multiplied by 1 / (1 + d²), d² = Σ_i (e_i / s_i)², where e_i is how far input i of the target
+// row lies outside the training range [min_i, max_i] and s_i its training standard deviation:
+// inside the range the residual is kept whole, one standard deviation outside it is halved,
+// and far from the training data the rigid-body model is left. An input whose training
+// spread is zero makes any excess infinite (gain 0). `t` is the trajectory the windows of `p`
+// were predicted from, with the model's input columns; `inputs` their names.
+void ShrinkOutsideEnvelope(const InputEnvelope& envelope, const std::vector<std::string>& inputs,
+                           const data::Trajectory& t, FilePrediction* p);
 
 // How an ensemble's members are combined (CombinePredictions).
 enum class EnsembleCombine {
@@ -63,6 +79,11 @@ struct Evaluation {
   int members = 1;
   std::string combine;
   std::vector<double> spread_mean;
+  // EvaluationOptions::shrink_outside: the mean gain over all windows (1: every target row
+  // inside the training range), and per file (per_file's order).
+  bool shrink_outside = false;
+  double gain_mean = 1.0;
+  std::vector<double> file_gain_mean;
   // EvaluationOptions::threshold > 0: per file (per_file's order), the first target row whose
   // error exceeds it, −1 where none does.
   double threshold = 0.0;
@@ -102,7 +123,7 @@ std::string EvaluationJson(const Evaluation& e);
 std::string EvaluationTable(const Evaluation& e);
 
 // CSV of predictions beside measurements: row, then <out>_pred and <out> for each output (and
-// <out>_spread after them for an ensemble).
+// <out>_spread after them for an ensemble, then shrink_gain when the residual was shrunk).
 std::string PredictionCsv(const FilePrediction& p, const std::vector<std::string>& outputs);
 
 }  // namespace dynid::train

@@ -17,6 +17,19 @@
 
 namespace dynid::train {
 
+// Where the training data lie, per network input column (in columns.inputs order, raw units):
+// the smallest and largest value over the training rows and their standard deviation. The
+// input-distance shrinkage of ESID predictions reads it (evaluate.h, ShrinkOutsideEnvelope).
+// Empty for a model file written before it was recorded.
+struct InputEnvelope {
+  Eigen::VectorXd min, max, scale;
+  bool empty() const { return min.size() == 0; }
+};
+
+// The envelope of `columns` over `rows` of `dataset` (the training rows).
+InputEnvelope FitEnvelope(const data::Dataset& dataset, const std::vector<std::string>& columns,
+                          const std::vector<data::RowRef>& rows);
+
 struct TrainedModel {
   ModelKind kind = ModelKind::kBrnn;
   ColumnPlan columns;
@@ -29,6 +42,7 @@ struct TrainedModel {
   // [physics] models: computes the columns columns.rbd from q, q̇ of the data (kept in the
   // model file with its URDF and parameter file); null when τ_RBD columns are read.
   std::shared_ptr<const physics::RigidBodyTorques> physics;
+  InputEnvelope envelope;  // kept in the model file's /documents/input_envelope
   nlohmann::json provenance;
 
   bool is_linear() const { return linear.has_value(); }
