@@ -204,7 +204,8 @@ struct ChainFiles {
 
 // Reads a chain recording per file: q, q̇, τ columns by pattern; q̈ from its column, or
 // data::EstimateAcceleration of q̇, as `dynid rbd` and [physics] models compute it.
-ChainFiles ReadChainFiles(const IdentifyConfig& config, const std::vector<std::string>& files) {
+ChainFiles ReadChainFiles(const IdentifyConfig& config, const std::vector<std::string>& files,
+                          double filter_hz) {
   const std::vector<std::string> joints = config.chain->model.JointNames();
   const auto n = static_cast<Eigen::Index>(joints.size());
   data::ReadOptions options;
@@ -239,7 +240,7 @@ ChainFiles ReadChainFiles(const IdentifyConfig& config, const std::vector<std::s
             t.source));
       }
       try {
-        const Eigen::MatrixXd qdd = data::EstimateAcceleration(part.qd, t.dt, config.filter_hz);
+        const Eigen::MatrixXd qdd = data::EstimateAcceleration(part.qd, t.dt, filter_hz);
         for (Eigen::Index j : differentiate) part.qdd.col(j) = qdd.col(j);
       } catch (const Error& e) {
         throw Error(t.source + ": " + e.what());
@@ -288,7 +289,12 @@ std::string ChainHeader(const IdentifyConfig& config, size_t files, Eigen::Index
       springs.empty() ? "none" : springs, config.chain->num_base(),
       config.chain->layout.num_parameters(), ChainSolverToString(config.chain_options.solver),
       files, samples,
-      config.filter_hz > 0.0
+      !config.filter_hz_choices.empty()
+          ? fmt::format("central differences of {} after a zero-phase 2nd-order Butterworth "
+                        "low-pass at the cut-off chosen per fold among {} Hz by the OLS fit "
+                        "(filter_hz_choices; 0 = none)",
+                        config.qd, fmt::join(config.filter_hz_choices, ", "))
+      : config.filter_hz > 0.0
           ? fmt::format("central differences of {} after a zero-phase 2nd-order Butterworth "
                         "low-pass at {:g} Hz (unless a {} column exists)",
                         config.qd, config.filter_hz, config.qdd)
@@ -350,6 +356,21 @@ void LoadChainData(io::Config* config, IdentifyConfig* out) {
     throw Error(fmt::format("{}: key 'data.filter_hz' must be non-negative, got {}", source,
                             out->filter_hz));
   }
+  if (config->Has("data.filter_hz_choices")) {
+    // Replaces filter_hz (so that --set can turn a file's fixed cut-off into a choice).
+    out->filter_hz_choices = config->GetDoubles("data.filter_hz_choices", {});
+    if (out->filter_hz_choices.size() < 2) {
+      throw Error(fmt::format("{}: key 'data.filter_hz_choices' needs at least 2 cut-offs",
+                              config->OriginOf("data.filter_hz_choices")));
+    }
+    for (double hz : out->filter_hz_choices) {
+      if (!(hz >= 0.0) || !std::isfinite(hz)) {
+        throw Error(fmt::format(
+            "{}: key 'data.filter_hz_choices': cut-offs must be finite and non-negative, got {}",
+            config->OriginOf("data.filter_hz_choices"), hz));
+      }
+    }
+  }
   if (config->Has("data.dt")) out->dt = Positive(config, "data.dt", 1.0);
   out->on_bad_row = NamedKey(config, "data.on_bad_row", data::OnBadRow::kError, data::kAllOnBadRows,
                              data::OnBadRowToString);
@@ -407,24 +428,80 @@ void LoadChainConfig(io::Config* config, IdentifyConfig* out) {
   LoadChainOutput(config, out);
 }
 
-IdentifyResult RunChainIdentify(const IdentifyConfig& config) {
-  const ChainModel& chain = *config.chain;
-  const ChainFiles train = ReadChainFiles(config, config.files);
-  const ChainSamples samples = ConcatenateAll(train);
+// The q̈ low-pass cut-offs a run considers: filter_hz_choices, or filter_hz alone.
+std::vector<double> FilterCandidates(const IdentifyConfig& config) {
+  return config.filter_hz_choices.empty() ? std::vector<double>{config.filter_hz}
+                                          : config.filter_hz_choices;
+}
+
+// filter_hz_choices: the candidate (index into FilterCandidates) whose OLS fit to its samples
+// leaves the smallest residual RMS over all joints, and each candidate's RMS. The OLS fit is the
+// criterion whatever the solver: its residual is comparable between cut-offs (WLS weights
+// change with them), and it costs one QR.
+struct FilterChoice {
+  size_t chosen = 0;
+  std::vector<double> rmse;
+};
+
+FilterChoice ChooseFilter(const ChainModel& chain, const std::vector<ChainSamples>& candidates) {
+  FilterChoice c;
+  ChainIdentificationOptions ols;
+  ols.solver = ChainSolver::kOrdinary;
+  for (size_t i = 0; i < candidates.size(); ++i) {
+    c.rmse.push_back(candidates.size() == 1 ? 0.0
+                                            : IdentifyChain(chain, ols, candidates[i]).fit.rmse);
+    if (c.rmse[i] < c.rmse[c.chosen]) c.chosen = i;
+  }
+  return c;
+}
+
+std::string FilterChoiceLine(const std::vector<double>& hz, const FilterChoice& c) {
+  std::string line =
+      fmt::format("filter_hz {:g} chosen (OLS training RMSE per cut-off:", hz[c.chosen]);
+  for (size_t i = 0; i < hz.size(); ++i) line += fmt::format(" {:g} Hz {:.5g}", hz[i], c.rmse[i]);
+  return line + ")\n";
+}
+
+nlohmann::json FilterChoiceJson(const std::vector<double>& hz, const FilterChoice& c) {
+  nlohmann::json rmse = nlohmann::json::object();
+  for (size_t i = 0; i < hz.size(); ++i) rmse[fmt::format("{:g}", hz[i])] = c.rmse[i];
+  return {{"filter_hz", hz[c.chosen]}, {"ols_rmse", rmse}};
+}
+
+IdentifyResult RunChainIdentify(const IdentifyConfig& given) {
+  const ChainModel& chain = *given.chain;
+  const std::vector<double> hz = FilterCandidates(given);
+  std::vector<ChainFiles> read;
+  std::vector<ChainSamples> candidates;
+  for (double f : hz) {
+    read.push_back(ReadChainFiles(given, given.files, f));
+    candidates.push_back(ConcatenateAll(read.back()));
+  }
+  const FilterChoice choice = ChooseFilter(chain, candidates);
+  IdentifyConfig config = given;
+  config.filter_hz = hz[choice.chosen];
+  config.filter_hz_choices.clear();  // the header names the choice; the next line says why
+  const ChainFiles& train = read[choice.chosen];
+  const ChainSamples& samples = candidates[choice.chosen];
   ChainSamples validation;
   const bool has_validation = !config.validation_files.empty();
-  if (has_validation) validation = ConcatenateAll(ReadChainFiles(config, config.validation_files));
+  if (has_validation) {
+    validation = ConcatenateAll(ReadChainFiles(config, config.validation_files, config.filter_hz));
+  }
   IdentifyResult result;
   const ChainIdentificationOptions& options = config.chain_options;
   result.chain = IdentifyChain(chain, options, samples, has_validation ? &validation : nullptr);
   const ChainIdentificationSummary& s = result.chain;
   result.report = ChainHeader(config, config.files.size(), samples.q.rows());
+  if (hz.size() > 1) result.report += FilterChoiceLine(hz, choice);
   if (train.dropped_rows > 0) {
     result.report += fmt::format("skipped {} malformed row(s) ([data] on_bad_row = \"skip\")\n",
                                  train.dropped_rows);
   }
   result.report += s.Report();
   result.json = s.ToJson();
+  result.json["filter_hz"] = config.filter_hz;
+  if (hz.size() > 1) result.json["filter_selection"] = FilterChoiceJson(hz, choice);
   const bool consistent = options.solver == ChainSolver::kConsistent;
   result.full_parameters =
       consistent ? s.full_parameters
@@ -494,26 +571,39 @@ LotoResult RunIdentifyLoto(const IdentifyConfig& config) {
                             config.files.size()));
   }
   const ChainModel& chain = *config.chain;
-  const ChainFiles files = ReadChainFiles(config, config.files);
+  // Every file read once per candidate cut-off; each fold chooses among them on its own
+  // training files (filter_hz_choices), so the held-out file takes no part in the choice.
+  const std::vector<double> hz = FilterCandidates(config);
+  std::vector<ChainFiles> read;
+  for (double f : hz) read.push_back(ReadChainFiles(config, config.files, f));
+  const ChainFiles& files = read.front();
   LotoResult result;
   result.joints = chain.model.JointNames();
+  std::string choices;
   for (size_t k = 0; k < files.samples.size(); ++k) {
-    std::vector<const ChainSamples*> parts;
-    for (size_t i = 0; i < files.samples.size(); ++i) {
-      if (i != k) parts.push_back(&files.samples[i]);
-    }
-    const ChainSamples& held = files.samples[k];
-    ChainIdentificationSummary s;
-    try {
-      s = IdentifyChain(chain, config.chain_options, Concatenate(parts), &held);
-    } catch (const Error& e) {
-      throw Error(fmt::format("fold without {}: {}", files.names[k], e.what()));
+    std::vector<ChainSamples> training;
+    for (const ChainFiles& c : read) {
+      std::vector<const ChainSamples*> parts;
+      for (size_t i = 0; i < c.samples.size(); ++i) {
+        if (i != k) parts.push_back(&c.samples[i]);
+      }
+      training.push_back(Concatenate(parts));
     }
     LotoFold fold;
     fold.file = files.names[k];
-    fold.identified = s.validation_metrics;
-    fold.urdf = stats::ComputeRegressionMetrics(
-        held.tau, rbd::TrajectoryTorques(chain.model, held.q, held.qd, held.qdd));
+    try {
+      const FilterChoice choice = ChooseFilter(chain, training);
+      if (hz.size() > 1) choices += fold.file + ": " + FilterChoiceLine(hz, choice);
+      fold.filter_hz = hz[choice.chosen];
+      const ChainSamples& held = read[choice.chosen].samples[k];
+      const ChainIdentificationSummary s =
+          IdentifyChain(chain, config.chain_options, training[choice.chosen], &held);
+      fold.identified = s.validation_metrics;
+      fold.urdf = stats::ComputeRegressionMetrics(
+          held.tau, rbd::TrajectoryTorques(chain.model, held.q, held.qd, held.qdd));
+    } catch (const Error& e) {
+      throw Error(fmt::format("fold without {}: {}", files.names[k], e.what()));
+    }
     result.folds.push_back(std::move(fold));
   }
   const size_t n = result.joints.size(), F = result.folds.size();
@@ -522,7 +612,8 @@ LotoResult RunIdentifyLoto(const IdentifyConfig& config) {
   for (const ChainSamples& s : files.samples) total += s.q.rows();
   r = ChainHeader(config, config.files.size(), total) +
       fmt::format("leave-one-trajectory-out: identify on {} files, MAE [Nm] on the held-out one\n",
-                  F - 1);
+                  F - 1) +
+      choices;
   auto table = [&](const char* title, auto get) {
     r += fmt::format("{}\n  {:<48}", title, "held-out file");
     for (const std::string& j : result.joints) r += fmt::format(" {:>8}", j);
@@ -552,6 +643,7 @@ LotoResult RunIdentifyLoto(const IdentifyConfig& config) {
   nlohmann::json folds = nlohmann::json::array();
   for (const LotoFold& f : result.folds) {
     folds.push_back({{"file", f.file},
+                     {"filter_hz", f.filter_hz},
                      {"identified", stats::RegressionMetricsJson(f.identified)},
                      {"urdf", stats::RegressionMetricsJson(f.urdf)}});
   }

@@ -578,6 +578,36 @@ TEST_F(ChainIdentifyTest, ConsistentSolverWritesEveryLink) {
   ExpectWrittenUrdfHoldsParameters(-1);
 }
 
+// filter_hz_choices: on exact 1-kHz data the unfiltered central differences fit best, a 1 Hz
+// low-pass (which bends these signals' q̈) worst; the fit then runs at the chosen cut-off, as
+// with filter_hz set to it, and --loto chooses per fold.
+TEST_F(ChainIdentifyTest, FilterChoicesKeepTheCutOffOfTheBestLeastSquaresFit) {
+  std::string text = kChainConfig;
+  text.replace(text.find("files = [\"run_*.csv\"]"), 21,
+               "files = [\"run_*.csv\"]\nfilter_hz_choices = [1.0, 0.0, 100.0]");
+  const IdentifyConfig config = LoadIdentifyConfig(WriteConfig(text));
+  EXPECT_EQ(config.filter_hz_choices, (std::vector<double>{1.0, 0.0, 100.0}));
+  const IdentifyResult chosen = RunIdentify(config);
+  EXPECT_EQ(chosen.json["filter_hz"], 0.0);
+  const nlohmann::json& rmse = chosen.json["filter_selection"]["ols_rmse"];
+  EXPECT_GT(rmse["1"].get<double>(), 10.0 * rmse["0"].get<double>());
+  EXPECT_GT(rmse["100"].get<double>(), rmse["0"].get<double>());
+  EXPECT_NE(chosen.report.find("filter_hz 0 chosen (OLS training RMSE per cut-off: 1 Hz "),
+            std::string::npos)
+      << chosen.report;
+  const IdentifyResult fixed = RunIdentify(LoadIdentifyConfig(WriteConfig(kChainConfig)));
+  EXPECT_EQ(chosen.chain.values, fixed.chain.values);
+  EXPECT_FALSE(fixed.json.contains("filter_selection"));
+
+  text.replace(text.find("files = [\"run_*.csv\"]"), 21, "files = [\"*.csv\"]");
+  const LotoResult loto = RunIdentifyLoto(LoadIdentifyConfig(WriteConfig(text)));
+  ASSERT_EQ(loto.folds.size(), 3u);
+  for (const LotoFold& f : loto.folds) EXPECT_EQ(f.filter_hz, 0.0) << f.file;
+  EXPECT_NE(loto.report.find("cut-off chosen per fold among 1, 0, 100 Hz"), std::string::npos)
+      << loto.report;
+  EXPECT_NE(loto.report.find("run_a.csv: filter_hz 0 chosen"), std::string::npos);
+}
+
 TEST_F(ChainIdentifyTest, LeaveOneTrajectoryOutBeatsTheUrdfModel) {
   std::string text = kChainConfig;
   text.replace(text.find("files = [\"run_*.csv\"]"), 21, "files = [\"*.csv\"]");
@@ -612,6 +642,11 @@ TEST_F(ChainIdentifyTest, BadInputMessages) {
                    "' matches no file (files there: run_a.csv, run_b.csv, valid.csv)");
   expect_error("[data]\n", "[data]\nq = \"ang\"\n",
                ": key 'data.q': column pattern 'ang' has no {joint}");
+  expect_error("[data]\n", "[data]\nfilter_hz_choices = [5.0]\n",
+               ":8:21: key 'data.filter_hz_choices' needs at least 2 cut-offs");
+  expect_error("[data]\n", "[data]\nfilter_hz_choices = [5.0, -1.0]\n",
+               ":8:21: key 'data.filter_hz_choices': cut-offs must be finite and non-negative, "
+               "got -1");
   expect_error("method = \"ols\"", "method = \"svd\"",
                ":14:10: key 'solver.method' is 'svd', expected one of: ols, wls, ceres, "
                "consistent");

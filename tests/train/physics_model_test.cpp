@@ -280,6 +280,11 @@ TEST(RecommendedRouteTest, LeavesAModelThatRunsOnQQdTauRecordings) {
   const io::ModelFile m = io::ReadModelFile(dir / "out" / "model.h5");
   ASSERT_EQ(m.documents.count("physics_parameters"), 1u);
   EXPECT_EQ(m.documents.at("physics_parameters"), ReadFileText(dir / "out" / "params.json"));
+  // The q̈ cut-off is chosen on the training files among the default 7, and the model's
+  // rigid-body part computes q̈ with the same one.
+  ASSERT_TRUE(identify.contains("filter_selection")) << identify.dump();
+  EXPECT_EQ(identify["filter_selection"]["ols_rmse"].size(), 7u);
+  EXPECT_EQ(m.architecture["physics"]["filter_hz"], identify["filter_hz"]);
   // A held-out recording as released: q, q̇, τ only.
   const fs::path test_file = recordings / "Random_ang_vel_torq.csv";
   ASSERT_EQ(ReadFileText(test_file).find("tau_rbd"), std::string::npos);

@@ -35,7 +35,12 @@ struct IdentifyConfig {
   std::string urdf;  // [model] urdf (resolved path)
   ChainIdentificationOptions chain_options;
   double filter_hz = 0.0;  // [data] filter_hz: zero-phase low-pass of q̇ before q̈
-  double dt = 0.0;         // [data] dt [s]; 0: the reader's estimate
+  // [data] filter_hz_choices: filter_hz is chosen among these cut-offs [Hz] (0: none) as the
+  // one whose ordinary least-squares fit of the model to the identification files leaves the
+  // smallest residual RMS; with --loto, per fold on its training files. Given, it replaces
+  // filter_hz; empty: filter_hz.
+  std::vector<double> filter_hz_choices;
+  double dt = 0.0;                                     // [data] dt [s]; 0: the reader's estimate
   data::OnBadRow on_bad_row = data::OnBadRow::kError;  // [data] on_bad_row
   std::string params_out;  // [output] params: parameter file for `dynid rbd --params`
   std::string urdf_out;    // [output] urdf: the URDF with identified inertials
@@ -82,6 +87,7 @@ struct LotoFold {
   std::string file;                     // the held-out file's name
   stats::RegressionMetrics identified;  // on the held-out file
   stats::RegressionMetrics urdf;        // the URDF-parameter RBD model on it
+  double filter_hz = 0.0;               // the fold's q̈ cut-off (filter_hz_choices: its choice)
 };
 struct LotoResult {
   std::vector<std::string> joints;
