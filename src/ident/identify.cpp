@@ -562,6 +562,38 @@ std::string ExpandEnvironment(const std::string& value, const std::string& sourc
   return out + value.substr(at);
 }
 
+namespace {
+
+// One leave-one-trajectory-out fold: the model identified without file k (at the cut-off its
+// training files choose among `hz`; `read` holds every file at each) and scored on file k.
+LotoFold LotoFoldWithout(const IdentifyConfig& config, const std::vector<double>& hz,
+                         const std::vector<ChainFiles>& read, size_t k, std::string* choices) {
+  const ChainModel& chain = *config.chain;
+  std::vector<ChainSamples> training;
+  training.reserve(read.size());
+  for (const ChainFiles& c : read) {
+    std::vector<const ChainSamples*> parts;
+    for (size_t i = 0; i < c.samples.size(); ++i) {
+      if (i != k) parts.push_back(&c.samples[i]);
+    }
+    training.push_back(Concatenate(parts));
+  }
+  LotoFold fold;
+  fold.file = read.front().names[k];
+  const FilterChoice choice = ChooseFilter(chain, training);
+  if (hz.size() > 1) *choices += fold.file + ": " + FilterChoiceLine(hz, choice);
+  fold.filter_hz = hz[choice.chosen];
+  const ChainSamples& held = read[choice.chosen].samples[k];
+  const ChainIdentificationSummary s =
+      IdentifyChain(chain, config.chain_options, training[choice.chosen], &held);
+  fold.identified = s.validation_metrics;
+  fold.urdf = stats::ComputeRegressionMetrics(
+      held.tau, rbd::TrajectoryTorques(chain.model, held.q, held.qd, held.qdd));
+  return fold;
+}
+
+}  // namespace
+
 LotoResult RunIdentifyLoto(const IdentifyConfig& config) {
   if (config.chain == nullptr) {
     throw Error(config.source + ": --loto needs [model] kind = \"chain\"");
@@ -575,36 +607,18 @@ LotoResult RunIdentifyLoto(const IdentifyConfig& config) {
   // training files (filter_hz_choices), so the held-out file takes no part in the choice.
   const std::vector<double> hz = FilterCandidates(config);
   std::vector<ChainFiles> read;
+  read.reserve(hz.size());
   for (double f : hz) read.push_back(ReadChainFiles(config, config.files, f));
   const ChainFiles& files = read.front();
   LotoResult result;
   result.joints = chain.model.JointNames();
   std::string choices;
   for (size_t k = 0; k < files.samples.size(); ++k) {
-    std::vector<ChainSamples> training;
-    for (const ChainFiles& c : read) {
-      std::vector<const ChainSamples*> parts;
-      for (size_t i = 0; i < c.samples.size(); ++i) {
-        if (i != k) parts.push_back(&c.samples[i]);
-      }
-      training.push_back(Concatenate(parts));
-    }
-    LotoFold fold;
-    fold.file = files.names[k];
     try {
-      const FilterChoice choice = ChooseFilter(chain, training);
-      if (hz.size() > 1) choices += fold.file + ": " + FilterChoiceLine(hz, choice);
-      fold.filter_hz = hz[choice.chosen];
-      const ChainSamples& held = read[choice.chosen].samples[k];
-      const ChainIdentificationSummary s =
-          IdentifyChain(chain, config.chain_options, training[choice.chosen], &held);
-      fold.identified = s.validation_metrics;
-      fold.urdf = stats::ComputeRegressionMetrics(
-          held.tau, rbd::TrajectoryTorques(chain.model, held.q, held.qd, held.qdd));
+      result.folds.push_back(LotoFoldWithout(config, hz, read, k, &choices));
     } catch (const Error& e) {
       throw Error(fmt::format("fold without {}: {}", files.names[k], e.what()));
     }
-    result.folds.push_back(std::move(fold));
   }
   const size_t n = result.joints.size(), F = result.folds.size();
   std::string& r = result.report;

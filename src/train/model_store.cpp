@@ -184,6 +184,7 @@ InputEnvelope FitEnvelope(const data::Dataset& dataset, const std::vector<std::s
                   Eigen::VectorXd::Zero(n)};
   if (rows.empty() || dataset.trajectories.empty()) return {};
   std::vector<Eigen::Index> idx;
+  idx.reserve(columns.size());
   for (const std::string& c : columns) idx.push_back(dataset.trajectories.front().ColumnIndex(c));
   // Welford's mean and M2 per column, with the range (not the normaliser's fits: they replace
   // a zero range or spread by 1).
@@ -254,7 +255,7 @@ TrainedModel FromModelFile(const io::ModelFile& f) {
   m.output_scaling = f.output_scaling;
   m.provenance = f.provenance;
   if (a.contains("physics")) m.physics = PhysicsFromFile(f, where);
-  if (f.documents.count(kEnvelopeDocument) > 0) m.envelope = EnvelopeFromFile(f, where);
+  if (f.documents.contains(kEnvelopeDocument)) m.envelope = EnvelopeFromFile(f, where);
   const int n_in = static_cast<int>(f.input_columns.size());
   const int n_out = static_cast<int>(f.output_columns.size());
   const int steps = m.window.length();
