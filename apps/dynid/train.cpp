@@ -75,6 +75,20 @@ std::vector<train::TrainedModel> LoadModels(const std::vector<std::string>& path
   return models;
 }
 
+// --shrink-outside needs every model's input envelope: refused before any prediction, naming
+// the model file.
+void CheckEnvelopes(const std::vector<train::TrainedModel>& models,
+                    const std::vector<std::string>& paths, bool shrink_outside) {
+  if (!shrink_outside) return;
+  for (size_t i = 0; i < models.size(); ++i) {
+    if (models[i].envelope.empty()) {
+      throw Error(paths[i] +
+                  ": --shrink-outside: the model file has no input envelope (written before "
+                  "dynid recorded one); retrain it");
+    }
+  }
+}
+
 std::vector<const train::TrainedModel*> Pointers(const std::vector<train::TrainedModel>& models) {
   std::vector<const train::TrainedModel*> out;
   out.reserve(models.size());
@@ -84,6 +98,7 @@ std::vector<const train::TrainedModel*> Pointers(const std::vector<train::Traine
 
 void RunEval(const EvalArgs& a) {
   const std::vector<train::TrainedModel> models = LoadModels(a.models);
+  CheckEnvelopes(models, a.models, a.shrink_outside);
   train::EvaluationOptions o;
   o.on_bad_row = data::StringToOnBadRow(a.on_bad_row);
   o.threshold = a.threshold;
@@ -119,6 +134,7 @@ struct PredictArgs {
 void RunPredict(const PredictArgs& a) {
   const std::vector<train::TrainedModel> models = LoadModels(a.models);
   train::CheckEnsembleMembers(Pointers(models));
+  CheckEnvelopes(models, a.models, a.shrink_outside);
   data::ReadOptions ro;
   ro.on_bad_row = data::StringToOnBadRow(a.on_bad_row);
   data::Dataset d = data::ReadDataset({a.data}, ro, nullptr);

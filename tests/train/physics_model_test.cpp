@@ -217,6 +217,17 @@ TEST_F(PhysicsModelTest, PredictsFromQAndQdAloneAsTheColumnFedModel) {
   const double gain = nlohmann::json::parse(r.out)["shrink_gain_mean"].get<double>();
   EXPECT_GT(gain, 0.0);
   EXPECT_LT(gain, 1.0);
+  // A model file without the envelope (as written before it was recorded): refused by name.
+  io::ModelFile old = io::ReadModelFile(dir_ / "run_phys" / "model.h5");
+  old.documents.erase("input_envelope");
+  io::WriteModelFile(dir_ / "old.h5", old);
+  r = RunDynid("eval --shrink-outside --model " + Path("old.h5") + " --data " +
+               Path("data/f2.csv"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.out, HasSubstr((dir_ / "old.h5").string() +
+                               ": --shrink-outside: the model file has no input envelope"));
+  r = RunDynid("eval --model " + Path("old.h5") + " --data " + Path("data/f2.csv"));
+  EXPECT_EQ(r.exit_code, 0) << r.out;  // without the flag it evaluates as before
 }
 
 TEST_F(PhysicsModelTest, ConfigErrorsNameTheKey) {
