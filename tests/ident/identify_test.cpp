@@ -688,5 +688,30 @@ TEST(IdentifyExperimentConfig, BaxterConfigLoads) {
   EXPECT_EQ(config.on_bad_row, data::OnBadRow::kSkip);
 }
 
+// A leave-one-trajectory-out fold on real recordings where Ceres on the unscaled base regressor
+// ended in "consecutive invalid steps" (the fold without r15 of these three files; before the
+// fit moved to QR coordinates): every fold completes, and without a loss Ceres is ordinary
+// least squares, so each fold's held-out MAE equals the QR solution's.
+TEST(IdentifyExperimentConfig, CeresCompletesTheBaxterFoldItFailedOn) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "three identifications on 80,000 torque samples: the release suite runs them";
+#endif
+  setenv("DYNID_SHARED_DIR", DYNID_SHARED_DIR, 0);
+  const std::string path = std::string(DYNID_SOURCE_DIR) + "/experiments/baxter/identify.toml";
+  const std::string files =
+      "data.files=[\"Random_ang_vel_torq.csv\", \"sin_XYZ_10s_T2_5_Tz_4T_r15_ang_vel_torq.csv\", "
+      "\"sin_XYZ_12s_T2_Tz_6T_r5_ang_vel_torq.csv\"]";
+  const LotoResult ceres =
+      RunIdentifyLoto(LoadIdentifyConfig(path, {files, "solver.method=\"ceres\""}));
+  const LotoResult ols =
+      RunIdentifyLoto(LoadIdentifyConfig(path, {files, "solver.method=\"ols\""}));
+  ASSERT_EQ(ceres.folds.size(), 3u);
+  for (size_t k = 0; k < 3; ++k) {
+    EXPECT_NEAR(ceres.folds[k].identified.mae_mean, ols.folds[k].identified.mae_mean,
+                1e-6 * ols.folds[k].identified.mae_mean)
+        << ceres.folds[k].file;
+  }
+}
+
 }  // namespace
 }  // namespace dynid::ident
