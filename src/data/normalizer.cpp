@@ -136,8 +136,9 @@ Normalizer Normalizer::Fit(NormalizerKind kind, const Eigen::Ref<const Eigen::Ma
   return FromStats(kind, s);
 }
 
-Normalizer Normalizer::Fit(NormalizerKind kind, const Dataset& dataset,
-                           const std::vector<Eigen::Index>& columns,
+namespace {
+
+ColumnStats AccumulateRows(const Dataset& dataset, const std::vector<Eigen::Index>& columns,
                            const std::vector<RowRef>& rows) {
   if (rows.empty()) throw Error("normaliser fit: no rows");
   ColumnStats s(columns.size());
@@ -160,7 +161,25 @@ Normalizer Normalizer::Fit(NormalizerKind kind, const Dataset& dataset,
       s.Add(j, x);
     }
   }
-  return FromStats(kind, s);
+  return s;
+}
+
+}  // namespace
+
+ColumnSummary SummarizeColumns(const Dataset& dataset, const std::vector<Eigen::Index>& columns,
+                               const std::vector<RowRef>& rows) {
+  const ColumnStats s = AccumulateRows(dataset, columns, rows);
+  ColumnSummary out{s.mean, std::vector<double>(s.mean.size()), s.min, s.max};
+  for (std::size_t j = 0; j < s.mean.size(); ++j) {
+    out.std[j] = std::sqrt(s.m2[j] / static_cast<double>(s.count_row));
+  }
+  return out;
+}
+
+Normalizer Normalizer::Fit(NormalizerKind kind, const Dataset& dataset,
+                           const std::vector<Eigen::Index>& columns,
+                           const std::vector<RowRef>& rows) {
+  return FromStats(kind, AccumulateRows(dataset, columns, rows));
 }
 
 void Normalizer::Transform(Eigen::Ref<Eigen::MatrixXd> x) const {

@@ -2,9 +2,7 @@
 
 #include <fmt/format.h>
 
-#include <algorithm>
 #include <cmath>
-#include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -178,32 +176,16 @@ BatchBuffer<float>::ConstMap TrainedModel::PredictNormalized(const BatchBuffer<f
 
 InputEnvelope FitEnvelope(const data::Dataset& dataset, const std::vector<std::string>& columns,
                           const std::vector<data::RowRef>& rows) {
-  const auto n = static_cast<Eigen::Index>(columns.size());
-  InputEnvelope e{Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity()),
-                  Eigen::VectorXd::Constant(n, -std::numeric_limits<double>::infinity()),
-                  Eigen::VectorXd::Zero(n)};
   if (rows.empty() || dataset.trajectories.empty()) return {};
   std::vector<Eigen::Index> idx;
   idx.reserve(columns.size());
   for (const std::string& c : columns) idx.push_back(dataset.trajectories.front().ColumnIndex(c));
-  // Welford's mean and M2 per column, with the range (not the normaliser's fits: they replace
-  // a zero range or spread by 1).
-  Eigen::VectorXd mean = Eigen::VectorXd::Zero(n), m2 = Eigen::VectorXd::Zero(n);
-  double count = 0.0;
-  for (const data::RowRef& r : rows) {
-    const data::Trajectory& t = dataset.trajectories[static_cast<size_t>(r.trajectory)];
-    count += 1.0;
-    for (Eigen::Index j = 0; j < n; ++j) {
-      const double x = t.values(r.row, idx[static_cast<size_t>(j)]);
-      e.min(j) = std::min(e.min(j), x);
-      e.max(j) = std::max(e.max(j), x);
-      const double delta = x - mean(j);
-      mean(j) += delta / count;
-      m2(j) += delta * (x - mean(j));
-    }
-  }
-  e.scale = (m2 / count).cwiseSqrt();
-  return e;
+  // The measured statistics, not the normaliser's (which replace a zero range or spread by 1).
+  const data::ColumnSummary s = data::SummarizeColumns(dataset, idx, rows);
+  auto vec = [](const std::vector<double>& v) {
+    return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())).eval();
+  };
+  return {vec(s.min), vec(s.max), vec(s.std)};
 }
 
 io::ModelFile ToModelFile(const TrainedModel& m) {

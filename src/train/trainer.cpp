@@ -1183,12 +1183,12 @@ TrainedModel UntrainedModel(const TrainConfig& config, RunData* run) {
   model.columns = run->plan;
   model.physics = run->physics;
   model.window = run->window;
-  model.input_scaling = FitScaling(config.normalization.inputs, run->dataset, run->plan.inputs,
-                                   data::InputRows(run->train_w, run->window));
+  const std::vector<data::RowRef> input_rows = data::InputRows(run->train_w, run->window);
+  model.input_scaling =
+      FitScaling(config.normalization.inputs, run->dataset, run->plan.inputs, input_rows);
   model.output_scaling = FitScaling(config.normalization.outputs, run->dataset, target_columns,
                                     data::TargetRows(run->train_w));
-  model.envelope =
-      FitEnvelope(run->dataset, run->plan.inputs, data::InputRows(run->train_w, run->window));
+  model.envelope = FitEnvelope(run->dataset, run->plan.inputs, input_rows);
   model.provenance = {{"dynid", BuildInfo()},
                       {"config", config.toml},
                       {"files", run->files},

@@ -89,6 +89,27 @@ TEST(NormalizerTest, FitOnTrainingRowsOnly) {
   }
 }
 
+// The measured statistics: a constant column keeps its zero spread and range (the fits give it
+// scale 1); the rows out of the list are not seen.
+TEST(NormalizerTest, SummarizeColumnsKeepsAZeroSpread) {
+  Dataset d;
+  Trajectory t;
+  t.columns = {"q", "c"};
+  t.values.resize(4, 2);
+  t.values << 1, 5, 3, 5, 2, 5, 100, 5;
+  d.trajectories = {t};
+  const ColumnSummary s = SummarizeColumns(d, {0, 1}, {{0, 0}, {0, 1}, {0, 2}});
+  EXPECT_DOUBLE_EQ(s.mean[0], 2.0);
+  EXPECT_DOUBLE_EQ(s.std[0], std::sqrt(2.0 / 3.0));
+  EXPECT_EQ(s.min[0], 1.0);
+  EXPECT_EQ(s.max[0], 3.0);
+  EXPECT_EQ(s.std[1], 0.0);
+  EXPECT_EQ(s.min[1], 5.0);
+  EXPECT_EQ(s.max[1], 5.0);
+  EXPECT_EQ(Normalizer::Fit(NormalizerKind::kZScore, d, {1}, {{0, 0}, {0, 1}}).scale()[0], 1.0);
+  EXPECT_THROW(SummarizeColumns(d, {0}, {}), Error);
+}
+
 TEST(NormalizerTest, SerialisedVectors) {
   const Normalizer n = Normalizer::Fit(NormalizerKind::kZScore, Samples());
   const Normalizer m(StringToNormalizerKind(NormalizerKindToString(n.kind())), n.offset(),

@@ -43,6 +43,16 @@ std::vector<RowRef> InputRows(const std::vector<WindowIndex>& windows,
 // The distinct target rows of `windows` (sorted): fit output normalisers on these.
 std::vector<RowRef> TargetRows(const std::vector<WindowIndex>& windows);
 
+// Per-column statistics of the listed rows of `dataset` (feature j = columns[j]): mean,
+// population standard deviation, min and max, as measured (the fits below then replace a zero
+// spread by 1). Throws dynid::Error for no rows, a row, trajectory or column out of range, or a
+// value that is not finite.
+struct ColumnSummary {
+  std::vector<double> mean, std, min, max;
+};
+ColumnSummary SummarizeColumns(const Dataset& dataset, const std::vector<Eigen::Index>& columns,
+                               const std::vector<RowRef>& rows);
+
 class Normalizer {
  public:
   Normalizer() = default;
