@@ -33,6 +33,7 @@ struct RbdArguments {
   std::string qd_pattern = "vel_{joint}";
   std::string tau_pattern = "torq_{joint}";
   double filter_hz = 0.0;
+  double kinematics_delay = 0.0;
   double dt = 0.0;
   std::string on_bad_row = "error";
   bool report = false;
@@ -61,6 +62,7 @@ void RunRbd(const RbdArguments& args) {
   o.physics.q = args.q_pattern;
   o.physics.qd = args.qd_pattern;
   o.physics.filter_hz = args.filter_hz;
+  o.physics.kinematics_delay = args.kinematics_delay;
   o.physics = physics::LoadPhysicsFiles(o.physics);
   o.data = args.data;
   o.out = args.out;
@@ -113,6 +115,12 @@ void SetupRbdCommand(CLI::App& app) {
                    "low-pass the velocities (2nd-order Butterworth, zero phase) at this "
                    "cut-off before differentiating; 0 = no filter")
       ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  command
+      ->add_option("--kinematics-delay", args->kinematics_delay,
+                   "how much later [s] the q, q̇ columns are recorded than the torques (dynid "
+                   "identify's kinematics_delay): tau_rbd of a row is computed from the "
+                   "kinematics this much later, interpolated between rows; 0 = none")
       ->capture_default_str();
   command
       ->add_option("--dt", args->dt,

@@ -17,18 +17,23 @@
 #                     identification keeps the one whose least-squares fit leaves the smallest
 #                     residual (filter_hz_choices), and the model's [physics] uses it
 #                     (default 0,2.5,5,7.5,10,15,20; one value fixes it; each below Nyquist)
+#   --kinematics-delay LIST  how much later [s] the q, q̇ columns may be recorded than the
+#                     torques: the identification keeps the delay whose least-squares fit (at
+#                     the chosen cut-off) leaves the smallest residual (kinematics_delay_choices)
+#                     and [physics] reads the kinematics that much later
+#                     (default -0.01,-0.005,0,0.005,0.01,0.015,0.02; 0 = aligned)
 #   --seeds N         train N models (training.seed 1..N; seed 1 in OUT_DIR, the others in
 #                     OUT_DIR/seed_<k>) for an ensemble: dynid eval --model … --model …
 #                     [--combine shrink] combines them and reports their spread
 # Training options are passed to `dynid train` (e.g. --set training.epochs=10, --quiet).
 # Environment: DYNID (the dynid program, default build/release/bin/dynid), DYNID_SHARED_DIR
 # (default ../shared).
-# Writes OUT_DIR/params.json, identify.json (with the filter_hz used), identified.urdf (the
-# identification) and the training run (model.h5, metrics.json, history.csv).
+# Writes OUT_DIR/params.json, identify.json (with the filter_hz and kinematics_delay used),
+# identified.urdf (the identification) and the training run (model.h5, metrics.json, history.csv).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
-usage() { sed -n '2,27p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { sed -n '2,31p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 (( $# >= 2 )) || usage
 [[ -d "$1" ]] || { echo "recommended.sh: TRAIN_DIR '$1' is not a folder" >&2; exit 2; }
 train=$(cd "$1" && pwd)
@@ -39,11 +44,11 @@ dynid=${DYNID:-$root/build/release/bin/dynid}
 export DYNID_SHARED_DIR=${DYNID_SHARED_DIR:-$root/../shared}
 urdf="$DYNID_SHARED_DIR/robots/baxter/baxter.urdf"
 base=left_arm_mount tip=left_hand q='ang_{joint}' qd='vel_{joint}' tau='torq_{joint}'
-springs=default seeds=1 filters=0,2.5,5,7.5,10,15,20
+springs=default seeds=1 filters=0,2.5,5,7.5,10,15,20 delays=-0.01,-0.005,0,0.005,0.01,0.015,0.02
 rest=()
 while (( $# > 0 )); do
   case "$1" in
-    --urdf|--base|--tip|--q|--qd|--tau|--springs|--seeds|--filter-hz)
+    --urdf|--base|--tip|--q|--qd|--tau|--springs|--seeds|--filter-hz|--kinematics-delay)
       (( $# >= 2 )) || { echo "recommended.sh: $1 needs a value" >&2; exit 2; }
       case "$1" in
         --urdf)
@@ -51,6 +56,7 @@ while (( $# > 0 )); do
           urdf=$(cd "$(dirname "$2")" && pwd)/$(basename "$2") ;;
         --base) base=$2 ;; --tip) tip=$2 ;; --q) q=$2 ;; --qd) qd=$2 ;; --tau) tau=$2 ;;
         --springs) springs=$2 ;; --seeds) seeds=$2 ;; --filter-hz) filters=$2 ;;
+        --kinematics-delay) delays=$2 ;;
       esac
       shift 2 ;;
     -h|--help) usage ;;
@@ -73,18 +79,30 @@ if [[ "$filters" == *,* ]]; then
 else
   filter_set="data.filter_hz=$filters"
 fi
+[[ "$delays" =~ ^-?[0-9.]+(,-?[0-9.]+)*$ ]] ||
+  { echo "recommended.sh: --kinematics-delay needs a comma-separated list of delays in s" >&2; exit 2; }
+if [[ "$delays" == *,* ]]; then
+  delay_set="data.kinematics_delay_choices=[${delays//,/, }]"
+else
+  delay_set="data.kinematics_delay=$delays"
+fi
 
 "$dynid" identify --config "$here/identify.toml" --json --set data.dir="$train" \
   --set 'data.files=["*"]' --set 'solver.method="consistent"' \
   --set model.urdf="$urdf" --set "model.base=\"$base\"" --set "model.tip=\"$tip\"" \
   --set "model.spring_joints=[$spring_list]" \
-  --set "data.q=\"$q\"" --set "data.qd=\"$qd\"" --set "data.tau=\"$tau\"" --set "$filter_set" \
+  --set "data.q=\"$q\"" --set "data.qd=\"$qd\"" --set "data.tau=\"$tau\"" --set "$filter_set" --set "$delay_set" \
   --set output.params="$out/params.json" --set output.urdf="$out/identified.urdf" \
   > "$out/identify.json" 2> "$out/identify.log" ||
   { echo "recommended.sh: the identification failed; see $out/identify.log" >&2; exit 1; }
-# The cut-off the identification used (chosen or fixed): the model computes τ_RBD with it.
-filter_hz=$(/usr/bin/env python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["filter_hz"])' \
-  "$out/identify.json")
+# The cut-off and delay the identification used (chosen or fixed): the model computes τ_RBD
+# with them.
+chosen() {
+  /usr/bin/env python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])' \
+    "$out/identify.json" "$1"
+}
+filter_hz=$(chosen filter_hz)
+kinematics_delay=$(chosen kinematics_delay)
 for (( k = 1; k <= seeds; k++ )); do
   run=$out
   (( k == 1 )) || run=$out/seed_$k
@@ -93,5 +111,6 @@ for (( k = 1; k <= seeds; k++ )); do
     --set physics.urdf="$urdf" --set "physics.base=\"$base\"" --set "physics.tip=\"$tip\"" \
     --set "physics.q=\"$q\"" --set "physics.qd=\"$qd\"" --set "physics.tau=\"$tau\"" \
     --set training.seed=$k --set physics.filter_hz="$filter_hz" \
+    --set physics.kinematics_delay="$kinematics_delay" \
     --set physics.parameters="$out/params.json" --out "$run" --force "${rest[@]}"
 done

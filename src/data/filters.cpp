@@ -283,6 +283,24 @@ Eigen::MatrixXd EstimateAcceleration(const Eigen::Ref<const Eigen::MatrixXd>& qd
   return CentralDifference(FiltFilt(ButterworthLowPass2(filter_hz, 1.0 / dt), qd), dt);
 }
 
+Eigen::MatrixXd ReadAhead(const Eigen::Ref<const Eigen::MatrixXd>& x, double samples) {
+  if (!std::isfinite(samples)) {
+    throw Error(fmt::format("ReadAhead: the shift must be finite, got {}", samples));
+  }
+  const Eigen::Index n = x.rows();
+  Eigen::MatrixXd out(n, x.cols());
+  if (n == 0) return out;
+  const double last = static_cast<double>(n - 1);
+  for (Eigen::Index s = 0; s < n; ++s) {
+    const double at = std::clamp(static_cast<double>(s) + samples, 0.0, last);
+    const auto lo = static_cast<Eigen::Index>(std::floor(at));
+    const Eigen::Index hi = std::min(lo + 1, n - 1);
+    const double w = at - static_cast<double>(lo);
+    out.row(s) = (1.0 - w) * x.row(lo) + w * x.row(hi);
+  }
+  return out;
+}
+
 std::string DescribeAccelerationEstimate(std::string_view qd_pattern, double filter_hz) {
   return filter_hz > 0.0 ? fmt::format(
                                "central differences of {} after a zero-phase 2nd-order "

@@ -199,6 +199,7 @@ JointModuleSamples ReadSamples(const IdentifyConfig& config,
 struct ChainFiles {
   std::vector<std::string> names;     // file names
   std::vector<ChainSamples> samples;  // one per file
+  std::vector<double> dt;             // each file's sampling period (0: unknown)
   Eigen::Index dropped_rows = 0;
 };
 
@@ -248,6 +249,7 @@ ChainFiles ReadChainFiles(const IdentifyConfig& config, const std::vector<std::s
     }
     out.names.push_back(t.name);
     out.samples.push_back(std::move(part));
+    out.dt.push_back(t.dt);
   }
   return out;
 }
@@ -276,6 +278,38 @@ ChainSamples ConcatenateAll(const ChainFiles& files) {
   return Concatenate(parts);
 }
 
+// `files` with each one's kinematics read `delay` seconds later than its torques (the
+// kinematics_delay of IdentifyConfig), the rows that would read past its end dropped.
+ChainFiles Delayed(const ChainFiles& files, double delay) {
+  if (delay == 0.0) return files;
+  ChainFiles out = files;
+  for (size_t i = 0; i < out.samples.size(); ++i) {
+    const double dt = files.dt[i];
+    if (!(dt > 0.0)) {
+      throw Error(fmt::format(
+          "{}: the sampling period is unknown, so the kinematics cannot be read {:g} s later "
+          "(kinematics_delay); set [data] dt",
+          files.names[i], delay));
+    }
+    const double shift = delay / dt;
+    ChainSamples& s = out.samples[i];
+    const Eigen::Index n = s.q.rows();
+    // Rows whose kinematics would be read past an end (up to rounding of shift).
+    const auto drop = static_cast<Eigen::Index>(std::ceil(std::abs(shift) - 1e-9));
+    if (n - drop < 3) {
+      throw Error(fmt::format("{}: {} rows are too few for a kinematics delay of {:g} s",
+                              files.names[i], n, delay));
+    }
+    const Eigen::Index keep = n - drop;
+    const Eigen::Index first = shift > 0.0 ? 0 : drop;
+    s.q = data::ReadAhead(s.q, shift).middleRows(first, keep).eval();
+    s.qd = data::ReadAhead(s.qd, shift).middleRows(first, keep).eval();
+    s.qdd = data::ReadAhead(s.qdd, shift).middleRows(first, keep).eval();
+    s.tau = s.tau.middleRows(first, keep).eval();
+  }
+  return out;
+}
+
 std::string ChainHeader(const IdentifyConfig& config, size_t files, Eigen::Index samples) {
   const rbd::RegressorOptions& o = config.chain->layout.options();
   std::string springs;
@@ -283,7 +317,7 @@ std::string ChainHeader(const IdentifyConfig& config, size_t files, Eigen::Index
   return fmt::format(
       "chain {} -> {} ({} joints) from {}; friction: coulomb {}, viscous {}, offset {}; "
       "springs: {}; {} of {} parameters identifiable (base); solver {}; {} file(s), {} samples; "
-      "qdd: {}\n",
+      "qdd: {}{}\n",
       config.chain->model.base_link(), config.chain->model.tip_link(), config.chain->nq(),
       config.urdf, o.coulomb ? "yes" : "no", o.viscous ? "yes" : "no", o.offset ? "yes" : "no",
       springs.empty() ? "none" : springs, config.chain->num_base(),
@@ -299,7 +333,15 @@ std::string ChainHeader(const IdentifyConfig& config, size_t files, Eigen::Index
                         "low-pass at {:g} Hz (unless a {} column exists)",
                         config.qd, config.filter_hz, config.qdd)
           : fmt::format("central differences of {} (unless a {} column exists)", config.qd,
-                        config.qdd));
+                        config.qdd),
+      !config.kinematics_delay_choices.empty()
+          ? fmt::format("; kinematics read later than the torques by the delay chosen per fold "
+                        "among {} s by the OLS fit (kinematics_delay_choices)",
+                        fmt::join(config.kinematics_delay_choices, ", "))
+      : config.kinematics_delay != 0.0
+          ? fmt::format("; kinematics read {:g} s later than the torques (kinematics_delay)",
+                        config.kinematics_delay)
+          : std::string());
 }
 
 std::string ReadUrdfText(const std::string& path) { return ReadFileText(path, "URDF file"); }
@@ -371,6 +413,26 @@ void LoadChainData(io::Config* config, IdentifyConfig* out) {
       }
     }
   }
+  out->kinematics_delay = config->GetDouble("data.kinematics_delay", 0.0);
+  if (!std::isfinite(out->kinematics_delay)) {
+    throw Error(fmt::format("{}: key 'data.kinematics_delay' must be finite, got {}",
+                            config->OriginOf("data.kinematics_delay"), out->kinematics_delay));
+  }
+  if (config->Has("data.kinematics_delay_choices")) {
+    // Replaces kinematics_delay, as filter_hz_choices replaces filter_hz.
+    out->kinematics_delay_choices = config->GetDoubles("data.kinematics_delay_choices", {});
+    if (out->kinematics_delay_choices.size() < 2) {
+      throw Error(fmt::format("{}: key 'data.kinematics_delay_choices' needs at least 2 delays",
+                              config->OriginOf("data.kinematics_delay_choices")));
+    }
+    for (double d : out->kinematics_delay_choices) {
+      if (!std::isfinite(d)) {
+        throw Error(
+            fmt::format("{}: key 'data.kinematics_delay_choices': delays must be finite, got {}",
+                        config->OriginOf("data.kinematics_delay_choices"), d));
+      }
+    }
+  }
   if (config->Has("data.dt")) out->dt = Positive(config, "data.dt", 1.0);
   out->on_bad_row = NamedKey(config, "data.on_bad_row", data::OnBadRow::kError, data::kAllOnBadRows,
                              data::OnBadRowToString);
@@ -434,38 +496,54 @@ std::vector<double> FilterCandidates(const IdentifyConfig& config) {
                                           : config.filter_hz_choices;
 }
 
-// filter_hz_choices: the candidate (index into FilterCandidates) whose OLS fit to its samples
+// The kinematics delays a run considers: kinematics_delay_choices, or kinematics_delay alone.
+std::vector<double> DelayCandidates(const IdentifyConfig& config) {
+  return config.kinematics_delay_choices.empty() ? std::vector<double>{config.kinematics_delay}
+                                                 : config.kinematics_delay_choices;
+}
+
+// filter_hz_choices, kinematics_delay_choices: the candidate whose OLS fit to its samples
 // leaves the smallest residual RMS over all joints, and each candidate's RMS. The OLS fit is the
-// criterion whatever the solver: its residual is comparable between cut-offs (WLS weights
+// criterion whatever the solver: its residual is comparable between candidates (WLS weights
 // change with them), and it costs one QR.
-struct FilterChoice {
+struct OlsChoice {
   size_t chosen = 0;
   std::vector<double> rmse;
 };
 
-FilterChoice ChooseFilter(const ChainModel& chain, const std::vector<ChainSamples>& candidates) {
-  FilterChoice c;
+// samples(i): candidate i's samples; made one at a time, so that only one is held.
+template <class Samples>
+OlsChoice ChooseByOls(const ChainModel& chain, size_t count, Samples samples) {
+  OlsChoice c;
   ChainIdentificationOptions ols;
   ols.solver = ChainSolver::kOrdinary;
-  for (size_t i = 0; i < candidates.size(); ++i) {
-    c.rmse.push_back(candidates.size() == 1 ? 0.0
-                                            : IdentifyChain(chain, ols, candidates[i]).fit.rmse);
+  for (size_t i = 0; i < count; ++i) {
+    c.rmse.push_back(count == 1 ? 0.0 : IdentifyChain(chain, ols, samples(i)).fit.rmse);
     if (c.rmse[i] < c.rmse[c.chosen]) c.chosen = i;
   }
   return c;
 }
 
-std::string FilterChoiceLine(const std::vector<double>& hz, const FilterChoice& c) {
+std::string FilterChoiceLine(const std::vector<double>& hz, const OlsChoice& c) {
   std::string line =
       fmt::format("filter_hz {:g} chosen (OLS training RMSE per cut-off:", hz[c.chosen]);
   for (size_t i = 0; i < hz.size(); ++i) line += fmt::format(" {:g} Hz {:.5g}", hz[i], c.rmse[i]);
   return line + ")\n";
 }
 
-nlohmann::json FilterChoiceJson(const std::vector<double>& hz, const FilterChoice& c) {
+std::string DelayChoiceLine(const std::vector<double>& delay, const OlsChoice& c) {
+  std::string line =
+      fmt::format("kinematics_delay {:g} s chosen (OLS training RMSE per delay:", delay[c.chosen]);
+  for (size_t i = 0; i < delay.size(); ++i) {
+    line += fmt::format(" {:g} s {:.5g}", delay[i], c.rmse[i]);
+  }
+  return line + ")\n";
+}
+
+nlohmann::json ChoiceJson(const char* key, const std::vector<double>& values, const OlsChoice& c) {
   nlohmann::json rmse = nlohmann::json::object();
-  for (size_t i = 0; i < hz.size(); ++i) rmse[fmt::format("{:g}", hz[i])] = c.rmse[i];
-  return {{"filter_hz", hz[c.chosen]}, {"ols_rmse", rmse}};
+  for (size_t i = 0; i < values.size(); ++i) rmse[fmt::format("{:g}", values[i])] = c.rmse[i];
+  return {{key, values[c.chosen]}, {"ols_rmse", rmse}};
 }
 
 IdentifyResult RunChainIdentify(const IdentifyConfig& given) {
@@ -477,16 +555,29 @@ IdentifyResult RunChainIdentify(const IdentifyConfig& given) {
     read.push_back(ReadChainFiles(given, given.files, f));
     candidates.push_back(ConcatenateAll(read.back()));
   }
-  const FilterChoice choice = ChooseFilter(chain, candidates);
+  const OlsChoice choice =
+      ChooseByOls(chain, hz.size(), [&](size_t i) -> const ChainSamples& { return candidates[i]; });
   IdentifyConfig config = given;
   config.filter_hz = hz[choice.chosen];
   config.filter_hz_choices.clear();  // the header names the choice; the next line says why
   const ChainFiles& train = read[choice.chosen];
-  const ChainSamples& samples = candidates[choice.chosen];
+  // The kinematics delay, chosen at that cut-off (after it: one OLS fit per candidate, not
+  // one per pair; the two act on different things, q̈'s noise and the rows' alignment).
+  const std::vector<double> delays = DelayCandidates(given);
+  const OlsChoice delay_choice = ChooseByOls(
+      chain, delays.size(), [&](size_t i) { return ConcatenateAll(Delayed(train, delays[i])); });
+  config.kinematics_delay = delays[delay_choice.chosen];
+  config.kinematics_delay_choices.clear();
+  const ChainSamples samples = config.kinematics_delay == 0.0
+                                   ? std::move(candidates[choice.chosen])
+                                   : ConcatenateAll(Delayed(train, config.kinematics_delay));
+  candidates.clear();
   ChainSamples validation;
   const bool has_validation = !config.validation_files.empty();
   if (has_validation) {
-    validation = ConcatenateAll(ReadChainFiles(config, config.validation_files, config.filter_hz));
+    validation =
+        ConcatenateAll(Delayed(ReadChainFiles(config, config.validation_files, config.filter_hz),
+                               config.kinematics_delay));
   }
   IdentifyResult result;
   const ChainIdentificationOptions& options = config.chain_options;
@@ -494,6 +585,7 @@ IdentifyResult RunChainIdentify(const IdentifyConfig& given) {
   const ChainIdentificationSummary& s = result.chain;
   result.report = ChainHeader(config, config.files.size(), samples.q.rows());
   if (hz.size() > 1) result.report += FilterChoiceLine(hz, choice);
+  if (delays.size() > 1) result.report += DelayChoiceLine(delays, delay_choice);
   if (train.dropped_rows > 0) {
     result.report += fmt::format("skipped {} malformed row(s) ([data] on_bad_row = \"skip\")\n",
                                  train.dropped_rows);
@@ -501,7 +593,11 @@ IdentifyResult RunChainIdentify(const IdentifyConfig& given) {
   result.report += s.Report();
   result.json = s.ToJson();
   result.json["filter_hz"] = config.filter_hz;
-  if (hz.size() > 1) result.json["filter_selection"] = FilterChoiceJson(hz, choice);
+  if (hz.size() > 1) result.json["filter_selection"] = ChoiceJson("filter_hz", hz, choice);
+  result.json["kinematics_delay"] = config.kinematics_delay;
+  if (delays.size() > 1) {
+    result.json["delay_selection"] = ChoiceJson("kinematics_delay", delays, delay_choice);
+  }
   const bool consistent = options.solver == ChainSolver::kConsistent;
   result.full_parameters =
       consistent ? s.full_parameters
@@ -569,23 +665,30 @@ namespace {
 LotoFold LotoFoldWithout(const IdentifyConfig& config, const std::vector<double>& hz,
                          const std::vector<ChainFiles>& read, size_t k, std::string* choices) {
   const ChainModel& chain = *config.chain;
-  std::vector<ChainSamples> training;
-  training.reserve(read.size());
-  for (const ChainFiles& c : read) {
+  auto without_k = [k](const ChainFiles& c) {
     std::vector<const ChainSamples*> parts;
     for (size_t i = 0; i < c.samples.size(); ++i) {
       if (i != k) parts.push_back(&c.samples[i]);
     }
-    training.push_back(Concatenate(parts));
-  }
+    return Concatenate(parts);
+  };
   LotoFold fold;
   fold.file = read.front().names[k];
-  const FilterChoice choice = ChooseFilter(chain, training);
+  const OlsChoice choice =
+      ChooseByOls(chain, hz.size(), [&](size_t i) { return without_k(read[i]); });
   if (hz.size() > 1) *choices += fold.file + ": " + FilterChoiceLine(hz, choice);
   fold.filter_hz = hz[choice.chosen];
-  const ChainSamples& held = read[choice.chosen].samples[k];
+  // The delay at the fold's cut-off, on its training files too (as RunChainIdentify).
+  const std::vector<double> delays = DelayCandidates(config);
+  const OlsChoice delay_choice = ChooseByOls(chain, delays.size(), [&](size_t i) {
+    return without_k(Delayed(read[choice.chosen], delays[i]));
+  });
+  if (delays.size() > 1) *choices += fold.file + ": " + DelayChoiceLine(delays, delay_choice);
+  fold.kinematics_delay = delays[delay_choice.chosen];
+  const ChainFiles files = Delayed(read[choice.chosen], fold.kinematics_delay);
+  const ChainSamples& held = files.samples[k];
   const ChainIdentificationSummary s =
-      IdentifyChain(chain, config.chain_options, training[choice.chosen], &held);
+      IdentifyChain(chain, config.chain_options, without_k(files), &held);
   fold.identified = s.validation_metrics;
   fold.urdf = stats::ComputeRegressionMetrics(
       held.tau, rbd::TrajectoryTorques(chain.model, held.q, held.qd, held.qdd));
@@ -658,6 +761,7 @@ LotoResult RunIdentifyLoto(const IdentifyConfig& config) {
   for (const LotoFold& f : result.folds) {
     folds.push_back({{"file", f.file},
                      {"filter_hz", f.filter_hz},
+                     {"kinematics_delay", f.kinematics_delay},
                      {"identified", stats::RegressionMetricsJson(f.identified)},
                      {"urdf", stats::RegressionMetricsJson(f.urdf)}});
   }

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <vector>
@@ -123,7 +124,7 @@ void WriteModelFile(const std::filesystem::path& path, const ModelFile& model) {
     H5Writer w(tmp, path);
     w.SetAttribute("/", "format", std::string(kModelFormat));
     w.SetAttribute("/", "format_version",
-                   std::int64_t{model.documents.empty() ? 2 : kModelFormatVersion});
+                   std::int64_t{std::max(model.documents.empty() ? 2 : 3, model.format_version)});
     w.SetAttribute("/", "kind", model.kind);
     w.SetAttribute("/", "architecture", model.architecture.dump());
     w.SetAttribute("/", "provenance", model.provenance.dump());
@@ -172,6 +173,7 @@ ModelFile ReadModelFile(const std::filesystem::path& path) {
   }
   ModelFile m;
   m.path = path;
+  m.format_version = static_cast<int>(version);
   m.kind = r.StringAttribute("/", "kind");
   try {
     m.architecture = nlohmann::json::parse(r.StringAttribute("/", "architecture"));

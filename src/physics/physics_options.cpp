@@ -40,6 +40,9 @@ bool PhysicsOptions::IsValid(std::string* error) const {
   if (!(dt >= 0.0) || !std::isfinite(dt)) {
     return fail(fmt::format("physics: dt = {} must be finite and >= 0", dt));
   }
+  if (!std::isfinite(kinematics_delay)) {
+    return fail(fmt::format("physics: kinematics_delay = {} must be finite", kinematics_delay));
+  }
   if (!qdd.empty() && filter_hz > 0.0) {
     return fail("physics: filter_hz applies to estimated q̈; with qdd columns leave it 0");
   }
@@ -47,9 +50,10 @@ bool PhysicsOptions::IsValid(std::string* error) const {
 }
 
 nlohmann::json PhysicsOptions::ToJson() const {
-  return {{"urdf", urdf}, {"base", base}, {"tip", tip},      {"parameters", parameters},
-          {"q", q},       {"qd", qd},     {"qdd", qdd},      {"filter_hz", filter_hz},
-          {"dt", dt},     {"tau", tau},   {"column", column}};
+  return {
+      {"urdf", urdf}, {"base", base}, {"tip", tip},       {"parameters", parameters},
+      {"q", q},       {"qd", qd},     {"qdd", qdd},       {"filter_hz", filter_hz},
+      {"dt", dt},     {"tau", tau},   {"column", column}, {"kinematics_delay", kinematics_delay}};
 }
 
 PhysicsOptions PhysicsOptions::FromJson(const nlohmann::json& j, const std::string& where) {
@@ -66,6 +70,7 @@ PhysicsOptions PhysicsOptions::FromJson(const nlohmann::json& j, const std::stri
     o.filter_hz = j.at("filter_hz").get<double>();
     o.dt = j.at("dt").get<double>();
     o.column = j.at("column").get<std::string>();
+    o.kinematics_delay = j.value("kinematics_delay", 0.0);  // models before it: none
   } catch (const nlohmann::json::exception& e) {
     throw Error(fmt::format("{}: damaged physics description ({})", where, e.what()));
   }

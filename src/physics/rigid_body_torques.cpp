@@ -67,34 +67,48 @@ std::string RigidBodyTorques::ModelDescription() const {
 }
 
 std::string RigidBodyTorques::AccelerationDescription() const {
-  if (!options_.qdd.empty()) return "the columns " + options_.qdd;
-  return data::DescribeAccelerationEstimate(options_.qd, options_.filter_hz);
+  const std::string delay = options_.kinematics_delay != 0.0
+                                ? fmt::format("; kinematics read {:g} s later than the torques",
+                                              options_.kinematics_delay)
+                                : std::string();
+  if (!options_.qdd.empty()) return "the columns " + options_.qdd + delay;
+  return data::DescribeAccelerationEstimate(options_.qd, options_.filter_hz) + delay;
 }
 
 Eigen::MatrixXd RigidBodyTorques::Compute(const data::Trajectory& t) const {
-  const Eigen::MatrixXd q = data::JointColumns(t, options_.q, joints_);
-  const Eigen::MatrixXd qd = data::JointColumns(t, options_.qd, joints_);
+  Eigen::MatrixXd q = data::JointColumns(t, options_.q, joints_);
+  Eigen::MatrixXd qd = data::JointColumns(t, options_.qd, joints_);
+  const bool estimate = options_.qdd.empty();
+  const double dt = options_.dt > 0.0 ? options_.dt : t.dt;
+  if ((estimate || options_.kinematics_delay != 0.0) && !(dt > 0.0)) {
+    throw Error(t.source + ": the sampling period is unknown, so " +
+                (estimate ? "q̈ cannot be estimated" : "the kinematics delay cannot be applied") +
+                "; give it (dynid rbd --dt, data.dt in a training config)");
+  }
+  if ((estimate || options_.kinematics_delay != 0.0) && options_.dt > 0.0 && t.dt > 0.0 &&
+      std::abs(t.dt / options_.dt - 1.0) > kRateTolerance) {
+    throw Error(fmt::format(
+        "{}: sampled every {:g} s; the model's rigid-body part was made for {:g} s (more than "
+        "{:g}% apart: another rate)",
+        t.source, t.dt, options_.dt, 100.0 * kRateTolerance));
+  }
   Eigen::MatrixXd qdd;
-  if (!options_.qdd.empty()) {
+  if (!estimate) {
     qdd = data::JointColumns(t, options_.qdd, joints_);
   } else {
-    const double dt = options_.dt > 0.0 ? options_.dt : t.dt;
-    if (!(dt > 0.0)) {
-      throw Error(t.source +
-                  ": the sampling period is unknown, so q̈ cannot be estimated; give it (dynid "
-                  "rbd --dt, data.dt in a training config)");
-    }
-    if (options_.dt > 0.0 && t.dt > 0.0 && std::abs(t.dt / options_.dt - 1.0) > kRateTolerance) {
-      throw Error(fmt::format(
-          "{}: sampled every {:g} s; the model's rigid-body part was made for {:g} s (more than "
-          "{:g}% apart: another rate)",
-          t.source, t.dt, options_.dt, 100.0 * kRateTolerance));
-    }
     try {
       qdd = data::EstimateAcceleration(qd, dt, options_.filter_hz);
     } catch (const Error& e) {
       throw Error(t.source + ": " + e.what());
     }
+  }
+  if (options_.kinematics_delay != 0.0) {
+    // q̈ estimated before the shift, as dynid identify does (the filter and the difference see
+    // the recording's own rows).
+    const double shift = options_.kinematics_delay / dt;
+    q = data::ReadAhead(q, shift);
+    qd = data::ReadAhead(qd, shift);
+    qdd = data::ReadAhead(qdd, shift);
   }
   return parameters_
              ? rbd::TrajectoryTorques(model_, parameters_->layout, parameters_->pi, q, qd, qdd)

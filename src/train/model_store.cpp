@@ -202,6 +202,7 @@ io::ModelFile ToModelFile(const TrainedModel& m) {
     if (!m.physics->options().parameters.empty()) {
       f.documents[kParametersDocument] = m.physics->options().parameters_text;
     }
+    if (m.physics->options().kinematics_delay != 0.0) f.format_version = 4;
   }
   if (!m.envelope.empty()) f.documents[kEnvelopeDocument] = EnvelopeDocument(m.envelope);
   if (m.network) {

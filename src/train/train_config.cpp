@@ -318,6 +318,7 @@ physics::PhysicsOptions PhysicsFromConfig(io::Config& c, const TrainConfig& t) {
   p.qdd = c.GetString("physics.qdd", p.qdd);
   p.tau = c.GetString("physics.tau", p.tau);
   p.filter_hz = c.GetDouble("physics.filter_hz", p.filter_hz);
+  p.kinematics_delay = c.GetDouble("physics.kinematics_delay", p.kinematics_delay);
   p.column = c.GetString("physics.column", p.column);
   if (t.model.configuration == ModelConfiguration::kNid) {
     throw Error(fmt::format(

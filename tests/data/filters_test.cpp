@@ -158,6 +158,30 @@ TEST(FiltersTest, CentralDifferenceAtTimesFollowsTheFormula) {
   }
 }
 
+// Row s of ReadAhead(x, d) is x at s + d: whole rows for integer d, the linear interpolation
+// between neighbours for a fractional one, the end rows held past either end.
+TEST(FiltersTest, ReadAheadInterpolatesAndHoldsTheEnds) {
+  Eigen::MatrixXd x(5, 2);
+  x << 0, 10, 1, 20, 4, 30, 9, 40, 16, 50;
+  Eigen::MatrixXd two(5, 2);
+  two << 4, 30, 9, 40, 16, 50, 16, 50, 16, 50;
+  EXPECT_EQ(ReadAhead(x, 2.0), two);
+  Eigen::MatrixXd back(5, 2);
+  back << 0, 10, 0, 10, 0, 10, 1, 20, 4, 30;
+  EXPECT_EQ(ReadAhead(x, -2.0), back);
+  Eigen::MatrixXd half(5, 2);
+  half << 0.5, 15, 2.5, 25, 6.5, 35, 12.5, 45, 16, 50;
+  EXPECT_EQ(ReadAhead(x, 0.5), half);
+  Eigen::MatrixXd quarter_back(5, 2);
+  quarter_back << 0, 10, 0.75, 17.5, 3.25, 27.5, 7.75, 37.5, 14.25, 47.5;
+  EXPECT_EQ(ReadAhead(x, -1.25),
+            (Eigen::MatrixXd(5, 2) << 0, 10, 0, 10, 0.75, 17.5, 3.25, 27.5, 7.75, 37.5).finished());
+  EXPECT_EQ(ReadAhead(x, -0.25), quarter_back);
+  EXPECT_EQ(ReadAhead(x, 0.0), x);
+  EXPECT_EQ(ReadAhead(x, 99.0).row(0), x.row(4));
+  EXPECT_THROW(ReadAhead(x, std::nan("")), Error);
+}
+
 TEST(FiltersTest, DifferenceErrors) {
   try {
     CentralDifference(Eigen::Vector2d(1, 2), 0.1);

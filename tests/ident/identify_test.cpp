@@ -385,7 +385,9 @@ class ChainIdentifyTest : public ::testing::Test {
   static constexpr double kFc[3] = {0.4, 0.3, 0.2}, kFv[3] = {0.5, 0.4, 0.1},
                           kOffset[3] = {0.1, -0.2, 0.05}, kSpring = 15.0;
 
-  void WriteRecording(const fs::path& path, unsigned seed) {
+  // torque_lead > 0: the kinematics are recorded torque_lead ms later than the torques, i.e.
+  // row k holds the torque of sample k + torque_lead (kinematics_delay = torque_lead ms).
+  void WriteRecording(const fs::path& path, unsigned seed, int torque_lead = 0) {
     JointLimits limits;
     limits.q_min = model_.LowerLimits();
     limits.q_max = model_.UpperLimits();
@@ -400,15 +402,17 @@ class ChainIdentifyTest : public ::testing::Test {
     rbd::Data data(truth_);
     std::ofstream out(path);
     out << "t,ang_j1,ang_j2,ang_j3,vel_j1,vel_j2,vel_j3,torq_j1,torq_j2,torq_j3\n";
-    for (Eigen::Index k = 0; k < s.t.size(); ++k) {
-      const Eigen::VectorXd q = s.q.row(k).transpose(), qd = s.qd.row(k).transpose(),
-                            qdd = s.qdd.row(k).transpose();
-      Eigen::VectorXd tau = rbd::Rnea(truth_, data, q, qd, qdd);
+    for (Eigen::Index k = 0; k + torque_lead < s.t.size(); ++k) {
+      const Eigen::VectorXd q = s.q.row(k).transpose(), qd = s.qd.row(k).transpose();
+      const Eigen::Index at = k + torque_lead;  // the sample whose torque row k holds
+      const Eigen::VectorXd q_at = s.q.row(at).transpose(), qd_at = s.qd.row(at).transpose(),
+                            qdd_at = s.qdd.row(at).transpose();
+      Eigen::VectorXd tau = rbd::Rnea(truth_, data, q_at, qd_at, qdd_at);
       for (int j = 0; j < 3; ++j) {
-        tau(j) +=
-            kFc[j] * (qd(j) > 0 ? 1.0 : (qd(j) < 0 ? -1.0 : 0.0)) + kFv[j] * qd(j) + kOffset[j];
+        tau(j) += kFc[j] * (qd_at(j) > 0 ? 1.0 : (qd_at(j) < 0 ? -1.0 : 0.0)) + kFv[j] * qd_at(j) +
+                  kOffset[j];
       }
-      tau(1) += kSpring * q(1);
+      tau(1) += kSpring * q_at(1);
       out << fmt::format("{:.17g}", s.t(k));
       for (const Eigen::VectorXd* v : {&q, &qd, static_cast<const Eigen::VectorXd*>(&tau)}) {
         for (int j = 0; j < 3; ++j) out << fmt::format(",{:.17g}", (*v)(j));
@@ -608,6 +612,59 @@ TEST_F(ChainIdentifyTest, FilterChoicesKeepTheCutOffOfTheBestLeastSquaresFit) {
   EXPECT_NE(loto.report.find("run_a.csv: filter_hz 0 chosen"), std::string::npos);
 }
 
+// kinematics_delay_choices: recordings whose kinematics come 3 ms after their torques fit
+// exactly at 0.003 s and not at 0 or the other candidates; the validation file and each LOTO fold
+// are read with the delay, and `dynid rbd --kinematics-delay` replays the fit.
+TEST_F(ChainIdentifyTest, KinematicsDelayChoiceFindsTheRecordingsLag) {
+  for (const auto& [name, seed] :
+       {std::pair<const char*, unsigned>{"run_a.csv", 1}, {"run_b.csv", 2}, {"valid.csv", 3}}) {
+    WriteRecording(dir_ / "data" / name, seed, /*torque_lead=*/3);
+  }
+  std::string text = kChainConfig;
+  text.replace(text.find("files = [\"run_*.csv\"]"), 21,
+               "files = [\"run_*.csv\"]\nkinematics_delay_choices = [0, 0.003, -0.003, 0.006]");
+  text += "[output]\nparams = \"params.json\"\n";
+  const IdentifyConfig config = LoadIdentifyConfig(WriteConfig(text));
+  EXPECT_EQ(config.kinematics_delay_choices, (std::vector<double>{0, 0.003, -0.003, 0.006}));
+  const IdentifyResult chosen = RunIdentify(config);
+  EXPECT_EQ(chosen.json["kinematics_delay"], 0.003);
+  const nlohmann::json& rmse = chosen.json["delay_selection"]["ols_rmse"];
+  for (const char* other : {"0", "-0.003", "0.006"}) {
+    EXPECT_GT(rmse[other].get<double>(), 100.0 * rmse["0.003"].get<double>()) << other;
+  }
+  EXPECT_NE(chosen.report.find("kinematics_delay 0.003 s chosen (OLS training RMSE per delay: "
+                               "0 s "),
+            std::string::npos)
+      << chosen.report;
+  EXPECT_GT(chosen.json["r2"].get<double>(), 1.0 - 1e-6);
+  EXPECT_GT(chosen.chain.validation_metrics.r2_global, 1.0 - 1e-6);
+
+  int status = 0;
+  auto rbd_mae = [&](double delay) {
+    const std::string out = Run(
+        fmt::format("'{}' rbd --urdf '{}' --base base --tip tool --data '{}' --params '{}' "
+                    "--kinematics-delay {} --json 2>/dev/null",
+                    DYNID_CLI_PATH, (dir_ / "arm3.urdf").string(),
+                    (dir_ / "data" / "valid.csv").string(), (dir_ / "params.json").string(), delay),
+        &status);
+    EXPECT_EQ(status, 0) << out;
+    return nlohmann::json::parse(out)["mae_mean"].get<double>();
+  };
+  const double replayed = rbd_mae(0.003), aligned = rbd_mae(0.0);
+  EXPECT_GT(aligned, 20.0 * replayed) << replayed << " " << aligned;
+
+  text.replace(text.find("files = [\"run_*.csv\"]"), 21, "files = [\"*.csv\"]");
+  const LotoResult loto = RunIdentifyLoto(LoadIdentifyConfig(WriteConfig(text)));
+  ASSERT_EQ(loto.folds.size(), 3u);
+  for (const LotoFold& f : loto.folds) {
+    EXPECT_EQ(f.kinematics_delay, 0.003) << f.file;
+    EXPECT_GT(f.identified.r2_global, 1.0 - 1e-6) << f.file;
+  }
+  EXPECT_NE(loto.report.find("run_b.csv: kinematics_delay 0.003 s chosen"), std::string::npos)
+      << loto.report;
+  EXPECT_EQ(loto.json["folds"][0]["kinematics_delay"], 0.003);
+}
+
 TEST_F(ChainIdentifyTest, LeaveOneTrajectoryOutBeatsTheUrdfModel) {
   std::string text = kChainConfig;
   text.replace(text.find("files = [\"run_*.csv\"]"), 21, "files = [\"*.csv\"]");
@@ -647,6 +704,8 @@ TEST_F(ChainIdentifyTest, BadInputMessages) {
   expect_error("[data]\n", "[data]\nfilter_hz_choices = [5.0, -1.0]\n",
                ":8:21: key 'data.filter_hz_choices': cut-offs must be finite and non-negative, "
                "got -1");
+  expect_error("[data]\n", "[data]\nkinematics_delay_choices = [0.01]\n",
+               ":8:28: key 'data.kinematics_delay_choices' needs at least 2 delays");
   expect_error("method = \"ols\"", "method = \"svd\"",
                ":14:10: key 'solver.method' is 'svd', expected one of: ols, wls, ceres, "
                "consistent");

@@ -76,6 +76,14 @@ TEST_F(ModelFileTest, DocumentsRoundTripAndRaiseTheVersion) {
   EXPECT_EQ(H5Reader(with).IntAttribute("/", "format_version"), 3);
   const ModelFile back = ReadModelFile(with);
   EXPECT_EQ(back.documents, m.documents);
+  EXPECT_EQ(back.format_version, 3);
+  // A model that asks for a newer version (a [physics] part with a kinematics delay) gets it.
+  const fs::path four = dir_ / "four.h5";
+  m.format_version = 4;
+  WriteModelFile(four, m);
+  EXPECT_EQ(H5Reader(four).IntAttribute("/", "format_version"), 4);
+  EXPECT_EQ(ReadModelFile(four).documents, back.documents);
+  m.format_version = 0;
   EXPECT_TRUE(ReadModelFile(plain).documents.empty());
   m.documents = {{"bad/name", "x"}};
   EXPECT_THROW(WriteModelFile(dir_ / "bad.h5", m), Error);
@@ -111,7 +119,7 @@ TEST_F(ModelFileTest, BadFilesAreRejectedClearly) {
   }
   EXPECT_EQ(
       ErrorMessage([&] { ReadModelFile(newer); }),
-      newer.string() + ": model format version 99 is not supported (this dynid reads 1 to 3)");
+      newer.string() + ": model format version 99 is not supported (this dynid reads 1 to 4)");
 
   // Truncated at every tenth of its length: always a clean error, never a crash.
   for (int tenth = 1; tenth < 10; ++tenth) {

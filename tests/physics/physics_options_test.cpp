@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -61,6 +63,8 @@ TEST(PhysicsOptionsTest, IsValidSaysWhatIsWrong) {
          o->filter_hz = 5.0;
        },
        "physics: filter_hz applies to estimated q̈; with qdd columns leave it 0"},
+      {[](PhysicsOptions* o) { o->kinematics_delay = std::nan(""); },
+       "physics: kinematics_delay = nan must be finite"},
       {[](PhysicsOptions* o) { o->qdd = "acc_{joint}"; }, "valid"},
   };
   for (const auto& [change, message] : cases) {
@@ -75,6 +79,7 @@ TEST(PhysicsOptionsTest, OptionsRoundTripThroughJson) {
   o.parameters = "p.json";
   o.filter_hz = 7.5;
   o.column = "rbd_{joint}";
+  o.kinematics_delay = -0.015;
   const PhysicsOptions back = PhysicsOptions::FromJson(o.ToJson(), "m.h5");
   EXPECT_EQ(back.ToJson(), o.ToJson());
   EXPECT_EQ(back.filter_hz, 7.5);
@@ -87,6 +92,9 @@ TEST(PhysicsOptionsTest, OptionsRoundTripThroughJson) {
   nlohmann::json old = o.ToJson();
   old.erase("tau");
   EXPECT_EQ(PhysicsOptions::FromJson(old, "m.h5").tau, "torq_{joint}");
+  EXPECT_EQ(back.kinematics_delay, -0.015);
+  old.erase("kinematics_delay");  // models before it: aligned
+  EXPECT_EQ(PhysicsOptions::FromJson(old, "m.h5").kinematics_delay, 0.0);
 }
 
 TEST(PhysicsOptionsTest, LoadPhysicsFilesReadsTheTextsAndNamesMissingOnes) {

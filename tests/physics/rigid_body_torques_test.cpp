@@ -150,6 +150,50 @@ TEST(RigidBodyTorquesTest, AddColumnsReplacesColumnsOfTheSameName) {
   }
 }
 
+// kinematics_delay: τ_RBD of row k is computed from the kinematics of row k + delay/dt (whole
+// rows for 0.02 s at 100 Hz, the mean of two rows for 0.005 s; the last rows hold the last).
+TEST(RigidBodyTorquesTest, KinematicsDelayReadsTheKinematicsLater) {
+  PhysicsOptions o = Baxter();
+  o.qdd = "acc_{joint}";
+  const RigidBodyTorques aligned(o);
+  const data::Trajectory t = SineTrajectory(aligned.joints(), 50);
+  const Eigen::MatrixXd tau = aligned.Compute(t);
+  o.kinematics_delay = 0.02;
+  const RigidBodyTorques late(o);
+  const Eigen::MatrixXd two_rows = late.Compute(t);
+  EXPECT_EQ(two_rows.topRows(48), tau.bottomRows(48));
+  EXPECT_EQ(two_rows.row(48), tau.row(49));
+  EXPECT_EQ(two_rows.row(49), tau.row(49));
+  EXPECT_THAT(late.AccelerationDescription(),
+              HasSubstr("; kinematics read 0.02 s later than the torques"));
+  o.kinematics_delay = -0.005;
+  const Eigen::MatrixXd half_back = RigidBodyTorques(o).Compute(t);
+  rbd::Data d(aligned.model());
+  const Eigen::VectorXd x = 0.5 * (t.values.row(9) + t.values.row(10)).transpose();
+  EXPECT_LT((half_back.row(10).transpose() -
+             rbd::Rnea(aligned.model(), d, x.segment(0, 7), x.segment(7, 7), x.segment(14, 7)))
+                .cwiseAbs()
+                .maxCoeff(),
+            1e-12);
+  EXPECT_EQ(half_back.row(0), tau.row(0));
+  // Estimated q̈ is differentiated before the shift, from the recording's own rows.
+  PhysicsOptions e = Baxter();
+  e.filter_hz = 10.0;
+  const Eigen::MatrixXd estimated = RigidBodyTorques(e).Compute(t);
+  e.kinematics_delay = 0.01;
+  EXPECT_EQ(RigidBodyTorques(e).Compute(t).topRows(49), estimated.bottomRows(49));
+  data::Trajectory unknown = t;
+  unknown.dt = 0.0;
+  try {
+    late.Compute(unknown);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& error) {
+    EXPECT_THAT(std::string(error.what()),
+                HasSubstr("sine.csv: the sampling period is unknown, so the kinematics delay "
+                          "cannot be applied"));
+  }
+}
+
 TEST(RigidBodyTorquesTest, ErrorsNameTheFileAndTheProblem) {
   const std::filesystem::path dir = test_support::FreshTestDir("dynid_physics");
   auto expect_error = [](const std::function<void()>& f, const std::string& message) {

@@ -230,6 +230,51 @@ TEST_F(PhysicsModelTest, PredictsFromQAndQdAloneAsTheColumnFedModel) {
   EXPECT_EQ(r.exit_code, 0) << r.out;  // without the flag it evaluates as before
 }
 
+// physics.kinematics_delay: the model reads the kinematics that much later for its τ_RBD, as
+// `dynid rbd --kinematics-delay` does for the columns, so the two models predict the same; the
+// model file is format version 4, which a dynid that does not know the delay refuses.
+TEST_F(PhysicsModelTest, KinematicsDelayModelEqualsTheColumnFedOne) {
+  test_support::CliRun r =
+      RunDynid("rbd --urdf '" + BaxterUrdf() + "' --data " + Path("data") + " --out " +
+               Path("fed") + " --filter-hz 10 --kinematics-delay 0.015");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  r = RunDynid("train --quiet --config " + Path("fed.toml") + " --out " + Path("run_fed"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  r = RunDynid("train --config " + Path("physics.toml") +
+               " --set physics.kinematics_delay=0.015 --out " + Path("run_phys"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("; kinematics read 0.015 s later than the torques"));
+  r = RunDynid("predict --model " + Path("run_phys/model.h5") + " --data " + Path("data/f2.csv") +
+               " --out " + Path("phys.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  r = RunDynid("predict --model " + Path("run_fed/model.h5") + " --data " + Path("fed/f2.csv") +
+               " --out " + Path("fed.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const Eigen::MatrixXd phys = PredictionValues(dir_ / "phys.csv");
+  const Eigen::MatrixXd fed = PredictionValues(dir_ / "fed.csv");
+  ASSERT_EQ(phys.rows(), 394);
+  ASSERT_EQ(phys.rows(), fed.rows());
+  EXPECT_LT((phys - fed).cwiseAbs().maxCoeff(), 1e-5);
+  // Not the aligned model's τ_RBD: the columns of `dynid rbd` without the delay differ.
+  r = RunDynid("rbd --urdf '" + BaxterUrdf() + "' --data " + Path("data/f2.csv") + " --out " +
+               Path("aligned") + " --filter-hz 10");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const Eigen::MatrixXd aligned = PredictionValues(dir_ / "aligned" / "f2.csv");
+  const Eigen::MatrixXd late = PredictionValues(dir_ / "fed" / "f2.csv");
+  EXPECT_GT((aligned.rightCols(7) - late.rightCols(7)).cwiseAbs().maxCoeff(), 1e-2);
+
+  const io::ModelFile m = io::ReadModelFile(dir_ / "run_phys" / "model.h5");
+  EXPECT_EQ(m.format_version, 4);
+  EXPECT_EQ(m.architecture["physics"]["kinematics_delay"], 0.015);
+  EXPECT_EQ(io::ReadModelFile(dir_ / "run_fed" / "model.h5").format_version, 3);
+  // The exported code takes τ_RBD as inputs; export says how to compute them.
+  r = RunDynid("export --format c --model " + Path("run_phys/model.h5") + " --out " +
+               Path("model.h"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("its tau_rbd_{joint} inputs are the rigid-body torques of "));
+  EXPECT_THAT(r.out, HasSubstr("; kinematics read 0.015 s later than the torques"));
+}
+
 TEST_F(PhysicsModelTest, ConfigErrorsNameTheKey) {
   auto train = [&](const std::string& sets) {
     return RunDynid("train --quiet --config " + Path("physics.toml") + " " + sets + " --out " +

@@ -37,6 +37,12 @@ Eigen::VectorXd CentralDifferenceAtTimes(const Eigen::VectorXd& x, const Eigen::
 Eigen::MatrixXd EstimateAcceleration(const Eigen::Ref<const Eigen::MatrixXd>& qd, double dt,
                                      double filter_hz);
 
+// x read `samples` rows later: row s of the result is x at row s + samples, linearly
+// interpolated between rows (samples may be fractional or negative); rows that would read past
+// either end hold that end's row. Aligns signals recorded with a lag between them (the
+// kinematics delay of `dynid identify` and [physics] models, docs/identification.md).
+Eigen::MatrixXd ReadAhead(const Eigen::Ref<const Eigen::MatrixXd>& x, double samples);
+
 // How EstimateAcceleration computes q̈ from the columns `qd_pattern`, in words (for logs and
 // result files).
 std::string DescribeAccelerationEstimate(std::string_view qd_pattern, double filter_hz);

@@ -40,6 +40,15 @@ struct IdentifyConfig {
   // smallest residual RMS; with --loto, per fold on its training files. Given, it replaces
   // filter_hz; empty: filter_hz.
   std::vector<double> filter_hz_choices;
+  // [data] kinematics_delay [s]: how much later the q, q̇ columns are recorded than the torques
+  // they belong to (a sensor or logging latency). The torque of row s is fitted with the
+  // kinematics read kinematics_delay / dt rows later (data::ReadAhead); rows that would read past
+  // a file's end are dropped. Negative: the torques lag.
+  double kinematics_delay = 0.0;
+  // [data] kinematics_delay_choices: kinematics_delay is chosen among these [s] by the OLS fit,
+  // as filter_hz (after it, at the chosen cut-off; with --loto per fold). Replaces
+  // kinematics_delay; empty: kinematics_delay.
+  std::vector<double> kinematics_delay_choices;
   double dt = 0.0;                                     // [data] dt [s]; 0: the reader's estimate
   data::OnBadRow on_bad_row = data::OnBadRow::kError;  // [data] on_bad_row
   std::string params_out;  // [output] params: parameter file for `dynid rbd --params`
@@ -88,6 +97,7 @@ struct LotoFold {
   stats::RegressionMetrics identified;  // on the held-out file
   stats::RegressionMetrics urdf;        // the URDF-parameter RBD model on it
   double filter_hz = 0.0;               // the fold's q̈ cut-off (filter_hz_choices: its choice)
+  double kinematics_delay = 0.0;        // the fold's (kinematics_delay_choices: its choice)
 };
 struct LotoResult {
   std::vector<std::string> joints;

@@ -18,12 +18,15 @@
 namespace dynid::io {
 
 inline constexpr const char* kModelFormat = "dynid-model";
+// 4: version 3 whose [physics] part reads the kinematics later than the torques
+//    (kinematics_delay ≠ 0 in the architecture); written only by such models, so that an older
+//    dynid refuses them instead of computing τ_RBD without the delay.
 // 3: version 2 with /documents (texts the model computes with: a [physics] model's URDF and
 //    parameter file); written only by models that have documents, so that an older dynid
 //    refuses such a model instead of running it without its rigid-body part.
 // 2: checksummed (newest HDF5 format, Fletcher-32 datasets, fixed-length strings; h5_file.h).
 // 1 (no checksums) is still read.
-inline constexpr int kModelFormatVersion = 3;
+inline constexpr int kModelFormatVersion = 4;
 
 // Affine normalisation of columns: normalised = (x − offset) / scale, per column. z-score has
 // offset = mean, scale = std; min–max to [0, 1] offset = min, scale = max − min; to [−1, 1]
@@ -52,6 +55,9 @@ struct ModelFile {
   H5Precision precision = H5Precision::kFloat32;   // storage type of the weights
   // Texts the model needs to run (name → contents; names are [A-Za-z0-9_]), in /documents.
   std::map<std::string, std::string> documents;
+  // The format version to write: 0 for the lowest that holds the contents (2, or 3 with
+  // documents); a model whose meaning needs a newer reader sets it (4: see above).
+  int format_version = 0;
   nlohmann::json provenance;   // dynid version, config, seed, data files, metrics, time
   std::filesystem::path path;  // where it was read from (empty for a new one)
 

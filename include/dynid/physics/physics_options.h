@@ -30,6 +30,10 @@ struct PhysicsOptions {
   // period of its training data, so that a recording gives the same τ_RBD whether it is read
   // alone or in a folder (the reader's estimate from q, q̇ pools the files it reads together).
   double dt = 0.0;
+  // How much later the q, q̇ columns are recorded than the torques they belong to [s] (dynid
+  // identify's kinematics_delay): τ_RBD of row s is computed from the kinematics read
+  // kinematics_delay / dt rows later (data::ReadAhead; the last rows hold the last sample).
+  double kinematics_delay = 0.0;
   std::string column = "tau_rbd_{joint}";  // names of the computed columns
 
   bool IsValid(std::string* error) const;
