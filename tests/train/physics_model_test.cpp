@@ -341,6 +341,10 @@ TEST(RecommendedRouteTest, LeavesAModelThatRunsOnQQdTauRecordings) {
   ASSERT_TRUE(identify.contains("filter_selection")) << identify.dump();
   EXPECT_EQ(identify["filter_selection"]["ols_rmse"].size(), 7u);
   EXPECT_EQ(m.architecture["physics"]["filter_hz"], identify["filter_hz"]);
+  // So is the kinematics delay, among the default 7 (-10 to 20 ms).
+  ASSERT_TRUE(identify.contains("delay_selection")) << identify.dump();
+  EXPECT_EQ(identify["delay_selection"]["ols_rmse"].size(), 7u);
+  EXPECT_EQ(m.architecture["physics"]["kinematics_delay"], identify["kinematics_delay"]);
   // A held-out recording as released: q, q̇, τ only.
   const fs::path test_file = recordings / "Random_ang_vel_torq.csv";
   ASSERT_EQ(ReadFileText(test_file).find("tau_rbd"), std::string::npos);
@@ -382,6 +386,10 @@ TEST(RecommendedRouteTest, TrainsUnchangedOnAnotherRobot) {
                              "tool_tip --q 'q_{joint}' --qd 'qd_{joint}' --tau 'tau_{joint}' "
                              "--quiet --set training.epochs=3 2>&1");
   ASSERT_EQ(r.exit_code, 0) << r.out;
+  // The simulated torques belong to their own sample: no delay is found where there is none.
+  const nlohmann::json identify =
+      nlohmann::json::parse(ReadFileText(dir / "out" / "identify.json"));
+  EXPECT_EQ(identify["kinematics_delay"], 0.0) << identify["delay_selection"].dump();
   r = RunDynid("eval --json --model '" + (dir / "out" / "model.h5").string() + "' --data '" +
                (dir / "test").string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.out;
