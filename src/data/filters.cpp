@@ -290,7 +290,7 @@ Eigen::MatrixXd ReadAhead(const Eigen::Ref<const Eigen::MatrixXd>& x, double sam
   const Eigen::Index n = x.rows();
   Eigen::MatrixXd out(n, x.cols());
   if (n == 0) return out;
-  const double last = static_cast<double>(n - 1);
+  const auto last = static_cast<double>(n - 1);
   for (Eigen::Index s = 0; s < n; ++s) {
     const double at = std::clamp(static_cast<double>(s) + samples, 0.0, last);
     const auto lo = static_cast<Eigen::Index>(std::floor(at));

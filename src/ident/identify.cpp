@@ -546,6 +546,41 @@ nlohmann::json ChoiceJson(const char* key, const std::vector<double>& values, co
   return {{key, values[c.chosen]}, {"ols_rmse", rmse}};
 }
 
+// The full parameters of the fit, and the [output] files: the parameter file and the URDF
+// with the identified inertials.
+void WriteChainOutputs(const IdentifyConfig& config, IdentifyResult* result) {
+  const ChainModel& chain = *config.chain;
+  const bool consistent = config.chain_options.solver == ChainSolver::kConsistent;
+  result->full_parameters =
+      consistent ? result->chain.full_parameters
+                 : ClosestFullParameters(chain.base, result->chain.values,
+                                         rbd::DefaultParameters(chain.model, chain.layout),
+                                         PriorScales(chain.model, chain.layout));
+  if (!config.params_out.empty()) {
+    nlohmann::json file = ParameterFileJson(chain.layout, result->full_parameters);
+    file["note"] = consistent
+                       ? "physically consistent full parameters (dynid identify, solver.method = "
+                         "\"consistent\", docs/identification.md)"
+                       : "full parameters closest to the URDF's with the identified base "
+                         "parameters (dynid identify, docs/identification.md)";
+    io::WriteFileAtomic(config.params_out, file.dump(2) + "\n");
+    result->report += "wrote the full parameters to " + config.params_out + "\n";
+    result->json["params_file"] = config.params_out;
+  }
+  if (!config.urdf_out.empty()) {
+    const UrdfWriteBack back =
+        WriteBackInertials(ReadUrdfText(config.urdf), chain.model,
+                           result->full_parameters.head(chain.layout.num_inertial()), config.urdf);
+    io::WriteFileAtomic(config.urdf_out, back.xml);
+    result->warnings = back.warnings;
+    result->report += fmt::format("wrote {} with {} of {} links identified\n", config.urdf_out,
+                                  back.updated.size(), chain.nq());
+    result->json["urdf_file"] = config.urdf_out;
+    result->json["urdf_updated"] = back.updated;
+    result->json["warnings"] = back.warnings;
+  }
+}
+
 IdentifyResult RunChainIdentify(const IdentifyConfig& given) {
   const ChainModel& chain = *given.chain;
   const std::vector<double> hz = FilterCandidates(given);
@@ -598,35 +633,7 @@ IdentifyResult RunChainIdentify(const IdentifyConfig& given) {
   if (delays.size() > 1) {
     result.json["delay_selection"] = ChoiceJson("kinematics_delay", delays, delay_choice);
   }
-  const bool consistent = options.solver == ChainSolver::kConsistent;
-  result.full_parameters =
-      consistent ? s.full_parameters
-                 : ClosestFullParameters(chain.base, s.values,
-                                         rbd::DefaultParameters(chain.model, chain.layout),
-                                         PriorScales(chain.model, chain.layout));
-  if (!config.params_out.empty()) {
-    nlohmann::json file = ParameterFileJson(chain.layout, result.full_parameters);
-    file["note"] = consistent
-                       ? "physically consistent full parameters (dynid identify, solver.method = "
-                         "\"consistent\", docs/identification.md)"
-                       : "full parameters closest to the URDF's with the identified base "
-                         "parameters (dynid identify, docs/identification.md)";
-    io::WriteFileAtomic(config.params_out, file.dump(2) + "\n");
-    result.report += "wrote the full parameters to " + config.params_out + "\n";
-    result.json["params_file"] = config.params_out;
-  }
-  if (!config.urdf_out.empty()) {
-    const UrdfWriteBack back =
-        WriteBackInertials(ReadUrdfText(config.urdf), chain.model,
-                           result.full_parameters.head(chain.layout.num_inertial()), config.urdf);
-    io::WriteFileAtomic(config.urdf_out, back.xml);
-    result.warnings = back.warnings;
-    result.report += fmt::format("wrote {} with {} of {} links identified\n", config.urdf_out,
-                                 back.updated.size(), chain.nq());
-    result.json["urdf_file"] = config.urdf_out;
-    result.json["urdf_updated"] = back.updated;
-    result.json["warnings"] = back.warnings;
-  }
+  WriteChainOutputs(config, &result);
   return result;
 }
 
