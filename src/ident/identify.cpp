@@ -375,6 +375,24 @@ void LoadChainModel(io::Config* config, IdentifyConfig* out) {
   out->chain = std::move(section.chain);
 }
 
+// [data] filter_hz_choices, kinematics_delay_choices: absent (empty), or at least 2 finite
+// values (non-negative ones when asked).
+std::vector<double> Choices(io::Config* config, const char* key, const char* what,
+                            bool non_negative) {
+  if (!config->Has(key)) return {};
+  std::vector<double> values = config->GetDoubles(key, {});
+  if (values.size() < 2) {
+    throw Error(fmt::format("{}: key '{}' needs at least 2 {}", config->OriginOf(key), key, what));
+  }
+  for (double v : values) {
+    if (!std::isfinite(v) || (non_negative && v < 0.0)) {
+      throw Error(fmt::format("{}: key '{}': {} must be finite{}, got {}", config->OriginOf(key),
+                              key, what, non_negative ? " and non-negative" : "", v));
+    }
+  }
+  return values;
+}
+
 // [data] and [validation]: the recordings and their column patterns.
 void LoadChainData(io::Config* config, IdentifyConfig* out) {
   const std::string& source = out->source;
@@ -398,41 +416,17 @@ void LoadChainData(io::Config* config, IdentifyConfig* out) {
     throw Error(fmt::format("{}: key 'data.filter_hz' must be non-negative, got {}", source,
                             out->filter_hz));
   }
-  if (config->Has("data.filter_hz_choices")) {
-    // Replaces filter_hz (so that --set can turn a file's fixed cut-off into a choice).
-    out->filter_hz_choices = config->GetDoubles("data.filter_hz_choices", {});
-    if (out->filter_hz_choices.size() < 2) {
-      throw Error(fmt::format("{}: key 'data.filter_hz_choices' needs at least 2 cut-offs",
-                              config->OriginOf("data.filter_hz_choices")));
-    }
-    for (double hz : out->filter_hz_choices) {
-      if (!(hz >= 0.0) || !std::isfinite(hz)) {
-        throw Error(fmt::format(
-            "{}: key 'data.filter_hz_choices': cut-offs must be finite and non-negative, got {}",
-            config->OriginOf("data.filter_hz_choices"), hz));
-      }
-    }
-  }
+  // Each *_choices key replaces its single value (so that --set can turn a file's fixed value
+  // into a choice).
+  out->filter_hz_choices =
+      Choices(config, "data.filter_hz_choices", "cut-offs", /*non_negative=*/true);
   out->kinematics_delay = config->GetDouble("data.kinematics_delay", 0.0);
   if (!std::isfinite(out->kinematics_delay)) {
     throw Error(fmt::format("{}: key 'data.kinematics_delay' must be finite, got {}",
                             config->OriginOf("data.kinematics_delay"), out->kinematics_delay));
   }
-  if (config->Has("data.kinematics_delay_choices")) {
-    // Replaces kinematics_delay, as filter_hz_choices replaces filter_hz.
-    out->kinematics_delay_choices = config->GetDoubles("data.kinematics_delay_choices", {});
-    if (out->kinematics_delay_choices.size() < 2) {
-      throw Error(fmt::format("{}: key 'data.kinematics_delay_choices' needs at least 2 delays",
-                              config->OriginOf("data.kinematics_delay_choices")));
-    }
-    for (double d : out->kinematics_delay_choices) {
-      if (!std::isfinite(d)) {
-        throw Error(
-            fmt::format("{}: key 'data.kinematics_delay_choices': delays must be finite, got {}",
-                        config->OriginOf("data.kinematics_delay_choices"), d));
-      }
-    }
-  }
+  out->kinematics_delay_choices =
+      Choices(config, "data.kinematics_delay_choices", "delays", /*non_negative=*/false);
   if (config->Has("data.dt")) out->dt = Positive(config, "data.dt", 1.0);
   out->on_bad_row = NamedKey(config, "data.on_bad_row", data::OnBadRow::kError, data::kAllOnBadRows,
                              data::OnBadRowToString);

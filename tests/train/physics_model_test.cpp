@@ -103,6 +103,14 @@ threads = 1
   }
 
   std::string Path(const std::string& name) const { return "'" + (dir_ / name).string() + "'"; }
+  // `dynid predict --model M --data D --out O` (names in the test folder): O's values.
+  Eigen::MatrixXd Predict(const std::string& model, const std::string& data,
+                          const std::string& out) const {
+    const test_support::CliRun r = test_support::RunDynid(
+        "predict --model " + Path(model) + " --data " + Path(data) + " --out " + Path(out));
+    EXPECT_EQ(r.exit_code, 0) << r.out;
+    return data::ReadTextFile((dir_ / out).string(), {}, nullptr).values;
+  }
 
   fs::path dir_;
 };
@@ -126,14 +134,8 @@ TEST_F(PhysicsModelTest, PredictsFromQAndQdAloneAsTheColumnFedModel) {
 
   // The raw file has no τ_RBD column; the physics model computes it.
   ASSERT_EQ(ReadFileText(dir_ / "data" / "f2.csv").find("tau_rbd"), std::string::npos);
-  r = RunDynid("predict --model " + Path("run_phys/model.h5") + " --data " + Path("data/f2.csv") +
-               " --out " + Path("phys.csv"));
-  ASSERT_EQ(r.exit_code, 0) << r.out;
-  r = RunDynid("predict --model " + Path("run_fed/model.h5") + " --data " + Path("fed/f2.csv") +
-               " --out " + Path("fed.csv"));
-  ASSERT_EQ(r.exit_code, 0) << r.out;
-  const Eigen::MatrixXd phys = PredictionValues(dir_ / "phys.csv");
-  const Eigen::MatrixXd fed = PredictionValues(dir_ / "fed.csv");
+  const Eigen::MatrixXd phys = Predict("run_phys/model.h5", "data/f2.csv", "phys.csv");
+  const Eigen::MatrixXd fed = Predict("run_fed/model.h5", "fed/f2.csv", "fed.csv");
   ASSERT_EQ(phys.rows(), 394);
   ASSERT_EQ(phys.rows(), fed.rows());
   ASSERT_EQ(phys.cols(), fed.cols());
@@ -244,14 +246,8 @@ TEST_F(PhysicsModelTest, KinematicsDelayModelEqualsTheColumnFedOne) {
                " --set physics.kinematics_delay=0.015 --out " + Path("run_phys"));
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_THAT(r.out, HasSubstr("; kinematics read 0.015 s later than the torques"));
-  r = RunDynid("predict --model " + Path("run_phys/model.h5") + " --data " + Path("data/f2.csv") +
-               " --out " + Path("phys.csv"));
-  ASSERT_EQ(r.exit_code, 0) << r.out;
-  r = RunDynid("predict --model " + Path("run_fed/model.h5") + " --data " + Path("fed/f2.csv") +
-               " --out " + Path("fed.csv"));
-  ASSERT_EQ(r.exit_code, 0) << r.out;
-  const Eigen::MatrixXd phys = PredictionValues(dir_ / "phys.csv");
-  const Eigen::MatrixXd fed = PredictionValues(dir_ / "fed.csv");
+  const Eigen::MatrixXd phys = Predict("run_phys/model.h5", "data/f2.csv", "phys.csv");
+  const Eigen::MatrixXd fed = Predict("run_fed/model.h5", "fed/f2.csv", "fed.csv");
   ASSERT_EQ(phys.rows(), 394);
   ASSERT_EQ(phys.rows(), fed.rows());
   EXPECT_LT((phys - fed).cwiseAbs().maxCoeff(), 1e-5);
