@@ -10,7 +10,6 @@
 #include "command.h"
 #include "dynid/core/error.h"
 #include "dynid/runtime/export.h"
-#include "dynid/train/model_store.h"
 
 namespace dynid::cli {
 namespace {
@@ -30,16 +29,10 @@ void RunExport(const ExportArgs& a) {
   o.name = a.name;
   std::string error;
   if (!o.IsValid(&error)) throw Error("--name: " + error);
-  runtime::ExportModelFile(a.model, a.out, o);
+  const runtime::ExportSummary summary = runtime::ExportModelFile(a.model, a.out, o);
   Print(fmt::format("wrote {} ({})\n", a.out, runtime::ExportFormatToString(o.format)));
-  // The exported code takes τ_RBD as inputs (docs/export.md): say how the model computed them,
-  // so that the controller computes the same (with a kinematics delay: from later kinematics).
-  const train::TrainedModel model = train::LoadTrainedModel(a.model);
-  if (model.physics) {
-    Print(fmt::format("its {} inputs are the rigid-body torques of {}; qdd: {}\n",
-                      model.physics->options().column, model.physics->ModelDescription(),
-                      model.physics->AccelerationDescription()));
-  }
+  // The exported code takes τ_RBD as inputs (docs/export.md): the controller computes the same.
+  if (!summary.rigid_body.empty()) Print(summary.rigid_body + "\n");
 }
 
 void SetupExportCommand(CLI::App& app) {

@@ -282,8 +282,12 @@ ChainSamples ConcatenateAll(const ChainFiles& files) {
 // kinematics_delay of IdentifyConfig), the rows that would read past its end dropped.
 ChainFiles Delayed(const ChainFiles& files, double delay) {
   if (delay == 0.0) return files;
-  ChainFiles out = files;
-  for (size_t i = 0; i < out.samples.size(); ++i) {
+  ChainFiles out;
+  out.names = files.names;
+  out.dt = files.dt;
+  out.dropped_rows = files.dropped_rows;
+  out.samples.reserve(files.samples.size());
+  for (size_t i = 0; i < files.samples.size(); ++i) {
     const double dt = files.dt[i];
     if (!(dt > 0.0)) {
       throw Error(fmt::format(
@@ -292,7 +296,7 @@ ChainFiles Delayed(const ChainFiles& files, double delay) {
           files.names[i], delay));
     }
     const double shift = delay / dt;
-    ChainSamples& s = out.samples[i];
+    const ChainSamples& s = files.samples[i];
     const Eigen::Index n = s.q.rows();
     // Rows whose kinematics would be read past an end (up to rounding of shift).
     const auto drop = static_cast<Eigen::Index>(std::ceil(std::abs(shift) - 1e-9));
@@ -302,10 +306,10 @@ ChainFiles Delayed(const ChainFiles& files, double delay) {
     }
     const Eigen::Index keep = n - drop;
     const Eigen::Index first = shift > 0.0 ? 0 : drop;
-    s.q = data::ReadAhead(s.q, shift).middleRows(first, keep).eval();
-    s.qd = data::ReadAhead(s.qd, shift).middleRows(first, keep).eval();
-    s.qdd = data::ReadAhead(s.qdd, shift).middleRows(first, keep).eval();
-    s.tau = s.tau.middleRows(first, keep).eval();
+    out.samples.push_back({data::ReadAhead(s.q, shift).middleRows(first, keep),
+                           data::ReadAhead(s.qd, shift).middleRows(first, keep),
+                           data::ReadAhead(s.qdd, shift).middleRows(first, keep),
+                           s.tau.middleRows(first, keep)});
   }
   return out;
 }
@@ -505,17 +509,32 @@ struct OlsChoice {
   std::vector<double> rmse;
 };
 
-// samples(i): candidate i's samples; made one at a time, so that only one is held.
-template <class Samples>
-OlsChoice ChooseByOls(const ChainModel& chain, size_t count, Samples samples) {
+// samples(i): candidate i's samples; made one at a time, so that only one is held. known(i):
+// candidate i's RMSE when an earlier choice has fitted the same samples (the aligned candidate
+// of the delays is the chosen cut-off's), else a negative number.
+template <class Samples, class Known>
+OlsChoice ChooseByOls(const ChainModel& chain, size_t count, Samples samples, Known known) {
   OlsChoice c;
   ChainIdentificationOptions ols;
   ols.solver = ChainSolver::kOrdinary;
   for (size_t i = 0; i < count; ++i) {
-    c.rmse.push_back(count == 1 ? 0.0 : IdentifyChain(chain, ols, samples(i)).fit.rmse);
+    const double k = count == 1 ? 0.0 : known(i);
+    c.rmse.push_back(k >= 0.0 ? k : IdentifyChain(chain, ols, samples(i)).fit.rmse);
     if (c.rmse[i] < c.rmse[c.chosen]) c.chosen = i;
   }
   return c;
+}
+
+template <class Samples>
+OlsChoice ChooseByOls(const ChainModel& chain, size_t count, Samples samples) {
+  return ChooseByOls(chain, count, samples, [](size_t) { return -1.0; });
+}
+
+// For the delay choice after a cut-off choice: the RMSE of delay 0, which that choice fitted.
+auto AlignedRmse(const std::vector<double>& delays, size_t filter_count, const OlsChoice& filter) {
+  return [&delays, filter_count, &filter](size_t i) {
+    return delays[i] == 0.0 && filter_count > 1 ? filter.rmse[filter.chosen] : -1.0;
+  };
 }
 
 std::string FilterChoiceLine(const std::vector<double>& hz, const OlsChoice& c) {
@@ -594,7 +613,8 @@ IdentifyResult RunChainIdentify(const IdentifyConfig& given) {
   // one per pair; the two act on different things, q̈'s noise and the rows' alignment).
   const std::vector<double> delays = DelayCandidates(given);
   const OlsChoice delay_choice = ChooseByOls(
-      chain, delays.size(), [&](size_t i) { return ConcatenateAll(Delayed(train, delays[i])); });
+      chain, delays.size(), [&](size_t i) { return ConcatenateAll(Delayed(train, delays[i])); },
+      AlignedRmse(delays, hz.size(), choice));
   config.kinematics_delay = delays[delay_choice.chosen];
   config.kinematics_delay_choices.clear();
   const ChainSamples samples = config.kinematics_delay == 0.0
@@ -681,9 +701,10 @@ LotoFold LotoFoldWithout(const IdentifyConfig& config, const std::vector<double>
   fold.filter_hz = hz[choice.chosen];
   // The delay at the fold's cut-off, on its training files too (as RunChainIdentify).
   const std::vector<double> delays = DelayCandidates(config);
-  const OlsChoice delay_choice = ChooseByOls(chain, delays.size(), [&](size_t i) {
-    return without_k(Delayed(read[choice.chosen], delays[i]));
-  });
+  const OlsChoice delay_choice = ChooseByOls(
+      chain, delays.size(),
+      [&](size_t i) { return without_k(Delayed(read[choice.chosen], delays[i])); },
+      AlignedRmse(delays, hz.size(), choice));
   if (delays.size() > 1) *choices += fold.file + ": " + DelayChoiceLine(delays, delay_choice);
   fold.kinematics_delay = delays[delay_choice.chosen];
   const ChainFiles files = Delayed(read[choice.chosen], fold.kinematics_delay);

@@ -956,14 +956,25 @@ ModelData ToModelData(const train::TrainedModel& model) {
   return d;
 }
 
-ModelData LoadModelData(const std::filesystem::path& model_file) {
+namespace {
+
+// f() with its errors prefixed by the model file's name (unless they start with it).
+template <class F>
+auto NamingTheFile(const std::filesystem::path& model_file, F f) {
   try {
-    return ToModelData(train::LoadTrainedModel(model_file));
+    return f();
   } catch (const Error& e) {
     const std::string what = e.what();
     if (what.rfind(model_file.string(), 0) == 0) throw;
     throw Error(model_file.string() + ": " + what);
   }
+}
+
+}  // namespace
+
+ModelData LoadModelData(const std::filesystem::path& model_file) {
+  return NamingTheFile(model_file,
+                       [&] { return ToModelData(train::LoadTrainedModel(model_file)); });
 }
 
 std::string ToJson(const ModelData& m) {
@@ -1025,11 +1036,21 @@ std::string ExportText(const ModelData& model, const ExportOptions& options) {
   return ToJson(model);
 }
 
-void ExportModelFile(const std::filesystem::path& model_file, const std::filesystem::path& out,
-                     const ExportOptions& options) {
+ExportSummary ExportModelFile(const std::filesystem::path& model_file,
+                              const std::filesystem::path& out, const ExportOptions& options) {
   std::string error;
   if (!options.IsValid(&error)) throw Error(error);
-  io::WriteFileAtomic(out, ExportText(LoadModelData(model_file), options));
+  const train::TrainedModel model =
+      NamingTheFile(model_file, [&] { return train::LoadTrainedModel(model_file); });
+  const ModelData data = NamingTheFile(model_file, [&] { return ToModelData(model); });
+  io::WriteFileAtomic(out, ExportText(data, options));
+  ExportSummary summary;
+  if (model.physics) {
+    summary.rigid_body = fmt::format(
+        "its {} inputs are the rigid-body torques of {}; qdd: {}", model.physics->options().column,
+        model.physics->ModelDescription(), model.physics->AccelerationDescription());
+  }
+  return summary;
 }
 
 }  // namespace dynid::runtime

@@ -37,9 +37,16 @@ std::string ExportText(const ModelData& model, const ExportOptions& options);
 // JSON text (format "dynid-runtime-model", runtime/json.h reads it back).
 std::string ToJson(const ModelData& model);
 
+struct ExportSummary {
+  // A [physics] model: how it computed the τ_RBD inputs that the exported code takes (the
+  // parameters, the q̈ estimate, a kinematics delay), for the controller to compute the same;
+  // empty for other models.
+  std::string rigid_body;
+};
+
 // Loads `model_file`, exports it and writes `out` atomically.
-void ExportModelFile(const std::filesystem::path& model_file, const std::filesystem::path& out,
-                     const ExportOptions& options);
+ExportSummary ExportModelFile(const std::filesystem::path& model_file,
+                              const std::filesystem::path& out, const ExportOptions& options);
 
 }  // namespace dynid::runtime
 
