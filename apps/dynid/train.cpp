@@ -65,6 +65,7 @@ struct EvalArgs {
   std::string combine = "mean";
   double threshold = 0.0;
   bool shrink_outside = false;
+  bool shrink_far = false;
 };
 
 // Every --model, loaded (an ensemble when there are several).
@@ -77,14 +78,24 @@ std::vector<train::TrainedModel> LoadModels(const std::vector<std::string>& path
 
 // --shrink-outside needs every model's input envelope: refused before any prediction, naming
 // the model file.
+// --shrink-far needs every model's input support with its distance scale.
 void CheckEnvelopes(const std::vector<train::TrainedModel>& models,
-                    const std::vector<std::string>& paths, bool shrink_outside) {
-  if (!shrink_outside) return;
+                    const std::vector<std::string>& paths, bool shrink_outside, bool shrink_far) {
   for (size_t i = 0; i < models.size(); ++i) {
-    if (models[i].envelope.empty()) {
+    if (shrink_outside && models[i].envelope.empty()) {
       throw Error(paths[i] +
                   ": --shrink-outside: the model file has no input envelope (written before "
                   "dynid recorded one); retrain it");
+    }
+    if (shrink_far && models[i].support.empty()) {
+      throw Error(paths[i] +
+                  ": --shrink-far: the model file has no input support (not an ESID model, or "
+                  "written before dynid recorded one); retrain it");
+    }
+    if (shrink_far && !(models[i].support.length > 0.0)) {
+      throw Error(paths[i] +
+                  ": --shrink-far: the model was trained on one trajectory without a held-out "
+                  "one, so its support has no distance scale; train on two or more recordings");
     }
   }
 }
@@ -98,11 +109,12 @@ std::vector<const train::TrainedModel*> Pointers(const std::vector<train::Traine
 
 void RunEval(const EvalArgs& a) {
   const std::vector<train::TrainedModel> models = LoadModels(a.models);
-  CheckEnvelopes(models, a.models, a.shrink_outside);
+  CheckEnvelopes(models, a.models, a.shrink_outside, a.shrink_far);
   train::EvaluationOptions o;
   o.on_bad_row = data::StringToOnBadRow(a.on_bad_row);
   o.threshold = a.threshold;
   o.shrink_outside = a.shrink_outside;
+  o.shrink_far = a.shrink_far;
   train::Evaluation e =
       train::Evaluate(Pointers(models), a.data, o, train::StringToEnsembleCombine(a.combine));
   if (!e.dropped.empty()) {
@@ -129,12 +141,13 @@ struct PredictArgs {
   std::string on_bad_row = "error";
   std::string combine = "mean";
   bool shrink_outside = false;
+  bool shrink_far = false;
 };
 
 void RunPredict(const PredictArgs& a) {
   const std::vector<train::TrainedModel> models = LoadModels(a.models);
   train::CheckEnsembleMembers(Pointers(models));
-  CheckEnvelopes(models, a.models, a.shrink_outside);
+  CheckEnvelopes(models, a.models, a.shrink_outside, a.shrink_far);
   data::ReadOptions ro;
   ro.on_bad_row = data::StringToOnBadRow(a.on_bad_row);
   data::Dataset d = data::ReadDataset({a.data}, ro, nullptr);
@@ -144,6 +157,7 @@ void RunPredict(const PredictArgs& a) {
   }
   train::EvaluationOptions o;
   o.shrink_outside = a.shrink_outside;
+  o.shrink_far = a.shrink_far;
   std::vector<std::vector<train::FilePrediction>> members;
   members.reserve(models.size());
   for (const train::TrainedModel& m : models) members.push_back(train::PredictDataset(m, d, o));
@@ -158,6 +172,13 @@ constexpr const char* kShrinkOutsideHelp =
     "distance of the target row's inputs outside the training range in training standard "
     "deviations (kept inside the range, halved one deviation outside it; JSON: "
     "shrink_gain_mean)";
+
+constexpr const char* kShrinkFarHelp =
+    "ESID models: multiply the learned residual over tau_RBD by 1/(1 + max(d/l - 1, 0)^2), d "
+    "the distance of the target row's q, qd to the nearest training row in training standard "
+    "deviations and l the distance 95% of a held-out training trajectory keeps (kept within l, "
+    "halved at 2l; catches motions inside every column's range that no training row resembles; "
+    "JSON: shrink_gain_mean)";
 
 void SetupTrainCommands(CLI::App& app) {
   auto targs = std::make_shared<TrainArgs>();
@@ -211,7 +232,8 @@ void SetupTrainCommands(CLI::App& app) {
                 "the first target row where |predicted - measured| of any output exceeds this "
                 "(JSON: per_file.<file>.exceeds_row, -1 for none)")
       ->check(CLI::NonNegativeNumber);
-  e->add_flag("--shrink-outside", eargs->shrink_outside, kShrinkOutsideHelp);
+  CLI::Option* outside = e->add_flag("--shrink-outside", eargs->shrink_outside, kShrinkOutsideHelp);
+  e->add_flag("--shrink-far", eargs->shrink_far, kShrinkFarHelp)->excludes(outside);
   e->callback([eargs] { RunEval(*eargs); });
 
   auto pargs = std::make_shared<PredictArgs>();
@@ -229,8 +251,12 @@ void SetupTrainCommands(CLI::App& app) {
   p->add_option("--data", pargs->data, "One recording file")->required();
   p->add_option("--out", pargs->out, "Output CSV file")->required();
   AddOnBadRowOption(p, &pargs->on_bad_row, "error (default) or skip malformed rows");
-  p->add_flag("--shrink-outside", pargs->shrink_outside,
-              std::string(kShrinkOutsideHelp) + "; adds a shrink_gain column");
+  CLI::Option* p_outside =
+      p->add_flag("--shrink-outside", pargs->shrink_outside,
+                  std::string(kShrinkOutsideHelp) + "; adds a shrink_gain column");
+  p->add_flag("--shrink-far", pargs->shrink_far,
+              std::string(kShrinkFarHelp) + "; adds shrink_gain and support_distance columns")
+      ->excludes(p_outside);
   p->callback([pargs] { RunPredict(*pargs); });
 }
 

@@ -8,11 +8,13 @@
 # recordings, default $DYNID_SHARED_DIR/datasets/baxter/train); LOTO_FILES (how many folds);
 # ENSEMBLE (K > 1: recommended.sh --seeds K, and the K models evaluated together with
 # --combine mean and --combine shrink as well); SHRINK_OUTSIDE=1 (also evaluate with
-# --shrink-outside: the residual shrunk where the test file leaves the training inputs' range).
+# --shrink-outside: the residual shrunk where the test file leaves the training inputs' range);
+# SHRINK_FAR=1 (also evaluate with --shrink-far: the residual shrunk where the test rows are far
+# from every training row).
 # Writes OUT_DIR/<file>/ (recommended.sh's outputs, eval.json of the seed-1 model and, for an
-# ensemble, eval_mean.json and eval_shrink.json; eval_outside.json) and OUT_DIR/loto.csv
-# (file,mae_mean,r2_global,mae_<joint>...; loto_mean.csv, loto_shrink.csv for an ensemble,
-# loto_outside.csv with SHRINK_OUTSIDE=1);
+# ensemble, eval_mean.json and eval_shrink.json; eval_outside.json, eval_far.json) and
+# OUT_DIR/loto.csv (file,mae_mean,r2_global,mae_<joint>...; loto_mean.csv, loto_shrink.csv for
+# an ensemble, loto_outside.csv with SHRINK_OUTSIDE=1, loto_far.csv with SHRINK_FAR=1);
 # reruns skip finished folds.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -29,7 +31,17 @@ mapfile -t files < <(cd "$data" && ls -1 *.csv 2>/dev/null | sort)
 count=${LOTO_FILES:-${#files[@]}}
 ensemble=${ENSEMBLE:-1}
 outside=${SHRINK_OUTSIDE:-0}
+far=${SHRINK_FAR:-0}
 mkdir -p "$out"
+# eval_shrunk FOLD TEST NAME FLAG: the fold's models (every seed) on the test file with FLAG,
+# into FOLD/eval_NAME.json.
+eval_shrunk() {
+  local members=(--model "$1/model.h5")
+  for (( k = 2; k <= ensemble; k++ )); do members+=(--model "$1/seed_$k/model.h5"); done
+  "$dynid" eval --json --on-bad-row skip "${members[@]}" "$4" --data "$data/$2" \
+    > "$1/eval_$3.json.tmp"
+  mv "$1/eval_$3.json.tmp" "$1/eval_$3.json"
+}
 for (( i = 0; i < count; i++ )); do
   test_file=${files[i]}
   fold="$out/$test_file"
@@ -37,12 +49,12 @@ for (( i = 0; i < count; i++ )); do
   # ENSEMBLE redoes folds made with another one).
   if [[ -f "$fold/eval.json" && ( $ensemble == 1 || ( -f "$fold/eval_shrink.json" &&
         -f "$fold/seed_$ensemble/model.h5" && ! -d "$fold/seed_$((ensemble + 1))" ) ) ]]; then
-    if [[ $outside == 1 && ! -f "$fold/eval_outside.json" ]]; then  # a finished fold: eval only
-      members=(--model "$fold/model.h5")
-      for (( k = 2; k <= ensemble; k++ )); do members+=(--model "$fold/seed_$k/model.h5"); done
-      "$dynid" eval --json --on-bad-row skip "${members[@]}" --shrink-outside \
-        --data "$data/$test_file" > "$fold/eval_outside.json.tmp"
-      mv "$fold/eval_outside.json.tmp" "$fold/eval_outside.json"
+    # A finished fold: the evaluations it lacks only.
+    if [[ $outside == 1 && ! -f "$fold/eval_outside.json" ]]; then
+      eval_shrunk "$fold" "$test_file" outside --shrink-outside
+    fi
+    if [[ $far == 1 && ! -f "$fold/eval_far.json" ]]; then
+      eval_shrunk "$fold" "$test_file" far --shrink-far
     fi
     continue
   fi
@@ -59,23 +71,22 @@ for (( i = 0; i < count; i++ )); do
         --data "$data/$test_file" > "$fold/eval_$combine.json"
     done
   fi
-  if [[ $outside == 1 ]]; then
-    members=(--model "$fold/model.h5")
-    for (( k = 2; k <= ensemble; k++ )); do members+=(--model "$fold/seed_$k/model.h5"); done
-    "$dynid" eval --json --on-bad-row skip "${members[@]}" --shrink-outside \
-      --data "$data/$test_file" > "$fold/eval_outside.json"
-  fi
+  if [[ $outside == 1 ]]; then eval_shrunk "$fold" "$test_file" outside --shrink-outside; fi
+  if [[ $far == 1 ]]; then eval_shrunk "$fold" "$test_file" far --shrink-far; fi
   "$dynid" eval --json --on-bad-row skip --model "$fold/model.h5" --data "$data/$test_file" \
     > "$fold/eval.json.tmp"
   mv "$fold/eval.json.tmp" "$fold/eval.json"  # last: marks the fold done
 done
-/usr/bin/env python3 - "$out" "$ensemble" "$outside" "${files[@]:0:$count}" <<'PY'
+/usr/bin/env python3 - "$out" "$ensemble" "$outside" "$far" "${files[@]:0:$count}" <<'PY'
 import json, sys, os
-out, ensemble, outside, files = sys.argv[1], int(sys.argv[2]), sys.argv[3] == "1", sys.argv[4:]
+out, ensemble, outside, far = sys.argv[1], int(sys.argv[2]), sys.argv[3] == "1", sys.argv[4] == "1"
+files = sys.argv[5:]
 variants = [("", "eval.json")] + ([("_mean", "eval_mean.json"), ("_shrink", "eval_shrink.json")]
                                   if ensemble > 1 else [])
 if outside:
     variants.append(("_outside", "eval_outside.json"))
+if far:
+    variants.append(("_far", "eval_far.json"))
 for suffix, name in variants:
     rows = []
     for f in files:

@@ -19,6 +19,14 @@ namespace {
 constexpr ScalingKind kScalingKinds[] = {ScalingKind::kNone, ScalingKind::kZScore,
                                          ScalingKind::kMinMax01, ScalingKind::kMinMax11};
 
+// Names of documents and arrays are plain HDF5 object names (no groups, nothing to escape).
+void CheckPlainName(const char* what, const std::string& name) {
+  const bool plain = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
+    return (std::isalnum(static_cast<unsigned char>(c)) != 0) || c == '_';
+  });
+  if (!plain) throw Error(fmt::format("{} name '{}' is not [A-Za-z0-9_]+", what, name));
+}
+
 void WriteScaling(H5Writer& w, const std::string& group, const ColumnScaling& s, size_t columns) {
   if (s.offset.size() != s.scale.size() ||
       (s.kind != ScalingKind::kNone && static_cast<size_t>(s.offset.size()) != columns)) {
@@ -124,7 +132,8 @@ void WriteModelFile(const std::filesystem::path& path, const ModelFile& model) {
     H5Writer w(tmp, path);
     w.SetAttribute("/", "format", std::string(kModelFormat));
     w.SetAttribute("/", "format_version",
-                   std::int64_t{std::max(model.documents.empty() ? 2 : 3, model.format_version)});
+                   std::int64_t{std::max(model.documents.empty() && model.arrays.empty() ? 2 : 3,
+                                         model.format_version)});
     w.SetAttribute("/", "kind", model.kind);
     w.SetAttribute("/", "architecture", model.architecture.dump());
     w.SetAttribute("/", "provenance", model.provenance.dump());
@@ -135,11 +144,13 @@ void WriteModelFile(const std::filesystem::path& path, const ModelFile& model) {
     WriteScaling(w, "/normalization/outputs", model.output_scaling, model.output_columns.size());
     if (!model.documents.empty()) w.CreateGroup("/documents");
     for (const auto& [name, text] : model.documents) {
-      const bool plain = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
-        return (std::isalnum(static_cast<unsigned char>(c)) != 0) || c == '_';
-      });
-      if (!plain) throw Error(fmt::format("model document name '{}' is not [A-Za-z0-9_]+", name));
+      CheckPlainName("model document", name);
       w.WriteStrings("/documents/" + name, {text});
+    }
+    if (!model.arrays.empty()) w.CreateGroup("/arrays");
+    for (const auto& [name, m] : model.arrays) {
+      CheckPlainName("model array", name);
+      w.WriteMatrix("/arrays/" + name, m, H5Precision::kFloat64);
     }
     w.CreateGroup("/weights");
     for (const auto& [name, m] : model.weights) {
@@ -200,6 +211,13 @@ ModelFile ReadModelFile(const std::filesystem::path& path) {
         throw Error(fmt::format("{}: {}: expected one text, found {}", where, object, text.size()));
       }
       m.documents[name] = text.front();
+    }
+  }
+  if (version >= 3 && r.Exists("/arrays")) {
+    for (const std::string& name : r.Children("/arrays")) {
+      const std::string object = "/arrays/" + name;
+      RequireChecksum(r, object, checksums);
+      m.arrays[name] = r.ReadMatrix(object);
     }
   }
   return m;

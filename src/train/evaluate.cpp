@@ -100,6 +100,11 @@ FilePrediction PredictWindowedFile(const TrainedModel& model, const data::Datase
 std::vector<FilePrediction> PredictDataset(const TrainedModel& model, const data::Dataset& given,
                                            const EvaluationOptions& options) {
   if (options.batch < 1) throw Error("evaluation batch must be >= 1");
+  if (options.shrink_outside && options.shrink_far) {
+    throw Error(
+        "shrink the residual either outside the training range or far from the training "
+        "rows, not both");
+  }
   // A [physics] model computes its τ_RBD columns from q, q̇ (replacing any of those names).
   data::Dataset with_physics;
   if (model.physics) {
@@ -124,6 +129,8 @@ std::vector<FilePrediction> PredictDataset(const TrainedModel& model, const data
       ShrinkOutsideEnvelope(model.envelope, model.columns.inputs, dataset.trajectories[ti],
                             &out.back());
     }
+    if (options.shrink_far)
+      ShrinkFarFromSupport(model.support, dataset.trajectories[ti], &out.back());
   }
   return out;
 }
@@ -159,6 +166,27 @@ void ShrinkOutsideEnvelope(const InputEnvelope& envelope, const std::vector<std:
       }
     }
     const double gain = 1.0 / (1.0 + d2);
+    p->gain(w) = gain;
+    p->predicted.row(w) = p->baseline.row(w) + gain * (p->predicted.row(w) - p->baseline.row(w));
+  }
+}
+
+void ShrinkFarFromSupport(const InputSupport& support, const data::Trajectory& t,
+                          FilePrediction* p) {
+  if (p->baseline.size() == 0) {
+    throw Error(
+        "shrinking far from the training data needs an ESID model (a residual over tau_RBD)");
+  }
+  if (support.empty()) {
+    throw Error(
+        "the model file has no input support (written before dynid recorded one, or not an "
+        "ESID model): retrain it to shrink far from the training data");
+  }
+  const std::vector<Eigen::Index> rows(p->rows.begin(), p->rows.end());
+  p->distance = NearestSupportDistances(support, GatherRows(t, support.columns, rows));
+  p->gain.resize(p->predicted.rows());
+  for (Eigen::Index w = 0; w < p->predicted.rows(); ++w) {
+    const double gain = SupportGain(support, p->distance(w));
     p->gain(w) = gain;
     p->predicted.row(w) = p->baseline.row(w) + gain * (p->predicted.row(w) - p->baseline.row(w));
   }
@@ -276,7 +304,9 @@ Evaluation Evaluate(const std::vector<const TrainedModel*>& models,
   }
   e.overall = all.Result();
   e.shrink_outside = options.shrink_outside;
-  if (e.shrink_outside && e.windows > 0) e.gain_mean = gain_sum / static_cast<double>(e.windows);
+  e.shrink_far = options.shrink_far;
+  if ((e.shrink_outside || e.shrink_far) && e.windows > 0)
+    e.gain_mean = gain_sum / static_cast<double>(e.windows);
   e.threshold = options.threshold;
   e.members = static_cast<int>(models.size());
   if (e.members > 1) {
@@ -305,8 +335,8 @@ std::string EvaluationJson(const Evaluation& e) {
   j["per_file"] = per;
   j["windows"] = e.windows;
   j["dropped_rows"] = e.dropped.size();
-  if (e.shrink_outside) {
-    j["shrink_outside"] = true;
+  if (e.shrink_outside || e.shrink_far) {
+    j[e.shrink_far ? "shrink_far" : "shrink_outside"] = true;
     j["shrink_gain_mean"] = e.gain_mean;
   }
   if (e.members > 1) {
@@ -349,6 +379,12 @@ std::string EvaluationTable(const Evaluation& e) {
         "inside the training range)\n",
         e.gain_mean);
   }
+  if (e.shrink_far) {
+    s += fmt::format(
+        "residual shrunk far from the training rows: mean gain {:.4f} (1 = every target row "
+        "within the distance a held-out training trajectory keeps)\n",
+        e.gain_mean);
+  }
   if (e.per_file.size() > 1 || !e.exceeds_row.empty()) {
     s += e.exceeds_row.empty()
              ? "\nper file: mean MAE, r2 global\n"
@@ -373,6 +409,7 @@ std::string PredictionCsv(const FilePrediction& p, const std::vector<std::string
     for (const std::string& o : outputs) s += "," + o + "_spread";
   }
   if (p.gain.size() > 0) s += ",shrink_gain";
+  if (p.distance.size() > 0) s += ",support_distance";
   s += "\n";
   for (Eigen::Index r = 0; r < p.predicted.rows(); ++r) {
     s += std::to_string(p.rows[static_cast<size_t>(r)]);
@@ -381,6 +418,7 @@ std::string PredictionCsv(const FilePrediction& p, const std::vector<std::string
     }
     for (Eigen::Index j = 0; j < p.spread.cols(); ++j) s += fmt::format(",{:.9g}", p.spread(r, j));
     if (p.gain.size() > 0) s += fmt::format(",{:.9g}", p.gain(r));
+    if (p.distance.size() > 0) s += fmt::format(",{:.9g}", p.distance(r));
     s += "\n";
   }
   return s;

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -68,6 +69,53 @@ std::string EnvelopeDocument(const InputEnvelope& e) {
   auto list = [](const Eigen::VectorXd& v) { return std::vector<double>(v.begin(), v.end()); };
   return nlohmann::json{{"min", list(e.min)}, {"max", list(e.max)}, {"scale", list(e.scale)}}
       .dump();
+}
+
+constexpr const char* kSupportName = "input_support";
+
+std::string SupportDocument(const InputSupport& s) {
+  return nlohmann::json{{"columns", s.columns},
+                        {"scale", std::vector<double>(s.scale.begin(), s.scale.end())},
+                        {"stride", s.stride},
+                        {"length", s.length},
+                        {"quantile", kSupportQuantile}}
+      .dump();
+}
+
+// The input support of `f`, checked: its columns among the model's inputs, one positive scale
+// per column, finite rows of that width, ℓ ≥ 0.
+InputSupport SupportFromFile(const io::ModelFile& f, const std::string& where) {
+  const std::string what = where + ": /documents/" + kSupportName;
+  InputSupport s;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(f.documents.at(kSupportName));
+    s.columns = j.at("columns").get<std::vector<std::string>>();
+    const auto scale = j.at("scale").get<std::vector<double>>();
+    s.scale =
+        Eigen::Map<const Eigen::VectorXd>(scale.data(), static_cast<Eigen::Index>(scale.size()));
+    s.stride = j.at("stride").get<int>();
+    s.length = j.at("length").get<double>();
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(fmt::format("{}: {}", what, e.what()));
+  }
+  const auto it = f.arrays.find(kSupportName);
+  if (it == f.arrays.end())
+    throw Error(fmt::format("{}: /arrays/{} is missing", where, kSupportName));
+  s.rows = it->second;
+  const auto c = static_cast<Eigen::Index>(s.columns.size());
+  for (const std::string& name : s.columns) {
+    if (std::find(f.input_columns.begin(), f.input_columns.end(), name) == f.input_columns.end()) {
+      throw Error(fmt::format("{}: column '{}' is not an input of the model", what, name));
+    }
+  }
+  if (s.scale.size() != c || s.rows.cols() != c || s.rows.rows() == 0 || !s.rows.allFinite() ||
+      !(s.scale.array() > 0.0).all() || !(s.length >= 0.0) || s.stride < 1) {
+    throw Error(fmt::format(
+        "{}: {} columns need as many positive scales ({} given), rows of that width ({}x{}, "
+        "finite), stride >= 1 ({}) and length >= 0 ({})",
+        what, c, s.scale.size(), s.rows.rows(), s.rows.cols(), s.stride, s.length));
+  }
+  return s;
 }
 
 // The envelope of `f`'s inputs, checked: one finite value per input column in each list,
@@ -205,6 +253,10 @@ io::ModelFile ToModelFile(const TrainedModel& m) {
     if (m.physics->options().kinematics_delay != 0.0) f.format_version = 4;
   }
   if (!m.envelope.empty()) f.documents[kEnvelopeDocument] = EnvelopeDocument(m.envelope);
+  if (!m.support.empty()) {
+    f.documents[kSupportName] = SupportDocument(m.support);
+    f.arrays[kSupportName] = m.support.rows;
+  }
   if (m.network) {
     f.precision = io::H5Precision::kFloat32;
     const auto& p = m.network->parameters();
@@ -239,6 +291,7 @@ TrainedModel FromModelFile(const io::ModelFile& f) {
   m.provenance = f.provenance;
   if (a.contains("physics")) m.physics = PhysicsFromFile(f, where);
   if (f.documents.contains(kEnvelopeDocument)) m.envelope = EnvelopeFromFile(f, where);
+  if (f.documents.contains(kSupportName)) m.support = SupportFromFile(f, where);
   const int n_in = static_cast<int>(f.input_columns.size());
   const int n_out = static_cast<int>(f.output_columns.size());
   const int steps = m.window.length();

@@ -1174,6 +1174,22 @@ std::vector<std::string> TargetColumns(const ColumnPlan& plan, data::Dataset* da
   return target_columns;
 }
 
+// ESID: the training rows' inputs other than τ_RBD (q, q̇), whose distance from a new row
+// shrinks the residual there (dynid eval --shrink-far). ℓ is measured on the validation
+// trajectories when the split holds whole ones out; overlapping or chronological validation
+// windows would measure the training data against itself.
+InputSupport SupportOf(const TrainConfig& config, const RunData& run) {
+  std::vector<std::string> columns;
+  for (const std::string& c : run.plan.inputs) {
+    if (std::find(run.plan.rbd.begin(), run.plan.rbd.end(), c) == run.plan.rbd.end()) {
+      columns.push_back(c);
+    }
+  }
+  const bool whole = config.split.kind == SplitKind::kTrajectory;
+  return FitSupport(run.dataset, columns, data::TargetRows(run.train_w),
+                    whole ? data::TargetRows(run.val_w) : std::vector<data::RowRef>{});
+}
+
 // The model before training: its columns, window and the scalings fitted on the training part
 // only, and the run's provenance.
 TrainedModel UntrainedModel(const TrainConfig& config, RunData* run) {
@@ -1189,6 +1205,7 @@ TrainedModel UntrainedModel(const TrainConfig& config, RunData* run) {
   model.output_scaling = FitScaling(config.normalization.outputs, run->dataset, target_columns,
                                     data::TargetRows(run->train_w));
   model.envelope = FitEnvelope(run->dataset, run->plan.inputs, input_rows);
+  if (run->plan.configuration == ModelConfiguration::kEsid) model.support = SupportOf(config, *run);
   model.provenance = {{"dynid", BuildInfo()},
                       {"config", config.toml},
                       {"files", run->files},

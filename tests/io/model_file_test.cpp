@@ -90,6 +90,24 @@ TEST_F(ModelFileTest, DocumentsRoundTripAndRaiseTheVersion) {
   EXPECT_FALSE(fs::exists(dir_ / "bad.h5"));
 }
 
+// Arrays (an ESID model's input support) come back bit for bit as float64 (the weights of
+// Sample() are float32), checksummed, in a version-3 file; a bad name is refused before writing.
+TEST_F(ModelFileTest, ArraysRoundTripAsFloat64) {
+  ModelFile m = Sample();
+  m.arrays["input_support"] = (Eigen::MatrixXd(2, 3) << 1.0 / 3.0, 2, 3, 4, 5, 1e-300).finished();
+  WriteModelFile(dir_ / "arrays.h5", m);
+  EXPECT_EQ(H5Reader(dir_ / "arrays.h5").IntAttribute("/", "format_version"), 3);
+  const ModelFile back = ReadModelFile(dir_ / "arrays.h5");
+  ASSERT_EQ(back.arrays.size(), 1u);
+  EXPECT_EQ(back.arrays.at("input_support"), m.arrays.at("input_support"));
+  EXPECT_TRUE(back.documents.empty());
+  EXPECT_TRUE(ReadModelFile(dir_ / "arrays.h5").weights.count("input_support") == 0);
+  m.arrays = {{"a b", Eigen::MatrixXd::Zero(1, 1)}};
+  EXPECT_EQ(ErrorMessage([&] { WriteModelFile(dir_ / "bad.h5", m); }),
+            "model array name 'a b' is not [A-Za-z0-9_]+");
+  EXPECT_FALSE(fs::exists(dir_ / "bad.h5"));
+}
+
 TEST_F(ModelFileTest, BadFilesAreRejectedClearly) {
   const fs::path p = dir_ / "model.h5";
   WriteModelFile(p, Sample());

@@ -3,6 +3,7 @@
 // configuration.
 #include "dynid/train/model_store.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -131,6 +132,45 @@ TEST(ModelStoreTest, InputEnvelopeRoundTripsAndIsChecked) {
   f.documents["input_envelope"] = "{";
   EXPECT_EQ(ErrorMessage([&] { FromModelFile(f); }).substr(0, 42),
             "m.h5: /documents/input_envelope: not JSON ");
+  std::filesystem::remove_all(dir);
+}
+
+// The input support (input_support.h) is kept in /documents/input_support and
+// /arrays/input_support and read back bit for bit; a file whose support names a column the
+// model does not read, or whose rows have the wrong width, is refused by name.
+TEST(ModelStoreTest, InputSupportRoundTripsAndIsChecked) {
+  const std::filesystem::path dir = test_support::FreshTestDir("model_store_support");
+  TrainedModel m = test_models::HandLinearModel();
+  m.support.columns = {"v"};
+  m.support.scale = Eigen::VectorXd::Constant(1, 0.25);
+  m.support.rows = (Eigen::MatrixXd(3, 1) << 1.0 / 3.0, -2.0, 7.5).finished();
+  m.support.stride = 4;
+  m.support.length = 1.0 / 7.0;
+  io::WriteModelFile(dir / "model.h5", ToModelFile(m));
+  const io::ModelFile f = io::ReadModelFile(dir / "model.h5");
+  EXPECT_EQ(f.format_version, 3);
+  ASSERT_EQ(f.arrays.count("input_support"), 1u);
+  const TrainedModel back = FromModelFile(f);
+  EXPECT_EQ(back.support.columns, m.support.columns);
+  EXPECT_EQ(back.support.scale, m.support.scale);
+  EXPECT_EQ(back.support.rows, m.support.rows);
+  EXPECT_EQ(back.support.stride, 4);
+  EXPECT_EQ(back.support.length, 1.0 / 7.0);
+  EXPECT_TRUE(FromModelFile(ToModelFile(test_models::HandLinearModel())).support.empty());
+
+  io::ModelFile bad = f;
+  bad.path = "m.h5";
+  bad.documents["input_support"] =
+      R"({"columns": ["w"], "scale": [1], "stride": 1, "length": 1, "quantile": 0.95})";
+  EXPECT_EQ(ErrorMessage([&] { FromModelFile(bad); }),
+            "m.h5: /documents/input_support: column 'w' is not an input of the model");
+  bad.documents["input_support"] =
+      R"({"columns": ["q", "v"], "scale": [1, 1], "stride": 1, "length": 1, "quantile": 0.95})";
+  EXPECT_THAT(ErrorMessage([&] { FromModelFile(bad); }),
+              ::testing::HasSubstr("2 columns need as many positive scales (2 given), rows of "
+                                   "that width (3x1, finite)"));
+  bad.arrays.clear();
+  EXPECT_EQ(ErrorMessage([&] { FromModelFile(bad); }), "m.h5: /arrays/input_support is missing");
   std::filesystem::remove_all(dir);
 }
 

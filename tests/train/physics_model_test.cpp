@@ -192,7 +192,8 @@ TEST_F(PhysicsModelTest, PredictsFromQAndQdAloneAsTheColumnFedModel) {
   // The training files' pooled sampling period (no time column: estimated from q, q̇).
   EXPECT_NEAR(m.architecture["physics"]["dt"].get<double>(), 0.01, 1e-6);
   EXPECT_EQ(m.input_columns.back(), "tau_rbd_left_w2");
-  EXPECT_EQ(io::ReadModelFile(dir_ / "run_fed" / "model.h5").documents.size(), 1u);  // envelope
+  // The envelope and the input support.
+  EXPECT_EQ(io::ReadModelFile(dir_ / "run_fed" / "model.h5").documents.size(), 2u);
 
   // The input envelope is over the training files f0, f1 only (f2 validates), and shrinking
   // outside it changes nothing on a training file: every target row lies inside.
@@ -219,10 +220,54 @@ TEST_F(PhysicsModelTest, PredictsFromQAndQdAloneAsTheColumnFedModel) {
   const double gain = nlohmann::json::parse(r.out)["shrink_gain_mean"].get<double>();
   EXPECT_GT(gain, 0.0);
   EXPECT_LT(gain, 1.0);
-  // A model file without the envelope (as written before it was recorded): refused by name.
+  // The input support: the training rows' q, q̇ (not τ_RBD), ℓ measured on the validation file
+  // f2, whose rows the support also holds. Every target row of f0 is a support row, so
+  // --shrink-far keeps its residual whole; with q 2 rad beyond f2's the residual shrinks.
+  ASSERT_EQ(phys_model.support.columns.size(), 14u);
+  EXPECT_EQ(phys_model.support.columns.front(), "ang_left_s0");
+  EXPECT_EQ(phys_model.support.columns.back(), "vel_left_w2");
+  EXPECT_EQ(phys_model.support.stride, 1);
+  EXPECT_GT(phys_model.support.length, 0.0);
+  r = RunDynid("eval --json --shrink-far --model " + Path("run_phys/model.h5") + " --data " +
+               Path("data/f0.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const nlohmann::json near = nlohmann::json::parse(r.out);
+  EXPECT_EQ(near["shrink_far"], true);
+  EXPECT_EQ(near["shrink_gain_mean"], 1.0);
+  EXPECT_EQ(near["mae_mean"], inside["mae_mean"]);
+  data::Trajectory moved = data::ReadTextFile((dir_ / "data" / "f2.csv").string(), {}, nullptr);
+  for (Eigen::Index c = 0; c < moved.values.cols(); ++c) {
+    if (moved.columns[static_cast<size_t>(c)].rfind("ang_", 0) == 0) {
+      moved.values.col(c).array() += 2.0;
+    }
+  }
+  data::WriteTextFile((dir_ / "moved.csv").string(), moved, ',');
+  r = RunDynid("eval --json --shrink-far --model " + Path("run_phys/model.h5") + " --data " +
+               Path("moved.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const double far_gain = nlohmann::json::parse(r.out)["shrink_gain_mean"].get<double>();
+  EXPECT_GT(far_gain, 0.0);
+  EXPECT_LT(far_gain, 0.9);
+  r = RunDynid("predict --shrink-far --model " + Path("run_phys/model.h5") + " --data " +
+               Path("moved.csv") + " --out " + Path("moved_pred.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_THAT(ReadFileText(dir_ / "moved_pred.csv").substr(0, 600),
+              HasSubstr(",shrink_gain,support_distance\n"));
+  r = RunDynid("eval --shrink-far --shrink-outside --model " + Path("run_phys/model.h5") +
+               " --data " + Path("moved.csv"));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_THAT(r.out, HasSubstr("excludes"));
+  // A model file without the envelope and the support (as written before they were recorded):
+  // refused by name.
   io::ModelFile old = io::ReadModelFile(dir_ / "run_phys" / "model.h5");
   old.documents.erase("input_envelope");
+  old.documents.erase("input_support");
+  old.arrays.clear();
   io::WriteModelFile(dir_ / "old.h5", old);
+  r = RunDynid("eval --shrink-far --model " + Path("old.h5") + " --data " + Path("data/f2.csv"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.out, HasSubstr((dir_ / "old.h5").string() +
+                               ": --shrink-far: the model file has no input support"));
   r = RunDynid("eval --shrink-outside --model " + Path("old.h5") + " --data " +
                Path("data/f2.csv"));
   EXPECT_EQ(r.exit_code, 1);

@@ -55,6 +55,10 @@ struct ModelFile {
   H5Precision precision = H5Precision::kFloat32;   // storage type of the weights
   // Texts the model needs to run (name → contents; names are [A-Za-z0-9_]), in /documents.
   std::map<std::string, std::string> documents;
+  // Data the model computes with besides its weights (name → matrix; names are [A-Za-z0-9_]),
+  // in /arrays as float64: an ESID model's input support (train/input_support.h). Read from
+  // version 3 on; an older dynid ignores them (they only serve options it does not have).
+  std::map<std::string, Eigen::MatrixXd> arrays;
   // The format version to write: 0 for the lowest that holds the contents (2, or 3 with
   // documents); a model whose meaning needs a newer reader sets it (4: see above).
   int format_version = 0;

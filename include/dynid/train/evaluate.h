@@ -25,6 +25,10 @@ struct EvaluationOptions {
   // ESID models: shrink the learned residual where the inputs leave the training data
   // (ShrinkOutsideEnvelope). Needs a model file with an input envelope.
   bool shrink_outside = false;
+  // ESID models: shrink the learned residual where the target row is far from every training
+  // row (ShrinkFarFromSupport). Needs a model file with an input support; not with
+  // shrink_outside.
+  bool shrink_far = false;
 };
 
 struct FilePrediction {
@@ -37,8 +41,12 @@ struct FilePrediction {
   // Ensembles: the standard deviation over the members of each prediction (windows × outputs);
   // empty for one model.
   Eigen::MatrixXd spread;
-  // EvaluationOptions::shrink_outside: the gain each window's residual was multiplied by.
+  // EvaluationOptions::shrink_outside or shrink_far: the gain each window's residual was
+  // multiplied by.
   Eigen::VectorXd gain;
+  // EvaluationOptions::shrink_far: each window's distance to the nearest training row (in the
+  // support's units; ℓ = InputSupport::length).
+  Eigen::VectorXd distance;
 };
 
 // Input-distance shrinkage of an ESID prediction (issue 17: a residual that is shrunk towards
@@ -51,6 +59,16 @@ struct FilePrediction {
 // were predicted from, with the model's input columns; `inputs` their names.
 void ShrinkOutsideEnvelope(const InputEnvelope& envelope, const std::vector<std::string>& inputs,
                            const data::Trajectory& t, FilePrediction* p);
+
+// Nearest-row shrinkage of an ESID prediction (issue 17; input_support.h). Each window's
+// residual over τ_RBD is multiplied by SupportGain(d) = 1 / (1 + max(d/ℓ − 1, 0)²), d the
+// distance of the target row's (q, q̇) to the nearest training row in training standard
+// deviations and ℓ the distance that 95% of a held-out training trajectory keeps: a motion
+// like the training data keeps its residual, one twice as far as that is halved, and far from
+// every training row the rigid-body model is left. Unlike ShrinkOutsideEnvelope it sees a
+// motion that stays inside each column's range but combines the columns anew.
+void ShrinkFarFromSupport(const InputSupport& support, const data::Trajectory& t,
+                          FilePrediction* p);
 
 // How an ensemble's members are combined (CombinePredictions).
 enum class EnsembleCombine {
@@ -82,6 +100,7 @@ struct Evaluation {
   // EvaluationOptions::shrink_outside: the mean gain over all windows (1: every target row
   // inside the training range), and per file (per_file's order).
   bool shrink_outside = false;
+  bool shrink_far = false;  // EvaluationOptions::shrink_far (gain_mean as above)
   double gain_mean = 1.0;
   std::vector<double> file_gain_mean;
   // EvaluationOptions::threshold > 0: per file (per_file's order), the first target row whose
@@ -123,7 +142,8 @@ std::string EvaluationJson(const Evaluation& e);
 std::string EvaluationTable(const Evaluation& e);
 
 // CSV of predictions beside measurements: row, then <out>_pred and <out> for each output (and
-// <out>_spread after them for an ensemble, then shrink_gain when the residual was shrunk).
+// <out>_spread after them for an ensemble, then shrink_gain when the residual was shrunk, and
+// support_distance after it for shrink_far).
 std::string PredictionCsv(const FilePrediction& p, const std::vector<std::string>& outputs);
 
 }  // namespace dynid::train

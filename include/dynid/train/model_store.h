@@ -13,6 +13,7 @@
 #include "dynid/nn/linear_model.h"
 #include "dynid/nn/model.h"
 #include "dynid/physics/rigid_body_torques.h"
+#include "dynid/train/input_support.h"
 #include "dynid/train/prepared_data.h"
 
 namespace dynid::train {
@@ -43,6 +44,9 @@ struct TrainedModel {
   // model file with its URDF and parameter file); null when τ_RBD columns are read.
   std::shared_ptr<const physics::RigidBodyTorques> physics;
   InputEnvelope envelope;  // kept in the model file's /documents/input_envelope
+  // ESID models: the training rows' (q, q̇) for the nearest-row shrinkage (input_support.h), in
+  // /documents/input_support and /arrays/input_support; empty for other models and older files.
+  InputSupport support;
   nlohmann::json provenance;
 
   bool is_linear() const { return linear.has_value(); }
