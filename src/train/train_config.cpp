@@ -259,7 +259,10 @@ bool TrainingSpec::IsValid(std::string* error) const {
          CheckRange(error, "training.batch", batch, 1, kMaxCount) &&
          CheckRange(error, "training.threads", threads, 1, kMaxThreads) &&
          CheckRange(error, "training.patience", patience, 0, kMaxCount) &&
-         CheckRange(error, "training.checkpoint_every", checkpoint_every, 0, kMaxCount);
+         CheckRange(error, "training.checkpoint_every", checkpoint_every, 0, kMaxCount) &&
+         (std::isfinite(input_noise) && input_noise >= 0.0
+              ? true
+              : Fail(error, "training.input_noise must be a finite number >= 0"));
 }
 
 namespace {
@@ -296,9 +299,17 @@ bool SeriesIsValid(const TrainConfig& t, std::string* error) {
 }  // namespace
 
 bool TrainConfig::IsValid(std::string* error) const {
-  return model.IsValid(error) && data.IsValid(error) && split.IsValid(error) &&
-         normalization.IsValid(error) && optimizer.IsValid(error) && training.IsValid(error) &&
-         SeriesIsValid(*this, error);
+  if (!(model.IsValid(error) && data.IsValid(error) && split.IsValid(error) &&
+        normalization.IsValid(error) && optimizer.IsValid(error) && training.IsValid(error) &&
+        SeriesIsValid(*this, error))) {
+    return false;
+  }
+  if (training.input_noise > 0.0 && IsLinear(model.kind)) {
+    return Fail(error, fmt::format("training.input_noise applies to networks trained by steps; a "
+                                   "{} model is solved in closed form (use model.ridge)",
+                                   ModelKindToString(model.kind)));
+  }
+  return true;
 }
 
 namespace {
@@ -469,6 +480,7 @@ TrainingSpec TrainingFromConfig(io::Config& c) {
   section.Read("patience", &r.patience);
   section.Read("checkpoint_every", &r.checkpoint_every);
   section.Read("restore_best", &r.restore_best);
+  section.Read("input_noise", &r.input_noise);
   return r;
 }
 

@@ -482,6 +482,8 @@ void CheckLevenbergMarquardtChoice(const TrainConfig& config, const TrainOptions
     throw Error("optimizer.kind = \"lm\" does not use optimizer.l2; set it to 0");
   if (ms.stability_weight > 0)
     throw Error("optimizer.kind = \"lm\": model.stability_weight applies to GRU models only");
+  if (config.training.input_noise > 0)
+    throw Error("optimizer.kind = \"lm\" does not use training.input_noise; set it to 0");
   if (options.resume)
     throw Error(
         "--resume: Levenberg-Marquardt runs keep no checkpoint; run again without --resume");
@@ -853,8 +855,9 @@ optim::AdamOptions AdamOptionsOf(const OptimizerSpec& o) {
   return ao;
 }
 
-TrainingStepOptions StepOptionsOf(const ModelSpec& ms) {
+TrainingStepOptions StepOptionsOf(const ModelSpec& ms, const TrainingSpec& ts) {
   TrainingStepOptions so;
+  so.input_noise = ts.input_noise;
   so.stability_weight = ms.stability_weight;
   so.stability_diss = ms.stability == StabilityResidual::kDiss;
   so.stability_margin = ms.stability_margin;
@@ -883,7 +886,7 @@ class AdamTraining {
         model_(*model),
         params_(model->network->parameters()),
         adam_(AdamOptionsOf(config.optimizer)),
-        step_(model->network.get(), &adam_, StepOptionsOf(config.model)),
+        step_(model->network.get(), &adam_, StepOptionsOf(config.model, config.training)),
         series_(model->network_config.series),
         batch_(static_cast<size_t>(config.training.batch)),
         epochs_(static_cast<int>(config.training.epochs)),

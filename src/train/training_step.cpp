@@ -1,6 +1,7 @@
 #include "dynid/train/training_step.h"
 
 #include <cmath>
+#include <random>
 
 #include "dynid/ad/ops.h"
 #include "dynid/core/error.h"
@@ -18,6 +19,7 @@ TrainingStepResult TrainingStep::Run(const PreparedData<float>& data,
                                      const std::vector<data::WindowIndex>& order, size_t first,
                                      size_t n, std::uint64_t dropout_seed) {
   GatherWindows(data, order, first, n, model_->layout(), &x_, &y_);
+  AddInputNoise(dropout_seed);
   ad::Var<float> y;
   const ad::Var<float> prediction = Forward(n, dropout_seed, &y);
   return Finish(ad::MseLoss(prediction, y));
@@ -37,12 +39,22 @@ TrainingStepResult TrainingStep::RunSeries(const PreparedData<float>& data,
                                            const std::vector<SeriesIndex>& order, size_t first,
                                            size_t n, std::uint64_t dropout_seed) {
   const Eigen::Index samples = GatherSeries(data, order, first, n, &x_, &y_, &mask_);
+  AddInputNoise(dropout_seed);
   ad::Var<float> y;
   const ad::Var<float> prediction = Forward(n, dropout_seed, &y);
   const ad::Var<float> mask = tape_.ConstantView(mask_.data(), 1, static_cast<int>(mask_.cols()));
   TrainingStepResult result = Finish(ad::MaskedMseLoss(prediction, y, mask));
   result.samples = static_cast<std::int64_t>(samples);
   return result;
+}
+
+void TrainingStep::AddInputNoise(std::uint64_t seed) {
+  if (options_.input_noise <= 0.0) return;
+  // Its own stream: the dropout masks drawn from `seed` stay as they were without noise.
+  std::mt19937_64 rng(seed ^ 0x9e3779b97f4a7c15ULL);
+  std::normal_distribution<float> noise(0.0F, static_cast<float>(options_.input_noise));
+  BatchBuffer<float>::Map x = x_.Resize(x_.rows(), x_.cols());
+  for (Eigen::Index i = 0; i < x.size(); ++i) x.data()[i] += noise(rng);
 }
 
 TrainingStepResult TrainingStep::Finish(const ad::Var<float>& mse) {

@@ -53,6 +53,21 @@ TEST(TrainConfigTest, DropoutWithoutDenseHiddenLayersIsRefused) {
       "[model]\nkind = \"lstm\"\nunits = [8]\nhidden = [4]\ndropout = 0.2\n[data]\ndir = \"d\"\n"));
 }
 
+// training.input_noise: a σ ≥ 0, for networks trained by steps (a closed-form fit has none).
+TEST(TrainConfigTest, InputNoiseIsANonNegativeSigmaForSteppedNetworks) {
+  EXPECT_EQ(Parse("[data]\ndir = \"d\"\n[training]\ninput_noise = 0.05\n").training.input_noise,
+            0.05);
+  EXPECT_EQ(Parse("[data]\ndir = \"d\"\n").training.input_noise, 0.0);
+  EXPECT_THAT(ErrorMessage([] { Parse("[data]\ndir = \"d\"\n[training]\ninput_noise = -0.1\n"); }),
+              ::testing::HasSubstr("training.input_noise must be a finite number >= 0"));
+  EXPECT_THAT(
+      ErrorMessage([] {
+        Parse("[model]\nkind = \"ols\"\n[data]\ndir = \"d\"\n[training]\ninput_noise = 0.1\n");
+      }),
+      ::testing::HasSubstr(
+          "training.input_noise applies to networks trained by steps; a ols model"));
+}
+
 TEST(TrainConfigTest, KindDependentDefaults) {
   TrainConfig mlp = Parse("[model]\nkind = \"mlp\"\n[data]\ndir = \"d\"\n");
   EXPECT_EQ(mlp.model.hidden, (std::vector<std::int64_t>{64, 128, 64}));
@@ -70,7 +85,7 @@ TEST(TrainConfigTest, BadConfigsNameTheKey) {
   EXPECT_EQ(
       ErrorMessage([] { Parse("[data]\ndir = \"d\"\n[training]\nepoch = 3\n"); }),
       "t.toml:4:9: unknown key 'training.epoch' (known in [training]: batch, checkpoint_every, "
-      "epochs, patience, restore_best, seed, threads)");
+      "epochs, input_noise, patience, restore_best, seed, threads)");
   EXPECT_EQ(ErrorMessage([] { Parse("[model]\nunits = [0]\n[data]\ndir = \"d\"\n"); }),
             "t.toml:2:9: model.units must list layer sizes in [1, 16384]");
   EXPECT_EQ(ErrorMessage([] { Parse(""); }),

@@ -304,14 +304,20 @@ TEST_F(TrainerTest, SummaryNamesTheSavedEpoch) {
 }
 
 // Interrupting after 7 batches and resuming ends with bitwise the same weights as one run;
-// two uninterrupted runs are identical too (seeded shuffling, initialisation and dropout).
+// two uninterrupted runs are identical too (seeded shuffling, initialisation, dropout and input
+// noise, which changes the weights).
 TEST_F(TrainerTest, ResumeGivesTheSameWeights) {
   WriteDelayData(2, 300, 2);
   const std::vector<std::string> small = {"training.epochs=3", "model.units=[6]",
-                                          "training.checkpoint_every=1"};
+                                          "training.checkpoint_every=1",
+                                          "training.input_noise=0.1"};
   Train(Config(kGru, small), Options("full"));
   Train(Config(kGru, small), Options("again"));
   EXPECT_EQ(Weights(dir_ / "full" / "model.h5"), Weights(dir_ / "again" / "model.h5"));
+  std::vector<std::string> quiet = small;
+  quiet.back() = "training.input_noise=0";
+  Train(Config(kGru, quiet), Options("noiseless"));
+  EXPECT_NE(Weights(dir_ / "full" / "model.h5"), Weights(dir_ / "noiseless" / "model.h5"));
 
   TrainOptions first = Options("resumed");
   first.stop_after_batches = 7;  // epoch 1 has 10 batches of 32 (296 windows)

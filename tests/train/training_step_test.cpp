@@ -116,6 +116,32 @@ TEST(TrainingStepTest, NonFiniteLossLeavesTheWeights) {
   EXPECT_EQ(adam.step_count(), 0);
 }
 
+// training.input_noise: the batch's noise is drawn from its seed alone. The same seed gives
+// bitwise the same step, another seed another one, and both differ from the noiseless step;
+// σ = 0 is the noiseless step exactly.
+TEST(TrainingStepTest, InputNoiseIsDrawnFromTheBatchSeedAlone) {
+  const PreparedData<float> data = Trajectory(3, 2, 2, 0, 40);
+  const std::vector<data::WindowIndex> windows = Windows(data, 40);
+  auto step_with = [&](double sigma, std::uint64_t seed) {
+    auto net = nn::CreateModel<float>(Config("mlp"));
+    optim::Adam<float> adam(optim::AdamOptions{});
+    Register(*net, &adam);
+    TrainingStepOptions options;
+    options.input_noise = sigma;
+    TrainingStep step(net.get(), &adam, options);
+    const TrainingStepResult r = step.Run(data, windows, 5, 8, seed);
+    Eigen::VectorXf w;
+    net->parameters().GetValues(&w);
+    return std::make_pair(r.mse, w);
+  };
+  const auto plain = step_with(0.0, 3);
+  EXPECT_EQ(step_with(0.0, 4), plain);  // no noise: the seed only feeds dropout (none here)
+  const auto noisy = step_with(0.5, 3);
+  EXPECT_EQ(step_with(0.5, 3), noisy);
+  EXPECT_NE(noisy.first, plain.first);
+  EXPECT_NE(step_with(0.5, 4).first, noisy.first);
+}
+
 // With a stability weight the loss adds λ·Σ max(ν + ε, 0) over the BRNN's two GRUs.
 TEST(TrainingStepTest, StabilityPenaltyIsAddedToTheLoss) {
   const PreparedData<float> data = Trajectory(3, 2, 2, 2, 40);

@@ -161,6 +161,10 @@ struct TrainingSpec {
   std::int64_t patience = 0;  // early stopping: epochs without validation improvement; 0 = off
   std::int64_t checkpoint_every = 10;  // epochs between checkpoints (0 = only at the end/signal)
   bool restore_best = true;            // end with the best-validation weights
+  // σ of zero-mean Gaussian noise added to every normalised input of every training batch
+  // (a fresh draw per batch; 0 = off): the residual is fitted to a neighbourhood of each
+  // training row, not to the row alone. Adam-trained networks only.
+  double input_noise = 0.0;
 
   bool IsValid(std::string* error) const;
 };

@@ -24,6 +24,8 @@ struct TrainingStepOptions {
   double stability_weight = 0.0;
   bool stability_diss = false;
   double stability_margin = 0.0;
+  // σ of the Gaussian noise added to the gathered (normalised) inputs; 0: none.
+  double input_noise = 0.0;
 };
 
 struct TrainingStepResult {
@@ -39,7 +41,8 @@ class TrainingStep {
   TrainingStep(nn::Model<float>* model, optim::Adam<float>* adam,
                const TrainingStepOptions& options = {});
 
-  // The step on windows order[first, first + n). dropout_seed feeds the model's dropout.
+  // The step on windows order[first, first + n). dropout_seed feeds the model's dropout and
+  // the input noise (options.input_noise), so a batch's draws are a function of it alone.
   TrainingStepResult Run(const PreparedData<float>& data,
                          const std::vector<data::WindowIndex>& order, size_t first, size_t n,
                          std::uint64_t dropout_seed);
@@ -57,6 +60,8 @@ class TrainingStep {
   ad::Var<float> Forward(size_t n, std::uint64_t dropout_seed, ad::Var<float>* y);
   // Adds the stability penalty to `mse` and, when finite, backward and the Adam update.
   TrainingStepResult Finish(const ad::Var<float>& mse);
+  // options_.input_noise > 0: adds the batch's noise (drawn from `seed`) to x_.
+  void AddInputNoise(std::uint64_t seed);
 
   nn::Model<float>* model_;
   optim::Adam<float>* adam_;
