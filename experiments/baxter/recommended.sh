@@ -13,6 +13,10 @@
 #                                        (ang_{joint}, vel_{joint}, torq_{joint})
 #   --springs J1,J2   joints with a passive spring k·q (left_s1 with the default URDF; none
 #                     with another)
+#   --spring-choice yes|no  yes (default): the identification chooses between --springs and a
+#                     spring at every joint, keeping the set whose least-squares fit predicts
+#                     each TRAIN_DIR file best from the others (spring_joints_choices); no:
+#                     --springs as given
 #   --filter-hz LIST  q̈ low-pass cut-offs [Hz] (0 = none) to choose among on TRAIN_DIR: the
 #                     identification keeps the one whose least-squares fit leaves the smallest
 #                     residual (filter_hz_choices), and the model's [physics] uses it
@@ -33,7 +37,7 @@
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
-usage() { sed -n '2,31p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { sed -n '2,35p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 (( $# >= 2 )) || usage
 [[ -d "$1" ]] || { echo "recommended.sh: TRAIN_DIR '$1' is not a folder" >&2; exit 2; }
 train=$(cd "$1" && pwd)
@@ -44,11 +48,11 @@ dynid=${DYNID:-$root/build/release/bin/dynid}
 export DYNID_SHARED_DIR=${DYNID_SHARED_DIR:-$root/../shared}
 urdf="$DYNID_SHARED_DIR/robots/baxter/baxter.urdf"
 base=left_arm_mount tip=left_hand q='ang_{joint}' qd='vel_{joint}' tau='torq_{joint}'
-springs=default seeds=1 filters=0,2.5,5,7.5,10,15,20 delays=-0.01,-0.005,0,0.005,0.01,0.015,0.02
+springs=default spring_choice=yes seeds=1 filters=0,2.5,5,7.5,10,15,20 delays=-0.01,-0.005,0,0.005,0.01,0.015,0.02
 rest=()
 while (( $# > 0 )); do
   case "$1" in
-    --urdf|--base|--tip|--q|--qd|--tau|--springs|--seeds|--filter-hz|--kinematics-delay)
+    --urdf|--base|--tip|--q|--qd|--tau|--springs|--spring-choice|--seeds|--filter-hz|--kinematics-delay)
       (( $# >= 2 )) || { echo "recommended.sh: $1 needs a value" >&2; exit 2; }
       case "$1" in
         --urdf)
@@ -56,7 +60,7 @@ while (( $# > 0 )); do
           urdf=$(cd "$(dirname "$2")" && pwd)/$(basename "$2") ;;
         --base) base=$2 ;; --tip) tip=$2 ;; --q) q=$2 ;; --qd) qd=$2 ;; --tau) tau=$2 ;;
         --springs) springs=$2 ;; --seeds) seeds=$2 ;; --filter-hz) filters=$2 ;;
-        --kinematics-delay) delays=$2 ;;
+        --kinematics-delay) delays=$2 ;; --spring-choice) spring_choice=$2 ;;
       esac
       shift 2 ;;
     -h|--help) usage ;;
@@ -71,6 +75,12 @@ fi
 spring_list=""
 IFS=',' read -ra spring_array <<< "$springs"
 for s in "${spring_array[@]}"; do spring_list+="${spring_list:+, }\"$s\""; done
+case "$spring_choice" in
+  yes) given=${springs//,/ }
+       spring_set="model.spring_joints_choices=[\"${given:-none}\", \"all\"]" ;;
+  no) spring_set="model.spring_joints=[$spring_list]" ;;
+  *) echo "recommended.sh: --spring-choice needs yes or no" >&2; exit 2 ;;
+esac
 glob() { echo "${1//\{joint\}/*}"; }
 [[ "$filters" =~ ^[0-9.]+(,[0-9.]+)*$ ]] ||
   { echo "recommended.sh: --filter-hz needs a comma-separated list of cut-offs in Hz" >&2; exit 2; }
@@ -90,7 +100,7 @@ fi
 "$dynid" identify --config "$here/identify.toml" --json --set data.dir="$train" \
   --set 'data.files=["*"]' --set 'solver.method="consistent"' \
   --set model.urdf="$urdf" --set "model.base=\"$base\"" --set "model.tip=\"$tip\"" \
-  --set "model.spring_joints=[$spring_list]" \
+  --set "$spring_set" \
   --set "data.q=\"$q\"" --set "data.qd=\"$qd\"" --set "data.tau=\"$tau\"" --set "$filter_set" --set "$delay_set" \
   --set output.params="$out/params.json" --set output.urdf="$out/identified.urdf" \
   > "$out/identify.json" 2> "$out/identify.log" ||

@@ -318,15 +318,19 @@ std::string ChainHeader(const IdentifyConfig& config, size_t files, Eigen::Index
   const rbd::RegressorOptions& o = config.chain->layout.options();
   std::string springs;
   for (const std::string& j : o.spring_joints) springs += (springs.empty() ? "" : ", ") + j;
+  if (springs.empty()) springs = "none";
+  if (!config.spring_choices.empty()) {
+    springs = fmt::format("chosen among '{}' by leaving one file out",
+                          fmt::join(config.spring_choice_names, "', '"));
+  }
   return fmt::format(
       "chain {} -> {} ({} joints) from {}; friction: coulomb {}, viscous {}, offset {}; "
       "springs: {}; {} of {} parameters identifiable (base); solver {}; {} file(s), {} samples; "
       "qdd: {}{}\n",
       config.chain->model.base_link(), config.chain->model.tip_link(), config.chain->nq(),
       config.urdf, o.coulomb ? "yes" : "no", o.viscous ? "yes" : "no", o.offset ? "yes" : "no",
-      springs.empty() ? "none" : springs, config.chain->num_base(),
-      config.chain->layout.num_parameters(), ChainSolverToString(config.chain_options.solver),
-      files, samples,
+      springs, config.chain->num_base(), config.chain->layout.num_parameters(),
+      ChainSolverToString(config.chain_options.solver), files, samples,
       !config.filter_hz_choices.empty()
           ? fmt::format("central differences of {} after a zero-phase 2nd-order Butterworth "
                         "low-pass at the cut-off chosen per fold among {} Hz by the OLS fit "
@@ -377,6 +381,38 @@ void LoadChainModel(io::Config* config, IdentifyConfig* out) {
       internal::LoadChainModelSection(&keys, /*default_offset=*/true);
   out->urdf = std::move(section.urdf);
   out->chain = std::move(section.chain);
+  const char* key = "model.spring_joints_choices";
+  if (!config->Has(key)) return;
+  out->spring_choice_names = config->GetStrings(key, {});
+  if (out->spring_choice_names.size() < 2) {
+    throw Error(
+        fmt::format("{}: key '{}' needs at least 2 sets of joints", config->OriginOf(key), key));
+  }
+  const std::vector<std::string> joints = out->chain->model.JointNames();
+  for (const std::string& name : out->spring_choice_names) {
+    rbd::RegressorOptions options = out->chain->layout.options();
+    options.spring_joints.clear();
+    std::string text = name == "none" ? std::string() : name;
+    if (name == "all") text = fmt::format("{}", fmt::join(joints, " "));
+    std::replace_if(
+        text.begin(), text.end(), [](char c) { return c == ',' || c == '+'; }, ' ');
+    std::istringstream in(text);
+    for (std::string word; in >> word;) {
+      if (std::find(joints.begin(), joints.end(), word) == joints.end()) {
+        throw Error(
+            fmt::format("{}: key '{}': '{}' names no joint of the chain ({}); a set is "
+                        "\"none\", \"all\" or joint names",
+                        config->OriginOf(key), key, word, fmt::join(joints, ", ")));
+      }
+      options.spring_joints.push_back(word);
+    }
+    rbd::Model model = out->chain->model;
+    rbd::RegressorLayout layout(model, options);
+    out->spring_choices.push_back(
+        std::make_shared<const ChainModel>(std::move(model), std::move(layout)));
+  }
+  // The cut-off and the delay are chosen before the springs, with the first set's chain.
+  out->chain = out->spring_choices.front();
 }
 
 // [data] filter_hz_choices, kinematics_delay_choices: absent (empty), or at least 2 finite
@@ -537,6 +573,77 @@ auto AlignedRmse(const std::vector<double>& delays, size_t filter_count, const O
   };
 }
 
+// model.spring_joints_choices: the candidate chain whose OLS fit on all files but one predicts
+// that one best, pooled over the files (RMSE over every held-out sample and joint). Each file's
+// [W_b τ] is reduced to its R factor once per candidate; a fit without file k is the QR of the
+// other files' stacked R factors (the same least-squares problem), and its error on file k is
+// ‖R_k [θ; −1]‖. `files`: the identification files (at least 2).
+struct SpringChoice {
+  size_t chosen = 0;
+  std::vector<double> rmse;
+};
+
+SpringChoice ChooseSprings(const std::vector<std::shared_ptr<const ChainModel>>& chains,
+                           const std::vector<const ChainSamples*>& files) {
+  if (files.size() < 2) {
+    throw Error(
+        "model.spring_joints_choices leaves one identification file out at a time: it needs at "
+        "least 2 files");
+  }
+  SpringChoice c;
+  for (const auto& chain : chains) {
+    std::vector<Eigen::MatrixXd> r;  // per file: (r + 1) × (r + 1) upper triangle of [W_b τ]
+    double samples = 0.0;
+    for (const ChainSamples* f : files) {
+      const Eigen::Index rows = f->q.rows() * chain->nq();
+      Eigen::MatrixXd a(rows, chain->num_base() + 1);
+      a.leftCols(chain->num_base()) = StackBaseRegressor(*chain, f->q, f->qd, f->qdd);
+      const Eigen::MatrixXd tau_t = f->tau.transpose();  // sample-major, as the regressor rows
+      a.rightCols(1) = Eigen::Map<const Eigen::VectorXd>(tau_t.data(), rows);
+      if (rows < a.cols()) {
+        throw Error(fmt::format("a file of {} samples is too short for {} base parameters",
+                                f->q.rows(), chain->num_base()));
+      }
+      Eigen::HouseholderQR<Eigen::MatrixXd> qr(a);
+      r.push_back(qr.matrixQR().topRows(a.cols()).triangularView<Eigen::Upper>());
+      samples += static_cast<double>(rows);
+    }
+    const Eigen::Index p = chain->num_base();
+    double sse = 0.0;
+    for (size_t k = 0; k < r.size(); ++k) {
+      Eigen::MatrixXd others((static_cast<Eigen::Index>(r.size()) - 1) * (p + 1), p + 1);
+      Eigen::Index row = 0;
+      for (size_t j = 0; j < r.size(); ++j) {
+        if (j == k) continue;
+        others.middleRows(row, p + 1) = r[j];
+        row += p + 1;
+      }
+      const Eigen::VectorXd theta =
+          others.leftCols(p).colPivHouseholderQr().solve(others.rightCols(1));
+      sse += (r[k].leftCols(p) * theta - r[k].rightCols(1)).squaredNorm();
+    }
+    c.rmse.push_back(std::sqrt(sse / samples));
+    if (c.rmse.back() < c.rmse[c.chosen]) c.chosen = c.rmse.size() - 1;
+  }
+  return c;
+}
+
+std::string SpringChoiceLine(const std::vector<std::string>& names, const SpringChoice& c) {
+  std::string line = fmt::format("spring_joints '{}' chosen (leave-one-file-out OLS RMSE per set:",
+                                 names[c.chosen]);
+  for (size_t i = 0; i < names.size(); ++i)
+    line += fmt::format(" '{}' {:.5g}", names[i], c.rmse[i]);
+  return line + ")\n";
+}
+
+nlohmann::json SpringChoiceJson(const IdentifyConfig& config, const SpringChoice& c) {
+  nlohmann::json rmse = nlohmann::json::object();
+  for (size_t i = 0; i < c.rmse.size(); ++i) rmse[config.spring_choice_names[i]] = c.rmse[i];
+  return {{"spring_joints", config.spring_choices[c.chosen]->layout.options().spring_joints},
+          {"choice", config.spring_choice_names[c.chosen]},
+          {"loo_rmse", rmse}};
+}
+
 std::string FilterChoiceLine(const std::vector<double>& hz, const OlsChoice& c) {
   std::string line =
       fmt::format("filter_hz {:g} chosen (OLS training RMSE per cut-off:", hz[c.chosen]);
@@ -621,6 +728,17 @@ IdentifyResult RunChainIdentify(const IdentifyConfig& given) {
                                    ? std::move(candidates[choice.chosen])
                                    : ConcatenateAll(Delayed(train, config.kinematics_delay));
   candidates.clear();
+  // The springs, at that cut-off and delay.
+  SpringChoice springs;
+  if (!given.spring_choices.empty()) {
+    const ChainFiles delayed = Delayed(train, config.kinematics_delay);
+    std::vector<const ChainSamples*> parts;
+    for (const ChainSamples& s : delayed.samples) parts.push_back(&s);
+    springs = ChooseSprings(given.spring_choices, parts);
+    config.chain = given.spring_choices[springs.chosen];
+    config.spring_choices.clear();
+  }
+  const ChainModel& chosen_chain = *config.chain;
   ChainSamples validation;
   const bool has_validation = !config.validation_files.empty();
   if (has_validation) {
@@ -630,11 +748,15 @@ IdentifyResult RunChainIdentify(const IdentifyConfig& given) {
   }
   IdentifyResult result;
   const ChainIdentificationOptions& options = config.chain_options;
-  result.chain = IdentifyChain(chain, options, samples, has_validation ? &validation : nullptr);
+  result.chain =
+      IdentifyChain(chosen_chain, options, samples, has_validation ? &validation : nullptr);
   const ChainIdentificationSummary& s = result.chain;
   result.report = ChainHeader(config, config.files.size(), samples.q.rows());
   if (hz.size() > 1) result.report += FilterChoiceLine(hz, choice);
   if (delays.size() > 1) result.report += DelayChoiceLine(delays, delay_choice);
+  if (!given.spring_choices.empty()) {
+    result.report += SpringChoiceLine(given.spring_choice_names, springs);
+  }
   if (train.dropped_rows > 0) {
     result.report += fmt::format("skipped {} malformed row(s) ([data] on_bad_row = \"skip\")\n",
                                  train.dropped_rows);
@@ -647,6 +769,8 @@ IdentifyResult RunChainIdentify(const IdentifyConfig& given) {
   if (delays.size() > 1) {
     result.json["delay_selection"] = ChoiceJson("kinematics_delay", delays, delay_choice);
   }
+  if (!given.spring_choices.empty())
+    result.json["spring_selection"] = SpringChoiceJson(given, springs);
   WriteChainOutputs(config, &result);
   return result;
 }
@@ -709,8 +833,20 @@ LotoFold LotoFoldWithout(const IdentifyConfig& config, const std::vector<double>
   fold.kinematics_delay = delays[delay_choice.chosen];
   const ChainFiles files = Delayed(read[choice.chosen], fold.kinematics_delay);
   const ChainSamples& held = files.samples[k];
+  // The springs on the fold's training files (leaving each of them out in turn).
+  const ChainModel* fold_chain = &chain;
+  if (!config.spring_choices.empty()) {
+    std::vector<const ChainSamples*> parts;
+    for (size_t i = 0; i < files.samples.size(); ++i) {
+      if (i != k) parts.push_back(&files.samples[i]);
+    }
+    const SpringChoice springs = ChooseSprings(config.spring_choices, parts);
+    *choices += fold.file + ": " + SpringChoiceLine(config.spring_choice_names, springs);
+    fold_chain = config.spring_choices[springs.chosen].get();
+  }
+  fold.spring_joints = fold_chain->layout.options().spring_joints;
   const ChainIdentificationSummary s =
-      IdentifyChain(chain, config.chain_options, without_k(files), &held);
+      IdentifyChain(*fold_chain, config.chain_options, without_k(files), &held);
   fold.identified = s.validation_metrics;
   fold.urdf = stats::ComputeRegressionMetrics(
       held.tau, rbd::TrajectoryTorques(chain.model, held.q, held.qd, held.qdd));
@@ -784,6 +920,7 @@ LotoResult RunIdentifyLoto(const IdentifyConfig& config) {
     folds.push_back({{"file", f.file},
                      {"filter_hz", f.filter_hz},
                      {"kinematics_delay", f.kinematics_delay},
+                     {"spring_joints", f.spring_joints},
                      {"identified", stats::RegressionMetricsJson(f.identified)},
                      {"urdf", stats::RegressionMetricsJson(f.urdf)}});
   }

@@ -665,6 +665,64 @@ TEST_F(ChainIdentifyTest, KinematicsDelayChoiceFindsTheRecordingsLag) {
   EXPECT_EQ(loto.json["folds"][0]["kinematics_delay"], 0.003);
 }
 
+// model.spring_joints_choices: the recordings' spring is on j2 (exact data), so the set "j2" fits
+// each file from the other without error and is chosen over none or a spring on j3. Its
+// leave-one-file-out RMSE is that of separate OLS fits on one file scored on the other; the
+// parameter file carries the chosen spring (dynid rbd replays the fit) and every LOTO fold
+// chooses on its own two training files.
+TEST_F(ChainIdentifyTest, SpringChoiceLeavesOneFileOutAndFindsTheSpring) {
+  std::string text = kChainConfig;
+  text.replace(text.find("spring_joints = [\"j2\"]"), 22,
+               "spring_joints_choices = [\"none\", \"j2\", \"j3\"]");
+  text += "[output]\nparams = \"params.json\"\n";
+  const IdentifyConfig config = LoadIdentifyConfig(WriteConfig(text));
+  ASSERT_EQ(config.spring_choices.size(), 3u);
+  EXPECT_TRUE(config.spring_choices[0]->layout.options().spring_joints.empty());
+  EXPECT_EQ(config.spring_choices[2]->layout.options().spring_joints,
+            std::vector<std::string>{"j3"});
+  const IdentifyResult result = RunIdentify(config);
+  const nlohmann::json& sel = result.json["spring_selection"];
+  EXPECT_EQ(sel["choice"], "j2");
+  EXPECT_EQ(sel["spring_joints"], nlohmann::json::array({"j2"}));
+  // Not 0: q̈ comes from central differences of q̇.
+  const double right = sel["loo_rmse"]["j2"].get<double>();
+  EXPECT_LT(right, 1e-3);
+  EXPECT_GT(sel["loo_rmse"]["none"].get<double>(), 100.0 * right);
+  EXPECT_GT(sel["loo_rmse"]["j3"].get<double>(), 100.0 * right);
+  EXPECT_NE(result.report.find("spring_joints 'j2' chosen (leave-one-file-out OLS RMSE per set: "
+                               "'none' "),
+            std::string::npos)
+      << result.report;
+  ExpectRbdReplays(result.json);
+  // The "j3" set's figure, by separate fits: OLS on run_a scored on run_b and the reverse.
+  double sse = 0.0, count = 0.0;
+  for (const auto& [fit, held] : {std::pair<const char*, const char*>{"run_a.csv", "run_b.csv"},
+                                  {"run_b.csv", "run_a.csv"}}) {
+    std::string one = kChainConfig;
+    one.replace(one.find("spring_joints = [\"j2\"]"), 22, "spring_joints = [\"j3\"]");
+    one.replace(one.find("files = [\"run_*.csv\"]"), 21, fmt::format("files = [\"{}\"]", fit));
+    one.replace(one.find("files = [\"valid.csv\"]"), 21, fmt::format("files = [\"{}\"]", held));
+    const IdentifyResult r = RunIdentify(LoadIdentifyConfig(WriteConfig(one)));
+    const stats::RegressionMetrics& m = r.chain.validation_metrics;
+    for (double e : m.rmse) sse += e * e;  // the files have the same number of samples
+    count += static_cast<double>(m.rmse.size());
+  }
+  EXPECT_NEAR(sel["loo_rmse"]["j3"].get<double>(), std::sqrt(sse / count),
+              1e-6 * std::sqrt(sse / count));
+
+  text.replace(text.find("files = [\"run_*.csv\"]"), 21, "files = [\"*.csv\"]");
+  const LotoResult loto = RunIdentifyLoto(LoadIdentifyConfig(WriteConfig(text)));
+  ASSERT_EQ(loto.folds.size(), 3u);
+  for (const LotoFold& f : loto.folds) {
+    EXPECT_EQ(f.spring_joints, std::vector<std::string>{"j2"}) << f.file;
+    EXPECT_GT(f.identified.r2_global, 1.0 - 1e-6) << f.file;
+  }
+  EXPECT_NE(loto.report.find("springs: chosen among 'none', 'j2', 'j3' by leaving one file out"),
+            std::string::npos)
+      << loto.report;
+  EXPECT_EQ(loto.json["folds"][1]["spring_joints"], nlohmann::json::array({"j2"}));
+}
+
 TEST_F(ChainIdentifyTest, LeaveOneTrajectoryOutBeatsTheUrdfModel) {
   std::string text = kChainConfig;
   text.replace(text.find("files = [\"run_*.csv\"]"), 21, "files = [\"*.csv\"]");
@@ -704,6 +762,11 @@ TEST_F(ChainIdentifyTest, BadInputMessages) {
   expect_error("[data]\n", "[data]\nfilter_hz_choices = [5.0, -1.0]\n",
                ":8:21: key 'data.filter_hz_choices': cut-offs must be finite and non-negative, "
                "got -1");
+  expect_error("spring_joints = [\"j2\"]", "spring_joints_choices = [\"j2\"]",
+               ":6:25: key 'model.spring_joints_choices' needs at least 2 sets of joints");
+  expect_error("spring_joints = [\"j2\"]", "spring_joints_choices = [\"j2\", \"j1+s1\"]",
+               ":6:25: key 'model.spring_joints_choices': 's1' names no joint of the chain (j1, "
+               "j2, j3); a set is \"none\", \"all\" or joint names");
   expect_error("[data]\n", "[data]\nkinematics_delay_choices = [0.01]\n",
                ":8:28: key 'data.kinematics_delay_choices' needs at least 2 delays");
   expect_error("method = \"ols\"", "method = \"svd\"",

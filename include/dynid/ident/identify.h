@@ -49,6 +49,14 @@ struct IdentifyConfig {
   // as filter_hz (after it, at the chosen cut-off; with --loto per fold). Replaces
   // kinematics_delay; empty: kinematics_delay.
   std::vector<double> kinematics_delay_choices;
+  // [model] spring_joints_choices: which joints get a spring k·q is chosen among these sets (as
+  // written: "none", "all", or joint names separated by spaces, commas or '+') as the one whose
+  // ordinary least-squares fit predicts each identification file best from the others (leave
+  // one file out; a term that only fits one file's noise does not help the others). After the
+  // cut-off and the delay; with --loto, per fold on its training files. Replaces
+  // model.spring_joints; empty: model.spring_joints.
+  std::vector<std::string> spring_choice_names;
+  std::vector<std::shared_ptr<const ChainModel>> spring_choices;  // the chain of each
   double dt = 0.0;                                     // [data] dt [s]; 0: the reader's estimate
   data::OnBadRow on_bad_row = data::OnBadRow::kError;  // [data] on_bad_row
   std::string params_out;  // [output] params: parameter file for `dynid rbd --params`
@@ -93,11 +101,12 @@ IdentifyResult RunIdentify(const IdentifyConfig& config);
 // kind = "chain": leave-one-trajectory-out. For each data file, identify on the others and
 // evaluate on it, also the URDF model's torques (no friction, no spring) on it.
 struct LotoFold {
-  std::string file;                     // the held-out file's name
-  stats::RegressionMetrics identified;  // on the held-out file
-  stats::RegressionMetrics urdf;        // the URDF-parameter RBD model on it
-  double filter_hz = 0.0;               // the fold's q̈ cut-off (filter_hz_choices: its choice)
-  double kinematics_delay = 0.0;        // the fold's (kinematics_delay_choices: its choice)
+  std::string file;                        // the held-out file's name
+  stats::RegressionMetrics identified;     // on the held-out file
+  stats::RegressionMetrics urdf;           // the URDF-parameter RBD model on it
+  double filter_hz = 0.0;                  // the fold's q̈ cut-off (filter_hz_choices: its choice)
+  double kinematics_delay = 0.0;           // the fold's (kinematics_delay_choices: its choice)
+  std::vector<std::string> spring_joints;  // the fold's (spring_joints_choices: its choice)
 };
 struct LotoResult {
   std::vector<std::string> joints;
