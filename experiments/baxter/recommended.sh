@@ -78,7 +78,7 @@ for s in "${spring_array[@]}"; do spring_list+="${spring_list:+, }\"$s\""; done
 case "$spring_choice" in
   yes) given=${springs//,/ }
        spring_set="model.spring_joints_choices=[\"${given:-none}\", \"all\"]" ;;
-  no) spring_set="model.spring_joints=[$spring_list]" ;;
+  no) spring_set="model.spring_joints=[$spring_list]" ;;  # (set twice: harmless)
   *) echo "recommended.sh: --spring-choice needs yes or no" >&2; exit 2 ;;
 esac
 glob() { echo "${1//\{joint\}/*}"; }
@@ -100,7 +100,7 @@ fi
 "$dynid" identify --config "$here/identify.toml" --json --set data.dir="$train" \
   --set 'data.files=["*"]' --set 'solver.method="consistent"' \
   --set model.urdf="$urdf" --set "model.base=\"$base\"" --set "model.tip=\"$tip\"" \
-  --set "$spring_set" \
+  --set "model.spring_joints=[$spring_list]" --set "$spring_set" \
   --set "data.q=\"$q\"" --set "data.qd=\"$qd\"" --set "data.tau=\"$tau\"" --set "$filter_set" --set "$delay_set" \
   --set output.params="$out/params.json" --set output.urdf="$out/identified.urdf" \
   > "$out/identify.json" 2> "$out/identify.log" ||

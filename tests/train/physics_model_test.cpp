@@ -386,6 +386,12 @@ TEST(RecommendedRouteTest, LeavesAModelThatRunsOnQQdTauRecordings) {
   ASSERT_TRUE(identify.contains("delay_selection")) << identify.dump();
   EXPECT_EQ(identify["delay_selection"]["ols_rmse"].size(), 7u);
   EXPECT_EQ(m.architecture["physics"]["kinematics_delay"], identify["kinematics_delay"]);
+  // And the springs: s1's alone or one at every joint, by leaving one training file out; the
+  // model's parameter file carries the chosen set.
+  ASSERT_TRUE(identify.contains("spring_selection")) << identify.dump();
+  EXPECT_EQ(identify["spring_selection"]["loo_rmse"].size(), 2u);
+  EXPECT_TRUE(identify["spring_selection"]["loo_rmse"].contains("left_s1"));
+  EXPECT_TRUE(identify["spring_selection"]["loo_rmse"].contains("all"));
   // A held-out recording as released: q, q̇, τ only.
   const fs::path test_file = recordings / "Random_ang_vel_torq.csv";
   ASSERT_EQ(ReadFileText(test_file).find("tau_rbd"), std::string::npos);
@@ -431,6 +437,9 @@ TEST(RecommendedRouteTest, TrainsUnchangedOnAnotherRobot) {
   const nlohmann::json identify =
       nlohmann::json::parse(ReadFileText(dir / "out" / "identify.json"));
   EXPECT_EQ(identify["kinematics_delay"], 0.0) << identify["delay_selection"].dump();
+  // Its joints have no spring: none is chosen over one at every joint (which would only fit the
+  // training series' noise).
+  EXPECT_EQ(identify["spring_selection"]["choice"], "none") << identify["spring_selection"].dump();
   r = RunDynid("eval --json --model '" + (dir / "out" / "model.h5").string() + "' --data '" +
                (dir / "test").string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.out;
