@@ -605,7 +605,7 @@ SpringChoice ChooseSprings(const std::vector<std::shared_ptr<const ChainModel>>&
                                 f->q.rows(), chain->num_base()));
       }
       Eigen::HouseholderQR<Eigen::MatrixXd> qr(a);
-      r.push_back(qr.matrixQR().topRows(a.cols()).triangularView<Eigen::Upper>());
+      r.emplace_back(qr.matrixQR().topRows(a.cols()).triangularView<Eigen::Upper>());
       samples += static_cast<double>(rows);
     }
     const Eigen::Index p = chain->num_base();
