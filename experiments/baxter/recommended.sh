@@ -32,12 +32,12 @@
 # Training options are passed to `dynid train` (e.g. --set training.epochs=10, --quiet).
 # Environment: DYNID (the dynid program, default build/release/bin/dynid), DYNID_SHARED_DIR
 # (default ../shared).
-# Writes OUT_DIR/params.json, identify.json (with the filter_hz and kinematics_delay used),
+# Writes OUT_DIR/params.json, identify.json (with the filter_hz, kinematics_delay and springs used),
 # identified.urdf (the identification) and the training run (model.h5, metrics.json, history.csv).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
-usage() { sed -n '2,35p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { sed -n '2,36p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 (( $# >= 2 )) || usage
 [[ -d "$1" ]] || { echo "recommended.sh: TRAIN_DIR '$1' is not a folder" >&2; exit 2; }
 train=$(cd "$1" && pwd)
