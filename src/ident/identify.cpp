@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <charconv>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -577,14 +578,19 @@ auto AlignedRmse(const std::vector<double>& delays, size_t filter_count, const O
 // that one best, pooled over the files (RMSE over every held-out sample and joint). Each file's
 // [W_b τ] is reduced to its R factor once per candidate; a fit without file k is the QR of the
 // other files' stacked R factors (the same least-squares problem), and its error on file k is
-// ‖R_k [θ; −1]‖. `files`: the identification files (at least 2).
+// ‖R_k [θ; −1]‖. The identification files are `all` without file `skip` (none: SIZE_MAX); at
+// least 2.
 struct SpringChoice {
   size_t chosen = 0;
   std::vector<double> rmse;
 };
 
 SpringChoice ChooseSprings(const std::vector<std::shared_ptr<const ChainModel>>& chains,
-                           const std::vector<const ChainSamples*>& files) {
+                           const ChainFiles& all, size_t skip = SIZE_MAX) {
+  std::vector<const ChainSamples*> files;
+  for (size_t i = 0; i < all.samples.size(); ++i) {
+    if (i != skip) files.push_back(&all.samples[i]);
+  }
   if (files.size() < 2) {
     throw Error(
         "model.spring_joints_choices leaves one identification file out at a time: it needs at "
@@ -724,17 +730,16 @@ IdentifyResult RunChainIdentify(const IdentifyConfig& given) {
       AlignedRmse(delays, hz.size(), choice));
   config.kinematics_delay = delays[delay_choice.chosen];
   config.kinematics_delay_choices.clear();
-  const ChainSamples samples = config.kinematics_delay == 0.0
-                                   ? std::move(candidates[choice.chosen])
-                                   : ConcatenateAll(Delayed(train, config.kinematics_delay));
+  const bool aligned = config.kinematics_delay == 0.0;
+  const ChainFiles shifted = aligned ? ChainFiles{} : Delayed(train, config.kinematics_delay);
+  const ChainFiles& delayed = aligned ? train : shifted;
+  const ChainSamples samples =
+      aligned ? std::move(candidates[choice.chosen]) : ConcatenateAll(delayed);
   candidates.clear();
   // The springs, at that cut-off and delay.
   SpringChoice springs;
   if (!given.spring_choices.empty()) {
-    const ChainFiles delayed = Delayed(train, config.kinematics_delay);
-    std::vector<const ChainSamples*> parts;
-    for (const ChainSamples& s : delayed.samples) parts.push_back(&s);
-    springs = ChooseSprings(given.spring_choices, parts);
+    springs = ChooseSprings(given.spring_choices, delayed);
     config.chain = given.spring_choices[springs.chosen];
     config.spring_choices.clear();
   }
@@ -836,11 +841,7 @@ LotoFold LotoFoldWithout(const IdentifyConfig& config, const std::vector<double>
   // The springs on the fold's training files (leaving each of them out in turn).
   const ChainModel* fold_chain = &chain;
   if (!config.spring_choices.empty()) {
-    std::vector<const ChainSamples*> parts;
-    for (size_t i = 0; i < files.samples.size(); ++i) {
-      if (i != k) parts.push_back(&files.samples[i]);
-    }
-    const SpringChoice springs = ChooseSprings(config.spring_choices, parts);
+    const SpringChoice springs = ChooseSprings(config.spring_choices, files, k);
     *choices += fold.file + ": " + SpringChoiceLine(config.spring_choice_names, springs);
     fold_chain = config.spring_choices[springs.chosen].get();
   }

@@ -182,8 +182,7 @@ void ShrinkFarFromSupport(const InputSupport& support, const data::Trajectory& t
         "the model file has no input support (written before dynid recorded one, or not an "
         "ESID model): retrain it to shrink far from the training data");
   }
-  const std::vector<Eigen::Index> rows(p->rows.begin(), p->rows.end());
-  p->distance = NearestSupportDistances(support, GatherRows(t, support.columns, rows));
+  p->distance = NearestSupportDistances(support, GatherRows(t, support.columns, p->rows));
   p->gain.resize(p->predicted.rows());
   for (Eigen::Index w = 0; w < p->predicted.rows(); ++w) {
     const double gain = SupportGain(support, p->distance(w));

@@ -199,25 +199,24 @@ TEST_F(PhysicsModelTest, PredictsFromQAndQdAloneAsTheColumnFedModel) {
   // outside it changes nothing on a training file: every target row lies inside.
   const TrainedModel phys_model = LoadTrainedModel(dir_ / "run_phys" / "model.h5");
   ASSERT_EQ(phys_model.envelope.min.size(), 21);
+  // `dynid eval --json FLAGS` of the physics model on one file.
+  auto eval_json = [&](const std::string& flags, const std::string& file) {
+    const test_support::CliRun run = RunDynid("eval --json " + flags + " --model " +
+                                              Path("run_phys/model.h5") + " --data " + Path(file));
+    EXPECT_EQ(run.exit_code, 0) << run.out;
+    return nlohmann::json::parse(run.out);
+  };
   const Eigen::MatrixXd f0 = PredictionValues(dir_ / "data" / "f0.csv");
   const Eigen::MatrixXd f1 = PredictionValues(dir_ / "data" / "f1.csv");
   EXPECT_EQ(phys_model.envelope.min(0), std::min(f0.col(0).minCoeff(), f1.col(0).minCoeff()));
   EXPECT_EQ(phys_model.envelope.max(7), std::max(f0.col(7).maxCoeff(), f1.col(7).maxCoeff()));
-  r = RunDynid("eval --json --shrink-outside --model " + Path("run_phys/model.h5") + " --data " +
-               Path("data/f0.csv"));
-  ASSERT_EQ(r.exit_code, 0) << r.out;
-  const nlohmann::json inside = nlohmann::json::parse(r.out);
+  const nlohmann::json inside = eval_json("--shrink-outside", "data/f0.csv");
   EXPECT_EQ(inside["shrink_outside"], true);
   EXPECT_EQ(inside["shrink_gain_mean"], 1.0);
-  r = RunDynid("eval --json --model " + Path("run_phys/model.h5") + " --data " +
-               Path("data/f0.csv"));
-  ASSERT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_EQ(nlohmann::json::parse(r.out)["mae_mean"], inside["mae_mean"]);
+  EXPECT_EQ(eval_json("", "data/f0.csv")["mae_mean"], inside["mae_mean"]);
   // f2 leaves the training range somewhere (other frequencies and phases): gains below 1.
-  r = RunDynid("eval --json --shrink-outside --model " + Path("run_phys/model.h5") + " --data " +
-               Path("data/f2.csv"));
-  ASSERT_EQ(r.exit_code, 0) << r.out;
-  const double gain = nlohmann::json::parse(r.out)["shrink_gain_mean"].get<double>();
+  const double gain =
+      eval_json("--shrink-outside", "data/f2.csv")["shrink_gain_mean"].get<double>();
   EXPECT_GT(gain, 0.0);
   EXPECT_LT(gain, 1.0);
   // The input support: the training rows' q, q̇ (not τ_RBD), ℓ measured on the validation file
@@ -228,10 +227,7 @@ TEST_F(PhysicsModelTest, PredictsFromQAndQdAloneAsTheColumnFedModel) {
   EXPECT_EQ(phys_model.support.columns.back(), "vel_left_w2");
   EXPECT_EQ(phys_model.support.stride, 1);
   EXPECT_GT(phys_model.support.length, 0.0);
-  r = RunDynid("eval --json --shrink-far --model " + Path("run_phys/model.h5") + " --data " +
-               Path("data/f0.csv"));
-  ASSERT_EQ(r.exit_code, 0) << r.out;
-  const nlohmann::json near = nlohmann::json::parse(r.out);
+  const nlohmann::json near = eval_json("--shrink-far", "data/f0.csv");
   EXPECT_EQ(near["shrink_far"], true);
   EXPECT_EQ(near["shrink_gain_mean"], 1.0);
   EXPECT_EQ(near["mae_mean"], inside["mae_mean"]);
@@ -242,10 +238,7 @@ TEST_F(PhysicsModelTest, PredictsFromQAndQdAloneAsTheColumnFedModel) {
     }
   }
   data::WriteTextFile((dir_ / "moved.csv").string(), moved, ',');
-  r = RunDynid("eval --json --shrink-far --model " + Path("run_phys/model.h5") + " --data " +
-               Path("moved.csv"));
-  ASSERT_EQ(r.exit_code, 0) << r.out;
-  const double far_gain = nlohmann::json::parse(r.out)["shrink_gain_mean"].get<double>();
+  const double far_gain = eval_json("--shrink-far", "moved.csv")["shrink_gain_mean"].get<double>();
   EXPECT_GT(far_gain, 0.0);
   EXPECT_LT(far_gain, 0.9);
   r = RunDynid("predict --shrink-far --model " + Path("run_phys/model.h5") + " --data " +
